@@ -1,0 +1,363 @@
+//! The `asdplan` command line: parse flags, call the library, print. No model logic here.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context as _, Result, bail};
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use serde::{Deserialize, Serialize};
+
+use asdplan::bench;
+use asdplan::generate::{GenerateSettings, generate};
+use asdplan::output::write_atomic;
+use asdplan::scenario::RawObstacle;
+use asdplan::{CpuEvaluator, Evaluation, Evaluator, Scenario};
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "asdplan",
+    version,
+    about = "Time-optimal AUV path planning (ASD, GA, QPSO)"
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Cost given paths (Cartesian control points in cells) on a scenario (MODEL.md §14).
+    Eval(EvalArgs),
+    /// Write a scenario file with randomly placed vortices.
+    Generate(GenerateArgs),
+    /// Measure evaluator throughput on random ASD populations.
+    Bench(BenchArgs),
+}
+
+/// Which evaluator runs the work.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Backend {
+    /// A hardware GPU when one is present, else the CPU (today: always the CPU).
+    Auto,
+    /// The multi-threaded f64 reference evaluator.
+    Cpu,
+}
+
+#[derive(Args, Debug)]
+pub struct EvalArgs {
+    /// Scenario file (TOML).
+    pub scenario: PathBuf,
+    /// JSON file `{"paths": [[[x, y], ...], ...]}`, control points in cells.
+    pub paths: PathBuf,
+    #[arg(long, value_enum, default_value = "auto")]
+    pub backend: Backend,
+    /// Write the results here (atomically) instead of stdout.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+#[derive(Args, Debug)]
+pub struct GenerateArgs {
+    /// Number of vortices, at uniformly random centres in the domain.
+    #[arg(long, default_value_t = 50)]
+    pub vortices: usize,
+    /// Seed of the vortex centres (recorded in the file's description).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Strength `eta` of every vortex.
+    #[arg(long, default_value_t = 15.0, allow_negative_numbers = true)]
+    pub strength: f64,
+    /// Radius `zeta` of every vortex, cells.
+    #[arg(long, default_value_t = 2.0)]
+    pub radius: f64,
+    /// Scenario name.
+    #[arg(long, default_value = "generated")]
+    pub name: String,
+    /// Domain width, cells.
+    #[arg(long, default_value_t = 100.0)]
+    pub width: f64,
+    /// Domain height, cells.
+    #[arg(long, default_value_t = 100.0)]
+    pub height: f64,
+    /// Cell size, metres.
+    #[arg(long, default_value_t = 1000.0)]
+    pub cell_size_m: f64,
+    /// Vehicle speed through the water, m/s.
+    #[arg(long, default_value_t = 5.0)]
+    pub speed: f64,
+    /// Start `x,y` in cells.
+    #[arg(long, value_parser = parse_pair, default_value = "1,1")]
+    pub start: [f64; 2],
+    /// Goal `x,y` in cells.
+    #[arg(long, value_parser = parse_pair, default_value = "60,80")]
+    pub goal: [f64; 2],
+    /// Control points per path, `m`.
+    #[arg(long, default_value_t = 12)]
+    pub control_points: i64,
+    /// Internal knots `N`.
+    #[arg(long, default_value_t = 1152)]
+    pub knots: i64,
+    /// Spline degree.
+    #[arg(long, default_value_t = 3)]
+    pub degree: i64,
+    /// Bearing bounds `lo,hi` in degrees from north; `auto` for the goal bearing +/- 45.
+    #[arg(long, default_value = "0,90")]
+    pub theta: String,
+    /// An obstacle `x,y,sigma[,growth_mps[,vx_mps,vy_mps]]` (repeatable).
+    #[arg(long = "obstacle", value_parser = parse_obstacle, allow_hyphen_values = true)]
+    pub obstacles: Vec<RawObstacle>,
+    /// Write the scenario here (atomically) instead of stdout.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    #[arg(long, value_enum, default_value = "cpu")]
+    pub backend: Backend,
+    /// Population sizes, comma separated.
+    #[arg(long, value_delimiter = ',', default_value = "200,2000,20000")]
+    pub pop: Vec<usize>,
+    /// Scenario file.
+    #[arg(long, default_value = "scenarios/paper-open.toml")]
+    pub scenario: PathBuf,
+    /// Timed repetitions per population (the median is reported).
+    #[arg(long, default_value_t = 5)]
+    pub reps: usize,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn parse_numbers(s: &str) -> Result<Vec<f64>, String> {
+    s.split(',')
+        .map(|t| {
+            let x: f64 = t
+                .trim()
+                .parse()
+                .map_err(|_| format!("`{t}` is not a number"))?;
+            if x.is_finite() {
+                Ok(x)
+            } else {
+                Err(format!("`{t}` is not finite"))
+            }
+        })
+        .collect()
+}
+
+fn parse_pair(s: &str) -> Result<[f64; 2], String> {
+    match parse_numbers(s)?.as_slice() {
+        &[x, y] => Ok([x, y]),
+        _ => Err(format!("expected `x,y`, got `{s}`")),
+    }
+}
+
+fn parse_obstacle(s: &str) -> Result<RawObstacle, String> {
+    let v = parse_numbers(s)?;
+    let (growth, vel) = match v.len() {
+        3 => (None, None),
+        4 => (Some(v[3]), None),
+        6 => (Some(v[3]), Some([v[4], v[5]])),
+        _ => {
+            return Err(format!(
+                "expected `x,y,sigma[,growth_mps[,vx_mps,vy_mps]]`, got `{s}`"
+            ));
+        }
+    };
+    Ok(RawObstacle {
+        center: [v[0], v[1]],
+        sigma: v[2],
+        growth_mps: growth,
+        velocity_mps: vel,
+    })
+}
+
+pub fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Eval(a) => eval(a),
+        Command::Generate(a) => generate_cmd(a),
+        Command::Bench(a) => bench_cmd(a),
+    }
+}
+
+fn make_evaluator(backend: Backend, scenario: &Scenario) -> Box<dyn Evaluator> {
+    match backend {
+        Backend::Auto | Backend::Cpu => Box::new(CpuEvaluator::new(scenario)),
+    }
+}
+
+/// Writes to `--out` atomically, or to stdout.
+fn emit(out: Option<&Path>, text: &str) -> Result<()> {
+    match out {
+        Some(p) => Ok(write_atomic(p, text.as_bytes())?),
+        None => {
+            let mut so = std::io::stdout().lock();
+            so.write_all(text.as_bytes())?;
+            so.flush()?;
+            Ok(())
+        }
+    }
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PathsFile {
+    paths: Vec<Vec<[f64; 2]>>,
+}
+
+#[derive(Serialize)]
+struct EvalResult {
+    cost_s: Option<f64>,
+    feasible: bool,
+    reason: Option<&'static str>,
+    travel_time_s: Option<f64>,
+}
+
+#[derive(Serialize)]
+struct EvalOutput {
+    results: Vec<EvalResult>,
+}
+
+/// Reads and checks a paths file against the scenario's control-point count.
+fn read_paths(path: &Path, m: usize) -> Result<Vec<f64>> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("{}: cannot read", path.display()))?;
+    let mut de = serde_json::Deserializer::from_str(&text);
+    let file: PathsFile = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+        let key = e.path().to_string();
+        anyhow::anyhow!(
+            "{}: key `{}`: expected {{\"paths\": [[[x, y], ...], ...]}}: {}",
+            path.display(),
+            if key == "." {
+                "(top level)".into()
+            } else {
+                key
+            },
+            e.into_inner()
+        )
+    })?;
+    let mut flat = Vec::with_capacity(file.paths.len() * 2 * m);
+    for (i, p) in file.paths.iter().enumerate() {
+        if p.len() != m {
+            bail!(
+                "{}: key `paths[{i}]`: expected {m} control points (the scenario's \
+                 path.control_points), got {}",
+                path.display(),
+                p.len()
+            );
+        }
+        flat.extend(p.iter().flatten());
+    }
+    Ok(flat)
+}
+
+fn eval(a: EvalArgs) -> Result<()> {
+    let scenario = Scenario::load(&a.scenario)?;
+    let cps = read_paths(&a.paths, scenario.path.control_points)?;
+    let mut ev = make_evaluator(a.backend, &scenario);
+    let mut out = vec![Evaluation::UNEVALUATED; cps.len() / (2 * scenario.path.control_points)];
+    ev.evaluate(&cps, &mut out)?;
+    let results = out
+        .iter()
+        .map(|e| EvalResult {
+            cost_s: e.cost_s.is_finite().then_some(e.cost_s),
+            feasible: e.feasible(),
+            reason: e.failure.map(|f| f.as_str()),
+            travel_time_s: e.travel_time_s,
+        })
+        .collect();
+    let mut text = serde_json::to_string_pretty(&EvalOutput { results })?;
+    text.push('\n');
+    emit(a.out.as_deref(), &text)
+}
+
+fn generate_cmd(a: GenerateArgs) -> Result<()> {
+    let theta_deg = if a.theta == "auto" {
+        None
+    } else {
+        Some(parse_pair(&a.theta).map_err(|e| anyhow::anyhow!("--theta: {e}"))?)
+    };
+    let settings = GenerateSettings {
+        name: a.name,
+        vortices: a.vortices,
+        seed: a.seed,
+        strength: a.strength,
+        radius: a.radius,
+        width: a.width,
+        height: a.height,
+        cell_size_m: a.cell_size_m,
+        speed_mps: a.speed,
+        start: a.start,
+        goal: a.goal,
+        control_points: a.control_points,
+        knots: a.knots,
+        degree: a.degree,
+        theta_deg,
+        obstacles: a.obstacles,
+    };
+    let raw = generate(&settings);
+    let label = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("(generated scenario)"));
+    raw.validate(&label)?;
+    let mut text = format!(
+        "# Written by `asdplan generate` (MODEL.md §13). Vortex centres are stored, not\n\
+         # regenerated, so every evaluator sees the same field.\n{}",
+        raw.to_toml()
+    );
+    if !text.ends_with('\n') {
+        text.push('\n');
+    }
+    emit(a.out.as_deref(), &text)
+}
+
+fn bench_cmd(a: BenchArgs) -> Result<()> {
+    let scenario = Scenario::load(&a.scenario)?;
+    if a.pop.is_empty() || a.pop.contains(&0) {
+        bail!("--pop: expected positive population sizes, e.g. 200,2000,20000");
+    }
+    let mut ev = make_evaluator(a.backend, &scenario);
+    let mut results = Vec::new();
+    for &p in &a.pop {
+        results.push(bench::measure(
+            &scenario,
+            ev.as_mut(),
+            "cpu",
+            None,
+            p,
+            a.reps,
+        )?);
+    }
+    let text = if a.json {
+        let mut t = serde_json::to_string_pretty(&serde_json::json!({ "results": results }))?;
+        t.push('\n');
+        t
+    } else {
+        let mut t = format!(
+            "scenario {} ({} segments x {} vortices per path), {}, median of {} reps\n",
+            scenario.name,
+            scenario.path.segments(),
+            scenario.current.vortices.len(),
+            ev.describe(),
+            a.reps
+        );
+        t += &format!(
+            "{:<8} {:<10} {:>11} {:>13} {:>15} {:>16}\n",
+            "backend", "adapter", "population", "paths/s", "ms/generation", "segments/s"
+        );
+        for r in &results {
+            t += &format!(
+                "{:<8} {:<10} {:>11} {:>13.0} {:>15.2} {:>16.3e}\n",
+                r.backend,
+                r.adapter.as_deref().unwrap_or("-"),
+                r.population,
+                r.paths_per_s,
+                r.ms_per_generation,
+                r.segments_per_s
+            );
+        }
+        t
+    };
+    emit(None, &text)
+}

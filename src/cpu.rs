@@ -1,0 +1,273 @@
+//! The reference evaluator: MODEL.md §3–6 in f64, one path per task, spread over all cores.
+//!
+//! A path goes through three stages, each a function here so that a GPU shader per stage can
+//! be compared with it: [`sample_path`] (spline points), [`segment_times`] (current at
+//! each midpoint and the ground-velocity solve, then arrival times), [`check_path`] (domain
+//! and obstacles at each point's arrival time). Scratch buffers live in the evaluator, one
+//! set per worker thread, so the hot loop allocates nothing.
+
+use std::sync::Mutex;
+
+use rayon::prelude::*;
+
+use crate::evaluate::{EvalError, Evaluation, Evaluator, Failure, check_buffer};
+use crate::field::{CurrentField, VortexField};
+use crate::scenario::{Domain, Scenario};
+use crate::spline::SplineTable;
+
+/// Ground speeds at or below this (m/s) make no headway (MODEL.md §4).
+pub const MIN_GROUND_SPEED: f64 = 1e-9;
+
+/// Paths handed to a worker at a time: small enough to balance 200 paths over many cores,
+/// large enough that scheduling costs nothing next to ~60k vortex terms per path.
+const PATHS_PER_TASK: usize = 4;
+
+/// An obstacle in the units the stages use: cells and cells per second.
+#[derive(Debug, Clone, Copy)]
+pub struct MovingDisc {
+    pub center: [f64; 2],
+    pub velocity: [f64; 2],
+    pub radius0: f64,
+    pub growth: f64,
+}
+
+/// Everything a stage needs from the scenario, in evaluation units.
+pub struct Context {
+    pub table: SplineTable,
+    pub field: Box<dyn CurrentField>,
+    pub domain: Domain,
+    pub speed_mps: f64,
+    pub start: [f64; 2],
+    pub goal: [f64; 2],
+    pub m: usize,
+    pub discs: Vec<MovingDisc>,
+}
+
+impl Context {
+    pub fn new(s: &Scenario) -> Context {
+        Context::with_field(s, Box::new(VortexField::new(&s.current)))
+    }
+
+    /// A context with another current source (a tabulated or gridded field).
+    pub fn with_field(s: &Scenario, field: Box<dyn CurrentField>) -> Context {
+        let c = s.domain.cell_size_m;
+        Context {
+            table: SplineTable::for_path(&s.path),
+            field,
+            domain: s.domain,
+            speed_mps: s.speed_mps,
+            start: s.start,
+            goal: s.goal,
+            m: s.path.control_points,
+            discs: s
+                .obstacles
+                .iter()
+                .map(|o| MovingDisc {
+                    center: o.center,
+                    velocity: [o.velocity_mps[0] / c, o.velocity_mps[1] / c],
+                    radius0: 2.0 * o.sigma,
+                    growth: o.growth_mps / c,
+                })
+                .collect(),
+        }
+    }
+}
+
+/// Per-thread working memory, sized once for the scenario.
+pub struct Scratch {
+    px: Vec<f64>,
+    py: Vec<f64>,
+    /// Path points `K_0..K_{N+1}`.
+    pub xs: Vec<f64>,
+    pub ys: Vec<f64>,
+    mx: Vec<f64>,
+    my: Vec<f64>,
+    cu: Vec<f64>,
+    cv: Vec<f64>,
+    /// Arrival time at each path point, s.
+    pub tau: Vec<f64>,
+}
+
+impl Scratch {
+    pub fn new(ctx: &Context) -> Scratch {
+        let p = ctx.table.samples();
+        let z = |n| vec![0.0; n];
+        Scratch {
+            px: z(ctx.m + 2),
+            py: z(ctx.m + 2),
+            xs: z(p),
+            ys: z(p),
+            mx: z(p - 1),
+            my: z(p - 1),
+            cu: z(p - 1),
+            cv: z(p - 1),
+            tau: z(p),
+        }
+    }
+}
+
+/// Stage 1: the control polygon `[S, p_1..p_m, D]` and its spline points.
+pub fn sample_path(ctx: &Context, cps: &[f64], s: &mut Scratch) {
+    let m = ctx.m;
+    s.px[0] = ctx.start[0];
+    s.py[0] = ctx.start[1];
+    for j in 0..m {
+        s.px[j + 1] = cps[2 * j];
+        s.py[j + 1] = cps[2 * j + 1];
+    }
+    s.px[m + 1] = ctx.goal[0];
+    s.py[m + 1] = ctx.goal[1];
+    ctx.table.sample(&s.px, &s.py, &mut s.xs, &mut s.ys);
+}
+
+/// Stage 2: current at each segment midpoint, the ground-velocity solve of MODEL.md §4, and
+/// the arrival times `tau`. Returns the travel time, or `None` when a segment is infeasible.
+pub fn segment_times(ctx: &Context, s: &mut Scratch) -> Option<f64> {
+    let n = s.mx.len();
+    for i in 0..n {
+        s.mx[i] = 0.5 * (s.xs[i] + s.xs[i + 1]);
+        s.my[i] = 0.5 * (s.ys[i] + s.ys[i + 1]);
+    }
+    ctx.field.velocities(&s.mx, &s.my, &mut s.cu, &mut s.cv);
+    let v2 = ctx.speed_mps * ctx.speed_mps;
+    let cell = ctx.domain.cell_size_m;
+    let mut t = 0.0;
+    s.tau[0] = 0.0;
+    for i in 0..n {
+        let dx = s.xs[i + 1] - s.xs[i];
+        let dy = s.ys[i + 1] - s.ys[i];
+        let len = (dx * dx + dy * dy).sqrt();
+        if len > 0.0 {
+            let (ux, uy) = (dx / len, dy / len);
+            let c_par = s.cu[i] * ux + s.cv[i] * uy;
+            let c_perp = s.cu[i] * uy - s.cv[i] * ux;
+            let disc = v2 - c_perp * c_perp;
+            if disc < 0.0 {
+                return None;
+            }
+            let g = c_par + disc.sqrt();
+            if g <= MIN_GROUND_SPEED {
+                return None;
+            }
+            t += len * cell / g;
+        }
+        s.tau[i + 1] = t;
+    }
+    Some(t)
+}
+
+/// Stage 3: the first failure among the path points, domain before obstacles (§14 order).
+pub fn check_path(ctx: &Context, s: &Scratch) -> Option<Failure> {
+    let d = &ctx.domain;
+    let inside =
+        s.xs.iter()
+            .zip(&s.ys)
+            .all(|(&x, &y)| x >= 0.0 && x <= d.width && y >= 0.0 && y <= d.height);
+    if !inside {
+        return Some(Failure::OutOfDomain);
+    }
+    for o in &ctx.discs {
+        for i in 0..s.xs.len() {
+            let t = s.tau[i];
+            let dx = s.xs[i] - (o.center[0] + o.velocity[0] * t);
+            let dy = s.ys[i] - (o.center[1] + o.velocity[1] * t);
+            let r = o.radius0 + o.growth * t;
+            if dx * dx + dy * dy <= r * r {
+                return Some(Failure::Collision);
+            }
+        }
+    }
+    None
+}
+
+/// All three stages for one path, leaving its points and times in `s`.
+pub fn evaluate_path(ctx: &Context, cps: &[f64], s: &mut Scratch) -> Evaluation {
+    sample_path(ctx, cps, s);
+    let Some(t) = segment_times(ctx, s) else {
+        return Evaluation {
+            cost_s: f64::INFINITY,
+            travel_time_s: None,
+            failure: Some(Failure::CurrentTooStrong),
+        };
+    };
+    let failure = check_path(ctx, s);
+    Evaluation {
+        cost_s: if failure.is_none() { t } else { f64::INFINITY },
+        travel_time_s: Some(t),
+        failure,
+    }
+}
+
+/// One path in full: its points (cells), arrival times and evaluation.
+#[derive(Debug, Clone)]
+pub struct PathTrace {
+    pub points: Vec<[f64; 2]>,
+    /// Arrival times; `None` where a segment is infeasible.
+    pub times_s: Option<Vec<f64>>,
+    pub evaluation: Evaluation,
+}
+
+/// The multi-threaded CPU evaluator.
+pub struct CpuEvaluator {
+    ctx: Context,
+    scratch: Vec<Mutex<Scratch>>,
+}
+
+impl CpuEvaluator {
+    pub fn new(scenario: &Scenario) -> CpuEvaluator {
+        CpuEvaluator::from_context(Context::new(scenario))
+    }
+
+    pub fn from_context(ctx: Context) -> CpuEvaluator {
+        CpuEvaluator {
+            ctx,
+            scratch: Vec::new(),
+        }
+    }
+
+    pub fn context(&self) -> &Context {
+        &self.ctx
+    }
+
+    /// Samples and times one path of `m` control points (cells).
+    pub fn trace(&self, cps: &[f64]) -> PathTrace {
+        let mut s = Scratch::new(&self.ctx);
+        let evaluation = evaluate_path(&self.ctx, cps, &mut s);
+        PathTrace {
+            points: s.xs.iter().zip(&s.ys).map(|(&x, &y)| [x, y]).collect(),
+            times_s: evaluation.travel_time_s.map(|_| s.tau.clone()),
+            evaluation,
+        }
+    }
+}
+
+impl Evaluator for CpuEvaluator {
+    fn describe(&self) -> String {
+        format!("cpu ({} threads)", rayon::current_num_threads())
+    }
+
+    fn control_points(&self) -> usize {
+        self.ctx.m
+    }
+
+    fn evaluate(&mut self, cps: &[f64], out: &mut [Evaluation]) -> Result<(), EvalError> {
+        let m2 = 2 * self.ctx.m;
+        check_buffer(cps, out.len(), self.ctx.m)?;
+        let threads = rayon::current_num_threads();
+        while self.scratch.len() < threads {
+            self.scratch.push(Mutex::new(Scratch::new(&self.ctx)));
+        }
+        let (ctx, scratch) = (&self.ctx, &self.scratch);
+        out.par_chunks_mut(PATHS_PER_TASK)
+            .zip(cps.par_chunks(PATHS_PER_TASK * m2))
+            .for_each(|(out, cps)| {
+                // Each worker owns the scratch at its index, so the lock is never contended.
+                let idx = rayon::current_thread_index().unwrap_or(0) % scratch.len();
+                let mut s = scratch[idx].lock().unwrap_or_else(|e| e.into_inner());
+                for (e, path) in out.iter_mut().zip(cps.chunks_exact(m2)) {
+                    *e = evaluate_path(ctx, path, &mut s);
+                }
+            });
+        Ok(())
+    }
+}

@@ -1,0 +1,101 @@
+//! The [`Evaluator`] abstraction: a whole population of candidate paths costed in one call.
+//!
+//! Optimizers hand over the Cartesian control points of every path of a generation as one
+//! flat buffer and get one [`Evaluation`] per path back; whether the CPU or a GPU did the work
+//! is invisible to them. Batching is the point: a GPU is only worth its launch cost when it
+//! sees thousands of paths at once, and K independent runs can share one call.
+
+use serde::Serialize;
+
+/// Why a path has no finite cost (MODEL.md §6). Where several apply, the first in this
+/// order is reported (MODEL.md §14).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Failure {
+    /// Some segment's current leaves no headway (`V^2 < c_perp^2` or ground speed <= 1e-9).
+    CurrentTooStrong,
+    /// A path point lies outside the closed domain rectangle.
+    OutOfDomain,
+    /// A path point lies in an obstacle's disc at that point's arrival time.
+    Collision,
+}
+
+impl Failure {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Failure::CurrentTooStrong => "current_too_strong",
+            Failure::OutOfDomain => "out_of_domain",
+            Failure::Collision => "collision",
+        }
+    }
+}
+
+/// The cost of one path.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Evaluation {
+    /// `F` of Eq. 11: the travel time when feasible, `+inf` otherwise.
+    pub cost_s: f64,
+    /// The travel time along the path where it is defined (also for a path that collides or
+    /// leaves the domain), `None` when a segment is infeasible.
+    pub travel_time_s: Option<f64>,
+    pub failure: Option<Failure>,
+}
+
+impl Evaluation {
+    pub const UNEVALUATED: Evaluation = Evaluation {
+        cost_s: f64::INFINITY,
+        travel_time_s: None,
+        failure: None,
+    };
+
+    pub fn feasible(&self) -> bool {
+        self.failure.is_none()
+    }
+}
+
+impl Default for Evaluation {
+    fn default() -> Self {
+        Evaluation::UNEVALUATED
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum EvalError {
+    #[error(
+        "control-point buffer holds {got} numbers; {paths} paths of {m} control points need {}",
+        paths * m * 2
+    )]
+    BufferLength { got: usize, paths: usize, m: usize },
+    #[error("the {backend} evaluator failed: {message}")]
+    Backend {
+        backend: &'static str,
+        message: String,
+    },
+}
+
+/// Costs populations of candidate paths of one scenario.
+pub trait Evaluator {
+    /// A short label for reports, e.g. `cpu (2 threads)`.
+    fn describe(&self) -> String;
+
+    /// Control points per path, `m`.
+    fn control_points(&self) -> usize;
+
+    /// Costs `out.len()` paths. `control_points` holds, path after path, the `m` free control
+    /// points `[x_1, y_1, ..., x_m, y_m]` in cells (S and D are implied).
+    fn evaluate(&mut self, control_points: &[f64], out: &mut [Evaluation])
+    -> Result<(), EvalError>;
+}
+
+/// Checks the buffer shape every evaluator expects.
+pub fn check_buffer(control_points: &[f64], paths: usize, m: usize) -> Result<(), EvalError> {
+    if control_points.len() == paths * m * 2 {
+        Ok(())
+    } else {
+        Err(EvalError::BufferLength {
+            got: control_points.len(),
+            paths,
+            m,
+        })
+    }
+}

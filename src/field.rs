@@ -1,0 +1,274 @@
+//! The current field (MODEL.md §2): superposed Lamb vortices plus a uniform background.
+//!
+//! [`CurrentField`] is the one abstraction every evaluator asks for currents, so a gridded,
+//! time-varying field read from ocean-model output can sit beside the analytic vortices
+//! later. Positions are in cells, velocities in m/s.
+
+/// One Lamb vortex, as in the scenario file.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Vortex {
+    /// Centre, cells.
+    pub center: [f64; 2],
+    /// `eta`.
+    pub strength: f64,
+    /// `zeta`, cells.
+    pub radius: f64,
+}
+
+/// The analytic current of a scenario: uniform background plus vortices.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Current {
+    pub background_mps: [f64; 2],
+    pub vortices: Vec<Vortex>,
+}
+
+/// A source of currents, asked for many points at once so that an implementation can
+/// vectorise over them.
+pub trait CurrentField: Send + Sync {
+    /// Writes the current at `(xs[i], ys[i])` (cells) into `(u[i], v[i])` (m/s, east/north).
+    /// All four slices have the same length.
+    fn velocities(&self, xs: &[f64], ys: &[f64], u: &mut [f64], v: &mut [f64]);
+
+    /// The current at one point; a convenience for diagnostics and tests, not the hot loop.
+    fn velocity(&self, p: [f64; 2]) -> [f64; 2] {
+        let (mut u, mut v) = ([0.0], [0.0]);
+        self.velocities(&[p[0]], &[p[1]], &mut u, &mut v);
+        [u[0], v[0]]
+    }
+}
+
+/// Below this `r^2` (cells^2) a vortex contributes nothing: the limit of the formula at its
+/// centre (MODEL.md §2).
+pub const R2_EPS: f64 = 1e-12;
+
+impl Current {
+    /// The formula of MODEL.md §2 evaluated literally, vortex by vortex: the definition the
+    /// fast [`VortexField`] is tested against.
+    pub fn velocity_direct(&self, p: [f64; 2]) -> [f64; 2] {
+        let [mut u, mut v] = self.background_mps;
+        for k in &self.vortices {
+            let dx = p[0] - k.center[0];
+            let dy = p[1] - k.center[1];
+            let r2 = dx * dx + dy * dy;
+            if r2 < R2_EPS {
+                continue;
+            }
+            let f = k.strength / (2.0 * std::f64::consts::PI * r2)
+                * (1.0 - (-r2 / (k.radius * k.radius)).exp());
+            u += -f * dy;
+            v += f * dx;
+        }
+        [u, v]
+    }
+
+    /// Largest speed of this field bound from above by the sum of each vortex's peak speed
+    /// plus the background (useful as an admissible bound for heuristics).
+    pub fn speed_bound_mps(&self) -> f64 {
+        // A Lamb vortex peaks at r^2 ~= 1.2564 zeta^2 with speed ~= 0.6382 eta / (2 pi zeta).
+        let peak: f64 = self
+            .vortices
+            .iter()
+            .map(|k| 0.6382 * k.strength.abs() / (2.0 * std::f64::consts::PI * k.radius))
+            .sum();
+        self.background_mps[0].hypot(self.background_mps[1]) + peak * 1.001
+    }
+}
+
+/// Beyond `r^2 = EXP_CUTOFF zeta^2` the factor `1 - exp(-r^2 / zeta^2)` rounds to exactly 1
+/// in f64 (`exp(-37.43) = 2^-54`), so only near vortices need the exponential.
+pub const EXP_CUTOFF: f64 = 38.0;
+
+/// Points are processed in blocks of this many, so that the per-block arrays stay in L1 and
+/// one bounding box per block decides which vortices are near enough to need `exp`.
+const BLOCK: usize = 64;
+
+/// The vortex field laid out for speed: structure of arrays, constants folded.
+///
+/// Every vortex contributes its far-field term `eta / (2 pi r^2)` to every point in a
+/// branch-free loop the compiler vectorises; the `exp` correction is then added only for
+/// the (few) vortex/point pairs within `sqrt(EXP_CUTOFF) zeta` of each other. The result
+/// equals the literal formula to rounding.
+#[derive(Debug, Clone)]
+pub struct VortexField {
+    background: [f64; 2],
+    cx: Vec<f64>,
+    cy: Vec<f64>,
+    /// `eta / (2 pi)`.
+    a: Vec<f64>,
+    /// `1 / zeta^2`.
+    inv_z2: Vec<f64>,
+    /// `EXP_CUTOFF zeta^2`.
+    cut2: Vec<f64>,
+}
+
+impl VortexField {
+    pub fn new(current: &Current) -> VortexField {
+        let vs = &current.vortices;
+        VortexField {
+            background: current.background_mps,
+            cx: vs.iter().map(|k| k.center[0]).collect(),
+            cy: vs.iter().map(|k| k.center[1]).collect(),
+            a: vs
+                .iter()
+                .map(|k| k.strength / (2.0 * std::f64::consts::PI))
+                .collect(),
+            inv_z2: vs.iter().map(|k| 1.0 / (k.radius * k.radius)).collect(),
+            cut2: vs
+                .iter()
+                .map(|k| EXP_CUTOFF * k.radius * k.radius)
+                .collect(),
+        }
+    }
+
+    fn block(&self, xs: &[f64], ys: &[f64], u: &mut [f64], v: &mut [f64]) {
+        let n = xs.len();
+        let (ys, u, v) = (&ys[..n], &mut u[..n], &mut v[..n]);
+        u.fill(self.background[0]);
+        v.fill(self.background[1]);
+        // Far-field term of every vortex at every point: no branches but a select.
+        for k in 0..self.cx.len() {
+            let (cx, cy, a) = (self.cx[k], self.cy[k], self.a[k]);
+            for i in 0..n {
+                let dx = xs[i] - cx;
+                let dy = ys[i] - cy;
+                let r2 = dx * dx + dy * dy;
+                let f = if r2 < R2_EPS { 0.0 } else { a / r2 };
+                u[i] -= f * dy;
+                v[i] += f * dx;
+            }
+        }
+        // Near-field correction `-(a / r^2) exp(-r^2 / zeta^2)` where it is not negligible.
+        let (mut x0, mut x1, mut y0, mut y1) = (xs[0], xs[0], ys[0], ys[0]);
+        for i in 1..n {
+            x0 = x0.min(xs[i]);
+            x1 = x1.max(xs[i]);
+            y0 = y0.min(ys[i]);
+            y1 = y1.max(ys[i]);
+        }
+        for k in 0..self.cx.len() {
+            let (cx, cy, cut2) = (self.cx[k], self.cy[k], self.cut2[k]);
+            let bx = (x0 - cx).max(cx - x1).max(0.0);
+            let by = (y0 - cy).max(cy - y1).max(0.0);
+            if bx * bx + by * by >= cut2 {
+                continue;
+            }
+            let (a, inv_z2) = (self.a[k], self.inv_z2[k]);
+            for i in 0..n {
+                let dx = xs[i] - cx;
+                let dy = ys[i] - cy;
+                let r2 = dx * dx + dy * dy;
+                if r2 < cut2 && r2 >= R2_EPS {
+                    let g = a / r2 * (-r2 * inv_z2).exp();
+                    u[i] += g * dy;
+                    v[i] -= g * dx;
+                }
+            }
+        }
+    }
+}
+
+impl CurrentField for VortexField {
+    fn velocities(&self, xs: &[f64], ys: &[f64], u: &mut [f64], v: &mut [f64]) {
+        assert!(ys.len() == xs.len() && u.len() == xs.len() && v.len() == xs.len());
+        for (((x, y), u), v) in xs
+            .chunks(BLOCK)
+            .zip(ys.chunks(BLOCK))
+            .zip(u.chunks_mut(BLOCK))
+            .zip(v.chunks_mut(BLOCK))
+        {
+            self.block(x, y, u, v);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    fn one(cx: f64, cy: f64, eta: f64, zeta: f64) -> Current {
+        Current {
+            background_mps: [0.0, 0.0],
+            vortices: vec![Vortex {
+                center: [cx, cy],
+                strength: eta,
+                radius: zeta,
+            }],
+        }
+    }
+
+    #[test]
+    fn single_vortex_against_hand_computation() {
+        // Vortex at (10, 20), eta = 15, zeta = 2; point (13, 24): dx = 3, dy = 4, r2 = 25.
+        // f = 15 / (2 pi 25) (1 - e^{-25/4}) = 0.0954929658551372 * (1 - 0.0019304541362277)
+        //   = 0.095308621064...; u = -4 f = -0.381234484256886, v = 3 f = 0.285925863192665
+        let c = one(10.0, 20.0, 15.0, 2.0);
+        let f = 15.0 / (2.0 * PI * 25.0) * (1.0 - 0.001_930_454_136_227_7);
+        let want = [-4.0 * f, 3.0 * f];
+        assert!((want[0] - -0.381_234_484_256_886).abs() < 1e-12, "{want:?}");
+        let got = c.velocity_direct([13.0, 24.0]);
+        assert!((got[0] - want[0]).abs() < 1e-14 && (got[1] - want[1]).abs() < 1e-14);
+        let fast = VortexField::new(&c).velocity([13.0, 24.0]);
+        assert!((fast[0] - want[0]).abs() < 1e-14 && (fast[1] - want[1]).abs() < 1e-14);
+    }
+
+    #[test]
+    fn flow_is_counterclockwise_for_positive_strength_and_zero_at_centre() {
+        let c = one(50.0, 50.0, 15.0, 2.0);
+        // East of the centre the flow goes north.
+        let e = c.velocity_direct([51.0, 50.0]);
+        assert!(e[0].abs() < 1e-15 && e[1] > 0.0);
+        assert_eq!(c.velocity_direct([50.0, 50.0]), [0.0, 0.0]);
+        assert_eq!(VortexField::new(&c).velocity([50.0, 50.0]), [0.0, 0.0]);
+    }
+
+    #[test]
+    fn background_adds_uniformly() {
+        let mut c = one(0.0, 0.0, 0.0, 1.0);
+        c.background_mps = [0.3, -0.7];
+        assert_eq!(VortexField::new(&c).velocity([5.0, 5.0]), [0.3, -0.7]);
+    }
+
+    #[test]
+    fn fast_field_matches_the_literal_formula() {
+        // Many vortices, points both near and far, across several blocks.
+        let mut c = Current::default();
+        for k in 0..50 {
+            let t = k as f64;
+            c.vortices.push(Vortex {
+                center: [(t * 37.3) % 100.0, (t * 61.7) % 100.0],
+                strength: 15.0 - t * 0.4,
+                radius: 1.0 + (k % 3) as f64,
+            });
+        }
+        let n = 1000;
+        let xs: Vec<f64> = (0..n).map(|i| i as f64 * 0.1).collect();
+        let ys: Vec<f64> = (0..n).map(|i| 100.0 - i as f64 * 0.093).collect();
+        let (mut u, mut v) = (vec![0.0; n], vec![0.0; n]);
+        VortexField::new(&c).velocities(&xs, &ys, &mut u, &mut v);
+        for i in 0..n {
+            let want = c.velocity_direct([xs[i], ys[i]]);
+            let scale = want[0].hypot(want[1]).max(1e-3);
+            assert!((u[i] - want[0]).abs() < 1e-13 * scale, "u at {i}");
+            assert!((v[i] - want[1]).abs() < 1e-13 * scale, "v at {i}");
+        }
+    }
+
+    #[test]
+    fn exp_cutoff_is_below_half_an_ulp_of_one() {
+        assert!((-EXP_CUTOFF).exp() < f64::EPSILON / 2.0);
+        assert_eq!(1.0 - (-EXP_CUTOFF).exp(), 1.0);
+    }
+
+    #[test]
+    fn speed_bound_holds() {
+        let c = one(0.0, 0.0, 15.0, 2.0);
+        let peak = (1..4000)
+            .map(|i| {
+                let v = c.velocity_direct([i as f64 * 0.002, 0.0]);
+                v[0].hypot(v[1])
+            })
+            .fold(0.0, f64::max);
+        assert!(peak <= c.speed_bound_mps() && peak > 0.99 * c.speed_bound_mps());
+    }
+}

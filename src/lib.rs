@@ -1,0 +1,24 @@
+//! asdplan: time-optimal AUV path planning through Lamb-vortex currents around uncertain
+//! obstacles, after "Optimal Path Planning based on Annular Space Decomposition for AUVs
+//! Operating in a Variable Environment", read through `MODEL.md`.
+//!
+//! Layers, bottom up: [`scenario`] (files in, validated data out), [`field`] (currents),
+//! [`spline`] (paths from control points), [`evaluate`] (the [`evaluate::Evaluator`] trait),
+//! [`cpu`] (the f64 reference evaluator), [`schemes`] (FS/CC/ASD gene encodings),
+//! [`generate`] (random scenarios), [`bench`]. The `asdplan` binary is a thin layer on top.
+
+pub mod bench;
+pub mod cpu;
+pub mod evaluate;
+pub mod field;
+pub mod generate;
+pub mod output;
+pub mod scenario;
+pub mod schemes;
+pub mod spline;
+#[doc(hidden)]
+pub mod testkit;
+
+pub use cpu::CpuEvaluator;
+pub use evaluate::{EvalError, Evaluation, Evaluator, Failure};
+pub use scenario::{Scenario, ScenarioError};

@@ -1,0 +1,453 @@
+//! Scenario files (MODEL.md §13): TOML in, a validated [`Scenario`] out.
+//!
+//! Parsing happens in two stages, as ripgrep does with its flags: serde reads the text into
+//! [`RawScenario`] (unknown keys rejected, types checked), then [`RawScenario::validate`]
+//! checks every value and resolves defaults. Everything downstream takes a [`Scenario`] and
+//! never re-checks it.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::field::{Current, Vortex};
+
+/// A scenario that failed to load. Every variant names the file; value errors also name the
+/// key (dotted, with array indices: `obstacles[1].sigma`) and what was expected.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    #[error("{}: cannot read the file: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{}: key `{key}`: {message}", path.display())]
+    Parse {
+        path: PathBuf,
+        key: String,
+        message: String,
+    },
+    #[error("{}: key `{key}`: expected {expected}, got {got}", path.display())]
+    Invalid {
+        path: PathBuf,
+        key: String,
+        expected: String,
+        got: String,
+    },
+}
+
+/// The file as written, before any value is checked. Field names are the TOML keys.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawScenario {
+    pub name: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub description: Option<String>,
+    pub domain: RawDomain,
+    pub vehicle: RawVehicle,
+    pub mission: RawMission,
+    pub path: RawPath,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub current: Option<RawCurrent>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub obstacles: Vec<RawObstacle>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawDomain {
+    pub width: f64,
+    pub height: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cell_size_m: Option<f64>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawVehicle {
+    pub speed_mps: f64,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawMission {
+    pub start: [f64; 2],
+    pub goal: [f64; 2],
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawPath {
+    pub control_points: i64,
+    pub knots: i64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub degree: Option<i64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub theta_deg: Option<[f64; 2]>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawCurrent {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub background_mps: Option<[f64; 2]>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub vortices: Vec<RawVortex>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawVortex {
+    pub center: [f64; 2],
+    pub strength: f64,
+    pub radius: f64,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawObstacle {
+    pub center: [f64; 2],
+    pub sigma: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub growth_mps: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub velocity_mps: Option<[f64; 2]>,
+}
+
+/// The rectangle `[0, width] x [0, height]` in cells.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Domain {
+    pub width: f64,
+    pub height: f64,
+    pub cell_size_m: f64,
+}
+
+impl Domain {
+    /// The closed rectangle: a point on the edge is inside (MODEL.md §6).
+    pub fn contains(&self, p: [f64; 2]) -> bool {
+        p[0] >= 0.0 && p[0] <= self.width && p[1] >= 0.0 && p[1] <= self.height
+    }
+}
+
+/// The B-spline family every candidate path belongs to (MODEL.md §3).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PathSpec {
+    /// `m`, the free control points between S and D.
+    pub control_points: usize,
+    /// `N`, the internal knots the spline is sampled at.
+    pub knots: usize,
+    /// The degree asked for; the spline uses `min(degree, m + 1)`.
+    pub degree: usize,
+    /// Bearing bounds from north, clockwise, in degrees (resolved default applied).
+    pub theta_deg: [f64; 2],
+}
+
+impl PathSpec {
+    /// The degree actually used, `k = min(degree, m + 1)`.
+    pub fn effective_degree(&self) -> usize {
+        self.degree.min(self.control_points + 1)
+    }
+    /// Path points `K_0..K_{N+1}`.
+    pub fn points(&self) -> usize {
+        self.knots + 2
+    }
+    /// Straight segments between path points.
+    pub fn segments(&self) -> usize {
+        self.knots + 1
+    }
+}
+
+/// An obstacle whose position is uncertain (MODEL.md §5), in scenario units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Obstacle {
+    /// Centre at t = 0, cells.
+    pub center: [f64; 2],
+    /// Standard deviation, cells.
+    pub sigma: f64,
+    /// Radius growth, m/s.
+    pub growth_mps: f64,
+    /// Velocity of the centre, m/s east/north.
+    pub velocity_mps: [f64; 2],
+}
+
+impl Obstacle {
+    /// Centre (cells) and radius (cells) of the disc at time `t_s`.
+    pub fn disc_at(&self, t_s: f64, cell_size_m: f64) -> ([f64; 2], f64) {
+        let c = [
+            self.center[0] + self.velocity_mps[0] * t_s / cell_size_m,
+            self.center[1] + self.velocity_mps[1] * t_s / cell_size_m,
+        ];
+        (c, 2.0 * self.sigma + self.growth_mps * t_s / cell_size_m)
+    }
+}
+
+/// A validated scenario. Construct it with [`Scenario::load`] or [`RawScenario::validate`].
+#[derive(Debug, Clone)]
+pub struct Scenario {
+    pub name: String,
+    pub description: Option<String>,
+    pub domain: Domain,
+    pub speed_mps: f64,
+    /// Start S, cells.
+    pub start: [f64; 2],
+    /// Destination D, cells.
+    pub goal: [f64; 2],
+    pub path: PathSpec,
+    pub current: Current,
+    pub obstacles: Vec<Obstacle>,
+}
+
+/// Sanity ceilings that keep a typo from asking for terabytes.
+const MAX_KNOTS: i64 = 10_000_000;
+const MAX_CONTROL_POINTS: i64 = 10_000;
+
+impl Scenario {
+    /// Read and validate a scenario file.
+    pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
+            path: path.to_owned(),
+            source,
+        })?;
+        Scenario::from_toml(&text, path)
+    }
+
+    /// Parse and validate scenario text; `path` only labels the errors.
+    pub fn from_toml(text: &str, path: &Path) -> Result<Scenario, ScenarioError> {
+        RawScenario::from_toml(text, path)?.validate(path)
+    }
+
+    /// Straight-line distance S to D, metres (`l` of MODEL.md §1).
+    pub fn straight_distance_m(&self) -> f64 {
+        let dx = self.goal[0] - self.start[0];
+        let dy = self.goal[1] - self.start[1];
+        (dx * dx + dy * dy).sqrt() * self.domain.cell_size_m
+    }
+
+    /// Bearing of D from S, degrees from north, clockwise.
+    pub fn goal_bearing_deg(&self) -> f64 {
+        bearing_deg(self.start, self.goal)
+    }
+}
+
+fn bearing_deg(from: [f64; 2], to: [f64; 2]) -> f64 {
+    (to[0] - from[0]).atan2(to[1] - from[1]).to_degrees()
+}
+
+impl RawScenario {
+    /// Deserialize TOML text, naming the offending key on a type error or unknown key.
+    pub fn from_toml(text: &str, path: &Path) -> Result<RawScenario, ScenarioError> {
+        let parse_err = |key: String, message: String| ScenarioError::Parse {
+            path: path.to_owned(),
+            key,
+            message,
+        };
+        let de = toml::Deserializer::parse(text)
+            .map_err(|e| parse_err("(syntax)".into(), one_line(&e.to_string())))?;
+        serde_path_to_error::deserialize(de).map_err(|e| {
+            let key = e.path().to_string();
+            let key = if key == "." {
+                "(top level)".into()
+            } else {
+                key
+            };
+            parse_err(key, one_line(&e.into_inner().to_string()))
+        })
+    }
+
+    /// TOML text of this scenario, in the §13 layout.
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("a RawScenario always serializes")
+    }
+
+    /// Check every value (MODEL.md §13) and resolve the defaults.
+    pub fn validate(&self, path: &Path) -> Result<Scenario, ScenarioError> {
+        let v = Validator { path };
+        let width = v.positive("domain.width", self.domain.width)?;
+        let height = v.positive("domain.height", self.domain.height)?;
+        let cell_size_m = match self.domain.cell_size_m {
+            Some(c) => v.positive("domain.cell_size_m", c)?,
+            None => 1000.0,
+        };
+        let domain = Domain {
+            width,
+            height,
+            cell_size_m,
+        };
+        let speed_mps = v.positive("vehicle.speed_mps", self.vehicle.speed_mps)?;
+        let start = v.point_in("mission.start", self.mission.start, &domain)?;
+        let goal = v.point_in("mission.goal", self.mission.goal, &domain)?;
+        if start == goal {
+            return Err(v.invalid(
+                "mission.goal",
+                "a point distinct from mission.start",
+                format!("{goal:?}"),
+            ));
+        }
+        let m = v.int_range(
+            "path.control_points",
+            self.path.control_points,
+            1,
+            MAX_CONTROL_POINTS,
+        )?;
+        let knots = v.int_range("path.knots", self.path.knots, 1, MAX_KNOTS)?;
+        let degree = match self.path.degree {
+            Some(d) => v.int_range("path.degree", d, 1, 5)?,
+            None => 3,
+        };
+        let theta_deg = match self.path.theta_deg {
+            Some(t) => {
+                v.finite("path.theta_deg[0]", t[0])?;
+                v.finite("path.theta_deg[1]", t[1])?;
+                if t[0] >= t[1] || t[1] - t[0] > 360.0 {
+                    return Err(v.invalid(
+                        "path.theta_deg",
+                        "[lower, upper] with lower < upper and at most 360 degrees wide",
+                        format!("{t:?}"),
+                    ));
+                }
+                t
+            }
+            None => {
+                let b = bearing_deg(start, goal);
+                [b - 45.0, b + 45.0]
+            }
+        };
+
+        let mut current = Current::default();
+        if let Some(c) = &self.current {
+            if let Some(bg) = c.background_mps {
+                current.background_mps = [
+                    v.finite("current.background_mps[0]", bg[0])?,
+                    v.finite("current.background_mps[1]", bg[1])?,
+                ];
+            }
+            for (i, vx) in c.vortices.iter().enumerate() {
+                let key = |f: &str| format!("current.vortices[{i}].{f}");
+                current.vortices.push(Vortex {
+                    center: [
+                        v.finite(&key("center[0]"), vx.center[0])?,
+                        v.finite(&key("center[1]"), vx.center[1])?,
+                    ],
+                    strength: v.finite(&key("strength"), vx.strength)?,
+                    radius: v.positive(&key("radius"), vx.radius)?,
+                });
+            }
+        }
+
+        let mut obstacles = Vec::with_capacity(self.obstacles.len());
+        for (i, o) in self.obstacles.iter().enumerate() {
+            let key = |f: &str| format!("obstacles[{i}].{f}");
+            let vel = o.velocity_mps.unwrap_or([0.0, 0.0]);
+            let ob = Obstacle {
+                center: [
+                    v.finite(&key("center[0]"), o.center[0])?,
+                    v.finite(&key("center[1]"), o.center[1])?,
+                ],
+                sigma: v.non_negative(&key("sigma"), o.sigma)?,
+                growth_mps: v.non_negative(&key("growth_mps"), o.growth_mps.unwrap_or(0.0))?,
+                velocity_mps: [
+                    v.finite(&key("velocity_mps[0]"), vel[0])?,
+                    v.finite(&key("velocity_mps[1]"), vel[1])?,
+                ],
+            };
+            let (c, r) = ob.disc_at(0.0, cell_size_m);
+            let d = ((start[0] - c[0]).powi(2) + (start[1] - c[1]).powi(2)).sqrt();
+            if d <= r {
+                return Err(v.invalid(
+                    &key("center"),
+                    format!(
+                        "an obstacle whose disc at t = 0 (radius 2 sigma = {r} cells) leaves \
+                         mission.start free"
+                    ),
+                    format!("{:?}, {d:.3} cells from the start", ob.center),
+                ));
+            }
+            obstacles.push(ob);
+        }
+
+        Ok(Scenario {
+            name: self.name.clone(),
+            description: self.description.clone(),
+            domain,
+            speed_mps,
+            start,
+            goal,
+            path: PathSpec {
+                control_points: m,
+                knots,
+                degree,
+                theta_deg,
+            },
+            current,
+            obstacles,
+        })
+    }
+}
+
+/// Errors from the toml and serde crates span lines; ours are one line each.
+fn one_line(s: &str) -> String {
+    s.lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+struct Validator<'a> {
+    path: &'a Path,
+}
+
+impl Validator<'_> {
+    fn invalid(&self, key: &str, expected: impl Into<String>, got: String) -> ScenarioError {
+        ScenarioError::Invalid {
+            path: self.path.to_owned(),
+            key: key.to_owned(),
+            expected: expected.into(),
+            got,
+        }
+    }
+    fn finite(&self, key: &str, x: f64) -> Result<f64, ScenarioError> {
+        if x.is_finite() {
+            Ok(x)
+        } else {
+            Err(self.invalid(key, "a finite number", x.to_string()))
+        }
+    }
+    fn positive(&self, key: &str, x: f64) -> Result<f64, ScenarioError> {
+        if x.is_finite() && x > 0.0 {
+            Ok(x)
+        } else {
+            Err(self.invalid(key, "a finite number > 0", x.to_string()))
+        }
+    }
+    fn non_negative(&self, key: &str, x: f64) -> Result<f64, ScenarioError> {
+        if x.is_finite() && x >= 0.0 {
+            Ok(x)
+        } else {
+            Err(self.invalid(key, "a finite number >= 0", x.to_string()))
+        }
+    }
+    fn int_range(&self, key: &str, x: i64, lo: i64, hi: i64) -> Result<usize, ScenarioError> {
+        if (lo..=hi).contains(&x) {
+            Ok(x as usize)
+        } else {
+            Err(self.invalid(key, format!("an integer in {lo}..={hi}"), x.to_string()))
+        }
+    }
+    fn point_in(&self, key: &str, p: [f64; 2], d: &Domain) -> Result<[f64; 2], ScenarioError> {
+        self.finite(&format!("{key}[0]"), p[0])?;
+        self.finite(&format!("{key}[1]"), p[1])?;
+        if d.contains(p) {
+            Ok(p)
+        } else {
+            Err(self.invalid(
+                key,
+                format!(
+                    "a point inside the domain [0, {}] x [0, {}] cells",
+                    d.width, d.height
+                ),
+                format!("{p:?}"),
+            ))
+        }
+    }
+}

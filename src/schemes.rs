@@ -1,0 +1,171 @@
+//! Control-point placement schemes (MODEL.md §7): how a gene vector
+//! `[s_1, theta_1, ..., s_m, theta_m]` (s in metres from S, theta in radians from north,
+//! clockwise) is bounded and turned into Cartesian control points.
+
+use rand::{Rng, RngExt};
+
+use crate::scenario::Scenario;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Scheme {
+    /// Free space: every `s_j` anywhere in `[0, l]`.
+    Fs,
+    /// Concentric circles: `s_j = j l / (m + 1)` fixed; only the angles are searched.
+    Cc,
+    /// Annular space decomposition with `per_annulus` control points per annulus.
+    Asd { per_annulus: usize },
+}
+
+impl Scheme {
+    pub fn name(&self) -> &'static str {
+        match self {
+            Scheme::Fs => "fs",
+            Scheme::Cc => "cc",
+            Scheme::Asd { .. } => "asd",
+        }
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum SchemeError {
+    #[error(
+        "ASD needs the control points ({m}) to divide evenly into annuli of {q} \
+         (m % q == 0); choose another --per-annulus"
+    )]
+    NotDivisible { m: usize, q: usize },
+    #[error("--per-annulus must be at least 1")]
+    ZeroPerAnnulus,
+}
+
+/// A scheme applied to a scenario: per-gene bounds and the gene -> point map.
+#[derive(Debug, Clone)]
+pub struct Encoding {
+    pub scheme: Scheme,
+    pub m: usize,
+    start: [f64; 2],
+    cell_size_m: f64,
+    /// Lower and upper bound of every gene.
+    pub lo: Vec<f64>,
+    pub hi: Vec<f64>,
+}
+
+impl Encoding {
+    pub fn new(scenario: &Scenario, scheme: Scheme) -> Result<Encoding, SchemeError> {
+        let m = scenario.path.control_points;
+        let l = scenario.straight_distance_m();
+        let [t0, t1] = scenario.path.theta_deg.map(f64::to_radians);
+        let (mut lo, mut hi) = (Vec::with_capacity(2 * m), Vec::with_capacity(2 * m));
+        for j in 1..=m {
+            let (s_lo, s_hi) = match scheme {
+                Scheme::Fs => (0.0, l),
+                Scheme::Cc => {
+                    let r = j as f64 * l / (m + 1) as f64;
+                    (r, r)
+                }
+                Scheme::Asd { per_annulus: q } => {
+                    if q == 0 {
+                        return Err(SchemeError::ZeroPerAnnulus);
+                    }
+                    if !m.is_multiple_of(q) {
+                        return Err(SchemeError::NotDivisible { m, q });
+                    }
+                    let omega = (m / q) as f64;
+                    let a = j.div_ceil(q) as f64;
+                    ((a - 1.0) * l / omega, a * l / omega)
+                }
+            };
+            lo.extend([s_lo, t0]);
+            hi.extend([s_hi, t1]);
+        }
+        Ok(Encoding {
+            scheme,
+            m,
+            start: scenario.start,
+            cell_size_m: scenario.domain.cell_size_m,
+            lo,
+            hi,
+        })
+    }
+
+    pub fn genes(&self) -> usize {
+        2 * self.m
+    }
+
+    /// Whether gene `d` is searched at all (CC fixes the radii).
+    pub fn is_free(&self, d: usize) -> bool {
+        self.hi[d] > self.lo[d]
+    }
+
+    /// Uniform draw of one gene within its bounds.
+    pub fn draw_gene<R: Rng + ?Sized>(&self, d: usize, rng: &mut R) -> f64 {
+        if self.is_free(d) {
+            self.lo[d] + rng.random::<f64>() * (self.hi[d] - self.lo[d])
+        } else {
+            self.lo[d]
+        }
+    }
+
+    /// Fills `genes` (a multiple of `2 m` long) uniformly within the bounds.
+    pub fn random_genes<R: Rng + ?Sized>(&self, rng: &mut R, genes: &mut [f64]) {
+        let n = self.genes();
+        for (i, g) in genes.iter_mut().enumerate() {
+            *g = self.draw_gene(i % n, rng);
+        }
+    }
+
+    /// Cartesian control points (cells) of one or more gene vectors.
+    pub fn to_points(&self, genes: &[f64], points: &mut [f64]) {
+        assert_eq!(genes.len(), points.len());
+        for (g, p) in genes.chunks_exact(2).zip(points.chunks_exact_mut(2)) {
+            let s = g[0] / self.cell_size_m;
+            p[0] = self.start[0] + s * g[1].sin();
+            p[1] = self.start[1] + s * g[1].cos();
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testkit::open_scenario;
+
+    #[test]
+    fn asd_bounds_are_the_annuli() {
+        let sc = open_scenario(12);
+        let l = sc.straight_distance_m();
+        let e = Encoding::new(&sc, Scheme::Asd { per_annulus: 2 }).unwrap();
+        // omega = 6 annuli; control points 3 and 4 (1-based) share annulus 2: [l/6, 2l/6].
+        for j in [3usize, 4] {
+            assert!((e.lo[2 * (j - 1)] - l / 6.0).abs() < 1e-9);
+            assert!((e.hi[2 * (j - 1)] - l / 3.0).abs() < 1e-9);
+        }
+        assert!(matches!(
+            Encoding::new(&sc, Scheme::Asd { per_annulus: 5 }),
+            Err(SchemeError::NotDivisible { m: 12, q: 5 })
+        ));
+    }
+
+    #[test]
+    fn cc_radii_are_fixed_and_fs_spans_l() {
+        let sc = open_scenario(3);
+        let l = sc.straight_distance_m();
+        let cc = Encoding::new(&sc, Scheme::Cc).unwrap();
+        assert_eq!(cc.lo[2], cc.hi[2]);
+        assert!((cc.lo[2] - l / 2.0).abs() < 1e-9);
+        assert!(!cc.is_free(0) && cc.is_free(1));
+        let fs = Encoding::new(&sc, Scheme::Fs).unwrap();
+        assert_eq!((fs.lo[4], fs.hi[4]), (0.0, l));
+    }
+
+    #[test]
+    fn bearing_is_from_north_clockwise() {
+        let sc = open_scenario(1);
+        let e = Encoding::new(&sc, Scheme::Fs).unwrap();
+        let mut p = [0.0; 2];
+        // 2000 m due east (90 deg) of the start (1, 1): (3, 1).
+        e.to_points(&[2000.0, std::f64::consts::FRAC_PI_2], &mut p);
+        assert!((p[0] - 3.0).abs() < 1e-12 && (p[1] - 1.0).abs() < 1e-12);
+        e.to_points(&[2000.0, 0.0], &mut p);
+        assert!((p[0] - 1.0).abs() < 1e-12 && (p[1] - 3.0).abs() < 1e-12);
+    }
+}
