@@ -242,7 +242,7 @@ impl RawScenario {
             message,
         };
         let de = toml::Deserializer::parse(text)
-            .map_err(|e| parse_err("(syntax)".into(), one_line(&e.to_string())))?;
+            .map_err(|e| parse_err("(syntax)".into(), describe_toml_error(text, &e)))?;
         serde_path_to_error::deserialize(de).map_err(|e| {
             let key = e.path().to_string();
             let key = if key == "." {
@@ -250,7 +250,7 @@ impl RawScenario {
             } else {
                 key
             };
-            parse_err(key, one_line(&e.into_inner().to_string()))
+            parse_err(key, describe_toml_error(text, &e.into_inner()))
         })
     }
 
@@ -384,13 +384,19 @@ impl RawScenario {
     }
 }
 
-/// Errors from the toml and serde crates span lines; ours are one line each.
-fn one_line(s: &str) -> String {
-    s.lines()
-        .map(str::trim)
-        .filter(|l| !l.is_empty())
-        .collect::<Vec<_>>()
-        .join(" ")
+/// toml's own rendering spans several lines with a source excerpt; ours is one line:
+/// the message and where it points.
+fn describe_toml_error(text: &str, e: &toml::de::Error) -> String {
+    let msg = e.message().trim().replace('\n', " ");
+    match e.span() {
+        Some(span) => {
+            let before = &text[..span.start.min(text.len())];
+            let line = before.matches('\n').count() + 1;
+            let col = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
+            format!("{msg} (line {line}, column {col})")
+        }
+        None => msg,
+    }
 }
 
 struct Validator<'a> {

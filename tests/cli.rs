@@ -1,0 +1,421 @@
+//! The `asdplan` binary end to end: outputs, and every kind of bad input (exit 2, a message
+//! naming the key, nothing on stdout, no panic).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_asdplan"))
+}
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn scenario(name: &str) -> PathBuf {
+    root().join("scenarios").join(format!("{name}.toml"))
+}
+
+fn run(args: &[&str]) -> Output {
+    bin().args(args).output().expect("runs the binary")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Asserts the failure contract and that the message mentions every one of `needles`.
+fn assert_bad_input(o: &Output, needles: &[&str]) {
+    let err = stderr(o);
+    assert_eq!(o.status.code(), Some(2), "exit code; stderr: {err}");
+    assert!(o.stdout.is_empty(), "stdout not empty: {:?}", o.stdout);
+    assert!(!err.contains("panicked"), "panic: {err}");
+    for n in needles {
+        assert!(err.contains(n), "stderr lacks `{n}`: {err}");
+    }
+}
+
+const GOOD: &str = r#"
+name = "t"
+[domain]
+width = 100.0
+height = 100.0
+[vehicle]
+speed_mps = 5.0
+[mission]
+start = [1.0, 1.0]
+goal = [60.0, 80.0]
+[path]
+control_points = 2
+knots = 100
+[[current.vortices]]
+center = [30.0, 30.0]
+strength = 15.0
+radius = 2.0
+[[obstacles]]
+center = [30.0, 60.0]
+sigma = 2.0
+"#;
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// `GOOD` with `from` replaced by `to` (which must occur exactly once).
+fn mutate(from: &str, to: &str) -> String {
+    assert_eq!(GOOD.matches(from).count(), 1, "{from}");
+    GOOD.replace(from, to)
+}
+
+fn paths_json(dir: &Path) -> PathBuf {
+    write(dir, "paths.json", r#"{"paths": [[[20, 30], [40, 60]]]}"#)
+}
+
+#[test]
+fn eval_end_to_end() {
+    let dir = tempfile::tempdir().unwrap();
+    let paths = write(
+        dir.path(),
+        "paths.json",
+        r#"{"paths": [[[20.67, 27.33], [40.33, 53.67]], [[-30, 30], [40, 60]], [[20.67, 27.33], [40.33, 53.67]]]}"#,
+    );
+    let open = write(
+        dir.path(),
+        "open.toml",
+        &GOOD.replace("[[obstacles]]\ncenter = [30.0, 60.0]\nsigma = 2.0\n", ""),
+    );
+    let o = run(&[
+        "eval",
+        open.to_str().unwrap(),
+        paths.to_str().unwrap(),
+        "--backend",
+        "cpu",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let r = v["results"].as_array().unwrap();
+    assert_eq!(r.len(), 3);
+    assert_eq!(r[0]["feasible"], true);
+    assert_eq!(r[0]["reason"], serde_json::Value::Null);
+    let t = r[0]["travel_time_s"].as_f64().unwrap();
+    assert_eq!(r[0]["cost_s"].as_f64().unwrap(), t);
+    // About the straight line, 98.6 km at 5 m/s, give or take the vortex.
+    assert!((t - 19_720.0).abs() < 1_500.0, "{t}");
+    assert_eq!(r[1]["feasible"], false);
+    assert_eq!(r[1]["reason"], "out_of_domain");
+    assert_eq!(r[1]["cost_s"], serde_json::Value::Null);
+    assert!(r[1]["travel_time_s"].as_f64().is_some());
+    assert_eq!(r[2], r[0]);
+
+    // --out writes the same JSON atomically and prints nothing.
+    let out = dir.path().join("res.json");
+    let o2 = run(&[
+        "eval",
+        open.to_str().unwrap(),
+        paths.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o2.status.success() && o2.stdout.is_empty());
+    assert_eq!(std::fs::read(&out).unwrap(), o.stdout);
+    let leftovers: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+        .collect();
+    assert!(leftovers.is_empty());
+}
+
+#[test]
+fn eval_on_a_bundled_scenario_reports_the_collision() {
+    let dir = tempfile::tempdir().unwrap();
+    let paths = write(
+        dir.path(),
+        "p.json",
+        &format!(
+            r#"{{"paths": [[{}]]}}"#,
+            (1..=12)
+                .map(|j| {
+                    let f = j as f64 / 13.0;
+                    format!("[{}, {}]", 1.0 + 59.0 * f, 1.0 + 79.0 * f)
+                })
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    );
+    let o = run(&[
+        "eval",
+        scenario("paper-fixed").to_str().unwrap(),
+        paths.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["results"][0]["reason"], "collision");
+}
+
+#[test]
+fn bad_scenario_values_name_their_key() {
+    let cases: &[(&str, &str, &[&str])] = &[
+        ("width = 100.0", "width = -100.0", &["domain.width", "> 0"]),
+        ("width = 100.0", "width = nan", &["domain.width", "finite"]),
+        (
+            "height = 100.0",
+            "height = inf",
+            &["domain.height", "finite"],
+        ),
+        (
+            "[domain]\n",
+            "[domain]\ncell_size_m = 0.0\n",
+            &["domain.cell_size_m"],
+        ),
+        (
+            "speed_mps = 5.0",
+            "speed_mps = -5.0",
+            &["vehicle.speed_mps"],
+        ),
+        ("speed_mps = 5.0", "speed_mps = 0.0", &["vehicle.speed_mps"]),
+        (
+            "start = [1.0, 1.0]",
+            "start = [-1.0, 1.0]",
+            &["mission.start", "inside the domain"],
+        ),
+        (
+            "goal = [60.0, 80.0]",
+            "goal = [60.0, 180.0]",
+            &["mission.goal", "inside the domain"],
+        ),
+        (
+            "goal = [60.0, 80.0]",
+            "goal = [1.0, 1.0]",
+            &["mission.goal", "distinct"],
+        ),
+        (
+            "goal = [60.0, 80.0]",
+            "goal = [60.0, nan]",
+            &["mission.goal[1]", "finite"],
+        ),
+        (
+            "control_points = 2",
+            "control_points = 0",
+            &["path.control_points", "integer"],
+        ),
+        ("knots = 100", "knots = -3", &["path.knots"]),
+        ("knots = 100", "knots = 2.5", &["path.knots"]),
+        (
+            "knots = 100",
+            "knots = 100\ndegree = 6",
+            &["path.degree", "1..=5"],
+        ),
+        (
+            "knots = 100",
+            "knots = 100\ndegree = 0",
+            &["path.degree", "1..=5"],
+        ),
+        (
+            "knots = 100",
+            "knots = 100\ntheta_deg = [90.0, 0.0]",
+            &["path.theta_deg", "lower < upper"],
+        ),
+        (
+            "knots = 100",
+            "knots = 100\ntheta_deg = [0.0, 400.0]",
+            &["path.theta_deg", "360"],
+        ),
+        (
+            "radius = 2.0",
+            "radius = 0.0",
+            &["current.vortices[0].radius", "> 0"],
+        ),
+        (
+            "strength = 15.0",
+            "strength = inf",
+            &["current.vortices[0].strength"],
+        ),
+        (
+            "sigma = 2.0",
+            "sigma = -1.0",
+            &["obstacles[0].sigma", ">= 0"],
+        ),
+        (
+            "sigma = 2.0",
+            "sigma = 2.0\ngrowth_mps = -0.1",
+            &["obstacles[0].growth_mps", ">= 0"],
+        ),
+        (
+            "sigma = 2.0",
+            "sigma = 2.0\nvelocity_mps = [nan, 0.0]",
+            &["obstacles[0].velocity_mps[0]"],
+        ),
+        (
+            "center = [30.0, 60.0]",
+            "center = [2.0, 2.0]",
+            &["obstacles[0].center", "mission.start"],
+        ),
+        // Unknown, missing and mistyped keys, caught by serde.
+        ("height = 100.0", "height = 100.0\nwidht = 3.0", &["widht"]),
+        ("speed_mps = 5.0", "speed = 5.0", &["speed"]),
+        ("[vehicle]\nspeed_mps = 5.0\n", "", &["vehicle"]),
+        (
+            "speed_mps = 5.0",
+            "speed_mps = \"fast\"",
+            &["vehicle.speed_mps"],
+        ),
+        ("name = \"t\"", "name = \"t\"\n[domain", &["syntax"]),
+    ];
+    let dir = tempfile::tempdir().unwrap();
+    let paths = paths_json(dir.path());
+    for (i, (from, to, needles)) in cases.iter().enumerate() {
+        let file = write(dir.path(), &format!("bad{i}.toml"), &mutate(from, to));
+        let o = run(&["eval", file.to_str().unwrap(), paths.to_str().unwrap()]);
+        let mut n = needles.to_vec();
+        let fname = format!("bad{i}.toml");
+        n.push(&fname);
+        assert_bad_input(&o, &n);
+    }
+}
+
+#[test]
+fn good_scenario_is_accepted() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = write(dir.path(), "good.toml", GOOD);
+    let paths = paths_json(dir.path());
+    let o = run(&["eval", file.to_str().unwrap(), paths.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+#[test]
+fn bad_paths_files_are_clear_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let sc = write(dir.path(), "good.toml", GOOD);
+    let cases: &[(&str, &[&str])] = &[
+        (
+            r#"{"paths": [[[20, 30]]]}"#,
+            &["paths[0]", "expected 2 control points"],
+        ),
+        (
+            r#"{"paths": [[[20, 30], [1, 2]], [[20, 30], [1, 2], [3, 4]]]}"#,
+            &["paths[1]", "got 3"],
+        ),
+        (r#"{"paths": [[[20, 30], [1, "x"]]]}"#, &["paths[0][1][1]"]),
+        (r#"{"paths": [[[20, 30], [1, 2, 3]]]}"#, &["paths[0][1]"]),
+        (r#"{"path": []}"#, &["path"]),
+        (r#"{"paths": [[[20, 30], [1, 2]]]"#, &["paths.json"]),
+        ("not json", &["paths.json"]),
+        (
+            r#"{"paths": [[[20, 30], [1e999, 2]]]}"#,
+            &["paths[0][1][0]"],
+        ),
+    ];
+    for (text, needles) in cases {
+        let p = write(dir.path(), "paths.json", text);
+        let o = run(&["eval", sc.to_str().unwrap(), p.to_str().unwrap()]);
+        assert_bad_input(&o, needles);
+    }
+}
+
+#[test]
+fn missing_files_and_bad_flags_exit_2() {
+    let o = run(&["eval", "/nonexistent/s.toml", "/nonexistent/p.json"]);
+    assert_bad_input(&o, &["/nonexistent/s.toml", "cannot read"]);
+    let o = run(&[
+        "eval",
+        scenario("paper-open").to_str().unwrap(),
+        "/nonexistent/p.json",
+    ]);
+    assert_bad_input(&o, &["/nonexistent/p.json"]);
+    let o = run(&["eval"]);
+    assert_bad_input(&o, &["SCENARIO"]);
+    let o = run(&["bench", "--pop", "0"]);
+    assert_bad_input(&o, &["--pop"]);
+    let o = run(&["generate", "--obstacle", "1,2"]);
+    assert_bad_input(&o, &["--obstacle"]);
+}
+
+#[test]
+fn failed_eval_leaves_no_output_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let sc = write(dir.path(), "good.toml", GOOD);
+    let p = write(dir.path(), "paths.json", r#"{"paths": [[[20, 30]]]}"#);
+    let out = dir.path().join("out.json");
+    let o = run(&[
+        "eval",
+        sc.to_str().unwrap(),
+        p.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_bad_input(&o, &["paths[0]"]);
+    assert!(!out.exists());
+}
+
+#[test]
+fn generate_writes_a_valid_reproducible_scenario() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = dir.path().join("a.toml");
+    let b = dir.path().join("b.toml");
+    for f in [&a, &b] {
+        let o = run(&[
+            "generate",
+            "--vortices",
+            "7",
+            "--seed",
+            "42",
+            "--obstacle",
+            "20,15,2,0.1,0,1",
+            "--obstacle",
+            "50,50,1",
+            "--out",
+            f.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    let text = std::fs::read_to_string(&a).unwrap();
+    assert_eq!(text, std::fs::read_to_string(&b).unwrap());
+    assert!(text.contains("seed 42"), "{text}");
+    let s = asdplan::Scenario::load(&a).unwrap();
+    assert_eq!(s.current.vortices.len(), 7);
+    assert_eq!(s.obstacles.len(), 2);
+    assert_eq!(s.obstacles[0].velocity_mps, [0.0, 1.0]);
+    assert_eq!(s.obstacles[1].growth_mps, 0.0);
+    assert!(s.current.vortices.iter().all(|v| v.strength == 15.0
+        && v.radius == 2.0
+        && (0.0..=100.0).contains(&v.center[0])
+        && (0.0..=100.0).contains(&v.center[1])));
+    // A different seed moves the vortices.
+    let o = run(&["generate", "--vortices", "7", "--seed", "43"]);
+    assert!(o.status.success());
+    assert_ne!(String::from_utf8(o.stdout).unwrap(), text);
+    // An obstacle over the start is refused.
+    let o = run(&["generate", "--obstacle", "1,1,1"]);
+    assert_bad_input(&o, &["obstacles[0].center"]);
+}
+
+#[test]
+fn bench_json_has_the_documented_fields() {
+    let o = run(&[
+        "bench",
+        "--backend",
+        "cpu",
+        "--pop",
+        "8,16",
+        "--reps",
+        "1",
+        "--json",
+        "--scenario",
+        scenario("paper-open").to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let r = v["results"].as_array().unwrap();
+    assert_eq!(r.len(), 2);
+    for (row, pop) in r.iter().zip([8, 16]) {
+        assert_eq!(row["backend"], "cpu");
+        assert_eq!(row["adapter"], serde_json::Value::Null);
+        assert_eq!(row["population"], pop);
+        let pps = row["paths_per_s"].as_f64().unwrap();
+        let sps = row["segments_per_s"].as_f64().unwrap();
+        assert!(pps > 0.0 && (sps / pps - 1153.0).abs() < 1e-6);
+    }
+}
