@@ -12,6 +12,7 @@ pub mod cpu;
 pub mod evaluate;
 pub mod field;
 pub mod generate;
+pub mod opt;
 pub mod output;
 pub mod scenario;
 pub mod schemes;

@@ -1,0 +1,224 @@
+//! Genetic algorithm (MODEL.md §8), with the MATLAB `ga` defaults the paper relied on:
+//! elitism, roulette selection on `1 / F`, heuristic crossover and uniform mutation.
+
+use rand::{Rng, RngExt};
+use rand_chacha::ChaCha8Rng;
+
+use super::{PlanError, Solver};
+use crate::schemes::Encoding;
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GaParams {
+    /// Fraction of elites, `n_e = ceil(elite_fraction rho)`.
+    pub elite_fraction: f64,
+    /// Fraction of the non-elites made by crossover.
+    pub crossover_fraction: f64,
+    /// Heuristic crossover ratio `R`.
+    pub ratio: f64,
+    /// Per-gene mutation probability.
+    pub mutation_rate: f64,
+}
+
+impl Default for GaParams {
+    fn default() -> Self {
+        GaParams {
+            elite_fraction: 0.05,
+            crossover_fraction: 0.8,
+            ratio: 1.2,
+            mutation_rate: 0.01,
+        }
+    }
+}
+
+impl GaParams {
+    pub fn validate(&self) -> Result<(), PlanError> {
+        let frac = |key, x: f64| {
+            if (0.0..=1.0).contains(&x) {
+                Ok(())
+            } else {
+                Err(PlanError::Setting {
+                    key,
+                    expected: "a number in [0, 1]",
+                    got: x.to_string(),
+                })
+            }
+        };
+        frac("elite-fraction", self.elite_fraction)?;
+        frac("crossover-fraction", self.crossover_fraction)?;
+        frac("mutation-rate", self.mutation_rate)?;
+        if !(self.ratio.is_finite() && self.ratio >= 0.0) {
+            return Err(PlanError::Setting {
+                key: "ratio",
+                expected: "a finite number >= 0",
+                got: self.ratio.to_string(),
+            });
+        }
+        Ok(())
+    }
+
+    /// `(n_e, n_x)`: elites and crossover children in a population of `rho`.
+    pub fn split(&self, rho: usize) -> (usize, usize) {
+        let n_e = ((self.elite_fraction * rho as f64).ceil() as usize).min(rho);
+        let n_x = (self.crossover_fraction * (rho - n_e) as f64).round() as usize;
+        (n_e, n_x)
+    }
+}
+
+pub struct Ga {
+    enc: Encoding,
+    params: GaParams,
+    rho: usize,
+    rng: ChaCha8Rng,
+    genes: Vec<f64>,
+    next: Vec<f64>,
+    order: Vec<usize>,
+    wheel: Vec<f64>,
+}
+
+impl Ga {
+    pub fn new(enc: Encoding, rho: usize, params: GaParams, mut rng: ChaCha8Rng) -> Ga {
+        let mut genes = vec![0.0; rho * enc.genes()];
+        enc.random_genes(&mut rng, &mut genes);
+        Ga {
+            next: genes.clone(),
+            enc,
+            params,
+            rho,
+            rng,
+            genes,
+            order: (0..rho).collect(),
+            wheel: vec![0.0; rho],
+        }
+    }
+
+    /// Roulette draw on the cumulative weights in `wheel` (uniform if they are all 0).
+    fn select(wheel: &[f64], rng: &mut impl Rng) -> usize {
+        let total = *wheel.last().expect("non-empty population");
+        if total <= 0.0 || !total.is_finite() {
+            return rng.random_range(0..wheel.len());
+        }
+        let r = rng.random::<f64>() * total;
+        wheel.partition_point(|&c| c <= r).min(wheel.len() - 1)
+    }
+}
+
+impl Solver for Ga {
+    fn genes(&self) -> &[f64] {
+        &self.genes
+    }
+
+    fn advance(&mut self, costs: &[f64], _t: usize, _g: usize) {
+        let n = self.enc.genes();
+        let (n_e, n_x) = self.params.split(self.rho);
+        // Elites: the n_e lowest costs, ties broken by index so the order is deterministic.
+        self.order
+            .sort_by(|&a, &b| costs[a].total_cmp(&costs[b]).then(a.cmp(&b)));
+        let mut acc = 0.0;
+        for (w, &c) in self.wheel.iter_mut().zip(costs) {
+            acc += if c.is_finite() && c > 0.0 {
+                1.0 / c
+            } else {
+                0.0
+            };
+            *w = acc;
+        }
+        let (genes, next, rng) = (&self.genes, &mut self.next, &mut self.rng);
+        for (k, &i) in self.order[..n_e].iter().enumerate() {
+            next[k * n..(k + 1) * n].copy_from_slice(&genes[i * n..(i + 1) * n]);
+        }
+        for k in n_e..self.rho {
+            let child = k * n;
+            if k < n_e + n_x {
+                let a = Ga::select(&self.wheel, rng);
+                let b = Ga::select(&self.wheel, rng);
+                let (best, worst) = if costs[a] <= costs[b] { (a, b) } else { (b, a) };
+                for d in 0..n {
+                    let (bv, wv) = (genes[best * n + d], genes[worst * n + d]);
+                    let x = wv + self.params.ratio * (bv - wv);
+                    next[child + d] = x.clamp(self.enc.lo[d], self.enc.hi[d]);
+                }
+            } else {
+                let p = Ga::select(&self.wheel, rng);
+                for d in 0..n {
+                    next[child + d] = if rng.random::<f64>() < self.params.mutation_rate {
+                        self.enc.draw_gene(d, rng)
+                    } else {
+                        genes[p * n + d]
+                    };
+                }
+            }
+        }
+        std::mem::swap(&mut self.genes, &mut self.next);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::schemes::Scheme;
+    use crate::testkit::open_scenario;
+    use rand::SeedableRng;
+
+    #[test]
+    fn split_matches_the_model() {
+        // rho = 200: n_e = ceil(10) = 10, n_x = round(0.8 * 190) = 152.
+        assert_eq!(GaParams::default().split(200), (10, 152));
+        // rho = 7: n_e = ceil(0.35) = 1, n_x = round(4.8) = 5.
+        assert_eq!(GaParams::default().split(7), (1, 5));
+    }
+
+    #[test]
+    fn roulette_favours_low_costs_and_falls_back_to_uniform() {
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        // Weights 1/1, 1/3 and 0 (infinite cost): probabilities 3/4, 1/4, 0.
+        let wheel = [1.0, 1.0 + 1.0 / 3.0, 1.0 + 1.0 / 3.0];
+        let mut hits = [0usize; 3];
+        for _ in 0..40_000 {
+            hits[Ga::select(&wheel, &mut rng)] += 1;
+        }
+        assert_eq!(hits[2], 0);
+        assert!((hits[0] as f64 / 40_000.0 - 0.75).abs() < 0.01, "{hits:?}");
+        let zero = [0.0, 0.0, 0.0];
+        let mut seen = [false; 3];
+        for _ in 0..100 {
+            seen[Ga::select(&zero, &mut rng)] = true;
+        }
+        assert_eq!(seen, [true; 3]);
+    }
+
+    #[test]
+    fn elites_survive_unchanged_in_cost_order() {
+        let s = open_scenario(4);
+        let enc = Encoding::new(&s, Scheme::Fs).unwrap();
+        let mut ga = Ga::new(enc, 40, GaParams::default(), ChaCha8Rng::seed_from_u64(3));
+        let before = ga.genes().to_vec();
+        let costs: Vec<f64> = (0..40).map(|i| 1000.0 + ((i * 17) % 40) as f64).collect();
+        ga.advance(&costs, 1, 10);
+        // n_e = 2: the individuals with costs 1000 (i = 0) and 1001 (i = 33: 33 * 17 = 561).
+        let n = 8;
+        assert_eq!(&ga.genes()[..n], &before[..n]);
+        assert_eq!(&ga.genes()[n..2 * n], &before[33 * n..34 * n]);
+    }
+
+    #[test]
+    fn heuristic_crossover_extrapolates_past_the_better_parent() {
+        // With a population of two equal-cost parents, every crossover child is
+        // w + 1.2 (b - w), clamped; check one gene by hand.
+        let s = open_scenario(1);
+        let enc = Encoding::new(&s, Scheme::Fs).unwrap();
+        let params = GaParams {
+            elite_fraction: 0.0,
+            crossover_fraction: 1.0,
+            ..GaParams::default()
+        };
+        let mut ga = Ga::new(enc, 2, params, ChaCha8Rng::seed_from_u64(0));
+        ga.genes = vec![10_000.0, 0.5, 20_000.0, 0.7];
+        // Parent 0 is better (cost 1 < 2).
+        ga.advance(&[1.0, 2.0], 1, 10);
+        for c in ga.genes().chunks(2) {
+            let same = c == [10_000.0, 0.5] || c == [20_000.0, 0.7];
+            let cross = (c[0] - 8_000.0).abs() < 1e-9 && (c[1] - 0.46).abs() < 1e-12;
+            assert!(same || cross, "{c:?}");
+        }
+    }
+}

@@ -1,0 +1,370 @@
+//! The host-side optimization loop (MODEL.md §7–10): GA or QPSO over an FS/CC/ASD gene
+//! encoding, one batched [`Evaluator`] call per iteration.
+//!
+//! Solvers are small state machines in the argmin manner: they hold their population and
+//! an RNG, and [`Solver::advance`] turns the costs of one generation into the genes of the
+//! next. The driver ([`plan`]) owns everything around them: evaluation, the best-so-far,
+//! history, the stopping rule and the observer. Because a solver never calls the evaluator
+//! itself, K runs can later share one batched evaluation by stepping in lockstep.
+
+pub mod ga;
+pub mod qpso;
+
+use std::ops::ControlFlow;
+use std::time::Instant;
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+use crate::evaluate::{EvalError, Evaluation, Evaluator};
+use crate::scenario::Scenario;
+use crate::schemes::{Encoding, Scheme, SchemeError};
+
+pub use ga::{Ga, GaParams};
+pub use qpso::{Qpso, QpsoParams};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Algorithm {
+    Ga,
+    Qpso,
+}
+
+impl Algorithm {
+    pub fn name(&self) -> &'static str {
+        match self {
+            Algorithm::Ga => "ga",
+            Algorithm::Qpso => "qpso",
+        }
+    }
+}
+
+/// The stopping rule of Eq. 39 (MODEL.md §10).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StopRule {
+    pub window: usize,
+    pub tol: f64,
+}
+
+impl Default for StopRule {
+    fn default() -> Self {
+        StopRule {
+            window: 5,
+            tol: 1e-6,
+        }
+    }
+}
+
+impl StopRule {
+    /// `E_t` after iteration `t = best.len() - 1`, where `best[t]` is `B_t`; `None` while
+    /// `t <= w` or `B_{t-w}` is infinite.
+    pub fn criterion(&self, best: &[f64]) -> Option<f64> {
+        let w = self.window;
+        let t = best.len().checked_sub(1)?;
+        if t <= w || !best[t - w].is_finite() {
+            return None;
+        }
+        let mut e = 0.0;
+        let mut weight = 1.0;
+        for i in 1..=w {
+            let (newer, older) = (best[t - i + 1], best[t - i]);
+            e += weight * (newer - older).abs() / newer;
+            weight *= 0.5;
+        }
+        Some(e)
+    }
+
+    pub fn fires(&self, best: &[f64]) -> bool {
+        self.criterion(best).is_some_and(|e| e < self.tol)
+    }
+}
+
+/// Everything that defines a run; the paper's values are the defaults.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanSettings {
+    pub algorithm: Algorithm,
+    pub scheme: Scheme,
+    /// `rho`.
+    pub population: usize,
+    /// `g`: iterations after the initial population.
+    pub iterations: usize,
+    pub seed: u64,
+    /// Stop early by Eq. 39 (off: run all `g` iterations, but still record when it would
+    /// have fired).
+    pub stop: bool,
+    pub stop_rule: StopRule,
+    pub ga: GaParams,
+    pub qpso: QpsoParams,
+}
+
+impl Default for PlanSettings {
+    fn default() -> Self {
+        PlanSettings {
+            algorithm: Algorithm::Ga,
+            scheme: Scheme::Asd { per_annulus: 1 },
+            population: 200,
+            iterations: 100,
+            seed: 0,
+            stop: false,
+            stop_rule: StopRule::default(),
+            ga: GaParams::default(),
+            qpso: QpsoParams::default(),
+        }
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum PlanError {
+    #[error(transparent)]
+    Scheme(#[from] SchemeError),
+    #[error(transparent)]
+    Eval(#[from] EvalError),
+    #[error("{key}: expected {expected}, got {got}")]
+    Setting {
+        key: &'static str,
+        expected: &'static str,
+        got: String,
+    },
+    #[error(
+        "the evaluator works on paths of {evaluator} control points, the scenario has {scenario}"
+    )]
+    Mismatch { evaluator: usize, scenario: usize },
+}
+
+impl PlanSettings {
+    pub fn validate(&self) -> Result<(), PlanError> {
+        let bad = |key, expected, got: String| Err(PlanError::Setting { key, expected, got });
+        if self.population < 2 {
+            return bad("population", "at least 2", self.population.to_string());
+        }
+        let w = self.stop_rule.window;
+        if w == 0 {
+            return bad("window", "at least 1", w.to_string());
+        }
+        if !(self.stop_rule.tol.is_finite() && self.stop_rule.tol >= 0.0) {
+            return bad(
+                "tol",
+                "a finite number >= 0",
+                self.stop_rule.tol.to_string(),
+            );
+        }
+        self.ga.validate()?;
+        self.qpso.validate()?;
+        Ok(())
+    }
+}
+
+/// A population-based solver stepped by the driver.
+pub trait Solver {
+    /// The genes of the current population, `rho x 2m`, individual after individual.
+    fn genes(&self) -> &[f64];
+    /// Takes the costs of the current population and builds the next one, iteration `t`
+    /// of `g` (1-based).
+    fn advance(&mut self, costs: &[f64], t: usize, g: usize);
+}
+
+/// One iteration's record.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IterationRecord {
+    /// 0 for the initial population.
+    pub iteration: usize,
+    /// `B_t`.
+    pub best_cost_s: f64,
+    /// Mean cost of this iteration's feasible individuals (`None` when none was feasible).
+    pub mean_feasible_cost_s: Option<f64>,
+    pub feasible: usize,
+    /// Evaluations so far.
+    pub evaluations: u64,
+    /// Wall seconds since the run began.
+    pub wall_s: f64,
+}
+
+/// Called after every iteration; `Break` stops the run there.
+pub trait Observer {
+    fn on_iteration(&mut self, _record: &IterationRecord) -> ControlFlow<()> {
+        ControlFlow::Continue(())
+    }
+}
+
+/// An observer that watches nothing.
+pub struct NoObserver;
+impl Observer for NoObserver {}
+
+impl<F: FnMut(&IterationRecord) -> ControlFlow<()>> Observer for F {
+    fn on_iteration(&mut self, record: &IterationRecord) -> ControlFlow<()> {
+        self(record)
+    }
+}
+
+/// What a run found.
+#[derive(Debug, Clone)]
+pub struct PlanResult {
+    pub settings: PlanSettings,
+    /// The best individual's genes and Cartesian control points (cells); when nothing
+    /// feasible was found, the individual with the shortest travel time.
+    pub best_genes: Vec<f64>,
+    pub best_points: Vec<f64>,
+    pub best: Evaluation,
+    pub history: Vec<IterationRecord>,
+    /// The iteration at which the stopping rule stopped (or would have stopped) the run;
+    /// `g` when it never fired.
+    pub convergence_generation: usize,
+    /// Whether the run ended early (stopping rule or observer).
+    pub stopped_early: bool,
+    pub evaluations: u64,
+    pub wall_s: f64,
+}
+
+impl PlanResult {
+    /// `B_t` over the iterations run.
+    pub fn best_curve(&self) -> Vec<f64> {
+        self.history.iter().map(|r| r.best_cost_s).collect()
+    }
+}
+
+/// Runs one planner on a scenario.
+pub fn plan(
+    scenario: &Scenario,
+    settings: &PlanSettings,
+    evaluator: &mut dyn Evaluator,
+    observer: &mut dyn Observer,
+) -> Result<PlanResult, PlanError> {
+    settings.validate()?;
+    if evaluator.control_points() != scenario.path.control_points {
+        return Err(PlanError::Mismatch {
+            evaluator: evaluator.control_points(),
+            scenario: scenario.path.control_points,
+        });
+    }
+    let started = Instant::now();
+    let enc = Encoding::new(scenario, settings.scheme)?;
+    let rng = ChaCha8Rng::seed_from_u64(settings.seed);
+    let rho = settings.population;
+    let mut solver: Box<dyn Solver> = match settings.algorithm {
+        Algorithm::Ga => Box::new(Ga::new(enc.clone(), rho, settings.ga, rng)),
+        Algorithm::Qpso => Box::new(Qpso::new(enc.clone(), rho, settings.qpso, rng)),
+    };
+    let n = enc.genes();
+    let g = settings.iterations;
+    let mut points = vec![0.0; rho * n];
+    let mut evals = vec![Evaluation::UNEVALUATED; rho];
+    let mut costs = vec![0.0; rho];
+    let mut best_genes = vec![0.0; n];
+    let mut best = Evaluation::UNEVALUATED;
+    let mut best_curve = Vec::with_capacity(g + 1);
+    let mut history = Vec::with_capacity(g + 1);
+    let mut convergence = None;
+    let mut stopped_early = false;
+    let mut evaluations = 0u64;
+
+    for t in 0..=g {
+        if t > 0 {
+            solver.advance(&costs, t, g);
+        }
+        let genes = solver.genes();
+        enc.to_points(genes, &mut points);
+        evaluator.evaluate(&points, &mut evals)?;
+        evaluations += rho as u64;
+        let (mut sum, mut feasible) = (0.0, 0usize);
+        for (i, e) in evals.iter().enumerate() {
+            costs[i] = e.cost_s;
+            if e.feasible() {
+                sum += e.cost_s;
+                feasible += 1;
+            }
+            if better(e, &best) {
+                best = *e;
+                best_genes.copy_from_slice(&genes[i * n..(i + 1) * n]);
+            }
+        }
+        best_curve.push(best.cost_s);
+        let record = IterationRecord {
+            iteration: t,
+            best_cost_s: best.cost_s,
+            mean_feasible_cost_s: (feasible > 0).then(|| sum / feasible as f64),
+            feasible,
+            evaluations,
+            wall_s: started.elapsed().as_secs_f64(),
+        };
+        history.push(record);
+        let fired = convergence.is_none() && settings.stop_rule.fires(&best_curve);
+        if fired {
+            convergence = Some(t);
+        }
+        let observer_stop = observer.on_iteration(&record).is_break();
+        if t < g && ((fired && settings.stop) || observer_stop) {
+            stopped_early = true;
+            if observer_stop && convergence.is_none() {
+                convergence = Some(t);
+            }
+            break;
+        }
+    }
+
+    let mut best_points = vec![0.0; n];
+    enc.to_points(&best_genes, &mut best_points);
+    Ok(PlanResult {
+        settings: settings.clone(),
+        best_genes,
+        best_points,
+        best,
+        history,
+        convergence_generation: convergence.unwrap_or(g),
+        stopped_early,
+        evaluations,
+        wall_s: started.elapsed().as_secs_f64(),
+    })
+}
+
+/// Lower cost wins; among infeasible paths, a defined shorter travel time wins, so that a
+/// run with no feasible path still reports its most promising one.
+fn better(e: &Evaluation, best: &Evaluation) -> bool {
+    if e.cost_s != best.cost_s {
+        return e.cost_s < best.cost_s;
+    }
+    if e.cost_s.is_finite() {
+        return false;
+    }
+    match (e.travel_time_s, best.travel_time_s) {
+        (Some(a), Some(b)) => a < b,
+        (Some(_), None) => true,
+        _ => best.failure.is_none() && e.failure.is_some(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stopping_criterion_against_hand_computation() {
+        // B = 10, 9, 8, 8, 8, 8, 8 (w = 5): at t = 5, B_0 is finite but t <= w.
+        let rule = StopRule {
+            window: 5,
+            tol: 1e-6,
+        };
+        let b = [10.0, 9.0, 8.0, 8.0, 8.0, 8.0];
+        assert_eq!(rule.criterion(&b), None);
+        // t = 6: terms i = 1..5 compare (B6,B5), (B5,B4), (B4,B3), (B3,B2), (B2,B1):
+        // 0 + 0 + 0 + 0 + 0.5^4 * |8 - 9| / 8 = 0.0625 / 8 = 0.0078125.
+        let b = [10.0, 9.0, 8.0, 8.0, 8.0, 8.0, 8.0];
+        assert_eq!(rule.criterion(&b), Some(0.0078125));
+        assert!(!rule.fires(&b));
+        // t = 7: every term 0 -> fires.
+        let b = [10.0, 9.0, 8.0, 8.0, 8.0, 8.0, 8.0, 8.0];
+        assert_eq!(rule.criterion(&b), Some(0.0));
+        assert!(rule.fires(&b));
+        // Mixed: B = 20, 16, 12, 10, 10, 9 with w = 2 at t = 5:
+        // |9 - 10| / 9 + 0.5 |10 - 10| / 10 = 1/9.
+        let r2 = StopRule {
+            window: 2,
+            tol: 0.2,
+        };
+        let b = [20.0, 16.0, 12.0, 10.0, 10.0, 9.0];
+        assert!((r2.criterion(&b).unwrap() - 1.0 / 9.0).abs() < 1e-15);
+        assert!(r2.fires(&b));
+        // An infinite B_{t-w} defers the rule.
+        let inf = f64::INFINITY;
+        let b = [inf, inf, inf, inf, 5.0, 5.0];
+        assert_eq!(r2.criterion(&b), None);
+    }
+}
