@@ -30,8 +30,82 @@ pub enum Command {
     Eval(EvalArgs),
     /// Write a scenario file with randomly placed vortices.
     Generate(GenerateArgs),
+    /// Plan a path with GA or QPSO over the FS, CC or ASD scheme.
+    Plan(PlanArgs),
     /// Measure evaluator throughput on random ASD populations.
     Bench(BenchArgs),
+}
+
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AlgoArg {
+    Ga,
+    Qpso,
+}
+
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SchemeArg {
+    Fs,
+    Cc,
+    Asd,
+}
+
+#[derive(Args, Debug)]
+pub struct PlanArgs {
+    /// Scenario file (TOML).
+    pub scenario: PathBuf,
+    #[arg(long, value_enum, default_value = "ga")]
+    pub algo: AlgoArg,
+    #[arg(long, value_enum, default_value = "asd")]
+    pub scheme: SchemeArg,
+    /// ASD control points per annulus, `q` (must divide the scenario's control points).
+    #[arg(long, default_value_t = 1)]
+    pub per_annulus: usize,
+    /// Population size `rho`.
+    #[arg(long, default_value_t = 200)]
+    pub pop: usize,
+    /// Iterations `g` after the initial population.
+    #[arg(long, default_value_t = 100)]
+    pub iters: usize,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Stop early by the rule of Eq. 39.
+    #[arg(long)]
+    pub stop: bool,
+    /// Stopping-rule tolerance.
+    #[arg(long, default_value_t = 1e-6)]
+    pub tol: f64,
+    /// Stopping-rule window `w`.
+    #[arg(long, default_value_t = 5)]
+    pub window: usize,
+    /// GA: elite fraction.
+    #[arg(long, default_value_t = 0.05)]
+    pub elite_fraction: f64,
+    /// GA: crossover fraction of the non-elites.
+    #[arg(long, default_value_t = 0.8)]
+    pub crossover_fraction: f64,
+    /// GA: heuristic crossover ratio.
+    #[arg(long, default_value_t = 1.2)]
+    pub ratio: f64,
+    /// GA: per-gene mutation probability.
+    #[arg(long, default_value_t = 0.01)]
+    pub mutation_rate: f64,
+    /// QPSO: beta at the first iteration.
+    #[arg(long, default_value_t = 1.0)]
+    pub beta_start: f64,
+    /// QPSO: beta at the last iteration.
+    #[arg(long, default_value_t = 0.5)]
+    pub beta_end: f64,
+    #[arg(long, value_enum, default_value = "auto")]
+    pub backend: Backend,
+    /// Write result.json, path.csv, plan.svg and convergence.svg into this folder.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print result.json instead of the summary.
+    #[arg(long)]
+    pub json: bool,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
 }
 
 /// Which evaluator runs the work.
@@ -176,8 +250,128 @@ pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Eval(a) => eval(a),
         Command::Generate(a) => generate_cmd(a),
+        Command::Plan(a) => plan_cmd(a),
         Command::Bench(a) => bench_cmd(a),
     }
+}
+
+fn plan_cmd(a: PlanArgs) -> Result<()> {
+    use asdplan::opt::{self, Algorithm, GaParams, PlanSettings, QpsoParams, StopRule};
+    use asdplan::report::{self, ResultFile, ScenarioId};
+    use asdplan::schemes::Scheme;
+
+    let scenario = Scenario::load(&a.scenario)?;
+    let settings = PlanSettings {
+        algorithm: match a.algo {
+            AlgoArg::Ga => Algorithm::Ga,
+            AlgoArg::Qpso => Algorithm::Qpso,
+        },
+        scheme: match a.scheme {
+            SchemeArg::Fs => Scheme::Fs,
+            SchemeArg::Cc => Scheme::Cc,
+            SchemeArg::Asd => Scheme::Asd {
+                per_annulus: a.per_annulus,
+            },
+        },
+        population: a.pop,
+        iterations: a.iters,
+        seed: a.seed,
+        stop: a.stop,
+        stop_rule: StopRule {
+            window: a.window,
+            tol: a.tol,
+        },
+        ga: GaParams {
+            elite_fraction: a.elite_fraction,
+            crossover_fraction: a.crossover_fraction,
+            ratio: a.ratio,
+            mutation_rate: a.mutation_rate,
+        },
+        qpso: QpsoParams {
+            beta_start: a.beta_start,
+            beta_end: a.beta_end,
+        },
+    };
+    settings.validate().map_err(|e| anyhow::anyhow!("--{e}"))?;
+    asdplan::schemes::Encoding::new(&scenario, settings.scheme)
+        .with_context(|| format!("{}: path.control_points", a.scenario.display()))?;
+    let mut ev = make_evaluator(a.backend, &scenario);
+    let bar = if a.quiet {
+        indicatif::ProgressBar::hidden()
+    } else {
+        let b = indicatif::ProgressBar::with_draw_target(
+            Some(a.iters as u64 + 1),
+            indicatif::ProgressDrawTarget::stderr(),
+        );
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} iterations, {elapsed} elapsed, {eta} left  {msg}",
+            )
+            .expect("valid template"),
+        );
+        b
+    };
+    let mut observer = |r: &opt::IterationRecord| {
+        bar.set_position(r.iteration as u64 + 1);
+        if r.best_cost_s.is_finite() {
+            bar.set_message(format!("best {:.1} s", r.best_cost_s));
+        }
+        std::ops::ControlFlow::Continue(())
+    };
+    let result = opt::plan(&scenario, &settings, ev.as_mut(), &mut observer)?;
+    bar.finish_and_clear();
+    let trace = report::trace_best(&scenario, &result);
+    let id = ScenarioId::of_file(&scenario, &a.scenario);
+    let file = ResultFile::new(&scenario, id, ev.describe(), &result, &trace);
+    if let Some(dir) = &a.out {
+        report::write_run(dir, &scenario, &file, &result, &trace)?;
+    }
+    let text = if a.json {
+        let mut t = serde_json::to_string_pretty(&file)?;
+        t.push('\n');
+        t
+    } else {
+        let head = format!(
+            "{} {} on {} (population {}, {} iterations, seed {}, {})\n",
+            settings.algorithm.name().to_uppercase(),
+            settings.scheme.name().to_uppercase(),
+            scenario.name,
+            settings.population,
+            settings.iterations,
+            settings.seed,
+            ev.describe()
+        );
+        let best = match file.best_cost_s {
+            Some(c) => format!(
+                "best travel time: {c:.1} s ({}), feasible\n",
+                report::hms(c)
+            ),
+            None => format!(
+                "no feasible path found (best candidate: {})\n",
+                file.reason.unwrap_or("unevaluated")
+            ),
+        };
+        let conv = format!(
+            "evaluations: {} in {:.2} s wall; convergence generation {}{}\n",
+            result.evaluations,
+            result.wall_s,
+            result.convergence_generation,
+            if result.stopped_early {
+                " (stopped early)"
+            } else {
+                ""
+            }
+        );
+        let files = match &a.out {
+            Some(d) => format!(
+                "wrote {}/{{result.json, path.csv, plan.svg, convergence.svg}}\n",
+                d.display()
+            ),
+            None => String::new(),
+        };
+        head + &best + &conv + &files
+    };
+    emit(None, &text)
 }
 
 fn make_evaluator(backend: Backend, scenario: &Scenario) -> Box<dyn Evaluator> {

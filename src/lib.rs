@@ -14,6 +14,8 @@ pub mod field;
 pub mod generate;
 pub mod opt;
 pub mod output;
+pub mod plot;
+pub mod report;
 pub mod scenario;
 pub mod schemes;
 pub mod spline;

@@ -84,9 +84,9 @@ impl Qpso {
     /// Updates personal and global bests from the costs of the current positions.
     fn absorb(&mut self, costs: &[f64]) {
         let n = self.enc.genes();
-        for i in 0..self.rho {
-            if costs[i] < self.p_cost[i] || !self.started {
-                self.p_cost[i] = costs[i];
+        for (i, &c) in costs.iter().enumerate().take(self.rho) {
+            if c < self.p_cost[i] || !self.started {
+                self.p_cost[i] = c;
                 self.p[i * n..(i + 1) * n].copy_from_slice(&self.x[i * n..(i + 1) * n]);
             }
         }

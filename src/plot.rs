@@ -1,0 +1,344 @@
+//! Figures as SVG text (plotters' SVG backend, no system fonts needed): the field with its
+//! obstacles and paths (the paper's Figs. 2–5), and convergence curves.
+
+use plotters::prelude::*;
+use plotters::style::colors::colormaps::ViridisRGB;
+
+use crate::cpu::PathTrace;
+use crate::field::{CurrentField, VortexField};
+use crate::scenario::Scenario;
+
+/// A path to draw, with its legend label.
+#[derive(Debug, Clone)]
+pub struct PlotPath {
+    pub label: String,
+    pub trace: PathTrace,
+}
+
+const SIZE: (u32, u32) = (900, 820);
+/// Cells of the speed colour map along the longer side.
+const SPEED_GRID: usize = 60;
+/// Arrows along the longer side.
+const ARROW_GRID: usize = 20;
+/// Times at which moving or growing obstacles are drawn.
+const OBSTACLE_SNAPSHOTS: usize = 5;
+
+/// Blue (early) to red (late).
+fn time_colour(f: f64) -> RGBColor {
+    let f = f.clamp(0.0, 1.0);
+    let lerp = |a: f64, b: f64| (a + (b - a) * f).round() as u8;
+    RGBColor(lerp(30.0, 215.0), lerp(90.0, 40.0), lerp(210.0, 50.0))
+}
+
+/// Distinct colours for several paths in one figure.
+const PATH_COLOURS: [RGBColor; 6] = [
+    RGBColor(200, 30, 30),
+    RGBColor(20, 70, 200),
+    RGBColor(20, 140, 40),
+    RGBColor(150, 40, 170),
+    RGBColor(230, 120, 0),
+    RGBColor(0, 0, 0),
+];
+
+fn circle(c: [f64; 2], r: f64, km: f64) -> Vec<(f64, f64)> {
+    (0..=72)
+        .map(|i| {
+            let a = i as f64 / 72.0 * std::f64::consts::TAU;
+            ((c[0] + r * a.cos()) * km, (c[1] + r * a.sin()) * km)
+        })
+        .collect()
+}
+
+/// The field (speed colour map and arrows), obstacles (discs at several times when they
+/// move or grow, coloured by time) and the paths. One path is coloured by arrival time;
+/// several get a colour each.
+pub fn plan_svg(scenario: &Scenario, paths: &[PlotPath]) -> String {
+    let mut svg = String::new();
+    // Drawing into a String cannot fail for I/O reasons; a plotting error leaves a partial
+    // figure rather than failing the run.
+    let _ = draw_plan(scenario, paths, &mut svg);
+    svg
+}
+
+fn draw_plan(
+    scenario: &Scenario,
+    paths: &[PlotPath],
+    svg: &mut String,
+) -> Result<(), Box<dyn std::error::Error>> {
+    let d = scenario.domain;
+    let km = d.cell_size_m / 1000.0;
+    let horizon = paths
+        .iter()
+        .filter_map(|p| p.trace.evaluation.travel_time_s)
+        .fold(0.0, f64::max);
+    let root = SVGBackend::with_string(svg, SIZE).into_drawing_area();
+    root.fill(&WHITE)?;
+    let caption = if paths.len() == 1 && horizon > 0.0 {
+        format!(
+            "{}: path coloured by arrival time, 0 (blue) to {:.2} h (red)",
+            scenario.name,
+            horizon / 3600.0
+        )
+    } else {
+        scenario.name.clone()
+    };
+    let mut chart = ChartBuilder::on(&root)
+        .caption(caption, ("sans-serif", 18))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(50)
+        .build_cartesian_2d(0.0..d.width * km, 0.0..d.height * km)?;
+    chart
+        .configure_mesh()
+        .x_desc("east (km)")
+        .y_desc("north (km)")
+        .x_label_formatter(&|x| format!("{x:.0}"))
+        .y_label_formatter(&|y| format!("{y:.0}"))
+        .disable_mesh()
+        .draw()?;
+
+    // Speed colour map, lightened so paths stay legible.
+    let field = VortexField::new(&scenario.current);
+    let step = d.width.max(d.height) / SPEED_GRID as f64;
+    let (nx, ny) = (
+        (d.width / step).ceil() as usize,
+        (d.height / step).ceil() as usize,
+    );
+    let mut xs = Vec::with_capacity(nx * ny);
+    let mut ys = Vec::with_capacity(nx * ny);
+    for j in 0..ny {
+        for i in 0..nx {
+            xs.push((i as f64 + 0.5) * step);
+            ys.push((j as f64 + 0.5) * step);
+        }
+    }
+    let (mut u, mut v) = (vec![0.0; xs.len()], vec![0.0; xs.len()]);
+    field.velocities(&xs, &ys, &mut u, &mut v);
+    let speeds: Vec<f64> = u.iter().zip(&v).map(|(a, b)| a.hypot(*b)).collect();
+    let vmax = speeds.iter().cloned().fold(1e-9, f64::max);
+    chart
+        .draw_series(xs.iter().zip(&ys).zip(&speeds).map(|((&x, &y), &s)| {
+            let c = ViridisRGB::get_color_normalized(s, 0.0, vmax);
+            let mix = |a: u8| ((a as f64 + 255.0 * 1.5) / 2.5) as u8;
+            let h = step / 2.0;
+            Rectangle::new(
+                [((x - h) * km, (y - h) * km), ((x + h) * km, (y + h) * km)],
+                RGBColor(mix(c.0), mix(c.1), mix(c.2)).filled(),
+            )
+        }))?
+        .label(format!(
+            "current speed, 0 (purple) to {vmax:.2} m/s (yellow)"
+        ))
+        .legend(|(x, y)| {
+            Rectangle::new(
+                [(x, y - 5), (x + 14, y + 5)],
+                ViridisRGB::get_color(0.6).filled(),
+            )
+        });
+
+    // Arrows.
+    let astep = d.width.max(d.height) / ARROW_GRID as f64;
+    let arrow_style = RGBColor(60, 60, 60).stroke_width(1);
+    for j in 0..(d.height / astep).ceil() as usize {
+        for i in 0..(d.width / astep).ceil() as usize {
+            let p = [(i as f64 + 0.5) * astep, (j as f64 + 0.5) * astep];
+            let c = field.velocity(p);
+            let s = c[0].hypot(c[1]);
+            if s < 1e-9 {
+                continue;
+            }
+            let len = 0.8 * astep * s / vmax;
+            let (ux, uy) = (c[0] / s, c[1] / s);
+            let tail = (p[0] - 0.5 * len * ux, p[1] - 0.5 * len * uy);
+            let head = (p[0] + 0.5 * len * ux, p[1] + 0.5 * len * uy);
+            let hl = 0.3 * len;
+            let wing = |sgn: f64| {
+                (
+                    head.0 - hl * (ux * 0.866 - sgn * uy * 0.5),
+                    head.1 - hl * (uy * 0.866 + sgn * ux * 0.5),
+                )
+            };
+            let pts = [wing(1.0), head, wing(-1.0)];
+            chart.draw_series([
+                PathElement::new(
+                    vec![(tail.0 * km, tail.1 * km), (head.0 * km, head.1 * km)],
+                    arrow_style,
+                ),
+                PathElement::new(
+                    pts.iter().map(|q| (q.0 * km, q.1 * km)).collect::<Vec<_>>(),
+                    arrow_style,
+                ),
+            ])?;
+        }
+    }
+
+    // Obstacles: one disc when fixed, several coloured by time when they move or grow.
+    let mut labelled = false;
+    for o in &scenario.obstacles {
+        let dynamic = o.growth_mps > 0.0 || o.velocity_mps != [0.0, 0.0];
+        let snaps = if dynamic && horizon > 0.0 {
+            OBSTACLE_SNAPSHOTS
+        } else {
+            1
+        };
+        for k in 0..snaps {
+            let f = if snaps == 1 {
+                0.0
+            } else {
+                k as f64 / (snaps - 1) as f64
+            };
+            let (c, r) = o.disc_at(f * horizon, d.cell_size_m);
+            let colour = if dynamic {
+                time_colour(f)
+            } else {
+                RGBColor(180, 0, 0)
+            };
+            chart.draw_series([PathElement::new(circle(c, r, km), colour.stroke_width(1))])?;
+            let s =
+                chart.draw_series([Polygon::new(circle(c, r, km), colour.mix(0.25).filled())])?;
+            if !labelled {
+                s.label("obstacle (2 sigma disc; at several times if it moves or grows)")
+                    .legend(|(x, y)| {
+                        Circle::new((x + 7, y), 5, RGBColor(180, 0, 0).mix(0.4).filled())
+                    });
+                labelled = true;
+            }
+        }
+    }
+
+    // Paths.
+    for (n, p) in paths.iter().enumerate() {
+        let pts = &p.trace.points;
+        let stride = (pts.len() / 400).max(1);
+        if paths.len() == 1 && horizon > 0.0 {
+            let times = p.trace.times_s.as_ref().expect("a timed path");
+            let mut first = true;
+            let mut i = 0;
+            while i + 1 < pts.len() {
+                let j = (i + stride).min(pts.len() - 1);
+                let colour = time_colour(times[i] / horizon);
+                let seg = PathElement::new(
+                    vec![
+                        (pts[i][0] * km, pts[i][1] * km),
+                        (pts[j][0] * km, pts[j][1] * km),
+                    ],
+                    colour.stroke_width(3),
+                );
+                let s = chart.draw_series([seg])?;
+                if first {
+                    s.label(p.label.clone()).legend(|(x, y)| {
+                        PathElement::new(
+                            vec![(x, y), (x + 14, y)],
+                            time_colour(0.5).stroke_width(3),
+                        )
+                    });
+                    first = false;
+                }
+                i = j;
+            }
+        } else {
+            let colour = PATH_COLOURS[n % PATH_COLOURS.len()];
+            chart
+                .draw_series(LineSeries::new(
+                    pts.iter()
+                        .step_by(stride)
+                        .chain(pts.last())
+                        .map(|q| (q[0] * km, q[1] * km)),
+                    colour.stroke_width(2),
+                ))?
+                .label(p.label.clone())
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 14, y)], colour.stroke_width(2))
+                });
+        }
+    }
+
+    let (s, g) = (scenario.start, scenario.goal);
+    chart
+        .draw_series([Circle::new((s[0] * km, s[1] * km), 6, BLACK.filled())])?
+        .label("start S")
+        .legend(|(x, y)| Circle::new((x + 7, y), 5, BLACK.filled()));
+    chart
+        .draw_series([TriangleMarker::new(
+            (g[0] * km, g[1] * km),
+            8,
+            RGBColor(0, 150, 0).filled(),
+        )])?
+        .label("goal D")
+        .legend(|(x, y)| TriangleMarker::new((x + 7, y), 6, RGBColor(0, 150, 0).filled()));
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()?;
+    root.present()?;
+    Ok(())
+}
+
+/// Best-so-far cost against iteration, one curve per `(label, B_t)`; infinite values are
+/// left out.
+pub fn convergence_svg(curves: &[(String, Vec<f64>)]) -> String {
+    let mut svg = String::new();
+    let _ = draw_convergence(curves, &mut svg);
+    svg
+}
+
+fn draw_convergence(
+    curves: &[(String, Vec<f64>)],
+    svg: &mut String,
+) -> Result<(), Box<dyn std::error::Error>> {
+    let finite = || {
+        curves
+            .iter()
+            .flat_map(|c| c.1.iter().copied())
+            .filter(|x| x.is_finite())
+    };
+    let lo = finite().fold(f64::INFINITY, f64::min);
+    let hi = finite().fold(f64::NEG_INFINITY, f64::max);
+    let (lo, hi) = if lo.is_finite() {
+        (lo, hi.max(lo + 1.0))
+    } else {
+        (0.0, 1.0)
+    };
+    let pad = 0.05 * (hi - lo);
+    let iters = curves.iter().map(|c| c.1.len()).max().unwrap_or(1).max(2) - 1;
+    let root = SVGBackend::with_string(svg, (800, 500)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption("best-so-far travel time", ("sans-serif", 18))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0.0..iters as f64, (lo - pad)..(hi + pad))?;
+    chart
+        .configure_mesh()
+        .x_desc("iteration")
+        .y_desc("travel time (s)")
+        .x_label_formatter(&|x| format!("{x:.0}"))
+        .y_label_formatter(&|y| format!("{y:.0}"))
+        .draw()?;
+    for (n, (label, b)) in curves.iter().enumerate() {
+        let colour = PATH_COLOURS[n % PATH_COLOURS.len()];
+        chart
+            .draw_series(LineSeries::new(
+                b.iter()
+                    .enumerate()
+                    .filter(|(_, x)| x.is_finite())
+                    .map(|(i, &x)| (i as f64, x)),
+                colour.stroke_width(2),
+            ))?
+            .label(label.clone())
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 14, y)], colour.stroke_width(2))
+            });
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()?;
+    root.present()?;
+    Ok(())
+}
