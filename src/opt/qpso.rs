@@ -172,6 +172,7 @@ mod tests {
     }
 
     #[test]
+    #[allow(clippy::needless_range_loop)] // mirrors the solver's loops
     fn only_control_points_that_left_their_bounds_are_redrawn() {
         let s = open_scenario(6);
         let enc = Encoding::new(&s, Scheme::Asd { per_annulus: 1 }).unwrap();
