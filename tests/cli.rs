@@ -419,3 +419,107 @@ fn bench_json_has_the_documented_fields() {
         assert!(pps > 0.0 && (sps / pps - 1153.0).abs() < 1e-6);
     }
 }
+
+#[test]
+fn plan_writes_every_file_and_its_json_parses() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let o = run(&[
+        "plan",
+        scenario("paper-fixed").to_str().unwrap(),
+        "--algo",
+        "qpso",
+        "--scheme",
+        "asd",
+        "--pop",
+        "40",
+        "--iters",
+        "10",
+        "--seed",
+        "3",
+        "--backend",
+        "cpu",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let summary = String::from_utf8(o.stdout).unwrap();
+    assert!(summary.contains("best travel time") || summary.contains("no feasible"));
+    assert!(summary.contains("convergence generation"), "{summary}");
+    let v: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("result.json")).unwrap()).unwrap();
+    assert_eq!(v["settings"]["algorithm"], "qpso");
+    assert_eq!(v["settings"]["scheme"], "asd");
+    assert_eq!(v["settings"]["seed"], 3);
+    assert_eq!(v["settings"]["population"], 40);
+    assert_eq!(v["settings"]["scenario"]["name"], "paper-fixed");
+    assert_eq!(
+        v["settings"]["scenario"]["sha256"].as_str().unwrap().len(),
+        64
+    );
+    assert_eq!(v["history"].as_array().unwrap().len(), 11);
+    assert_eq!(v["best_genes"].as_array().unwrap().len(), 24);
+    assert_eq!(v["control_points_cells"].as_array().unwrap().len(), 12);
+    let path = v["path"].as_array().unwrap();
+    assert_eq!(path.len(), 1154);
+    assert_eq!(path[0]["x_m"], 1000.0);
+    assert_eq!(path[0]["t_s"], 0.0);
+    if let Some(best) = v["best_cost_s"].as_f64() {
+        assert_eq!(path[1153]["t_s"].as_f64().unwrap(), best);
+        assert_eq!(v["history"][10]["best_cost_s"].as_f64().unwrap(), best);
+    }
+    let csv = std::fs::read_to_string(out.join("path.csv")).unwrap();
+    assert!(
+        csv.starts_with("x_m,y_m,t_s\n1000,1000,0\n"),
+        "{}",
+        &csv[..40]
+    );
+    assert_eq!(csv.lines().count(), 1155);
+    for f in ["plan.svg", "convergence.svg"] {
+        let svg = std::fs::read_to_string(out.join(f)).unwrap();
+        assert!(
+            svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"),
+            "{f}"
+        );
+    }
+    assert!(
+        std::fs::read_to_string(out.join("plan.svg"))
+            .unwrap()
+            .contains("goal D")
+    );
+
+    // --json prints the same result (wall times aside) and the run is reproducible.
+    let o2 = run(&[
+        "plan",
+        scenario("paper-fixed").to_str().unwrap(),
+        "--algo",
+        "qpso",
+        "--pop",
+        "40",
+        "--iters",
+        "10",
+        "--seed",
+        "3",
+        "--json",
+    ]);
+    assert!(o2.status.success(), "{}", stderr(&o2));
+    let w: serde_json::Value = serde_json::from_slice(&o2.stdout).unwrap();
+    assert_eq!(w["best_genes"], v["best_genes"]);
+    assert_eq!(w["best_cost_s"], v["best_cost_s"]);
+}
+
+#[test]
+fn plan_rejects_bad_settings() {
+    let sc = scenario("paper-open");
+    let sc = sc.to_str().unwrap();
+    let o = run(&["plan", sc, "--scheme", "asd", "--per-annulus", "5"]);
+    assert_bad_input(&o, &["path.control_points", "divide", "--per-annulus"]);
+    let o = run(&["plan", sc, "--pop", "1"]);
+    assert_bad_input(&o, &["--pop", "at least 2"]);
+    let o = run(&["plan", sc, "--mutation-rate", "1.5"]);
+    assert_bad_input(&o, &["--mutation-rate"]);
+    let o = run(&["plan", sc, "--algo", "pso"]);
+    assert_bad_input(&o, &["pso"]);
+    let o = run(&["plan", "/nonexistent.toml"]);
+    assert_bad_input(&o, &["/nonexistent.toml"]);
+}

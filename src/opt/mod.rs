@@ -134,7 +134,7 @@ impl PlanSettings {
     pub fn validate(&self) -> Result<(), PlanError> {
         let bad = |key, expected, got: String| Err(PlanError::Setting { key, expected, got });
         if self.population < 2 {
-            return bad("population", "at least 2", self.population.to_string());
+            return bad("pop", "at least 2", self.population.to_string());
         }
         let w = self.stop_rule.window;
         if w == 0 {

@@ -1,0 +1,269 @@
+//! GA and QPSO over FS, CC and ASD (MODEL.md §7–10).
+
+use std::ops::ControlFlow;
+
+use proptest::prelude::*;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+use asdplan::cpu::CpuEvaluator;
+use asdplan::opt::{
+    Algorithm, Ga, GaParams, IterationRecord, NoObserver, PlanSettings, Qpso, QpsoParams, Solver,
+    plan,
+};
+use asdplan::schemes::{Encoding, Scheme};
+use asdplan::testkit::{bundled, obstacle, open_scenario, straight_control_points, vortex};
+use asdplan::{Evaluation, Evaluator, Scenario};
+
+/// A quick scenario: the paper's geometry with a few vortices and a coarse spline.
+fn small() -> Scenario {
+    let mut s = open_scenario(6);
+    s.path.knots = 60;
+    s.current.vortices = vec![
+        vortex([30.0, 30.0], 15.0, 2.0),
+        vortex([50.0, 60.0], -15.0, 2.0),
+        vortex([20.0, 60.0], 15.0, 3.0),
+    ];
+    s
+}
+
+const SCHEMES: [Scheme; 4] = [
+    Scheme::Fs,
+    Scheme::Cc,
+    Scheme::Asd { per_annulus: 1 },
+    Scheme::Asd { per_annulus: 2 },
+];
+
+fn solver(alg: Algorithm, enc: &Encoding, rho: usize, seed: u64) -> Box<dyn Solver> {
+    let rng = ChaCha8Rng::seed_from_u64(seed);
+    match alg {
+        Algorithm::Ga => Box::new(Ga::new(enc.clone(), rho, GaParams::default(), rng)),
+        Algorithm::Qpso => Box::new(Qpso::new(enc.clone(), rho, QpsoParams::default(), rng)),
+    }
+}
+
+/// Steps a solver with real costs and checks every generation's genes.
+fn check_generations(s: &Scenario, alg: Algorithm, scheme: Scheme, seed: u64, g: usize) {
+    let enc = Encoding::new(s, scheme).unwrap();
+    let rho = 24;
+    let n = enc.genes();
+    let mut sv = solver(alg, &enc, rho, seed);
+    let mut ev = CpuEvaluator::new(s);
+    let mut pts = vec![0.0; rho * n];
+    let mut evals = vec![Evaluation::UNEVALUATED; rho];
+    let l_cells = s.straight_distance_m() / s.domain.cell_size_m;
+    for t in 0..=g {
+        if t > 0 {
+            let costs: Vec<f64> = evals.iter().map(|e| e.cost_s).collect();
+            sv.advance(&costs, t, g);
+        }
+        let genes = sv.genes();
+        for (i, x) in genes.iter().enumerate() {
+            let d = i % n;
+            assert!(
+                *x >= enc.lo[d] && *x <= enc.hi[d],
+                "{alg:?} {scheme:?} seed {seed} t {t}: gene {d} = {x} outside [{}, {}]",
+                enc.lo[d],
+                enc.hi[d]
+            );
+            if scheme == Scheme::Cc && d % 2 == 0 {
+                assert_eq!(*x, enc.lo[d], "CC moved an s gene");
+            }
+        }
+        enc.to_points(genes, &mut pts);
+        if let Scheme::Asd { per_annulus: q } = scheme {
+            let omega = (enc.m / q) as f64;
+            for (k, p) in pts.chunks(2).enumerate() {
+                let j = k % enc.m + 1;
+                let a = j.div_ceil(q) as f64;
+                let r = (p[0] - s.start[0]).hypot(p[1] - s.start[1]);
+                assert!(
+                    r >= (a - 1.0) * l_cells / omega - 1e-9 && r <= a * l_cells / omega + 1e-9,
+                    "control point {j} at r = {r} left annulus {a}"
+                );
+            }
+        }
+        ev.evaluate(&pts, &mut evals).unwrap();
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 12, ..ProptestConfig::default() })]
+    #[test]
+    fn genes_stay_in_bounds(seed in any::<u64>(), scheme in 0usize..4, qpso in any::<bool>()) {
+        let alg = if qpso { Algorithm::Qpso } else { Algorithm::Ga };
+        check_generations(&small(), alg, SCHEMES[scheme], seed, 15);
+    }
+}
+
+#[test]
+fn genes_stay_in_bounds_for_every_pair() {
+    let s = small();
+    for alg in [Algorithm::Ga, Algorithm::Qpso] {
+        for scheme in SCHEMES {
+            for seed in 0..3 {
+                check_generations(&s, alg, scheme, seed, 20);
+            }
+        }
+    }
+}
+
+fn settings(alg: Algorithm, scheme: Scheme, seed: u64) -> PlanSettings {
+    PlanSettings {
+        algorithm: alg,
+        scheme,
+        population: 30,
+        iterations: 25,
+        seed,
+        ..PlanSettings::default()
+    }
+}
+
+fn run(s: &Scenario, set: &PlanSettings) -> asdplan::opt::PlanResult {
+    let mut ev = CpuEvaluator::new(s);
+    plan(s, set, &mut ev, &mut NoObserver).unwrap()
+}
+
+#[test]
+fn best_so_far_never_rises_and_evaluations_add_up() {
+    let s = small();
+    for alg in [Algorithm::Ga, Algorithm::Qpso] {
+        for scheme in SCHEMES {
+            let r = run(&s, &settings(alg, scheme, 7));
+            let b = r.best_curve();
+            assert_eq!(b.len(), 26);
+            assert!(
+                b.windows(2).all(|w| w[1] <= w[0]),
+                "{alg:?} {scheme:?}: {b:?}"
+            );
+            assert_eq!(r.evaluations, 30 * 26);
+            assert_eq!(r.history.last().unwrap().evaluations, 30 * 26);
+            assert!(r.best.feasible());
+            // The reported best is what the reference evaluator says of its points.
+            let again = CpuEvaluator::new(&s).trace(&r.best_points).evaluation;
+            assert_eq!(again, r.best);
+        }
+    }
+}
+
+#[test]
+fn ga_elites_survive_into_the_next_generation() {
+    let s = small();
+    let enc = Encoding::new(&s, Scheme::Asd { per_annulus: 1 }).unwrap();
+    let (rho, n) = (40, enc.genes());
+    let mut ga = Ga::new(
+        enc.clone(),
+        rho,
+        GaParams::default(),
+        ChaCha8Rng::seed_from_u64(1),
+    );
+    let mut ev = CpuEvaluator::new(&s);
+    let mut pts = vec![0.0; rho * n];
+    let mut evals = vec![Evaluation::UNEVALUATED; rho];
+    for t in 1..10 {
+        enc.to_points(ga.genes(), &mut pts);
+        ev.evaluate(&pts, &mut evals).unwrap();
+        let costs: Vec<f64> = evals.iter().map(|e| e.cost_s).collect();
+        let mut order: Vec<usize> = (0..rho).collect();
+        order.sort_by(|&a, &b| costs[a].total_cmp(&costs[b]).then(a.cmp(&b)));
+        let before = ga.genes().to_vec();
+        ga.advance(&costs, t, 10);
+        let (n_e, _) = GaParams::default().split(rho);
+        for (k, &i) in order[..n_e].iter().enumerate() {
+            assert_eq!(&ga.genes()[k * n..(k + 1) * n], &before[i * n..(i + 1) * n]);
+        }
+    }
+}
+
+#[test]
+fn same_seed_same_result_bit_for_bit_and_different_seed_differs() {
+    let s = small();
+    for alg in [Algorithm::Ga, Algorithm::Qpso] {
+        let a = run(&s, &settings(alg, Scheme::Fs, 11));
+        let b = run(&s, &settings(alg, Scheme::Fs, 11));
+        assert_eq!(a.best_genes, b.best_genes);
+        assert_eq!(a.best.cost_s.to_bits(), b.best.cost_s.to_bits());
+        assert_eq!(a.best_curve(), b.best_curve());
+        let c = run(&s, &settings(alg, Scheme::Fs, 12));
+        assert_ne!(a.best_genes, c.best_genes);
+    }
+}
+
+#[test]
+fn the_stopping_rule_stops_the_run_and_sets_the_convergence_generation() {
+    let s = small();
+    let mut set = settings(Algorithm::Ga, Scheme::Asd { per_annulus: 1 }, 3);
+    set.iterations = 200;
+    let free = run(&s, &set);
+    assert_eq!(
+        free.history.len(),
+        201,
+        "off by default: all iterations run"
+    );
+    set.stop = true;
+    let stopped = run(&s, &set);
+    assert!(stopped.stopped_early);
+    let t = stopped.convergence_generation;
+    assert_eq!(stopped.history.len(), t + 1);
+    assert!(set.stop_rule.fires(&stopped.best_curve()));
+    assert!(!set.stop_rule.fires(&stopped.best_curve()[..t]));
+    // The same run without stopping records the same generation.
+    assert_eq!(free.convergence_generation, t);
+    assert_eq!(&free.best_curve()[..=t], &stopped.best_curve()[..]);
+}
+
+#[test]
+fn an_observer_sees_every_iteration_and_can_stop_the_run() {
+    let s = small();
+    let set = settings(Algorithm::Qpso, Scheme::Cc, 5);
+    let mut seen = Vec::new();
+    let mut obs = |r: &IterationRecord| {
+        seen.push(r.iteration);
+        if r.iteration == 4 {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
+    };
+    let mut ev = CpuEvaluator::new(&s);
+    let r = plan(&s, &set, &mut ev, &mut obs).unwrap();
+    assert_eq!(seen, vec![0, 1, 2, 3, 4]);
+    assert_eq!(r.history.len(), 5);
+    assert!(r.stopped_early);
+}
+
+#[test]
+fn plan_goes_around_an_obstacle_on_the_straight_line() {
+    let mut s = small();
+    s.obstacles = vec![obstacle([30.5, 40.5], 3.0, 0.0, [0.0, 0.0])];
+    let straight = CpuEvaluator::new(&s)
+        .trace(&straight_control_points(&s))
+        .evaluation;
+    assert!(!straight.feasible());
+    for alg in [Algorithm::Ga, Algorithm::Qpso] {
+        let r = run(&s, &settings(alg, Scheme::Asd { per_annulus: 1 }, 1));
+        assert!(r.best.feasible(), "{alg:?}: {:?}", r.best);
+    }
+}
+
+#[test]
+fn asd_rejects_a_per_annulus_that_does_not_divide_m() {
+    let s = small();
+    let set = settings(Algorithm::Ga, Scheme::Asd { per_annulus: 4 }, 0);
+    let mut ev = CpuEvaluator::new(&s);
+    let e = plan(&s, &set, &mut ev, &mut NoObserver).unwrap_err();
+    assert!(e.to_string().contains("divide"), "{e}");
+}
+
+#[test]
+fn plans_on_the_bundled_fixed_obstacle_scenario() {
+    let s = bundled("paper-fixed");
+    let mut set = settings(Algorithm::Ga, Scheme::Asd { per_annulus: 1 }, 0);
+    set.population = 100;
+    set.iterations = 60;
+    let r = run(&s, &set);
+    assert!(r.best.feasible());
+    // Within 25 % of the straight-line time at 5 m/s through a ~1.5 m/s field.
+    let t0 = s.straight_distance_m() / s.speed_mps;
+    assert!(r.best.cost_s < 1.25 * t0, "{} vs {t0}", r.best.cost_s);
+}
