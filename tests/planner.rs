@@ -66,7 +66,7 @@ fn check_generations(s: &Scenario, alg: Algorithm, scheme: Scheme, seed: u64, g:
                 enc.lo[d],
                 enc.hi[d]
             );
-            if scheme == Scheme::Cc && d % 2 == 0 {
+            if scheme == Scheme::Cc && d.is_multiple_of(2) {
                 assert_eq!(*x, enc.lo[d], "CC moved an s gene");
             }
         }
