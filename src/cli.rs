@@ -43,6 +43,12 @@ pub enum AlgoArg {
 }
 
 #[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SelectionArg {
+    InverseCost,
+    Rank,
+}
+
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SchemeArg {
     Fs,
     Cc,
@@ -89,6 +95,10 @@ pub struct PlanArgs {
     /// GA: per-gene mutation probability.
     #[arg(long, default_value_t = 0.01)]
     pub mutation_rate: f64,
+    /// GA: roulette weights, `inverse-cost` (1/F, MODEL.md) or `rank` (1/sqrt(rank), as
+    /// MATLAB's ga scales by default; beyond MODEL.md).
+    #[arg(long, value_enum, default_value = "inverse-cost")]
+    pub selection: SelectionArg,
     /// QPSO: beta at the first iteration.
     #[arg(long, default_value_t = 1.0)]
     pub beta_start: f64,
@@ -286,6 +296,10 @@ fn plan_cmd(a: PlanArgs) -> Result<()> {
             crossover_fraction: a.crossover_fraction,
             ratio: a.ratio,
             mutation_rate: a.mutation_rate,
+            selection: match a.selection {
+                SelectionArg::InverseCost => opt::Selection::InverseCost,
+                SelectionArg::Rank => opt::Selection::Rank,
+            },
         },
         qpso: QpsoParams {
             beta_start: a.beta_start,

@@ -53,6 +53,7 @@ pub struct SettingsRecord {
     pub crossover_fraction: Option<f64>,
     pub ratio: Option<f64>,
     pub mutation_rate: Option<f64>,
+    pub selection: Option<&'static str>,
     pub beta_start: Option<f64>,
     pub beta_end: Option<f64>,
     pub control_points: usize,
@@ -130,6 +131,10 @@ impl ResultFile {
                 crossover_fraction: ga.then_some(s.ga.crossover_fraction),
                 ratio: ga.then_some(s.ga.ratio),
                 mutation_rate: ga.then_some(s.ga.mutation_rate),
+                selection: ga.then_some(match s.ga.selection {
+                    crate::opt::Selection::InverseCost => "inverse-cost",
+                    crate::opt::Selection::Rank => "rank",
+                }),
                 beta_start: qp.then_some(s.qpso.beta_start),
                 beta_end: qp.then_some(s.qpso.beta_end),
                 control_points: scenario.path.control_points,

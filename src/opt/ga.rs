@@ -7,6 +7,17 @@ use rand_chacha::ChaCha8Rng;
 use super::{PlanError, Solver};
 use crate::schemes::Encoding;
 
+/// How parents are weighted on the roulette wheel.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Selection {
+    /// Weight `1 / F` (MODEL.md §8, the default). With costs within a few percent of each
+    /// other this is nearly uniform, so selection pressure is weak.
+    InverseCost,
+    /// Weight `1 / sqrt(rank)` by cost (MATLAB's `fitscalingrank`, the scaling `ga`
+    /// actually applies by default); infinite costs still weigh 0. Beyond MODEL.md.
+    Rank,
+}
+
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GaParams {
     /// Fraction of elites, `n_e = ceil(elite_fraction rho)`.
@@ -17,6 +28,7 @@ pub struct GaParams {
     pub ratio: f64,
     /// Per-gene mutation probability.
     pub mutation_rate: f64,
+    pub selection: Selection,
 }
 
 impl Default for GaParams {
@@ -26,6 +38,7 @@ impl Default for GaParams {
             crossover_fraction: 0.8,
             ratio: 1.2,
             mutation_rate: 0.01,
+            selection: Selection::InverseCost,
         }
     }
 }
@@ -184,6 +197,33 @@ mod tests {
             seen[Ga::select(&zero, &mut rng)] = true;
         }
         assert_eq!(seen, [true; 3]);
+    }
+
+    #[test]
+    fn rank_selection_weighs_by_inverse_square_root_of_rank() {
+        let s = open_scenario(1);
+        let enc = Encoding::new(&s, Scheme::Fs).unwrap();
+        let params = GaParams {
+            selection: Selection::Rank,
+            ..GaParams::default()
+        };
+        let mut ga = Ga::new(enc, 4, params, ChaCha8Rng::seed_from_u64(0));
+        ga.advance(&[3.0, 1.0, 2.0, f64::INFINITY], 1, 10);
+        // Ranks 3, 1, 2 and weight 0: cumulative 1/sqrt(3), +1, +1/sqrt(2), +0.
+        let w = [1.0 / 3f64.sqrt(), 1.0, 1.0 / 2f64.sqrt()];
+        let want = [w[0], w[0] + w[1], w[0] + w[1] + w[2], w[0] + w[1] + w[2]];
+        for (a, b) in ga.wheel.iter().zip(want) {
+            assert!((a - b).abs() < 1e-15, "{:?}", ga.wheel);
+        }
+        // Inverse cost: 1/3, 1, 1/2, 0.
+        let mut ga2 = Ga::new(
+            ga.enc.clone(),
+            4,
+            GaParams::default(),
+            ChaCha8Rng::seed_from_u64(0),
+        );
+        ga2.advance(&[3.0, 1.0, 2.0, f64::INFINITY], 1, 10);
+        assert!((ga2.wheel[3] - (1.0 / 3.0 + 1.0 + 0.5)).abs() < 1e-15);
     }
 
     #[test]

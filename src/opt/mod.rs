@@ -20,7 +20,7 @@ use crate::evaluate::{EvalError, Evaluation, Evaluator};
 use crate::scenario::Scenario;
 use crate::schemes::{Encoding, Scheme, SchemeError};
 
-pub use ga::{Ga, GaParams};
+pub use ga::{Ga, GaParams, Selection};
 pub use qpso::{Qpso, QpsoParams};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
