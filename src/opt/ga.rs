@@ -126,13 +126,30 @@ impl Solver for Ga {
         // Elites: the n_e lowest costs, ties broken by index so the order is deterministic.
         self.order
             .sort_by(|&a, &b| costs[a].total_cmp(&costs[b]).then(a.cmp(&b)));
+        match self.params.selection {
+            Selection::InverseCost => {
+                for (w, &c) in self.wheel.iter_mut().zip(costs) {
+                    *w = if c.is_finite() && c > 0.0 {
+                        1.0 / c
+                    } else {
+                        0.0
+                    };
+                }
+            }
+            Selection::Rank => {
+                for (rank, &i) in self.order.iter().enumerate() {
+                    let finite = costs[i].is_finite();
+                    self.wheel[i] = if finite {
+                        1.0 / ((rank + 1) as f64).sqrt()
+                    } else {
+                        0.0
+                    };
+                }
+            }
+        }
         let mut acc = 0.0;
-        for (w, &c) in self.wheel.iter_mut().zip(costs) {
-            acc += if c.is_finite() && c > 0.0 {
-                1.0 / c
-            } else {
-                0.0
-            };
+        for w in &mut self.wheel {
+            acc += *w;
             *w = acc;
         }
         let (genes, next, rng) = (&self.genes, &mut self.next, &mut self.rng);
