@@ -7,11 +7,13 @@
 //! [`cpu`] (the f64 reference evaluator), [`schemes`] (FS/CC/ASD gene encodings),
 //! [`generate`] (random scenarios), [`bench`]. The `asdplan` binary is a thin layer on top.
 
+pub mod backend;
 pub mod bench;
 pub mod cpu;
 pub mod evaluate;
 pub mod field;
 pub mod generate;
+pub mod gpu;
 pub mod opt;
 pub mod output;
 pub mod plot;

@@ -1,0 +1,80 @@
+//! Rust twins of the structs in `shaders/evaluate.wgsl`. Keep in sync with the shader:
+//! the asserts pin every size and offset to the WGSL layout rules.
+
+use std::mem::{offset_of, size_of};
+
+use bytemuck::{Pod, Zeroable};
+
+/// Failure bits of [`PathResult::flags`], as in the shader.
+pub const INFEASIBLE: u32 = 1;
+pub const OUT_OF_DOMAIN: u32 = 2;
+pub const COLLISION: u32 = 4;
+
+/// Invocations per workgroup (`WG` in the shader).
+pub const WORKGROUP_SIZE: u32 = 256;
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct Params {
+    pub n_points: u32,
+    pub n_segments: u32,
+    pub m: u32,
+    pub degree: u32,
+    pub n_vortices: u32,
+    pub n_obstacles: u32,
+    pub debug: u32,
+    pub _pad0: u32,
+    pub speed2: f32,
+    pub cell_size_m: f32,
+    pub _pad1: f32,
+    pub _pad2: f32,
+    pub goal: [f32; 2],
+    pub domain_lo: [f32; 2],
+    pub domain_hi: [f32; 2],
+    pub background: [f32; 2],
+}
+
+const _: () = assert!(size_of::<Params>() == 80);
+const _: () = assert!(offset_of!(Params, speed2) == 32);
+const _: () = assert!(offset_of!(Params, goal) == 48);
+const _: () = assert!(offset_of!(Params, domain_lo) == 56);
+const _: () = assert!(offset_of!(Params, domain_hi) == 64);
+const _: () = assert!(offset_of!(Params, background) == 72);
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct Vortex {
+    pub cx: f32,
+    pub cy: f32,
+    pub a: f32,
+    pub inv_z2: f32,
+    pub cut2: f32,
+    pub _pad: [f32; 3],
+}
+
+const _: () = assert!(size_of::<Vortex>() == 32);
+const _: () = assert!(offset_of!(Vortex, cut2) == 16);
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct Obstacle {
+    pub cx: f32,
+    pub cy: f32,
+    pub vx: f32,
+    pub vy: f32,
+    pub r0: f32,
+    pub growth: f32,
+    pub _pad: [f32; 2],
+}
+
+const _: () = assert!(size_of::<Obstacle>() == 32);
+const _: () = assert!(offset_of!(Obstacle, r0) == 16);
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct PathResult {
+    pub travel_time_s: f32,
+    pub flags: u32,
+}
+
+const _: () = assert!(size_of::<PathResult>() == 8);
