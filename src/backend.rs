@@ -61,6 +61,14 @@ impl Evaluator for Fallback {
         }
     }
 
+    fn backend(&self) -> &'static str {
+        if self.gpu.is_some() { "gpu" } else { "cpu" }
+    }
+
+    fn adapter(&self) -> Option<String> {
+        self.gpu.as_ref().map(|g| g.adapter_label())
+    }
+
     fn control_points(&self) -> usize {
         self.scenario.path.control_points
     }

@@ -37,8 +37,6 @@ pub struct BenchResult {
 pub fn measure(
     scenario: &Scenario,
     evaluator: &mut dyn Evaluator,
-    backend: &str,
-    adapter: Option<String>,
     population: usize,
     reps: usize,
 ) -> Result<BenchResult, EvalError> {
@@ -55,8 +53,8 @@ pub fn measure(
     let median = secs[secs.len() / 2];
     let paths_per_s = population as f64 / median;
     Ok(BenchResult {
-        backend: backend.to_owned(),
-        adapter,
+        backend: evaluator.backend().to_owned(),
+        adapter: evaluator.adapter(),
         population,
         paths_per_s,
         segments_per_s: paths_per_s * scenario.path.segments() as f64,

@@ -11,7 +11,7 @@ use asdplan::bench;
 use asdplan::generate::{GenerateSettings, generate};
 use asdplan::output::write_atomic;
 use asdplan::scenario::RawObstacle;
-use asdplan::{CpuEvaluator, Evaluation, Evaluator, Scenario};
+use asdplan::{Evaluation, Evaluator, Scenario};
 
 #[derive(Parser, Debug)]
 #[command(
@@ -34,6 +34,8 @@ pub enum Command {
     Plan(PlanArgs),
     /// Measure evaluator throughput on random ASD populations.
     Bench(BenchArgs),
+    /// List the GPU adapters and the one `--backend auto` would pick.
+    Devices,
 }
 
 #[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
@@ -121,10 +123,22 @@ pub struct PlanArgs {
 /// Which evaluator runs the work.
 #[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Backend {
-    /// A hardware GPU when one is present, else the CPU (today: always the CPU).
+    /// A hardware GPU when one is present (never a software adapter), else the CPU.
     Auto,
     /// The multi-threaded f64 reference evaluator.
     Cpu,
+    /// Any GPU adapter, software ones included; an error when there is none.
+    Gpu,
+}
+
+impl Backend {
+    fn lib(self) -> asdplan::backend::Backend {
+        match self {
+            Backend::Auto => asdplan::backend::Backend::Auto,
+            Backend::Cpu => asdplan::backend::Backend::Cpu,
+            Backend::Gpu => asdplan::backend::Backend::Gpu,
+        }
+    }
 }
 
 #[derive(Args, Debug)]
@@ -197,8 +211,9 @@ pub struct GenerateArgs {
 
 #[derive(Args, Debug)]
 pub struct BenchArgs {
-    #[arg(long, value_enum, default_value = "cpu")]
-    pub backend: Backend,
+    /// Backends to measure, comma separated.
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "cpu")]
+    pub backend: Vec<Backend>,
     /// Population sizes, comma separated.
     #[arg(long, value_delimiter = ',', default_value = "200,2000,20000")]
     pub pop: Vec<usize>,
@@ -262,7 +277,35 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Generate(a) => generate_cmd(a),
         Command::Plan(a) => plan_cmd(a),
         Command::Bench(a) => bench_cmd(a),
+        Command::Devices => devices(),
     }
+}
+
+fn devices() -> Result<()> {
+    let (list, auto) = asdplan::gpu::list_adapters();
+    let mut t = String::new();
+    if list.is_empty() {
+        t += "no GPU adapters found; --backend auto uses the CPU evaluator\n";
+    }
+    for (i, a) in list.iter().enumerate() {
+        t += &format!(
+            "{} [{i}] {} | backend {} | type {}{}\n",
+            if Some(i) == auto { "*" } else { " " },
+            a.name,
+            a.backend,
+            a.device_type,
+            if a.hardware { "" } else { " (software)" }
+        );
+    }
+    if !list.is_empty() {
+        t += &match auto {
+            Some(i) => format!("--backend auto uses [{i}] (marked *)\n"),
+            None => "no hardware adapter: --backend auto uses the CPU evaluator \
+                     (--backend gpu uses the first adapter listed)\n"
+                .to_string(),
+        };
+    }
+    emit(None, &t)
 }
 
 fn plan_cmd(a: PlanArgs) -> Result<()> {
@@ -309,7 +352,7 @@ fn plan_cmd(a: PlanArgs) -> Result<()> {
     settings.validate().map_err(|e| anyhow::anyhow!("--{e}"))?;
     asdplan::schemes::Encoding::new(&scenario, settings.scheme)
         .with_context(|| format!("{}: path.control_points", a.scenario.display()))?;
-    let mut ev = make_evaluator(a.backend, &scenario);
+    let mut ev = make_evaluator(a.backend, &scenario)?;
     let bar = if a.quiet {
         indicatif::ProgressBar::hidden()
     } else {
@@ -388,10 +431,9 @@ fn plan_cmd(a: PlanArgs) -> Result<()> {
     emit(None, &text)
 }
 
-fn make_evaluator(backend: Backend, scenario: &Scenario) -> Box<dyn Evaluator> {
-    match backend {
-        Backend::Auto | Backend::Cpu => Box::new(CpuEvaluator::new(scenario)),
-    }
+fn make_evaluator(backend: Backend, scenario: &Scenario) -> Result<Box<dyn Evaluator>> {
+    asdplan::backend::make_evaluator(backend.lib(), scenario)
+        .with_context(|| format!("--backend {}", backend.lib().name()))
 }
 
 /// Writes to `--out` atomically, or to stdout.
@@ -462,7 +504,7 @@ fn read_paths(path: &Path, m: usize) -> Result<Vec<f64>> {
 fn eval(a: EvalArgs) -> Result<()> {
     let scenario = Scenario::load(&a.scenario)?;
     let cps = read_paths(&a.paths, scenario.path.control_points)?;
-    let mut ev = make_evaluator(a.backend, &scenario);
+    let mut ev = make_evaluator(a.backend, &scenario)?;
     let mut out = vec![Evaluation::UNEVALUATED; cps.len() / (2 * scenario.path.control_points)];
     ev.evaluate(&cps, &mut out)?;
     let results = out
@@ -525,17 +567,12 @@ fn bench_cmd(a: BenchArgs) -> Result<()> {
     if a.pop.is_empty() || a.pop.contains(&0) {
         bail!("--pop: expected positive population sizes, e.g. 200,2000,20000");
     }
-    let mut ev = make_evaluator(a.backend, &scenario);
     let mut results = Vec::new();
-    for &p in &a.pop {
-        results.push(bench::measure(
-            &scenario,
-            ev.as_mut(),
-            "cpu",
-            None,
-            p,
-            a.reps,
-        )?);
+    for &b in &a.backend {
+        let mut ev = make_evaluator(b, &scenario)?;
+        for &p in &a.pop {
+            results.push(bench::measure(&scenario, ev.as_mut(), p, a.reps)?);
+        }
     }
     let text = if a.json {
         let mut t = serde_json::to_string_pretty(&serde_json::json!({ "results": results }))?;
@@ -543,20 +580,26 @@ fn bench_cmd(a: BenchArgs) -> Result<()> {
         t
     } else {
         let mut t = format!(
-            "scenario {} ({} segments x {} vortices per path), {}, median of {} reps\n",
+            "scenario {} ({} segments x {} vortices per path), cpu threads {}, median of {} reps\n",
             scenario.name,
             scenario.path.segments(),
             scenario.current.vortices.len(),
-            ev.describe(),
+            rayon::current_num_threads(),
             a.reps
         );
+        let w = results
+            .iter()
+            .map(|r| r.adapter.as_deref().unwrap_or("-").len())
+            .max()
+            .unwrap_or(1)
+            .max(7);
         t += &format!(
-            "{:<8} {:<10} {:>11} {:>13} {:>15} {:>16}\n",
+            "{:<8} {:<w$} {:>11} {:>13} {:>15} {:>16}\n",
             "backend", "adapter", "population", "paths/s", "ms/generation", "segments/s"
         );
         for r in &results {
             t += &format!(
-                "{:<8} {:<10} {:>11} {:>13.0} {:>15.2} {:>16.3e}\n",
+                "{:<8} {:<w$} {:>11} {:>13.0} {:>15.2} {:>16.3e}\n",
                 r.backend,
                 r.adapter.as_deref().unwrap_or("-"),
                 r.population,

@@ -246,6 +246,10 @@ impl Evaluator for CpuEvaluator {
         format!("cpu ({} threads)", rayon::current_num_threads())
     }
 
+    fn backend(&self) -> &'static str {
+        "cpu"
+    }
+
     fn control_points(&self) -> usize {
         self.ctx.m
     }
@@ -269,5 +273,83 @@ impl Evaluator for CpuEvaluator {
                 }
             });
         Ok(())
+    }
+}
+
+/// How close a path comes to the places where rounding may decide its fate (MODEL.md §12):
+/// the parity tests excuse a GPU/CPU disagreement only when one of these is small.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Margins {
+    /// Smallest `| |K_i - mu(tau_i)| - varpi(tau_i) |` over points and obstacles, cells.
+    pub obstacle_cells: f64,
+    /// Smallest distance of a path point to the domain's edge, cells.
+    pub domain_cells: f64,
+    /// Smallest `V^2 - c_perp^2` over segments, (m/s)^2.
+    pub headway_disc: f64,
+    /// Smallest ground speed over segments, m/s.
+    pub ground_speed: f64,
+}
+
+impl Margins {
+    /// Whether the path is one MODEL.md §12 lets the backends disagree on.
+    pub fn near_a_limit(&self) -> bool {
+        self.obstacle_cells < 1e-3
+            || self.domain_cells < 1e-3
+            || self.headway_disc < 1e-3
+            || self.ground_speed < MIN_GROUND_SPEED + 1e-3
+    }
+}
+
+/// The [`Margins`] of one path (cells of the `m` control points).
+pub fn margins(ctx: &Context, cps: &[f64]) -> Margins {
+    let mut s = Scratch::new(ctx);
+    sample_path(ctx, cps, &mut s);
+    let times = segment_times(ctx, &mut s);
+    let n = s.mx.len();
+    let v2 = ctx.speed_mps * ctx.speed_mps;
+    let (mut disc_min, mut g_min) = (f64::INFINITY, f64::INFINITY);
+    for i in 0..n {
+        let dx = s.xs[i + 1] - s.xs[i];
+        let dy = s.ys[i + 1] - s.ys[i];
+        let len = (dx * dx + dy * dy).sqrt();
+        if len > 0.0 {
+            let (ux, uy) = (dx / len, dy / len);
+            let c_par = s.cu[i] * ux + s.cv[i] * uy;
+            let c_perp = s.cu[i] * uy - s.cv[i] * ux;
+            let disc = v2 - c_perp * c_perp;
+            disc_min = disc_min.min(disc);
+            if disc >= 0.0 {
+                g_min = g_min.min(c_par + disc.sqrt());
+            }
+        }
+    }
+    let d = &ctx.domain;
+    let domain_cells =
+        s.xs.iter()
+            .zip(&s.ys)
+            .map(|(&x, &y)| {
+                x.abs()
+                    .min((d.width - x).abs())
+                    .min(y.abs())
+                    .min((d.height - y).abs())
+            })
+            .fold(f64::INFINITY, f64::min);
+    let mut obstacle_cells = f64::INFINITY;
+    if times.is_some() {
+        for o in &ctx.discs {
+            for i in 0..s.xs.len() {
+                let t = s.tau[i];
+                let dx = s.xs[i] - (o.center[0] + o.velocity[0] * t);
+                let dy = s.ys[i] - (o.center[1] + o.velocity[1] * t);
+                let r = o.radius0 + o.growth * t;
+                obstacle_cells = obstacle_cells.min(((dx * dx + dy * dy).sqrt() - r).abs());
+            }
+        }
+    }
+    Margins {
+        obstacle_cells,
+        domain_cells,
+        headway_disc: disc_min,
+        ground_speed: g_min,
     }
 }

@@ -78,6 +78,14 @@ pub trait Evaluator {
     /// A short label for reports, e.g. `cpu (2 threads)`.
     fn describe(&self) -> String;
 
+    /// `"cpu"` or `"gpu"`.
+    fn backend(&self) -> &'static str;
+
+    /// The GPU adapter's name and API, `None` on the CPU.
+    fn adapter(&self) -> Option<String> {
+        None
+    }
+
     /// Control points per path, `m`.
     fn control_points(&self) -> usize;
 

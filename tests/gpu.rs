@@ -3,17 +3,24 @@
 //! `ASDPLAN_REQUIRE_GPU=1`, which turns a missing adapter into a failure.
 
 use asdplan::bench::random_population;
-use asdplan::cpu::CpuEvaluator;
+use asdplan::cpu::{CpuEvaluator, margins};
 use asdplan::gpu::{AdapterChoice, GpuEvaluator, gpu_required};
-use asdplan::testkit::bundled;
+use asdplan::opt::{Algorithm, NoObserver, PlanSettings, plan};
+use asdplan::schemes::{Encoding, Scheme};
+use asdplan::testkit::{bundled, obstacle, open_scenario, straight_control_points};
 use asdplan::{Evaluation, Evaluator, Scenario};
+use rand::SeedableRng;
 
 /// The GPU evaluator for `s`, or `None` (after a loud message) when the tests may skip.
 fn gpu(s: &Scenario) -> Option<GpuEvaluator> {
     match GpuEvaluator::new(s, AdapterChoice::Any) {
         Ok(g) => Some(g),
         Err(e) if !gpu_required() => {
-            eprintln!(
+            // Written to the stderr handle itself, past the test harness's capture, so the
+            // skip is seen even when the test "passes".
+            use std::io::Write;
+            let _ = writeln!(
+                std::io::stderr(),
                 "\n*** SKIPPING GPU TEST: {e} (set ASDPLAN_REQUIRE_GPU=1 to fail instead) ***\n"
             );
             None
@@ -22,17 +29,235 @@ fn gpu(s: &Scenario) -> Option<GpuEvaluator> {
     }
 }
 
-#[test]
-fn smoke() {
-    let s = bundled("paper-fixed");
-    let Some(mut g) = gpu(&s) else { return };
-    eprintln!("adapter: {}", g.adapter_label());
-    let cps = random_population(&s, 50, 1);
-    let mut a = vec![Evaluation::UNEVALUATED; 50];
-    let mut b = vec![Evaluation::UNEVALUATED; 50];
-    g.evaluate(&cps, &mut a).unwrap();
-    CpuEvaluator::new(&s).evaluate(&cps, &mut b).unwrap();
-    for (x, y) in a.iter().zip(&b) {
-        eprintln!("{:?} {:?}", x, y);
+fn eval_all(ev: &mut dyn Evaluator, cps: &[f64], n: usize) -> Vec<Evaluation> {
+    let mut out = vec![Evaluation::UNEVALUATED; n];
+    ev.evaluate(cps, &mut out).unwrap();
+    out
+}
+
+/// Compares GPU with CPU path by path; returns how many paths were excused as near a
+/// limit (MODEL.md §12).
+fn assert_parity(s: &Scenario, g: &mut GpuEvaluator, cps: &[f64], what: &str) -> usize {
+    let m2 = 2 * s.path.control_points;
+    let n = cps.len() / m2;
+    let cpu = eval_all(&mut CpuEvaluator::new(s), cps, n);
+    let gpu = eval_all(g, cps, n);
+    let cpu_ctx = CpuEvaluator::new(s);
+    let mut excused = 0;
+    for i in 0..n {
+        let (c, q) = (cpu[i], gpu[i]);
+        let agree = c.failure == q.failure
+            && match (c.travel_time_s, q.travel_time_s) {
+                (Some(a), Some(b)) => (a - b).abs() <= 1e-4 * a.abs(),
+                (None, None) => true,
+                _ => false,
+            }
+            && (c.cost_s == q.cost_s || (c.cost_s - q.cost_s).abs() <= 1e-4 * c.cost_s);
+        if !agree {
+            let mg = margins(cpu_ctx.context(), &cps[i * m2..(i + 1) * m2]);
+            assert!(
+                mg.near_a_limit(),
+                "{what}: path {i} differs and is not near a limit: cpu {c:?} gpu {q:?} {mg:?}"
+            );
+            excused += 1;
+        }
     }
+    excused
+}
+
+fn population(s: &Scenario, scheme: Scheme, n: usize, seed: u64) -> Vec<f64> {
+    let enc = Encoding::new(s, scheme).unwrap();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut genes = vec![0.0; n * enc.genes()];
+    enc.random_genes(&mut rng, &mut genes);
+    let mut pts = vec![0.0; genes.len()];
+    enc.to_points(&genes, &mut pts);
+    pts
+}
+
+#[test]
+fn parity_on_random_populations_of_every_scheme_and_bundled_scenario() {
+    for name in [
+        "paper-open",
+        "paper-fixed",
+        "paper-propagated",
+        "paper-moving",
+    ] {
+        let s = bundled(name);
+        let Some(mut g) = gpu(&s) else { return };
+        for (k, scheme) in [Scheme::Fs, Scheme::Cc, Scheme::Asd { per_annulus: 1 }]
+            .into_iter()
+            .enumerate()
+        {
+            let cps = population(&s, scheme, 96, 17 + k as u64);
+            let excused = assert_parity(&s, &mut g, &cps, &format!("{name} {scheme:?}"));
+            assert!(excused <= 2, "{name} {scheme:?}: {excused} paths excused");
+        }
+    }
+}
+
+#[test]
+fn parity_on_the_analytic_edge_cases() {
+    let base = open_scenario(12);
+    let d = {
+        let (dx, dy) = (base.goal[0] - base.start[0], base.goal[1] - base.start[1]);
+        let n = dx.hypot(dy);
+        [dx / n, dy / n]
+    };
+    let tm = 0.5 * base.straight_distance_m() / base.speed_mps;
+    let mut cases: Vec<(&str, Scenario, Vec<f64>)> = Vec::new();
+    let straight = straight_control_points(&base);
+    cases.push(("zero current", base.clone(), straight.clone()));
+    for (label, bg) in [
+        ("along", [1.5 * d[0], 1.5 * d[1]]),
+        ("against", [-1.5 * d[0], -1.5 * d[1]]),
+        ("across", [3.0 * d[1], -3.0 * d[0]]),
+        ("too strong", [5.5 * d[1], -5.5 * d[0]]),
+    ] {
+        let mut s = base.clone();
+        s.current.background_mps = bg;
+        cases.push((label, s, straight.clone()));
+    }
+    let mut s = base.clone();
+    s.obstacles = vec![obstacle([30.5, 40.5], 0.5, 0.0, [0.0, 0.0])];
+    cases.push(("obstacle on the line", s, straight.clone()));
+    let mut s = base.clone();
+    s.obstacles = vec![obstacle([30.5 - 0.002 * tm, 40.5], 0.5, 0.0, [2.0, 0.0])];
+    cases.push(("moving, timed to meet", s, straight.clone()));
+    let mut s = base.clone();
+    s.obstacles = vec![obstacle(
+        [30.5 - 0.002 * (tm + 3000.0), 40.5],
+        0.5,
+        0.0,
+        [2.0, 0.0],
+    )];
+    cases.push(("moving, passes after", s, straight.clone()));
+    let mut s = base.clone();
+    s.obstacles = vec![obstacle(
+        [30.5 + 1.5 * d[1], 40.5 - 1.5 * d[0]],
+        0.5,
+        0.1,
+        [0.0, 0.0],
+    )];
+    cases.push(("growth", s, straight.clone()));
+    let mut s = open_scenario(2);
+    s.obstacles = vec![obstacle([60.0, 78.0], 0.5, 0.0, [0.0, 0.0])];
+    cases.push((
+        "out of domain and colliding",
+        s,
+        vec![-20.0, 30.0, 30.0, 60.0],
+    ));
+    let mut s = open_scenario(2);
+    s.current.background_mps = [30.0, -30.0];
+    cases.push((
+        "too strong and out of domain",
+        s,
+        vec![-20.0, 30.0, 30.0, 60.0],
+    ));
+    let mut s = open_scenario(3);
+    s.path.degree = 1;
+    s.path.knots = 7;
+    cases.push((
+        "zero-length segments",
+        s,
+        vec![1.0, 1.0, 1.0, 1.0, 1.0, 1.0],
+    ));
+    let mut s = open_scenario(2);
+    s.start = [0.0, 0.0];
+    s.goal = [50.0, 0.0];
+    cases.push(("along the domain edge", s, vec![10.0, 0.0, 30.0, 0.0]));
+
+    for (label, s, cps) in cases {
+        let Some(mut g) = gpu(&s) else { return };
+        let cpu = eval_all(&mut CpuEvaluator::new(&s), &cps, 1)[0];
+        let q = eval_all(&mut g, &cps, 1)[0];
+        assert_eq!(cpu.failure, q.failure, "{label}: cpu {cpu:?} gpu {q:?}");
+        match (cpu.travel_time_s, q.travel_time_s) {
+            (Some(a), Some(b)) => assert!((a - b).abs() <= 1e-4 * a, "{label}: {a} vs {b}"),
+            (a, b) => assert_eq!(a.is_some(), b.is_some(), "{label}"),
+        }
+    }
+}
+
+#[test]
+fn stage_by_stage_parity_of_points_and_arrival_times() {
+    let s = bundled("paper-moving");
+    let Some(mut g) = gpu(&s) else { return };
+    let cps = population(&s, Scheme::Asd { per_annulus: 1 }, 3, 5);
+    let m2 = 2 * s.path.control_points;
+    let cpu = CpuEvaluator::new(&s);
+    for i in 0..3 {
+        let path = &cps[i * m2..(i + 1) * m2];
+        let tr = cpu.trace(path);
+        let (pts, times) = g.trace(path).unwrap();
+        assert_eq!(pts.len(), tr.points.len());
+        // Stage 1: spline points.
+        for (a, b) in pts.iter().zip(&tr.points) {
+            assert!(
+                (a[0] - b[0]).abs() < 1e-4 && (a[1] - b[1]).abs() < 1e-4,
+                "{a:?} {b:?}"
+            );
+        }
+        // Stage 2: arrival times (the scan over segment times).
+        let want = tr.times_s.unwrap();
+        for (k, (a, b)) in times.iter().zip(&want).enumerate() {
+            assert!((a - b).abs() <= 1e-4 * b.max(1.0), "point {k}: {a} vs {b}");
+        }
+    }
+}
+
+#[test]
+fn a_population_split_over_several_dispatches_matches_one_dispatch() {
+    let s = bundled("paper-fixed");
+    let Some(one) = gpu(&s) else { return };
+    let mut one = one;
+    let mut many = GpuEvaluator::new(&s, AdapterChoice::Any)
+        .unwrap()
+        .with_max_paths_per_dispatch(64);
+    let n = 300;
+    assert_eq!(many.dispatches_for(n), 5);
+    let cps = random_population(&s, n, 23);
+    let a = eval_all(&mut one, &cps, n);
+    let b = eval_all(&mut many, &cps, n);
+    assert_eq!(a, b);
+    // And the buffers are reused for a smaller generation, then grown for a larger one.
+    let small = eval_all(&mut many, &cps[..10 * 24], 10);
+    assert_eq!(&small[..], &a[..10]);
+    let big_cps = random_population(&s, 700, 24);
+    let big = eval_all(&mut many, &big_cps, 700);
+    assert_eq!(big, eval_all(&mut one, &big_cps, 700));
+    assert_parity(&s, &mut many, &cps, "multi-dispatch");
+}
+
+#[test]
+fn gpu_results_are_deterministic() {
+    let s = bundled("paper-propagated");
+    let Some(mut g) = gpu(&s) else { return };
+    let cps = random_population(&s, 128, 3);
+    let a = eval_all(&mut g, &cps, 128);
+    let b = eval_all(&mut g, &cps, 128);
+    assert_eq!(a, b);
+}
+
+#[test]
+fn a_ga_run_on_the_gpu_is_close_to_the_cpu_run() {
+    let mut s = bundled("paper-fixed");
+    s.path.knots = 300;
+    let Some(mut g) = gpu(&s) else { return };
+    let set = PlanSettings {
+        algorithm: Algorithm::Ga,
+        population: 60,
+        iterations: 20,
+        seed: 4,
+        ..PlanSettings::default()
+    };
+    let on_gpu = plan(&s, &set, &mut g, &mut NoObserver).unwrap();
+    let on_cpu = plan(&s, &set, &mut CpuEvaluator::new(&s), &mut NoObserver).unwrap();
+    assert!(on_gpu.best.feasible() && on_cpu.best.feasible());
+    let (a, b) = (on_gpu.best.cost_s, on_cpu.best.cost_s);
+    assert!((a - b).abs() <= 0.01 * b, "gpu {a} vs cpu {b}");
+    // The GPU's best path, re-timed by the reference, is what the GPU said it was.
+    let again = CpuEvaluator::new(&s).trace(&on_gpu.best_points).evaluation;
+    assert!(again.feasible());
+    assert!((again.cost_s - a).abs() <= 1e-4 * a);
 }

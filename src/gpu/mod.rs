@@ -674,6 +674,14 @@ impl Evaluator for GpuEvaluator {
         format!("gpu {}", self.adapter_label())
     }
 
+    fn backend(&self) -> &'static str {
+        "gpu"
+    }
+
+    fn adapter(&self) -> Option<String> {
+        Some(self.adapter_label())
+    }
+
     fn control_points(&self) -> usize {
         self.m
     }
