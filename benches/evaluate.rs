@@ -1,17 +1,18 @@
-//! Criterion benchmark of the population evaluator: the same work as `asdplan bench`.
+//! Criterion benchmark of the population evaluators: the same work as `asdplan bench`.
+//! The GPU group runs only when an adapter exists (lavapipe counts).
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 
 use asdplan::bench::random_population;
+use asdplan::gpu::{AdapterChoice, GpuEvaluator};
 use asdplan::testkit::bundled;
 use asdplan::{CpuEvaluator, Evaluation, Evaluator};
 
-fn cpu(c: &mut Criterion) {
+fn run_group(c: &mut Criterion, name: &str, ev: &mut dyn Evaluator, pops: &[usize]) {
     let scenario = bundled("paper-open");
-    let mut ev = CpuEvaluator::new(&scenario);
-    let mut group = c.benchmark_group("cpu_evaluate_paper_open");
+    let mut group = c.benchmark_group(name);
     group.sample_size(10);
-    for pop in [200usize, 2000] {
+    for &pop in pops {
         let cps = random_population(&scenario, pop, 0x5eed);
         let mut out = vec![Evaluation::UNEVALUATED; pop];
         group.throughput(Throughput::Elements(pop as u64));
@@ -22,5 +23,31 @@ fn cpu(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, cpu);
+fn cpu(c: &mut Criterion) {
+    let scenario = bundled("paper-open");
+    run_group(
+        c,
+        "cpu_evaluate_paper_open",
+        &mut CpuEvaluator::new(&scenario),
+        &[200, 2000],
+    );
+}
+
+fn gpu(c: &mut Criterion) {
+    let scenario = bundled("paper-open");
+    match GpuEvaluator::new(&scenario, AdapterChoice::Any) {
+        Ok(mut g) => {
+            eprintln!("gpu adapter: {}", g.adapter_label());
+            let pops: &[usize] = if g.adapter().device_type == wgpu::DeviceType::Cpu {
+                &[200, 2000]
+            } else {
+                &[2000, 20000, 200000]
+            };
+            run_group(c, "gpu_evaluate_paper_open", &mut g, pops);
+        }
+        Err(e) => eprintln!("skipping the GPU benchmark: {e}"),
+    }
+}
+
+criterion_group!(benches, cpu, gpu);
 criterion_main!(benches);

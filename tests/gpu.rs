@@ -261,3 +261,66 @@ fn a_ga_run_on_the_gpu_is_close_to_the_cpu_run() {
     assert!(again.feasible());
     assert!((again.cost_s - a).abs() <= 1e-4 * a);
 }
+
+#[test]
+fn lockstep_runs_share_one_dispatch_and_match_runs_alone() {
+    let mut s = bundled("paper-open");
+    s.path.knots = 200;
+    let Some(mut g) = gpu(&s) else { return };
+    let sets: Vec<PlanSettings> = (0..3)
+        .map(|seed| PlanSettings {
+            algorithm: Algorithm::Qpso,
+            population: 40,
+            iterations: 8,
+            seed,
+            ..PlanSettings::default()
+        })
+        .collect();
+    let together = asdplan::opt::plan_lockstep(&s, &sets, &mut g, &mut |_, _| {
+        std::ops::ControlFlow::Continue(())
+    })
+    .unwrap();
+    for (k, set) in sets.iter().enumerate() {
+        let alone = plan(&s, set, &mut g, &mut NoObserver).unwrap();
+        assert_eq!(together[k].best_genes, alone.best_genes, "run {k}");
+    }
+}
+
+#[test]
+fn eval_through_the_binary_on_the_gpu_backend() {
+    let s = bundled("paper-fixed");
+    if gpu(&s).is_none() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let cps = random_population(&s, 5, 2);
+    let paths: Vec<Vec<[f64; 2]>> = cps
+        .chunks(24)
+        .map(|p| p.chunks(2).map(|q| [q[0], q[1]]).collect())
+        .collect();
+    let file = dir.path().join("p.json");
+    std::fs::write(&file, serde_json::json!({ "paths": paths }).to_string()).unwrap();
+    let scen = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/paper-fixed.toml");
+    let run = |backend: &str| {
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_asdplan"))
+            .args(["eval", scen, file.to_str().unwrap(), "--backend", backend])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()
+    };
+    let (g, c) = (run("gpu"), run("cpu"));
+    for (a, b) in g["results"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(c["results"].as_array().unwrap())
+    {
+        assert_eq!(a["reason"], b["reason"]);
+        let (x, y) = (
+            a["travel_time_s"].as_f64().unwrap(),
+            b["travel_time_s"].as_f64().unwrap(),
+        );
+        assert!((x - y).abs() <= 1e-4 * y);
+    }
+}

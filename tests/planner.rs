@@ -267,3 +267,36 @@ fn plans_on_the_bundled_fixed_obstacle_scenario() {
     let t0 = s.straight_distance_m() / s.speed_mps;
     assert!(r.best.cost_s < 1.25 * t0, "{} vs {t0}", r.best.cost_s);
 }
+
+#[test]
+fn runs_in_lockstep_match_runs_alone_bit_for_bit() {
+    let s = small();
+    let mut sets: Vec<PlanSettings> = (0..4)
+        .map(|seed| settings(Algorithm::Qpso, Scheme::Asd { per_annulus: 1 }, seed))
+        .collect();
+    sets[1].algorithm = Algorithm::Ga;
+    sets[2].population = 17;
+    sets[3].stop = true;
+    sets[3].iterations = 150;
+    let mut calls = 0;
+    let mut seen = vec![0usize; 4];
+    let mut ev = CpuEvaluator::new(&s);
+    let together = asdplan::opt::plan_lockstep(&s, &sets, &mut ev, &mut |i, _r| {
+        seen[i] += 1;
+        calls += 1;
+        ControlFlow::Continue(())
+    })
+    .unwrap();
+    assert_eq!(calls, seen.iter().sum::<usize>());
+    for (k, set) in sets.iter().enumerate() {
+        let alone = run(&s, set);
+        assert_eq!(together[k].best_genes, alone.best_genes, "run {k}");
+        assert_eq!(together[k].best_curve(), alone.best_curve(), "run {k}");
+        assert_eq!(
+            together[k].convergence_generation,
+            alone.convergence_generation
+        );
+        assert_eq!(seen[k], alone.history.len());
+    }
+    assert!(together[3].stopped_early);
+}

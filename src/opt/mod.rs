@@ -221,6 +221,143 @@ impl PlanResult {
     }
 }
 
+/// One planner run in progress: its solver and everything the driver records about it.
+/// [`plan`] steps one of these; [`plan_lockstep`] steps several with one evaluation per
+/// generation.
+struct Run {
+    settings: PlanSettings,
+    enc: Encoding,
+    solver: Box<dyn Solver>,
+    points: Vec<f64>,
+    costs: Vec<f64>,
+    best_genes: Vec<f64>,
+    best: Evaluation,
+    best_curve: Vec<f64>,
+    history: Vec<IterationRecord>,
+    convergence: Option<usize>,
+    stopped_early: bool,
+    evaluations: u64,
+    /// The iteration whose population `points` holds.
+    t: usize,
+    done: bool,
+    started: Instant,
+    wall_s: f64,
+}
+
+impl Run {
+    fn new(scenario: &Scenario, settings: &PlanSettings) -> Result<Run, PlanError> {
+        settings.validate()?;
+        let enc = Encoding::new(scenario, settings.scheme)?;
+        let rng = ChaCha8Rng::seed_from_u64(settings.seed);
+        let rho = settings.population;
+        let solver: Box<dyn Solver> = match settings.algorithm {
+            Algorithm::Ga => Box::new(Ga::new(enc.clone(), rho, settings.ga, rng)),
+            Algorithm::Qpso => Box::new(Qpso::new(enc.clone(), rho, settings.qpso, rng)),
+        };
+        let n = enc.genes();
+        let mut run = Run {
+            settings: settings.clone(),
+            points: vec![0.0; rho * n],
+            costs: vec![0.0; rho],
+            best_genes: vec![0.0; n],
+            best: Evaluation::UNEVALUATED,
+            best_curve: Vec::with_capacity(settings.iterations + 1),
+            history: Vec::with_capacity(settings.iterations + 1),
+            convergence: None,
+            stopped_early: false,
+            evaluations: 0,
+            t: 0,
+            done: false,
+            started: Instant::now(),
+            wall_s: 0.0,
+            enc,
+            solver,
+        };
+        run.enc.to_points(run.solver.genes(), &mut run.points);
+        Ok(run)
+    }
+
+    /// Records the evaluations of iteration `t`, then either finishes or builds the
+    /// population of `t + 1`.
+    fn absorb(&mut self, evals: &[Evaluation], observer: &mut dyn FnMut(&IterationRecord) -> bool) {
+        let n = self.enc.genes();
+        let g = self.settings.iterations;
+        let genes = self.solver.genes();
+        self.evaluations += evals.len() as u64;
+        let (mut sum, mut feasible) = (0.0, 0usize);
+        for (i, e) in evals.iter().enumerate() {
+            self.costs[i] = e.cost_s;
+            if e.feasible() {
+                sum += e.cost_s;
+                feasible += 1;
+            }
+            if better(e, &self.best) {
+                self.best = *e;
+                self.best_genes.copy_from_slice(&genes[i * n..(i + 1) * n]);
+            }
+        }
+        self.best_curve.push(self.best.cost_s);
+        let record = IterationRecord {
+            iteration: self.t,
+            best_cost_s: self.best.cost_s,
+            mean_feasible_cost_s: (feasible > 0).then(|| sum / feasible as f64),
+            feasible,
+            evaluations: self.evaluations,
+            wall_s: self.started.elapsed().as_secs_f64(),
+        };
+        self.history.push(record);
+        let fired = self.convergence.is_none() && self.settings.stop_rule.fires(&self.best_curve);
+        if fired {
+            self.convergence = Some(self.t);
+        }
+        let observer_stop = !observer(&record);
+        if self.t == g {
+            self.finish();
+        } else if (fired && self.settings.stop) || observer_stop {
+            self.stopped_early = true;
+            if self.convergence.is_none() {
+                self.convergence = Some(self.t);
+            }
+            self.finish();
+        } else {
+            self.t += 1;
+            self.solver.advance(&self.costs, self.t, g);
+            self.enc.to_points(self.solver.genes(), &mut self.points);
+        }
+    }
+
+    fn finish(&mut self) {
+        self.done = true;
+        self.wall_s = self.started.elapsed().as_secs_f64();
+    }
+
+    fn result(self) -> PlanResult {
+        let mut best_points = vec![0.0; self.best_genes.len()];
+        self.enc.to_points(&self.best_genes, &mut best_points);
+        PlanResult {
+            convergence_generation: self.convergence.unwrap_or(self.settings.iterations),
+            settings: self.settings,
+            best_genes: self.best_genes,
+            best_points,
+            best: self.best,
+            history: self.history,
+            stopped_early: self.stopped_early,
+            evaluations: self.evaluations,
+            wall_s: self.wall_s,
+        }
+    }
+}
+
+fn check_evaluator(scenario: &Scenario, evaluator: &dyn Evaluator) -> Result<(), PlanError> {
+    if evaluator.control_points() != scenario.path.control_points {
+        return Err(PlanError::Mismatch {
+            evaluator: evaluator.control_points(),
+            scenario: scenario.path.control_points,
+        });
+    }
+    Ok(())
+}
+
 /// Runs one planner on a scenario.
 pub fn plan(
     scenario: &Scenario,
@@ -228,91 +365,58 @@ pub fn plan(
     evaluator: &mut dyn Evaluator,
     observer: &mut dyn Observer,
 ) -> Result<PlanResult, PlanError> {
-    settings.validate()?;
-    if evaluator.control_points() != scenario.path.control_points {
-        return Err(PlanError::Mismatch {
-            evaluator: evaluator.control_points(),
-            scenario: scenario.path.control_points,
-        });
+    check_evaluator(scenario, evaluator)?;
+    let mut run = Run::new(scenario, settings)?;
+    let mut evals = vec![Evaluation::UNEVALUATED; settings.population];
+    let mut watch = |r: &IterationRecord| observer.on_iteration(r).is_continue();
+    while !run.done {
+        evaluator.evaluate(&run.points, &mut evals)?;
+        run.absorb(&evals, &mut watch);
     }
-    let started = Instant::now();
-    let enc = Encoding::new(scenario, settings.scheme)?;
-    let rng = ChaCha8Rng::seed_from_u64(settings.seed);
-    let rho = settings.population;
-    let mut solver: Box<dyn Solver> = match settings.algorithm {
-        Algorithm::Ga => Box::new(Ga::new(enc.clone(), rho, settings.ga, rng)),
-        Algorithm::Qpso => Box::new(Qpso::new(enc.clone(), rho, settings.qpso, rng)),
-    };
-    let n = enc.genes();
-    let g = settings.iterations;
-    let mut points = vec![0.0; rho * n];
-    let mut evals = vec![Evaluation::UNEVALUATED; rho];
-    let mut costs = vec![0.0; rho];
-    let mut best_genes = vec![0.0; n];
-    let mut best = Evaluation::UNEVALUATED;
-    let mut best_curve = Vec::with_capacity(g + 1);
-    let mut history = Vec::with_capacity(g + 1);
-    let mut convergence = None;
-    let mut stopped_early = false;
-    let mut evaluations = 0u64;
+    Ok(run.result())
+}
 
-    for t in 0..=g {
-        if t > 0 {
-            solver.advance(&costs, t, g);
-        }
-        let genes = solver.genes();
-        enc.to_points(genes, &mut points);
-        evaluator.evaluate(&points, &mut evals)?;
-        evaluations += rho as u64;
-        let (mut sum, mut feasible) = (0.0, 0usize);
-        for (i, e) in evals.iter().enumerate() {
-            costs[i] = e.cost_s;
-            if e.feasible() {
-                sum += e.cost_s;
-                feasible += 1;
-            }
-            if better(e, &best) {
-                best = *e;
-                best_genes.copy_from_slice(&genes[i * n..(i + 1) * n]);
-            }
-        }
-        best_curve.push(best.cost_s);
-        let record = IterationRecord {
-            iteration: t,
-            best_cost_s: best.cost_s,
-            mean_feasible_cost_s: (feasible > 0).then(|| sum / feasible as f64),
-            feasible,
-            evaluations,
-            wall_s: started.elapsed().as_secs_f64(),
-        };
-        history.push(record);
-        let fired = convergence.is_none() && settings.stop_rule.fires(&best_curve);
-        if fired {
-            convergence = Some(t);
-        }
-        let observer_stop = observer.on_iteration(&record).is_break();
-        if t < g && ((fired && settings.stop) || observer_stop) {
-            stopped_early = true;
-            if observer_stop && convergence.is_none() {
-                convergence = Some(t);
-            }
+/// Runs several planners (typically one algorithm and scheme with different seeds) in
+/// lockstep: every generation, the populations of all runs still going are evaluated in
+/// **one** call, e.g. 100 runs x 200 paths as one 20,000-path GPU dispatch. Each run's
+/// result is identical to running it alone with [`plan`] on the same backend; its
+/// `wall_s` is the time until it finished, shared hardware included. The observer gets
+/// the run's index with each record.
+pub fn plan_lockstep(
+    scenario: &Scenario,
+    settings: &[PlanSettings],
+    evaluator: &mut dyn Evaluator,
+    observer: &mut dyn FnMut(usize, &IterationRecord) -> ControlFlow<()>,
+) -> Result<Vec<PlanResult>, PlanError> {
+    check_evaluator(scenario, evaluator)?;
+    let mut runs = settings
+        .iter()
+        .map(|s| Run::new(scenario, s))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut points = Vec::new();
+    let mut evals = Vec::new();
+    loop {
+        let active: Vec<usize> = (0..runs.len()).filter(|&i| !runs[i].done).collect();
+        if active.is_empty() {
             break;
         }
+        points.clear();
+        for &i in &active {
+            points.extend_from_slice(&runs[i].points);
+        }
+        let total: usize = active.iter().map(|&i| runs[i].settings.population).sum();
+        evals.clear();
+        evals.resize(total, Evaluation::UNEVALUATED);
+        evaluator.evaluate(&points, &mut evals)?;
+        let mut offset = 0;
+        for &i in &active {
+            let rho = runs[i].settings.population;
+            let mut watch = |r: &IterationRecord| observer(i, r).is_continue();
+            runs[i].absorb(&evals[offset..offset + rho], &mut watch);
+            offset += rho;
+        }
     }
-
-    let mut best_points = vec![0.0; n];
-    enc.to_points(&best_genes, &mut best_points);
-    Ok(PlanResult {
-        settings: settings.clone(),
-        best_genes,
-        best_points,
-        best,
-        history,
-        convergence_generation: convergence.unwrap_or(g),
-        stopped_early,
-        evaluations,
-        wall_s: started.elapsed().as_secs_f64(),
-    })
+    Ok(runs.into_iter().map(Run::result).collect())
 }
 
 /// Lower cost wins; among infeasible paths, a defined shorter travel time wins, so that a
