@@ -279,7 +279,7 @@ fn runs_in_lockstep_match_runs_alone_bit_for_bit() {
     sets[3].stop = true;
     sets[3].iterations = 150;
     let mut calls = 0;
-    let mut seen = vec![0usize; 4];
+    let mut seen = [0usize; 4];
     let mut ev = CpuEvaluator::new(&s);
     let together = asdplan::opt::plan_lockstep(&s, &sets, &mut ev, &mut |i, _r| {
         seen[i] += 1;
