@@ -36,21 +36,29 @@ pub fn make_evaluator(
         Backend::Cpu => Box::new(CpuEvaluator::new(scenario)),
         Backend::Gpu => Box::new(GpuEvaluator::new(scenario, AdapterChoice::Any)?),
         Backend::Auto => match GpuEvaluator::new(scenario, AdapterChoice::Hardware) {
-            Ok(gpu) => Box::new(Fallback {
-                gpu: Some(gpu),
-                cpu: None,
-                scenario: scenario.clone(),
-            }),
+            Ok(gpu) => Box::new(Fallback::new(Box::new(gpu), scenario)),
             Err(_) => Box::new(CpuEvaluator::new(scenario)),
         },
     })
 }
 
-/// The GPU until it fails, then the CPU (`--backend auto`).
-struct Fallback {
-    gpu: Option<GpuEvaluator>,
+/// The GPU until it fails, then the CPU (`--backend auto`): a lost device or a failed
+/// allocation mid-run costs a warning, not the run. The failed generation is evaluated
+/// again on the CPU, so the caller sees no gap.
+pub struct Fallback {
+    gpu: Option<Box<dyn Evaluator>>,
     cpu: Option<CpuEvaluator>,
     scenario: Scenario,
+}
+
+impl Fallback {
+    pub fn new(gpu: Box<dyn Evaluator>, scenario: &Scenario) -> Fallback {
+        Fallback {
+            gpu: Some(gpu),
+            cpu: None,
+            scenario: scenario.clone(),
+        }
+    }
 }
 
 impl Evaluator for Fallback {
@@ -66,7 +74,7 @@ impl Evaluator for Fallback {
     }
 
     fn adapter(&self) -> Option<String> {
-        self.gpu.as_ref().map(|g| g.adapter_label())
+        self.gpu.as_ref().and_then(|g| g.adapter())
     }
 
     fn control_points(&self) -> usize {
@@ -77,7 +85,8 @@ impl Evaluator for Fallback {
         if let Some(gpu) = &mut self.gpu {
             match gpu.evaluate(cps, out) {
                 Ok(()) => return Ok(()),
-                Err(EvalError::BufferLength { .. }) => return gpu.evaluate(cps, out),
+                // A caller's mistake, not the device's: report it as is.
+                Err(e @ EvalError::BufferLength { .. }) => return Err(e),
                 Err(e) => {
                     eprintln!("asdplan: warning: {e}; continuing on the CPU evaluator");
                     self.gpu = None;
@@ -87,5 +96,65 @@ impl Evaluator for Fallback {
         self.cpu
             .get_or_insert_with(|| CpuEvaluator::new(&self.scenario))
             .evaluate(cps, out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::opt::{Algorithm, NoObserver, PlanSettings, plan};
+    use crate::testkit::open_scenario;
+
+    /// The CPU evaluator that fails like a lost device from its `fail_at`-th call on.
+    struct Flaky {
+        inner: CpuEvaluator,
+        calls: usize,
+        fail_at: usize,
+    }
+
+    impl Evaluator for Flaky {
+        fn describe(&self) -> String {
+            "flaky".into()
+        }
+        fn backend(&self) -> &'static str {
+            "gpu"
+        }
+        fn control_points(&self) -> usize {
+            self.inner.control_points()
+        }
+        fn evaluate(&mut self, cps: &[f64], out: &mut [Evaluation]) -> Result<(), EvalError> {
+            self.calls += 1;
+            if self.calls >= self.fail_at {
+                return Err(EvalError::Backend {
+                    backend: "gpu",
+                    message: "device lost (simulated)".into(),
+                });
+            }
+            self.inner.evaluate(cps, out)
+        }
+    }
+
+    #[test]
+    fn a_gpu_failing_mid_run_falls_back_to_the_cpu_without_losing_the_run() {
+        let mut s = open_scenario(4);
+        s.path.knots = 50;
+        let set = PlanSettings {
+            algorithm: Algorithm::Qpso,
+            population: 20,
+            iterations: 10,
+            ..PlanSettings::default()
+        };
+        let flaky = Flaky {
+            inner: CpuEvaluator::new(&s),
+            calls: 0,
+            fail_at: 4,
+        };
+        let mut fb = Fallback::new(Box::new(flaky), &s);
+        assert_eq!(fb.backend(), "gpu");
+        let r = plan(&s, &set, &mut fb, &mut NoObserver).unwrap();
+        assert_eq!(fb.backend(), "cpu");
+        let cpu_only = plan(&s, &set, &mut CpuEvaluator::new(&s), &mut NoObserver).unwrap();
+        assert_eq!(r.best_genes, cpu_only.best_genes);
+        assert_eq!(r.history.len(), 11);
     }
 }
