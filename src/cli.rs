@@ -36,6 +36,76 @@ pub enum Command {
     Bench(BenchArgs),
     /// List the GPU adapters and the one `--backend auto` would pick.
     Devices,
+    /// Monte Carlo study: many seeded runs per algorithm and scheme (Tables I–II).
+    Montecarlo(MonteCarloArgs),
+    /// Merge the runs.jsonl of several study folders (shards) into one summary.
+    MontecarloMerge(MergeArgs),
+    /// Run FS, CC and ASD for GA and for QPSO and draw the paper's figure pairs.
+    Compare(CompareArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct MonteCarloArgs {
+    pub scenario: PathBuf,
+    #[arg(long, default_value_t = 100)]
+    pub runs: usize,
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "ga,qpso")]
+    pub algos: Vec<AlgoArg>,
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "fs,cc,asd")]
+    pub schemes: Vec<SchemeArg>,
+    #[arg(long, default_value_t = 1)]
+    pub per_annulus: usize,
+    #[arg(long, default_value_t = 200)]
+    pub pop: usize,
+    #[arg(long, default_value_t = 100)]
+    pub iters: usize,
+    /// The stopping rule is on by default here (Section V-D); `--stop false` turns it off.
+    #[arg(long, default_value_t = true, action = clap::ArgAction::Set)]
+    pub stop: bool,
+    /// First seed; run r uses seed + r.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    #[arg(long, value_enum, default_value = "auto")]
+    pub backend: Backend,
+    /// Runs advanced in lockstep per evaluation (default: 10 on the CPU, all on a GPU).
+    #[arg(long)]
+    pub batch: Option<usize>,
+    /// Run only jobs k with k % n == i (`i/n`), for a cluster job array.
+    #[arg(long)]
+    pub shard: Option<String>,
+    /// Continue a study in --out, skipping the runs already in runs.jsonl.
+    #[arg(long)]
+    pub resume: bool,
+    #[arg(long)]
+    pub out: PathBuf,
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct MergeArgs {
+    /// Study folders, each with a runs.jsonl.
+    #[arg(required = true)]
+    pub dirs: Vec<PathBuf>,
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+#[derive(Args, Debug)]
+pub struct CompareArgs {
+    pub scenario: PathBuf,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    #[arg(long, default_value_t = 200)]
+    pub pop: usize,
+    #[arg(long, default_value_t = 100)]
+    pub iters: usize,
+    #[arg(long, default_value_t = 1)]
+    pub per_annulus: usize,
+    #[arg(long, value_enum, default_value = "auto")]
+    pub backend: Backend,
+    #[arg(long)]
+    pub out: PathBuf,
 }
 
 #[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
@@ -278,7 +348,207 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Plan(a) => plan_cmd(a),
         Command::Bench(a) => bench_cmd(a),
         Command::Devices => devices(),
+        Command::Montecarlo(a) => montecarlo_cmd(a),
+        Command::MontecarloMerge(a) => merge_cmd(a),
+        Command::Compare(a) => compare_cmd(a),
     }
+}
+
+fn algo(a: AlgoArg) -> asdplan::opt::Algorithm {
+    match a {
+        AlgoArg::Ga => asdplan::opt::Algorithm::Ga,
+        AlgoArg::Qpso => asdplan::opt::Algorithm::Qpso,
+    }
+}
+
+fn scheme(s: SchemeArg, q: usize) -> asdplan::schemes::Scheme {
+    use asdplan::schemes::Scheme;
+    match s {
+        SchemeArg::Fs => Scheme::Fs,
+        SchemeArg::Cc => Scheme::Cc,
+        SchemeArg::Asd => Scheme::Asd { per_annulus: q },
+    }
+}
+
+fn progress(len: u64, quiet: bool, what: &str) -> indicatif::ProgressBar {
+    if quiet {
+        return indicatif::ProgressBar::hidden();
+    }
+    let b = indicatif::ProgressBar::with_draw_target(Some(len), indicatif::ProgressDrawTarget::stderr());
+    b.set_style(
+        indicatif::ProgressStyle::with_template(&format!(
+            "{{bar:40}} {{pos}}/{{len}} {what}, {{elapsed}} elapsed, ETA {{eta}}"
+        ))
+        .expect("valid template"),
+    );
+    b
+}
+
+fn montecarlo_cmd(a: MonteCarloArgs) -> Result<()> {
+    use asdplan::montecarlo::{self, RunLog, Shard, Study};
+    let scenario = Scenario::load(&a.scenario)?;
+    let shard = match &a.shard {
+        Some(s) => Shard::parse(s)?,
+        None => Shard::WHOLE,
+    };
+    let base = asdplan::opt::PlanSettings {
+        population: a.pop,
+        iterations: a.iters,
+        stop: a.stop,
+        ..Default::default()
+    };
+    base.validate().map_err(|e| anyhow::anyhow!("--{e}"))?;
+    let study = Study {
+        algorithms: a.algos.iter().map(|&x| algo(x)).collect(),
+        schemes: a.schemes.iter().map(|&s| scheme(s, a.per_annulus)).collect(),
+        runs: a.runs,
+        seed0: a.seed,
+        base,
+        shard,
+    };
+    for s in &study.schemes {
+        asdplan::schemes::Encoding::new(&scenario, *s)
+            .with_context(|| format!("{}: path.control_points", a.scenario.display()))?;
+    }
+    std::fs::create_dir_all(&a.out).with_context(|| format!("{}: cannot create", a.out.display()))?;
+    let log_path = a.out.join("runs.jsonl");
+    let done = montecarlo::read_runs(&log_path)?;
+    if !done.is_empty() && !a.resume {
+        bail!(
+            "{}: holds {} finished runs; pass --resume to continue this study, or choose another --out",
+            log_path.display(),
+            done.len()
+        );
+    }
+    let jobs = study.jobs();
+    let mut ev = make_evaluator(a.backend, &scenario)?;
+    let batch = a
+        .batch
+        .unwrap_or(if ev.backend() == "gpu" { a.runs.max(1) } else { 10 });
+    let keys: std::collections::HashSet<_> = done.iter().map(|r| r.key()).collect();
+    let already = jobs
+        .iter()
+        .filter(|j| keys.contains(&(j.algorithm.name().into(), j.scheme.name().into(), j.seed)))
+        .count();
+    let bar = progress(jobs.len() as u64, a.quiet, "runs");
+    bar.set_position(already as u64);
+    let mut log = RunLog::open(&log_path)?;
+    let started = std::time::Instant::now();
+    montecarlo::run_study(&scenario, &jobs, &done, ev.as_mut(), batch, &mut |r| {
+        log.append(&r)?;
+        bar.inc(1);
+        Ok(())
+    })?;
+    bar.finish_and_clear();
+    let all = montecarlo::read_runs(&log_path)?;
+    let rows = montecarlo::write_summary(&a.out, &scenario.name, &all)?;
+    let mut text = format!(
+        "{} runs on {} ({}), {:.1} s wall; wrote {}/{{runs.jsonl, summary.md, summary.csv, summary.json, fitness.svg, convergence.svg}}\n",
+        jobs.len() - already,
+        scenario.name,
+        ev.describe(),
+        started.elapsed().as_secs_f64(),
+        a.out.display()
+    );
+    text += &montecarlo::summary_csv(&rows);
+    emit(None, &text)
+}
+
+fn merge_cmd(a: MergeArgs) -> Result<()> {
+    use asdplan::montecarlo;
+    let mut all = Vec::new();
+    for d in &a.dirs {
+        let p = d.join("runs.jsonl");
+        if !p.exists() {
+            bail!("{}: no runs.jsonl there", d.display());
+        }
+        all.extend(montecarlo::read_runs(&p)?);
+    }
+    std::fs::create_dir_all(&a.out).with_context(|| format!("{}: cannot create", a.out.display()))?;
+    let mut seen = std::collections::HashSet::new();
+    all.retain(|r| seen.insert(r.key()));
+    let mut lines = String::new();
+    for r in &all {
+        lines += &serde_json::to_string(r)?;
+        lines.push('\n');
+    }
+    write_atomic(&a.out.join("runs.jsonl"), lines.as_bytes())?;
+    let rows = montecarlo::write_summary(&a.out, "merged study", &all)?;
+    emit(None, &montecarlo::summary_csv(&rows))
+}
+
+fn compare_cmd(a: CompareArgs) -> Result<()> {
+    use asdplan::opt::{PlanSettings, plan_lockstep};
+    use asdplan::plot::{PlotPath, convergence_svg, plan_svg};
+    let scenario = Scenario::load(&a.scenario)?;
+    let mut ev = make_evaluator(a.backend, &scenario)?;
+    std::fs::create_dir_all(&a.out).with_context(|| format!("{}: cannot create", a.out.display()))?;
+    let dynamic = scenario
+        .obstacles
+        .iter()
+        .any(|o| o.growth_mps > 0.0 || o.velocity_mps != [0.0, 0.0]);
+    let mut text = format!("{:<10} {:>14} {:>10} {:>12}\n", "planner", "best (s)", "h:mm:ss", "conv. gen.");
+    let mut summary = Vec::new();
+    for al in [AlgoArg::Ga, AlgoArg::Qpso] {
+        let sets: Vec<PlanSettings> = [SchemeArg::Fs, SchemeArg::Cc, SchemeArg::Asd]
+            .iter()
+            .map(|&s| PlanSettings {
+                algorithm: algo(al),
+                scheme: scheme(s, a.per_annulus),
+                population: a.pop,
+                iterations: a.iters,
+                seed: a.seed,
+                ..Default::default()
+            })
+            .collect();
+        let results = plan_lockstep(&scenario, &sets, ev.as_mut(), &mut |_, _| {
+            std::ops::ControlFlow::Continue(())
+        })?;
+        let name = algo(al).name();
+        let mut paths = Vec::new();
+        let mut curves = Vec::new();
+        for r in &results {
+            let label = format!(
+                "{}-{}",
+                name.to_uppercase(),
+                r.settings.scheme.name().to_uppercase()
+            );
+            let trace = asdplan::report::trace_best(&scenario, r);
+            let cost = r.best.cost_s.is_finite().then_some(r.best.cost_s);
+            text += &format!(
+                "{:<10} {:>14} {:>10} {:>12}\n",
+                label,
+                cost.map_or("infeasible".into(), |c| format!("{c:.1}")),
+                cost.map_or("-".into(), asdplan::report::hms),
+                r.convergence_generation
+            );
+            summary.push(serde_json::json!({
+                "planner": label, "best_cost_s": cost,
+                "convergence_generation": r.convergence_generation,
+                "control_points_cells": r.best_points.chunks(2).map(|p| [p[0], p[1]]).collect::<Vec<_>>(),
+            }));
+            if dynamic {
+                let one = [PlotPath { label: label.clone(), trace: trace.clone() }];
+                write_atomic(
+                    &a.out.join(format!("{name}-{}-timed.svg", r.settings.scheme.name())),
+                    plan_svg(&scenario, &one).as_bytes(),
+                )?;
+            }
+            paths.push(PlotPath { label: label.clone(), trace });
+            curves.push((label, r.best_curve()));
+        }
+        write_atomic(&a.out.join(format!("{name}-paths.svg")), plan_svg(&scenario, &paths).as_bytes())?;
+        write_atomic(
+            &a.out.join(format!("{name}-convergence.svg")),
+            convergence_svg(&curves).as_bytes(),
+        )?;
+    }
+    let json = serde_json::to_string_pretty(&serde_json::json!({
+        "scenario": scenario.name, "seed": a.seed, "population": a.pop,
+        "iterations": a.iters, "backend": ev.describe(), "results": summary,
+    }))?;
+    write_atomic(&a.out.join("compare.json"), format!("{json}\n").as_bytes())?;
+    emit(None, &text)
 }
 
 fn devices() -> Result<()> {

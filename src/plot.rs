@@ -342,3 +342,167 @@ fn draw_convergence(
     root.present()?;
     Ok(())
 }
+
+/// Best-cost distribution per algorithm/scheme pair: a box (quartiles), whiskers (min and
+/// max) and every run as a dot. `groups` are `(label, best costs)`.
+pub fn fitness_svg(groups: &[(String, Vec<f64>)]) -> String {
+    let mut svg = String::new();
+    let _ = draw_fitness(groups, &mut svg);
+    svg
+}
+
+fn quantile(sorted: &[f64], q: f64) -> f64 {
+    let pos = q * (sorted.len() - 1) as f64;
+    let (i, f) = (pos.floor() as usize, pos.fract());
+    if i + 1 < sorted.len() {
+        sorted[i] * (1.0 - f) + sorted[i + 1] * f
+    } else {
+        sorted[i]
+    }
+}
+
+fn draw_fitness(
+    groups: &[(String, Vec<f64>)],
+    svg: &mut String,
+) -> Result<(), Box<dyn std::error::Error>> {
+    let all = || groups.iter().flat_map(|g| g.1.iter().copied());
+    let lo = all().fold(f64::INFINITY, f64::min);
+    let hi = all().fold(f64::NEG_INFINITY, f64::max);
+    let (lo, hi) = if lo.is_finite() { (lo, hi.max(lo + 1.0)) } else { (0.0, 1.0) };
+    let pad = 0.05 * (hi - lo);
+    let root = SVGBackend::with_string(svg, (900, 520)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let n = groups.len().max(1);
+    let mut chart = ChartBuilder::on(&root)
+        .caption("best travel time per run", ("sans-serif", 18))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(-0.5..n as f64 - 0.5, (lo - pad)..(hi + pad))?;
+    let labels: Vec<String> = groups.iter().map(|g| g.0.clone()).collect();
+    chart
+        .configure_mesh()
+        .x_labels(n)
+        .x_label_formatter(&|x| {
+            let i = x.round();
+            if (x - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < labels.len() {
+                labels[i as usize].clone()
+            } else {
+                String::new()
+            }
+        })
+        .y_desc("travel time (s)")
+        .y_label_formatter(&|y| format!("{y:.0}"))
+        .disable_x_mesh()
+        .draw()?;
+    for (k, (_, xs)) in groups.iter().enumerate() {
+        if xs.is_empty() {
+            continue;
+        }
+        let mut s = xs.clone();
+        s.sort_by(f64::total_cmp);
+        let c = PATH_COLOURS[k % PATH_COLOURS.len()];
+        let x = k as f64;
+        let (q1, q2, q3) = (quantile(&s, 0.25), quantile(&s, 0.5), quantile(&s, 0.75));
+        chart.draw_series([Rectangle::new([(x - 0.25, q1), (x + 0.25, q3)], c.mix(0.25).filled())])?;
+        chart.draw_series([
+            PathElement::new(vec![(x - 0.25, q2), (x + 0.25, q2)], c.stroke_width(2)),
+            PathElement::new(vec![(x, s[0]), (x, q1)], c.stroke_width(1)),
+            PathElement::new(vec![(x, q3), (x, s[s.len() - 1])], c.stroke_width(1)),
+        ])?;
+        chart.draw_series(
+            s.iter()
+                .enumerate()
+                .map(|(i, &v)| Circle::new((x + 0.3 + 0.1 * ((i % 5) as f64 / 5.0), v), 2, c.filled())),
+        )?;
+    }
+    root.present()?;
+    Ok(())
+}
+
+/// Median and interquartile band of the best-so-far curves per pair; a run that stopped
+/// early keeps its last value.
+pub fn study_convergence_svg(groups: &[(String, Vec<Vec<f64>>)]) -> String {
+    let mut svg = String::new();
+    let _ = draw_study_convergence(groups, &mut svg);
+    svg
+}
+
+fn draw_study_convergence(
+    groups: &[(String, Vec<Vec<f64>>)],
+    svg: &mut String,
+) -> Result<(), Box<dyn std::error::Error>> {
+    let len = groups
+        .iter()
+        .flat_map(|g| g.1.iter().map(Vec::len))
+        .max()
+        .unwrap_or(1)
+        .max(2);
+    // Per group and iteration: (q25, median, q75) over runs.
+    let bands: Vec<Vec<Option<(f64, f64, f64)>>> = groups
+        .iter()
+        .map(|(_, curves)| {
+            (0..len)
+                .map(|t| {
+                    let mut v: Vec<f64> = curves
+                        .iter()
+                        .filter_map(|c| c.get(t).or(c.last()).copied())
+                        .filter(|x| x.is_finite())
+                        .collect();
+                    if v.is_empty() {
+                        return None;
+                    }
+                    v.sort_by(f64::total_cmp);
+                    Some((quantile(&v, 0.25), quantile(&v, 0.5), quantile(&v, 0.75)))
+                })
+                .collect()
+        })
+        .collect();
+    let vals = || bands.iter().flatten().flatten();
+    let lo = vals().map(|b| b.0).fold(f64::INFINITY, f64::min);
+    // The first iterations dwarf the rest; clip the axis at the 25 %-quantile of the start.
+    let hi = vals().map(|b| b.2).fold(f64::NEG_INFINITY, f64::max);
+    let (lo, hi) = if lo.is_finite() { (lo, hi.max(lo + 1.0)) } else { (0.0, 1.0) };
+    let pad = 0.05 * (hi - lo);
+    let root = SVGBackend::with_string(svg, (900, 520)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption("best-so-far travel time: median and interquartile band over runs", ("sans-serif", 18))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0.0..(len - 1) as f64, (lo - pad)..(hi + pad))?;
+    chart
+        .configure_mesh()
+        .x_desc("iteration")
+        .y_desc("travel time (s)")
+        .x_label_formatter(&|x| format!("{x:.0}"))
+        .y_label_formatter(&|y| format!("{y:.0}"))
+        .draw()?;
+    for (k, ((label, _), band)) in groups.iter().zip(&bands).enumerate() {
+        let c = PATH_COLOURS[k % PATH_COLOURS.len()];
+        let pts: Vec<(usize, (f64, f64, f64))> =
+            band.iter().enumerate().filter_map(|(t, b)| b.map(|b| (t, b))).collect();
+        if pts.is_empty() {
+            continue;
+        }
+        let mut poly: Vec<(f64, f64)> = pts.iter().map(|(t, b)| (*t as f64, b.0)).collect();
+        poly.extend(pts.iter().rev().map(|(t, b)| (*t as f64, b.2)));
+        chart.draw_series([Polygon::new(poly, c.mix(0.15).filled())])?;
+        chart
+            .draw_series(LineSeries::new(
+                pts.iter().map(|(t, b)| (*t as f64, b.1)),
+                c.stroke_width(2),
+            ))?
+            .label(label.clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], c.stroke_width(2)));
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()?;
+    root.present()?;
+    Ok(())
+}

@@ -212,6 +212,10 @@ pub struct PlanResult {
     pub stopped_early: bool,
     pub evaluations: u64,
     pub wall_s: f64,
+    /// The compute time this run used: its own host work plus its share (by paths) of each
+    /// batched evaluation. Equals `wall_s` for a run alone; in lockstep it is what the run
+    /// would have cost by itself, where `wall_s` counts the whole shared batch.
+    pub compute_s: f64,
 }
 
 impl PlanResult {
@@ -242,6 +246,7 @@ struct Run {
     done: bool,
     started: Instant,
     wall_s: f64,
+    compute_s: f64,
 }
 
 impl Run {
@@ -270,6 +275,7 @@ impl Run {
             done: false,
             started: Instant::now(),
             wall_s: 0.0,
+            compute_s: 0.0,
             enc,
             solver,
         };
@@ -344,6 +350,7 @@ impl Run {
             stopped_early: self.stopped_early,
             evaluations: self.evaluations,
             wall_s: self.wall_s,
+            compute_s: self.compute_s,
         }
     }
 }
@@ -373,6 +380,7 @@ pub fn plan(
         evaluator.evaluate(&run.points, &mut evals)?;
         run.absorb(&evals, &mut watch);
     }
+    run.compute_s = run.wall_s;
     Ok(run.result())
 }
 
@@ -388,35 +396,61 @@ pub fn plan_lockstep(
     evaluator: &mut dyn Evaluator,
     observer: &mut dyn FnMut(usize, &IterationRecord) -> ControlFlow<()>,
 ) -> Result<Vec<PlanResult>, PlanError> {
+    let mut results: Vec<Option<PlanResult>> = vec![None; settings.len()];
+    plan_lockstep_with(scenario, settings, evaluator, observer, &mut |i, r| {
+        results[i] = Some(r)
+    })?;
+    Ok(results.into_iter().map(|r| r.expect("every run finishes")).collect())
+}
+
+/// [`plan_lockstep`] handing each result to `on_done` the moment its run finishes, so a
+/// long study can save it before the others are through.
+pub fn plan_lockstep_with(
+    scenario: &Scenario,
+    settings: &[PlanSettings],
+    evaluator: &mut dyn Evaluator,
+    observer: &mut dyn FnMut(usize, &IterationRecord) -> ControlFlow<()>,
+    on_done: &mut dyn FnMut(usize, PlanResult),
+) -> Result<(), PlanError> {
     check_evaluator(scenario, evaluator)?;
     let mut runs = settings
         .iter()
-        .map(|s| Run::new(scenario, s))
+        .map(|s| Run::new(scenario, s).map(Some))
         .collect::<Result<Vec<_>, _>>()?;
     let mut points = Vec::new();
     let mut evals = Vec::new();
     loop {
-        let active: Vec<usize> = (0..runs.len()).filter(|&i| !runs[i].done).collect();
+        let active: Vec<usize> = (0..runs.len()).filter(|&i| runs[i].is_some()).collect();
         if active.is_empty() {
-            break;
+            return Ok(());
         }
         points.clear();
+        let mut total = 0;
         for &i in &active {
-            points.extend_from_slice(&runs[i].points);
+            let run = runs[i].as_ref().expect("active");
+            points.extend_from_slice(&run.points);
+            total += run.settings.population;
         }
-        let total: usize = active.iter().map(|&i| runs[i].settings.population).sum();
         evals.clear();
         evals.resize(total, Evaluation::UNEVALUATED);
+        let t0 = Instant::now();
         evaluator.evaluate(&points, &mut evals)?;
+        let per_path = t0.elapsed().as_secs_f64() / total as f64;
         let mut offset = 0;
         for &i in &active {
-            let rho = runs[i].settings.population;
+            let run = runs[i].as_mut().expect("active");
+            let rho = run.settings.population;
+            let t1 = Instant::now();
             let mut watch = |r: &IterationRecord| observer(i, r).is_continue();
-            runs[i].absorb(&evals[offset..offset + rho], &mut watch);
+            run.absorb(&evals[offset..offset + rho], &mut watch);
+            run.compute_s += per_path * rho as f64 + t1.elapsed().as_secs_f64();
             offset += rho;
+            if run.done {
+                let done = runs[i].take().expect("active");
+                on_done(i, done.result());
+            }
         }
     }
-    Ok(runs.into_iter().map(Run::result).collect())
 }
 
 /// Lower cost wins; among infeasible paths, a defined shorter travel time wins, so that a

@@ -1,0 +1,563 @@
+//! Monte Carlo studies (MODEL.md §11, the paper's Section V-D): many seeded runs per
+//! algorithm and scheme, each saved the moment it finishes, summarised as Tables I–II.
+//!
+//! A study is a list of jobs `(algorithm, scheme, seed)`. Every finished job is one line of
+//! `runs.jsonl`, appended and flushed at once, so an interrupted study loses only the runs
+//! in flight and `--resume` skips what is there. `--shard i/n` takes every n-th job, and
+//! merging the shards' `runs.jsonl` gives the same summary as the whole study, because the
+//! summary is a function of the set of lines only.
+
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::ops::ControlFlow;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::evaluate::Evaluator;
+use crate::opt::{Algorithm, PlanError, PlanResult, PlanSettings, plan_lockstep_with};
+use crate::scenario::Scenario;
+use crate::schemes::Scheme;
+
+/// One finished run: a line of `runs.jsonl`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunRecord {
+    pub algorithm: String,
+    pub scheme: String,
+    pub seed: u64,
+    /// `None` when the run found no feasible path.
+    pub best_cost_s: Option<f64>,
+    pub convergence_generation: usize,
+    /// Compute time attributed to this run (its share of the batched evaluations).
+    pub wall_s: f64,
+    pub evaluations: u64,
+    /// `B_t` per iteration (`None` while infinite), for the convergence figure.
+    pub best_curve: Vec<Option<f64>>,
+}
+
+impl RunRecord {
+    pub fn from_result(r: &PlanResult) -> RunRecord {
+        RunRecord {
+            algorithm: r.settings.algorithm.name().into(),
+            scheme: r.settings.scheme.name().into(),
+            seed: r.settings.seed,
+            best_cost_s: r.best.cost_s.is_finite().then_some(r.best.cost_s),
+            convergence_generation: r.convergence_generation,
+            wall_s: r.compute_s,
+            evaluations: r.evaluations,
+            best_curve: r
+                .best_curve()
+                .iter()
+                .map(|&b| b.is_finite().then_some(b))
+                .collect(),
+        }
+    }
+
+    pub fn key(&self) -> (String, String, u64) {
+        (self.algorithm.clone(), self.scheme.clone(), self.seed)
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum StudyError {
+    #[error("{}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{}: line {line}: {message}", path.display())]
+    BadLine {
+        path: PathBuf,
+        line: usize,
+        message: String,
+    },
+    #[error(transparent)]
+    Plan(#[from] PlanError),
+    #[error("--shard: expected i/n with 0 <= i < n, got {0}")]
+    Shard(String),
+}
+
+/// Which part of a study this process runs: jobs `k` with `k % count == index`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    pub index: usize,
+    pub count: usize,
+}
+
+impl Shard {
+    pub const WHOLE: Shard = Shard { index: 0, count: 1 };
+
+    pub fn parse(s: &str) -> Result<Shard, StudyError> {
+        let bad = || StudyError::Shard(s.to_owned());
+        let (i, n) = s.split_once('/').ok_or_else(bad)?;
+        let (index, count) = (
+            i.trim().parse().map_err(|_| bad())?,
+            n.trim().parse().map_err(|_| bad())?,
+        );
+        if count == 0 || index >= count {
+            return Err(bad());
+        }
+        Ok(Shard { index, count })
+    }
+}
+
+/// A study: `runs` seeds `seed0 + r` of every algorithm and scheme, on top of `base`.
+#[derive(Debug, Clone)]
+pub struct Study {
+    pub algorithms: Vec<Algorithm>,
+    pub schemes: Vec<Scheme>,
+    pub runs: usize,
+    pub seed0: u64,
+    pub base: PlanSettings,
+    pub shard: Shard,
+}
+
+impl Study {
+    /// Every job of this shard, in study order.
+    pub fn jobs(&self) -> Vec<PlanSettings> {
+        let mut jobs = Vec::new();
+        let mut k = 0;
+        for &algorithm in &self.algorithms {
+            for &scheme in &self.schemes {
+                for r in 0..self.runs {
+                    if k % self.shard.count == self.shard.index {
+                        jobs.push(PlanSettings {
+                            algorithm,
+                            scheme,
+                            seed: self.seed0 + r as u64,
+                            ..self.base.clone()
+                        });
+                    }
+                    k += 1;
+                }
+            }
+        }
+        jobs
+    }
+}
+
+/// Reads `runs.jsonl` (missing file: no runs). A torn last line, left by an interrupted
+/// write, is ignored; a bad line elsewhere is an error.
+pub fn read_runs(path: &Path) -> Result<Vec<RunRecord>, StudyError> {
+    let text = match std::fs::read_to_string(path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+        Err(source) => {
+            return Err(StudyError::Io {
+                path: path.to_owned(),
+                source,
+            });
+        }
+    };
+    let lines: Vec<&str> = text.lines().collect();
+    let mut out = Vec::with_capacity(lines.len());
+    for (i, l) in lines.iter().enumerate() {
+        if l.trim().is_empty() {
+            continue;
+        }
+        match serde_json::from_str(l) {
+            Ok(r) => out.push(r),
+            Err(_) if i + 1 == lines.len() && !text.ends_with('\n') => {}
+            Err(e) => {
+                return Err(StudyError::BadLine {
+                    path: path.to_owned(),
+                    line: i + 1,
+                    message: e.to_string(),
+                });
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Appends finished runs to `runs.jsonl`, one flushed line each.
+pub struct RunLog {
+    path: PathBuf,
+    file: std::fs::File,
+}
+
+impl RunLog {
+    pub fn open(path: &Path) -> Result<RunLog, StudyError> {
+        let err = |source| StudyError::Io {
+            path: path.to_owned(),
+            source,
+        };
+        // A torn last line from an interrupted write is cut off before appending.
+        if let Ok(text) = std::fs::read_to_string(path) {
+            if !text.is_empty() && !text.ends_with('\n') {
+                let keep = text.rfind('\n').map_or(0, |i| i + 1);
+                let f = std::fs::OpenOptions::new().write(true).open(path).map_err(err)?;
+                f.set_len(keep as u64).map_err(err)?;
+            }
+        }
+        let file = std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(path)
+            .map_err(err)?;
+        Ok(RunLog {
+            path: path.to_owned(),
+            file,
+        })
+    }
+
+    pub fn append(&mut self, r: &RunRecord) -> Result<(), StudyError> {
+        let mut line = serde_json::to_string(r).expect("a record serializes");
+        line.push('\n');
+        self.file
+            .write_all(line.as_bytes())
+            .and_then(|_| self.file.flush())
+            .map_err(|source| StudyError::Io {
+                path: self.path.clone(),
+                source,
+            })
+    }
+}
+
+/// Runs the jobs not yet in `done`, grouped by algorithm and scheme, each group's runs in
+/// lockstep on `evaluator` (one batched evaluation per generation), calling `on_done` as
+/// each finishes.
+pub fn run_study(
+    scenario: &Scenario,
+    jobs: &[PlanSettings],
+    done: &[RunRecord],
+    evaluator: &mut dyn Evaluator,
+    batch: usize,
+    on_done: &mut dyn FnMut(RunRecord) -> Result<(), StudyError>,
+) -> Result<(), StudyError> {
+    let finished: std::collections::HashSet<_> = done.iter().map(RunRecord::key).collect();
+    let pending: Vec<&PlanSettings> = jobs
+        .iter()
+        .filter(|j| {
+            !finished.contains(&(
+                j.algorithm.name().to_string(),
+                j.scheme.name().to_string(),
+                j.seed,
+            ))
+        })
+        .collect();
+    let mut first_error = None;
+    for group in pending.chunk_by(|a, b| a.algorithm == b.algorithm && a.scheme == b.scheme) {
+        for part in group.chunks(batch.max(1)) {
+            let sets: Vec<PlanSettings> = part.iter().map(|s| (*s).clone()).collect();
+            plan_lockstep_with(
+                scenario,
+                &sets,
+                evaluator,
+                &mut |_, _| ControlFlow::Continue(()),
+                &mut |_, r| {
+                    if first_error.is_none() {
+                        if let Err(e) = on_done(RunRecord::from_result(&r)) {
+                            first_error = Some(e);
+                        }
+                    }
+                },
+            )?;
+            if let Some(e) = first_error.take() {
+                return Err(e);
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Mean and sample standard deviation (0 for fewer than two values).
+pub fn mean_std(xs: &[f64]) -> (f64, f64) {
+    let n = xs.len();
+    if n == 0 {
+        return (f64::NAN, f64::NAN);
+    }
+    let mean = xs.iter().sum::<f64>() / n as f64;
+    if n < 2 {
+        return (mean, 0.0);
+    }
+    let var = xs.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1) as f64;
+    (mean, var.sqrt())
+}
+
+/// One row of Tables I–II.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SummaryRow {
+    pub algorithm: String,
+    pub scheme: String,
+    pub runs: usize,
+    /// Runs with no feasible path (left out of the fitness statistics).
+    pub infeasible_runs: usize,
+    pub best_mean_s: f64,
+    pub best_std_s: f64,
+    pub best_min_s: f64,
+    pub best_max_s: f64,
+    pub best_run_seed: Option<u64>,
+    pub worst_run_seed: Option<u64>,
+    pub conv_gen_mean: f64,
+    pub conv_gen_std: f64,
+    pub time_mean_s: f64,
+    pub time_std_s: f64,
+}
+
+/// Rows in a fixed order (algorithm, then scheme: fs, cc, asd), whatever the line order,
+/// so shards merged in any order give the same summary. Duplicate runs (same algorithm,
+/// scheme and seed) count once: the first seen.
+pub fn summarize(records: &[RunRecord]) -> Vec<SummaryRow> {
+    let rank = |s: &str| match s {
+        "fs" => 0,
+        "cc" => 1,
+        "asd" => 2,
+        _ => 3,
+    };
+    let mut seen = std::collections::HashSet::new();
+    let mut groups: BTreeMap<(String, u8, String), Vec<&RunRecord>> = BTreeMap::new();
+    for r in records {
+        if seen.insert(r.key()) {
+            groups
+                .entry((r.algorithm.clone(), rank(&r.scheme), r.scheme.clone()))
+                .or_default()
+                .push(r);
+        }
+    }
+    groups
+        .into_iter()
+        .map(|((algorithm, _, scheme), mut rs)| {
+            rs.sort_by_key(|r| r.seed);
+            let best: Vec<(f64, u64)> = rs
+                .iter()
+                .filter_map(|r| r.best_cost_s.map(|b| (b, r.seed)))
+                .collect();
+            let costs: Vec<f64> = best.iter().map(|b| b.0).collect();
+            let (best_mean_s, best_std_s) = mean_std(&costs);
+            let min = best.iter().copied().min_by(|a, b| a.0.total_cmp(&b.0));
+            let max = best.iter().copied().max_by(|a, b| a.0.total_cmp(&b.0));
+            let conv: Vec<f64> = rs.iter().map(|r| r.convergence_generation as f64).collect();
+            let time: Vec<f64> = rs.iter().map(|r| r.wall_s).collect();
+            let (conv_gen_mean, conv_gen_std) = mean_std(&conv);
+            let (time_mean_s, time_std_s) = mean_std(&time);
+            SummaryRow {
+                algorithm,
+                scheme,
+                runs: rs.len(),
+                infeasible_runs: rs.len() - best.len(),
+                best_mean_s,
+                best_std_s,
+                best_min_s: min.map_or(f64::NAN, |m| m.0),
+                best_max_s: max.map_or(f64::NAN, |m| m.0),
+                best_run_seed: min.map(|m| m.1),
+                worst_run_seed: max.map(|m| m.1),
+                conv_gen_mean,
+                conv_gen_std,
+                time_mean_s,
+                time_std_s,
+            }
+        })
+        .collect()
+}
+
+pub const CSV_HEADER: &str = "algorithm,scheme,runs,best_mean_s,best_std_s,best_min_s,best_max_s,conv_gen_mean,conv_gen_std,time_mean_s,time_std_s";
+
+pub fn summary_csv(rows: &[SummaryRow]) -> String {
+    let mut s = format!("{CSV_HEADER}\n");
+    for r in rows {
+        s += &format!(
+            "{},{},{},{},{},{},{},{},{},{},{}\n",
+            r.algorithm,
+            r.scheme,
+            r.runs,
+            r.best_mean_s,
+            r.best_std_s,
+            r.best_min_s,
+            r.best_max_s,
+            r.conv_gen_mean,
+            r.conv_gen_std,
+            r.time_mean_s,
+            r.time_std_s
+        );
+    }
+    s
+}
+
+pub fn summary_md(scenario_name: &str, rows: &[SummaryRow]) -> String {
+    let mut s = format!(
+        "# Monte Carlo study on `{scenario_name}`\n\n\
+         Per algorithm and scheme: mean and sample standard deviation of the best travel \
+         time (s), the convergence generation and the computation time (s), as in the \
+         paper's Tables I and II, plus the best and the worst run.\n\n"
+    );
+    let mut algos: Vec<&str> = rows.iter().map(|r| r.algorithm.as_str()).collect();
+    algos.dedup();
+    for (k, a) in algos.iter().enumerate() {
+        s += &format!(
+            "## Table {}: {}\n\n| scheme | runs | best mean | best std | conv. gen. mean | conv. gen. std | time mean | time std | best run (seed) | worst run (seed) |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+            if k == 0 { "I" } else { "II" },
+            a.to_uppercase()
+        );
+        for r in rows.iter().filter(|r| r.algorithm == *a) {
+            s += &format!(
+                "| {}-{} | {}{} | {:.1} | {:.1} | {:.2} | {:.2} | {:.3} | {:.3} | {:.1} ({}) | {:.1} ({}) |\n",
+                r.algorithm.to_uppercase(),
+                r.scheme.to_uppercase(),
+                r.runs,
+                if r.infeasible_runs > 0 {
+                    format!(" ({} infeasible)", r.infeasible_runs)
+                } else {
+                    String::new()
+                },
+                r.best_mean_s,
+                r.best_std_s,
+                r.conv_gen_mean,
+                r.conv_gen_std,
+                r.time_mean_s,
+                r.time_std_s,
+                r.best_min_s,
+                r.best_run_seed.map_or("-".into(), |x| x.to_string()),
+                r.best_max_s,
+                r.worst_run_seed.map_or("-".into(), |x| x.to_string()),
+            );
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// Writes `summary.{md,csv,json}`, `fitness.svg` and `convergence.svg` for `records`.
+pub fn write_summary(
+    dir: &Path,
+    scenario_name: &str,
+    records: &[RunRecord],
+) -> Result<Vec<SummaryRow>, crate::output::WriteError> {
+    use crate::output::write_atomic;
+    let rows = summarize(records);
+    write_atomic(&dir.join("summary.csv"), summary_csv(&rows).as_bytes())?;
+    write_atomic(
+        &dir.join("summary.md"),
+        summary_md(scenario_name, &rows).as_bytes(),
+    )?;
+    let json = serde_json::to_string_pretty(&serde_json::json!({
+        "scenario": scenario_name,
+        "rows": rows,
+    }))
+    .expect("a summary serializes");
+    write_atomic(&dir.join("summary.json"), format!("{json}\n").as_bytes())?;
+    let label = |r: &SummaryRow| format!("{}-{}", r.algorithm.to_uppercase(), r.scheme.to_uppercase());
+    let of = |r: &SummaryRow| -> Vec<&RunRecord> {
+        records
+            .iter()
+            .filter(|x| x.algorithm == r.algorithm && x.scheme == r.scheme)
+            .collect()
+    };
+    let fitness: Vec<(String, Vec<f64>)> = rows
+        .iter()
+        .map(|r| (label(r), of(r).iter().filter_map(|x| x.best_cost_s).collect()))
+        .collect();
+    write_atomic(
+        &dir.join("fitness.svg"),
+        crate::plot::fitness_svg(&fitness).as_bytes(),
+    )?;
+    let curves: Vec<(String, Vec<Vec<f64>>)> = rows
+        .iter()
+        .map(|r| {
+            let cs = of(r)
+                .iter()
+                .map(|x| {
+                    x.best_curve
+                        .iter()
+                        .map(|b| b.unwrap_or(f64::INFINITY))
+                        .collect()
+                })
+                .collect();
+            (label(r), cs)
+        })
+        .collect();
+    write_atomic(
+        &dir.join("convergence.svg"),
+        crate::plot::study_convergence_svg(&curves).as_bytes(),
+    )?;
+    Ok(rows)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rec(a: &str, s: &str, seed: u64, best: Option<f64>, conv: usize, t: f64) -> RunRecord {
+        RunRecord {
+            algorithm: a.into(),
+            scheme: s.into(),
+            seed,
+            best_cost_s: best,
+            convergence_generation: conv,
+            wall_s: t,
+            evaluations: 100,
+            best_curve: vec![best],
+        }
+    }
+
+    #[test]
+    fn statistics_against_hand_computation() {
+        // GA-ASD: best 10, 12, 14 -> mean 12, sample std sqrt(((4 + 0 + 4) / 2)) = 2;
+        // conv 5, 7, 9 -> 7, 2; time 1, 2, 6 -> 3, sqrt((4 + 1 + 9) / 2) = sqrt(7).
+        let rs = vec![
+            rec("ga", "asd", 2, Some(14.0), 9, 6.0),
+            rec("ga", "asd", 0, Some(10.0), 5, 1.0),
+            rec("ga", "asd", 1, Some(12.0), 7, 2.0),
+            rec("ga", "fs", 0, None, 100, 1.0),
+            rec("ga", "fs", 1, Some(20.0), 50, 3.0),
+            rec("ga", "asd", 1, Some(99.0), 1, 1.0), // a duplicate: ignored
+        ];
+        let rows = summarize(&rs);
+        assert_eq!(rows.len(), 2);
+        let (fs, asd) = (&rows[0], &rows[1]);
+        assert_eq!((fs.scheme.as_str(), asd.scheme.as_str()), ("fs", "asd"));
+        assert_eq!(asd.runs, 3);
+        assert_eq!((asd.best_mean_s, asd.best_std_s), (12.0, 2.0));
+        assert_eq!((asd.best_min_s, asd.best_max_s), (10.0, 14.0));
+        assert_eq!((asd.best_run_seed, asd.worst_run_seed), (Some(0), Some(2)));
+        assert_eq!((asd.conv_gen_mean, asd.conv_gen_std), (7.0, 2.0));
+        assert_eq!(asd.time_mean_s, 3.0);
+        assert!((asd.time_std_s - 7f64.sqrt()).abs() < 1e-15);
+        assert_eq!((fs.runs, fs.infeasible_runs), (2, 1));
+        assert_eq!((fs.best_mean_s, fs.best_std_s), (20.0, 0.0));
+        let csv = summary_csv(&rows);
+        assert!(csv.starts_with(CSV_HEADER));
+        assert!(csv.contains("\nga,asd,3,12,2,10,14,7,2,3,"), "{csv}");
+    }
+
+    #[test]
+    fn shards_partition_the_jobs() {
+        let study = |shard| Study {
+            algorithms: vec![Algorithm::Ga, Algorithm::Qpso],
+            schemes: vec![Scheme::Fs, Scheme::Asd { per_annulus: 1 }],
+            runs: 5,
+            seed0: 10,
+            base: PlanSettings::default(),
+            shard,
+        };
+        let whole = study(Shard::WHOLE).jobs();
+        assert_eq!(whole.len(), 20);
+        let mut parts: Vec<PlanSettings> = (0..3)
+            .flat_map(|i| study(Shard { index: i, count: 3 }).jobs())
+            .collect();
+        assert_eq!(parts.len(), 20);
+        let key = |p: &PlanSettings| (p.algorithm.name(), p.scheme.name(), p.seed);
+        parts.sort_by_key(key);
+        let mut w = whole.clone();
+        w.sort_by_key(key);
+        assert_eq!(parts, w);
+        assert!(Shard::parse("3/3").is_err() && Shard::parse("x").is_err());
+        assert_eq!(Shard::parse("1/4").unwrap(), Shard { index: 1, count: 4 });
+    }
+
+    #[test]
+    fn a_torn_last_line_is_ignored_and_cut_before_appending() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("runs.jsonl");
+        let r = rec("qpso", "cc", 3, Some(5.0), 4, 0.5);
+        let line = serde_json::to_string(&r).unwrap();
+        std::fs::write(&p, format!("{line}\n{}", &line[..20])).unwrap();
+        assert_eq!(read_runs(&p).unwrap(), vec![r.clone()]);
+        let mut log = RunLog::open(&p).unwrap();
+        log.append(&r).unwrap();
+        assert_eq!(read_runs(&p).unwrap(), vec![r.clone(), r]);
+        std::fs::write(&p, "garbage\n{}\n").unwrap();
+        assert!(matches!(read_runs(&p), Err(StudyError::BadLine { line: 1, .. })));
+    }
+}
