@@ -523,3 +523,134 @@ fn plan_rejects_bad_settings() {
     let o = run(&["plan", "/nonexistent.toml"]);
     assert_bad_input(&o, &["/nonexistent.toml"]);
 }
+
+/// The summary files of a study folder, for comparisons (wall times differ run to run, so
+/// the fitness and convergence columns are what must agree).
+fn summary_fitness(dir: &Path) -> Vec<String> {
+    std::fs::read_to_string(dir.join("summary.csv"))
+        .unwrap()
+        .lines()
+        .map(|l| l.split(',').take(9).collect::<Vec<_>>().join(","))
+        .collect()
+}
+
+fn study(out: &Path, extra: &[&str]) -> Output {
+    let sc = scenario("paper-open");
+    let mut args = vec![
+        "montecarlo",
+        sc.to_str().unwrap(),
+        "--runs",
+        "3",
+        "--pop",
+        "12",
+        "--iters",
+        "6",
+        "--schemes",
+        "cc,asd",
+        "--backend",
+        "cpu",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    let o = run(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    o
+}
+
+#[test]
+fn montecarlo_resume_after_an_interruption_gives_the_same_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    let whole = dir.path().join("whole");
+    study(&whole, &[]);
+    let lines = std::fs::read_to_string(whole.join("runs.jsonl")).unwrap();
+    assert_eq!(lines.lines().count(), 12);
+    for f in ["summary.md", "summary.json", "fitness.svg", "convergence.svg"] {
+        assert!(whole.join(f).exists(), "{f}");
+    }
+    let header = std::fs::read_to_string(whole.join("summary.csv")).unwrap();
+    assert!(header.starts_with(asdplan::montecarlo::CSV_HEADER));
+    // An interrupted study: five runs done, the sixth torn mid-write.
+    let cut = dir.path().join("cut");
+    std::fs::create_dir_all(&cut).unwrap();
+    let kept: Vec<&str> = lines.lines().take(6).collect();
+    let torn = format!("{}\n{}", kept[..5].join("\n"), &kept[5][..30]);
+    std::fs::write(cut.join("runs.jsonl"), torn).unwrap();
+    // Without --resume it refuses to touch the folder.
+    let o = run(&[
+        "montecarlo",
+        scenario("paper-open").to_str().unwrap(),
+        "--out",
+        cut.to_str().unwrap(),
+    ]);
+    assert_bad_input(&o, &["--resume"]);
+    study(&cut, &["--resume"]);
+    assert_eq!(
+        std::fs::read_to_string(cut.join("runs.jsonl"))
+            .unwrap()
+            .lines()
+            .count(),
+        12
+    );
+    assert_eq!(summary_fitness(&cut), summary_fitness(&whole));
+}
+
+#[test]
+fn montecarlo_shards_merged_give_the_whole_study() {
+    let dir = tempfile::tempdir().unwrap();
+    let whole = dir.path().join("whole");
+    study(&whole, &[]);
+    let a = dir.path().join("a");
+    let b = dir.path().join("b");
+    study(&a, &["--shard", "0/2"]);
+    study(&b, &["--shard", "1/2"]);
+    let merged = dir.path().join("merged");
+    let o = run(&[
+        "montecarlo-merge",
+        b.to_str().unwrap(),
+        a.to_str().unwrap(),
+        "--out",
+        merged.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(summary_fitness(&merged), summary_fitness(&whole));
+    let o = run(&["montecarlo", "x.toml", "--shard", "2/2", "--out", "y"]);
+    assert_eq!(o.status.code(), Some(2));
+}
+
+#[test]
+fn compare_writes_its_figures() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("cmp");
+    let o = run(&[
+        "compare",
+        scenario("paper-moving").to_str().unwrap(),
+        "--pop",
+        "16",
+        "--iters",
+        "4",
+        "--backend",
+        "cpu",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let table = String::from_utf8(o.stdout).unwrap();
+    for p in ["GA-FS", "GA-CC", "GA-ASD", "QPSO-FS", "QPSO-CC", "QPSO-ASD"] {
+        assert!(table.contains(p), "{table}");
+    }
+    for f in [
+        "ga-paths.svg",
+        "ga-convergence.svg",
+        "qpso-paths.svg",
+        "qpso-convergence.svg",
+        "qpso-asd-timed.svg",
+        "ga-fs-timed.svg",
+    ] {
+        let svg = std::fs::read_to_string(out.join(f)).unwrap_or_else(|_| panic!("{f}"));
+        assert!(svg.starts_with("<svg"), "{f}");
+    }
+    let v: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("compare.json")).unwrap()).unwrap();
+    assert_eq!(v["results"].as_array().unwrap().len(), 6);
+}
