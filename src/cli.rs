@@ -374,7 +374,10 @@ fn progress(len: u64, quiet: bool, what: &str) -> indicatif::ProgressBar {
     if quiet {
         return indicatif::ProgressBar::hidden();
     }
-    let b = indicatif::ProgressBar::with_draw_target(Some(len), indicatif::ProgressDrawTarget::stderr());
+    let b = indicatif::ProgressBar::with_draw_target(
+        Some(len),
+        indicatif::ProgressDrawTarget::stderr(),
+    );
     b.set_style(
         indicatif::ProgressStyle::with_template(&format!(
             "{{bar:40}} {{pos}}/{{len}} {what}, {{elapsed}} elapsed, ETA {{eta}}"
@@ -400,7 +403,11 @@ fn montecarlo_cmd(a: MonteCarloArgs) -> Result<()> {
     base.validate().map_err(|e| anyhow::anyhow!("--{e}"))?;
     let study = Study {
         algorithms: a.algos.iter().map(|&x| algo(x)).collect(),
-        schemes: a.schemes.iter().map(|&s| scheme(s, a.per_annulus)).collect(),
+        schemes: a
+            .schemes
+            .iter()
+            .map(|&s| scheme(s, a.per_annulus))
+            .collect(),
         runs: a.runs,
         seed0: a.seed,
         base,
@@ -410,7 +417,8 @@ fn montecarlo_cmd(a: MonteCarloArgs) -> Result<()> {
         asdplan::schemes::Encoding::new(&scenario, *s)
             .with_context(|| format!("{}: path.control_points", a.scenario.display()))?;
     }
-    std::fs::create_dir_all(&a.out).with_context(|| format!("{}: cannot create", a.out.display()))?;
+    std::fs::create_dir_all(&a.out)
+        .with_context(|| format!("{}: cannot create", a.out.display()))?;
     let log_path = a.out.join("runs.jsonl");
     let done = montecarlo::read_runs(&log_path)?;
     if !done.is_empty() && !a.resume {
@@ -422,9 +430,11 @@ fn montecarlo_cmd(a: MonteCarloArgs) -> Result<()> {
     }
     let jobs = study.jobs();
     let mut ev = make_evaluator(a.backend, &scenario)?;
-    let batch = a
-        .batch
-        .unwrap_or(if ev.backend() == "gpu" { a.runs.max(1) } else { 10 });
+    let batch = a.batch.unwrap_or(if ev.backend() == "gpu" {
+        a.runs.max(1)
+    } else {
+        10
+    });
     let keys: std::collections::HashSet<_> = done.iter().map(|r| r.key()).collect();
     let already = jobs
         .iter()
@@ -464,7 +474,8 @@ fn merge_cmd(a: MergeArgs) -> Result<()> {
         }
         all.extend(montecarlo::read_runs(&p)?);
     }
-    std::fs::create_dir_all(&a.out).with_context(|| format!("{}: cannot create", a.out.display()))?;
+    std::fs::create_dir_all(&a.out)
+        .with_context(|| format!("{}: cannot create", a.out.display()))?;
     let mut seen = std::collections::HashSet::new();
     all.retain(|r| seen.insert(r.key()));
     let mut lines = String::new();
@@ -482,12 +493,16 @@ fn compare_cmd(a: CompareArgs) -> Result<()> {
     use asdplan::plot::{PlotPath, convergence_svg, plan_svg};
     let scenario = Scenario::load(&a.scenario)?;
     let mut ev = make_evaluator(a.backend, &scenario)?;
-    std::fs::create_dir_all(&a.out).with_context(|| format!("{}: cannot create", a.out.display()))?;
+    std::fs::create_dir_all(&a.out)
+        .with_context(|| format!("{}: cannot create", a.out.display()))?;
     let dynamic = scenario
         .obstacles
         .iter()
         .any(|o| o.growth_mps > 0.0 || o.velocity_mps != [0.0, 0.0]);
-    let mut text = format!("{:<10} {:>14} {:>10} {:>12}\n", "planner", "best (s)", "h:mm:ss", "conv. gen.");
+    let mut text = format!(
+        "{:<10} {:>14} {:>10} {:>12}\n",
+        "planner", "best (s)", "h:mm:ss", "conv. gen."
+    );
     let mut summary = Vec::new();
     for al in [AlgoArg::Ga, AlgoArg::Qpso] {
         let sets: Vec<PlanSettings> = [SchemeArg::Fs, SchemeArg::Cc, SchemeArg::Asd]
@@ -528,16 +543,26 @@ fn compare_cmd(a: CompareArgs) -> Result<()> {
                 "control_points_cells": r.best_points.chunks(2).map(|p| [p[0], p[1]]).collect::<Vec<_>>(),
             }));
             if dynamic {
-                let one = [PlotPath { label: label.clone(), trace: trace.clone() }];
+                let one = [PlotPath {
+                    label: label.clone(),
+                    trace: trace.clone(),
+                }];
                 write_atomic(
-                    &a.out.join(format!("{name}-{}-timed.svg", r.settings.scheme.name())),
+                    &a.out
+                        .join(format!("{name}-{}-timed.svg", r.settings.scheme.name())),
                     plan_svg(&scenario, &one).as_bytes(),
                 )?;
             }
-            paths.push(PlotPath { label: label.clone(), trace });
+            paths.push(PlotPath {
+                label: label.clone(),
+                trace,
+            });
             curves.push((label, r.best_curve()));
         }
-        write_atomic(&a.out.join(format!("{name}-paths.svg")), plan_svg(&scenario, &paths).as_bytes())?;
+        write_atomic(
+            &a.out.join(format!("{name}-paths.svg")),
+            plan_svg(&scenario, &paths).as_bytes(),
+        )?;
         write_atomic(
             &a.out.join(format!("{name}-convergence.svg")),
             convergence_svg(&curves).as_bytes(),

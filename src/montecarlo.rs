@@ -184,12 +184,16 @@ impl RunLog {
             source,
         };
         // A torn last line from an interrupted write is cut off before appending.
-        if let Ok(text) = std::fs::read_to_string(path) {
-            if !text.is_empty() && !text.ends_with('\n') {
-                let keep = text.rfind('\n').map_or(0, |i| i + 1);
-                let f = std::fs::OpenOptions::new().write(true).open(path).map_err(err)?;
-                f.set_len(keep as u64).map_err(err)?;
-            }
+        if let Ok(text) = std::fs::read_to_string(path)
+            && !text.is_empty()
+            && !text.ends_with('\n')
+        {
+            let keep = text.rfind('\n').map_or(0, |i| i + 1);
+            let f = std::fs::OpenOptions::new()
+                .write(true)
+                .open(path)
+                .map_err(err)?;
+            f.set_len(keep as u64).map_err(err)?;
         }
         let file = std::fs::OpenOptions::new()
             .create(true)
@@ -247,10 +251,10 @@ pub fn run_study(
                 evaluator,
                 &mut |_, _| ControlFlow::Continue(()),
                 &mut |_, r| {
-                    if first_error.is_none() {
-                        if let Err(e) = on_done(RunRecord::from_result(&r)) {
-                            first_error = Some(e);
-                        }
+                    if first_error.is_none()
+                        && let Err(e) = on_done(RunRecord::from_result(&r))
+                    {
+                        first_error = Some(e);
                     }
                 },
             )?;
@@ -437,7 +441,8 @@ pub fn write_summary(
     }))
     .expect("a summary serializes");
     write_atomic(&dir.join("summary.json"), format!("{json}\n").as_bytes())?;
-    let label = |r: &SummaryRow| format!("{}-{}", r.algorithm.to_uppercase(), r.scheme.to_uppercase());
+    let label =
+        |r: &SummaryRow| format!("{}-{}", r.algorithm.to_uppercase(), r.scheme.to_uppercase());
     let of = |r: &SummaryRow| -> Vec<&RunRecord> {
         records
             .iter()
@@ -446,7 +451,12 @@ pub fn write_summary(
     };
     let fitness: Vec<(String, Vec<f64>)> = rows
         .iter()
-        .map(|r| (label(r), of(r).iter().filter_map(|x| x.best_cost_s).collect()))
+        .map(|r| {
+            (
+                label(r),
+                of(r).iter().filter_map(|x| x.best_cost_s).collect(),
+            )
+        })
         .collect();
     write_atomic(
         &dir.join("fitness.svg"),
@@ -558,6 +568,9 @@ mod tests {
         log.append(&r).unwrap();
         assert_eq!(read_runs(&p).unwrap(), vec![r.clone(), r]);
         std::fs::write(&p, "garbage\n{}\n").unwrap();
-        assert!(matches!(read_runs(&p), Err(StudyError::BadLine { line: 1, .. })));
+        assert!(matches!(
+            read_runs(&p),
+            Err(StudyError::BadLine { line: 1, .. })
+        ));
     }
 }

@@ -368,7 +368,11 @@ fn draw_fitness(
     let all = || groups.iter().flat_map(|g| g.1.iter().copied());
     let lo = all().fold(f64::INFINITY, f64::min);
     let hi = all().fold(f64::NEG_INFINITY, f64::max);
-    let (lo, hi) = if lo.is_finite() { (lo, hi.max(lo + 1.0)) } else { (0.0, 1.0) };
+    let (lo, hi) = if lo.is_finite() {
+        (lo, hi.max(lo + 1.0))
+    } else {
+        (0.0, 1.0)
+    };
     let pad = 0.05 * (hi - lo);
     let root = SVGBackend::with_string(svg, (900, 520)).into_drawing_area();
     root.fill(&WHITE)?;
@@ -404,17 +408,18 @@ fn draw_fitness(
         let c = PATH_COLOURS[k % PATH_COLOURS.len()];
         let x = k as f64;
         let (q1, q2, q3) = (quantile(&s, 0.25), quantile(&s, 0.5), quantile(&s, 0.75));
-        chart.draw_series([Rectangle::new([(x - 0.25, q1), (x + 0.25, q3)], c.mix(0.25).filled())])?;
+        chart.draw_series([Rectangle::new(
+            [(x - 0.25, q1), (x + 0.25, q3)],
+            c.mix(0.25).filled(),
+        )])?;
         chart.draw_series([
             PathElement::new(vec![(x - 0.25, q2), (x + 0.25, q2)], c.stroke_width(2)),
             PathElement::new(vec![(x, s[0]), (x, q1)], c.stroke_width(1)),
             PathElement::new(vec![(x, q3), (x, s[s.len() - 1])], c.stroke_width(1)),
         ])?;
-        chart.draw_series(
-            s.iter()
-                .enumerate()
-                .map(|(i, &v)| Circle::new((x + 0.3 + 0.1 * ((i % 5) as f64 / 5.0), v), 2, c.filled())),
-        )?;
+        chart.draw_series(s.iter().enumerate().map(|(i, &v)| {
+            Circle::new((x + 0.3 + 0.1 * ((i % 5) as f64 / 5.0), v), 2, c.filled())
+        }))?;
     }
     root.present()?;
     Ok(())
@@ -462,12 +467,19 @@ fn draw_study_convergence(
     let lo = vals().map(|b| b.0).fold(f64::INFINITY, f64::min);
     // The first iterations dwarf the rest; clip the axis at the 25 %-quantile of the start.
     let hi = vals().map(|b| b.2).fold(f64::NEG_INFINITY, f64::max);
-    let (lo, hi) = if lo.is_finite() { (lo, hi.max(lo + 1.0)) } else { (0.0, 1.0) };
+    let (lo, hi) = if lo.is_finite() {
+        (lo, hi.max(lo + 1.0))
+    } else {
+        (0.0, 1.0)
+    };
     let pad = 0.05 * (hi - lo);
     let root = SVGBackend::with_string(svg, (900, 520)).into_drawing_area();
     root.fill(&WHITE)?;
     let mut chart = ChartBuilder::on(&root)
-        .caption("best-so-far travel time: median and interquartile band over runs", ("sans-serif", 18))
+        .caption(
+            "best-so-far travel time: median and interquartile band over runs",
+            ("sans-serif", 18),
+        )
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(70)
@@ -481,8 +493,11 @@ fn draw_study_convergence(
         .draw()?;
     for (k, ((label, _), band)) in groups.iter().zip(&bands).enumerate() {
         let c = PATH_COLOURS[k % PATH_COLOURS.len()];
-        let pts: Vec<(usize, (f64, f64, f64))> =
-            band.iter().enumerate().filter_map(|(t, b)| b.map(|b| (t, b))).collect();
+        let pts: Vec<(usize, (f64, f64, f64))> = band
+            .iter()
+            .enumerate()
+            .filter_map(|(t, b)| b.map(|b| (t, b)))
+            .collect();
         if pts.is_empty() {
             continue;
         }

@@ -565,7 +565,12 @@ fn montecarlo_resume_after_an_interruption_gives_the_same_summary() {
     study(&whole, &[]);
     let lines = std::fs::read_to_string(whole.join("runs.jsonl")).unwrap();
     assert_eq!(lines.lines().count(), 12);
-    for f in ["summary.md", "summary.json", "fitness.svg", "convergence.svg"] {
+    for f in [
+        "summary.md",
+        "summary.json",
+        "fitness.svg",
+        "convergence.svg",
+    ] {
         assert!(whole.join(f).exists(), "{f}");
     }
     let header = std::fs::read_to_string(whole.join("summary.csv")).unwrap();

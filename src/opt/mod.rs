@@ -400,7 +400,10 @@ pub fn plan_lockstep(
     plan_lockstep_with(scenario, settings, evaluator, observer, &mut |i, r| {
         results[i] = Some(r)
     })?;
-    Ok(results.into_iter().map(|r| r.expect("every run finishes")).collect())
+    Ok(results
+        .into_iter()
+        .map(|r| r.expect("every run finishes"))
+        .collect())
 }
 
 /// [`plan_lockstep`] handing each result to `on_done` the moment its run finishes, so a
