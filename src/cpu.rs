@@ -120,6 +120,21 @@ pub fn sample_path(ctx: &Context, cps: &[f64], s: &mut Scratch) {
     ctx.table.sample(&s.px, &s.py, &mut s.xs, &mut s.ys);
 }
 
+/// Segment `i`'s length (cells), the current along it (`c_par`, m/s) and `V^2 - c_perp^2`
+/// (MODEL.md §4), or `None` for a zero-length segment, which takes no time.
+fn headway(s: &Scratch, i: usize, v2: f64) -> Option<(f64, f64, f64)> {
+    let dx = s.xs[i + 1] - s.xs[i];
+    let dy = s.ys[i + 1] - s.ys[i];
+    let len = (dx * dx + dy * dy).sqrt();
+    if len <= 0.0 {
+        return None;
+    }
+    let (ux, uy) = (dx / len, dy / len);
+    let c_par = s.cu[i] * ux + s.cv[i] * uy;
+    let c_perp = s.cu[i] * uy - s.cv[i] * ux;
+    Some((len, c_par, v2 - c_perp * c_perp))
+}
+
 /// Stage 2: current at each segment midpoint, the ground-velocity solve of MODEL.md §4, and
 /// the arrival times `tau`. Returns the travel time, or `None` when a segment is infeasible.
 pub fn segment_times(ctx: &Context, s: &mut Scratch) -> Option<f64> {
@@ -134,14 +149,7 @@ pub fn segment_times(ctx: &Context, s: &mut Scratch) -> Option<f64> {
     let mut t = 0.0;
     s.tau[0] = 0.0;
     for i in 0..n {
-        let dx = s.xs[i + 1] - s.xs[i];
-        let dy = s.ys[i + 1] - s.ys[i];
-        let len = (dx * dx + dy * dy).sqrt();
-        if len > 0.0 {
-            let (ux, uy) = (dx / len, dy / len);
-            let c_par = s.cu[i] * ux + s.cv[i] * uy;
-            let c_perp = s.cu[i] * uy - s.cv[i] * ux;
-            let disc = v2 - c_perp * c_perp;
+        if let Some((len, c_par, disc)) = headway(s, i, v2) {
             if disc < 0.0 {
                 return None;
             }
@@ -309,14 +317,7 @@ pub fn margins(ctx: &Context, cps: &[f64]) -> Margins {
     let v2 = ctx.speed_mps * ctx.speed_mps;
     let (mut disc_min, mut g_min) = (f64::INFINITY, f64::INFINITY);
     for i in 0..n {
-        let dx = s.xs[i + 1] - s.xs[i];
-        let dy = s.ys[i + 1] - s.ys[i];
-        let len = (dx * dx + dy * dy).sqrt();
-        if len > 0.0 {
-            let (ux, uy) = (dx / len, dy / len);
-            let c_par = s.cu[i] * ux + s.cv[i] * uy;
-            let c_perp = s.cu[i] * uy - s.cv[i] * ux;
-            let disc = v2 - c_perp * c_perp;
+        if let Some((_, c_par, disc)) = headway(&s, i, v2) {
             disc_min = disc_min.min(disc);
             if disc >= 0.0 {
                 g_min = g_min.min(c_par + disc.sqrt());
