@@ -230,6 +230,22 @@ fn a_population_split_over_several_dispatches_matches_one_dispatch() {
 }
 
 #[test]
+fn a_two_dimensional_grid_of_workgroups_covers_every_path_once() {
+    // Above 65,535 paths the workgroups form a 2-D grid; cap a dimension at 50 to take that
+    // path with 301 paths (a 50 x 7 grid, 49 workgroups idle).
+    let s = bundled("paper-fixed");
+    let Some(mut flat) = gpu(&s) else { return };
+    let mut grid = GpuEvaluator::new(&s, AdapterChoice::Any)
+        .unwrap()
+        .with_max_workgroups_per_dimension(50);
+    let cps = random_population(&s, 301, 31);
+    assert_eq!(
+        eval_all(&mut grid, &cps, 301),
+        eval_all(&mut flat, &cps, 301)
+    );
+}
+
+#[test]
 fn gpu_results_are_deterministic() {
     let s = bundled("paper-propagated");
     let Some(mut g) = gpu(&s) else { return };

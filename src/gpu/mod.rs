@@ -418,6 +418,13 @@ impl GpuEvaluator {
         self
     }
 
+    /// Caps the workgroups per grid dimension, so that tests can exercise the 2-D grid a
+    /// population above 65,535 paths takes, with a small population.
+    pub fn with_max_workgroups_per_dimension(mut self, n: u32) -> GpuEvaluator {
+        self.max_workgroups = self.max_workgroups.min(n.max(1));
+        self
+    }
+
     /// Dispatches needed for `paths` paths.
     pub fn dispatches_for(&self, paths: usize) -> usize {
         paths.div_ceil(self.max_paths_per_dispatch)
