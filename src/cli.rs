@@ -435,11 +435,7 @@ fn montecarlo_cmd(a: MonteCarloArgs) -> Result<()> {
     } else {
         10
     });
-    let keys: std::collections::HashSet<_> = done.iter().map(|r| r.key()).collect();
-    let already = jobs
-        .iter()
-        .filter(|j| keys.contains(&(j.algorithm.name().into(), j.scheme.name().into(), j.seed)))
-        .count();
+    let already = jobs.len() - montecarlo::pending(&jobs, &done).len();
     let bar = progress(jobs.len() as u64, a.quiet, "runs");
     bar.set_position(already as u64);
     let mut log = RunLog::open(&log_path)?;
@@ -523,11 +519,7 @@ fn compare_cmd(a: CompareArgs) -> Result<()> {
         let mut paths = Vec::new();
         let mut curves = Vec::new();
         for r in &results {
-            let label = format!(
-                "{}-{}",
-                name.to_uppercase(),
-                r.settings.scheme.name().to_uppercase()
-            );
+            let label = r.settings.label();
             let trace = asdplan::report::trace_best(&scenario, r);
             let cost = r.best.cost_s.is_finite().then_some(r.best.cost_s);
             text += &format!(
@@ -604,23 +596,13 @@ fn devices() -> Result<()> {
 }
 
 fn plan_cmd(a: PlanArgs) -> Result<()> {
-    use asdplan::opt::{self, Algorithm, GaParams, PlanSettings, QpsoParams, StopRule};
+    use asdplan::opt::{self, GaParams, PlanSettings, QpsoParams, StopRule};
     use asdplan::report::{self, ResultFile, ScenarioId};
-    use asdplan::schemes::Scheme;
 
     let scenario = Scenario::load(&a.scenario)?;
     let settings = PlanSettings {
-        algorithm: match a.algo {
-            AlgoArg::Ga => Algorithm::Ga,
-            AlgoArg::Qpso => Algorithm::Qpso,
-        },
-        scheme: match a.scheme {
-            SchemeArg::Fs => Scheme::Fs,
-            SchemeArg::Cc => Scheme::Cc,
-            SchemeArg::Asd => Scheme::Asd {
-                per_annulus: a.per_annulus,
-            },
-        },
+        algorithm: algo(a.algo),
+        scheme: scheme(a.scheme, a.per_annulus),
         population: a.pop,
         iterations: a.iters,
         seed: a.seed,

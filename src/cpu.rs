@@ -31,6 +31,20 @@ pub struct MovingDisc {
     pub growth: f64,
 }
 
+impl MovingDisc {
+    /// Centre (cells) and radius (cells) at time `t` (MODEL.md §5).
+    #[inline]
+    pub fn at(&self, t: f64) -> ([f64; 2], f64) {
+        (
+            [
+                self.center[0] + self.velocity[0] * t,
+                self.center[1] + self.velocity[1] * t,
+            ],
+            self.radius0 + self.growth * t,
+        )
+    }
+}
+
 /// Everything a stage needs from the scenario, in evaluation units.
 pub struct Context {
     pub table: SplineTable,
@@ -176,10 +190,8 @@ pub fn check_path(ctx: &Context, s: &Scratch) -> Option<Failure> {
     }
     for o in &ctx.discs {
         for i in 0..s.xs.len() {
-            let t = s.tau[i];
-            let dx = s.xs[i] - (o.center[0] + o.velocity[0] * t);
-            let dy = s.ys[i] - (o.center[1] + o.velocity[1] * t);
-            let r = o.radius0 + o.growth * t;
+            let (c, r) = o.at(s.tau[i]);
+            let (dx, dy) = (s.xs[i] - c[0], s.ys[i] - c[1]);
             if dx * dx + dy * dy <= r * r {
                 return Some(Failure::Collision);
             }
@@ -339,10 +351,8 @@ pub fn margins(ctx: &Context, cps: &[f64]) -> Margins {
     if times.is_some() {
         for o in &ctx.discs {
             for i in 0..s.xs.len() {
-                let t = s.tau[i];
-                let dx = s.xs[i] - (o.center[0] + o.velocity[0] * t);
-                let dy = s.ys[i] - (o.center[1] + o.velocity[1] * t);
-                let r = o.radius0 + o.growth * t;
+                let (c, r) = o.at(s.tau[i]);
+                let (dx, dy) = (s.xs[i] - c[0], s.ys[i] - c[1]);
                 obstacle_cells = obstacle_cells.min(((dx * dx + dy * dy).sqrt() - r).abs());
             }
         }

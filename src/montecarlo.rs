@@ -219,6 +219,20 @@ impl RunLog {
     }
 }
 
+/// The jobs with no record in `done`, in study order.
+pub fn pending<'a>(jobs: &'a [PlanSettings], done: &[RunRecord]) -> Vec<&'a PlanSettings> {
+    let finished: std::collections::HashSet<_> = done.iter().map(RunRecord::key).collect();
+    jobs.iter()
+        .filter(|j| {
+            !finished.contains(&(
+                j.algorithm.name().to_string(),
+                j.scheme.name().to_string(),
+                j.seed,
+            ))
+        })
+        .collect()
+}
+
 /// Runs the jobs not yet in `done`, grouped by algorithm and scheme, each group's runs in
 /// lockstep on `evaluator` (one batched evaluation per generation), calling `on_done` as
 /// each finishes.
@@ -230,17 +244,7 @@ pub fn run_study(
     batch: usize,
     on_done: &mut dyn FnMut(RunRecord) -> Result<(), StudyError>,
 ) -> Result<(), StudyError> {
-    let finished: std::collections::HashSet<_> = done.iter().map(RunRecord::key).collect();
-    let pending: Vec<&PlanSettings> = jobs
-        .iter()
-        .filter(|j| {
-            !finished.contains(&(
-                j.algorithm.name().to_string(),
-                j.scheme.name().to_string(),
-                j.seed,
-            ))
-        })
-        .collect();
+    let pending = pending(jobs, done);
     let mut first_error = None;
     for group in pending.chunk_by(|a, b| a.algorithm == b.algorithm && a.scheme == b.scheme) {
         for part in group.chunks(batch.max(1)) {

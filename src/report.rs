@@ -131,10 +131,7 @@ impl ResultFile {
                 crossover_fraction: ga.then_some(s.ga.crossover_fraction),
                 ratio: ga.then_some(s.ga.ratio),
                 mutation_rate: ga.then_some(s.ga.mutation_rate),
-                selection: ga.then_some(match s.ga.selection {
-                    crate::opt::Selection::InverseCost => "inverse-cost",
-                    crate::opt::Selection::Rank => "rank",
-                }),
+                selection: ga.then_some(s.ga.selection.name()),
                 beta_start: qp.then_some(s.qpso.beta_start),
                 beta_end: qp.then_some(s.qpso.beta_end),
                 control_points: scenario.path.control_points,
@@ -213,9 +210,8 @@ pub fn write_run(
     write_atomic(&dir.join("path.csv"), path_csv(file).as_bytes())?;
     let paths = [crate::plot::PlotPath {
         label: format!(
-            "{}-{} ({})",
-            result.settings.algorithm.name().to_uppercase(),
-            result.settings.scheme.name().to_uppercase(),
+            "{} ({})",
+            result.settings.label(),
             file.best_cost_s.map_or("infeasible".into(), hms)
         ),
         trace: trace.clone(),

@@ -18,6 +18,16 @@ pub enum Selection {
     Rank,
 }
 
+impl Selection {
+    /// The `--selection` value, as recorded in `result.json`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Selection::InverseCost => "inverse-cost",
+            Selection::Rank => "rank",
+        }
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GaParams {
     /// Fraction of elites, `n_e = ceil(elite_fraction rho)`.

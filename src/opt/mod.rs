@@ -131,6 +131,15 @@ pub enum PlanError {
 }
 
 impl PlanSettings {
+    /// `GA-ASD` and the like, for tables and legends.
+    pub fn label(&self) -> String {
+        format!(
+            "{}-{}",
+            self.algorithm.name().to_uppercase(),
+            self.scheme.name().to_uppercase()
+        )
+    }
+
     pub fn validate(&self) -> Result<(), PlanError> {
         let bad = |key, expected, got: String| Err(PlanError::Setting { key, expected, got });
         if self.population < 2 {
