@@ -115,6 +115,57 @@ pub enum AlgoArg {
 }
 
 #[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PlanAlgoArg {
+    Ga,
+    Qpso,
+    /// The deterministic baseline: lattice A*, continuous refinement, spline-family fit.
+    Graph,
+}
+
+/// The graph baseline's settings, shared by `plan`, `compare` and `montecarlo`.
+#[derive(Args, Debug, Clone)]
+pub struct GraphArgs {
+    /// Graph baseline: lattice spacing, cells.
+    #[arg(long, default_value_t = 0.5)]
+    pub spacing: f64,
+    /// Graph baseline: lattice neighbours, 8, 16 or 32.
+    #[arg(long, default_value_t = 16)]
+    pub neighbours: usize,
+    /// Graph baseline: straight legs of the refined polyline.
+    #[arg(long, default_value_t = 256)]
+    pub legs: usize,
+    /// Graph baseline: L-BFGS iterations per refinement stage.
+    #[arg(long, default_value_t = 200)]
+    pub refine_iters: usize,
+}
+
+impl GraphArgs {
+    fn settings(&self) -> Result<asdplan::graph::GraphSettings> {
+        let Some(neighbourhood) = asdplan::graph::Neighbourhood::from_count(self.neighbours) else {
+            bail!(
+                "--neighbours: expected 8, 16 or 32, got {}",
+                self.neighbours
+            );
+        };
+        Ok(asdplan::graph::GraphSettings {
+            spacing_cells: self.spacing,
+            neighbourhood,
+            legs: self.legs,
+            iterations: self.refine_iters,
+        })
+    }
+
+    /// The baseline, with its settings checked against the scenario (errors name the flag).
+    fn baseline(&self, scenario: &Scenario) -> Result<asdplan::graph::Baseline> {
+        let settings = self.settings()?;
+        settings
+            .validate(scenario)
+            .map_err(|e| anyhow::anyhow!("--{e}"))?;
+        Ok(asdplan::graph::baseline(scenario, &settings)?)
+    }
+}
+
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SelectionArg {
     InverseCost,
     Rank,
@@ -131,8 +182,9 @@ pub enum SchemeArg {
 pub struct PlanArgs {
     /// Scenario file (TOML).
     pub scenario: PathBuf,
+    /// `ga`, `qpso`, or `graph` (the deterministic baseline every result is compared with).
     #[arg(long, value_enum, default_value = "ga")]
-    pub algo: AlgoArg,
+    pub algo: PlanAlgoArg,
     #[arg(long, value_enum, default_value = "asd")]
     pub scheme: SchemeArg,
     /// ASD control points per annulus, `q` (must divide the scenario's control points).
@@ -188,6 +240,11 @@ pub struct PlanArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Skip the graph baseline, and with it the optimality gap.
+    #[arg(long)]
+    pub no_gap: bool,
+    #[command(flatten)]
+    pub graph: GraphArgs,
 }
 
 /// Which evaluator runs the work.
@@ -600,8 +657,19 @@ fn plan_cmd(a: PlanArgs) -> Result<()> {
     use asdplan::report::{self, ResultFile, ScenarioId};
 
     let scenario = Scenario::load(&a.scenario)?;
+    let algorithm = match a.algo {
+        PlanAlgoArg::Ga => opt::Algorithm::Ga,
+        PlanAlgoArg::Qpso => opt::Algorithm::Qpso,
+        PlanAlgoArg::Graph => return graph_plan(&a, &scenario),
+    };
+    let graph_settings = a.graph.settings()?;
+    if !a.no_gap {
+        graph_settings
+            .validate(&scenario)
+            .map_err(|e| anyhow::anyhow!("--{e}"))?;
+    }
     let settings = PlanSettings {
-        algorithm: algo(a.algo),
+        algorithm,
         scheme: scheme(a.scheme, a.per_annulus),
         population: a.pop,
         iterations: a.iters,
@@ -656,7 +724,11 @@ fn plan_cmd(a: PlanArgs) -> Result<()> {
     bar.finish_and_clear();
     let trace = report::trace_best(&scenario, &result);
     let id = ScenarioId::of_file(&scenario, &a.scenario);
-    let file = ResultFile::new(&scenario, id, ev.describe(), &result, &trace);
+    let mut file = ResultFile::new(&scenario, id, ev.describe(), &result, &trace);
+    if !a.no_gap {
+        let b = asdplan::graph::baseline(&scenario, &graph_settings)?;
+        file.gap = Some(report::GapRecord::new(&b, result.best.cost_s));
+    }
     if let Some(dir) = &a.out {
         report::write_run(dir, &scenario, &file, &result, &trace)?;
     }
@@ -696,6 +768,14 @@ fn plan_cmd(a: PlanArgs) -> Result<()> {
                 ""
             }
         );
+        let gap = match &file.gap {
+            Some(g) => format!(
+                "gap to the graph baseline ({:.1} s): {}\n",
+                g.refined_time_s,
+                g.describe()
+            ),
+            None => String::new(),
+        };
         let files = match &a.out {
             Some(d) => format!(
                 "wrote {}/{{result.json, path.csv, plan.svg, convergence.svg}}\n",
@@ -703,9 +783,74 @@ fn plan_cmd(a: PlanArgs) -> Result<()> {
             ),
             None => String::new(),
         };
-        head + &best + &conv + &files
+        head + &best + &conv + &gap + &files
     };
     emit(None, &text)
+}
+
+/// `plan --algo graph`: the baseline alone, with its three paths.
+fn graph_plan(a: &PlanArgs, scenario: &Scenario) -> Result<()> {
+    use asdplan::report::{self, GraphResultFile, ScenarioId, hms};
+    let b = a.graph.baseline(scenario)?;
+    let id = ScenarioId::of_file(scenario, &a.scenario);
+    let file = GraphResultFile::new(scenario, id, &b);
+    if let Some(dir) = &a.out {
+        report::write_graph_run(dir, scenario, &file, &b)?;
+    }
+    if a.json {
+        let mut t = serde_json::to_string_pretty(&file)?;
+        t.push('\n');
+        return emit(None, &t);
+    }
+    let time = |t: Option<f64>| t.map_or("infeasible".into(), |t| format!("{t:.1} s ({})", hms(t)));
+    let mut t = format!(
+        "GRAPH on {} (spacing {} cells, {} neighbours, {} legs, cpu)\n",
+        scenario.name,
+        b.settings.spacing_cells,
+        b.settings.neighbourhood.count(),
+        b.settings.legs
+    );
+    t += &format!(
+        "lattice path:  {}  [{} nodes, {} edges, {} expanded, {:.2} s]\n",
+        time(Some(b.lattice_time_s)),
+        b.lattice.nodes,
+        b.lattice.edges,
+        b.lattice.expanded,
+        b.lattice_s
+    );
+    t += &format!(
+        "refined path:  {}  [{} legs, {:.2} s]  <- best_cost_s\n",
+        time(file.best_cost_s),
+        b.settings.legs,
+        b.refine_s
+    );
+    let fam = b.spline_time_s();
+    t += &format!(
+        "spline family: {}{}  [m = {}, {:.2} s]\n",
+        time(fam),
+        fam.map_or(String::new(), |f| format!(
+            ", {:+.3} % over the refined path",
+            100.0 * (f - b.refined_time_s()) / b.refined_time_s()
+        )),
+        scenario.path.control_points,
+        b.fit_s
+    );
+    t += &if b.obstacles_at_margin.is_empty() {
+        "no obstacle constrains the refined path\n".to_string()
+    } else {
+        format!(
+            "the refined path keeps the {}-cell margin from obstacle(s) {:?}\n",
+            asdplan::graph::refine::MARGIN_CELLS,
+            b.obstacles_at_margin
+        )
+    };
+    if let Some(d) = &a.out {
+        t += &format!(
+            "wrote {}/{{result.json, path.csv, plan.svg}}\n",
+            d.display()
+        );
+    }
+    emit(None, &t)
 }
 
 fn make_evaluator(backend: Backend, scenario: &Scenario) -> Result<Box<dyn Evaluator>> {

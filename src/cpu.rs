@@ -163,19 +163,34 @@ pub fn segment_times(ctx: &Context, s: &mut Scratch) -> Option<f64> {
     let mut t = 0.0;
     s.tau[0] = 0.0;
     for i in 0..n {
-        if let Some((len, c_par, disc)) = headway(s, i, v2) {
-            if disc < 0.0 {
-                return None;
-            }
-            let g = c_par + disc.sqrt();
-            if g <= MIN_GROUND_SPEED {
-                return None;
-            }
-            t += len * cell / g;
-        }
+        let (dx, dy) = (s.xs[i + 1] - s.xs[i], s.ys[i + 1] - s.ys[i]);
+        t += piece_time(dx, dy, [s.cu[i], s.cv[i]], v2, cell)?;
         s.tau[i + 1] = t;
     }
     Some(t)
+}
+
+/// MODEL.md §4 for one straight piece `(dx, dy)` (cells) in the current `c` (m/s) at its
+/// midpoint, with `v2` the squared water speed: its time in seconds, `None` when it is
+/// infeasible. A zero-length piece takes no time.
+#[inline]
+pub fn piece_time(dx: f64, dy: f64, c: [f64; 2], v2: f64, cell_m: f64) -> Option<f64> {
+    let len = (dx * dx + dy * dy).sqrt();
+    if len <= 0.0 {
+        return Some(0.0);
+    }
+    let (ux, uy) = (dx / len, dy / len);
+    let c_par = c[0] * ux + c[1] * uy;
+    let c_perp = c[0] * uy - c[1] * ux;
+    let disc = v2 - c_perp * c_perp;
+    if disc < 0.0 {
+        return None;
+    }
+    let g = c_par + disc.sqrt();
+    if g <= MIN_GROUND_SPEED {
+        return None;
+    }
+    Some(len * cell_m / g)
 }
 
 /// Stage 3: the first failure among the path points, domain before obstacles (§14 order).

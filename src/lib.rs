@@ -14,6 +14,7 @@ pub mod evaluate;
 pub mod field;
 pub mod generate;
 pub mod gpu;
+pub mod graph;
 pub mod montecarlo;
 pub mod opt;
 pub mod output;

@@ -8,6 +8,8 @@ use serde::Serialize;
 use sha2::{Digest, Sha256};
 
 use crate::cpu::{CpuEvaluator, PathTrace};
+use crate::evaluate::Evaluation;
+use crate::graph::{Baseline, TimedPath};
 use crate::opt::{Algorithm, PlanResult};
 use crate::output::{WriteError, write_atomic};
 use crate::scenario::Scenario;
@@ -94,6 +96,9 @@ pub struct ResultFile {
     pub stopped_early: bool,
     pub evaluations: u64,
     pub wall_s: f64,
+    /// The gap to the graph baseline, when it was computed.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gap: Option<GapRecord>,
 }
 
 fn finite(x: f64) -> Option<f64> {
@@ -144,16 +149,7 @@ impl ResultFile {
             travel_time_s: r.best.travel_time_s,
             best_genes: r.best_genes.clone(),
             control_points_cells: r.best_points.chunks(2).map(|p| [p[0], p[1]]).collect(),
-            path: trace
-                .points
-                .iter()
-                .enumerate()
-                .map(|(i, p)| PathPointRecord {
-                    x_m: p[0] * cell,
-                    y_m: p[1] * cell,
-                    t_s: trace.times_s.as_ref().map(|t| t[i]),
-                })
-                .collect(),
+            path: point_records(trace, cell),
             history: r
                 .history
                 .iter()
@@ -170,6 +166,7 @@ impl ResultFile {
             stopped_early: r.stopped_early,
             evaluations: r.evaluations,
             wall_s: r.wall_s,
+            gap: None,
         }
     }
 }
@@ -227,4 +224,245 @@ pub fn write_run(
 /// The trace of a result's best path, on the f64 reference evaluator.
 pub fn trace_best(scenario: &Scenario, result: &PlanResult) -> PathTrace {
     CpuEvaluator::new(scenario).trace(&result.best_points)
+}
+
+/// How a result compares with the graph baseline (stored in `result.json` as `gap`).
+#[derive(Debug, Clone, Serialize)]
+pub struct GapRecord {
+    pub refined_time_s: f64,
+    pub spline_family_time_s: Option<f64>,
+    /// Percent of the refined time; `None` for an infeasible result.
+    pub total_pct: Option<f64>,
+    pub family_pct: Option<f64>,
+    pub optimizer_pct: Option<f64>,
+}
+
+impl GapRecord {
+    pub fn new(baseline: &Baseline, cost_s: f64) -> GapRecord {
+        let gap = baseline.gap(cost_s);
+        GapRecord {
+            refined_time_s: baseline.refined_time_s(),
+            spline_family_time_s: baseline.spline_time_s(),
+            total_pct: gap.map(|g| g.total_pct),
+            family_pct: gap.and_then(|g| g.family_pct),
+            optimizer_pct: gap.and_then(|g| g.optimizer_pct),
+        }
+    }
+
+    /// `+1.23 % (spline family +0.05 %, optimizer +1.18 %)`.
+    pub fn describe(&self) -> String {
+        match self.total_pct {
+            None => "none (no feasible path)".into(),
+            Some(t) => match (self.family_pct, self.optimizer_pct) {
+                (Some(f), Some(o)) => {
+                    format!("{t:+.3} % (spline family {f:+.3} %, optimizer {o:+.3} %)")
+                }
+                _ => format!("{t:+.3} % (no feasible spline-family fit to split it)"),
+            },
+        }
+    }
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct GraphSettingsRecord {
+    pub scenario: ScenarioId,
+    pub algorithm: &'static str,
+    pub spacing_cells: f64,
+    pub neighbours: usize,
+    pub legs: usize,
+    pub iterations: usize,
+    pub control_points: usize,
+    pub knots: usize,
+    pub degree: usize,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct LatticeRecord {
+    pub time_s: f64,
+    pub nodes: usize,
+    pub edges: usize,
+    pub expanded: usize,
+    pub points_cells: Vec<[f64; 2]>,
+    pub times_s: Vec<f64>,
+    pub wall_s: f64,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct TimedPathRecord {
+    /// `None` where the path is infeasible.
+    pub time_s: Option<f64>,
+    pub feasible: bool,
+    pub reason: Option<&'static str>,
+    /// The family's free control points: waypoints of the polyline, or the spline's.
+    pub control_points_cells: Vec<[f64; 2]>,
+    pub knots: usize,
+    pub degree: usize,
+    pub path: Vec<PathPointRecord>,
+    pub wall_s: f64,
+}
+
+/// `result.json` of `plan --algo graph`.
+#[derive(Debug, Clone, Serialize)]
+pub struct GraphResultFile {
+    pub settings: GraphSettingsRecord,
+    /// The refined time: the near-optimum over all paths.
+    pub best_cost_s: Option<f64>,
+    pub feasible: bool,
+    pub reason: Option<&'static str>,
+    pub travel_time_s: Option<f64>,
+    pub lattice: LatticeRecord,
+    pub refined: TimedPathRecord,
+    pub spline_family: TimedPathRecord,
+    /// The clearance (cells) the refinement keeps from every obstacle disc.
+    pub margin_cells: f64,
+    /// Obstacles (indices in the scenario) the refined path passes at that margin: the
+    /// optimum is pressed against them, so its time depends on the margin.
+    pub obstacles_at_margin: Vec<usize>,
+    pub wall_s: f64,
+}
+
+fn point_records(trace: &PathTrace, cell: f64) -> Vec<PathPointRecord> {
+    trace
+        .points
+        .iter()
+        .enumerate()
+        .map(|(i, p)| PathPointRecord {
+            x_m: p[0] * cell,
+            y_m: p[1] * cell,
+            t_s: trace.times_s.as_ref().map(|t| t[i]),
+        })
+        .collect()
+}
+
+fn timed_record(
+    p: &TimedPath,
+    knots: usize,
+    degree: usize,
+    wall_s: f64,
+    cell: f64,
+) -> TimedPathRecord {
+    let e = &p.trace.evaluation;
+    TimedPathRecord {
+        time_s: finite(e.cost_s),
+        feasible: e.feasible(),
+        reason: e.failure.map(|f| f.as_str()),
+        control_points_cells: p.control_points.chunks(2).map(|c| [c[0], c[1]]).collect(),
+        knots,
+        degree,
+        path: point_records(&p.trace, cell),
+        wall_s,
+    }
+}
+
+impl GraphResultFile {
+    pub fn new(scenario: &Scenario, id: ScenarioId, b: &Baseline) -> GraphResultFile {
+        let cell = scenario.domain.cell_size_m;
+        let e = &b.refined.trace.evaluation;
+        GraphResultFile {
+            settings: GraphSettingsRecord {
+                scenario: id,
+                algorithm: "graph",
+                spacing_cells: b.settings.spacing_cells,
+                neighbours: b.settings.neighbourhood.count(),
+                legs: b.settings.legs,
+                iterations: b.settings.iterations,
+                control_points: scenario.path.control_points,
+                knots: scenario.path.knots,
+                degree: scenario.path.degree,
+            },
+            best_cost_s: finite(e.cost_s),
+            feasible: e.feasible(),
+            reason: e.failure.map(|f| f.as_str()),
+            travel_time_s: e.travel_time_s,
+            lattice: LatticeRecord {
+                time_s: b.lattice_time_s,
+                nodes: b.lattice.nodes,
+                edges: b.lattice.edges,
+                expanded: b.lattice.expanded,
+                points_cells: b.lattice.points.clone(),
+                times_s: b.lattice.times_s.clone(),
+                wall_s: b.lattice_s,
+            },
+            refined: timed_record(&b.refined, b.refined_knots, 1, b.refine_s, cell),
+            spline_family: timed_record(
+                &b.spline,
+                scenario.path.knots,
+                scenario.path.effective_degree(),
+                b.fit_s,
+                cell,
+            ),
+            margin_cells: crate::graph::refine::MARGIN_CELLS,
+            obstacles_at_margin: b.obstacles_at_margin.clone(),
+            wall_s: b.lattice_s + b.refine_s + b.fit_s,
+        }
+    }
+
+    /// The refined path as `path.csv` rows.
+    pub fn path_csv(&self) -> String {
+        let mut s = String::from("x_m,y_m,t_s\n");
+        for p in &self.refined.path {
+            match p.t_s {
+                Some(t) => s += &format!("{},{},{}\n", p.x_m, p.y_m, t),
+                None => s += &format!("{},{},\n", p.x_m, p.y_m),
+            }
+        }
+        s
+    }
+}
+
+/// The baseline's three paths for a figure: lattice, refined polyline, spline family.
+pub fn baseline_plot_paths(b: &Baseline) -> Vec<crate::plot::PlotPath> {
+    let lattice = PathTrace {
+        points: b.lattice.points.clone(),
+        times_s: Some(b.lattice.times_s.clone()),
+        evaluation: Evaluation {
+            cost_s: b.lattice_time_s,
+            travel_time_s: Some(b.lattice_time_s),
+            failure: None,
+        },
+    };
+    let label = |name: &str, t: f64| {
+        format!(
+            "{name} ({})",
+            if t.is_finite() {
+                hms(t)
+            } else {
+                "infeasible".into()
+            }
+        )
+    };
+    vec![
+        crate::plot::PlotPath {
+            label: label("lattice", b.lattice_time_s),
+            trace: lattice,
+        },
+        crate::plot::PlotPath {
+            label: label("refined", b.refined.cost_s()),
+            trace: b.refined.trace.clone(),
+        },
+        crate::plot::PlotPath {
+            label: label("spline family", b.spline.cost_s()),
+            trace: b.spline.trace.clone(),
+        },
+    ]
+}
+
+/// Writes `result.json`, `path.csv` (the refined path) and `plan.svg` (all three paths).
+pub fn write_graph_run(
+    dir: &Path,
+    scenario: &Scenario,
+    file: &GraphResultFile,
+    b: &Baseline,
+) -> Result<(), WriteError> {
+    std::fs::create_dir_all(dir).map_err(|source| WriteError {
+        path: dir.to_owned(),
+        source,
+    })?;
+    let mut json = serde_json::to_string_pretty(file).expect("result serializes");
+    json.push('\n');
+    write_atomic(&dir.join("result.json"), json.as_bytes())?;
+    write_atomic(&dir.join("path.csv"), file.path_csv().as_bytes())?;
+    let svg = crate::plot::plan_svg(scenario, &baseline_plot_paths(b));
+    write_atomic(&dir.join("plan.svg"), svg.as_bytes())?;
+    Ok(())
 }

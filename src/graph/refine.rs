@@ -1,0 +1,684 @@
+//! Continuous refinement of a path: a local optimizer over the control points of a path
+//! family, costed with the evaluator's own stages (MODEL.md §3–5 in f64).
+//!
+//! A family is a spline table: degree 1 for a polyline of waypoints (a clamped uniform
+//! degree-1 B-spline passes through its control points, joined by straight legs), or the
+//! scenario's own degree-`k` family. The objective is the travel time plus a quadratic
+//! penalty for path points inside a thin band around each obstacle disc (tested at the
+//! point's arrival time) and outside the domain; in the hard stages any point closer than
+//! [`MARGIN_CELLS`] to a disc, or outside the domain, makes the path infeasible. The band
+//! shrinks stage by stage so the result can touch an obstacle up to that margin. L-BFGS with
+//! forward-difference gradients: every gradient and every line search is one batch of
+//! paths, costed in parallel.
+
+use std::sync::Mutex;
+
+use nalgebra::{DMatrix, DVector};
+use rayon::prelude::*;
+
+use crate::cpu::{Context, Scratch, piece_time, sample_path, segment_times};
+
+/// The clearance (cells) the refined paths keep from every obstacle disc: MODEL.md §12's
+/// near-boundary threshold, so every backend agrees that the path is clear.
+pub const MARGIN_CELLS: f64 = 1e-3;
+
+/// Penalty weight, s per cell² per path point: stiff enough that a point settles within a
+/// few micro-cells of the band's edge, where the travel time's pull balances it.
+const WEIGHT: f64 = 1e5;
+
+/// Finite-difference step, cells (1 cm at 1 km cells).
+const FD_STEP: f64 = 1e-5;
+
+/// L-BFGS memory.
+const MEMORY: usize = 8;
+
+/// Step lengths tried per line search, halving from the first.
+const LINE_STEPS: usize = 10;
+
+/// One stage of the objective.
+#[derive(Debug, Clone, Copy)]
+pub struct Stage {
+    /// Width of the penalty band around each disc, cells.
+    pub band: f64,
+    /// Hard stage: points within [`MARGIN_CELLS`] of a disc, or outside the domain, make
+    /// the path infeasible. A soft stage penalises them instead, to pull an infeasible start
+    /// out of the obstacles.
+    pub hard: bool,
+}
+
+/// The travel time plus penalties of paths of one family.
+pub struct Objective<'a> {
+    ctx: &'a Context,
+    scratch: Vec<Mutex<Scratch>>,
+    /// For a polyline family, the samples per leg: a waypoint then moves only the points of
+    /// its two legs, so its gradient is costed on those alone.
+    per_leg: Option<usize>,
+    /// Whether some obstacle moves or grows: then a change of time upstream moves the
+    /// penalty of every later point.
+    dynamic: bool,
+}
+
+/// Which obstacles a penalty covers.
+#[derive(Clone, Copy, PartialEq)]
+enum Discs {
+    All,
+    Moving,
+}
+
+fn moves(d: &crate::cpu::MovingDisc) -> bool {
+    d.growth != 0.0 || d.velocity != [0.0, 0.0]
+}
+
+impl<'a> Objective<'a> {
+    pub fn new(ctx: &'a Context) -> Objective<'a> {
+        let threads = rayon::current_num_threads().max(1);
+        Objective {
+            ctx,
+            scratch: (0..threads)
+                .map(|_| Mutex::new(Scratch::new(ctx)))
+                .collect(),
+            per_leg: None,
+            dynamic: ctx.discs.iter().any(moves),
+        }
+    }
+
+    /// The objective of a degree-1 family whose legs have `per_leg` samples each (every
+    /// waypoint a sample point), with the cheap local gradient.
+    pub fn polyline(ctx: &'a Context, per_leg: usize) -> Objective<'a> {
+        assert_eq!(ctx.table.degree, 1);
+        assert_eq!(ctx.table.samples(), (ctx.m + 1) * per_leg + 1);
+        Objective {
+            per_leg: Some(per_leg),
+            ..Objective::new(ctx)
+        }
+    }
+
+    /// The penalty of one path point at time `t` (`+inf` where a hard stage forbids it).
+    fn point_penalty(&self, stage: Stage, p: [f64; 2], t: f64, which: Discs) -> f64 {
+        let mut pen = 0.0;
+        if which == Discs::All {
+            let d = &self.ctx.domain;
+            let out = (-p[0]).max(p[0] - d.width).max(-p[1]).max(p[1] - d.height);
+            if out > 0.0 {
+                if stage.hard {
+                    return f64::INFINITY;
+                }
+                pen += (out + stage.band) * (out + stage.band);
+            }
+        }
+        for o in &self.ctx.discs {
+            if which == Discs::Moving && !moves(o) {
+                continue;
+            }
+            let (c, r) = o.at(t);
+            let gap = (p[0] - c[0]).hypot(p[1] - c[1]) - r;
+            if gap < stage.band {
+                if stage.hard && gap < MARGIN_CELLS {
+                    return f64::INFINITY;
+                }
+                pen += (stage.band - gap) * (stage.band - gap);
+            }
+        }
+        pen
+    }
+
+    pub fn context(&self) -> &Context {
+        self.ctx
+    }
+
+    /// The objective of one path (control points in cells): travel time in seconds plus the
+    /// stage's penalty, `+inf` where it is infeasible.
+    pub fn value(&self, stage: Stage, x: &[f64], s: &mut Scratch) -> f64 {
+        let ctx = self.ctx;
+        sample_path(ctx, x, s);
+        let Some(t) = segment_times(ctx, s) else {
+            return f64::INFINITY;
+        };
+        let mut pen = 0.0;
+        for i in 0..s.xs.len() {
+            pen += self.point_penalty(stage, [s.xs[i], s.ys[i]], s.tau[i], Discs::All);
+            if pen == f64::INFINITY {
+                return pen;
+            }
+        }
+        t + WEIGHT * pen
+    }
+
+    /// The objective of each path in `xs` (paths after one another), in parallel.
+    pub fn values(&self, stage: Stage, xs: &[f64], out: &mut [f64]) {
+        let n = 2 * self.ctx.m;
+        let pool = &self.scratch;
+        out.par_iter_mut().zip(xs.par_chunks(n)).for_each(|(o, x)| {
+            let idx = rayon::current_thread_index().unwrap_or(0) % pool.len();
+            let mut s = pool[idx].lock().unwrap_or_else(|e| e.into_inner());
+            *o = self.value(stage, x, &mut s);
+        });
+    }
+
+    fn one(&self, stage: Stage, x: &[f64]) -> f64 {
+        let mut out = [0.0];
+        self.values(stage, x, &mut out);
+        out[0]
+    }
+
+    /// The gradient at `x` (whose objective is `fx`).
+    fn gradient(&self, stage: Stage, x: &[f64], fx: f64, g: &mut [f64], buf: &mut Vec<f64>) {
+        match self.per_leg {
+            Some(k) => self.local_gradient(stage, x, k, g),
+            None => self.batch_gradient(stage, x, fx, g, buf),
+        }
+    }
+
+    /// Central differences for a polyline, each costed on the two legs a waypoint moves
+    /// (and, with moving obstacles, the later points whose times shift).
+    fn local_gradient(&self, stage: Stage, x: &[f64], k: usize, g: &mut [f64]) {
+        let ctx = self.ctx;
+        let mut s = Scratch::new(ctx);
+        sample_path(ctx, x, &mut s);
+        if segment_times(ctx, &mut s).is_none() {
+            g.fill(0.0);
+            return;
+        }
+        let pts = s.xs.len();
+        let pen: Vec<f64> = (0..pts)
+            .map(|i| self.point_penalty(stage, [s.xs[i], s.ys[i]], s.tau[i], Discs::All))
+            .collect();
+        let pen_moving: Vec<f64> = if self.dynamic {
+            (0..pts)
+                .map(|i| self.point_penalty(stage, [s.xs[i], s.ys[i]], s.tau[i], Discs::Moving))
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let base = LocalBase {
+            s: &s,
+            pen: &pen,
+            pen_moving: &pen_moving,
+            k,
+        };
+        g.par_iter_mut().enumerate().for_each_init(
+            || LocalBuf::new(2 * k),
+            |buf, (i, gi)| {
+                let (j, axis) = (i / 2 + 1, i % 2);
+                let up = self.local_delta(stage, &base, j, axis, FD_STEP, buf);
+                let down = self.local_delta(stage, &base, j, axis, -FD_STEP, buf);
+                *gi = match (up.is_finite(), down.is_finite()) {
+                    (true, true) => (up - down) / (2.0 * FD_STEP),
+                    (true, false) => up / FD_STEP,
+                    (false, true) => -down / FD_STEP,
+                    (false, false) => 0.0,
+                };
+            },
+        );
+    }
+
+    /// The change of the objective when waypoint `j` (polygon index) moves by `h` cells
+    /// along `axis`.
+    fn local_delta(
+        &self,
+        stage: Stage,
+        b: &LocalBase,
+        j: usize,
+        axis: usize,
+        h: f64,
+        buf: &mut LocalBuf,
+    ) -> f64 {
+        let ctx = self.ctx;
+        let s = b.s;
+        let k = b.k;
+        let (lo, hi) = ((j - 1) * k, (j + 1) * k);
+        // Points lo and hi (the neighbouring waypoints) stay; those between move by their
+        // basis weight times h.
+        for (r, i) in (lo..=hi).enumerate() {
+            let w = if i <= j * k {
+                (i - lo) as f64 / k as f64
+            } else {
+                (hi - i) as f64 / k as f64
+            };
+            buf.px[r] = s.xs[i] + if axis == 0 { h * w } else { 0.0 };
+            buf.py[r] = s.ys[i] + if axis == 1 { h * w } else { 0.0 };
+        }
+        let n = hi - lo;
+        for r in 0..n {
+            buf.mx[r] = 0.5 * (buf.px[r] + buf.px[r + 1]);
+            buf.my[r] = 0.5 * (buf.py[r] + buf.py[r + 1]);
+        }
+        ctx.field.velocities(
+            &buf.mx[..n],
+            &buf.my[..n],
+            &mut buf.cu[..n],
+            &mut buf.cv[..n],
+        );
+        let v2 = ctx.speed_mps * ctx.speed_mps;
+        let cell = ctx.domain.cell_size_m;
+        let mut t = s.tau[lo];
+        let mut dpen = 0.0;
+        for r in 0..n {
+            let (dx, dy) = (buf.px[r + 1] - buf.px[r], buf.py[r + 1] - buf.py[r]);
+            let Some(dt) = piece_time(dx, dy, [buf.cu[r], buf.cv[r]], v2, cell) else {
+                return f64::INFINITY;
+            };
+            t += dt;
+            if r + 1 < n {
+                let i = lo + r + 1;
+                let p = [buf.px[r + 1], buf.py[r + 1]];
+                dpen += self.point_penalty(stage, p, t, Discs::All) - b.pen[i];
+            }
+        }
+        let shift = t - s.tau[hi];
+        if self.dynamic && shift != 0.0 {
+            for i in hi..s.xs.len() {
+                let p = [s.xs[i], s.ys[i]];
+                dpen +=
+                    self.point_penalty(stage, p, s.tau[i] + shift, Discs::Moving) - b.pen_moving[i];
+            }
+        }
+        if !dpen.is_finite() {
+            return f64::INFINITY;
+        }
+        shift + WEIGHT * dpen
+    }
+
+    /// Forward differences (backward where a forward step is infeasible), one batch.
+    fn batch_gradient(&self, stage: Stage, x: &[f64], fx: f64, g: &mut [f64], buf: &mut Vec<f64>) {
+        let n = x.len();
+        for dir in [1.0, -1.0] {
+            let todo: Vec<usize> = if dir > 0.0 {
+                (0..n).collect()
+            } else {
+                (0..n).filter(|&i| !g[i].is_finite()).collect()
+            };
+            if todo.is_empty() {
+                break;
+            }
+            buf.clear();
+            for &i in &todo {
+                let at = buf.len() + i;
+                buf.extend_from_slice(x);
+                buf[at] += dir * FD_STEP;
+            }
+            let mut f = vec![0.0; todo.len()];
+            self.values(stage, buf, &mut f);
+            for (&i, &fi) in todo.iter().zip(&f) {
+                g[i] = if fi.is_finite() {
+                    dir * (fi - fx) / FD_STEP
+                } else if dir > 0.0 {
+                    f64::INFINITY
+                } else {
+                    0.0
+                };
+            }
+        }
+    }
+
+    /// Minimises the stage's objective from `x` with L-BFGS, at most `iterations` steps;
+    /// returns the final value (`x` is left at the best point found).
+    pub fn minimize(&self, stage: Stage, x: &mut [f64], iterations: usize) -> f64 {
+        let n = x.len();
+        let mut fx = self.one(stage, x);
+        if !fx.is_finite() {
+            return fx;
+        }
+        let mut g = vec![0.0; n];
+        let mut buf = Vec::new();
+        self.gradient(stage, x, fx, &mut g, &mut buf);
+        let mut mem: Vec<(Vec<f64>, Vec<f64>)> = Vec::new();
+        let mut trial = vec![0.0; n * LINE_STEPS];
+        let mut ft = [0.0; LINE_STEPS];
+        let mut stalls = 0;
+        let mut its = 0;
+        let f_start = fx;
+        for _ in 0..iterations {
+            its += 1;
+            let mut d = direction(&g, &mem);
+            let mut gd = dot(&g, &d);
+            if gd.is_nan() || gd >= 0.0 {
+                mem.clear();
+                d = g.iter().map(|v| -v).collect();
+                gd = -dot(&g, &g);
+            }
+            if gd == 0.0 {
+                break;
+            }
+            // The first step moves no point further than a tenth of a cell before L-BFGS
+            // has curvature to scale it.
+            let dmax = d.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            let alpha0 = if mem.is_empty() { 0.1 / dmax } else { 1.0 };
+            // Longest steps first, as many at once as there are threads (at least two), the
+            // rest only when none of those is accepted.
+            let first = rayon::current_num_threads().clamp(2, LINE_STEPS);
+            let mut accepted = None;
+            for (from, to) in [(0, first), (first, LINE_STEPS)] {
+                for j in from..to {
+                    let a = alpha0 * 0.5f64.powi(j as i32);
+                    let row = &mut trial[j * n..(j + 1) * n];
+                    for i in 0..n {
+                        row[i] = x[i] + a * d[i];
+                    }
+                }
+                self.values(stage, &trial[from * n..to * n], &mut ft[from..to]);
+                accepted = (from..to).find(|&j| {
+                    let a = alpha0 * 0.5f64.powi(j as i32);
+                    ft[j] <= fx + 1e-4 * a * gd
+                });
+                if accepted.is_some() {
+                    break;
+                }
+            }
+            let Some(j) = accepted else {
+                if mem.is_empty() {
+                    break;
+                }
+                mem.clear();
+                continue;
+            };
+            let f_new = ft[j];
+            let x_new = trial[j * n..(j + 1) * n].to_vec();
+            let mut g_new = vec![0.0; n];
+            self.gradient(stage, &x_new, f_new, &mut g_new, &mut buf);
+            let s: Vec<f64> = x_new.iter().zip(x.iter()).map(|(a, b)| a - b).collect();
+            let y: Vec<f64> = g_new.iter().zip(&g).map(|(a, b)| a - b).collect();
+            if dot(&s, &y) > 1e-12 && y.iter().all(|v| v.is_finite()) {
+                if mem.len() == MEMORY {
+                    mem.remove(0);
+                }
+                mem.push((s, y));
+            }
+            stalls = if fx - f_new < 1e-10 * fx.abs() {
+                stalls + 1
+            } else {
+                0
+            };
+            x.copy_from_slice(&x_new);
+            fx = f_new;
+            g = g_new;
+            if stalls >= 3 {
+                break;
+            }
+        }
+        if std::env::var_os("ASDPLAN_DEBUG_REFINE").is_some() {
+            eprintln!("stage {stage:?} n {n}: {its} its, {f_start:.4} -> {fx:.4}");
+        }
+        fx
+    }
+
+    /// Runs the stages in order from `x`, with a soft pass first when `x` is infeasible for
+    /// a hard stage. Returns the objective of the last stage.
+    pub fn polish(&self, stages: &[Stage], x: &mut [f64], iterations: usize) -> f64 {
+        let mut f = f64::INFINITY;
+        for &st in stages {
+            if st.hard && !self.one(st, x).is_finite() {
+                let soft = Stage {
+                    band: st.band.max(4.0 * MARGIN_CELLS),
+                    hard: false,
+                };
+                self.minimize(soft, x, iterations);
+            }
+            f = self.minimize(st, x, iterations);
+        }
+        f
+    }
+}
+
+/// The path a local gradient perturbs: its points, times and per-point penalties.
+struct LocalBase<'s> {
+    s: &'s Scratch,
+    pen: &'s [f64],
+    pen_moving: &'s [f64],
+    k: usize,
+}
+
+/// The moved points of two legs and their segments' midpoints and currents.
+struct LocalBuf {
+    px: Vec<f64>,
+    py: Vec<f64>,
+    mx: Vec<f64>,
+    my: Vec<f64>,
+    cu: Vec<f64>,
+    cv: Vec<f64>,
+}
+
+impl LocalBuf {
+    fn new(segments: usize) -> LocalBuf {
+        let z = |n| vec![0.0; n];
+        LocalBuf {
+            px: z(segments + 1),
+            py: z(segments + 1),
+            mx: z(segments),
+            my: z(segments),
+            cu: z(segments),
+            cv: z(segments),
+        }
+    }
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// The L-BFGS two-loop recursion: `-H g` from the stored `(s, y)` pairs.
+fn direction(g: &[f64], mem: &[(Vec<f64>, Vec<f64>)]) -> Vec<f64> {
+    if g.iter().any(|v| !v.is_finite()) {
+        return g
+            .iter()
+            .map(|&v| if v.is_finite() { -v } else { 0.0 })
+            .collect();
+    }
+    let mut q = g.to_vec();
+    let mut alphas = Vec::with_capacity(mem.len());
+    for (s, y) in mem.iter().rev() {
+        let rho = 1.0 / dot(y, s);
+        let a = rho * dot(s, &q);
+        for (qi, yi) in q.iter_mut().zip(y) {
+            *qi -= a * yi;
+        }
+        alphas.push((rho, a));
+    }
+    if let Some((s, y)) = mem.last() {
+        let gamma = dot(s, y) / dot(y, y);
+        q.iter_mut().for_each(|v| *v *= gamma);
+    }
+    for ((s, y), (rho, a)) in mem.iter().zip(alphas.into_iter().rev()) {
+        let b = rho * dot(y, &q);
+        for (qi, si) in q.iter_mut().zip(s) {
+            *qi += (a - b) * si;
+        }
+    }
+    q.iter().map(|v| -v).collect()
+}
+
+/// `legs - 1` waypoints evenly spaced by arc length along the polyline `points`, its ends
+/// excluded: the free control points of a degree-1 family with `legs` legs.
+pub fn resample(points: &[[f64; 2]], legs: usize) -> Vec<f64> {
+    let cum = arc_lengths(points);
+    let total = *cum.last().expect("a path has points");
+    (1..legs)
+        .flat_map(|j| at_length(points, &cum, total * j as f64 / legs as f64))
+        .collect()
+}
+
+fn arc_lengths(points: &[[f64; 2]]) -> Vec<f64> {
+    let mut cum = vec![0.0];
+    for w in points.windows(2) {
+        let l = (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]);
+        cum.push(cum.last().unwrap() + l);
+    }
+    cum
+}
+
+fn at_length(points: &[[f64; 2]], cum: &[f64], s: f64) -> [f64; 2] {
+    let i = cum.partition_point(|&c| c <= s).clamp(1, points.len() - 1);
+    let l = cum[i] - cum[i - 1];
+    let f = if l > 0.0 { (s - cum[i - 1]) / l } else { 0.0 };
+    let (a, b) = (points[i - 1], points[i]);
+    [a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1])]
+}
+
+/// The waypoints of a polyline with twice the legs and the same shape (a midpoint inserted
+/// in every leg).
+pub fn subdivide(start: [f64; 2], waypoints: &[f64], goal: [f64; 2]) -> Vec<f64> {
+    let mut pts = vec![start];
+    pts.extend(waypoints.chunks(2).map(|p| [p[0], p[1]]));
+    pts.push(goal);
+    let mut out = Vec::new();
+    for (i, w) in pts.windows(2).enumerate() {
+        if i > 0 {
+            out.extend_from_slice(&w[0]);
+        }
+        out.extend_from_slice(&[(w[0][0] + w[1][0]) / 2.0, (w[0][1] + w[1][1]) / 2.0]);
+    }
+    out
+}
+
+/// The least-squares fit of a spline family's `m` free control points to a polyline: the
+/// family's sample points `u_i` matched to the polyline's points at arc-length fraction
+/// `u_i` (S and D are fixed).
+pub fn fit_spline(ctx: &Context, polyline: &[[f64; 2]]) -> Vec<f64> {
+    let table = &ctx.table;
+    let (m, k) = (ctx.m, table.degree + 1);
+    let n = table.samples();
+    let cum = arc_lengths(polyline);
+    let total = *cum.last().expect("a path has points");
+    let params = crate::spline::sample_parameters(n - 2);
+    let mut a = DMatrix::<f64>::zeros(n, m);
+    let mut bx = DVector::<f64>::zeros(n);
+    let mut by = DVector::<f64>::zeros(n);
+    for (i, u) in params.enumerate() {
+        let q = at_length(polyline, &cum, total * u);
+        let (mut rx, mut ry) = (q[0], q[1]);
+        let f = table.first[i] as usize;
+        for j in 0..k {
+            let w = table.weights[i * k + j];
+            let idx = f + j;
+            if idx == 0 {
+                rx -= w * ctx.start[0];
+                ry -= w * ctx.start[1];
+            } else if idx == m + 1 {
+                rx -= w * ctx.goal[0];
+                ry -= w * ctx.goal[1];
+            } else {
+                a[(i, idx - 1)] += w;
+            }
+        }
+        bx[i] = rx;
+        by[i] = ry;
+    }
+    let ata = a.transpose() * &a;
+    let chol = ata.cholesky().expect("the basis has full column rank");
+    let (px, py) = (
+        chol.solve(&(a.transpose() * bx)),
+        chol.solve(&(a.transpose() * by)),
+    );
+    (0..m).flat_map(|j| [px[j], py[j]]).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn resample_and_subdivide_keep_the_shape() {
+        let pts = [[0.0, 0.0], [4.0, 0.0], [4.0, 4.0]];
+        assert_eq!(resample(&pts, 4), vec![2.0, 0.0, 4.0, 0.0, 4.0, 2.0]);
+        let w = subdivide([0.0, 0.0], &[4.0, 0.0], [4.0, 4.0]);
+        assert_eq!(w, vec![2.0, 0.0, 4.0, 0.0, 4.0, 2.0]);
+    }
+
+    #[test]
+    fn the_spline_fit_reproduces_a_path_of_its_own_family() {
+        // A straight S -> D line is in every family: the fit must return points on it.
+        let s = crate::testkit::open_scenario(12);
+        let ctx = Context::new(&s);
+        let fit = fit_spline(&ctx, &[s.start, s.goal]);
+        let (dx, dy) = (s.goal[0] - s.start[0], s.goal[1] - s.start[1]);
+        let mut along = Vec::new();
+        for p in fit.chunks(2) {
+            let (px, py) = (p[0] - s.start[0], p[1] - s.start[1]);
+            let off = (px * dy - py * dx) / dx.hypot(dy);
+            assert!(off.abs() < 1e-9, "{p:?} is {off} cells off the line");
+            along.push((px * dx + py * dy) / (dx * dx + dy * dy));
+        }
+        // In order from S to D, strictly inside.
+        assert!(along.windows(2).all(|w| w[0] < w[1]), "{along:?}");
+        assert!(along[0] > 0.0 && along[along.len() - 1] < 1.0);
+    }
+
+    #[test]
+    fn the_local_polyline_gradient_matches_whole_path_differences() {
+        // Vortices, a fixed and a moving obstacle near the path, points inside the band.
+        let mut s = crate::testkit::open_scenario(12);
+        s.current.vortices = vec![
+            crate::testkit::vortex([20.0, 30.0], 15.0, 2.0),
+            crate::testkit::vortex([45.0, 55.0], -10.0, 3.0),
+        ];
+        s.obstacles = vec![
+            crate::testkit::obstacle([30.0, 42.0], 1.0, 0.0, [0.0, 0.0]),
+            crate::testkit::obstacle([40.0, 50.0], 1.0, 0.05, [0.3, -0.2]),
+        ];
+        let legs = 8;
+        let per_leg = 6;
+        let mut ctx = Context::new(&s);
+        ctx.table = crate::spline::SplineTable::new(
+            legs + 1,
+            1,
+            crate::spline::sample_parameters(legs * per_leg - 1),
+        );
+        ctx.m = legs - 1;
+        let mut x = resample(&[s.start, s.goal], legs);
+        for (i, v) in x.iter_mut().enumerate() {
+            *v += 0.7 * ((i * 7 % 5) as f64 - 2.0);
+        }
+        let local = Objective::polyline(&ctx, per_leg);
+        let whole = Objective::new(&ctx);
+        let stage = Stage {
+            band: 3.0,
+            hard: false,
+        };
+        let fx = whole.one(stage, &x);
+        assert!(
+            fx.is_finite() && fx > s.straight_distance_m() / 5.0 + 1.0,
+            "{fx}"
+        );
+        let (mut gl, mut gw) = (vec![0.0; x.len()], vec![0.0; x.len()]);
+        local.gradient(stage, &x, fx, &mut gl, &mut Vec::new());
+        // Whole-path central differences with a larger step for the reference.
+        for i in 0..x.len() {
+            let (mut a, mut b) = (x.clone(), x.clone());
+            a[i] += 1e-4;
+            b[i] -= 1e-4;
+            gw[i] = (whole.one(stage, &a) - whole.one(stage, &b)) / 2e-4;
+        }
+        for i in 0..x.len() {
+            let scale = gw[i].abs().max(1.0);
+            assert!(
+                (gl[i] - gw[i]).abs() < 1e-3 * scale,
+                "{i}: {} vs {}",
+                gl[i],
+                gw[i]
+            );
+        }
+        assert!(
+            gw.iter().any(|g| g.abs() > 1e3),
+            "the penalty must be active: {gw:?}"
+        );
+    }
+
+    #[test]
+    fn lbfgs_straightens_a_bent_path_in_still_water() {
+        // Zero current: the optimum of any family is the straight line, time l / V.
+        let s = crate::testkit::open_scenario(4);
+        let ctx = Context::new(&s);
+        let obj = Objective::new(&ctx);
+        let mut x = vec![20.0, 10.0, 30.0, 40.0, 35.0, 45.0, 50.0, 60.0];
+        let st = Stage {
+            band: 0.01,
+            hard: true,
+        };
+        let f = obj.polish(&[st], &mut x, 300);
+        let straight = s.straight_distance_m() / s.speed_mps;
+        assert!(
+            f >= straight - 1e-6 && f < straight * (1.0 + 1e-7),
+            "{f} vs {straight}"
+        );
+    }
+}
