@@ -80,6 +80,11 @@ pub struct MonteCarloArgs {
     pub out: PathBuf,
     #[arg(long)]
     pub quiet: bool,
+    /// Skip the graph baseline (baseline.json) and the gap columns.
+    #[arg(long)]
+    pub no_baseline: bool,
+    #[command(flatten)]
+    pub graph: GraphArgs,
 }
 
 #[derive(Args, Debug)]
@@ -106,6 +111,11 @@ pub struct CompareArgs {
     pub backend: Backend,
     #[arg(long)]
     pub out: PathBuf,
+    /// Skip the graph baseline and the gap column.
+    #[arg(long)]
+    pub no_baseline: bool,
+    #[command(flatten)]
+    pub graph: GraphArgs,
 }
 
 #[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
@@ -485,6 +495,17 @@ fn montecarlo_cmd(a: MonteCarloArgs) -> Result<()> {
             done.len()
         );
     }
+    let baseline = if a.no_baseline {
+        None
+    } else {
+        Some(study_baseline(
+            &a.graph,
+            &scenario,
+            &a.scenario,
+            &a.out,
+            a.resume,
+        )?)
+    };
     let jobs = study.jobs();
     let mut ev = make_evaluator(a.backend, &scenario)?;
     let batch = a.batch.unwrap_or(if ev.backend() == "gpu" {
@@ -504,7 +525,7 @@ fn montecarlo_cmd(a: MonteCarloArgs) -> Result<()> {
     })?;
     bar.finish_and_clear();
     let all = montecarlo::read_runs(&log_path)?;
-    let rows = montecarlo::write_summary(&a.out, &scenario.name, &all)?;
+    let rows = montecarlo::write_summary(&a.out, &scenario.name, &all, baseline.as_ref())?;
     let mut text = format!(
         "{} runs on {} ({}), {:.1} s wall; wrote {}/{{runs.jsonl, summary.md, summary.csv, summary.json, fitness.svg, convergence.svg}}\n",
         jobs.len() - already,
@@ -513,8 +534,43 @@ fn montecarlo_cmd(a: MonteCarloArgs) -> Result<()> {
         started.elapsed().as_secs_f64(),
         a.out.display()
     );
+    if let Some(b) = &baseline {
+        text += &format!(
+            "graph baseline: refined {:.1} s, spline family {} (baseline.json)\n",
+            b.refined_time_s,
+            b.spline_family_time_s
+                .map_or("infeasible".into(), |f| format!("{f:.1} s"))
+        );
+    }
     text += &montecarlo::summary_csv(&rows);
     emit(None, &text)
+}
+
+/// A study's baseline: the one in `out` when resuming, else computed and saved there.
+fn study_baseline(
+    g: &GraphArgs,
+    scenario: &Scenario,
+    scenario_path: &Path,
+    out: &Path,
+    resume: bool,
+) -> Result<asdplan::graph::Reference> {
+    use asdplan::montecarlo::{BASELINE_FILE, read_baseline};
+    use asdplan::report::{GraphResultFile, ScenarioId};
+    if resume && let Some(r) = read_baseline(out)? {
+        return Ok(r);
+    }
+    let b = g.baseline(scenario)?;
+    let file = GraphResultFile::new(scenario, ScenarioId::of_file(scenario, scenario_path), &b);
+    let mut json = serde_json::to_string_pretty(&file)?;
+    json.push('\n');
+    write_atomic(&out.join(BASELINE_FILE), json.as_bytes())?;
+    if !b.refined.trace.evaluation.feasible() {
+        bail!(
+            "{}: the graph baseline found no feasible path; pass --no-baseline to run the study without it",
+            scenario_path.display()
+        );
+    }
+    Ok(b.reference())
 }
 
 fn merge_cmd(a: MergeArgs) -> Result<()> {
@@ -537,7 +593,29 @@ fn merge_cmd(a: MergeArgs) -> Result<()> {
         lines.push('\n');
     }
     write_atomic(&a.out.join("runs.jsonl"), lines.as_bytes())?;
-    let rows = montecarlo::write_summary(&a.out, "merged study", &all)?;
+    let mut baseline = None;
+    for d in &a.dirs {
+        if let Some(r) = montecarlo::read_baseline(d)? {
+            match baseline {
+                None => {
+                    let from = d.join(montecarlo::BASELINE_FILE);
+                    let bytes = std::fs::read(&from)
+                        .with_context(|| format!("{}: cannot read", from.display()))?;
+                    write_atomic(&a.out.join(montecarlo::BASELINE_FILE), &bytes)?;
+                    baseline = Some(r);
+                }
+                Some(b) if b != r => bail!(
+                    "{}: its graph baseline ({:.3} s) differs from the first shard's ({:.3} s): \
+                     were these studies run on one scenario with the same graph settings?",
+                    d.join(montecarlo::BASELINE_FILE).display(),
+                    r.refined_time_s,
+                    b.refined_time_s
+                ),
+                Some(_) => {}
+            }
+        }
+    }
+    let rows = montecarlo::write_summary(&a.out, "merged study", &all, baseline.as_ref())?;
     emit(None, &montecarlo::summary_csv(&rows))
 }
 
@@ -552,10 +630,48 @@ fn compare_cmd(a: CompareArgs) -> Result<()> {
         .obstacles
         .iter()
         .any(|o| o.growth_mps > 0.0 || o.velocity_mps != [0.0, 0.0]);
+    let baseline = if a.no_baseline {
+        None
+    } else {
+        let b = a.graph.baseline(&scenario)?;
+        let id = asdplan::report::ScenarioId::of_file(&scenario, &a.scenario);
+        let file = asdplan::report::GraphResultFile::new(&scenario, id, &b);
+        let mut json = serde_json::to_string_pretty(&file)?;
+        json.push('\n');
+        write_atomic(&a.out.join("baseline.json"), json.as_bytes())?;
+        Some(b)
+    };
+    let reference = baseline.as_ref().map(|b| b.reference());
+    let gap_text = |c: Option<f64>| match (reference, c) {
+        (Some(r), Some(c)) => r.gap(c).map_or("-".into(), |g| {
+            format!(
+                "{:+.3} % ({})",
+                g.total_pct,
+                g.optimizer_pct
+                    .map_or("-".into(), |o| format!("optimizer {o:+.3} %"))
+            )
+        }),
+        _ => "-".into(),
+    };
     let mut text = format!(
-        "{:<10} {:>14} {:>10} {:>12}\n",
-        "planner", "best (s)", "h:mm:ss", "conv. gen."
+        "{:<10} {:>14} {:>10} {:>12}  {}\n",
+        "planner", "best (s)", "h:mm:ss", "conv. gen.", "gap to the graph baseline"
     );
+    if let Some(b) = &baseline {
+        let t = b.refined_time_s();
+        text += &format!(
+            "{:<10} {:>14.1} {:>10} {:>12}  lattice {:.1} s, spline family {}\n",
+            "GRAPH",
+            t,
+            asdplan::report::hms(t),
+            "-",
+            b.lattice_time_s,
+            b.spline_time_s().map_or("infeasible".into(), |f| format!(
+                "{f:.1} s ({:+.3} %)",
+                100.0 * (f - t) / t
+            ))
+        );
+    }
     let mut summary = Vec::new();
     for al in [AlgoArg::Ga, AlgoArg::Qpso] {
         let sets: Vec<PlanSettings> = [SchemeArg::Fs, SchemeArg::Cc, SchemeArg::Asd]
@@ -580,14 +696,16 @@ fn compare_cmd(a: CompareArgs) -> Result<()> {
             let trace = asdplan::report::trace_best(&scenario, r);
             let cost = r.best.cost_s.is_finite().then_some(r.best.cost_s);
             text += &format!(
-                "{:<10} {:>14} {:>10} {:>12}\n",
+                "{:<10} {:>14} {:>10} {:>12}  {}\n",
                 label,
                 cost.map_or("infeasible".into(), |c| format!("{c:.1}")),
                 cost.map_or("-".into(), asdplan::report::hms),
-                r.convergence_generation
+                r.convergence_generation,
+                gap_text(cost)
             );
             summary.push(serde_json::json!({
                 "planner": label, "best_cost_s": cost,
+                "gap": reference.and_then(|b| b.gap(r.best.cost_s)),
                 "convergence_generation": r.convergence_generation,
                 "control_points_cells": r.best_points.chunks(2).map(|p| [p[0], p[1]]).collect::<Vec<_>>(),
             }));
@@ -608,6 +726,15 @@ fn compare_cmd(a: CompareArgs) -> Result<()> {
             });
             curves.push((label, r.best_curve()));
         }
+        if let Some(b) = &baseline {
+            paths.push(PlotPath {
+                label: format!(
+                    "GRAPH (refined, {})",
+                    asdplan::report::hms(b.refined_time_s())
+                ),
+                trace: b.refined.trace.clone(),
+            });
+        }
         write_atomic(
             &a.out.join(format!("{name}-paths.svg")),
             plan_svg(&scenario, &paths).as_bytes(),
@@ -619,7 +746,8 @@ fn compare_cmd(a: CompareArgs) -> Result<()> {
     }
     let json = serde_json::to_string_pretty(&serde_json::json!({
         "scenario": scenario.name, "seed": a.seed, "population": a.pop,
-        "iterations": a.iters, "backend": ev.describe(), "results": summary,
+        "iterations": a.iters, "backend": ev.describe(), "baseline": reference,
+        "results": summary,
     }))?;
     write_atomic(&a.out.join("compare.json"), format!("{json}\n").as_bytes())?;
     emit(None, &text)

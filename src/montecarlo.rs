@@ -15,6 +15,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::evaluate::Evaluator;
+use crate::graph::{Gap, Reference};
 use crate::opt::{Algorithm, PlanError, PlanResult, PlanSettings, plan_lockstep_with};
 use crate::scenario::Scenario;
 use crate::schemes::Scheme;
@@ -76,6 +77,8 @@ pub enum StudyError {
     Plan(#[from] PlanError),
     #[error("--shard: expected i/n with 0 <= i < n, got {0}")]
     Shard(String),
+    #[error("{}: expected a graph baseline result (asdplan plan --algo graph --json): {why}", path.display())]
+    BadBaseline { path: PathBuf, why: String },
 }
 
 /// Which part of a study this process runs: jobs `k` with `k % count == index`.
@@ -302,12 +305,20 @@ pub struct SummaryRow {
     pub conv_gen_std: f64,
     pub time_mean_s: f64,
     pub time_std_s: f64,
+    /// Gap of the best costs to the graph baseline's refined time, percent (mean, std).
+    pub gap_mean_pct: Option<f64>,
+    pub gap_std_pct: Option<f64>,
+    /// What the spline family itself costs over the refined path, percent (one value: the
+    /// baseline is deterministic).
+    pub family_gap_pct: Option<f64>,
+    /// The mean gap left to the optimizer (`gap_mean_pct - family_gap_pct`), percent.
+    pub optimizer_gap_mean_pct: Option<f64>,
 }
 
 /// Rows in a fixed order (algorithm, then scheme: fs, cc, asd), whatever the line order,
 /// so shards merged in any order give the same summary. Duplicate runs (same algorithm,
-/// scheme and seed) count once: the first seen.
-pub fn summarize(records: &[RunRecord]) -> Vec<SummaryRow> {
+/// scheme and seed) count once: the first seen. With a baseline, every row carries its gap.
+pub fn summarize(records: &[RunRecord], baseline: Option<&Reference>) -> Vec<SummaryRow> {
     let rank = |s: &str| match s {
         "fs" => 0,
         "cc" => 1,
@@ -340,6 +351,13 @@ pub fn summarize(records: &[RunRecord]) -> Vec<SummaryRow> {
             let time: Vec<f64> = rs.iter().map(|r| r.wall_s).collect();
             let (conv_gen_mean, conv_gen_std) = mean_std(&conv);
             let (time_mean_s, time_std_s) = mean_std(&time);
+            let gaps: Vec<Gap> = baseline
+                .map(|b| costs.iter().filter_map(|&c| b.gap(c)).collect())
+                .unwrap_or_default();
+            let (gap_mean, gap_std) =
+                mean_std(&gaps.iter().map(|g| g.total_pct).collect::<Vec<_>>());
+            let some = |x: f64| (!gaps.is_empty()).then_some(x);
+            let family = gaps.first().and_then(|g| g.family_pct);
             SummaryRow {
                 algorithm,
                 scheme,
@@ -355,18 +373,23 @@ pub fn summarize(records: &[RunRecord]) -> Vec<SummaryRow> {
                 conv_gen_std,
                 time_mean_s,
                 time_std_s,
+                gap_mean_pct: some(gap_mean),
+                gap_std_pct: some(gap_std),
+                family_gap_pct: family,
+                optimizer_gap_mean_pct: family.and_then(|f| some(gap_mean - f)),
             }
         })
         .collect()
 }
 
-pub const CSV_HEADER: &str = "algorithm,scheme,runs,best_mean_s,best_std_s,best_min_s,best_max_s,conv_gen_mean,conv_gen_std,time_mean_s,time_std_s";
+pub const CSV_HEADER: &str = "algorithm,scheme,runs,best_mean_s,best_std_s,best_min_s,best_max_s,conv_gen_mean,conv_gen_std,time_mean_s,time_std_s,gap_mean_pct,gap_std_pct,family_gap_pct,optimizer_gap_mean_pct";
 
 pub fn summary_csv(rows: &[SummaryRow]) -> String {
     let mut s = format!("{CSV_HEADER}\n");
+    let opt = |x: Option<f64>| x.map_or(String::new(), |v| v.to_string());
     for r in rows {
         s += &format!(
-            "{},{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             r.algorithm,
             r.scheme,
             r.runs,
@@ -377,30 +400,50 @@ pub fn summary_csv(rows: &[SummaryRow]) -> String {
             r.conv_gen_mean,
             r.conv_gen_std,
             r.time_mean_s,
-            r.time_std_s
+            r.time_std_s,
+            opt(r.gap_mean_pct),
+            opt(r.gap_std_pct),
+            opt(r.family_gap_pct),
+            opt(r.optimizer_gap_mean_pct)
         );
     }
     s
 }
 
-pub fn summary_md(scenario_name: &str, rows: &[SummaryRow]) -> String {
+pub fn summary_md(
+    scenario_name: &str,
+    rows: &[SummaryRow],
+    baseline: Option<&Reference>,
+) -> String {
     let mut s = format!(
         "# Monte Carlo study on `{scenario_name}`\n\n\
          Per algorithm and scheme: mean and sample standard deviation of the best travel \
          time (s), the convergence generation and the computation time (s), as in the \
          paper's Tables I and II, plus the best and the worst run.\n\n"
     );
+    if let Some(b) = baseline {
+        s += &format!(
+            "Graph baseline (`--algo graph`, run once: it is deterministic): refined path \
+             {:.1} s, the scenario's spline family {}. The gap columns are percent of the \
+             refined time: the mean gap of the best costs (± std), and the part of it left \
+             to the optimizer (the rest is what the spline family itself costs).\n\n",
+            b.refined_time_s,
+            b.spline_family_time_s
+                .map_or("(no feasible fit)".into(), |f| format!("{f:.1} s"))
+        );
+    }
+    let pct = |x: Option<f64>| x.map_or("-".into(), |v| format!("{v:+.3}"));
     let mut algos: Vec<&str> = rows.iter().map(|r| r.algorithm.as_str()).collect();
     algos.dedup();
     for (k, a) in algos.iter().enumerate() {
         s += &format!(
-            "## Table {}: {}\n\n| scheme | runs | best mean | best std | conv. gen. mean | conv. gen. std | time mean | time std | best run (seed) | worst run (seed) |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+            "## Table {}: {}\n\n| scheme | runs | best mean | best std | conv. gen. mean | conv. gen. std | time mean | time std | best run (seed) | worst run (seed) | gap % (mean ± std) | optimizer gap % |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
             if k == 0 { "I" } else { "II" },
             a.to_uppercase()
         );
         for r in rows.iter().filter(|r| r.algorithm == *a) {
             s += &format!(
-                "| {}-{} | {}{} | {:.1} | {:.1} | {:.2} | {:.2} | {:.3} | {:.3} | {:.1} ({}) | {:.1} ({}) |\n",
+                "| {}-{} | {}{} | {:.1} | {:.1} | {:.2} | {:.2} | {:.3} | {:.3} | {:.1} ({}) | {:.1} ({}) | {} ± {} | {} |\n",
                 r.algorithm.to_uppercase(),
                 r.scheme.to_uppercase(),
                 r.runs,
@@ -419,28 +462,80 @@ pub fn summary_md(scenario_name: &str, rows: &[SummaryRow]) -> String {
                 r.best_run_seed.map_or("-".into(), |x| x.to_string()),
                 r.best_max_s,
                 r.worst_run_seed.map_or("-".into(), |x| x.to_string()),
+                pct(r.gap_mean_pct),
+                r.gap_std_pct.map_or("-".into(), |v| format!("{v:.3}")),
+                pct(r.optimizer_gap_mean_pct),
             );
+        }
+        if let Some(b) = baseline {
+            s += &format!(
+                "| GRAPH (refined, deterministic) | 1 | {:.1} | 0.0 | - | - | - | - | - | - | +0.000 | - |\n",
+                b.refined_time_s
+            );
+            if let Some(f) = b.spline_family_time_s {
+                s += &format!(
+                    "| GRAPH (spline family, deterministic) | 1 | {f:.1} | 0.0 | - | - | - | - | - | - | {} | - |\n",
+                    pct(b.gap(f).map(|g| g.total_pct))
+                );
+            }
         }
         s.push('\n');
     }
     s
 }
 
+/// The baseline of a study folder: `baseline.json` (the graph baseline's `result.json`,
+/// written by `montecarlo` as a study's first step), or `None` when the folder has none.
+pub fn read_baseline(dir: &Path) -> Result<Option<Reference>, StudyError> {
+    #[derive(Deserialize)]
+    struct Family {
+        time_s: Option<f64>,
+    }
+    #[derive(Deserialize)]
+    struct File {
+        best_cost_s: Option<f64>,
+        spline_family: Family,
+    }
+    let path = dir.join(BASELINE_FILE);
+    let text = match std::fs::read_to_string(&path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(source) => return Err(StudyError::Io { path, source }),
+    };
+    let bad = |why: String| StudyError::BadBaseline {
+        path: path.clone(),
+        why,
+    };
+    let f: File = serde_json::from_str(&text).map_err(|e| bad(e.to_string()))?;
+    let refined_time_s = f
+        .best_cost_s
+        .ok_or_else(|| bad("best_cost_s is null: the baseline found no feasible path".into()))?;
+    Ok(Some(Reference {
+        refined_time_s,
+        spline_family_time_s: f.spline_family.time_s,
+    }))
+}
+
+/// The graph baseline's result file in a study folder.
+pub const BASELINE_FILE: &str = "baseline.json";
+
 /// Writes `summary.{md,csv,json}`, `fitness.svg` and `convergence.svg` for `records`.
 pub fn write_summary(
     dir: &Path,
     scenario_name: &str,
     records: &[RunRecord],
+    baseline: Option<&Reference>,
 ) -> Result<Vec<SummaryRow>, crate::output::WriteError> {
     use crate::output::write_atomic;
-    let rows = summarize(records);
+    let rows = summarize(records, baseline);
     write_atomic(&dir.join("summary.csv"), summary_csv(&rows).as_bytes())?;
     write_atomic(
         &dir.join("summary.md"),
-        summary_md(scenario_name, &rows).as_bytes(),
+        summary_md(scenario_name, &rows, baseline).as_bytes(),
     )?;
     let json = serde_json::to_string_pretty(&serde_json::json!({
         "scenario": scenario_name,
+        "baseline": baseline,
         "rows": rows,
     }))
     .expect("a summary serializes");
@@ -517,7 +612,7 @@ mod tests {
             rec("ga", "fs", 1, Some(20.0), 50, 3.0),
             rec("ga", "asd", 1, Some(99.0), 1, 1.0), // a duplicate: ignored
         ];
-        let rows = summarize(&rs);
+        let rows = summarize(&rs, None);
         assert_eq!(rows.len(), 2);
         let (fs, asd) = (&rows[0], &rows[1]);
         assert_eq!((fs.scheme.as_str(), asd.scheme.as_str()), ("fs", "asd"));

@@ -658,4 +658,166 @@ fn compare_writes_its_figures() {
     let v: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out.join("compare.json")).unwrap()).unwrap();
     assert_eq!(v["results"].as_array().unwrap().len(), 6);
+    // The graph baseline is one more row, and every result has its gap to it.
+    assert!(table.contains("GRAPH"), "{table}");
+    let refined = v["baseline"]["refined_time_s"].as_f64().unwrap();
+    for r in v["results"].as_array().unwrap() {
+        if let Some(c) = r["best_cost_s"].as_f64() {
+            let g = r["gap"]["total_pct"].as_f64().unwrap();
+            assert!((g - 100.0 * (c - refined) / refined).abs() < 1e-9, "{r}");
+        }
+    }
+    assert!(out.join("baseline.json").exists());
+}
+
+fn json_file(p: &Path) -> serde_json::Value {
+    serde_json::from_slice(&std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display())))
+        .unwrap()
+}
+
+#[test]
+fn plan_graph_writes_the_baseline_and_both_paths() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("g");
+    let o = run(&[
+        "plan",
+        scenario("paper-fixed").to_str().unwrap(),
+        "--algo",
+        "graph",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8(o.stdout).unwrap();
+    for w in ["lattice path", "refined path", "spline family", "margin"] {
+        assert!(text.contains(w), "{w}: {text}");
+    }
+    let v = json_file(&out.join("result.json"));
+    assert_eq!(v["settings"]["algorithm"], "graph");
+    assert_eq!(v["settings"]["neighbours"], 16);
+    let best = v["best_cost_s"].as_f64().unwrap();
+    assert_eq!(v["refined"]["time_s"].as_f64().unwrap(), best);
+    assert!(v["lattice"]["time_s"].as_f64().unwrap() >= best);
+    assert_eq!(v["feasible"], true);
+    let fam = v["spline_family"]["time_s"].as_f64().unwrap();
+    assert!(fam >= best * (1.0 - 1e-4), "{fam} vs {best}");
+    assert_eq!(
+        v["spline_family"]["control_points_cells"]
+            .as_array()
+            .unwrap()
+            .len(),
+        12
+    );
+    assert_eq!(v["spline_family"]["path"].as_array().unwrap().len(), 1154);
+    let refined_path = v["refined"]["path"].as_array().unwrap();
+    assert!(refined_path.len() >= 1154);
+    let last = refined_path.last().unwrap();
+    assert_eq!(last["t_s"].as_f64().unwrap(), best);
+    assert!(!v["obstacles_at_margin"].as_array().unwrap().is_empty());
+    for f in ["path.csv", "plan.svg"] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+    let csv = std::fs::read_to_string(out.join("path.csv")).unwrap();
+    assert_eq!(csv.lines().count(), refined_path.len() + 1);
+}
+
+#[test]
+fn plan_reports_its_gap_to_the_graph_baseline() {
+    let o = run(&[
+        "plan",
+        scenario("paper-open").to_str().unwrap(),
+        "--algo",
+        "qpso",
+        "--scheme",
+        "cc",
+        "--pop",
+        "20",
+        "--iters",
+        "5",
+        "--backend",
+        "cpu",
+        "--quiet",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let g = &v["gap"];
+    let (best, refined) = (
+        v["best_cost_s"].as_f64().unwrap(),
+        g["refined_time_s"].as_f64().unwrap(),
+    );
+    let total = g["total_pct"].as_f64().unwrap();
+    assert!((total - 100.0 * (best - refined) / refined).abs() < 1e-9);
+    let split = g["family_pct"].as_f64().unwrap() + g["optimizer_pct"].as_f64().unwrap();
+    assert!((split - total).abs() < 1e-9, "{g}");
+    assert!(total > 0.0, "a 5-iteration run beat the baseline: {g}");
+    // --no-gap skips it.
+    let o = run(&[
+        "plan",
+        scenario("paper-open").to_str().unwrap(),
+        "--pop",
+        "10",
+        "--iters",
+        "1",
+        "--backend",
+        "cpu",
+        "--quiet",
+        "--json",
+        "--no-gap",
+    ]);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(v.get("gap").is_none());
+}
+
+#[test]
+fn bad_graph_settings_exit_2() {
+    let sc = scenario("paper-open");
+    for (flag, value, needle) in [
+        ("--neighbours", "12", "--neighbours"),
+        ("--spacing", "0", "--spacing"),
+        ("--spacing", "NaN", "--spacing"),
+        ("--legs", "1", "--legs"),
+    ] {
+        for algo in ["graph", "ga"] {
+            let o = run(&[
+                "plan",
+                sc.to_str().unwrap(),
+                "--algo",
+                algo,
+                flag,
+                value,
+                "--quiet",
+            ]);
+            assert_bad_input(&o, &[needle]);
+        }
+    }
+}
+
+#[test]
+fn montecarlo_gap_columns_and_no_baseline() {
+    let dir = tempfile::tempdir().unwrap();
+    let with = dir.path().join("with");
+    study(&with, &[]);
+    let b = json_file(&with.join("baseline.json"));
+    let refined = b["best_cost_s"].as_f64().unwrap();
+    let csv = std::fs::read_to_string(with.join("summary.csv")).unwrap();
+    for line in csv.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        let mean: f64 = f[3].parse().unwrap();
+        let gap: f64 = f[11].parse().unwrap();
+        assert!(
+            (gap - 100.0 * (mean - refined) / refined).abs() < 1e-6,
+            "{line}"
+        );
+    }
+    assert!(
+        std::fs::read_to_string(with.join("summary.md"))
+            .unwrap()
+            .contains("GRAPH")
+    );
+    let without = dir.path().join("without");
+    study(&without, &["--no-baseline"]);
+    assert!(!without.join("baseline.json").exists());
+    let csv = std::fs::read_to_string(without.join("summary.csv")).unwrap();
+    assert!(csv.lines().nth(1).unwrap().ends_with(",,,,"), "{csv}");
 }

@@ -182,3 +182,27 @@ fn bad_settings_are_refused() {
         assert!(baseline(&s, &bad).is_err(), "{bad:?}");
     }
 }
+
+#[test]
+fn bundled_scenarios_refine_below_the_lattice_deterministically() {
+    for name in ["paper-fixed", "paper-moving"] {
+        let s = asdplan::testkit::bundled(name);
+        let a = baseline(&s, &GraphSettings::default()).unwrap();
+        assert!(a.refined.trace.evaluation.feasible(), "{name}");
+        assert!(a.spline.trace.evaluation.feasible(), "{name}");
+        assert!(a.refined_time_s() <= a.lattice_time_s, "{name}");
+        // The spline family costs something over the polyline, but not much here.
+        let fam = a.spline_time_s().unwrap();
+        assert!(
+            (fam - a.refined_time_s()).abs() < 0.01 * a.refined_time_s(),
+            "{name}"
+        );
+        if name == "paper-moving" {
+            let b = baseline(&s, &GraphSettings::default()).unwrap();
+            assert_eq!(a.refined.control_points, b.refined.control_points);
+            assert_eq!(a.refined_time_s().to_bits(), b.refined_time_s().to_bits());
+            assert_eq!(a.spline.control_points, b.spline.control_points);
+            assert_eq!(a.lattice.points, b.lattice.points);
+        }
+    }
+}

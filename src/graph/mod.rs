@@ -151,9 +151,42 @@ pub struct Gap {
     pub optimizer_pct: Option<f64>,
 }
 
+/// The two times a gap is measured against, all a study needs to keep of the baseline.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
+pub struct Reference {
+    /// The refined path's time: the near-optimum over all paths.
+    pub refined_time_s: f64,
+    /// The spline family's best time, `None` when no feasible fit was found.
+    pub spline_family_time_s: Option<f64>,
+}
+
+impl Reference {
+    /// The gap of a cost (s); `None` for an infeasible result.
+    pub fn gap(&self, cost_s: f64) -> Option<Gap> {
+        if !cost_s.is_finite() {
+            return None;
+        }
+        let r = self.refined_time_s;
+        let pct = |x: f64| 100.0 * x / r;
+        let fam = self.spline_family_time_s;
+        Some(Gap {
+            total_pct: pct(cost_s - r),
+            family_pct: fam.map(|f| pct(f - r)),
+            optimizer_pct: fam.map(|f| pct(cost_s - f)),
+        })
+    }
+}
+
 impl Baseline {
     pub fn refined_time_s(&self) -> f64 {
         self.refined.cost_s()
+    }
+
+    pub fn reference(&self) -> Reference {
+        Reference {
+            refined_time_s: self.refined_time_s(),
+            spline_family_time_s: self.spline_time_s(),
+        }
     }
 
     /// The spline family's best time, `None` when the polish found no feasible spline.
@@ -164,17 +197,7 @@ impl Baseline {
 
     /// The gap of a cost (s) to this baseline; `None` for an infeasible result.
     pub fn gap(&self, cost_s: f64) -> Option<Gap> {
-        if !cost_s.is_finite() {
-            return None;
-        }
-        let r = self.refined_time_s();
-        let pct = |x: f64| 100.0 * x / r;
-        let fam = self.spline_time_s();
-        Some(Gap {
-            total_pct: pct(cost_s - r),
-            family_pct: fam.map(|f| pct(f - r)),
-            optimizer_pct: fam.map(|f| pct(cost_s - f)),
-        })
+        self.reference().gap(cost_s)
     }
 }
 
