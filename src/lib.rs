@@ -5,7 +5,8 @@
 //! Layers, bottom up: [`scenario`] (files in, validated data out), [`field`] (currents),
 //! [`spline`] (paths from control points), [`evaluate`] (the [`evaluate::Evaluator`] trait),
 //! [`cpu`] (the f64 reference evaluator), [`schemes`] (FS/CC/ASD gene encodings),
-//! [`generate`] (random scenarios), [`bench`]. The `asdplan` binary is a thin layer on top.
+//! [`opt`] (GA and QPSO), [`graph`] (the deterministic near-optimal baseline every result
+//! is measured against), [`generate`] (random scenarios), [`bench`]. The `asdplan` binary is a thin layer on top.
 
 pub mod backend;
 pub mod bench;

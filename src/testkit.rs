@@ -1,7 +1,5 @@
 //! Small scenarios built in code, for tests and benchmarks. Not part of the stable API.
 
-use std::path::Path;
-
 use crate::field::{Current, Vortex};
 use crate::scenario::{Domain, Obstacle, PathSpec, Scenario};
 
@@ -62,10 +60,16 @@ pub fn obstacle(center: [f64; 2], sigma: f64, growth_mps: f64, velocity_mps: [f6
     }
 }
 
+/// The repository root: `ASDPLAN_ROOT` when set (a test binary copied to another machine,
+/// as `scripts/device-check.sh` does), else where it was built.
+pub fn root() -> std::path::PathBuf {
+    std::env::var_os("ASDPLAN_ROOT")
+        .map(Into::into)
+        .unwrap_or_else(|| env!("CARGO_MANIFEST_DIR").into())
+}
+
 /// Loads one of the bundled scenario files by name (e.g. `paper-open`).
 pub fn bundled(name: &str) -> Scenario {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("scenarios")
-        .join(format!("{name}.toml"));
+    let path = root().join("scenarios").join(format!("{name}.toml"));
     Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"))
 }

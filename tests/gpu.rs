@@ -316,10 +316,18 @@ fn eval_through_the_binary_on_the_gpu_backend() {
         .collect();
     let file = dir.path().join("p.json");
     std::fs::write(&file, serde_json::json!({ "paths": paths }).to_string()).unwrap();
-    let scen = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/paper-fixed.toml");
+    let scen = asdplan::testkit::root().join("scenarios/paper-fixed.toml");
+    // ASDPLAN_BIN: the binary beside a test binary copied to another machine.
+    let bin = std::env::var("ASDPLAN_BIN").unwrap_or(env!("CARGO_BIN_EXE_asdplan").into());
     let run = |backend: &str| {
-        let o = std::process::Command::new(env!("CARGO_BIN_EXE_asdplan"))
-            .args(["eval", scen, file.to_str().unwrap(), "--backend", backend])
+        let o = std::process::Command::new(&bin)
+            .args([
+                "eval",
+                scen.to_str().unwrap(),
+                file.to_str().unwrap(),
+                "--backend",
+                backend,
+            ])
             .output()
             .unwrap();
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));

@@ -178,6 +178,18 @@ fn bad_settings_are_refused() {
             legs: 1,
             ..Default::default()
         },
+        GraphSettings {
+            spacing_cells: 0.01,
+            ..Default::default()
+        },
+        GraphSettings {
+            spacing_cells: 60.0,
+            ..Default::default()
+        },
+        GraphSettings {
+            iterations: 0,
+            ..Default::default()
+        },
     ] {
         assert!(baseline(&s, &bad).is_err(), "{bad:?}");
     }

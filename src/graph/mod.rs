@@ -26,6 +26,9 @@ use crate::spline::{SplineTable, sample_parameters};
 pub use lattice::Neighbourhood;
 use refine::{MARGIN_CELLS, Objective, Stage};
 
+/// The largest lattice [`baseline`] builds.
+const MAX_NODES: f64 = 4e6;
+
 /// How the baseline is computed; the defaults are the issue's.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GraphSettings {
@@ -77,10 +80,12 @@ impl GraphSettings {
                 h.to_string(),
             );
         }
-        if (d.width / h + 1.0) * (d.height / h + 1.0) > 5e7 {
+        // Every node keeps its edge times (8 bytes per neighbour): 4 million nodes of 32
+        // neighbours are 1 GiB.
+        if (d.width / h + 1.0) * (d.height / h + 1.0) > MAX_NODES {
             return bad(
                 "spacing",
-                "a lattice of at most 50 million nodes",
+                "a spacing that gives at most 4 million lattice nodes",
                 h.to_string(),
             );
         }

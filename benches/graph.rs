@@ -1,0 +1,33 @@
+//! Criterion benchmark of the graph baseline (`asdplan plan --algo graph`) on the paper's
+//! scenario: the whole baseline at the defaults, and the lattice search alone (16 and 32
+//! neighbours), so a change to either part shows up on its own.
+
+use criterion::{Criterion, criterion_group, criterion_main};
+
+use asdplan::graph::{GraphSettings, Neighbourhood, baseline};
+use asdplan::testkit::bundled;
+
+fn graph(c: &mut Criterion) {
+    let scenario = bundled("paper-open");
+    let mut group = c.benchmark_group("graph_baseline_paper_open");
+    group.sample_size(10);
+    group.bench_function("defaults", |b| {
+        b.iter(|| baseline(&scenario, &GraphSettings::default()).unwrap())
+    });
+    for nb in [Neighbourhood::N16, Neighbourhood::N32] {
+        // One refinement level of few iterations: the time is the lattice's.
+        let s = GraphSettings {
+            neighbourhood: nb,
+            legs: 16,
+            iterations: 1,
+            ..Default::default()
+        };
+        group.bench_function(format!("lattice_{}", nb.count()), |b| {
+            b.iter(|| baseline(&scenario, &s).unwrap())
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, graph);
+criterion_main!(benches);

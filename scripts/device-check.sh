@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# The GPU check of issue #4, prepared to run in one device call (see docs/PERFORMANCE.md):
+# GPU parity tests on the real adapter, then `asdplan bench` on CPU and GPU up to a
+# population of 1,000,000. Build here first (`scripts/device-check.sh --prepare`), then on the
+# device machine run it with `.gl` and `device-bin` carried:
+#   for f in .gl/*.deb; do dpkg -x $f /; done; ldconfig; scripts/device-check.sh
+set -uo pipefail
+cd "$(dirname "$0")/.."
+
+if [ "${1:-}" = "--prepare" ]; then
+    set -e
+    cargo build --release
+    mkdir -p device-bin
+    cp target/release/asdplan device-bin/
+    # The GPU parity test binary (its name carries a hash).
+    exe=$(cargo test --release --test gpu --no-run --message-format=json 2>/dev/null |
+        python3 -c 'import json,sys
+for l in sys.stdin:
+    m = json.loads(l)
+    if m.get("reason") == "compiler-artifact" and m["target"]["name"] == "gpu" and m.get("executable"):
+        print(m["executable"])')
+    cp "$exe" device-bin/gpu-tests
+    # The carried tree is limited to 64 MiB: drop the line tables.
+    strip device-bin/asdplan device-bin/gpu-tests
+    ls -l device-bin
+    exit 0
+fi
+
+out=${OUT:-/tmp/device-out}
+mkdir -p "$out"
+if ! ldconfig -p | grep -q libvulkan; then
+    echo "no Vulkan loader: unpack .gl/*.deb first (device README)" >&2
+fi
+nvidia-smi --query-gpu=name,driver_version,clocks.max.sm --format=csv 2>&1 | tee "$out/gpu.txt"
+./device-bin/asdplan devices 2>&1 | tee "$out/devices.txt"
+# Parity on the real adapter: a missing adapter fails instead of skipping.
+ASDPLAN_REQUIRE_GPU=1 ASDPLAN_ROOT="$PWD" ASDPLAN_BIN="$PWD/device-bin/asdplan" ./device-bin/gpu-tests --test-threads 1 2>&1 |
+    tail -n 30 | tee "$out/gpu-tests.txt"
+./device-bin/asdplan bench --backend cpu,gpu --pop 200,2000,20000,200000,1000000 --reps 3 \
+    2>&1 | tee "$out/bench.txt"
+./device-bin/asdplan bench --backend gpu --pop 200,2000,20000,200000,1000000 --reps 3 --json \
+    >"$out/bench.json" 2>"$out/bench-json.err"
