@@ -165,13 +165,45 @@ impl GraphArgs {
         })
     }
 
-    /// The baseline, with its settings checked against the scenario (errors name the flag).
-    fn baseline(&self, scenario: &Scenario) -> Result<asdplan::graph::Baseline> {
+    /// The settings, checked against the scenario (errors name the flag).
+    fn checked(&self, scenario: &Scenario) -> Result<asdplan::graph::GraphSettings> {
         let settings = self.settings()?;
         settings
             .validate(scenario)
             .map_err(|e| anyhow::anyhow!("--{e}"))?;
-        Ok(asdplan::graph::baseline(scenario, &settings)?)
+        Ok(settings)
+    }
+
+    /// The baseline (`plan --algo graph`): its failure is the command's.
+    fn baseline(&self, scenario: &Scenario) -> Result<asdplan::graph::Baseline> {
+        Ok(asdplan::graph::baseline(
+            scenario,
+            &self.checked(scenario)?,
+        )?)
+    }
+}
+
+/// The baseline a planner's gap is measured against. A baseline that cannot be found (no
+/// lattice route, or no feasible refinement) must not fail the planner's own run: it is a
+/// warning, and the gap is left out.
+fn baseline_or_warn(
+    settings: &asdplan::graph::GraphSettings,
+    scenario: &Scenario,
+) -> Option<(asdplan::graph::Baseline, asdplan::graph::Reference)> {
+    match asdplan::graph::baseline(scenario, settings) {
+        Ok(b) => match b.reference() {
+            Some(r) => Some((b, r)),
+            None => {
+                eprintln!(
+                    "asdplan: warning: the graph baseline found no feasible path; no gap is reported"
+                );
+                None
+            }
+        },
+        Err(e) => {
+            eprintln!("asdplan: warning: {e}; no gap is reported");
+            None
+        }
     }
 }
 
@@ -498,13 +530,7 @@ fn montecarlo_cmd(a: MonteCarloArgs) -> Result<()> {
     let baseline = if a.no_baseline {
         None
     } else {
-        Some(study_baseline(
-            &a.graph,
-            &scenario,
-            &a.scenario,
-            &a.out,
-            a.resume,
-        )?)
+        study_baseline(&a.graph, &scenario, &a.scenario, &a.out, a.resume)?
     };
     let jobs = study.jobs();
     let mut ev = make_evaluator(a.backend, &scenario)?;
@@ -546,31 +572,29 @@ fn montecarlo_cmd(a: MonteCarloArgs) -> Result<()> {
     emit(None, &text)
 }
 
-/// A study's baseline: the one in `out` when resuming, else computed and saved there.
+/// A study's baseline: the one in `out` when resuming, else computed and saved there
+/// (`None`, with a warning, when there is none to be had).
 fn study_baseline(
     g: &GraphArgs,
     scenario: &Scenario,
     scenario_path: &Path,
     out: &Path,
     resume: bool,
-) -> Result<asdplan::graph::Reference> {
+) -> Result<Option<asdplan::graph::Reference>> {
     use asdplan::montecarlo::{BASELINE_FILE, read_baseline};
     use asdplan::report::{GraphResultFile, ScenarioId};
+    let settings = g.checked(scenario)?;
     if resume && let Some(r) = read_baseline(out)? {
-        return Ok(r);
+        return Ok(Some(r));
     }
-    let b = g.baseline(scenario)?;
+    let Some((b, r)) = baseline_or_warn(&settings, scenario) else {
+        return Ok(None);
+    };
     let file = GraphResultFile::new(scenario, ScenarioId::of_file(scenario, scenario_path), &b);
     let mut json = serde_json::to_string_pretty(&file)?;
     json.push('\n');
     write_atomic(&out.join(BASELINE_FILE), json.as_bytes())?;
-    if !b.refined.trace.evaluation.feasible() {
-        bail!(
-            "{}: the graph baseline found no feasible path; pass --no-baseline to run the study without it",
-            scenario_path.display()
-        );
-    }
-    Ok(b.reference())
+    Ok(Some(r))
 }
 
 fn merge_cmd(a: MergeArgs) -> Result<()> {
@@ -630,18 +654,24 @@ fn compare_cmd(a: CompareArgs) -> Result<()> {
         .obstacles
         .iter()
         .any(|o| o.growth_mps > 0.0 || o.velocity_mps != [0.0, 0.0]);
-    let baseline = if a.no_baseline {
+    let graph_settings = if a.no_baseline {
         None
     } else {
-        let b = a.graph.baseline(&scenario)?;
+        Some(a.graph.checked(&scenario)?)
+    };
+    let baseline = if let Some(g) = &graph_settings
+        && let Some((b, _)) = baseline_or_warn(g, &scenario)
+    {
         let id = asdplan::report::ScenarioId::of_file(&scenario, &a.scenario);
         let file = asdplan::report::GraphResultFile::new(&scenario, id, &b);
         let mut json = serde_json::to_string_pretty(&file)?;
         json.push('\n');
         write_atomic(&a.out.join("baseline.json"), json.as_bytes())?;
         Some(b)
+    } else {
+        None
     };
-    let reference = baseline.as_ref().map(|b| b.reference());
+    let reference = baseline.as_ref().and_then(|b| b.reference());
     let gap_text = |c: Option<f64>| match (reference, c) {
         (Some(r), Some(c)) => r.gap(c).map_or("-".into(), |g| {
             format!(
@@ -790,12 +820,11 @@ fn plan_cmd(a: PlanArgs) -> Result<()> {
         PlanAlgoArg::Qpso => opt::Algorithm::Qpso,
         PlanAlgoArg::Graph => return graph_plan(&a, &scenario),
     };
-    let graph_settings = a.graph.settings()?;
-    if !a.no_gap {
-        graph_settings
-            .validate(&scenario)
-            .map_err(|e| anyhow::anyhow!("--{e}"))?;
-    }
+    let graph_settings = if a.no_gap {
+        None
+    } else {
+        Some(a.graph.checked(&scenario)?)
+    };
     let settings = PlanSettings {
         algorithm,
         scheme: scheme(a.scheme, a.per_annulus),
@@ -853,9 +882,10 @@ fn plan_cmd(a: PlanArgs) -> Result<()> {
     let trace = report::trace_best(&scenario, &result);
     let id = ScenarioId::of_file(&scenario, &a.scenario);
     let mut file = ResultFile::new(&scenario, id, ev.describe(), &result, &trace);
-    if !a.no_gap {
-        let b = asdplan::graph::baseline(&scenario, &graph_settings)?;
-        file.gap = Some(report::GapRecord::new(&b, result.best.cost_s));
+    if let Some(g) = &graph_settings
+        && let Some((_, r)) = baseline_or_warn(g, &scenario)
+    {
+        file.gap = Some(report::GapRecord::new(&r, result.best.cost_s));
     }
     if let Some(dir) = &a.out {
         report::write_run(dir, &scenario, &file, &result, &trace)?;

@@ -9,7 +9,7 @@ use sha2::{Digest, Sha256};
 
 use crate::cpu::{CpuEvaluator, PathTrace};
 use crate::evaluate::Evaluation;
-use crate::graph::{Baseline, TimedPath};
+use crate::graph::{Baseline, Reference, TimedPath};
 use crate::opt::{Algorithm, PlanResult};
 use crate::output::{WriteError, write_atomic};
 use crate::scenario::Scenario;
@@ -238,11 +238,11 @@ pub struct GapRecord {
 }
 
 impl GapRecord {
-    pub fn new(baseline: &Baseline, cost_s: f64) -> GapRecord {
+    pub fn new(baseline: &Reference, cost_s: f64) -> GapRecord {
         let gap = baseline.gap(cost_s);
         GapRecord {
-            refined_time_s: baseline.refined_time_s(),
-            spline_family_time_s: baseline.spline_time_s(),
+            refined_time_s: baseline.refined_time_s,
+            spline_family_time_s: baseline.spline_family_time_s,
             total_pct: gap.map(|g| g.total_pct),
             family_pct: gap.and_then(|g| g.family_pct),
             optimizer_pct: gap.and_then(|g| g.optimizer_pct),

@@ -821,3 +821,33 @@ fn montecarlo_gap_columns_and_no_baseline() {
     let csv = std::fs::read_to_string(without.join("summary.csv")).unwrap();
     assert!(csv.lines().nth(1).unwrap().ends_with(",,,,"), "{csv}");
 }
+
+#[test]
+fn no_baseline_route_is_a_warning_for_planners_and_an_error_for_graph() {
+    // The goal lies inside an obstacle: no path reaches it.
+    let dir = tempfile::tempdir().unwrap();
+    let sc = write(
+        dir.path(),
+        "walled.toml",
+        &mutate("center = [30.0, 60.0]", "center = [60.0, 80.0]"),
+    );
+    let o = run(&[
+        "plan",
+        sc.to_str().unwrap(),
+        "--pop",
+        "10",
+        "--iters",
+        "2",
+        "--backend",
+        "cpu",
+        "--quiet",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("no gap is reported"), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(v.get("gap").is_none());
+    assert_eq!(v["feasible"], false);
+    let o = run(&["plan", sc.to_str().unwrap(), "--algo", "graph"]);
+    assert_bad_input(&o, &["no path from S to D"]);
+}

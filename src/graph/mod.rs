@@ -187,11 +187,15 @@ impl Baseline {
         self.refined.cost_s()
     }
 
-    pub fn reference(&self) -> Reference {
-        Reference {
-            refined_time_s: self.refined_time_s(),
+    /// What gaps are measured against; `None` when even the refinement's fallback (the
+    /// lattice path itself) is infeasible as a sampled polyline, so there is nothing to
+    /// measure against.
+    pub fn reference(&self) -> Option<Reference> {
+        let r = self.refined_time_s();
+        r.is_finite().then(|| Reference {
+            refined_time_s: r,
             spline_family_time_s: self.spline_time_s(),
-        }
+        })
     }
 
     /// The spline family's best time, `None` when the polish found no feasible spline.
@@ -202,7 +206,7 @@ impl Baseline {
 
     /// The gap of a cost (s) to this baseline; `None` for an infeasible result.
     pub fn gap(&self, cost_s: f64) -> Option<Gap> {
-        self.reference().gap(cost_s)
+        self.reference()?.gap(cost_s)
     }
 }
 
