@@ -147,6 +147,10 @@ pub struct GraphArgs {
     /// Graph baseline: L-BFGS iterations per refinement stage.
     #[arg(long, default_value_t = 200)]
     pub refine_iters: usize,
+    /// Graph baseline: refine only the route of `--neighbours` (by default the 8-, 16- and
+    /// 32-neighbour routes all go through the coarse levels and the best is kept).
+    #[arg(long)]
+    pub single_route: bool,
 }
 
 impl GraphArgs {
@@ -162,6 +166,7 @@ impl GraphArgs {
             neighbourhood,
             legs: self.legs,
             iterations: self.refine_iters,
+            routes: !self.single_route,
         })
     }
 
@@ -976,6 +981,14 @@ fn graph_plan(a: &PlanArgs, scenario: &Scenario) -> Result<()> {
         b.lattice.expanded,
         b.lattice_s
     );
+    if b.routes.len() > 1 {
+        let r = &b.routes[b.route];
+        t += &format!(
+            "routes:        {} lattices refined coarsely; the {}-neighbour route was best\n",
+            b.routes.len(),
+            r.neighbours
+        );
+    }
     t += &format!(
         "refined path:  {}  [{} legs, {:.2} s]  <- best_cost_s\n",
         time(file.best_cost_s),

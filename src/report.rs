@@ -311,6 +311,10 @@ pub struct GraphResultFile {
     pub reason: Option<&'static str>,
     pub travel_time_s: Option<f64>,
     pub lattice: LatticeRecord,
+    /// The lattice routes (one per neighbourhood searched) taken through the coarse
+    /// refinement levels, and the index of the one refined to the end.
+    pub routes: Vec<crate::graph::Route>,
+    pub route: usize,
     pub refined: TimedPathRecord,
     pub spline_family: TimedPathRecord,
     /// The clearance (cells) the refinement keeps from every obstacle disc.
@@ -383,6 +387,8 @@ impl GraphResultFile {
                 times_s: b.lattice.times_s.clone(),
                 wall_s: b.lattice_s,
             },
+            routes: b.routes.clone(),
+            route: b.route,
             refined: timed_record(&b.refined, b.refined_knots, 1, b.refine_s, cell),
             spline_family: timed_record(
                 &b.spline,

@@ -218,3 +218,31 @@ fn bundled_scenarios_refine_below_the_lattice_deterministically() {
         }
     }
 }
+
+#[test]
+fn every_route_is_tried_so_a_coarse_lattice_still_finds_the_best_side() {
+    // On paper-fixed the 8-neighbour lattice passes obstacle 1 on its slower side; refined
+    // alone, that route ends ~0.5 % above the 16-neighbour one. With the routes of all
+    // three neighbourhoods refined coarsely, the same optimum is found either way.
+    let s = asdplan::testkit::bundled("paper-fixed");
+    let nb8 = |routes| GraphSettings {
+        neighbourhood: Neighbourhood::N8,
+        routes,
+        ..Default::default()
+    };
+    let alone = baseline(&s, &nb8(false)).unwrap();
+    let all = baseline(&s, &nb8(true)).unwrap();
+    let sixteen = baseline(&s, &GraphSettings::default()).unwrap();
+    assert_eq!(alone.routes.len(), 1);
+    assert_eq!(all.routes.len(), 3);
+    assert!(all.routes[all.route].neighbours != 8, "{:?}", all.routes);
+    let (a, b, c) = (
+        alone.refined_time_s(),
+        all.refined_time_s(),
+        sixteen.refined_time_s(),
+    );
+    assert!(a > c * 1.002, "the lone 8-neighbour route {a} vs {c}");
+    assert!((b - c).abs() < 1e-4 * c, "{b} vs {c}");
+    // The lattice time reported is the configured neighbourhood's.
+    assert_eq!(all.lattice_time_s, alone.lattice_time_s);
+}

@@ -224,6 +224,16 @@ impl EdgeBuf {
     }
 }
 
+/// Whether disc `d` could touch an edge of `len` cells from `p` taken from `t0` for `te`
+/// seconds: its centre moves at most `|v| te`, its radius grows by at most `growth te`.
+/// When it cannot, the edge's pieces need no timing for the test.
+fn may_meet(d: &MovingDisc, p: [f64; 2], t0: f64, te: f64, len: f64) -> bool {
+    let (c, r) = d.at(t0);
+    let reach = r + (d.velocity[0].hypot(d.velocity[1]) + d.growth) * te + len;
+    let (dx, dy) = (p[0] - c[0], p[1] - c[1]);
+    dx * dx + dy * dy <= reach * reach
+}
+
 /// Pieces an edge of `len` cells is split into.
 fn pieces(len: f64) -> usize {
     ((len / EDGE_STEP_CELLS).ceil() as usize).max(2)
@@ -363,7 +373,7 @@ pub fn search(
             }
             let q = lattice.point(to);
             let n = pieces(lens[e]);
-            if moving.is_empty() {
+            if !moving.iter().any(|d| may_meet(d, p, t0, te, lens[e])) {
                 relax(to, q, te, &[], &mut heap);
             } else {
                 cum.resize(n, 0.0);

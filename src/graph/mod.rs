@@ -40,6 +40,11 @@ pub struct GraphSettings {
     pub legs: usize,
     /// L-BFGS iterations per stage.
     pub iterations: usize,
+    /// Also search the lattice with the other two neighbourhoods and refine every route
+    /// through the coarse levels, going on with the best: a local refinement cannot move a
+    /// path to the other side of an obstacle, and lattices of different moves can disagree
+    /// on which side is faster.
+    pub routes: bool,
 }
 
 impl Default for GraphSettings {
@@ -49,6 +54,7 @@ impl Default for GraphSettings {
             neighbourhood: Neighbourhood::N16,
             legs: 256,
             iterations: 200,
+            routes: true,
         }
     }
 }
@@ -130,6 +136,10 @@ pub struct Baseline {
     /// The lattice path's time (edges timed by MODEL.md §4 at points every
     /// [`lattice::EDGE_STEP_CELLS`] at most).
     pub lattice_time_s: f64,
+    /// The lattice routes refined (the configured neighbourhood's first) and the one
+    /// whose refinement was best, which the refined path continues.
+    pub routes: Vec<Route>,
+    pub route: usize,
     /// The refined polyline (degree-1 family of `legs` legs).
     pub refined: TimedPath,
     pub refined_knots: usize,
@@ -258,6 +268,48 @@ fn stages(level: usize, last: bool) -> Vec<Stage> {
     v
 }
 
+/// Refines `waypoints` (a polyline of `levels[0]` legs) through the given levels, the
+/// `first`-th level of the whole ladder onwards; returns the last level's objective.
+fn refine_levels(
+    scenario: &Scenario,
+    settings: &GraphSettings,
+    waypoints: &mut Vec<f64>,
+    levels: &[usize],
+    first: usize,
+    last_of_all: bool,
+) -> f64 {
+    let mut f = f64::INFINITY;
+    for (i, &legs) in levels.iter().enumerate() {
+        while waypoints.len() / 2 + 1 < legs {
+            *waypoints = refine::subdivide(scenario.start, waypoints, scenario.goal);
+        }
+        let (ctx, _, per_leg) = polyline_family(scenario, legs);
+        let obj = Objective::polyline(&ctx, per_leg);
+        let last = last_of_all && i + 1 == levels.len();
+        // Pulled clear, a polyline goes on through the finer levels.
+        f = obj.polish(
+            &stages(first + i, last),
+            waypoints,
+            settings.iterations,
+            true,
+        );
+    }
+    f
+}
+
+/// One lattice route the refinement started from.
+#[derive(Debug, Clone, Serialize)]
+pub struct Route {
+    pub neighbours: usize,
+    /// The lattice path's time, `None` when this lattice found no path.
+    pub lattice_time_s: Option<f64>,
+    /// The objective after the coarse refinement levels (travel time plus any penalty).
+    pub coarse_s: Option<f64>,
+}
+
+/// Levels of the ladder every route goes through before one is chosen.
+const COARSE_LEVELS: usize = 2;
+
 /// Computes the baseline for a scenario.
 pub fn baseline(scenario: &Scenario, settings: &GraphSettings) -> Result<Baseline, GraphError> {
     settings.validate(scenario)?;
@@ -269,52 +321,93 @@ pub fn baseline(scenario: &Scenario, settings: &GraphSettings) -> Result<Baselin
         speed_mps: scenario.speed_mps,
         discs: &reference.discs,
     };
-    let grid = lattice::Lattice::new(
-        &scenario.domain,
-        scenario.start,
-        settings.spacing_cells,
-        settings.neighbourhood,
-    );
-    let path = lattice::search(
-        &grid,
-        &medium,
-        scenario.start,
-        scenario.goal,
-        scenario.current.speed_bound_mps(),
-    )
-    .ok_or(GraphError::NoPath {
-        spacing: settings.spacing_cells,
-        neighbours: settings.neighbourhood.count(),
-    })?;
+    // The configured neighbourhood first; with `routes`, the others too, since a coarser
+    // or finer set of moves may pass an obstacle on its other side.
+    let mut hoods = vec![settings.neighbourhood];
+    if settings.routes {
+        hoods.extend(
+            [Neighbourhood::N8, Neighbourhood::N16, Neighbourhood::N32]
+                .into_iter()
+                .filter(|&n| n != settings.neighbourhood),
+        );
+    }
+    let paths: Vec<Option<lattice::LatticePath>> = hoods
+        .iter()
+        .map(|&nb| {
+            let grid =
+                lattice::Lattice::new(&scenario.domain, scenario.start, settings.spacing_cells, nb);
+            lattice::search(
+                &grid,
+                &medium,
+                scenario.start,
+                scenario.goal,
+                scenario.current.speed_bound_mps(),
+            )
+        })
+        .collect();
+    let Some(path) = paths[0].clone() else {
+        return Err(GraphError::NoPath {
+            spacing: settings.spacing_cells,
+            neighbours: settings.neighbourhood.count(),
+        });
+    };
     let lattice_time_s = *path.times_s.last().expect("a path ends at D");
     let lattice_s = t0.elapsed().as_secs_f64();
 
+    // Every route through the coarse levels; the best goes on through the fine ones.
     let t1 = Instant::now();
     let levels = settings.levels();
-    let mut waypoints = refine::resample(&path.points, levels[0]);
-    let mut refined = None;
-    for (l, &legs) in levels.iter().enumerate() {
-        if l > 0 {
-            waypoints = refine::subdivide(scenario.start, &waypoints, scenario.goal);
+    let coarse = COARSE_LEVELS.min(levels.len() - 1);
+    let mut routes = Vec::new();
+    let mut best: Option<(f64, usize, Vec<f64>)> = None;
+    for (i, p) in paths.iter().enumerate() {
+        let mut route = Route {
+            neighbours: hoods[i].count(),
+            lattice_time_s: p.as_ref().map(|p| *p.times_s.last().expect("ends at D")),
+            coarse_s: None,
+        };
+        if let Some(p) = p {
+            let mut w = refine::resample(&p.points, levels[0]);
+            let f = refine_levels(
+                scenario,
+                settings,
+                &mut w,
+                &levels[..coarse.max(1)],
+                0,
+                false,
+            );
+            route.coarse_s = f.is_finite().then_some(f);
+            if best.as_ref().is_none_or(|b| f < b.0) {
+                best = Some((f, i, w));
+            }
         }
-        let (ctx, knots, per_leg) = polyline_family(scenario, legs);
-        let obj = Objective::polyline(&ctx, per_leg);
-        let last = l + 1 == levels.len();
-        obj.polish(&stages(l, last), &mut waypoints, settings.iterations);
-        if last {
-            refined = Some((timed(&ctx, waypoints.clone()), knots));
-        }
+        routes.push(route);
     }
-    let (mut refined, mut refined_knots) = refined.expect("at least one level");
+    let (_, chosen, mut waypoints) = best.expect("the first route exists");
+    let rest = &levels[coarse.max(1)..];
+    if !rest.is_empty() {
+        refine_levels(
+            scenario,
+            settings,
+            &mut waypoints,
+            rest,
+            coarse.max(1),
+            true,
+        );
+    }
+    let (ctx, knots, _) = polyline_family(scenario, *levels.last().expect("a level"));
+    let mut refined = timed(&ctx, waypoints);
+    let mut refined_knots = knots;
     if !refined.cost_s().is_finite() {
         // The polish could not clear the obstacles: fall back on the lattice path itself, a
         // polyline through every lattice node.
-        let legs = path.points.len() - 1;
+        let lp = paths[chosen].as_ref().expect("the chosen route exists");
+        let legs = lp.points.len() - 1;
         let (ctx, knots) = polyline_context(scenario, legs.max(2));
         let w = if legs >= 2 {
-            path.points[1..legs].iter().flatten().copied().collect()
+            lp.points[1..legs].iter().flatten().copied().collect()
         } else {
-            refine::resample(&path.points, 2)
+            refine::resample(&lp.points, 2)
         };
         refined = timed(&ctx, w);
         refined_knots = knots;
@@ -323,11 +416,26 @@ pub fn baseline(scenario: &Scenario, settings: &GraphSettings) -> Result<Baselin
 
     let t2 = Instant::now();
     let poly = &refined.trace.points;
-    let mut cps = refine::fit_spline(&reference, poly);
+    let fit = refine::fit_spline(&reference, poly);
     let obj = Objective::new(&reference);
     let fit_stages = [0.1, 0.02, 2.0 * MARGIN_CELLS].map(|band| Stage { band, hard: true });
-    obj.polish(&fit_stages, &mut cps, settings.iterations);
-    let spline = timed(&reference, cps);
+    // The spline family's landscape near an obstacle has several local optima: a fit that
+    // cuts into one is polished twice (its soft pass run to convergence, and stopped at the
+    // first clear path) and the better kept.
+    let clear = obj
+        .value(fit_stages[0], &fit, &mut Scratch::new(&reference))
+        .is_finite();
+    let variants: &[bool] = if clear { &[true] } else { &[false, true] };
+    let spline = variants
+        .iter()
+        .copied()
+        .map(|early| {
+            let mut cps = fit.clone();
+            obj.polish(&fit_stages, &mut cps, settings.iterations, early);
+            timed(&reference, cps)
+        })
+        .min_by(|a, b| a.cost_s().total_cmp(&b.cost_s()))
+        .expect("two polishes");
     let fit_s = t2.elapsed().as_secs_f64();
 
     let obstacles_at_margin = match &refined.trace.times_s {
@@ -349,6 +457,8 @@ pub fn baseline(scenario: &Scenario, settings: &GraphSettings) -> Result<Baselin
         settings: *settings,
         lattice: path,
         lattice_time_s,
+        routes,
+        route: chosen,
         refined,
         refined_knots,
         spline,

@@ -56,6 +56,8 @@ pub struct Objective<'a> {
     /// Whether some obstacle moves or grows: then a change of time upstream moves the
     /// penalty of every later point.
     dynamic: bool,
+    /// The fastest a moving disc's edge moves, cells/s (`|v| + growth`).
+    max_rate: f64,
 }
 
 /// Which obstacles a penalty covers.
@@ -79,6 +81,11 @@ impl<'a> Objective<'a> {
                 .collect(),
             per_leg: None,
             dynamic: ctx.discs.iter().any(moves),
+            max_rate: ctx
+                .discs
+                .iter()
+                .map(|d| d.velocity[0].hypot(d.velocity[1]) + d.growth)
+                .fold(0.0, f64::max),
         }
     }
 
@@ -190,10 +197,21 @@ impl<'a> Objective<'a> {
         } else {
             Vec::new()
         };
+        // Points further than a cell beyond the band from every moving disc keep a zero
+        // penalty under any time shift that moves a disc by less than a cell.
+        let near_moving: Vec<usize> = (0..pts)
+            .filter(|&i| {
+                self.ctx.discs.iter().filter(|d| moves(d)).any(|d| {
+                    let (c, r) = d.at(s.tau[i]);
+                    (s.xs[i] - c[0]).hypot(s.ys[i] - c[1]) - r < stage.band + 1.0
+                })
+            })
+            .collect();
         let base = LocalBase {
             s: &s,
             pen: &pen,
             pen_moving: &pen_moving,
+            near_moving: &near_moving,
             k,
         };
         g.par_iter_mut().enumerate().for_each_init(
@@ -267,10 +285,16 @@ impl<'a> Objective<'a> {
         }
         let shift = t - s.tau[hi];
         if self.dynamic && shift != 0.0 {
-            for i in hi..s.xs.len() {
+            let mut later = |i: usize| {
                 let p = [s.xs[i], s.ys[i]];
                 dpen +=
                     self.point_penalty(stage, p, s.tau[i] + shift, Discs::Moving) - b.pen_moving[i];
+            };
+            if shift.abs() * self.max_rate < 1.0 {
+                let from = b.near_moving.partition_point(|&i| i < hi);
+                b.near_moving[from..].iter().for_each(|&i| later(i));
+            } else {
+                (hi..s.xs.len()).for_each(later);
             }
         }
         if !dpen.is_finite() {
@@ -314,6 +338,18 @@ impl<'a> Objective<'a> {
     /// Minimises the stage's objective from `x` with L-BFGS, at most `iterations` steps;
     /// returns the final value (`x` is left at the best point found).
     pub fn minimize(&self, stage: Stage, x: &mut [f64], iterations: usize) -> f64 {
+        self.minimize_until(stage, x, iterations, None)
+    }
+
+    /// [`Objective::minimize`], stopping early once `x` is feasible for `goal` (a soft
+    /// stage that only has to pull a path out of the obstacles).
+    fn minimize_until(
+        &self,
+        stage: Stage,
+        x: &mut [f64],
+        iterations: usize,
+        goal: Option<Stage>,
+    ) -> f64 {
         let n = x.len();
         let mut fx = self.one(stage, x);
         if !fx.is_finite() {
@@ -392,7 +428,7 @@ impl<'a> Objective<'a> {
             x.copy_from_slice(&x_new);
             fx = f_new;
             g = g_new;
-            if stalls >= 3 {
+            if stalls >= 3 || goal.is_some_and(|h| self.one(h, x).is_finite()) {
                 break;
             }
         }
@@ -403,8 +439,16 @@ impl<'a> Objective<'a> {
     }
 
     /// Runs the stages in order from `x`, with a soft pass first when `x` is infeasible for
-    /// a hard stage. Returns the objective of the last stage.
-    pub fn polish(&self, stages: &[Stage], x: &mut [f64], iterations: usize) -> f64 {
+    /// a hard stage; with `early_exit` that pass ends at the first clear path, else it runs
+    /// to convergence (the two can end in different local optima). Returns the objective
+    /// of the last stage.
+    pub fn polish(
+        &self,
+        stages: &[Stage],
+        x: &mut [f64],
+        iterations: usize,
+        early_exit: bool,
+    ) -> f64 {
         let mut f = f64::INFINITY;
         for &st in stages {
             if st.hard && !self.one(st, x).is_finite() {
@@ -412,7 +456,8 @@ impl<'a> Objective<'a> {
                     band: st.band.max(4.0 * MARGIN_CELLS),
                     hard: false,
                 };
-                self.minimize(soft, x, iterations);
+                let goal = early_exit.then_some(st);
+                self.minimize_until(soft, x, iterations, goal);
             }
             f = self.minimize(st, x, iterations);
         }
@@ -425,6 +470,8 @@ struct LocalBase<'s> {
     s: &'s Scratch,
     pen: &'s [f64],
     pen_moving: &'s [f64],
+    /// Points within a cell of the band of some moving disc, ascending.
+    near_moving: &'s [usize],
     k: usize,
 }
 
@@ -674,7 +721,7 @@ mod tests {
             band: 0.01,
             hard: true,
         };
-        let f = obj.polish(&[st], &mut x, 300);
+        let f = obj.polish(&[st], &mut x, 300, true);
         let straight = s.straight_distance_m() / s.speed_mps;
         assert!(
             f >= straight - 1e-6 && f < straight * (1.0 + 1e-7),
