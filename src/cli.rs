@@ -53,12 +53,8 @@ pub struct MonteCarloArgs {
     pub algos: Vec<AlgoArg>,
     #[arg(long, value_enum, value_delimiter = ',', default_value = "fs,cc,asd")]
     pub schemes: Vec<SchemeArg>,
-    #[arg(long, default_value_t = 1)]
-    pub per_annulus: usize,
-    #[arg(long, default_value_t = 200)]
-    pub pop: usize,
-    #[arg(long, default_value_t = 100)]
-    pub iters: usize,
+    #[command(flatten)]
+    pub planner: PlannerArgs,
     /// The stopping rule is on by default here (Section V-D); `--stop false` turns it off.
     #[arg(long, default_value_t = true, action = clap::ArgAction::Set)]
     pub stop: bool,
@@ -101,12 +97,8 @@ pub struct CompareArgs {
     pub scenario: PathBuf,
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    #[arg(long, default_value_t = 200)]
-    pub pop: usize,
-    #[arg(long, default_value_t = 100)]
-    pub iters: usize,
-    #[arg(long, default_value_t = 1)]
-    pub per_annulus: usize,
+    #[command(flatten)]
+    pub planner: PlannerArgs,
     #[arg(long, value_enum, default_value = "auto")]
     pub backend: Backend,
     #[arg(long)]
@@ -234,6 +226,35 @@ pub struct PlanArgs {
     pub algo: PlanAlgoArg,
     #[arg(long, value_enum, default_value = "asd")]
     pub scheme: SchemeArg,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Stop early by the rule of Eq. 39.
+    #[arg(long)]
+    pub stop: bool,
+    #[command(flatten)]
+    pub planner: PlannerArgs,
+    #[arg(long, value_enum, default_value = "auto")]
+    pub backend: Backend,
+    /// Write result.json, path.csv, plan.svg and convergence.svg into this folder.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print result.json instead of the summary.
+    #[arg(long)]
+    pub json: bool,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Skip the graph baseline, and with it the optimality gap.
+    #[arg(long)]
+    pub no_gap: bool,
+    #[command(flatten)]
+    pub graph: GraphArgs,
+}
+
+/// The planner settings `plan`, `compare` and `montecarlo` share (MODEL.md §7–10; the
+/// paper's values are the defaults).
+#[derive(Args, Debug, Clone)]
+pub struct PlannerArgs {
     /// ASD control points per annulus, `q` (must divide the scenario's control points).
     #[arg(long, default_value_t = 1)]
     pub per_annulus: usize,
@@ -243,11 +264,6 @@ pub struct PlanArgs {
     /// Iterations `g` after the initial population.
     #[arg(long, default_value_t = 100)]
     pub iters: usize,
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
-    /// Stop early by the rule of Eq. 39.
-    #[arg(long)]
-    pub stop: bool,
     /// Stopping-rule tolerance.
     #[arg(long, default_value_t = 1e-6)]
     pub tol: f64,
@@ -276,22 +292,47 @@ pub struct PlanArgs {
     /// QPSO: beta at the last iteration.
     #[arg(long, default_value_t = 0.5)]
     pub beta_end: f64,
-    #[arg(long, value_enum, default_value = "auto")]
-    pub backend: Backend,
-    /// Write result.json, path.csv, plan.svg and convergence.svg into this folder.
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Print result.json instead of the summary.
-    #[arg(long)]
-    pub json: bool,
-    /// No progress bar.
-    #[arg(long)]
-    pub quiet: bool,
-    /// Skip the graph baseline, and with it the optimality gap.
-    #[arg(long)]
-    pub no_gap: bool,
-    #[command(flatten)]
-    pub graph: GraphArgs,
+}
+
+impl PlannerArgs {
+    /// The settings of one run, checked (errors name the flag).
+    fn settings(
+        &self,
+        algorithm: asdplan::opt::Algorithm,
+        scheme: SchemeArg,
+        seed: u64,
+        stop: bool,
+    ) -> Result<asdplan::opt::PlanSettings> {
+        use asdplan::opt::{GaParams, PlanSettings, QpsoParams, Selection, StopRule};
+        let settings = PlanSettings {
+            algorithm,
+            scheme: scheme_of(scheme, self.per_annulus),
+            population: self.pop,
+            iterations: self.iters,
+            seed,
+            stop,
+            stop_rule: StopRule {
+                window: self.window,
+                tol: self.tol,
+            },
+            ga: GaParams {
+                elite_fraction: self.elite_fraction,
+                crossover_fraction: self.crossover_fraction,
+                ratio: self.ratio,
+                mutation_rate: self.mutation_rate,
+                selection: match self.selection {
+                    SelectionArg::InverseCost => Selection::InverseCost,
+                    SelectionArg::Rank => Selection::Rank,
+                },
+            },
+            qpso: QpsoParams {
+                beta_start: self.beta_start,
+                beta_end: self.beta_end,
+            },
+        };
+        settings.validate().map_err(|e| anyhow::anyhow!("--{e}"))?;
+        Ok(settings)
+    }
 }
 
 /// Which evaluator runs the work.
@@ -465,7 +506,7 @@ fn algo(a: AlgoArg) -> asdplan::opt::Algorithm {
     }
 }
 
-fn scheme(s: SchemeArg, q: usize) -> asdplan::schemes::Scheme {
+fn scheme_of(s: SchemeArg, q: usize) -> asdplan::schemes::Scheme {
     use asdplan::schemes::Scheme;
     match s {
         SchemeArg::Fs => Scheme::Fs,
@@ -498,19 +539,15 @@ fn montecarlo_cmd(a: MonteCarloArgs) -> Result<()> {
         Some(s) => Shard::parse(s)?,
         None => Shard::WHOLE,
     };
-    let base = asdplan::opt::PlanSettings {
-        population: a.pop,
-        iterations: a.iters,
-        stop: a.stop,
-        ..Default::default()
-    };
-    base.validate().map_err(|e| anyhow::anyhow!("--{e}"))?;
+    let base = a
+        .planner
+        .settings(asdplan::opt::Algorithm::Ga, SchemeArg::Asd, a.seed, a.stop)?;
     let study = Study {
         algorithms: a.algos.iter().map(|&x| algo(x)).collect(),
         schemes: a
             .schemes
             .iter()
-            .map(|&s| scheme(s, a.per_annulus))
+            .map(|&s| scheme_of(s, a.planner.per_annulus))
             .collect(),
         runs: a.runs,
         seed0: a.seed,
@@ -596,9 +633,7 @@ fn study_baseline(
         return Ok(None);
     };
     let file = GraphResultFile::new(scenario, ScenarioId::of_file(scenario, scenario_path), &b);
-    let mut json = serde_json::to_string_pretty(&file)?;
-    json.push('\n');
-    write_atomic(&out.join(BASELINE_FILE), json.as_bytes())?;
+    asdplan::report::write_json(&out.join(BASELINE_FILE), &file)?;
     Ok(Some(r))
 }
 
@@ -653,25 +688,32 @@ fn compare_cmd(a: CompareArgs) -> Result<()> {
     use asdplan::plot::{PlotPath, convergence_svg, plan_svg};
     let scenario = Scenario::load(&a.scenario)?;
     let mut ev = make_evaluator(a.backend, &scenario)?;
+    // Every setting is checked before anything is written.
+    for al in [AlgoArg::Ga, AlgoArg::Qpso] {
+        a.planner
+            .settings(algo(al), SchemeArg::Asd, a.seed, false)?;
+    }
+    for s in [SchemeArg::Fs, SchemeArg::Cc, SchemeArg::Asd] {
+        asdplan::schemes::Encoding::new(&scenario, scheme_of(s, a.planner.per_annulus))
+            .with_context(|| format!("{}: path.control_points", a.scenario.display()))?;
+    }
+    let graph_settings = if a.no_baseline {
+        None
+    } else {
+        Some(a.graph.checked(&scenario)?)
+    };
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("{}: cannot create", a.out.display()))?;
     let dynamic = scenario
         .obstacles
         .iter()
         .any(|o| o.growth_mps > 0.0 || o.velocity_mps != [0.0, 0.0]);
-    let graph_settings = if a.no_baseline {
-        None
-    } else {
-        Some(a.graph.checked(&scenario)?)
-    };
     let baseline = if let Some(g) = &graph_settings
         && let Some((b, _)) = baseline_or_warn(g, &scenario)
     {
         let id = asdplan::report::ScenarioId::of_file(&scenario, &a.scenario);
         let file = asdplan::report::GraphResultFile::new(&scenario, id, &b);
-        let mut json = serde_json::to_string_pretty(&file)?;
-        json.push('\n');
-        write_atomic(&a.out.join("baseline.json"), json.as_bytes())?;
+        asdplan::report::write_json(&a.out.join("baseline.json"), &file)?;
         Some(b)
     } else {
         None
@@ -711,15 +753,9 @@ fn compare_cmd(a: CompareArgs) -> Result<()> {
     for al in [AlgoArg::Ga, AlgoArg::Qpso] {
         let sets: Vec<PlanSettings> = [SchemeArg::Fs, SchemeArg::Cc, SchemeArg::Asd]
             .iter()
-            .map(|&s| PlanSettings {
-                algorithm: algo(al),
-                scheme: scheme(s, a.per_annulus),
-                population: a.pop,
-                iterations: a.iters,
-                seed: a.seed,
-                ..Default::default()
-            })
-            .collect();
+            .map(|&s| a.planner.settings(algo(al), s, a.seed, false))
+            .collect::<Result<_>>()
+            .expect("checked before the output folder was made");
         let results = plan_lockstep(&scenario, &sets, ev.as_mut(), &mut |_, _| {
             std::ops::ControlFlow::Continue(())
         })?;
@@ -779,12 +815,12 @@ fn compare_cmd(a: CompareArgs) -> Result<()> {
             convergence_svg(&curves).as_bytes(),
         )?;
     }
-    let json = serde_json::to_string_pretty(&serde_json::json!({
-        "scenario": scenario.name, "seed": a.seed, "population": a.pop,
-        "iterations": a.iters, "backend": ev.describe(), "baseline": reference,
+    let json = serde_json::json!({
+        "scenario": scenario.name, "seed": a.seed, "population": a.planner.pop,
+        "iterations": a.planner.iters, "backend": ev.describe(), "baseline": reference,
         "results": summary,
-    }))?;
-    write_atomic(&a.out.join("compare.json"), format!("{json}\n").as_bytes())?;
+    });
+    asdplan::report::write_json(&a.out.join("compare.json"), &json)?;
     emit(None, &text)
 }
 
@@ -816,7 +852,7 @@ fn devices() -> Result<()> {
 }
 
 fn plan_cmd(a: PlanArgs) -> Result<()> {
-    use asdplan::opt::{self, GaParams, PlanSettings, QpsoParams, StopRule};
+    use asdplan::opt;
     use asdplan::report::{self, ResultFile, ScenarioId};
 
     let scenario = Scenario::load(&a.scenario)?;
@@ -830,33 +866,7 @@ fn plan_cmd(a: PlanArgs) -> Result<()> {
     } else {
         Some(a.graph.checked(&scenario)?)
     };
-    let settings = PlanSettings {
-        algorithm,
-        scheme: scheme(a.scheme, a.per_annulus),
-        population: a.pop,
-        iterations: a.iters,
-        seed: a.seed,
-        stop: a.stop,
-        stop_rule: StopRule {
-            window: a.window,
-            tol: a.tol,
-        },
-        ga: GaParams {
-            elite_fraction: a.elite_fraction,
-            crossover_fraction: a.crossover_fraction,
-            ratio: a.ratio,
-            mutation_rate: a.mutation_rate,
-            selection: match a.selection {
-                SelectionArg::InverseCost => opt::Selection::InverseCost,
-                SelectionArg::Rank => opt::Selection::Rank,
-            },
-        },
-        qpso: QpsoParams {
-            beta_start: a.beta_start,
-            beta_end: a.beta_end,
-        },
-    };
-    settings.validate().map_err(|e| anyhow::anyhow!("--{e}"))?;
+    let settings = a.planner.settings(algorithm, a.scheme, a.seed, a.stop)?;
     asdplan::schemes::Encoding::new(&scenario, settings.scheme)
         .with_context(|| format!("{}: path.control_points", a.scenario.display()))?;
     let mut ev = make_evaluator(a.backend, &scenario)?;
@@ -864,7 +874,7 @@ fn plan_cmd(a: PlanArgs) -> Result<()> {
         indicatif::ProgressBar::hidden()
     } else {
         let b = indicatif::ProgressBar::with_draw_target(
-            Some(a.iters as u64 + 1),
+            Some(a.planner.iters as u64 + 1),
             indicatif::ProgressDrawTarget::stderr(),
         );
         b.set_style(

@@ -533,13 +533,12 @@ pub fn write_summary(
         &dir.join("summary.md"),
         summary_md(scenario_name, &rows, baseline).as_bytes(),
     )?;
-    let json = serde_json::to_string_pretty(&serde_json::json!({
+    let json = serde_json::json!({
         "scenario": scenario_name,
         "baseline": baseline,
         "rows": rows,
-    }))
-    .expect("a summary serializes");
-    write_atomic(&dir.join("summary.json"), format!("{json}\n").as_bytes())?;
+    });
+    crate::report::write_json(&dir.join("summary.json"), &json)?;
     let label =
         |r: &SummaryRow| format!("{}-{}", r.algorithm.to_uppercase(), r.scheme.to_uppercase());
     let of = |r: &SummaryRow| -> Vec<&RunRecord> {

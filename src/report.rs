@@ -173,14 +173,32 @@ impl ResultFile {
 
 /// `path.csv`: `x_m,y_m,t_s` for every path point (t_s empty where undefined).
 pub fn path_csv(file: &ResultFile) -> String {
+    points_csv(&file.path)
+}
+
+fn points_csv(points: &[PathPointRecord]) -> String {
     let mut s = String::from("x_m,y_m,t_s\n");
-    for p in &file.path {
+    for p in points {
         match p.t_s {
             Some(t) => s += &format!("{},{},{}\n", p.x_m, p.y_m, t),
             None => s += &format!("{},{},\n", p.x_m, p.y_m),
         }
     }
     s
+}
+
+/// Writes `value` as pretty JSON (with a final newline) to `path`, atomically.
+pub fn write_json(path: &Path, value: &impl Serialize) -> Result<(), WriteError> {
+    let mut json = serde_json::to_string_pretty(value).expect("our records serialize");
+    json.push('\n');
+    write_atomic(path, json.as_bytes())
+}
+
+fn create_dir(dir: &Path) -> Result<(), WriteError> {
+    std::fs::create_dir_all(dir).map_err(|source| WriteError {
+        path: dir.to_owned(),
+        source,
+    })
 }
 
 /// `h:mm:ss` of a duration in seconds.
@@ -197,13 +215,8 @@ pub fn write_run(
     result: &PlanResult,
     trace: &PathTrace,
 ) -> Result<(), WriteError> {
-    std::fs::create_dir_all(dir).map_err(|source| WriteError {
-        path: dir.to_owned(),
-        source,
-    })?;
-    let mut json = serde_json::to_string_pretty(file).expect("result serializes");
-    json.push('\n');
-    write_atomic(&dir.join("result.json"), json.as_bytes())?;
+    create_dir(dir)?;
+    write_json(&dir.join("result.json"), file)?;
     write_atomic(&dir.join("path.csv"), path_csv(file).as_bytes())?;
     let paths = [crate::plot::PlotPath {
         label: format!(
@@ -405,14 +418,7 @@ impl GraphResultFile {
 
     /// The refined path as `path.csv` rows.
     pub fn path_csv(&self) -> String {
-        let mut s = String::from("x_m,y_m,t_s\n");
-        for p in &self.refined.path {
-            match p.t_s {
-                Some(t) => s += &format!("{},{},{}\n", p.x_m, p.y_m, t),
-                None => s += &format!("{},{},\n", p.x_m, p.y_m),
-            }
-        }
-        s
+        points_csv(&self.refined.path)
     }
 }
 
@@ -460,13 +466,8 @@ pub fn write_graph_run(
     file: &GraphResultFile,
     b: &Baseline,
 ) -> Result<(), WriteError> {
-    std::fs::create_dir_all(dir).map_err(|source| WriteError {
-        path: dir.to_owned(),
-        source,
-    })?;
-    let mut json = serde_json::to_string_pretty(file).expect("result serializes");
-    json.push('\n');
-    write_atomic(&dir.join("result.json"), json.as_bytes())?;
+    create_dir(dir)?;
+    write_json(&dir.join("result.json"), file)?;
     write_atomic(&dir.join("path.csv"), file.path_csv().as_bytes())?;
     let svg = crate::plot::plan_svg(scenario, &baseline_plot_paths(b));
     write_atomic(&dir.join("plan.svg"), svg.as_bytes())?;

@@ -851,3 +851,38 @@ fn no_baseline_route_is_a_warning_for_planners_and_an_error_for_graph() {
     let o = run(&["plan", sc.to_str().unwrap(), "--algo", "graph"]);
     assert_bad_input(&o, &["no path from S to D"]);
 }
+
+#[test]
+fn montecarlo_and_compare_take_the_planner_flags() {
+    let dir = tempfile::tempdir().unwrap();
+    let sc = scenario("paper-open");
+    for cmd in ["montecarlo", "compare"] {
+        let out = dir.path().join(cmd);
+        let o = run(&[
+            cmd,
+            sc.to_str().unwrap(),
+            "--mutation-rate",
+            "2",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_bad_input(&o, &["--mutation-rate", "[0, 1]"]);
+        assert!(!out.exists(), "{cmd} left {}", out.display());
+    }
+    // A study with rank selection and a narrower stopping window runs.
+    let out = dir.path().join("rank");
+    study(
+        &out,
+        &[
+            "--algos",
+            "ga",
+            "--selection",
+            "rank",
+            "--window",
+            "3",
+            "--no-baseline",
+        ],
+    );
+    let lines = std::fs::read_to_string(out.join("runs.jsonl")).unwrap();
+    assert_eq!(lines.lines().count(), 6);
+}

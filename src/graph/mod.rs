@@ -35,8 +35,8 @@ pub struct GraphSettings {
     /// Lattice spacing, cells.
     pub spacing_cells: f64,
     pub neighbourhood: Neighbourhood,
-    /// Straight legs of the refined polyline; a power of two times 16 refines level by
-    /// level, any other count in one level.
+    /// Straight legs of the refined polyline. The refinement starts coarse, at this count
+    /// halved while it stays even and at least 16 (256: 16, 32, 64, 128, 256 legs).
     pub legs: usize,
     /// L-BFGS iterations per stage.
     pub iterations: usize,
@@ -222,12 +222,6 @@ impl Baseline {
 
 /// The polyline family of `legs` legs: degree 1, sampled so that every waypoint is a sample
 /// point (`k` samples per leg, at least as many in all as the scenario's own knots).
-fn polyline_context(scenario: &Scenario, legs: usize) -> (Context, usize) {
-    let (ctx, knots, _) = polyline_family(scenario, legs);
-    (ctx, knots)
-}
-
-/// [`polyline_context`] with its samples per leg.
 fn polyline_family(scenario: &Scenario, legs: usize) -> (Context, usize, usize) {
     let per_leg = (scenario.path.knots + 1).div_ceil(legs);
     let knots = per_leg * legs - 1;
@@ -403,7 +397,7 @@ pub fn baseline(scenario: &Scenario, settings: &GraphSettings) -> Result<Baselin
         // polyline through every lattice node.
         let lp = paths[chosen].as_ref().expect("the chosen route exists");
         let legs = lp.points.len() - 1;
-        let (ctx, knots) = polyline_context(scenario, legs.max(2));
+        let (ctx, knots, _) = polyline_family(scenario, legs.max(2));
         let w = if legs >= 2 {
             lp.points[1..legs].iter().flatten().copied().collect()
         } else {
