@@ -1,6 +1,6 @@
 //! Criterion benchmark of the graph baseline (`asdplan plan --algo graph`) on the paper's
-//! scenario: the whole baseline at the defaults, and the lattice search alone (16 and 32
-//! neighbours), so a change to either part shows up on its own.
+//! scenario: the whole baseline at the defaults (three lattice routes), with one route, and
+//! the lattice search alone (16 and 32 neighbours), so a change to any part shows up.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 
@@ -14,12 +14,20 @@ fn graph(c: &mut Criterion) {
     group.bench_function("defaults", |b| {
         b.iter(|| baseline(&scenario, &GraphSettings::default()).unwrap())
     });
+    let single = GraphSettings {
+        routes: false,
+        ..Default::default()
+    };
+    group.bench_function("single_route", |b| {
+        b.iter(|| baseline(&scenario, &single).unwrap())
+    });
     for nb in [Neighbourhood::N16, Neighbourhood::N32] {
-        // One refinement level of few iterations: the time is the lattice's.
+        // One route, one refinement level of one iteration: the time is the lattice's.
         let s = GraphSettings {
             neighbourhood: nb,
             legs: 16,
             iterations: 1,
+            routes: false,
             ..Default::default()
         };
         group.bench_function(format!("lattice_{}", nb.count()), |b| {
