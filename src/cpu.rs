@@ -12,6 +12,7 @@ use rayon::prelude::*;
 
 use crate::evaluate::{EvalError, Evaluation, Evaluator, Failure, check_buffer};
 use crate::field::{CurrentField, VortexField};
+pub use crate::scenario::MovingDisc;
 use crate::scenario::{Domain, Scenario};
 use crate::spline::SplineTable;
 
@@ -21,29 +22,6 @@ pub const MIN_GROUND_SPEED: f64 = 1e-9;
 /// Paths handed to a worker at a time: small enough to balance 200 paths over many cores,
 /// large enough that scheduling costs nothing next to ~60k vortex terms per path.
 const PATHS_PER_TASK: usize = 4;
-
-/// An obstacle in the units the stages use: cells and cells per second.
-#[derive(Debug, Clone, Copy)]
-pub struct MovingDisc {
-    pub center: [f64; 2],
-    pub velocity: [f64; 2],
-    pub radius0: f64,
-    pub growth: f64,
-}
-
-impl MovingDisc {
-    /// Centre (cells) and radius (cells) at time `t` (MODEL.md §5).
-    #[inline]
-    pub fn at(&self, t: f64) -> ([f64; 2], f64) {
-        (
-            [
-                self.center[0] + self.velocity[0] * t,
-                self.center[1] + self.velocity[1] * t,
-            ],
-            self.radius0 + self.growth * t,
-        )
-    }
-}
 
 /// Everything a stage needs from the scenario, in evaluation units.
 pub struct Context {
@@ -73,16 +51,7 @@ impl Context {
             start: s.start,
             goal: s.goal,
             m: s.path.control_points,
-            discs: s
-                .obstacles
-                .iter()
-                .map(|o| MovingDisc {
-                    center: o.center,
-                    velocity: [o.velocity_mps[0] / c, o.velocity_mps[1] / c],
-                    radius0: 2.0 * o.sigma,
-                    growth: o.growth_mps / c,
-                })
-                .collect(),
+            discs: s.obstacles.iter().map(|o| o.in_cells(c)).collect(),
         }
     }
 }

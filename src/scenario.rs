@@ -171,13 +171,50 @@ pub struct Obstacle {
 }
 
 impl Obstacle {
+    /// The obstacle in the units the evaluators use (cells and cells per second).
+    pub fn in_cells(&self, cell_size_m: f64) -> MovingDisc {
+        MovingDisc {
+            center: self.center,
+            velocity: [
+                self.velocity_mps[0] / cell_size_m,
+                self.velocity_mps[1] / cell_size_m,
+            ],
+            radius0: 2.0 * self.sigma,
+            growth: self.growth_mps / cell_size_m,
+        }
+    }
+
     /// Centre (cells) and radius (cells) of the disc at time `t_s`.
     pub fn disc_at(&self, t_s: f64, cell_size_m: f64) -> ([f64; 2], f64) {
-        let c = [
-            self.center[0] + self.velocity_mps[0] * t_s / cell_size_m,
-            self.center[1] + self.velocity_mps[1] * t_s / cell_size_m,
-        ];
-        (c, 2.0 * self.sigma + self.growth_mps * t_s / cell_size_m)
+        self.in_cells(cell_size_m).at(t_s)
+    }
+}
+
+/// An obstacle's disc in evaluation units: cells, and cells per second.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MovingDisc {
+    pub center: [f64; 2],
+    pub velocity: [f64; 2],
+    pub radius0: f64,
+    pub growth: f64,
+}
+
+impl MovingDisc {
+    /// Centre (cells) and radius (cells) at time `t` (MODEL.md §5).
+    #[inline]
+    pub fn at(&self, t: f64) -> ([f64; 2], f64) {
+        (
+            [
+                self.center[0] + self.velocity[0] * t,
+                self.center[1] + self.velocity[1] * t,
+            ],
+            self.radius0 + self.growth * t,
+        )
+    }
+
+    /// Whether it moves or grows, so that when the vehicle passes matters.
+    pub fn is_dynamic(&self) -> bool {
+        self.growth != 0.0 || self.velocity != [0.0, 0.0]
     }
 }
 

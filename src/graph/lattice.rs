@@ -290,10 +290,8 @@ pub fn search(
         .map(|&(a, b)| h * ((a * a + b * b) as f64).sqrt())
         .collect();
     let reach = lens.iter().cloned().fold(0.0, f64::max) * (1.0 + 1e-9);
-    let (fixed, moving): (Vec<&MovingDisc>, Vec<&MovingDisc>) = medium
-        .discs
-        .iter()
-        .partition(|d| d.growth == 0.0 && d.velocity == [0.0, 0.0]);
+    let (fixed, moving): (Vec<&MovingDisc>, Vec<&MovingDisc>) =
+        medium.discs.iter().partition(|d| !d.is_dynamic());
 
     // Every edge's time, once, in parallel; static obstacles make it infinite.
     let mut edge_t = vec![f64::INFINITY; nodes * k];

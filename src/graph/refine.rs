@@ -67,10 +67,6 @@ enum Discs {
     Moving,
 }
 
-fn moves(d: &crate::cpu::MovingDisc) -> bool {
-    d.growth != 0.0 || d.velocity != [0.0, 0.0]
-}
-
 impl<'a> Objective<'a> {
     pub fn new(ctx: &'a Context) -> Objective<'a> {
         let threads = rayon::current_num_threads().max(1);
@@ -80,7 +76,7 @@ impl<'a> Objective<'a> {
                 .map(|_| Mutex::new(Scratch::new(ctx)))
                 .collect(),
             per_leg: None,
-            dynamic: ctx.discs.iter().any(moves),
+            dynamic: ctx.discs.iter().any(|d| d.is_dynamic()),
             max_rate: ctx
                 .discs
                 .iter()
@@ -114,7 +110,7 @@ impl<'a> Objective<'a> {
             }
         }
         for o in &self.ctx.discs {
-            if which == Discs::Moving && !moves(o) {
+            if which == Discs::Moving && !o.is_dynamic() {
                 continue;
             }
             let (c, r) = o.at(t);
@@ -201,7 +197,7 @@ impl<'a> Objective<'a> {
         // penalty under any time shift that moves a disc by less than a cell.
         let near_moving: Vec<usize> = (0..pts)
             .filter(|&i| {
-                self.ctx.discs.iter().filter(|d| moves(d)).any(|d| {
+                self.ctx.discs.iter().filter(|d| d.is_dynamic()).any(|d| {
                     let (c, r) = d.at(s.tau[i]);
                     (s.xs[i] - c[0]).hypot(s.ys[i] - c[1]) - r < stage.band + 1.0
                 })
