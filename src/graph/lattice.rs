@@ -10,6 +10,10 @@
 //! is not always better without waiting (a later arrival might let it pass); the search does
 //! not wait or explore later arrivals, so there it finds the earliest-arrival path that never
 //! meets an obstacle, which the refinement then improves.
+//!
+//! Every node lies in the closed domain, which is convex, so no edge leaves it; an edge is
+//! skipped when one of its pieces cannot make headway (MODEL.md §4) or one of its piece ends
+//! lies in an obstacle's disc at that point's arrival time.
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;

@@ -7,9 +7,14 @@
 //! penalty for path points inside a thin band around each obstacle disc (tested at the
 //! point's arrival time) and outside the domain; in the hard stages any point closer than
 //! [`MARGIN_CELLS`] to a disc, or outside the domain, makes the path infeasible. The band
-//! shrinks stage by stage so the result can touch an obstacle up to that margin. L-BFGS with
-//! forward-difference gradients: every gradient and every line search is one batch of
-//! paths, costed in parallel.
+//! shrinks stage by stage so the result can touch an obstacle up to that margin.
+//!
+//! The optimizer is L-BFGS with a backtracking line search whose trial steps are costed as
+//! one parallel batch. Gradients are finite differences: for a spline, forward differences
+//! of whole paths (one batch of `2m` paths); for a polyline, central differences costed on
+//! the two legs a waypoint moves ([`Objective::polyline`]), which is what makes 256-leg
+//! polylines affordable. The `ASDPLAN_DEBUG_REFINE` variable prints every stage's
+//! iterations and objective to stderr.
 
 use std::sync::Mutex;
 
