@@ -348,3 +348,25 @@ fn eval_through_the_binary_on_the_gpu_backend() {
         assert!((x - y).abs() <= 1e-4 * y);
     }
 }
+
+#[test]
+fn the_graph_baselines_spline_path_is_feasible_on_the_gpu_too() {
+    // The baseline keeps its paths 0.001 cells (MODEL.md §12's threshold) from the discs it
+    // is pressed against, so the GPU's f32 must agree that they are clear.
+    let s = bundled("paper-fixed");
+    let Some(mut g) = gpu(&s) else { return };
+    let b = asdplan::graph::baseline(&s, &asdplan::graph::GraphSettings::default()).unwrap();
+    assert!(!b.obstacles_at_margin.is_empty());
+    let cps = &b.spline.control_points;
+    // The spline family's best is pressed against a disc too: within a few margins of it.
+    let mg = margins(CpuEvaluator::new(&s).context(), cps);
+    assert!(
+        mg.obstacle_cells >= 1e-3 && mg.obstacle_cells < 0.01,
+        "{mg:?}"
+    );
+    let cpu = eval_all(&mut CpuEvaluator::new(&s), cps, 1)[0];
+    let gpu = eval_all(&mut g, cps, 1)[0];
+    assert!(cpu.feasible() && gpu.feasible(), "cpu {cpu:?} gpu {gpu:?}");
+    assert!((cpu.cost_s - gpu.cost_s).abs() <= 1e-4 * cpu.cost_s);
+    assert_eq!(cpu.cost_s, b.spline.cost_s());
+}
