@@ -5,7 +5,6 @@
 use std::path::Path;
 
 use serde::Serialize;
-use sha2::{Digest, Sha256};
 
 use crate::cpu::{CpuEvaluator, PathTrace};
 use crate::evaluate::Evaluation;
@@ -25,15 +24,12 @@ pub struct ScenarioId {
 }
 
 impl ScenarioId {
+    /// The id of a scenario read from `path` (its hash taken when it was read).
     pub fn of_file(scenario: &Scenario, path: &Path) -> ScenarioId {
-        let bytes = std::fs::read(path).unwrap_or_default();
         ScenarioId {
             name: scenario.name.clone(),
             file: path.display().to_string(),
-            sha256: Sha256::digest(&bytes)
-                .iter()
-                .map(|b| format!("{b:02x}"))
-                .collect(),
+            sha256: scenario.source_sha256.clone().unwrap_or_default(),
         }
     }
 }

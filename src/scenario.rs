@@ -232,6 +232,9 @@ pub struct Scenario {
     pub path: PathSpec,
     pub current: Current,
     pub obstacles: Vec<Obstacle>,
+    /// SHA-256 (hex) of the TOML text it was read from; `None` for one built in code.
+    /// Results record it, so a result names the exact file that made it.
+    pub source_sha256: Option<String>,
 }
 
 /// Sanity ceilings that keep a typo from asking for terabytes.
@@ -250,7 +253,11 @@ impl Scenario {
 
     /// Parse and validate scenario text; `path` only labels the errors.
     pub fn from_toml(text: &str, path: &Path) -> Result<Scenario, ScenarioError> {
-        RawScenario::from_toml(text, path)?.validate(path)
+        use sha2::{Digest, Sha256};
+        let mut s = RawScenario::from_toml(text, path)?.validate(path)?;
+        let digest = Sha256::digest(text.as_bytes());
+        s.source_sha256 = Some(digest.iter().map(|b| format!("{b:02x}")).collect());
+        Ok(s)
     }
 
     /// Straight-line distance S to D, metres (`l` of MODEL.md §1).
@@ -417,6 +424,7 @@ impl RawScenario {
             },
             current,
             obstacles,
+            source_sha256: None,
         })
     }
 }

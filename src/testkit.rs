@@ -25,6 +25,7 @@ pub fn open_scenario(m: usize) -> Scenario {
         },
         current: Current::default(),
         obstacles: Vec::new(),
+        source_sha256: None,
     }
 }
 

@@ -453,10 +453,14 @@ fn plan_writes_every_file_and_its_json_parses() {
     assert_eq!(v["settings"]["seed"], 3);
     assert_eq!(v["settings"]["population"], 40);
     assert_eq!(v["settings"]["scenario"]["name"], "paper-fixed");
-    assert_eq!(
-        v["settings"]["scenario"]["sha256"].as_str().unwrap().len(),
-        64
-    );
+    // The hash of the very bytes that were read.
+    use sha2::Digest;
+    let bytes = std::fs::read(scenario("paper-fixed")).unwrap();
+    let want: String = sha2::Sha256::digest(&bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect();
+    assert_eq!(v["settings"]["scenario"]["sha256"].as_str().unwrap(), want);
     assert_eq!(v["history"].as_array().unwrap().len(), 11);
     assert_eq!(v["best_genes"].as_array().unwrap().len(), 24);
     assert_eq!(v["control_points_cells"].as_array().unwrap().len(), 12);
