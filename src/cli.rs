@@ -204,7 +204,8 @@ fn baseline_or_warn(
     }
 }
 
-#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum SelectionArg {
     InverseCost,
     Rank,
@@ -253,7 +254,7 @@ pub struct PlanArgs {
 
 /// The planner settings `plan`, `compare` and `montecarlo` share (MODEL.md §7–10; the
 /// paper's values are the defaults).
-#[derive(Args, Debug, Clone)]
+#[derive(Args, Debug, Clone, Serialize)]
 pub struct PlannerArgs {
     /// ASD control points per annulus, `q` (must divide the scenario's control points).
     #[arg(long, default_value_t = 1)]
@@ -569,6 +570,27 @@ fn montecarlo_cmd(a: MonteCarloArgs) -> Result<()> {
             done.len()
         );
     }
+    // What every run of the study shares: a resumed study must continue with the same.
+    let spec_path = a.out.join("study.json");
+    let spec = serde_json::json!({
+        "scenario_sha256": scenario.source_sha256,
+        "planner": a.planner,
+        "stop": a.stop,
+    });
+    if a.resume
+        && let Ok(text) = std::fs::read_to_string(&spec_path)
+    {
+        let old: serde_json::Value = serde_json::from_str(&text)
+            .with_context(|| format!("{}: not a study description", spec_path.display()))?;
+        if old != spec {
+            bail!(
+                "{}: this study was run with other settings ({old}); resume it with the same \
+                 scenario file and planner flags ({spec} now), or choose another --out",
+                spec_path.display()
+            );
+        }
+    }
+    asdplan::report::write_json(&spec_path, &spec)?;
     let baseline = if a.no_baseline {
         None
     } else {
@@ -647,6 +669,25 @@ fn merge_cmd(a: MergeArgs) -> Result<()> {
         }
         all.extend(montecarlo::read_runs(&p)?);
     }
+    // The shards must be parts of one study: the same scenario and planner settings.
+    let mut spec: Option<(PathBuf, serde_json::Value)> = None;
+    for d in &a.dirs {
+        let p = d.join("study.json");
+        let Ok(text) = std::fs::read_to_string(&p) else {
+            continue;
+        };
+        let v: serde_json::Value = serde_json::from_str(&text)
+            .with_context(|| format!("{}: not a study description", p.display()))?;
+        match &spec {
+            None => spec = Some((p, v)),
+            Some((first, w)) if *w != v => bail!(
+                "{}: its study settings ({v}) differ from {}'s ({w}): not shards of one study",
+                p.display(),
+                first.display()
+            ),
+            Some(_) => {}
+        }
+    }
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("{}: cannot create", a.out.display()))?;
     let mut seen = std::collections::HashSet::new();
@@ -657,6 +698,9 @@ fn merge_cmd(a: MergeArgs) -> Result<()> {
         lines.push('\n');
     }
     write_atomic(&a.out.join("runs.jsonl"), lines.as_bytes())?;
+    if let Some((_, v)) = &spec {
+        asdplan::report::write_json(&a.out.join("study.json"), v)?;
+    }
     let mut baseline = None;
     for d in &a.dirs {
         if let Some(r) = montecarlo::read_baseline(d)? {

@@ -585,6 +585,7 @@ fn montecarlo_resume_after_an_interruption_gives_the_same_summary() {
     let kept: Vec<&str> = lines.lines().take(6).collect();
     let torn = format!("{}\n{}", kept[..5].join("\n"), &kept[5][..30]);
     std::fs::write(cut.join("runs.jsonl"), torn).unwrap();
+    std::fs::copy(whole.join("study.json"), cut.join("study.json")).unwrap();
     // Without --resume it refuses to touch the folder.
     let o = run(&[
         "montecarlo",
@@ -593,6 +594,25 @@ fn montecarlo_resume_after_an_interruption_gives_the_same_summary() {
         cut.to_str().unwrap(),
     ]);
     assert_bad_input(&o, &["--resume"]);
+    // Resuming with other planner settings is refused; the runs would not be one study.
+    let o = run(&[
+        "montecarlo",
+        scenario("paper-open").to_str().unwrap(),
+        "--runs",
+        "3",
+        "--pop",
+        "13",
+        "--iters",
+        "6",
+        "--schemes",
+        "cc,asd",
+        "--backend",
+        "cpu",
+        "--resume",
+        "--out",
+        cut.to_str().unwrap(),
+    ]);
+    assert_bad_input(&o, &["study.json", "other settings"]);
     study(&cut, &["--resume"]);
     assert_eq!(
         std::fs::read_to_string(cut.join("runs.jsonl"))
@@ -623,6 +643,20 @@ fn montecarlo_shards_merged_give_the_whole_study() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(summary_fitness(&merged), summary_fitness(&whole));
+    assert!(merged.join("study.json").exists());
+    // A shard run with other settings is not part of this study.
+    let c = dir.path().join("c");
+    study(&c, &["--shard", "1/2", "--tol", "1e-3", "--no-baseline"]);
+    let bad = dir.path().join("bad");
+    let o = run(&[
+        "montecarlo-merge",
+        a.to_str().unwrap(),
+        c.to_str().unwrap(),
+        "--out",
+        bad.to_str().unwrap(),
+    ]);
+    assert_bad_input(&o, &["not shards of one study"]);
+    assert!(!bad.exists());
     let o = run(&["montecarlo", "x.toml", "--shard", "2/2", "--out", "y"]);
     assert_eq!(o.status.code(), Some(2));
 }
