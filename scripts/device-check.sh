@@ -27,6 +27,8 @@ for l in sys.stdin:
 fi
 
 out=${OUT:-/tmp/device-out}
+# ASDPLAN_POPS shortens the list for a dry run here (lavapipe would take hours at 1,000,000).
+pops=${ASDPLAN_POPS:-200,2000,20000,200000,1000000}
 mkdir -p "$out"
 if ! ldconfig -p | grep -q libvulkan; then
     echo "no Vulkan loader: unpack .gl/*.deb first (device README)" >&2
@@ -36,7 +38,7 @@ nvidia-smi --query-gpu=name,driver_version,clocks.max.sm --format=csv 2>&1 | tee
 # Parity on the real adapter: a missing adapter fails instead of skipping.
 ASDPLAN_REQUIRE_GPU=1 ASDPLAN_ROOT="$PWD" ASDPLAN_BIN="$PWD/device-bin/asdplan" ./device-bin/gpu-tests --test-threads 1 2>&1 |
     tail -n 30 | tee "$out/gpu-tests.txt"
-./device-bin/asdplan bench --backend cpu,gpu --pop 200,2000,20000,200000,1000000 --reps 3 \
+./device-bin/asdplan bench --backend cpu,gpu --pop "$pops" --reps 3 \
     2>&1 | tee "$out/bench.txt"
-./device-bin/asdplan bench --backend gpu --pop 200,2000,20000,200000,1000000 --reps 3 --json \
+./device-bin/asdplan bench --backend gpu --pop "$pops" --reps 3 --json \
     >"$out/bench.json" 2>"$out/bench-json.err"

@@ -245,6 +245,8 @@ struct Run {
     costs: Vec<f64>,
     best_genes: Vec<f64>,
     best: Evaluation,
+    /// `B_t` as one slice for the stopping rule: the values of `history`'s `best_cost_s`,
+    /// kept apart so the rule reads them without gathering them every iteration.
     best_curve: Vec<f64>,
     history: Vec<IterationRecord>,
     convergence: Option<usize>,
