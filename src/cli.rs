@@ -941,13 +941,15 @@ fn plan_cmd(a: PlanArgs) -> Result<()> {
     let trace = report::trace_best(&scenario, &result);
     let id = ScenarioId::of_file(&scenario, &a.scenario);
     let mut file = ResultFile::new(&scenario, id, ev.describe(), &result, &trace);
-    if let Some(g) = &graph_settings
-        && let Some((_, r)) = baseline_or_warn(g, &scenario)
-    {
-        file.gap = Some(report::GapRecord::new(&r, result.best.cost_s));
+    let baseline = graph_settings
+        .as_ref()
+        .and_then(|g| baseline_or_warn(g, &scenario));
+    if let Some((_, r)) = &baseline {
+        file.gap = Some(report::GapRecord::new(r, result.best.cost_s));
     }
     if let Some(dir) = &a.out {
-        report::write_run(dir, &scenario, &file, &result, &trace)?;
+        let b = baseline.as_ref().map(|(b, _)| b);
+        report::write_run(dir, &scenario, &file, &result, &trace, b)?;
     }
     let text = if a.json {
         let mut t = serde_json::to_string_pretty(&file)?;

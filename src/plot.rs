@@ -53,16 +53,27 @@ fn circle(c: [f64; 2], r: f64, km: f64) -> Vec<(f64, f64)> {
 /// move or grow, coloured by time) and the paths. One path is coloured by arrival time;
 /// several get a colour each.
 pub fn plan_svg(scenario: &Scenario, paths: &[PlotPath]) -> String {
+    plan_svg_with_reference(scenario, paths, None)
+}
+
+/// [`plan_svg`] with a reference path drawn in grey beneath the others (the graph
+/// baseline's refined path beside a planner's), leaving their colours as they are.
+pub fn plan_svg_with_reference(
+    scenario: &Scenario,
+    paths: &[PlotPath],
+    reference: Option<&PlotPath>,
+) -> String {
     let mut svg = String::new();
     // Drawing into a String cannot fail for I/O reasons; a plotting error leaves a partial
     // figure rather than failing the run.
-    let _ = draw_plan(scenario, paths, &mut svg);
+    let _ = draw_plan(scenario, paths, reference, &mut svg);
     svg
 }
 
 fn draw_plan(
     scenario: &Scenario,
     paths: &[PlotPath],
+    reference: Option<&PlotPath>,
     svg: &mut String,
 ) -> Result<(), Box<dyn std::error::Error>> {
     let d = scenario.domain;
@@ -206,7 +217,24 @@ fn draw_plan(
         }
     }
 
-    // Paths.
+    // Paths, the reference first so the others are drawn over it.
+    if let Some(r) = reference {
+        let pts = &r.trace.points;
+        let stride = (pts.len() / 400).max(1);
+        let grey = RGBColor(70, 70, 70).mix(0.7);
+        chart
+            .draw_series(LineSeries::new(
+                pts.iter()
+                    .step_by(stride)
+                    .chain(pts.last())
+                    .map(|q| (q[0] * km, q[1] * km)),
+                grey.stroke_width(2),
+            ))?
+            .label(r.label.clone())
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 14, y)], grey.stroke_width(2))
+            });
+    }
     for (n, p) in paths.iter().enumerate() {
         let pts = &p.trace.points;
         let stride = (pts.len() / 400).max(1);

@@ -210,6 +210,7 @@ pub fn write_run(
     file: &ResultFile,
     result: &PlanResult,
     trace: &PathTrace,
+    baseline: Option<&Baseline>,
 ) -> Result<(), WriteError> {
     create_dir(dir)?;
     write_json(&dir.join("result.json"), file)?;
@@ -222,7 +223,11 @@ pub fn write_run(
         ),
         trace: trace.clone(),
     }];
-    let svg = crate::plot::plan_svg(scenario, &paths);
+    let reference = baseline.map(|b| crate::plot::PlotPath {
+        label: format!("graph baseline, refined ({})", hms(b.refined_time_s())),
+        trace: b.refined.trace.clone(),
+    });
+    let svg = crate::plot::plan_svg_with_reference(scenario, &paths, reference.as_ref());
     write_atomic(&dir.join("plan.svg"), svg.as_bytes())?;
     let curves = [(paths[0].label.clone(), result.best_curve())];
     let svg = crate::plot::convergence_svg(&curves);

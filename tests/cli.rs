@@ -486,11 +486,10 @@ fn plan_writes_every_file_and_its_json_parses() {
             "{f}"
         );
     }
-    assert!(
-        std::fs::read_to_string(out.join("plan.svg"))
-            .unwrap()
-            .contains("goal D")
-    );
+    let plan_svg = std::fs::read_to_string(out.join("plan.svg")).unwrap();
+    assert!(plan_svg.contains("goal D"));
+    // The graph baseline's refined path is drawn beside the planner's.
+    assert!(plan_svg.contains("graph baseline, refined"));
 
     // --json prints the same result (wall times aside) and the run is reproducible.
     let o2 = run(&[
