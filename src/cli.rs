@@ -669,25 +669,25 @@ fn merge_cmd(a: MergeArgs) -> Result<()> {
         }
         all.extend(montecarlo::read_runs(&p)?);
     }
-    // The shards must be parts of one study: the same scenario and planner settings.
-    let mut spec: Option<(PathBuf, serde_json::Value)> = None;
+    // The shards must be parts of one study: the same scenario, planner settings and
+    // baseline. Both are checked before anything is written.
+    let mut specs = Vec::new();
+    let mut baselines = Vec::new();
     for d in &a.dirs {
         let p = d.join("study.json");
-        let Ok(text) = std::fs::read_to_string(&p) else {
-            continue;
-        };
-        let v: serde_json::Value = serde_json::from_str(&text)
-            .with_context(|| format!("{}: not a study description", p.display()))?;
-        match &spec {
-            None => spec = Some((p, v)),
-            Some((first, w)) if *w != v => bail!(
-                "{}: its study settings ({v}) differ from {}'s ({w}): not shards of one study",
-                p.display(),
-                first.display()
-            ),
-            Some(_) => {}
+        if let Ok(text) = std::fs::read_to_string(&p) {
+            let v: serde_json::Value = serde_json::from_str(&text)
+                .with_context(|| format!("{}: not a study description", p.display()))?;
+            specs.push((p, v));
+        }
+        if let Some(r) = montecarlo::read_baseline(d)? {
+            baselines.push((d.join(montecarlo::BASELINE_FILE), r));
         }
     }
+    let spec = shards_agree(specs, "study settings", |v| v.to_string())?;
+    let baseline = shards_agree(baselines, "graph baseline", |r| {
+        format!("refined {:.3} s", r.refined_time_s)
+    })?;
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("{}: cannot create", a.out.display()))?;
     let mut seen = std::collections::HashSet::new();
@@ -701,30 +701,39 @@ fn merge_cmd(a: MergeArgs) -> Result<()> {
     if let Some((_, v)) = &spec {
         asdplan::report::write_json(&a.out.join("study.json"), v)?;
     }
-    let mut baseline = None;
-    for d in &a.dirs {
-        if let Some(r) = montecarlo::read_baseline(d)? {
-            match baseline {
-                None => {
-                    let from = d.join(montecarlo::BASELINE_FILE);
-                    let bytes = std::fs::read(&from)
-                        .with_context(|| format!("{}: cannot read", from.display()))?;
-                    write_atomic(&a.out.join(montecarlo::BASELINE_FILE), &bytes)?;
-                    baseline = Some(r);
-                }
-                Some(b) if b != r => bail!(
-                    "{}: its graph baseline ({:.3} s) differs from the first shard's ({:.3} s): \
-                     were these studies run on one scenario with the same graph settings?",
-                    d.join(montecarlo::BASELINE_FILE).display(),
-                    r.refined_time_s,
-                    b.refined_time_s
-                ),
-                Some(_) => {}
-            }
-        }
+    if let Some((from, _)) = &baseline {
+        let bytes =
+            std::fs::read(from).with_context(|| format!("{}: cannot read", from.display()))?;
+        write_atomic(&a.out.join(montecarlo::BASELINE_FILE), &bytes)?;
     }
+    let baseline = baseline.map(|(_, r)| r);
     let rows = montecarlo::write_summary(&a.out, "merged study", &all, baseline.as_ref())?;
     emit(None, &montecarlo::summary_csv(&rows))
+}
+
+/// The value every shard that has one agrees on, with the file it came from; an error
+/// naming the first that disagrees.
+fn shards_agree<T: PartialEq>(
+    found: Vec<(PathBuf, T)>,
+    what: &str,
+    describe: impl Fn(&T) -> String,
+) -> Result<Option<(PathBuf, T)>> {
+    let mut found = found.into_iter();
+    let Some(first) = found.next() else {
+        return Ok(None);
+    };
+    for (p, v) in found {
+        if v != first.1 {
+            bail!(
+                "{}: its {what} ({}) differ from {}'s ({}): not shards of one study",
+                p.display(),
+                describe(&v),
+                first.0.display(),
+                describe(&first.1)
+            );
+        }
+    }
+    Ok(Some(first))
 }
 
 fn compare_cmd(a: CompareArgs) -> Result<()> {

@@ -89,6 +89,29 @@ impl Scratch {
     }
 }
 
+/// One [`Scratch`] per worker thread, made once: whatever runs paths in parallel (the
+/// evaluator, the graph baseline's refinement) takes the one of the thread it is on.
+pub struct ScratchPool(Vec<Mutex<Scratch>>);
+
+impl ScratchPool {
+    /// A pool for every thread of the current rayon pool.
+    pub fn new(ctx: &Context) -> ScratchPool {
+        let threads = rayon::current_num_threads().max(1);
+        ScratchPool(
+            (0..threads)
+                .map(|_| Mutex::new(Scratch::new(ctx)))
+                .collect(),
+        )
+    }
+
+    /// The calling thread's scratch. Each worker owns the one at its index, so the lock is
+    /// never contended.
+    pub fn get(&self) -> std::sync::MutexGuard<'_, Scratch> {
+        let idx = rayon::current_thread_index().unwrap_or(0) % self.0.len();
+        self.0[idx].lock().unwrap_or_else(|e| e.into_inner())
+    }
+}
+
 /// Stage 1: the control polygon `[S, p_1..p_m, D]` and its spline points.
 pub fn sample_path(ctx: &Context, cps: &[f64], s: &mut Scratch) {
     let m = ctx.m;
@@ -211,10 +234,23 @@ pub struct PathTrace {
     pub evaluation: Evaluation,
 }
 
+/// One path in full, points and times kept: for reports, figures and single paths, not
+/// the population loop.
+pub fn trace(ctx: &Context, cps: &[f64]) -> PathTrace {
+    let mut s = Scratch::new(ctx);
+    let evaluation = evaluate_path(ctx, cps, &mut s);
+    PathTrace {
+        points: s.xs.iter().zip(&s.ys).map(|(&x, &y)| [x, y]).collect(),
+        times_s: evaluation.travel_time_s.map(|_| s.tau.clone()),
+        evaluation,
+    }
+}
+
 /// The multi-threaded CPU evaluator.
 pub struct CpuEvaluator {
     ctx: Context,
-    scratch: Vec<Mutex<Scratch>>,
+    /// Made at the first evaluation, so a context that only traces needs none.
+    scratch: Option<ScratchPool>,
 }
 
 impl CpuEvaluator {
@@ -223,10 +259,7 @@ impl CpuEvaluator {
     }
 
     pub fn from_context(ctx: Context) -> CpuEvaluator {
-        CpuEvaluator {
-            ctx,
-            scratch: Vec::new(),
-        }
+        CpuEvaluator { ctx, scratch: None }
     }
 
     pub fn context(&self) -> &Context {
@@ -235,13 +268,7 @@ impl CpuEvaluator {
 
     /// Samples and times one path of `m` control points (cells).
     pub fn trace(&self, cps: &[f64]) -> PathTrace {
-        let mut s = Scratch::new(&self.ctx);
-        let evaluation = evaluate_path(&self.ctx, cps, &mut s);
-        PathTrace {
-            points: s.xs.iter().zip(&s.ys).map(|(&x, &y)| [x, y]).collect(),
-            times_s: evaluation.travel_time_s.map(|_| s.tau.clone()),
-            evaluation,
-        }
+        trace(&self.ctx, cps)
     }
 }
 
@@ -261,17 +288,12 @@ impl Evaluator for CpuEvaluator {
     fn evaluate(&mut self, cps: &[f64], out: &mut [Evaluation]) -> Result<(), EvalError> {
         let m2 = 2 * self.ctx.m;
         check_buffer(cps, out.len(), self.ctx.m)?;
-        let threads = rayon::current_num_threads();
-        while self.scratch.len() < threads {
-            self.scratch.push(Mutex::new(Scratch::new(&self.ctx)));
-        }
-        let (ctx, scratch) = (&self.ctx, &self.scratch);
+        let ctx = &self.ctx;
+        let scratch = self.scratch.get_or_insert_with(|| ScratchPool::new(ctx));
         out.par_chunks_mut(PATHS_PER_TASK)
             .zip(cps.par_chunks(PATHS_PER_TASK * m2))
             .for_each(|(out, cps)| {
-                // Each worker owns the scratch at its index, so the lock is never contended.
-                let idx = rayon::current_thread_index().unwrap_or(0) % scratch.len();
-                let mut s = scratch[idx].lock().unwrap_or_else(|e| e.into_inner());
+                let mut s = scratch.get();
                 for (e, path) in out.iter_mut().zip(cps.chunks_exact(m2)) {
                     *e = evaluate_path(ctx, path, &mut s);
                 }

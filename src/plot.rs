@@ -1,6 +1,7 @@
 //! Figures as SVG text (plotters' SVG backend, no system fonts needed): the field with its
 //! obstacles and paths (the paper's Figs. 2–5), and convergence curves.
 
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use plotters::style::colors::colormaps::ViridisRGB;
 
@@ -47,6 +48,44 @@ fn circle(c: [f64; 2], r: f64, km: f64) -> Vec<(f64, f64)> {
             ((c[0] + r * a.cos()) * km, (c[1] + r * a.sin()) * km)
         })
         .collect()
+}
+
+type Chart<'a, 'b> = ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+type Drawn = Result<(), Box<dyn std::error::Error>>;
+
+/// A polyline with its legend entry (a short stroke of the same style).
+fn labelled_line(
+    chart: &mut Chart,
+    points: impl IntoIterator<Item = (f64, f64)>,
+    style: ShapeStyle,
+    label: &str,
+) -> Drawn {
+    chart
+        .draw_series(LineSeries::new(points, style))?
+        .label(label)
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], style));
+    Ok(())
+}
+
+/// A path's points (cells) as figure coordinates (km), thinned to about 400.
+fn path_km(points: &[[f64; 2]], km: f64) -> impl Iterator<Item = (f64, f64)> + '_ {
+    let stride = (points.len() / 400).max(1);
+    points
+        .iter()
+        .step_by(stride)
+        .chain(points.last())
+        .map(move |q| (q[0] * km, q[1] * km))
+}
+
+/// The legend box every figure draws.
+fn legend<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>, position: SeriesLabelPosition) -> Drawn {
+    chart
+        .configure_series_labels()
+        .position(position)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()?;
+    Ok(())
 }
 
 /// The field (speed colour map and arrows), obstacles (discs at several times when they
@@ -219,21 +258,8 @@ fn draw_plan(
 
     // Paths, the reference first so the others are drawn over it.
     if let Some(r) = reference {
-        let pts = &r.trace.points;
-        let stride = (pts.len() / 400).max(1);
-        let grey = RGBColor(70, 70, 70).mix(0.7);
-        chart
-            .draw_series(LineSeries::new(
-                pts.iter()
-                    .step_by(stride)
-                    .chain(pts.last())
-                    .map(|q| (q[0] * km, q[1] * km)),
-                grey.stroke_width(2),
-            ))?
-            .label(r.label.clone())
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 14, y)], grey.stroke_width(2))
-            });
+        let grey = RGBColor(70, 70, 70).mix(0.7).stroke_width(2);
+        labelled_line(&mut chart, path_km(&r.trace.points, km), grey, &r.label)?;
     }
     for (n, p) in paths.iter().enumerate() {
         let pts = &p.trace.points;
@@ -266,18 +292,12 @@ fn draw_plan(
             }
         } else {
             let colour = PATH_COLOURS[n % PATH_COLOURS.len()];
-            chart
-                .draw_series(LineSeries::new(
-                    pts.iter()
-                        .step_by(stride)
-                        .chain(pts.last())
-                        .map(|q| (q[0] * km, q[1] * km)),
-                    colour.stroke_width(2),
-                ))?
-                .label(p.label.clone())
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 14, y)], colour.stroke_width(2))
-                });
+            labelled_line(
+                &mut chart,
+                path_km(pts, km),
+                colour.stroke_width(2),
+                &p.label,
+            )?;
         }
     }
 
@@ -294,12 +314,7 @@ fn draw_plan(
         )])?
         .label("goal D")
         .legend(|(x, y)| TriangleMarker::new((x + 7, y), 6, RGBColor(0, 150, 0).filled()));
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()?;
+    legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
     root.present()?;
     Ok(())
 }
@@ -348,25 +363,15 @@ fn draw_convergence(
         .draw()?;
     for (n, (label, b)) in curves.iter().enumerate() {
         let colour = PATH_COLOURS[n % PATH_COLOURS.len()];
-        chart
-            .draw_series(LineSeries::new(
-                b.iter()
-                    .enumerate()
-                    .filter(|(_, x)| x.is_finite())
-                    .map(|(i, &x)| (i as f64, x)),
-                colour.stroke_width(2),
-            ))?
-            .label(label.clone())
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 14, y)], colour.stroke_width(2))
-            });
+        let finite = b.iter().enumerate().filter(|(_, x)| x.is_finite());
+        labelled_line(
+            &mut chart,
+            finite.map(|(i, &x)| (i as f64, x)),
+            colour.stroke_width(2),
+            label,
+        )?;
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()?;
+    legend(&mut chart, SeriesLabelPosition::UpperRight)?;
     root.present()?;
     Ok(())
 }
@@ -532,20 +537,10 @@ fn draw_study_convergence(
         let mut poly: Vec<(f64, f64)> = pts.iter().map(|(t, b)| (*t as f64, b.0)).collect();
         poly.extend(pts.iter().rev().map(|(t, b)| (*t as f64, b.2)));
         chart.draw_series([Polygon::new(poly, c.mix(0.15).filled())])?;
-        chart
-            .draw_series(LineSeries::new(
-                pts.iter().map(|(t, b)| (*t as f64, b.1)),
-                c.stroke_width(2),
-            ))?
-            .label(label.clone())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], c.stroke_width(2)));
+        let median = pts.iter().map(|(t, b)| (*t as f64, b.1));
+        labelled_line(&mut chart, median, c.stroke_width(2), label)?;
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()?;
+    legend(&mut chart, SeriesLabelPosition::UpperRight)?;
     root.present()?;
     Ok(())
 }

@@ -20,8 +20,7 @@ use std::collections::BinaryHeap;
 
 use rayon::prelude::*;
 
-use crate::cpu::{MovingDisc, piece_time};
-use crate::field::CurrentField;
+use crate::cpu::{Context, MovingDisc, piece_time};
 use crate::scenario::Domain;
 
 /// Longest straight piece (cells) an edge is split into for its current samples: an eighth
@@ -148,15 +147,10 @@ impl Lattice {
     }
 }
 
-/// Everything an edge timing needs, in evaluation units (cells, m/s, cells/s).
-pub struct Medium<'a> {
-    pub field: &'a dyn CurrentField,
-    pub domain: Domain,
-    pub speed_mps: f64,
-    pub discs: &'a [MovingDisc],
-}
+/// Edge timing and obstacle tests, in the evaluator's units (cells, m/s, cells/s).
+struct Edges<'a>(&'a Context);
 
-impl Medium<'_> {
+impl Edges<'_> {
     /// Times a straight edge `a -> b` split into `n` equal pieces, each timed by MODEL.md §4
     /// with the current at its midpoint; writes the cumulative time at each piece's end into
     /// `cum` (length `n`) and returns the total, or `None` when a piece is infeasible.
@@ -169,17 +163,18 @@ impl Medium<'_> {
         cum: &mut [f64],
     ) -> Option<f64> {
         buf.fill(a, b, n);
-        self.field.velocities(
+        let ctx = self.0;
+        ctx.field.velocities(
             &buf.mx[..n],
             &buf.my[..n],
             &mut buf.cu[..n],
             &mut buf.cv[..n],
         );
         let (dx, dy) = ((b[0] - a[0]) / n as f64, (b[1] - a[1]) / n as f64);
-        let v2 = self.speed_mps * self.speed_mps;
+        let v2 = ctx.speed_mps * ctx.speed_mps;
         let mut t = 0.0;
         for (i, c) in cum[..n].iter_mut().enumerate() {
-            t += piece_time(dx, dy, [buf.cu[i], buf.cv[i]], v2, self.domain.cell_size_m)?;
+            t += piece_time(dx, dy, [buf.cu[i], buf.cv[i]], v2, ctx.domain.cell_size_m)?;
             *c = t;
         }
         Some(t)
@@ -274,17 +269,13 @@ impl PartialOrd for Entry {
     }
 }
 
-/// A* from S to D. `speed_bound_mps` bounds the current's speed everywhere, so
+/// A* from S to D (the context's start and goal). `speed_bound_mps` bounds the current's speed everywhere, so
 /// `distance / (V + bound)` never overestimates the time left (admissible); D is joined by a
 /// straight edge from every node within one move of it, so it need not lie on the lattice.
 /// Returns `None` when D cannot be reached.
-pub fn search(
-    lattice: &Lattice,
-    medium: &Medium,
-    start: [f64; 2],
-    goal: [f64; 2],
-    speed_bound_mps: f64,
-) -> Option<LatticePath> {
+pub fn search(lattice: &Lattice, ctx: &Context, speed_bound_mps: f64) -> Option<LatticePath> {
+    let (start, goal) = (ctx.start, ctx.goal);
+    let edges = Edges(ctx);
     let k = lattice.offsets.len();
     let nodes = lattice.nodes();
     let h = lattice.spacing;
@@ -295,7 +286,7 @@ pub fn search(
         .collect();
     let reach = lens.iter().cloned().fold(0.0, f64::max) * (1.0 + 1e-9);
     let (fixed, moving): (Vec<&MovingDisc>, Vec<&MovingDisc>) =
-        medium.discs.iter().partition(|d| !d.is_dynamic());
+        ctx.discs.iter().partition(|d| !d.is_dynamic());
 
     // Every edge's time, once, in parallel; static obstacles make it infinite.
     let mut edge_t = vec![f64::INFINITY; nodes * k];
@@ -310,8 +301,8 @@ pub fn search(
                 let (a, b) = (lattice.point(node), lattice.point(to));
                 let n = pieces(lens[e]);
                 cum.resize(n, 0.0);
-                if let Some(te) = medium.time_edge(a, b, n, buf, cum)
-                    && Medium::clear(&fixed, a, b, 0.0, cum)
+                if let Some(te) = edges.time_edge(a, b, n, buf, cum)
+                    && Edges::clear(&fixed, a, b, 0.0, cum)
                 {
                     *t = te;
                 }
@@ -319,10 +310,10 @@ pub fn search(
         },
     );
 
-    let cell = medium.domain.cell_size_m;
+    let cell = ctx.domain.cell_size_m;
     let heuristic = |p: [f64; 2]| {
         let d = ((goal[0] - p[0]).powi(2) + (goal[1] - p[1]).powi(2)).sqrt();
-        d * cell / (medium.speed_mps + speed_bound_mps)
+        d * cell / (ctx.speed_mps + speed_bound_mps)
     };
     let goal_id = nodes;
     let mut best = vec![f64::INFINITY; nodes + 1];
@@ -351,7 +342,7 @@ pub fn search(
         let t0 = best[node];
         let mut relax =
             |to: usize, q: [f64; 2], te: f64, cum: &[f64], heap: &mut BinaryHeap<Entry>| {
-                if !moving.is_empty() && !Medium::clear(&moving, p, q, t0, cum) {
+                if !moving.is_empty() && !Edges::clear(&moving, p, q, t0, cum) {
                     return;
                 }
                 let t = t0 + te;
@@ -379,7 +370,7 @@ pub fn search(
                 relax(to, q, te, &[], &mut heap);
             } else {
                 cum.resize(n, 0.0);
-                medium.time_edge(p, q, n, &mut buf, &mut cum);
+                edges.time_edge(p, q, n, &mut buf, &mut cum);
                 relax(to, q, te, &cum, &mut heap);
             }
         }
@@ -387,8 +378,8 @@ pub fn search(
         if dg <= reach {
             let n = pieces(dg);
             cum.resize(n, 0.0);
-            if let Some(te) = medium.time_edge(p, goal, n, &mut buf, &mut cum)
-                && Medium::clear(&fixed, p, goal, t0, &cum)
+            if let Some(te) = edges.time_edge(p, goal, n, &mut buf, &mut cum)
+                && Edges::clear(&fixed, p, goal, t0, &cum)
             {
                 relax(goal_id, goal, te, &cum, &mut heap);
             }

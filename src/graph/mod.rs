@@ -17,9 +17,7 @@ use std::time::Instant;
 
 use serde::Serialize;
 
-use crate::cpu::{Context, PathTrace, Scratch, evaluate_path};
-use crate::evaluate::Evaluation;
-use crate::field::VortexField;
+use crate::cpu::{Context, PathTrace, Scratch};
 use crate::scenario::Scenario;
 use crate::spline::{SplineTable, sample_parameters};
 
@@ -225,21 +223,15 @@ impl Baseline {
 fn polyline_family(scenario: &Scenario, legs: usize) -> (Context, usize, usize) {
     let per_leg = (scenario.path.knots + 1).div_ceil(legs);
     let knots = per_leg * legs - 1;
-    let mut ctx = Context::with_field(scenario, Box::new(VortexField::new(&scenario.current)));
+    let mut ctx = Context::new(scenario);
     ctx.table = SplineTable::new(legs + 1, 1, sample_parameters(knots));
     ctx.m = legs - 1;
     (ctx, knots, per_leg)
 }
 
 fn timed(ctx: &Context, control_points: Vec<f64>) -> TimedPath {
-    let mut s = Scratch::new(ctx);
-    let evaluation: Evaluation = evaluate_path(ctx, &control_points, &mut s);
     TimedPath {
-        trace: PathTrace {
-            points: s.xs.iter().zip(&s.ys).map(|(&x, &y)| [x, y]).collect(),
-            times_s: evaluation.travel_time_s.map(|_| s.tau.clone()),
-            evaluation,
-        },
+        trace: crate::cpu::trace(ctx, &control_points),
         control_points,
     }
 }
@@ -309,12 +301,6 @@ pub fn baseline(scenario: &Scenario, settings: &GraphSettings) -> Result<Baselin
     settings.validate(scenario)?;
     let t0 = Instant::now();
     let reference = Context::new(scenario);
-    let medium = lattice::Medium {
-        field: reference.field.as_ref(),
-        domain: scenario.domain,
-        speed_mps: scenario.speed_mps,
-        discs: &reference.discs,
-    };
     // The configured neighbourhood first; with `routes`, the others too, since a coarser
     // or finer set of moves may pass an obstacle on its other side.
     let mut hoods = vec![settings.neighbourhood];
@@ -330,13 +316,7 @@ pub fn baseline(scenario: &Scenario, settings: &GraphSettings) -> Result<Baselin
         .map(|&nb| {
             let grid =
                 lattice::Lattice::new(&scenario.domain, scenario.start, settings.spacing_cells, nb);
-            lattice::search(
-                &grid,
-                &medium,
-                scenario.start,
-                scenario.goal,
-                scenario.current.speed_bound_mps(),
-            )
+            lattice::search(&grid, &reference, scenario.current.speed_bound_mps())
         })
         .collect();
     let Some(path) = paths[0].clone() else {

@@ -16,12 +16,10 @@
 //! polylines affordable. The `ASDPLAN_DEBUG_REFINE` variable prints every stage's
 //! iterations and objective to stderr.
 
-use std::sync::Mutex;
-
 use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
 
-use crate::cpu::{Context, Scratch, piece_time, sample_path, segment_times};
+use crate::cpu::{Context, Scratch, ScratchPool, piece_time, sample_path, segment_times};
 
 /// The clearance (cells) the refined paths keep from every obstacle disc: MODEL.md §12's
 /// near-boundary threshold, so every backend agrees that the path is clear.
@@ -54,7 +52,7 @@ pub struct Stage {
 /// The travel time plus penalties of paths of one family.
 pub struct Objective<'a> {
     ctx: &'a Context,
-    scratch: Vec<Mutex<Scratch>>,
+    scratch: ScratchPool,
     /// For a polyline family, the samples per leg: a waypoint then moves only the points of
     /// its two legs, so its gradient is costed on those alone.
     per_leg: Option<usize>,
@@ -74,12 +72,9 @@ enum Discs {
 
 impl<'a> Objective<'a> {
     pub fn new(ctx: &'a Context) -> Objective<'a> {
-        let threads = rayon::current_num_threads().max(1);
         Objective {
             ctx,
-            scratch: (0..threads)
-                .map(|_| Mutex::new(Scratch::new(ctx)))
-                .collect(),
+            scratch: ScratchPool::new(ctx),
             per_leg: None,
             dynamic: ctx.discs.iter().any(|d| d.is_dynamic()),
             max_rate: ctx
@@ -155,10 +150,9 @@ impl<'a> Objective<'a> {
     /// The objective of each path in `xs` (paths after one another), in parallel.
     pub fn values(&self, stage: Stage, xs: &[f64], out: &mut [f64]) {
         let n = 2 * self.ctx.m;
-        let pool = &self.scratch;
+
         out.par_iter_mut().zip(xs.par_chunks(n)).for_each(|(o, x)| {
-            let idx = rayon::current_thread_index().unwrap_or(0) % pool.len();
-            let mut s = pool[idx].lock().unwrap_or_else(|e| e.into_inner());
+            let mut s = self.scratch.get();
             *o = self.value(stage, x, &mut s);
         });
     }
@@ -181,9 +175,11 @@ impl<'a> Objective<'a> {
     /// (and, with moving obstacles, the later points whose times shift).
     fn local_gradient(&self, stage: Stage, x: &[f64], k: usize, g: &mut [f64]) {
         let ctx = self.ctx;
-        let mut s = Scratch::new(ctx);
-        sample_path(ctx, x, &mut s);
-        if segment_times(ctx, &mut s).is_none() {
+        // The calling thread's scratch holds the base path; the workers below only read it.
+        let mut guard = self.scratch.get();
+        let s = &mut *guard;
+        sample_path(ctx, x, s);
+        if segment_times(ctx, s).is_none() {
             g.fill(0.0);
             return;
         }
@@ -209,7 +205,7 @@ impl<'a> Objective<'a> {
             })
             .collect();
         let base = LocalBase {
-            s: &s,
+            s,
             pen: &pen,
             pen_moving: &pen_moving,
             near_moving: &near_moving,
