@@ -27,6 +27,8 @@ const COLLISION: u32 = 4u;
 
 const R2_EPS: f32 = 1e-12;
 const MIN_GROUND_SPEED: f32 = 1e-9;
+// Beyond r^2 / zeta^2 = 18, 1 - exp(-r^2 / zeta^2) rounds to exactly 1 in f32 (EXP_CUTOFF_F32).
+const EXP_CUTOFF: f32 = 18.0;
 
 struct Params {
     n_points: u32,
@@ -52,10 +54,6 @@ struct Vortex {
     cy: f32,
     a: f32,        // eta / (2 pi)
     inv_z2: f32,   // 1 / zeta^2
-    cut2: f32,     // beyond this r^2 the exp term is negligible
-    _pad0: f32,
-    _pad1: f32,
-    _pad2: f32,
 }
 
 struct Obstacle {
@@ -127,8 +125,9 @@ fn current_at(p: vec2<f32>) -> vec2<f32> {
         let r2 = dx * dx + dy * dy;
         if (r2 >= R2_EPS) {
             var f = v.a / r2;
-            if (r2 < v.cut2) {
-                f *= 1.0 - exp(-r2 * v.inv_z2);
+            let x = r2 * v.inv_z2;
+            if (x < EXP_CUTOFF) {
+                f *= 1.0 - exp(-x);
             }
             c += vec2<f32>(-f * dy, f * dx);
         }

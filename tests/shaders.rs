@@ -22,3 +22,49 @@ fn every_shader_validates_and_has_its_entry_point() {
         assert_eq!(ep.workgroup_size, [s.workgroup_size, 1, 1], "{}", s.name);
     }
 }
+
+/// The value of a scalar `const` of the shader, as naga reads it.
+fn shader_const(source: &str, name: &str) -> naga::Literal {
+    let module = naga::front::wgsl::parse_str(source).expect("parses");
+    let (_, c) = module
+        .constants
+        .iter()
+        .find(|(_, c)| c.name.as_deref() == Some(name))
+        .unwrap_or_else(|| panic!("no const {name}"));
+    match module.global_expressions[c.init] {
+        naga::Expression::Literal(l) => l,
+        ref e => panic!("const {name} is not a literal: {e:?}"),
+    }
+}
+
+#[test]
+fn the_shader_constants_match_their_rust_twins() {
+    use asdplan::gpu::layout;
+    let src = SHADERS[0].source;
+    assert_eq!(
+        shader_const(src, "EXP_CUTOFF"),
+        naga::Literal::F32(layout::EXP_CUTOFF_F32)
+    );
+    assert_eq!(
+        shader_const(src, "WG"),
+        naga::Literal::U32(layout::WORKGROUP_SIZE)
+    );
+    for (name, bit) in [
+        ("INFEASIBLE", layout::INFEASIBLE),
+        ("OUT_OF_DOMAIN", layout::OUT_OF_DOMAIN),
+        ("COLLISION", layout::COLLISION),
+    ] {
+        assert_eq!(shader_const(src, name), naga::Literal::U32(bit), "{name}");
+    }
+}
+
+#[test]
+fn the_f32_exp_cutoff_leaves_the_core_factor_exactly_one() {
+    use asdplan::gpu::layout::EXP_CUTOFF_F32;
+    // At and beyond the cutoff 1 - exp(-x) is 1 in f32, so skipping the exp changes nothing.
+    for x in [EXP_CUTOFF_F32, EXP_CUTOFF_F32 * 1.5, 40.0] {
+        assert_eq!(1.0f32 - (-x).exp(), 1.0, "x = {x}");
+    }
+    // And the cutoff is not wastefully wide: at 16 the factor still differs from 1.
+    assert!(1.0f32 - (-16.0f32).exp() < 1.0);
+}

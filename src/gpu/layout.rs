@@ -41,19 +41,25 @@ const _: () = assert!(offset_of!(Params, domain_lo) == 56);
 const _: () = assert!(offset_of!(Params, domain_hi) == 64);
 const _: () = assert!(offset_of!(Params, background) == 72);
 
+/// One `vec4<f32>`: the vortex sum loads 16 bytes per term and nothing else.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct Vortex {
     pub cx: f32,
     pub cy: f32,
+    /// `eta / (2 pi)`.
     pub a: f32,
+    /// `1 / zeta^2`.
     pub inv_z2: f32,
-    pub cut2: f32,
-    pub _pad: [f32; 3],
 }
 
-const _: () = assert!(size_of::<Vortex>() == 32);
-const _: () = assert!(offset_of!(Vortex, cut2) == 16);
+const _: () = assert!(size_of::<Vortex>() == 16);
+const _: () = assert!(offset_of!(Vortex, inv_z2) == 12);
+
+/// Beyond `r^2 / zeta^2 = EXP_CUTOFF_F32` the factor `1 - exp(-r^2 / zeta^2)` rounds to
+/// exactly 1 in f32 (`exp(-18) < 2^-25`), so the shader skips the `exp` there (the f64
+/// evaluator's cutoff, `field::EXP_CUTOFF`, is wider for the same reason in f64).
+pub const EXP_CUTOFF_F32: f32 = 18.0;
 
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]

@@ -18,7 +18,6 @@ use wgpu::util::DeviceExt;
 
 use crate::cpu::Context;
 use crate::evaluate::{EvalError, Evaluation, Evaluator, Failure, check_buffer};
-use crate::field::EXP_CUTOFF;
 use crate::scenario::Scenario;
 use layout::{PathResult, WORKGROUP_SIZE};
 
@@ -262,8 +261,6 @@ impl GpuEvaluator {
                     cy: c[1],
                     a: (v.strength / (2.0 * std::f64::consts::PI)) as f32,
                     inv_z2: (1.0 / z2) as f32,
-                    cut2: (EXP_CUTOFF * z2) as f32,
-                    _pad: [0.0; 3],
                 }
             })
             .collect();
@@ -314,10 +311,24 @@ impl GpuEvaluator {
         let weights_buf = init("spline_weights", bytemuck::cast_slice(&weights), U::STORAGE);
         let trace_dummy = init("trace (unused)", &[0u8; 16], U::STORAGE);
 
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        let desc = wgpu::ShaderModuleDescriptor {
             label: Some(SHADERS[0].name),
             source: wgpu::ShaderSource::Wgsl(SHADERS[0].source.into()),
-        });
+        };
+        // SAFETY: every loop of the shader is bounded by a count in `params` (segments,
+        // spline weights, vortices, obstacles, scan steps), so the loop counters naga adds
+        // to guard against infinite loops only cost instructions in the vortex sum; buffer
+        // bounds checks stay on.
+        let module = unsafe {
+            device.create_shader_module_trusted(
+                desc,
+                wgpu::ShaderRuntimeChecks {
+                    bounds_checks: true,
+                    force_loop_bounding: false,
+                    ..wgpu::ShaderRuntimeChecks::checked()
+                },
+            )
+        };
         let entry = |binding, ty| wgpu::BindGroupLayoutEntry {
             binding,
             visibility: wgpu::ShaderStages::COMPUTE,
