@@ -23,6 +23,7 @@ pub mod plot;
 pub mod report;
 pub mod scenario;
 pub mod schemes;
+pub mod setting;
 pub mod spline;
 #[doc(hidden)]
 pub mod testkit;

@@ -19,6 +19,7 @@ use serde::Serialize;
 
 use crate::cpu::{Context, PathTrace, Scratch};
 use crate::scenario::Scenario;
+use crate::setting::{SettingError, require};
 use crate::spline::{SplineTable, sample_parameters};
 
 pub use lattice::Neighbourhood;
@@ -59,12 +60,8 @@ impl Default for GraphSettings {
 
 #[derive(Debug, thiserror::Error)]
 pub enum GraphError {
-    #[error("{key}: expected {expected}, got {got}")]
-    Setting {
-        key: &'static str,
-        expected: &'static str,
-        got: String,
-    },
+    #[error(transparent)]
+    Setting(#[from] SettingError),
     #[error(
         "the lattice search found no path from S to D that avoids the obstacles and the \
          currents too strong to cross (spacing {spacing} cells, {neighbours} neighbours)"
@@ -74,31 +71,34 @@ pub enum GraphError {
 
 impl GraphSettings {
     pub fn validate(&self, scenario: &Scenario) -> Result<(), GraphError> {
-        let bad = |key, expected, got: String| Err(GraphError::Setting { key, expected, got });
         let h = self.spacing_cells;
         let d = &scenario.domain;
-        if !(h.is_finite() && h > 0.0 && h <= d.width.min(d.height) / 2.0) {
-            return bad(
-                "spacing",
-                "a number > 0 and at most half the domain's smaller side (cells)",
-                h.to_string(),
-            );
-        }
+        require(
+            h.is_finite() && h > 0.0 && h <= d.width.min(d.height) / 2.0,
+            "spacing",
+            "a number > 0 and at most half the domain's smaller side (cells)",
+            h,
+        )?;
         // Every node keeps its edge times (8 bytes per neighbour): 4 million nodes of 32
         // neighbours are 1 GiB.
-        if (d.width / h + 1.0) * (d.height / h + 1.0) > MAX_NODES {
-            return bad(
-                "spacing",
-                "a spacing that gives at most 4 million lattice nodes",
-                h.to_string(),
-            );
-        }
-        if !(2..=4096).contains(&self.legs) {
-            return bad("legs", "an integer in 2..=4096", self.legs.to_string());
-        }
-        if self.iterations == 0 {
-            return bad("iterations", "at least 1", "0".into());
-        }
+        require(
+            (d.width / h + 1.0) * (d.height / h + 1.0) <= MAX_NODES,
+            "spacing",
+            "a spacing that gives at most 4 million lattice nodes",
+            h,
+        )?;
+        require(
+            (2..=4096).contains(&self.legs),
+            "legs",
+            "an integer in 2..=4096",
+            self.legs,
+        )?;
+        require(
+            self.iterations >= 1,
+            "iterations",
+            "at least 1",
+            self.iterations,
+        )?;
         Ok(())
     }
 

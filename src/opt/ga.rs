@@ -6,6 +6,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::{PlanError, Solver};
 use crate::schemes::Encoding;
+use crate::setting::require;
 
 /// How parents are weighted on the roulette wheel.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -55,27 +56,20 @@ impl Default for GaParams {
 
 impl GaParams {
     pub fn validate(&self) -> Result<(), PlanError> {
-        let frac = |key, x: f64| {
-            if (0.0..=1.0).contains(&x) {
-                Ok(())
-            } else {
-                Err(PlanError::Setting {
-                    key,
-                    expected: "a number in [0, 1]",
-                    got: x.to_string(),
-                })
-            }
-        };
-        frac("elite-fraction", self.elite_fraction)?;
-        frac("crossover-fraction", self.crossover_fraction)?;
-        frac("mutation-rate", self.mutation_rate)?;
-        if !(self.ratio.is_finite() && self.ratio >= 0.0) {
-            return Err(PlanError::Setting {
-                key: "ratio",
-                expected: "a finite number >= 0",
-                got: self.ratio.to_string(),
-            });
+        for (key, x) in [
+            ("elite-fraction", self.elite_fraction),
+            ("crossover-fraction", self.crossover_fraction),
+            ("mutation-rate", self.mutation_rate),
+        ] {
+            require((0.0..=1.0).contains(&x), key, "a number in [0, 1]", x)?;
         }
+        let r = self.ratio;
+        require(
+            r.is_finite() && r >= 0.0,
+            "ratio",
+            "a finite number >= 0",
+            r,
+        )?;
         Ok(())
     }
 

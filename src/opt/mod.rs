@@ -19,6 +19,7 @@ use rand_chacha::ChaCha8Rng;
 use crate::evaluate::{EvalError, Evaluation, Evaluator};
 use crate::scenario::Scenario;
 use crate::schemes::{Encoding, Scheme, SchemeError};
+use crate::setting::{SettingError, require};
 
 pub use ga::{Ga, GaParams, Selection};
 pub use qpso::{Qpso, QpsoParams};
@@ -118,12 +119,8 @@ pub enum PlanError {
     Scheme(#[from] SchemeError),
     #[error(transparent)]
     Eval(#[from] EvalError),
-    #[error("{key}: expected {expected}, got {got}")]
-    Setting {
-        key: &'static str,
-        expected: &'static str,
-        got: String,
-    },
+    #[error(transparent)]
+    Setting(#[from] SettingError),
     #[error(
         "the evaluator works on paths of {evaluator} control points, the scenario has {scenario}"
     )]
@@ -141,21 +138,16 @@ impl PlanSettings {
     }
 
     pub fn validate(&self) -> Result<(), PlanError> {
-        let bad = |key, expected, got: String| Err(PlanError::Setting { key, expected, got });
-        if self.population < 2 {
-            return bad("pop", "at least 2", self.population.to_string());
-        }
+        require(self.population >= 2, "pop", "at least 2", self.population)?;
         let w = self.stop_rule.window;
-        if w == 0 {
-            return bad("window", "at least 1", w.to_string());
-        }
-        if !(self.stop_rule.tol.is_finite() && self.stop_rule.tol >= 0.0) {
-            return bad(
-                "tol",
-                "a finite number >= 0",
-                self.stop_rule.tol.to_string(),
-            );
-        }
+        require(w >= 1, "window", "at least 1", w)?;
+        let tol = self.stop_rule.tol;
+        require(
+            tol.is_finite() && tol >= 0.0,
+            "tol",
+            "a finite number >= 0",
+            tol,
+        )?;
         self.ga.validate()?;
         self.qpso.validate()?;
         Ok(())

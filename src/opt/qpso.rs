@@ -5,6 +5,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::{PlanError, Solver};
 use crate::schemes::Encoding;
+use crate::setting::require;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct QpsoParams {
@@ -25,13 +26,7 @@ impl Default for QpsoParams {
 impl QpsoParams {
     pub fn validate(&self) -> Result<(), PlanError> {
         for (key, x) in [("beta-start", self.beta_start), ("beta-end", self.beta_end)] {
-            if !(x.is_finite() && x > 0.0) {
-                return Err(PlanError::Setting {
-                    key,
-                    expected: "a finite number > 0",
-                    got: x.to_string(),
-                });
-            }
+            require(x.is_finite() && x > 0.0, key, "a finite number > 0", x)?;
         }
         Ok(())
     }
