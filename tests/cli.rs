@@ -16,8 +16,15 @@ fn scenario(name: &str) -> PathBuf {
     root().join("scenarios").join(format!("{name}.toml"))
 }
 
-fn run(args: &[&str]) -> Output {
+fn run<S: AsRef<std::ffi::OsStr>>(args: &[S]) -> Output {
     bin().args(args).output().expect("runs the binary")
+}
+
+/// `run` with arguments of mixed kinds: `&str`, `String`, paths.
+macro_rules! asdplan {
+    ($($arg:expr),* $(,)?) => {
+        run(&[$(std::ffi::OsStr::new(&$arg)),*])
+    };
 }
 
 fn stderr(o: &Output) -> String {
@@ -86,13 +93,7 @@ fn eval_end_to_end() {
         "open.toml",
         &GOOD.replace("[[obstacles]]\ncenter = [30.0, 60.0]\nsigma = 2.0\n", ""),
     );
-    let o = run(&[
-        "eval",
-        open.to_str().unwrap(),
-        paths.to_str().unwrap(),
-        "--backend",
-        "cpu",
-    ]);
+    let o = asdplan!("eval", open, paths, "--backend", "cpu",);
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let r = v["results"].as_array().unwrap();
@@ -111,13 +112,7 @@ fn eval_end_to_end() {
 
     // --out writes the same JSON atomically and prints nothing.
     let out = dir.path().join("res.json");
-    let o2 = run(&[
-        "eval",
-        open.to_str().unwrap(),
-        paths.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let o2 = asdplan!("eval", open, paths, "--out", out,);
     assert!(o2.status.success() && o2.stdout.is_empty());
     assert_eq!(std::fs::read(&out).unwrap(), o.stdout);
     let leftovers: Vec<_> = std::fs::read_dir(dir.path())
@@ -145,11 +140,7 @@ fn eval_on_a_bundled_scenario_reports_the_collision() {
                 .join(", ")
         ),
     );
-    let o = run(&[
-        "eval",
-        scenario("paper-fixed").to_str().unwrap(),
-        paths.to_str().unwrap(),
-    ]);
+    let o = asdplan!("eval", scenario("paper-fixed"), paths,);
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["results"][0]["reason"], "collision");
@@ -268,7 +259,7 @@ fn bad_scenario_values_name_their_key() {
     let paths = paths_json(dir.path());
     for (i, (from, to, needles)) in cases.iter().enumerate() {
         let file = write(dir.path(), &format!("bad{i}.toml"), &mutate(from, to));
-        let o = run(&["eval", file.to_str().unwrap(), paths.to_str().unwrap()]);
+        let o = asdplan!("eval", file, paths);
         let mut n = needles.to_vec();
         let fname = format!("bad{i}.toml");
         n.push(&fname);
@@ -281,7 +272,7 @@ fn good_scenario_is_accepted() {
     let dir = tempfile::tempdir().unwrap();
     let file = write(dir.path(), "good.toml", GOOD);
     let paths = paths_json(dir.path());
-    let o = run(&["eval", file.to_str().unwrap(), paths.to_str().unwrap()]);
+    let o = asdplan!("eval", file, paths);
     assert!(o.status.success(), "{}", stderr(&o));
 }
 
@@ -310,7 +301,7 @@ fn bad_paths_files_are_clear_errors() {
     ];
     for (text, needles) in cases {
         let p = write(dir.path(), "paths.json", text);
-        let o = run(&["eval", sc.to_str().unwrap(), p.to_str().unwrap()]);
+        let o = asdplan!("eval", sc, p);
         assert_bad_input(&o, needles);
     }
 }
@@ -319,11 +310,7 @@ fn bad_paths_files_are_clear_errors() {
 fn missing_files_and_bad_flags_exit_2() {
     let o = run(&["eval", "/nonexistent/s.toml", "/nonexistent/p.json"]);
     assert_bad_input(&o, &["/nonexistent/s.toml", "cannot read"]);
-    let o = run(&[
-        "eval",
-        scenario("paper-open").to_str().unwrap(),
-        "/nonexistent/p.json",
-    ]);
+    let o = asdplan!("eval", scenario("paper-open"), "/nonexistent/p.json",);
     assert_bad_input(&o, &["/nonexistent/p.json"]);
     let o = run(&["eval"]);
     assert_bad_input(&o, &["SCENARIO"]);
@@ -339,13 +326,7 @@ fn failed_eval_leaves_no_output_file() {
     let sc = write(dir.path(), "good.toml", GOOD);
     let p = write(dir.path(), "paths.json", r#"{"paths": [[[20, 30]]]}"#);
     let out = dir.path().join("out.json");
-    let o = run(&[
-        "eval",
-        sc.to_str().unwrap(),
-        p.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let o = asdplan!("eval", sc, p, "--out", out,);
     assert_bad_input(&o, &["paths[0]"]);
     assert!(!out.exists());
 }
@@ -356,7 +337,7 @@ fn generate_writes_a_valid_reproducible_scenario() {
     let a = dir.path().join("a.toml");
     let b = dir.path().join("b.toml");
     for f in [&a, &b] {
-        let o = run(&[
+        let o = asdplan!(
             "generate",
             "--vortices",
             "7",
@@ -367,8 +348,8 @@ fn generate_writes_a_valid_reproducible_scenario() {
             "--obstacle",
             "50,50,1",
             "--out",
-            f.to_str().unwrap(),
-        ]);
+            f,
+        );
         assert!(o.status.success(), "{}", stderr(&o));
     }
     let text = std::fs::read_to_string(&a).unwrap();
@@ -394,7 +375,7 @@ fn generate_writes_a_valid_reproducible_scenario() {
 
 #[test]
 fn bench_json_has_the_documented_fields() {
-    let o = run(&[
+    let o = asdplan!(
         "bench",
         "--backend",
         "cpu",
@@ -404,8 +385,8 @@ fn bench_json_has_the_documented_fields() {
         "1",
         "--json",
         "--scenario",
-        scenario("paper-open").to_str().unwrap(),
-    ]);
+        scenario("paper-open"),
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let r = v["results"].as_array().unwrap();
@@ -424,9 +405,9 @@ fn bench_json_has_the_documented_fields() {
 fn plan_writes_every_file_and_its_json_parses() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
-    let o = run(&[
+    let o = asdplan!(
         "plan",
-        scenario("paper-fixed").to_str().unwrap(),
+        scenario("paper-fixed"),
         "--algo",
         "qpso",
         "--scheme",
@@ -440,8 +421,8 @@ fn plan_writes_every_file_and_its_json_parses() {
         "--backend",
         "cpu",
         "--out",
-        out.to_str().unwrap(),
-    ]);
+        out,
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     let summary = String::from_utf8(o.stdout).unwrap();
     assert!(summary.contains("best travel time") || summary.contains("no feasible"));
@@ -492,9 +473,9 @@ fn plan_writes_every_file_and_its_json_parses() {
     assert!(plan_svg.contains("graph baseline, refined"));
 
     // --json prints the same result (wall times aside) and the run is reproducible.
-    let o2 = run(&[
+    let o2 = asdplan!(
         "plan",
-        scenario("paper-fixed").to_str().unwrap(),
+        scenario("paper-fixed"),
         "--algo",
         "qpso",
         "--pop",
@@ -504,7 +485,7 @@ fn plan_writes_every_file_and_its_json_parses() {
         "--seed",
         "3",
         "--json",
-    ]);
+    );
     assert!(o2.status.success(), "{}", stderr(&o2));
     let w: serde_json::Value = serde_json::from_slice(&o2.stdout).unwrap();
     assert_eq!(w["best_genes"], v["best_genes"]);
@@ -586,17 +567,12 @@ fn montecarlo_resume_after_an_interruption_gives_the_same_summary() {
     std::fs::write(cut.join("runs.jsonl"), torn).unwrap();
     std::fs::copy(whole.join("study.json"), cut.join("study.json")).unwrap();
     // Without --resume it refuses to touch the folder.
-    let o = run(&[
-        "montecarlo",
-        scenario("paper-open").to_str().unwrap(),
-        "--out",
-        cut.to_str().unwrap(),
-    ]);
+    let o = asdplan!("montecarlo", scenario("paper-open"), "--out", cut,);
     assert_bad_input(&o, &["--resume"]);
     // Resuming with other planner settings is refused; the runs would not be one study.
-    let o = run(&[
+    let o = asdplan!(
         "montecarlo",
-        scenario("paper-open").to_str().unwrap(),
+        scenario("paper-open"),
         "--runs",
         "3",
         "--pop",
@@ -609,8 +585,8 @@ fn montecarlo_resume_after_an_interruption_gives_the_same_summary() {
         "cpu",
         "--resume",
         "--out",
-        cut.to_str().unwrap(),
-    ]);
+        cut,
+    );
     assert_bad_input(&o, &["study.json", "other settings"]);
     study(&cut, &["--resume"]);
     assert_eq!(
@@ -633,13 +609,7 @@ fn montecarlo_shards_merged_give_the_whole_study() {
     study(&a, &["--shard", "0/2"]);
     study(&b, &["--shard", "1/2"]);
     let merged = dir.path().join("merged");
-    let o = run(&[
-        "montecarlo-merge",
-        b.to_str().unwrap(),
-        a.to_str().unwrap(),
-        "--out",
-        merged.to_str().unwrap(),
-    ]);
+    let o = asdplan!("montecarlo-merge", b, a, "--out", merged,);
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(summary_fitness(&merged), summary_fitness(&whole));
     assert!(merged.join("study.json").exists());
@@ -647,13 +617,7 @@ fn montecarlo_shards_merged_give_the_whole_study() {
     let c = dir.path().join("c");
     study(&c, &["--shard", "1/2", "--tol", "1e-3", "--no-baseline"]);
     let bad = dir.path().join("bad");
-    let o = run(&[
-        "montecarlo-merge",
-        a.to_str().unwrap(),
-        c.to_str().unwrap(),
-        "--out",
-        bad.to_str().unwrap(),
-    ]);
+    let o = asdplan!("montecarlo-merge", a, c, "--out", bad,);
     assert_bad_input(&o, &["not shards of one study"]);
     assert!(!bad.exists());
     let o = run(&["montecarlo", "x.toml", "--shard", "2/2", "--out", "y"]);
@@ -664,9 +628,9 @@ fn montecarlo_shards_merged_give_the_whole_study() {
 fn compare_writes_its_figures() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("cmp");
-    let o = run(&[
+    let o = asdplan!(
         "compare",
-        scenario("paper-moving").to_str().unwrap(),
+        scenario("paper-moving"),
         "--pop",
         "16",
         "--iters",
@@ -674,8 +638,8 @@ fn compare_writes_its_figures() {
         "--backend",
         "cpu",
         "--out",
-        out.to_str().unwrap(),
-    ]);
+        out,
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     let table = String::from_utf8(o.stdout).unwrap();
     for p in ["GA-FS", "GA-CC", "GA-ASD", "QPSO-FS", "QPSO-CC", "QPSO-ASD"] {
@@ -716,14 +680,14 @@ fn json_file(p: &Path) -> serde_json::Value {
 fn plan_graph_writes_the_baseline_and_both_paths() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("g");
-    let o = run(&[
+    let o = asdplan!(
         "plan",
-        scenario("paper-fixed").to_str().unwrap(),
+        scenario("paper-fixed"),
         "--algo",
         "graph",
         "--out",
-        out.to_str().unwrap(),
-    ]);
+        out,
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     let text = String::from_utf8(o.stdout).unwrap();
     for w in ["lattice path", "refined path", "spline family", "margin"] {
@@ -760,9 +724,9 @@ fn plan_graph_writes_the_baseline_and_both_paths() {
 
 #[test]
 fn plan_reports_its_gap_to_the_graph_baseline() {
-    let o = run(&[
+    let o = asdplan!(
         "plan",
-        scenario("paper-open").to_str().unwrap(),
+        scenario("paper-open"),
         "--algo",
         "qpso",
         "--scheme",
@@ -775,7 +739,7 @@ fn plan_reports_its_gap_to_the_graph_baseline() {
         "cpu",
         "--quiet",
         "--json",
-    ]);
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let g = &v["gap"];
@@ -789,9 +753,9 @@ fn plan_reports_its_gap_to_the_graph_baseline() {
     assert!((split - total).abs() < 1e-9, "{g}");
     assert!(total > 0.0, "a 5-iteration run beat the baseline: {g}");
     // --no-gap skips it.
-    let o = run(&[
+    let o = asdplan!(
         "plan",
-        scenario("paper-open").to_str().unwrap(),
+        scenario("paper-open"),
         "--pop",
         "10",
         "--iters",
@@ -801,7 +765,7 @@ fn plan_reports_its_gap_to_the_graph_baseline() {
         "--quiet",
         "--json",
         "--no-gap",
-    ]);
+    );
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert!(v.get("gap").is_none());
 }
@@ -816,15 +780,7 @@ fn bad_graph_settings_exit_2() {
         ("--legs", "1", "--legs"),
     ] {
         for algo in ["graph", "ga"] {
-            let o = run(&[
-                "plan",
-                sc.to_str().unwrap(),
-                "--algo",
-                algo,
-                flag,
-                value,
-                "--quiet",
-            ]);
+            let o = asdplan!("plan", sc, "--algo", algo, flag, value, "--quiet",);
             assert_bad_input(&o, &[needle]);
         }
     }
@@ -868,9 +824,9 @@ fn no_baseline_route_is_a_warning_for_planners_and_an_error_for_graph() {
         "walled.toml",
         &mutate("center = [30.0, 60.0]", "center = [60.0, 80.0]"),
     );
-    let o = run(&[
+    let o = asdplan!(
         "plan",
-        sc.to_str().unwrap(),
+        sc,
         "--pop",
         "10",
         "--iters",
@@ -879,13 +835,13 @@ fn no_baseline_route_is_a_warning_for_planners_and_an_error_for_graph() {
         "cpu",
         "--quiet",
         "--json",
-    ]);
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stderr(&o).contains("no gap is reported"), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert!(v.get("gap").is_none());
     assert_eq!(v["feasible"], false);
-    let o = run(&["plan", sc.to_str().unwrap(), "--algo", "graph"]);
+    let o = asdplan!("plan", sc, "--algo", "graph");
     assert_bad_input(&o, &["no path from S to D"]);
 }
 
@@ -895,14 +851,7 @@ fn montecarlo_and_compare_take_the_planner_flags() {
     let sc = scenario("paper-open");
     for cmd in ["montecarlo", "compare"] {
         let out = dir.path().join(cmd);
-        let o = run(&[
-            cmd,
-            sc.to_str().unwrap(),
-            "--mutation-rate",
-            "2",
-            "--out",
-            out.to_str().unwrap(),
-        ]);
+        let o = asdplan!(cmd, sc, "--mutation-rate", "2", "--out", out,);
         assert_bad_input(&o, &["--mutation-rate", "[0, 1]"]);
         assert!(!out.exists(), "{cmd} left {}", out.display());
     }
