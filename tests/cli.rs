@@ -93,7 +93,7 @@ fn eval_end_to_end() {
         "open.toml",
         &GOOD.replace("[[obstacles]]\ncenter = [30.0, 60.0]\nsigma = 2.0\n", ""),
     );
-    let o = asdplan!("eval", open, paths, "--backend", "cpu",);
+    let o = asdplan!("eval", open, paths, "--backend", "cpu");
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let r = v["results"].as_array().unwrap();
@@ -112,7 +112,7 @@ fn eval_end_to_end() {
 
     // --out writes the same JSON atomically and prints nothing.
     let out = dir.path().join("res.json");
-    let o2 = asdplan!("eval", open, paths, "--out", out,);
+    let o2 = asdplan!("eval", open, paths, "--out", out);
     assert!(o2.status.success() && o2.stdout.is_empty());
     assert_eq!(std::fs::read(&out).unwrap(), o.stdout);
     let leftovers: Vec<_> = std::fs::read_dir(dir.path())
@@ -140,7 +140,7 @@ fn eval_on_a_bundled_scenario_reports_the_collision() {
                 .join(", ")
         ),
     );
-    let o = asdplan!("eval", scenario("paper-fixed"), paths,);
+    let o = asdplan!("eval", scenario("paper-fixed"), paths);
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["results"][0]["reason"], "collision");
@@ -310,7 +310,7 @@ fn bad_paths_files_are_clear_errors() {
 fn missing_files_and_bad_flags_exit_2() {
     let o = run(&["eval", "/nonexistent/s.toml", "/nonexistent/p.json"]);
     assert_bad_input(&o, &["/nonexistent/s.toml", "cannot read"]);
-    let o = asdplan!("eval", scenario("paper-open"), "/nonexistent/p.json",);
+    let o = asdplan!("eval", scenario("paper-open"), "/nonexistent/p.json");
     assert_bad_input(&o, &["/nonexistent/p.json"]);
     let o = run(&["eval"]);
     assert_bad_input(&o, &["SCENARIO"]);
@@ -326,7 +326,7 @@ fn failed_eval_leaves_no_output_file() {
     let sc = write(dir.path(), "good.toml", GOOD);
     let p = write(dir.path(), "paths.json", r#"{"paths": [[[20, 30]]]}"#);
     let out = dir.path().join("out.json");
-    let o = asdplan!("eval", sc, p, "--out", out,);
+    let o = asdplan!("eval", sc, p, "--out", out);
     assert_bad_input(&o, &["paths[0]"]);
     assert!(!out.exists());
 }
@@ -567,7 +567,7 @@ fn montecarlo_resume_after_an_interruption_gives_the_same_summary() {
     std::fs::write(cut.join("runs.jsonl"), torn).unwrap();
     std::fs::copy(whole.join("study.json"), cut.join("study.json")).unwrap();
     // Without --resume it refuses to touch the folder.
-    let o = asdplan!("montecarlo", scenario("paper-open"), "--out", cut,);
+    let o = asdplan!("montecarlo", scenario("paper-open"), "--out", cut);
     assert_bad_input(&o, &["--resume"]);
     // Resuming with other planner settings is refused; the runs would not be one study.
     let o = asdplan!(
@@ -609,7 +609,7 @@ fn montecarlo_shards_merged_give_the_whole_study() {
     study(&a, &["--shard", "0/2"]);
     study(&b, &["--shard", "1/2"]);
     let merged = dir.path().join("merged");
-    let o = asdplan!("montecarlo-merge", b, a, "--out", merged,);
+    let o = asdplan!("montecarlo-merge", b, a, "--out", merged);
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(summary_fitness(&merged), summary_fitness(&whole));
     assert!(merged.join("study.json").exists());
@@ -617,7 +617,7 @@ fn montecarlo_shards_merged_give_the_whole_study() {
     let c = dir.path().join("c");
     study(&c, &["--shard", "1/2", "--tol", "1e-3", "--no-baseline"]);
     let bad = dir.path().join("bad");
-    let o = asdplan!("montecarlo-merge", a, c, "--out", bad,);
+    let o = asdplan!("montecarlo-merge", a, c, "--out", bad);
     assert_bad_input(&o, &["not shards of one study"]);
     assert!(!bad.exists());
     let o = run(&["montecarlo", "x.toml", "--shard", "2/2", "--out", "y"]);
@@ -780,7 +780,7 @@ fn bad_graph_settings_exit_2() {
         ("--legs", "1", "--legs"),
     ] {
         for algo in ["graph", "ga"] {
-            let o = asdplan!("plan", sc, "--algo", algo, flag, value, "--quiet",);
+            let o = asdplan!("plan", sc, "--algo", algo, flag, value, "--quiet");
             assert_bad_input(&o, &[needle]);
         }
     }
@@ -851,7 +851,7 @@ fn montecarlo_and_compare_take_the_planner_flags() {
     let sc = scenario("paper-open");
     for cmd in ["montecarlo", "compare"] {
         let out = dir.path().join(cmd);
-        let o = asdplan!(cmd, sc, "--mutation-rate", "2", "--out", out,);
+        let o = asdplan!(cmd, sc, "--mutation-rate", "2", "--out", out);
         assert_bad_input(&o, &["--mutation-rate", "[0, 1]"]);
         assert!(!out.exists(), "{cmd} left {}", out.display());
     }
