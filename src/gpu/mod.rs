@@ -508,43 +508,28 @@ impl GpuEvaluator {
             let n = (paths - first).min(self.max_paths_per_dispatch);
             let range = |buf, stride| slice_binding(buf, first as u64 * stride, n as u64 * stride);
             let whole = wgpu::Buffer::as_entire_binding;
+            // In binding order: 0 params, 1 vortices, 2 obstacles, 3-4 spline table, 5 control
+            // points, 6 results, 7 trace.
             let bind_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("evaluate"),
                 layout: &self.bind_layout,
                 entries: &[
-                    wgpu::BindGroupEntry {
-                        binding: 0,
-                        resource: whole(&self.params_buf),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 1,
-                        resource: whole(&self.vortex_buf),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 2,
-                        resource: whole(&self.obstacle_buf),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 3,
-                        resource: whole(&self.first_buf),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 4,
-                        resource: whole(&self.weights_buf),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 5,
-                        resource: range(cps, m.max(1) * 8),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 6,
-                        resource: range(results, 8),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 7,
-                        resource: whole(trace.unwrap_or(&self.trace_dummy)),
-                    },
-                ],
+                    whole(&self.params_buf),
+                    whole(&self.vortex_buf),
+                    whole(&self.obstacle_buf),
+                    whole(&self.first_buf),
+                    whole(&self.weights_buf),
+                    range(cps, m.max(1) * 8),
+                    range(results, 8),
+                    whole(trace.unwrap_or(&self.trace_dummy)),
+                ]
+                .into_iter()
+                .enumerate()
+                .map(|(binding, resource)| wgpu::BindGroupEntry {
+                    binding: binding as u32,
+                    resource,
+                })
+                .collect::<Vec<_>>(),
             });
             self.chunks.push(DispatchChunk {
                 bind_group,
