@@ -81,6 +81,10 @@ impl Evaluator for Fallback {
         self.scenario.path.control_points
     }
 
+    fn last_device_s(&self) -> Option<f64> {
+        self.gpu.as_ref().and_then(|g| g.last_device_s())
+    }
+
     fn evaluate(&mut self, cps: &[f64], out: &mut [Evaluation]) -> Result<(), EvalError> {
         if let Some(gpu) = &mut self.gpu {
             match gpu.evaluate(cps, out) {

@@ -31,6 +31,9 @@ pub struct BenchResult {
     pub paths_per_s: f64,
     pub segments_per_s: f64,
     pub ms_per_generation: f64,
+    /// Of `ms_per_generation`, the host's part (control points in, results out); `None`
+    /// on the CPU, where it is all host.
+    pub host_ms_per_generation: Option<f64>,
 }
 
 /// Evaluates one population `reps` times after a warm-up and reports the median.
@@ -43,14 +46,16 @@ pub fn measure(
     let cps = random_population(scenario, population, 0x5eed);
     let mut out = vec![Evaluation::UNEVALUATED; population];
     evaluator.evaluate(&cps, &mut out)?;
-    let mut secs = Vec::with_capacity(reps);
+    // (wall seconds, host seconds) per repetition; the median repetition is reported.
+    let mut reps_s = Vec::with_capacity(reps);
     for _ in 0..reps.max(1) {
         let t = Instant::now();
         evaluator.evaluate(&cps, &mut out)?;
-        secs.push(t.elapsed().as_secs_f64());
+        let wall = t.elapsed().as_secs_f64();
+        reps_s.push((wall, evaluator.last_device_s().map(|d| wall - d)));
     }
-    secs.sort_by(f64::total_cmp);
-    let median = secs[secs.len() / 2];
+    reps_s.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let (median, host) = reps_s[reps_s.len() / 2];
     let paths_per_s = population as f64 / median;
     Ok(BenchResult {
         backend: evaluator.backend().to_owned(),
@@ -59,5 +64,6 @@ pub fn measure(
         paths_per_s,
         segments_per_s: paths_per_s * scenario.path.segments() as f64,
         ms_per_generation: median * 1e3,
+        host_ms_per_generation: host.map(|h| h * 1e3),
     })
 }

@@ -1252,18 +1252,20 @@ fn bench_cmd(a: BenchArgs) -> Result<()> {
             .unwrap_or(1)
             .max(7);
         t += &format!(
-            "{:<8} {:<w$} {:>11} {:>13} {:>15} {:>16}\n",
-            "backend", "adapter", "population", "paths/s", "ms/generation", "segments/s"
+            "{:<8} {:<w$} {:>11} {:>13} {:>15} {:>16} {:>8}\n",
+            "backend", "adapter", "population", "paths/s", "ms/generation", "segments/s", "host ms"
         );
         for r in &results {
             t += &format!(
-                "{:<8} {:<w$} {:>11} {:>13.0} {:>15.2} {:>16.3e}\n",
+                "{:<8} {:<w$} {:>11} {:>13.0} {:>15.2} {:>16.3e} {:>8}\n",
                 r.backend,
                 r.adapter.as_deref().unwrap_or("-"),
                 r.population,
                 r.paths_per_s,
                 r.ms_per_generation,
-                r.segments_per_s
+                r.segments_per_s,
+                r.host_ms_per_generation
+                    .map_or("-".into(), |h| format!("{h:.2}"))
             );
         }
         t

@@ -89,6 +89,14 @@ pub trait Evaluator {
     /// Control points per path, `m`.
     fn control_points(&self) -> usize;
 
+    /// For a device backend, the seconds of the last [`Evaluator::evaluate`] call spent
+    /// waiting on the device (transfers and dispatches, submit to done); the rest of the
+    /// call was the host's (converting control points, reading results). `None` on the CPU.
+    /// Throughput comparisons need it: at large populations the host's share can decide.
+    fn last_device_s(&self) -> Option<f64> {
+        None
+    }
+
     /// Costs `out.len()` paths. `control_points` holds, path after path, the `m` free control
     /// points `[x_1, y_1, ..., x_m, y_m]` in cells (S and D are implied).
     fn evaluate(&mut self, control_points: &[f64], out: &mut [Evaluation])

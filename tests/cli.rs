@@ -394,6 +394,7 @@ fn bench_json_has_the_documented_fields() {
     for (row, pop) in r.iter().zip([8, 16]) {
         assert_eq!(row["backend"], "cpu");
         assert_eq!(row["adapter"], serde_json::Value::Null);
+        assert_eq!(row["host_ms_per_generation"], serde_json::Value::Null);
         assert_eq!(row["population"], pop);
         let pps = row["paths_per_s"].as_f64().unwrap();
         let sps = row["segments_per_s"].as_f64().unwrap();

@@ -256,6 +256,21 @@ fn gpu_results_are_deterministic() {
 }
 
 #[test]
+fn the_bench_splits_a_generation_into_host_and_device_time() {
+    let s = bundled("paper-open");
+    let Some(mut g) = gpu(&s) else { return };
+    // 300 paths: the control points span several conversion leaves and a partial one.
+    let r = asdplan::bench::measure(&s, &mut g, 300, 1).unwrap();
+    let host = r
+        .host_ms_per_generation
+        .expect("a device backend reports its host time");
+    assert!(host >= 0.0 && host < r.ms_per_generation, "{r:?}");
+    let device = g.last_device_s().unwrap();
+    // The last call was the timed one: its device time lies within its wall time.
+    assert!(device > 0.0 && device * 1e3 <= r.ms_per_generation, "{r:?}");
+}
+
+#[test]
 fn a_ga_run_on_the_gpu_is_close_to_the_cpu_run() {
     let mut s = bundled("paper-fixed");
     s.path.knots = 300;

@@ -11,9 +11,10 @@ pub mod layout;
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use bytemuck::Zeroable;
+use rayon::prelude::*;
 use wgpu::util::DeviceExt;
 
 use crate::cpu::Context;
@@ -165,7 +166,11 @@ pub struct GpuEvaluator {
     first_buf: wgpu::Buffer,
     weights_buf: wgpu::Buffer,
     trace_dummy: wgpu::Buffer,
-    /// Population buffers, sized for `capacity` paths.
+    /// Population buffers, sized for `capacity` paths. The control points are written into
+    /// `upload_buf` (mapped, host-visible) and copied to `cps_buf` on the device, so that no
+    /// generation allocates staging memory.
+    upload_buf: Option<wgpu::Buffer>,
+    upload_mapped: bool,
     cps_buf: Option<wgpu::Buffer>,
     results_buf: Option<wgpu::Buffer>,
     download_buf: Option<wgpu::Buffer>,
@@ -176,11 +181,11 @@ pub struct GpuEvaluator {
     max_paths_per_dispatch: usize,
     max_buffer_size: u64,
     max_workgroups: u32,
-    host_cps: Vec<[f32; 2]>,
-    host_results: Vec<PathResult>,
     start: [f64; 2],
     m: usize,
     adapter: wgpu::AdapterInfo,
+    /// Submit-to-done seconds of the last `run`.
+    device_s: f64,
     lost: Arc<Mutex<Option<String>>>,
     failed: Arc<AtomicBool>,
 }
@@ -391,17 +396,18 @@ impl GpuEvaluator {
             cps_buf: None,
             results_buf: None,
             download_buf: None,
+            upload_buf: None,
+            upload_mapped: false,
             capacity: 0,
             chunks: Vec::new(),
             chunks_for: 0,
             max_paths_per_dispatch,
             max_buffer_size: limits.max_buffer_size,
             max_workgroups: limits.max_compute_workgroups_per_dimension,
-            host_cps: Vec::new(),
-            host_results: Vec::new(),
             start: s,
             m: ctx.m,
             adapter: info,
+            device_s: 0.0,
             lost,
             failed,
         };
@@ -476,6 +482,12 @@ impl GpuEvaluator {
                 mapped_at_creation: false,
             })
         };
+        let upload = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("upload"),
+            size: cps_bytes,
+            usage: U::MAP_WRITE | U::COPY_SRC,
+            mapped_at_creation: true,
+        });
         let cps = make("control_points", cps_bytes, U::STORAGE | U::COPY_DST);
         let results = make("results", res_bytes, U::STORAGE | U::COPY_SRC);
         // MAP_READ pairs only with COPY_DST, hence a separate download buffer.
@@ -485,6 +497,8 @@ impl GpuEvaluator {
                 "cannot allocate buffers for {paths} paths: {e}"
             )));
         }
+        self.upload_buf = Some(upload);
+        self.upload_mapped = true;
         self.cps_buf = Some(cps);
         self.results_buf = Some(results);
         self.download_buf = Some(download);
@@ -540,24 +554,81 @@ impl GpuEvaluator {
         self.chunks_for = if trace.is_some() { 0 } else { paths };
     }
 
-    /// Runs the shader over `paths` paths already converted into `host_cps`, leaving the
-    /// results in `host_results`.
-    fn run(&mut self, paths: usize, trace: Option<&wgpu::Buffer>) -> Result<(), GpuError> {
+    /// Writes the control points of `cps.len() / 2m` paths, relative to S and in f32, into
+    /// the upload buffer (mapping it again if the last generation unmapped it), converting
+    /// in parallel straight into the mapped memory.
+    fn upload(&mut self, cps: &[f64]) -> Result<(), GpuError> {
+        let paths = cps.len() / (2 * self.m.max(1));
+        self.check_health()?;
+        self.ensure_capacity(paths.max(1))?;
+        let upload = self.upload_buf.as_ref().expect("capacity ensured");
+        if !self.upload_mapped {
+            let (tx, rx) = std::sync::mpsc::channel();
+            upload.map_async(wgpu::MapMode::Write, .., move |r| {
+                let _ = tx.send(r);
+            });
+            self.wait("mapping the upload buffer", rx)?;
+            self.upload_mapped = true;
+        }
+        let bytes = (cps.len() * 4) as u64;
+        if bytes > 0 {
+            let mut view = upload
+                .get_mapped_range_mut(..bytes)
+                .map_err(|e| GpuError::Device(e.to_string()))?;
+            write_relative(view.slice(..), cps, self.start);
+        }
+        upload.unmap();
+        self.upload_mapped = false;
+        Ok(())
+    }
+
+    /// Polls until the device is idle, then takes the map callback's answer from `rx`.
+    fn wait(
+        &self,
+        what: &str,
+        rx: std::sync::mpsc::Receiver<Result<(), wgpu::BufferAsyncError>>,
+    ) -> Result<(), GpuError> {
+        let polled = self.device.poll(wgpu::PollType::Wait {
+            submission_index: None,
+            timeout: Some(TIMEOUT),
+        });
+        if let Err(e) = polled {
+            self.check_health()?;
+            return Err(match e {
+                wgpu::PollError::Timeout => GpuError::Timeout(TIMEOUT),
+                other => GpuError::Device(other.to_string()),
+            });
+        }
+        match rx.recv_timeout(Duration::from_secs(1)) {
+            Ok(Ok(())) => Ok(()),
+            Ok(Err(e)) => Err(GpuError::Device(format!("{what}: {e}"))),
+            Err(_) => Err(GpuError::Timeout(TIMEOUT)),
+        }
+    }
+
+    /// Runs the shader over the `paths` paths [`GpuEvaluator::upload`] wrote, and hands
+    /// their results, still in the mapped download buffer, to `read`.
+    fn run(
+        &mut self,
+        paths: usize,
+        trace: Option<&wgpu::Buffer>,
+        read: impl FnOnce(&[PathResult]),
+    ) -> Result<(), GpuError> {
         self.check_health()?;
         self.ensure_capacity(paths)?;
         self.prepare_chunks(paths, trace);
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let upload = self.upload_buf.as_ref().expect("capacity ensured");
         let cps = self.cps_buf.as_ref().expect("capacity ensured");
-        self.queue.write_buffer(
-            cps,
-            0,
-            bytemuck::cast_slice(&self.host_cps[..paths * self.m]),
-        );
         let mut encoder = self
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("evaluate"),
             });
+        let cps_bytes = (paths * self.m * 8) as u64;
+        if cps_bytes > 0 {
+            encoder.copy_buffer_to_buffer(upload, 0, cps, 0, cps_bytes);
+        }
         {
             let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("evaluate"),
@@ -576,56 +647,33 @@ impl GpuEvaluator {
         let results = self.results_buf.as_ref().expect("capacity ensured");
         let download = self.download_buf.as_ref().expect("capacity ensured");
         encoder.copy_buffer_to_buffer(results, 0, download, 0, bytes);
+        let submitted = Instant::now();
         self.queue.submit([encoder.finish()]);
         let (tx, rx) = std::sync::mpsc::channel();
         download.map_async(wgpu::MapMode::Read, ..bytes, move |r| {
             let _ = tx.send(r);
         });
-        let polled = self.device.poll(wgpu::PollType::Wait {
-            submission_index: None,
-            timeout: Some(TIMEOUT),
-        });
+        let waited = self.wait("reading results back", rx);
+        self.device_s = submitted.elapsed().as_secs_f64();
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(GpuError::Device(e.to_string()));
         }
-        if let Err(e) = polled {
-            self.check_health()?;
-            return Err(match e {
-                wgpu::PollError::Timeout => GpuError::Timeout(TIMEOUT),
-                other => GpuError::Device(other.to_string()),
-            });
-        }
-        match rx.recv_timeout(Duration::from_secs(1)) {
-            Ok(Ok(())) => {}
-            Ok(Err(e)) => return Err(GpuError::Device(format!("reading results back: {e}"))),
-            Err(_) => return Err(GpuError::Timeout(TIMEOUT)),
-        }
+        waited?;
         {
             let view = download
                 .get_mapped_range(..bytes)
                 .map_err(|e| GpuError::Device(e.to_string()))?;
-            self.host_results.clear();
-            self.host_results
-                .extend_from_slice(bytemuck::cast_slice::<u8, PathResult>(&view));
+            read(bytemuck::cast_slice::<u8, PathResult>(&view));
         }
         download.unmap();
         self.check_health()
-    }
-
-    fn load_host(&mut self, cps: &[f64]) {
-        let (sx, sy) = (self.start[0], self.start[1]);
-        self.host_cps.clear();
-        self.host_cps.extend(
-            cps.chunks_exact(2)
-                .map(|p| [(p[0] - sx) as f32, (p[1] - sy) as f32]),
-        );
     }
 
     /// Path points (cells, absolute) and arrival times of one path, as the shader computed
     /// them: the stage-by-stage view the parity tests compare with the CPU.
     pub fn trace(&mut self, cps: &[f64]) -> Result<(Vec<[f64; 2]>, Vec<f64>), EvalError> {
         check_buffer(cps, 1, self.m)?;
-        self.load_host(cps);
+        self.upload(cps)?;
         let n_points = self.params.n_points as u64;
         let trace = self.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("trace"),
@@ -643,7 +691,7 @@ impl GpuEvaluator {
         p.debug = 1;
         self.queue
             .write_buffer(&self.params_buf, 0, bytemuck::bytes_of(&p));
-        let ran = self.run(1, Some(&trace));
+        let ran = self.run(1, Some(&trace), |_| {});
         self.queue
             .write_buffer(&self.params_buf, 0, bytemuck::bytes_of(&self.params));
         self.chunks.clear();
@@ -689,18 +737,50 @@ impl Evaluator for GpuEvaluator {
         self.m
     }
 
+    fn last_device_s(&self) -> Option<f64> {
+        Some(self.device_s)
+    }
+
     fn evaluate(&mut self, cps: &[f64], out: &mut [Evaluation]) -> Result<(), EvalError> {
         check_buffer(cps, out.len(), self.m)?;
         if out.is_empty() {
             return Ok(());
         }
-        self.load_host(cps);
-        self.run(out.len(), None)?;
-        for (e, r) in out.iter_mut().zip(&self.host_results) {
-            *e = to_evaluation(r);
-        }
+        self.upload(cps)?;
+        self.run(out.len(), None, |results| {
+            out.par_iter_mut()
+                .zip(results.par_iter())
+                .with_min_len(4096)
+                .for_each(|(e, r)| *e = to_evaluation(r));
+        })?;
         Ok(())
     }
+}
+
+/// Coordinates per leaf of the parallel conversion: a leaf's f32 copy (16 KiB) stays in L1
+/// before it goes to the mapped memory in one copy.
+const LEAF: usize = 4096;
+
+/// `dst[i] = (cps[i] - start[i % 2]) as f32`, leaf by leaf over the rayon pool.
+fn write_relative(dst: wgpu::WriteOnly<'_, [u8]>, cps: &[f64], start: [f64; 2]) {
+    let (leaves, rest) = dst.into_chunks::<{ LEAF * 4 }>();
+    // Sized leaves are `Send`; the slice of them is not, hence the Vec (one per generation).
+    let leaves: Vec<wgpu::WriteOnly<'_, [u8; LEAF * 4]>> = leaves.into_iter().collect();
+    let (full, tail) = cps.split_at(leaves.len() * LEAF);
+    leaves
+        .into_par_iter()
+        .zip(full.par_chunks(LEAF))
+        .for_each(|(d, c)| write_leaf(d.into(), c, start));
+    write_leaf(rest, tail, start);
+}
+
+fn write_leaf(mut dst: wgpu::WriteOnly<'_, [u8]>, cps: &[f64], start: [f64; 2]) {
+    let mut leaf = [0f32; LEAF];
+    for (q, p) in leaf.chunks_exact_mut(2).zip(cps.chunks_exact(2)) {
+        q[0] = (p[0] - start[0]) as f32;
+        q[1] = (p[1] - start[1]) as f32;
+    }
+    dst.copy_from_slice(bytemuck::cast_slice(&leaf[..cps.len()]));
 }
 
 fn slice_binding(buf: &wgpu::Buffer, offset: u64, size: u64) -> wgpu::BindingResource<'_> {
