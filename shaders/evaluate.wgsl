@@ -88,6 +88,14 @@ var<workgroup> scan: array<f32, WG>;
 var<workgroup> flags: atomic<u32>;
 var<workgroup> carry: f32;
 
+// Sets failure bits of this path. Most points set none, and skipping the atomic then keeps
+// the invocations of a subgroup from queueing on one workgroup-memory word.
+fn flag(bits: u32) {
+    if (bits != 0u) {
+        atomicOr(&flags, bits);
+    }
+}
+
 // Point j of the control polygon [S, p_1..p_m, D], relative to S.
 fn polygon_point(path: u32, j: u32) -> vec2<f32> {
     if (j == 0u) {
@@ -201,11 +209,11 @@ fn evaluate(
             b = spline_point(path, seg + 1u);
             t = segment_time(a, b);
             if (t < 0.0) {
-                atomicOr(&flags, INFEASIBLE);
+                flag(INFEASIBLE);
                 t = 0.0;
             }
             if (seg == 0u) {
-                atomicOr(&flags, check_point(a, 0.0));
+                flag(check_point(a, 0.0));
                 if (params.debug != 0u) {
                     trace[path * params.n_points] = vec4<f32>(a, 0.0, 0.0);
                 }
@@ -225,7 +233,7 @@ fn evaluate(
         }
         let tau = carry + scan[lid];
         if (seg < nseg) {
-            atomicOr(&flags, check_point(b, tau));
+            flag(check_point(b, tau));
             if (params.debug != 0u) {
                 trace[path * params.n_points + seg + 1u] = vec4<f32>(b, tau, 0.0);
             }
