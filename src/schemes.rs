@@ -3,6 +3,7 @@
 //! clockwise) is bounded and turned into Cartesian control points.
 
 use rand::{Rng, RngExt};
+use rayon::prelude::*;
 
 use crate::scenario::Scenario;
 
@@ -116,11 +117,17 @@ impl Encoding {
     /// Cartesian control points (cells) of one or more gene vectors.
     pub fn to_points(&self, genes: &[f64], points: &mut [f64]) {
         assert_eq!(genes.len(), points.len());
-        for (g, p) in genes.chunks_exact(2).zip(points.chunks_exact_mut(2)) {
-            let s = g[0] / self.cell_size_m;
-            p[0] = self.start[0] + s * g[1].sin();
-            p[1] = self.start[1] + s * g[1].cos();
-        }
+        // A sin and a cos per control point: at a million paths, 12 million of each, so
+        // shared over the threads (each point on its own: the result is the same).
+        genes
+            .par_chunks_exact(2)
+            .zip(points.par_chunks_exact_mut(2))
+            .with_min_len(4096)
+            .for_each(|(g, p)| {
+                let s = g[0] / self.cell_size_m;
+                p[0] = self.start[0] + s * g[1].sin();
+                p[1] = self.start[1] + s * g[1].cos();
+            });
     }
 }
 

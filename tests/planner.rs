@@ -8,8 +8,8 @@ use rand_chacha::ChaCha8Rng;
 
 use asdplan::cpu::CpuEvaluator;
 use asdplan::opt::{
-    Algorithm, Ga, GaParams, IterationRecord, NoObserver, PlanSettings, Qpso, QpsoParams, Solver,
-    plan,
+    Algorithm, Ga, GaParams, IterationRecord, NoObserver, PlanSettings, Qpso, QpsoParams,
+    Selection, Solver, plan,
 };
 use asdplan::schemes::{Encoding, Scheme};
 use asdplan::testkit::{bundled, obstacle, open_scenario, straight_control_points, vortex};
@@ -186,6 +186,40 @@ fn same_seed_same_result_bit_for_bit_and_different_seed_differs() {
         assert_eq!(a.best_curve(), b.best_curve());
         let c = run(&s, &settings(alg, Scheme::Fs, 12));
         assert_ne!(a.best_genes, c.best_genes);
+    }
+}
+
+#[test]
+fn the_result_does_not_depend_on_the_number_of_threads() {
+    // Large enough that the GA's children, the sort and the control-point conversion are
+    // split into several rayon tasks.
+    let s = small();
+    for (alg, selection) in [
+        (Algorithm::Ga, Selection::InverseCost),
+        (Algorithm::Ga, Selection::Rank),
+        (Algorithm::Qpso, Selection::InverseCost),
+    ] {
+        let mut set = settings(alg, Scheme::Asd { per_annulus: 1 }, 5);
+        set.population = 3000;
+        set.iterations = 4;
+        set.ga.selection = selection;
+        let in_pool = |threads| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| run(&s, &set))
+        };
+        let (one, four) = (in_pool(1), in_pool(4));
+        assert_eq!(one.best_genes, four.best_genes, "{alg:?} {selection:?}");
+        assert_eq!(one.best_curve(), four.best_curve(), "{alg:?} {selection:?}");
+        let mean = |r: &asdplan::opt::PlanResult| {
+            r.history
+                .iter()
+                .map(|h| h.mean_feasible_cost_s.map(f64::to_bits))
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(mean(&one), mean(&four), "{alg:?} {selection:?}");
     }
 }
 

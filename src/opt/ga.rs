@@ -3,6 +3,7 @@
 
 use rand::{Rng, RngExt};
 use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
 
 use super::{PlanError, Solver};
 use crate::schemes::Encoding;
@@ -89,8 +90,23 @@ pub struct Ga {
     genes: Vec<f64>,
     next: Vec<f64>,
     order: Vec<usize>,
+    keyed: Vec<(f64, usize)>,
     wheel: Vec<f64>,
+    /// Two roulette draws per non-elite child (the second unused by mutation).
+    picks: Vec<Pick>,
 }
+
+/// A roulette draw, taken from the random stream before the children are built.
+#[derive(Debug, Clone, Copy)]
+enum Pick {
+    /// A point on the weighted wheel, `u * total`.
+    Spin(f64),
+    /// An index drawn uniformly (the wheel weighs nothing).
+    Uniform(usize),
+}
+
+/// Children per rayon task: enough to amortise the task, few enough to share out.
+const CHILDREN_PER_TASK: usize = 256;
 
 impl Ga {
     pub fn new(enc: Encoding, rho: usize, params: GaParams, mut rng: ChaCha8Rng) -> Ga {
@@ -104,18 +120,34 @@ impl Ga {
             rng,
             genes,
             order: (0..rho).collect(),
+            keyed: Vec::with_capacity(rho),
             wheel: vec![0.0; rho],
+            picks: Vec::with_capacity(2 * rho),
         }
     }
 
-    /// Roulette draw on the cumulative weights in `wheel` (uniform if they are all 0).
-    fn select(wheel: &[f64], rng: &mut impl Rng) -> usize {
+    /// Draws a roulette spin on the cumulative weights in `wheel` (uniform if they are all
+    /// 0); [`Ga::resolve`] turns it into the individual.
+    fn draw(wheel: &[f64], rng: &mut impl Rng) -> Pick {
         let total = *wheel.last().expect("non-empty population");
         if total <= 0.0 || !total.is_finite() {
-            return rng.random_range(0..wheel.len());
+            Pick::Uniform(rng.random_range(0..wheel.len()))
+        } else {
+            Pick::Spin(rng.random::<f64>() * total)
         }
-        let r = rng.random::<f64>() * total;
-        wheel.partition_point(|&c| c <= r).min(wheel.len() - 1)
+    }
+
+    fn resolve(wheel: &[f64], pick: Pick) -> usize {
+        match pick {
+            Pick::Spin(r) => wheel.partition_point(|&c| c <= r).min(wheel.len() - 1),
+            Pick::Uniform(i) => i,
+        }
+    }
+
+    /// Roulette draw on the cumulative weights in `wheel`.
+    #[cfg(test)]
+    fn select(wheel: &[f64], rng: &mut impl Rng) -> usize {
+        Ga::resolve(wheel, Ga::draw(wheel, rng))
     }
 }
 
@@ -128,8 +160,15 @@ impl Solver for Ga {
         let n = self.enc.genes();
         let (n_e, n_x) = self.params.split(self.rho);
         // Elites: the n_e lowest costs, ties broken by index so the order is deterministic.
-        self.order
-            .sort_by(|&a, &b| costs[a].total_cmp(&costs[b]).then(a.cmp(&b)));
+        // A total order, so the parallel (unstable) sort's result is the one any sort gives;
+        // it sorts (cost, index) pairs, not indices into the costs, to stay in cache.
+        self.keyed.clear();
+        self.keyed.extend(costs.iter().copied().zip(0..));
+        self.keyed
+            .par_sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        for (o, &(_, i)) in self.order.iter_mut().zip(&self.keyed) {
+            *o = i;
+        }
         match self.params.selection {
             Selection::InverseCost => {
                 for (w, &c) in self.wheel.iter_mut().zip(costs) {
@@ -160,28 +199,51 @@ impl Solver for Ga {
         for (k, &i) in self.order[..n_e].iter().enumerate() {
             next[k * n..(k + 1) * n].copy_from_slice(&genes[i * n..(i + 1) * n]);
         }
+        // Two passes, so that the random stream is read in one order whatever the threads:
+        // first every draw, in child order (the mutated genes go straight into `next`, the
+        // genes a mutant inherits are marked NaN); then, in parallel, the wheel searches,
+        // the crossovers and the inherited genes, which need no randomness.
+        let wheel = &self.wheel;
+        self.picks.clear();
         for k in n_e..self.rho {
-            let child = k * n;
+            self.picks.push(Ga::draw(wheel, rng));
             if k < n_e + n_x {
-                let a = Ga::select(&self.wheel, rng);
-                let b = Ga::select(&self.wheel, rng);
-                let (best, worst) = if costs[a] <= costs[b] { (a, b) } else { (b, a) };
-                for d in 0..n {
-                    let (bv, wv) = (genes[best * n + d], genes[worst * n + d]);
-                    let x = wv + self.params.ratio * (bv - wv);
-                    next[child + d] = x.clamp(self.enc.lo[d], self.enc.hi[d]);
-                }
+                self.picks.push(Ga::draw(wheel, rng));
             } else {
-                let p = Ga::select(&self.wheel, rng);
-                for d in 0..n {
-                    next[child + d] = if rng.random::<f64>() < self.params.mutation_rate {
+                self.picks.push(Pick::Uniform(0));
+                for (d, x) in next[k * n..(k + 1) * n].iter_mut().enumerate() {
+                    *x = if rng.random::<f64>() < self.params.mutation_rate {
                         self.enc.draw_gene(d, rng)
                     } else {
-                        genes[p * n + d]
+                        f64::NAN
                     };
                 }
             }
         }
+        let (enc, ratio) = (&self.enc, self.params.ratio);
+        next[n_e * n..]
+            .par_chunks_mut(n)
+            .zip(self.picks.par_chunks(2))
+            .enumerate()
+            .with_min_len(CHILDREN_PER_TASK)
+            .for_each(|(j, (child, pick))| {
+                if n_e + j < n_e + n_x {
+                    let a = Ga::resolve(wheel, pick[0]);
+                    let b = Ga::resolve(wheel, pick[1]);
+                    let (best, worst) = if costs[a] <= costs[b] { (a, b) } else { (b, a) };
+                    for (d, x) in child.iter_mut().enumerate() {
+                        let (bv, wv) = (genes[best * n + d], genes[worst * n + d]);
+                        *x = (wv + ratio * (bv - wv)).clamp(enc.lo[d], enc.hi[d]);
+                    }
+                } else {
+                    let p = Ga::resolve(wheel, pick[0]);
+                    for (x, &g) in child.iter_mut().zip(&genes[p * n..(p + 1) * n]) {
+                        if x.is_nan() {
+                            *x = g;
+                        }
+                    }
+                }
+            });
         std::mem::swap(&mut self.genes, &mut self.next);
     }
 }
