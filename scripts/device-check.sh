@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The GPU check of issue #4, prepared to run in one device call (see docs/PERFORMANCE.md):
-# GPU parity tests on the real adapter, then `asdplan bench` on CPU and GPU up to a
-# population of 1,000,000. Build here first (`scripts/device-check.sh --prepare`), then on the
-# device machine run it with `.gl` and `device-bin` carried:
+# GPU parity tests on the real adapter, `asdplan bench` on CPU and GPU up to a population
+# of 1,000,000, then GA and QPSO plans of 1,000,000 paths. Build here first
+# (`scripts/device-check.sh --prepare`), then on the device machine run it with `.gl` and
+# `device-bin` carried:
 #   for f in .gl/*.deb; do dpkg -x $f /; done; ldconfig; scripts/device-check.sh
 set -uo pipefail
 cd "$(dirname "$0")/.."
@@ -42,3 +43,10 @@ ASDPLAN_REQUIRE_GPU=1 ASDPLAN_ROOT="$PWD" ASDPLAN_BIN="$PWD/device-bin/asdplan" 
     2>&1 | tee "$out/bench.txt"
 ./device-bin/asdplan bench --backend gpu --pop "$pops" --reps 3 --json \
     >"$out/bench.json" 2>"$out/bench-json.err"
+# The whole planner at a million paths on the GPU: how the optimizer's host loop compares
+# with the device's generations (docs/PERFORMANCE.md, "The planner's own loop").
+plan_pop=${ASDPLAN_PLAN_POP:-1000000}
+for algo in ga qpso; do
+    { time ./device-bin/asdplan plan scenarios/paper-open.toml --algo "$algo" --pop "$plan_pop" \
+        --iters 3 --backend gpu --no-gap --out "$out/plan-$algo"; } 2>&1 | tee "$out/plan-$algo.txt"
+done
