@@ -15,6 +15,7 @@ use std::time::Instant;
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
 
 use crate::evaluate::{EvalError, Evaluation, Evaluator};
 use crate::scenario::Scenario;
@@ -232,7 +233,8 @@ impl PlanResult {
 struct Run {
     settings: PlanSettings,
     enc: Encoding,
-    solver: Box<dyn Solver>,
+    /// `Send`, so that runs in lockstep build their next populations in parallel.
+    solver: Box<dyn Solver + Send>,
     points: Vec<f64>,
     costs: Vec<f64>,
     best_genes: Vec<f64>,
@@ -258,7 +260,7 @@ impl Run {
         let enc = Encoding::new(scenario, settings.scheme)?;
         let rng = ChaCha8Rng::seed_from_u64(settings.seed);
         let rho = settings.population;
-        let solver: Box<dyn Solver> = match settings.algorithm {
+        let solver: Box<dyn Solver + Send> = match settings.algorithm {
             Algorithm::Ga => Box::new(Ga::new(enc.clone(), rho, settings.ga, rng)),
             Algorithm::Qpso => Box::new(Qpso::new(enc.clone(), rho, settings.qpso, rng)),
         };
@@ -286,8 +288,8 @@ impl Run {
         Ok(run)
     }
 
-    /// Records the evaluations of iteration `t`, then either finishes or builds the
-    /// population of `t + 1`.
+    /// Records the evaluations of iteration `t`, then either finishes or leaves the run
+    /// ready for [`Run::step`] to build the population of `t + 1`.
     fn absorb(&mut self, evals: &[Evaluation], observer: &mut dyn FnMut(&IterationRecord) -> bool) {
         let n = self.enc.genes();
         let g = self.settings.iterations;
@@ -328,11 +330,19 @@ impl Run {
                 self.convergence = Some(self.t);
             }
             self.finish();
-        } else {
-            self.t += 1;
-            self.solver.advance(&self.costs, self.t, g);
-            self.enc.to_points(self.solver.genes(), &mut self.points);
         }
+    }
+
+    /// Builds the population of the next iteration from the costs [`Run::absorb`] took;
+    /// nothing once the run is done.
+    fn step(&mut self) {
+        if self.done {
+            return;
+        }
+        self.t += 1;
+        self.solver
+            .advance(&self.costs, self.t, self.settings.iterations);
+        self.enc.to_points(self.solver.genes(), &mut self.points);
     }
 
     fn finish(&mut self) {
@@ -382,6 +392,7 @@ pub fn plan(
     while !run.done {
         evaluator.evaluate(&run.points, &mut evals)?;
         run.absorb(&evals, &mut watch);
+        run.step();
     }
     run.compute_s = run.wall_s;
     Ok(run.result())
@@ -442,6 +453,9 @@ pub fn plan_lockstep_with(
         let t0 = Instant::now();
         evaluator.evaluate(&points, &mut evals)?;
         let per_path = t0.elapsed().as_secs_f64() / total as f64;
+        // Records and the observer run by run, in order; then every run builds its next
+        // population in parallel (each has its own random stream, so nothing changes but
+        // the time); then the finished runs are handed over, in order.
         let mut offset = 0;
         for &i in &active {
             let run = runs[i].as_mut().expect("active");
@@ -451,7 +465,14 @@ pub fn plan_lockstep_with(
             run.absorb(&evals[offset..offset + rho], &mut watch);
             run.compute_s += per_path * rho as f64 + t1.elapsed().as_secs_f64();
             offset += rho;
-            if run.done {
+        }
+        runs.par_iter_mut().flatten().for_each(|run| {
+            let t2 = Instant::now();
+            run.step();
+            run.compute_s += t2.elapsed().as_secs_f64();
+        });
+        for &i in &active {
+            if runs[i].as_ref().is_some_and(|r| r.done) {
                 let done = runs[i].take().expect("active");
                 on_done(i, done.result());
             }
