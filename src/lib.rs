@@ -4,9 +4,12 @@
 //!
 //! Layers, bottom up: [`scenario`] (files in, validated data out), [`field`] (currents),
 //! [`spline`] (paths from control points), [`evaluate`] (the [`evaluate::Evaluator`] trait),
-//! [`cpu`] (the f64 reference evaluator), [`schemes`] (FS/CC/ASD gene encodings),
-//! [`opt`] (GA and QPSO), [`graph`] (the deterministic near-optimal baseline every result
-//! is measured against), [`generate`] (random scenarios), [`bench`]. The `asdplan` binary is a thin layer on top.
+//! [`cpu`] (the f64 reference evaluator) and [`gpu`] (its f32 WGSL mirror), [`backend`]
+//! (which of the two runs), [`schemes`] (FS/CC/ASD gene encodings), [`opt`] (GA and QPSO,
+//! their [`setting`] checks), [`graph`] (the deterministic near-optimal baseline every result
+//! is measured against), [`montecarlo`] (studies), [`report`], [`output`] and [`plot`]
+//! (files and figures), [`generate`] (random scenarios), [`bench`](mod@bench).
+//! The `asdplan` binary is a thin layer on top.
 
 pub mod backend;
 pub mod bench;

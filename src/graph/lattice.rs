@@ -1,4 +1,4 @@
-//! Shortest-time search over a square lattice (the paper's reference [8]: A* through a
+//! Shortest-time search over a square lattice (the paper's reference \[8\]: A* through a
 //! current field), with obstacles tested at each edge's own arrival time.
 //!
 //! The current is steady, so an edge's travel time does not depend on when it is taken:
