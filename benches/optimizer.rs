@@ -12,6 +12,9 @@ use asdplan::testkit::bundled;
 
 const POPULATION: usize = 100_000;
 
+/// A solver with its initial population, ready for one `advance`.
+type MakeSolver = fn(&Encoding) -> Box<dyn Solver>;
+
 fn optimizer(c: &mut Criterion) {
     let scenario = bundled("paper-open");
     let enc = Encoding::new(&scenario, Scheme::Asd { per_annulus: 1 }).unwrap();
@@ -29,7 +32,7 @@ fn optimizer(c: &mut Criterion) {
     let mut points = vec![0.0; POPULATION * enc.genes()];
     let mut group = c.benchmark_group(format!("advance_{POPULATION}"));
     group.sample_size(10);
-    let solvers: [(&str, fn(&Encoding) -> Box<dyn Solver>); 2] = [
+    let solvers: [(&str, MakeSolver); 2] = [
         ("ga", |e| {
             let rng = ChaCha8Rng::seed_from_u64(0);
             Box::new(Ga::new(e.clone(), POPULATION, GaParams::default(), rng))
