@@ -97,10 +97,12 @@ impl Qpso {
     /// bounds (Eq. 38).
     fn step(&mut self, beta: f64) {
         let n = self.enc.genes();
+        // Summed particle by particle as Eq. 23 reads; the row-wise form lets the compiler
+        // add a whole row at once (each gene's sum still in particle order).
         self.mbest.fill(0.0);
-        for i in 0..self.rho {
-            for d in 0..n {
-                self.mbest[d] += self.p[i * n + d];
+        for row in self.p.chunks_exact(n) {
+            for (m, &x) in self.mbest.iter_mut().zip(row) {
+                *m += x;
             }
         }
         for m in &mut self.mbest {
