@@ -108,30 +108,31 @@ impl Qpso {
         for m in &mut self.mbest {
             *m /= self.rho as f64;
         }
-        let gb = self.g_best * n;
-        for i in 0..self.rho {
-            let row = i * n;
+        // Particle by particle, gene by gene: the random stream's order is the results'.
+        let (enc, rng, mbest) = (&self.enc, &mut self.rng, &self.mbest);
+        let best = &self.p[self.g_best * n..(self.g_best + 1) * n];
+        for (x, p) in self.x.chunks_exact_mut(n).zip(self.p.chunks_exact(n)) {
             for d in 0..n {
-                if !self.enc.is_free(d) {
+                if !enc.is_free(d) {
                     continue;
                 }
-                let phi = self.rng.random::<f64>();
+                let phi = rng.random::<f64>();
                 // u in (0, 1], so ln(1/u) is finite.
-                let u = 1.0 - self.rng.random::<f64>();
-                let delta = phi * self.p[row + d] + (1.0 - phi) * self.p[gb + d];
-                let step = beta * (self.mbest[d] - self.x[row + d]).abs() * (1.0 / u).ln();
-                self.x[row + d] = if self.rng.random::<bool>() {
+                let u = 1.0 - rng.random::<f64>();
+                let delta = phi * p[d] + (1.0 - phi) * best[d];
+                let step = beta * (mbest[d] - x[d]).abs() * (1.0 / u).ln();
+                x[d] = if rng.random::<bool>() {
                     delta + step
                 } else {
                     delta - step
                 };
             }
-            for j in 0..self.enc.m {
-                let (s, th) = (row + 2 * j, row + 2 * j + 1);
-                let out = |d: usize, v: f64| v < self.enc.lo[d % n] || v > self.enc.hi[d % n];
-                if out(s, self.x[s]) || out(th, self.x[th]) {
-                    self.x[s] = self.enc.draw_gene(2 * j, &mut self.rng);
-                    self.x[th] = self.enc.draw_gene(2 * j + 1, &mut self.rng);
+            for j in 0..enc.m {
+                let (s, th) = (2 * j, 2 * j + 1);
+                let out = |d: usize| x[d] < enc.lo[d] || x[d] > enc.hi[d];
+                if out(s) || out(th) {
+                    x[s] = enc.draw_gene(s, rng);
+                    x[th] = enc.draw_gene(th, rng);
                 }
             }
         }
