@@ -246,3 +246,22 @@ fn every_route_is_tried_so_a_coarse_lattice_still_finds_the_best_side() {
     // The lattice time reported is the configured neighbourhood's.
     assert_eq!(all.lattice_time_s, alone.lattice_time_s);
 }
+
+#[test]
+fn a_single_refinement_level_still_reaches_the_obstacles_margin() {
+    // 24 legs halve to 12 < 16, so the refinement has one level: it must end with the
+    // narrow stages too, or the path stays half a cell off the disc.
+    let mut s = open_scenario(12);
+    s.obstacles
+        .push(obstacle([30.5, 40.5], 2.0, 0.0, [0.0, 0.0]));
+    let b = baseline(
+        &s,
+        &GraphSettings {
+            legs: 24,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert!(b.refined.trace.evaluation.feasible());
+    assert_eq!(b.obstacles_at_margin, vec![0]);
+}

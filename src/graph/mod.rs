@@ -331,7 +331,10 @@ pub fn baseline(scenario: &Scenario, settings: &GraphSettings) -> Result<Baselin
     // Every route through the coarse levels; the best goes on through the fine ones.
     let t1 = Instant::now();
     let levels = settings.levels();
-    let coarse = COARSE_LEVELS.min(levels.len() - 1);
+    // The levels every route goes through, and the fine ones only the best one does. With a
+    // single level there are no fine ones, so the routes' level is also the last: it gets the
+    // final narrow stages that let the path come to the obstacles' margin.
+    let (head, rest) = levels.split_at(COARSE_LEVELS.min(levels.len() - 1).max(1));
     let mut routes = Vec::new();
     let mut best: Option<(f64, usize, Vec<f64>)> = None;
     for (i, p) in paths.iter().enumerate() {
@@ -342,14 +345,7 @@ pub fn baseline(scenario: &Scenario, settings: &GraphSettings) -> Result<Baselin
         };
         if let Some(p) = p {
             let mut w = refine::resample(&p.points, levels[0]);
-            let f = refine_levels(
-                scenario,
-                settings,
-                &mut w,
-                &levels[..coarse.max(1)],
-                0,
-                false,
-            );
+            let f = refine_levels(scenario, settings, &mut w, head, 0, rest.is_empty());
             route.coarse_s = f.is_finite().then_some(f);
             if best.as_ref().is_none_or(|b| f < b.0) {
                 best = Some((f, i, w));
@@ -358,17 +354,7 @@ pub fn baseline(scenario: &Scenario, settings: &GraphSettings) -> Result<Baselin
         routes.push(route);
     }
     let (_, chosen, mut waypoints) = best.expect("the first route exists");
-    let rest = &levels[coarse.max(1)..];
-    if !rest.is_empty() {
-        refine_levels(
-            scenario,
-            settings,
-            &mut waypoints,
-            rest,
-            coarse.max(1),
-            true,
-        );
-    }
+    refine_levels(scenario, settings, &mut waypoints, rest, head.len(), true);
     let (ctx, knots, _) = polyline_family(scenario, *levels.last().expect("a level"));
     let mut refined = timed(&ctx, waypoints);
     let mut refined_knots = knots;
