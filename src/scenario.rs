@@ -212,6 +212,12 @@ impl MovingDisc {
         )
     }
 
+    /// The fastest any point of its edge moves, cells/s (`|v| + growth`): how far the
+    /// disc can reach in a given time.
+    pub fn edge_speed(&self) -> f64 {
+        self.velocity[0].hypot(self.velocity[1]) + self.growth
+    }
+
     /// Whether it moves or grows, so that when the vehicle passes matters.
     pub fn is_dynamic(&self) -> bool {
         self.growth != 0.0 || self.velocity != [0.0, 0.0]

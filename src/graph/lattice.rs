@@ -228,7 +228,7 @@ impl EdgeBuf {
 /// When it cannot, the edge's pieces need no timing for the test.
 fn may_meet(d: &MovingDisc, p: [f64; 2], t0: f64, te: f64, len: f64) -> bool {
     let (c, r) = d.at(t0);
-    let reach = r + (d.velocity[0].hypot(d.velocity[1]) + d.growth) * te + len;
+    let reach = r + d.edge_speed() * te + len;
     let (dx, dy) = (p[0] - c[0], p[1] - c[1]);
     dx * dx + dy * dy <= reach * reach
 }

@@ -77,11 +77,7 @@ impl<'a> Objective<'a> {
             scratch: ScratchPool::new(ctx),
             per_leg: None,
             dynamic: ctx.discs.iter().any(|d| d.is_dynamic()),
-            max_rate: ctx
-                .discs
-                .iter()
-                .map(|d| d.velocity[0].hypot(d.velocity[1]) + d.growth)
-                .fold(0.0, f64::max),
+            max_rate: ctx.discs.iter().map(|d| d.edge_speed()).fold(0.0, f64::max),
         }
     }
 
@@ -150,7 +146,6 @@ impl<'a> Objective<'a> {
     /// The objective of each path in `xs` (paths after one another), in parallel.
     pub fn values(&self, stage: Stage, xs: &[f64], out: &mut [f64]) {
         let n = 2 * self.ctx.m;
-
         out.par_iter_mut().zip(xs.par_chunks(n)).for_each(|(o, x)| {
             let mut s = self.scratch.get();
             *o = self.value(stage, x, &mut s);
