@@ -67,12 +67,17 @@ fn labelled_line(
     Ok(())
 }
 
-/// A path's points (cells) as figure coordinates (km), thinned to about 400.
+/// Every how many points a path of `len` points is drawn: about 400 in all, whatever its
+/// knots, so that figures stay small.
+fn stride(len: usize) -> usize {
+    (len / 400).max(1)
+}
+
+/// A path's points (cells) as figure coordinates (km), thinned by [`stride`].
 fn path_km(points: &[[f64; 2]], km: f64) -> impl Iterator<Item = (f64, f64)> + '_ {
-    let stride = (points.len() / 400).max(1);
     points
         .iter()
-        .step_by(stride)
+        .step_by(stride(points.len()))
         .chain(points.last())
         .map(move |q| (q[0] * km, q[1] * km))
 }
@@ -263,8 +268,8 @@ fn draw_plan(
     }
     for (n, p) in paths.iter().enumerate() {
         let pts = &p.trace.points;
-        let stride = (pts.len() / 400).max(1);
         if paths.len() == 1 && horizon > 0.0 {
+            let stride = stride(pts.len());
             let times = p.trace.times_s.as_ref().expect("a timed path");
             let mut first = true;
             let mut i = 0;
