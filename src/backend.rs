@@ -1,7 +1,7 @@
 //! Choosing the evaluator: the one place that knows both backends, so the CLI and the
 //! optimizers only ever see `dyn Evaluator`.
 
-use crate::cpu::CpuEvaluator;
+use crate::cpu::{Context, CpuEvaluator};
 use crate::evaluate::{EvalError, Evaluation, Evaluator};
 use crate::gpu::{AdapterChoice, GpuError, GpuEvaluator};
 use crate::scenario::Scenario;
@@ -35,10 +35,14 @@ pub fn make_evaluator(
     Ok(match backend {
         Backend::Cpu => Box::new(CpuEvaluator::new(scenario)),
         Backend::Gpu => Box::new(GpuEvaluator::new(scenario, AdapterChoice::Any)?),
-        Backend::Auto => match GpuEvaluator::new(scenario, AdapterChoice::Hardware) {
-            Ok(gpu) => Box::new(Fallback::new(Box::new(gpu), scenario)),
-            Err(_) => Box::new(CpuEvaluator::new(scenario)),
-        },
+        Backend::Auto => {
+            // One context for both: the GPU packs it, and the CPU fallback evaluates it.
+            let ctx = Context::new(scenario);
+            match GpuEvaluator::with_context(&scenario.current, &ctx, AdapterChoice::Hardware) {
+                Ok(gpu) => Box::new(Fallback::new(Box::new(gpu), ctx)),
+                Err(_) => Box::new(CpuEvaluator::from_context(ctx)),
+            }
+        }
     })
 }
 
@@ -47,16 +51,17 @@ pub fn make_evaluator(
 /// again on the CPU, so the caller sees no gap.
 pub struct Fallback {
     gpu: Option<Box<dyn Evaluator>>,
+    /// The context the GPU was packed from; the CPU evaluator is made of it on failure.
+    ctx: Context,
     cpu: Option<CpuEvaluator>,
-    scenario: Scenario,
 }
 
 impl Fallback {
-    pub fn new(gpu: Box<dyn Evaluator>, scenario: &Scenario) -> Fallback {
+    pub fn new(gpu: Box<dyn Evaluator>, ctx: Context) -> Fallback {
         Fallback {
             gpu: Some(gpu),
+            ctx,
             cpu: None,
-            scenario: scenario.clone(),
         }
     }
 }
@@ -78,7 +83,7 @@ impl Evaluator for Fallback {
     }
 
     fn control_points(&self) -> usize {
-        self.scenario.path.control_points
+        self.ctx.m
     }
 
     fn last_device_s(&self) -> Option<f64> {
@@ -98,7 +103,7 @@ impl Evaluator for Fallback {
             }
         }
         self.cpu
-            .get_or_insert_with(|| CpuEvaluator::new(&self.scenario))
+            .get_or_insert_with(|| CpuEvaluator::from_context(self.ctx.clone()))
             .evaluate(cps, out)
     }
 }
@@ -106,7 +111,7 @@ impl Evaluator for Fallback {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::opt::{Algorithm, NoObserver, PlanSettings, plan};
+    use crate::opt::{Algorithm, NoObserver, PlanSettings, QpsoParams, plan};
     use crate::testkit::open_scenario;
 
     /// The CPU evaluator that fails like a lost device from its `fail_at`-th call on.
@@ -143,7 +148,7 @@ mod tests {
         let mut s = open_scenario(4);
         s.path.knots = 50;
         let set = PlanSettings {
-            algorithm: Algorithm::Qpso,
+            algorithm: Algorithm::Qpso(QpsoParams::default()),
             population: 20,
             iterations: 10,
             ..PlanSettings::default()
@@ -153,7 +158,7 @@ mod tests {
             calls: 0,
             fail_at: 4,
         };
-        let mut fb = Fallback::new(Box::new(flaky), &s);
+        let mut fb = Fallback::new(Box::new(flaky), Context::new(&s));
         assert_eq!(fb.backend(), "gpu");
         let r = plan(&s, &set, &mut fb, &mut NoObserver).unwrap();
         assert_eq!(fb.backend(), "cpu");

@@ -304,7 +304,24 @@ impl PlannerArgs {
         seed: u64,
         stop: bool,
     ) -> Result<asdplan::opt::PlanSettings> {
-        use asdplan::opt::{GaParams, PlanSettings, QpsoParams, Selection, StopRule};
+        use asdplan::opt::{Algorithm, GaParams, PlanSettings, QpsoParams, Selection, StopRule};
+        let algorithm = match algorithm {
+            Algorithm::Ga(_) => Algorithm::Ga(GaParams {
+                elite_fraction: self.elite_fraction,
+                crossover_fraction: self.crossover_fraction,
+                ratio: self.ratio,
+                mutation_rate: self.mutation_rate,
+                selection: match self.selection {
+                    SelectionArg::InverseCost => Selection::InverseCost,
+                    SelectionArg::Rank => Selection::Rank,
+                },
+            }),
+            Algorithm::Qpso(_) => Algorithm::Qpso(QpsoParams {
+                beta_start: self.beta_start,
+                beta_end: self.beta_end,
+            }),
+            other => other,
+        };
         let settings = PlanSettings {
             algorithm,
             scheme: scheme_of(scheme, self.per_annulus),
@@ -315,20 +332,6 @@ impl PlannerArgs {
             stop_rule: StopRule {
                 window: self.window,
                 tol: self.tol,
-            },
-            ga: GaParams {
-                elite_fraction: self.elite_fraction,
-                crossover_fraction: self.crossover_fraction,
-                ratio: self.ratio,
-                mutation_rate: self.mutation_rate,
-                selection: match self.selection {
-                    SelectionArg::InverseCost => Selection::InverseCost,
-                    SelectionArg::Rank => Selection::Rank,
-                },
-            },
-            qpso: QpsoParams {
-                beta_start: self.beta_start,
-                beta_end: self.beta_end,
             },
         };
         settings.validate().map_err(|e| anyhow::anyhow!("--{e}"))?;
@@ -502,8 +505,8 @@ pub fn run(cli: Cli) -> Result<()> {
 
 fn algo(a: AlgoArg) -> asdplan::opt::Algorithm {
     match a {
-        AlgoArg::Ga => asdplan::opt::Algorithm::Ga,
-        AlgoArg::Qpso => asdplan::opt::Algorithm::Qpso,
+        AlgoArg::Ga => asdplan::opt::Algorithm::Ga(Default::default()),
+        AlgoArg::Qpso => asdplan::opt::Algorithm::Qpso(Default::default()),
     }
 }
 
@@ -542,9 +545,17 @@ fn montecarlo_cmd(a: MonteCarloArgs) -> Result<()> {
     };
     let base = a
         .planner
-        .settings(asdplan::opt::Algorithm::Ga, SchemeArg::Asd, a.seed, a.stop)?;
+        .settings(algo(AlgoArg::Ga), SchemeArg::Asd, a.seed, a.stop)?;
     let study = Study {
-        algorithms: a.algos.iter().map(|&x| algo(x)).collect(),
+        algorithms: a
+            .algos
+            .iter()
+            .map(|&x| {
+                Ok(a.planner
+                    .settings(algo(x), SchemeArg::Asd, a.seed, a.stop)?
+                    .algorithm)
+            })
+            .collect::<Result<_>>()?,
         schemes: a
             .schemes
             .iter()
@@ -812,7 +823,7 @@ fn compare_cmd(a: CompareArgs) -> Result<()> {
         let results = plan_lockstep(&scenario, &sets, ev.as_mut(), &mut |_, _| {
             std::ops::ControlFlow::Continue(())
         })?;
-        let name = algo(al).name();
+        let name = algo(al).name().to_string();
         let mut paths = Vec::new();
         let mut curves = Vec::new();
         for r in &results {
@@ -910,8 +921,8 @@ fn plan_cmd(a: PlanArgs) -> Result<()> {
 
     let scenario = Scenario::load(&a.scenario)?;
     let algorithm = match a.algo {
-        PlanAlgoArg::Ga => opt::Algorithm::Ga,
-        PlanAlgoArg::Qpso => opt::Algorithm::Qpso,
+        PlanAlgoArg::Ga => opt::Algorithm::Ga(Default::default()),
+        PlanAlgoArg::Qpso => opt::Algorithm::Qpso(Default::default()),
         PlanAlgoArg::Graph => return graph_plan(&a, &scenario),
     };
     let graph_settings = if a.no_gap {

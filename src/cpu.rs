@@ -1,17 +1,29 @@
 //! The reference evaluator: MODEL.md §3–6 in f64, one path per task, spread over all cores.
 //!
-//! A path goes through three stages, each a function here so that a GPU shader per stage can
-//! be compared with it: [`sample_path`] (spline points), [`segment_times`] (current at
-//! each midpoint and the ground-velocity solve, then arrival times), [`check_path`] (domain
-//! and obstacles at each point's arrival time). Scratch buffers live in the evaluator, one
-//! set per worker thread, so the hot loop allocates nothing.
+//! A path goes through the stages of `shaders/evaluate.wgsl`, each a function here under the
+//! shader's name for it, so the two read side by side and a parity test can compare them
+//! stage by stage:
+//!
+//! | stage | MODEL.md | CPU (here) | WGSL |
+//! |---|---|---|---|
+//! | spline points `K_i` | §3 | [`sample_path`] | `spline_point` |
+//! | current at each segment midpoint | §2 | [`segment_currents`] | `current_at` |
+//! | ground-velocity solve, `t_i` | §4 | [`segment_times`] ([`piece_time`]) | `segment_time` |
+//! | arrival times `tau_i` | §4 | [`arrival_times`] | the tile scan in `evaluate` |
+//! | domain and obstacles at `tau_i` | §5–6 | [`check_path`] | `check_point` |
+//!
+//! [`time_path`] runs the middle three. A steady field (every scenario today) takes every
+//! midpoint's current in one batch before the times, as the shader takes its segments in
+//! parallel; a time-varying field needs `tau_{i-1}` for segment `i`'s current (MODEL.md
+//! §15), so [`time_path`] then walks the segments in order. Scratch buffers live in the
+//! evaluator, one set per worker thread, so the hot loop allocates nothing.
 
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 
 use rayon::prelude::*;
 
 use crate::evaluate::{EvalError, Evaluation, Evaluator, Failure, check_buffer};
-use crate::field::{CurrentField, VortexField};
+use crate::field::CurrentField;
 pub use crate::scenario::MovingDisc;
 use crate::scenario::{Domain, Scenario};
 use crate::spline::SplineTable;
@@ -23,10 +35,12 @@ pub const MIN_GROUND_SPEED: f64 = 1e-9;
 /// large enough that scheduling costs nothing next to ~60k vortex terms per path.
 const PATHS_PER_TASK: usize = 4;
 
-/// Everything a stage needs from the scenario, in evaluation units.
+/// Everything a stage needs from the scenario, in evaluation units. Cloning shares the
+/// field, so a GPU run's CPU fallback evaluates the very same one.
+#[derive(Clone)]
 pub struct Context {
     pub table: SplineTable,
-    pub field: Box<dyn CurrentField>,
+    pub field: Arc<dyn CurrentField>,
     pub domain: Domain,
     pub speed_mps: f64,
     pub start: [f64; 2],
@@ -36,12 +50,13 @@ pub struct Context {
 }
 
 impl Context {
+    /// The context of a scenario, with the field of its [`crate::field::CurrentSource`].
     pub fn new(s: &Scenario) -> Context {
-        Context::with_field(s, Box::new(VortexField::new(&s.current)))
+        Context::with_field(s, s.current.field())
     }
 
-    /// A context with another current source (a tabulated or gridded field).
-    pub fn with_field(s: &Scenario, field: Box<dyn CurrentField>) -> Context {
+    /// A context with another current field (a test's, or one tabulated elsewhere).
+    pub fn with_field(s: &Scenario, field: Arc<dyn CurrentField>) -> Context {
         let c = s.domain.cell_size_m;
         Context {
             table: SplineTable::for_path(&s.path),
@@ -67,6 +82,8 @@ pub struct Scratch {
     my: Vec<f64>,
     cu: Vec<f64>,
     cv: Vec<f64>,
+    /// Each segment's time `t_i`, s.
+    dt: Vec<f64>,
     /// Arrival time at each path point, s.
     pub tau: Vec<f64>,
 }
@@ -84,6 +101,7 @@ impl Scratch {
             my: z(p - 1),
             cu: z(p - 1),
             cv: z(p - 1),
+            dt: z(p - 1),
             tau: z(p),
         }
     }
@@ -141,22 +159,66 @@ fn headway(s: &Scratch, i: usize, v2: f64) -> Option<(f64, f64, f64)> {
     Some((len, c_par, v2 - c_perp * c_perp))
 }
 
-/// Stage 2: current at each segment midpoint, the ground-velocity solve of MODEL.md §4, and
-/// the arrival times `tau`. Returns the travel time, or `None` when a segment is infeasible.
-pub fn segment_times(ctx: &Context, s: &mut Scratch) -> Option<f64> {
+/// Stage 2a: each segment's midpoint and the current there, all at `t_s` seconds (a steady
+/// field ignores the time). Shader: `current_at` of each segment's midpoint.
+pub fn segment_currents(ctx: &Context, s: &mut Scratch, t_s: f64) {
     let n = s.mx.len();
     for i in 0..n {
         s.mx[i] = 0.5 * (s.xs[i] + s.xs[i + 1]);
         s.my[i] = 0.5 * (s.ys[i] + s.ys[i + 1]);
     }
-    ctx.field.velocities(&s.mx, &s.my, &mut s.cu, &mut s.cv);
+    ctx.field
+        .velocities(t_s, &s.mx, &s.my, &mut s.cu, &mut s.cv);
+}
+
+/// Stage 2b: the ground-velocity solve of MODEL.md §4 for every segment in the currents of
+/// [`segment_currents`], into `t_i`; `None` at the first infeasible segment. Shader:
+/// `segment_time`.
+pub fn segment_times(ctx: &Context, s: &mut Scratch) -> Option<()> {
+    let v2 = ctx.speed_mps * ctx.speed_mps;
+    let cell = ctx.domain.cell_size_m;
+    for i in 0..s.dt.len() {
+        let (dx, dy) = (s.xs[i + 1] - s.xs[i], s.ys[i + 1] - s.ys[i]);
+        s.dt[i] = piece_time(dx, dy, [s.cu[i], s.cv[i]], v2, cell)?;
+    }
+    Some(())
+}
+
+/// Stage 2c: the arrival times `tau_i = t_1 + ... + t_i` and the travel time. Shader: the
+/// scan of each tile of segment times plus the running carry (in f64 here, summed in path
+/// order; the shader's tree order in f32 differs only by rounding).
+pub fn arrival_times(s: &mut Scratch) -> f64 {
+    let mut t = 0.0;
+    s.tau[0] = 0.0;
+    for i in 0..s.dt.len() {
+        t += s.dt[i];
+        s.tau[i + 1] = t;
+    }
+    t
+}
+
+/// Stage 2: the path's timing, [`segment_currents`], [`segment_times`] and
+/// [`arrival_times`]. Returns the travel time, or `None` when a segment is infeasible.
+///
+/// With a time-varying field segment `i`'s current is taken at `tau_{i-1}` (MODEL.md §15),
+/// so the segments are walked in order, one midpoint at a time.
+pub fn time_path(ctx: &Context, s: &mut Scratch) -> Option<f64> {
+    if ctx.field.is_steady() {
+        segment_currents(ctx, s, 0.0);
+        segment_times(ctx, s)?;
+        return Some(arrival_times(s));
+    }
     let v2 = ctx.speed_mps * ctx.speed_mps;
     let cell = ctx.domain.cell_size_m;
     let mut t = 0.0;
     s.tau[0] = 0.0;
-    for i in 0..n {
+    for i in 0..s.dt.len() {
+        let mid = [0.5 * (s.xs[i] + s.xs[i + 1]), 0.5 * (s.ys[i] + s.ys[i + 1])];
+        let c = ctx.field.velocity(t, mid);
+        (s.mx[i], s.my[i], s.cu[i], s.cv[i]) = (mid[0], mid[1], c[0], c[1]);
         let (dx, dy) = (s.xs[i + 1] - s.xs[i], s.ys[i + 1] - s.ys[i]);
-        t += piece_time(dx, dy, [s.cu[i], s.cv[i]], v2, cell)?;
+        s.dt[i] = piece_time(dx, dy, c, v2, cell)?;
+        t += s.dt[i];
         s.tau[i + 1] = t;
     }
     Some(t)
@@ -207,10 +269,10 @@ pub fn check_path(ctx: &Context, s: &Scratch) -> Option<Failure> {
     None
 }
 
-/// All three stages for one path, leaving its points and times in `s`.
+/// Every stage for one path, leaving its points and times in `s`.
 pub fn evaluate_path(ctx: &Context, cps: &[f64], s: &mut Scratch) -> Evaluation {
     sample_path(ctx, cps, s);
-    let Some(t) = segment_times(ctx, s) else {
+    let Some(t) = time_path(ctx, s) else {
         return Evaluation {
             cost_s: f64::INFINITY,
             travel_time_s: None,
@@ -330,7 +392,7 @@ impl Margins {
 pub fn margins(ctx: &Context, cps: &[f64]) -> Margins {
     let mut s = Scratch::new(ctx);
     sample_path(ctx, cps, &mut s);
-    let times = segment_times(ctx, &mut s);
+    let times = time_path(ctx, &mut s);
     let n = s.mx.len();
     let v2 = ctx.speed_mps * ctx.speed_mps;
     let (mut disc_min, mut g_min) = (f64::INFINITY, f64::INFINITY);

@@ -1,8 +1,15 @@
 //! The current field (MODEL.md §2): superposed Lamb vortices plus a uniform background.
 //!
-//! [`CurrentField`] is the one abstraction every evaluator asks for currents, so a gridded,
-//! time-varying field read from ocean-model output can sit beside the analytic vortices
-//! later. Positions are in cells, velocities in m/s.
+//! Two types, one door. A scenario holds a [`CurrentSource`]: the field as data, which the
+//! GPU packs into buffers (`gpu::pack`) and a figure or a report can describe. Every CPU
+//! consumer (the evaluator, the graph baseline, the plots) asks it for a [`CurrentField`],
+//! the evaluation interface: currents at many points at one time, whether the field is
+//! steady, and a bound on its speed. A gridded, time-varying source (MODEL.md §15) is one
+//! more part of [`CurrentSource`] and one more [`CurrentField`] implementation; the
+//! evaluator's stages already pass the time. Positions are in cells, velocities in m/s,
+//! times in seconds after the mission's start.
+
+use std::sync::Arc;
 
 /// One Lamb vortex, as in the scenario file.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -15,24 +22,46 @@ pub struct Vortex {
     pub radius: f64,
 }
 
-/// The analytic current of a scenario: uniform background plus vortices.
+/// The current of a scenario as data: uniform background plus vortices (MODEL.md §2).
 #[derive(Debug, Clone, Default, PartialEq)]
-pub struct Current {
+pub struct CurrentSource {
     pub background_mps: [f64; 2],
     pub vortices: Vec<Vortex>,
 }
 
-/// A source of currents, asked for many points at once so that an implementation can
-/// vectorise over them.
+impl CurrentSource {
+    /// The field every CPU consumer evaluates: one per evaluator context, shared by the
+    /// CPU fallback of a GPU run, so both backends see the same source.
+    pub fn field(&self) -> Arc<dyn CurrentField> {
+        Arc::new(VortexField::new(self))
+    }
+
+    /// Whether the current is the same at every time (true for background and vortices).
+    pub fn is_steady(&self) -> bool {
+        true
+    }
+}
+
+/// The evaluation interface of a current field, asked for many points at once so that an
+/// implementation can vectorise over them.
 pub trait CurrentField: Send + Sync {
-    /// Writes the current at `(xs[i], ys[i])` (cells) into `(u[i], v[i])` (m/s, east/north).
-    /// All four slices have the same length.
-    fn velocities(&self, xs: &[f64], ys: &[f64], u: &mut [f64], v: &mut [f64]);
+    /// Writes the current at `(xs[i], ys[i])` (cells) at `t_s` seconds after the mission's
+    /// start into `(u[i], v[i])` (m/s, east/north). All four slices have the same length.
+    fn velocities(&self, t_s: f64, xs: &[f64], ys: &[f64], u: &mut [f64], v: &mut [f64]);
+
+    /// Whether [`CurrentField::velocities`] ignores the time. A consumer may then take all
+    /// of a path's currents before its arrival times (the evaluator's batched stage, the
+    /// shader's parallel segments, the lattice's edge times computed once).
+    fn is_steady(&self) -> bool;
+
+    /// An upper bound on the current's speed anywhere, at any time (m/s): the graph
+    /// baseline's admissible heuristic divides by `V + bound`.
+    fn speed_bound_mps(&self) -> f64;
 
     /// The current at one point; a convenience for diagnostics and tests, not the hot loop.
-    fn velocity(&self, p: [f64; 2]) -> [f64; 2] {
+    fn velocity(&self, t_s: f64, p: [f64; 2]) -> [f64; 2] {
         let (mut u, mut v) = ([0.0], [0.0]);
-        self.velocities(&[p[0]], &[p[1]], &mut u, &mut v);
+        self.velocities(t_s, &[p[0]], &[p[1]], &mut u, &mut v);
         [u[0], v[0]]
     }
 }
@@ -41,7 +70,7 @@ pub trait CurrentField: Send + Sync {
 /// centre (MODEL.md §2).
 pub const R2_EPS: f64 = 1e-12;
 
-impl Current {
+impl CurrentSource {
     /// The formula of MODEL.md §2 evaluated literally, vortex by vortex: the definition the
     /// fast [`VortexField`] is tested against.
     pub fn velocity_direct(&self, p: [f64; 2]) -> [f64; 2] {
@@ -91,6 +120,7 @@ const BLOCK: usize = 64;
 #[derive(Debug, Clone)]
 pub struct VortexField {
     background: [f64; 2],
+    speed_bound: f64,
     cx: Vec<f64>,
     cy: Vec<f64>,
     /// `eta / (2 pi)`.
@@ -102,10 +132,11 @@ pub struct VortexField {
 }
 
 impl VortexField {
-    pub fn new(current: &Current) -> VortexField {
+    pub fn new(current: &CurrentSource) -> VortexField {
         let vs = &current.vortices;
         VortexField {
             background: current.background_mps,
+            speed_bound: current.speed_bound_mps(),
             cx: vs.iter().map(|k| k.center[0]).collect(),
             cy: vs.iter().map(|k| k.center[1]).collect(),
             a: vs
@@ -168,7 +199,15 @@ impl VortexField {
 }
 
 impl CurrentField for VortexField {
-    fn velocities(&self, xs: &[f64], ys: &[f64], u: &mut [f64], v: &mut [f64]) {
+    fn is_steady(&self) -> bool {
+        true
+    }
+
+    fn speed_bound_mps(&self) -> f64 {
+        self.speed_bound
+    }
+
+    fn velocities(&self, _t_s: f64, xs: &[f64], ys: &[f64], u: &mut [f64], v: &mut [f64]) {
         assert!(ys.len() == xs.len() && u.len() == xs.len() && v.len() == xs.len());
         for (((x, y), u), v) in xs
             .chunks(BLOCK)
@@ -186,8 +225,8 @@ mod tests {
     use super::*;
     use std::f64::consts::PI;
 
-    fn one(cx: f64, cy: f64, eta: f64, zeta: f64) -> Current {
-        Current {
+    fn one(cx: f64, cy: f64, eta: f64, zeta: f64) -> CurrentSource {
+        CurrentSource {
             background_mps: [0.0, 0.0],
             vortices: vec![Vortex {
                 center: [cx, cy],
@@ -208,7 +247,7 @@ mod tests {
         assert!((want[0] - -0.381_234_484_256_886).abs() < 1e-12, "{want:?}");
         let got = c.velocity_direct([13.0, 24.0]);
         assert!((got[0] - want[0]).abs() < 1e-14 && (got[1] - want[1]).abs() < 1e-14);
-        let fast = VortexField::new(&c).velocity([13.0, 24.0]);
+        let fast = VortexField::new(&c).velocity(0.0, [13.0, 24.0]);
         assert!((fast[0] - want[0]).abs() < 1e-14 && (fast[1] - want[1]).abs() < 1e-14);
     }
 
@@ -219,20 +258,20 @@ mod tests {
         let e = c.velocity_direct([51.0, 50.0]);
         assert!(e[0].abs() < 1e-15 && e[1] > 0.0);
         assert_eq!(c.velocity_direct([50.0, 50.0]), [0.0, 0.0]);
-        assert_eq!(VortexField::new(&c).velocity([50.0, 50.0]), [0.0, 0.0]);
+        assert_eq!(VortexField::new(&c).velocity(0.0, [50.0, 50.0]), [0.0, 0.0]);
     }
 
     #[test]
     fn background_adds_uniformly() {
         let mut c = one(0.0, 0.0, 0.0, 1.0);
         c.background_mps = [0.3, -0.7];
-        assert_eq!(VortexField::new(&c).velocity([5.0, 5.0]), [0.3, -0.7]);
+        assert_eq!(VortexField::new(&c).velocity(0.0, [5.0, 5.0]), [0.3, -0.7]);
     }
 
     #[test]
     fn fast_field_matches_the_literal_formula() {
         // Many vortices, points both near and far, across several blocks.
-        let mut c = Current::default();
+        let mut c = CurrentSource::default();
         for k in 0..50 {
             let t = k as f64;
             c.vortices.push(Vortex {
@@ -245,7 +284,7 @@ mod tests {
         let xs: Vec<f64> = (0..n).map(|i| i as f64 * 0.1).collect();
         let ys: Vec<f64> = (0..n).map(|i| 100.0 - i as f64 * 0.093).collect();
         let (mut u, mut v) = (vec![0.0; n], vec![0.0; n]);
-        VortexField::new(&c).velocities(&xs, &ys, &mut u, &mut v);
+        VortexField::new(&c).velocities(0.0, &xs, &ys, &mut u, &mut v);
         for i in 0..n {
             let want = c.velocity_direct([xs[i], ys[i]]);
             let scale = want[0].hypot(want[1]).max(1e-3);
@@ -270,5 +309,7 @@ mod tests {
             })
             .fold(0.0, f64::max);
         assert!(peak <= c.speed_bound_mps() && peak > 0.99 * c.speed_bound_mps());
+        assert_eq!(c.field().speed_bound_mps(), c.speed_bound_mps());
+        assert!(c.is_steady() && c.field().is_steady());
     }
 }

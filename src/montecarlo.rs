@@ -121,12 +121,12 @@ impl Study {
     pub fn jobs(&self) -> Vec<PlanSettings> {
         let mut jobs = Vec::new();
         let mut k = 0;
-        for &algorithm in &self.algorithms {
+        for algorithm in &self.algorithms {
             for &scheme in &self.schemes {
                 for r in 0..self.runs {
                     if k % self.shard.count == self.shard.index {
                         jobs.push(PlanSettings {
-                            algorithm,
+                            algorithm: algorithm.clone(),
                             scheme,
                             seed: self.seed0 + r as u64,
                             ..self.base.clone()
@@ -438,7 +438,7 @@ pub fn summary_md(
     for (k, a) in algos.iter().enumerate() {
         s += &format!(
             "## Table {}: {}\n\n| scheme | runs | best mean | best std | conv. gen. mean | conv. gen. std | time mean | time std | best run (seed) | worst run (seed) | gap % (mean ± std) | optimizer gap % |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
-            if k == 0 { "I" } else { "II" },
+            roman(k + 1),
             a.to_uppercase()
         );
         for r in rows.iter().filter(|r| r.algorithm == *a) {
@@ -480,6 +480,33 @@ pub fn summary_md(
             }
         }
         s.push('\n');
+    }
+    s
+}
+
+/// `I`, `II`, ... for table numbers (one table per optimizer, as the paper's I and II).
+fn roman(mut n: usize) -> String {
+    const DIGITS: [(usize, &str); 13] = [
+        (1000, "M"),
+        (900, "CM"),
+        (500, "D"),
+        (400, "CD"),
+        (100, "C"),
+        (90, "XC"),
+        (50, "L"),
+        (40, "XL"),
+        (10, "X"),
+        (9, "IX"),
+        (5, "V"),
+        (4, "IV"),
+        (1, "I"),
+    ];
+    let mut s = String::new();
+    for (v, d) in DIGITS {
+        while n >= v {
+            s += d;
+            n -= v;
+        }
     }
     s
 }
@@ -630,9 +657,15 @@ mod tests {
     }
 
     #[test]
+    fn tables_are_numbered_in_roman() {
+        let got: Vec<String> = [1, 2, 3, 4, 9, 14].into_iter().map(roman).collect();
+        assert_eq!(got, ["I", "II", "III", "IV", "IX", "XIV"]);
+    }
+
+    #[test]
     fn shards_partition_the_jobs() {
         let study = |shard| Study {
-            algorithms: vec![Algorithm::Ga, Algorithm::Qpso],
+            algorithms: Algorithm::builtin(),
             schemes: vec![Scheme::Fs, Scheme::Asd { per_annulus: 1 }],
             runs: 5,
             seed0: 10,
@@ -645,7 +678,7 @@ mod tests {
             .flat_map(|i| study(Shard { index: i, count: 3 }).jobs())
             .collect();
         assert_eq!(parts.len(), 20);
-        let key = |p: &PlanSettings| (p.algorithm.name(), p.scheme.name(), p.seed);
+        let key = |p: &PlanSettings| (p.algorithm.name().to_string(), p.scheme.name(), p.seed);
         parts.sort_by_key(key);
         let mut w = whole.clone();
         w.sort_by_key(key);

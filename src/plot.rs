@@ -6,7 +6,7 @@ use plotters::prelude::*;
 use plotters::style::colors::colormaps::ViridisRGB;
 
 use crate::cpu::PathTrace;
-use crate::field::{CurrentField, VortexField};
+
 use crate::scenario::Scenario;
 
 /// A path to draw, with its legend label.
@@ -153,7 +153,7 @@ fn draw_plan(
         .draw()?;
 
     // Speed colour map, lightened so paths stay legible.
-    let field = VortexField::new(&scenario.current);
+    let field = scenario.current.field();
     let step = d.width.max(d.height) / SPEED_GRID as f64;
     let (nx, ny) = (
         (d.width / step).ceil() as usize,
@@ -168,7 +168,7 @@ fn draw_plan(
         }
     }
     let (mut u, mut v) = (vec![0.0; xs.len()], vec![0.0; xs.len()]);
-    field.velocities(&xs, &ys, &mut u, &mut v);
+    field.velocities(0.0, &xs, &ys, &mut u, &mut v);
     let speeds: Vec<f64> = u.iter().zip(&v).map(|(a, b)| a.hypot(*b)).collect();
     let vmax = speeds.iter().cloned().fold(1e-9, f64::max);
     chart
@@ -197,7 +197,7 @@ fn draw_plan(
     for j in 0..(d.height / astep).ceil() as usize {
         for i in 0..(d.width / astep).ceil() as usize {
             let p = [(i as f64 + 0.5) * astep, (j as f64 + 0.5) * astep];
-            let c = field.velocity(p);
+            let c = field.velocity(0.0, p);
             let s = c[0].hypot(c[1]);
             if s < 1e-9 {
                 continue;

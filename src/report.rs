@@ -9,7 +9,7 @@ use serde::Serialize;
 use crate::cpu::{CpuEvaluator, PathTrace};
 use crate::evaluate::Evaluation;
 use crate::graph::{Baseline, Reference, TimedPath};
-use crate::opt::{Algorithm, PlanResult};
+use crate::opt::PlanResult;
 use crate::output::{WriteError, write_atomic};
 use crate::scenario::Scenario;
 use crate::schemes::Scheme;
@@ -38,7 +38,7 @@ impl ScenarioId {
 pub struct SettingsRecord {
     pub scenario: ScenarioId,
     pub backend: String,
-    pub algorithm: &'static str,
+    pub algorithm: String,
     pub scheme: &'static str,
     pub per_annulus: Option<usize>,
     pub population: usize,
@@ -47,13 +47,10 @@ pub struct SettingsRecord {
     pub stop: bool,
     pub tol: f64,
     pub window: usize,
-    pub elite_fraction: Option<f64>,
-    pub crossover_fraction: Option<f64>,
-    pub ratio: Option<f64>,
-    pub mutation_rate: Option<f64>,
-    pub selection: Option<&'static str>,
-    pub beta_start: Option<f64>,
-    pub beta_end: Option<f64>,
+    /// The optimizer's own parameters (`elite_fraction`, ... for GA; `beta_start`,
+    /// `beta_end` for QPSO), from the registry.
+    #[serde(flatten)]
+    pub parameters: serde_json::Map<String, serde_json::Value>,
     pub control_points: usize,
     pub knots: usize,
     pub degree: usize,
@@ -110,13 +107,12 @@ impl ResultFile {
         trace: &PathTrace,
     ) -> ResultFile {
         let s = &r.settings;
-        let (ga, qp) = (s.algorithm == Algorithm::Ga, s.algorithm == Algorithm::Qpso);
         let cell = scenario.domain.cell_size_m;
         ResultFile {
             settings: SettingsRecord {
                 scenario: id,
                 backend,
-                algorithm: s.algorithm.name(),
+                algorithm: s.algorithm.name().to_string(),
                 scheme: s.scheme.name(),
                 per_annulus: match s.scheme {
                     Scheme::Asd { per_annulus } => Some(per_annulus),
@@ -128,13 +124,7 @@ impl ResultFile {
                 stop: s.stop,
                 tol: s.stop_rule.tol,
                 window: s.stop_rule.window,
-                elite_fraction: ga.then_some(s.ga.elite_fraction),
-                crossover_fraction: ga.then_some(s.ga.crossover_fraction),
-                ratio: ga.then_some(s.ga.ratio),
-                mutation_rate: ga.then_some(s.ga.mutation_rate),
-                selection: ga.then_some(s.ga.selection.name()),
-                beta_start: qp.then_some(s.qpso.beta_start),
-                beta_end: qp.then_some(s.qpso.beta_end),
+                parameters: s.algorithm.parameters(),
                 control_points: scenario.path.control_points,
                 knots: scenario.path.knots,
                 degree: scenario.path.degree,

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::field::{Current, Vortex};
+use crate::field::{CurrentSource, Vortex};
 
 /// A scenario that failed to load. Every variant names the file; value errors also name the
 /// key (dotted, with array indices: `obstacles[1].sigma`) and what was expected.
@@ -236,7 +236,7 @@ pub struct Scenario {
     /// Destination D, cells.
     pub goal: [f64; 2],
     pub path: PathSpec,
-    pub current: Current,
+    pub current: CurrentSource,
     pub obstacles: Vec<Obstacle>,
     /// SHA-256 (hex) of the TOML text it was read from; `None` for one built in code.
     /// Results record it, so a result names the exact file that made it.
@@ -363,7 +363,7 @@ impl RawScenario {
             }
         };
 
-        let mut current = Current::default();
+        let mut current = CurrentSource::default();
         if let Some(c) = &self.current {
             if let Some(bg) = c.background_mps {
                 current.background_mps = [

@@ -1,6 +1,6 @@
 //! Small scenarios built in code, for tests and benchmarks. Not part of the stable API.
 
-use crate::field::{Current, Vortex};
+use crate::field::{CurrentSource, Vortex};
 use crate::scenario::{Domain, Obstacle, PathSpec, Scenario};
 
 /// The paper's geometry with no current and no obstacles: 100 x 100 cells of 1 km,
@@ -23,7 +23,7 @@ pub fn open_scenario(m: usize) -> Scenario {
             degree: 3,
             theta_deg: [0.0, 90.0],
         },
-        current: Current::default(),
+        current: CurrentSource::default(),
         obstacles: Vec::new(),
         source_sha256: None,
     }

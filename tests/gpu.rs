@@ -276,7 +276,7 @@ fn a_ga_run_on_the_gpu_is_close_to_the_cpu_run() {
     s.path.knots = 300;
     let Some(mut g) = gpu(&s) else { return };
     let set = PlanSettings {
-        algorithm: Algorithm::Ga,
+        algorithm: Algorithm::Ga(Default::default()),
         population: 60,
         iterations: 20,
         seed: 4,
@@ -300,7 +300,7 @@ fn lockstep_runs_share_one_dispatch_and_match_runs_alone() {
     let Some(mut g) = gpu(&s) else { return };
     let sets: Vec<PlanSettings> = (0..3)
         .map(|seed| PlanSettings {
-            algorithm: Algorithm::Qpso,
+            algorithm: Algorithm::Qpso(Default::default()),
             population: 40,
             iterations: 8,
             seed,

@@ -34,11 +34,20 @@ const SCHEMES: [Scheme; 4] = [
     Scheme::Asd { per_annulus: 2 },
 ];
 
+fn ga() -> Algorithm {
+    Algorithm::Ga(GaParams::default())
+}
+
+fn qpso() -> Algorithm {
+    Algorithm::Qpso(QpsoParams::default())
+}
+
 fn solver(alg: Algorithm, enc: &Encoding, rho: usize, seed: u64) -> Box<dyn Solver> {
     let rng = ChaCha8Rng::seed_from_u64(seed);
     match alg {
-        Algorithm::Ga => Box::new(Ga::new(enc.clone(), rho, GaParams::default(), rng)),
-        Algorithm::Qpso => Box::new(Qpso::new(enc.clone(), rho, QpsoParams::default(), rng)),
+        Algorithm::Ga(p) => Box::new(Ga::new(enc.clone(), rho, p, rng)),
+        Algorithm::Qpso(p) => Box::new(Qpso::new(enc.clone(), rho, p, rng)),
+        other => other.build(enc.clone(), rho, rng),
     }
 }
 
@@ -47,7 +56,7 @@ fn check_generations(s: &Scenario, alg: Algorithm, scheme: Scheme, seed: u64, g:
     let enc = Encoding::new(s, scheme).unwrap();
     let rho = 24;
     let n = enc.genes();
-    let mut sv = solver(alg, &enc, rho, seed);
+    let mut sv = solver(alg.clone(), &enc, rho, seed);
     let mut ev = CpuEvaluator::new(s);
     let mut pts = vec![0.0; rho * n];
     let mut evals = vec![Evaluation::UNEVALUATED; rho];
@@ -91,7 +100,7 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 12, ..ProptestConfig::default() })]
     #[test]
     fn genes_stay_in_bounds(seed in any::<u64>(), scheme in 0usize..4, qpso in any::<bool>()) {
-        let alg = if qpso { Algorithm::Qpso } else { Algorithm::Ga };
+        let alg = if qpso { self::qpso() } else { ga() };
         check_generations(&small(), alg, SCHEMES[scheme], seed, 15);
     }
 }
@@ -99,10 +108,10 @@ proptest! {
 #[test]
 fn genes_stay_in_bounds_for_every_pair() {
     let s = small();
-    for alg in [Algorithm::Ga, Algorithm::Qpso] {
+    for alg in Algorithm::builtin() {
         for scheme in SCHEMES {
             for seed in 0..3 {
-                check_generations(&s, alg, scheme, seed, 20);
+                check_generations(&s, alg.clone(), scheme, seed, 20);
             }
         }
     }
@@ -127,9 +136,9 @@ fn run(s: &Scenario, set: &PlanSettings) -> asdplan::opt::PlanResult {
 #[test]
 fn best_so_far_never_rises_and_evaluations_add_up() {
     let s = small();
-    for alg in [Algorithm::Ga, Algorithm::Qpso] {
+    for alg in Algorithm::builtin() {
         for scheme in SCHEMES {
-            let r = run(&s, &settings(alg, scheme, 7));
+            let r = run(&s, &settings(alg.clone(), scheme, 7));
             let b = r.best_curve();
             assert_eq!(b.len(), 26);
             assert!(
@@ -178,13 +187,13 @@ fn ga_elites_survive_into_the_next_generation() {
 #[test]
 fn same_seed_same_result_bit_for_bit_and_different_seed_differs() {
     let s = small();
-    for alg in [Algorithm::Ga, Algorithm::Qpso] {
-        let a = run(&s, &settings(alg, Scheme::Fs, 11));
-        let b = run(&s, &settings(alg, Scheme::Fs, 11));
+    for alg in Algorithm::builtin() {
+        let a = run(&s, &settings(alg.clone(), Scheme::Fs, 11));
+        let b = run(&s, &settings(alg.clone(), Scheme::Fs, 11));
         assert_eq!(a.best_genes, b.best_genes);
         assert_eq!(a.best.cost_s.to_bits(), b.best.cost_s.to_bits());
         assert_eq!(a.best_curve(), b.best_curve());
-        let c = run(&s, &settings(alg, Scheme::Fs, 12));
+        let c = run(&s, &settings(alg.clone(), Scheme::Fs, 12));
         assert_ne!(a.best_genes, c.best_genes);
     }
 }
@@ -195,14 +204,16 @@ fn the_result_does_not_depend_on_the_number_of_threads() {
     // split into several rayon tasks.
     let s = small();
     for (alg, selection) in [
-        (Algorithm::Ga, Selection::InverseCost),
-        (Algorithm::Ga, Selection::Rank),
-        (Algorithm::Qpso, Selection::InverseCost),
+        (ga(), Selection::InverseCost),
+        (ga(), Selection::Rank),
+        (qpso(), Selection::InverseCost),
     ] {
-        let mut set = settings(alg, Scheme::Asd { per_annulus: 1 }, 5);
+        let mut set = settings(alg.clone(), Scheme::Asd { per_annulus: 1 }, 5);
         set.population = 3000;
         set.iterations = 4;
-        set.ga.selection = selection;
+        if let Algorithm::Ga(p) = &mut set.algorithm {
+            p.selection = selection;
+        }
         let in_pool = |threads| {
             rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)
@@ -226,7 +237,7 @@ fn the_result_does_not_depend_on_the_number_of_threads() {
 #[test]
 fn the_stopping_rule_stops_the_run_and_sets_the_convergence_generation() {
     let s = small();
-    let mut set = settings(Algorithm::Ga, Scheme::Asd { per_annulus: 1 }, 3);
+    let mut set = settings(ga(), Scheme::Asd { per_annulus: 1 }, 3);
     set.iterations = 200;
     let free = run(&s, &set);
     assert_eq!(
@@ -249,7 +260,7 @@ fn the_stopping_rule_stops_the_run_and_sets_the_convergence_generation() {
 #[test]
 fn an_observer_sees_every_iteration_and_can_stop_the_run() {
     let s = small();
-    let set = settings(Algorithm::Qpso, Scheme::Cc, 5);
+    let set = settings(qpso(), Scheme::Cc, 5);
     let mut seen = Vec::new();
     let mut obs = |r: &IterationRecord| {
         seen.push(r.iteration);
@@ -274,8 +285,11 @@ fn plan_goes_around_an_obstacle_on_the_straight_line() {
         .trace(&straight_control_points(&s))
         .evaluation;
     assert!(!straight.feasible());
-    for alg in [Algorithm::Ga, Algorithm::Qpso] {
-        let r = run(&s, &settings(alg, Scheme::Asd { per_annulus: 1 }, 1));
+    for alg in Algorithm::builtin() {
+        let r = run(
+            &s,
+            &settings(alg.clone(), Scheme::Asd { per_annulus: 1 }, 1),
+        );
         assert!(r.best.feasible(), "{alg:?}: {:?}", r.best);
     }
 }
@@ -283,7 +297,7 @@ fn plan_goes_around_an_obstacle_on_the_straight_line() {
 #[test]
 fn asd_rejects_a_per_annulus_that_does_not_divide_m() {
     let s = small();
-    let set = settings(Algorithm::Ga, Scheme::Asd { per_annulus: 4 }, 0);
+    let set = settings(ga(), Scheme::Asd { per_annulus: 4 }, 0);
     let mut ev = CpuEvaluator::new(&s);
     let e = plan(&s, &set, &mut ev, &mut NoObserver).unwrap_err();
     assert!(e.to_string().contains("divide"), "{e}");
@@ -292,7 +306,7 @@ fn asd_rejects_a_per_annulus_that_does_not_divide_m() {
 #[test]
 fn plans_on_the_bundled_fixed_obstacle_scenario() {
     let s = bundled("paper-fixed");
-    let mut set = settings(Algorithm::Ga, Scheme::Asd { per_annulus: 1 }, 0);
+    let mut set = settings(ga(), Scheme::Asd { per_annulus: 1 }, 0);
     set.population = 100;
     set.iterations = 60;
     let r = run(&s, &set);
@@ -306,9 +320,9 @@ fn plans_on_the_bundled_fixed_obstacle_scenario() {
 fn runs_in_lockstep_match_runs_alone_bit_for_bit() {
     let s = small();
     let mut sets: Vec<PlanSettings> = (0..4)
-        .map(|seed| settings(Algorithm::Qpso, Scheme::Asd { per_annulus: 1 }, seed))
+        .map(|seed| settings(qpso(), Scheme::Asd { per_annulus: 1 }, seed))
         .collect();
-    sets[1].algorithm = Algorithm::Ga;
+    sets[1].algorithm = ga();
     sets[2].population = 17;
     sets[3].stop = true;
     sets[3].iterations = 150;

@@ -19,6 +19,7 @@ use wgpu::util::DeviceExt;
 
 use crate::cpu::Context;
 use crate::evaluate::{EvalError, Evaluation, Evaluator, Failure, check_buffer};
+use crate::field::CurrentSource;
 use crate::scenario::Scenario;
 use layout::{PathResult, WORKGROUP_SIZE};
 
@@ -193,6 +194,16 @@ pub struct GpuEvaluator {
 impl GpuEvaluator {
     /// Opens an adapter and uploads the scenario.
     pub fn new(scenario: &Scenario, choice: AdapterChoice) -> Result<GpuEvaluator, GpuError> {
+        GpuEvaluator::with_context(&scenario.current, &Context::new(scenario), choice)
+    }
+
+    /// Opens an adapter and uploads the current `source` and the evaluation context `ctx`
+    /// (the one a CPU fallback then evaluates).
+    pub fn with_context(
+        source: &CurrentSource,
+        ctx: &Context,
+        choice: AdapterChoice,
+    ) -> Result<GpuEvaluator, GpuError> {
         let instance = instance();
         let adapter = adapters(&instance)
             .into_iter()
@@ -233,29 +244,27 @@ impl GpuEvaluator {
             failed_cb.store(true, Ordering::SeqCst);
         }));
 
-        let ctx = Context::new(scenario);
-        let s = scenario.start;
+        let s = ctx.start;
         let rel = |p: [f64; 2]| [(p[0] - s[0]) as f32, (p[1] - s[1]) as f32];
         let params = layout::Params {
             n_points: ctx.table.samples() as u32,
             n_segments: (ctx.table.samples() - 1) as u32,
             m: ctx.m as u32,
             degree: ctx.table.degree as u32,
-            n_vortices: scenario.current.vortices.len() as u32,
+            n_vortices: source.vortices.len() as u32,
             n_obstacles: ctx.discs.len() as u32,
             debug: 0,
             _pad0: 0,
-            speed2: (scenario.speed_mps * scenario.speed_mps) as f32,
-            cell_size_m: scenario.domain.cell_size_m as f32,
+            speed2: (ctx.speed_mps * ctx.speed_mps) as f32,
+            cell_size_m: ctx.domain.cell_size_m as f32,
             _pad1: 0.0,
             _pad2: 0.0,
-            goal: rel(scenario.goal),
+            goal: rel(ctx.goal),
             domain_lo: rel([0.0, 0.0]),
-            domain_hi: rel([scenario.domain.width, scenario.domain.height]),
-            background: scenario.current.background_mps.map(|x| x as f32),
+            domain_hi: rel([ctx.domain.width, ctx.domain.height]),
+            background: source.background_mps.map(|x| x as f32),
         };
-        let mut vortices: Vec<layout::Vortex> = scenario
-            .current
+        let mut vortices: Vec<layout::Vortex> = source
             .vortices
             .iter()
             .map(|v| {

@@ -164,7 +164,9 @@ impl Edges<'_> {
     ) -> Option<f64> {
         buf.fill(a, b, n);
         let ctx = self.0;
+        // The baseline needs a steady field (checked in `baseline`): any time will do.
         ctx.field.velocities(
+            0.0,
             &buf.mx[..n],
             &buf.my[..n],
             &mut buf.cu[..n],

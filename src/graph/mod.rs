@@ -67,6 +67,11 @@ pub enum GraphError {
          currents too strong to cross (spacing {spacing} cells, {neighbours} neighbours)"
     )]
     NoPath { spacing: f64, neighbours: usize },
+    #[error(
+        "the graph baseline times each lattice edge once, so it needs a steady current; \
+         this scenario's current varies in time"
+    )]
+    Unsteady,
 }
 
 impl GraphSettings {
@@ -301,6 +306,9 @@ pub fn baseline(scenario: &Scenario, settings: &GraphSettings) -> Result<Baselin
     settings.validate(scenario)?;
     let t0 = Instant::now();
     let reference = Context::new(scenario);
+    if !reference.field.is_steady() {
+        return Err(GraphError::Unsteady);
+    }
     // The configured neighbourhood first; with `routes`, the others too, since a coarser
     // or finer set of moves may pass an obstacle on its other side.
     let mut hoods = vec![settings.neighbourhood];
@@ -316,7 +324,7 @@ pub fn baseline(scenario: &Scenario, settings: &GraphSettings) -> Result<Baselin
         .map(|&nb| {
             let grid =
                 lattice::Lattice::new(&scenario.domain, scenario.start, settings.spacing_cells, nb);
-            lattice::search(&grid, &reference, scenario.current.speed_bound_mps())
+            lattice::search(&grid, &reference, reference.field.speed_bound_mps())
         })
         .collect();
     let Some(path) = paths[0].clone() else {

@@ -19,7 +19,7 @@
 use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
 
-use crate::cpu::{Context, Scratch, ScratchPool, piece_time, sample_path, segment_times};
+use crate::cpu::{Context, Scratch, ScratchPool, piece_time, sample_path, time_path};
 
 /// The clearance (cells) the refined paths keep from every obstacle disc: MODEL.md §12's
 /// near-boundary threshold, so every backend agrees that the path is clear.
@@ -130,7 +130,7 @@ impl<'a> Objective<'a> {
     pub fn value(&self, stage: Stage, x: &[f64], s: &mut Scratch) -> f64 {
         let ctx = self.ctx;
         sample_path(ctx, x, s);
-        let Some(t) = segment_times(ctx, s) else {
+        let Some(t) = time_path(ctx, s) else {
             return f64::INFINITY;
         };
         let mut pen = 0.0;
@@ -174,7 +174,7 @@ impl<'a> Objective<'a> {
         let mut guard = self.scratch.get();
         let s = &mut *guard;
         sample_path(ctx, x, s);
-        if segment_times(ctx, s).is_none() {
+        if time_path(ctx, s).is_none() {
             g.fill(0.0);
             return;
         }
@@ -253,7 +253,9 @@ impl<'a> Objective<'a> {
             buf.mx[r] = 0.5 * (buf.px[r] + buf.px[r + 1]);
             buf.my[r] = 0.5 * (buf.py[r] + buf.py[r + 1]);
         }
+        // The baseline needs a steady field (checked in `baseline`): any time will do.
         ctx.field.velocities(
+            0.0,
             &buf.mx[..n],
             &buf.my[..n],
             &mut buf.cu[..n],

@@ -10,7 +10,8 @@ use crate::schemes::Encoding;
 use crate::setting::require;
 
 /// How parents are weighted on the roulette wheel.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Selection {
     /// Weight `1 / F` (MODEL.md §8, the default). With costs within a few percent of each
     /// other this is nearly uniform, so selection pressure is weak.
@@ -30,7 +31,8 @@ impl Selection {
     }
 }
 
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct GaParams {
     /// Fraction of elites, `n_e = ceil(elite_fraction rho)`.
     pub elite_fraction: f64,

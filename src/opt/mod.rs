@@ -9,6 +9,7 @@
 
 pub mod ga;
 pub mod qpso;
+pub mod registry;
 
 use std::ops::ControlFlow;
 use std::time::Instant;
@@ -16,6 +17,7 @@ use std::time::Instant;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 
 use crate::evaluate::{EvalError, Evaluation, Evaluator};
 use crate::scenario::Scenario;
@@ -24,24 +26,11 @@ use crate::setting::{SettingError, require};
 
 pub use ga::{Ga, GaParams, Selection};
 pub use qpso::{Qpso, QpsoParams};
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Algorithm {
-    Ga,
-    Qpso,
-}
-
-impl Algorithm {
-    pub fn name(&self) -> &'static str {
-        match self {
-            Algorithm::Ga => "ga",
-            Algorithm::Qpso => "qpso",
-        }
-    }
-}
+pub use registry::{Algorithm, Custom, SolverFactory};
 
 /// The stopping rule of Eq. 39 (MODEL.md §10).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct StopRule {
     pub window: usize,
     pub tol: f64,
@@ -83,6 +72,7 @@ impl StopRule {
 /// Everything that defines a run; the paper's values are the defaults.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlanSettings {
+    /// The optimizer and its parameters.
     pub algorithm: Algorithm,
     pub scheme: Scheme,
     /// `rho`.
@@ -94,22 +84,18 @@ pub struct PlanSettings {
     /// have fired).
     pub stop: bool,
     pub stop_rule: StopRule,
-    pub ga: GaParams,
-    pub qpso: QpsoParams,
 }
 
 impl Default for PlanSettings {
     fn default() -> Self {
         PlanSettings {
-            algorithm: Algorithm::Ga,
+            algorithm: Algorithm::Ga(GaParams::default()),
             scheme: Scheme::Asd { per_annulus: 1 },
             population: 200,
             iterations: 100,
             seed: 0,
             stop: false,
             stop_rule: StopRule::default(),
-            ga: GaParams::default(),
-            qpso: QpsoParams::default(),
         }
     }
 }
@@ -149,8 +135,7 @@ impl PlanSettings {
             "a finite number >= 0",
             tol,
         )?;
-        self.ga.validate()?;
-        self.qpso.validate()?;
+        self.algorithm.validate()?;
         Ok(())
     }
 }
@@ -260,10 +245,7 @@ impl Run {
         let enc = Encoding::new(scenario, settings.scheme)?;
         let rng = ChaCha8Rng::seed_from_u64(settings.seed);
         let rho = settings.population;
-        let solver: Box<dyn Solver + Send> = match settings.algorithm {
-            Algorithm::Ga => Box::new(Ga::new(enc.clone(), rho, settings.ga, rng)),
-            Algorithm::Qpso => Box::new(Qpso::new(enc.clone(), rho, settings.qpso, rng)),
-        };
+        let solver = settings.algorithm.build(enc.clone(), rho, rng);
         let n = enc.genes();
         let mut run = Run {
             settings: settings.clone(),

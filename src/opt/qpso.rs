@@ -7,7 +7,8 @@ use super::{PlanError, Solver};
 use crate::schemes::Encoding;
 use crate::setting::require;
 
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct QpsoParams {
     /// `beta` at iteration 1; it falls linearly to `beta_end` at iteration `g`.
     pub beta_start: f64,
