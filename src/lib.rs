@@ -13,6 +13,7 @@
 
 pub mod backend;
 pub mod bench;
+pub mod compare;
 pub mod cpu;
 pub mod evaluate;
 pub mod field;

@@ -10,7 +10,7 @@ use crate::cpu::{CpuEvaluator, PathTrace};
 use crate::evaluate::Evaluation;
 use crate::graph::{Baseline, Reference, TimedPath};
 use crate::opt::PlanResult;
-use crate::output::{WriteError, write_atomic};
+use crate::output::Artifact;
 use crate::scenario::Scenario;
 use crate::schemes::Scheme;
 
@@ -173,38 +173,21 @@ fn points_csv(points: &[PathPointRecord]) -> String {
     s
 }
 
-/// Writes `value` as pretty JSON (with a final newline) to `path`, atomically.
-pub fn write_json(path: &Path, value: &impl Serialize) -> Result<(), WriteError> {
-    let mut json = serde_json::to_string_pretty(value).expect("our records serialize");
-    json.push('\n');
-    write_atomic(path, json.as_bytes())
-}
-
-fn create_dir(dir: &Path) -> Result<(), WriteError> {
-    std::fs::create_dir_all(dir).map_err(|source| WriteError {
-        path: dir.to_owned(),
-        source,
-    })
-}
-
 /// `h:mm:ss` of a duration in seconds.
 pub fn hms(seconds: f64) -> String {
     let s = seconds.round() as u64;
     format!("{}:{:02}:{:02}", s / 3600, (s / 60) % 60, s % 60)
 }
 
-/// Writes `result.json`, `path.csv`, `plan.svg` and `convergence.svg` into `dir`.
-pub fn write_run(
-    dir: &Path,
+/// The files of a `plan` run: `result.json`, `path.csv`, `plan.svg` (with the graph
+/// baseline's refined path in grey when there is one) and `convergence.svg`.
+pub fn plan_artifacts(
     scenario: &Scenario,
     file: &ResultFile,
     result: &PlanResult,
     trace: &PathTrace,
     baseline: Option<&Baseline>,
-) -> Result<(), WriteError> {
-    create_dir(dir)?;
-    write_json(&dir.join("result.json"), file)?;
-    write_atomic(&dir.join("path.csv"), path_csv(file).as_bytes())?;
+) -> Vec<Artifact> {
     let paths = [crate::plot::PlotPath {
         label: format!(
             "{} ({})",
@@ -217,12 +200,16 @@ pub fn write_run(
         label: format!("graph baseline, refined ({})", hms(b.refined_time_s())),
         trace: b.refined.trace.clone(),
     });
-    let svg = crate::plot::plan_svg_with_reference(scenario, &paths, reference.as_ref());
-    write_atomic(&dir.join("plan.svg"), svg.as_bytes())?;
     let curves = [(paths[0].label.clone(), result.best_curve())];
-    let svg = crate::plot::convergence_svg(&curves);
-    write_atomic(&dir.join("convergence.svg"), svg.as_bytes())?;
-    Ok(())
+    vec![
+        Artifact::json("result.json", file),
+        Artifact::new("path.csv", path_csv(file)),
+        Artifact::new(
+            "plan.svg",
+            crate::plot::plan_svg_with_reference(scenario, &paths, reference.as_ref()),
+        ),
+        Artifact::new("convergence.svg", crate::plot::convergence_svg(&curves)),
+    ]
 }
 
 /// The trace of a result's best path, on the f64 reference evaluator.
@@ -450,17 +437,15 @@ pub fn baseline_plot_paths(b: &Baseline) -> Vec<crate::plot::PlotPath> {
     ]
 }
 
-/// Writes `result.json`, `path.csv` (the refined path) and `plan.svg` (all three paths).
-pub fn write_graph_run(
-    dir: &Path,
-    scenario: &Scenario,
-    file: &GraphResultFile,
-    b: &Baseline,
-) -> Result<(), WriteError> {
-    create_dir(dir)?;
-    write_json(&dir.join("result.json"), file)?;
-    write_atomic(&dir.join("path.csv"), file.path_csv().as_bytes())?;
-    let svg = crate::plot::plan_svg(scenario, &baseline_plot_paths(b));
-    write_atomic(&dir.join("plan.svg"), svg.as_bytes())?;
-    Ok(())
+/// The files of `plan --algo graph`: `result.json`, `path.csv` (the refined path) and
+/// `plan.svg` (all three paths).
+pub fn graph_artifacts(scenario: &Scenario, file: &GraphResultFile, b: &Baseline) -> Vec<Artifact> {
+    vec![
+        Artifact::json("result.json", file),
+        Artifact::new("path.csv", file.path_csv()),
+        Artifact::new(
+            "plan.svg",
+            crate::plot::plan_svg(scenario, &baseline_plot_paths(b)),
+        ),
+    ]
 }

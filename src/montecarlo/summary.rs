@@ -1,277 +1,14 @@
-//! Monte Carlo studies (MODEL.md §11, the paper's Section V-D): many seeded runs per
-//! algorithm and scheme, each saved the moment it finishes, summarised as Tables I–II.
-//!
-//! A study is a list of jobs `(algorithm, scheme, seed)`. Every finished job is one line of
-//! `runs.jsonl`, appended and flushed at once, so an interrupted study loses only the runs
-//! in flight and `--resume` skips what is there. `--shard i/n` takes every n-th job, and
-//! merging the shards' `runs.jsonl` gives the same summary as the whole study, because the
-//! summary is a function of the set of lines only.
+//! Tables I–II from a study's runs: statistics per algorithm and scheme, with the graph
+//! baseline's gap, and the files that show them.
 
 use std::collections::BTreeMap;
-use std::io::Write;
-use std::ops::ControlFlow;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::evaluate::Evaluator;
+use super::{RunRecord, StudyError};
 use crate::graph::{Gap, Reference};
-use crate::opt::{Algorithm, PlanError, PlanResult, PlanSettings, plan_lockstep_with};
-use crate::scenario::Scenario;
-use crate::schemes::Scheme;
-
-/// One finished run: a line of `runs.jsonl`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct RunRecord {
-    pub algorithm: String,
-    pub scheme: String,
-    pub seed: u64,
-    /// `None` when the run found no feasible path.
-    pub best_cost_s: Option<f64>,
-    pub convergence_generation: usize,
-    /// Compute time attributed to this run (its share of the batched evaluations).
-    pub wall_s: f64,
-    pub evaluations: u64,
-    /// `B_t` per iteration (`None` while infinite), for the convergence figure.
-    pub best_curve: Vec<Option<f64>>,
-}
-
-impl RunRecord {
-    pub fn from_result(r: &PlanResult) -> RunRecord {
-        RunRecord {
-            algorithm: r.settings.algorithm.name().into(),
-            scheme: r.settings.scheme.name().into(),
-            seed: r.settings.seed,
-            best_cost_s: r.best.cost_s.is_finite().then_some(r.best.cost_s),
-            convergence_generation: r.convergence_generation,
-            wall_s: r.compute_s,
-            evaluations: r.evaluations,
-            best_curve: r
-                .best_curve()
-                .iter()
-                .map(|&b| b.is_finite().then_some(b))
-                .collect(),
-        }
-    }
-
-    pub fn key(&self) -> (String, String, u64) {
-        (self.algorithm.clone(), self.scheme.clone(), self.seed)
-    }
-}
-
-#[derive(Debug, thiserror::Error)]
-pub enum StudyError {
-    #[error("{}: {source}", path.display())]
-    Io {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
-    #[error("{}: line {line}: {message}", path.display())]
-    BadLine {
-        path: PathBuf,
-        line: usize,
-        message: String,
-    },
-    #[error(transparent)]
-    Plan(#[from] PlanError),
-    #[error("--shard: expected i/n with 0 <= i < n, got {0}")]
-    Shard(String),
-    #[error("{}: expected a graph baseline result (asdplan plan --algo graph --json): {why}", path.display())]
-    BadBaseline { path: PathBuf, why: String },
-}
-
-/// Which part of a study this process runs: jobs `k` with `k % count == index`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Shard {
-    pub index: usize,
-    pub count: usize,
-}
-
-impl Shard {
-    pub const WHOLE: Shard = Shard { index: 0, count: 1 };
-
-    pub fn parse(s: &str) -> Result<Shard, StudyError> {
-        let bad = || StudyError::Shard(s.to_owned());
-        let (i, n) = s.split_once('/').ok_or_else(bad)?;
-        let (index, count) = (
-            i.trim().parse().map_err(|_| bad())?,
-            n.trim().parse().map_err(|_| bad())?,
-        );
-        if count == 0 || index >= count {
-            return Err(bad());
-        }
-        Ok(Shard { index, count })
-    }
-}
-
-/// A study: `runs` seeds `seed0 + r` of every algorithm and scheme, on top of `base`.
-#[derive(Debug, Clone)]
-pub struct Study {
-    pub algorithms: Vec<Algorithm>,
-    pub schemes: Vec<Scheme>,
-    pub runs: usize,
-    pub seed0: u64,
-    pub base: PlanSettings,
-    pub shard: Shard,
-}
-
-impl Study {
-    /// Every job of this shard, in study order.
-    pub fn jobs(&self) -> Vec<PlanSettings> {
-        let mut jobs = Vec::new();
-        let mut k = 0;
-        for algorithm in &self.algorithms {
-            for &scheme in &self.schemes {
-                for r in 0..self.runs {
-                    if k % self.shard.count == self.shard.index {
-                        jobs.push(PlanSettings {
-                            algorithm: algorithm.clone(),
-                            scheme,
-                            seed: self.seed0 + r as u64,
-                            ..self.base.clone()
-                        });
-                    }
-                    k += 1;
-                }
-            }
-        }
-        jobs
-    }
-}
-
-/// Reads `runs.jsonl` (missing file: no runs). A torn last line, left by an interrupted
-/// write, is ignored; a bad line elsewhere is an error.
-pub fn read_runs(path: &Path) -> Result<Vec<RunRecord>, StudyError> {
-    let text = match std::fs::read_to_string(path) {
-        Ok(t) => t,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
-        Err(source) => {
-            return Err(StudyError::Io {
-                path: path.to_owned(),
-                source,
-            });
-        }
-    };
-    let lines: Vec<&str> = text.lines().collect();
-    let mut out = Vec::with_capacity(lines.len());
-    for (i, l) in lines.iter().enumerate() {
-        if l.trim().is_empty() {
-            continue;
-        }
-        match serde_json::from_str(l) {
-            Ok(r) => out.push(r),
-            Err(_) if i + 1 == lines.len() && !text.ends_with('\n') => {}
-            Err(e) => {
-                return Err(StudyError::BadLine {
-                    path: path.to_owned(),
-                    line: i + 1,
-                    message: e.to_string(),
-                });
-            }
-        }
-    }
-    Ok(out)
-}
-
-/// Appends finished runs to `runs.jsonl`, one flushed line each.
-pub struct RunLog {
-    path: PathBuf,
-    file: std::fs::File,
-}
-
-impl RunLog {
-    pub fn open(path: &Path) -> Result<RunLog, StudyError> {
-        let err = |source| StudyError::Io {
-            path: path.to_owned(),
-            source,
-        };
-        // A torn last line from an interrupted write is cut off before appending.
-        if let Ok(text) = std::fs::read_to_string(path)
-            && !text.is_empty()
-            && !text.ends_with('\n')
-        {
-            let keep = text.rfind('\n').map_or(0, |i| i + 1);
-            let f = std::fs::OpenOptions::new()
-                .write(true)
-                .open(path)
-                .map_err(err)?;
-            f.set_len(keep as u64).map_err(err)?;
-        }
-        let file = std::fs::OpenOptions::new()
-            .create(true)
-            .append(true)
-            .open(path)
-            .map_err(err)?;
-        Ok(RunLog {
-            path: path.to_owned(),
-            file,
-        })
-    }
-
-    pub fn append(&mut self, r: &RunRecord) -> Result<(), StudyError> {
-        let mut line = serde_json::to_string(r).expect("a record serializes");
-        line.push('\n');
-        self.file
-            .write_all(line.as_bytes())
-            .and_then(|_| self.file.flush())
-            .map_err(|source| StudyError::Io {
-                path: self.path.clone(),
-                source,
-            })
-    }
-}
-
-/// The jobs with no record in `done`, in study order.
-pub fn pending<'a>(jobs: &'a [PlanSettings], done: &[RunRecord]) -> Vec<&'a PlanSettings> {
-    let finished: std::collections::HashSet<_> = done.iter().map(RunRecord::key).collect();
-    jobs.iter()
-        .filter(|j| {
-            !finished.contains(&(
-                j.algorithm.name().to_string(),
-                j.scheme.name().to_string(),
-                j.seed,
-            ))
-        })
-        .collect()
-}
-
-/// Runs the jobs not yet in `done`, grouped by algorithm and scheme, each group's runs in
-/// lockstep on `evaluator` (one batched evaluation per generation), calling `on_done` as
-/// each finishes.
-pub fn run_study(
-    scenario: &Scenario,
-    jobs: &[PlanSettings],
-    done: &[RunRecord],
-    evaluator: &mut dyn Evaluator,
-    batch: usize,
-    on_done: &mut dyn FnMut(RunRecord) -> Result<(), StudyError>,
-) -> Result<(), StudyError> {
-    let pending = pending(jobs, done);
-    let mut first_error = None;
-    for group in pending.chunk_by(|a, b| a.algorithm == b.algorithm && a.scheme == b.scheme) {
-        for part in group.chunks(batch.max(1)) {
-            let sets: Vec<PlanSettings> = part.iter().map(|s| (*s).clone()).collect();
-            plan_lockstep_with(
-                scenario,
-                &sets,
-                evaluator,
-                &mut |_, _| ControlFlow::Continue(()),
-                &mut |_, r| {
-                    if first_error.is_none()
-                        && let Err(e) = on_done(RunRecord::from_result(&r))
-                    {
-                        first_error = Some(e);
-                    }
-                },
-            )?;
-            if let Some(e) = first_error.take() {
-                return Err(e);
-            }
-        }
-    }
-    Ok(())
-}
+use crate::output::Artifact;
 
 /// Mean and sample standard deviation (0 for fewer than two values).
 pub fn mean_std(xs: &[f64]) -> (f64, f64) {
@@ -527,7 +264,7 @@ pub fn read_baseline(dir: &Path) -> Result<Option<Reference>, StudyError> {
     let text = match std::fs::read_to_string(&path) {
         Ok(t) => t,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-        Err(source) => return Err(StudyError::Io { path, source }),
+        Err(cause) => return Err(StudyError::Io { path, cause }),
     };
     let bad = |why: String| StudyError::BadBaseline {
         path: path.clone(),
@@ -546,26 +283,33 @@ pub fn read_baseline(dir: &Path) -> Result<Option<Reference>, StudyError> {
 /// The graph baseline's result file in a study folder.
 pub const BASELINE_FILE: &str = "baseline.json";
 
-/// Writes `summary.{md,csv,json}`, `fitness.svg` and `convergence.svg` for `records`.
-pub fn write_summary(
-    dir: &Path,
+/// `summary.json`: the rows and the baseline they were measured against. Fields in
+/// alphabetical order, as the file has always had them.
+#[derive(Debug, Clone, Serialize)]
+pub struct SummaryFile<'a> {
+    pub baseline: Option<&'a Reference>,
+    pub rows: &'a [SummaryRow],
+    pub scenario: &'a str,
+}
+
+/// The rows of `records`, and the files that show them: `summary.{csv,md,json}`,
+/// `fitness.svg` and `convergence.svg`.
+pub fn summary_artifacts(
     scenario_name: &str,
     records: &[RunRecord],
     baseline: Option<&Reference>,
-) -> Result<Vec<SummaryRow>, crate::output::WriteError> {
-    use crate::output::write_atomic;
+) -> (Vec<SummaryRow>, Vec<Artifact>) {
     let rows = summarize(records, baseline);
-    write_atomic(&dir.join("summary.csv"), summary_csv(&rows).as_bytes())?;
-    write_atomic(
-        &dir.join("summary.md"),
-        summary_md(scenario_name, &rows, baseline).as_bytes(),
-    )?;
-    let json = serde_json::json!({
-        "scenario": scenario_name,
-        "baseline": baseline,
-        "rows": rows,
-    });
-    crate::report::write_json(&dir.join("summary.json"), &json)?;
+    let file = SummaryFile {
+        baseline,
+        rows: &rows,
+        scenario: scenario_name,
+    };
+    let mut files = vec![
+        Artifact::new("summary.csv", summary_csv(&rows)),
+        Artifact::new("summary.md", summary_md(scenario_name, &rows, baseline)),
+        Artifact::json("summary.json", &file),
+    ];
     let label =
         |r: &SummaryRow| format!("{}-{}", r.algorithm.to_uppercase(), r.scheme.to_uppercase());
     let of = |r: &SummaryRow| -> Vec<&RunRecord> {
@@ -583,10 +327,10 @@ pub fn write_summary(
             )
         })
         .collect();
-    write_atomic(
-        &dir.join("fitness.svg"),
-        crate::plot::fitness_svg(&fitness).as_bytes(),
-    )?;
+    files.push(Artifact::new(
+        "fitness.svg",
+        crate::plot::fitness_svg(&fitness),
+    ));
     let curves: Vec<(String, Vec<Vec<f64>>)> = rows
         .iter()
         .map(|r| {
@@ -602,11 +346,11 @@ pub fn write_summary(
             (label(r), cs)
         })
         .collect();
-    write_atomic(
-        &dir.join("convergence.svg"),
-        crate::plot::study_convergence_svg(&curves).as_bytes(),
-    )?;
-    Ok(rows)
+    files.push(Artifact::new(
+        "convergence.svg",
+        crate::plot::study_convergence_svg(&curves),
+    ));
+    (rows, files)
 }
 
 #[cfg(test)]
@@ -660,48 +404,5 @@ mod tests {
     fn tables_are_numbered_in_roman() {
         let got: Vec<String> = [1, 2, 3, 4, 9, 14].into_iter().map(roman).collect();
         assert_eq!(got, ["I", "II", "III", "IV", "IX", "XIV"]);
-    }
-
-    #[test]
-    fn shards_partition_the_jobs() {
-        let study = |shard| Study {
-            algorithms: Algorithm::builtin(),
-            schemes: vec![Scheme::Fs, Scheme::Asd { per_annulus: 1 }],
-            runs: 5,
-            seed0: 10,
-            base: PlanSettings::default(),
-            shard,
-        };
-        let whole = study(Shard::WHOLE).jobs();
-        assert_eq!(whole.len(), 20);
-        let mut parts: Vec<PlanSettings> = (0..3)
-            .flat_map(|i| study(Shard { index: i, count: 3 }).jobs())
-            .collect();
-        assert_eq!(parts.len(), 20);
-        let key = |p: &PlanSettings| (p.algorithm.name().to_string(), p.scheme.name(), p.seed);
-        parts.sort_by_key(key);
-        let mut w = whole.clone();
-        w.sort_by_key(key);
-        assert_eq!(parts, w);
-        assert!(Shard::parse("3/3").is_err() && Shard::parse("x").is_err());
-        assert_eq!(Shard::parse("1/4").unwrap(), Shard { index: 1, count: 4 });
-    }
-
-    #[test]
-    fn a_torn_last_line_is_ignored_and_cut_before_appending() {
-        let dir = tempfile::tempdir().unwrap();
-        let p = dir.path().join("runs.jsonl");
-        let r = rec("qpso", "cc", 3, Some(5.0), 4, 0.5);
-        let line = serde_json::to_string(&r).unwrap();
-        std::fs::write(&p, format!("{line}\n{}", &line[..20])).unwrap();
-        assert_eq!(read_runs(&p).unwrap(), vec![r.clone()]);
-        let mut log = RunLog::open(&p).unwrap();
-        log.append(&r).unwrap();
-        assert_eq!(read_runs(&p).unwrap(), vec![r.clone(), r]);
-        std::fs::write(&p, "garbage\n{}\n").unwrap();
-        assert!(matches!(
-            read_runs(&p),
-            Err(StudyError::BadLine { line: 1, .. })
-        ));
     }
 }

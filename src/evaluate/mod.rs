@@ -5,6 +5,8 @@
 //! is invisible to them. Batching is the point: a GPU is only worth its launch cost when it
 //! sees thousands of paths at once, and K independent runs can share one call.
 
+pub mod wire;
+
 use serde::Serialize;
 
 /// Why a path has no finite cost (MODEL.md §6). Where several apply, the first in this

@@ -1,0 +1,187 @@
+//! The raw flags: clap structs, parsed but not yet checked. Flags that several commands take
+//! are one struct flattened into each, so a flag means the same wherever it appears.
+
+use std::path::PathBuf;
+
+use clap::{Args, ValueEnum};
+
+use asdplan::opt::Algorithm;
+use asdplan::scenario::RawObstacle;
+
+/// The flags of every command that plans (`plan`, `compare`, `montecarlo`): the planner's
+/// settings (MODEL.md §7–10, the paper's values as defaults), the stopping rule, the
+/// backend, progress and the output folder.
+#[derive(Args, Debug, Clone)]
+pub struct RunArgs {
+    #[command(flatten)]
+    pub planner: PlannerArgs,
+    /// Random seed (`montecarlo`: the first; run r uses seed + r).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Stop early by the rule of Eq. 39: `--stop` or `--stop=true` on, `--stop=false` off.
+    /// Default: off for `plan` and `compare`, on for `montecarlo` (the paper's Section V-D).
+    #[arg(
+        long,
+        num_args = 0..=1,
+        require_equals = true,
+        default_missing_value = "true",
+        value_name = "BOOL"
+    )]
+    pub stop: Option<bool>,
+    /// Which evaluator runs the work.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub backend: BackendArg,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Folder for the command's files (`plan`: optional; `compare`, `montecarlo`: required).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+}
+
+/// The planner's own settings.
+#[derive(Args, Debug, Clone)]
+pub struct PlannerArgs {
+    /// ASD control points per annulus, `q` (must divide the scenario's control points).
+    #[arg(long, default_value_t = 1)]
+    pub per_annulus: usize,
+    /// Population size `rho`.
+    #[arg(long, default_value_t = 200)]
+    pub pop: usize,
+    /// Iterations `g` after the initial population.
+    #[arg(long, default_value_t = 100)]
+    pub iters: usize,
+    /// Stopping-rule tolerance.
+    #[arg(long, default_value_t = 1e-6)]
+    pub tol: f64,
+    /// Stopping-rule window `w`.
+    #[arg(long, default_value_t = 5)]
+    pub window: usize,
+    /// GA: elite fraction.
+    #[arg(long, default_value_t = 0.05)]
+    pub elite_fraction: f64,
+    /// GA: crossover fraction of the non-elites.
+    #[arg(long, default_value_t = 0.8)]
+    pub crossover_fraction: f64,
+    /// GA: heuristic crossover ratio.
+    #[arg(long, default_value_t = 1.2)]
+    pub ratio: f64,
+    /// GA: per-gene mutation probability.
+    #[arg(long, default_value_t = 0.01)]
+    pub mutation_rate: f64,
+    /// GA: roulette weights, `inverse-cost` (1/F, MODEL.md) or `rank` (1/sqrt(rank), as
+    /// MATLAB's ga scales by default; beyond MODEL.md).
+    #[arg(long, value_enum, default_value = "inverse-cost")]
+    pub selection: SelectionArg,
+    /// QPSO: beta at the first iteration.
+    #[arg(long, default_value_t = 1.0)]
+    pub beta_start: f64,
+    /// QPSO: beta at the last iteration.
+    #[arg(long, default_value_t = 0.5)]
+    pub beta_end: f64,
+}
+
+/// The graph baseline's settings, shared by `plan`, `compare` and `montecarlo`.
+#[derive(Args, Debug, Clone)]
+pub struct GraphArgs {
+    /// Graph baseline: lattice spacing, cells.
+    #[arg(long, default_value_t = 0.5)]
+    pub spacing: f64,
+    /// Graph baseline: lattice neighbours, 8, 16 or 32.
+    #[arg(long, default_value_t = 16)]
+    pub neighbours: usize,
+    /// Graph baseline: straight legs of the refined polyline.
+    #[arg(long, default_value_t = 256)]
+    pub legs: usize,
+    /// Graph baseline: L-BFGS iterations per refinement stage.
+    #[arg(long, default_value_t = 200)]
+    pub refine_iters: usize,
+    /// Graph baseline: refine only the route of `--neighbours` (by default the 8-, 16- and
+    /// 32-neighbour routes all go through the coarse levels and the best is kept).
+    #[arg(long)]
+    pub single_route: bool,
+}
+
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SelectionArg {
+    InverseCost,
+    Rank,
+}
+
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SchemeArg {
+    Fs,
+    Cc,
+    Asd,
+}
+
+impl SchemeArg {
+    pub const ALL: [SchemeArg; 3] = [SchemeArg::Fs, SchemeArg::Cc, SchemeArg::Asd];
+}
+
+/// Which evaluator runs the work.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BackendArg {
+    /// A hardware GPU when one is present (never a software adapter), else the CPU.
+    Auto,
+    /// The multi-threaded f64 reference evaluator.
+    Cpu,
+    /// Any GPU adapter, software ones included; an error when there is none.
+    Gpu,
+}
+
+/// The optimizer names `--algo`/`--algos` accept: the registry's, so a new optimizer is a
+/// new value without touching the CLI.
+pub fn algorithm_names() -> clap::builder::PossibleValuesParser {
+    clap::builder::PossibleValuesParser::new(Algorithm::builtin_names())
+}
+
+/// `--algo` of `plan`: the registry's optimizers and the graph baseline.
+pub fn plan_algorithm_names() -> clap::builder::PossibleValuesParser {
+    let mut names = Algorithm::builtin_names();
+    names.push("graph");
+    clap::builder::PossibleValuesParser::new(names)
+}
+
+fn parse_numbers(s: &str) -> Result<Vec<f64>, String> {
+    s.split(',')
+        .map(|t| {
+            let x: f64 = t
+                .trim()
+                .parse()
+                .map_err(|_| format!("`{t}` is not a number"))?;
+            if x.is_finite() {
+                Ok(x)
+            } else {
+                Err(format!("`{t}` is not finite"))
+            }
+        })
+        .collect()
+}
+
+pub fn parse_pair(s: &str) -> Result<[f64; 2], String> {
+    match parse_numbers(s)?.as_slice() {
+        &[x, y] => Ok([x, y]),
+        _ => Err(format!("expected `x,y`, got `{s}`")),
+    }
+}
+
+pub fn parse_obstacle(s: &str) -> Result<RawObstacle, String> {
+    let v = parse_numbers(s)?;
+    let (growth, vel) = match v.len() {
+        3 => (None, None),
+        4 => (Some(v[3]), None),
+        6 => (Some(v[3]), Some([v[4], v[5]])),
+        _ => {
+            return Err(format!(
+                "expected `x,y,sigma[,growth_mps[,vx_mps,vy_mps]]`, got `{s}`"
+            ));
+        }
+    };
+    Ok(RawObstacle {
+        center: [v[0], v[1]],
+        sigma: v[2],
+        growth_mps: growth,
+        velocity_mps: vel,
+    })
+}

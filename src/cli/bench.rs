@@ -1,0 +1,110 @@
+//! `asdplan bench` (evaluator throughput) and `asdplan devices` (the GPU adapters).
+
+use std::path::PathBuf;
+
+use anyhow::{Result, bail};
+use clap::Args;
+
+use asdplan::bench;
+
+use super::args::BackendArg;
+use super::{emit, make_evaluator, settings::load};
+
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    /// Backends to measure, comma separated.
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "cpu")]
+    pub backend: Vec<BackendArg>,
+    /// Population sizes, comma separated.
+    #[arg(long, value_delimiter = ',', default_value = "200,2000,20000")]
+    pub pop: Vec<usize>,
+    /// Scenario file.
+    #[arg(long, default_value = "scenarios/paper-open.toml")]
+    pub scenario: PathBuf,
+    /// Timed repetitions per population (the median is reported).
+    #[arg(long, default_value_t = 5)]
+    pub reps: usize,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn run(a: BenchArgs) -> Result<()> {
+    let scenario = load(&a.scenario)?;
+    if a.pop.is_empty() || a.pop.contains(&0) {
+        bail!("--pop: expected positive population sizes, e.g. 200,2000,20000");
+    }
+    let mut results = Vec::new();
+    for &b in &a.backend {
+        let mut ev = make_evaluator(b.lib(), &scenario)?;
+        for &p in &a.pop {
+            results.push(bench::measure(&scenario, ev.as_mut(), p, a.reps)?);
+        }
+    }
+    let text = if a.json {
+        let mut t = serde_json::to_string_pretty(&serde_json::json!({ "results": results }))?;
+        t.push('\n');
+        t
+    } else {
+        let mut t = format!(
+            "scenario {} ({} segments x {} vortices per path), cpu threads {}, median of {} reps\n",
+            scenario.name,
+            scenario.path.segments(),
+            scenario.current.vortices.len(),
+            rayon::current_num_threads(),
+            a.reps
+        );
+        let w = results
+            .iter()
+            .map(|r| r.adapter.as_deref().unwrap_or("-").len())
+            .max()
+            .unwrap_or(1)
+            .max(7);
+        t += &format!(
+            "{:<8} {:<w$} {:>11} {:>13} {:>15} {:>16} {:>8}\n",
+            "backend", "adapter", "population", "paths/s", "ms/generation", "segments/s", "host ms"
+        );
+        for r in &results {
+            t += &format!(
+                "{:<8} {:<w$} {:>11} {:>13.0} {:>15.2} {:>16.3e} {:>8}\n",
+                r.backend,
+                r.adapter.as_deref().unwrap_or("-"),
+                r.population,
+                r.paths_per_s,
+                r.ms_per_generation,
+                r.segments_per_s,
+                r.host_ms_per_generation
+                    .map_or("-".into(), |h| format!("{h:.2}"))
+            );
+        }
+        t
+    };
+    emit(None, &text)
+}
+
+pub fn devices() -> Result<()> {
+    let (list, auto) = asdplan::gpu::list_adapters();
+    let mut t = String::new();
+    if list.is_empty() {
+        t += "no GPU adapters found; --backend auto uses the CPU evaluator\n";
+    }
+    for (i, a) in list.iter().enumerate() {
+        t += &format!(
+            "{} [{i}] {} | backend {} | type {}{}\n",
+            if Some(i) == auto { "*" } else { " " },
+            a.name,
+            a.backend,
+            a.device_type,
+            if a.hardware { "" } else { " (software)" }
+        );
+    }
+    if !list.is_empty() {
+        t += &match auto {
+            Some(i) => format!("--backend auto uses [{i}] (marked *)\n"),
+            None => "no hardware adapter: --backend auto uses the CPU evaluator \
+                     (--backend gpu uses the first adapter listed)\n"
+                .to_string(),
+        };
+    }
+    emit(None, &t)
+}

@@ -1,0 +1,68 @@
+//! `asdplan compare`: every scheme for every optimizer on one scenario, the paper's figure
+//! pairs (the comparison itself is `asdplan::compare`).
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+use clap::Args;
+
+use asdplan::opt::Algorithm;
+use asdplan::output;
+use asdplan::report::ScenarioId;
+
+use super::args::{GraphArgs, RunArgs, SchemeArg};
+use super::settings::{check_schemes, load};
+use super::{baseline_or_warn, emit, make_evaluator};
+
+#[derive(Args, Debug)]
+pub struct CompareArgs {
+    /// Scenario file (TOML).
+    pub scenario: PathBuf,
+    #[command(flatten)]
+    pub run: RunArgs,
+    /// Skip the graph baseline and the gap column.
+    #[arg(long)]
+    pub no_baseline: bool,
+    #[command(flatten)]
+    pub graph: GraphArgs,
+}
+
+pub fn run(a: CompareArgs) -> Result<()> {
+    let scenario = load(&a.scenario)?;
+    // Every setting is checked before anything is written.
+    let algorithms = Algorithm::builtin_names()
+        .into_iter()
+        .map(|name| a.run.planner.algorithm(name))
+        .collect::<Result<Vec<_>>>()?;
+    for alg in &algorithms {
+        a.run.settings(alg.clone(), SchemeArg::Asd, false)?;
+    }
+    let base = a
+        .run
+        .settings(algorithms[0].clone(), SchemeArg::Asd, false)?;
+    let schemes: Vec<_> = SchemeArg::ALL
+        .iter()
+        .map(|&s| a.run.planner.scheme(s))
+        .collect();
+    check_schemes(&scenario, &a.scenario, &schemes)?;
+    let graph = (!a.no_baseline)
+        .then(|| a.graph.checked(&scenario))
+        .transpose()?;
+    let out = a.run.out_dir("compare")?;
+    let mut ev = make_evaluator(a.run.backend(), &scenario)?;
+    let baseline = graph
+        .as_ref()
+        .and_then(|g| baseline_or_warn(g, &scenario))
+        .map(|(b, _)| b);
+    let cmp = asdplan::compare::compare(
+        &scenario,
+        &base,
+        &algorithms,
+        &schemes,
+        ev.as_mut(),
+        baseline,
+    )?;
+    let files = cmp.artifacts(&scenario, ScenarioId::of_file(&scenario, &a.scenario));
+    output::write_all(out, &files)?;
+    emit(None, &cmp.table())
+}

@@ -1,0 +1,129 @@
+//! The `asdplan` command line, in ripgrep's layers: [`args`] holds the raw clap flags (the
+//! ones several commands share are one flattened struct), [`settings`] makes them into the
+//! library's checked settings, and each command is one module that calls the library and
+//! prints. No model logic lives here.
+
+mod args;
+mod bench;
+mod compare;
+mod eval;
+mod generate;
+mod montecarlo;
+mod plan;
+mod settings;
+
+use std::io::Write;
+use std::path::Path;
+
+use anyhow::{Context as _, Result};
+use clap::{Parser, Subcommand};
+
+use asdplan::backend::Backend;
+use asdplan::graph::{Baseline, GraphSettings, Reference};
+use asdplan::output::write_atomic;
+use asdplan::{Evaluator, Scenario};
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "asdplan",
+    version,
+    about = "Time-optimal AUV path planning (ASD, GA, QPSO)"
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Cost given paths (Cartesian control points in cells) on a scenario (MODEL.md §14).
+    Eval(eval::EvalArgs),
+    /// Write a scenario file with randomly placed vortices.
+    Generate(generate::GenerateArgs),
+    /// Plan a path with GA or QPSO over the FS, CC or ASD scheme.
+    Plan(plan::PlanArgs),
+    /// Measure evaluator throughput on random ASD populations.
+    Bench(bench::BenchArgs),
+    /// List the GPU adapters and the one `--backend auto` would pick.
+    Devices,
+    /// Monte Carlo study: many seeded runs per algorithm and scheme (Tables I–II).
+    Montecarlo(montecarlo::MonteCarloArgs),
+    /// Merge the runs.jsonl of several study folders (shards) into one summary.
+    MontecarloMerge(montecarlo::MergeArgs),
+    /// Run FS, CC and ASD for GA and for QPSO and draw the paper's figure pairs.
+    Compare(compare::CompareArgs),
+}
+
+pub fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Eval(a) => eval::run(a),
+        Command::Generate(a) => generate::run(a),
+        Command::Plan(a) => plan::run(a),
+        Command::Bench(a) => bench::run(a),
+        Command::Devices => bench::devices(),
+        Command::Montecarlo(a) => montecarlo::run(a),
+        Command::MontecarloMerge(a) => montecarlo::merge(a),
+        Command::Compare(a) => compare::run(a),
+    }
+}
+
+fn make_evaluator(backend: Backend, scenario: &Scenario) -> Result<Box<dyn Evaluator>> {
+    asdplan::backend::make_evaluator(backend, scenario)
+        .with_context(|| format!("--backend {}", backend.name()))
+}
+
+/// Writes to `--out` atomically, or to stdout.
+fn emit(out: Option<&Path>, text: &str) -> Result<()> {
+    match out {
+        Some(p) => Ok(write_atomic(p, text.as_bytes())?),
+        None => {
+            let mut so = std::io::stdout().lock();
+            so.write_all(text.as_bytes())?;
+            so.flush()?;
+            Ok(())
+        }
+    }
+}
+
+/// A progress bar on stderr of `len` steps named `what`; hidden with `--quiet`.
+fn progress(len: u64, quiet: bool, what: &str) -> indicatif::ProgressBar {
+    if quiet {
+        return indicatif::ProgressBar::hidden();
+    }
+    let b = indicatif::ProgressBar::with_draw_target(
+        Some(len),
+        indicatif::ProgressDrawTarget::stderr(),
+    );
+    // The template is a constant of ours; should it ever not parse, the bar keeps its
+    // default style.
+    if let Ok(style) = indicatif::ProgressStyle::with_template(&format!(
+        "{{bar:40}} {{pos}}/{{len}} {what}, {{elapsed}} elapsed, ETA {{eta}}  {{msg}}"
+    )) {
+        b.set_style(style);
+    }
+    b
+}
+
+/// The baseline a planner's gap is measured against. A baseline that cannot be found (no
+/// lattice route, or no feasible refinement) must not fail the planner's own run: it is a
+/// warning, and the gap is left out.
+fn baseline_or_warn(
+    settings: &GraphSettings,
+    scenario: &Scenario,
+) -> Option<(Baseline, Reference)> {
+    match asdplan::graph::baseline(scenario, settings) {
+        Ok(b) => match b.reference() {
+            Some(r) => Some((b, r)),
+            None => {
+                eprintln!(
+                    "asdplan: warning: the graph baseline found no feasible path; no gap is reported"
+                );
+                None
+            }
+        },
+        Err(e) => {
+            eprintln!("asdplan: warning: {e}; no gap is reported");
+            None
+        }
+    }
+}

@@ -1,0 +1,184 @@
+//! `asdplan montecarlo` (a study: Tables I–II) and `asdplan montecarlo-merge` (its shards
+//! put back together). The study's bookkeeping is the library's (`asdplan::montecarlo`);
+//! this module reads flags and prints.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context as _, Result, bail};
+use clap::Args;
+
+use asdplan::Scenario;
+use asdplan::graph::Reference;
+use asdplan::montecarlo::{
+    self, BASELINE_FILE, RUNS_FILE, RunLog, SPEC_FILE, Shard, Study, StudySpec, read_baseline,
+};
+use asdplan::output::{self, Artifact};
+use asdplan::report::{GraphResultFile, ScenarioId};
+
+use super::args::{GraphArgs, RunArgs, SchemeArg, algorithm_names};
+use super::settings::{check_schemes, load};
+use super::{baseline_or_warn, emit, make_evaluator, progress};
+
+#[derive(Args, Debug)]
+pub struct MonteCarloArgs {
+    /// Scenario file (TOML).
+    pub scenario: PathBuf,
+    /// Runs per optimizer and scheme (seeds seed, seed + 1, ...).
+    #[arg(long, default_value_t = 100)]
+    pub runs: usize,
+    /// Optimizers of the registry, comma separated.
+    #[arg(long, value_delimiter = ',', default_value = "ga,qpso", value_parser = algorithm_names())]
+    pub algos: Vec<String>,
+    /// Control-point schemes, comma separated.
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "fs,cc,asd")]
+    pub schemes: Vec<SchemeArg>,
+    #[command(flatten)]
+    pub run: RunArgs,
+    /// Runs advanced in lockstep per evaluation (default: 10 on the CPU, all on a GPU).
+    #[arg(long)]
+    pub batch: Option<usize>,
+    /// Run only jobs k with k % n == i (`i/n`), for a cluster job array.
+    #[arg(long)]
+    pub shard: Option<String>,
+    /// Continue a study in --out, skipping the runs already in runs.jsonl.
+    #[arg(long)]
+    pub resume: bool,
+    /// Skip the graph baseline (baseline.json) and the gap columns.
+    #[arg(long)]
+    pub no_baseline: bool,
+    #[command(flatten)]
+    pub graph: GraphArgs,
+}
+
+#[derive(Args, Debug)]
+pub struct MergeArgs {
+    /// Study folders, each with a runs.jsonl.
+    #[arg(required = true)]
+    pub dirs: Vec<PathBuf>,
+    /// Folder for the merged study.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+}
+
+pub fn run(a: MonteCarloArgs) -> Result<()> {
+    let scenario = load(&a.scenario)?;
+    let shard = match &a.shard {
+        Some(s) => Shard::parse(s)?,
+        None => Shard::WHOLE,
+    };
+    // Every setting is checked before anything is written.
+    let algorithms = a
+        .algos
+        .iter()
+        .map(|name| a.run.planner.algorithm(name))
+        .collect::<Result<Vec<_>>>()?;
+    for alg in &algorithms {
+        a.run.settings(alg.clone(), SchemeArg::Asd, true)?;
+    }
+    let base = a
+        .run
+        .settings(a.run.planner.algorithm("ga")?, SchemeArg::Asd, true)?;
+    let study = Study {
+        algorithms,
+        schemes: a.schemes.iter().map(|&s| a.run.planner.scheme(s)).collect(),
+        runs: a.runs,
+        seed0: a.run.seed,
+        base,
+        shard,
+    };
+    check_schemes(&scenario, &a.scenario, &study.schemes)?;
+    let graph = (!a.no_baseline)
+        .then(|| a.graph.checked(&scenario))
+        .transpose()?;
+    let out = a.run.out_dir("montecarlo")?;
+    output::create_dir(out)?;
+    let log_path = out.join(RUNS_FILE);
+    let done = montecarlo::read_runs(&log_path)?;
+    if !done.is_empty() && !a.resume {
+        bail!(
+            "{}: holds {} finished runs; pass --resume to continue this study, or choose another --out",
+            log_path.display(),
+            done.len()
+        );
+    }
+    // What every run of the study shares: a resumed study must continue with the same.
+    let spec = StudySpec::of(&study, &scenario)?;
+    let spec = if a.resume { spec.resume(out)? } else { spec };
+    output::write_all(out, &[spec.artifact()])?;
+    let baseline = match &graph {
+        Some(g) => study_baseline(g, &scenario, &a.scenario, out, a.resume)?,
+        None => None,
+    };
+    let jobs = study.jobs();
+    let mut ev = make_evaluator(a.run.backend(), &scenario)?;
+    let batch = a.batch.unwrap_or(if ev.backend() == "gpu" {
+        a.runs.max(1)
+    } else {
+        10
+    });
+    let already = jobs.len() - montecarlo::pending(&jobs, &done).len();
+    let bar = progress(jobs.len() as u64, a.run.quiet, "runs");
+    bar.set_position(already as u64);
+    let mut log = RunLog::open(&log_path)?;
+    let started = std::time::Instant::now();
+    montecarlo::run_study(&scenario, &jobs, &done, ev.as_mut(), batch, &mut |r| {
+        log.append(&r)?;
+        bar.inc(1);
+        Ok(())
+    })?;
+    bar.finish_and_clear();
+    let all = montecarlo::read_runs(&log_path)?;
+    let (rows, files) = montecarlo::summary_artifacts(&scenario.name, &all, baseline.as_ref());
+    output::write_all(out, &files)?;
+    let mut names = vec![Artifact::new(RUNS_FILE, ""), Artifact::new(SPEC_FILE, "")];
+    if baseline.is_some() {
+        names.push(Artifact::new(BASELINE_FILE, ""));
+    }
+    names.extend(files);
+    let mut text = format!(
+        "{} runs on {} ({}), {:.1} s wall; wrote {}\n",
+        jobs.len() - already,
+        scenario.name,
+        ev.describe(),
+        started.elapsed().as_secs_f64(),
+        output::describe(out, &names)
+    );
+    if let Some(b) = &baseline {
+        text += &format!(
+            "graph baseline: refined {:.1} s, spline family {} ({BASELINE_FILE})\n",
+            b.refined_time_s,
+            b.spline_family_time_s
+                .map_or("infeasible".into(), |f| format!("{f:.1} s"))
+        );
+    }
+    text += &montecarlo::summary_csv(&rows);
+    emit(None, &text)
+}
+
+/// A study's baseline: the one in `out` when resuming, else computed and saved there
+/// (`None`, with a warning, when there is none to be had).
+fn study_baseline(
+    settings: &asdplan::graph::GraphSettings,
+    scenario: &Scenario,
+    scenario_path: &Path,
+    out: &Path,
+    resume: bool,
+) -> Result<Option<Reference>> {
+    if resume && let Some(r) = read_baseline(out)? {
+        return Ok(Some(r));
+    }
+    let Some((b, r)) = baseline_or_warn(settings, scenario) else {
+        return Ok(None);
+    };
+    let file = GraphResultFile::new(scenario, ScenarioId::of_file(scenario, scenario_path), &b);
+    output::write_all(out, &[Artifact::json(BASELINE_FILE, &file)])?;
+    Ok(Some(r))
+}
+
+pub fn merge(a: MergeArgs) -> Result<()> {
+    let merged = montecarlo::merge(&a.dirs)?;
+    let (rows, files) = merged.artifacts()?;
+    output::write_all(&a.out, &files)
+        .with_context(|| format!("merging into {}", a.out.display()))?;
+    emit(None, &montecarlo::summary_csv(&rows))
+}

@@ -1,0 +1,145 @@
+//! Raw flags made into the library's checked settings. Every error names the flag.
+
+use std::path::Path;
+
+use anyhow::{Context as _, Result, anyhow, bail};
+
+use asdplan::Scenario;
+use asdplan::backend::Backend;
+use asdplan::graph::{GraphSettings, Neighbourhood};
+use asdplan::opt::{Algorithm, GaParams, PlanSettings, QpsoParams, Selection, StopRule};
+use asdplan::schemes::{Encoding, Scheme};
+
+use super::args::{BackendArg, GraphArgs, PlannerArgs, RunArgs, SchemeArg, SelectionArg};
+
+impl PlannerArgs {
+    /// The registry's optimizer `name` with the parameters these flags give it (optimizers
+    /// without flags of their own keep their defaults).
+    pub fn algorithm(&self, name: &str) -> Result<Algorithm> {
+        let mut a = Algorithm::by_name(name).ok_or_else(|| {
+            anyhow!(
+                "--algo: expected one of {}, got {name}",
+                Algorithm::builtin_names().join(", ")
+            )
+        })?;
+        match &mut a {
+            Algorithm::Ga(p) => {
+                *p = GaParams {
+                    elite_fraction: self.elite_fraction,
+                    crossover_fraction: self.crossover_fraction,
+                    ratio: self.ratio,
+                    mutation_rate: self.mutation_rate,
+                    selection: match self.selection {
+                        SelectionArg::InverseCost => Selection::InverseCost,
+                        SelectionArg::Rank => Selection::Rank,
+                    },
+                }
+            }
+            Algorithm::Qpso(p) => {
+                *p = QpsoParams {
+                    beta_start: self.beta_start,
+                    beta_end: self.beta_end,
+                }
+            }
+            Algorithm::Custom(_) => {}
+        }
+        Ok(a)
+    }
+
+    pub fn scheme(&self, s: SchemeArg) -> Scheme {
+        match s {
+            SchemeArg::Fs => Scheme::Fs,
+            SchemeArg::Cc => Scheme::Cc,
+            SchemeArg::Asd => Scheme::Asd {
+                per_annulus: self.per_annulus,
+            },
+        }
+    }
+}
+
+impl RunArgs {
+    /// The settings of one run, checked (errors name the flag). `default_stop` is the
+    /// command's default for `--stop`.
+    pub fn settings(
+        &self,
+        algorithm: Algorithm,
+        scheme: SchemeArg,
+        default_stop: bool,
+    ) -> Result<PlanSettings> {
+        let p = &self.planner;
+        let settings = PlanSettings {
+            algorithm,
+            scheme: p.scheme(scheme),
+            population: p.pop,
+            iterations: p.iters,
+            seed: self.seed,
+            stop: self.stop.unwrap_or(default_stop),
+            stop_rule: StopRule {
+                window: p.window,
+                tol: p.tol,
+            },
+        };
+        settings.validate().map_err(|e| anyhow!("--{e}"))?;
+        Ok(settings)
+    }
+
+    /// `--out`, for the commands that need a folder.
+    pub fn out_dir(&self, command: &str) -> Result<&Path> {
+        self.out
+            .as_deref()
+            .ok_or_else(|| anyhow!("--out: `{command}` needs a folder for its files (--out DIR)"))
+    }
+
+    pub fn backend(&self) -> Backend {
+        self.backend.lib()
+    }
+}
+
+impl BackendArg {
+    pub fn lib(self) -> Backend {
+        match self {
+            BackendArg::Auto => Backend::Auto,
+            BackendArg::Cpu => Backend::Cpu,
+            BackendArg::Gpu => Backend::Gpu,
+        }
+    }
+}
+
+/// Checks that the scenario's control points suit every scheme (ASD's `q` must divide `m`).
+pub fn check_schemes(scenario: &Scenario, file: &Path, schemes: &[Scheme]) -> Result<()> {
+    for s in schemes {
+        Encoding::new(scenario, *s)
+            .with_context(|| format!("{}: path.control_points", file.display()))?;
+    }
+    Ok(())
+}
+
+impl GraphArgs {
+    fn settings(&self) -> Result<GraphSettings> {
+        let Some(neighbourhood) = Neighbourhood::from_count(self.neighbours) else {
+            bail!(
+                "--neighbours: expected 8, 16 or 32, got {}",
+                self.neighbours
+            );
+        };
+        Ok(GraphSettings {
+            spacing_cells: self.spacing,
+            neighbourhood,
+            legs: self.legs,
+            iterations: self.refine_iters,
+            routes: !self.single_route,
+        })
+    }
+
+    /// The settings, checked against the scenario (errors name the flag).
+    pub fn checked(&self, scenario: &Scenario) -> Result<GraphSettings> {
+        let settings = self.settings()?;
+        settings.validate(scenario).map_err(|e| anyhow!("--{e}"))?;
+        Ok(settings)
+    }
+}
+
+/// A scenario file, read and validated.
+pub fn load(path: &Path) -> Result<Scenario> {
+    Ok(Scenario::load(path)?)
+}
