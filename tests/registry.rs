@@ -115,11 +115,19 @@ fn a_custom_optimizer_gets_its_own_table_in_a_study() {
         .collect();
     assert_eq!(
         names,
-        [("ga", "cc"), ("ga", "asd"), ("random", "cc"), ("random", "asd")]
+        [
+            ("ga", "cc"),
+            ("ga", "asd"),
+            ("random", "cc"),
+            ("random", "asd")
+        ]
     );
     assert!(rows.iter().all(|r| r.runs == 3));
     let md = montecarlo::summary_md("t", &rows, None);
-    assert!(md.contains("## Table I: GA") && md.contains("## Table II: RANDOM"), "{md}");
+    assert!(
+        md.contains("## Table I: GA") && md.contains("## Table II: RANDOM"),
+        "{md}"
+    );
     // It has no serde form, so its study cannot be recorded for --resume.
     let e = StudySpec::of(&study, &s).unwrap_err();
     assert!(e.to_string().contains("`random`"), "{e}");

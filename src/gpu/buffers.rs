@@ -1,0 +1,111 @@
+//! The device buffers, each with one role. The scenario's are made once per run; the
+//! population's are made for the largest population seen and reused every generation (the
+//! hot loop allocates nothing).
+
+use wgpu::BufferUsages as U;
+use wgpu::util::DeviceExt;
+
+use super::GpuError;
+use super::layout::PathResult;
+use super::pack::Packed;
+
+/// Paths per dispatch are a multiple of this, so that every binding offset is a multiple
+/// of 256 bytes (the largest `min_storage_buffer_offset_alignment` wgpu allows).
+pub const PATH_ALIGN: usize = 64;
+
+/// The scenario, uploaded once.
+pub struct ScenarioBuffers {
+    pub params: wgpu::Buffer,
+    pub vortices: wgpu::Buffer,
+    pub obstacles: wgpu::Buffer,
+    pub first: wgpu::Buffer,
+    pub weights: wgpu::Buffer,
+    /// Bound at slot 7 when no trace is asked for (bindings may not be left empty).
+    pub trace_dummy: wgpu::Buffer,
+}
+
+impl ScenarioBuffers {
+    pub fn new(device: &wgpu::Device, p: &Packed) -> ScenarioBuffers {
+        let init = |label, contents: &[u8], usage| {
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents,
+                usage,
+            })
+        };
+        ScenarioBuffers {
+            params: init(
+                "params",
+                bytemuck::bytes_of(&p.params),
+                U::UNIFORM | U::COPY_DST,
+            ),
+            vortices: init("vortices", bytemuck::cast_slice(&p.vortices), U::STORAGE),
+            obstacles: init("obstacles", bytemuck::cast_slice(&p.obstacles), U::STORAGE),
+            first: init("spline_first", bytemuck::cast_slice(&p.first), U::STORAGE),
+            weights: init(
+                "spline_weights",
+                bytemuck::cast_slice(&p.weights),
+                U::STORAGE,
+            ),
+            trace_dummy: init("trace (unused)", &[0u8; 16], U::STORAGE),
+        }
+    }
+}
+
+/// A population's buffers, sized for `capacity` paths. The control points are written into
+/// `upload` (mapped, host-visible) and copied to `cps` on the device, so that no generation
+/// allocates staging memory; results go `results` -> `download` (MAP_READ pairs only with
+/// COPY_DST, hence the separate buffer).
+pub struct PopulationBuffers {
+    pub upload: wgpu::Buffer,
+    pub upload_mapped: bool,
+    pub cps: wgpu::Buffer,
+    pub results: wgpu::Buffer,
+    pub download: wgpu::Buffer,
+    pub capacity: usize,
+}
+
+impl PopulationBuffers {
+    /// Buffers for `paths` paths of `m` control points (rounded up to [`PATH_ALIGN`]), or an
+    /// error when they exceed `max_buffer_size` or the device's memory.
+    pub fn new(
+        device: &wgpu::Device,
+        paths: usize,
+        m: usize,
+        max_buffer_size: u64,
+    ) -> Result<PopulationBuffers, GpuError> {
+        let cap = paths.div_ceil(PATH_ALIGN) * PATH_ALIGN;
+        let cps_bytes = (cap * m.max(1) * 8) as u64;
+        let res_bytes = (cap * std::mem::size_of::<PathResult>()) as u64;
+        if cps_bytes > max_buffer_size {
+            return Err(GpuError::TooLarge {
+                paths,
+                bytes: cps_bytes,
+                limit: max_buffer_size,
+            });
+        }
+        let scope = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let make = |label, size, usage, mapped_at_creation| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size,
+                usage,
+                mapped_at_creation,
+            })
+        };
+        let bufs = PopulationBuffers {
+            upload: make("upload", cps_bytes, U::MAP_WRITE | U::COPY_SRC, true),
+            upload_mapped: true,
+            cps: make("control_points", cps_bytes, U::STORAGE | U::COPY_DST, false),
+            results: make("results", res_bytes, U::STORAGE | U::COPY_SRC, false),
+            download: make("download", res_bytes, U::MAP_READ | U::COPY_DST, false),
+            capacity: cap,
+        };
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(GpuError::Device(format!(
+                "cannot allocate buffers for {paths} paths: {e}"
+            )));
+        }
+        Ok(bufs)
+    }
+}

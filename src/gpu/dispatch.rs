@@ -1,0 +1,223 @@
+//! One generation on the device: the control points go into the upload buffer, one
+//! command buffer copies them to the device, dispatches one workgroup per path (several
+//! dispatches when a population exceeds what one storage binding may hold), copies the
+//! results to the download buffer, and the host waits, with a timeout, to read them.
+
+use std::time::{Duration, Instant};
+
+use super::buffers::PopulationBuffers;
+use super::layout::PathResult;
+use super::pack::write_relative;
+use super::{GpuError, GpuEvaluator};
+
+/// How long one generation may take before the device is presumed hung.
+pub const TIMEOUT: Duration = Duration::from_secs(300);
+
+/// One dispatch's bind group and its paths.
+pub struct DispatchChunk {
+    bind_group: wgpu::BindGroup,
+    paths: usize,
+}
+
+impl GpuEvaluator {
+    /// Grows the population buffers to hold `paths` paths; they are never shrunk.
+    fn ensure_capacity(&mut self, paths: usize) -> Result<(), GpuError> {
+        if self.pop.as_ref().is_some_and(|p| paths <= p.capacity) {
+            return Ok(());
+        }
+        self.pop = Some(PopulationBuffers::new(
+            &self.device,
+            paths,
+            self.m,
+            self.max_buffer_size,
+        )?);
+        self.chunks.clear();
+        self.chunks_for = 0;
+        Ok(())
+    }
+
+    /// The population buffers, after [`GpuEvaluator::ensure_capacity`].
+    fn population(&self) -> Result<&PopulationBuffers, GpuError> {
+        self.pop
+            .as_ref()
+            .ok_or_else(|| GpuError::Device("no population buffers were made".into()))
+    }
+
+    /// Bind groups covering `paths` paths, one per dispatch.
+    fn prepare_chunks(
+        &mut self,
+        paths: usize,
+        trace: Option<&wgpu::Buffer>,
+    ) -> Result<(), GpuError> {
+        if self.chunks_for == paths && trace.is_none() && !self.chunks.is_empty() {
+            return Ok(());
+        }
+        let pop = self.population()?;
+        let sc = &self.scene;
+        let m = self.m as u64;
+        let mut chunks = Vec::new();
+        let mut first = 0;
+        while first < paths {
+            let n = (paths - first).min(self.max_paths_per_dispatch);
+            let range = |buf, stride| slice_binding(buf, first as u64 * stride, n as u64 * stride);
+            let whole = wgpu::Buffer::as_entire_binding;
+            // In binding order: 0 params, 1 vortices, 2 obstacles, 3-4 spline table, 5 control
+            // points, 6 results, 7 trace.
+            let bind_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("evaluate"),
+                layout: &self.pipeline.bind_layout,
+                entries: &[
+                    whole(&sc.params),
+                    whole(&sc.vortices),
+                    whole(&sc.obstacles),
+                    whole(&sc.first),
+                    whole(&sc.weights),
+                    range(&pop.cps, m.max(1) * 8),
+                    range(&pop.results, 8),
+                    whole(trace.unwrap_or(&sc.trace_dummy)),
+                ]
+                .into_iter()
+                .enumerate()
+                .map(|(binding, resource)| wgpu::BindGroupEntry {
+                    binding: binding as u32,
+                    resource,
+                })
+                .collect::<Vec<_>>(),
+            });
+            chunks.push(DispatchChunk {
+                bind_group,
+                paths: n,
+            });
+            first += n;
+        }
+        self.chunks = chunks;
+        self.chunks_for = if trace.is_some() { 0 } else { paths };
+        Ok(())
+    }
+
+    /// Writes the control points of `cps.len() / 2m` paths, relative to S and in f32, into
+    /// the upload buffer (mapping it again if the last generation unmapped it), converting
+    /// in parallel straight into the mapped memory.
+    pub(super) fn upload(&mut self, cps: &[f64]) -> Result<(), GpuError> {
+        let paths = cps.len() / (2 * self.m.max(1));
+        self.health.check()?;
+        self.ensure_capacity(paths.max(1))?;
+        if !self.population()?.upload_mapped {
+            let (tx, rx) = std::sync::mpsc::channel();
+            self.population()?
+                .upload
+                .map_async(wgpu::MapMode::Write, .., move |r| {
+                    let _ = tx.send(r);
+                });
+            self.wait("mapping the upload buffer", rx)?;
+        }
+        let upload = &self.population()?.upload;
+        let bytes = (cps.len() * 4) as u64;
+        if bytes > 0 {
+            let mut view = upload
+                .get_mapped_range_mut(..bytes)
+                .map_err(|e| GpuError::Device(e.to_string()))?;
+            write_relative(view.slice(..), cps, self.start);
+        }
+        upload.unmap();
+        if let Some(p) = &mut self.pop {
+            p.upload_mapped = false;
+        }
+        Ok(())
+    }
+
+    /// Polls until the device is idle, then takes the map callback's answer from `rx`.
+    pub(super) fn wait(
+        &self,
+        what: &str,
+        rx: std::sync::mpsc::Receiver<Result<(), wgpu::BufferAsyncError>>,
+    ) -> Result<(), GpuError> {
+        let polled = self.device.poll(wgpu::PollType::Wait {
+            submission_index: None,
+            timeout: Some(TIMEOUT),
+        });
+        if let Err(e) = polled {
+            self.health.check()?;
+            return Err(match e {
+                wgpu::PollError::Timeout => GpuError::Timeout(TIMEOUT),
+                other => GpuError::Device(other.to_string()),
+            });
+        }
+        match rx.recv_timeout(Duration::from_secs(1)) {
+            Ok(Ok(())) => Ok(()),
+            Ok(Err(e)) => Err(GpuError::Device(format!("{what}: {e}"))),
+            Err(_) => Err(GpuError::Timeout(TIMEOUT)),
+        }
+    }
+
+    /// Runs the shader over the `paths` paths [`GpuEvaluator::upload`] wrote, and hands
+    /// their results, still in the mapped download buffer, to `read`.
+    pub(super) fn run(
+        &mut self,
+        paths: usize,
+        trace: Option<&wgpu::Buffer>,
+        read: impl FnOnce(&[PathResult]),
+    ) -> Result<(), GpuError> {
+        self.health.check()?;
+        self.ensure_capacity(paths)?;
+        self.prepare_chunks(paths, trace)?;
+        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let pop = self.population()?;
+        let mut encoder = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("evaluate"),
+            });
+        let cps_bytes = (paths * self.m * 8) as u64;
+        if cps_bytes > 0 {
+            encoder.copy_buffer_to_buffer(&pop.upload, 0, &pop.cps, 0, cps_bytes);
+        }
+        {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("evaluate"),
+                timestamp_writes: None,
+            });
+            pass.set_pipeline(&self.pipeline.pipeline);
+            for chunk in &self.chunks {
+                // One workgroup per path on a 2-D grid: x holds at most max_workgroups.
+                let x = (chunk.paths as u32).min(self.max_workgroups);
+                let y = (chunk.paths as u32).div_ceil(x);
+                pass.set_bind_group(0, &chunk.bind_group, &[]);
+                pass.dispatch_workgroups(x, y, 1);
+            }
+        }
+        let bytes = (paths * std::mem::size_of::<PathResult>()) as u64;
+        encoder.copy_buffer_to_buffer(&pop.results, 0, &pop.download, 0, bytes);
+        let submitted = Instant::now();
+        self.queue.submit([encoder.finish()]);
+        let (tx, rx) = std::sync::mpsc::channel();
+        pop.download
+            .map_async(wgpu::MapMode::Read, ..bytes, move |r| {
+                let _ = tx.send(r);
+            });
+        let waited = self.wait("reading results back", rx);
+        let device_s = submitted.elapsed().as_secs_f64();
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(GpuError::Device(e.to_string()));
+        }
+        waited?;
+        {
+            let view = pop
+                .download
+                .get_mapped_range(..bytes)
+                .map_err(|e| GpuError::Device(e.to_string()))?;
+            read(bytemuck::cast_slice::<u8, PathResult>(&view));
+        }
+        pop.download.unmap();
+        self.device_s = device_s;
+        self.health.check()
+    }
+}
+
+fn slice_binding(buf: &wgpu::Buffer, offset: u64, size: u64) -> wgpu::BindingResource<'_> {
+    wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+        buffer: buf,
+        offset,
+        size: wgpu::BufferSize::new(size),
+    })
+}
