@@ -15,9 +15,13 @@
 // - Positions are relative to the start S (cells), so f32 keeps ~1e-7 relative precision
 //   on the small numbers that matter.
 //
-// Mirrors `src/cpu.rs` stage by stage: `spline_point` = `sample_path`, `segment_time` =
-// `segment_times`, `check_point` = `check_path`. Keep the structs in sync with
-// `src/gpu/layout.rs`.
+// Its CPU port is `src/cpu/shader.rs`: every function here has a twin of the same name there
+// (`polygon_point`, `spline_point`, `current_at`, `segment_time`, `check_point`, the tile
+// scan as `scan_tile`, `evaluate`), in f32, loops in the same shape; change both together.
+// The f64 reference stages of `src/cpu/mod.rs` map onto these: `sample_path` =
+// `spline_point`, `segment_currents` = `current_at`, `segment_times` = `segment_time`,
+// `arrival_times` = the tile scan plus carry, `check_path` = `check_point`. Keep the structs
+// in sync with `src/gpu/layout.rs`.
 
 const WG: u32 = 256u;
 

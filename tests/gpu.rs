@@ -207,6 +207,45 @@ fn stage_by_stage_parity_of_points_and_arrival_times() {
 }
 
 #[test]
+fn the_shader_matches_its_cpu_port_stage_by_stage() {
+    // The port (`cpu::shader`) runs the shader's own f32 steps in the same order, so the
+    // two differ only where the device's exp, sqrt or fused multiply-adds round otherwise:
+    // ten times tighter than the f64 reference's tolerance.
+    use asdplan::cpu::{Context, shader};
+    let s = bundled("paper-moving");
+    let Some(mut g) = gpu(&s) else { return };
+    let p = asdplan::gpu::pack::pack(&s.current, &Context::new(&s));
+    let cps = population(&s, Scheme::Asd { per_annulus: 1 }, 4, 9);
+    let m2 = 2 * s.path.control_points;
+    for i in 0..4 {
+        let path = &cps[i * m2..(i + 1) * m2];
+        let rel: Vec<[f32; 2]> = path
+            .chunks_exact(2)
+            .map(|c| [(c[0] - s.start[0]) as f32, (c[1] - s.start[1]) as f32])
+            .collect();
+        let (port, port_trace) = shader::evaluate(&p, &rel);
+        let (pts, times) = g.trace(path).unwrap();
+        for (k, (q, (a, t))) in port_trace.iter().zip(pts.iter().zip(&times)).enumerate() {
+            let want = [q[0] as f64 + s.start[0], q[1] as f64 + s.start[1]];
+            assert!(
+                (a[0] - want[0]).abs() < 1e-5 && (a[1] - want[1]).abs() < 1e-5,
+                "path {i} point {k}: gpu {a:?} port {want:?}"
+            );
+            let tq = q[2] as f64;
+            assert!(
+                (t - tq).abs() <= 1e-5 * tq.max(1.0),
+                "path {i} tau {k}: {t} vs {tq}"
+            );
+        }
+        let q = eval_all(&mut g, path, 1)[0];
+        let e = asdplan::gpu::pack::to_evaluation(&port);
+        assert_eq!(q.failure, e.failure, "path {i}");
+        let (a, b) = (q.travel_time_s.unwrap(), e.travel_time_s.unwrap());
+        assert!((a - b).abs() <= 1e-5 * b, "path {i}: gpu {a} port {b}");
+    }
+}
+
+#[test]
 fn a_population_split_over_several_dispatches_matches_one_dispatch() {
     let s = bundled("paper-fixed");
     let Some(one) = gpu(&s) else { return };

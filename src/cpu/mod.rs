@@ -24,6 +24,8 @@ use rayon::prelude::*;
 
 use crate::evaluate::{EvalError, Evaluation, Evaluator, Failure, check_buffer};
 use crate::field::CurrentField;
+pub mod shader;
+
 pub use crate::scenario::MovingDisc;
 use crate::scenario::{Domain, Scenario};
 use crate::spline::SplineTable;
