@@ -2,14 +2,23 @@
 //! obstacles, after "Optimal Path Planning based on Annular Space Decomposition for AUVs
 //! Operating in a Variable Environment", read through `MODEL.md`.
 //!
-//! Layers, bottom up: [`scenario`] (files in, validated data out), [`field`] (currents),
-//! [`spline`] (paths from control points), [`evaluate`] (the [`evaluate::Evaluator`] trait),
-//! [`cpu`] (the f64 reference evaluator) and [`gpu`] (its f32 WGSL mirror), [`backend`]
-//! (which of the two runs), [`schemes`] (FS/CC/ASD gene encodings), [`opt`] (GA and QPSO,
-//! their [`setting`] checks), [`graph`] (the deterministic near-optimal baseline every result
-//! is measured against), [`montecarlo`] (studies), [`report`], [`output`] and [`plot`]
-//! (files and figures), [`generate`] (random scenarios), [`bench`](mod@bench).
-//! The `asdplan` binary is a thin layer on top.
+//! Layers, bottom up:
+//! - data: [`scenario`] (files in, validated data out), [`field`] (the current: the
+//!   scenario's [`field::CurrentSource`] and the [`field::CurrentField`] every CPU consumer
+//!   evaluates), [`spline`] (paths from control points);
+//! - evaluation: [`evaluate`] (the [`evaluate::Evaluator`] trait and the MODEL.md §14
+//!   files), [`cpu`] (the f64 reference, stage by stage, and `cpu::shader`, the shader's
+//!   f32 port), [`gpu`] (the WGSL evaluator, by concern), [`backend`] (which of the two runs);
+//! - search: [`schemes`] (FS/CC/ASD gene encodings), [`opt`] (the driver, GA, QPSO and the
+//!   optimizer registry, checked by [`setting`]), [`graph`] (the deterministic near-optimal
+//!   baseline every result is measured against);
+//! - studies and outputs: [`montecarlo`] (Tables I–II, study.json, shards), [`compare`] (the
+//!   paper's figure pairs), [`report`] (result files), [`output`] (every file a run writes,
+//!   as artifacts written atomically), [`plot`] (figures), [`generate`] (random scenarios),
+//!   [`bench`](mod@bench).
+//!
+//! The `asdplan` binary is a thin layer on top. The README's layout section maps every
+//! MODEL.md formula to its CPU function and its WGSL function.
 
 pub mod backend;
 pub mod bench;

@@ -10,6 +10,7 @@
 //! the same way: the best path GA or QPSO could possibly find. A result's gap to the refined
 //! time splits into what the spline family costs and what is left to the optimizer.
 
+pub mod fit;
 pub mod lattice;
 pub mod refine;
 
@@ -272,7 +273,7 @@ fn refine_levels(
     let mut f = f64::INFINITY;
     for (i, &legs) in levels.iter().enumerate() {
         while waypoints.len() / 2 + 1 < legs {
-            *waypoints = refine::subdivide(scenario.start, waypoints, scenario.goal);
+            *waypoints = fit::subdivide(scenario.start, waypoints, scenario.goal);
         }
         let (ctx, _, per_leg) = polyline_family(scenario, legs);
         let obj = Objective::polyline(&ctx, per_leg);
@@ -352,7 +353,7 @@ pub fn baseline(scenario: &Scenario, settings: &GraphSettings) -> Result<Baselin
             coarse_s: None,
         };
         if let Some(p) = p {
-            let mut w = refine::resample(&p.points, levels[0]);
+            let mut w = fit::resample(&p.points, levels[0]);
             let f = refine_levels(scenario, settings, &mut w, head, 0, rest.is_empty());
             route.coarse_s = f.is_finite().then_some(f);
             if best.as_ref().is_none_or(|b| f < b.0) {
@@ -375,7 +376,7 @@ pub fn baseline(scenario: &Scenario, settings: &GraphSettings) -> Result<Baselin
         let w = if legs >= 2 {
             lp.points[1..legs].iter().flatten().copied().collect()
         } else {
-            refine::resample(&lp.points, 2)
+            fit::resample(&lp.points, 2)
         };
         refined = timed(&ctx, w);
         refined_knots = knots;
@@ -384,7 +385,7 @@ pub fn baseline(scenario: &Scenario, settings: &GraphSettings) -> Result<Baselin
 
     let t2 = Instant::now();
     let poly = &refined.trace.points;
-    let fit = refine::fit_spline(&reference, poly);
+    let fit = fit::fit_spline(&reference, poly);
     let obj = Objective::new(&reference);
     let fit_stages = [0.1, 0.02, 2.0 * MARGIN_CELLS].map(|band| Stage { band, hard: true });
     // The spline family's landscape near an obstacle has several local optima: a fit that

@@ -16,7 +16,6 @@
 //! polylines affordable. The `ASDPLAN_DEBUG_REFINE` variable prints every stage's
 //! iterations and objective to stderr.
 
-use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
 
 use crate::cpu::{Context, Scratch, ScratchPool, piece_time, sample_path, time_path};
@@ -528,121 +527,10 @@ fn direction(g: &[f64], mem: &[(Vec<f64>, Vec<f64>)]) -> Vec<f64> {
     q.iter().map(|v| -v).collect()
 }
 
-/// `legs - 1` waypoints evenly spaced by arc length along the polyline `points`, its ends
-/// excluded: the free control points of a degree-1 family with `legs` legs.
-pub fn resample(points: &[[f64; 2]], legs: usize) -> Vec<f64> {
-    let cum = arc_lengths(points);
-    let total = *cum.last().expect("a path has points");
-    (1..legs)
-        .flat_map(|j| at_length(points, &cum, total * j as f64 / legs as f64))
-        .collect()
-}
-
-fn arc_lengths(points: &[[f64; 2]]) -> Vec<f64> {
-    let mut cum = vec![0.0];
-    for w in points.windows(2) {
-        let l = (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]);
-        cum.push(cum.last().unwrap() + l);
-    }
-    cum
-}
-
-fn at_length(points: &[[f64; 2]], cum: &[f64], s: f64) -> [f64; 2] {
-    let i = cum.partition_point(|&c| c <= s).clamp(1, points.len() - 1);
-    let l = cum[i] - cum[i - 1];
-    let f = if l > 0.0 { (s - cum[i - 1]) / l } else { 0.0 };
-    let (a, b) = (points[i - 1], points[i]);
-    [a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1])]
-}
-
-/// The waypoints of a polyline with twice the legs and the same shape (a midpoint inserted
-/// in every leg).
-pub fn subdivide(start: [f64; 2], waypoints: &[f64], goal: [f64; 2]) -> Vec<f64> {
-    let mut pts = vec![start];
-    pts.extend(waypoints.chunks(2).map(|p| [p[0], p[1]]));
-    pts.push(goal);
-    let mut out = Vec::new();
-    for (i, w) in pts.windows(2).enumerate() {
-        if i > 0 {
-            out.extend_from_slice(&w[0]);
-        }
-        out.extend_from_slice(&[(w[0][0] + w[1][0]) / 2.0, (w[0][1] + w[1][1]) / 2.0]);
-    }
-    out
-}
-
-/// The least-squares fit of a spline family's `m` free control points to a polyline: the
-/// family's sample points `u_i` matched to the polyline's points at arc-length fraction
-/// `u_i` (S and D are fixed).
-pub fn fit_spline(ctx: &Context, polyline: &[[f64; 2]]) -> Vec<f64> {
-    let table = &ctx.table;
-    let (m, k) = (ctx.m, table.degree + 1);
-    let n = table.samples();
-    let cum = arc_lengths(polyline);
-    let total = *cum.last().expect("a path has points");
-    let params = crate::spline::sample_parameters(n - 2);
-    let mut a = DMatrix::<f64>::zeros(n, m);
-    let mut bx = DVector::<f64>::zeros(n);
-    let mut by = DVector::<f64>::zeros(n);
-    for (i, u) in params.enumerate() {
-        let q = at_length(polyline, &cum, total * u);
-        let (mut rx, mut ry) = (q[0], q[1]);
-        let f = table.first[i] as usize;
-        for j in 0..k {
-            let w = table.weights[i * k + j];
-            let idx = f + j;
-            if idx == 0 {
-                rx -= w * ctx.start[0];
-                ry -= w * ctx.start[1];
-            } else if idx == m + 1 {
-                rx -= w * ctx.goal[0];
-                ry -= w * ctx.goal[1];
-            } else {
-                a[(i, idx - 1)] += w;
-            }
-        }
-        bx[i] = rx;
-        by[i] = ry;
-    }
-    let ata = a.transpose() * &a;
-    let chol = ata.cholesky().expect("the basis has full column rank");
-    let (px, py) = (
-        chol.solve(&(a.transpose() * bx)),
-        chol.solve(&(a.transpose() * by)),
-    );
-    (0..m).flat_map(|j| [px[j], py[j]]).collect()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn resample_and_subdivide_keep_the_shape() {
-        let pts = [[0.0, 0.0], [4.0, 0.0], [4.0, 4.0]];
-        assert_eq!(resample(&pts, 4), vec![2.0, 0.0, 4.0, 0.0, 4.0, 2.0]);
-        let w = subdivide([0.0, 0.0], &[4.0, 0.0], [4.0, 4.0]);
-        assert_eq!(w, vec![2.0, 0.0, 4.0, 0.0, 4.0, 2.0]);
-    }
-
-    #[test]
-    fn the_spline_fit_reproduces_a_path_of_its_own_family() {
-        // A straight S -> D line is in every family: the fit must return points on it.
-        let s = crate::testkit::open_scenario(12);
-        let ctx = Context::new(&s);
-        let fit = fit_spline(&ctx, &[s.start, s.goal]);
-        let (dx, dy) = (s.goal[0] - s.start[0], s.goal[1] - s.start[1]);
-        let mut along = Vec::new();
-        for p in fit.chunks(2) {
-            let (px, py) = (p[0] - s.start[0], p[1] - s.start[1]);
-            let off = (px * dy - py * dx) / dx.hypot(dy);
-            assert!(off.abs() < 1e-9, "{p:?} is {off} cells off the line");
-            along.push((px * dx + py * dy) / (dx * dx + dy * dy));
-        }
-        // In order from S to D, strictly inside.
-        assert!(along.windows(2).all(|w| w[0] < w[1]), "{along:?}");
-        assert!(along[0] > 0.0 && along[along.len() - 1] < 1.0);
-    }
+    use crate::graph::fit::resample;
 
     #[test]
     fn the_local_polyline_gradient_matches_whole_path_differences() {

@@ -323,7 +323,15 @@ pub fn run_study(
 mod tests {
     use super::*;
 
-    fn rec(a: &str, s: &str, seed: u64, best: Option<f64>, conv: usize, t: f64) -> RunRecord {
+    /// A record for the tests of this module and its children.
+    pub(crate) fn rec(
+        a: &str,
+        s: &str,
+        seed: u64,
+        best: Option<f64>,
+        conv: usize,
+        t: f64,
+    ) -> RunRecord {
         RunRecord {
             algorithm: a.into(),
             scheme: s.into(),

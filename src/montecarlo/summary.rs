@@ -356,19 +356,7 @@ pub fn summary_artifacts(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn rec(a: &str, s: &str, seed: u64, best: Option<f64>, conv: usize, t: f64) -> RunRecord {
-        RunRecord {
-            algorithm: a.into(),
-            scheme: s.into(),
-            seed,
-            best_cost_s: best,
-            convergence_generation: conv,
-            wall_s: t,
-            evaluations: 100,
-            best_curve: vec![best],
-        }
-    }
+    use crate::montecarlo::tests::rec;
 
     #[test]
     fn statistics_against_hand_computation() {
