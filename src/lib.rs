@@ -29,6 +29,7 @@ pub mod field;
 pub mod generate;
 pub mod gpu;
 pub mod graph;
+pub mod lbfgs;
 pub mod montecarlo;
 pub mod opt;
 pub mod output;

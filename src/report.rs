@@ -89,6 +89,10 @@ pub struct ResultFile {
     pub stopped_early: bool,
     pub evaluations: u64,
     pub wall_s: f64,
+    /// What a budgeted search did (islands, restarts, migration, polish); absent for the
+    /// paper's single run.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub search: Option<crate::opt::SearchStats>,
     /// The gap to the graph baseline, when it was computed.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gap: Option<GapRecord>,
@@ -152,6 +156,7 @@ impl ResultFile {
             stopped_early: r.stopped_early,
             evaluations: r.evaluations,
             wall_s: r.wall_s,
+            search: r.search.clone(),
             gap: None,
         }
     }

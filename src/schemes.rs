@@ -15,7 +15,14 @@ pub enum Scheme {
     Cc,
     /// Annular space decomposition with `per_annulus` control points per annulus.
     Asd { per_annulus: usize },
+    /// FS with room to go round: `s_j in [0, OPEN_REACH l]` (a route around an obstacle
+    /// near D may need control points beyond D's distance). Beyond MODEL.md: the `auto`
+    /// preset's scheme, with bearing bounds it takes from the graph baseline's route.
+    Open,
 }
+
+/// How far beyond `l` the [`Scheme::Open`] control points may lie, in units of `l`.
+pub const OPEN_REACH: f64 = 1.5;
 
 impl Scheme {
     pub fn name(&self) -> &'static str {
@@ -23,6 +30,7 @@ impl Scheme {
             Scheme::Fs => "fs",
             Scheme::Cc => "cc",
             Scheme::Asd { .. } => "asd",
+            Scheme::Open => "open",
         }
     }
 }
@@ -59,6 +67,7 @@ impl Encoding {
         for j in 1..=m {
             let (s_lo, s_hi) = match scheme {
                 Scheme::Fs => (0.0, l),
+                Scheme::Open => (0.0, OPEN_REACH * l),
                 Scheme::Cc => {
                     let r = j as f64 * l / (m + 1) as f64;
                     (r, r)
@@ -131,10 +140,49 @@ impl Encoding {
     }
 }
 
+impl Encoding {
+    /// The genes of `points` (`m` control points, cells): each point's distance from S (m)
+    /// and bearing (rad), the bearing taken within a turn of the angle bounds' centre, then
+    /// clamped into the bounds. The inverse of [`Encoding::to_points`] for points within
+    /// the bounds; for others, the nearest genes the scheme allows.
+    pub fn to_genes(&self, points: &[f64]) -> Vec<f64> {
+        let mut genes = Vec::with_capacity(points.len());
+        for (j, p) in points.chunks_exact(2).enumerate() {
+            let (dx, dy) = (p[0] - self.start[0], p[1] - self.start[1]);
+            let s = dx.hypot(dy) * self.cell_size_m;
+            let (lo, hi) = (self.lo[2 * j + 1], self.hi[2 * j + 1]);
+            let mid = 0.5 * (lo + hi);
+            let tau = std::f64::consts::TAU;
+            let mut theta = dx.atan2(dy);
+            theta += ((mid - theta) / tau).round() * tau;
+            genes.push(s.clamp(self.lo[2 * j], self.hi[2 * j]));
+            genes.push(theta.clamp(lo, hi));
+        }
+        genes
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::testkit::open_scenario;
+
+    #[test]
+    fn genes_of_points_invert_to_points_within_the_bounds() {
+        let sc = open_scenario(4);
+        let e = Encoding::new(&sc, Scheme::Fs).unwrap();
+        let genes = [1000.0, 0.1, 20000.0, 0.7, 35000.0, 1.2, 50000.0, 0.9];
+        let mut pts = vec![0.0; 8];
+        e.to_points(&genes, &mut pts);
+        let back = e.to_genes(&pts);
+        for (a, b) in back.iter().zip(&genes) {
+            assert!((a - b).abs() < 1e-9 * b.abs().max(1.0), "{back:?}");
+        }
+        // A point behind S is clamped into the bounds.
+        let g = e.to_genes(&[0.0, 0.0, 2.0, 2.0, 3.0, 3.0, 1.0, -5.0]);
+        assert!(g.iter().zip(&e.lo).all(|(x, lo)| x >= lo));
+        assert!(g.iter().zip(&e.hi).all(|(x, hi)| x <= hi));
+    }
 
     #[test]
     fn asd_bounds_are_the_annuli() {

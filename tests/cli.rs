@@ -409,6 +409,8 @@ fn plan_writes_every_file_and_its_json_parses() {
     let o = asdplan!(
         "plan",
         scenario("paper-fixed"),
+        "--preset",
+        "paper",
         "--algo",
         "qpso",
         "--scheme",
@@ -477,6 +479,8 @@ fn plan_writes_every_file_and_its_json_parses() {
     let o2 = asdplan!(
         "plan",
         scenario("paper-fixed"),
+        "--preset",
+        "paper",
         "--algo",
         "qpso",
         "--pop",

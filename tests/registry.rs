@@ -25,6 +25,10 @@ impl Solver for RandomSearch {
     fn advance(&mut self, _costs: &[f64], _t: usize, _g: usize) {
         self.enc.random_genes(&mut self.rng, &mut self.genes);
     }
+    fn seed(&mut self, index: usize, genes: &[f64]) {
+        let n = genes.len();
+        self.genes[index * n..(index + 1) * n].copy_from_slice(genes);
+    }
 }
 
 struct RandomSearchFactory;

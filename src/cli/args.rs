@@ -45,12 +45,14 @@ pub struct PlannerArgs {
     /// ASD control points per annulus, `q` (must divide the scenario's control points).
     #[arg(long, default_value_t = 1)]
     pub per_annulus: usize,
-    /// Population size `rho`.
-    #[arg(long, default_value_t = 200)]
-    pub pop: usize,
-    /// Iterations `g` after the initial population.
-    #[arg(long, default_value_t = 100)]
-    pub iters: usize,
+    /// Population size `rho` (of each island). Default: the paper's 200 (`plan`'s `auto`
+    /// preset: 50).
+    #[arg(long)]
+    pub pop: Option<usize>,
+    /// Iterations `g` after the initial population (per epoch of an island). Default: the
+    /// paper's 100 (`plan`'s `auto` preset: 60).
+    #[arg(long)]
+    pub iters: Option<usize>,
     /// Stopping-rule tolerance.
     #[arg(long, default_value_t = 1e-6)]
     pub tol: f64,
@@ -113,6 +115,8 @@ pub enum SchemeArg {
     Fs,
     Cc,
     Asd,
+    /// FS with control points up to 1.5 l from S (beyond MODEL.md; the `auto` preset's).
+    Open,
 }
 
 impl SchemeArg {
@@ -184,4 +188,45 @@ pub fn parse_obstacle(s: &str) -> Result<RawObstacle, String> {
         growth_mps: growth,
         velocity_mps: vel,
     })
+}
+
+/// `plan`'s budgeted search (beyond MODEL.md; see `asdplan::opt::search`). Every flag left
+/// out takes the `--preset`'s value.
+#[derive(Args, Debug, Clone)]
+pub struct SearchArgs {
+    /// `auto`: the planner's choice for a good path in a few seconds (printed); `paper`:
+    /// the paper's settings exactly (GA, ASD, 200 x 100, random init, one population).
+    #[arg(long, value_enum, default_value = "auto")]
+    pub preset: Preset,
+    /// Evaluations in all: every island, restart and polish step counts.
+    #[arg(long)]
+    pub budget: Option<u64>,
+    /// Independent populations of `--pop` each, evaluated together every generation.
+    #[arg(long)]
+    pub islands: Option<usize>,
+    /// Generations between migrations of each island's best to the next (0: none).
+    #[arg(long, value_name = "G")]
+    pub migrate_every: Option<usize>,
+    /// Restart an island from a fresh population (keeping the best) when it stalls.
+    #[arg(long, num_args = 0..=1, require_equals = true, default_missing_value = "true", value_name = "BOOL")]
+    pub restarts: Option<bool>,
+    /// Polish the best path with L-BFGS over its genes at the end.
+    #[arg(long, num_args = 0..=1, require_equals = true, default_missing_value = "true", value_name = "BOOL")]
+    pub polish: Option<bool>,
+    /// First population: `random` (MODEL.md §7) or `baseline` (seeded with the graph
+    /// baseline's spline-family fit).
+    #[arg(long, value_enum)]
+    pub init: Option<InitArg>,
+}
+
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Preset {
+    Auto,
+    Paper,
+}
+
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum InitArg {
+    Random,
+    Baseline,
 }

@@ -1,18 +1,26 @@
 //! `asdplan plan`: one planner run (GA or QPSO over a scheme), or the graph baseline alone.
 
 use std::path::PathBuf;
+use std::time::Instant;
 
 use anyhow::Result;
 use clap::Args;
 
 use asdplan::Scenario;
 use asdplan::graph::Baseline;
-use asdplan::opt::{self, IterationRecord, PlanResult};
+use asdplan::opt::{self, Algorithm, IterationRecord, PlanResult, PlanSettings, SearchSettings};
 use asdplan::output::{self, json_text};
 use asdplan::report::{self, GapRecord, GraphResultFile, ResultFile, ScenarioId, hms};
 
-use super::args::{GraphArgs, RunArgs, SchemeArg, plan_algorithm_names};
-use super::settings::{check_schemes, load};
+use super::args::{
+    GraphArgs, InitArg, Preset, RunArgs, SchemeArg, SearchArgs, plan_algorithm_names,
+};
+use super::settings::{PAPER_SIZE, check_schemes, load};
+
+/// The `auto` preset's island size `(population, iterations per epoch)`: many small islands
+/// that restart often find the best basin more reliably than a few large ones (measured on
+/// the bundled scenarios at 100,000 evaluations; docs/PERFORMANCE.md).
+const AUTO_SIZE: (usize, usize) = (50, 60);
 use super::{baseline_or_warn, emit, make_evaluator, progress};
 
 #[derive(Args, Debug)]
@@ -20,54 +28,245 @@ pub struct PlanArgs {
     /// Scenario file (TOML).
     pub scenario: PathBuf,
     /// An optimizer of the registry (`ga`, `qpso`), or `graph` (the deterministic baseline
-    /// every result is compared with).
-    #[arg(long, default_value = "ga", value_parser = plan_algorithm_names())]
-    pub algo: String,
-    /// Control-point scheme (MODEL.md §7).
-    #[arg(long, value_enum, default_value = "asd")]
-    pub scheme: SchemeArg,
+    /// every result is compared with). Default: the preset's (`auto`: qpso; `paper`: ga).
+    #[arg(long, value_parser = plan_algorithm_names())]
+    pub algo: Option<String>,
+    /// Control-point scheme (MODEL.md §7). Default: the preset's (`auto`: fs with the
+    /// bearing bounds opened to a full turn; `paper`: asd).
+    #[arg(long, value_enum)]
+    pub scheme: Option<SchemeArg>,
     #[command(flatten)]
     pub run: RunArgs,
+    #[command(flatten)]
+    pub search: SearchArgs,
     /// Print result.json instead of the summary.
     #[arg(long)]
     pub json: bool,
-    /// Skip the graph baseline, and with it the optimality gap.
+    /// Skip the graph baseline, and with it the optimality gap (`--init baseline` still
+    /// runs it, for its seeds).
     #[arg(long)]
     pub no_gap: bool,
     #[command(flatten)]
     pub graph: GraphArgs,
 }
 
+/// What `plan` runs: the paper's single run, or a budgeted search, on `scenario` (the
+/// file's, or with the bearing bounds the preset opened).
+struct Choice {
+    scenario: Scenario,
+    settings: PlanSettings,
+    search: Option<SearchSettings>,
+    init: InitArg,
+    /// What was chosen, in words, for the summary.
+    described: String,
+}
+
+/// The `auto` preset's budget: about two seconds of a 2-core CPU's evaluations after the
+/// baseline (whose ~3 s the seeds and the gap need anyway), from the work per path
+/// (segments x current terms), so it is the same on every machine; ten times that on a
+/// GPU. Clamped to [4,000, 2,000,000].
+fn auto_budget(scenario: &Scenario, gpu: bool) -> u64 {
+    let terms = scenario.path.segments() as f64
+        * (scenario.current.vortices.len() + scenario.obstacles.len() + 1) as f64;
+    let cpu = (2.0e9 / terms).round() as u64;
+    let b = if gpu { cpu * 10 } else { cpu };
+    b.clamp(4_000, 2_000_000)
+}
+
+/// The `auto` preset's bearing bounds: those of the graph baseline's refined route as seen
+/// from S, widened by 25 deg each way (a full turn at most); without a baseline, the goal's
+/// bearing +/- 90 deg.
+fn route_bearings(scenario: &Scenario, baseline: Option<&Baseline>) -> [f64; 2] {
+    let centre = scenario.goal_bearing_deg();
+    let Some(b) = baseline else {
+        return [centre - 90.0, centre + 90.0];
+    };
+    let s = scenario.start;
+    let (mut lo, mut hi) = (0.0f64, 0.0f64);
+    for p in &b.refined.trace.points {
+        let (dx, dy) = (p[0] - s[0], p[1] - s[1]);
+        if dx.hypot(dy) < 1.0 {
+            continue;
+        }
+        // The bearing relative to the goal's, in (-180, 180].
+        let mut rel = dx.atan2(dy).to_degrees() - centre;
+        rel -= (rel / 360.0).round() * 360.0;
+        lo = lo.min(rel);
+        hi = hi.max(rel);
+    }
+    let (lo, hi) = ((lo - 25.0).max(-180.0), (hi + 25.0).min(180.0));
+    [centre + lo, centre + hi]
+}
+
+impl Choice {
+    fn resolve(
+        a: &PlanArgs,
+        scenario: &Scenario,
+        algo: &str,
+        gpu: bool,
+        baseline: Option<&Baseline>,
+    ) -> Result<Choice> {
+        let sa = &a.search;
+        let auto = sa.preset == Preset::Auto;
+        let scheme = a.scheme.unwrap_or(if auto {
+            SchemeArg::Open
+        } else {
+            SchemeArg::Asd
+        });
+        let mut scenario = scenario.clone();
+        let mut described = String::new();
+        if auto && a.scheme.is_none() {
+            scenario.path.theta_deg = route_bearings(&scenario, baseline);
+        }
+        // Every optimizer's flags are checked, whichever runs: a bad value is an error, not
+        // something the choice of optimizer hides.
+        for name in Algorithm::builtin_names() {
+            a.run
+                .settings(a.run.planner.algorithm(name)?, scheme, false)?;
+        }
+        let algorithm = a.run.planner.algorithm(algo)?;
+        let size = if auto { AUTO_SIZE } else { PAPER_SIZE };
+        let settings = a.run.settings_sized(algorithm, scheme, false, size)?;
+        check_schemes(&scenario, &a.scenario, &[settings.scheme])?;
+        let any_search = sa.budget.is_some()
+            || sa.islands.is_some()
+            || sa.migrate_every.is_some()
+            || sa.restarts.is_some()
+            || sa.polish.is_some()
+            || sa.init.is_some();
+        let init = sa.init.unwrap_or(if auto {
+            InitArg::Baseline
+        } else {
+            InitArg::Random
+        });
+        if !auto && !any_search {
+            return Ok(Choice {
+                scenario,
+                settings,
+                search: None,
+                init,
+                described,
+            });
+        }
+        let one_run = (settings.population * (settings.iterations + 1)) as u64;
+        let search = SearchSettings {
+            budget: sa.budget.unwrap_or(if auto {
+                auto_budget(&scenario, gpu)
+            } else {
+                one_run
+            }),
+            islands: sa.islands.unwrap_or(if auto { 8 } else { 1 }),
+            migrate_every: sa.migrate_every.unwrap_or(if auto { 10 } else { 0 }),
+            // A budget larger than one run is spent on restarts unless asked otherwise.
+            restarts: sa
+                .restarts
+                .unwrap_or(auto || sa.budget.is_some_and(|b| b > one_run)),
+            polish: sa.polish.unwrap_or(auto),
+            polish_share: 0.2,
+            seeds: Vec::new(),
+            base: settings.clone(),
+        };
+        search.validate().map_err(|e| anyhow::anyhow!("--{e}"))?;
+        if auto {
+            described = format!(
+                "preset auto chose {}, {} islands of {}, budget {} evaluations ({}), init {}, \
+                 migration every {} generations, restarts {}, polish {}{}\n",
+                settings.label(),
+                search.islands,
+                settings.population,
+                search.budget,
+                if gpu { "gpu" } else { "cpu" },
+                if init == InitArg::Baseline {
+                    "baseline"
+                } else {
+                    "random"
+                },
+                search.migrate_every,
+                if search.restarts { "on" } else { "off" },
+                if search.polish { "on" } else { "off" },
+                if a.scheme.is_none() {
+                    format!(
+                        ", bearings {:.0}..{:.0} deg",
+                        scenario.path.theta_deg[0], scenario.path.theta_deg[1]
+                    )
+                } else {
+                    String::new()
+                }
+            );
+        }
+        Ok(Choice {
+            scenario,
+            settings,
+            search: Some(search),
+            init,
+            described,
+        })
+    }
+}
+
 pub fn run(a: PlanArgs) -> Result<()> {
+    let started = Instant::now();
     let scenario = load(&a.scenario)?;
-    if a.algo == "graph" {
+    let auto = a.search.preset == Preset::Auto;
+    let algo = a
+        .algo
+        .clone()
+        .unwrap_or_else(|| if auto { "qpso" } else { "ga" }.to_string());
+    if algo == "graph" {
         return graph_plan(&a, &scenario);
     }
-    let graph_settings = if a.no_gap {
-        None
-    } else {
-        Some(a.graph.checked(&scenario)?)
-    };
-    let algorithm = a.run.planner.algorithm(&a.algo)?;
-    let settings = a.run.settings(algorithm, a.scheme, false)?;
-    check_schemes(&scenario, &a.scenario, &[settings.scheme])?;
     let mut ev = make_evaluator(a.run.backend(), &scenario)?;
-    let bar = progress(settings.iterations as u64 + 1, a.run.quiet, "iterations");
+    let init = a.search.init.unwrap_or(if auto {
+        InitArg::Baseline
+    } else {
+        InitArg::Random
+    });
+    let want_baseline = !a.no_gap || init == InitArg::Baseline;
+    let graph_settings = want_baseline
+        .then(|| a.graph.checked(&scenario))
+        .transpose()?;
+    let baseline = graph_settings
+        .as_ref()
+        .and_then(|g| baseline_or_warn(g, &scenario));
+    let gpu = ev.backend() == "gpu";
+    let mut choice = Choice::resolve(&a, &scenario, &algo, gpu, baseline.as_ref().map(|b| &b.0))?;
+    if let (Some(search), Some((b, _))) = (&mut choice.search, &baseline)
+        && choice.init == InitArg::Baseline
+    {
+        search.seeds = vec![b.spline.control_points.clone()];
+    }
+    let settings = &choice.settings;
+    let steps = match &choice.search {
+        Some(s) => s.budget,
+        None => settings.iterations as u64 + 1,
+    };
+    let what = if choice.search.is_some() {
+        "evaluations"
+    } else {
+        "iterations"
+    };
+    let bar = progress(steps, a.run.quiet, what);
+    let searching = choice.search.is_some();
     let mut observer = |r: &IterationRecord| {
-        bar.set_position(r.iteration as u64 + 1);
+        bar.set_position(if searching {
+            r.evaluations
+        } else {
+            r.iteration as u64 + 1
+        });
         if r.best_cost_s.is_finite() {
             bar.set_message(format!("best {:.1} s", r.best_cost_s));
         }
         std::ops::ControlFlow::Continue(())
     };
-    let result = opt::plan(&scenario, &settings, ev.as_mut(), &mut observer)?;
+    let result = match &choice.search {
+        None => opt::plan(&choice.scenario, settings, ev.as_mut(), &mut observer)?,
+        Some(s) => opt::search(&choice.scenario, s, ev.as_mut(), &mut observer)?,
+    };
     bar.finish_and_clear();
     let trace = report::trace_best(&scenario, &result);
     let id = ScenarioId::of_file(&scenario, &a.scenario);
-    let mut file = ResultFile::new(&scenario, id, ev.describe(), &result, &trace);
-    let baseline = graph_settings
-        .as_ref()
-        .and_then(|g| baseline_or_warn(g, &scenario));
+    let mut file = ResultFile::new(&choice.scenario, id, ev.describe(), &result, &trace);
+    let baseline = if a.no_gap { None } else { baseline };
     if let Some((_, r)) = &baseline {
         file.gap = Some(GapRecord::new(r, result.best.cost_s));
     }
@@ -83,7 +282,14 @@ pub fn run(a: PlanArgs) -> Result<()> {
     let text = if a.json {
         json_text(&file)
     } else {
-        summary(&scenario, &result, &file, ev.describe(), written)
+        let mut t = choice.described.clone();
+        t += &summary(&scenario, &result, &file, ev.describe(), written);
+        t += &format!(
+            "command: {:.2} s wall in all (the planner's {:.2} s, the graph baseline and the files included)\n",
+            started.elapsed().as_secs_f64(),
+            result.wall_s
+        );
+        t
     };
     emit(None, &text)
 }

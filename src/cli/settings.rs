@@ -49,6 +49,7 @@ impl PlannerArgs {
     pub fn scheme(&self, s: SchemeArg) -> Scheme {
         match s {
             SchemeArg::Fs => Scheme::Fs,
+            SchemeArg::Open => Scheme::Open,
             SchemeArg::Cc => Scheme::Cc,
             SchemeArg::Asd => Scheme::Asd {
                 per_annulus: self.per_annulus,
@@ -56,6 +57,9 @@ impl PlannerArgs {
         }
     }
 }
+
+/// The paper's population and iterations, `(rho, g)`.
+pub const PAPER_SIZE: (usize, usize) = (200, 100);
 
 impl RunArgs {
     /// The settings of one run, checked (errors name the flag). `default_stop` is the
@@ -66,12 +70,23 @@ impl RunArgs {
         scheme: SchemeArg,
         default_stop: bool,
     ) -> Result<PlanSettings> {
+        self.settings_sized(algorithm, scheme, default_stop, PAPER_SIZE)
+    }
+
+    /// [`RunArgs::settings`] with another default `(population, iterations)`.
+    pub fn settings_sized(
+        &self,
+        algorithm: Algorithm,
+        scheme: SchemeArg,
+        default_stop: bool,
+        (pop, iters): (usize, usize),
+    ) -> Result<PlanSettings> {
         let p = &self.planner;
         let settings = PlanSettings {
             algorithm,
             scheme: p.scheme(scheme),
-            population: p.pop,
-            iterations: p.iters,
+            population: p.pop.unwrap_or(pop),
+            iterations: p.iters.unwrap_or(iters),
             seed: self.seed,
             stop: self.stop.unwrap_or(default_stop),
             stop_rule: StopRule {

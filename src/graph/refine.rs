@@ -19,6 +19,7 @@
 use rayon::prelude::*;
 
 use crate::cpu::{Context, Scratch, ScratchPool, piece_time, sample_path, time_path};
+use crate::lbfgs::{direction, dot};
 
 /// The clearance (cells) the refined paths keep from every obstacle disc: MODEL.md §12's
 /// near-boundary threshold, so every backend agrees that the path is clear.
@@ -490,41 +491,6 @@ impl LocalBuf {
             cv: z(segments),
         }
     }
-}
-
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
-
-/// The L-BFGS two-loop recursion: `-H g` from the stored `(s, y)` pairs.
-fn direction(g: &[f64], mem: &[(Vec<f64>, Vec<f64>)]) -> Vec<f64> {
-    if g.iter().any(|v| !v.is_finite()) {
-        return g
-            .iter()
-            .map(|&v| if v.is_finite() { -v } else { 0.0 })
-            .collect();
-    }
-    let mut q = g.to_vec();
-    let mut alphas = Vec::with_capacity(mem.len());
-    for (s, y) in mem.iter().rev() {
-        let rho = 1.0 / dot(y, s);
-        let a = rho * dot(s, &q);
-        for (qi, yi) in q.iter_mut().zip(y) {
-            *qi -= a * yi;
-        }
-        alphas.push((rho, a));
-    }
-    if let Some((s, y)) = mem.last() {
-        let gamma = dot(s, y) / dot(y, y);
-        q.iter_mut().for_each(|v| *v *= gamma);
-    }
-    for ((s, y), (rho, a)) in mem.iter().zip(alphas.into_iter().rev()) {
-        let b = rho * dot(y, &q);
-        for (qi, si) in q.iter_mut().zip(s) {
-            *qi += (a - b) * si;
-        }
-    }
-    q.iter().map(|v| -v).collect()
 }
 
 #[cfg(test)]

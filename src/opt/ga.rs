@@ -158,6 +158,11 @@ impl Solver for Ga {
         &self.genes
     }
 
+    fn seed(&mut self, index: usize, genes: &[f64]) {
+        let n = genes.len();
+        self.genes[index * n..(index + 1) * n].copy_from_slice(genes);
+    }
+
     fn advance(&mut self, costs: &[f64], _t: usize, _g: usize) {
         let n = self.enc.genes();
         let (n_e, n_x) = self.params.split(self.rho);

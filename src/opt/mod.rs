@@ -8,8 +8,10 @@
 //! itself, K runs can later share one batched evaluation by stepping in lockstep.
 
 pub mod ga;
+pub mod polish;
 pub mod qpso;
 pub mod registry;
+pub mod search;
 
 use std::ops::ControlFlow;
 use std::time::Instant;
@@ -27,6 +29,7 @@ use crate::setting::{SettingError, require};
 pub use ga::{Ga, GaParams, Selection};
 pub use qpso::{Qpso, QpsoParams};
 pub use registry::{Algorithm, Custom, SolverFactory};
+pub use search::{SearchSettings, SearchStats, search};
 
 /// The stopping rule of Eq. 39 (MODEL.md §10).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -147,6 +150,10 @@ pub trait Solver {
     /// Takes the costs of the current population and builds the next one, iteration `t`
     /// of `g` (1-based).
     fn advance(&mut self, costs: &[f64], t: usize, g: usize);
+    /// Replaces individual `index` of the current (not yet evaluated) population with
+    /// `genes`, which lie within the encoding's bounds: how a first population is seeded
+    /// (`--init baseline`), a restart keeps the best so far, and islands migrate.
+    fn seed(&mut self, index: usize, genes: &[f64]);
 }
 
 /// One iteration's record.
@@ -203,6 +210,9 @@ pub struct PlanResult {
     /// batched evaluation. Equals `wall_s` for a run alone; in lockstep it is what the run
     /// would have cost by itself, where `wall_s` counts the whole shared batch.
     pub compute_s: f64,
+    /// What the budgeted search did beyond one run (islands, restarts, polish); `None` for
+    /// a run of [`plan`].
+    pub search: Option<search::SearchStats>,
 }
 
 impl PlanResult {
@@ -346,6 +356,7 @@ impl Run {
             evaluations: self.evaluations,
             wall_s: self.wall_s,
             compute_s: self.compute_s,
+            search: None,
         }
     }
 }

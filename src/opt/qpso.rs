@@ -149,6 +149,11 @@ impl Solver for Qpso {
         &self.x
     }
 
+    fn seed(&mut self, index: usize, genes: &[f64]) {
+        let n = genes.len();
+        self.x[index * n..(index + 1) * n].copy_from_slice(genes);
+    }
+
     fn advance(&mut self, costs: &[f64], t: usize, g: usize) {
         self.absorb(costs);
         self.step(self.params.beta(t, g));

@@ -1,0 +1,206 @@
+//! A local polish of one candidate: L-BFGS over its free genes, scaled to `[0, 1]` by the
+//! scheme's bounds and kept inside them by projection, costed through the same
+//! [`Evaluator`] as the population (so it runs on the GPU too and every evaluation counts).
+//!
+//! Gradients are forward differences (backward at an upper bound), one batch of `n` paths;
+//! a gene whose probe makes the path infeasible (it would touch an obstacle) is held for
+//! that step. Each step tries [`TRIALS`] lengths along the direction in one batch and keeps
+//! the best, so a step costs `n + TRIALS` evaluations. GA and QPSO stop near an optimum but
+//! not at it (their moves are random); this takes the rest.
+
+use super::PlanError;
+use crate::evaluate::{Evaluation, Evaluator};
+use crate::lbfgs::{direction, dot};
+use crate::schemes::Encoding;
+
+/// Step lengths tried per iteration, each half the one before.
+pub const TRIALS: usize = 8;
+/// Forward-difference step, in units of a gene's range.
+const FD_STEP: f64 = 1e-6;
+/// Pairs kept by the L-BFGS memory.
+const MEMORY: usize = 8;
+
+/// What a polish found and spent.
+pub struct Polished {
+    pub genes: Vec<f64>,
+    pub best: Evaluation,
+    pub evaluations: u64,
+    pub iterations: usize,
+}
+
+/// The free genes in `[0, 1]` and back, and batches of candidates costed in one call.
+struct Space<'a> {
+    enc: &'a Encoding,
+    free: Vec<usize>,
+    width: Vec<f64>,
+    genes: Vec<f64>,
+    points: Vec<f64>,
+    evals: Vec<Evaluation>,
+    used: u64,
+}
+
+impl Space<'_> {
+    fn to_u(&self, g: &[f64]) -> Vec<f64> {
+        self.free
+            .iter()
+            .zip(&self.width)
+            .map(|(&d, w)| ((g[d] - self.enc.lo[d]) / w).clamp(0.0, 1.0))
+            .collect()
+    }
+
+    /// Costs the candidates `rows` (free genes in `[0, 1]`; the fixed ones from `base`).
+    fn cost(
+        &mut self,
+        base: &[f64],
+        rows: &[Vec<f64>],
+        ev: &mut dyn Evaluator,
+    ) -> Result<Vec<(Evaluation, Vec<f64>)>, PlanError> {
+        let m2 = self.enc.genes();
+        let k = rows.len();
+        self.genes.resize(k * m2, 0.0);
+        self.points.resize(k * m2, 0.0);
+        self.evals.resize(k, Evaluation::UNEVALUATED);
+        for (r, row) in rows.iter().enumerate() {
+            let g = &mut self.genes[r * m2..(r + 1) * m2];
+            g.copy_from_slice(base);
+            for ((&d, w), &x) in self.free.iter().zip(&self.width).zip(row) {
+                g[d] = self.enc.lo[d] + x.clamp(0.0, 1.0) * w;
+            }
+        }
+        self.enc.to_points(&self.genes, &mut self.points);
+        ev.evaluate(&self.points, &mut self.evals)?;
+        self.used += k as u64;
+        Ok((0..k)
+            .map(|r| (self.evals[r], self.genes[r * m2..(r + 1) * m2].to_vec()))
+            .collect())
+    }
+
+    /// The forward-difference gradient at `u` (cost `f`), with `base` the genes there.
+    fn gradient(
+        &mut self,
+        base: &[f64],
+        u: &[f64],
+        f: f64,
+        ev: &mut dyn Evaluator,
+    ) -> Result<Vec<f64>, PlanError> {
+        let probes: Vec<Vec<f64>> = (0..u.len())
+            .map(|i| {
+                let mut p = u.to_vec();
+                p[i] += if p[i] + FD_STEP <= 1.0 {
+                    FD_STEP
+                } else {
+                    -FD_STEP
+                };
+                p
+            })
+            .collect();
+        let r = self.cost(base, &probes, ev)?;
+        Ok((0..u.len())
+            .map(|i| {
+                let c = r[i].0.cost_s;
+                if c.is_finite() {
+                    (c - f) / (probes[i][i] - u[i])
+                } else {
+                    0.0
+                }
+            })
+            .collect())
+    }
+}
+
+/// Polishes `genes` (cost `best`) for at most `budget` evaluations; `on_step` sees the
+/// best cost and the evaluations spent after every step. Never returns a worse candidate.
+pub fn polish(
+    enc: &Encoding,
+    evaluator: &mut dyn Evaluator,
+    genes: &[f64],
+    best: Evaluation,
+    budget: u64,
+    on_step: &mut dyn FnMut(f64, u64),
+) -> Result<Polished, PlanError> {
+    let free: Vec<usize> = (0..enc.genes()).filter(|&d| enc.is_free(d)).collect();
+    let n = free.len();
+    let mut out = Polished {
+        genes: genes.to_vec(),
+        best,
+        evaluations: 0,
+        iterations: 0,
+    };
+    if n == 0 || !best.cost_s.is_finite() || budget < (2 * n + TRIALS) as u64 {
+        return Ok(out);
+    }
+    let mut sp = Space {
+        width: free.iter().map(|&d| enc.hi[d] - enc.lo[d]).collect(),
+        free,
+        enc,
+        genes: Vec::new(),
+        points: Vec::new(),
+        evals: Vec::new(),
+        used: 0,
+    };
+    let mut u = sp.to_u(genes);
+    let mut f = best.cost_s;
+    let mut g = sp.gradient(&out.genes, &u, f, evaluator)?;
+    let mut mem: Vec<(Vec<f64>, Vec<f64>)> = Vec::new();
+    // The largest move of one gene in a step, in units of its range.
+    let mut step = 1e-2;
+    while sp.used + (n + TRIALS) as u64 <= budget && step > 1e-12 {
+        let mut d = direction(&g, &mem);
+        if dot(&d, &g) >= 0.0 {
+            mem.clear();
+            d = g.iter().map(|v| -v).collect();
+        }
+        let dmax = d.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        if dmax <= 0.0 {
+            break;
+        }
+        let trials: Vec<Vec<f64>> = (0..TRIALS)
+            .map(|j| {
+                let a = step * 0.5f64.powi(j as i32) / dmax;
+                u.iter()
+                    .zip(&d)
+                    .map(|(x, di)| (x + a * di).clamp(0.0, 1.0))
+                    .collect()
+            })
+            .collect();
+        let tried = sp.cost(&out.genes, &trials, evaluator)?;
+        out.iterations += 1;
+        let Some((j, (e, genes))) = tried
+            .into_iter()
+            .enumerate()
+            .min_by(|a, b| a.1.0.cost_s.total_cmp(&b.1.0.cost_s))
+        else {
+            break;
+        };
+        if e.cost_s < f {
+            let s: Vec<f64> = trials[j].iter().zip(&u).map(|(a, b)| a - b).collect();
+            u = trials[j].clone();
+            f = e.cost_s;
+            out.best = e;
+            out.genes = genes;
+            // Grow the step again after a step that needed to shrink little.
+            step = (step * 0.5f64.powi(j as i32) * 2.0).min(0.1);
+            if sp.used + n as u64 > budget {
+                on_step(f, sp.used);
+                break;
+            }
+            let new_g = sp.gradient(&out.genes, &u, f, evaluator)?;
+            let y: Vec<f64> = new_g.iter().zip(&g).map(|(a, b)| a - b).collect();
+            if dot(&s, &y) > 1e-12 {
+                mem.push((s, y));
+                if mem.len() > MEMORY {
+                    mem.remove(0);
+                }
+            }
+            g = new_g;
+        } else if !mem.is_empty() {
+            // The quasi-Newton direction failed: try steepest descent from here.
+            mem.clear();
+        } else {
+            step *= 0.5f64.powi(TRIALS as i32);
+        }
+        on_step(f, sp.used);
+    }
+    out.evaluations = sp.used;
+    Ok(out)
+}

@@ -1,0 +1,311 @@
+//! Search that gets better with the budget (beyond MODEL.md; `--preset paper` does none of
+//! it). The paper's GA and QPSO, run once, stall far from the optimum however large the
+//! population, as the EC literature and the GPU EC libraries (EvoX, evosax) know; so:
+//!
+//! - **islands**: several independent populations, each its own [`Run`] with its own random
+//!   stream, evaluated together in one batched call per generation (a GPU sees all of
+//!   them at once);
+//! - **migration**: every few generations each island's best replaces an individual of the
+//!   next island (a ring), so a good basin found by one spreads;
+//! - **restarts**: an island whose schedule ran out (its `g` iterations, or earlier when
+//!   `--stop` lets the rule of Eq. 39 end it) starts afresh from a new random population
+//!   that keeps the best path found so far. (Stopping at the rule's first firing throws
+//!   away QPSO's late, exploiting phase, where most of its gains are; measured.)
+//! - **seeds**: given paths (`--init baseline`: the graph baseline's spline-family fit) go
+//!   into the first population of every island;
+//! - **polish**: the best candidate goes through L-BFGS over its genes ([`super::polish`]).
+//!
+//! Every evaluation counts against the budget: no new generation starts once the budget
+//! less the polish's share is spent, so the total exceeds it by at most one generation.
+
+use std::ops::ControlFlow;
+use std::time::Instant;
+
+use rayon::prelude::*;
+use serde::Serialize;
+
+use super::polish::polish;
+use super::{
+    IterationRecord, Observer, PlanError, PlanResult, PlanSettings, Run, better, check_evaluator,
+};
+use crate::evaluate::{Evaluation, Evaluator};
+use crate::scenario::Scenario;
+use crate::schemes::Encoding;
+use crate::setting::require;
+
+/// A budgeted search: `base` is each island's run (its population, its iterations per
+/// epoch, its stopping rule), the rest how the islands work together.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SearchSettings {
+    pub base: PlanSettings,
+    /// Evaluations in all: islands, restarts and polish.
+    pub budget: u64,
+    pub islands: usize,
+    /// Generations between migrations; 0 for none.
+    pub migrate_every: usize,
+    /// Restart an island when it stalls or its schedule ends (else it stops).
+    pub restarts: bool,
+    /// Polish the best candidate with L-BFGS at the end.
+    pub polish: bool,
+    /// The share of the budget kept for the polish.
+    pub polish_share: f64,
+    /// Paths (the `m` control points, cells) put into every island's first population.
+    pub seeds: Vec<Vec<f64>>,
+}
+
+/// What a search did, for `result.json`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SearchStats {
+    pub budget: u64,
+    pub islands: usize,
+    pub migrate_every: usize,
+    pub restarts: usize,
+    pub migrations: usize,
+    pub seeds: usize,
+    pub generations: usize,
+    /// The best cost before the polish (s); `None` when it was infinite.
+    pub before_polish_s: Option<f64>,
+    pub polish_evaluations: u64,
+    pub polish_iterations: usize,
+}
+
+impl SearchSettings {
+    pub fn validate(&self) -> Result<(), PlanError> {
+        self.base.validate()?;
+        require(self.islands >= 1, "islands", "at least 1", self.islands)?;
+        let generation = (self.islands * self.base.population) as u64;
+        require(
+            self.budget >= generation,
+            "budget",
+            "at least one generation of every island (islands x pop evaluations)",
+            self.budget,
+        )?;
+        let p = self.polish_share;
+        require(
+            p.is_finite() && (0.0..1.0).contains(&p),
+            "polish-share",
+            "a number in [0, 1)",
+            p,
+        )?;
+        Ok(())
+    }
+}
+
+/// The seed of island `k`'s `epoch`-th run: the run's own seed for the first island's first
+/// run (so one island without restarts is [`super::plan`]'s run), distinct streams else.
+fn island_seed(seed: u64, k: usize, epoch: usize) -> u64 {
+    if k == 0 && epoch == 0 {
+        return seed;
+    }
+    let mut z = seed
+        ^ (k as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        ^ (epoch as u64 + 1).wrapping_mul(0xD1B5_4A32_D192_ED03);
+    // splitmix64's finaliser.
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// A run of island `k`, `epoch`, with `seeds` (genes) in its first individuals.
+fn island(
+    scenario: &Scenario,
+    s: &SearchSettings,
+    k: usize,
+    epoch: usize,
+    seeds: &[Vec<f64>],
+) -> Result<Run, PlanError> {
+    let settings = PlanSettings {
+        seed: island_seed(s.base.seed, k, epoch),
+        ..s.base.clone()
+    };
+    let mut run = Run::new(scenario, &settings)?;
+    for (i, g) in seeds.iter().take(settings.population).enumerate() {
+        run.solver.seed(i, g);
+    }
+    if !seeds.is_empty() {
+        run.enc.to_points(run.solver.genes(), &mut run.points);
+    }
+    Ok(run)
+}
+
+/// Runs the budgeted search; the observer sees one record per generation of all islands
+/// (and one per polish step), with the best over all of them.
+pub fn search(
+    scenario: &Scenario,
+    s: &SearchSettings,
+    evaluator: &mut dyn Evaluator,
+    observer: &mut dyn Observer,
+) -> Result<PlanResult, PlanError> {
+    check_evaluator(scenario, evaluator)?;
+    s.validate()?;
+    let started = Instant::now();
+    let enc = Encoding::new(scenario, s.base.scheme)?;
+    let n = enc.genes();
+    let seeds: Vec<Vec<f64>> = s.seeds.iter().map(|p| enc.to_genes(p)).collect();
+    let mut islands = (0..s.islands)
+        .map(|k| island(scenario, s, k, 0, &seeds).map(Some))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut epochs = vec![0usize; s.islands];
+    let polish_reserve = if s.polish {
+        (s.budget as f64 * s.polish_share) as u64
+    } else {
+        0
+    };
+    let mut best = Evaluation::UNEVALUATED;
+    let mut best_genes = vec![0.0; n];
+    let mut history: Vec<IterationRecord> = Vec::new();
+    let mut stats = SearchStats {
+        budget: s.budget,
+        islands: s.islands,
+        migrate_every: s.migrate_every,
+        restarts: 0,
+        migrations: 0,
+        seeds: seeds.len(),
+        generations: 0,
+        before_polish_s: None,
+        polish_evaluations: 0,
+        polish_iterations: 0,
+    };
+    let mut evaluations = 0u64;
+    let mut last_improvement = 0;
+    let mut points = Vec::new();
+    let mut evals = Vec::new();
+    let mut stopped = false;
+    loop {
+        let active: Vec<usize> = (0..islands.len())
+            .filter(|&k| islands[k].is_some())
+            .collect();
+        let size: u64 = active
+            .iter()
+            .map(|&k| {
+                islands[k]
+                    .as_ref()
+                    .map_or(0, |r| r.settings.population as u64)
+            })
+            .sum();
+        if active.is_empty() || (evaluations > 0 && evaluations + size > s.budget - polish_reserve)
+        {
+            break;
+        }
+        points.clear();
+        for &k in &active {
+            if let Some(run) = &islands[k] {
+                points.extend_from_slice(&run.points);
+            }
+        }
+        evals.clear();
+        evals.resize(size as usize, Evaluation::UNEVALUATED);
+        evaluator.evaluate(&points, &mut evals)?;
+        evaluations += size;
+        let (mut sum, mut feasible) = (0.0, 0usize);
+        let mut offset = 0;
+        for &k in &active {
+            let Some(run) = islands[k].as_mut() else {
+                continue;
+            };
+            let rho = run.settings.population;
+            let part = &evals[offset..offset + rho];
+            for e in part.iter().filter(|e| e.feasible()) {
+                sum += e.cost_s;
+                feasible += 1;
+            }
+            run.absorb(part, &mut |_| true);
+            if better(&run.best, &best) {
+                best = run.best;
+                best_genes.copy_from_slice(&run.best_genes);
+                last_improvement = stats.generations;
+            }
+            offset += rho;
+        }
+        let record = IterationRecord {
+            iteration: stats.generations,
+            best_cost_s: best.cost_s,
+            mean_feasible_cost_s: (feasible > 0).then(|| sum / feasible as f64),
+            feasible,
+            evaluations,
+            wall_s: started.elapsed().as_secs_f64(),
+        };
+        history.push(record);
+        stats.generations += 1;
+        if observer.on_iteration(&record) == ControlFlow::Break(()) {
+            stopped = true;
+            break;
+        }
+        islands.par_iter_mut().flatten().for_each(|run| run.step());
+        for k in 0..islands.len() {
+            if islands[k].as_ref().is_some_and(|r| r.done) {
+                islands[k] = if s.restarts {
+                    epochs[k] += 1;
+                    stats.restarts += 1;
+                    let keep = [best_genes.clone()];
+                    let seeds: &[Vec<f64>] = if best.travel_time_s.is_some() {
+                        &keep
+                    } else {
+                        &[]
+                    };
+                    Some(island(scenario, s, k, epochs[k], seeds)?)
+                } else {
+                    None
+                };
+            }
+        }
+        if s.migrate_every > 0 && s.islands > 1 && stats.generations.is_multiple_of(s.migrate_every) {
+            let migrants: Vec<Option<Vec<f64>>> = islands
+                .iter()
+                .map(|r| r.as_ref().map(|r| r.best_genes.clone()))
+                .collect();
+            for k in 0..islands.len() {
+                let from = (k + islands.len() - 1) % islands.len();
+                if let (Some(run), Some(g)) = (islands[k].as_mut(), &migrants[from]) {
+                    // Into the last individual: GA keeps its elites first, and a QPSO
+                    // particle's position only moves it to somewhere it may find better.
+                    let last = run.settings.population - 1;
+                    run.solver.seed(last, g);
+                    run.enc.to_points(run.solver.genes(), &mut run.points);
+                    stats.migrations += 1;
+                }
+            }
+        }
+    }
+    stats.before_polish_s = best.cost_s.is_finite().then_some(best.cost_s);
+    if s.polish && !stopped {
+        let mut on_step = |cost: f64, used: u64| {
+            let record = IterationRecord {
+                iteration: history.len(),
+                best_cost_s: cost,
+                mean_feasible_cost_s: None,
+                feasible: 1,
+                evaluations: evaluations + used,
+                wall_s: started.elapsed().as_secs_f64(),
+            };
+            history.push(record);
+            let _ = observer.on_iteration(&record);
+        };
+        let budget = s.budget.saturating_sub(evaluations);
+        let p = polish(&enc, evaluator, &best_genes, best, budget, &mut on_step)?;
+        evaluations += p.evaluations;
+        stats.polish_evaluations = p.evaluations;
+        stats.polish_iterations = p.iterations;
+        if better(&p.best, &best) {
+            best = p.best;
+            best_genes = p.genes;
+            last_improvement = stats.generations;
+        }
+    }
+    let mut best_points = vec![0.0; n];
+    enc.to_points(&best_genes, &mut best_points);
+    let wall_s = started.elapsed().as_secs_f64();
+    Ok(PlanResult {
+        settings: s.base.clone(),
+        best_genes,
+        best_points,
+        best,
+        history,
+        convergence_generation: last_improvement,
+        stopped_early: stopped,
+        evaluations,
+        wall_s,
+        compute_s: wall_s,
+        search: Some(stats),
+    })
+}
