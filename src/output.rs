@@ -84,11 +84,21 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
     };
+    // tempfile's error names its temporary file, which the user never asked for: keep the
+    // cause, say it of the file they named.
     let mut tmp = tempfile::Builder::new()
         .prefix(".asdplan-")
         .suffix(".tmp")
         .tempfile_in(dir)
-        .map_err(err)?;
+        .map_err(|e| {
+            err(match e.kind() {
+                std::io::ErrorKind::NotFound => std::io::Error::new(
+                    e.kind(),
+                    format!("its folder {} does not exist", dir.display()),
+                ),
+                kind => std::io::Error::from(kind),
+            })
+        })?;
     tmp.write_all(bytes).map_err(err)?;
     tmp.as_file().sync_all().map_err(err)?;
     // tempfile creates 0600; results are ordinary files for anyone to read.
@@ -134,7 +144,10 @@ mod tests {
         let e = write_atomic(&p, b"x").unwrap_err();
         let text = e.to_string();
         assert!(text.starts_with(&format!("{}: cannot write the file: ", p.display())));
-        // The cause is printed in the message, not again as a `source` in the chain.
+        // The cause is printed in the message, not again as a `source` in the chain, and
+        // the temporary file's name is not.
         assert!(std::error::Error::source(&e).is_none());
+        assert!(text.ends_with("does not exist"), "{text}");
+        assert!(!text.contains(".asdplan-"), "{text}");
     }
 }

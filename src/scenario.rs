@@ -15,11 +15,12 @@ use crate::field::{CurrentSource, Vortex};
 /// key (dotted, with array indices: `obstacles[1].sigma`) and what was expected.
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {
-    #[error("{}: cannot read the file: {source}", path.display())]
+    /// The I/O error is printed in the message, not chained as a source, so that `{:#}`
+    /// prints it once.
+    #[error("{}: cannot read the file: {cause}", path.display())]
     Io {
         path: PathBuf,
-        #[source]
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     #[error("{}: key `{key}`: {message}", path.display())]
     Parse {
@@ -250,9 +251,9 @@ const MAX_CONTROL_POINTS: i64 = 10_000;
 impl Scenario {
     /// Read and validate a scenario file.
     pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
+        let text = std::fs::read_to_string(path).map_err(|cause| ScenarioError::Io {
             path: path.to_owned(),
-            source,
+            cause,
         })?;
         Scenario::from_toml(&text, path)
     }

@@ -625,8 +625,19 @@ fn montecarlo_shards_merged_give_the_whole_study() {
     let o = asdplan!("montecarlo-merge", a, c, "--out", bad);
     assert_bad_input(&o, &["not shards of one study"]);
     assert!(!bad.exists());
-    let o = run(&["montecarlo", "x.toml", "--shard", "2/2", "--out", "y"]);
-    assert_eq!(o.status.code(), Some(2));
+    // A shard index out of range is refused before anything is written (the scenario is
+    // real, so it is the shard that is at fault).
+    let y = dir.path().join("y");
+    let o = asdplan!(
+        "montecarlo",
+        scenario("paper-open"),
+        "--shard",
+        "2/2",
+        "--out",
+        y
+    );
+    assert_bad_input(&o, &["--shard", "2/2"]);
+    assert!(!y.exists());
 }
 
 #[test]

@@ -326,16 +326,14 @@ fn runs_in_lockstep_match_runs_alone_bit_for_bit() {
     sets[2].population = 17;
     sets[3].stop = true;
     sets[3].iterations = 150;
-    let mut calls = 0;
-    let mut seen = [0usize; 4];
+    // The observer gets each run's own records, tagged with its index, in iteration order.
+    let mut seen: [Vec<IterationRecord>; 4] = Default::default();
     let mut ev = CpuEvaluator::new(&s);
-    let together = asdplan::opt::plan_lockstep(&s, &sets, &mut ev, &mut |i, _r| {
-        seen[i] += 1;
-        calls += 1;
+    let together = asdplan::opt::plan_lockstep(&s, &sets, &mut ev, &mut |i, r| {
+        seen[i].push(*r);
         ControlFlow::Continue(())
     })
     .unwrap();
-    assert_eq!(calls, seen.iter().sum::<usize>());
     for (k, set) in sets.iter().enumerate() {
         let alone = run(&s, set);
         assert_eq!(together[k].best_genes, alone.best_genes, "run {k}");
@@ -344,7 +342,13 @@ fn runs_in_lockstep_match_runs_alone_bit_for_bit() {
             together[k].convergence_generation,
             alone.convergence_generation
         );
-        assert_eq!(seen[k], alone.history.len());
+        // Wall times aside, the records are the run's alone.
+        let strip = |h: &[IterationRecord]| -> Vec<(usize, f64, usize, u64)> {
+            h.iter()
+                .map(|r| (r.iteration, r.best_cost_s, r.feasible, r.evaluations))
+                .collect()
+        };
+        assert_eq!(strip(&seen[k]), strip(&alone.history), "run {k}");
     }
     assert!(together[3].stopped_early);
 }

@@ -12,8 +12,9 @@ use super::{emit, make_evaluator, settings::load};
 
 #[derive(Args, Debug)]
 pub struct BenchArgs {
-    /// Backends to measure, comma separated.
-    #[arg(long, value_enum, value_delimiter = ',', default_value = "cpu")]
+    /// Backends to measure, comma separated (`auto`, as everywhere: a hardware GPU when
+    /// there is one, else the CPU).
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "auto")]
     pub backend: Vec<BackendArg>,
     /// Population sizes, comma separated.
     #[arg(long, value_delimiter = ',', default_value = "200,2000,20000")]

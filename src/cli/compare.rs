@@ -64,5 +64,8 @@ pub fn run(a: CompareArgs) -> Result<()> {
     )?;
     let files = cmp.artifacts(&scenario, ScenarioId::of_file(&scenario, &a.scenario));
     output::write_all(out, &files)?;
-    emit(None, &cmp.table())
+    emit(
+        None,
+        &format!("{}wrote {}\n", cmp.table(), output::describe(out, &files)),
+    )
 }

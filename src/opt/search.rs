@@ -249,7 +249,8 @@ pub fn search(
                 };
             }
         }
-        if s.migrate_every > 0 && s.islands > 1 && stats.generations.is_multiple_of(s.migrate_every) {
+        if s.migrate_every > 0 && s.islands > 1 && stats.generations.is_multiple_of(s.migrate_every)
+        {
             let migrants: Vec<Option<Vec<f64>>> = islands
                 .iter()
                 .map(|r| r.as_ref().map(|r| r.best_genes.clone()))
