@@ -8,6 +8,7 @@ use std::process::ExitCode;
 use clap::Parser;
 
 fn main() -> ExitCode {
+    let _runtime_dir = private_runtime_dir();
     let args = cli::Cli::parse();
     match cli::run(args) {
         Ok(()) => ExitCode::SUCCESS,
@@ -23,4 +24,22 @@ fn main() -> ExitCode {
             ExitCode::from(2)
         }
     }
+}
+
+/// Mesa's Vulkan drivers print "error: XDG_RUNTIME_DIR is invalid or not set" for every
+/// device they open when the variable is unset (a headless machine, a CI job), which reads
+/// as a failure though nothing failed. Where it is unset, a private folder stands in for
+/// the process's lifetime (removed when the returned guard drops).
+fn private_runtime_dir() -> Option<tempfile::TempDir> {
+    if std::env::var_os("XDG_RUNTIME_DIR").is_some() {
+        return None;
+    }
+    let dir = tempfile::Builder::new()
+        .prefix("asdplan-runtime-")
+        .tempdir()
+        .ok()?;
+    // SAFETY: called first thing in `main`, before any other thread exists (no rayon
+    // pool, no wgpu instance yet), so nothing reads the environment concurrently.
+    unsafe { std::env::set_var("XDG_RUNTIME_DIR", dir.path()) };
+    Some(dir)
 }

@@ -888,3 +888,34 @@ fn montecarlo_and_compare_take_the_planner_flags() {
     let lines = std::fs::read_to_string(out.join("runs.jsonl")).unwrap();
     assert_eq!(lines.lines().count(), 6);
 }
+
+#[test]
+fn completions_are_printed_for_each_shell() {
+    for shell in ["bash", "zsh", "fish"] {
+        let o = run(&["completions", shell]);
+        assert!(o.status.success(), "{shell}: {}", stderr(&o));
+        let text = String::from_utf8(o.stdout).unwrap();
+        assert!(
+            text.contains("asdplan") && text.contains("montecarlo"),
+            "{shell}"
+        );
+        assert!(text.contains("budget"), "{shell}: plan's flags are listed");
+    }
+    assert_eq!(run(&["completions", "nosuchshell"]).status.code(), Some(2));
+}
+
+#[test]
+fn no_mesa_runtime_dir_noise_without_xdg_runtime_dir() {
+    let dir = tempfile::tempdir().unwrap();
+    let paths = paths_json(dir.path());
+    let sc = write(dir.path(), "s.toml", GOOD);
+    let o = bin()
+        .env_remove("XDG_RUNTIME_DIR")
+        .args(["eval"])
+        .arg(sc)
+        .arg(&paths)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("XDG_RUNTIME_DIR"), "{}", stderr(&o));
+}

@@ -52,6 +52,11 @@ pub enum Command {
     MontecarloMerge(montecarlo::MergeArgs),
     /// Run FS, CC and ASD for GA and for QPSO and draw the paper's figure pairs.
     Compare(compare::CompareArgs),
+    /// Print a shell completion script (e.g. `asdplan completions bash > ~/.local/share/bash-completion/completions/asdplan`).
+    Completions {
+        /// The shell.
+        shell: clap_complete::Shell,
+    },
 }
 
 pub fn run(cli: Cli) -> Result<()> {
@@ -64,6 +69,12 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Montecarlo(a) => montecarlo::run(a),
         Command::MontecarloMerge(a) => montecarlo::merge(a),
         Command::Compare(a) => compare::run(a),
+        Command::Completions { shell } => {
+            use clap::CommandFactory;
+            let mut text = Vec::new();
+            clap_complete::generate(shell, &mut Cli::command(), "asdplan", &mut text);
+            emit(None, &String::from_utf8_lossy(&text))
+        }
     }
 }
 
