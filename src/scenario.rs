@@ -274,6 +274,23 @@ impl Scenario {
         (dx * dx + dy * dy).sqrt() * self.domain.cell_size_m
     }
 
+    /// The obstacles whose disc holds D at the time a vehicle going straight at full speed
+    /// would arrive (`l / V`): a path can only end there when the obstacle has moved or
+    /// shrunk by its real arrival, so planners warn before they start.
+    pub fn obstacles_on_goal(&self) -> Vec<usize> {
+        let t = self.straight_distance_m() / self.speed_mps;
+        let c = self.domain.cell_size_m;
+        self.obstacles
+            .iter()
+            .enumerate()
+            .filter(|(_, o)| {
+                let (mu, r) = o.in_cells(c).at(t);
+                (self.goal[0] - mu[0]).hypot(self.goal[1] - mu[1]) <= r
+            })
+            .map(|(i, _)| i)
+            .collect()
+    }
+
     /// Bearing of D from S, degrees from north, clockwise.
     pub fn goal_bearing_deg(&self) -> f64 {
         bearing_deg(self.start, self.goal)

@@ -919,3 +919,28 @@ fn no_mesa_runtime_dir_noise_without_xdg_runtime_dir() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(!stderr(&o).contains("XDG_RUNTIME_DIR"), "{}", stderr(&o));
 }
+
+#[test]
+fn a_goal_inside_an_obstacle_is_warned_of_before_planning() {
+    let dir = tempfile::tempdir().unwrap();
+    let sc = write(
+        dir.path(),
+        "g.toml",
+        &mutate("center = [30.0, 60.0]", "center = [60.0, 80.0]"),
+    );
+    let o = asdplan!(
+        "plan", sc, "--preset", "paper", "--pop", "4", "--iters", "1", "--no-gap"
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("mission.goal lies inside obstacle(s) [0]"),
+        "{}",
+        stderr(&o)
+    );
+    // Elsewhere, no warning.
+    let good = write(dir.path(), "ok.toml", GOOD);
+    let o = asdplan!(
+        "plan", good, "--preset", "paper", "--pop", "4", "--iters", "1", "--no-gap"
+    );
+    assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
+}

@@ -154,7 +154,18 @@ impl GraphArgs {
     }
 }
 
-/// A scenario file, read and validated.
+/// A scenario file, read and validated; a goal an obstacle covers is a warning (valid, but
+/// most likely no path will be feasible).
 pub fn load(path: &Path) -> Result<Scenario> {
-    Ok(Scenario::load(path)?)
+    let s = Scenario::load(path)?;
+    let on_goal = s.obstacles_on_goal();
+    if !on_goal.is_empty() {
+        eprintln!(
+            "asdplan: warning: {}: mission.goal lies inside obstacle(s) {on_goal:?} at the \
+             time a straight run would arrive; a path can only end there if they have moved \
+             or shrunk by then",
+            path.display()
+        );
+    }
+    Ok(s)
 }
