@@ -87,9 +87,10 @@ def main():
     print("|---|---|---|---:|---:|---:|---:|")
     for sc in a.scenarios.split(","):
         fam = done[f"{sc}|graph"]["cost"]
+        # The scheme (ASD) floor: the best any run of either optimizer found within its bounds.
+        runs = [r for k, r in done.items() if k.startswith(f"{sc}|") and not k.endswith("|graph") and r["cost"] is not None]
+        floor = min(r["cost"] for r in runs)
         for algo in a.algos.split(","):
-            runs = [r for k, r in done.items() if k.startswith(f"{sc}|{algo}|") and r["cost"] is not None]
-            floor = min(r["cost"] for r in runs)
             for label, flags in VARIANTS:
                 for b in budgets:
                     cs = [done[k]["cost"] for k in done if k.startswith(f"{sc}|{algo}|{label}|{b}|")]

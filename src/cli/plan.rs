@@ -63,11 +63,12 @@ struct Choice {
 
 /// The `auto` preset's budget: about two seconds of a 2-core CPU's evaluations after the
 /// baseline (whose ~3 s the seeds and the gap need anyway), from the work per path
-/// (segments x current terms), so it is the same on every machine; ten times that on a
-/// GPU. Clamped to [4,000, 2,000,000].
+/// (segments x (current and obstacle terms + ~8 for the spline point and the solve), about
+/// 1e9 such terms a second on two cores), so it is the same on every machine; ten times
+/// that on a GPU. Clamped to [4,000, 2,000,000].
 fn auto_budget(scenario: &Scenario, gpu: bool) -> u64 {
     let terms = scenario.path.segments() as f64
-        * (scenario.current.vortices.len() + scenario.obstacles.len() + 1) as f64;
+        * (scenario.current.vortices.len() + scenario.obstacles.len() + 8) as f64;
     let cpu = (2.0e9 / terms).round() as u64;
     let b = if gpu { cpu * 10 } else { cpu };
     b.clamp(4_000, 2_000_000)
