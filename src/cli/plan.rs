@@ -157,7 +157,10 @@ impl Choice {
                 one_run
             }),
             islands: sa.islands.unwrap_or(if auto { 8 } else { 1 }),
-            migrate_every: sa.migrate_every.unwrap_or(if auto { 10 } else { 0 }),
+            // Migration pulls every island into one basin: on the bundled scenarios QPSO-ASD
+            // found the best basin on 3 of 3 seeds without it, 1 of 3 with it every 10
+            // generations (docs/PERFORMANCE.md), so it is there to be asked for.
+            migrate_every: sa.migrate_every.unwrap_or(0),
             // A budget larger than one run is spent on restarts unless asked otherwise.
             restarts: sa
                 .restarts
@@ -171,7 +174,7 @@ impl Choice {
         if auto {
             described = format!(
                 "preset auto chose {}, {} islands of {}, budget {} evaluations ({}), init {}, \
-                 migration every {} generations, restarts {}, polish {}{}\n",
+                 {}, restarts {}, polish {}{}\n",
                 settings.label(),
                 search.islands,
                 settings.population,
