@@ -185,7 +185,10 @@ impl Choice {
                 } else {
                     "random"
                 },
-                search.migrate_every,
+                match search.migrate_every {
+                    0 => "no migration".to_string(),
+                    g => format!("migration every {g} generations"),
+                },
                 if search.restarts { "on" } else { "off" },
                 if search.polish { "on" } else { "off" },
                 if a.scheme.is_none() {
