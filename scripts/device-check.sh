@@ -47,6 +47,9 @@ ASDPLAN_REQUIRE_GPU=1 ASDPLAN_ROOT="$PWD" ASDPLAN_BIN="$PWD/device-bin/asdplan" 
 # with the device's generations (docs/PERFORMANCE.md, "The planner's own loop").
 plan_pop=${ASDPLAN_PLAN_POP:-1000000}
 for algo in ga qpso; do
-    { time ./device-bin/asdplan plan scenarios/paper-open.toml --algo "$algo" --pop "$plan_pop" \
+    { time ./device-bin/asdplan plan scenarios/paper-open.toml --preset paper --algo "$algo" --pop "$plan_pop" \
         --iters 3 --backend gpu --no-gap --out "$out/plan-$algo"; } 2>&1 | tee "$out/plan-$algo.txt"
 done
+# The default plan on the GPU: the auto preset's larger budget (ten times the CPU's).
+{ time ./device-bin/asdplan plan scenarios/paper-fixed.toml --backend gpu --out "$out/plan-auto"; } \
+    2>&1 | tee "$out/plan-auto.txt"
