@@ -944,3 +944,34 @@ fn a_goal_inside_an_obstacle_is_warned_of_before_planning() {
     );
     assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
 }
+
+#[test]
+fn flags_that_do_not_apply_are_named() {
+    let o = asdplan!(
+        "plan",
+        scenario("paper-fixed"),
+        "--algo",
+        "graph",
+        "--scheme",
+        "fs",
+        "--pop",
+        "5",
+        "--spacing",
+        "2"
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("it ignores --scheme, --pop"),
+        "{}",
+        stderr(&o)
+    );
+    // --init baseline cannot run without the baseline.
+    let o = asdplan!(
+        "plan",
+        scenario("paper-fixed"),
+        "--init",
+        "baseline",
+        "--no-baseline"
+    );
+    assert_bad_input(&o, &["--init baseline", "--no-baseline"]);
+}

@@ -23,6 +23,9 @@ pub struct CompareArgs {
     /// Skip the graph baseline and the gap column.
     #[arg(long)]
     pub no_baseline: bool,
+    /// Print compare.json instead of the table.
+    #[arg(long)]
+    pub json: bool,
     #[command(flatten)]
     pub graph: GraphArgs,
 }
@@ -64,6 +67,9 @@ pub fn run(a: CompareArgs) -> Result<()> {
     )?;
     let files = cmp.artifacts(&scenario, ScenarioId::of_file(&scenario, &a.scenario));
     output::write_all(out, &files)?;
+    if a.json {
+        return emit(None, &output::json_text(&cmp.file(&scenario)));
+    }
     emit(
         None,
         &format!("{}wrote {}\n", cmp.table(), output::describe(out, &files)),

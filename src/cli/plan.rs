@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use anyhow::Result;
+use anyhow::{Result, bail};
 use clap::Args;
 
 use asdplan::Scenario;
@@ -42,10 +42,11 @@ pub struct PlanArgs {
     /// Print result.json instead of the summary.
     #[arg(long)]
     pub json: bool,
-    /// Skip the graph baseline, and with it the optimality gap (`--init baseline` still
-    /// runs it, for its seeds).
-    #[arg(long)]
-    pub no_gap: bool,
+    /// Skip the graph baseline: no gap, and no baseline seeds (the `auto` preset then
+    /// starts from random populations). The same flag as `compare`'s and `montecarlo`'s;
+    /// `--no-gap` is its old name.
+    #[arg(long, visible_alias = "no-gap")]
+    pub no_baseline: bool,
     #[command(flatten)]
     pub graph: GraphArgs,
 }
@@ -109,14 +110,16 @@ impl Choice {
     ) -> Result<Choice> {
         let sa = &a.search;
         let auto = sa.preset == Preset::Auto;
-        let scheme = a.scheme.unwrap_or(if auto {
+        // The open scheme needs the baseline's route for its bearings; without it the
+        // paper's annuli give random starts more structure.
+        let scheme = a.scheme.unwrap_or(if auto && baseline.is_some() {
             SchemeArg::Open
         } else {
             SchemeArg::Asd
         });
         let mut scenario = scenario.clone();
         let mut described = String::new();
-        if auto && a.scheme.is_none() {
+        if auto && a.scheme.is_none() && baseline.is_some() {
             scenario.path.theta_deg = route_bearings(&scenario, baseline);
         }
         // Every optimizer's flags are checked, whichever runs: a bad value is an error, not
@@ -135,7 +138,7 @@ impl Choice {
             || sa.restarts.is_some()
             || sa.polish.is_some()
             || sa.init.is_some();
-        let init = sa.init.unwrap_or(if auto {
+        let init = sa.init.unwrap_or(if auto && !a.no_baseline {
             InitArg::Baseline
         } else {
             InitArg::Random
@@ -191,7 +194,7 @@ impl Choice {
                 },
                 if search.restarts { "on" } else { "off" },
                 if search.polish { "on" } else { "off" },
-                if a.scheme.is_none() {
+                if a.scheme.is_none() && baseline.is_some() {
                     format!(
                         ", bearings {:.0}..{:.0} deg",
                         scenario.path.theta_deg[0], scenario.path.theta_deg[1]
@@ -223,12 +226,10 @@ pub fn run(a: PlanArgs) -> Result<()> {
         return graph_plan(&a, &scenario);
     }
     let mut ev = make_evaluator(a.run.backend(), &scenario)?;
-    let init = a.search.init.unwrap_or(if auto {
-        InitArg::Baseline
-    } else {
-        InitArg::Random
-    });
-    let want_baseline = !a.no_gap || init == InitArg::Baseline;
+    if a.no_baseline && a.search.init == Some(InitArg::Baseline) {
+        bail!("--init baseline: needs the graph baseline, which --no-baseline skips");
+    }
+    let want_baseline = !a.no_baseline;
     let graph_settings = want_baseline
         .then(|| a.graph.checked(&scenario))
         .transpose()?;
@@ -273,7 +274,7 @@ pub fn run(a: PlanArgs) -> Result<()> {
     let trace = report::trace_best(&scenario, &result);
     let id = ScenarioId::of_file(&scenario, &a.scenario);
     let mut file = ResultFile::new(&choice.scenario, id, ev.describe(), &result, &trace);
-    let baseline = if a.no_gap { None } else { baseline };
+
     if let Some((_, r)) = &baseline {
         file.gap = Some(GapRecord::new(r, result.best.cost_s));
     }
@@ -351,6 +352,29 @@ fn summary(
 
 /// `plan --algo graph`: the baseline alone, with its three paths.
 fn graph_plan(a: &PlanArgs, scenario: &Scenario) -> Result<()> {
+    let p = &a.run.planner;
+    let s = &a.search;
+    let ignored: Vec<&str> = [
+        ("--scheme", a.scheme.is_some()),
+        ("--pop", p.pop.is_some()),
+        ("--iters", p.iters.is_some()),
+        ("--budget", s.budget.is_some()),
+        ("--islands", s.islands.is_some()),
+        ("--init", s.init.is_some()),
+        ("--polish", s.polish.is_some()),
+        ("--restarts", s.restarts.is_some()),
+        ("--migrate-every", s.migrate_every.is_some()),
+        ("--stop", a.run.stop.is_some()),
+    ]
+    .into_iter()
+    .filter_map(|(f, given)| given.then_some(f))
+    .collect();
+    if !ignored.is_empty() {
+        eprintln!(
+            "asdplan: warning: --algo graph is the deterministic baseline; it ignores {}",
+            ignored.join(", ")
+        );
+    }
     let b = asdplan::graph::baseline(scenario, &a.graph.checked(scenario)?)?;
     let id = ScenarioId::of_file(scenario, &a.scenario);
     let file = GraphResultFile::new(scenario, id, &b);
