@@ -2,7 +2,7 @@
 //! it). The paper's GA and QPSO, run once, stall far from the optimum however large the
 //! population, as the EC literature and the GPU EC libraries (EvoX, evosax) know; so:
 //!
-//! - **islands**: several independent populations, each its own [`Run`] with its own random
+//! - **islands**: several independent populations, each its own `Run` with its own random
 //!   stream, evaluated together in one batched call per generation (a GPU sees all of
 //!   them at once);
 //! - **migration**: every few generations each island's best replaces an individual of the
