@@ -1,5 +1,8 @@
-//! The `asdplan` binary: parse, run, report. Every error exits with code 2 and a message
-//! that names the file and key at fault; a closed stdout (`| head`) exits quietly.
+//! The `asdplan` binary: parse, run, report. Exit codes: 0 when a command did its work (for
+//! `plan`: found a feasible path); 3 when `plan` ran but no path it found is feasible (its
+//! result, where there is one, is printed and written all the same); 2 for every error,
+//! with a message that names the file and key at fault. A closed stdout (`| head`) exits
+//! quietly.
 
 mod cli;
 
@@ -19,6 +22,10 @@ fn main() -> ExitCode {
             });
             if broken_pipe {
                 return ExitCode::SUCCESS;
+            }
+            if let Some(n) = e.downcast_ref::<cli::NoFeasiblePath>() {
+                eprintln!("asdplan: {n}");
+                return ExitCode::from(3);
             }
             eprintln!("asdplan: error: {e:#}");
             ExitCode::from(2)

@@ -975,3 +975,50 @@ fn flags_that_do_not_apply_are_named() {
     );
     assert_bad_input(&o, &["--init baseline", "--no-baseline"]);
 }
+
+#[test]
+fn no_feasible_path_is_exit_code_3_for_every_planner() {
+    // A current of 20 m/s eastward against a 5 m/s vehicle: no heading makes the northing
+    // the goal needs before the domain's east edge.
+    let dir = tempfile::tempdir().unwrap();
+    let sc = write(
+        dir.path(),
+        "strong.toml",
+        &GOOD.replace("[current]", "").replace(
+            "[[current.vortices]]",
+            "[current]\nbackground_mps = [20.0, 0.0]\n[[current.vortices]]",
+        ),
+    );
+    let out = dir.path().join("run");
+    for args in [
+        vec![
+            "--preset",
+            "paper",
+            "--pop",
+            "6",
+            "--iters",
+            "2",
+            "--no-baseline",
+        ],
+        vec!["--budget", "400", "--no-baseline"],
+        vec!["--algo", "graph", "--spacing", "2"],
+    ] {
+        let o = bin()
+            .arg("plan")
+            .arg(&sc)
+            .args(&args)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(3), "{args:?}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains("no feasible path"),
+            "{args:?}: {}",
+            stderr(&o)
+        );
+        assert!(!stderr(&o).contains("panicked"));
+    }
+    // The planners' result is written all the same.
+    assert!(out.join("result.json").exists());
+}

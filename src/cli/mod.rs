@@ -78,6 +78,12 @@ pub fn run(cli: Cli) -> Result<()> {
     }
 }
 
+/// `plan` ran and found no feasible path (exit code 3, not 2: the input was fine, and the
+/// result, where there is one, has been printed and written).
+#[derive(Debug, thiserror::Error)]
+#[error("no feasible path: {0}")]
+pub struct NoFeasiblePath(pub String);
+
 fn make_evaluator(backend: Backend, scenario: &Scenario) -> Result<Box<dyn Evaluator>> {
     asdplan::backend::make_evaluator(backend, scenario)
         .with_context(|| format!("--backend {}", backend.name()))

@@ -21,7 +21,7 @@ use super::settings::{PAPER_SIZE, check_schemes, load};
 /// that restart often find the best basin more reliably than a few large ones (measured on
 /// the bundled scenarios at 100,000 evaluations; docs/PERFORMANCE.md).
 const AUTO_SIZE: (usize, usize) = (50, 60);
-use super::{baseline_or_warn, emit, make_evaluator, progress};
+use super::{NoFeasiblePath, baseline_or_warn, emit, make_evaluator, progress};
 
 #[derive(Args, Debug)]
 pub struct PlanArgs {
@@ -299,7 +299,15 @@ pub fn run(a: PlanArgs) -> Result<()> {
         );
         t
     };
-    emit(None, &text)
+    emit(None, &text)?;
+    if !result.best.feasible() {
+        return Err(NoFeasiblePath(format!(
+            "the best candidate fails by {}",
+            result.best.failure.map_or("unevaluated", |f| f.as_str())
+        ))
+        .into());
+    }
+    Ok(())
 }
 
 /// What `plan` prints without `--json`.
@@ -375,7 +383,13 @@ fn graph_plan(a: &PlanArgs, scenario: &Scenario) -> Result<()> {
             ignored.join(", ")
         );
     }
-    let b = asdplan::graph::baseline(scenario, &a.graph.checked(scenario)?)?;
+    let b = match asdplan::graph::baseline(scenario, &a.graph.checked(scenario)?) {
+        Ok(b) => b,
+        Err(e @ asdplan::graph::GraphError::NoPath { .. }) => {
+            return Err(NoFeasiblePath(e.to_string()).into());
+        }
+        Err(e) => return Err(e.into()),
+    };
     let id = ScenarioId::of_file(scenario, &a.scenario);
     let file = GraphResultFile::new(scenario, id, &b);
     let written = match &a.run.out {
@@ -386,10 +400,16 @@ fn graph_plan(a: &PlanArgs, scenario: &Scenario) -> Result<()> {
         }
         None => None,
     };
-    if a.json {
-        return emit(None, &json_text(&file));
+    let text = if a.json {
+        json_text(&file)
+    } else {
+        graph_summary(scenario, &b, &file, written)
+    };
+    emit(None, &text)?;
+    if file.best_cost_s.is_none() {
+        return Err(NoFeasiblePath("the refined path is infeasible".into()).into());
     }
-    emit(None, &graph_summary(scenario, &b, &file, written))
+    Ok(())
 }
 
 fn graph_summary(
