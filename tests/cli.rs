@@ -852,13 +852,17 @@ fn no_baseline_route_is_a_warning_for_planners_and_an_error_for_graph() {
         "--quiet",
         "--json",
     );
-    assert!(o.status.success(), "{}", stderr(&o));
+    // One rule for every planner (issue #15): no feasible path is exit code 3, with the
+    // result printed all the same.
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
     assert!(stderr(&o).contains("no gap is reported"), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert!(v.get("gap").is_none());
     assert_eq!(v["feasible"], false);
     let o = asdplan!("plan", sc, "--algo", "graph");
-    assert_bad_input(&o, &["no path from S to D"]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    assert!(stderr(&o).contains("no path from S to D"), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("panicked"));
 }
 
 #[test]
@@ -931,7 +935,8 @@ fn a_goal_inside_an_obstacle_is_warned_of_before_planning() {
     let o = asdplan!(
         "plan", sc, "--preset", "paper", "--pop", "4", "--iters", "1", "--no-gap"
     );
-    assert!(o.status.success(), "{}", stderr(&o));
+    // It plans all the same (and finds nothing feasible: exit code 3).
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
     assert!(
         stderr(&o).contains("mission.goal lies inside obstacle(s) [0]"),
         "{}",
