@@ -33,13 +33,7 @@ pub struct CompareArgs {
 pub fn run(a: CompareArgs) -> Result<()> {
     let scenario = load(&a.scenario)?;
     // Every setting is checked before anything is written.
-    let algorithms = Algorithm::builtin_names()
-        .into_iter()
-        .map(|name| a.run.planner.algorithm(name))
-        .collect::<Result<Vec<_>>>()?;
-    for alg in &algorithms {
-        a.run.settings(alg.clone(), SchemeArg::Asd, false)?;
-    }
+    let algorithms = a.run.algorithms(&Algorithm::builtin_names(), false)?;
     let base = a
         .run
         .settings(algorithms[0].clone(), SchemeArg::Asd, false)?;

@@ -67,14 +67,7 @@ pub fn run(a: MonteCarloArgs) -> Result<()> {
         None => Shard::WHOLE,
     };
     // Every setting is checked before anything is written.
-    let algorithms = a
-        .algos
-        .iter()
-        .map(|name| a.run.planner.algorithm(name))
-        .collect::<Result<Vec<_>>>()?;
-    for alg in &algorithms {
-        a.run.settings(alg.clone(), SchemeArg::Asd, true)?;
-    }
+    let algorithms = a.run.algorithms(&a.algos, true)?;
     let base = a
         .run
         .settings(a.run.planner.algorithm("ga")?, SchemeArg::Asd, true)?;

@@ -124,10 +124,7 @@ impl Choice {
         }
         // Every optimizer's flags are checked, whichever runs: a bad value is an error, not
         // something the choice of optimizer hides.
-        for name in Algorithm::builtin_names() {
-            a.run
-                .settings(a.run.planner.algorithm(name)?, scheme, false)?;
-        }
+        a.run.algorithms(&Algorithm::builtin_names(), false)?;
         let algorithm = a.run.planner.algorithm(algo)?;
         let size = if auto { AUTO_SIZE } else { PAPER_SIZE };
         let settings = a.run.settings_sized(algorithm, scheme, false, size)?;

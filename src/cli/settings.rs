@@ -98,6 +98,24 @@ impl RunArgs {
         Ok(settings)
     }
 
+    /// The registry's optimizers `names` with these flags' parameters, each checked as a
+    /// run would be (errors name the flag), so that a bad value is refused before anything
+    /// is written, whichever optimizer it belongs to.
+    pub fn algorithms<S: AsRef<str>>(
+        &self,
+        names: &[S],
+        default_stop: bool,
+    ) -> Result<Vec<Algorithm>> {
+        names
+            .iter()
+            .map(|name| {
+                let a = self.planner.algorithm(name.as_ref())?;
+                self.settings(a.clone(), SchemeArg::Asd, default_stop)?;
+                Ok(a)
+            })
+            .collect()
+    }
+
     /// `--out`, for the commands that need a folder.
     pub fn out_dir(&self, command: &str) -> Result<&Path> {
         self.out
