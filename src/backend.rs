@@ -82,6 +82,10 @@ impl Evaluator for Fallback {
         self.gpu.as_ref().and_then(|g| g.adapter())
     }
 
+    fn hardware_gpu(&self) -> bool {
+        self.gpu.as_ref().is_some_and(|g| g.hardware_gpu())
+    }
+
     fn control_points(&self) -> usize {
         self.ctx.m
     }

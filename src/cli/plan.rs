@@ -179,7 +179,13 @@ impl Choice {
                 search.islands,
                 settings.population,
                 search.budget,
-                if gpu { "gpu" } else { "cpu" },
+                if sa.budget.is_some() {
+                    "as asked"
+                } else if gpu {
+                    "sized for a hardware GPU"
+                } else {
+                    "sized for two CPU cores"
+                },
                 if init == InitArg::Baseline {
                     "baseline"
                 } else {
@@ -233,7 +239,9 @@ pub fn run(a: PlanArgs) -> Result<()> {
     let baseline = graph_settings
         .as_ref()
         .and_then(|g| baseline_or_warn(g, &scenario));
-    let gpu = ev.backend() == "gpu";
+    // A software adapter (lavapipe) is slower than the CPU evaluator: only a hardware GPU
+    // earns the larger budget.
+    let gpu = ev.hardware_gpu();
     let mut choice = Choice::resolve(&a, &scenario, &algo, gpu, baseline.as_ref().map(|b| &b.0))?;
     if let (Some(search), Some((b, _))) = (&mut choice.search, &baseline)
         && choice.init == InitArg::Baseline

@@ -88,6 +88,12 @@ pub trait Evaluator {
         None
     }
 
+    /// Whether a hardware GPU does the work (not the CPU, not a software adapter such as
+    /// lavapipe): what a budget sized for a GPU's speed should ask.
+    fn hardware_gpu(&self) -> bool {
+        false
+    }
+
     /// Control points per path, `m`.
     fn control_points(&self) -> usize;
 

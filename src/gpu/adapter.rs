@@ -25,7 +25,7 @@ pub enum AdapterChoice {
     Hardware,
 }
 
-fn is_hardware(t: wgpu::DeviceType) -> bool {
+pub fn is_hardware(t: wgpu::DeviceType) -> bool {
     matches!(
         t,
         wgpu::DeviceType::DiscreteGpu

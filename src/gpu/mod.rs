@@ -201,6 +201,10 @@ impl Evaluator for GpuEvaluator {
         Some(self.adapter_label())
     }
 
+    fn hardware_gpu(&self) -> bool {
+        adapter::is_hardware(self.adapter.device_type)
+    }
+
     fn control_points(&self) -> usize {
         self.m
     }
