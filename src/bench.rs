@@ -14,6 +14,7 @@ use crate::schemes::{Encoding, Scheme};
 /// first generation would be: flat Cartesian control points, path after path.
 pub fn random_population(scenario: &Scenario, paths: usize, seed: u64) -> Vec<f64> {
     let enc = Encoding::new(scenario, Scheme::Asd { per_annulus: 1 })
+        // q = 1 divides every m >= 1 (MODEL.md §7), the only way Encoding::new fails.
         .expect("one control point per annulus always divides m");
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut genes = vec![0.0; paths * enc.genes()];

@@ -270,6 +270,8 @@ fn draw_plan(
         let pts = &p.trace.points;
         if paths.len() == 1 && horizon > 0.0 {
             let stride = stride(pts.len());
+            // Unreachable as None: `horizon > 0` with one path means its travel time is
+            // defined, and a trace keeps its times exactly when the travel time is.
             let times = p.trace.times_s.as_ref().expect("a timed path");
             let mut first = true;
             let mut i = 0;

@@ -324,6 +324,7 @@ impl RawScenario {
 
     /// TOML text of this scenario, in the §13 layout.
     pub fn to_toml(&self) -> String {
+        // Strings, numbers, arrays and tables with string keys: TOML can hold all of them.
         toml::to_string(self).expect("a RawScenario always serializes")
     }
 

@@ -334,6 +334,7 @@ pub fn baseline(scenario: &Scenario, settings: &GraphSettings) -> Result<Baselin
             neighbours: settings.neighbourhood.count(),
         });
     };
+    // A lattice path holds S and D (distinct, so at least two nodes) with a time each.
     let lattice_time_s = *path.times_s.last().expect("a path ends at D");
     let lattice_s = t0.elapsed().as_secs_f64();
 
@@ -362,6 +363,7 @@ pub fn baseline(scenario: &Scenario, settings: &GraphSettings) -> Result<Baselin
         }
         routes.push(route);
     }
+    // `paths[0]` is Some (checked above), so the loop set `best` at least once.
     let (_, chosen, mut waypoints) = best.expect("the first route exists");
     refine_levels(scenario, settings, &mut waypoints, rest, head.len(), true);
     let (ctx, knots, _) = polyline_family(scenario, *levels.last().expect("a level"));
@@ -404,6 +406,7 @@ pub fn baseline(scenario: &Scenario, settings: &GraphSettings) -> Result<Baselin
             timed(&reference, cps)
         })
         .min_by(|a, b| a.cost_s().total_cmp(&b.cost_s()))
+        // Over a fixed two-element list: never empty.
         .expect("two polishes");
     let fit_s = t2.elapsed().as_secs_f64();
 

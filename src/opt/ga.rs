@@ -131,6 +131,7 @@ impl Ga {
     /// Draws a roulette spin on the cumulative weights in `wheel` (uniform if they are all
     /// 0); [`Ga::resolve`] turns it into the individual.
     fn draw(wheel: &[f64], rng: &mut impl Rng) -> Pick {
+        // Settings validation requires a population of at least 2: the wheel is never empty.
         let total = *wheel.last().expect("non-empty population");
         if total <= 0.0 || !total.is_finite() {
             Pick::Uniform(rng.random_range(0..wheel.len()))
