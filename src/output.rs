@@ -56,6 +56,12 @@ pub fn write_all(dir: &Path, artifacts: &[Artifact]) -> Result<(), WriteError> {
     Ok(())
 }
 
+/// [`write_all`], then the [`describe`] line of what was written.
+pub fn write_listed(dir: &Path, artifacts: &[Artifact]) -> Result<String, WriteError> {
+    write_all(dir, artifacts)?;
+    Ok(describe(dir, artifacts))
+}
+
 /// `DIR/{a, b, c}` for the message that names what a command wrote.
 pub fn describe(dir: &Path, artifacts: &[Artifact]) -> String {
     let names: Vec<&str> = artifacts.iter().map(|a| a.name.as_str()).collect();

@@ -60,12 +60,9 @@ pub fn run(a: CompareArgs) -> Result<()> {
         baseline,
     )?;
     let files = cmp.artifacts(&scenario, ScenarioId::of_file(&scenario, &a.scenario));
-    output::write_all(out, &files)?;
+    let written = output::write_listed(out, &files)?;
     if a.json {
         return emit(None, &output::json_text(&cmp.file(&scenario)));
     }
-    emit(
-        None,
-        &format!("{}wrote {}\n", cmp.table(), output::describe(out, &files)),
-    )
+    emit(None, &format!("{}wrote {written}\n", cmp.table()))
 }

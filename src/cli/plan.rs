@@ -284,14 +284,15 @@ pub fn run(a: PlanArgs) -> Result<()> {
         file.gap = Some(GapRecord::new(r, result.best.cost_s));
     }
     let b = baseline.as_ref().map(|(b, _)| b);
-    let written = match &a.run.out {
-        Some(dir) => {
+    let written = a
+        .run
+        .out
+        .as_deref()
+        .map(|dir| {
             let files = report::plan_artifacts(&scenario, &file, &result, &trace, b);
-            output::write_all(dir, &files)?;
-            Some(output::describe(dir, &files))
-        }
-        None => None,
-    };
+            output::write_listed(dir, &files)
+        })
+        .transpose()?;
     let text = if a.json {
         json_text(&file)
     } else {
@@ -397,14 +398,12 @@ fn graph_plan(a: &PlanArgs, scenario: &Scenario) -> Result<()> {
     };
     let id = ScenarioId::of_file(scenario, &a.scenario);
     let file = GraphResultFile::new(scenario, id, &b);
-    let written = match &a.run.out {
-        Some(dir) => {
-            let files = report::graph_artifacts(scenario, &file, &b);
-            output::write_all(dir, &files)?;
-            Some(output::describe(dir, &files))
-        }
-        None => None,
-    };
+    let written = a
+        .run
+        .out
+        .as_deref()
+        .map(|dir| output::write_listed(dir, &report::graph_artifacts(scenario, &file, &b)))
+        .transpose()?;
     let text = if a.json {
         json_text(&file)
     } else {
