@@ -15,6 +15,15 @@
 // - Positions are relative to the start S (cells), so f32 keeps ~1e-7 relative precision
 //   on the small numbers that matter.
 //
+// - A gridded current (MODEL.md §15) is one more storage buffer, `grid`: node x and y (cells
+//   relative to S), frame times (s), the frames' (u, v), and a land flag per grid cell.
+//   A steady grid (grid_mode 1) is sampled in `current_at` like the vortices. A time-varying
+//   one (grid_mode 2) needs segment i's arrival tau_{i-1} before its current, so the times
+//   cannot be computed in parallel: each invocation still computes its segment's points,
+//   the vortex sum and the land test (the bulk of the work) in parallel, then invocation 0
+//   walks the tile's segments in order (`walk_tile`), sampling the grid at the running
+//   time, and writes the tile's cumulative times where the scan would have.
+//
 // Its CPU port is `src/cpu/shader.rs`: every function here has a twin of the same name there
 // (`polygon_point`, `spline_point`, `current_at`, `segment_time`, `check_point`, the tile
 // scan as `scan_tile`, `evaluate`), in f32, loops in the same shape; change both together.
@@ -28,6 +37,7 @@ const WG: u32 = 256u;
 const INFEASIBLE: u32 = 1u;     // current_too_strong
 const OUT_OF_DOMAIN: u32 = 2u;
 const COLLISION: u32 = 4u;
+const LAND: u32 = 8u;
 
 const R2_EPS: f32 = 1e-12;
 const MIN_GROUND_SPEED: f32 = 1e-9;
@@ -51,6 +61,11 @@ struct Params {
     domain_lo: vec2<f32>,
     domain_hi: vec2<f32>,
     background: vec2<f32>,
+    // Nodes along x and y, frames; grid_mode 0 none, 1 steady, 2 time-varying.
+    grid_nx: u32,
+    grid_ny: u32,
+    grid_frames: u32,
+    grid_mode: u32,
 }
 
 struct Vortex {
@@ -87,8 +102,14 @@ struct PathResult {
 @group(0) @binding(6) var<storage, read_write> results: array<PathResult>;
 // Only written when params.debug != 0: (x, y, tau, 0) per path point.
 @group(0) @binding(7) var<storage, read_write> trace: array<vec4<f32>>;
+// [x nodes | y nodes | frame times | (u, v) per frame, row, node | land per cell (0 or 1)].
+@group(0) @binding(8) var<storage, read> grid: array<f32>;
 
 var<workgroup> scan: array<f32, WG>;
+// Time-varying grid only: each invocation's segment ends and its vortex-part current.
+var<workgroup> seg_a: array<vec2<f32>, WG>;
+var<workgroup> seg_b: array<vec2<f32>, WG>;
+var<workgroup> seg_c: array<vec2<f32>, WG>;
 var<workgroup> flags: atomic<u32>;
 var<workgroup> carry: f32;
 
@@ -128,6 +149,83 @@ fn spline_point(path: u32, i: u32) -> vec2<f32> {
     return p;
 }
 
+// The cell of an increasing axis (at grid offset `off`, n nodes) holding x: the one to the
+// right of a node x lies on, the last one on the last node; and the fraction across it.
+struct Cell {
+    i: u32,
+    f: f32,
+}
+
+fn grid_locate(off: u32, n: u32, x: f32) -> Cell {
+    // Nodes <= x, by bisection (partition_point).
+    var lo = 0u;
+    var hi = n;
+    while (lo < hi) {
+        let mid = (lo + hi) / 2u;
+        if (grid[off + mid] <= x) {
+            lo = mid + 1u;
+        } else {
+            hi = mid;
+        }
+    }
+    let i = clamp(lo, 1u, n - 1u) - 1u;
+    let a = grid[off + i];
+    return Cell(i, (x - a) / (grid[off + i + 1u] - a));
+}
+
+// The grid's current at p (relative to S) at time t, bilinear in space, linear in time,
+// points clamped to the domain; z = 1 over land, where the current is undefined.
+fn grid_sample(p: vec2<f32>, t: f32) -> vec3<f32> {
+    let nx = params.grid_nx;
+    let ny = params.grid_ny;
+    let nt = params.grid_frames;
+    let q = clamp(p, params.domain_lo, params.domain_hi);
+    let cx = grid_locate(0u, nx, q.x);
+    let cy = grid_locate(nx, ny, q.y);
+    let uv0 = nx + ny + nt;
+    let land = uv0 + 2u * nt * nx * ny;
+    if (grid[land + cy.i * (nx - 1u) + cx.i] != 0.0) {
+        return vec3<f32>(0.0, 0.0, 1.0);
+    }
+    // Frames bracketing t; the nearest holds outside.
+    let t0 = nx + ny;
+    var k0 = 0u;
+    var k1 = 0u;
+    var w = 0.0;
+    if (nt > 1u && t > grid[t0]) {
+        if (t >= grid[t0 + nt - 1u]) {
+            k0 = nt - 1u;
+            k1 = nt - 1u;
+        } else {
+            let c = grid_locate(t0, nt, t);
+            k0 = c.i;
+            k1 = c.i + 1u;
+            w = c.f;
+        }
+    }
+    let n00 = cy.i * nx + cx.i;
+    var v = vec2<f32>(0.0, 0.0);
+    for (var s = 0u; s < 2u; s++) {
+        let k = select(k0, k1, s == 1u);
+        let ws = select(1.0 - w, w, s == 1u);
+        if (ws == 0.0 && s == 1u) {
+            break;
+        }
+        let b = uv0 + 2u * (k * nx * ny + n00);
+        let r = b + 2u * nx;
+        let v00 = vec2<f32>(grid[b], grid[b + 1u]);
+        let v10 = vec2<f32>(grid[b + 2u], grid[b + 3u]);
+        let v01 = vec2<f32>(grid[r], grid[r + 1u]);
+        let v11 = vec2<f32>(grid[r + 2u], grid[r + 3u]);
+        let lo = (1.0 - cx.f) * v00 + cx.f * v10;
+        let up = (1.0 - cx.f) * v01 + cx.f * v11;
+        v += ws * ((1.0 - cy.f) * lo + cy.f * up);
+    }
+    return vec3<f32>(v, 0.0);
+}
+
+// The vortex sum and background at p; with a steady grid, the grid too (a land point gets
+// no grid term here: `segment_time`'s caller flags it from `grid_sample`).
 fn current_at(p: vec2<f32>) -> vec2<f32> {
     var c = params.background;
     for (var k = 0u; k < params.n_vortices; k++) {
@@ -144,18 +242,26 @@ fn current_at(p: vec2<f32>) -> vec2<f32> {
             c += vec2<f32>(-f * dy, f * dx);
         }
     }
+    if (params.grid_mode == 1u) {
+        c += grid_sample(p, 0.0).xy;
+    }
     return c;
 }
 
-// Stage 2: time of the segment a -> b (MODEL.md §4), or -1 when it is infeasible.
-fn segment_time(a: vec2<f32>, b: vec2<f32>) -> f32 {
+// Whether the segment a -> b has its midpoint over land (any time).
+fn over_land(a: vec2<f32>, b: vec2<f32>) -> bool {
+    return params.grid_mode != 0u && grid_sample(0.5 * (a + b), 0.0).z != 0.0;
+}
+
+// Stage 2: time of the segment a -> b (MODEL.md §4) in the current c at its midpoint, or -1
+// when it is infeasible.
+fn segment_time(a: vec2<f32>, b: vec2<f32>, c: vec2<f32>) -> f32 {
     let d = b - a;
     let len = length(d);
     if (len <= 0.0) {
         return 0.0;
     }
     let u = d / len;
-    let c = current_at(0.5 * (a + b));
     let c_par = dot(c, u);
     let c_perp = c.x * u.y - c.y * u.x;
     let disc = params.speed2 - c_perp * c_perp;
@@ -186,6 +292,28 @@ fn check_point(p: vec2<f32>, tau: f32) -> u32 {
     return 0u;
 }
 
+// Time-varying grid: the tile's n segments in order, each current sampled at the arrival
+// at its start (MODEL.md §15); writes the tile's cumulative times into `scan` as the scan
+// would. Invocation 0 only.
+fn walk_tile(n: u32) {
+    var acc = 0.0;
+    for (var j = 0u; j < n; j++) {
+        let a = seg_a[j];
+        let b = seg_b[j];
+        let g = grid_sample(0.5 * (a + b), carry + acc);
+        var t = segment_time(a, b, seg_c[j] + g.xy);
+        if (t < 0.0 || g.z != 0.0) {
+            flag(INFEASIBLE);
+            t = 0.0;
+        }
+        acc += t;
+        scan[j] = acc;
+    }
+    for (var j = n; j < WG; j++) {
+        scan[j] = acc;
+    }
+}
+
 @compute @workgroup_size(WG)
 fn evaluate(
     @builtin(workgroup_id) wid: vec3<u32>,
@@ -211,10 +339,20 @@ fn evaluate(
         if (seg < nseg) {
             let a = spline_point(path, seg);
             b = spline_point(path, seg + 1u);
-            t = segment_time(a, b);
-            if (t < 0.0) {
-                flag(INFEASIBLE);
-                t = 0.0;
+            if (over_land(a, b)) {
+                flag(LAND);
+            }
+            let c = current_at(0.5 * (a + b));
+            if (params.grid_mode == 2u) {
+                seg_a[lid] = a;
+                seg_b[lid] = b;
+                seg_c[lid] = c;
+            } else {
+                t = segment_time(a, b, c);
+                if (t < 0.0) {
+                    flag(INFEASIBLE);
+                    t = 0.0;
+                }
             }
             if (seg == 0u) {
                 flag(check_point(a, 0.0));
@@ -223,17 +361,25 @@ fn evaluate(
                 }
             }
         }
-        // Inclusive Hillis-Steele scan of the tile's segment times.
-        scan[lid] = t;
-        workgroupBarrier();
-        for (var off = 1u; off < WG; off <<= 1u) {
-            var v = scan[lid];
-            if (lid >= off) {
-                v += scan[lid - off];
+        if (params.grid_mode == 2u) {
+            workgroupBarrier();
+            if (lid == 0u) {
+                walk_tile(min(WG, nseg - base));
             }
             workgroupBarrier();
-            scan[lid] = v;
+        } else {
+            // Inclusive Hillis-Steele scan of the tile's segment times.
+            scan[lid] = t;
             workgroupBarrier();
+            for (var off = 1u; off < WG; off <<= 1u) {
+                var v = scan[lid];
+                if (lid >= off) {
+                    v += scan[lid - off];
+                }
+                workgroupBarrier();
+                scan[lid] = v;
+                workgroupBarrier();
+            }
         }
         let tau = carry + scan[lid];
         if (seg < nseg) {

@@ -81,13 +81,17 @@ pub fn generate(s: &GenerateSettings) -> RawScenario {
             width: s.width,
             height: s.height,
             cell_size_m: Some(s.cell_size_m),
+            origin_lonlat: None,
         },
         vehicle: RawVehicle {
             speed_mps: s.speed_mps,
         },
         mission: RawMission {
-            start: s.start,
-            goal: s.goal,
+            start: Some(s.start),
+            goal: Some(s.goal),
+            start_lonlat: None,
+            goal_lonlat: None,
+            start_time: None,
         },
         path: RawPath {
             control_points: s.control_points,
@@ -98,6 +102,7 @@ pub fn generate(s: &GenerateSettings) -> RawScenario {
         current: Some(RawCurrent {
             background_mps: None,
             vortices,
+            grid: None,
         }),
         obstacles: s.obstacles.clone(),
     }

@@ -27,6 +27,7 @@ pub mod cpu;
 pub mod evaluate;
 pub mod field;
 pub mod generate;
+pub mod geo;
 pub mod gpu;
 pub mod graph;
 pub mod lbfgs;

@@ -23,6 +23,8 @@ const SPEED_GRID: usize = 60;
 const ARROW_GRID: usize = 20;
 /// Times at which moving or growing obstacles are drawn.
 const OBSTACLE_SNAPSHOTS: usize = 5;
+/// Land cells of a gridded current: a sand colour, as charts draw it.
+const LAND: RGBColor = RGBColor(214, 196, 150);
 
 /// Blue (early) to red (late).
 fn time_colour(f: f64) -> RGBColor {
@@ -137,6 +139,14 @@ fn draw_plan(
     } else {
         scenario.name.clone()
     };
+    // A time-varying field is drawn as it is at the mission's start: say which time.
+    let caption = match (&scenario.current.grid, scenario.start_epoch) {
+        (Some(g), Some(t)) if !g.is_steady() => format!(
+            "{caption} (current at the start, {})",
+            crate::field::cftime::format(t)
+        ),
+        _ => caption,
+    };
     let mut chart = ChartBuilder::on(&root)
         .caption(caption, ("sans-serif", 18))
         .margin(12)
@@ -173,13 +183,15 @@ fn draw_plan(
     let vmax = speeds.iter().cloned().fold(1e-9, f64::max);
     chart
         .draw_series(xs.iter().zip(&ys).zip(&speeds).map(|((&x, &y), &s)| {
+            let h = step / 2.0;
+            let rect = [((x - h) * km, (y - h) * km), ((x + h) * km, (y + h) * km)];
+            // Land (MODEL.md §15): the current is undefined there.
+            if !s.is_finite() {
+                return Rectangle::new(rect, LAND.filled());
+            }
             let c = ViridisRGB::get_color_normalized(s, 0.0, vmax);
             let mix = |a: u8| ((a as f64 + 255.0 * 1.5) / 2.5) as u8;
-            let h = step / 2.0;
-            Rectangle::new(
-                [((x - h) * km, (y - h) * km), ((x + h) * km, (y + h) * km)],
-                RGBColor(mix(c.0), mix(c.1), mix(c.2)).filled(),
-            )
+            Rectangle::new(rect, RGBColor(mix(c.0), mix(c.1), mix(c.2)).filled())
         }))?
         .label(format!(
             "current speed, 0 (purple) to {vmax:.2} m/s (yellow)"
@@ -199,7 +211,7 @@ fn draw_plan(
             let p = [(i as f64 + 0.5) * astep, (j as f64 + 0.5) * astep];
             let c = field.velocity(0.0, p);
             let s = c[0].hypot(c[1]);
-            if s < 1e-9 {
+            if s.is_nan() || s < 1e-9 {
                 continue;
             }
             let len = 0.8 * astep * s / vmax;

@@ -35,6 +35,12 @@ pub enum ScenarioError {
         expected: String,
         got: String,
     },
+    /// A `[current.grid]` that cannot be used; `key` is a scenario key or a NetCDF variable.
+    #[error("{}: {cause}", path.display())]
+    Grid {
+        path: PathBuf,
+        cause: crate::field::netcdf::GridError,
+    },
 }
 
 /// The file as written, before any value is checked. Field names are the TOML keys.
@@ -61,6 +67,9 @@ pub struct RawDomain {
     pub height: f64,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cell_size_m: Option<f64>,
+    /// `[lon, lat]` degrees of cell (0, 0) (MODEL.md §15).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub origin_lonlat: Option<[f64; 2]>,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -72,8 +81,19 @@ pub struct RawVehicle {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawMission {
-    pub start: [f64; 2],
-    pub goal: [f64; 2],
+    /// Cells; or `start_lonlat` (exactly one of the two).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start: Option<[f64; 2]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub goal: Option<[f64; 2]>,
+    /// `[lon, lat]` degrees, converted by the projection about `domain.origin_lonlat`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start_lonlat: Option<[f64; 2]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub goal_lonlat: Option<[f64; 2]>,
+    /// UTC, ISO 8601; only with `[current.grid]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start_time: Option<String>,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -94,6 +114,22 @@ pub struct RawCurrent {
     pub background_mps: Option<[f64; 2]>,
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub vortices: Vec<RawVortex>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grid: Option<RawGrid>,
+}
+
+/// `[current.grid]` (MODEL.md §15).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawGrid {
+    /// Relative to the scenario file's folder.
+    pub file: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub u: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub v: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub depth_index: Option<i64>,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -239,6 +275,10 @@ pub struct Scenario {
     pub path: PathSpec,
     pub current: CurrentSource,
     pub obstacles: Vec<Obstacle>,
+    /// `[lon, lat]` of cell (0, 0), where the scenario gives it (MODEL.md §15).
+    pub origin_lonlat: Option<[f64; 2]>,
+    /// The mission's start as an absolute time (s since 1970, UTC), where a grid gives one.
+    pub start_epoch: Option<f64>,
     /// SHA-256 (hex) of the TOML text it was read from; `None` for one built in code.
     /// Results record it, so a result names the exact file that made it.
     pub source_sha256: Option<String>,
@@ -342,9 +382,37 @@ impl RawScenario {
             height,
             cell_size_m,
         };
+        let origin_lonlat = match self.domain.origin_lonlat {
+            Some(o) => {
+                let lon = v.finite("domain.origin_lonlat[0]", o[0])?;
+                let lat = v.finite("domain.origin_lonlat[1]", o[1])?;
+                if !(-180.0..=360.0).contains(&lon) || lat.abs() >= 89.0 {
+                    return Err(v.invalid(
+                        "domain.origin_lonlat",
+                        "[lon, lat] degrees with lon in -180..360 and |lat| < 89",
+                        format!("{o:?}"),
+                    ));
+                }
+                Some([lon, lat])
+            }
+            None => None,
+        };
         let speed_mps = v.positive("vehicle.speed_mps", self.vehicle.speed_mps)?;
-        let start = v.point_in("mission.start", self.mission.start, &domain)?;
-        let goal = v.point_in("mission.goal", self.mission.goal, &domain)?;
+        let m = &self.mission;
+        let start = v.endpoint(
+            "mission.start",
+            m.start,
+            m.start_lonlat,
+            origin_lonlat,
+            &domain,
+        )?;
+        let goal = v.endpoint(
+            "mission.goal",
+            m.goal,
+            m.goal_lonlat,
+            origin_lonlat,
+            &domain,
+        )?;
         if start == goal {
             return Err(v.invalid(
                 "mission.goal",
@@ -402,6 +470,46 @@ impl RawScenario {
                 });
             }
         }
+        let start_time = match &self.mission.start_time {
+            Some(text) => {
+                if self.current.as_ref().is_none_or(|c| c.grid.is_none()) {
+                    return Err(v.invalid(
+                        "mission.start_time",
+                        "a [current.grid] whose frames the start time refers to",
+                        format!("{text:?} with no grid"),
+                    ));
+                }
+                Some(crate::field::cftime::parse_date(text).map_err(|m| {
+                    v.invalid("mission.start_time", "a UTC date and time, ISO 8601", m)
+                })?)
+            }
+            None => None,
+        };
+        let mut start_epoch = None;
+        if let Some(g) = self.current.as_ref().and_then(|c| c.grid.as_ref()) {
+            let depth_index = match g.depth_index {
+                Some(d) => v.int_range("current.grid.depth_index", d, 0, 1 << 20)?,
+                None => 0,
+            };
+            let folder = path.parent().unwrap_or(Path::new("."));
+            let request = crate::field::netcdf::GridRequest {
+                file: folder.join(&g.file),
+                u: g.u.clone(),
+                v: g.v.clone(),
+                depth_index,
+                origin_lonlat,
+                cell_size_m,
+                extent: [width, height],
+                start_time,
+            };
+            let grid =
+                crate::field::netcdf::read(&request).map_err(|cause| ScenarioError::Grid {
+                    path: path.to_owned(),
+                    cause,
+                })?;
+            start_epoch = Some(grid.origin.start_epoch);
+            current.grid = Some(std::sync::Arc::new(grid));
+        }
 
         let mut obstacles = Vec::with_capacity(self.obstacles.len());
         for (i, o) in self.obstacles.iter().enumerate() {
@@ -449,6 +557,8 @@ impl RawScenario {
             },
             current,
             obstacles,
+            origin_lonlat,
+            start_epoch,
             source_sha256: None,
         })
     }
@@ -508,6 +618,47 @@ impl Validator<'_> {
             Ok(x as usize)
         } else {
             Err(self.invalid(key, format!("an integer in {lo}..={hi}"), x.to_string()))
+        }
+    }
+    /// `mission.start` / `mission.goal`: given in cells or as `*_lonlat`, exactly one.
+    fn endpoint(
+        &self,
+        key: &str,
+        cells: Option<[f64; 2]>,
+        lonlat: Option<[f64; 2]>,
+        origin: Option<[f64; 2]>,
+        d: &Domain,
+    ) -> Result<[f64; 2], ScenarioError> {
+        let lkey = format!("{key}_lonlat");
+        match (cells, lonlat) {
+            (Some(p), None) => self.point_in(key, p, d),
+            (None, Some(q)) => {
+                self.finite(&format!("{lkey}[0]"), q[0])?;
+                self.finite(&format!("{lkey}[1]"), q[1])?;
+                let Some([lon0, lat0]) = origin else {
+                    return Err(self.invalid(
+                        &lkey,
+                        "domain.origin_lonlat to convert lon/lat into cells",
+                        "no origin".into(),
+                    ));
+                };
+                let proj = crate::geo::Projection {
+                    lon0,
+                    lat0,
+                    cell_size_m: d.cell_size_m,
+                };
+                self.point_in(&lkey, proj.to_cells(q), d)
+            }
+            (Some(_), Some(_)) => Err(self.invalid(
+                key,
+                format!("exactly one of `{key}` (cells) and `{lkey}` (degrees)"),
+                "both".into(),
+            )),
+            (None, None) => Err(self.invalid(
+                key,
+                format!("`{key}` (cells) or `{lkey}` (degrees)"),
+                "neither".into(),
+            )),
         }
     }
     fn point_in(&self, key: &str, p: [f64; 2], d: &Domain) -> Result<[f64; 2], ScenarioError> {

@@ -25,6 +25,8 @@ pub fn open_scenario(m: usize) -> Scenario {
         },
         current: CurrentSource::default(),
         obstacles: Vec::new(),
+        origin_lonlat: None,
+        start_epoch: None,
         source_sha256: None,
     }
 }

@@ -239,17 +239,29 @@ pub fn piece_time(dx: f64, dy: f64, c: [f64; 2], v2: f64, cell_m: f64) -> Option
     let c_par = c[0] * ux + c[1] * uy;
     let c_perp = c[0] * uy - c[1] * ux;
     let disc = v2 - c_perp * c_perp;
-    if disc < 0.0 {
+    // Written so that a NaN current (land, MODEL.md §15) is infeasible too.
+    if disc < 0.0 || disc.is_nan() {
         return None;
     }
     let g = c_par + disc.sqrt();
-    if g <= MIN_GROUND_SPEED {
+    if g <= MIN_GROUND_SPEED || g.is_nan() {
         return None;
     }
     Some(len * cell_m / g)
 }
 
+/// Whether some segment's midpoint is over land (MODEL.md §15): the first reason of all, and
+/// one that does not depend on time, so every segment is tested.
+pub fn crosses_land(ctx: &Context, s: &Scratch) -> bool {
+    ctx.field.has_land()
+        && (0..s.xs.len() - 1).any(|i| {
+            let mid = [0.5 * (s.xs[i] + s.xs[i + 1]), 0.5 * (s.ys[i] + s.ys[i + 1])];
+            ctx.field.is_land(mid)
+        })
+}
+
 /// Stage 3: the first failure among the path points, domain before obstacles (§14 order).
+/// Land, the first reason of all, is [`crosses_land`]'s.
 pub fn check_path(ctx: &Context, s: &Scratch) -> Option<Failure> {
     let d = &ctx.domain;
     let inside =
@@ -274,11 +286,17 @@ pub fn check_path(ctx: &Context, s: &Scratch) -> Option<Failure> {
 /// Every stage for one path, leaving its points and times in `s`.
 pub fn evaluate_path(ctx: &Context, cps: &[f64], s: &mut Scratch) -> Evaluation {
     sample_path(ctx, cps, s);
-    let Some(t) = time_path(ctx, s) else {
+    let timed = time_path(ctx, s);
+    let land = crosses_land(ctx, s);
+    let (Some(t), false) = (timed, land) else {
         return Evaluation {
             cost_s: f64::INFINITY,
             travel_time_s: None,
-            failure: Some(Failure::CurrentTooStrong),
+            failure: Some(if land {
+                Failure::Land
+            } else {
+                Failure::CurrentTooStrong
+            }),
         };
     };
     let failure = check_path(ctx, s);

@@ -8,7 +8,7 @@
 #![allow(clippy::needless_range_loop)] // Keeps the loops comparable with the shader's.
 
 use crate::gpu::layout::{
-    COLLISION, EXP_CUTOFF_F32, INFEASIBLE, OUT_OF_DOMAIN, PathResult, WORKGROUP_SIZE,
+    COLLISION, EXP_CUTOFF_F32, INFEASIBLE, LAND, OUT_OF_DOMAIN, PathResult, WORKGROUP_SIZE,
 };
 use crate::gpu::pack::Packed;
 
@@ -50,7 +50,76 @@ pub fn spline_point(p: &Packed, cps: &[Vec2], i: u32) -> Vec2 {
     q
 }
 
-/// `current_at`: the vortex sum at a point (relative to S).
+/// `grid_locate`: the cell of the increasing axis at `off` (n nodes) holding `x`, and the
+/// fraction across it.
+fn grid_locate(p: &Packed, off: u32, n: u32, x: f32) -> (u32, f32) {
+    let g = &p.grid;
+    let (mut lo, mut hi) = (0u32, n);
+    while lo < hi {
+        let mid = (lo + hi) / 2;
+        if g[(off + mid) as usize] <= x {
+            lo = mid + 1;
+        } else {
+            hi = mid;
+        }
+    }
+    let i = lo.clamp(1, n - 1) - 1;
+    let a = g[(off + i) as usize];
+    (i, (x - a) / (g[(off + i + 1) as usize] - a))
+}
+
+/// `grid_sample`: the grid's current at `q` (relative to S) at `t`, and whether it is land.
+pub fn grid_sample(p: &Packed, q: Vec2, t: f32) -> (Vec2, bool) {
+    let g = &p.grid;
+    let (nx, ny, nt) = (p.params.grid_nx, p.params.grid_ny, p.params.grid_frames);
+    let (lo, hi) = (p.params.domain_lo, p.params.domain_hi);
+    let q = [q[0].clamp(lo[0], hi[0]), q[1].clamp(lo[1], hi[1])];
+    let (ix, fx) = grid_locate(p, 0, nx, q[0]);
+    let (iy, fy) = grid_locate(p, nx, ny, q[1]);
+    let uv0 = nx + ny + nt;
+    let land = uv0 + 2 * nt * nx * ny;
+    if g[(land + iy * (nx - 1) + ix) as usize] != 0.0 {
+        return ([0.0, 0.0], true);
+    }
+    let t0 = nx + ny;
+    let (mut k0, mut k1, mut w) = (0, 0, 0.0f32);
+    if nt > 1 && t > g[t0 as usize] {
+        if t >= g[(t0 + nt - 1) as usize] {
+            (k0, k1) = (nt - 1, nt - 1);
+        } else {
+            let (i, f) = grid_locate(p, t0, nt, t);
+            (k0, k1, w) = (i, i + 1, f);
+        }
+    }
+    let n00 = iy * nx + ix;
+    let mut v = [0.0f32; 2];
+    for s in 0..2u32 {
+        let k = if s == 1 { k1 } else { k0 };
+        let ws = if s == 1 { w } else { 1.0 - w };
+        if ws == 0.0 && s == 1 {
+            break;
+        }
+        let b = (uv0 + 2 * (k * nx * ny + n00)) as usize;
+        let r = b + 2 * nx as usize;
+        for c in 0..2 {
+            let lo = (1.0 - fx) * g[b + c] + fx * g[b + 2 + c];
+            let up = (1.0 - fx) * g[r + c] + fx * g[r + 2 + c];
+            v[c] += ws * ((1.0 - fy) * lo + fy * up);
+        }
+    }
+    (v, false)
+}
+
+/// `over_land`: whether the segment's midpoint is over land.
+fn over_land(p: &Packed, a: Vec2, b: Vec2) -> bool {
+    p.params.grid_mode != 0 && grid_sample(p, mid(a, b), 0.0).1
+}
+
+fn mid(a: Vec2, b: Vec2) -> Vec2 {
+    [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])]
+}
+
+/// `current_at`: the vortex sum at a point (relative to S), plus a steady grid.
 pub fn current_at(p: &Packed, q: Vec2) -> Vec2 {
     let mut c = p.params.background;
     for k in 0..p.params.n_vortices as usize {
@@ -68,18 +137,23 @@ pub fn current_at(p: &Packed, q: Vec2) -> Vec2 {
             c[1] += f * dx;
         }
     }
+    if p.params.grid_mode == 1 {
+        let (g, _) = grid_sample(p, q, 0.0);
+        c[0] += g[0];
+        c[1] += g[1];
+    }
     c
 }
 
-/// `segment_time`: stage 2, the time of `a -> b` (MODEL.md §4), or -1 when infeasible.
-pub fn segment_time(p: &Packed, a: Vec2, b: Vec2) -> f32 {
+/// `segment_time`: stage 2, the time of `a -> b` (MODEL.md §4) in the current `c` at its
+/// midpoint, or -1 when infeasible.
+pub fn segment_time(p: &Packed, a: Vec2, b: Vec2, c: Vec2) -> f32 {
     let d = [b[0] - a[0], b[1] - a[1]];
     let len = (d[0] * d[0] + d[1] * d[1]).sqrt();
     if len <= 0.0 {
         return 0.0;
     }
     let u = [d[0] / len, d[1] / len];
-    let c = current_at(p, [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])]);
     let c_par = c[0] * u[0] + c[1] * u[1];
     let c_perp = c[0] * u[1] - c[1] * u[0];
     let disc = p.params.speed2 - c_perp * c_perp;
@@ -126,6 +200,27 @@ pub fn scan_tile(scan: &mut [f32; WG]) {
     }
 }
 
+/// `walk_tile`: a time-varying grid's tile of `n` segments walked in order from `carry`,
+/// the cumulative times written into `scan`.
+fn walk_tile(p: &Packed, seg: &[(Vec2, Vec2, Vec2)], carry: f32, scan: &mut [f32; WG]) -> u32 {
+    let mut flags = 0;
+    let mut acc = 0.0f32;
+    for (j, &(a, b, c)) in seg.iter().enumerate() {
+        let (g, land) = grid_sample(p, mid(a, b), carry + acc);
+        let mut t = segment_time(p, a, b, [c[0] + g[0], c[1] + g[1]]);
+        if t < 0.0 || land {
+            flags |= INFEASIBLE;
+            t = 0.0;
+        }
+        acc += t;
+        scan[j] = acc;
+    }
+    for x in scan.iter_mut().skip(seg.len()) {
+        *x = acc;
+    }
+    flags
+}
+
 /// `evaluate` for one path (control points relative to S): its result and, as the
 /// shader's debug mode writes, `(x, y, tau)` of every path point.
 pub fn evaluate(p: &Packed, cps: &[Vec2]) -> (PathResult, Vec<[f32; 3]>) {
@@ -137,25 +232,38 @@ pub fn evaluate(p: &Packed, cps: &[Vec2]) -> (PathResult, Vec<[f32; 3]>) {
     while base < nseg {
         let mut scan = [0.0f32; WG];
         let mut ends = [[0.0f32; 2]; WG];
+        let mut segs = Vec::with_capacity(WG);
         for lid in 0..WG {
             let seg = base + lid;
             if seg < nseg {
                 let a = spline_point(p, cps, seg as u32);
                 let b = spline_point(p, cps, seg as u32 + 1);
-                let mut t = segment_time(p, a, b);
-                if t < 0.0 {
-                    flags |= INFEASIBLE;
-                    t = 0.0;
+                if over_land(p, a, b) {
+                    flags |= LAND;
+                }
+                let c = current_at(p, mid(a, b));
+                if p.params.grid_mode == 2 {
+                    segs.push((a, b, c));
+                } else {
+                    let mut t = segment_time(p, a, b, c);
+                    if t < 0.0 {
+                        flags |= INFEASIBLE;
+                        t = 0.0;
+                    }
+                    scan[lid] = t;
                 }
                 if seg == 0 {
                     flags |= check_point(p, a, 0.0);
                     trace[0] = [a[0], a[1], 0.0];
                 }
-                scan[lid] = t;
                 ends[lid] = b;
             }
         }
-        scan_tile(&mut scan);
+        if p.params.grid_mode == 2 {
+            flags |= walk_tile(p, &segs, carry, &mut scan);
+        } else {
+            scan_tile(&mut scan);
+        }
         for lid in 0..WG {
             let seg = base + lid;
             let tau = carry + scan[lid];

@@ -14,6 +14,8 @@ use serde::Serialize;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Failure {
+    /// Some segment's midpoint lies in a grid cell with a land corner (MODEL.md §15).
+    Land,
     /// Some segment's current leaves no headway (`V^2 < c_perp^2` or ground speed <= 1e-9).
     CurrentTooStrong,
     /// A path point lies outside the closed domain rectangle.
@@ -25,6 +27,7 @@ pub enum Failure {
 impl Failure {
     pub fn as_str(self) -> &'static str {
         match self {
+            Failure::Land => "land",
             Failure::CurrentTooStrong => "current_too_strong",
             Failure::OutOfDomain => "out_of_domain",
             Failure::Collision => "collision",

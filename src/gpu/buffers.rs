@@ -22,6 +22,8 @@ pub struct ScenarioBuffers {
     pub weights: wgpu::Buffer,
     /// Bound at slot 7 when no trace is asked for (bindings may not be left empty).
     pub trace_dummy: wgpu::Buffer,
+    /// The gridded current (slot 8), one zero when there is none.
+    pub grid: wgpu::Buffer,
 }
 
 impl ScenarioBuffers {
@@ -48,6 +50,7 @@ impl ScenarioBuffers {
                 U::STORAGE,
             ),
             trace_dummy: init("trace (unused)", &[0u8; 16], U::STORAGE),
+            grid: init("grid", bytemuck::cast_slice(&p.grid), U::STORAGE),
         }
     }
 }

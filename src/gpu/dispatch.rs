@@ -62,7 +62,7 @@ impl GpuEvaluator {
             let range = |buf, stride| slice_binding(buf, first as u64 * stride, n as u64 * stride);
             let whole = wgpu::Buffer::as_entire_binding;
             // In binding order: 0 params, 1 vortices, 2 obstacles, 3-4 spline table, 5 control
-            // points, 6 results, 7 trace.
+            // points, 6 results, 7 trace, 8 grid.
             let bind_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("evaluate"),
                 layout: &self.pipeline.bind_layout,
@@ -75,6 +75,7 @@ impl GpuEvaluator {
                     range(&pop.cps, m.max(1) * 8),
                     range(&pop.results, 8),
                     whole(trace.unwrap_or(&sc.trace_dummy)),
+                    whole(&sc.grid),
                 ]
                 .into_iter()
                 .enumerate()

@@ -9,6 +9,13 @@ use bytemuck::{Pod, Zeroable};
 pub const INFEASIBLE: u32 = 1;
 pub const OUT_OF_DOMAIN: u32 = 2;
 pub const COLLISION: u32 = 4;
+/// A segment midpoint over land (MODEL.md §15).
+pub const LAND: u32 = 8;
+
+/// `Params::grid_mode`: no grid, a steady one, one that varies in time.
+pub const GRID_NONE: u32 = 0;
+pub const GRID_STEADY: u32 = 1;
+pub const GRID_UNSTEADY: u32 = 2;
 
 /// Invocations per workgroup (`WG` in the shader).
 pub const WORKGROUP_SIZE: u32 = 256;
@@ -32,9 +39,14 @@ pub struct Params {
     pub domain_lo: [f32; 2],
     pub domain_hi: [f32; 2],
     pub background: [f32; 2],
+    pub grid_nx: u32,
+    pub grid_ny: u32,
+    pub grid_frames: u32,
+    pub grid_mode: u32,
 }
 
-const _: () = assert!(size_of::<Params>() == 80);
+const _: () = assert!(size_of::<Params>() == 96);
+const _: () = assert!(offset_of!(Params, grid_nx) == 80);
 const _: () = assert!(offset_of!(Params, speed2) == 32);
 const _: () = assert!(offset_of!(Params, goal) == 48);
 const _: () = assert!(offset_of!(Params, domain_lo) == 56);

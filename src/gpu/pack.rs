@@ -19,6 +19,32 @@ pub struct Packed {
     /// The spline table's first basis index per sample and its weights.
     pub first: Vec<u32>,
     pub weights: Vec<f32>,
+    /// The gridded current, as the shader's `grid` binding lays it out: x nodes and y nodes
+    /// (cells relative to S), frame times (s), `(u, v)` per frame, row and node, and a land
+    /// flag (0 or 1) per cell. One zero when there is no grid (bindings may not be empty).
+    pub grid: Vec<f32>,
+}
+
+/// The `grid` binding's contents and the counts `Params` gives the shader.
+fn pack_grid(source: &CurrentSource, s: [f64; 2]) -> (Vec<f32>, [u32; 4]) {
+    let Some(g) = &source.grid else {
+        return (vec![0.0], [0, 0, 0, layout::GRID_NONE]);
+    };
+    let mut out = Vec::with_capacity(g.nx() + g.ny() + g.frames() + 2 * g.u.len() + g.land.len());
+    out.extend(g.xs.iter().map(|&x| (x - s[0]) as f32));
+    out.extend(g.ys.iter().map(|&y| (y - s[1]) as f32));
+    out.extend(g.times_s.iter().map(|&t| t as f32));
+    for (u, v) in g.u.iter().zip(&g.v) {
+        out.push(*u as f32);
+        out.push(*v as f32);
+    }
+    out.extend(g.land.iter().map(|&l| if l { 1.0f32 } else { 0.0 }));
+    let mode = if g.is_steady() {
+        layout::GRID_STEADY
+    } else {
+        layout::GRID_UNSTEADY
+    };
+    (out, [g.nx() as u32, g.ny() as u32, g.frames() as u32, mode])
 }
 
 /// Packs the current `source` and the context `ctx` (the same one a CPU fallback evaluates).
@@ -26,6 +52,7 @@ pub struct Packed {
 pub fn pack(source: &CurrentSource, ctx: &Context) -> Packed {
     let s = ctx.start;
     let rel = |p: [f64; 2]| [(p[0] - s[0]) as f32, (p[1] - s[1]) as f32];
+    let (grid, [grid_nx, grid_ny, grid_frames, grid_mode]) = pack_grid(source, s);
     let params = layout::Params {
         n_points: ctx.table.samples() as u32,
         n_segments: (ctx.table.samples() - 1) as u32,
@@ -43,6 +70,10 @@ pub fn pack(source: &CurrentSource, ctx: &Context) -> Packed {
         domain_lo: rel([0.0, 0.0]),
         domain_hi: rel([ctx.domain.width, ctx.domain.height]),
         background: source.background_mps.map(|x| x as f32),
+        grid_nx,
+        grid_ny,
+        grid_frames,
+        grid_mode,
     };
     let mut vortices: Vec<layout::Vortex> = source
         .vortices
@@ -87,6 +118,7 @@ pub fn pack(source: &CurrentSource, ctx: &Context) -> Packed {
         obstacles,
         first: ctx.table.first.clone(),
         weights: ctx.table.weights.iter().map(|&w| w as f32).collect(),
+        grid,
     }
 }
 
@@ -119,7 +151,9 @@ fn write_leaf(mut dst: wgpu::WriteOnly<'_, [u8]>, cps: &[f64], start: [f64; 2]) 
 /// The shader's flags in MODEL.md §14 order.
 pub fn to_evaluation(r: &PathResult) -> Evaluation {
     let t = r.travel_time_s as f64;
-    let failure = if r.flags & layout::INFEASIBLE != 0 {
+    let failure = if r.flags & layout::LAND != 0 {
+        Some(Failure::Land)
+    } else if r.flags & layout::INFEASIBLE != 0 {
         Some(Failure::CurrentTooStrong)
     } else if r.flags & layout::OUT_OF_DOMAIN != 0 {
         Some(Failure::OutOfDomain)
@@ -130,7 +164,8 @@ pub fn to_evaluation(r: &PathResult) -> Evaluation {
     };
     Evaluation {
         cost_s: if failure.is_none() { t } else { f64::INFINITY },
-        travel_time_s: (failure != Some(Failure::CurrentTooStrong)).then_some(t),
+        travel_time_s: (!matches!(failure, Some(Failure::CurrentTooStrong | Failure::Land)))
+            .then_some(t),
         failure,
     }
 }

@@ -1,5 +1,5 @@
 //! The compute pipeline: `shaders/evaluate.wgsl` compiled once per device, with the bind
-//! group layout its eight bindings need (see the shader's header for their roles).
+//! group layout its nine bindings need (see the shader's header for their roles).
 
 use super::SHADERS;
 
@@ -40,7 +40,7 @@ impl Pipeline {
             min_binding_size: None,
         };
         // 0 params (uniform); 1 vortices, 2 obstacles, 3-4 spline table, 5 control points
-        // (read-only storage); 6 results, 7 trace (read-write storage).
+        // (read-only storage); 6 results, 7 trace (read-write storage); 8 grid (read-only).
         let bind_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("evaluate"),
             entries: &[
@@ -59,6 +59,7 @@ impl Pipeline {
                 entry(5, storage(true)),
                 entry(6, storage(false)),
                 entry(7, storage(false)),
+                entry(8, storage(true)),
             ],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {

@@ -1,15 +1,20 @@
-//! The current field (MODEL.md §2): superposed Lamb vortices plus a uniform background.
+//! The current field: superposed Lamb vortices plus a uniform background (MODEL.md §2),
+//! plus a gridded, possibly time-varying current read from NetCDF (MODEL.md §15).
 //!
 //! Two types, one door. A scenario holds a [`CurrentSource`]: the field as data, which the
 //! GPU packs into buffers (`gpu::pack`) and a figure or a report can describe. Every CPU
 //! consumer (the evaluator, the graph baseline, the plots) asks it for a [`CurrentField`],
 //! the evaluation interface: currents at many points at one time, whether the field is
-//! steady, and a bound on its speed. A gridded, time-varying source (MODEL.md §15) is one
-//! more part of [`CurrentSource`] and one more [`CurrentField`] implementation; the
-//! evaluator's stages already pass the time. Positions are in cells, velocities in m/s,
-//! times in seconds after the mission's start.
+//! steady, where it is undefined (land), and a bound on its speed. Positions are in cells,
+//! velocities in m/s, times in seconds after the mission's start.
+
+pub mod cftime;
+pub mod grid;
+pub mod netcdf;
 
 use std::sync::Arc;
+
+pub use grid::Grid;
 
 /// One Lamb vortex, as in the scenario file.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -22,23 +27,32 @@ pub struct Vortex {
     pub radius: f64,
 }
 
-/// The current of a scenario as data: uniform background plus vortices (MODEL.md §2).
+/// The current of a scenario as data: uniform background plus vortices (MODEL.md §2), plus
+/// an optional grid (MODEL.md §15), all added.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct CurrentSource {
     pub background_mps: [f64; 2],
     pub vortices: Vec<Vortex>,
+    /// Shared, since a forecast may hold megabytes and scenarios are cloned freely.
+    pub grid: Option<Arc<Grid>>,
 }
 
 impl CurrentSource {
     /// The field every CPU consumer evaluates: one per evaluator context, shared by the
     /// CPU fallback of a GPU run, so both backends see the same source.
     pub fn field(&self) -> Arc<dyn CurrentField> {
-        Arc::new(VortexField::new(self))
+        match &self.grid {
+            None => Arc::new(VortexField::new(self)),
+            Some(g) => Arc::new(GriddedField {
+                vortices: VortexField::new(self),
+                grid: g.clone(),
+            }),
+        }
     }
 
-    /// Whether the current is the same at every time (true for background and vortices).
+    /// Whether the current is the same at every time (only a grid of several frames is not).
     pub fn is_steady(&self) -> bool {
-        true
+        self.grid.as_ref().is_none_or(|g| g.is_steady())
     }
 }
 
@@ -57,6 +71,17 @@ pub trait CurrentField: Send + Sync {
     /// An upper bound on the current's speed anywhere, at any time (m/s): the graph
     /// baseline's admissible heuristic divides by `V + bound`.
     fn speed_bound_mps(&self) -> f64;
+
+    /// Whether the current is undefined (land, MODEL.md §15) at `p`, at every time. Where
+    /// it is, [`CurrentField::velocities`] writes NaN.
+    fn is_land(&self, _p: [f64; 2]) -> bool {
+        false
+    }
+
+    /// Whether [`CurrentField::is_land`] can ever be true, so that consumers skip the test.
+    fn has_land(&self) -> bool {
+        false
+    }
 
     /// The current at one point; a convenience for diagnostics and tests, not the hot loop.
     fn velocity(&self, t_s: f64, p: [f64; 2]) -> [f64; 2] {
@@ -220,6 +245,46 @@ impl CurrentField for VortexField {
     }
 }
 
+/// Vortices and background plus a grid: what a scenario with `[current.grid]` evaluates.
+pub struct GriddedField {
+    vortices: VortexField,
+    grid: Arc<Grid>,
+}
+
+impl CurrentField for GriddedField {
+    fn is_steady(&self) -> bool {
+        self.grid.is_steady()
+    }
+
+    fn speed_bound_mps(&self) -> f64 {
+        self.vortices.speed_bound + self.grid.peak_speed_mps()
+    }
+
+    fn is_land(&self, p: [f64; 2]) -> bool {
+        self.grid.is_land(p)
+    }
+
+    fn has_land(&self) -> bool {
+        self.grid.land.iter().any(|&l| l)
+    }
+
+    fn velocities(&self, t_s: f64, xs: &[f64], ys: &[f64], u: &mut [f64], v: &mut [f64]) {
+        self.vortices.velocities(t_s, xs, ys, u, v);
+        for i in 0..xs.len() {
+            match self.grid.sample(t_s, [xs[i], ys[i]]) {
+                Some(c) => {
+                    u[i] += c[0];
+                    v[i] += c[1];
+                }
+                None => {
+                    u[i] = f64::NAN;
+                    v[i] = f64::NAN;
+                }
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -233,6 +298,7 @@ mod tests {
                 strength: eta,
                 radius: zeta,
             }],
+            grid: None,
         }
     }
 

@@ -1,0 +1,233 @@
+#!/usr/bin/env python3
+"""Writes the gridded-current files the repository bundles (MODEL.md §15).
+
+    pip install netCDF4 numpy
+    python3 scripts/make_grids.py
+
+- scenarios/double-gyre.nc: the time-periodic double gyre (Shadden, Lekien and Marsden
+  2005; the flow Lolla and Lermusiaux use for time-optimal planning) over a 200 x 100 km
+  domain off the US east coast, 3-hourly for two days, with an island; CMEMS-like layout
+  (NetCDF-4, deflate, int16 packed `uo`/`vo`, time/depth/latitude/longitude).
+- tests/data/grids/*.nc: small fixtures, each exercising other rules of §15:
+  cmems.nc (NetCDF-4, packed int16, _FillValue, depth axis, hours since 1950),
+  hycom.nc (NetCDF-4, water_u/water_v, 0..360 longitudes, missing_value, decreasing lat),
+  projected.nc (NetCDF-3 classic, x/y in km, y decreasing, cm/s floats, valid_range,
+  seconds since an ISO date with Z, no depth).
+
+The fields are analytic, so a test can say what any point's current should be; the files
+are regenerated bit for bit by this script (fixed values, no randomness).
+"""
+
+import math
+import os
+
+import numpy as np
+from netCDF4 import Dataset
+
+R = 6371008.8
+ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
+
+
+def cells_per_degree(lat0, cell_m):
+    k = R * math.pi / 180.0
+    return k * math.cos(math.radians(lat0)) / cell_m, k / cell_m
+
+
+def double_gyre(x, y, t, speed=1.0, eps=0.25, period_s=86400.0):
+    """Velocity (m/s) at nondimensional (x, y) in [0, 2] x [0, 1] and time t (s):
+    psi = (speed / pi) sin(pi f(x, t)) sin(pi y), f = e(t) x^2 + (1 - 2 e(t)) x,
+    e(t) = eps sin(2 pi t / period); u = -dpsi/dy, v = dpsi/dx (peaks: speed, 1.5 speed)."""
+    w = 2 * math.pi / period_s
+    s = eps * np.sin(w * t)
+    f = s * x * x + (1 - 2 * s) * x
+    df = 2 * s * x + (1 - 2 * s)
+    u = -speed * np.sin(math.pi * f) * np.cos(math.pi * y)
+    v = speed * np.cos(math.pi * f) * np.sin(math.pi * y) * df
+    return u, v
+
+
+def write_double_gyre():
+    lon0, lat0, cell_m = -70.0, 38.0, 1000.0
+    kx, ky = cells_per_degree(lat0, cell_m)
+    step = 1.0 / 25.0
+    lons = np.round(np.arange(-70.04, -70.0 + 200.0 / kx + 2 * step, step), 6)
+    lats = np.round(np.arange(37.96, 38.0 + 100.0 / ky + 2 * step, step), 6)
+    times_h = np.arange(0, 49, 3, dtype=np.float64)  # hours since the first frame
+    base_h = (np.datetime64("2026-12-13T00:00") - np.datetime64("1950-01-01T00:00")) / np.timedelta64(1, "h")
+    X, Y = np.meshgrid((lons - lon0) * kx, (lats - lat0) * ky)  # cells
+    xn, yn = X / 100.0, Y / 100.0  # 100 cells per nondimensional unit
+    # An island: land where it is within 8 cells of (120, 55).
+    island = (X - 120.0) ** 2 + (Y - 55.0) ** 2 <= 8.0 ** 2
+    path = os.path.join(ROOT, "scenarios", "double-gyre.nc")
+    with Dataset(path, "w", format="NETCDF4") as nc:
+        nc.title = "Time-periodic double gyre with an island (asdplan scripts/make_grids.py)"
+        nc.Conventions = "CF-1.8"
+        nc.createDimension("time", len(times_h))
+        nc.createDimension("depth", 1)
+        nc.createDimension("latitude", len(lats))
+        nc.createDimension("longitude", len(lons))
+        t = nc.createVariable("time", "f8", ("time",))
+        t.units = "hours since 1950-01-01 00:00:00"
+        t.calendar = "gregorian"
+        t[:] = base_h + times_h
+        d = nc.createVariable("depth", "f4", ("depth",))
+        d.units = "m"
+        d[:] = [0.494]
+        la = nc.createVariable("latitude", "f8", ("latitude",))
+        la.units = "degrees_north"
+        la[:] = lats
+        lo = nc.createVariable("longitude", "f8", ("longitude",))
+        lo.units = "degrees_east"
+        lo[:] = lons
+        for name, sn, comp in (("uo", "eastward_sea_water_velocity", 0),
+                               ("vo", "northward_sea_water_velocity", 1)):
+            var = nc.createVariable(name, "i2", ("time", "depth", "latitude", "longitude"),
+                                    zlib=True, complevel=6, shuffle=True, fill_value=-32767)
+            var.standard_name = sn
+            var.units = "m s-1"
+            var.scale_factor = 0.001
+            var.add_offset = 0.0
+            var.set_auto_maskandscale(False)
+            raw = np.empty((len(times_h), 1, len(lats), len(lons)), dtype=np.int16)
+            for k, th in enumerate(times_h):
+                vel = double_gyre(xn, yn, th * 3600.0)[comp]
+                q = np.round(vel / 0.001).astype(np.int16)
+                q[island] = -32767
+                raw[k, 0] = q
+            var[:] = raw
+    print("wrote", path, os.path.getsize(path), "bytes")
+
+
+def smooth(x, y, t):
+    """A smooth test field in m/s at (x, y) cells and t seconds (not bilinear, so the
+    interpolation is exercised)."""
+    u = 0.6 * np.sin(0.07 * x + 0.5) * np.cos(0.05 * y) + 0.2 * np.cos(t / 7200.0)
+    v = 0.4 * np.cos(0.06 * x) * np.sin(0.08 * y + 0.3) - 0.1 * np.sin(t / 5400.0)
+    return u, v
+
+
+def write_cmems():
+    lon0, lat0 = 10.0, 43.0
+    kx, ky = cells_per_degree(lat0, 1000.0)
+    lons = np.round(np.arange(9.95, 10.0 + 40.0 / kx + 0.1, 1.0 / 12), 6)
+    lats = np.round(np.arange(42.95, 43.0 + 30.0 / ky + 0.1, 1.0 / 12), 6)
+    X, Y = np.meshgrid((lons - lon0) * kx, (lats - lat0) * ky)
+    land = (X - 30.0) ** 2 + (Y - 8.0) ** 2 <= 5.0 ** 2
+    hours = np.array([0.0, 1.0, 2.0, 3.0])
+    base = (np.datetime64("2026-06-01T00:00") - np.datetime64("1950-01-01T00:00")) / np.timedelta64(1, "h")
+    path = os.path.join(ROOT, "tests", "data", "grids", "cmems.nc")
+    with Dataset(path, "w", format="NETCDF4") as nc:
+        nc.createDimension("time", None)
+        nc.createDimension("depth", 2)
+        nc.createDimension("latitude", len(lats))
+        nc.createDimension("longitude", len(lons))
+        t = nc.createVariable("time", "f8", ("time",))
+        t.units = "hours since 1950-01-01"
+        t[:] = base + hours
+        d = nc.createVariable("depth", "f4", ("depth",))
+        d.units = "m"
+        d[:] = [0.5, 10.0]
+        nc.createVariable("latitude", "f4", ("latitude",))[:] = lats
+        nc["latitude"].units = "degrees_north"
+        nc.createVariable("longitude", "f4", ("longitude",))[:] = lons
+        nc["longitude"].units = "degrees_east"
+        # f4 axes: the reader must use the file's (rounded) values, as the reference does.
+        for name, sn, comp in (("uo", "eastward_sea_water_velocity", 0),
+                               ("vo", "northward_sea_water_velocity", 1)):
+            var = nc.createVariable(name, "i2", ("time", "depth", "latitude", "longitude"),
+                                    zlib=True, fill_value=-32767)
+            var.standard_name = sn
+            var.units = "m s-1"
+            var.scale_factor = 0.0006103702
+            var.add_offset = 0.01
+            var.set_auto_maskandscale(False)
+            raw = np.empty((len(hours), 2, len(lats), len(lons)), dtype=np.int16)
+            for k, h in enumerate(hours):
+                for z in range(2):
+                    vel = smooth(X, Y, h * 3600.0)[comp] * (1.0 - 0.3 * z)
+                    q = np.round((vel - 0.01) / 0.0006103702).astype(np.int16)
+                    q[land] = -32767
+                    raw[k, z] = q
+            var[:] = raw
+    print("wrote", path, os.path.getsize(path), "bytes")
+
+
+def write_hycom():
+    lon0, lat0 = -75.0, 30.0  # a 0..360 grid about 285 E
+    kx, ky = cells_per_degree(lat0, 2000.0)
+    lons = np.round(np.arange(284.96, 285.0 + 30.0 / kx + 0.1, 0.08), 6)
+    lats = np.round(np.arange(30.0 + 20.0 / ky + 0.08, 29.95, -0.08), 6)  # decreasing
+    X, Y = np.meshgrid((lons - 360.0 - lon0) * kx, (lats - lat0) * ky)
+    land = (X > 24.0) & (Y > 14.0)
+    hours = np.array([0.0, 3.0, 6.0])
+    base = (np.datetime64("2026-12-13T00:00") - np.datetime64("2000-01-01T00:00")) / np.timedelta64(1, "h")
+    path = os.path.join(ROOT, "tests", "data", "grids", "hycom.nc")
+    with Dataset(path, "w", format="NETCDF4") as nc:
+        nc.createDimension("time", len(hours))
+        nc.createDimension("depth", 1)
+        nc.createDimension("lat", len(lats))
+        nc.createDimension("lon", len(lons))
+        t = nc.createVariable("time", "f8", ("time",))
+        t.units = "hours since 2000-01-01 00:00:00"
+        t.calendar = "standard"
+        t[:] = base + hours
+        nc.createVariable("depth", "f8", ("depth",))[:] = [0.0]
+        nc.createVariable("lat", "f8", ("lat",))[:] = lats
+        nc["lat"].units = "degrees_north"
+        nc.createVariable("lon", "f8", ("lon",))[:] = lons
+        nc["lon"].units = "degrees_east"
+        for name, comp in (("water_u", 0), ("water_v", 1)):
+            var = nc.createVariable(name, "i2", ("time", "depth", "lat", "lon"), zlib=True)
+            var.units = "m/s"
+            var.scale_factor = 0.001
+            var.add_offset = 0.0
+            var.missing_value = np.int16(-30000)
+            var.set_auto_maskandscale(False)
+            raw = np.empty((len(hours), 1, len(lats), len(lons)), dtype=np.int16)
+            for k, h in enumerate(hours):
+                vel = smooth(X, Y, h * 3600.0)[comp]
+                q = np.round(vel / 0.001).astype(np.int16)
+                q[land] = -30000
+                raw[k, 0] = q
+            var[:] = raw
+    print("wrote", path, os.path.getsize(path), "bytes")
+
+
+def write_projected():
+    xs_km = np.arange(-2.0, 41.0, 2.5)
+    ys_km = np.arange(32.0, -3.0, -2.5)  # decreasing
+    X, Y = np.meshgrid(xs_km, ys_km)  # cells of 1 km = km
+    land = (X - 10.0) ** 2 + (Y - 22.0) ** 2 <= 3.0 ** 2
+    secs = np.array([0.0, 1800.0, 3600.0, 7200.0])
+    path = os.path.join(ROOT, "tests", "data", "grids", "projected.nc")
+    with Dataset(path, "w", format="NETCDF3_CLASSIC") as nc:
+        nc.createDimension("time", len(secs))
+        nc.createDimension("y", len(ys_km))
+        nc.createDimension("x", len(xs_km))
+        t = nc.createVariable("time", "f8", ("time",))
+        t.units = "seconds since 2026-12-13T06:00:00Z"
+        t[:] = secs
+        nc.createVariable("x", "f8", ("x",))[:] = xs_km
+        nc["x"].units = "km"
+        nc.createVariable("y", "f8", ("y",))[:] = ys_km
+        nc["y"].units = "km"
+        for name, comp in (("u", 0), ("v", 1)):
+            var = nc.createVariable(name, "f4", ("time", "y", "x"))
+            var.units = "cm/s"
+            var.valid_range = np.array([-500.0, 500.0], dtype=np.float32)
+            var.set_auto_maskandscale(False)
+            raw = np.empty((len(secs), len(ys_km), len(xs_km)), dtype=np.float32)
+            for k, s in enumerate(secs):
+                vel = smooth(X, Y, s)[comp] * 100.0
+                vel[land] = 9999.0  # outside valid_range: missing
+                raw[k] = vel
+            var[:] = raw
+    print("wrote", path, os.path.getsize(path), "bytes")
+
+
+if __name__ == "__main__":
+    os.makedirs(os.path.join(ROOT, "tests", "data", "grids"), exist_ok=True)
+    write_double_gyre()
+    write_cmems()
+    write_hycom()
+    write_projected()
