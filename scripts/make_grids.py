@@ -109,8 +109,8 @@ def smooth(x, y, t):
 def write_cmems():
     lon0, lat0 = 10.0, 43.0
     kx, ky = cells_per_degree(lat0, 1000.0)
-    lons = np.round(np.arange(9.95, 10.0 + 40.0 / kx + 0.1, 1.0 / 12), 6)
-    lats = np.round(np.arange(42.95, 43.0 + 30.0 / ky + 0.1, 1.0 / 12), 6)
+    lons = np.round(np.arange(9.98, 10.0 + 40.0 / kx + 0.05, 1.0 / 48), 6)
+    lats = np.round(np.arange(42.98, 43.0 + 30.0 / ky + 0.05, 1.0 / 48), 6)
     X, Y = np.meshgrid((lons - lon0) * kx, (lats - lat0) * ky)
     land = (X - 30.0) ** 2 + (Y - 8.0) ** 2 <= 5.0 ** 2
     hours = np.array([0.0, 1.0, 2.0, 3.0])
@@ -155,10 +155,10 @@ def write_cmems():
 def write_hycom():
     lon0, lat0 = -75.0, 30.0  # a 0..360 grid about 285 E
     kx, ky = cells_per_degree(lat0, 2000.0)
-    lons = np.round(np.arange(284.96, 285.0 + 30.0 / kx + 0.1, 0.08), 6)
-    lats = np.round(np.arange(30.0 + 20.0 / ky + 0.08, 29.95, -0.08), 6)  # decreasing
+    lons = np.round(np.arange(284.98, 285.0 + 30.0 / kx + 0.05, 0.02), 6)
+    lats = np.round(np.arange(30.0 + 20.0 / ky + 0.04, 29.97, -0.02), 6)  # decreasing
     X, Y = np.meshgrid((lons - 360.0 - lon0) * kx, (lats - lat0) * ky)
-    land = (X > 24.0) & (Y > 14.0)
+    land = ((X > 24.0) & (Y > 14.0)) | ((X - 15.0) ** 2 + (Y - 9.0) ** 2 <= 3.0 ** 2)
     hours = np.array([0.0, 3.0, 6.0])
     base = (np.datetime64("2026-12-13T00:00") - np.datetime64("2000-01-01T00:00")) / np.timedelta64(1, "h")
     path = os.path.join(ROOT, "tests", "data", "grids", "hycom.nc")
@@ -225,9 +225,46 @@ def write_projected():
     print("wrote", path, os.path.getsize(path), "bytes")
 
 
+def write_bad():
+    """Tiny NetCDF-3 files that each break one rule of §15, for the bad-input tests."""
+    folder = os.path.join(ROOT, "tests", "data", "grids", "bad")
+    os.makedirs(folder, exist_ok=True)
+
+    def make(name, x=None, units="m/s", tunits="seconds since 2026-12-13 00:00:00",
+             calendar=None, names=("u", "v"), v_dims=("time", "y", "x")):
+        xs = np.arange(-1.0, 42.0, 3.0) if x is None else np.array(x, dtype=float)
+        ys = np.arange(-1.0, 33.0, 3.0)
+        with Dataset(os.path.join(folder, name), "w", format="NETCDF3_CLASSIC") as nc:
+            nc.createDimension("time", 2)
+            nc.createDimension("y", len(ys))
+            nc.createDimension("x", len(xs))
+            t = nc.createVariable("time", "f8", ("time",))
+            t.units = tunits
+            if calendar:
+                t.calendar = calendar
+            t[:] = [0.0, 3600.0]
+            nc.createVariable("x", "f8", ("x",))[:] = xs
+            nc["x"].units = "km"
+            nc.createVariable("y", "f8", ("y",))[:] = ys
+            nc["y"].units = "km"
+            for n, dims in ((names[0], ("time", "y", "x")), (names[1], v_dims)):
+                var = nc.createVariable(n, "f4", dims)
+                var.units = units
+                var[:] = np.full([len({"time": [0, 0], "y": ys, "x": xs}[d]) for d in dims], 0.1)
+
+    make("units.nc", units="knots")
+    make("nonmonotonic.nc", x=[-1.0, 5.0, 3.0] + list(np.arange(8.0, 45.0, 3.0)))
+    make("time_units.nc", tunits="fortnights since 2026-12-13")
+    make("calendar.nc", calendar="noleap")
+    make("no_velocity.nc", names=("foo", "bar"))
+    make("dims.nc", v_dims=("y", "x"))
+    print("wrote", folder)
+
+
 if __name__ == "__main__":
     os.makedirs(os.path.join(ROOT, "tests", "data", "grids"), exist_ok=True)
     write_double_gyre()
     write_cmems()
     write_hycom()
     write_projected()
+    write_bad()

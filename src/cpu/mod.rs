@@ -396,6 +396,9 @@ pub struct Margins {
     pub headway_disc: f64,
     /// Smallest ground speed over segments, m/s.
     pub ground_speed: f64,
+    /// Smallest distance of a segment midpoint to the edge of a grid cell with a land
+    /// corner, in cell widths (MODEL.md §15); infinite without land.
+    pub land_cells: f64,
 }
 
 impl Margins {
@@ -405,6 +408,7 @@ impl Margins {
             || self.domain_cells < 1e-3
             || self.headway_disc < 1e-3
             || self.ground_speed < MIN_GROUND_SPEED + 1e-3
+            || self.land_cells < 1e-3
     }
 }
 
@@ -445,10 +449,17 @@ pub fn margins(ctx: &Context, cps: &[f64]) -> Margins {
             }
         }
     }
+    let land_cells = (0..n)
+        .map(|i| {
+            let mid = [0.5 * (s.xs[i] + s.xs[i + 1]), 0.5 * (s.ys[i] + s.ys[i + 1])];
+            ctx.field.land_margin(mid)
+        })
+        .fold(f64::INFINITY, f64::min);
     Margins {
         obstacle_cells,
         domain_cells,
         headway_disc: disc_min,
         ground_speed: g_min,
+        land_cells,
     }
 }

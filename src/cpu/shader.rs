@@ -354,4 +354,31 @@ mod tests {
         assert!((a - b).abs() <= 1e-4 * b, "{a} vs {b}");
         assert_eq!(evaluate_cells(&p, s.start, &cps), e);
     }
+
+    #[test]
+    fn the_port_walks_a_time_varying_grid_as_the_reference_does() {
+        // cmems: geographic, four frames, land; projected: a steady vortex plus a grid of
+        // four frames and a moving obstacle.
+        for name in ["cmems", "projected", "hycom"] {
+            let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join(format!("tests/data/grids/{name}.toml"));
+            let s = crate::Scenario::load(&path).unwrap();
+            assert!(!s.current.is_steady());
+            let ctx = Context::new(&s);
+            let p = pack(&s.current, &ctx);
+            assert_eq!(p.params.grid_mode, crate::gpu::layout::GRID_UNSTEADY);
+            let mut cps = straight_control_points(&s);
+            for (j, c) in cps.chunks_mut(2).enumerate() {
+                c[1] += 1.5 * (j as f64 * 0.9).sin();
+            }
+            let reference = trace(&ctx, &cps);
+            let e = evaluate_cells(&p, s.start, &cps);
+            assert_eq!(e.failure, reference.evaluation.failure, "{name}");
+            let (a, b) = (
+                e.travel_time_s.unwrap(),
+                reference.evaluation.travel_time_s.unwrap(),
+            );
+            assert!((a - b).abs() <= 1e-5 * b, "{name}: {a} vs {b}");
+        }
+    }
 }

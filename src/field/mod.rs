@@ -83,6 +83,12 @@ pub trait CurrentField: Send + Sync {
         false
     }
 
+    /// How close `p` is to where land begins, in grid cell widths (infinite without land):
+    /// where the f32 and f64 evaluators may disagree on land (MODEL.md §15).
+    fn land_margin(&self, _p: [f64; 2]) -> f64 {
+        f64::INFINITY
+    }
+
     /// The current at one point; a convenience for diagnostics and tests, not the hot loop.
     fn velocity(&self, t_s: f64, p: [f64; 2]) -> [f64; 2] {
         let (mut u, mut v) = ([0.0], [0.0]);
@@ -266,6 +272,10 @@ impl CurrentField for GriddedField {
 
     fn has_land(&self) -> bool {
         self.grid.land.iter().any(|&l| l)
+    }
+
+    fn land_margin(&self, p: [f64; 2]) -> f64 {
+        self.grid.land_margin(p)
     }
 
     fn velocities(&self, t_s: f64, xs: &[f64], ys: &[f64], u: &mut [f64], v: &mut [f64]) {

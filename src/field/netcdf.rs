@@ -48,13 +48,23 @@ pub struct GridRequest {
 /// Values beyond this many per variable are refused: a typo in a window, or a hostile header.
 const MAX_VALUES: u64 = 64 << 20;
 
+/// Runs `f`, catching a panic of the reader (on a malformed file) without the panic hook's
+/// message, which would read as a crash of ours.
+fn quietly<T>(f: impl FnOnce() -> T) -> std::thread::Result<T> {
+    let hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(|_| {}));
+    let out = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
+    std::panic::set_hook(hook);
+    out
+}
+
 /// Opens the file, catching a panic of the reader on a malformed one.
 fn open(path: &Path) -> Result<(NcFile, Vec<u8>), GridError> {
     let key = "current.grid.file";
     let bytes = std::fs::read(path)
         .map_err(|e| err(key, format!("cannot read `{}`: {e}", path.display())))?;
     let copy = bytes.clone();
-    let opened = std::panic::catch_unwind(move || NcFile::from_vec(copy));
+    let opened = quietly(move || NcFile::from_vec(copy));
     match opened {
         Ok(Ok(f)) => Ok((f, bytes)),
         Ok(Err(e)) => Err(err(
@@ -76,7 +86,7 @@ fn guarded<T>(
     what: &str,
     f: impl FnOnce() -> Result<T, netcdf_reader::Error>,
 ) -> Result<T, GridError> {
-    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)) {
+    match quietly(f) {
         Ok(Ok(v)) => Ok(v),
         Ok(Err(e)) => Err(err(
             format!("variable `{what}`"),

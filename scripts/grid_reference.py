@@ -1,0 +1,316 @@
+#!/usr/bin/env python3
+"""An independent implementation of MODEL.md §3-6 and §15 for gridded scenarios: what
+`asdplan eval` must print, computed another way, for the tests to compare at 1e-9.
+
+    pip install netCDF4 numpy
+    python3 scripts/grid_reference.py tests/data/grids/cmems.toml [PATHS]
+
+Independent of the Rust code in every step that could go wrong: netCDF4-python reads and
+unpacks the file (its CF masking, not ours); the spline is Cox-de Boor recursion (not the
+evaluator's basis table); the grid is interpolated in the file's own axes (lon/lat, with
+each point's longitude shifted by 360 where the grid's convention differs), not in cells;
+frame times come from Python's datetime. PATHS is a §14 paths file; without it, paths
+are drawn from a fixed seed (32 of them) and written to `<scenario>.paths.json`. The §14 results go to
+`<scenario>.expected.json`.
+"""
+
+import datetime as dt
+import json
+import math
+import os
+import random
+import sys
+import tomllib
+
+import numpy as np
+from netCDF4 import Dataset
+
+R = 6371008.8
+
+
+def parse_date(text):
+    t = text.strip()
+    for suffix in (" UTC", "UTC", "Z"):
+        if t.endswith(suffix):
+            t = t[: -len(suffix)].strip()
+    t = t.replace("T", " ")
+    date, _, time = t.partition(" ")
+    y, m, d = (int(x) for x in date.split("-"))
+    hh = mm = 0
+    ss = 0.0
+    if time:
+        parts = time.split(":")
+        hh, mm = int(parts[0]), int(parts[1])
+        ss = float(parts[2]) if len(parts) > 2 else 0.0
+    return dt.datetime(y, m, d, hh, mm, tzinfo=dt.timezone.utc) + dt.timedelta(seconds=ss)
+
+
+class Grid:
+    def __init__(self, scenario, folder):
+        g = scenario["current"]["grid"]
+        dom = scenario["domain"]
+        self.cell = dom.get("cell_size_m", 1000.0)
+        self.width, self.height = dom["width"], dom["height"]
+        self.origin = dom.get("origin_lonlat")
+        nc = Dataset(os.path.join(folder, g["file"]))
+        nc.set_auto_maskandscale(True)
+
+        def find(given, sn, names):
+            if given:
+                return given
+            for name, var in nc.variables.items():
+                if getattr(var, "standard_name", None) == sn:
+                    return name
+            for n in names:
+                if n in nc.variables:
+                    return n
+            raise SystemExit("no velocity variable")
+
+        un = find(g.get("u"), "eastward_sea_water_velocity", ["uo", "water_u", "u"])
+        vn = find(g.get("v"), "northward_sea_water_velocity", ["vo", "water_v", "v"])
+        u, v = nc[un], nc[vn]
+        dims = u.dimensions
+        depth = g.get("depth_index", 0)
+
+        def take(var):
+            a = var[:]
+            a = np.ma.masked_invalid(a)
+            if len(dims) == 4:
+                a = a[:, depth]
+            if len(dims) == 2:
+                a = a[np.newaxis]
+            units = var.units
+            factor = 0.01 if units in ("cm s-1", "cm/s") else 1.0
+            return np.ma.filled(a.astype(np.float64) * factor, np.nan)
+
+        self.u, self.v = take(u), take(v)
+        xname, yname = dims[-1], dims[-2]
+        self.xv = np.asarray(nc[xname][:], dtype=np.float64)
+        self.yv = np.asarray(nc[yname][:], dtype=np.float64)
+        xunits = getattr(nc[xname], "units", "")
+        self.geographic = xunits == "degrees_east" or xname.lower() in ("lon", "longitude")
+        self.metres = {"km": 1000.0}.get(xunits, 1.0)
+        # Increasing axes, data flipped to match.
+        if self.xv[0] > self.xv[-1]:
+            self.xv = self.xv[::-1]
+            self.u, self.v = self.u[:, :, ::-1], self.v[:, :, ::-1]
+        if self.yv[0] > self.yv[-1]:
+            self.yv = self.yv[::-1]
+            self.u, self.v = self.u[:, ::-1, :], self.v[:, ::-1, :]
+        self.land = np.isnan(self.u).any(axis=0) | np.isnan(self.v).any(axis=0)
+        # Times, seconds after the mission's start.
+        if len(dims) >= 3:
+            tv = nc[dims[0]]
+            unit, _, since = tv.units.partition(" since ")
+            scale = {"seconds": 1, "minutes": 60, "hours": 3600, "days": 86400}[unit.strip()]
+            ref = parse_date(since)
+            abs_t = [ref + dt.timedelta(seconds=float(x) * scale) for x in tv[:]]
+            start = scenario["mission"].get("start_time")
+            t0 = parse_date(start) if start else abs_t[0]
+            self.times = np.array([(a - t0).total_seconds() for a in abs_t])
+        else:
+            self.times = np.array([0.0])
+        self.grid360 = bool(np.all(self.xv >= 0) and np.any(self.xv > 180))
+
+    def axes_point(self, x, y):
+        """The point (cells) in the file's axes."""
+        if not self.geographic:
+            return x * self.cell / self.metres, y * self.cell / self.metres
+        lon0, lat0 = self.origin
+        lat = lat0 + (y * self.cell / R) * 180 / math.pi
+        lon = lon0 + (x * self.cell / (R * math.cos(math.radians(lat0)))) * 180 / math.pi
+        if self.grid360 and lon < 0:
+            lon += 360
+        elif not self.grid360 and np.any(self.xv < 0) and lon > 180:
+            lon -= 360
+        return lon, lat
+
+    @staticmethod
+    def locate(axis, x):
+        i = int(np.searchsorted(axis, x, side="right"))
+        i = min(max(i, 1), len(axis) - 1) - 1
+        return i, (x - axis[i]) / (axis[i + 1] - axis[i])
+
+    def sample(self, x, y, t):
+        x = min(max(x, 0.0), self.width)
+        y = min(max(y, 0.0), self.height)
+        gx, gy = self.axes_point(x, y)
+        i, fx = self.locate(self.xv, gx)
+        j, fy = self.locate(self.yv, gy)
+        if self.land[j, i] or self.land[j, i + 1] or self.land[j + 1, i] or self.land[j + 1, i + 1]:
+            return None
+        ts = self.times
+        if len(ts) == 1 or t <= ts[0]:
+            ks = [(0, 1.0)]
+        elif t >= ts[-1]:
+            ks = [(len(ts) - 1, 1.0)]
+        else:
+            k, w = self.locate(ts, t)
+            ks = [(k, 1 - w), (k + 1, w)]
+        out = [0.0, 0.0]
+        for k, w in ks:
+            for c, a in enumerate((self.u[k], self.v[k])):
+                val = ((1 - fy) * ((1 - fx) * a[j, i] + fx * a[j, i + 1])
+                       + fy * ((1 - fx) * a[j + 1, i] + fx * a[j + 1, i + 1]))
+                out[c] += w * val
+        return out
+
+
+def lamb(scenario, x, y):
+    cur = scenario.get("current", {})
+    u, v = cur.get("background_mps", [0.0, 0.0])
+    for vx in cur.get("vortices", []):
+        dx, dy = x - vx["center"][0], y - vx["center"][1]
+        r2 = dx * dx + dy * dy
+        if r2 < 1e-12:
+            continue
+        f = vx["strength"] / (2 * math.pi * r2) * (1 - math.exp(-r2 / vx["radius"] ** 2))
+        u += -f * dy
+        v += f * dx
+    return u, v
+
+
+def basis(i, k, t, knots):
+    """Cox-de Boor recursion, with the last interval closed at t = 1."""
+    if k == 0:
+        lo, hi = knots[i], knots[i + 1]
+        if lo <= t < hi or (t == 1.0 and hi == 1.0 and lo < hi):
+            return 1.0
+        return 0.0
+    out = 0.0
+    if knots[i + k] != knots[i]:
+        out += (t - knots[i]) / (knots[i + k] - knots[i]) * basis(i, k - 1, t, knots)
+    if knots[i + k + 1] != knots[i + 1]:
+        out += (knots[i + k + 1] - t) / (knots[i + k + 1] - knots[i + 1]) * basis(i + 1, k - 1, t, knots)
+    return out
+
+
+def spline_points(polygon, degree, samples):
+    n = len(polygon) - 1
+    k = min(degree, n)
+    interior = [j / (n - k + 1) for j in range(1, n - k + 1)]
+    knots = [0.0] * (k + 1) + interior + [1.0] * (k + 1)
+    pts = []
+    for s in range(samples + 2):
+        t = s / (samples + 1)
+        if s == 0:
+            pts.append(polygon[0])
+            continue
+        if s == samples + 1:
+            pts.append(polygon[-1])
+            continue
+        x = y = 0.0
+        for i, p in enumerate(polygon):
+            b = basis(i, k, t, knots)
+            if b:
+                x += b * p[0]
+                y += b * p[1]
+        pts.append((x, y))
+    return pts
+
+
+def start_goal(scenario, key):
+    m = scenario["mission"]
+    if key in m:
+        return tuple(m[key])
+    lon, lat = m[key + "_lonlat"]
+    lon0, lat0 = scenario["domain"]["origin_lonlat"]
+    cell = scenario["domain"].get("cell_size_m", 1000.0)
+    y = (lat - lat0) * math.pi / 180 * R / cell
+    x = (lon - lon0) * math.pi / 180 * R * math.cos(math.radians(lat0)) / cell
+    return x, y
+
+
+def evaluate(scenario, grid, cps):
+    s, d = start_goal(scenario, "start"), start_goal(scenario, "goal")
+    path = scenario["path"]
+    pts = spline_points([s] + [tuple(c) for c in cps] + [d], path.get("degree", 3), path["knots"])
+    cell = scenario["domain"].get("cell_size_m", 1000.0)
+    V = scenario["vehicle"]["speed_mps"]
+    land = False
+    for a, b in zip(pts, pts[1:]):
+        if grid.sample((a[0] + b[0]) / 2, (a[1] + b[1]) / 2, 0.0) is None:
+            land = True
+    taus = [0.0]
+    infeasible = False
+    for a, b in zip(pts, pts[1:]):
+        mx, my = (a[0] + b[0]) / 2, (a[1] + b[1]) / 2
+        g = grid.sample(mx, my, taus[-1])
+        if g is None:
+            infeasible = True
+            break
+        cu, cv = lamb(scenario, mx, my)
+        cu, cv = cu + g[0], cv + g[1]
+        dx, dy = b[0] - a[0], b[1] - a[1]
+        L = math.hypot(dx, dy)
+        if L <= 0:
+            taus.append(taus[-1])
+            continue
+        ux, uy = dx / L, dy / L
+        cpar = cu * ux + cv * uy
+        cperp = cu * uy - cv * ux
+        disc = V * V - cperp * cperp
+        if disc < 0:
+            infeasible = True
+            break
+        gs = cpar + math.sqrt(disc)
+        if gs <= 1e-9:
+            infeasible = True
+            break
+        taus.append(taus[-1] + L * cell / gs)
+    if land or infeasible:
+        reason = "land" if land else "current_too_strong"
+        return {"cost_s": None, "feasible": False, "reason": reason, "travel_time_s": None}
+    w, h = scenario["domain"]["width"], scenario["domain"]["height"]
+    reason = None
+    if any(not (0 <= p[0] <= w and 0 <= p[1] <= h) for p in pts):
+        reason = "out_of_domain"
+    else:
+        for o in scenario.get("obstacles", []):
+            vel = o.get("velocity_mps", [0.0, 0.0])
+            for p, t in zip(pts, taus):
+                cx = o["center"][0] + vel[0] / cell * t
+                cy = o["center"][1] + vel[1] / cell * t
+                r = 2 * o["sigma"] + o.get("growth_mps", 0.0) / cell * t
+                if (p[0] - cx) ** 2 + (p[1] - cy) ** 2 <= r * r:
+                    reason = "collision"
+                    break
+            if reason:
+                break
+    T = taus[-1]
+    return {"cost_s": T if reason is None else None, "feasible": reason is None,
+            "reason": reason, "travel_time_s": T}
+
+
+def main():
+    scenario_path = sys.argv[1]
+    stem = scenario_path[: -len(".toml")]
+    scenario = tomllib.load(open(scenario_path, "rb"))
+    grid = Grid(scenario, os.path.dirname(os.path.abspath(scenario_path)))
+    if len(sys.argv) > 2:
+        paths = json.load(open(sys.argv[2]))["paths"]
+    else:
+        rng = random.Random(7)
+        s, d = start_goal(scenario, "start"), start_goal(scenario, "goal")
+        m = scenario["path"]["control_points"]
+        w, h = scenario["domain"]["width"], scenario["domain"]["height"]
+        paths = []
+        for k in range(32):
+            # Near the straight line, spread growing with k: feasible and failing paths.
+            spread = 0.02 + 0.5 * k / 32
+            path = []
+            for j in range(1, m + 1):
+                f = j / (m + 1)
+                x = s[0] + f * (d[0] - s[0]) + rng.uniform(-1, 1) * spread * w
+                y = s[1] + f * (d[1] - s[1]) + rng.uniform(-1, 1) * spread * h
+                path.append([x, y])
+            paths.append(path)
+        with open(stem + ".paths.json", "w") as f:
+            json.dump({"paths": paths}, f, indent=1)
+    results = [evaluate(scenario, grid, p) for p in paths]
+    with open(stem + ".expected.json", "w") as f:
+        json.dump({"results": results}, f, indent=1)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,333 @@
+//! Gridded, time-varying currents from NetCDF (MODEL.md §15): the evaluator against an
+//! independent implementation (`scripts/grid_reference.py`, netCDF4-python and Cox-de Boor),
+//! the GPU against the CPU, and every validation rule as an exit-2 error naming its key.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use asdplan::cpu::{CpuEvaluator, margins};
+use asdplan::evaluate::wire::PathsFile;
+use asdplan::gpu::{AdapterChoice, GpuEvaluator, gpu_required};
+use asdplan::{Evaluation, Evaluator, Scenario};
+
+fn data(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/grids")
+        .join(name)
+}
+
+const FIXTURES: [&str; 3] = ["cmems", "hycom", "projected"];
+
+fn load(name: &str) -> (Scenario, Vec<f64>, usize) {
+    let s = Scenario::load(&data(&format!("{name}.toml"))).unwrap();
+    let text = std::fs::read_to_string(data(&format!("{name}.paths.json"))).unwrap();
+    let paths: PathsFile = serde_json::from_str(&text).unwrap();
+    let n = paths.paths.len();
+    let cps: Vec<f64> = paths.paths.iter().flatten().flatten().copied().collect();
+    (s, cps, n)
+}
+
+fn evaluate(ev: &mut dyn Evaluator, cps: &[f64], n: usize) -> Vec<Evaluation> {
+    let mut out = vec![Evaluation::UNEVALUATED; n];
+    ev.evaluate(cps, &mut out).unwrap();
+    out
+}
+
+#[test]
+fn cpu_eval_matches_the_independent_reference_to_1e_9() {
+    for name in FIXTURES {
+        let (s, cps, n) = load(name);
+        let got = evaluate(&mut CpuEvaluator::new(&s), &cps, n);
+        let text = std::fs::read_to_string(data(&format!("{name}.expected.json"))).unwrap();
+        let want: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let want = want["results"].as_array().unwrap();
+        assert_eq!(want.len(), n);
+        let mut feasible = 0;
+        for (i, (g, w)) in got.iter().zip(want).enumerate() {
+            let reason = w["reason"].as_str();
+            assert_eq!(g.failure.map(|f| f.as_str()), reason, "{name} path {i}");
+            match (g.travel_time_s, w["travel_time_s"].as_f64()) {
+                (Some(a), Some(b)) => assert!((a - b).abs() <= 1e-9 * b, "{name} {i}: {a} vs {b}"),
+                (None, None) => {}
+                other => panic!("{name} path {i}: travel times {other:?}"),
+            }
+            feasible += usize::from(g.feasible());
+        }
+        // The fixtures are built so that both kinds occur, land included where there is land.
+        assert!(
+            feasible > n / 2 && feasible < n,
+            "{name}: {feasible} of {n} feasible"
+        );
+    }
+    let reasons: Vec<String> = FIXTURES
+        .iter()
+        .flat_map(|name| {
+            let text = std::fs::read_to_string(data(&format!("{name}.expected.json"))).unwrap();
+            let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+            v["results"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .filter_map(|r| r["reason"].as_str().map(str::to_owned))
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    assert!(
+        reasons.iter().any(|r| r == "land"),
+        "no fixture path crosses land"
+    );
+}
+
+#[test]
+fn the_fixtures_exercise_what_they_claim() {
+    let cmems = Scenario::load(&data("cmems.toml")).unwrap();
+    let g = cmems.current.grid.as_ref().unwrap();
+    assert!(g.origin.geographic && !g.is_steady() && g.frames() == 4);
+    assert_eq!(g.origin.u_variable, "uo");
+    // Start is 00:30, the first frame 00:00: frame times are relative to the start.
+    assert_eq!(g.times_s[0], -1800.0);
+    let hycom = Scenario::load(&data("hycom.toml")).unwrap();
+    let h = hycom.current.grid.as_ref().unwrap();
+    // 0..360 longitudes about an origin at -75: the axis lands on the domain.
+    assert!(
+        h.xs[0] <= 0.0 && h.xs[h.nx() - 1] >= 30.0,
+        "{:?}",
+        &h.xs[..3]
+    );
+    assert!(h.land.iter().any(|&l| l) && h.times_s[0] == 0.0);
+    let p = Scenario::load(&data("projected.toml")).unwrap();
+    let q = p.current.grid.as_ref().unwrap();
+    assert!(!q.origin.geographic && q.ys.windows(2).all(|w| w[1] > w[0]));
+    // cm/s: the file's 100 * 0.6 sin(...) values are read as m/s.
+    assert!(q.peak_speed_mps() < 1.5 && q.peak_speed_mps() > 0.3);
+    // The hash of the NetCDF file is kept for results.
+    assert_eq!(q.origin.sha256.len(), 64);
+}
+
+#[test]
+fn gpu_agrees_with_cpu_on_every_fixture() {
+    for name in FIXTURES {
+        let (s, cps, n) = load(name);
+        let mut g = match GpuEvaluator::new(&s, AdapterChoice::Any) {
+            Ok(g) => g,
+            Err(e) if !gpu_required() => {
+                use std::io::Write;
+                let _ = writeln!(
+                    std::io::stderr(),
+                    "\n*** SKIPPING GPU TEST: {e} (set ASDPLAN_REQUIRE_GPU=1 to fail instead) ***\n"
+                );
+                return;
+            }
+            Err(e) => panic!("ASDPLAN_REQUIRE_GPU=1 but no GPU evaluator: {e}"),
+        };
+        let cpu_ev = CpuEvaluator::new(&s);
+        let cpu = evaluate(&mut CpuEvaluator::new(&s), &cps, n);
+        let gpu = evaluate(&mut g, &cps, n);
+        let m2 = 2 * s.path.control_points;
+        for i in 0..n {
+            let (c, q) = (cpu[i], gpu[i]);
+            let agree = c.failure == q.failure
+                && match (c.travel_time_s, q.travel_time_s) {
+                    (Some(a), Some(b)) => (a - b).abs() <= 1e-4 * a,
+                    (None, None) => true,
+                    _ => false,
+                };
+            if !agree {
+                let mg = margins(cpu_ev.context(), &cps[i * m2..(i + 1) * m2]);
+                assert!(
+                    mg.near_a_limit(),
+                    "{name} path {i}: cpu {c:?} gpu {q:?} {mg:?}"
+                );
+            }
+        }
+    }
+}
+
+// ---- bad input: exit 2, the scenario file and the key named, no panic ----
+
+fn eval_scenario(dir: &Path, toml: &str) -> Output {
+    let s = dir.join("s.toml");
+    std::fs::write(&s, toml).unwrap();
+    let paths = dir.join("p.json");
+    std::fs::write(
+        &paths,
+        r#"{"paths": [[[10, 10], [20, 15], [25, 20], [30, 25]]]}"#,
+    )
+    .unwrap();
+    Command::new(env!("CARGO_BIN_EXE_asdplan"))
+        .arg("eval")
+        .arg(&s)
+        .arg(&paths)
+        .args(["--backend", "cpu"])
+        .output()
+        .unwrap()
+}
+
+fn assert_bad(o: &Output, needles: &[&str]) {
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "stderr: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(
+        err.contains("s.toml"),
+        "the scenario file is not named: {err}"
+    );
+    for n in needles {
+        assert!(err.contains(n), "`{n}` missing from: {err}");
+    }
+}
+
+/// projected.toml with its grid file made absolute, then `edit` applied.
+fn projected(edit: impl Fn(String) -> String) -> String {
+    let text = std::fs::read_to_string(data("projected.toml")).unwrap();
+    let abs = data("projected.nc").display().to_string();
+    edit(text.replace("\"projected.nc\"", &format!("{abs:?}")))
+}
+
+fn with_file(file: &Path) -> String {
+    projected(|t| {
+        t.replace(
+            &format!("{:?}", data("projected.nc").display().to_string()),
+            &format!("{:?}", file.display().to_string()),
+        )
+    })
+}
+
+#[test]
+fn every_grid_rule_is_an_exit_2_error_naming_its_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    // The unedited scenario is fine, so each failure below is the edit's.
+    let ok = eval_scenario(d, &projected(|t| t));
+    assert_eq!(
+        ok.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
+
+    let bad = |name: &str| data(&format!("bad/{name}"));
+    let cases: Vec<(String, Vec<&str>)> = vec![
+        (
+            with_file(&d.join("missing.nc")),
+            vec!["current.grid.file", "missing.nc"],
+        ),
+        (
+            with_file(&data("projected.toml")),
+            vec!["current.grid.file", "not a readable NetCDF"],
+        ),
+        (
+            with_file(&bad("units.nc")),
+            vec!["current.grid.u", "knots", "m/s"],
+        ),
+        (
+            with_file(&bad("nonmonotonic.nc")),
+            vec!["variable `x`", "monotonic"],
+        ),
+        (
+            with_file(&bad("time_units.nc")),
+            vec!["variable `time`", "fortnights"],
+        ),
+        (
+            with_file(&bad("calendar.nc")),
+            vec!["variable `time`", "noleap"],
+        ),
+        (
+            with_file(&bad("no_velocity.nc")),
+            vec!["current.grid.u", "standard_name"],
+        ),
+        (
+            with_file(&bad("dims.nc")),
+            vec!["current.grid.v", "dimensions"],
+        ),
+        (
+            projected(|t| t.replace("width = 40.0", "width = 400.0")),
+            vec!["variable `x`", "does not cover"],
+        ),
+        (
+            projected(|t| t.replace("2026-12-13T06:10:00Z", "2026-12-14T06:10:00Z")),
+            vec!["mission.start_time", "after the grid's last frame"],
+        ),
+        (
+            projected(|t| t.replace("2026-12-13T06:10:00Z", "tomorrow")),
+            vec!["mission.start_time", "tomorrow"],
+        ),
+        (
+            projected(|t| t.replace("[current.grid]", "[current.grid]\ndepth = 3")),
+            vec!["depth", "unknown field"],
+        ),
+        (
+            projected(|t| {
+                t.replace("\"projected.nc\"", "\"x.nc\"")
+                    .replace("[current.grid]", "[current.gridx]")
+            }),
+            vec!["current"],
+        ),
+        (
+            projected(|t| {
+                let cut = t.find("[current.grid]").unwrap();
+                t[..cut].to_string()
+            }),
+            vec!["mission.start_time", "no grid"],
+        ),
+    ];
+    for (toml, needles) in &cases {
+        assert_bad(&eval_scenario(d, toml), needles);
+    }
+
+    // A geographic grid without an origin, and a depth index out of range.
+    let cmems = std::fs::read_to_string(data("cmems.toml"))
+        .unwrap()
+        .replace(
+            "\"cmems.nc\"",
+            &format!("{:?}", data("cmems.nc").display().to_string()),
+        );
+    let no_origin = cmems
+        .replace("origin_lonlat = [10.0, 43.0]\n", "")
+        .replace("start_lonlat = [10.05, 43.05]", "start = [4.0, 5.0]");
+    assert_bad(&eval_scenario(d, &no_origin), &["domain.origin_lonlat"]);
+    assert_bad(
+        &eval_scenario(d, &cmems.replace("depth_index = 1", "depth_index = 2")),
+        &["current.grid.depth_index", "2 depth levels"],
+    );
+    assert_bad(
+        &eval_scenario(
+            d,
+            &cmems.replace(
+                "start_lonlat = [10.05, 43.05]",
+                "start_lonlat = [10.05, 43.05]\nstart = [1.0, 1.0]",
+            ),
+        ),
+        &["mission.start", "exactly one"],
+    );
+}
+
+#[test]
+fn truncated_and_hostile_files_are_errors_not_panics() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    for name in ["projected.nc", "cmems.nc", "hycom.nc"] {
+        let bytes = std::fs::read(data(name)).unwrap();
+        for cut in [8, 64, 300, bytes.len() / 2, bytes.len() - 16] {
+            let f = d.join(format!("cut-{cut}-{name}"));
+            std::fs::write(&f, &bytes[..cut]).unwrap();
+            let o = eval_scenario(d, &with_file(&f));
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert_eq!(o.status.code(), Some(2), "{name} cut at {cut}: {err}");
+            assert!(!err.contains("panicked") && err.contains("s.toml"), "{err}");
+        }
+        // Bytes flipped in the header.
+        let mut flipped = bytes.clone();
+        for i in (8..flipped.len().min(600)).step_by(37) {
+            flipped[i] ^= 0x5a;
+        }
+        let f = d.join(format!("flipped-{name}"));
+        std::fs::write(&f, &flipped).unwrap();
+        let o = eval_scenario(d, &with_file(&f));
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            matches!(o.status.code(), Some(0) | Some(2)),
+            "{name} flipped: {err}"
+        );
+        assert!(!err.contains("panicked"), "{err}");
+    }
+}
