@@ -21,6 +21,11 @@ pub struct ScenarioId {
     pub file: String,
     /// SHA-256 of the file's bytes.
     pub sha256: String,
+    /// The NetCDF file of its gridded current and that file's SHA-256 (MODEL.md §15).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub grid_file: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub grid_sha256: Option<String>,
 }
 
 impl ScenarioId {
@@ -30,6 +35,9 @@ impl ScenarioId {
             name: scenario.name.clone(),
             file: path.display().to_string(),
             sha256: scenario.source_sha256.clone().unwrap_or_default(),
+            grid_file: (scenario.current.grid.as_ref())
+                .map(|g| g.origin.file.display().to_string()),
+            grid_sha256: scenario.grid_sha256(),
         }
     }
 }

@@ -331,6 +331,11 @@ impl Scenario {
             .collect()
     }
 
+    /// SHA-256 of the NetCDF file of a gridded current, where there is one.
+    pub fn grid_sha256(&self) -> Option<String> {
+        self.current.grid.as_ref().map(|g| g.origin.sha256.clone())
+    }
+
     /// Bearing of D from S, degrees from north, clockwise.
     pub fn goal_bearing_deg(&self) -> f64 {
         bearing_deg(self.start, self.goal)

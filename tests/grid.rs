@@ -331,3 +331,142 @@ fn truncated_and_hostile_files_are_errors_not_panics() {
         assert!(!err.contains("panicked"), "{err}");
     }
 }
+
+fn asdplan(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_asdplan"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn grid_info_describes_a_file() {
+    let f = data("hycom.nc");
+    let o = asdplan(&["grid-info", f.to_str().unwrap(), "--json"]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["u"], "water_u");
+    assert_eq!(v["geographic"], true);
+    assert_eq!(v["frames"], 3);
+    assert_eq!(v["time_range"][0], "2026-12-13T00:00:00Z");
+    assert_eq!(v["x_range"][0].as_f64().unwrap(), 284.98);
+    let land = v["land_fraction"].as_f64().unwrap();
+    assert!(land > 0.05 && land < 0.5, "{land}");
+    let o = asdplan(&["grid-info", data("hycom.toml").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("not a readable NetCDF"));
+}
+
+#[test]
+fn plan_and_the_baseline_avoid_land_in_a_time_varying_current() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let sc = root.join("scenarios/double-gyre.toml");
+    let s = Scenario::load(&sc).unwrap();
+    assert!(!s.current.is_steady() && s.current.grid.as_ref().unwrap().land.iter().any(|&l| l));
+    // The straight line crosses the island.
+    let straight = asdplan::testkit::straight_control_points(&s);
+    let e = evaluate(&mut CpuEvaluator::new(&s), &straight, 1)[0];
+    assert_eq!(e.failure, Some(asdplan::evaluate::Failure::Land));
+
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("plan");
+    let o = asdplan(&[
+        "plan",
+        sc.to_str().unwrap(),
+        "--backend",
+        "cpu",
+        "--budget",
+        "6000",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("result.json")).unwrap()).unwrap();
+    assert_eq!(r["feasible"], true);
+    let gap = r["gap"]["total_pct"].as_f64().unwrap();
+    assert!(gap.abs() < 1.0, "gap {gap} %");
+    let id = &r["settings"]["scenario"];
+    assert_eq!(id["grid_sha256"].as_str().unwrap().len(), 64);
+    assert!(
+        id["grid_file"]
+            .as_str()
+            .unwrap()
+            .ends_with("double-gyre.nc")
+    );
+
+    let g = dir.path().join("graph");
+    let o = asdplan(&[
+        "plan",
+        sc.to_str().unwrap(),
+        "--algo",
+        "graph",
+        "--quiet",
+        "--out",
+        g.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(g.join("result.json")).unwrap()).unwrap();
+    assert_eq!(r["feasible"], true, "{r}");
+}
+
+/// In a current that grows in time along the route, the lattice (timed at each label's
+/// departure) and the evaluator agree with the ODE solution `l = V T + k T^2 / 2`.
+#[test]
+fn the_baseline_follows_a_time_varying_current() {
+    use asdplan::field::grid::{Grid, GridOrigin};
+    use asdplan::graph::{GraphSettings, baseline};
+    let mut s = asdplan::testkit::open_scenario(4);
+    let d = [59.0 / 59f64.hypot(79.0), 79.0 / 59f64.hypot(79.0)];
+    let k = 1e-4;
+    let (nx, ny) = (11, 11);
+    let xs: Vec<f64> = (0..nx).map(|i| i as f64 * 10.0).collect();
+    let times = vec![0.0, 40_000.0];
+    let (mut u, mut v) = (Vec::new(), Vec::new());
+    for &t in &times {
+        for _ in 0..nx * ny {
+            u.push(k * t * d[0]);
+            v.push(k * t * d[1]);
+        }
+    }
+    s.current.grid = Some(std::sync::Arc::new(Grid {
+        origin: GridOrigin {
+            file: "in-code".into(),
+            sha256: String::new(),
+            u_variable: "u".into(),
+            v_variable: "v".into(),
+            geographic: false,
+            start_epoch: 0.0,
+        },
+        xs: xs.clone(),
+        ys: xs,
+        times_s: times,
+        u,
+        v,
+        land: vec![false; (nx - 1) * (ny - 1)],
+        land_nodes: vec![false; nx * ny],
+        clamp_to: [100.0, 100.0],
+    }));
+    let b = baseline(&s, &GraphSettings::default()).unwrap();
+    let l = s.straight_distance_m();
+    let want = (-5.0 + (25.0 + 2.0 * k * l).sqrt()) / k;
+    let got = b.refined.trace.evaluation.cost_s;
+    assert!((got - want).abs() < 2e-3 * want, "{got} vs {want}");
+}

@@ -8,6 +8,7 @@ mod bench;
 mod compare;
 mod eval;
 mod generate;
+mod grid_info;
 mod montecarlo;
 mod plan;
 mod settings;
@@ -52,6 +53,8 @@ pub enum Command {
     MontecarloMerge(montecarlo::MergeArgs),
     /// Run FS, CC and ASD for GA and for QPSO and draw the paper's figure pairs.
     Compare(compare::CompareArgs),
+    /// Describe a NetCDF current file: variables, axes, extent, times, land, peak speed.
+    GridInfo(grid_info::GridInfoArgs),
     /// Print a shell completion script (e.g. `asdplan completions bash > ~/.local/share/bash-completion/completions/asdplan`).
     Completions {
         /// The shell.
@@ -69,6 +72,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Montecarlo(a) => montecarlo::run(a),
         Command::MontecarloMerge(a) => montecarlo::merge(a),
         Command::Compare(a) => compare::run(a),
+        Command::GridInfo(a) => grid_info::run(a),
         Command::Completions { shell } => {
             use clap::CommandFactory;
             let mut text = Vec::new();

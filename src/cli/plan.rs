@@ -66,10 +66,18 @@ struct Choice {
 /// baseline (whose ~3 s the seeds and the gap need anyway), from the work per path
 /// (segments x (current and obstacle terms + ~8 for the spline point and the solve), about
 /// 1e9 such terms a second on two cores), so it is the same on every machine; ten times
-/// that on a GPU. Clamped to [4,000, 2,000,000].
+/// that on a GPU. Clamped to [4,000, 2,000,000]. A grid's bilinear lookup (two bisections,
+/// eight loads) counts as 16 terms, 24 when it varies in time (the segments are then walked
+/// one after another): measured, 30 ns a segment on the double-gyre scenario against ~1 ns
+/// a vortex term.
 fn auto_budget(scenario: &Scenario, gpu: bool) -> u64 {
+    let grid = match &scenario.current.grid {
+        None => 0,
+        Some(g) if g.is_steady() => 16,
+        Some(_) => 24,
+    };
     let terms = scenario.path.segments() as f64
-        * (scenario.current.vortices.len() + scenario.obstacles.len() + 8) as f64;
+        * (scenario.current.vortices.len() + scenario.obstacles.len() + 8 + grid) as f64;
     let cpu = (2.0e9 / terms).round() as u64;
     let b = if gpu { cpu * 10 } else { cpu };
     b.clamp(4_000, 2_000_000)

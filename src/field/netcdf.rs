@@ -168,6 +168,7 @@ fn velocity_names(
 /// A spatial axis as the file writes it.
 struct Axis {
     name: String,
+    units: String,
     values: Vec<f64>,
     /// `None` for degrees; metres per unit for a projected axis.
     metres: Option<f64>,
@@ -222,6 +223,7 @@ fn read_axis(file: &NcFile, dim: &str, lon_like: bool) -> Result<Axis, GridError
     }
     Ok(Axis {
         name: dim.to_owned(),
+        units,
         values,
         metres,
     })
@@ -260,6 +262,8 @@ pub struct GridInfo {
     pub dimensions: Vec<String>,
     pub x_axis: String,
     pub y_axis: String,
+    /// The axes' `units` as the file writes them.
+    pub axis_units: [String; 2],
     pub geographic: bool,
     pub x_range: [f64; 2],
     pub y_range: [f64; 2],
@@ -740,6 +744,7 @@ pub fn inspect(path: &Path, depth_index: usize) -> Result<GridInfo, GridError> {
             .map(|(d, s)| format!("{d} = {s}"))
             .collect(),
         geographic: xa.metres.is_none(),
+        axis_units: [xa.units.clone(), ya.units.clone()],
         x_range: range(&xa),
         y_range: range(&ya),
         x_axis: xa.name,

@@ -1,8 +1,12 @@
 //! Shortest-time search over a square lattice (the paper's reference \[8\]: A* through a
 //! current field), with obstacles tested at each edge's own arrival time.
 //!
-//! The current is steady, so an edge's travel time does not depend on when it is taken:
-//! every edge time is computed once, in parallel, before the search. Static obstacles are
+//! In a steady current an edge's travel time does not depend on when it is taken, so every
+//! edge time is computed once, in parallel, before the search. In a time-varying current
+//! (MODEL.md §15) each edge is timed when it is relaxed, from the label's departure time,
+//! its pieces taking the current at their own start times; label-setting stays exact as long
+//! as the network is FIFO (leaving later never arrives earlier), which holds where the
+//! current changes slowly against the vehicle's speed, as ocean currents do. Static obstacles are
 //! folded into those times (a blocked edge is never relaxed); moving or growing ones are
 //! tested during the search at the times the vehicle would pass, which makes it a
 //! time-dependent search. Edge times are constant, so the network is FIFO and label-setting
@@ -12,7 +16,8 @@
 //! meets an obstacle, which the refinement then improves.
 //!
 //! Every node lies in the closed domain, which is convex, so no edge leaves it; an edge is
-//! skipped when one of its pieces cannot make headway (MODEL.md §4) or one of its piece ends
+//! skipped when one of its pieces cannot make headway (MODEL.md §4) or has its midpoint over
+//! land (the current is NaN there, MODEL.md §15), or one of its piece ends
 //! lies in an obstacle's disc at that point's arrival time.
 
 use std::cmp::Ordering;
@@ -154,6 +159,7 @@ impl Edges<'_> {
     /// Times a straight edge `a -> b` split into `n` equal pieces, each timed by MODEL.md §4
     /// with the current at its midpoint; writes the cumulative time at each piece's end into
     /// `cum` (length `n`) and returns the total, or `None` when a piece is infeasible.
+    /// `t0` is the departure time; a steady field ignores it.
     fn time_edge(
         &self,
         a: [f64; 2],
@@ -161,22 +167,30 @@ impl Edges<'_> {
         n: usize,
         buf: &mut EdgeBuf,
         cum: &mut [f64],
+        t0: f64,
     ) -> Option<f64> {
         buf.fill(a, b, n);
         let ctx = self.0;
-        // The baseline needs a steady field (checked in `baseline`): any time will do.
-        ctx.field.velocities(
-            0.0,
-            &buf.mx[..n],
-            &buf.my[..n],
-            &mut buf.cu[..n],
-            &mut buf.cv[..n],
-        );
+        let steady = ctx.field.is_steady();
+        if steady {
+            ctx.field.velocities(
+                0.0,
+                &buf.mx[..n],
+                &buf.my[..n],
+                &mut buf.cu[..n],
+                &mut buf.cv[..n],
+            );
+        }
         let (dx, dy) = ((b[0] - a[0]) / n as f64, (b[1] - a[1]) / n as f64);
         let v2 = ctx.speed_mps * ctx.speed_mps;
         let mut t = 0.0;
         for (i, c) in cum[..n].iter_mut().enumerate() {
-            t += piece_time(dx, dy, [buf.cu[i], buf.cv[i]], v2, ctx.domain.cell_size_m)?;
+            let cur = if steady {
+                [buf.cu[i], buf.cv[i]]
+            } else {
+                ctx.field.velocity(t0 + t, [buf.mx[i], buf.my[i]])
+            };
+            t += piece_time(dx, dy, cur, v2, ctx.domain.cell_size_m)?;
             *c = t;
         }
         Some(t)
@@ -240,6 +254,36 @@ fn pieces(len: f64) -> usize {
     ((len / EDGE_STEP_CELLS).ceil() as usize).max(2)
 }
 
+/// Every edge's time in a steady field, in parallel; static obstacles make it infinite.
+fn precompute(
+    lattice: &Lattice,
+    edges: &Edges<'_>,
+    lens: &[f64],
+    fixed: &[&MovingDisc],
+    edge_t: &mut [f64],
+) {
+    let k = lattice.offsets.len();
+    edge_t.par_chunks_mut(k * 64).enumerate().for_each_init(
+        || (EdgeBuf::default(), vec![0.0; 16]),
+        |(buf, cum), (chunk, out)| {
+            for (r, t) in out.iter_mut().enumerate() {
+                let (node, e) = ((chunk * k * 64 + r) / k, r % k);
+                let Some(to) = lattice.neighbour(node, e) else {
+                    continue;
+                };
+                let (a, b) = (lattice.point(node), lattice.point(to));
+                let n = pieces(lens[e]);
+                cum.resize(n, 0.0);
+                if let Some(te) = edges.time_edge(a, b, n, buf, cum, 0.0)
+                    && Edges::clear(fixed, a, b, 0.0, cum)
+                {
+                    *t = te;
+                }
+            }
+        },
+    );
+}
+
 /// What the search found.
 #[derive(Debug, Clone)]
 pub struct LatticePath {
@@ -290,27 +334,13 @@ pub fn search(lattice: &Lattice, ctx: &Context, speed_bound_mps: f64) -> Option<
     let (fixed, moving): (Vec<&MovingDisc>, Vec<&MovingDisc>) =
         ctx.discs.iter().partition(|d| !d.is_dynamic());
 
-    // Every edge's time, once, in parallel; static obstacles make it infinite.
-    let mut edge_t = vec![f64::INFINITY; nodes * k];
-    edge_t.par_chunks_mut(k * 64).enumerate().for_each_init(
-        || (EdgeBuf::default(), vec![0.0; 16]),
-        |(buf, cum), (chunk, out)| {
-            for (r, t) in out.iter_mut().enumerate() {
-                let (node, e) = ((chunk * k * 64 + r) / k, r % k);
-                let Some(to) = lattice.neighbour(node, e) else {
-                    continue;
-                };
-                let (a, b) = (lattice.point(node), lattice.point(to));
-                let n = pieces(lens[e]);
-                cum.resize(n, 0.0);
-                if let Some(te) = edges.time_edge(a, b, n, buf, cum)
-                    && Edges::clear(&fixed, a, b, 0.0, cum)
-                {
-                    *t = te;
-                }
-            }
-        },
-    );
+    // Every edge's time, once, in parallel; static obstacles make it infinite. A time-varying
+    // field has no fixed edge times: each is timed when relaxed (`lazy`).
+    let lazy = !ctx.field.is_steady();
+    let mut edge_t = vec![if lazy { f64::NAN } else { f64::INFINITY }; nodes * k];
+    if !lazy {
+        precompute(lattice, &edges, &lens, &fixed, &mut edge_t);
+    }
 
     let cell = ctx.domain.cell_size_m;
     let heuristic = |p: [f64; 2]| {
@@ -358,11 +388,33 @@ pub fn search(lattice: &Lattice, ctx: &Context, speed_bound_mps: f64) -> Option<
                 }
             };
         for e in 0..k {
+            if lazy {
+                let Some(to) = lattice.neighbour(node, e) else {
+                    continue;
+                };
+                if done[to] {
+                    continue;
+                }
+                let q = lattice.point(to);
+                let n = pieces(lens[e]);
+                cum.resize(n, 0.0);
+                edge_t[node * k + e] = f64::INFINITY;
+                if let Some(te) = edges.time_edge(p, q, n, &mut buf, &mut cum, t0)
+                    && Edges::clear(&fixed, p, q, t0, &cum)
+                {
+                    edge_t[node * k + e] = te;
+                    relax(to, q, te, &cum, &mut heap);
+                }
+                continue;
+            }
             let te = edge_t[node * k + e];
             if !te.is_finite() {
                 continue;
             }
-            let to = lattice.neighbour(node, e).expect("finite edges exist");
+            // Finite edge times exist only where `neighbour` gave a node (`precompute`).
+            let Some(to) = lattice.neighbour(node, e) else {
+                continue;
+            };
             if done[to] {
                 continue;
             }
@@ -372,7 +424,7 @@ pub fn search(lattice: &Lattice, ctx: &Context, speed_bound_mps: f64) -> Option<
                 relax(to, q, te, &[], &mut heap);
             } else {
                 cum.resize(n, 0.0);
-                edges.time_edge(p, q, n, &mut buf, &mut cum);
+                edges.time_edge(p, q, n, &mut buf, &mut cum, t0);
                 relax(to, q, te, &cum, &mut heap);
             }
         }
@@ -380,7 +432,7 @@ pub fn search(lattice: &Lattice, ctx: &Context, speed_bound_mps: f64) -> Option<
         if dg <= reach {
             let n = pieces(dg);
             cum.resize(n, 0.0);
-            if let Some(te) = edges.time_edge(p, goal, n, &mut buf, &mut cum)
+            if let Some(te) = edges.time_edge(p, goal, n, &mut buf, &mut cum, t0)
                 && Edges::clear(&fixed, p, goal, t0, &cum)
             {
                 relax(goal_id, goal, te, &cum, &mut heap);

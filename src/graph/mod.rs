@@ -68,11 +68,6 @@ pub enum GraphError {
          currents too strong to cross (spacing {spacing} cells, {neighbours} neighbours)"
     )]
     NoPath { spacing: f64, neighbours: usize },
-    #[error(
-        "the graph baseline times each lattice edge once, so it needs a steady current; \
-         this scenario's current varies in time"
-    )]
-    Unsteady,
 }
 
 impl GraphSettings {
@@ -307,9 +302,6 @@ pub fn baseline(scenario: &Scenario, settings: &GraphSettings) -> Result<Baselin
     settings.validate(scenario)?;
     let t0 = Instant::now();
     let reference = Context::new(scenario);
-    if !reference.field.is_steady() {
-        return Err(GraphError::Unsteady);
-    }
     // The configured neighbourhood first; with `routes`, the others too, since a coarser
     // or finer set of moves may pass an obstacle on its other side.
     let mut hoods = vec![settings.neighbourhood];

@@ -253,19 +253,27 @@ impl<'a> Objective<'a> {
             buf.mx[r] = 0.5 * (buf.px[r] + buf.px[r + 1]);
             buf.my[r] = 0.5 * (buf.py[r] + buf.py[r + 1]);
         }
-        // The baseline needs a steady field (checked in `baseline`): any time will do.
-        ctx.field.velocities(
-            0.0,
-            &buf.mx[..n],
-            &buf.my[..n],
-            &mut buf.cu[..n],
-            &mut buf.cv[..n],
-        );
+        // A steady field is sampled in one batch; a time-varying one piece by piece at the
+        // arrival at each piece's start (MODEL.md §15). The points after `hi` keep their
+        // timing up to the shift, a first-order view there; the objective itself is exact.
+        let steady = ctx.field.is_steady();
+        if steady {
+            ctx.field.velocities(
+                0.0,
+                &buf.mx[..n],
+                &buf.my[..n],
+                &mut buf.cu[..n],
+                &mut buf.cv[..n],
+            );
+        }
         let v2 = ctx.speed_mps * ctx.speed_mps;
         let cell = ctx.domain.cell_size_m;
         let mut t = s.tau[lo];
         let mut dpen = 0.0;
         for r in 0..n {
+            if !steady {
+                [buf.cu[r], buf.cv[r]] = ctx.field.velocity(t, [buf.mx[r], buf.my[r]]);
+            }
             let (dx, dy) = (buf.px[r + 1] - buf.px[r], buf.py[r + 1] - buf.py[r]);
             let Some(dt) = piece_time(dx, dy, [buf.cu[r], buf.cv[r]], v2, cell) else {
                 return f64::INFINITY;

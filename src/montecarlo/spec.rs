@@ -26,6 +26,10 @@ pub struct StudySpec {
     pub version: u32,
     /// SHA-256 of the scenario file (`None` for a scenario built in code).
     pub scenario_sha256: Option<String>,
+    /// SHA-256 of the scenario's NetCDF current (MODEL.md §15): a new forecast is another
+    /// study even when the TOML is unchanged.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grid_sha256: Option<String>,
     /// The optimizers of the study, with their parameters.
     pub algorithms: Vec<Algorithm>,
     pub population: usize,
@@ -50,6 +54,7 @@ impl StudySpec {
         Ok(StudySpec {
             version: SPEC_VERSION,
             scenario_sha256: scenario.source_sha256.clone(),
+            grid_sha256: scenario.grid_sha256(),
             algorithms: study.algorithms.clone(),
             population: study.base.population,
             iterations: study.base.iterations,
@@ -105,6 +110,13 @@ impl StudySpec {
                 "scenario file (SHA-256)",
                 &self.scenario_sha256,
                 &other.scenario_sha256,
+            );
+        }
+        if self.grid_sha256 != other.grid_sha256 {
+            return differ(
+                "gridded current file (SHA-256)",
+                &self.grid_sha256,
+                &other.grid_sha256,
             );
         }
         if self.population != other.population {

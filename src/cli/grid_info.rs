@@ -1,0 +1,74 @@
+//! `asdplan grid-info`: what a NetCDF current file holds, checked by the rules a scenario's
+//! `[current.grid]` will be read by (MODEL.md §15), before a scenario is written for it.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use clap::Args;
+
+use asdplan::field::netcdf::inspect;
+
+use super::emit;
+
+#[derive(Args, Debug)]
+pub struct GridInfoArgs {
+    /// NetCDF file (classic or NetCDF-4) with eastward/northward velocity.
+    pub file: PathBuf,
+    /// Depth level to report land and speeds at (for variables with a depth axis).
+    #[arg(long, default_value_t = 0)]
+    pub depth_index: usize,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn run(a: GridInfoArgs) -> Result<()> {
+    let info = inspect(&a.file, a.depth_index).with_context(|| a.file.display().to_string())?;
+    if a.json {
+        return emit(None, &asdplan::output::json_text(&info));
+    }
+    let mut t = String::new();
+    let axis = |name: &str, r: [f64; 2], n: usize, unit: &str| {
+        format!("`{name}`: {:.4} .. {:.4} {unit} ({n} nodes)", r[0], r[1])
+    };
+    let _ = writeln!(t, "{} ({})", info.file, info.format);
+    let _ = writeln!(t, "velocity: u = `{}`, v = `{}`", info.u, info.v);
+    let _ = writeln!(t, "dimensions: {}", info.dimensions.join(", "));
+    let kind = if info.geographic {
+        "geographic (lon/lat): a scenario needs domain.origin_lonlat"
+    } else {
+        "projected (metres)"
+    };
+    let _ = writeln!(t, "axes: {kind}");
+    let [ux, uy] = &info.axis_units;
+    let _ = writeln!(
+        t,
+        "  x {}",
+        axis(&info.x_axis, info.x_range, info.nodes[0], ux)
+    );
+    let _ = writeln!(
+        t,
+        "  y {}",
+        axis(&info.y_axis, info.y_range, info.nodes[1], uy)
+    );
+    if let Some(d) = info.depth_levels {
+        let _ = writeln!(
+            t,
+            "depth levels: {d} (reported at depth_index {})",
+            a.depth_index
+        );
+    }
+    match &info.time_range {
+        Some([a0, a1]) => {
+            let _ = writeln!(t, "time: {} frames, {a0} .. {a1}", info.frames);
+        }
+        None => {
+            let _ = writeln!(t, "time: none (steady)");
+        }
+    }
+    let _ = writeln!(t, "land: {:.1} % of nodes", 100.0 * info.land_fraction);
+    let _ = writeln!(t, "peak speed: {:.3} m/s", info.peak_speed_mps);
+    let _ = writeln!(t, "other variables: {}", info.variables.join("; "));
+    emit(None, &t)
+}
