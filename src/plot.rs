@@ -109,17 +109,29 @@ pub fn plan_svg_with_reference(
     paths: &[PlotPath],
     reference: Option<&PlotPath>,
 ) -> String {
+    plan_svg_with_references(scenario, paths, reference.as_slice(), None)
+}
+
+/// [`plan_svg`] with several paths in grey beneath the others (a mission's plans under its
+/// executed tracks), the first of them named `grey_label` in the legend when given.
+pub fn plan_svg_with_references(
+    scenario: &Scenario,
+    paths: &[PlotPath],
+    references: &[&PlotPath],
+    grey_label: Option<&str>,
+) -> String {
     let mut svg = String::new();
     // Drawing into a String cannot fail for I/O reasons; a plotting error leaves a partial
     // figure rather than failing the run.
-    let _ = draw_plan(scenario, paths, reference, &mut svg);
+    let _ = draw_plan(scenario, paths, references, grey_label, &mut svg);
     svg
 }
 
 fn draw_plan(
     scenario: &Scenario,
     paths: &[PlotPath],
-    reference: Option<&PlotPath>,
+    references: &[&PlotPath],
+    grey_label: Option<&str>,
     svg: &mut String,
 ) -> Result<(), Box<dyn std::error::Error>> {
     let d = scenario.domain;
@@ -274,9 +286,14 @@ fn draw_plan(
     }
 
     // Paths, the reference first so the others are drawn over it.
-    if let Some(r) = reference {
+    for (i, r) in references.iter().enumerate() {
         let grey = RGBColor(70, 70, 70).mix(0.7).stroke_width(2);
-        labelled_line(&mut chart, path_km(&r.trace.points, km), grey, &r.label)?;
+        if i == 0 {
+            let label = grey_label.unwrap_or(&r.label);
+            labelled_line(&mut chart, path_km(&r.trace.points, km), grey, label)?;
+        } else {
+            chart.draw_series(LineSeries::new(path_km(&r.trace.points, km), grey))?;
+        }
     }
     for (n, p) in paths.iter().enumerate() {
         let pts = &p.trace.points;

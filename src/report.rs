@@ -26,6 +26,13 @@ pub struct ScenarioId {
     pub grid_file: Option<String>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub grid_sha256: Option<String>,
+    /// What exports need to put a result on the globe (MODEL.md §15): the metres per
+    /// cell, `[lon, lat]` of cell (0, 0) and the mission's start (UTC), where known.
+    pub cell_size_m: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub origin_lonlat: Option<[f64; 2]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub start_time: Option<String>,
 }
 
 impl ScenarioId {
@@ -38,6 +45,9 @@ impl ScenarioId {
             grid_file: (scenario.current.grid.as_ref())
                 .map(|g| g.origin.file.display().to_string()),
             grid_sha256: scenario.grid_sha256(),
+            cell_size_m: scenario.domain.cell_size_m,
+            origin_lonlat: scenario.origin_lonlat,
+            start_time: scenario.start_epoch.map(crate::field::cftime::format),
         }
     }
 }

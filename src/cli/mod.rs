@@ -9,6 +9,7 @@ mod compare;
 mod eval;
 mod generate;
 mod grid_info;
+mod mission;
 mod montecarlo;
 mod plan;
 mod settings;
@@ -53,6 +54,8 @@ pub enum Command {
     MontecarloMerge(montecarlo::MergeArgs),
     /// Run FS, CC and ASD for GA and for QPSO and draw the paper's figure pairs.
     Compare(compare::CompareArgs),
+    /// Plan on a forecast, fly it in the truth, re-plan as obstacles move (MODEL.md §16).
+    Mission(mission::MissionArgs),
     /// Describe a NetCDF current file: variables, axes, extent, times, land, peak speed.
     GridInfo(grid_info::GridInfoArgs),
     /// Print a shell completion script (e.g. `asdplan completions bash > ~/.local/share/bash-completion/completions/asdplan`).
@@ -73,6 +76,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::MontecarloMerge(a) => montecarlo::merge(a),
         Command::Compare(a) => compare::run(a),
         Command::GridInfo(a) => grid_info::run(a),
+        Command::Mission(a) => mission::run(a),
         Command::Completions { shell } => {
             use clap::CommandFactory;
             let mut text = Vec::new();

@@ -6,11 +6,11 @@ use std::time::Instant;
 use anyhow::{Result, bail};
 use clap::Args;
 
-use asdplan::Scenario;
-use asdplan::graph::Baseline;
+use asdplan::graph::{Baseline, Reference};
 use asdplan::opt::{self, Algorithm, IterationRecord, PlanResult, PlanSettings, SearchSettings};
 use asdplan::output::{self, json_text};
 use asdplan::report::{self, GapRecord, GraphResultFile, ResultFile, ScenarioId, hms};
+use asdplan::{Evaluator, Scenario};
 
 use super::args::{
     GraphArgs, InitArg, Preset, RunArgs, SchemeArg, SearchArgs, plan_algorithm_names,
@@ -53,7 +53,7 @@ pub struct PlanArgs {
 
 /// What `plan` runs: the paper's single run, or a budgeted search, on `scenario` (the
 /// file's, or with the bearing bounds the preset opened).
-struct Choice {
+pub(super) struct Choice {
     scenario: Scenario,
     settings: PlanSettings,
     search: Option<SearchSettings>,
@@ -225,36 +225,49 @@ impl Choice {
     }
 }
 
-pub fn run(a: PlanArgs) -> Result<()> {
-    let started = Instant::now();
-    let scenario = load(&a.scenario)?;
+/// One planner run as `plan` makes it: the preset's choice and the baseline it used.
+pub(super) struct Solved {
+    pub choice: Choice,
+    pub result: PlanResult,
+    pub baseline: Option<(Baseline, Reference)>,
+}
+
+/// Plans on `scenario` with `plan`'s flags `a` (the preset's choice, the graph baseline for
+/// seeds and the gap), with `warm` (control points, cells) among the first guesses: a
+/// mission's re-plan starts from the rest of its previous plan. `a.algo` is not `graph`.
+pub(super) fn solve(
+    a: &PlanArgs,
+    scenario: &Scenario,
+    ev: &mut dyn Evaluator,
+    warm: Vec<Vec<f64>>,
+    quiet: bool,
+) -> Result<Solved> {
     let auto = a.search.preset == Preset::Auto;
     let algo = a
         .algo
         .clone()
         .unwrap_or_else(|| if auto { "qpso" } else { "ga" }.to_string());
-    if algo == "graph" {
-        return graph_plan(&a, &scenario);
-    }
-    let mut ev = make_evaluator(a.run.backend(), &scenario)?;
     if a.no_baseline && a.search.init == Some(InitArg::Baseline) {
         bail!("--init baseline: needs the graph baseline, which --no-baseline skips");
     }
     let want_baseline = !a.no_baseline;
     let graph_settings = want_baseline
-        .then(|| a.graph.checked(&scenario))
+        .then(|| a.graph.checked(scenario))
         .transpose()?;
     let baseline = graph_settings
         .as_ref()
-        .and_then(|g| baseline_or_warn(g, &scenario));
+        .and_then(|g| baseline_or_warn(g, scenario));
     // A software adapter (lavapipe) is slower than the CPU evaluator: only a hardware GPU
     // earns the larger budget.
     let gpu = ev.hardware_gpu();
-    let mut choice = Choice::resolve(&a, &scenario, &algo, gpu, baseline.as_ref().map(|b| &b.0))?;
-    if let (Some(search), Some((b, _))) = (&mut choice.search, &baseline)
-        && choice.init == InitArg::Baseline
-    {
-        search.seeds = vec![b.spline.control_points.clone()];
+    let mut choice = Choice::resolve(a, scenario, &algo, gpu, baseline.as_ref().map(|b| &b.0))?;
+    if let Some(search) = &mut choice.search {
+        if let Some((b, _)) = &baseline
+            && choice.init == InitArg::Baseline
+        {
+            search.seeds = vec![b.spline.control_points.clone()];
+        }
+        search.seeds.extend(warm);
     }
     let settings = &choice.settings;
     let steps = match &choice.search {
@@ -266,7 +279,7 @@ pub fn run(a: PlanArgs) -> Result<()> {
     } else {
         "iterations"
     };
-    let bar = progress(steps, a.run.quiet, what);
+    let bar = progress(steps, quiet, what);
     let searching = choice.search.is_some();
     let mut observer = |r: &IterationRecord| {
         bar.set_position(if searching {
@@ -280,10 +293,29 @@ pub fn run(a: PlanArgs) -> Result<()> {
         std::ops::ControlFlow::Continue(())
     };
     let result = match &choice.search {
-        None => opt::plan(&choice.scenario, settings, ev.as_mut(), &mut observer)?,
-        Some(s) => opt::search(&choice.scenario, s, ev.as_mut(), &mut observer)?,
+        None => opt::plan(&choice.scenario, settings, ev, &mut observer)?,
+        Some(s) => opt::search(&choice.scenario, s, ev, &mut observer)?,
     };
     bar.finish_and_clear();
+    Ok(Solved {
+        choice,
+        result,
+        baseline,
+    })
+}
+
+pub fn run(a: PlanArgs) -> Result<()> {
+    let started = Instant::now();
+    let scenario = load(&a.scenario)?;
+    if a.algo.as_deref() == Some("graph") {
+        return graph_plan(&a, &scenario);
+    }
+    let mut ev = make_evaluator(a.run.backend(), &scenario)?;
+    let Solved {
+        choice,
+        result,
+        baseline,
+    } = solve(&a, &scenario, ev.as_mut(), Vec::new(), a.run.quiet)?;
     let trace = report::trace_best(&scenario, &result);
     let id = ScenarioId::of_file(&scenario, &a.scenario);
     let mut file = ResultFile::new(&choice.scenario, id, ev.describe(), &result, &trace);

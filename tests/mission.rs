@@ -1,0 +1,221 @@
+//! `asdplan mission` (MODEL.md §16): plan once collides with a ship the forecast believed at
+//! rest, re-planning arrives; the executed time is the §4 time of the flown track; bad pairs
+//! and flags are exit-2 errors.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+use asdplan::Scenario;
+use asdplan::cpu::{Context, piece_time};
+
+fn scenario(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios")
+        .join(format!("{name}.toml"))
+}
+
+fn asdplan(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_asdplan"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+/// A quick mission on the bundled ship pair: small budgets, no baseline.
+fn mission(out: &std::path::Path, extra: &[&str]) -> (Output, serde_json::Value) {
+    let (f, t) = (scenario("ship-forecast"), scenario("ship-truth"));
+    let mut args = vec![
+        "mission",
+        f.to_str().unwrap(),
+        "--truth",
+        t.to_str().unwrap(),
+        "--backend",
+        "cpu",
+        "--no-baseline",
+        "--budget",
+        "3000",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    let o = asdplan(&args);
+    let v = std::fs::read_to_string(out.join("mission.json"))
+        .map(|t| serde_json::from_str(&t).unwrap())
+        .unwrap_or(serde_json::Value::Null);
+    (o, v)
+}
+
+/// The §4 time of a track in the truth: its segments walked from S, each in the truth's
+/// current at its midpoint (steady here).
+fn section4_time(truth: &Scenario, track: &[serde_json::Value]) -> f64 {
+    let ctx = Context::new(truth);
+    let v2 = truth.speed_mps * truth.speed_mps;
+    let p = |v: &serde_json::Value| [v[0].as_f64().unwrap(), v[1].as_f64().unwrap()];
+    let mut t = 0.0;
+    for w in track.windows(2) {
+        let (a, b) = (p(&w[0]), p(&w[1]));
+        let c = ctx
+            .field
+            .velocity(t, [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])]);
+        t += piece_time(b[0] - a[0], b[1] - a[1], c, v2, truth.domain.cell_size_m).unwrap();
+    }
+    t
+}
+
+#[test]
+fn replanning_avoids_the_ship_that_plan_once_meets() {
+    let dir = tempfile::tempdir().unwrap();
+    // 10 m of clearance: at this small budget the optimizer grazes the ship's disc, where
+    // rounding decides (`--clearance 0`, MODEL.md §16's default, is the run in
+    // docs/MISSIONS.md).
+    let (o, m) = mission(
+        dir.path(),
+        &["--replan-every", "1800", "--also-cold", "--clearance", "10"],
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("plan once: failed (collision)"), "{out}");
+
+    assert_eq!(m["once"]["succeeded"], false);
+    assert_eq!(m["once"]["failure"], "collision");
+    assert_eq!(m["succeeded"], true, "{}", m["failure"]);
+    let executed = m["executed_time_s"].as_f64().unwrap();
+    let open = m["open_water_time_s"].as_f64().unwrap();
+    assert!((open - 113_137.08 / 5.0).abs() < 1.0, "{open}");
+    assert!(
+        executed > open && executed < 1.05 * open,
+        "{executed} vs {open}"
+    );
+
+    // The track runs S to D with the truth times, and its §4 time is the executed time.
+    let truth = Scenario::load(&scenario("ship-truth")).unwrap();
+    let track = m["track"].as_array().unwrap();
+    let first = &track[0];
+    let last = track.last().unwrap();
+    assert_eq!(
+        (first[0].as_f64(), first[1].as_f64(), first[2].as_f64()),
+        (Some(10.0), Some(10.0), Some(0.0))
+    );
+    assert_eq!(
+        (last[0].as_f64(), last[1].as_f64()),
+        (Some(90.0), Some(90.0))
+    );
+    assert_eq!(last[2].as_f64().unwrap(), executed);
+    let t4 = section4_time(&truth, track);
+    assert!(
+        (t4 - executed).abs() < 1e-6 * executed,
+        "{t4} vs {executed}"
+    );
+    // No track point is inside the ship at its truth time.
+    let ship = truth.obstacles[0];
+    for p in track {
+        let (c, r) = ship.disc_at(p[2].as_f64().unwrap(), 1000.0);
+        let d = (p[0].as_f64().unwrap() - c[0]).hypot(p[1].as_f64().unwrap() - c[1]);
+        assert!(d > r, "{p} inside the ship");
+    }
+
+    // One plan per epoch, each from the vehicle's position then, warm started; a warm
+    // start is not slower than a plan from scratch at the same budget: over the mission
+    // (measured: better at 11 of 12 epochs, by up to 1,440 s), and at no epoch by more than
+    // the optimizer's noise at this budget (seen: 2.6 s, 0.011 %).
+    let plans = m["plans"].as_array().unwrap();
+    assert!(plans.len() >= 10, "{} plans", plans.len());
+    let (mut warm_sum, mut cold_sum) = (0.0, 0.0);
+    for (k, p) in plans.iter().enumerate().skip(1) {
+        assert_eq!(p["epoch_s"].as_f64().unwrap(), 1800.0 * k as f64);
+        assert_eq!(p["warm_start"], true);
+        let warm = p["predicted_arrival_s"].as_f64().unwrap();
+        let cold = p["cold_predicted_arrival_s"]
+            .as_f64()
+            .unwrap_or(f64::INFINITY);
+        assert!(
+            warm <= cold * (1.0 + 5e-4),
+            "plan {k}: warm {warm} vs cold {cold}"
+        );
+        (warm_sum, cold_sum) = (warm_sum + warm, cold_sum + cold);
+        assert_eq!(p["control_points"].as_array().unwrap().len(), 12);
+    }
+    assert!(warm_sum <= cold_sum, "{warm_sum} vs {cold_sum}");
+    assert!(dir.path().join("mission.svg").exists());
+}
+
+#[test]
+fn without_replanning_the_mission_is_the_plan_once_flight() {
+    let dir = tempfile::tempdir().unwrap();
+    let (o, m) = mission(dir.path(), &[]);
+    // The mission failed in the truth: exit 3, as a plan without a feasible path.
+    assert_eq!(
+        o.status.code(),
+        Some(3),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert_eq!(m["failure"], "collision");
+    assert_eq!(m["track"], m["once"]["track"]);
+    assert_eq!(m["plans"].as_array().unwrap().len(), 1);
+}
+
+#[test]
+fn bad_pairs_and_flags_are_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let text = std::fs::read_to_string(scenario("ship-truth")).unwrap();
+    let other = d.join("slow-truth.toml");
+    std::fs::write(&other, text.replace("speed_mps = 5.0", "speed_mps = 4.0")).unwrap();
+    let f = scenario("ship-forecast");
+    let o = asdplan(&[
+        "mission",
+        f.to_str().unwrap(),
+        "--truth",
+        other.to_str().unwrap(),
+        "--out",
+        d.join("x").to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("slow-truth.toml") && err.contains("vehicle.speed_mps"),
+        "{err}"
+    );
+    assert!(!d.join("x").exists());
+
+    for bad in ["0", "-5", "nan"] {
+        let flag = format!("--replan-every={bad}");
+        let (o, _) = mission(&d.join("y"), &[flag.as_str()]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{bad}: {err}");
+        assert!(err.contains("--replan-every"), "{err}");
+    }
+
+    // An infeasible first plan: a clear message, exit 3, nothing written.
+    let walled = d.join("walled.toml");
+    let forecast = std::fs::read_to_string(&f).unwrap();
+    std::fs::write(
+        &walled,
+        forecast
+            .replace("speed_mps = 5.0", "speed_mps = 5.0\n")
+            .replace(
+                "[[obstacles]]",
+                "[current]\nbackground_mps = [-9.0, -9.0]\n\n[[obstacles]]",
+            ),
+    )
+    .unwrap();
+    let o = asdplan(&[
+        "mission",
+        walled.to_str().unwrap(),
+        "--truth",
+        walled.to_str().unwrap(),
+        "--backend",
+        "cpu",
+        "--no-baseline",
+        "--budget",
+        "500",
+        "--out",
+        d.join("z").to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(3), "{err}");
+    assert!(err.contains("first plan"), "{err}");
+    assert!(!d.join("z").exists());
+}
