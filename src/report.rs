@@ -29,6 +29,7 @@ pub struct ScenarioId {
     /// What exports need to put a result on the globe (MODEL.md §15): the metres per
     /// cell, `[lon, lat]` of cell (0, 0) and the mission's start (UTC), where known.
     pub cell_size_m: f64,
+    pub speed_mps: f64,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub origin_lonlat: Option<[f64; 2]>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -46,6 +47,7 @@ impl ScenarioId {
                 .map(|g| g.origin.file.display().to_string()),
             grid_sha256: scenario.grid_sha256(),
             cell_size_m: scenario.domain.cell_size_m,
+            speed_mps: scenario.speed_mps,
             origin_lonlat: scenario.origin_lonlat,
             start_time: scenario.start_epoch.map(crate::field::cftime::format),
         }
@@ -233,6 +235,17 @@ pub fn plan_artifacts(
         ),
         Artifact::new("convergence.svg", crate::plot::convergence_svg(&curves)),
     ]
+    .into_iter()
+    .chain(geojson_of(file))
+    .collect()
+}
+
+/// `path.geojson` beside `path.csv` when the scenario has an origin and the path a time.
+fn geojson_of(file: &impl Serialize) -> Option<Artifact> {
+    let v = serde_json::to_value(file).ok()?;
+    v["settings"]["scenario"].get("origin_lonlat")?;
+    let w = crate::export::Waypoints::from_result(&v).ok()?;
+    Some(Artifact::new("path.geojson", w.geojson().ok()?))
 }
 
 /// The trace of a result's best path, on the f64 reference evaluator.

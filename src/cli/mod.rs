@@ -7,6 +7,7 @@ mod args;
 mod bench;
 mod compare;
 mod eval;
+mod export;
 mod generate;
 mod grid_info;
 mod mission;
@@ -56,6 +57,8 @@ pub enum Command {
     Compare(compare::CompareArgs),
     /// Plan on a forecast, fly it in the truth, re-plan as obstacles move (MODEL.md §16).
     Mission(mission::MissionArgs),
+    /// Export a plan's path or a mission's track (GeoJSON, GPX, ROS, MOOS-IvP, CSV).
+    Export(export::ExportArgs),
     /// Describe a NetCDF current file: variables, axes, extent, times, land, peak speed.
     GridInfo(grid_info::GridInfoArgs),
     /// Print a shell completion script (e.g. `asdplan completions bash > ~/.local/share/bash-completion/completions/asdplan`).
@@ -77,6 +80,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Compare(a) => compare::run(a),
         Command::GridInfo(a) => grid_info::run(a),
         Command::Mission(a) => mission::run(a),
+        Command::Export(a) => export::run(a),
         Command::Completions { shell } => {
             use clap::CommandFactory;
             let mut text = Vec::new();

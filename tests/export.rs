@@ -1,0 +1,208 @@
+//! `asdplan export` and `plan`'s `path.geojson`: the files load in the parsers of their
+//! formats (serde_json for GeoJSON, roxmltree for GPX) and S and D sit where MODEL.md §15's
+//! projection puts them, to 1e-7 degrees.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn asdplan(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_asdplan"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+/// §15 by hand: `lat = lat0 + (Y / R) 180 / pi`, `lon = lon0 + X / (R cos lat0) 180 / pi`.
+fn lonlat(origin: [f64; 2], x_m: f64, y_m: f64) -> [f64; 2] {
+    let r = 6_371_008.8;
+    let d = 180.0 / std::f64::consts::PI;
+    [
+        origin[0] + x_m / (r * origin[1].to_radians().cos()) * d,
+        origin[1] + y_m / r * d,
+    ]
+}
+
+fn plan(dir: &Path, scenario: &str) -> PathBuf {
+    let out = dir.join(scenario);
+    let sc = root().join("scenarios").join(format!("{scenario}.toml"));
+    let o = asdplan(&[
+        "plan",
+        sc.to_str().unwrap(),
+        "--backend",
+        "cpu",
+        "--no-baseline",
+        "--budget",
+        "2000",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    out
+}
+
+fn export(result: &Path, format: &str, extra: &[&str]) -> (Output, String) {
+    let mut args = vec!["export", result.to_str().unwrap(), "--format", format];
+    args.extend_from_slice(extra);
+    let o = asdplan(&args);
+    let text = String::from_utf8_lossy(&o.stdout).into_owned();
+    (o, text)
+}
+
+#[test]
+fn geojson_and_gpx_parse_and_put_s_and_d_on_the_projection() {
+    let dir = tempfile::tempdir().unwrap();
+    // double-gyre: an origin and a start time (GPX times); ship-forecast: an origin only.
+    for (name, start, goal, origin, timed) in [
+        (
+            "double-gyre",
+            [10.0, 20.0],
+            [190.0, 75.0],
+            [-70.0, 38.0],
+            true,
+        ),
+        (
+            "ship-forecast",
+            [10.0, 10.0],
+            [90.0, 90.0],
+            [-70.0, 40.0],
+            false,
+        ),
+    ] {
+        let out = plan(dir.path(), name);
+        let s = lonlat(origin, start[0] * 1000.0, start[1] * 1000.0);
+        let d = lonlat(origin, goal[0] * 1000.0, goal[1] * 1000.0);
+        let close = |q: &serde_json::Value, want: [f64; 2]| {
+            (q[0].as_f64().unwrap() - want[0]).abs() < 1e-7
+                && (q[1].as_f64().unwrap() - want[1]).abs() < 1e-7
+        };
+        // plan wrote path.geojson itself; export writes the same kind of file.
+        for text in [
+            std::fs::read_to_string(out.join("path.geojson")).unwrap(),
+            export(&out.join("result.json"), "geojson", &[]).1,
+        ] {
+            let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+            assert_eq!(v["type"], "FeatureCollection");
+            let f = v["features"].as_array().unwrap();
+            assert_eq!(f[0]["geometry"]["type"], "LineString");
+            let coords = f[0]["geometry"]["coordinates"].as_array().unwrap();
+            let times = f[0]["properties"]["arrival_times_s"].as_array().unwrap();
+            assert_eq!(coords.len(), times.len());
+            assert!(
+                close(&coords[0], s) && close(coords.last().unwrap(), d),
+                "{name}"
+            );
+            assert_eq!(f[1]["geometry"]["type"], "Point");
+            assert!(close(&f[1]["geometry"]["coordinates"], s));
+            assert!(close(&f[2]["geometry"]["coordinates"], d));
+            assert_eq!(f[0]["properties"].get("start_time").is_some(), timed);
+            // RFC 7946: longitude first, within range.
+            assert!(coords.iter().all(|c| c[0].as_f64().unwrap().abs() <= 180.0));
+        }
+
+        let (o, gpx) = export(&out.join("result.json"), "gpx", &["--every-m", "2000"]);
+        assert_eq!(o.status.code(), Some(0));
+        let doc = roxmltree::Document::parse(&gpx).unwrap();
+        let gpx_el = doc.root_element();
+        assert_eq!(gpx_el.tag_name().name(), "gpx");
+        assert_eq!(gpx_el.attribute("version"), Some("1.1"));
+        assert_eq!(
+            gpx_el.tag_name().namespace(),
+            Some("http://www.topografix.com/GPX/1/1")
+        );
+        let pts: Vec<_> = doc
+            .descendants()
+            .filter(|n| n.has_tag_name("trkpt"))
+            .collect();
+        assert!(pts.len() >= 10, "{}", pts.len());
+        let at = |n: &roxmltree::Node, k: &str| n.attribute(k).unwrap().parse::<f64>().unwrap();
+        let (p0, pn) = (&pts[0], pts.last().unwrap());
+        assert!((at(p0, "lon") - s[0]).abs() < 1e-7 && (at(p0, "lat") - s[1]).abs() < 1e-7);
+        assert!((at(pn, "lon") - d[0]).abs() < 1e-7 && (at(pn, "lat") - d[1]).abs() < 1e-7);
+        let times: Vec<String> = doc
+            .descendants()
+            .filter(|n| n.has_tag_name("time"))
+            .map(|n| n.text().unwrap().to_string())
+            .collect();
+        if timed {
+            assert_eq!(times.len(), pts.len());
+            assert_eq!(times[0], "2026-12-13T06:00:00.000Z");
+        } else {
+            assert!(times.is_empty());
+        }
+    }
+}
+
+#[test]
+fn local_formats_and_thinning() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = plan(dir.path(), "ship-forecast");
+    let r = out.join("result.json");
+    let (_, csv) = export(&r, "csv", &["--tolerance-m", "0"]);
+    let rows: Vec<&str> = csv.lines().collect();
+    assert_eq!(rows[0], "lon,lat,x_m,y_m,eta_s,heading_deg");
+    assert_eq!(rows.len(), 1 + 1154, "every point at tolerance 0");
+    let (o, thin) = export(&r, "csv", &["--tolerance-m", "5"]);
+    assert_eq!(o.status.code(), Some(0));
+    assert!(thin.lines().count() < 200, "{}", thin.lines().count());
+    let f = out.join("w.moos");
+    let o = asdplan(&[
+        "export",
+        r.to_str().unwrap(),
+        "--format",
+        "moos",
+        "--out",
+        f.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("within") && err.contains("m of the path"),
+        "{err}"
+    );
+    let moos = std::fs::read_to_string(&f).unwrap();
+    assert!(moos.contains("BHV_Waypoint") && moos.contains("points    = 10000.00,10000.00:"));
+    assert!(
+        moos.trim_end().ends_with(":90000.00,90000.00\n}")
+            || moos.contains(":90000.00,90000.00\n}")
+    );
+    let (_, ros) = export(&r, "ros", &[]);
+    assert!(ros.starts_with("header:\n") && ros.contains("frame_id: map"));
+    assert!(ros.contains("position: {x: 10000.000, y: 10000.000, z: 0.0}"));
+}
+
+#[test]
+fn geographic_exports_need_an_origin_and_bad_input_is_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = plan(dir.path(), "paper-open");
+    let r = out.join("result.json");
+    assert!(
+        !out.join("path.geojson").exists(),
+        "no origin, no path.geojson"
+    );
+    for format in ["geojson", "gpx", "csv"] {
+        let (o, _) = export(&r, format, &[]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(
+            err.contains("domain.origin_lonlat") && err.contains("result.json"),
+            "{err}"
+        );
+    }
+    // Local formats need none.
+    assert_eq!(export(&r, "moos", &[]).0.status.code(), Some(0));
+    let (o, _) = export(&r, "csv", &["--every-m=-3"]);
+    assert_eq!(o.status.code(), Some(2));
+    let scen = root().join("scenarios/paper-open.toml");
+    let (o, _) = export(&scen, "moos", &[]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("not JSON"));
+}
