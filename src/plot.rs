@@ -193,6 +193,8 @@ fn draw_plan(
     field.velocities(0.0, &xs, &ys, &mut u, &mut v);
     let speeds: Vec<f64> = u.iter().zip(&v).map(|(a, b)| a.hypot(*b)).collect();
     let vmax = speeds.iter().cloned().fold(1e-9, f64::max);
+    // Still water has no field to draw (land, where there is any, still is).
+    let calm = vmax < 1e-6;
     chart
         .draw_series(xs.iter().zip(&ys).zip(&speeds).map(|((&x, &y), &s)| {
             let h = step / 2.0;
@@ -201,13 +203,18 @@ fn draw_plan(
             if !s.is_finite() {
                 return Rectangle::new(rect, LAND.filled());
             }
+            if calm {
+                return Rectangle::new(rect, WHITE.filled());
+            }
             let c = ViridisRGB::get_color_normalized(s, 0.0, vmax);
             let mix = |a: u8| ((a as f64 + 255.0 * 1.5) / 2.5) as u8;
             Rectangle::new(rect, RGBColor(mix(c.0), mix(c.1), mix(c.2)).filled())
         }))?
-        .label(format!(
-            "current speed, 0 (purple) to {vmax:.2} m/s (yellow)"
-        ))
+        .label(if calm {
+            "still water".to_string()
+        } else {
+            format!("current speed, 0 (purple) to {vmax:.2} m/s (yellow)")
+        })
         .legend(|(x, y)| {
             Rectangle::new(
                 [(x, y - 5), (x + 14, y + 5)],
