@@ -5,7 +5,8 @@
 //! Layers, bottom up:
 //! - data: [`scenario`] (files in, validated data out), [`field`] (the current: the
 //!   scenario's [`field::CurrentSource`] and the [`field::CurrentField`] every CPU consumer
-//!   evaluates), [`spline`] (paths from control points);
+//!   evaluates; gridded NetCDF currents in `field::netcdf` and `field::grid`, MODEL.md §15),
+//!   [`geo`] (the lon/lat projection), [`spline`] (paths from control points);
 //! - evaluation: [`evaluate`] (the [`evaluate::Evaluator`] trait and the MODEL.md §14
 //!   files), [`cpu`] (the f64 reference, stage by stage, and `cpu::shader`, the shader's
 //!   f32 port), [`gpu`] (the WGSL evaluator, by concern), [`backend`] (which of the two runs);
@@ -15,7 +16,9 @@
 //! - studies and outputs: [`montecarlo`] (Tables I–II, study.json, shards), [`compare`] (the
 //!   paper's figure pairs), [`report`] (result files), [`output`] (every file a run writes,
 //!   as artifacts written atomically), [`plot`] (figures), [`generate`] (random scenarios),
-//!   [`bench`](mod@bench).
+//!   [`bench`](mod@bench);
+//! - missions: [`mission`] (flying a plan in the truth, what a re-plan observes, MODEL.md
+//!   §16), [`export`] (GeoJSON, GPX, ROS, MOOS-IvP, CSV).
 //!
 //! The `asdplan` binary is a thin layer on top. The README's layout section maps every
 //! MODEL.md formula to its CPU function and its WGSL function.
