@@ -1,5 +1,7 @@
-//! Criterion benchmark of the population evaluators: the same work as `asdplan bench`.
-//! The GPU group runs only when an adapter exists (lavapipe counts).
+//! Criterion benchmark of the population evaluators: the same work as `asdplan bench`, on
+//! the paper's vortex field and on the double-gyre NetCDF forecast (a time-varying grid,
+//! whose segments are walked in order). The GPU groups run only when an adapter exists
+//! (lavapipe counts).
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 
@@ -9,7 +11,11 @@ use asdplan::testkit::bundled;
 use asdplan::{CpuEvaluator, Evaluation, Evaluator};
 
 fn run_group(c: &mut Criterion, name: &str, ev: &mut dyn Evaluator, pops: &[usize]) {
-    let scenario = bundled("paper-open");
+    let scenario = if name.contains("gyre") {
+        gyre()
+    } else {
+        bundled("paper-open")
+    };
     let mut group = c.benchmark_group(name);
     group.sample_size(10);
     for &pop in pops {
@@ -23,12 +29,23 @@ fn run_group(c: &mut Criterion, name: &str, ev: &mut dyn Evaluator, pops: &[usiz
     group.finish();
 }
 
+fn gyre() -> asdplan::Scenario {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/double-gyre.toml");
+    asdplan::Scenario::load(&path).expect("the bundled double-gyre scenario loads")
+}
+
 fn cpu(c: &mut Criterion) {
     let scenario = bundled("paper-open");
     run_group(
         c,
         "cpu_evaluate_paper_open",
         &mut CpuEvaluator::new(&scenario),
+        &[200, 2000],
+    );
+    run_group(
+        c,
+        "cpu_evaluate_double_gyre",
+        &mut CpuEvaluator::new(&gyre()),
         &[200, 2000],
     );
 }
@@ -44,6 +61,9 @@ fn gpu(c: &mut Criterion) {
                 &[2000, 20000, 200000]
             };
             run_group(c, "gpu_evaluate_paper_open", &mut g, pops);
+            if let Ok(mut g) = GpuEvaluator::new(&gyre(), AdapterChoice::Any) {
+                run_group(c, "gpu_evaluate_double_gyre", &mut g, pops);
+            }
         }
         Err(e) => eprintln!("skipping the GPU benchmark: {e}"),
     }

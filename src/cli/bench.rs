@@ -47,8 +47,22 @@ pub fn run(a: BenchArgs) -> Result<()> {
         t.push('\n');
         t
     } else {
+        // A grid adds one bilinear lookup per segment; a time-varying one also makes the
+        // segment times sequential (MODEL.md §15).
+        let grid = match &scenario.current.grid {
+            None => String::new(),
+            Some(g) if g.is_steady() => {
+                format!(" + a steady {}x{} grid lookup", g.nx(), g.ny())
+            }
+            Some(g) => format!(
+                " + a {}x{}x{}-frame grid lookup, walked in order",
+                g.nx(),
+                g.ny(),
+                g.frames()
+            ),
+        };
         let mut t = format!(
-            "scenario {} ({} segments x {} vortices per path), cpu threads {}, median of {} reps\n",
+            "scenario {} ({} segments x ({} vortices{grid}) per path), cpu threads {}, median of {} reps\n",
             scenario.name,
             scenario.path.segments(),
             scenario.current.vortices.len(),
