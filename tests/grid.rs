@@ -470,3 +470,51 @@ fn the_baseline_follows_a_time_varying_current() {
     let got = b.refined.trace.evaluation.cost_s;
     assert!((got - want).abs() < 2e-3 * want, "{got} vs {want}");
 }
+
+/// A changed forecast is a different study: `--resume` refuses runs made on the old file.
+#[test]
+fn resume_refuses_a_changed_netcdf_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::copy(data("projected.toml"), d.join("s.toml")).unwrap();
+    std::fs::copy(data("projected.nc"), d.join("projected.nc")).unwrap();
+    let s = d.join("s.toml");
+    let out = d.join("study");
+    let study = |extra: &[&str]| {
+        let mut args = vec![
+            "montecarlo",
+            s.to_str().unwrap(),
+            "--runs",
+            "1",
+            "--algos",
+            "qpso",
+            "--schemes",
+            "asd",
+            "--pop",
+            "8",
+            "--iters",
+            "3",
+            "--no-baseline",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        asdplan(&args)
+    };
+    assert_eq!(study(&[]).status.code(), Some(0));
+    let spec: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("study.json")).unwrap()).unwrap();
+    assert_eq!(spec["grid_sha256"].as_str().unwrap().len(), 64);
+    assert_eq!(study(&["--resume"]).status.code(), Some(0));
+    // The same TOML over another forecast: the CMEMS-like file's bytes under the old name
+    // would not cover the domain, so flip one velocity byte at the end of the file instead.
+    let nc = d.join("projected.nc");
+    let mut bytes = std::fs::read(&nc).unwrap();
+    let n = bytes.len();
+    bytes[n - 3] ^= 0x01;
+    std::fs::write(&nc, &bytes).unwrap();
+    let o = study(&["--resume"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("gridded current file"), "{err}");
+}
