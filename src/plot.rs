@@ -23,6 +23,8 @@ const SPEED_GRID: usize = 60;
 const ARROW_GRID: usize = 20;
 /// Times at which moving or growing obstacles are drawn.
 const OBSTACLE_SNAPSHOTS: usize = 5;
+/// Fixed obstacles' discs: dark orange.
+const OBSTACLE: RGBColor = RGBColor(190, 100, 0);
 /// Land cells of a gridded current: a sand colour, as charts draw it.
 const LAND: RGBColor = RGBColor(214, 196, 150);
 
@@ -31,6 +33,34 @@ fn time_colour(f: f64) -> RGBColor {
     let f = f.clamp(0.0, 1.0);
     let lerp = |a: f64, b: f64| (a + (b - a) * f).round() as u8;
     RGBColor(lerp(30.0, 215.0), lerp(90.0, 40.0), lerp(210.0, 50.0))
+}
+
+/// The figure size that makes the plot area as wide as the domain is high (discs stay
+/// round): 900 px wide, the height from the domain's aspect plus the caption, margins and
+/// axis labels (about 74 px across and 100 px down).
+fn plan_size(d: &crate::scenario::Domain) -> (u32, u32) {
+    let plot_w = (SIZE.0 - 74) as f64;
+    (
+        SIZE.0,
+        (plot_w * d.height / d.width + 100.0)
+            .round()
+            .clamp(300.0, 2000.0) as u32,
+    )
+}
+
+/// The paper's colours by scheme (FS blue, CC black, ASD red), from a label such as
+/// `QPSO-ASD`; other paths take the distinct colours in turn.
+fn scheme_colour(label: &str, n: usize) -> RGBColor {
+    let scheme = label.split([' ', '(']).next().unwrap_or("");
+    if scheme.ends_with("-FS") {
+        RGBColor(20, 70, 200)
+    } else if scheme.ends_with("-CC") {
+        RGBColor(0, 0, 0)
+    } else if scheme.ends_with("-ASD") {
+        RGBColor(200, 30, 30)
+    } else {
+        PATH_COLOURS[n % PATH_COLOURS.len()]
+    }
 }
 
 /// Distinct colours for several paths in one figure.
@@ -140,7 +170,7 @@ fn draw_plan(
         .iter()
         .filter_map(|p| p.trace.evaluation.travel_time_s)
         .fold(0.0, f64::max);
-    let root = SVGBackend::with_string(svg, SIZE).into_drawing_area();
+    let root = SVGBackend::with_string(svg, plan_size(&d)).into_drawing_area();
     root.fill(&WHITE)?;
     let caption = if paths.len() == 1 && horizon > 0.0 {
         format!(
@@ -274,19 +304,14 @@ fn draw_plan(
                 k as f64 / (snaps - 1) as f64
             };
             let (c, r) = o.disc_at(f * horizon, d.cell_size_m);
-            let colour = if dynamic {
-                time_colour(f)
-            } else {
-                RGBColor(180, 0, 0)
-            };
+            // Not red: ASD's paths are red (the paper's colours).
+            let colour = if dynamic { time_colour(f) } else { OBSTACLE };
             chart.draw_series([PathElement::new(circle(c, r, km), colour.stroke_width(1))])?;
             let s =
                 chart.draw_series([Polygon::new(circle(c, r, km), colour.mix(0.25).filled())])?;
             if !labelled {
                 s.label("obstacle (2 sigma disc; at several times if it moves or grows)")
-                    .legend(|(x, y)| {
-                        Circle::new((x + 7, y), 5, RGBColor(180, 0, 0).mix(0.4).filled())
-                    });
+                    .legend(|(x, y)| Circle::new((x + 7, y), 5, OBSTACLE.mix(0.4).filled()));
                 labelled = true;
             }
         }
@@ -334,7 +359,7 @@ fn draw_plan(
                 i = j;
             }
         } else {
-            let colour = PATH_COLOURS[n % PATH_COLOURS.len()];
+            let colour = scheme_colour(&p.label, n);
             labelled_line(
                 &mut chart,
                 path_km(pts, km),
@@ -405,7 +430,7 @@ fn draw_convergence(
         .y_label_formatter(&|y| format!("{y:.0}"))
         .draw()?;
     for (n, (label, b)) in curves.iter().enumerate() {
-        let colour = PATH_COLOURS[n % PATH_COLOURS.len()];
+        let colour = scheme_colour(label, n);
         let finite = b.iter().enumerate().filter(|(_, x)| x.is_finite());
         labelled_line(
             &mut chart,
@@ -475,6 +500,7 @@ fn draw_fitness(
         .y_label_formatter(&|y| format!("{y:.0}"))
         .disable_x_mesh()
         .draw()?;
+    // GA and QPSO share a figure here, so colours go by group, not by scheme.
     for (k, (_, xs)) in groups.iter().enumerate() {
         if xs.is_empty() {
             continue;
