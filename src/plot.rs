@@ -613,3 +613,34 @@ fn draw_study_convergence(
     root.present()?;
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn schemes_take_the_papers_colours() {
+        assert_eq!(scheme_colour("GA-FS", 3), RGBColor(20, 70, 200));
+        assert_eq!(scheme_colour("QPSO-CC (5:01:02)", 3), RGBColor(0, 0, 0));
+        assert_eq!(scheme_colour("QPSO-ASD", 3), RGBColor(200, 30, 30));
+        assert_eq!(scheme_colour("GRAPH (refined)", 3), PATH_COLOURS[3]);
+        assert_ne!(OBSTACLE, scheme_colour("QPSO-ASD", 0));
+    }
+
+    #[test]
+    fn the_plot_area_has_the_domains_aspect() {
+        let d = |w, h| crate::scenario::Domain {
+            width: w,
+            height: h,
+            cell_size_m: 1000.0,
+        };
+        let (w, h) = plan_size(&d(100.0, 100.0));
+        assert_eq!(w - 74, h - 100, "square domain, square plot area");
+        let (w, h) = plan_size(&d(200.0, 100.0));
+        assert_eq!((w - 74) / 2, h - 100);
+        // A land-and-still-water figure draws and names the still water.
+        let s = crate::testkit::open_scenario(4);
+        let svg = plan_svg(&s, &[]);
+        assert!(svg.contains("still water") && svg.contains(&format!("height=\"{}\"", 926)));
+    }
+}
