@@ -215,7 +215,15 @@ impl Comparison {
             ));
             files.push(Artifact::new(
                 format!("{name}-convergence.svg"),
-                convergence_svg(&curves),
+                convergence_svg(
+                    &format!(
+                        "{}: {}, best-so-far travel time",
+                        scenario.name,
+                        name.to_uppercase()
+                    ),
+                    &curves,
+                    self.baseline.as_ref().map(|b| b.refined_time_s()),
+                ),
             ));
         }
         files.push(Artifact::json("compare.json", &self.file(scenario)));

@@ -73,10 +73,13 @@ const PATH_COLOURS: [RGBColor; 6] = [
     RGBColor(0, 0, 0),
 ];
 
+/// Points of a drawn disc: enough that a ring the size of the domain stays round.
+const CIRCLE_POINTS: usize = 240;
+
 fn circle(c: [f64; 2], r: f64, km: f64) -> Vec<(f64, f64)> {
-    (0..=72)
+    (0..=CIRCLE_POINTS)
         .map(|i| {
-            let a = i as f64 / 72.0 * std::f64::consts::TAU;
+            let a = i as f64 / CIRCLE_POINTS as f64 * std::f64::consts::TAU;
             ((c[0] + r * a.cos()) * km, (c[1] + r * a.sin()) * km)
         })
         .collect()
@@ -307,6 +310,14 @@ fn draw_plan(
             // Not red: ASD's paths are red (the paper's colours).
             let colour = if dynamic { time_colour(f) } else { OBSTACLE };
             chart.draw_series([PathElement::new(circle(c, r, km), colour.stroke_width(1))])?;
+            // Each snapshot of a moving or growing obstacle says when it is drawn.
+            if snaps > 1 {
+                chart.draw_series([Text::new(
+                    format!("{:.1} h", f * horizon / 3600.0),
+                    (c[0] * km, (c[1] + r) * km),
+                    ("sans-serif", 11).into_font().color(&colour),
+                )])?;
+            }
             let s =
                 chart.draw_series([Polygon::new(circle(c, r, km), colour.mix(0.25).filled())])?;
             if !labelled {
@@ -387,28 +398,51 @@ fn draw_plan(
     Ok(())
 }
 
-/// Best-so-far cost against iteration, one curve per `(label, B_t)`; infinite values are
-/// left out.
-pub fn convergence_svg(curves: &[(String, Vec<f64>)]) -> String {
+/// Best-so-far cost against iteration under `title`, one curve per `(label, B_t)`;
+/// infinite values are left out. `baseline` (the graph baseline's refined time) is drawn
+/// as a dashed horizontal line, the floor the curves are measured against. A run with no
+/// finite value at all says so instead of drawing empty axes.
+pub fn convergence_svg(
+    title: &str,
+    curves: &[(String, Vec<f64>)],
+    baseline: Option<f64>,
+) -> String {
     let mut svg = String::new();
-    let _ = draw_convergence(curves, &mut svg);
+    let _ = draw_convergence(title, curves, baseline, &mut svg);
     svg
 }
 
 fn draw_convergence(
+    title: &str,
     curves: &[(String, Vec<f64>)],
+    baseline: Option<f64>,
     svg: &mut String,
 ) -> Result<(), Box<dyn std::error::Error>> {
+    let any_finite = curves.iter().any(|c| c.1.iter().any(|x| x.is_finite()));
+    if !any_finite {
+        let root = SVGBackend::with_string(svg, (800, 500)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let style = ("sans-serif", 18).into_font();
+        root.draw_text(title, &style.color(&BLACK), (20, 20))?;
+        root.draw_text(
+            "no feasible candidate in any iteration: nothing to draw",
+            &("sans-serif", 16).into_font().color(&RGBColor(150, 0, 0)),
+            (120, 240),
+        )?;
+        root.present()?;
+        return Ok(());
+    }
     let finite = || {
         curves
             .iter()
             .flat_map(|c| c.1.iter().copied())
+            .chain(baseline)
             .filter(|x| x.is_finite())
     };
     let lo = finite().fold(f64::INFINITY, f64::min);
     let hi = finite().fold(f64::NEG_INFINITY, f64::max);
     let (lo, hi) = if lo.is_finite() {
-        (lo, hi.max(lo + 1.0))
+        (lo, hi.max(lo + 1e-3 * lo.abs().max(1.0)))
     } else {
         (0.0, 1.0)
     };
@@ -417,17 +451,20 @@ fn draw_convergence(
     let root = SVGBackend::with_string(svg, (800, 500)).into_drawing_area();
     root.fill(&WHITE)?;
     let mut chart = ChartBuilder::on(&root)
-        .caption("best-so-far travel time", ("sans-serif", 18))
+        .caption(title, ("sans-serif", 18))
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(70)
         .build_cartesian_2d(0.0..iters as f64, (lo - pad)..(hi + pad))?;
+    // Enough decimals that neighbouring ticks differ when the curves span a few seconds.
+    let decimals = (2.0 - (hi - lo).log10().floor()).clamp(0.0, 4.0) as usize;
+    let y_label = move |y: &f64| format!("{y:.decimals$}");
     chart
         .configure_mesh()
         .x_desc("iteration")
         .y_desc("travel time (s)")
         .x_label_formatter(&|x| format!("{x:.0}"))
-        .y_label_formatter(&|y| format!("{y:.0}"))
+        .y_label_formatter(&y_label)
         .draw()?;
     for (n, (label, b)) in curves.iter().enumerate() {
         let colour = scheme_colour(label, n);
@@ -438,6 +475,23 @@ fn draw_convergence(
             colour.stroke_width(2),
             label,
         )?;
+    }
+    if let Some(b) = baseline.filter(|b| b.is_finite()) {
+        let grey = RGBColor(90, 90, 90);
+        let dashes = (0..iters.max(1) * 2)
+            .step_by(2)
+            .map(|k| {
+                let (a, z) = (k as f64 / 2.0, (k as f64 / 2.0 + 0.5).min(iters as f64));
+                PathElement::new(vec![(a, b), (z, b)], grey.stroke_width(1))
+            })
+            .collect::<Vec<_>>();
+        chart
+            .draw_series(dashes)?
+            .label(format!(
+                "graph baseline, refined ({})",
+                crate::report::hms(b)
+            ))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], grey));
     }
     legend(&mut chart, SeriesLabelPosition::UpperRight)?;
     root.present()?;
@@ -642,5 +696,46 @@ mod tests {
         let s = crate::testkit::open_scenario(4);
         let svg = plan_svg(&s, &[]);
         assert!(svg.contains("still water") && svg.contains(&format!("height=\"{}\"", 926)));
+    }
+
+    #[test]
+    fn convergence_figures_have_a_title_a_baseline_and_say_when_empty() {
+        let inf = f64::INFINITY;
+        let svg = convergence_svg("s: GA-FS", &[("GA-FS".into(), vec![inf, inf, inf])], None);
+        assert!(svg.contains("no feasible candidate") && svg.contains("s: GA-FS"));
+        let svg = convergence_svg(
+            "s: QPSO",
+            &[("QPSO-ASD".into(), vec![120.0, 110.0, 100.5])],
+            Some(100.0),
+        );
+        assert!(svg.contains("graph baseline, refined (0:01:40)") && svg.contains("s: QPSO"));
+    }
+
+    #[test]
+    fn moving_obstacle_snapshots_say_when() {
+        let mut s = crate::testkit::open_scenario(4);
+        s.obstacles.push(crate::scenario::Obstacle {
+            center: [50.0, 20.0],
+            sigma: 2.0,
+            growth_mps: 0.0,
+            velocity_mps: [1.0, 0.0],
+        });
+        let ctx = crate::cpu::Context::new(&s);
+        let trace = crate::cpu::trace(&ctx, &crate::testkit::straight_control_points(&s));
+        let svg = plan_svg(
+            &s,
+            &[PlotPath {
+                label: "p".into(),
+                trace,
+            }],
+        );
+        assert!(
+            svg.contains(">\n0.0 h\n<") || svg.contains("0.0 h"),
+            "no snapshot label"
+        );
+        assert!(
+            svg.contains("5.5 h") || svg.contains("5.4 h"),
+            "last snapshot at the arrival"
+        );
     }
 }

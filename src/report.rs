@@ -233,7 +233,18 @@ pub fn plan_artifacts(
             "plan.svg",
             crate::plot::plan_svg_with_reference(scenario, &paths, reference.as_ref()),
         ),
-        Artifact::new("convergence.svg", crate::plot::convergence_svg(&curves)),
+        Artifact::new(
+            "convergence.svg",
+            crate::plot::convergence_svg(
+                &format!(
+                    "{}: {}, best-so-far travel time",
+                    scenario.name,
+                    result.settings.label()
+                ),
+                &curves,
+                baseline.map(|b| b.refined_time_s()),
+            ),
+        ),
     ]
     .into_iter()
     .chain(geojson_of(file))
