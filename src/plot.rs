@@ -48,6 +48,34 @@ fn plan_size(d: &crate::scenario::Domain) -> (u32, u32) {
     )
 }
 
+/// `[x0, x1, y0, y1]` (cells) holding the domain and every obstacle disc at the times a
+/// figure draws it (`OBSTACLE_SNAPSHOTS` over `horizon` for one that moves or grows).
+fn extent(scenario: &Scenario, horizon: f64) -> [f64; 4] {
+    let d = &scenario.domain;
+    let mut e = [0.0, d.width, 0.0, d.height];
+    for o in &scenario.obstacles {
+        for k in 0..OBSTACLE_SNAPSHOTS {
+            let t = horizon * k as f64 / (OBSTACLE_SNAPSHOTS - 1) as f64;
+            let (c, r) = o.disc_at(t, d.cell_size_m);
+            e = [
+                e[0].min(c[0] - r),
+                e[1].max(c[0] + r),
+                e[2].min(c[1] - r),
+                e[3].max(c[1] + r),
+            ];
+        }
+    }
+    // At most a quarter of the domain more on each side, so that a fast obstacle does not
+    // shrink the domain to a corner of the figure.
+    let (mx, my) = (0.25 * d.width, 0.25 * d.height);
+    [
+        e[0].max(-mx),
+        e[1].min(d.width + mx),
+        e[2].max(-my),
+        e[3].min(d.height + my),
+    ]
+}
+
 /// The paper's colours by scheme (FS blue, CC black, ASD red), from a label such as
 /// `QPSO-ASD`; other paths take the distinct colours in turn.
 fn scheme_colour(label: &str, n: usize) -> RGBColor {
@@ -173,7 +201,15 @@ fn draw_plan(
         .iter()
         .filter_map(|p| p.trace.evaluation.travel_time_s)
         .fold(0.0, f64::max);
-    let root = SVGBackend::with_string(svg, plan_size(&d)).into_drawing_area();
+    // The plotted extent: the domain, grown to hold every drawn obstacle snapshot (a moving
+    // obstacle may leave the domain during the mission; it is drawn whole).
+    let ext = extent(scenario, horizon);
+    let shown = crate::scenario::Domain {
+        width: ext[1] - ext[0],
+        height: ext[3] - ext[2],
+        cell_size_m: d.cell_size_m,
+    };
+    let root = SVGBackend::with_string(svg, plan_size(&shown)).into_drawing_area();
     root.fill(&WHITE)?;
     let caption = if paths.len() == 1 && horizon > 0.0 {
         format!(
@@ -197,7 +233,7 @@ fn draw_plan(
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(50)
-        .build_cartesian_2d(0.0..d.width * km, 0.0..d.height * km)?;
+        .build_cartesian_2d(ext[0] * km..ext[1] * km, ext[2] * km..ext[3] * km)?;
     chart
         .configure_mesh()
         .x_desc("east (km)")
@@ -291,6 +327,15 @@ fn draw_plan(
         }
     }
 
+    // The domain's edge, where the figure extends past it.
+    if ext != [0.0, d.width, 0.0, d.height] {
+        let (w, h) = (d.width * km, d.height * km);
+        chart.draw_series([PathElement::new(
+            vec![(0.0, 0.0), (w, 0.0), (w, h), (0.0, h), (0.0, 0.0)],
+            BLACK.stroke_width(1),
+        )])?;
+    }
+
     // Obstacles: one disc when fixed, several coloured by time when they move or grow.
     let mut labelled = false;
     for o in &scenario.obstacles {
@@ -370,11 +415,14 @@ fn draw_plan(
                 i = j;
             }
         } else {
+            // Earlier paths wider, so a later one drawn on top of the same route leaves
+            // them visible at its sides.
+            let width = 2 + (paths.len() - 1 - n).min(2) as u32;
             let colour = scheme_colour(&p.label, n);
             labelled_line(
                 &mut chart,
                 path_km(pts, km),
-                colour.stroke_width(2),
+                colour.stroke_width(width),
                 &p.label,
             )?;
         }

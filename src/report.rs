@@ -447,7 +447,8 @@ impl GraphResultFile {
     }
 }
 
-/// The baseline's three paths for a figure: lattice, refined polyline, spline family.
+/// The baseline's three paths for a figure: lattice, spline family, and the refined polyline
+/// drawn on top.
 pub fn baseline_plot_paths(b: &Baseline) -> Vec<crate::plot::PlotPath> {
     let lattice = PathTrace {
         points: b.lattice.points.clone(),
@@ -473,13 +474,14 @@ pub fn baseline_plot_paths(b: &Baseline) -> Vec<crate::plot::PlotPath> {
             label: label("lattice", b.lattice_time_s),
             trace: lattice,
         },
-        crate::plot::PlotPath {
-            label: label("refined", b.refined.cost_s()),
-            trace: b.refined.trace.clone(),
-        },
+        // The spline beneath the refined polyline it fits, so both stay visible.
         crate::plot::PlotPath {
             label: label("spline family", b.spline.cost_s()),
             trace: b.spline.trace.clone(),
+        },
+        crate::plot::PlotPath {
+            label: label("refined", b.refined.cost_s()),
+            trace: b.refined.trace.clone(),
         },
     ]
 }
