@@ -785,5 +785,11 @@ mod tests {
             svg.contains("5.5 h") || svg.contains("5.4 h"),
             "last snapshot at the arrival"
         );
+        // 1 m/s east for 5.5 h: the disc ends near x = 70 cells, inside; at 3 m/s it would
+        // leave, and the figure grows to hold it (at most a quarter of the domain).
+        assert_eq!(extent(&s, 19_700.0), [0.0, 100.0, 0.0, 100.0]);
+        s.obstacles[0].velocity_mps = [3.0, 0.0];
+        let e = extent(&s, 19_700.0);
+        assert!(e[1] > 100.0 && e[1] <= 125.0 && e[0] == 0.0, "{e:?}");
     }
 }
