@@ -41,11 +41,44 @@ fn time_colour(f: f64) -> RGBColor {
 fn plan_size(d: &crate::scenario::Domain) -> (u32, u32) {
     let plot_w = (SIZE.0 - 74) as f64;
     (
-        SIZE.0,
+        SIZE.0 + BAR_STRIP,
         (plot_w * d.height / d.width + 100.0)
             .round()
             .clamp(300.0, 2000.0) as u32,
     )
+}
+
+/// Width (px) of the strip right of a map that holds its colour bars.
+const BAR_STRIP: u32 = 120;
+
+/// A vertical colour bar in `area` at `x` px: `colour(f)` from `f = 0` (bottom) to 1 (top),
+/// labelled with `lo` and `hi` at its ends and `title` above.
+fn colour_bar(
+    area: &DrawingArea<SVGBackend, plotters::coord::Shift>,
+    x: i32,
+    title: &str,
+    lo: &str,
+    hi: &str,
+    colour: impl Fn(f64) -> RGBColor,
+) -> Drawn {
+    let (_, h) = area.dim_in_pixel();
+    let (top, bottom) = (60i32, h as i32 - 60);
+    let steps = 64;
+    for k in 0..steps {
+        let f = (k as f64 + 0.5) / steps as f64;
+        let y1 = bottom - (bottom - top) * k / steps;
+        let y0 = bottom - (bottom - top) * (k + 1) / steps;
+        area.draw(&Rectangle::new([(x, y0), (x + 14, y1)], colour(f).filled()))?;
+    }
+    area.draw(&Rectangle::new(
+        [(x, top), (x + 14, bottom)],
+        BLACK.stroke_width(1),
+    ))?;
+    let font = ("sans-serif", 11).into_font().color(&BLACK);
+    area.draw_text(hi, &font, (x + 17, top - 4))?;
+    area.draw_text(lo, &font, (x + 17, bottom - 8))?;
+    area.draw_text(title, &font, (x - 4, top - 22))?;
+    Ok(())
 }
 
 /// `[x0, x1, y0, y1]` (cells) holding the domain and every obstacle disc at the times a
@@ -209,8 +242,10 @@ fn draw_plan(
         height: ext[3] - ext[2],
         cell_size_m: d.cell_size_m,
     };
-    let root = SVGBackend::with_string(svg, plan_size(&shown)).into_drawing_area();
+    let size = plan_size(&shown);
+    let root = SVGBackend::with_string(svg, size).into_drawing_area();
     root.fill(&WHITE)?;
+    let (map, bars) = root.split_horizontally(size.0 - BAR_STRIP);
     let caption = if paths.len() == 1 && horizon > 0.0 {
         format!(
             "{}: path coloured by arrival time, 0 (blue) to {:.2} h (red)",
@@ -228,7 +263,7 @@ fn draw_plan(
         ),
         _ => caption,
     };
-    let mut chart = ChartBuilder::on(&root)
+    let mut chart = ChartBuilder::on(&map)
         .caption(caption, ("sans-serif", 18))
         .margin(12)
         .x_label_area_size(40)
@@ -442,6 +477,20 @@ fn draw_plan(
         .label("goal D")
         .legend(|(x, y)| TriangleMarker::new((x + 7, y), 6, RGBColor(0, 150, 0).filled()));
     legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
+    // Colour bars: the current's speed (as the map is tinted), and the arrival time of a
+    // lone path.
+    if !calm {
+        let tint = |f: f64| {
+            let c = ViridisRGB::get_color_normalized(f, 0.0, 1.0);
+            let mix = |a: u8| ((a as f64 + 255.0 * 1.5) / 2.5) as u8;
+            RGBColor(mix(c.0), mix(c.1), mix(c.2))
+        };
+        colour_bar(&bars, 10, "speed", "0 m/s", &format!("{vmax:.2}"), tint)?;
+    }
+    if paths.len() == 1 && horizon > 0.0 {
+        let hi = format!("{:.2} h", horizon / 3600.0);
+        colour_bar(&bars, 65, "arrival", "0 h", &hi, time_colour)?;
+    }
     root.present()?;
     Ok(())
 }
@@ -737,9 +786,13 @@ mod tests {
             cell_size_m: 1000.0,
         };
         let (w, h) = plan_size(&d(100.0, 100.0));
-        assert_eq!(w - 74, h - 100, "square domain, square plot area");
+        assert_eq!(
+            w - BAR_STRIP - 74,
+            h - 100,
+            "square domain, square plot area"
+        );
         let (w, h) = plan_size(&d(200.0, 100.0));
-        assert_eq!((w - 74) / 2, h - 100);
+        assert_eq!((w - BAR_STRIP - 74) / 2, h - 100);
         // A land-and-still-water figure draws and names the still water.
         let s = crate::testkit::open_scenario(4);
         let svg = plan_svg(&s, &[]);
@@ -781,6 +834,8 @@ mod tests {
             svg.contains(">\n0.0 h\n<") || svg.contains("0.0 h"),
             "no snapshot label"
         );
+        // The colour bars: speed only where there is a current; arrival for a lone path.
+        assert!(svg.contains(">\narrival\n<") && !svg.contains(">\nspeed\n<"));
         assert!(
             svg.contains("5.5 h") || svg.contains("5.4 h"),
             "last snapshot at the arrival"
