@@ -171,3 +171,53 @@ proptest! {
         let _ = parse_paths(&text, std::path::Path::new("paths.json"), m);
     }
 }
+
+/// The projected NetCDF fixture's scenario (a time-varying grid with land, a vortex and a
+/// moving obstacle) with the edge parameters applied.
+fn gridded_text(
+    m: usize,
+    knots: usize,
+    degree: usize,
+    background: f64,
+    start_on_land: bool,
+) -> String {
+    let base = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/grids/projected.toml"
+    ))
+    .unwrap();
+    let mut t = base
+        .replace("control_points = 4", &format!("control_points = {m}"))
+        .replace(
+            "knots = 300",
+            &format!("knots = {knots}\ndegree = {degree}"),
+        )
+        .replace(
+            "[[current.vortices]]",
+            &format!("[current]\nbackground_mps = [{background}, 0.0]\n\n[[current.vortices]]"),
+        );
+    if start_on_land {
+        // The fixture's land disc is about (10, 22) km.
+        t = t.replace("start = [1.0, 2.0]", "start = [10.0, 22.0]");
+    }
+    t
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 16, ..ProptestConfig::default() })]
+
+    #[test]
+    fn gridded_scenarios_at_the_edges_never_panic(
+        m in prop_oneof![Just(1usize), Just(2), Just(6)],
+        knots in prop_oneof![Just(1usize), Just(3), Just(40)],
+        degree in 1usize..6,
+        background in prop_oneof![Just(0.0), Just(3.0)],
+        start_on_land in any::<bool>(),
+    ) {
+        let text = gridded_text(m, knots, degree, background, start_on_land);
+        let at = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/grids/edge.toml"));
+        let s = Scenario::from_toml(&text, at);
+        prop_assert!(s.is_ok(), "{text}: {:?}", s.err());
+        exercise(&s.unwrap());
+    }
+}
