@@ -281,7 +281,6 @@ pub struct GridInfo {
 struct Values {
     data: Vec<f64>,
     frames: usize,
-    units_factor: f64,
 }
 
 fn default_fill(t: &NcType) -> Option<f64> {
@@ -429,11 +428,7 @@ fn read_values(
         ));
     }
     unpack(var, &mut data, units_factor);
-    Ok(Values {
-        data,
-        frames,
-        units_factor,
-    })
+    Ok(Values { data, frames })
 }
 
 /// The frame times of the velocity variables' time axis, absolute.
@@ -571,16 +566,12 @@ pub fn read(req: &GridRequest) -> Result<Grid, GridError> {
         fyw,
         "current.grid.v",
     )?;
-    let _ = (uv.units_factor, vv.units_factor);
 
     let times = read_times(&file, &lay)?;
     let first = times.as_ref().map(|t| t[0]);
-    let start = match (req.start_time, first) {
-        (Some(s), Some(_)) => s,
-        (Some(s), None) => s,
-        (None, Some(f)) => f,
-        (None, None) => 0.0,
-    };
+    // The mission starts at `start_time`, else at the first frame (a steady grid without
+    // either has no absolute time; 0 stands for it).
+    let start = req.start_time.or(first).unwrap_or(0.0);
     if let (Some(s), Some(t)) = (req.start_time, &times) {
         let last = t[t.len() - 1];
         if s > last {
