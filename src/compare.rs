@@ -227,6 +227,6 @@ impl Comparison {
             ));
         }
         files.push(Artifact::json("compare.json", &self.file(scenario)));
-        files
+        crate::plot::with_pngs(files)
     }
 }

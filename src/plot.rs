@@ -765,6 +765,66 @@ fn draw_study_convergence(
     Ok(())
 }
 
+/// The machine's fonts, loaded once, with a sans-serif family that exists here (DejaVu,
+/// Liberation, ... as the machine has them) standing in for the figures' `sans-serif`.
+fn fonts() -> std::sync::Arc<resvg::usvg::fontdb::Database> {
+    static FONTS: std::sync::OnceLock<std::sync::Arc<resvg::usvg::fontdb::Database>> =
+        std::sync::OnceLock::new();
+    FONTS
+        .get_or_init(|| {
+            let mut db = resvg::usvg::fontdb::Database::new();
+            db.load_system_fonts();
+            let mut families: Vec<String> = db
+                .faces()
+                .flat_map(|f| f.families.iter().map(|(name, _)| name.clone()))
+                .filter(|n| n.contains("Sans") && !n.contains("Mono"))
+                .collect();
+            families.sort();
+            if let Some(f) = families.first() {
+                db.set_sans_serif_family(f.clone());
+            }
+            std::sync::Arc::new(db)
+        })
+        .clone()
+}
+
+/// A PNG of an SVG figure, for the many viewers that show no SVG: rendered by resvg with the
+/// machine's fonts (on a machine with none the text is left out, the rest drawn). `None`
+/// when the SVG cannot be rendered.
+pub fn png(svg: &str) -> Option<Vec<u8>> {
+    let opt = resvg::usvg::Options {
+        fontdb: fonts(),
+        ..Default::default()
+    };
+    let tree = resvg::usvg::Tree::from_str(svg, &opt).ok()?;
+    let size = tree.size().to_int_size();
+    let mut pixmap = resvg::tiny_skia::Pixmap::new(size.width(), size.height())?;
+    pixmap.fill(resvg::tiny_skia::Color::WHITE);
+    resvg::render(
+        &tree,
+        resvg::tiny_skia::Transform::default(),
+        &mut pixmap.as_mut(),
+    );
+    pixmap.encode_png().ok()
+}
+
+/// Adds `NAME.png` after every `NAME.svg` of a run's files.
+pub fn with_pngs(artifacts: Vec<crate::output::Artifact>) -> Vec<crate::output::Artifact> {
+    let mut out = Vec::with_capacity(2 * artifacts.len());
+    for a in artifacts {
+        let png = a.name.strip_suffix(".svg").and_then(|stem| {
+            let svg = std::str::from_utf8(&a.bytes).ok()?;
+            Some(crate::output::Artifact::new(
+                format!("{stem}.png"),
+                png(svg)?,
+            ))
+        });
+        out.push(a);
+        out.extend(png);
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -846,5 +906,22 @@ mod tests {
         s.obstacles[0].velocity_mps = [3.0, 0.0];
         let e = extent(&s, 19_700.0);
         assert!(e[1] > 100.0 && e[1] <= 125.0 && e[0] == 0.0, "{e:?}");
+    }
+
+    #[test]
+    fn every_svg_figure_gets_a_png_beside_it() {
+        let s = crate::testkit::open_scenario(4);
+        let files = with_pngs(vec![
+            crate::output::Artifact::new("a.json", "{}"),
+            crate::output::Artifact::new("plan.svg", plan_svg(&s, &[])),
+        ]);
+        let names: Vec<&str> = files.iter().map(|a| a.name.as_str()).collect();
+        assert_eq!(names, ["a.json", "plan.svg", "plan.png"]);
+        let png = &files[2].bytes;
+        assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+        // The IHDR chunk holds the figure's size: the SVG's, pixel for pixel.
+        let w = u32::from_be_bytes([png[16], png[17], png[18], png[19]]);
+        let h = u32::from_be_bytes([png[20], png[21], png[22], png[23]]);
+        assert_eq!((w, h), plan_size(&s.domain));
     }
 }

@@ -226,7 +226,7 @@ pub fn plan_artifacts(
         trace: b.refined.trace.clone(),
     });
     let curves = [(paths[0].label.clone(), result.best_curve())];
-    vec![
+    let files: Vec<Artifact> = vec![
         Artifact::json("result.json", file),
         Artifact::new("path.csv", path_csv(file)),
         Artifact::new(
@@ -248,7 +248,8 @@ pub fn plan_artifacts(
     ]
     .into_iter()
     .chain(geojson_of(file))
-    .collect()
+    .collect();
+    crate::plot::with_pngs(files)
 }
 
 /// `path.geojson` beside `path.csv` when the scenario has an origin and the path a time.
@@ -489,12 +490,12 @@ pub fn baseline_plot_paths(b: &Baseline) -> Vec<crate::plot::PlotPath> {
 /// The files of `plan --algo graph`: `result.json`, `path.csv` (the refined path) and
 /// `plan.svg` (all three paths).
 pub fn graph_artifacts(scenario: &Scenario, file: &GraphResultFile, b: &Baseline) -> Vec<Artifact> {
-    vec![
+    crate::plot::with_pngs(vec![
         Artifact::json("result.json", file),
         Artifact::new("path.csv", file.path_csv()),
         Artifact::new(
             "plan.svg",
             crate::plot::plan_svg(scenario, &baseline_plot_paths(b)),
         ),
-    ]
+    ])
 }

@@ -137,7 +137,7 @@ fn replanning_avoids_the_ship_that_plan_once_meets() {
         assert_eq!(p["control_points"].as_array().unwrap().len(), 12);
     }
     assert!(warm_sum <= cold_sum, "{warm_sum} vs {cold_sum}");
-    assert!(dir.path().join("mission.svg").exists());
+    assert!(dir.path().join("mission.svg").exists() && dir.path().join("mission.png").exists());
 }
 
 #[test]

@@ -277,10 +277,10 @@ pub fn run(a: MissionArgs) -> Result<()> {
         .map(|dir| {
             output::write_listed(
                 dir,
-                &[
+                &asdplan::plot::with_pngs(vec![
                     Artifact::new("mission.json", text.clone()),
                     Artifact::new("mission.svg", svg),
-                ],
+                ]),
             )
         })
         .transpose()?;

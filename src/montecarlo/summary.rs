@@ -350,7 +350,7 @@ pub fn summary_artifacts(
         "convergence.svg",
         crate::plot::study_convergence_svg(&curves),
     ));
-    (rows, files)
+    (rows, crate::plot::with_pngs(files))
 }
 
 #[cfg(test)]
