@@ -105,11 +105,6 @@ struct MissionFile {
     wall_s: f64,
 }
 
-/// The plan's path points (cells), S to D.
-fn points_of(t: &PathTrace) -> Vec<[f64; 2]> {
-    t.points.clone()
-}
-
 fn pairs(cps: &[f64]) -> Vec<[f64; 2]> {
     cps.chunks_exact(2).map(|c| [c[0], c[1]]).collect()
 }
@@ -122,7 +117,7 @@ fn plan_on(
 ) -> Result<(Solved, PathTrace)> {
     let mut ev = make_evaluator(a.plan.run.backend(), scenario)?;
     let solved = solve(&a.plan, scenario, ev.as_mut(), warm, true)?;
-    let trace = asdplan::cpu::trace(&Context::new(scenario), &solved.result.best_points);
+    let trace = asdplan::report::trace_best(scenario, &solved.result);
     Ok((solved, trace))
 }
 
@@ -174,7 +169,7 @@ pub fn run(a: MissionArgs) -> Result<()> {
         ))
         .into());
     }
-    let once_leg = fly(&truth_ctx, &points_of(&first_trace), 0.0, f64::INFINITY);
+    let once_leg = fly(&truth_ctx, &first_trace.points.clone(), 0.0, f64::INFINITY);
     let once = Flight::new(once_leg.track, once_leg.outcome);
 
     let mut plans = vec![entry(0.0, forecast.start, &first, true, false)];
@@ -182,7 +177,7 @@ pub fn run(a: MissionArgs) -> Result<()> {
         label: "plans (grey)".into(),
         trace: first_trace.clone(),
     }];
-    let mut route = points_of(&first_trace);
+    let mut route = first_trace.points.clone();
     let mut track: Vec<[f64; 3]> = Vec::new();
     let mut t = 0.0;
     // A bound on the epochs, so that a tiny --replan-every cannot run for ever: the mission
@@ -229,7 +224,7 @@ pub fn run(a: MissionArgs) -> Result<()> {
         }
         plans.push(e);
         if adopt {
-            route = points_of(&trace);
+            route = trace.points.clone();
             grey.push(PlotPath {
                 label: format!("plan at {}", hms(t)),
                 trace,

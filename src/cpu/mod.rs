@@ -251,13 +251,20 @@ pub fn piece_time(dx: f64, dy: f64, c: [f64; 2], v2: f64, cell_m: f64) -> Option
 }
 
 /// Whether some segment's midpoint is over land (MODEL.md §15): the first reason of all, and
-/// one that does not depend on time, so every segment is tested.
-pub fn crosses_land(ctx: &Context, s: &Scratch) -> bool {
-    ctx.field.has_land()
-        && (0..s.xs.len() - 1).any(|i| {
-            let mid = [0.5 * (s.xs[i] + s.xs[i + 1]), 0.5 * (s.ys[i] + s.ys[i + 1])];
-            ctx.field.is_land(mid)
-        })
+/// one that does not depend on time, so every segment is tested. `timed` is whether
+/// [`time_path`] reached the end: then (and always for a steady field) every segment's
+/// current is in `s.cu`, NaN over land, and no lookup is repeated.
+pub fn crosses_land(ctx: &Context, s: &Scratch, timed: bool) -> bool {
+    if !ctx.field.has_land() {
+        return false;
+    }
+    if timed || ctx.field.is_steady() {
+        return s.cu.iter().any(|c| c.is_nan());
+    }
+    (0..s.xs.len() - 1).any(|i| {
+        let mid = [0.5 * (s.xs[i] + s.xs[i + 1]), 0.5 * (s.ys[i] + s.ys[i + 1])];
+        ctx.field.is_land(mid)
+    })
 }
 
 /// Stage 3: the first failure among the path points, domain before obstacles (§14 order).
@@ -287,7 +294,7 @@ pub fn check_path(ctx: &Context, s: &Scratch) -> Option<Failure> {
 pub fn evaluate_path(ctx: &Context, cps: &[f64], s: &mut Scratch) -> Evaluation {
     sample_path(ctx, cps, s);
     let timed = time_path(ctx, s);
-    let land = crosses_land(ctx, s);
+    let land = crosses_land(ctx, s, timed.is_some());
     let (Some(t), false) = (timed, land) else {
         return Evaluation {
             cost_s: f64::INFINITY,

@@ -99,20 +99,22 @@ impl Grid {
     /// Whether the point (cells) lies in a cell with a land corner, where the current is
     /// undefined. Does not depend on time.
     pub fn is_land(&self, p: [f64; 2]) -> bool {
-        let x = p[0].clamp(0.0, self.clamp_to[0]);
-        let y = p[1].clamp(0.0, self.clamp_to[1]);
-        let (i, _) = Grid::locate(&self.xs, x);
-        let (j, _) = Grid::locate(&self.ys, y);
+        let (i, _, j, _) = self.cell(p);
         self.land[j * (self.nx() - 1) + i]
+    }
+
+    /// The cell holding `p` (cells), clamped to the domain: `(i, fx, j, fy)`.
+    #[inline]
+    fn cell(&self, p: [f64; 2]) -> (usize, f64, usize, f64) {
+        let (i, fx) = Grid::locate(&self.xs, p[0].clamp(0.0, self.clamp_to[0]));
+        let (j, fy) = Grid::locate(&self.ys, p[1].clamp(0.0, self.clamp_to[1]));
+        (i, fx, j, fy)
     }
 
     /// How close `p` lies to the edge of a cell with a land corner, in fractions of its
     /// cell's width (MODEL.md §15's agreement exemption); infinite away from land.
     pub fn land_margin(&self, p: [f64; 2]) -> f64 {
-        let x = p[0].clamp(0.0, self.clamp_to[0]);
-        let y = p[1].clamp(0.0, self.clamp_to[1]);
-        let (i, fx) = Grid::locate(&self.xs, x);
-        let (j, fy) = Grid::locate(&self.ys, y);
+        let (i, fx, j, fy) = self.cell(p);
         let (cx, cy) = (self.nx() - 1, self.ny() - 1);
         let near_land = (j.saturating_sub(1)..=(j + 1).min(cy - 1))
             .any(|b| (i.saturating_sub(1)..=(i + 1).min(cx - 1)).any(|a| self.land[b * cx + a]));
@@ -127,10 +129,7 @@ impl Grid {
     /// `None` over land.
     #[inline]
     pub fn sample(&self, t_s: f64, p: [f64; 2]) -> Option<[f64; 2]> {
-        let x = p[0].clamp(0.0, self.clamp_to[0]);
-        let y = p[1].clamp(0.0, self.clamp_to[1]);
-        let (i, fx) = Grid::locate(&self.xs, x);
-        let (j, fy) = Grid::locate(&self.ys, y);
+        let (i, fx, j, fy) = self.cell(p);
         let nx = self.nx();
         if self.land[j * (nx - 1) + i] {
             return None;

@@ -45,6 +45,8 @@ impl CurrentSource {
             None => Arc::new(VortexField::new(self)),
             Some(g) => Arc::new(GriddedField {
                 vortices: VortexField::new(self),
+                has_land: g.land.iter().any(|&l| l),
+                speed_bound: VortexField::new(self).speed_bound + g.peak_speed_mps(),
                 grid: g.clone(),
             }),
         }
@@ -255,6 +257,9 @@ impl CurrentField for VortexField {
 pub struct GriddedField {
     vortices: VortexField,
     grid: Arc<Grid>,
+    /// Taken once: every evaluated path asks.
+    has_land: bool,
+    speed_bound: f64,
 }
 
 impl CurrentField for GriddedField {
@@ -263,7 +268,7 @@ impl CurrentField for GriddedField {
     }
 
     fn speed_bound_mps(&self) -> f64 {
-        self.vortices.speed_bound + self.grid.peak_speed_mps()
+        self.speed_bound
     }
 
     fn is_land(&self, p: [f64; 2]) -> bool {
@@ -271,7 +276,7 @@ impl CurrentField for GriddedField {
     }
 
     fn has_land(&self) -> bool {
-        self.grid.land.iter().any(|&l| l)
+        self.has_land
     }
 
     fn land_margin(&self, p: [f64; 2]) -> f64 {

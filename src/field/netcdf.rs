@@ -454,11 +454,27 @@ fn read_times(file: &NcFile, lay: &Layout) -> Result<Option<Vec<Epoch>>, GridErr
     Ok(Some(raw.iter().map(|&x| epoch + x * scale).collect()))
 }
 
-/// Reads the grid a scenario asks for, checked against MODEL.md §15, and the mission's
-/// start instant (`start_time`, or the first frame's time).
-pub fn read(req: &GridRequest) -> Result<Grid, GridError> {
-    let (file, bytes) = open(&req.file)?;
-    let (un, vn) = velocity_names(&file, req.u.as_deref(), req.v.as_deref())?;
+/// The velocity variables of a file, their layout and spatial axes, checked (MODEL.md §15):
+/// where [`read`] and [`inspect`] both start. `depth_key` names the setting a bad depth
+/// index came from.
+struct Velocities<'a> {
+    un: String,
+    vn: String,
+    uvar: &'a NcVariable,
+    vvar: &'a NcVariable,
+    lay: Layout,
+    xa: Axis,
+    ya: Axis,
+}
+
+fn velocities<'a>(
+    file: &'a NcFile,
+    u: Option<&str>,
+    v: Option<&str>,
+    depth_index: usize,
+    depth_key: &str,
+) -> Result<Velocities<'a>, GridError> {
+    let (un, vn) = velocity_names(file, u, v)?;
     let uvar = file
         .variable(&un)
         .map_err(|e| err("current.grid.u", e.to_string()))?;
@@ -467,13 +483,12 @@ pub fn read(req: &GridRequest) -> Result<Grid, GridError> {
         .map_err(|e| err("current.grid.v", e.to_string()))?;
     let lay = layout(uvar, vvar)?;
     if let Some(d) = lay.depth
-        && req.depth_index as u64 >= lay.shape[d]
+        && depth_index as u64 >= lay.shape[d]
     {
         return Err(err(
-            "current.grid.depth_index",
+            depth_key,
             format!(
-                "{} is out of range: `{}` has {} depth levels (0..{})",
-                req.depth_index,
+                "{depth_index} is out of range: `{}` has {} depth levels (0..{})",
                 lay.dims[d],
                 lay.shape[d],
                 lay.shape[d].saturating_sub(1)
@@ -481,14 +496,44 @@ pub fn read(req: &GridRequest) -> Result<Grid, GridError> {
         ));
     }
     let n = lay.dims.len();
-    let xa = read_axis(&file, &lay.dims[n - 1], true)?;
-    let ya = read_axis(&file, &lay.dims[n - 2], false)?;
+    let xa = read_axis(file, &lay.dims[n - 1], true)?;
+    let ya = read_axis(file, &lay.dims[n - 2], false)?;
     if xa.metres.is_some() != ya.metres.is_some() {
         return Err(err(
             format!("variable `{}`", xa.name),
             format!("one axis is geographic and `{}` is not", ya.name),
         ));
     }
+    Ok(Velocities {
+        un,
+        vn,
+        uvar,
+        vvar,
+        lay,
+        xa,
+        ya,
+    })
+}
+
+/// Reads the grid a scenario asks for, checked against MODEL.md §15, and the mission's
+/// start instant (`start_time`, or the first frame's time).
+pub fn read(req: &GridRequest) -> Result<Grid, GridError> {
+    let (file, bytes) = open(&req.file)?;
+    let Velocities {
+        un,
+        vn,
+        uvar,
+        vvar,
+        lay,
+        xa,
+        ya,
+    } = velocities(
+        &file,
+        req.u.as_deref(),
+        req.v.as_deref(),
+        req.depth_index,
+        "current.grid.depth_index",
+    )?;
     let geographic = xa.metres.is_none();
     let cell = req.cell_size_m;
     let (xs, xrev, ys, yrev) = if geographic {
@@ -669,30 +714,20 @@ pub fn inspect(path: &Path, depth_index: usize) -> Result<GridInfo, GridError> {
             format!("{}({}){units}", v.name(), dims.join(", "))
         })
         .collect();
-    let (un, vn) = velocity_names(&file, None, None)?;
-    let uvar = file
-        .variable(&un)
-        .map_err(|e| err("current.grid.u", e.to_string()))?;
-    let vvar = file
-        .variable(&vn)
-        .map_err(|e| err("current.grid.v", e.to_string()))?;
-    let lay = layout(uvar, vvar)?;
-    let n = lay.dims.len();
-    let xa = read_axis(&file, &lay.dims[n - 1], true)?;
-    let ya = read_axis(&file, &lay.dims[n - 2], false)?;
+    let Velocities {
+        un,
+        vn,
+        uvar,
+        vvar,
+        lay,
+        xa,
+        ya,
+    } = velocities(&file, None, None, depth_index, "--depth-index")?;
     let range = |a: &Axis| {
         let lo = a.values.iter().copied().fold(f64::INFINITY, f64::min);
         let hi = a.values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         [lo, hi]
     };
-    if let Some(d) = lay.depth
-        && depth_index as u64 >= lay.shape[d]
-    {
-        return Err(err(
-            "--depth-index",
-            format!("{depth_index} is out of range (0..{})", lay.shape[d] - 1),
-        ));
-    }
     let (nx, ny) = (xa.values.len(), ya.values.len());
     let uv = read_values(
         &file,

@@ -388,15 +388,19 @@ pub fn search(lattice: &Lattice, ctx: &Context, speed_bound_mps: f64) -> Option<
                 }
             };
         for e in 0..k {
+            // A precomputed infinite time is a blocked edge: skip it before looking further.
+            if !lazy && !edge_t[node * k + e].is_finite() {
+                continue;
+            }
+            let Some(to) = lattice.neighbour(node, e) else {
+                continue;
+            };
+            if done[to] {
+                continue;
+            }
+            let q = lattice.point(to);
+            let n = pieces(lens[e]);
             if lazy {
-                let Some(to) = lattice.neighbour(node, e) else {
-                    continue;
-                };
-                if done[to] {
-                    continue;
-                }
-                let q = lattice.point(to);
-                let n = pieces(lens[e]);
                 cum.resize(n, 0.0);
                 edge_t[node * k + e] = f64::INFINITY;
                 if let Some(te) = edges.time_edge(p, q, n, &mut buf, &mut cum, t0)
@@ -408,18 +412,6 @@ pub fn search(lattice: &Lattice, ctx: &Context, speed_bound_mps: f64) -> Option<
                 continue;
             }
             let te = edge_t[node * k + e];
-            if !te.is_finite() {
-                continue;
-            }
-            // Finite edge times exist only where `neighbour` gave a node (`precompute`).
-            let Some(to) = lattice.neighbour(node, e) else {
-                continue;
-            };
-            if done[to] {
-                continue;
-            }
-            let q = lattice.point(to);
-            let n = pieces(lens[e]);
             if !moving.iter().any(|d| may_meet(d, p, t0, te, lens[e])) {
                 relax(to, q, te, &[], &mut heap);
             } else {
