@@ -50,6 +50,49 @@ fn plan_size(d: &crate::scenario::Domain) -> (u32, u32) {
 
 /// Width (px) of the strip right of a map that holds its colour bars.
 const BAR_STRIP: u32 = 120;
+/// Height (px) of one legend row, and the padding of the strip below a map that holds the
+/// legend (below the x axis's labels, so it covers no part of the field).
+const LEGEND_ROW: u32 = 17;
+const LEGEND_PAD: u32 = 16;
+
+/// Height of the legend strip for `rows` entries.
+fn legend_strip(rows: usize) -> u32 {
+    rows as u32 * LEGEND_ROW + LEGEND_PAD
+}
+
+/// How a legend entry of a map is marked.
+#[derive(Clone, Copy)]
+enum Mark {
+    Line(ShapeStyle),
+    Square(RGBColor),
+    Disc(RGBAColor),
+    Triangle(RGBColor),
+}
+
+/// Draws a map's legend, one row per `(label, mark)`, into the strip below it, aligned with
+/// the plot area's left edge (`x0` px).
+fn draw_keys(
+    area: &DrawingArea<SVGBackend, plotters::coord::Shift>,
+    x0: i32,
+    keys: &[(String, Mark)],
+) -> Drawn {
+    let font = ("sans-serif", 12).into_font().color(&BLACK);
+    for (i, (label, mark)) in keys.iter().enumerate() {
+        let y = (LEGEND_PAD / 2 + LEGEND_ROW / 2) as i32 + i as i32 * LEGEND_ROW as i32;
+        match *mark {
+            Mark::Line(style) => {
+                area.draw(&PathElement::new(vec![(x0, y), (x0 + 14, y)], style))?
+            }
+            Mark::Square(c) => {
+                area.draw(&Rectangle::new([(x0, y - 5), (x0 + 14, y + 5)], c.filled()))?
+            }
+            Mark::Disc(c) => area.draw(&Circle::new((x0 + 7, y), 5, c.filled()))?,
+            Mark::Triangle(c) => area.draw(&TriangleMarker::new((x0 + 7, y), 6, c.filled()))?,
+        }
+        area.draw_text(label, &font, (x0 + 22, y - 7))?;
+    }
+    Ok(())
+}
 
 /// A vertical colour bar in `area` at `x` px: `colour(f)` from `f = 0` (bottom) to 1 (top),
 /// labelled with `lo` and `hi` at its ends and `title` above.
@@ -242,10 +285,18 @@ fn draw_plan(
         height: ext[3] - ext[2],
         cell_size_m: d.cell_size_m,
     };
-    let size = plan_size(&shown);
+    let map_size = plan_size(&shown);
+    // One legend row each: the field, the obstacles, the grey references, each path, S, D.
+    let rows = 3
+        + usize::from(!scenario.obstacles.is_empty())
+        + usize::from(!references.is_empty())
+        + paths.len();
+    let size = (map_size.0, map_size.1 + legend_strip(rows));
     let root = SVGBackend::with_string(svg, size).into_drawing_area();
     root.fill(&WHITE)?;
-    let (map, bars) = root.split_horizontally(size.0 - BAR_STRIP);
+    let (upper, strip) = root.split_vertically(map_size.1);
+    let mut keys: Vec<(String, Mark)> = Vec::with_capacity(rows);
+    let (map, bars) = upper.split_horizontally(size.0 - BAR_STRIP);
     let caption = if paths.len() == 1 && horizon > 0.0 {
         format!(
             "{}: path coloured by arrival time, 0 (blue) to {:.2} h (red)",
@@ -299,32 +350,28 @@ fn draw_plan(
     let vmax = speeds.iter().cloned().fold(1e-9, f64::max);
     // Still water has no field to draw (land, where there is any, still is).
     let calm = vmax < 1e-6;
-    chart
-        .draw_series(xs.iter().zip(&ys).zip(&speeds).map(|((&x, &y), &s)| {
-            let h = step / 2.0;
-            let rect = [((x - h) * km, (y - h) * km), ((x + h) * km, (y + h) * km)];
-            // Land (MODEL.md §15): the current is undefined there.
-            if !s.is_finite() {
-                return Rectangle::new(rect, LAND.filled());
-            }
-            if calm {
-                return Rectangle::new(rect, WHITE.filled());
-            }
-            let c = ViridisRGB::get_color_normalized(s, 0.0, vmax);
-            let mix = |a: u8| ((a as f64 + 255.0 * 1.5) / 2.5) as u8;
-            Rectangle::new(rect, RGBColor(mix(c.0), mix(c.1), mix(c.2)).filled())
-        }))?
-        .label(if calm {
+    chart.draw_series(xs.iter().zip(&ys).zip(&speeds).map(|((&x, &y), &s)| {
+        let h = step / 2.0;
+        let rect = [((x - h) * km, (y - h) * km), ((x + h) * km, (y + h) * km)];
+        // Land (MODEL.md §15): the current is undefined there.
+        if !s.is_finite() {
+            return Rectangle::new(rect, LAND.filled());
+        }
+        if calm {
+            return Rectangle::new(rect, WHITE.filled());
+        }
+        let c = ViridisRGB::get_color_normalized(s, 0.0, vmax);
+        let mix = |a: u8| ((a as f64 + 255.0 * 1.5) / 2.5) as u8;
+        Rectangle::new(rect, RGBColor(mix(c.0), mix(c.1), mix(c.2)).filled())
+    }))?;
+    keys.push((
+        if calm {
             "still water".to_string()
         } else {
             format!("current speed, 0 (purple) to {vmax:.2} m/s (yellow)")
-        })
-        .legend(|(x, y)| {
-            Rectangle::new(
-                [(x, y - 5), (x + 14, y + 5)],
-                ViridisRGB::get_color(0.6).filled(),
-            )
-        });
+        },
+        Mark::Square(ViridisRGB::get_color(0.6)),
+    ));
 
     // Arrows.
     let astep = d.width.max(d.height) / ARROW_GRID as f64;
@@ -398,11 +445,12 @@ fn draw_plan(
                     ("sans-serif", 11).into_font().color(&colour),
                 )])?;
             }
-            let s =
-                chart.draw_series([Polygon::new(circle(c, r, km), colour.mix(0.25).filled())])?;
+            chart.draw_series([Polygon::new(circle(c, r, km), colour.mix(0.25).filled())])?;
             if !labelled {
-                s.label("obstacle (2 sigma disc; at several times if it moves or grows)")
-                    .legend(|(x, y)| Circle::new((x + 7, y), 5, OBSTACLE.mix(0.4).filled()));
+                keys.push((
+                    "obstacle (2 sigma disc; at several times if it moves or grows)".into(),
+                    Mark::Disc(OBSTACLE.mix(0.4)),
+                ));
                 labelled = true;
             }
         }
@@ -411,11 +459,10 @@ fn draw_plan(
     // Paths, the reference first so the others are drawn over it.
     for (i, r) in references.iter().enumerate() {
         let grey = RGBColor(70, 70, 70).mix(0.7).stroke_width(2);
+        chart.draw_series(LineSeries::new(path_km(&r.trace.points, km), grey))?;
         if i == 0 {
             let label = grey_label.unwrap_or(&r.label);
-            labelled_line(&mut chart, path_km(&r.trace.points, km), grey, label)?;
-        } else {
-            chart.draw_series(LineSeries::new(path_km(&r.trace.points, km), grey))?;
+            keys.push((label.to_string(), Mark::Line(grey)));
         }
     }
     for (n, p) in paths.iter().enumerate() {
@@ -437,14 +484,12 @@ fn draw_plan(
                     ],
                     colour.stroke_width(3),
                 );
-                let s = chart.draw_series([seg])?;
+                chart.draw_series([seg])?;
                 if first {
-                    s.label(p.label.clone()).legend(|(x, y)| {
-                        PathElement::new(
-                            vec![(x, y), (x + 14, y)],
-                            time_colour(0.5).stroke_width(3),
-                        )
-                    });
+                    keys.push((
+                        p.label.clone(),
+                        Mark::Line(time_colour(0.5).stroke_width(3)),
+                    ));
                     first = false;
                 }
                 i = j;
@@ -453,30 +498,25 @@ fn draw_plan(
             // Earlier paths wider, so a later one drawn on top of the same route leaves
             // them visible at its sides.
             let width = 2 + (paths.len() - 1 - n).min(2) as u32;
-            let colour = scheme_colour(&p.label, n);
-            labelled_line(
-                &mut chart,
-                path_km(pts, km),
-                colour.stroke_width(width),
-                &p.label,
-            )?;
+            let style = scheme_colour(&p.label, n).stroke_width(width);
+            chart.draw_series(LineSeries::new(path_km(pts, km), style))?;
+            keys.push((p.label.clone(), Mark::Line(style)));
         }
     }
 
     let (s, g) = (scenario.start, scenario.goal);
-    chart
-        .draw_series([Circle::new((s[0] * km, s[1] * km), 6, BLACK.filled())])?
-        .label("start S")
-        .legend(|(x, y)| Circle::new((x + 7, y), 5, BLACK.filled()));
-    chart
-        .draw_series([TriangleMarker::new(
-            (g[0] * km, g[1] * km),
-            8,
-            RGBColor(0, 150, 0).filled(),
-        )])?
-        .label("goal D")
-        .legend(|(x, y)| TriangleMarker::new((x + 7, y), 6, RGBColor(0, 150, 0).filled()));
-    legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
+    let green = RGBColor(0, 150, 0);
+    chart.draw_series([Circle::new((s[0] * km, s[1] * km), 6, BLACK.filled())])?;
+    chart.draw_series([TriangleMarker::new(
+        (g[0] * km, g[1] * km),
+        8,
+        green.filled(),
+    )])?;
+    keys.push(("start S".into(), Mark::Disc(BLACK.to_rgba())));
+    keys.push(("goal D".into(), Mark::Triangle(green)));
+    // Below the map, so no part of the field is covered; aligned with the plot's left edge
+    // (the chart's margin and the y axis's label area).
+    draw_keys(&strip, 12 + 50, &keys)?;
     // Colour bars: the current's speed (as the map is tinted), and the arrival time of a
     // lone path.
     if !calm {
@@ -856,7 +896,10 @@ mod tests {
         // A land-and-still-water figure draws and names the still water.
         let s = crate::testkit::open_scenario(4);
         let svg = plan_svg(&s, &[]);
-        assert!(svg.contains("still water") && svg.contains(&format!("height=\"{}\"", 926)));
+        assert!(
+            svg.contains("still water")
+                && svg.contains(&format!("height=\"{}\"", 926 + legend_strip(3)))
+        );
     }
 
     #[test]
@@ -922,6 +965,38 @@ mod tests {
         // The IHDR chunk holds the figure's size: the SVG's, pixel for pixel.
         let w = u32::from_be_bytes([png[16], png[17], png[18], png[19]]);
         let h = u32::from_be_bytes([png[20], png[21], png[22], png[23]]);
-        assert_eq!((w, h), plan_size(&s.domain));
+        let (mw, mh) = plan_size(&s.domain);
+        assert_eq!((w, h), (mw, mh + legend_strip(3)));
+    }
+
+    #[test]
+    fn the_legend_sits_below_the_field() {
+        let s = crate::testkit::open_scenario(4);
+        let ctx = crate::cpu::Context::new(&s);
+        let trace = crate::cpu::trace(&ctx, &crate::testkit::straight_control_points(&s));
+        let path = PlotPath {
+            label: "GA-ASD".into(),
+            trace,
+        };
+        let svg = plan_svg(&s, &[path.clone(), path]);
+        // The plot area ends above the x axis's labels (40 px) and the margin (12 px).
+        let field_bottom = plan_size(&s.domain).1 as f64 - 52.0;
+        let y_of = |label: &str| {
+            let at = svg.find(&format!(">\n{label}\n<")).expect(label);
+            let tag = &svg[svg[..at].rfind("<text").unwrap()..at];
+            let y = tag.split("y=\"").nth(1).unwrap().split('"').next().unwrap();
+            y.parse::<f64>().unwrap()
+        };
+        for label in ["still water", "GA-ASD", "start S", "goal D"] {
+            let y = y_of(label);
+            assert!(
+                y > field_bottom,
+                "{label} at y = {y}, field ends at {field_bottom}"
+            );
+        }
+        // And the strip holds every row: the last one ends inside the figure.
+        let height = plan_size(&s.domain).1 + legend_strip(5);
+        assert!(svg.contains(&format!("height=\"{height}\"")));
+        assert!(y_of("goal D") < height as f64);
     }
 }

@@ -7,6 +7,8 @@
 /// The knot vector of MODEL.md §3 for `n + 1` control points and degree `k`: `k + 1` zeros,
 /// `n - k` interior knots `j / (n - k + 1)`, `k + 1` ones.
 pub fn clamped_uniform_knots(n: usize, k: usize) -> Vec<f64> {
+    // Unreachable from input: a scenario's polygon has `m + 2 >= 3` points (`n >= 2`), and
+    // its degree is validated to 1..=5 and used as `min(degree, m + 1) < n`.
     assert!(
         k >= 1 && k <= n,
         "degree {k} needs at least {} control points",
@@ -113,6 +115,8 @@ impl SplineTable {
     /// Samples the curve of the polygon `(px, py)` into `(xs, ys)`.
     pub fn sample(&self, px: &[f64], py: &[f64], xs: &mut [f64], ys: &mut [f64]) {
         let w = self.degree + 1;
+        // The evaluators size the polygon from this table's scenario: a mismatch is a bug
+        // in this crate, never input.
         assert!(px.len() == self.polygon_len && py.len() == self.polygon_len);
         for (i, (x, y)) in xs.iter_mut().zip(ys.iter_mut()).enumerate() {
             let f = self.first[i] as usize;

@@ -241,6 +241,7 @@ impl CurrentField for VortexField {
     }
 
     fn velocities(&self, _t_s: f64, xs: &[f64], ys: &[f64], u: &mut [f64], v: &mut [f64]) {
+        // The evaluators size the four slices together: a mismatch is a bug, never input.
         assert!(ys.len() == xs.len() && u.len() == xs.len() && v.len() == xs.len());
         for (((x, y), u), v) in xs
             .chunks(BLOCK)

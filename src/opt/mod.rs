@@ -409,6 +409,8 @@ pub fn plan_lockstep(
     })?;
     Ok(results
         .into_iter()
+        // `plan_lockstep_with` returns Ok only once every run is taken out as done and
+        // handed to `on_done`, so every slot is filled.
         .map(|r| r.expect("every run finishes"))
         .collect())
 }
@@ -430,6 +432,8 @@ pub fn plan_lockstep_with(
     let mut points = Vec::new();
     let mut evals = Vec::new();
     loop {
+        // `active` holds exactly the indices whose run is Some; runs are taken out only
+        // after the loops below, so each `expect("active")` holds.
         let active: Vec<usize> = (0..runs.len()).filter(|&i| runs[i].is_some()).collect();
         if active.is_empty() {
             return Ok(());
