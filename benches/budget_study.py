@@ -12,7 +12,7 @@ median and worst excess over two floors, per variant and budget:
     python3 benches/budget_study.py [--seeds 0,1,2] [--budgets 20000,100000,400000]
         [--scenarios paper-open,...] [--out results.jsonl]
 
-Every run is one `asdplan plan ... --json --no-gap --backend cpu`; results are appended to
+Every run is one `asdplan plan ... --json --no-baseline --backend cpu`; results are appended to
 --out as JSON lines, so an interrupted study can be resumed (runs already there are
 skipped).
 """
@@ -29,7 +29,7 @@ BIN = os.environ.get("ASDPLAN_BIN", os.path.join(ROOT, "target", "release", "asd
 # A variant: its label and the flags it adds to `plan` (the budget is added per run).
 VARIANTS = [
     ("paper (one run, budget-limited)", ["--preset", "paper"]),
-    ("search (8 islands of 50, restarts, migration, polish)", ["--preset", "auto", "--init", "random"]),
+    ("search (8 islands of 50, alternating restarts, epoch and final polish)", ["--preset", "auto", "--init", "random"]),
 ]
 
 
@@ -66,13 +66,20 @@ def main():
         path = os.path.join(ROOT, "scenarios", sc + ".toml")
         g = record(f"{sc}|graph", lambda: {"cost": run(["plan", path, "--algo", "graph", "--json"])["spline_family"]["time_s"]})
         for algo in a.algos.split(","):
-            base = ["plan", path, "--algo", algo, "--scheme", "asd", "--json", "--no-gap", "--backend", "cpu", "--quiet"]
+            base = ["plan", path, "--algo", algo, "--scheme", "asd", "--json", "--no-baseline", "--backend", "cpu", "--quiet"]
 
             def one(flags):
                 d = run(base + flags)
                 return {"cost": d["best_cost_s"], "evaluations": d["evaluations"]}
 
-            record(f"{sc}|{algo}|floor", lambda: one(["--preset", "auto", "--init", "baseline", "--budget", str(max(budgets))]))
+            # Seeded from the baseline, which `--no-baseline` (in `base`) would skip.
+            seeded = [f for f in base if f != "--no-baseline"]
+
+            def floor_run():
+                d = run(seeded + ["--preset", "auto", "--init", "baseline", "--budget", str(max(budgets))])
+                return {"cost": d["best_cost_s"], "evaluations": d["evaluations"]}
+
+            record(f"{sc}|{algo}|floor", floor_run)
             for label, flags in VARIANTS:
                 for b in budgets:
                     if flags[1] == "paper" and b > 20200:

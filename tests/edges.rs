@@ -79,6 +79,8 @@ fn exercise(s: &Scenario) {
                 restarts: true,
                 polish: true,
                 polish_share: 0.5,
+                polish_candidates: 3,
+                epoch_polish: 20,
                 seeds: vec![cps[..2 * m].to_vec()],
             };
             let _ = search(s, &set, &mut ev, &mut NoObserver);

@@ -35,6 +35,8 @@ fn settings(algo: &str, scheme: Scheme, budget: u64) -> SearchSettings {
         restarts: true,
         polish: true,
         polish_share: 0.2,
+        polish_candidates: 4,
+        epoch_polish: 40,
         seeds: Vec::new(),
     }
 }
@@ -213,4 +215,64 @@ fn a_seed_enters_the_first_population() {
         "{} vs {t0}",
         r.best.cost_s
     );
+}
+
+#[test]
+fn epochs_are_polished_and_the_end_polish_takes_several_candidates() {
+    let s = small();
+    for algo in ["ga", "qpso"] {
+        let set = settings(algo, Scheme::Asd { per_annulus: 1 }, 6000);
+        let r = run(&s, &set);
+        let st = r.search.as_ref().unwrap();
+        assert!(st.epoch_polish_evaluations > 0, "{algo}: {st:?}");
+        assert!(st.polished_candidates > 1, "{algo}: {st:?}");
+        assert!(
+            r.evaluations <= set.budget + 60,
+            "{algo}: {}",
+            r.evaluations
+        );
+        // Without the epoch polish and with one candidate, the end polish is the old one:
+        // it spends nothing during the islands' share.
+        let plain = SearchSettings {
+            epoch_polish: 0,
+            polish_candidates: 1,
+            ..set.clone()
+        };
+        let p = run(&s, &plain);
+        let pst = p.search.as_ref().unwrap();
+        assert_eq!(pst.epoch_polish_evaluations, 0, "{algo}");
+        assert_eq!(pst.polished_candidates, 1, "{algo}");
+        // Each epoch's best polished gives no worse a result here, and is deterministic.
+        assert!(
+            r.best.cost_s <= p.best.cost_s * (1.0 + 1e-3),
+            "{algo}: {} vs {}",
+            r.best.cost_s,
+            p.best.cost_s
+        );
+        assert_eq!(run(&s, &set).best_genes, r.best_genes, "{algo}");
+    }
+}
+
+#[test]
+fn a_search_where_nothing_is_feasible_restarts_and_returns_none() {
+    // A current twice the vehicle's speed everywhere: no path is feasible, no island ever
+    // has a best of its own to refine, and nothing is polished.
+    let mut s = small();
+    s.current.background_mps = [-10.0, -10.0];
+    for algo in ["ga", "qpso"] {
+        let set = settings(algo, Scheme::Asd { per_annulus: 1 }, 3000);
+        let r = run(&s, &set);
+        let st = r.search.as_ref().unwrap();
+        assert!(!r.best.cost_s.is_finite(), "{algo}: {:?}", r.best);
+        assert!(
+            st.restarts >= 6,
+            "{algo}: two restarts an island at least: {st:?}"
+        );
+        assert_eq!(st.polished_candidates, 0, "{algo}");
+        assert_eq!(
+            st.polish_evaluations + st.epoch_polish_evaluations,
+            0,
+            "{algo}"
+        );
+    }
 }

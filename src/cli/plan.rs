@@ -175,6 +175,9 @@ impl Choice {
                 .unwrap_or(auto || sa.budget.is_some_and(|b| b > one_run)),
             polish: sa.polish.unwrap_or(auto),
             polish_share: 0.2,
+            polish_candidates: 8,
+            // A third of an island's epoch.
+            epoch_polish: (settings.population * (settings.iterations + 1) / 3) as u64,
             seeds: Vec::new(),
             base: settings.clone(),
         };
@@ -204,7 +207,14 @@ impl Choice {
                     g => format!("migration every {g} generations"),
                 },
                 if search.restarts { "on" } else { "off" },
-                if search.polish { "on" } else { "off" },
+                if search.polish {
+                    format!(
+                        "on (each epoch's best, then the {} best distinct)",
+                        search.polish_candidates
+                    )
+                } else {
+                    "off".to_string()
+                },
                 if a.scheme.is_none() && baseline.is_some() {
                     format!(
                         ", bearings {:.0}..{:.0} deg",

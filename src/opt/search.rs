@@ -8,12 +8,16 @@
 //! - **migration**: every few generations each island's best replaces an individual of the
 //!   next island (a ring), so a good basin found by one spreads;
 //! - **restarts**: an island whose schedule ran out (its `g` iterations, or earlier when
-//!   `--stop` lets the rule of Eq. 39 end it) starts afresh from a new random population
-//!   that keeps the best path found so far. (Stopping at the rule's first firing throws
-//!   away QPSO's late, exploiting phase, where most of its gains are; measured.)
+//!   `--stop` lets the rule of Eq. 39 end it) starts again: on its odd epochs from a fresh
+//!   random population (exploring), on its even ones from its own best so far (refining
+//!   its basin), so the number of basins sampled grows with the budget. (Stopping at the
+//!   rule's first firing throws away QPSO's late, exploiting phase, where most of its gains
+//!   are; measured.)
 //! - **seeds**: given paths (`--init baseline`: the graph baseline's spline-family fit) go
 //!   into the first population of every island;
-//! - **polish**: the best candidate goes through L-BFGS over its genes ([`super::polish`]).
+//! - **polish**: L-BFGS over the genes ([`super::polish`]): of each epoch's best when the
+//!   epoch ends (so candidates are ranked by the floor of their basin, not by how far down
+//!   a random population got), and at the end of the few best distinct candidates.
 //!
 //! Every evaluation counts against the budget: no new generation starts once the budget
 //! less the polish's share is spent, so the total exceeds it by at most one generation.
@@ -47,8 +51,14 @@ pub struct SearchSettings {
     pub restarts: bool,
     /// Polish the best candidate with L-BFGS at the end.
     pub polish: bool,
-    /// The share of the budget kept for the polish.
+    /// The share of the budget kept for the polish at the end.
     pub polish_share: f64,
+    /// Distinct candidates (the best of each island's epochs) polished at the end, best
+    /// first; 1 polishes the overall best only.
+    pub polish_candidates: usize,
+    /// Evaluations the polish of each finished epoch's best may spend, out of the islands'
+    /// share (0: none); only with `polish`.
+    pub epoch_polish: u64,
     /// Paths (the `m` control points, cells) put into every island's first population.
     pub seeds: Vec<Vec<f64>>,
 }
@@ -65,6 +75,11 @@ pub struct SearchStats {
     pub generations: usize,
     /// The best cost before the polish (s); `None` when it was infinite.
     pub before_polish_s: Option<f64>,
+    /// Spent polishing each epoch's best (counted in the islands' share).
+    pub epoch_polish_evaluations: u64,
+    /// Candidates polished at the end.
+    pub polished_candidates: usize,
+    /// Spent by the polish at the end.
     pub polish_evaluations: u64,
     pub polish_iterations: usize,
 }
@@ -73,6 +88,12 @@ impl SearchSettings {
     pub fn validate(&self) -> Result<(), PlanError> {
         self.base.validate()?;
         require(self.islands >= 1, "islands", "at least 1", self.islands)?;
+        require(
+            self.polish_candidates >= 1,
+            "polish-candidates",
+            "at least 1",
+            self.polish_candidates,
+        )?;
         let generation = (self.islands * self.base.population) as u64;
         require(
             self.budget >= generation,
@@ -128,6 +149,40 @@ fn island(
     Ok(run)
 }
 
+/// A candidate the polish may take: a cost and its genes.
+type Candidate = (Evaluation, Vec<f64>);
+
+/// The genes an island's next epoch starts from: its best so far on even epochs (it refines
+/// its own basin), none on odd ones (it explores afresh; epoch 0 is random or seeded). Seeding every restart with the
+/// overall best, as this search first did, pulled every island into one basin; seeding each
+/// with its own kept one basin per island for good (docs/PERFORMANCE.md).
+fn restart_seed(epoch: usize, island_best: &Candidate) -> Option<Vec<f64>> {
+    (epoch.is_multiple_of(2) && island_best.0.cost_s.is_finite()).then(|| island_best.1.clone())
+}
+
+/// Up to `k` of `pool`, best first, each at least 1 % of the genes' ranges (RMS) from those
+/// taken before it: one per basin, not eight copies of the best.
+fn distinct_best(enc: &Encoding, mut pool: Vec<Candidate>, k: usize) -> Vec<Candidate> {
+    pool.sort_by(|a, b| a.0.cost_s.total_cmp(&b.0.cost_s));
+    let n = enc.genes();
+    let mut chosen: Vec<Candidate> = Vec::new();
+    for (e, g) in pool {
+        if chosen.len() == k {
+            break;
+        }
+        let far = |c: &Candidate| {
+            let d2: f64 = (0..n)
+                .map(|d| ((g[d] - c.1[d]) / (enc.hi[d] - enc.lo[d]).max(1e-12)).powi(2))
+                .sum();
+            (d2 / n as f64).sqrt() > 0.01
+        };
+        if chosen.iter().all(far) {
+            chosen.push((e, g));
+        }
+    }
+    chosen
+}
+
 /// Runs the budgeted search; the observer sees one record per generation of all islands
 /// (and one per polish step), with the best over all of them.
 pub fn search(
@@ -151,6 +206,7 @@ pub fn search(
     } else {
         0
     };
+    let island_budget = s.budget - polish_reserve;
     let mut best = Evaluation::UNEVALUATED;
     let mut best_genes = vec![0.0; n];
     let mut history: Vec<IterationRecord> = Vec::new();
@@ -163,6 +219,8 @@ pub fn search(
         seeds: seeds.len(),
         generations: 0,
         before_polish_s: None,
+        epoch_polish_evaluations: 0,
+        polished_candidates: 0,
         polish_evaluations: 0,
         polish_iterations: 0,
     };
@@ -171,6 +229,10 @@ pub fn search(
     let mut points = Vec::new();
     let mut evals = Vec::new();
     let mut stopped = false;
+    // The best of every island's every epoch (the end polish chooses among them), and of
+    // each island over its epochs (where its refining epochs start).
+    let mut pool: Vec<Candidate> = Vec::new();
+    let mut island_best: Vec<Candidate> = vec![(Evaluation::UNEVALUATED, Vec::new()); s.islands];
     loop {
         let active: Vec<usize> = (0..islands.len())
             .filter(|&k| islands[k].is_some())
@@ -183,8 +245,7 @@ pub fn search(
                     .map_or(0, |r| r.settings.population as u64)
             })
             .sum();
-        if active.is_empty() || (evaluations > 0 && evaluations + size > s.budget - polish_reserve)
-        {
+        if active.is_empty() || (evaluations > 0 && evaluations + size > island_budget) {
             break;
         }
         points.clear();
@@ -233,21 +294,44 @@ pub fn search(
         }
         islands.par_iter_mut().flatten().for_each(|run| run.step());
         for k in 0..islands.len() {
-            if islands[k].as_ref().is_some_and(|r| r.done) {
-                islands[k] = if s.restarts {
-                    epochs[k] += 1;
-                    stats.restarts += 1;
-                    let keep = [best_genes.clone()];
-                    let seeds: &[Vec<f64>] = if best.travel_time_s.is_some() {
-                        &keep
-                    } else {
-                        &[]
-                    };
-                    Some(island(scenario, s, k, epochs[k], seeds)?)
-                } else {
-                    None
-                };
+            let Some(run) = islands[k].as_ref().filter(|r| r.done) else {
+                continue;
+            };
+            // The epoch's best, polished (within what the islands have left) so that the
+            // pool ranks basins by their floors, not by how far down an epoch got.
+            let mut found: Candidate = (run.best, run.best_genes.clone());
+            let cap = s
+                .epoch_polish
+                .min(island_budget.saturating_sub(evaluations));
+            if s.polish && cap > 0 && found.0.cost_s.is_finite() {
+                let p = polish(&enc, evaluator, &found.1, found.0, cap, &mut |_, _| {})?;
+                evaluations += p.evaluations;
+                stats.epoch_polish_evaluations += p.evaluations;
+                if better(&p.best, &found.0) {
+                    found = (p.best, p.genes);
+                }
+                if better(&found.0, &best) {
+                    best = found.0;
+                    best_genes.copy_from_slice(&found.1);
+                    last_improvement = stats.generations;
+                }
             }
+            if found.0.cost_s.is_finite() {
+                if better(&found.0, &island_best[k].0) {
+                    island_best[k] = found.clone();
+                }
+                pool.push(found);
+            }
+            islands[k] = if s.restarts {
+                epochs[k] += 1;
+                stats.restarts += 1;
+                let from: Vec<Vec<f64>> = restart_seed(epochs[k], &island_best[k])
+                    .into_iter()
+                    .collect();
+                Some(island(scenario, s, k, epochs[k], &from)?)
+            } else {
+                None
+            };
         }
         if s.migrate_every > 0 && s.islands > 1 && stats.generations.is_multiple_of(s.migrate_every)
         {
@@ -270,27 +354,44 @@ pub fn search(
     }
     stats.before_polish_s = best.cost_s.is_finite().then_some(best.cost_s);
     if s.polish && !stopped {
-        let mut on_step = |cost: f64, used: u64| {
-            let record = IterationRecord {
-                iteration: history.len(),
-                best_cost_s: cost,
-                mean_feasible_cost_s: None,
-                feasible: 1,
-                evaluations: evaluations + used,
-                wall_s: started.elapsed().as_secs_f64(),
+        // The islands still running end their epochs here; the overall best is always a
+        // candidate (it may be a seed's).
+        for run in islands.iter().flatten() {
+            if run.best.cost_s.is_finite() {
+                pool.push((run.best, run.best_genes.clone()));
+            }
+        }
+        if best.cost_s.is_finite() {
+            pool.push((best, best_genes.clone()));
+        }
+        let chosen = distinct_best(&enc, pool, s.polish_candidates.max(1));
+        stats.polished_candidates = chosen.len();
+        for (i, (e, g)) in chosen.iter().enumerate() {
+            // An equal share of what is left each; a polish that converges early leaves the
+            // rest of its share to the next.
+            let left = s.budget.saturating_sub(evaluations);
+            let share = left / (chosen.len() - i) as u64;
+            let mut on_step = |cost: f64, used: u64| {
+                let record = IterationRecord {
+                    iteration: history.len(),
+                    best_cost_s: cost.min(best.cost_s),
+                    mean_feasible_cost_s: None,
+                    feasible: 1,
+                    evaluations: evaluations + used,
+                    wall_s: started.elapsed().as_secs_f64(),
+                };
+                history.push(record);
+                let _ = observer.on_iteration(&record);
             };
-            history.push(record);
-            let _ = observer.on_iteration(&record);
-        };
-        let budget = s.budget.saturating_sub(evaluations);
-        let p = polish(&enc, evaluator, &best_genes, best, budget, &mut on_step)?;
-        evaluations += p.evaluations;
-        stats.polish_evaluations = p.evaluations;
-        stats.polish_iterations = p.iterations;
-        if better(&p.best, &best) {
-            best = p.best;
-            best_genes = p.genes;
-            last_improvement = stats.generations;
+            let p = polish(&enc, evaluator, g, *e, share, &mut on_step)?;
+            evaluations += p.evaluations;
+            stats.polish_evaluations += p.evaluations;
+            stats.polish_iterations += p.iterations;
+            if better(&p.best, &best) {
+                best = p.best;
+                best_genes = p.genes;
+                last_improvement = stats.generations;
+            }
         }
     }
     let mut best_points = vec![0.0; n];
@@ -309,4 +410,52 @@ pub fn search(
         compute_s: wall_s,
         search: Some(stats),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cand(cost: f64, genes: &[f64]) -> Candidate {
+        let e = Evaluation {
+            cost_s: cost,
+            travel_time_s: Some(cost),
+            ..Evaluation::UNEVALUATED
+        };
+        (e, genes.to_vec())
+    }
+
+    #[test]
+    fn restarts_alternate_between_exploring_and_refining() {
+        let own = cand(10.0, &[1.0, 2.0]);
+        assert_eq!(restart_seed(1, &own), None, "odd epochs start afresh");
+        assert_eq!(restart_seed(2, &own), Some(vec![1.0, 2.0]));
+        assert_eq!(restart_seed(3, &own), None);
+        assert_eq!(restart_seed(4, &own), Some(vec![1.0, 2.0]));
+        // An island that found nothing feasible has nothing to refine.
+        let none = (Evaluation::UNEVALUATED, vec![1.0, 2.0]);
+        assert_eq!(restart_seed(2, &none), None);
+    }
+
+    #[test]
+    fn the_end_polish_takes_one_candidate_per_basin_best_first() {
+        let s = crate::testkit::open_scenario(2);
+        let enc = Encoding::new(&s, crate::schemes::Scheme::Fs).unwrap();
+        let (lo, hi) = (enc.lo.clone(), enc.hi.clone());
+        let at =
+            |f: f64| -> Vec<f64> { lo.iter().zip(&hi).map(|(l, h)| l + f * (h - l)).collect() };
+        let pool = vec![
+            cand(12.0, &at(0.5)),
+            cand(10.0, &at(0.2)),
+            // 0.1 % of the ranges from the best: the same basin, left out.
+            cand(10.5, &at(0.201)),
+            cand(11.0, &at(0.8)),
+        ];
+        let chosen = distinct_best(&enc, pool.clone(), 8);
+        let costs: Vec<f64> = chosen.iter().map(|c| c.0.cost_s).collect();
+        assert_eq!(costs, [10.0, 11.0, 12.0]);
+        let two = distinct_best(&enc, pool, 2);
+        assert_eq!(two.len(), 2);
+        assert_eq!(two[1].0.cost_s, 11.0);
+    }
 }
