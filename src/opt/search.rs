@@ -49,7 +49,8 @@ pub struct SearchSettings {
     pub migrate_every: usize,
     /// Restart an island when it stalls or its schedule ends (else it stops).
     pub restarts: bool,
-    /// Polish the best candidate with L-BFGS at the end.
+    /// Polish with L-BFGS: each epoch's best (`epoch_polish`) and, at the end, the best
+    /// candidates (`polish_candidates`).
     pub polish: bool,
     /// The share of the budget kept for the polish at the end.
     pub polish_share: f64,
@@ -153,9 +154,10 @@ fn island(
 type Candidate = (Evaluation, Vec<f64>);
 
 /// The genes an island's next epoch starts from: its best so far on even epochs (it refines
-/// its own basin), none on odd ones (it explores afresh; epoch 0 is random or seeded). Seeding every restart with the
-/// overall best, as this search first did, pulled every island into one basin; seeding each
-/// with its own kept one basin per island for good (docs/PERFORMANCE.md).
+/// its own basin), none on odd ones (it explores afresh; epoch 0 is random or seeded).
+/// Seeding every restart with the overall best, as this search first did, pulled every
+/// island into one basin; seeding each with its own kept one basin per island for good
+/// (docs/PERFORMANCE.md).
 fn restart_seed(epoch: usize, island_best: &Candidate) -> Option<Vec<f64>> {
     (epoch.is_multiple_of(2) && island_best.0.cost_s.is_finite()).then(|| island_best.1.clone())
 }
