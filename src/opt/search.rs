@@ -8,9 +8,9 @@
 //! - **migration**: every few generations each island's best replaces an individual of the
 //!   next island (a ring), so a good basin found by one spreads;
 //! - **restarts**: an island whose schedule ran out (its `g` iterations, or earlier when
-//!   `--stop` lets the rule of Eq. 39 end it) starts again: on its odd epochs from a fresh
-//!   random population (exploring), on its even ones from its own best so far (refining
-//!   its basin), so the number of basins sampled grows with the budget. (Stopping at the
+//!   `--stop` lets the rule of Eq. 39 end it) starts again: on its odd epochs from its own
+//!   best so far (refining its basin), on its even ones from a fresh random population
+//!   (exploring), so the number of basins sampled grows with the budget. (Stopping at the
 //!   rule's first firing throws away QPSO's late, exploiting phase, where most of its gains
 //!   are; measured.)
 //! - **seeds**: given paths (`--init baseline`: the graph baseline's spline-family fit) go
@@ -153,13 +153,14 @@ fn island(
 /// A candidate the polish may take: a cost and its genes.
 type Candidate = (Evaluation, Vec<f64>);
 
-/// The genes an island's next epoch starts from: its best so far on even epochs (it refines
-/// its own basin), none on odd ones (it explores afresh; epoch 0 is random or seeded).
+/// The genes an island's next epoch starts from: its best so far on odd epochs (it refines
+/// its own basin, so its first epoch gets a second schedule), none on even ones (it
+/// explores afresh; epoch 0 is random or seeded).
 /// Seeding every restart with the overall best, as this search first did, pulled every
 /// island into one basin; seeding each with its own kept one basin per island for good
 /// (docs/PERFORMANCE.md).
 fn restart_seed(epoch: usize, island_best: &Candidate) -> Option<Vec<f64>> {
-    (epoch.is_multiple_of(2) && island_best.0.cost_s.is_finite()).then(|| island_best.1.clone())
+    (!epoch.is_multiple_of(2) && island_best.0.cost_s.is_finite()).then(|| island_best.1.clone())
 }
 
 /// Up to `k` of `pool`, best first, each at least 1 % of the genes' ranges (RMS) from those
@@ -430,13 +431,17 @@ mod tests {
     #[test]
     fn restarts_alternate_between_exploring_and_refining() {
         let own = cand(10.0, &[1.0, 2.0]);
-        assert_eq!(restart_seed(1, &own), None, "odd epochs start afresh");
-        assert_eq!(restart_seed(2, &own), Some(vec![1.0, 2.0]));
-        assert_eq!(restart_seed(3, &own), None);
-        assert_eq!(restart_seed(4, &own), Some(vec![1.0, 2.0]));
+        assert_eq!(
+            restart_seed(1, &own),
+            Some(vec![1.0, 2.0]),
+            "odd epochs refine"
+        );
+        assert_eq!(restart_seed(2, &own), None, "even epochs start afresh");
+        assert_eq!(restart_seed(3, &own), Some(vec![1.0, 2.0]));
+        assert_eq!(restart_seed(4, &own), None);
         // An island that found nothing feasible has nothing to refine.
         let none = (Evaluation::UNEVALUATED, vec![1.0, 2.0]);
-        assert_eq!(restart_seed(2, &none), None);
+        assert_eq!(restart_seed(1, &none), None);
     }
 
     #[test]
