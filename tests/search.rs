@@ -276,3 +276,18 @@ fn a_search_where_nothing_is_feasible_restarts_and_returns_none() {
         );
     }
 }
+
+#[test]
+fn a_small_budget_polishes_the_best_alone() {
+    // 200 evaluations left for the end polish, 12 genes: ten steps cost 200, so one
+    // candidate, as many as the budget affords, gets them all.
+    let s = small();
+    let mut set = settings("qpso", Scheme::Asd { per_annulus: 1 }, 1000);
+    set.polish_candidates = 8;
+    let r = run(&s, &set);
+    let st = r.search.as_ref().unwrap();
+    assert_eq!(st.polished_candidates, 1, "{st:?}");
+    set.budget = 20_000;
+    let r = run(&s, &set);
+    assert!(r.search.as_ref().unwrap().polished_candidates > 1);
+}

@@ -367,7 +367,11 @@ pub fn search(
         if best.cost_s.is_finite() {
             pool.push((best, best_genes.clone()));
         }
-        let chosen = distinct_best(&enc, pool, s.polish_candidates.max(1));
+        // Each candidate gets at least ten L-BFGS steps' worth of evaluations: a small
+        // budget is better spent on the best alone than spread thin.
+        let left = s.budget.saturating_sub(evaluations);
+        let affordable = (left / (10 * (n + super::polish::TRIALS) as u64)).max(1) as usize;
+        let chosen = distinct_best(&enc, pool, s.polish_candidates.clamp(1, affordable));
         stats.polished_candidates = chosen.len();
         for (i, (e, g)) in chosen.iter().enumerate() {
             // An equal share of what is left each; a polish that converges early leaves the
