@@ -84,7 +84,13 @@ fn draw_keys(
                 area.draw(&PathElement::new(vec![(x0, y), (x0 + 14, y)], style))?
             }
             Mark::Square(c) => {
-                area.draw(&Rectangle::new([(x0, y - 5), (x0 + 14, y + 5)], c.filled()))?
+                let corners = [(x0, y - 5), (x0 + 14, y + 5)];
+                area.draw(&Rectangle::new(corners, c.filled()))?;
+                // Outlined, so a white square (still water) still shows.
+                area.draw(&Rectangle::new(
+                    corners,
+                    RGBColor(90, 90, 90).stroke_width(1),
+                ))?
             }
             Mark::Disc(c) => area.draw(&Circle::new((x0 + 7, y), 5, c.filled()))?,
             Mark::Triangle(c) => area.draw(&TriangleMarker::new((x0 + 7, y), 6, c.filled()))?,
@@ -370,7 +376,11 @@ fn draw_plan(
         } else {
             format!("current speed, 0 (purple) to {vmax:.2} m/s (yellow)")
         },
-        Mark::Square(ViridisRGB::get_color(0.6)),
+        Mark::Square(if calm {
+            WHITE
+        } else {
+            ViridisRGB::get_color(0.6)
+        }),
     ));
 
     // Arrows.
