@@ -17,25 +17,17 @@ Every run is one `asdplan plan ... --json --no-baseline --backend cpu`; results 
 skipped).
 """
 import argparse
-import json
 import os
 import statistics
-import subprocess
 import sys
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-BIN = os.environ.get("ASDPLAN_BIN", os.path.join(ROOT, "target", "release", "asdplan"))
+from results_log import ROOT, Log, run
 
 # A variant: its label and the flags it adds to `plan` (the budget is added per run).
 VARIANTS = [
     ("paper (one run, budget-limited)", ["--preset", "paper"]),
     ("search (8 islands of 50, alternating restarts, epoch and final polish)", ["--preset", "auto", "--init", "random"]),
 ]
-
-
-def run(args):
-    out = subprocess.run([BIN] + args, capture_output=True, text=True, check=True)
-    return json.loads(out.stdout)
 
 
 def main():
@@ -48,19 +40,8 @@ def main():
     a = ap.parse_args()
     seeds = [int(s) for s in a.seeds.split(",")]
     budgets = [int(b) for b in a.budgets.split(",")]
-    done = {}
-    if os.path.exists(a.out):
-        for line in open(a.out):
-            r = json.loads(line)
-            done[r["key"]] = r
-    log = open(a.out, "a")
-
-    def record(key, fn):
-        if key not in done:
-            done[key] = dict(key=key, **fn())
-            log.write(json.dumps(done[key]) + "\n")
-            log.flush()
-        return done[key]
+    log = Log(a.out)
+    record, done = log.record, log.done
 
     for sc in a.scenarios.split(","):
         path = os.path.join(ROOT, "scenarios", sc + ".toml")

@@ -12,18 +12,10 @@ best mean and std (s), evaluations, wall time per run (mean and std), and the ga
 mean to the graph baseline's refined path (`plan --algo graph`).
 """
 import argparse
-import json
 import os
 import statistics
-import subprocess
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-BIN = os.environ.get("ASDPLAN_BIN", os.path.join(ROOT, "target", "release", "asdplan"))
-
-
-def run(args):
-    out = subprocess.run([BIN] + args, capture_output=True, text=True, check=True)
-    return json.loads(out.stdout)
+from results_log import ROOT, Log, run
 
 
 def main():
@@ -35,19 +27,8 @@ def main():
     ap.add_argument("--out", default="study-rows.jsonl")
     a = ap.parse_args()
     path = os.path.join(ROOT, "scenarios", a.scenario + ".toml")
-    done = {}
-    if os.path.exists(a.out):
-        for line in open(a.out):
-            r = json.loads(line)
-            done[r["key"]] = r
-    log = open(a.out, "a")
-
-    def record(key, fn):
-        if key not in done:
-            done[key] = dict(key=key, **fn())
-            log.write(json.dumps(done[key]) + "\n")
-            log.flush()
-        return done[key]
+    log = Log(a.out)
+    record, done = log.record, log.done
 
     refined = record(f"{a.scenario}|graph", lambda: {"cost": run(["plan", path, "--algo", "graph", "--json"])["refined"]["time_s"]})["cost"]
     print(f"| planner | best mean (s) | best std | evaluations mean | time mean (s) | std | gap of the mean to the baseline |")

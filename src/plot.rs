@@ -55,6 +55,12 @@ const BAR_STRIP: u32 = 120;
 const LEGEND_ROW: u32 = 17;
 const LEGEND_PAD: u32 = 16;
 
+/// A map chart's margin and the label areas below and left of its plot area (px): the
+/// legend strip sits under the x labels and lines up with the plot's left edge.
+const MAP_MARGIN: u32 = 12;
+const MAP_X_LABELS: u32 = 40;
+const MAP_Y_LABELS: u32 = 50;
+
 /// Height of the legend strip for `rows` entries.
 fn legend_strip(rows: usize) -> u32 {
     rows as u32 * LEGEND_ROW + LEGEND_PAD
@@ -322,9 +328,9 @@ fn draw_plan(
     };
     let mut chart = ChartBuilder::on(&map)
         .caption(caption, ("sans-serif", 18))
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(50)
+        .margin(MAP_MARGIN)
+        .x_label_area_size(MAP_X_LABELS)
+        .y_label_area_size(MAP_Y_LABELS)
         .build_cartesian_2d(ext[0] * km..ext[1] * km, ext[2] * km..ext[3] * km)?;
     chart
         .configure_mesh()
@@ -482,7 +488,10 @@ fn draw_plan(
             // Unreachable as None: `horizon > 0` with one path means its travel time is
             // defined, and a trace keeps its times exactly when the travel time is.
             let times = p.trace.times_s.as_ref().expect("a timed path");
-            let mut first = true;
+            keys.push((
+                p.label.clone(),
+                Mark::Line(time_colour(0.5).stroke_width(3)),
+            ));
             let mut i = 0;
             while i + 1 < pts.len() {
                 let j = (i + stride).min(pts.len() - 1);
@@ -495,13 +504,6 @@ fn draw_plan(
                     colour.stroke_width(3),
                 );
                 chart.draw_series([seg])?;
-                if first {
-                    keys.push((
-                        p.label.clone(),
-                        Mark::Line(time_colour(0.5).stroke_width(3)),
-                    ));
-                    first = false;
-                }
                 i = j;
             }
         } else {
@@ -526,7 +528,8 @@ fn draw_plan(
     keys.push(("goal D".into(), Mark::Triangle(green)));
     // Below the map, so no part of the field is covered; aligned with the plot's left edge
     // (the chart's margin and the y axis's label area).
-    draw_keys(&strip, 12 + 50, &keys)?;
+    debug_assert_eq!(keys.len(), rows, "the strip was sized for {rows} rows");
+    draw_keys(&strip, (MAP_MARGIN + MAP_Y_LABELS) as i32, &keys)?;
     // Colour bars: the current's speed (as the map is tinted), and the arrival time of a
     // lone path.
     if !calm {
@@ -989,8 +992,8 @@ mod tests {
             trace,
         };
         let svg = plan_svg(&s, &[path.clone(), path]);
-        // The plot area ends above the x axis's labels (40 px) and the margin (12 px).
-        let field_bottom = plan_size(&s.domain).1 as f64 - 52.0;
+        // The plot area ends above the x axis's labels and the margin.
+        let field_bottom = (plan_size(&s.domain).1 - MAP_MARGIN - MAP_X_LABELS) as f64;
         let y_of = |label: &str| {
             let at = svg.find(&format!(">\n{label}\n<")).expect(label);
             let tag = &svg[svg[..at].rfind("<text").unwrap()..at];

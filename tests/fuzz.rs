@@ -11,6 +11,7 @@ use proptest::prelude::*;
 
 use asdplan::cpu::CpuEvaluator;
 use asdplan::field::netcdf;
+use asdplan::testkit::straight_control_points;
 use asdplan::{Evaluation, Evaluator, Scenario};
 
 const SCENARIOS: [&str; 8] = [
@@ -123,17 +124,9 @@ fn apply(text: &str, e: &Edit) -> String {
 
 /// Evaluates the straight path of a scenario that parsed (the path every run starts from).
 fn evaluate_straight(s: &Scenario) {
-    let m = s.path.control_points;
-    let (a, b) = (s.start, s.goal);
-    let pts: Vec<f64> = (1..=m)
-        .flat_map(|i| {
-            let f = i as f64 / (m + 1) as f64;
-            [a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1])]
-        })
-        .collect();
     let mut ev = CpuEvaluator::new(s);
     let mut out = [Evaluation::UNEVALUATED];
-    let _ = ev.evaluate(&pts, &mut out);
+    let _ = ev.evaluate(&straight_control_points(s), &mut out);
 }
 
 proptest! {

@@ -74,7 +74,8 @@ pub struct SearchStats {
     pub migrations: usize,
     pub seeds: usize,
     pub generations: usize,
-    /// The best cost before the polish (s); `None` when it was infinite.
+    /// The best cost before the end polish (after the epochs' polishes), s; `None` when
+    /// it was infinite.
     pub before_polish_s: Option<f64>,
     /// Spent polishing each epoch's best (counted in the islands' share).
     pub epoch_polish_evaluations: u64,
