@@ -26,7 +26,7 @@ from results_log import ROOT, Log, run
 # A variant: its label and the flags it adds to `plan` (the budget is added per run).
 VARIANTS = [
     ("paper (one run, budget-limited)", ["--preset", "paper"]),
-    ("search (8 islands of 50, alternating restarts, epoch and final polish)", ["--preset", "auto", "--init", "random"]),
+    ("search (1-8 islands of 50, alternating restarts, L-BFGS + CMA-ES polish)", ["--preset", "auto", "--init", "random"]),
 ]
 
 

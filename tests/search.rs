@@ -291,3 +291,63 @@ fn a_small_budget_polishes_the_best_alone() {
     let r = run(&s, &set);
     assert!(r.search.as_ref().unwrap().polished_candidates > 1);
 }
+
+#[test]
+fn against_an_obstacle_the_cmaes_polish_goes_on_where_lbfgs_stops() {
+    use asdplan::opt::polish::{polish, refine};
+    use asdplan::schemes::Encoding;
+    // No current, a disc on the straight line: the best path grazes the disc, where every
+    // finite-difference probe into it is infeasible.
+    let mut s = open_scenario(6);
+    s.path.knots = 80;
+    s.obstacles = vec![obstacle([50.0, 50.0], 6.0, 0.0, [0.0, 0.0])];
+    let set = PlanSettings {
+        algorithm: Algorithm::by_name("ga").unwrap(),
+        scheme: Scheme::Asd { per_annulus: 1 },
+        population: 40,
+        iterations: 20,
+        seed: 3,
+        ..PlanSettings::default()
+    };
+    let mut ev = CpuEvaluator::new(&s);
+    let start = plan(&s, &set, &mut ev, &mut NoObserver).unwrap();
+    assert!(start.best.feasible());
+    let enc = Encoding::new(&s, set.scheme).unwrap();
+    let budget = 4000;
+    let lbfgs = polish(
+        &enc,
+        &mut ev,
+        &start.best_genes,
+        start.best,
+        budget,
+        &mut |_, _| {},
+    )
+    .unwrap();
+    let both = refine(
+        &enc,
+        &mut ev,
+        &start.best_genes,
+        start.best,
+        budget,
+        11,
+        &mut |_, _| {},
+    )
+    .unwrap();
+    assert!(lbfgs.evaluations <= budget && both.evaluations <= budget);
+    assert!(both.best.feasible());
+    let (a, b) = (lbfgs.best.cost_s, both.best.cost_s);
+    assert!(b < a * (1.0 - 1e-4), "L-BFGS alone {a}, with CMA-ES {b}");
+    // Deterministic for its seed.
+    let again = refine(
+        &enc,
+        &mut ev,
+        &start.best_genes,
+        start.best,
+        budget,
+        11,
+        &mut |_, _| {},
+    )
+    .unwrap();
+    assert_eq!(again.best.cost_s, b);
+    assert_eq!(again.genes, both.genes);
+}

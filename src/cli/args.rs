@@ -81,6 +81,9 @@ pub struct PlannerArgs {
     /// QPSO: beta at the last iteration.
     #[arg(long, default_value_t = 0.5)]
     pub beta_end: f64,
+    /// CMA-ES: the first step size, as a fraction of each gene's range (beyond MODEL.md).
+    #[arg(long, default_value_t = 0.3)]
+    pub sigma0: f64,
 }
 
 /// The graph baseline's settings, shared by `plan`, `compare` and `montecarlo`.

@@ -33,7 +33,7 @@ pub struct CompareArgs {
 pub fn run(a: CompareArgs) -> Result<()> {
     let scenario = load(&a.scenario)?;
     // Every setting is checked before anything is written.
-    let algorithms = a.run.algorithms(&Algorithm::builtin_names(), false)?;
+    let algorithms = a.run.algorithms(&Algorithm::paper_names(), false)?;
     let base = a
         .run
         .settings(algorithms[0].clone(), SchemeArg::Asd, false)?;

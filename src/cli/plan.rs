@@ -83,6 +83,17 @@ fn auto_budget(scenario: &Scenario, gpu: bool) -> u64 {
     b.clamp(4_000, 2_000_000)
 }
 
+/// The `auto` preset's islands for `budget` evaluations of epochs of `epoch` each: as many
+/// as get two epochs each of the islands' four fifths (the polish has the rest), between
+/// 1 and 8. An island needs more than one epoch (its restarts alternately refine and
+/// explore): at the paper's 20,000, eight islands of 50 get under one epoch each, and on
+/// paper-fixed GA-ASD came +4.8 % from the floor with eight, +0.5 % with two
+/// (docs/PERFORMANCE.md).
+fn auto_islands(budget: u64, epoch: u64) -> usize {
+    let epochs = budget * 4 / 5 / (2 * epoch.max(1));
+    epochs.clamp(1, 8) as usize
+}
+
 /// The `auto` preset's bearing bounds: those of the graph baseline's refined route as seen
 /// from S, widened by 25 deg each way (a full turn at most); without a baseline, the goal's
 /// bearing +/- 90 deg.
@@ -164,7 +175,11 @@ impl Choice {
             } else {
                 one_run
             }),
-            islands: sa.islands.unwrap_or(if auto { 8 } else { 1 }),
+            islands: sa.islands.unwrap_or(if auto {
+                auto_islands(sa.budget.unwrap_or(auto_budget(&scenario, gpu)), one_run)
+            } else {
+                1
+            }),
             // Migration pulls every island into one basin: on the bundled scenarios QPSO-ASD
             // found the best basin on 3 of 3 seeds without it, 1 of 3 with it every 10
             // generations (docs/PERFORMANCE.md), so it is there to be asked for.
@@ -184,10 +199,13 @@ impl Choice {
         search.validate().map_err(|e| anyhow::anyhow!("--{e}"))?;
         if auto {
             described = format!(
-                "preset auto chose {}, {} islands of {}, budget {} evaluations ({}), init {}, \
+                "preset auto chose {}, {} of {}, budget {} evaluations ({}), init {}, \
                  {}, restarts {}, polish {}{}\n",
                 settings.label(),
-                search.islands,
+                match search.islands {
+                    1 => "1 island".to_string(),
+                    k => format!("{k} islands"),
+                },
                 settings.population,
                 search.budget,
                 if sa.budget.is_some() {

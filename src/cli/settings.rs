@@ -7,7 +7,9 @@ use anyhow::{Context as _, Result, anyhow, bail};
 use asdplan::Scenario;
 use asdplan::backend::Backend;
 use asdplan::graph::{GraphSettings, Neighbourhood};
-use asdplan::opt::{Algorithm, GaParams, PlanSettings, QpsoParams, Selection, StopRule};
+use asdplan::opt::{
+    Algorithm, CmaesParams, GaParams, PlanSettings, QpsoParams, Selection, StopRule,
+};
 use asdplan::schemes::{Encoding, Scheme};
 
 use super::args::{BackendArg, GraphArgs, PlannerArgs, RunArgs, SchemeArg, SelectionArg};
@@ -39,6 +41,11 @@ impl PlannerArgs {
                 *p = QpsoParams {
                     beta_start: self.beta_start,
                     beta_end: self.beta_end,
+                }
+            }
+            Algorithm::Cmaes(p) => {
+                *p = CmaesParams {
+                    sigma0: self.sigma0,
                 }
             }
             Algorithm::Custom(_) => {}

@@ -347,7 +347,7 @@ mod tests {
     #[test]
     fn shards_partition_the_jobs() {
         let study = |shard| Study {
-            algorithms: Algorithm::builtin(),
+            algorithms: Algorithm::paper(),
             schemes: vec![Scheme::Fs, Scheme::Asd { per_annulus: 1 }],
             runs: 5,
             seed0: 10,

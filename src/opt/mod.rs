@@ -7,6 +7,7 @@
 //! history, the stopping rule and the observer. Because a solver never calls the evaluator
 //! itself, K runs can later share one batched evaluation by stepping in lockstep.
 
+pub mod cmaes;
 pub mod ga;
 pub mod polish;
 pub mod qpso;
@@ -26,6 +27,7 @@ use crate::scenario::Scenario;
 use crate::schemes::{Encoding, Scheme, SchemeError};
 use crate::setting::{SettingError, require};
 
+pub use cmaes::{Cmaes, CmaesParams};
 pub use ga::{Ga, GaParams, Selection};
 pub use qpso::{Qpso, QpsoParams};
 pub use registry::{Algorithm, Custom, SolverFactory};

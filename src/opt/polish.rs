@@ -204,3 +204,101 @@ pub fn polish(
     out.evaluations = sp.used;
     Ok(out)
 }
+
+/// Polishes `genes` (cost `best`) with a local CMA-ES ([`super::cmaes`]) of `lambda`
+/// samples a generation, starting at step `sigma` (units of each gene's range), for at most
+/// `budget` evaluations, until its step falls below `1e-9` of the ranges. Where L-BFGS
+/// stops on an obstacle's boundary, this slides along it. Never returns a worse candidate.
+#[allow(clippy::too_many_arguments)]
+pub fn polish_cmaes(
+    enc: &Encoding,
+    evaluator: &mut dyn Evaluator,
+    genes: &[f64],
+    best: Evaluation,
+    budget: u64,
+    sigma: f64,
+    lambda: usize,
+    seed: u64,
+    on_step: &mut dyn FnMut(f64, u64),
+) -> Result<Polished, PlanError> {
+    use super::Solver;
+    use rand::SeedableRng;
+    let mut out = Polished {
+        genes: genes.to_vec(),
+        best,
+        evaluations: 0,
+        iterations: 0,
+    };
+    let n2 = enc.genes();
+    if !best.cost_s.is_finite() || lambda < 2 || (0..n2).all(|d| !enc.is_free(d)) {
+        return Ok(out);
+    }
+    let rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut es = super::cmaes::Cmaes::local(enc.clone(), lambda, genes, sigma, rng);
+    let mut points = vec![0.0; lambda * n2];
+    let mut evals = vec![Evaluation::UNEVALUATED; lambda];
+    let mut costs = vec![0.0; lambda];
+    while out.evaluations + lambda as u64 <= budget && es.spread() > 1e-9 {
+        enc.to_points(es.genes(), &mut points);
+        evaluator.evaluate(&points, &mut evals)?;
+        out.evaluations += lambda as u64;
+        out.iterations += 1;
+        for (i, e) in evals.iter().enumerate() {
+            costs[i] = e.cost_s;
+            if e.cost_s < out.best.cost_s {
+                out.best = *e;
+                out.genes.copy_from_slice(&es.genes()[i * n2..(i + 1) * n2]);
+            }
+        }
+        es.advance(&costs, out.iterations, 0);
+        on_step(out.best.cost_s, out.evaluations);
+    }
+    Ok(out)
+}
+
+/// The polish the search uses: L-BFGS ([`polish`]) with at most a quarter of `budget` (it
+/// takes the smooth part of the way fast, and stops early where it cannot go on), then a
+/// local CMA-ES ([`polish_cmaes`]) from where it stopped with the rest (it goes on along an
+/// obstacle's boundary, where the best paths lie and L-BFGS stops). `seed` draws the
+/// CMA-ES's samples.
+pub fn refine(
+    enc: &Encoding,
+    evaluator: &mut dyn Evaluator,
+    genes: &[f64],
+    best: Evaluation,
+    budget: u64,
+    seed: u64,
+    on_step: &mut dyn FnMut(f64, u64),
+) -> Result<Polished, PlanError> {
+    let first = polish(enc, evaluator, genes, best, budget / 4, on_step)?;
+    let done = first.evaluations;
+    let free = (0..enc.genes()).filter(|&d| enc.is_free(d)).count();
+    let mut then = |c: f64, used: u64| on_step(c, done + used);
+    let second = polish_cmaes(
+        enc,
+        evaluator,
+        &first.genes,
+        first.best,
+        budget.saturating_sub(done),
+        CMAES_SIGMA,
+        cmaes_lambda(free),
+        seed,
+        &mut then,
+    )?;
+    Ok(Polished {
+        genes: second.genes,
+        best: second.best,
+        evaluations: done + second.evaluations,
+        iterations: first.iterations + second.iterations,
+    })
+}
+
+/// The local CMA-ES's first step, in units of each gene's range: the candidates come from
+/// a population that has mostly converged.
+pub const CMAES_SIGMA: f64 = 0.02;
+
+/// The local CMA-ES's samples a generation for `n` free genes: twice the tutorial's
+/// default `4 + 3 ln n`.
+pub fn cmaes_lambda(n: usize) -> usize {
+    2 * (4 + (3.0 * (n.max(1) as f64).ln()).floor() as usize)
+}

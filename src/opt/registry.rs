@@ -13,7 +13,7 @@ use std::sync::Arc;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use super::{Ga, GaParams, PlanError, Qpso, QpsoParams, Solver};
+use super::{Cmaes, CmaesParams, Ga, GaParams, PlanError, Qpso, QpsoParams, Solver};
 use crate::schemes::Encoding;
 
 /// An optimizer and its parameters. Serialised with its name as the tag
@@ -25,6 +25,8 @@ pub enum Algorithm {
     Ga(GaParams),
     /// MODEL.md §9.
     Qpso(QpsoParams),
+    /// CMA-ES (beyond MODEL.md; [`super::cmaes`]): the population is its `lambda`.
+    Cmaes(CmaesParams),
     /// An optimizer from outside the crate; it has no serde form, so a study of one cannot
     /// be written to `study.json`.
     #[serde(skip)]
@@ -32,16 +34,28 @@ pub enum Algorithm {
 }
 
 impl Algorithm {
-    /// Every built-in optimizer with its default (the paper's) parameters, in table order.
+    /// Every built-in optimizer with its default parameters, in table order.
     pub fn builtin() -> Vec<Algorithm> {
         vec![
             Algorithm::Ga(GaParams::default()),
             Algorithm::Qpso(QpsoParams::default()),
+            Algorithm::Cmaes(CmaesParams::default()),
         ]
     }
 
     /// The names of [`Algorithm::builtin`], as the CLI spells them.
     pub fn builtin_names() -> Vec<&'static str> {
+        vec!["ga", "qpso", "cmaes"]
+    }
+
+    /// The paper's two optimizers (MODEL.md §8-9), with its parameters: what `compare` and
+    /// `montecarlo` run by default, so their tables stay the paper's.
+    pub fn paper() -> Vec<Algorithm> {
+        Algorithm::builtin().into_iter().take(2).collect()
+    }
+
+    /// The names of [`Algorithm::paper`].
+    pub fn paper_names() -> Vec<&'static str> {
         vec!["ga", "qpso"]
     }
 
@@ -55,6 +69,7 @@ impl Algorithm {
         match self {
             Algorithm::Ga(_) => "ga",
             Algorithm::Qpso(_) => "qpso",
+            Algorithm::Cmaes(_) => "cmaes",
             Algorithm::Custom(c) => c.0.name(),
         }
     }
@@ -64,6 +79,7 @@ impl Algorithm {
         match self {
             Algorithm::Ga(p) => p.validate(),
             Algorithm::Qpso(p) => p.validate(),
+            Algorithm::Cmaes(p) => p.validate(),
             Algorithm::Custom(c) => c.0.validate(),
         }
     }
@@ -73,6 +89,7 @@ impl Algorithm {
         let v = match self {
             Algorithm::Ga(p) => serde_json::to_value(p),
             Algorithm::Qpso(p) => serde_json::to_value(p),
+            Algorithm::Cmaes(p) => serde_json::to_value(p),
             Algorithm::Custom(c) => Ok(c.0.parameters()),
         };
         match v {
@@ -91,6 +108,7 @@ impl Algorithm {
         match self {
             Algorithm::Ga(p) => Box::new(Ga::new(enc, population, *p, rng)),
             Algorithm::Qpso(p) => Box::new(Qpso::new(enc, population, *p, rng)),
+            Algorithm::Cmaes(p) => Box::new(Cmaes::new(enc, population, *p, rng)),
             Algorithm::Custom(c) => c.0.build(enc, population, rng),
         }
     }
@@ -137,6 +155,11 @@ mod tests {
             .map(|a| a.name().to_string())
             .collect();
         assert_eq!(names, Algorithm::builtin_names());
+        let paper: Vec<String> = Algorithm::paper()
+            .iter()
+            .map(|a| a.name().to_string())
+            .collect();
+        assert_eq!(paper, Algorithm::paper_names());
         for a in Algorithm::builtin() {
             let json = serde_json::to_string(&a).unwrap();
             assert!(

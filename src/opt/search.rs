@@ -28,7 +28,7 @@ use std::time::Instant;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::polish::polish;
+use super::polish::refine;
 use super::{
     IterationRecord, Observer, PlanError, PlanResult, PlanSettings, Run, better, check_evaluator,
 };
@@ -308,7 +308,16 @@ pub fn search(
                 .epoch_polish
                 .min(island_budget.saturating_sub(evaluations));
             if s.polish && cap > 0 && found.0.cost_s.is_finite() {
-                let p = polish(&enc, evaluator, &found.1, found.0, cap, &mut |_, _| {})?;
+                let seed = island_seed(s.base.seed, k, epochs[k]) ^ 0x5EED;
+                let p = refine(
+                    &enc,
+                    evaluator,
+                    &found.1,
+                    found.0,
+                    cap,
+                    seed,
+                    &mut |_, _| {},
+                )?;
                 evaluations += p.evaluations;
                 stats.epoch_polish_evaluations += p.evaluations;
                 if better(&p.best, &found.0) {
@@ -391,7 +400,8 @@ pub fn search(
                 history.push(record);
                 let _ = observer.on_iteration(&record);
             };
-            let p = polish(&enc, evaluator, g, *e, share, &mut on_step)?;
+            let seed = island_seed(s.base.seed, usize::MAX - i, 0);
+            let p = refine(&enc, evaluator, g, *e, share, seed, &mut on_step)?;
             evaluations += p.evaluations;
             stats.polish_evaluations += p.evaluations;
             stats.polish_iterations += p.iterations;
