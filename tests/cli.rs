@@ -1027,3 +1027,46 @@ fn no_feasible_path_is_exit_code_3_for_every_planner() {
     // The planners' result is written all the same.
     assert!(out.join("result.json").exists());
 }
+
+#[test]
+fn plan_runs_cmaes_and_checks_its_step() {
+    let sc = scenario("paper-open");
+    let sc = sc.to_str().unwrap();
+    let o = run(&[
+        "plan",
+        sc,
+        "--algo",
+        "cmaes",
+        "--scheme",
+        "asd",
+        "--no-baseline",
+        "--init",
+        "random",
+        "--budget",
+        "6000",
+        "--json",
+        "--backend",
+        "cpu",
+        "--quiet",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(r["settings"]["algorithm"], "cmaes", "{}", r["settings"]);
+    assert_eq!(r["settings"]["sigma0"], 0.3);
+    assert_eq!(r["feasible"], true);
+    // Within 1 % of the straight line's l / V on open water (this scenario's floor is
+    // 19,721 s, 2 % above it: the current).
+    let t = r["best_cost_s"].as_f64().unwrap();
+    assert!(t < 19_721.0 * 1.01, "{t}");
+    assert!(r["evaluations"].as_u64().unwrap() <= 6000 + 50);
+    let o = run(&[
+        "plan",
+        sc,
+        "--algo",
+        "cmaes",
+        "--sigma0",
+        "0",
+        "--no-baseline",
+    ]);
+    assert_bad_input(&o, &["sigma0", "(0, 1]"]);
+}

@@ -141,7 +141,7 @@ fn entry(epoch: f64, start: [f64; 2], solved: &Solved, adopted: bool, warm: bool
 pub fn run(a: MissionArgs) -> Result<()> {
     let started = Instant::now();
     if a.plan.algo.as_deref() == Some("graph") {
-        bail!("--algo graph: a mission plans with an optimizer (ga or qpso)");
+        bail!("--algo graph: a mission plans with an optimizer (ga, qpso or cmaes)");
     }
     if let Some(dt) = a.replan_every
         && !(dt.is_finite() && dt > 0.0)

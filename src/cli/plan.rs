@@ -27,7 +27,7 @@ use super::{NoFeasiblePath, baseline_or_warn, emit, make_evaluator, progress};
 pub struct PlanArgs {
     /// Scenario file (TOML).
     pub scenario: PathBuf,
-    /// An optimizer of the registry (`ga`, `qpso`), or `graph` (the deterministic baseline
+    /// An optimizer of the registry (`ga`, `qpso`, `cmaes`), or `graph` (the deterministic baseline
     /// every result is compared with). Default: the preset's (`auto`: qpso; `paper`: ga).
     #[arg(long, value_parser = plan_algorithm_names())]
     pub algo: Option<String>,
