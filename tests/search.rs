@@ -323,31 +323,25 @@ fn against_an_obstacle_the_cmaes_polish_goes_on_where_lbfgs_stops() {
         &mut |_, _| {},
     )
     .unwrap();
-    let both = refine(
-        &enc,
-        &mut ev,
-        &start.best_genes,
-        start.best,
-        budget,
-        11,
-        &mut |_, _| {},
-    )
-    .unwrap();
+    let mut refined = || {
+        refine(
+            &enc,
+            &mut ev,
+            &start.best_genes,
+            start.best,
+            budget,
+            11,
+            &mut |_, _| {},
+        )
+        .unwrap()
+    };
+    let both = refined();
     assert!(lbfgs.evaluations <= budget && both.evaluations <= budget);
     assert!(both.best.feasible());
     let (a, b) = (lbfgs.best.cost_s, both.best.cost_s);
     assert!(b < a * (1.0 - 1e-4), "L-BFGS alone {a}, with CMA-ES {b}");
     // Deterministic for its seed.
-    let again = refine(
-        &enc,
-        &mut ev,
-        &start.best_genes,
-        start.best,
-        budget,
-        11,
-        &mut |_, _| {},
-    )
-    .unwrap();
+    let again = refined();
     assert_eq!(again.best.cost_s, b);
     assert_eq!(again.genes, both.genes);
 }

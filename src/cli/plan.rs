@@ -227,7 +227,7 @@ impl Choice {
                 if search.restarts { "on" } else { "off" },
                 if search.polish {
                     format!(
-                        "on (each epoch's best, then the {} best distinct)",
+                        "on (L-BFGS then CMA-ES: each epoch's best, then the {} best distinct)",
                         search.polish_candidates
                     )
                 } else {

@@ -126,6 +126,9 @@ pub struct Cmaes {
     /// Scratch: sample order by cost, and the samples' steps `(u - mean) / sigma`.
     order: Vec<usize>,
     y: Vec<DVector<f64>>,
+    z: DVector<f64>,
+    t1: DVector<f64>,
+    t2: DVector<f64>,
 }
 
 impl Cmaes {
@@ -179,6 +182,9 @@ impl Cmaes {
             started: false,
             order: (0..lambda).collect(),
             y: vec![DVector::zeros(n); lambda],
+            z: DVector::zeros(n),
+            t1: DVector::zeros(n),
+            t2: DVector::zeros(n),
             free: free.to_vec(),
             width,
             k,
@@ -204,23 +210,31 @@ impl Cmaes {
         )
     }
 
-    fn set_u(&mut self, i: usize, u: &DVector<f64>) {
-        let n2 = self.enc.genes();
-        let row = &mut self.x[i * n2..(i + 1) * n2];
-        for ((&d, w), &v) in self.free.iter().zip(&self.width).zip(u.iter()) {
-            row[d] = self.enc.lo[d] + v.clamp(0.0, 1.0) * w;
+    /// Draws the next population: `mean + sigma B D z`, moved into the box (in the
+    /// scratch vectors: nothing is allocated per sample).
+    fn sample(&mut self) {
+        for i in 0..self.lambda {
+            for (z, d) in self.z.iter_mut().zip(self.d.iter()) {
+                let g: f64 = StandardNormal.sample(&mut self.rng);
+                *z = g * d;
+            }
+            self.t2.gemv(1.0, &self.b, &self.z, 0.0);
+            for ((t, m), s) in self.t1.iter_mut().zip(self.mean.iter()).zip(self.t2.iter()) {
+                *t = m + s * self.sigma;
+            }
+            let n2 = self.enc.genes();
+            let row = &mut self.x[i * n2..(i + 1) * n2];
+            for ((&d, w), &v) in self.free.iter().zip(&self.width).zip(self.t1.iter()) {
+                row[d] = self.enc.lo[d] + v.clamp(0.0, 1.0) * w;
+            }
         }
     }
 
-    /// Draws the next population: `mean + sigma B D z`, moved into the box.
-    fn sample(&mut self) {
-        let n = self.free.len();
-        for i in 0..self.lambda {
-            let z = DVector::from_iterator(n, (0..n).map(|_| StandardNormal.sample(&mut self.rng)));
-            let step = &self.b * z.component_mul(&self.d);
-            let u = (&self.mean + step * self.sigma).map(|v: f64| v.clamp(0.0, 1.0));
-            self.set_u(i, &u);
-        }
+    /// `|C^{-1/2} v|`, through the scratch vectors.
+    fn mahalanobis(&mut self, v: &DVector<f64>) -> f64 {
+        self.t2.gemv_tr(1.0, &self.b, v, 0.0);
+        self.t2.component_div_assign(&self.d);
+        self.t2.norm()
     }
 
     /// `C^{-1/2} v`.
@@ -269,10 +283,22 @@ impl Solver for Cmaes {
         // have drawn (a seeded or box-moved sample may lie far out).
         let clip = (n as f64).sqrt() + 2.0 * n as f64 / (n as f64 + 2.0);
         for i in 0..self.lambda {
-            let u = self.to_u(&self.x[i * n2..(i + 1) * n2]);
-            let y = (u - &self.mean) / self.sigma;
-            let len = self.inv_sqrt(&y).norm();
-            self.y[i] = if len > clip { y * (clip / len) } else { y };
+            let mut y = std::mem::take(&mut self.y[i]);
+            let row = &self.x[i * n2..(i + 1) * n2];
+            for (((yj, &d), w), m) in y
+                .iter_mut()
+                .zip(&self.free)
+                .zip(&self.width)
+                .zip(self.mean.iter())
+            {
+                let u = ((row[d] - self.enc.lo[d]) / w).clamp(0.0, 1.0);
+                *yj = (u - m) / self.sigma;
+            }
+            let len = self.mahalanobis(&y);
+            if len > clip {
+                y *= clip / len;
+            }
+            self.y[i] = y;
         }
         self.order.sort_by(|&a, &b| costs[a].total_cmp(&costs[b]));
         let k = &self.k;
@@ -291,12 +317,12 @@ impl Solver for Cmaes {
         let cc = k.cc;
         self.pc = &self.pc * (1.0 - cc) + &yw * (h * (cc * (2.0 - cc) * k.mueff).sqrt());
         let decay = 1.0 - k.c1 - k.cmu + (1.0 - h) * k.c1 * cc * (2.0 - cc);
-        let mut c = &self.c * decay + (&self.pc * self.pc.transpose()) * k.c1;
+        self.c *= decay;
+        self.c.ger(k.c1, &self.pc, &self.pc, 1.0);
         for (w, &i) in k.weights.iter().zip(&self.order).take(k.mu) {
             let y = &self.y[i];
-            c += (y * y.transpose()) * (k.cmu * w);
+            self.c.ger(k.cmu * w, y, y, 1.0);
         }
-        self.c = c;
         self.sigma =
             (self.sigma * ((cs / k.damps) * (ps_norm / k.chi_n - 1.0)).exp()).clamp(1e-300, 1.0);
         self.since_eigen += 1;

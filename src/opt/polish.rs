@@ -6,7 +6,9 @@
 //! a gene whose probe makes the path infeasible (it would touch an obstacle) is held for
 //! that step. Each step tries [`TRIALS`] lengths along the direction in one batch and keeps
 //! the best, so a step costs `n + TRIALS` evaluations. GA and QPSO stop near an optimum but
-//! not at it (their moves are random); this takes the rest.
+//! not at it (their moves are random); this takes the rest. Where the optimum lies against
+//! an obstacle, L-BFGS stops on the boundary; [`refine`], what the search runs, goes on from
+//! there with a local CMA-ES ([`polish_cmaes`]).
 
 use super::PlanError;
 use crate::evaluate::{Evaluation, Evaluator};

@@ -15,7 +15,8 @@
 //!   are; measured.)
 //! - **seeds**: given paths (`--init baseline`: the graph baseline's spline-family fit) go
 //!   into the first population of every island;
-//! - **polish**: L-BFGS over the genes ([`super::polish`]): of each epoch's best when the
+//! - **polish**: L-BFGS over the genes, then a local CMA-ES from where it stopped
+//!   ([`super::polish::refine`]): of each epoch's best when the
 //!   epoch ends (so candidates are ranked by the floor of their basin, not by how far down
 //!   a random population got), and at the end of the few best distinct candidates.
 //!
@@ -49,7 +50,7 @@ pub struct SearchSettings {
     pub migrate_every: usize,
     /// Restart an island when it stalls or its schedule ends (else it stops).
     pub restarts: bool,
-    /// Polish with L-BFGS: each epoch's best (`epoch_polish`) and, at the end, the best
+    /// Polish (L-BFGS, then CMA-ES): each epoch's best (`epoch_polish`) and, at the end, the best
     /// candidates (`polish_candidates`).
     pub polish: bool,
     /// The share of the budget kept for the polish at the end.
