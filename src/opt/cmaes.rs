@@ -127,17 +127,15 @@ pub struct Cmaes {
     order: Vec<usize>,
     y: Vec<DVector<f64>>,
     z: DVector<f64>,
-    t1: DVector<f64>,
     t2: DVector<f64>,
 }
 
 impl Cmaes {
     /// A search over the whole box: the mean drawn uniformly in it, step `params.sigma0`.
     pub fn new(enc: Encoding, lambda: usize, params: CmaesParams, mut rng: ChaCha8Rng) -> Cmaes {
-        let free: Vec<usize> = (0..enc.genes()).filter(|&d| enc.is_free(d)).collect();
         let mut start = vec![0.0; enc.genes()];
         enc.random_genes(&mut rng, &mut start);
-        Cmaes::around(enc, lambda, &free, &start, params.sigma0, rng)
+        Cmaes::around(enc, lambda, &start, params.sigma0, rng)
     }
 
     /// A local search around `genes` with step `sigma` (units of each gene's range).
@@ -148,20 +146,13 @@ impl Cmaes {
         sigma: f64,
         rng: ChaCha8Rng,
     ) -> Cmaes {
-        let free: Vec<usize> = (0..enc.genes()).filter(|&d| enc.is_free(d)).collect();
-        let mut c = Cmaes::around(enc, lambda, &free, genes, sigma, rng);
+        let mut c = Cmaes::around(enc, lambda, genes, sigma, rng);
         c.started = true;
         c
     }
 
-    fn around(
-        enc: Encoding,
-        lambda: usize,
-        free: &[usize],
-        genes: &[f64],
-        sigma: f64,
-        rng: ChaCha8Rng,
-    ) -> Cmaes {
+    fn around(enc: Encoding, lambda: usize, genes: &[f64], sigma: f64, rng: ChaCha8Rng) -> Cmaes {
+        let free: Vec<usize> = (0..enc.genes()).filter(|&d| enc.is_free(d)).collect();
         let n = free.len();
         let width: Vec<f64> = free.iter().map(|&d| enc.hi[d] - enc.lo[d]).collect();
         let k = Constants::new(n.max(1), lambda);
@@ -183,9 +174,8 @@ impl Cmaes {
             order: (0..lambda).collect(),
             y: vec![DVector::zeros(n); lambda],
             z: DVector::zeros(n),
-            t1: DVector::zeros(n),
             t2: DVector::zeros(n),
-            free: free.to_vec(),
+            free,
             width,
             k,
             lambda,
@@ -219,12 +209,11 @@ impl Cmaes {
                 *z = g * d;
             }
             self.t2.gemv(1.0, &self.b, &self.z, 0.0);
-            for ((t, m), s) in self.t1.iter_mut().zip(self.mean.iter()).zip(self.t2.iter()) {
-                *t = m + s * self.sigma;
-            }
             let n2 = self.enc.genes();
             let row = &mut self.x[i * n2..(i + 1) * n2];
-            for ((&d, w), &v) in self.free.iter().zip(&self.width).zip(self.t1.iter()) {
+            let steps = self.t2.iter().zip(self.mean.iter());
+            for ((&d, w), (s, m)) in self.free.iter().zip(&self.width).zip(steps) {
+                let v = m + s * self.sigma;
                 row[d] = self.enc.lo[d] + v.clamp(0.0, 1.0) * w;
             }
         }
