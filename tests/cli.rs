@@ -1070,3 +1070,37 @@ fn plan_runs_cmaes_and_checks_its_step() {
     ]);
     assert_bad_input(&o, &["sigma0", "(0, 1]"]);
 }
+
+#[test]
+fn plan_prints_how_many_candidates_it_polished() {
+    // The preset names the most it may polish; the summary says what it did, as
+    // result.json does.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let o = asdplan!(
+        "plan",
+        scenario("paper-open"),
+        "--budget",
+        "8000",
+        "--no-baseline",
+        "--init",
+        "random",
+        "--backend",
+        "cpu",
+        "--out",
+        out,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let summary = String::from_utf8(o.stdout).unwrap();
+    assert!(summary.contains("up to the 8 best distinct"), "{summary}");
+    let v: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("result.json")).unwrap()).unwrap();
+    let k = v["search"]["polished_candidates"].as_u64().unwrap();
+    assert!(k >= 1, "{}", v["search"]);
+    let said = if k == 1 {
+        "; 1 candidate polished at the end".to_string()
+    } else {
+        format!("; {k} candidates polished at the end")
+    };
+    assert!(summary.contains(&said), "{said:?} in {summary}");
+}

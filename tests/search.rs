@@ -1,6 +1,7 @@
 //! The budgeted search (islands, migration, restarts, seeds, polish) beyond MODEL.md.
 
 use asdplan::cpu::CpuEvaluator;
+use asdplan::opt::polish::refine_minimum;
 use asdplan::opt::{
     Algorithm, IterationRecord, NoObserver, PlanResult, PlanSettings, SearchSettings, plan, search,
 };
@@ -219,13 +220,22 @@ fn a_seed_enters_the_first_population() {
 
 #[test]
 fn epochs_are_polished_and_the_end_polish_takes_several_candidates() {
+    // Eight genes: a refine is worth 960 evaluations at least, so the end's 20 % of 12,000
+    // takes two candidates (of the four asked for) and no more.
     let s = small();
+    let least = refine_minimum(8);
     for algo in ["ga", "qpso"] {
-        let set = settings(algo, Scheme::Asd { per_annulus: 1 }, 6000);
+        let set = settings(algo, Scheme::Asd { per_annulus: 1 }, 12_000);
         let r = run(&s, &set);
         let st = r.search.as_ref().unwrap();
         assert!(st.epoch_polish_evaluations > 0, "{algo}: {st:?}");
         assert!(st.polished_candidates > 1, "{algo}: {st:?}");
+        let left = set.budget - (r.evaluations - st.polish_evaluations);
+        assert!(
+            st.polished_candidates as u64 * least <= left,
+            "{algo}: {} candidates of {least} in {left}",
+            st.polished_candidates
+        );
         assert!(
             r.evaluations <= set.budget + 60,
             "{algo}: {}",

@@ -227,7 +227,7 @@ impl Choice {
                 if search.restarts { "on" } else { "off" },
                 if search.polish {
                     format!(
-                        "on (L-BFGS then CMA-ES: each epoch's best, then the {} best distinct)",
+                        "on (L-BFGS then CMA-ES: each epoch's best, then up to the {} best distinct)",
                         search.polish_candidates
                     )
                 } else {
@@ -410,7 +410,7 @@ fn summary(
         ),
     };
     let conv = format!(
-        "evaluations: {} in {:.2} s wall; convergence generation {}{}\n",
+        "evaluations: {} in {:.2} s wall; convergence generation {}{}{}\n",
         result.evaluations,
         result.wall_s,
         result.convergence_generation,
@@ -418,6 +418,14 @@ fn summary(
             " (stopped early)"
         } else {
             ""
+        },
+        match &result.search {
+            Some(st) if st.polished_candidates > 0 => format!(
+                "; {} candidate{} polished at the end",
+                st.polished_candidates,
+                if st.polished_candidates == 1 { "" } else { "s" }
+            ),
+            _ => String::new(),
         }
     );
     let gap = match &file.gap {

@@ -295,6 +295,15 @@ pub fn refine(
     })
 }
 
+/// The fewest evaluations worth one [`refine`] over `free` free genes: ten L-BFGS steps
+/// (its quarter) and the CMA-ES's generations with the rest, forty at least. Given less,
+/// the CMA-ES stops before its step has adapted (measured: GA-ASD on `paper-fixed` at
+/// 20,000 evaluations, eight candidates of 500 each ended 0.1 % above two of 2,000).
+pub fn refine_minimum(free: usize) -> u64 {
+    let lbfgs = 10 * (free + TRIALS) as u64;
+    (4 * lbfgs).max(lbfgs + 40 * cmaes_lambda(free) as u64)
+}
+
 /// The local CMA-ES's first step, in units of each gene's range: the candidates come from
 /// a population that has mostly converged.
 pub const CMAES_SIGMA: f64 = 0.02;

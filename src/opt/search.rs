@@ -29,7 +29,7 @@ use std::time::Instant;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::polish::refine;
+use super::polish::{refine, refine_minimum};
 use super::{
     IterationRecord, Observer, PlanError, PlanResult, PlanSettings, Run, better, check_evaluator,
 };
@@ -378,10 +378,11 @@ pub fn search(
         if best.cost_s.is_finite() {
             pool.push((best, best_genes.clone()));
         }
-        // Each candidate gets at least ten L-BFGS steps' worth of evaluations: a small
-        // budget is better spent on the best alone than spread thin.
+        // Each candidate gets what one refine is worth at least: a small budget is better
+        // spent on the best few than spread thin.
         let left = s.budget.saturating_sub(evaluations);
-        let affordable = (left / (10 * (n + super::polish::TRIALS) as u64)).max(1) as usize;
+        let free = (0..n).filter(|&d| enc.is_free(d)).count();
+        let affordable = (left / refine_minimum(free)).max(1) as usize;
         let chosen = distinct_best(&enc, pool, s.polish_candidates.clamp(1, affordable));
         stats.polished_candidates = chosen.len();
         for (i, (e, g)) in chosen.iter().enumerate() {
