@@ -106,6 +106,16 @@ impl Encoding {
         self.hi[d] > self.lo[d]
     }
 
+    /// The free genes scaled to `[0, 1]` by their bounds, where the local searches work.
+    pub fn unit_box(&self) -> UnitBox {
+        let free: Vec<usize> = (0..self.genes()).filter(|&d| self.is_free(d)).collect();
+        UnitBox {
+            lo: free.iter().map(|&d| self.lo[d]).collect(),
+            width: free.iter().map(|&d| self.hi[d] - self.lo[d]).collect(),
+            free,
+        }
+    }
+
     /// Uniform draw of one gene within its bounds.
     pub fn draw_gene<R: Rng + ?Sized>(&self, d: usize, rng: &mut R) -> f64 {
         if self.is_free(d) {
@@ -140,6 +150,44 @@ impl Encoding {
     }
 }
 
+/// An encoding's free genes scaled to `[0, 1]` by their bounds (fixed genes, CC's radii,
+/// left out): the local searches (L-BFGS, CMA-ES) work there, so that one step length
+/// means the same share of every gene's range, whether a distance in metres or a bearing.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UnitBox {
+    free: Vec<usize>,
+    lo: Vec<f64>,
+    width: Vec<f64>,
+}
+
+impl UnitBox {
+    /// How many genes are free.
+    pub fn len(&self) -> usize {
+        self.free.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.free.is_empty()
+    }
+
+    /// The free genes of `genes` (one gene vector), each in `[0, 1]`.
+    pub fn to_unit<'a>(&'a self, genes: &'a [f64]) -> impl Iterator<Item = f64> + 'a {
+        self.free
+            .iter()
+            .zip(&self.lo)
+            .zip(&self.width)
+            .map(|((&d, lo), w)| ((genes[d] - lo) / w).clamp(0.0, 1.0))
+    }
+
+    /// Writes the free genes of `genes` from `unit` (each clamped into `[0, 1]`); the fixed
+    /// ones are left as they are.
+    pub fn set_genes(&self, unit: impl IntoIterator<Item = f64>, genes: &mut [f64]) {
+        for (((&d, lo), w), u) in self.free.iter().zip(&self.lo).zip(&self.width).zip(unit) {
+            genes[d] = lo + u.clamp(0.0, 1.0) * w;
+        }
+    }
+}
+
 impl Encoding {
     /// The genes of `points` (`m` control points, cells): each point's distance from S (m)
     /// and bearing (rad), the bearing taken within a turn of the angle bounds' centre, then
@@ -166,6 +214,31 @@ impl Encoding {
 mod tests {
     use super::*;
     use crate::testkit::open_scenario;
+
+    #[test]
+    fn the_unit_box_scales_free_genes_and_leaves_fixed_ones() {
+        let sc = open_scenario(4);
+        let e = Encoding::new(&sc, Scheme::Cc).unwrap();
+        let b = e.unit_box();
+        // CC fixes the four radii: the four bearings are free.
+        assert_eq!(b.len(), 4);
+        let mid: Vec<f64> = (0..8).map(|d| 0.5 * (e.lo[d] + e.hi[d])).collect();
+        assert!(b.to_unit(&mid).all(|u| (u - 0.5).abs() < 1e-12));
+        // Written back, clamped into the box; the radii untouched.
+        let mut g = mid.clone();
+        b.set_genes([0.0, 1.0, -3.0, 7.0], &mut g);
+        let free: Vec<usize> = (0..8).filter(|&d| e.is_free(d)).collect();
+        assert_eq!(free, [1, 3, 5, 7]);
+        for (k, &d) in free.iter().enumerate() {
+            let want = if k % 2 == 0 { e.lo[d] } else { e.hi[d] };
+            assert_eq!(g[d], want, "gene {d}");
+        }
+        for d in [0, 2, 4, 6] {
+            assert_eq!(g[d], mid[d]);
+        }
+        let u: Vec<f64> = b.to_unit(&g).collect();
+        assert_eq!(u, [0.0, 1.0, 0.0, 1.0]);
+    }
 
     #[test]
     fn genes_of_points_invert_to_points_within_the_bounds() {

@@ -19,7 +19,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
 use super::{PlanError, Solver};
-use crate::schemes::Encoding;
+use crate::schemes::{Encoding, UnitBox};
 use crate::setting::require;
 
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -101,9 +101,8 @@ pub struct Cmaes {
     enc: Encoding,
     lambda: usize,
     rng: ChaCha8Rng,
-    /// The free genes' indices and ranges.
-    free: Vec<usize>,
-    width: Vec<f64>,
+    /// Where the strategy works: the free genes in `[0, 1]`.
+    unit: UnitBox,
     k: Constants,
     /// Mean, step size, covariance and its eigendecomposition `C = B diag(d^2) B^T`, in
     /// `[0, 1]` units.
@@ -152,9 +151,8 @@ impl Cmaes {
     }
 
     fn around(enc: Encoding, lambda: usize, genes: &[f64], sigma: f64, rng: ChaCha8Rng) -> Cmaes {
-        let free: Vec<usize> = (0..enc.genes()).filter(|&d| enc.is_free(d)).collect();
-        let n = free.len();
-        let width: Vec<f64> = free.iter().map(|&d| enc.hi[d] - enc.lo[d]).collect();
+        let unit = enc.unit_box();
+        let n = unit.len();
         let k = Constants::new(n.max(1), lambda);
         let eigen_every =
             ((lambda as f64 / ((k.c1 + k.cmu) * n.max(1) as f64 * 10.0)).ceil() as usize).max(1);
@@ -175,8 +173,7 @@ impl Cmaes {
             y: vec![DVector::zeros(n); lambda],
             z: DVector::zeros(n),
             t2: DVector::zeros(n),
-            free,
-            width,
+            unit,
             k,
             lambda,
             rng,
@@ -191,13 +188,7 @@ impl Cmaes {
 
     /// The free genes of `genes` in `[0, 1]`.
     fn to_u(&self, genes: &[f64]) -> DVector<f64> {
-        DVector::from_iterator(
-            self.free.len(),
-            self.free
-                .iter()
-                .zip(&self.width)
-                .map(|(&d, w)| ((genes[d] - self.enc.lo[d]) / w).clamp(0.0, 1.0)),
-        )
+        DVector::from_iterator(self.unit.len(), self.unit.to_unit(genes))
     }
 
     /// Draws the next population: `mean + sigma B D z`, moved into the box (in the
@@ -211,11 +202,9 @@ impl Cmaes {
             self.t2.gemv(1.0, &self.b, &self.z, 0.0);
             let n2 = self.enc.genes();
             let row = &mut self.x[i * n2..(i + 1) * n2];
+            let sigma = self.sigma;
             let steps = self.t2.iter().zip(self.mean.iter());
-            for ((&d, w), (s, m)) in self.free.iter().zip(&self.width).zip(steps) {
-                let v = m + s * self.sigma;
-                row[d] = self.enc.lo[d] + v.clamp(0.0, 1.0) * w;
-            }
+            self.unit.set_genes(steps.map(|(s, m)| m + s * sigma), row);
         }
     }
 
@@ -263,7 +252,7 @@ impl Solver for Cmaes {
 
     fn advance(&mut self, costs: &[f64], _t: usize, _g: usize) {
         self.started = true;
-        let n = self.free.len();
+        let n = self.unit.len();
         if n == 0 {
             return;
         }
@@ -274,13 +263,11 @@ impl Solver for Cmaes {
         for i in 0..self.lambda {
             let mut y = std::mem::take(&mut self.y[i]);
             let row = &self.x[i * n2..(i + 1) * n2];
-            for (((yj, &d), w), m) in y
+            for ((yj, u), m) in y
                 .iter_mut()
-                .zip(&self.free)
-                .zip(&self.width)
+                .zip(self.unit.to_unit(row))
                 .zip(self.mean.iter())
             {
-                let u = ((row[d] - self.enc.lo[d]) / w).clamp(0.0, 1.0);
                 *yj = (u - m) / self.sigma;
             }
             let len = self.mahalanobis(&y);

@@ -13,7 +13,7 @@
 use super::PlanError;
 use crate::evaluate::{Evaluation, Evaluator};
 use crate::lbfgs::{direction, dot};
-use crate::schemes::Encoding;
+use crate::schemes::{Encoding, UnitBox};
 
 /// Step lengths tried per iteration, each half the one before.
 pub const TRIALS: usize = 8;
@@ -33,8 +33,7 @@ pub struct Polished {
 /// The free genes in `[0, 1]` and back, and batches of candidates costed in one call.
 struct Space<'a> {
     enc: &'a Encoding,
-    free: Vec<usize>,
-    width: Vec<f64>,
+    unit: UnitBox,
     genes: Vec<f64>,
     points: Vec<f64>,
     evals: Vec<Evaluation>,
@@ -43,11 +42,7 @@ struct Space<'a> {
 
 impl Space<'_> {
     fn to_u(&self, g: &[f64]) -> Vec<f64> {
-        self.free
-            .iter()
-            .zip(&self.width)
-            .map(|(&d, w)| ((g[d] - self.enc.lo[d]) / w).clamp(0.0, 1.0))
-            .collect()
+        self.unit.to_unit(g).collect()
     }
 
     /// Costs the candidates `rows` (free genes in `[0, 1]`; the fixed ones from `base`).
@@ -65,9 +60,7 @@ impl Space<'_> {
         for (r, row) in rows.iter().enumerate() {
             let g = &mut self.genes[r * m2..(r + 1) * m2];
             g.copy_from_slice(base);
-            for ((&d, w), &x) in self.free.iter().zip(&self.width).zip(row) {
-                g[d] = self.enc.lo[d] + x.clamp(0.0, 1.0) * w;
-            }
+            self.unit.set_genes(row.iter().copied(), g);
         }
         self.enc.to_points(&self.genes, &mut self.points);
         ev.evaluate(&self.points, &mut self.evals)?;
@@ -120,8 +113,8 @@ pub fn polish(
     budget: u64,
     on_step: &mut dyn FnMut(f64, u64),
 ) -> Result<Polished, PlanError> {
-    let free: Vec<usize> = (0..enc.genes()).filter(|&d| enc.is_free(d)).collect();
-    let n = free.len();
+    let unit = enc.unit_box();
+    let n = unit.len();
     let mut out = Polished {
         genes: genes.to_vec(),
         best,
@@ -132,8 +125,7 @@ pub fn polish(
         return Ok(out);
     }
     let mut sp = Space {
-        width: free.iter().map(|&d| enc.hi[d] - enc.lo[d]).collect(),
-        free,
+        unit,
         enc,
         genes: Vec::new(),
         points: Vec::new(),
