@@ -290,7 +290,8 @@ pub fn refine(
 /// The fewest evaluations worth one [`refine`] over `free` free genes: ten L-BFGS steps
 /// (its quarter) and the CMA-ES's generations with the rest, forty at least. Given less,
 /// the CMA-ES stops before its step has adapted (measured: GA-ASD on `paper-fixed` at
-/// 20,000 evaluations, eight candidates of 500 each ended 0.1 % above two of 2,000).
+/// 20,000 evaluations, four candidates of ~1,000 each ended up to 0.27 % above two of
+/// ~2,000; docs/PERFORMANCE.md).
 pub fn refine_minimum(free: usize) -> u64 {
     let lbfgs = 10 * (free + TRIALS) as u64;
     (4 * lbfgs).max(lbfgs + 40 * cmaes_lambda(free) as u64)

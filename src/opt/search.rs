@@ -381,8 +381,7 @@ pub fn search(
         // Each candidate gets what one refine is worth at least: a small budget is better
         // spent on the best few than spread thin.
         let left = s.budget.saturating_sub(evaluations);
-        let free = (0..n).filter(|&d| enc.is_free(d)).count();
-        let affordable = (left / refine_minimum(free)).max(1) as usize;
+        let affordable = (left / refine_minimum(enc.unit_box().len())).max(1) as usize;
         let chosen = distinct_best(&enc, pool, s.polish_candidates.clamp(1, affordable));
         stats.polished_candidates = chosen.len();
         for (i, (e, g)) in chosen.iter().enumerate() {
