@@ -1093,8 +1093,7 @@ fn plan_prints_how_many_candidates_it_polished() {
     assert!(o.status.success(), "{}", stderr(&o));
     let summary = String::from_utf8(o.stdout).unwrap();
     assert!(summary.contains("up to the 8 best distinct"), "{summary}");
-    let v: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(out.join("result.json")).unwrap()).unwrap();
+    let v = json_file(&out.join("result.json"));
     let k = v["search"]["polished_candidates"].as_u64().unwrap();
     assert!(k >= 1, "{}", v["search"]);
     let said = if k == 1 {

@@ -169,14 +169,15 @@ impl Choice {
             });
         }
         let one_run = (settings.population * (settings.iterations + 1)) as u64;
+        let budget = sa.budget.unwrap_or(if auto {
+            auto_budget(&scenario, gpu)
+        } else {
+            one_run
+        });
         let search = SearchSettings {
-            budget: sa.budget.unwrap_or(if auto {
-                auto_budget(&scenario, gpu)
-            } else {
-                one_run
-            }),
+            budget,
             islands: sa.islands.unwrap_or(if auto {
-                auto_islands(sa.budget.unwrap_or(auto_budget(&scenario, gpu)), one_run)
+                auto_islands(budget, one_run)
             } else {
                 1
             }),

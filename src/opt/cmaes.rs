@@ -325,9 +325,9 @@ mod tests {
 
     /// The sphere `sum (u - 0.3)^2` over the free genes of an open scenario's encoding.
     fn sphere(enc: &Encoding, genes: &[f64]) -> f64 {
-        (0..enc.genes())
-            .filter(|&d| enc.is_free(d))
-            .map(|d| ((genes[d] - enc.lo[d]) / (enc.hi[d] - enc.lo[d]) - 0.3).powi(2))
+        enc.unit_box()
+            .to_unit(genes)
+            .map(|u| (u - 0.3).powi(2))
             .sum()
     }
 

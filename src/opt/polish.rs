@@ -10,7 +10,11 @@
 //! an obstacle, L-BFGS stops on the boundary; [`refine`], what the search runs, goes on from
 //! there with a local CMA-ES ([`polish_cmaes`]).
 
-use super::PlanError;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+use super::cmaes::Cmaes;
+use super::{PlanError, Solver};
 use crate::evaluate::{Evaluation, Evaluator};
 use crate::lbfgs::{direction, dot};
 use crate::schemes::{Encoding, UnitBox};
@@ -215,8 +219,6 @@ pub fn polish_cmaes(
     seed: u64,
     on_step: &mut dyn FnMut(f64, u64),
 ) -> Result<Polished, PlanError> {
-    use super::Solver;
-    use rand::SeedableRng;
     let mut out = Polished {
         genes: genes.to_vec(),
         best,
@@ -224,11 +226,11 @@ pub fn polish_cmaes(
         iterations: 0,
     };
     let n2 = enc.genes();
-    if !best.cost_s.is_finite() || lambda < 2 || (0..n2).all(|d| !enc.is_free(d)) {
+    if !best.cost_s.is_finite() || lambda < 2 || enc.unit_box().is_empty() {
         return Ok(out);
     }
-    let rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let mut es = super::cmaes::Cmaes::local(enc.clone(), lambda, genes, sigma, rng);
+    let rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut es = Cmaes::local(enc.clone(), lambda, genes, sigma, rng);
     let mut points = vec![0.0; lambda * n2];
     let mut evals = vec![Evaluation::UNEVALUATED; lambda];
     let mut costs = vec![0.0; lambda];
@@ -266,7 +268,7 @@ pub fn refine(
 ) -> Result<Polished, PlanError> {
     let first = polish(enc, evaluator, genes, best, budget / 4, on_step)?;
     let done = first.evaluations;
-    let free = (0..enc.genes()).filter(|&d| enc.is_free(d)).count();
+    let free = enc.unit_box().len();
     let mut then = |c: f64, used: u64| on_step(c, done + used);
     let second = polish_cmaes(
         enc,
