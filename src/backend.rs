@@ -2,7 +2,7 @@
 //! optimizers only ever see `dyn Evaluator`.
 
 use crate::cpu::{Context, CpuEvaluator};
-use crate::evaluate::{EvalError, Evaluation, Evaluator};
+use crate::evaluate::{EvalError, Evaluation, Evaluator, check_rebind};
 use crate::gpu::{AdapterChoice, GpuError, GpuEvaluator};
 use crate::scenario::Scenario;
 
@@ -54,6 +54,8 @@ pub struct Fallback {
     /// The context the GPU was packed from; the CPU evaluator is made of it on failure.
     ctx: Context,
     cpu: Option<CpuEvaluator>,
+    /// The GPU's failure, once, for [`Evaluator::take_warnings`].
+    warnings: Vec<String>,
 }
 
 impl Fallback {
@@ -62,6 +64,7 @@ impl Fallback {
             gpu: Some(gpu),
             ctx,
             cpu: None,
+            warnings: Vec::new(),
         }
     }
 }
@@ -94,6 +97,26 @@ impl Evaluator for Fallback {
         self.gpu.as_ref().and_then(|g| g.last_device_s())
     }
 
+    fn set_scenario(&mut self, scenario: &Scenario) -> Result<(), EvalError> {
+        check_rebind(self.ctx.m, scenario)?;
+        self.ctx = Context::new(scenario);
+        if let Some(cpu) = &mut self.cpu {
+            cpu.set_scenario(scenario)?;
+        }
+        if let Some(gpu) = &mut self.gpu
+            && let Err(e) = gpu.set_scenario(scenario)
+        {
+            self.warnings
+                .push(format!("{e}; continuing on the CPU evaluator"));
+            self.gpu = None;
+        }
+        Ok(())
+    }
+
+    fn take_warnings(&mut self) -> Vec<String> {
+        std::mem::take(&mut self.warnings)
+    }
+
     fn evaluate(&mut self, cps: &[f64], out: &mut [Evaluation]) -> Result<(), EvalError> {
         if let Some(gpu) = &mut self.gpu {
             match gpu.evaluate(cps, out) {
@@ -101,7 +124,8 @@ impl Evaluator for Fallback {
                 // A caller's mistake, not the device's: report it as is.
                 Err(e @ EvalError::BufferLength { .. }) => return Err(e),
                 Err(e) => {
-                    eprintln!("asdplan: warning: {e}; continuing on the CPU evaluator");
+                    self.warnings
+                        .push(format!("{e}; continuing on the CPU evaluator"));
                     self.gpu = None;
                 }
             }
@@ -135,6 +159,9 @@ mod tests {
         fn control_points(&self) -> usize {
             self.inner.control_points()
         }
+        fn set_scenario(&mut self, s: &Scenario) -> Result<(), EvalError> {
+            self.inner.set_scenario(s)
+        }
         fn evaluate(&mut self, cps: &[f64], out: &mut [Evaluation]) -> Result<(), EvalError> {
             self.calls += 1;
             if self.calls >= self.fail_at {
@@ -166,6 +193,10 @@ mod tests {
         assert_eq!(fb.backend(), "gpu");
         let r = plan(&s, &set, &mut fb, &mut NoObserver).unwrap();
         assert_eq!(fb.backend(), "cpu");
+        let warned = fb.take_warnings();
+        assert_eq!(warned.len(), 1, "{warned:?}");
+        assert!(warned[0].contains("device lost (simulated)"), "{warned:?}");
+        assert!(fb.take_warnings().is_empty());
         let cpu_only = plan(&s, &set, &mut CpuEvaluator::new(&s), &mut NoObserver).unwrap();
         assert_eq!(r.best_genes, cpu_only.best_genes);
         assert_eq!(r.history.len(), 11);

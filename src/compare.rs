@@ -9,16 +9,17 @@ use serde::Serialize;
 use crate::cpu::PathTrace;
 use crate::evaluate::Evaluator;
 use crate::graph::{Baseline, Gap, Reference};
-use crate::opt::{Algorithm, PlanError, PlanResult, PlanSettings, plan_lockstep};
+use crate::opt::{Algorithm, PlanError, PlanSettings, RunResult, plan_lockstep};
 use crate::output::Artifact;
 use crate::plot::{PlotPath, convergence_svg, plan_svg};
-use crate::report::{GraphResultFile, ScenarioId, hms, trace_best};
+use crate::report::{GraphResultFile, hms};
 use crate::scenario::Scenario;
+use crate::scenario::ScenarioId;
 use crate::schemes::Scheme;
 
 /// What a comparison found: per optimizer, one result per scheme (in the order given).
 pub struct Comparison {
-    pub groups: Vec<(Algorithm, Vec<(PlanResult, PathTrace)>)>,
+    pub groups: Vec<(Algorithm, Vec<(RunResult, PathTrace)>)>,
     pub baseline: Option<Baseline>,
     pub backend: String,
     pub seed: u64,
@@ -51,7 +52,7 @@ pub fn compare(
         let traced = results
             .into_iter()
             .map(|r| {
-                let t = trace_best(scenario, &r);
+                let t = crate::cpu::CpuEvaluator::new(scenario).trace(&r.best_points);
                 (r, t)
             })
             .collect();

@@ -11,6 +11,9 @@ use std::fmt::Write as _;
 
 use crate::field::cftime;
 use crate::geo::Projection;
+use crate::mission::MissionResult;
+use crate::planner::PlanResult;
+use crate::scenario::ScenarioId;
 
 /// The export formats.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -68,68 +71,73 @@ fn to_segment(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
 }
 
 impl Waypoints {
-    /// Reads the path of a `plan` result (`path`: `x_m`, `y_m`, `t_s`) or the executed track
-    /// of a `mission` (`track`: `[x_cells, y_cells, t_s]`), with the scenario record that
-    /// came with it.
-    pub fn from_result(v: &serde_json::Value) -> Result<Waypoints, ExportError> {
-        let bad = |why: &str| ExportError::Input(why.to_string());
-        let num = |x: &serde_json::Value, what: &str| {
-            x.as_f64()
-                .filter(|x| x.is_finite())
-                .ok_or_else(|| bad(&format!("`{what}` is not a finite number")))
-        };
-        let (id, pts, times) = if let Some(track) = v.get("track").and_then(|t| t.as_array()) {
-            let id = v
-                .get("forecast")
-                .ok_or_else(|| bad("a mission file without `forecast`"))?;
-            let cell = num(&id["cell_size_m"], "forecast.cell_size_m")?;
-            let mut pts = Vec::new();
-            let mut times = Vec::new();
-            for p in track {
-                pts.push([
-                    num(&p[0], "track[][0]")? * cell,
-                    num(&p[1], "track[][1]")? * cell,
-                ]);
-                times.push(num(&p[2], "track[][2]")?);
-            }
-            (id, pts, times)
-        } else if let Some(path) = v.get("path").and_then(|t| t.as_array()) {
-            let id = &v["settings"]["scenario"];
-            let mut pts = Vec::new();
-            let mut times = Vec::new();
-            for p in path {
-                pts.push([num(&p["x_m"], "path[].x_m")?, num(&p["y_m"], "path[].y_m")?]);
-                times.push(num(&p["t_s"], "path[].t_s")?);
-            }
-            (id, pts, times)
+    /// Reads a `plan` result.json (it has `path`) or a `mission` mission.json (it has
+    /// `track`), as the library's own types.
+    pub fn from_value(v: serde_json::Value) -> Result<Waypoints, ExportError> {
+        if v.get("track").is_some() {
+            let m: MissionResult = serde_json::from_value(v)
+                .map_err(|e| ExportError::Input(format!("not a mission file: {e}")))?;
+            Waypoints::from_mission(&m)
+        } else if v.get("path").is_some() {
+            let r: PlanResult = serde_json::from_value(v)
+                .map_err(|e| ExportError::Input(format!("not a plan result: {e}")))?;
+            Waypoints::from_plan(&r)
         } else {
-            return Err(bad(
+            Err(ExportError::Input(
                 "neither a plan result (`path`) nor a mission (`track`); infeasible results \
-                 have no timed path to export",
-            ));
-        };
-        if pts.len() < 2 {
-            return Err(bad("the path has fewer than 2 points"));
+                 have no timed path to export"
+                    .into(),
+            ))
         }
-        let origin = match id.get("origin_lonlat") {
-            Some(o) if !o.is_null() => Some([
-                num(&o[0], "origin_lonlat[0]")?,
-                num(&o[1], "origin_lonlat[1]")?,
-            ]),
-            _ => None,
-        };
-        let start_epoch = match id.get("start_time").and_then(|s| s.as_str()) {
-            Some(s) => Some(cftime::parse_date(s).map_err(|e| bad(&format!("start_time: {e}")))?),
+    }
+
+    /// The timed path of a `plan` result (an infeasible one has none).
+    pub fn from_plan(r: &PlanResult) -> Result<Waypoints, ExportError> {
+        let mut times = Vec::with_capacity(r.path.len());
+        for p in &r.path {
+            times.push(
+                p.t_s.ok_or_else(|| {
+                    ExportError::Input("`path[].t_s` is not a finite number".into())
+                })?,
+            );
+        }
+        let points = r.path.iter().map(|p| [p.x_m, p.y_m]).collect();
+        Waypoints::new(&r.settings.scenario, points, times)
+    }
+
+    /// The executed track of a mission, with its truth arrival times.
+    pub fn from_mission(m: &MissionResult) -> Result<Waypoints, ExportError> {
+        let cell = m.forecast.cell_size_m;
+        let points = m.flown.track.iter().map(|p| [p[0] * cell, p[1] * cell]);
+        let times = m.flown.track.iter().map(|p| p[2]).collect();
+        Waypoints::new(&m.forecast, points.collect(), times)
+    }
+
+    fn new(
+        id: &ScenarioId,
+        points_m: Vec<[f64; 2]>,
+        times_s: Vec<f64>,
+    ) -> Result<Waypoints, ExportError> {
+        if points_m.len() < 2 {
+            return Err(ExportError::Input(
+                "the path has fewer than 2 points".into(),
+            ));
+        }
+        let start_epoch = match &id.start_time {
+            Some(s) => Some(
+                cftime::parse_date(s)
+                    .map_err(|e| ExportError::Input(format!("start_time: {e}")))?,
+            ),
             None => None,
         };
         Ok(Waypoints {
-            name: id["name"].as_str().unwrap_or("asdplan").to_string(),
-            points_m: pts,
-            times_s: times,
-            cell_size_m: num(&id["cell_size_m"], "cell_size_m")?,
-            origin_lonlat: origin,
+            name: id.name.clone(),
+            points_m,
+            times_s,
+            cell_size_m: id.cell_size_m,
+            origin_lonlat: id.origin_lonlat,
             start_epoch,
-            speed_mps: id.get("speed_mps").and_then(|s| s.as_f64()),
+            speed_mps: Some(id.speed_mps),
         })
     }
 

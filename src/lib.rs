@@ -39,6 +39,7 @@ pub mod mission;
 pub mod montecarlo;
 pub mod opt;
 pub mod output;
+pub mod planner;
 pub mod plot;
 pub mod report;
 pub mod scenario;
@@ -50,4 +51,5 @@ pub mod testkit;
 
 pub use cpu::CpuEvaluator;
 pub use evaluate::{EvalError, Evaluation, Evaluator, Failure};
+pub use planner::{PlanOptions, PlanResult, PlannerError, plan};
 pub use scenario::{Scenario, ScenarioError};

@@ -4,17 +4,21 @@
 //! polyline in the truth's current, keeping the geometry and letting the timing change;
 //! [`observe`] builds the scenario a re-plan at epoch `t_k` sees (start at the vehicle's truth
 //! position, obstacles as observed then, the forecast's current from `t_k` on); [`check_pair`]
-//! makes sure forecast and truth describe the same mission. The loop that plans, flies and
-//! re-plans lives with the CLI (`asdplan mission`), which owns the planner's settings.
+//! makes sure forecast and truth describe the same mission; [`run`] is the loop that plans,
+//! flies and re-plans, on one evaluator for all its plans.
 
 use std::sync::Arc;
+use std::time::Instant;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
-use crate::cpu::{Context, piece_time};
-use crate::evaluate::Failure;
+use crate::backend::make_evaluator;
+use crate::cpu::{Context, PathTrace, piece_time};
+use crate::evaluate::{EvalError, Evaluator, Failure};
 use crate::field::cftime;
-use crate::scenario::{Obstacle, Scenario};
+use crate::graph::fit::fit_spline;
+use crate::planner::{Observer, PlanOptions, PlanResult, PlannerError, Silent, plan_detailed};
+use crate::scenario::{Obstacle, Scenario, ScenarioId};
 
 /// Forecast and truth that do not describe the same mission: the truth's key and why.
 #[derive(Debug, thiserror::Error)]
@@ -207,6 +211,270 @@ pub fn observe(
     }
     s.start_epoch = forecast.start_epoch.map(|e| e + t_k);
     s
+}
+
+/// Everything [`run`] needs besides the two scenarios.
+#[derive(Debug, Clone, Default)]
+pub struct MissionOptions {
+    /// How every plan is made (the first on the forecast, each re-plan on what is observed).
+    pub plan: PlanOptions,
+    /// Re-plan every this many seconds of mission time; `None` flies the first plan alone.
+    pub replan_every_s: Option<f64>,
+    /// Room to spare around every observed obstacle, metres (MODEL.md §16 says 0: the
+    /// planner may then pass a disc at its very edge, where rounding decides whether the
+    /// truth sees a collision).
+    pub clearance_m: f64,
+    /// At every re-plan also plan from scratch at the same budget and record its predicted
+    /// arrival beside the warm start's (the warm plan is flown).
+    pub also_cold: bool,
+}
+
+/// One plan the mission made.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlanEntry {
+    /// Mission time the plan was made at, s.
+    pub epoch_s: f64,
+    /// Where the vehicle was (cells).
+    pub start: [f64; 2],
+    /// The plan's own travel time from `start`, s, and the arrival it predicts.
+    pub predicted_time_s: Option<f64>,
+    pub predicted_arrival_s: Option<f64>,
+    pub feasible: bool,
+    /// Whether it was flown (an infeasible re-plan leaves the previous plan in force).
+    pub adopted: bool,
+    /// Whether the rest of the previous plan was among its first guesses.
+    pub warm_start: bool,
+    /// With `also_cold`: the predicted arrival of a plan from scratch at the same budget.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cold_predicted_arrival_s: Option<Option<f64>>,
+    pub evaluations: u64,
+    pub control_points: Vec<[f64; 2]>,
+}
+
+/// A flight through the truth.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Flight {
+    pub succeeded: bool,
+    pub failure: Option<Failure>,
+    /// The truth arrival time at D, s; `None` when the mission failed.
+    pub executed_time_s: Option<f64>,
+    /// `[x_cells, y_cells, t_s]` from S, with the truth arrival times.
+    pub track: Vec<[f64; 3]>,
+}
+
+impl Flight {
+    fn new(track: Vec<[f64; 3]>, outcome: Outcome) -> Flight {
+        let failure = match outcome {
+            Outcome::Failed { reason } => Some(reason),
+            _ => None,
+        };
+        let succeeded = outcome == Outcome::Arrived;
+        Flight {
+            succeeded,
+            failure,
+            executed_time_s: succeeded.then(|| track.last().map_or(0.0, |p| p[2])),
+            track,
+        }
+    }
+}
+
+/// What a mission did, as `mission.json` holds it. `plan_traces` (the adopted plans' paths,
+/// each with its epoch, for the figure) is not serialised.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct MissionResult {
+    pub forecast: ScenarioId,
+    pub truth: ScenarioId,
+    pub replan_every_s: Option<f64>,
+    /// `l / V`: the straight line in still water.
+    pub open_water_time_s: f64,
+    #[serde(flatten)]
+    pub flown: Flight,
+    pub plans: Vec<PlanEntry>,
+    pub once: Flight,
+    pub wall_s: f64,
+    #[serde(skip)]
+    pub plan_traces: Vec<(f64, PathTrace)>,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum MissionError {
+    /// An option out of range; the message starts with the option's name.
+    #[error("{option}: expected {expected}, got {got}")]
+    Option {
+        option: &'static str,
+        expected: &'static str,
+        got: f64,
+    },
+    #[error("{file}: {cause}")]
+    Pair { file: String, cause: PairError },
+    /// Nothing was flown.
+    #[error("the first plan, on the forecast, fails by {0}; nothing was flown or written")]
+    FirstPlanInfeasible(&'static str),
+    #[error(transparent)]
+    Plan(#[from] PlannerError),
+    #[error(transparent)]
+    Eval(#[from] EvalError),
+}
+
+/// Checks the options that are the mission's own (the planner checks its own).
+fn check_options(options: &MissionOptions) -> Result<(), MissionError> {
+    if let Some(dt) = options.replan_every_s
+        && !(dt.is_finite() && dt > 0.0)
+    {
+        return Err(MissionError::Option {
+            option: "replan_every_s",
+            expected: "a positive number of seconds",
+            got: dt,
+        });
+    }
+    let clearance_m = options.clearance_m;
+    if !(clearance_m.is_finite() && clearance_m >= 0.0) {
+        return Err(MissionError::Option {
+            option: "clearance_m",
+            expected: "metres >= 0",
+            got: clearance_m,
+        });
+    }
+    Ok(())
+}
+
+/// Flies a mission (MODEL.md §16) on an evaluator of `options.plan.backend`, silently.
+pub fn run(
+    forecast: &Scenario,
+    truth: &Scenario,
+    options: &MissionOptions,
+) -> Result<MissionResult, MissionError> {
+    check_options(options)?;
+    let backend = options.plan.backend;
+    let mut ev = make_evaluator(backend, forecast).map_err(|cause| PlannerError::Backend {
+        backend: backend.name(),
+        cause,
+    })?;
+    run_with(forecast, truth, options, ev.as_mut(), &mut Silent)
+}
+
+/// [`run`] on `ev` (made for `forecast`; every re-plan reuses it), telling `observer` how it
+/// goes: plans on the forecast, flies in the truth, re-plans every `replan_every_s` from the
+/// vehicle's truth position with the obstacles observed then, and flies the first plan alone
+/// beside it for comparison.
+pub fn run_with(
+    forecast: &Scenario,
+    truth: &Scenario,
+    options: &MissionOptions,
+    ev: &mut dyn Evaluator,
+    observer: &mut dyn Observer,
+) -> Result<MissionResult, MissionError> {
+    let started = Instant::now();
+    check_options(options)?;
+    let clearance_m = options.clearance_m;
+    check_pair(forecast, truth).map_err(|cause| MissionError::Pair {
+        file: ScenarioId::of(truth).file,
+        cause,
+    })?;
+    let truth_ctx = Context::new(truth);
+    let mut plan_on = |scenario: &Scenario, warm: Vec<Vec<f64>>| {
+        ev.set_scenario(scenario)?;
+        let opts = PlanOptions {
+            warm_starts: warm,
+            ..options.plan.clone()
+        };
+        Ok::<_, MissionError>(plan_detailed(scenario, &opts, ev, observer)?)
+    };
+
+    // The first plan, on the forecast; flown once as it is, and the start of the mission.
+    let (first, first_detail) = plan_on(forecast, Vec::new())?;
+    let (first_best, first_trace) = (first_detail.run.best, first_detail.trace);
+    if !first_best.feasible() {
+        return Err(MissionError::FirstPlanInfeasible(
+            first_best.failure.map_or("unevaluated", |f| f.as_str()),
+        ));
+    }
+    let once_leg = fly(&truth_ctx, &first_trace.points, 0.0, f64::INFINITY);
+    let once = Flight::new(once_leg.track, once_leg.outcome);
+
+    let mut plans = vec![entry(0.0, forecast.start, &first, true, false)];
+    let mut route = first_trace.points.clone();
+    let mut plan_traces = vec![(0.0, first_trace)];
+    let mut track: Vec<[f64; 3]> = Vec::new();
+    let mut t = 0.0;
+    // A bound on the epochs, so that a tiny `replan_every_s` cannot run for ever: the
+    // mission may last at most 20 times the plan-once time, or 1000 epochs.
+    let horizon = 20.0 * first_best.cost_s.max(1.0);
+    let outcome = loop {
+        let until = match options.replan_every_s {
+            Some(dt) if t + dt < horizon && plans.len() < 1000 => t + dt,
+            _ => f64::INFINITY,
+        };
+        let Leg {
+            track: leg,
+            outcome,
+        } = fly(&truth_ctx, &route, t, until);
+        if track.is_empty() {
+            track.extend(leg);
+        } else {
+            track.extend(leg.into_iter().skip(1));
+        }
+        let Outcome::Paused { at, next } = outcome else {
+            break outcome;
+        };
+        t = until;
+        let mut rest = vec![at];
+        rest.extend_from_slice(&route[next..]);
+        let remaining: f64 = rest
+            .windows(2)
+            .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
+            .sum();
+        if remaining < 1e-3 {
+            route = rest;
+            continue;
+        }
+        let clearance = clearance_m / forecast.domain.cell_size_m;
+        let seen = observe(forecast, truth, t, at, clearance);
+        let warm = fit_spline(&Context::new(&seen), &rest);
+        let (solved, detail) = plan_on(&seen, vec![warm])?;
+        let (best, trace) = (detail.run.best, detail.trace);
+        let adopt = best.feasible();
+        let mut e = entry(t, at, &solved, adopt, true);
+        if options.also_cold {
+            let (_, cold) = plan_on(&seen, Vec::new())?;
+            let b = cold.run.best;
+            e.cold_predicted_arrival_s = Some(b.feasible().then_some(t + b.cost_s));
+        }
+        plans.push(e);
+        if adopt {
+            route = trace.points.clone();
+            plan_traces.push((t, trace));
+        } else {
+            route = rest;
+        }
+    };
+    Ok(MissionResult {
+        forecast: ScenarioId::of(forecast),
+        truth: ScenarioId::of(truth),
+        replan_every_s: options.replan_every_s,
+        open_water_time_s: forecast.straight_distance_m() / forecast.speed_mps,
+        flown: Flight::new(track, outcome),
+        plans,
+        once,
+        wall_s: started.elapsed().as_secs_f64(),
+        plan_traces,
+    })
+}
+
+fn entry(epoch: f64, start: [f64; 2], r: &PlanResult, adopted: bool, warm: bool) -> PlanEntry {
+    let t = r.best_cost_s;
+    PlanEntry {
+        epoch_s: epoch,
+        start,
+        predicted_time_s: t,
+        predicted_arrival_s: t.map(|t| epoch + t),
+        feasible: r.feasible,
+        adopted,
+        warm_start: warm,
+        cold_predicted_arrival_s: None,
+        evaluations: r.evaluations,
+        control_points: r.control_points_cells.clone(),
+    }
 }
 
 #[cfg(test)]

@@ -1,189 +1,19 @@
 //! The files a planner run leaves behind: `result.json`, `path.csv`, and the figures
-//! (through [`crate::plot`]). Built from a [`PlanResult`]; nothing here re-runs the model
+//! (through [`crate::plot`]). Built from a [`RunResult`]; nothing here re-runs the model
 //! except a trace of the best path for its points and times.
-
-use std::path::Path;
 
 use serde::Serialize;
 
-use crate::cpu::{CpuEvaluator, PathTrace};
+use crate::cpu::PathTrace;
 use crate::evaluate::Evaluation;
-use crate::graph::{Baseline, Reference, TimedPath};
-use crate::opt::PlanResult;
+use crate::graph::{Baseline, TimedPath};
 use crate::output::Artifact;
-use crate::scenario::Scenario;
-use crate::schemes::Scheme;
-
-/// The scenario a result came from, identified by content.
-#[derive(Debug, Clone, Serialize)]
-pub struct ScenarioId {
-    pub name: String,
-    pub file: String,
-    /// SHA-256 of the file's bytes.
-    pub sha256: String,
-    /// The NetCDF file of its gridded current and that file's SHA-256 (MODEL.md §15).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub grid_file: Option<String>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub grid_sha256: Option<String>,
-    /// What exports need to put a result on the globe (MODEL.md §15): the metres per
-    /// cell, `[lon, lat]` of cell (0, 0) and the mission's start (UTC), where known.
-    pub cell_size_m: f64,
-    pub speed_mps: f64,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub origin_lonlat: Option<[f64; 2]>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub start_time: Option<String>,
-}
-
-impl ScenarioId {
-    /// The id of a scenario read from `path` (its hash taken when it was read).
-    pub fn of_file(scenario: &Scenario, path: &Path) -> ScenarioId {
-        ScenarioId {
-            name: scenario.name.clone(),
-            file: path.display().to_string(),
-            sha256: scenario.source_sha256.clone().unwrap_or_default(),
-            grid_file: (scenario.current.grid.as_ref())
-                .map(|g| g.origin.file.display().to_string()),
-            grid_sha256: scenario.grid_sha256(),
-            cell_size_m: scenario.domain.cell_size_m,
-            speed_mps: scenario.speed_mps,
-            origin_lonlat: scenario.origin_lonlat,
-            start_time: scenario.start_epoch.map(crate::field::cftime::format),
-        }
-    }
-}
-
-#[derive(Debug, Clone, Serialize)]
-pub struct SettingsRecord {
-    pub scenario: ScenarioId,
-    pub backend: String,
-    pub algorithm: String,
-    pub scheme: &'static str,
-    pub per_annulus: Option<usize>,
-    pub population: usize,
-    pub iterations: usize,
-    pub seed: u64,
-    pub stop: bool,
-    pub tol: f64,
-    pub window: usize,
-    /// The optimizer's own parameters (`elite_fraction`, ... for GA; `beta_start`,
-    /// `beta_end` for QPSO), from the registry.
-    #[serde(flatten)]
-    pub parameters: serde_json::Map<String, serde_json::Value>,
-    pub control_points: usize,
-    pub knots: usize,
-    pub degree: usize,
-}
-
-#[derive(Debug, Clone, Serialize)]
-pub struct PathPointRecord {
-    pub x_m: f64,
-    pub y_m: f64,
-    pub t_s: Option<f64>,
-}
-
-#[derive(Debug, Clone, Serialize)]
-pub struct HistoryRecord {
-    pub iteration: usize,
-    pub best_cost_s: Option<f64>,
-    pub mean_feasible_cost_s: Option<f64>,
-    pub feasible: usize,
-    pub evaluations: u64,
-    pub wall_s: f64,
-}
-
-/// `result.json`.
-#[derive(Debug, Clone, Serialize)]
-pub struct ResultFile {
-    pub settings: SettingsRecord,
-    pub best_cost_s: Option<f64>,
-    pub feasible: bool,
-    pub reason: Option<&'static str>,
-    pub travel_time_s: Option<f64>,
-    pub best_genes: Vec<f64>,
-    pub control_points_cells: Vec<[f64; 2]>,
-    pub path: Vec<PathPointRecord>,
-    pub history: Vec<HistoryRecord>,
-    pub convergence_generation: usize,
-    pub stopped_early: bool,
-    pub evaluations: u64,
-    pub wall_s: f64,
-    /// What a budgeted search did (islands, restarts, migration, polish); absent for the
-    /// paper's single run.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub search: Option<crate::opt::SearchStats>,
-    /// The gap to the graph baseline, when it was computed.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub gap: Option<GapRecord>,
-}
-
-fn finite(x: f64) -> Option<f64> {
-    x.is_finite().then_some(x)
-}
-
-impl ResultFile {
-    pub fn new(
-        scenario: &Scenario,
-        id: ScenarioId,
-        backend: String,
-        r: &PlanResult,
-        trace: &PathTrace,
-    ) -> ResultFile {
-        let s = &r.settings;
-        let cell = scenario.domain.cell_size_m;
-        ResultFile {
-            settings: SettingsRecord {
-                scenario: id,
-                backend,
-                algorithm: s.algorithm.name().to_string(),
-                scheme: s.scheme.name(),
-                per_annulus: match s.scheme {
-                    Scheme::Asd { per_annulus } => Some(per_annulus),
-                    _ => None,
-                },
-                population: s.population,
-                iterations: s.iterations,
-                seed: s.seed,
-                stop: s.stop,
-                tol: s.stop_rule.tol,
-                window: s.stop_rule.window,
-                parameters: s.algorithm.parameters(),
-                control_points: scenario.path.control_points,
-                knots: scenario.path.knots,
-                degree: scenario.path.degree,
-            },
-            best_cost_s: finite(r.best.cost_s),
-            feasible: r.best.feasible(),
-            reason: r.best.failure.map(|f| f.as_str()),
-            travel_time_s: r.best.travel_time_s,
-            best_genes: r.best_genes.clone(),
-            control_points_cells: r.best_points.chunks(2).map(|p| [p[0], p[1]]).collect(),
-            path: point_records(trace, cell),
-            history: r
-                .history
-                .iter()
-                .map(|h| HistoryRecord {
-                    iteration: h.iteration,
-                    best_cost_s: finite(h.best_cost_s),
-                    mean_feasible_cost_s: h.mean_feasible_cost_s,
-                    feasible: h.feasible,
-                    evaluations: h.evaluations,
-                    wall_s: h.wall_s,
-                })
-                .collect(),
-            convergence_generation: r.convergence_generation,
-            stopped_early: r.stopped_early,
-            evaluations: r.evaluations,
-            wall_s: r.wall_s,
-            search: r.search.clone(),
-            gap: None,
-        }
-    }
-}
+use crate::planner::result::{PathPointRecord, finite, point_records};
+use crate::planner::{PlanDetail, PlanResult};
+use crate::scenario::{Scenario, ScenarioId};
 
 /// `path.csv`: `x_m,y_m,t_s` for every path point (t_s empty where undefined).
-pub fn path_csv(file: &ResultFile) -> String {
+pub fn path_csv(file: &PlanResult) -> String {
     points_csv(&file.path)
 }
 
@@ -208,11 +38,11 @@ pub fn hms(seconds: f64) -> String {
 /// baseline's refined path in grey when there is one) and `convergence.svg`.
 pub fn plan_artifacts(
     scenario: &Scenario,
-    file: &ResultFile,
-    result: &PlanResult,
-    trace: &PathTrace,
-    baseline: Option<&Baseline>,
+    file: &PlanResult,
+    detail: &PlanDetail,
 ) -> Vec<Artifact> {
+    let (result, trace) = (&detail.run, &detail.trace);
+    let baseline = detail.baseline.as_ref();
     let paths = [crate::plot::PlotPath {
         label: format!(
             "{} ({})",
@@ -253,53 +83,10 @@ pub fn plan_artifacts(
 }
 
 /// `path.geojson` beside `path.csv` when the scenario has an origin and the path a time.
-fn geojson_of(file: &impl Serialize) -> Option<Artifact> {
-    let v = serde_json::to_value(file).ok()?;
-    v["settings"]["scenario"].get("origin_lonlat")?;
-    let w = crate::export::Waypoints::from_result(&v).ok()?;
+fn geojson_of(file: &PlanResult) -> Option<Artifact> {
+    file.settings.scenario.origin_lonlat?;
+    let w = crate::export::Waypoints::from_plan(file).ok()?;
     Some(Artifact::new("path.geojson", w.geojson().ok()?))
-}
-
-/// The trace of a result's best path, on the f64 reference evaluator.
-pub fn trace_best(scenario: &Scenario, result: &PlanResult) -> PathTrace {
-    CpuEvaluator::new(scenario).trace(&result.best_points)
-}
-
-/// How a result compares with the graph baseline (stored in `result.json` as `gap`).
-#[derive(Debug, Clone, Serialize)]
-pub struct GapRecord {
-    pub refined_time_s: f64,
-    pub spline_family_time_s: Option<f64>,
-    /// Percent of the refined time; `None` for an infeasible result.
-    pub total_pct: Option<f64>,
-    pub family_pct: Option<f64>,
-    pub optimizer_pct: Option<f64>,
-}
-
-impl GapRecord {
-    pub fn new(baseline: &Reference, cost_s: f64) -> GapRecord {
-        let gap = baseline.gap(cost_s);
-        GapRecord {
-            refined_time_s: baseline.refined_time_s,
-            spline_family_time_s: baseline.spline_family_time_s,
-            total_pct: gap.map(|g| g.total_pct),
-            family_pct: gap.and_then(|g| g.family_pct),
-            optimizer_pct: gap.and_then(|g| g.optimizer_pct),
-        }
-    }
-
-    /// `+1.23 % (spline family +0.05 %, optimizer +1.18 %)`.
-    pub fn describe(&self) -> String {
-        match self.total_pct {
-            None => "none (no feasible path)".into(),
-            Some(t) => match (self.family_pct, self.optimizer_pct) {
-                (Some(f), Some(o)) => {
-                    format!("{t:+.3} % (spline family {f:+.3} %, optimizer {o:+.3} %)")
-                }
-                _ => format!("{t:+.3} % (no feasible spline-family fit to split it)"),
-            },
-        }
-    }
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -362,19 +149,6 @@ pub struct GraphResultFile {
     /// optimum is pressed against them, so its time depends on the margin.
     pub obstacles_at_margin: Vec<usize>,
     pub wall_s: f64,
-}
-
-fn point_records(trace: &PathTrace, cell: f64) -> Vec<PathPointRecord> {
-    trace
-        .points
-        .iter()
-        .enumerate()
-        .map(|(i, p)| PathPointRecord {
-            x_m: p[0] * cell,
-            y_m: p[1] * cell,
-            t_s: trace.times_s.as_ref().map(|t| t[i]),
-        })
-        .collect()
 }
 
 fn timed_record(

@@ -282,6 +282,49 @@ pub struct Scenario {
     /// SHA-256 (hex) of the TOML text it was read from; `None` for one built in code.
     /// Results record it, so a result names the exact file that made it.
     pub source_sha256: Option<String>,
+    /// The path it was read from, as given; results name it.
+    pub source_file: Option<PathBuf>,
+}
+
+/// The scenario a result came from, identified by content.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ScenarioId {
+    pub name: String,
+    pub file: String,
+    /// SHA-256 of the file's bytes.
+    pub sha256: String,
+    /// The NetCDF file of its gridded current and that file's SHA-256 (MODEL.md §15).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub grid_file: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub grid_sha256: Option<String>,
+    /// What exports need to put a result on the globe (MODEL.md §15): the metres per
+    /// cell, `[lon, lat]` of cell (0, 0) and the mission's start (UTC), where known.
+    pub cell_size_m: f64,
+    pub speed_mps: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub origin_lonlat: Option<[f64; 2]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub start_time: Option<String>,
+}
+
+impl ScenarioId {
+    /// The id of `scenario` (its file and hash as they were when it was read).
+    pub fn of(scenario: &Scenario) -> ScenarioId {
+        ScenarioId {
+            name: scenario.name.clone(),
+            file: (scenario.source_file.as_ref())
+                .map_or(String::new(), |p| p.display().to_string()),
+            sha256: scenario.source_sha256.clone().unwrap_or_default(),
+            grid_file: (scenario.current.grid.as_ref())
+                .map(|g| g.origin.file.display().to_string()),
+            grid_sha256: scenario.grid_sha256(),
+            cell_size_m: scenario.domain.cell_size_m,
+            speed_mps: scenario.speed_mps,
+            origin_lonlat: scenario.origin_lonlat,
+            start_time: scenario.start_epoch.map(crate::field::cftime::format),
+        }
+    }
 }
 
 /// Sanity ceilings that keep a typo from asking for terabytes.
@@ -304,6 +347,7 @@ impl Scenario {
         let mut s = RawScenario::from_toml(text, path)?.validate(path)?;
         let digest = Sha256::digest(text.as_bytes());
         s.source_sha256 = Some(digest.iter().map(|b| format!("{b:02x}")).collect());
+        s.source_file = Some(path.to_owned());
         Ok(s)
     }
 
@@ -565,6 +609,7 @@ impl RawScenario {
             origin_lonlat,
             start_epoch,
             source_sha256: None,
+            source_file: None,
         })
     }
 }

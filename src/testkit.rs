@@ -28,6 +28,7 @@ pub fn open_scenario(m: usize) -> Scenario {
         origin_lonlat: None,
         start_epoch: None,
         source_sha256: None,
+        source_file: None,
     }
 }
 

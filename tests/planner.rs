@@ -128,7 +128,7 @@ fn settings(alg: Algorithm, scheme: Scheme, seed: u64) -> PlanSettings {
     }
 }
 
-fn run(s: &Scenario, set: &PlanSettings) -> asdplan::opt::PlanResult {
+fn run(s: &Scenario, set: &PlanSettings) -> asdplan::opt::RunResult {
     let mut ev = CpuEvaluator::new(s);
     plan(s, set, &mut ev, &mut NoObserver).unwrap()
 }
@@ -224,7 +224,7 @@ fn the_result_does_not_depend_on_the_number_of_threads() {
         let (one, four) = (in_pool(1), in_pool(4));
         assert_eq!(one.best_genes, four.best_genes, "{alg:?} {selection:?}");
         assert_eq!(one.best_curve(), four.best_curve(), "{alg:?} {selection:?}");
-        let mean = |r: &asdplan::opt::PlanResult| {
+        let mean = |r: &asdplan::opt::RunResult| {
             r.history
                 .iter()
                 .map(|h| h.mean_feasible_cost_s.map(f64::to_bits))

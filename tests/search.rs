@@ -3,7 +3,7 @@
 use asdplan::cpu::CpuEvaluator;
 use asdplan::opt::polish::refine_minimum;
 use asdplan::opt::{
-    Algorithm, IterationRecord, NoObserver, PlanResult, PlanSettings, SearchSettings, plan, search,
+    Algorithm, IterationRecord, NoObserver, PlanSettings, RunResult, SearchSettings, plan, search,
 };
 use asdplan::schemes::Scheme;
 use asdplan::testkit::{obstacle, open_scenario, straight_control_points, vortex};
@@ -42,7 +42,7 @@ fn settings(algo: &str, scheme: Scheme, budget: u64) -> SearchSettings {
     }
 }
 
-fn run(s: &Scenario, set: &SearchSettings) -> PlanResult {
+fn run(s: &Scenario, set: &SearchSettings) -> RunResult {
     search(s, set, &mut CpuEvaluator::new(s), &mut NoObserver).unwrap()
 }
 
@@ -86,6 +86,9 @@ impl Evaluator for Counting {
     }
     fn control_points(&self) -> usize {
         self.0.control_points()
+    }
+    fn set_scenario(&mut self, s: &Scenario) -> Result<(), asdplan::EvalError> {
+        self.0.set_scenario(s)
     }
     fn evaluate(
         &mut self,

@@ -8,7 +8,7 @@ use clap::Args;
 
 use asdplan::opt::Algorithm;
 use asdplan::output;
-use asdplan::report::ScenarioId;
+use asdplan::scenario::ScenarioId;
 
 use super::args::{GraphArgs, RunArgs, SchemeArg};
 use super::settings::{check_schemes, load};
@@ -49,7 +49,7 @@ pub fn run(a: CompareArgs) -> Result<()> {
     let mut ev = make_evaluator(a.run.backend(), &scenario)?;
     let baseline = graph
         .as_ref()
-        .and_then(|g| baseline_or_warn(g, &scenario))
+        .and_then(|g| baseline_or_warn(g, &scenario, a.run.quiet))
         .map(|(b, _)| b);
     let cmp = asdplan::compare::compare(
         &scenario,
@@ -59,7 +59,7 @@ pub fn run(a: CompareArgs) -> Result<()> {
         ev.as_mut(),
         baseline,
     )?;
-    let files = cmp.artifacts(&scenario, ScenarioId::of_file(&scenario, &a.scenario));
+    let files = cmp.artifacts(&scenario, ScenarioId::of(&scenario));
     let written = output::write_listed(out, &files)?;
     if a.json {
         return emit(None, &output::json_text(&cmp.file(&scenario)));

@@ -69,7 +69,7 @@ pub fn run(a: ExportArgs) -> Result<()> {
         std::fs::read_to_string(&a.result).with_context(|| format!("{name}: cannot read"))?;
     let v: serde_json::Value =
         serde_json::from_str(&text).with_context(|| format!("{name}: not JSON"))?;
-    let mut w = Waypoints::from_result(&v).with_context(|| name.clone())?;
+    let mut w = Waypoints::from_value(v).with_context(|| name.clone())?;
     let n = w.points_m.len();
     let worst = w.thin(a.every_m, a.tolerance_m);
     let out = w.render(a.format.lib()).with_context(|| name.clone())?;

@@ -24,6 +24,7 @@ use clap::{Parser, Subcommand};
 use asdplan::backend::Backend;
 use asdplan::graph::{Baseline, GraphSettings, Reference};
 use asdplan::output::write_atomic;
+use asdplan::planner::Observer;
 use asdplan::{Evaluator, Scenario};
 
 #[derive(Parser, Debug)]
@@ -133,26 +134,77 @@ fn progress(len: u64, quiet: bool, what: &str) -> indicatif::ProgressBar {
     b
 }
 
-/// The baseline a planner's gap is measured against. A baseline that cannot be found (no
-/// lattice route, or no feasible refinement) must not fail the planner's own run: it is a
-/// warning, and the gap is left out.
+/// The library's [`Observer`] on stderr: a spinner for a stage of unknown length (the graph
+/// baseline), a bar for the search (both hidden with `--quiet`), and warnings, always.
+pub(crate) struct Progress {
+    quiet: bool,
+    bar: Option<indicatif::ProgressBar>,
+}
+
+impl Progress {
+    pub(crate) fn new(quiet: bool) -> Progress {
+        Progress { quiet, bar: None }
+    }
+
+    fn clear(&mut self) {
+        if let Some(b) = self.bar.take() {
+            b.finish_and_clear();
+        }
+    }
+}
+
+impl Observer for Progress {
+    fn stage(&mut self, what: &str) {
+        self.clear();
+        if self.quiet {
+            return;
+        }
+        let b =
+            indicatif::ProgressBar::with_draw_target(None, indicatif::ProgressDrawTarget::stderr());
+        if let Ok(style) = indicatif::ProgressStyle::with_template("{spinner} {msg}, {elapsed}") {
+            b.set_style(style);
+        }
+        b.set_message(what.to_string());
+        b.enable_steady_tick(std::time::Duration::from_millis(200));
+        self.bar = Some(b);
+    }
+
+    fn start(&mut self, steps: u64, unit: &str) {
+        self.clear();
+        self.bar = Some(progress(steps, self.quiet, unit));
+    }
+
+    fn progress(&mut self, position: u64, best_cost_s: f64) -> std::ops::ControlFlow<()> {
+        if let Some(b) = &self.bar {
+            b.set_position(position);
+            if best_cost_s.is_finite() {
+                b.set_message(format!("best {best_cost_s:.1} s"));
+            }
+        }
+        std::ops::ControlFlow::Continue(())
+    }
+
+    fn finish(&mut self) {
+        self.clear();
+    }
+
+    fn warning(&mut self, message: &str) {
+        let line = format!("asdplan: warning: {message}");
+        match &self.bar {
+            Some(b) => b.suspend(|| eprintln!("{line}")),
+            None => eprintln!("{line}"),
+        }
+    }
+}
+
+/// The baseline a planner's gap is measured against, or `None` with a warning on stderr.
 fn baseline_or_warn(
     settings: &GraphSettings,
     scenario: &Scenario,
+    quiet: bool,
 ) -> Option<(Baseline, Reference)> {
-    match asdplan::graph::baseline(scenario, settings) {
-        Ok(b) => match b.reference() {
-            Some(r) => Some((b, r)),
-            None => {
-                eprintln!(
-                    "asdplan: warning: the graph baseline found no feasible path; no gap is reported"
-                );
-                None
-            }
-        },
-        Err(e) => {
-            eprintln!("asdplan: warning: {e}; no gap is reported");
-            None
-        }
-    }
+    let mut observer = Progress::new(quiet);
+    let b = asdplan::planner::baseline(scenario, settings, &mut observer);
+    observer.finish();
+    b
 }

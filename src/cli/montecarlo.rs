@@ -13,7 +13,8 @@ use asdplan::montecarlo::{
     self, BASELINE_FILE, RUNS_FILE, RunLog, SPEC_FILE, Shard, Study, StudySpec, read_baseline,
 };
 use asdplan::output::{self, Artifact};
-use asdplan::report::{GraphResultFile, ScenarioId};
+use asdplan::report::GraphResultFile;
+use asdplan::scenario::ScenarioId;
 
 use super::args::{GraphArgs, RunArgs, SchemeArg, algorithm_names};
 use super::settings::{check_schemes, load};
@@ -99,7 +100,7 @@ pub fn run(a: MonteCarloArgs) -> Result<()> {
     let spec = if a.resume { spec.resume(out)? } else { spec };
     output::write_all(out, &[spec.artifact()])?;
     let baseline = match &graph {
-        Some(g) => study_baseline(g, &scenario, &a.scenario, out, a.resume)?,
+        Some(g) => study_baseline(g, &scenario, out, a.resume, a.run.quiet)?,
         None => None,
     };
     let jobs = study.jobs();
@@ -153,17 +154,17 @@ pub fn run(a: MonteCarloArgs) -> Result<()> {
 fn study_baseline(
     settings: &asdplan::graph::GraphSettings,
     scenario: &Scenario,
-    scenario_path: &Path,
     out: &Path,
     resume: bool,
+    quiet: bool,
 ) -> Result<Option<Reference>> {
     if resume && let Some(r) = read_baseline(out)? {
         return Ok(Some(r));
     }
-    let Some((b, r)) = baseline_or_warn(settings, scenario) else {
+    let Some((b, r)) = baseline_or_warn(settings, scenario, quiet) else {
         return Ok(None);
     };
-    let file = GraphResultFile::new(scenario, ScenarioId::of_file(scenario, scenario_path), &b);
+    let file = GraphResultFile::new(scenario, ScenarioId::of(scenario), &b);
     output::write_all(out, &[Artifact::json(BASELINE_FILE, &file)])?;
     Ok(Some(r))
 }

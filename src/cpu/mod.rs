@@ -22,7 +22,7 @@ use std::sync::{Arc, Mutex};
 
 use rayon::prelude::*;
 
-use crate::evaluate::{EvalError, Evaluation, Evaluator, Failure, check_buffer};
+use crate::evaluate::{EvalError, Evaluation, Evaluator, Failure, check_buffer, check_rebind};
 use crate::field::CurrentField;
 pub mod shader;
 
@@ -372,6 +372,14 @@ impl Evaluator for CpuEvaluator {
 
     fn control_points(&self) -> usize {
         self.ctx.m
+    }
+
+    fn set_scenario(&mut self, scenario: &Scenario) -> Result<(), EvalError> {
+        check_rebind(self.ctx.m, scenario)?;
+        self.ctx = Context::new(scenario);
+        // Sized by the context (knots, obstacles): made again at the next evaluation.
+        self.scratch = None;
+        Ok(())
     }
 
     fn evaluate(&mut self, cps: &[f64], out: &mut [Evaluation]) -> Result<(), EvalError> {

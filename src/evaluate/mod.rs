@@ -7,11 +7,11 @@
 
 pub mod wire;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Why a path has no finite cost (MODEL.md §6). Where several apply, the first in this
 /// order is reported (MODEL.md §14).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Failure {
     /// Some segment's midpoint lies in a grid cell with a land corner (MODEL.md §15).
@@ -71,6 +71,10 @@ pub enum EvalError {
         paths * m * 2
     )]
     BufferLength { got: usize, paths: usize, m: usize },
+    #[error(
+        "the evaluator works on paths of {evaluator} control points, the new scenario has {scenario}"
+    )]
+    ControlPoints { evaluator: usize, scenario: usize },
     #[error("the {backend} evaluator failed: {message}")]
     Backend {
         backend: &'static str,
@@ -108,10 +112,35 @@ pub trait Evaluator {
         None
     }
 
+    /// Takes `scenario` (same control points `m`) in place of the one it was made for,
+    /// keeping what is costly to make (threads, the GPU device, its pipeline and population
+    /// buffers): a mission re-plans many times on scenarios that differ only in start,
+    /// obstacles and start time.
+    fn set_scenario(&mut self, scenario: &crate::scenario::Scenario) -> Result<(), EvalError>;
+
+    /// What went wrong but was recovered from since the last call (a GPU that failed and
+    /// was replaced by the CPU), for the caller to pass on: the library prints nothing.
+    fn take_warnings(&mut self) -> Vec<String> {
+        Vec::new()
+    }
+
     /// Costs `out.len()` paths. `control_points` holds, path after path, the `m` free control
     /// points `[x_1, y_1, ..., x_m, y_m]` in cells (S and D are implied).
     fn evaluate(&mut self, control_points: &[f64], out: &mut [Evaluation])
     -> Result<(), EvalError>;
+}
+
+/// Checks that `scenario` keeps the `m` an evaluator was made for.
+pub fn check_rebind(m: usize, scenario: &crate::scenario::Scenario) -> Result<(), EvalError> {
+    let got = scenario.path.control_points;
+    if got == m {
+        Ok(())
+    } else {
+        Err(EvalError::ControlPoints {
+            evaluator: m,
+            scenario: got,
+        })
+    }
 }
 
 /// Checks the buffer shape every evaluator expects.

@@ -52,6 +52,19 @@ impl CurrentSource {
         }
     }
 
+    /// What one lookup of this current costs, in vortex terms (~1 ns each on one core):
+    /// what the `auto` preset sizes its budget by. A grid's bilinear lookup (two bisections,
+    /// eight loads) counts as 16, 24 when it varies in time (the segments are then timed one
+    /// after another): measured, 30 ns a segment on the double-gyre scenario.
+    pub fn lookup_terms(&self) -> usize {
+        let grid = match &self.grid {
+            None => 0,
+            Some(g) if g.is_steady() => 16,
+            Some(_) => 24,
+        };
+        self.vortices.len() + grid
+    }
+
     /// Whether the current is the same at every time (only a grid of several frames is not).
     pub fn is_steady(&self) -> bool {
         self.grid.as_ref().is_none_or(|g| g.is_steady())

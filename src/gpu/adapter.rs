@@ -2,7 +2,6 @@
 //! `--backend auto`), the order they are preferred in, and the callbacks that tell a lost
 //! or failed device from a working one.
 
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 
 use super::GpuError;
@@ -80,7 +79,8 @@ pub fn list_adapters() -> (Vec<AdapterSummary>, Option<usize>) {
 #[derive(Clone, Default)]
 pub struct Health {
     lost: Arc<Mutex<Option<String>>>,
-    failed: Arc<AtomicBool>,
+    /// The first uncaptured error's message: the evaluator's next call fails with it.
+    failed: Arc<Mutex<Option<String>>>,
 }
 
 impl Health {
@@ -88,8 +88,15 @@ impl Health {
         if let Some(msg) = self.lost.lock().unwrap_or_else(|e| e.into_inner()).clone() {
             return Err(GpuError::Lost(msg));
         }
-        if self.failed.load(Ordering::SeqCst) {
-            return Err(GpuError::Device("an earlier GPU operation failed".into()));
+        if let Some(msg) = self
+            .failed
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .clone()
+        {
+            return Err(GpuError::Device(format!(
+                "an earlier GPU operation failed: {msg}"
+            )));
         }
         Ok(())
     }
@@ -141,8 +148,10 @@ pub fn open(choice: AdapterChoice) -> Result<Opened, GpuError> {
     });
     let failed = health.failed.clone();
     device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
-        eprintln!("asdplan: GPU error: {e}");
-        failed.store(true, Ordering::SeqCst);
+        failed
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .get_or_insert_with(|| e.to_string());
     }));
     Ok(Opened {
         device,

@@ -1,4 +1,5 @@
-//! The device buffers, each with one role. The scenario's are made once per run; the
+//! The device buffers, each with one role. The scenario's are made once per run (and
+//! overwritten in place when a mission re-plans on a scenario of the same shape); the
 //! population's are made for the largest population seen and reused every generation (the
 //! hot loop allocates nothing).
 
@@ -32,27 +33,57 @@ impl ScenarioBuffers {
             device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some(label),
                 contents,
-                usage,
+                usage: usage | U::COPY_DST,
             })
         };
+        let [params, vortices, obstacles, first, weights, grid] = contents(p);
         ScenarioBuffers {
-            params: init(
-                "params",
-                bytemuck::bytes_of(&p.params),
-                U::UNIFORM | U::COPY_DST,
-            ),
-            vortices: init("vortices", bytemuck::cast_slice(&p.vortices), U::STORAGE),
-            obstacles: init("obstacles", bytemuck::cast_slice(&p.obstacles), U::STORAGE),
-            first: init("spline_first", bytemuck::cast_slice(&p.first), U::STORAGE),
-            weights: init(
-                "spline_weights",
-                bytemuck::cast_slice(&p.weights),
-                U::STORAGE,
-            ),
+            params: init("params", params, U::UNIFORM),
+            vortices: init("vortices", vortices, U::STORAGE),
+            obstacles: init("obstacles", obstacles, U::STORAGE),
+            first: init("spline_first", first, U::STORAGE),
+            weights: init("spline_weights", weights, U::STORAGE),
             trace_dummy: init("trace (unused)", &[0u8; 16], U::STORAGE),
-            grid: init("grid", bytemuck::cast_slice(&p.grid), U::STORAGE),
+            grid: init("grid", grid, U::STORAGE),
         }
     }
+
+    /// Writes another scenario's packing into these buffers where it fits their sizes;
+    /// returns `false` (and writes nothing) where it does not, so the caller makes new ones.
+    pub fn overwrite(&self, queue: &wgpu::Queue, p: &Packed) -> bool {
+        let bufs = [
+            &self.params,
+            &self.vortices,
+            &self.obstacles,
+            &self.first,
+            &self.weights,
+            &self.grid,
+        ];
+        let data = contents(p);
+        if bufs
+            .iter()
+            .zip(&data)
+            .any(|(b, d)| b.size() != d.len() as u64)
+        {
+            return false;
+        }
+        for (b, d) in bufs.iter().zip(data) {
+            queue.write_buffer(b, 0, d);
+        }
+        true
+    }
+}
+
+/// The bytes of params, vortices, obstacles, spline first indices, spline weights and grid.
+fn contents(p: &Packed) -> [&[u8]; 6] {
+    [
+        bytemuck::bytes_of(&p.params),
+        bytemuck::cast_slice(&p.vortices),
+        bytemuck::cast_slice(&p.obstacles),
+        bytemuck::cast_slice(&p.first),
+        bytemuck::cast_slice(&p.weights),
+        bytemuck::cast_slice(&p.grid),
+    ]
 }
 
 /// A population's buffers, sized for `capacity` paths. The control points are written into

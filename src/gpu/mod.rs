@@ -27,7 +27,7 @@ use std::time::Duration;
 use rayon::prelude::*;
 
 use crate::cpu::Context;
-use crate::evaluate::{EvalError, Evaluation, Evaluator, check_buffer};
+use crate::evaluate::{EvalError, Evaluation, Evaluator, check_buffer, check_rebind};
 use crate::field::CurrentSource;
 use crate::scenario::Scenario;
 pub use adapter::{AdapterChoice, AdapterSummary, list_adapters};
@@ -207,6 +207,21 @@ impl Evaluator for GpuEvaluator {
 
     fn control_points(&self) -> usize {
         self.m
+    }
+
+    fn set_scenario(&mut self, scenario: &Scenario) -> Result<(), EvalError> {
+        check_rebind(self.m, scenario)?;
+        self.health.check()?;
+        let packed = pack::pack(&scenario.current, &Context::new(scenario));
+        if !self.scene.overwrite(&self.queue, &packed) {
+            self.scene = ScenarioBuffers::new(&self.device, &packed);
+            // The bind groups name the old buffers.
+            self.chunks.clear();
+            self.chunks_for = 0;
+        }
+        self.params = packed.params;
+        self.start = scenario.start;
+        Ok(())
     }
 
     fn last_device_s(&self) -> Option<f64> {

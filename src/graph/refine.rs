@@ -13,8 +13,7 @@
 //! one parallel batch. Gradients are finite differences: for a spline, forward differences
 //! of whole paths (one batch of `2m` paths); for a polyline, central differences costed on
 //! the two legs a waypoint moves ([`Objective::polyline`]), which is what makes 256-leg
-//! polylines affordable. The `ASDPLAN_DEBUG_REFINE` variable prints every stage's
-//! iterations and objective to stderr.
+//! polylines affordable.
 
 use rayon::prelude::*;
 
@@ -364,10 +363,7 @@ impl<'a> Objective<'a> {
         let mut trial = vec![0.0; n * LINE_STEPS];
         let mut ft = [0.0; LINE_STEPS];
         let mut stalls = 0;
-        let mut its = 0;
-        let f_start = fx;
         for _ in 0..iterations {
-            its += 1;
             let mut d = direction(&g, &mem);
             let mut gd = dot(&g, &d);
             if gd.is_nan() || gd >= 0.0 {
@@ -433,9 +429,6 @@ impl<'a> Objective<'a> {
             if stalls >= 3 || goal.is_some_and(|h| self.one(h, x).is_finite()) {
                 break;
             }
-        }
-        if std::env::var_os("ASDPLAN_DEBUG_REFINE").is_some() {
-            eprintln!("stage {stage:?} n {n}: {its} its, {f_start:.4} -> {fx:.4}");
         }
         fx
     }

@@ -25,7 +25,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::evaluate::Evaluator;
-use crate::opt::{Algorithm, PlanError, PlanResult, PlanSettings, plan_lockstep_with};
+use crate::opt::{Algorithm, PlanError, PlanSettings, RunResult, plan_lockstep_with};
 use crate::scenario::Scenario;
 use crate::schemes::Scheme;
 
@@ -49,7 +49,7 @@ pub struct RunRecord {
 }
 
 impl RunRecord {
-    pub fn from_result(r: &PlanResult) -> RunRecord {
+    pub fn from_result(r: &RunResult) -> RunRecord {
         RunRecord {
             algorithm: r.settings.algorithm.name().into(),
             scheme: r.settings.scheme.name().into(),

@@ -193,7 +193,7 @@ impl<F: FnMut(&IterationRecord) -> ControlFlow<()>> Observer for F {
 
 /// What a run found.
 #[derive(Debug, Clone)]
-pub struct PlanResult {
+pub struct RunResult {
     pub settings: PlanSettings,
     /// The best individual's genes and Cartesian control points (cells); when nothing
     /// feasible was found, the individual with the shortest travel time.
@@ -217,7 +217,7 @@ pub struct PlanResult {
     pub search: Option<search::SearchStats>,
 }
 
-impl PlanResult {
+impl RunResult {
     /// `B_t` over the iterations run.
     pub fn best_curve(&self) -> Vec<f64> {
         self.history.iter().map(|r| r.best_cost_s).collect()
@@ -344,10 +344,10 @@ impl Run {
         self.wall_s = self.started.elapsed().as_secs_f64();
     }
 
-    fn result(self) -> PlanResult {
+    fn result(self) -> RunResult {
         let mut best_points = vec![0.0; self.best_genes.len()];
         self.enc.to_points(&self.best_genes, &mut best_points);
-        PlanResult {
+        RunResult {
             convergence_generation: self.convergence.unwrap_or(self.settings.iterations),
             settings: self.settings,
             best_genes: self.best_genes,
@@ -379,7 +379,7 @@ pub fn plan(
     settings: &PlanSettings,
     evaluator: &mut dyn Evaluator,
     observer: &mut dyn Observer,
-) -> Result<PlanResult, PlanError> {
+) -> Result<RunResult, PlanError> {
     check_evaluator(scenario, evaluator)?;
     let mut run = Run::new(scenario, settings)?;
     let mut evals = vec![Evaluation::UNEVALUATED; settings.population];
@@ -404,8 +404,8 @@ pub fn plan_lockstep(
     settings: &[PlanSettings],
     evaluator: &mut dyn Evaluator,
     observer: &mut dyn FnMut(usize, &IterationRecord) -> ControlFlow<()>,
-) -> Result<Vec<PlanResult>, PlanError> {
-    let mut results: Vec<Option<PlanResult>> = vec![None; settings.len()];
+) -> Result<Vec<RunResult>, PlanError> {
+    let mut results: Vec<Option<RunResult>> = vec![None; settings.len()];
     plan_lockstep_with(scenario, settings, evaluator, observer, &mut |i, r| {
         results[i] = Some(r)
     })?;
@@ -424,7 +424,7 @@ pub fn plan_lockstep_with(
     settings: &[PlanSettings],
     evaluator: &mut dyn Evaluator,
     observer: &mut dyn FnMut(usize, &IterationRecord) -> ControlFlow<()>,
-    on_done: &mut dyn FnMut(usize, PlanResult),
+    on_done: &mut dyn FnMut(usize, RunResult),
 ) -> Result<(), PlanError> {
     check_evaluator(scenario, evaluator)?;
     let mut runs = settings

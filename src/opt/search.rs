@@ -27,11 +27,11 @@ use std::ops::ControlFlow;
 use std::time::Instant;
 
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::polish::{refine, refine_minimum};
 use super::{
-    IterationRecord, Observer, PlanError, PlanResult, PlanSettings, Run, better, check_evaluator,
+    IterationRecord, Observer, PlanError, PlanSettings, Run, RunResult, better, check_evaluator,
 };
 use crate::evaluate::{Evaluation, Evaluator};
 use crate::scenario::Scenario;
@@ -66,7 +66,7 @@ pub struct SearchSettings {
 }
 
 /// What a search did, for `result.json`.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SearchStats {
     pub budget: u64,
     pub islands: usize,
@@ -195,7 +195,7 @@ pub fn search(
     s: &SearchSettings,
     evaluator: &mut dyn Evaluator,
     observer: &mut dyn Observer,
-) -> Result<PlanResult, PlanError> {
+) -> Result<RunResult, PlanError> {
     check_evaluator(scenario, evaluator)?;
     s.validate()?;
     let started = Instant::now();
@@ -416,7 +416,7 @@ pub fn search(
     let mut best_points = vec![0.0; n];
     enc.to_points(&best_genes, &mut best_points);
     let wall_s = started.elapsed().as_secs_f64();
-    Ok(PlanResult {
+    Ok(RunResult {
         settings: s.base.clone(),
         best_genes,
         best_points,
