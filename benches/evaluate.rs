@@ -3,12 +3,15 @@
 //! whose segments are walked in order). The GPU groups run only when an adapter exists
 //! (lavapipe counts).
 
+#[path = "../tests/common/testkit.rs"]
+mod testkit;
+
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 
-use asdplan::bench::random_population;
-use asdplan::gpu::{AdapterChoice, GpuEvaluator};
-use asdplan::testkit::bundled;
+use asdplan::evaluation::gpu::{AdapterChoice, GpuEvaluator};
+use asdplan::studies::bench::random_population;
 use asdplan::{CpuEvaluator, Evaluation, Evaluator};
+use testkit::bundled;
 
 fn run_group(c: &mut Criterion, name: &str, ev: &mut dyn Evaluator, pops: &[usize]) {
     let scenario = if name.contains("gyre") {

@@ -2,10 +2,13 @@
 //! scenario: the whole baseline at the defaults (three lattice routes), with one route, and
 //! the lattice search alone (16 and 32 neighbours), so a change to any part shows up.
 
+#[path = "../tests/common/testkit.rs"]
+mod testkit;
+
 use criterion::{Criterion, criterion_group, criterion_main};
 
-use asdplan::graph::{GraphSettings, Neighbourhood, baseline};
-use asdplan::testkit::bundled;
+use asdplan::planning::graph::{GraphSettings, Neighbourhood, baseline};
+use testkit::bundled;
 
 fn graph(c: &mut Criterion) {
     let scenario = bundled("paper-open");

@@ -2,13 +2,16 @@
 //! next population and turning genes into control points), at the large populations where
 //! it rivals a GPU generation (docs/PERFORMANCE.md, "The planner's own loop").
 
+#[path = "../tests/common/testkit.rs"]
+mod testkit;
+
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use asdplan::opt::{Ga, GaParams, Qpso, QpsoParams, Solver};
-use asdplan::schemes::{Encoding, Scheme};
-use asdplan::testkit::bundled;
+use asdplan::model::schemes::{Encoding, Scheme};
+use asdplan::planning::opt::{Ga, GaParams, Qpso, QpsoParams, Solver};
+use testkit::bundled;
 
 const POPULATION: usize = 100_000;
 

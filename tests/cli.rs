@@ -563,7 +563,7 @@ fn montecarlo_resume_after_an_interruption_gives_the_same_summary() {
         assert!(whole.join(f).exists(), "{f}");
     }
     let header = std::fs::read_to_string(whole.join("summary.csv")).unwrap();
-    assert!(header.starts_with(asdplan::montecarlo::CSV_HEADER));
+    assert!(header.starts_with(asdplan::studies::montecarlo::CSV_HEADER));
     // An interrupted study: five runs done, the sixth torn mid-write.
     let cut = dir.path().join("cut");
     std::fs::create_dir_all(&cut).unwrap();

@@ -3,12 +3,12 @@
 
 use proptest::prelude::*;
 
-use asdplan::cpu::CpuEvaluator;
-use asdplan::evaluate::wire::parse_paths;
-use asdplan::graph::{GraphSettings, Neighbourhood};
-use asdplan::montecarlo::{self, Shard, Study};
-use asdplan::opt::{Algorithm, NoObserver, PlanSettings, SearchSettings, plan, search};
-use asdplan::schemes::Scheme;
+use asdplan::evaluation::cpu::CpuEvaluator;
+use asdplan::evaluation::wire::parse_paths;
+use asdplan::model::schemes::Scheme;
+use asdplan::planning::graph::{GraphSettings, Neighbourhood};
+use asdplan::planning::opt::{Algorithm, NoObserver, PlanSettings, SearchSettings, plan, search};
+use asdplan::studies::montecarlo::{self, Shard, Study};
 use asdplan::{Evaluation, Evaluator, Scenario};
 
 /// A scenario's text from the edge parameters (every value one §13 allows).
@@ -93,7 +93,7 @@ fn exercise(s: &Scenario) {
         iterations: 20,
         routes: true,
     };
-    if let Ok(b) = asdplan::graph::baseline(s, &g) {
+    if let Ok(b) = asdplan::planning::graph::baseline(s, &g) {
         let _ = b.reference();
     }
     let study = Study {

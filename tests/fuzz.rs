@@ -5,14 +5,17 @@
 //!
 //! Cases per property: proptest's default (256), or `PROPTEST_CASES=N` for a longer run.
 
+#[path = "common/testkit.rs"]
+mod testkit;
+
 use std::path::{Path, PathBuf};
 
 use proptest::prelude::*;
 
-use asdplan::cpu::CpuEvaluator;
-use asdplan::field::netcdf;
-use asdplan::testkit::straight_control_points;
+use asdplan::evaluation::cpu::CpuEvaluator;
+use asdplan::model::field::netcdf;
 use asdplan::{Evaluation, Evaluator, Scenario};
+use testkit::straight_control_points;
 
 const SCENARIOS: [&str; 8] = [
     "scenarios/paper-open.toml",

@@ -2,14 +2,17 @@
 //! lavapipe in CI. Without an adapter these tests skip loudly, unless
 //! `ASDPLAN_REQUIRE_GPU=1`, which turns a missing adapter into a failure.
 
-use asdplan::bench::random_population;
-use asdplan::cpu::{CpuEvaluator, margins};
-use asdplan::gpu::{AdapterChoice, GpuEvaluator, gpu_required};
-use asdplan::opt::{Algorithm, NoObserver, PlanSettings, plan};
-use asdplan::schemes::{Encoding, Scheme};
-use asdplan::testkit::{bundled, obstacle, open_scenario, straight_control_points};
+#[path = "common/testkit.rs"]
+mod testkit;
+
+use asdplan::evaluation::cpu::{CpuEvaluator, margins};
+use asdplan::evaluation::gpu::{AdapterChoice, GpuEvaluator, gpu_required};
+use asdplan::model::schemes::{Encoding, Scheme};
+use asdplan::planning::opt::{Algorithm, NoObserver, PlanSettings, plan};
+use asdplan::studies::bench::random_population;
 use asdplan::{Evaluation, Evaluator, Scenario};
 use rand::SeedableRng;
+use testkit::{bundled, obstacle, open_scenario, straight_control_points};
 
 /// The GPU evaluator for `s`, or `None` (after a loud message) when the tests may skip.
 fn gpu(s: &Scenario) -> Option<GpuEvaluator> {
@@ -208,13 +211,14 @@ fn stage_by_stage_parity_of_points_and_arrival_times() {
 
 #[test]
 fn the_shader_matches_its_cpu_port_stage_by_stage() {
-    // The port (`cpu::shader`) runs the shader's own f32 steps in the same order, so the
+    // The port (`evaluate_wgsl`) runs the shader's own f32 steps in the same order, so the
     // two differ only where the device's exp, sqrt or fused multiply-adds round otherwise:
     // ten times tighter than the f64 reference's tolerance.
-    use asdplan::cpu::{Context, shader};
+    use asdplan::evaluation::context::Context;
+    use asdplan::evaluation::gpu::evaluate_wgsl;
     let s = bundled("paper-moving");
     let Some(mut g) = gpu(&s) else { return };
-    let p = asdplan::gpu::pack::pack(&s.current, &Context::new(&s));
+    let p = asdplan::evaluation::gpu::pack::pack(&s.current, &Context::new(&s));
     let cps = population(&s, Scheme::Asd { per_annulus: 1 }, 4, 9);
     let m2 = 2 * s.path.control_points;
     for i in 0..4 {
@@ -223,7 +227,7 @@ fn the_shader_matches_its_cpu_port_stage_by_stage() {
             .chunks_exact(2)
             .map(|c| [(c[0] - s.start[0]) as f32, (c[1] - s.start[1]) as f32])
             .collect();
-        let (port, port_trace) = shader::evaluate(&p, &rel);
+        let (port, port_trace) = evaluate_wgsl::evaluate(&p, &rel);
         let (pts, times) = g.trace(path).unwrap();
         for (k, (q, (a, t))) in port_trace.iter().zip(pts.iter().zip(&times)).enumerate() {
             let want = [q[0] as f64 + s.start[0], q[1] as f64 + s.start[1]];
@@ -238,7 +242,7 @@ fn the_shader_matches_its_cpu_port_stage_by_stage() {
             );
         }
         let q = eval_all(&mut g, path, 1)[0];
-        let e = asdplan::gpu::pack::to_evaluation(&port);
+        let e = asdplan::evaluation::gpu::pack::to_evaluation(&port);
         assert_eq!(q.failure, e.failure, "path {i}");
         let (a, b) = (q.travel_time_s.unwrap(), e.travel_time_s.unwrap());
         assert!((a - b).abs() <= 1e-5 * b, "path {i}: gpu {a} port {b}");
@@ -299,7 +303,7 @@ fn the_bench_splits_a_generation_into_host_and_device_time() {
     let s = bundled("paper-open");
     let Some(mut g) = gpu(&s) else { return };
     // 300 paths: the control points span several conversion leaves and a partial one.
-    let r = asdplan::bench::measure(&s, &mut g, 300, 1).unwrap();
+    let r = asdplan::studies::bench::measure(&s, &mut g, 300, 1).unwrap();
     let host = r
         .host_ms_per_generation
         .expect("a device backend reports its host time");
@@ -346,7 +350,7 @@ fn lockstep_runs_share_one_dispatch_and_match_runs_alone() {
             ..PlanSettings::default()
         })
         .collect();
-    let together = asdplan::opt::plan_lockstep(&s, &sets, &mut g, &mut |_, _| {
+    let together = asdplan::planning::opt::plan_lockstep(&s, &sets, &mut g, &mut |_, _| {
         std::ops::ControlFlow::Continue(())
     })
     .unwrap();
@@ -370,7 +374,7 @@ fn eval_through_the_binary_on_the_gpu_backend() {
         .collect();
     let file = dir.path().join("p.json");
     std::fs::write(&file, serde_json::json!({ "paths": paths }).to_string()).unwrap();
-    let scen = asdplan::testkit::root().join("scenarios/paper-fixed.toml");
+    let scen = testkit::root().join("scenarios/paper-fixed.toml");
     // ASDPLAN_BIN: the binary beside a test binary copied to another machine.
     let bin = std::env::var("ASDPLAN_BIN").unwrap_or(env!("CARGO_BIN_EXE_asdplan").into());
     let run = |backend: &str| {
@@ -409,7 +413,9 @@ fn the_graph_baselines_spline_path_is_feasible_on_the_gpu_too() {
     // is pressed against, so the GPU's f32 must agree that they are clear.
     let s = bundled("paper-fixed");
     let Some(mut g) = gpu(&s) else { return };
-    let b = asdplan::graph::baseline(&s, &asdplan::graph::GraphSettings::default()).unwrap();
+    let b =
+        asdplan::planning::graph::baseline(&s, &asdplan::planning::graph::GraphSettings::default())
+            .unwrap();
     assert!(!b.obstacles_at_margin.is_empty());
     let cps = &b.spline.control_points;
     // The spline family's best is pressed against a disc too: within a few margins of it.

@@ -1,9 +1,12 @@
 //! The graph baseline (`--algo graph`) against analytic optima: still water, a uniform
 //! current, a fixed obstacle on the straight line, and a moving one timed to meet it.
 
-use asdplan::graph::{GraphSettings, Neighbourhood, baseline};
-use asdplan::testkit::{obstacle, open_scenario, straight_control_points};
+#[path = "common/testkit.rs"]
+mod testkit;
+
+use asdplan::planning::graph::{GraphSettings, Neighbourhood, baseline};
 use asdplan::{CpuEvaluator, Evaluation, Evaluator, Failure};
+use testkit::{obstacle, open_scenario, straight_control_points};
 
 fn settings(nb: Neighbourhood) -> GraphSettings {
     GraphSettings {
@@ -198,7 +201,7 @@ fn bad_settings_are_refused() {
 #[test]
 fn bundled_scenarios_refine_below_the_lattice_deterministically() {
     for name in ["paper-fixed", "paper-moving"] {
-        let s = asdplan::testkit::bundled(name);
+        let s = testkit::bundled(name);
         let a = baseline(&s, &GraphSettings::default()).unwrap();
         assert!(a.refined.trace.evaluation.feasible(), "{name}");
         assert!(a.spline.trace.evaluation.feasible(), "{name}");
@@ -224,7 +227,7 @@ fn every_route_is_tried_so_a_coarse_lattice_still_finds_the_best_side() {
     // On paper-fixed the 8-neighbour lattice passes obstacle 1 on its slower side; refined
     // alone, that route ends ~0.5 % above the 16-neighbour one. With the routes of all
     // three neighbourhoods refined coarsely, the same optimum is found either way.
-    let s = asdplan::testkit::bundled("paper-fixed");
+    let s = testkit::bundled("paper-fixed");
     let nb8 = |routes| GraphSettings {
         neighbourhood: Neighbourhood::N8,
         routes,

@@ -2,12 +2,15 @@
 //! independent implementation (`scripts/grid_reference.py`, netCDF4-python and Cox-de Boor),
 //! the GPU against the CPU, and every validation rule as an exit-2 error naming its key.
 
+#[path = "common/testkit.rs"]
+mod testkit;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-use asdplan::cpu::{CpuEvaluator, margins};
-use asdplan::evaluate::wire::PathsFile;
-use asdplan::gpu::{AdapterChoice, GpuEvaluator, gpu_required};
+use asdplan::evaluation::cpu::{CpuEvaluator, margins};
+use asdplan::evaluation::gpu::{AdapterChoice, GpuEvaluator, gpu_required};
+use asdplan::evaluation::wire::PathsFile;
 use asdplan::{Evaluation, Evaluator, Scenario};
 
 fn data(name: &str) -> PathBuf {
@@ -369,9 +372,9 @@ fn plan_and_the_baseline_avoid_land_in_a_time_varying_current() {
     let s = Scenario::load(&sc).unwrap();
     assert!(!s.current.is_steady() && s.current.grid.as_ref().unwrap().land.iter().any(|&l| l));
     // The straight line crosses the island.
-    let straight = asdplan::testkit::straight_control_points(&s);
+    let straight = testkit::straight_control_points(&s);
     let e = evaluate(&mut CpuEvaluator::new(&s), &straight, 1)[0];
-    assert_eq!(e.failure, Some(asdplan::evaluate::Failure::Land));
+    assert_eq!(e.failure, Some(asdplan::evaluation::Failure::Land));
 
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("plan");
@@ -431,9 +434,9 @@ fn plan_and_the_baseline_avoid_land_in_a_time_varying_current() {
 /// departure) and the evaluator agree with the ODE solution `l = V T + k T^2 / 2`.
 #[test]
 fn the_baseline_follows_a_time_varying_current() {
-    use asdplan::field::grid::{Grid, GridOrigin};
-    use asdplan::graph::{GraphSettings, baseline};
-    let mut s = asdplan::testkit::open_scenario(4);
+    use asdplan::model::field::grid::{Grid, GridOrigin};
+    use asdplan::planning::graph::{GraphSettings, baseline};
+    let mut s = testkit::open_scenario(4);
     let d = [59.0 / 59f64.hypot(79.0), 79.0 / 59f64.hypot(79.0)];
     let k = 1e-4;
     let (nx, ny) = (11, 11);

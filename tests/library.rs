@@ -1,13 +1,13 @@
-//! The library is what the CLI runs: `asdplan::plan` and `asdplan::mission::run`, called
+//! The library is what the CLI runs: `asdplan::plan` and `asdplan::planning::mission::run`, called
 //! with no binary, give what `asdplan plan` and `asdplan mission` write, bit for bit (wall
 //! times aside), and what they write reads back as the same types.
 
 use std::path::PathBuf;
 use std::process::Command;
 
-use asdplan::backend::Backend;
-use asdplan::mission::{self, MissionOptions, MissionResult};
-use asdplan::planner::SearchOptions;
+use asdplan::evaluation::backend::Backend;
+use asdplan::planning::SearchOptions;
+use asdplan::planning::mission::{self, MissionOptions, MissionResult};
 use asdplan::{PlanOptions, PlanResult, Scenario};
 use serde_json::Value;
 
@@ -102,7 +102,7 @@ fn the_paper_preset_in_the_library_is_the_cli_run() {
     let path = scenario_path("paper-fixed");
     let scenario = Scenario::load(&path).unwrap();
     let options = PlanOptions {
-        preset: asdplan::planner::Preset::Paper,
+        preset: asdplan::planning::Preset::Paper,
         population: Some(20),
         iterations: Some(5),
         baseline: None,
@@ -201,7 +201,7 @@ fn the_library_reports_bad_options_by_name_and_prints_nothing() {
     let no_baseline = PlanOptions {
         baseline: None,
         search: SearchOptions {
-            init: Some(asdplan::planner::Init::Baseline),
+            init: Some(asdplan::planning::Init::Baseline),
             ..SearchOptions::default()
         },
         ..PlanOptions::default()

@@ -6,7 +6,8 @@ use std::path::PathBuf;
 use std::process::{Command, Output};
 
 use asdplan::Scenario;
-use asdplan::cpu::{Context, piece_time};
+use asdplan::evaluation::context::Context;
+use asdplan::evaluation::cpu::piece_time;
 
 fn scenario(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))

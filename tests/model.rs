@@ -1,8 +1,11 @@
 //! The evaluator against hand-computed and analytic values (MODEL.md §2–6).
 
-use asdplan::cpu::CpuEvaluator;
-use asdplan::testkit::{bundled, obstacle, open_scenario, straight_control_points, vortex};
+#[path = "common/testkit.rs"]
+mod testkit;
+
+use asdplan::evaluation::cpu::CpuEvaluator;
 use asdplan::{Evaluation, Evaluator, Failure, Scenario};
+use testkit::{bundled, obstacle, open_scenario, straight_control_points, vortex};
 
 const V: f64 = 5.0;
 
@@ -232,7 +235,7 @@ fn a_path_along_the_domain_edge_is_inside() {
 #[test]
 fn batch_results_follow_input_order_and_do_not_depend_on_population_size() {
     let s = bundled("paper-fixed");
-    let cps = asdplan::bench::random_population(&s, 37, 9);
+    let cps = asdplan::studies::bench::random_population(&s, 37, 9);
     let mut ev = CpuEvaluator::new(&s);
     let mut all = vec![Evaluation::UNEVALUATED; 37];
     ev.evaluate(&cps, &mut all).unwrap();

@@ -1,19 +1,22 @@
 //! GA and QPSO over FS, CC and ASD (MODEL.md §7–10).
 
+#[path = "common/testkit.rs"]
+mod testkit;
+
 use std::ops::ControlFlow;
 
 use proptest::prelude::*;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use asdplan::cpu::CpuEvaluator;
-use asdplan::opt::{
+use asdplan::evaluation::cpu::CpuEvaluator;
+use asdplan::model::schemes::{Encoding, Scheme};
+use asdplan::planning::opt::{
     Algorithm, Ga, GaParams, IterationRecord, NoObserver, PlanSettings, Qpso, QpsoParams,
     Selection, Solver, plan,
 };
-use asdplan::schemes::{Encoding, Scheme};
-use asdplan::testkit::{bundled, obstacle, open_scenario, straight_control_points, vortex};
 use asdplan::{Evaluation, Evaluator, Scenario};
+use testkit::{bundled, obstacle, open_scenario, straight_control_points, vortex};
 
 /// A quick scenario: the paper's geometry with a few vortices and a coarse spline.
 fn small() -> Scenario {
@@ -128,7 +131,7 @@ fn settings(alg: Algorithm, scheme: Scheme, seed: u64) -> PlanSettings {
     }
 }
 
-fn run(s: &Scenario, set: &PlanSettings) -> asdplan::opt::RunResult {
+fn run(s: &Scenario, set: &PlanSettings) -> asdplan::planning::opt::RunResult {
     let mut ev = CpuEvaluator::new(s);
     plan(s, set, &mut ev, &mut NoObserver).unwrap()
 }
@@ -224,7 +227,7 @@ fn the_result_does_not_depend_on_the_number_of_threads() {
         let (one, four) = (in_pool(1), in_pool(4));
         assert_eq!(one.best_genes, four.best_genes, "{alg:?} {selection:?}");
         assert_eq!(one.best_curve(), four.best_curve(), "{alg:?} {selection:?}");
-        let mean = |r: &asdplan::opt::RunResult| {
+        let mean = |r: &asdplan::planning::opt::RunResult| {
             r.history
                 .iter()
                 .map(|h| h.mean_feasible_cost_s.map(f64::to_bits))
@@ -329,7 +332,7 @@ fn runs_in_lockstep_match_runs_alone_bit_for_bit() {
     // The observer gets each run's own records, tagged with its index, in iteration order.
     let mut seen: [Vec<IterationRecord>; 4] = Default::default();
     let mut ev = CpuEvaluator::new(&s);
-    let together = asdplan::opt::plan_lockstep(&s, &sets, &mut ev, &mut |i, r| {
+    let together = asdplan::planning::opt::plan_lockstep(&s, &sets, &mut ev, &mut |i, r| {
         seen[i].push(*r);
         ControlFlow::Continue(())
     })
@@ -351,4 +354,63 @@ fn runs_in_lockstep_match_runs_alone_bit_for_bit() {
         assert_eq!(strip(&seen[k]), strip(&alone.history), "run {k}");
     }
     assert!(together[3].stopped_early);
+}
+
+/// The CPU evaluator that fails like a lost device from its `fail_at`-th call on.
+struct Flaky {
+    inner: CpuEvaluator,
+    calls: usize,
+    fail_at: usize,
+}
+
+impl Evaluator for Flaky {
+    fn describe(&self) -> String {
+        "flaky".into()
+    }
+    fn backend(&self) -> &'static str {
+        "gpu"
+    }
+    fn control_points(&self) -> usize {
+        self.inner.control_points()
+    }
+    fn set_scenario(&mut self, s: &Scenario) -> Result<(), asdplan::EvalError> {
+        self.inner.set_scenario(s)
+    }
+    fn evaluate(&mut self, cps: &[f64], out: &mut [Evaluation]) -> Result<(), asdplan::EvalError> {
+        self.calls += 1;
+        if self.calls >= self.fail_at {
+            return Err(asdplan::EvalError::Backend {
+                backend: "gpu",
+                message: "device lost (simulated)".into(),
+            });
+        }
+        self.inner.evaluate(cps, out)
+    }
+}
+
+#[test]
+fn a_gpu_failing_mid_run_falls_back_to_the_cpu_without_losing_the_run() {
+    use asdplan::evaluation::backend::Fallback;
+    use asdplan::evaluation::context::Context;
+    let mut s = open_scenario(4);
+    s.path.knots = 50;
+    let set = PlanSettings {
+        algorithm: Algorithm::Qpso(QpsoParams::default()),
+        population: 20,
+        iterations: 10,
+        ..PlanSettings::default()
+    };
+    let flaky = Flaky {
+        inner: CpuEvaluator::new(&s),
+        calls: 0,
+        fail_at: 4,
+    };
+    let mut fb = Fallback::new(Box::new(flaky), Context::new(&s));
+    assert_eq!(fb.backend(), "gpu");
+    let r = plan(&s, &set, &mut fb, &mut NoObserver).unwrap();
+    assert_eq!(fb.backend(), "cpu");
+    assert_eq!(fb.take_warnings().len(), 1);
+    let cpu_only = plan(&s, &set, &mut CpuEvaluator::new(&s), &mut NoObserver).unwrap();
+    assert_eq!(r.best_genes, cpu_only.best_genes);
+    assert_eq!(r.history.len(), 11);
 }

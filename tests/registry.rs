@@ -1,15 +1,20 @@
 //! An optimizer added through the registry alone: a random search defined here, in the
 //! test, run through `plan` and a Monte Carlo study with no file of the crate touched.
 
+#[path = "common/testkit.rs"]
+mod testkit;
+
 use std::sync::Arc;
 
 use rand_chacha::ChaCha8Rng;
 
-use asdplan::cpu::CpuEvaluator;
-use asdplan::montecarlo::{self, Shard, Study, StudySpec};
-use asdplan::opt::{Algorithm, Custom, NoObserver, PlanSettings, Solver, SolverFactory, plan};
-use asdplan::schemes::{Encoding, Scheme};
-use asdplan::testkit::{obstacle, open_scenario};
+use asdplan::evaluation::cpu::CpuEvaluator;
+use asdplan::model::schemes::{Encoding, Scheme};
+use asdplan::planning::opt::{
+    Algorithm, Custom, NoObserver, PlanSettings, Solver, SolverFactory, plan,
+};
+use asdplan::studies::montecarlo::{self, Shard, Study, StudySpec};
+use testkit::{obstacle, open_scenario};
 
 /// Every generation a fresh uniform population within the scheme's bounds (MODEL.md §7).
 struct RandomSearch {

@@ -1,13 +1,16 @@
 //! The budgeted search (islands, migration, restarts, seeds, polish) beyond MODEL.md.
 
-use asdplan::cpu::CpuEvaluator;
-use asdplan::opt::polish::refine_minimum;
-use asdplan::opt::{
+#[path = "common/testkit.rs"]
+mod testkit;
+
+use asdplan::evaluation::cpu::CpuEvaluator;
+use asdplan::model::schemes::Scheme;
+use asdplan::planning::opt::polish::refine_minimum;
+use asdplan::planning::opt::{
     Algorithm, IterationRecord, NoObserver, PlanSettings, RunResult, SearchSettings, plan, search,
 };
-use asdplan::schemes::Scheme;
-use asdplan::testkit::{obstacle, open_scenario, straight_control_points, vortex};
 use asdplan::{Evaluator, Scenario};
+use testkit::{obstacle, open_scenario, straight_control_points, vortex};
 
 fn small() -> Scenario {
     let mut s = open_scenario(6);
@@ -307,8 +310,8 @@ fn a_small_budget_polishes_the_best_alone() {
 
 #[test]
 fn against_an_obstacle_the_cmaes_polish_goes_on_where_lbfgs_stops() {
-    use asdplan::opt::polish::{polish, refine};
-    use asdplan::schemes::Encoding;
+    use asdplan::model::schemes::Encoding;
+    use asdplan::planning::opt::polish::{polish, refine};
     // No current, a disc on the straight line: the best path grazes the disc, where every
     // finite-difference probe into it is infeasible.
     let mut s = open_scenario(6);

@@ -1,7 +1,7 @@
 //! Every WGSL shader parses and validates with naga, so shader errors fail the build's
 //! tests even on a machine without any GPU.
 
-use asdplan::gpu::SHADERS;
+use asdplan::evaluation::gpu::SHADERS;
 
 #[test]
 fn every_shader_validates_and_has_its_entry_point() {
@@ -39,7 +39,7 @@ fn shader_const(source: &str, name: &str) -> naga::Literal {
 
 #[test]
 fn the_shader_constants_match_their_rust_twins() {
-    use asdplan::gpu::layout;
+    use asdplan::evaluation::gpu::layout;
     let src = SHADERS[0].source;
     assert_eq!(
         shader_const(src, "EXP_CUTOFF"),
@@ -60,7 +60,7 @@ fn the_shader_constants_match_their_rust_twins() {
 
 #[test]
 fn the_f32_exp_cutoff_leaves_the_core_factor_exactly_one() {
-    use asdplan::gpu::layout::EXP_CUTOFF_F32;
+    use asdplan::evaluation::gpu::layout::EXP_CUTOFF_F32;
     // At and beyond the cutoff 1 - exp(-x) is 1 in f32, so skipping the exp changes nothing.
     for x in [EXP_CUTOFF_F32, EXP_CUTOFF_F32 * 1.5, 40.0] {
         assert_eq!(1.0f32 - (-x).exp(), 1.0, "x = {x}");

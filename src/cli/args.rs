@@ -5,8 +5,8 @@ use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
 
-use asdplan::opt::Algorithm;
-use asdplan::scenario::RawObstacle;
+use asdplan::model::scenario::RawObstacle;
+use asdplan::planning::opt::Algorithm;
 
 /// The flags of every command that plans (`plan`, `compare`, `montecarlo`): the planner's
 /// settings (MODEL.md §7–10, the paper's values as defaults), the stopping rule, the
@@ -193,7 +193,7 @@ pub fn parse_obstacle(s: &str) -> Result<RawObstacle, String> {
     })
 }
 
-/// `plan`'s budgeted search (beyond MODEL.md; see `asdplan::opt::search`). Every flag left
+/// `plan`'s budgeted search (beyond MODEL.md; see `asdplan::planning::opt::search`). Every flag left
 /// out takes the `--preset`'s value.
 #[derive(Args, Debug, Clone)]
 pub struct SearchArgs {

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::{Result, bail};
 use clap::Args;
 
-use asdplan::bench;
+use asdplan::studies::bench;
 
 use super::args::BackendArg;
 use super::{emit, make_evaluator, settings::load};
@@ -98,7 +98,7 @@ pub fn run(a: BenchArgs) -> Result<()> {
 }
 
 pub fn devices() -> Result<()> {
-    let (list, auto) = asdplan::gpu::list_adapters();
+    let (list, auto) = asdplan::evaluation::gpu::list_adapters();
     let mut t = String::new();
     if list.is_empty() {
         t += "no GPU adapters found; --backend auto uses the CPU evaluator\n";

@@ -1,14 +1,14 @@
 //! `asdplan compare`: every scheme for every optimizer on one scenario, the paper's figure
-//! pairs (the comparison itself is `asdplan::compare`).
+//! pairs (the comparison itself is `asdplan::studies::compare`).
 
 use std::path::PathBuf;
 
 use anyhow::Result;
 use clap::Args;
 
-use asdplan::opt::Algorithm;
+use asdplan::model::scenario::ScenarioId;
 use asdplan::output;
-use asdplan::scenario::ScenarioId;
+use asdplan::planning::opt::Algorithm;
 
 use super::args::{GraphArgs, RunArgs, SchemeArg};
 use super::settings::{check_schemes, load};
@@ -51,7 +51,7 @@ pub fn run(a: CompareArgs) -> Result<()> {
         .as_ref()
         .and_then(|g| baseline_or_warn(g, &scenario, a.run.quiet))
         .map(|(b, _)| b);
-    let cmp = asdplan::compare::compare(
+    let cmp = asdplan::studies::compare::compare(
         &scenario,
         &base,
         &algorithms,

@@ -6,7 +6,7 @@ use anyhow::Result;
 use clap::Args;
 
 use asdplan::Evaluation;
-use asdplan::evaluate::wire::{EvalOutput, read_paths};
+use asdplan::evaluation::wire::{EvalOutput, read_paths};
 
 use super::args::BackendArg;
 use super::{emit, make_evaluator, settings::load};

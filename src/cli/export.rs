@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use anyhow::{Context as _, Result};
 use clap::{Args, ValueEnum};
 
-use asdplan::export::{Format, Waypoints};
+use asdplan::output::export::{Format, Waypoints};
 
 use super::emit;
 

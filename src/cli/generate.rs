@@ -5,8 +5,8 @@ use std::path::PathBuf;
 use anyhow::Result;
 use clap::Args;
 
-use asdplan::generate::{GenerateSettings, generate};
-use asdplan::scenario::RawObstacle;
+use asdplan::model::scenario::RawObstacle;
+use asdplan::studies::generate::{GenerateSettings, generate};
 
 use super::args::{parse_obstacle, parse_pair};
 use super::emit;

@@ -1,4 +1,4 @@
-//! `asdplan mission`: flags into `asdplan::mission::run`, then `mission.json`, the figure
+//! `asdplan mission`: flags into `asdplan::planning::mission::run`, then `mission.json`, the figure
 //! and the summary.
 
 use std::path::PathBuf;
@@ -8,11 +8,11 @@ use anyhow::{Result, bail};
 use clap::Args;
 
 use asdplan::Evaluation;
-use asdplan::cpu::PathTrace;
-use asdplan::mission::{self, Flight, MissionError, MissionOptions};
+use asdplan::evaluation::cpu::PathTrace;
+use asdplan::output::hms;
+use asdplan::output::plot::{PlotPath, plan_svg_with_references};
 use asdplan::output::{self, Artifact, json_text};
-use asdplan::plot::{PlotPath, plan_svg_with_references};
-use asdplan::report::hms;
+use asdplan::planning::mission::{self, Flight, MissionError, MissionOptions};
 
 use super::plan::{PlanArgs, flag_error};
 use super::settings::load;
@@ -113,7 +113,7 @@ pub fn run(a: MissionArgs) -> Result<()> {
         .map(|dir| {
             output::write_listed(
                 dir,
-                &asdplan::plot::with_pngs(vec![
+                &asdplan::output::plot::with_pngs(vec![
                     Artifact::new("mission.json", text.clone()),
                     Artifact::new("mission.svg", svg),
                 ]),

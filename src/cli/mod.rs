@@ -21,10 +21,10 @@ use std::path::Path;
 use anyhow::{Context as _, Result};
 use clap::{Parser, Subcommand};
 
-use asdplan::backend::Backend;
-use asdplan::graph::{Baseline, GraphSettings, Reference};
+use asdplan::evaluation::backend::Backend;
 use asdplan::output::write_atomic;
-use asdplan::planner::Observer;
+use asdplan::planning::Observer;
+use asdplan::planning::graph::{Baseline, GraphSettings, Reference};
 use asdplan::{Evaluator, Scenario};
 
 #[derive(Parser, Debug)]
@@ -98,7 +98,7 @@ pub fn run(cli: Cli) -> Result<()> {
 pub struct NoFeasiblePath(pub String);
 
 fn make_evaluator(backend: Backend, scenario: &Scenario) -> Result<Box<dyn Evaluator>> {
-    asdplan::backend::make_evaluator(backend, scenario)
+    asdplan::evaluation::backend::make_evaluator(backend, scenario)
         .with_context(|| format!("--backend {}", backend.name()))
 }
 
@@ -204,7 +204,7 @@ fn baseline_or_warn(
     quiet: bool,
 ) -> Option<(Baseline, Reference)> {
     let mut observer = Progress::new(quiet);
-    let b = asdplan::planner::baseline(scenario, settings, &mut observer);
+    let b = asdplan::planning::baseline(scenario, settings, &mut observer);
     observer.finish();
     b
 }

@@ -1,5 +1,5 @@
 //! `asdplan montecarlo` (a study: Tables I–II) and `asdplan montecarlo-merge` (its shards
-//! put back together). The study's bookkeeping is the library's (`asdplan::montecarlo`);
+//! put back together). The study's bookkeeping is the library's (`asdplan::studies::montecarlo`);
 //! this module reads flags and prints.
 
 use std::path::{Path, PathBuf};
@@ -8,13 +8,13 @@ use anyhow::{Context as _, Result, bail};
 use clap::Args;
 
 use asdplan::Scenario;
-use asdplan::graph::Reference;
-use asdplan::montecarlo::{
+use asdplan::model::scenario::ScenarioId;
+use asdplan::output::report::GraphResultFile;
+use asdplan::output::{self, Artifact};
+use asdplan::planning::graph::Reference;
+use asdplan::studies::montecarlo::{
     self, BASELINE_FILE, RUNS_FILE, RunLog, SPEC_FILE, Shard, Study, StudySpec, read_baseline,
 };
-use asdplan::output::{self, Artifact};
-use asdplan::report::GraphResultFile;
-use asdplan::scenario::ScenarioId;
 
 use super::args::{GraphArgs, RunArgs, SchemeArg, algorithm_names};
 use super::settings::{check_schemes, load};
@@ -152,7 +152,7 @@ pub fn run(a: MonteCarloArgs) -> Result<()> {
 /// A study's baseline: the one in `out` when resuming, else computed and saved there
 /// (`None`, with a warning, when there is none to be had).
 fn study_baseline(
-    settings: &asdplan::graph::GraphSettings,
+    settings: &asdplan::planning::graph::GraphSettings,
     scenario: &Scenario,
     out: &Path,
     resume: bool,

@@ -1,4 +1,4 @@
-//! `asdplan plan`: one planner run (`asdplan::planner::plan`), or the graph baseline alone.
+//! `asdplan plan`: one planner run (`asdplan::planning::plan`), or the graph baseline alone.
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -7,14 +7,15 @@ use anyhow::{Result, anyhow, bail};
 use clap::Args;
 
 use asdplan::Scenario;
-use asdplan::graph::Baseline;
-use asdplan::opt::{Algorithm, RunResult, StopRule};
+use asdplan::model::scenario::ScenarioId;
+use asdplan::output::hms;
+use asdplan::output::report::{self, GraphResultFile};
 use asdplan::output::{self, json_text};
-use asdplan::planner::{
+use asdplan::planning::graph::Baseline;
+use asdplan::planning::opt::{Algorithm, RunResult, StopRule};
+use asdplan::planning::{
     self, BudgetSource, Choice, Init, PlanOptions, PlanResult, PlannerError, SearchOptions,
 };
-use asdplan::report::{self, GraphResultFile, hms};
-use asdplan::scenario::ScenarioId;
 
 use super::args::{
     GraphArgs, InitArg, Preset, RunArgs, SchemeArg, SearchArgs, plan_algorithm_names,
@@ -61,8 +62,8 @@ impl PlanArgs {
         }
         self.run.algorithms(&Algorithm::builtin_names(), false)?;
         let preset = match sa.preset {
-            Preset::Auto => planner::Preset::Auto,
-            Preset::Paper => planner::Preset::Paper,
+            Preset::Auto => planning::Preset::Auto,
+            Preset::Paper => planning::Preset::Paper,
         };
         let name = self.algo.as_deref().unwrap_or(preset.algorithm_name());
         let p = &self.run.planner;
@@ -164,7 +165,7 @@ pub fn run(a: PlanArgs) -> Result<()> {
     let mut ev = make_evaluator(a.run.backend(), &scenario)?;
     let mut observer = Progress::new(a.run.quiet);
     let file =
-        planner::plan_with(&scenario, &options, ev.as_mut(), &mut observer).map_err(flag_error)?;
+        planning::plan_with(&scenario, &options, ev.as_mut(), &mut observer).map_err(flag_error)?;
     let Some(detail) = &file.detail else {
         bail!("the planner returned no detail of its run");
     };
@@ -286,9 +287,9 @@ fn graph_plan(a: &PlanArgs, scenario: &Scenario) -> Result<()> {
             ignored.join(", ")
         );
     }
-    let b = match asdplan::graph::baseline(scenario, &a.graph.checked(scenario)?) {
+    let b = match asdplan::planning::graph::baseline(scenario, &a.graph.checked(scenario)?) {
         Ok(b) => b,
-        Err(e @ asdplan::graph::GraphError::NoPath { .. }) => {
+        Err(e @ asdplan::planning::graph::GraphError::NoPath { .. }) => {
             return Err(NoFeasiblePath(e.to_string()).into());
         }
         Err(e) => return Err(e.into()),
@@ -365,7 +366,7 @@ fn graph_summary(
     } else {
         format!(
             "the refined path keeps the {}-cell margin from obstacle(s) {:?}\n",
-            asdplan::graph::refine::MARGIN_CELLS,
+            asdplan::planning::graph::refine::MARGIN_CELLS,
             b.obstacles_at_margin
         )
     };

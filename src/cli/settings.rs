@@ -5,12 +5,12 @@ use std::path::Path;
 use anyhow::{Context as _, Result, anyhow, bail};
 
 use asdplan::Scenario;
-use asdplan::backend::Backend;
-use asdplan::graph::{GraphSettings, Neighbourhood};
-use asdplan::opt::{
+use asdplan::evaluation::backend::Backend;
+use asdplan::model::schemes::{Encoding, Scheme};
+use asdplan::planning::graph::{GraphSettings, Neighbourhood};
+use asdplan::planning::opt::{
     Algorithm, CmaesParams, GaParams, PlanSettings, QpsoParams, Selection, StopRule,
 };
-use asdplan::schemes::{Encoding, Scheme};
 
 use super::args::{BackendArg, GraphArgs, PlannerArgs, RunArgs, SchemeArg, SelectionArg};
 

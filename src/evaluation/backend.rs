@@ -1,0 +1,216 @@
+//! Choosing the evaluator: the one place that knows both backends, so the CLI and the
+//! optimizers only ever see `dyn Evaluator`.
+
+use crate::evaluation::context::Context;
+use crate::evaluation::cpu::CpuEvaluator;
+use crate::evaluation::gpu::{AdapterChoice, GpuError, GpuEvaluator};
+use crate::evaluation::{EvalError, Evaluation, Evaluator, check_rebind};
+use crate::model::scenario::Scenario;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Backend {
+    /// A hardware GPU when there is one, else the CPU; never a software adapter. A GPU that
+    /// fails mid-run is dropped with a warning and the CPU takes over.
+    Auto,
+    /// The multi-threaded f64 reference evaluator.
+    Cpu,
+    /// Any GPU adapter, a software one (lavapipe) included; an error when there is none.
+    Gpu,
+}
+
+impl Backend {
+    pub fn name(&self) -> &'static str {
+        match self {
+            Backend::Auto => "auto",
+            Backend::Cpu => "cpu",
+            Backend::Gpu => "gpu",
+        }
+    }
+}
+
+/// An evaluator for `backend`, with a label for reports.
+pub fn make_evaluator(
+    backend: Backend,
+    scenario: &Scenario,
+) -> Result<Box<dyn Evaluator>, GpuError> {
+    Ok(match backend {
+        Backend::Cpu => Box::new(CpuEvaluator::new(scenario)),
+        Backend::Gpu => Box::new(GpuEvaluator::new(scenario, AdapterChoice::Any)?),
+        Backend::Auto => {
+            // One context for both: the GPU packs it, and the CPU fallback evaluates it.
+            let ctx = Context::new(scenario);
+            match GpuEvaluator::with_context(&scenario.current, &ctx, AdapterChoice::Hardware) {
+                Ok(gpu) => Box::new(Fallback::new(Box::new(gpu), ctx)),
+                Err(_) => Box::new(CpuEvaluator::from_context(ctx)),
+            }
+        }
+    })
+}
+
+/// The GPU until it fails, then the CPU (`--backend auto`): a lost device or a failed
+/// allocation mid-run costs a warning, not the run. The failed generation is evaluated
+/// again on the CPU, so the caller sees no gap.
+pub struct Fallback {
+    gpu: Option<Box<dyn Evaluator>>,
+    /// The context the GPU was packed from; the CPU evaluator is made of it on failure.
+    ctx: Context,
+    cpu: Option<CpuEvaluator>,
+    /// The GPU's failure, once, for [`Evaluator::take_warnings`].
+    warnings: Vec<String>,
+}
+
+impl Fallback {
+    pub fn new(gpu: Box<dyn Evaluator>, ctx: Context) -> Fallback {
+        Fallback {
+            gpu: Some(gpu),
+            ctx,
+            cpu: None,
+            warnings: Vec::new(),
+        }
+    }
+}
+
+impl Evaluator for Fallback {
+    fn describe(&self) -> String {
+        match &self.gpu {
+            Some(g) => g.describe(),
+            None => self.cpu.as_ref().map_or("cpu".into(), |c| c.describe()),
+        }
+    }
+
+    fn backend(&self) -> &'static str {
+        if self.gpu.is_some() { "gpu" } else { "cpu" }
+    }
+
+    fn adapter(&self) -> Option<String> {
+        self.gpu.as_ref().and_then(|g| g.adapter())
+    }
+
+    fn hardware_gpu(&self) -> bool {
+        self.gpu.as_ref().is_some_and(|g| g.hardware_gpu())
+    }
+
+    fn control_points(&self) -> usize {
+        self.ctx.m
+    }
+
+    fn last_device_s(&self) -> Option<f64> {
+        self.gpu.as_ref().and_then(|g| g.last_device_s())
+    }
+
+    fn set_scenario(&mut self, scenario: &Scenario) -> Result<(), EvalError> {
+        check_rebind(self.ctx.m, scenario)?;
+        self.ctx = Context::new(scenario);
+        if let Some(cpu) = &mut self.cpu {
+            cpu.set_scenario(scenario)?;
+        }
+        if let Some(gpu) = &mut self.gpu
+            && let Err(e) = gpu.set_scenario(scenario)
+        {
+            self.warnings
+                .push(format!("{e}; continuing on the CPU evaluator"));
+            self.gpu = None;
+        }
+        Ok(())
+    }
+
+    fn take_warnings(&mut self) -> Vec<String> {
+        std::mem::take(&mut self.warnings)
+    }
+
+    fn evaluate(&mut self, cps: &[f64], out: &mut [Evaluation]) -> Result<(), EvalError> {
+        if let Some(gpu) = &mut self.gpu {
+            match gpu.evaluate(cps, out) {
+                Ok(()) => return Ok(()),
+                // A caller's mistake, not the device's: report it as is.
+                Err(e @ EvalError::BufferLength { .. }) => return Err(e),
+                Err(e) => {
+                    self.warnings
+                        .push(format!("{e}; continuing on the CPU evaluator"));
+                    self.gpu = None;
+                }
+            }
+        }
+        self.cpu
+            .get_or_insert_with(|| CpuEvaluator::from_context(self.ctx.clone()))
+            .evaluate(cps, out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testkit::{open_scenario, straight_control_points};
+
+    /// The CPU evaluator that fails like a lost device from its `fail_at`-th call on.
+    struct Flaky {
+        inner: CpuEvaluator,
+        calls: usize,
+        fail_at: usize,
+    }
+
+    impl Evaluator for Flaky {
+        fn describe(&self) -> String {
+            "flaky".into()
+        }
+        fn backend(&self) -> &'static str {
+            "gpu"
+        }
+        fn control_points(&self) -> usize {
+            self.inner.control_points()
+        }
+        fn set_scenario(&mut self, s: &Scenario) -> Result<(), EvalError> {
+            self.inner.set_scenario(s)
+        }
+        fn evaluate(&mut self, cps: &[f64], out: &mut [Evaluation]) -> Result<(), EvalError> {
+            self.calls += 1;
+            if self.calls >= self.fail_at {
+                return Err(EvalError::Backend {
+                    backend: "gpu",
+                    message: "device lost (simulated)".into(),
+                });
+            }
+            self.inner.evaluate(cps, out)
+        }
+    }
+
+    #[test]
+    fn a_failed_generation_is_evaluated_again_on_the_cpu_and_warned_of_once() {
+        let mut s = open_scenario(4);
+        s.path.knots = 50;
+        let cps = straight_control_points(&s);
+        let flaky = Flaky {
+            inner: CpuEvaluator::new(&s),
+            calls: 0,
+            fail_at: 2,
+        };
+        let mut fb = Fallback::new(Box::new(flaky), Context::new(&s));
+        let want = CpuEvaluator::new(&s).trace(&cps).evaluation;
+        for call in 0..3 {
+            let mut out = [Evaluation::UNEVALUATED];
+            fb.evaluate(&cps, &mut out).unwrap();
+            assert_eq!(out[0], want, "call {call}");
+            assert_eq!(fb.backend(), if call == 0 { "gpu" } else { "cpu" });
+        }
+        let warned = fb.take_warnings();
+        assert_eq!(warned.len(), 1, "{warned:?}");
+        assert!(warned[0].contains("device lost (simulated)"), "{warned:?}");
+        assert!(fb.take_warnings().is_empty());
+        // A new scenario reaches the CPU that took over.
+        let mut moved = s.clone();
+        moved.start = [10.0, 10.0];
+        fb.set_scenario(&moved).unwrap();
+        let mut out = [Evaluation::UNEVALUATED];
+        fb.evaluate(&cps, &mut out).unwrap();
+        assert_eq!(out[0], CpuEvaluator::new(&moved).trace(&cps).evaluation);
+        let mut other = s.clone();
+        other.path.control_points = 5;
+        assert!(matches!(
+            fb.set_scenario(&other),
+            Err(EvalError::ControlPoints {
+                evaluator: 4,
+                scenario: 5
+            })
+        ));
+    }
+}

@@ -1,0 +1,105 @@
+//! What every evaluation of a scenario's paths shares: the [`Context`] (the scenario in
+//! evaluation units, the current field behind an `Arc`) and the per-thread [`Scratch`]
+//! buffers. The CPU evaluator, the GPU's packing, the graph baseline and missions all work
+//! from a context, so they see the very same field.
+
+use std::sync::{Arc, Mutex};
+
+use crate::model::field::CurrentField;
+use crate::model::scenario::{Domain, MovingDisc, Scenario};
+use crate::model::spline::SplineTable;
+
+/// Everything a stage needs from the scenario, in evaluation units. Cloning shares the
+/// field, so a GPU run's CPU fallback evaluates the very same one.
+#[derive(Clone)]
+pub struct Context {
+    pub table: SplineTable,
+    pub field: Arc<dyn CurrentField>,
+    pub domain: Domain,
+    pub speed_mps: f64,
+    pub start: [f64; 2],
+    pub goal: [f64; 2],
+    pub m: usize,
+    pub discs: Vec<MovingDisc>,
+}
+
+impl Context {
+    /// The context of a scenario, with the field of its [`crate::model::field::CurrentSource`].
+    pub fn new(s: &Scenario) -> Context {
+        Context::with_field(s, s.current.field())
+    }
+
+    /// A context with another current field (a test's, or one tabulated elsewhere).
+    pub fn with_field(s: &Scenario, field: Arc<dyn CurrentField>) -> Context {
+        let c = s.domain.cell_size_m;
+        Context {
+            table: SplineTable::for_path(&s.path),
+            field,
+            domain: s.domain,
+            speed_mps: s.speed_mps,
+            start: s.start,
+            goal: s.goal,
+            m: s.path.control_points,
+            discs: s.obstacles.iter().map(|o| o.in_cells(c)).collect(),
+        }
+    }
+}
+
+/// Per-thread working memory, sized once for the scenario.
+pub struct Scratch {
+    pub(crate) px: Vec<f64>,
+    pub(crate) py: Vec<f64>,
+    /// Path points `K_0..K_{N+1}`.
+    pub xs: Vec<f64>,
+    pub ys: Vec<f64>,
+    pub(crate) mx: Vec<f64>,
+    pub(crate) my: Vec<f64>,
+    pub(crate) cu: Vec<f64>,
+    pub(crate) cv: Vec<f64>,
+    /// Each segment's time `t_i`, s.
+    pub(crate) dt: Vec<f64>,
+    /// Arrival time at each path point, s.
+    pub tau: Vec<f64>,
+}
+
+impl Scratch {
+    pub fn new(ctx: &Context) -> Scratch {
+        let p = ctx.table.samples();
+        let z = |n| vec![0.0; n];
+        Scratch {
+            px: z(ctx.m + 2),
+            py: z(ctx.m + 2),
+            xs: z(p),
+            ys: z(p),
+            mx: z(p - 1),
+            my: z(p - 1),
+            cu: z(p - 1),
+            cv: z(p - 1),
+            dt: z(p - 1),
+            tau: z(p),
+        }
+    }
+}
+
+/// One [`Scratch`] per worker thread, made once: whatever runs paths in parallel (the
+/// evaluator, the graph baseline's refinement) takes the one of the thread it is on.
+pub struct ScratchPool(Vec<Mutex<Scratch>>);
+
+impl ScratchPool {
+    /// A pool for every thread of the current rayon pool.
+    pub fn new(ctx: &Context) -> ScratchPool {
+        let threads = rayon::current_num_threads().max(1);
+        ScratchPool(
+            (0..threads)
+                .map(|_| Mutex::new(Scratch::new(ctx)))
+                .collect(),
+        )
+    }
+
+    /// The calling thread's scratch. Each worker owns the one at its index, so the lock is
+    /// never contended.
+    pub fn get(&self) -> std::sync::MutexGuard<'_, Scratch> {
+        let idx = rayon::current_thread_index().unwrap_or(0) % self.0.len();
+        self.0[idx].lock().unwrap_or_else(|e| e.into_inner())
+    }
+}

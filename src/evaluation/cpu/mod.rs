@@ -1,0 +1,382 @@
+//! The reference evaluator: MODEL.md §3–6 in f64, one path per task, spread over all cores.
+//!
+//! A path goes through the stages of `shaders/evaluate.wgsl`, each a function here under the
+//! shader's name for it, so the two read side by side and a parity test can compare them
+//! stage by stage:
+//!
+//! | stage | MODEL.md | CPU (here) | WGSL |
+//! |---|---|---|---|
+//! | spline points `K_i` | §3 | [`sample_path`] | `spline_point` |
+//! | current at each segment midpoint | §2 | [`segment_currents`] | `current_at` |
+//! | ground-velocity solve, `t_i` | §4 | [`segment_times`] ([`piece_time`]) | `segment_time` |
+//! | arrival times `tau_i` | §4 | [`arrival_times`] | the tile scan in `evaluate` |
+//! | domain and obstacles at `tau_i` | §5–6 | [`check_path`] | `check_point` |
+//!
+//! [`time_path`] runs the middle three. A steady field (every scenario today) takes every
+//! midpoint's current in one batch before the times, as the shader takes its segments in
+//! parallel; a time-varying field needs `tau_{i-1}` for segment `i`'s current (MODEL.md
+//! §15), so [`time_path`] then walks the segments in order. Scratch buffers live in the
+//! evaluator, one set per worker thread, so the hot loop allocates nothing.
+
+use rayon::prelude::*;
+
+use crate::evaluation::{EvalError, Evaluation, Evaluator, Failure, check_buffer, check_rebind};
+#[cfg(test)]
+mod gridded_tests;
+
+use crate::evaluation::context::{Context, Scratch, ScratchPool};
+use crate::model::scenario::Scenario;
+
+/// Ground speeds at or below this (m/s) make no headway (MODEL.md §4).
+pub const MIN_GROUND_SPEED: f64 = 1e-9;
+
+/// Paths handed to a worker at a time: small enough to balance 200 paths over many cores,
+/// large enough that scheduling costs nothing next to ~60k vortex terms per path.
+const PATHS_PER_TASK: usize = 4;
+
+/// Stage 1: the control polygon `[S, p_1..p_m, D]` and its spline points.
+pub fn sample_path(ctx: &Context, cps: &[f64], s: &mut Scratch) {
+    let m = ctx.m;
+    s.px[0] = ctx.start[0];
+    s.py[0] = ctx.start[1];
+    for j in 0..m {
+        s.px[j + 1] = cps[2 * j];
+        s.py[j + 1] = cps[2 * j + 1];
+    }
+    s.px[m + 1] = ctx.goal[0];
+    s.py[m + 1] = ctx.goal[1];
+    ctx.table.sample(&s.px, &s.py, &mut s.xs, &mut s.ys);
+}
+
+/// Segment `i`'s length (cells), the current along it (`c_par`, m/s) and `V^2 - c_perp^2`
+/// (MODEL.md §4), or `None` for a zero-length segment, which takes no time.
+fn headway(s: &Scratch, i: usize, v2: f64) -> Option<(f64, f64, f64)> {
+    let dx = s.xs[i + 1] - s.xs[i];
+    let dy = s.ys[i + 1] - s.ys[i];
+    let len = (dx * dx + dy * dy).sqrt();
+    if len <= 0.0 {
+        return None;
+    }
+    let (ux, uy) = (dx / len, dy / len);
+    let c_par = s.cu[i] * ux + s.cv[i] * uy;
+    let c_perp = s.cu[i] * uy - s.cv[i] * ux;
+    Some((len, c_par, v2 - c_perp * c_perp))
+}
+
+/// Stage 2a: each segment's midpoint and the current there, all at `t_s` seconds (a steady
+/// field ignores the time). Shader: `current_at` of each segment's midpoint.
+pub fn segment_currents(ctx: &Context, s: &mut Scratch, t_s: f64) {
+    let n = s.mx.len();
+    for i in 0..n {
+        s.mx[i] = 0.5 * (s.xs[i] + s.xs[i + 1]);
+        s.my[i] = 0.5 * (s.ys[i] + s.ys[i + 1]);
+    }
+    ctx.field
+        .velocities(t_s, &s.mx, &s.my, &mut s.cu, &mut s.cv);
+}
+
+/// Stage 2b: the ground-velocity solve of MODEL.md §4 for every segment in the currents of
+/// [`segment_currents`], into `t_i`; `None` at the first infeasible segment. Shader:
+/// `segment_time`.
+pub fn segment_times(ctx: &Context, s: &mut Scratch) -> Option<()> {
+    let v2 = ctx.speed_mps * ctx.speed_mps;
+    let cell = ctx.domain.cell_size_m;
+    for i in 0..s.dt.len() {
+        let (dx, dy) = (s.xs[i + 1] - s.xs[i], s.ys[i + 1] - s.ys[i]);
+        s.dt[i] = piece_time(dx, dy, [s.cu[i], s.cv[i]], v2, cell)?;
+    }
+    Some(())
+}
+
+/// Stage 2c: the arrival times `tau_i = t_1 + ... + t_i` and the travel time. Shader: the
+/// scan of each tile of segment times plus the running carry (in f64 here, summed in path
+/// order; the shader's tree order in f32 differs only by rounding).
+pub fn arrival_times(s: &mut Scratch) -> f64 {
+    let mut t = 0.0;
+    s.tau[0] = 0.0;
+    for i in 0..s.dt.len() {
+        t += s.dt[i];
+        s.tau[i + 1] = t;
+    }
+    t
+}
+
+/// Stage 2: the path's timing, [`segment_currents`], [`segment_times`] and
+/// [`arrival_times`]. Returns the travel time, or `None` when a segment is infeasible.
+///
+/// With a time-varying field segment `i`'s current is taken at `tau_{i-1}` (MODEL.md §15),
+/// so the segments are walked in order, one midpoint at a time.
+pub fn time_path(ctx: &Context, s: &mut Scratch) -> Option<f64> {
+    if ctx.field.is_steady() {
+        segment_currents(ctx, s, 0.0);
+        segment_times(ctx, s)?;
+        return Some(arrival_times(s));
+    }
+    let v2 = ctx.speed_mps * ctx.speed_mps;
+    let cell = ctx.domain.cell_size_m;
+    let mut t = 0.0;
+    s.tau[0] = 0.0;
+    for i in 0..s.dt.len() {
+        let mid = [0.5 * (s.xs[i] + s.xs[i + 1]), 0.5 * (s.ys[i] + s.ys[i + 1])];
+        let c = ctx.field.velocity(t, mid);
+        (s.mx[i], s.my[i], s.cu[i], s.cv[i]) = (mid[0], mid[1], c[0], c[1]);
+        let (dx, dy) = (s.xs[i + 1] - s.xs[i], s.ys[i + 1] - s.ys[i]);
+        s.dt[i] = piece_time(dx, dy, c, v2, cell)?;
+        t += s.dt[i];
+        s.tau[i + 1] = t;
+    }
+    Some(t)
+}
+
+/// MODEL.md §4 for one straight piece `(dx, dy)` (cells) in the current `c` (m/s) at its
+/// midpoint, with `v2` the squared water speed: its time in seconds, `None` when it is
+/// infeasible. A zero-length piece takes no time.
+#[inline]
+pub fn piece_time(dx: f64, dy: f64, c: [f64; 2], v2: f64, cell_m: f64) -> Option<f64> {
+    let len = (dx * dx + dy * dy).sqrt();
+    if len <= 0.0 {
+        return Some(0.0);
+    }
+    let (ux, uy) = (dx / len, dy / len);
+    let c_par = c[0] * ux + c[1] * uy;
+    let c_perp = c[0] * uy - c[1] * ux;
+    let disc = v2 - c_perp * c_perp;
+    // Written so that a NaN current (land, MODEL.md §15) is infeasible too.
+    if disc < 0.0 || disc.is_nan() {
+        return None;
+    }
+    let g = c_par + disc.sqrt();
+    if g <= MIN_GROUND_SPEED || g.is_nan() {
+        return None;
+    }
+    Some(len * cell_m / g)
+}
+
+/// Whether some segment's midpoint is over land (MODEL.md §15): the first reason of all, and
+/// one that does not depend on time, so every segment is tested. `timed` is whether
+/// [`time_path`] reached the end: then (and always for a steady field) every segment's
+/// current is in `s.cu`, NaN over land, and no lookup is repeated.
+pub fn crosses_land(ctx: &Context, s: &Scratch, timed: bool) -> bool {
+    if !ctx.field.has_land() {
+        return false;
+    }
+    if timed || ctx.field.is_steady() {
+        return s.cu.iter().any(|c| c.is_nan());
+    }
+    (0..s.xs.len() - 1).any(|i| {
+        let mid = [0.5 * (s.xs[i] + s.xs[i + 1]), 0.5 * (s.ys[i] + s.ys[i + 1])];
+        ctx.field.is_land(mid)
+    })
+}
+
+/// Stage 3: the first failure among the path points, domain before obstacles (§14 order).
+/// Land, the first reason of all, is [`crosses_land`]'s.
+pub fn check_path(ctx: &Context, s: &Scratch) -> Option<Failure> {
+    let d = &ctx.domain;
+    let inside =
+        s.xs.iter()
+            .zip(&s.ys)
+            .all(|(&x, &y)| x >= 0.0 && x <= d.width && y >= 0.0 && y <= d.height);
+    if !inside {
+        return Some(Failure::OutOfDomain);
+    }
+    for o in &ctx.discs {
+        for i in 0..s.xs.len() {
+            let (c, r) = o.at(s.tau[i]);
+            let (dx, dy) = (s.xs[i] - c[0], s.ys[i] - c[1]);
+            if dx * dx + dy * dy <= r * r {
+                return Some(Failure::Collision);
+            }
+        }
+    }
+    None
+}
+
+/// Every stage for one path, leaving its points and times in `s`.
+pub fn evaluate_path(ctx: &Context, cps: &[f64], s: &mut Scratch) -> Evaluation {
+    sample_path(ctx, cps, s);
+    let timed = time_path(ctx, s);
+    let land = crosses_land(ctx, s, timed.is_some());
+    let (Some(t), false) = (timed, land) else {
+        return Evaluation {
+            cost_s: f64::INFINITY,
+            travel_time_s: None,
+            failure: Some(if land {
+                Failure::Land
+            } else {
+                Failure::CurrentTooStrong
+            }),
+        };
+    };
+    let failure = check_path(ctx, s);
+    Evaluation {
+        cost_s: if failure.is_none() { t } else { f64::INFINITY },
+        travel_time_s: Some(t),
+        failure,
+    }
+}
+
+/// One path in full: its points (cells), arrival times and evaluation.
+#[derive(Debug, Clone)]
+pub struct PathTrace {
+    pub points: Vec<[f64; 2]>,
+    /// Arrival times; `None` where a segment is infeasible.
+    pub times_s: Option<Vec<f64>>,
+    pub evaluation: Evaluation,
+}
+
+/// One path in full, points and times kept: for reports, figures and single paths, not
+/// the population loop.
+pub fn trace(ctx: &Context, cps: &[f64]) -> PathTrace {
+    let mut s = Scratch::new(ctx);
+    let evaluation = evaluate_path(ctx, cps, &mut s);
+    PathTrace {
+        points: s.xs.iter().zip(&s.ys).map(|(&x, &y)| [x, y]).collect(),
+        times_s: evaluation.travel_time_s.map(|_| s.tau.clone()),
+        evaluation,
+    }
+}
+
+/// The multi-threaded CPU evaluator.
+pub struct CpuEvaluator {
+    ctx: Context,
+    /// Made at the first evaluation, so a context that only traces needs none.
+    scratch: Option<ScratchPool>,
+}
+
+impl CpuEvaluator {
+    pub fn new(scenario: &Scenario) -> CpuEvaluator {
+        CpuEvaluator::from_context(Context::new(scenario))
+    }
+
+    pub fn from_context(ctx: Context) -> CpuEvaluator {
+        CpuEvaluator { ctx, scratch: None }
+    }
+
+    pub fn context(&self) -> &Context {
+        &self.ctx
+    }
+
+    /// Samples and times one path of `m` control points (cells).
+    pub fn trace(&self, cps: &[f64]) -> PathTrace {
+        trace(&self.ctx, cps)
+    }
+}
+
+impl Evaluator for CpuEvaluator {
+    fn describe(&self) -> String {
+        format!("cpu ({} threads)", rayon::current_num_threads())
+    }
+
+    fn backend(&self) -> &'static str {
+        "cpu"
+    }
+
+    fn control_points(&self) -> usize {
+        self.ctx.m
+    }
+
+    fn set_scenario(&mut self, scenario: &Scenario) -> Result<(), EvalError> {
+        check_rebind(self.ctx.m, scenario)?;
+        self.ctx = Context::new(scenario);
+        // Sized by the context (knots, obstacles): made again at the next evaluation.
+        self.scratch = None;
+        Ok(())
+    }
+
+    fn evaluate(&mut self, cps: &[f64], out: &mut [Evaluation]) -> Result<(), EvalError> {
+        let m2 = 2 * self.ctx.m;
+        check_buffer(cps, out.len(), self.ctx.m)?;
+        let ctx = &self.ctx;
+        let scratch = self.scratch.get_or_insert_with(|| ScratchPool::new(ctx));
+        out.par_chunks_mut(PATHS_PER_TASK)
+            .zip(cps.par_chunks(PATHS_PER_TASK * m2))
+            .for_each(|(out, cps)| {
+                let mut s = scratch.get();
+                for (e, path) in out.iter_mut().zip(cps.chunks_exact(m2)) {
+                    *e = evaluate_path(ctx, path, &mut s);
+                }
+            });
+        Ok(())
+    }
+}
+
+/// How close a path comes to the places where rounding may decide its fate (MODEL.md §12):
+/// the parity tests excuse a GPU/CPU disagreement only when one of these is small.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Margins {
+    /// Smallest `| |K_i - mu(tau_i)| - varpi(tau_i) |` over points and obstacles, cells.
+    pub obstacle_cells: f64,
+    /// Smallest distance of a path point to the domain's edge, cells.
+    pub domain_cells: f64,
+    /// Smallest `V^2 - c_perp^2` over segments, (m/s)^2.
+    pub headway_disc: f64,
+    /// Smallest ground speed over segments, m/s.
+    pub ground_speed: f64,
+    /// Smallest distance of a segment midpoint to the edge of a grid cell with a land
+    /// corner, in cell widths (MODEL.md §15); infinite without land.
+    pub land_cells: f64,
+}
+
+impl Margins {
+    /// Whether the path is one MODEL.md §12 lets the backends disagree on.
+    pub fn near_a_limit(&self) -> bool {
+        self.obstacle_cells < 1e-3
+            || self.domain_cells < 1e-3
+            || self.headway_disc < 1e-3
+            || self.ground_speed < MIN_GROUND_SPEED + 1e-3
+            || self.land_cells < 1e-3
+    }
+}
+
+/// The [`Margins`] of one path (cells of the `m` control points).
+pub fn margins(ctx: &Context, cps: &[f64]) -> Margins {
+    let mut s = Scratch::new(ctx);
+    sample_path(ctx, cps, &mut s);
+    let times = time_path(ctx, &mut s);
+    let n = s.mx.len();
+    let v2 = ctx.speed_mps * ctx.speed_mps;
+    let (mut disc_min, mut g_min) = (f64::INFINITY, f64::INFINITY);
+    for i in 0..n {
+        if let Some((_, c_par, disc)) = headway(&s, i, v2) {
+            disc_min = disc_min.min(disc);
+            if disc >= 0.0 {
+                g_min = g_min.min(c_par + disc.sqrt());
+            }
+        }
+    }
+    let d = &ctx.domain;
+    let domain_cells =
+        s.xs.iter()
+            .zip(&s.ys)
+            .map(|(&x, &y)| {
+                x.abs()
+                    .min((d.width - x).abs())
+                    .min(y.abs())
+                    .min((d.height - y).abs())
+            })
+            .fold(f64::INFINITY, f64::min);
+    let mut obstacle_cells = f64::INFINITY;
+    if times.is_some() {
+        for o in &ctx.discs {
+            for i in 0..s.xs.len() {
+                let (c, r) = o.at(s.tau[i]);
+                let (dx, dy) = (s.xs[i] - c[0], s.ys[i] - c[1]);
+                obstacle_cells = obstacle_cells.min(((dx * dx + dy * dy).sqrt() - r).abs());
+            }
+        }
+    }
+    let land_cells = (0..n)
+        .map(|i| {
+            let mid = [0.5 * (s.xs[i] + s.xs[i + 1]), 0.5 * (s.ys[i] + s.ys[i + 1])];
+            ctx.field.land_margin(mid)
+        })
+        .fold(f64::INFINITY, f64::min);
+    Margins {
+        obstacle_cells,
+        domain_cells,
+        headway_disc: disc_min,
+        ground_speed: g_min,
+        land_cells,
+    }
+}

@@ -1,0 +1,388 @@
+//! `shaders/evaluate.wgsl` on the CPU, function for function, in f32 as the shader computes:
+//! the executable spec of what the GPU does (vello's CPU shaders are the model). It reads
+//! the same packed data (`gpu::pack`), walks a path's segments in tiles of [`WG`] and scans
+//! each tile with the same Hillis–Steele steps in the same order, so it differs from the
+//! device only where the device's `exp`, `sqrt` or fused multiply-adds round differently.
+//! The f64 stages of the parent module are the model's reference; this port is what the
+//! shader is compared with stage by stage, with or without a GPU.
+#![allow(clippy::needless_range_loop)] // Keeps the loops comparable with the shader's.
+
+use crate::evaluation::gpu::layout::{
+    COLLISION, EXP_CUTOFF_F32, INFEASIBLE, LAND, OUT_OF_DOMAIN, PathResult, WORKGROUP_SIZE,
+};
+use crate::evaluation::gpu::pack::Packed;
+
+/// Invocations per workgroup (`WG`).
+pub const WG: usize = WORKGROUP_SIZE as usize;
+const R2_EPS: f32 = 1e-12;
+const MIN_GROUND_SPEED: f32 = 1e-9;
+
+type Vec2 = [f32; 2];
+
+/// `polygon_point`: point `j` of `[S, p_1..p_m, D]`, relative to S.
+fn polygon_point(p: &Packed, cps: &[Vec2], j: u32) -> Vec2 {
+    if j == 0 {
+        return [0.0, 0.0];
+    }
+    if j == p.params.m + 1 {
+        return p.params.goal;
+    }
+    cps[(j - 1) as usize]
+}
+
+/// `spline_point`: stage 1, path point `K_i` from the basis weights.
+pub fn spline_point(p: &Packed, cps: &[Vec2], i: u32) -> Vec2 {
+    if i == 0 {
+        return [0.0, 0.0];
+    }
+    if i == p.params.n_points - 1 {
+        return p.params.goal;
+    }
+    let w = p.params.degree + 1;
+    let first = p.first[i as usize];
+    let mut q = [0.0f32; 2];
+    for j in 0..w {
+        let wt = p.weights[(i * w + j) as usize];
+        let c = polygon_point(p, cps, first + j);
+        q[0] += wt * c[0];
+        q[1] += wt * c[1];
+    }
+    q
+}
+
+/// `grid_locate`: the cell of the increasing axis at `off` (n nodes) holding `x`, and the
+/// fraction across it.
+fn grid_locate(p: &Packed, off: u32, n: u32, x: f32) -> (u32, f32) {
+    let g = &p.grid;
+    let (mut lo, mut hi) = (0u32, n);
+    while lo < hi {
+        let mid = (lo + hi) / 2;
+        if g[(off + mid) as usize] <= x {
+            lo = mid + 1;
+        } else {
+            hi = mid;
+        }
+    }
+    let i = lo.clamp(1, n - 1) - 1;
+    let a = g[(off + i) as usize];
+    (i, (x - a) / (g[(off + i + 1) as usize] - a))
+}
+
+/// `grid_sample`: the grid's current at `q` (relative to S) at `t`, and whether it is land.
+pub fn grid_sample(p: &Packed, q: Vec2, t: f32) -> (Vec2, bool) {
+    let g = &p.grid;
+    let (nx, ny, nt) = (p.params.grid_nx, p.params.grid_ny, p.params.grid_frames);
+    let (lo, hi) = (p.params.domain_lo, p.params.domain_hi);
+    let q = [q[0].clamp(lo[0], hi[0]), q[1].clamp(lo[1], hi[1])];
+    let (ix, fx) = grid_locate(p, 0, nx, q[0]);
+    let (iy, fy) = grid_locate(p, nx, ny, q[1]);
+    let uv0 = nx + ny + nt;
+    let land = uv0 + 2 * nt * nx * ny;
+    if g[(land + iy * (nx - 1) + ix) as usize] != 0.0 {
+        return ([0.0, 0.0], true);
+    }
+    let t0 = nx + ny;
+    let (mut k0, mut k1, mut w) = (0, 0, 0.0f32);
+    if nt > 1 && t > g[t0 as usize] {
+        if t >= g[(t0 + nt - 1) as usize] {
+            (k0, k1) = (nt - 1, nt - 1);
+        } else {
+            let (i, f) = grid_locate(p, t0, nt, t);
+            (k0, k1, w) = (i, i + 1, f);
+        }
+    }
+    let n00 = iy * nx + ix;
+    let mut v = [0.0f32; 2];
+    for s in 0..2u32 {
+        let k = if s == 1 { k1 } else { k0 };
+        let ws = if s == 1 { w } else { 1.0 - w };
+        if ws == 0.0 && s == 1 {
+            break;
+        }
+        let b = (uv0 + 2 * (k * nx * ny + n00)) as usize;
+        let r = b + 2 * nx as usize;
+        for c in 0..2 {
+            let lo = (1.0 - fx) * g[b + c] + fx * g[b + 2 + c];
+            let up = (1.0 - fx) * g[r + c] + fx * g[r + 2 + c];
+            v[c] += ws * ((1.0 - fy) * lo + fy * up);
+        }
+    }
+    (v, false)
+}
+
+/// `over_land`: whether the segment's midpoint is over land.
+fn over_land(p: &Packed, a: Vec2, b: Vec2) -> bool {
+    p.params.grid_mode != 0 && grid_sample(p, mid(a, b), 0.0).1
+}
+
+fn mid(a: Vec2, b: Vec2) -> Vec2 {
+    [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])]
+}
+
+/// `current_at`: the vortex sum at a point (relative to S), plus a steady grid.
+pub fn current_at(p: &Packed, q: Vec2) -> Vec2 {
+    let mut c = p.params.background;
+    for k in 0..p.params.n_vortices as usize {
+        let v = p.vortices[k];
+        let dx = q[0] - v.cx;
+        let dy = q[1] - v.cy;
+        let r2 = dx * dx + dy * dy;
+        if r2 >= R2_EPS {
+            let mut f = v.a / r2;
+            let x = r2 * v.inv_z2;
+            if x < EXP_CUTOFF_F32 {
+                f *= 1.0 - (-x).exp();
+            }
+            c[0] += -f * dy;
+            c[1] += f * dx;
+        }
+    }
+    if p.params.grid_mode == 1 {
+        let (g, _) = grid_sample(p, q, 0.0);
+        c[0] += g[0];
+        c[1] += g[1];
+    }
+    c
+}
+
+/// `segment_time`: stage 2, the time of `a -> b` (MODEL.md §4) in the current `c` at its
+/// midpoint, or -1 when infeasible.
+pub fn segment_time(p: &Packed, a: Vec2, b: Vec2, c: Vec2) -> f32 {
+    let d = [b[0] - a[0], b[1] - a[1]];
+    let len = (d[0] * d[0] + d[1] * d[1]).sqrt();
+    if len <= 0.0 {
+        return 0.0;
+    }
+    let u = [d[0] / len, d[1] / len];
+    let c_par = c[0] * u[0] + c[1] * u[1];
+    let c_perp = c[0] * u[1] - c[1] * u[0];
+    let disc = p.params.speed2 - c_perp * c_perp;
+    if disc < 0.0 {
+        return -1.0;
+    }
+    let g = c_par + disc.sqrt();
+    if g <= MIN_GROUND_SPEED {
+        return -1.0;
+    }
+    len * p.params.cell_size_m / g
+}
+
+/// `check_point`: stage 3, the failure flags of point `q` reached at `tau`.
+pub fn check_point(p: &Packed, q: Vec2, tau: f32) -> u32 {
+    let (lo, hi) = (p.params.domain_lo, p.params.domain_hi);
+    if q[0] < lo[0] || q[1] < lo[1] || q[0] > hi[0] || q[1] > hi[1] {
+        return OUT_OF_DOMAIN;
+    }
+    for k in 0..p.params.n_obstacles as usize {
+        let o = p.obstacles[k];
+        let c = [o.cx + o.vx * tau, o.cy + o.vy * tau];
+        let r = o.r0 + o.growth * tau;
+        let d = [q[0] - c[0], q[1] - c[1]];
+        if d[0] * d[0] + d[1] * d[1] <= r * r {
+            return COLLISION;
+        }
+    }
+    0
+}
+
+/// `scan`: the inclusive Hillis–Steele scan of one tile, step by step as the workgroup
+/// does it (every invocation reads, then all write).
+pub fn scan_tile(scan: &mut [f32; WG]) {
+    let mut off = 1;
+    while off < WG {
+        let prev = *scan;
+        for lid in 0..WG {
+            if lid >= off {
+                scan[lid] = prev[lid] + prev[lid - off];
+            }
+        }
+        off <<= 1;
+    }
+}
+
+/// `walk_tile`: a time-varying grid's tile of `n` segments walked in order from `carry`,
+/// the cumulative times written into `scan`.
+fn walk_tile(p: &Packed, seg: &[(Vec2, Vec2, Vec2)], carry: f32, scan: &mut [f32; WG]) -> u32 {
+    let mut flags = 0;
+    let mut acc = 0.0f32;
+    for (j, &(a, b, c)) in seg.iter().enumerate() {
+        let (g, land) = grid_sample(p, mid(a, b), carry + acc);
+        let mut t = segment_time(p, a, b, [c[0] + g[0], c[1] + g[1]]);
+        if t < 0.0 || land {
+            flags |= INFEASIBLE;
+            t = 0.0;
+        }
+        acc += t;
+        scan[j] = acc;
+    }
+    for x in scan.iter_mut().skip(seg.len()) {
+        *x = acc;
+    }
+    flags
+}
+
+/// `evaluate` for one path (control points relative to S): its result and, as the
+/// shader's debug mode writes, `(x, y, tau)` of every path point.
+pub fn evaluate(p: &Packed, cps: &[Vec2]) -> (PathResult, Vec<[f32; 3]>) {
+    let nseg = p.params.n_segments as usize;
+    let mut trace = vec![[0.0f32; 3]; nseg + 1];
+    let mut flags = 0u32;
+    let mut carry = 0.0f32;
+    let mut base = 0;
+    while base < nseg {
+        let mut scan = [0.0f32; WG];
+        let mut ends = [[0.0f32; 2]; WG];
+        let mut segs = Vec::with_capacity(WG);
+        for lid in 0..WG {
+            let seg = base + lid;
+            if seg < nseg {
+                let a = spline_point(p, cps, seg as u32);
+                let b = spline_point(p, cps, seg as u32 + 1);
+                if over_land(p, a, b) {
+                    flags |= LAND;
+                }
+                let c = current_at(p, mid(a, b));
+                if p.params.grid_mode == 2 {
+                    segs.push((a, b, c));
+                } else {
+                    let mut t = segment_time(p, a, b, c);
+                    if t < 0.0 {
+                        flags |= INFEASIBLE;
+                        t = 0.0;
+                    }
+                    scan[lid] = t;
+                }
+                if seg == 0 {
+                    flags |= check_point(p, a, 0.0);
+                    trace[0] = [a[0], a[1], 0.0];
+                }
+                ends[lid] = b;
+            }
+        }
+        if p.params.grid_mode == 2 {
+            flags |= walk_tile(p, &segs, carry, &mut scan);
+        } else {
+            scan_tile(&mut scan);
+        }
+        for lid in 0..WG {
+            let seg = base + lid;
+            let tau = carry + scan[lid];
+            if seg < nseg {
+                flags |= check_point(p, ends[lid], tau);
+                trace[seg + 1] = [ends[lid][0], ends[lid][1], tau];
+            }
+        }
+        carry += scan[WG - 1];
+        base += WG;
+    }
+    (
+        PathResult {
+            travel_time_s: carry,
+            flags,
+        },
+        trace,
+    )
+}
+
+/// The port's evaluation of `m` control points (cells, absolute), as the GPU evaluator
+/// would return it.
+pub fn evaluate_cells(p: &Packed, start: [f64; 2], cps: &[f64]) -> crate::evaluation::Evaluation {
+    let rel: Vec<Vec2> = cps
+        .chunks_exact(2)
+        .map(|c| [(c[0] - start[0]) as f32, (c[1] - start[1]) as f32])
+        .collect();
+    crate::evaluation::gpu::pack::to_evaluation(&evaluate(p, &rel).0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::evaluation::context::Context;
+    use crate::evaluation::cpu::trace;
+    use crate::evaluation::gpu::pack::pack;
+    use crate::testkit::{bundled, straight_control_points};
+
+    #[test]
+    fn the_tile_scan_is_a_prefix_sum() {
+        let mut s = [0.0f32; WG];
+        for (i, x) in s.iter_mut().enumerate() {
+            *x = (i % 7) as f32;
+        }
+        let want: Vec<f32> = s
+            .iter()
+            .scan(0.0, |acc, &x| {
+                *acc += x;
+                Some(*acc)
+            })
+            .collect();
+        scan_tile(&mut s);
+        assert_eq!(s.to_vec(), want);
+    }
+
+    #[test]
+    fn the_port_agrees_with_the_f64_reference_stage_by_stage() {
+        // paper-moving: obstacles that move and grow, so every arrival time matters.
+        let s = bundled("paper-moving");
+        let ctx = Context::new(&s);
+        let p = pack(&s.current, &ctx);
+        let mut cps = straight_control_points(&s);
+        for (j, c) in cps.chunks_mut(2).enumerate() {
+            c[0] += 3.0 * (j as f64 * 0.7).sin();
+        }
+        let reference = trace(&ctx, &cps);
+        let rel: Vec<Vec2> = cps
+            .chunks_exact(2)
+            .map(|c| [(c[0] - s.start[0]) as f32, (c[1] - s.start[1]) as f32])
+            .collect();
+        let (r, tr) = evaluate(&p, &rel);
+        let times = reference.times_s.as_ref().unwrap();
+        assert_eq!(tr.len(), reference.points.len());
+        for (k, (q, want)) in tr.iter().zip(&reference.points).enumerate() {
+            let got = [q[0] as f64 + s.start[0], q[1] as f64 + s.start[1]];
+            assert!(
+                (got[0] - want[0]).abs() < 1e-4 && (got[1] - want[1]).abs() < 1e-4,
+                "point {k}: {got:?} vs {want:?}"
+            );
+            let t = q[2] as f64;
+            assert!((t - times[k]).abs() <= 1e-4 * times[k].max(1.0), "tau {k}");
+        }
+        let e = crate::evaluation::gpu::pack::to_evaluation(&r);
+        assert_eq!(e.failure, reference.evaluation.failure);
+        let (a, b) = (
+            e.travel_time_s.unwrap(),
+            reference.evaluation.travel_time_s.unwrap(),
+        );
+        assert!((a - b).abs() <= 1e-4 * b, "{a} vs {b}");
+        assert_eq!(evaluate_cells(&p, s.start, &cps), e);
+    }
+
+    #[test]
+    fn the_port_walks_a_time_varying_grid_as_the_reference_does() {
+        // cmems: geographic, four frames, land; projected: a steady vortex plus a grid of
+        // four frames and a moving obstacle.
+        for name in ["cmems", "projected", "hycom"] {
+            let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join(format!("tests/data/grids/{name}.toml"));
+            let s = crate::Scenario::load(&path).unwrap();
+            assert!(!s.current.is_steady());
+            let ctx = Context::new(&s);
+            let p = pack(&s.current, &ctx);
+            assert_eq!(
+                p.params.grid_mode,
+                crate::evaluation::gpu::layout::GRID_UNSTEADY
+            );
+            let mut cps = straight_control_points(&s);
+            for (j, c) in cps.chunks_mut(2).enumerate() {
+                c[1] += 1.5 * (j as f64 * 0.9).sin();
+            }
+            let reference = trace(&ctx, &cps);
+            let e = evaluate_cells(&p, s.start, &cps);
+            assert_eq!(e.failure, reference.evaluation.failure, "{name}");
+            let (a, b) = (
+                e.travel_time_s.unwrap(),
+                reference.evaluation.travel_time_s.unwrap(),
+            );
+            assert!((a - b).abs() <= 1e-5 * b, "{name}: {a} vs {b}");
+        }
+    }
+}

@@ -1,0 +1,252 @@
+//! The GPU evaluator: `shaders/evaluate.wgsl` through wgpu, in f32 (MODEL.md §12).
+//!
+//! One context per run: the device, the pipeline and the scenario's buffers are made once;
+//! the population, result and download buffers are made for the largest population seen
+//! and reused every generation. Each [`Evaluator::evaluate`] writes the control points,
+//! dispatches one workgroup per path (split into several dispatches when the population
+//! exceeds what one storage binding may hold), copies the results to a mappable buffer,
+//! waits with a timeout, and reads them back. wgpu is used only inside this module.
+//!
+//! By concern: [`adapter`] (finding an adapter, opening a device, its health), [`pack`]
+//! (the scenario and each generation in the shader's layout, results back), [`layout`]
+//! (the Rust twins of the WGSL structs), `pipeline` (the shader and its bindings),
+//! `buffers` (each buffer's role), `dispatch` (one generation on the device), `trace` (one
+//! path's stages, for the parity tests) and [`evaluate_wgsl`] (the shader's f32 port on the
+//! CPU, step for step). The shader's stages mirror the f64 reference's in
+//! `crate::evaluation::cpu`, name for name.
+
+pub mod adapter;
+mod buffers;
+mod dispatch;
+pub mod evaluate_wgsl;
+pub mod layout;
+pub mod pack;
+mod pipeline;
+mod trace;
+
+use std::time::Duration;
+
+use rayon::prelude::*;
+
+use crate::evaluation::context::Context;
+use crate::evaluation::{EvalError, Evaluation, Evaluator, check_buffer, check_rebind};
+use crate::model::field::CurrentSource;
+use crate::model::scenario::Scenario;
+pub use adapter::{AdapterChoice, AdapterSummary, list_adapters};
+use buffers::{PATH_ALIGN, PopulationBuffers, ScenarioBuffers};
+use dispatch::DispatchChunk;
+use layout::WORKGROUP_SIZE;
+use pack::to_evaluation;
+use pipeline::Pipeline;
+
+/// A WGSL stage: its file, entry point and workgroup size.
+pub struct ShaderInfo {
+    pub name: &'static str,
+    pub source: &'static str,
+    pub entry_point: &'static str,
+    pub workgroup_size: u32,
+}
+
+/// Every shader of the crate, validated by a test with naga (no GPU needed).
+pub const SHADERS: &[ShaderInfo] = &[ShaderInfo {
+    name: "evaluate.wgsl",
+    source: include_str!("../../../shaders/evaluate.wgsl"),
+    entry_point: "evaluate",
+    workgroup_size: WORKGROUP_SIZE,
+}];
+
+#[derive(Debug, thiserror::Error)]
+pub enum GpuError {
+    #[error("no GPU adapter found (not even a software one such as lavapipe)")]
+    NoAdapter,
+    #[error("no hardware GPU adapter found")]
+    NoHardwareAdapter,
+    #[error("the adapter `{adapter}` refused a device: {message}")]
+    RequestDevice { adapter: String, message: String },
+    #[error("the adapter `{0}` cannot run compute shaders")]
+    NoCompute(String),
+    #[error("GPU error: {0}")]
+    Device(String),
+    #[error("the GPU device was lost: {0}")]
+    Lost(String),
+    #[error("the GPU did not finish within {0:?}")]
+    Timeout(Duration),
+    #[error(
+        "a population of {paths} paths needs {bytes} bytes in one buffer; the adapter allows {limit}"
+    )]
+    TooLarge {
+        paths: usize,
+        bytes: u64,
+        limit: u64,
+    },
+}
+
+impl From<GpuError> for EvalError {
+    fn from(e: GpuError) -> Self {
+        EvalError::Backend {
+            backend: "gpu",
+            message: e.to_string(),
+        }
+    }
+}
+
+/// The f32 GPU evaluator.
+pub struct GpuEvaluator {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    pipeline: Pipeline,
+    params: layout::Params,
+    scene: ScenarioBuffers,
+    /// Made at the first generation, grown (never shrunk) for a larger one.
+    pop: Option<PopulationBuffers>,
+    /// Bind groups for the last population size seen.
+    chunks: Vec<DispatchChunk>,
+    chunks_for: usize,
+    max_paths_per_dispatch: usize,
+    max_buffer_size: u64,
+    max_workgroups: u32,
+    start: [f64; 2],
+    m: usize,
+    adapter: wgpu::AdapterInfo,
+    /// Submit-to-done seconds of the last `run`.
+    device_s: f64,
+    health: adapter::Health,
+}
+
+impl GpuEvaluator {
+    /// Opens an adapter and uploads the scenario.
+    pub fn new(scenario: &Scenario, choice: AdapterChoice) -> Result<GpuEvaluator, GpuError> {
+        GpuEvaluator::with_context(&scenario.current, &Context::new(scenario), choice)
+    }
+
+    /// Opens an adapter and uploads the current `source` and the evaluation context `ctx`
+    /// (the one a CPU fallback then evaluates).
+    pub fn with_context(
+        source: &CurrentSource,
+        ctx: &Context,
+        choice: AdapterChoice,
+    ) -> Result<GpuEvaluator, GpuError> {
+        let opened = adapter::open(choice)?;
+        let device = opened.device;
+        let packed = pack::pack(source, ctx);
+        let scene = ScenarioBuffers::new(&device, &packed);
+        let pipeline = Pipeline::new(&device);
+        let limits = opened.limits;
+        let bytes_per_path = (ctx.m * 8).max(8) as u64;
+        let by_binding = (limits.max_storage_buffer_binding_size / bytes_per_path) as usize;
+        let max_paths_per_dispatch = (by_binding / PATH_ALIGN).max(1) * PATH_ALIGN;
+        let ev = GpuEvaluator {
+            device,
+            queue: opened.queue,
+            pipeline,
+            params: packed.params,
+            scene,
+            pop: None,
+            chunks: Vec::new(),
+            chunks_for: 0,
+            max_paths_per_dispatch,
+            max_buffer_size: limits.max_buffer_size,
+            max_workgroups: limits.max_compute_workgroups_per_dimension,
+            start: ctx.start,
+            m: ctx.m,
+            adapter: opened.info,
+            device_s: 0.0,
+            health: opened.health,
+        };
+        ev.health.check()?;
+        Ok(ev)
+    }
+
+    /// The adapter in use.
+    pub fn adapter(&self) -> &wgpu::AdapterInfo {
+        &self.adapter
+    }
+
+    /// `"NVIDIA H100 (Vulkan)"`.
+    pub fn adapter_label(&self) -> String {
+        format!("{} ({:?})", self.adapter.name, self.adapter.backend)
+    }
+
+    /// Caps the paths per dispatch (rounded up to a multiple of 64), so that tests can make a
+    /// small population take several dispatches.
+    pub fn with_max_paths_per_dispatch(mut self, paths: usize) -> GpuEvaluator {
+        let p = paths.div_ceil(PATH_ALIGN).max(1) * PATH_ALIGN;
+        self.max_paths_per_dispatch = self.max_paths_per_dispatch.min(p);
+        self.chunks.clear();
+        self.chunks_for = 0;
+        self
+    }
+
+    /// Caps the workgroups per grid dimension, so that tests can exercise the 2-D grid a
+    /// population above 65,535 paths takes, with a small population.
+    pub fn with_max_workgroups_per_dimension(mut self, n: u32) -> GpuEvaluator {
+        self.max_workgroups = self.max_workgroups.min(n.max(1));
+        self
+    }
+
+    /// Dispatches needed for `paths` paths.
+    pub fn dispatches_for(&self, paths: usize) -> usize {
+        paths.div_ceil(self.max_paths_per_dispatch)
+    }
+}
+
+impl Evaluator for GpuEvaluator {
+    fn describe(&self) -> String {
+        format!("gpu {}", self.adapter_label())
+    }
+
+    fn backend(&self) -> &'static str {
+        "gpu"
+    }
+
+    fn adapter(&self) -> Option<String> {
+        Some(self.adapter_label())
+    }
+
+    fn hardware_gpu(&self) -> bool {
+        adapter::is_hardware(self.adapter.device_type)
+    }
+
+    fn control_points(&self) -> usize {
+        self.m
+    }
+
+    fn set_scenario(&mut self, scenario: &Scenario) -> Result<(), EvalError> {
+        check_rebind(self.m, scenario)?;
+        self.health.check()?;
+        let packed = pack::pack(&scenario.current, &Context::new(scenario));
+        if !self.scene.overwrite(&self.queue, &packed) {
+            self.scene = ScenarioBuffers::new(&self.device, &packed);
+            // The bind groups name the old buffers.
+            self.chunks.clear();
+            self.chunks_for = 0;
+        }
+        self.params = packed.params;
+        self.start = scenario.start;
+        Ok(())
+    }
+
+    fn last_device_s(&self) -> Option<f64> {
+        Some(self.device_s)
+    }
+
+    fn evaluate(&mut self, cps: &[f64], out: &mut [Evaluation]) -> Result<(), EvalError> {
+        check_buffer(cps, out.len(), self.m)?;
+        if out.is_empty() {
+            return Ok(());
+        }
+        self.upload(cps)?;
+        self.run(out.len(), None, |results| {
+            out.par_iter_mut()
+                .zip(results.par_iter())
+                .with_min_len(4096)
+                .for_each(|(e, r)| *e = to_evaluation(r));
+        })?;
+        Ok(())
+    }
+}
+
+/// Whether GPU tests must fail rather than skip when no adapter exists.
+pub fn gpu_required() -> bool {
+    std::env::var("ASDPLAN_REQUIRE_GPU").is_ok_and(|v| v == "1")
+}

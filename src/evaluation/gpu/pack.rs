@@ -1,0 +1,171 @@
+//! Host data in the shader's layout and back: the scenario packed once (the current source,
+//! the spline table, the obstacles, all relative to S in f32), each generation's control
+//! points converted into the upload buffer, and the shader's flags read back as
+//! [`Evaluation`]s.
+
+use bytemuck::Zeroable;
+use rayon::prelude::*;
+
+use super::layout::{self, PathResult};
+use crate::evaluation::context::Context;
+use crate::evaluation::{Evaluation, Failure};
+use crate::model::field::CurrentSource;
+
+/// Everything the shader reads of a scenario, in its layout.
+pub struct Packed {
+    pub params: layout::Params,
+    pub vortices: Vec<layout::Vortex>,
+    pub obstacles: Vec<layout::Obstacle>,
+    /// The spline table's first basis index per sample and its weights.
+    pub first: Vec<u32>,
+    pub weights: Vec<f32>,
+    /// The gridded current, as the shader's `grid` binding lays it out: x nodes and y nodes
+    /// (cells relative to S), frame times (s), `(u, v)` per frame, row and node, and a land
+    /// flag (0 or 1) per cell. One zero when there is no grid (bindings may not be empty).
+    pub grid: Vec<f32>,
+}
+
+/// The `grid` binding's contents and the counts `Params` gives the shader.
+fn pack_grid(source: &CurrentSource, s: [f64; 2]) -> (Vec<f32>, [u32; 4]) {
+    let Some(g) = &source.grid else {
+        return (vec![0.0], [0, 0, 0, layout::GRID_NONE]);
+    };
+    let mut out = Vec::with_capacity(g.nx() + g.ny() + g.frames() + 2 * g.u.len() + g.land.len());
+    out.extend(g.xs.iter().map(|&x| (x - s[0]) as f32));
+    out.extend(g.ys.iter().map(|&y| (y - s[1]) as f32));
+    out.extend(g.times_s.iter().map(|&t| t as f32));
+    for (u, v) in g.u.iter().zip(&g.v) {
+        out.push(*u as f32);
+        out.push(*v as f32);
+    }
+    out.extend(g.land.iter().map(|&l| if l { 1.0f32 } else { 0.0 }));
+    let mode = if g.is_steady() {
+        layout::GRID_STEADY
+    } else {
+        layout::GRID_UNSTEADY
+    };
+    (out, [g.nx() as u32, g.ny() as u32, g.frames() as u32, mode])
+}
+
+/// Packs the current `source` and the context `ctx` (the same one a CPU fallback evaluates).
+/// Positions are relative to S, so f32 keeps ~1e-7 relative precision on what matters.
+pub fn pack(source: &CurrentSource, ctx: &Context) -> Packed {
+    let s = ctx.start;
+    let rel = |p: [f64; 2]| [(p[0] - s[0]) as f32, (p[1] - s[1]) as f32];
+    let (grid, [grid_nx, grid_ny, grid_frames, grid_mode]) = pack_grid(source, s);
+    let params = layout::Params {
+        n_points: ctx.table.samples() as u32,
+        n_segments: (ctx.table.samples() - 1) as u32,
+        m: ctx.m as u32,
+        degree: ctx.table.degree as u32,
+        n_vortices: source.vortices.len() as u32,
+        n_obstacles: ctx.discs.len() as u32,
+        debug: 0,
+        _pad0: 0,
+        speed2: (ctx.speed_mps * ctx.speed_mps) as f32,
+        cell_size_m: ctx.domain.cell_size_m as f32,
+        _pad1: 0.0,
+        _pad2: 0.0,
+        goal: rel(ctx.goal),
+        domain_lo: rel([0.0, 0.0]),
+        domain_hi: rel([ctx.domain.width, ctx.domain.height]),
+        background: source.background_mps.map(|x| x as f32),
+        grid_nx,
+        grid_ny,
+        grid_frames,
+        grid_mode,
+    };
+    let mut vortices: Vec<layout::Vortex> = source
+        .vortices
+        .iter()
+        .map(|v| {
+            let c = rel(v.center);
+            let z2 = v.radius * v.radius;
+            layout::Vortex {
+                cx: c[0],
+                cy: c[1],
+                a: (v.strength / (2.0 * std::f64::consts::PI)) as f32,
+                inv_z2: (1.0 / z2) as f32,
+            }
+        })
+        .collect();
+    let mut obstacles: Vec<layout::Obstacle> = ctx
+        .discs
+        .iter()
+        .map(|o| {
+            let c = rel(o.center);
+            layout::Obstacle {
+                cx: c[0],
+                cy: c[1],
+                vx: o.velocity[0] as f32,
+                vy: o.velocity[1] as f32,
+                r0: o.radius0 as f32,
+                growth: o.growth as f32,
+                _pad: [0.0; 2],
+            }
+        })
+        .collect();
+    // Storage bindings may not be empty; the counts in `params` keep the shader off these.
+    if vortices.is_empty() {
+        vortices.push(layout::Vortex::zeroed());
+    }
+    if obstacles.is_empty() {
+        obstacles.push(layout::Obstacle::zeroed());
+    }
+    Packed {
+        params,
+        vortices,
+        obstacles,
+        first: ctx.table.first.clone(),
+        weights: ctx.table.weights.iter().map(|&w| w as f32).collect(),
+        grid,
+    }
+}
+
+/// Coordinates per leaf of the parallel conversion: a leaf's f32 copy (16 KiB) stays in L1
+/// before it goes to the mapped memory in one copy.
+const LEAF: usize = 4096;
+
+/// `dst[i] = (cps[i] - start[i % 2]) as f32`, leaf by leaf over the rayon pool.
+pub fn write_relative(dst: wgpu::WriteOnly<'_, [u8]>, cps: &[f64], start: [f64; 2]) {
+    let (leaves, rest) = dst.into_chunks::<{ LEAF * 4 }>();
+    // Sized leaves are `Send`; the slice of them is not, hence the Vec (one per generation).
+    let leaves: Vec<wgpu::WriteOnly<'_, [u8; LEAF * 4]>> = leaves.into_iter().collect();
+    let (full, tail) = cps.split_at(leaves.len() * LEAF);
+    leaves
+        .into_par_iter()
+        .zip(full.par_chunks(LEAF))
+        .for_each(|(d, c)| write_leaf(d.into(), c, start));
+    write_leaf(rest, tail, start);
+}
+
+fn write_leaf(mut dst: wgpu::WriteOnly<'_, [u8]>, cps: &[f64], start: [f64; 2]) {
+    let mut leaf = [0f32; LEAF];
+    for (q, p) in leaf.chunks_exact_mut(2).zip(cps.chunks_exact(2)) {
+        q[0] = (p[0] - start[0]) as f32;
+        q[1] = (p[1] - start[1]) as f32;
+    }
+    dst.copy_from_slice(bytemuck::cast_slice(&leaf[..cps.len()]));
+}
+
+/// The shader's flags in MODEL.md §14 order.
+pub fn to_evaluation(r: &PathResult) -> Evaluation {
+    let t = r.travel_time_s as f64;
+    let failure = if r.flags & layout::LAND != 0 {
+        Some(Failure::Land)
+    } else if r.flags & layout::INFEASIBLE != 0 {
+        Some(Failure::CurrentTooStrong)
+    } else if r.flags & layout::OUT_OF_DOMAIN != 0 {
+        Some(Failure::OutOfDomain)
+    } else if r.flags & layout::COLLISION != 0 {
+        Some(Failure::Collision)
+    } else {
+        None
+    };
+    Evaluation {
+        cost_s: if failure.is_none() { t } else { f64::INFINITY },
+        travel_time_s: (!matches!(failure, Some(Failure::CurrentTooStrong | Failure::Land)))
+            .then_some(t),
+        failure,
+    }
+}

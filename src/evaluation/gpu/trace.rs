@@ -1,0 +1,58 @@
+//! One path's points and arrival times as the shader computed them (its `debug` mode): the
+//! stage-by-stage view the parity tests compare with the CPU reference.
+
+use super::dispatch::TIMEOUT;
+use super::{GpuError, GpuEvaluator};
+use crate::evaluation::{EvalError, check_buffer};
+
+impl GpuEvaluator {
+    /// Path points (cells, absolute) and arrival times of one path.
+    pub fn trace(&mut self, cps: &[f64]) -> Result<(Vec<[f64; 2]>, Vec<f64>), EvalError> {
+        check_buffer(cps, 1, self.m)?;
+        self.upload(cps)?;
+        let n_points = self.params.n_points as u64;
+        let trace = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("trace"),
+            size: n_points * 16,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let download = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("trace download"),
+            size: n_points * 16,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let mut p = self.params;
+        p.debug = 1;
+        self.queue
+            .write_buffer(&self.scene.params, 0, bytemuck::bytes_of(&p));
+        let ran = self.run(1, Some(&trace), |_| {});
+        self.queue
+            .write_buffer(&self.scene.params, 0, bytemuck::bytes_of(&self.params));
+        // The trace's bind groups must not serve the next generation.
+        self.chunks.clear();
+        self.chunks_for = 0;
+        ran?;
+        let mut encoder = self.device.create_command_encoder(&Default::default());
+        encoder.copy_buffer_to_buffer(&trace, 0, &download, 0, n_points * 16);
+        self.queue.submit([encoder.finish()]);
+        download.map_async(wgpu::MapMode::Read, .., |_| {});
+        self.device
+            .poll(wgpu::PollType::Wait {
+                submission_index: None,
+                timeout: Some(TIMEOUT),
+            })
+            .map_err(|e| GpuError::Device(e.to_string()))?;
+        let view = download
+            .get_mapped_range(..)
+            .map_err(|e| GpuError::Device(e.to_string()))?;
+        let raw: &[[f32; 4]] = bytemuck::cast_slice(&view);
+        let points = raw
+            .iter()
+            .map(|q| [q[0] as f64 + self.start[0], q[1] as f64 + self.start[1]])
+            .collect();
+        let times = raw.iter().map(|q| q[2] as f64).collect();
+        Ok((points, times))
+    }
+}

@@ -1,0 +1,144 @@
+//! The `eval` interface's files (MODEL.md §14): candidate paths in, one result per path out.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::Evaluation;
+
+/// `{"paths": [[[x1, y1], ..., [xm, ym]], ...]}`: the free control points of each path, cells.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PathsFile {
+    pub paths: Vec<Vec<[f64; 2]>>,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum PathsError {
+    #[error("{}: cannot read the file: {cause}", path.display())]
+    Read {
+        path: PathBuf,
+        cause: std::io::Error,
+    },
+    #[error("{}: key `{key}`: expected {{\"paths\": [[[x, y], ...], ...]}}: {message}", path.display())]
+    Parse {
+        path: PathBuf,
+        key: String,
+        message: String,
+    },
+    #[error(
+        "{}: key `paths[{index}]`: expected {m} control points (the scenario's \
+         path.control_points), got {got}", path.display()
+    )]
+    Count {
+        path: PathBuf,
+        index: usize,
+        m: usize,
+        got: usize,
+    },
+}
+
+/// Reads a paths file and flattens it into the evaluator's buffer, checking each path has
+/// the scenario's `m` control points.
+pub fn read_paths(path: &Path, m: usize) -> Result<Vec<f64>, PathsError> {
+    let text = std::fs::read_to_string(path).map_err(|cause| PathsError::Read {
+        path: path.to_owned(),
+        cause,
+    })?;
+    parse_paths(&text, path, m)
+}
+
+/// [`read_paths`] on text already read; `path` labels the errors.
+pub fn parse_paths(text: &str, path: &Path, m: usize) -> Result<Vec<f64>, PathsError> {
+    let mut de = serde_json::Deserializer::from_str(text);
+    let file: PathsFile = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+        let key = e.path().to_string();
+        PathsError::Parse {
+            path: path.to_owned(),
+            key: if key == "." {
+                "(top level)".into()
+            } else {
+                key
+            },
+            message: e.into_inner().to_string(),
+        }
+    })?;
+    let mut flat = Vec::with_capacity(file.paths.len() * 2 * m);
+    for (index, p) in file.paths.iter().enumerate() {
+        if p.len() != m {
+            return Err(PathsError::Count {
+                path: path.to_owned(),
+                index,
+                m,
+                got: p.len(),
+            });
+        }
+        flat.extend(p.iter().flatten());
+    }
+    Ok(flat)
+}
+
+/// One path's entry in `{"results": [...]}`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct EvalResult {
+    pub cost_s: Option<f64>,
+    pub feasible: bool,
+    pub reason: Option<&'static str>,
+    pub travel_time_s: Option<f64>,
+}
+
+impl From<&Evaluation> for EvalResult {
+    fn from(e: &Evaluation) -> EvalResult {
+        EvalResult {
+            cost_s: e.cost_s.is_finite().then_some(e.cost_s),
+            feasible: e.feasible(),
+            reason: e.failure.map(|f| f.as_str()),
+            travel_time_s: e.travel_time_s,
+        }
+    }
+}
+
+/// What `eval` prints.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct EvalOutput {
+    pub results: Vec<EvalResult>,
+}
+
+impl EvalOutput {
+    pub fn new(evaluations: &[Evaluation]) -> EvalOutput {
+        EvalOutput {
+            results: evaluations.iter().map(EvalResult::from).collect(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::evaluation::Failure;
+
+    #[test]
+    fn paths_are_flattened_and_counted() {
+        let p = Path::new("p.json");
+        let flat = parse_paths(r#"{"paths": [[[1, 2], [3, 4]], [[5, 6], [7, 8]]]}"#, p, 2);
+        assert_eq!(flat.unwrap(), [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0]);
+        let e = parse_paths(r#"{"paths": [[[1, 2]]]}"#, p, 2).unwrap_err();
+        assert!(e.to_string().contains("paths[0]") && e.to_string().contains("got 1"));
+        let e = parse_paths(r#"{"path": []}"#, p, 2).unwrap_err();
+        assert!(e.to_string().starts_with("p.json: key `"), "{e}");
+    }
+
+    #[test]
+    fn a_colliding_path_keeps_its_travel_time_and_no_cost() {
+        let e = Evaluation {
+            cost_s: f64::INFINITY,
+            travel_time_s: Some(12.5),
+            failure: Some(Failure::Collision),
+        };
+        let r = EvalResult::from(&e);
+        assert_eq!(
+            serde_json::to_string(&r).unwrap(),
+            r#"{"cost_s":null,"feasible":false,"reason":"collision","travel_time_s":12.5}"#
+        );
+    }
+}

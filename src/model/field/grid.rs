@@ -1,0 +1,232 @@
+//! A gridded current in the domain's frame (MODEL.md §15): node coordinates in cells, frame
+//! times in seconds after the mission's start, velocities in m/s, land per grid cell.
+//!
+//! The file's own axes (lon/lat or projected metres) are converted to cells once when it is
+//! read (`field::netcdf`). The projection is affine in each axis, so bilinear interpolation
+//! in cells is bilinear interpolation in the file's axes, and the CPU and GPU evaluators
+//! both work from these arrays. The WGSL twin of [`Grid::sample`] is `grid_sample` in
+//! `shaders/evaluate.wgsl` (and its f32 port, `evaluation::gpu::evaluate_wgsl`).
+
+use std::path::PathBuf;
+
+/// What a scenario's grid was read from, for reports, `grid-info` and result hashes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GridOrigin {
+    pub file: PathBuf,
+    /// SHA-256 (hex) of the NetCDF file's bytes.
+    pub sha256: String,
+    pub u_variable: String,
+    pub v_variable: String,
+    /// `true` for lon/lat axes, `false` for projected metres.
+    pub geographic: bool,
+    /// Absolute time (s since 1970, UTC) of the mission's start, `t = 0`.
+    pub start_epoch: f64,
+}
+
+/// A rectilinear grid of velocities over time, in the domain's units.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Grid {
+    pub origin: GridOrigin,
+    /// Node x coordinates, cells, strictly increasing, at least 2.
+    pub xs: Vec<f64>,
+    /// Node y coordinates, cells, strictly increasing, at least 2.
+    pub ys: Vec<f64>,
+    /// Frame times, seconds after the mission's start, strictly increasing, at least 1.
+    pub times_s: Vec<f64>,
+    /// East velocity, m/s, `[frame][j][i]` (row `j` along y); 0 at land nodes.
+    pub u: Vec<f64>,
+    /// North velocity, m/s, same layout.
+    pub v: Vec<f64>,
+    /// Per grid cell `[j][i]` (`(ny - 1) x (nx - 1)`): whether a corner is a land node.
+    pub land: Vec<bool>,
+    /// Whether each node is land, `[j][i]`: for figures and `grid-info`.
+    pub land_nodes: Vec<bool>,
+    /// Points are clamped to this rectangle (the domain, cells) before they are looked up:
+    /// a path that leaves the domain still has a current (and a travel time, §14).
+    pub clamp_to: [f64; 2],
+}
+
+impl Grid {
+    pub fn nx(&self) -> usize {
+        self.xs.len()
+    }
+    pub fn ny(&self) -> usize {
+        self.ys.len()
+    }
+    pub fn frames(&self) -> usize {
+        self.times_s.len()
+    }
+
+    /// One frame or none over time: the current does not depend on when a point is reached.
+    pub fn is_steady(&self) -> bool {
+        self.frames() == 1
+    }
+
+    /// The largest node speed: bilinear and linear interpolation form convex combinations
+    /// of node vectors, so no interpolated current is faster.
+    pub fn peak_speed_mps(&self) -> f64 {
+        self.u
+            .iter()
+            .zip(&self.v)
+            .map(|(u, v)| u.hypot(*v))
+            .fold(0.0, f64::max)
+    }
+
+    /// The cell holding coordinate `x` on `axis`: the one above and to the right of a node
+    /// it lies on, the last one on the last node (MODEL.md §15), and the fraction across it.
+    #[inline]
+    fn locate(axis: &[f64], x: f64) -> (usize, f64) {
+        let i = axis.partition_point(|&a| a <= x).clamp(1, axis.len() - 1) - 1;
+        (i, (x - axis[i]) / (axis[i + 1] - axis[i]))
+    }
+
+    /// The frame pair bracketing `t_s` and the weight of the later one; the nearest frame
+    /// holds before the first and after the last.
+    #[inline]
+    pub fn bracket(&self, t_s: f64) -> (usize, usize, f64) {
+        let n = self.times_s.len();
+        if n == 1 || t_s <= self.times_s[0] {
+            return (0, 0, 0.0);
+        }
+        if t_s >= self.times_s[n - 1] {
+            return (n - 1, n - 1, 0.0);
+        }
+        let k = self.times_s.partition_point(|&a| a <= t_s) - 1;
+        let w = (t_s - self.times_s[k]) / (self.times_s[k + 1] - self.times_s[k]);
+        (k, k + 1, w)
+    }
+
+    /// Whether the point (cells) lies in a cell with a land corner, where the current is
+    /// undefined. Does not depend on time.
+    pub fn is_land(&self, p: [f64; 2]) -> bool {
+        let (i, _, j, _) = self.cell(p);
+        self.land[j * (self.nx() - 1) + i]
+    }
+
+    /// The cell holding `p` (cells), clamped to the domain: `(i, fx, j, fy)`.
+    #[inline]
+    fn cell(&self, p: [f64; 2]) -> (usize, f64, usize, f64) {
+        let (i, fx) = Grid::locate(&self.xs, p[0].clamp(0.0, self.clamp_to[0]));
+        let (j, fy) = Grid::locate(&self.ys, p[1].clamp(0.0, self.clamp_to[1]));
+        (i, fx, j, fy)
+    }
+
+    /// How close `p` lies to the edge of a cell with a land corner, in fractions of its
+    /// cell's width (MODEL.md §15's agreement exemption); infinite away from land.
+    pub fn land_margin(&self, p: [f64; 2]) -> f64 {
+        let (i, fx, j, fy) = self.cell(p);
+        let (cx, cy) = (self.nx() - 1, self.ny() - 1);
+        let near_land = (j.saturating_sub(1)..=(j + 1).min(cy - 1))
+            .any(|b| (i.saturating_sub(1)..=(i + 1).min(cx - 1)).any(|a| self.land[b * cx + a]));
+        if near_land {
+            fx.min(1.0 - fx).min(fy).min(1.0 - fy).abs()
+        } else {
+            f64::INFINITY
+        }
+    }
+
+    /// The grid's current at `p` (cells) at `t_s`, bilinear in space and linear in time;
+    /// `None` over land.
+    #[inline]
+    pub fn sample(&self, t_s: f64, p: [f64; 2]) -> Option<[f64; 2]> {
+        let (i, fx, j, fy) = self.cell(p);
+        let nx = self.nx();
+        if self.land[j * (nx - 1) + i] {
+            return None;
+        }
+        let (k0, k1, w) = self.bracket(t_s);
+        let node = self.nx() * self.ny();
+        let at = |k: usize, a: &[f64]| {
+            let b = k * node + j * nx + i;
+            let (v00, v10, v01, v11) = (a[b], a[b + 1], a[b + nx], a[b + nx + 1]);
+            (1.0 - fy) * ((1.0 - fx) * v00 + fx * v10) + fy * ((1.0 - fx) * v01 + fx * v11)
+        };
+        let u0 = at(k0, &self.u);
+        let v0 = at(k0, &self.v);
+        if k0 == k1 {
+            return Some([u0, v0]);
+        }
+        let (u1, v1) = (at(k1, &self.u), at(k1, &self.v));
+        Some([(1.0 - w) * u0 + w * u1, (1.0 - w) * v0 + w * v1])
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+
+    /// A grid of `nx x ny` nodes spaced `h` cells from (0, 0), frames at `times`, with the
+    /// velocity `f(x, y, t)` at each node.
+    pub fn analytic(
+        nx: usize,
+        ny: usize,
+        h: f64,
+        times: &[f64],
+        f: impl Fn(f64, f64, f64) -> [f64; 2],
+    ) -> Grid {
+        let xs: Vec<f64> = (0..nx).map(|i| i as f64 * h).collect();
+        let ys: Vec<f64> = (0..ny).map(|j| j as f64 * h).collect();
+        let (mut u, mut v) = (Vec::new(), Vec::new());
+        for &t in times {
+            for &y in &ys {
+                for &x in &xs {
+                    let c = f(x, y, t);
+                    u.push(c[0]);
+                    v.push(c[1]);
+                }
+            }
+        }
+        Grid {
+            origin: GridOrigin {
+                file: "test.nc".into(),
+                sha256: String::new(),
+                u_variable: "u".into(),
+                v_variable: "v".into(),
+                geographic: false,
+                start_epoch: 0.0,
+            },
+            clamp_to: [xs[nx - 1], ys[ny - 1]],
+            xs,
+            ys,
+            times_s: times.to_vec(),
+            u,
+            v,
+            land: vec![false; (nx - 1) * (ny - 1)],
+            land_nodes: vec![false; nx * ny],
+        }
+    }
+
+    #[test]
+    fn bilinear_reproduces_a_bilinear_field_and_nodes_exactly() {
+        // u = 1 + 0.1 x + 0.02 y + 0.003 x y is bilinear, so interpolation is exact.
+        let f = |x: f64, y: f64, _t: f64| [1.0 + 0.1 * x + 0.02 * y + 0.003 * x * y, -0.5];
+        let g = analytic(5, 4, 2.5, &[0.0], f);
+        for p in [[0.0, 0.0], [1.3, 2.2], [9.99, 7.5], [10.0, 7.5], [5.0, 5.0]] {
+            let c = g.sample(0.0, p).unwrap();
+            assert!((c[0] - f(p[0], p[1], 0.0)[0]).abs() < 1e-12, "{p:?}");
+            assert_eq!(c[1], -0.5);
+        }
+        // Outside the domain rectangle the nearest domain point's current holds.
+        assert_eq!(g.sample(0.0, [-3.0, 2.0]), g.sample(0.0, [0.0, 2.0]));
+    }
+
+    #[test]
+    fn linear_in_time_with_nearest_frame_outside() {
+        let g = analytic(2, 2, 10.0, &[0.0, 3600.0], |_, _, t| [t / 3600.0, 0.0]);
+        assert_eq!(g.sample(900.0, [5.0, 5.0]).unwrap()[0], 0.25);
+        assert_eq!(g.sample(-5.0, [5.0, 5.0]).unwrap()[0], 0.0);
+        assert_eq!(g.sample(1e6, [5.0, 5.0]).unwrap()[0], 1.0);
+        assert!(!g.is_steady());
+    }
+
+    #[test]
+    fn a_land_corner_makes_the_cell_undefined_and_only_that_cell() {
+        let mut g = analytic(3, 2, 1.0, &[0.0], |_, _, _| [0.2, 0.1]);
+        // Node (2, 0) is land: cell 1 (x in [1, 2]) has it as a corner, cell 0 does not.
+        g.land = vec![false, true];
+        assert!(g.sample(0.0, [1.5, 0.5]).is_none() && g.is_land([1.5, 0.5]));
+        assert!(g.sample(0.0, [0.5, 0.5]).is_some());
+        // A point on the interior node x = 1 belongs to the cell to its right.
+        assert!(g.sample(0.0, [1.0, 0.5]).is_none());
+    }
+}

@@ -1,0 +1,785 @@
+//! Reading a gridded current from NetCDF (classic or NetCDF-4/HDF5) into a [`Grid`] in the
+//! domain's frame, by the rules of MODEL.md §15: which variables, which axes, how values
+//! are unpacked and masked, which units, which times.
+//!
+//! Only the window of nodes that covers the domain is read and kept, so a basin-wide forecast costs what the domain needs.
+//! Every failure is a [`GridError`] naming the scenario key or the NetCDF variable at fault;
+//! the reader crate is also guarded against panics on hostile files.
+
+use std::path::{Path, PathBuf};
+
+use netcdf_reader::{NcFile, NcSliceInfo, NcSliceInfoElem, NcType, NcVariable};
+
+use super::cftime::{self, Epoch};
+use super::grid::{Grid, GridOrigin};
+use crate::model::geo::Projection;
+
+/// A grid that cannot be used: the scenario key (or `variable `uo``) and what is wrong.
+#[derive(Debug, Clone, thiserror::Error)]
+#[error("{key}: {message}")]
+pub struct GridError {
+    pub key: String,
+    pub message: String,
+}
+
+fn err(key: impl Into<String>, message: impl Into<String>) -> GridError {
+    GridError {
+        key: key.into(),
+        message: message.into(),
+    }
+}
+
+/// What a scenario asks of its grid (MODEL.md §15), in the scenario's units.
+#[derive(Debug, Clone)]
+pub struct GridRequest {
+    pub file: PathBuf,
+    pub u: Option<String>,
+    pub v: Option<String>,
+    pub depth_index: usize,
+    /// `domain.origin_lonlat`.
+    pub origin_lonlat: Option<[f64; 2]>,
+    pub cell_size_m: f64,
+    /// Domain width and height, cells.
+    pub extent: [f64; 2],
+    /// `mission.start_time`, parsed.
+    pub start_time: Option<Epoch>,
+}
+
+/// Values beyond this many per variable are refused: a typo in a window, or a hostile header.
+const MAX_VALUES: u64 = 64 << 20;
+
+/// Runs `f`, catching a panic of the reader (on a malformed file) without the panic hook's
+/// message, which would read as a crash of ours.
+fn quietly<T>(f: impl FnOnce() -> T) -> std::thread::Result<T> {
+    let hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(|_| {}));
+    let out = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
+    std::panic::set_hook(hook);
+    out
+}
+
+/// Opens the file, catching a panic of the reader on a malformed one.
+fn open(path: &Path) -> Result<(NcFile, Vec<u8>), GridError> {
+    let key = "current.grid.file";
+    let bytes = std::fs::read(path)
+        .map_err(|e| err(key, format!("cannot read `{}`: {e}", path.display())))?;
+    let copy = bytes.clone();
+    let opened = quietly(move || NcFile::from_vec(copy));
+    match opened {
+        Ok(Ok(f)) => Ok((f, bytes)),
+        Ok(Err(e)) => Err(err(
+            key,
+            format!("`{}` is not a readable NetCDF file: {e}", path.display()),
+        )),
+        Err(_) => Err(err(
+            key,
+            format!(
+                "`{}` is malformed (the NetCDF reader gave up)",
+                path.display()
+            ),
+        )),
+    }
+}
+
+/// Runs a read, turning a panic of the reader into an error about the variable.
+fn guarded<T>(
+    what: &str,
+    f: impl FnOnce() -> Result<T, netcdf_reader::Error>,
+) -> Result<T, GridError> {
+    match quietly(f) {
+        Ok(Ok(v)) => Ok(v),
+        Ok(Err(e)) => Err(err(
+            format!("variable `{what}`"),
+            format!("cannot be read: {e}"),
+        )),
+        Err(_) => Err(err(
+            format!("variable `{what}`"),
+            "cannot be read: the file is malformed",
+        )),
+    }
+}
+
+fn attr_str(v: &NcVariable, name: &str) -> Option<String> {
+    v.attribute(name)
+        .and_then(|a| a.value.as_string())
+        .map(|s| s.trim().to_owned())
+}
+
+fn attr_f64(v: &NcVariable, name: &str) -> Option<f64> {
+    v.attribute(name).and_then(|a| a.value.as_f64())
+}
+
+fn attr_f64s(v: &NcVariable, name: &str) -> Option<Vec<f64>> {
+    v.attribute(name).and_then(|a| a.value.as_f64_vec())
+}
+
+/// The velocity variables: as named, else by `standard_name`, else by the usual names.
+fn velocity_names(
+    file: &NcFile,
+    u: Option<&str>,
+    v: Option<&str>,
+) -> Result<(String, String), GridError> {
+    let vars = file
+        .variables()
+        .map_err(|e| err("current.grid.file", e.to_string()))?;
+    let has = |n: &str| vars.iter().any(|x| x.name() == n);
+    let by_standard = |sn: &str| {
+        vars.iter()
+            .find(|x| attr_str(x, "standard_name").as_deref() == Some(sn))
+            .map(|x| x.name().to_owned())
+    };
+    let pick = |given: Option<&str>, key: &str, sn: &str, names: [&str; 3]| {
+        if let Some(g) = given {
+            return if has(g) {
+                Ok(g.to_owned())
+            } else {
+                Err(err(key, format!("the file has no variable `{g}`")))
+            };
+        }
+        by_standard(sn)
+            .or_else(|| names.iter().find(|n| has(n)).map(|n| (*n).to_owned()))
+            .ok_or_else(|| {
+                err(
+                    key,
+                    format!(
+                        "no variable with standard_name {sn} nor one named {} in the file; \
+                         name it with `{key}`",
+                        names.join(", ")
+                    ),
+                )
+            })
+    };
+    Ok((
+        pick(
+            u,
+            "current.grid.u",
+            "eastward_sea_water_velocity",
+            ["uo", "water_u", "u"],
+        )?,
+        pick(
+            v,
+            "current.grid.v",
+            "northward_sea_water_velocity",
+            ["vo", "water_v", "v"],
+        )?,
+    ))
+}
+
+/// A spatial axis as the file writes it.
+struct Axis {
+    name: String,
+    units: String,
+    values: Vec<f64>,
+    /// `None` for degrees; metres per unit for a projected axis.
+    metres: Option<f64>,
+}
+
+fn read_axis(file: &NcFile, dim: &str, lon_like: bool) -> Result<Axis, GridError> {
+    let key = format!("variable `{dim}`");
+    let var = file.variable(dim).map_err(|_| {
+        err(
+            key.clone(),
+            "the dimension has no coordinate variable of the same name",
+        )
+    })?;
+    let units = attr_str(var, "units").unwrap_or_default();
+    let lower = dim.to_ascii_lowercase();
+    let names: &[&str] = if lon_like {
+        &["lon", "longitude"]
+    } else {
+        &["lat", "latitude"]
+    };
+    let degrees = if lon_like {
+        "degrees_east"
+    } else {
+        "degrees_north"
+    };
+    let metres = match units.as_str() {
+        u if u == degrees => None,
+        "m" | "metre" | "meter" => Some(1.0),
+        "km" => Some(1000.0),
+        "" if names.contains(&lower.as_str()) => None,
+        other => {
+            return Err(err(
+                key,
+                format!("units `{other}` are neither {degrees} nor m, metre, meter or km"),
+            ));
+        }
+    };
+    let values: Vec<f64> = guarded(dim, || file.read_variable_as_f64(dim))?
+        .iter()
+        .copied()
+        .collect();
+    if values.len() < 2 {
+        return Err(err(key, "the axis needs at least 2 nodes"));
+    }
+    if values.iter().any(|x| !x.is_finite()) {
+        return Err(err(key, "the axis has a value that is not a finite number"));
+    }
+    let up = values.windows(2).all(|w| w[1] > w[0]);
+    let down = values.windows(2).all(|w| w[1] < w[0]);
+    if !up && !down {
+        return Err(err(key, "the axis is not strictly monotonic"));
+    }
+    Ok(Axis {
+        name: dim.to_owned(),
+        units,
+        values,
+        metres,
+    })
+}
+
+/// The axis in cells, in increasing order, and whether it was reversed.
+fn to_cells(values: &[f64], f: impl Fn(f64) -> f64) -> (Vec<f64>, bool) {
+    let mut c: Vec<f64> = values.iter().map(|&x| f(x)).collect();
+    let reversed = c[0] > c[c.len() - 1];
+    if reversed {
+        c.reverse();
+    }
+    (c, reversed)
+}
+
+/// The node window `[lo, hi]` of an increasing axis that covers `[0, extent]` (points are
+/// clamped to the domain, so no node beyond it is ever used); `None` when the axis does not
+/// cover it.
+fn window(axis: &[f64], extent: f64) -> Option<(usize, usize)> {
+    if axis[0] > 0.0 || axis[axis.len() - 1] < extent {
+        return None;
+    }
+    let lo = axis.partition_point(|&a| a <= 0.0).saturating_sub(1);
+    let hi = axis.partition_point(|&a| a < extent).min(axis.len() - 1);
+    Some((lo, hi.max(lo + 1)))
+}
+
+/// Everything `grid-info` reports about a file.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct GridInfo {
+    pub file: String,
+    pub format: String,
+    pub variables: Vec<String>,
+    pub u: String,
+    pub v: String,
+    pub dimensions: Vec<String>,
+    pub x_axis: String,
+    pub y_axis: String,
+    /// The axes' `units` as the file writes them.
+    pub axis_units: [String; 2],
+    pub geographic: bool,
+    pub x_range: [f64; 2],
+    pub y_range: [f64; 2],
+    pub nodes: [usize; 2],
+    pub depth_levels: Option<usize>,
+    pub frames: usize,
+    pub time_range: Option<[String; 2]>,
+    /// Of the nodes at the chosen depth.
+    pub land_fraction: f64,
+    pub peak_speed_mps: f64,
+}
+
+/// Raw values of `name` at one depth, every frame, the node window `xw x yw`, as
+/// `[frame][j][i]` in the file's index order.
+struct Values {
+    data: Vec<f64>,
+    frames: usize,
+}
+
+fn default_fill(t: &NcType) -> Option<f64> {
+    Some(match t {
+        NcType::Byte => -127.0,
+        NcType::Short => -32767.0,
+        NcType::Int => -2_147_483_647.0,
+        NcType::Float => 9.969_21e36_f32 as f64,
+        NcType::Double => 9.969_209_968_386_869e36,
+        NcType::UByte => 255.0,
+        NcType::UShort => 65535.0,
+        NcType::UInt => 4_294_967_295.0,
+        _ => return None,
+    })
+}
+
+/// `value = raw * scale + offset`, NaN where the raw value is missing (MODEL.md §15).
+fn unpack(var: &NcVariable, raw: &mut [f64], units_factor: f64) {
+    let fill = attr_f64(var, "_FillValue").or_else(|| default_fill(var.dtype()));
+    let missing = attr_f64s(var, "missing_value").unwrap_or_default();
+    let range = attr_f64s(var, "valid_range");
+    let vmin = attr_f64(var, "valid_min").or(range.as_ref().and_then(|r| r.first().copied()));
+    let vmax = attr_f64(var, "valid_max").or(range.as_ref().and_then(|r| r.get(1).copied()));
+    let scale = attr_f64(var, "scale_factor").unwrap_or(1.0);
+    let offset = attr_f64(var, "add_offset").unwrap_or(0.0);
+    for x in raw {
+        let r = *x;
+        let gone = r.is_nan()
+            || Some(r) == fill
+            || missing.contains(&r)
+            || vmin.is_some_and(|lo| r < lo)
+            || vmax.is_some_and(|hi| r > hi);
+        *x = if gone {
+            f64::NAN
+        } else {
+            (r * scale + offset) * units_factor
+        };
+    }
+}
+
+fn velocity_units(var: &NcVariable, key: &str) -> Result<f64, GridError> {
+    let units = attr_str(var, "units").unwrap_or_default();
+    match units.as_str() {
+        "m s-1" | "m/s" | "m.s-1" | "meter second-1" | "meters/second" => Ok(1.0),
+        "cm s-1" | "cm/s" => Ok(0.01),
+        other => Err(err(
+            key,
+            format!(
+                "variable `{}` has units `{other}`; expected m/s (m s-1, m/s, m.s-1, meter \
+                 second-1, meters/second) or cm/s (cm s-1, cm/s)",
+                var.name()
+            ),
+        )),
+    }
+}
+
+/// The velocity variables' layout: dimension names and which index is time and depth.
+struct Layout {
+    dims: Vec<String>,
+    shape: Vec<u64>,
+    time: Option<usize>,
+    depth: Option<usize>,
+}
+
+fn layout(u: &NcVariable, v: &NcVariable) -> Result<Layout, GridError> {
+    let dims: Vec<String> = u.dimensions().iter().map(|d| d.name.clone()).collect();
+    let vdims: Vec<String> = v.dimensions().iter().map(|d| d.name.clone()).collect();
+    if dims != vdims {
+        return Err(err(
+            "current.grid.v",
+            format!(
+                "`{}` has dimensions ({}) but `{}` has ({}); they must match",
+                u.name(),
+                dims.join(", "),
+                v.name(),
+                vdims.join(", ")
+            ),
+        ));
+    }
+    let (time, depth) = match dims.len() {
+        2 => (None, None),
+        3 => (Some(0), None),
+        4 => (Some(0), Some(1)),
+        n => {
+            return Err(err(
+                format!("variable `{}`", u.name()),
+                format!("has {n} dimensions; expected (y, x), (time, y, x) or (time, depth, y, x)"),
+            ));
+        }
+    };
+    Ok(Layout {
+        dims,
+        shape: u.shape(),
+        time,
+        depth,
+    })
+}
+
+fn read_values(
+    file: &NcFile,
+    var: &NcVariable,
+    lay: &Layout,
+    depth_index: usize,
+    xw: (usize, usize),
+    yw: (usize, usize),
+    key: &str,
+) -> Result<Values, GridError> {
+    let units_factor = velocity_units(var, key)?;
+    let frames = lay.time.map_or(1, |t| lay.shape[t] as usize);
+    let nx = (xw.1 - xw.0 + 1) as u64;
+    let ny = (yw.1 - yw.0 + 1) as u64;
+    if (frames as u64).saturating_mul(nx).saturating_mul(ny) > MAX_VALUES {
+        return Err(err(
+            format!("variable `{}`", var.name()),
+            format!("the window over the domain holds more than {MAX_VALUES} values"),
+        ));
+    }
+    let slice = |a: usize, b: usize| NcSliceInfoElem::Slice {
+        start: a as u64,
+        end: b as u64 + 1,
+        step: 1,
+    };
+    let mut sel = Vec::new();
+    if lay.time.is_some() {
+        sel.push(slice(0, frames - 1));
+    }
+    if lay.depth.is_some() {
+        sel.push(slice(depth_index, depth_index));
+    }
+    sel.push(slice(yw.0, yw.1));
+    sel.push(slice(xw.0, xw.1));
+    let info = NcSliceInfo { selections: sel };
+    let arr = guarded(var.name(), || {
+        file.read_variable_slice_as_f64(var.name(), &info)
+    })?;
+    let mut data: Vec<f64> = arr.iter().copied().collect();
+    if data.len() as u64 != frames as u64 * nx * ny {
+        return Err(err(
+            format!("variable `{}`", var.name()),
+            format!(
+                "read {} values where the window holds {}",
+                data.len(),
+                frames as u64 * nx * ny
+            ),
+        ));
+    }
+    unpack(var, &mut data, units_factor);
+    Ok(Values { data, frames })
+}
+
+/// The frame times of the velocity variables' time axis, absolute.
+fn read_times(file: &NcFile, lay: &Layout) -> Result<Option<Vec<Epoch>>, GridError> {
+    let Some(t) = lay.time else { return Ok(None) };
+    let name = &lay.dims[t];
+    let key = format!("variable `{name}`");
+    let var = file
+        .variable(name)
+        .map_err(|_| err(key.clone(), "the time dimension has no coordinate variable"))?;
+    let units =
+        attr_str(var, "units").ok_or_else(|| err(key.clone(), "the time axis has no `units`"))?;
+    let calendar = attr_str(var, "calendar");
+    let (scale, epoch) =
+        cftime::parse_units(&units, calendar.as_deref()).map_err(|m| err(key.clone(), m))?;
+    let raw: Vec<f64> = guarded(name, || file.read_variable_as_f64(name))?
+        .iter()
+        .copied()
+        .collect();
+    if raw.iter().any(|x| !x.is_finite()) || raw.windows(2).any(|w| w[1] <= w[0]) {
+        return Err(err(key, "the times are not finite and strictly increasing"));
+    }
+    Ok(Some(raw.iter().map(|&x| epoch + x * scale).collect()))
+}
+
+/// The velocity variables of a file, their layout and spatial axes, checked (MODEL.md §15):
+/// where [`read`] and [`inspect`] both start. `depth_key` names the setting a bad depth
+/// index came from.
+struct Velocities<'a> {
+    un: String,
+    vn: String,
+    uvar: &'a NcVariable,
+    vvar: &'a NcVariable,
+    lay: Layout,
+    xa: Axis,
+    ya: Axis,
+}
+
+fn velocities<'a>(
+    file: &'a NcFile,
+    u: Option<&str>,
+    v: Option<&str>,
+    depth_index: usize,
+    depth_key: &str,
+) -> Result<Velocities<'a>, GridError> {
+    let (un, vn) = velocity_names(file, u, v)?;
+    let uvar = file
+        .variable(&un)
+        .map_err(|e| err("current.grid.u", e.to_string()))?;
+    let vvar = file
+        .variable(&vn)
+        .map_err(|e| err("current.grid.v", e.to_string()))?;
+    let lay = layout(uvar, vvar)?;
+    if let Some(d) = lay.depth
+        && depth_index as u64 >= lay.shape[d]
+    {
+        return Err(err(
+            depth_key,
+            format!(
+                "{depth_index} is out of range: `{}` has {} depth levels (0..{})",
+                lay.dims[d],
+                lay.shape[d],
+                lay.shape[d].saturating_sub(1)
+            ),
+        ));
+    }
+    let n = lay.dims.len();
+    let xa = read_axis(file, &lay.dims[n - 1], true)?;
+    let ya = read_axis(file, &lay.dims[n - 2], false)?;
+    if xa.metres.is_some() != ya.metres.is_some() {
+        return Err(err(
+            format!("variable `{}`", xa.name),
+            format!("one axis is geographic and `{}` is not", ya.name),
+        ));
+    }
+    Ok(Velocities {
+        un,
+        vn,
+        uvar,
+        vvar,
+        lay,
+        xa,
+        ya,
+    })
+}
+
+/// Reads the grid a scenario asks for, checked against MODEL.md §15, and the mission's
+/// start instant (`start_time`, or the first frame's time).
+pub fn read(req: &GridRequest) -> Result<Grid, GridError> {
+    let (file, bytes) = open(&req.file)?;
+    let Velocities {
+        un,
+        vn,
+        uvar,
+        vvar,
+        lay,
+        xa,
+        ya,
+    } = velocities(
+        &file,
+        req.u.as_deref(),
+        req.v.as_deref(),
+        req.depth_index,
+        "current.grid.depth_index",
+    )?;
+    let geographic = xa.metres.is_none();
+    let cell = req.cell_size_m;
+    let (xs, xrev, ys, yrev) = if geographic {
+        let Some([lon0, lat0]) = req.origin_lonlat else {
+            return Err(err(
+                "domain.origin_lonlat",
+                "a geographic grid needs the domain's origin as [lon, lat] degrees",
+            ));
+        };
+        let proj = Projection {
+            lon0,
+            lat0,
+            cell_size_m: cell,
+        };
+        let (kx, ky) = proj.cells_per_degree();
+        // Shift the grid's longitudes into the origin's convention (0..360 or -180..180).
+        let grid_360 = xa.values.iter().all(|&x| x >= 0.0) && xa.values.iter().any(|&x| x > 180.0);
+        let grid_180 = xa.values.iter().any(|&x| x < 0.0);
+        let shift = if grid_360 && lon0 < 0.0 {
+            -360.0
+        } else if grid_180 && lon0 > 180.0 {
+            360.0
+        } else {
+            0.0
+        };
+        let (xs, xr) = to_cells(&xa.values, |lon| (lon + shift - lon0) * kx);
+        let (ys, yr) = to_cells(&ya.values, |lat| (lat - lat0) * ky);
+        (xs, xr, ys, yr)
+    } else {
+        let (mx, my) = (xa.metres.unwrap_or(1.0), ya.metres.unwrap_or(1.0));
+        let (xs, xr) = to_cells(&xa.values, |x| x * mx / cell);
+        let (ys, yr) = to_cells(&ya.values, |y| y * my / cell);
+        (xs, xr, ys, yr)
+    };
+    let cover = |axis: &[f64], extent: f64, a: &Axis| {
+        window(axis, extent).ok_or_else(|| {
+            err(
+                format!("variable `{}`", a.name),
+                format!(
+                    "the grid spans {:.3}..{:.3} cells along this axis, which does not cover \
+                     the domain's 0..{extent}",
+                    axis[0],
+                    axis[axis.len() - 1]
+                ),
+            )
+        })
+    };
+    let xw = cover(&xs, req.extent[0], &xa)?;
+    let yw = cover(&ys, req.extent[1], &ya)?;
+    // Window indices in the file's order.
+    let file_window = |w: (usize, usize), len: usize, rev: bool| {
+        if rev {
+            (len - 1 - w.1, len - 1 - w.0)
+        } else {
+            w
+        }
+    };
+    let fxw = file_window(xw, xs.len(), xrev);
+    let fyw = file_window(yw, ys.len(), yrev);
+    let uv = read_values(
+        &file,
+        uvar,
+        &lay,
+        req.depth_index,
+        fxw,
+        fyw,
+        "current.grid.u",
+    )?;
+    let vv = read_values(
+        &file,
+        vvar,
+        &lay,
+        req.depth_index,
+        fxw,
+        fyw,
+        "current.grid.v",
+    )?;
+
+    let times = read_times(&file, &lay)?;
+    let first = times.as_ref().map(|t| t[0]);
+    // The mission starts at `start_time`, else at the first frame (a steady grid without
+    // either has no absolute time; 0 stands for it).
+    let start = req.start_time.or(first).unwrap_or(0.0);
+    if let (Some(s), Some(t)) = (req.start_time, &times) {
+        let last = t[t.len() - 1];
+        if s > last {
+            return Err(err(
+                "mission.start_time",
+                format!(
+                    "{} is after the grid's last frame ({})",
+                    cftime::format(s),
+                    cftime::format(last)
+                ),
+            ));
+        }
+    }
+    let times_s: Vec<f64> = match &times {
+        Some(t) => t.iter().map(|&x| x - start).collect(),
+        None => vec![0.0],
+    };
+
+    // Re-order the window into increasing x and y, and find land.
+    let (nx, ny) = (xw.1 - xw.0 + 1, yw.1 - yw.0 + 1);
+    let frames = uv.frames;
+    let mut u = vec![0.0; frames * nx * ny];
+    let mut v = vec![0.0; frames * nx * ny];
+    let mut land_nodes = vec![false; nx * ny];
+    for k in 0..frames {
+        for j in 0..ny {
+            let fj = if yrev { ny - 1 - j } else { j };
+            for i in 0..nx {
+                let fi = if xrev { nx - 1 - i } else { i };
+                let src = (k * ny + fj) * nx + fi;
+                let dst = (k * ny + j) * nx + i;
+                let (a, b) = (uv.data[src], vv.data[src]);
+                if a.is_nan() || b.is_nan() {
+                    land_nodes[j * nx + i] = true;
+                } else {
+                    u[dst] = a;
+                    v[dst] = b;
+                }
+            }
+        }
+    }
+    for k in 0..frames {
+        for (n, &l) in land_nodes.iter().enumerate() {
+            if l {
+                u[k * nx * ny + n] = 0.0;
+                v[k * nx * ny + n] = 0.0;
+            }
+        }
+    }
+    let mut land = vec![false; (nx - 1) * (ny - 1)];
+    for j in 0..ny - 1 {
+        for i in 0..nx - 1 {
+            let at = |a: usize, b: usize| land_nodes[(j + b) * nx + i + a];
+            land[j * (nx - 1) + i] = at(0, 0) || at(1, 0) || at(0, 1) || at(1, 1);
+        }
+    }
+    use sha2::{Digest, Sha256};
+    let sha256 = Sha256::digest(&bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect();
+    Ok(Grid {
+        origin: GridOrigin {
+            file: req.file.clone(),
+            sha256,
+            u_variable: un,
+            v_variable: vn,
+            geographic,
+            start_epoch: start,
+        },
+        xs: xs[xw.0..=xw.1].to_vec(),
+        ys: ys[yw.0..=yw.1].to_vec(),
+        times_s,
+        u,
+        v,
+        land,
+        land_nodes,
+        clamp_to: req.extent,
+    })
+}
+
+/// What a user checks before writing a scenario for a file: `asdplan grid-info`.
+pub fn inspect(path: &Path, depth_index: usize) -> Result<GridInfo, GridError> {
+    let (file, _) = open(path)?;
+    let vars = file
+        .variables()
+        .map_err(|e| err("current.grid.file", e.to_string()))?;
+    let variables = vars
+        .iter()
+        .map(|v| {
+            let dims: Vec<&str> = v.dimensions().iter().map(|d| d.name.as_str()).collect();
+            let units = attr_str(v, "units")
+                .map(|u| format!(" [{u}]"))
+                .unwrap_or_default();
+            format!("{}({}){units}", v.name(), dims.join(", "))
+        })
+        .collect();
+    let Velocities {
+        un,
+        vn,
+        uvar,
+        vvar,
+        lay,
+        xa,
+        ya,
+    } = velocities(&file, None, None, depth_index, "--depth-index")?;
+    let range = |a: &Axis| {
+        let lo = a.values.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = a.values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        [lo, hi]
+    };
+    let (nx, ny) = (xa.values.len(), ya.values.len());
+    let uv = read_values(
+        &file,
+        uvar,
+        &lay,
+        depth_index,
+        (0, nx - 1),
+        (0, ny - 1),
+        "u",
+    )?;
+    let vv = read_values(
+        &file,
+        vvar,
+        &lay,
+        depth_index,
+        (0, nx - 1),
+        (0, ny - 1),
+        "v",
+    )?;
+    let mut land = vec![false; nx * ny];
+    let mut peak: f64 = 0.0;
+    for (idx, (a, b)) in uv.data.iter().zip(&vv.data).enumerate() {
+        if a.is_nan() || b.is_nan() {
+            land[idx % (nx * ny)] = true;
+        } else {
+            peak = peak.max(a.hypot(*b));
+        }
+    }
+    let times = read_times(&file, &lay)?;
+    Ok(GridInfo {
+        file: path.display().to_string(),
+        format: format!("{:?}", file.format()),
+        variables,
+        u: un,
+        v: vn,
+        dimensions: lay
+            .dims
+            .iter()
+            .zip(&lay.shape)
+            .map(|(d, s)| format!("{d} = {s}"))
+            .collect(),
+        geographic: xa.metres.is_none(),
+        axis_units: [xa.units.clone(), ya.units.clone()],
+        x_range: range(&xa),
+        y_range: range(&ya),
+        x_axis: xa.name,
+        y_axis: ya.name,
+        nodes: [nx, ny],
+        depth_levels: lay.depth.map(|d| lay.shape[d] as usize),
+        frames: uv.frames,
+        time_range: times.map(|t| [cftime::format(t[0]), cftime::format(t[t.len() - 1])]),
+        land_fraction: land.iter().filter(|&&l| l).count() as f64 / land.len() as f64,
+        peak_speed_mps: peak,
+    })
+}

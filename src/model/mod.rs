@@ -1,0 +1,12 @@
+//! The model layer: what a planning problem is. Scenario files in, validated data out
+//! ([`scenario`]); the current ([`field`]: vortices, background, gridded NetCDF forecasts);
+//! paths from control points ([`spline`]); the gene encodings of the FS, CC and ASD schemes
+//! ([`schemes`]); the lon/lat projection ([`geo`]); and the one helper that checks a setting
+//! ([`setting`]). Nothing here evaluates, plans or writes.
+
+pub mod field;
+pub mod geo;
+pub mod scenario;
+pub mod schemes;
+pub mod setting;
+pub mod spline;

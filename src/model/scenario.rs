@@ -1,0 +1,733 @@
+//! Scenario files (MODEL.md §13): TOML in, a validated [`Scenario`] out.
+//!
+//! Parsing happens in two stages, as ripgrep does with its flags: serde reads the text into
+//! [`RawScenario`] (unknown keys rejected, types checked), then [`RawScenario::validate`]
+//! checks every value and resolves defaults. Everything downstream takes a [`Scenario`] and
+//! never re-checks it.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::model::field::{CurrentSource, Vortex};
+
+/// A scenario that failed to load. Every variant names the file; value errors also name the
+/// key (dotted, with array indices: `obstacles[1].sigma`) and what was expected.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    /// The I/O error is printed in the message, not chained as a source, so that `{:#}`
+    /// prints it once.
+    #[error("{}: cannot read the file: {cause}", path.display())]
+    Io {
+        path: PathBuf,
+        cause: std::io::Error,
+    },
+    #[error("{}: key `{key}`: {message}", path.display())]
+    Parse {
+        path: PathBuf,
+        key: String,
+        message: String,
+    },
+    #[error("{}: key `{key}`: expected {expected}, got {got}", path.display())]
+    Invalid {
+        path: PathBuf,
+        key: String,
+        expected: String,
+        got: String,
+    },
+    /// A `[current.grid]` that cannot be used; `key` is a scenario key or a NetCDF variable.
+    #[error("{}: {cause}", path.display())]
+    Grid {
+        path: PathBuf,
+        cause: crate::model::field::netcdf::GridError,
+    },
+}
+
+/// The file as written, before any value is checked. Field names are the TOML keys.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawScenario {
+    pub name: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub description: Option<String>,
+    pub domain: RawDomain,
+    pub vehicle: RawVehicle,
+    pub mission: RawMission,
+    pub path: RawPath,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub current: Option<RawCurrent>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub obstacles: Vec<RawObstacle>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawDomain {
+    pub width: f64,
+    pub height: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cell_size_m: Option<f64>,
+    /// `[lon, lat]` degrees of cell (0, 0) (MODEL.md §15).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub origin_lonlat: Option<[f64; 2]>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawVehicle {
+    pub speed_mps: f64,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawMission {
+    /// Cells; or `start_lonlat` (exactly one of the two).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start: Option<[f64; 2]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub goal: Option<[f64; 2]>,
+    /// `[lon, lat]` degrees, converted by the projection about `domain.origin_lonlat`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start_lonlat: Option<[f64; 2]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub goal_lonlat: Option<[f64; 2]>,
+    /// UTC, ISO 8601; only with `[current.grid]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start_time: Option<String>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawPath {
+    pub control_points: i64,
+    pub knots: i64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub degree: Option<i64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub theta_deg: Option<[f64; 2]>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawCurrent {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub background_mps: Option<[f64; 2]>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub vortices: Vec<RawVortex>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grid: Option<RawGrid>,
+}
+
+/// `[current.grid]` (MODEL.md §15).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawGrid {
+    /// Relative to the scenario file's folder.
+    pub file: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub u: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub v: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub depth_index: Option<i64>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawVortex {
+    pub center: [f64; 2],
+    pub strength: f64,
+    pub radius: f64,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawObstacle {
+    pub center: [f64; 2],
+    pub sigma: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub growth_mps: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub velocity_mps: Option<[f64; 2]>,
+}
+
+/// The rectangle `[0, width] x [0, height]` in cells.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Domain {
+    pub width: f64,
+    pub height: f64,
+    pub cell_size_m: f64,
+}
+
+impl Domain {
+    /// The closed rectangle: a point on the edge is inside (MODEL.md §6).
+    pub fn contains(&self, p: [f64; 2]) -> bool {
+        p[0] >= 0.0 && p[0] <= self.width && p[1] >= 0.0 && p[1] <= self.height
+    }
+}
+
+/// The B-spline family every candidate path belongs to (MODEL.md §3).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PathSpec {
+    /// `m`, the free control points between S and D.
+    pub control_points: usize,
+    /// `N`, the internal knots the spline is sampled at.
+    pub knots: usize,
+    /// The degree asked for; the spline uses `min(degree, m + 1)`.
+    pub degree: usize,
+    /// Bearing bounds from north, clockwise, in degrees (resolved default applied).
+    pub theta_deg: [f64; 2],
+}
+
+impl PathSpec {
+    /// The degree actually used, `k = min(degree, m + 1)`.
+    pub fn effective_degree(&self) -> usize {
+        self.degree.min(self.control_points + 1)
+    }
+    /// Path points `K_0..K_{N+1}`.
+    pub fn points(&self) -> usize {
+        self.knots + 2
+    }
+    /// Straight segments between path points.
+    pub fn segments(&self) -> usize {
+        self.knots + 1
+    }
+}
+
+/// An obstacle whose position is uncertain (MODEL.md §5), in scenario units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Obstacle {
+    /// Centre at t = 0, cells.
+    pub center: [f64; 2],
+    /// Standard deviation, cells.
+    pub sigma: f64,
+    /// Radius growth, m/s.
+    pub growth_mps: f64,
+    /// Velocity of the centre, m/s east/north.
+    pub velocity_mps: [f64; 2],
+}
+
+impl Obstacle {
+    /// The obstacle in the units the evaluators use (cells and cells per second).
+    pub fn in_cells(&self, cell_size_m: f64) -> MovingDisc {
+        MovingDisc {
+            center: self.center,
+            velocity: [
+                self.velocity_mps[0] / cell_size_m,
+                self.velocity_mps[1] / cell_size_m,
+            ],
+            radius0: 2.0 * self.sigma,
+            growth: self.growth_mps / cell_size_m,
+        }
+    }
+
+    /// Centre (cells) and radius (cells) of the disc at time `t_s`.
+    pub fn disc_at(&self, t_s: f64, cell_size_m: f64) -> ([f64; 2], f64) {
+        self.in_cells(cell_size_m).at(t_s)
+    }
+}
+
+/// An obstacle's disc in evaluation units: cells, and cells per second.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MovingDisc {
+    pub center: [f64; 2],
+    pub velocity: [f64; 2],
+    pub radius0: f64,
+    pub growth: f64,
+}
+
+impl MovingDisc {
+    /// Centre (cells) and radius (cells) at time `t` (MODEL.md §5).
+    #[inline]
+    pub fn at(&self, t: f64) -> ([f64; 2], f64) {
+        (
+            [
+                self.center[0] + self.velocity[0] * t,
+                self.center[1] + self.velocity[1] * t,
+            ],
+            self.radius0 + self.growth * t,
+        )
+    }
+
+    /// The fastest any point of its edge moves, cells/s (`|v| + growth`): how far the
+    /// disc can reach in a given time.
+    pub fn edge_speed(&self) -> f64 {
+        self.velocity[0].hypot(self.velocity[1]) + self.growth
+    }
+
+    /// Whether it moves or grows, so that when the vehicle passes matters.
+    pub fn is_dynamic(&self) -> bool {
+        self.growth != 0.0 || self.velocity != [0.0, 0.0]
+    }
+}
+
+/// A validated scenario. Construct it with [`Scenario::load`] or [`RawScenario::validate`].
+#[derive(Debug, Clone)]
+pub struct Scenario {
+    pub name: String,
+    pub description: Option<String>,
+    pub domain: Domain,
+    pub speed_mps: f64,
+    /// Start S, cells.
+    pub start: [f64; 2],
+    /// Destination D, cells.
+    pub goal: [f64; 2],
+    pub path: PathSpec,
+    pub current: CurrentSource,
+    pub obstacles: Vec<Obstacle>,
+    /// `[lon, lat]` of cell (0, 0), where the scenario gives it (MODEL.md §15).
+    pub origin_lonlat: Option<[f64; 2]>,
+    /// The mission's start as an absolute time (s since 1970, UTC), where a grid gives one.
+    pub start_epoch: Option<f64>,
+    /// SHA-256 (hex) of the TOML text it was read from; `None` for one built in code.
+    /// Results record it, so a result names the exact file that made it.
+    pub source_sha256: Option<String>,
+    /// The path it was read from, as given; results name it.
+    pub source_file: Option<PathBuf>,
+}
+
+/// The scenario a result came from, identified by content.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ScenarioId {
+    pub name: String,
+    pub file: String,
+    /// SHA-256 of the file's bytes.
+    pub sha256: String,
+    /// The NetCDF file of its gridded current and that file's SHA-256 (MODEL.md §15).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub grid_file: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub grid_sha256: Option<String>,
+    /// What exports need to put a result on the globe (MODEL.md §15): the metres per
+    /// cell, `[lon, lat]` of cell (0, 0) and the mission's start (UTC), where known.
+    pub cell_size_m: f64,
+    pub speed_mps: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub origin_lonlat: Option<[f64; 2]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub start_time: Option<String>,
+}
+
+impl ScenarioId {
+    /// The id of `scenario` (its file and hash as they were when it was read).
+    pub fn of(scenario: &Scenario) -> ScenarioId {
+        ScenarioId {
+            name: scenario.name.clone(),
+            file: (scenario.source_file.as_ref())
+                .map_or(String::new(), |p| p.display().to_string()),
+            sha256: scenario.source_sha256.clone().unwrap_or_default(),
+            grid_file: (scenario.current.grid.as_ref())
+                .map(|g| g.origin.file.display().to_string()),
+            grid_sha256: scenario.grid_sha256(),
+            cell_size_m: scenario.domain.cell_size_m,
+            speed_mps: scenario.speed_mps,
+            origin_lonlat: scenario.origin_lonlat,
+            start_time: scenario
+                .start_epoch
+                .map(crate::model::field::cftime::format),
+        }
+    }
+}
+
+/// Sanity ceilings that keep a typo from asking for terabytes.
+const MAX_KNOTS: i64 = 10_000_000;
+const MAX_CONTROL_POINTS: i64 = 10_000;
+
+impl Scenario {
+    /// Read and validate a scenario file.
+    pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
+        let text = std::fs::read_to_string(path).map_err(|cause| ScenarioError::Io {
+            path: path.to_owned(),
+            cause,
+        })?;
+        Scenario::from_toml(&text, path)
+    }
+
+    /// Parse and validate scenario text; `path` only labels the errors.
+    pub fn from_toml(text: &str, path: &Path) -> Result<Scenario, ScenarioError> {
+        use sha2::{Digest, Sha256};
+        let mut s = RawScenario::from_toml(text, path)?.validate(path)?;
+        let digest = Sha256::digest(text.as_bytes());
+        s.source_sha256 = Some(digest.iter().map(|b| format!("{b:02x}")).collect());
+        s.source_file = Some(path.to_owned());
+        Ok(s)
+    }
+
+    /// Straight-line distance S to D, metres (`l` of MODEL.md §1).
+    pub fn straight_distance_m(&self) -> f64 {
+        let dx = self.goal[0] - self.start[0];
+        let dy = self.goal[1] - self.start[1];
+        (dx * dx + dy * dy).sqrt() * self.domain.cell_size_m
+    }
+
+    /// The obstacles whose disc holds D at the time a vehicle going straight at full speed
+    /// would arrive (`l / V`): a path can only end there when the obstacle has moved or
+    /// shrunk by its real arrival, so planners warn before they start.
+    pub fn obstacles_on_goal(&self) -> Vec<usize> {
+        let t = self.straight_distance_m() / self.speed_mps;
+        let c = self.domain.cell_size_m;
+        self.obstacles
+            .iter()
+            .enumerate()
+            .filter(|(_, o)| {
+                let (mu, r) = o.in_cells(c).at(t);
+                (self.goal[0] - mu[0]).hypot(self.goal[1] - mu[1]) <= r
+            })
+            .map(|(i, _)| i)
+            .collect()
+    }
+
+    /// SHA-256 of the NetCDF file of a gridded current, where there is one.
+    pub fn grid_sha256(&self) -> Option<String> {
+        self.current.grid.as_ref().map(|g| g.origin.sha256.clone())
+    }
+
+    /// Bearing of D from S, degrees from north, clockwise.
+    pub fn goal_bearing_deg(&self) -> f64 {
+        bearing_deg(self.start, self.goal)
+    }
+}
+
+fn bearing_deg(from: [f64; 2], to: [f64; 2]) -> f64 {
+    (to[0] - from[0]).atan2(to[1] - from[1]).to_degrees()
+}
+
+impl RawScenario {
+    /// Deserialize TOML text, naming the offending key on a type error or unknown key.
+    pub fn from_toml(text: &str, path: &Path) -> Result<RawScenario, ScenarioError> {
+        let parse_err = |key: String, message: String| ScenarioError::Parse {
+            path: path.to_owned(),
+            key,
+            message,
+        };
+        let de = toml::Deserializer::parse(text)
+            .map_err(|e| parse_err("(syntax)".into(), describe_toml_error(text, &e)))?;
+        serde_path_to_error::deserialize(de).map_err(|e| {
+            let key = e.path().to_string();
+            let key = if key == "." {
+                "(top level)".into()
+            } else {
+                key
+            };
+            parse_err(key, describe_toml_error(text, &e.into_inner()))
+        })
+    }
+
+    /// TOML text of this scenario, in the §13 layout.
+    pub fn to_toml(&self) -> String {
+        // Strings, numbers, arrays and tables with string keys: TOML can hold all of them.
+        toml::to_string(self).expect("a RawScenario always serializes")
+    }
+
+    /// Check every value (MODEL.md §13) and resolve the defaults.
+    pub fn validate(&self, path: &Path) -> Result<Scenario, ScenarioError> {
+        let v = Validator { path };
+        let width = v.positive("domain.width", self.domain.width)?;
+        let height = v.positive("domain.height", self.domain.height)?;
+        let cell_size_m = match self.domain.cell_size_m {
+            Some(c) => v.positive("domain.cell_size_m", c)?,
+            None => 1000.0,
+        };
+        let domain = Domain {
+            width,
+            height,
+            cell_size_m,
+        };
+        let origin_lonlat = match self.domain.origin_lonlat {
+            Some(o) => {
+                let lon = v.finite("domain.origin_lonlat[0]", o[0])?;
+                let lat = v.finite("domain.origin_lonlat[1]", o[1])?;
+                if !(-180.0..=360.0).contains(&lon) || lat.abs() >= 89.0 {
+                    return Err(v.invalid(
+                        "domain.origin_lonlat",
+                        "[lon, lat] degrees with lon in -180..360 and |lat| < 89",
+                        format!("{o:?}"),
+                    ));
+                }
+                Some([lon, lat])
+            }
+            None => None,
+        };
+        let speed_mps = v.positive("vehicle.speed_mps", self.vehicle.speed_mps)?;
+        let m = &self.mission;
+        let start = v.endpoint(
+            "mission.start",
+            m.start,
+            m.start_lonlat,
+            origin_lonlat,
+            &domain,
+        )?;
+        let goal = v.endpoint(
+            "mission.goal",
+            m.goal,
+            m.goal_lonlat,
+            origin_lonlat,
+            &domain,
+        )?;
+        if start == goal {
+            return Err(v.invalid(
+                "mission.goal",
+                "a point distinct from mission.start",
+                format!("{goal:?}"),
+            ));
+        }
+        let m = v.int_range(
+            "path.control_points",
+            self.path.control_points,
+            1,
+            MAX_CONTROL_POINTS,
+        )?;
+        let knots = v.int_range("path.knots", self.path.knots, 1, MAX_KNOTS)?;
+        let degree = match self.path.degree {
+            Some(d) => v.int_range("path.degree", d, 1, 5)?,
+            None => 3,
+        };
+        let theta_deg = match self.path.theta_deg {
+            Some(t) => {
+                v.finite("path.theta_deg[0]", t[0])?;
+                v.finite("path.theta_deg[1]", t[1])?;
+                if t[0] >= t[1] || t[1] - t[0] > 360.0 {
+                    return Err(v.invalid(
+                        "path.theta_deg",
+                        "[lower, upper] with lower < upper and at most 360 degrees wide",
+                        format!("{t:?}"),
+                    ));
+                }
+                t
+            }
+            None => {
+                let b = bearing_deg(start, goal);
+                [b - 45.0, b + 45.0]
+            }
+        };
+
+        let mut current = CurrentSource::default();
+        if let Some(c) = &self.current {
+            if let Some(bg) = c.background_mps {
+                current.background_mps = [
+                    v.finite("current.background_mps[0]", bg[0])?,
+                    v.finite("current.background_mps[1]", bg[1])?,
+                ];
+            }
+            for (i, vx) in c.vortices.iter().enumerate() {
+                let key = |f: &str| format!("current.vortices[{i}].{f}");
+                current.vortices.push(Vortex {
+                    center: [
+                        v.finite(&key("center[0]"), vx.center[0])?,
+                        v.finite(&key("center[1]"), vx.center[1])?,
+                    ],
+                    strength: v.finite(&key("strength"), vx.strength)?,
+                    radius: v.positive(&key("radius"), vx.radius)?,
+                });
+            }
+        }
+        let start_time = match &self.mission.start_time {
+            Some(text) => {
+                if self.current.as_ref().is_none_or(|c| c.grid.is_none()) {
+                    return Err(v.invalid(
+                        "mission.start_time",
+                        "a [current.grid] whose frames the start time refers to",
+                        format!("{text:?} with no grid"),
+                    ));
+                }
+                Some(crate::model::field::cftime::parse_date(text).map_err(|m| {
+                    v.invalid("mission.start_time", "a UTC date and time, ISO 8601", m)
+                })?)
+            }
+            None => None,
+        };
+        let mut start_epoch = None;
+        if let Some(g) = self.current.as_ref().and_then(|c| c.grid.as_ref()) {
+            let depth_index = match g.depth_index {
+                Some(d) => v.int_range("current.grid.depth_index", d, 0, 1 << 20)?,
+                None => 0,
+            };
+            let folder = path.parent().unwrap_or(Path::new("."));
+            let request = crate::model::field::netcdf::GridRequest {
+                file: folder.join(&g.file),
+                u: g.u.clone(),
+                v: g.v.clone(),
+                depth_index,
+                origin_lonlat,
+                cell_size_m,
+                extent: [width, height],
+                start_time,
+            };
+            let grid = crate::model::field::netcdf::read(&request).map_err(|cause| {
+                ScenarioError::Grid {
+                    path: path.to_owned(),
+                    cause,
+                }
+            })?;
+            start_epoch = Some(grid.origin.start_epoch);
+            current.grid = Some(std::sync::Arc::new(grid));
+        }
+
+        let mut obstacles = Vec::with_capacity(self.obstacles.len());
+        for (i, o) in self.obstacles.iter().enumerate() {
+            let key = |f: &str| format!("obstacles[{i}].{f}");
+            let vel = o.velocity_mps.unwrap_or([0.0, 0.0]);
+            let ob = Obstacle {
+                center: [
+                    v.finite(&key("center[0]"), o.center[0])?,
+                    v.finite(&key("center[1]"), o.center[1])?,
+                ],
+                sigma: v.non_negative(&key("sigma"), o.sigma)?,
+                growth_mps: v.non_negative(&key("growth_mps"), o.growth_mps.unwrap_or(0.0))?,
+                velocity_mps: [
+                    v.finite(&key("velocity_mps[0]"), vel[0])?,
+                    v.finite(&key("velocity_mps[1]"), vel[1])?,
+                ],
+            };
+            let (c, r) = ob.disc_at(0.0, cell_size_m);
+            let d = ((start[0] - c[0]).powi(2) + (start[1] - c[1]).powi(2)).sqrt();
+            if d <= r {
+                return Err(v.invalid(
+                    &key("center"),
+                    format!(
+                        "an obstacle whose disc at t = 0 (radius 2 sigma = {r} cells) leaves \
+                         mission.start free"
+                    ),
+                    format!("{:?}, {d:.3} cells from the start", ob.center),
+                ));
+            }
+            obstacles.push(ob);
+        }
+
+        Ok(Scenario {
+            name: self.name.clone(),
+            description: self.description.clone(),
+            domain,
+            speed_mps,
+            start,
+            goal,
+            path: PathSpec {
+                control_points: m,
+                knots,
+                degree,
+                theta_deg,
+            },
+            current,
+            obstacles,
+            origin_lonlat,
+            start_epoch,
+            source_sha256: None,
+            source_file: None,
+        })
+    }
+}
+
+/// toml's own rendering spans several lines with a source excerpt; ours is one line:
+/// the message and where it points.
+fn describe_toml_error(text: &str, e: &toml::de::Error) -> String {
+    let msg = e.message().trim().replace('\n', " ");
+    match e.span() {
+        Some(span) => {
+            let before = &text[..span.start.min(text.len())];
+            let line = before.matches('\n').count() + 1;
+            let col = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
+            format!("{msg} (line {line}, column {col})")
+        }
+        None => msg,
+    }
+}
+
+struct Validator<'a> {
+    path: &'a Path,
+}
+
+impl Validator<'_> {
+    fn invalid(&self, key: &str, expected: impl Into<String>, got: String) -> ScenarioError {
+        ScenarioError::Invalid {
+            path: self.path.to_owned(),
+            key: key.to_owned(),
+            expected: expected.into(),
+            got,
+        }
+    }
+    fn finite(&self, key: &str, x: f64) -> Result<f64, ScenarioError> {
+        if x.is_finite() {
+            Ok(x)
+        } else {
+            Err(self.invalid(key, "a finite number", x.to_string()))
+        }
+    }
+    fn positive(&self, key: &str, x: f64) -> Result<f64, ScenarioError> {
+        if x.is_finite() && x > 0.0 {
+            Ok(x)
+        } else {
+            Err(self.invalid(key, "a finite number > 0", x.to_string()))
+        }
+    }
+    fn non_negative(&self, key: &str, x: f64) -> Result<f64, ScenarioError> {
+        if x.is_finite() && x >= 0.0 {
+            Ok(x)
+        } else {
+            Err(self.invalid(key, "a finite number >= 0", x.to_string()))
+        }
+    }
+    fn int_range(&self, key: &str, x: i64, lo: i64, hi: i64) -> Result<usize, ScenarioError> {
+        if (lo..=hi).contains(&x) {
+            Ok(x as usize)
+        } else {
+            Err(self.invalid(key, format!("an integer in {lo}..={hi}"), x.to_string()))
+        }
+    }
+    /// `mission.start` / `mission.goal`: given in cells or as `*_lonlat`, exactly one.
+    fn endpoint(
+        &self,
+        key: &str,
+        cells: Option<[f64; 2]>,
+        lonlat: Option<[f64; 2]>,
+        origin: Option<[f64; 2]>,
+        d: &Domain,
+    ) -> Result<[f64; 2], ScenarioError> {
+        let lkey = format!("{key}_lonlat");
+        match (cells, lonlat) {
+            (Some(p), None) => self.point_in(key, p, d),
+            (None, Some(q)) => {
+                self.finite(&format!("{lkey}[0]"), q[0])?;
+                self.finite(&format!("{lkey}[1]"), q[1])?;
+                let Some([lon0, lat0]) = origin else {
+                    return Err(self.invalid(
+                        &lkey,
+                        "domain.origin_lonlat to convert lon/lat into cells",
+                        "no origin".into(),
+                    ));
+                };
+                let proj = crate::model::geo::Projection {
+                    lon0,
+                    lat0,
+                    cell_size_m: d.cell_size_m,
+                };
+                self.point_in(&lkey, proj.to_cells(q), d)
+            }
+            (Some(_), Some(_)) => Err(self.invalid(
+                key,
+                format!("exactly one of `{key}` (cells) and `{lkey}` (degrees)"),
+                "both".into(),
+            )),
+            (None, None) => Err(self.invalid(
+                key,
+                format!("`{key}` (cells) or `{lkey}` (degrees)"),
+                "neither".into(),
+            )),
+        }
+    }
+    fn point_in(&self, key: &str, p: [f64; 2], d: &Domain) -> Result<[f64; 2], ScenarioError> {
+        self.finite(&format!("{key}[0]"), p[0])?;
+        self.finite(&format!("{key}[1]"), p[1])?;
+        if d.contains(p) {
+            Ok(p)
+        } else {
+            Err(self.invalid(
+                key,
+                format!(
+                    "a point inside the domain [0, {}] x [0, {}] cells",
+                    d.width, d.height
+                ),
+                format!("{p:?}"),
+            ))
+        }
+    }
+}

@@ -1,0 +1,455 @@
+//! Exports of a planned path or a flown track for vehicles and GIS tools: GeoJSON (RFC 7946),
+//! GPX 1.1, a ROS `nav_msgs/Path` in YAML, a MOOS-IvP waypoint behaviour, and CSV waypoints.
+//! Geographic formats use MODEL.md §15's projection about `domain.origin_lonlat`; ROS and
+//! MOOS stay in local metres (east, north) from cell (0, 0), which is ENU at the origin.
+//!
+//! A path arrives as [`Waypoints`] (metres and arrival times) read from a `plan` result or a
+//! mission's track; [`Waypoints::thin`] keeps the vehicle's list short while staying within
+//! a stated distance of the full path.
+
+use std::fmt::Write as _;
+
+use crate::model::field::cftime;
+use crate::model::geo::Projection;
+use crate::model::scenario::ScenarioId;
+use crate::planning::PlanResult;
+use crate::planning::mission::MissionResult;
+
+/// The export formats.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    GeoJson,
+    Gpx,
+    Ros,
+    Moos,
+    Csv,
+}
+
+impl Format {
+    /// Whether the format is in lon/lat and so needs `domain.origin_lonlat`.
+    pub fn geographic(self) -> bool {
+        matches!(self, Format::GeoJson | Format::Gpx | Format::Csv)
+    }
+}
+
+/// Why a file could not be exported.
+#[derive(Debug, thiserror::Error)]
+pub enum ExportError {
+    #[error(
+        "key `domain.origin_lonlat`: the {format} export is in lon/lat and the scenario has no \
+         origin; add `origin_lonlat = [lon, lat]` to its [domain]"
+    )]
+    NoOrigin { format: &'static str },
+    #[error("{0}")]
+    Input(String),
+}
+
+/// A path as a vehicle follows it: points in metres (east, north of cell (0, 0)) with their
+/// arrival times, and what places it on the globe and in time.
+#[derive(Debug, Clone)]
+pub struct Waypoints {
+    pub name: String,
+    pub points_m: Vec<[f64; 2]>,
+    pub times_s: Vec<f64>,
+    pub cell_size_m: f64,
+    pub origin_lonlat: Option<[f64; 2]>,
+    /// The mission's start (s since 1970, UTC), when the scenario knows it.
+    pub start_epoch: Option<f64>,
+    pub speed_mps: Option<f64>,
+}
+
+/// Distance from `p` to the segment `a b`.
+fn to_segment(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let l2 = dx * dx + dy * dy;
+    let f = if l2 > 0.0 {
+        (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (a[0] + f * dx - p[0]).hypot(a[1] + f * dy - p[1])
+}
+
+impl Waypoints {
+    /// Reads a `plan` result.json (it has `path`) or a `mission` mission.json (it has
+    /// `track`), as the library's own types.
+    pub fn from_value(v: serde_json::Value) -> Result<Waypoints, ExportError> {
+        if v.get("track").is_some() {
+            let m: MissionResult = serde_json::from_value(v)
+                .map_err(|e| ExportError::Input(format!("not a mission file: {e}")))?;
+            Waypoints::from_mission(&m)
+        } else if v.get("path").is_some() {
+            let r: PlanResult = serde_json::from_value(v)
+                .map_err(|e| ExportError::Input(format!("not a plan result: {e}")))?;
+            Waypoints::from_plan(&r)
+        } else {
+            Err(ExportError::Input(
+                "neither a plan result (`path`) nor a mission (`track`); infeasible results \
+                 have no timed path to export"
+                    .into(),
+            ))
+        }
+    }
+
+    /// The timed path of a `plan` result (an infeasible one has none).
+    pub fn from_plan(r: &PlanResult) -> Result<Waypoints, ExportError> {
+        let mut times = Vec::with_capacity(r.path.len());
+        for p in &r.path {
+            times.push(
+                p.t_s.ok_or_else(|| {
+                    ExportError::Input("`path[].t_s` is not a finite number".into())
+                })?,
+            );
+        }
+        let points = r.path.iter().map(|p| [p.x_m, p.y_m]).collect();
+        Waypoints::new(&r.settings.scenario, points, times)
+    }
+
+    /// The executed track of a mission, with its truth arrival times.
+    pub fn from_mission(m: &MissionResult) -> Result<Waypoints, ExportError> {
+        let cell = m.forecast.cell_size_m;
+        let points = m.flown.track.iter().map(|p| [p[0] * cell, p[1] * cell]);
+        let times = m.flown.track.iter().map(|p| p[2]).collect();
+        Waypoints::new(&m.forecast, points.collect(), times)
+    }
+
+    fn new(
+        id: &ScenarioId,
+        points_m: Vec<[f64; 2]>,
+        times_s: Vec<f64>,
+    ) -> Result<Waypoints, ExportError> {
+        if points_m.len() < 2 {
+            return Err(ExportError::Input(
+                "the path has fewer than 2 points".into(),
+            ));
+        }
+        let start_epoch = match &id.start_time {
+            Some(s) => Some(
+                cftime::parse_date(s)
+                    .map_err(|e| ExportError::Input(format!("start_time: {e}")))?,
+            ),
+            None => None,
+        };
+        Ok(Waypoints {
+            name: id.name.clone(),
+            points_m,
+            times_s,
+            cell_size_m: id.cell_size_m,
+            origin_lonlat: id.origin_lonlat,
+            start_epoch,
+            speed_mps: Some(id.speed_mps),
+        })
+    }
+
+    /// Keeps the first and last points, a point at least every `every_m` metres along the path
+    /// (when given), and what Douglas-Peucker needs to stay within `tolerance_m` of the full
+    /// path; a tolerance of 0 keeps every point. Returns the largest distance of a dropped
+    /// point from the thinned path, metres.
+    pub fn thin(&mut self, every_m: Option<f64>, tolerance_m: f64) -> f64 {
+        let n = self.points_m.len();
+        if tolerance_m <= 0.0 {
+            return 0.0;
+        }
+        let mut keep = vec![false; n];
+        keep[0] = true;
+        keep[n - 1] = true;
+        // Douglas-Peucker, iteratively.
+        let mut stack = vec![(0, n - 1)];
+        while let Some((a, b)) = stack.pop() {
+            let mut worst = (0.0, 0);
+            for i in a + 1..b {
+                let d = to_segment(self.points_m[i], self.points_m[a], self.points_m[b]);
+                if d > worst.0 {
+                    worst = (d, i);
+                }
+            }
+            if worst.0 > tolerance_m {
+                keep[worst.1] = true;
+                stack.push((a, worst.1));
+                stack.push((worst.1, b));
+            }
+        }
+        if let Some(step) = every_m {
+            let mut since = 0.0;
+            for (w, k) in self.points_m.windows(2).zip(keep.iter_mut().skip(1)) {
+                since += (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]);
+                if since >= step {
+                    *k = true;
+                }
+                if *k {
+                    since = 0.0;
+                }
+            }
+        }
+        let kept: Vec<usize> = (0..n).filter(|&i| keep[i]).collect();
+        let mut worst: f64 = 0.0;
+        for w in kept.windows(2) {
+            for i in w[0] + 1..w[1] {
+                let d = to_segment(self.points_m[i], self.points_m[w[0]], self.points_m[w[1]]);
+                worst = worst.max(d);
+            }
+        }
+        self.points_m = kept.iter().map(|&i| self.points_m[i]).collect();
+        self.times_s = kept.iter().map(|&i| self.times_s[i]).collect();
+        worst
+    }
+
+    fn projection(&self, format: &'static str) -> Result<Projection, ExportError> {
+        let [lon0, lat0] = self.origin_lonlat.ok_or(ExportError::NoOrigin { format })?;
+        Ok(Projection {
+            lon0,
+            lat0,
+            cell_size_m: self.cell_size_m,
+        })
+    }
+
+    /// `[lon, lat]` of each point.
+    fn lonlat(&self, format: &'static str) -> Result<Vec<[f64; 2]>, ExportError> {
+        let p = self.projection(format)?;
+        Ok(self
+            .points_m
+            .iter()
+            .map(|q| p.to_lonlat([q[0] / self.cell_size_m, q[1] / self.cell_size_m]))
+            .collect())
+    }
+
+    /// Bearing (degrees from north, clockwise) from each point to the next; the last point
+    /// keeps the last segment's.
+    fn headings(&self) -> Vec<f64> {
+        let n = self.points_m.len();
+        (0..n)
+            .map(|i| {
+                let (a, b) = if i + 1 < n { (i, i + 1) } else { (i - 1, i) };
+                let (p, q) = (self.points_m[a], self.points_m[b]);
+                (q[0] - p[0])
+                    .atan2(q[1] - p[1])
+                    .to_degrees()
+                    .rem_euclid(360.0)
+            })
+            .collect()
+    }
+
+    pub fn render(&self, format: Format) -> Result<String, ExportError> {
+        match format {
+            Format::GeoJson => self.geojson(),
+            Format::Gpx => self.gpx(),
+            Format::Ros => Ok(self.ros()),
+            Format::Moos => Ok(self.moos()),
+            Format::Csv => self.csv(),
+        }
+    }
+
+    /// RFC 7946: the path as a LineString in `[lon, lat]` with `arrival_times_s` of the
+    /// same length, and S and D as Points.
+    pub fn geojson(&self) -> Result<String, ExportError> {
+        let ll = self.lonlat("geojson")?;
+        let coords: Vec<serde_json::Value> =
+            ll.iter().map(|q| serde_json::json!([q[0], q[1]])).collect();
+        let mut props = serde_json::json!({
+            "name": self.name,
+            "arrival_times_s": self.times_s,
+        });
+        if let Some(t) = self.start_epoch {
+            props["start_time"] = serde_json::json!(cftime::format(t));
+        }
+        let point = |q: [f64; 2], role: &str, t: f64| {
+            serde_json::json!({
+                "type": "Feature",
+                "geometry": {"type": "Point", "coordinates": [q[0], q[1]]},
+                "properties": {"role": role, "arrival_time_s": t},
+            })
+        };
+        let n = ll.len();
+        let fc = serde_json::json!({
+            "type": "FeatureCollection",
+            "features": [
+                {"type": "Feature", "geometry": {"type": "LineString", "coordinates": coords}, "properties": props},
+                point(ll[0], "start", self.times_s[0]),
+                point(ll[n - 1], "goal", self.times_s[n - 1]),
+            ],
+        });
+        Ok(crate::output::json_text(&fc))
+    }
+
+    /// GPX 1.1: one track, with times where the mission's start is known.
+    pub fn gpx(&self) -> Result<String, ExportError> {
+        let ll = self.lonlat("gpx")?;
+        let mut s = String::new();
+        s.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
+        s.push_str(
+            "<gpx version=\"1.1\" creator=\"asdplan\" xmlns=\"http://www.topografix.com/GPX/1/1\">\n",
+        );
+        let name = xml_escape(&self.name);
+        let _ = writeln!(s, "  <trk>\n    <name>{name}</name>\n    <trkseg>");
+        for (q, t) in ll.iter().zip(&self.times_s) {
+            let _ = write!(s, "      <trkpt lat=\"{:.9}\" lon=\"{:.9}\">", q[1], q[0]);
+            if let Some(e) = self.start_epoch {
+                let _ = write!(s, "<time>{}</time>", iso_millis(e + t));
+            }
+            s.push_str("</trkpt>\n");
+        }
+        s.push_str("    </trkseg>\n  </trk>\n</gpx>\n");
+        Ok(s)
+    }
+
+    /// `nav_msgs/Path` as YAML: poses in metres in the local ENU frame at the origin, yaw
+    /// along the path.
+    pub fn ros(&self) -> String {
+        let mut s = String::new();
+        let stamp = |t: f64| {
+            let t = self.start_epoch.unwrap_or(0.0) + t;
+            let sec = t.floor();
+            format!(
+                "{{sec: {}, nanosec: {}}}",
+                sec as i64,
+                ((t - sec) * 1e9).round() as i64
+            )
+        };
+        let _ = writeln!(s, "header:\n  stamp: {}\n  frame_id: map", stamp(0.0));
+        s.push_str("poses:\n");
+        for ((q, t), h) in self.points_m.iter().zip(&self.times_s).zip(self.headings()) {
+            // ENU yaw from east, counter-clockwise, from the bearing from north, clockwise.
+            let yaw = (90.0 - h).to_radians();
+            let _ = writeln!(
+                s,
+                "  - header: {{stamp: {}, frame_id: map}}\n    pose:\n      position: {{x: {:.3}, y: {:.3}, z: 0.0}}\n      orientation: {{x: 0.0, y: 0.0, z: {:.9}, w: {:.9}}}",
+                stamp(*t),
+                q[0],
+                q[1],
+                (yaw / 2.0).sin(),
+                (yaw / 2.0).cos()
+            );
+        }
+        s
+    }
+
+    /// A MOOS-IvP `BHV_Waypoint` block, local metres.
+    pub fn moos(&self) -> String {
+        let pts: Vec<String> = self
+            .points_m
+            .iter()
+            .map(|q| format!("{:.2},{:.2}", q[0], q[1]))
+            .collect();
+        let mut s = String::from("Behavior = BHV_Waypoint\n{\n");
+        let _ = writeln!(
+            s,
+            "  name      = {}",
+            self.name.replace(char::is_whitespace, "_")
+        );
+        s.push_str("  pwt       = 100\n");
+        if let Some(v) = self.speed_mps {
+            let _ = writeln!(s, "  speed     = {v}");
+        }
+        s.push_str("  lead      = 8\n  capture_radius = 5\n  slip_radius    = 15\n");
+        let _ = writeln!(s, "  points    = {}", pts.join(":"));
+        s.push_str("}\n");
+        s
+    }
+
+    /// `lon,lat,x_m,y_m,eta_s,heading_deg`.
+    pub fn csv(&self) -> Result<String, ExportError> {
+        let ll = self.lonlat("csv")?;
+        let mut s = String::from("lon,lat,x_m,y_m,eta_s,heading_deg\n");
+        for (((q, m), t), h) in ll
+            .iter()
+            .zip(&self.points_m)
+            .zip(&self.times_s)
+            .zip(self.headings())
+        {
+            let _ = writeln!(
+                s,
+                "{:.9},{:.9},{:.3},{:.3},{:.3},{:.3}",
+                q[0], q[1], m[0], m[1], t, h
+            );
+        }
+        Ok(s)
+    }
+}
+
+fn xml_escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// `YYYY-MM-DDThh:mm:ss.sssZ`.
+fn iso_millis(t: f64) -> String {
+    let whole = cftime::format(t);
+    let ms = ((t - t.floor()) * 1000.0).floor() as i64;
+    format!("{}.{ms:03}Z", &whole[..whole.len() - 1])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn square() -> Waypoints {
+        // A straight 10 km east, 1 m sideways wiggles every 100 m, then 10 km north.
+        let mut pts = Vec::new();
+        for i in 0..=100 {
+            pts.push([i as f64 * 100.0, if i % 2 == 1 { 1.0 } else { 0.0 }]);
+        }
+        for i in 1..=100 {
+            pts.push([10_000.0, i as f64 * 100.0]);
+        }
+        let n = pts.len();
+        Waypoints {
+            name: "sq".into(),
+            points_m: pts,
+            times_s: (0..n).map(|i| i as f64 * 20.0).collect(),
+            cell_size_m: 1000.0,
+            origin_lonlat: Some([-70.0, 40.0]),
+            start_epoch: Some(cftime::parse_date("2026-12-13T06:00:00Z").unwrap()),
+            speed_mps: Some(5.0),
+        }
+    }
+
+    #[test]
+    fn thinning_stays_within_the_tolerance() {
+        let mut w = square();
+        let worst = w.thin(None, 2.0);
+        // The 1 m wiggles go, the corner stays: 3 points.
+        assert_eq!(
+            w.points_m,
+            vec![[0.0, 0.0], [10_000.0, 0.0], [10_000.0, 10_000.0]]
+        );
+        assert!((1.0..=2.0).contains(&worst), "{worst}");
+        assert_eq!(w.times_s, vec![0.0, 2000.0, 4000.0]);
+        let mut w = square();
+        w.thin(Some(1000.0), 2.0);
+        assert!(
+            w.points_m.len() >= 20 && w.points_m.len() <= 24,
+            "{}",
+            w.points_m.len()
+        );
+        let mut w = square();
+        assert_eq!(w.thin(None, 0.0), 0.0);
+        assert_eq!(w.points_m.len(), 201);
+    }
+
+    #[test]
+    fn csv_headings_and_positions() {
+        let mut w = square();
+        w.thin(None, 2.0);
+        let csv = w.csv().unwrap();
+        let rows: Vec<&str> = csv.lines().collect();
+        assert_eq!(rows[0], "lon,lat,x_m,y_m,eta_s,heading_deg");
+        assert!(
+            rows[1].starts_with("-70.000000000,40.000000000,0.000,0.000,0.000,90.000"),
+            "{}",
+            rows[1]
+        );
+        assert!(rows[2].ends_with(",0.000"), "{}", rows[2]);
+        assert!(
+            w.moos()
+                .contains("points    = 0.00,0.00:10000.00,0.00:10000.00,10000.00")
+        );
+        w.origin_lonlat = None;
+        assert!(matches!(w.csv(), Err(ExportError::NoOrigin { .. })));
+        assert!(
+            w.ros()
+                .contains("position: {x: 10000.000, y: 10000.000, z: 0.0}")
+        );
+    }
+}

@@ -1,0 +1,1017 @@
+//! Figures as SVG text (plotters' SVG backend, no system fonts needed): the field with its
+//! obstacles and paths (the paper's Figs. 2–5), and convergence curves.
+
+use plotters::coord::types::RangedCoordf64;
+use plotters::prelude::*;
+use plotters::style::colors::colormaps::ViridisRGB;
+
+use crate::evaluation::cpu::PathTrace;
+
+use crate::model::scenario::Scenario;
+
+/// A path to draw, with its legend label.
+#[derive(Debug, Clone)]
+pub struct PlotPath {
+    pub label: String,
+    pub trace: PathTrace,
+}
+
+const SIZE: (u32, u32) = (900, 820);
+/// Cells of the speed colour map along the longer side.
+const SPEED_GRID: usize = 60;
+/// Arrows along the longer side.
+const ARROW_GRID: usize = 20;
+/// Times at which moving or growing obstacles are drawn.
+const OBSTACLE_SNAPSHOTS: usize = 5;
+/// Fixed obstacles' discs: dark orange.
+const OBSTACLE: RGBColor = RGBColor(190, 100, 0);
+/// Land cells of a gridded current: a sand colour, as charts draw it.
+const LAND: RGBColor = RGBColor(214, 196, 150);
+
+/// Blue (early) to red (late).
+fn time_colour(f: f64) -> RGBColor {
+    let f = f.clamp(0.0, 1.0);
+    let lerp = |a: f64, b: f64| (a + (b - a) * f).round() as u8;
+    RGBColor(lerp(30.0, 215.0), lerp(90.0, 40.0), lerp(210.0, 50.0))
+}
+
+/// The figure size that makes the plot area as wide as the domain is high (discs stay
+/// round): 900 px wide, the height from the domain's aspect plus the caption, margins and
+/// axis labels (about 74 px across and 100 px down).
+fn plan_size(d: &crate::model::scenario::Domain) -> (u32, u32) {
+    let plot_w = (SIZE.0 - 74) as f64;
+    (
+        SIZE.0 + BAR_STRIP,
+        (plot_w * d.height / d.width + 100.0)
+            .round()
+            .clamp(300.0, 2000.0) as u32,
+    )
+}
+
+/// Width (px) of the strip right of a map that holds its colour bars.
+const BAR_STRIP: u32 = 120;
+/// Height (px) of one legend row, and the padding of the strip below a map that holds the
+/// legend (below the x axis's labels, so it covers no part of the field).
+const LEGEND_ROW: u32 = 17;
+const LEGEND_PAD: u32 = 16;
+
+/// A map chart's margin and the label areas below and left of its plot area (px): the
+/// legend strip sits under the x labels and lines up with the plot's left edge.
+const MAP_MARGIN: u32 = 12;
+const MAP_X_LABELS: u32 = 40;
+const MAP_Y_LABELS: u32 = 50;
+
+/// Height of the legend strip for `rows` entries.
+fn legend_strip(rows: usize) -> u32 {
+    rows as u32 * LEGEND_ROW + LEGEND_PAD
+}
+
+/// How a legend entry of a map is marked.
+#[derive(Clone, Copy)]
+enum Mark {
+    Line(ShapeStyle),
+    Square(RGBColor),
+    Disc(RGBAColor),
+    Triangle(RGBColor),
+}
+
+/// Draws a map's legend, one row per `(label, mark)`, into the strip below it, aligned with
+/// the plot area's left edge (`x0` px).
+fn draw_keys(
+    area: &DrawingArea<SVGBackend, plotters::coord::Shift>,
+    x0: i32,
+    keys: &[(String, Mark)],
+) -> Drawn {
+    let font = ("sans-serif", 12).into_font().color(&BLACK);
+    for (i, (label, mark)) in keys.iter().enumerate() {
+        let y = (LEGEND_PAD / 2 + LEGEND_ROW / 2) as i32 + i as i32 * LEGEND_ROW as i32;
+        match *mark {
+            Mark::Line(style) => {
+                area.draw(&PathElement::new(vec![(x0, y), (x0 + 14, y)], style))?
+            }
+            Mark::Square(c) => {
+                let corners = [(x0, y - 5), (x0 + 14, y + 5)];
+                area.draw(&Rectangle::new(corners, c.filled()))?;
+                // Outlined, so a white square (still water) still shows.
+                area.draw(&Rectangle::new(
+                    corners,
+                    RGBColor(90, 90, 90).stroke_width(1),
+                ))?
+            }
+            Mark::Disc(c) => area.draw(&Circle::new((x0 + 7, y), 5, c.filled()))?,
+            Mark::Triangle(c) => area.draw(&TriangleMarker::new((x0 + 7, y), 6, c.filled()))?,
+        }
+        area.draw_text(label, &font, (x0 + 22, y - 7))?;
+    }
+    Ok(())
+}
+
+/// A vertical colour bar in `area` at `x` px: `colour(f)` from `f = 0` (bottom) to 1 (top),
+/// labelled with `lo` and `hi` at its ends and `title` above.
+fn colour_bar(
+    area: &DrawingArea<SVGBackend, plotters::coord::Shift>,
+    x: i32,
+    title: &str,
+    lo: &str,
+    hi: &str,
+    colour: impl Fn(f64) -> RGBColor,
+) -> Drawn {
+    let (_, h) = area.dim_in_pixel();
+    let (top, bottom) = (60i32, h as i32 - 60);
+    let steps = 64;
+    for k in 0..steps {
+        let f = (k as f64 + 0.5) / steps as f64;
+        let y1 = bottom - (bottom - top) * k / steps;
+        let y0 = bottom - (bottom - top) * (k + 1) / steps;
+        area.draw(&Rectangle::new([(x, y0), (x + 14, y1)], colour(f).filled()))?;
+    }
+    area.draw(&Rectangle::new(
+        [(x, top), (x + 14, bottom)],
+        BLACK.stroke_width(1),
+    ))?;
+    let font = ("sans-serif", 11).into_font().color(&BLACK);
+    area.draw_text(hi, &font, (x + 17, top - 4))?;
+    area.draw_text(lo, &font, (x + 17, bottom - 8))?;
+    area.draw_text(title, &font, (x - 4, top - 22))?;
+    Ok(())
+}
+
+/// `[x0, x1, y0, y1]` (cells) holding the domain and every obstacle disc at the times a
+/// figure draws it (`OBSTACLE_SNAPSHOTS` over `horizon` for one that moves or grows).
+fn extent(scenario: &Scenario, horizon: f64) -> [f64; 4] {
+    let d = &scenario.domain;
+    let mut e = [0.0, d.width, 0.0, d.height];
+    for o in &scenario.obstacles {
+        for k in 0..OBSTACLE_SNAPSHOTS {
+            let t = horizon * k as f64 / (OBSTACLE_SNAPSHOTS - 1) as f64;
+            let (c, r) = o.disc_at(t, d.cell_size_m);
+            e = [
+                e[0].min(c[0] - r),
+                e[1].max(c[0] + r),
+                e[2].min(c[1] - r),
+                e[3].max(c[1] + r),
+            ];
+        }
+    }
+    // At most a quarter of the domain more on each side, so that a fast obstacle does not
+    // shrink the domain to a corner of the figure.
+    let (mx, my) = (0.25 * d.width, 0.25 * d.height);
+    [
+        e[0].max(-mx),
+        e[1].min(d.width + mx),
+        e[2].max(-my),
+        e[3].min(d.height + my),
+    ]
+}
+
+/// The paper's colours by scheme (FS blue, CC black, ASD red), from a label such as
+/// `QPSO-ASD`; other paths take the distinct colours in turn.
+fn scheme_colour(label: &str, n: usize) -> RGBColor {
+    let scheme = label.split([' ', '(']).next().unwrap_or("");
+    if scheme.ends_with("-FS") {
+        RGBColor(20, 70, 200)
+    } else if scheme.ends_with("-CC") {
+        RGBColor(0, 0, 0)
+    } else if scheme.ends_with("-ASD") {
+        RGBColor(200, 30, 30)
+    } else {
+        PATH_COLOURS[n % PATH_COLOURS.len()]
+    }
+}
+
+/// Distinct colours for several paths in one figure.
+const PATH_COLOURS: [RGBColor; 6] = [
+    RGBColor(200, 30, 30),
+    RGBColor(20, 70, 200),
+    RGBColor(20, 140, 40),
+    RGBColor(150, 40, 170),
+    RGBColor(230, 120, 0),
+    RGBColor(0, 0, 0),
+];
+
+/// Points of a drawn disc: enough that a ring the size of the domain stays round.
+const CIRCLE_POINTS: usize = 240;
+
+fn circle(c: [f64; 2], r: f64, km: f64) -> Vec<(f64, f64)> {
+    (0..=CIRCLE_POINTS)
+        .map(|i| {
+            let a = i as f64 / CIRCLE_POINTS as f64 * std::f64::consts::TAU;
+            ((c[0] + r * a.cos()) * km, (c[1] + r * a.sin()) * km)
+        })
+        .collect()
+}
+
+type Chart<'a, 'b> = ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+type Drawn = Result<(), Box<dyn std::error::Error>>;
+
+/// A polyline with its legend entry (a short stroke of the same style).
+fn labelled_line(
+    chart: &mut Chart,
+    points: impl IntoIterator<Item = (f64, f64)>,
+    style: ShapeStyle,
+    label: &str,
+) -> Drawn {
+    chart
+        .draw_series(LineSeries::new(points, style))?
+        .label(label)
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], style));
+    Ok(())
+}
+
+/// Every how many points a path of `len` points is drawn: about 400 in all, whatever its
+/// knots, so that figures stay small.
+fn stride(len: usize) -> usize {
+    (len / 400).max(1)
+}
+
+/// A path's points (cells) as figure coordinates (km), thinned by [`stride`].
+fn path_km(points: &[[f64; 2]], km: f64) -> impl Iterator<Item = (f64, f64)> + '_ {
+    points
+        .iter()
+        .step_by(stride(points.len()))
+        .chain(points.last())
+        .map(move |q| (q[0] * km, q[1] * km))
+}
+
+/// The legend box every figure draws.
+fn legend<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>, position: SeriesLabelPosition) -> Drawn {
+    chart
+        .configure_series_labels()
+        .position(position)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()?;
+    Ok(())
+}
+
+/// The field (speed colour map and arrows), obstacles (discs at several times when they
+/// move or grow, coloured by time) and the paths. One path is coloured by arrival time;
+/// several get a colour each.
+pub fn plan_svg(scenario: &Scenario, paths: &[PlotPath]) -> String {
+    plan_svg_with_reference(scenario, paths, None)
+}
+
+/// [`plan_svg`] with a reference path drawn in grey beneath the others (the graph
+/// baseline's refined path beside a planner's), leaving their colours as they are.
+pub fn plan_svg_with_reference(
+    scenario: &Scenario,
+    paths: &[PlotPath],
+    reference: Option<&PlotPath>,
+) -> String {
+    plan_svg_with_references(scenario, paths, reference.as_slice(), None)
+}
+
+/// [`plan_svg`] with several paths in grey beneath the others (a mission's plans under its
+/// executed tracks), the first of them named `grey_label` in the legend when given.
+pub fn plan_svg_with_references(
+    scenario: &Scenario,
+    paths: &[PlotPath],
+    references: &[&PlotPath],
+    grey_label: Option<&str>,
+) -> String {
+    let mut svg = String::new();
+    // Drawing into a String cannot fail for I/O reasons; a plotting error leaves a partial
+    // figure rather than failing the run.
+    let _ = draw_plan(scenario, paths, references, grey_label, &mut svg);
+    svg
+}
+
+fn draw_plan(
+    scenario: &Scenario,
+    paths: &[PlotPath],
+    references: &[&PlotPath],
+    grey_label: Option<&str>,
+    svg: &mut String,
+) -> Result<(), Box<dyn std::error::Error>> {
+    let d = scenario.domain;
+    let km = d.cell_size_m / 1000.0;
+    let horizon = paths
+        .iter()
+        .filter_map(|p| p.trace.evaluation.travel_time_s)
+        .fold(0.0, f64::max);
+    // The plotted extent: the domain, grown to hold every drawn obstacle snapshot (a moving
+    // obstacle may leave the domain during the mission; it is drawn whole).
+    let ext = extent(scenario, horizon);
+    let shown = crate::model::scenario::Domain {
+        width: ext[1] - ext[0],
+        height: ext[3] - ext[2],
+        cell_size_m: d.cell_size_m,
+    };
+    let map_size = plan_size(&shown);
+    // One legend row each: the field, the obstacles, the grey references, each path, S, D.
+    let rows = 3
+        + usize::from(!scenario.obstacles.is_empty())
+        + usize::from(!references.is_empty())
+        + paths.len();
+    let size = (map_size.0, map_size.1 + legend_strip(rows));
+    let root = SVGBackend::with_string(svg, size).into_drawing_area();
+    root.fill(&WHITE)?;
+    let (upper, strip) = root.split_vertically(map_size.1);
+    let mut keys: Vec<(String, Mark)> = Vec::with_capacity(rows);
+    let (map, bars) = upper.split_horizontally(size.0 - BAR_STRIP);
+    let caption = if paths.len() == 1 && horizon > 0.0 {
+        format!(
+            "{}: path coloured by arrival time, 0 (blue) to {:.2} h (red)",
+            scenario.name,
+            horizon / 3600.0
+        )
+    } else {
+        scenario.name.clone()
+    };
+    // A time-varying field is drawn as it is at the mission's start: say which time.
+    let caption = match (&scenario.current.grid, scenario.start_epoch) {
+        (Some(g), Some(t)) if !g.is_steady() => format!(
+            "{caption} (current at the start, {})",
+            crate::model::field::cftime::format(t)
+        ),
+        _ => caption,
+    };
+    let mut chart = ChartBuilder::on(&map)
+        .caption(caption, ("sans-serif", 18))
+        .margin(MAP_MARGIN)
+        .x_label_area_size(MAP_X_LABELS)
+        .y_label_area_size(MAP_Y_LABELS)
+        .build_cartesian_2d(ext[0] * km..ext[1] * km, ext[2] * km..ext[3] * km)?;
+    chart
+        .configure_mesh()
+        .x_desc("east (km)")
+        .y_desc("north (km)")
+        .x_label_formatter(&|x| format!("{x:.0}"))
+        .y_label_formatter(&|y| format!("{y:.0}"))
+        .disable_mesh()
+        .draw()?;
+
+    // Speed colour map, lightened so paths stay legible.
+    let field = scenario.current.field();
+    let step = d.width.max(d.height) / SPEED_GRID as f64;
+    let (nx, ny) = (
+        (d.width / step).ceil() as usize,
+        (d.height / step).ceil() as usize,
+    );
+    let mut xs = Vec::with_capacity(nx * ny);
+    let mut ys = Vec::with_capacity(nx * ny);
+    for j in 0..ny {
+        for i in 0..nx {
+            xs.push((i as f64 + 0.5) * step);
+            ys.push((j as f64 + 0.5) * step);
+        }
+    }
+    let (mut u, mut v) = (vec![0.0; xs.len()], vec![0.0; xs.len()]);
+    field.velocities(0.0, &xs, &ys, &mut u, &mut v);
+    let speeds: Vec<f64> = u.iter().zip(&v).map(|(a, b)| a.hypot(*b)).collect();
+    let vmax = speeds.iter().cloned().fold(1e-9, f64::max);
+    // Still water has no field to draw (land, where there is any, still is).
+    let calm = vmax < 1e-6;
+    chart.draw_series(xs.iter().zip(&ys).zip(&speeds).map(|((&x, &y), &s)| {
+        let h = step / 2.0;
+        let rect = [((x - h) * km, (y - h) * km), ((x + h) * km, (y + h) * km)];
+        // Land (MODEL.md §15): the current is undefined there.
+        if !s.is_finite() {
+            return Rectangle::new(rect, LAND.filled());
+        }
+        if calm {
+            return Rectangle::new(rect, WHITE.filled());
+        }
+        let c = ViridisRGB::get_color_normalized(s, 0.0, vmax);
+        let mix = |a: u8| ((a as f64 + 255.0 * 1.5) / 2.5) as u8;
+        Rectangle::new(rect, RGBColor(mix(c.0), mix(c.1), mix(c.2)).filled())
+    }))?;
+    keys.push((
+        if calm {
+            "still water".to_string()
+        } else {
+            format!("current speed, 0 (purple) to {vmax:.2} m/s (yellow)")
+        },
+        Mark::Square(if calm {
+            WHITE
+        } else {
+            ViridisRGB::get_color(0.6)
+        }),
+    ));
+
+    // Arrows.
+    let astep = d.width.max(d.height) / ARROW_GRID as f64;
+    let arrow_style = RGBColor(60, 60, 60).stroke_width(1);
+    for j in 0..(d.height / astep).ceil() as usize {
+        for i in 0..(d.width / astep).ceil() as usize {
+            let p = [(i as f64 + 0.5) * astep, (j as f64 + 0.5) * astep];
+            let c = field.velocity(0.0, p);
+            let s = c[0].hypot(c[1]);
+            if s.is_nan() || s < 1e-9 {
+                continue;
+            }
+            let len = 0.8 * astep * s / vmax;
+            let (ux, uy) = (c[0] / s, c[1] / s);
+            let tail = (p[0] - 0.5 * len * ux, p[1] - 0.5 * len * uy);
+            let head = (p[0] + 0.5 * len * ux, p[1] + 0.5 * len * uy);
+            let hl = 0.3 * len;
+            let wing = |sgn: f64| {
+                (
+                    head.0 - hl * (ux * 0.866 - sgn * uy * 0.5),
+                    head.1 - hl * (uy * 0.866 + sgn * ux * 0.5),
+                )
+            };
+            let pts = [wing(1.0), head, wing(-1.0)];
+            chart.draw_series([
+                PathElement::new(
+                    vec![(tail.0 * km, tail.1 * km), (head.0 * km, head.1 * km)],
+                    arrow_style,
+                ),
+                PathElement::new(
+                    pts.iter().map(|q| (q.0 * km, q.1 * km)).collect::<Vec<_>>(),
+                    arrow_style,
+                ),
+            ])?;
+        }
+    }
+
+    // The domain's edge, where the figure extends past it.
+    if ext != [0.0, d.width, 0.0, d.height] {
+        let (w, h) = (d.width * km, d.height * km);
+        chart.draw_series([PathElement::new(
+            vec![(0.0, 0.0), (w, 0.0), (w, h), (0.0, h), (0.0, 0.0)],
+            BLACK.stroke_width(1),
+        )])?;
+    }
+
+    // Obstacles: one disc when fixed, several coloured by time when they move or grow.
+    let mut labelled = false;
+    for o in &scenario.obstacles {
+        let dynamic = o.growth_mps > 0.0 || o.velocity_mps != [0.0, 0.0];
+        let snaps = if dynamic && horizon > 0.0 {
+            OBSTACLE_SNAPSHOTS
+        } else {
+            1
+        };
+        for k in 0..snaps {
+            let f = if snaps == 1 {
+                0.0
+            } else {
+                k as f64 / (snaps - 1) as f64
+            };
+            let (c, r) = o.disc_at(f * horizon, d.cell_size_m);
+            // Not red: ASD's paths are red (the paper's colours).
+            let colour = if dynamic { time_colour(f) } else { OBSTACLE };
+            chart.draw_series([PathElement::new(circle(c, r, km), colour.stroke_width(1))])?;
+            // Each snapshot of a moving or growing obstacle says when it is drawn.
+            if snaps > 1 {
+                chart.draw_series([Text::new(
+                    format!("{:.1} h", f * horizon / 3600.0),
+                    (c[0] * km, (c[1] + r) * km),
+                    ("sans-serif", 11).into_font().color(&colour),
+                )])?;
+            }
+            chart.draw_series([Polygon::new(circle(c, r, km), colour.mix(0.25).filled())])?;
+            if !labelled {
+                keys.push((
+                    "obstacle (2 sigma disc; at several times if it moves or grows)".into(),
+                    Mark::Disc(OBSTACLE.mix(0.4)),
+                ));
+                labelled = true;
+            }
+        }
+    }
+
+    // Paths, the reference first so the others are drawn over it.
+    for (i, r) in references.iter().enumerate() {
+        let grey = RGBColor(70, 70, 70).mix(0.7).stroke_width(2);
+        chart.draw_series(LineSeries::new(path_km(&r.trace.points, km), grey))?;
+        if i == 0 {
+            let label = grey_label.unwrap_or(&r.label);
+            keys.push((label.to_string(), Mark::Line(grey)));
+        }
+    }
+    for (n, p) in paths.iter().enumerate() {
+        let pts = &p.trace.points;
+        if paths.len() == 1 && horizon > 0.0 {
+            let stride = stride(pts.len());
+            // Unreachable as None: `horizon > 0` with one path means its travel time is
+            // defined, and a trace keeps its times exactly when the travel time is.
+            let times = p.trace.times_s.as_ref().expect("a timed path");
+            keys.push((
+                p.label.clone(),
+                Mark::Line(time_colour(0.5).stroke_width(3)),
+            ));
+            let mut i = 0;
+            while i + 1 < pts.len() {
+                let j = (i + stride).min(pts.len() - 1);
+                let colour = time_colour(times[i] / horizon);
+                let seg = PathElement::new(
+                    vec![
+                        (pts[i][0] * km, pts[i][1] * km),
+                        (pts[j][0] * km, pts[j][1] * km),
+                    ],
+                    colour.stroke_width(3),
+                );
+                chart.draw_series([seg])?;
+                i = j;
+            }
+        } else {
+            // Earlier paths wider, so a later one drawn on top of the same route leaves
+            // them visible at its sides.
+            let width = 2 + (paths.len() - 1 - n).min(2) as u32;
+            let style = scheme_colour(&p.label, n).stroke_width(width);
+            chart.draw_series(LineSeries::new(path_km(pts, km), style))?;
+            keys.push((p.label.clone(), Mark::Line(style)));
+        }
+    }
+
+    let (s, g) = (scenario.start, scenario.goal);
+    let green = RGBColor(0, 150, 0);
+    chart.draw_series([Circle::new((s[0] * km, s[1] * km), 6, BLACK.filled())])?;
+    chart.draw_series([TriangleMarker::new(
+        (g[0] * km, g[1] * km),
+        8,
+        green.filled(),
+    )])?;
+    keys.push(("start S".into(), Mark::Disc(BLACK.to_rgba())));
+    keys.push(("goal D".into(), Mark::Triangle(green)));
+    // Below the map, so no part of the field is covered; aligned with the plot's left edge
+    // (the chart's margin and the y axis's label area).
+    debug_assert_eq!(keys.len(), rows, "the strip was sized for {rows} rows");
+    draw_keys(&strip, (MAP_MARGIN + MAP_Y_LABELS) as i32, &keys)?;
+    // Colour bars: the current's speed (as the map is tinted), and the arrival time of a
+    // lone path.
+    if !calm {
+        let tint = |f: f64| {
+            let c = ViridisRGB::get_color_normalized(f, 0.0, 1.0);
+            let mix = |a: u8| ((a as f64 + 255.0 * 1.5) / 2.5) as u8;
+            RGBColor(mix(c.0), mix(c.1), mix(c.2))
+        };
+        colour_bar(&bars, 10, "speed", "0 m/s", &format!("{vmax:.2}"), tint)?;
+    }
+    if paths.len() == 1 && horizon > 0.0 {
+        let hi = format!("{:.2} h", horizon / 3600.0);
+        colour_bar(&bars, 65, "arrival", "0 h", &hi, time_colour)?;
+    }
+    root.present()?;
+    Ok(())
+}
+
+/// Best-so-far cost against iteration under `title`, one curve per `(label, B_t)`;
+/// infinite values are left out. `baseline` (the graph baseline's refined time) is drawn
+/// as a dashed horizontal line, the floor the curves are measured against. A run with no
+/// finite value at all says so instead of drawing empty axes.
+pub fn convergence_svg(
+    title: &str,
+    curves: &[(String, Vec<f64>)],
+    baseline: Option<f64>,
+) -> String {
+    let mut svg = String::new();
+    let _ = draw_convergence(title, curves, baseline, &mut svg);
+    svg
+}
+
+fn draw_convergence(
+    title: &str,
+    curves: &[(String, Vec<f64>)],
+    baseline: Option<f64>,
+    svg: &mut String,
+) -> Result<(), Box<dyn std::error::Error>> {
+    let any_finite = curves.iter().any(|c| c.1.iter().any(|x| x.is_finite()));
+    if !any_finite {
+        let root = SVGBackend::with_string(svg, (800, 500)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let style = ("sans-serif", 18).into_font();
+        root.draw_text(title, &style.color(&BLACK), (20, 20))?;
+        root.draw_text(
+            "no feasible candidate in any iteration: nothing to draw",
+            &("sans-serif", 16).into_font().color(&RGBColor(150, 0, 0)),
+            (120, 240),
+        )?;
+        root.present()?;
+        return Ok(());
+    }
+    let finite = || {
+        curves
+            .iter()
+            .flat_map(|c| c.1.iter().copied())
+            .chain(baseline)
+            .filter(|x| x.is_finite())
+    };
+    let lo = finite().fold(f64::INFINITY, f64::min);
+    let hi = finite().fold(f64::NEG_INFINITY, f64::max);
+    let (lo, hi) = if lo.is_finite() {
+        (lo, hi.max(lo + 1e-3 * lo.abs().max(1.0)))
+    } else {
+        (0.0, 1.0)
+    };
+    let pad = 0.05 * (hi - lo);
+    let iters = curves.iter().map(|c| c.1.len()).max().unwrap_or(1).max(2) - 1;
+    let root = SVGBackend::with_string(svg, (800, 500)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 18))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0.0..iters as f64, (lo - pad)..(hi + pad))?;
+    // Enough decimals that neighbouring ticks differ when the curves span a few seconds.
+    let decimals = (2.0 - (hi - lo).log10().floor()).clamp(0.0, 4.0) as usize;
+    let y_label = move |y: &f64| format!("{y:.decimals$}");
+    chart
+        .configure_mesh()
+        .x_desc("iteration")
+        .y_desc("travel time (s)")
+        .x_label_formatter(&|x| format!("{x:.0}"))
+        .y_label_formatter(&y_label)
+        .draw()?;
+    for (n, (label, b)) in curves.iter().enumerate() {
+        let colour = scheme_colour(label, n);
+        let finite = b.iter().enumerate().filter(|(_, x)| x.is_finite());
+        labelled_line(
+            &mut chart,
+            finite.map(|(i, &x)| (i as f64, x)),
+            colour.stroke_width(2),
+            label,
+        )?;
+    }
+    if let Some(b) = baseline.filter(|b| b.is_finite()) {
+        let grey = RGBColor(90, 90, 90);
+        let dashes = (0..iters.max(1) * 2)
+            .step_by(2)
+            .map(|k| {
+                let (a, z) = (k as f64 / 2.0, (k as f64 / 2.0 + 0.5).min(iters as f64));
+                PathElement::new(vec![(a, b), (z, b)], grey.stroke_width(1))
+            })
+            .collect::<Vec<_>>();
+        chart
+            .draw_series(dashes)?
+            .label(format!(
+                "graph baseline, refined ({})",
+                crate::output::hms(b)
+            ))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], grey));
+    }
+    legend(&mut chart, SeriesLabelPosition::UpperRight)?;
+    root.present()?;
+    Ok(())
+}
+
+/// Best-cost distribution per algorithm/scheme pair: a box (quartiles), whiskers (min and
+/// max) and every run as a dot. `groups` are `(label, best costs)`.
+pub fn fitness_svg(groups: &[(String, Vec<f64>)]) -> String {
+    let mut svg = String::new();
+    let _ = draw_fitness(groups, &mut svg);
+    svg
+}
+
+fn quantile(sorted: &[f64], q: f64) -> f64 {
+    let pos = q * (sorted.len() - 1) as f64;
+    let (i, f) = (pos.floor() as usize, pos.fract());
+    if i + 1 < sorted.len() {
+        sorted[i] * (1.0 - f) + sorted[i + 1] * f
+    } else {
+        sorted[i]
+    }
+}
+
+fn draw_fitness(
+    groups: &[(String, Vec<f64>)],
+    svg: &mut String,
+) -> Result<(), Box<dyn std::error::Error>> {
+    let all = || groups.iter().flat_map(|g| g.1.iter().copied());
+    let lo = all().fold(f64::INFINITY, f64::min);
+    let hi = all().fold(f64::NEG_INFINITY, f64::max);
+    let (lo, hi) = if lo.is_finite() {
+        (lo, hi.max(lo + 1.0))
+    } else {
+        (0.0, 1.0)
+    };
+    let pad = 0.05 * (hi - lo);
+    let root = SVGBackend::with_string(svg, (900, 520)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let n = groups.len().max(1);
+    let mut chart = ChartBuilder::on(&root)
+        .caption("best travel time per run", ("sans-serif", 18))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(-0.5..n as f64 - 0.5, (lo - pad)..(hi + pad))?;
+    let labels: Vec<String> = groups.iter().map(|g| g.0.clone()).collect();
+    chart
+        .configure_mesh()
+        .x_labels(n)
+        .x_label_formatter(&|x| {
+            let i = x.round();
+            if (x - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < labels.len() {
+                labels[i as usize].clone()
+            } else {
+                String::new()
+            }
+        })
+        .y_desc("travel time (s)")
+        .y_label_formatter(&|y| format!("{y:.0}"))
+        .disable_x_mesh()
+        .draw()?;
+    // GA and QPSO share a figure here, so colours go by group, not by scheme.
+    for (k, (_, xs)) in groups.iter().enumerate() {
+        if xs.is_empty() {
+            continue;
+        }
+        let mut s = xs.clone();
+        s.sort_by(f64::total_cmp);
+        let c = PATH_COLOURS[k % PATH_COLOURS.len()];
+        let x = k as f64;
+        let (q1, q2, q3) = (quantile(&s, 0.25), quantile(&s, 0.5), quantile(&s, 0.75));
+        chart.draw_series([Rectangle::new(
+            [(x - 0.25, q1), (x + 0.25, q3)],
+            c.mix(0.25).filled(),
+        )])?;
+        chart.draw_series([
+            PathElement::new(vec![(x - 0.25, q2), (x + 0.25, q2)], c.stroke_width(2)),
+            PathElement::new(vec![(x, s[0]), (x, q1)], c.stroke_width(1)),
+            PathElement::new(vec![(x, q3), (x, s[s.len() - 1])], c.stroke_width(1)),
+        ])?;
+        chart.draw_series(s.iter().enumerate().map(|(i, &v)| {
+            Circle::new((x + 0.3 + 0.1 * ((i % 5) as f64 / 5.0), v), 2, c.filled())
+        }))?;
+    }
+    root.present()?;
+    Ok(())
+}
+
+/// Median and interquartile band of the best-so-far curves per pair; a run that stopped
+/// early keeps its last value.
+pub fn study_convergence_svg(groups: &[(String, Vec<Vec<f64>>)]) -> String {
+    let mut svg = String::new();
+    let _ = draw_study_convergence(groups, &mut svg);
+    svg
+}
+
+fn draw_study_convergence(
+    groups: &[(String, Vec<Vec<f64>>)],
+    svg: &mut String,
+) -> Result<(), Box<dyn std::error::Error>> {
+    let len = groups
+        .iter()
+        .flat_map(|g| g.1.iter().map(Vec::len))
+        .max()
+        .unwrap_or(1)
+        .max(2);
+    // Per group and iteration: (q25, median, q75) over runs.
+    let bands: Vec<Vec<Option<(f64, f64, f64)>>> = groups
+        .iter()
+        .map(|(_, curves)| {
+            (0..len)
+                .map(|t| {
+                    let mut v: Vec<f64> = curves
+                        .iter()
+                        .filter_map(|c| c.get(t).or(c.last()).copied())
+                        .filter(|x| x.is_finite())
+                        .collect();
+                    if v.is_empty() {
+                        return None;
+                    }
+                    v.sort_by(f64::total_cmp);
+                    Some((quantile(&v, 0.25), quantile(&v, 0.5), quantile(&v, 0.75)))
+                })
+                .collect()
+        })
+        .collect();
+    let vals = || bands.iter().flatten().flatten();
+    let lo = vals().map(|b| b.0).fold(f64::INFINITY, f64::min);
+    // The first iterations dwarf the rest; clip the axis at the 25 %-quantile of the start.
+    let hi = vals().map(|b| b.2).fold(f64::NEG_INFINITY, f64::max);
+    let (lo, hi) = if lo.is_finite() {
+        (lo, hi.max(lo + 1.0))
+    } else {
+        (0.0, 1.0)
+    };
+    let pad = 0.05 * (hi - lo);
+    let root = SVGBackend::with_string(svg, (900, 520)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            "best-so-far travel time: median and interquartile band over runs",
+            ("sans-serif", 18),
+        )
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0.0..(len - 1) as f64, (lo - pad)..(hi + pad))?;
+    chart
+        .configure_mesh()
+        .x_desc("iteration")
+        .y_desc("travel time (s)")
+        .x_label_formatter(&|x| format!("{x:.0}"))
+        .y_label_formatter(&|y| format!("{y:.0}"))
+        .draw()?;
+    for (k, ((label, _), band)) in groups.iter().zip(&bands).enumerate() {
+        let c = PATH_COLOURS[k % PATH_COLOURS.len()];
+        let pts: Vec<(usize, (f64, f64, f64))> = band
+            .iter()
+            .enumerate()
+            .filter_map(|(t, b)| b.map(|b| (t, b)))
+            .collect();
+        if pts.is_empty() {
+            continue;
+        }
+        let mut poly: Vec<(f64, f64)> = pts.iter().map(|(t, b)| (*t as f64, b.0)).collect();
+        poly.extend(pts.iter().rev().map(|(t, b)| (*t as f64, b.2)));
+        chart.draw_series([Polygon::new(poly, c.mix(0.15).filled())])?;
+        let median = pts.iter().map(|(t, b)| (*t as f64, b.1));
+        labelled_line(&mut chart, median, c.stroke_width(2), label)?;
+    }
+    legend(&mut chart, SeriesLabelPosition::UpperRight)?;
+    root.present()?;
+    Ok(())
+}
+
+/// The machine's fonts, loaded once, with a sans-serif family that exists here (DejaVu,
+/// Liberation, ... as the machine has them) standing in for the figures' `sans-serif`.
+fn fonts() -> std::sync::Arc<resvg::usvg::fontdb::Database> {
+    static FONTS: std::sync::OnceLock<std::sync::Arc<resvg::usvg::fontdb::Database>> =
+        std::sync::OnceLock::new();
+    FONTS
+        .get_or_init(|| {
+            let mut db = resvg::usvg::fontdb::Database::new();
+            db.load_system_fonts();
+            let mut families: Vec<String> = db
+                .faces()
+                .flat_map(|f| f.families.iter().map(|(name, _)| name.clone()))
+                .filter(|n| n.contains("Sans") && !n.contains("Mono"))
+                .collect();
+            families.sort();
+            if let Some(f) = families.first() {
+                db.set_sans_serif_family(f.clone());
+            }
+            std::sync::Arc::new(db)
+        })
+        .clone()
+}
+
+/// A PNG of an SVG figure, for the many viewers that show no SVG: rendered by resvg with the
+/// machine's fonts (on a machine with none the text is left out, the rest drawn). `None`
+/// when the SVG cannot be rendered.
+pub fn png(svg: &str) -> Option<Vec<u8>> {
+    let opt = resvg::usvg::Options {
+        fontdb: fonts(),
+        ..Default::default()
+    };
+    let tree = resvg::usvg::Tree::from_str(svg, &opt).ok()?;
+    let size = tree.size().to_int_size();
+    let mut pixmap = resvg::tiny_skia::Pixmap::new(size.width(), size.height())?;
+    pixmap.fill(resvg::tiny_skia::Color::WHITE);
+    resvg::render(
+        &tree,
+        resvg::tiny_skia::Transform::default(),
+        &mut pixmap.as_mut(),
+    );
+    pixmap.encode_png().ok()
+}
+
+/// Adds `NAME.png` after every `NAME.svg` of a run's files.
+pub fn with_pngs(artifacts: Vec<crate::output::Artifact>) -> Vec<crate::output::Artifact> {
+    let mut out = Vec::with_capacity(2 * artifacts.len());
+    for a in artifacts {
+        let png = a.name.strip_suffix(".svg").and_then(|stem| {
+            let svg = std::str::from_utf8(&a.bytes).ok()?;
+            Some(crate::output::Artifact::new(
+                format!("{stem}.png"),
+                png(svg)?,
+            ))
+        });
+        out.push(a);
+        out.extend(png);
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn schemes_take_the_papers_colours() {
+        assert_eq!(scheme_colour("GA-FS", 3), RGBColor(20, 70, 200));
+        assert_eq!(scheme_colour("QPSO-CC (5:01:02)", 3), RGBColor(0, 0, 0));
+        assert_eq!(scheme_colour("QPSO-ASD", 3), RGBColor(200, 30, 30));
+        assert_eq!(scheme_colour("GRAPH (refined)", 3), PATH_COLOURS[3]);
+        assert_ne!(OBSTACLE, scheme_colour("QPSO-ASD", 0));
+    }
+
+    #[test]
+    fn the_plot_area_has_the_domains_aspect() {
+        let d = |w, h| crate::model::scenario::Domain {
+            width: w,
+            height: h,
+            cell_size_m: 1000.0,
+        };
+        let (w, h) = plan_size(&d(100.0, 100.0));
+        assert_eq!(
+            w - BAR_STRIP - 74,
+            h - 100,
+            "square domain, square plot area"
+        );
+        let (w, h) = plan_size(&d(200.0, 100.0));
+        assert_eq!((w - BAR_STRIP - 74) / 2, h - 100);
+        // A land-and-still-water figure draws and names the still water.
+        let s = crate::testkit::open_scenario(4);
+        let svg = plan_svg(&s, &[]);
+        assert!(
+            svg.contains("still water")
+                && svg.contains(&format!("height=\"{}\"", 926 + legend_strip(3)))
+        );
+    }
+
+    #[test]
+    fn convergence_figures_have_a_title_a_baseline_and_say_when_empty() {
+        let inf = f64::INFINITY;
+        let svg = convergence_svg("s: GA-FS", &[("GA-FS".into(), vec![inf, inf, inf])], None);
+        assert!(svg.contains("no feasible candidate") && svg.contains("s: GA-FS"));
+        let svg = convergence_svg(
+            "s: QPSO",
+            &[("QPSO-ASD".into(), vec![120.0, 110.0, 100.5])],
+            Some(100.0),
+        );
+        assert!(svg.contains("graph baseline, refined (0:01:40)") && svg.contains("s: QPSO"));
+    }
+
+    #[test]
+    fn moving_obstacle_snapshots_say_when() {
+        let mut s = crate::testkit::open_scenario(4);
+        s.obstacles.push(crate::model::scenario::Obstacle {
+            center: [50.0, 20.0],
+            sigma: 2.0,
+            growth_mps: 0.0,
+            velocity_mps: [1.0, 0.0],
+        });
+        let ctx = crate::evaluation::context::Context::new(&s);
+        let trace =
+            crate::evaluation::cpu::trace(&ctx, &crate::testkit::straight_control_points(&s));
+        let svg = plan_svg(
+            &s,
+            &[PlotPath {
+                label: "p".into(),
+                trace,
+            }],
+        );
+        assert!(
+            svg.contains(">\n0.0 h\n<") || svg.contains("0.0 h"),
+            "no snapshot label"
+        );
+        // The colour bars: speed only where there is a current; arrival for a lone path.
+        assert!(svg.contains(">\narrival\n<") && !svg.contains(">\nspeed\n<"));
+        assert!(
+            svg.contains("5.5 h") || svg.contains("5.4 h"),
+            "last snapshot at the arrival"
+        );
+        // 1 m/s east for 5.5 h: the disc ends near x = 70 cells, inside; at 3 m/s it would
+        // leave, and the figure grows to hold it (at most a quarter of the domain).
+        assert_eq!(extent(&s, 19_700.0), [0.0, 100.0, 0.0, 100.0]);
+        s.obstacles[0].velocity_mps = [3.0, 0.0];
+        let e = extent(&s, 19_700.0);
+        assert!(e[1] > 100.0 && e[1] <= 125.0 && e[0] == 0.0, "{e:?}");
+    }
+
+    #[test]
+    fn every_svg_figure_gets_a_png_beside_it() {
+        let s = crate::testkit::open_scenario(4);
+        let files = with_pngs(vec![
+            crate::output::Artifact::new("a.json", "{}"),
+            crate::output::Artifact::new("plan.svg", plan_svg(&s, &[])),
+        ]);
+        let names: Vec<&str> = files.iter().map(|a| a.name.as_str()).collect();
+        assert_eq!(names, ["a.json", "plan.svg", "plan.png"]);
+        let png = &files[2].bytes;
+        assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+        // The IHDR chunk holds the figure's size: the SVG's, pixel for pixel.
+        let w = u32::from_be_bytes([png[16], png[17], png[18], png[19]]);
+        let h = u32::from_be_bytes([png[20], png[21], png[22], png[23]]);
+        let (mw, mh) = plan_size(&s.domain);
+        assert_eq!((w, h), (mw, mh + legend_strip(3)));
+    }
+
+    #[test]
+    fn the_legend_sits_below_the_field() {
+        let s = crate::testkit::open_scenario(4);
+        let ctx = crate::evaluation::context::Context::new(&s);
+        let trace =
+            crate::evaluation::cpu::trace(&ctx, &crate::testkit::straight_control_points(&s));
+        let path = PlotPath {
+            label: "GA-ASD".into(),
+            trace,
+        };
+        let svg = plan_svg(&s, &[path.clone(), path]);
+        // The plot area ends above the x axis's labels and the margin.
+        let field_bottom = (plan_size(&s.domain).1 - MAP_MARGIN - MAP_X_LABELS) as f64;
+        let y_of = |label: &str| {
+            let at = svg.find(&format!(">\n{label}\n<")).expect(label);
+            let tag = &svg[svg[..at].rfind("<text").unwrap()..at];
+            let y = tag.split("y=\"").nth(1).unwrap().split('"').next().unwrap();
+            y.parse::<f64>().unwrap()
+        };
+        for label in ["still water", "GA-ASD", "start S", "goal D"] {
+            let y = y_of(label);
+            assert!(
+                y > field_bottom,
+                "{label} at y = {y}, field ends at {field_bottom}"
+            );
+        }
+        // And the strip holds every row: the last one ends inside the figure.
+        let height = plan_size(&s.domain).1 + legend_strip(5);
+        assert!(svg.contains(&format!("height=\"{height}\"")));
+        assert!(y_of("goal D") < height as f64);
+    }
+}

@@ -1,0 +1,269 @@
+//! The files a planner run leaves behind: `result.json` (the [`PlanResult`] itself),
+//! `path.csv`, and the figures (through [`crate::output::plot`]); and the graph baseline's
+//! `result.json`. Nothing here re-runs the model.
+
+use serde::Serialize;
+
+use crate::evaluation::Evaluation;
+use crate::evaluation::cpu::PathTrace;
+use crate::model::scenario::{Scenario, ScenarioId};
+use crate::output::{Artifact, hms};
+use crate::planning::graph::{Baseline, TimedPath};
+use crate::planning::result::{PathPointRecord, finite, point_records};
+use crate::planning::{PlanDetail, PlanResult};
+
+/// `path.csv`: `x_m,y_m,t_s` for every path point (t_s empty where undefined).
+pub fn path_csv(file: &PlanResult) -> String {
+    points_csv(&file.path)
+}
+
+fn points_csv(points: &[PathPointRecord]) -> String {
+    let mut s = String::from("x_m,y_m,t_s\n");
+    for p in points {
+        match p.t_s {
+            Some(t) => s += &format!("{},{},{}\n", p.x_m, p.y_m, t),
+            None => s += &format!("{},{},\n", p.x_m, p.y_m),
+        }
+    }
+    s
+}
+
+/// The files of a `plan` run: `result.json`, `path.csv`, `plan.svg` (with the graph
+/// baseline's refined path in grey when there is one) and `convergence.svg`.
+pub fn plan_artifacts(
+    scenario: &Scenario,
+    file: &PlanResult,
+    detail: &PlanDetail,
+) -> Vec<Artifact> {
+    let (result, trace) = (&detail.run, &detail.trace);
+    let baseline = detail.baseline.as_ref();
+    let paths = [crate::output::plot::PlotPath {
+        label: format!(
+            "{} ({})",
+            result.settings.label(),
+            file.best_cost_s.map_or("infeasible".into(), hms)
+        ),
+        trace: trace.clone(),
+    }];
+    let reference = baseline.map(|b| crate::output::plot::PlotPath {
+        label: format!("graph baseline, refined ({})", hms(b.refined_time_s())),
+        trace: b.refined.trace.clone(),
+    });
+    let curves = [(paths[0].label.clone(), result.best_curve())];
+    let files: Vec<Artifact> = vec![
+        Artifact::json("result.json", file),
+        Artifact::new("path.csv", path_csv(file)),
+        Artifact::new(
+            "plan.svg",
+            crate::output::plot::plan_svg_with_reference(scenario, &paths, reference.as_ref()),
+        ),
+        Artifact::new(
+            "convergence.svg",
+            crate::output::plot::convergence_svg(
+                &format!(
+                    "{}: {}, best-so-far travel time",
+                    scenario.name,
+                    result.settings.label()
+                ),
+                &curves,
+                baseline.map(|b| b.refined_time_s()),
+            ),
+        ),
+    ]
+    .into_iter()
+    .chain(geojson_of(file))
+    .collect();
+    crate::output::plot::with_pngs(files)
+}
+
+/// `path.geojson` beside `path.csv` when the scenario has an origin and the path a time.
+fn geojson_of(file: &PlanResult) -> Option<Artifact> {
+    file.settings.scenario.origin_lonlat?;
+    let w = crate::output::export::Waypoints::from_plan(file).ok()?;
+    Some(Artifact::new("path.geojson", w.geojson().ok()?))
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct GraphSettingsRecord {
+    pub scenario: ScenarioId,
+    pub algorithm: &'static str,
+    pub spacing_cells: f64,
+    pub neighbours: usize,
+    pub legs: usize,
+    pub iterations: usize,
+    pub control_points: usize,
+    pub knots: usize,
+    pub degree: usize,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct LatticeRecord {
+    pub time_s: f64,
+    pub nodes: usize,
+    pub edges: usize,
+    pub expanded: usize,
+    pub points_cells: Vec<[f64; 2]>,
+    pub times_s: Vec<f64>,
+    pub wall_s: f64,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct TimedPathRecord {
+    /// `None` where the path is infeasible.
+    pub time_s: Option<f64>,
+    pub feasible: bool,
+    pub reason: Option<&'static str>,
+    /// The family's free control points: waypoints of the polyline, or the spline's.
+    pub control_points_cells: Vec<[f64; 2]>,
+    pub knots: usize,
+    pub degree: usize,
+    pub path: Vec<PathPointRecord>,
+    pub wall_s: f64,
+}
+
+/// `result.json` of `plan --algo graph`.
+#[derive(Debug, Clone, Serialize)]
+pub struct GraphResultFile {
+    pub settings: GraphSettingsRecord,
+    /// The refined time: the near-optimum over all paths.
+    pub best_cost_s: Option<f64>,
+    pub feasible: bool,
+    pub reason: Option<&'static str>,
+    pub travel_time_s: Option<f64>,
+    pub lattice: LatticeRecord,
+    /// The lattice routes (one per neighbourhood searched) taken through the coarse
+    /// refinement levels, and the index of the one refined to the end.
+    pub routes: Vec<crate::planning::graph::Route>,
+    pub route: usize,
+    pub refined: TimedPathRecord,
+    pub spline_family: TimedPathRecord,
+    /// The clearance (cells) the refinement keeps from every obstacle disc.
+    pub margin_cells: f64,
+    /// Obstacles (indices in the scenario) the refined path passes at that margin: the
+    /// optimum is pressed against them, so its time depends on the margin.
+    pub obstacles_at_margin: Vec<usize>,
+    pub wall_s: f64,
+}
+
+fn timed_record(
+    p: &TimedPath,
+    knots: usize,
+    degree: usize,
+    wall_s: f64,
+    cell: f64,
+) -> TimedPathRecord {
+    let e = &p.trace.evaluation;
+    TimedPathRecord {
+        time_s: finite(e.cost_s),
+        feasible: e.feasible(),
+        reason: e.failure.map(|f| f.as_str()),
+        control_points_cells: p.control_points.chunks(2).map(|c| [c[0], c[1]]).collect(),
+        knots,
+        degree,
+        path: point_records(&p.trace, cell),
+        wall_s,
+    }
+}
+
+impl GraphResultFile {
+    pub fn new(scenario: &Scenario, id: ScenarioId, b: &Baseline) -> GraphResultFile {
+        let cell = scenario.domain.cell_size_m;
+        let e = &b.refined.trace.evaluation;
+        GraphResultFile {
+            settings: GraphSettingsRecord {
+                scenario: id,
+                algorithm: "graph",
+                spacing_cells: b.settings.spacing_cells,
+                neighbours: b.settings.neighbourhood.count(),
+                legs: b.settings.legs,
+                iterations: b.settings.iterations,
+                control_points: scenario.path.control_points,
+                knots: scenario.path.knots,
+                degree: scenario.path.degree,
+            },
+            best_cost_s: finite(e.cost_s),
+            feasible: e.feasible(),
+            reason: e.failure.map(|f| f.as_str()),
+            travel_time_s: e.travel_time_s,
+            lattice: LatticeRecord {
+                time_s: b.lattice_time_s,
+                nodes: b.lattice.nodes,
+                edges: b.lattice.edges,
+                expanded: b.lattice.expanded,
+                points_cells: b.lattice.points.clone(),
+                times_s: b.lattice.times_s.clone(),
+                wall_s: b.lattice_s,
+            },
+            routes: b.routes.clone(),
+            route: b.route,
+            refined: timed_record(&b.refined, b.refined_knots, 1, b.refine_s, cell),
+            spline_family: timed_record(
+                &b.spline,
+                scenario.path.knots,
+                scenario.path.effective_degree(),
+                b.fit_s,
+                cell,
+            ),
+            margin_cells: crate::planning::graph::refine::MARGIN_CELLS,
+            obstacles_at_margin: b.obstacles_at_margin.clone(),
+            wall_s: b.lattice_s + b.refine_s + b.fit_s,
+        }
+    }
+
+    /// The refined path as `path.csv` rows.
+    pub fn path_csv(&self) -> String {
+        points_csv(&self.refined.path)
+    }
+}
+
+/// The baseline's three paths for a figure: lattice, spline family, and the refined polyline
+/// drawn on top.
+pub fn baseline_plot_paths(b: &Baseline) -> Vec<crate::output::plot::PlotPath> {
+    let lattice = PathTrace {
+        points: b.lattice.points.clone(),
+        times_s: Some(b.lattice.times_s.clone()),
+        evaluation: Evaluation {
+            cost_s: b.lattice_time_s,
+            travel_time_s: Some(b.lattice_time_s),
+            failure: None,
+        },
+    };
+    let label = |name: &str, t: f64| {
+        format!(
+            "{name} ({})",
+            if t.is_finite() {
+                hms(t)
+            } else {
+                "infeasible".into()
+            }
+        )
+    };
+    vec![
+        crate::output::plot::PlotPath {
+            label: label("lattice", b.lattice_time_s),
+            trace: lattice,
+        },
+        // The spline beneath the refined polyline it fits, so both stay visible.
+        crate::output::plot::PlotPath {
+            label: label("spline family", b.spline.cost_s()),
+            trace: b.spline.trace.clone(),
+        },
+        crate::output::plot::PlotPath {
+            label: label("refined", b.refined.cost_s()),
+            trace: b.refined.trace.clone(),
+        },
+    ]
+}
+
+/// The files of `plan --algo graph`: `result.json`, `path.csv` (the refined path) and
+/// `plan.svg` (all three paths).
+pub fn graph_artifacts(scenario: &Scenario, file: &GraphResultFile, b: &Baseline) -> Vec<Artifact> {
+    crate::output::plot::with_pngs(vec![
+        Artifact::json("result.json", file),
+        Artifact::new("path.csv", file.path_csv()),
+        Artifact::new(
+            "plan.svg",
+            crate::output::plot::plan_svg(scenario, &baseline_plot_paths(b)),
+        ),
+    ])
+}

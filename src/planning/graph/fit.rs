@@ -1,0 +1,152 @@
+//! Path geometry for the baseline: polylines resampled by arc length and subdivided, and
+//! the least-squares fit of a spline family to a polyline.
+
+use nalgebra::{DMatrix, DVector};
+
+use crate::evaluation::context::Context;
+
+/// `legs - 1` waypoints evenly spaced by arc length along the polyline `points`, its ends
+/// excluded: the free control points of a degree-1 family with `legs` legs.
+pub fn resample(points: &[[f64; 2]], legs: usize) -> Vec<f64> {
+    let cum = arc_lengths(points);
+    let total = cum.last().copied().unwrap_or(0.0);
+    (1..legs)
+        .flat_map(|j| at_length(points, &cum, total * j as f64 / legs as f64))
+        .collect()
+}
+
+fn arc_lengths(points: &[[f64; 2]]) -> Vec<f64> {
+    let mut cum = vec![0.0];
+    for w in points.windows(2) {
+        let l = (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]);
+        cum.push(cum[cum.len() - 1] + l);
+    }
+    cum
+}
+
+fn at_length(points: &[[f64; 2]], cum: &[f64], s: f64) -> [f64; 2] {
+    let i = cum.partition_point(|&c| c <= s).clamp(1, points.len() - 1);
+    let l = cum[i] - cum[i - 1];
+    let f = if l > 0.0 { (s - cum[i - 1]) / l } else { 0.0 };
+    let (a, b) = (points[i - 1], points[i]);
+    [a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1])]
+}
+
+/// The waypoints of a polyline with twice the legs and the same shape (a midpoint inserted
+/// in every leg).
+pub fn subdivide(start: [f64; 2], waypoints: &[f64], goal: [f64; 2]) -> Vec<f64> {
+    let mut pts = vec![start];
+    pts.extend(waypoints.chunks(2).map(|p| [p[0], p[1]]));
+    pts.push(goal);
+    let mut out = Vec::new();
+    for (i, w) in pts.windows(2).enumerate() {
+        if i > 0 {
+            out.extend_from_slice(&w[0]);
+        }
+        out.extend_from_slice(&[(w[0][0] + w[1][0]) / 2.0, (w[0][1] + w[1][1]) / 2.0]);
+    }
+    out
+}
+
+/// The least-squares fit of a spline family's `m` free control points to a polyline: the
+/// family's sample points `u_i` matched to the polyline's points at arc-length fraction
+/// `u_i` (S and D are fixed).
+pub fn fit_spline(ctx: &Context, polyline: &[[f64; 2]]) -> Vec<f64> {
+    let table = &ctx.table;
+    let (m, k) = (ctx.m, table.degree + 1);
+    let n = table.samples();
+    let cum = arc_lengths(polyline);
+    let total = cum.last().copied().unwrap_or(0.0);
+    let params = crate::model::spline::sample_parameters(n - 2);
+    let mut a = DMatrix::<f64>::zeros(n, m);
+    let mut bx = DVector::<f64>::zeros(n);
+    let mut by = DVector::<f64>::zeros(n);
+    for (i, u) in params.enumerate() {
+        let q = at_length(polyline, &cum, total * u);
+        let (mut rx, mut ry) = (q[0], q[1]);
+        let f = table.first[i] as usize;
+        for j in 0..k {
+            let w = table.weights[i * k + j];
+            let idx = f + j;
+            if idx == 0 {
+                rx -= w * ctx.start[0];
+                ry -= w * ctx.start[1];
+            } else if idx == m + 1 {
+                rx -= w * ctx.goal[0];
+                ry -= w * ctx.goal[1];
+            } else {
+                a[(i, idx - 1)] += w;
+            }
+        }
+        bx[i] = rx;
+        by[i] = ry;
+    }
+    let (px, py) = least_squares(&a, &bx, &by);
+    (0..m).flat_map(|j| [px[j], py[j]]).collect()
+}
+
+/// The least-squares solution of `a p = b` for both coordinates. The normal equations'
+/// Cholesky factor when `a` has full column rank (every spline family with more samples
+/// than control points); otherwise, as for a family whose knots leave some control point
+/// without a sample, the minimum-norm solution by SVD, so a degenerate family still gets a
+/// fit instead of a panic.
+fn least_squares(
+    a: &DMatrix<f64>,
+    bx: &DVector<f64>,
+    by: &DVector<f64>,
+) -> (DVector<f64>, DVector<f64>) {
+    let (atx, aty) = (a.transpose() * bx, a.transpose() * by);
+    if let Some(chol) = (a.transpose() * a).cholesky() {
+        return (chol.solve(&atx), chol.solve(&aty));
+    }
+    let svd = a.clone().svd(true, true);
+    let solve = |b: &DVector<f64>| {
+        svd.solve(b, 1e-12)
+            .unwrap_or_else(|_| DVector::zeros(a.ncols()))
+    };
+    (solve(bx), solve(by))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn resample_and_subdivide_keep_the_shape() {
+        let pts = [[0.0, 0.0], [4.0, 0.0], [4.0, 4.0]];
+        assert_eq!(resample(&pts, 4), vec![2.0, 0.0, 4.0, 0.0, 4.0, 2.0]);
+        let w = subdivide([0.0, 0.0], &[4.0, 0.0], [4.0, 4.0]);
+        assert_eq!(w, vec![2.0, 0.0, 4.0, 0.0, 4.0, 2.0]);
+    }
+
+    #[test]
+    fn the_spline_fit_reproduces_a_path_of_its_own_family() {
+        // A straight S -> D line is in every family: the fit must return points on it.
+        let s = crate::testkit::open_scenario(12);
+        let ctx = Context::new(&s);
+        let fit = fit_spline(&ctx, &[s.start, s.goal]);
+        let (dx, dy) = (s.goal[0] - s.start[0], s.goal[1] - s.start[1]);
+        let mut along = Vec::new();
+        for p in fit.chunks(2) {
+            let (px, py) = (p[0] - s.start[0], p[1] - s.start[1]);
+            let off = (px * dy - py * dx) / dx.hypot(dy);
+            assert!(off.abs() < 1e-9, "{p:?} is {off} cells off the line");
+            along.push((px * dx + py * dy) / (dx * dx + dy * dy));
+        }
+        // In order from S to D, strictly inside.
+        assert!(along.windows(2).all(|w| w[0] < w[1]), "{along:?}");
+        assert!(along[0] > 0.0 && along[along.len() - 1] < 1.0);
+    }
+
+    #[test]
+    fn a_rank_deficient_family_still_gets_a_fit() {
+        // 12 control points sampled at only 2 internal knots: the basis cannot have full
+        // column rank; the fit must still return finite points (MODEL.md §13 allows it).
+        let mut s = crate::testkit::open_scenario(12);
+        s.path.knots = 2;
+        let ctx = Context::new(&s);
+        let fit = fit_spline(&ctx, &[s.start, [30.0, 10.0], s.goal]);
+        assert_eq!(fit.len(), 24);
+        assert!(fit.iter().all(|x| x.is_finite()), "{fit:?}");
+    }
+}

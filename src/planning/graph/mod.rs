@@ -1,0 +1,435 @@
+//! The deterministic baseline (`--algo graph`): how far is a planner's path from the best
+//! possible one?
+//!
+//! Three steps. [`lattice::search`] finds the shortest-time path over a square lattice
+//! (A*, obstacles at each edge's arrival time). [`refine`] frees it from the lattice: the
+//! path is resampled to a polyline of `legs` straight legs and its waypoints are moved by a
+//! local optimizer (coarse to fine: 16, 32, ... legs), timed by the evaluator's own stages,
+//! so its time is comparable with every other planner's: the near-optimum over all paths.
+//! Then the scenario's own spline family (`m` control points) is fitted to it and polished
+//! the same way: the best path GA or QPSO could possibly find. A result's gap to the refined
+//! time splits into what the spline family costs and what is left to the optimizer.
+
+pub mod fit;
+pub mod lattice;
+pub mod refine;
+
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::evaluation::context::{Context, Scratch};
+use crate::evaluation::cpu::PathTrace;
+use crate::model::scenario::Scenario;
+use crate::model::setting::{SettingError, require};
+use crate::model::spline::{SplineTable, sample_parameters};
+
+pub use lattice::Neighbourhood;
+use refine::{MARGIN_CELLS, Objective, Stage};
+
+/// The largest lattice [`baseline`] builds.
+const MAX_NODES: f64 = 4e6;
+
+/// How the baseline is computed; the defaults are the issue's.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GraphSettings {
+    /// Lattice spacing, cells.
+    pub spacing_cells: f64,
+    pub neighbourhood: Neighbourhood,
+    /// Straight legs of the refined polyline. The refinement starts coarse, at this count
+    /// halved while it stays even and at least 16 (256: 16, 32, 64, 128, 256 legs).
+    pub legs: usize,
+    /// L-BFGS iterations per stage.
+    pub iterations: usize,
+    /// Also search the lattice with the other two neighbourhoods and refine every route
+    /// through the coarse levels, going on with the best: a local refinement cannot move a
+    /// path to the other side of an obstacle, and lattices of different moves can disagree
+    /// on which side is faster.
+    pub routes: bool,
+}
+
+impl Default for GraphSettings {
+    fn default() -> Self {
+        GraphSettings {
+            spacing_cells: 0.5,
+            neighbourhood: Neighbourhood::N16,
+            legs: 256,
+            iterations: 200,
+            routes: true,
+        }
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum GraphError {
+    #[error(transparent)]
+    Setting(#[from] SettingError),
+    #[error(
+        "the lattice search found no path from S to D that avoids the obstacles and the \
+         currents too strong to cross (spacing {spacing} cells, {neighbours} neighbours)"
+    )]
+    NoPath { spacing: f64, neighbours: usize },
+}
+
+impl GraphSettings {
+    pub fn validate(&self, scenario: &Scenario) -> Result<(), GraphError> {
+        let h = self.spacing_cells;
+        let d = &scenario.domain;
+        require(
+            h.is_finite() && h > 0.0 && h <= d.width.min(d.height) / 2.0,
+            "spacing",
+            "a number > 0 and at most half the domain's smaller side (cells)",
+            h,
+        )?;
+        // Every node keeps its edge times (8 bytes per neighbour): 4 million nodes of 32
+        // neighbours are 1 GiB.
+        require(
+            (d.width / h + 1.0) * (d.height / h + 1.0) <= MAX_NODES,
+            "spacing",
+            "a spacing that gives at most 4 million lattice nodes",
+            h,
+        )?;
+        require(
+            (2..=4096).contains(&self.legs),
+            "legs",
+            "an integer in 2..=4096",
+            self.legs,
+        )?;
+        require(
+            self.iterations >= 1,
+            "iterations",
+            "at least 1",
+            self.iterations,
+        )?;
+        Ok(())
+    }
+
+    /// Leg counts of the refinement levels, coarse to fine.
+    fn levels(&self) -> Vec<usize> {
+        let mut v = vec![self.legs];
+        while v[0] % 2 == 0 && v[0] / 2 >= 16 {
+            v.insert(0, v[0] / 2);
+        }
+        v
+    }
+}
+
+/// One path of the baseline, timed by the reference evaluator.
+#[derive(Debug, Clone)]
+pub struct TimedPath {
+    /// Its family's free control points (cells): waypoints of a polyline, or the spline's.
+    pub control_points: Vec<f64>,
+    pub trace: PathTrace,
+}
+
+impl TimedPath {
+    pub fn cost_s(&self) -> f64 {
+        self.trace.evaluation.cost_s
+    }
+}
+
+/// What the baseline found.
+#[derive(Debug, Clone)]
+pub struct Baseline {
+    pub settings: GraphSettings,
+    pub lattice: lattice::LatticePath,
+    /// The lattice path's time (edges timed by MODEL.md §4 at points every
+    /// [`lattice::EDGE_STEP_CELLS`] at most).
+    pub lattice_time_s: f64,
+    /// The lattice routes refined (the configured neighbourhood's first) and the one
+    /// whose refinement was best, which the refined path continues.
+    pub routes: Vec<Route>,
+    pub route: usize,
+    /// The refined polyline (degree-1 family of `legs` legs).
+    pub refined: TimedPath,
+    pub refined_knots: usize,
+    /// The scenario's spline family fitted to the refined path and polished.
+    pub spline: TimedPath,
+    /// Obstacles the refined path passes at the margin (its clearance from their disc is
+    /// within a hundredth of a cell of [`MARGIN_CELLS`]): the ones the optimum is pressed
+    /// against.
+    pub obstacles_at_margin: Vec<usize>,
+    pub lattice_s: f64,
+    pub refine_s: f64,
+    pub fit_s: f64,
+}
+
+/// A result's distance from the baseline, in percent of the refined time.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Gap {
+    /// `(cost - refined) / refined`.
+    pub total_pct: f64,
+    /// `(spline family - refined) / refined`: what the m-point spline itself costs.
+    pub family_pct: Option<f64>,
+    /// `(cost - spline family) / refined`: what is left to the optimizer. The two parts
+    /// add up to the total.
+    pub optimizer_pct: Option<f64>,
+}
+
+/// The two times a gap is measured against, all a study needs to keep of the baseline.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
+pub struct Reference {
+    /// The refined path's time: the near-optimum over all paths.
+    pub refined_time_s: f64,
+    /// The spline family's best time, `None` when no feasible fit was found.
+    pub spline_family_time_s: Option<f64>,
+}
+
+impl Reference {
+    /// The gap of a cost (s); `None` for an infeasible result.
+    pub fn gap(&self, cost_s: f64) -> Option<Gap> {
+        if !cost_s.is_finite() {
+            return None;
+        }
+        let r = self.refined_time_s;
+        let pct = |x: f64| 100.0 * x / r;
+        let fam = self.spline_family_time_s;
+        Some(Gap {
+            total_pct: pct(cost_s - r),
+            family_pct: fam.map(|f| pct(f - r)),
+            optimizer_pct: fam.map(|f| pct(cost_s - f)),
+        })
+    }
+}
+
+impl Baseline {
+    pub fn refined_time_s(&self) -> f64 {
+        self.refined.cost_s()
+    }
+
+    /// What gaps are measured against; `None` when even the refinement's fallback (the
+    /// lattice path itself) is infeasible as a sampled polyline, so there is nothing to
+    /// measure against.
+    pub fn reference(&self) -> Option<Reference> {
+        let r = self.refined_time_s();
+        r.is_finite().then(|| Reference {
+            refined_time_s: r,
+            spline_family_time_s: self.spline_time_s(),
+        })
+    }
+
+    /// The spline family's best time, `None` when the polish found no feasible spline.
+    pub fn spline_time_s(&self) -> Option<f64> {
+        let c = self.spline.cost_s();
+        c.is_finite().then_some(c)
+    }
+
+    /// The gap of a cost (s) to this baseline; `None` for an infeasible result.
+    pub fn gap(&self, cost_s: f64) -> Option<Gap> {
+        self.reference()?.gap(cost_s)
+    }
+}
+
+/// The polyline family of `legs` legs: degree 1, sampled so that every waypoint is a sample
+/// point (`k` samples per leg, at least as many in all as the scenario's own knots).
+fn polyline_family(scenario: &Scenario, legs: usize) -> (Context, usize, usize) {
+    let per_leg = (scenario.path.knots + 1).div_ceil(legs);
+    let knots = per_leg * legs - 1;
+    let mut ctx = Context::new(scenario);
+    ctx.table = SplineTable::new(legs + 1, 1, sample_parameters(knots));
+    ctx.m = legs - 1;
+    (ctx, knots, per_leg)
+}
+
+fn timed(ctx: &Context, control_points: Vec<f64>) -> TimedPath {
+    TimedPath {
+        trace: crate::evaluation::cpu::trace(ctx, &control_points),
+        control_points,
+    }
+}
+
+/// The stages of one refinement level: the penalty band narrows with every level so the
+/// path can come close to the obstacles it is pressed against.
+fn stages(level: usize, last: bool) -> Vec<Stage> {
+    let band = (0.5 / 5f64.powi(level as i32)).max(2.0 * MARGIN_CELLS);
+    let mut v = vec![Stage { band, hard: true }];
+    if last && band > 2.0 * MARGIN_CELLS {
+        for b in [0.02, 2.0 * MARGIN_CELLS] {
+            if b < band {
+                v.push(Stage {
+                    band: b,
+                    hard: true,
+                });
+            }
+        }
+    }
+    v
+}
+
+/// Refines `waypoints` (a polyline of `levels[0]` legs) through the given levels, the
+/// `first`-th level of the whole ladder onwards; returns the last level's objective.
+fn refine_levels(
+    scenario: &Scenario,
+    settings: &GraphSettings,
+    waypoints: &mut Vec<f64>,
+    levels: &[usize],
+    first: usize,
+    last_of_all: bool,
+) -> f64 {
+    let mut f = f64::INFINITY;
+    for (i, &legs) in levels.iter().enumerate() {
+        while waypoints.len() / 2 + 1 < legs {
+            *waypoints = fit::subdivide(scenario.start, waypoints, scenario.goal);
+        }
+        let (ctx, _, per_leg) = polyline_family(scenario, legs);
+        let obj = Objective::polyline(&ctx, per_leg);
+        let last = last_of_all && i + 1 == levels.len();
+        // Pulled clear, a polyline goes on through the finer levels.
+        f = obj.polish(
+            &stages(first + i, last),
+            waypoints,
+            settings.iterations,
+            true,
+        );
+    }
+    f
+}
+
+/// One lattice route the refinement started from.
+#[derive(Debug, Clone, Serialize)]
+pub struct Route {
+    pub neighbours: usize,
+    /// The lattice path's time, `None` when this lattice found no path.
+    pub lattice_time_s: Option<f64>,
+    /// The objective after the coarse refinement levels (travel time plus any penalty).
+    pub coarse_s: Option<f64>,
+}
+
+/// Levels of the ladder every route goes through before one is chosen.
+const COARSE_LEVELS: usize = 2;
+
+/// Computes the baseline for a scenario.
+pub fn baseline(scenario: &Scenario, settings: &GraphSettings) -> Result<Baseline, GraphError> {
+    settings.validate(scenario)?;
+    let t0 = Instant::now();
+    let reference = Context::new(scenario);
+    // The configured neighbourhood first; with `routes`, the others too, since a coarser
+    // or finer set of moves may pass an obstacle on its other side.
+    let mut hoods = vec![settings.neighbourhood];
+    if settings.routes {
+        hoods.extend(
+            [Neighbourhood::N8, Neighbourhood::N16, Neighbourhood::N32]
+                .into_iter()
+                .filter(|&n| n != settings.neighbourhood),
+        );
+    }
+    let paths: Vec<Option<lattice::LatticePath>> = hoods
+        .iter()
+        .map(|&nb| {
+            let grid =
+                lattice::Lattice::new(&scenario.domain, scenario.start, settings.spacing_cells, nb);
+            lattice::search(&grid, &reference, reference.field.speed_bound_mps())
+        })
+        .collect();
+    let Some(path) = paths[0].clone() else {
+        return Err(GraphError::NoPath {
+            spacing: settings.spacing_cells,
+            neighbours: settings.neighbourhood.count(),
+        });
+    };
+    // A lattice path holds S and D (distinct, so at least two nodes) with a time each.
+    let lattice_time_s = *path.times_s.last().expect("a path ends at D");
+    let lattice_s = t0.elapsed().as_secs_f64();
+
+    // Every route through the coarse levels; the best goes on through the fine ones.
+    let t1 = Instant::now();
+    let levels = settings.levels();
+    // The levels every route goes through, and the fine ones only the best one does. With a
+    // single level there are no fine ones, so the routes' level is also the last: it gets the
+    // final narrow stages that let the path come to the obstacles' margin.
+    let (head, rest) = levels.split_at(COARSE_LEVELS.min(levels.len() - 1).max(1));
+    let mut routes = Vec::new();
+    let mut best: Option<(f64, usize, Vec<f64>)> = None;
+    for (i, p) in paths.iter().enumerate() {
+        let mut route = Route {
+            neighbours: hoods[i].count(),
+            lattice_time_s: p.as_ref().map(|p| *p.times_s.last().expect("ends at D")),
+            coarse_s: None,
+        };
+        if let Some(p) = p {
+            let mut w = fit::resample(&p.points, levels[0]);
+            let f = refine_levels(scenario, settings, &mut w, head, 0, rest.is_empty());
+            route.coarse_s = f.is_finite().then_some(f);
+            if best.as_ref().is_none_or(|b| f < b.0) {
+                best = Some((f, i, w));
+            }
+        }
+        routes.push(route);
+    }
+    // `paths[0]` is Some (checked above), so the loop set `best` at least once.
+    let (_, chosen, mut waypoints) = best.expect("the first route exists");
+    refine_levels(scenario, settings, &mut waypoints, rest, head.len(), true);
+    let (ctx, knots, _) = polyline_family(scenario, *levels.last().expect("a level"));
+    let mut refined = timed(&ctx, waypoints);
+    let mut refined_knots = knots;
+    if !refined.cost_s().is_finite() {
+        // The polish could not clear the obstacles: fall back on the lattice path itself, a
+        // polyline through every lattice node.
+        let lp = paths[chosen].as_ref().expect("the chosen route exists");
+        let legs = lp.points.len() - 1;
+        let (ctx, knots, _) = polyline_family(scenario, legs.max(2));
+        let w = if legs >= 2 {
+            lp.points[1..legs].iter().flatten().copied().collect()
+        } else {
+            fit::resample(&lp.points, 2)
+        };
+        refined = timed(&ctx, w);
+        refined_knots = knots;
+    }
+    let refine_s = t1.elapsed().as_secs_f64();
+
+    let t2 = Instant::now();
+    let poly = &refined.trace.points;
+    let fit = fit::fit_spline(&reference, poly);
+    let obj = Objective::new(&reference);
+    let fit_stages = [0.1, 0.02, 2.0 * MARGIN_CELLS].map(|band| Stage { band, hard: true });
+    // The spline family's landscape near an obstacle has several local optima: a fit that
+    // cuts into one is polished twice (its soft pass run to convergence, and stopped at the
+    // first clear path) and the better kept.
+    let clear = obj
+        .value(fit_stages[0], &fit, &mut Scratch::new(&reference))
+        .is_finite();
+    let variants: &[bool] = if clear { &[true] } else { &[false, true] };
+    let spline = variants
+        .iter()
+        .copied()
+        .map(|early| {
+            let mut cps = fit.clone();
+            obj.polish(&fit_stages, &mut cps, settings.iterations, early);
+            timed(&reference, cps)
+        })
+        .min_by(|a, b| a.cost_s().total_cmp(&b.cost_s()))
+        // Over a fixed two-element list: never empty.
+        .expect("two polishes");
+    let fit_s = t2.elapsed().as_secs_f64();
+
+    let obstacles_at_margin = match &refined.trace.times_s {
+        Some(tau) => reference
+            .discs
+            .iter()
+            .enumerate()
+            .filter(|(_, d)| {
+                refined.trace.points.iter().zip(tau).any(|(p, &t)| {
+                    let (c, r) = d.at(t);
+                    (p[0] - c[0]).hypot(p[1] - c[1]) - r < MARGIN_CELLS + 0.01
+                })
+            })
+            .map(|(i, _)| i)
+            .collect(),
+        None => Vec::new(),
+    };
+    Ok(Baseline {
+        settings: *settings,
+        lattice: path,
+        lattice_time_s,
+        routes,
+        route: chosen,
+        refined,
+        refined_knots,
+        spline,
+        obstacles_at_margin,
+        lattice_s,
+        refine_s,
+        fit_s,
+    })
+}

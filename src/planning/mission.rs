@@ -1,0 +1,549 @@
+//! Flying a plan in the truth and re-planning as the ocean turns out different (MODEL.md §16).
+//!
+//! The planner only ever sees the forecast. [`fly`] moves the vehicle along a planned
+//! polyline in the truth's current, keeping the geometry and letting the timing change;
+//! [`observe`] builds the scenario a re-plan at epoch `t_k` sees (start at the vehicle's truth
+//! position, obstacles as observed then, the forecast's current from `t_k` on); [`check_pair`]
+//! makes sure forecast and truth describe the same mission; [`run`] is the loop that plans,
+//! flies and re-plans, on one evaluator for all its plans.
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use serde::{Deserialize, Serialize};
+
+use crate::evaluation::backend::make_evaluator;
+use crate::evaluation::context::Context;
+use crate::evaluation::cpu::{PathTrace, piece_time};
+use crate::evaluation::{EvalError, Evaluator, Failure};
+use crate::model::field::cftime;
+use crate::model::scenario::{Obstacle, Scenario, ScenarioId};
+use crate::planning::graph::fit::fit_spline;
+use crate::planning::{Observer, PlanOptions, PlanResult, PlannerError, Silent, plan_detailed};
+
+/// Forecast and truth that do not describe the same mission: the truth's key and why.
+#[derive(Debug, thiserror::Error)]
+#[error("key `{key}`: expected the forecast's {forecast}, got {truth}")]
+pub struct PairError {
+    pub key: String,
+    pub forecast: String,
+    pub truth: String,
+}
+
+/// Checks that the truth has the forecast's domain, vehicle, mission, path family and
+/// obstacles (the same ones, each with its own truth), MODEL.md §16.
+pub fn check_pair(forecast: &Scenario, truth: &Scenario) -> Result<(), PairError> {
+    let same = |key: &str, f: String, t: String| {
+        if f == t {
+            Ok(())
+        } else {
+            Err(PairError {
+                key: key.into(),
+                forecast: f,
+                truth: t,
+            })
+        }
+    };
+    let (f, t) = (forecast, truth);
+    same(
+        "domain.width",
+        f.domain.width.to_string(),
+        t.domain.width.to_string(),
+    )?;
+    same(
+        "domain.height",
+        f.domain.height.to_string(),
+        t.domain.height.to_string(),
+    )?;
+    same(
+        "domain.cell_size_m",
+        f.domain.cell_size_m.to_string(),
+        t.domain.cell_size_m.to_string(),
+    )?;
+    same(
+        "domain.origin_lonlat",
+        format!("{:?}", f.origin_lonlat),
+        format!("{:?}", t.origin_lonlat),
+    )?;
+    same(
+        "vehicle.speed_mps",
+        f.speed_mps.to_string(),
+        t.speed_mps.to_string(),
+    )?;
+    same(
+        "mission.start",
+        format!("{:?}", f.start),
+        format!("{:?}", t.start),
+    )?;
+    same(
+        "mission.goal",
+        format!("{:?}", f.goal),
+        format!("{:?}", t.goal),
+    )?;
+    // Only a start time both files know (from a grid) must agree.
+    if let (Some(a), Some(b)) = (f.start_epoch, t.start_epoch) {
+        same("mission.start_time", cftime::format(a), cftime::format(b))?;
+    }
+    same(
+        "path",
+        format!("{:?}", (f.path.control_points, f.path.knots, f.path.degree)),
+        format!("{:?}", (t.path.control_points, t.path.knots, t.path.degree)),
+    )?;
+    same(
+        "obstacles",
+        format!("{} obstacles", f.obstacles.len()),
+        format!("{} obstacles", t.obstacles.len()),
+    )
+}
+
+/// How a flight ended.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Outcome {
+    /// At D.
+    Arrived,
+    /// Ended by the truth: `land`, `current_too_strong` or `collision`.
+    Failed { reason: Failure },
+    /// Stopped at the re-planning epoch, at `at` (cells), on its way to the polyline's
+    /// point `next`: the rest of the plan is `at` and the points from `next` on.
+    Paused { at: [f64; 2], next: usize },
+}
+
+/// What one flight along a polyline did: the points reached with their truth times.
+#[derive(Debug, Clone)]
+pub struct Leg {
+    /// `[x_cells, y_cells, t_s]` from the polyline's first point (at `t0`) on.
+    pub track: Vec<[f64; 3]>,
+    pub outcome: Outcome,
+}
+
+/// Flies the polyline `points` in the truth (`truth`'s current, domain and obstacle
+/// discs) from `t0`, MODEL.md §16: segment by segment, each in the truth's current at its
+/// midpoint at the arrival at its start, each point tested against the truth's discs at its
+/// arrival. Stops at the first failure, at the last point, or at `until` (the vehicle's
+/// position then interpolated along its segment, where its ground speed is constant).
+pub fn fly(truth: &Context, points: &[[f64; 2]], t0: f64, until: f64) -> Leg {
+    let v2 = truth.speed_mps * truth.speed_mps;
+    let cell = truth.domain.cell_size_m;
+    let mut t = t0;
+    let mut track = vec![[points[0][0], points[0][1], t0]];
+    let fail = |track: Vec<[f64; 3]>, reason| Leg {
+        track,
+        outcome: Outcome::Failed { reason },
+    };
+    for (i, w) in points.windows(2).enumerate() {
+        let (a, b) = (w[0], w[1]);
+        let mid = [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])];
+        if truth.field.has_land() && truth.field.is_land(mid) {
+            return fail(track, Failure::Land);
+        }
+        let c = truth.field.velocity(t, mid);
+        let Some(dt) = piece_time(b[0] - a[0], b[1] - a[1], c, v2, cell) else {
+            return fail(track, Failure::CurrentTooStrong);
+        };
+        if t + dt > until && dt > 0.0 {
+            let f = (until - t) / dt;
+            let at = [a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1])];
+            track.push([at[0], at[1], until]);
+            return Leg {
+                track,
+                outcome: Outcome::Paused { at, next: i + 1 },
+            };
+        }
+        t += dt;
+        track.push([b[0], b[1], t]);
+        if !truth.domain.contains(b) {
+            return fail(track, Failure::OutOfDomain);
+        }
+        for d in &truth.discs {
+            let (cen, r) = d.at(t);
+            if (b[0] - cen[0]).powi(2) + (b[1] - cen[1]).powi(2) <= r * r {
+                return fail(track, Failure::Collision);
+            }
+        }
+    }
+    Leg {
+        track,
+        outcome: Outcome::Arrived,
+    }
+}
+
+/// The scenario a re-plan at epoch `t_k` (s of mission time) sees, with the vehicle at `at`
+/// (cells), MODEL.md §16: start there; every obstacle as observed then (centre and
+/// velocity as the truth has them at `t_k`, `sigma` as in the truth, growth as in the
+/// forecast); the forecast's current from `t_k` on. The new plan's `t = 0` is `t_k`.
+///
+/// `clearance_cells` widens every observed disc's radius by that much (its `sigma` by
+/// half): an optimizer drives a path onto the edge of the disc it passes, where rounding
+/// alone decides whether the truth calls it a collision. 0 is MODEL.md §16 exactly.
+pub fn observe(
+    forecast: &Scenario,
+    truth: &Scenario,
+    t_k: f64,
+    at: [f64; 2],
+    clearance_cells: f64,
+) -> Scenario {
+    let mut s = forecast.clone();
+    s.start = at;
+    let bearing = s.goal_bearing_deg();
+    s.path.theta_deg = [bearing - 90.0, bearing + 90.0];
+    let cell = s.domain.cell_size_m;
+    s.obstacles = forecast
+        .obstacles
+        .iter()
+        .zip(&truth.obstacles)
+        .map(|(f, t)| {
+            let (centre, _) = t.disc_at(t_k, cell);
+            Obstacle {
+                center: centre,
+                sigma: t.sigma + 0.5 * clearance_cells,
+                growth_mps: f.growth_mps,
+                velocity_mps: t.velocity_mps,
+            }
+        })
+        .collect();
+    if let Some(g) = &forecast.current.grid
+        && !g.is_steady()
+    {
+        let mut g = (**g).clone();
+        g.times_s.iter_mut().for_each(|x| *x -= t_k);
+        g.origin.start_epoch += t_k;
+        s.current.grid = Some(Arc::new(g));
+    }
+    s.start_epoch = forecast.start_epoch.map(|e| e + t_k);
+    s
+}
+
+/// Everything [`run`] needs besides the two scenarios.
+#[derive(Debug, Clone, Default)]
+pub struct MissionOptions {
+    /// How every plan is made (the first on the forecast, each re-plan on what is observed).
+    pub plan: PlanOptions,
+    /// Re-plan every this many seconds of mission time; `None` flies the first plan alone.
+    pub replan_every_s: Option<f64>,
+    /// Room to spare around every observed obstacle, metres (MODEL.md §16 says 0: the
+    /// planner may then pass a disc at its very edge, where rounding decides whether the
+    /// truth sees a collision).
+    pub clearance_m: f64,
+    /// At every re-plan also plan from scratch at the same budget and record its predicted
+    /// arrival beside the warm start's (the warm plan is flown).
+    pub also_cold: bool,
+}
+
+/// One plan the mission made.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlanEntry {
+    /// Mission time the plan was made at, s.
+    pub epoch_s: f64,
+    /// Where the vehicle was (cells).
+    pub start: [f64; 2],
+    /// The plan's own travel time from `start`, s, and the arrival it predicts.
+    pub predicted_time_s: Option<f64>,
+    pub predicted_arrival_s: Option<f64>,
+    pub feasible: bool,
+    /// Whether it was flown (an infeasible re-plan leaves the previous plan in force).
+    pub adopted: bool,
+    /// Whether the rest of the previous plan was among its first guesses.
+    pub warm_start: bool,
+    /// With `also_cold`: the predicted arrival of a plan from scratch at the same budget.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cold_predicted_arrival_s: Option<Option<f64>>,
+    pub evaluations: u64,
+    pub control_points: Vec<[f64; 2]>,
+}
+
+/// A flight through the truth.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Flight {
+    pub succeeded: bool,
+    pub failure: Option<Failure>,
+    /// The truth arrival time at D, s; `None` when the mission failed.
+    pub executed_time_s: Option<f64>,
+    /// `[x_cells, y_cells, t_s]` from S, with the truth arrival times.
+    pub track: Vec<[f64; 3]>,
+}
+
+impl Flight {
+    fn new(track: Vec<[f64; 3]>, outcome: Outcome) -> Flight {
+        let failure = match outcome {
+            Outcome::Failed { reason } => Some(reason),
+            _ => None,
+        };
+        let succeeded = outcome == Outcome::Arrived;
+        Flight {
+            succeeded,
+            failure,
+            executed_time_s: succeeded.then(|| track.last().map_or(0.0, |p| p[2])),
+            track,
+        }
+    }
+}
+
+/// What a mission did, as `mission.json` holds it. `plan_traces` (the adopted plans' paths,
+/// each with its epoch, for the figure) is not serialised.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct MissionResult {
+    pub forecast: ScenarioId,
+    pub truth: ScenarioId,
+    pub replan_every_s: Option<f64>,
+    /// `l / V`: the straight line in still water.
+    pub open_water_time_s: f64,
+    #[serde(flatten)]
+    pub flown: Flight,
+    pub plans: Vec<PlanEntry>,
+    pub once: Flight,
+    pub wall_s: f64,
+    #[serde(skip)]
+    pub plan_traces: Vec<(f64, PathTrace)>,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum MissionError {
+    /// An option out of range; the message starts with the option's name.
+    #[error("{option}: expected {expected}, got {got}")]
+    Option {
+        option: &'static str,
+        expected: &'static str,
+        got: f64,
+    },
+    #[error("{file}: {cause}")]
+    Pair { file: String, cause: PairError },
+    /// Nothing was flown.
+    #[error("the first plan, on the forecast, fails by {0}; nothing was flown or written")]
+    FirstPlanInfeasible(&'static str),
+    #[error(transparent)]
+    Plan(#[from] PlannerError),
+    #[error(transparent)]
+    Eval(#[from] EvalError),
+}
+
+/// Checks the options that are the mission's own (the planner checks its own).
+fn check_options(options: &MissionOptions) -> Result<(), MissionError> {
+    if let Some(dt) = options.replan_every_s
+        && !(dt.is_finite() && dt > 0.0)
+    {
+        return Err(MissionError::Option {
+            option: "replan_every_s",
+            expected: "a positive number of seconds",
+            got: dt,
+        });
+    }
+    let clearance_m = options.clearance_m;
+    if !(clearance_m.is_finite() && clearance_m >= 0.0) {
+        return Err(MissionError::Option {
+            option: "clearance_m",
+            expected: "metres >= 0",
+            got: clearance_m,
+        });
+    }
+    Ok(())
+}
+
+/// Flies a mission (MODEL.md §16) on an evaluator of `options.plan.backend`, silently.
+pub fn run(
+    forecast: &Scenario,
+    truth: &Scenario,
+    options: &MissionOptions,
+) -> Result<MissionResult, MissionError> {
+    check_options(options)?;
+    let backend = options.plan.backend;
+    let mut ev = make_evaluator(backend, forecast).map_err(|cause| PlannerError::Backend {
+        backend: backend.name(),
+        cause,
+    })?;
+    run_with(forecast, truth, options, ev.as_mut(), &mut Silent)
+}
+
+/// [`run`] on `ev` (made for `forecast`; every re-plan reuses it), telling `observer` how it
+/// goes: plans on the forecast, flies in the truth, re-plans every `replan_every_s` from the
+/// vehicle's truth position with the obstacles observed then, and flies the first plan alone
+/// beside it for comparison.
+pub fn run_with(
+    forecast: &Scenario,
+    truth: &Scenario,
+    options: &MissionOptions,
+    ev: &mut dyn Evaluator,
+    observer: &mut dyn Observer,
+) -> Result<MissionResult, MissionError> {
+    let started = Instant::now();
+    check_options(options)?;
+    let clearance_m = options.clearance_m;
+    check_pair(forecast, truth).map_err(|cause| MissionError::Pair {
+        file: ScenarioId::of(truth).file,
+        cause,
+    })?;
+    let truth_ctx = Context::new(truth);
+    let mut plan_on = |scenario: &Scenario, warm: Vec<Vec<f64>>| {
+        ev.set_scenario(scenario)?;
+        let opts = PlanOptions {
+            warm_starts: warm,
+            ..options.plan.clone()
+        };
+        Ok::<_, MissionError>(plan_detailed(scenario, &opts, ev, observer)?)
+    };
+
+    // The first plan, on the forecast; flown once as it is, and the start of the mission.
+    let (first, first_detail) = plan_on(forecast, Vec::new())?;
+    let (first_best, first_trace) = (first_detail.run.best, first_detail.trace);
+    if !first_best.feasible() {
+        return Err(MissionError::FirstPlanInfeasible(
+            first_best.failure.map_or("unevaluated", |f| f.as_str()),
+        ));
+    }
+    let once_leg = fly(&truth_ctx, &first_trace.points, 0.0, f64::INFINITY);
+    let once = Flight::new(once_leg.track, once_leg.outcome);
+
+    let mut plans = vec![entry(0.0, forecast.start, &first, true, false)];
+    let mut route = first_trace.points.clone();
+    let mut plan_traces = vec![(0.0, first_trace)];
+    let mut track: Vec<[f64; 3]> = Vec::new();
+    let mut t = 0.0;
+    // A bound on the epochs, so that a tiny `replan_every_s` cannot run for ever: the
+    // mission may last at most 20 times the plan-once time, or 1000 epochs.
+    let horizon = 20.0 * first_best.cost_s.max(1.0);
+    let outcome = loop {
+        let until = match options.replan_every_s {
+            Some(dt) if t + dt < horizon && plans.len() < 1000 => t + dt,
+            _ => f64::INFINITY,
+        };
+        let Leg {
+            track: leg,
+            outcome,
+        } = fly(&truth_ctx, &route, t, until);
+        if track.is_empty() {
+            track.extend(leg);
+        } else {
+            track.extend(leg.into_iter().skip(1));
+        }
+        let Outcome::Paused { at, next } = outcome else {
+            break outcome;
+        };
+        t = until;
+        let mut rest = vec![at];
+        rest.extend_from_slice(&route[next..]);
+        let remaining: f64 = rest
+            .windows(2)
+            .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
+            .sum();
+        if remaining < 1e-3 {
+            route = rest;
+            continue;
+        }
+        let clearance = clearance_m / forecast.domain.cell_size_m;
+        let seen = observe(forecast, truth, t, at, clearance);
+        let warm = fit_spline(&Context::new(&seen), &rest);
+        let (solved, detail) = plan_on(&seen, vec![warm])?;
+        let (best, trace) = (detail.run.best, detail.trace);
+        let adopt = best.feasible();
+        let mut e = entry(t, at, &solved, adopt, true);
+        if options.also_cold {
+            let (_, cold) = plan_on(&seen, Vec::new())?;
+            let b = cold.run.best;
+            e.cold_predicted_arrival_s = Some(b.feasible().then_some(t + b.cost_s));
+        }
+        plans.push(e);
+        if adopt {
+            route = trace.points.clone();
+            plan_traces.push((t, trace));
+        } else {
+            route = rest;
+        }
+    };
+    Ok(MissionResult {
+        forecast: ScenarioId::of(forecast),
+        truth: ScenarioId::of(truth),
+        replan_every_s: options.replan_every_s,
+        open_water_time_s: forecast.straight_distance_m() / forecast.speed_mps,
+        flown: Flight::new(track, outcome),
+        plans,
+        once,
+        wall_s: started.elapsed().as_secs_f64(),
+        plan_traces,
+    })
+}
+
+fn entry(epoch: f64, start: [f64; 2], r: &PlanResult, adopted: bool, warm: bool) -> PlanEntry {
+    let t = r.best_cost_s;
+    PlanEntry {
+        epoch_s: epoch,
+        start,
+        predicted_time_s: t,
+        predicted_arrival_s: t.map(|t| epoch + t),
+        feasible: r.feasible,
+        adopted,
+        warm_start: warm,
+        cold_predicted_arrival_s: None,
+        evaluations: r.evaluations,
+        control_points: r.control_points_cells.clone(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testkit::open_scenario;
+
+    #[test]
+    fn flying_in_a_uniform_current_takes_the_section_4_time() {
+        // A straight 59 x 79 cell line, 5 m/s, 1 m/s along: l / 6 exactly.
+        let mut s = open_scenario(4);
+        let d = [59.0 / 59f64.hypot(79.0), 79.0 / 59f64.hypot(79.0)];
+        s.current.background_mps = d;
+        let ctx = Context::new(&s);
+        let pts: Vec<[f64; 2]> = (0..=10)
+            .map(|i| {
+                let f = i as f64 / 10.0;
+                [1.0 + 59.0 * f, 1.0 + 79.0 * f]
+            })
+            .collect();
+        let leg = fly(&ctx, &pts, 0.0, f64::INFINITY);
+        assert_eq!(leg.outcome, Outcome::Arrived);
+        let want = s.straight_distance_m() / 6.0;
+        let got = leg.track.last().unwrap()[2];
+        assert!((got - want).abs() < 1e-9 * want, "{got} vs {want}");
+        // Paused half way in time: half way along.
+        let leg = fly(&ctx, &pts, 0.0, want / 2.0);
+        let Outcome::Paused { at, next } = leg.outcome else {
+            panic!("{:?}", leg.outcome)
+        };
+        assert!(
+            (at[0] - 30.5).abs() < 1e-9 && (at[1] - 40.5).abs() < 1e-9,
+            "{at:?}"
+        );
+        assert!(next == 5 || next == 6, "{next}");
+    }
+
+    #[test]
+    fn a_truth_obstacle_on_the_line_is_a_collision_at_its_time() {
+        let mut s = open_scenario(4);
+        // Reached at l/2 / 5 m/s; the obstacle arrives there at that time from 20 cells east.
+        let t_mid = 0.5 * s.straight_distance_m() / 5.0;
+        s.obstacles.push(Obstacle {
+            center: [30.5 + 20.0, 40.5],
+            sigma: 1.0,
+            growth_mps: 0.0,
+            velocity_mps: [-20.0 * 1000.0 / t_mid, 0.0],
+        });
+        let ctx = Context::new(&s);
+        let pts: Vec<[f64; 2]> = (0..=100)
+            .map(|i| {
+                let f = i as f64 / 100.0;
+                [1.0 + 59.0 * f, 1.0 + 79.0 * f]
+            })
+            .collect();
+        let leg = fly(&ctx, &pts, 0.0, f64::INFINITY);
+        assert_eq!(
+            leg.outcome,
+            Outcome::Failed {
+                reason: Failure::Collision
+            }
+        );
+        let t_hit = leg.track.last().unwrap()[2];
+        assert!((t_hit - t_mid).abs() < 0.05 * t_mid, "{t_hit} vs {t_mid}");
+        // Observed at t_mid / 2: the obstacle is half way, moving, sigma from the truth.
+        let o = observe(&s, &s, t_mid / 2.0, [10.0, 10.0], 0.0);
+        assert!((o.obstacles[0].center[0] - 40.5).abs() < 1e-9);
+        assert_eq!(o.obstacles[0].velocity_mps, s.obstacles[0].velocity_mps);
+        assert_eq!(o.start, [10.0, 10.0]);
+    }
+}

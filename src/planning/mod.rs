@@ -1,0 +1,434 @@
+//! [`plan`]: what `asdplan plan` runs, as one library call. The preset chooses the
+//! optimizer, scheme and budget; the graph baseline gives the search its seeds and the result
+//! its gap; the answer is [`PlanResult`], which is `result.json`.
+//!
+//! Everything a run has to say while it works (progress, warnings) goes to an [`Observer`]:
+//! the library prints nothing.
+
+pub mod graph;
+pub mod lbfgs;
+pub mod mission;
+pub mod opt;
+pub mod preset;
+pub mod result;
+
+use std::ops::ControlFlow;
+
+use crate::evaluation::Evaluator;
+use crate::evaluation::backend::{Backend, make_evaluator};
+use crate::evaluation::cpu::{CpuEvaluator, PathTrace};
+use crate::evaluation::gpu::GpuError;
+use crate::model::scenario::{Scenario, ScenarioId};
+use crate::model::schemes::{Encoding, Scheme, SchemeError};
+use crate::planning::graph::{Baseline, GraphError, GraphSettings, Reference};
+use crate::planning::opt::{
+    Algorithm, GaParams, IterationRecord, PlanError, PlanSettings, QpsoParams, RunResult,
+    SearchSettings, StopRule,
+};
+pub use preset::{AUTO_SIZE, PAPER_SIZE};
+pub use result::{GapRecord, HistoryRecord, PathPointRecord, PlanResult, SettingsRecord};
+
+/// What a planner run has to say while it works; every method does nothing by default.
+pub trait Observer {
+    /// A stage of unknown length begins (`"graph baseline"`).
+    fn stage(&mut self, _what: &str) {}
+    /// The search begins: `steps` steps of `unit` (`"evaluations"`, `"iterations"`).
+    fn start(&mut self, _steps: u64, _unit: &str) {}
+    /// The search is at step `position`, its best cost so far `best_cost_s` (may be
+    /// infinite); `Break` stops it there.
+    fn progress(&mut self, _position: u64, _best_cost_s: f64) -> ControlFlow<()> {
+        ControlFlow::Continue(())
+    }
+    /// The search ended.
+    fn finish(&mut self) {}
+    /// Something the caller should hear about that does not stop the run.
+    fn warning(&mut self, _message: &str) {}
+}
+
+/// An observer that hears nothing.
+pub struct Silent;
+impl Observer for Silent {}
+
+/// Which settings the options leave out take.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Preset {
+    /// A good path in a few seconds: QPSO over the open scheme with the baseline's bearings,
+    /// islands seeded with the baseline's path, restarts and a polish, on a budget sized by
+    /// [`preset::auto_budget`].
+    #[default]
+    Auto,
+    /// The paper's settings exactly: GA over ASD, 200 x 100, random first population, one run.
+    Paper,
+}
+
+impl Preset {
+    /// The optimizer it runs when none is named.
+    pub fn algorithm_name(self) -> &'static str {
+        match self {
+            Preset::Auto => "qpso",
+            Preset::Paper => "ga",
+        }
+    }
+}
+
+/// The first population.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Init {
+    /// Uniform within the scheme's bounds (MODEL.md §7).
+    Random,
+    /// With the graph baseline's spline-family fit among it.
+    Baseline,
+}
+
+/// The budgeted search's settings a caller may fix; each one left `None` takes the preset's.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SearchOptions {
+    pub budget: Option<u64>,
+    pub islands: Option<usize>,
+    pub migrate_every: Option<usize>,
+    pub restarts: Option<bool>,
+    pub polish: Option<bool>,
+    pub init: Option<Init>,
+}
+
+impl SearchOptions {
+    fn any(&self) -> bool {
+        self.budget.is_some()
+            || self.islands.is_some()
+            || self.migrate_every.is_some()
+            || self.restarts.is_some()
+            || self.polish.is_some()
+            || self.init.is_some()
+    }
+}
+
+/// Everything [`plan`] needs besides the scenario. `Default` is `asdplan plan`'s default.
+#[derive(Debug, Clone)]
+pub struct PlanOptions {
+    pub preset: Preset,
+    /// The optimizer with its parameters; `None`: the preset's, with default parameters.
+    pub algorithm: Option<Algorithm>,
+    /// The control-point scheme; `None`: the preset's (`auto`: the open scheme with the
+    /// baseline's bearings when there is a baseline, else ASD; `paper`: ASD).
+    pub scheme: Option<Scheme>,
+    /// ASD's control points per annulus `q`, when the preset chooses ASD.
+    pub per_annulus: usize,
+    /// Population and iterations (per epoch of an island); `None`: the preset's.
+    pub population: Option<usize>,
+    pub iterations: Option<usize>,
+    pub seed: u64,
+    /// Whether the stopping rule of Eq. 39 ends a run early.
+    pub stop: bool,
+    pub stop_rule: StopRule,
+    pub search: SearchOptions,
+    /// The graph baseline's settings; `None` skips it (no gap, no baseline seeds).
+    pub baseline: Option<GraphSettings>,
+    /// The evaluator [`plan`] makes (not [`plan_with`], which is given one).
+    pub backend: Backend,
+    /// Paths (the `m` control points, cells) among the search's first guesses: a mission's
+    /// re-plan starts from the rest of its previous plan.
+    pub warm_starts: Vec<Vec<f64>>,
+}
+
+impl Default for PlanOptions {
+    fn default() -> Self {
+        PlanOptions {
+            preset: Preset::Auto,
+            algorithm: None,
+            scheme: None,
+            per_annulus: 1,
+            population: None,
+            iterations: None,
+            seed: 0,
+            stop: false,
+            stop_rule: StopRule::default(),
+            search: SearchOptions::default(),
+            baseline: Some(GraphSettings::default()),
+            backend: Backend::Auto,
+            warm_starts: Vec::new(),
+        }
+    }
+}
+
+/// Where the budget came from, for the summary.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BudgetSource {
+    Asked,
+    SizedForGpu,
+    SizedForCpu,
+}
+
+/// What the preset chose: the run's settings and, for a budgeted search, the search's.
+#[derive(Debug, Clone)]
+pub struct Choice {
+    /// The scenario as planned on (the preset may have opened its bearing bounds).
+    pub scenario: Scenario,
+    pub settings: PlanSettings,
+    pub search: Option<SearchSettings>,
+    pub init: Init,
+    pub budget_source: BudgetSource,
+    /// The bearing bounds the preset took from the baseline's route, where it did.
+    pub bearings_deg: Option<[f64; 2]>,
+}
+
+/// What only the run that made a [`PlanResult`] has; not part of `result.json`.
+#[derive(Debug, Clone)]
+pub struct PlanDetail {
+    pub choice: Choice,
+    pub run: RunResult,
+    /// The best path traced on the f64 reference (the path `result.json` holds).
+    pub trace: PathTrace,
+    pub baseline: Option<Baseline>,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum PlannerError {
+    /// An option out of range; the message starts with the option's name.
+    #[error("{0}")]
+    Option(PlanError),
+    #[error("{file}: path.control_points: {cause}")]
+    Scheme { file: String, cause: SchemeError },
+    #[error("init baseline: needs the graph baseline, which the options skip")]
+    InitWithoutBaseline,
+    /// The graph baseline's settings out of range; the message starts with the setting.
+    #[error("{0}")]
+    Graph(GraphError),
+    #[error("backend {backend}: {cause}")]
+    Backend {
+        backend: &'static str,
+        cause: GpuError,
+    },
+    #[error(transparent)]
+    Run(PlanError),
+}
+
+/// Plans on `scenario` with `options`, on an evaluator of `options.backend`, silently.
+pub fn plan(scenario: &Scenario, options: &PlanOptions) -> Result<PlanResult, PlannerError> {
+    let mut ev =
+        make_evaluator(options.backend, scenario).map_err(|cause| PlannerError::Backend {
+            backend: options.backend.name(),
+            cause,
+        })?;
+    plan_with(scenario, options, ev.as_mut(), &mut Silent)
+}
+
+/// The graph baseline on `scenario` and its reference times, or `None` with a warning to
+/// `observer` when there is none to be had (no lattice route, no feasible refinement): a
+/// missing baseline must not fail a planner's own run.
+pub fn baseline(
+    scenario: &Scenario,
+    settings: &GraphSettings,
+    observer: &mut dyn Observer,
+) -> Option<(Baseline, Reference)> {
+    observer.stage("graph baseline");
+    match crate::planning::graph::baseline(scenario, settings) {
+        Ok(b) => match b.reference() {
+            Some(r) => Some((b, r)),
+            None => {
+                observer.warning("the graph baseline found no feasible path; no gap is reported");
+                None
+            }
+        },
+        Err(e) => {
+            observer.warning(&format!("{e}; no gap is reported"));
+            None
+        }
+    }
+}
+
+/// [`plan`] on the evaluator `ev` (made for `scenario`), telling `observer` how it goes.
+pub fn plan_with(
+    scenario: &Scenario,
+    options: &PlanOptions,
+    ev: &mut dyn Evaluator,
+    observer: &mut dyn Observer,
+) -> Result<PlanResult, PlannerError> {
+    let (mut result, detail) = plan_detailed(scenario, options, ev, observer)?;
+    result.detail = Some(Box::new(detail));
+    Ok(result)
+}
+
+/// [`plan_with`], with the detail beside the result rather than in it.
+pub(crate) fn plan_detailed(
+    scenario: &Scenario,
+    options: &PlanOptions,
+    ev: &mut dyn Evaluator,
+    observer: &mut dyn Observer,
+) -> Result<(PlanResult, PlanDetail), PlannerError> {
+    if options.baseline.is_none() && options.search.init == Some(Init::Baseline) {
+        return Err(PlannerError::InitWithoutBaseline);
+    }
+    if let Some(g) = &options.baseline {
+        g.validate(scenario).map_err(PlannerError::Graph)?;
+    }
+    let baseline = options
+        .baseline
+        .as_ref()
+        .and_then(|g| baseline(scenario, g, observer));
+    // A software adapter (lavapipe) is slower than the CPU evaluator: only a hardware GPU
+    // earns the larger budget.
+    let gpu = ev.hardware_gpu();
+    let mut choice = choose(scenario, options, gpu, baseline.as_ref().map(|b| &b.0))?;
+    if let Some(search) = &mut choice.search {
+        if let Some((b, _)) = &baseline
+            && choice.init == Init::Baseline
+        {
+            search.seeds = vec![b.spline.control_points.clone()];
+        }
+        search.seeds.extend(options.warm_starts.iter().cloned());
+    }
+    let searching = choice.search.is_some();
+    let steps = match &choice.search {
+        Some(s) => s.budget,
+        None => choice.settings.iterations as u64 + 1,
+    };
+    observer.start(
+        steps,
+        if searching {
+            "evaluations"
+        } else {
+            "iterations"
+        },
+    );
+    let mut on_iteration = |r: &IterationRecord| {
+        let position = if searching {
+            r.evaluations
+        } else {
+            r.iteration as u64 + 1
+        };
+        observer.progress(position, r.best_cost_s)
+    };
+    let run = match &choice.search {
+        None => opt::plan(&choice.scenario, &choice.settings, ev, &mut on_iteration),
+        Some(s) => opt::search(&choice.scenario, s, ev, &mut on_iteration),
+    };
+    observer.finish();
+    for w in ev.take_warnings() {
+        observer.warning(&w);
+    }
+    let run = run.map_err(PlannerError::Run)?;
+    let trace = CpuEvaluator::new(scenario).trace(&run.best_points);
+    let mut result = PlanResult::new(
+        &choice.scenario,
+        ScenarioId::of(scenario),
+        ev.describe(),
+        &run,
+        &trace,
+    );
+    let (baseline, reference) = baseline.unzip();
+    result.gap = reference.map(|r| GapRecord::new(&r, run.best.cost_s));
+    let detail = PlanDetail {
+        choice,
+        run,
+        trace,
+        baseline,
+    };
+    Ok((result, detail))
+}
+
+/// The preset's choice on `scenario` with `options`: the paper's single run, or a budgeted
+/// search (`gpu`: a hardware GPU evaluates, which earns a larger budget).
+fn choose(
+    scenario: &Scenario,
+    options: &PlanOptions,
+    gpu: bool,
+    baseline: Option<&Baseline>,
+) -> Result<Choice, PlannerError> {
+    let auto = options.preset == Preset::Auto;
+    let have_baseline = baseline.is_some();
+    // The open scheme needs the baseline's route for its bearings; without it the paper's
+    // annuli give random starts more structure.
+    let scheme = options.scheme.unwrap_or(if auto && have_baseline {
+        Scheme::Open
+    } else {
+        Scheme::Asd {
+            per_annulus: options.per_annulus,
+        }
+    });
+    let mut scenario = scenario.clone();
+    let mut bearings_deg = None;
+    if auto && options.scheme.is_none() && have_baseline {
+        scenario.path.theta_deg = preset::route_bearings(&scenario, baseline);
+        bearings_deg = Some(scenario.path.theta_deg);
+    }
+    let algorithm = match (&options.algorithm, options.preset) {
+        (Some(a), _) => a.clone(),
+        (None, Preset::Auto) => Algorithm::Qpso(QpsoParams::default()),
+        (None, Preset::Paper) => Algorithm::Ga(GaParams::default()),
+    };
+    let (pop, iters) = if auto { AUTO_SIZE } else { PAPER_SIZE };
+    let settings = PlanSettings {
+        algorithm,
+        scheme,
+        population: options.population.unwrap_or(pop),
+        iterations: options.iterations.unwrap_or(iters),
+        seed: options.seed,
+        stop: options.stop,
+        stop_rule: options.stop_rule,
+    };
+    settings.validate().map_err(PlannerError::Option)?;
+    Encoding::new(&scenario, settings.scheme).map_err(|cause| PlannerError::Scheme {
+        file: (scenario.source_file.as_ref())
+            .map_or(scenario.name.clone(), |p| p.display().to_string()),
+        cause,
+    })?;
+    let so = &options.search;
+    let init = so.init.unwrap_or(if auto && options.baseline.is_some() {
+        Init::Baseline
+    } else {
+        Init::Random
+    });
+    let budget_source = match so.budget {
+        Some(_) => BudgetSource::Asked,
+        None if gpu => BudgetSource::SizedForGpu,
+        None => BudgetSource::SizedForCpu,
+    };
+    if !auto && !so.any() {
+        return Ok(Choice {
+            scenario,
+            settings,
+            search: None,
+            init,
+            budget_source,
+            bearings_deg,
+        });
+    }
+    let one_run = (settings.population * (settings.iterations + 1)) as u64;
+    let budget = so.budget.unwrap_or(if auto {
+        preset::auto_budget(&scenario, gpu)
+    } else {
+        one_run
+    });
+    let search = SearchSettings {
+        budget,
+        islands: so.islands.unwrap_or(if auto {
+            preset::auto_islands(budget, one_run)
+        } else {
+            1
+        }),
+        // Migration pulls every island into one basin: on the bundled scenarios QPSO-ASD
+        // found the best basin on 3 of 3 seeds without it, 1 of 3 with it every 10
+        // generations (docs/PERFORMANCE.md), so it is there to be asked for.
+        migrate_every: so.migrate_every.unwrap_or(0),
+        // A budget larger than one run is spent on restarts unless asked otherwise.
+        restarts: so
+            .restarts
+            .unwrap_or(auto || so.budget.is_some_and(|b| b > one_run)),
+        polish: so.polish.unwrap_or(auto),
+        polish_share: 0.2,
+        polish_candidates: 8,
+        // A third of an island's epoch.
+        epoch_polish: (settings.population * (settings.iterations + 1) / 3) as u64,
+        seeds: Vec::new(),
+        base: settings.clone(),
+    };
+    search.validate().map_err(PlannerError::Option)?;
+    Ok(Choice {
+        scenario,
+        settings,
+        search: Some(search),
+        init,
+        budget_source,
+        bearings_deg,
+    })
+}

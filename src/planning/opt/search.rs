@@ -1,0 +1,484 @@
+//! Search that gets better with the budget (beyond MODEL.md; `--preset paper` does none of
+//! it). The paper's GA and QPSO, run once, stall far from the optimum however large the
+//! population, as the EC literature and the GPU EC libraries (EvoX, evosax) know; so:
+//!
+//! - **islands**: several independent populations, each its own `Run` with its own random
+//!   stream, evaluated together in one batched call per generation (a GPU sees all of
+//!   them at once);
+//! - **migration**: every few generations each island's best replaces an individual of the
+//!   next island (a ring), so a good basin found by one spreads;
+//! - **restarts**: an island whose schedule ran out (its `g` iterations, or earlier when
+//!   `--stop` lets the rule of Eq. 39 end it) starts again: on its odd epochs from its own
+//!   best so far (refining its basin), on its even ones from a fresh random population
+//!   (exploring), so the number of basins sampled grows with the budget. (Stopping at the
+//!   rule's first firing throws away QPSO's late, exploiting phase, where most of its gains
+//!   are; measured.)
+//! - **seeds**: given paths (`--init baseline`: the graph baseline's spline-family fit) go
+//!   into the first population of every island;
+//! - **polish**: L-BFGS over the genes, then a local CMA-ES from where it stopped
+//!   ([`super::polish::refine`]): of each epoch's best when the
+//!   epoch ends (so candidates are ranked by the floor of their basin, not by how far down
+//!   a random population got), and at the end of the few best distinct candidates.
+//!
+//! Every evaluation counts against the budget: no new generation starts once the budget
+//! less the polish's share is spent, so the total exceeds it by at most one generation.
+
+use std::ops::ControlFlow;
+use std::time::Instant;
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::polish::{refine, refine_minimum};
+use super::{
+    IterationRecord, Observer, PlanError, PlanSettings, Run, RunResult, better, check_evaluator,
+};
+use crate::evaluation::{Evaluation, Evaluator};
+use crate::model::scenario::Scenario;
+use crate::model::schemes::Encoding;
+use crate::model::setting::require;
+
+/// A budgeted search: `base` is each island's run (its population, its iterations per
+/// epoch, its stopping rule), the rest how the islands work together.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SearchSettings {
+    pub base: PlanSettings,
+    /// Evaluations in all: islands, restarts and polish.
+    pub budget: u64,
+    pub islands: usize,
+    /// Generations between migrations; 0 for none.
+    pub migrate_every: usize,
+    /// Restart an island when it stalls or its schedule ends (else it stops).
+    pub restarts: bool,
+    /// Polish (L-BFGS, then CMA-ES): each epoch's best (`epoch_polish`) and, at the end, the best
+    /// candidates (`polish_candidates`).
+    pub polish: bool,
+    /// The share of the budget kept for the polish at the end.
+    pub polish_share: f64,
+    /// Distinct candidates (the best of each island's epochs) polished at the end, best
+    /// first; 1 polishes the overall best only.
+    pub polish_candidates: usize,
+    /// Evaluations the polish of each finished epoch's best may spend, out of the islands'
+    /// share (0: none); only with `polish`.
+    pub epoch_polish: u64,
+    /// Paths (the `m` control points, cells) put into every island's first population.
+    pub seeds: Vec<Vec<f64>>,
+}
+
+/// What a search did, for `result.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SearchStats {
+    pub budget: u64,
+    pub islands: usize,
+    pub migrate_every: usize,
+    pub restarts: usize,
+    pub migrations: usize,
+    pub seeds: usize,
+    pub generations: usize,
+    /// The best cost before the end polish (after the epochs' polishes), s; `None` when
+    /// it was infinite.
+    pub before_polish_s: Option<f64>,
+    /// Spent polishing each epoch's best (counted in the islands' share).
+    pub epoch_polish_evaluations: u64,
+    /// Candidates polished at the end.
+    pub polished_candidates: usize,
+    /// Spent by the polish at the end.
+    pub polish_evaluations: u64,
+    pub polish_iterations: usize,
+}
+
+impl SearchSettings {
+    pub fn validate(&self) -> Result<(), PlanError> {
+        self.base.validate()?;
+        require(self.islands >= 1, "islands", "at least 1", self.islands)?;
+        require(
+            self.polish_candidates >= 1,
+            "polish-candidates",
+            "at least 1",
+            self.polish_candidates,
+        )?;
+        let generation = (self.islands * self.base.population) as u64;
+        require(
+            self.budget >= generation,
+            "budget",
+            "at least one generation of every island (islands x pop evaluations)",
+            self.budget,
+        )?;
+        let p = self.polish_share;
+        require(
+            p.is_finite() && (0.0..1.0).contains(&p),
+            "polish-share",
+            "a number in [0, 1)",
+            p,
+        )?;
+        Ok(())
+    }
+}
+
+/// The seed of island `k`'s `epoch`-th run: the run's own seed for the first island's first
+/// run (so one island without restarts is [`super::plan`]'s run), distinct streams else.
+fn island_seed(seed: u64, k: usize, epoch: usize) -> u64 {
+    if k == 0 && epoch == 0 {
+        return seed;
+    }
+    let mut z = seed
+        ^ (k as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        ^ (epoch as u64 + 1).wrapping_mul(0xD1B5_4A32_D192_ED03);
+    // splitmix64's finaliser.
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// A run of island `k`, `epoch`, with `seeds` (genes) in its first individuals.
+fn island(
+    scenario: &Scenario,
+    s: &SearchSettings,
+    k: usize,
+    epoch: usize,
+    seeds: &[Vec<f64>],
+) -> Result<Run, PlanError> {
+    let settings = PlanSettings {
+        seed: island_seed(s.base.seed, k, epoch),
+        ..s.base.clone()
+    };
+    let mut run = Run::new(scenario, &settings)?;
+    for (i, g) in seeds.iter().take(settings.population).enumerate() {
+        run.solver.seed(i, g);
+    }
+    if !seeds.is_empty() {
+        run.enc.to_points(run.solver.genes(), &mut run.points);
+    }
+    Ok(run)
+}
+
+/// A candidate the polish may take: a cost and its genes.
+type Candidate = (Evaluation, Vec<f64>);
+
+/// The genes an island's next epoch starts from: its best so far on odd epochs (it refines
+/// its own basin, so its first epoch gets a second schedule), none on even ones (it
+/// explores afresh; epoch 0 is random or seeded).
+/// Seeding every restart with the overall best, as this search first did, pulled every
+/// island into one basin; seeding each with its own kept one basin per island for good
+/// (docs/PERFORMANCE.md).
+fn restart_seed(epoch: usize, island_best: &Candidate) -> Option<Vec<f64>> {
+    (!epoch.is_multiple_of(2) && island_best.0.cost_s.is_finite()).then(|| island_best.1.clone())
+}
+
+/// Up to `k` of `pool`, best first, each at least 1 % of the genes' ranges (RMS) from those
+/// taken before it: one per basin, not eight copies of the best.
+fn distinct_best(enc: &Encoding, mut pool: Vec<Candidate>, k: usize) -> Vec<Candidate> {
+    pool.sort_by(|a, b| a.0.cost_s.total_cmp(&b.0.cost_s));
+    let n = enc.genes();
+    let mut chosen: Vec<Candidate> = Vec::new();
+    for (e, g) in pool {
+        if chosen.len() == k {
+            break;
+        }
+        let far = |c: &Candidate| {
+            let d2: f64 = (0..n)
+                .map(|d| ((g[d] - c.1[d]) / (enc.hi[d] - enc.lo[d]).max(1e-12)).powi(2))
+                .sum();
+            (d2 / n as f64).sqrt() > 0.01
+        };
+        if chosen.iter().all(far) {
+            chosen.push((e, g));
+        }
+    }
+    chosen
+}
+
+/// Runs the budgeted search; the observer sees one record per generation of all islands
+/// (and one per polish step), with the best over all of them.
+pub fn search(
+    scenario: &Scenario,
+    s: &SearchSettings,
+    evaluator: &mut dyn Evaluator,
+    observer: &mut dyn Observer,
+) -> Result<RunResult, PlanError> {
+    check_evaluator(scenario, evaluator)?;
+    s.validate()?;
+    let started = Instant::now();
+    let enc = Encoding::new(scenario, s.base.scheme)?;
+    let n = enc.genes();
+    let seeds: Vec<Vec<f64>> = s.seeds.iter().map(|p| enc.to_genes(p)).collect();
+    let mut islands = (0..s.islands)
+        .map(|k| island(scenario, s, k, 0, &seeds).map(Some))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut epochs = vec![0usize; s.islands];
+    let polish_reserve = if s.polish {
+        (s.budget as f64 * s.polish_share) as u64
+    } else {
+        0
+    };
+    let island_budget = s.budget - polish_reserve;
+    let mut best = Evaluation::UNEVALUATED;
+    let mut best_genes = vec![0.0; n];
+    let mut history: Vec<IterationRecord> = Vec::new();
+    let mut stats = SearchStats {
+        budget: s.budget,
+        islands: s.islands,
+        migrate_every: s.migrate_every,
+        restarts: 0,
+        migrations: 0,
+        seeds: seeds.len(),
+        generations: 0,
+        before_polish_s: None,
+        epoch_polish_evaluations: 0,
+        polished_candidates: 0,
+        polish_evaluations: 0,
+        polish_iterations: 0,
+    };
+    let mut evaluations = 0u64;
+    let mut last_improvement = 0;
+    let mut points = Vec::new();
+    let mut evals = Vec::new();
+    let mut stopped = false;
+    // The best of every island's every epoch (the end polish chooses among them), and of
+    // each island over its epochs (where its refining epochs start).
+    let mut pool: Vec<Candidate> = Vec::new();
+    let mut island_best: Vec<Candidate> = vec![(Evaluation::UNEVALUATED, Vec::new()); s.islands];
+    loop {
+        let active: Vec<usize> = (0..islands.len())
+            .filter(|&k| islands[k].is_some())
+            .collect();
+        let size: u64 = active
+            .iter()
+            .map(|&k| {
+                islands[k]
+                    .as_ref()
+                    .map_or(0, |r| r.settings.population as u64)
+            })
+            .sum();
+        if active.is_empty() || (evaluations > 0 && evaluations + size > island_budget) {
+            break;
+        }
+        points.clear();
+        for &k in &active {
+            if let Some(run) = &islands[k] {
+                points.extend_from_slice(&run.points);
+            }
+        }
+        evals.clear();
+        evals.resize(size as usize, Evaluation::UNEVALUATED);
+        evaluator.evaluate(&points, &mut evals)?;
+        evaluations += size;
+        let (mut sum, mut feasible) = (0.0, 0usize);
+        let mut offset = 0;
+        for &k in &active {
+            let Some(run) = islands[k].as_mut() else {
+                continue;
+            };
+            let rho = run.settings.population;
+            let part = &evals[offset..offset + rho];
+            for e in part.iter().filter(|e| e.feasible()) {
+                sum += e.cost_s;
+                feasible += 1;
+            }
+            run.absorb(part, &mut |_| true);
+            if better(&run.best, &best) {
+                best = run.best;
+                best_genes.copy_from_slice(&run.best_genes);
+                last_improvement = stats.generations;
+            }
+            offset += rho;
+        }
+        let record = IterationRecord {
+            iteration: stats.generations,
+            best_cost_s: best.cost_s,
+            mean_feasible_cost_s: (feasible > 0).then(|| sum / feasible as f64),
+            feasible,
+            evaluations,
+            wall_s: started.elapsed().as_secs_f64(),
+        };
+        history.push(record);
+        stats.generations += 1;
+        if observer.on_iteration(&record) == ControlFlow::Break(()) {
+            stopped = true;
+            break;
+        }
+        islands.par_iter_mut().flatten().for_each(|run| run.step());
+        for k in 0..islands.len() {
+            let Some(run) = islands[k].as_ref().filter(|r| r.done) else {
+                continue;
+            };
+            // The epoch's best, polished (within what the islands have left) so that the
+            // pool ranks basins by their floors, not by how far down an epoch got.
+            let mut found: Candidate = (run.best, run.best_genes.clone());
+            let cap = s
+                .epoch_polish
+                .min(island_budget.saturating_sub(evaluations));
+            if s.polish && cap > 0 && found.0.cost_s.is_finite() {
+                let seed = island_seed(s.base.seed, k, epochs[k]) ^ 0x5EED;
+                let p = refine(
+                    &enc,
+                    evaluator,
+                    &found.1,
+                    found.0,
+                    cap,
+                    seed,
+                    &mut |_, _| {},
+                )?;
+                evaluations += p.evaluations;
+                stats.epoch_polish_evaluations += p.evaluations;
+                if better(&p.best, &found.0) {
+                    found = (p.best, p.genes);
+                }
+                if better(&found.0, &best) {
+                    best = found.0;
+                    best_genes.copy_from_slice(&found.1);
+                    last_improvement = stats.generations;
+                }
+            }
+            if found.0.cost_s.is_finite() {
+                if better(&found.0, &island_best[k].0) {
+                    island_best[k] = found.clone();
+                }
+                pool.push(found);
+            }
+            islands[k] = if s.restarts {
+                epochs[k] += 1;
+                stats.restarts += 1;
+                let from: Vec<Vec<f64>> = restart_seed(epochs[k], &island_best[k])
+                    .into_iter()
+                    .collect();
+                Some(island(scenario, s, k, epochs[k], &from)?)
+            } else {
+                None
+            };
+        }
+        if s.migrate_every > 0 && s.islands > 1 && stats.generations.is_multiple_of(s.migrate_every)
+        {
+            let migrants: Vec<Option<Vec<f64>>> = islands
+                .iter()
+                .map(|r| r.as_ref().map(|r| r.best_genes.clone()))
+                .collect();
+            for k in 0..islands.len() {
+                let from = (k + islands.len() - 1) % islands.len();
+                if let (Some(run), Some(g)) = (islands[k].as_mut(), &migrants[from]) {
+                    // Into the last individual: GA keeps its elites first, and a QPSO
+                    // particle's position only moves it to somewhere it may find better.
+                    let last = run.settings.population - 1;
+                    run.solver.seed(last, g);
+                    run.enc.to_points(run.solver.genes(), &mut run.points);
+                    stats.migrations += 1;
+                }
+            }
+        }
+    }
+    stats.before_polish_s = best.cost_s.is_finite().then_some(best.cost_s);
+    if s.polish && !stopped {
+        // The islands still running end their epochs here; the overall best is always a
+        // candidate (it may be a seed's).
+        for run in islands.iter().flatten() {
+            if run.best.cost_s.is_finite() {
+                pool.push((run.best, run.best_genes.clone()));
+            }
+        }
+        if best.cost_s.is_finite() {
+            pool.push((best, best_genes.clone()));
+        }
+        // Each candidate gets what one refine is worth at least: a small budget is better
+        // spent on the best few than spread thin.
+        let left = s.budget.saturating_sub(evaluations);
+        let affordable = (left / refine_minimum(enc.unit_box().len())).max(1) as usize;
+        let chosen = distinct_best(&enc, pool, s.polish_candidates.clamp(1, affordable));
+        stats.polished_candidates = chosen.len();
+        for (i, (e, g)) in chosen.iter().enumerate() {
+            // An equal share of what is left each; a polish that converges early leaves the
+            // rest of its share to the next.
+            let left = s.budget.saturating_sub(evaluations);
+            let share = left / (chosen.len() - i) as u64;
+            let mut on_step = |cost: f64, used: u64| {
+                let record = IterationRecord {
+                    iteration: history.len(),
+                    best_cost_s: cost.min(best.cost_s),
+                    mean_feasible_cost_s: None,
+                    feasible: 1,
+                    evaluations: evaluations + used,
+                    wall_s: started.elapsed().as_secs_f64(),
+                };
+                history.push(record);
+                let _ = observer.on_iteration(&record);
+            };
+            let seed = island_seed(s.base.seed, usize::MAX - i, 0);
+            let p = refine(&enc, evaluator, g, *e, share, seed, &mut on_step)?;
+            evaluations += p.evaluations;
+            stats.polish_evaluations += p.evaluations;
+            stats.polish_iterations += p.iterations;
+            if better(&p.best, &best) {
+                best = p.best;
+                best_genes = p.genes;
+                last_improvement = stats.generations;
+            }
+        }
+    }
+    let mut best_points = vec![0.0; n];
+    enc.to_points(&best_genes, &mut best_points);
+    let wall_s = started.elapsed().as_secs_f64();
+    Ok(RunResult {
+        settings: s.base.clone(),
+        best_genes,
+        best_points,
+        best,
+        history,
+        convergence_generation: last_improvement,
+        stopped_early: stopped,
+        evaluations,
+        wall_s,
+        compute_s: wall_s,
+        search: Some(stats),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cand(cost: f64, genes: &[f64]) -> Candidate {
+        let e = Evaluation {
+            cost_s: cost,
+            travel_time_s: Some(cost),
+            ..Evaluation::UNEVALUATED
+        };
+        (e, genes.to_vec())
+    }
+
+    #[test]
+    fn restarts_alternate_between_exploring_and_refining() {
+        let own = cand(10.0, &[1.0, 2.0]);
+        assert_eq!(
+            restart_seed(1, &own),
+            Some(vec![1.0, 2.0]),
+            "odd epochs refine"
+        );
+        assert_eq!(restart_seed(2, &own), None, "even epochs start afresh");
+        assert_eq!(restart_seed(3, &own), Some(vec![1.0, 2.0]));
+        assert_eq!(restart_seed(4, &own), None);
+        // An island that found nothing feasible has nothing to refine.
+        let none = (Evaluation::UNEVALUATED, vec![1.0, 2.0]);
+        assert_eq!(restart_seed(1, &none), None);
+    }
+
+    #[test]
+    fn the_end_polish_takes_one_candidate_per_basin_best_first() {
+        let s = crate::testkit::open_scenario(2);
+        let enc = Encoding::new(&s, crate::model::schemes::Scheme::Fs).unwrap();
+        let (lo, hi) = (enc.lo.clone(), enc.hi.clone());
+        let at =
+            |f: f64| -> Vec<f64> { lo.iter().zip(&hi).map(|(l, h)| l + f * (h - l)).collect() };
+        let pool = vec![
+            cand(12.0, &at(0.5)),
+            cand(10.0, &at(0.2)),
+            // 0.1 % of the ranges from the best: the same basin, left out.
+            cand(10.5, &at(0.201)),
+            cand(11.0, &at(0.8)),
+        ];
+        let chosen = distinct_best(&enc, pool.clone(), 8);
+        let costs: Vec<f64> = chosen.iter().map(|c| c.0.cost_s).collect();
+        assert_eq!(costs, [10.0, 11.0, 12.0]);
+        let two = distinct_best(&enc, pool, 2);
+        assert_eq!(two.len(), 2);
+        assert_eq!(two[1].0.cost_s, 11.0);
+    }
+}

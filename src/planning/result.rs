@@ -1,0 +1,196 @@
+//! `result.json`'s records: what a planner run found, in the form it is written and read.
+
+use serde::{Deserialize, Serialize};
+
+use super::PlanDetail;
+use crate::evaluation::Failure;
+use crate::evaluation::cpu::PathTrace;
+use crate::model::scenario::{Scenario, ScenarioId};
+use crate::model::schemes::Scheme;
+use crate::planning::graph::Reference;
+use crate::planning::opt::{RunResult, SearchStats};
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SettingsRecord {
+    pub scenario: ScenarioId,
+    pub backend: String,
+    pub algorithm: String,
+    pub scheme: String,
+    pub per_annulus: Option<usize>,
+    pub population: usize,
+    pub iterations: usize,
+    pub seed: u64,
+    pub stop: bool,
+    pub tol: f64,
+    pub window: usize,
+    /// The optimizer's own parameters (`elite_fraction`, ... for GA; `beta_start`,
+    /// `beta_end` for QPSO), from the registry.
+    #[serde(flatten)]
+    pub parameters: serde_json::Map<String, serde_json::Value>,
+    pub control_points: usize,
+    pub knots: usize,
+    pub degree: usize,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PathPointRecord {
+    pub x_m: f64,
+    pub y_m: f64,
+    pub t_s: Option<f64>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct HistoryRecord {
+    pub iteration: usize,
+    pub best_cost_s: Option<f64>,
+    pub mean_feasible_cost_s: Option<f64>,
+    pub feasible: usize,
+    pub evaluations: u64,
+    pub wall_s: f64,
+}
+
+/// What [`plan`](super::plan) found, as `result.json` holds it (serialised with serde, and
+/// read back by `export`). `detail` holds what only the run that made it has (the optimizer's
+/// own result, the baseline, the preset's choice); it is not serialised.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct PlanResult {
+    pub settings: SettingsRecord,
+    pub best_cost_s: Option<f64>,
+    pub feasible: bool,
+    pub reason: Option<Failure>,
+    pub travel_time_s: Option<f64>,
+    pub best_genes: Vec<f64>,
+    pub control_points_cells: Vec<[f64; 2]>,
+    pub path: Vec<PathPointRecord>,
+    pub history: Vec<HistoryRecord>,
+    pub convergence_generation: usize,
+    pub stopped_early: bool,
+    pub evaluations: u64,
+    pub wall_s: f64,
+    /// What a budgeted search did (islands, restarts, migration, polish); absent for the
+    /// paper's single run.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub search: Option<SearchStats>,
+    /// The gap to the graph baseline, when it was computed.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gap: Option<GapRecord>,
+    #[serde(skip)]
+    pub detail: Option<Box<PlanDetail>>,
+}
+
+pub(crate) fn finite(x: f64) -> Option<f64> {
+    x.is_finite().then_some(x)
+}
+
+impl PlanResult {
+    /// The record of the run `r` on `scenario` (its best path traced as `trace`), without
+    /// a gap or detail.
+    pub fn new(
+        scenario: &Scenario,
+        id: ScenarioId,
+        backend: String,
+        r: &RunResult,
+        trace: &PathTrace,
+    ) -> PlanResult {
+        let s = &r.settings;
+        let cell = scenario.domain.cell_size_m;
+        PlanResult {
+            settings: SettingsRecord {
+                scenario: id,
+                backend,
+                algorithm: s.algorithm.name().to_string(),
+                scheme: s.scheme.name().to_string(),
+                per_annulus: match s.scheme {
+                    Scheme::Asd { per_annulus } => Some(per_annulus),
+                    _ => None,
+                },
+                population: s.population,
+                iterations: s.iterations,
+                seed: s.seed,
+                stop: s.stop,
+                tol: s.stop_rule.tol,
+                window: s.stop_rule.window,
+                parameters: s.algorithm.parameters(),
+                control_points: scenario.path.control_points,
+                knots: scenario.path.knots,
+                degree: scenario.path.degree,
+            },
+            best_cost_s: finite(r.best.cost_s),
+            feasible: r.best.feasible(),
+            reason: r.best.failure,
+            travel_time_s: r.best.travel_time_s,
+            best_genes: r.best_genes.clone(),
+            control_points_cells: r.best_points.chunks(2).map(|p| [p[0], p[1]]).collect(),
+            path: point_records(trace, cell),
+            history: r
+                .history
+                .iter()
+                .map(|h| HistoryRecord {
+                    iteration: h.iteration,
+                    best_cost_s: finite(h.best_cost_s),
+                    mean_feasible_cost_s: h.mean_feasible_cost_s,
+                    feasible: h.feasible,
+                    evaluations: h.evaluations,
+                    wall_s: h.wall_s,
+                })
+                .collect(),
+            convergence_generation: r.convergence_generation,
+            stopped_early: r.stopped_early,
+            evaluations: r.evaluations,
+            wall_s: r.wall_s,
+            search: r.search.clone(),
+            gap: None,
+            detail: None,
+        }
+    }
+}
+
+/// How a result compares with the graph baseline (stored in `result.json` as `gap`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GapRecord {
+    pub refined_time_s: f64,
+    pub spline_family_time_s: Option<f64>,
+    /// Percent of the refined time; `None` for an infeasible result.
+    pub total_pct: Option<f64>,
+    pub family_pct: Option<f64>,
+    pub optimizer_pct: Option<f64>,
+}
+
+impl GapRecord {
+    pub fn new(baseline: &Reference, cost_s: f64) -> GapRecord {
+        let gap = baseline.gap(cost_s);
+        GapRecord {
+            refined_time_s: baseline.refined_time_s,
+            spline_family_time_s: baseline.spline_family_time_s,
+            total_pct: gap.map(|g| g.total_pct),
+            family_pct: gap.and_then(|g| g.family_pct),
+            optimizer_pct: gap.and_then(|g| g.optimizer_pct),
+        }
+    }
+
+    /// `+1.23 % (spline family +0.05 %, optimizer +1.18 %)`.
+    pub fn describe(&self) -> String {
+        match self.total_pct {
+            None => "none (no feasible path)".into(),
+            Some(t) => match (self.family_pct, self.optimizer_pct) {
+                (Some(f), Some(o)) => {
+                    format!("{t:+.3} % (spline family {f:+.3} %, optimizer {o:+.3} %)")
+                }
+                _ => format!("{t:+.3} % (no feasible spline-family fit to split it)"),
+            },
+        }
+    }
+}
+
+pub(crate) fn point_records(trace: &PathTrace, cell: f64) -> Vec<PathPointRecord> {
+    trace
+        .points
+        .iter()
+        .enumerate()
+        .map(|(i, p)| PathPointRecord {
+            x_m: p[0] * cell,
+            y_m: p[1] * cell,
+            t_s: trace.times_s.as_ref().map(|t| t[i]),
+        })
+        .collect()
+}

@@ -1,0 +1,101 @@
+//! `montecarlo-merge`: the shards of one study, each run by its own process (`--shard i/n`),
+//! put back together. The summary is a function of the set of runs only, so the merged
+//! summary is the whole study's.
+
+use std::path::{Path, PathBuf};
+
+use super::summary::{BASELINE_FILE, read_baseline, summary_artifacts};
+use super::{RUNS_FILE, RunRecord, StudyError, StudySpec, SummaryRow, read_runs};
+use crate::output::Artifact;
+use crate::planning::graph::Reference;
+
+/// The runs of several shards, with the spec and the baseline they all agree on.
+#[derive(Debug, Clone)]
+pub struct Merged {
+    /// Every run once (the first seen of duplicates), in shard order.
+    pub runs: Vec<RunRecord>,
+    pub spec: Option<StudySpec>,
+    /// The baseline and the file it came from (copied as it is into the merged folder).
+    pub baseline: Option<(PathBuf, Reference)>,
+}
+
+/// Reads the shards in `dirs` and checks that they are parts of one study: the same spec
+/// (where shards have one) and the same baseline. Nothing is written.
+pub fn merge(dirs: &[PathBuf]) -> Result<Merged, StudyError> {
+    let mut runs = Vec::new();
+    let mut spec: Option<(PathBuf, StudySpec)> = None;
+    let mut baseline: Option<(PathBuf, Reference)> = None;
+    for d in dirs {
+        let p = d.join(RUNS_FILE);
+        if !p.exists() {
+            return Err(StudyError::NoRuns(d.clone()));
+        }
+        runs.extend(read_runs(&p)?);
+        if let Some(s) = StudySpec::read(d)? {
+            match &spec {
+                None => spec = Some((d.join(super::SPEC_FILE), s)),
+                Some((first, f)) => {
+                    if let Some(why) = f.conflict(&s) {
+                        return Err(not_shards(d, "study settings", why, first));
+                    }
+                    spec = Some((first.clone(), f.union(&s)));
+                }
+            }
+        }
+        if let Some(r) = read_baseline(d)? {
+            match &baseline {
+                None => baseline = Some((d.join(BASELINE_FILE), r)),
+                Some((first, f)) if *f != r => {
+                    let why = format!(
+                        "refined {:.3} s here, {:.3} s there",
+                        r.refined_time_s, f.refined_time_s
+                    );
+                    return Err(not_shards(d, "graph baseline", why, first));
+                }
+                Some(_) => {}
+            }
+        }
+    }
+    let mut seen = std::collections::HashSet::new();
+    runs.retain(|r| seen.insert(r.key()));
+    Ok(Merged {
+        runs,
+        spec: spec.map(|(_, s)| s),
+        baseline,
+    })
+}
+
+fn not_shards(dir: &Path, what: &'static str, why: String, first: &Path) -> StudyError {
+    StudyError::NotShards {
+        dir: dir.to_owned(),
+        what,
+        why,
+        first: first.to_owned(),
+    }
+}
+
+impl Merged {
+    /// The merged folder's files: `runs.jsonl`, `study.json` and `baseline.json` when the
+    /// shards have them, and the summary's.
+    pub fn artifacts(&self) -> Result<(Vec<SummaryRow>, Vec<Artifact>), StudyError> {
+        let mut lines = String::new();
+        for r in &self.runs {
+            lines += &super::record_line(r);
+        }
+        let mut files = vec![Artifact::new(RUNS_FILE, lines)];
+        if let Some(s) = &self.spec {
+            files.push(s.artifact());
+        }
+        if let Some((from, _)) = &self.baseline {
+            let bytes = std::fs::read(from).map_err(|cause| StudyError::Io {
+                path: from.clone(),
+                cause,
+            })?;
+            files.push(Artifact::new(BASELINE_FILE, bytes));
+        }
+        let reference = self.baseline.as_ref().map(|(_, r)| r);
+        let (rows, summary) = summary_artifacts("merged study", &self.runs, reference);
+        files.extend(summary);
+        Ok((rows, files))
+    }
+}

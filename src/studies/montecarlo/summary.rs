@@ -1,0 +1,396 @@
+//! Tables I–II from a study's runs: statistics per algorithm and scheme, with the graph
+//! baseline's gap, and the files that show them.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use super::{RunRecord, StudyError};
+use crate::output::Artifact;
+use crate::planning::graph::{Gap, Reference};
+
+/// Mean and sample standard deviation (0 for fewer than two values).
+pub fn mean_std(xs: &[f64]) -> (f64, f64) {
+    let n = xs.len();
+    if n == 0 {
+        return (f64::NAN, f64::NAN);
+    }
+    let mean = xs.iter().sum::<f64>() / n as f64;
+    if n < 2 {
+        return (mean, 0.0);
+    }
+    let var = xs.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1) as f64;
+    (mean, var.sqrt())
+}
+
+/// One row of Tables I–II.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SummaryRow {
+    pub algorithm: String,
+    pub scheme: String,
+    pub runs: usize,
+    /// Runs with no feasible path (left out of the fitness statistics).
+    pub infeasible_runs: usize,
+    pub best_mean_s: f64,
+    pub best_std_s: f64,
+    pub best_min_s: f64,
+    pub best_max_s: f64,
+    pub best_run_seed: Option<u64>,
+    pub worst_run_seed: Option<u64>,
+    pub conv_gen_mean: f64,
+    pub conv_gen_std: f64,
+    pub time_mean_s: f64,
+    pub time_std_s: f64,
+    /// Gap of the best costs to the graph baseline's refined time, percent (mean, std).
+    pub gap_mean_pct: Option<f64>,
+    pub gap_std_pct: Option<f64>,
+    /// What the spline family itself costs over the refined path, percent (one value: the
+    /// baseline is deterministic).
+    pub family_gap_pct: Option<f64>,
+    /// The mean gap left to the optimizer (`gap_mean_pct - family_gap_pct`), percent.
+    pub optimizer_gap_mean_pct: Option<f64>,
+}
+
+/// Rows in a fixed order (algorithm, then scheme: fs, cc, asd), whatever the line order,
+/// so shards merged in any order give the same summary. Duplicate runs (same algorithm,
+/// scheme and seed) count once: the first seen. With a baseline, every row carries its gap.
+pub fn summarize(records: &[RunRecord], baseline: Option<&Reference>) -> Vec<SummaryRow> {
+    let rank = |s: &str| match s {
+        "fs" => 0,
+        "cc" => 1,
+        "asd" => 2,
+        _ => 3,
+    };
+    let mut seen = std::collections::HashSet::new();
+    let mut groups: BTreeMap<(String, u8, String), Vec<&RunRecord>> = BTreeMap::new();
+    for r in records {
+        if seen.insert(r.key()) {
+            groups
+                .entry((r.algorithm.clone(), rank(&r.scheme), r.scheme.clone()))
+                .or_default()
+                .push(r);
+        }
+    }
+    groups
+        .into_iter()
+        .map(|((algorithm, _, scheme), mut rs)| {
+            rs.sort_by_key(|r| r.seed);
+            let best: Vec<(f64, u64)> = rs
+                .iter()
+                .filter_map(|r| r.best_cost_s.map(|b| (b, r.seed)))
+                .collect();
+            let costs: Vec<f64> = best.iter().map(|b| b.0).collect();
+            let (best_mean_s, best_std_s) = mean_std(&costs);
+            let min = best.iter().copied().min_by(|a, b| a.0.total_cmp(&b.0));
+            let max = best.iter().copied().max_by(|a, b| a.0.total_cmp(&b.0));
+            let conv: Vec<f64> = rs.iter().map(|r| r.convergence_generation as f64).collect();
+            let time: Vec<f64> = rs.iter().map(|r| r.wall_s).collect();
+            let (conv_gen_mean, conv_gen_std) = mean_std(&conv);
+            let (time_mean_s, time_std_s) = mean_std(&time);
+            let gaps: Vec<Gap> = baseline
+                .map(|b| costs.iter().filter_map(|&c| b.gap(c)).collect())
+                .unwrap_or_default();
+            let (gap_mean, gap_std) =
+                mean_std(&gaps.iter().map(|g| g.total_pct).collect::<Vec<_>>());
+            let some = |x: f64| (!gaps.is_empty()).then_some(x);
+            let family = gaps.first().and_then(|g| g.family_pct);
+            SummaryRow {
+                algorithm,
+                scheme,
+                runs: rs.len(),
+                infeasible_runs: rs.len() - best.len(),
+                best_mean_s,
+                best_std_s,
+                best_min_s: min.map_or(f64::NAN, |m| m.0),
+                best_max_s: max.map_or(f64::NAN, |m| m.0),
+                best_run_seed: min.map(|m| m.1),
+                worst_run_seed: max.map(|m| m.1),
+                conv_gen_mean,
+                conv_gen_std,
+                time_mean_s,
+                time_std_s,
+                gap_mean_pct: some(gap_mean),
+                gap_std_pct: some(gap_std),
+                family_gap_pct: family,
+                optimizer_gap_mean_pct: family.and_then(|f| some(gap_mean - f)),
+            }
+        })
+        .collect()
+}
+
+pub const CSV_HEADER: &str = "algorithm,scheme,runs,best_mean_s,best_std_s,best_min_s,best_max_s,conv_gen_mean,conv_gen_std,time_mean_s,time_std_s,gap_mean_pct,gap_std_pct,family_gap_pct,optimizer_gap_mean_pct";
+
+pub fn summary_csv(rows: &[SummaryRow]) -> String {
+    let mut s = format!("{CSV_HEADER}\n");
+    let opt = |x: Option<f64>| x.map_or(String::new(), |v| v.to_string());
+    for r in rows {
+        s += &format!(
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            r.algorithm,
+            r.scheme,
+            r.runs,
+            r.best_mean_s,
+            r.best_std_s,
+            r.best_min_s,
+            r.best_max_s,
+            r.conv_gen_mean,
+            r.conv_gen_std,
+            r.time_mean_s,
+            r.time_std_s,
+            opt(r.gap_mean_pct),
+            opt(r.gap_std_pct),
+            opt(r.family_gap_pct),
+            opt(r.optimizer_gap_mean_pct)
+        );
+    }
+    s
+}
+
+pub fn summary_md(
+    scenario_name: &str,
+    rows: &[SummaryRow],
+    baseline: Option<&Reference>,
+) -> String {
+    let mut s = format!(
+        "# Monte Carlo study on `{scenario_name}`\n\n\
+         Per algorithm and scheme: mean and sample standard deviation of the best travel \
+         time (s), the convergence generation and the computation time (s), as in the \
+         paper's Tables I and II, plus the best and the worst run.\n\n"
+    );
+    if let Some(b) = baseline {
+        s += &format!(
+            "Graph baseline (`--algo graph`, run once: it is deterministic): refined path \
+             {:.1} s, the scenario's spline family {}. The gap columns are percent of the \
+             refined time: the mean gap of the best costs (± std), and the part of it left \
+             to the optimizer (the rest is what the spline family itself costs).\n\n",
+            b.refined_time_s,
+            b.spline_family_time_s
+                .map_or("(no feasible fit)".into(), |f| format!("{f:.1} s"))
+        );
+    }
+    let pct = |x: Option<f64>| x.map_or("-".into(), |v| format!("{v:+.3}"));
+    let mut algos: Vec<&str> = rows.iter().map(|r| r.algorithm.as_str()).collect();
+    algos.dedup();
+    for (k, a) in algos.iter().enumerate() {
+        s += &format!(
+            "## Table {}: {}\n\n| scheme | runs | best mean | best std | conv. gen. mean | conv. gen. std | time mean | time std | best run (seed) | worst run (seed) | gap % (mean ± std) | optimizer gap % |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+            roman(k + 1),
+            a.to_uppercase()
+        );
+        for r in rows.iter().filter(|r| r.algorithm == *a) {
+            s += &format!(
+                "| {}-{} | {}{} | {:.1} | {:.1} | {:.2} | {:.2} | {:.3} | {:.3} | {:.1} ({}) | {:.1} ({}) | {} ± {} | {} |\n",
+                r.algorithm.to_uppercase(),
+                r.scheme.to_uppercase(),
+                r.runs,
+                if r.infeasible_runs > 0 {
+                    format!(" ({} infeasible)", r.infeasible_runs)
+                } else {
+                    String::new()
+                },
+                r.best_mean_s,
+                r.best_std_s,
+                r.conv_gen_mean,
+                r.conv_gen_std,
+                r.time_mean_s,
+                r.time_std_s,
+                r.best_min_s,
+                r.best_run_seed.map_or("-".into(), |x| x.to_string()),
+                r.best_max_s,
+                r.worst_run_seed.map_or("-".into(), |x| x.to_string()),
+                pct(r.gap_mean_pct),
+                r.gap_std_pct.map_or("-".into(), |v| format!("{v:.3}")),
+                pct(r.optimizer_gap_mean_pct),
+            );
+        }
+        if let Some(b) = baseline {
+            s += &format!(
+                "| GRAPH (refined, deterministic) | 1 | {:.1} | 0.0 | - | - | - | - | - | - | +0.000 | - |\n",
+                b.refined_time_s
+            );
+            if let Some(f) = b.spline_family_time_s {
+                s += &format!(
+                    "| GRAPH (spline family, deterministic) | 1 | {f:.1} | 0.0 | - | - | - | - | - | - | {} | - |\n",
+                    pct(b.gap(f).map(|g| g.total_pct))
+                );
+            }
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// `I`, `II`, ... for table numbers (one table per optimizer, as the paper's I and II).
+fn roman(mut n: usize) -> String {
+    const DIGITS: [(usize, &str); 13] = [
+        (1000, "M"),
+        (900, "CM"),
+        (500, "D"),
+        (400, "CD"),
+        (100, "C"),
+        (90, "XC"),
+        (50, "L"),
+        (40, "XL"),
+        (10, "X"),
+        (9, "IX"),
+        (5, "V"),
+        (4, "IV"),
+        (1, "I"),
+    ];
+    let mut s = String::new();
+    for (v, d) in DIGITS {
+        while n >= v {
+            s += d;
+            n -= v;
+        }
+    }
+    s
+}
+
+/// The baseline of a study folder: `baseline.json` (the graph baseline's `result.json`,
+/// written by `montecarlo` as a study's first step), or `None` when the folder has none.
+pub fn read_baseline(dir: &Path) -> Result<Option<Reference>, StudyError> {
+    #[derive(Deserialize)]
+    struct Family {
+        time_s: Option<f64>,
+    }
+    #[derive(Deserialize)]
+    struct File {
+        best_cost_s: Option<f64>,
+        spline_family: Family,
+    }
+    let path = dir.join(BASELINE_FILE);
+    let text = match std::fs::read_to_string(&path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(cause) => return Err(StudyError::Io { path, cause }),
+    };
+    let bad = |why: String| StudyError::BadBaseline {
+        path: path.clone(),
+        why,
+    };
+    let f: File = serde_json::from_str(&text).map_err(|e| bad(e.to_string()))?;
+    let refined_time_s = f
+        .best_cost_s
+        .ok_or_else(|| bad("best_cost_s is null: the baseline found no feasible path".into()))?;
+    Ok(Some(Reference {
+        refined_time_s,
+        spline_family_time_s: f.spline_family.time_s,
+    }))
+}
+
+/// The graph baseline's result file in a study folder.
+pub const BASELINE_FILE: &str = "baseline.json";
+
+/// `summary.json`: the rows and the baseline they were measured against. Fields in
+/// alphabetical order, as the file has always had them.
+#[derive(Debug, Clone, Serialize)]
+pub struct SummaryFile<'a> {
+    pub baseline: Option<&'a Reference>,
+    pub rows: &'a [SummaryRow],
+    pub scenario: &'a str,
+}
+
+/// The rows of `records`, and the files that show them: `summary.{csv,md,json}`,
+/// `fitness.svg` and `convergence.svg`.
+pub fn summary_artifacts(
+    scenario_name: &str,
+    records: &[RunRecord],
+    baseline: Option<&Reference>,
+) -> (Vec<SummaryRow>, Vec<Artifact>) {
+    let rows = summarize(records, baseline);
+    let file = SummaryFile {
+        baseline,
+        rows: &rows,
+        scenario: scenario_name,
+    };
+    let mut files = vec![
+        Artifact::new("summary.csv", summary_csv(&rows)),
+        Artifact::new("summary.md", summary_md(scenario_name, &rows, baseline)),
+        Artifact::json("summary.json", &file),
+    ];
+    let label =
+        |r: &SummaryRow| format!("{}-{}", r.algorithm.to_uppercase(), r.scheme.to_uppercase());
+    let of = |r: &SummaryRow| -> Vec<&RunRecord> {
+        records
+            .iter()
+            .filter(|x| x.algorithm == r.algorithm && x.scheme == r.scheme)
+            .collect()
+    };
+    let fitness: Vec<(String, Vec<f64>)> = rows
+        .iter()
+        .map(|r| {
+            (
+                label(r),
+                of(r).iter().filter_map(|x| x.best_cost_s).collect(),
+            )
+        })
+        .collect();
+    files.push(Artifact::new(
+        "fitness.svg",
+        crate::output::plot::fitness_svg(&fitness),
+    ));
+    let curves: Vec<(String, Vec<Vec<f64>>)> = rows
+        .iter()
+        .map(|r| {
+            let cs = of(r)
+                .iter()
+                .map(|x| {
+                    x.best_curve
+                        .iter()
+                        .map(|b| b.unwrap_or(f64::INFINITY))
+                        .collect()
+                })
+                .collect();
+            (label(r), cs)
+        })
+        .collect();
+    files.push(Artifact::new(
+        "convergence.svg",
+        crate::output::plot::study_convergence_svg(&curves),
+    ));
+    (rows, crate::output::plot::with_pngs(files))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::studies::montecarlo::tests::rec;
+
+    #[test]
+    fn statistics_against_hand_computation() {
+        // GA-ASD: best 10, 12, 14 -> mean 12, sample std sqrt(((4 + 0 + 4) / 2)) = 2;
+        // conv 5, 7, 9 -> 7, 2; time 1, 2, 6 -> 3, sqrt((4 + 1 + 9) / 2) = sqrt(7).
+        let rs = vec![
+            rec("ga", "asd", 2, Some(14.0), 9, 6.0),
+            rec("ga", "asd", 0, Some(10.0), 5, 1.0),
+            rec("ga", "asd", 1, Some(12.0), 7, 2.0),
+            rec("ga", "fs", 0, None, 100, 1.0),
+            rec("ga", "fs", 1, Some(20.0), 50, 3.0),
+            rec("ga", "asd", 1, Some(99.0), 1, 1.0), // a duplicate: ignored
+        ];
+        let rows = summarize(&rs, None);
+        assert_eq!(rows.len(), 2);
+        let (fs, asd) = (&rows[0], &rows[1]);
+        assert_eq!((fs.scheme.as_str(), asd.scheme.as_str()), ("fs", "asd"));
+        assert_eq!(asd.runs, 3);
+        assert_eq!((asd.best_mean_s, asd.best_std_s), (12.0, 2.0));
+        assert_eq!((asd.best_min_s, asd.best_max_s), (10.0, 14.0));
+        assert_eq!((asd.best_run_seed, asd.worst_run_seed), (Some(0), Some(2)));
+        assert_eq!((asd.conv_gen_mean, asd.conv_gen_std), (7.0, 2.0));
+        assert_eq!(asd.time_mean_s, 3.0);
+        assert!((asd.time_std_s - 7f64.sqrt()).abs() < 1e-15);
+        assert_eq!((fs.runs, fs.infeasible_runs), (2, 1));
+        assert_eq!((fs.best_mean_s, fs.best_std_s), (20.0, 0.0));
+        let csv = summary_csv(&rows);
+        assert!(csv.starts_with(CSV_HEADER));
+        assert!(csv.contains("\nga,asd,3,12,2,10,14,7,2,3,"), "{csv}");
+    }
+
+    #[test]
+    fn tables_are_numbered_in_roman() {
+        let got: Vec<String> = [1, 2, 3, 4, 9, 14].into_iter().map(roman).collect();
+        assert_eq!(got, ["I", "II", "III", "IV", "IX", "XIV"]);
+    }
+}
