@@ -13,7 +13,7 @@ if [ "${1:-}" = "--prepare" ]; then
     cargo build --release
     mkdir -p device-bin
     cp target/release/asdplan device-bin/
-    # The GPU parity test binary (its name carries a hash).
+    # The GPU test binary (its name carries a hash).
     exe=$(cargo test --release --test gpu --no-run --message-format=json 2>/dev/null |
         python3 -c 'import json,sys
 for l in sys.stdin:

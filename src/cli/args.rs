@@ -5,8 +5,10 @@ use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
 
+use asdplan::PlanOptions;
 use asdplan::model::scenario::RawObstacle;
-use asdplan::planning::opt::Algorithm;
+use asdplan::planning::graph::GraphSettings;
+use asdplan::planning::opt::{Algorithm, CmaesParams, GaParams, QpsoParams, Selection, StopRule};
 
 /// The flags of every command that plans (`plan`, `compare`, `montecarlo`): the planner's
 /// settings (MODEL.md §7–10, the paper's values as defaults), the stopping rule, the
@@ -43,7 +45,7 @@ pub struct RunArgs {
 #[derive(Args, Debug, Clone)]
 pub struct PlannerArgs {
     /// ASD control points per annulus, `q` (must divide the scenario's control points).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = PlanOptions::default().per_annulus)]
     pub per_annulus: usize,
     /// Population size `rho` (of each island). Default: the paper's 200 (`plan`'s `auto`
     /// preset: 50).
@@ -54,35 +56,35 @@ pub struct PlannerArgs {
     #[arg(long)]
     pub iters: Option<usize>,
     /// Stopping-rule tolerance.
-    #[arg(long, default_value_t = 1e-6)]
+    #[arg(long, default_value_t = StopRule::default().tol)]
     pub tol: f64,
     /// Stopping-rule window `w`.
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = StopRule::default().window)]
     pub window: usize,
     /// GA: elite fraction.
-    #[arg(long, default_value_t = 0.05)]
+    #[arg(long, default_value_t = GaParams::default().elite_fraction)]
     pub elite_fraction: f64,
     /// GA: crossover fraction of the non-elites.
-    #[arg(long, default_value_t = 0.8)]
+    #[arg(long, default_value_t = GaParams::default().crossover_fraction)]
     pub crossover_fraction: f64,
     /// GA: heuristic crossover ratio.
-    #[arg(long, default_value_t = 1.2)]
+    #[arg(long, default_value_t = GaParams::default().ratio)]
     pub ratio: f64,
     /// GA: per-gene mutation probability.
-    #[arg(long, default_value_t = 0.01)]
+    #[arg(long, default_value_t = GaParams::default().mutation_rate)]
     pub mutation_rate: f64,
     /// GA: roulette weights, `inverse-cost` (1/F, MODEL.md) or `rank` (1/sqrt(rank), as
     /// MATLAB's ga scales by default; beyond MODEL.md).
-    #[arg(long, value_enum, default_value = "inverse-cost")]
+    #[arg(long, value_enum, default_value_t = SelectionArg::from(GaParams::default().selection))]
     pub selection: SelectionArg,
     /// QPSO: beta at the first iteration.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = QpsoParams::default().beta_start)]
     pub beta_start: f64,
     /// QPSO: beta at the last iteration.
-    #[arg(long, default_value_t = 0.5)]
+    #[arg(long, default_value_t = QpsoParams::default().beta_end)]
     pub beta_end: f64,
     /// CMA-ES: the first step size, as a fraction of each gene's range (beyond MODEL.md).
-    #[arg(long, default_value_t = 0.3)]
+    #[arg(long, default_value_t = CmaesParams::default().sigma0)]
     pub sigma0: f64,
 }
 
@@ -90,16 +92,16 @@ pub struct PlannerArgs {
 #[derive(Args, Debug, Clone)]
 pub struct GraphArgs {
     /// Graph baseline: lattice spacing, cells.
-    #[arg(long, default_value_t = 0.5)]
+    #[arg(long, default_value_t = GraphSettings::default().spacing_cells)]
     pub spacing: f64,
     /// Graph baseline: lattice neighbours, 8, 16 or 32.
-    #[arg(long, default_value_t = 16)]
+    #[arg(long, default_value_t = GraphSettings::default().neighbourhood.count())]
     pub neighbours: usize,
     /// Graph baseline: straight legs of the refined polyline.
-    #[arg(long, default_value_t = 256)]
+    #[arg(long, default_value_t = GraphSettings::default().legs)]
     pub legs: usize,
     /// Graph baseline: L-BFGS iterations per refinement stage.
-    #[arg(long, default_value_t = 200)]
+    #[arg(long, default_value_t = GraphSettings::default().iterations)]
     pub refine_iters: usize,
     /// Graph baseline: refine only the route of `--neighbours` (by default the 8-, 16- and
     /// 32-neighbour routes all go through the coarse levels and the best is kept).
@@ -111,6 +113,15 @@ pub struct GraphArgs {
 pub enum SelectionArg {
     InverseCost,
     Rank,
+}
+
+impl From<Selection> for SelectionArg {
+    fn from(s: Selection) -> Self {
+        match s {
+            Selection::InverseCost => SelectionArg::InverseCost,
+            Selection::Rank => SelectionArg::Rank,
+        }
+    }
 }
 
 #[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]

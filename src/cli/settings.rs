@@ -8,6 +8,7 @@ use asdplan::Scenario;
 use asdplan::evaluation::backend::Backend;
 use asdplan::model::schemes::{Encoding, Scheme};
 use asdplan::planning::graph::{GraphSettings, Neighbourhood};
+use asdplan::planning::opt::PAPER_SIZE;
 use asdplan::planning::opt::{
     Algorithm, CmaesParams, GaParams, PlanSettings, QpsoParams, Selection, StopRule,
 };
@@ -64,9 +65,6 @@ impl PlannerArgs {
         }
     }
 }
-
-/// The paper's population and iterations, `(rho, g)`.
-pub const PAPER_SIZE: (usize, usize) = (200, 100);
 
 impl RunArgs {
     /// The settings of one run, checked (errors name the flag). `default_stop` is the

@@ -940,6 +940,9 @@ mod tests {
         let ctx = crate::evaluation::context::Context::new(&s);
         let trace =
             crate::evaluation::cpu::trace(&ctx, &crate::testkit::straight_control_points(&s));
+        // l / V = 98.6 km / 5 m/s = 5.48 h: the last snapshot is drawn at the arrival.
+        let arrival_h = trace.evaluation.travel_time_s.unwrap() / 3600.0;
+        assert!((arrival_h - 5.478).abs() < 1e-3, "{arrival_h}");
         let svg = plan_svg(
             &s,
             &[PlotPath {
@@ -947,15 +950,12 @@ mod tests {
                 trace,
             }],
         );
-        assert!(
-            svg.contains(">\n0.0 h\n<") || svg.contains("0.0 h"),
-            "no snapshot label"
-        );
+        assert!(svg.contains(">\n0.0 h\n<"), "no snapshot label at 0 h");
         // The colour bars: speed only where there is a current; arrival for a lone path.
         assert!(svg.contains(">\narrival\n<") && !svg.contains(">\nspeed\n<"));
         assert!(
-            svg.contains("5.5 h") || svg.contains("5.4 h"),
-            "last snapshot at the arrival"
+            svg.contains(&format!(">\n{arrival_h:.1} h\n<")),
+            "last snapshot at the arrival, {arrival_h:.1} h"
         );
         // 1 m/s east for 5.5 h: the disc ends near x = 70 cells, inside; at 3 m/s it would
         // leave, and the figure grows to hold it (at most a quarter of the domain).

@@ -25,7 +25,8 @@ use crate::planning::opt::{
     Algorithm, GaParams, IterationRecord, PlanError, PlanSettings, QpsoParams, RunResult,
     SearchSettings, StopRule,
 };
-pub use preset::{AUTO_SIZE, PAPER_SIZE};
+use opt::PAPER_SIZE;
+use preset::AUTO_SIZE;
 pub use result::{GapRecord, HistoryRecord, PathPointRecord, PlanResult, SettingsRecord};
 
 /// What a planner run has to say while it works; every method does nothing by default.

@@ -5,9 +5,6 @@
 use crate::model::scenario::Scenario;
 use crate::planning::graph::Baseline;
 
-/// The paper's population and iterations, `(rho, g)` (MODEL.md §10).
-pub const PAPER_SIZE: (usize, usize) = (200, 100);
-
 /// The `auto` preset's island size `(population, iterations per epoch)`: many small islands
 /// that restart often find the best basin more reliably than a few large ones (measured on
 /// the bundled scenarios at 100,000 evaluations).

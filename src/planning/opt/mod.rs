@@ -91,13 +91,16 @@ pub struct PlanSettings {
     pub stop_rule: StopRule,
 }
 
+/// The paper's population and iterations, `(rho, g)` (MODEL.md §10).
+pub const PAPER_SIZE: (usize, usize) = (200, 100);
+
 impl Default for PlanSettings {
     fn default() -> Self {
         PlanSettings {
             algorithm: Algorithm::Ga(GaParams::default()),
             scheme: Scheme::Asd { per_annulus: 1 },
-            population: 200,
-            iterations: 100,
+            population: PAPER_SIZE.0,
+            iterations: PAPER_SIZE.1,
             seed: 0,
             stop: false,
             stop_rule: StopRule::default(),

@@ -1,7 +1,6 @@
 //! The budgeted search (islands, migration, restarts, seeds, polish) beyond MODEL.md.
 
-#[path = "common/testkit.rs"]
-mod testkit;
+use crate::testkit;
 
 use asdplan::evaluation::cpu::CpuEvaluator;
 use asdplan::model::schemes::Scheme;

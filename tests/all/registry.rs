@@ -1,8 +1,7 @@
 //! An optimizer added through the registry alone: a random search defined here, in the
 //! test, run through `plan` and a Monte Carlo study with no file of the crate touched.
 
-#[path = "common/testkit.rs"]
-mod testkit;
+use crate::testkit;
 
 use std::sync::Arc;
 

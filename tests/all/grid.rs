@@ -1,40 +1,16 @@
 //! Gridded, time-varying currents from NetCDF (MODEL.md §15): the evaluator against an
 //! independent implementation (`scripts/grid_reference.py`, netCDF4-python and Cox-de Boor),
-//! the GPU against the CPU, and every validation rule as an exit-2 error naming its key.
+//! and every validation rule as an exit-2 error naming its key.
 
-#[path = "common/testkit.rs"]
-mod testkit;
+use crate::testkit;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-use asdplan::evaluation::cpu::{CpuEvaluator, margins};
-use asdplan::evaluation::gpu::{AdapterChoice, GpuEvaluator, gpu_required};
-use asdplan::evaluation::wire::PathsFile;
-use asdplan::{Evaluation, Evaluator, Scenario};
+use asdplan::Scenario;
+use asdplan::evaluation::cpu::CpuEvaluator;
 
-fn data(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/data/grids")
-        .join(name)
-}
-
-const FIXTURES: [&str; 3] = ["cmems", "hycom", "projected"];
-
-fn load(name: &str) -> (Scenario, Vec<f64>, usize) {
-    let s = Scenario::load(&data(&format!("{name}.toml"))).unwrap();
-    let text = std::fs::read_to_string(data(&format!("{name}.paths.json"))).unwrap();
-    let paths: PathsFile = serde_json::from_str(&text).unwrap();
-    let n = paths.paths.len();
-    let cps: Vec<f64> = paths.paths.iter().flatten().flatten().copied().collect();
-    (s, cps, n)
-}
-
-fn evaluate(ev: &mut dyn Evaluator, cps: &[f64], n: usize) -> Vec<Evaluation> {
-    let mut out = vec![Evaluation::UNEVALUATED; n];
-    ev.evaluate(cps, &mut out).unwrap();
-    out
-}
+use crate::grids::{FIXTURES, data, evaluate, load};
 
 #[test]
 fn cpu_eval_matches_the_independent_reference_to_1e_9() {
@@ -105,45 +81,6 @@ fn the_fixtures_exercise_what_they_claim() {
     assert!(q.peak_speed_mps() < 1.5 && q.peak_speed_mps() > 0.3);
     // The hash of the NetCDF file is kept for results.
     assert_eq!(q.origin.sha256.len(), 64);
-}
-
-#[test]
-fn gpu_agrees_with_cpu_on_every_fixture() {
-    for name in FIXTURES {
-        let (s, cps, n) = load(name);
-        let mut g = match GpuEvaluator::new(&s, AdapterChoice::Any) {
-            Ok(g) => g,
-            Err(e) if !gpu_required() => {
-                use std::io::Write;
-                let _ = writeln!(
-                    std::io::stderr(),
-                    "\n*** SKIPPING GPU TEST: {e} (set ASDPLAN_REQUIRE_GPU=1 to fail instead) ***\n"
-                );
-                return;
-            }
-            Err(e) => panic!("ASDPLAN_REQUIRE_GPU=1 but no GPU evaluator: {e}"),
-        };
-        let cpu_ev = CpuEvaluator::new(&s);
-        let cpu = evaluate(&mut CpuEvaluator::new(&s), &cps, n);
-        let gpu = evaluate(&mut g, &cps, n);
-        let m2 = 2 * s.path.control_points;
-        for i in 0..n {
-            let (c, q) = (cpu[i], gpu[i]);
-            let agree = c.failure == q.failure
-                && match (c.travel_time_s, q.travel_time_s) {
-                    (Some(a), Some(b)) => (a - b).abs() <= 1e-4 * a,
-                    (None, None) => true,
-                    _ => false,
-                };
-            if !agree {
-                let mg = margins(cpu_ev.context(), &cps[i * m2..(i + 1) * m2]);
-                assert!(
-                    mg.near_a_limit(),
-                    "{name} path {i}: cpu {c:?} gpu {q:?} {mg:?}"
-                );
-            }
-        }
-    }
 }
 
 // ---- bad input: exit 2, the scenario file and the key named, no panic ----

@@ -6,8 +6,6 @@ use std::path::PathBuf;
 use std::process::{Command, Output};
 
 use asdplan::Scenario;
-use asdplan::evaluation::context::Context;
-use asdplan::evaluation::cpu::piece_time;
 
 fn scenario(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -46,21 +44,45 @@ fn mission(out: &std::path::Path, extra: &[&str]) -> (Output, serde_json::Value)
     (o, v)
 }
 
-/// The §4 time of a track in the truth: its segments walked from S, each in the truth's
-/// current at its midpoint (steady here).
+/// The §4 time of a track in the truth, written out here independently of the code: each
+/// segment in the truth's current at its midpoint (MODEL.md §2 by its literal formula,
+/// `velocity_direct`), the water speed spent so the ground velocity points along it. The
+/// bundled truth has no current, so this is the track's length over V; the test also pins
+/// that.
 fn section4_time(truth: &Scenario, track: &[serde_json::Value]) -> f64 {
-    let ctx = Context::new(truth);
-    let v2 = truth.speed_mps * truth.speed_mps;
-    let p = |v: &serde_json::Value| [v[0].as_f64().unwrap(), v[1].as_f64().unwrap()];
+    let cell = truth.domain.cell_size_m;
+    let v = truth.speed_mps;
+    let p = |x: &serde_json::Value| [x[0].as_f64().unwrap(), x[1].as_f64().unwrap()];
     let mut t = 0.0;
     for w in track.windows(2) {
         let (a, b) = (p(&w[0]), p(&w[1]));
-        let c = ctx
-            .field
-            .velocity(t, [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])]);
-        t += piece_time(b[0] - a[0], b[1] - a[1], c, v2, truth.domain.cell_size_m).unwrap();
+        let c = truth
+            .current
+            .velocity_direct([0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])]);
+        let (dx, dy) = ((b[0] - a[0]) * cell, (b[1] - a[1]) * cell);
+        let l = dx.hypot(dy);
+        if l == 0.0 {
+            continue;
+        }
+        let (ux, uy) = (dx / l, dy / l);
+        let along = c[0] * ux + c[1] * uy;
+        let across = c[0] * uy - c[1] * ux;
+        t += l / (along + (v * v - across * across).sqrt());
     }
     t
+}
+
+/// The track's length, metres.
+fn track_length_m(truth: &Scenario, track: &[serde_json::Value]) -> f64 {
+    let p = |x: &serde_json::Value| [x[0].as_f64().unwrap(), x[1].as_f64().unwrap()];
+    let cell = truth.domain.cell_size_m;
+    track
+        .windows(2)
+        .map(|w| {
+            let (a, b) = (p(&w[0]), p(&w[1]));
+            (b[0] - a[0]).hypot(b[1] - a[1]) * cell
+        })
+        .sum()
 }
 
 #[test]
@@ -107,6 +129,12 @@ fn replanning_avoids_the_ship_that_plan_once_meets() {
     assert!(
         (t4 - executed).abs() < 1e-6 * executed,
         "{t4} vs {executed}"
+    );
+    assert!(truth.current.vortices.is_empty() && truth.current.grid.is_none());
+    let still = track_length_m(&truth, track) / truth.speed_mps;
+    assert!(
+        (still - executed).abs() < 1e-6 * executed,
+        "{still} vs {executed}"
     );
     // No track point is inside the ship at its truth time.
     let ship = truth.obstacles[0];

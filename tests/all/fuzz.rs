@@ -5,8 +5,7 @@
 //!
 //! Cases per property: proptest's default (256), or `PROPTEST_CASES=N` for a longer run.
 
-#[path = "common/testkit.rs"]
-mod testkit;
+use crate::testkit;
 
 use std::path::{Path, PathBuf};
 

@@ -6,10 +6,12 @@ use proptest::prelude::*;
 use asdplan::evaluation::cpu::CpuEvaluator;
 use asdplan::evaluation::wire::parse_paths;
 use asdplan::model::schemes::Scheme;
-use asdplan::planning::graph::{GraphSettings, Neighbourhood};
-use asdplan::planning::opt::{Algorithm, NoObserver, PlanSettings, SearchSettings, plan, search};
+use asdplan::planning::graph::{GraphError, GraphSettings, Neighbourhood};
+use asdplan::planning::opt::{
+    Algorithm, NoObserver, PlanSettings, RunResult, SearchSettings, plan, search,
+};
 use asdplan::studies::montecarlo::{self, Shard, Study};
-use asdplan::{Evaluation, Evaluator, Scenario};
+use asdplan::{Evaluation, Evaluator, Failure, Scenario};
 
 /// A scenario's text from the edge parameters (every value one §13 allows).
 #[allow(clippy::too_many_arguments)]
@@ -47,7 +49,39 @@ fn scenario_text(
     t
 }
 
-/// Every entry point `plan`, `eval`, `compare` and `montecarlo` reach, on one scenario.
+/// What every evaluation must be, whatever the path: a finite cost exactly when feasible,
+/// then equal to the travel time; no travel time only when a segment failed.
+fn check_evaluation(e: &Evaluation) {
+    match e.failure {
+        None => {
+            assert!(e.cost_s.is_finite() && e.cost_s >= 0.0, "{e:?}");
+            assert_eq!(e.travel_time_s, Some(e.cost_s), "{e:?}");
+        }
+        Some(f) => {
+            assert_eq!(e.cost_s, f64::INFINITY, "{e:?}");
+            if e.travel_time_s.is_none() {
+                assert!(
+                    matches!(f, Failure::Land | Failure::CurrentTooStrong),
+                    "{e:?}"
+                );
+            }
+        }
+    }
+}
+
+/// What every run must report: a best-so-far curve that never rises, ending at the best.
+fn check_run(r: &RunResult, what: &str) {
+    check_evaluation(&r.best);
+    let curve = r.best_curve();
+    assert!(curve.windows(2).all(|w| w[1] <= w[0]), "{what}: {curve:?}");
+    if r.best.feasible() {
+        assert_eq!(curve.last().copied(), Some(r.best.cost_s), "{what}");
+    }
+}
+
+/// Every entry point `plan`, `eval`, `compare` and `montecarlo` reach, on one valid
+/// scenario: each returns its result (these settings are all valid), and the result keeps
+/// its invariants.
 fn exercise(s: &Scenario) {
     let m = s.path.control_points;
     let mut ev = CpuEvaluator::new(s);
@@ -56,6 +90,7 @@ fn exercise(s: &Scenario) {
         .collect();
     let mut out = vec![Evaluation::UNEVALUATED; 3];
     ev.evaluate(&cps, &mut out).unwrap();
+    out.iter().for_each(check_evaluation);
     for algo in ["ga", "qpso"] {
         for scheme in [
             Scheme::Fs,
@@ -63,6 +98,7 @@ fn exercise(s: &Scenario) {
             Scheme::Asd { per_annulus: 1 },
             Scheme::Open,
         ] {
+            let what = format!("{algo} {}", scheme.name());
             let base = PlanSettings {
                 algorithm: Algorithm::by_name(algo).unwrap(),
                 scheme,
@@ -70,7 +106,10 @@ fn exercise(s: &Scenario) {
                 iterations: 3,
                 ..PlanSettings::default()
             };
-            let _ = plan(s, &base, &mut ev, &mut NoObserver);
+            let r = plan(s, &base, &mut ev, &mut NoObserver).unwrap();
+            check_run(&r, &what);
+            assert_eq!(r.evaluations, 6 * 4, "{what}");
+            assert_eq!(r.history.len(), 4, "{what}");
             let set = SearchSettings {
                 base: base.clone(),
                 budget: 150,
@@ -83,7 +122,14 @@ fn exercise(s: &Scenario) {
                 epoch_polish: 20,
                 seeds: vec![cps[..2 * m].to_vec()],
             };
-            let _ = search(s, &set, &mut ev, &mut NoObserver);
+            let r = search(s, &set, &mut ev, &mut NoObserver).unwrap();
+            check_run(&r, &what);
+            // The budget holds to within one generation of the islands.
+            assert!(r.evaluations <= 150 + 12, "{what}: {}", r.evaluations);
+            // The seed is in the first population, so the search is no worse than it.
+            let mut seeded = [Evaluation::UNEVALUATED];
+            ev.evaluate(&cps[..2 * m], &mut seeded).unwrap();
+            assert!(r.best.cost_s <= seeded[0].cost_s, "{what}");
         }
     }
     let g = GraphSettings {
@@ -93,8 +139,15 @@ fn exercise(s: &Scenario) {
         iterations: 20,
         routes: true,
     };
-    if let Ok(b) = asdplan::planning::graph::baseline(s, &g) {
-        let _ = b.reference();
+    match asdplan::planning::graph::baseline(s, &g) {
+        Ok(b) => {
+            check_evaluation(&b.refined.trace.evaluation);
+            if let Some(r) = b.reference() {
+                assert!(r.refined_time_s.is_finite() && r.refined_time_s > 0.0);
+            }
+        }
+        // A lattice with no route to D is an answer, not a failure.
+        Err(e) => assert!(matches!(e, GraphError::NoPath { .. }), "{e}"),
     }
     let study = Study {
         algorithms: Algorithm::builtin(),
@@ -108,12 +161,18 @@ fn exercise(s: &Scenario) {
         },
         shard: Shard::WHOLE,
     };
+    let jobs = study.jobs();
     let mut records = Vec::new();
-    let _ = montecarlo::run_study(s, &study.jobs(), &[], &mut ev, 2, &mut |r| {
+    montecarlo::run_study(s, &jobs, &[], &mut ev, 2, &mut |r| {
         records.push(r);
         Ok(())
-    });
-    let _ = montecarlo::summary_artifacts("edge", &records, None);
+    })
+    .unwrap();
+    assert_eq!(records.len(), jobs.len());
+    let (rows, files) = montecarlo::summary_artifacts("edge", &records, None);
+    assert_eq!(rows.len(), Algorithm::builtin().len());
+    assert!(rows.iter().all(|r| r.runs == 2), "{rows:?}");
+    assert!(!files.is_empty());
 }
 
 proptest! {
@@ -143,7 +202,9 @@ proptest! {
 
     #[test]
     fn arbitrary_text_never_panics_the_scenario_parser(text in "\\PC{0,400}") {
-        let _ = Scenario::from_toml(&text, std::path::Path::new("fuzz.toml"));
+        if let Err(e) = Scenario::from_toml(&text, std::path::Path::new("fuzz.toml")) {
+            prop_assert!(e.to_string().contains("fuzz.toml"), "{e}");
+        }
     }
 
     #[test]
@@ -156,12 +217,16 @@ proptest! {
              [mission]\nstart = [1.0, 1.0]\ngoal = [5.0, 5.0]\n[path]\ncontrol_points = {m}\n\
              knots = {k}\ntheta_deg = [{t0:?}, 90.0]\n{extra} = 1\n"
         );
-        let _ = Scenario::from_toml(&text, std::path::Path::new("fuzz.toml"));
+        // `extra = 1` is an unknown key (or a known one given a number), so never valid.
+        let e = Scenario::from_toml(&text, std::path::Path::new("fuzz.toml")).map(|_| ());
+        prop_assert!(e.as_ref().is_err_and(|e| e.to_string().contains("fuzz.toml")), "{text}: {e:?}");
     }
 
     #[test]
     fn arbitrary_text_never_panics_the_paths_parser(text in "\\PC{0,300}", m in 0usize..4) {
-        let _ = parse_paths(&text, std::path::Path::new("paths.json"), m);
+        if let Err(e) = parse_paths(&text, std::path::Path::new("paths.json"), m) {
+            prop_assert!(e.to_string().contains("paths.json"), "{e}");
+        }
     }
 
     #[test]
@@ -170,7 +235,14 @@ proptest! {
     ) {
         let pts: Vec<String> = xs.chunks(2).map(|c| format!("[{:?}, {:?}]", c[0], c.get(1).unwrap_or(&0.0))).collect();
         let text = format!("{{\"paths\": [[{}]]}}", pts.join(", "));
-        let _ = parse_paths(&text, std::path::Path::new("paths.json"), m);
+        match parse_paths(&text, std::path::Path::new("paths.json"), m) {
+            // Accepted only with the scenario's point count and finite numbers.
+            Ok(paths) => prop_assert!(
+                pts.len() == m && paths.len() == 2 * m && paths.iter().all(|x| x.is_finite()),
+                "{text}"
+            ),
+            Err(e) => prop_assert!(e.to_string().contains("paths.json"), "{e}"),
+        }
     }
 }
 

@@ -1,7 +1,6 @@
 //! GA and QPSO over FS, CC and ASD (MODEL.md §7–10).
 
-#[path = "common/testkit.rs"]
-mod testkit;
+use crate::testkit;
 
 use std::ops::ControlFlow;
 

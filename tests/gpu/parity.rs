@@ -1,36 +1,17 @@
-//! The GPU evaluator against the CPU reference (MODEL.md §12), on whatever adapter exists:
-//! lavapipe in CI. Without an adapter these tests skip loudly, unless
-//! `ASDPLAN_REQUIRE_GPU=1`, which turns a missing adapter into a failure.
+//! The GPU evaluator against the CPU reference (MODEL.md §12): random populations, the
+//! analytic edge cases, stage by stage, the shader against its f32 port, dispatch splits,
+//! determinism, and runs on the GPU against runs on the CPU.
 
-#[path = "common/testkit.rs"]
-mod testkit;
+use crate::{gpu, testkit};
 
 use asdplan::evaluation::cpu::{CpuEvaluator, margins};
-use asdplan::evaluation::gpu::{AdapterChoice, GpuEvaluator, gpu_required};
+use asdplan::evaluation::gpu::{AdapterChoice, GpuEvaluator};
 use asdplan::model::schemes::{Encoding, Scheme};
 use asdplan::planning::opt::{Algorithm, NoObserver, PlanSettings, plan};
 use asdplan::studies::bench::random_population;
 use asdplan::{Evaluation, Evaluator, Scenario};
 use rand::SeedableRng;
 use testkit::{bundled, obstacle, open_scenario, straight_control_points};
-
-/// The GPU evaluator for `s`, or `None` (after a loud message) when the tests may skip.
-fn gpu(s: &Scenario) -> Option<GpuEvaluator> {
-    match GpuEvaluator::new(s, AdapterChoice::Any) {
-        Ok(g) => Some(g),
-        Err(e) if !gpu_required() => {
-            // Written to the stderr handle itself, past the test harness's capture, so the
-            // skip is seen even when the test "passes".
-            use std::io::Write;
-            let _ = writeln!(
-                std::io::stderr(),
-                "\n*** SKIPPING GPU TEST: {e} (set ASDPLAN_REQUIRE_GPU=1 to fail instead) ***\n"
-            );
-            None
-        }
-        Err(e) => panic!("ASDPLAN_REQUIRE_GPU=1 but no GPU evaluator: {e}"),
-    }
-}
 
 fn eval_all(ev: &mut dyn Evaluator, cps: &[f64], n: usize) -> Vec<Evaluation> {
     let mut out = vec![Evaluation::UNEVALUATED; n];
@@ -78,8 +59,7 @@ fn population(s: &Scenario, scheme: Scheme, n: usize, seed: u64) -> Vec<f64> {
     pts
 }
 
-#[test]
-fn parity_on_random_populations_of_every_scheme_and_bundled_scenario() {
+pub fn parity_on_random_populations_of_every_scheme_and_bundled_scenario() {
     for name in [
         "paper-open",
         "paper-fixed",
@@ -87,7 +67,7 @@ fn parity_on_random_populations_of_every_scheme_and_bundled_scenario() {
         "paper-moving",
     ] {
         let s = bundled(name);
-        let Some(mut g) = gpu(&s) else { return };
+        let mut g = gpu(&s);
         for (k, scheme) in [Scheme::Fs, Scheme::Cc, Scheme::Asd { per_annulus: 1 }]
             .into_iter()
             .enumerate()
@@ -99,8 +79,7 @@ fn parity_on_random_populations_of_every_scheme_and_bundled_scenario() {
     }
 }
 
-#[test]
-fn parity_on_the_analytic_edge_cases() {
+pub fn parity_on_the_analytic_edge_cases() {
     let base = open_scenario(12);
     let d = {
         let (dx, dy) = (base.goal[0] - base.start[0], base.goal[1] - base.start[1]);
@@ -171,7 +150,7 @@ fn parity_on_the_analytic_edge_cases() {
     cases.push(("along the domain edge", s, vec![10.0, 0.0, 30.0, 0.0]));
 
     for (label, s, cps) in cases {
-        let Some(mut g) = gpu(&s) else { return };
+        let mut g = gpu(&s);
         let cpu = eval_all(&mut CpuEvaluator::new(&s), &cps, 1)[0];
         let q = eval_all(&mut g, &cps, 1)[0];
         assert_eq!(cpu.failure, q.failure, "{label}: cpu {cpu:?} gpu {q:?}");
@@ -182,10 +161,9 @@ fn parity_on_the_analytic_edge_cases() {
     }
 }
 
-#[test]
-fn stage_by_stage_parity_of_points_and_arrival_times() {
+pub fn stage_by_stage_parity_of_points_and_arrival_times() {
     let s = bundled("paper-moving");
-    let Some(mut g) = gpu(&s) else { return };
+    let mut g = gpu(&s);
     let cps = population(&s, Scheme::Asd { per_annulus: 1 }, 3, 5);
     let m2 = 2 * s.path.control_points;
     let cpu = CpuEvaluator::new(&s);
@@ -209,15 +187,14 @@ fn stage_by_stage_parity_of_points_and_arrival_times() {
     }
 }
 
-#[test]
-fn the_shader_matches_its_cpu_port_stage_by_stage() {
+pub fn the_shader_matches_its_cpu_port_stage_by_stage() {
     // The port (`evaluate_wgsl`) runs the shader's own f32 steps in the same order, so the
     // two differ only where the device's exp, sqrt or fused multiply-adds round otherwise:
     // ten times tighter than the f64 reference's tolerance.
     use asdplan::evaluation::context::Context;
     use asdplan::evaluation::gpu::evaluate_wgsl;
     let s = bundled("paper-moving");
-    let Some(mut g) = gpu(&s) else { return };
+    let mut g = gpu(&s);
     let p = asdplan::evaluation::gpu::pack::pack(&s.current, &Context::new(&s));
     let cps = population(&s, Scheme::Asd { per_annulus: 1 }, 4, 9);
     let m2 = 2 * s.path.control_points;
@@ -249,10 +226,9 @@ fn the_shader_matches_its_cpu_port_stage_by_stage() {
     }
 }
 
-#[test]
-fn a_population_split_over_several_dispatches_matches_one_dispatch() {
+pub fn a_population_split_over_several_dispatches_matches_one_dispatch() {
     let s = bundled("paper-fixed");
-    let Some(one) = gpu(&s) else { return };
+    let one = gpu(&s);
     let mut one = one;
     let mut many = GpuEvaluator::new(&s, AdapterChoice::Any)
         .unwrap()
@@ -272,12 +248,11 @@ fn a_population_split_over_several_dispatches_matches_one_dispatch() {
     assert_parity(&s, &mut many, &cps, "multi-dispatch");
 }
 
-#[test]
-fn a_two_dimensional_grid_of_workgroups_covers_every_path_once() {
+pub fn a_two_dimensional_grid_of_workgroups_covers_every_path_once() {
     // Above 65,535 paths the workgroups form a 2-D grid; cap a dimension at 50 to take that
     // path with 301 paths (a 50 x 7 grid, 49 workgroups idle).
     let s = bundled("paper-fixed");
-    let Some(mut flat) = gpu(&s) else { return };
+    let mut flat = gpu(&s);
     let mut grid = GpuEvaluator::new(&s, AdapterChoice::Any)
         .unwrap()
         .with_max_workgroups_per_dimension(50);
@@ -288,20 +263,18 @@ fn a_two_dimensional_grid_of_workgroups_covers_every_path_once() {
     );
 }
 
-#[test]
-fn gpu_results_are_deterministic() {
+pub fn gpu_results_are_deterministic() {
     let s = bundled("paper-propagated");
-    let Some(mut g) = gpu(&s) else { return };
+    let mut g = gpu(&s);
     let cps = random_population(&s, 128, 3);
     let a = eval_all(&mut g, &cps, 128);
     let b = eval_all(&mut g, &cps, 128);
     assert_eq!(a, b);
 }
 
-#[test]
-fn the_bench_splits_a_generation_into_host_and_device_time() {
+pub fn the_bench_splits_a_generation_into_host_and_device_time() {
     let s = bundled("paper-open");
-    let Some(mut g) = gpu(&s) else { return };
+    let mut g = gpu(&s);
     // 300 paths: the control points span several conversion leaves and a partial one.
     let r = asdplan::studies::bench::measure(&s, &mut g, 300, 1).unwrap();
     let host = r
@@ -313,11 +286,10 @@ fn the_bench_splits_a_generation_into_host_and_device_time() {
     assert!(device > 0.0 && device * 1e3 <= r.ms_per_generation, "{r:?}");
 }
 
-#[test]
-fn a_ga_run_on_the_gpu_is_close_to_the_cpu_run() {
+pub fn a_ga_run_on_the_gpu_is_close_to_the_cpu_run() {
     let mut s = bundled("paper-fixed");
     s.path.knots = 300;
-    let Some(mut g) = gpu(&s) else { return };
+    let mut g = gpu(&s);
     let set = PlanSettings {
         algorithm: Algorithm::Ga(Default::default()),
         population: 60,
@@ -336,11 +308,10 @@ fn a_ga_run_on_the_gpu_is_close_to_the_cpu_run() {
     assert!((again.cost_s - a).abs() <= 1e-4 * a);
 }
 
-#[test]
-fn lockstep_runs_share_one_dispatch_and_match_runs_alone() {
+pub fn lockstep_runs_share_one_dispatch_and_match_runs_alone() {
     let mut s = bundled("paper-open");
     s.path.knots = 200;
-    let Some(mut g) = gpu(&s) else { return };
+    let mut g = gpu(&s);
     let sets: Vec<PlanSettings> = (0..3)
         .map(|seed| PlanSettings {
             algorithm: Algorithm::Qpso(Default::default()),
@@ -360,12 +331,9 @@ fn lockstep_runs_share_one_dispatch_and_match_runs_alone() {
     }
 }
 
-#[test]
-fn eval_through_the_binary_on_the_gpu_backend() {
+pub fn eval_through_the_binary_on_the_gpu_backend() {
     let s = bundled("paper-fixed");
-    if gpu(&s).is_none() {
-        return;
-    }
+    gpu(&s);
     let dir = tempfile::tempdir().unwrap();
     let cps = random_population(&s, 5, 2);
     let paths: Vec<Vec<[f64; 2]>> = cps
@@ -407,12 +375,11 @@ fn eval_through_the_binary_on_the_gpu_backend() {
     }
 }
 
-#[test]
-fn the_graph_baselines_spline_path_is_feasible_on_the_gpu_too() {
+pub fn the_graph_baselines_spline_path_is_feasible_on_the_gpu_too() {
     // The baseline keeps its paths 0.001 cells (MODEL.md §12's threshold) from the discs it
     // is pressed against, so the GPU's f32 must agree that they are clear.
     let s = bundled("paper-fixed");
-    let Some(mut g) = gpu(&s) else { return };
+    let mut g = gpu(&s);
     let b =
         asdplan::planning::graph::baseline(&s, &asdplan::planning::graph::GraphSettings::default())
             .unwrap();

@@ -1,7 +1,6 @@
 //! The evaluator against hand-computed and analytic values (MODEL.md §2–6).
 
-#[path = "common/testkit.rs"]
-mod testkit;
+use crate::testkit;
 
 use asdplan::evaluation::cpu::CpuEvaluator;
 use asdplan::{Evaluation, Evaluator, Failure, Scenario};

@@ -428,7 +428,11 @@ fn plan_writes_every_file_and_its_json_parses() {
     );
     assert!(o.status.success(), "{}", stderr(&o));
     let summary = String::from_utf8(o.stdout).unwrap();
-    assert!(summary.contains("best travel time") || summary.contains("no feasible"));
+    // This run finds a feasible path (23,757.6 s), so the summary and the file say so.
+    assert!(
+        summary.contains("best travel time") && summary.contains("feasible"),
+        "{summary}"
+    );
     assert!(summary.contains("convergence generation"), "{summary}");
     let v: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out.join("result.json")).unwrap()).unwrap();
@@ -452,10 +456,10 @@ fn plan_writes_every_file_and_its_json_parses() {
     assert_eq!(path.len(), 1154);
     assert_eq!(path[0]["x_m"], 1000.0);
     assert_eq!(path[0]["t_s"], 0.0);
-    if let Some(best) = v["best_cost_s"].as_f64() {
-        assert_eq!(path[1153]["t_s"].as_f64().unwrap(), best);
-        assert_eq!(v["history"][10]["best_cost_s"].as_f64().unwrap(), best);
-    }
+    let best = v["best_cost_s"].as_f64().expect("a feasible best path");
+    assert_eq!(v["feasible"], true);
+    assert_eq!(path[1153]["t_s"].as_f64().unwrap(), best);
+    assert_eq!(v["history"][10]["best_cost_s"].as_f64().unwrap(), best);
     let csv = std::fs::read_to_string(out.join("path.csv")).unwrap();
     assert!(
         csv.starts_with("x_m,y_m,t_s\n1000,1000,0\n"),
@@ -678,12 +682,19 @@ fn compare_writes_its_figures() {
     // The graph baseline is one more row, and every result has its gap to it.
     assert!(table.contains("GRAPH"), "{table}");
     let refined = v["baseline"]["refined_time_s"].as_f64().unwrap();
+    let mut feasible = 0;
     for r in v["results"].as_array().unwrap() {
-        if let Some(c) = r["best_cost_s"].as_f64() {
-            let g = r["gap"]["total_pct"].as_f64().unwrap();
-            assert!((g - 100.0 * (c - refined) / refined).abs() < 1e-9, "{r}");
+        match r["best_cost_s"].as_f64() {
+            Some(c) => {
+                let g = r["gap"]["total_pct"].as_f64().unwrap();
+                assert!((g - 100.0 * (c - refined) / refined).abs() < 1e-9, "{r}");
+                feasible += 1;
+            }
+            // An infeasible result has no gap.
+            None => assert!(r["gap"]["total_pct"].is_null(), "{r}"),
         }
     }
+    assert!(feasible > 0, "no result to check a gap on");
     assert!(out.join("baseline.json").exists());
 }
 

@@ -1,8 +1,7 @@
 //! The graph baseline (`--algo graph`) against analytic optima: still water, a uniform
 //! current, a fixed obstacle on the straight line, and a moving one timed to meet it.
 
-#[path = "common/testkit.rs"]
-mod testkit;
+use crate::testkit;
 
 use asdplan::planning::graph::{GraphSettings, Neighbourhood, baseline};
 use asdplan::{CpuEvaluator, Evaluation, Evaluator, Failure};

@@ -1,0 +1,22 @@
+//! The integration tests, one binary for all (each module was a binary of its own; one
+//! link instead of sixteen cuts the release test build by most of its time). Run one group
+//! with `cargo test --release --test all -- grid::`. The GPU tests are `tests/gpu`.
+
+#[path = "../common/grids.rs"]
+mod grids;
+#[path = "../common/testkit.rs"]
+mod testkit;
+
+mod cli;
+mod edges;
+mod export;
+mod fuzz;
+mod graph;
+mod grid;
+mod library;
+mod mission;
+mod model;
+mod planner;
+mod registry;
+mod search;
+mod shaders;

@@ -1,0 +1,36 @@
+//! Gridded, time-varying currents from NetCDF on the GPU (MODEL.md §15): the fixtures'
+//! paths against the CPU reference.
+
+use asdplan::evaluation::cpu::{CpuEvaluator, margins};
+
+use crate::gpu;
+use crate::grids::{FIXTURES, evaluate, load};
+
+/// The gridded fixtures (lon/lat, HYCOM-like, projected; time-varying, with land): the GPU
+/// agrees with the CPU on every path (MODEL.md §12 and §15's exemptions aside).
+pub fn gpu_agrees_with_cpu_on_every_fixture() {
+    for name in FIXTURES {
+        let (s, cps, n) = load(name);
+        let mut g = gpu(&s);
+        let cpu_ev = CpuEvaluator::new(&s);
+        let cpu = evaluate(&mut CpuEvaluator::new(&s), &cps, n);
+        let gpu = evaluate(&mut g, &cps, n);
+        let m2 = 2 * s.path.control_points;
+        for i in 0..n {
+            let (c, q) = (cpu[i], gpu[i]);
+            let agree = c.failure == q.failure
+                && match (c.travel_time_s, q.travel_time_s) {
+                    (Some(a), Some(b)) => (a - b).abs() <= 1e-4 * a,
+                    (None, None) => true,
+                    _ => false,
+                };
+            if !agree {
+                let mg = margins(cpu_ev.context(), &cps[i * m2..(i + 1) * m2]);
+                assert!(
+                    mg.near_a_limit(),
+                    "{name} path {i}: cpu {c:?} gpu {q:?} {mg:?}"
+                );
+            }
+        }
+    }
+}
