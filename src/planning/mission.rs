@@ -7,6 +7,7 @@
 //! makes sure forecast and truth describe the same mission; [`run`] is the loop that plans,
 //! flies and re-plans, on one evaluator for all its plans.
 
+use std::ops::ControlFlow;
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -14,7 +15,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::evaluation::backend::make_evaluator;
 use crate::evaluation::context::Context;
-use crate::evaluation::cpu::{PathTrace, piece_time};
+use crate::evaluation::cpu::{PathTrace, Pieces, walk};
 use crate::evaluation::{EvalError, Evaluator, Failure};
 use crate::model::field::cftime;
 use crate::model::scenario::{Obstacle, Scenario, ScenarioId};
@@ -123,49 +124,65 @@ pub struct Leg {
 /// arrival. Stops at the first failure, at the last point, or at `until` (the vehicle's
 /// position then interpolated along its segment, where its ground speed is constant).
 pub fn fly(truth: &Context, points: &[[f64; 2]], t0: f64, until: f64) -> Leg {
-    let v2 = truth.speed_mps * truth.speed_mps;
-    let cell = truth.domain.cell_size_m;
-    let mut t = t0;
-    let mut track = vec![[points[0][0], points[0][1], t0]];
-    let fail = |track: Vec<[f64; 3]>, reason| Leg {
-        track,
-        outcome: Outcome::Failed { reason },
+    let mid = |w: &[[f64; 2]], k: usize| 0.5 * (w[0][k] + w[1][k]);
+    let mx: Vec<f64> = points.windows(2).map(|w| mid(w, 0)).collect();
+    let my: Vec<f64> = points.windows(2).map(|w| mid(w, 1)).collect();
+    let (mut cu, mut cv) = (vec![0.0; mx.len()], vec![0.0; mx.len()]);
+    let pieces = Pieces {
+        mx: &mx,
+        my: &my,
+        cu: &mut cu,
+        cv: &mut cv,
     };
-    for (i, w) in points.windows(2).enumerate() {
-        let (a, b) = (w[0], w[1]);
-        let mid = [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])];
-        if truth.field.has_land() && truth.field.is_land(mid) {
-            return fail(track, Failure::Land);
-        }
-        let c = truth.field.velocity(t, mid);
-        let Some(dt) = piece_time(b[0] - a[0], b[1] - a[1], c, v2, cell) else {
-            return fail(track, Failure::CurrentTooStrong);
-        };
+    let mut track = vec![[points[0][0], points[0][1], t0]];
+    let mut outcome = Outcome::Arrived;
+    let delta = |i: usize| {
+        [
+            points[i + 1][0] - points[i][0],
+            points[i + 1][1] - points[i][1],
+        ]
+    };
+    let walked = walk(truth, pieces, 0.0, t0, delta, |i, t, dt| {
+        let (a, b) = (points[i], points[i + 1]);
         if t + dt > until && dt > 0.0 {
             let f = (until - t) / dt;
             let at = [a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1])];
             track.push([at[0], at[1], until]);
-            return Leg {
-                track,
-                outcome: Outcome::Paused { at, next: i + 1 },
-            };
+            outcome = Outcome::Paused { at, next: i + 1 };
+            return ControlFlow::Break(());
         }
-        t += dt;
+        let t = t + dt;
         track.push([b[0], b[1], t]);
-        if !truth.domain.contains(b) {
-            return fail(track, Failure::OutOfDomain);
-        }
-        for d in &truth.discs {
+        let hit = truth.discs.iter().any(|d| {
             let (cen, r) = d.at(t);
-            if (b[0] - cen[0]).powi(2) + (b[1] - cen[1]).powi(2) <= r * r {
-                return fail(track, Failure::Collision);
+            (b[0] - cen[0]).powi(2) + (b[1] - cen[1]).powi(2) <= r * r
+        });
+        let failed = if !truth.domain.contains(b) {
+            Some(Failure::OutOfDomain)
+        } else if hit {
+            Some(Failure::Collision)
+        } else {
+            None
+        };
+        match failed {
+            Some(reason) => {
+                outcome = Outcome::Failed { reason };
+                ControlFlow::Break(())
             }
+            None => ControlFlow::Continue(()),
         }
+    });
+    if let Err(i) = walked {
+        // A land midpoint's current is undefined, which no piece can cross; land is named first.
+        let land = truth.field.has_land() && truth.field.is_land([mx[i], my[i]]);
+        let reason = if land {
+            Failure::Land
+        } else {
+            Failure::CurrentTooStrong
+        };
+        outcome = Outcome::Failed { reason };
     }
-    Leg {
-        track,
-        outcome: Outcome::Arrived,
-    }
+    Leg { track, outcome }
 }
 
 /// The scenario a re-plan at epoch `t_k` (s of mission time) sees, with the vehicle at `at`

@@ -18,6 +18,8 @@
 //! §15), so [`time_path`] then walks the segments in order. Scratch buffers live in the
 //! evaluator, one set per worker thread, so the hot loop allocates nothing.
 
+use std::ops::ControlFlow;
+
 use rayon::prelude::*;
 
 use crate::evaluation::{EvalError, Evaluation, Evaluator, Failure, check_buffer, check_rebind};
@@ -112,20 +114,86 @@ pub fn time_path(ctx: &Context, s: &mut Scratch) -> Option<f64> {
         segment_times(ctx, s)?;
         return Some(arrival_times(s));
     }
+    let n = s.dt.len();
+    for i in 0..n {
+        s.mx[i] = 0.5 * (s.xs[i] + s.xs[i + 1]);
+        s.my[i] = 0.5 * (s.ys[i] + s.ys[i + 1]);
+    }
+    s.tau[0] = 0.0;
+    let Scratch {
+        xs,
+        ys,
+        mx,
+        my,
+        cu,
+        cv,
+        dt,
+        tau,
+        ..
+    } = s;
+    let pieces = Pieces {
+        mx: &mx[..n],
+        my: &my[..n],
+        cu: &mut cu[..n],
+        cv: &mut cv[..n],
+    };
+    let delta = |i: usize| [xs[i + 1] - xs[i], ys[i + 1] - ys[i]];
+    walk(ctx, pieces, 0.0, 0.0, delta, |i, t, d| {
+        dt[i] = d;
+        tau[i + 1] = t + d;
+        ControlFlow::Continue(())
+    })
+    .ok()
+}
+
+/// The midpoints of a polyline's pieces and the currents found there, for [`walk`].
+pub struct Pieces<'a> {
+    pub mx: &'a [f64],
+    pub my: &'a [f64],
+    pub cu: &'a mut [f64],
+    pub cv: &'a mut [f64],
+}
+
+/// Times the pieces of a polyline one after another (MODEL.md §4 and §15): the one loop
+/// behind every sequential timing (the evaluator's time-varying paths, the lattice's edges,
+/// the refinement's moved legs, a mission's flight), so that the rule for when a piece takes
+/// its current lives here alone. Piece `i` goes `delta(i)` cells with its midpoint at
+/// `(mx[i], my[i])`; its current is written to `(cu[i], cv[i])`, all in one batch when the
+/// field is steady, else when the vehicle starts the piece, at `clock + t` for `t` the time
+/// reached from `t0`. `each(i, t, dt)` sees every piece with the time it starts and its
+/// duration, and may end the walk there (`Break`). Returns the time reached (at a `Break`,
+/// the time the breaking piece starts), or `Err(i)` for the first piece that cannot be
+/// crossed, which `each` does not see.
+pub fn walk(
+    ctx: &Context,
+    pieces: Pieces<'_>,
+    clock: f64,
+    t0: f64,
+    delta: impl Fn(usize) -> [f64; 2],
+    mut each: impl FnMut(usize, f64, f64) -> ControlFlow<()>,
+) -> Result<f64, usize> {
+    let Pieces { mx, my, cu, cv } = pieces;
+    let steady = ctx.field.is_steady();
+    if steady {
+        ctx.field.velocities(0.0, mx, my, cu, cv);
+    }
     let v2 = ctx.speed_mps * ctx.speed_mps;
     let cell = ctx.domain.cell_size_m;
-    let mut t = 0.0;
-    s.tau[0] = 0.0;
-    for i in 0..s.dt.len() {
-        let mid = [0.5 * (s.xs[i] + s.xs[i + 1]), 0.5 * (s.ys[i] + s.ys[i + 1])];
-        let c = ctx.field.velocity(t, mid);
-        (s.mx[i], s.my[i], s.cu[i], s.cv[i]) = (mid[0], mid[1], c[0], c[1]);
-        let (dx, dy) = (s.xs[i + 1] - s.xs[i], s.ys[i + 1] - s.ys[i]);
-        s.dt[i] = piece_time(dx, dy, c, v2, cell)?;
-        t += s.dt[i];
-        s.tau[i + 1] = t;
+    let mut t = t0;
+    for i in 0..mx.len() {
+        if !steady {
+            [cu[i], cv[i]] = ctx.field.velocity(clock + t, [mx[i], my[i]]);
+        }
+        let [dx, dy] = delta(i);
+        let Some(dt) = piece_time(dx, dy, [cu[i], cv[i]], v2, cell) else {
+            return Err(i);
+        };
+        if each(i, t, dt).is_break() {
+            return Ok(t);
+        }
+        t += dt;
     }
-    Some(t)
+    Ok(t)
 }
 
 /// MODEL.md §4 for one straight piece `(dx, dy)` (cells) in the current `c` (m/s) at its

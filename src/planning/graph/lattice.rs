@@ -22,11 +22,12 @@
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
+use std::ops::ControlFlow;
 
 use rayon::prelude::*;
 
 use crate::evaluation::context::Context;
-use crate::evaluation::cpu::piece_time;
+use crate::evaluation::cpu::{Pieces, walk};
 use crate::model::scenario::Domain;
 use crate::model::scenario::MovingDisc;
 
@@ -172,30 +173,25 @@ impl Edges<'_> {
         t0: f64,
     ) -> Option<f64> {
         buf.fill(a, b, n);
-        let ctx = self.0;
-        let steady = ctx.field.is_steady();
-        if steady {
-            ctx.field.velocities(
-                0.0,
-                &buf.mx[..n],
-                &buf.my[..n],
-                &mut buf.cu[..n],
-                &mut buf.cv[..n],
-            );
-        }
         let (dx, dy) = ((b[0] - a[0]) / n as f64, (b[1] - a[1]) / n as f64);
-        let v2 = ctx.speed_mps * ctx.speed_mps;
-        let mut t = 0.0;
-        for (i, c) in cum[..n].iter_mut().enumerate() {
-            let cur = if steady {
-                [buf.cu[i], buf.cv[i]]
-            } else {
-                ctx.field.velocity(t0 + t, [buf.mx[i], buf.my[i]])
-            };
-            t += piece_time(dx, dy, cur, v2, ctx.domain.cell_size_m)?;
-            *c = t;
-        }
-        Some(t)
+        let pieces = Pieces {
+            mx: &buf.mx[..n],
+            my: &buf.my[..n],
+            cu: &mut buf.cu[..n],
+            cv: &mut buf.cv[..n],
+        };
+        walk(
+            self.0,
+            pieces,
+            t0,
+            0.0,
+            |_| [dx, dy],
+            |i, t, dt| {
+                cum[i] = t + dt;
+                ControlFlow::Continue(())
+            },
+        )
+        .ok()
     }
 
     /// Whether the points of edge `a -> b` (its piece ends, the start excluded) stay clear of

@@ -15,10 +15,12 @@
 //! the two legs a waypoint moves ([`Objective::polyline`]), which is what makes 256-leg
 //! polylines affordable.
 
+use std::ops::ControlFlow;
+
 use rayon::prelude::*;
 
 use crate::evaluation::context::{Context, Scratch, ScratchPool};
-use crate::evaluation::cpu::{piece_time, sample_path, time_path};
+use crate::evaluation::cpu::{Pieces, sample_path, time_path, walk};
 use crate::planning::lbfgs::{direction, dot};
 
 /// The clearance (cells) the refined paths keep from every obstacle disc: MODEL.md §12's
@@ -253,38 +255,36 @@ impl<'a> Objective<'a> {
             buf.mx[r] = 0.5 * (buf.px[r] + buf.px[r + 1]);
             buf.my[r] = 0.5 * (buf.py[r] + buf.py[r + 1]);
         }
-        // A steady field is sampled in one batch; a time-varying one piece by piece at the
-        // arrival at each piece's start (MODEL.md §15). The points after `hi` keep their
-        // timing up to the shift, a first-order view there; the objective itself is exact.
-        let steady = ctx.field.is_steady();
-        if steady {
-            ctx.field.velocities(
-                0.0,
-                &buf.mx[..n],
-                &buf.my[..n],
-                &mut buf.cu[..n],
-                &mut buf.cv[..n],
-            );
-        }
-        let v2 = ctx.speed_mps * ctx.speed_mps;
-        let cell = ctx.domain.cell_size_m;
-        let mut t = s.tau[lo];
+        // The points after `hi` keep their timing up to the shift, a first-order view there;
+        // the objective itself is exact.
         let mut dpen = 0.0;
-        for r in 0..n {
-            if !steady {
-                [buf.cu[r], buf.cv[r]] = ctx.field.velocity(t, [buf.mx[r], buf.my[r]]);
-            }
-            let (dx, dy) = (buf.px[r + 1] - buf.px[r], buf.py[r + 1] - buf.py[r]);
-            let Some(dt) = piece_time(dx, dy, [buf.cu[r], buf.cv[r]], v2, cell) else {
-                return f64::INFINITY;
-            };
-            t += dt;
+        let LocalBuf {
+            px,
+            py,
+            mx,
+            my,
+            cu,
+            cv,
+            ..
+        } = buf;
+        let pieces = Pieces {
+            mx: &mx[..n],
+            my: &my[..n],
+            cu: &mut cu[..n],
+            cv: &mut cv[..n],
+        };
+        let delta = |r: usize| [px[r + 1] - px[r], py[r + 1] - py[r]];
+        let walked = walk(ctx, pieces, 0.0, s.tau[lo], delta, |r, t, dt| {
             if r + 1 < n {
                 let i = lo + r + 1;
-                let p = [buf.px[r + 1], buf.py[r + 1]];
-                dpen += self.point_penalty(stage, p, t, Discs::All) - b.pen[i];
+                let p = [px[r + 1], py[r + 1]];
+                dpen += self.point_penalty(stage, p, t + dt, Discs::All) - b.pen[i];
             }
-        }
+            ControlFlow::Continue(())
+        });
+        let Ok(t) = walked else {
+            return f64::INFINITY;
+        };
         let shift = t - s.tau[hi];
         if self.dynamic && shift != 0.0 {
             let mut later = |i: usize| {
