@@ -44,7 +44,7 @@ pub struct PlanArgs {
     pub json: bool,
     /// Skip the graph baseline: no gap, and no baseline seeds (the `auto` preset then
     /// starts from random populations). The same flag as `compare`'s and `montecarlo`'s;
-    /// `--no-gap` is its old name.
+    /// `--no-gap` is accepted too.
     #[arg(long, visible_alias = "no-gap")]
     pub no_baseline: bool,
     #[command(flatten)]

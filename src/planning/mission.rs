@@ -128,12 +128,7 @@ pub fn fly(truth: &Context, points: &[[f64; 2]], t0: f64, until: f64) -> Leg {
     let mx: Vec<f64> = points.windows(2).map(|w| mid(w, 0)).collect();
     let my: Vec<f64> = points.windows(2).map(|w| mid(w, 1)).collect();
     let (mut cu, mut cv) = (vec![0.0; mx.len()], vec![0.0; mx.len()]);
-    let pieces = Pieces {
-        mx: &mx,
-        my: &my,
-        cu: &mut cu,
-        cv: &mut cv,
-    };
+    let pieces = Pieces::first(mx.len(), &mx, &my, &mut cu, &mut cv);
     let mut track = vec![[points[0][0], points[0][1], t0]];
     let mut outcome = Outcome::Arrived;
     let delta = |i: usize| {

@@ -1,14 +1,16 @@
-//! The library is what the CLI runs: `asdplan::plan` and `asdplan::planning::mission::run`, called
-//! with no binary, give what `asdplan plan` and `asdplan mission` write, bit for bit (wall
-//! times aside), and what they write reads back as the same types.
+//! The library is what the CLI runs: `asdplan::plan` and `asdplan::mission::run`, called with
+//! no binary, give what `asdplan plan` and `asdplan mission` write, bit for bit (wall times
+//! aside), and what they write reads back as the same types; progress and warnings reach an
+//! observer, and a mission makes all its plans on one evaluator.
 
+use std::ops::ControlFlow;
 use std::path::PathBuf;
 use std::process::Command;
 
 use asdplan::evaluation::backend::Backend;
-use asdplan::planning::SearchOptions;
-use asdplan::planning::mission::{self, MissionOptions, MissionResult};
-use asdplan::{PlanOptions, PlanResult, Scenario};
+use asdplan::mission::{self, MissionOptions, MissionResult};
+use asdplan::planning::{Observer, SearchOptions, Silent, plan_with};
+use asdplan::{CpuEvaluator, Evaluation, Evaluator, PlanOptions, PlanResult, Scenario};
 use serde_json::Value;
 
 fn scenario_path(name: &str) -> PathBuf {
@@ -17,10 +19,11 @@ fn scenario_path(name: &str) -> PathBuf {
         .join(format!("{name}.toml"))
 }
 
-/// The CLI's JSON for `args`, which must succeed.
-fn cli_json(args: &[&str]) -> String {
+/// The CLI's JSON (its text and its value) for `args` on the CPU backend; it must succeed.
+fn cli_json(args: &[&str]) -> (String, Value) {
     let o = Command::new(env!("CARGO_BIN_EXE_asdplan"))
         .args(args)
+        .args(["--backend", "cpu", "--json"])
         .output()
         .unwrap();
     assert_eq!(
@@ -29,7 +32,15 @@ fn cli_json(args: &[&str]) -> String {
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
-    String::from_utf8(o.stdout).unwrap()
+    let text = String::from_utf8(o.stdout).unwrap();
+    let value = serde_json::from_str(&text).unwrap();
+    (text, value)
+}
+
+/// `lib` serialised is `cli`, wall times aside.
+fn assert_same(lib: &impl serde::Serialize, cli: &Value) {
+    let lib = serde_json::to_value(lib).unwrap();
+    assert_eq!(without_wall_times(lib), without_wall_times(cli.clone()));
 }
 
 /// `v` with every `wall_s` (seconds measured, never the same twice) set to 0.
@@ -79,18 +90,8 @@ fn plan_in_the_library_is_what_the_cli_writes() {
         "{gap:?}"
     );
 
-    let text = cli_json(&[
-        "plan",
-        path.to_str().unwrap(),
-        "--budget",
-        "4000",
-        "--backend",
-        "cpu",
-        "--json",
-    ]);
-    let cli: Value = serde_json::from_str(&text).unwrap();
-    let ours = serde_json::to_value(&lib).unwrap();
-    assert_eq!(without_wall_times(ours), without_wall_times(cli.clone()));
+    let (text, cli) = cli_json(&["plan", path.to_str().unwrap(), "--budget", "4000"]);
+    assert_same(&lib, &cli);
     // What the CLI wrote is a PlanResult again, field for field.
     let back: PlanResult = serde_json::from_str(&text).unwrap();
     assert!(back.detail.is_none());
@@ -116,7 +117,7 @@ fn the_paper_preset_in_the_library_is_the_cli_run() {
     assert_eq!(lib.settings.algorithm, "ga");
     assert_eq!(lib.settings.scheme, "asd");
     assert_eq!(lib.history.len(), 6);
-    let text = cli_json(&[
+    let (_, cli) = cli_json(&[
         "plan",
         path.to_str().unwrap(),
         "--preset",
@@ -128,15 +129,8 @@ fn the_paper_preset_in_the_library_is_the_cli_run() {
         "--seed",
         "3",
         "--no-baseline",
-        "--backend",
-        "cpu",
-        "--json",
     ]);
-    let cli: Value = serde_json::from_str(&text).unwrap();
-    assert_eq!(
-        without_wall_times(serde_json::to_value(&lib).unwrap()),
-        without_wall_times(cli)
-    );
+    assert_same(&lib, &cli);
 }
 
 #[test]
@@ -161,7 +155,7 @@ fn a_mission_in_the_library_is_what_the_cli_writes() {
         lib.plans.iter().filter(|p| p.adopted).count()
     );
 
-    let text = cli_json(&[
+    let (text, cli) = cli_json(&[
         "mission",
         f.to_str().unwrap(),
         "--truth",
@@ -173,15 +167,8 @@ fn a_mission_in_the_library_is_what_the_cli_writes() {
         "--no-baseline",
         "--budget",
         "3000",
-        "--backend",
-        "cpu",
-        "--json",
     ]);
-    let cli: Value = serde_json::from_str(&text).unwrap();
-    assert_eq!(
-        without_wall_times(serde_json::to_value(&lib).unwrap()),
-        without_wall_times(cli.clone())
-    );
+    assert_same(&lib, &cli);
     let back: MissionResult = serde_json::from_str(&text).unwrap();
     assert_eq!(serde_json::to_value(&back).unwrap(), cli);
 }
@@ -222,5 +209,125 @@ fn the_library_reports_bad_options_by_name_and_prints_nothing() {
     assert_eq!(
         e,
         "replan_every_s: expected a positive number of seconds, got -1"
+    );
+}
+
+/// What an observer heard, in order.
+#[derive(Default)]
+struct Recorder {
+    events: Vec<String>,
+    positions: Vec<u64>,
+}
+
+impl Observer for Recorder {
+    fn stage(&mut self, what: &str) {
+        self.events.push(format!("stage {what}"));
+    }
+    fn start(&mut self, steps: u64, unit: &str) {
+        self.events.push(format!("start {steps} {unit}"));
+    }
+    fn progress(&mut self, position: u64, _best_cost_s: f64) -> ControlFlow<()> {
+        self.positions.push(position);
+        ControlFlow::Continue(())
+    }
+    fn finish(&mut self) {
+        self.events.push("finish".into());
+    }
+    fn warning(&mut self, message: &str) {
+        self.events.push(format!("warning {message}"));
+    }
+}
+
+#[test]
+fn progress_and_warnings_go_to_the_observer() {
+    let scenario = Scenario::load(&scenario_path("paper-fixed")).unwrap();
+    let mut ev = CpuEvaluator::new(&scenario);
+    let mut heard = Recorder::default();
+    let r = plan_with(&scenario, &small(4000), &mut ev, &mut heard).unwrap();
+    assert_eq!(
+        heard.events,
+        ["stage graph baseline", "start 4000 evaluations", "finish"]
+    );
+    assert!(heard.positions.windows(2).all(|w| w[0] <= w[1]));
+    assert_eq!(heard.positions.last().copied(), Some(r.evaluations));
+
+    // A baseline that cannot be had is a warning, and the plan goes on without a gap.
+    let mut walled = scenario.clone();
+    walled.obstacles.push(asdplan::model::scenario::Obstacle {
+        center: walled.goal,
+        sigma: 0.2,
+        growth_mps: 0.0,
+        velocity_mps: [0.0, 0.0],
+    });
+    let mut heard = Recorder::default();
+    let r = plan_with(&walled, &small(4000), &mut ev, &mut heard).unwrap();
+    assert!(r.gap.is_none());
+    let warned: Vec<&String> = heard
+        .events
+        .iter()
+        .filter(|e| e.starts_with("warning"))
+        .collect();
+    assert_eq!(warned.len(), 1, "{:?}", heard.events);
+    assert!(warned[0].contains("no gap is reported"), "{warned:?}");
+}
+
+/// The CPU evaluator, counting what a mission asks of it.
+struct Counting {
+    inner: CpuEvaluator,
+    scenarios: usize,
+    paths: u64,
+}
+
+impl Evaluator for Counting {
+    fn describe(&self) -> String {
+        self.inner.describe()
+    }
+    fn backend(&self) -> &'static str {
+        "cpu"
+    }
+    fn control_points(&self) -> usize {
+        self.inner.control_points()
+    }
+    fn set_scenario(&mut self, s: &Scenario) -> Result<(), asdplan::EvalError> {
+        self.scenarios += 1;
+        self.inner.set_scenario(s)
+    }
+    fn evaluate(&mut self, cps: &[f64], out: &mut [Evaluation]) -> Result<(), asdplan::EvalError> {
+        self.paths += out.len() as u64;
+        self.inner.evaluate(cps, out)
+    }
+}
+
+#[test]
+fn a_mission_makes_every_plan_on_one_evaluator() {
+    let (f, t) = (scenario_path("ship-forecast"), scenario_path("ship-truth"));
+    let forecast = Scenario::load(&f).unwrap();
+    let truth = Scenario::load(&t).unwrap();
+    let options = MissionOptions {
+        plan: PlanOptions {
+            baseline: None,
+            ..small(3000)
+        },
+        replan_every_s: Some(3600.0),
+        clearance_m: 10.0,
+        also_cold: true,
+    };
+    let mut ev = Counting {
+        inner: CpuEvaluator::new(&forecast),
+        scenarios: 0,
+        paths: 0,
+    };
+    let m = mission::run_with(&forecast, &truth, &options, &mut ev, &mut Silent).unwrap();
+    // Each warm re-plan has a cold twin on the same evaluator.
+    let replans = m.plans.len() - 1;
+    assert!(replans >= 2, "{replans}");
+    assert_eq!(ev.scenarios, 1 + 2 * replans);
+    let warm: u64 = m.plans.iter().map(|p| p.evaluations).sum();
+    assert!(ev.paths > warm, "the cold plans are counted too");
+    assert!(
+        m.plans
+            .iter()
+            .skip(1)
+            .all(|p| p.cold_predicted_arrival_s.is_some())
     );
 }

@@ -408,8 +408,30 @@ fn a_gpu_failing_mid_run_falls_back_to_the_cpu_without_losing_the_run() {
     assert_eq!(fb.backend(), "gpu");
     let r = plan(&s, &set, &mut fb, &mut NoObserver).unwrap();
     assert_eq!(fb.backend(), "cpu");
-    assert_eq!(fb.take_warnings().len(), 1);
+    let warned = fb.take_warnings();
+    assert_eq!(warned.len(), 1, "{warned:?}");
+    assert!(warned[0].contains("device lost (simulated)"), "{warned:?}");
+    assert!(fb.take_warnings().is_empty());
     let cpu_only = plan(&s, &set, &mut CpuEvaluator::new(&s), &mut NoObserver).unwrap();
     assert_eq!(r.best_genes, cpu_only.best_genes);
     assert_eq!(r.history.len(), 11);
+
+    // A new scenario reaches the CPU that took over; another `m` is refused.
+    let cps = straight_control_points(&s);
+    let mut moved = s.clone();
+    moved.start = [10.0, 10.0];
+    fb.set_scenario(&moved).unwrap();
+    let mut out = [Evaluation::UNEVALUATED];
+    fb.evaluate(&cps, &mut out).unwrap();
+    assert_eq!(out[0], CpuEvaluator::new(&moved).trace(&cps).evaluation);
+    assert_ne!(out[0], CpuEvaluator::new(&s).trace(&cps).evaluation);
+    let mut other = s.clone();
+    other.path.control_points = 5;
+    assert!(matches!(
+        fb.set_scenario(&other),
+        Err(asdplan::EvalError::ControlPoints {
+            evaluator: 4,
+            scenario: 5
+        })
+    ));
 }

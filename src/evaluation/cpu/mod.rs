@@ -120,27 +120,11 @@ pub fn time_path(ctx: &Context, s: &mut Scratch) -> Option<f64> {
         s.my[i] = 0.5 * (s.ys[i] + s.ys[i + 1]);
     }
     s.tau[0] = 0.0;
-    let Scratch {
-        xs,
-        ys,
-        mx,
-        my,
-        cu,
-        cv,
-        dt,
-        tau,
-        ..
-    } = s;
-    let pieces = Pieces {
-        mx: &mx[..n],
-        my: &my[..n],
-        cu: &mut cu[..n],
-        cv: &mut cv[..n],
-    };
-    let delta = |i: usize| [xs[i + 1] - xs[i], ys[i + 1] - ys[i]];
+    let pieces = Pieces::first(n, &s.mx, &s.my, &mut s.cu, &mut s.cv);
+    let delta = |i: usize| [s.xs[i + 1] - s.xs[i], s.ys[i + 1] - s.ys[i]];
     walk(ctx, pieces, 0.0, 0.0, delta, |i, t, d| {
-        dt[i] = d;
-        tau[i + 1] = t + d;
+        s.dt[i] = d;
+        s.tau[i + 1] = t + d;
         ControlFlow::Continue(())
     })
     .ok()
@@ -152,6 +136,24 @@ pub struct Pieces<'a> {
     pub my: &'a [f64],
     pub cu: &'a mut [f64],
     pub cv: &'a mut [f64],
+}
+
+impl<'a> Pieces<'a> {
+    /// The first `n` pieces of these buffers (midpoints `mx, my`, currents `cu, cv`).
+    pub fn first(
+        n: usize,
+        mx: &'a [f64],
+        my: &'a [f64],
+        cu: &'a mut [f64],
+        cv: &'a mut [f64],
+    ) -> Pieces<'a> {
+        Pieces {
+            mx: &mx[..n],
+            my: &my[..n],
+            cu: &mut cu[..n],
+            cv: &mut cv[..n],
+        }
+    }
 }
 
 /// Times the pieces of a polyline one after another (MODEL.md §4 and §15): the one loop

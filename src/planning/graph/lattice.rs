@@ -174,12 +174,7 @@ impl Edges<'_> {
     ) -> Option<f64> {
         buf.fill(a, b, n);
         let (dx, dy) = ((b[0] - a[0]) / n as f64, (b[1] - a[1]) / n as f64);
-        let pieces = Pieces {
-            mx: &buf.mx[..n],
-            my: &buf.my[..n],
-            cu: &mut buf.cu[..n],
-            cv: &mut buf.cv[..n],
-        };
+        let pieces = Pieces::first(n, &buf.mx, &buf.my, &mut buf.cu, &mut buf.cv);
         walk(
             self.0,
             pieces,

@@ -258,21 +258,8 @@ impl<'a> Objective<'a> {
         // The points after `hi` keep their timing up to the shift, a first-order view there;
         // the objective itself is exact.
         let mut dpen = 0.0;
-        let LocalBuf {
-            px,
-            py,
-            mx,
-            my,
-            cu,
-            cv,
-            ..
-        } = buf;
-        let pieces = Pieces {
-            mx: &mx[..n],
-            my: &my[..n],
-            cu: &mut cu[..n],
-            cv: &mut cv[..n],
-        };
+        let pieces = Pieces::first(n, &buf.mx, &buf.my, &mut buf.cu, &mut buf.cv);
+        let (px, py) = (&buf.px, &buf.py);
         let delta = |r: usize| [px[r + 1] - px[r], py[r + 1] - py[r]];
         let walked = walk(ctx, pieces, 0.0, s.tau[lo], delta, |r, t, dt| {
             if r + 1 < n {
