@@ -133,20 +133,26 @@ fn the_paper_preset_in_the_library_is_the_cli_run() {
     assert_same(&lib, &cli);
 }
 
-#[test]
-fn a_mission_in_the_library_is_what_the_cli_writes() {
-    let (f, t) = (scenario_path("ship-forecast"), scenario_path("ship-truth"));
-    let forecast = Scenario::load(&f).unwrap();
-    let truth = Scenario::load(&t).unwrap();
+/// The bundled ship pair and a quick mission on it: 3,000 evaluations a plan, no baseline,
+/// 10 m of clearance, re-planned every `dt` seconds.
+fn ship_mission(dt: f64, also_cold: bool) -> (Scenario, Scenario, MissionOptions) {
+    let load = |name| Scenario::load(&scenario_path(name)).unwrap();
     let options = MissionOptions {
         plan: PlanOptions {
             baseline: None,
             ..small(3000)
         },
-        replan_every_s: Some(1800.0),
+        replan_every_s: Some(dt),
         clearance_m: 10.0,
-        also_cold: false,
+        also_cold,
     };
+    (load("ship-forecast"), load("ship-truth"), options)
+}
+
+#[test]
+fn a_mission_in_the_library_is_what_the_cli_writes() {
+    let (f, t) = (scenario_path("ship-forecast"), scenario_path("ship-truth"));
+    let (forecast, truth, options) = ship_mission(1800.0, false);
     let lib = mission::run(&forecast, &truth, &options).unwrap();
     assert!(lib.plans.len() >= 2, "it re-planned: {:?}", lib.plans.len());
     assert!(lib.plans.iter().skip(1).all(|p| p.warm_start));
@@ -300,18 +306,7 @@ impl Evaluator for Counting {
 
 #[test]
 fn a_mission_makes_every_plan_on_one_evaluator() {
-    let (f, t) = (scenario_path("ship-forecast"), scenario_path("ship-truth"));
-    let forecast = Scenario::load(&f).unwrap();
-    let truth = Scenario::load(&t).unwrap();
-    let options = MissionOptions {
-        plan: PlanOptions {
-            baseline: None,
-            ..small(3000)
-        },
-        replan_every_s: Some(3600.0),
-        clearance_m: 10.0,
-        also_cold: true,
-    };
+    let (forecast, truth, options) = ship_mission(3600.0, true);
     let mut ev = Counting {
         inner: CpuEvaluator::new(&forecast),
         scenarios: 0,

@@ -272,6 +272,30 @@ pub fn gpu_results_are_deterministic() {
     assert_eq!(a, b);
 }
 
+/// A mission re-plans on one GPU evaluator: after `set_scenario` it costs paths exactly as
+/// an evaluator made for the new scenario does, whether the new scenario fits the old
+/// buffers (moved start and obstacles, overwritten in place) or not (one obstacle more).
+pub fn a_new_scenario_on_the_same_device_costs_as_a_fresh_evaluator() {
+    let s = bundled("paper-moving");
+    let cps = random_population(&s, 96, 5);
+    let mut g = gpu(&s);
+    let before = eval_all(&mut g, &cps, 96);
+    let mut moved = s.clone();
+    moved.start = [5.0, 3.0];
+    moved.obstacles[0].center[0] += 4.0;
+    moved.obstacles[1].velocity_mps = [0.5, -0.5];
+    let mut more = moved.clone();
+    more.obstacles
+        .push(obstacle([30.0, 40.0], 1.5, 0.0, [0.0, 0.0]));
+    for next in [&moved, &more] {
+        g.set_scenario(next).unwrap();
+        let reused = eval_all(&mut g, &cps, 96);
+        let fresh = eval_all(&mut gpu(next), &cps, 96);
+        assert_eq!(reused, fresh);
+        assert_ne!(reused, before, "the new scenario is the one evaluated");
+    }
+}
+
 pub fn the_bench_splits_a_generation_into_host_and_device_time() {
     let s = bundled("paper-open");
     let mut g = gpu(&s);
