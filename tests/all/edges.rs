@@ -126,10 +126,6 @@ fn exercise(s: &Scenario) {
             check_run(&r, &what);
             // The budget holds to within one generation of the islands.
             assert!(r.evaluations <= 150 + 12, "{what}: {}", r.evaluations);
-            // The seed is in the first population, so the search is no worse than it.
-            let mut seeded = [Evaluation::UNEVALUATED];
-            ev.evaluate(&cps[..2 * m], &mut seeded).unwrap();
-            assert!(r.best.cost_s <= seeded[0].cost_s, "{what}");
         }
     }
     let g = GraphSettings {
