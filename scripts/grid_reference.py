@@ -233,31 +233,43 @@ def evaluate(scenario, grid, cps):
             land = True
     taus = [0.0]
     infeasible = False
-    for a, b in zip(pts, pts[1:]):
+
+    def seconds(a, b, t):
+        """Segment a -> b entered at t: its duration with the current at its midpoint at
+        time t (MODEL.md §4), or None where it cannot be crossed."""
         mx, my = (a[0] + b[0]) / 2, (a[1] + b[1]) / 2
-        g = grid.sample(mx, my, taus[-1])
+        g = grid.sample(mx, my, t)
         if g is None:
-            infeasible = True
-            break
+            return None
         cu, cv = lamb(scenario, mx, my)
         cu, cv = cu + g[0], cv + g[1]
         dx, dy = b[0] - a[0], b[1] - a[1]
         L = math.hypot(dx, dy)
         if L <= 0:
-            taus.append(taus[-1])
-            continue
+            return 0.0
         ux, uy = dx / L, dy / L
         cpar = cu * ux + cv * uy
         cperp = cu * uy - cv * ux
         disc = V * V - cperp * cperp
         if disc < 0:
-            infeasible = True
-            break
+            return None
         gs = cpar + math.sqrt(disc)
         if gs <= 1e-9:
+            return None
+        return L * cell / gs
+
+    for a, b in zip(pts, pts[1:]):
+        # MODEL.md §15: one predictor step, so the current is the one at the time the
+        # vehicle passes the midpoint.
+        first = seconds(a, b, taus[-1])
+        if first is None:
             infeasible = True
             break
-        taus.append(taus[-1] + L * cell / gs)
+        t = seconds(a, b, taus[-1] + first / 2)
+        if t is None:
+            infeasible = True
+            break
+        taus.append(taus[-1] + t)
     if land or infeasible:
         reason = "land" if land else "current_too_strong"
         return {"cost_s": None, "feasible": False, "reason": reason, "travel_time_s": None}

@@ -18,16 +18,17 @@
 // - A gridded current (MODEL.md §15) is one more storage buffer, `grid`: node x and y (cells
 //   relative to S), frame times (s), the frames' (u, v), and a land flag per grid cell.
 //   A steady grid (grid_mode 1) is sampled in `current_at` like the vortices. A time-varying
-//   one (grid_mode 2) needs segment i's arrival tau_{i-1} before its current, so the times
+//   one (grid_mode 2) needs segment i's arrival tau_{i-1} before its current (and one
+//   predictor step from there to the time it passes the midpoint), so the times
 //   cannot be computed in parallel: each invocation still computes its segment's points,
 //   the vortex sum and the land test (the bulk of the work) in parallel, then invocation 0
 //   walks the tile's segments in order (`walk_tile`), sampling the grid at the running
 //   time, and writes the tile's cumulative times where the scan would have.
 //
-// Its CPU port is `src/cpu/shader.rs`: every function here has a twin of the same name there
+// Its CPU port is `src/evaluation/gpu/evaluate_wgsl.rs`: every function here has a twin of the same name there
 // (`polygon_point`, `spline_point`, `current_at`, `segment_time`, `check_point`, the tile
 // scan as `scan_tile`, `evaluate`), in f32, loops in the same shape; change both together.
-// The f64 reference stages of `src/cpu/mod.rs` map onto these: `sample_path` =
+// The f64 reference stages of `src/evaluation/cpu/mod.rs` map onto these: `sample_path` =
 // `spline_point`, `segment_currents` = `current_at`, `segment_times` = `segment_time`,
 // `arrival_times` = the tile scan plus carry, `check_path` = `check_point`. Keep the structs
 // in sync with `src/gpu/layout.rs`.
@@ -292,17 +293,22 @@ fn check_point(p: vec2<f32>, tau: f32) -> u32 {
     return 0u;
 }
 
-// Time-varying grid: the tile's n segments in order, each current sampled at the arrival
-// at its start (MODEL.md §15); writes the tile's cumulative times into `scan` as the scan
-// would. Invocation 0 only.
+// Time-varying grid: the tile's n segments in order, each current sampled when the vehicle
+// passes the midpoint (MODEL.md §15); writes the tile's cumulative times into `scan` as the
+// scan would. Invocation 0 only.
 fn walk_tile(n: u32) {
     var acc = 0.0;
     for (var j = 0u; j < n; j++) {
         let a = seg_a[j];
         let b = seg_b[j];
-        let g = grid_sample(0.5 * (a + b), carry + acc);
+        // One predictor step (MODEL.md §15): the time met at the start says when the
+        // vehicle passes the midpoint; the current there and then times the segment.
+        let m = 0.5 * (a + b);
+        let g0 = grid_sample(m, carry + acc);
+        let t0 = segment_time(a, b, seg_c[j] + g0.xy);
+        let g = grid_sample(m, carry + acc + 0.5 * max(t0, 0.0));
         var t = segment_time(a, b, seg_c[j] + g.xy);
-        if (t < 0.0 || g.z != 0.0) {
+        if (t0 < 0.0 || t < 0.0 || g0.z != 0.0) {
             flag(INFEASIBLE);
             t = 0.0;
         }

@@ -120,7 +120,7 @@ pub struct Leg {
 
 /// Flies the polyline `points` in the truth (`truth`'s current, domain and obstacle
 /// discs) from `t0`, MODEL.md §16: segment by segment, each in the truth's current at its
-/// midpoint at the arrival at its start, each point tested against the truth's discs at its
+/// midpoint when the vehicle passes it (MODEL.md §15's predictor step), each point tested against the truth's discs at its
 /// arrival. Stops at the first failure, at the last point, or at `until` (the vehicle's
 /// position then interpolated along its segment, where its ground speed is constant).
 pub fn fly(truth: &Context, points: &[[f64; 2]], t0: f64, until: f64) -> Leg {

@@ -78,10 +78,12 @@ fn a_current_growing_in_time_gives_the_ode_solution() {
     let (l, e) = timed(g, [0.0, 0.0]);
     let v = 5.0f64;
     let want = (-v + (v * v + 2.0 * k * l).sqrt()) / k;
-    // Each segment takes the current at its start time (MODEL.md §15): first order in
-    // the segment time, about 1e-3 of the whole over 1153 segments.
+    // Each segment takes the current when the vehicle passes its midpoint, found by one
+    // predictor step (MODEL.md §15): second order in the segment time, so over 1153
+    // segments of ~17 s the error is ~3e-8 of the whole (the first-order rule, the current
+    // at each segment's start, was 1e-3 off here).
     let got = e.cost_s;
-    assert!(got > want && (got - want) < 2e-3 * want, "{got} vs {want}");
+    assert!((got - want).abs() < 1e-6 * want, "{got} vs {want}");
 }
 
 #[test]

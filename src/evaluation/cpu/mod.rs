@@ -106,8 +106,9 @@ pub fn arrival_times(s: &mut Scratch) -> f64 {
 /// Stage 2: the path's timing, [`segment_currents`], [`segment_times`] and
 /// [`arrival_times`]. Returns the travel time, or `None` when a segment is infeasible.
 ///
-/// With a time-varying field segment `i`'s current is taken at `tau_{i-1}` (MODEL.md §15),
-/// so the segments are walked in order, one midpoint at a time.
+/// With a time-varying field segment `i`'s current is taken when the vehicle passes its
+/// midpoint (MODEL.md §15's predictor step from `tau_{i-1}`), so the segments are walked in
+/// order, one midpoint at a time.
 pub fn time_path(ctx: &Context, s: &mut Scratch) -> Option<f64> {
     if ctx.field.is_steady() {
         segment_currents(ctx, s, 0.0);
@@ -161,8 +162,8 @@ impl<'a> Pieces<'a> {
 /// the refinement's moved legs, a mission's flight), so that the rule for when a piece takes
 /// its current lives here alone. Piece `i` goes `delta(i)` cells with its midpoint at
 /// `(mx[i], my[i])`; its current is written to `(cu[i], cv[i])`, all in one batch when the
-/// field is steady, else when the vehicle starts the piece, at `clock + t` for `t` the time
-/// reached from `t0`. `each(i, t, dt)` sees every piece with the time it starts and its
+/// field is steady, else the one at the time the vehicle passes the midpoint, found by one
+/// predictor step from `clock + t` for `t` the time reached from `t0`. `each(i, t, dt)` sees every piece with the time it starts and its
 /// duration, and may end the walk there (`Break`). Returns the time reached (at a `Break`,
 /// the time the breaking piece starts), or `Err(i)` for the first piece that cannot be
 /// crossed, which `each` does not see.
@@ -183,10 +184,18 @@ pub fn walk(
     let cell = ctx.domain.cell_size_m;
     let mut t = t0;
     for i in 0..mx.len() {
-        if !steady {
-            [cu[i], cv[i]] = ctx.field.velocity(clock + t, [mx[i], my[i]]);
-        }
         let [dx, dy] = delta(i);
+        if !steady {
+            // One predictor step (MODEL.md §15): the time the piece would take in the
+            // current met at its start says when the vehicle passes the midpoint, and the
+            // current there and then times it. Infeasible when either step is.
+            let mid = [mx[i], my[i]];
+            let first = ctx.field.velocity(clock + t, mid);
+            let Some(guess) = piece_time(dx, dy, first, v2, cell) else {
+                return Err(i);
+            };
+            [cu[i], cv[i]] = ctx.field.velocity(clock + t + 0.5 * guess, mid);
+        }
         let Some(dt) = piece_time(dx, dy, [cu[i], cv[i]], v2, cell) else {
             return Err(i);
         };

@@ -201,14 +201,17 @@ pub fn scan_tile(scan: &mut [f32; WG]) {
 }
 
 /// `walk_tile`: a time-varying grid's tile of `n` segments walked in order from `carry`,
-/// the cumulative times written into `scan`.
+/// each timed by one predictor step, the cumulative times written into `scan`.
 fn walk_tile(p: &Packed, seg: &[(Vec2, Vec2, Vec2)], carry: f32, scan: &mut [f32; WG]) -> u32 {
     let mut flags = 0;
     let mut acc = 0.0f32;
     for (j, &(a, b, c)) in seg.iter().enumerate() {
-        let (g, land) = grid_sample(p, mid(a, b), carry + acc);
+        let m = mid(a, b);
+        let (g0, land) = grid_sample(p, m, carry + acc);
+        let t0 = segment_time(p, a, b, [c[0] + g0[0], c[1] + g0[1]]);
+        let (g, _) = grid_sample(p, m, carry + acc + 0.5 * t0.max(0.0));
         let mut t = segment_time(p, a, b, [c[0] + g[0], c[1] + g[1]]);
-        if t < 0.0 || land {
+        if t0 < 0.0 || t < 0.0 || land {
             flags |= INFEASIBLE;
             t = 0.0;
         }
