@@ -52,6 +52,7 @@ class Grid:
         self.cell = dom.get("cell_size_m", 1000.0)
         self.width, self.height = dom["width"], dom["height"]
         self.origin = dom.get("origin_lonlat")
+        self.origin_xy = dom.get("origin_xy", [0.0, 0.0])
         nc = Dataset(os.path.join(folder, g["file"]))
         nc.set_auto_maskandscale(True)
 
@@ -115,7 +116,9 @@ class Grid:
     def axes_point(self, x, y):
         """The point (cells) in the file's axes."""
         if not self.geographic:
-            return x * self.cell / self.metres, y * self.cell / self.metres
+            # MODEL.md §17: cell (0, 0) lies at domain.origin_xy (metres) on the axes.
+            x0, y0 = self.origin_xy
+            return (x0 + x * self.cell) / self.metres, (y0 + y * self.cell) / self.metres
         lon0, lat0 = self.origin
         lat = lat0 + (y * self.cell / R) * 180 / math.pi
         lon = lon0 + (x * self.cell / (R * math.cos(math.radians(lat0)))) * 180 / math.pi

@@ -12,7 +12,8 @@
   cmems.nc (NetCDF-4, packed int16, _FillValue, depth axis, hours since 1950),
   hycom.nc (NetCDF-4, water_u/water_v, 0..360 longitudes, missing_value, decreasing lat),
   projected.nc (NetCDF-3 classic, x/y in km, y decreasing, cm/s floats, valid_range,
-  seconds since an ISO date with Z, no depth).
+  seconds since an ISO date with Z, no depth), and projected-offset.nc, the same with its
+  axes shifted as an operational grid's are (placed by `domain.origin_xy`, MODEL.md §17).
 
 The fields are analytic, so a test can say what any point's current should be; the files
 are regenerated bit for bit by this script (fixed values, no randomness).
@@ -193,13 +194,15 @@ def write_hycom():
     print("wrote", path, os.path.getsize(path), "bytes")
 
 
-def write_projected():
+def write_projected(name="projected", offset_km=(0.0, 0.0)):
+    """The projected fixture; with `offset_km`, the same grid with its axes shifted, as an
+    operational grid whose X/Y do not start at 0 (placed by `domain.origin_xy`)."""
     xs_km = np.arange(-2.0, 41.0, 2.5)
     ys_km = np.arange(32.0, -3.0, -2.5)  # decreasing
     X, Y = np.meshgrid(xs_km, ys_km)  # cells of 1 km = km
     land = (X - 10.0) ** 2 + (Y - 22.0) ** 2 <= 3.0 ** 2
     secs = np.array([0.0, 1800.0, 3600.0, 7200.0])
-    path = os.path.join(ROOT, "tests", "data", "grids", "projected.nc")
+    path = os.path.join(ROOT, "tests", "data", "grids", name + ".nc")
     with Dataset(path, "w", format="NETCDF3_CLASSIC") as nc:
         nc.createDimension("time", len(secs))
         nc.createDimension("y", len(ys_km))
@@ -207,9 +210,9 @@ def write_projected():
         t = nc.createVariable("time", "f8", ("time",))
         t.units = "seconds since 2026-12-13T06:00:00Z"
         t[:] = secs
-        nc.createVariable("x", "f8", ("x",))[:] = xs_km
+        nc.createVariable("x", "f8", ("x",))[:] = xs_km + offset_km[0]
         nc["x"].units = "km"
-        nc.createVariable("y", "f8", ("y",))[:] = ys_km
+        nc.createVariable("y", "f8", ("y",))[:] = ys_km + offset_km[1]
         nc["y"].units = "km"
         for name, comp in (("u", 0), ("v", 1)):
             var = nc.createVariable(name, "f4", ("time", "y", "x"))
@@ -267,4 +270,5 @@ if __name__ == "__main__":
     write_cmems()
     write_hycom()
     write_projected()
+    write_projected("projected-offset", (-2952.8, 1250.0))
     write_bad()

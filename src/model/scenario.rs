@@ -70,6 +70,9 @@ pub struct RawDomain {
     /// `[lon, lat]` degrees of cell (0, 0) (MODEL.md §15).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub origin_lonlat: Option<[f64; 2]>,
+    /// `[X, Y]` metres of cell (0, 0) on a projected grid's own axes (MODEL.md §17).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub origin_xy: Option<[f64; 2]>,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -536,6 +539,22 @@ impl RawScenario {
             }
             None => None,
         };
+        let origin_xy = match self.domain.origin_xy {
+            Some(o) => {
+                if self.current.as_ref().is_none_or(|c| c.grid.is_none()) {
+                    return Err(v.invalid(
+                        "domain.origin_xy",
+                        "a projected [current.grid] whose axes it places the domain on",
+                        format!("{o:?} with no grid"),
+                    ));
+                }
+                Some([
+                    v.finite("domain.origin_xy[0]", o[0])?,
+                    v.finite("domain.origin_xy[1]", o[1])?,
+                ])
+            }
+            None => None,
+        };
         let mut start_epoch = None;
         if let Some(g) = self.current.as_ref().and_then(|c| c.grid.as_ref()) {
             let depth_index = match g.depth_index {
@@ -549,6 +568,7 @@ impl RawScenario {
                 v: g.v.clone(),
                 depth_index,
                 origin_lonlat,
+                origin_xy,
                 cell_size_m,
                 extent: [width, height],
                 start_time,

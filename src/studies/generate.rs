@@ -82,6 +82,7 @@ pub fn generate(s: &GenerateSettings) -> RawScenario {
             height: s.height,
             cell_size_m: Some(s.cell_size_m),
             origin_lonlat: None,
+            origin_xy: None,
         },
         vehicle: RawVehicle {
             speed_mps: s.speed_mps,

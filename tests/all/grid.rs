@@ -133,6 +133,25 @@ fn with_file(file: &Path) -> String {
 }
 
 #[test]
+fn a_projected_grid_with_its_own_origin_is_placed_by_origin_xy() {
+    // projected-offset.nc is projected.nc with its X/Y shifted by (-2,952.8, 1,250) km, and
+    // its scenario says so in domain.origin_xy (MODEL.md §17): the same currents, land and
+    // times, so the same paths cost the same (to rounding in the shifted axes).
+    let (a, cps, n) = load("projected");
+    let (b, cps_b, _) = load("projected-offset");
+    assert_eq!(cps, cps_b);
+    let ea = evaluate(&mut CpuEvaluator::new(&a), &cps, n);
+    let eb = evaluate(&mut CpuEvaluator::new(&b), &cps, n);
+    for (i, (x, y)) in ea.iter().zip(&eb).enumerate() {
+        assert_eq!(x.failure, y.failure, "path {i}");
+        match (x.travel_time_s, y.travel_time_s) {
+            (Some(p), Some(q)) => assert!((p - q).abs() <= 1e-12 * p, "path {i}: {p} vs {q}"),
+            (p, q) => assert_eq!(p, q, "path {i}"),
+        }
+    }
+}
+
+#[test]
 fn every_grid_rule_is_an_exit_2_error_naming_its_key() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
@@ -225,6 +244,33 @@ fn every_grid_rule_is_an_exit_2_error_naming_its_key() {
         .replace("origin_lonlat = [10.0, 43.0]\n", "")
         .replace("start_lonlat = [10.05, 43.05]", "start = [4.0, 5.0]");
     assert_bad(&eval_scenario(d, &no_origin), &["domain.origin_lonlat"]);
+    // domain.origin_xy places a projected grid only: not a lon/lat one, not a missing one.
+    let xy = "[domain]\norigin_xy = [1000.0, 2000.0]";
+    assert_bad(
+        &eval_scenario(d, &cmems.replacen("[domain]", xy, 1)),
+        &["domain.origin_xy", "projected"],
+    );
+    let no_grid = std::fs::read_to_string(testkit::root().join("scenarios/paper-fixed.toml"))
+        .unwrap()
+        .replacen("[domain]", xy, 1);
+    assert_bad(
+        &eval_scenario(d, &no_grid),
+        &["domain.origin_xy", "no grid"],
+    );
+    // A projected grid whose axes do not start at 0 says how to place the domain on it.
+    let offset = std::fs::read_to_string(data("projected-offset.toml"))
+        .unwrap()
+        .replace(
+            "\"projected-offset.nc\"",
+            &format!("{:?}", data("projected-offset.nc").display().to_string()),
+        );
+    assert_bad(
+        &eval_scenario(
+            d,
+            &offset.replace("origin_xy = [-2952800.0, 1250000.0]\n", ""),
+        ),
+        &["does not cover", "domain.origin_xy"],
+    );
     assert_bad(
         &eval_scenario(d, &cmems.replace("depth_index = 1", "depth_index = 2")),
         &["current.grid.depth_index", "2 depth levels"],

@@ -13,7 +13,7 @@ pub fn data(name: &str) -> PathBuf {
         .join(name)
 }
 
-pub const FIXTURES: [&str; 3] = ["cmems", "hycom", "projected"];
+pub const FIXTURES: [&str; 4] = ["cmems", "hycom", "projected", "projected-offset"];
 
 pub fn load(name: &str) -> (Scenario, Vec<f64>, usize) {
     let s = Scenario::load(&data(&format!("{name}.toml"))).unwrap();

@@ -38,6 +38,8 @@ pub struct GridRequest {
     pub depth_index: usize,
     /// `domain.origin_lonlat`.
     pub origin_lonlat: Option<[f64; 2]>,
+    /// `domain.origin_xy`: where cell (0, 0) lies on a projected grid's axes, metres.
+    pub origin_xy: Option<[f64; 2]>,
     pub cell_size_m: f64,
     /// Domain width and height, cells.
     pub extent: [f64; 2],
@@ -536,6 +538,13 @@ pub fn read(req: &GridRequest) -> Result<Grid, GridError> {
     )?;
     let geographic = xa.metres.is_none();
     let cell = req.cell_size_m;
+    if geographic && req.origin_xy.is_some() {
+        return Err(err(
+            "domain.origin_xy",
+            "a projected grid (axes in metres or km); this grid is lon/lat, placed by \
+             domain.origin_lonlat",
+        ));
+    }
     let (xs, xrev, ys, yrev) = if geographic {
         let Some([lon0, lat0]) = req.origin_lonlat else {
             return Err(err(
@@ -564,8 +573,9 @@ pub fn read(req: &GridRequest) -> Result<Grid, GridError> {
         (xs, xr, ys, yr)
     } else {
         let (mx, my) = (xa.metres.unwrap_or(1.0), ya.metres.unwrap_or(1.0));
-        let (xs, xr) = to_cells(&xa.values, |x| x * mx / cell);
-        let (ys, yr) = to_cells(&ya.values, |y| y * my / cell);
+        let [x0, y0] = req.origin_xy.unwrap_or([0.0, 0.0]);
+        let (xs, xr) = to_cells(&xa.values, |x| (x * mx - x0) / cell);
+        let (ys, yr) = to_cells(&ya.values, |y| (y * my - y0) / cell);
         (xs, xr, ys, yr)
     };
     let cover = |axis: &[f64], extent: f64, a: &Axis| {
@@ -574,9 +584,14 @@ pub fn read(req: &GridRequest) -> Result<Grid, GridError> {
                 format!("variable `{}`", a.name),
                 format!(
                     "the grid spans {:.3}..{:.3} cells along this axis, which does not cover \
-                     the domain's 0..{extent}",
+                     the domain's 0..{extent}{}",
                     axis[0],
-                    axis[axis.len() - 1]
+                    axis[axis.len() - 1],
+                    if geographic {
+                        ""
+                    } else {
+                        " (domain.origin_xy places cell (0, 0) on the grid's axes, metres)"
+                    }
                 ),
             )
         })
