@@ -13,7 +13,9 @@
   hycom.nc (NetCDF-4, water_u/water_v, 0..360 longitudes, missing_value, decreasing lat),
   projected.nc (NetCDF-3 classic, x/y in km, y decreasing, cm/s floats, valid_range,
   seconds since an ISO date with Z, no depth), and projected-offset.nc, the same with its
-  axes shifted as an operational grid's are (placed by `domain.origin_xy`, MODEL.md §17).
+  axes shifted as an operational grid's are (placed by `domain.origin_xy`, MODEL.md §17),
+  and projected-a.nc / projected-b.nc, its first and last two frames (a forecast in two
+  files).
 
 The fields are analytic, so a test can say what any point's current should be; the files
 are regenerated bit for bit by this script (fixed values, no randomness).
@@ -194,14 +196,15 @@ def write_hycom():
     print("wrote", path, os.path.getsize(path), "bytes")
 
 
-def write_projected(name="projected", offset_km=(0.0, 0.0)):
+def write_projected(name="projected", offset_km=(0.0, 0.0), frames=slice(None)):
     """The projected fixture; with `offset_km`, the same grid with its axes shifted, as an
-    operational grid whose X/Y do not start at 0 (placed by `domain.origin_xy`)."""
+    operational grid whose X/Y do not start at 0 (placed by `domain.origin_xy`); with
+    `frames`, only those of its frames (a forecast in several files)."""
     xs_km = np.arange(-2.0, 41.0, 2.5)
     ys_km = np.arange(32.0, -3.0, -2.5)  # decreasing
     X, Y = np.meshgrid(xs_km, ys_km)  # cells of 1 km = km
     land = (X - 10.0) ** 2 + (Y - 22.0) ** 2 <= 3.0 ** 2
-    secs = np.array([0.0, 1800.0, 3600.0, 7200.0])
+    secs = np.array([0.0, 1800.0, 3600.0, 7200.0])[frames]
     path = os.path.join(ROOT, "tests", "data", "grids", name + ".nc")
     with Dataset(path, "w", format="NETCDF3_CLASSIC") as nc:
         nc.createDimension("time", len(secs))
@@ -271,4 +274,6 @@ if __name__ == "__main__":
     write_hycom()
     write_projected()
     write_projected("projected-offset", (-2952.8, 1250.0))
+    write_projected("projected-a", frames=slice(0, 2))
+    write_projected("projected-b", frames=slice(2, 4))
     write_bad()

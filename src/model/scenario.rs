@@ -126,13 +126,22 @@ pub struct RawCurrent {
 #[serde(deny_unknown_fields)]
 pub struct RawGrid {
     /// Relative to the scenario file's folder.
-    pub file: String,
+    pub file: GridFiles,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub u: Option<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub v: Option<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub depth_index: Option<i64>,
+}
+
+/// `current.grid.file`: one NetCDF file, or a forecast in several, read as one time series
+/// in the order given (MODEL.md §17).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum GridFiles {
+    One(String),
+    Many(Vec<String>),
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -319,8 +328,15 @@ impl ScenarioId {
             file: (scenario.source_file.as_ref())
                 .map_or(String::new(), |p| p.display().to_string()),
             sha256: scenario.source_sha256.clone().unwrap_or_default(),
-            grid_file: (scenario.current.grid.as_ref())
-                .map(|g| g.origin.file.display().to_string()),
+            grid_file: (scenario.current.grid.as_ref()).map(|g| {
+                let names: Vec<String> = g
+                    .origin
+                    .files
+                    .iter()
+                    .map(|f| f.display().to_string())
+                    .collect();
+                names.join(", ")
+            }),
             grid_sha256: scenario.grid_sha256(),
             cell_size_m: scenario.domain.cell_size_m,
             speed_mps: scenario.speed_mps,
@@ -563,7 +579,10 @@ impl RawScenario {
             };
             let folder = path.parent().unwrap_or(Path::new("."));
             let request = crate::model::field::netcdf::GridRequest {
-                file: folder.join(&g.file),
+                files: match &g.file {
+                    GridFiles::One(f) => vec![folder.join(f)],
+                    GridFiles::Many(fs) => fs.iter().map(|f| folder.join(f)).collect(),
+                },
                 u: g.u.clone(),
                 v: g.v.clone(),
                 depth_index,

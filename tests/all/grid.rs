@@ -152,6 +152,37 @@ fn a_projected_grid_with_its_own_origin_is_placed_by_origin_xy() {
 }
 
 #[test]
+fn a_forecast_in_two_files_is_the_one_file() {
+    // projected-a.nc and projected-b.nc hold projected.nc's first and last two frames: read
+    // as one time series (MODEL.md §17) they are the same grid, so every path costs the same
+    // to the bit.
+    let one = Scenario::load(&data("projected.toml")).unwrap();
+    let two = Scenario::load(&data("projected-split.toml")).unwrap();
+    let (g1, g2) = (
+        one.current.grid.as_ref().unwrap(),
+        two.current.grid.as_ref().unwrap(),
+    );
+    assert_eq!(g2.times_s, g1.times_s);
+    assert_eq!((&g2.u, &g2.v, &g2.land), (&g1.u, &g1.v, &g1.land));
+    let (_, cps, n) = load("projected");
+    assert_eq!(
+        evaluate(&mut CpuEvaluator::new(&two), &cps, n),
+        evaluate(&mut CpuEvaluator::new(&one), &cps, n)
+    );
+    // Results name both files and hash them together.
+    let id = asdplan::model::scenario::ScenarioId::of(&two);
+    let files = id.grid_file.unwrap();
+    assert!(
+        files.contains("projected-a.nc, ") && files.ends_with("projected-b.nc"),
+        "{files}"
+    );
+    assert_ne!(
+        id.grid_sha256,
+        asdplan::model::scenario::ScenarioId::of(&one).grid_sha256
+    );
+}
+
+#[test]
 fn every_grid_rule_is_an_exit_2_error_naming_its_key() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
@@ -256,6 +287,34 @@ fn every_grid_rule_is_an_exit_2_error_naming_its_key() {
     assert_bad(
         &eval_scenario(d, &no_grid),
         &["domain.origin_xy", "no grid"],
+    );
+    // Several files: in time order, on one grid, none empty.
+    let split = |files: &[&str]| {
+        let list: Vec<String> = files
+            .iter()
+            .map(|f| format!("{:?}", data(f).display().to_string()))
+            .collect();
+        projected(|t| {
+            let abs = format!("{:?}", data("projected.nc").display().to_string());
+            t.replace(&abs, &format!("[{}]", list.join(", ")))
+        })
+    };
+    assert_bad(
+        &eval_scenario(d, &split(&["projected-b.nc", "projected-a.nc"])),
+        &["current.grid.file[1]", "is not after", "time order"],
+    );
+    assert_bad(
+        &eval_scenario(d, &split(&["projected-a.nc", "projected-offset.nc"])),
+        &["current.grid.file[1]", "is not on the grid of"],
+    );
+    assert_bad(
+        &eval_scenario(d, &split(&[])),
+        &["current.grid.file", "at least one"],
+    );
+    assert!(
+        eval_scenario(d, &split(&["projected-a.nc", "projected-b.nc"]))
+            .status
+            .success()
     );
     // A projected grid whose axes do not start at 0 says how to place the domain on it.
     let offset = std::fs::read_to_string(data("projected-offset.toml"))
@@ -434,7 +493,7 @@ fn the_baseline_follows_a_time_varying_current() {
     }
     s.current.grid = Some(std::sync::Arc::new(Grid {
         origin: GridOrigin {
-            file: "in-code".into(),
+            files: vec!["in-code".into()],
             sha256: String::new(),
             u_variable: "u".into(),
             v_variable: "v".into(),

@@ -12,8 +12,9 @@ use std::path::PathBuf;
 /// What a scenario's grid was read from, for reports, `grid-info` and result hashes.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GridOrigin {
-    pub file: PathBuf,
-    /// SHA-256 (hex) of the NetCDF file's bytes.
+    /// The file, or the files of a forecast in several, in time order.
+    pub files: Vec<PathBuf>,
+    /// SHA-256 (hex) of the NetCDF file's bytes (the files' bytes one after another).
     pub sha256: String,
     pub u_variable: String,
     pub v_variable: String,
@@ -178,7 +179,7 @@ pub(crate) mod tests {
         }
         Grid {
             origin: GridOrigin {
-                file: "test.nc".into(),
+                files: vec!["test.nc".into()],
                 sha256: String::new(),
                 u_variable: "u".into(),
                 v_variable: "v".into(),

@@ -32,7 +32,8 @@ fn err(key: impl Into<String>, message: impl Into<String>) -> GridError {
 /// What a scenario asks of its grid (MODEL.md §15), in the scenario's units.
 #[derive(Debug, Clone)]
 pub struct GridRequest {
-    pub file: PathBuf,
+    /// One file, or a forecast in several read as one time series in this order (§17).
+    pub files: Vec<PathBuf>,
     pub u: Option<String>,
     pub v: Option<String>,
     pub depth_index: usize,
@@ -520,7 +521,13 @@ fn velocities<'a>(
 /// Reads the grid a scenario asks for, checked against MODEL.md §15, and the mission's
 /// start instant (`start_time`, or the first frame's time).
 pub fn read(req: &GridRequest) -> Result<Grid, GridError> {
-    let (file, bytes) = open(&req.file)?;
+    let Some(first_path) = req.files.first() else {
+        return Err(err(
+            "current.grid.file",
+            "a file, or a list of at least one",
+        ));
+    };
+    let (file, bytes) = open(first_path)?;
     let Velocities {
         un,
         vn,
@@ -608,26 +615,69 @@ pub fn read(req: &GridRequest) -> Result<Grid, GridError> {
     };
     let fxw = file_window(xw, xs.len(), xrev);
     let fyw = file_window(yw, ys.len(), yrev);
-    let uv = read_values(
-        &file,
-        uvar,
-        &lay,
-        req.depth_index,
-        fxw,
-        fyw,
-        "current.grid.u",
-    )?;
-    let vv = read_values(
-        &file,
-        vvar,
-        &lay,
-        req.depth_index,
-        fxw,
-        fyw,
-        "current.grid.v",
-    )?;
+    let read_uv = |file: &NcFile,
+                   uvar: &NcVariable,
+                   vvar: &NcVariable,
+                   lay: &Layout|
+     -> Result<(Values, Values), GridError> {
+        let u = read_values(file, uvar, lay, req.depth_index, fxw, fyw, "current.grid.u")?;
+        let v = read_values(file, vvar, lay, req.depth_index, fxw, fyw, "current.grid.v")?;
+        Ok((u, v))
+    };
+    let (mut uv, mut vv) = read_uv(&file, uvar, vvar, &lay)?;
+    let mut times = read_times(&file, &lay)?;
+    use sha2::{Digest, Sha256};
+    let mut hash = Sha256::new();
+    hash.update(&bytes);
+    // A forecast in several files (MODEL.md §17): the same grid, frames later file by file.
+    for (k, path) in req.files.iter().enumerate().skip(1) {
+        let key = format!("current.grid.file[{k}]");
+        let (more, more_bytes) = open(path)?;
+        let m = velocities(
+            &more,
+            req.u.as_deref(),
+            req.v.as_deref(),
+            req.depth_index,
+            "current.grid.depth_index",
+        )?;
+        let same_axis = |a: &Axis, b: &Axis| a.values == b.values && a.metres == b.metres;
+        if !same_axis(&m.xa, &xa) || !same_axis(&m.ya, &ya) || m.lay.dims != lay.dims {
+            return Err(err(
+                key,
+                format!(
+                    "`{}` is not on the grid of `{}` (the same axes and dimensions)",
+                    path.display(),
+                    first_path.display()
+                ),
+            ));
+        }
+        let (Some(t), Some(before)) = (read_times(&more, &m.lay)?, times.as_mut()) else {
+            return Err(err(
+                key,
+                "a forecast in several files needs a time axis in every file",
+            ));
+        };
+        let last = before[before.len() - 1];
+        if t[0] <= last {
+            return Err(err(
+                key,
+                format!(
+                    "its first frame ({}) is not after the previous files' last ({}): the \
+                     files must be listed in time order, without overlap",
+                    cftime::format(t[0]),
+                    cftime::format(last)
+                ),
+            ));
+        }
+        let (u, v) = read_uv(&more, m.uvar, m.vvar, &m.lay)?;
+        uv.data.extend(u.data);
+        uv.frames += u.frames;
+        vv.data.extend(v.data);
+        vv.frames += v.frames;
+        before.extend(t);
+        hash.update(&more_bytes);
+    }
 
-    let times = read_times(&file, &lay)?;
     let first = times.as_ref().map(|t| t[0]);
     // The mission starts at `start_time`, else at the first frame (a steady grid without
     // either has no absolute time; 0 stands for it).
@@ -688,14 +738,10 @@ pub fn read(req: &GridRequest) -> Result<Grid, GridError> {
             land[j * (nx - 1) + i] = at(0, 0) || at(1, 0) || at(0, 1) || at(1, 1);
         }
     }
-    use sha2::{Digest, Sha256};
-    let sha256 = Sha256::digest(&bytes)
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect();
+    let sha256 = hash.finalize().iter().map(|b| format!("{b:02x}")).collect();
     Ok(Grid {
         origin: GridOrigin {
-            file: req.file.clone(),
+            files: req.files.clone(),
             sha256,
             u_variable: un,
             v_variable: vn,
