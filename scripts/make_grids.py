@@ -14,8 +14,8 @@
   projected.nc (NetCDF-3 classic, x/y in km, y decreasing, cm/s floats, valid_range,
   seconds since an ISO date with Z, no depth), and projected-offset.nc, the same with its
   axes shifted as an operational grid's are (placed by `domain.origin_xy`, MODEL.md §17),
-  and projected-a.nc / projected-b.nc, its first and last two frames (a forecast in two
-  files).
+  projected-a.nc / projected-b.nc, its first and last two frames (a forecast in two
+  files), and projected-seconds.nc, its time axis in plain `second` with no date (CROCO).
 
 The fields are analytic, so a test can say what any point's current should be; the files
 are regenerated bit for bit by this script (fixed values, no randomness).
@@ -196,10 +196,12 @@ def write_hycom():
     print("wrote", path, os.path.getsize(path), "bytes")
 
 
-def write_projected(name="projected", offset_km=(0.0, 0.0), frames=slice(None)):
+def write_projected(name="projected", offset_km=(0.0, 0.0), frames=slice(None),
+                    time_units="seconds since 2026-12-13T06:00:00Z"):
     """The projected fixture; with `offset_km`, the same grid with its axes shifted, as an
     operational grid whose X/Y do not start at 0 (placed by `domain.origin_xy`); with
-    `frames`, only those of its frames (a forecast in several files)."""
+    `frames`, only those of its frames (a forecast in several files); with `time_units`
+    "second", a time axis with no date, as CROCO writes."""
     xs_km = np.arange(-2.0, 41.0, 2.5)
     ys_km = np.arange(32.0, -3.0, -2.5)  # decreasing
     X, Y = np.meshgrid(xs_km, ys_km)  # cells of 1 km = km
@@ -211,7 +213,7 @@ def write_projected(name="projected", offset_km=(0.0, 0.0), frames=slice(None)):
         nc.createDimension("y", len(ys_km))
         nc.createDimension("x", len(xs_km))
         t = nc.createVariable("time", "f8", ("time",))
-        t.units = "seconds since 2026-12-13T06:00:00Z"
+        t.units = time_units
         t[:] = secs
         nc.createVariable("x", "f8", ("x",))[:] = xs_km + offset_km[0]
         nc["x"].units = "km"
@@ -276,4 +278,5 @@ if __name__ == "__main__":
     write_projected("projected-offset", (-2952.8, 1250.0))
     write_projected("projected-a", frames=slice(0, 2))
     write_projected("projected-b", frames=slice(2, 4))
+    write_projected("projected-seconds", time_units="second")
     write_bad()

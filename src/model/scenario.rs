@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use crate::model::field::netcdf::StartTime;
 use crate::model::field::{CurrentSource, Vortex};
 
 /// A scenario that failed to load. Every variant names the file; value errors also name the
@@ -94,9 +95,18 @@ pub struct RawMission {
     pub start_lonlat: Option<[f64; 2]>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub goal_lonlat: Option<[f64; 2]>,
-    /// UTC, ISO 8601; only with `[current.grid]`.
+    /// UTC, ISO 8601, or seconds on a time axis with no date; only with `[current.grid]`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub start_time: Option<String>,
+    pub start_time: Option<RawStartTime>,
+}
+
+/// `mission.start_time`: a date (`"2026-12-13T06:00:00Z"`), or a number, seconds on a grid
+/// time axis in plain seconds with no date (MODEL.md §17).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum RawStartTime {
+    Date(String),
+    Seconds(f64),
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -541,17 +551,24 @@ impl RawScenario {
             }
         }
         let start_time = match &self.mission.start_time {
-            Some(text) => {
+            Some(given) => {
                 if self.current.as_ref().is_none_or(|c| c.grid.is_none()) {
                     return Err(v.invalid(
                         "mission.start_time",
                         "a [current.grid] whose frames the start time refers to",
-                        format!("{text:?} with no grid"),
+                        format!("{given:?} with no grid"),
                     ));
                 }
-                Some(crate::model::field::cftime::parse_date(text).map_err(|m| {
-                    v.invalid("mission.start_time", "a UTC date and time, ISO 8601", m)
-                })?)
+                Some(match given {
+                    RawStartTime::Date(text) => {
+                        StartTime::Date(crate::model::field::cftime::parse_date(text).map_err(
+                            |m| v.invalid("mission.start_time", "a UTC date and time, ISO 8601", m),
+                        )?)
+                    }
+                    RawStartTime::Seconds(x) => {
+                        StartTime::Seconds(v.finite("mission.start_time", *x)?)
+                    }
+                })
             }
             None => None,
         };
@@ -598,7 +615,9 @@ impl RawScenario {
                     cause,
                 }
             })?;
-            start_epoch = Some(grid.origin.start_epoch);
+            // On an axis with no date the mission has no absolute start: outputs give times
+            // from it.
+            start_epoch = grid.origin.dated.then_some(grid.origin.start_epoch);
             current.grid = Some(std::sync::Arc::new(grid));
         }
 

@@ -183,6 +183,32 @@ fn a_forecast_in_two_files_is_the_one_file() {
 }
 
 #[test]
+fn a_time_axis_in_plain_seconds_counts_from_its_own_epoch() {
+    // projected-seconds.nc is projected.nc with its time axis in plain `second` (as CROCO
+    // writes), and its scenario starts 600 s into that axis as projected's starts at 06:10
+    // on an axis from 06:00 (MODEL.md §17): the same frames relative to the start, so the
+    // same costs to the bit; with no date the mission has no absolute start.
+    let one = Scenario::load(&data("projected.toml")).unwrap();
+    let plain = Scenario::load(&data("projected-seconds.toml")).unwrap();
+    let (g1, g2) = (
+        one.current.grid.as_ref().unwrap(),
+        plain.current.grid.as_ref().unwrap(),
+    );
+    assert_eq!(g2.times_s, g1.times_s);
+    assert!(!g2.origin.dated && g1.origin.dated);
+    assert_eq!(plain.start_epoch, None);
+    assert_eq!(
+        asdplan::model::scenario::ScenarioId::of(&plain).start_time,
+        None
+    );
+    let (_, cps, n) = load("projected");
+    assert_eq!(
+        evaluate(&mut CpuEvaluator::new(&plain), &cps, n),
+        evaluate(&mut CpuEvaluator::new(&one), &cps, n)
+    );
+}
+
+#[test]
 fn every_grid_rule_is_an_exit_2_error_naming_its_key() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
@@ -315,6 +341,31 @@ fn every_grid_rule_is_an_exit_2_error_naming_its_key() {
         eval_scenario(d, &split(&["projected-a.nc", "projected-b.nc"]))
             .status
             .success()
+    );
+    // A start time in the axis's own terms: a number for plain seconds, a date otherwise.
+    let seconds = std::fs::read_to_string(data("projected-seconds.toml"))
+        .unwrap()
+        .replace(
+            "\"projected-seconds.nc\"",
+            &format!("{:?}", data("projected-seconds.nc").display().to_string()),
+        );
+    let dated_start = "start_time = \"2026-12-13T06:10:00Z\"";
+    let plain_start = "start_time = 600.0";
+    assert_bad(
+        &eval_scenario(d, &seconds.replace(plain_start, dated_start)),
+        &["mission.start_time", "plain seconds"],
+    );
+    assert_bad(
+        &eval_scenario(d, &seconds.replace(plain_start, "start_time = 99999.0")),
+        &[
+            "mission.start_time",
+            "after the grid's last frame",
+            "7200 s",
+        ],
+    );
+    assert_bad(
+        &eval_scenario(d, &projected(|t| t.replace(dated_start, plain_start))),
+        &["mission.start_time", "is dated"],
     );
     // A projected grid whose axes do not start at 0 says how to place the domain on it.
     let offset = std::fs::read_to_string(data("projected-offset.toml"))
@@ -499,6 +550,7 @@ fn the_baseline_follows_a_time_varying_current() {
             v_variable: "v".into(),
             geographic: false,
             start_epoch: 0.0,
+            dated: true,
         },
         xs: xs.clone(),
         ys: xs,

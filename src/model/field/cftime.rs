@@ -55,12 +55,42 @@ pub fn format(t: Epoch) -> String {
     )
 }
 
-/// Parses a date with an optional time of day and an optional UTC marker: `2026-12-13`,
-/// `2026-12-13T06:00:00Z`, `1950-01-01 00:00:00`, `2000-1-1 0:0:0.0 UTC`, `...+00:00`.
-/// A time zone other than UTC is refused (forecasts are in UTC; an offset is a mistake).
+/// A trailing UTC offset of a time of day (`+01:00`, `-0530`, `+1`, as ISO 8601 and UDUNITS
+/// write it): the time without it, and the offset in seconds (east of UTC positive).
+fn split_offset(time: &str) -> Result<(&str, f64), ()> {
+    let Some(at) = time.rfind(['+', '-']) else {
+        return Ok((time, 0.0));
+    };
+    let (clock, zone) = (time[..at].trim_end(), &time[at + 1..]);
+    let sign = if time[at..].starts_with('-') {
+        -1.0
+    } else {
+        1.0
+    };
+    let (h, m) = match zone.split_once(':') {
+        Some((h, m)) => (h, m),
+        None if zone.len() == 4 => zone.split_at(2),
+        None => (zone, "0"),
+    };
+    let num = |p: &str| -> Result<f64, ()> {
+        if p.is_empty() || p.len() > 2 || !p.bytes().all(|b| b.is_ascii_digit()) {
+            return Err(());
+        }
+        p.parse::<f64>().map_err(|_| ())
+    };
+    let (h, m) = (num(h)?, num(m)?);
+    if h > 14.0 || m > 59.0 {
+        return Err(());
+    }
+    Ok((clock, sign * (h * 3600.0 + m * 60.0)))
+}
+
+/// Parses a date with an optional time of day and an optional zone: `2026-12-13`,
+/// `2026-12-13T06:00:00Z`, `1950-01-01 00:00:00`, `2000-1-1 0:0:0.0 UTC`, `...+00:00`. A UTC
+/// offset (`...T06:00:00+02:00`, MODEL.md §17) is applied: the instant is the same in UTC.
 pub fn parse_date(text: &str) -> Result<Epoch, String> {
     let s = text.trim();
-    let bad = || format!("`{text}` is not a date `YYYY-MM-DD[Thh:mm[:ss]][Z]` in UTC");
+    let bad = || format!("`{text}` is not a date `YYYY-MM-DD[Thh:mm[:ss]][Z|+hh:mm]`");
     // Strip a UTC marker, then split date from time at 'T' or a space.
     let mut body = s;
     for suffix in [" UTC", "UTC", "Z", "z", "+00:00", "+0000", " +00:00", "+00"] {
@@ -89,12 +119,10 @@ pub fn parse_date(text: &str) -> Result<Epoch, String> {
         return Err(bad());
     }
     let mut seconds = 0.0;
+    let (time, offset) = split_offset(time).map_err(|_| {
+        format!("`{text}` has a time-zone offset that is not `+hh:mm` (or `-hh:mm`)")
+    })?;
     if !time.is_empty() {
-        if time.contains(['+', '-']) {
-            return Err(format!(
-                "`{text}` has a time-zone offset; give the time in UTC"
-            ));
-        }
         let hms: Vec<&str> = time.split(':').collect();
         if hms.len() < 2 || hms.len() > 3 {
             return Err(bad());
@@ -115,11 +143,12 @@ pub fn parse_date(text: &str) -> Result<Epoch, String> {
         }
         seconds = (h * 3600 + mi * 60) as f64 + sec;
     }
-    Ok(days_from_civil(y, mo, d) as f64 * 86_400.0 + seconds)
+    Ok(days_from_civil(y, mo, d) as f64 * 86_400.0 + seconds - offset)
 }
 
-/// A CF time axis's `units` and `calendar`: the seconds per unit and the reference instant.
-pub fn parse_units(units: &str, calendar: Option<&str>) -> Result<(f64, Epoch), String> {
+/// A CF time axis's `units` and `calendar`: the seconds per unit and the reference instant,
+/// `None` for plain seconds with no date (an unnamed epoch).
+pub fn parse_units(units: &str, calendar: Option<&str>) -> Result<(f64, Option<Epoch>), String> {
     if let Some(c) = calendar {
         let c = c.trim().to_ascii_lowercase();
         if !matches!(c.as_str(), "standard" | "gregorian" | "proleptic_gregorian") {
@@ -130,8 +159,14 @@ pub fn parse_units(units: &str, calendar: Option<&str>) -> Result<(f64, Epoch), 
         }
     }
     let lower = units.trim();
+    // Plain seconds with no date, as CROCO writes: an unnamed epoch (MODEL.md §17).
+    if matches!(lower, "second" | "seconds" | "s") {
+        return Ok((1.0, None));
+    }
     let Some((unit, date)) = lower.split_once(" since ") else {
-        return Err(format!("units `{units}` are not `UNIT since DATE`"));
+        return Err(format!(
+            "units `{units}` are not `UNIT since DATE` (or plain `second`)"
+        ));
     };
     let scale = match unit.trim().to_ascii_lowercase().as_str() {
         "seconds" | "second" | "secs" | "sec" | "s" => 1.0,
@@ -144,7 +179,7 @@ pub fn parse_units(units: &str, calendar: Option<&str>) -> Result<(f64, Epoch), 
             ));
         }
     };
-    Ok((scale, parse_date(date)?))
+    Ok((scale, Some(parse_date(date)?)))
 }
 
 #[cfg(test)]
@@ -178,6 +213,12 @@ mod tests {
             "2026-12-13T06:00:00Z"
         );
         assert_eq!(format(-7305.0 * 86_400.0), "1950-01-01T00:00:00Z");
+        // An offset from UTC names the same instant in UTC: 06:00 at +02:00 is 04:00Z.
+        let at = |t: &str| format(parse_date(t).unwrap());
+        assert_eq!(at("2026-12-13T06:00:00+02:00"), "2026-12-13T04:00:00Z");
+        assert_eq!(at("2026-12-13 06:00:00 -0530"), "2026-12-13T11:30:00Z");
+        assert_eq!(at("1970-01-01 00:00:00 +00:00"), "1970-01-01T00:00:00Z");
+        assert_eq!(at("2026-12-13T00:30+1"), "2026-12-12T23:30:00Z");
     }
 
     #[test]
@@ -187,7 +228,8 @@ mod tests {
             "2026-13-01",
             "2026-02-29",
             "2026-12-13T25:00",
-            "2026-12-13T06:00:00+02:00",
+            "2026-12-13T06:00:00+2:0000",
+            "2026-12-13T06:00:00+15:00",
             "yesterday",
             "2026/12/13",
             "2026-12-13T06",
@@ -200,12 +242,19 @@ mod tests {
     fn cf_units() {
         assert_eq!(
             parse_units("hours since 1950-01-01 00:00:00", None).unwrap(),
-            (3600.0, -7305.0 * 86_400.0)
+            (3600.0, Some(-7305.0 * 86_400.0))
         );
         assert_eq!(
             parse_units("days since 2000-01-01T00:00:00Z", Some("gregorian")).unwrap(),
-            (86_400.0, 10_957.0 * 86_400.0)
+            (86_400.0, Some(10_957.0 * 86_400.0))
         );
+        // UDUNITS and CF allow an offset on the reference date (MODEL.md §17).
+        assert_eq!(
+            parse_units("seconds since 1970-01-01 00:00:00 +01:00", None).unwrap(),
+            (1.0, Some(-3600.0))
+        );
+        // Plain seconds, no date: an axis of its own (CROCO).
+        assert_eq!(parse_units("second", None).unwrap(), (1.0, None));
         assert!(parse_units("hours since 1950-01-01", Some("noleap")).is_err());
         assert!(parse_units("fortnights since 1950-01-01", None).is_err());
         assert!(parse_units("hours", None).is_err());

@@ -20,8 +20,11 @@ pub struct GridOrigin {
     pub v_variable: String,
     /// `true` for lon/lat axes, `false` for projected metres.
     pub geographic: bool,
-    /// Absolute time (s since 1970, UTC) of the mission's start, `t = 0`.
+    /// Absolute time (s since 1970, UTC) of the mission's start, `t = 0`; on an undated
+    /// axis, seconds on that axis.
     pub start_epoch: f64,
+    /// Whether the time axis has a date (`UNIT since DATE`); plain seconds have none.
+    pub dated: bool,
 }
 
 /// A rectilinear grid of velocities over time, in the domain's units.
@@ -185,6 +188,7 @@ pub(crate) mod tests {
                 v_variable: "v".into(),
                 geographic: false,
                 start_epoch: 0.0,
+                dated: true,
             },
             clamp_to: [xs[nx - 1], ys[ny - 1]],
             xs,

@@ -45,7 +45,15 @@ pub struct GridRequest {
     /// Domain width and height, cells.
     pub extent: [f64; 2],
     /// `mission.start_time`, parsed.
-    pub start_time: Option<Epoch>,
+    pub start_time: Option<StartTime>,
+}
+
+/// `mission.start_time` as a scenario gives it: a date, or seconds on a time axis that has no
+/// date (MODEL.md §17).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum StartTime {
+    Date(Epoch),
+    Seconds(f64),
 }
 
 /// Values beyond this many per variable are refused: a typo in a window, or a hostile header.
@@ -434,8 +442,9 @@ fn read_values(
     Ok(Values { data, frames })
 }
 
-/// The frame times of the velocity variables' time axis, absolute.
-fn read_times(file: &NcFile, lay: &Layout) -> Result<Option<Vec<Epoch>>, GridError> {
+/// The frame times of the velocity variables' time axis, absolute, and whether the axis is
+/// dated (`UNIT since DATE`) rather than plain seconds from an unnamed epoch.
+fn read_times(file: &NcFile, lay: &Layout) -> Result<Option<(Vec<Epoch>, bool)>, GridError> {
     let Some(t) = lay.time else { return Ok(None) };
     let name = &lay.dims[t];
     let key = format!("variable `{name}`");
@@ -454,7 +463,9 @@ fn read_times(file: &NcFile, lay: &Layout) -> Result<Option<Vec<Epoch>>, GridErr
     if raw.iter().any(|x| !x.is_finite()) || raw.windows(2).any(|w| w[1] <= w[0]) {
         return Err(err(key, "the times are not finite and strictly increasing"));
     }
-    Ok(Some(raw.iter().map(|&x| epoch + x * scale).collect()))
+    let base = epoch.unwrap_or(0.0);
+    let times = raw.iter().map(|&x| base + x * scale).collect();
+    Ok(Some((times, epoch.is_some())))
 }
 
 /// The velocity variables of a file, their layout and spatial axes, checked (MODEL.md §15):
@@ -651,12 +662,20 @@ pub fn read(req: &GridRequest) -> Result<Grid, GridError> {
                 ),
             ));
         }
-        let (Some(t), Some(before)) = (read_times(&more, &m.lay)?, times.as_mut()) else {
+        let (Some((t, dated)), Some((before, first_dated))) =
+            (read_times(&more, &m.lay)?, times.as_mut())
+        else {
             return Err(err(
                 key,
                 "a forecast in several files needs a time axis in every file",
             ));
         };
+        if dated != *first_dated {
+            return Err(err(
+                key,
+                "its time axis is dated and the first file's is not, or the reverse",
+            ));
+        }
         let last = before[before.len() - 1];
         if t[0] <= last {
             return Err(err(
@@ -678,25 +697,52 @@ pub fn read(req: &GridRequest) -> Result<Grid, GridError> {
         hash.update(&more_bytes);
     }
 
-    let first = times.as_ref().map(|t| t[0]);
+    let first = times.as_ref().map(|t| t.0[0]);
+    // A grid without a time axis takes a date, as a dated axis does.
+    let dated = times.as_ref().is_none_or(|t| t.1);
+    let show = |t: f64| {
+        if dated {
+            cftime::format(t)
+        } else {
+            format!("{t} s on the grid's time axis")
+        }
+    };
     // The mission starts at `start_time`, else at the first frame (a steady grid without
     // either has no absolute time; 0 stands for it).
-    let start = req.start_time.or(first).unwrap_or(0.0);
-    if let (Some(s), Some(t)) = (req.start_time, &times) {
+    let start = match (req.start_time, dated) {
+        (Some(StartTime::Date(e)), true) => e,
+        (Some(StartTime::Seconds(x)), false) => x,
+        (Some(StartTime::Date(_)), false) => {
+            return Err(err(
+                "mission.start_time",
+                "a number, seconds on the grid's time axis: its units are plain seconds with \
+                 no date (MODEL.md §17)",
+            ));
+        }
+        (Some(StartTime::Seconds(_)), true) => {
+            return Err(err(
+                "mission.start_time",
+                "a UTC date and time: the grid's time axis is dated (a number is for an axis \
+                 in plain seconds)",
+            ));
+        }
+        (None, _) => first.unwrap_or(0.0),
+    };
+    if let (Some(_), Some((t, _))) = (req.start_time, &times) {
         let last = t[t.len() - 1];
-        if s > last {
+        if start > last {
             return Err(err(
                 "mission.start_time",
                 format!(
                     "{} is after the grid's last frame ({})",
-                    cftime::format(s),
-                    cftime::format(last)
+                    show(start),
+                    show(last)
                 ),
             ));
         }
     }
     let times_s: Vec<f64> = match &times {
-        Some(t) => t.iter().map(|&x| x - start).collect(),
+        Some((t, _)) => t.iter().map(|&x| x - start).collect(),
         None => vec![0.0],
     };
 
@@ -747,6 +793,7 @@ pub fn read(req: &GridRequest) -> Result<Grid, GridError> {
             v_variable: vn,
             geographic,
             start_epoch: start,
+            dated,
         },
         xs: xs[xw.0..=xw.1].to_vec(),
         ys: ys[yw.0..=yw.1].to_vec(),
@@ -839,7 +886,16 @@ pub fn inspect(path: &Path, depth_index: usize) -> Result<GridInfo, GridError> {
         nodes: [nx, ny],
         depth_levels: lay.depth.map(|d| lay.shape[d] as usize),
         frames: uv.frames,
-        time_range: times.map(|t| [cftime::format(t[0]), cftime::format(t[t.len() - 1])]),
+        time_range: times.map(|(t, dated)| {
+            let show = |x: f64| {
+                if dated {
+                    cftime::format(x)
+                } else {
+                    format!("{x} s (plain seconds, no date)")
+                }
+            };
+            [show(t[0]), show(t[t.len() - 1])]
+        }),
         land_fraction: land.iter().filter(|&&l| l).count() as f64 / land.len() as f64,
         peak_speed_mps: peak,
     })
