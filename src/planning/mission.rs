@@ -46,6 +46,14 @@ pub fn check_pair(forecast: &Scenario, truth: &Scenario) -> Result<(), PairError
         }
     };
     let (f, t) = (forecast, truth);
+    let point = |p: [f64; 2]| format!("[{}, {}]", p[0], p[1]);
+    let lonlat = |p: Option<[f64; 2]>| p.map_or("none".to_string(), point);
+    let family = |p: &crate::model::scenario::PathSpec| {
+        format!(
+            "control_points {}, knots {}, degree {}",
+            p.control_points, p.knots, p.degree
+        )
+    };
     same(
         "domain.width",
         f.domain.width.to_string(),
@@ -63,33 +71,21 @@ pub fn check_pair(forecast: &Scenario, truth: &Scenario) -> Result<(), PairError
     )?;
     same(
         "domain.origin_lonlat",
-        format!("{:?}", f.origin_lonlat),
-        format!("{:?}", t.origin_lonlat),
+        lonlat(f.origin_lonlat),
+        lonlat(t.origin_lonlat),
     )?;
     same(
         "vehicle.speed_mps",
         f.speed_mps.to_string(),
         t.speed_mps.to_string(),
     )?;
-    same(
-        "mission.start",
-        format!("{:?}", f.start),
-        format!("{:?}", t.start),
-    )?;
-    same(
-        "mission.goal",
-        format!("{:?}", f.goal),
-        format!("{:?}", t.goal),
-    )?;
+    same("mission.start", point(f.start), point(t.start))?;
+    same("mission.goal", point(f.goal), point(t.goal))?;
     // Only a start time both files know (from a grid) must agree.
     if let (Some(a), Some(b)) = (f.start_epoch, t.start_epoch) {
         same("mission.start_time", cftime::format(a), cftime::format(b))?;
     }
-    same(
-        "path",
-        format!("{:?}", (f.path.control_points, f.path.knots, f.path.degree)),
-        format!("{:?}", (t.path.control_points, t.path.knots, t.path.degree)),
-    )?;
+    same("path", family(&f.path), family(&t.path))?;
     same(
         "obstacles",
         format!("{} obstacles", f.obstacles.len()),

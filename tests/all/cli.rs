@@ -596,7 +596,11 @@ fn montecarlo_resume_after_an_interruption_gives_the_same_summary() {
         "--out",
         cut,
     );
-    assert_bad_input(&o, &["study.json", "other settings"]);
+    assert_bad_input(
+        &o,
+        &["study.json", "other settings", "in the study", "asked now"],
+    );
+    assert!(!stderr(&o).contains("Some("), "{}", stderr(&o));
     study(&cut, &["--resume"]);
     assert_eq!(
         std::fs::read_to_string(cut.join("runs.jsonl"))
@@ -627,7 +631,18 @@ fn montecarlo_shards_merged_give_the_whole_study() {
     study(&c, &["--shard", "1/2", "--tol", "1e-3", "--no-baseline"]);
     let bad = dir.path().join("bad");
     let o = asdplan!("montecarlo-merge", a, c, "--out", bad);
-    assert_bad_input(&o, &["not shards of one study"]);
+    assert_bad_input(
+        &o,
+        &[
+            "not shards of one study",
+            "stopping rule: window 5, tolerance 0.000001 in",
+        ],
+    );
+    let err = stderr(&o);
+    assert!(
+        err.contains("tolerance 0.001 in") && !err.contains("StopRule"),
+        "{err}"
+    );
     assert!(!bad.exists());
     // A shard index out of range is refused before anything is written (the scenario is
     // real, so it is the shard that is at fault).

@@ -456,6 +456,14 @@ fn grid_info_describes_a_file() {
     let o = asdplan(&["grid-info", data("hycom.toml").to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("not a readable NetCDF"));
+    // No scenario is involved, so no scenario key is blamed.
+    let o = asdplan(&["grid-info", "/nonexistent/nope.nc"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("nope.nc") && !err.contains("current.grid"),
+        "{err}"
+    );
 }
 
 #[test]

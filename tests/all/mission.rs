@@ -217,6 +217,25 @@ fn bad_pairs_and_flags_are_exit_2() {
         "{err}"
     );
     assert!(!d.join("x").exists());
+    // A truth without the forecast's origin: the values as a reader writes them.
+    let no_origin = d.join("no-origin.toml");
+    std::fs::write(
+        &no_origin,
+        text.replace("origin_lonlat = [-70.0, 40.0]\n", ""),
+    )
+    .unwrap();
+    let o = asdplan(&[
+        "mission",
+        f.to_str().unwrap(),
+        "--truth",
+        no_origin.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("domain.origin_lonlat`: expected the forecast's [-70, 40], got none"),
+        "{err}"
+    );
 
     for bad in ["0", "-5", "nan"] {
         let flag = format!("--replan-every={bad}");

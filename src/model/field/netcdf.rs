@@ -808,7 +808,8 @@ pub fn read(req: &GridRequest) -> Result<Grid, GridError> {
 
 /// What a user checks before writing a scenario for a file: `asdplan grid-info`.
 pub fn inspect(path: &Path, depth_index: usize) -> Result<GridInfo, GridError> {
-    let (file, _) = open(path)?;
+    // No scenario is involved: a file that cannot be opened is named, not a scenario key.
+    let (file, _) = open(path).map_err(|e| err("file", e.message))?;
     let vars = file
         .variables()
         .map_err(|e| err("current.grid.file", e.to_string()))?;

@@ -35,7 +35,11 @@ pub fn merge(dirs: &[PathBuf]) -> Result<Merged, StudyError> {
             match &spec {
                 None => spec = Some((d.join(super::SPEC_FILE), s)),
                 Some((first, f)) => {
-                    if let Some(why) = f.conflict(&s) {
+                    let labels = (
+                        format!("in {}", first.display()),
+                        format!("in {}", d.display()),
+                    );
+                    if let Some(why) = f.conflict(&s, (&labels.0, &labels.1)) {
                         return Err(not_shards(d, "study settings", why, first));
                     }
                     spec = Some((first.clone(), f.union(&s)));

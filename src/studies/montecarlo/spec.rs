@@ -99,48 +99,59 @@ impl StudySpec {
     }
 
     /// The first setting in which runs made under `other` differ from runs made under
-    /// `self`, described for a message; `None` when they can be one study. Optimizers only
+    /// `self`, described for a message with `labels` saying where each side's value is from
+    /// (`("in the study", "asked now")`); `None` when they can be one study. Optimizers only
     /// one of the two has are no conflict.
-    pub fn conflict(&self, other: &StudySpec) -> Option<String> {
-        let differ = |what: &str, a: &dyn std::fmt::Debug, b: &dyn std::fmt::Debug| {
-            Some(format!("{what}: {a:?} here, {b:?} there"))
+    pub fn conflict(&self, other: &StudySpec, labels: (&str, &str)) -> Option<String> {
+        let differ = |what: &str, a: String, b: String| {
+            Some(format!("{what}: {a} {}, {b} {}", labels.0, labels.1))
         };
+        let hash = |h: &Option<String>| h.clone().unwrap_or_else(|| "none".into());
         if self.scenario_sha256 != other.scenario_sha256 {
             return differ(
                 "scenario file (SHA-256)",
-                &self.scenario_sha256,
-                &other.scenario_sha256,
+                hash(&self.scenario_sha256),
+                hash(&other.scenario_sha256),
             );
         }
         if self.grid_sha256 != other.grid_sha256 {
             return differ(
                 "gridded current file (SHA-256)",
-                &self.grid_sha256,
-                &other.grid_sha256,
+                hash(&self.grid_sha256),
+                hash(&other.grid_sha256),
             );
         }
         if self.population != other.population {
-            return differ("population", &self.population, &other.population);
+            let n = |p: usize| p.to_string();
+            return differ("population", n(self.population), n(other.population));
         }
         if self.iterations != other.iterations {
-            return differ("iterations", &self.iterations, &other.iterations);
+            let n = |p: usize| p.to_string();
+            return differ("iterations", n(self.iterations), n(other.iterations));
         }
         if self.stop != other.stop {
-            return differ("stopping rule on", &self.stop, &other.stop);
+            let on = |b: bool| if b { "on" } else { "off" }.to_string();
+            return differ("stopping rule", on(self.stop), on(other.stop));
         }
         if self.stop_rule != other.stop_rule {
-            return differ("stopping rule", &self.stop_rule, &other.stop_rule);
+            let rule = |r: &StopRule| format!("window {}, tolerance {}", r.window, r.tol);
+            return differ(
+                "stopping rule",
+                rule(&self.stop_rule),
+                rule(&other.stop_rule),
+            );
         }
         if let (Some(a), Some(b)) = (self.per_annulus, other.per_annulus)
             && a != b
         {
-            return differ("per-annulus", &a, &b);
+            return differ("per-annulus", a.to_string(), b.to_string());
         }
         for a in &self.algorithms {
             if let Some(b) = other.algorithms.iter().find(|b| b.name() == a.name())
                 && a != b
             {
-                return differ(a.name(), a, b);
+                let params = |x: &Algorithm| serde_json::Value::Object(x.parameters()).to_string();
+                return differ(a.name(), params(a), params(b));
             }
         }
         None
@@ -164,7 +175,7 @@ impl StudySpec {
         let Some(old) = StudySpec::read(dir)? else {
             return Ok(self.clone());
         };
-        match old.conflict(self) {
+        match old.conflict(self, ("in the study", "asked now")) {
             Some(why) => Err(StudyError::OtherSettings {
                 path: dir.join(SPEC_FILE),
                 why,
