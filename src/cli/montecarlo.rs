@@ -90,9 +90,10 @@ pub fn run(a: MonteCarloArgs) -> Result<()> {
     let done = montecarlo::read_runs(&log_path)?;
     if !done.is_empty() && !a.resume {
         bail!(
-            "{}: holds {} finished runs; pass --resume to continue this study, or choose another --out",
+            "{}: holds {} finished run{}; pass --resume to continue this study, or choose another --out",
             log_path.display(),
-            done.len()
+            done.len(),
+            if done.len() == 1 { "" } else { "s" }
         );
     }
     // What every run of the study shares: a resumed study must continue with the same.

@@ -111,15 +111,22 @@ pub(super) fn flag_error(e: PlannerError) -> anyhow::Error {
     }
 }
 
-/// The `auto` preset's choice, in words.
-fn described(choice: &Choice) -> String {
+/// The `auto` preset's choice, in words; `asked`: whether `--algo` and `--scheme` were given
+/// (the preset then ran what was asked rather than choosing it).
+fn described(choice: &Choice, asked: (bool, bool)) -> String {
     let Some(search) = &choice.search else {
         return String::new();
     };
+    let label = choice.settings.label();
+    let what = match asked {
+        (false, false) => format!("chose {label}"),
+        (true, true) => format!("ran {label} as asked"),
+        (true, false) => format!("ran {label} (the optimizer as asked, its own scheme)"),
+        (false, true) => format!("ran {label} (the scheme as asked, its own optimizer)"),
+    };
     format!(
-        "preset auto chose {}, {} of {}, budget {} evaluations ({}), init {}, \
+        "preset auto {what}, {} of {}, budget {} evaluations ({}), init {}, \
          {}, restarts {}, polish {}{}\n",
-        choice.settings.label(),
         match search.islands {
             1 => "1 island".to_string(),
             k => format!("{k} islands"),
@@ -182,7 +189,7 @@ pub fn run(a: PlanArgs) -> Result<()> {
         json_text(&file)
     } else {
         let preset = if a.search.preset == Preset::Auto {
-            described(&detail.choice)
+            described(&detail.choice, (a.algo.is_some(), a.scheme.is_some()))
         } else {
             String::new()
         };

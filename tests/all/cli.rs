@@ -1129,3 +1129,45 @@ fn plan_prints_how_many_candidates_it_polished() {
     };
     assert!(summary.contains(&said), "{said:?} in {summary}");
 }
+
+#[test]
+fn the_auto_preset_says_what_it_chose_and_what_it_was_asked_to_run() {
+    let line = |extra: &[&str]| {
+        let mut args = vec![
+            "plan".to_string(),
+            scenario("paper-fixed").display().to_string(),
+        ];
+        args.extend(
+            [
+                "--budget",
+                "2000",
+                "--no-baseline",
+                "--backend",
+                "cpu",
+                "--quiet",
+            ]
+            .iter()
+            .chain(extra)
+            .map(|s| s.to_string()),
+        );
+        let o = run(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let out = String::from_utf8(o.stdout).unwrap();
+        out.lines().next().unwrap_or_default().to_string()
+    };
+    let chosen = line(&[]);
+    assert!(
+        chosen.starts_with("preset auto chose QPSO-ASD, "),
+        "{chosen}"
+    );
+    let asked = line(&["--algo", "ga", "--scheme", "cc"]);
+    assert!(
+        asked.starts_with("preset auto ran GA-CC as asked, "),
+        "{asked}"
+    );
+    let half = line(&["--algo", "ga"]);
+    assert!(
+        half.starts_with("preset auto ran GA-ASD (the optimizer as asked, its own scheme), "),
+        "{half}"
+    );
+}

@@ -502,9 +502,10 @@ fn velocities<'a>(
         return Err(err(
             depth_key,
             format!(
-                "{depth_index} is out of range: `{}` has {} depth levels (0..{})",
+                "{depth_index} is out of range: `{}` has {} depth level{} (0..{})",
                 lay.dims[d],
                 lay.shape[d],
+                if lay.shape[d] == 1 { "" } else { "s" },
                 lay.shape[d].saturating_sub(1)
             ),
         ));
