@@ -20,7 +20,7 @@ pub enum FormatArg {
     Ros,
     /// MOOS-IvP BHV_Waypoint block, `points = x,y:x,y:...` in local metres.
     Moos,
-    /// lon,lat,x_m,y_m,eta_s,heading_deg.
+    /// lon,lat,x_m,y_m,eta_s,heading_deg (lon, lat empty without `domain.origin_lonlat`).
     Csv,
 }
 
@@ -38,7 +38,7 @@ impl FormatArg {
 
 #[derive(Args, Debug)]
 pub struct ExportArgs {
-    /// A `plan` result.json or a `mission` mission.json.
+    /// A `plan` result.json (`--algo graph`'s too) or a `mission` mission.json.
     pub result: PathBuf,
     /// Output format.
     #[arg(long, value_enum)]

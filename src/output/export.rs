@@ -12,8 +12,8 @@ use std::fmt::Write as _;
 use crate::model::field::cftime;
 use crate::model::geo::Projection;
 use crate::model::scenario::ScenarioId;
-use crate::planning::PlanResult;
 use crate::planning::mission::MissionResult;
+use crate::planning::{PathPointRecord, PlanResult};
 
 /// The export formats.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -26,9 +26,10 @@ pub enum Format {
 }
 
 impl Format {
-    /// Whether the format is in lon/lat and so needs `domain.origin_lonlat`.
+    /// Whether the format is in lon/lat and so needs `domain.origin_lonlat` (CSV carries
+    /// lon/lat where there is an origin, local metres always).
     pub fn geographic(self) -> bool {
-        matches!(self, Format::GeoJson | Format::Gpx | Format::Csv)
+        matches!(self, Format::GeoJson | Format::Gpx)
     }
 }
 
@@ -58,6 +59,24 @@ pub struct Waypoints {
     pub speed_mps: Option<f64>,
 }
 
+/// What an export reads of the graph baseline's `result.json` (`plan --algo graph`): the
+/// scenario and the refined path; the rest is left unread.
+#[derive(serde::Deserialize)]
+struct GraphView {
+    settings: GraphSettingsView,
+    refined: RefinedView,
+}
+
+#[derive(serde::Deserialize)]
+struct GraphSettingsView {
+    scenario: ScenarioId,
+}
+
+#[derive(serde::Deserialize)]
+struct RefinedView {
+    path: Vec<PathPointRecord>,
+}
+
 /// Distance from `p` to the segment `a b`.
 fn to_segment(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
     let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
@@ -82,10 +101,14 @@ impl Waypoints {
             let r: PlanResult = serde_json::from_value(v)
                 .map_err(|e| ExportError::Input(format!("not a plan result: {e}")))?;
             Waypoints::from_plan(&r)
+        } else if v.get("refined").is_some() {
+            let g: GraphView = serde_json::from_value(v)
+                .map_err(|e| ExportError::Input(format!("not a graph baseline's result: {e}")))?;
+            Waypoints::timed(&g.settings.scenario, &g.refined.path)
         } else {
             Err(ExportError::Input(
-                "neither a plan result (`path`) nor a mission (`track`); infeasible results \
-                 have no timed path to export"
+                "neither a plan result (`path`), a graph baseline's (`refined`) nor a mission \
+                 (`track`)"
                     .into(),
             ))
         }
@@ -93,16 +116,23 @@ impl Waypoints {
 
     /// The timed path of a `plan` result (an infeasible one has none).
     pub fn from_plan(r: &PlanResult) -> Result<Waypoints, ExportError> {
-        let mut times = Vec::with_capacity(r.path.len());
-        for p in &r.path {
-            times.push(
-                p.t_s.ok_or_else(|| {
-                    ExportError::Input("`path[].t_s` is not a finite number".into())
-                })?,
-            );
+        Waypoints::timed(&r.settings.scenario, &r.path)
+    }
+
+    /// A path's points with their arrival times, all of which it must have.
+    fn timed(id: &ScenarioId, path: &[PathPointRecord]) -> Result<Waypoints, ExportError> {
+        let mut times = Vec::with_capacity(path.len());
+        for p in path {
+            times.push(p.t_s.ok_or_else(|| {
+                ExportError::Input(
+                    "`path[].t_s` is not a finite number: an infeasible path has no timed \
+                     path to export"
+                        .into(),
+                )
+            })?);
         }
-        let points = r.path.iter().map(|p| [p.x_m, p.y_m]).collect();
-        Waypoints::new(&r.settings.scenario, points, times)
+        let points = path.iter().map(|p| [p.x_m, p.y_m]).collect();
+        Waypoints::new(id, points, times)
     }
 
     /// The executed track of a mission, with its truth arrival times.
@@ -348,19 +378,23 @@ impl Waypoints {
 
     /// `lon,lat,x_m,y_m,eta_s,heading_deg`.
     pub fn csv(&self) -> Result<String, ExportError> {
-        let ll = self.lonlat("csv")?;
+        // The local metres need no origin; without one the lon/lat columns stay empty.
+        let ll = match self.origin_lonlat {
+            Some(_) => Some(self.lonlat("csv")?),
+            None => None,
+        };
         let mut s = String::from("lon,lat,x_m,y_m,eta_s,heading_deg\n");
-        for (((q, m), t), h) in ll
+        for (i, ((m, t), h)) in self
+            .points_m
             .iter()
-            .zip(&self.points_m)
             .zip(&self.times_s)
             .zip(self.headings())
+            .enumerate()
         {
-            let _ = writeln!(
-                s,
-                "{:.9},{:.9},{:.3},{:.3},{:.3},{:.3}",
-                q[0], q[1], m[0], m[1], t, h
-            );
+            let lonlat = ll.as_ref().map_or(",".to_string(), |ll| {
+                format!("{:.9},{:.9}", ll[i][0], ll[i][1])
+            });
+            let _ = writeln!(s, "{lonlat},{:.3},{:.3},{:.3},{:.3}", m[0], m[1], t, h);
         }
         Ok(s)
     }

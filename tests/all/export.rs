@@ -188,7 +188,7 @@ fn geographic_exports_need_an_origin_and_bad_input_is_exit_2() {
         !out.join("path.geojson").exists(),
         "no origin, no path.geojson"
     );
-    for format in ["geojson", "gpx", "csv"] {
+    for format in ["geojson", "gpx"] {
         let (o, _) = export(&r, format, &[]);
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{err}");
@@ -197,12 +197,68 @@ fn geographic_exports_need_an_origin_and_bad_input_is_exit_2() {
             "{err}"
         );
     }
-    // Local formats need none.
+    // Local formats need none; CSV keeps its columns and leaves lon/lat empty.
     assert_eq!(export(&r, "moos", &[]).0.status.code(), Some(0));
+    let (o, csv) = export(&r, "csv", &["--tolerance-m", "0"]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let rows: Vec<&str> = csv.lines().collect();
+    assert_eq!(rows[0], "lon,lat,x_m,y_m,eta_s,heading_deg");
+    // S of paper-open is (1, 1) cells of 1 km, at t = 0.
+    assert!(
+        rows[1].starts_with(",,1000.000,1000.000,0.000,"),
+        "{}",
+        rows[1]
+    );
+    assert_eq!(rows.len(), 1 + 1154);
     let (o, _) = export(&r, "csv", &["--every-m=-3"]);
     assert_eq!(o.status.code(), Some(2));
     let scen = root().join("scenarios/paper-open.toml");
     let (o, _) = export(&scen, "moos", &[]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("not JSON"));
+}
+
+#[test]
+fn the_graph_baselines_refined_path_exports_too() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("graph");
+    let sc = root().join("scenarios/paper-fixed.toml");
+    let o = asdplan(&[
+        "plan",
+        sc.to_str().unwrap(),
+        "--algo",
+        "graph",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let result: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("result.json")).unwrap()).unwrap();
+    let refined = result["refined"]["path"].as_array().unwrap();
+    let last = refined.last().unwrap();
+    let (o, ros) = export(&out.join("result.json"), "ros", &["--tolerance-m", "0"]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    // One pose per point of the refined path, ending at D (60, 80) km.
+    assert_eq!(ros.matches("position:").count(), refined.len());
+    assert_eq!(last["x_m"].as_f64(), Some(60_000.0));
+    assert!(
+        ros.contains("position: {x: 60000.000, y: 80000.000, z: 0.0}"),
+        "{ros}"
+    );
 }
