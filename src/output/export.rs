@@ -479,8 +479,15 @@ mod tests {
             w.moos()
                 .contains("points    = 0.00,0.00:10000.00,0.00:10000.00,10000.00")
         );
+        // Without an origin the same rows, lon/lat left empty.
+        let with = w.csv().unwrap();
         w.origin_lonlat = None;
-        assert!(matches!(w.csv(), Err(ExportError::NoOrigin { .. })));
+        let without = w.csv().unwrap();
+        for (a, b) in with.lines().zip(without.lines()).skip(1) {
+            let keep = |r: &str| r.splitn(3, ',').nth(2).unwrap_or_default().to_string();
+            assert!(b.starts_with(",,") && keep(a) == keep(b), "{a} / {b}");
+        }
+        assert!(matches!(w.geojson(), Err(ExportError::NoOrigin { .. })));
         assert!(
             w.ros()
                 .contains("position: {x: 10000.000, y: 10000.000, z: 0.0}")
