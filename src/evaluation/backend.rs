@@ -101,8 +101,9 @@ impl Evaluator for Fallback {
     fn set_scenario(&mut self, scenario: &Scenario) -> Result<(), EvalError> {
         check_rebind(self.ctx.m, scenario)?;
         self.ctx = Context::new(scenario);
-        if let Some(cpu) = &mut self.cpu {
-            cpu.set_scenario(scenario)?;
+        // A CPU that took over evaluates the very context the GPU is packed from.
+        if self.cpu.is_some() {
+            self.cpu = Some(CpuEvaluator::from_context(self.ctx.clone()));
         }
         if let Some(gpu) = &mut self.gpu
             && let Err(e) = gpu.set_scenario(scenario)

@@ -13,7 +13,6 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
-use crate::evaluation::backend::make_evaluator;
 use crate::evaluation::context::Context;
 use crate::evaluation::cpu::{PathTrace, Pieces, walk};
 use crate::evaluation::{EvalError, Evaluator, Failure};
@@ -354,11 +353,7 @@ pub fn run(
     options: &MissionOptions,
 ) -> Result<MissionResult, MissionError> {
     check_options(options)?;
-    let backend = options.plan.backend;
-    let mut ev = make_evaluator(backend, forecast).map_err(|cause| PlannerError::Backend {
-        backend: backend.name(),
-        cause,
-    })?;
+    let mut ev = crate::planning::evaluator(options.plan.backend, forecast)?;
     run_with(forecast, truth, options, ev.as_mut(), &mut Silent)
 }
 

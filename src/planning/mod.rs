@@ -205,12 +205,19 @@ pub enum PlannerError {
 
 /// Plans on `scenario` with `options`, on an evaluator of `options.backend`, silently.
 pub fn plan(scenario: &Scenario, options: &PlanOptions) -> Result<PlanResult, PlannerError> {
-    let mut ev =
-        make_evaluator(options.backend, scenario).map_err(|cause| PlannerError::Backend {
-            backend: options.backend.name(),
-            cause,
-        })?;
+    let mut ev = evaluator(options.backend, scenario)?;
     plan_with(scenario, options, ev.as_mut(), &mut Silent)
+}
+
+/// An evaluator of `backend` for `scenario`, its failure a planner error naming the backend.
+pub(crate) fn evaluator(
+    backend: Backend,
+    scenario: &Scenario,
+) -> Result<Box<dyn Evaluator>, PlannerError> {
+    make_evaluator(backend, scenario).map_err(|cause| PlannerError::Backend {
+        backend: backend.name(),
+        cause,
+    })
 }
 
 /// The graph baseline on `scenario` and its reference times, or `None` with a warning to
