@@ -6,6 +6,7 @@
 
 pub mod field;
 pub mod geo;
+pub mod mapping;
 pub mod scenario;
 pub mod schemes;
 pub mod setting;

@@ -14,6 +14,7 @@ mod fuzz;
 mod graph;
 mod grid;
 mod library;
+mod mapping;
 mod mission;
 mod model;
 mod planner;
