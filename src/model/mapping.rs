@@ -7,6 +7,7 @@
 //! that no datum shift is ever applied: a forecast's X/Y and its lon/lat are one datum.
 
 use std::fmt;
+use std::sync::Arc;
 
 use proj4rs::proj::Proj;
 
@@ -62,9 +63,10 @@ pub struct Mapping {
     definition: String,
     /// What defined it: `polar_stereographic (CF)`, `PROJ string (proj4)`, ...
     source: String,
-    proj: Proj,
+    /// Shared: a projection is a kilobyte, and a mapping travels with every scenario clone.
+    proj: Arc<Proj>,
     /// Lon/lat on the projection's own ellipsoid, without a datum: no shift is applied.
-    geographic: Proj,
+    geographic: Arc<Proj>,
 }
 
 impl fmt::Debug for Mapping {
@@ -97,8 +99,8 @@ impl Mapping {
         Ok(Mapping {
             definition,
             source: source.to_owned(),
-            proj,
-            geographic,
+            proj: Arc::new(proj),
+            geographic: Arc::new(geographic),
         })
     }
 
@@ -231,7 +233,7 @@ fn figure_of_earth(attr: &dyn Fn(&str) -> Option<CfValue>) -> Result<Option<Stri
     }
     match num("inverse_flattening")? {
         // CF: an inverse flattening of 0 is a sphere.
-        Some(rf) if rf == 0.0 => Ok(Some(format!("+R={a}"))),
+        Some(0.0) => Ok(Some(format!("+R={a}"))),
         Some(rf) if rf > 1.0 => Ok(Some(format!("+a={a} +rf={rf}"))),
         Some(rf) => Err(fail(
             "inverse_flattening",
