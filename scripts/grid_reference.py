@@ -2,14 +2,16 @@
 """An independent implementation of MODEL.md §3-6 and §15 for gridded scenarios: what
 `asdplan eval` must print, computed another way, for the tests to compare at 1e-9.
 
-    pip install netCDF4 numpy
+    pip install netCDF4 numpy pyproj
     python3 scripts/grid_reference.py tests/data/grids/cmems.toml [PATHS]
 
 Independent of the Rust code in every step that could go wrong: netCDF4-python reads and
 unpacks the file (its CF masking, not ours); the spline is Cox-de Boor recursion (not the
 evaluator's basis table); the grid is interpolated in the file's own axes (lon/lat, with
 each point's longitude shifted by 360 where the grid's convention differs), not in cells;
-frame times come from Python's datetime. PATHS is a §14 paths file; without it, paths
+frame times come from Python's datetime; a CF grid mapping is pyproj's (`CRS.from_cf`, or
+the file's PROJ string when CF gives no figure of the earth), and eastward components are
+turned onto the grid by pyproj's meridian convergence, not by a finite difference. PATHS is a §14 paths file; without it, paths
 are drawn from a fixed seed (32 of them) and written to `<scenario>.paths.json`. The §14 results go to
 `<scenario>.expected.json`.
 """
@@ -24,6 +26,7 @@ import tomllib
 
 import numpy as np
 from netCDF4 import Dataset
+from pyproj import CRS, Proj, Transformer
 
 R = 6371008.8
 
@@ -34,6 +37,15 @@ def parse_date(text):
         if t.endswith(suffix):
             t = t[: -len(suffix)].strip()
     t = t.replace("T", " ")
+    # A UTC offset (`+00:00`, `-0330`, `+1`) after the time: subtracted below.
+    offset = dt.timedelta(0)
+    head, sep, tail = t.rpartition(" ")
+    if sep and tail[:1] in "+-" and tail[1:2].isdigit():
+        sign = 1 if tail[0] == "+" else -1
+        digits = tail[1:].replace(":", "")
+        hh, mm = (int(digits[:-2]), int(digits[-2:])) if len(digits) > 2 else (int(digits), 0)
+        offset = sign * dt.timedelta(hours=hh, minutes=mm)
+        t = head
     date, _, time = t.partition(" ")
     y, m, d = (int(x) for x in date.split("-"))
     hh = mm = 0
@@ -42,7 +54,8 @@ def parse_date(text):
         parts = time.split(":")
         hh, mm = int(parts[0]), int(parts[1])
         ss = float(parts[2]) if len(parts) > 2 else 0.0
-    return dt.datetime(y, m, d, hh, mm, tzinfo=dt.timezone.utc) + dt.timedelta(seconds=ss)
+    return (dt.datetime(y, m, d, hh, mm, tzinfo=dt.timezone.utc) + dt.timedelta(seconds=ss)
+            - offset)
 
 
 class Grid:
@@ -56,19 +69,22 @@ class Grid:
         nc = Dataset(os.path.join(folder, g["file"]))
         nc.set_auto_maskandscale(True)
 
-        def find(given, sn, names):
+        def find(given, sns, names):
             if given:
                 return given
-            for name, var in nc.variables.items():
-                if getattr(var, "standard_name", None) == sn:
-                    return name
+            for sn in sns:
+                for name, var in nc.variables.items():
+                    if getattr(var, "standard_name", None) == sn:
+                        return name
             for n in names:
                 if n in nc.variables:
                     return n
             raise SystemExit("no velocity variable")
 
-        un = find(g.get("u"), "eastward_sea_water_velocity", ["uo", "water_u", "u"])
-        vn = find(g.get("v"), "northward_sea_water_velocity", ["vo", "water_v", "v"])
+        un = find(g.get("u"), ["eastward_sea_water_velocity", "sea_water_x_velocity",
+                               "x_sea_water_velocity"], ["uo", "water_u", "u"])
+        vn = find(g.get("v"), ["northward_sea_water_velocity", "sea_water_y_velocity",
+                               "y_sea_water_velocity"], ["vo", "water_v", "v"])
         u, v = nc[un], nc[vn]
         dims = u.dimensions
         depth = g.get("depth_index", 0)
@@ -98,6 +114,35 @@ class Grid:
         if self.yv[0] > self.yv[-1]:
             self.yv = self.yv[::-1]
             self.u, self.v = self.u[:, ::-1, :], self.v[:, ::-1, :]
+        # MODEL.md §17: a CF grid mapping places lon/lat on the projected axes.
+        self.crs = None
+        gm_name = getattr(u, "grid_mapping", None)
+        if not self.geographic and gm_name:
+            gm = nc[gm_name.split(":")[0].strip()]
+            attrs = {k: gm.getncattr(k) for k in gm.ncattrs()}
+            figure = any(k in attrs for k in ("earth_radius", "semi_major_axis"))
+            proj4 = next((attrs[k] for k in ("proj4", "proj4_string", "proj4text") if k in attrs), None)
+            if not figure and proj4:
+                self.crs = CRS.from_proj4(proj4)
+            else:
+                cf = {k: v for k, v in attrs.items() if not k.startswith("proj4")}
+                self.crs = CRS.from_cf(cf)
+            self.fwd = Transformer.from_crs(self.crs.geodetic_crs, self.crs, always_xy=True)
+            self.inv = Transformer.from_crs(self.crs, self.crs.geodetic_crs, always_xy=True)
+            if self.origin is not None and "origin_xy" not in dom:
+                self.origin_xy = list(self.fwd.transform(*self.origin))
+            sn = getattr(u, "standard_name", "")
+            if sn.startswith("eastward_"):
+                # pyproj's meridian convergence is the angle from north to the grid's +Y,
+                # clockwise: north is that far counter-clockwise of +Y.
+                proj = Proj(self.crs)
+                for j, yv in enumerate(self.yv):
+                    for i, xv in enumerate(self.xv):
+                        lon, lat = self.inv.transform(xv * self.metres, yv * self.metres)
+                        a = -math.radians(proj.get_factors(lon, lat).meridian_convergence)
+                        e, n = self.u[:, j, i].copy(), self.v[:, j, i].copy()
+                        self.u[:, j, i] = e * math.cos(a) + n * math.sin(a)
+                        self.v[:, j, i] = -e * math.sin(a) + n * math.cos(a)
         self.land = np.isnan(self.u).any(axis=0) | np.isnan(self.v).any(axis=0)
         # Times, seconds after the mission's start.
         if len(dims) >= 3:
@@ -112,6 +157,18 @@ class Grid:
         else:
             self.times = np.array([0.0])
         self.grid360 = bool(np.all(self.xv >= 0) and np.any(self.xv > 180))
+
+    def to_cells(self, lonlat):
+        """Cells of a lon/lat point: through the grid mapping where there is one, else
+        MODEL.md §15's equirectangular about the origin."""
+        if self.crs is not None:
+            X, Y = self.fwd.transform(*lonlat)
+            return (X - self.origin_xy[0]) / self.cell, (Y - self.origin_xy[1]) / self.cell
+        lon, lat = lonlat
+        lon0, lat0 = self.origin
+        y = (lat - lat0) * math.pi / 180 * R / self.cell
+        x = (lon - lon0) * math.pi / 180 * R * math.cos(math.radians(lat0)) / self.cell
+        return x, y
 
     def axes_point(self, x, y):
         """The point (cells) in the file's axes."""
@@ -212,20 +269,19 @@ def spline_points(polygon, degree, samples):
     return pts
 
 
-def start_goal(scenario, key):
+def start_goal(scenario, grid, key):
     m = scenario["mission"]
     if key in m:
         return tuple(m[key])
-    lon, lat = m[key + "_lonlat"]
-    lon0, lat0 = scenario["domain"]["origin_lonlat"]
-    cell = scenario["domain"].get("cell_size_m", 1000.0)
-    y = (lat - lat0) * math.pi / 180 * R / cell
-    x = (lon - lon0) * math.pi / 180 * R * math.cos(math.radians(lat0)) / cell
-    return x, y
+    return grid.to_cells(m[key + "_lonlat"])
+
+
+def centre(grid, o):
+    return tuple(o["center"]) if "center" in o else grid.to_cells(o["center_lonlat"])
 
 
 def evaluate(scenario, grid, cps):
-    s, d = start_goal(scenario, "start"), start_goal(scenario, "goal")
+    s, d = start_goal(scenario, grid, "start"), start_goal(scenario, grid, "goal")
     path = scenario["path"]
     pts = spline_points([s] + [tuple(c) for c in cps] + [d], path.get("degree", 3), path["knots"])
     cell = scenario["domain"].get("cell_size_m", 1000.0)
@@ -283,9 +339,10 @@ def evaluate(scenario, grid, cps):
     else:
         for o in scenario.get("obstacles", []):
             vel = o.get("velocity_mps", [0.0, 0.0])
+            c = centre(grid, o)
             for p, t in zip(pts, taus):
-                cx = o["center"][0] + vel[0] / cell * t
-                cy = o["center"][1] + vel[1] / cell * t
+                cx = c[0] + vel[0] / cell * t
+                cy = c[1] + vel[1] / cell * t
                 r = 2 * o["sigma"] + o.get("growth_mps", 0.0) / cell * t
                 if (p[0] - cx) ** 2 + (p[1] - cy) ** 2 <= r * r:
                     reason = "collision"
@@ -306,7 +363,7 @@ def main():
         paths = json.load(open(sys.argv[2]))["paths"]
     else:
         rng = random.Random(7)
-        s, d = start_goal(scenario, "start"), start_goal(scenario, "goal")
+        s, d = start_goal(scenario, grid, "start"), start_goal(scenario, grid, "goal")
         m = scenario["path"]["control_points"]
         w, h = scenario["domain"]["width"], scenario["domain"]["height"]
         paths = []

@@ -15,7 +15,12 @@
   seconds since an ISO date with Z, no depth), and projected-offset.nc, the same with its
   axes shifted as an operational grid's are (placed by `domain.origin_xy`, MODEL.md §17),
   projected-a.nc / projected-b.nc, its first and last two frames (a forecast in two
-  files), and projected-seconds.nc, its time axis in plain `second` with no date (CROCO).
+  files), and projected-seconds.nc, its time axis in plain `second` with no date (CROCO);
+  norkyst.nc, a NorKyst-800-like polar stereographic grid (MET Norway's CF grid_mapping and
+  PROJ string, X/Y in metres far from 0, int16 packed `x_sea_water_velocity`: along the
+  grid's axes, MODEL.md §17) placed by its origin's lon/lat, and lcc-east.nc, a Lambert
+  conformal grid 21 degrees from its central meridian with eastward/northward components
+  (turned onto the grid by the mapping's angle to north, about 13 degrees there).
 
 The fields are analytic, so a test can say what any point's current should be; the files
 are regenerated bit for bit by this script (fixed values, no randomness).
@@ -26,6 +31,7 @@ import os
 
 import numpy as np
 from netCDF4 import Dataset
+from pyproj import CRS, Transformer
 
 R = 6371008.8
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
@@ -233,6 +239,93 @@ def write_projected(name="projected", offset_km=(0.0, 0.0), frames=slice(None),
     print("wrote", path, os.path.getsize(path), "bytes")
 
 
+NORKYST = {
+    "grid_mapping_name": "polar_stereographic",
+    "latitude_of_projection_origin": 90.0,
+    "straight_vertical_longitude_from_pole": 70.0,
+    "standard_parallel": 60.0,
+    "false_easting": 3192800.0,
+    "false_northing": 1784000.0,
+    "proj4": "+proj=stere +ellps=WGS84 +lat_0=90.0 +lat_ts=60.0 +x_0=3192800 +y_0=1784000 +lon_0=70",
+}
+LCC = {
+    "grid_mapping_name": "lambert_conformal_conic",
+    "standard_parallel": [33.0, 45.0],
+    "latitude_of_projection_origin": 23.0,
+    "longitude_of_central_meridian": -96.0,
+    "semi_major_axis": 6378137.0,
+    "inverse_flattening": 298.257222101,
+}
+
+
+def write_mapped(name, attrs, origin_lonlat, east_north, file_attrs=None, gm_ref="projection"):
+    """A projected grid with a CF grid mapping (MODEL.md §17): nodes every 1600 m on round
+    X/Y far from 0, covering a 40 x 30 cell domain of 800 m whose cell (0, 0) is at
+    `origin_lonlat`; 4 hourly frames, int16 packed, a disc of land. With `east_north`, the
+    file's components are eastward/northward, and the field is defined east/north;
+    otherwise they are along the grid's X/Y. `file_attrs` (the mapping written, when not
+    `attrs`) and `gm_ref` (what the velocities' grid_mapping names) make the bad files."""
+    cf = {k: v for k, v in attrs.items() if k != "proj4"}
+    if "semi_major_axis" in cf:
+        crs = CRS.from_cf(cf)
+    else:
+        crs = CRS.from_proj4(attrs["proj4"])
+    fwd = Transformer.from_crs(crs.geodetic_crs, crs, always_xy=True)
+    x0, y0 = fwd.transform(*origin_lonlat)
+    cell = 800.0
+    xs = np.floor(x0 / 1600.0) * 1600.0 + np.arange(-2, 24) * 1600.0
+    ys = np.floor(y0 / 1600.0) * 1600.0 + np.arange(-2, 19) * 1600.0
+    X, Y = np.meshgrid((xs - x0) / cell, (ys - y0) / cell)  # cells
+    land = (X - 12.0) ** 2 + (Y - 21.0) ** 2 <= 2.5 ** 2
+    hours = np.arange(4, dtype=np.float64) + 491_000.0  # hours since 1970: 2026-01-05 08:00
+    path = os.path.join(ROOT, "tests", "data", "grids", name + ".nc")
+    with Dataset(path, "w", format="NETCDF4") as nc:
+        nc.createDimension("time", len(hours))
+        nc.createDimension("Y", len(ys))
+        nc.createDimension("X", len(xs))
+        t = nc.createVariable("time", "f8", ("time",))
+        t.units = "hours since 1970-01-01 00:00:00 +00:00"
+        t[:] = hours
+        for axis, vals, sn in (("X", xs, "projection_x_coordinate"),
+                               ("Y", ys, "projection_y_coordinate")):
+            var = nc.createVariable(axis, "f8", (axis,))
+            var.units = "m"
+            var.standard_name = sn
+            var[:] = vals
+        gm = nc.createVariable("projection", "i4")
+        for k, v in (file_attrs or attrs).items():
+            gm.setncattr(k, v)
+        names = (("u_eastward", "eastward_sea_water_velocity"),
+                 ("v_northward", "northward_sea_water_velocity")) if east_north else \
+                (("u", "x_sea_water_velocity"), ("v", "y_sea_water_velocity"))
+        for comp, (vname, sn) in enumerate(names):
+            var = nc.createVariable(vname, "i2", ("time", "Y", "X"), zlib=True, fill_value=-32767)
+            var.standard_name = sn
+            var.units = "m s-1"
+            var.scale_factor = 0.001
+            var.grid_mapping = gm_ref
+            var.set_auto_maskandscale(False)
+            raw = np.empty((len(hours), len(ys), len(xs)), dtype=np.int16)
+            for k in range(len(hours)):
+                vel = smooth(X, Y, k * 3600.0)[comp] + (0.25 if comp == 0 else -0.1)
+                packed = np.round(vel / 0.001).astype(np.int16)
+                packed[land] = -32767
+                raw[k] = packed
+            var[:] = raw
+    print("wrote", path, os.path.getsize(path), "bytes")
+
+
+def write_mapped_bad():
+    """Grid mappings that cannot be used (MODEL.md §17), each in bad/."""
+    write_mapped("bad/gm_missing", NORKYST, (5.0, 60.0), False, gm_ref="crs")
+    write_mapped("bad/gm_unknown", NORKYST, (5.0, 60.0), False,
+                 file_attrs={"grid_mapping_name": "rotated_latitude_longitude",
+                             "grid_north_pole_latitude": 40.0,
+                             "grid_north_pole_longitude": -170.0})
+    write_mapped("bad/gm_proj", NORKYST, (5.0, 60.0), False,
+                 file_attrs={"proj4": "+proj=bogus +lat_0=90"})
+
+
 def write_bad():
     """Tiny NetCDF-3 files that each break one rule of §15, for the bad-input tests."""
     folder = os.path.join(ROOT, "tests", "data", "grids", "bad")
@@ -279,4 +372,7 @@ if __name__ == "__main__":
     write_projected("projected-a", frames=slice(0, 2))
     write_projected("projected-b", frames=slice(2, 4))
     write_projected("projected-seconds", time_units="second")
+    write_mapped("norkyst", NORKYST, (5.0, 60.0), east_north=False)
+    write_mapped("lcc-east", LCC, (-75.0, 40.0), east_north=True)
+    write_mapped_bad()
     write_bad()

@@ -197,7 +197,8 @@ pub fn parse_obstacle(s: &str) -> Result<RawObstacle, String> {
         }
     };
     Ok(RawObstacle {
-        center: [v[0], v[1]],
+        center: Some([v[0], v[1]]),
+        center_lonlat: None,
         sigma: v[2],
         growth_mps: growth,
         velocity_mps: vel,

@@ -165,7 +165,11 @@ pub struct RawVortex {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawObstacle {
-    pub center: [f64; 2],
+    /// Cells; or `center_lonlat` (exactly one of the two).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub center: Option<[f64; 2]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub center_lonlat: Option<[f64; 2]>,
     pub sigma: f64,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub growth_mps: Option<f64>,
@@ -299,6 +303,9 @@ pub struct Scenario {
     pub obstacles: Vec<Obstacle>,
     /// `[lon, lat]` of cell (0, 0), where the scenario gives it (MODEL.md §15).
     pub origin_lonlat: Option<[f64; 2]>,
+    /// How its cells become lon/lat: §15's frame about the origin, or the grid's mapping
+    /// (§17); `None` where neither is known.
+    pub georef: Option<crate::model::geo::Georef>,
     /// The mission's start as an absolute time (s since 1970, UTC), where a grid gives one.
     pub start_epoch: Option<f64>,
     /// SHA-256 (hex) of the TOML text it was read from; `None` for one built in code.
@@ -326,6 +333,12 @@ pub struct ScenarioId {
     pub speed_mps: f64,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub origin_lonlat: Option<[f64; 2]>,
+    /// The grid's map projection as a PROJ definition and where cell (0, 0) is on it
+    /// (MODEL.md §17): on such a grid lon/lat go through it, not §15's frame.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub proj: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub origin_xy: Option<[f64; 2]>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub start_time: Option<String>,
 }
@@ -351,6 +364,13 @@ impl ScenarioId {
             cell_size_m: scenario.domain.cell_size_m,
             speed_mps: scenario.speed_mps,
             origin_lonlat: scenario.origin_lonlat,
+            proj: (scenario.georef.as_ref())
+                .and_then(|g| g.proj_definition())
+                .map(str::to_owned),
+            origin_xy: match &scenario.georef {
+                Some(crate::model::geo::Georef::Mapped { origin_xy, .. }) => Some(*origin_xy),
+                _ => None,
+            },
             start_time: scenario
                 .start_epoch
                 .map(crate::model::field::cftime::format),
@@ -478,28 +498,6 @@ impl RawScenario {
             None => None,
         };
         let speed_mps = v.positive("vehicle.speed_mps", self.vehicle.speed_mps)?;
-        let m = &self.mission;
-        let start = v.endpoint(
-            "mission.start",
-            m.start,
-            m.start_lonlat,
-            origin_lonlat,
-            &domain,
-        )?;
-        let goal = v.endpoint(
-            "mission.goal",
-            m.goal,
-            m.goal_lonlat,
-            origin_lonlat,
-            &domain,
-        )?;
-        if start == goal {
-            return Err(v.invalid(
-                "mission.goal",
-                "a point distinct from mission.start",
-                format!("{goal:?}"),
-            ));
-        }
         let m = v.int_range(
             "path.control_points",
             self.path.control_points,
@@ -511,25 +509,6 @@ impl RawScenario {
             Some(d) => v.int_range("path.degree", d, 1, 5)?,
             None => 3,
         };
-        let theta_deg = match self.path.theta_deg {
-            Some(t) => {
-                v.finite("path.theta_deg[0]", t[0])?;
-                v.finite("path.theta_deg[1]", t[1])?;
-                if t[0] >= t[1] || t[1] - t[0] > 360.0 {
-                    return Err(v.invalid(
-                        "path.theta_deg",
-                        "[lower, upper] with lower < upper and at most 360 degrees wide",
-                        format!("{t:?}"),
-                    ));
-                }
-                t
-            }
-            None => {
-                let b = bearing_deg(start, goal);
-                [b - 45.0, b + 45.0]
-            }
-        };
-
         let mut current = CurrentSource::default();
         if let Some(c) = &self.current {
             if let Some(bg) = c.background_mps {
@@ -621,15 +600,81 @@ impl RawScenario {
             current.grid = Some(std::sync::Arc::new(grid));
         }
 
+        // Where the cells are on the globe: the grid's own projection where it has one
+        // (MODEL.md §17), else §15's frame about the origin.
+        let georef = match current.grid.as_ref().map(|g| &g.origin) {
+            Some(crate::model::field::grid::GridOrigin {
+                mapping: Some(mapping),
+                origin_xy,
+                ..
+            }) => Some(crate::model::geo::Georef::Mapped {
+                mapping: mapping.clone(),
+                origin_xy: *origin_xy,
+                cell_size_m,
+            }),
+            _ => origin_lonlat.map(|o| crate::model::geo::Georef::local(o, cell_size_m)),
+        };
+        let mission = &self.mission;
+        let start = v.endpoint(
+            "mission.start",
+            mission.start,
+            mission.start_lonlat,
+            georef.as_ref(),
+            &domain,
+        )?;
+        let goal = v.endpoint(
+            "mission.goal",
+            mission.goal,
+            mission.goal_lonlat,
+            georef.as_ref(),
+            &domain,
+        )?;
+        if start == goal {
+            return Err(v.invalid(
+                "mission.goal",
+                "a point distinct from mission.start",
+                format!("{goal:?}"),
+            ));
+        }
+        let theta_deg = match self.path.theta_deg {
+            Some(t) => {
+                v.finite("path.theta_deg[0]", t[0])?;
+                v.finite("path.theta_deg[1]", t[1])?;
+                if t[0] >= t[1] || t[1] - t[0] > 360.0 {
+                    return Err(v.invalid(
+                        "path.theta_deg",
+                        "[lower, upper] with lower < upper and at most 360 degrees wide",
+                        format!("{t:?}"),
+                    ));
+                }
+                t
+            }
+            None => {
+                let b = bearing_deg(start, goal);
+                [b - 45.0, b + 45.0]
+            }
+        };
+
         let mut obstacles = Vec::with_capacity(self.obstacles.len());
         for (i, o) in self.obstacles.iter().enumerate() {
             let key = |f: &str| format!("obstacles[{i}].{f}");
             let vel = o.velocity_mps.unwrap_or([0.0, 0.0]);
-            let ob = Obstacle {
-                center: [
-                    v.finite(&key("center[0]"), o.center[0])?,
-                    v.finite(&key("center[1]"), o.center[1])?,
+            let center = match (o.center, o.center_lonlat) {
+                (Some(c), None) => [
+                    v.finite(&key("center[0]"), c[0])?,
+                    v.finite(&key("center[1]"), c[1])?,
                 ],
+                (None, Some(q)) => v.lonlat_to_cells(&key("center_lonlat"), q, georef.as_ref())?,
+                (c, _) => {
+                    return Err(v.invalid(
+                        &key("center"),
+                        "exactly one of `center` (cells) and `center_lonlat` (degrees)",
+                        if c.is_some() { "both" } else { "neither" }.into(),
+                    ));
+                }
+            };
+            let ob = Obstacle {
+                center,
                 sigma: v.non_negative(&key("sigma"), o.sigma)?,
                 growth_mps: v.non_negative(&key("growth_mps"), o.growth_mps.unwrap_or(0.0))?,
                 velocity_mps: [
@@ -668,6 +713,7 @@ impl RawScenario {
             current,
             obstacles,
             origin_lonlat,
+            georef,
             start_epoch,
             source_sha256: None,
             source_file: None,
@@ -737,28 +783,15 @@ impl Validator<'_> {
         key: &str,
         cells: Option<[f64; 2]>,
         lonlat: Option<[f64; 2]>,
-        origin: Option<[f64; 2]>,
+        georef: Option<&crate::model::geo::Georef>,
         d: &Domain,
     ) -> Result<[f64; 2], ScenarioError> {
         let lkey = format!("{key}_lonlat");
         match (cells, lonlat) {
             (Some(p), None) => self.point_in(key, p, d),
             (None, Some(q)) => {
-                self.finite(&format!("{lkey}[0]"), q[0])?;
-                self.finite(&format!("{lkey}[1]"), q[1])?;
-                let Some([lon0, lat0]) = origin else {
-                    return Err(self.invalid(
-                        &lkey,
-                        "domain.origin_lonlat to convert lon/lat into cells",
-                        "no origin".into(),
-                    ));
-                };
-                let proj = crate::model::geo::Projection {
-                    lon0,
-                    lat0,
-                    cell_size_m: d.cell_size_m,
-                };
-                self.point_in(&lkey, proj.to_cells(q), d)
+                let p = self.lonlat_to_cells(&lkey, q, georef)?;
+                self.point_in(&lkey, p, d)
             }
             (Some(_), Some(_)) => Err(self.invalid(
                 key,
@@ -771,6 +804,29 @@ impl Validator<'_> {
                 "neither".into(),
             )),
         }
+    }
+    /// `[lon, lat]` at `key` in cells, through the scenario's frame.
+    fn lonlat_to_cells(
+        &self,
+        key: &str,
+        q: [f64; 2],
+        georef: Option<&crate::model::geo::Georef>,
+    ) -> Result<[f64; 2], ScenarioError> {
+        self.finite(&format!("{key}[0]"), q[0])?;
+        self.finite(&format!("{key}[1]"), q[1])?;
+        if q[1].abs() > 90.0 {
+            return Err(self.invalid(key, "[lon, lat] degrees with |lat| <= 90", format!("{q:?}")));
+        }
+        let Some(g) = georef else {
+            return Err(self.invalid(
+                key,
+                "domain.origin_lonlat (or a grid with a grid_mapping) to convert lon/lat into \
+                 cells",
+                "no origin".into(),
+            ));
+        };
+        g.to_cells(q)
+            .map_err(|e| self.invalid(key, "a point the grid's projection can map", e))
     }
     fn point_in(&self, key: &str, p: [f64; 2], d: &Domain) -> Result<[f64; 2], ScenarioError> {
         self.finite(&format!("{key}[0]"), p[0])?;

@@ -1,7 +1,9 @@
 //! Exports of a planned path or a flown track for vehicles and GIS tools: GeoJSON (RFC 7946),
 //! GPX 1.1, a ROS `nav_msgs/Path` in YAML, a MOOS-IvP waypoint behaviour, and CSV waypoints.
-//! Geographic formats use MODEL.md §15's projection about `domain.origin_lonlat`; ROS and
-//! MOOS stay in local metres (east, north) from cell (0, 0), which is ENU at the origin.
+//! Geographic formats use MODEL.md §15's projection about `domain.origin_lonlat`, or on a
+//! grid with a CF grid mapping that projection's inverse (§17); ROS and MOOS stay in local
+//! metres from cell (0, 0) along the domain's axes (ENU at the origin in §15's frame, the
+//! grid's X/Y on a projected grid).
 //!
 //! A path arrives as [`Waypoints`] (metres and arrival times) read from a `plan` result or a
 //! mission's track; [`Waypoints::thin`] keeps the vehicle's list short while staying within
@@ -10,7 +12,7 @@
 use std::fmt::Write as _;
 
 use crate::model::field::cftime;
-use crate::model::geo::Projection;
+use crate::model::geo::Georef;
 use crate::model::scenario::ScenarioId;
 use crate::planning::mission::MissionResult;
 use crate::planning::{PathPointRecord, PlanResult};
@@ -53,7 +55,8 @@ pub struct Waypoints {
     pub points_m: Vec<[f64; 2]>,
     pub times_s: Vec<f64>,
     pub cell_size_m: f64,
-    pub origin_lonlat: Option<[f64; 2]>,
+    /// How the metres become lon/lat, where the scenario knows.
+    pub georef: Option<Georef>,
     /// The mission's start (s since 1970, UTC), when the scenario knows it.
     pub start_epoch: Option<f64>,
     pub speed_mps: Option<f64>,
@@ -165,7 +168,13 @@ impl Waypoints {
             points_m,
             times_s,
             cell_size_m: id.cell_size_m,
-            origin_lonlat: id.origin_lonlat,
+            georef: Georef::from_record(
+                id.proj.as_deref(),
+                id.origin_xy,
+                id.origin_lonlat,
+                id.cell_size_m,
+            )
+            .map_err(ExportError::Input)?,
             start_epoch,
             speed_mps: Some(id.speed_mps),
         })
@@ -224,26 +233,38 @@ impl Waypoints {
         worst
     }
 
-    fn projection(&self, format: &'static str) -> Result<Projection, ExportError> {
-        let [lon0, lat0] = self.origin_lonlat.ok_or(ExportError::NoOrigin { format })?;
-        Ok(Projection {
-            lon0,
-            lat0,
-            cell_size_m: self.cell_size_m,
-        })
+    fn georef(&self, format: &'static str) -> Result<&Georef, ExportError> {
+        self.georef.as_ref().ok_or(ExportError::NoOrigin { format })
+    }
+
+    fn cells(&self, q: [f64; 2]) -> [f64; 2] {
+        [q[0] / self.cell_size_m, q[1] / self.cell_size_m]
     }
 
     /// `[lon, lat]` of each point.
     fn lonlat(&self, format: &'static str) -> Result<Vec<[f64; 2]>, ExportError> {
-        let p = self.projection(format)?;
-        Ok(self
-            .points_m
+        let g = self.georef(format)?;
+        self.points_m
             .iter()
-            .map(|q| p.to_lonlat([q[0] / self.cell_size_m, q[1] / self.cell_size_m]))
-            .collect())
+            .map(|&q| g.to_lonlat(self.cells(q)).map_err(ExportError::Input))
+            .collect()
     }
 
-    /// Bearing (degrees from north, clockwise) from each point to the next; the last point
+    /// True bearings (degrees from north, clockwise) of [`Waypoints::headings`]: on a
+    /// projected grid the grid's +Y is not north.
+    fn bearings(&self) -> Result<Vec<f64>, ExportError> {
+        let h = self.headings();
+        let Some(g) = &self.georef else { return Ok(h) };
+        h.iter()
+            .zip(&self.points_m)
+            .map(|(h, &q)| {
+                let north = g.north_deg(self.cells(q)).map_err(ExportError::Input)?;
+                Ok((h - north).rem_euclid(360.0))
+            })
+            .collect()
+    }
+
+    /// Heading (degrees from the domain's +y, clockwise) from each point to the next; the last point
     /// keeps the last segment's.
     fn headings(&self) -> Vec<f64> {
         let n = self.points_m.len();
@@ -379,7 +400,7 @@ impl Waypoints {
     /// `lon,lat,x_m,y_m,eta_s,heading_deg`.
     pub fn csv(&self) -> Result<String, ExportError> {
         // The local metres need no origin; without one the lon/lat columns stay empty.
-        let ll = match self.origin_lonlat {
+        let ll = match self.georef {
             Some(_) => Some(self.lonlat("csv")?),
             None => None,
         };
@@ -388,7 +409,7 @@ impl Waypoints {
             .points_m
             .iter()
             .zip(&self.times_s)
-            .zip(self.headings())
+            .zip(self.bearings()?)
             .enumerate()
         {
             let lonlat = ll.as_ref().map_or(",".to_string(), |ll| {
@@ -433,7 +454,7 @@ mod tests {
             points_m: pts,
             times_s: (0..n).map(|i| i as f64 * 20.0).collect(),
             cell_size_m: 1000.0,
-            origin_lonlat: Some([-70.0, 40.0]),
+            georef: Some(Georef::local([-70.0, 40.0], 1000.0)),
             start_epoch: Some(cftime::parse_date("2026-12-13T06:00:00Z").unwrap()),
             speed_mps: Some(5.0),
         }
@@ -481,7 +502,7 @@ mod tests {
         );
         // Without an origin the same rows, lon/lat left empty.
         let with = w.csv().unwrap();
-        w.origin_lonlat = None;
+        w.georef = None;
         let without = w.csv().unwrap();
         for (a, b) in with.lines().zip(without.lines()).skip(1) {
             let keep = |r: &str| r.splitn(3, ',').nth(2).unwrap_or_default().to_string();

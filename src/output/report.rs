@@ -78,7 +78,10 @@ pub fn plan_artifacts(
 
 /// `path.geojson` beside `path.csv` when the scenario has an origin and the path a time.
 fn geojson_of(file: &PlanResult) -> Option<Artifact> {
-    file.settings.scenario.origin_lonlat?;
+    let id = &file.settings.scenario;
+    if id.origin_lonlat.is_none() && id.proj.is_none() {
+        return None;
+    }
     let w = crate::output::export::Waypoints::from_plan(file).ok()?;
     Some(Artifact::new("path.geojson", w.geojson().ok()?))
 }

@@ -73,6 +73,15 @@ pub fn check_pair(forecast: &Scenario, truth: &Scenario) -> Result<(), PairError
         lonlat(f.origin_lonlat),
         lonlat(t.origin_lonlat),
     )?;
+    // Cells are the same place on the globe only through the same frame (MODEL.md §17).
+    let frame = |s: &Scenario| {
+        let id = ScenarioId::of(s);
+        match (id.proj, id.origin_xy) {
+            (Some(p), Some(o)) => format!("`{p}` with cell (0, 0) at {}", point(o)),
+            _ => "no grid mapping".to_string(),
+        }
+    };
+    same("current.grid (its grid_mapping)", frame(f), frame(t))?;
     same(
         "vehicle.speed_mps",
         f.speed_mps.to_string(),

@@ -213,3 +213,215 @@ fn a_producers_proj_string_matches_pyproj() {
         assert!((a[1] - b[1].as_f64().unwrap()).abs() < 1e-8);
     }
 }
+
+fn asdplan(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_asdplan"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+const NORKYST_PROJ: &str =
+    "+proj=stere +ellps=WGS84 +lat_0=90.0 +lat_ts=60.0 +x_0=3192800 +y_0=1784000 +lon_0=70";
+
+#[test]
+fn a_mapped_grid_places_lon_lat_through_its_projection() {
+    use asdplan::Scenario;
+    use asdplan::model::geo::Georef;
+    let data = |n: &str| {
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/data/grids")
+            .join(n)
+    };
+    // norkyst.toml gives cell (0, 0) as [5, 60]: pyproj puts it at these X/Y.
+    let want = pyproj(&json!([{"proj": NORKYST_PROJ, "lonlat": [[5.0, 60.0]], "xy": []}]));
+    let want = [
+        want[0]["xy"][0][0].as_f64().unwrap(),
+        want[0]["xy"][0][1].as_f64().unwrap(),
+    ];
+    let s = Scenario::load(&data("norkyst.toml")).unwrap();
+    let g = s.current.grid.as_ref().unwrap();
+    assert!(g.origin.mapping.is_some() && !g.origin.rotated);
+    assert!(
+        (g.origin.origin_xy[0] - want[0]).abs() < 1e-3,
+        "{:?}",
+        g.origin.origin_xy
+    );
+    assert!((g.origin.origin_xy[1] - want[1]).abs() < 1e-3);
+    assert!(matches!(s.georef, Some(Georef::Mapped { .. })));
+    // The start, goal and obstacle were written as the lon/lat of cells (1.5, 2), (38, 27.5)
+    // and (25, 8) (pyproj, to 1e-6 degrees: 0.1 m, under 2e-4 cells).
+    let near = |p: [f64; 2], q: [f64; 2]| (p[0] - q[0]).abs() < 2e-4 && (p[1] - q[1]).abs() < 2e-4;
+    assert!(near(s.start, [1.5, 2.0]), "{:?}", s.start);
+    assert!(near(s.goal, [38.0, 27.5]), "{:?}", s.goal);
+    assert!(
+        near(s.obstacles[0].center, [25.0, 8.0]),
+        "{:?}",
+        s.obstacles[0].center
+    );
+    // Eastward/northward components are turned onto the grid; x/y ones are not.
+    let l = Scenario::load(&data("lcc-east.toml")).unwrap();
+    let lg = l.current.grid.as_ref().unwrap();
+    assert!(lg.origin.rotated && lg.origin.origin_xy == [1767872.5, 2102300.6]);
+    assert!(near(l.start, [2.0, 1.5]), "{:?}", l.start);
+}
+
+#[test]
+fn exports_of_a_plan_on_a_mapped_grid_are_the_projections_inverse() {
+    let dir = tempfile::tempdir().unwrap();
+    let sc = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/grids/norkyst.toml");
+    let out = dir.path().join("plan");
+    let o = asdplan(&[
+        "plan",
+        sc.to_str().unwrap(),
+        "--backend",
+        "cpu",
+        "--no-baseline",
+        "--budget",
+        "1500",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let result = out.join("result.json");
+    let r: Value = serde_json::from_str(&std::fs::read_to_string(&result).unwrap()).unwrap();
+    assert_eq!(r["settings"]["scenario"]["proj"], NORKYST_PROJ);
+    let o = asdplan(&["export", result.to_str().unwrap(), "--format", "geojson"]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let gj: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let coords = gj["features"][0]["geometry"]["coordinates"]
+        .as_array()
+        .unwrap();
+    let first = [
+        coords[0][0].as_f64().unwrap(),
+        coords[0][1].as_f64().unwrap(),
+    ];
+    let last = coords.last().unwrap();
+    let last = [last[0].as_f64().unwrap(), last[1].as_f64().unwrap()];
+    // S and D go back to the lon/lat the scenario gave (a round trip through the mapping).
+    assert!(
+        (first[0] - 4.983092).abs() < 1e-9 && (first[1] - 60.01583).abs() < 1e-9,
+        "{first:?}"
+    );
+    assert!(
+        (last[0] - 4.871436).abs() < 1e-9 && (last[1] - 60.330922).abs() < 1e-9,
+        "{last:?}"
+    );
+    // The CSV's headings are true bearings: the first leg's matches the bearing of its
+    // two points' lon/lat (the grid's +Y is 65 degrees from north here).
+    let o = asdplan(&[
+        "export",
+        result.to_str().unwrap(),
+        "--format",
+        "csv",
+        "--tolerance-m",
+        "0",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let text = String::from_utf8_lossy(&o.stdout).into_owned();
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    let (a, b) = (&rows[0], &rows[1]);
+    let bearing = ((b[0] - a[0]) * a[1].to_radians().cos())
+        .atan2(b[1] - a[1])
+        .to_degrees()
+        .rem_euclid(360.0);
+    let d = ((a[5] - bearing + 540.0).rem_euclid(360.0) - 180.0).abs();
+    assert!(d < 0.5, "csv heading {} vs lon/lat bearing {bearing}", a[5]);
+    let grid = (b[2] - a[2])
+        .atan2(b[3] - a[3])
+        .to_degrees()
+        .rem_euclid(360.0);
+    assert!(((grid - bearing + 540.0).rem_euclid(360.0) - 180.0).abs() > 30.0);
+}
+
+#[test]
+fn bad_grid_mappings_are_exit_2_errors_naming_what_is_wrong() {
+    let dir = tempfile::tempdir().unwrap();
+    let grids = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/grids");
+    let base = std::fs::read_to_string(grids.join("norkyst.toml")).unwrap();
+    let paths = grids.join("norkyst.paths.json");
+    let file = |name: &str| format!("{:?}", grids.join(name).display().to_string());
+    let run = |toml: String, needles: &[&str]| {
+        let sc = dir.path().join("s.toml");
+        std::fs::write(&sc, toml).unwrap();
+        let o = asdplan(&[
+            "eval",
+            sc.to_str().unwrap(),
+            paths.to_str().unwrap(),
+            "--backend",
+            "cpu",
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(!err.contains("panicked") && err.contains("s.toml"), "{err}");
+        for n in needles {
+            assert!(err.contains(n), "`{n}` missing from: {err}");
+        }
+    };
+    let with = |f: &str| base.replace("\"norkyst.nc\"", &file(f));
+    run(
+        with("bad/gm_missing.nc"),
+        &["variable `u`", "grid_mapping names `crs`"],
+    );
+    run(
+        with("bad/gm_unknown.nc"),
+        &[
+            "variable `projection`",
+            "rotated_latitude_longitude",
+            "supported: polar_stereographic",
+        ],
+    );
+    run(
+        with("bad/gm_proj.nc"),
+        &["variable `projection`", "attribute `proj4`", "+proj=bogus"],
+    );
+    let ok = with("norkyst.nc");
+    run(
+        ok.replace(
+            "start_lonlat = [4.983092, 60.01583]",
+            "start_lonlat = [0.0, -90.0]",
+        ),
+        &["mission.start_lonlat", "cannot be projected"],
+    );
+    run(
+        ok.replace(
+            "start_lonlat = [4.983092, 60.01583]",
+            "start_lonlat = [4.983092, 95.0]",
+        ),
+        &["mission.start_lonlat", "|lat| <= 90"],
+    );
+    run(
+        ok.replace(
+            "origin_lonlat = [5.0, 60.0]",
+            "origin_lonlat = [5.0, 60.0]\norigin_xy = [0.0, 0.0]",
+        ),
+        &["domain.origin_xy", "only one of"],
+    );
+    run(
+        ok.replace(
+            "center_lonlat = [5.047838, 60.18704]",
+            "center_lonlat = [5.04, 60.18]\ncenter = [1.0, 1.0]",
+        ),
+        &["obstacles[0].center", "exactly one"],
+    );
+}

@@ -13,7 +13,14 @@ pub fn data(name: &str) -> PathBuf {
         .join(name)
 }
 
-pub const FIXTURES: [&str; 4] = ["cmems", "hycom", "projected", "projected-offset"];
+pub const FIXTURES: [&str; 6] = [
+    "cmems",
+    "hycom",
+    "projected",
+    "projected-offset",
+    "norkyst",
+    "lcc-east",
+];
 
 pub fn load(name: &str) -> (Scenario, Vec<f64>, usize) {
     let s = Scenario::load(&data(&format!("{name}.toml"))).unwrap();

@@ -28,6 +28,7 @@ pub fn open_scenario(m: usize) -> Scenario {
         current: CurrentSource::default(),
         obstacles: Vec::new(),
         origin_lonlat: None,
+        georef: None,
         start_epoch: None,
         source_sha256: None,
         source_file: None,

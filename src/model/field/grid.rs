@@ -25,6 +25,13 @@ pub struct GridOrigin {
     pub start_epoch: f64,
     /// Whether the time axis has a date (`UNIT since DATE`); plain seconds have none.
     pub dated: bool,
+    /// The projected grid's CF `grid_mapping` (MODEL.md §17), where it has one.
+    pub mapping: Option<crate::model::mapping::Mapping>,
+    /// Where cell (0, 0) is on a projected grid's axes, metres (`domain.origin_xy`, or the
+    /// projection of `domain.origin_lonlat` through the mapping).
+    pub origin_xy: [f64; 2],
+    /// Whether the file's eastward/northward components were rotated onto the grid's X/Y.
+    pub rotated: bool,
 }
 
 /// A rectilinear grid of velocities over time, in the domain's units.
@@ -189,6 +196,9 @@ pub(crate) mod tests {
                 geographic: false,
                 start_epoch: 0.0,
                 dated: true,
+                mapping: None,
+                origin_xy: [0.0, 0.0],
+                rotated: false,
             },
             clamp_to: [xs[nx - 1], ys[ny - 1]],
             xs,

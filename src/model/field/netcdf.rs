@@ -13,6 +13,7 @@ use netcdf_reader::{NcFile, NcSliceInfo, NcSliceInfoElem, NcType, NcVariable};
 use super::cftime::{self, Epoch};
 use super::grid::{Grid, GridOrigin};
 use crate::model::geo::Projection;
+use crate::model::mapping::{CfValue, Defined, Mapping};
 
 /// A grid that cannot be used: the scenario key (or `variable `uo``) and what is wrong.
 #[derive(Debug, Clone, thiserror::Error)]
@@ -124,6 +125,54 @@ fn attr_f64s(v: &NcVariable, name: &str) -> Option<Vec<f64>> {
     v.attribute(name).and_then(|a| a.value.as_f64_vec())
 }
 
+/// The standard names of a first velocity component: true east, then the grid's own X
+/// (CF's name, and the one MET Norway writes).
+const EAST_NAMES: [&str; 3] = [
+    "eastward_sea_water_velocity",
+    "sea_water_x_velocity",
+    "x_sea_water_velocity",
+];
+const NORTH_NAMES: [&str; 3] = [
+    "northward_sea_water_velocity",
+    "sea_water_y_velocity",
+    "y_sea_water_velocity",
+];
+
+/// Whether a velocity variable says it points east or north (MODEL.md §17): only those are
+/// turned onto a projected grid's axes; grid-relative and unnamed components are taken as
+/// along the axes.
+fn is_geographic_component(var: &NcVariable) -> bool {
+    attr_str(var, "standard_name")
+        .is_some_and(|s| s.starts_with("eastward_") || s.starts_with("northward_"))
+}
+
+/// The CF grid mapping the velocity variable names (MODEL.md §17), where it names one.
+fn grid_mapping(file: &NcFile, var: &NcVariable) -> Result<Option<Defined>, GridError> {
+    let Some(given) = attr_str(var, "grid_mapping") else {
+        return Ok(None);
+    };
+    // CF 1.7's extended form `crs: x y` names the variable before the colon.
+    let name = given.split(':').next().unwrap_or("").trim().to_owned();
+    let gm = file.variable(&name).map_err(|_| {
+        err(
+            format!("variable `{}`", var.name()),
+            format!("its grid_mapping names `{name}`, which is not a variable of the file"),
+        )
+    })?;
+    let attr = |k: &str| {
+        gm.attribute(k).map(|a| match a.value.as_string() {
+            Some(s) => CfValue::Text(s.trim().to_owned()),
+            None => CfValue::Numbers(a.value.as_f64_vec().unwrap_or_default()),
+        })
+    };
+    Mapping::from_cf(&attr).map(Some).map_err(|e| {
+        err(
+            format!("variable `{name}`"),
+            format!("attribute `{}`: {}", e.attribute, e.message),
+        )
+    })
+}
+
 /// The velocity variables: as named, else by `standard_name`, else by the usual names.
 fn velocity_names(
     file: &NcFile,
@@ -134,12 +183,14 @@ fn velocity_names(
         .variables()
         .map_err(|e| err("current.grid.file", e.to_string()))?;
     let has = |n: &str| vars.iter().any(|x| x.name() == n);
-    let by_standard = |sn: &str| {
-        vars.iter()
-            .find(|x| attr_str(x, "standard_name").as_deref() == Some(sn))
-            .map(|x| x.name().to_owned())
+    let by_standard = |sns: &[&str]| {
+        sns.iter().find_map(|sn| {
+            vars.iter()
+                .find(|x| attr_str(x, "standard_name").as_deref() == Some(*sn))
+                .map(|x| x.name().to_owned())
+        })
     };
-    let pick = |given: Option<&str>, key: &str, sn: &str, names: [&str; 3]| {
+    let pick = |given: Option<&str>, key: &str, sn: &[&str], names: [&str; 3]| {
         if let Some(g) = given {
             return if has(g) {
                 Ok(g.to_owned())
@@ -153,26 +204,17 @@ fn velocity_names(
                 err(
                     key,
                     format!(
-                        "no variable with standard_name {sn} nor one named {} in the file; \
+                        "no variable with standard_name {} nor one named {} in the file; \
                          name it with `{key}`",
+                        sn.join(" or "),
                         names.join(", ")
                     ),
                 )
             })
     };
     Ok((
-        pick(
-            u,
-            "current.grid.u",
-            "eastward_sea_water_velocity",
-            ["uo", "water_u", "u"],
-        )?,
-        pick(
-            v,
-            "current.grid.v",
-            "northward_sea_water_velocity",
-            ["vo", "water_v", "v"],
-        )?,
+        pick(u, "current.grid.u", &EAST_NAMES, ["uo", "water_u", "u"])?,
+        pick(v, "current.grid.v", &NORTH_NAMES, ["vo", "water_v", "v"])?,
     ))
 }
 
@@ -564,6 +606,25 @@ pub fn read(req: &GridRequest) -> Result<Grid, GridError> {
              domain.origin_lonlat",
         ));
     }
+    // A projected grid's map projection (MODEL.md §17) and where cell (0, 0) lies on it.
+    let mapping = match geographic {
+        true => None,
+        false => match grid_mapping(&file, uvar)? {
+            Some(Defined::Projected(m)) => Some(m),
+            Some(Defined::Geographic) | None => None,
+        },
+    };
+    let origin_xy = match (&mapping, req.origin_lonlat, req.origin_xy) {
+        (Some(_), Some(_), Some(_)) => {
+            return Err(err(
+                "domain.origin_xy",
+                "only one of domain.origin_xy and domain.origin_lonlat: on a grid with a \
+                 grid_mapping, origin_lonlat places cell (0, 0) at its projection",
+            ));
+        }
+        (Some(m), Some(ll), None) => m.forward(ll).map_err(|e| err("domain.origin_lonlat", e))?,
+        (_, _, xy) => xy.unwrap_or([0.0, 0.0]),
+    };
     let (xs, xrev, ys, yrev) = if geographic {
         let Some([lon0, lat0]) = req.origin_lonlat else {
             return Err(err(
@@ -592,7 +653,7 @@ pub fn read(req: &GridRequest) -> Result<Grid, GridError> {
         (xs, xr, ys, yr)
     } else {
         let (mx, my) = (xa.metres.unwrap_or(1.0), ya.metres.unwrap_or(1.0));
-        let [x0, y0] = req.origin_xy.unwrap_or([0.0, 0.0]);
+        let [x0, y0] = origin_xy;
         let (xs, xr) = to_cells(&xa.values, |x| (x * mx - x0) / cell);
         let (ys, yr) = to_cells(&ya.values, |y| (y * my - y0) / cell);
         (xs, xr, ys, yr)
@@ -778,6 +839,30 @@ pub fn read(req: &GridRequest) -> Result<Grid, GridError> {
             }
         }
     }
+    let (xs, ys) = (xs[xw.0..=xw.1].to_vec(), ys[yw.0..=yw.1].to_vec());
+    // Eastward/northward components on a projected grid turn onto its X/Y by the local
+    // angle from +Y to true north (MODEL.md §17).
+    let rotated = mapping.is_some() && is_geographic_component(uvar);
+    if let (Some(m), true) = (&mapping, rotated) {
+        for j in 0..ny {
+            for i in 0..nx {
+                let xy = [origin_xy[0] + xs[i] * cell, origin_xy[1] + ys[j] * cell];
+                let a = m.north_angle(xy).map_err(|e| {
+                    err(
+                        format!("variable `{un}`"),
+                        format!("eastward components cannot be turned onto the grid: {e}"),
+                    )
+                })?;
+                let (sa, ca) = a.sin_cos();
+                for k in 0..frames {
+                    let n = (k * ny + j) * nx + i;
+                    let (e, north) = (u[n], v[n]);
+                    u[n] = e * ca + north * sa;
+                    v[n] = -e * sa + north * ca;
+                }
+            }
+        }
+    }
     let mut land = vec![false; (nx - 1) * (ny - 1)];
     for j in 0..ny - 1 {
         for i in 0..nx - 1 {
@@ -795,9 +880,12 @@ pub fn read(req: &GridRequest) -> Result<Grid, GridError> {
             geographic,
             start_epoch: start,
             dated,
+            mapping,
+            origin_xy,
+            rotated,
         },
-        xs: xs[xw.0..=xw.1].to_vec(),
-        ys: ys[yw.0..=yw.1].to_vec(),
+        xs,
+        ys,
         times_s,
         u,
         v,
