@@ -844,9 +844,9 @@ pub fn read(req: &GridRequest) -> Result<Grid, GridError> {
     // angle from +Y to true north (MODEL.md §17).
     let rotated = mapping.is_some() && is_geographic_component(uvar);
     if let (Some(m), true) = (&mapping, rotated) {
-        for j in 0..ny {
-            for i in 0..nx {
-                let xy = [origin_xy[0] + xs[i] * cell, origin_xy[1] + ys[j] * cell];
+        for (j, y) in ys.iter().enumerate() {
+            for (i, x) in xs.iter().enumerate() {
+                let xy = [origin_xy[0] + x * cell, origin_xy[1] + y * cell];
                 let a = m.north_angle(xy).map_err(|e| {
                     err(
                         format!("variable `{un}`"),
