@@ -35,12 +35,11 @@ pub fn run(a: GridInfoArgs) -> Result<()> {
     let _ = writeln!(t, "{} ({})", info.file, info.format);
     let _ = writeln!(t, "velocity: u = `{}`, v = `{}`", info.u, info.v);
     let _ = writeln!(t, "dimensions: {}", info.dimensions.join(", "));
-    let kind = if info.geographic {
-        "geographic (lon/lat): a scenario needs domain.origin_lonlat"
-    } else {
-        "projected (metres)"
-    };
-    let _ = writeln!(t, "axes: {kind}");
+    let _ = writeln!(t, "layout: {}", info.layout);
+    if let Some([source, definition]) = &info.mapping {
+        let _ = writeln!(t, "grid mapping: {source}: {definition}");
+    }
+    let _ = writeln!(t, "components: {}", info.components);
     let [ux, uy] = &info.axis_units;
     let _ = writeln!(
         t,

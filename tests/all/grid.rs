@@ -571,6 +571,7 @@ fn the_baseline_follows_a_time_varying_current() {
         land: vec![false; (nx - 1) * (ny - 1)],
         land_nodes: vec![false; nx * ny],
         clamp_to: [100.0, 100.0],
+        curvilinear: None,
     }));
     let b = baseline(&s, &GraphSettings::default()).unwrap();
     let l = s.straight_distance_m();

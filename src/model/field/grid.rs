@@ -9,6 +9,8 @@
 
 use std::path::PathBuf;
 
+use super::curvilinear::Curvilinear;
+
 /// What a scenario's grid was read from, for reports, `grid-info` and result hashes.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GridOrigin {
@@ -55,6 +57,9 @@ pub struct Grid {
     /// Points are clamped to this rectangle (the domain, cells) before they are looked up:
     /// a path that leaves the domain still has a current (and a travel time, §14).
     pub clamp_to: [f64; 2],
+    /// A curvilinear grid's nodes and index (MODEL.md §17); `xs` and `ys` are then the
+    /// node indices `0, 1, ...` and a point's cell is found by [`Curvilinear::locate`].
+    pub curvilinear: Option<Curvilinear>,
 }
 
 impl Grid {
@@ -109,23 +114,34 @@ impl Grid {
 
     /// Whether the point (cells) lies in a cell with a land corner, where the current is
     /// undefined. Does not depend on time.
+    /// A point no curvilinear cell holds (outside the grid) counts as land: it has no current.
     pub fn is_land(&self, p: [f64; 2]) -> bool {
-        let (i, _, j, _) = self.cell(p);
-        self.land[j * (self.nx() - 1) + i]
+        self.cell(p)
+            .is_none_or(|(i, _, j, _)| self.land[j * (self.nx() - 1) + i])
     }
 
-    /// The cell holding `p` (cells), clamped to the domain: `(i, fx, j, fy)`.
+    /// The cell holding `p` (cells), clamped to the domain: `(i, fx, j, fy)`; `None` only on
+    /// a curvilinear grid, outside it.
     #[inline]
-    fn cell(&self, p: [f64; 2]) -> (usize, f64, usize, f64) {
-        let (i, fx) = Grid::locate(&self.xs, p[0].clamp(0.0, self.clamp_to[0]));
-        let (j, fy) = Grid::locate(&self.ys, p[1].clamp(0.0, self.clamp_to[1]));
-        (i, fx, j, fy)
+    fn cell(&self, p: [f64; 2]) -> Option<(usize, f64, usize, f64)> {
+        let q = [
+            p[0].clamp(0.0, self.clamp_to[0]),
+            p[1].clamp(0.0, self.clamp_to[1]),
+        ];
+        if let Some(c) = &self.curvilinear {
+            return c.locate(q);
+        }
+        let (i, fx) = Grid::locate(&self.xs, q[0]);
+        let (j, fy) = Grid::locate(&self.ys, q[1]);
+        Some((i, fx, j, fy))
     }
 
     /// How close `p` lies to the edge of a cell with a land corner, in fractions of its
     /// cell's width (MODEL.md §15's agreement exemption); infinite away from land.
     pub fn land_margin(&self, p: [f64; 2]) -> f64 {
-        let (i, fx, j, fy) = self.cell(p);
+        let Some((i, fx, j, fy)) = self.cell(p) else {
+            return 0.0;
+        };
         let (cx, cy) = (self.nx() - 1, self.ny() - 1);
         let near_land = (j.saturating_sub(1)..=(j + 1).min(cy - 1))
             .any(|b| (i.saturating_sub(1)..=(i + 1).min(cx - 1)).any(|a| self.land[b * cx + a]));
@@ -140,7 +156,7 @@ impl Grid {
     /// `None` over land.
     #[inline]
     pub fn sample(&self, t_s: f64, p: [f64; 2]) -> Option<[f64; 2]> {
-        let (i, fx, j, fy) = self.cell(p);
+        let (i, fx, j, fy) = self.cell(p)?;
         let nx = self.nx();
         if self.land[j * (nx - 1) + i] {
             return None;
@@ -208,6 +224,7 @@ pub(crate) mod tests {
             v,
             land: vec![false; (nx - 1) * (ny - 1)],
             land_nodes: vec![false; nx * ny],
+            curvilinear: None,
         }
     }
 

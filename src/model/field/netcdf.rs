@@ -318,6 +318,12 @@ pub struct GridInfo {
     /// The axes' `units` as the file writes them.
     pub axis_units: [String; 2],
     pub geographic: bool,
+    /// `rectilinear geographic`, `projected with a grid mapping` or `projected`.
+    pub layout: String,
+    /// The CF grid mapping: what defined it and its PROJ definition.
+    pub mapping: Option<[String; 2]>,
+    /// Which way the components point, and what the reader does with them.
+    pub components: String,
     pub x_range: [f64; 2],
     pub y_range: [f64; 2],
     pub nodes: [usize; 2],
@@ -892,6 +898,7 @@ pub fn read(req: &GridRequest) -> Result<Grid, GridError> {
         land,
         land_nodes,
         clamp_to: req.extent,
+        curvilinear: None,
     })
 }
 
@@ -955,6 +962,33 @@ pub fn inspect(path: &Path, depth_index: usize) -> Result<GridInfo, GridError> {
         }
     }
     let times = read_times(&file, &lay)?;
+    let geographic = xa.metres.is_none();
+    let mapping = match geographic {
+        true => None,
+        false => match grid_mapping(&file, uvar)? {
+            Some(Defined::Projected(m)) => Some(m),
+            _ => None,
+        },
+    };
+    let layout = match (geographic, &mapping) {
+        (true, _) => "rectilinear geographic (lon/lat): a scenario needs domain.origin_lonlat",
+        (false, Some(_)) => {
+            "projected with a CF grid mapping: lon/lat go through it; domain.origin_lonlat \
+             or domain.origin_xy places cell (0, 0)"
+        }
+        (false, None) => {
+            "projected (metres), no grid mapping: domain.origin_xy places cell (0, 0); lon/lat \
+             use MODEL.md §15's frame about domain.origin_lonlat"
+        }
+    };
+    let components = match (is_geographic_component(uvar), &mapping) {
+        (true, Some(_)) => "eastward/northward: turned onto the grid's X/Y by its angle to north",
+        (true, None) if !geographic => {
+            "eastward/northward on a grid without a mapping: taken as along its X/Y"
+        }
+        (true, None) => "eastward/northward",
+        (false, _) => "along the grid's axes (no eastward/northward standard_name)",
+    };
     Ok(GridInfo {
         file: path.display().to_string(),
         format: format!("{:?}", file.format()),
@@ -967,7 +1001,10 @@ pub fn inspect(path: &Path, depth_index: usize) -> Result<GridInfo, GridError> {
             .zip(&lay.shape)
             .map(|(d, s)| format!("{d} = {s}"))
             .collect(),
-        geographic: xa.metres.is_none(),
+        geographic,
+        layout: layout.to_owned(),
+        mapping: mapping.map(|m| [m.source().to_owned(), m.definition().to_owned()]),
+        components: components.to_owned(),
         axis_units: [xa.units.clone(), ya.units.clone()],
         x_range: range(&xa),
         y_range: range(&ya),
