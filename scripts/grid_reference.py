@@ -216,6 +216,123 @@ class Grid:
         return out
 
 
+class CurviGrid:
+    """MODEL.md §17's curvilinear grids and ROMS/CROCO C-grids, by another route: every
+    quadrilateral is tested (a vectorised bounding-box filter, then Newton's method on the
+    bilinear map, not the quadratic formula), C-grid values averaged with numpy slicing."""
+
+    def __init__(self, scenario, nc, u, v):
+        g = scenario["current"]["grid"]
+        dom = scenario["domain"]
+        self.cell = dom.get("cell_size_m", 1000.0)
+        self.width, self.height = dom["width"], dom["height"]
+        lon0, lat0 = dom["origin_lonlat"]
+        depth = g.get("depth_index", 0)
+
+        def take(var):
+            a = np.ma.filled(np.ma.masked_invalid(var[:]).astype(np.float64), np.nan)
+            if a.ndim == 4:
+                # s-levels count from the bottom; depth_index from the surface.
+                level = a.shape[1] - 1 - depth if var.dimensions[1].startswith("s_") else depth
+                a = a[:, level]
+            return a * (0.01 if var.units in ("cm s-1", "cm/s") else 1.0)
+
+        ua, va = take(u), take(v)
+        if ua.shape == va.shape:
+            self.u, self.v = ua, va
+            lon_name = [n for n in u.coordinates.split() if "lon" in n][0]
+            lat_name = [n for n in u.coordinates.split() if "lat" in n][0]
+            lon, lat = nc[lon_name][:], nc[lat_name][:]
+        else:
+            lon, lat = nc["lon_rho"][:], nc["lat_rho"][:]
+            ny, nx = lon.shape
+            uu = np.full((ua.shape[0], ny, nx), np.nan)
+            vv = np.full((ua.shape[0], ny, nx), np.nan)
+            uu[:, 1:-1, 1:-1] = 0.5 * (ua[:, 1:-1, :-1] + ua[:, 1:-1, 1:])
+            vv[:, 1:-1, 1:-1] = 0.5 * (va[:, :-1, 1:-1] + va[:, 1:, 1:-1])
+            mask = np.asarray(nc["mask_rho"][:]) == 0
+            uu[:, mask] = np.nan
+            vv[:, mask] = np.nan
+            ang = np.asarray(nc["angle"][:], dtype=np.float64)
+            self.u = uu * np.cos(ang) - vv * np.sin(ang)
+            self.v = uu * np.sin(ang) + vv * np.cos(ang)
+        lon = np.asarray(lon, dtype=np.float64)
+        lat = np.asarray(lat, dtype=np.float64)
+        # MODEL.md §15's equirectangular about the origin, node by node.
+        self.X = ((lon - lon0 + 540.0) % 360.0 - 180.0) * math.pi / 180 * R * math.cos(math.radians(lat0)) / self.cell
+        self.Y = (lat - lat0) * math.pi / 180 * R / self.cell
+        self.land = np.isnan(self.u).any(axis=0) | np.isnan(self.v).any(axis=0)
+        ny, nx = self.X.shape
+        c = [self.X[:-1, :-1], self.X[:-1, 1:], self.X[1:, :-1], self.X[1:, 1:]]
+        d = [self.Y[:-1, :-1], self.Y[:-1, 1:], self.Y[1:, :-1], self.Y[1:, 1:]]
+        self.lo = (np.minimum.reduce(c), np.minimum.reduce(d))
+        self.hi = (np.maximum.reduce(c), np.maximum.reduce(d))
+        tv = nc[u.dimensions[0]]
+        unit, _, since = tv.units.partition(" since ")
+        scale = {"second": 1, "seconds": 1, "hours": 3600}[unit.strip()]
+        start = scenario["mission"].get("start_time")
+        if since:
+            ref = parse_date(since)
+            abs_t = [ref + dt.timedelta(seconds=float(x) * scale) for x in tv[:]]
+            t0 = parse_date(start) if start else abs_t[0]
+            self.times = np.array([(a - t0).total_seconds() for a in abs_t])
+        else:
+            raw = np.asarray(tv[:], dtype=np.float64) * scale
+            self.times = raw - (float(start) if start is not None else raw[0])
+
+    def quad(self, x, y):
+        """(i, fx, j, fy) of the lowest-index quadrilateral holding (x, y)."""
+        tol = 1e-9
+        js, is_ = np.nonzero((self.lo[0] <= x + 1e-7) & (self.hi[0] >= x - 1e-7)
+                             & (self.lo[1] <= y + 1e-7) & (self.hi[1] >= y - 1e-7))
+        for j, i in sorted(zip(js.tolist(), is_.tolist())):
+            P = [(self.X[j, i], self.Y[j, i]), (self.X[j, i + 1], self.Y[j, i + 1]),
+                 (self.X[j + 1, i], self.Y[j + 1, i]), (self.X[j + 1, i + 1], self.Y[j + 1, i + 1])]
+            fx = fy = 0.5
+            for _ in range(50):
+                px = (1 - fx) * (1 - fy) * P[0][0] + fx * (1 - fy) * P[1][0] + (1 - fx) * fy * P[2][0] + fx * fy * P[3][0]
+                py = (1 - fx) * (1 - fy) * P[0][1] + fx * (1 - fy) * P[1][1] + (1 - fx) * fy * P[2][1] + fx * fy * P[3][1]
+                a = (1 - fy) * (P[1][0] - P[0][0]) + fy * (P[3][0] - P[2][0])
+                b = (1 - fx) * (P[2][0] - P[0][0]) + fx * (P[3][0] - P[1][0])
+                c = (1 - fy) * (P[1][1] - P[0][1]) + fy * (P[3][1] - P[2][1])
+                e = (1 - fx) * (P[2][1] - P[0][1]) + fx * (P[3][1] - P[1][1])
+                det = a * e - b * c
+                rx, ry = x - px, y - py
+                dfx, dfy = (e * rx - b * ry) / det, (a * ry - c * rx) / det
+                fx, fy = fx + dfx, fy + dfy
+                if abs(dfx) + abs(dfy) < 1e-15:
+                    break
+            if -tol <= fx <= 1 + tol and -tol <= fy <= 1 + tol:
+                return i, min(max(fx, 0.0), 1.0), j, min(max(fy, 0.0), 1.0)
+        return None
+
+    def sample(self, x, y, t):
+        x = min(max(x, 0.0), self.width)
+        y = min(max(y, 0.0), self.height)
+        q = self.quad(x, y)
+        if q is None:
+            return None
+        i, fx, j, fy = q
+        if self.land[j, i] or self.land[j, i + 1] or self.land[j + 1, i] or self.land[j + 1, i + 1]:
+            return None
+        ts = self.times
+        if len(ts) == 1 or t <= ts[0]:
+            ks = [(0, 1.0)]
+        elif t >= ts[-1]:
+            ks = [(len(ts) - 1, 1.0)]
+        else:
+            k = int(np.searchsorted(ts, t, side="right")) - 1
+            w = (t - ts[k]) / (ts[k + 1] - ts[k])
+            ks = [(k, 1 - w), (k + 1, w)]
+        out = [0.0, 0.0]
+        for k, w in ks:
+            for comp, a in enumerate((self.u[k], self.v[k])):
+                val = ((1 - fy) * ((1 - fx) * a[j, i] + fx * a[j, i + 1])
+                       + fy * ((1 - fx) * a[j + 1, i] + fx * a[j + 1, i + 1]))
+                out[comp] += w * val
+        return out
+
+
 def lamb(scenario, x, y):
     cur = scenario.get("current", {})
     u, v = cur.get("background_mps", [0.0, 0.0])
@@ -354,11 +471,27 @@ def evaluate(scenario, grid, cps):
             "reason": reason, "travel_time_s": T}
 
 
+def load_grid(scenario, folder):
+    """A curvilinear grid where the velocity's last dimension has no 1-D coordinate."""
+    g = scenario["current"]["grid"]
+    nc = Dataset(os.path.join(folder, g["file"]))
+    for un in ("uo", "u"):
+        if un in nc.variables:
+            break
+    u = nc[un]
+    last = u.dimensions[-1]
+    if last in nc.variables and nc[last].ndim == 1:
+        return Grid(scenario, folder)
+    grid = CurviGrid(scenario, nc, u, nc[{"uo": "vo", "u": "v"}[un]])
+    grid.to_cells = lambda q: (_ for _ in ()).throw(SystemExit("lon/lat on a curvilinear grid"))
+    return grid
+
+
 def main():
     scenario_path = sys.argv[1]
     stem = scenario_path[: -len(".toml")]
     scenario = tomllib.load(open(scenario_path, "rb"))
-    grid = Grid(scenario, os.path.dirname(os.path.abspath(scenario_path)))
+    grid = load_grid(scenario, os.path.dirname(os.path.abspath(scenario_path)))
     if len(sys.argv) > 2:
         paths = json.load(open(sys.argv[2]))["paths"]
     else:

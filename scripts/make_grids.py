@@ -20,7 +20,10 @@
   PROJ string, X/Y in metres far from 0, int16 packed `x_sea_water_velocity`: along the
   grid's axes, MODEL.md §17) placed by its origin's lon/lat, and lcc-east.nc, a Lambert
   conformal grid 21 degrees from its central meridian with eastward/northward components
-  (turned onto the grid by the mapping's angle to north, about 13 degrees there).
+  (turned onto the grid by the mapping's angle to north, about 13 degrees there);
+  curvilinear.nc, a NEMO-like curvilinear lon/lat grid (2-D nav_lon/nav_lat, no 1-D axes,
+  rotated 25 degrees and bent), and croco.nc, a CROCO-like C-grid (u on eta_rho x xi_u, v on
+  eta_v x xi_rho, s-levels, mask_rho, a varying `angle`, time in plain seconds).
 
 The fields are analytic, so a test can say what any point's current should be; the files
 are regenerated bit for bit by this script (fixed values, no randomness).
@@ -315,6 +318,91 @@ def write_mapped(name, attrs, origin_lonlat, east_north, file_attrs=None, gm_ref
     print("wrote", path, os.path.getsize(path), "bytes")
 
 
+def curvi_nodes(nx, ny, lon0, lat0, cell_m, theta_deg, bend, a0, b0):
+    """Node lon/lat of a lattice 2 cells apart from (a0, b0) in its own axes, rotated by
+    theta and bent by `bend` cells: a grid with no 1-D axes whose cells are all convex."""
+    kx, ky = cells_per_degree(lat0, cell_m)
+    th = math.radians(theta_deg)
+    a, b = np.meshgrid(np.arange(nx) * 2.0 + a0, np.arange(ny) * 2.0 + b0)
+    x = a * math.cos(th) - b * math.sin(th) + bend * np.sin(b / 9.0)
+    y = a * math.sin(th) + b * math.cos(th) + bend * np.sin(a / 11.0)
+    return lon0 + x / kx, lat0 + y / ky, x, y
+
+
+def write_curvilinear():
+    lon, lat, X, Y = curvi_nodes(30, 28, -70.0, 40.0, 1000.0, 25.0, 1.5, -6.0, -22.0)
+    ny, nx = lon.shape
+    land = (X - 14.0) ** 2 + (Y - 20.0) ** 2 <= 2.5 ** 2
+    path = os.path.join(ROOT, "tests", "data", "grids", "curvilinear.nc")
+    with Dataset(path, "w", format="NETCDF4") as nc:
+        nc.createDimension("time_counter", 3)
+        nc.createDimension("y", ny)
+        nc.createDimension("x", nx)
+        t = nc.createVariable("time_counter", "f8", ("time_counter",))
+        t.units = "seconds since 2026-12-13 00:00:00"
+        t[:] = [0.0, 3600.0, 7200.0]
+        for name, vals, sn, units in (("nav_lon", lon, "longitude", "degrees_east"),
+                                      ("nav_lat", lat, "latitude", "degrees_north")):
+            var = nc.createVariable(name, "f8", ("y", "x"))
+            var.standard_name, var.units = sn, units
+            var[:] = vals
+        for comp, (name, sn) in enumerate((("uo", "eastward_sea_water_velocity"),
+                                           ("vo", "northward_sea_water_velocity"))):
+            var = nc.createVariable(name, "f4", ("time_counter", "y", "x"), fill_value=1e20)
+            var.standard_name, var.units, var.coordinates = sn, "m/s", "nav_lat nav_lon"
+            raw = np.empty((3, ny, nx), dtype=np.float32)
+            for k in range(3):
+                vel = smooth(X, Y, k * 3600.0)[comp]
+                vel = np.where(land, 1e20, vel)
+                raw[k] = vel
+            var[:] = raw
+    print("wrote", path, os.path.getsize(path), "bytes")
+
+
+def write_croco(name="croco", fault=None):
+    """The C-grid fixture; `fault` "fold" swaps two nodes' positions (cells that fold),
+    "shape" gives v one xi point too few (a C-grid whose shapes do not fit), both in bad/."""
+    lon, lat, X, Y = curvi_nodes(28, 26, -3.0, 47.0, 1000.0, -20.0, 1.0, -14.0, -6.0)
+    if fault == "fold":
+        lon[10, 10], lon[10, 11] = lon[10, 11], lon[10, 10]
+    ny, nx = lon.shape
+    # The xi axis turns with the grid: angle from east to xi, radians, varying a little.
+    angle = np.full((ny, nx), math.radians(-20.0)) + 0.05 * np.sin(X / 13.0)
+    mask = np.ones((ny, nx))
+    mask[(X - 12.0) ** 2 + (Y - 20.0) ** 2 <= 2.5 ** 2] = 0.0
+    secs = np.array([0.0, 1800.0, 3600.0, 7200.0]) + 864000.0
+    path = os.path.join(ROOT, "tests", "data", "grids", name + ".nc")
+    with Dataset(path, "w", format="NETCDF4") as nc:
+        for d, n in (("time", len(secs)), ("s_rho", 3), ("eta_rho", ny), ("xi_rho", nx),
+                     ("eta_u", ny), ("xi_u", nx - 1), ("eta_v", ny - 1),
+                     ("xi_v", nx - (1 if fault == "shape" else 0))):
+            nc.createDimension(d, n)
+        t = nc.createVariable("time", "f8", ("time",))
+        t.units = "second"
+        t[:] = secs
+        for name, vals in (("lon_rho", lon), ("lat_rho", lat), ("mask_rho", mask), ("angle", angle)):
+            var = nc.createVariable(name, "f8", ("eta_rho", "xi_rho"))
+            var[:] = vals
+        nc["lon_rho"].standard_name = "longitude"
+        nc["lat_rho"].standard_name = "latitude"
+        nc["angle"].units = "radians"
+        # Velocities along xi/eta at the u and v points, s-levels bottom (0) to surface (2).
+        Xu, Yu = 0.5 * (X[:, :-1] + X[:, 1:]), 0.5 * (Y[:, :-1] + Y[:, 1:])
+        Xv, Yv = 0.5 * (X[:-1, :] + X[1:, :]), 0.5 * (Y[:-1, :] + Y[1:, :])
+        if fault == "shape":
+            Xv, Yv = Xv[:, 1:], Yv[:, 1:]
+        for name, dims, (PX, PY), comp in (("u", ("time", "s_rho", "eta_u", "xi_u"), (Xu, Yu), 0),
+                                           ("v", ("time", "s_rho", "eta_v", "xi_v"), (Xv, Yv), 1)):
+            var = nc.createVariable(name, "f4", dims)
+            var.units = "meter second-1"
+            raw = np.empty((len(secs), 3) + PX.shape, dtype=np.float32)
+            for k, sec in enumerate(secs):
+                for s in range(3):
+                    raw[k, s] = smooth(PX, PY, sec - secs[0])[comp] * (0.5 + 0.25 * s)
+            var[:] = raw
+    print("wrote", path, os.path.getsize(path), "bytes")
+
+
 def write_mapped_bad():
     """Grid mappings that cannot be used (MODEL.md §17), each in bad/."""
     write_mapped("bad/gm_missing", NORKYST, (5.0, 60.0), False, gm_ref="crs")
@@ -375,4 +463,8 @@ if __name__ == "__main__":
     write_mapped("norkyst", NORKYST, (5.0, 60.0), east_north=False)
     write_mapped("lcc-east", LCC, (-75.0, 40.0), east_north=True)
     write_mapped_bad()
+    write_curvilinear()
+    write_croco()
+    write_croco("bad/croco_fold", "fold")
+    write_croco("bad/croco_shape", "shape")
     write_bad()

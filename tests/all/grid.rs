@@ -10,11 +10,11 @@ use std::process::{Command, Output};
 use asdplan::Scenario;
 use asdplan::evaluation::cpu::CpuEvaluator;
 
-use crate::grids::{FIXTURES, data, evaluate, load};
+use crate::grids::{CURVILINEAR, FIXTURES, data, evaluate, load};
 
 #[test]
 fn cpu_eval_matches_the_independent_reference_to_1e_9() {
-    for name in FIXTURES {
+    for name in FIXTURES.iter().chain(&CURVILINEAR) {
         let (s, cps, n) = load(name);
         let got = evaluate(&mut CpuEvaluator::new(&s), &cps, n);
         let text = std::fs::read_to_string(data(&format!("{name}.expected.json"))).unwrap();
@@ -40,6 +40,7 @@ fn cpu_eval_matches_the_independent_reference_to_1e_9() {
     }
     let reasons: Vec<String> = FIXTURES
         .iter()
+        .chain(&CURVILINEAR)
         .flat_map(|name| {
             let text = std::fs::read_to_string(data(&format!("{name}.expected.json"))).unwrap();
             let v: serde_json::Value = serde_json::from_str(&text).unwrap();
@@ -55,6 +56,75 @@ fn cpu_eval_matches_the_independent_reference_to_1e_9() {
         reasons.iter().any(|r| r == "land"),
         "no fixture path crosses land"
     );
+}
+
+#[test]
+fn curvilinear_and_c_grid_fixtures_exercise_what_they_claim() {
+    let c = Scenario::load(&data("curvilinear.toml")).unwrap();
+    let g = c.current.grid.as_ref().unwrap();
+    let curvi = g.curvilinear.as_ref().unwrap();
+    assert!(g.origin.geographic && !g.origin.rotated && g.frames() == 3);
+    assert_eq!(
+        (g.origin.u_variable.as_str(), curvi.nx * curvi.ny),
+        ("uo", g.nx() * g.ny())
+    );
+    // The window keeps only the cells that meet the domain (the file has 30 x 28 nodes).
+    assert!(curvi.nx * curvi.ny < 30 * 28, "{} x {}", curvi.nx, curvi.ny);
+    let r = Scenario::load(&data("croco.toml")).unwrap();
+    let h = r.current.grid.as_ref().unwrap();
+    assert!(h.curvilinear.is_some() && h.origin.rotated && !h.origin.dated);
+    assert!(
+        h.land.iter().any(|&l| l) && h.times_s[0] == -1200.0,
+        "{:?}",
+        h.times_s
+    );
+    // depth_index 0 is the surface, the last s_rho: the file's velocities there are 1.0 x
+    // the field (0.5, 0.75, 1.0 bottom to top), so at a node away from land and the ring the
+    // speed is the field's (checked against the field at that node, frame 0).
+    let bottom_toml = std::fs::read_to_string(data("croco.toml"))
+        .unwrap()
+        .replace("depth_index = 0", "depth_index = 2")
+        .replace(
+            "\"croco.nc\"",
+            &format!("{:?}", data("croco.nc").display().to_string()),
+        );
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("b.toml"), bottom_toml).unwrap();
+    let bottom = Scenario::load(&dir.path().join("b.toml")).unwrap();
+    let b = bottom.current.grid.as_ref().unwrap();
+    let n = h.u.iter().position(|&x| x.abs() > 0.05).unwrap();
+    assert!(
+        (b.u[n] / h.u[n] - 0.5).abs() < 1e-6,
+        "{} vs {}",
+        b.u[n],
+        h.u[n]
+    );
+}
+
+#[test]
+fn curvilinear_files_that_cannot_be_used_are_exit_2_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = std::fs::read_to_string(data("croco.toml")).unwrap();
+    let with = |f: &str| {
+        base.replace(
+            "\"croco.nc\"",
+            &format!("{:?}", data(f).display().to_string()),
+        )
+    };
+    let o = eval_scenario(dir.path(), &with("bad/croco_fold.nc"));
+    assert_bad(&o, &["variable `lon_rho`", "(xi 10, eta 9)", "folds"]);
+    let o = eval_scenario(dir.path(), &with("bad/croco_shape.nc"));
+    assert_bad(&o, &["current.grid.v", "(eta_v, xi_v) = 25 x 27", "C-grid"]);
+    let o = eval_scenario(
+        dir.path(),
+        &with("croco.nc").replace("width = 40.0", "width = 400.0"),
+    );
+    assert_bad(&o, &["variable `lon_rho`", "does not cover the domain"]);
+    let o = eval_scenario(
+        dir.path(),
+        &with("croco.nc").replace("depth_index = 0", "depth_index = 3"),
+    );
+    assert_bad(&o, &["current.grid.depth_index", "`s_rho` has 3 levels"]);
 }
 
 #[test]

@@ -22,6 +22,10 @@ pub const FIXTURES: [&str; 6] = [
     "lcc-east",
 ];
 
+/// Curvilinear grids and C-grids (MODEL.md §17): read and evaluated on the CPU; the shader
+/// reads rectilinear grids only, and the GPU backend refuses these.
+pub const CURVILINEAR: [&str; 2] = ["curvilinear", "croco"];
+
 pub fn load(name: &str) -> (Scenario, Vec<f64>, usize) {
     let s = Scenario::load(&data(&format!("{name}.toml"))).unwrap();
     let text = std::fs::read_to_string(data(&format!("{name}.paths.json"))).unwrap();

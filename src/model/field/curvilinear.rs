@@ -45,7 +45,8 @@ pub fn inverse_bilinear(
     };
     let accept = |fy: f64| {
         let fx = fx_of(fy);
-        (fx.is_finite() && inside(fx) && inside(fy)).then(|| (fx.clamp(0.0, 1.0), fy.clamp(0.0, 1.0)))
+        (fx.is_finite() && inside(fx) && inside(fy))
+            .then(|| (fx.clamp(0.0, 1.0), fy.clamp(0.0, 1.0)))
     };
     if k2.abs() <= 1e-12 * scale {
         // A parallelogram-like cell: the quadratic is linear.
@@ -55,9 +56,10 @@ pub fn inverse_bilinear(
     if disc < 0.0 {
         return None;
     }
-    let w = disc.sqrt();
-    // The root in [0, 1]; of a convex cell at most one is.
-    let (r1, r2) = ((-k1 - w) / (2.0 * k2), (-k1 + w) / (2.0 * k2));
+    // The two roots without cancellation (k2 is small on a near-parallelogram, where
+    // (-k1 + w) / 2 k2 would lose most of its digits); the one in [0, 1] is the point's.
+    let q = -0.5 * (k1 + k1.signum() * disc.sqrt());
+    let (r1, r2) = (k0 / q, q / k2);
     accept(r1).or_else(|| accept(r2))
 }
 
@@ -84,17 +86,21 @@ const MAX_BUCKETS: usize = 1 << 20;
 
 impl Curvilinear {
     /// The grid of `nx x ny` nodes at `(x, y)` (cells, `[j][i]`), indexed over the domain
-    /// `[0, extent[0]] x [0, extent[1]]`. Fails, naming the quadrilateral, when one folds
-    /// (is not convex with the orientation of the others).
+    /// `[0, extent[0]] x [0, extent[1]]`. Fails, naming the quadrilateral by its nodes'
+    /// indices plus `offset` (where the window starts in the file), when one folds (is not
+    /// convex with the orientation of the others).
     pub fn new(
         nx: usize,
         ny: usize,
         x: Vec<f64>,
         y: Vec<f64>,
         extent: [f64; 2],
+        offset: [usize; 2],
     ) -> Result<Curvilinear, String> {
         if nx < 2 || ny < 2 {
-            return Err(format!("{nx} x {ny} nodes; a curvilinear grid needs at least 2 x 2"));
+            return Err(format!(
+                "{nx} x {ny} nodes; a curvilinear grid needs at least 2 x 2"
+            ));
         }
         let at = |i: usize, j: usize| [x[j * nx + i], y[j * nx + i]];
         let mut sign = 0.0;
@@ -108,12 +114,13 @@ impl Curvilinear {
                     if sign == 0.0 && turn != 0.0 {
                         sign = turn.signum();
                     }
-                    if !(turn * sign > 0.0) {
+                    if (turn * sign).partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+                        let (a, b) = (i + offset[0], j + offset[1]);
                         return Err(format!(
-                            "the cell between nodes (xi {i}, eta {j}) and (xi {}, eta {}) folds \
+                            "the cell between nodes (xi {a}, eta {b}) and (xi {}, eta {}) folds \
                              (it is not convex, or is turned against its neighbours)",
-                            i + 1,
-                            j + 1
+                            a + 1,
+                            b + 1
                         ));
                     }
                 }
@@ -176,7 +183,8 @@ impl Curvilinear {
         for &q in &self.quads[self.start[b] as usize..self.start[b + 1] as usize] {
             let (i, j) = (q as usize % (nx - 1), q as usize / (nx - 1));
             let n = j * nx + i;
-            if let Some((fx, fy)) = inverse_bilinear(at(n), at(n + 1), at(n + nx), at(n + nx + 1), p)
+            if let Some((fx, fy)) =
+                inverse_bilinear(at(n), at(n + 1), at(n + nx), at(n + nx + 1), p)
             {
                 return Some((i, fx, j, fy));
             }
@@ -209,7 +217,13 @@ mod tests {
     #[test]
     fn inverse_bilinear_inverts_the_bilinear_map() {
         let (p00, p10, p01, p11) = ([0.0, 0.0], [4.0, 1.0], [0.5, 3.0], [5.0, 5.0]);
-        for &(fx, fy) in &[(0.0, 0.0), (0.3, 0.7), (1.0, 0.25), (0.999, 1.0), (0.5, 0.5)] {
+        for &(fx, fy) in &[
+            (0.0, 0.0),
+            (0.3, 0.7),
+            (1.0, 0.25),
+            (0.999, 1.0),
+            (0.5, 0.5),
+        ] {
             let p = [0, 1].map(|d| {
                 (1.0 - fx) * (1.0 - fy) * p00[d]
                     + fx * (1.0 - fy) * p10[d]
@@ -217,7 +231,10 @@ mod tests {
                     + fx * fy * p11[d]
             });
             let (a, b) = inverse_bilinear(p00, p10, p01, p11, p).unwrap();
-            assert!((a - fx).abs() < 1e-12 && (b - fy).abs() < 1e-12, "{fx} {fy}: {a} {b}");
+            assert!(
+                (a - fx).abs() < 1e-12 && (b - fy).abs() < 1e-12,
+                "{fx} {fy}: {a} {b}"
+            );
         }
         assert!(inverse_bilinear(p00, p10, p01, p11, [-0.1, 0.0]).is_none());
         assert!(inverse_bilinear(p00, p10, p01, p11, [5.1, 5.0]).is_none());
@@ -240,7 +257,7 @@ mod tests {
                 y.push(a * s + b * c);
             }
         }
-        let g = Curvilinear::new(nx, ny, x.clone(), y.clone(), [10.0, 10.0]).unwrap();
+        let g = Curvilinear::new(nx, ny, x.clone(), y.clone(), [10.0, 10.0], [0, 0]).unwrap();
         assert_eq!(g.uncovered([10.0, 10.0]), None);
         for p in [[0.0, 0.0], [3.3, 7.1], [10.0, 10.0], [9.99, 0.01]] {
             let (i, fx, j, fy) = g.locate(p).unwrap();
@@ -251,15 +268,17 @@ mod tests {
             assert!(((b + 8.0) / 2.0 - (j as f64 + fy)).abs() < 1e-9, "{p:?}");
         }
         // A domain larger than the grid has points no cell holds.
-        assert!(Curvilinear::new(nx, ny, x.clone(), y.clone(), [30.0, 10.0])
-            .unwrap()
-            .uncovered([30.0, 10.0])
-            .is_some());
+        assert!(
+            Curvilinear::new(nx, ny, x.clone(), y.clone(), [30.0, 10.0], [0, 0])
+                .unwrap()
+                .uncovered([30.0, 10.0])
+                .is_some()
+        );
         // Swapping two nodes folds the cells around them.
         let (mut x2, mut y2) = (x, y);
         x2.swap(5 * nx + 5, 5 * nx + 6);
         y2.swap(5 * nx + 5, 5 * nx + 6);
-        let e = Curvilinear::new(nx, ny, x2, y2, [10.0, 10.0]).unwrap_err();
+        let e = Curvilinear::new(nx, ny, x2, y2, [10.0, 10.0], [0, 0]).unwrap_err();
         assert!(e.contains("folds"), "{e}");
     }
 }

@@ -9,6 +9,7 @@
 //! velocities in m/s, times in seconds after the mission's start.
 
 pub mod cftime;
+mod cgrid;
 pub mod curvilinear;
 pub mod grid;
 pub mod netcdf;

@@ -23,7 +23,7 @@ pub struct GridError {
     pub message: String,
 }
 
-fn err(key: impl Into<String>, message: impl Into<String>) -> GridError {
+pub(super) fn err(key: impl Into<String>, message: impl Into<String>) -> GridError {
     GridError {
         key: key.into(),
         message: message.into(),
@@ -71,7 +71,7 @@ fn quietly<T>(f: impl FnOnce() -> T) -> std::thread::Result<T> {
 }
 
 /// Opens the file, catching a panic of the reader on a malformed one.
-fn open(path: &Path) -> Result<(NcFile, Vec<u8>), GridError> {
+pub(super) fn open(path: &Path) -> Result<(NcFile, Vec<u8>), GridError> {
     let key = "current.grid.file";
     let bytes = std::fs::read(path)
         .map_err(|e| err(key, format!("cannot read `{}`: {e}", path.display())))?;
@@ -94,7 +94,7 @@ fn open(path: &Path) -> Result<(NcFile, Vec<u8>), GridError> {
 }
 
 /// Runs a read, turning a panic of the reader into an error about the variable.
-fn guarded<T>(
+pub(super) fn guarded<T>(
     what: &str,
     f: impl FnOnce() -> Result<T, netcdf_reader::Error>,
 ) -> Result<T, GridError> {
@@ -111,13 +111,13 @@ fn guarded<T>(
     }
 }
 
-fn attr_str(v: &NcVariable, name: &str) -> Option<String> {
+pub(super) fn attr_str(v: &NcVariable, name: &str) -> Option<String> {
     v.attribute(name)
         .and_then(|a| a.value.as_string())
         .map(|s| s.trim().to_owned())
 }
 
-fn attr_f64(v: &NcVariable, name: &str) -> Option<f64> {
+pub(super) fn attr_f64(v: &NcVariable, name: &str) -> Option<f64> {
     v.attribute(name).and_then(|a| a.value.as_f64())
 }
 
@@ -141,13 +141,13 @@ const NORTH_NAMES: [&str; 3] = [
 /// Whether a velocity variable says it points east or north (MODEL.md §17): only those are
 /// turned onto a projected grid's axes; grid-relative and unnamed components are taken as
 /// along the axes.
-fn is_geographic_component(var: &NcVariable) -> bool {
+pub(super) fn is_geographic_component(var: &NcVariable) -> bool {
     attr_str(var, "standard_name")
         .is_some_and(|s| s.starts_with("eastward_") || s.starts_with("northward_"))
 }
 
 /// The CF grid mapping the velocity variable names (MODEL.md §17), where it names one.
-fn grid_mapping(file: &NcFile, var: &NcVariable) -> Result<Option<Defined>, GridError> {
+pub(super) fn grid_mapping(file: &NcFile, var: &NcVariable) -> Result<Option<Defined>, GridError> {
     let Some(given) = attr_str(var, "grid_mapping") else {
         return Ok(None);
     };
@@ -174,7 +174,7 @@ fn grid_mapping(file: &NcFile, var: &NcVariable) -> Result<Option<Defined>, Grid
 }
 
 /// The velocity variables: as named, else by `standard_name`, else by the usual names.
-fn velocity_names(
+pub(super) fn velocity_names(
     file: &NcFile,
     u: Option<&str>,
     v: Option<&str>,
@@ -337,9 +337,9 @@ pub struct GridInfo {
 
 /// Raw values of `name` at one depth, every frame, the node window `xw x yw`, as
 /// `[frame][j][i]` in the file's index order.
-struct Values {
-    data: Vec<f64>,
-    frames: usize,
+pub(super) struct Values {
+    pub(super) data: Vec<f64>,
+    pub(super) frames: usize,
 }
 
 fn default_fill(t: &NcType) -> Option<f64> {
@@ -357,7 +357,7 @@ fn default_fill(t: &NcType) -> Option<f64> {
 }
 
 /// `value = raw * scale + offset`, NaN where the raw value is missing (MODEL.md §15).
-fn unpack(var: &NcVariable, raw: &mut [f64], units_factor: f64) {
+pub(super) fn unpack(var: &NcVariable, raw: &mut [f64], units_factor: f64) {
     let fill = attr_f64(var, "_FillValue").or_else(|| default_fill(var.dtype()));
     let missing = attr_f64s(var, "missing_value").unwrap_or_default();
     let range = attr_f64s(var, "valid_range");
@@ -380,7 +380,7 @@ fn unpack(var: &NcVariable, raw: &mut [f64], units_factor: f64) {
     }
 }
 
-fn velocity_units(var: &NcVariable, key: &str) -> Result<f64, GridError> {
+pub(super) fn velocity_units(var: &NcVariable, key: &str) -> Result<f64, GridError> {
     let units = attr_str(var, "units").unwrap_or_default();
     match units.as_str() {
         "m s-1" | "m/s" | "m.s-1" | "meter second-1" | "meters/second" => Ok(1.0),
@@ -397,11 +397,11 @@ fn velocity_units(var: &NcVariable, key: &str) -> Result<f64, GridError> {
 }
 
 /// The velocity variables' layout: dimension names and which index is time and depth.
-struct Layout {
-    dims: Vec<String>,
-    shape: Vec<u64>,
-    time: Option<usize>,
-    depth: Option<usize>,
+pub(super) struct Layout {
+    pub(super) dims: Vec<String>,
+    pub(super) shape: Vec<u64>,
+    pub(super) time: Option<usize>,
+    pub(super) depth: Option<usize>,
 }
 
 fn layout(u: &NcVariable, v: &NcVariable) -> Result<Layout, GridError> {
@@ -419,6 +419,12 @@ fn layout(u: &NcVariable, v: &NcVariable) -> Result<Layout, GridError> {
             ),
         ));
     }
+    layout_of(u)
+}
+
+/// One velocity variable's layout: which index is time and which depth.
+pub(super) fn layout_of(u: &NcVariable) -> Result<Layout, GridError> {
+    let dims: Vec<String> = u.dimensions().iter().map(|d| d.name.clone()).collect();
     let (time, depth) = match dims.len() {
         2 => (None, None),
         3 => (Some(0), None),
@@ -438,7 +444,7 @@ fn layout(u: &NcVariable, v: &NcVariable) -> Result<Layout, GridError> {
     })
 }
 
-fn read_values(
+pub(super) fn read_values(
     file: &NcFile,
     var: &NcVariable,
     lay: &Layout,
@@ -492,7 +498,10 @@ fn read_values(
 
 /// The frame times of the velocity variables' time axis, absolute, and whether the axis is
 /// dated (`UNIT since DATE`) rather than plain seconds from an unnamed epoch.
-fn read_times(file: &NcFile, lay: &Layout) -> Result<Option<(Vec<Epoch>, bool)>, GridError> {
+pub(super) fn read_times(
+    file: &NcFile,
+    lay: &Layout,
+) -> Result<Option<(Vec<Epoch>, bool)>, GridError> {
     let Some(t) = lay.time else { return Ok(None) };
     let name = &lay.dims[t];
     let key = format!("variable `{name}`");
@@ -588,6 +597,9 @@ pub fn read(req: &GridRequest) -> Result<Grid, GridError> {
         ));
     };
     let (file, bytes) = open(first_path)?;
+    if let Some(g) = super::cgrid::read_if_curvilinear(req, &file, &bytes)? {
+        return Ok(g);
+    }
     let Velocities {
         un,
         vn,
@@ -765,54 +777,7 @@ pub fn read(req: &GridRequest) -> Result<Grid, GridError> {
         hash.update(&more_bytes);
     }
 
-    let first = times.as_ref().map(|t| t.0[0]);
-    // A grid without a time axis takes a date, as a dated axis does.
-    let dated = times.as_ref().is_none_or(|t| t.1);
-    let show = |t: f64| {
-        if dated {
-            cftime::format(t)
-        } else {
-            format!("{t} s on the grid's time axis")
-        }
-    };
-    // The mission starts at `start_time`, else at the first frame (a steady grid without
-    // either has no absolute time; 0 stands for it).
-    let start = match (req.start_time, dated) {
-        (Some(StartTime::Date(e)), true) => e,
-        (Some(StartTime::Seconds(x)), false) => x,
-        (Some(StartTime::Date(_)), false) => {
-            return Err(err(
-                "mission.start_time",
-                "a number, seconds on the grid's time axis: its units are plain seconds with \
-                 no date (MODEL.md §17)",
-            ));
-        }
-        (Some(StartTime::Seconds(_)), true) => {
-            return Err(err(
-                "mission.start_time",
-                "a UTC date and time: the grid's time axis is dated (a number is for an axis \
-                 in plain seconds)",
-            ));
-        }
-        (None, _) => first.unwrap_or(0.0),
-    };
-    if let (Some(_), Some((t, _))) = (req.start_time, &times) {
-        let last = t[t.len() - 1];
-        if start > last {
-            return Err(err(
-                "mission.start_time",
-                format!(
-                    "{} is after the grid's last frame ({})",
-                    show(start),
-                    show(last)
-                ),
-            ));
-        }
-    }
-    let times_s: Vec<f64> = match &times {
-        Some((t, _)) => t.iter().map(|&x| x - start).collect(),
-        None => vec![0.0],
-    };
+    let (start, dated, times_s) = mission_start(req, times)?;
 
     // Re-order the window into increasing x and y, and find land.
     let (nx, ny) = (xw.1 - xw.0 + 1, yw.1 - yw.0 + 1);
@@ -900,6 +865,64 @@ pub fn read(req: &GridRequest) -> Result<Grid, GridError> {
         clamp_to: req.extent,
         curvilinear: None,
     })
+}
+
+/// The mission's start on the grid's time axis (`start_time`, else the first frame), whether
+/// the axis is dated, and the frame times relative to that start (MODEL.md §15, §17).
+pub(super) fn mission_start(
+    req: &GridRequest,
+    times: Option<(Vec<Epoch>, bool)>,
+) -> Result<(f64, bool, Vec<f64>), GridError> {
+    let first = times.as_ref().map(|t| t.0[0]);
+    // A grid without a time axis takes a date, as a dated axis does.
+    let dated = times.as_ref().is_none_or(|t| t.1);
+    let show = |t: f64| {
+        if dated {
+            cftime::format(t)
+        } else {
+            format!("{t} s on the grid's time axis")
+        }
+    };
+    // The mission starts at `start_time`, else at the first frame (a steady grid without
+    // either has no absolute time; 0 stands for it).
+    let start = match (req.start_time, dated) {
+        (Some(StartTime::Date(e)), true) => e,
+        (Some(StartTime::Seconds(x)), false) => x,
+        (Some(StartTime::Date(_)), false) => {
+            return Err(err(
+                "mission.start_time",
+                "a number, seconds on the grid's time axis: its units are plain seconds with \
+                 no date (MODEL.md §17)",
+            ));
+        }
+        (Some(StartTime::Seconds(_)), true) => {
+            return Err(err(
+                "mission.start_time",
+                "a UTC date and time: the grid's time axis is dated (a number is for an axis \
+                 in plain seconds)",
+            ));
+        }
+        (None, _) => first.unwrap_or(0.0),
+    };
+    if let (Some(_), Some((t, _))) = (req.start_time, &times) {
+        let last = t[t.len() - 1];
+        if start > last {
+            return Err(err(
+                "mission.start_time",
+                format!(
+                    "{} is after the grid's last frame ({})",
+                    show(start),
+                    show(last)
+                ),
+            ));
+        }
+    }
+    let times_s: Vec<f64> = match &times {
+        Some((t, _)) => t.iter().map(|&x| x - start).collect(),
+        None => vec![0.0],
+    };
+
+    Ok((start, dated, times_s))
 }
 
 /// What a user checks before writing a scenario for a file: `asdplan grid-info`.

@@ -1,0 +1,446 @@
+//! Reading curvilinear grids and ROMS/CROCO C-grids (MODEL.md §17): velocities on 2-D
+//! lon/lat (or x/y metres) nodes with no 1-D axes, and the staggered u/v of an Arakawa C-grid
+//! averaged to its rho points, masked and turned to east/north by `angle`.
+//!
+//! What both become is a [`Grid`] whose cell is found by [`Curvilinear::locate`]; values,
+//! land, time and the mission's start follow §15 as on a rectilinear grid (`field::netcdf`).
+
+use netcdf_reader::{NcFile, NcVariable};
+
+use super::curvilinear::Curvilinear;
+use super::grid::{Grid, GridOrigin};
+use super::netcdf::{
+    GridError, GridRequest, Layout, attr_str, err, guarded, is_geographic_component, layout_of,
+    mission_start, read_times, read_values, velocity_names,
+};
+use crate::model::geo::Projection;
+
+/// Whether the velocity's horizontal dimensions have no 1-D coordinate variable: the grid
+/// is then curvilinear (or a C-grid), placed by 2-D coordinates.
+fn is_curvilinear(file: &NcFile, u: &NcVariable) -> bool {
+    let dims = u.dimensions();
+    if dims.len() < 2 {
+        return false;
+    }
+    let last = &dims[dims.len() - 1].name;
+    file.variable(last)
+        .map_or(true, |v| v.dimensions().len() != 1)
+}
+
+/// The 2-D coordinates named by `coordinates`, or found by standard name, of the nodes'
+/// `shape` (`dims` name them in messages): `(x, y, geographic)` variable names.
+fn coordinates(
+    file: &NcFile,
+    u: &NcVariable,
+    dims: [&str; 2],
+    shape: [usize; 2],
+) -> Result<(String, String, bool), GridError> {
+    let vars = file
+        .variables()
+        .map_err(|e| err("current.grid.file", e.to_string()))?;
+    // On the rho points' shape: a C-grid's u and v are each on other dimensions.
+    let on_dims = |v: &NcVariable| v.shape() == [shape[0] as u64, shape[1] as u64];
+    let listed: Vec<String> = attr_str(u, "coordinates")
+        .map(|c| c.split_whitespace().map(str::to_owned).collect())
+        .unwrap_or_default();
+    let find = |standard: &str, names: &[&str]| {
+        let candidates = vars.iter().filter(|v| on_dims(v));
+        let mut by_listed = candidates
+            .clone()
+            .filter(|v| listed.iter().any(|l| l == v.name()));
+        let matches = |v: &&NcVariable| {
+            attr_str(v, "standard_name").as_deref() == Some(standard)
+                || names.contains(&v.name().to_ascii_lowercase().as_str())
+        };
+        by_listed
+            .find(matches)
+            .or_else(|| candidates.clone().find(matches))
+            .map(|v| v.name().to_owned())
+    };
+    // ROMS says which with `spherical`; a file without it is geographic where it has lon/lat.
+    let lon = find(
+        "longitude",
+        &["lon", "longitude", "lon_rho", "nav_lon", "glamt"],
+    );
+    let lat = find(
+        "latitude",
+        &["lat", "latitude", "lat_rho", "nav_lat", "gphit"],
+    );
+    let spherical = match file.variable("spherical") {
+        Ok(v) => {
+            let text = guarded("spherical", || file.read_variable_as_f64("spherical"))
+                .ok()
+                .and_then(|a| a.iter().next().copied());
+            // ROMS writes 1 or the character 'T'; anything read as 0 is false.
+            text.is_none_or(|x| x != 0.0) || attr_str(v, "flag_meanings").is_some()
+        }
+        Err(_) => true,
+    };
+    if let (true, Some(x), Some(y)) = (spherical, lon, lat) {
+        return Ok((x, y, true));
+    }
+    let px = find("projection_x_coordinate", &["x_rho", "x"]);
+    let py = find("projection_y_coordinate", &["y_rho", "y"]);
+    match (px, py) {
+        (Some(x), Some(y)) => Ok((x, y, false)),
+        _ => Err(err(
+            format!("variable `{}`", u.name()),
+            format!(
+                "its dimensions ({}) have no 1-D coordinate variables, and no 2-D longitude and \
+                 latitude (or x/y in metres) on them were found: name them in its \
+                 `coordinates` attribute",
+                dims.join(", ")
+            ),
+        )),
+    }
+}
+
+/// A 2-D variable on `(ny, nx)`, read whole.
+fn read_2d(file: &NcFile, name: &str, ny: usize, nx: usize) -> Result<Vec<f64>, GridError> {
+    let values: Vec<f64> = guarded(name, || file.read_variable_as_f64(name))?
+        .iter()
+        .copied()
+        .collect();
+    if values.len() != nx * ny {
+        return Err(err(
+            format!("variable `{name}`"),
+            format!(
+                "holds {} values where ({ny}, {nx}) needs {}",
+                values.len(),
+                nx * ny
+            ),
+        ));
+    }
+    Ok(values)
+}
+
+/// How the velocities are laid out on the nodes.
+enum Stagger {
+    /// u and v on the same nodes.
+    Collocated,
+    /// A C-grid: u on `(eta_rho, xi_rho - 1)`, v on `(eta_rho - 1, xi_rho)`.
+    CGrid,
+}
+
+/// Reads a curvilinear grid or a C-grid when the file holds one; `None` for a rectilinear
+/// file, which `netcdf::read` goes on with.
+pub(super) fn read_if_curvilinear(
+    req: &GridRequest,
+    file: &NcFile,
+    bytes: &[u8],
+) -> Result<Option<Grid>, GridError> {
+    let (un, vn) = velocity_names(file, req.u.as_deref(), req.v.as_deref())?;
+    let uvar = file
+        .variable(&un)
+        .map_err(|e| err("current.grid.u", e.to_string()))?;
+    let vvar = file
+        .variable(&vn)
+        .map_err(|e| err("current.grid.v", e.to_string()))?;
+    if !is_curvilinear(file, uvar) {
+        return Ok(None);
+    }
+    if req.files.len() > 1 {
+        return Err(err(
+            "current.grid.file",
+            "a forecast in several files is read on rectilinear grids only; this one is \
+             curvilinear: give one file",
+        ));
+    }
+    let ul = layout_of(uvar)?;
+    let vl = layout_of(vvar)?;
+    let n = ul.dims.len();
+    if vl.dims.len() != n {
+        return Err(err(
+            "current.grid.v",
+            format!(
+                "`{un}` has dimensions ({}) but `{vn}` has ({})",
+                ul.dims.join(", "),
+                vl.dims.join(", ")
+            ),
+        ));
+    }
+    let (uy, ux) = (ul.shape[n - 2] as usize, ul.shape[n - 1] as usize);
+    let (vy, vx) = (vl.shape[n - 2] as usize, vl.shape[n - 1] as usize);
+    // C-grid: rho has v's xi and u's eta (MODEL.md §17).
+    let (stagger, ny, nx, rho_dims) = if ul.dims == vl.dims {
+        (
+            Stagger::Collocated,
+            uy,
+            ux,
+            [ul.dims[n - 2].clone(), ul.dims[n - 1].clone()],
+        )
+    } else if ux + 1 == vx && vy + 1 == uy && ul.dims[..n - 2] == vl.dims[..n - 2] {
+        (
+            Stagger::CGrid,
+            uy,
+            vx,
+            [ul.dims[n - 2].clone(), vl.dims[n - 1].clone()],
+        )
+    } else {
+        return Err(err(
+            "current.grid.v",
+            format!(
+                "`{un}` is on ({}) = {uy} x {ux} and `{vn}` on ({}) = {vy} x {vx}: neither the \
+                 same nodes nor a C-grid (u on eta_rho x (xi_rho - 1), v on (eta_rho - 1) x \
+                 xi_rho)",
+                ul.dims[n - 2..].join(", "),
+                vl.dims[n - 2..].join(", ")
+            ),
+        ));
+    };
+    if nx < 3 || ny < 3 {
+        return Err(err(
+            format!("variable `{un}`"),
+            format!("{ny} x {nx} nodes; a curvilinear grid needs at least 3 x 3"),
+        ));
+    }
+    // s-levels count from the bottom; `depth_index` counts from the surface (§17).
+    let depth_index = match ul.depth {
+        Some(d) => {
+            let levels = ul.shape[d] as usize;
+            if req.depth_index >= levels {
+                return Err(err(
+                    "current.grid.depth_index",
+                    format!(
+                        "{} is out of range: `{}` has {levels} level{} (0..{})",
+                        req.depth_index,
+                        ul.dims[d],
+                        if levels == 1 { "" } else { "s" },
+                        levels - 1
+                    ),
+                ));
+            }
+            if ul.dims[d].starts_with("s_") {
+                levels - 1 - req.depth_index
+            } else {
+                req.depth_index
+            }
+        }
+        None => 0,
+    };
+    let dims = [rho_dims[0].as_str(), rho_dims[1].as_str()];
+    let (xn, yn, geographic) = coordinates(file, uvar, dims, [ny, nx])?;
+    let cx = read_2d(file, &xn, ny, nx)?;
+    let cy = read_2d(file, &yn, ny, nx)?;
+    if cx.iter().chain(&cy).any(|v| !v.is_finite()) {
+        return Err(err(
+            format!("variable `{xn}`"),
+            "a node position is not a finite number",
+        ));
+    }
+    let cell = req.cell_size_m;
+    // Every node in the domain's frame: §15's equirectangular, or metres from origin_xy.
+    let (x_cells, y_cells): (Vec<f64>, Vec<f64>) = if geographic {
+        if req.origin_xy.is_some() {
+            return Err(err(
+                "domain.origin_xy",
+                "a projected grid; this curvilinear grid is lon/lat, placed by \
+                 domain.origin_lonlat",
+            ));
+        }
+        let Some([lon0, lat0]) = req.origin_lonlat else {
+            return Err(err(
+                "domain.origin_lonlat",
+                "a geographic grid needs the domain's origin as [lon, lat] degrees",
+            ));
+        };
+        let proj = Projection {
+            lon0,
+            lat0,
+            cell_size_m: cell,
+        };
+        cx.iter()
+            .zip(&cy)
+            .map(|(&lon, &lat)| {
+                let c = proj.to_cells([lon, lat]);
+                (c[0], c[1])
+            })
+            .unzip()
+    } else {
+        let [x0, y0] = req.origin_xy.unwrap_or([0.0, 0.0]);
+        cx.iter()
+            .zip(&cy)
+            .map(|(&x, &y)| ((x - x0) / cell, (y - y0) / cell))
+            .unzip()
+    };
+    // The index window of the cells that meet the domain, one node of margin.
+    let [w, h] = req.extent;
+    let (mut i0, mut i1, mut j0, mut j1) = (usize::MAX, 0, usize::MAX, 0);
+    for j in 0..ny - 1 {
+        for i in 0..nx - 1 {
+            let c = [
+                j * nx + i,
+                j * nx + i + 1,
+                (j + 1) * nx + i,
+                (j + 1) * nx + i + 1,
+            ];
+            let (lx, hx) = c.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, &k| {
+                (a.0.min(x_cells[k]), a.1.max(x_cells[k]))
+            });
+            let (ly, hy) = c.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, &k| {
+                (a.0.min(y_cells[k]), a.1.max(y_cells[k]))
+            });
+            if hx >= 0.0 && lx <= w && hy >= 0.0 && ly <= h {
+                (i0, i1, j0, j1) = (i0.min(i), i1.max(i + 1), j0.min(j), j1.max(j + 1));
+            }
+        }
+    }
+    if i0 == usize::MAX {
+        return Err(err(
+            format!("variable `{xn}`"),
+            format!("no cell of the curvilinear grid meets the domain [0, {w}] x [0, {h}] cells"),
+        ));
+    }
+
+    // Values on rho points, every frame, the file's whole horizontal extent.
+    let full = |lay: &Layout, var: &NcVariable, key: &str, x: usize, y: usize| {
+        read_values(file, var, lay, depth_index, (0, x - 1), (0, y - 1), key)
+    };
+    let uv = full(&ul, uvar, "current.grid.u", ux, uy)?;
+    let vv = full(&vl, vvar, "current.grid.v", vx, vy)?;
+    let frames = uv.frames;
+    let nodes = nx * ny;
+    let (mut u, mut v) = (
+        vec![f64::NAN; frames * nodes],
+        vec![f64::NAN; frames * nodes],
+    );
+    match stagger {
+        Stagger::Collocated => {
+            u.copy_from_slice(&uv.data);
+            v.copy_from_slice(&vv.data);
+        }
+        Stagger::CGrid => {
+            // u_rho[j, i] = (u[j, i-1] + u[j, i]) / 2, v_rho[j, i] = (v[j-1, i] + v[j, i]) / 2 on
+            // the interior; the outer ring stays NaN: land.
+            for k in 0..frames {
+                for j in 1..ny - 1 {
+                    for i in 1..nx - 1 {
+                        let a = k * uy * ux + j * ux;
+                        let b = k * vy * vx;
+                        let o = k * nodes + j * nx + i;
+                        u[o] = 0.5 * (uv.data[a + i - 1] + uv.data[a + i]);
+                        v[o] = 0.5 * (vv.data[b + (j - 1) * vx + i] + vv.data[b + j * vx + i]);
+                    }
+                }
+            }
+        }
+    }
+    let mut land_nodes: Vec<bool> = (0..nodes)
+        .map(|n| (0..frames).any(|k| u[k * nodes + n].is_nan() || v[k * nodes + n].is_nan()))
+        .collect();
+    if file.variable("mask_rho").is_ok() {
+        let m = read_2d(file, "mask_rho", ny, nx)?;
+        for (l, &mk) in land_nodes.iter_mut().zip(&m) {
+            *l |= mk == 0.0 || mk.is_nan();
+        }
+    }
+    // Grid-relative components to east/north by `angle` (radians, east to xi).
+    let rotate = match stagger {
+        Stagger::CGrid => true,
+        Stagger::Collocated => !is_geographic_component(uvar) && file.variable("angle").is_ok(),
+    };
+    if rotate && file.variable("angle").is_ok() {
+        let angle = read_2d(file, "angle", ny, nx)?;
+        for k in 0..frames {
+            for (n, &a) in angle.iter().enumerate() {
+                let (s, c) = a.sin_cos();
+                let o = k * nodes + n;
+                let (ua, va) = (u[o], v[o]);
+                u[o] = ua * c - va * s;
+                v[o] = ua * s + va * c;
+            }
+        }
+    }
+
+    // Crop to the window.
+    let (wx, wy) = (i1 - i0 + 1, j1 - j0 + 1);
+    let crop = |a: &[f64], per_frame: bool| -> Vec<f64> {
+        let layers = if per_frame { frames } else { 1 };
+        let mut out = Vec::with_capacity(layers * wx * wy);
+        for k in 0..layers {
+            for j in j0..=j1 {
+                let row = k * nodes + j * nx;
+                out.extend_from_slice(&a[row + i0..=row + i1]);
+            }
+        }
+        out
+    };
+    let mut u = crop(&u, true);
+    let mut v = crop(&v, true);
+    let land_nodes: Vec<bool> = {
+        let as_f: Vec<f64> = land_nodes.iter().map(|&l| f64::from(u8::from(l))).collect();
+        crop(&as_f, false).iter().map(|&x| x != 0.0).collect()
+    };
+    for k in 0..frames {
+        for (n, &l) in land_nodes.iter().enumerate() {
+            if l {
+                u[k * wx * wy + n] = 0.0;
+                v[k * wx * wy + n] = 0.0;
+            }
+        }
+    }
+    let mut land = vec![false; (wx - 1) * (wy - 1)];
+    for j in 0..wy - 1 {
+        for i in 0..wx - 1 {
+            let at = |a: usize, b: usize| land_nodes[(j + b) * wx + i + a];
+            land[j * (wx - 1) + i] = at(0, 0) || at(1, 0) || at(0, 1) || at(1, 1);
+        }
+    }
+    let curvi = Curvilinear::new(
+        wx,
+        wy,
+        crop(&x_cells, false),
+        crop(&y_cells, false),
+        req.extent,
+        [i0, j0],
+    )
+    .map_err(|m| err(format!("variable `{xn}`"), m))?;
+    if let Some(p) = curvi.uncovered(req.extent) {
+        return Err(err(
+            format!("variable `{xn}`"),
+            format!(
+                "the curvilinear grid does not cover the domain: the point ({:.3}, {:.3}) cells \
+                 is in none of its cells",
+                p[0], p[1]
+            ),
+        ));
+    }
+
+    // Time as on any grid (§15, §17).
+    let probe = Layout {
+        dims: ul.dims.clone(),
+        shape: ul.shape.clone(),
+        time: ul.time,
+        depth: ul.depth,
+    };
+    let times = read_times(file, &probe)?;
+    let (start, dated, times_s) = mission_start(req, times)?;
+    use sha2::{Digest, Sha256};
+    let sha256 = Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect();
+    Ok(Some(Grid {
+        origin: GridOrigin {
+            files: req.files.clone(),
+            sha256,
+            u_variable: un,
+            v_variable: vn,
+            geographic,
+            start_epoch: start,
+            dated,
+            mapping: None,
+            origin_xy: req.origin_xy.unwrap_or([0.0, 0.0]),
+            rotated: rotate,
+        },
+        xs: (0..wx).map(|i| i as f64).collect(),
+        ys: (0..wy).map(|j| j as f64).collect(),
+        times_s,
+        u,
+        v,
+        land,
+        land_nodes,
+        clamp_to: req.extent,
+        curvilinear: Some(curvi),
+    }))
+}
