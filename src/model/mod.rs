@@ -1,7 +1,8 @@
 //! The model layer: what a planning problem is. Scenario files in, validated data out
 //! ([`scenario`]); the current ([`field`]: vortices, background, gridded NetCDF forecasts);
 //! paths from control points ([`spline`]); the gene encodings of the FS, CC and ASD schemes
-//! ([`schemes`]); the lon/lat projection ([`geo`]); and the one helper that checks a setting
+//! ([`schemes`]); where cells are on the globe ([`geo`], with a forecast's map projection in
+//! [`mapping`]); and the one helper that checks a setting
 //! ([`setting`]). Nothing here evaluates, plans or writes.
 
 pub mod field;

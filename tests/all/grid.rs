@@ -111,6 +111,19 @@ fn curvilinear_files_that_cannot_be_used_are_exit_2_errors() {
             &format!("{:?}", data(f).display().to_string()),
         )
     };
+    // grid-info names the layout and what the reader does with the components.
+    let o = asdplan(&["grid-info", data("croco.nc").to_str().unwrap()]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("C-grid") && text.contains("by `angle`"),
+        "{text}"
+    );
+    let o = asdplan(&["grid-info", data("curvilinear.nc").to_str().unwrap()]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("curvilinear") && text.contains("`nav_lat`"),
+        "{text}"
+    );
     let o = eval_scenario(dir.path(), &with("bad/croco_fold.nc"));
     assert_bad(&o, &["variable `lon_rho`", "(xi 10, eta 9)", "folds"]);
     let o = eval_scenario(dir.path(), &with("bad/croco_shape.nc"));

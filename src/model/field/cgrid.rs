@@ -10,8 +10,8 @@ use netcdf_reader::{NcFile, NcVariable};
 use super::curvilinear::Curvilinear;
 use super::grid::{Grid, GridOrigin};
 use super::netcdf::{
-    GridError, GridRequest, Layout, attr_str, err, guarded, is_geographic_component, layout_of,
-    mission_start, read_times, read_values, velocity_names,
+    GridError, GridInfo, GridRequest, Layout, attr_str, err, guarded, is_geographic_component,
+    layout_of, mission_start, read_times, read_values, time_range, velocity_names,
 };
 use crate::model::geo::Projection;
 
@@ -122,14 +122,37 @@ enum Stagger {
     CGrid,
 }
 
-/// Reads a curvilinear grid or a C-grid when the file holds one; `None` for a rectilinear
-/// file, which `netcdf::read` goes on with.
-pub(super) fn read_if_curvilinear(
-    req: &GridRequest,
+/// A curvilinear file's velocities on its nodes (a C-grid's rho points), every frame, over
+/// the file's whole horizontal extent, east/north where `angle` says how; with the nodes'
+/// coordinates as the file gives them (degrees, or metres).
+struct Nodes {
+    un: String,
+    vn: String,
+    ul: Layout,
+    nx: usize,
+    ny: usize,
+    xn: String,
+    yn: String,
+    cx: Vec<f64>,
+    cy: Vec<f64>,
+    geographic: bool,
+    cgrid: bool,
+    u: Vec<f64>,
+    v: Vec<f64>,
+    land_nodes: Vec<bool>,
+    frames: usize,
+    rotate: bool,
+}
+
+/// The nodes of a curvilinear file or a C-grid; `None` for a rectilinear file.
+fn nodes(
     file: &NcFile,
-    bytes: &[u8],
-) -> Result<Option<Grid>, GridError> {
-    let (un, vn) = velocity_names(file, req.u.as_deref(), req.v.as_deref())?;
+    u_name: Option<&str>,
+    v_name: Option<&str>,
+    depth_index: usize,
+    depth_key: &str,
+) -> Result<Option<Nodes>, GridError> {
+    let (un, vn) = velocity_names(file, u_name, v_name)?;
     let uvar = file
         .variable(&un)
         .map_err(|e| err("current.grid.u", e.to_string()))?;
@@ -138,13 +161,6 @@ pub(super) fn read_if_curvilinear(
         .map_err(|e| err("current.grid.v", e.to_string()))?;
     if !is_curvilinear(file, uvar) {
         return Ok(None);
-    }
-    if req.files.len() > 1 {
-        return Err(err(
-            "current.grid.file",
-            "a forecast in several files is read on rectilinear grids only; this one is \
-             curvilinear: give one file",
-        ));
     }
     let ul = layout_of(uvar)?;
     let vl = layout_of(vvar)?;
@@ -198,12 +214,12 @@ pub(super) fn read_if_curvilinear(
     let depth_index = match ul.depth {
         Some(d) => {
             let levels = ul.shape[d] as usize;
-            if req.depth_index >= levels {
+            if depth_index >= levels {
                 return Err(err(
-                    "current.grid.depth_index",
+                    depth_key,
                     format!(
                         "{} is out of range: `{}` has {levels} level{} (0..{})",
-                        req.depth_index,
+                        depth_index,
                         ul.dims[d],
                         if levels == 1 { "" } else { "s" },
                         levels - 1
@@ -211,9 +227,9 @@ pub(super) fn read_if_curvilinear(
                 ));
             }
             if ul.dims[d].starts_with("s_") {
-                levels - 1 - req.depth_index
+                levels - 1 - depth_index
             } else {
-                req.depth_index
+                depth_index
             }
         }
         None => 0,
@@ -228,6 +244,128 @@ pub(super) fn read_if_curvilinear(
             "a node position is not a finite number",
         ));
     }
+    // Values on rho points, every frame, the file's whole horizontal extent.
+    let full = |lay: &Layout, var: &NcVariable, key: &str, x: usize, y: usize| {
+        read_values(file, var, lay, depth_index, (0, x - 1), (0, y - 1), key)
+    };
+    let uv = full(&ul, uvar, "current.grid.u", ux, uy)?;
+    let vv = full(&vl, vvar, "current.grid.v", vx, vy)?;
+    let frames = uv.frames;
+    let nodes = nx * ny;
+    let (mut u, mut v) = (
+        vec![f64::NAN; frames * nodes],
+        vec![f64::NAN; frames * nodes],
+    );
+    match stagger {
+        Stagger::Collocated => {
+            u.copy_from_slice(&uv.data);
+            v.copy_from_slice(&vv.data);
+        }
+        Stagger::CGrid => {
+            // u_rho[j, i] = (u[j, i-1] + u[j, i]) / 2, v_rho[j, i] = (v[j-1, i] + v[j, i]) / 2 on
+            // the interior; the outer ring stays NaN: land.
+            for k in 0..frames {
+                for j in 1..ny - 1 {
+                    for i in 1..nx - 1 {
+                        let a = k * uy * ux + j * ux;
+                        let b = k * vy * vx;
+                        let o = k * nodes + j * nx + i;
+                        u[o] = 0.5 * (uv.data[a + i - 1] + uv.data[a + i]);
+                        v[o] = 0.5 * (vv.data[b + (j - 1) * vx + i] + vv.data[b + j * vx + i]);
+                    }
+                }
+            }
+        }
+    }
+    let mut land_nodes: Vec<bool> = (0..nodes)
+        .map(|n| (0..frames).any(|k| u[k * nodes + n].is_nan() || v[k * nodes + n].is_nan()))
+        .collect();
+    if file.variable("mask_rho").is_ok() {
+        let m = read_2d(file, "mask_rho", ny, nx)?;
+        for (l, &mk) in land_nodes.iter_mut().zip(&m) {
+            *l |= mk == 0.0 || mk.is_nan();
+        }
+    }
+    // Grid-relative components to east/north by `angle` (radians, east to xi).
+    let rotate = match stagger {
+        Stagger::CGrid => true,
+        Stagger::Collocated => !is_geographic_component(uvar) && file.variable("angle").is_ok(),
+    };
+    if rotate && file.variable("angle").is_ok() {
+        let angle = read_2d(file, "angle", ny, nx)?;
+        for k in 0..frames {
+            for (n, &a) in angle.iter().enumerate() {
+                let (s, c) = a.sin_cos();
+                let o = k * nodes + n;
+                let (ua, va) = (u[o], v[o]);
+                u[o] = ua * c - va * s;
+                v[o] = ua * s + va * c;
+            }
+        }
+    }
+
+    Ok(Some(Nodes {
+        un,
+        vn,
+        ul,
+        nx,
+        ny,
+        xn,
+        yn,
+        cx,
+        cy,
+        geographic,
+        cgrid: matches!(stagger, Stagger::CGrid),
+        u,
+        v,
+        land_nodes,
+        frames,
+        rotate,
+    }))
+}
+
+/// Reads a curvilinear grid or a C-grid when the file holds one; `None` for a rectilinear
+/// file, which `netcdf::read` goes on with.
+pub(super) fn read_if_curvilinear(
+    req: &GridRequest,
+    file: &NcFile,
+    bytes: &[u8],
+) -> Result<Option<Grid>, GridError> {
+    let Some(Nodes {
+        un,
+        vn,
+        ul,
+        nx,
+        ny,
+        xn,
+        yn: _,
+        cx,
+        cy,
+        geographic,
+        cgrid: _,
+        u,
+        v,
+        land_nodes,
+        frames,
+        rotate,
+    }) = nodes(
+        file,
+        req.u.as_deref(),
+        req.v.as_deref(),
+        req.depth_index,
+        "current.grid.depth_index",
+    )?
+    else {
+        return Ok(None);
+    };
+    if req.files.len() > 1 {
+        return Err(err(
+            "current.grid.file",
+            "a forecast in several files is read on rectilinear grids only; this one is \
+             curvilinear: give one file",
+        ));
+    }
+    let nodes = nx * ny;
     let cell = req.cell_size_m;
     // Every node in the domain's frame: §15's equirectangular, or metres from origin_xy.
     let (x_cells, y_cells): (Vec<f64>, Vec<f64>) = if geographic {
@@ -290,66 +428,6 @@ pub(super) fn read_if_curvilinear(
             format!("variable `{xn}`"),
             format!("no cell of the curvilinear grid meets the domain [0, {w}] x [0, {h}] cells"),
         ));
-    }
-
-    // Values on rho points, every frame, the file's whole horizontal extent.
-    let full = |lay: &Layout, var: &NcVariable, key: &str, x: usize, y: usize| {
-        read_values(file, var, lay, depth_index, (0, x - 1), (0, y - 1), key)
-    };
-    let uv = full(&ul, uvar, "current.grid.u", ux, uy)?;
-    let vv = full(&vl, vvar, "current.grid.v", vx, vy)?;
-    let frames = uv.frames;
-    let nodes = nx * ny;
-    let (mut u, mut v) = (
-        vec![f64::NAN; frames * nodes],
-        vec![f64::NAN; frames * nodes],
-    );
-    match stagger {
-        Stagger::Collocated => {
-            u.copy_from_slice(&uv.data);
-            v.copy_from_slice(&vv.data);
-        }
-        Stagger::CGrid => {
-            // u_rho[j, i] = (u[j, i-1] + u[j, i]) / 2, v_rho[j, i] = (v[j-1, i] + v[j, i]) / 2 on
-            // the interior; the outer ring stays NaN: land.
-            for k in 0..frames {
-                for j in 1..ny - 1 {
-                    for i in 1..nx - 1 {
-                        let a = k * uy * ux + j * ux;
-                        let b = k * vy * vx;
-                        let o = k * nodes + j * nx + i;
-                        u[o] = 0.5 * (uv.data[a + i - 1] + uv.data[a + i]);
-                        v[o] = 0.5 * (vv.data[b + (j - 1) * vx + i] + vv.data[b + j * vx + i]);
-                    }
-                }
-            }
-        }
-    }
-    let mut land_nodes: Vec<bool> = (0..nodes)
-        .map(|n| (0..frames).any(|k| u[k * nodes + n].is_nan() || v[k * nodes + n].is_nan()))
-        .collect();
-    if file.variable("mask_rho").is_ok() {
-        let m = read_2d(file, "mask_rho", ny, nx)?;
-        for (l, &mk) in land_nodes.iter_mut().zip(&m) {
-            *l |= mk == 0.0 || mk.is_nan();
-        }
-    }
-    // Grid-relative components to east/north by `angle` (radians, east to xi).
-    let rotate = match stagger {
-        Stagger::CGrid => true,
-        Stagger::Collocated => !is_geographic_component(uvar) && file.variable("angle").is_ok(),
-    };
-    if rotate && file.variable("angle").is_ok() {
-        let angle = read_2d(file, "angle", ny, nx)?;
-        for k in 0..frames {
-            for (n, &a) in angle.iter().enumerate() {
-                let (s, c) = a.sin_cos();
-                let o = k * nodes + n;
-                let (ua, va) = (u[o], v[o]);
-                u[o] = ua * c - va * s;
-                v[o] = ua * s + va * c;
-            }
-        }
     }
 
     // Crop to the window.
@@ -442,5 +520,79 @@ pub(super) fn read_if_curvilinear(
         land_nodes,
         clamp_to: req.extent,
         curvilinear: Some(curvi),
+    }))
+}
+
+/// `grid-info` on a curvilinear file or a C-grid; `None` for a rectilinear one.
+pub(super) fn inspect(
+    file: &NcFile,
+    path: &std::path::Path,
+    depth_index: usize,
+    variables: &[String],
+) -> Result<Option<GridInfo>, GridError> {
+    let Some(n) = nodes(file, None, None, depth_index, "--depth-index")? else {
+        return Ok(None);
+    };
+    let range = |a: &[f64]| {
+        [
+            a.iter().copied().fold(f64::INFINITY, f64::min),
+            a.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        ]
+    };
+    let peak =
+        n.u.iter()
+            .zip(&n.v)
+            .filter(|(a, b)| a.is_finite() && b.is_finite())
+            .map(|(a, b)| a.hypot(*b))
+            .fold(0.0, f64::max);
+    let place = if n.geographic {
+        "lon/lat nodes: a scenario needs domain.origin_lonlat"
+    } else {
+        "x/y nodes in metres: domain.origin_xy places cell (0, 0)"
+    };
+    let layout = if n.cgrid {
+        format!("ROMS/CROCO C-grid, averaged to its rho points, the outer ring land; {place}")
+    } else {
+        format!("curvilinear ({place})")
+    };
+    let components = if n.rotate {
+        "along the grid's xi/eta: turned to east/north by `angle`"
+    } else {
+        "eastward/northward"
+    };
+    let times = read_times(file, &n.ul)?;
+    Ok(Some(GridInfo {
+        file: path.display().to_string(),
+        format: format!("{:?}", file.format()),
+        variables: variables.to_vec(),
+        u: n.un.clone(),
+        v: n.vn.clone(),
+        dimensions: n
+            .ul
+            .dims
+            .iter()
+            .zip(&n.ul.shape)
+            .map(|(d, s)| format!("{d} = {s}"))
+            .collect(),
+        x_axis: n.xn.clone(),
+        y_axis: n.yn.clone(),
+        axis_units: if n.geographic {
+            ["degrees_east".into(), "degrees_north".into()]
+        } else {
+            ["m".into(), "m".into()]
+        },
+        geographic: n.geographic,
+        layout,
+        mapping: None,
+        components: components.to_owned(),
+        x_range: range(&n.cx),
+        y_range: range(&n.cy),
+        nodes: [n.nx, n.ny],
+        depth_levels: n.ul.depth.map(|d| n.ul.shape[d] as usize),
+        frames: n.frames,
+        time_range: time_range(times),
+        land_fraction: n.land_nodes.iter().filter(|&&l| l).count() as f64
+            / n.land_nodes.len() as f64,
+        peak_speed_mps: peak,
     }))
 }

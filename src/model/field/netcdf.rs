@@ -925,6 +925,20 @@ pub(super) fn mission_start(
     Ok((start, dated, times_s))
 }
 
+/// The first and last frame, as `grid-info` shows them.
+pub(super) fn time_range(times: Option<(Vec<Epoch>, bool)>) -> Option<[String; 2]> {
+    times.map(|(t, dated)| {
+        let show = |x: f64| {
+            if dated {
+                cftime::format(x)
+            } else {
+                format!("{x} s (plain seconds, no date)")
+            }
+        };
+        [show(t[0]), show(t[t.len() - 1])]
+    })
+}
+
 /// What a user checks before writing a scenario for a file: `asdplan grid-info`.
 pub fn inspect(path: &Path, depth_index: usize) -> Result<GridInfo, GridError> {
     // No scenario is involved: a file that cannot be opened is named, not a scenario key.
@@ -932,7 +946,7 @@ pub fn inspect(path: &Path, depth_index: usize) -> Result<GridInfo, GridError> {
     let vars = file
         .variables()
         .map_err(|e| err("current.grid.file", e.to_string()))?;
-    let variables = vars
+    let variables: Vec<String> = vars
         .iter()
         .map(|v| {
             let dims: Vec<&str> = v.dimensions().iter().map(|d| d.name.as_str()).collect();
@@ -942,6 +956,9 @@ pub fn inspect(path: &Path, depth_index: usize) -> Result<GridInfo, GridError> {
             format!("{}({}){units}", v.name(), dims.join(", "))
         })
         .collect();
+    if let Some(info) = super::cgrid::inspect(&file, path, depth_index, &variables)? {
+        return Ok(info);
+    }
     let Velocities {
         un,
         vn,
@@ -1036,16 +1053,7 @@ pub fn inspect(path: &Path, depth_index: usize) -> Result<GridInfo, GridError> {
         nodes: [nx, ny],
         depth_levels: lay.depth.map(|d| lay.shape[d] as usize),
         frames: uv.frames,
-        time_range: times.map(|(t, dated)| {
-            let show = |x: f64| {
-                if dated {
-                    cftime::format(x)
-                } else {
-                    format!("{x} s (plain seconds, no date)")
-                }
-            };
-            [show(t[0]), show(t[t.len() - 1])]
-        }),
+        time_range: time_range(times),
         land_fraction: land.iter().filter(|&&l| l).count() as f64 / land.len() as f64,
         peak_speed_mps: peak,
     })
