@@ -53,10 +53,12 @@ struct Params {
     n_vortices: u32,
     n_obstacles: u32,
     debug: u32,
-    _pad0: u32,
+    // 1: the grid is curvilinear (MODEL.md §17), its nodes and buckets in `grid`.
+    grid_curvi: u32,
     speed2: f32,
     cell_size_m: f32,
-    _pad1: f32,
+    // A curvilinear grid's bucket side, cells.
+    grid_bucket: f32,
     _pad2: f32,
     goal: vec2<f32>,
     domain_lo: vec2<f32>,
@@ -103,7 +105,9 @@ struct PathResult {
 @group(0) @binding(6) var<storage, read_write> results: array<PathResult>;
 // Only written when params.debug != 0: (x, y, tau, 0) per path point.
 @group(0) @binding(7) var<storage, read_write> trace: array<vec4<f32>>;
-// [x nodes | y nodes | frame times | (u, v) per frame, row, node | land per cell (0 or 1)].
+// [x nodes | y nodes | frame times | (u, v) per frame, row, node | land per cell (0 or 1)];
+// curvilinear: every node's x, then every node's y, ..., land, then the buckets (u32 bits):
+// counts along x and y, each bucket's first quadrilateral, the quadrilaterals.
 @group(0) @binding(8) var<storage, read> grid: array<f32>;
 
 var<workgroup> scan: array<f32, WG>;
@@ -174,22 +178,116 @@ fn grid_locate(off: u32, n: u32, x: f32) -> Cell {
     return Cell(i, (x - a) / (grid[off + i + 1u] - a));
 }
 
+// How far outside a quadrilateral (in fractions of it) a point still counts as inside: in
+// f32 a point on a shared edge must land in one of the two.
+const CURVI_TOL: f32 = 1e-4;
+
+// A point's quadrilateral on a curvilinear grid and its bilinear coordinates; found = false
+// where none holds it.
+struct Quad {
+    i: u32,
+    fx: f32,
+    j: u32,
+    fy: f32,
+    found: bool,
+}
+
+fn cross2(a: vec2<f32>, b: vec2<f32>) -> f32 {
+    return a.x * b.y - a.y * b.x;
+}
+
+// The inverse bilinear map of the quadrilateral c00 c10 c01 c11 at q: a quadratic in fy,
+// its roots in the cancellation-free form (which covers the parallelogram, k2 = 0, too).
+fn inverse_bilinear(c00: vec2<f32>, c10: vec2<f32>, c01: vec2<f32>, c11: vec2<f32>, q: vec2<f32>) -> vec3<f32> {
+    let e = c10 - c00;
+    let f = c01 - c00;
+    let g = c00 - c10 + c11 - c01;
+    let h = q - c00;
+    let k2 = cross2(g, f);
+    let k1 = cross2(e, f) + cross2(h, g);
+    let k0 = cross2(h, e);
+    let disc = k1 * k1 - 4.0 * k0 * k2;
+    if (disc < 0.0) {
+        return vec3<f32>(0.0, 0.0, 0.0);
+    }
+    let sq = -0.5 * (k1 + select(-sqrt(disc), sqrt(disc), k1 >= 0.0));
+    for (var r = 0u; r < 2u; r++) {
+        let fy = select(sq / k2, k0 / sq, r == 0u);
+        let d = e + g * fy;
+        var fx: f32;
+        if (abs(d.x) >= abs(d.y)) {
+            fx = (h.x - f.x * fy) / d.x;
+        } else {
+            fx = (h.y - f.y * fy) / d.y;
+        }
+        if (fx >= -CURVI_TOL && fx <= 1.0 + CURVI_TOL && fy >= -CURVI_TOL && fy <= 1.0 + CURVI_TOL) {
+            return vec3<f32>(clamp(fx, 0.0, 1.0), clamp(fy, 0.0, 1.0), 1.0);
+        }
+    }
+    return vec3<f32>(0.0, 0.0, 0.0);
+}
+
+fn grid_node(n: u32) -> vec2<f32> {
+    return vec2<f32>(grid[n], grid[params.grid_nx * params.grid_ny + n]);
+}
+
+// The curvilinear grid's quadrilateral holding q (relative to S, clamped to the domain),
+// through q's bucket, lowest index first.
+fn curvi_locate(q: vec2<f32>) -> Quad {
+    let nx = params.grid_nx;
+    let ny = params.grid_ny;
+    let nt = params.grid_frames;
+    let idx = 2u * nx * ny + nt + 2u * nt * nx * ny + (nx - 1u) * (ny - 1u);
+    let bx = bitcast<u32>(grid[idx]);
+    let by = bitcast<u32>(grid[idx + 1u]);
+    let size = params.grid_bucket;
+    let xb = min(u32(max(floor((q.x - params.domain_lo.x) / size), 0.0)), bx - 1u);
+    let yb = min(u32(max(floor((q.y - params.domain_lo.y) / size), 0.0)), by - 1u);
+    let b = idx + 2u + yb * bx + xb;
+    let quads = idx + 2u + bx * by + 1u;
+    for (var k = bitcast<u32>(grid[b]); k < bitcast<u32>(grid[b + 1u]); k++) {
+        let cell = bitcast<u32>(grid[quads + k]);
+        let i = cell % (nx - 1u);
+        let j = cell / (nx - 1u);
+        let n = j * nx + i;
+        let r = inverse_bilinear(grid_node(n), grid_node(n + 1u), grid_node(n + nx), grid_node(n + nx + 1u), q);
+        if (r.z != 0.0) {
+            return Quad(i, r.x, j, r.y, true);
+        }
+    }
+    return Quad(0u, 0.0, 0u, 0.0, false);
+}
+
 // The grid's current at p (relative to S) at time t, bilinear in space, linear in time,
-// points clamped to the domain; z = 1 over land, where the current is undefined.
+// points clamped to the domain; z = 1 over land, where the current is undefined (and, on
+// a curvilinear grid, in no cell).
 fn grid_sample(p: vec2<f32>, t: f32) -> vec3<f32> {
     let nx = params.grid_nx;
     let ny = params.grid_ny;
     let nt = params.grid_frames;
     let q = clamp(p, params.domain_lo, params.domain_hi);
-    let cx = grid_locate(0u, nx, q.x);
-    let cy = grid_locate(nx, ny, q.y);
-    let uv0 = nx + ny + nt;
+    var cx: Cell;
+    var cy: Cell;
+    var geo = nx + ny;
+    if (params.grid_curvi == 1u) {
+        geo = 2u * nx * ny;
+        let c = curvi_locate(q);
+        if (!c.found) {
+            return vec3<f32>(0.0, 0.0, 1.0);
+        }
+        cx = Cell(c.i, c.fx);
+        cy = Cell(c.j, c.fy);
+    } else {
+        cx = grid_locate(0u, nx, q.x);
+        cy = grid_locate(nx, ny, q.y);
+    }
+    let uv0 = geo + nt;
     let land = uv0 + 2u * nt * nx * ny;
     if (grid[land + cy.i * (nx - 1u) + cx.i] != 0.0) {
         return vec3<f32>(0.0, 0.0, 1.0);
     }
     // Frames bracketing t; the nearest holds outside.
-    let t0 = nx + ny;
+    let t0 = geo;
     var k0 = 0u;
     var k1 = 0u;
     var w = 0.0;

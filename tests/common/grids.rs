@@ -22,8 +22,8 @@ pub const FIXTURES: [&str; 6] = [
     "lcc-east",
 ];
 
-/// Curvilinear grids and C-grids (MODEL.md §17): read and evaluated on the CPU; the shader
-/// reads rectilinear grids only, and the GPU backend refuses these.
+/// Curvilinear grids and C-grids (MODEL.md §17), listed apart: their reference values are
+/// the same kind, but a test may ask for one layout or the other.
 pub const CURVILINEAR: [&str; 2] = ["curvilinear", "croco"];
 
 pub fn load(name: &str) -> (Scenario, Vec<f64>, usize) {

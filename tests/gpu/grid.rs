@@ -6,10 +6,11 @@ use asdplan::evaluation::cpu::{CpuEvaluator, margins};
 use crate::gpu;
 use crate::grids::{CURVILINEAR, FIXTURES, evaluate, load};
 
-/// The gridded fixtures (lon/lat, HYCOM-like, projected; time-varying, with land): the GPU
-/// agrees with the CPU on every path (MODEL.md §12 and §15's exemptions aside).
+/// The gridded fixtures (lon/lat, HYCOM-like, projected, mapped, curvilinear, C-grid;
+/// time-varying, with land): the GPU agrees with the CPU on every path (MODEL.md §12 and
+/// §15's exemptions aside).
 pub fn gpu_agrees_with_cpu_on_every_fixture() {
-    for name in FIXTURES {
+    for name in FIXTURES.iter().chain(&CURVILINEAR) {
         let (s, cps, n) = load(name);
         let mut g = gpu(&s);
         let cpu_ev = CpuEvaluator::new(&s);
@@ -32,18 +33,5 @@ pub fn gpu_agrees_with_cpu_on_every_fixture() {
                 );
             }
         }
-    }
-}
-
-/// The shader's grid lookup is rectilinear: a curvilinear grid or a C-grid is refused, by
-/// name, rather than read as if its node indices were positions.
-pub fn the_gpu_refuses_a_curvilinear_grid() {
-    use asdplan::evaluation::gpu::{AdapterChoice, GpuEvaluator};
-    for name in CURVILINEAR {
-        let (s, _, _) = load(name);
-        let e = GpuEvaluator::new(&s, AdapterChoice::Any)
-            .err()
-            .expect("refused");
-        assert!(e.to_string().contains("curvilinear"), "{name}: {e}");
     }
 }

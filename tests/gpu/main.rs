@@ -48,7 +48,6 @@ fn main() -> ExitCode {
     }
     let trials: Vec<Trial> = trials![
         grid::gpu_agrees_with_cpu_on_every_fixture,
-        grid::the_gpu_refuses_a_curvilinear_grid,
         parity::parity_on_random_populations_of_every_scheme_and_bundled_scenario,
         parity::parity_on_the_analytic_edge_cases,
         parity::stage_by_stage_parity_of_points_and_arrival_times,

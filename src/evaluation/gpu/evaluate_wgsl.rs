@@ -68,20 +68,102 @@ fn grid_locate(p: &Packed, off: u32, n: u32, x: f32) -> (u32, f32) {
     (i, (x - a) / (g[(off + i + 1) as usize] - a))
 }
 
-/// `grid_sample`: the grid's current at `q` (relative to S) at `t`, and whether it is land.
+/// How far outside a quadrilateral (in fractions of it) a point still counts as inside, in
+/// f32: a point on a shared edge must land in one of the two.
+const CURVI_TOL: f32 = 1e-4;
+
+/// `inverse_bilinear`: the bilinear coordinates of `q` in the quadrilateral `c00, c10, c01,
+/// c11`, where it lies in it (the quadratic's roots in the cancellation-free form, which
+/// also covers the parallelogram, `k2 = 0`, without a branch).
+fn inverse_bilinear(c00: Vec2, c10: Vec2, c01: Vec2, c11: Vec2, q: Vec2) -> Option<(f32, f32)> {
+    let cross = |a: Vec2, b: Vec2| a[0] * b[1] - a[1] * b[0];
+    let e = [c10[0] - c00[0], c10[1] - c00[1]];
+    let f = [c01[0] - c00[0], c01[1] - c00[1]];
+    let g = [
+        c00[0] - c10[0] + c11[0] - c01[0],
+        c00[1] - c10[1] + c11[1] - c01[1],
+    ];
+    let h = [q[0] - c00[0], q[1] - c00[1]];
+    let k2 = cross(g, f);
+    let k1 = cross(e, f) + cross(h, g);
+    let k0 = cross(h, e);
+    let disc = k1 * k1 - 4.0 * k0 * k2;
+    if disc < 0.0 {
+        return None;
+    }
+    let sq = -0.5 * (k1 + if k1 >= 0.0 { disc.sqrt() } else { -disc.sqrt() });
+    let inside = |x: f32| (-CURVI_TOL..=1.0 + CURVI_TOL).contains(&x);
+    for r in 0..2 {
+        let fy = if r == 0 { k0 / sq } else { sq / k2 };
+        let dx = e[0] + g[0] * fy;
+        let dy = e[1] + g[1] * fy;
+        let fx = if dx.abs() >= dy.abs() {
+            (h[0] - f[0] * fy) / dx
+        } else {
+            (h[1] - f[1] * fy) / dy
+        };
+        if inside(fx) && inside(fy) {
+            return Some((fx.clamp(0.0, 1.0), fy.clamp(0.0, 1.0)));
+        }
+    }
+    None
+}
+
+/// `curvi_locate`: a curvilinear grid's quadrilateral holding `q` (relative to S, clamped to
+/// the domain), through the point's bucket, lowest index first: `(i, fx, j, fy)`.
+fn curvi_locate(p: &Packed, q: Vec2) -> Option<(u32, f32, u32, f32)> {
+    let g = &p.grid;
+    let (nx, ny, nt) = (p.params.grid_nx, p.params.grid_ny, p.params.grid_frames);
+    let idx = (2 * nx * ny + nt + 2 * nt * nx * ny + (nx - 1) * (ny - 1)) as usize;
+    let (bx, by) = (g[idx].to_bits(), g[idx + 1].to_bits());
+    let lo = p.params.domain_lo;
+    let size = p.params.grid_bucket;
+    let xb = (((q[0] - lo[0]) / size).floor().max(0.0) as u32).min(bx - 1);
+    let yb = (((q[1] - lo[1]) / size).floor().max(0.0) as u32).min(by - 1);
+    let b = idx + 2 + (yb * bx + xb) as usize;
+    let quads = idx + 2 + (bx * by + 1) as usize;
+    let node = |n: u32| [g[n as usize], g[(nx * ny + n) as usize]];
+    for k in g[b].to_bits()..g[b + 1].to_bits() {
+        let cell = g[quads + k as usize].to_bits();
+        let (i, j) = (cell % (nx - 1), cell / (nx - 1));
+        let n = j * nx + i;
+        if let Some((fx, fy)) =
+            inverse_bilinear(node(n), node(n + 1), node(n + nx), node(n + nx + 1), q)
+        {
+            return Some((i, fx, j, fy));
+        }
+    }
+    None
+}
+
+/// `grid_sample`: the grid's current at `q` (relative to S) at `t`, and whether it is land
+/// (or, on a curvilinear grid, in no cell).
 pub fn grid_sample(p: &Packed, q: Vec2, t: f32) -> (Vec2, bool) {
     let g = &p.grid;
     let (nx, ny, nt) = (p.params.grid_nx, p.params.grid_ny, p.params.grid_frames);
     let (lo, hi) = (p.params.domain_lo, p.params.domain_hi);
     let q = [q[0].clamp(lo[0], hi[0]), q[1].clamp(lo[1], hi[1])];
-    let (ix, fx) = grid_locate(p, 0, nx, q[0]);
-    let (iy, fy) = grid_locate(p, nx, ny, q[1]);
-    let uv0 = nx + ny + nt;
+    let geo = if p.params.grid_curvi == 1 {
+        2 * nx * ny
+    } else {
+        nx + ny
+    };
+    let (ix, fx, iy, fy) = if p.params.grid_curvi == 1 {
+        match curvi_locate(p, q) {
+            Some(c) => c,
+            None => return ([0.0, 0.0], true),
+        }
+    } else {
+        let (ix, fx) = grid_locate(p, 0, nx, q[0]);
+        let (iy, fy) = grid_locate(p, nx, ny, q[1]);
+        (ix, fx, iy, fy)
+    };
+    let uv0 = geo + nt;
     let land = uv0 + 2 * nt * nx * ny;
     if g[(land + iy * (nx - 1) + ix) as usize] != 0.0 {
         return ([0.0, 0.0], true);
     }
-    let t0 = nx + ny;
+    let t0 = geo;
     let (mut k0, mut k1, mut w) = (0, 0, 0.0f32);
     if nt > 1 && t > g[t0 as usize] {
         if t >= g[(t0 + nt - 1) as usize] {
@@ -362,8 +444,16 @@ mod tests {
     #[test]
     fn the_port_walks_a_time_varying_grid_as_the_reference_does() {
         // cmems: geographic, four frames, land; projected: a steady vortex plus a grid of
-        // four frames and a moving obstacle.
-        for name in ["cmems", "projected", "hycom"] {
+        // four frames and a moving obstacle; curvilinear and croco: the curvilinear lookup
+        // (buckets, inverse bilinear in f32); lcc-east: components turned by the mapping.
+        for name in [
+            "cmems",
+            "projected",
+            "hycom",
+            "curvilinear",
+            "croco",
+            "lcc-east",
+        ] {
             let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
                 .join(format!("tests/data/grids/{name}.toml"));
             let s = crate::Scenario::load(&path).unwrap();

@@ -30,10 +30,12 @@ pub struct Params {
     pub n_vortices: u32,
     pub n_obstacles: u32,
     pub debug: u32,
-    pub _pad0: u32,
+    /// 1 when the grid is curvilinear (MODEL.md §17): its nodes and buckets are in `grid`.
+    pub grid_curvi: u32,
     pub speed2: f32,
     pub cell_size_m: f32,
-    pub _pad1: f32,
+    /// A curvilinear grid's bucket side, cells.
+    pub grid_bucket: f32,
     pub _pad2: f32,
     pub goal: [f32; 2],
     pub domain_lo: [f32; 2],

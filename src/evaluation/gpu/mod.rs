@@ -72,11 +72,6 @@ pub enum GpuError {
     #[error("the GPU did not finish within {0:?}")]
     Timeout(Duration),
     #[error(
-        "the shader reads rectilinear grids only; this scenario's grid is curvilinear (MODEL.md \
-         §17): use --backend cpu"
-    )]
-    Curvilinear,
-    #[error(
         "a population of {paths} paths needs {bytes} bytes in one buffer; the adapter allows {limit}"
     )]
     TooLarge {
@@ -84,15 +79,6 @@ pub enum GpuError {
         bytes: u64,
         limit: u64,
     },
-}
-
-/// The shader's grid lookup is the rectilinear one (`grid_locate`): a curvilinear grid is
-/// refused rather than read as if its node indices were positions.
-fn refuse_curvilinear(source: &CurrentSource) -> Result<(), GpuError> {
-    match &source.grid {
-        Some(g) if g.curvilinear.is_some() => Err(GpuError::Curvilinear),
-        _ => Ok(()),
-    }
 }
 
 impl From<GpuError> for EvalError {
@@ -140,7 +126,6 @@ impl GpuEvaluator {
         ctx: &Context,
         choice: AdapterChoice,
     ) -> Result<GpuEvaluator, GpuError> {
-        refuse_curvilinear(source)?;
         let opened = adapter::open(choice)?;
         let device = opened.device;
         let packed = pack::pack(source, ctx);
@@ -229,7 +214,6 @@ impl Evaluator for GpuEvaluator {
     fn set_scenario(&mut self, scenario: &Scenario) -> Result<(), EvalError> {
         check_rebind(self.m, scenario)?;
         self.health.check()?;
-        refuse_curvilinear(&scenario.current)?;
         let packed = pack::pack(&scenario.current, &Context::new(scenario));
         if !self.scene.overwrite(&self.queue, &packed) {
             self.scene = ScenarioBuffers::new(&self.device, &packed);

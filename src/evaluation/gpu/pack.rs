@@ -20,31 +20,56 @@ pub struct Packed {
     pub first: Vec<u32>,
     pub weights: Vec<f32>,
     /// The gridded current, as the shader's `grid` binding lays it out: x nodes and y nodes
-    /// (cells relative to S), frame times (s), `(u, v)` per frame, row and node, and a land
-    /// flag (0 or 1) per cell. One zero when there is no grid (bindings may not be empty).
+    /// (cells relative to S; on a curvilinear grid, every node's x then every node's y),
+    /// frame times (s), `(u, v)` per frame, row and node, a land flag (0 or 1) per cell, and
+    /// on a curvilinear grid its buckets: their counts along x and y, each bucket's first
+    /// quadrilateral (`buckets + 1` of them) and the quadrilaterals, all `u32` bits. One zero
+    /// when there is no grid (bindings may not be empty).
     pub grid: Vec<f32>,
 }
 
-/// The `grid` binding's contents and the counts `Params` gives the shader.
-fn pack_grid(source: &CurrentSource, s: [f64; 2]) -> (Vec<f32>, [u32; 4]) {
+/// The `grid` binding's contents, the counts `Params` gives the shader, and a curvilinear
+/// grid's bucket side (0 on a rectilinear one).
+fn pack_grid(source: &CurrentSource, s: [f64; 2]) -> (Vec<f32>, [u32; 4], f32) {
     let Some(g) = &source.grid else {
-        return (vec![0.0], [0, 0, 0, layout::GRID_NONE]);
+        return (vec![0.0], [0, 0, 0, layout::GRID_NONE], 0.0);
     };
     let mut out = Vec::with_capacity(g.nx() + g.ny() + g.frames() + 2 * g.u.len() + g.land.len());
-    out.extend(g.xs.iter().map(|&x| (x - s[0]) as f32));
-    out.extend(g.ys.iter().map(|&y| (y - s[1]) as f32));
+    let bits = |x: u32| f32::from_bits(x);
+    match &g.curvilinear {
+        None => {
+            out.extend(g.xs.iter().map(|&x| (x - s[0]) as f32));
+            out.extend(g.ys.iter().map(|&y| (y - s[1]) as f32));
+        }
+        Some(c) => {
+            out.extend(c.x.iter().map(|&x| (x - s[0]) as f32));
+            out.extend(c.y.iter().map(|&y| (y - s[1]) as f32));
+        }
+    }
     out.extend(g.times_s.iter().map(|&t| t as f32));
     for (u, v) in g.u.iter().zip(&g.v) {
         out.push(*u as f32);
         out.push(*v as f32);
     }
     out.extend(g.land.iter().map(|&l| if l { 1.0f32 } else { 0.0 }));
+    let mut bucket = 0.0;
+    if let Some(c) = &g.curvilinear {
+        out.push(bits(c.buckets[0] as u32));
+        out.push(bits(c.buckets[1] as u32));
+        out.extend(c.start.iter().map(|&k| bits(k)));
+        out.extend(c.quads.iter().map(|&k| bits(k)));
+        bucket = c.bucket_size as f32;
+    }
     let mode = if g.is_steady() {
         layout::GRID_STEADY
     } else {
         layout::GRID_UNSTEADY
     };
-    (out, [g.nx() as u32, g.ny() as u32, g.frames() as u32, mode])
+    (
+        out,
+        [g.nx() as u32, g.ny() as u32, g.frames() as u32, mode],
+        bucket,
+    )
 }
 
 /// Packs the current `source` and the context `ctx` (the same one a CPU fallback evaluates).
@@ -52,7 +77,13 @@ fn pack_grid(source: &CurrentSource, s: [f64; 2]) -> (Vec<f32>, [u32; 4]) {
 pub fn pack(source: &CurrentSource, ctx: &Context) -> Packed {
     let s = ctx.start;
     let rel = |p: [f64; 2]| [(p[0] - s[0]) as f32, (p[1] - s[1]) as f32];
-    let (grid, [grid_nx, grid_ny, grid_frames, grid_mode]) = pack_grid(source, s);
+    let (grid, [grid_nx, grid_ny, grid_frames, grid_mode], grid_bucket) = pack_grid(source, s);
+    let grid_curvi = u32::from(
+        source
+            .grid
+            .as_ref()
+            .is_some_and(|g| g.curvilinear.is_some()),
+    );
     let params = layout::Params {
         n_points: ctx.table.samples() as u32,
         n_segments: (ctx.table.samples() - 1) as u32,
@@ -61,10 +92,10 @@ pub fn pack(source: &CurrentSource, ctx: &Context) -> Packed {
         n_vortices: source.vortices.len() as u32,
         n_obstacles: ctx.discs.len() as u32,
         debug: 0,
-        _pad0: 0,
+        grid_curvi,
         speed2: (ctx.speed_mps * ctx.speed_mps) as f32,
         cell_size_m: ctx.domain.cell_size_m as f32,
-        _pad1: 0.0,
+        grid_bucket,
         _pad2: 0.0,
         goal: rel(ctx.goal),
         domain_lo: rel([0.0, 0.0]),
