@@ -21,12 +21,28 @@ pub struct GridInfoArgs {
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Print a scenario skeleton for the file instead (TOML: the domain placed on the grid,
+    /// a start and a goal inside it, the first frame's time), checked by loading it; save
+    /// it beside the file, or edit `current.grid.file`.
+    #[arg(long, conflicts_with = "json")]
+    pub scenario: bool,
 }
 
 pub fn run(a: GridInfoArgs) -> Result<()> {
     let info = inspect(&a.file, a.depth_index).with_context(|| a.file.display().to_string())?;
     if a.json {
         return emit(None, &asdplan::output::json_text(&info));
+    }
+    if a.scenario {
+        // The skeleton names the file as given and is checked beside it.
+        let folder = a.file.parent().unwrap_or(std::path::Path::new("."));
+        let name = a.file.file_name().map_or_else(
+            || a.file.display().to_string(),
+            |n| n.to_string_lossy().into_owned(),
+        );
+        let text = asdplan::model::skeleton::skeleton(&info, &name, folder)
+            .context("the skeleton for this file does not load")?;
+        return emit(None, &text);
     }
     let mut t = String::new();
     let axis = |name: &str, r: [f64; 2], n: usize, unit: &str| {

@@ -2,8 +2,8 @@
 //! ([`scenario`]); the current ([`field`]: vortices, background, gridded NetCDF forecasts);
 //! paths from control points ([`spline`]); the gene encodings of the FS, CC and ASD schemes
 //! ([`schemes`]); where cells are on the globe ([`geo`], with a forecast's map projection in
-//! [`mapping`]); and the one helper that checks a setting
-//! ([`setting`]). Nothing here evaluates, plans or writes.
+//! [`mapping`]); a scenario skeleton for a forecast file ([`skeleton`]); and the one helper
+//! that checks a setting ([`setting`]). Nothing here evaluates, plans or writes.
 
 pub mod field;
 pub mod geo;
@@ -11,4 +11,5 @@ pub mod mapping;
 pub mod scenario;
 pub mod schemes;
 pub mod setting;
+pub mod skeleton;
 pub mod spline;

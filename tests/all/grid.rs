@@ -710,3 +710,23 @@ fn resume_refuses_a_changed_netcdf_file() {
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("gridded current file"), "{err}");
 }
+
+#[test]
+fn grid_info_prints_a_scenario_skeleton_that_loads_for_every_layout() {
+    for name in FIXTURES.iter().chain(&CURVILINEAR) {
+        let file = data(&format!("{name}.nc"));
+        let o = asdplan(&["grid-info", file.to_str().unwrap(), "--scenario"]);
+        let text = String::from_utf8_lossy(&o.stdout).into_owned();
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "{name}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        // It loads beside the file, as a scenario saved there would.
+        let s = Scenario::from_toml(&text, &data("skeleton.toml"))
+            .unwrap_or_else(|e| panic!("{name}: {e}\n{text}"));
+        assert!(s.current.grid.is_some() && s.domain.width >= 2.0, "{name}");
+        assert!(text.contains(&format!("file = \"{name}.nc\"")), "{text}");
+    }
+}

@@ -583,6 +583,7 @@ pub(super) fn inspect(
         },
         geographic: n.geographic,
         layout,
+        curvilinear: true,
         mapping: None,
         components: components.to_owned(),
         x_range: range(&n.cx),

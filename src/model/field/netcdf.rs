@@ -318,8 +318,12 @@ pub struct GridInfo {
     /// The axes' `units` as the file writes them.
     pub axis_units: [String; 2],
     pub geographic: bool,
-    /// `rectilinear geographic`, `projected with a grid mapping` or `projected`.
+    /// `rectilinear geographic`, `projected with a grid mapping` or `projected`, or
+    /// curvilinear / C-grid.
     pub layout: String,
+    /// Whether the nodes are 2-D (curvilinear or a C-grid): the ranges are then of their
+    /// coordinates, not of axes.
+    pub curvilinear: bool,
     /// The CF grid mapping: what defined it and its PROJ definition.
     pub mapping: Option<[String; 2]>,
     /// Which way the components point, and what the reader does with them.
@@ -1043,6 +1047,7 @@ pub fn inspect(path: &Path, depth_index: usize) -> Result<GridInfo, GridError> {
             .collect(),
         geographic,
         layout: layout.to_owned(),
+        curvilinear: false,
         mapping: mapping.map(|m| [m.source().to_owned(), m.definition().to_owned()]),
         components: components.to_owned(),
         axis_units: [xa.units.clone(), ya.units.clone()],
