@@ -23,7 +23,9 @@
 //   cannot be computed in parallel: each invocation still computes its segment's points,
 //   the vortex sum and the land test (the bulk of the work) in parallel, then invocation 0
 //   walks the tile's segments in order (`walk_tile`), sampling the grid at the running
-//   time, and writes the tile's cumulative times where the scan would have.
+//   time, and writes the tile's cumulative times where the scan would have. That leaves 255
+//   of 256 invocations idle during the walk, so the evaluator runs such grids through the
+//   second entry point, `evaluate_walk`: one invocation per path, its segments in order.
 //
 // Its CPU port is `src/evaluation/gpu/evaluate_wgsl.rs`: every function here has a twin of the same name there
 // (`polygon_point`, `spline_point`, `current_at`, `segment_time`, `check_point`, the tile
@@ -34,6 +36,8 @@
 // in sync with `src/gpu/layout.rs`.
 
 const WG: u32 = 256u;
+// Invocations per workgroup of `evaluate_walk`, one path each.
+const WALK_WG: u32 = 64u;
 
 const INFEASIBLE: u32 = 1u;     // current_too_strong
 const OUT_OF_DOMAIN: u32 = 2u;
@@ -502,4 +506,50 @@ fn evaluate(
     if (lid == 0u) {
         results[path] = PathResult(carry, atomicLoad(&flags));
     }
+}
+
+// Time-varying grid, one invocation per path (WALK_WG paths per workgroup): the whole path
+// in order, each segment's current sampled when the vehicle passes its midpoint (one
+// predictor step, MODEL.md §15), each end point checked at its own arrival time. No
+// workgroup memory and no barriers: paths of a workgroup are independent.
+@compute @workgroup_size(WALK_WG)
+fn evaluate_walk(
+    @builtin(workgroup_id) wid: vec3<u32>,
+    @builtin(num_workgroups) nwg: vec3<u32>,
+    @builtin(local_invocation_index) lid: u32,
+) {
+    let path = (wid.x + wid.y * nwg.x) * WALK_WG + lid;
+    if (path >= arrayLength(&results)) {
+        return;
+    }
+    var fl = 0u;
+    var tau = 0.0;
+    var a = spline_point(path, 0u);
+    fl |= check_point(a, 0.0);
+    if (params.debug != 0u) {
+        trace[path * params.n_points] = vec4<f32>(a, 0.0, 0.0);
+    }
+    for (var seg = 0u; seg < params.n_segments; seg++) {
+        let b = spline_point(path, seg + 1u);
+        if (over_land(a, b)) {
+            fl |= LAND;
+        }
+        let m = 0.5 * (a + b);
+        let c = current_at(m);
+        let g0 = grid_sample(m, tau);
+        let t0 = segment_time(a, b, c + g0.xy);
+        let g = grid_sample(m, tau + 0.5 * max(t0, 0.0));
+        var t = segment_time(a, b, c + g.xy);
+        if (t0 < 0.0 || t < 0.0 || g0.z != 0.0) {
+            fl |= INFEASIBLE;
+            t = 0.0;
+        }
+        tau += t;
+        fl |= check_point(b, tau);
+        if (params.debug != 0u) {
+            trace[path * params.n_points + seg + 1u] = vec4<f32>(b, tau, 0.0);
+        }
+        a = b;
+    }
+    results[path] = PathResult(tau, fl);
 }

@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use clap::Args;
 
 use asdplan::studies::bench;
@@ -28,6 +28,11 @@ pub struct BenchArgs {
     /// Print JSON instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// Also measure a time-varying grid on any GPU adapter through the tiled walk (a
+    /// workgroup per path, invocation 0 timing each tile) that the per-path walk replaced,
+    /// as backend `gpu-tile`.
+    #[arg(long)]
+    pub tile_walk: bool,
 }
 
 pub fn run(a: BenchArgs) -> Result<()> {
@@ -40,6 +45,22 @@ pub fn run(a: BenchArgs) -> Result<()> {
         let mut ev = make_evaluator(b.lib(), &scenario)?;
         for &p in &a.pop {
             results.push(bench::measure(&scenario, ev.as_mut(), p, a.reps)?);
+        }
+    }
+    if a.tile_walk {
+        if scenario.current.is_steady() {
+            bail!(
+                "--tile-walk: the scenario's current is steady; only a time-varying grid is walked"
+            );
+        }
+        use asdplan::evaluation::gpu::{AdapterChoice, GpuEvaluator};
+        let mut ev = GpuEvaluator::new(&scenario, AdapterChoice::Any)
+            .context("--tile-walk needs a GPU adapter")?;
+        ev.set_tile_walk(true);
+        for &p in &a.pop {
+            let mut r = bench::measure(&scenario, &mut ev, p, a.reps)?;
+            r.backend = "gpu-tile".into();
+            results.push(r);
         }
     }
     let text = if a.json {

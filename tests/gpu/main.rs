@@ -48,6 +48,7 @@ fn main() -> ExitCode {
     }
     let trials: Vec<Trial> = trials![
         grid::gpu_agrees_with_cpu_on_every_fixture,
+        parity::a_time_varying_grid_is_walked_per_path_as_the_port_walks_it,
         parity::parity_on_random_populations_of_every_scheme_and_bundled_scenario,
         parity::parity_on_the_analytic_edge_cases,
         parity::stage_by_stage_parity_of_points_and_arrival_times,

@@ -421,3 +421,40 @@ pub fn the_graph_baselines_spline_path_is_feasible_on_the_gpu_too() {
     assert!((cpu.cost_s - gpu.cost_s).abs() <= 1e-4 * cpu.cost_s);
     assert_eq!(cpu.cost_s, b.spline.cost_s());
 }
+
+pub fn a_time_varying_grid_is_walked_per_path_as_the_port_walks_it() {
+    // The GPU runs `evaluate_walk` (an invocation per path) on a time-varying grid; its
+    // trace matches the port's walk point by point, and the tiled walk it replaced agrees.
+    use asdplan::evaluation::context::Context;
+    use asdplan::evaluation::gpu::evaluate_wgsl;
+    let (s, cps, n) = crate::grids::load("cmems");
+    let mut g = gpu(&s);
+    let p = asdplan::evaluation::gpu::pack::pack(&s.current, &Context::new(&s));
+    let m2 = 2 * s.path.control_points;
+    for i in 0..4 {
+        let path = &cps[i * m2..(i + 1) * m2];
+        let rel: Vec<[f32; 2]> = path
+            .chunks_exact(2)
+            .map(|c| [(c[0] - s.start[0]) as f32, (c[1] - s.start[1]) as f32])
+            .collect();
+        let (_, port_trace) = evaluate_wgsl::evaluate_walk(&p, &rel);
+        let (pts, times) = g.trace(path).unwrap();
+        assert_eq!(pts.len(), port_trace.len());
+        for (k, (q, t)) in port_trace.iter().zip(&times).enumerate() {
+            let tq = q[2] as f64;
+            assert!(
+                (t - tq).abs() <= 1e-5 * tq.max(1.0),
+                "path {i} tau {k}: {t} vs {tq}"
+            );
+        }
+    }
+    let walked = eval_all(&mut g, &cps, n);
+    g.set_tile_walk(true);
+    let tiled = eval_all(&mut g, &cps, n);
+    for (i, (a, b)) in walked.iter().zip(&tiled).enumerate() {
+        assert_eq!(a.failure, b.failure, "path {i}");
+        if let (Some(x), Some(y)) = (a.travel_time_s, b.travel_time_s) {
+            assert!((x - y).abs() <= 1e-5 * x, "path {i}: {x} vs {y}");
+        }
+    }
+}

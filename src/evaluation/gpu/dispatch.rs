@@ -6,7 +6,7 @@
 use std::time::{Duration, Instant};
 
 use super::buffers::PopulationBuffers;
-use super::layout::PathResult;
+use super::layout::{self, PathResult};
 use super::pack::write_relative;
 use super::{GpuError, GpuEvaluator};
 
@@ -178,11 +178,23 @@ impl GpuEvaluator {
                 label: Some("evaluate"),
                 timestamp_writes: None,
             });
-            pass.set_pipeline(&self.pipeline.pipeline);
+            // A time-varying grid's walk is sequential per path: an invocation per path
+            // (unless the tiled walk is asked for, to compare); else a workgroup per path.
+            let per_path = self.per_path_walk();
+            pass.set_pipeline(if per_path {
+                &self.pipeline.walk
+            } else {
+                &self.pipeline.pipeline
+            });
             for chunk in &self.chunks {
-                // One workgroup per path on a 2-D grid: x holds at most max_workgroups.
-                let x = (chunk.paths as u32).min(self.max_workgroups);
-                let y = (chunk.paths as u32).div_ceil(x);
+                let groups = if per_path {
+                    (chunk.paths as u32).div_ceil(layout::WALK_WORKGROUP_SIZE)
+                } else {
+                    chunk.paths as u32
+                };
+                // On a 2-D grid: x holds at most max_workgroups.
+                let x = groups.clamp(1, self.max_workgroups);
+                let y = groups.div_ceil(x);
                 pass.set_bind_group(0, &chunk.bind_group, &[]);
                 pass.dispatch_workgroups(x, y, 1);
             }

@@ -369,6 +369,55 @@ pub fn evaluate(p: &Packed, cps: &[Vec2]) -> (PathResult, Vec<[f32; 3]>) {
     )
 }
 
+/// `evaluate_walk` for one path: a time-varying grid's path in order, one invocation's
+/// work, with the trace the shader's debug mode writes.
+pub fn evaluate_walk(p: &Packed, cps: &[Vec2]) -> (PathResult, Vec<[f32; 3]>) {
+    let nseg = p.params.n_segments;
+    let mut trace = Vec::with_capacity(nseg as usize + 1);
+    let mut fl = 0u32;
+    let mut tau = 0.0f32;
+    let mut a = spline_point(p, cps, 0);
+    fl |= check_point(p, a, 0.0);
+    trace.push([a[0], a[1], 0.0]);
+    for seg in 0..nseg {
+        let b = spline_point(p, cps, seg + 1);
+        if over_land(p, a, b) {
+            fl |= LAND;
+        }
+        let m = mid(a, b);
+        let c = current_at(p, m);
+        let (g0, land) = grid_sample(p, m, tau);
+        let t0 = segment_time(p, a, b, [c[0] + g0[0], c[1] + g0[1]]);
+        let (g, _) = grid_sample(p, m, tau + 0.5 * t0.max(0.0));
+        let mut t = segment_time(p, a, b, [c[0] + g[0], c[1] + g[1]]);
+        if t0 < 0.0 || t < 0.0 || land {
+            fl |= INFEASIBLE;
+            t = 0.0;
+        }
+        tau += t;
+        fl |= check_point(p, b, tau);
+        trace.push([b[0], b[1], tau]);
+        a = b;
+    }
+    (
+        PathResult {
+            travel_time_s: tau,
+            flags: fl,
+        },
+        trace,
+    )
+}
+
+/// The entry point the GPU evaluator dispatches for this scenario: `evaluate_walk` on a
+/// time-varying grid, `evaluate` otherwise.
+pub fn evaluate_dispatched(p: &Packed, cps: &[Vec2]) -> (PathResult, Vec<[f32; 3]>) {
+    if p.params.grid_mode == crate::evaluation::gpu::layout::GRID_UNSTEADY {
+        evaluate_walk(p, cps)
+    } else {
+        evaluate(p, cps)
+    }
+}
+
 /// The port's evaluation of `m` control points (cells, absolute), as the GPU evaluator
 /// would return it.
 pub fn evaluate_cells(p: &Packed, start: [f64; 2], cps: &[f64]) -> crate::evaluation::Evaluation {
@@ -376,7 +425,7 @@ pub fn evaluate_cells(p: &Packed, start: [f64; 2], cps: &[f64]) -> crate::evalua
         .chunks_exact(2)
         .map(|c| [(c[0] - start[0]) as f32, (c[1] - start[1]) as f32])
         .collect();
-    crate::evaluation::gpu::pack::to_evaluation(&evaluate(p, &rel).0)
+    crate::evaluation::gpu::pack::to_evaluation(&evaluate_dispatched(p, &rel).0)
 }
 
 #[cfg(test)]
@@ -471,6 +520,19 @@ mod tests {
             let reference = trace(&ctx, &cps);
             let e = evaluate_cells(&p, s.start, &cps);
             assert_eq!(e.failure, reference.evaluation.failure, "{name}");
+            // The tiled walk (a workgroup per path) times the same path as the per-path one
+            // to f32 rounding: the sums differ only in grouping.
+            let rel: Vec<Vec2> = cps
+                .chunks_exact(2)
+                .map(|c| [(c[0] - s.start[0]) as f32, (c[1] - s.start[1]) as f32])
+                .collect();
+            let (tiled, walked) = (evaluate(&p, &rel).0, evaluate_walk(&p, &rel).0);
+            assert_eq!(tiled.flags, walked.flags, "{name}");
+            let d = (tiled.travel_time_s - walked.travel_time_s).abs();
+            assert!(
+                d <= 1e-5 * walked.travel_time_s,
+                "{name}: {tiled:?} vs {walked:?}"
+            );
             let (a, b) = (
                 e.travel_time_s.unwrap(),
                 reference.evaluation.travel_time_s.unwrap(),

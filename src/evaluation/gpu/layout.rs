@@ -20,6 +20,9 @@ pub const GRID_UNSTEADY: u32 = 2;
 /// Invocations per workgroup (`WG` in the shader).
 pub const WORKGROUP_SIZE: u32 = 256;
 
+/// Paths per workgroup of `evaluate_walk` (`WALK_WG`), one invocation each.
+pub const WALK_WORKGROUP_SIZE: u32 = 64;
+
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct Params {

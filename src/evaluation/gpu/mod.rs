@@ -47,13 +47,22 @@ pub struct ShaderInfo {
     pub workgroup_size: u32,
 }
 
-/// Every shader of the crate, validated by a test with naga (no GPU needed).
-pub const SHADERS: &[ShaderInfo] = &[ShaderInfo {
-    name: "evaluate.wgsl",
-    source: include_str!("../../../shaders/evaluate.wgsl"),
-    entry_point: "evaluate",
-    workgroup_size: WORKGROUP_SIZE,
-}];
+/// Every shader entry point of the crate, validated by a test with naga (no GPU needed):
+/// a workgroup per path, and (for time-varying grids) an invocation per path.
+pub const SHADERS: &[ShaderInfo] = &[
+    ShaderInfo {
+        name: "evaluate.wgsl",
+        source: include_str!("../../../shaders/evaluate.wgsl"),
+        entry_point: "evaluate",
+        workgroup_size: WORKGROUP_SIZE,
+    },
+    ShaderInfo {
+        name: "evaluate.wgsl",
+        source: include_str!("../../../shaders/evaluate.wgsl"),
+        entry_point: "evaluate_walk",
+        workgroup_size: layout::WALK_WORKGROUP_SIZE,
+    },
+];
 
 #[derive(Debug, thiserror::Error)]
 pub enum GpuError {
@@ -111,9 +120,24 @@ pub struct GpuEvaluator {
     /// Submit-to-done seconds of the last `run`.
     device_s: f64,
     health: adapter::Health,
+    /// Time-varying grids through `evaluate`'s tiled walk instead of `evaluate_walk`: only
+    /// to measure the two against each other (`asdplan bench --tile-walk`).
+    tile_walk: bool,
 }
 
 impl GpuEvaluator {
+    /// Walk time-varying grids a workgroup per path, invocation 0 timing each tile, as the
+    /// evaluator did before `evaluate_walk` (for benchmarks; results agree to f32 rounding).
+    pub fn set_tile_walk(&mut self, on: bool) {
+        self.tile_walk = on;
+    }
+
+    /// Whether this generation runs `evaluate_walk`: a time-varying grid, and no tiled walk
+    /// asked for.
+    fn per_path_walk(&self) -> bool {
+        self.params.grid_mode == layout::GRID_UNSTEADY && !self.tile_walk
+    }
+
     /// Opens an adapter and uploads the scenario.
     pub fn new(scenario: &Scenario, choice: AdapterChoice) -> Result<GpuEvaluator, GpuError> {
         GpuEvaluator::with_context(&scenario.current, &Context::new(scenario), choice)
@@ -152,6 +176,7 @@ impl GpuEvaluator {
             adapter: opened.info,
             device_s: 0.0,
             health: opened.health,
+            tile_walk: false,
         };
         ev.health.check()?;
         Ok(ev)

@@ -4,7 +4,10 @@
 use super::SHADERS;
 
 pub struct Pipeline {
+    /// `evaluate`: a workgroup per path.
     pub pipeline: wgpu::ComputePipeline,
+    /// `evaluate_walk`: an invocation per path, for time-varying grids.
+    pub walk: wgpu::ComputePipeline,
     pub bind_layout: wgpu::BindGroupLayout,
 }
 
@@ -67,16 +70,19 @@ impl Pipeline {
             bind_group_layouts: &[Some(&bind_layout)],
             immediate_size: 0,
         });
-        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some("evaluate"),
-            layout: Some(&pipeline_layout),
-            module: &module,
-            entry_point: Some(SHADERS[0].entry_point),
-            compilation_options: Default::default(),
-            cache: None,
-        });
+        let make = |entry: &str| {
+            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(entry),
+                layout: Some(&pipeline_layout),
+                module: &module,
+                entry_point: Some(entry),
+                compilation_options: Default::default(),
+                cache: None,
+            })
+        };
         Pipeline {
-            pipeline,
+            pipeline: make(SHADERS[0].entry_point),
+            walk: make(SHADERS[1].entry_point),
             bind_layout,
         }
     }
