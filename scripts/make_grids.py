@@ -31,6 +31,7 @@ are regenerated bit for bit by this script (fixed values, no randomness).
 
 import math
 import os
+import sys
 
 import numpy as np
 from netCDF4 import Dataset
@@ -403,6 +404,46 @@ def write_croco(name="croco", fault=None):
     print("wrote", path, os.path.getsize(path), "bytes")
 
 
+def write_norkyst_full(path):
+    """A NorKyst-sized forecast for measurements, not bundled (7 MB): 301 x 201 nodes of
+    800 m on MET Norway's polar stereographic grid, 67 hourly frames, int16 packed
+    `x_sea_water_velocity`, a disc of land; cell (0, 0) of a 125 x 100 cell domain at
+    (4.5 E, 59.8 N). `python3 scripts/make_grids.py --norkyst-full PATH` writes it."""
+    crs = CRS.from_proj4(NORKYST["proj4"])
+    fwd = Transformer.from_crs(crs.geodetic_crs, crs, always_xy=True)
+    x0, y0 = fwd.transform(4.5, 59.8)
+    xs = np.floor(x0 / 800) * 800 + np.arange(-20, 281) * 800.0
+    ys = np.floor(y0 / 800) * 800 + np.arange(-20, 181) * 800.0
+    X, Y = np.meshgrid((xs - x0) / 800, (ys - y0) / 800)
+    with Dataset(path, "w", format="NETCDF4") as nc:
+        nc.createDimension("time", 67)
+        nc.createDimension("Y", len(ys))
+        nc.createDimension("X", len(xs))
+        t = nc.createVariable("time", "f8", ("time",))
+        t.units = "seconds since 1970-01-01 00:00:00 +00:00"
+        t[:] = 1767600000.0 + 3600.0 * np.arange(67)
+        for a, v in (("X", xs), ("Y", ys)):
+            var = nc.createVariable(a, "f8", (a,))
+            var.units = "m"
+            var[:] = v
+        gm = nc.createVariable("projection_stere", "i4")
+        for k, v in NORKYST.items():
+            gm.setncattr(k, v)
+        land = (X - 60) ** 2 + (Y - 50) ** 2 <= 8 ** 2
+        for comp, (n, sn) in enumerate((("u", "x_sea_water_velocity"), ("v", "y_sea_water_velocity"))):
+            var = nc.createVariable(n, "i2", ("time", "Y", "X"), zlib=True, fill_value=-32767)
+            var.standard_name, var.units = sn, "m s-1"
+            var.scale_factor = 0.001
+            var.grid_mapping = "projection_stere"
+            var.set_auto_maskandscale(False)
+            for k in range(67):
+                vel = smooth(X * 3, Y * 3, k * 3600.0)[comp] * 0.8
+                p = np.round(vel / 0.001).astype(np.int16)
+                p[land] = -32767
+                var[k] = p
+    print("wrote", path, os.path.getsize(path), "bytes")
+
+
 def write_mapped_bad():
     """Grid mappings that cannot be used (MODEL.md §17), each in bad/."""
     write_mapped("bad/gm_missing", NORKYST, (5.0, 60.0), False, gm_ref="crs")
@@ -449,6 +490,10 @@ def write_bad():
     make("dims.nc", v_dims=("y", "x"))
     print("wrote", folder)
 
+
+if __name__ == "__main__" and len(sys.argv) == 3 and sys.argv[1] == "--norkyst-full":
+    write_norkyst_full(sys.argv[2])
+    sys.exit(0)
 
 if __name__ == "__main__":
     os.makedirs(os.path.join(ROOT, "tests", "data", "grids"), exist_ok=True)
