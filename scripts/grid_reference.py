@@ -58,6 +58,48 @@ def parse_date(text):
             - offset)
 
 
+def velocity_names(nc, g):
+    """The velocity variables: as the scenario names them, else by standard name, else by
+    the usual names (MODEL.md §15, §17)."""
+
+    def find(given, sns, names):
+        if given:
+            return given
+        for sn in sns:
+            for name, var in nc.variables.items():
+                if getattr(var, "standard_name", None) == sn:
+                    return name
+        for n in names:
+            if n in nc.variables:
+                return n
+        raise SystemExit("no velocity variable")
+
+    return (find(g.get("u"), ["eastward_sea_water_velocity", "sea_water_x_velocity",
+                              "x_sea_water_velocity"], ["uo", "water_u", "u"]),
+            find(g.get("v"), ["northward_sea_water_velocity", "sea_water_y_velocity",
+                              "y_sea_water_velocity"], ["vo", "water_v", "v"]))
+
+
+def blend(ts, u, v, i, fx, j, fy, t):
+    """Bilinear in the cell (i, j) at (fx, fy), linear in time between the frames that
+    bracket t, the nearest frame outside them (MODEL.md §15)."""
+    if len(ts) == 1 or t <= ts[0]:
+        ks = [(0, 1.0)]
+    elif t >= ts[-1]:
+        ks = [(len(ts) - 1, 1.0)]
+    else:
+        k = int(np.searchsorted(ts, t, side="right")) - 1
+        w = (t - ts[k]) / (ts[k + 1] - ts[k])
+        ks = [(k, 1 - w), (k + 1, w)]
+    out = [0.0, 0.0]
+    for k, w in ks:
+        for c, a in enumerate((u[k], v[k])):
+            val = ((1 - fy) * ((1 - fx) * a[j, i] + fx * a[j, i + 1])
+                   + fy * ((1 - fx) * a[j + 1, i] + fx * a[j + 1, i + 1]))
+            out[c] += w * val
+    return out
+
+
 class Grid:
     def __init__(self, scenario, folder):
         g = scenario["current"]["grid"]
@@ -69,22 +111,7 @@ class Grid:
         nc = Dataset(os.path.join(folder, g["file"]))
         nc.set_auto_maskandscale(True)
 
-        def find(given, sns, names):
-            if given:
-                return given
-            for sn in sns:
-                for name, var in nc.variables.items():
-                    if getattr(var, "standard_name", None) == sn:
-                        return name
-            for n in names:
-                if n in nc.variables:
-                    return n
-            raise SystemExit("no velocity variable")
-
-        un = find(g.get("u"), ["eastward_sea_water_velocity", "sea_water_x_velocity",
-                               "x_sea_water_velocity"], ["uo", "water_u", "u"])
-        vn = find(g.get("v"), ["northward_sea_water_velocity", "sea_water_y_velocity",
-                               "y_sea_water_velocity"], ["vo", "water_v", "v"])
+        un, vn = velocity_names(nc, g)
         u, v = nc[un], nc[vn]
         dims = u.dimensions
         depth = g.get("depth_index", 0)
@@ -199,21 +226,7 @@ class Grid:
         j, fy = self.locate(self.yv, gy)
         if self.land[j, i] or self.land[j, i + 1] or self.land[j + 1, i] or self.land[j + 1, i + 1]:
             return None
-        ts = self.times
-        if len(ts) == 1 or t <= ts[0]:
-            ks = [(0, 1.0)]
-        elif t >= ts[-1]:
-            ks = [(len(ts) - 1, 1.0)]
-        else:
-            k, w = self.locate(ts, t)
-            ks = [(k, 1 - w), (k + 1, w)]
-        out = [0.0, 0.0]
-        for k, w in ks:
-            for c, a in enumerate((self.u[k], self.v[k])):
-                val = ((1 - fy) * ((1 - fx) * a[j, i] + fx * a[j, i + 1])
-                       + fy * ((1 - fx) * a[j + 1, i] + fx * a[j + 1, i + 1]))
-                out[c] += w * val
-        return out
+        return blend(self.times, self.u, self.v, i, fx, j, fy, t)
 
 
 class CurviGrid:
@@ -315,22 +328,7 @@ class CurviGrid:
         i, fx, j, fy = q
         if self.land[j, i] or self.land[j, i + 1] or self.land[j + 1, i] or self.land[j + 1, i + 1]:
             return None
-        ts = self.times
-        if len(ts) == 1 or t <= ts[0]:
-            ks = [(0, 1.0)]
-        elif t >= ts[-1]:
-            ks = [(len(ts) - 1, 1.0)]
-        else:
-            k = int(np.searchsorted(ts, t, side="right")) - 1
-            w = (t - ts[k]) / (ts[k + 1] - ts[k])
-            ks = [(k, 1 - w), (k + 1, w)]
-        out = [0.0, 0.0]
-        for k, w in ks:
-            for comp, a in enumerate((self.u[k], self.v[k])):
-                val = ((1 - fy) * ((1 - fx) * a[j, i] + fx * a[j, i + 1])
-                       + fy * ((1 - fx) * a[j + 1, i] + fx * a[j + 1, i + 1]))
-                out[comp] += w * val
-        return out
+        return blend(self.times, self.u, self.v, i, fx, j, fy, t)
 
 
 def lamb(scenario, x, y):
@@ -475,14 +473,11 @@ def load_grid(scenario, folder):
     """A curvilinear grid where the velocity's last dimension has no 1-D coordinate."""
     g = scenario["current"]["grid"]
     nc = Dataset(os.path.join(folder, g["file"]))
-    for un in ("uo", "u"):
-        if un in nc.variables:
-            break
-    u = nc[un]
-    last = u.dimensions[-1]
+    un, vn = velocity_names(nc, g)
+    last = nc[un].dimensions[-1]
     if last in nc.variables and nc[last].ndim == 1:
         return Grid(scenario, folder)
-    grid = CurviGrid(scenario, nc, u, nc[{"uo": "vo", "u": "v"}[un]])
+    grid = CurviGrid(scenario, nc, nc[un], nc[vn])
     grid.to_cells = lambda q: (_ for _ in ()).throw(SystemExit("lon/lat on a curvilinear grid"))
     return grid
 

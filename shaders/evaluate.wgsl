@@ -531,12 +531,13 @@ fn evaluate_walk(
     }
     for (var seg = 0u; seg < params.n_segments; seg++) {
         let b = spline_point(path, seg + 1u);
-        if (over_land(a, b)) {
-            fl |= LAND;
-        }
         let m = 0.5 * (a + b);
         let c = current_at(m);
+        // Land does not depend on time: the first lookup is also `over_land`'s.
         let g0 = grid_sample(m, tau);
+        if (g0.z != 0.0) {
+            fl |= LAND;
+        }
         let t0 = segment_time(a, b, c + g0.xy);
         let g = grid_sample(m, tau + 0.5 * max(t0, 0.0));
         var t = segment_time(a, b, c + g.xy);

@@ -2,18 +2,12 @@
 //! formats (serde_json for GeoJSON, roxmltree for GPX) and S and D sit where MODEL.md §15's
 //! projection puts them, to 1e-7 degrees.
 
+use crate::asdplan;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn asdplan(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_asdplan"))
-        .args(args)
-        .output()
-        .unwrap()
 }
 
 /// §15 by hand: `lat = lat0 + (Y / R) 180 / pi`, `lon = lon0 + X / (R cos lat0) 180 / pi`.

@@ -2,6 +2,7 @@
 //! independent implementation (`scripts/grid_reference.py`, netCDF4-python and Cox-de Boor),
 //! and every validation rule as an exit-2 error naming its key.
 
+use crate::asdplan;
 use crate::testkit;
 
 use std::path::{Path, PathBuf};
@@ -509,13 +510,6 @@ fn truncated_and_hostile_files_are_errors_not_panics() {
         );
         assert!(!err.contains("panicked"), "{err}");
     }
-}
-
-fn asdplan(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_asdplan"))
-        .args(args)
-        .output()
-        .unwrap()
 }
 
 #[test]

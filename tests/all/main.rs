@@ -4,6 +4,14 @@
 
 #[path = "../common/grids.rs"]
 mod grids;
+
+/// The `asdplan` binary run with `args`, its output captured.
+pub fn asdplan(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_asdplan"))
+        .args(args)
+        .output()
+        .unwrap()
+}
 #[path = "../common/testkit.rs"]
 mod testkit;
 

@@ -2,6 +2,7 @@
 //! projection with pyproj's own `CRS.from_cf`, so both the CF-to-PROJ table and the
 //! projection formulas are checked, within 1e-3 m and 1e-8 degrees.
 
+use crate::asdplan;
 use std::io::Write;
 use std::process::{Command, Stdio};
 
@@ -212,13 +213,6 @@ fn a_producers_proj_string_matches_pyproj() {
         assert!((a[0] - b[0].as_f64().unwrap()).abs() < 1e-8);
         assert!((a[1] - b[1].as_f64().unwrap()).abs() < 1e-8);
     }
-}
-
-fn asdplan(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_asdplan"))
-        .args(args)
-        .output()
-        .unwrap()
 }
 
 const NORKYST_PROJ: &str =

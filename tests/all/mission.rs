@@ -2,8 +2,9 @@
 //! rest, re-planning arrives; the executed time is the §4 time of the flown track; bad pairs
 //! and flags are exit-2 errors.
 
+use crate::asdplan;
 use std::path::PathBuf;
-use std::process::{Command, Output};
+use std::process::Output;
 
 use asdplan::Scenario;
 
@@ -11,13 +12,6 @@ fn scenario(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("scenarios")
         .join(format!("{name}.toml"))
-}
-
-fn asdplan(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_asdplan"))
-        .args(args)
-        .output()
-        .unwrap()
 }
 
 /// A quick mission on the bundled ship pair: small budgets, no baseline.

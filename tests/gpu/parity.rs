@@ -200,10 +200,7 @@ pub fn the_shader_matches_its_cpu_port_stage_by_stage() {
     let m2 = 2 * s.path.control_points;
     for i in 0..4 {
         let path = &cps[i * m2..(i + 1) * m2];
-        let rel: Vec<[f32; 2]> = path
-            .chunks_exact(2)
-            .map(|c| [(c[0] - s.start[0]) as f32, (c[1] - s.start[1]) as f32])
-            .collect();
+        let rel = evaluate_wgsl::relative(s.start, path);
         let (port, port_trace) = evaluate_wgsl::evaluate(&p, &rel);
         let (pts, times) = g.trace(path).unwrap();
         for (k, (q, (a, t))) in port_trace.iter().zip(pts.iter().zip(&times)).enumerate() {
@@ -433,10 +430,7 @@ pub fn a_time_varying_grid_is_walked_per_path_as_the_port_walks_it() {
     let m2 = 2 * s.path.control_points;
     for i in 0..4 {
         let path = &cps[i * m2..(i + 1) * m2];
-        let rel: Vec<[f32; 2]> = path
-            .chunks_exact(2)
-            .map(|c| [(c[0] - s.start[0]) as f32, (c[1] - s.start[1]) as f32])
-            .collect();
+        let rel = evaluate_wgsl::relative(s.start, path);
         let (_, port_trace) = evaluate_wgsl::evaluate_walk(&p, &rel);
         let (pts, times) = g.trace(path).unwrap();
         assert_eq!(pts.len(), port_trace.len());

@@ -381,12 +381,13 @@ pub fn evaluate_walk(p: &Packed, cps: &[Vec2]) -> (PathResult, Vec<[f32; 3]>) {
     trace.push([a[0], a[1], 0.0]);
     for seg in 0..nseg {
         let b = spline_point(p, cps, seg + 1);
-        if over_land(p, a, b) {
-            fl |= LAND;
-        }
         let m = mid(a, b);
         let c = current_at(p, m);
+        // Land does not depend on time: the first lookup is also `over_land`'s.
         let (g0, land) = grid_sample(p, m, tau);
+        if land {
+            fl |= LAND;
+        }
         let t0 = segment_time(p, a, b, [c[0] + g0[0], c[1] + g0[1]]);
         let (g, _) = grid_sample(p, m, tau + 0.5 * t0.max(0.0));
         let mut t = segment_time(p, a, b, [c[0] + g[0], c[1] + g[1]]);
@@ -418,14 +419,18 @@ pub fn evaluate_dispatched(p: &Packed, cps: &[Vec2]) -> (PathResult, Vec<[f32; 3
     }
 }
 
+/// Control points (cells, absolute, `x, y` pairs) relative to S in f32, as the shader
+/// reads them.
+pub fn relative(start: [f64; 2], cps: &[f64]) -> Vec<Vec2> {
+    cps.chunks_exact(2)
+        .map(|c| [(c[0] - start[0]) as f32, (c[1] - start[1]) as f32])
+        .collect()
+}
+
 /// The port's evaluation of `m` control points (cells, absolute), as the GPU evaluator
 /// would return it.
 pub fn evaluate_cells(p: &Packed, start: [f64; 2], cps: &[f64]) -> crate::evaluation::Evaluation {
-    let rel: Vec<Vec2> = cps
-        .chunks_exact(2)
-        .map(|c| [(c[0] - start[0]) as f32, (c[1] - start[1]) as f32])
-        .collect();
-    crate::evaluation::gpu::pack::to_evaluation(&evaluate_dispatched(p, &rel).0)
+    crate::evaluation::gpu::pack::to_evaluation(&evaluate_dispatched(p, &relative(start, cps)).0)
 }
 
 #[cfg(test)]
@@ -464,11 +469,7 @@ mod tests {
             c[0] += 3.0 * (j as f64 * 0.7).sin();
         }
         let reference = trace(&ctx, &cps);
-        let rel: Vec<Vec2> = cps
-            .chunks_exact(2)
-            .map(|c| [(c[0] - s.start[0]) as f32, (c[1] - s.start[1]) as f32])
-            .collect();
-        let (r, tr) = evaluate(&p, &rel);
+        let (r, tr) = evaluate(&p, &relative(s.start, &cps));
         let times = reference.times_s.as_ref().unwrap();
         assert_eq!(tr.len(), reference.points.len());
         for (k, (q, want)) in tr.iter().zip(&reference.points).enumerate() {
@@ -522,10 +523,7 @@ mod tests {
             assert_eq!(e.failure, reference.evaluation.failure, "{name}");
             // The tiled walk (a workgroup per path) times the same path as the per-path one
             // to f32 rounding: the sums differ only in grouping.
-            let rel: Vec<Vec2> = cps
-                .chunks_exact(2)
-                .map(|c| [(c[0] - s.start[0]) as f32, (c[1] - s.start[1]) as f32])
-                .collect();
+            let rel = relative(s.start, &cps);
             let (tiled, walked) = (evaluate(&p, &rel).0, evaluate_walk(&p, &rel).0);
             assert_eq!(tiled.flags, walked.flags, "{name}");
             let d = (tiled.travel_time_s - walked.travel_time_s).abs();

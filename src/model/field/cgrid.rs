@@ -11,9 +11,8 @@ use super::curvilinear::Curvilinear;
 use super::grid::{Grid, GridOrigin};
 use super::netcdf::{
     GridError, GridInfo, GridRequest, Layout, attr_str, err, guarded, is_geographic_component,
-    layout_of, mission_start, read_times, read_values, time_range, velocity_names,
+    layout_of, local_frame, mission_start, read_times, read_values, time_range, velocity_names,
 };
-use crate::model::geo::Projection;
 
 /// Whether the velocity's horizontal dimensions have no 1-D coordinate variable: the grid
 /// is then curvilinear (or a C-grid), placed by 2-D coordinates.
@@ -66,16 +65,12 @@ fn coordinates(
         "latitude",
         &["lat", "latitude", "lat_rho", "nav_lat", "gphit"],
     );
-    let spherical = match file.variable("spherical") {
-        Ok(v) => {
-            let text = guarded("spherical", || file.read_variable_as_f64("spherical"))
-                .ok()
-                .and_then(|a| a.iter().next().copied());
-            // ROMS writes 1 or the character 'T'; anything read as 0 is false.
-            text.is_none_or(|x| x != 0.0) || attr_str(v, "flag_meanings").is_some()
-        }
-        Err(_) => true,
-    };
+    // ROMS writes 1/0 (or the character 'T'/'F', which does not read as a number: then the
+    // coordinates decide); only a 0 says Cartesian.
+    let spherical = guarded("spherical", || file.read_variable_as_f64("spherical"))
+        .ok()
+        .and_then(|a| a.iter().next().copied())
+        .is_none_or(|x| x != 0.0);
     if let (true, Some(x), Some(y)) = (spherical, lon, lat) {
         return Ok((x, y, true));
     }
@@ -112,6 +107,29 @@ fn read_2d(file: &NcFile, name: &str, ny: usize, nx: usize) -> Result<Vec<f64>, 
         ));
     }
     Ok(values)
+}
+
+/// The index window `cols x rows` (inclusive) of a lattice `nx` nodes wide, `nodes` in all.
+struct Window {
+    nx: usize,
+    nodes: usize,
+    cols: (usize, usize),
+    rows: (usize, usize),
+}
+
+impl Window {
+    /// The window of each of `layers` consecutive `[node]` layers of `a`.
+    fn crop<T: Copy>(&self, a: &[T], layers: usize) -> Vec<T> {
+        let (i0, i1) = self.cols;
+        let mut out = Vec::new();
+        for k in 0..layers {
+            for j in self.rows.0..=self.rows.1 {
+                let row = k * self.nodes + j * self.nx;
+                out.extend_from_slice(&a[row + i0..=row + i1]);
+            }
+        }
+        out
+    }
 }
 
 /// How the velocities are laid out on the nodes.
@@ -376,17 +394,7 @@ pub(super) fn read_if_curvilinear(
                  domain.origin_lonlat",
             ));
         }
-        let Some([lon0, lat0]) = req.origin_lonlat else {
-            return Err(err(
-                "domain.origin_lonlat",
-                "a geographic grid needs the domain's origin as [lon, lat] degrees",
-            ));
-        };
-        let proj = Projection {
-            lon0,
-            lat0,
-            cell_size_m: cell,
-        };
+        let proj = local_frame(req)?;
         cx.iter()
             .zip(&cy)
             .map(|(&lon, &lat)| {
@@ -432,43 +440,22 @@ pub(super) fn read_if_curvilinear(
 
     // Crop to the window.
     let (wx, wy) = (i1 - i0 + 1, j1 - j0 + 1);
-    let crop = |a: &[f64], per_frame: bool| -> Vec<f64> {
-        let layers = if per_frame { frames } else { 1 };
-        let mut out = Vec::with_capacity(layers * wx * wy);
-        for k in 0..layers {
-            for j in j0..=j1 {
-                let row = k * nodes + j * nx;
-                out.extend_from_slice(&a[row + i0..=row + i1]);
-            }
-        }
-        out
+    let window = Window {
+        nx,
+        nodes,
+        cols: (i0, i1),
+        rows: (j0, j1),
     };
-    let mut u = crop(&u, true);
-    let mut v = crop(&v, true);
-    let land_nodes: Vec<bool> = {
-        let as_f: Vec<f64> = land_nodes.iter().map(|&l| f64::from(u8::from(l))).collect();
-        crop(&as_f, false).iter().map(|&x| x != 0.0).collect()
-    };
-    for k in 0..frames {
-        for (n, &l) in land_nodes.iter().enumerate() {
-            if l {
-                u[k * wx * wy + n] = 0.0;
-                v[k * wx * wy + n] = 0.0;
-            }
-        }
-    }
-    let mut land = vec![false; (wx - 1) * (wy - 1)];
-    for j in 0..wy - 1 {
-        for i in 0..wx - 1 {
-            let at = |a: usize, b: usize| land_nodes[(j + b) * wx + i + a];
-            land[j * (wx - 1) + i] = at(0, 0) || at(1, 0) || at(0, 1) || at(1, 1);
-        }
-    }
+    let mut u = window.crop(&u, frames);
+    let mut v = window.crop(&v, frames);
+    let land_nodes = window.crop(&land_nodes, 1);
+    super::grid::zero_at_land(&mut u, &mut v, &land_nodes);
+    let land = super::grid::land_cells(&land_nodes, wx, wy);
     let curvi = Curvilinear::new(
         wx,
         wy,
-        crop(&x_cells, false),
-        crop(&y_cells, false),
+        window.crop(&x_cells, 1),
+        window.crop(&y_cells, 1),
         req.extent,
         [i0, j0],
     )
@@ -485,13 +472,7 @@ pub(super) fn read_if_curvilinear(
     }
 
     // Time as on any grid (§15, §17).
-    let probe = Layout {
-        dims: ul.dims.clone(),
-        shape: ul.shape.clone(),
-        time: ul.time,
-        depth: ul.depth,
-    };
-    let times = read_times(file, &probe)?;
+    let times = read_times(file, &ul)?;
     let (start, dated, times_s) = mission_start(req, times)?;
     use sha2::{Digest, Sha256};
     let sha256 = Sha256::digest(bytes)

@@ -178,6 +178,31 @@ impl Grid {
     }
 }
 
+/// Land per grid cell of an `nx x ny` node lattice: a cell is land when a corner is
+/// (MODEL.md §15).
+pub fn land_cells(land_nodes: &[bool], nx: usize, ny: usize) -> Vec<bool> {
+    let mut land = vec![false; (nx - 1) * (ny - 1)];
+    for j in 0..ny - 1 {
+        for i in 0..nx - 1 {
+            let at = |a: usize, b: usize| land_nodes[(j + b) * nx + i + a];
+            land[j * (nx - 1) + i] = at(0, 0) || at(1, 0) || at(0, 1) || at(1, 1);
+        }
+    }
+    land
+}
+
+/// Zero velocity at land nodes in every frame (`u`, `v` are `[frame][node]`): what a land
+/// node holds, so that no NaN reaches an interpolation.
+pub fn zero_at_land(u: &mut [f64], v: &mut [f64], land_nodes: &[bool]) {
+    let n = land_nodes.len();
+    for (fu, fv) in u.chunks_mut(n).zip(v.chunks_mut(n)) {
+        for (k, _) in land_nodes.iter().enumerate().filter(|(_, l)| **l) {
+            fu[k] = 0.0;
+            fv[k] = 0.0;
+        }
+    }
+}
+
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;

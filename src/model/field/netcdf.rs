@@ -648,17 +648,8 @@ pub fn read(req: &GridRequest) -> Result<Grid, GridError> {
         (_, _, xy) => xy.unwrap_or([0.0, 0.0]),
     };
     let (xs, xrev, ys, yrev) = if geographic {
-        let Some([lon0, lat0]) = req.origin_lonlat else {
-            return Err(err(
-                "domain.origin_lonlat",
-                "a geographic grid needs the domain's origin as [lon, lat] degrees",
-            ));
-        };
-        let proj = Projection {
-            lon0,
-            lat0,
-            cell_size_m: cell,
-        };
+        let proj = local_frame(req)?;
+        let [lon0, lat0] = [proj.lon0, proj.lat0];
         let (kx, ky) = proj.cells_per_degree();
         // Shift the grid's longitudes into the origin's convention (0..360 or -180..180).
         let grid_360 = xa.values.iter().all(|&x| x >= 0.0) && xa.values.iter().any(|&x| x > 180.0);
@@ -806,14 +797,7 @@ pub fn read(req: &GridRequest) -> Result<Grid, GridError> {
             }
         }
     }
-    for k in 0..frames {
-        for (n, &l) in land_nodes.iter().enumerate() {
-            if l {
-                u[k * nx * ny + n] = 0.0;
-                v[k * nx * ny + n] = 0.0;
-            }
-        }
-    }
+    super::grid::zero_at_land(&mut u, &mut v, &land_nodes);
     let (xs, ys) = (xs[xw.0..=xw.1].to_vec(), ys[yw.0..=yw.1].to_vec());
     // Eastward/northward components on a projected grid turn onto its X/Y by the local
     // angle from +Y to true north (MODEL.md §17).
@@ -838,13 +822,7 @@ pub fn read(req: &GridRequest) -> Result<Grid, GridError> {
             }
         }
     }
-    let mut land = vec![false; (nx - 1) * (ny - 1)];
-    for j in 0..ny - 1 {
-        for i in 0..nx - 1 {
-            let at = |a: usize, b: usize| land_nodes[(j + b) * nx + i + a];
-            land[j * (nx - 1) + i] = at(0, 0) || at(1, 0) || at(0, 1) || at(1, 1);
-        }
-    }
+    let land = super::grid::land_cells(&land_nodes, nx, ny);
     let sha256 = hash.finalize().iter().map(|b| format!("{b:02x}")).collect();
     Ok(Grid {
         origin: GridOrigin {
@@ -868,6 +846,21 @@ pub fn read(req: &GridRequest) -> Result<Grid, GridError> {
         land_nodes,
         clamp_to: req.extent,
         curvilinear: None,
+    })
+}
+
+/// §15's frame about `domain.origin_lonlat`, which a geographic grid needs.
+pub(super) fn local_frame(req: &GridRequest) -> Result<Projection, GridError> {
+    let Some([lon0, lat0]) = req.origin_lonlat else {
+        return Err(err(
+            "domain.origin_lonlat",
+            "a geographic grid needs the domain's origin as [lon, lat] degrees",
+        ));
+    };
+    Ok(Projection {
+        lon0,
+        lat0,
+        cell_size_m: req.cell_size_m,
     })
 }
 
