@@ -22,8 +22,11 @@
   conformal grid 21 degrees from its central meridian with eastward/northward components
   (turned onto the grid by the mapping's angle to north, about 13 degrees there);
   curvilinear.nc, a NEMO-like curvilinear lon/lat grid (2-D nav_lon/nav_lat, no 1-D axes,
-  rotated 25 degrees and bent), and croco.nc, a CROCO-like C-grid (u on eta_rho x xi_u, v on
-  eta_v x xi_rho, s-levels, mask_rho, a varying `angle`, time in plain seconds).
+  rotated 25 degrees and bent; curvilinear-a.nc / curvilinear-b.nc, its first two frames
+  and its last: a curvilinear forecast in two files), and croco.nc, a CROCO-like C-grid (u on eta_rho x xi_u, v on
+  eta_v x xi_rho, s-levels, mask_rho, a varying `angle`, time in plain seconds);
+  tidal.nc, two days of hourly tidal frames for a mission of hours (the reader keeps the
+  frames from the start to its bound on the arrival, MODEL.md §17).
 
 The fields are analytic, so a test can say what any point's current should be; the files
 are regenerated bit for bit by this script (fixed values, no randomness).
@@ -243,6 +246,36 @@ def write_projected(name="projected", offset_km=(0.0, 0.0), frames=slice(None),
     print("wrote", path, os.path.getsize(path), "bytes")
 
 
+def write_tidal():
+    """tidal.nc: two days of hourly frames of an M2-like tidal current over a small projected
+    grid (x/y in metres), for a mission far shorter than the forecast: the reader keeps only
+    the frames from the start to its bound on the arrival (MODEL.md §17)."""
+    xs = np.arange(0.0, 13000.0, 1000.0)
+    ys = np.arange(0.0, 11000.0, 1000.0)
+    X, Y = np.meshgrid(xs, ys)
+    secs = np.arange(48) * 3600.0
+    w = 2.0 * math.pi / (12.42 * 3600.0)
+    path = os.path.join(ROOT, "tests", "data", "grids", "tidal.nc")
+    with Dataset(path, "w", format="NETCDF3_CLASSIC") as nc:
+        nc.createDimension("time", len(secs))
+        nc.createDimension("y", len(ys))
+        nc.createDimension("x", len(xs))
+        t = nc.createVariable("time", "f8", ("time",))
+        t.units = "seconds since 2026-12-14 00:00:00"
+        t[:] = secs
+        nc.createVariable("x", "f8", ("x",))[:] = xs
+        nc["x"].units = "m"
+        nc.createVariable("y", "f8", ("y",))[:] = ys
+        nc["y"].units = "m"
+        u = nc.createVariable("u", "f8", ("time", "y", "x"))
+        v = nc.createVariable("v", "f8", ("time", "y", "x"))
+        u.units = v.units = "m/s"
+        for k, s in enumerate(secs):
+            u[k] = 0.4 * math.cos(w * s) + 0.01 * Y / 1000.0
+            v[k] = 0.25 * math.sin(w * s) - 0.01 * X / 1000.0
+    print("wrote", path, os.path.getsize(path), "bytes")
+
+
 NORKYST = {
     "grid_mapping_name": "polar_stereographic",
     "latitude_of_projection_origin": 90.0,
@@ -330,18 +363,21 @@ def curvi_nodes(nx, ny, lon0, lat0, cell_m, theta_deg, bend, a0, b0):
     return lon0 + x / kx, lat0 + y / ky, x, y
 
 
-def write_curvilinear():
+def write_curvilinear(name="curvilinear", frames=slice(None)):
+    """The NEMO-like curvilinear fixture; with `frames`, only those of its three frames (a
+    curvilinear forecast in several files)."""
     lon, lat, X, Y = curvi_nodes(30, 28, -70.0, 40.0, 1000.0, 25.0, 1.5, -6.0, -22.0)
     ny, nx = lon.shape
     land = (X - 14.0) ** 2 + (Y - 20.0) ** 2 <= 2.5 ** 2
-    path = os.path.join(ROOT, "tests", "data", "grids", "curvilinear.nc")
+    ks = list(range(3))[frames]
+    path = os.path.join(ROOT, "tests", "data", "grids", name + ".nc")
     with Dataset(path, "w", format="NETCDF4") as nc:
-        nc.createDimension("time_counter", 3)
+        nc.createDimension("time_counter", len(ks))
         nc.createDimension("y", ny)
         nc.createDimension("x", nx)
         t = nc.createVariable("time_counter", "f8", ("time_counter",))
         t.units = "seconds since 2026-12-13 00:00:00"
-        t[:] = [0.0, 3600.0, 7200.0]
+        t[:] = [k * 3600.0 for k in ks]
         for name, vals, sn, units in (("nav_lon", lon, "longitude", "degrees_east"),
                                       ("nav_lat", lat, "latitude", "degrees_north")):
             var = nc.createVariable(name, "f8", ("y", "x"))
@@ -351,11 +387,11 @@ def write_curvilinear():
                                            ("vo", "northward_sea_water_velocity"))):
             var = nc.createVariable(name, "f4", ("time_counter", "y", "x"), fill_value=1e20)
             var.standard_name, var.units, var.coordinates = sn, "m/s", "nav_lat nav_lon"
-            raw = np.empty((3, ny, nx), dtype=np.float32)
-            for k in range(3):
+            raw = np.empty((len(ks), ny, nx), dtype=np.float32)
+            for i, k in enumerate(ks):
                 vel = smooth(X, Y, k * 3600.0)[comp]
                 vel = np.where(land, 1e20, vel)
-                raw[k] = vel
+                raw[i] = vel
             var[:] = raw
     print("wrote", path, os.path.getsize(path), "bytes")
 
@@ -505,10 +541,13 @@ if __name__ == "__main__":
     write_projected("projected-a", frames=slice(0, 2))
     write_projected("projected-b", frames=slice(2, 4))
     write_projected("projected-seconds", time_units="second")
+    write_tidal()
     write_mapped("norkyst", NORKYST, (5.0, 60.0), east_north=False)
     write_mapped("lcc-east", LCC, (-75.0, 40.0), east_north=True)
     write_mapped_bad()
     write_curvilinear()
+    write_curvilinear("curvilinear-a", slice(0, 2))
+    write_curvilinear("curvilinear-b", slice(2, 3))
     write_croco()
     write_croco("bad/croco_fold", "fold")
     write_croco("bad/croco_shape", "shape")

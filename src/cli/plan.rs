@@ -20,7 +20,7 @@ use asdplan::planning::{
 use super::args::{
     GraphArgs, InitArg, Preset, RunArgs, SchemeArg, SearchArgs, plan_algorithm_names,
 };
-use super::settings::load;
+use super::settings::on_needed_frames;
 use super::{NoFeasiblePath, Progress, emit, make_evaluator};
 
 #[derive(Args, Debug)]
@@ -164,15 +164,17 @@ fn described(choice: &Choice, asked: (bool, bool)) -> String {
 
 pub fn run(a: PlanArgs) -> Result<()> {
     let started = Instant::now();
-    let scenario = load(&a.scenario)?;
     if a.algo.as_deref() == Some("graph") {
-        return graph_plan(&a, &scenario);
+        return graph_plan(&a);
     }
-    let options = a.options(&scenario)?;
-    let mut ev = make_evaluator(a.run.backend(), &scenario)?;
-    let mut observer = Progress::new(a.run.quiet);
-    let file =
-        planning::plan_with(&scenario, &options, ev.as_mut(), &mut observer).map_err(flag_error)?;
+    let (scenario, (file, ev)) = on_needed_frames(&a.scenario, |scenario| {
+        let options = a.options(scenario)?;
+        let mut ev = make_evaluator(a.run.backend(), scenario)?;
+        let mut observer = Progress::new(a.run.quiet);
+        let file = planning::plan_with(scenario, &options, ev.as_mut(), &mut observer)
+            .map_err(flag_error)?;
+        Ok((file, ev))
+    })?;
     let Some(detail) = &file.detail else {
         bail!("the planner returned no detail of its run");
     };
@@ -270,7 +272,7 @@ fn summary(
 }
 
 /// `plan --algo graph`: the baseline alone, with its three paths.
-fn graph_plan(a: &PlanArgs, scenario: &Scenario) -> Result<()> {
+fn graph_plan(a: &PlanArgs) -> Result<()> {
     let p = &a.run.planner;
     let s = &a.search;
     let ignored: Vec<&str> = [
@@ -294,13 +296,21 @@ fn graph_plan(a: &PlanArgs, scenario: &Scenario) -> Result<()> {
             ignored.join(", ")
         );
     }
-    let b = match asdplan::planning::graph::baseline(scenario, &a.graph.checked(scenario)?) {
-        Ok(b) => b,
-        Err(e @ asdplan::planning::graph::GraphError::NoPath { .. }) => {
-            return Err(NoFeasiblePath(e.to_string()).into());
-        }
-        Err(e) => return Err(e.into()),
-    };
+    let (scenario, b) =
+        on_needed_frames(
+            &a.scenario,
+            |scenario| match asdplan::planning::graph::baseline(
+                scenario,
+                &a.graph.checked(scenario)?,
+            ) {
+                Ok(b) => Ok(b),
+                Err(e @ asdplan::planning::graph::GraphError::NoPath { .. }) => {
+                    Err(NoFeasiblePath(e.to_string()).into())
+                }
+                Err(e) => Err(e.into()),
+            },
+        )?;
+    let scenario = &scenario;
     let id = ScenarioId::of(scenario);
     let file = GraphResultFile::new(scenario, id, &b);
     let written = a

@@ -6,6 +6,7 @@ use anyhow::{Context as _, Result, anyhow, bail};
 
 use asdplan::Scenario;
 use asdplan::evaluation::backend::Backend;
+use asdplan::model::scenario::Frames;
 use asdplan::model::schemes::{Encoding, Scheme};
 use asdplan::planning::graph::{GraphSettings, Neighbourhood};
 use asdplan::planning::opt::PAPER_SIZE;
@@ -180,7 +181,33 @@ impl GraphArgs {
 /// A scenario file, read and validated; a goal an obstacle covers is a warning (valid, but
 /// most likely no path will be feasible).
 pub fn load(path: &Path) -> Result<Scenario> {
+    load_with(path, Frames::All)
+}
+
+/// Runs `work` on the scenario with its grid read to the planner's arrival bound (MODEL.md
+/// §17), and once more on every frame when a path it timed ran past the frames read (the
+/// graph baseline's paths are not bound): the result is the one every frame gives.
+pub fn on_needed_frames<T>(
+    path: &Path,
+    mut work: impl FnMut(&Scenario) -> Result<T>,
+) -> Result<(Scenario, T)> {
+    let s = load_with(path, Frames::ToArrivalBound)?;
+    let out = work(&s);
+    if !s.passed_frames_read() {
+        return Ok((s, out?));
+    }
+    eprintln!(
+        "asdplan: note: {}: a path ran past the grid's frames read for the planner's bound on \
+         the arrival; planning again on every frame",
+        path.display()
+    );
     let s = Scenario::load(path)?;
+    let out = work(&s)?;
+    Ok((s, out))
+}
+
+fn load_with(path: &Path, frames: Frames) -> Result<Scenario> {
+    let s = Scenario::load_with(path, frames)?;
     let on_goal = s.obstacles_on_goal();
     if !on_goal.is_empty() {
         eprintln!(

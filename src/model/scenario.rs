@@ -382,20 +382,46 @@ impl ScenarioId {
 const MAX_KNOTS: i64 = 10_000_000;
 const MAX_CONTROL_POINTS: i64 = 10_000;
 
+/// Which frames of a time-varying grid to read (MODEL.md §17).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Frames {
+    /// From the start to the last: whatever paths are timed.
+    #[default]
+    All,
+    /// From the start through the first frame past [`Scenario::arrival_bound_m`]'s bound on
+    /// the planner's paths: a long forecast costs no memory beyond the mission. A path the
+    /// bound does not cover (the graph baseline's) is told by [`Scenario::passed_frames_read`].
+    ToArrivalBound,
+}
+
 impl Scenario {
-    /// Read and validate a scenario file.
+    /// Read and validate a scenario file, every frame of its grid.
     pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
+        Scenario::load_with(path, Frames::All)
+    }
+
+    /// Read and validate a scenario file, the frames of its grid that `frames` asks for.
+    pub fn load_with(path: &Path, frames: Frames) -> Result<Scenario, ScenarioError> {
         let text = std::fs::read_to_string(path).map_err(|cause| ScenarioError::Io {
             path: path.to_owned(),
             cause,
         })?;
-        Scenario::from_toml(&text, path)
+        Scenario::from_toml_with(&text, path, frames)
     }
 
     /// Parse and validate scenario text; `path` only labels the errors.
     pub fn from_toml(text: &str, path: &Path) -> Result<Scenario, ScenarioError> {
+        Scenario::from_toml_with(text, path, Frames::All)
+    }
+
+    /// [`Scenario::from_toml`], reading the frames `frames` asks for.
+    pub fn from_toml_with(
+        text: &str,
+        path: &Path,
+        frames: Frames,
+    ) -> Result<Scenario, ScenarioError> {
         use sha2::{Digest, Sha256};
-        let mut s = RawScenario::from_toml(text, path)?.validate(path)?;
+        let mut s = RawScenario::from_toml(text, path)?.validate_with(path, frames)?;
         let digest = Sha256::digest(text.as_bytes());
         s.source_sha256 = Some(digest.iter().map(|b| format!("{b:02x}")).collect());
         s.source_file = Some(path.to_owned());
@@ -426,6 +452,16 @@ impl Scenario {
             .collect()
     }
 
+    /// Whether a path was timed after the last frame read while later frames were left
+    /// unread ([`Frames::ToArrivalBound`]): its time may differ from one on every frame, and
+    /// the work should be done again on [`Frames::All`].
+    pub fn passed_frames_read(&self) -> bool {
+        self.current
+            .grid
+            .as_ref()
+            .is_some_and(|g| g.passed_frames_read())
+    }
+
     /// SHA-256 of the NetCDF file of a gridded current, where there is one.
     pub fn grid_sha256(&self) -> Option<String> {
         self.current.grid.as_ref().map(|g| g.origin.sha256.clone())
@@ -435,6 +471,18 @@ impl Scenario {
     pub fn goal_bearing_deg(&self) -> f64 {
         bearing_deg(self.start, self.goal)
     }
+}
+
+/// A bound on the ground length of any path the planners time with `m` control points
+/// (MODEL.md §17's frames "to a bound on the arrival"), metres. A B-spline is no longer than
+/// its control polygon `S, P_1 .. P_m, D`, and its knots' chords no longer than it; every
+/// scheme keeps `P_j` within `OPEN_REACH l` of S (`schemes.rs`), and `l`, S to D, is at most
+/// the domain's diagonal, so the polygon is at most `R + 2 R (m - 1) + R + l` with
+/// `R = OPEN_REACH l`.
+pub fn arrival_bound_m(m: usize, domain: &Domain) -> f64 {
+    let diagonal = domain.width.hypot(domain.height) * domain.cell_size_m;
+    let reach = crate::model::schemes::OPEN_REACH * diagonal;
+    2.0 * reach * m as f64 + diagonal
 }
 
 fn bearing_deg(from: [f64; 2], to: [f64; 2]) -> f64 {
@@ -470,6 +518,11 @@ impl RawScenario {
 
     /// Check every value (MODEL.md §13) and resolve the defaults.
     pub fn validate(&self, path: &Path) -> Result<Scenario, ScenarioError> {
+        self.validate_with(path, Frames::All)
+    }
+
+    /// [`RawScenario::validate`], reading the frames `frames` asks for.
+    pub fn validate_with(&self, path: &Path, frames: Frames) -> Result<Scenario, ScenarioError> {
         let v = Validator { path };
         let width = v.positive("domain.width", self.domain.width)?;
         let height = v.positive("domain.height", self.domain.height)?;
@@ -587,6 +640,12 @@ impl RawScenario {
                 cell_size_m,
                 extent: [width, height],
                 start_time,
+                arrival_bound: (frames == Frames::ToArrivalBound).then(|| {
+                    crate::model::field::netcdf::ArrivalBound {
+                        length_m: arrival_bound_m(m, &domain),
+                        speed_mps: speed_mps - current.speed_bound_mps(),
+                    }
+                }),
             };
             let grid = crate::model::field::netcdf::read(&request).map_err(|cause| {
                 ScenarioError::Grid {

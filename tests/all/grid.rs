@@ -649,6 +649,7 @@ fn the_baseline_follows_a_time_varying_current() {
         land_nodes: vec![false; nx * ny],
         clamp_to: [100.0, 100.0],
         curvilinear: None,
+        frames_read: asdplan::model::field::grid::FramesRead::all(2),
     }));
     let b = baseline(&s, &GraphSettings::default()).unwrap();
     let l = s.straight_distance_m();
@@ -723,4 +724,114 @@ fn grid_info_prints_a_scenario_skeleton_that_loads_for_every_layout() {
         assert!(s.current.grid.is_some() && s.domain.width >= 2.0, "{name}");
         assert!(text.contains(&format!("file = \"{name}.nc\"")), "{text}");
     }
+}
+
+/// A forecast two days long for a mission of hours (MODEL.md §17: read the frames from the
+/// start to a bound on the arrival). tidal.nc has hourly frames from 00:00; the mission starts
+/// at 06:30, so frame 6 (06:00) is the first any path uses. With m = 2 the planner's paths are
+/// at most 7 domain diagonals long (`arrival_bound_m`: 109.3 km) and, the fastest node of
+/// frames 6..=28 being 0.5205 m/s (by hand from the file's formula), arrive within
+/// 109.3 km / (2 - 0.5205) m/s = 20.53 h, which frame 28 (21.5 h after the start) is the
+/// first to pass: frames 6..=28 are read. A plan on them is the plan on every frame, to the
+/// bit, and no path it timed ran past them.
+#[test]
+fn a_long_forecast_is_read_from_the_start_to_the_bound_on_the_arrival() {
+    use asdplan::model::scenario::Frames;
+    let path = data("tidal.toml");
+    let all = Scenario::load(&path).unwrap();
+    let cut = Scenario::load_with(&path, Frames::ToArrivalBound).unwrap();
+    let (ga, gc) = (
+        all.current.grid.as_ref().unwrap(),
+        cut.current.grid.as_ref().unwrap(),
+    );
+    assert_eq!(
+        (ga.frames_read.first, ga.frames(), ga.frames_read.cut_after),
+        (6, 42, false)
+    );
+    assert_eq!(
+        (gc.frames_read.first, gc.frames(), gc.frames_read.in_files),
+        (6, 23, 48)
+    );
+    assert!(gc.frames_read.cut_after);
+    assert_eq!(gc.times_s[0], -1800.0);
+    assert_eq!(gc.times_s[22], 21.5 * 3600.0);
+    assert_eq!(gc.times_s[..], ga.times_s[..23]);
+    assert_eq!(gc.u[..], ga.u[..23 * 13 * 11]);
+
+    let options = asdplan::PlanOptions {
+        search: asdplan::planning::SearchOptions {
+            budget: Some(3000),
+            ..Default::default()
+        },
+        backend: asdplan::evaluation::backend::Backend::Cpu,
+        ..Default::default()
+    };
+    let a = asdplan::plan(&all, &options).unwrap();
+    let c = asdplan::plan(&cut, &options).unwrap();
+    assert!(a.feasible);
+    assert_eq!(
+        a.best_cost_s.map(f64::to_bits),
+        c.best_cost_s.map(f64::to_bits)
+    );
+    assert_eq!(a.control_points_cells, c.control_points_cells);
+    assert!(!cut.passed_frames_read());
+
+    // A time after the last frame read is recorded (where a later frame would have been used).
+    let field = asdplan::model::field::grid::Grid::sample;
+    assert!(field(gc, 20.0 * 3600.0, [5.0, 5.0]).is_some() && !cut.passed_frames_read());
+    assert_eq!(
+        field(gc, 30.0 * 3600.0, [5.0, 5.0]),
+        field(gc, 21.5 * 3600.0, [5.0, 5.0])
+    );
+    assert!(cut.passed_frames_read());
+    // On every frame there is nothing to pass.
+    let _ = field(ga, 60.0 * 3600.0, [5.0, 5.0]);
+    assert!(!all.passed_frames_read());
+}
+
+/// A curvilinear forecast in two files (MODEL.md §17) is the one file: curvilinear-a.nc and
+/// curvilinear-b.nc hold curvilinear.nc's first two frames and its last, on the same nodes,
+/// so every path costs the same to the bit; out of order, or on other nodes, they are exit-2
+/// errors naming the file at fault.
+#[test]
+fn a_curvilinear_forecast_in_two_files_is_the_one_file() {
+    let one = Scenario::load(&data("curvilinear.toml")).unwrap();
+    let two = Scenario::load(&data("curvilinear-split.toml")).unwrap();
+    let (g1, g2) = (
+        one.current.grid.as_ref().unwrap(),
+        two.current.grid.as_ref().unwrap(),
+    );
+    assert_eq!(g2.times_s, g1.times_s);
+    assert_eq!((&g2.u, &g2.v, &g2.land), (&g1.u, &g1.v, &g1.land));
+    let (_, cps, n) = load("curvilinear");
+    assert_eq!(
+        evaluate(&mut CpuEvaluator::new(&two), &cps, n),
+        evaluate(&mut CpuEvaluator::new(&one), &cps, n)
+    );
+
+    let d = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(data("curvilinear-split.toml")).unwrap();
+    let with = |files: &[&str]| {
+        let list: Vec<String> = files
+            .iter()
+            .map(|f| format!("{:?}", data(f).display().to_string()))
+            .collect();
+        text.replace(
+            "[\"curvilinear-a.nc\", \"curvilinear-b.nc\"]",
+            &format!("[{}]", list.join(", ")),
+        )
+    };
+    assert_bad(
+        &eval_scenario(d.path(), &with(&["curvilinear-b.nc", "curvilinear-a.nc"])),
+        &["current.grid.file[1]", "is not after", "time order"],
+    );
+    assert_bad(
+        &eval_scenario(d.path(), &with(&["curvilinear-a.nc", "croco.nc"])),
+        &["current.grid.file[1]", "is not on the grid of"],
+    );
+    assert!(
+        eval_scenario(d.path(), &with(&["curvilinear-a.nc", "curvilinear-b.nc"]))
+            .status
+            .success()
+    );
 }

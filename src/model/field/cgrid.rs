@@ -8,10 +8,11 @@
 use netcdf_reader::{NcFile, NcVariable};
 
 use super::curvilinear::Curvilinear;
-use super::grid::{Grid, GridOrigin};
+use super::grid::{FramesRead, Grid, GridOrigin};
 use super::netcdf::{
-    GridError, GridInfo, GridRequest, Layout, attr_str, err, guarded, is_geographic_component,
-    layout_of, local_frame, mission_start, read_times, read_values, time_range, velocity_names,
+    GridError, GridInfo, GridRequest, Layout, append_times, attr_str, err, frame_span, guarded,
+    is_geographic_component, layout_of, local_frame, mission_start, open, peak_speed, read_times,
+    read_values, time_range, velocity_names,
 };
 
 /// Whether the velocity's horizontal dimensions have no 1-D coordinate variable: the grid
@@ -347,7 +348,7 @@ fn nodes(
 pub(super) fn read_if_curvilinear(
     req: &GridRequest,
     file: &NcFile,
-    bytes: &[u8],
+    hash: &mut sha2::Sha256,
 ) -> Result<Option<Grid>, GridError> {
     let Some(Nodes {
         un,
@@ -360,11 +361,11 @@ pub(super) fn read_if_curvilinear(
         cx,
         cy,
         geographic,
-        cgrid: _,
-        u,
-        v,
-        land_nodes,
-        frames,
+        cgrid,
+        mut u,
+        mut v,
+        mut land_nodes,
+        mut frames,
         rotate,
     }) = nodes(
         file,
@@ -376,12 +377,35 @@ pub(super) fn read_if_curvilinear(
     else {
         return Ok(None);
     };
-    if req.files.len() > 1 {
-        return Err(err(
-            "current.grid.file",
-            "a forecast in several files is read on rectilinear grids only; this one is \
-             curvilinear: give one file",
-        ));
+    // A forecast in several files (MODEL.md §17): the same nodes, frames later file by file.
+    let mut times = read_times(file, &ul)?;
+    for (k, path) in req.files.iter().enumerate().skip(1) {
+        let key = format!("current.grid.file[{k}]");
+        let more = open(path, Some(&mut *hash))?;
+        let same = nodes(
+            &more,
+            req.u.as_deref(),
+            req.v.as_deref(),
+            req.depth_index,
+            "current.grid.depth_index",
+        )?
+        .filter(|m| m.cx == cx && m.cy == cy && m.ul.dims == ul.dims && m.cgrid == cgrid);
+        let Some(m) = same else {
+            return Err(err(
+                key,
+                format!(
+                    "`{}` is not on the grid of `{}` (the same nodes and dimensions)",
+                    path.display(),
+                    req.files[0].display()
+                ),
+            ));
+        };
+        frames += append_times(&key, &mut times, read_times(&more, &m.ul)?)?;
+        u.extend(m.u);
+        v.extend(m.v);
+        for (l, more_land) in land_nodes.iter_mut().zip(m.land_nodes) {
+            *l |= more_land;
+        }
     }
     let nodes = nx * ny;
     let cell = req.cell_size_m;
@@ -448,6 +472,18 @@ pub(super) fn read_if_curvilinear(
     };
     let mut u = window.crop(&u, frames);
     let mut v = window.crop(&v, frames);
+    // Time as on any grid (§15, §17), and the frames the mission needs (read whole here: the
+    // C-grid averaging is per frame, but the file is one).
+    let (start, dated, times_s) = mission_start(req, times)?;
+    let per_frame = wx * wy;
+    let span = frame_span(&times_s, req.arrival_bound, |k| {
+        let frame = k * per_frame..(k + 1) * per_frame;
+        Ok(peak_speed(&u[frame.clone()], &v[frame]))
+    })?;
+    let held = span.start * per_frame..span.end * per_frame;
+    u = u[held.clone()].to_vec();
+    v = v[held].to_vec();
+    let times_s = times_s[span.clone()].to_vec();
     let land_nodes = window.crop(&land_nodes, 1);
     super::grid::zero_at_land(&mut u, &mut v, &land_nodes);
     let land = super::grid::land_cells(&land_nodes, wx, wy);
@@ -471,11 +507,10 @@ pub(super) fn read_if_curvilinear(
         ));
     }
 
-    // Time as on any grid (§15, §17).
-    let times = read_times(file, &ul)?;
-    let (start, dated, times_s) = mission_start(req, times)?;
-    use sha2::{Digest, Sha256};
-    let sha256 = Sha256::digest(bytes)
+    use sha2::Digest;
+    let sha256 = hash
+        .clone()
+        .finalize()
         .iter()
         .map(|b| format!("{b:02x}"))
         .collect();
@@ -501,6 +536,7 @@ pub(super) fn read_if_curvilinear(
         land_nodes,
         clamp_to: req.extent,
         curvilinear: Some(curvi),
+        frames_read: FramesRead::new(span.start, span.len(), frames),
     }))
 }
 

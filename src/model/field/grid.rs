@@ -60,6 +60,63 @@ pub struct Grid {
     /// A curvilinear grid's nodes and index (MODEL.md §17); `xs` and `ys` are then the
     /// node indices `0, 1, ...` and a point's cell is found by [`Curvilinear::locate`].
     pub curvilinear: Option<Curvilinear>,
+    /// Which of the files' frames were read (MODEL.md §17).
+    pub frames_read: FramesRead,
+}
+
+/// Which frames of the files a grid holds: a contiguous run from the last at or before the
+/// start, through the first past the arrival bound or to the last (`netcdf::ArrivalBound`).
+/// A lookup after the last frame read while later ones were left unread is recorded, so a
+/// caller whose paths the bound does not cover (the graph baseline's, a mission's) can tell
+/// that it needed them.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct FramesRead {
+    /// Index in the files' series of the first frame held.
+    pub first: usize,
+    /// Frames in the files, all of them.
+    pub in_files: usize,
+    /// Whether frames after the last one held were left unread.
+    pub cut_after: bool,
+    passed: PassedFlag,
+}
+
+impl FramesRead {
+    pub fn new(first: usize, held: usize, in_files: usize) -> FramesRead {
+        FramesRead {
+            first,
+            in_files,
+            cut_after: first + held < in_files,
+            passed: PassedFlag::default(),
+        }
+    }
+
+    /// Every frame of the files (a grid made in code).
+    pub fn all(frames: usize) -> FramesRead {
+        FramesRead::new(0, frames, frames)
+    }
+}
+
+/// Set once a lookup asks for a time after the last frame held; compares equal always (a
+/// record of use, not of what the grid is).
+#[derive(Debug, Default)]
+struct PassedFlag(std::sync::atomic::AtomicBool);
+
+impl Clone for PassedFlag {
+    fn clone(&self) -> Self {
+        PassedFlag(std::sync::atomic::AtomicBool::new(self.get()))
+    }
+}
+
+impl PartialEq for PassedFlag {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+impl PassedFlag {
+    fn get(&self) -> bool {
+        self.0.load(std::sync::atomic::Ordering::Relaxed)
+    }
 }
 
 impl Grid {
@@ -71,6 +128,13 @@ impl Grid {
     }
     pub fn frames(&self) -> usize {
         self.times_s.len()
+    }
+
+    /// Whether a lookup has asked for a time after the last frame read while later frames
+    /// were left unread: a time computed from this grid may then differ from one on all of
+    /// them.
+    pub fn passed_frames_read(&self) -> bool {
+        self.frames_read.passed.get()
     }
 
     /// One frame or none over time: the current does not depend on when a point is reached.
@@ -105,6 +169,9 @@ impl Grid {
             return (0, 0, 0.0);
         }
         if t_s >= self.times_s[n - 1] {
+            if self.frames_read.cut_after && t_s > self.times_s[n - 1] {
+                (self.frames_read.passed.0).store(true, std::sync::atomic::Ordering::Relaxed);
+            }
             return (n - 1, n - 1, 0.0);
         }
         let k = self.times_s.partition_point(|&a| a <= t_s) - 1;
@@ -250,6 +317,7 @@ pub(crate) mod tests {
             land: vec![false; (nx - 1) * (ny - 1)],
             land_nodes: vec![false; nx * ny],
             curvilinear: None,
+            frames_read: FramesRead::all(times.len()),
         }
     }
 

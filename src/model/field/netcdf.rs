@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use netcdf_reader::{NcFile, NcSliceInfo, NcSliceInfoElem, NcType, NcVariable};
 
 use super::cftime::{self, Epoch};
-use super::grid::{Grid, GridOrigin};
+use super::grid::{FramesRead, Grid, GridOrigin};
 use crate::model::geo::Projection;
 use crate::model::mapping::{CfValue, Defined, Mapping};
 
@@ -47,6 +47,51 @@ pub struct GridRequest {
     pub extent: [f64; 2],
     /// `mission.start_time`, parsed.
     pub start_time: Option<StartTime>,
+    /// Frames after the first one past this bound are not read; `None` reads to the last.
+    pub arrival_bound: Option<ArrivalBound>,
+}
+
+/// A bound on every arrival a plan can time (MODEL.md §17: read the frames from the start
+/// to a bound on the arrival). A path of ground length at most `length_m` moves at least
+/// `speed_mps - c` over the ground where no current is faster than `c` (the slowest headway
+/// of MODEL.md §4), and the current between frames is a convex combination of theirs; so once
+/// a frame lies `length_m / (speed_mps - c)` after the start, `c` the fastest node of the
+/// frames up to it, no such path is timed past it, and the frames after it are never used.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ArrivalBound {
+    pub length_m: f64,
+    pub speed_mps: f64,
+}
+
+/// Which frames of a series to keep, reading them one by one with `read` (which returns the
+/// frame's fastest node, m/s): from the last at or before the start (`times_s` are relative
+/// to it; earlier frames are never used) through the first past `bound`, or to the last.
+pub(super) fn frame_span(
+    times_s: &[f64],
+    bound: Option<ArrivalBound>,
+    mut read: impl FnMut(usize) -> Result<f64, GridError>,
+) -> Result<std::ops::Range<usize>, GridError> {
+    let first = times_s.partition_point(|&t| t <= 0.0).saturating_sub(1);
+    let mut peak: f64 = 0.0;
+    for (k, &t) in times_s.iter().enumerate().skip(first) {
+        peak = peak.max(read(k)?);
+        if let Some(b) = bound
+            && peak < b.speed_mps
+            && t >= b.length_m / (b.speed_mps - peak)
+        {
+            return Ok(first..k + 1);
+        }
+    }
+    Ok(first..times_s.len())
+}
+
+/// The fastest node of `u`, `v` (m/s), land (NaN) left out.
+pub(super) fn peak_speed(u: &[f64], v: &[f64]) -> f64 {
+    u.iter()
+        .zip(v)
+        .filter(|(a, b)| !a.is_nan() && !b.is_nan())
+        .map(|(a, b)| a.hypot(*b))
+        .fold(0.0, f64::max)
 }
 
 /// `mission.start_time` as a scenario gives it: a date, or seconds on a time axis that has no
@@ -70,15 +115,27 @@ fn quietly<T>(f: impl FnOnce() -> T) -> std::thread::Result<T> {
     out
 }
 
-/// Opens the file, catching a panic of the reader on a malformed one.
-pub(super) fn open(path: &Path) -> Result<(NcFile, Vec<u8>), GridError> {
+/// Opens the file, mapped rather than read whole (a forecast file may be gigabytes; only the
+/// window's pages are touched), catching a panic of the reader on a malformed one. `hash`, if
+/// given, is fed the file's bytes, streamed.
+pub(super) fn open(path: &Path, hash: Option<&mut sha2::Sha256>) -> Result<NcFile, GridError> {
     let key = "current.grid.file";
-    let bytes = std::fs::read(path)
-        .map_err(|e| err(key, format!("cannot read `{}`: {e}", path.display())))?;
-    let copy = bytes.clone();
-    let opened = quietly(move || NcFile::from_vec(copy));
+    let cannot = |e: std::io::Error| err(key, format!("cannot read `{}`: {e}", path.display()));
+    let mut f = std::fs::File::open(path).map_err(cannot)?;
+    if let Some(h) = hash {
+        let mut buf = vec![0u8; 1 << 20];
+        loop {
+            let n = std::io::Read::read(&mut f, &mut buf).map_err(cannot)?;
+            if n == 0 {
+                break;
+            }
+            sha2::Digest::update(h, &buf[..n]);
+        }
+    }
+    let owned = path.to_owned();
+    let opened = quietly(move || NcFile::open(&owned));
     match opened {
-        Ok(Ok(f)) => Ok((f, bytes)),
+        Ok(Ok(f)) => Ok(f),
         Ok(Err(e)) => Err(err(
             key,
             format!("`{}` is not a readable NetCDF file: {e}", path.display()),
@@ -448,6 +505,7 @@ pub(super) fn layout_of(u: &NcVariable) -> Result<Layout, GridError> {
     })
 }
 
+/// Every frame of `var` (one on a steady grid); [`read_frames`] reads some.
 pub(super) fn read_values(
     file: &NcFile,
     var: &NcVariable,
@@ -457,8 +515,34 @@ pub(super) fn read_values(
     yw: (usize, usize),
     key: &str,
 ) -> Result<Values, GridError> {
+    let all = 0..lay.time.map_or(1, |t| lay.shape[t] as usize);
+    read_frames(file, var, lay, depth_index, xw, yw, all, key)
+}
+
+/// Frames `range` of `var` (ignored on a steady grid, which has one).
+#[allow(clippy::too_many_arguments)]
+pub(super) fn read_frames(
+    file: &NcFile,
+    var: &NcVariable,
+    lay: &Layout,
+    depth_index: usize,
+    xw: (usize, usize),
+    yw: (usize, usize),
+    range: std::ops::Range<usize>,
+    key: &str,
+) -> Result<Values, GridError> {
     let units_factor = velocity_units(var, key)?;
-    let frames = lay.time.map_or(1, |t| lay.shape[t] as usize);
+    let range = match lay.time {
+        Some(_) => range,
+        None => 0..1,
+    };
+    let frames = range.len();
+    if frames == 0 {
+        return Ok(Values {
+            data: Vec::new(),
+            frames,
+        });
+    }
     let nx = (xw.1 - xw.0 + 1) as u64;
     let ny = (yw.1 - yw.0 + 1) as u64;
     if (frames as u64).saturating_mul(nx).saturating_mul(ny) > MAX_VALUES {
@@ -474,7 +558,7 @@ pub(super) fn read_values(
     };
     let mut sel = Vec::new();
     if lay.time.is_some() {
-        sel.push(slice(0, frames - 1));
+        sel.push(slice(range.start, range.end - 1));
     }
     if lay.depth.is_some() {
         sel.push(slice(depth_index, depth_index));
@@ -527,6 +611,42 @@ pub(super) fn read_times(
     let base = epoch.unwrap_or(0.0);
     let times = raw.iter().map(|&x| base + x * scale).collect();
     Ok(Some((times, epoch.is_some())))
+}
+
+/// Appends a later file's frame times to the series so far (MODEL.md §17: in time order,
+/// without overlap, all dated or none); returns how many it holds. `key` names the file.
+pub(super) fn append_times(
+    key: &str,
+    series: &mut Option<(Vec<Epoch>, bool)>,
+    more: Option<(Vec<Epoch>, bool)>,
+) -> Result<usize, GridError> {
+    let (Some((t, dated)), Some((before, first_dated))) = (more, series.as_mut()) else {
+        return Err(err(
+            key,
+            "a forecast in several files needs a time axis in every file",
+        ));
+    };
+    if dated != *first_dated {
+        return Err(err(
+            key,
+            "its time axis is dated and the first file's is not, or the reverse",
+        ));
+    }
+    let last = before[before.len() - 1];
+    if t[0] <= last {
+        return Err(err(
+            key,
+            format!(
+                "its first frame ({}) is not after the previous files' last ({}): the files \
+                 must be listed in time order, without overlap",
+                cftime::format(t[0]),
+                cftime::format(last)
+            ),
+        ));
+    }
+    let count = t.len();
+    before.extend(t);
+    Ok(count)
 }
 
 /// The velocity variables of a file, their layout and spatial axes, checked (MODEL.md §15):
@@ -600,8 +720,10 @@ pub fn read(req: &GridRequest) -> Result<Grid, GridError> {
             "a file, or a list of at least one",
         ));
     };
-    let (file, bytes) = open(first_path)?;
-    if let Some(g) = super::cgrid::read_if_curvilinear(req, &file, &bytes)? {
+    use sha2::{Digest, Sha256};
+    let mut hash = Sha256::new();
+    let file = open(first_path, Some(&mut hash))?;
+    if let Some(g) = super::cgrid::read_if_curvilinear(req, &file, &mut hash)? {
         return Ok(g);
     }
     let Velocities {
@@ -701,26 +823,29 @@ pub fn read(req: &GridRequest) -> Result<Grid, GridError> {
     };
     let fxw = file_window(xw, xs.len(), xrev);
     let fyw = file_window(yw, ys.len(), yrev);
-    let read_uv = |file: &NcFile,
-                   uvar: &NcVariable,
-                   vvar: &NcVariable,
-                   lay: &Layout|
-     -> Result<(Values, Values), GridError> {
-        let u = read_values(file, uvar, lay, req.depth_index, fxw, fyw, "current.grid.u")?;
-        let v = read_values(file, vvar, lay, req.depth_index, fxw, fyw, "current.grid.v")?;
-        Ok((u, v))
-    };
-    let (mut uv, mut vv) = read_uv(&file, uvar, vvar, &lay)?;
+    // Units first: a file in the wrong units is named before its times are looked at.
+    velocity_units(uvar, "current.grid.u")?;
+    velocity_units(vvar, "current.grid.v")?;
     let mut times = read_times(&file, &lay)?;
-    use sha2::{Digest, Sha256};
-    let mut hash = Sha256::new();
-    hash.update(&bytes);
     // A forecast in several files (MODEL.md §17): the same grid, frames later file by file.
-    for (k, path) in req.files.iter().enumerate().skip(1) {
-        let key = format!("current.grid.file[{k}]");
-        let (more, more_bytes) = open(path)?;
+    let mut more_files = Vec::new();
+    for path in req.files.iter().skip(1) {
+        let more = open(path, Some(&mut hash))?;
+        more_files.push(more);
+    }
+    // Each file's velocities and how many frames it holds.
+    let mut series = vec![(
+        &file,
+        uvar,
+        vvar,
+        &lay,
+        times.as_ref().map_or(1, |t| t.0.len()),
+    )];
+    for (k, more) in more_files.iter().enumerate() {
+        let key = format!("current.grid.file[{}]", k + 1);
+        let path = &req.files[k + 1];
         let m = velocities(
-            &more,
+            more,
             req.u.as_deref(),
             req.v.as_deref(),
             req.depth_index,
@@ -737,42 +862,41 @@ pub fn read(req: &GridRequest) -> Result<Grid, GridError> {
                 ),
             ));
         }
-        let (Some((t, dated)), Some((before, first_dated))) =
-            (read_times(&more, &m.lay)?, times.as_mut())
-        else {
-            return Err(err(
-                key,
-                "a forecast in several files needs a time axis in every file",
-            ));
-        };
-        if dated != *first_dated {
-            return Err(err(
-                key,
-                "its time axis is dated and the first file's is not, or the reverse",
-            ));
-        }
-        let last = before[before.len() - 1];
-        if t[0] <= last {
-            return Err(err(
-                key,
-                format!(
-                    "its first frame ({}) is not after the previous files' last ({}): the \
-                     files must be listed in time order, without overlap",
-                    cftime::format(t[0]),
-                    cftime::format(last)
-                ),
-            ));
-        }
-        let (u, v) = read_uv(&more, m.uvar, m.vvar, &m.lay)?;
-        uv.data.extend(u.data);
-        uv.frames += u.frames;
-        vv.data.extend(v.data);
-        vv.frames += v.frames;
-        before.extend(t);
-        hash.update(&more_bytes);
+        let count = append_times(&key, &mut times, read_times(more, &m.lay)?)?;
+        // The layout is the first file's (the same dimensions), with this file's frames.
+        series.push((more, m.uvar, m.vvar, &lay, count));
     }
 
     let (start, dated, times_s) = mission_start(req, times)?;
+    // The frames the mission needs, one read at a time (MODEL.md §17).
+    let mut uv = Values {
+        data: Vec::new(),
+        frames: 0,
+    };
+    let mut vv = Values {
+        data: Vec::new(),
+        frames: 0,
+    };
+    let span = frame_span(&times_s, req.arrival_bound, |k| {
+        let (mut f, mut local) = (0, k);
+        while local >= series[f].4 {
+            local -= series[f].4;
+            f += 1;
+        }
+        let (file, uvar, vvar, lay, _) = series[f];
+        let one = local..local + 1;
+        let d = req.depth_index;
+        let u = read_frames(file, uvar, lay, d, fxw, fyw, one.clone(), "current.grid.u")?;
+        let v = read_frames(file, vvar, lay, d, fxw, fyw, one, "current.grid.v")?;
+        let peak = peak_speed(&u.data, &v.data);
+        uv.data.extend(u.data);
+        uv.frames += 1;
+        vv.data.extend(v.data);
+        vv.frames += 1;
+        Ok(peak)
+    })?;
+    let times_s = times_s[span.clone()].to_vec();
+    let frames_in_files = series.iter().map(|s| s.4).sum::<usize>();
 
     // Re-order the window into increasing x and y, and find land.
     let (nx, ny) = (xw.1 - xw.0 + 1, yw.1 - yw.0 + 1);
@@ -846,6 +970,7 @@ pub fn read(req: &GridRequest) -> Result<Grid, GridError> {
         land_nodes,
         clamp_to: req.extent,
         curvilinear: None,
+        frames_read: FramesRead::new(span.start, frames, frames_in_files),
     })
 }
 
@@ -939,7 +1064,7 @@ pub(super) fn time_range(times: Option<(Vec<Epoch>, bool)>) -> Option<[String; 2
 /// What a user checks before writing a scenario for a file: `asdplan grid-info`.
 pub fn inspect(path: &Path, depth_index: usize) -> Result<GridInfo, GridError> {
     // No scenario is involved: a file that cannot be opened is named, not a scenario key.
-    let (file, _) = open(path).map_err(|e| err("file", e.message))?;
+    let file = open(path, None).map_err(|e| err("file", e.message))?;
     let vars = file
         .variables()
         .map_err(|e| err("current.grid.file", e.to_string()))?;
