@@ -4,6 +4,7 @@
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use plotters::style::colors::colormaps::ViridisRGB;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use crate::evaluation::cpu::PathTrace;
 
@@ -276,6 +277,80 @@ pub fn plan_svg_with_references(
     svg
 }
 
+/// What a plan figure's axes are: east/north in MODEL.md's frame (and §15's about
+/// `origin_lonlat`), but a projected grid's own X/Y, which may be turned from north
+/// (NorKyst's are 65 degrees); with a grid mapping, the angle from +Y to true north at the
+/// domain's centre, which a north arrow shows.
+struct Axes {
+    names: [&'static str; 2],
+    north_deg: Option<f64>,
+}
+
+impl Axes {
+    fn of(scenario: &Scenario) -> Axes {
+        let projected = scenario
+            .current
+            .grid
+            .as_ref()
+            .is_some_and(|g| !g.origin.geographic);
+        let centre = [scenario.domain.width / 2.0, scenario.domain.height / 2.0];
+        match &scenario.georef {
+            Some(g @ crate::model::geo::Georef::Mapped { .. }) => Axes {
+                names: ["grid X (km)", "grid Y (km)"],
+                north_deg: g.north_deg(centre).ok(),
+            },
+            _ if projected => Axes {
+                names: ["grid X (km)", "grid Y (km)"],
+                north_deg: None,
+            },
+            _ => Axes {
+                names: ["east (km)", "north (km)"],
+                north_deg: None,
+            },
+        }
+    }
+}
+
+/// A north arrow on a white disc in the plot's upper left corner (S and D, often at the
+/// lower left and upper right, stay clear), `deg` clockwise from +Y.
+fn north_arrow(
+    chart: &mut Chart<'_, '_>,
+    ext: [f64; 4],
+    km: f64,
+    deg: f64,
+) -> Result<(), Box<dyn std::error::Error>> {
+    let (w, h) = ((ext[1] - ext[0]) * km, (ext[3] - ext[2]) * km);
+    let len = 0.045 * w.min(h);
+    let centre = (ext[0] * km + 2.0 * len, ext[3] * km - 2.0 * len);
+    chart.draw_series([Polygon::new(
+        circle([centre.0 / km, centre.1 / km], 1.7 * len / km, km),
+        WHITE.mix(0.85).filled(),
+    )])?;
+    let (sa, ca) = deg.to_radians().sin_cos();
+    let tip = (centre.0 + len * sa, centre.1 + len * ca);
+    let tail = (centre.0 - len * sa, centre.1 - len * ca);
+    // The head's two barbs, 25 degrees either side of the shaft, a third of its length.
+    let barb = |turn: f64| {
+        let (s, c) = (deg + 180.0 + turn).to_radians().sin_cos();
+        (tip.0 + 0.6 * len * s, tip.1 + 0.6 * len * c)
+    };
+    let style = BLACK.stroke_width(2);
+    chart.draw_series([
+        PathElement::new(vec![tail, tip], style),
+        PathElement::new(vec![barb(-25.0), tip, barb(25.0)], style),
+    ])?;
+    let label = (centre.0 + 1.3 * len * sa, centre.1 + 1.3 * len * ca);
+    chart.draw_series([Text::new(
+        "N",
+        label,
+        ("sans-serif", 14)
+            .into_font()
+            .color(&BLACK)
+            .pos(Pos::new(HPos::Center, VPos::Center)),
+    )])?;
+    Ok(())
+}
+
 fn draw_plan(
     scenario: &Scenario,
     paths: &[PlotPath],
@@ -332,10 +407,11 @@ fn draw_plan(
         .x_label_area_size(MAP_X_LABELS)
         .y_label_area_size(MAP_Y_LABELS)
         .build_cartesian_2d(ext[0] * km..ext[1] * km, ext[2] * km..ext[3] * km)?;
+    let axes = Axes::of(scenario);
     chart
         .configure_mesh()
-        .x_desc("east (km)")
-        .y_desc("north (km)")
+        .x_desc(axes.names[0])
+        .y_desc(axes.names[1])
         .x_label_formatter(&|x| format!("{x:.0}"))
         .y_label_formatter(&|y| format!("{y:.0}"))
         .disable_mesh()
@@ -514,6 +590,10 @@ fn draw_plan(
             chart.draw_series(LineSeries::new(path_km(pts, km), style))?;
             keys.push((p.label.clone(), Mark::Line(style)));
         }
+    }
+
+    if let Some(a) = axes.north_deg {
+        north_arrow(&mut chart, ext, km, a)?;
     }
 
     let (s, g) = (scenario.start, scenario.goal);
@@ -889,6 +969,28 @@ mod tests {
         assert_eq!(scheme_colour("QPSO-ASD", 3), RGBColor(200, 30, 30));
         assert_eq!(scheme_colour("GRAPH (refined)", 3), PATH_COLOURS[3]);
         assert_ne!(OBSTACLE, scheme_colour("QPSO-ASD", 0));
+    }
+
+    #[test]
+    fn a_projected_grid_is_drawn_on_its_own_axes_with_north_marked() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let load = |p: &str| Scenario::load(&root.join(p)).unwrap();
+        // NorKyst-like polar stereographic: +Y is about 65 degrees from north there.
+        let norkyst = load("tests/data/grids/norkyst.toml");
+        let a = Axes::of(&norkyst);
+        assert_eq!(a.names, ["grid X (km)", "grid Y (km)"]);
+        let centre = [norkyst.domain.width / 2.0, norkyst.domain.height / 2.0];
+        let want = norkyst.georef.as_ref().unwrap().north_deg(centre).unwrap();
+        assert_eq!(a.north_deg, Some(want));
+        assert!((60.0..70.0).contains(&want.abs()), "{want}");
+        let svg = plan_svg(&norkyst, &[]);
+        assert!(svg.contains("grid X (km)") && svg.contains(">\nN\n<"));
+        // Projected without a mapping: X/Y, north unknown; §15's frame: east/north.
+        let plain = Axes::of(&load("tests/data/grids/projected-offset.toml"));
+        assert_eq!((plain.names[0], plain.north_deg), ("grid X (km)", None));
+        let gyre = load("scenarios/double-gyre.toml");
+        assert_eq!(Axes::of(&gyre).names, ["east (km)", "north (km)"]);
+        assert!(!plan_svg(&gyre, &[]).contains(">\nN\n<"));
     }
 
     #[test]
