@@ -57,12 +57,21 @@ impl CurrentSource {
     /// What one lookup of this current costs, in vortex terms (~1 ns each on one core):
     /// what the `auto` preset sizes its budget by. A grid's bilinear lookup (two bisections,
     /// eight loads) counts as 16, 24 when it varies in time (the segments are then timed one
-    /// after another): measured, 30 ns a segment on the double-gyre scenario.
+    /// after another): measured, 30 ns a segment on the double-gyre scenario. A curvilinear
+    /// grid's lookup (a bucket's candidate quadrilaterals, each an inverse bilinear solve)
+    /// costs three times as much: measured (`asdplan bench --backend cpu --pop 2000`),
+    /// 6.0e6 segments/s on the curvilinear and croco fixtures against 1.6-1.9e7 on the
+    /// rectilinear ones of the same size and frames.
     pub fn lookup_terms(&self) -> usize {
         let grid = match &self.grid {
             None => 0,
-            Some(g) if g.is_steady() => 16,
-            Some(_) => 24,
+            Some(g) => {
+                let rectilinear = if g.is_steady() { 16 } else { 24 };
+                match g.curvilinear {
+                    Some(_) => 3 * rectilinear,
+                    None => rectilinear,
+                }
+            }
         };
         self.vortices.len() + grid
     }
