@@ -239,7 +239,7 @@ class CurviGrid:
         dom = scenario["domain"]
         self.cell = dom.get("cell_size_m", 1000.0)
         self.width, self.height = dom["width"], dom["height"]
-        lon0, lat0 = dom["origin_lonlat"]
+        cartesian = "x_rho" in nc.variables and int(np.asarray(nc["spherical"][...])) == 0
         depth = g.get("depth_index", 0)
 
         def take(var):
@@ -257,7 +257,7 @@ class CurviGrid:
             lat_name = [n for n in u.coordinates.split() if "lat" in n][0]
             lon, lat = nc[lon_name][:], nc[lat_name][:]
         else:
-            lon, lat = nc["lon_rho"][:], nc["lat_rho"][:]
+            lon, lat = (nc["x_rho"][:], nc["y_rho"][:]) if cartesian else (nc["lon_rho"][:], nc["lat_rho"][:])
             ny, nx = lon.shape
             uu = np.full((ua.shape[0], ny, nx), np.nan)
             vv = np.full((ua.shape[0], ny, nx), np.nan)
@@ -271,9 +271,16 @@ class CurviGrid:
             self.v = uu * np.sin(ang) + vv * np.cos(ang)
         lon = np.asarray(lon, dtype=np.float64)
         lat = np.asarray(lat, dtype=np.float64)
-        # MODEL.md §15's equirectangular about the origin, node by node.
-        self.X = ((lon - lon0 + 540.0) % 360.0 - 180.0) * math.pi / 180 * R * math.cos(math.radians(lat0)) / self.cell
-        self.Y = (lat - lat0) * math.pi / 180 * R / self.cell
+        if cartesian:
+            # Metres from domain.origin_xy (MODEL.md §17).
+            x0, y0 = dom.get("origin_xy", [0.0, 0.0])
+            self.X = (lon - x0) / self.cell
+            self.Y = (lat - y0) / self.cell
+        else:
+            # MODEL.md §15's equirectangular about the origin, node by node.
+            lon0, lat0 = dom["origin_lonlat"]
+            self.X = ((lon - lon0 + 540.0) % 360.0 - 180.0) * math.pi / 180 * R * math.cos(math.radians(lat0)) / self.cell
+            self.Y = (lat - lat0) * math.pi / 180 * R / self.cell
         self.land = np.isnan(self.u).any(axis=0) | np.isnan(self.v).any(axis=0)
         ny, nx = self.X.shape
         c = [self.X[:-1, :-1], self.X[:-1, 1:], self.X[1:, :-1], self.X[1:, 1:]]

@@ -24,7 +24,8 @@
   curvilinear.nc, a NEMO-like curvilinear lon/lat grid (2-D nav_lon/nav_lat, no 1-D axes,
   rotated 25 degrees and bent; curvilinear-a.nc / curvilinear-b.nc, its first two frames
   and its last: a curvilinear forecast in two files), and croco.nc, a CROCO-like C-grid (u on eta_rho x xi_u, v on
-  eta_v x xi_rho, s-levels, mask_rho, a varying `angle`, time in plain seconds);
+  eta_v x xi_rho, s-levels, mask_rho, a varying `angle`, time in plain seconds), and
+  croco-xy.nc, the same on x_rho/y_rho metres with `spherical = 0` (an idealised ROMS run);
   tidal.nc, two days of hourly tidal frames for a mission of hours (the reader keeps the
   frames from the start to its bound on the arrival, MODEL.md §17).
 
@@ -396,9 +397,10 @@ def write_curvilinear(name="curvilinear", frames=slice(None)):
     print("wrote", path, os.path.getsize(path), "bytes")
 
 
-def write_croco(name="croco", fault=None):
+def write_croco(name="croco", fault=None, cartesian=False):
     """The C-grid fixture; `fault` "fold" swaps two nodes' positions (cells that fold),
-    "shape" gives v one xi point too few (a C-grid whose shapes do not fit), both in bad/."""
+    "shape" gives v one xi point too few (a C-grid whose shapes do not fit), both in bad/;
+    `cartesian`, an idealised ROMS run's: `spherical = 0` and x_rho/y_rho in metres."""
     lon, lat, X, Y = curvi_nodes(28, 26, -3.0, 47.0, 1000.0, -20.0, 1.0, -14.0, -6.0)
     if fault == "fold":
         lon[10, 10], lon[10, 11] = lon[10, 11], lon[10, 10]
@@ -417,11 +419,17 @@ def write_croco(name="croco", fault=None):
         t = nc.createVariable("time", "f8", ("time",))
         t.units = "second"
         t[:] = secs
-        for name, vals in (("lon_rho", lon), ("lat_rho", lat), ("mask_rho", mask), ("angle", angle)):
+        where = (("x_rho", X * 1000.0), ("y_rho", Y * 1000.0)) if cartesian else \
+            (("lon_rho", lon), ("lat_rho", lat))
+        for name, vals in where + (("mask_rho", mask), ("angle", angle)):
             var = nc.createVariable(name, "f8", ("eta_rho", "xi_rho"))
             var[:] = vals
-        nc["lon_rho"].standard_name = "longitude"
-        nc["lat_rho"].standard_name = "latitude"
+        if cartesian:
+            nc.createVariable("spherical", "i4", ())[...] = 0
+            nc["x_rho"].units = nc["y_rho"].units = "meter"
+        else:
+            nc["lon_rho"].standard_name = "longitude"
+            nc["lat_rho"].standard_name = "latitude"
         nc["angle"].units = "radians"
         # Velocities along xi/eta at the u and v points, s-levels bottom (0) to surface (2).
         Xu, Yu = 0.5 * (X[:, :-1] + X[:, 1:]), 0.5 * (Y[:, :-1] + Y[:, 1:])
@@ -549,6 +557,7 @@ if __name__ == "__main__":
     write_curvilinear("curvilinear-a", slice(0, 2))
     write_curvilinear("curvilinear-b", slice(2, 3))
     write_croco()
+    write_croco("croco-xy", cartesian=True)
     write_croco("bad/croco_fold", "fold")
     write_croco("bad/croco_shape", "shape")
     write_bad()

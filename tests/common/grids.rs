@@ -24,7 +24,7 @@ pub const FIXTURES: [&str; 6] = [
 
 /// Curvilinear grids and C-grids (MODEL.md §17), listed apart: their reference values are
 /// the same kind, but a test may ask for one layout or the other.
-pub const CURVILINEAR: [&str; 2] = ["curvilinear", "croco"];
+pub const CURVILINEAR: [&str; 3] = ["curvilinear", "croco", "croco-xy"];
 
 pub fn load(name: &str) -> (Scenario, Vec<f64>, usize) {
     let s = Scenario::load(&data(&format!("{name}.toml"))).unwrap();
