@@ -225,7 +225,8 @@ pub struct SearchArgs {
     /// Restart an island from a fresh population (keeping the best) when it stalls.
     #[arg(long, num_args = 0..=1, require_equals = true, default_missing_value = "true", value_name = "BOOL")]
     pub restarts: Option<bool>,
-    /// Polish the best path with L-BFGS over its genes at the end.
+    /// Polish at the end: each epoch's best, then up to the best few distinct candidates,
+    /// by L-BFGS then CMA-ES over their genes.
     #[arg(long, num_args = 0..=1, require_equals = true, default_missing_value = "true", value_name = "BOOL")]
     pub polish: Option<bool>,
     /// First population: `random` (MODEL.md §7) or `baseline` (seeded with the graph

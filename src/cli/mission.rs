@@ -29,11 +29,6 @@ pub struct MissionArgs {
     /// Re-plan every this many seconds of mission time; without it the plan is flown once.
     #[arg(long, value_name = "SECONDS")]
     pub replan_every: Option<f64>,
-    /// Plan around every observed obstacle with this much room to spare, metres (MODEL.md
-    /// §16 says 0: the planner may then pass a disc at its very edge, where rounding decides
-    /// whether the truth sees a collision; a few metres make the re-planned path robust).
-    #[arg(long, default_value_t = 0.0, value_name = "METRES")]
-    pub clearance: f64,
     /// At every re-plan also plan from scratch at the same budget and record its predicted
     /// arrival beside the warm start's (twice the planning time; the warm plan is flown).
     #[arg(long)]
@@ -50,7 +45,6 @@ pub fn run(a: MissionArgs) -> Result<()> {
     let options = MissionOptions {
         plan: a.plan.options(&forecast)?,
         replan_every_s: a.replan_every,
-        clearance_m: a.clearance,
         also_cold: a.also_cold,
     };
     let mut ev = make_evaluator(a.plan.run.backend(), &forecast)?;
@@ -68,7 +62,6 @@ pub fn run(a: MissionArgs) -> Result<()> {
         }) => {
             let flag = match option {
                 "replan_every_s" => "--replan-every",
-                "clearance_m" => "--clearance",
                 other => other,
             };
             bail!("{flag}: expected {expected}, got {got}");

@@ -31,7 +31,7 @@ use asdplan::{Evaluator, Scenario};
 #[command(
     name = "asdplan",
     version,
-    about = "Time-optimal AUV path planning (ASD, GA, QPSO)"
+    about = "Time-optimal AUV path planning: GA, QPSO or CMA-ES over the FS, CC, ASD or open schemes, against a graph baseline"
 )]
 pub struct Cli {
     #[command(subcommand)]
@@ -44,7 +44,7 @@ pub enum Command {
     Eval(eval::EvalArgs),
     /// Write a scenario file with randomly placed vortices.
     Generate(generate::GenerateArgs),
-    /// Plan a path with GA or QPSO over the FS, CC or ASD scheme.
+    /// Plan a path: GA, QPSO or CMA-ES over the FS, CC, ASD or open scheme, or the graph baseline alone.
     Plan(plan::PlanArgs),
     /// Measure evaluator throughput on random ASD populations.
     Bench(bench::BenchArgs),
@@ -139,11 +139,40 @@ fn progress(len: u64, quiet: bool, what: &str) -> indicatif::ProgressBar {
 pub(crate) struct Progress {
     quiet: bool,
     bar: Option<indicatif::ProgressBar>,
+    /// How the preset's choice is said before the search (`plan`'s summary line).
+    describe_choice: Option<DescribeChoice>,
 }
+
+type DescribeChoice = Box<dyn Fn(&asdplan::planning::Choice) -> String>;
 
 impl Progress {
     pub(crate) fn new(quiet: bool) -> Progress {
-        Progress { quiet, bar: None }
+        Progress {
+            quiet,
+            bar: None,
+            describe_choice: None,
+        }
+    }
+
+    /// Says the preset's choice as `describe` words it, before the search runs.
+    pub(crate) fn saying_the_choice(
+        mut self,
+        describe: impl Fn(&asdplan::planning::Choice) -> String + 'static,
+    ) -> Progress {
+        self.describe_choice = Some(Box::new(describe));
+        self
+    }
+
+    /// A line on stderr, above any bar; none with `--quiet`.
+    fn say(&mut self, line: &str) {
+        if self.quiet || line.is_empty() {
+            return;
+        }
+        let line = format!("asdplan: {}", line.trim_end());
+        match &self.bar {
+            Some(b) => b.suspend(|| eprintln!("{line}")),
+            None => eprintln!("{line}"),
+        }
     }
 
     fn clear(&mut self) {
@@ -186,6 +215,17 @@ impl Observer for Progress {
 
     fn finish(&mut self) {
         self.clear();
+    }
+
+    fn chose(&mut self, choice: &asdplan::planning::Choice) {
+        if let Some(describe) = &self.describe_choice {
+            let line = describe(choice);
+            self.say(&line);
+        }
+    }
+
+    fn note(&mut self, line: &str) {
+        self.say(line);
     }
 
     fn warning(&mut self, message: &str) {

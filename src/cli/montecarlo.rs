@@ -62,6 +62,7 @@ pub struct MergeArgs {
 }
 
 pub fn run(a: MonteCarloArgs) -> Result<()> {
+    let command_started = std::time::Instant::now();
     let scenario = load(&a.scenario)?;
     let shard = match &a.shard {
         Some(s) => Shard::parse(s)?,
@@ -122,6 +123,7 @@ pub fn run(a: MonteCarloArgs) -> Result<()> {
         Ok(())
     })?;
     bar.finish_and_clear();
+    let runs_s = started.elapsed().as_secs_f64();
     let all = montecarlo::read_runs(&log_path)?;
     let (rows, files) = montecarlo::summary_artifacts(&scenario.name, &all, baseline.as_ref());
     output::write_all(out, &files)?;
@@ -131,11 +133,13 @@ pub fn run(a: MonteCarloArgs) -> Result<()> {
     }
     names.extend(files);
     let mut text = format!(
-        "{} runs on {} ({}), {:.1} s wall; wrote {}\n",
+        "{} runs on {} ({}), {:.1} s wall in all (the runs' {:.1} s, the baseline and the \
+         files included); wrote {}\n",
         jobs.len() - already,
         scenario.name,
         ev.describe(),
-        started.elapsed().as_secs_f64(),
+        command_started.elapsed().as_secs_f64(),
+        runs_s,
         output::describe(out, &names)
     );
     if let Some(b) = &baseline {
@@ -146,7 +150,7 @@ pub fn run(a: MonteCarloArgs) -> Result<()> {
                 .map_or("infeasible".into(), |f| format!("{f:.1} s"))
         );
     }
-    text += &montecarlo::summary_csv(&rows);
+    text += &montecarlo::summary_text(&rows);
     emit(None, &text)
 }
 
@@ -175,5 +179,5 @@ pub fn merge(a: MergeArgs) -> Result<()> {
     let (rows, files) = merged.artifacts()?;
     output::write_all(&a.out, &files)
         .with_context(|| format!("merging into {}", a.out.display()))?;
-    emit(None, &montecarlo::summary_csv(&rows))
+    emit(None, &montecarlo::summary_text(&rows))
 }

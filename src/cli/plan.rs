@@ -14,7 +14,8 @@ use asdplan::output::{self, json_text};
 use asdplan::planning::graph::Baseline;
 use asdplan::planning::opt::{Algorithm, RunResult, StopRule};
 use asdplan::planning::{
-    self, BudgetSource, Choice, Init, PlanOptions, PlanResult, PlannerError, SearchOptions,
+    self, BudgetSource, Choice, Init, Observer as _, PlanOptions, PlanResult, PlannerError,
+    SearchOptions,
 };
 
 use super::args::{
@@ -27,19 +28,21 @@ use super::{NoFeasiblePath, Progress, emit, make_evaluator};
 pub struct PlanArgs {
     /// Scenario file (TOML).
     pub scenario: PathBuf,
-    /// An optimizer of the registry (`ga`, `qpso`, `cmaes`), or `graph` (the deterministic baseline
-    /// every result is compared with). Default: the preset's (`auto`: qpso; `paper`: ga).
+    /// An optimizer of the registry (`ga`, `qpso`, `cmaes`), or, for `plan` alone, `graph` (the
+    /// deterministic baseline every result is compared with). Default: the preset's (`auto`:
+    /// qpso; `paper`: ga).
     #[arg(long, value_parser = plan_algorithm_names())]
     pub algo: Option<String>,
-    /// Control-point scheme (MODEL.md §7). Default: the preset's (`auto`: fs with the
-    /// bearing bounds opened to a full turn; `paper`: asd).
+    /// Control-point scheme (MODEL.md §7). Default: the preset's (`auto`: open, FS with room
+    /// to go round, between the bearings of the baseline's route; `paper`: asd).
     #[arg(long, value_enum)]
     pub scheme: Option<SchemeArg>,
     #[command(flatten)]
     pub run: RunArgs,
     #[command(flatten)]
     pub search: SearchArgs,
-    /// Print result.json instead of the summary.
+    /// Print the result's JSON instead of the summary (`plan`: result.json; `mission`:
+    /// mission.json).
     #[arg(long)]
     pub json: bool,
     /// Skip the graph baseline: no gap, and no baseline seeds (the `auto` preset then
@@ -47,6 +50,12 @@ pub struct PlanArgs {
     /// `--no-gap` is accepted too.
     #[arg(long, visible_alias = "no-gap")]
     pub no_baseline: bool,
+    /// Room kept around every obstacle's disc while searching, metres (default: 1e-3 cells,
+    /// MODEL.md §12's near-boundary band). The answer is judged by the f64 CPU evaluator on
+    /// the discs as they are, so it stays clear whichever backend searched; a mission's
+    /// re-plans keep this room around the obstacles they observed.
+    #[arg(long, value_name = "METRES")]
+    pub clearance: Option<f64>,
     #[command(flatten)]
     pub graph: GraphArgs,
 }
@@ -91,6 +100,7 @@ impl PlanArgs {
                     InitArg::Baseline => Init::Baseline,
                 }),
             },
+            clearance_m: self.clearance,
             baseline: if self.no_baseline {
                 None
             } else {
@@ -170,7 +180,9 @@ pub fn run(a: PlanArgs) -> Result<()> {
     let (scenario, (file, ev)) = on_needed_frames(&a.scenario, |scenario| {
         let options = a.options(scenario)?;
         let mut ev = make_evaluator(a.run.backend(), scenario)?;
-        let mut observer = Progress::new(a.run.quiet);
+        let asked = (a.algo.is_some(), a.scheme.is_some());
+        let mut observer =
+            Progress::new(a.run.quiet || a.json).saying_the_choice(move |c| described(c, asked));
         let file = planning::plan_with(scenario, &options, ev.as_mut(), &mut observer)
             .map_err(flag_error)?;
         Ok((file, ev))
@@ -190,7 +202,8 @@ pub fn run(a: PlanArgs) -> Result<()> {
     let text = if a.json {
         json_text(&file)
     } else {
-        let preset = if a.search.preset == Preset::Auto {
+        // Said on stderr before the search; here only when --quiet kept it from there.
+        let preset = if a.search.preset == Preset::Auto && a.run.quiet {
             described(&detail.choice, (a.algo.is_some(), a.scheme.is_some()))
         } else {
             String::new()
@@ -267,8 +280,20 @@ fn summary(
         ),
         None => String::new(),
     };
+    // The answer is the f64 CPU's: say so when another evaluator searched, or when the CPU
+    // overruled the search's best.
+    let confirmed = match &file.confirmation {
+        Some(c) if !c.search_best_confirmed => format!(
+            "the CPU (f64) refuted the search's best; the answer is the best of its {} ranked              candidates it confirmed\n",
+            c.candidates
+        ),
+        Some(c) if !c.searched_on.starts_with("cpu") => {
+            "the answer is confirmed by the CPU (f64)\n".to_string()
+        }
+        _ => String::new(),
+    };
     let files = written.map_or(String::new(), |w| format!("wrote {w}\n"));
-    head + &best + &conv + &gap + &files
+    head + &best + &conv + &gap + &confirmed + &files
 }
 
 /// `plan --algo graph`: the baseline alone, with its three paths.
@@ -296,20 +321,20 @@ fn graph_plan(a: &PlanArgs) -> Result<()> {
             ignored.join(", ")
         );
     }
-    let (scenario, b) =
-        on_needed_frames(
-            &a.scenario,
-            |scenario| match asdplan::planning::graph::baseline(
-                scenario,
-                &a.graph.checked(scenario)?,
-            ) {
-                Ok(b) => Ok(b),
-                Err(e @ asdplan::planning::graph::GraphError::NoPath { .. }) => {
-                    Err(NoFeasiblePath(e.to_string()).into())
-                }
-                Err(e) => Err(e.into()),
-            },
-        )?;
+    let (scenario, b) = on_needed_frames(&a.scenario, |scenario| {
+        let settings = a.graph.checked(scenario)?;
+        let mut spinner = Progress::new(a.run.quiet || a.json);
+        spinner.stage("graph baseline (lattice search, refinement, spline fit)");
+        let b = asdplan::planning::graph::baseline(scenario, &settings);
+        spinner.finish();
+        match b {
+            Ok(b) => Ok(b),
+            Err(e @ asdplan::planning::graph::GraphError::NoPath { .. }) => {
+                Err(NoFeasiblePath(e.to_string()).into())
+            }
+            Err(e) => Err(e.into()),
+        }
+    })?;
     let scenario = &scenario;
     let id = ScenarioId::of(scenario);
     let file = GraphResultFile::new(scenario, id, &b);

@@ -187,18 +187,9 @@ pub fn fly(truth: &Context, points: &[[f64; 2]], t0: f64, until: f64) -> Leg {
 /// The scenario a re-plan at epoch `t_k` (s of mission time) sees, with the vehicle at `at`
 /// (cells), MODEL.md §16: start there; every obstacle as observed then (centre and
 /// velocity as the truth has them at `t_k`, `sigma` as in the truth, growth as in the
-/// forecast); the forecast's current from `t_k` on. The new plan's `t = 0` is `t_k`.
-///
-/// `clearance_cells` widens every observed disc's radius by that much (its `sigma` by
-/// half): an optimizer drives a path onto the edge of the disc it passes, where rounding
-/// alone decides whether the truth calls it a collision. 0 is MODEL.md §16 exactly.
-pub fn observe(
-    forecast: &Scenario,
-    truth: &Scenario,
-    t_k: f64,
-    at: [f64; 2],
-    clearance_cells: f64,
-) -> Scenario {
+/// forecast); the forecast's current from `t_k` on. The new plan's `t = 0` is `t_k`. (The
+/// plan keeps its clearance around the observed discs: `PlanOptions::clearance_m`.)
+pub fn observe(forecast: &Scenario, truth: &Scenario, t_k: f64, at: [f64; 2]) -> Scenario {
     let mut s = forecast.clone();
     s.start = at;
     let bearing = s.goal_bearing_deg();
@@ -212,7 +203,7 @@ pub fn observe(
             let (centre, _) = t.disc_at(t_k, cell);
             Obstacle {
                 center: centre,
-                sigma: t.sigma + 0.5 * clearance_cells,
+                sigma: t.sigma,
                 growth_mps: f.growth_mps,
                 velocity_mps: t.velocity_mps,
             }
@@ -237,10 +228,6 @@ pub struct MissionOptions {
     pub plan: PlanOptions,
     /// Re-plan every this many seconds of mission time; `None` flies the first plan alone.
     pub replan_every_s: Option<f64>,
-    /// Room to spare around every observed obstacle, metres (MODEL.md §16 says 0: the
-    /// planner may then pass a disc at its very edge, where rounding decides whether the
-    /// truth sees a collision).
-    pub clearance_m: f64,
     /// At every re-plan also plan from scratch at the same budget and record its predicted
     /// arrival beside the warm start's (the warm plan is flown).
     pub also_cold: bool,
@@ -344,14 +331,6 @@ fn check_options(options: &MissionOptions) -> Result<(), MissionError> {
             got: dt,
         });
     }
-    let clearance_m = options.clearance_m;
-    if !(clearance_m.is_finite() && clearance_m >= 0.0) {
-        return Err(MissionError::Option {
-            option: "clearance_m",
-            expected: "metres >= 0",
-            got: clearance_m,
-        });
-    }
     Ok(())
 }
 
@@ -379,13 +358,13 @@ pub fn run_with(
 ) -> Result<MissionResult, MissionError> {
     let started = Instant::now();
     check_options(options)?;
-    let clearance_m = options.clearance_m;
     check_pair(forecast, truth).map_err(|cause| MissionError::Pair {
         file: ScenarioId::of(truth).file,
         cause,
     })?;
     let truth_ctx = Context::new(truth);
-    let mut plan_on = |scenario: &Scenario, warm: Vec<Vec<f64>>| {
+    let mut plan_on = |scenario: &Scenario, warm: Vec<Vec<f64>>, note: &str| {
+        observer.note(note);
         ev.set_scenario(scenario)?;
         let opts = PlanOptions {
             warm_starts: warm,
@@ -395,7 +374,11 @@ pub fn run_with(
     };
 
     // The first plan, on the forecast; flown once as it is, and the start of the mission.
-    let (first, first_detail) = plan_on(forecast, Vec::new())?;
+    let (first, first_detail) = plan_on(
+        forecast,
+        Vec::new(),
+        "mission: the first plan, on the forecast",
+    )?;
     let (first_best, first_trace) = (first_detail.run.best, first_detail.trace);
     if !first_best.feasible() {
         return Err(MissionError::FirstPlanInfeasible(
@@ -441,15 +424,21 @@ pub fn run_with(
             route = rest;
             continue;
         }
-        let clearance = clearance_m / forecast.domain.cell_size_m;
-        let seen = observe(forecast, truth, t, at, clearance);
+        let seen = observe(forecast, truth, t, at);
         let warm = fit_spline(&Context::new(&seen), &rest);
-        let (solved, detail) = plan_on(&seen, vec![warm])?;
+        let epoch = format!(
+            "mission: re-plan {} at {:.0} s of mission time, from ({:.2}, {:.2}) cells",
+            plans.len(),
+            t,
+            at[0],
+            at[1]
+        );
+        let (solved, detail) = plan_on(&seen, vec![warm], &epoch)?;
         let (best, trace) = (detail.run.best, detail.trace);
         let adopt = best.feasible();
         let mut e = entry(t, at, &solved, adopt, true);
         if options.also_cold {
-            let (_, cold) = plan_on(&seen, Vec::new())?;
+            let (_, cold) = plan_on(&seen, Vec::new(), "mission: its cold twin, from scratch")?;
             let b = cold.run.best;
             e.cold_predicted_arrival_s = Some(b.feasible().then_some(t + b.cost_s));
         }
@@ -553,7 +542,7 @@ mod tests {
         let t_hit = leg.track.last().unwrap()[2];
         assert!((t_hit - t_mid).abs() < 0.05 * t_mid, "{t_hit} vs {t_mid}");
         // Observed at t_mid / 2: the obstacle is half way, moving, sigma from the truth.
-        let o = observe(&s, &s, t_mid / 2.0, [10.0, 10.0], 0.0);
+        let o = observe(&s, &s, t_mid / 2.0, [10.0, 10.0]);
         assert!((o.obstacles[0].center[0] - 40.5).abs() < 1e-9);
         assert_eq!(o.obstacles[0].velocity_mps, s.obstacles[0].velocity_mps);
         assert_eq!(o.start, [10.0, 10.0]);

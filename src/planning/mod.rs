@@ -14,10 +14,10 @@ pub mod result;
 
 use std::ops::ControlFlow;
 
-use crate::evaluation::Evaluator;
 use crate::evaluation::backend::{Backend, make_evaluator};
 use crate::evaluation::cpu::{CpuEvaluator, PathTrace};
 use crate::evaluation::gpu::GpuError;
+use crate::evaluation::{Evaluation, Evaluator};
 use crate::model::scenario::{Scenario, ScenarioId};
 use crate::model::schemes::{Encoding, Scheme, SchemeError};
 use crate::planning::graph::{Baseline, GraphError, GraphSettings, Reference};
@@ -27,7 +27,9 @@ use crate::planning::opt::{
 };
 use opt::PAPER_SIZE;
 use preset::AUTO_SIZE;
-pub use result::{GapRecord, HistoryRecord, PathPointRecord, PlanResult, SettingsRecord};
+pub use result::{
+    Confirmation, GapRecord, HistoryRecord, PathPointRecord, PlanResult, SettingsRecord,
+};
 
 /// What a planner run has to say while it works; every method does nothing by default.
 pub trait Observer {
@@ -44,6 +46,10 @@ pub trait Observer {
     fn finish(&mut self) {}
     /// Something the caller should hear about that does not stop the run.
     fn warning(&mut self, _message: &str) {}
+    /// The preset has chosen what to run, before it runs (a search may take minutes).
+    fn chose(&mut self, _choice: &Choice) {}
+    /// A step of a longer job begins: a mission's re-plan at an epoch.
+    fn note(&mut self, _line: &str) {}
 }
 
 /// An observer that hears nothing.
@@ -129,6 +135,26 @@ pub struct PlanOptions {
     /// Paths (the `m` control points, cells) among the search's first guesses: a mission's
     /// re-plan starts from the rest of its previous plan.
     pub warm_starts: Vec<Vec<f64>>,
+    /// Room (metres) the search keeps around every obstacle's disc, so that a path the
+    /// GPU's f32 evaluator finds on a disc's edge is still clear in the f64 answer, and a
+    /// mission's re-plans stay clear of what they observed; the answer itself is judged on
+    /// the discs as they are. `None`: [`DEFAULT_CLEARANCE_CELLS`].
+    pub clearance_m: Option<f64>,
+}
+
+/// The default clearance, cells: MODEL.md §12's near-boundary band (a path within 1e-3 cells
+/// of a disc may be judged either way by two evaluators), which is also what the graph
+/// baseline's refinement keeps (`graph::refine::MARGIN_CELLS`); some fifty times the f32
+/// evaluator's error in where a moving disc is when a path passes (arrival times carry about
+/// 1e-6 relative), and a detour of at most a few tenths of a second.
+pub const DEFAULT_CLEARANCE_CELLS: f64 = 1e-3;
+
+impl PlanOptions {
+    /// [`PlanOptions::clearance_m`] in `scenario`'s cells.
+    pub fn clearance_cells(&self, scenario: &Scenario) -> f64 {
+        self.clearance_m
+            .map_or(DEFAULT_CLEARANCE_CELLS, |m| m / scenario.domain.cell_size_m)
+    }
 }
 
 impl Default for PlanOptions {
@@ -147,6 +173,7 @@ impl Default for PlanOptions {
             baseline: Some(GraphSettings::default()),
             backend: Backend::Auto,
             warm_starts: Vec::new(),
+            clearance_m: None,
         }
     }
 }
@@ -201,6 +228,10 @@ pub enum PlannerError {
     },
     #[error(transparent)]
     Run(PlanError),
+    /// The evaluator could not take the search's scenario (the same `m`, so a defect to
+    /// report), or the CPU could not re-time the answer.
+    #[error("the evaluator: {0}")]
+    Confirm(crate::evaluation::EvalError),
 }
 
 /// Plans on `scenario` with `options`, on an evaluator of `options.backend`, silently.
@@ -266,6 +297,14 @@ pub(crate) fn plan_detailed(
     if options.baseline.is_none() && options.search.init == Some(Init::Baseline) {
         return Err(PlannerError::InitWithoutBaseline);
     }
+    let clearance = options.clearance_cells(scenario);
+    crate::model::setting::require(
+        clearance.is_finite() && clearance >= 0.0,
+        "clearance",
+        "metres >= 0",
+        options.clearance_m.unwrap_or(clearance),
+    )
+    .map_err(|e| PlannerError::Option(e.into()))?;
     if let Some(g) = &options.baseline {
         g.validate(scenario).map_err(PlannerError::Graph)?;
     }
@@ -277,6 +316,7 @@ pub(crate) fn plan_detailed(
     // earns the larger budget.
     let gpu = ev.hardware_gpu();
     let mut choice = choose(scenario, options, gpu, baseline.as_ref().map(|b| &b.0))?;
+    observer.chose(&choice);
     if let Some(search) = &mut choice.search {
         if let Some((b, _)) = &baseline
             && choice.init == Init::Baseline
@@ -306,15 +346,26 @@ pub(crate) fn plan_detailed(
         };
         observer.progress(position, r.best_cost_s)
     };
-    let run = match &choice.search {
-        None => opt::plan(&choice.scenario, &choice.settings, ev, &mut on_iteration),
-        Some(s) => opt::search(&choice.scenario, s, ev, &mut on_iteration),
-    };
+    // The evaluator searches on the preset's scenario (its discs wider by the clearance),
+    // and is given the caller's back after.
+    let searched = ev
+        .set_scenario(&choice.scenario)
+        .map_err(PlannerError::Confirm);
+    let run = searched.and_then(|()| {
+        match &choice.search {
+            None => opt::plan(&choice.scenario, &choice.settings, ev, &mut on_iteration),
+            Some(s) => opt::search(&choice.scenario, s, ev, &mut on_iteration),
+        }
+        .map_err(PlannerError::Run)
+    });
+    let restored = ev.set_scenario(scenario).map_err(PlannerError::Confirm);
     observer.finish();
     for w in ev.take_warnings() {
         observer.warning(&w);
     }
-    let run = run.map_err(PlannerError::Run)?;
+    let run = run?;
+    restored?;
+    let (run, confirmation) = confirm(scenario, &choice, run, ev.describe(), options)?;
     let trace = CpuEvaluator::new(scenario).trace(&run.best_points);
     let mut result = PlanResult::new(
         &choice.scenario,
@@ -323,6 +374,7 @@ pub(crate) fn plan_detailed(
         &run,
         &trace,
     );
+    result.confirmation = Some(confirmation);
     let (baseline, reference) = baseline.unzip();
     result.gap = reference.map(|r| GapRecord::new(&r, run.best.cost_s));
     let detail = PlanDetail {
@@ -332,6 +384,58 @@ pub(crate) fn plan_detailed(
         baseline,
     };
     Ok((result, detail))
+}
+
+/// The answer is the f64 reference's, whatever evaluator searched: MODEL.md §12 lets the
+/// GPU's f32 decide a path on an obstacle's edge either way, but not the path a user flies.
+/// The run's ranked candidates are re-timed by the CPU evaluator on `scenario` (the discs as
+/// they are, no clearance) and the first it finds feasible, in the search's order, is the
+/// answer with the CPU's evaluation; when it finds none, the search's best with the CPU's
+/// verdict. On the CPU the search's best always stands: its clearance only made the search
+/// stricter, and its time does not depend on the discs.
+fn confirm(
+    scenario: &Scenario,
+    choice: &Choice,
+    mut run: RunResult,
+    searched_on: String,
+    options: &PlanOptions,
+) -> Result<(RunResult, Confirmation), PlannerError> {
+    let enc = Encoding::new(&choice.scenario, run.settings.scheme).map_err(|cause| {
+        PlannerError::Scheme {
+            file: scenario.name.clone(),
+            cause,
+        }
+    })?;
+    let n = run.best_points.len();
+    let k = run.finalists.len().max(1);
+    let mut points = vec![0.0; n * k];
+    for (g, p) in run.finalists.iter().zip(points.chunks_mut(n)) {
+        enc.to_points(g, p);
+    }
+    if run.finalists.is_empty() {
+        points.copy_from_slice(&run.best_points);
+    }
+    let mut evals = vec![Evaluation::UNEVALUATED; k];
+    CpuEvaluator::new(scenario)
+        .evaluate(&points, &mut evals)
+        .map_err(PlannerError::Confirm)?;
+    let chosen = evals.iter().position(|e| e.feasible()).unwrap_or(0);
+    let search_best_confirmed = chosen == 0 && evals[0].feasible() == run.best.feasible();
+    if let Some(g) = run.finalists.get(chosen) {
+        run.best_genes = g.clone();
+    }
+    run.best_points = points[chosen * n..(chosen + 1) * n].to_vec();
+    run.best = evals[chosen];
+    Ok((
+        run,
+        Confirmation {
+            searched_on,
+            confirmed_on: "cpu (f64)".into(),
+            candidates: k,
+            search_best_confirmed,
+            clearance_cells: options.clearance_cells(scenario),
+        },
+    ))
 }
 
 /// The preset's choice on `scenario` with `options`: the paper's single run, or a budgeted
@@ -354,6 +458,11 @@ fn choose(
         }
     });
     let mut scenario = scenario.clone();
+    // The search's discs are wider by the clearance (the radius is 2 sigma).
+    let clearance = options.clearance_cells(&scenario);
+    for o in &mut scenario.obstacles {
+        o.sigma += clearance / 2.0;
+    }
     let mut bearings_deg = None;
     if auto && options.scheme.is_none() && have_baseline {
         scenario.path.theta_deg = preset::route_bearings(&scenario, baseline);

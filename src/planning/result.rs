@@ -74,8 +74,29 @@ pub struct PlanResult {
     /// The gap to the graph baseline, when it was computed.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gap: Option<GapRecord>,
+    /// Which evaluator searched and how the f64 CPU evaluator confirmed the answer.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub confirmation: Option<Confirmation>,
     #[serde(skip)]
     pub detail: Option<Box<PlanDetail>>,
+}
+
+/// The answer is the f64 reference's: the search's ranked candidates re-timed on the CPU
+/// (`planning::plan`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Confirmation {
+    /// The evaluator that searched, as `settings.backend` names it.
+    pub searched_on: String,
+    /// The evaluator that judged the answer: the f64 CPU reference.
+    pub confirmed_on: String,
+    /// How many ranked candidates it re-timed (the search's best first).
+    pub candidates: usize,
+    /// Whether the search's own best was confirmed as the search judged it; when not, the
+    /// answer is the next candidate the CPU found feasible (or, with none, the search's
+    /// best with the CPU's verdict).
+    pub search_best_confirmed: bool,
+    /// The clearance (cells) the search kept outside every obstacle's disc.
+    pub clearance_cells: f64,
 }
 
 pub(crate) fn finite(x: f64) -> Option<f64> {
@@ -140,6 +161,7 @@ impl PlanResult {
             wall_s: r.wall_s,
             search: r.search.clone(),
             gap: None,
+            confirmation: None,
             detail: None,
         }
     }

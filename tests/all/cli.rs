@@ -1117,8 +1117,9 @@ fn plan_prints_how_many_candidates_it_polished() {
         out,
     );
     assert!(o.status.success(), "{}", stderr(&o));
+    // The preset's line is said on stderr, before the search.
+    assert!(stderr(&o).contains("up to the 8 best distinct"), "{}", stderr(&o));
     let summary = String::from_utf8(o.stdout).unwrap();
-    assert!(summary.contains("up to the 8 best distinct"), "{summary}");
     let v = json_file(&out.join("result.json"));
     let k = v["search"]["polished_candidates"].as_u64().unwrap();
     assert!(k >= 1, "{}", v["search"]);
@@ -1169,5 +1170,63 @@ fn the_auto_preset_says_what_it_chose_and_what_it_was_asked_to_run() {
     assert!(
         half.starts_with("preset auto ran GA-ASD (the optimizer as asked, its own scheme), "),
         "{half}"
+    );
+    // Without --quiet the choice is said on stderr before the search runs, not again after.
+    let path = scenario("paper-fixed");
+    let o = asdplan!(
+        "plan",
+        path.to_str().unwrap(),
+        "--budget",
+        "2000",
+        "--no-baseline"
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("asdplan: preset auto chose QPSO-ASD, "),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!String::from_utf8_lossy(&o.stdout).contains("preset auto"));
+}
+
+/// `--clearance METRES`: the search keeps that room around every disc, the answer is judged
+/// on the discs as they are by the f64 CPU evaluator, and `result.json` says both.
+#[test]
+fn plan_keeps_its_clearance_and_says_the_cpu_confirmed_the_answer() {
+    let path = scenario("paper-fixed");
+    let p = path.to_str().unwrap();
+    let o = asdplan!(
+        "plan",
+        p,
+        "--budget",
+        "3000",
+        "--no-baseline",
+        "--clearance",
+        "400",
+        "--json"
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let c = &v["confirmation"];
+    assert_eq!(c["confirmed_on"], "cpu (f64)", "{v}");
+    assert!(c["searched_on"].as_str().unwrap().starts_with("cpu"), "{c}");
+    assert_eq!(c["search_best_confirmed"], true);
+    assert_eq!(c["clearance_cells"], 0.4);
+    // 400 m of room: the path is still clear of discs 0.39 cells wider in radius.
+    let cps: Vec<f64> = v["control_points_cells"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|p| [p[0].as_f64().unwrap(), p[1].as_f64().unwrap()])
+        .collect();
+    let mut wider = asdplan::Scenario::load(&path).unwrap();
+    for o in &mut wider.obstacles {
+        o.sigma += 0.39 / 2.0;
+    }
+    let e = asdplan::CpuEvaluator::new(&wider).trace(&cps).evaluation;
+    assert!(e.feasible(), "{:?}", e.failure);
+    assert_bad_input(
+        &asdplan!("plan", p, "--budget", "3000", "--clearance=-1"),
+        &["--clearance", "metres >= 0"],
     );
 }

@@ -140,10 +140,10 @@ fn ship_mission(dt: f64, also_cold: bool) -> (Scenario, Scenario, MissionOptions
     let options = MissionOptions {
         plan: PlanOptions {
             baseline: None,
+            clearance_m: Some(10.0),
             ..small(3000)
         },
         replan_every_s: Some(dt),
-        clearance_m: 10.0,
         also_cold,
     };
     (load("ship-forecast"), load("ship-truth"), options)
@@ -313,10 +313,12 @@ fn a_mission_makes_every_plan_on_one_evaluator() {
         paths: 0,
     };
     let m = mission::run_with(&forecast, &truth, &options, &mut ev, &mut Silent).unwrap();
-    // Each warm re-plan has a cold twin on the same evaluator.
+    // Each warm re-plan has a cold twin on the same evaluator; every plan is set its
+    // scenario by the mission, then its search's (the discs wider by the clearance), then
+    // the mission's back.
     let replans = m.plans.len() - 1;
     assert!(replans >= 2, "{replans}");
-    assert_eq!(ev.scenarios, 1 + 2 * replans);
+    assert_eq!(ev.scenarios, 3 * (1 + 2 * replans));
     let warm: u64 = m.plans.iter().map(|p| p.evaluations).sum();
     assert!(ev.paths > warm, "the cold plans are counted too");
     assert!(

@@ -56,6 +56,7 @@ fn main() -> ExitCode {
         parity::a_population_split_over_several_dispatches_matches_one_dispatch,
         parity::a_two_dimensional_grid_of_workgroups_covers_every_path_once,
         parity::gpu_results_are_deterministic,
+        parity::a_plan_searched_on_the_gpu_is_confirmed_by_the_cpu,
         parity::a_new_scenario_on_the_same_device_costs_as_a_fresh_evaluator,
         parity::the_bench_splits_a_generation_into_host_and_device_time,
         parity::a_ga_run_on_the_gpu_is_close_to_the_cpu_run,

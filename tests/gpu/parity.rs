@@ -452,3 +452,42 @@ pub fn a_time_varying_grid_is_walked_per_path_as_the_port_walks_it() {
         }
     }
 }
+
+/// The answer of a plan searched on the GPU is the f64 CPU's (issue: a GPU plan the CPU
+/// called a collision): `result.json` says which evaluator searched and that the CPU
+/// confirmed it, the CPU re-times the answer to the same bits, and the path keeps the
+/// search's clearance from every disc (checked in f64 at half of it).
+pub fn a_plan_searched_on_the_gpu_is_confirmed_by_the_cpu() {
+    use asdplan::planning::{PlanOptions, SearchOptions, Silent, plan_with};
+    let s = bundled("paper-fixed");
+    let options = PlanOptions {
+        search: SearchOptions {
+            budget: Some(4000),
+            ..Default::default()
+        },
+        baseline: None,
+        ..Default::default()
+    };
+    let mut g = gpu(&s);
+    let r = plan_with(&s, &options, &mut g, &mut Silent).unwrap();
+    let c = r.confirmation.as_ref().unwrap();
+    assert!(c.searched_on.starts_with("gpu"), "{c:?}");
+    assert_eq!(
+        (c.confirmed_on.as_str(), c.clearance_cells),
+        ("cpu (f64)", 1e-3)
+    );
+    assert!(c.candidates >= 1);
+    assert!(r.feasible, "{:?}", r.reason);
+    let cps: Vec<f64> = r.control_points_cells.iter().flatten().copied().collect();
+    let again = CpuEvaluator::new(&s).trace(&cps).evaluation;
+    assert!(again.feasible());
+    assert_eq!(
+        Some(again.cost_s.to_bits()),
+        r.best_cost_s.map(f64::to_bits)
+    );
+    let mut wider = s.clone();
+    for o in &mut wider.obstacles {
+        o.sigma += 0.25 * c.clearance_cells;
+    }
+    assert!(CpuEvaluator::new(&wider).trace(&cps).evaluation.feasible());
+}

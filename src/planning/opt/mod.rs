@@ -218,6 +218,9 @@ pub struct RunResult {
     /// What the budgeted search did beyond one run (islands, restarts, polish); `None` for
     /// a run of [`plan`].
     pub search: Option<search::SearchStats>,
+    /// The genes of the candidates the run ranked at its end, its best first: what
+    /// `planning::plan` has the f64 CPU evaluator confirm the answer from.
+    pub finalists: Vec<Vec<f64>>,
 }
 
 impl RunResult {
@@ -353,7 +356,7 @@ impl Run {
         RunResult {
             convergence_generation: self.convergence.unwrap_or(self.settings.iterations),
             settings: self.settings,
-            best_genes: self.best_genes,
+            best_genes: self.best_genes.clone(),
             best_points,
             best: self.best,
             history: self.history,
@@ -362,6 +365,7 @@ impl Run {
             wall_s: self.wall_s,
             compute_s: self.compute_s,
             search: None,
+            finalists: vec![self.best_genes.clone()],
         }
     }
 }

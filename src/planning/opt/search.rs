@@ -367,6 +367,9 @@ pub fn search(
         }
     }
     stats.before_polish_s = best.cost_s.is_finite().then_some(best.cost_s);
+    // Every candidate the end ranks, for the CPU to confirm the answer from
+    // (`planning::plan`): the polished ones, or the pool's distinct best without a polish.
+    let mut ranked: Vec<Candidate> = Vec::new();
     if s.polish && !stopped {
         // The islands still running end their epochs here; the overall best is always a
         // candidate (it may be a seed's).
@@ -382,7 +385,11 @@ pub fn search(
         // spent on the best few than spread thin.
         let left = s.budget.saturating_sub(evaluations);
         let affordable = (left / refine_minimum(enc.unit_box().len())).max(1) as usize;
-        let chosen = distinct_best(&enc, pool, s.polish_candidates.clamp(1, affordable));
+        let chosen = distinct_best(
+            &enc,
+            std::mem::take(&mut pool),
+            s.polish_candidates.clamp(1, affordable),
+        );
         stats.polished_candidates = chosen.len();
         for (i, (e, g)) in chosen.iter().enumerate() {
             // An equal share of what is left each; a polish that converges early leaves the
@@ -403,6 +410,7 @@ pub fn search(
             };
             let seed = island_seed(s.base.seed, usize::MAX - i, 0);
             let p = refine(&enc, evaluator, g, *e, share, seed, &mut on_step)?;
+            ranked.push((p.best, p.genes.clone()));
             evaluations += p.evaluations;
             stats.polish_evaluations += p.evaluations;
             stats.polish_iterations += p.iterations;
@@ -413,6 +421,21 @@ pub fn search(
             }
         }
     }
+    if ranked.is_empty() {
+        ranked = distinct_best(&enc, pool, s.polish_candidates.max(1));
+    }
+    ranked.sort_by(|a, b| {
+        if better(&a.0, &b.0) {
+            std::cmp::Ordering::Less
+        } else if better(&b.0, &a.0) {
+            std::cmp::Ordering::Greater
+        } else {
+            std::cmp::Ordering::Equal
+        }
+    });
+    let finalists = std::iter::once(best_genes.clone())
+        .chain(ranked.into_iter().map(|(_, g)| g))
+        .collect();
     let mut best_points = vec![0.0; n];
     enc.to_points(&best_genes, &mut best_points);
     let wall_s = started.elapsed().as_secs_f64();
@@ -428,6 +451,7 @@ pub fn search(
         wall_s,
         compute_s: wall_s,
         search: Some(stats),
+        finalists,
     })
 }
 

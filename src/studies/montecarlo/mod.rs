@@ -15,7 +15,7 @@ pub use merge::{Merged, merge};
 pub use spec::{SPEC_FILE, SPEC_VERSION, StudySpec};
 pub use summary::{
     BASELINE_FILE, CSV_HEADER, SummaryRow, mean_std, read_baseline, summarize, summary_artifacts,
-    summary_csv, summary_md,
+    summary_csv, summary_md, summary_text,
 };
 
 use std::io::Write;

@@ -147,6 +147,42 @@ pub fn summary_csv(rows: &[SummaryRow]) -> String {
     s
 }
 
+/// The summary as a terminal prints it: one aligned row per optimizer and scheme, times to
+/// 0.1 s and gaps to 0.001 % (summary.csv keeps every digit).
+pub fn summary_text(rows: &[SummaryRow]) -> String {
+    let pm = |m: f64, sd: f64, p: usize| format!("{m:.p$} ± {sd:.p$}");
+    let gap = |m: Option<f64>, sd: Option<f64>| match (m, sd) {
+        (Some(m), Some(sd)) => format!("{m:+.3} ± {sd:.3}"),
+        (Some(m), None) => format!("{m:+.3}"),
+        _ => "-".into(),
+    };
+    let mut s = format!(
+        "{:<12} {:>5} {:>22} {:>10} {:>10} {:>11} {:>16} {:>18}\n",
+        "run",
+        "runs",
+        "best time (s)",
+        "best (s)",
+        "worst (s)",
+        "conv. gen.",
+        "time (s)",
+        "gap % to baseline"
+    );
+    for r in rows {
+        s += &format!(
+            "{:<12} {:>5} {:>22} {:>10.1} {:>10.1} {:>11.1} {:>16} {:>18}\n",
+            format!("{}-{}", r.algorithm.to_uppercase(), r.scheme.to_uppercase()),
+            r.runs,
+            pm(r.best_mean_s, r.best_std_s, 1),
+            r.best_min_s,
+            r.best_max_s,
+            r.conv_gen_mean,
+            pm(r.time_mean_s, r.time_std_s, 3),
+            gap(r.gap_mean_pct, r.gap_std_pct),
+        );
+    }
+    s
+}
+
 pub fn summary_md(
     scenario_name: &str,
     rows: &[SummaryRow],
