@@ -77,7 +77,7 @@ pub fn run(a: MissionArgs) -> Result<()> {
             evaluation: Evaluation {
                 cost_s: f.executed_time_s.unwrap_or(f64::INFINITY),
                 travel_time_s: f.track.last().map(|p| p[2]),
-                failure: None,
+                failure: f.failure,
             },
         },
     };
@@ -97,7 +97,10 @@ pub fn run(a: MissionArgs) -> Result<()> {
         })
         .collect();
     let refs: Vec<&PlotPath> = grey.iter().collect();
-    let svg = plan_svg_with_references(&truth, &tracks, &refs, Some("plans (grey)"));
+    // Titled by the mission; the map is the truth's (where the ship really was).
+    let mut shown = truth.clone();
+    shown.name = format!("mission {} in the truth {}", forecast.name, truth.name);
+    let svg = plan_svg_with_references(&shown, &tracks, &refs, Some("plans (grey)"));
     let written = a
         .plan
         .run

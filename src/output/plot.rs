@@ -28,6 +28,8 @@ const OBSTACLE_SNAPSHOTS: usize = 5;
 const OBSTACLE: RGBColor = RGBColor(190, 100, 0);
 /// Land cells of a gridded current: a sand colour, as charts draw it.
 const LAND: RGBColor = RGBColor(214, 196, 150);
+/// The graph baseline's colour, in every figure (drawn dashed on maps and curves).
+const BASELINE: RGBColor = RGBColor(70, 70, 70);
 
 /// Blue (early) to red (late).
 fn time_colour(f: f64) -> RGBColor {
@@ -74,6 +76,8 @@ enum Mark {
     Square(RGBColor),
     Disc(RGBAColor),
     Triangle(RGBColor),
+    Dashed(ShapeStyle),
+    Cross,
 }
 
 /// Draws a map's legend, one row per `(label, mark)`, into the strip below it, aligned with
@@ -99,6 +103,11 @@ fn draw_keys(
                     RGBColor(90, 90, 90).stroke_width(1),
                 ))?
             }
+            Mark::Dashed(style) => {
+                area.draw(&PathElement::new(vec![(x0, y), (x0 + 5, y)], style))?;
+                area.draw(&PathElement::new(vec![(x0 + 9, y), (x0 + 14, y)], style))?
+            }
+            Mark::Cross => area.draw(&Cross::new((x0 + 7, y), 5, BLACK.stroke_width(2)))?,
             Mark::Disc(c) => area.draw(&Circle::new((x0 + 7, y), 5, c.filled()))?,
             Mark::Triangle(c) => area.draw(&TriangleMarker::new((x0 + 7, y), 6, c.filled()))?,
         }
@@ -374,16 +383,36 @@ fn draw_plan(
     };
     let map_size = plan_size(&shown);
     // One legend row each: the field, the obstacles, the grey references, each path, S, D.
+    let has_land = (scenario.current.grid.as_ref()).is_some_and(|g| g.land_nodes.contains(&true));
     let rows = 3
+        + usize::from(has_land)
         + usize::from(!scenario.obstacles.is_empty())
         + usize::from(!references.is_empty())
         + paths.len();
-    let size = (map_size.0, map_size.1 + legend_strip(rows));
+    // Where each failing path fails, marked and keyed.
+    let failing: Vec<&PlotPath> = paths
+        .iter()
+        .filter(|p| p.trace.evaluation.failure.is_some() && !p.trace.points.is_empty())
+        .collect();
+    let rows = rows + failing.len();
+    // No strip for colour bars where there is none to draw: still water (nothing but
+    // obstacles and land) and more than one path.
+    let c = &scenario.current;
+    let still = c.grid.is_none() && c.vortices.is_empty() && c.background_mps == [0.0, 0.0];
+    let bar_strip = if still && !(paths.len() == 1 && horizon > 0.0) {
+        0
+    } else {
+        BAR_STRIP
+    };
+    let size = (
+        map_size.0 - BAR_STRIP + bar_strip,
+        map_size.1 + legend_strip(rows),
+    );
     let root = SVGBackend::with_string(svg, size).into_drawing_area();
     root.fill(&WHITE)?;
     let (upper, strip) = root.split_vertically(map_size.1);
     let mut keys: Vec<(String, Mark)> = Vec::with_capacity(rows);
-    let (map, bars) = upper.split_horizontally(size.0 - BAR_STRIP);
+    let (map, bars) = upper.split_horizontally(size.0 - bar_strip);
     let caption = if paths.len() == 1 && horizon > 0.0 {
         format!(
             "{}: path coloured by arrival time, 0 (blue) to {:.2} h (red)",
@@ -456,7 +485,10 @@ fn draw_plan(
         if calm {
             "still water".to_string()
         } else {
-            format!("current speed, 0 (purple) to {vmax:.2} m/s (yellow)")
+            format!(
+                "current speed, 0 (purple) to {vmax:.2} m/s (yellow); arrows along it, their \
+                 length to the scale beside the map"
+            )
         },
         Mark::Square(if calm {
             WHITE
@@ -464,6 +496,13 @@ fn draw_plan(
             ViridisRGB::get_color(0.6)
         }),
     ));
+
+    if has_land {
+        keys.push((
+            "land (no current there, MODEL.md §15)".into(),
+            Mark::Square(LAND),
+        ));
+    }
 
     // Arrows.
     let astep = d.width.max(d.height) / ARROW_GRID as f64;
@@ -530,17 +569,33 @@ fn draw_plan(
             let colour = if dynamic { time_colour(f) } else { OBSTACLE };
             chart.draw_series([PathElement::new(circle(c, r, km), colour.stroke_width(1))])?;
             // Each snapshot of a moving or growing obstacle says when it is drawn.
+            // Beside the disc, across its motion, so that neighbouring snapshots' labels
+            // do not sit on each other or on the discs.
             if snaps > 1 {
+                let [vx, vy] = o.velocity_mps;
+                let (at, pos) = if vy.abs() >= vx.abs() {
+                    (
+                        ((c[0] + 1.1 * r) * km, c[1] * km),
+                        Pos::new(HPos::Left, VPos::Center),
+                    )
+                } else {
+                    (
+                        (c[0] * km, (c[1] + 1.1 * r) * km),
+                        Pos::new(HPos::Center, VPos::Bottom),
+                    )
+                };
                 chart.draw_series([Text::new(
                     format!("{:.1} h", f * horizon / 3600.0),
-                    (c[0] * km, (c[1] + r) * km),
-                    ("sans-serif", 11).into_font().color(&colour),
+                    at,
+                    ("sans-serif", 11).into_font().color(&colour).pos(pos),
                 )])?;
             }
             chart.draw_series([Polygon::new(circle(c, r, km), colour.mix(0.25).filled())])?;
             if !labelled {
                 keys.push((
-                    "obstacle (2 sigma disc; at several times if it moves or grows)".into(),
+                    "obstacle (2 sigma disc; one that moves or grows at several times, \
+                     coloured as the arrival: blue at the start to red at the end)"
+                        .into(),
                     Mark::Disc(OBSTACLE.mix(0.4)),
                 ));
                 labelled = true;
@@ -548,14 +603,12 @@ fn draw_plan(
         }
     }
 
-    // Paths, the reference first so the others are drawn over it.
-    for (i, r) in references.iter().enumerate() {
-        let grey = RGBColor(70, 70, 70).mix(0.7).stroke_width(2);
-        chart.draw_series(LineSeries::new(path_km(&r.trace.points, km), grey))?;
-        if i == 0 {
-            let label = grey_label.unwrap_or(&r.label);
-            keys.push((label.to_string(), Mark::Line(grey)));
-        }
+    // The references' legend rows first; they are drawn after the paths, dashed, so that
+    // one on the same route stays visible.
+    let reference = BASELINE.stroke_width(2);
+    if let Some(r) = references.first() {
+        let label = grey_label.unwrap_or(&r.label);
+        keys.push((label.to_string(), Mark::Dashed(reference)));
     }
     for (n, p) in paths.iter().enumerate() {
         let pts = &p.trace.points;
@@ -592,8 +645,33 @@ fn draw_plan(
         }
     }
 
+    for r in references {
+        chart.draw_series(DashedLineSeries::new(
+            path_km(&r.trace.points, km).collect::<Vec<_>>(),
+            7,
+            5,
+            reference,
+        ))?;
+    }
+
     if let Some(a) = axes.north_deg {
         north_arrow(&mut chart, ext, km, a)?;
+    }
+    // The arrows' scale, in the map's own pixels: the longest arrow is `vmax`.
+    let arrow_px = {
+        let a = chart.backend_coord(&(0.0, 0.0));
+        let b = chart.backend_coord(&(0.8 * astep * km, 0.0));
+        (b.0 - a.0).max(4)
+    };
+
+    for p in &failing {
+        let Some(&[x, y]) = p.trace.points.last() else {
+            continue;
+        };
+        let why = p.trace.evaluation.failure.map_or("", |f| f.as_str());
+        chart.draw_series([Cross::new((x * km, y * km), 7, BLACK.stroke_width(3))])?;
+        let name = p.label.split(" (").next().unwrap_or(&p.label);
+        keys.push((format!("where {name} fails ({why})"), Mark::Cross));
     }
 
     let (s, g) = (scenario.start, scenario.goal);
@@ -618,11 +696,27 @@ fn draw_plan(
             let mix = |a: u8| ((a as f64 + 255.0 * 1.5) / 2.5) as u8;
             RGBColor(mix(c.0), mix(c.1), mix(c.2))
         };
-        colour_bar(&bars, 10, "speed", "0 m/s", &format!("{vmax:.2}"), tint)?;
+        colour_bar(&bars, 10, "speed, m/s", "0", &format!("{vmax:.2}"), tint)?;
+        let (_, h) = bars.dim_in_pixel();
+        let y = h as i32 - 30;
+        let style = RGBColor(60, 60, 60).stroke_width(1);
+        let (x0, x1) = (8, 8 + arrow_px);
+        let head = (arrow_px / 3).clamp(3, 8);
+        bars.draw(&PathElement::new(vec![(x0, y), (x1, y)], style))?;
+        bars.draw(&PathElement::new(
+            vec![
+                (x1 - head, y - head / 2),
+                (x1, y),
+                (x1 - head, y + head / 2),
+            ],
+            style,
+        ))?;
+        let font = ("sans-serif", 11).into_font().color(&BLACK);
+        bars.draw_text(&format!("{vmax:.2} m/s"), &font, (x0, y + 6))?;
     }
     if paths.len() == 1 && horizon > 0.0 {
-        let hi = format!("{:.2} h", horizon / 3600.0);
-        colour_bar(&bars, 65, "arrival", "0 h", &hi, time_colour)?;
+        let hi = format!("{:.2}", horizon / 3600.0);
+        colour_bar(&bars, 65, "arrival, h", "0", &hi, time_colour)?;
     }
     root.present()?;
     Ok(())
@@ -670,13 +764,25 @@ fn draw_convergence(
             .filter(|x| x.is_finite())
     };
     let lo = finite().fold(f64::INFINITY, f64::min);
-    let hi = finite().fold(f64::NEG_INFINITY, f64::max);
+    // Fitted to where the curves settle: the top is the highest value a tenth of the way
+    // into any curve (the first generations' far worse paths leave the plot at its top
+    // edge), so that the descent fills the figure rather than its bottom fifth.
+    let settled = |c: &Vec<f64>| {
+        let f: Vec<f64> = c.iter().copied().filter(|x| x.is_finite()).collect();
+        (!f.is_empty()).then(|| f[(f.len() / 10).min(f.len() - 1)])
+    };
+    let hi = curves
+        .iter()
+        .filter_map(|c| settled(&c.1))
+        .chain(baseline.filter(|b| b.is_finite()))
+        .fold(f64::NEG_INFINITY, f64::max);
     let (lo, hi) = if lo.is_finite() {
         (lo, hi.max(lo + 1e-3 * lo.abs().max(1.0)))
     } else {
         (0.0, 1.0)
     };
     let pad = 0.05 * (hi - lo);
+    let top = hi + pad;
     let iters = curves.iter().map(|c| c.1.len()).max().unwrap_or(1).max(2) - 1;
     let root = SVGBackend::with_string(svg, (800, 500)).into_drawing_area();
     root.fill(&WHITE)?;
@@ -701,13 +807,13 @@ fn draw_convergence(
         let finite = b.iter().enumerate().filter(|(_, x)| x.is_finite());
         labelled_line(
             &mut chart,
-            finite.map(|(i, &x)| (i as f64, x)),
+            finite.map(|(i, &x)| (i as f64, x.min(top))),
             colour.stroke_width(2),
             label,
         )?;
     }
     if let Some(b) = baseline.filter(|b| b.is_finite()) {
-        let grey = RGBColor(90, 90, 90);
+        let grey = BASELINE;
         let dashes = (0..iters.max(1) * 2)
             .step_by(2)
             .map(|k| {
@@ -721,7 +827,11 @@ fn draw_convergence(
                 "graph baseline, refined ({})",
                 crate::output::hms(b)
             ))
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], grey));
+            .legend(move |(x, y)| {
+                EmptyElement::at((x, y))
+                    + PathElement::new(vec![(0, 0), (5, 0)], grey)
+                    + PathElement::new(vec![(9, 0), (14, 0)], grey)
+            });
     }
     legend(&mut chart, SeriesLabelPosition::UpperRight)?;
     root.present()?;
@@ -730,9 +840,9 @@ fn draw_convergence(
 
 /// Best-cost distribution per algorithm/scheme pair: a box (quartiles), whiskers (min and
 /// max) and every run as a dot. `groups` are `(label, best costs)`.
-pub fn fitness_svg(groups: &[(String, Vec<f64>)]) -> String {
+pub fn fitness_svg(study: &Study, groups: &[(String, Vec<f64>)]) -> String {
     let mut svg = String::new();
-    let _ = draw_fitness(groups, &mut svg);
+    let _ = draw_fitness(study, groups, &mut svg);
     svg
 }
 
@@ -747,10 +857,16 @@ fn quantile(sorted: &[f64], q: f64) -> f64 {
 }
 
 fn draw_fitness(
+    study: &Study,
     groups: &[(String, Vec<f64>)],
     svg: &mut String,
 ) -> Result<(), Box<dyn std::error::Error>> {
-    let all = || groups.iter().flat_map(|g| g.1.iter().copied());
+    let all = || {
+        groups
+            .iter()
+            .flat_map(|g| g.1.iter().copied())
+            .chain(study.baseline_s)
+    };
     let lo = all().fold(f64::INFINITY, f64::min);
     let hi = all().fold(f64::NEG_INFINITY, f64::max);
     let (lo, hi) = if lo.is_finite() {
@@ -763,7 +879,10 @@ fn draw_fitness(
     root.fill(&WHITE)?;
     let n = groups.len().max(1);
     let mut chart = ChartBuilder::on(&root)
-        .caption("best travel time per run", ("sans-serif", 18))
+        .caption(
+            format!("{}: best travel time per run", study.scenario),
+            ("sans-serif", 18),
+        )
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(70)
@@ -780,18 +899,18 @@ fn draw_fitness(
                 String::new()
             }
         })
+        .x_desc("optimizer and scheme (box: quartiles; whiskers: best and worst; dots: runs)")
         .y_desc("travel time (s)")
         .y_label_formatter(&|y| format!("{y:.0}"))
         .disable_x_mesh()
         .draw()?;
-    // GA and QPSO share a figure here, so colours go by group, not by scheme.
-    for (k, (_, xs)) in groups.iter().enumerate() {
+    for (k, (label, xs)) in groups.iter().enumerate() {
         if xs.is_empty() {
             continue;
         }
         let mut s = xs.clone();
         s.sort_by(f64::total_cmp);
-        let c = PATH_COLOURS[k % PATH_COLOURS.len()];
+        let c = study_colour(label, k);
         let x = k as f64;
         let (q1, q2, q3) = (quantile(&s, 0.25), quantile(&s, 0.5), quantile(&s, 0.75));
         chart.draw_series([Rectangle::new(
@@ -807,19 +926,64 @@ fn draw_fitness(
             Circle::new((x + 0.3 + 0.1 * ((i % 5) as f64 / 5.0), v), 2, c.filled())
         }))?;
     }
+    if let Some(b) = study.baseline_s {
+        baseline_line(&mut chart, -0.5, n as f64 - 0.5, b)?;
+        legend(&mut chart, SeriesLabelPosition::UpperRight)?;
+    }
     root.present()?;
     Ok(())
 }
 
 /// Median and interquartile band of the best-so-far curves per pair; a run that stopped
 /// early keeps its last value.
-pub fn study_convergence_svg(groups: &[(String, Vec<Vec<f64>>)]) -> String {
+pub fn study_convergence_svg(study: &Study, groups: &[(String, Vec<Vec<f64>>)]) -> String {
     let mut svg = String::new();
-    let _ = draw_study_convergence(groups, &mut svg);
+    let _ = draw_study_convergence(study, groups, &mut svg);
     svg
 }
 
+/// What a study's figures say besides their runs: the scenario, and the graph baseline's
+/// refined time (drawn dashed, as on every figure).
+pub struct Study<'a> {
+    pub scenario: &'a str,
+    pub baseline_s: Option<f64>,
+}
+
+/// A study's colour for `label` (`GA-FS`, `QPSO-ASD`, ...): the scheme's (the paper's FS
+/// blue, CC black, ASD red, as on every figure), lighter for the optimizers after GA.
+fn study_colour(label: &str, n: usize) -> RGBColor {
+    let c = scheme_colour(label, n);
+    if label.starts_with("GA-") {
+        c
+    } else {
+        let light = |a: u8| ((a as u16 + 2 * 170) / 3) as u8;
+        RGBColor(light(c.0), light(c.1), light(c.2))
+    }
+}
+
+/// The baseline's dashed line across `x0..x1` at `b`, with its legend entry.
+fn baseline_line<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>, x0: f64, x1: f64, b: f64) -> Drawn {
+    chart
+        .draw_series(DashedLineSeries::new(
+            vec![(x0, b), (x1, b)],
+            7,
+            5,
+            BASELINE.stroke_width(1),
+        ))?
+        .label(format!(
+            "graph baseline, refined ({})",
+            crate::output::hms(b)
+        ))
+        .legend(move |(x, y)| {
+            EmptyElement::at((x, y))
+                + PathElement::new(vec![(0, 0), (5, 0)], BASELINE)
+                + PathElement::new(vec![(9, 0), (14, 0)], BASELINE)
+        });
+    Ok(())
+}
+
 fn draw_study_convergence(
+    study: &Study,
     groups: &[(String, Vec<Vec<f64>>)],
     svg: &mut String,
 ) -> Result<(), Box<dyn std::error::Error>> {
@@ -850,7 +1014,10 @@ fn draw_study_convergence(
         })
         .collect();
     let vals = || bands.iter().flatten().flatten();
-    let lo = vals().map(|b| b.0).fold(f64::INFINITY, f64::min);
+    let lo = vals()
+        .map(|b| b.0)
+        .chain(study.baseline_s)
+        .fold(f64::INFINITY, f64::min);
     // The first iterations dwarf the rest; clip the axis at the 25 %-quantile of the start.
     let hi = vals().map(|b| b.2).fold(f64::NEG_INFINITY, f64::max);
     let (lo, hi) = if lo.is_finite() {
@@ -863,7 +1030,10 @@ fn draw_study_convergence(
     root.fill(&WHITE)?;
     let mut chart = ChartBuilder::on(&root)
         .caption(
-            "best-so-far travel time: median and interquartile band over runs",
+            format!(
+                "{}: best-so-far travel time, median and interquartile band over runs",
+                study.scenario
+            ),
             ("sans-serif", 18),
         )
         .margin(12)
@@ -878,7 +1048,7 @@ fn draw_study_convergence(
         .y_label_formatter(&|y| format!("{y:.0}"))
         .draw()?;
     for (k, ((label, _), band)) in groups.iter().zip(&bands).enumerate() {
-        let c = PATH_COLOURS[k % PATH_COLOURS.len()];
+        let c = study_colour(label, k);
         let pts: Vec<(usize, (f64, f64, f64))> = band
             .iter()
             .enumerate()
@@ -892,6 +1062,9 @@ fn draw_study_convergence(
         chart.draw_series([Polygon::new(poly, c.mix(0.15).filled())])?;
         let median = pts.iter().map(|(t, b)| (*t as f64, b.1));
         labelled_line(&mut chart, median, c.stroke_width(2), label)?;
+    }
+    if let Some(b) = study.baseline_s {
+        baseline_line(&mut chart, 0.0, (len - 1) as f64, b)?;
     }
     legend(&mut chart, SeriesLabelPosition::UpperRight)?;
     root.present()?;
@@ -961,6 +1134,91 @@ pub fn with_pngs(artifacts: Vec<crate::output::Artifact>) -> Vec<crate::output::
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The numbers of an SVG's text elements (its tick labels among them).
+    fn numbers(svg: &str) -> Vec<f64> {
+        svg.split(">\n")
+            .filter_map(|t| t.split('\n').next())
+            .filter_map(|t| t.trim().parse::<f64>().ok())
+            .collect()
+    }
+
+    #[test]
+    fn a_convergence_axis_fits_where_the_curves_settle() {
+        // A first generation far worse than the rest: the axis tops out near where the
+        // curve is a tenth of the way in, not at 90,000.
+        let mut curve = vec![90_000.0];
+        curve.extend((0..40).map(|k| 20_500.0 - 10.0 * k as f64));
+        let svg = convergence_svg("s", &[("GA-ASD".into(), curve)], Some(20_000.0));
+        let top = numbers(&svg).into_iter().fold(0.0, f64::max);
+        assert!((20_400.0..21_000.0).contains(&top), "top tick {top}");
+        // The baseline's legend swatch is dashed as its line is: two short segments.
+        assert!(svg.contains("graph baseline, refined"));
+    }
+
+    #[test]
+    fn maps_key_land_failures_the_baseline_and_the_arrow_scale() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let gyre = Scenario::load(&root.join("scenarios/double-gyre.toml")).unwrap();
+        let ctx = crate::evaluation::context::Context::new(&gyre);
+        let cps: Vec<f64> = (1..=gyre.path.control_points)
+            .flat_map(|j| {
+                let f = j as f64 / (gyre.path.control_points + 1) as f64;
+                [
+                    gyre.start[0] + f * (gyre.goal[0] - gyre.start[0]),
+                    gyre.start[1] + f * (gyre.goal[1] - gyre.start[1]),
+                ]
+            })
+            .collect();
+        let trace = crate::evaluation::cpu::trace(&ctx, &cps);
+        let failing = PlotPath {
+            label: "straight".into(),
+            trace: trace.clone(),
+        };
+        let reference = PlotPath {
+            label: "graph baseline, refined".into(),
+            trace,
+        };
+        let svg = plan_svg_with_reference(&gyre, &[failing], Some(&reference));
+        // The straight line crosses the island: it fails there, marked and keyed.
+        assert!(
+            svg.contains("where straight fails (land)"),
+            "no failure key"
+        );
+        assert!(svg.contains("land (no current there"), "no land key");
+        assert!(svg.contains(">\nspeed, m/s\n<"), "no unit on the speed bar");
+        // The arrow scale under the speed bar says the longest arrow's speed.
+        let vmax = svg
+            .split("current speed, 0 (purple) to ")
+            .nth(1)
+            .and_then(|t| t.split(' ').next())
+            .unwrap()
+            .to_string();
+        assert!(svg.contains(&format!(">\n{vmax} m/s\n<")), "no arrow scale");
+        assert!(svg.contains("graph baseline, refined"));
+    }
+
+    #[test]
+    fn study_figures_name_the_scenario_and_draw_the_baseline() {
+        let study = Study {
+            scenario: "paper-fixed",
+            baseline_s: Some(20_143.0),
+        };
+        let groups = vec![
+            ("GA-FS".to_string(), vec![30_000.0, 31_000.0]),
+            ("QPSO-ASD".to_string(), vec![20_200.0, 20_300.0]),
+        ];
+        let svg = fitness_svg(&study, &groups);
+        assert!(svg.contains("paper-fixed: best travel time per run"));
+        assert!(svg.contains("optimizer and scheme"));
+        assert!(svg.contains("graph baseline, refined (5:35:43)"));
+        let curves = vec![("GA-FS".to_string(), vec![vec![30_000.0, 29_000.0]])];
+        let svg = study_convergence_svg(&study, &curves);
+        assert!(svg.contains("paper-fixed: best-so-far") && svg.contains("graph baseline"));
+        // One colour per scheme, as on every figure: GA's is the scheme's own.
+        assert_eq!(study_colour("GA-FS", 0), scheme_colour("GA-FS", 0));
+        assert_ne!(study_colour("QPSO-FS", 0), study_colour("GA-ASD", 0));
+    }
 
     #[test]
     fn schemes_take_the_papers_colours() {
@@ -1054,7 +1312,7 @@ mod tests {
         );
         assert!(svg.contains(">\n0.0 h\n<"), "no snapshot label at 0 h");
         // The colour bars: speed only where there is a current; arrival for a lone path.
-        assert!(svg.contains(">\narrival\n<") && !svg.contains(">\nspeed\n<"));
+        assert!(svg.contains(">\narrival, h\n<") && !svg.contains(">\nspeed, m/s\n<"));
         assert!(
             svg.contains(&format!(">\n{arrival_h:.1} h\n<")),
             "last snapshot at the arrival, {arrival_h:.1} h"
@@ -1081,8 +1339,9 @@ mod tests {
         // The IHDR chunk holds the figure's size: the SVG's, pixel for pixel.
         let w = u32::from_be_bytes([png[16], png[17], png[18], png[19]]);
         let h = u32::from_be_bytes([png[20], png[21], png[22], png[23]]);
+        // (Still water and no path: no strip for colour bars.)
         let (mw, mh) = plan_size(&s.domain);
-        assert_eq!((w, h), (mw, mh + legend_strip(3)));
+        assert_eq!((w, h), (mw - BAR_STRIP, mh + legend_strip(3)));
     }
 
     #[test]

@@ -13,7 +13,7 @@ use crate::model::scenario::ScenarioId;
 use crate::model::schemes::Scheme;
 use crate::output::Artifact;
 use crate::output::hms;
-use crate::output::plot::{PlotPath, convergence_svg, plan_svg};
+use crate::output::plot::{PlotPath, convergence_svg, plan_svg, plan_svg_with_reference};
 use crate::output::report::GraphResultFile;
 use crate::planning::graph::{Baseline, Gap, Reference};
 use crate::planning::opt::{Algorithm, PlanError, PlanSettings, RunResult, plan_lockstep};
@@ -199,21 +199,25 @@ impl Comparison {
                         plan_svg(scenario, &one),
                     ));
                 }
+                // Every path with its time, as the baseline has its own.
+                let timed = match trace.evaluation.travel_time_s {
+                    Some(t) if trace.evaluation.feasible() => format!("{label} ({})", hms(t)),
+                    _ => format!("{label} (infeasible)"),
+                };
                 paths.push(PlotPath {
-                    label: label.clone(),
+                    label: timed,
                     trace: trace.clone(),
                 });
                 curves.push((label, r.best_curve()));
             }
-            if let Some(b) = &self.baseline {
-                paths.push(PlotPath {
-                    label: format!("GRAPH (refined, {})", hms(b.refined_time_s())),
-                    trace: b.refined.trace.clone(),
-                });
-            }
+            // The baseline as on every map: the dashed grey reference.
+            let reference = self.baseline.as_ref().map(|b| PlotPath {
+                label: format!("graph baseline, refined ({})", hms(b.refined_time_s())),
+                trace: b.refined.trace.clone(),
+            });
             files.push(Artifact::new(
                 format!("{name}-paths.svg"),
-                plan_svg(scenario, &paths),
+                plan_svg_with_reference(scenario, &paths, reference.as_ref()),
             ));
             files.push(Artifact::new(
                 format!("{name}-convergence.svg"),

@@ -1118,7 +1118,11 @@ fn plan_prints_how_many_candidates_it_polished() {
     );
     assert!(o.status.success(), "{}", stderr(&o));
     // The preset's line is said on stderr, before the search.
-    assert!(stderr(&o).contains("up to the 8 best distinct"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("up to the 8 best distinct"),
+        "{}",
+        stderr(&o)
+    );
     let summary = String::from_utf8(o.stdout).unwrap();
     let v = json_file(&out.join("result.json"));
     let k = v["search"]["polished_candidates"].as_u64().unwrap();

@@ -336,6 +336,10 @@ pub fn summary_artifacts(
     baseline: Option<&Reference>,
 ) -> (Vec<SummaryRow>, Vec<Artifact>) {
     let rows = summarize(records, baseline);
+    let study = crate::output::plot::Study {
+        scenario: scenario_name,
+        baseline_s: baseline.map(|b| b.refined_time_s),
+    };
     let file = SummaryFile {
         baseline,
         rows: &rows,
@@ -365,7 +369,7 @@ pub fn summary_artifacts(
         .collect();
     files.push(Artifact::new(
         "fitness.svg",
-        crate::output::plot::fitness_svg(&fitness),
+        crate::output::plot::fitness_svg(&study, &fitness),
     ));
     let curves: Vec<(String, Vec<Vec<f64>>)> = rows
         .iter()
@@ -384,7 +388,7 @@ pub fn summary_artifacts(
         .collect();
     files.push(Artifact::new(
         "convergence.svg",
-        crate::output::plot::study_convergence_svg(&curves),
+        crate::output::plot::study_convergence_svg(&study, &curves),
     ));
     (rows, crate::output::plot::with_pngs(files))
 }
