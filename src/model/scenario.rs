@@ -388,7 +388,7 @@ pub enum Frames {
     /// From the start to the last: whatever paths are timed.
     #[default]
     All,
-    /// From the start through the first frame past [`Scenario::arrival_bound_m`]'s bound on
+    /// From the start through the first frame past [`arrival_bound_m`]'s bound on
     /// the planner's paths: a long forecast costs no memory beyond the mission. A path the
     /// bound does not cover (the graph baseline's) is told by [`Scenario::passed_frames_read`].
     ToArrivalBound,
