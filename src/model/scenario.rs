@@ -423,7 +423,7 @@ impl Scenario {
         use sha2::{Digest, Sha256};
         let mut s = RawScenario::from_toml(text, path)?.validate_with(path, frames)?;
         let digest = Sha256::digest(text.as_bytes());
-        s.source_sha256 = Some(digest.iter().map(|b| format!("{b:02x}")).collect());
+        s.source_sha256 = Some(crate::model::field::netcdf::hex(&digest));
         s.source_file = Some(path.to_owned());
         Ok(s)
     }

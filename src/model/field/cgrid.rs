@@ -508,12 +508,7 @@ pub(super) fn read_if_curvilinear(
     }
 
     use sha2::Digest;
-    let sha256 = hash
-        .clone()
-        .finalize()
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect();
+    let sha256 = super::netcdf::hex(&hash.clone().finalize());
     Ok(Some(Grid {
         origin: GridOrigin {
             files: req.files.clone(),

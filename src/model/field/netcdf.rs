@@ -85,6 +85,11 @@ pub(super) fn frame_span(
     Ok(first..times_s.len())
 }
 
+/// A digest as the lowercase hex that results record.
+pub(crate) fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
 /// The fastest node of `u`, `v` (m/s), land (NaN) left out.
 pub(super) fn peak_speed(u: &[f64], v: &[f64]) -> f64 {
     u.iter()
@@ -398,6 +403,7 @@ pub struct GridInfo {
 
 /// Raw values of `name` at one depth, every frame, the node window `xw x yw`, as
 /// `[frame][j][i]` in the file's index order.
+#[derive(Default)]
 pub(super) struct Values {
     pub(super) data: Vec<f64>,
     pub(super) frames: usize,
@@ -538,10 +544,7 @@ pub(super) fn read_frames(
     };
     let frames = range.len();
     if frames == 0 {
-        return Ok(Values {
-            data: Vec::new(),
-            frames,
-        });
+        return Ok(Values::default());
     }
     let nx = (xw.1 - xw.0 + 1) as u64;
     let ny = (yw.1 - yw.0 + 1) as u64;
@@ -869,14 +872,7 @@ pub fn read(req: &GridRequest) -> Result<Grid, GridError> {
 
     let (start, dated, times_s) = mission_start(req, times)?;
     // The frames the mission needs, one read at a time (MODEL.md §17).
-    let mut uv = Values {
-        data: Vec::new(),
-        frames: 0,
-    };
-    let mut vv = Values {
-        data: Vec::new(),
-        frames: 0,
-    };
+    let (mut uv, mut vv) = (Values::default(), Values::default());
     let span = frame_span(&times_s, req.arrival_bound, |k| {
         let (mut f, mut local) = (0, k);
         while local >= series[f].4 {
@@ -947,7 +943,7 @@ pub fn read(req: &GridRequest) -> Result<Grid, GridError> {
         }
     }
     let land = super::grid::land_cells(&land_nodes, nx, ny);
-    let sha256 = hash.finalize().iter().map(|b| format!("{b:02x}")).collect();
+    let sha256 = hex(&hash.finalize());
     Ok(Grid {
         origin: GridOrigin {
             files: req.files.clone(),
