@@ -277,6 +277,36 @@ def write_tidal():
     print("wrote", path, os.path.getsize(path), "bytes")
 
 
+def write_tide_uniform():
+    """tide-uniform.nc: a spatially uniform tidal current (M2, with a residual) over the
+    paper's 100 x 100 km domain, hourly for a day: MODEL.md §18's closed form for `T*`
+    (the least T with |D - S - integral of c| = V T, c linear between frames) is what the
+    level set must meet on a time-varying NetCDF current."""
+    xs = np.arange(0.0, 101000.0, 10000.0)
+    ys = np.arange(0.0, 101000.0, 10000.0)
+    secs = np.arange(25) * 3600.0
+    w = 2.0 * math.pi / (12.42 * 3600.0)
+    path = os.path.join(ROOT, "tests", "data", "grids", "tide-uniform.nc")
+    with Dataset(path, "w", format="NETCDF3_CLASSIC") as nc:
+        nc.createDimension("time", len(secs))
+        nc.createDimension("y", len(ys))
+        nc.createDimension("x", len(xs))
+        t = nc.createVariable("time", "f8", ("time",))
+        t.units = "seconds since 2026-12-14 00:00:00"
+        t[:] = secs
+        nc.createVariable("x", "f8", ("x",))[:] = xs
+        nc["x"].units = "m"
+        nc.createVariable("y", "f8", ("y",))[:] = ys
+        nc["y"].units = "m"
+        u = nc.createVariable("u", "f8", ("time", "y", "x"))
+        v = nc.createVariable("v", "f8", ("time", "y", "x"))
+        u.units = v.units = "m/s"
+        for k, s in enumerate(secs):
+            u[k] = np.full((len(ys), len(xs)), 1.5 * math.cos(w * s))
+            v[k] = np.full((len(ys), len(xs)), 1.0 * math.sin(w * s) - 0.5)
+    print("wrote", path, os.path.getsize(path), "bytes")
+
+
 NORKYST = {
     "grid_mapping_name": "polar_stereographic",
     "latitude_of_projection_origin": 90.0,
@@ -550,6 +580,7 @@ if __name__ == "__main__":
     write_projected("projected-b", frames=slice(2, 4))
     write_projected("projected-seconds", time_units="second")
     write_tidal()
+    write_tide_uniform()
     write_mapped("norkyst", NORKYST, (5.0, 60.0), east_north=False)
     write_mapped("lcc-east", LCC, (-75.0, 40.0), east_north=True)
     write_mapped_bad()

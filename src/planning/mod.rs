@@ -7,6 +7,7 @@
 
 pub mod graph;
 pub mod lbfgs;
+pub mod levelset;
 pub mod mission;
 pub mod opt;
 pub mod preset;

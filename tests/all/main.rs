@@ -21,6 +21,7 @@ mod export;
 mod fuzz;
 mod graph;
 mod grid;
+mod levelset;
 mod library;
 mod mapping;
 mod mission;

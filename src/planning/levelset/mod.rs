@@ -1,0 +1,462 @@
+//! The exact reference (MODEL.md §18): the least time `T*` at which the goal can be reached,
+//! by evolving the reachable set's front with the level-set equation of Lolla et al. (Ocean
+//! Dynamics, 2014), and the optimal path tracked back from the goal.
+//!
+//! It bounds every feasible path of the planners from below, up to its own error, which is
+//! estimated from the same problem at half the resolution: so it certifies a gap, where
+//! the graph baseline (the best path on a lattice, refined) only compares with one.
+//!
+//! By concern: [`problem`] (the lattice, the current at its nodes, the forbidden regions,
+//! the first front), [`stencil`] (one Runge-Kutta stage on the CPU), `track` (what the driver
+//! keeps of the front and the path tracked back). The driver here is one loop for both
+//! backends: they step the front, it watches the goal.
+
+pub mod problem;
+pub mod stencil;
+mod track;
+
+use std::time::Instant;
+
+use crate::evaluation::backend::Backend;
+use crate::model::scenario::Scenario;
+use crate::model::setting::{SettingError, require};
+use problem::{Lattice, Problem};
+use stencil::CpuFront;
+use track::Snapshots;
+
+/// Nodes along the domain's longer side at the default resolution: 0.5 cells on the paper's
+/// 100 x 100 domain, where the 50-vortex fields (vortex radius 2 cells) are resolved to
+/// 0.02 % (docs/PERFORMANCE.md).
+pub const DEFAULT_NODES: f64 = 200.0;
+
+/// The first front's radius in node spacings. The level-set equation keeps `phi` flat inside
+/// the first front's edge, a convex kink that trails the front by this radius and that every
+/// scheme smooths upward: at 4 spacings it delayed the front by 0.03-0.08 % in a uniform
+/// current, at 8 by at most 0.0006 % (the closed forms of `tests/all/levelset.rs`). The
+/// current is taken uniform over the first disc, an error second order in its radius.
+const START_RADIUS_NODES: f64 = 8.0;
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct LevelSetSettings {
+    /// Node spacing, cells; `None`: the longer side over [`DEFAULT_NODES`].
+    pub resolution_cells: Option<f64>,
+    /// The time step's CFL number (0 < cfl <= 1); 0.5 is well inside SSP-RK3's bound.
+    pub cfl: f64,
+    /// Give up past this time (s); `None`: ten times the domain's diagonal at the
+    /// vehicle's speed, or the current's slowest headway where that is longer.
+    pub max_time_s: Option<f64>,
+    pub backend: Backend,
+    /// Solve again at half the resolution for [`Exact::error_estimate_s`].
+    pub estimate_error: bool,
+}
+
+impl Default for LevelSetSettings {
+    fn default() -> Self {
+        LevelSetSettings {
+            resolution_cells: None,
+            cfl: 0.5,
+            max_time_s: None,
+            backend: Backend::Cpu,
+            estimate_error: true,
+        }
+    }
+}
+
+impl LevelSetSettings {
+    /// The node spacing on `scenario`, cells.
+    pub fn resolution(&self, scenario: &Scenario) -> f64 {
+        let d = &scenario.domain;
+        self.resolution_cells
+            .unwrap_or(d.width.max(d.height) / DEFAULT_NODES)
+    }
+
+    /// The time limit on `scenario`, s.
+    pub fn time_limit(&self, scenario: &Scenario) -> f64 {
+        let d = &scenario.domain;
+        self.max_time_s
+            .unwrap_or(10.0 * d.width.hypot(d.height) * d.cell_size_m / scenario.speed_mps)
+    }
+
+    pub fn validate(&self, scenario: &Scenario) -> Result<(), SettingError> {
+        let r = self.resolution(scenario);
+        let d = &scenario.domain;
+        require(
+            r.is_finite() && r > 0.0 && r <= d.width.min(d.height) / 4.0,
+            "resolution",
+            "cells > 0, at most a quarter of the domain's shorter side",
+            r,
+        )?;
+        // 2 GB of nodes, at worst: a typo, not a plan.
+        let nodes = (d.width / r + 7.0) * (d.height / r + 7.0);
+        require(
+            nodes <= 2.5e7,
+            "resolution",
+            "at most 25 million nodes over the domain",
+            r,
+        )?;
+        require(
+            self.cfl.is_finite() && self.cfl > 0.0 && self.cfl <= 1.0,
+            "cfl",
+            "0 < cfl <= 1",
+            self.cfl,
+        )?;
+        if let Some(t) = self.max_time_s {
+            require(t.is_finite() && t > 0.0, "max-time", "seconds > 0", t)?;
+        }
+        Ok(())
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum LevelSetError {
+    #[error("{0}")]
+    Setting(SettingError),
+    /// The goal was not reached before the time limit.
+    #[error("no front reached the goal within {limit_s:.1} s (the time limit; --max-time sets it)")]
+    Unreached { limit_s: f64 },
+    /// Nothing is reachable any more: every reachable point was pushed out of the domain,
+    /// onto land or into an obstacle.
+    #[error(
+        "the reachable set vanished at {at_s:.1} s: the current or an obstacle leaves no way on"
+    )]
+    FrontLost { at_s: f64 },
+    #[error("backend gpu: {0}")]
+    Gpu(#[from] crate::evaluation::gpu::GpuError),
+    #[error("backend gpu: the level set has no GPU stepper in this build")]
+    NoGpuStepper,
+}
+
+impl LevelSetError {
+    /// Whether the input was fine and the goal simply cannot be reached (exit 3, not 2).
+    pub fn is_unreachable(&self) -> bool {
+        matches!(
+            self,
+            LevelSetError::Unreached { .. } | LevelSetError::FrontLost { .. }
+        )
+    }
+}
+
+/// The answer at one resolution.
+#[derive(Debug, Clone)]
+pub struct Front {
+    /// `T*`, s.
+    pub time_s: f64,
+    pub lattice: Lattice,
+    /// The node spacing asked for, cells (the lattice's is at most this).
+    pub resolution_cells: f64,
+    pub steps: usize,
+    pub dt_s: f64,
+    /// When the first front (a small disc about S) was placed.
+    pub t0_s: f64,
+    /// When each node was first reached, s (NaN where it never was before the goal).
+    pub arrival_s: Vec<f64>,
+    /// The optimal path, `[x, y, t]` in cells and seconds, from S at 0 to D at `time_s`.
+    pub path: Vec<[f64; 3]>,
+    /// Which backend stepped the front, in words.
+    pub backend: String,
+    pub wall_s: f64,
+}
+
+/// `T*` with its error estimate.
+#[derive(Debug, Clone)]
+pub struct Exact {
+    pub fine: Front,
+    /// `T*` at half the resolution, where it was solved.
+    pub coarse_time_s: Option<f64>,
+    /// `|T*(h) - T*(2h)|`: for a scheme of order p the error at `h` is about this over
+    /// `2^p - 1`, so it errs on the safe side at first order too (where fronts meet).
+    pub error_estimate_s: Option<f64>,
+    pub wall_s: f64,
+}
+
+/// What steps the front: the CPU stencil or the shader.
+pub trait Stepper {
+    /// Advances `count` steps of `dt` from `t`, handing `sink` the front after each; stops
+    /// early when `sink` says so.
+    fn advance(
+        &mut self,
+        t: f64,
+        dt: f64,
+        count: usize,
+        sink: &mut dyn FnMut(f64, &[f64]) -> bool,
+    ) -> Result<(), LevelSetError>;
+    fn describe(&self) -> String;
+}
+
+struct CpuStepper<'a> {
+    problem: &'a Problem,
+    front: CpuFront,
+}
+
+impl Stepper for CpuStepper<'_> {
+    fn advance(
+        &mut self,
+        t: f64,
+        dt: f64,
+        count: usize,
+        sink: &mut dyn FnMut(f64, &[f64]) -> bool,
+    ) -> Result<(), LevelSetError> {
+        for s in 0..count {
+            let ts = t + s as f64 * dt;
+            self.front.step(self.problem, ts, dt);
+            if !sink(ts + dt, &self.front.phi) {
+                break;
+            }
+        }
+        Ok(())
+    }
+
+    fn describe(&self) -> String {
+        format!("cpu (f64, {} threads)", rayon::current_num_threads())
+    }
+}
+
+/// `T*` on `scenario` at the settings' resolution, and at half of it for the estimate.
+pub fn solve(scenario: &Scenario, settings: &LevelSetSettings) -> Result<Exact, LevelSetError> {
+    settings
+        .validate(scenario)
+        .map_err(LevelSetError::Setting)?;
+    let started = Instant::now();
+    let r = settings.resolution(scenario);
+    let fine = solve_at(scenario, settings, r)?;
+    let coarse = if settings.estimate_error {
+        Some(solve_at(scenario, settings, 2.0 * r)?.time_s)
+    } else {
+        None
+    };
+    Ok(Exact {
+        error_estimate_s: coarse.map(|c| (fine.time_s - c).abs()),
+        coarse_time_s: coarse,
+        fine,
+        wall_s: started.elapsed().as_secs_f64(),
+    })
+}
+
+/// `T*` on `scenario` on a lattice of spacing `resolution` cells.
+pub fn solve_at(
+    scenario: &Scenario,
+    settings: &LevelSetSettings,
+    resolution: f64,
+) -> Result<Front, LevelSetError> {
+    let started = Instant::now();
+    let field = scenario.current.field();
+    let p = Problem::new(scenario, field.as_ref(), resolution);
+    let cell = scenario.domain.cell_size_m;
+    let dt = p.time_step(settings.cfl);
+    let t0 = START_RADIUS_NODES * p.lattice.h[0].max(p.lattice.h[1]) / p.speed;
+    let limit = settings.time_limit(scenario);
+    // A goal closer than the first front: the current at S is uniform over it, so §18's
+    // closed form answers.
+    let c0 = p.start_current(field.as_ref(), cell, t0);
+    if let Some(t) = uniform_arrival(p.start, p.goal, p.speed, c0, t0) {
+        return Ok(Front {
+            time_s: t,
+            lattice: p.lattice,
+            resolution_cells: resolution,
+            steps: 0,
+            dt_s: dt,
+            t0_s: t0,
+            arrival_s: vec![f64::NAN; p.lattice.nodes()],
+            path: vec![[p.start[0], p.start[1], 0.0], [p.goal[0], p.goal[1], t]],
+            backend: "closed form".into(),
+            wall_s: started.elapsed().as_secs_f64(),
+        });
+    }
+    let phi0 = p.initial_front(field.as_ref(), cell, t0);
+    let mut stepper: Box<dyn Stepper + '_> = match settings.backend {
+        Backend::Cpu | Backend::Auto => Box::new(CpuStepper {
+            problem: &p,
+            front: CpuFront::new(phi0.clone()),
+        }),
+        Backend::Gpu => return Err(LevelSetError::NoGpuStepper),
+    };
+    let mut watch = Watch::new(&p, &phi0, t0);
+    let mut t = t0;
+    let chunk = 32;
+    while watch.outcome.is_none() {
+        if t > limit {
+            return Err(LevelSetError::Unreached { limit_s: limit });
+        }
+        // The grid records a time past the frames it read (MODEL.md §17).
+        if let Some(g) = &scenario.current.grid {
+            g.bracket(t + chunk as f64 * dt);
+        }
+        stepper.advance(t, dt, chunk, &mut |ts, phi| watch.see(&p, ts, dt, phi))?;
+        t += chunk as f64 * dt;
+    }
+    let time = match watch.outcome {
+        Some(Outcome::Reached(t)) => t,
+        Some(Outcome::Lost(at)) => return Err(LevelSetError::FrontLost { at_s: at }),
+        None => return Err(LevelSetError::Unreached { limit_s: limit }),
+    };
+    let path = track::track_back(&p, &watch.snaps, field.as_ref(), cell, time, t0, dt);
+    Ok(Front {
+        time_s: time,
+        lattice: p.lattice,
+        resolution_cells: resolution,
+        steps: watch.steps,
+        dt_s: dt,
+        t0_s: t0,
+        arrival_s: watch.arrival,
+        path,
+        backend: stepper.describe(),
+        wall_s: started.elapsed().as_secs_f64(),
+    })
+}
+
+/// The least `t` in `(0, limit]` with `|D - S - c t| = V t`, when there is one: MODEL.md
+/// §18's closed form for a uniform steady current `c` (cells/s).
+pub fn uniform_arrival(s: [f64; 2], d: [f64; 2], v: f64, c: [f64; 2], limit: f64) -> Option<f64> {
+    // |r - c t|^2 = v^2 t^2, r = D - S: (c.c - v^2) t^2 - 2 (r.c) t + r.r = 0.
+    let r = [d[0] - s[0], d[1] - s[1]];
+    let (a, b, q) = (
+        c[0] * c[0] + c[1] * c[1] - v * v,
+        -2.0 * (r[0] * c[0] + r[1] * c[1]),
+        r[0] * r[0] + r[1] * r[1],
+    );
+    let roots: Vec<f64> = if a.abs() < 1e-300 {
+        if b < 0.0 { vec![-q / b] } else { vec![] }
+    } else {
+        let disc = b * b - 4.0 * a * q;
+        if disc < 0.0 {
+            vec![]
+        } else {
+            let sq = disc.sqrt();
+            vec![(-b - sq) / (2.0 * a), (-b + sq) / (2.0 * a)]
+        }
+    };
+    roots
+        .into_iter()
+        .filter(|&t| t >= 0.0 && t <= limit)
+        .fold(None, |m: Option<f64>, t| Some(m.map_or(t, |m| m.min(t))))
+}
+
+enum Outcome {
+    Reached(f64),
+    Lost(f64),
+}
+
+/// What the driver keeps of each step: the goal's crossing, the arrival field, snapshots.
+struct Watch {
+    /// `phi` at the goal at the last three steps, with their times.
+    at_goal: Vec<(f64, f64)>,
+    arrival: Vec<f64>,
+    previous: Vec<f64>,
+    snaps: Snapshots,
+    steps: usize,
+    outcome: Option<Outcome>,
+}
+
+impl Watch {
+    fn new(p: &Problem, phi0: &[f64], t0: f64) -> Watch {
+        let r0 = p.speed * t0;
+        let mut snaps = Snapshots::new(p.lattice);
+        snaps.offer(t0, phi0, true);
+        Watch {
+            at_goal: vec![(t0, p.lattice.interpolate(phi0, p.goal))],
+            // Inside the first disc, its own closed form: the time to its edge's level.
+            arrival: phi0
+                .iter()
+                .map(|&f| {
+                    if f <= 0.0 {
+                        t0 * (1.0 + f / r0).max(0.0)
+                    } else {
+                        f64::NAN
+                    }
+                })
+                .collect(),
+            previous: phi0.to_vec(),
+            snaps,
+            steps: 0,
+            outcome: None,
+        }
+    }
+
+    /// Takes the front at `t` (one step `dt` after the last); false once the goal is
+    /// reached or the front is gone.
+    fn see(&mut self, p: &Problem, t: f64, dt: f64, phi: &[f64]) -> bool {
+        self.steps += 1;
+        let mut any_inside = false;
+        for (k, (&now, before)) in phi.iter().zip(self.previous.iter_mut()).enumerate() {
+            any_inside |= now <= 0.0;
+            if now <= 0.0 && self.arrival[k].is_nan() {
+                let w = if *before > 0.0 {
+                    *before / (*before - now)
+                } else {
+                    1.0
+                };
+                self.arrival[k] = t - dt + w * dt;
+            }
+            *before = now;
+        }
+        let g = p.lattice.interpolate(phi, p.goal);
+        let reached = g <= 0.0;
+        self.snaps.offer(t, phi, reached);
+        if reached {
+            self.outcome = Some(Outcome::Reached(self.crossing(t, g)));
+            return false;
+        }
+        self.at_goal.push((t, g));
+        if self.at_goal.len() > 2 {
+            self.at_goal.remove(0);
+        }
+        if !any_inside {
+            self.outcome = Some(Outcome::Lost(t));
+            return false;
+        }
+        true
+    }
+
+    /// When `phi` at the goal crossed zero, from its last three values (a parabola through
+    /// them, its root in the last step; linear with only two).
+    fn crossing(&self, t: f64, g: f64) -> f64 {
+        let (t1, g1) = self.at_goal[self.at_goal.len() - 1];
+        let linear = t1 + (t - t1) * g1 / (g1 - g);
+        if self.at_goal.len() < 2 {
+            return linear;
+        }
+        let (t0, g0) = self.at_goal[0];
+        // Newton form through (t0, g0), (t1, g1), (t, g); root near the linear one.
+        let d01 = (g1 - g0) / (t1 - t0);
+        let d12 = (g - g1) / (t - t1);
+        let d012 = (d12 - d01) / (t - t0);
+        let f = |x: f64| g1 + d12 * (x - t1) + d012 * (x - t1) * (x - t);
+        let df = |x: f64| d12 + d012 * ((x - t1) + (x - t));
+        let mut x = linear;
+        for _ in 0..4 {
+            let s = df(x);
+            if s == 0.0 {
+                break;
+            }
+            x -= f(x) / s;
+        }
+        if x >= t1 && x <= t { x } else { linear }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_uniform_closed_form_solves_its_quadratic() {
+        // Still water: distance / speed.
+        let t = uniform_arrival([0.0, 0.0], [3.0, 4.0], 0.5, [0.0, 0.0], 1e9);
+        assert!((t.unwrap() - 10.0).abs() < 1e-12);
+        // A following current adds to the speed, an opposing one at the speed never
+        // arrives, one across it leaves sqrt(V^2 - c^2) of headway.
+        let t = uniform_arrival([0.0, 0.0], [10.0, 0.0], 1.0, [0.25, 0.0], 1e9);
+        assert!((t.unwrap() - 8.0).abs() < 1e-12);
+        assert_eq!(
+            uniform_arrival([0.0, 0.0], [10.0, 0.0], 1.0, [-1.0, 0.0], 1e9),
+            None
+        );
+        let t = uniform_arrival([0.0, 0.0], [0.0, 8.0], 1.0, [0.6, 0.0], 1e9);
+        assert!((t.unwrap() - 10.0).abs() < 1e-12);
+        // Past the limit: none.
+        assert_eq!(
+            uniform_arrival([0.0, 0.0], [3.0, 4.0], 0.5, [0.0, 0.0], 9.0),
+            None
+        );
+    }
+}

@@ -1,0 +1,260 @@
+//! One Runge-Kutta stage of the level-set equation on the CPU, in f64: the reference that
+//! `shaders/levelset.wgsl` mirrors function for function (`weno`, `hamiltonian`, `stage`).
+//!
+//! `d phi/dt + V |grad phi| + c . grad phi = 0` (MODEL.md §18). Each one-sided derivative is
+//! WENO5 (Jiang and Peng), fifth order where `phi` is smooth and still non-oscillatory at
+//! the kinks where fronts meet behind an obstacle; `V |grad phi|` takes Osher and Sethian's
+//! upwind choice for an outward speed and `c . grad phi` the side the current comes from.
+//! Both are monotone in the one-sided derivatives, so their sum is too. Time is the
+//! three-stage strong-stability-preserving Runge-Kutta of Shu and Osher; after every stage
+//! `phi` is raised to the forbidden regions' signed distance, so no front enters them.
+
+use rayon::prelude::*;
+
+use super::problem::Problem;
+
+/// One stage: `out = max(a phi_n + b (phi_s - dt H(phi_s, t_rate)), forbidden(t_keep))`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Stage {
+    pub a: f64,
+    pub b: f64,
+    pub dt: f64,
+    /// When the current is taken for `H`.
+    pub t_rate: f64,
+    /// When the obstacles are placed for the forbidden regions.
+    pub t_keep: f64,
+}
+
+impl Stage {
+    /// The three stages of the step from `t` to `t + dt`.
+    pub fn of_step(t: f64, dt: f64) -> [Stage; 3] {
+        [
+            Stage {
+                a: 0.0,
+                b: 1.0,
+                dt,
+                t_rate: t,
+                t_keep: t + dt,
+            },
+            Stage {
+                a: 0.75,
+                b: 0.25,
+                dt,
+                t_rate: t + dt,
+                t_keep: t + 0.5 * dt,
+            },
+            Stage {
+                a: 1.0 / 3.0,
+                b: 2.0 / 3.0,
+                dt,
+                t_rate: t + 0.5 * dt,
+                t_keep: t + dt,
+            },
+        ]
+    }
+}
+
+/// WENO5's one-sided derivative from the five differences `v` (upwind first). The weights
+/// `0.1 / q1, 0.6 / q2, 0.3 / q3` (`q = (smoothness + eps)^2`) are taken over a common
+/// denominator: one division, not four.
+#[inline]
+pub fn weno(v: [f64; 5]) -> f64 {
+    let [v1, v2, v3, v4, v5] = v;
+    let p1 = v1 / 3.0 - 7.0 * v2 / 6.0 + 11.0 * v3 / 6.0;
+    let p2 = -v2 / 6.0 + 5.0 * v3 / 6.0 + v4 / 3.0;
+    let p3 = v3 / 3.0 + 5.0 * v4 / 6.0 - v5 / 6.0;
+    let sq = |x: f64| x * x;
+    let s1 = 13.0 / 12.0 * sq(v1 - 2.0 * v2 + v3) + 0.25 * sq(v1 - 4.0 * v2 + 3.0 * v3);
+    let s2 = 13.0 / 12.0 * sq(v2 - 2.0 * v3 + v4) + 0.25 * sq(v2 - v4);
+    let s3 = 13.0 / 12.0 * sq(v3 - 2.0 * v4 + v5) + 0.25 * sq(3.0 * v3 - 4.0 * v4 + v5);
+    let big = (v1 * v1)
+        .max(v2 * v2)
+        .max(v3 * v3)
+        .max(v4 * v4)
+        .max(v5 * v5);
+    let eps = 1e-6 * big + 1e-99;
+    let (q1, q2, q3) = (sq(s1 + eps), sq(s2 + eps), sq(s3 + eps));
+    let (a1, a2, a3) = (0.1 * q2 * q3, 0.6 * q1 * q3, 0.3 * q1 * q2);
+    (a1 * p1 + a2 * p2 + a3 * p3) / (a1 + a2 + a3)
+}
+
+/// The backward and forward derivatives at the middle of the seven values whose six
+/// differences (over the spacing) are `d`: WENO5 where `near` (the front is within
+/// [`BAND_NODES`]), the first-order differences elsewhere.
+#[inline]
+pub fn one_sided(d: [f64; 6], near: bool) -> (f64, f64) {
+    if !near {
+        return (d[2], d[3]);
+    }
+    let minus = weno([d[0], d[1], d[2], d[3], d[4]]);
+    let plus = weno([d[5], d[4], d[3], d[2], d[1]]);
+    (minus, plus)
+}
+
+/// Within this many node spacings of the front (`|phi|` below it) the derivatives are
+/// WENO5's; farther they are first order, which is all that far from the zero level needs
+/// (WENO's stencil reaches three spacings, so the front never reads them) and a quarter of
+/// the cost: most nodes are far from the front.
+pub const BAND_NODES: f64 = 8.0;
+
+/// `V |grad phi| + c . grad phi` from the one-sided derivatives, each term upwinded.
+#[inline]
+pub fn hamiltonian(speed: f64, c: [f64; 2], dx: (f64, f64), dy: (f64, f64)) -> f64 {
+    let gx = dx.0.max(0.0).powi(2) + dx.1.min(0.0).powi(2);
+    let gy = dy.0.max(0.0).powi(2) + dy.1.min(0.0).powi(2);
+    let ax = if c[0] > 0.0 { c[0] * dx.0 } else { c[0] * dx.1 };
+    let ay = if c[1] > 0.0 { c[1] * dy.0 } else { c[1] * dy.1 };
+    speed * (gx + gy).sqrt() + ax + ay
+}
+
+/// The six differences (over `h`) about index `i` of a line of `n` values `at(index)`,
+/// the line's ends repeated.
+#[inline]
+fn differences(at: impl Fn(usize) -> f64, i: usize, n: usize, h: f64) -> [f64; 6] {
+    let f: [f64; 7] = if i >= 3 && i + 3 < n {
+        std::array::from_fn(|a| at(i + a - 3))
+    } else {
+        std::array::from_fn(|a| at((i + a).saturating_sub(3).min(n - 1)))
+    };
+    let inv = 1.0 / h;
+    std::array::from_fn(|a| (f[a + 1] - f[a]) * inv)
+}
+
+/// One stage over every node, rows in parallel.
+pub fn stage(p: &Problem, phi_n: &[f64], phi_s: &[f64], out: &mut [f64], s: Stage) {
+    let l = p.lattice;
+    let (nx, ny) = (l.nx, l.ny);
+    let n = l.nodes();
+    let (fa, fb, w) = p.bracket(s.t_rate);
+    let band = BAND_NODES * l.h[0].max(l.h[1]);
+    let discs = p.discs_at(s.t_keep, band);
+    out.par_chunks_mut(nx).enumerate().for_each(|(j, row)| {
+        let line = &phi_s[j * nx..(j + 1) * nx];
+        for (i, o) in row.iter_mut().enumerate() {
+            let k = j * nx + i;
+            let near = phi_s[k].abs() < band;
+            let dx = one_sided(differences(|a| line[a], i, nx, l.h[0]), near);
+            let dy = one_sided(differences(|b| phi_s[b * nx + i], j, ny, l.h[1]), near);
+            let c = [
+                (1.0 - w) * p.cu[fa * n + k] + w * p.cu[fb * n + k],
+                (1.0 - w) * p.cv[fa * n + k] + w * p.cv[fb * n + k],
+            ];
+            let h = hamiltonian(p.speed, c, dx, dy);
+            let next = s.a * phi_n[k] + s.b * (phi_s[k] - s.dt * h);
+            *o = next.max(p.forbidden_near(k, l.position(i, j), &discs));
+        }
+    });
+}
+
+/// The least slope the front's inside keeps, in units of `V` (a distance has 1): see
+/// [`deepen`]. Below `cos(22.5 deg)`, what the eight neighbours show of a distance function
+/// in the worst direction, so a distance is never changed.
+pub const DEEPEN_SLOPE: f64 = 0.8;
+
+/// Keeps the inside of the front steep: a node inside whose eight neighbours are all inside
+/// is lowered to `max_j (phi_j - DEEPEN_SLOPE |x_j - x_i|)` where that is lower.
+///
+/// Why: the level-set equation leaves `phi` flat wherever no front has come from (the
+/// minimum of the first front grows as a plateau just behind it), and around obstacles and
+/// the domain's edge `phi` is the forbidden region's shallow distance. Where such a flat
+/// part meets the front's slope the kink is convex, and every scheme smooths a convex kink
+/// upward: so the front just ahead of it is delayed, by about a node spacing over a run
+/// (measured: +0.6 % on paper-fixed at 0.5 cells). Lowering a node whose neighbours are all
+/// inside changes no sign, so the zero level where the front is stays where it is; only
+/// the values its stencil reads become those of a distance again.
+pub fn deepen(l: super::problem::Lattice, phi: &[f64], out: &mut [f64]) {
+    let (nx, ny) = (l.nx, l.ny);
+    let [hx, hy] = l.h;
+    let hd = hx.hypot(hy);
+    let steps = [
+        (-1, 0, hx),
+        (1, 0, hx),
+        (0, -1, hy),
+        (0, 1, hy),
+        (-1, -1, hd),
+        (1, -1, hd),
+        (-1, 1, hd),
+        (1, 1, hd),
+    ];
+    out.par_chunks_mut(nx).enumerate().for_each(|(j, row)| {
+        for (i, o) in row.iter_mut().enumerate() {
+            let k = j * nx + i;
+            let f = phi[k];
+            *o = f;
+            if f >= 0.0 || i == 0 || j == 0 || i == nx - 1 || j == ny - 1 {
+                continue;
+            }
+            let mut best = f64::NEG_INFINITY;
+            let mut inside = true;
+            for &(di, dj, d) in &steps {
+                let g = phi[(j as isize + dj) as usize * nx + (i as isize + di) as usize];
+                inside &= g < 0.0;
+                best = best.max(g - DEEPEN_SLOPE * d);
+            }
+            if inside {
+                *o = f.min(best);
+            }
+        }
+    });
+}
+
+/// The front's state on the CPU: `phi` and the two stage buffers, made once.
+pub struct CpuFront {
+    pub phi: Vec<f64>,
+    s1: Vec<f64>,
+    s2: Vec<f64>,
+}
+
+impl CpuFront {
+    pub fn new(phi: Vec<f64>) -> CpuFront {
+        let n = phi.len();
+        CpuFront {
+            phi,
+            s1: vec![0.0; n],
+            s2: vec![0.0; n],
+        }
+    }
+
+    /// One step from `t` to `t + dt`.
+    pub fn step(&mut self, p: &Problem, t: f64, dt: f64) {
+        let [a, b, c] = Stage::of_step(t, dt);
+        stage(p, &self.phi, &self.phi, &mut self.s1, a);
+        stage(p, &self.phi, &self.s1, &mut self.s2, b);
+        stage(p, &self.phi, &self.s2, &mut self.s1, c);
+        deepen(p.lattice, &self.s1, &mut self.phi);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn weno_is_exact_on_a_line_and_a_parabola_where_smooth() {
+        // phi = 3 x: every difference 3.
+        let line = |a: usize| 3.0 * a as f64 * 0.5;
+        let (m, p) = one_sided(differences(line, 3, 7, 0.5), true);
+        assert!((m - 3.0).abs() < 1e-12 && (p - 3.0).abs() < 1e-12);
+        // At the line's end the end value repeats: the forward derivative still sees the line.
+        let (_, p) = one_sided(differences(line, 0, 7, 0.5), true);
+        assert!((p - 3.0).abs() < 1e-9, "{p}");
+        // phi = x^2 at x = 0..6 (h = 1), middle x = 3: the exact derivative is 6; the
+        // one-sided WENO derivatives of a parabola are within the smoothness weights' error.
+        let (m, p) = one_sided(differences(|a| (a as f64).powi(2), 3, 7, 1.0), true);
+        assert!((m - 6.0).abs() < 1e-2 && (p - 6.0).abs() < 1e-2, "{m} {p}");
+    }
+
+    #[test]
+    fn the_hamiltonian_upwinds_both_terms() {
+        // A front moving right: phi = -x near it, derivatives -1; V = 2 gives 2.
+        assert_eq!(hamiltonian(2.0, [0.0, 0.0], (-1.0, -1.0), (0.0, 0.0)), 2.0);
+        // A current of 0.5 to the right takes the backward derivative: -0.5.
+        assert_eq!(
+            hamiltonian(2.0, [0.5, 0.0], (-1.0, -3.0), (0.0, 0.0)),
+            2.0 * 3.0 - 0.5
+        );
+        // A kink (minus derivative > 0 > plus derivative) takes both sides' magnitudes.
+        let h = hamiltonian(1.0, [0.0, 0.0], (3.0, -4.0), (0.0, 0.0));
+        assert!((h - 5.0).abs() < 1e-12);
+    }
+}

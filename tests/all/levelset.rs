@@ -1,0 +1,237 @@
+//! The exact reference (MODEL.md §18) against closed forms: still water, a uniform steady
+//! current along and across the route, a spatially uniform tidal current from a NetCDF
+//! file, an obstacle the route must go round (tangent, arc, tangent), convergence as the
+//! resolution doubles, a moving obstacle timed to block the straight route.
+
+use asdplan::Scenario;
+use asdplan::planning::levelset::{self, LevelSetError, LevelSetSettings, uniform_arrival};
+
+use crate::grids::data;
+use crate::testkit::{obstacle, open_scenario};
+
+fn at(resolution: f64) -> LevelSetSettings {
+    LevelSetSettings {
+        resolution_cells: Some(resolution),
+        estimate_error: false,
+        ..LevelSetSettings::default()
+    }
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b) / b
+}
+
+/// A route across the middle of the paper's domain, in a uniform current `c` (m/s).
+fn across(s: [f64; 2], d: [f64; 2], c: [f64; 2]) -> (Scenario, f64) {
+    let mut sc = open_scenario(12);
+    sc.start = s;
+    sc.goal = d;
+    sc.current.background_mps = c;
+    let want = uniform_arrival(s, d, 0.005, [c[0] / 1000.0, c[1] / 1000.0], 1e9).unwrap();
+    (sc, want)
+}
+
+#[test]
+fn still_water_takes_the_distance_over_the_speed() {
+    let (s, want) = across([20.0, 20.0], [80.0, 80.0], [0.0, 0.0]);
+    assert!((want - 60.0 * 2f64.sqrt() * 200.0).abs() < 1e-9);
+    let f = levelset::solve_at(&s, &at(1.0), 1.0).unwrap();
+    assert!(rel(f.time_s, want).abs() < 1e-4, "{} vs {want}", f.time_s);
+    // The tracked path runs from S at 0 to D at T*, in time order, close to the line.
+    let (first, last) = (f.path[0], f.path[f.path.len() - 1]);
+    assert_eq!(first, [20.0, 20.0, 0.0]);
+    assert_eq!(last, [80.0, 80.0, f.time_s]);
+    assert!(f.path.windows(2).all(|w| w[1][2] > w[0][2]));
+    for p in &f.path {
+        assert!((p[0] - p[1]).abs() < 0.05, "{p:?} off the diagonal");
+    }
+    // The paper's corner start, the domain's edges one cell away: 0.1 %.
+    let mut s = open_scenario(12);
+    s.start = [1.0, 1.0];
+    let f = levelset::solve_at(&s, &at(1.0), 1.0).unwrap();
+    let want = 59f64.hypot(79.0) * 200.0;
+    assert!(rel(f.time_s, want).abs() < 1e-3, "{} vs {want}", f.time_s);
+}
+
+#[test]
+fn a_uniform_current_along_and_across_meets_the_closed_form() {
+    for c in [[-2.0, 0.0], [2.0, 0.0], [0.0, 2.0], [1.5, -1.0]] {
+        let (s, want) = across([20.0, 50.0], [80.0, 50.0], c);
+        let f = levelset::solve_at(&s, &at(1.0), 1.0).unwrap();
+        assert!(
+            rel(f.time_s, want).abs() < 1e-4,
+            "c = {c:?}: {} vs {want}",
+            f.time_s
+        );
+    }
+    // Across at 2 m/s: 60 km at sqrt(25 - 4) m/s.
+    let (_, want) = across([20.0, 50.0], [80.0, 50.0], [0.0, 2.0]);
+    assert!((want - 60_000.0 / 21f64.sqrt()).abs() < 1e-6);
+}
+
+/// `T*` for a spatially uniform current: the least `T` with `|D - S - int_0^T c| = V T`
+/// (MODEL.md §18), `c(t)` in m/s, integrated by 1-s trapezoids (exact where `c` is linear
+/// between whole seconds), the root bisected.
+fn uniform_in_time(c: impl Fn(f64) -> [f64; 2], r: [f64; 2], v: f64) -> f64 {
+    let (mut t, mut i) = (0.0, [0.0, 0.0]);
+    let gap = |t: f64, i: [f64; 2]| (r[0] - i[0]).hypot(r[1] - i[1]) - v * t;
+    loop {
+        let (a, b) = (c(t), c(t + 1.0));
+        let next = [i[0] + 0.5 * (a[0] + b[0]), i[1] + 0.5 * (a[1] + b[1])];
+        if gap(t + 1.0, next) <= 0.0 {
+            // Within the second c is linear: bisect on the exact quadratic integral.
+            let (mut lo, mut hi) = (0.0, 1.0);
+            for _ in 0..60 {
+                let m = 0.5 * (lo + hi);
+                let cm = [a[0] + (b[0] - a[0]) * m, a[1] + (b[1] - a[1]) * m];
+                let im = [
+                    i[0] + 0.5 * (a[0] + cm[0]) * m,
+                    i[1] + 0.5 * (a[1] + cm[1]) * m,
+                ];
+                if gap(t + m, im) <= 0.0 {
+                    hi = m
+                } else {
+                    lo = m
+                }
+            }
+            return t + 0.5 * (lo + hi);
+        }
+        (t, i) = (t + 1.0, next);
+    }
+}
+
+#[test]
+fn a_tide_uniform_in_space_from_netcdf_meets_the_closed_form() {
+    let s = Scenario::load(&data("tide-uniform.toml")).unwrap();
+    // The file's frames, hourly from 00:00; the mission starts at 02:00.
+    let w = 2.0 * std::f64::consts::PI / (12.42 * 3600.0);
+    let frame = |k: f64| [1.5 * (w * k * 3600.0).cos(), (w * k * 3600.0).sin() - 0.5];
+    let c = |t: f64| {
+        let h = (t + 7200.0) / 3600.0;
+        let (k, f) = (h.floor(), h - h.floor());
+        let (a, b) = (frame(k), frame(k + 1.0));
+        [a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1])]
+    };
+    let want = uniform_in_time(c, [59_000.0, 79_000.0], 5.0);
+    let f = levelset::solve_at(&s, &at(1.0), 1.0).unwrap();
+    assert!(rel(f.time_s, want).abs() < 1e-3, "{} vs {want}", f.time_s);
+    // Not the steady answer of any one frame: the tide matters.
+    let steady = uniform_arrival(s.start, s.goal, 0.005, [0.0015, -0.0005], 1e9).unwrap();
+    assert!((steady - want).abs() > 100.0);
+}
+
+/// An obstacle of radius 10 cells centred between S and D, 40 cells from each: the shortest
+/// way is a tangent, the arc between the tangent points, and a tangent.
+fn round_the_disc() -> (Scenario, f64) {
+    let mut s = open_scenario(12);
+    s.start = [10.0, 50.0];
+    s.goal = [90.0, 50.0];
+    s.obstacles = vec![obstacle([50.0, 50.0], 5.0, 0.0, [0.0, 0.0])];
+    let (d, r): (f64, f64) = (40.0, 10.0);
+    let len = 2.0 * (d * d - r * r).sqrt() + r * (std::f64::consts::PI - 2.0 * (r / d).acos());
+    (s, len * 200.0)
+}
+
+#[test]
+fn an_obstacle_is_gone_round_and_the_error_halves_as_the_resolution_doubles() {
+    let (s, want) = round_the_disc();
+    let errors: Vec<f64> = [2.0, 1.0, 0.5]
+        .iter()
+        .map(|&r| rel(levelset::solve_at(&s, &at(r), r).unwrap().time_s, want))
+        .collect();
+    // First order where the front slides along a forbidden edge (measured: +0.77 %, +0.32 %,
+    // +0.13 %): at least halved at every doubling, always late (never below T*).
+    assert!(errors.iter().all(|&e| e > 0.0), "{errors:?}");
+    assert!(
+        errors[1] < errors[0] / 2.0 && errors[2] < errors[1] / 2.0,
+        "{errors:?}"
+    );
+    assert!(errors[2] < 2e-3, "{errors:?}");
+    // The estimate from half the resolution covers the error.
+    let est = levelset::solve(
+        &s,
+        &LevelSetSettings {
+            resolution_cells: Some(1.0),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert!(est.error_estimate_s.unwrap() >= est.fine.time_s - want);
+}
+
+#[test]
+fn a_moving_obstacle_timed_to_meet_the_vehicle_costs_a_detour_and_one_that_is_late_does_not() {
+    // Straight east 60 km at 5 m/s: 12,000 s, the route's midpoint (50, 50) at 6000 s.
+    let straight = 12_000.0;
+    let run = |velocity_y_mps: f64| {
+        let mut s = open_scenario(12);
+        s.start = [20.0, 50.0];
+        s.goal = [80.0, 50.0];
+        // A disc of radius 6 cells moving north, its centre on the route at 6000 s (timed)
+        // or at 12,000 s (after the vehicle has passed: no cost).
+        let y0 = 50.0 - velocity_y_mps * 6.0;
+        s.obstacles = vec![obstacle([50.0, y0], 3.0, 0.0, [0.0, velocity_y_mps])];
+        (levelset::solve_at(&s, &at(1.0), 1.0).unwrap(), s)
+    };
+    let (timed, s) = run(2.0);
+    assert!(timed.time_s > straight * 1.005, "{}", timed.time_s);
+    // The tracked path keeps out of the disc at every time it passes.
+    let disc = s.obstacles[0].in_cells(1000.0);
+    for p in &timed.path {
+        let (c, r) = disc.at(p[2]);
+        assert!(
+            (p[0] - c[0]).hypot(p[1] - c[1]) > r - 0.3,
+            "{p:?} inside the disc"
+        );
+    }
+    let mut late = open_scenario(12);
+    late.start = [20.0, 50.0];
+    late.goal = [80.0, 50.0];
+    late.obstacles = vec![obstacle([50.0, 20.0], 3.0, 0.0, [0.0, 1.0])];
+    let f = levelset::solve_at(&late, &at(1.0), 1.0).unwrap();
+    assert!(rel(f.time_s, straight).abs() < 1e-4, "{}", f.time_s);
+}
+
+#[test]
+fn a_goal_no_front_reaches_is_unreachable_not_a_panic() {
+    // A 6 m/s current straight out of the domain, faster than the vehicle: the reachable
+    // set is pushed over the edge and vanishes.
+    let mut s = open_scenario(12);
+    s.current.background_mps = [-6.0, 0.0];
+    let e = levelset::solve_at(&s, &at(2.0), 2.0).unwrap_err();
+    assert!(e.is_unreachable(), "{e}");
+    // A time limit shorter than the way: Unreached at the limit.
+    let (s, _) = across([20.0, 50.0], [80.0, 50.0], [0.0, 0.0]);
+    let settings = LevelSetSettings {
+        max_time_s: Some(5000.0),
+        ..at(2.0)
+    };
+    match levelset::solve_at(&s, &settings, 2.0) {
+        Err(LevelSetError::Unreached { limit_s }) => assert_eq!(limit_s, 5000.0),
+        other => panic!("{other:?}"),
+    }
+    // Bad settings name the setting.
+    let bad = LevelSetSettings {
+        resolution_cells: Some(-1.0),
+        ..at(1.0)
+    };
+    let e = levelset::solve(&s, &bad).unwrap_err().to_string();
+    assert!(e.starts_with("resolution"), "{e}");
+}
+
+#[test]
+fn on_a_steady_vortex_field_it_meets_the_graph_baseline_within_their_errors() {
+    let s = crate::testkit::bundled("paper-moving");
+    let exact = levelset::solve(&s, &LevelSetSettings::default()).unwrap();
+    let b = asdplan::planning::graph::baseline(&s, &Default::default()).unwrap();
+    let refined = b.refined_time_s();
+    let est = exact.error_estimate_s.unwrap();
+    // The refined path is a feasible path: T* is no later, up to its error; and the
+    // baseline is near-optimal there (0.02 % by the paper's tables), so not far above.
+    assert!(
+        exact.fine.time_s <= refined + est,
+        "{} vs {refined} (+- {est})",
+        exact.fine.time_s
+    );
+    assert!(rel(refined, exact.fine.time_s) < 2e-3 + est / refined);
+}
