@@ -68,3 +68,33 @@ fn the_f32_exp_cutoff_leaves_the_core_factor_exactly_one() {
     // And the cutoff is not wastefully wide: at 16 the factor still differs from 1.
     assert!(1.0f32 - (-16.0f32).exp() < 1.0);
 }
+
+#[test]
+fn the_level_set_shader_validates_with_its_two_entry_points_and_the_hosts_record() {
+    use asdplan::planning::levelset::gpu::{SOURCE, StageRecord, WORKGROUP};
+    let module = naga::front::wgsl::parse_str(SOURCE)
+        .unwrap_or_else(|e| panic!("levelset.wgsl: {}", e.emit_to_string(SOURCE)));
+    naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::empty(),
+    )
+    .validate(&module)
+    .unwrap_or_else(|e| panic!("levelset.wgsl: {}", e.emit_to_string(SOURCE)));
+    for name in ["stage", "deepen"] {
+        let ep = module.entry_points.iter().find(|e| e.name == name).unwrap();
+        assert_eq!(ep.workgroup_size, [WORKGROUP, WORKGROUP, 1], "{name}");
+    }
+    // The WGSL `Stage` is the host's `StageRecord`, byte for byte.
+    let (_, stage) = module
+        .types
+        .iter()
+        .find(|(_, t)| t.name.as_deref() == Some("Stage"))
+        .unwrap();
+    let mut layouter = naga::proc::Layouter::default();
+    layouter.update(module.to_ctx()).unwrap();
+    let handle = module.types.get(stage).unwrap();
+    assert_eq!(
+        layouter[handle].size as usize,
+        std::mem::size_of::<StageRecord>()
+    );
+}

@@ -9,6 +9,7 @@ mod grids;
 mod testkit;
 
 mod grid;
+mod levelset;
 mod parity;
 
 use std::io::Write;
@@ -48,6 +49,8 @@ fn main() -> ExitCode {
     }
     let trials: Vec<Trial> = trials![
         grid::gpu_agrees_with_cpu_on_every_fixture,
+        levelset::the_shader_steps_the_front_as_its_cpu_reference_does,
+        levelset::the_gpu_finds_the_cpus_optimal_time,
         parity::a_time_varying_grid_is_walked_per_path_as_the_port_walks_it,
         parity::parity_on_random_populations_of_every_scheme_and_bundled_scenario,
         parity::parity_on_the_analytic_edge_cases,

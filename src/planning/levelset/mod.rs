@@ -7,10 +7,12 @@
 //! the graph baseline (the best path on a lattice, refined) only compares with one.
 //!
 //! By concern: [`problem`] (the lattice, the current at its nodes, the forbidden regions,
-//! the first front), [`stencil`] (one Runge-Kutta stage on the CPU), `track` (what the driver
+//! the first front), [`stencil`] (one Runge-Kutta stage on the CPU, the reference of
+//! `shaders/levelset.wgsl`), [`gpu`] (that shader through wgpu), `track` (what the driver
 //! keeps of the front and the path tracked back). The driver here is one loop for both
 //! backends: they step the front, it watches the goal.
 
+pub mod gpu;
 pub mod problem;
 pub mod stencil;
 mod track;
@@ -122,8 +124,6 @@ pub enum LevelSetError {
     FrontLost { at_s: f64 },
     #[error("backend gpu: {0}")]
     Gpu(#[from] crate::evaluation::gpu::GpuError),
-    #[error("backend gpu: the level set has no GPU stepper in this build")]
-    NoGpuStepper,
 }
 
 impl LevelSetError {
@@ -264,11 +264,19 @@ pub fn solve_at(
     }
     let phi0 = p.initial_front(field.as_ref(), cell, t0);
     let mut stepper: Box<dyn Stepper + '_> = match settings.backend {
-        Backend::Cpu | Backend::Auto => Box::new(CpuStepper {
+        Backend::Cpu => Box::new(CpuStepper {
             problem: &p,
             front: CpuFront::new(phi0.clone()),
         }),
-        Backend::Gpu => return Err(LevelSetError::NoGpuStepper),
+        Backend::Gpu => Box::new(gpu::GpuStepper::new(&p, &phi0, gpu::Adapters::Any)?),
+        // A hardware GPU when there is one; a software adapter is slower than the CPU.
+        Backend::Auto => match gpu::GpuStepper::new(&p, &phi0, gpu::Adapters::Hardware) {
+            Ok(g) => Box::new(g),
+            Err(_) => Box::new(CpuStepper {
+                problem: &p,
+                front: CpuFront::new(phi0.clone()),
+            }),
+        },
     };
     let mut watch = Watch::new(&p, &phi0, t0);
     let mut t = t0;

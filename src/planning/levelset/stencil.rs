@@ -54,12 +54,20 @@ impl Stage {
     }
 }
 
-/// WENO5's one-sided derivative from the five differences `v` (upwind first). The weights
-/// `0.1 / q1, 0.6 / q2, 0.3 / q3` (`q = (smoothness + eps)^2`) are taken over a common
-/// denominator: one division, not four.
+/// WENO5's one-sided derivative from the five differences `v` (upwind first).
+///
+/// The differences are first divided by their largest magnitude, which leaves the result
+/// unchanged (Osher and Fedkiw's `eps = 1e-6 max v^2` scales with them) and keeps every
+/// product within f32's range in the shader's twin; the weights `0.1 / q1, 0.6 / q2,
+/// 0.3 / q3` (`q = (smoothness + eps)^2`) are taken over a common denominator, one division.
 #[inline]
 pub fn weno(v: [f64; 5]) -> f64 {
-    let [v1, v2, v3, v4, v5] = v;
+    let scale = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    if scale == 0.0 {
+        return 0.0;
+    }
+    let inv = 1.0 / scale;
+    let [v1, v2, v3, v4, v5] = v.map(|x| x * inv);
     let p1 = v1 / 3.0 - 7.0 * v2 / 6.0 + 11.0 * v3 / 6.0;
     let p2 = -v2 / 6.0 + 5.0 * v3 / 6.0 + v4 / 3.0;
     let p3 = v3 / 3.0 + 5.0 * v4 / 6.0 - v5 / 6.0;
@@ -67,15 +75,10 @@ pub fn weno(v: [f64; 5]) -> f64 {
     let s1 = 13.0 / 12.0 * sq(v1 - 2.0 * v2 + v3) + 0.25 * sq(v1 - 4.0 * v2 + 3.0 * v3);
     let s2 = 13.0 / 12.0 * sq(v2 - 2.0 * v3 + v4) + 0.25 * sq(v2 - v4);
     let s3 = 13.0 / 12.0 * sq(v3 - 2.0 * v4 + v5) + 0.25 * sq(3.0 * v3 - 4.0 * v4 + v5);
-    let big = (v1 * v1)
-        .max(v2 * v2)
-        .max(v3 * v3)
-        .max(v4 * v4)
-        .max(v5 * v5);
-    let eps = 1e-6 * big + 1e-99;
+    let eps = 1e-6;
     let (q1, q2, q3) = (sq(s1 + eps), sq(s2 + eps), sq(s3 + eps));
     let (a1, a2, a3) = (0.1 * q2 * q3, 0.6 * q1 * q3, 0.3 * q1 * q2);
-    (a1 * p1 + a2 * p2 + a3 * p3) / (a1 + a2 + a3)
+    scale * (a1 * p1 + a2 * p2 + a3 * p3) / (a1 + a2 + a3)
 }
 
 /// The backward and forward derivatives at the middle of the seven values whose six
