@@ -154,10 +154,11 @@ pub fn algorithm_names() -> clap::builder::PossibleValuesParser {
     clap::builder::PossibleValuesParser::new(Algorithm::builtin_names())
 }
 
-/// `--algo` of `plan`: the registry's optimizers and the graph baseline.
+/// `--algo` of `plan`: the registry's optimizers, the graph baseline and the level set.
 pub fn plan_algorithm_names() -> clap::builder::PossibleValuesParser {
     let mut names = Algorithm::builtin_names();
     names.push("graph");
+    names.push("levelset");
     clap::builder::PossibleValuesParser::new(names)
 }
 
@@ -245,4 +246,46 @@ pub enum Preset {
 pub enum InitArg {
     Random,
     Baseline,
+}
+
+/// What `plan` measures its gap against.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ReferenceArg {
+    /// The graph baseline's refined path (the near-optimal path on a lattice, refined).
+    Graph,
+    /// The level set's least time `T*` (MODEL.md §18), with its error estimate.
+    Levelset,
+    /// No gap.
+    None,
+}
+
+/// The level set's settings (`plan --algo levelset`, `plan --reference levelset`, `bench
+/// --algo levelset`).
+#[derive(Args, Debug, Clone)]
+pub struct LevelSetArgs {
+    /// The level set's node spacing, cells (default: the domain's longer side over 200).
+    #[arg(long, value_name = "CELLS")]
+    pub resolution: Option<f64>,
+    /// The level set gives up when no front has reached the goal by this time, seconds
+    /// (exit 3; default: ten domain diagonals at the vehicle's speed).
+    #[arg(long, value_name = "SECONDS")]
+    pub max_time: Option<f64>,
+}
+
+impl LevelSetArgs {
+    pub fn given(&self) -> bool {
+        self.resolution.is_some() || self.max_time.is_some()
+    }
+
+    pub fn settings(
+        &self,
+        backend: asdplan::evaluation::backend::Backend,
+    ) -> asdplan::planning::levelset::LevelSetSettings {
+        asdplan::planning::levelset::LevelSetSettings {
+            resolution_cells: self.resolution,
+            max_time_s: self.max_time,
+            backend,
+            ..Default::default()
+        }
+    }
 }

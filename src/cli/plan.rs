@@ -12,14 +12,16 @@ use asdplan::output::hms;
 use asdplan::output::report::{self, GraphResultFile};
 use asdplan::output::{self, json_text};
 use asdplan::planning::graph::Baseline;
+use asdplan::planning::levelset::{self, LevelSetError};
 use asdplan::planning::opt::{Algorithm, RunResult, StopRule};
 use asdplan::planning::{
-    self, BudgetSource, Choice, Init, Observer as _, PlanOptions, PlanResult, PlannerError,
-    SearchOptions,
+    self, BudgetSource, Choice, GapRecord, Init, Observer as _, PlanOptions, PlanResult,
+    PlannerError, SearchOptions,
 };
 
 use super::args::{
-    GraphArgs, InitArg, Preset, RunArgs, SchemeArg, SearchArgs, plan_algorithm_names,
+    GraphArgs, InitArg, LevelSetArgs, Preset, ReferenceArg, RunArgs, SchemeArg, SearchArgs,
+    plan_algorithm_names,
 };
 use super::settings::on_needed_frames;
 use super::{NoFeasiblePath, Progress, emit, make_evaluator};
@@ -29,8 +31,9 @@ pub struct PlanArgs {
     /// Scenario file (TOML).
     pub scenario: PathBuf,
     /// An optimizer of the registry (`ga`, `qpso`, `cmaes`), or, for `plan` alone, `graph` (the
-    /// deterministic baseline every result is compared with). Default: the preset's (`auto`:
-    /// qpso; `paper`: ga).
+    /// deterministic baseline every result is compared with) or `levelset` (the least time
+    /// `T*` by the level-set method, MODEL.md §18, with its optimal path). Default: the
+    /// preset's (`auto`: qpso; `paper`: ga).
     #[arg(long, value_parser = plan_algorithm_names())]
     pub algo: Option<String>,
     /// Control-point scheme (MODEL.md §7). Default: the preset's (`auto`: open, FS with room
@@ -58,6 +61,13 @@ pub struct PlanArgs {
     pub clearance: Option<f64>,
     #[command(flatten)]
     pub graph: GraphArgs,
+    /// What the gap is measured against: the graph baseline's refined path, or the level
+    /// set's least time `T*` with its error estimate (MODEL.md §18; a few seconds more).
+    /// The graph baseline still seeds the search either way, unless `--no-baseline`.
+    #[arg(long, value_enum, default_value = "graph")]
+    pub reference: ReferenceArg,
+    #[command(flatten)]
+    pub levelset: LevelSetArgs,
 }
 
 impl PlanArgs {
@@ -177,16 +187,65 @@ pub fn run(a: PlanArgs) -> Result<()> {
     if a.algo.as_deref() == Some("graph") {
         return graph_plan(&a);
     }
+    if a.algo.as_deref() == Some("levelset") {
+        return levelset_plan(&a, started);
+    }
+    if a.levelset.given() && a.reference != ReferenceArg::Levelset {
+        bail!(
+            "--resolution and --max-time are the level set's: give them with --algo levelset or \
+             --reference levelset"
+        );
+    }
     let (scenario, (file, ev)) = on_needed_frames(&a.scenario, |scenario| {
         let options = a.options(scenario)?;
         let mut ev = make_evaluator(a.run.backend(), scenario)?;
         let asked = (a.algo.is_some(), a.scheme.is_some());
         let mut observer =
             Progress::new(a.run.quiet || a.json).saying_the_choice(move |c| described(c, asked));
-        let file = planning::plan_with(scenario, &options, ev.as_mut(), &mut observer)
+        let mut file = planning::plan_with(scenario, &options, ev.as_mut(), &mut observer)
             .map_err(flag_error)?;
-        Ok((file, ev))
+        let exact = match a.reference {
+            ReferenceArg::Graph => None,
+            ReferenceArg::None => {
+                file.gap = None;
+                None
+            }
+            ReferenceArg::Levelset => {
+                let settings = a.levelset.settings(a.run.backend());
+                let mut spinner = Progress::new(a.run.quiet || a.json);
+                spinner.stage("level set (the exact reference, MODEL.md §18)");
+                let exact = levelset::solve(scenario, &settings);
+                spinner.finish();
+                match exact {
+                    Ok(x) => {
+                        let gap = GapRecord::levelset(
+                            x.fine.time_s,
+                            x.error_estimate_s,
+                            file.best_cost_s.unwrap_or(f64::INFINITY),
+                        );
+                        if gap.below_the_optimum() {
+                            eprintln!(
+                                "asdplan: warning: the plan is faster than the level set's T* by \
+                                 more than its error estimate ({}): a defect of one of them; \
+                                 please report it with this scenario",
+                                gap.describe()
+                            );
+                        }
+                        file.gap = Some(gap);
+                        Some(x)
+                    }
+                    Err(e) if e.is_unreachable() => {
+                        eprintln!("asdplan: warning: {e}; no gap is reported");
+                        file.gap = None;
+                        None
+                    }
+                    Err(e) => return Err(anyhow!("--reference levelset: {e}")),
+                }
+            }
+        };
+        Ok((file, (ev, exact)))
     })?;
+    let (ev, exact) = ev;
     let Some(detail) = &file.detail else {
         bail!("the planner returned no detail of its run");
     };
@@ -195,7 +254,7 @@ pub fn run(a: PlanArgs) -> Result<()> {
         .out
         .as_deref()
         .map(|dir| {
-            let files = report::plan_artifacts(&scenario, &file, detail);
+            let files = report::plan_artifacts(&scenario, &file, detail, exact.as_ref());
             output::write_listed(dir, &files)
         })
         .transpose()?;
@@ -274,8 +333,13 @@ fn summary(
     );
     let gap = match &file.gap {
         Some(g) => format!(
-            "gap to the graph baseline ({:.1} s): {}\n",
-            g.refined_time_s,
+            "gap to {} ({:.1} s): {}\n",
+            if g.reference == "levelset" {
+                "the level set's T*, the least time"
+            } else {
+                "the graph baseline"
+            },
+            g.reference_time_s,
             g.describe()
         ),
         None => String::new(),
@@ -416,4 +480,94 @@ fn graph_summary(
         t += &format!("wrote {w}\n");
     }
     t
+}
+
+/// `plan --algo levelset`: `T*` with its error estimate and the optimal path (MODEL.md §18).
+fn levelset_plan(a: &PlanArgs, started: Instant) -> Result<()> {
+    let p = &a.run.planner;
+    let s = &a.search;
+    let ignored: Vec<&str> = [
+        ("--scheme", a.scheme.is_some()),
+        ("--pop", p.pop.is_some()),
+        ("--iters", p.iters.is_some()),
+        ("--budget", s.budget.is_some()),
+        ("--islands", s.islands.is_some()),
+        ("--init", s.init.is_some()),
+        ("--polish", s.polish.is_some()),
+        ("--restarts", s.restarts.is_some()),
+        ("--clearance", a.clearance.is_some()),
+        ("--stop", a.run.stop.is_some()),
+    ]
+    .into_iter()
+    .filter_map(|(f, given)| given.then_some(f))
+    .collect();
+    if !ignored.is_empty() {
+        eprintln!(
+            "asdplan: warning: --algo levelset solves for the least time itself; it ignores {}",
+            ignored.join(", ")
+        );
+    }
+    let settings = a.levelset.settings(a.run.backend());
+    // Every frame: a front is not bound by the planners' bound on the arrival.
+    let scenario = Scenario::load(&a.scenario)?;
+    settings.validate(&scenario).map_err(|e| anyhow!("--{e}"))?;
+    let mut spinner = Progress::new(a.run.quiet || a.json);
+    spinner.stage("level set (fronts from S until one reaches D, then at half the resolution)");
+    let exact = levelset::solve(&scenario, &settings);
+    spinner.finish();
+    let exact = match exact {
+        Ok(x) => x,
+        Err(e @ (LevelSetError::Unreached { .. } | LevelSetError::FrontLost { .. })) => {
+            return Err(NoFeasiblePath(e.to_string()).into());
+        }
+        Err(e) => return Err(e.into()),
+    };
+    let file =
+        report::LevelSetResultFile::new(&scenario, ScenarioId::of(&scenario), &settings, &exact);
+    let written = a
+        .run
+        .out
+        .as_deref()
+        .map(|dir| output::write_listed(dir, &report::levelset_artifacts(&scenario, &file, &exact)))
+        .transpose()?;
+    let text = if a.json {
+        json_text(&file)
+    } else {
+        let f = &exact.fine;
+        let mut t = format!(
+            "LEVELSET on {} (resolution {} cells, {} x {} nodes, {} steps of {:.1} s, {})\n",
+            scenario.name,
+            f.resolution_cells,
+            f.lattice.nx,
+            f.lattice.ny,
+            f.steps,
+            f.dt_s,
+            f.backend
+        );
+        t += &format!(
+            "least time T*: {:.1} s ({})  <- best_cost_s\n",
+            f.time_s,
+            hms(f.time_s)
+        );
+        if let (Some(c), Some(e)) = (exact.coarse_time_s, exact.error_estimate_s) {
+            t += &format!(
+                "at half the resolution: {c:.1} s; error estimate {e:.1} s ({:.3} %)\n",
+                100.0 * e / f.time_s
+            );
+        }
+        t += &format!(
+            "optimal path: {} points tracked back from D\n",
+            f.path.len()
+        );
+        if let Some(w) = written {
+            t += &format!("wrote {w}\n");
+        }
+        t += &format!(
+            "command: {:.2} s wall in all (the level set's {:.2} s, both resolutions, and the files included)\n",
+            started.elapsed().as_secs_f64(),
+            exact.wall_s
+        );
+        t
+    };
+    emit(None, &text)
 }

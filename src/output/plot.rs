@@ -282,7 +282,28 @@ pub fn plan_svg_with_references(
     let mut svg = String::new();
     // Drawing into a String cannot fail for I/O reasons; a plotting error leaves a partial
     // figure rather than failing the run.
-    let _ = draw_plan(scenario, paths, references, grey_label, &mut svg);
+    let _ = draw_plan(scenario, paths, references, grey_label, None, &mut svg);
+    svg
+}
+
+/// The level set's reachable fronts at several times (MODEL.md §18), as segments in cells.
+#[derive(Debug, Clone, Default)]
+pub struct Fronts {
+    /// `T*`: the fronts are coloured by their time over it, as the path is.
+    pub horizon_s: f64,
+    pub lines: Vec<(f64, Vec<[[f64; 2]; 2]>)>,
+}
+
+/// [`plan_svg_with_references`] with the reachable fronts drawn over the field beneath
+/// the paths, as Lolla et al.'s figures draw them.
+pub fn plan_svg_with_fronts(
+    scenario: &Scenario,
+    paths: &[PlotPath],
+    references: &[&PlotPath],
+    fronts: &Fronts,
+) -> String {
+    let mut svg = String::new();
+    let _ = draw_plan(scenario, paths, references, None, Some(fronts), &mut svg);
     svg
 }
 
@@ -365,6 +386,7 @@ fn draw_plan(
     paths: &[PlotPath],
     references: &[&PlotPath],
     grey_label: Option<&str>,
+    fronts: Option<&Fronts>,
     svg: &mut String,
 ) -> Result<(), Box<dyn std::error::Error>> {
     let d = scenario.domain;
@@ -388,6 +410,7 @@ fn draw_plan(
         + usize::from(has_land)
         + usize::from(!scenario.obstacles.is_empty())
         + usize::from(!references.is_empty())
+        + usize::from(fronts.is_some())
         + paths.len();
     // Where each failing path fails, marked and keyed.
     let failing: Vec<&PlotPath> = paths
@@ -601,6 +624,22 @@ fn draw_plan(
                 labelled = true;
             }
         }
+    }
+
+    if let Some(f) = fronts {
+        for (tau, segments) in &f.lines {
+            let colour = time_colour(tau / f.horizon_s.max(1e-9)).stroke_width(1);
+            chart.draw_series(segments.iter().map(|[a, b]| {
+                PathElement::new(vec![(a[0] * km, a[1] * km), (b[0] * km, b[1] * km)], colour)
+            }))?;
+        }
+        keys.push((
+            format!(
+                "reachable front every {} (level set, MODEL.md §18), coloured by its time",
+                crate::output::hms(f.horizon_s / f.lines.len().max(1) as f64)
+            ),
+            Mark::Line(time_colour(0.5).stroke_width(1)),
+        ));
     }
 
     // The references' legend rows first; they are drawn after the paths, dashed, so that

@@ -34,6 +34,7 @@ pub fn plan_artifacts(
     scenario: &Scenario,
     file: &PlanResult,
     detail: &PlanDetail,
+    exact: Option<&crate::planning::levelset::Exact>,
 ) -> Vec<Artifact> {
     let (result, trace) = (&detail.run, &detail.trace);
     let baseline = detail.baseline.as_ref();
@@ -45,10 +46,15 @@ pub fn plan_artifacts(
         ),
         trace: trace.clone(),
     }];
-    let reference = baseline.map(|b| crate::output::plot::PlotPath {
-        label: format!("graph baseline, refined ({})", hms(b.refined_time_s())),
-        trace: b.refined.trace.clone(),
-    });
+    // The gap's reference in grey: the level set's optimal path where it ran, else the graph
+    // baseline's refined path.
+    let reference = match exact {
+        Some(x) => Some(levelset_plot_path(&x.fine)),
+        None => baseline.map(|b| crate::output::plot::PlotPath {
+            label: format!("graph baseline, refined ({})", hms(b.refined_time_s())),
+            trace: b.refined.trace.clone(),
+        }),
+    };
     let curves = [(paths[0].label.clone(), result.best_curve())];
     let files: Vec<Artifact> = vec![
         Artifact::json("result.json", file),
@@ -66,7 +72,9 @@ pub fn plan_artifacts(
                     result.settings.label()
                 ),
                 &curves,
-                baseline.map(|b| b.refined_time_s()),
+                exact
+                    .map(|x| x.fine.time_s)
+                    .or(baseline.map(|b| b.refined_time_s())),
             ),
         ),
     ]
@@ -267,6 +275,151 @@ pub fn graph_artifacts(scenario: &Scenario, file: &GraphResultFile, b: &Baseline
         Artifact::new(
             "plan.svg",
             crate::output::plot::plan_svg(scenario, &baseline_plot_paths(b)),
+        ),
+    ])
+}
+
+/// `result.json` of `plan --algo levelset`: `T*` (MODEL.md §18) with its error estimate
+/// and the optimal path, as the other planners' files have them.
+#[derive(Debug, Clone, Serialize)]
+pub struct LevelSetResultFile {
+    pub settings: LevelSetSettingsRecord,
+    /// `T*`, s.
+    pub best_cost_s: f64,
+    pub feasible: bool,
+    /// `|T*(h) - T*(2h)|`, s; `None` when the half resolution was not solved.
+    pub error_estimate_s: Option<f64>,
+    /// `T*` at half the resolution, s.
+    pub coarse_time_s: Option<f64>,
+    /// The node spacing, cells.
+    pub resolution: f64,
+    /// The optimal path tracked back from D, S first.
+    pub path: Vec<PathPointRecord>,
+    pub steps: usize,
+    pub dt_s: f64,
+    pub wall_s: f64,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct LevelSetSettingsRecord {
+    pub scenario: ScenarioId,
+    pub algorithm: &'static str,
+    pub backend: String,
+    pub resolution_cells: f64,
+    /// The lattice's own spacing (the domain in whole intervals), cells.
+    pub spacing_cells: [f64; 2],
+    /// Nodes along x and y, the three beyond the domain on every side included.
+    pub nodes: [usize; 2],
+    pub cfl: f64,
+    pub max_time_s: f64,
+}
+
+impl LevelSetResultFile {
+    pub fn new(
+        scenario: &Scenario,
+        id: ScenarioId,
+        settings: &crate::planning::levelset::LevelSetSettings,
+        exact: &crate::planning::levelset::Exact,
+    ) -> LevelSetResultFile {
+        let f = &exact.fine;
+        let cell = scenario.domain.cell_size_m;
+        LevelSetResultFile {
+            settings: LevelSetSettingsRecord {
+                scenario: id,
+                algorithm: "levelset",
+                backend: f.backend.clone(),
+                resolution_cells: f.resolution_cells,
+                spacing_cells: f.lattice.h,
+                nodes: [f.lattice.nx, f.lattice.ny],
+                cfl: settings.cfl,
+                max_time_s: settings.time_limit(scenario),
+            },
+            best_cost_s: f.time_s,
+            feasible: true,
+            error_estimate_s: exact.error_estimate_s,
+            coarse_time_s: exact.coarse_time_s,
+            resolution: f.resolution_cells,
+            path: f
+                .path
+                .iter()
+                .map(|p| PathPointRecord {
+                    x_m: p[0] * cell,
+                    y_m: p[1] * cell,
+                    t_s: Some(p[2]),
+                })
+                .collect(),
+            steps: f.steps,
+            dt_s: f.dt_s,
+            wall_s: exact.wall_s,
+        }
+    }
+}
+
+/// The optimal path as a figure's path: its points and times, its evaluation `T*`.
+pub fn levelset_plot_path(
+    front: &crate::planning::levelset::Front,
+) -> crate::output::plot::PlotPath {
+    crate::output::plot::PlotPath {
+        label: format!("time-optimal path, level set ({})", hms(front.time_s)),
+        trace: PathTrace {
+            points: front.path.iter().map(|p| [p[0], p[1]]).collect(),
+            times_s: Some(front.path.iter().map(|p| p[2]).collect()),
+            evaluation: Evaluation {
+                cost_s: front.time_s,
+                travel_time_s: Some(front.time_s),
+                failure: None,
+            },
+        },
+    }
+}
+
+/// The fronts a figure draws: eight times evenly to `T*`.
+pub fn levelset_fronts(front: &crate::planning::levelset::Front) -> crate::output::plot::Fronts {
+    let levels: Vec<f64> = (1..=8).map(|k| front.time_s * k as f64 / 8.0).collect();
+    crate::output::plot::Fronts {
+        horizon_s: front.time_s,
+        lines: front.contours(&levels),
+    }
+}
+
+/// The files of `plan --algo levelset`: `result.json`, `path.csv` (the optimal path),
+/// `arrival.csv` (when each node inside the domain was first reached) and `plan.svg` (the
+/// fronts at eight times over the field, with the path).
+pub fn levelset_artifacts(
+    scenario: &Scenario,
+    file: &LevelSetResultFile,
+    exact: &crate::planning::levelset::Exact,
+) -> Vec<Artifact> {
+    let f = &exact.fine;
+    let cell = scenario.domain.cell_size_m;
+    let mut arrival = String::from("x_m,y_m,t_s\n");
+    let l = f.lattice;
+    for j in 0..l.ny {
+        for i in 0..l.nx {
+            let p = l.position(i, j);
+            if !scenario.domain.contains(p) {
+                continue;
+            }
+            let t = f.arrival_s[j * l.nx + i];
+            if t.is_nan() {
+                arrival += &format!("{},{},\n", p[0] * cell, p[1] * cell);
+            } else {
+                arrival += &format!("{},{},{t}\n", p[0] * cell, p[1] * cell);
+            }
+        }
+    }
+    crate::output::plot::with_pngs(vec![
+        Artifact::json("result.json", file),
+        Artifact::new("path.csv", points_csv(&file.path)),
+        Artifact::new("arrival.csv", arrival),
+        Artifact::new(
+            "plan.svg",
+            crate::output::plot::plan_svg_with_fronts(
+                scenario,
+                &[levelset_plot_path(f)],
+                &[],
+                &levelset_fronts(f),
+            ),
         ),
     ])
 }

@@ -167,22 +167,45 @@ impl PlanResult {
     }
 }
 
-/// How a result compares with the graph baseline (stored in `result.json` as `gap`).
+/// How a result compares with its reference (stored in `result.json` as `gap`): the graph
+/// baseline's refined path, or the level set's `T*` (MODEL.md §18).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GapRecord {
-    pub refined_time_s: f64,
+    /// `graph` or `levelset`.
+    #[serde(default = "graph_name")]
+    pub reference: String,
+    /// The reference's time, s: the refined path's, or `T*`.
+    #[serde(default)]
+    pub reference_time_s: f64,
+    /// The level set's error estimate, s: a gap below minus it (in percent of `T*`) would be
+    /// a bug, not a result.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub error_estimate_s: Option<f64>,
+    /// The graph baseline's refined time, s (the graph reference only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub refined_time_s: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub spline_family_time_s: Option<f64>,
-    /// Percent of the refined time; `None` for an infeasible result.
+    /// Percent of the reference's time; `None` for an infeasible result.
     pub total_pct: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub family_pct: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub optimizer_pct: Option<f64>,
+}
+
+fn graph_name() -> String {
+    "graph".into()
 }
 
 impl GapRecord {
     pub fn new(baseline: &Reference, cost_s: f64) -> GapRecord {
         let gap = baseline.gap(cost_s);
         GapRecord {
-            refined_time_s: baseline.refined_time_s,
+            reference: graph_name(),
+            reference_time_s: baseline.refined_time_s,
+            error_estimate_s: None,
+            refined_time_s: Some(baseline.refined_time_s),
             spline_family_time_s: baseline.spline_family_time_s,
             total_pct: gap.map(|g| g.total_pct),
             family_pct: gap.and_then(|g| g.family_pct),
@@ -190,14 +213,43 @@ impl GapRecord {
         }
     }
 
+    /// The gap to the level set's `T*` (with its error estimate, s).
+    pub fn levelset(optimum_s: f64, error_estimate_s: Option<f64>, cost_s: f64) -> GapRecord {
+        GapRecord {
+            reference: "levelset".into(),
+            reference_time_s: optimum_s,
+            error_estimate_s,
+            refined_time_s: None,
+            spline_family_time_s: None,
+            total_pct: cost_s
+                .is_finite()
+                .then(|| 100.0 * (cost_s - optimum_s) / optimum_s),
+            family_pct: None,
+            optimizer_pct: None,
+        }
+    }
+
+    /// Whether the gap lies below minus the reference's error: a path faster than the
+    /// least time by more than its error, which is a defect of one or the other.
+    pub fn below_the_optimum(&self) -> bool {
+        match (self.total_pct, self.error_estimate_s) {
+            (Some(t), Some(e)) => t < -100.0 * e / self.reference_time_s,
+            _ => false,
+        }
+    }
+
     /// `+1.23 % (spline family +0.05 %, optimizer +1.18 %)`.
     pub fn describe(&self) -> String {
         match self.total_pct {
             None => "none (no feasible path)".into(),
-            Some(t) => match (self.family_pct, self.optimizer_pct) {
-                (Some(f), Some(o)) => {
+            Some(t) => match (self.family_pct, self.optimizer_pct, self.error_estimate_s) {
+                (Some(f), Some(o), _) => {
                     format!("{t:+.3} % (spline family {f:+.3} %, optimizer {o:+.3} %)")
                 }
+                (_, _, Some(e)) => format!(
+                    "{t:+.3} % (T* known to +-{:.3} %, its estimated error)",
+                    100.0 * e / self.reference_time_s
+                ),
                 _ => format!("{t:+.3} % (no feasible spline-family fit to split it)"),
             },
         }

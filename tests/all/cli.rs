@@ -1234,3 +1234,146 @@ fn plan_keeps_its_clearance_and_says_the_cpu_confirmed_the_answer() {
         &["--clearance", "metres >= 0"],
     );
 }
+
+#[test]
+fn plan_algo_levelset_writes_t_star_its_error_and_the_optimal_path() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("ls");
+    let file = root().join("tests/data/grids/tide-uniform.toml");
+    let o = asdplan!(
+        "plan",
+        file,
+        "--algo",
+        "levelset",
+        "--resolution",
+        "2",
+        "--backend",
+        "cpu",
+        "--out",
+        out,
+        "--quiet"
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("least time T*:") && text.contains("error estimate"),
+        "{text}"
+    );
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("result.json")).unwrap()).unwrap();
+    assert_eq!(v["settings"]["algorithm"], "levelset");
+    assert_eq!(v["resolution"], 2.0);
+    assert_eq!(v["feasible"], true);
+    let t = v["best_cost_s"].as_f64().unwrap();
+    assert!(v["error_estimate_s"].as_f64().unwrap() >= 0.0);
+    let path = v["path"].as_array().unwrap();
+    assert_eq!(path[0]["t_s"], 0.0);
+    assert_eq!(path[0]["x_m"], 1000.0);
+    assert_eq!(path.last().unwrap()["t_s"].as_f64().unwrap(), t);
+    assert_eq!(path.last().unwrap()["y_m"], 80_000.0);
+    for name in ["path.csv", "arrival.csv", "plan.svg"] {
+        assert!(out.join(name).is_file(), "{name}");
+    }
+    let svg = std::fs::read_to_string(out.join("plan.svg")).unwrap();
+    assert!(
+        svg.contains("reachable front every"),
+        "the fronts are keyed"
+    );
+    // --json prints the same record.
+    let o = asdplan!(
+        "plan",
+        file,
+        "--algo",
+        "levelset",
+        "--resolution",
+        "2",
+        "--json"
+    );
+    let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(j["best_cost_s"].as_f64().unwrap(), t);
+}
+
+#[test]
+fn plan_algo_levelset_exits_3_when_no_front_reaches_the_goal_and_2_on_bad_settings() {
+    let o = asdplan!(
+        "plan",
+        scenario("paper-fixed"),
+        "--algo",
+        "levelset",
+        "--resolution",
+        "2",
+        "--max-time",
+        "600"
+    );
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--max-time"), "{}", stderr(&o));
+    for (flag, value) in [
+        ("--resolution", "0"),
+        ("--resolution", "nan"),
+        ("--max-time", "-1"),
+    ] {
+        let arg = format!("{flag}={value}");
+        let o = asdplan!("plan", scenario("paper-fixed"), "--algo", "levelset", arg);
+        assert_bad_input(&o, &[flag]);
+    }
+    // The level set's flags mean nothing to a search measured against the graph.
+    let o = asdplan!("plan", scenario("paper-fixed"), "--resolution", "1");
+    assert_bad_input(&o, &["--resolution", "--reference levelset"]);
+}
+
+#[test]
+fn plan_reference_levelset_measures_the_gap_against_t_star() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("p");
+    let o = asdplan!(
+        "plan",
+        scenario("paper-moving"),
+        "--budget",
+        "3000",
+        "--reference",
+        "levelset",
+        "--resolution",
+        "1",
+        "--backend",
+        "cpu",
+        "--out",
+        out,
+        "--quiet"
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("gap to the level set's T*"), "{text}");
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("result.json")).unwrap()).unwrap();
+    let g = &v["gap"];
+    assert_eq!(g["reference"], "levelset");
+    let (t, e) = (
+        g["reference_time_s"].as_f64().unwrap(),
+        g["error_estimate_s"].as_f64().unwrap(),
+    );
+    let cost = v["best_cost_s"].as_f64().unwrap();
+    assert!((g["total_pct"].as_f64().unwrap() - 100.0 * (cost - t) / t).abs() < 1e-9);
+    // A feasible path is no faster than the least time, up to its error.
+    assert!(cost >= t - e, "{cost} vs T* {t} +- {e}");
+    // --reference none: no gap at all; graph (the default) names itself.
+    let o = asdplan!(
+        "plan",
+        scenario("paper-moving"),
+        "--budget",
+        "2000",
+        "--reference",
+        "none",
+        "--json"
+    );
+    let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(j.get("gap").is_none());
+    let o = asdplan!(
+        "plan",
+        scenario("paper-moving"),
+        "--budget",
+        "2000",
+        "--json"
+    );
+    let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(j["gap"]["reference"], "graph");
+}

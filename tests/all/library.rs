@@ -86,7 +86,10 @@ fn plan_in_the_library_is_what_the_cli_writes() {
         .as_ref()
         .expect("the default options run the baseline");
     assert!(
-        gap.refined_time_s > 0.0 && gap.total_pct.is_some(),
+        gap.reference == "graph"
+            && gap.refined_time_s == Some(gap.reference_time_s)
+            && gap.reference_time_s > 0.0
+            && gap.total_pct.is_some(),
         "{gap:?}"
     );
 

@@ -42,7 +42,8 @@ const START_RADIUS_NODES: f64 = 8.0;
 pub struct LevelSetSettings {
     /// Node spacing, cells; `None`: the longer side over [`DEFAULT_NODES`].
     pub resolution_cells: Option<f64>,
-    /// The time step's CFL number (0 < cfl <= 1); 0.5 is well inside SSP-RK3's bound.
+    /// The time step's CFL number (0 < cfl <= 1). 0.8: the closed forms of
+    /// `tests/all/levelset.rs` hold as at 0.5, in 0.6 of the steps.
     pub cfl: f64,
     /// Give up past this time (s); `None`: ten times the domain's diagonal at the
     /// vehicle's speed, or the current's slowest headway where that is longer.
@@ -56,7 +57,7 @@ impl Default for LevelSetSettings {
     fn default() -> Self {
         LevelSetSettings {
             resolution_cells: None,
-            cfl: 0.5,
+            cfl: 0.8,
             max_time_s: None,
             backend: Backend::Cpu,
             estimate_error: true,
@@ -439,6 +440,51 @@ impl Watch {
             x -= f(x) / s;
         }
         if x >= t1 && x <= t { x } else { linear }
+    }
+}
+
+impl Front {
+    /// The fronts at the times `levels` (s): where the arrival-time field crosses each,
+    /// as segments `[a, b]` in cells (marching squares over the lattice's cells; a cell
+    /// with a node never reached, in a forbidden region or beyond the last front, has none).
+    pub fn contours(&self, levels: &[f64]) -> Vec<(f64, Vec<[[f64; 2]; 2]>)> {
+        let l = self.lattice;
+        let at = |i: usize, j: usize| {
+            let t = self.arrival_s[j * l.nx + i];
+            if t.is_nan() { f64::INFINITY } else { t }
+        };
+        levels
+            .iter()
+            .map(|&tau| {
+                let mut segments = Vec::new();
+                for j in 0..l.ny - 1 {
+                    for i in 0..l.nx - 1 {
+                        // Corners counter-clockwise from the lower left, and the edges
+                        // between them where the level is crossed.
+                        let c = [(i, j), (i + 1, j), (i + 1, j + 1), (i, j + 1)];
+                        let v = c.map(|(a, b)| at(a, b) - tau);
+                        if v.iter().any(|x| x.is_infinite()) {
+                            continue;
+                        }
+                        let mut cuts = Vec::with_capacity(4);
+                        for e in 0..4 {
+                            let (p, q) = (e, (e + 1) % 4);
+                            if (v[p] < 0.0) != (v[q] < 0.0) {
+                                let w = v[p] / (v[p] - v[q]);
+                                let (a, b) =
+                                    (l.position(c[p].0, c[p].1), l.position(c[q].0, c[q].1));
+                                cuts.push([a[0] + w * (b[0] - a[0]), a[1] + w * (b[1] - a[1])]);
+                            }
+                        }
+                        // Two cuts: one segment; four (a saddle): two, pairing neighbours.
+                        for pair in cuts.chunks_exact(2) {
+                            segments.push([pair[0], pair[1]]);
+                        }
+                    }
+                }
+                (tau, segments)
+            })
+            .collect()
     }
 }
 

@@ -60,7 +60,7 @@ impl Stage {
 /// unchanged (Osher and Fedkiw's `eps = 1e-6 max v^2` scales with them) and keeps every
 /// product within f32's range in the shader's twin; the weights `0.1 / q1, 0.6 / q2,
 /// 0.3 / q3` (`q = (smoothness + eps)^2`) are taken over a common denominator, one division.
-#[inline]
+#[inline(always)]
 pub fn weno(v: [f64; 5]) -> f64 {
     let scale = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
     if scale == 0.0 {
@@ -84,7 +84,7 @@ pub fn weno(v: [f64; 5]) -> f64 {
 /// The backward and forward derivatives at the middle of the seven values whose six
 /// differences (over the spacing) are `d`: WENO5 where `near` (the front is within
 /// [`BAND_NODES`]), the first-order differences elsewhere.
-#[inline]
+#[inline(always)]
 pub fn one_sided(d: [f64; 6], near: bool) -> (f64, f64) {
     if !near {
         return (d[2], d[3]);
