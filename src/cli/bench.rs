@@ -7,7 +7,7 @@ use clap::Args;
 
 use asdplan::studies::bench;
 
-use super::args::BackendArg;
+use super::args::{BackendArg, LevelSetArgs};
 use super::{emit, make_evaluator, settings::load};
 
 #[derive(Args, Debug)]
@@ -28,6 +28,12 @@ pub struct BenchArgs {
     /// Print JSON instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// What to time: the population evaluator, or the level set's `T*` (MODEL.md §18; both
+    /// resolutions, as `plan --algo levelset` runs them; `--pop` is then unused).
+    #[arg(long, value_enum, default_value = "evaluator")]
+    pub algo: BenchAlgo,
+    #[command(flatten)]
+    pub levelset: LevelSetArgs,
     /// Also measure a time-varying grid on any GPU adapter through the tiled walk (a
     /// workgroup per path, invocation 0 timing each tile) that the per-path walk replaced,
     /// as backend `gpu-tile`.
@@ -35,8 +41,20 @@ pub struct BenchArgs {
     pub tile_walk: bool,
 }
 
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BenchAlgo {
+    Evaluator,
+    Levelset,
+}
+
 pub fn run(a: BenchArgs) -> Result<()> {
     let scenario = load(&a.scenario)?;
+    if a.algo == BenchAlgo::Levelset {
+        return levelset(&a, &scenario);
+    }
+    if a.levelset.given() {
+        bail!("--resolution and --max-time are the level set's: give them with --algo levelset");
+    }
     if a.pop.is_empty() || a.pop.contains(&0) {
         bail!("--pop: expected positive population sizes, e.g. 200,2000,20000");
     }
@@ -111,6 +129,77 @@ pub fn run(a: BenchArgs) -> Result<()> {
                 r.segments_per_s,
                 r.host_ms_per_generation
                     .map_or("-".into(), |h| format!("{h:.2}"))
+            );
+        }
+        t
+    };
+    emit(None, &text)
+}
+
+/// `bench --algo levelset`: `T*` on each backend, timed whole (the lattice, both
+/// resolutions, the path), the median of `--reps`.
+fn levelset(a: &BenchArgs, scenario: &asdplan::Scenario) -> Result<()> {
+    use asdplan::planning::levelset;
+    if a.reps == 0 {
+        bail!("--reps: expected at least 1");
+    }
+    let mut rows = Vec::new();
+    for &b in &a.backend {
+        let settings = a.levelset.settings(b.lib());
+        settings
+            .validate(scenario)
+            .map_err(|e| anyhow::anyhow!("--{e}"))?;
+        let mut walls = Vec::with_capacity(a.reps);
+        let mut last = None;
+        for _ in 0..a.reps {
+            let t = std::time::Instant::now();
+            let x = levelset::solve(scenario, &settings)?;
+            walls.push(t.elapsed().as_secs_f64());
+            last = Some(x);
+        }
+        walls.sort_by(f64::total_cmp);
+        let Some(x) = last else { continue };
+        let f = &x.fine;
+        let updates = (f.lattice.nodes() * f.steps * 3) as f64;
+        rows.push(serde_json::json!({
+            "backend": b.lib().name(),
+            "ran_on": f.backend,
+            "resolution_cells": f.resolution_cells,
+            "nodes": [f.lattice.nx, f.lattice.ny],
+            "steps": f.steps,
+            "t_star_s": f.time_s,
+            "error_estimate_s": x.error_estimate_s,
+            "median_wall_s": walls[walls.len() / 2],
+            "fine_wall_s": f.wall_s,
+            "node_stages_per_s": updates / f.wall_s,
+        }));
+    }
+    let text = if a.json {
+        let mut t = serde_json::to_string_pretty(&serde_json::json!({ "levelset": rows }))?;
+        t.push('\n');
+        t
+    } else {
+        let mut t = format!(
+            "level set on {} (T* at the resolution and at half of it, the path tracked back), cpu threads {}, median of {} reps\n",
+            scenario.name,
+            rayon::current_num_threads(),
+            a.reps
+        );
+        t += &format!(
+            "{:<46} {:>10} {:>11} {:>6} {:>12} {:>10} {:>10} {:>14}\n",
+            "backend", "resolution", "nodes", "steps", "T* s", "+- s", "wall s", "node-stages/s"
+        );
+        for r in &rows {
+            t += &format!(
+                "{:<46} {:>10} {:>11} {:>6} {:>12.1} {:>10.1} {:>10.2} {:>14.3e}\n",
+                r["ran_on"].as_str().unwrap_or("-"),
+                r["resolution_cells"],
+                format!("{}x{}", r["nodes"][0], r["nodes"][1]),
+                r["steps"],
+                r["t_star_s"].as_f64().unwrap_or(f64::NAN),
+                r["error_estimate_s"].as_f64().unwrap_or(f64::NAN),
+                r["median_wall_s"].as_f64().unwrap_or(f64::NAN),
+                r["node_stages_per_s"].as_f64().unwrap_or(f64::NAN),
             );
         }
         t

@@ -1377,3 +1377,31 @@ fn plan_reference_levelset_measures_the_gap_against_t_star() {
     let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(j["gap"]["reference"], "graph");
 }
+
+#[test]
+fn bench_algo_levelset_reports_t_star_per_backend() {
+    let file = root().join("tests/data/grids/tide-uniform.toml");
+    let o = asdplan!(
+        "bench",
+        "--algo",
+        "levelset",
+        "--scenario",
+        file,
+        "--backend",
+        "cpu",
+        "--resolution",
+        "4",
+        "--reps",
+        "1",
+        "--json"
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let r = &v["levelset"][0];
+    assert_eq!(r["backend"], "cpu");
+    assert!(
+        r["t_star_s"].as_f64().unwrap() > 20_000.0 && r["median_wall_s"].as_f64().unwrap() > 0.0
+    );
+    let o = asdplan!("bench", "--resolution", "1");
+    assert_bad_input(&o, &["--resolution", "--algo levelset"]);
+}
