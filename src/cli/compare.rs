@@ -10,7 +10,7 @@ use asdplan::model::scenario::ScenarioId;
 use asdplan::output;
 use asdplan::planning::opt::Algorithm;
 
-use super::args::{GraphArgs, RunArgs, SchemeArg};
+use super::args::{GraphArgs, LevelSetArgs, ReferenceArg, RunArgs, SchemeArg};
 use super::settings::{check_schemes, load};
 use super::{baseline_or_warn, emit, make_evaluator};
 
@@ -28,6 +28,13 @@ pub struct CompareArgs {
     pub json: bool,
     #[command(flatten)]
     pub graph: GraphArgs,
+    /// What the gap column measures against: the graph baseline's refined path, or the
+    /// level set's least time `T*` (MODEL.md §18; the graph baseline is then one more row
+    /// with its own gap to `T*`); `none`: no gap column.
+    #[arg(long, value_enum, default_value = "graph")]
+    pub reference: ReferenceArg,
+    #[command(flatten)]
+    pub levelset: LevelSetArgs,
 }
 
 pub fn run(a: CompareArgs) -> Result<()> {
@@ -42,16 +49,27 @@ pub fn run(a: CompareArgs) -> Result<()> {
         .map(|&s| a.run.planner.scheme(s))
         .collect();
     check_schemes(&scenario, &a.scenario, &schemes)?;
-    let graph = (!a.no_baseline)
+    if a.levelset.given() && a.reference != ReferenceArg::Levelset {
+        anyhow::bail!(
+            "--resolution and --max-time are the level set's: give them with --reference levelset"
+        );
+    }
+    let graph = (!a.no_baseline && a.reference != ReferenceArg::None)
         .then(|| a.graph.checked(&scenario))
         .transpose()?;
+    let levelset_settings = a.levelset.settings(a.run.backend());
+    if a.reference == ReferenceArg::Levelset {
+        levelset_settings
+            .validate(&scenario)
+            .map_err(|e| anyhow::anyhow!("--{e}"))?;
+    }
     let out = a.run.out_dir("compare")?;
     let mut ev = make_evaluator(a.run.backend(), &scenario)?;
     let baseline = graph
         .as_ref()
         .and_then(|g| baseline_or_warn(g, &scenario, a.run.quiet))
         .map(|(b, _)| b);
-    let cmp = asdplan::studies::compare::compare(
+    let mut cmp = asdplan::studies::compare::compare(
         &scenario,
         &base,
         &algorithms,
@@ -59,6 +77,20 @@ pub fn run(a: CompareArgs) -> Result<()> {
         ev.as_mut(),
         baseline,
     )?;
+    if a.reference == ReferenceArg::Levelset {
+        match asdplan::planning::levelset::solve(&scenario, &levelset_settings) {
+            Ok(x) => {
+                cmp.levelset = Some(asdplan::studies::compare::LevelSetReference {
+                    t_star_s: x.fine.time_s,
+                    error_estimate_s: x.error_estimate_s,
+                })
+            }
+            Err(e) if e.is_unreachable() => {
+                eprintln!("asdplan: warning: {e}; no gap to T* is reported")
+            }
+            Err(e) => return Err(anyhow::anyhow!("--reference levelset: {e}")),
+        }
+    }
     let files = cmp.artifacts(&scenario, ScenarioId::of(&scenario));
     let written = output::write_listed(out, &files)?;
     if a.json {

@@ -22,6 +22,9 @@ use crate::planning::opt::{Algorithm, PlanError, PlanSettings, RunResult, plan_l
 pub struct Comparison {
     pub groups: Vec<(Algorithm, Vec<(RunResult, PathTrace)>)>,
     pub baseline: Option<Baseline>,
+    /// The level set's `T*` (MODEL.md §18), where the caller solved it: then the gap's
+    /// reference.
+    pub levelset: Option<LevelSetReference>,
     pub backend: String,
     pub seed: u64,
     pub population: usize,
@@ -62,11 +65,28 @@ pub fn compare(
     Ok(Comparison {
         groups,
         baseline,
+        levelset: None,
         backend: evaluator.describe(),
         seed: base.seed,
         population: base.population,
         iterations: base.iterations,
     })
+}
+
+/// `T*` and its error estimate, s.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct LevelSetReference {
+    pub t_star_s: f64,
+    pub error_estimate_s: Option<f64>,
+}
+
+impl LevelSetReference {
+    /// Percent of `T*` by which `cost_s` is longer; `None` when infeasible.
+    pub fn gap_pct(&self, cost_s: f64) -> Option<f64> {
+        cost_s
+            .is_finite()
+            .then(|| 100.0 * (cost_s - self.t_star_s) / self.t_star_s)
+    }
 }
 
 /// `compare.json`. Fields in alphabetical order, as the file has always had them.
@@ -75,6 +95,8 @@ pub struct CompareFile {
     pub backend: String,
     pub baseline: Option<Reference>,
     pub iterations: usize,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub levelset: Option<LevelSetReference>,
     pub population: usize,
     pub results: Vec<CompareRow>,
     pub scenario: String,
@@ -88,6 +110,9 @@ pub struct CompareRow {
     pub control_points_cells: Vec<[f64; 2]>,
     pub convergence_generation: usize,
     pub gap: Option<Gap>,
+    /// Percent over the level set's `T*`, where it was solved.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gap_levelset_pct: Option<f64>,
     pub planner: String,
 }
 
@@ -107,6 +132,7 @@ impl Comparison {
                 control_points_cells: r.best_points.chunks(2).map(|p| [p[0], p[1]]).collect(),
                 convergence_generation: r.convergence_generation,
                 gap: reference.and_then(|b| b.gap(r.best.cost_s)),
+                gap_levelset_pct: self.levelset.and_then(|l| l.gap_pct(r.best.cost_s)),
                 planner: r.settings.label(),
             })
             .collect();
@@ -114,6 +140,7 @@ impl Comparison {
             backend: self.backend.clone(),
             baseline: reference,
             iterations: self.iterations,
+            levelset: self.levelset,
             population: self.population,
             results,
             scenario: scenario.name.clone(),
@@ -121,8 +148,12 @@ impl Comparison {
         }
     }
 
-    /// The table the command prints: one row per planner, the baseline first.
+    /// The table the command prints: one row per planner, the baseline first (and the
+    /// level set's `T*` before it, which is then the gap's reference).
     pub fn table(&self) -> String {
+        if let Some(l) = self.levelset {
+            return self.table_against(l);
+        }
         let reference = self.reference();
         let gap_text = |c: Option<f64>| match (reference, c) {
             (Some(r), Some(c)) => r.gap(c).map_or("-".into(), |g| {
@@ -163,6 +194,51 @@ impl Comparison {
                 cost.map_or("-".into(), hms),
                 r.convergence_generation,
                 gap_text(cost)
+            );
+        }
+        text
+    }
+
+    fn table_against(&self, l: LevelSetReference) -> String {
+        let gap = |c: Option<f64>| {
+            c.and_then(|c| l.gap_pct(c))
+                .map_or("-".into(), |g| format!("{g:+.3} %"))
+        };
+        let mut text = format!(
+            "{:<10} {:>14} {:>10} {:>12}  {}\n",
+            "planner", "best (s)", "h:mm:ss", "conv. gen.", "gap to the level set's T*"
+        );
+        text += &format!(
+            "{:<10} {:>14.1} {:>10} {:>12}  the least time, +- {}\n",
+            "LEVELSET",
+            l.t_star_s,
+            hms(l.t_star_s),
+            "-",
+            l.error_estimate_s.map_or("?".into(), |e| format!(
+                "{e:.1} s ({:.3} %)",
+                100.0 * e / l.t_star_s
+            ))
+        );
+        if let Some(b) = &self.baseline {
+            let t = b.refined_time_s();
+            text += &format!(
+                "{:<10} {:>14.1} {:>10} {:>12}  {}\n",
+                "GRAPH",
+                t,
+                hms(t),
+                "-",
+                gap(Some(t))
+            );
+        }
+        for (r, _) in self.groups.iter().flat_map(|(_, rs)| rs) {
+            let cost = r.best.cost_s.is_finite().then_some(r.best.cost_s);
+            text += &format!(
+                "{:<10} {:>14} {:>10} {:>12}  {}\n",
+                r.settings.label(),
+                cost.map_or("infeasible".into(), |c| format!("{c:.1}")),
+                cost.map_or("-".into(), hms),
+                r.convergence_generation,
+                gap(cost)
             );
         }
         text

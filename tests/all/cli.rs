@@ -1405,3 +1405,57 @@ fn bench_algo_levelset_reports_t_star_per_backend() {
     let o = asdplan!("bench", "--resolution", "1");
     assert_bad_input(&o, &["--resolution", "--algo levelset"]);
 }
+
+#[test]
+fn compare_reference_levelset_measures_every_row_against_t_star() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("cmp");
+    let o = asdplan!(
+        "compare",
+        scenario("paper-moving"),
+        "--pop",
+        "16",
+        "--iters",
+        "4",
+        "--backend",
+        "cpu",
+        "--reference",
+        "levelset",
+        "--resolution",
+        "2",
+        "--out",
+        out,
+        "--json"
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let t = v["levelset"]["t_star_s"].as_f64().unwrap();
+    assert!(v["levelset"]["error_estimate_s"].as_f64().unwrap() >= 0.0);
+    for r in v["results"].as_array().unwrap() {
+        if let Some(c) = r["best_cost_s"].as_f64() {
+            let g = r["gap_levelset_pct"].as_f64().unwrap();
+            assert!((g - 100.0 * (c - t) / t).abs() < 1e-9, "{r}");
+        }
+    }
+    let o = asdplan!(
+        "compare",
+        scenario("paper-moving"),
+        "--pop",
+        "16",
+        "--iters",
+        "4",
+        "--backend",
+        "cpu",
+        "--reference",
+        "levelset",
+        "--resolution",
+        "2",
+        "--out",
+        dir.path().join("c2")
+    );
+    let table = String::from_utf8(o.stdout).unwrap();
+    assert!(
+        table.contains("LEVELSET") && table.contains("gap to the level set's T*"),
+        "{table}"
+    );
+}
