@@ -38,6 +38,13 @@ pub const DEFAULT_NODES: f64 = 200.0;
 /// current is taken uniform over the first disc, an error second order in its radius.
 const START_RADIUS_NODES: f64 = 8.0;
 
+/// The error estimate is this many times `|T*(h) - T*(2h)|`. Once would cover a scheme of
+/// order 1 or more (the difference over `2^p - 1`); where the optimal path slides along an
+/// obstacle's edge the order was measured at 0.8 (paper-propagated: `T*` 9.2 s above a
+/// feasible path, the difference 6.5 s), which needs `1 / (2^0.8 - 1) = 1.35`; twice
+/// leaves room, so that a plan's gap below minus the estimate means a defect.
+pub const ESTIMATE_FACTOR: f64 = 2.0;
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct LevelSetSettings {
     /// Node spacing, cells; `None`: the longer side over [`DEFAULT_NODES`].
@@ -164,8 +171,8 @@ pub struct Exact {
     pub fine: Front,
     /// `T*` at half the resolution, where it was solved.
     pub coarse_time_s: Option<f64>,
-    /// `|T*(h) - T*(2h)|`: for a scheme of order p the error at `h` is about this over
-    /// `2^p - 1`, so it errs on the safe side at first order too (where fronts meet).
+    /// `ESTIMATE_FACTOR |T*(h) - T*(2h)|`: for a scheme of order p the error at `h` is
+    /// about the difference over `2^p - 1`; see [`ESTIMATE_FACTOR`].
     pub error_estimate_s: Option<f64>,
     pub wall_s: f64,
 }
@@ -226,7 +233,7 @@ pub fn solve(scenario: &Scenario, settings: &LevelSetSettings) -> Result<Exact, 
         None
     };
     Ok(Exact {
-        error_estimate_s: coarse.map(|c| (fine.time_s - c).abs()),
+        error_estimate_s: coarse.map(|c| ESTIMATE_FACTOR * (fine.time_s - c).abs()),
         coarse_time_s: coarse,
         fine,
         wall_s: started.elapsed().as_secs_f64(),
