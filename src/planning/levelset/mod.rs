@@ -96,12 +96,14 @@ impl LevelSetSettings {
             "cells > 0, at most a quarter of the domain's shorter side",
             r,
         )?;
-        // 2 GB of nodes, at worst: a typo, not a plan.
+        // The current at every node and frame is held (two f64 each): beyond 1.6 GB it is a
+        // typo, not a plan.
         let nodes = (d.width / r + 7.0) * (d.height / r + 7.0);
+        let frames = scenario.current.grid.as_ref().map_or(1, |g| g.frames()) as f64;
         require(
-            nodes <= 2.5e7,
+            nodes * frames <= 1e8,
             "resolution",
-            "at most 25 million nodes over the domain",
+            "at most 100 million node-frames (nodes over the domain times the current's frames)",
             r,
         )?;
         require(
