@@ -360,10 +360,9 @@ fn summary(
     head + &best + &conv + &gap + &confirmed + &files
 }
 
-/// `plan --algo graph`: the baseline alone, with its three paths.
-fn graph_plan(a: &PlanArgs) -> Result<()> {
-    let p = &a.run.planner;
-    let s = &a.search;
+/// Warns that `what` ignores the search's flags given (and `more`, flag and whether given).
+fn warn_ignored(a: &PlanArgs, what: &str, more: &[(&'static str, bool)]) {
+    let (p, s) = (&a.run.planner, &a.search);
     let ignored: Vec<&str> = [
         ("--scheme", a.scheme.is_some()),
         ("--pop", p.pop.is_some()),
@@ -373,18 +372,29 @@ fn graph_plan(a: &PlanArgs) -> Result<()> {
         ("--init", s.init.is_some()),
         ("--polish", s.polish.is_some()),
         ("--restarts", s.restarts.is_some()),
-        ("--migrate-every", s.migrate_every.is_some()),
-        ("--stop", a.run.stop.is_some()),
     ]
-    .into_iter()
-    .filter_map(|(f, given)| given.then_some(f))
+    .iter()
+    .chain(more)
+    .filter_map(|&(f, given)| given.then_some(f))
     .collect();
     if !ignored.is_empty() {
         eprintln!(
-            "asdplan: warning: --algo graph is the deterministic baseline; it ignores {}",
+            "asdplan: warning: {what}; it ignores {}",
             ignored.join(", ")
         );
     }
+}
+
+/// `plan --algo graph`: the baseline alone, with its three paths.
+fn graph_plan(a: &PlanArgs) -> Result<()> {
+    warn_ignored(
+        a,
+        "--algo graph is the deterministic baseline",
+        &[
+            ("--migrate-every", a.search.migrate_every.is_some()),
+            ("--stop", a.run.stop.is_some()),
+        ],
+    );
     let (scenario, b) = on_needed_frames(&a.scenario, |scenario| {
         let settings = a.graph.checked(scenario)?;
         let mut spinner = Progress::new(a.run.quiet || a.json);
@@ -484,29 +494,14 @@ fn graph_summary(
 
 /// `plan --algo levelset`: `T*` with its error estimate and the optimal path (MODEL.md §18).
 fn levelset_plan(a: &PlanArgs, started: Instant) -> Result<()> {
-    let p = &a.run.planner;
-    let s = &a.search;
-    let ignored: Vec<&str> = [
-        ("--scheme", a.scheme.is_some()),
-        ("--pop", p.pop.is_some()),
-        ("--iters", p.iters.is_some()),
-        ("--budget", s.budget.is_some()),
-        ("--islands", s.islands.is_some()),
-        ("--init", s.init.is_some()),
-        ("--polish", s.polish.is_some()),
-        ("--restarts", s.restarts.is_some()),
-        ("--clearance", a.clearance.is_some()),
-        ("--stop", a.run.stop.is_some()),
-    ]
-    .into_iter()
-    .filter_map(|(f, given)| given.then_some(f))
-    .collect();
-    if !ignored.is_empty() {
-        eprintln!(
-            "asdplan: warning: --algo levelset solves for the least time itself; it ignores {}",
-            ignored.join(", ")
-        );
-    }
+    warn_ignored(
+        a,
+        "--algo levelset solves for the least time itself",
+        &[
+            ("--clearance", a.clearance.is_some()),
+            ("--stop", a.run.stop.is_some()),
+        ],
+    );
     let settings = a.levelset.settings(a.run.backend());
     // Every frame: a front is not bound by the planners' bound on the arrival.
     let scenario = Scenario::load(&a.scenario)?;

@@ -102,6 +102,33 @@ impl Health {
     }
 }
 
+/// Polls `device` until it is idle (at most `timeout`), then takes a buffer-map callback's
+/// answer from `rx`: a lost device, a timeout or a failed map is an error naming `what`.
+pub fn wait_for_map(
+    device: &wgpu::Device,
+    health: &Health,
+    what: &str,
+    timeout: std::time::Duration,
+    rx: std::sync::mpsc::Receiver<Result<(), wgpu::BufferAsyncError>>,
+) -> Result<(), GpuError> {
+    let polled = device.poll(wgpu::PollType::Wait {
+        submission_index: None,
+        timeout: Some(timeout),
+    });
+    if let Err(e) = polled {
+        health.check()?;
+        return Err(match e {
+            wgpu::PollError::Timeout => GpuError::Timeout(timeout),
+            other => GpuError::Device(other.to_string()),
+        });
+    }
+    match rx.recv_timeout(std::time::Duration::from_secs(1)) {
+        Ok(Ok(())) => Ok(()),
+        Ok(Err(e)) => Err(GpuError::Device(format!("{what}: {e}"))),
+        Err(_) => Err(GpuError::Timeout(timeout)),
+    }
+}
+
 /// An open device on the best adapter `choice` allows.
 pub struct Opened {
     pub device: wgpu::Device,

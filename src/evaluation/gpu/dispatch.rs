@@ -133,22 +133,7 @@ impl GpuEvaluator {
         what: &str,
         rx: std::sync::mpsc::Receiver<Result<(), wgpu::BufferAsyncError>>,
     ) -> Result<(), GpuError> {
-        let polled = self.device.poll(wgpu::PollType::Wait {
-            submission_index: None,
-            timeout: Some(TIMEOUT),
-        });
-        if let Err(e) = polled {
-            self.health.check()?;
-            return Err(match e {
-                wgpu::PollError::Timeout => GpuError::Timeout(TIMEOUT),
-                other => GpuError::Device(other.to_string()),
-            });
-        }
-        match rx.recv_timeout(Duration::from_secs(1)) {
-            Ok(Ok(())) => Ok(()),
-            Ok(Err(e)) => Err(GpuError::Device(format!("{what}: {e}"))),
-            Err(_) => Err(GpuError::Timeout(TIMEOUT)),
-        }
+        super::adapter::wait_for_map(&self.device, &self.health, what, TIMEOUT, rx)
     }
 
     /// Runs the shader over the `paths` paths [`GpuEvaluator::upload`] wrote, and hands

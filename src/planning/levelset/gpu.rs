@@ -362,25 +362,17 @@ impl<'a> GpuStepper<'a> {
             .map_async(wgpu::MapMode::Read, move |r| {
                 let _ = tx.send(r);
             });
-        let polled = self.device.poll(wgpu::PollType::Wait {
-            submission_index: None,
-            timeout: Some(TIMEOUT),
-        });
+        let waited = adapter::wait_for_map(
+            &self.device,
+            &self.health,
+            "reading the front back",
+            TIMEOUT,
+            rx,
+        );
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(GpuError::Device(e.to_string()));
         }
-        if let Err(e) = polled {
-            self.health.check()?;
-            return Err(match e {
-                wgpu::PollError::Timeout => GpuError::Timeout(TIMEOUT),
-                other => GpuError::Device(other.to_string()),
-            });
-        }
-        match rx.recv_timeout(Duration::from_secs(1)) {
-            Ok(Ok(())) => {}
-            Ok(Err(e)) => return Err(GpuError::Device(format!("reading the front back: {e}"))),
-            Err(_) => return Err(GpuError::Timeout(TIMEOUT)),
-        }
+        waited?;
         {
             let view = self
                 .download
