@@ -12,7 +12,7 @@ use asdplan::planning::opt::Algorithm;
 
 use super::args::{GraphArgs, LevelSetArgs, ReferenceArg, RunArgs, SchemeArg};
 use super::settings::{check_schemes, load};
-use super::{baseline_or_warn, emit, make_evaluator};
+use super::{baseline_or_warn, emit, levelset_or_warn, make_evaluator};
 
 #[derive(Args, Debug)]
 pub struct CompareArgs {
@@ -78,18 +78,8 @@ pub fn run(a: CompareArgs) -> Result<()> {
         baseline,
     )?;
     if a.reference == ReferenceArg::Levelset {
-        match asdplan::planning::levelset::solve(&scenario, &levelset_settings) {
-            Ok(x) => {
-                cmp.levelset = Some(asdplan::studies::compare::LevelSetReference {
-                    t_star_s: x.fine.time_s,
-                    error_estimate_s: x.error_estimate_s,
-                })
-            }
-            Err(e) if e.is_unreachable() => {
-                eprintln!("asdplan: warning: {e}; no gap to T* is reported")
-            }
-            Err(e) => return Err(anyhow::anyhow!("--reference levelset: {e}")),
-        }
+        let exact = levelset_or_warn(&levelset_settings, &scenario, a.run.quiet)?;
+        cmp.levelset = exact.map(|x| x.optimum());
     }
     let files = cmp.artifacts(&scenario, ScenarioId::of(&scenario));
     let written = output::write_listed(out, &files)?;

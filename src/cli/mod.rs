@@ -248,3 +248,24 @@ fn baseline_or_warn(
     observer.finish();
     b
 }
+
+/// The level set's answer as a gap's reference (`--reference levelset`), with a spinner; `None`,
+/// with a warning, where no front reaches the goal. Any other failure is an error of the flag.
+fn levelset_or_warn(
+    settings: &asdplan::planning::levelset::LevelSetSettings,
+    scenario: &Scenario,
+    quiet: bool,
+) -> anyhow::Result<Option<asdplan::planning::levelset::Exact>> {
+    let mut spinner = Progress::new(quiet);
+    spinner.stage("level set (the exact reference, MODEL.md §18)");
+    let exact = asdplan::planning::levelset::solve(scenario, settings);
+    spinner.finish();
+    match exact {
+        Ok(x) => Ok(Some(x)),
+        Err(e) if e.is_unreachable() => {
+            spinner.warning(&format!("{e}; no gap to T* is reported"));
+            Ok(None)
+        }
+        Err(e) => Err(anyhow::anyhow!("--reference levelset: {e}")),
+    }
+}

@@ -9,16 +9,18 @@ use clap::Args;
 
 use asdplan::Scenario;
 use asdplan::model::scenario::ScenarioId;
-use asdplan::output::report::GraphResultFile;
+use asdplan::output::report::{GraphResultFile, LevelSetResultFile};
 use asdplan::output::{self, Artifact};
 use asdplan::planning::graph::Reference;
+use asdplan::planning::levelset::{LevelSetSettings, Optimum};
 use asdplan::studies::montecarlo::{
-    self, BASELINE_FILE, RUNS_FILE, RunLog, SPEC_FILE, Shard, Study, StudySpec, read_baseline,
+    self, BASELINE_FILE, LEVELSET_FILE, LevelSetRecord, RUNS_FILE, References, RunLog, SPEC_FILE,
+    Shard, Study, StudySpec, read_baseline, read_levelset,
 };
 
-use super::args::{GraphArgs, RunArgs, SchemeArg, algorithm_names};
+use super::args::{GraphArgs, LevelSetArgs, ReferenceArg, RunArgs, SchemeArg, algorithm_names};
 use super::settings::{check_schemes, load};
-use super::{baseline_or_warn, emit, make_evaluator, progress};
+use super::{baseline_or_warn, emit, levelset_or_warn, make_evaluator, progress};
 
 #[derive(Args, Debug)]
 pub struct MonteCarloArgs {
@@ -44,11 +46,18 @@ pub struct MonteCarloArgs {
     /// Continue a study in --out, skipping the runs already in runs.jsonl.
     #[arg(long)]
     pub resume: bool,
-    /// Skip the graph baseline (baseline.json) and the gap columns.
+    /// Skip the graph baseline (baseline.json) and its gap columns.
     #[arg(long)]
     pub no_baseline: bool,
     #[command(flatten)]
     pub graph: GraphArgs,
+    /// What the gaps are measured against: the graph baseline's refined path
+    /// (baseline.json), or the level set's least time `T*` as well (MODEL.md §18, solved
+    /// once: levelset.json, and a gap column to it); `none`: no gap columns.
+    #[arg(long, value_enum, default_value = "graph")]
+    pub reference: ReferenceArg,
+    #[command(flatten)]
+    pub levelset: LevelSetArgs,
 }
 
 #[derive(Args, Debug)]
@@ -82,9 +91,21 @@ pub fn run(a: MonteCarloArgs) -> Result<()> {
         shard,
     };
     check_schemes(&scenario, &a.scenario, &study.schemes)?;
-    let graph = (!a.no_baseline)
+    if a.levelset.given() && a.reference != ReferenceArg::Levelset {
+        bail!(
+            "--resolution and --max-time are the level set's: give them with --reference levelset"
+        );
+    }
+    let graph = (!a.no_baseline && a.reference != ReferenceArg::None)
         .then(|| a.graph.checked(&scenario))
         .transpose()?;
+    let levelset = (a.reference == ReferenceArg::Levelset)
+        .then(|| {
+            let s = a.levelset.settings(a.run.backend());
+            s.validate(&scenario).map(|()| s)
+        })
+        .transpose()
+        .map_err(|e| anyhow::anyhow!("--{e}"))?;
     let out = a.run.out_dir("montecarlo")?;
     output::create_dir(out)?;
     let log_path = out.join(RUNS_FILE);
@@ -103,6 +124,10 @@ pub fn run(a: MonteCarloArgs) -> Result<()> {
     output::write_all(out, &[spec.artifact()])?;
     let baseline = match &graph {
         Some(g) => study_baseline(g, &scenario, out, a.resume, a.run.quiet)?,
+        None => None,
+    };
+    let optimum = match &levelset {
+        Some(l) => study_levelset(l, &scenario, out, a.resume, a.run.quiet)?,
         None => None,
     };
     let jobs = study.jobs();
@@ -125,15 +150,22 @@ pub fn run(a: MonteCarloArgs) -> Result<()> {
     bar.finish_and_clear();
     let runs_s = started.elapsed().as_secs_f64();
     let all = montecarlo::read_runs(&log_path)?;
-    let (rows, files) = montecarlo::summary_artifacts(&scenario.name, &all, baseline.as_ref());
+    let references = References {
+        graph: baseline,
+        levelset: optimum,
+    };
+    let (rows, files) = montecarlo::summary_artifacts(&scenario.name, &all, &references);
     output::write_all(out, &files)?;
     let mut names = vec![Artifact::new(RUNS_FILE, ""), Artifact::new(SPEC_FILE, "")];
     if baseline.is_some() {
         names.push(Artifact::new(BASELINE_FILE, ""));
     }
+    if optimum.is_some() {
+        names.push(Artifact::new(LEVELSET_FILE, ""));
+    }
     names.extend(files);
     let mut text = format!(
-        "{} runs on {} ({}), {:.1} s wall in all (the runs' {:.1} s, the baseline and the \
+        "{} runs on {} ({}), {:.1} s wall in all (the runs' {:.1} s, the references and the \
          files included); wrote {}\n",
         jobs.len() - already,
         scenario.name,
@@ -149,6 +181,23 @@ pub fn run(a: MonteCarloArgs) -> Result<()> {
             b.spline_family_time_s
                 .map_or("infeasible".into(), |f| format!("{f:.1} s"))
         );
+    }
+    if let Some(l) = &optimum {
+        text += &format!(
+            "level set: T* {:.1} s{} ({LEVELSET_FILE})\n",
+            l.t_star_s,
+            l.error_estimate_s
+                .map_or(String::new(), |e| format!(", known to +-{e:.1} s"))
+        );
+        let below: usize = rows.iter().filter_map(|r| r.below_levelset_runs).sum();
+        if below > 0 {
+            eprintln!(
+                "asdplan: warning: {below} run{} beat the level set's T* by more than its error \
+                 estimate: a defect of the planner or of the level set; please report it with \
+                 this scenario (the runs are in {RUNS_FILE})",
+                if below == 1 { "" } else { "s" }
+            );
+        }
     }
     text += &montecarlo::summary_text(&rows);
     emit(None, &text)
@@ -172,6 +221,39 @@ fn study_baseline(
     let file = GraphResultFile::new(scenario, ScenarioId::of(scenario), &b);
     output::write_all(out, &[Artifact::json(BASELINE_FILE, &file)])?;
     Ok(Some(r))
+}
+
+/// A study's `T*`: the one in `out` when resuming (solved at the resolution asked for now),
+/// else solved and saved there (`None`, with a warning, when no front reaches the goal).
+fn study_levelset(
+    settings: &LevelSetSettings,
+    scenario: &Scenario,
+    out: &Path,
+    resume: bool,
+    quiet: bool,
+) -> Result<Option<Optimum>> {
+    let asked = settings.resolution(scenario);
+    if resume
+        && let Some(LevelSetRecord {
+            optimum,
+            resolution_cells,
+        }) = read_levelset(out)?
+    {
+        if resolution_cells != asked {
+            bail!(
+                "{}: T* was solved at {resolution_cells} cells, this run asks for {asked}; \
+                 resume with --resolution {resolution_cells}, or choose another --out",
+                out.join(LEVELSET_FILE).display()
+            );
+        }
+        return Ok(Some(optimum));
+    }
+    let Some(x) = levelset_or_warn(settings, scenario, quiet)? else {
+        return Ok(None);
+    };
+    let file = LevelSetResultFile::new(scenario, ScenarioId::of(scenario), settings, &x);
+    output::write_all(out, &[Artifact::json(LEVELSET_FILE, &file)])?;
+    Ok(Some(x.optimum()))
 }
 
 pub fn merge(a: MergeArgs) -> Result<()> {

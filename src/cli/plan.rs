@@ -24,7 +24,7 @@ use super::args::{
     plan_algorithm_names,
 };
 use super::settings::on_needed_frames;
-use super::{NoFeasiblePath, Progress, emit, make_evaluator};
+use super::{NoFeasiblePath, Progress, emit, levelset_or_warn, make_evaluator};
 
 #[derive(Args, Debug)]
 pub struct PlanArgs {
@@ -212,35 +212,24 @@ pub fn run(a: PlanArgs) -> Result<()> {
             }
             ReferenceArg::Levelset => {
                 let settings = a.levelset.settings(a.run.backend());
-                let mut spinner = Progress::new(a.run.quiet || a.json);
-                spinner.stage("level set (the exact reference, MODEL.md §18)");
-                let exact = levelset::solve(scenario, &settings);
-                spinner.finish();
-                match exact {
-                    Ok(x) => {
-                        let gap = GapRecord::levelset(
-                            x.fine.time_s,
-                            x.error_estimate_s,
-                            file.best_cost_s.unwrap_or(f64::INFINITY),
+                let exact = levelset_or_warn(&settings, scenario, a.run.quiet || a.json)?;
+                file.gap = exact.as_ref().map(|x| {
+                    let gap = GapRecord::levelset(
+                        x.fine.time_s,
+                        x.error_estimate_s,
+                        file.best_cost_s.unwrap_or(f64::INFINITY),
+                    );
+                    if gap.below_the_optimum() {
+                        eprintln!(
+                            "asdplan: warning: the plan is faster than the level set's T* by \
+                             more than its error estimate ({}): a defect of one of them; \
+                             please report it with this scenario",
+                            gap.describe()
                         );
-                        if gap.below_the_optimum() {
-                            eprintln!(
-                                "asdplan: warning: the plan is faster than the level set's T* by \
-                                 more than its error estimate ({}): a defect of one of them; \
-                                 please report it with this scenario",
-                                gap.describe()
-                            );
-                        }
-                        file.gap = Some(gap);
-                        Some(x)
                     }
-                    Err(e) if e.is_unreachable() => {
-                        eprintln!("asdplan: warning: {e}; no gap is reported");
-                        file.gap = None;
-                        None
-                    }
-                    Err(e) => return Err(anyhow!("--reference levelset: {e}")),
-                }
+                    gap
+                });
+                exact
             }
         };
         Ok((file, (ev, exact)))

@@ -30,6 +30,8 @@ const OBSTACLE: RGBColor = RGBColor(190, 100, 0);
 const LAND: RGBColor = RGBColor(214, 196, 150);
 /// The graph baseline's colour, in every figure (drawn dashed on maps and curves).
 const BASELINE: RGBColor = RGBColor(70, 70, 70);
+/// The level set's least time `T*` on a study's figures: dotted, below every run.
+const OPTIMUM: RGBColor = RGBColor(0, 120, 120);
 
 /// Blue (early) to red (late).
 fn time_colour(f: f64) -> RGBColor {
@@ -905,6 +907,7 @@ fn draw_fitness(
             .iter()
             .flat_map(|g| g.1.iter().copied())
             .chain(study.baseline_s)
+            .chain(study.optimum_s)
     };
     let lo = all().fold(f64::INFINITY, f64::min);
     let hi = all().fold(f64::NEG_INFINITY, f64::max);
@@ -965,8 +968,8 @@ fn draw_fitness(
             Circle::new((x + 0.3 + 0.1 * ((i % 5) as f64 / 5.0), v), 2, c.filled())
         }))?;
     }
-    if let Some(b) = study.baseline_s {
-        baseline_line(&mut chart, -0.5, n as f64 - 0.5, b)?;
+    if study.baseline_s.is_some() || study.optimum_s.is_some() {
+        reference_lines(&mut chart, -0.5, n as f64 - 0.5, study)?;
         legend(&mut chart, SeriesLabelPosition::UpperRight)?;
     }
     root.present()?;
@@ -981,11 +984,12 @@ pub fn study_convergence_svg(study: &Study, groups: &[(String, Vec<Vec<f64>>)]) 
     svg
 }
 
-/// What a study's figures say besides their runs: the scenario, and the graph baseline's
-/// refined time (drawn dashed, as on every figure).
+/// What a study's figures say besides their runs: the scenario, the graph baseline's
+/// refined time (drawn dashed, as on every figure) and the level set's `T*` (dotted).
 pub struct Study<'a> {
     pub scenario: &'a str,
     pub baseline_s: Option<f64>,
+    pub optimum_s: Option<f64>,
 }
 
 /// A study's colour for `label` (`GA-FS`, `QPSO-ASD`, ...): the scheme's (the paper's FS
@@ -1001,23 +1005,50 @@ fn study_colour(label: &str, n: usize) -> RGBColor {
 }
 
 /// The baseline's dashed line across `x0..x1` at `b`, with its legend entry.
-fn baseline_line<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>, x0: f64, x1: f64, b: f64) -> Drawn {
-    chart
-        .draw_series(DashedLineSeries::new(
-            vec![(x0, b), (x1, b)],
+/// The study's references across the chart: the graph baseline dashed, `T*` dotted.
+fn reference_lines<'a, 'b: 'a>(
+    chart: &mut Chart<'a, 'b>,
+    x0: f64,
+    x1: f64,
+    study: &Study,
+) -> Drawn {
+    // Each line's dash, and its legend's three strokes (x from, to).
+    let dashed = [[0, 5], [9, 14], [14, 14]];
+    let dotted = [[0, 2], [6, 8], [12, 14]];
+    let lines = [
+        (
+            study.baseline_s,
+            "graph baseline, refined",
+            BASELINE,
             7,
-            5,
-            BASELINE.stroke_width(1),
-        ))?
-        .label(format!(
-            "graph baseline, refined ({})",
-            crate::output::hms(b)
-        ))
-        .legend(move |(x, y)| {
-            EmptyElement::at((x, y))
-                + PathElement::new(vec![(0, 0), (5, 0)], BASELINE)
-                + PathElement::new(vec![(9, 0), (14, 0)], BASELINE)
-        });
+            dashed,
+        ),
+        (
+            study.optimum_s,
+            "least time T*, level set",
+            OPTIMUM,
+            2,
+            dotted,
+        ),
+    ];
+    for (at, what, colour, dash, strokes) in lines {
+        let Some(b) = at else { continue };
+        chart
+            .draw_series(DashedLineSeries::new(
+                vec![(x0, b), (x1, b)],
+                dash,
+                5,
+                colour.stroke_width(1),
+            ))?
+            .label(format!("{what} ({})", crate::output::hms(b)))
+            .legend(move |(x, y)| {
+                let stroke = |[a, b]: [i32; 2]| PathElement::new(vec![(a, 0), (b, 0)], colour);
+                EmptyElement::at((x, y))
+                    + stroke(strokes[0])
+                    + stroke(strokes[1])
+                    + stroke(strokes[2])
+            });
+    }
     Ok(())
 }
 
@@ -1056,6 +1087,7 @@ fn draw_study_convergence(
     let lo = vals()
         .map(|b| b.0)
         .chain(study.baseline_s)
+        .chain(study.optimum_s)
         .fold(f64::INFINITY, f64::min);
     // The first iterations dwarf the rest; clip the axis at the 25 %-quantile of the start.
     let hi = vals().map(|b| b.2).fold(f64::NEG_INFINITY, f64::max);
@@ -1102,9 +1134,7 @@ fn draw_study_convergence(
         let median = pts.iter().map(|(t, b)| (*t as f64, b.1));
         labelled_line(&mut chart, median, c.stroke_width(2), label)?;
     }
-    if let Some(b) = study.baseline_s {
-        baseline_line(&mut chart, 0.0, (len - 1) as f64, b)?;
-    }
+    reference_lines(&mut chart, 0.0, (len - 1) as f64, study)?;
     legend(&mut chart, SeriesLabelPosition::UpperRight)?;
     root.present()?;
     Ok(())
@@ -1242,6 +1272,7 @@ mod tests {
         let study = Study {
             scenario: "paper-fixed",
             baseline_s: Some(20_143.0),
+            optimum_s: Some(20_100.0),
         };
         let groups = vec![
             ("GA-FS".to_string(), vec![30_000.0, 31_000.0]),
@@ -1251,6 +1282,7 @@ mod tests {
         assert!(svg.contains("paper-fixed: best travel time per run"));
         assert!(svg.contains("optimizer and scheme"));
         assert!(svg.contains("graph baseline, refined (5:35:43)"));
+        assert!(svg.contains("least time T*, level set (5:35:00)"));
         let curves = vec![("GA-FS".to_string(), vec![vec![30_000.0, 29_000.0]])];
         let svg = study_convergence_svg(&study, &curves);
         assert!(svg.contains("paper-fixed: best-so-far") && svg.contains("graph baseline"));

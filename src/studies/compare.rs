@@ -16,6 +16,7 @@ use crate::output::hms;
 use crate::output::plot::{PlotPath, convergence_svg, plan_svg, plan_svg_with_reference};
 use crate::output::report::GraphResultFile;
 use crate::planning::graph::{Baseline, Gap, Reference};
+use crate::planning::levelset::Optimum;
 use crate::planning::opt::{Algorithm, PlanError, PlanSettings, RunResult, plan_lockstep};
 
 /// What a comparison found: per optimizer, one result per scheme (in the order given).
@@ -24,7 +25,7 @@ pub struct Comparison {
     pub baseline: Option<Baseline>,
     /// The level set's `T*` (MODEL.md §18), where the caller solved it: then the gap's
     /// reference.
-    pub levelset: Option<LevelSetReference>,
+    pub levelset: Option<Optimum>,
     pub backend: String,
     pub seed: u64,
     pub population: usize,
@@ -73,22 +74,6 @@ pub fn compare(
     })
 }
 
-/// `T*` and its error estimate, s.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct LevelSetReference {
-    pub t_star_s: f64,
-    pub error_estimate_s: Option<f64>,
-}
-
-impl LevelSetReference {
-    /// Percent of `T*` by which `cost_s` is longer; `None` when infeasible.
-    pub fn gap_pct(&self, cost_s: f64) -> Option<f64> {
-        cost_s
-            .is_finite()
-            .then(|| 100.0 * (cost_s - self.t_star_s) / self.t_star_s)
-    }
-}
-
 /// `compare.json`. Fields in alphabetical order, as the file has always had them.
 #[derive(Debug, Clone, Serialize)]
 pub struct CompareFile {
@@ -96,7 +81,7 @@ pub struct CompareFile {
     pub baseline: Option<Reference>,
     pub iterations: usize,
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub levelset: Option<LevelSetReference>,
+    pub levelset: Option<Optimum>,
     pub population: usize,
     pub results: Vec<CompareRow>,
     pub scenario: String,
@@ -199,7 +184,7 @@ impl Comparison {
         text
     }
 
-    fn table_against(&self, l: LevelSetReference) -> String {
+    fn table_against(&self, l: Optimum) -> String {
         let gap = |c: Option<f64>| {
             c.and_then(|c| l.gap_pct(c))
                 .map_or("-".into(), |g| format!("{g:+.3} %"))

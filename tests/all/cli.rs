@@ -857,6 +857,160 @@ fn montecarlo_gap_columns_and_no_baseline() {
     assert!(csv.lines().nth(1).unwrap().ends_with(",,,,"), "{csv}");
 }
 
+/// Every row's gap to `T*` (mean, sample std) from the study's own runs, by hand.
+fn gaps_to(t_star: f64, dir: &Path) -> Vec<(String, f64, f64)> {
+    let mut by: std::collections::BTreeMap<String, Vec<f64>> = Default::default();
+    for line in std::fs::read_to_string(dir.join("runs.jsonl"))
+        .unwrap()
+        .lines()
+    {
+        let r: serde_json::Value = serde_json::from_str(line).unwrap();
+        let key = format!(
+            "{},{}",
+            r["algorithm"].as_str().unwrap(),
+            r["scheme"].as_str().unwrap()
+        );
+        let c = r["best_cost_s"].as_f64().unwrap();
+        by.entry(key)
+            .or_default()
+            .push(100.0 * (c - t_star) / t_star);
+    }
+    by.into_iter()
+        .map(|(k, g)| {
+            let n = g.len() as f64;
+            let mean = g.iter().sum::<f64>() / n;
+            let var = g.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
+            (k, mean, var.sqrt())
+        })
+        .collect()
+}
+
+#[test]
+fn montecarlo_measures_against_the_level_set_once_and_keeps_it_across_resume_and_merge() {
+    let dir = tempfile::tempdir().unwrap();
+    let with = ["--reference", "levelset", "--resolution", "2"];
+    let whole = dir.path().join("whole");
+    let o = study(&whole, &with);
+    let text = String::from_utf8(o.stdout).unwrap();
+    assert!(
+        text.contains("level set: T* ") && text.contains("gap % to T*"),
+        "{text}"
+    );
+    let l = json_file(&whole.join("levelset.json"));
+    let t_star = l["best_cost_s"].as_f64().unwrap();
+    assert_eq!(l["resolution"], 2.0);
+    // The graph baseline stays, as in compare; its own gap to T* is in summary.md.
+    assert!(whole.join("baseline.json").exists());
+    let csv = std::fs::read_to_string(whole.join("summary.csv")).unwrap();
+    let expected = gaps_to(t_star, &whole);
+    assert_eq!(csv.lines().count(), 1 + expected.len());
+    for line in csv.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        let key = format!("{},{}", f[0], f[1]);
+        let (_, mean, std) = expected.iter().find(|e| e.0 == key).unwrap();
+        let (m, sd): (f64, f64) = (f[15].parse().unwrap(), f[16].parse().unwrap());
+        assert!(
+            (m - mean).abs() < 1e-9 && (sd - std).abs() < 1e-9,
+            "{line} vs {mean} {std}"
+        );
+        assert!(m > 0.0, "a short study is above T*: {line}");
+    }
+    let summary = json_file(&whole.join("summary.json"));
+    assert_eq!(summary["levelset"]["t_star_s"].as_f64(), Some(t_star));
+    for row in summary["rows"].as_array().unwrap() {
+        assert_eq!(row["below_levelset_runs"], 0, "{row}");
+    }
+    let md = std::fs::read_to_string(whole.join("summary.md")).unwrap();
+    assert!(
+        md.contains("LEVEL SET (T*, deterministic)") && md.contains("none is"),
+        "{md}"
+    );
+    // Resumed: T* is read back, not solved again (the file, its wall time too, is unchanged).
+    let cut = dir.path().join("cut");
+    std::fs::create_dir_all(&cut).unwrap();
+    let lines = std::fs::read_to_string(whole.join("runs.jsonl")).unwrap();
+    let kept: Vec<&str> = lines.lines().take(5).collect();
+    std::fs::write(cut.join("runs.jsonl"), kept.join("\n") + "\n").unwrap();
+    for f in ["study.json", "baseline.json", "levelset.json"] {
+        std::fs::copy(whole.join(f), cut.join(f)).unwrap();
+    }
+    let o = asdplan!(
+        "montecarlo",
+        scenario("paper-open"),
+        "--runs",
+        "3",
+        "--pop",
+        "12",
+        "--iters",
+        "6",
+        "--schemes",
+        "cc,asd",
+        "--backend",
+        "cpu",
+        "--resume",
+        "--out",
+        &cut,
+        "--reference",
+        "levelset",
+        "--resolution",
+        "1",
+    );
+    assert_bad_input(
+        &o,
+        &["levelset.json", "solved at 2 cells", "--resolution 2"],
+    );
+    let mut resumed = with.to_vec();
+    resumed.push("--resume");
+    study(&cut, &resumed);
+    assert_eq!(
+        std::fs::read(cut.join("levelset.json")).unwrap(),
+        std::fs::read(whole.join("levelset.json")).unwrap()
+    );
+    let columns = |d: &Path| -> Vec<String> {
+        let csv = std::fs::read_to_string(d.join("summary.csv")).unwrap();
+        csv.lines()
+            .map(|l| {
+                let f: Vec<&str> = l.split(',').collect();
+                format!("{} {}", f[..9].join(","), f[11..].join(","))
+            })
+            .collect()
+    };
+    assert_eq!(columns(&cut), columns(&whole));
+    // Shards each solve T* (deterministic) and the merge keeps it: the whole study's summary.
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    study(&a, &[&with[..], &["--shard", "0/2"]].concat());
+    study(&b, &[&with[..], &["--shard", "1/2"]].concat());
+    let merged = dir.path().join("merged");
+    let o = asdplan!("montecarlo-merge", b, a, "--out", merged);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(merged.join("levelset.json").exists());
+    assert_eq!(columns(&merged), columns(&whole));
+    // A shard whose T* was solved at another resolution is not part of this study.
+    let c = dir.path().join("c");
+    study(
+        &c,
+        &[
+            "--shard",
+            "1/2",
+            "--reference",
+            "levelset",
+            "--resolution",
+            "4",
+        ],
+    );
+    let o = asdplan!("montecarlo-merge", a, c, "--out", dir.path().join("bad"));
+    assert_bad_input(
+        &o,
+        &[
+            "level set references",
+            "solved at 4 cells here, 2 cells there",
+        ],
+    );
+    // The level set's flags belong to --reference levelset.
+    let o = asdplan!("montecarlo", scenario("paper-open"), "--resolution", "2");
+    assert_bad_input(&o, &["--resolution", "--reference levelset"]);
+}
+
 #[test]
 fn no_baseline_route_is_a_warning_for_planners_and_an_error_for_graph() {
     // The goal lies inside an obstacle: no path reaches it.

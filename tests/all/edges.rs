@@ -165,7 +165,7 @@ fn exercise(s: &Scenario) {
     })
     .unwrap();
     assert_eq!(records.len(), jobs.len());
-    let (rows, files) = montecarlo::summary_artifacts("edge", &records, None);
+    let (rows, files) = montecarlo::summary_artifacts("edge", &records, &Default::default());
     assert_eq!(rows.len(), Algorithm::builtin().len());
     assert!(rows.iter().all(|r| r.runs == 2), "{rows:?}");
     assert!(!files.is_empty());

@@ -116,7 +116,7 @@ fn a_custom_optimizer_gets_its_own_table_in_a_study() {
     })
     .unwrap();
     assert_eq!(records.len(), 12);
-    let rows = montecarlo::summarize(&records, None);
+    let rows = montecarlo::summarize(&records, &Default::default());
     let names: Vec<(&str, &str)> = rows
         .iter()
         .map(|r| (r.algorithm.as_str(), r.scheme.as_str()))
@@ -131,7 +131,7 @@ fn a_custom_optimizer_gets_its_own_table_in_a_study() {
         ]
     );
     assert!(rows.iter().all(|r| r.runs == 3));
-    let md = montecarlo::summary_md("t", &rows, None);
+    let md = montecarlo::summary_md("t", &rows, &Default::default());
     assert!(
         md.contains("## Table I: GA") && md.contains("## Table II: RANDOM"),
         "{md}"

@@ -179,6 +179,39 @@ pub struct Exact {
     pub wall_s: f64,
 }
 
+impl Exact {
+    /// What a gap is measured against: `T*` and its error estimate.
+    pub fn optimum(&self) -> Optimum {
+        Optimum {
+            t_star_s: self.fine.time_s,
+            error_estimate_s: self.error_estimate_s,
+        }
+    }
+}
+
+/// `T*` and its error estimate, s: the reference of a gap (`compare`, `montecarlo`).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Optimum {
+    pub t_star_s: f64,
+    pub error_estimate_s: Option<f64>,
+}
+
+impl Optimum {
+    /// Percent of `T*` by which `cost_s` is longer; `None` when infeasible.
+    pub fn gap_pct(&self, cost_s: f64) -> Option<f64> {
+        cost_s
+            .is_finite()
+            .then(|| 100.0 * (cost_s - self.t_star_s) / self.t_star_s)
+    }
+
+    /// Whether `cost_s` beats `T*` by more than its error estimate: a defect of the planner
+    /// or of the level set, never a result.
+    pub fn beaten_by(&self, cost_s: f64) -> bool {
+        self.error_estimate_s
+            .is_some_and(|e| cost_s.is_finite() && cost_s < self.t_star_s - e)
+    }
+}
+
 /// What steps the front: the CPU stencil or the shader.
 pub trait Stepper {
     /// Advances `count` steps of `dt` from `t`, handing `sink` the front after each; stops

@@ -4,12 +4,19 @@
 
 use std::path::{Path, PathBuf};
 
-use super::summary::{BASELINE_FILE, read_baseline, summary_artifacts};
+use super::summary::{
+    BASELINE_FILE, LEVELSET_FILE, LevelSetRecord, References, read_baseline, read_levelset,
+    summary_artifacts,
+};
 use super::{RUNS_FILE, RunRecord, StudyError, StudySpec, SummaryRow, read_runs};
 use crate::output::Artifact;
 use crate::planning::graph::Reference;
 
-/// The runs of several shards, with the spec and the baseline they all agree on.
+/// How far apart two shards' `T*` may lie and still be one study's: the CPU and GPU level
+/// sets agree to this (relative), so shards may have run on either.
+pub const LEVELSET_AGREEMENT: f64 = 1e-5;
+
+/// The runs of several shards, with the spec and the references they all agree on.
 #[derive(Debug, Clone)]
 pub struct Merged {
     /// Every run once (the first seen of duplicates), in shard order.
@@ -17,14 +24,18 @@ pub struct Merged {
     pub spec: Option<StudySpec>,
     /// The baseline and the file it came from (copied as it is into the merged folder).
     pub baseline: Option<(PathBuf, Reference)>,
+    /// The level set's answer and its file (the first shard's), where the shards have one.
+    pub levelset: Option<(PathBuf, LevelSetRecord)>,
 }
 
 /// Reads the shards in `dirs` and checks that they are parts of one study: the same spec
-/// (where shards have one) and the same baseline. Nothing is written.
+/// (where shards have one), the same baseline and the same `T*` (to [`LEVELSET_AGREEMENT`],
+/// at the same resolution). Nothing is written.
 pub fn merge(dirs: &[PathBuf]) -> Result<Merged, StudyError> {
     let mut runs = Vec::new();
     let mut spec: Option<(PathBuf, StudySpec)> = None;
     let mut baseline: Option<(PathBuf, Reference)> = None;
+    let mut levelset: Option<(PathBuf, LevelSetRecord)> = None;
     for d in dirs {
         let p = d.join(RUNS_FILE);
         if !p.exists() {
@@ -59,6 +70,27 @@ pub fn merge(dirs: &[PathBuf]) -> Result<Merged, StudyError> {
                 Some(_) => {}
             }
         }
+        if let Some(l) = read_levelset(d)? {
+            match &levelset {
+                None => levelset = Some((d.join(LEVELSET_FILE), l)),
+                Some((first, f)) => {
+                    let (a, b) = (l.optimum.t_star_s, f.optimum.t_star_s);
+                    let why = if l.resolution_cells != f.resolution_cells {
+                        Some(format!(
+                            "solved at {} cells here, {} cells there",
+                            l.resolution_cells, f.resolution_cells
+                        ))
+                    } else if (a - b).abs() > LEVELSET_AGREEMENT * b {
+                        Some(format!("T* {a:.3} s here, {b:.3} s there"))
+                    } else {
+                        None
+                    };
+                    if let Some(why) = why {
+                        return Err(not_shards(d, "level set references", why, first));
+                    }
+                }
+            }
+        }
     }
     let mut seen = std::collections::HashSet::new();
     runs.retain(|r| seen.insert(r.key()));
@@ -66,6 +98,7 @@ pub fn merge(dirs: &[PathBuf]) -> Result<Merged, StudyError> {
         runs,
         spec: spec.map(|(_, s)| s),
         baseline,
+        levelset,
     })
 }
 
@@ -79,8 +112,9 @@ fn not_shards(dir: &Path, what: &'static str, why: String, first: &Path) -> Stud
 }
 
 impl Merged {
-    /// The merged folder's files: `runs.jsonl`, `study.json` and `baseline.json` when the
-    /// shards have them, and the summary's.
+    /// The merged folder's files: `runs.jsonl`, and `study.json`, `baseline.json` and
+    /// `levelset.json` when the shards have them (the first shard's, as it is), and the
+    /// summary's.
     pub fn artifacts(&self) -> Result<(Vec<SummaryRow>, Vec<Artifact>), StudyError> {
         let mut lines = String::new();
         for r in &self.runs {
@@ -90,15 +124,23 @@ impl Merged {
         if let Some(s) = &self.spec {
             files.push(s.artifact());
         }
-        if let Some((from, _)) = &self.baseline {
+        let copies = [
+            (BASELINE_FILE, self.baseline.as_ref().map(|b| &b.0)),
+            (LEVELSET_FILE, self.levelset.as_ref().map(|l| &l.0)),
+        ];
+        for (name, from) in copies {
+            let Some(from) = from else { continue };
             let bytes = std::fs::read(from).map_err(|cause| StudyError::Io {
                 path: from.clone(),
                 cause,
             })?;
-            files.push(Artifact::new(BASELINE_FILE, bytes));
+            files.push(Artifact::new(name, bytes));
         }
-        let reference = self.baseline.as_ref().map(|(_, r)| r);
-        let (rows, summary) = summary_artifacts("merged study", &self.runs, reference);
+        let references = References {
+            graph: self.baseline.as_ref().map(|(_, r)| *r),
+            levelset: self.levelset.as_ref().map(|(_, l)| l.optimum),
+        };
+        let (rows, summary) = summary_artifacts("merged study", &self.runs, &references);
         files.extend(summary);
         Ok((rows, files))
     }

@@ -14,8 +14,9 @@ mod summary;
 pub use merge::{Merged, merge};
 pub use spec::{SPEC_FILE, SPEC_VERSION, StudySpec};
 pub use summary::{
-    BASELINE_FILE, CSV_HEADER, SummaryRow, mean_std, read_baseline, summarize, summary_artifacts,
-    summary_csv, summary_md, summary_text,
+    BASELINE_FILE, CSV_HEADER, LEVELSET_FILE, LevelSetRecord, References, SummaryRow, mean_std,
+    read_baseline, read_levelset, summarize, summary_artifacts, summary_csv, summary_md,
+    summary_text,
 };
 
 use std::io::Write;
@@ -92,6 +93,8 @@ pub enum StudyError {
     Shard(String),
     #[error("{}: expected a graph baseline result (asdplan plan --algo graph --json): {why}", path.display())]
     BadBaseline { path: PathBuf, why: String },
+    #[error("{}: expected a level set result (asdplan plan --algo levelset --json): {why}", path.display())]
+    BadLevelSet { path: PathBuf, why: String },
     #[error("{}: not a study description (study.json): {why}", path.display())]
     BadSpec { path: PathBuf, why: String },
     #[error(
