@@ -349,8 +349,9 @@ fn summary(
     head + &best + &conv + &gap + &confirmed + &files
 }
 
-/// Warns that `what` ignores the search's flags given (and `more`, flag and whether given).
-fn warn_ignored(a: &PlanArgs, what: &str, more: &[(&'static str, bool)]) {
+/// Warns that `what` (the graph baseline, the level set: no search) ignores the search's
+/// flags given.
+fn warn_ignored(a: &PlanArgs, what: &str) {
     let (p, s) = (&a.run.planner, &a.search);
     let ignored: Vec<&str> = [
         ("--scheme", a.scheme.is_some()),
@@ -361,9 +362,11 @@ fn warn_ignored(a: &PlanArgs, what: &str, more: &[(&'static str, bool)]) {
         ("--init", s.init.is_some()),
         ("--polish", s.polish.is_some()),
         ("--restarts", s.restarts.is_some()),
+        ("--migrate-every", s.migrate_every.is_some()),
+        ("--stop", a.run.stop.is_some()),
+        ("--clearance", a.clearance.is_some()),
     ]
     .iter()
-    .chain(more)
     .filter_map(|&(f, given)| given.then_some(f))
     .collect();
     if !ignored.is_empty() {
@@ -376,14 +379,7 @@ fn warn_ignored(a: &PlanArgs, what: &str, more: &[(&'static str, bool)]) {
 
 /// `plan --algo graph`: the baseline alone, with its three paths.
 fn graph_plan(a: &PlanArgs) -> Result<()> {
-    warn_ignored(
-        a,
-        "--algo graph is the deterministic baseline",
-        &[
-            ("--migrate-every", a.search.migrate_every.is_some()),
-            ("--stop", a.run.stop.is_some()),
-        ],
-    );
+    warn_ignored(a, "--algo graph is the deterministic baseline");
     let (scenario, b) = on_needed_frames(&a.scenario, |scenario| {
         let settings = a.graph.checked(scenario)?;
         let mut spinner = Progress::new(a.run.quiet || a.json);
@@ -483,14 +479,7 @@ fn graph_summary(
 
 /// `plan --algo levelset`: `T*` with its error estimate and the optimal path (MODEL.md §18).
 fn levelset_plan(a: &PlanArgs, started: Instant) -> Result<()> {
-    warn_ignored(
-        a,
-        "--algo levelset solves for the least time itself",
-        &[
-            ("--clearance", a.clearance.is_some()),
-            ("--stop", a.run.stop.is_some()),
-        ],
-    );
+    warn_ignored(a, "--algo levelset solves for the least time itself");
     let settings = a.levelset.settings(a.run.backend());
     // Every frame: a front is not bound by the planners' bound on the arrival.
     let scenario = Scenario::load(&a.scenario)?;

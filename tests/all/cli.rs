@@ -1142,11 +1142,31 @@ fn flags_that_do_not_apply_are_named() {
         "--pop",
         "5",
         "--spacing",
-        "2"
+        "2",
+        "--clearance",
+        "50"
     );
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(
-        stderr(&o).contains("it ignores --scheme, --pop"),
+        stderr(&o).contains("it ignores --scheme, --pop, --clearance"),
+        "{}",
+        stderr(&o)
+    );
+    // The level set ignores the same, --migrate-every among them.
+    let o = asdplan!(
+        "plan",
+        scenario("paper-open"),
+        "--algo",
+        "levelset",
+        "--resolution",
+        "4",
+        "--migrate-every",
+        "3",
+        "--quiet"
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("least time itself; it ignores --migrate-every"),
         "{}",
         stderr(&o)
     );
