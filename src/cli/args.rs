@@ -203,6 +203,7 @@ pub fn parse_obstacle(s: &str) -> Result<RawObstacle, String> {
         sigma: v[2],
         growth_mps: growth,
         velocity_mps: vel,
+        depth_m: None,
     })
 }
 

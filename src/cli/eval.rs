@@ -15,7 +15,8 @@ use super::{emit, make_evaluator, settings::load};
 pub struct EvalArgs {
     /// Scenario file (TOML).
     pub scenario: PathBuf,
-    /// JSON file `{"paths": [[[x, y], ...], ...]}`, control points in cells.
+    /// JSON file `{"paths": [[[x, y], ...], ...]}`, control points in cells (`[x, y, z]`
+    /// with z in metres for a 3-D scenario).
     pub paths: PathBuf,
     /// Which evaluator runs the work.
     #[arg(long, value_enum, default_value = "auto")]
@@ -28,9 +29,10 @@ pub struct EvalArgs {
 pub fn run(a: EvalArgs) -> Result<()> {
     let scenario = load(&a.scenario)?;
     let m = scenario.path.control_points;
-    let cps = read_paths(&a.paths, m)?;
+    let dims = scenario.dims();
+    let cps = read_paths(&a.paths, m, dims)?;
     let mut ev = make_evaluator(a.backend.lib(), &scenario)?;
-    let mut out = vec![Evaluation::UNEVALUATED; cps.len() / (2 * m)];
+    let mut out = vec![Evaluation::UNEVALUATED; cps.len() / (dims * m)];
     ev.evaluate(&cps, &mut out)?;
     let text = asdplan::output::json_text(&EvalOutput::new(&out));
     emit(a.out.as_deref(), &text)

@@ -73,6 +73,7 @@ pub fn run(a: MissionArgs) -> Result<()> {
         label: label.to_string(),
         trace: PathTrace {
             points: f.track.iter().map(|p| [p[0], p[1]]).collect(),
+            depths_m: None,
             times_s: Some(f.track.iter().map(|p| p[2]).collect()),
             evaluation: Evaluation {
                 cost_s: f.executed_time_s.unwrap_or(f64::INFINITY),

@@ -111,8 +111,11 @@ impl PlanArgs {
                 }),
             },
             clearance_m: self.clearance,
+            // On a 3-D scenario the library skips the (2-D) baseline and says so.
             baseline: if self.no_baseline {
                 None
+            } else if scenario.depth.is_some() {
+                Some(self.graph.settings()?)
             } else {
                 Some(self.graph.checked(scenario)?)
             },
@@ -377,10 +380,17 @@ fn warn_ignored(a: &PlanArgs, what: &str) {
     }
 }
 
+/// What `--algo graph` and `--algo levelset` say of a 3-D scenario (`{}`: which).
+const TWO_D_ONLY: &str = "--algo {}: 2-D only for now, and the scenario is 3-D (domain.depth_m, \
+                          MODEL.md §19); plan it with --algo ga, qpso or cmaes";
+
 /// `plan --algo graph`: the baseline alone, with its three paths.
 fn graph_plan(a: &PlanArgs) -> Result<()> {
     warn_ignored(a, "--algo graph is the deterministic baseline");
     let (scenario, b) = on_needed_frames(&a.scenario, |scenario| {
+        if scenario.depth.is_some() {
+            bail!("{}", TWO_D_ONLY.replace("{}", "graph"));
+        }
         let settings = a.graph.checked(scenario)?;
         let mut spinner = Progress::new(a.run.quiet || a.json);
         spinner.stage("graph baseline (lattice search, refinement, spline fit)");
@@ -483,6 +493,9 @@ fn levelset_plan(a: &PlanArgs, started: Instant) -> Result<()> {
     let settings = a.levelset.settings(a.run.backend());
     // Every frame: a front is not bound by the planners' bound on the arrival.
     let scenario = Scenario::load(&a.scenario)?;
+    if scenario.depth.is_some() {
+        bail!("{}", TWO_D_ONLY.replace("{}", "levelset"));
+    }
     settings.validate(&scenario).map_err(|e| anyhow!("--{e}"))?;
     let mut spinner = Progress::new(a.run.quiet || a.json);
     spinner.stage("level set (fronts from S until one reaches D, then at half the resolution)");

@@ -154,7 +154,7 @@ pub fn check_schemes(scenario: &Scenario, file: &Path, schemes: &[Scheme]) -> Re
 }
 
 impl GraphArgs {
-    fn settings(&self) -> Result<GraphSettings> {
+    pub fn settings(&self) -> Result<GraphSettings> {
         let Some(neighbourhood) = Neighbourhood::from_count(self.neighbours) else {
             bail!(
                 "--neighbours: expected 8, 16 or 32, got {}",

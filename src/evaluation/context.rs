@@ -6,7 +6,7 @@
 use std::sync::{Arc, Mutex};
 
 use crate::model::field::CurrentField;
-use crate::model::scenario::{Domain, MovingDisc, Scenario};
+use crate::model::scenario::{Depth, Domain, MovingDisc, Scenario};
 use crate::model::spline::SplineTable;
 
 /// Everything a stage needs from the scenario, in evaluation units. Cloning shares the
@@ -21,6 +21,8 @@ pub struct Context {
     pub goal: [f64; 2],
     pub m: usize,
     pub discs: Vec<MovingDisc>,
+    /// A 3-D scenario's depths (MODEL.md §19): control points are then `[x, y, z]`.
+    pub depth: Option<Depth>,
 }
 
 impl Context {
@@ -41,7 +43,13 @@ impl Context {
             goal: s.goal,
             m: s.path.control_points,
             discs: s.obstacles.iter().map(|o| o.in_cells(c)).collect(),
+            depth: s.depth,
         }
+    }
+
+    /// Coordinates per control point: 2, or 3 in a 3-D scenario.
+    pub fn dims(&self) -> usize {
+        if self.depth.is_some() { 3 } else { 2 }
     }
 }
 
@@ -49,11 +57,14 @@ impl Context {
 pub struct Scratch {
     pub(crate) px: Vec<f64>,
     pub(crate) py: Vec<f64>,
-    /// Path points `K_0..K_{N+1}`.
+    pub(crate) pz: Vec<f64>,
+    /// Path points `K_0..K_{N+1}` (and their depths, metres, in 3-D; empty in 2-D).
     pub xs: Vec<f64>,
     pub ys: Vec<f64>,
+    pub zs: Vec<f64>,
     pub(crate) mx: Vec<f64>,
     pub(crate) my: Vec<f64>,
+    pub(crate) mz: Vec<f64>,
     pub(crate) cu: Vec<f64>,
     pub(crate) cv: Vec<f64>,
     /// Each segment's time `t_i`, s.
@@ -66,13 +77,24 @@ impl Scratch {
     pub fn new(ctx: &Context) -> Scratch {
         let p = ctx.table.samples();
         let z = |n| vec![0.0; n];
+        // Depth buffers only where there is depth.
+        let d = |n| {
+            if ctx.depth.is_some() {
+                z(n)
+            } else {
+                Vec::new()
+            }
+        };
         Scratch {
             px: z(ctx.m + 2),
             py: z(ctx.m + 2),
+            pz: d(ctx.m + 2),
             xs: z(p),
             ys: z(p),
+            zs: d(p),
             mx: z(p - 1),
             my: z(p - 1),
+            mz: d(p - 1),
             cu: z(p - 1),
             cv: z(p - 1),
             dt: z(p - 1),

@@ -22,7 +22,9 @@ pub enum Failure {
     Land,
     /// Some segment's current leaves no headway (`V^2 < c_perp^2` or ground speed <= 1e-9).
     CurrentTooStrong,
-    /// A path point lies outside the closed domain rectangle.
+    /// A 3-D segment climbs or dives more steeply than `vehicle.max_pitch_deg` (MODEL.md §19).
+    TooSteep,
+    /// A path point lies outside the closed domain rectangle (box, in 3-D).
     OutOfDomain,
     /// A path point lies in an obstacle's disc at that point's arrival time.
     Collision,
@@ -33,6 +35,7 @@ impl Failure {
         match self {
             Failure::Land => "land",
             Failure::CurrentTooStrong => "current_too_strong",
+            Failure::TooSteep => "too_steep",
             Failure::OutOfDomain => "out_of_domain",
             Failure::Collision => "collision",
         }
@@ -71,10 +74,16 @@ impl Default for Evaluation {
 #[derive(Debug, thiserror::Error)]
 pub enum EvalError {
     #[error(
-        "control-point buffer holds {got} numbers; {paths} paths of {m} control points need {}",
-        paths * m * 2
+        "control-point buffer holds {got} numbers; {paths} paths of {m} control points of \
+         {dims} coordinates need {}",
+        paths * m * dims
     )]
-    BufferLength { got: usize, paths: usize, m: usize },
+    BufferLength {
+        got: usize,
+        paths: usize,
+        m: usize,
+        dims: usize,
+    },
     #[error(
         "the evaluator works on paths of {evaluator} control points, the new scenario has {scenario}"
     )]
@@ -132,7 +141,8 @@ pub trait Evaluator {
     }
 
     /// Costs `out.len()` paths. `control_points` holds, path after path, the `m` free control
-    /// points `[x_1, y_1, ..., x_m, y_m]` in cells (S and D are implied).
+    /// points `[x_1, y_1, ..., x_m, y_m]` in cells (S and D are implied); in a 3-D scenario
+    /// `[x_1, y_1, z_1, ...]` with `z` in metres (MODEL.md §19).
     fn evaluate(&mut self, control_points: &[f64], out: &mut [Evaluation])
     -> Result<(), EvalError>;
 }
@@ -153,15 +163,22 @@ pub fn check_rebind(
     }
 }
 
-/// Checks the buffer shape every evaluator expects.
-pub fn check_buffer(control_points: &[f64], paths: usize, m: usize) -> Result<(), EvalError> {
-    if control_points.len() == paths * m * 2 {
+/// Checks the buffer shape every evaluator expects: `paths` paths of `m` control points of
+/// `dims` coordinates (2, or 3 for a 3-D scenario).
+pub fn check_buffer(
+    control_points: &[f64],
+    paths: usize,
+    m: usize,
+    dims: usize,
+) -> Result<(), EvalError> {
+    if control_points.len() == paths * m * dims {
         Ok(())
     } else {
         Err(EvalError::BufferLength {
             got: control_points.len(),
             paths,
             m,
+            dims,
         })
     }
 }

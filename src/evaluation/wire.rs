@@ -6,11 +6,12 @@ use serde::{Deserialize, Serialize};
 
 use super::Evaluation;
 
-/// `{"paths": [[[x1, y1], ..., [xm, ym]], ...]}`: the free control points of each path, cells.
+/// `{"paths": [[[x1, y1], ..., [xm, ym]], ...]}`: the free control points of each path, cells
+/// (`[x, y, z]`, z in metres, in a 3-D scenario: MODEL.md §19).
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PathsFile {
-    pub paths: Vec<Vec<[f64; 2]>>,
+    pub paths: Vec<Vec<Vec<f64>>>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -36,20 +37,32 @@ pub enum PathsError {
         m: usize,
         got: usize,
     },
+    #[error(
+        "{}: key `paths[{index}][{point}]`: expected {}, got {got} numbers", path.display(),
+        if *dims == 3 { "[x, y, z] (cells, cells, metres down: the scenario is 3-D)" }
+        else { "[x, y] (cells)" }
+    )]
+    Coordinates {
+        path: PathBuf,
+        index: usize,
+        point: usize,
+        dims: usize,
+        got: usize,
+    },
 }
 
 /// Reads a paths file and flattens it into the evaluator's buffer, checking each path has
-/// the scenario's `m` control points.
-pub fn read_paths(path: &Path, m: usize) -> Result<Vec<f64>, PathsError> {
+/// the scenario's `m` control points of `dims` coordinates (2, or 3 in a 3-D scenario).
+pub fn read_paths(path: &Path, m: usize, dims: usize) -> Result<Vec<f64>, PathsError> {
     let text = std::fs::read_to_string(path).map_err(|cause| PathsError::Read {
         path: path.to_owned(),
         cause,
     })?;
-    parse_paths(&text, path, m)
+    parse_paths(&text, path, m, dims)
 }
 
 /// [`read_paths`] on text already read; `path` labels the errors.
-pub fn parse_paths(text: &str, path: &Path, m: usize) -> Result<Vec<f64>, PathsError> {
+pub fn parse_paths(text: &str, path: &Path, m: usize, dims: usize) -> Result<Vec<f64>, PathsError> {
     let mut de = serde_json::Deserializer::from_str(text);
     let file: PathsFile = serde_path_to_error::deserialize(&mut de).map_err(|e| {
         let key = e.path().to_string();
@@ -63,7 +76,7 @@ pub fn parse_paths(text: &str, path: &Path, m: usize) -> Result<Vec<f64>, PathsE
             message: e.into_inner().to_string(),
         }
     })?;
-    let mut flat = Vec::with_capacity(file.paths.len() * 2 * m);
+    let mut flat = Vec::with_capacity(file.paths.len() * dims * m);
     for (index, p) in file.paths.iter().enumerate() {
         if p.len() != m {
             return Err(PathsError::Count {
@@ -73,7 +86,18 @@ pub fn parse_paths(text: &str, path: &Path, m: usize) -> Result<Vec<f64>, PathsE
                 got: p.len(),
             });
         }
-        flat.extend(p.iter().flatten());
+        for (point, c) in p.iter().enumerate() {
+            if c.len() != dims {
+                return Err(PathsError::Coordinates {
+                    path: path.to_owned(),
+                    index,
+                    point,
+                    dims,
+                    got: c.len(),
+                });
+            }
+            flat.extend(c);
+        }
     }
     Ok(flat)
 }
@@ -120,12 +144,32 @@ mod tests {
     #[test]
     fn paths_are_flattened_and_counted() {
         let p = Path::new("p.json");
-        let flat = parse_paths(r#"{"paths": [[[1, 2], [3, 4]], [[5, 6], [7, 8]]]}"#, p, 2);
+        let flat = parse_paths(
+            r#"{"paths": [[[1, 2], [3, 4]], [[5, 6], [7, 8]]]}"#,
+            p,
+            2,
+            2,
+        );
         assert_eq!(flat.unwrap(), [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0]);
-        let e = parse_paths(r#"{"paths": [[[1, 2]]]}"#, p, 2).unwrap_err();
+        let e = parse_paths(r#"{"paths": [[[1, 2]]]}"#, p, 2, 2).unwrap_err();
         assert!(e.to_string().contains("paths[0]") && e.to_string().contains("got 1"));
-        let e = parse_paths(r#"{"path": []}"#, p, 2).unwrap_err();
+        let e = parse_paths(r#"{"path": []}"#, p, 2, 2).unwrap_err();
         assert!(e.to_string().starts_with("p.json: key `"), "{e}");
+        // 3-D: three numbers a point, and a 2-D point named where it is.
+        let flat = parse_paths(r#"{"paths": [[[1, 2, 30], [3, 4, 50]]]}"#, p, 2, 3);
+        assert_eq!(flat.unwrap(), [1.0, 2.0, 30.0, 3.0, 4.0, 50.0]);
+        let e = parse_paths(r#"{"paths": [[[1, 2, 30], [3, 4]]]}"#, p, 2, 3).unwrap_err();
+        let e = e.to_string();
+        assert!(
+            e.contains("paths[0][1]") && e.contains("[x, y, z]") && e.contains("got 2"),
+            "{e}"
+        );
+        let e = parse_paths(r#"{"paths": [[[1, 2, 3], [3, 4]]]}"#, p, 2, 2).unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("paths[0][0]`: expected [x, y] (cells)"),
+            "{e}"
+        );
     }
 
     #[test]

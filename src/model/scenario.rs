@@ -74,12 +74,18 @@ pub struct RawDomain {
     /// `[X, Y]` metres of cell (0, 0) on a projected grid's own axes (MODEL.md §17).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub origin_xy: Option<[f64; 2]>,
+    /// `Z`, metres: the scenario is 3-D, depths in `[0, Z]` positive down (MODEL.md §19).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub depth_m: Option<f64>,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawVehicle {
     pub speed_mps: f64,
+    /// The steepest a 3-D path may climb or dive, degrees (default 30; MODEL.md §19).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_pitch_deg: Option<f64>,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -98,6 +104,11 @@ pub struct RawMission {
     /// UTC, ISO 8601, or seconds on a time axis with no date; only with `[current.grid]`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub start_time: Option<RawStartTime>,
+    /// Depths of S and D, metres (default 0; 3-D only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start_depth_m: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub goal_depth_m: Option<f64>,
 }
 
 /// `mission.start_time`: a date (`"2026-12-13T06:00:00Z"`), or a number, seconds on a grid
@@ -118,6 +129,9 @@ pub struct RawPath {
     pub degree: Option<i64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub theta_deg: Option<[f64; 2]>,
+    /// The depth genes' bounds, metres (default `[0, Z]`; 3-D only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub depth_bounds_m: Option<[f64; 2]>,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -129,6 +143,9 @@ pub struct RawCurrent {
     pub vortices: Vec<RawVortex>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub grid: Option<RawGrid>,
+    /// `H`, metres: vortices and background scaled by `exp(-z / H)` (3-D only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub decay_depth_m: Option<f64>,
 }
 
 /// `[current.grid]` (MODEL.md §15).
@@ -175,6 +192,9 @@ pub struct RawObstacle {
     pub growth_mps: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub velocity_mps: Option<[f64; 2]>,
+    /// `[z_top, z_bottom]`, metres: the obstacle only between these depths (3-D only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub depth_m: Option<[f64; 2]>,
 }
 
 /// The rectangle `[0, width] x [0, height]` in cells.
@@ -231,6 +251,9 @@ pub struct Obstacle {
     pub growth_mps: f64,
     /// Velocity of the centre, m/s east/north.
     pub velocity_mps: [f64; 2],
+    /// `[z_top, z_bottom]`, metres, where it holds only between two depths (MODEL.md §19);
+    /// `None`: at every depth (a vertical cylinder in 3-D).
+    pub depth_m: Option<[f64; 2]>,
 }
 
 impl Obstacle {
@@ -244,6 +267,7 @@ impl Obstacle {
             ],
             radius0: 2.0 * self.sigma,
             growth: self.growth_mps / cell_size_m,
+            depth_m: self.depth_m,
         }
     }
 
@@ -260,6 +284,8 @@ pub struct MovingDisc {
     pub velocity: [f64; 2],
     pub radius0: f64,
     pub growth: f64,
+    /// `[z_top, z_bottom]`, metres (3-D only); `None`: every depth.
+    pub depth_m: Option<[f64; 2]>,
 }
 
 impl MovingDisc {
@@ -281,9 +307,47 @@ impl MovingDisc {
         self.velocity[0].hypot(self.velocity[1]) + self.growth
     }
 
+    /// Whether depth `z` (metres) is within its depth range (always, without one).
+    #[inline]
+    pub fn spans(&self, z: f64) -> bool {
+        self.depth_m
+            .is_none_or(|[top, bottom]| z >= top && z <= bottom)
+    }
+
     /// Whether it moves or grows, so that when the vehicle passes matters.
     pub fn is_dynamic(&self) -> bool {
         self.growth != 0.0 || self.velocity != [0.0, 0.0]
+    }
+}
+
+/// A 3-D scenario's depths (MODEL.md §19), metres, positive down.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Depth {
+    /// `Z`: the domain is `[0, width] x [0, height] x [0, Z]`.
+    pub depth_m: f64,
+    pub start_m: f64,
+    pub goal_m: f64,
+    /// `vehicle.max_pitch_deg`.
+    pub max_pitch_deg: f64,
+    /// `current.decay_depth_m`: the analytic current scaled by `exp(-z / H)`.
+    pub decay_m: Option<f64>,
+    /// `path.depth_bounds_m`: the depth genes' bounds.
+    pub bounds_m: [f64; 2],
+}
+
+/// MODEL.md §19's default pitch limit, degrees.
+pub const DEFAULT_MAX_PITCH_DEG: f64 = 30.0;
+
+impl Depth {
+    /// `tan(max_pitch)`: a segment with `|dz| > h tan(max_pitch)` is too steep.
+    pub fn tan_pitch(&self) -> f64 {
+        self.max_pitch_deg.to_radians().tan()
+    }
+
+    /// The factor on the analytic current at depth `z` metres: `exp(-z / H)`, or 1.
+    #[inline]
+    pub fn decay(&self, z: f64) -> f64 {
+        self.decay_m.map_or(1.0, |h| (-z / h).exp())
     }
 }
 
@@ -301,6 +365,8 @@ pub struct Scenario {
     pub path: PathSpec,
     pub current: CurrentSource,
     pub obstacles: Vec<Obstacle>,
+    /// The third dimension, for a 3-D scenario (`domain.depth_m`, MODEL.md §19).
+    pub depth: Option<Depth>,
     /// `[lon, lat]` of cell (0, 0), where the scenario gives it (MODEL.md §15).
     pub origin_lonlat: Option<[f64; 2]>,
     /// How its cells become lon/lat: §15's frame about the origin, or the grid's mapping
@@ -428,7 +494,13 @@ impl Scenario {
         Ok(s)
     }
 
-    /// Straight-line distance S to D, metres (`l` of MODEL.md §1).
+    /// Coordinates per control point: 2, or 3 for a 3-D scenario (`[x, y, z]`, z in metres).
+    pub fn dims(&self) -> usize {
+        if self.depth.is_some() { 3 } else { 2 }
+    }
+
+    /// Straight-line distance S to D, metres (`l` of MODEL.md §1; horizontal in 3-D, as
+    /// the schemes' `s` is).
     pub fn straight_distance_m(&self) -> f64 {
         let dx = self.goal[0] - self.start[0];
         let dy = self.goal[1] - self.start[1];
@@ -508,6 +580,122 @@ impl RawScenario {
             };
             parse_err(key, describe_toml_error(text, &e.into_inner()))
         })
+    }
+
+    /// The third dimension (MODEL.md §19) where `domain.depth_m` is given; without it, an
+    /// error for any key that only a 3-D scenario has.
+    fn depth(&self, v: &Validator) -> Result<Option<Depth>, ScenarioError> {
+        let current = self.current.as_ref();
+        let Some(z) = self.domain.depth_m else {
+            let mut three_d = vec![
+                (
+                    "vehicle.max_pitch_deg",
+                    self.vehicle.max_pitch_deg.is_some(),
+                ),
+                (
+                    "mission.start_depth_m",
+                    self.mission.start_depth_m.is_some(),
+                ),
+                ("mission.goal_depth_m", self.mission.goal_depth_m.is_some()),
+                ("path.depth_bounds_m", self.path.depth_bounds_m.is_some()),
+                (
+                    "current.decay_depth_m",
+                    current.is_some_and(|c| c.decay_depth_m.is_some()),
+                ),
+            ];
+            let obstacle_keys: Vec<String> = (0..self.obstacles.len())
+                .map(|i| format!("obstacles[{i}].depth_m"))
+                .collect();
+            for (k, o) in obstacle_keys.iter().zip(&self.obstacles) {
+                three_d.push((k, o.depth_m.is_some()));
+            }
+            if let Some((key, _)) = three_d.iter().find(|k| k.1) {
+                return Err(v.invalid(
+                    key,
+                    "domain.depth_m beside it: the key belongs to a 3-D scenario (MODEL.md §19)",
+                    "a 2-D scenario (no domain.depth_m)".into(),
+                ));
+            }
+            return Ok(None);
+        };
+        let z = v.positive("domain.depth_m", z)?;
+        if let Some(g) = current.and_then(|c| c.grid.as_ref()) {
+            if g.depth_index.is_some() {
+                return Err(v.invalid(
+                    "current.grid.depth_index",
+                    "no depth_index in a 3-D scenario: the path's own depth picks the levels \
+                     (MODEL.md §19)",
+                    format!("{:?}", g.depth_index),
+                ));
+            }
+            return Err(v.invalid(
+                "current.grid",
+                "vortices and a background in a 3-D scenario: reading a grid's depth axis \
+                 is not implemented yet",
+                "a [current.grid]".into(),
+            ));
+        }
+        let within = |key: &str, x: f64| -> Result<f64, ScenarioError> {
+            let x = v.finite(key, x)?;
+            if (0.0..=z).contains(&x) {
+                Ok(x)
+            } else {
+                Err(v.invalid(
+                    key,
+                    format!("a depth in [0, domain.depth_m = {z}] metres"),
+                    x.to_string(),
+                ))
+            }
+        };
+        let start_m = within(
+            "mission.start_depth_m",
+            self.mission.start_depth_m.unwrap_or(0.0),
+        )?;
+        let goal_m = within(
+            "mission.goal_depth_m",
+            self.mission.goal_depth_m.unwrap_or(0.0),
+        )?;
+        let max_pitch_deg = match self.vehicle.max_pitch_deg {
+            Some(p) => {
+                let p = v.finite("vehicle.max_pitch_deg", p)?;
+                if !(p > 0.0 && p < 90.0) {
+                    return Err(v.invalid(
+                        "vehicle.max_pitch_deg",
+                        "degrees in (0, 90)",
+                        p.to_string(),
+                    ));
+                }
+                p
+            }
+            None => DEFAULT_MAX_PITCH_DEG,
+        };
+        let decay_m = match current.and_then(|c| c.decay_depth_m) {
+            Some(h) => Some(v.positive("current.decay_depth_m", h)?),
+            None => None,
+        };
+        let bounds_m = match self.path.depth_bounds_m {
+            Some([lo, hi]) => {
+                let lo = within("path.depth_bounds_m[0]", lo)?;
+                let hi = within("path.depth_bounds_m[1]", hi)?;
+                if lo > hi {
+                    return Err(v.invalid(
+                        "path.depth_bounds_m",
+                        "[lower, upper] metres with lower <= upper",
+                        format!("{:?}", [lo, hi]),
+                    ));
+                }
+                [lo, hi]
+            }
+            None => [0.0, z],
+        };
+        Ok(Some(Depth {
+            depth_m: z,
+            start_m,
+            goal_m,
+            max_pitch_deg,
+            decay_m,
+            bounds_m,
+        }))
     }
 
     /// TOML text of this scenario, in the §13 layout.
@@ -620,6 +808,8 @@ impl RawScenario {
             }
             None => None,
         };
+        // Before the grid is read: a 3-D scenario refuses one (for now) without opening it.
+        let depth = self.depth(&v)?;
         let mut start_epoch = None;
         if let Some(g) = self.current.as_ref().and_then(|c| c.grid.as_ref()) {
             let depth_index = match g.depth_index {
@@ -740,10 +930,26 @@ impl RawScenario {
                     v.finite(&key("velocity_mps[0]"), vel[0])?,
                     v.finite(&key("velocity_mps[1]"), vel[1])?,
                 ],
+                depth_m: match o.depth_m {
+                    Some([top, bottom]) => {
+                        let top = v.non_negative(&key("depth_m[0]"), top)?;
+                        let bottom = v.finite(&key("depth_m[1]"), bottom)?;
+                        if bottom <= top {
+                            return Err(v.invalid(
+                                &key("depth_m"),
+                                "[z_top, z_bottom] metres with z_top < z_bottom",
+                                format!("{:?}", [top, bottom]),
+                            ));
+                        }
+                        Some([top, bottom])
+                    }
+                    None => None,
+                },
             };
             let (c, r) = ob.disc_at(0.0, cell_size_m);
             let d = ((start[0] - c[0]).powi(2) + (start[1] - c[1]).powi(2)).sqrt();
-            if d <= r {
+            let start_z = depth.map_or(0.0, |d| d.start_m);
+            if d <= r && ob.in_cells(cell_size_m).spans(start_z) {
                 return Err(v.invalid(
                     &key("center"),
                     format!(
@@ -771,6 +977,7 @@ impl RawScenario {
             },
             current,
             obstacles,
+            depth,
             origin_lonlat,
             georef,
             start_epoch,

@@ -1,6 +1,8 @@
 //! Control-point placement schemes (MODEL.md §7): how a gene vector
 //! `[s_1, theta_1, ..., s_m, theta_m]` (s in metres from S, theta in radians from north,
-//! clockwise) is bounded and turned into Cartesian control points.
+//! clockwise) is bounded and turned into Cartesian control points. A 3-D scenario adds a
+//! depth gene to every point, `[s_1, theta_1, z_1, ...]` (MODEL.md §19): the schemes' rules
+//! for `s` and `theta` stay (ASD's annuli become shells spanning the depth range).
 
 use rand::{Rng, RngExt};
 use rayon::prelude::*;
@@ -51,6 +53,8 @@ pub enum SchemeError {
 pub struct Encoding {
     pub scheme: Scheme,
     pub m: usize,
+    /// Genes per control point, as many as its coordinates: 2, or 3 with depth.
+    pub dims: usize,
     start: [f64; 2],
     cell_size_m: f64,
     /// Lower and upper bound of every gene.
@@ -63,7 +67,8 @@ impl Encoding {
         let m = scenario.path.control_points;
         let l = scenario.straight_distance_m();
         let [t0, t1] = scenario.path.theta_deg.map(f64::to_radians);
-        let (mut lo, mut hi) = (Vec::with_capacity(2 * m), Vec::with_capacity(2 * m));
+        let dims = scenario.dims();
+        let (mut lo, mut hi) = (Vec::with_capacity(dims * m), Vec::with_capacity(dims * m));
         for j in 1..=m {
             let (s_lo, s_hi) = match scheme {
                 Scheme::Fs => (0.0, l),
@@ -86,10 +91,15 @@ impl Encoding {
             };
             lo.extend([s_lo, t0]);
             hi.extend([s_hi, t1]);
+            if let Some(d) = &scenario.depth {
+                lo.push(d.bounds_m[0]);
+                hi.push(d.bounds_m[1]);
+            }
         }
         Ok(Encoding {
             scheme,
             m,
+            dims,
             start: scenario.start,
             cell_size_m: scenario.domain.cell_size_m,
             lo,
@@ -98,7 +108,7 @@ impl Encoding {
     }
 
     pub fn genes(&self) -> usize {
-        2 * self.m
+        self.dims * self.m
     }
 
     /// Whether gene `d` is searched at all (CC fixes the radii).
@@ -125,7 +135,7 @@ impl Encoding {
         }
     }
 
-    /// Fills `genes` (a multiple of `2 m` long) uniformly within the bounds.
+    /// Fills `genes` (a multiple of [`Encoding::genes`] long) uniformly within the bounds.
     pub fn random_genes<R: Rng + ?Sized>(&self, rng: &mut R, genes: &mut [f64]) {
         let n = self.genes();
         for (i, g) in genes.iter_mut().enumerate() {
@@ -138,14 +148,19 @@ impl Encoding {
         assert_eq!(genes.len(), points.len());
         // A sin and a cos per control point: at a million paths, 12 million of each, so
         // shared over the threads (each point on its own: the result is the same).
+        // The depth gene, where there is one, is the point's depth as it is.
+        let d = self.dims;
         genes
-            .par_chunks_exact(2)
-            .zip(points.par_chunks_exact_mut(2))
+            .par_chunks_exact(d)
+            .zip(points.par_chunks_exact_mut(d))
             .with_min_len(4096)
             .for_each(|(g, p)| {
                 let s = g[0] / self.cell_size_m;
                 p[0] = self.start[0] + s * g[1].sin();
                 p[1] = self.start[1] + s * g[1].cos();
+                if d == 3 {
+                    p[2] = g[2];
+                }
             });
     }
 }
@@ -194,17 +209,21 @@ impl Encoding {
     /// clamped into the bounds. The inverse of [`Encoding::to_points`] for points within
     /// the bounds; for others, the nearest genes the scheme allows.
     pub fn to_genes(&self, points: &[f64]) -> Vec<f64> {
+        let d = self.dims;
         let mut genes = Vec::with_capacity(points.len());
-        for (j, p) in points.chunks_exact(2).enumerate() {
+        for (j, p) in points.chunks_exact(d).enumerate() {
             let (dx, dy) = (p[0] - self.start[0], p[1] - self.start[1]);
             let s = dx.hypot(dy) * self.cell_size_m;
-            let (lo, hi) = (self.lo[2 * j + 1], self.hi[2 * j + 1]);
+            let (lo, hi) = (self.lo[d * j + 1], self.hi[d * j + 1]);
             let mid = 0.5 * (lo + hi);
             let tau = std::f64::consts::TAU;
             let mut theta = dx.atan2(dy);
             theta += ((mid - theta) / tau).round() * tau;
-            genes.push(s.clamp(self.lo[2 * j], self.hi[2 * j]));
+            genes.push(s.clamp(self.lo[d * j], self.hi[d * j]));
             genes.push(theta.clamp(lo, hi));
+            if d == 3 {
+                genes.push(p[2].clamp(self.lo[d * j + 2], self.hi[d * j + 2]));
+            }
         }
         genes
     }

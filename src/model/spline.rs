@@ -141,6 +141,28 @@ impl SplineTable {
             *y = py[last];
         }
     }
+
+    /// Samples one coordinate of the polygon (a 3-D path's depth, MODEL.md §19) into `out`,
+    /// with the same weights and the same exact endpoints as [`SplineTable::sample`].
+    pub fn sample_axis(&self, p: &[f64], out: &mut [f64]) {
+        let w = self.degree + 1;
+        assert!(p.len() == self.polygon_len);
+        for (i, o) in out.iter_mut().enumerate() {
+            let f = self.first[i] as usize;
+            let row = &self.weights[i * w..i * w + w];
+            let mut acc = 0.0;
+            for j in 0..w {
+                acc += row[j] * p[f + j];
+            }
+            *o = acc;
+        }
+        if let Some(o) = out.first_mut() {
+            *o = p[0];
+        }
+        if let Some(o) = out.last_mut() {
+            *o = p[self.polygon_len - 1];
+        }
+    }
 }
 
 #[cfg(test)]

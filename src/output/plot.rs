@@ -1367,6 +1367,7 @@ mod tests {
             sigma: 2.0,
             growth_mps: 0.0,
             velocity_mps: [1.0, 0.0],
+            depth_m: None,
         });
         let ctx = crate::evaluation::context::Context::new(&s);
         let trace =

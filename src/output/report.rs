@@ -17,13 +17,21 @@ pub fn path_csv(file: &PlanResult) -> String {
     points_csv(&file.path)
 }
 
+/// `x_m,y_m,t_s` per point, and `z_m` after them for a 3-D path (MODEL.md §19).
 fn points_csv(points: &[PathPointRecord]) -> String {
-    let mut s = String::from("x_m,y_m,t_s\n");
+    let three_d = points.first().is_some_and(|p| p.z_m.is_some());
+    let mut s = String::from(if three_d {
+        "x_m,y_m,t_s,z_m\n"
+    } else {
+        "x_m,y_m,t_s\n"
+    });
     for p in points {
-        match p.t_s {
-            Some(t) => s += &format!("{},{},{}\n", p.x_m, p.y_m, t),
-            None => s += &format!("{},{},\n", p.x_m, p.y_m),
+        let t = p.t_s.map_or(String::new(), |t| t.to_string());
+        s += &format!("{},{},{t}", p.x_m, p.y_m);
+        if let Some(z) = p.z_m {
+            s += &format!(",{z}");
         }
+        s.push('\n');
     }
     s
 }
@@ -232,6 +240,7 @@ impl GraphResultFile {
 pub fn baseline_plot_paths(b: &Baseline) -> Vec<crate::output::plot::PlotPath> {
     let lattice = PathTrace {
         points: b.lattice.points.clone(),
+        depths_m: None,
         times_s: Some(b.lattice.times_s.clone()),
         evaluation: Evaluation {
             cost_s: b.lattice_time_s,
@@ -343,6 +352,7 @@ impl LevelSetResultFile {
                 .path
                 .iter()
                 .map(|p| PathPointRecord {
+                    z_m: None,
                     x_m: p[0] * cell,
                     y_m: p[1] * cell,
                     t_s: Some(p[2]),
@@ -363,6 +373,7 @@ pub fn levelset_plot_path(
         label: format!("time-optimal path, level set ({})", hms(front.time_s)),
         trace: PathTrace {
             points: front.path.iter().map(|p| [p[0], p[1]]).collect(),
+            depths_m: None,
             times_s: Some(front.path.iter().map(|p| p[2]).collect()),
             evaluation: Evaluation {
                 cost_s: front.time_s,

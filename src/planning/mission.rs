@@ -206,6 +206,7 @@ pub fn observe(forecast: &Scenario, truth: &Scenario, t_k: f64, at: [f64; 2]) ->
                 sigma: t.sigma,
                 growth_mps: f.growth_mps,
                 velocity_mps: t.velocity_mps,
+                depth_m: t.depth_m,
             }
         })
         .collect();
@@ -252,7 +253,7 @@ pub struct PlanEntry {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cold_predicted_arrival_s: Option<Option<f64>>,
     pub evaluations: u64,
-    pub control_points: Vec<[f64; 2]>,
+    pub control_points: Vec<Vec<f64>>,
 }
 
 /// A flight through the truth.
@@ -318,6 +319,11 @@ pub enum MissionError {
     Plan(#[from] PlannerError),
     #[error(transparent)]
     Eval(#[from] EvalError),
+    #[error(
+        "{0}: domain.depth_m: missions are 2-D only for now (flying and re-planning a 3-D \
+         path, MODEL.md §19, is not implemented yet)"
+    )]
+    ThreeD(String),
 }
 
 /// Checks the options that are the mission's own (the planner checks its own).
@@ -358,6 +364,14 @@ pub fn run_with(
 ) -> Result<MissionResult, MissionError> {
     let started = Instant::now();
     check_options(options)?;
+    if forecast.depth.is_some() || truth.depth.is_some() {
+        let three_d = if forecast.depth.is_some() {
+            forecast
+        } else {
+            truth
+        };
+        return Err(MissionError::ThreeD(ScenarioId::of(three_d).file));
+    }
     check_pair(forecast, truth).map_err(|cause| MissionError::Pair {
         file: ScenarioId::of(truth).file,
         cause,
@@ -524,6 +538,7 @@ mod tests {
             sigma: 1.0,
             growth_mps: 0.0,
             velocity_mps: [-20.0 * 1000.0 / t_mid, 0.0],
+            depth_m: None,
         });
         let ctx = Context::new(&s);
         let pts: Vec<[f64; 2]> = (0..=100)

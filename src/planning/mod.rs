@@ -219,6 +219,11 @@ pub enum PlannerError {
     Scheme { file: String, cause: SchemeError },
     #[error("init baseline: needs the graph baseline, which the options skip")]
     InitWithoutBaseline,
+    #[error(
+        "init baseline: the graph baseline is 2-D only for now, and the scenario is 3-D \
+         (domain.depth_m, MODEL.md §19)"
+    )]
+    InitBaselineIn3d,
     /// The graph baseline's settings out of range; the message starts with the setting.
     #[error("{0}")]
     Graph(GraphError),
@@ -295,8 +300,14 @@ pub(crate) fn plan_detailed(
     ev: &mut dyn Evaluator,
     observer: &mut dyn Observer,
 ) -> Result<(PlanResult, PlanDetail), PlannerError> {
-    if options.baseline.is_none() && options.search.init == Some(Init::Baseline) {
-        return Err(PlannerError::InitWithoutBaseline);
+    let three_d = scenario.depth.is_some();
+    if options.search.init == Some(Init::Baseline) {
+        if three_d {
+            return Err(PlannerError::InitBaselineIn3d);
+        }
+        if options.baseline.is_none() {
+            return Err(PlannerError::InitWithoutBaseline);
+        }
     }
     let clearance = options.clearance_cells(scenario);
     crate::model::setting::require(
@@ -306,13 +317,18 @@ pub(crate) fn plan_detailed(
         options.clearance_m.unwrap_or(clearance),
     )
     .map_err(|e| PlannerError::Option(e.into()))?;
-    if let Some(g) = &options.baseline {
+    // The graph baseline is 2-D only for now: a 3-D plan searches from random genes and
+    // reports no gap.
+    let graph = options.baseline.as_ref().filter(|_| !three_d);
+    if three_d && options.baseline.is_some() {
+        observer.note(
+            "no graph baseline on a 3-D scenario (it is 2-D only for now): no gap is reported",
+        );
+    }
+    if let Some(g) = graph {
         g.validate(scenario).map_err(PlannerError::Graph)?;
     }
-    let baseline = options
-        .baseline
-        .as_ref()
-        .and_then(|g| baseline(scenario, g, observer));
+    let baseline = graph.and_then(|g| baseline(scenario, g, observer));
     // A software adapter (lavapipe) is slower than the CPU evaluator: only a hardware GPU
     // earns the larger budget.
     let gpu = ev.hardware_gpu();
@@ -491,7 +507,9 @@ fn choose(
         cause,
     })?;
     let so = &options.search;
-    let init = so.init.unwrap_or(if auto && options.baseline.is_some() {
+    // Seeded from the baseline only where there is one (none on a 3-D scenario, none where
+    // it found no route).
+    let init = so.init.unwrap_or(if auto && baseline.is_some() {
         Init::Baseline
     } else {
         Init::Random

@@ -37,6 +37,9 @@ pub struct PathPointRecord {
     pub x_m: f64,
     pub y_m: f64,
     pub t_s: Option<f64>,
+    /// Depth, metres down, in a 3-D scenario (MODEL.md §19).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub z_m: Option<f64>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -60,7 +63,8 @@ pub struct PlanResult {
     pub reason: Option<Failure>,
     pub travel_time_s: Option<f64>,
     pub best_genes: Vec<f64>,
-    pub control_points_cells: Vec<[f64; 2]>,
+    /// `[x, y]` cells, or `[x, y, z]` with z in metres in a 3-D scenario.
+    pub control_points_cells: Vec<Vec<f64>>,
     pub path: Vec<PathPointRecord>,
     pub history: Vec<HistoryRecord>,
     pub convergence_generation: usize,
@@ -141,7 +145,11 @@ impl PlanResult {
             reason: r.best.failure,
             travel_time_s: r.best.travel_time_s,
             best_genes: r.best_genes.clone(),
-            control_points_cells: r.best_points.chunks(2).map(|p| [p[0], p[1]]).collect(),
+            control_points_cells: r
+                .best_points
+                .chunks(scenario.dims())
+                .map(<[f64]>::to_vec)
+                .collect(),
             path: point_records(trace, cell),
             history: r
                 .history
@@ -265,6 +273,7 @@ pub(crate) fn point_records(trace: &PathTrace, cell: f64) -> Vec<PathPointRecord
             x_m: p[0] * cell,
             y_m: p[1] * cell,
             t_s: trace.times_s.as_ref().map(|t| t[i]),
+            z_m: trace.depths_m.as_ref().map(|z| z[i]),
         })
         .collect()
 }

@@ -92,7 +92,7 @@ pub struct CompareFile {
 #[derive(Debug, Clone, Serialize)]
 pub struct CompareRow {
     pub best_cost_s: Option<f64>,
-    pub control_points_cells: Vec<[f64; 2]>,
+    pub control_points_cells: Vec<Vec<f64>>,
     pub convergence_generation: usize,
     pub gap: Option<Gap>,
     /// Percent over the level set's `T*`, where it was solved.
@@ -114,7 +114,11 @@ impl Comparison {
             .flat_map(|(_, rs)| rs)
             .map(|(r, _)| CompareRow {
                 best_cost_s: r.best.cost_s.is_finite().then_some(r.best.cost_s),
-                control_points_cells: r.best_points.chunks(2).map(|p| [p[0], p[1]]).collect(),
+                control_points_cells: r
+                    .best_points
+                    .chunks(scenario.dims())
+                    .map(<[f64]>::to_vec)
+                    .collect(),
                 convergence_generation: r.convergence_generation,
                 gap: reference.and_then(|b| b.gap(r.best.cost_s)),
                 gap_levelset_pct: self.levelset.and_then(|l| l.gap_pct(r.best.cost_s)),

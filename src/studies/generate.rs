@@ -83,9 +83,11 @@ pub fn generate(s: &GenerateSettings) -> RawScenario {
             cell_size_m: Some(s.cell_size_m),
             origin_lonlat: None,
             origin_xy: None,
+            depth_m: None,
         },
         vehicle: RawVehicle {
             speed_mps: s.speed_mps,
+            max_pitch_deg: None,
         },
         mission: RawMission {
             start: Some(s.start),
@@ -93,17 +95,21 @@ pub fn generate(s: &GenerateSettings) -> RawScenario {
             start_lonlat: None,
             goal_lonlat: None,
             start_time: None,
+            start_depth_m: None,
+            goal_depth_m: None,
         },
         path: RawPath {
             control_points: s.control_points,
             knots: s.knots,
             degree: Some(s.degree),
             theta_deg: s.theta_deg,
+            depth_bounds_m: None,
         },
         current: Some(RawCurrent {
             background_mps: None,
             vortices,
             grid: None,
+            decay_depth_m: None,
         }),
         obstacles: s.obstacles.clone(),
     }

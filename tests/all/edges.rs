@@ -220,7 +220,7 @@ proptest! {
 
     #[test]
     fn arbitrary_text_never_panics_the_paths_parser(text in "\\PC{0,300}", m in 0usize..4) {
-        if let Err(e) = parse_paths(&text, std::path::Path::new("paths.json"), m) {
+        if let Err(e) = parse_paths(&text, std::path::Path::new("paths.json"), m, 2) {
             prop_assert!(e.to_string().contains("paths.json"), "{e}");
         }
     }
@@ -231,7 +231,7 @@ proptest! {
     ) {
         let pts: Vec<String> = xs.chunks(2).map(|c| format!("[{:?}, {:?}]", c[0], c.get(1).unwrap_or(&0.0))).collect();
         let text = format!("{{\"paths\": [[{}]]}}", pts.join(", "));
-        match parse_paths(&text, std::path::Path::new("paths.json"), m) {
+        match parse_paths(&text, std::path::Path::new("paths.json"), m, 2) {
             // Accepted only with the scenario's point count and finite numbers.
             Ok(paths) => prop_assert!(
                 pts.len() == m && paths.len() == 2 * m && paths.iter().all(|x| x.is_finite()),

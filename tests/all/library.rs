@@ -267,6 +267,7 @@ fn progress_and_warnings_go_to_the_observer() {
         sigma: 0.2,
         growth_mps: 0.0,
         velocity_mps: [0.0, 0.0],
+        depth_m: None,
     });
     let mut heard = Recorder::default();
     let r = plan_with(&walled, &small(4000), &mut ev, &mut heard).unwrap();

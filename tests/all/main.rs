@@ -16,6 +16,7 @@ pub fn asdplan(args: &[&str]) -> std::process::Output {
 mod testkit;
 
 mod cli;
+mod depth;
 mod edges;
 mod export;
 mod fuzz;

@@ -27,6 +27,7 @@ pub fn open_scenario(m: usize) -> Scenario {
         },
         current: CurrentSource::default(),
         obstacles: Vec::new(),
+        depth: None,
         origin_lonlat: None,
         georef: None,
         start_epoch: None,
@@ -64,6 +65,7 @@ pub fn obstacle(center: [f64; 2], sigma: f64, growth_mps: f64, velocity_mps: [f6
         sigma,
         growth_mps,
         velocity_mps,
+        depth_m: None,
     }
 }
 

@@ -23,6 +23,7 @@ use std::ops::ControlFlow;
 use rayon::prelude::*;
 
 use crate::evaluation::{EvalError, Evaluation, Evaluator, Failure, check_buffer, check_rebind};
+pub mod depth;
 #[cfg(test)]
 mod gridded_tests;
 
@@ -271,8 +272,12 @@ pub fn check_path(ctx: &Context, s: &Scratch) -> Option<Failure> {
     None
 }
 
-/// Every stage for one path, leaving its points and times in `s`.
+/// Every stage for one path, leaving its points and times in `s` (a 3-D scenario's are
+/// [`depth::evaluate_path`]'s).
 pub fn evaluate_path(ctx: &Context, cps: &[f64], s: &mut Scratch) -> Evaluation {
+    if ctx.depth.is_some() {
+        return depth::evaluate_path(ctx, cps, s);
+    }
     sample_path(ctx, cps, s);
     let timed = time_path(ctx, s);
     let land = crosses_land(ctx, s, timed.is_some());
@@ -299,6 +304,8 @@ pub fn evaluate_path(ctx: &Context, cps: &[f64], s: &mut Scratch) -> Evaluation 
 #[derive(Debug, Clone)]
 pub struct PathTrace {
     pub points: Vec<[f64; 2]>,
+    /// Each point's depth, metres, in a 3-D scenario (MODEL.md §19).
+    pub depths_m: Option<Vec<f64>>,
     /// Arrival times; `None` where a segment is infeasible.
     pub times_s: Option<Vec<f64>>,
     pub evaluation: Evaluation,
@@ -311,6 +318,7 @@ pub fn trace(ctx: &Context, cps: &[f64]) -> PathTrace {
     let evaluation = evaluate_path(ctx, cps, &mut s);
     PathTrace {
         points: s.xs.iter().zip(&s.ys).map(|(&x, &y)| [x, y]).collect(),
+        depths_m: ctx.depth.is_some().then(|| s.zs.clone()),
         times_s: evaluation.travel_time_s.map(|_| s.tau.clone()),
         evaluation,
     }
@@ -364,8 +372,8 @@ impl Evaluator for CpuEvaluator {
     }
 
     fn evaluate(&mut self, cps: &[f64], out: &mut [Evaluation]) -> Result<(), EvalError> {
-        let m2 = 2 * self.ctx.m;
-        check_buffer(cps, out.len(), self.ctx.m)?;
+        let m2 = self.ctx.dims() * self.ctx.m;
+        check_buffer(cps, out.len(), self.ctx.m, self.ctx.dims())?;
         let ctx = &self.ctx;
         let scratch = self.scratch.get_or_insert_with(|| ScratchPool::new(ctx));
         out.par_chunks_mut(PATHS_PER_TASK)

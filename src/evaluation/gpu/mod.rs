@@ -76,6 +76,11 @@ pub enum GpuError {
     NoCompute(String),
     #[error("GPU error: {0}")]
     Device(String),
+    #[error(
+        "the GPU evaluator takes 2-D scenarios only for now; a 3-D scenario (domain.depth_m, \
+         MODEL.md §19) runs on --backend cpu"
+    )]
+    ThreeD,
     #[error("the GPU device was lost: {0}")]
     Lost(String),
     #[error("the GPU did not finish within {0:?}")]
@@ -150,6 +155,9 @@ impl GpuEvaluator {
         ctx: &Context,
         choice: AdapterChoice,
     ) -> Result<GpuEvaluator, GpuError> {
+        if ctx.depth.is_some() {
+            return Err(GpuError::ThreeD);
+        }
         let opened = adapter::open(choice)?;
         let device = opened.device;
         let packed = pack::pack(source, ctx);
@@ -238,6 +246,9 @@ impl Evaluator for GpuEvaluator {
 
     fn set_scenario(&mut self, scenario: &Scenario) -> Result<(), EvalError> {
         check_rebind(self.m, scenario)?;
+        if scenario.depth.is_some() {
+            return Err(GpuError::ThreeD.into());
+        }
         self.health.check()?;
         let packed = pack::pack(&scenario.current, &Context::new(scenario));
         if !self.scene.overwrite(&self.queue, &packed) {
@@ -256,7 +267,7 @@ impl Evaluator for GpuEvaluator {
     }
 
     fn evaluate(&mut self, cps: &[f64], out: &mut [Evaluation]) -> Result<(), EvalError> {
-        check_buffer(cps, out.len(), self.m)?;
+        check_buffer(cps, out.len(), self.m, 2)?;
         if out.is_empty() {
             return Ok(());
         }

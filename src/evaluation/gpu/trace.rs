@@ -8,7 +8,7 @@ use crate::evaluation::{EvalError, check_buffer};
 impl GpuEvaluator {
     /// Path points (cells, absolute) and arrival times of one path.
     pub fn trace(&mut self, cps: &[f64]) -> Result<(Vec<[f64; 2]>, Vec<f64>), EvalError> {
-        check_buffer(cps, 1, self.m)?;
+        check_buffer(cps, 1, self.m, 2)?;
         self.upload(cps)?;
         let n_points = self.params.n_points as u64;
         let trace = self.device.create_buffer(&wgpu::BufferDescriptor {

@@ -73,6 +73,12 @@ pub enum GraphError {
 
 impl GraphSettings {
     pub fn validate(&self, scenario: &Scenario) -> Result<(), GraphError> {
+        require(
+            scenario.depth.is_none(),
+            "reference",
+            "none (or --no-baseline) on a 3-D scenario: the graph baseline is 2-D only for now",
+            "graph",
+        )?;
         let h = self.spacing_cells;
         let d = &scenario.domain;
         require(

@@ -88,6 +88,12 @@ impl LevelSetSettings {
     }
 
     pub fn validate(&self, scenario: &Scenario) -> Result<(), SettingError> {
+        require(
+            scenario.depth.is_none(),
+            "reference",
+            "graph or none on a 3-D scenario: the level set is 2-D only for now",
+            "levelset",
+        )?;
         let r = self.resolution(scenario);
         let d = &scenario.domain;
         require(

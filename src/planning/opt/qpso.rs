@@ -128,12 +128,15 @@ impl Qpso {
                     delta - step
                 };
             }
+            // A control point with any gene out of bounds is drawn again whole.
+            let dims = enc.dims;
             for j in 0..enc.m {
-                let (s, th) = (2 * j, 2 * j + 1);
+                let genes = dims * j..dims * (j + 1);
                 let out = |d: usize| x[d] < enc.lo[d] || x[d] > enc.hi[d];
-                if out(s) || out(th) {
-                    x[s] = enc.draw_gene(s, rng);
-                    x[th] = enc.draw_gene(th, rng);
+                if genes.clone().any(out) {
+                    for d in genes {
+                        x[d] = enc.draw_gene(d, rng);
+                    }
                 }
             }
         }

@@ -1,0 +1,177 @@
+//! 3-D paths (MODEL.md §19): the stages of [`super`] with a depth coordinate. A 2-D
+//! scenario never comes here, so its numbers stay those of the 2-D stages bit for bit.
+//!
+//! Control points are `[x, y, z]` (cells, cells, metres positive down). The current is
+//! horizontal, the analytic field's value scaled by `exp(-z / H)` where the scenario has a
+//! decay depth; a segment's direction is 3-D, so only the part of the current along it
+//! helps (`c_par = c . d`) and the rest must be cancelled (`c_perp^2 = |c|^2 - c_par^2`).
+
+use crate::evaluation::context::{Context, Scratch};
+use crate::evaluation::{Evaluation, Failure};
+
+use super::MIN_GROUND_SPEED;
+
+/// Stage 1: the polygon `[S, p_1..p_m, D]` in all three coordinates and its spline points.
+pub fn sample_path(ctx: &Context, cps: &[f64], s: &mut Scratch) {
+    let m = ctx.m;
+    let (zs, zg) = ctx.depth.map_or((0.0, 0.0), |d| (d.start_m, d.goal_m));
+    s.px[0] = ctx.start[0];
+    s.py[0] = ctx.start[1];
+    s.pz[0] = zs;
+    for j in 0..m {
+        s.px[j + 1] = cps[3 * j];
+        s.py[j + 1] = cps[3 * j + 1];
+        s.pz[j + 1] = cps[3 * j + 2];
+    }
+    s.px[m + 1] = ctx.goal[0];
+    s.py[m + 1] = ctx.goal[1];
+    s.pz[m + 1] = zg;
+    ctx.table.sample(&s.px, &s.py, &mut s.xs, &mut s.ys);
+    ctx.table.sample_axis(&s.pz, &mut s.zs);
+}
+
+/// MODEL.md §4 with §19's 3-D direction, for one straight piece of `(dx, dy)` cells and
+/// `dz` metres in the horizontal current `c` (m/s) at its midpoint: its time in seconds,
+/// `None` when the current leaves no headway. A zero-length piece takes no time.
+#[inline]
+pub fn piece_time(dx: f64, dy: f64, dz: f64, c: [f64; 2], v2: f64, cell_m: f64) -> Option<f64> {
+    let (hx, hy) = (dx * cell_m, dy * cell_m);
+    let len = (hx * hx + hy * hy + dz * dz).sqrt();
+    if len <= 0.0 {
+        return Some(0.0);
+    }
+    let c_par = (c[0] * hx + c[1] * hy) / len;
+    // |c|^2 - c_par^2 >= 0 exactly; rounding may take a hair off it.
+    let c_perp2 = (c[0] * c[0] + c[1] * c[1] - c_par * c_par).max(0.0);
+    let disc = v2 - c_perp2;
+    if disc < 0.0 || disc.is_nan() {
+        return None;
+    }
+    let g = c_par + disc.sqrt();
+    if g <= MIN_GROUND_SPEED || g.is_nan() {
+        return None;
+    }
+    Some(len / g)
+}
+
+/// Whether a piece climbs or dives more steeply than the vehicle can:
+/// `|dz| > h tan(max_pitch)` (MODEL.md §19).
+#[inline]
+pub fn too_steep(dx: f64, dy: f64, dz: f64, cell_m: f64, tan_pitch: f64) -> bool {
+    dz.abs() > (dx * dx + dy * dy).sqrt() * cell_m * tan_pitch
+}
+
+/// Stage 2: the current at every segment's midpoint (scaled for its depth), each segment's
+/// time and the arrival times; the travel time, or `None` at the first segment the current
+/// leaves no headway on. A time-varying field takes each segment's current when the vehicle
+/// passes its midpoint (one predictor step, MODEL.md §15), as in 2-D.
+pub fn time_path(ctx: &Context, s: &mut Scratch) -> Option<f64> {
+    let n = s.dt.len();
+    let v2 = ctx.speed_mps * ctx.speed_mps;
+    let cell = ctx.domain.cell_size_m;
+    for i in 0..n {
+        s.mx[i] = 0.5 * (s.xs[i] + s.xs[i + 1]);
+        s.my[i] = 0.5 * (s.ys[i] + s.ys[i + 1]);
+        s.mz[i] = 0.5 * (s.zs[i] + s.zs[i + 1]);
+    }
+    let steady = ctx.field.is_steady();
+    if steady {
+        ctx.field
+            .velocities(0.0, &s.mx, &s.my, &mut s.cu, &mut s.cv);
+    }
+    let decay = |z: f64| ctx.depth.map_or(1.0, |d| d.decay(z));
+    let mut t = 0.0;
+    s.tau[0] = 0.0;
+    for i in 0..n {
+        let (dx, dy, dz) = (
+            s.xs[i + 1] - s.xs[i],
+            s.ys[i + 1] - s.ys[i],
+            s.zs[i + 1] - s.zs[i],
+        );
+        let f = decay(s.mz[i]);
+        let c = if steady {
+            [s.cu[i] * f, s.cv[i] * f]
+        } else {
+            let mid = [s.mx[i], s.my[i]];
+            let first = ctx.field.velocity(t, mid);
+            let guess = piece_time(dx, dy, dz, [first[0] * f, first[1] * f], v2, cell)?;
+            let c = ctx.field.velocity(t + 0.5 * guess, mid);
+            [c[0] * f, c[1] * f]
+        };
+        [s.cu[i], s.cv[i]] = c;
+        s.dt[i] = piece_time(dx, dy, dz, c, v2, cell)?;
+        t += s.dt[i];
+        s.tau[i + 1] = t;
+    }
+    Some(t)
+}
+
+/// Whether some segment is steeper than the scenario's pitch limit.
+pub fn any_too_steep(ctx: &Context, s: &Scratch) -> bool {
+    let Some(d) = ctx.depth else { return false };
+    let (tan, cell) = (d.tan_pitch(), ctx.domain.cell_size_m);
+    (0..s.xs.len() - 1).any(|i| {
+        too_steep(
+            s.xs[i + 1] - s.xs[i],
+            s.ys[i + 1] - s.ys[i],
+            s.zs[i + 1] - s.zs[i],
+            cell,
+            tan,
+        )
+    })
+}
+
+/// Stage 3: the first failure among the path points, the domain's box before obstacles; an
+/// obstacle with a depth range collides only with points between its depths.
+pub fn check_path(ctx: &Context, s: &Scratch) -> Option<Failure> {
+    let d = &ctx.domain;
+    let bottom = ctx.depth.map_or(0.0, |d| d.depth_m);
+    let inside = (0..s.xs.len()).all(|i| {
+        let (x, y, z) = (s.xs[i], s.ys[i], s.zs[i]);
+        x >= 0.0 && x <= d.width && y >= 0.0 && y <= d.height && z >= 0.0 && z <= bottom
+    });
+    if !inside {
+        return Some(Failure::OutOfDomain);
+    }
+    for o in &ctx.discs {
+        for i in 0..s.xs.len() {
+            if !o.spans(s.zs[i]) {
+                continue;
+            }
+            let (c, r) = o.at(s.tau[i]);
+            let (dx, dy) = (s.xs[i] - c[0], s.ys[i] - c[1]);
+            if dx * dx + dy * dy <= r * r {
+                return Some(Failure::Collision);
+            }
+        }
+    }
+    None
+}
+
+/// Every stage for one 3-D path, reasons in §19's order: land, current too strong, too
+/// steep (no travel time: the vehicle cannot fly it), out of domain, collision.
+pub fn evaluate_path(ctx: &Context, cps: &[f64], s: &mut Scratch) -> Evaluation {
+    sample_path(ctx, cps, s);
+    let timed = time_path(ctx, s);
+    let land = super::crosses_land(ctx, s, timed.is_some());
+    let failed = |failure| Evaluation {
+        cost_s: f64::INFINITY,
+        travel_time_s: None,
+        failure: Some(failure),
+    };
+    if land {
+        return failed(Failure::Land);
+    }
+    let Some(t) = timed else {
+        return failed(Failure::CurrentTooStrong);
+    };
+    if any_too_steep(ctx, s) {
+        return failed(Failure::TooSteep);
+    }
+    let failure = check_path(ctx, s);
+    Evaluation {
+        cost_s: if failure.is_none() { t } else { f64::INFINITY },
+        travel_time_s: Some(t),
+        failure,
+    }
+}

@@ -1,0 +1,455 @@
+//! 3-D paths (MODEL.md §19) against closed forms: no current, a current that decays with
+//! depth along and across the route, a dive's 3-D direction, the pitch limit, obstacles
+//! with a depth range, the domain's floor, and the scenario keys' checks.
+
+use std::path::Path;
+
+use asdplan::model::schemes::{Encoding, Scheme};
+use asdplan::{CpuEvaluator, Evaluation, Evaluator, Failure, Scenario};
+
+/// A 3-D scenario: S at `(10, 10)` and D at `(60, 10)` (50 km east) at the depths given,
+/// 1000 m cells, V = 2 m/s, `extra` TOML appended (current, obstacles).
+fn scenario(start_z: f64, goal_z: f64, domain: &str, extra: &str) -> Scenario {
+    let text = format!(
+        r#"
+name = "depth"
+[domain]
+width = 100.0
+height = 40.0
+{domain}
+[vehicle]
+speed_mps = 2.0
+[mission]
+start = [10.0, 10.0]
+goal = [60.0, 10.0]
+start_depth_m = {start_z}
+goal_depth_m = {goal_z}
+[path]
+control_points = 4
+knots = 200
+{extra}
+"#
+    );
+    Scenario::from_toml(&text, Path::new("depth.toml")).unwrap()
+}
+
+const DEEP: &str = "depth_m = 500.0";
+
+/// Control points evenly along the straight line from S to D, depths included: the spline
+/// is then that line, and its length the 3-D distance.
+fn straight(s: &Scenario) -> Vec<f64> {
+    let d = s.depth.unwrap();
+    let m = s.path.control_points;
+    (1..=m)
+        .flat_map(|j| {
+            let f = j as f64 / (m + 1) as f64;
+            [
+                s.start[0] + f * (s.goal[0] - s.start[0]),
+                s.start[1] + f * (s.goal[1] - s.start[1]),
+                d.start_m + f * (d.goal_m - d.start_m),
+            ]
+        })
+        .collect()
+}
+
+/// The same straight line at a constant depth `z` (S and D given at `z` too).
+fn level(s: &Scenario) -> Vec<f64> {
+    straight(s)
+}
+
+fn eval(s: &Scenario, cps: &[f64]) -> Evaluation {
+    let mut ev = CpuEvaluator::new(s);
+    let mut out = [Evaluation::UNEVALUATED];
+    ev.evaluate(cps, &mut out).unwrap();
+    out[0]
+}
+
+fn close(a: f64, b: f64, rel: f64) -> bool {
+    (a - b).abs() <= rel * b.abs()
+}
+
+#[test]
+fn still_water_takes_the_3d_length_over_the_speed() {
+    let s = scenario(0.0, 200.0, DEEP, "");
+    let e = eval(&s, &straight(&s));
+    let want = (50_000f64.powi(2) + 200f64.powi(2)).sqrt() / 2.0;
+    assert!(e.feasible(), "{e:?}");
+    assert!(close(e.cost_s, want, 1e-12), "{} vs {want}", e.cost_s);
+    // Longer than the horizontal distance alone: the depth counts.
+    assert!(e.cost_s > 25_000.0 + 0.19);
+}
+
+#[test]
+fn a_current_along_the_route_decays_with_depth() {
+    // c = 1 m/s east, H = 100 m: at depth z the vehicle makes 2 + exp(-z / 100) m/s.
+    let current = "[current]\nbackground_mps = [1.0, 0.0]\ndecay_depth_m = 100.0";
+    for z in [0.0, 100.0, 250.0] {
+        let s = scenario(z, z, DEEP, current);
+        let e = eval(&s, &level(&s));
+        let want = 50_000.0 / (2.0 + (-z / 100.0f64).exp());
+        assert!(
+            close(e.cost_s, want, 1e-12),
+            "z {z}: {} vs {want}",
+            e.cost_s
+        );
+    }
+    // Without a decay depth the current is the same at every depth.
+    let s = scenario(250.0, 250.0, DEEP, "[current]\nbackground_mps = [1.0, 0.0]");
+    assert!(close(eval(&s, &level(&s)).cost_s, 50_000.0 / 3.0, 1e-12));
+}
+
+#[test]
+fn a_current_across_the_route_is_cancelled_at_every_depth() {
+    // c = 1.5 m/s north across an eastward route: g = sqrt(V^2 - c(z)^2).
+    let current = "[current]\nbackground_mps = [0.0, 1.5]\ndecay_depth_m = 200.0";
+    for z in [0.0, 150.0] {
+        let s = scenario(z, z, DEEP, current);
+        let c = 1.5 * (-z / 200.0f64).exp();
+        let want = 50_000.0 / (4.0 - c * c).sqrt();
+        let e = eval(&s, &level(&s));
+        assert!(
+            close(e.cost_s, want, 1e-12),
+            "z {z}: {} vs {want}",
+            e.cost_s
+        );
+    }
+    // Stronger than the vehicle at the surface: current_too_strong there, none deep down.
+    let strong = "[current]\nbackground_mps = [0.0, 3.0]\ndecay_depth_m = 100.0";
+    let s = scenario(0.0, 0.0, DEEP, strong);
+    let e = eval(&s, &level(&s));
+    assert_eq!(
+        (e.failure, e.travel_time_s),
+        (Some(Failure::CurrentTooStrong), None)
+    );
+    let s = scenario(300.0, 300.0, DEEP, strong);
+    let c = 3.0 * (-3.0f64).exp();
+    assert!(close(
+        eval(&s, &level(&s)).cost_s,
+        50_000.0 / (4.0 - c * c).sqrt(),
+        1e-12
+    ));
+}
+
+#[test]
+fn a_dive_uses_only_the_part_of_the_current_along_its_3d_direction() {
+    // One cell east while diving 400 m (21.8 degrees): d = (1000, 0, 400) / L. A current of
+    // 1 m/s east gives c_par = 1000 / L and c_perp^2 = 1 - c_par^2 = 400^2 / L^2.
+    let text = format!(
+        r#"
+name = "dive"
+[domain]
+width = 10.0
+height = 10.0
+{DEEP}
+[vehicle]
+speed_mps = 2.0
+[mission]
+start = [2.0, 5.0]
+goal = [3.0, 5.0]
+goal_depth_m = 400.0
+[path]
+control_points = 1
+knots = 10
+[current]
+background_mps = [1.0, 0.0]
+"#
+    );
+    let s = Scenario::from_toml(&text, Path::new("dive.toml")).unwrap();
+    let l = (1000f64.powi(2) + 400f64.powi(2)).sqrt();
+    let (c_par, c_perp2) = (1000.0 / l, (400.0 / l).powi(2));
+    let want = l / (c_par + (4.0 - c_perp2).sqrt());
+    let e = eval(&s, &[2.5, 5.0, 200.0]);
+    assert!(close(e.cost_s, want, 1e-12), "{} vs {want}", e.cost_s);
+}
+
+#[test]
+fn the_pitch_limit_makes_a_steep_climb_infeasible() {
+    // One cell (1000 m) horizontally: 500 m of depth is 26.6 degrees, 700 m is 35.
+    let text = |goal_z: f64, pitch: &str| {
+        format!(
+            "name = \"climb\"\n[domain]\nwidth = 10.0\nheight = 10.0\ndepth_m = 1000.0\n[vehicle]\n\
+             speed_mps = 2.0\n{pitch}\n[mission]\nstart = [2.0, 5.0]\ngoal = [3.0, 5.0]\n\
+             start_depth_m = {goal_z}\n[path]\ncontrol_points = 1\nknots = 10\n"
+        )
+    };
+    let at = |z: f64, pitch: &str| {
+        let s = Scenario::from_toml(&text(z, pitch), Path::new("climb.toml")).unwrap();
+        eval(&s, &[2.5, 5.0, z / 2.0])
+    };
+    let ok = at(500.0, "");
+    assert!(ok.feasible(), "{ok:?}");
+    let want = (1000f64.powi(2) + 500f64.powi(2)).sqrt() / 2.0;
+    assert!(close(ok.cost_s, want, 1e-12));
+    let steep = at(700.0, "");
+    assert_eq!(
+        (steep.failure, steep.travel_time_s),
+        (Some(Failure::TooSteep), None)
+    );
+    // A vehicle that may pitch 40 degrees flies it.
+    assert!(at(700.0, "max_pitch_deg = 40.0").feasible());
+}
+
+#[test]
+fn an_obstacle_holds_only_between_its_depths() {
+    let obstacle =
+        |range: &str| format!("[[obstacles]]\ncenter = [35.0, 10.0]\nsigma = 2.0\n{range}");
+    for (range, z, collides) in [
+        ("depth_m = [0.0, 150.0]", 100.0, true),
+        ("depth_m = [0.0, 150.0]", 200.0, false),
+        ("depth_m = [300.0, 500.0]", 200.0, false),
+        ("depth_m = [300.0, 500.0]", 400.0, true),
+        ("", 450.0, true),
+    ] {
+        let s = scenario(z, z, DEEP, &obstacle(range));
+        let e = eval(&s, &level(&s));
+        assert_eq!(
+            e.failure == Some(Failure::Collision),
+            collides,
+            "{range} at {z}: {e:?}"
+        );
+        if !collides {
+            assert!(close(e.cost_s, 25_000.0, 1e-12));
+        }
+    }
+}
+
+#[test]
+fn a_path_below_the_floor_leaves_the_domain() {
+    let s = scenario(400.0, 400.0, DEEP, "");
+    let mut cps = level(&s);
+    cps[5] = 900.0; // the second control point far below 500 m
+    let e = eval(&s, &cps);
+    assert_eq!(e.failure, Some(Failure::OutOfDomain));
+    assert!(e.travel_time_s.is_some());
+}
+
+#[test]
+fn depth_genes_map_to_control_points_and_back() {
+    let s = Scenario::from_toml(
+        &format!(
+            "name = \"g\"\n[domain]\nwidth = 100.0\nheight = 40.0\n{DEEP}\n[vehicle]\n\
+             speed_mps = 2.0\n[mission]\nstart = [10.0, 10.0]\ngoal = [60.0, 10.0]\n[path]\n\
+             control_points = 4\nknots = 50\ndepth_bounds_m = [50.0, 300.0]\n"
+        ),
+        Path::new("g.toml"),
+    )
+    .unwrap();
+    for scheme in [Scheme::Fs, Scheme::Cc, Scheme::Asd { per_annulus: 1 }] {
+        let e = Encoding::new(&s, scheme).unwrap();
+        assert_eq!((e.dims, e.genes()), (3, 12));
+        for j in 0..4 {
+            assert_eq!((e.lo[3 * j + 2], e.hi[3 * j + 2]), (50.0, 300.0));
+        }
+        let genes: [f64; 12] = [
+            10_000.0, 1.2, 60.0, 20_000.0, 1.5, 120.0, 30_000.0, 1.6, 250.0, 40_000.0, 1.55, 80.0,
+        ];
+        let mut g = genes;
+        // Clamp into this scheme's s bounds first (CC fixes them).
+        for j in 0..4 {
+            g[3 * j] = g[3 * j].clamp(e.lo[3 * j], e.hi[3 * j]);
+        }
+        let mut p = [0.0; 12];
+        e.to_points(&g, &mut p);
+        for j in 0..4 {
+            let (dx, dy) = (p[3 * j] - 10.0, p[3 * j + 1] - 10.0);
+            assert!((dx.hypot(dy) * 1000.0 - g[3 * j]).abs() < 1e-9);
+            assert_eq!(p[3 * j + 2], g[3 * j + 2]);
+        }
+        let back = e.to_genes(&p);
+        for (a, b) in back.iter().zip(&g) {
+            assert!((a - b).abs() < 1e-9, "{back:?} vs {g:?}");
+        }
+    }
+}
+
+#[test]
+fn three_d_keys_are_checked_and_named() {
+    let base = |domain: &str, more: &str| {
+        format!(
+            "name = \"k\"\n[domain]\nwidth = 100.0\nheight = 40.0\n{domain}\n[vehicle]\n\
+             speed_mps = 2.0\n{more}\n[mission]\nstart = [10.0, 10.0]\ngoal = [60.0, 10.0]\n\
+             [path]\ncontrol_points = 4\nknots = 50\n"
+        )
+    };
+    let err = |text: String| {
+        Scenario::from_toml(&text, Path::new("k.toml"))
+            .map(|_| ())
+            .unwrap_err()
+            .to_string()
+    };
+    // A 3-D key in a 2-D scenario.
+    let e = err(base("", "max_pitch_deg = 20.0"));
+    assert!(
+        e.contains("vehicle.max_pitch_deg") && e.contains("domain.depth_m"),
+        "{e}"
+    );
+    let e = err(base("depth_m = -5.0", ""));
+    assert!(e.contains("domain.depth_m"), "{e}");
+    let e = err(base(DEEP, "max_pitch_deg = 90.0"));
+    assert!(
+        e.contains("vehicle.max_pitch_deg") && e.contains("(0, 90)"),
+        "{e}"
+    );
+    let e = err(base(DEEP, "").replace("[path]", "start_depth_m = 600.0\n[path]"));
+    assert!(
+        e.contains("mission.start_depth_m") && e.contains("[0, domain.depth_m = 500]"),
+        "{e}"
+    );
+    let e = err(base(DEEP, "") + "depth_bounds_m = [300.0, 100.0]\n");
+    assert!(
+        e.contains("path.depth_bounds_m") && e.contains("lower <= upper"),
+        "{e}"
+    );
+    let e = err(base(DEEP, "")
+        + "[[obstacles]]\ncenter = [30.0, 10.0]\nsigma = 1.0\ndepth_m = [200.0, 100.0]\n");
+    assert!(
+        e.contains("obstacles[0].depth_m") && e.contains("z_top < z_bottom"),
+        "{e}"
+    );
+    let e = err(base(DEEP, "") + "[current]\ndecay_depth_m = 0.0\n");
+    assert!(e.contains("current.decay_depth_m"), "{e}");
+    let e = err(base(DEEP, "") + "[current.grid]\nfile = \"x.nc\"\ndepth_index = 0\n");
+    assert!(
+        e.contains("current.grid.depth_index") && e.contains("3-D"),
+        "{e}"
+    );
+    let e = err(base(DEEP, "") + "[current.grid]\nfile = \"x.nc\"\n");
+    assert!(
+        e.contains("current.grid") && e.contains("not implemented yet"),
+        "{e}"
+    );
+    // A start inside an obstacle counts only where the start's depth is in its range.
+    let ob = "[[obstacles]]\ncenter = [10.0, 10.0]\nsigma = 1.0\ndepth_m = [100.0, 200.0]\n";
+    assert!(Scenario::from_toml(&(base(DEEP, "") + ob), Path::new("k.toml")).is_ok());
+    let inside = base(DEEP, "").replace("[path]", "start_depth_m = 150.0\n[path]") + ob;
+    let e = err(inside);
+    assert!(
+        e.contains("obstacles[0].center") && e.contains("mission.start free"),
+        "{e}"
+    );
+}
+
+fn bundled() -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/deep-route.toml")
+}
+
+#[test]
+fn eval_takes_xyz_control_points_and_names_too_steep() {
+    let dir = tempfile::tempdir().unwrap();
+    let paths = dir.path().join("p.json");
+    // At the surface (against the current, through the shallow obstacle), at 300 m, and a
+    // dive to 300 m in the first 100 m of the way.
+    let line = |z: f64| -> Vec<[f64; 3]> {
+        (1..=6)
+            .map(|j| [10.0 + 10.0 * j as f64, 10.0 + 10.0 * j as f64, z])
+            .collect()
+    };
+    let mut steep = line(300.0);
+    steep[0] = [10.1, 10.1, 300.0];
+    let json = serde_json::json!({ "paths": [line(0.0), line(300.0), steep] });
+    std::fs::write(&paths, json.to_string()).unwrap();
+    let o = crate::asdplan(&[
+        "eval",
+        bundled().to_str().unwrap(),
+        paths.to_str().unwrap(),
+        "--backend",
+        "cpu",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let r = v["results"].as_array().unwrap();
+    assert_eq!(r[0]["reason"], "collision");
+    let (surface, deep) = (
+        r[0]["travel_time_s"].as_f64().unwrap(),
+        r[1]["cost_s"].as_f64().unwrap(),
+    );
+    assert!(deep < surface / 4.0, "deep {deep} s, surface {surface} s");
+    assert_eq!(r[2]["reason"], "too_steep");
+    assert!(r[2]["travel_time_s"].is_null());
+    // 2-D points for a 3-D scenario are named; the GPU says it is 2-D only, exit 2.
+    let good = dir.path().join("good.json");
+    std::fs::copy(&paths, &good).unwrap();
+    std::fs::write(
+        &paths,
+        r#"{"paths": [[[1, 2], [3, 4], [5, 6], [7, 8], [9, 10], [11, 12]]]}"#,
+    )
+    .unwrap();
+    let o = crate::asdplan(&["eval", bundled().to_str().unwrap(), paths.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("paths[0][0]") && err.contains("[x, y, z]"),
+        "{err}"
+    );
+    let plan3 = dir.path().join("r.json");
+    std::fs::write(
+        &plan3,
+        r#"{"path": [{"x_m": 0, "y_m": 0, "t_s": 0, "z_m": 10}]}"#,
+    )
+    .unwrap();
+    let scenario = bundled();
+    let scenario = scenario.to_str().unwrap();
+    for args in [
+        vec!["mission", scenario, "--truth", scenario],
+        vec!["export", plan3.to_str().unwrap(), "--format", "gpx"],
+        vec![
+            "eval",
+            bundled().to_str().unwrap(),
+            good.to_str().unwrap(),
+            "--backend",
+            "gpu",
+        ],
+        vec!["plan", bundled().to_str().unwrap(), "--algo", "graph"],
+        vec!["plan", bundled().to_str().unwrap(), "--algo", "levelset"],
+    ] {
+        let o = crate::asdplan(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains("3-D") && !err.contains("panicked"),
+            "{args:?}: {err}"
+        );
+    }
+}
+
+#[test]
+fn the_default_plan_finds_the_deep_route_on_its_own() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("deep");
+    let o = crate::asdplan(&[
+        "plan",
+        bundled().to_str().unwrap(),
+        "--budget",
+        "60000",
+        "--backend",
+        "cpu",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("result.json")).unwrap()).unwrap();
+    let best = v["best_cost_s"].as_f64().unwrap();
+    // The straight surface line takes ~298,000 s (and collides); at 300 m ~60,000 s.
+    assert!(best < 62_000.0, "{best}");
+    assert!(v.get("gap").is_none(), "no 3-D reference yet");
+    let cps = v["control_points_cells"].as_array().unwrap();
+    assert!(cps.iter().all(|p| p.as_array().unwrap().len() == 3));
+    let csv = std::fs::read_to_string(out.join("path.csv")).unwrap();
+    assert!(csv.starts_with("x_m,y_m,t_s,z_m\n"), "{csv}");
+    let deepest = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.rsplit(',').next().unwrap().parse::<f64>().unwrap())
+        .fold(0.0, f64::max);
+    assert!(deepest > 150.0, "the path stays shallow: {deepest} m");
+    // Every point of result.json's path has its depth.
+    assert!(
+        v["path"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|p| p["z_m"].is_number())
+    );
+}
