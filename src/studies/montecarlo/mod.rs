@@ -11,7 +11,7 @@ mod merge;
 mod spec;
 mod summary;
 
-pub use merge::{Merged, merge};
+pub use merge::{LEVELSET_AGREEMENT, Merged, merge};
 pub use spec::{SPEC_FILE, SPEC_VERSION, StudySpec};
 pub use summary::{
     BASELINE_FILE, CSV_HEADER, LEVELSET_FILE, LevelSetRecord, References, SummaryRow, mean_std,
