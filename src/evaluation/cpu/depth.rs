@@ -55,17 +55,19 @@ pub fn piece_time(dx: f64, dy: f64, dz: f64, c: [f64; 2], v2: f64, cell_m: f64) 
 }
 
 /// Whether a piece climbs or dives more steeply than the vehicle can:
-/// `|dz| > h tan(max_pitch)` (MODEL.md §19).
+/// `|dz| > h tan(max_pitch)` (MODEL.md §19), tested squared (both sides are >= 0), with
+/// `tan2 = tan(max_pitch)^2`.
 #[inline]
-pub fn too_steep(dx: f64, dy: f64, dz: f64, cell_m: f64, tan_pitch: f64) -> bool {
-    dz.abs() > (dx * dx + dy * dy).sqrt() * cell_m * tan_pitch
+pub fn too_steep(dx: f64, dy: f64, dz: f64, cell_m: f64, tan2: f64) -> bool {
+    dz * dz > (dx * dx + dy * dy) * cell_m * cell_m * tan2
 }
 
 /// Stage 2: the current at every segment's midpoint (scaled for its depth), each segment's
-/// time and the arrival times; the travel time, or `None` at the first segment the current
+/// time and the arrival times: the travel time and whether some segment is too steep (the
+/// pitch test rides along, one pass for both), or `None` at the first segment the current
 /// leaves no headway on. A time-varying field takes each segment's current when the vehicle
 /// passes its midpoint (one predictor step, MODEL.md §15), as in 2-D.
-pub fn time_path(ctx: &Context, s: &mut Scratch) -> Option<f64> {
+pub fn time_path(ctx: &Context, s: &mut Scratch) -> Option<(f64, bool)> {
     let n = s.dt.len();
     let v2 = ctx.speed_mps * ctx.speed_mps;
     let cell = ctx.domain.cell_size_m;
@@ -80,6 +82,8 @@ pub fn time_path(ctx: &Context, s: &mut Scratch) -> Option<f64> {
             .velocities(0.0, &s.mx, &s.my, &mut s.cu, &mut s.cv);
     }
     let decay = |z: f64| ctx.depth.map_or(1.0, |d| d.decay(z));
+    let tan2 = ctx.depth.map_or(f64::INFINITY, |d| d.tan_pitch().powi(2));
+    let mut steep = false;
     let mut t = 0.0;
     s.tau[0] = 0.0;
     for i in 0..n {
@@ -100,25 +104,11 @@ pub fn time_path(ctx: &Context, s: &mut Scratch) -> Option<f64> {
         };
         [s.cu[i], s.cv[i]] = c;
         s.dt[i] = piece_time(dx, dy, dz, c, v2, cell)?;
+        steep |= too_steep(dx, dy, dz, cell, tan2);
         t += s.dt[i];
         s.tau[i + 1] = t;
     }
-    Some(t)
-}
-
-/// Whether some segment is steeper than the scenario's pitch limit.
-pub fn any_too_steep(ctx: &Context, s: &Scratch) -> bool {
-    let Some(d) = ctx.depth else { return false };
-    let (tan, cell) = (d.tan_pitch(), ctx.domain.cell_size_m);
-    (0..s.xs.len() - 1).any(|i| {
-        too_steep(
-            s.xs[i + 1] - s.xs[i],
-            s.ys[i + 1] - s.ys[i],
-            s.zs[i + 1] - s.zs[i],
-            cell,
-            tan,
-        )
-    })
+    Some((t, steep))
 }
 
 /// Stage 3: the first failure among the path points, the domain's box before obstacles; an
@@ -162,10 +152,10 @@ pub fn evaluate_path(ctx: &Context, cps: &[f64], s: &mut Scratch) -> Evaluation 
     if land {
         return failed(Failure::Land);
     }
-    let Some(t) = timed else {
+    let Some((t, steep)) = timed else {
         return failed(Failure::CurrentTooStrong);
     };
-    if any_too_steep(ctx, s) {
+    if steep {
         return failed(Failure::TooSteep);
     }
     let failure = check_path(ctx, s);
