@@ -69,18 +69,6 @@ pub fn run(a: ExportArgs) -> Result<()> {
         std::fs::read_to_string(&a.result).with_context(|| format!("{name}: cannot read"))?;
     let v: serde_json::Value =
         serde_json::from_str(&text).with_context(|| format!("{name}: not JSON"))?;
-    // A 3-D plan's points carry z_m; the formats' depth is not written yet (MODEL.md §19):
-    // refused rather than flattened without a word.
-    let three_d = v["path"]
-        .as_array()
-        .and_then(|p| p.first())
-        .is_some_and(|p| p.get("z_m").is_some());
-    if three_d {
-        anyhow::bail!(
-            "{name}: path[].z_m: a 3-D plan; exports write 2-D tracks only for now (depth, \
-             MODEL.md §19, is not implemented yet)"
-        );
-    }
     let mut w = Waypoints::from_value(v).with_context(|| name.clone())?;
     let n = w.points_m.len();
     let worst = w.thin(a.every_m, a.tolerance_m);

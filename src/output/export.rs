@@ -7,7 +7,9 @@
 //!
 //! A path arrives as [`Waypoints`] (metres and arrival times) read from a `plan` result or a
 //! mission's track; [`Waypoints::thin`] keeps the vehicle's list short while staying within
-//! a stated distance of the full path.
+//! a stated distance of the full path. A 3-D path (MODEL.md §19) keeps its depths: altitude
+//! `-z` as GeoJSON's third coordinate, GPX's `ele` and ROS's pose z, and a `depth_m` column
+//! in CSV; MOOS's waypoint behaviour holds x and y only, so a 3-D path is refused there.
 
 use std::fmt::Write as _;
 
@@ -60,6 +62,8 @@ pub struct Waypoints {
     /// The mission's start (s since 1970, UTC), when the scenario knows it.
     pub start_epoch: Option<f64>,
     pub speed_mps: Option<f64>,
+    /// Each point's depth, metres down, for a 3-D path; thinned with the points.
+    pub depths_m: Option<Vec<f64>>,
 }
 
 /// What an export reads of the graph baseline's `result.json` (`plan --algo graph`): the
@@ -78,6 +82,19 @@ struct GraphSettingsView {
 #[derive(serde::Deserialize)]
 struct RefinedView {
     path: Vec<PathPointRecord>,
+}
+
+/// Distance from `p` to the segment `a b` in 3-D.
+fn to_segment_3d(p: [f64; 3], a: [f64; 3], b: [f64; 3]) -> f64 {
+    let d = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+    let l2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+    let f = if l2 > 0.0 {
+        (((p[0] - a[0]) * d[0] + (p[1] - a[1]) * d[1] + (p[2] - a[2]) * d[2]) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let e = [0, 1, 2].map(|k| a[k] + f * d[k] - p[k]);
+    (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt()
 }
 
 /// Distance from `p` to the segment `a b`.
@@ -135,7 +152,14 @@ impl Waypoints {
             })?);
         }
         let points = path.iter().map(|p| [p.x_m, p.y_m]).collect();
-        Waypoints::new(id, points, times)
+        let mut w = Waypoints::new(id, points, times)?;
+        if path.iter().any(|p| p.z_m.is_some()) {
+            let depths: Option<Vec<f64>> = path.iter().map(|p| p.z_m).collect();
+            w.depths_m = Some(depths.ok_or_else(|| {
+                ExportError::Input("`path[].z_m`: some points of a 3-D path lack a depth".into())
+            })?);
+        }
+        Ok(w)
     }
 
     /// The executed track of a mission, with its truth arrival times.
@@ -177,6 +201,7 @@ impl Waypoints {
             .map_err(ExportError::Input)?,
             start_epoch,
             speed_mps: Some(id.speed_mps),
+            depths_m: None,
         })
     }
 
@@ -193,11 +218,19 @@ impl Waypoints {
         keep[0] = true;
         keep[n - 1] = true;
         // Douglas-Peucker, iteratively.
+        // In 3-D the distance to the thinned path is in 3-D (depth in metres, as x and y).
+        let dist = |i: usize, a: usize, b: usize| match &self.depths_m {
+            None => to_segment(self.points_m[i], self.points_m[a], self.points_m[b]),
+            Some(z) => {
+                let p = |k: usize| [self.points_m[k][0], self.points_m[k][1], z[k]];
+                to_segment_3d(p(i), p(a), p(b))
+            }
+        };
         let mut stack = vec![(0, n - 1)];
         while let Some((a, b)) = stack.pop() {
             let mut worst = (0.0, 0);
             for i in a + 1..b {
-                let d = to_segment(self.points_m[i], self.points_m[a], self.points_m[b]);
+                let d = dist(i, a, b);
                 if d > worst.0 {
                     worst = (d, i);
                 }
@@ -224,12 +257,14 @@ impl Waypoints {
         let mut worst: f64 = 0.0;
         for w in kept.windows(2) {
             for i in w[0] + 1..w[1] {
-                let d = to_segment(self.points_m[i], self.points_m[w[0]], self.points_m[w[1]]);
-                worst = worst.max(d);
+                worst = worst.max(dist(i, w[0], w[1]));
             }
         }
         self.points_m = kept.iter().map(|&i| self.points_m[i]).collect();
         self.times_s = kept.iter().map(|&i| self.times_s[i]).collect();
+        if let Some(z) = &mut self.depths_m {
+            *z = kept.iter().map(|&i| z[i]).collect();
+        }
         worst
     }
 
@@ -285,6 +320,11 @@ impl Waypoints {
             Format::GeoJson => self.geojson(),
             Format::Gpx => self.gpx(),
             Format::Ros => Ok(self.ros()),
+            Format::Moos if self.depths_m.is_some() => Err(ExportError::Input(
+                "moos: BHV_Waypoint holds x and y only, and this path is 3-D (its depth would \
+                 be dropped); export it as ros, geojson, gpx or csv"
+                    .into(),
+            )),
             Format::Moos => Ok(self.moos()),
             Format::Csv => self.csv(),
         }
@@ -294,8 +334,13 @@ impl Waypoints {
     /// same length, and S and D as Points.
     pub fn geojson(&self) -> Result<String, ExportError> {
         let ll = self.lonlat("geojson")?;
-        let coords: Vec<serde_json::Value> =
-            ll.iter().map(|q| serde_json::json!([q[0], q[1]])).collect();
+        // RFC 7946's third coordinate is the altitude: -z for a 3-D path.
+        let coords: Vec<serde_json::Value> = match &self.depths_m {
+            None => ll.iter().map(|q| serde_json::json!([q[0], q[1]])).collect(),
+            Some(z) => (ll.iter().zip(z))
+                .map(|(q, z)| serde_json::json!([q[0], q[1], -z]))
+                .collect(),
+        };
         let mut props = serde_json::json!({
             "name": self.name,
             "arrival_times_s": self.times_s,
@@ -332,8 +377,12 @@ impl Waypoints {
         );
         let name = xml_escape(&self.name);
         let _ = writeln!(s, "  <trk>\n    <name>{name}</name>\n    <trkseg>");
-        for (q, t) in ll.iter().zip(&self.times_s) {
+        for (i, (q, t)) in ll.iter().zip(&self.times_s).enumerate() {
             let _ = write!(s, "      <trkpt lat=\"{:.9}\" lon=\"{:.9}\">", q[1], q[0]);
+            // GPX's elevation comes before its time.
+            if let Some(z) = &self.depths_m {
+                let _ = write!(s, "<ele>{:.3}</ele>", -z[i]);
+            }
             if let Some(e) = self.start_epoch {
                 let _ = write!(s, "<time>{}</time>", iso_millis(e + t));
             }
@@ -358,12 +407,19 @@ impl Waypoints {
         };
         let _ = writeln!(s, "header:\n  stamp: {}\n  frame_id: map", stamp(0.0));
         s.push_str("poses:\n");
-        for ((q, t), h) in self.points_m.iter().zip(&self.times_s).zip(self.headings()) {
+        for (i, ((q, t), h)) in
+            (self.points_m.iter().zip(&self.times_s).zip(self.headings())).enumerate()
+        {
             // ENU yaw from east, counter-clockwise, from the bearing from north, clockwise.
             let yaw = (90.0 - h).to_radians();
+            // ENU's z is up: -depth.
+            let z = self
+                .depths_m
+                .as_ref()
+                .map_or("0.0".to_string(), |z| format!("{:.3}", -z[i]));
             let _ = writeln!(
                 s,
-                "  - header: {{stamp: {}, frame_id: map}}\n    pose:\n      position: {{x: {:.3}, y: {:.3}, z: 0.0}}\n      orientation: {{x: 0.0, y: 0.0, z: {:.9}, w: {:.9}}}",
+                "  - header: {{stamp: {}, frame_id: map}}\n    pose:\n      position: {{x: {:.3}, y: {:.3}, z: {z}}}\n      orientation: {{x: 0.0, y: 0.0, z: {:.9}, w: {:.9}}}",
                 stamp(*t),
                 q[0],
                 q[1],
@@ -397,14 +453,19 @@ impl Waypoints {
         s
     }
 
-    /// `lon,lat,x_m,y_m,eta_s,heading_deg`.
+    /// `lon,lat,x_m,y_m,eta_s,heading_deg`, and `depth_m` for a 3-D path.
     pub fn csv(&self) -> Result<String, ExportError> {
         // The local metres need no origin; without one the lon/lat columns stay empty.
         let ll = match self.georef {
             Some(_) => Some(self.lonlat("csv")?),
             None => None,
         };
-        let mut s = String::from("lon,lat,x_m,y_m,eta_s,heading_deg\n");
+        let mut s = String::from("lon,lat,x_m,y_m,eta_s,heading_deg");
+        s.push_str(if self.depths_m.is_some() {
+            ",depth_m\n"
+        } else {
+            "\n"
+        });
         for (i, ((m, t), h)) in self
             .points_m
             .iter()
@@ -415,7 +476,11 @@ impl Waypoints {
             let lonlat = ll.as_ref().map_or(",".to_string(), |ll| {
                 format!("{:.9},{:.9}", ll[i][0], ll[i][1])
             });
-            let _ = writeln!(s, "{lonlat},{:.3},{:.3},{:.3},{:.3}", m[0], m[1], t, h);
+            let _ = write!(s, "{lonlat},{:.3},{:.3},{:.3},{:.3}", m[0], m[1], t, h);
+            if let Some(z) = &self.depths_m {
+                let _ = write!(s, ",{:.3}", z[i]);
+            }
+            s.push('\n');
         }
         Ok(s)
     }
@@ -457,7 +522,44 @@ mod tests {
             georef: Some(Georef::local([-70.0, 40.0], 1000.0)),
             start_epoch: Some(cftime::parse_date("2026-12-13T06:00:00Z").unwrap()),
             speed_mps: Some(5.0),
+            depths_m: None,
         }
+    }
+
+    #[test]
+    fn a_3d_path_keeps_its_depth_in_every_format_that_can_hold_it() {
+        // Straight east at 100 m, then a 1 m dip every 100 m, then down to 300 m.
+        let mut w = square();
+        let n = w.points_m.len();
+        w.depths_m = Some(
+            (0..n)
+                .map(|i| match i {
+                    0..=100 => 100.0 + if i % 2 == 1 { 1.0 } else { 0.0 },
+                    _ => 100.0 + 2.0 * (i - 100) as f64,
+                })
+                .collect(),
+        );
+        let worst = w.thin(None, 2.0);
+        // The 1 m wiggles sideways and in depth go (1.4 m in 3-D), the corner stays.
+        assert_eq!(w.points_m.len(), 3, "{:?}", w.points_m);
+        assert_eq!(w.depths_m.as_deref(), Some(&[100.0, 100.0, 300.0][..]));
+        assert!((1.0..=2.0).contains(&worst), "{worst}");
+        let csv = w.csv().unwrap();
+        assert!(
+            csv.starts_with("lon,lat,x_m,y_m,eta_s,heading_deg,depth_m\n"),
+            "{csv}"
+        );
+        assert!(csv.lines().last().unwrap().ends_with(",300.000"), "{csv}");
+        let g: serde_json::Value = serde_json::from_str(&w.geojson().unwrap()).unwrap();
+        let c = &g["features"][0]["geometry"]["coordinates"];
+        assert_eq!(c[2][2], -300.0);
+        assert!(w.gpx().unwrap().contains("<ele>-300.000</ele><time>"));
+        assert!(
+            w.ros()
+                .contains("position: {x: 10000.000, y: 10000.000, z: -300.000}")
+        );
+        let e = w.render(Format::Moos).unwrap_err().to_string();
+        assert!(e.contains("moos") && e.contains("3-D"), "{e}");
     }
 
     #[test]

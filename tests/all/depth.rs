@@ -381,17 +381,10 @@ fn eval_takes_xyz_control_points_and_names_too_steep() {
         err.contains("paths[0][0]") && err.contains("[x, y, z]"),
         "{err}"
     );
-    let plan3 = dir.path().join("r.json");
-    std::fs::write(
-        &plan3,
-        r#"{"path": [{"x_m": 0, "y_m": 0, "t_s": 0, "z_m": 10}]}"#,
-    )
-    .unwrap();
     let scenario = bundled();
     let scenario = scenario.to_str().unwrap();
     for args in [
         vec!["mission", scenario, "--truth", scenario],
-        vec!["export", plan3.to_str().unwrap(), "--format", "gpx"],
         vec![
             "eval",
             bundled().to_str().unwrap(),
@@ -452,4 +445,26 @@ fn the_default_plan_finds_the_deep_route_on_its_own() {
             .iter()
             .all(|p| p["z_m"].is_number())
     );
+    // Exports keep it: CSV's depth_m column, ROS's z up (-depth); MOOS's waypoints cannot.
+    let result = out.join("result.json");
+    let export =
+        |format: &str| crate::asdplan(&["export", result.to_str().unwrap(), "--format", format]);
+    let o = export("csv");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = String::from_utf8(o.stdout).unwrap();
+    assert!(
+        csv.starts_with("lon,lat,x_m,y_m,eta_s,heading_deg,depth_m\n"),
+        "{csv}"
+    );
+    let max_depth = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.rsplit(',').next().unwrap().parse::<f64>().unwrap())
+        .fold(0.0, f64::max);
+    assert!(max_depth > 150.0, "{csv}");
+    let ros = String::from_utf8(export("ros").stdout).unwrap();
+    assert!(ros.contains("z: -"), "{ros}");
+    let o = export("moos");
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("3-D"));
 }
