@@ -468,3 +468,65 @@ fn the_default_plan_finds_the_deep_route_on_its_own() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("3-D"));
 }
+
+#[test]
+fn cpu_eval_matches_the_independent_python_reading_of_section_19() {
+    // scripts/depth_reference.py: Cox-de Boor per coordinate, |c x d| for the current
+    // across, the pitch as an angle; paths and results stored beside the scenario.
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/depth");
+    // The stored files are the script's own: run again on a copy, it writes the same bytes.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(
+        data.join("reference.toml"),
+        dir.path().join("reference.toml"),
+    )
+    .unwrap();
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/depth_reference.py");
+    let o = std::process::Command::new("python3")
+        .arg(script)
+        .arg(dir.path().join("reference.toml"))
+        .output()
+        .expect(
+            "python3 runs (the reference imports grid_reference.py: .ci/run installs its packages)",
+        );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in ["reference.paths.json", "reference.expected.json"] {
+        let again = std::fs::read(dir.path().join(f)).unwrap();
+        assert!(
+            again == std::fs::read(data.join(f)).unwrap(),
+            "{f} differs from the script's"
+        );
+    }
+    let s = Scenario::load(&data.join("reference.toml")).unwrap();
+    let text = std::fs::read_to_string(data.join("reference.paths.json")).unwrap();
+    let cps = asdplan::evaluation::wire::parse_paths(&text, Path::new("p"), 5, 3).unwrap();
+    let n = cps.len() / 15;
+    let mut got = vec![Evaluation::UNEVALUATED; n];
+    CpuEvaluator::new(&s).evaluate(&cps, &mut got).unwrap();
+    let want: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(data.join("reference.expected.json")).unwrap(),
+    )
+    .unwrap();
+    let want = want["results"].as_array().unwrap();
+    assert_eq!(want.len(), n);
+    let mut reasons = std::collections::BTreeSet::new();
+    for (i, (g, w)) in got.iter().zip(want).enumerate() {
+        let reason = w["reason"].as_str();
+        assert_eq!(g.failure.map(|f| f.as_str()), reason, "path {i}");
+        reasons.insert(reason.unwrap_or("feasible"));
+        match (g.travel_time_s, w["travel_time_s"].as_f64()) {
+            (Some(a), Some(b)) => assert!((a - b).abs() <= 1e-9 * b, "path {i}: {a} vs {b}"),
+            (None, None) => {}
+            other => panic!("path {i}: travel times {other:?}"),
+        }
+    }
+    // The fixture meets every reason a 3-D analytic scenario has.
+    let all = [
+        "collision",
+        "current_too_strong",
+        "feasible",
+        "out_of_domain",
+        "too_steep",
+    ];
+    assert_eq!(reasons.into_iter().collect::<Vec<_>>(), all);
+}
