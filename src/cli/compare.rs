@@ -54,9 +54,8 @@ pub fn run(a: CompareArgs) -> Result<()> {
             "--resolution and --max-time are the level set's: give them with --reference levelset"
         );
     }
-    let graph = (!a.no_baseline && a.reference != ReferenceArg::None)
-        .then(|| a.graph.checked(&scenario))
-        .transpose()?;
+    let wanted = !a.no_baseline && a.reference != ReferenceArg::None;
+    let graph = a.graph.for_study(&scenario, wanted, a.run.quiet)?;
     let levelset_settings = a.levelset.settings(a.run.backend());
     if a.reference == ReferenceArg::Levelset {
         levelset_settings

@@ -96,9 +96,8 @@ pub fn run(a: MonteCarloArgs) -> Result<()> {
             "--resolution and --max-time are the level set's: give them with --reference levelset"
         );
     }
-    let graph = (!a.no_baseline && a.reference != ReferenceArg::None)
-        .then(|| a.graph.checked(&scenario))
-        .transpose()?;
+    let wanted = !a.no_baseline && a.reference != ReferenceArg::None;
+    let graph = a.graph.for_study(&scenario, wanted, a.run.quiet)?;
     let levelset = (a.reference == ReferenceArg::Levelset)
         .then(|| {
             let s = a.levelset.settings(a.run.backend());

@@ -201,6 +201,12 @@ pub fn run(a: PlanArgs) -> Result<()> {
     }
     let (scenario, (file, ev)) = on_needed_frames(&a.scenario, |scenario| {
         let options = a.options(scenario)?;
+        // The reference's settings are checked before the plan runs, not after.
+        if a.reference == ReferenceArg::Levelset {
+            (a.levelset.settings(a.run.backend()))
+                .validate(scenario)
+                .map_err(|e| anyhow!("--{e}"))?;
+        }
         let mut ev = make_evaluator(a.run.backend(), scenario)?;
         let asked = (a.algo.is_some(), a.scheme.is_some());
         let mut observer =
@@ -262,7 +268,7 @@ pub fn run(a: PlanArgs) -> Result<()> {
         let mut t = preset;
         t += &summary(&scenario, &detail.run, &file, ev.describe(), written);
         t += &format!(
-            "command: {:.2} s wall in all (the planner's {:.2} s, the graph baseline and the files included)\n",
+            "command: {:.2} s wall in all (the planner's {:.2} s, the reference and the files included)\n",
             started.elapsed().as_secs_f64(),
             detail.run.wall_s
         );

@@ -176,6 +176,26 @@ impl GraphArgs {
         settings.validate(scenario).map_err(|e| anyhow!("--{e}"))?;
         Ok(settings)
     }
+
+    /// The baseline a study measures against where `wanted`: none on a 3-D scenario (the
+    /// graph is 2-D only for now), said on stderr unless `quiet`, as `plan` says it.
+    pub fn for_study(
+        &self,
+        scenario: &Scenario,
+        wanted: bool,
+        quiet: bool,
+    ) -> Result<Option<GraphSettings>> {
+        if wanted && scenario.depth.is_some() {
+            if !quiet {
+                eprintln!(
+                    "asdplan: no graph baseline on a 3-D scenario (it is 2-D only for now): no \
+                     gap to it is reported"
+                );
+            }
+            return Ok(None);
+        }
+        wanted.then(|| self.checked(scenario)).transpose()
+    }
 }
 
 /// A scenario file, read and validated; a goal an obstacle covers is a warning (valid, but

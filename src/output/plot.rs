@@ -767,6 +767,107 @@ fn draw_plan(
 /// infinite values are left out. `baseline` (the graph baseline's refined time) is drawn
 /// as a dashed horizontal line, the floor the curves are measured against. A run with no
 /// finite value at all says so instead of drawing empty axes.
+/// A 3-D path's depth section (MODEL.md §19): depth (m, down) against the distance along the
+/// path over the ground (km); the floor `Z` and, where the path passes over or under an
+/// obstacle's disc at the time it is there, that obstacle's depth range drawn over the
+/// stretch. Empty for a 2-D trace.
+pub fn depth_section_svg(scenario: &Scenario, trace: &PathTrace, label: &str) -> String {
+    let mut svg = String::new();
+    if let (Some(depth), Some(z)) = (&scenario.depth, &trace.depths_m) {
+        let _ = draw_depth_section(scenario, depth, trace, z, label, &mut svg);
+    }
+    svg
+}
+
+fn draw_depth_section(
+    scenario: &Scenario,
+    depth: &crate::model::scenario::Depth,
+    trace: &PathTrace,
+    z: &[f64],
+    label: &str,
+    svg: &mut String,
+) -> Drawn {
+    let cell = scenario.domain.cell_size_m;
+    let mut along = vec![0.0];
+    for w in trace.points.windows(2) {
+        let d = (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]) * cell / 1000.0;
+        along.push(along[along.len() - 1] + d);
+    }
+    let length = along.last().copied().unwrap_or(0.0).max(1e-9);
+    let bottom = depth.depth_m;
+    let root = SVGBackend::with_string(svg, (900, 420)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!("{}: depth along the path (MODEL.md §19)", scenario.name),
+            ("sans-serif", 18),
+        )
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        // Depth grows downwards: the axis runs from the floor (bottom) to the surface.
+        .build_cartesian_2d(0.0..length, (bottom * 1.05)..(-0.02 * bottom))?;
+    chart
+        .configure_mesh()
+        .x_desc("distance along the path over the ground (km)")
+        .y_desc("depth (m)")
+        .draw()?;
+    // The floor: below Z is out of the domain.
+    chart
+        .draw_series(std::iter::once(Rectangle::new(
+            [(0.0, bottom), (length, bottom * 1.05)],
+            LAND.filled(),
+        )))?
+        .label(format!("sea floor ({bottom} m)"))
+        .legend(|(x, y)| Rectangle::new([(x, y - 4), (x + 14, y + 4)], LAND.filled()));
+    // Each obstacle's depth range over the stretches where the path is within its disc.
+    let mut labelled = false;
+    for o in &scenario.obstacles {
+        let disc = o.in_cells(cell);
+        let [top, floor] = o.depth_m.unwrap_or([0.0, bottom]);
+        let inside: Vec<bool> = (trace.points.iter().enumerate())
+            .map(|(i, p)| {
+                let t = trace.times_s.as_ref().map_or(0.0, |t| t[i]);
+                let (c, r) = disc.at(t);
+                (p[0] - c[0]).hypot(p[1] - c[1]) <= r
+            })
+            .collect();
+        let mut i = 0;
+        while i < inside.len() {
+            if !inside[i] {
+                i += 1;
+                continue;
+            }
+            let first = i;
+            while i < inside.len() && inside[i] {
+                i += 1;
+            }
+            let rect = Rectangle::new(
+                [(along[first], top), (along[i - 1], floor.min(bottom))],
+                OBSTACLE.mix(0.45).filled(),
+            );
+            let drawn = chart.draw_series(std::iter::once(rect))?;
+            if !labelled {
+                drawn
+                    .label("obstacle's depth range where the path is within its disc")
+                    .legend(|(x, y)| {
+                        Rectangle::new([(x, y - 4), (x + 14, y + 4)], OBSTACLE.mix(0.45).filled())
+                    });
+                labelled = true;
+            }
+        }
+    }
+    labelled_line(
+        &mut chart,
+        along.iter().copied().zip(z.iter().copied()),
+        RGBColor(200, 30, 30).stroke_width(2),
+        label,
+    )?;
+    legend(&mut chart, SeriesLabelPosition::UpperRight)?;
+    root.present()?;
+    Ok(())
+}
+
 pub fn convergence_svg(
     title: &str,
     curves: &[(String, Vec<f64>)],

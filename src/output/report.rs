@@ -37,7 +37,8 @@ fn points_csv(points: &[PathPointRecord]) -> String {
 }
 
 /// The files of a `plan` run: `result.json`, `path.csv`, `plan.svg` (with the graph
-/// baseline's refined path in grey when there is one) and `convergence.svg`.
+/// baseline's refined path in grey when there is one), `convergence.svg`, and for a 3-D
+/// scenario `depth.svg` (the depth section).
 pub fn plan_artifacts(
     scenario: &Scenario,
     file: &PlanResult,
@@ -88,6 +89,12 @@ pub fn plan_artifacts(
     ]
     .into_iter()
     .chain(geojson_of(file))
+    .chain(scenario.depth.is_some().then(|| {
+        Artifact::new(
+            "depth.svg",
+            crate::output::plot::depth_section_svg(scenario, trace, &paths[0].label),
+        )
+    }))
     .collect();
     crate::output::plot::with_pngs(files)
 }

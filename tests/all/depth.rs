@@ -385,6 +385,7 @@ fn eval_takes_xyz_control_points_and_names_too_steep() {
     let scenario = scenario.to_str().unwrap();
     for args in [
         vec!["mission", scenario, "--truth", scenario],
+        vec!["plan", scenario, "--reference", "levelset"],
         vec![
             "eval",
             bundled().to_str().unwrap(),
@@ -431,6 +432,9 @@ fn the_default_plan_finds_the_deep_route_on_its_own() {
     assert!(cps.iter().all(|p| p.as_array().unwrap().len() == 3));
     let csv = std::fs::read_to_string(out.join("path.csv")).unwrap();
     assert!(csv.starts_with("x_m,y_m,t_s,z_m\n"), "{csv}");
+    let section = std::fs::read_to_string(out.join("depth.svg")).unwrap();
+    assert!(section.contains("depth along the path") && section.contains("sea floor (500 m)"));
+    assert!(out.join("depth.png").exists());
     let deepest = csv
         .lines()
         .skip(1)
@@ -529,4 +533,31 @@ fn cpu_eval_matches_the_independent_python_reading_of_section_19() {
         "too_steep",
     ];
     assert_eq!(reasons.into_iter().collect::<Vec<_>>(), all);
+}
+
+#[test]
+fn compare_on_a_3d_scenario_runs_without_the_2d_baseline_and_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("cmp");
+    let scenario = bundled();
+    let o = crate::asdplan(&[
+        "compare",
+        scenario.to_str().unwrap(),
+        "--pop",
+        "8",
+        "--iters",
+        "2",
+        "--backend",
+        "cpu",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("no graph baseline on a 3-D scenario"), "{err}");
+    let v: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("compare.json")).unwrap()).unwrap();
+    assert!(v["baseline"].is_null());
+    let row = &v["results"][0];
+    assert_eq!(row["control_points_cells"][0].as_array().unwrap().len(), 3);
 }
