@@ -1,7 +1,8 @@
 //! Criterion benchmark of the population evaluators: the same work as `asdplan bench`, on
 //! the paper's vortex field and on the double-gyre NetCDF forecast (a time-varying grid,
-//! whose segments are walked in order). The GPU groups run only when an adapter exists
-//! (lavapipe counts).
+//! whose segments are walked in order), and the paper's field in 2-D beside its 3-D twin
+//! (MODEL.md §19: depth genes, decay, the pitch test) in one group, so their ratio is read
+//! from one run. The GPU groups run only when an adapter exists (lavapipe counts).
 
 #[path = "../tests/common/testkit.rs"]
 mod testkit;
@@ -53,6 +54,39 @@ fn cpu(c: &mut Criterion) {
     );
 }
 
+/// paper-open made 3-D: 500 m deep, the current decaying over 100 m, depth genes in [0, 500].
+fn three_d(s: &asdplan::Scenario) -> asdplan::Scenario {
+    let mut s = s.clone();
+    s.depth = Some(asdplan::model::scenario::Depth {
+        depth_m: 500.0,
+        start_m: 0.0,
+        goal_m: 0.0,
+        max_pitch_deg: asdplan::model::scenario::DEFAULT_MAX_PITCH_DEG,
+        decay_m: Some(100.0),
+        bounds_m: [0.0, 500.0],
+    });
+    s
+}
+
+/// 2-D and 3-D per segment, side by side: the same field, population and knots.
+fn cpu_depth(c: &mut Criterion) {
+    let flat = bundled("paper-open");
+    let deep = three_d(&flat);
+    let mut group = c.benchmark_group("cpu_evaluate_2d_vs_3d");
+    group.sample_size(10);
+    let pop = 2000;
+    for (name, s) in [("2d", &flat), ("3d", &deep)] {
+        let cps = random_population(s, pop, 0x5eed);
+        let mut out = vec![Evaluation::UNEVALUATED; pop];
+        let mut ev = CpuEvaluator::new(s);
+        group.throughput(Throughput::Elements((pop * s.path.segments()) as u64));
+        group.bench_with_input(BenchmarkId::new(name, pop), &cps, |b, cps| {
+            b.iter(|| ev.evaluate(cps, &mut out).unwrap())
+        });
+    }
+    group.finish();
+}
+
 fn gpu(c: &mut Criterion) {
     let scenario = bundled("paper-open");
     match GpuEvaluator::new(&scenario, AdapterChoice::Any) {
@@ -72,5 +106,5 @@ fn gpu(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, cpu, gpu);
+criterion_group!(benches, cpu, cpu_depth, gpu);
 criterion_main!(benches);
