@@ -174,17 +174,7 @@ impl Comparison {
                 ))
             );
         }
-        for (r, _) in self.groups.iter().flat_map(|(_, rs)| rs) {
-            let cost = r.best.cost_s.is_finite().then_some(r.best.cost_s);
-            text += &format!(
-                "{:<10} {:>14} {:>10} {:>12}  {}\n",
-                r.settings.label(),
-                cost.map_or("infeasible".into(), |c| format!("{c:.1}")),
-                cost.map_or("-".into(), hms),
-                r.convergence_generation,
-                gap_text(cost)
-            );
-        }
+        text += &self.planner_rows(gap_text);
         text
     }
 
@@ -219,6 +209,14 @@ impl Comparison {
                 gap(Some(t))
             );
         }
+        text += &self.planner_rows(gap);
+        text
+    }
+
+    /// One row per planner run, its gap in the last column as `gap` words it (the graph
+    /// baseline's table and the level set's differ only there).
+    fn planner_rows(&self, gap: impl Fn(Option<f64>) -> String) -> String {
+        let mut text = String::new();
         for (r, _) in self.groups.iter().flat_map(|(_, rs)| rs) {
             let cost = r.best.cost_s.is_finite().then_some(r.best.cost_s);
             text += &format!(
