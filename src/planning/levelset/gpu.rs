@@ -129,6 +129,8 @@ pub struct GpuStepper<'a> {
     chunk: usize,
     /// The front after each step of the last chunk, in f64 for the driver.
     scratch: Vec<f64>,
+    /// The last chunk's fronts as read back (f32), kept between chunks.
+    fronts: Vec<f32>,
 }
 
 impl<'a> GpuStepper<'a> {
@@ -296,6 +298,7 @@ impl<'a> GpuStepper<'a> {
             download,
             chunk,
             scratch: vec![0.0; n],
+            fronts: Vec::with_capacity(chunk * n),
         })
     }
 
@@ -398,15 +401,26 @@ impl Stepper for GpuStepper<'_> {
         while done < count {
             let k = (count - done).min(self.chunk);
             let t_chunk = t + done as f64 * dt;
-            let mut fronts = Vec::new();
-            self.submit(t_chunk, dt, k, &mut |f| fronts.extend_from_slice(f))?;
-            for s in 0..k {
-                for (x, &y) in self.scratch.iter_mut().zip(&fronts[s * n..(s + 1) * n]) {
-                    *x = y as f64;
+            // The read-back buffer is reused: taken out while `submit` borrows `self`.
+            let mut fronts = std::mem::take(&mut self.fronts);
+            fronts.clear();
+            let submitted = self.submit(t_chunk, dt, k, &mut |f| fronts.extend_from_slice(f));
+            let mut stop = false;
+            if submitted.is_ok() {
+                for s in 0..k {
+                    for (x, &y) in self.scratch.iter_mut().zip(&fronts[s * n..(s + 1) * n]) {
+                        *x = y as f64;
+                    }
+                    if !sink(t_chunk + (s + 1) as f64 * dt, &self.scratch) {
+                        stop = true;
+                        break;
+                    }
                 }
-                if !sink(t_chunk + (s + 1) as f64 * dt, &self.scratch) {
-                    return Ok(());
-                }
+            }
+            self.fronts = fronts;
+            submitted?;
+            if stop {
+                return Ok(());
             }
             done += k;
         }
