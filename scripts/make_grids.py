@@ -307,6 +307,52 @@ def write_tide_uniform():
     print("wrote", path, os.path.getsize(path), "bytes")
 
 
+ZLEVEL_DEPTHS = [0.0, 100.0, 200.0, 400.0]
+ZLEVEL_SPEEDS = [1.5, 1.0, 0.5, 0.0]
+ZLEVEL_TURN_DEG = [0.0, 30.0, 60.0, 90.0]
+
+
+def write_zlevel():
+    """zlevel.nc: a z-level grid for 3-D scenarios (MODEL.md §19) over the paper's 100 x 100
+    km domain: four levels (0, 100, 200, 400 m, positive down), on each a uniform current
+    that weakens and turns with depth (1.5 m/s east at the surface, 1.0 at 30 degrees, 0.5
+    at 60, none at 400 m), and a sea floor that rises eastwards: the 400 m level is land
+    from x = 60 km, the 200 m level from x = 80 km (missing values, as a model writes
+    them), so a deep path to the east meets the floor."""
+    xs = np.arange(0.0, 101000.0, 5000.0)
+    ys = np.arange(0.0, 101000.0, 5000.0)
+    path = os.path.join(ROOT, "tests", "data", "grids", "zlevel.nc")
+    X, _ = np.meshgrid(xs, ys)
+    with Dataset(path, "w", format="NETCDF4") as nc:
+        nc.createDimension("time", 1)
+        nc.createDimension("depth", len(ZLEVEL_DEPTHS))
+        nc.createDimension("y", len(ys))
+        nc.createDimension("x", len(xs))
+        t = nc.createVariable("time", "f8", ("time",))
+        t.units = "seconds since 2026-12-14 00:00:00"
+        t[:] = [0.0]
+        d = nc.createVariable("depth", "f8", ("depth",))
+        d.units = "m"
+        d.positive = "down"
+        d[:] = ZLEVEL_DEPTHS
+        nc.createVariable("x", "f8", ("x",))[:] = xs
+        nc["x"].units = "m"
+        nc.createVariable("y", "f8", ("y",))[:] = ys
+        nc["y"].units = "m"
+        for name, comp in (("u", 0), ("v", 1)):
+            var = nc.createVariable(name, "f8", ("time", "depth", "y", "x"), fill_value=-9999.0)
+            var.units = "m/s"
+            for k, (z, sp, a) in enumerate(zip(ZLEVEL_DEPTHS, ZLEVEL_SPEEDS, ZLEVEL_TURN_DEG)):
+                c = sp * (math.cos(math.radians(a)) if comp == 0 else math.sin(math.radians(a)))
+                level = np.ma.masked_array(np.full(X.shape, c), mask=np.zeros(X.shape, bool))
+                if z >= 400.0:
+                    level.mask |= X >= 60000.0
+                if z >= 200.0:
+                    level.mask |= X >= 80000.0
+                var[0, k] = level
+    print("wrote", path, os.path.getsize(path), "bytes")
+
+
 NORKYST = {
     "grid_mapping_name": "polar_stereographic",
     "latitude_of_projection_origin": 90.0,
@@ -581,6 +627,7 @@ if __name__ == "__main__":
     write_projected("projected-seconds", time_units="second")
     write_tidal()
     write_tide_uniform()
+    write_zlevel()
     write_mapped("norkyst", NORKYST, (5.0, 60.0), east_north=False)
     write_mapped("lcc-east", LCC, (-75.0, 40.0), east_north=True)
     write_mapped_bad()

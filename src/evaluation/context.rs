@@ -23,11 +23,23 @@ pub struct Context {
     pub discs: Vec<MovingDisc>,
     /// A 3-D scenario's depths (MODEL.md §19): control points are then `[x, y, z]`.
     pub depth: Option<Depth>,
+    /// A 3-D scenario's z-level grid; `field` then holds the analytic part alone.
+    pub levels: Option<Arc<crate::model::field::levels::Levels>>,
 }
 
 impl Context {
     /// The context of a scenario, with the field of its [`crate::model::field::CurrentSource`].
     pub fn new(s: &Scenario) -> Context {
+        // In 3-D the grid is looked up per depth ([`Context::levels`]): the field is the
+        // vortices and the background, which the decay scales.
+        if s.depth.is_some() && s.current.levels.is_some() {
+            let analytic = crate::model::field::CurrentSource {
+                grid: None,
+                levels: None,
+                ..s.current.clone()
+            };
+            return Context::with_field(s, analytic.field());
+        }
         Context::with_field(s, s.current.field())
     }
 
@@ -44,6 +56,7 @@ impl Context {
             m: s.path.control_points,
             discs: s.obstacles.iter().map(|o| o.in_cells(c)).collect(),
             depth: s.depth,
+            levels: s.current.levels.clone().filter(|_| s.depth.is_some()),
         }
     }
 

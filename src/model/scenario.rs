@@ -619,20 +619,14 @@ impl RawScenario {
             return Ok(None);
         };
         let z = v.positive("domain.depth_m", z)?;
-        if let Some(g) = current.and_then(|c| c.grid.as_ref()) {
-            if g.depth_index.is_some() {
-                return Err(v.invalid(
-                    "current.grid.depth_index",
-                    "no depth_index in a 3-D scenario: the path's own depth picks the levels \
-                     (MODEL.md §19)",
-                    format!("{:?}", g.depth_index),
-                ));
-            }
+        if let Some(g) = current.and_then(|c| c.grid.as_ref())
+            && g.depth_index.is_some()
+        {
             return Err(v.invalid(
-                "current.grid",
-                "vortices and a background in a 3-D scenario: reading a grid's depth axis \
-                 is not implemented yet",
-                "a [current.grid]".into(),
+                "current.grid.depth_index",
+                "no depth_index in a 3-D scenario: the path's own depth picks the levels \
+                 (MODEL.md §19)",
+                format!("{:?}", g.depth_index),
             ));
         }
         let within = |key: &str, x: f64| -> Result<f64, ScenarioError> {
@@ -837,12 +831,29 @@ impl RawScenario {
                     }
                 }),
             };
-            let grid = crate::model::field::netcdf::read(&request).map_err(|cause| {
-                ScenarioError::Grid {
-                    path: path.to_owned(),
-                    cause,
+            let grid_error = |cause| ScenarioError::Grid {
+                path: path.to_owned(),
+                cause,
+            };
+            // A 3-D scenario reads every level (MODEL.md §19) and every frame.
+            let mut request = request;
+            if depth.is_some() {
+                request.arrival_bound = None;
+                let depths =
+                    crate::model::field::netcdf::depth_levels(&request).map_err(grid_error)?;
+                let mut grids = Vec::with_capacity(depths.len());
+                for k in 0..depths.len() {
+                    request.depth_index = k;
+                    let g = crate::model::field::netcdf::read(&request).map_err(grid_error)?;
+                    grids.push(std::sync::Arc::new(g));
                 }
-            })?;
+                current.levels = Some(std::sync::Arc::new(crate::model::field::levels::Levels {
+                    depths_m: depths,
+                    grids,
+                }));
+                request.depth_index = 0;
+            }
+            let grid = crate::model::field::netcdf::read(&request).map_err(grid_error)?;
             // On an axis with no date the mission has no absolute start: outputs give times
             // from it.
             start_epoch = grid.origin.dated.then_some(grid.origin.start_epoch);

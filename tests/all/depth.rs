@@ -313,11 +313,6 @@ fn three_d_keys_are_checked_and_named() {
         e.contains("current.grid.depth_index") && e.contains("3-D"),
         "{e}"
     );
-    let e = err(base(DEEP, "") + "[current.grid]\nfile = \"x.nc\"\n");
-    assert!(
-        e.contains("current.grid") && e.contains("not implemented yet"),
-        "{e}"
-    );
     // A start inside an obstacle counts only where the start's depth is in its range.
     let ob = "[[obstacles]]\ncenter = [10.0, 10.0]\nsigma = 1.0\ndepth_m = [100.0, 200.0]\n";
     assert!(Scenario::from_toml(&(base(DEEP, "") + ob), Path::new("k.toml")).is_ok());
@@ -560,4 +555,86 @@ fn compare_on_a_3d_scenario_runs_without_the_2d_baseline_and_says_so() {
     assert!(v["baseline"].is_null());
     let row = &v["results"][0];
     assert_eq!(row["control_points_cells"][0].as_array().unwrap().len(), 3);
+}
+
+/// The z-level fixture (scripts/make_grids.py's `write_zlevel`) with S and D at `z`, to
+/// `goal_x` km east along y = 50 km.
+fn zlevel(z: f64, goal_x: f64) -> Scenario {
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/grids");
+    let text = std::fs::read_to_string(data.join("zlevel.toml"))
+        .unwrap()
+        .replace("start_depth_m = 150.0", &format!("start_depth_m = {z}"))
+        .replace("goal_depth_m = 150.0", &format!("goal_depth_m = {z}"))
+        .replace("goal = [50.0, 50.0]", &format!("goal = [{goal_x}, 50.0]"));
+    Scenario::from_toml(&text, &data.join("zlevel-test.toml")).unwrap()
+}
+
+#[test]
+fn a_z_level_grid_is_linear_between_its_levels_and_stops_at_the_floor() {
+    // Levels 0, 100, 200, 400 m: 1.5 m/s at 0 deg, 1.0 at 30, 0.5 at 60, 0 at 90 (from east).
+    let level = |k: usize| {
+        let (s, a): (f64, f64) = [(1.5, 0.0), (1.0, 30.0), (0.5, 60.0), (0.0, 90.0)][k];
+        [s * a.to_radians().cos(), s * a.to_radians().sin()]
+    };
+    for (z, k, w) in [
+        (0.0, 0, 0.0),
+        (50.0, 0, 0.5),
+        (150.0, 1, 0.5),
+        (300.0, 2, 0.5),
+    ] {
+        let s = zlevel(z, 50.0);
+        let (a, b) = (level(k), level(k + 1));
+        let c = [(1.0 - w) * a[0] + w * b[0], (1.0 - w) * a[1] + w * b[1]];
+        // Due east for 40 km: c_par = u, c_perp = v.
+        let want = 40_000.0 / (c[0] + (4.0 - c[1] * c[1]).sqrt());
+        let e = eval(&s, &level_path(&s));
+        assert!(e.feasible(), "z {z}: {e:?}");
+        assert!(close(e.cost_s, want, 1e-9), "z {z}: {} vs {want}", e.cost_s);
+    }
+    // At 300 m the 400 m level is land from 60 km east: a path there meets the floor.
+    let e = eval(&zlevel(300.0, 70.0), &level_path(&zlevel(300.0, 70.0)));
+    assert_eq!((e.failure, e.travel_time_s), (Some(Failure::Land), None));
+    // At 150 m it passes (both bracketing levels are water to 80 km).
+    assert!(eval(&zlevel(150.0, 70.0), &level_path(&zlevel(150.0, 70.0))).feasible());
+}
+
+/// Control points on the straight line from S to D (all at S's depth).
+fn level_path(s: &Scenario) -> Vec<f64> {
+    straight(s)
+}
+
+#[test]
+fn grids_in_3d_need_a_depth_axis() {
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/grids");
+    let text = std::fs::read_to_string(data.join("tide-uniform.toml"))
+        .unwrap()
+        .replace("[domain]", "[domain]\ndepth_m = 300.0");
+    let e = Scenario::from_toml(&text, &data.join("t.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("current.grid") && e.contains("a depth dimension"),
+        "{e}"
+    );
+    // A CROCO file's s-levels are fractions of the local depth, not metres: refused.
+    let text = std::fs::read_to_string(data.join("croco.toml"))
+        .unwrap()
+        .replace("[domain]", "[domain]\ndepth_m = 300.0")
+        .replace("depth_index = 0\n", "");
+    let e = Scenario::from_toml(&text, &data.join("c.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("s_rho") && e.contains("z-levels in"), "{e}");
+    // The default plan runs on the z-level grid and stays clear of the floor.
+    let o = crate::asdplan(&[
+        "plan",
+        data.join("zlevel.toml").to_str().unwrap(),
+        "--budget",
+        "20000",
+        "--quiet",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["feasible"], true);
 }

@@ -2,8 +2,8 @@
 //! scenario never comes here, so its numbers stay those of the 2-D stages bit for bit.
 //!
 //! Control points are `[x, y, z]` (cells, cells, metres positive down). The current is
-//! horizontal, the analytic field's value scaled by `exp(-z / H)` where the scenario has a
-//! decay depth; a segment's direction is 3-D, so only the part of the current along it
+//! horizontal: the analytic field's value scaled by `exp(-z / H)` where the scenario has a
+//! decay depth, plus a z-level grid's, linear between its levels (`Levels`); a segment's direction is 3-D, so only the part of the current along it
 //! helps (`c_par = c . d`) and the rest must be cancelled (`c_perp^2 = |c|^2 - c_par^2`).
 
 use crate::evaluation::context::{Context, Scratch};
@@ -76,12 +76,18 @@ pub fn time_path(ctx: &Context, s: &mut Scratch) -> Option<(f64, bool)> {
         s.my[i] = 0.5 * (s.ys[i] + s.ys[i + 1]);
         s.mz[i] = 0.5 * (s.zs[i] + s.zs[i + 1]);
     }
-    let steady = ctx.field.is_steady();
+    let levels = ctx.levels.as_deref();
+    let steady = ctx.field.is_steady() && levels.is_none_or(|l| l.is_steady());
     if steady {
         ctx.field
             .velocities(0.0, &s.mx, &s.my, &mut s.cu, &mut s.cv);
     }
     let decay = |z: f64| ctx.depth.map_or(1.0, |d| d.decay(z));
+    // The grid's part at a midpoint and time (NaN over land, which no piece can cross).
+    let gridded = |t: f64, mid: [f64; 2], z: f64| match levels {
+        None => [0.0, 0.0],
+        Some(l) => l.sample(t, mid, z).unwrap_or([f64::NAN, f64::NAN]),
+    };
     let tan2 = ctx.depth.map_or(f64::INFINITY, |d| d.tan_pitch().powi(2));
     let mut steep = false;
     let mut t = 0.0;
@@ -92,15 +98,18 @@ pub fn time_path(ctx: &Context, s: &mut Scratch) -> Option<(f64, bool)> {
             s.ys[i + 1] - s.ys[i],
             s.zs[i + 1] - s.zs[i],
         );
-        let f = decay(s.mz[i]);
+        let (f, z, mid) = (decay(s.mz[i]), s.mz[i], [s.mx[i], s.my[i]]);
+        let at = |t: f64, analytic: [f64; 2]| {
+            let g = gridded(t, mid, z);
+            [analytic[0] * f + g[0], analytic[1] * f + g[1]]
+        };
         let c = if steady {
-            [s.cu[i] * f, s.cv[i] * f]
+            at(0.0, [s.cu[i], s.cv[i]])
         } else {
-            let mid = [s.mx[i], s.my[i]];
-            let first = ctx.field.velocity(t, mid);
-            let guess = piece_time(dx, dy, dz, [first[0] * f, first[1] * f], v2, cell)?;
-            let c = ctx.field.velocity(t + 0.5 * guess, mid);
-            [c[0] * f, c[1] * f]
+            let first = at(t, ctx.field.velocity(t, mid));
+            let guess = piece_time(dx, dy, dz, first, v2, cell)?;
+            let t_mid = t + 0.5 * guess;
+            at(t_mid, ctx.field.velocity(t_mid, mid))
         };
         [s.cu[i], s.cv[i]] = c;
         s.dt[i] = piece_time(dx, dy, dz, c, v2, cell)?;
@@ -109,6 +118,19 @@ pub fn time_path(ctx: &Context, s: &mut Scratch) -> Option<(f64, bool)> {
         s.tau[i + 1] = t;
     }
     Some((t, steep))
+}
+
+/// Whether some segment's midpoint has no current: a land corner at a bracketing level, or
+/// below the deepest level (MODEL.md §19). Every segment is tested: land is the first
+/// reason of all, whatever the timing met first.
+pub fn crosses_land(ctx: &Context, s: &Scratch) -> bool {
+    let Some(l) = ctx.levels.as_deref() else {
+        return false;
+    };
+    (0..s.xs.len() - 1).any(|i| {
+        let mid = [0.5 * (s.xs[i] + s.xs[i + 1]), 0.5 * (s.ys[i] + s.ys[i + 1])];
+        l.is_land(mid, 0.5 * (s.zs[i] + s.zs[i + 1]))
+    })
 }
 
 /// Stage 3: the first failure among the path points, the domain's box before obstacles; an
@@ -143,7 +165,7 @@ pub fn check_path(ctx: &Context, s: &Scratch) -> Option<Failure> {
 pub fn evaluate_path(ctx: &Context, cps: &[f64], s: &mut Scratch) -> Evaluation {
     sample_path(ctx, cps, s);
     let timed = time_path(ctx, s);
-    let land = super::crosses_land(ctx, s, timed.is_some());
+    let land = crosses_land(ctx, s);
     let failed = |failure| Evaluation {
         cost_s: f64::INFINITY,
         travel_time_s: None,

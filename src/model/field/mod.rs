@@ -12,6 +12,7 @@ pub mod cftime;
 mod cgrid;
 pub mod curvilinear;
 pub mod grid;
+pub mod levels;
 pub mod netcdf;
 
 use std::sync::Arc;
@@ -37,6 +38,9 @@ pub struct CurrentSource {
     pub vortices: Vec<Vortex>,
     /// Shared, since a forecast may hold megabytes and scenarios are cloned freely.
     pub grid: Option<Arc<Grid>>,
+    /// A 3-D scenario's grid, every depth level (MODEL.md §19); `grid` is then its first
+    /// level, for what a grid says besides its values (origin, frames, files).
+    pub levels: Option<Arc<levels::Levels>>,
 }
 
 impl CurrentSource {
@@ -332,6 +336,7 @@ mod tests {
 
     fn one(cx: f64, cy: f64, eta: f64, zeta: f64) -> CurrentSource {
         CurrentSource {
+            levels: None,
             background_mps: [0.0, 0.0],
             vortices: vec![Vortex {
                 center: [cx, cy],

@@ -716,6 +716,83 @@ fn velocities<'a>(
 
 /// Reads the grid a scenario asks for, checked against MODEL.md §15, and the mission's
 /// start instant (`start_time`, or the first frame's time).
+/// The depth levels of a z-level grid (MODEL.md §19): the 1-D coordinate variable of the
+/// velocities' depth dimension, metres, positive down (a `positive = "up"` axis is turned
+/// over), strictly increasing. A grid with no depth dimension cannot feed a 3-D scenario.
+pub fn depth_levels(req: &GridRequest) -> Result<Vec<f64>, GridError> {
+    let Some(first_path) = req.files.first() else {
+        return Err(err(
+            "current.grid.file",
+            "a file, or a list of at least one",
+        ));
+    };
+    let file = open(first_path, None)?;
+    let (un, vn) = velocity_names(&file, req.u.as_deref(), req.v.as_deref())?;
+    let var = |n: &str, key: &'static str| file.variable(n).map_err(|e| err(key, e.to_string()));
+    // u's own layout: on a C-grid u and v sit on different horizontal dimensions, the same
+    // depth dimension.
+    var(&vn, "current.grid.v")?;
+    let lay = layout_of(var(&un, "current.grid.u")?)?;
+    let Some(d) = lay.depth else {
+        return Err(err(
+            "current.grid",
+            format!(
+                "a depth dimension for a 3-D scenario (velocities (time, depth, y, x)): `{un}` \
+                 has ({})",
+                lay.dims.join(", ")
+            ),
+        ));
+    };
+    let name = &lay.dims[d];
+    let key = format!("variable `{name}`");
+    let axis = file.variable(name).map_err(|_| {
+        err(
+            key.clone(),
+            "the depth dimension has no coordinate variable of the same name (z-levels in \
+             metres)",
+        )
+    })?;
+    let scale = match attr_str(axis, "units").unwrap_or_default().as_str() {
+        "m" | "metre" | "meter" | "metres" | "meters" | "" => 1.0,
+        "km" => 1000.0,
+        other => {
+            return Err(err(
+                key,
+                format!(
+                    "units `{other}`: expected depths in m (z-levels; sigma levels are not read in 3-D)"
+                ),
+            ));
+        }
+    };
+    // ROMS/CROCO's s-coordinates (and sigma levels) are fractions of the local depth, not
+    // metres: refused rather than read as centimetre-deep levels.
+    let standard = attr_str(axis, "standard_name").unwrap_or_default();
+    if standard.starts_with("ocean_s_coordinate") || standard.starts_with("ocean_sigma") {
+        return Err(err(
+            key,
+            format!(
+                "standard_name `{standard}`: sigma or s-coordinate levels are not read in 3-D yet; expected z-levels in metres"
+            ),
+        ));
+    }
+    let up = attr_str(axis, "positive").is_some_and(|p| p.eq_ignore_ascii_case("up"));
+    let depths: Vec<f64> = guarded(name, || file.read_variable_as_f64(name))?
+        .iter()
+        .map(|&z| if up { -z * scale } else { z * scale })
+        .collect();
+    let bad = |z: &f64| !z.is_finite() || *z < 0.0;
+    if depths.iter().any(bad) || depths.windows(2).any(|w| w[1] <= w[0]) {
+        return Err(err(
+            key,
+            format!(
+                "depths {depths:?}: expected finite levels >= 0 m, strictly increasing \
+                 downwards (z-levels; a sigma axis is not read in 3-D)"
+            ),
+        ));
+    }
+    Ok(depths)
+}
+
 pub fn read(req: &GridRequest) -> Result<Grid, GridError> {
     let Some(first_path) = req.files.first() else {
         return Err(err(
