@@ -56,7 +56,7 @@ impl Context {
             m: s.path.control_points,
             discs: s.obstacles.iter().map(|o| o.in_cells(c)).collect(),
             depth: s.depth,
-            levels: s.current.levels.clone().filter(|_| s.depth.is_some()),
+            levels: s.current.levels.clone(),
         }
     }
 

@@ -851,13 +851,18 @@ impl RawScenario {
                     depths_m: depths,
                     grids,
                 }));
-                request.depth_index = 0;
             }
-            let grid = crate::model::field::netcdf::read(&request).map_err(grid_error)?;
+            // A 3-D grid's first level stands for the grid (origin, frames, files): read once.
+            let grid = match current.levels.as_ref().and_then(|l| l.grids.first()) {
+                Some(first) => first.clone(),
+                None => std::sync::Arc::new(
+                    crate::model::field::netcdf::read(&request).map_err(grid_error)?,
+                ),
+            };
             // On an axis with no date the mission has no absolute start: outputs give times
             // from it.
             start_epoch = grid.origin.dated.then_some(grid.origin.start_epoch);
-            current.grid = Some(std::sync::Arc::new(grid));
+            current.grid = Some(grid);
         }
 
         // Where the cells are on the globe: the grid's own projection where it has one

@@ -145,19 +145,7 @@ pub fn check_path(ctx: &Context, s: &Scratch) -> Option<Failure> {
     if !inside {
         return Some(Failure::OutOfDomain);
     }
-    for o in &ctx.discs {
-        for i in 0..s.xs.len() {
-            if !o.spans(s.zs[i]) {
-                continue;
-            }
-            let (c, r) = o.at(s.tau[i]);
-            let (dx, dy) = (s.xs[i] - c[0], s.ys[i] - c[1]);
-            if dx * dx + dy * dy <= r * r {
-                return Some(Failure::Collision);
-            }
-        }
-    }
-    None
+    super::collides(ctx, s, Some(&s.zs)).then_some(Failure::Collision)
 }
 
 /// Every stage for one 3-D path, reasons in §19's order: land, current too strong, too

@@ -260,16 +260,25 @@ pub fn check_path(ctx: &Context, s: &Scratch) -> Option<Failure> {
     if !inside {
         return Some(Failure::OutOfDomain);
     }
-    for o in &ctx.discs {
-        for i in 0..s.xs.len() {
+    collides(ctx, s, None).then_some(Failure::Collision)
+}
+
+/// Whether a path point lies in an obstacle's disc at that point's arrival time (MODEL.md
+/// §5); with the points' depths `zs` (3-D, §19), only where the depth is in the obstacle's
+/// range. Obstacle by obstacle, point by point, as the shader's `check_point` is compared.
+pub fn collides(ctx: &Context, s: &Scratch, zs: Option<&[f64]>) -> bool {
+    ctx.discs.iter().any(|o| {
+        (0..s.xs.len()).any(|i| {
+            if let Some(z) = zs
+                && !o.spans(z[i])
+            {
+                return false;
+            }
             let (c, r) = o.at(s.tau[i]);
             let (dx, dy) = (s.xs[i] - c[0], s.ys[i] - c[1]);
-            if dx * dx + dy * dy <= r * r {
-                return Some(Failure::Collision);
-            }
-        }
-    }
-    None
+            dx * dx + dy * dy <= r * r
+        })
+    })
 }
 
 /// Every stage for one path, leaving its points and times in `s` (a 3-D scenario's are

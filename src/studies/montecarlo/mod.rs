@@ -30,6 +30,19 @@ use crate::model::scenario::Scenario;
 use crate::model::schemes::Scheme;
 use crate::planning::opt::{Algorithm, PlanError, PlanSettings, RunResult, plan_lockstep_with};
 
+/// A study file's text, or `None` where the folder has none: what every study file's reader
+/// (`study.json`, `baseline.json`, `levelset.json`) starts with.
+pub(crate) fn read_if_present(path: &Path) -> Result<Option<String>, StudyError> {
+    match std::fs::read_to_string(path) {
+        Ok(t) => Ok(Some(t)),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+        Err(cause) => Err(StudyError::Io {
+            path: path.to_owned(),
+            cause,
+        }),
+    }
+}
+
 /// The log of finished runs in a study folder.
 pub const RUNS_FILE: &str = "runs.jsonl";
 

@@ -70,10 +70,8 @@ impl StudySpec {
     /// The spec in `dir`, `None` when there is none.
     pub fn read(dir: &Path) -> Result<Option<StudySpec>, StudyError> {
         let path = dir.join(SPEC_FILE);
-        let text = match std::fs::read_to_string(&path) {
-            Ok(t) => t,
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-            Err(cause) => return Err(StudyError::Io { path, cause }),
+        let Some(text) = super::read_if_present(&path)? else {
+            return Ok(None);
         };
         let bad = |why: String| StudyError::BadSpec {
             path: path.clone(),

@@ -381,10 +381,8 @@ pub fn read_baseline(dir: &Path) -> Result<Option<Reference>, StudyError> {
         spline_family: Family,
     }
     let path = dir.join(BASELINE_FILE);
-    let text = match std::fs::read_to_string(&path) {
-        Ok(t) => t,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-        Err(cause) => return Err(StudyError::Io { path, cause }),
+    let Some(text) = super::read_if_present(&path)? else {
+        return Ok(None);
     };
     let bad = |why: String| StudyError::BadBaseline {
         path: path.clone(),
@@ -424,10 +422,8 @@ pub fn read_levelset(dir: &Path) -> Result<Option<LevelSetRecord>, StudyError> {
         resolution: f64,
     }
     let path = dir.join(LEVELSET_FILE);
-    let text = match std::fs::read_to_string(&path) {
-        Ok(t) => t,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-        Err(cause) => return Err(StudyError::Io { path, cause }),
+    let Some(text) = super::read_if_present(&path)? else {
+        return Ok(None);
     };
     let bad = |why: String| StudyError::BadLevelSet {
         path: path.clone(),
