@@ -27,8 +27,17 @@
 //   of 256 invocations idle during the walk, so the evaluator runs such grids through the
 //   second entry point, `evaluate_walk`: one invocation per path, its segments in order.
 //
+// - 3-D paths (MODEL.md §19, params.dims == 3): the control points carry a depth (metres,
+//   positive down) as a third coordinate; each invocation also computes its segment's end
+//   depths (`spline_depth`), scales the analytic current at the midpoint by exp(-z / H),
+//   times the segment along its 3-D direction (`segment_time3`), flags the pitch limit
+//   (`too_steep`), and tests the end point against the floor and each obstacle's depth
+//   range. A 2-D scenario has depth 0 everywhere, a floor at 0 and obstacles spanning every
+//   depth, so the depth tests in `check_point` always pass there.
+//
 // Its CPU port is `src/evaluation/gpu/evaluate_wgsl.rs`: every function here has a twin of the same name there
-// (`polygon_point`, `spline_point`, `current_at`, `segment_time`, `check_point`, the tile
+// (`polygon_point`, `spline_point`, `spline_depth`, `current_at`, `segment_time`,
+// `segment_time3`, `time_segment3`, `check_point`, the tile
 // scan as `scan_tile`, `evaluate`), in f32, loops in the same shape; change both together.
 // The f64 reference stages of `src/evaluation/cpu/mod.rs` map onto these: `sample_path` =
 // `spline_point`, `segment_currents` = `current_at`, `segment_times` = `segment_time`,
@@ -43,6 +52,7 @@ const INFEASIBLE: u32 = 1u;     // current_too_strong
 const OUT_OF_DOMAIN: u32 = 2u;
 const COLLISION: u32 = 4u;
 const LAND: u32 = 8u;
+const TOO_STEEP: u32 = 16u;    // a 3-D segment steeper than the pitch limit (MODEL.md §19)
 
 const R2_EPS: f32 = 1e-12;
 const MIN_GROUND_SPEED: f32 = 1e-9;
@@ -73,6 +83,18 @@ struct Params {
     grid_ny: u32,
     grid_frames: u32,
     grid_mode: u32,
+    // 2, or 3 in a 3-D scenario (MODEL.md §19): control points are then (x, y, z), z in
+    // metres, positive down.
+    dims: u32,
+    // 1 / H (per metre) of the analytic current's decay exp(-z / H); 0 for none.
+    inv_decay: f32,
+    // tan(max_pitch)^2.
+    tan2_pitch: f32,
+    // The sea floor, metres (0 in 2-D, where every depth is 0).
+    depth_m: f32,
+    start_z: f32,
+    goal_z: f32,
+    _pad3: vec2<f32>,
 }
 
 struct Vortex {
@@ -89,8 +111,10 @@ struct Obstacle {
     vy: f32,
     r0: f32,       // cells
     growth: f32,   // cells / s
-    _pad0: f32,
-    _pad1: f32,
+    // Depths (m) between which it stands; [-f32::MAX, f32::MAX] without a range (and in 2-D,
+    // where every point's depth is 0).
+    z_top: f32,
+    z_bottom: f32,
 }
 
 struct PathResult {
@@ -103,11 +127,12 @@ struct PathResult {
 @group(0) @binding(2) var<storage, read> obstacles: array<Obstacle>;
 @group(0) @binding(3) var<storage, read> spline_first: array<u32>;
 @group(0) @binding(4) var<storage, read> spline_weights: array<f32>;
-// The m free control points of each path of this dispatch, relative to S, cells.
-@group(0) @binding(5) var<storage, read> control_points: array<vec2<f32>>;
+// The m free control points of each path of this dispatch, relative to S, cells, `dims`
+// coordinates each (a 3-D point's depth in metres, as it is).
+@group(0) @binding(5) var<storage, read> control_points: array<f32>;
 // One per path of this dispatch; its length is the dispatch's path count.
 @group(0) @binding(6) var<storage, read_write> results: array<PathResult>;
-// Only written when params.debug != 0: (x, y, tau, 0) per path point.
+// Only written when params.debug != 0: (x, y, tau, z) per path point.
 @group(0) @binding(7) var<storage, read_write> trace: array<vec4<f32>>;
 // [x nodes | y nodes | frame times | (u, v) per frame, row, node | land per cell (0 or 1)];
 // curvilinear: every node's x, then every node's y, ..., land, then the buckets (u32 bits):
@@ -138,7 +163,19 @@ fn polygon_point(path: u32, j: u32) -> vec2<f32> {
     if (j == params.m + 1u) {
         return params.goal;
     }
-    return control_points[path * params.m + j - 1u];
+    let k = (path * params.m + j - 1u) * params.dims;
+    return vec2<f32>(control_points[k], control_points[k + 1u]);
+}
+
+// The depth of point j of the control polygon (3-D only).
+fn polygon_depth(path: u32, j: u32) -> f32 {
+    if (j == 0u) {
+        return params.start_z;
+    }
+    if (j == params.m + 1u) {
+        return params.goal_z;
+    }
+    return control_points[(path * params.m + j - 1u) * 3u + 2u];
 }
 
 // Stage 1: path point K_i from the precomputed basis weights.
@@ -156,6 +193,26 @@ fn spline_point(path: u32, i: u32) -> vec2<f32> {
         p += spline_weights[i * w + j] * polygon_point(path, first + j);
     }
     return p;
+}
+
+// Stage 1 in depth: the depth of path point K_i (0 in 2-D).
+fn spline_depth(path: u32, i: u32) -> f32 {
+    if (params.dims != 3u) {
+        return 0.0;
+    }
+    if (i == 0u) {
+        return params.start_z;
+    }
+    if (i == params.n_points - 1u) {
+        return params.goal_z;
+    }
+    let w = params.degree + 1u;
+    let first = spline_first[i];
+    var z = 0.0;
+    for (var j = 0u; j < w; j++) {
+        z += spline_weights[i * w + j] * polygon_depth(path, first + j);
+    }
+    return z;
 }
 
 // The cell of an increasing axis (at grid offset `off`, n nodes) holding x: the one to the
@@ -378,13 +435,70 @@ fn segment_time(a: vec2<f32>, b: vec2<f32>, c: vec2<f32>) -> f32 {
     return len * params.cell_size_m / g;
 }
 
-// Stage 3: the failure flags of path point p reached at time tau.
-fn check_point(p: vec2<f32>, tau: f32) -> u32 {
-    if (any(p < params.domain_lo) || any(p > params.domain_hi)) {
+// MODEL.md §4 with §19's 3-D direction: the time of the segment a -> b (cells) from depth
+// za to zb (m) in the horizontal current c at its midpoint, or -1 when it is infeasible.
+fn segment_time3(a: vec2<f32>, b: vec2<f32>, za: f32, zb: f32, c: vec2<f32>) -> f32 {
+    let h = (b - a) * params.cell_size_m;
+    let dz = zb - za;
+    let len = sqrt(dot(h, h) + dz * dz);
+    if (len <= 0.0) {
+        return 0.0;
+    }
+    let c_par = dot(c, h) / len;
+    // |c|^2 - c_par^2 >= 0 exactly; rounding may take a hair off it.
+    let disc = params.speed2 - max(dot(c, c) - c_par * c_par, 0.0);
+    if (disc < 0.0) {
+        return -1.0;
+    }
+    let g = c_par + sqrt(disc);
+    if (g <= MIN_GROUND_SPEED) {
+        return -1.0;
+    }
+    return len / g;
+}
+
+// Whether a 3-D segment climbs or dives more steeply than the vehicle can:
+// |dz| > h tan(max_pitch), squared.
+fn too_steep(a: vec2<f32>, b: vec2<f32>, za: f32, zb: f32) -> bool {
+    let h = (b - a) * params.cell_size_m;
+    let dz = zb - za;
+    return dz * dz > dot(h, h) * params.tan2_pitch;
+}
+
+// A 3-D segment's flags and time: the current at the midpoint scaled by the decay, §19's
+// direction and the pitch limit. Time 0 where infeasible.
+struct Timed {
+    t: f32,
+    flags: u32,
+}
+
+fn time_segment3(a: vec2<f32>, b: vec2<f32>, za: f32, zb: f32, c: vec2<f32>) -> Timed {
+    var fl = 0u;
+    if (too_steep(a, b, za, zb)) {
+        fl = TOO_STEEP;
+    }
+    var cz = c;
+    if (params.inv_decay != 0.0) {
+        cz *= exp(-0.5 * (za + zb) * params.inv_decay);
+    }
+    let t = segment_time3(a, b, za, zb, cz);
+    if (t < 0.0) {
+        return Timed(0.0, fl | INFEASIBLE);
+    }
+    return Timed(t, fl);
+}
+
+// Stage 3: the failure flags of path point p at depth z reached at time tau. In 2-D every
+// depth is 0, the floor 0 and every obstacle spans all depths, so the depth tests pass.
+fn check_point(p: vec2<f32>, z: f32, tau: f32) -> u32 {
+    if (any(p < params.domain_lo) || any(p > params.domain_hi) || z < 0.0 || z > params.depth_m) {
         return OUT_OF_DOMAIN;
     }
     for (var k = 0u; k < params.n_obstacles; k++) {
         let o = obstacles[k];
+        if (z < o.z_top || z > o.z_bottom) {
+            continue;
+        }
         let c = vec2<f32>(o.cx + o.vx * tau, o.cy + o.vy * tau);
         let r = o.r0 + o.growth * tau;
         let q = p - c;
@@ -444,9 +558,12 @@ fn evaluate(
         let seg = base + lid;
         var t = 0.0;
         var b = vec2<f32>(0.0, 0.0);
+        var zb = 0.0;
         if (seg < nseg) {
             let a = spline_point(path, seg);
             b = spline_point(path, seg + 1u);
+            let za = spline_depth(path, seg);
+            zb = spline_depth(path, seg + 1u);
             if (over_land(a, b)) {
                 flag(LAND);
             }
@@ -455,6 +572,10 @@ fn evaluate(
                 seg_a[lid] = a;
                 seg_b[lid] = b;
                 seg_c[lid] = c;
+            } else if (params.dims == 3u) {
+                let r = time_segment3(a, b, za, zb, c);
+                flag(r.flags);
+                t = r.t;
             } else {
                 t = segment_time(a, b, c);
                 if (t < 0.0) {
@@ -463,9 +584,9 @@ fn evaluate(
                 }
             }
             if (seg == 0u) {
-                flag(check_point(a, 0.0));
+                flag(check_point(a, za, 0.0));
                 if (params.debug != 0u) {
-                    trace[path * params.n_points] = vec4<f32>(a, 0.0, 0.0);
+                    trace[path * params.n_points] = vec4<f32>(a, 0.0, za);
                 }
             }
         }
@@ -491,9 +612,9 @@ fn evaluate(
         }
         let tau = carry + scan[lid];
         if (seg < nseg) {
-            flag(check_point(b, tau));
+            flag(check_point(b, zb, tau));
             if (params.debug != 0u) {
-                trace[path * params.n_points + seg + 1u] = vec4<f32>(b, tau, 0.0);
+                trace[path * params.n_points + seg + 1u] = vec4<f32>(b, tau, zb);
             }
         }
         workgroupBarrier();
@@ -525,7 +646,7 @@ fn evaluate_walk(
     var fl = 0u;
     var tau = 0.0;
     var a = spline_point(path, 0u);
-    fl |= check_point(a, 0.0);
+    fl |= check_point(a, 0.0, 0.0);
     if (params.debug != 0u) {
         trace[path * params.n_points] = vec4<f32>(a, 0.0, 0.0);
     }
@@ -546,7 +667,7 @@ fn evaluate_walk(
             t = 0.0;
         }
         tau += t;
-        fl |= check_point(b, tau);
+        fl |= check_point(b, 0.0, tau);
         if (params.debug != 0u) {
             trace[path * params.n_points + seg + 1u] = vec4<f32>(b, tau, 0.0);
         }

@@ -361,9 +361,7 @@ fn eval_takes_xyz_control_points_and_names_too_steep() {
     assert!(deep < surface / 4.0, "deep {deep} s, surface {surface} s");
     assert_eq!(r[2]["reason"], "too_steep");
     assert!(r[2]["travel_time_s"].is_null());
-    // 2-D points for a 3-D scenario are named; the GPU says it is 2-D only, exit 2.
-    let good = dir.path().join("good.json");
-    std::fs::copy(&paths, &good).unwrap();
+    // 2-D points for a 3-D scenario are named, exit 2.
     std::fs::write(
         &paths,
         r#"{"paths": [[[1, 2], [3, 4], [5, 6], [7, 8], [9, 10], [11, 12]]]}"#,
@@ -381,13 +379,6 @@ fn eval_takes_xyz_control_points_and_names_too_steep() {
     for args in [
         vec!["mission", scenario, "--truth", scenario],
         vec!["plan", scenario, "--reference", "levelset"],
-        vec![
-            "eval",
-            bundled().to_str().unwrap(),
-            good.to_str().unwrap(),
-            "--backend",
-            "gpu",
-        ],
         vec!["plan", bundled().to_str().unwrap(), "--algo", "graph"],
         vec!["plan", bundled().to_str().unwrap(), "--algo", "levelset"],
     ] {

@@ -53,6 +53,8 @@ fn the_shader_constants_match_their_rust_twins() {
         ("INFEASIBLE", layout::INFEASIBLE),
         ("OUT_OF_DOMAIN", layout::OUT_OF_DOMAIN),
         ("COLLISION", layout::COLLISION),
+        ("LAND", layout::LAND),
+        ("TOO_STEEP", layout::TOO_STEEP),
     ] {
         assert_eq!(shader_const(src, name), naga::Literal::U32(bit), "{name}");
     }

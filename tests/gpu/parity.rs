@@ -170,7 +170,11 @@ pub fn stage_by_stage_parity_of_points_and_arrival_times() {
     for i in 0..3 {
         let path = &cps[i * m2..(i + 1) * m2];
         let tr = cpu.trace(path);
-        let (pts, times) = g.trace(path).unwrap();
+        let asdplan::evaluation::gpu::GpuTrace {
+            points: pts,
+            times_s: times,
+            ..
+        } = g.trace(path).unwrap();
         assert_eq!(pts.len(), tr.points.len());
         // Stage 1: spline points.
         for (a, b) in pts.iter().zip(&tr.points) {
@@ -200,9 +204,13 @@ pub fn the_shader_matches_its_cpu_port_stage_by_stage() {
     let m2 = 2 * s.path.control_points;
     for i in 0..4 {
         let path = &cps[i * m2..(i + 1) * m2];
-        let rel = evaluate_wgsl::relative(s.start, path);
+        let rel = evaluate_wgsl::relative(s.start, path, 2);
         let (port, port_trace) = evaluate_wgsl::evaluate(&p, &rel);
-        let (pts, times) = g.trace(path).unwrap();
+        let asdplan::evaluation::gpu::GpuTrace {
+            points: pts,
+            times_s: times,
+            ..
+        } = g.trace(path).unwrap();
         for (k, (q, (a, t))) in port_trace.iter().zip(pts.iter().zip(&times)).enumerate() {
             let want = [q[0] as f64 + s.start[0], q[1] as f64 + s.start[1]];
             assert!(
@@ -430,9 +438,13 @@ pub fn a_time_varying_grid_is_walked_per_path_as_the_port_walks_it() {
     let m2 = 2 * s.path.control_points;
     for i in 0..4 {
         let path = &cps[i * m2..(i + 1) * m2];
-        let rel = evaluate_wgsl::relative(s.start, path);
+        let rel = evaluate_wgsl::relative(s.start, path, 2);
         let (_, port_trace) = evaluate_wgsl::evaluate_walk(&p, &rel);
-        let (pts, times) = g.trace(path).unwrap();
+        let asdplan::evaluation::gpu::GpuTrace {
+            points: pts,
+            times_s: times,
+            ..
+        } = g.trace(path).unwrap();
         assert_eq!(pts.len(), port_trace.len());
         for (k, (q, t)) in port_trace.iter().zip(&times).enumerate() {
             let tq = q[2] as f64;

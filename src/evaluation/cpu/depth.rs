@@ -9,7 +9,7 @@
 use crate::evaluation::context::{Context, Scratch};
 use crate::evaluation::{Evaluation, Failure};
 
-use super::MIN_GROUND_SPEED;
+use super::{MIN_GROUND_SPEED, Margins};
 
 /// Stage 1: the polygon `[S, p_1..p_m, D]` in all three coordinates and its spline points.
 pub fn sample_path(ctx: &Context, cps: &[f64], s: &mut Scratch) {
@@ -173,5 +173,104 @@ pub fn evaluate_path(ctx: &Context, cps: &[f64], s: &mut Scratch) -> Evaluation 
         cost_s: if failure.is_none() { t } else { f64::INFINITY },
         travel_time_s: Some(t),
         failure,
+    }
+}
+
+/// [`super::margins`] in 3-D: how close a path comes to each place where f32 rounding may
+/// decide its fate, with §19's own: an obstacle's depth range and the floor (metres, in
+/// cells), the pitch limit, and a z-level grid's land.
+pub fn margins(ctx: &Context, cps: &[f64]) -> Margins {
+    let mut s = Scratch::new(ctx);
+    sample_path(ctx, cps, &mut s);
+    let timed = time_path(ctx, &mut s);
+    let (v2, cell) = (ctx.speed_mps * ctx.speed_mps, ctx.domain.cell_size_m);
+    let Some(d) = ctx.depth else {
+        return super::margins(ctx, cps);
+    };
+    let tan = d.tan_pitch();
+    let (mut disc_min, mut g_min, mut pitch) = (f64::INFINITY, f64::INFINITY, f64::INFINITY);
+    let n = s.dt.len();
+    for i in 0..n {
+        let (dx, dy, dz) = (
+            s.xs[i + 1] - s.xs[i],
+            s.ys[i + 1] - s.ys[i],
+            s.zs[i + 1] - s.zs[i],
+        );
+        let h = dx.hypot(dy) * cell;
+        if h > 0.0 {
+            pitch = pitch.min((dz.abs() / (h * tan) - 1.0).abs());
+        }
+        let len = (h * h + dz * dz).sqrt();
+        if len > 0.0 {
+            let c = [s.cu[i], s.cv[i]];
+            let c_par = (c[0] * dx + c[1] * dy) * cell / len;
+            let disc = v2 - (c[0] * c[0] + c[1] * c[1] - c_par * c_par).max(0.0);
+            disc_min = disc_min.min(disc);
+            if disc >= 0.0 {
+                g_min = g_min.min(c_par + disc.sqrt());
+            }
+        }
+        // time_path stops at the first segment the current leaves no headway on: the
+        // currents after it were never taken.
+        if piece_time(dx, dy, dz, [s.cu[i], s.cv[i]], v2, cell).is_none() {
+            break;
+        }
+    }
+    let dm = &ctx.domain;
+    let last = s.xs.len() - 1;
+    let domain_cells = (0..=last)
+        .map(|i| {
+            let (x, y) = (s.xs[i], s.ys[i]);
+            let xy = x
+                .abs()
+                .min((dm.width - x).abs())
+                .min(y.abs())
+                .min((dm.height - y).abs());
+            // S and D are at their depths exactly in f32 too; a path point between them is
+            // the weights' sum.
+            let z = s.zs[i];
+            let zm = if i == 0 || i == last {
+                f64::INFINITY
+            } else {
+                z.abs().min((d.depth_m - z).abs()) / cell
+            };
+            xy.min(zm)
+        })
+        .fold(f64::INFINITY, f64::min);
+    let mut obstacle_cells = f64::INFINITY;
+    if timed.is_some() {
+        for o in &ctx.discs {
+            for i in 0..s.xs.len() {
+                let (c, r) = o.at(s.tau[i]);
+                let dist = (s.xs[i] - c[0]).hypot(s.ys[i] - c[1]);
+                if o.spans(s.zs[i]) {
+                    obstacle_cells = obstacle_cells.min((dist - r).abs());
+                }
+                if let Some([top, bottom]) = o.depth_m
+                    && dist <= r
+                {
+                    let z = s.zs[i];
+                    obstacle_cells =
+                        obstacle_cells.min((z - top).abs().min((z - bottom).abs()) / cell);
+                }
+            }
+        }
+    }
+    let land_cells = match ctx.levels.as_deref() {
+        None => f64::INFINITY,
+        Some(l) => (0..n)
+            .map(|i| {
+                let mid = [0.5 * (s.xs[i] + s.xs[i + 1]), 0.5 * (s.ys[i] + s.ys[i + 1])];
+                l.land_margin(mid, 0.5 * (s.zs[i] + s.zs[i + 1]), cell)
+            })
+            .fold(f64::INFINITY, f64::min),
+    };
+    Margins {
+        obstacle_cells,
+        domain_cells,
+        headway_disc: disc_min,
+        ground_speed: g_min,
+        land_cells,
+        pitch_ratio: pitch,
     }
 }

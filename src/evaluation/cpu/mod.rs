@@ -412,6 +412,9 @@ pub struct Margins {
     /// Smallest distance of a segment midpoint to the edge of a grid cell with a land
     /// corner, in cell widths (MODEL.md §15); infinite without land.
     pub land_cells: f64,
+    /// Smallest `| |dz| / (h tan(max_pitch)) - 1 |` over a 3-D path's segments (MODEL.md
+    /// §19); infinite in 2-D.
+    pub pitch_ratio: f64,
 }
 
 impl Margins {
@@ -422,11 +425,15 @@ impl Margins {
             || self.headway_disc < 1e-3
             || self.ground_speed < MIN_GROUND_SPEED + 1e-3
             || self.land_cells < 1e-3
+            || self.pitch_ratio < 1e-3
     }
 }
 
 /// The [`Margins`] of one path (cells of the `m` control points).
 pub fn margins(ctx: &Context, cps: &[f64]) -> Margins {
+    if ctx.depth.is_some() {
+        return depth::margins(ctx, cps);
+    }
     let mut s = Scratch::new(ctx);
     sample_path(ctx, cps, &mut s);
     let times = time_path(ctx, &mut s);
@@ -474,5 +481,6 @@ pub fn margins(ctx: &Context, cps: &[f64]) -> Margins {
         headway_disc: disc_min,
         ground_speed: g_min,
         land_cells,
+        pitch_ratio: f64::INFINITY,
     }
 }

@@ -100,16 +100,17 @@ pub struct PopulationBuffers {
 }
 
 impl PopulationBuffers {
-    /// Buffers for `paths` paths of `m` control points (rounded up to [`PATH_ALIGN`]), or an
-    /// error when they exceed `max_buffer_size` or the device's memory.
+    /// Buffers for `paths` paths of `path_bytes` control-point bytes each (rounded up to
+    /// [`PATH_ALIGN`] paths), or an error when they exceed `max_buffer_size` or the device's
+    /// memory.
     pub fn new(
         device: &wgpu::Device,
         paths: usize,
-        m: usize,
+        path_bytes: usize,
         max_buffer_size: u64,
     ) -> Result<PopulationBuffers, GpuError> {
         let cap = paths.div_ceil(PATH_ALIGN) * PATH_ALIGN;
-        let cps_bytes = (cap * m.max(1) * 8) as u64;
+        let cps_bytes = (cap * path_bytes) as u64;
         let res_bytes = (cap * std::mem::size_of::<PathResult>()) as u64;
         if cps_bytes > max_buffer_size {
             return Err(GpuError::TooLarge {

@@ -28,7 +28,7 @@ impl GpuEvaluator {
         self.pop = Some(PopulationBuffers::new(
             &self.device,
             paths,
-            self.m,
+            self.path_bytes(),
             self.max_buffer_size,
         )?);
         self.chunks.clear();
@@ -54,7 +54,7 @@ impl GpuEvaluator {
         }
         let pop = self.population()?;
         let sc = &self.scene;
-        let m = self.m as u64;
+        let path_bytes = self.path_bytes() as u64;
         let mut chunks = Vec::new();
         let mut first = 0;
         while first < paths {
@@ -72,7 +72,7 @@ impl GpuEvaluator {
                     whole(&sc.obstacles),
                     whole(&sc.first),
                     whole(&sc.weights),
-                    range(&pop.cps, m.max(1) * 8),
+                    range(&pop.cps, path_bytes),
                     range(&pop.results, 8),
                     whole(trace.unwrap_or(&sc.trace_dummy)),
                     whole(&sc.grid),
@@ -96,11 +96,11 @@ impl GpuEvaluator {
         Ok(())
     }
 
-    /// Writes the control points of `cps.len() / 2m` paths, relative to S and in f32, into
+    /// Writes the control points of `cps.len() / (dims m)` paths, relative to S and in f32, into
     /// the upload buffer (mapping it again if the last generation unmapped it), converting
     /// in parallel straight into the mapped memory.
     pub(super) fn upload(&mut self, cps: &[f64]) -> Result<(), GpuError> {
-        let paths = cps.len() / (2 * self.m.max(1));
+        let paths = cps.len() / (self.dims * self.m.max(1));
         self.health.check()?;
         self.ensure_capacity(paths.max(1))?;
         if !self.population()?.upload_mapped {
@@ -118,7 +118,7 @@ impl GpuEvaluator {
             let mut view = upload
                 .get_mapped_range_mut(..bytes)
                 .map_err(|e| GpuError::Device(e.to_string()))?;
-            write_relative(view.slice(..), cps, self.start);
+            write_relative(view.slice(..), cps, self.start, self.dims);
         }
         upload.unmap();
         if let Some(p) = &mut self.pop {
@@ -154,7 +154,7 @@ impl GpuEvaluator {
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("evaluate"),
             });
-        let cps_bytes = (paths * self.m * 8) as u64;
+        let cps_bytes = (paths * self.m * 4 * self.dims) as u64;
         if cps_bytes > 0 {
             encoder.copy_buffer_to_buffer(&pop.upload, 0, &pop.cps, 0, cps_bytes);
         }

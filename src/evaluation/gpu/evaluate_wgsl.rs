@@ -8,7 +8,8 @@
 #![allow(clippy::needless_range_loop)] // Keeps the loops comparable with the shader's.
 
 use crate::evaluation::gpu::layout::{
-    COLLISION, EXP_CUTOFF_F32, INFEASIBLE, LAND, OUT_OF_DOMAIN, PathResult, WORKGROUP_SIZE,
+    COLLISION, EXP_CUTOFF_F32, INFEASIBLE, LAND, OUT_OF_DOMAIN, PathResult, TOO_STEEP,
+    WORKGROUP_SIZE,
 };
 use crate::evaluation::gpu::pack::Packed;
 
@@ -19,19 +20,52 @@ const MIN_GROUND_SPEED: f32 = 1e-9;
 
 type Vec2 = [f32; 2];
 
-/// `polygon_point`: point `j` of `[S, p_1..p_m, D]`, relative to S.
-fn polygon_point(p: &Packed, cps: &[Vec2], j: u32) -> Vec2 {
+/// `polygon_point`: point `j` of `[S, p_1..p_m, D]`, relative to S; `cps` holds one path's
+/// control points, `dims` coordinates each, as the shader's buffer does.
+fn polygon_point(p: &Packed, cps: &[f32], j: u32) -> Vec2 {
     if j == 0 {
         return [0.0, 0.0];
     }
     if j == p.params.m + 1 {
         return p.params.goal;
     }
-    cps[(j - 1) as usize]
+    let k = ((j - 1) * p.params.dims) as usize;
+    [cps[k], cps[k + 1]]
+}
+
+/// `polygon_depth`: the depth of polygon point `j` (3-D only).
+fn polygon_depth(p: &Packed, cps: &[f32], j: u32) -> f32 {
+    if j == 0 {
+        return p.params.start_z;
+    }
+    if j == p.params.m + 1 {
+        return p.params.goal_z;
+    }
+    cps[((j - 1) * 3 + 2) as usize]
+}
+
+/// `spline_depth`: stage 1 in depth, the depth of path point `K_i` (0 in 2-D).
+pub fn spline_depth(p: &Packed, cps: &[f32], i: u32) -> f32 {
+    if p.params.dims != 3 {
+        return 0.0;
+    }
+    if i == 0 {
+        return p.params.start_z;
+    }
+    if i == p.params.n_points - 1 {
+        return p.params.goal_z;
+    }
+    let w = p.params.degree + 1;
+    let first = p.first[i as usize];
+    let mut z = 0.0f32;
+    for j in 0..w {
+        z += p.weights[(i * w + j) as usize] * polygon_depth(p, cps, first + j);
+    }
+    z
 }
 
 /// `spline_point`: stage 1, path point `K_i` from the basis weights.
-pub fn spline_point(p: &Packed, cps: &[Vec2], i: u32) -> Vec2 {
+pub fn spline_point(p: &Packed, cps: &[f32], i: u32) -> Vec2 {
     if i == 0 {
         return [0.0, 0.0];
     }
@@ -249,14 +283,70 @@ pub fn segment_time(p: &Packed, a: Vec2, b: Vec2, c: Vec2) -> f32 {
     len * p.params.cell_size_m / g
 }
 
-/// `check_point`: stage 3, the failure flags of point `q` reached at `tau`.
-pub fn check_point(p: &Packed, q: Vec2, tau: f32) -> u32 {
+/// `segment_time3`: MODEL.md §4 with §19's 3-D direction, the time of `a -> b` (cells) from
+/// depth `za` to `zb` (m) in the horizontal current `c`, or -1 when infeasible.
+pub fn segment_time3(p: &Packed, a: Vec2, b: Vec2, za: f32, zb: f32, c: Vec2) -> f32 {
+    let cell = p.params.cell_size_m;
+    let h = [(b[0] - a[0]) * cell, (b[1] - a[1]) * cell];
+    let dz = zb - za;
+    let len = (h[0] * h[0] + h[1] * h[1] + dz * dz).sqrt();
+    if len <= 0.0 {
+        return 0.0;
+    }
+    let c_par = (c[0] * h[0] + c[1] * h[1]) / len;
+    let disc = p.params.speed2 - (c[0] * c[0] + c[1] * c[1] - c_par * c_par).max(0.0);
+    if disc < 0.0 {
+        return -1.0;
+    }
+    let g = c_par + disc.sqrt();
+    if g <= MIN_GROUND_SPEED {
+        return -1.0;
+    }
+    len / g
+}
+
+/// `too_steep`: `|dz| > h tan(max_pitch)`, squared.
+fn too_steep(p: &Packed, a: Vec2, b: Vec2, za: f32, zb: f32) -> bool {
+    let cell = p.params.cell_size_m;
+    let h = [(b[0] - a[0]) * cell, (b[1] - a[1]) * cell];
+    let dz = zb - za;
+    dz * dz > (h[0] * h[0] + h[1] * h[1]) * p.params.tan2_pitch
+}
+
+/// `time_segment3`: a 3-D segment's time (0 where infeasible) and flags, the current at its
+/// midpoint scaled by the decay.
+pub fn time_segment3(p: &Packed, a: Vec2, b: Vec2, za: f32, zb: f32, c: Vec2) -> (f32, u32) {
+    let mut fl = 0;
+    if too_steep(p, a, b, za, zb) {
+        fl = TOO_STEEP;
+    }
+    let mut cz = c;
+    if p.params.inv_decay != 0.0 {
+        let f = (-0.5 * (za + zb) * p.params.inv_decay).exp();
+        cz = [c[0] * f, c[1] * f];
+    }
+    let t = segment_time3(p, a, b, za, zb, cz);
+    if t < 0.0 {
+        return (0.0, fl | INFEASIBLE);
+    }
+    (t, fl)
+}
+
+/// `check_point`: stage 3, the failure flags of point `q` at depth `z` reached at `tau` (in
+/// 2-D every depth, the floor and every obstacle's range pass the depth tests).
+pub fn check_point(p: &Packed, q: Vec2, z: f32, tau: f32) -> u32 {
     let (lo, hi) = (p.params.domain_lo, p.params.domain_hi);
     if q[0] < lo[0] || q[1] < lo[1] || q[0] > hi[0] || q[1] > hi[1] {
         return OUT_OF_DOMAIN;
     }
+    if z < 0.0 || z > p.params.depth_m {
+        return OUT_OF_DOMAIN;
+    }
     for k in 0..p.params.n_obstacles as usize {
         let o = p.obstacles[k];
+        if z < o.z_top || z > o.z_bottom {
+            continue;
+        }
         let c = [o.cx + o.vx * tau, o.cy + o.vy * tau];
         let r = o.r0 + o.growth * tau;
         let d = [q[0] - c[0], q[1] - c[1]];
@@ -306,29 +396,36 @@ fn walk_tile(p: &Packed, seg: &[(Vec2, Vec2, Vec2)], carry: f32, scan: &mut [f32
     flags
 }
 
-/// `evaluate` for one path (control points relative to S): its result and, as the
-/// shader's debug mode writes, `(x, y, tau)` of every path point.
-pub fn evaluate(p: &Packed, cps: &[Vec2]) -> (PathResult, Vec<[f32; 3]>) {
+/// `evaluate` for one path (control points relative to S, `dims` coordinates each): its
+/// result and, as the shader's debug mode writes, `(x, y, tau, z)` of every path point.
+pub fn evaluate(p: &Packed, cps: &[f32]) -> (PathResult, Vec<[f32; 4]>) {
     let nseg = p.params.n_segments as usize;
-    let mut trace = vec![[0.0f32; 3]; nseg + 1];
+    let mut trace = vec![[0.0f32; 4]; nseg + 1];
     let mut flags = 0u32;
     let mut carry = 0.0f32;
     let mut base = 0;
     while base < nseg {
         let mut scan = [0.0f32; WG];
         let mut ends = [[0.0f32; 2]; WG];
+        let mut end_z = [0.0f32; WG];
         let mut segs = Vec::with_capacity(WG);
         for lid in 0..WG {
             let seg = base + lid;
             if seg < nseg {
                 let a = spline_point(p, cps, seg as u32);
                 let b = spline_point(p, cps, seg as u32 + 1);
+                let za = spline_depth(p, cps, seg as u32);
+                let zb = spline_depth(p, cps, seg as u32 + 1);
                 if over_land(p, a, b) {
                     flags |= LAND;
                 }
                 let c = current_at(p, mid(a, b));
                 if p.params.grid_mode == 2 {
                     segs.push((a, b, c));
+                } else if p.params.dims == 3 {
+                    let (t, fl) = time_segment3(p, a, b, za, zb, c);
+                    flags |= fl;
+                    scan[lid] = t;
                 } else {
                     let mut t = segment_time(p, a, b, c);
                     if t < 0.0 {
@@ -338,10 +435,11 @@ pub fn evaluate(p: &Packed, cps: &[Vec2]) -> (PathResult, Vec<[f32; 3]>) {
                     scan[lid] = t;
                 }
                 if seg == 0 {
-                    flags |= check_point(p, a, 0.0);
-                    trace[0] = [a[0], a[1], 0.0];
+                    flags |= check_point(p, a, za, 0.0);
+                    trace[0] = [a[0], a[1], 0.0, za];
                 }
                 ends[lid] = b;
+                end_z[lid] = zb;
             }
         }
         if p.params.grid_mode == 2 {
@@ -353,8 +451,8 @@ pub fn evaluate(p: &Packed, cps: &[Vec2]) -> (PathResult, Vec<[f32; 3]>) {
             let seg = base + lid;
             let tau = carry + scan[lid];
             if seg < nseg {
-                flags |= check_point(p, ends[lid], tau);
-                trace[seg + 1] = [ends[lid][0], ends[lid][1], tau];
+                flags |= check_point(p, ends[lid], end_z[lid], tau);
+                trace[seg + 1] = [ends[lid][0], ends[lid][1], tau, end_z[lid]];
             }
         }
         carry += scan[WG - 1];
@@ -371,14 +469,14 @@ pub fn evaluate(p: &Packed, cps: &[Vec2]) -> (PathResult, Vec<[f32; 3]>) {
 
 /// `evaluate_walk` for one path: a time-varying grid's path in order, one invocation's
 /// work, with the trace the shader's debug mode writes.
-pub fn evaluate_walk(p: &Packed, cps: &[Vec2]) -> (PathResult, Vec<[f32; 3]>) {
+pub fn evaluate_walk(p: &Packed, cps: &[f32]) -> (PathResult, Vec<[f32; 4]>) {
     let nseg = p.params.n_segments;
     let mut trace = Vec::with_capacity(nseg as usize + 1);
     let mut fl = 0u32;
     let mut tau = 0.0f32;
     let mut a = spline_point(p, cps, 0);
-    fl |= check_point(p, a, 0.0);
-    trace.push([a[0], a[1], 0.0]);
+    fl |= check_point(p, a, 0.0, 0.0);
+    trace.push([a[0], a[1], 0.0, 0.0]);
     for seg in 0..nseg {
         let b = spline_point(p, cps, seg + 1);
         let m = mid(a, b);
@@ -396,8 +494,8 @@ pub fn evaluate_walk(p: &Packed, cps: &[Vec2]) -> (PathResult, Vec<[f32; 3]>) {
             t = 0.0;
         }
         tau += t;
-        fl |= check_point(p, b, tau);
-        trace.push([b[0], b[1], tau]);
+        fl |= check_point(p, b, 0.0, tau);
+        trace.push([b[0], b[1], tau, 0.0]);
         a = b;
     }
     (
@@ -411,7 +509,7 @@ pub fn evaluate_walk(p: &Packed, cps: &[Vec2]) -> (PathResult, Vec<[f32; 3]>) {
 
 /// The entry point the GPU evaluator dispatches for this scenario: `evaluate_walk` on a
 /// time-varying grid, `evaluate` otherwise.
-pub fn evaluate_dispatched(p: &Packed, cps: &[Vec2]) -> (PathResult, Vec<[f32; 3]>) {
+pub fn evaluate_dispatched(p: &Packed, cps: &[f32]) -> (PathResult, Vec<[f32; 4]>) {
     if p.params.grid_mode == crate::evaluation::gpu::layout::GRID_UNSTEADY {
         evaluate_walk(p, cps)
     } else {
@@ -419,18 +517,24 @@ pub fn evaluate_dispatched(p: &Packed, cps: &[Vec2]) -> (PathResult, Vec<[f32; 3
     }
 }
 
-/// Control points (cells, absolute, `x, y` pairs) relative to S in f32, as the shader
-/// reads them.
-pub fn relative(start: [f64; 2], cps: &[f64]) -> Vec<Vec2> {
-    cps.chunks_exact(2)
-        .map(|c| [(c[0] - start[0]) as f32, (c[1] - start[1]) as f32])
+/// Control points (cells, absolute, `dims` coordinates each) relative to S in f32, as the
+/// shader reads them (a depth as it is).
+pub fn relative(start: [f64; 2], cps: &[f64], dims: usize) -> Vec<f32> {
+    cps.chunks_exact(dims)
+        .flat_map(|c| {
+            let z = if dims == 3 { c[2] as f32 } else { 0.0 };
+            [(c[0] - start[0]) as f32, (c[1] - start[1]) as f32, z]
+                .into_iter()
+                .take(dims)
+        })
         .collect()
 }
 
 /// The port's evaluation of `m` control points (cells, absolute), as the GPU evaluator
 /// would return it.
 pub fn evaluate_cells(p: &Packed, start: [f64; 2], cps: &[f64]) -> crate::evaluation::Evaluation {
-    crate::evaluation::gpu::pack::to_evaluation(&evaluate_dispatched(p, &relative(start, cps)).0)
+    let rel = relative(start, cps, p.params.dims as usize);
+    crate::evaluation::gpu::pack::to_evaluation(&evaluate_dispatched(p, &rel).0)
 }
 
 #[cfg(test)]
@@ -469,7 +573,7 @@ mod tests {
             c[0] += 3.0 * (j as f64 * 0.7).sin();
         }
         let reference = trace(&ctx, &cps);
-        let (r, tr) = evaluate(&p, &relative(s.start, &cps));
+        let (r, tr) = evaluate(&p, &relative(s.start, &cps, 2));
         let times = reference.times_s.as_ref().unwrap();
         assert_eq!(tr.len(), reference.points.len());
         for (k, (q, want)) in tr.iter().zip(&reference.points).enumerate() {
@@ -523,7 +627,7 @@ mod tests {
             assert_eq!(e.failure, reference.evaluation.failure, "{name}");
             // The tiled walk (a workgroup per path) times the same path as the per-path one
             // to f32 rounding: the sums differ only in grouping.
-            let rel = relative(s.start, &cps);
+            let rel = relative(s.start, &cps, 2);
             let (tiled, walked) = (evaluate(&p, &rel).0, evaluate_walk(&p, &rel).0);
             assert_eq!(tiled.flags, walked.flags, "{name}");
             let d = (tiled.travel_time_s - walked.travel_time_s).abs();
@@ -536,6 +640,91 @@ mod tests {
                 reference.evaluation.travel_time_s.unwrap(),
             );
             assert!((a - b).abs() <= 1e-5 * b, "{name}: {a} vs {b}");
+        }
+    }
+
+    /// The port's 3-D stages against the f64 reference (MODEL.md §19): `paths` (cells,
+    /// `[x, y, z]` per point) agree on every point, depth and arrival time and on the
+    /// reason, or are near a limit; returns how many were excused.
+    fn agrees_in_3d(s: &crate::Scenario, cps: &[f64], what: &str) -> usize {
+        let ctx = Context::new(s);
+        let p = pack(&s.current, &ctx);
+        assert_eq!(p.params.dims, 3);
+        let m3 = 3 * s.path.control_points;
+        let mut excused = 0;
+        for (i, path) in cps.chunks_exact(m3).enumerate() {
+            let reference = trace(&ctx, path);
+            let (r, tr) = evaluate(&p, &relative(s.start, path, 3));
+            let e = crate::evaluation::gpu::pack::to_evaluation(&r);
+            let same_reason = e.failure == reference.evaluation.failure;
+            let same_time = match (e.travel_time_s, reference.evaluation.travel_time_s) {
+                (Some(a), Some(b)) => (a - b).abs() <= 1e-4 * b,
+                (None, None) => true,
+                _ => false,
+            };
+            if !(same_reason && same_time) {
+                let mg = crate::evaluation::cpu::margins(&ctx, path);
+                assert!(
+                    mg.near_a_limit(),
+                    "{what} path {i}: {e:?} vs {reference:?} {mg:?}"
+                );
+                excused += 1;
+                continue;
+            }
+            let depths = reference.depths_m.as_ref().unwrap();
+            for (k, (q, want)) in tr.iter().zip(&reference.points).enumerate() {
+                let got = [q[0] as f64 + s.start[0], q[1] as f64 + s.start[1]];
+                assert!(
+                    (got[0] - want[0]).abs() < 1e-4 && (got[1] - want[1]).abs() < 1e-4,
+                    "{what} path {i} point {k}: {got:?} vs {want:?}"
+                );
+                assert!(
+                    (q[3] as f64 - depths[k]).abs() < 1e-3,
+                    "{what} path {i} depth {k}"
+                );
+            }
+            if let Some(times) = &reference.times_s {
+                for (k, (q, t)) in tr.iter().zip(times).enumerate() {
+                    assert!(
+                        (q[2] as f64 - t).abs() <= 1e-4 * t.max(1.0),
+                        "{what} path {i} tau {k}"
+                    );
+                }
+            }
+        }
+        excused
+    }
+
+    #[test]
+    fn the_port_agrees_with_the_f64_reference_in_3d() {
+        // The independent Python reading's 40 paths meet every reason of a 3-D analytic
+        // scenario (feasible, collision, too_steep, out_of_domain, current_too_strong).
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/depth");
+        let s = crate::Scenario::load(&dir.join("reference.toml")).unwrap();
+        let text = std::fs::read_to_string(dir.join("reference.paths.json")).unwrap();
+        let cps = crate::evaluation::wire::parse_paths(&text, &dir, 5, 3).unwrap();
+        let excused = agrees_in_3d(&s, &cps, "reference");
+        assert!(excused <= 1, "{excused} of 40 excused");
+        // deep-route: random populations of every scheme (depth genes, the decay, the shallow
+        // and deep obstacles).
+        let s = bundled("deep-route");
+        for (k, scheme) in [
+            crate::model::schemes::Scheme::Fs,
+            crate::model::schemes::Scheme::Cc,
+            crate::model::schemes::Scheme::Asd { per_annulus: 1 },
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            use rand::SeedableRng;
+            let enc = crate::model::schemes::Encoding::new(&s, scheme).unwrap();
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3 + k as u64);
+            let mut genes = vec![0.0; 64 * enc.genes()];
+            enc.random_genes(&mut rng, &mut genes);
+            let mut pts = vec![0.0; 64 * 3 * s.path.control_points];
+            enc.to_points(&genes, &mut pts);
+            let excused = agrees_in_3d(&s, &pts, &format!("deep-route {scheme:?}"));
+            assert!(excused <= 2, "{scheme:?}: {excused} of 64 excused");
         }
     }
 }

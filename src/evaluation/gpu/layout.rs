@@ -11,6 +11,8 @@ pub const OUT_OF_DOMAIN: u32 = 2;
 pub const COLLISION: u32 = 4;
 /// A segment midpoint over land (MODEL.md §15).
 pub const LAND: u32 = 8;
+/// A 3-D segment steeper than the vehicle's pitch limit (MODEL.md §19).
+pub const TOO_STEEP: u32 = 16;
 
 /// `Params::grid_mode`: no grid, a steady one, one that varies in time.
 pub const GRID_NONE: u32 = 0;
@@ -48,9 +50,23 @@ pub struct Params {
     pub grid_ny: u32,
     pub grid_frames: u32,
     pub grid_mode: u32,
+    /// Coordinates per control point: 2, or 3 in a 3-D scenario (MODEL.md §19).
+    pub dims: u32,
+    /// `1 / H`, per metre, of the analytic current's decay `exp(-z / H)`; 0 for none.
+    pub inv_decay: f32,
+    /// `tan(max_pitch)^2`, what `too_steep` compares with.
+    pub tan2_pitch: f32,
+    /// The sea floor (the domain's bottom), metres.
+    pub depth_m: f32,
+    /// The depths of S and D, metres.
+    pub start_z: f32,
+    pub goal_z: f32,
+    pub _pad3: [f32; 2],
 }
 
-const _: () = assert!(size_of::<Params>() == 96);
+const _: () = assert!(size_of::<Params>() == 128);
+const _: () = assert!(offset_of!(Params, dims) == 96);
+const _: () = assert!(offset_of!(Params, start_z) == 112);
 const _: () = assert!(offset_of!(Params, grid_nx) == 80);
 const _: () = assert!(offset_of!(Params, speed2) == 32);
 const _: () = assert!(offset_of!(Params, goal) == 48);
@@ -87,7 +103,10 @@ pub struct Obstacle {
     pub vy: f32,
     pub r0: f32,
     pub growth: f32,
-    pub _pad: [f32; 2],
+    /// The depths (metres) between which a 3-D obstacle stands; one without a depth range
+    /// spans `[-f32::MAX, f32::MAX]`. Unread in 2-D.
+    pub z_top: f32,
+    pub z_bottom: f32,
 }
 
 const _: () = assert!(size_of::<Obstacle>() == 32);

@@ -38,6 +38,7 @@ use dispatch::DispatchChunk;
 use layout::WORKGROUP_SIZE;
 use pack::to_evaluation;
 use pipeline::Pipeline;
+pub use trace::GpuTrace;
 
 /// A WGSL stage: its file, entry point and workgroup size.
 pub struct ShaderInfo {
@@ -77,10 +78,10 @@ pub enum GpuError {
     #[error("GPU error: {0}")]
     Device(String),
     #[error(
-        "the GPU evaluator takes 2-D scenarios only for now; a 3-D scenario (domain.depth_m, \
-         MODEL.md §19) runs on --backend cpu"
+        "the GPU evaluator does not read z-level grids in 3-D yet (current.grid with \
+         domain.depth_m, MODEL.md §19); such a scenario runs on --backend cpu"
     )]
-    ThreeD,
+    ThreeDGrid,
     #[error("the GPU device was lost: {0}")]
     Lost(String),
     #[error("the GPU did not finish within {0:?}")]
@@ -121,6 +122,8 @@ pub struct GpuEvaluator {
     max_workgroups: u32,
     start: [f64; 2],
     m: usize,
+    /// Coordinates per control point: 2, or 3 in a 3-D scenario.
+    dims: usize,
     adapter: wgpu::AdapterInfo,
     /// Submit-to-done seconds of the last `run`.
     device_s: f64,
@@ -155,8 +158,8 @@ impl GpuEvaluator {
         ctx: &Context,
         choice: AdapterChoice,
     ) -> Result<GpuEvaluator, GpuError> {
-        if ctx.depth.is_some() {
-            return Err(GpuError::ThreeD);
+        if ctx.levels.is_some() {
+            return Err(GpuError::ThreeDGrid);
         }
         let opened = adapter::open(choice)?;
         let device = opened.device;
@@ -164,7 +167,7 @@ impl GpuEvaluator {
         let scene = ScenarioBuffers::new(&device, &packed);
         let pipeline = Pipeline::new(&device);
         let limits = opened.limits;
-        let bytes_per_path = (ctx.m * 8).max(8) as u64;
+        let bytes_per_path = (ctx.m.max(1) * 4 * ctx.dims()) as u64;
         let by_binding = (limits.max_storage_buffer_binding_size / bytes_per_path) as usize;
         let max_paths_per_dispatch = (by_binding / PATH_ALIGN).max(1) * PATH_ALIGN;
         let ev = GpuEvaluator {
@@ -181,6 +184,7 @@ impl GpuEvaluator {
             max_workgroups: limits.max_compute_workgroups_per_dimension,
             start: ctx.start,
             m: ctx.m,
+            dims: ctx.dims(),
             adapter: opened.info,
             device_s: 0.0,
             health: opened.health,
@@ -217,6 +221,12 @@ impl GpuEvaluator {
         self
     }
 
+    /// Bytes of one path's control points on the device (at least 4, so that no binding of
+    /// an `m = 0` scenario is empty).
+    fn path_bytes(&self) -> usize {
+        self.m.max(1) * 4 * self.dims
+    }
+
     /// Dispatches needed for `paths` paths.
     pub fn dispatches_for(&self, paths: usize) -> usize {
         paths.div_ceil(self.max_paths_per_dispatch)
@@ -246,11 +256,20 @@ impl Evaluator for GpuEvaluator {
 
     fn set_scenario(&mut self, scenario: &Scenario) -> Result<(), EvalError> {
         check_rebind(self.m, scenario)?;
-        if scenario.depth.is_some() {
-            return Err(GpuError::ThreeD.into());
+        let ctx = Context::new(scenario);
+        if ctx.levels.is_some() {
+            return Err(GpuError::ThreeDGrid.into());
+        }
+        if ctx.dims() != self.dims {
+            return Err(GpuError::Device(format!(
+                "cannot rebind a {}-D evaluator to a {}-D scenario",
+                self.dims,
+                ctx.dims()
+            ))
+            .into());
         }
         self.health.check()?;
-        let packed = pack::pack(&scenario.current, &Context::new(scenario));
+        let packed = pack::pack(&scenario.current, &ctx);
         if !self.scene.overwrite(&self.queue, &packed) {
             self.scene = ScenarioBuffers::new(&self.device, &packed);
             // The bind groups name the old buffers.
@@ -267,7 +286,7 @@ impl Evaluator for GpuEvaluator {
     }
 
     fn evaluate(&mut self, cps: &[f64], out: &mut [Evaluation]) -> Result<(), EvalError> {
-        check_buffer(cps, out.len(), self.m, 2)?;
+        check_buffer(cps, out.len(), self.m, self.dims)?;
         if out.is_empty() {
             return Ok(());
         }

@@ -105,6 +105,16 @@ pub fn pack(source: &CurrentSource, ctx: &Context) -> Packed {
         grid_ny,
         grid_frames,
         grid_mode,
+        dims: ctx.dims() as u32,
+        inv_decay: ctx
+            .depth
+            .and_then(|d| d.decay_m)
+            .map_or(0.0, |h| (1.0 / h) as f32),
+        tan2_pitch: ctx.depth.map_or(0.0, |d| d.tan_pitch().powi(2) as f32),
+        depth_m: ctx.depth.map_or(0.0, |d| d.depth_m as f32),
+        start_z: ctx.depth.map_or(0.0, |d| d.start_m as f32),
+        goal_z: ctx.depth.map_or(0.0, |d| d.goal_m as f32),
+        _pad3: [0.0; 2],
     };
     let mut vortices: Vec<layout::Vortex> = source
         .vortices
@@ -125,6 +135,9 @@ pub fn pack(source: &CurrentSource, ctx: &Context) -> Packed {
         .iter()
         .map(|o| {
             let c = rel(o.center);
+            let [z_top, z_bottom] = o
+                .depth_m
+                .map_or([-f32::MAX, f32::MAX], |z| z.map(|x| x as f32));
             layout::Obstacle {
                 cx: c[0],
                 cy: c[1],
@@ -132,7 +145,8 @@ pub fn pack(source: &CurrentSource, ctx: &Context) -> Packed {
                 vy: o.velocity[1] as f32,
                 r0: o.radius0 as f32,
                 growth: o.growth as f32,
-                _pad: [0.0; 2],
+                z_top,
+                z_bottom,
             }
         })
         .collect();
@@ -153,12 +167,14 @@ pub fn pack(source: &CurrentSource, ctx: &Context) -> Packed {
     }
 }
 
-/// Coordinates per leaf of the parallel conversion: a leaf's f32 copy (16 KiB) stays in L1
-/// before it goes to the mapped memory in one copy.
-const LEAF: usize = 4096;
+/// Coordinates per leaf of the parallel conversion: a leaf's f32 copy (24 KiB) stays in L1
+/// before it goes to the mapped memory in one copy; a multiple of 2 and 3, so that a leaf
+/// holds whole control points in 2-D and 3-D.
+const LEAF: usize = 6144;
 
-/// `dst[i] = (cps[i] - start[i % 2]) as f32`, leaf by leaf over the rayon pool.
-pub fn write_relative(dst: wgpu::WriteOnly<'_, [u8]>, cps: &[f64], start: [f64; 2]) {
+/// `dst[i] = (cps[i] - start[i % dims]) as f32` for x and y; a 3-D point's depth (metres) as
+/// it is. Leaf by leaf over the rayon pool.
+pub fn write_relative(dst: wgpu::WriteOnly<'_, [u8]>, cps: &[f64], start: [f64; 2], dims: usize) {
     let (leaves, rest) = dst.into_chunks::<{ LEAF * 4 }>();
     // Sized leaves are `Send`; the slice of them is not, hence the Vec (one per generation).
     let leaves: Vec<wgpu::WriteOnly<'_, [u8; LEAF * 4]>> = leaves.into_iter().collect();
@@ -166,15 +182,18 @@ pub fn write_relative(dst: wgpu::WriteOnly<'_, [u8]>, cps: &[f64], start: [f64; 
     leaves
         .into_par_iter()
         .zip(full.par_chunks(LEAF))
-        .for_each(|(d, c)| write_leaf(d.into(), c, start));
-    write_leaf(rest, tail, start);
+        .for_each(|(d, c)| write_leaf(d.into(), c, start, dims));
+    write_leaf(rest, tail, start, dims);
 }
 
-fn write_leaf(mut dst: wgpu::WriteOnly<'_, [u8]>, cps: &[f64], start: [f64; 2]) {
+fn write_leaf(mut dst: wgpu::WriteOnly<'_, [u8]>, cps: &[f64], start: [f64; 2], dims: usize) {
     let mut leaf = [0f32; LEAF];
-    for (q, p) in leaf.chunks_exact_mut(2).zip(cps.chunks_exact(2)) {
+    for (q, p) in leaf.chunks_exact_mut(dims).zip(cps.chunks_exact(dims)) {
         q[0] = (p[0] - start[0]) as f32;
         q[1] = (p[1] - start[1]) as f32;
+        if dims == 3 {
+            q[2] = p[2] as f32;
+        }
     }
     dst.copy_from_slice(bytemuck::cast_slice(&leaf[..cps.len()]));
 }
@@ -186,6 +205,8 @@ pub fn to_evaluation(r: &PathResult) -> Evaluation {
         Some(Failure::Land)
     } else if r.flags & layout::INFEASIBLE != 0 {
         Some(Failure::CurrentTooStrong)
+    } else if r.flags & layout::TOO_STEEP != 0 {
+        Some(Failure::TooSteep)
     } else if r.flags & layout::OUT_OF_DOMAIN != 0 {
         Some(Failure::OutOfDomain)
     } else if r.flags & layout::COLLISION != 0 {
@@ -195,8 +216,11 @@ pub fn to_evaluation(r: &PathResult) -> Evaluation {
     };
     Evaluation {
         cost_s: if failure.is_none() { t } else { f64::INFINITY },
-        travel_time_s: (!matches!(failure, Some(Failure::CurrentTooStrong | Failure::Land)))
-            .then_some(t),
+        travel_time_s: (!matches!(
+            failure,
+            Some(Failure::CurrentTooStrong | Failure::Land | Failure::TooSteep)
+        ))
+        .then_some(t),
         failure,
     }
 }

@@ -5,10 +5,21 @@ use super::dispatch::TIMEOUT;
 use super::{GpuError, GpuEvaluator};
 use crate::evaluation::{EvalError, check_buffer};
 
+/// One path as the shader computed it, point by point.
+#[derive(Debug, Clone)]
+pub struct GpuTrace {
+    /// Path points, cells, absolute.
+    pub points: Vec<[f64; 2]>,
+    /// Arrival time at each point, s.
+    pub times_s: Vec<f64>,
+    /// Each point's depth, metres (all 0 in 2-D).
+    pub depths_m: Vec<f64>,
+}
+
 impl GpuEvaluator {
-    /// Path points (cells, absolute) and arrival times of one path.
-    pub fn trace(&mut self, cps: &[f64]) -> Result<(Vec<[f64; 2]>, Vec<f64>), EvalError> {
-        check_buffer(cps, 1, self.m, 2)?;
+    /// Path points, arrival times and depths of one path.
+    pub fn trace(&mut self, cps: &[f64]) -> Result<GpuTrace, EvalError> {
+        check_buffer(cps, 1, self.m, self.dims)?;
         self.upload(cps)?;
         let n_points = self.params.n_points as u64;
         let trace = self.device.create_buffer(&wgpu::BufferDescriptor {
@@ -52,7 +63,10 @@ impl GpuEvaluator {
             .iter()
             .map(|q| [q[0] as f64 + self.start[0], q[1] as f64 + self.start[1]])
             .collect();
-        let times = raw.iter().map(|q| q[2] as f64).collect();
-        Ok((points, times))
+        Ok(GpuTrace {
+            points,
+            times_s: raw.iter().map(|q| q[2] as f64).collect(),
+            depths_m: raw.iter().map(|q| q[3] as f64).collect(),
+        })
     }
 }

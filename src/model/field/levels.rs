@@ -55,6 +55,31 @@ impl Levels {
         }
     }
 
+    /// How close `(p, z)` comes to a change of [`Levels::is_land`], in cell widths (MODEL.md
+    /// §12's margins): the bracketing levels' land margins (and, near land, the distance to
+    /// the nearest level, where the bracketing levels change), and the distance to the
+    /// deepest level (metres over `cell_m`), below which is the floor.
+    pub fn land_margin(&self, p: [f64; 2], z: f64, cell_m: f64) -> f64 {
+        let to = |d: f64| (z - d).abs() / cell_m;
+        let floor = to(self.depths_m[self.depths_m.len() - 1]);
+        let Some((a, b, _)) = self.bracket(z) else {
+            return floor;
+        };
+        let land = self.grids[a]
+            .land_margin(p)
+            .min(self.grids[b].land_margin(p));
+        if land.is_finite() {
+            let level = self
+                .depths_m
+                .iter()
+                .map(|&d| to(d))
+                .fold(f64::INFINITY, f64::min);
+            land.min(level).min(floor)
+        } else {
+            floor
+        }
+    }
+
     pub fn is_steady(&self) -> bool {
         self.grids.iter().all(|g| g.is_steady())
     }
