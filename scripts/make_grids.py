@@ -312,25 +312,29 @@ ZLEVEL_SPEEDS = [1.5, 1.0, 0.5, 0.0]
 ZLEVEL_TURN_DEG = [0.0, 30.0, 60.0, 90.0]
 
 
-def write_zlevel():
+def write_zlevel(name="zlevel", hours=(0.0,)):
     """zlevel.nc: a z-level grid for 3-D scenarios (MODEL.md §19) over the paper's 100 x 100
     km domain: four levels (0, 100, 200, 400 m, positive down), on each a uniform current
     that weakens and turns with depth (1.5 m/s east at the surface, 1.0 at 30 degrees, 0.5
     at 60, none at 400 m), and a sea floor that rises eastwards: the 400 m level is land
     from x = 60 km, the 200 m level from x = 80 km (missing values, as a model writes
-    them), so a deep path to the east meets the floor."""
+    them), so a deep path to the east meets the floor.
+
+    With several `hours` (zlevel-tide.nc), frame n's current is level k's scaled by
+    1 + 0.5 sin(2 pi h / 12) and turned a further 15 degrees per frame, so each segment's
+    current depends on when the vehicle passes it as well as how deep."""
     xs = np.arange(0.0, 101000.0, 5000.0)
     ys = np.arange(0.0, 101000.0, 5000.0)
-    path = os.path.join(ROOT, "tests", "data", "grids", "zlevel.nc")
+    path = os.path.join(ROOT, "tests", "data", "grids", name + ".nc")
     X, _ = np.meshgrid(xs, ys)
     with Dataset(path, "w", format="NETCDF4") as nc:
-        nc.createDimension("time", 1)
+        nc.createDimension("time", len(hours))
         nc.createDimension("depth", len(ZLEVEL_DEPTHS))
         nc.createDimension("y", len(ys))
         nc.createDimension("x", len(xs))
         t = nc.createVariable("time", "f8", ("time",))
         t.units = "seconds since 2026-12-14 00:00:00"
-        t[:] = [0.0]
+        t[:] = [3600.0 * h for h in hours]
         d = nc.createVariable("depth", "f8", ("depth",))
         d.units = "m"
         d.positive = "down"
@@ -339,17 +343,21 @@ def write_zlevel():
         nc["x"].units = "m"
         nc.createVariable("y", "f8", ("y",))[:] = ys
         nc["y"].units = "m"
-        for name, comp in (("u", 0), ("v", 1)):
-            var = nc.createVariable(name, "f8", ("time", "depth", "y", "x"), fill_value=-9999.0)
+        for name_, comp in (("u", 0), ("v", 1)):
+            var = nc.createVariable(name_, "f8", ("time", "depth", "y", "x"), fill_value=-9999.0)
             var.units = "m/s"
-            for k, (z, sp, a) in enumerate(zip(ZLEVEL_DEPTHS, ZLEVEL_SPEEDS, ZLEVEL_TURN_DEG)):
-                c = sp * (math.cos(math.radians(a)) if comp == 0 else math.sin(math.radians(a)))
-                level = np.ma.masked_array(np.full(X.shape, c), mask=np.zeros(X.shape, bool))
-                if z >= 400.0:
-                    level.mask |= X >= 60000.0
-                if z >= 200.0:
-                    level.mask |= X >= 80000.0
-                var[0, k] = level
+            for n, h in enumerate(hours):
+                scale = 1.0 + 0.5 * math.sin(2.0 * math.pi * h / 12.0) if len(hours) > 1 else 1.0
+                turn = 15.0 * n
+                for k, (z, sp, a) in enumerate(zip(ZLEVEL_DEPTHS, ZLEVEL_SPEEDS, ZLEVEL_TURN_DEG)):
+                    ang = math.radians(a + turn)
+                    c = scale * sp * (math.cos(ang) if comp == 0 else math.sin(ang))
+                    level = np.ma.masked_array(np.full(X.shape, c), mask=np.zeros(X.shape, bool))
+                    if z >= 400.0:
+                        level.mask |= X >= 60000.0
+                    if z >= 200.0:
+                        level.mask |= X >= 80000.0
+                    var[n, k] = level
     print("wrote", path, os.path.getsize(path), "bytes")
 
 
@@ -628,6 +636,7 @@ if __name__ == "__main__":
     write_tidal()
     write_tide_uniform()
     write_zlevel()
+    write_zlevel("zlevel-tide", hours=[3.0 * n for n in range(9)])
     write_mapped("norkyst", NORKYST, (5.0, 60.0), east_north=False)
     write_mapped("lcc-east", LCC, (-75.0, 40.0), east_north=True)
     write_mapped_bad()

@@ -32,7 +32,10 @@
 //   depths (`spline_depth`), scales the analytic current at the midpoint by exp(-z / H),
 //   times the segment along its 3-D direction (`segment_time3`), flags the pitch limit
 //   (`too_steep`), and tests the end point against the floor and each obstacle's depth
-//   range. A 2-D scenario has depth 0 everywhere, a floor at 0 and obstacles spanning every
+//   range. A z-level grid (params.grid_levels levels) is sampled at the midpoint's depth
+//   (`levels_sample`: the two bracketing levels, linear between them; land where either has
+//   a land corner, or below the deepest), in `time_segment3`, which also flags its land.
+//   A 2-D scenario has depth 0 everywhere, a floor at 0 and obstacles spanning every
 //   depth, so the depth tests in `check_point` always pass there.
 //
 // Its CPU port is `src/evaluation/gpu/evaluate_wgsl.rs`: every function here has a twin of the same name there
@@ -94,7 +97,10 @@ struct Params {
     depth_m: f32,
     start_z: f32,
     goal_z: f32,
-    _pad3: vec2<f32>,
+    // A z-level grid in 3-D: its level count (0 otherwise) and where in `grid` its depths
+    // (metres) begin, the levels after the first following them.
+    grid_levels: u32,
+    levels_base: u32,
 }
 
 struct Vortex {
@@ -136,7 +142,9 @@ struct PathResult {
 @group(0) @binding(7) var<storage, read_write> trace: array<vec4<f32>>;
 // [x nodes | y nodes | frame times | (u, v) per frame, row, node | land per cell (0 or 1)];
 // curvilinear: every node's x, then every node's y, ..., land, then the buckets (u32 bits):
-// counts along x and y, each bucket's first quadrilateral, the quadrilaterals.
+// counts along x and y, each bucket's first quadrilateral, the quadrilaterals. A z-level
+// grid in 3-D: its first level is that grid; at params.levels_base follow the levels'
+// depths (m), then each further level's (u, v) frames and land flags.
 @group(0) @binding(8) var<storage, read> grid: array<f32>;
 
 var<workgroup> scan: array<f32, WG>;
@@ -144,6 +152,8 @@ var<workgroup> scan: array<f32, WG>;
 var<workgroup> seg_a: array<vec2<f32>, WG>;
 var<workgroup> seg_b: array<vec2<f32>, WG>;
 var<workgroup> seg_c: array<vec2<f32>, WG>;
+// And, in 3-D, its end depths.
+var<workgroup> seg_z: array<vec2<f32>, WG>;
 var<workgroup> flags: atomic<u32>;
 var<workgroup> carry: f32;
 
@@ -319,36 +329,51 @@ fn curvi_locate(q: vec2<f32>) -> Quad {
     return Quad(0u, 0.0, 0u, 0.0, false);
 }
 
-// The grid's current at p (relative to S) at time t, bilinear in space, linear in time,
-// points clamped to the domain; z = 1 over land, where the current is undefined (and, on
-// a curvilinear grid, in no cell).
-fn grid_sample(p: vec2<f32>, t: f32) -> vec3<f32> {
+// The grid cell holding p (relative to S, clamped to the domain) and the fractions across
+// it; found = false where none holds it (on a curvilinear grid).
+fn grid_cell(p: vec2<f32>) -> Quad {
+    let q = clamp(p, params.domain_lo, params.domain_hi);
+    if (params.grid_curvi == 1u) {
+        return curvi_locate(q);
+    }
+    let cx = grid_locate(0u, params.grid_nx, q.x);
+    let cy = grid_locate(params.grid_nx, params.grid_ny, q.y);
+    return Quad(cx.i, cx.f, cy.i, cy.f, true);
+}
+
+// Offset in `grid` of the nodes' geometry's end: the frame times start there.
+fn grid_geo() -> u32 {
+    let nx = params.grid_nx;
+    let ny = params.grid_ny;
+    return select(nx + ny, 2u * nx * ny, params.grid_curvi == 1u);
+}
+
+// Offset in `grid` of depth level k's (u, v) frames, its land flags right after them: level
+// 0 where a 2-D grid has them, the others after the depths at `levels_base`.
+fn level_uv(k: u32) -> u32 {
     let nx = params.grid_nx;
     let ny = params.grid_ny;
     let nt = params.grid_frames;
-    let q = clamp(p, params.domain_lo, params.domain_hi);
-    var cx: Cell;
-    var cy: Cell;
-    var geo = nx + ny;
-    if (params.grid_curvi == 1u) {
-        geo = 2u * nx * ny;
-        let c = curvi_locate(q);
-        if (!c.found) {
-            return vec3<f32>(0.0, 0.0, 1.0);
-        }
-        cx = Cell(c.i, c.fx);
-        cy = Cell(c.j, c.fy);
-    } else {
-        cx = grid_locate(0u, nx, q.x);
-        cy = grid_locate(nx, ny, q.y);
+    if (k == 0u) {
+        return grid_geo() + nt;
     }
-    let uv0 = geo + nt;
+    let block = 2u * nt * nx * ny + (nx - 1u) * (ny - 1u);
+    return params.levels_base + params.grid_levels + (k - 1u) * block;
+}
+
+// Level `level`'s current in cell c at time t, bilinear in space, linear in time; z = 1
+// where the cell has a land corner, where the current is undefined.
+fn grid_values(c: Quad, t: f32, level: u32) -> vec3<f32> {
+    let nx = params.grid_nx;
+    let ny = params.grid_ny;
+    let nt = params.grid_frames;
+    let uv0 = level_uv(level);
     let land = uv0 + 2u * nt * nx * ny;
-    if (grid[land + cy.i * (nx - 1u) + cx.i] != 0.0) {
+    if (grid[land + c.j * (nx - 1u) + c.i] != 0.0) {
         return vec3<f32>(0.0, 0.0, 1.0);
     }
     // Frames bracketing t; the nearest holds outside.
-    let t0 = geo;
+    let t0 = grid_geo();
     var k0 = 0u;
     var k1 = 0u;
     var w = 0.0;
@@ -357,13 +382,13 @@ fn grid_sample(p: vec2<f32>, t: f32) -> vec3<f32> {
             k0 = nt - 1u;
             k1 = nt - 1u;
         } else {
-            let c = grid_locate(t0, nt, t);
-            k0 = c.i;
-            k1 = c.i + 1u;
-            w = c.f;
+            let f = grid_locate(t0, nt, t);
+            k0 = f.i;
+            k1 = f.i + 1u;
+            w = f.f;
         }
     }
-    let n00 = cy.i * nx + cx.i;
+    let n00 = c.j * nx + c.i;
     var v = vec2<f32>(0.0, 0.0);
     for (var s = 0u; s < 2u; s++) {
         let k = select(k0, k1, s == 1u);
@@ -377,11 +402,70 @@ fn grid_sample(p: vec2<f32>, t: f32) -> vec3<f32> {
         let v10 = vec2<f32>(grid[b + 2u], grid[b + 3u]);
         let v01 = vec2<f32>(grid[r], grid[r + 1u]);
         let v11 = vec2<f32>(grid[r + 2u], grid[r + 3u]);
-        let lo = (1.0 - cx.f) * v00 + cx.f * v10;
-        let up = (1.0 - cx.f) * v01 + cx.f * v11;
-        v += ws * ((1.0 - cy.f) * lo + cy.f * up);
+        let lo = (1.0 - c.fx) * v00 + c.fx * v10;
+        let up = (1.0 - c.fx) * v01 + c.fx * v11;
+        v += ws * ((1.0 - c.fy) * lo + c.fy * up);
     }
     return vec3<f32>(v, 0.0);
+}
+
+// The grid's current at p (relative to S) at time t, points clamped to the domain; z = 1
+// over land (and, on a curvilinear grid, in no cell).
+fn grid_sample(p: vec2<f32>, t: f32) -> vec3<f32> {
+    let c = grid_cell(p);
+    if (!c.found) {
+        return vec3<f32>(0.0, 0.0, 1.0);
+    }
+    return grid_values(c, t, 0u);
+}
+
+// The z-level grid's two levels about depth z and the second's weight: (0, 0, 0) above the
+// first level, found = false below the last (MODEL.md §19).
+struct Bracket {
+    a: u32,
+    b: u32,
+    w: f32,
+    found: bool,
+}
+
+fn level_bracket(z: f32) -> Bracket {
+    let n = params.grid_levels;
+    let d = params.levels_base;
+    if (z <= grid[d]) {
+        return Bracket(0u, 0u, 0.0, true);
+    }
+    // Levels at or above z (partition_point; a model has tens of levels).
+    var k = 0u;
+    while (k < n && grid[d + k] <= z) {
+        k++;
+    }
+    if (k == n) {
+        return Bracket(n - 1u, n - 1u, 0.0, z == grid[d + n - 1u]);
+    }
+    let lo = grid[d + k - 1u];
+    return Bracket(k - 1u, k, (z - lo) / (grid[d + k] - lo), true);
+}
+
+// A z-level grid's current at p, depth z, time t: linear in depth between the bracketing
+// levels; z = 1 where either has a land corner or below the deepest level: the sea floor.
+fn levels_sample(p: vec2<f32>, z: f32, t: f32) -> vec3<f32> {
+    let br = level_bracket(z);
+    if (!br.found) {
+        return vec3<f32>(0.0, 0.0, 1.0);
+    }
+    let c = grid_cell(p);
+    if (!c.found) {
+        return vec3<f32>(0.0, 0.0, 1.0);
+    }
+    let ga = grid_values(c, t, br.a);
+    if (ga.z != 0.0 || br.a == br.b) {
+        return ga;
+    }
+    let gb = grid_values(c, t, br.b);
+    if (gb.z != 0.0) {
+        return gb;
+    }
+    return vec3<f32>((1.0 - br.w) * ga.xy + br.w * gb.xy, 0.0);
 }
 
 // The vortex sum and background at p; with a steady grid, the grid too (a land point gets
@@ -402,15 +486,16 @@ fn current_at(p: vec2<f32>) -> vec2<f32> {
             c += vec2<f32>(-f * dy, f * dx);
         }
     }
-    if (params.grid_mode == 1u) {
+    if (params.grid_mode == 1u && params.grid_levels == 0u) {
         c += grid_sample(p, 0.0).xy;
     }
     return c;
 }
 
-// Whether the segment a -> b has its midpoint over land (any time).
+// Whether the segment a -> b has its midpoint over land (any time). A z-level grid's land
+// depends on the depth: `time_segment3` flags it.
 fn over_land(a: vec2<f32>, b: vec2<f32>) -> bool {
-    return params.grid_mode != 0u && grid_sample(0.5 * (a + b), 0.0).z != 0.0;
+    return params.grid_mode != 0u && params.grid_levels == 0u && grid_sample(0.5 * (a + b), 0.0).z != 0.0;
 }
 
 // Stage 2: time of the segment a -> b (MODEL.md §4) in the current c at its midpoint, or -1
@@ -465,24 +550,44 @@ fn too_steep(a: vec2<f32>, b: vec2<f32>, za: f32, zb: f32) -> bool {
     return dz * dz > dot(h, h) * params.tan2_pitch;
 }
 
-// A 3-D segment's flags and time: the current at the midpoint scaled by the decay, §19's
-// direction and the pitch limit. Time 0 where infeasible.
+// A 3-D segment's flags and time (0 where infeasible), entered at time t_start: the
+// analytic current c at the midpoint scaled by the decay, plus a z-level grid's at the
+// midpoint's depth (on a time-varying one, when the vehicle passes the midpoint: one
+// predictor step, MODEL.md §15), §19's direction and the pitch limit.
 struct Timed {
     t: f32,
     flags: u32,
 }
 
-fn time_segment3(a: vec2<f32>, b: vec2<f32>, za: f32, zb: f32, c: vec2<f32>) -> Timed {
+fn time_segment3(a: vec2<f32>, b: vec2<f32>, za: f32, zb: f32, c: vec2<f32>, t_start: f32) -> Timed {
     var fl = 0u;
     if (too_steep(a, b, za, zb)) {
         fl = TOO_STEEP;
     }
+    let zm = 0.5 * (za + zb);
     var cz = c;
     if (params.inv_decay != 0.0) {
-        cz *= exp(-0.5 * (za + zb) * params.inv_decay);
+        cz *= exp(-zm * params.inv_decay);
     }
-    let t = segment_time3(a, b, za, zb, cz);
-    if (t < 0.0) {
+    if (params.grid_levels == 0u) {
+        let t = segment_time3(a, b, za, zb, cz);
+        if (t < 0.0) {
+            return Timed(0.0, fl | INFEASIBLE);
+        }
+        return Timed(t, fl);
+    }
+    let m = 0.5 * (a + b);
+    let g0 = levels_sample(m, zm, t_start);
+    if (g0.z != 0.0) {
+        return Timed(0.0, fl | LAND | INFEASIBLE);
+    }
+    let t0 = segment_time3(a, b, za, zb, cz + g0.xy);
+    var t = t0;
+    if (params.grid_mode == 2u && t0 >= 0.0) {
+        let g = levels_sample(m, zm, t_start + 0.5 * t0);
+        t = segment_time3(a, b, za, zb, cz + g.xy);
+    }
+    if (t0 < 0.0 || t < 0.0) {
         return Timed(0.0, fl | INFEASIBLE);
     }
     return Timed(t, fl);
@@ -517,6 +622,13 @@ fn walk_tile(n: u32) {
     for (var j = 0u; j < n; j++) {
         let a = seg_a[j];
         let b = seg_b[j];
+        if (params.dims == 3u) {
+            let r = time_segment3(a, b, seg_z[j].x, seg_z[j].y, seg_c[j], carry + acc);
+            flag(r.flags);
+            acc += r.t;
+            scan[j] = acc;
+            continue;
+        }
         // One predictor step (MODEL.md §15): the time met at the start says when the
         // vehicle passes the midpoint; the current there and then times the segment.
         let m = 0.5 * (a + b);
@@ -572,8 +684,9 @@ fn evaluate(
                 seg_a[lid] = a;
                 seg_b[lid] = b;
                 seg_c[lid] = c;
+                seg_z[lid] = vec2<f32>(za, zb);
             } else if (params.dims == 3u) {
-                let r = time_segment3(a, b, za, zb, c);
+                let r = time_segment3(a, b, za, zb, c, 0.0);
                 flag(r.flags);
                 t = r.t;
             } else {
@@ -646,32 +759,42 @@ fn evaluate_walk(
     var fl = 0u;
     var tau = 0.0;
     var a = spline_point(path, 0u);
-    fl |= check_point(a, 0.0, 0.0);
+    var za = spline_depth(path, 0u);
+    fl |= check_point(a, za, 0.0);
     if (params.debug != 0u) {
-        trace[path * params.n_points] = vec4<f32>(a, 0.0, 0.0);
+        trace[path * params.n_points] = vec4<f32>(a, 0.0, za);
     }
     for (var seg = 0u; seg < params.n_segments; seg++) {
         let b = spline_point(path, seg + 1u);
+        let zb = spline_depth(path, seg + 1u);
         let m = 0.5 * (a + b);
         let c = current_at(m);
-        // Land does not depend on time: the first lookup is also `over_land`'s.
-        let g0 = grid_sample(m, tau);
-        if (g0.z != 0.0) {
-            fl |= LAND;
-        }
-        let t0 = segment_time(a, b, c + g0.xy);
-        let g = grid_sample(m, tau + 0.5 * max(t0, 0.0));
-        var t = segment_time(a, b, c + g.xy);
-        if (t0 < 0.0 || t < 0.0 || g0.z != 0.0) {
-            fl |= INFEASIBLE;
-            t = 0.0;
+        var t = 0.0;
+        if (params.dims == 3u) {
+            let r = time_segment3(a, b, za, zb, c, tau);
+            fl |= r.flags;
+            t = r.t;
+        } else {
+            // Land does not depend on time: the first lookup is also `over_land`'s.
+            let g0 = grid_sample(m, tau);
+            if (g0.z != 0.0) {
+                fl |= LAND;
+            }
+            let t0 = segment_time(a, b, c + g0.xy);
+            let g = grid_sample(m, tau + 0.5 * max(t0, 0.0));
+            t = segment_time(a, b, c + g.xy);
+            if (t0 < 0.0 || t < 0.0 || g0.z != 0.0) {
+                fl |= INFEASIBLE;
+                t = 0.0;
+            }
         }
         tau += t;
-        fl |= check_point(b, 0.0, tau);
+        fl |= check_point(b, zb, tau);
         if (params.debug != 0u) {
-            trace[path * params.n_points + seg + 1u] = vec4<f32>(b, tau, 0.0);
+            trace[path * params.n_points + seg + 1u] = vec4<f32>(b, tau, zb);
         }
         a = b;
+        za = zb;
     }
     results[path] = PathResult(tau, fl);
 }

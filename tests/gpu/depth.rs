@@ -80,6 +80,38 @@ pub fn parity_in_3d_on_depth_gene_populations_and_the_reference_paths() {
     assert!(excused <= 1, "reference: {excused} of 40 excused");
 }
 
+/// z-level grids (MODEL.md §19's lookups: bilinear per level, linear in depth, the 8-corner
+/// land rule): steady (zlevel) and time-varying (zlevel-tide: walked per path, and the
+/// tiled walk agreeing with it).
+pub fn parity_on_z_level_grids_steady_and_time_varying() {
+    for name in ["zlevel", "zlevel-tide"] {
+        let s =
+            Scenario::load(&testkit::root().join(format!("tests/data/grids/{name}.toml"))).unwrap();
+        for (k, scheme) in [Scheme::Fs, Scheme::Asd { per_annulus: 1 }]
+            .into_iter()
+            .enumerate()
+        {
+            let cps = population(&s, scheme, 200, 41 + k as u64);
+            let excused = assert_parity(&s, &cps, &format!("{name} {scheme:?}"));
+            assert!(excused <= 2, "{name} {scheme:?}: {excused} of 200 excused");
+        }
+    }
+    let s = Scenario::load(&testkit::root().join("tests/data/grids/zlevel-tide.toml")).unwrap();
+    let cps = population(&s, Scheme::Asd { per_annulus: 1 }, 128, 5);
+    let mut g = gpu(&s);
+    let mut walked = vec![Evaluation::UNEVALUATED; 128];
+    g.evaluate(&cps, &mut walked).unwrap();
+    g.set_tile_walk(true);
+    let mut tiled = vec![Evaluation::UNEVALUATED; 128];
+    g.evaluate(&cps, &mut tiled).unwrap();
+    for (i, (a, b)) in walked.iter().zip(&tiled).enumerate() {
+        assert_eq!(a.failure, b.failure, "path {i}");
+        if let (Some(x), Some(y)) = (a.travel_time_s, b.travel_time_s) {
+            assert!((x - y).abs() <= 1e-5 * x, "path {i}: {x} vs {y}");
+        }
+    }
+}
+
 pub fn the_3d_shader_matches_its_port_and_the_reference_stage_by_stage() {
     let s = bundled("deep-route");
     let mut g = gpu(&s);

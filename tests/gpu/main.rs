@@ -50,6 +50,7 @@ fn main() -> ExitCode {
     }
     let trials: Vec<Trial> = trials![
         depth::parity_in_3d_on_depth_gene_populations_and_the_reference_paths,
+        depth::parity_on_z_level_grids_steady_and_time_varying,
         depth::the_3d_shader_matches_its_port_and_the_reference_stage_by_stage,
         depth::eval_of_3d_paths_through_the_binary_on_the_gpu_backend,
         depth::a_3d_plan_searched_on_the_gpu_finds_the_deep_route_and_the_cpu_confirms_it,

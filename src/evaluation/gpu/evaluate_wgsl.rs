@@ -170,34 +170,55 @@ fn curvi_locate(p: &Packed, q: Vec2) -> Option<(u32, f32, u32, f32)> {
     None
 }
 
-/// `grid_sample`: the grid's current at `q` (relative to S) at `t`, and whether it is land
-/// (or, on a curvilinear grid, in no cell).
-pub fn grid_sample(p: &Packed, q: Vec2, t: f32) -> (Vec2, bool) {
-    let g = &p.grid;
-    let (nx, ny, nt) = (p.params.grid_nx, p.params.grid_ny, p.params.grid_frames);
+/// A grid cell and the fractions across it: `(i, fx, j, fy)`.
+type GridCell = (u32, f32, u32, f32);
+
+/// `grid_cell`: the cell holding `q` (relative to S, clamped to the domain); `None` where no
+/// cell holds it (on a curvilinear grid).
+fn grid_cell(p: &Packed, q: Vec2) -> Option<GridCell> {
     let (lo, hi) = (p.params.domain_lo, p.params.domain_hi);
     let q = [q[0].clamp(lo[0], hi[0]), q[1].clamp(lo[1], hi[1])];
-    let geo = if p.params.grid_curvi == 1 {
+    if p.params.grid_curvi == 1 {
+        return curvi_locate(p, q);
+    }
+    let (nx, ny) = (p.params.grid_nx, p.params.grid_ny);
+    let (ix, fx) = grid_locate(p, 0, nx, q[0]);
+    let (iy, fy) = grid_locate(p, nx, ny, q[1]);
+    Some((ix, fx, iy, fy))
+}
+
+/// `grid_geo`: where the frame times begin, after the nodes.
+fn grid_geo(p: &Packed) -> u32 {
+    let (nx, ny) = (p.params.grid_nx, p.params.grid_ny);
+    if p.params.grid_curvi == 1 {
         2 * nx * ny
     } else {
         nx + ny
-    };
-    let (ix, fx, iy, fy) = if p.params.grid_curvi == 1 {
-        match curvi_locate(p, q) {
-            Some(c) => c,
-            None => return ([0.0, 0.0], true),
-        }
-    } else {
-        let (ix, fx) = grid_locate(p, 0, nx, q[0]);
-        let (iy, fy) = grid_locate(p, nx, ny, q[1]);
-        (ix, fx, iy, fy)
-    };
-    let uv0 = geo + nt;
+    }
+}
+
+/// `level_uv`: where depth level `k`'s `(u, v)` frames begin (its land right after them).
+fn level_uv(p: &Packed, k: u32) -> u32 {
+    let (nx, ny, nt) = (p.params.grid_nx, p.params.grid_ny, p.params.grid_frames);
+    if k == 0 {
+        return grid_geo(p) + nt;
+    }
+    let block = 2 * nt * nx * ny + (nx - 1) * (ny - 1);
+    p.params.levels_base + p.params.grid_levels + (k - 1) * block
+}
+
+/// `grid_values`: level `level`'s current in `cell` at `t`, and whether the cell has a land
+/// corner.
+fn grid_values(p: &Packed, cell: GridCell, t: f32, level: u32) -> (Vec2, bool) {
+    let g = &p.grid;
+    let (nx, ny, nt) = (p.params.grid_nx, p.params.grid_ny, p.params.grid_frames);
+    let (ix, fx, iy, fy) = cell;
+    let uv0 = level_uv(p, level);
     let land = uv0 + 2 * nt * nx * ny;
     if g[(land + iy * (nx - 1) + ix) as usize] != 0.0 {
         return ([0.0, 0.0], true);
     }
-    let t0 = geo;
+    let t0 = grid_geo(p);
     let (mut k0, mut k1, mut w) = (0, 0, 0.0f32);
     if nt > 1 && t > g[t0 as usize] {
         if t >= g[(t0 + nt - 1) as usize] {
@@ -226,9 +247,62 @@ pub fn grid_sample(p: &Packed, q: Vec2, t: f32) -> (Vec2, bool) {
     (v, false)
 }
 
-/// `over_land`: whether the segment's midpoint is over land.
+/// `grid_sample`: the grid's current at `q` (relative to S) at `t`, and whether it is land
+/// (or, on a curvilinear grid, in no cell).
+pub fn grid_sample(p: &Packed, q: Vec2, t: f32) -> (Vec2, bool) {
+    match grid_cell(p, q) {
+        Some(cell) => grid_values(p, cell, t, 0),
+        None => ([0.0, 0.0], true),
+    }
+}
+
+/// `level_bracket`: the z-level grid's levels about `z` and the second's weight; `None`
+/// below the deepest.
+fn level_bracket(p: &Packed, z: f32) -> Option<(u32, u32, f32)> {
+    let (n, d) = (p.params.grid_levels, p.params.levels_base as usize);
+    let depth = |k: u32| p.grid[d + k as usize];
+    if z <= depth(0) {
+        return Some((0, 0, 0.0));
+    }
+    let mut k = 0;
+    while k < n && depth(k) <= z {
+        k += 1;
+    }
+    if k == n {
+        return (z == depth(n - 1)).then_some((n - 1, n - 1, 0.0));
+    }
+    let lo = depth(k - 1);
+    Some((k - 1, k, (z - lo) / (depth(k) - lo)))
+}
+
+/// `levels_sample`: a z-level grid's current at `q`, depth `z`, time `t`, and whether there
+/// is none (land at a bracketing level, or below the deepest).
+pub fn levels_sample(p: &Packed, q: Vec2, z: f32, t: f32) -> (Vec2, bool) {
+    let Some((a, b, w)) = level_bracket(p, z) else {
+        return ([0.0, 0.0], true);
+    };
+    let Some(cell) = grid_cell(p, q) else {
+        return ([0.0, 0.0], true);
+    };
+    let ga = grid_values(p, cell, t, a);
+    if ga.1 || a == b {
+        return ga;
+    }
+    let gb = grid_values(p, cell, t, b);
+    if gb.1 {
+        return gb;
+    }
+    let (x, y) = (ga.0, gb.0);
+    (
+        [(1.0 - w) * x[0] + w * y[0], (1.0 - w) * x[1] + w * y[1]],
+        false,
+    )
+}
+
+/// `over_land`: whether the segment's midpoint is over land (a z-level grid's land is
+/// `time_segment3`'s to flag).
 fn over_land(p: &Packed, a: Vec2, b: Vec2) -> bool {
-    p.params.grid_mode != 0 && grid_sample(p, mid(a, b), 0.0).1
+    p.params.grid_mode != 0 && p.params.grid_levels == 0 && grid_sample(p, mid(a, b), 0.0).1
 }
 
 fn mid(a: Vec2, b: Vec2) -> Vec2 {
@@ -253,7 +327,7 @@ pub fn current_at(p: &Packed, q: Vec2) -> Vec2 {
             c[1] += f * dx;
         }
     }
-    if p.params.grid_mode == 1 {
+    if p.params.grid_mode == 1 && p.params.grid_levels == 0 {
         let (g, _) = grid_sample(p, q, 0.0);
         c[0] += g[0];
         c[1] += g[1];
@@ -313,20 +387,49 @@ fn too_steep(p: &Packed, a: Vec2, b: Vec2, za: f32, zb: f32) -> bool {
     dz * dz > (h[0] * h[0] + h[1] * h[1]) * p.params.tan2_pitch
 }
 
-/// `time_segment3`: a 3-D segment's time (0 where infeasible) and flags, the current at its
-/// midpoint scaled by the decay.
-pub fn time_segment3(p: &Packed, a: Vec2, b: Vec2, za: f32, zb: f32, c: Vec2) -> (f32, u32) {
+/// `time_segment3`: a 3-D segment entered at `t_start`, its time (0 where infeasible) and
+/// flags: the analytic current `c` at its midpoint scaled by the decay, plus a z-level
+/// grid's (on a time-varying one, after one predictor step).
+#[allow(clippy::too_many_arguments)] // The shader's signature.
+pub fn time_segment3(
+    p: &Packed,
+    a: Vec2,
+    b: Vec2,
+    za: f32,
+    zb: f32,
+    c: Vec2,
+    t_start: f32,
+) -> (f32, u32) {
     let mut fl = 0;
     if too_steep(p, a, b, za, zb) {
         fl = TOO_STEEP;
     }
+    let zm = 0.5 * (za + zb);
     let mut cz = c;
     if p.params.inv_decay != 0.0 {
-        let f = (-0.5 * (za + zb) * p.params.inv_decay).exp();
+        let f = (-zm * p.params.inv_decay).exp();
         cz = [c[0] * f, c[1] * f];
     }
-    let t = segment_time3(p, a, b, za, zb, cz);
-    if t < 0.0 {
+    if p.params.grid_levels == 0 {
+        let t = segment_time3(p, a, b, za, zb, cz);
+        if t < 0.0 {
+            return (0.0, fl | INFEASIBLE);
+        }
+        return (t, fl);
+    }
+    let m = mid(a, b);
+    let (g0, land) = levels_sample(p, m, zm, t_start);
+    if land {
+        return (0.0, fl | LAND | INFEASIBLE);
+    }
+    let plus = |g: Vec2| [cz[0] + g[0], cz[1] + g[1]];
+    let t0 = segment_time3(p, a, b, za, zb, plus(g0));
+    let mut t = t0;
+    if p.params.grid_mode == 2 && t0 >= 0.0 {
+        let (g, _) = levels_sample(p, m, zm, t_start + 0.5 * t0);
+        t = segment_time3(p, a, b, za, zb, plus(g));
+    }
+    if t0 < 0.0 || t < 0.0 {
         return (0.0, fl | INFEASIBLE);
     }
     (t, fl)
@@ -372,12 +475,23 @@ pub fn scan_tile(scan: &mut [f32; WG]) {
     }
 }
 
+/// A tile's segment as `walk_tile` reads it from workgroup memory: its ends, the analytic
+/// current at its midpoint, and its end depths (3-D).
+type Segment = (Vec2, Vec2, Vec2, [f32; 2]);
+
 /// `walk_tile`: a time-varying grid's tile of `n` segments walked in order from `carry`,
 /// each timed by one predictor step, the cumulative times written into `scan`.
-fn walk_tile(p: &Packed, seg: &[(Vec2, Vec2, Vec2)], carry: f32, scan: &mut [f32; WG]) -> u32 {
+fn walk_tile(p: &Packed, seg: &[Segment], carry: f32, scan: &mut [f32; WG]) -> u32 {
     let mut flags = 0;
     let mut acc = 0.0f32;
-    for (j, &(a, b, c)) in seg.iter().enumerate() {
+    for (j, &(a, b, c, [za, zb])) in seg.iter().enumerate() {
+        if p.params.dims == 3 {
+            let (t, fl) = time_segment3(p, a, b, za, zb, c, carry + acc);
+            flags |= fl;
+            acc += t;
+            scan[j] = acc;
+            continue;
+        }
         let m = mid(a, b);
         let (g0, land) = grid_sample(p, m, carry + acc);
         let t0 = segment_time(p, a, b, [c[0] + g0[0], c[1] + g0[1]]);
@@ -421,9 +535,9 @@ pub fn evaluate(p: &Packed, cps: &[f32]) -> (PathResult, Vec<[f32; 4]>) {
                 }
                 let c = current_at(p, mid(a, b));
                 if p.params.grid_mode == 2 {
-                    segs.push((a, b, c));
+                    segs.push((a, b, c, [za, zb]));
                 } else if p.params.dims == 3 {
-                    let (t, fl) = time_segment3(p, a, b, za, zb, c);
+                    let (t, fl) = time_segment3(p, a, b, za, zb, c, 0.0);
                     flags |= fl;
                     scan[lid] = t;
                 } else {
@@ -475,28 +589,38 @@ pub fn evaluate_walk(p: &Packed, cps: &[f32]) -> (PathResult, Vec<[f32; 4]>) {
     let mut fl = 0u32;
     let mut tau = 0.0f32;
     let mut a = spline_point(p, cps, 0);
-    fl |= check_point(p, a, 0.0, 0.0);
-    trace.push([a[0], a[1], 0.0, 0.0]);
+    let mut za = spline_depth(p, cps, 0);
+    fl |= check_point(p, a, za, 0.0);
+    trace.push([a[0], a[1], 0.0, za]);
     for seg in 0..nseg {
         let b = spline_point(p, cps, seg + 1);
+        let zb = spline_depth(p, cps, seg + 1);
         let m = mid(a, b);
         let c = current_at(p, m);
-        // Land does not depend on time: the first lookup is also `over_land`'s.
-        let (g0, land) = grid_sample(p, m, tau);
-        if land {
-            fl |= LAND;
-        }
-        let t0 = segment_time(p, a, b, [c[0] + g0[0], c[1] + g0[1]]);
-        let (g, _) = grid_sample(p, m, tau + 0.5 * t0.max(0.0));
-        let mut t = segment_time(p, a, b, [c[0] + g[0], c[1] + g[1]]);
-        if t0 < 0.0 || t < 0.0 || land {
-            fl |= INFEASIBLE;
-            t = 0.0;
-        }
+        let t = if p.params.dims == 3 {
+            let (t, f) = time_segment3(p, a, b, za, zb, c, tau);
+            fl |= f;
+            t
+        } else {
+            // Land does not depend on time: the first lookup is also `over_land`'s.
+            let (g0, land) = grid_sample(p, m, tau);
+            if land {
+                fl |= LAND;
+            }
+            let t0 = segment_time(p, a, b, [c[0] + g0[0], c[1] + g0[1]]);
+            let (g, _) = grid_sample(p, m, tau + 0.5 * t0.max(0.0));
+            let mut t = segment_time(p, a, b, [c[0] + g[0], c[1] + g[1]]);
+            if t0 < 0.0 || t < 0.0 || land {
+                fl |= INFEASIBLE;
+                t = 0.0;
+            }
+            t
+        };
         tau += t;
-        fl |= check_point(p, b, 0.0, tau);
-        trace.push([b[0], b[1], tau, 0.0]);
+        fl |= check_point(p, b, zb, tau);
+        trace.push([b[0], b[1], tau, zb]);
         a = b;
+        za = zb;
     }
     (
         PathResult {
@@ -725,6 +849,67 @@ mod tests {
             enc.to_points(&genes, &mut pts);
             let excused = agrees_in_3d(&s, &pts, &format!("deep-route {scheme:?}"));
             assert!(excused <= 2, "{scheme:?}: {excused} of 64 excused");
+        }
+    }
+
+    /// A random population of `n` paths of `scheme` on `s` (depth genes in 3-D).
+    fn population(
+        s: &crate::Scenario,
+        scheme: crate::model::schemes::Scheme,
+        n: usize,
+        seed: u64,
+    ) -> Vec<f64> {
+        use rand::SeedableRng;
+        let enc = crate::model::schemes::Encoding::new(s, scheme).unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let mut genes = vec![0.0; n * enc.genes()];
+        enc.random_genes(&mut rng, &mut genes);
+        let mut pts = vec![0.0; n * s.dims() * s.path.control_points];
+        enc.to_points(&genes, &mut pts);
+        pts
+    }
+
+    #[test]
+    fn the_port_reads_z_level_grids_as_the_reference_does() {
+        // zlevel: steady, the floor rising eastwards; zlevel-tide: nine frames, a vortex
+        // that decays with depth and an obstacle between two depths. Every reason of §19
+        // with a grid (land among them) is met.
+        use crate::model::schemes::Scheme;
+        let mut reasons = std::collections::BTreeSet::new();
+        for name in ["zlevel", "zlevel-tide"] {
+            let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join(format!("tests/data/grids/{name}.toml"));
+            let s = crate::Scenario::load(&path).unwrap();
+            let p = pack(&s.current, &Context::new(&s));
+            assert_eq!(p.params.grid_levels, 4, "{name}");
+            for (k, scheme) in [Scheme::Fs, Scheme::Asd { per_annulus: 1 }]
+                .into_iter()
+                .enumerate()
+            {
+                let cps = population(&s, scheme, 64, 11 + k as u64);
+                let excused = agrees_in_3d(&s, &cps, &format!("{name} {scheme:?}"));
+                assert!(excused <= 2, "{name} {scheme:?}: {excused} of 64 excused");
+                let ctx = Context::new(&s);
+                for path in cps.chunks(3 * s.path.control_points) {
+                    let e = trace(&ctx, path).evaluation;
+                    reasons.insert(e.failure.map_or("feasible", |f| f.as_str()));
+                    // The tiled walk times a time-varying grid's path as the per-path one
+                    // does, to f32 rounding.
+                    if !s.current.is_steady() {
+                        let rel = relative(s.start, path, 3);
+                        let (tiled, walked) = (evaluate(&p, &rel).0, evaluate_walk(&p, &rel).0);
+                        assert_eq!(tiled.flags, walked.flags, "{name}");
+                        let d = (tiled.travel_time_s - walked.travel_time_s).abs();
+                        assert!(
+                            d <= 1e-5 * walked.travel_time_s.max(1.0),
+                            "{name}: {tiled:?} vs {walked:?}"
+                        );
+                    }
+                }
+            }
+        }
+        for want in ["feasible", "land", "collision"] {
+            assert!(reasons.contains(want), "{want} not met: {reasons:?}");
         }
     }
 }

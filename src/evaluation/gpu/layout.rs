@@ -61,7 +61,10 @@ pub struct Params {
     /// The depths of S and D, metres.
     pub start_z: f32,
     pub goal_z: f32,
-    pub _pad3: [f32; 2],
+    /// A z-level grid in 3-D: its level count (0 otherwise), and the offset in `grid` of its
+    /// depths (metres), the levels after the first following them.
+    pub grid_levels: u32,
+    pub levels_base: u32,
 }
 
 const _: () = assert!(size_of::<Params>() == 128);

@@ -77,11 +77,6 @@ pub enum GpuError {
     NoCompute(String),
     #[error("GPU error: {0}")]
     Device(String),
-    #[error(
-        "the GPU evaluator does not read z-level grids in 3-D yet (current.grid with \
-         domain.depth_m, MODEL.md §19); such a scenario runs on --backend cpu"
-    )]
-    ThreeDGrid,
     #[error("the GPU device was lost: {0}")]
     Lost(String),
     #[error("the GPU did not finish within {0:?}")]
@@ -158,9 +153,6 @@ impl GpuEvaluator {
         ctx: &Context,
         choice: AdapterChoice,
     ) -> Result<GpuEvaluator, GpuError> {
-        if ctx.levels.is_some() {
-            return Err(GpuError::ThreeDGrid);
-        }
         let opened = adapter::open(choice)?;
         let device = opened.device;
         let packed = pack::pack(source, ctx);
@@ -257,9 +249,6 @@ impl Evaluator for GpuEvaluator {
     fn set_scenario(&mut self, scenario: &Scenario) -> Result<(), EvalError> {
         check_rebind(self.m, scenario)?;
         let ctx = Context::new(scenario);
-        if ctx.levels.is_some() {
-            return Err(GpuError::ThreeDGrid.into());
-        }
         if ctx.dims() != self.dims {
             return Err(GpuError::Device(format!(
                 "cannot rebind a {}-D evaluator to a {}-D scenario",

@@ -23,8 +23,9 @@ pub struct Packed {
     /// (cells relative to S; on a curvilinear grid, every node's x then every node's y),
     /// frame times (s), `(u, v)` per frame, row and node, a land flag (0 or 1) per cell, and
     /// on a curvilinear grid its buckets: their counts along x and y, each bucket's first
-    /// quadrilateral (`buckets + 1` of them) and the quadrilaterals, all `u32` bits. One zero
-    /// when there is no grid (bindings may not be empty).
+    /// quadrilateral (`buckets + 1` of them) and the quadrilaterals, all `u32` bits; a z-level
+    /// grid's first level is that grid, its depths and further levels follow
+    /// ([`pack_levels`]). One zero when there is no grid (bindings may not be empty).
     pub grid: Vec<f32>,
 }
 
@@ -72,19 +73,33 @@ fn pack_grid(source: &CurrentSource, s: [f64; 2]) -> (Vec<f32>, [u32; 4], f32) {
     )
 }
 
+/// A z-level grid's depths and its levels after the first (whose frames and land
+/// [`pack_grid`] wrote where a 2-D grid has them), each its `(u, v)` frames then its land,
+/// appended to `out`.
+fn pack_levels(l: &crate::model::field::levels::Levels, out: &mut Vec<f32>) {
+    out.extend(l.depths_m.iter().map(|&d| d as f32));
+    for g in &l.grids[1..] {
+        for (u, v) in g.u.iter().zip(&g.v) {
+            out.push(*u as f32);
+            out.push(*v as f32);
+        }
+        out.extend(g.land.iter().map(|&x| if x { 1.0f32 } else { 0.0 }));
+    }
+}
+
 /// Packs the current `source` and the context `ctx` (the same one a CPU fallback evaluates).
 /// Positions are relative to S, so f32 keeps ~1e-7 relative precision on what matters.
 pub fn pack(source: &CurrentSource, ctx: &Context) -> Packed {
     let s = ctx.start;
     let rel = |p: [f64; 2]| [(p[0] - s[0]) as f32, (p[1] - s[1]) as f32];
-    let (grid, [grid_nx, grid_ny, grid_frames, grid_mode], grid_bucket) = pack_grid(source, s);
+    let (mut grid, [grid_nx, grid_ny, grid_frames, grid_mode], grid_bucket) = pack_grid(source, s);
     let grid_curvi = u32::from(
         source
             .grid
             .as_ref()
             .is_some_and(|g| g.curvilinear.is_some()),
     );
-    let params = layout::Params {
+    let mut params = layout::Params {
         n_points: ctx.table.samples() as u32,
         n_segments: (ctx.table.samples() - 1) as u32,
         m: ctx.m as u32,
@@ -114,8 +129,13 @@ pub fn pack(source: &CurrentSource, ctx: &Context) -> Packed {
         depth_m: ctx.depth.map_or(0.0, |d| d.depth_m as f32),
         start_z: ctx.depth.map_or(0.0, |d| d.start_m as f32),
         goal_z: ctx.depth.map_or(0.0, |d| d.goal_m as f32),
-        _pad3: [0.0; 2],
+        grid_levels: 0,
+        levels_base: 0,
     };
+    if let Some(l) = &ctx.levels {
+        (params.grid_levels, params.levels_base) = (l.grids.len() as u32, grid.len() as u32);
+        pack_levels(l, &mut grid);
+    }
     let mut vortices: Vec<layout::Vortex> = source
         .vortices
         .iter()
