@@ -9,7 +9,8 @@
 //! mission's track; [`Waypoints::thin`] keeps the vehicle's list short while staying within
 //! a stated distance of the full path. A 3-D path (MODEL.md §19) keeps its depths: altitude
 //! `-z` as GeoJSON's third coordinate, GPX's `ele` and ROS's pose z, and a `depth_m` column
-//! in CSV; MOOS's waypoint behaviour holds x and y only, so a 3-D path is refused there.
+//! in CSV; MOOS's waypoint behaviour holds x and y only, so a 3-D path goes there leg by
+//! leg, each leg's waypoint beside a constant-depth behaviour.
 
 use std::fmt::Write as _;
 
@@ -320,11 +321,6 @@ impl Waypoints {
             Format::GeoJson => self.geojson(),
             Format::Gpx => self.gpx(),
             Format::Ros => Ok(self.ros()),
-            Format::Moos if self.depths_m.is_some() => Err(ExportError::Input(
-                "moos: BHV_Waypoint holds x and y only, and this path is 3-D (its depth would \
-                 be dropped); export it as ros, geojson, gpx or csv"
-                    .into(),
-            )),
             Format::Moos => Ok(self.moos()),
             Format::Csv => self.csv(),
         }
@@ -430,26 +426,62 @@ impl Waypoints {
         s
     }
 
-    /// A MOOS-IvP `BHV_Waypoint` block, local metres.
+    /// A MOOS-IvP behaviour file, local metres: one `BHV_Waypoint` through the points, or,
+    /// for a 3-D path, one leg per waypoint (`BHV_Waypoint` holds x and y only): leg `k`'s
+    /// waypoint behaviour and a `BHV_ConstantDepth` at its waypoint's depth, both run while
+    /// `ASDPLAN_LEG = k`, the waypoint's `endflag` starting the next leg. The legs follow
+    /// the vehicle's position, not the plan's clock, so a slower crossing keeps the depths
+    /// where the plan put them.
     pub fn moos(&self) -> String {
-        let pts: Vec<String> = self
-            .points_m
-            .iter()
-            .map(|q| format!("{:.2},{:.2}", q[0], q[1]))
-            .collect();
-        let mut s = String::from("Behavior = BHV_Waypoint\n{\n");
+        let name = self.name.replace(char::is_whitespace, "_");
+        let waypoint = |s: &mut String, name: &str, extra: &str, pts: &[[f64; 2]]| {
+            let pts: Vec<String> = pts
+                .iter()
+                .map(|q| format!("{:.2},{:.2}", q[0], q[1]))
+                .collect();
+            s.push_str("Behavior = BHV_Waypoint\n{\n");
+            let _ = writeln!(s, "  name      = {name}");
+            s.push_str("  pwt       = 100\n");
+            s.push_str(extra);
+            if let Some(v) = self.speed_mps {
+                let _ = writeln!(s, "  speed     = {v}");
+            }
+            s.push_str("  lead      = 8\n  capture_radius = 5\n  slip_radius    = 15\n");
+            let _ = writeln!(s, "  points    = {}", pts.join(":"));
+            s.push_str("}\n");
+        };
+        let mut s = String::new();
+        let Some(depths) = &self.depths_m else {
+            waypoint(&mut s, &name, "", &self.points_m);
+            return s;
+        };
+        let legs = self.points_m.len().saturating_sub(1);
         let _ = writeln!(
             s,
-            "  name      = {}",
-            self.name.replace(char::is_whitespace, "_")
+            "// {name}: a 3-D path in {legs} legs, each a waypoint and the depth there\ninitialize ASDPLAN_LEG = 1\n"
         );
-        s.push_str("  pwt       = 100\n");
-        if let Some(v) = self.speed_mps {
-            let _ = writeln!(s, "  speed     = {v}");
+        for k in 1..=legs {
+            let flags = format!(
+                "  condition = ASDPLAN_LEG = {k}\n  endflag   = ASDPLAN_LEG = {}\n",
+                k + 1
+            );
+            waypoint(
+                &mut s,
+                &format!("{name}_leg{k}"),
+                &flags,
+                &self.points_m[k..=k],
+            );
+            s.push('\n');
+            s.push_str("Behavior = BHV_ConstantDepth\n{\n");
+            let _ = writeln!(s, "  name      = {name}_depth{k}");
+            s.push_str("  pwt       = 100\n");
+            let _ = writeln!(s, "  condition = ASDPLAN_LEG = {k}");
+            let _ = writeln!(s, "  depth     = {:.2}", depths[k]);
+            s.push_str("}\n");
+            if k < legs {
+                s.push('\n');
+            }
         }
-        s.push_str("  lead      = 8\n  capture_radius = 5\n  slip_radius    = 15\n");
-        let _ = writeln!(s, "  points    = {}", pts.join(":"));
-        s.push_str("}\n");
         s
     }
 
@@ -558,8 +590,22 @@ mod tests {
             w.ros()
                 .contains("position: {x: 10000.000, y: 10000.000, z: -300.000}")
         );
-        let e = w.render(Format::Moos).unwrap_err().to_string();
-        assert!(e.contains("moos") && e.contains("3-D"), "{e}");
+        // MOOS: a leg per waypoint, each with the depth of the point it heads to.
+        let moos = w.render(Format::Moos).unwrap();
+        assert!(moos.contains("initialize ASDPLAN_LEG = 1\n"), "{moos}");
+        assert_eq!(moos.matches("Behavior = BHV_Waypoint").count(), 2, "{moos}");
+        assert_eq!(
+            moos.matches("Behavior = BHV_ConstantDepth").count(),
+            2,
+            "{moos}"
+        );
+        let leg2 = &moos[moos.find("_leg2").unwrap()..];
+        assert!(leg2.contains("condition = ASDPLAN_LEG = 2\n  endflag   = ASDPLAN_LEG = 3\n"));
+        assert!(leg2.contains("points    = 10000.00,10000.00\n"), "{moos}");
+        assert!(
+            leg2.contains("condition = ASDPLAN_LEG = 2\n  depth     = 300.00\n"),
+            "{moos}"
+        );
     }
 
     #[test]

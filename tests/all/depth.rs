@@ -435,7 +435,7 @@ fn the_default_plan_finds_the_deep_route_on_its_own() {
             .iter()
             .all(|p| p["z_m"].is_number())
     );
-    // Exports keep it: CSV's depth_m column, ROS's z up (-depth); MOOS's waypoints cannot.
+    // Exports keep it: CSV's depth_m column, ROS's z up (-depth), MOOS a depth per leg.
     let result = out.join("result.json");
     let export =
         |format: &str| crate::asdplan(&["export", result.to_str().unwrap(), "--format", format]);
@@ -455,8 +455,16 @@ fn the_default_plan_finds_the_deep_route_on_its_own() {
     let ros = String::from_utf8(export("ros").stdout).unwrap();
     assert!(ros.contains("z: -"), "{ros}");
     let o = export("moos");
-    assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("3-D"));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let moos = String::from_utf8(o.stdout).unwrap();
+    let depths: Vec<f64> = moos
+        .lines()
+        .filter_map(|l| l.trim().strip_prefix("depth     = "))
+        .map(|d| d.parse().unwrap())
+        .collect();
+    let legs = moos.matches("Behavior = BHV_Waypoint").count();
+    assert!(legs >= 2 && depths.len() == legs, "{moos}");
+    assert!(depths.iter().any(|&d| d > 150.0), "{moos}");
 }
 
 #[test]
