@@ -73,7 +73,7 @@ pub fn run(a: MissionArgs) -> Result<()> {
         label: label.to_string(),
         trace: PathTrace {
             points: f.track.iter().map(|p| [p[0], p[1]]).collect(),
-            depths_m: None,
+            depths_m: f.track_depths_m.clone(),
             times_s: Some(f.track.iter().map(|p| p[2]).collect()),
             evaluation: Evaluation {
                 cost_s: f.executed_time_s.unwrap_or(f64::INFINITY),
@@ -102,20 +102,25 @@ pub fn run(a: MissionArgs) -> Result<()> {
     let mut shown = truth.clone();
     shown.name = format!("mission {} in the truth {}", forecast.name, truth.name);
     let svg = plan_svg_with_references(&shown, &tracks, &refs, Some("plans (grey)"));
+    let mut artifacts = vec![
+        Artifact::new("mission.json", text.clone()),
+        Artifact::new("mission.svg", svg),
+    ];
+    // A 3-D mission's executed track against depth, the truth's floor and obstacles.
+    if truth.depth.is_some() {
+        let label = format!(
+            "executed track, mission {} in the truth {}",
+            forecast.name, truth.name
+        );
+        let section = asdplan::output::plot::depth_section_svg(&truth, &tracks[0].trace, &label);
+        artifacts.push(Artifact::new("depth.svg", section));
+    }
     let written = a
         .plan
         .run
         .out
         .as_deref()
-        .map(|dir| {
-            output::write_listed(
-                dir,
-                &asdplan::output::plot::with_pngs(vec![
-                    Artifact::new("mission.json", text.clone()),
-                    Artifact::new("mission.svg", svg),
-                ]),
-            )
-        })
+        .map(|dir| output::write_listed(dir, &asdplan::output::plot::with_pngs(artifacts)))
         .transpose()?;
     if a.plan.json {
         return emit(None, &text);

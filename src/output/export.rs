@@ -168,7 +168,9 @@ impl Waypoints {
         let cell = m.forecast.cell_size_m;
         let points = m.flown.track.iter().map(|p| [p[0] * cell, p[1] * cell]);
         let times = m.flown.track.iter().map(|p| p[2]).collect();
-        Waypoints::new(&m.forecast, points.collect(), times)
+        let mut w = Waypoints::new(&m.forecast, points.collect(), times)?;
+        w.depths_m = m.flown.track_depths_m.clone();
+        Ok(w)
     }
 
     fn new(
@@ -460,7 +462,7 @@ impl Waypoints {
             s,
             "// {name}: a 3-D path in {legs} legs, each a waypoint and the depth there\ninitialize ASDPLAN_LEG = 1\n"
         );
-        for k in 1..=legs {
+        for (k, z) in depths.iter().enumerate().skip(1) {
             let flags = format!(
                 "  condition = ASDPLAN_LEG = {k}\n  endflag   = ASDPLAN_LEG = {}\n",
                 k + 1
@@ -476,7 +478,7 @@ impl Waypoints {
             let _ = writeln!(s, "  name      = {name}_depth{k}");
             s.push_str("  pwt       = 100\n");
             let _ = writeln!(s, "  condition = ASDPLAN_LEG = {k}");
-            let _ = writeln!(s, "  depth     = {:.2}", depths[k]);
+            let _ = writeln!(s, "  depth     = {z:.2}");
             s.push_str("}\n");
             if k < legs {
                 s.push('\n');

@@ -18,7 +18,7 @@ use crate::evaluation::cpu::{PathTrace, Pieces, walk};
 use crate::evaluation::{EvalError, Evaluator, Failure};
 use crate::model::field::cftime;
 use crate::model::scenario::{Obstacle, Scenario, ScenarioId};
-use crate::planning::graph::fit::fit_spline;
+use crate::planning::graph::fit::{fit_spline, fit_spline_3d};
 use crate::planning::{Observer, PlanOptions, PlanResult, PlannerError, Silent, plan_detailed};
 
 /// Forecast and truth that do not describe the same mission: the truth's key and why.
@@ -87,6 +87,16 @@ pub fn check_pair(forecast: &Scenario, truth: &Scenario) -> Result<(), PairError
         f.speed_mps.to_string(),
         t.speed_mps.to_string(),
     )?;
+    // A 3-D pair has the same depths (MODEL.md §19); a 2-D one has none.
+    let depth = |s: &Scenario| {
+        s.depth.map_or("none (2-D)".to_string(), |d| {
+            format!(
+                "depth_m {}, start_depth_m {}, goal_depth_m {}, max_pitch_deg {}",
+                d.depth_m, d.start_m, d.goal_m, d.max_pitch_deg
+            )
+        })
+    };
+    same("domain.depth_m", depth(f), depth(t))?;
     same("mission.start", point(f.start), point(t.start))?;
     same("mission.goal", point(f.goal), point(t.goal))?;
     // Only a start time both files know (from a grid) must agree.
@@ -109,9 +119,14 @@ pub enum Outcome {
     Arrived,
     /// Ended by the truth: `land`, `current_too_strong` or `collision`.
     Failed { reason: Failure },
-    /// Stopped at the re-planning epoch, at `at` (cells), on its way to the polyline's
-    /// point `next`: the rest of the plan is `at` and the points from `next` on.
-    Paused { at: [f64; 2], next: usize },
+    /// Stopped at the re-planning epoch, at `at` (cells; `at_depth_m` in 3-D, else 0), on
+    /// its way to the polyline's point `next`: the rest of the plan is `at` and the points
+    /// from `next` on.
+    Paused {
+        at: [f64; 2],
+        at_depth_m: f64,
+        next: usize,
+    },
 }
 
 /// What one flight along a polyline did: the points reached with their truth times.
@@ -119,44 +134,54 @@ pub enum Outcome {
 pub struct Leg {
     /// `[x_cells, y_cells, t_s]` from the polyline's first point (at `t0`) on.
     pub track: Vec<[f64; 3]>,
+    /// Each track point's depth, m, in 3-D (empty in 2-D).
+    pub depths: Vec<f64>,
     pub outcome: Outcome,
 }
 
 /// Flies the polyline `points` in the truth (`truth`'s current, domain and obstacle
 /// discs) from `t0`, MODEL.md §16: segment by segment, each in the truth's current at its
-/// midpoint when the vehicle passes it (MODEL.md §15's predictor step), each point tested against the truth's discs at its
-/// arrival. Stops at the first failure, at the last point, or at `until` (the vehicle's
-/// position then interpolated along its segment, where its ground speed is constant).
-pub fn fly(truth: &Context, points: &[[f64; 2]], t0: f64, until: f64) -> Leg {
-    let mid = |w: &[[f64; 2]], k: usize| 0.5 * (w[0][k] + w[1][k]);
-    let mx: Vec<f64> = points.windows(2).map(|w| mid(w, 0)).collect();
-    let my: Vec<f64> = points.windows(2).map(|w| mid(w, 1)).collect();
-    let (mut cu, mut cv) = (vec![0.0; mx.len()], vec![0.0; mx.len()]);
-    let pieces = Pieces::first(mx.len(), &mx, &my, &mut cu, &mut cv);
+/// midpoint when the vehicle passes it (MODEL.md §15's predictor step), each point tested
+/// against the truth's discs at its arrival. Stops at the first failure, at the last point,
+/// or at `until` (the vehicle's position then interpolated along its segment, where its
+/// ground speed is constant). A 3-D path (`depths`, m, one per point) is flown by §19's
+/// rules: the current at each midpoint's depth, the pitch limit, obstacles between their
+/// depths and the floor.
+pub fn fly(
+    truth: &Context,
+    points: &[[f64; 2]],
+    depths: Option<&[f64]>,
+    t0: f64,
+    until: f64,
+) -> Leg {
+    let z = |i: usize| depths.map_or(0.0, |d| d[i]);
     let mut track = vec![[points[0][0], points[0][1], t0]];
+    let mut track_z = vec![z(0)];
     let mut outcome = Outcome::Arrived;
-    let delta = |i: usize| {
-        [
-            points[i + 1][0] - points[i][0],
-            points[i + 1][1] - points[i][1],
-        ]
-    };
-    let walked = walk(truth, pieces, 0.0, t0, delta, |i, t, dt| {
+    let bottom = truth.depth.map_or(0.0, |d| d.depth_m);
+    let each = |i: usize, t: f64, dt: f64| {
         let (a, b) = (points[i], points[i + 1]);
         if t + dt > until && dt > 0.0 {
             let f = (until - t) / dt;
             let at = [a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1])];
+            let at_depth_m = z(i) + f * (z(i + 1) - z(i));
             track.push([at[0], at[1], until]);
-            outcome = Outcome::Paused { at, next: i + 1 };
+            track_z.push(at_depth_m);
+            outcome = Outcome::Paused {
+                at,
+                at_depth_m,
+                next: i + 1,
+            };
             return ControlFlow::Break(());
         }
-        let t = t + dt;
+        let (t, zb) = (t + dt, z(i + 1));
         track.push([b[0], b[1], t]);
+        track_z.push(zb);
         let hit = truth.discs.iter().any(|d| {
             let (cen, r) = d.at(t);
-            (b[0] - cen[0]).powi(2) + (b[1] - cen[1]).powi(2) <= r * r
+            d.spans(zb) && (b[0] - cen[0]).powi(2) + (b[1] - cen[1]).powi(2) <= r * r
         });
-        let failed = if !truth.domain.contains(b) {
+        let failed = if !truth.domain.contains(b) || !(0.0..=bottom).contains(&zb) {
             Some(Failure::OutOfDomain)
         } else if hit {
             Some(Failure::Collision)
@@ -170,18 +195,45 @@ pub fn fly(truth: &Context, points: &[[f64; 2]], t0: f64, until: f64) -> Leg {
             }
             None => ControlFlow::Continue(()),
         }
-    });
-    if let Err(i) = walked {
-        // A land midpoint's current is undefined, which no piece can cross; land is named first.
-        let land = truth.field.has_land() && truth.field.is_land([mx[i], my[i]]);
-        let reason = if land {
-            Failure::Land
-        } else {
-            Failure::CurrentTooStrong
-        };
+    };
+    let failed = match depths {
+        Some(d) => crate::evaluation::cpu::depth::walk(truth, points, d, 0.0, t0, each)
+            .err()
+            .map(|(_, reason)| reason),
+        None => {
+            let mid = |w: &[[f64; 2]], k: usize| 0.5 * (w[0][k] + w[1][k]);
+            let mx: Vec<f64> = points.windows(2).map(|w| mid(w, 0)).collect();
+            let my: Vec<f64> = points.windows(2).map(|w| mid(w, 1)).collect();
+            let (mut cu, mut cv) = (vec![0.0; mx.len()], vec![0.0; mx.len()]);
+            let pieces = Pieces::first(mx.len(), &mx, &my, &mut cu, &mut cv);
+            let delta = |i: usize| {
+                [
+                    points[i + 1][0] - points[i][0],
+                    points[i + 1][1] - points[i][1],
+                ]
+            };
+            walk(truth, pieces, 0.0, t0, delta, each).err().map(|i| {
+                // A land midpoint's current is undefined, which no piece can cross; land
+                // is named first.
+                if truth.field.has_land() && truth.field.is_land([mx[i], my[i]]) {
+                    Failure::Land
+                } else {
+                    Failure::CurrentTooStrong
+                }
+            })
+        }
+    };
+    if let Some(reason) = failed {
         outcome = Outcome::Failed { reason };
     }
-    Leg { track, outcome }
+    if depths.is_none() {
+        track_z.clear();
+    }
+    Leg {
+        track,
+        depths: track_z,
+        outcome,
+    }
 }
 
 /// The scenario a re-plan at epoch `t_k` (s of mission time) sees, with the vehicle at `at`
@@ -189,9 +241,18 @@ pub fn fly(truth: &Context, points: &[[f64; 2]], t0: f64, until: f64) -> Leg {
 /// velocity as the truth has them at `t_k`, `sigma` as in the truth, growth as in the
 /// forecast); the forecast's current from `t_k` on. The new plan's `t = 0` is `t_k`. (The
 /// plan keeps its clearance around the observed discs: `PlanOptions::clearance_m`.)
-pub fn observe(forecast: &Scenario, truth: &Scenario, t_k: f64, at: [f64; 2]) -> Scenario {
+pub fn observe(
+    forecast: &Scenario,
+    truth: &Scenario,
+    t_k: f64,
+    at: [f64; 2],
+    at_depth_m: Option<f64>,
+) -> Scenario {
     let mut s = forecast.clone();
     s.start = at;
+    if let (Some(d), Some(z)) = (&mut s.depth, at_depth_m) {
+        d.start_m = z;
+    }
     let bearing = s.goal_bearing_deg();
     s.path.theta_deg = [bearing - 90.0, bearing + 90.0];
     let cell = s.domain.cell_size_m;
@@ -210,13 +271,25 @@ pub fn observe(forecast: &Scenario, truth: &Scenario, t_k: f64, at: [f64; 2]) ->
             }
         })
         .collect();
-    if let Some(g) = &forecast.current.grid
-        && !g.is_steady()
-    {
+    let shifted = |g: &Arc<crate::model::field::grid::Grid>| {
         let mut g = (**g).clone();
         g.times_s.iter_mut().for_each(|x| *x -= t_k);
         g.origin.start_epoch += t_k;
-        s.current.grid = Some(Arc::new(g));
+        Arc::new(g)
+    };
+    if let Some(g) = &forecast.current.grid
+        && !g.is_steady()
+    {
+        s.current.grid = Some(shifted(g));
+    }
+    // A 3-D grid's levels (its first level is `grid`) from t_k on too.
+    if let Some(l) = &forecast.current.levels
+        && !l.is_steady()
+    {
+        let mut l = (**l).clone();
+        l.grids = l.grids.iter().map(shifted).collect();
+        s.current.grid = l.grids.first().cloned();
+        s.current.levels = Some(Arc::new(l));
     }
     s.start_epoch = forecast.start_epoch.map(|e| e + t_k);
     s
@@ -239,8 +312,10 @@ pub struct MissionOptions {
 pub struct PlanEntry {
     /// Mission time the plan was made at, s.
     pub epoch_s: f64,
-    /// Where the vehicle was (cells).
+    /// Where the vehicle was (cells), and in 3-D how deep (m).
     pub start: [f64; 2],
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start_depth_m: Option<f64>,
     /// The plan's own travel time from `start`, s, and the arrival it predicts.
     pub predicted_time_s: Option<f64>,
     pub predicted_arrival_s: Option<f64>,
@@ -265,10 +340,14 @@ pub struct Flight {
     pub executed_time_s: Option<f64>,
     /// `[x_cells, y_cells, t_s]` from S, with the truth arrival times.
     pub track: Vec<[f64; 3]>,
+    /// In 3-D, each track point's depth, m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub track_depths_m: Option<Vec<f64>>,
 }
 
 impl Flight {
-    fn new(track: Vec<[f64; 3]>, outcome: Outcome) -> Flight {
+    /// A flight's record; `depths` (one per track point) empty in 2-D.
+    fn new(track: Vec<[f64; 3]>, depths: Vec<f64>, outcome: Outcome) -> Flight {
         let failure = match outcome {
             Outcome::Failed { reason } => Some(reason),
             _ => None,
@@ -279,6 +358,7 @@ impl Flight {
             failure,
             executed_time_s: succeeded.then(|| track.last().map_or(0.0, |p| p[2])),
             track,
+            track_depths_m: (!depths.is_empty()).then_some(depths),
         }
     }
 }
@@ -319,11 +399,6 @@ pub enum MissionError {
     Plan(#[from] PlannerError),
     #[error(transparent)]
     Eval(#[from] EvalError),
-    #[error(
-        "{0}: domain.depth_m: missions are 2-D only for now (flying and re-planning a 3-D \
-         path, MODEL.md §19, is not implemented yet)"
-    )]
-    ThreeD(String),
 }
 
 /// Checks the options that are the mission's own (the planner checks its own).
@@ -364,25 +439,24 @@ pub fn run_with(
 ) -> Result<MissionResult, MissionError> {
     let started = Instant::now();
     check_options(options)?;
-    if forecast.depth.is_some() || truth.depth.is_some() {
-        let three_d = if forecast.depth.is_some() {
-            forecast
-        } else {
-            truth
-        };
-        return Err(MissionError::ThreeD(ScenarioId::of(three_d).file));
-    }
     check_pair(forecast, truth).map_err(|cause| MissionError::Pair {
         file: ScenarioId::of(truth).file,
         cause,
     })?;
     let truth_ctx = Context::new(truth);
+    // Said once for the mission, not at every re-plan.
+    let mut base = options.plan.clone();
+    if forecast.depth.is_some() && base.baseline.take().is_some() {
+        observer.note(
+            "no graph baseline on a 3-D scenario (it is 2-D only for now): no gap is reported",
+        );
+    }
     let mut plan_on = |scenario: &Scenario, warm: Vec<Vec<f64>>, note: &str| {
         observer.note(note);
         ev.set_scenario(scenario)?;
         let opts = PlanOptions {
             warm_starts: warm,
-            ..options.plan.clone()
+            ..base.clone()
         };
         Ok::<_, MissionError>(plan_detailed(scenario, &opts, ev, observer)?)
     };
@@ -399,13 +473,24 @@ pub fn run_with(
             first_best.failure.map_or("unevaluated", |f| f.as_str()),
         ));
     }
-    let once_leg = fly(&truth_ctx, &first_trace.points, 0.0, f64::INFINITY);
-    let once = Flight::new(once_leg.track, once_leg.outcome);
+    let once_leg = fly(
+        &truth_ctx,
+        &first_trace.points,
+        first_trace.depths_m.as_deref(),
+        0.0,
+        f64::INFINITY,
+    );
+    let once = Flight::new(once_leg.track, once_leg.depths, once_leg.outcome);
 
-    let mut plans = vec![entry(0.0, forecast.start, &first, true, false)];
+    let start_z = forecast.depth.map(|d| d.start_m);
+    let mut plans = vec![entry(0.0, forecast.start, start_z, &first, true, false)];
     let mut route = first_trace.points.clone();
+    // The route's depths in 3-D (empty in 2-D), one per point.
+    let mut route_z = first_trace.depths_m.clone().unwrap_or_default();
+    let three_d = forecast.depth.is_some();
     let mut plan_traces = vec![(0.0, first_trace)];
     let mut track: Vec<[f64; 3]> = Vec::new();
+    let mut track_z: Vec<f64> = Vec::new();
     let mut t = 0.0;
     // A bound on the epochs, so that a tiny `replan_every_s` cannot run for ever: the
     // mission may last at most 20 times the plan-once time, or 1000 epochs.
@@ -417,29 +502,49 @@ pub fn run_with(
         };
         let Leg {
             track: leg,
+            depths,
             outcome,
-        } = fly(&truth_ctx, &route, t, until);
-        if track.is_empty() {
-            track.extend(leg);
-        } else {
-            track.extend(leg.into_iter().skip(1));
-        }
-        let Outcome::Paused { at, next } = outcome else {
+        } = fly(
+            &truth_ctx,
+            &route,
+            three_d.then_some(&route_z[..]),
+            t,
+            until,
+        );
+        let skip = usize::from(!track.is_empty());
+        track.extend(leg.into_iter().skip(skip));
+        track_z.extend(depths.into_iter().skip(skip));
+        let Outcome::Paused {
+            at,
+            at_depth_m,
+            next,
+        } = outcome
+        else {
             break outcome;
         };
         t = until;
         let mut rest = vec![at];
         rest.extend_from_slice(&route[next..]);
+        let mut rest_z = Vec::new();
+        if three_d {
+            rest_z.push(at_depth_m);
+            rest_z.extend_from_slice(&route_z[next..]);
+        }
         let remaining: f64 = rest
             .windows(2)
             .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
             .sum();
         if remaining < 1e-3 {
-            route = rest;
+            (route, route_z) = (rest, rest_z);
             continue;
         }
-        let seen = observe(forecast, truth, t, at);
-        let warm = fit_spline(&Context::new(&seen), &rest);
+        let at_z = three_d.then_some(at_depth_m);
+        let seen = observe(forecast, truth, t, at, at_z);
+        let warm = if three_d {
+            fit_spline_3d(&Context::new(&seen), &rest, &rest_z)
+        } else {
+            fit_spline(&Context::new(&seen), &rest)
+        };
         let epoch = format!(
             "mission: re-plan {} at {:.0} s of mission time, from ({:.2}, {:.2}) cells",
             plans.len(),
@@ -450,7 +555,7 @@ pub fn run_with(
         let (solved, detail) = plan_on(&seen, vec![warm], &epoch)?;
         let (best, trace) = (detail.run.best, detail.trace);
         let adopt = best.feasible();
-        let mut e = entry(t, at, &solved, adopt, true);
+        let mut e = entry(t, at, at_z, &solved, adopt, true);
         if options.also_cold {
             let (_, cold) = plan_on(&seen, Vec::new(), "mission: its cold twin, from scratch")?;
             let b = cold.run.best;
@@ -459,9 +564,10 @@ pub fn run_with(
         plans.push(e);
         if adopt {
             route = trace.points.clone();
+            route_z = trace.depths_m.clone().unwrap_or_default();
             plan_traces.push((t, trace));
         } else {
-            route = rest;
+            (route, route_z) = (rest, rest_z);
         }
     };
     Ok(MissionResult {
@@ -469,7 +575,7 @@ pub fn run_with(
         truth: ScenarioId::of(truth),
         replan_every_s: options.replan_every_s,
         open_water_time_s: forecast.straight_distance_m() / forecast.speed_mps,
-        flown: Flight::new(track, outcome),
+        flown: Flight::new(track, track_z, outcome),
         plans,
         once,
         wall_s: started.elapsed().as_secs_f64(),
@@ -477,11 +583,19 @@ pub fn run_with(
     })
 }
 
-fn entry(epoch: f64, start: [f64; 2], r: &PlanResult, adopted: bool, warm: bool) -> PlanEntry {
+fn entry(
+    epoch: f64,
+    start: [f64; 2],
+    start_depth_m: Option<f64>,
+    r: &PlanResult,
+    adopted: bool,
+    warm: bool,
+) -> PlanEntry {
     let t = r.best_cost_s;
     PlanEntry {
         epoch_s: epoch,
         start,
+        start_depth_m,
         predicted_time_s: t,
         predicted_arrival_s: t.map(|t| epoch + t),
         feasible: r.feasible,
@@ -511,14 +625,14 @@ mod tests {
                 [1.0 + 59.0 * f, 1.0 + 79.0 * f]
             })
             .collect();
-        let leg = fly(&ctx, &pts, 0.0, f64::INFINITY);
+        let leg = fly(&ctx, &pts, None, 0.0, f64::INFINITY);
         assert_eq!(leg.outcome, Outcome::Arrived);
         let want = s.straight_distance_m() / 6.0;
         let got = leg.track.last().unwrap()[2];
         assert!((got - want).abs() < 1e-9 * want, "{got} vs {want}");
         // Paused half way in time: half way along.
-        let leg = fly(&ctx, &pts, 0.0, want / 2.0);
-        let Outcome::Paused { at, next } = leg.outcome else {
+        let leg = fly(&ctx, &pts, None, 0.0, want / 2.0);
+        let Outcome::Paused { at, next, .. } = leg.outcome else {
             panic!("{:?}", leg.outcome)
         };
         assert!(
@@ -547,7 +661,7 @@ mod tests {
                 [1.0 + 59.0 * f, 1.0 + 79.0 * f]
             })
             .collect();
-        let leg = fly(&ctx, &pts, 0.0, f64::INFINITY);
+        let leg = fly(&ctx, &pts, None, 0.0, f64::INFINITY);
         assert_eq!(
             leg.outcome,
             Outcome::Failed {
@@ -557,9 +671,100 @@ mod tests {
         let t_hit = leg.track.last().unwrap()[2];
         assert!((t_hit - t_mid).abs() < 0.05 * t_mid, "{t_hit} vs {t_mid}");
         // Observed at t_mid / 2: the obstacle is half way, moving, sigma from the truth.
-        let o = observe(&s, &s, t_mid / 2.0, [10.0, 10.0]);
+        let o = observe(&s, &s, t_mid / 2.0, [10.0, 10.0], None);
         assert!((o.obstacles[0].center[0] - 40.5).abs() < 1e-9);
         assert_eq!(o.obstacles[0].velocity_mps, s.obstacles[0].velocity_mps);
         assert_eq!(o.start, [10.0, 10.0]);
+    }
+
+    /// A 3-D scenario: S (10, 10) at 100 m, D (60, 10) at 100 m, 1000 m cells, V = 2 m/s,
+    /// floor 500 m; `extra` TOML appended.
+    fn deep(extra: &str) -> Scenario {
+        let text = format!(
+            "name = \"deep\"\n[domain]\nwidth = 100.0\nheight = 40.0\ndepth_m = 500.0\n\
+             [vehicle]\nspeed_mps = 2.0\n[mission]\nstart = [10.0, 10.0]\ngoal = [60.0, 10.0]\n\
+             start_depth_m = 100.0\ngoal_depth_m = 100.0\n[path]\ncontrol_points = 4\nknots = 100\n{extra}"
+        );
+        Scenario::from_toml(&text, std::path::Path::new("deep.toml")).unwrap()
+    }
+
+    #[test]
+    fn flying_in_3d_takes_the_section_19_times() {
+        // A current of 1 m/s along the route at the surface, decaying with H = 100 m: at
+        // 100 m it is e^-1 m/s, so the level line takes 50 km / (2 + e^-1).
+        let s = deep("[current]\nbackground_mps = [1.0, 0.0]\ndecay_depth_m = 100.0\n");
+        let ctx = Context::new(&s);
+        let pts: Vec<[f64; 2]> = (0..=10).map(|i| [10.0 + 5.0 * i as f64, 10.0]).collect();
+        let level = vec![100.0; 11];
+        let leg = fly(&ctx, &pts, Some(&level), 0.0, f64::INFINITY);
+        assert_eq!(leg.outcome, Outcome::Arrived);
+        let want = 50_000.0 / (2.0 + (-1.0f64).exp());
+        let got = leg.track.last().unwrap()[2];
+        assert!((got - want).abs() < 1e-9 * want, "{got} vs {want}");
+        assert_eq!(leg.depths, level);
+        // Paused half way in time: half way along, at the line's depth.
+        let leg = fly(&ctx, &pts, Some(&level), 0.0, want / 2.0);
+        let Outcome::Paused { at, at_depth_m, .. } = leg.outcome else {
+            panic!("{:?}", leg.outcome)
+        };
+        assert!(
+            (at[0] - 35.0).abs() < 1e-9 && at_depth_m == 100.0,
+            "{at:?} {at_depth_m}"
+        );
+        // A dive from 100 m to 400 m over 5 km in still water: sqrt(5000^2 + 300^2) / 2 for
+        // the first piece (3.4 deg, within the 30 deg limit), then level.
+        let s = deep("");
+        let ctx = Context::new(&s);
+        let mut dive = vec![400.0; 11];
+        dive[0] = 100.0;
+        let leg = fly(&ctx, &pts, Some(&dive), 0.0, f64::INFINITY);
+        assert_eq!(leg.outcome, Outcome::Arrived);
+        let want = (5000f64.hypot(300.0) + 45_000.0) / 2.0;
+        let got = leg.track.last().unwrap()[2];
+        assert!((got - want).abs() < 1e-9 * want, "{got} vs {want}");
+        // 400 m down over 500 m is 39 deg: too steep, at the first piece.
+        let mut steep = vec![100.0; 11];
+        steep[1] = 500.0;
+        let pts2: Vec<[f64; 2]> = (0..=10).map(|i| [10.0 + 0.5 * i as f64, 10.0]).collect();
+        let leg = fly(&ctx, &pts2, Some(&steep), 0.0, f64::INFINITY);
+        assert_eq!(
+            leg.outcome,
+            Outcome::Failed {
+                reason: Failure::TooSteep
+            }
+        );
+        // Below the floor: out of the domain.
+        let mut low = vec![100.0; 11];
+        low[3] = 600.0;
+        let leg = fly(&ctx, &pts, Some(&low), 0.0, f64::INFINITY);
+        assert_eq!(
+            leg.outcome,
+            Outcome::Failed {
+                reason: Failure::OutOfDomain
+            }
+        );
+    }
+
+    #[test]
+    fn a_3d_flight_meets_an_obstacle_only_between_its_depths() {
+        let s = deep("[[obstacles]]\ncenter = [35.0, 10.0]\nsigma = 1.0\ndepth_m = [0.0, 200.0]\n");
+        let ctx = Context::new(&s);
+        let pts: Vec<[f64; 2]> = (0..=10).map(|i| [10.0 + 5.0 * i as f64, 10.0]).collect();
+        let shallow = fly(&ctx, &pts, Some(&[100.0; 11]), 0.0, f64::INFINITY);
+        assert_eq!(
+            shallow.outcome,
+            Outcome::Failed {
+                reason: Failure::Collision
+            }
+        );
+        assert_eq!(shallow.track.last().unwrap()[0], 35.0);
+        let mut under = vec![300.0; 11];
+        (under[0], under[10]) = (100.0, 100.0);
+        let deep_leg = fly(&ctx, &pts, Some(&under), 0.0, f64::INFINITY);
+        assert_eq!(deep_leg.outcome, Outcome::Arrived);
+        // Observed mid-way, a re-plan starts where the vehicle is, at its depth.
+        let o = observe(&s, &s, 1000.0, [20.0, 10.0], Some(250.0));
+        assert_eq!((o.start, o.depth.unwrap().start_m), ([20.0, 10.0], 250.0));
+        assert_eq!(o.obstacles[0].depth_m, Some([0.0, 200.0]));
     }
 }

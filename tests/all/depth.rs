@@ -377,7 +377,6 @@ fn eval_takes_xyz_control_points_and_names_too_steep() {
     let scenario = bundled();
     let scenario = scenario.to_str().unwrap();
     for args in [
-        vec!["mission", scenario, "--truth", scenario],
         vec!["plan", scenario, "--reference", "levelset"],
         vec!["plan", bundled().to_str().unwrap(), "--algo", "graph"],
         vec!["plan", bundled().to_str().unwrap(), "--algo", "levelset"],
@@ -636,4 +635,100 @@ fn grids_in_3d_need_a_depth_axis() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["feasible"], true);
+}
+
+#[test]
+fn a_3d_mission_flies_and_replans_at_depth() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = bundled();
+    let scenario = scenario.to_str().unwrap();
+    // Flown once in a truth equal to the forecast, the plan takes the time it was planned
+    // at: the flight's §19 timing is the evaluator's.
+    let plan = crate::asdplan(&["plan", scenario, "--budget", "6000", "--quiet", "--json"]);
+    assert!(
+        plan.status.success(),
+        "{}",
+        String::from_utf8_lossy(&plan.stderr)
+    );
+    let planned: serde_json::Value = serde_json::from_slice(&plan.stdout).unwrap();
+    let planned = planned["best_cost_s"].as_f64().unwrap();
+    let out = dir.path().join("m");
+    let o = crate::asdplan(&[
+        "mission",
+        scenario,
+        "--truth",
+        scenario,
+        "--budget",
+        "6000",
+        "--replan-every",
+        "20000",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert_eq!(
+        err.matches("no graph baseline").count(),
+        1,
+        "said once: {err}"
+    );
+    let m: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("mission.json")).unwrap()).unwrap();
+    let once = m["once"]["executed_time_s"].as_f64().unwrap();
+    assert!(
+        (once - planned).abs() <= 1e-9 * planned,
+        "{once} vs {planned}"
+    );
+    assert_eq!(m["succeeded"], true);
+    let track = m["track"].as_array().unwrap();
+    let depths = m["track_depths_m"].as_array().unwrap();
+    assert_eq!(track.len(), depths.len());
+    assert!(
+        depths.iter().any(|z| z.as_f64().unwrap() > 150.0),
+        "the deep route"
+    );
+    // Every re-plan starts at the vehicle's depth then.
+    let plans = m["plans"].as_array().unwrap();
+    assert!(plans.len() >= 2);
+    for p in &plans[1..] {
+        let epoch = p["epoch_s"].as_f64().unwrap();
+        let k = track
+            .iter()
+            .position(|q| (q[2].as_f64().unwrap() - epoch).abs() < 1e-6)
+            .unwrap();
+        assert_eq!(p["start_depth_m"], depths[k]);
+        assert_eq!(p["control_points"][0].as_array().unwrap().len(), 3);
+    }
+    assert!(out.join("depth.svg").exists());
+    let o = crate::asdplan(&[
+        "export",
+        out.join("mission.json").to_str().unwrap(),
+        "--format",
+        "csv",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        String::from_utf8_lossy(&o.stdout)
+            .starts_with("lon,lat,x_m,y_m,eta_s,heading_deg,depth_m\n")
+    );
+    // A 2-D truth for a 3-D forecast is refused, naming the key.
+    let flat = dir.path().join("flat.toml");
+    let text = std::fs::read_to_string(scenario).unwrap();
+    let text: String = text
+        .lines()
+        .filter(|l| !l.contains("depth") && !l.contains("max_pitch"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    std::fs::write(&flat, text).unwrap();
+    let o = crate::asdplan(&[
+        "mission",
+        scenario,
+        "--truth",
+        flat.to_str().unwrap(),
+        "--budget",
+        "2000",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("domain.depth_m"), "{err}");
 }

@@ -274,3 +274,58 @@ pub fn margins(ctx: &Context, cps: &[f64]) -> Margins {
         pitch_ratio: pitch,
     }
 }
+
+/// [`super::walk`] in 3-D: times the pieces of the polyline `points` (cells) at `depths`
+/// (m) one after another from `t0`, each in the current at its midpoint and depth when the
+/// vehicle passes it (one predictor step on a time-varying field, MODEL.md §15; `clock`
+/// added to the field's time). `each(i, t, dt)` sees every piece with its start time and
+/// duration and may end the walk (`Break`). Returns the time reached, or the first piece
+/// that cannot be flown and why (`land`, `current_too_strong`, `too_steep`), which `each`
+/// does not see: a mission's flight, in 3-D.
+pub fn walk(
+    ctx: &Context,
+    points: &[[f64; 2]],
+    depths: &[f64],
+    clock: f64,
+    t0: f64,
+    mut each: impl FnMut(usize, f64, f64) -> std::ops::ControlFlow<()>,
+) -> Result<f64, (usize, Failure)> {
+    let (v2, cell) = (ctx.speed_mps * ctx.speed_mps, ctx.domain.cell_size_m);
+    let tan2 = ctx.depth.map_or(f64::INFINITY, |d| d.tan_pitch().powi(2));
+    let decay = |z: f64| ctx.depth.map_or(1.0, |d| d.decay(z));
+    let mut t = t0;
+    for i in 0..points.len().saturating_sub(1) {
+        let (a, b) = (points[i], points[i + 1]);
+        let (dx, dy, dz) = (b[0] - a[0], b[1] - a[1], depths[i + 1] - depths[i]);
+        let mid = [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])];
+        let z = 0.5 * (depths[i] + depths[i + 1]);
+        // The current at the midpoint at time `s`, `None` where there is none (land, or
+        // below the deepest level).
+        let at = |s: f64| {
+            let c = ctx.field.velocity(s, mid);
+            let g = match ctx.levels.as_deref() {
+                None => [0.0, 0.0],
+                Some(l) => l.sample(s, mid, z)?,
+            };
+            Some([c[0] * decay(z) + g[0], c[1] * decay(z) + g[1]])
+        };
+        let Some(first) = at(clock + t) else {
+            return Err((i, Failure::Land));
+        };
+        let timed = piece_time(dx, dy, dz, first, v2, cell).and_then(|guess| {
+            let c = at(clock + t + 0.5 * guess)?;
+            piece_time(dx, dy, dz, c, v2, cell)
+        });
+        let Some(dt) = timed else {
+            return Err((i, Failure::CurrentTooStrong));
+        };
+        if too_steep(dx, dy, dz, cell, tan2) {
+            return Err((i, Failure::TooSteep));
+        }
+        if each(i, t, dt).is_break() {
+            return Ok(t);
+        }
+        t += dt;
+    }
+    Ok(t)
+}

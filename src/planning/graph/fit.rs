@@ -52,59 +52,86 @@ pub fn subdivide(start: [f64; 2], waypoints: &[f64], goal: [f64; 2]) -> Vec<f64>
 /// family's sample points `u_i` matched to the polyline's points at arc-length fraction
 /// `u_i` (S and D are fixed).
 pub fn fit_spline(ctx: &Context, polyline: &[[f64; 2]]) -> Vec<f64> {
+    fit(ctx, polyline, None)
+}
+
+/// [`fit_spline`] for a 3-D polyline (`depths`, m, one per point, MODEL.md §19): the depths
+/// at the same horizontal arc-length fractions, fitted with S's and D's depths fixed;
+/// control points `[x, y, z]`.
+pub fn fit_spline_3d(ctx: &Context, polyline: &[[f64; 2]], depths: &[f64]) -> Vec<f64> {
+    fit(ctx, polyline, Some(depths))
+}
+
+fn fit(ctx: &Context, polyline: &[[f64; 2]], depths: Option<&[f64]>) -> Vec<f64> {
     let table = &ctx.table;
     let (m, k) = (ctx.m, table.degree + 1);
     let n = table.samples();
     let cum = arc_lengths(polyline);
     let total = cum.last().copied().unwrap_or(0.0);
     let params = crate::model::spline::sample_parameters(n - 2);
+    let dims = if depths.is_some() { 3 } else { 2 };
+    let (zs, zg) = ctx.depth.map_or((0.0, 0.0), |d| (d.start_m, d.goal_m));
+    let (start, goal) = (
+        [ctx.start[0], ctx.start[1], zs],
+        [ctx.goal[0], ctx.goal[1], zg],
+    );
     let mut a = DMatrix::<f64>::zeros(n, m);
-    let mut bx = DVector::<f64>::zeros(n);
-    let mut by = DVector::<f64>::zeros(n);
+    let mut b = vec![DVector::<f64>::zeros(n); dims];
     for (i, u) in params.enumerate() {
-        let q = at_length(polyline, &cum, total * u);
-        let (mut rx, mut ry) = (q[0], q[1]);
+        let s = total * u;
+        let q = at_length(polyline, &cum, s);
+        let mut rhs = [q[0], q[1], 0.0];
+        if let Some(d) = depths {
+            rhs[2] = depth_at_length(d, &cum, s);
+        }
         let f = table.first[i] as usize;
         for j in 0..k {
             let w = table.weights[i * k + j];
             let idx = f + j;
-            if idx == 0 {
-                rx -= w * ctx.start[0];
-                ry -= w * ctx.start[1];
-            } else if idx == m + 1 {
-                rx -= w * ctx.goal[0];
-                ry -= w * ctx.goal[1];
+            if idx == 0 || idx == m + 1 {
+                let fixed = if idx == 0 { start } else { goal };
+                for c in 0..dims {
+                    rhs[c] -= w * fixed[c];
+                }
             } else {
                 a[(i, idx - 1)] += w;
             }
         }
-        bx[i] = rx;
-        by[i] = ry;
+        for c in 0..dims {
+            b[c][i] = rhs[c];
+        }
     }
-    let (px, py) = least_squares(&a, &bx, &by);
-    (0..m).flat_map(|j| [px[j], py[j]]).collect()
+    let p = least_squares(&a, &b);
+    (0..m)
+        .flat_map(|j| p.iter().map(move |col| col[j]))
+        .collect()
 }
 
-/// The least-squares solution of `a p = b` for both coordinates. The normal equations'
-/// Cholesky factor when `a` has full column rank (every spline family with more samples
-/// than control points); otherwise, as for a family whose knots leave some control point
-/// without a sample, the minimum-norm solution by SVD, so a degenerate family still gets a
-/// fit instead of a panic.
-fn least_squares(
-    a: &DMatrix<f64>,
-    bx: &DVector<f64>,
-    by: &DVector<f64>,
-) -> (DVector<f64>, DVector<f64>) {
-    let (atx, aty) = (a.transpose() * bx, a.transpose() * by);
-    if let Some(chol) = (a.transpose() * a).cholesky() {
-        return (chol.solve(&atx), chol.solve(&aty));
+/// The depth at arc length `s` of a polyline whose cumulative lengths are `cum`.
+fn depth_at_length(depths: &[f64], cum: &[f64], s: f64) -> f64 {
+    let i = cum.partition_point(|&c| c <= s).clamp(1, depths.len() - 1);
+    let l = cum[i] - cum[i - 1];
+    let f = if l > 0.0 { (s - cum[i - 1]) / l } else { 0.0 };
+    depths[i - 1] + f * (depths[i] - depths[i - 1])
+}
+
+/// The least-squares solution of `a p = b` for each coordinate's right-hand side in `b`.
+/// The normal equations' Cholesky factor when `a` has full column rank (every spline family
+/// with more samples than control points); otherwise, as for a family whose knots leave
+/// some control point without a sample, the minimum-norm solution by SVD, so a degenerate
+/// family still gets a fit instead of a panic.
+fn least_squares(a: &DMatrix<f64>, b: &[DVector<f64>]) -> Vec<DVector<f64>> {
+    let at = a.transpose();
+    if let Some(chol) = (&at * a).cholesky() {
+        return b.iter().map(|b| chol.solve(&(&at * b))).collect();
     }
     let svd = a.clone().svd(true, true);
-    let solve = |b: &DVector<f64>| {
-        svd.solve(b, 1e-12)
-            .unwrap_or_else(|_| DVector::zeros(a.ncols()))
-    };
-    (solve(bx), solve(by))
+    b.iter()
+        .map(|b| {
+            svd.solve(b, 1e-12)
+                .unwrap_or_else(|_| DVector::zeros(a.ncols()))
+        })
+        .collect()
 }
 
 #[cfg(test)]
