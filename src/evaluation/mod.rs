@@ -95,8 +95,9 @@ pub enum EvalError {
     },
 }
 
-/// Costs populations of candidate paths of one scenario.
-pub trait Evaluator {
+/// Costs populations of candidate paths of one scenario. `Send`, so that an evaluator made
+/// once can be kept by a host that moves it between threads (the Python package).
+pub trait Evaluator: Send {
     /// A short label for reports, e.g. `cpu (2 threads)`.
     fn describe(&self) -> String;
 
