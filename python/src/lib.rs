@@ -136,9 +136,10 @@ impl Scenario {
 /// a strided view), and its shape.
 fn values<'a>(a: &'a PyReadonlyArrayDyn<'_, f64>) -> (std::borrow::Cow<'a, [f64]>, Vec<usize>) {
     let shape = a.shape().to_vec();
+    // `as_slice` also takes a Fortran-ordered array, whose memory order is not C's.
     match a.as_slice() {
-        Ok(s) => (std::borrow::Cow::Borrowed(s), shape),
-        Err(_) => (
+        Ok(s) if a.is_c_contiguous() => (std::borrow::Cow::Borrowed(s), shape),
+        _ => (
             std::borrow::Cow::Owned(a.as_array().iter().copied().collect()),
             shape,
         ),

@@ -1,0 +1,215 @@
+"""The Python package against the command line: the same library, so the same numbers.
+
+`asdplan eval` and `asdplan plan` are run from the binary cargo built (ASDPLAN_BIN, or
+target/release/asdplan); the package is the one `pip install ./python` built.
+"""
+
+import json
+import os
+import subprocess
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import asdplan
+
+ROOT = Path(__file__).resolve().parents[2]
+BIN = os.environ.get("ASDPLAN_BIN", str(ROOT / "target" / "release" / "asdplan"))
+FIXED = ROOT / "scenarios" / "paper-fixed.toml"
+DEEP = ROOT / "scenarios" / "deep-route.toml"
+DEPTH_REF = ROOT / "tests" / "data" / "depth"
+
+
+def cli(*args, check=True):
+    p = subprocess.run([BIN, *map(str, args)], capture_output=True, text=True)
+    if check:
+        assert p.returncode == 0, p.stderr
+    return p
+
+
+def random_paths(s, n, seed):
+    rng = np.random.default_rng(seed)
+    w, h = s.domain
+    lo = np.array([0.0, 0.0] + ([0.0] if s.dims == 3 else []))
+    hi = np.array([w, h] + ([s.depth_m] if s.dims == 3 else []))
+    return lo + (hi - lo) * rng.random((n, s.control_points, s.dims))
+
+
+def cli_eval(scenario, cps, tmp_path, backend="cpu"):
+    f = tmp_path / "paths.json"
+    f.write_text(json.dumps({"paths": cps.tolist()}))
+    return json.loads(cli("eval", scenario, f, "--backend", backend).stdout)["results"]
+
+
+def assert_same(got, want, rel=1e-12):
+    assert len(got["reason"]) == len(want)
+    for i, w in enumerate(want):
+        assert got["reason"][i] == w["reason"], i
+        assert bool(got["feasible"][i]) == w["feasible"], i
+        for key in ("cost_s", "travel_time_s"):
+            a, b = got[key][i], w[key]
+            if b is None:
+                assert np.isnan(a), (i, key, a)
+            else:
+                assert abs(a - b) <= rel * abs(b), (i, key, a, b)
+
+
+def test_properties_say_what_the_file_holds():
+    s = asdplan.Scenario.from_file(FIXED)
+    assert (s.name, s.dims, s.control_points) == ("paper-fixed", 2, 12)
+    assert s.domain == (100.0, 100.0) and s.start == (1.0, 1.0) and s.goal == (60.0, 80.0)
+    assert s.depth_m is None and s.obstacles > 0 and s.vortices == 50
+    assert abs(s.straight_distance_m - 1000.0 * np.hypot(59.0, 79.0)) < 1e-6
+    d = asdplan.Scenario.from_file(DEEP)
+    assert d.dims == 3 and d.depth_m == 500.0
+    again = asdplan.Scenario.from_toml(FIXED.read_text(), str(FIXED))
+    assert again.control_points == 12
+
+
+def test_evaluate_equals_asdplan_eval(tmp_path):
+    s = asdplan.Scenario.from_file(FIXED)
+    cps = random_paths(s, 64, 1)
+    # Straight lines too, some of them feasible.
+    t = np.linspace(0, 1, s.control_points + 2)[1:-1, None]
+    line = np.array(s.start) + t * (np.array(s.goal) - np.array(s.start))
+    cps = np.concatenate([cps, line[None] + np.array([0.0, -3.0]), line[None]])
+    got = s.evaluate(cps, backend="cpu")
+    assert_same(got, cli_eval(FIXED, cps, tmp_path))
+    assert set(got["reason"]) >= {"collision"}
+    # A 3-D scenario: (P, m, 3), every reason of §19 among the Python reference's paths.
+    s3 = asdplan.Scenario.from_file(DEPTH_REF / "reference.toml")
+    paths = np.array(json.loads((DEPTH_REF / "reference.paths.json").read_text())["paths"])
+    got = s3.evaluate(paths, backend="cpu")
+    assert_same(got, cli_eval(DEPTH_REF / "reference.toml", paths, tmp_path))
+    assert set(got["reason"]) == {None, "collision", "too_steep", "out_of_domain", "current_too_strong"}
+
+
+def test_a_strided_view_gives_what_its_copy_gives():
+    s = asdplan.Scenario.from_file(FIXED)
+    cps = random_paths(s, 32, 2)
+    fortran = np.asfortranarray(cps)
+    every_other = np.repeat(cps, 2, axis=0)[::2]
+    base = s.evaluate(cps, backend="cpu")
+    for view in (fortran, every_other):
+        got = s.evaluate(view, backend="cpu")
+        assert got["reason"] == base["reason"]
+        np.testing.assert_array_equal(got["travel_time_s"], base["travel_time_s"])
+
+
+def test_evaluate_genes_is_evaluate_of_the_schemes_points():
+    s = asdplan.Scenario.from_file(FIXED)
+    rng = np.random.default_rng(3)
+    genes = np.empty((16, 2 * s.control_points))
+    # ASD genes: s_j in its annulus (in [0, 1] of it), theta_j in the bounds (radians).
+    genes[:, 0::2] = rng.random((16, s.control_points))
+    genes[:, 1::2] = rng.uniform(-0.5, 0.5, (16, s.control_points))
+    got = s.evaluate_genes(genes, scheme="asd", backend="cpu")
+    assert len(got["reason"]) == 16
+    with pytest.raises(asdplan.EvaluationError, match=r"genes: expected an array of shape \(P, 24\)"):
+        s.evaluate_genes(genes[:, :5])
+    bad = genes.copy()
+    bad[0, 0] = np.nan
+    with pytest.raises(asdplan.EvaluationError, match="finite"):
+        s.evaluate_genes(bad)
+
+
+def test_plan_seed_1_equals_the_cli_bit_for_bit():
+    s = asdplan.Scenario.from_file(FIXED)
+    r = asdplan.plan(s, seed=1, backend="cpu")
+    want = json.loads(cli("plan", FIXED, "--seed", "1", "--backend", "cpu", "--json", "--quiet").stdout)
+    d = r.to_dict()
+    assert r.best_cost_s == want["best_cost_s"]
+    assert d["best_genes"] == want["best_genes"]
+    assert d["control_points_cells"] == want["control_points_cells"]
+    assert d["evaluations"] == want["evaluations"]
+    assert d["gap"] == want["gap"] and r.gap == want["gap"]
+    np.testing.assert_array_equal(r.control_points, np.array(want["control_points_cells"]))
+    path = np.array([[p["x_m"], p["y_m"], p["t_s"]] for p in want["path"]])
+    np.testing.assert_array_equal(r.path, path)
+    assert r.feasible and r.reason is None and r.depths_m is None
+
+
+def test_a_3d_plan_has_depths():
+    s = asdplan.Scenario.from_file(DEEP)
+    r = asdplan.plan(s, seed=0, backend="cpu", budget=4000)
+    assert r.control_points.shape == (s.control_points, 3)
+    assert len(r.depths_m) == r.path.shape[0]
+
+
+def test_mission_equals_the_cli():
+    s = asdplan.Scenario.from_file(FIXED)
+    m = asdplan.mission(s, s, replan_every_s=8000.0, backend="cpu", budget=3000)
+    want = json.loads(
+        cli("mission", FIXED, "--truth", FIXED, "--replan-every", "8000", "--budget", "3000",
+            "--backend", "cpu", "--json", "--quiet").stdout
+    )
+    assert m["executed_time_s"] == want["executed_time_s"]
+    assert m["track"] == want["track"]
+    assert [p["control_points"] for p in m["plans"]] == [p["control_points"] for p in want["plans"]]
+
+
+def test_bad_input_raises_with_the_cli_message(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("name = 1\n")
+    p = cli("eval", bad, tmp_path / "none.json", check=False)
+    assert p.returncode == 2
+    message = p.stderr.strip().removeprefix("asdplan: error: ")
+    with pytest.raises(asdplan.ScenarioError) as e:
+        asdplan.Scenario.from_file(bad)
+    assert str(e.value) == message
+    with pytest.raises(asdplan.ScenarioError, match="cannot read the file"):
+        asdplan.Scenario.from_file(tmp_path / "missing.toml")
+    s = asdplan.Scenario.from_file(FIXED)
+    with pytest.raises(asdplan.EvaluationError, match=r"shape \(P, 12, 2\)"):
+        s.evaluate(np.zeros((3, 11, 2)))
+    with pytest.raises(asdplan.EvaluationError, match="backend"):
+        s.evaluate(np.zeros((1, 12, 2)), backend="tpu")
+    with pytest.raises(asdplan.PlanError, match="algo"):
+        asdplan.plan(s, algo="annealing")
+    with pytest.raises(asdplan.PlanError, match=r"key `vehicle.speed_mps`: expected the forecast's"):
+        asdplan.mission(asdplan.Scenario.from_file(DEEP), s, budget=1000)
+    assert issubclass(asdplan.ScenarioError, asdplan.AsdplanError)
+
+
+def test_the_gil_is_released_while_paths_are_evaluated():
+    s = asdplan.Scenario.from_file(FIXED)
+    cps = random_paths(s, 20000, 4)
+    s.evaluate(cps[:10], backend="cpu")
+    ticks = [0]
+    done = threading.Event()
+
+    def count():
+        while not done.is_set():
+            ticks[0] += 1
+            time.sleep(0)
+
+    t = threading.Thread(target=count)
+    t.start()
+    before = ticks[0]
+    s.evaluate(cps, backend="cpu")
+    during = ticks[0] - before
+    done.set()
+    t.join()
+    # Holding the GIL, the counter could not move at all while Rust ran (~1 s here).
+    assert during > 1000, during
+
+
+def test_the_gpu_backend_agrees_with_the_cpu():
+    s = asdplan.Scenario.from_file(FIXED)
+    cps = random_paths(s, 96, 5)
+    try:
+        g = s.evaluate(cps, backend="gpu")
+    except asdplan.EvaluationError as e:
+        if os.environ.get("ASDPLAN_REQUIRE_GPU") == "1":
+            raise
+        pytest.skip(f"NO GPU ADAPTER: {e}")
+    c = s.evaluate(cps, backend="cpu")
+    assert g["reason"] == c["reason"]
+    ok = ~np.isnan(c["travel_time_s"])
+    np.testing.assert_allclose(g["travel_time_s"][ok], c["travel_time_s"][ok], rtol=1e-4)
+    # The same evaluator (and its buffers) serves the next call.
+    again = s.evaluate(cps, backend="gpu")
+    np.testing.assert_array_equal(again["travel_time_s"], g["travel_time_s"])
