@@ -75,6 +75,10 @@ class Scenario:
     ) -> Evaluated:
         """Paths of shape (P, m, dims) in cells (z in metres), read in place when
         C-contiguous float64; the GIL is released while they are evaluated."""
+    def gene_bounds(
+        self, scheme: SchemeName = "asd", per_annulus: int = 1
+    ) -> npt.NDArray[np.float64]:
+        """(genes, 2): each gene's lo, hi (MODEL.md §7); equal bounds fix a gene."""
     def evaluate_genes(
         self,
         genes: npt.NDArray[np.float64],

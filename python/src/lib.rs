@@ -300,6 +300,29 @@ impl Scenario {
         self.run(py, &pts, backend)
     }
 
+    /// The genes' bounds of `scheme` (MODEL.md §7), shape `(genes, 2)`: `lo, hi` per gene,
+    /// what a vectorised optimizer (scipy's `differential_evolution`, pymoo) searches in. A
+    /// gene whose two bounds are equal is fixed (CC's radii).
+    #[pyo3(signature = (scheme = "asd", per_annulus = 1))]
+    fn gene_bounds<'py>(
+        &self,
+        py: Python<'py>,
+        scheme: &str,
+        per_annulus: usize,
+    ) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+        let enc = Encoding::new(&self.inner, self::scheme(scheme, per_annulus)?)
+            .map_err(|e| EvaluationError::new_err(e.to_string()))?;
+        let flat: Vec<f64> = enc
+            .lo
+            .iter()
+            .zip(&enc.hi)
+            .flat_map(|(&l, &h)| [l, h])
+            .collect();
+        Array2::from_shape_vec((enc.genes(), 2), flat)
+            .map(|a| a.into_pyarray(py))
+            .map_err(|e| AsdplanError::new_err(e.to_string()))
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "Scenario({:?}, {}-D, m={}, knots={})",

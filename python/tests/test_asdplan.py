@@ -102,12 +102,17 @@ def test_a_strided_view_gives_what_its_copy_gives():
 def test_evaluate_genes_is_evaluate_of_the_schemes_points():
     s = asdplan.Scenario.from_file(FIXED)
     rng = np.random.default_rng(3)
-    genes = np.empty((16, 2 * s.control_points))
-    # ASD genes: s_j in its annulus (in [0, 1] of it), theta_j in the bounds (radians).
-    genes[:, 0::2] = rng.random((16, s.control_points))
-    genes[:, 1::2] = rng.uniform(-0.5, 0.5, (16, s.control_points))
+    b = s.gene_bounds("asd")
+    assert b.shape == (2 * s.control_points, 2) and (b[:, 0] <= b[:, 1]).all()
+    genes = b[:, 0] + (b[:, 1] - b[:, 0]) * rng.random((16, b.shape[0]))
     got = s.evaluate_genes(genes, scheme="asd", backend="cpu")
-    assert len(got["reason"]) == 16
+    # The map (MODEL.md §7): point j at s_j metres from S on the bearing theta_j (from +y,
+    # clockwise); the same points through evaluate give the same answers.
+    r, th = genes[:, 0::2] / s.cell_size_m, genes[:, 1::2]
+    pts = np.stack([s.start[0] + r * np.sin(th), s.start[1] + r * np.cos(th)], -1)
+    want = s.evaluate(pts, backend="cpu")
+    assert got["reason"] == want["reason"]
+    np.testing.assert_allclose(got["travel_time_s"], want["travel_time_s"], rtol=1e-12)
     with pytest.raises(asdplan.EvaluationError, match=r"genes: expected an array of shape \(P, 24\)"):
         s.evaluate_genes(genes[:, :5])
     bad = genes.copy()
@@ -213,3 +218,30 @@ def test_the_gpu_backend_agrees_with_the_cpu():
     # The same evaluator (and its buffers) serves the next call.
     again = s.evaluate(cps, backend="gpu")
     np.testing.assert_array_equal(again["travel_time_s"], g["travel_time_s"])
+
+
+EXAMPLES = ROOT / "python" / "examples"
+
+
+def run_example(name, *args, cwd):
+    p = subprocess.run(
+        [os.sys.executable, str(EXAMPLES / name), *map(str, args)],
+        capture_output=True, text=True, cwd=cwd,
+    )
+    assert p.returncode == 0, p.stderr
+    return p.stdout
+
+
+def test_the_differential_evolution_example_finds_a_feasible_path(tmp_path):
+    pytest.importorskip("scipy")
+    out = run_example("differential_evolution.py", "--maxiter", "15", "--popsize", "8",
+                      "--backend", "cpu", cwd=tmp_path)
+    assert "best travel time" in out and "asdplan's default plan" in out, out
+
+
+def test_the_xarray_example_draws_the_plan_over_the_field(tmp_path):
+    pytest.importorskip("xarray")
+    pytest.importorskip("matplotlib")
+    out = run_example("plot_plan_over_field.py", "--budget", "3000", "--out", tmp_path / "p.png",
+                      cwd=tmp_path)
+    assert (tmp_path / "p.png").stat().st_size > 10_000, out
