@@ -16,6 +16,7 @@ Every error is an :class:`AsdplanError` carrying the command line's message.
 from ._asdplan import (
     AsdplanError,
     EvaluationError,
+    MissionResult,
     PlanError,
     PlanResult,
     Scenario,
@@ -27,6 +28,7 @@ from ._asdplan import (
 __all__ = [
     "AsdplanError",
     "EvaluationError",
+    "MissionResult",
     "PlanError",
     "PlanResult",
     "Scenario",

@@ -128,6 +128,25 @@ def plan(
 ) -> PlanResult:
     """The CLI's `plan` with the same defaults: plan(s, seed=1) is `asdplan plan FILE --seed 1`."""
 
+class MissionResult:
+    @property
+    def succeeded(self) -> bool: ...
+    @property
+    def failure(self) -> Optional[str]: ...
+    @property
+    def executed_time_s(self) -> Optional[float]: ...
+    @property
+    def track(self) -> npt.NDArray[np.float64]:
+        """(n, 3): x_cells, y_cells, t_s (truth times)."""
+    @property
+    def track_depths_m(self) -> Optional[list[float]]: ...
+    @property
+    def once_executed_time_s(self) -> Optional[float]: ...
+    @property
+    def plans(self) -> list[dict[str, Any]]: ...
+    def to_dict(self) -> dict[str, Any]:
+        """mission.json, as json.loads reads it."""
+
 def mission(
     forecast: Scenario,
     truth: Scenario,
@@ -137,5 +156,5 @@ def mission(
     *,
     budget: Optional[int] = None,
     baseline: bool = True,
-) -> dict[str, Any]:
-    """MODEL.md §16: plan on the forecast, fly in the truth; mission.json as a dict."""
+) -> MissionResult:
+    """MODEL.md §16: plan on the forecast, fly in the truth, re-plan every replan_every_s."""

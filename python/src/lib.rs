@@ -517,14 +517,87 @@ fn plan(
     Ok(PlanResult { inner })
 }
 
+/// A mission's result; `to_dict()` is `mission.json`.
+#[pyclass(module = "asdplan._asdplan", frozen)]
+struct MissionResult {
+    inner: missions::MissionResult,
+}
+
+fn track<'py>(py: Python<'py>, t: &[[f64; 3]]) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+    let flat: Vec<f64> = t.iter().flatten().copied().collect();
+    Array2::from_shape_vec((t.len(), 3), flat)
+        .map(|a| a.into_pyarray(py))
+        .map_err(|e| AsdplanError::new_err(e.to_string()))
+}
+
+#[pymethods]
+impl MissionResult {
+    /// Whether the vehicle reached D in the truth.
+    #[getter]
+    fn succeeded(&self) -> bool {
+        self.inner.flown.succeeded
+    }
+
+    /// Why the flight ended short of D, or `None`.
+    #[getter]
+    fn failure(&self) -> Option<&'static str> {
+        self.inner.flown.failure.map(|f| f.as_str())
+    }
+
+    /// The truth arrival time at D, s; `None` when the mission failed.
+    #[getter]
+    fn executed_time_s(&self) -> Option<f64> {
+        self.inner.flown.executed_time_s
+    }
+
+    /// The executed track, `(n, 3)`: `x_cells, y_cells, t_s` with the truth times.
+    #[getter]
+    fn track<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+        track(py, &self.inner.flown.track)
+    }
+
+    /// A 3-D track's depths, m; `None` in 2-D.
+    #[getter]
+    fn track_depths_m(&self) -> Option<Vec<f64>> {
+        self.inner.flown.track_depths_m.clone()
+    }
+
+    /// The first plan flown alone, for comparison: its truth arrival time, s.
+    #[getter]
+    fn once_executed_time_s(&self) -> Option<f64> {
+        self.inner.once.executed_time_s
+    }
+
+    /// Every plan the mission made, as `mission.json`'s `plans`.
+    #[getter]
+    fn plans<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        json(py, &asdplan::output::json_text(&self.inner.plans))
+    }
+
+    /// `mission.json`, as `json.loads` reads it.
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        json(py, &asdplan::output::json_text(&self.inner))
+    }
+
+    fn __repr__(&self) -> String {
+        match self.inner.flown.executed_time_s {
+            Some(t) => format!("MissionResult(succeeded=True, executed_time_s={t})"),
+            None => format!(
+                "MissionResult(succeeded=False, failure={:?})",
+                self.failure()
+            ),
+        }
+    }
+}
+
 /// Flies a mission (MODEL.md §16): plans on `forecast`, flies in `truth`, re-plans every
-/// `replan_every_s` (None: the first plan alone). Returns `mission.json` as a dict.
+/// `replan_every_s` (None: the first plan alone), the GIL released while it runs.
 #[pyfunction]
 #[pyo3(signature = (forecast, truth, replan_every_s = None, seed = 0, backend = "auto", *,
     budget = None, baseline = true))]
 #[allow(clippy::too_many_arguments)]
-fn mission<'py>(
-    py: Python<'py>,
+fn mission(
+    py: Python<'_>,
     forecast: &Scenario,
     truth: &Scenario,
     replan_every_s: Option<f64>,
@@ -532,7 +605,7 @@ fn mission<'py>(
     backend: &str,
     budget: Option<u64>,
     baseline: bool,
-) -> PyResult<Bound<'py, PyAny>> {
+) -> PyResult<MissionResult> {
     let plan = options(
         seed, backend, budget, None, None, 1, None, None, baseline, None,
     )?;
@@ -544,13 +617,14 @@ fn mission<'py>(
     let r = py
         .detach(|| missions::run(&forecast.inner, &truth.inner, &opts))
         .map_err(|e| PlanError::new_err(e.to_string()))?;
-    json(py, &asdplan::output::json_text(&r))
+    Ok(MissionResult { inner: r })
 }
 
 #[pymodule]
 fn _asdplan(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Scenario>()?;
     m.add_class::<PlanResult>()?;
+    m.add_class::<MissionResult>()?;
     m.add_function(wrap_pyfunction!(plan, m)?)?;
     m.add_function(wrap_pyfunction!(mission, m)?)?;
     let py = m.py();

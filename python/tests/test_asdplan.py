@@ -151,9 +151,13 @@ def test_mission_equals_the_cli():
         cli("mission", FIXED, "--truth", FIXED, "--replan-every", "8000", "--budget", "3000",
             "--backend", "cpu", "--json", "--quiet").stdout
     )
-    assert m["executed_time_s"] == want["executed_time_s"]
-    assert m["track"] == want["track"]
-    assert [p["control_points"] for p in m["plans"]] == [p["control_points"] for p in want["plans"]]
+    assert m.succeeded and m.executed_time_s == want["executed_time_s"]
+    np.testing.assert_array_equal(m.track, np.array(want["track"]))
+    assert m.once_executed_time_s == want["once"]["executed_time_s"]
+    assert [p["control_points"] for p in m.plans] == [p["control_points"] for p in want["plans"]]
+    d = m.to_dict()
+    assert d["track"] == want["track"] and d["plans"] == want["plans"]
+    assert m.track_depths_m is None
 
 
 def test_bad_input_raises_with_the_cli_message(tmp_path):
