@@ -6,7 +6,7 @@
 use crate::{gpu, testkit};
 
 use asdplan::evaluation::context::Context;
-use asdplan::evaluation::cpu::{CpuEvaluator, margins};
+use asdplan::evaluation::cpu::CpuEvaluator;
 use asdplan::evaluation::gpu::{evaluate_wgsl, pack};
 use asdplan::model::schemes::{Encoding, Scheme};
 use asdplan::{Evaluation, Evaluator, Scenario};
@@ -35,34 +35,9 @@ fn population(s: &Scenario, scheme: Scheme, n: usize, seed: u64) -> Vec<f64> {
     pts
 }
 
-/// GPU against CPU path by path (reasons equal, times to 1e-4), a disagreement excused only
-/// near a limit (§12, with §19's pitch and depth margins); returns how many were excused.
+/// GPU against CPU path by path ([`crate::parity::assert_parity`], §19's margins in 3-D).
 fn assert_parity(s: &Scenario, cps: &[f64], what: &str) -> usize {
-    let m3 = 3 * s.path.control_points;
-    let n = cps.len() / m3;
-    let mut cpu = vec![Evaluation::UNEVALUATED; n];
-    CpuEvaluator::new(s).evaluate(cps, &mut cpu).unwrap();
-    let mut on_gpu = vec![Evaluation::UNEVALUATED; n];
-    gpu(s).evaluate(cps, &mut on_gpu).unwrap();
-    let ctx = Context::new(s);
-    let mut excused = 0;
-    for (i, (c, q)) in cpu.iter().zip(&on_gpu).enumerate() {
-        let agree = c.failure == q.failure
-            && match (c.travel_time_s, q.travel_time_s) {
-                (Some(a), Some(b)) => (a - b).abs() <= 1e-4 * a,
-                (None, None) => true,
-                _ => false,
-            };
-        if !agree {
-            let mg = margins(&ctx, &cps[i * m3..(i + 1) * m3]);
-            assert!(
-                mg.near_a_limit(),
-                "{what}: path {i}: cpu {c:?} gpu {q:?} {mg:?}"
-            );
-            excused += 1;
-        }
-    }
-    excused
+    crate::parity::assert_parity(s, &mut gpu(s), cps, what)
 }
 
 pub fn parity_in_3d_on_depth_gene_populations_and_the_reference_paths() {
@@ -164,21 +139,7 @@ pub fn the_3d_shader_matches_its_port_and_the_reference_stage_by_stage() {
 pub fn eval_of_3d_paths_through_the_binary_on_the_gpu_backend() {
     let file = data().join("reference.paths.json");
     let scen = data().join("reference.toml");
-    let bin = std::env::var("ASDPLAN_BIN").unwrap_or(env!("CARGO_BIN_EXE_asdplan").into());
-    let run = |backend: &str| {
-        let o = std::process::Command::new(&bin)
-            .args([
-                "eval",
-                scen.to_str().unwrap(),
-                file.to_str().unwrap(),
-                "--backend",
-                backend,
-            ])
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()
-    };
+    let run = |backend: &str| crate::parity::eval_through_binary(&scen, &file, backend);
     let (g, c) = (run("gpu"), run("cpu"));
     let (g, c) = (
         g["results"].as_array().unwrap(),

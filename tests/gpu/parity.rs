@@ -19,10 +19,10 @@ fn eval_all(ev: &mut dyn Evaluator, cps: &[f64], n: usize) -> Vec<Evaluation> {
     out
 }
 
-/// Compares GPU with CPU path by path; returns how many paths were excused as near a
-/// limit (MODEL.md §12).
-fn assert_parity(s: &Scenario, g: &mut GpuEvaluator, cps: &[f64], what: &str) -> usize {
-    let m2 = 2 * s.path.control_points;
+/// Compares GPU with CPU path by path (2-D or 3-D); returns how many paths were excused as
+/// near a limit (MODEL.md §12, with §19's margins in 3-D).
+pub fn assert_parity(s: &Scenario, g: &mut GpuEvaluator, cps: &[f64], what: &str) -> usize {
+    let m2 = s.dims() * s.path.control_points;
     let n = cps.len() / m2;
     let cpu = eval_all(&mut CpuEvaluator::new(s), cps, n);
     let gpu = eval_all(g, cps, n);
@@ -360,6 +360,28 @@ pub fn lockstep_runs_share_one_dispatch_and_match_runs_alone() {
     }
 }
 
+/// `asdplan eval SCENARIO PATHS --backend BACKEND`'s JSON. ASDPLAN_BIN: the binary beside a
+/// test binary copied to another machine.
+pub fn eval_through_binary(
+    scenario: &std::path::Path,
+    paths: &std::path::Path,
+    backend: &str,
+) -> serde_json::Value {
+    let bin = std::env::var("ASDPLAN_BIN").unwrap_or(env!("CARGO_BIN_EXE_asdplan").into());
+    let o = std::process::Command::new(&bin)
+        .args([
+            "eval",
+            scenario.to_str().unwrap(),
+            paths.to_str().unwrap(),
+            "--backend",
+            backend,
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_slice(&o.stdout).unwrap()
+}
+
 pub fn eval_through_the_binary_on_the_gpu_backend() {
     let s = bundled("paper-fixed");
     gpu(&s);
@@ -372,22 +394,7 @@ pub fn eval_through_the_binary_on_the_gpu_backend() {
     let file = dir.path().join("p.json");
     std::fs::write(&file, serde_json::json!({ "paths": paths }).to_string()).unwrap();
     let scen = testkit::root().join("scenarios/paper-fixed.toml");
-    // ASDPLAN_BIN: the binary beside a test binary copied to another machine.
-    let bin = std::env::var("ASDPLAN_BIN").unwrap_or(env!("CARGO_BIN_EXE_asdplan").into());
-    let run = |backend: &str| {
-        let o = std::process::Command::new(&bin)
-            .args([
-                "eval",
-                scen.to_str().unwrap(),
-                file.to_str().unwrap(),
-                "--backend",
-                backend,
-            ])
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()
-    };
+    let run = |backend: &str| eval_through_binary(&scen, &file, backend);
     let (g, c) = (run("gpu"), run("cpu"));
     for (a, b) in g["results"]
         .as_array()
