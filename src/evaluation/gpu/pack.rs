@@ -25,7 +25,7 @@ pub struct Packed {
     /// on a curvilinear grid its buckets: their counts along x and y, each bucket's first
     /// quadrilateral (`buckets + 1` of them) and the quadrilaterals, all `u32` bits; a z-level
     /// grid's first level is that grid, its depths and further levels follow
-    /// ([`pack_levels`]). One zero when there is no grid (bindings may not be empty).
+    /// (`pack_levels`). One zero when there is no grid (bindings may not be empty).
     pub grid: Vec<f32>,
 }
 
