@@ -121,6 +121,14 @@ def test_evaluate_genes_is_evaluate_of_the_schemes_points():
         s.evaluate_genes(bad)
 
 
+def without_wall_times(v):
+    if isinstance(v, dict):
+        return {k: without_wall_times(x) for k, x in v.items() if k != "wall_s"}
+    if isinstance(v, list):
+        return [without_wall_times(x) for x in v]
+    return v
+
+
 def test_plan_seed_1_equals_the_cli_bit_for_bit():
     s = asdplan.Scenario.from_file(FIXED)
     r = asdplan.plan(s, seed=1, backend="cpu")
@@ -129,8 +137,9 @@ def test_plan_seed_1_equals_the_cli_bit_for_bit():
     assert r.best_cost_s == want["best_cost_s"]
     assert d["best_genes"] == want["best_genes"]
     assert d["control_points_cells"] == want["control_points_cells"]
-    assert d["evaluations"] == want["evaluations"]
-    assert d["gap"] == want["gap"] and r.gap == want["gap"]
+    assert r.gap == want["gap"]
+    # to_dict() is result.json: every field the same but the wall times.
+    assert without_wall_times(d) == without_wall_times(want)
     np.testing.assert_array_equal(r.control_points, np.array(want["control_points_cells"]))
     path = np.array([[p["x_m"], p["y_m"], p["t_s"]] for p in want["path"]])
     np.testing.assert_array_equal(r.path, path)
