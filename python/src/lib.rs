@@ -6,7 +6,7 @@
 use std::sync::Mutex;
 
 use numpy::ndarray::Array2;
-use numpy::{IntoPyArray, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use numpy::{IntoPyArray, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::create_exception;
 use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
@@ -132,6 +132,25 @@ impl Scenario {
     }
 }
 
+/// `x` as a float64 array: itself when it is one (no copy), else numpy's conversion of it
+/// (a list, another dtype), or an error naming `what`.
+fn float_array<'py>(
+    py: Python<'py>,
+    x: &Bound<'py, PyAny>,
+    what: &str,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    if let Ok(a) = x.extract::<Bound<'py, PyArrayDyn<f64>>>() {
+        return Ok(a);
+    }
+    py.import("numpy")?
+        .call_method1("asarray", (x, "float64"))
+        .and_then(|a| {
+            a.extract::<Bound<'py, PyArrayDyn<f64>>>()
+                .map_err(PyErr::from)
+        })
+        .map_err(|e| EvaluationError::new_err(format!("{what}: expected an array of numbers: {e}")))
+}
+
 /// The array's values in C order, read in place when it is C-contiguous (a copy only for
 /// a strided view), and its shape.
 fn values<'a>(a: &'a PyReadonlyArrayDyn<'_, f64>) -> (std::borrow::Cow<'a, [f64]>, Vec<usize>) {
@@ -249,16 +268,18 @@ impl Scenario {
     }
 
     /// Evaluates paths: `control_points` of shape `(P, m, dims)` in cells (S and D implied),
-    /// read in place when C-contiguous float64. Returns `cost_s` (NaN where infeasible),
+    /// read in place when C-contiguous float64 (anything else numpy converts is copied). Returns `cost_s` (NaN where infeasible),
     /// `feasible`, `travel_time_s` (NaN where undefined) and `reason` (str or None per path).
     #[pyo3(signature = (control_points, backend = "auto"))]
-    fn evaluate(
+    fn evaluate<'py>(
         &self,
-        py: Python<'_>,
-        control_points: PyReadonlyArrayDyn<'_, f64>,
+        py: Python<'py>,
+        control_points: &Bound<'py, PyAny>,
         backend: &str,
     ) -> PyResult<Py<PyDict>> {
         let (m, dims) = (self.inner.path.control_points, self.inner.dims());
+        let array = float_array(py, control_points, "control_points")?;
+        let control_points = array.readonly();
         let (cps, shape) = values(&control_points);
         if shape.len() != 3 || shape[1] != m || shape[2] != dims {
             return Err(EvaluationError::new_err(format!(
@@ -273,16 +294,18 @@ impl Scenario {
     /// Evaluates genes of `scheme` (MODEL.md §7: `[s_1, theta_1, ...]`, with a depth gene
     /// per point in 3-D), shape `(P, genes)`, through the scheme's map to control points.
     #[pyo3(signature = (genes, scheme = "asd", per_annulus = 1, backend = "auto"))]
-    fn evaluate_genes(
+    fn evaluate_genes<'py>(
         &self,
-        py: Python<'_>,
-        genes: PyReadonlyArrayDyn<'_, f64>,
+        py: Python<'py>,
+        genes: &Bound<'py, PyAny>,
         scheme: &str,
         per_annulus: usize,
         backend: &str,
     ) -> PyResult<Py<PyDict>> {
         let enc = Encoding::new(&self.inner, self::scheme(scheme, per_annulus)?)
             .map_err(|e| EvaluationError::new_err(e.to_string()))?;
+        let array = float_array(py, genes, "genes")?;
+        let genes = array.readonly();
         let (g, shape) = values(&genes);
         if shape.len() != 2 || shape[1] != enc.genes() {
             return Err(EvaluationError::new_err(format!(

@@ -93,10 +93,16 @@ def test_a_strided_view_gives_what_its_copy_gives():
     fortran = np.asfortranarray(cps)
     every_other = np.repeat(cps, 2, axis=0)[::2]
     base = s.evaluate(cps, backend="cpu")
-    for view in (fortran, every_other):
+    # Plain lists are converted (a copy), with the same answers.
+    for view in (fortran, every_other, cps.tolist()):
         got = s.evaluate(view, backend="cpu")
         assert got["reason"] == base["reason"]
         np.testing.assert_array_equal(got["travel_time_s"], base["travel_time_s"])
+    # So are other dtypes: integers give what the same values in float64 give.
+    ints = np.round(cps).astype(np.int64)
+    a, b = s.evaluate(ints, backend="cpu"), s.evaluate(np.round(cps), backend="cpu")
+    assert a["reason"] == b["reason"]
+    np.testing.assert_array_equal(a["travel_time_s"], b["travel_time_s"])
 
 
 def test_evaluate_genes_is_evaluate_of_the_schemes_points():
@@ -183,6 +189,8 @@ def test_bad_input_raises_with_the_cli_message(tmp_path):
     s = asdplan.Scenario.from_file(FIXED)
     with pytest.raises(asdplan.EvaluationError, match=r"shape \(P, 12, 2\)"):
         s.evaluate(np.zeros((3, 11, 2)))
+    with pytest.raises(asdplan.EvaluationError, match="control_points: expected an array of numbers"):
+        s.evaluate([["a"]])
     with pytest.raises(asdplan.EvaluationError, match="backend"):
         s.evaluate(np.zeros((1, 12, 2)), backend="tpu")
     with pytest.raises(asdplan.PlanError, match="algo"):
