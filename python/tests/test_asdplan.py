@@ -161,10 +161,10 @@ def test_a_3d_plan_has_depths():
 
 def test_mission_equals_the_cli():
     s = asdplan.Scenario.from_file(FIXED)
-    m = asdplan.mission(s, s, replan_every_s=8000.0, backend="cpu", budget=3000)
+    m = asdplan.mission(s, s, replan_every_s=8000.0, backend="cpu", budget=3000, baseline=False)
     want = json.loads(
         cli("mission", FIXED, "--truth", FIXED, "--replan-every", "8000", "--budget", "3000",
-            "--backend", "cpu", "--json", "--quiet").stdout
+            "--no-baseline", "--backend", "cpu", "--json", "--quiet").stdout
     )
     assert m.succeeded and m.executed_time_s == want["executed_time_s"]
     np.testing.assert_array_equal(m.track, np.array(want["track"]))
