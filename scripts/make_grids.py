@@ -481,6 +481,46 @@ def write_curvilinear(name="curvilinear", frames=slice(None)):
     print("wrote", path, os.path.getsize(path), "bytes")
 
 
+def write_curvilinear_zlevel():
+    """curvilinear-zlevel.nc: the curvilinear fixture's nodes and frames with a depth axis
+    (`deptht`, z-levels at 0, 50 and 150 m, positive down, as NEMO writes them) for 3-D
+    scenarios (MODEL.md §19): level k's current is the 2-D fixture's times 1.0, 0.6, 0.2,
+    the island is land at every level, and the 150 m level is land east of X = 25 km too (a
+    floor at 150 m there)."""
+    lon, lat, X, Y = curvi_nodes(30, 28, -70.0, 40.0, 1000.0, 25.0, 1.5, -6.0, -22.0)
+    ny, nx = lon.shape
+    island = (X - 14.0) ** 2 + (Y - 20.0) ** 2 <= 2.5 ** 2
+    depths, scale = [0.0, 50.0, 150.0], [1.0, 0.6, 0.2]
+    path = os.path.join(ROOT, "tests", "data", "grids", "curvilinear-zlevel.nc")
+    with Dataset(path, "w", format="NETCDF4") as nc:
+        nc.createDimension("time_counter", 3)
+        nc.createDimension("deptht", len(depths))
+        nc.createDimension("y", ny)
+        nc.createDimension("x", nx)
+        t = nc.createVariable("time_counter", "f8", ("time_counter",))
+        t.units = "seconds since 2026-12-13 00:00:00"
+        t[:] = [k * 3600.0 for k in range(3)]
+        d = nc.createVariable("deptht", "f8", ("deptht",))
+        d.units, d.positive = "m", "down"
+        d[:] = depths
+        for name, vals, sn, units in (("nav_lon", lon, "longitude", "degrees_east"),
+                                      ("nav_lat", lat, "latitude", "degrees_north")):
+            var = nc.createVariable(name, "f8", ("y", "x"))
+            var.standard_name, var.units = sn, units
+            var[:] = vals
+        for comp, (name, sn) in enumerate((("uo", "eastward_sea_water_velocity"),
+                                           ("vo", "northward_sea_water_velocity"))):
+            var = nc.createVariable(name, "f4", ("time_counter", "deptht", "y", "x"), fill_value=1e20)
+            var.standard_name, var.units, var.coordinates = sn, "m/s", "nav_lat nav_lon"
+            raw = np.empty((3, len(depths), ny, nx), dtype=np.float32)
+            for k in range(3):
+                for lev, (z, f) in enumerate(zip(depths, scale)):
+                    land = island | ((X > 25.0) if z >= 150.0 else False)
+                    raw[k, lev] = np.where(land, 1e20, f * smooth(X, Y, k * 3600.0)[comp])
+            var[:] = raw
+    print("wrote", path, os.path.getsize(path), "bytes")
+
+
 def write_croco(name="croco", fault=None, cartesian=False):
     """The C-grid fixture; `fault` "fold" swaps two nodes' positions (cells that fold),
     "shape" gives v one xi point too few (a C-grid whose shapes do not fit), both in bad/;
@@ -636,6 +676,7 @@ if __name__ == "__main__":
     write_tidal()
     write_tide_uniform()
     write_zlevel()
+    write_curvilinear_zlevel()
     write_zlevel("zlevel-tide", hours=[3.0 * n for n in range(9)])
     write_mapped("norkyst", NORKYST, (5.0, 60.0), east_north=False)
     write_mapped("lcc-east", LCC, (-75.0, 40.0), east_north=True)

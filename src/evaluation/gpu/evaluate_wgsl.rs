@@ -872,16 +872,19 @@ mod tests {
     #[test]
     fn the_port_reads_z_level_grids_as_the_reference_does() {
         // zlevel: steady, the floor rising eastwards; zlevel-tide: nine frames, a vortex
-        // that decays with depth and an obstacle between two depths. Every reason of §19
-        // with a grid (land among them) is met.
+        // that decays with depth and an obstacle between two depths; curvilinear-zlevel:
+        // the curvilinear lookup (buckets, inverse bilinear) on every level. Every reason
+        // of §19 with a grid (land among them) is met.
         use crate::model::schemes::Scheme;
         let mut reasons = std::collections::BTreeSet::new();
-        for name in ["zlevel", "zlevel-tide"] {
+        for name in ["zlevel", "zlevel-tide", "curvilinear-zlevel"] {
             let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
                 .join(format!("tests/data/grids/{name}.toml"));
             let s = crate::Scenario::load(&path).unwrap();
             let p = pack(&s.current, &Context::new(&s));
-            assert_eq!(p.params.grid_levels, 4, "{name}");
+            let levels = s.current.levels.as_ref().map_or(0, |l| l.grids.len());
+            assert_eq!(p.params.grid_levels as usize, levels, "{name}");
+            assert!(levels >= 3, "{name}");
             for (k, scheme) in [Scheme::Fs, Scheme::Asd { per_annulus: 1 }]
                 .into_iter()
                 .enumerate()
