@@ -159,20 +159,8 @@ pub fn eval_of_3d_paths_through_the_binary_on_the_gpu_backend() {
 /// The default search on the GPU finds deep-route's deep path as the CPU does, and the
 /// CPU confirms the answer to the bit (MODEL.md §12's confirmation, in 3-D).
 pub fn a_3d_plan_searched_on_the_gpu_finds_the_deep_route_and_the_cpu_confirms_it() {
-    use asdplan::planning::{PlanOptions, SearchOptions, Silent, plan_with};
     let s = bundled("deep-route");
-    let options = PlanOptions {
-        search: SearchOptions {
-            budget: Some(20_000),
-            ..Default::default()
-        },
-        baseline: None,
-        ..Default::default()
-    };
-    let mut g = gpu(&s);
-    let r = plan_with(&s, &options, &mut g, &mut Silent).unwrap();
-    let c = r.confirmation.as_ref().unwrap();
-    assert!(c.searched_on.starts_with("gpu"), "{c:?}");
+    let r = crate::parity::plan_on_gpu(&s, 20_000);
     assert!(r.feasible, "{:?}", r.reason);
     let cost = r.best_cost_s.unwrap();
     // The straight surface line takes 298,220 s and collides; a hand-made line at 300 m

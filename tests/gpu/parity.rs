@@ -472,25 +472,32 @@ pub fn a_time_varying_grid_is_walked_per_path_as_the_port_walks_it() {
     }
 }
 
-/// The answer of a plan searched on the GPU is the f64 CPU's (issue: a GPU plan the CPU
-/// called a collision): `result.json` says which evaluator searched and that the CPU
-/// confirmed it, the CPU re-times the answer to the same bits, and the path keeps the
-/// search's clearance from every disc (checked in f64 at half of it).
-pub fn a_plan_searched_on_the_gpu_is_confirmed_by_the_cpu() {
+/// The default search with `budget` evaluations and no baseline, on the GPU; checks that
+/// the result says the GPU searched.
+pub fn plan_on_gpu(s: &Scenario, budget: u64) -> asdplan::PlanResult {
     use asdplan::planning::{PlanOptions, SearchOptions, Silent, plan_with};
-    let s = bundled("paper-fixed");
     let options = PlanOptions {
         search: SearchOptions {
-            budget: Some(4000),
+            budget: Some(budget),
             ..Default::default()
         },
         baseline: None,
         ..Default::default()
     };
-    let mut g = gpu(&s);
-    let r = plan_with(&s, &options, &mut g, &mut Silent).unwrap();
+    let r = plan_with(s, &options, &mut gpu(s), &mut Silent).unwrap();
     let c = r.confirmation.as_ref().unwrap();
     assert!(c.searched_on.starts_with("gpu"), "{c:?}");
+    r
+}
+
+/// The answer of a plan searched on the GPU is the f64 CPU's (issue: a GPU plan the CPU
+/// called a collision): `result.json` says which evaluator searched and that the CPU
+/// confirmed it, the CPU re-times the answer to the same bits, and the path keeps the
+/// search's clearance from every disc (checked in f64 at half of it).
+pub fn a_plan_searched_on_the_gpu_is_confirmed_by_the_cpu() {
+    let s = bundled("paper-fixed");
+    let r = plan_on_gpu(&s, 4000);
+    let c = r.confirmation.as_ref().unwrap();
     assert_eq!(
         (c.confirmed_on.as_str(), c.clearance_cells),
         ("cpu (f64)", 1e-3)
