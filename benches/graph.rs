@@ -28,7 +28,7 @@ fn graph(c: &mut Criterion) {
         // One route, one refinement level of one iteration: the time is the lattice's.
         let s = GraphSettings {
             neighbourhood: nb,
-            legs: 16,
+            legs: Some(16),
             iterations: 1,
             routes: false,
             ..Default::default()

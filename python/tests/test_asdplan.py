@@ -157,6 +157,7 @@ def test_a_3d_plan_has_depths():
     r = asdplan.plan(s, seed=0, backend="cpu", budget=4000)
     assert r.control_points.shape == (s.control_points, 3)
     assert len(r.depths_m) == r.path.shape[0]
+    assert r.gap["reference"] == "graph3d"
 
 
 def test_mission_equals_the_cli():

@@ -91,15 +91,16 @@ pub struct PlannerArgs {
 /// The graph baseline's settings, shared by `plan`, `compare` and `montecarlo`.
 #[derive(Args, Debug, Clone)]
 pub struct GraphArgs {
-    /// Graph baseline: lattice spacing, cells.
-    #[arg(long, default_value_t = GraphSettings::default().spacing_cells)]
-    pub spacing: f64,
+    /// Graph baseline: lattice spacing, cells [default: 0.5; in 3-D the domain's longer side
+    /// over 50].
+    #[arg(long)]
+    pub spacing: Option<f64>,
     /// Graph baseline: lattice neighbours, 8, 16 or 32.
     #[arg(long, default_value_t = GraphSettings::default().neighbourhood.count())]
     pub neighbours: usize,
-    /// Graph baseline: straight legs of the refined polyline.
-    #[arg(long, default_value_t = GraphSettings::default().legs)]
-    pub legs: usize,
+    /// Graph baseline: straight legs of the refined polyline [default: 256; 64 in 3-D].
+    #[arg(long)]
+    pub legs: Option<usize>,
     /// Graph baseline: L-BFGS iterations per refinement stage.
     #[arg(long, default_value_t = GraphSettings::default().iterations)]
     pub refine_iters: usize,

@@ -55,7 +55,7 @@ pub fn run(a: CompareArgs) -> Result<()> {
         );
     }
     let wanted = !a.no_baseline && a.reference != ReferenceArg::None;
-    let graph = a.graph.for_study(&scenario, wanted, a.run.quiet)?;
+    let graph = a.graph.for_study(&scenario, wanted)?;
     let levelset_settings = a.levelset.settings(a.run.backend());
     if a.reference == ReferenceArg::Levelset {
         levelset_settings

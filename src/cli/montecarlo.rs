@@ -97,7 +97,7 @@ pub fn run(a: MonteCarloArgs) -> Result<()> {
         );
     }
     let wanted = !a.no_baseline && a.reference != ReferenceArg::None;
-    let graph = a.graph.for_study(&scenario, wanted, a.run.quiet)?;
+    let graph = a.graph.for_study(&scenario, wanted)?;
     let levelset = (a.reference == ReferenceArg::Levelset)
         .then(|| {
             let s = a.levelset.settings(a.run.backend());

@@ -111,11 +111,8 @@ impl PlanArgs {
                 }),
             },
             clearance_m: self.clearance,
-            // On a 3-D scenario the library skips the (2-D) baseline and says so.
             baseline: if self.no_baseline {
                 None
-            } else if scenario.depth.is_some() {
-                Some(self.graph.settings()?)
             } else {
                 Some(self.graph.checked(scenario)?)
             },
@@ -386,17 +383,15 @@ fn warn_ignored(a: &PlanArgs, what: &str) {
     }
 }
 
-/// What `--algo graph` and `--algo levelset` say of a 3-D scenario (`{}`: which).
-const TWO_D_ONLY: &str = "--algo {}: 2-D only for now, and the scenario is 3-D (domain.depth_m, \
-                          MODEL.md §19); plan it with --algo ga, qpso or cmaes";
+/// What `--algo levelset` says of a 3-D scenario.
+const LEVELSET_2D_ONLY: &str = "--algo levelset: 2-D only for now, and the scenario is 3-D \
+                                (domain.depth_m, MODEL.md §19); its reference is --algo graph \
+                                (the graph over depth layers)";
 
 /// `plan --algo graph`: the baseline alone, with its three paths.
 fn graph_plan(a: &PlanArgs) -> Result<()> {
     warn_ignored(a, "--algo graph is the deterministic baseline");
     let (scenario, b) = on_needed_frames(&a.scenario, |scenario| {
-        if scenario.depth.is_some() {
-            bail!("{}", TWO_D_ONLY.replace("{}", "graph"));
-        }
         let settings = a.graph.checked(scenario)?;
         let mut spinner = Progress::new(a.run.quiet || a.json);
         spinner.stage("graph baseline (lattice search, refinement, spline fit)");
@@ -441,9 +436,9 @@ fn graph_summary(
     let mut t = format!(
         "GRAPH on {} (spacing {} cells, {} neighbours, {} legs, cpu)\n",
         scenario.name,
-        b.settings.spacing_cells,
+        b.spacing_cells,
         b.settings.neighbourhood.count(),
-        b.settings.legs
+        b.legs
     );
     t += &format!(
         "lattice path:  {}  [{} nodes, {} edges, {} expanded, {:.2} s]\n",
@@ -464,7 +459,7 @@ fn graph_summary(
     t += &format!(
         "refined path:  {}  [{} legs, {:.2} s]  <- best_cost_s\n",
         time(file.best_cost_s),
-        b.settings.legs,
+        b.legs,
         b.refine_s
     );
     let fam = b.spline_time_s();
@@ -500,7 +495,7 @@ fn levelset_plan(a: &PlanArgs, started: Instant) -> Result<()> {
     // Every frame: a front is not bound by the planners' bound on the arrival.
     let scenario = Scenario::load(&a.scenario)?;
     if scenario.depth.is_some() {
-        bail!("{}", TWO_D_ONLY.replace("{}", "levelset"));
+        bail!("{LEVELSET_2D_ONLY}");
     }
     settings.validate(&scenario).map_err(|e| anyhow!("--{e}"))?;
     let mut spinner = Progress::new(a.run.quiet || a.json);

@@ -177,23 +177,9 @@ impl GraphArgs {
         Ok(settings)
     }
 
-    /// The baseline a study measures against where `wanted`: none on a 3-D scenario (the
-    /// graph is 2-D only for now), said on stderr unless `quiet`, as `plan` says it.
-    pub fn for_study(
-        &self,
-        scenario: &Scenario,
-        wanted: bool,
-        quiet: bool,
-    ) -> Result<Option<GraphSettings>> {
-        if wanted && scenario.depth.is_some() {
-            if !quiet {
-                eprintln!(
-                    "asdplan: no graph baseline on a 3-D scenario (it is 2-D only for now): no \
-                     gap to it is reported"
-                );
-            }
-            return Ok(None);
-        }
+    /// The baseline a study measures against where `wanted` (in 3-D the graph over depth
+    /// layers).
+    pub fn for_study(&self, scenario: &Scenario, wanted: bool) -> Result<Option<GraphSettings>> {
         wanted.then(|| self.checked(scenario)).transpose()
     }
 }

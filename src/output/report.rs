@@ -114,6 +114,9 @@ pub struct GraphSettingsRecord {
     pub scenario: ScenarioId,
     pub algorithm: &'static str,
     pub spacing_cells: f64,
+    /// A 3-D lattice's depth layers, metres.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub layers_m: Option<Vec<f64>>,
     pub neighbours: usize,
     pub legs: usize,
     pub iterations: usize,
@@ -129,6 +132,9 @@ pub struct LatticeRecord {
     pub edges: usize,
     pub expanded: usize,
     pub points_cells: Vec<[f64; 2]>,
+    /// Each point's depth, metres, in 3-D.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub depths_m: Option<Vec<f64>>,
     pub times_s: Vec<f64>,
     pub wall_s: f64,
 }
@@ -139,8 +145,9 @@ pub struct TimedPathRecord {
     pub time_s: Option<f64>,
     pub feasible: bool,
     pub reason: Option<&'static str>,
-    /// The family's free control points: waypoints of the polyline, or the spline's.
-    pub control_points_cells: Vec<[f64; 2]>,
+    /// The family's free control points: waypoints of the polyline, or the spline's
+    /// (`[x, y, z]` in 3-D, depth in metres).
+    pub control_points_cells: Vec<Vec<f64>>,
     pub knots: usize,
     pub degree: usize,
     pub path: Vec<PathPointRecord>,
@@ -183,7 +190,10 @@ fn timed_record(
         time_s: finite(e.cost_s),
         feasible: e.feasible(),
         reason: e.failure.map(|f| f.as_str()),
-        control_points_cells: p.control_points.chunks(2).map(|c| [c[0], c[1]]).collect(),
+        control_points_cells: (p.control_points)
+            .chunks(if p.trace.depths_m.is_some() { 3 } else { 2 })
+            .map(|c| c.to_vec())
+            .collect(),
         knots,
         degree,
         path: point_records(&p.trace, cell),
@@ -199,9 +209,10 @@ impl GraphResultFile {
             settings: GraphSettingsRecord {
                 scenario: id,
                 algorithm: "graph",
-                spacing_cells: b.settings.spacing_cells,
+                spacing_cells: b.spacing_cells,
+                layers_m: b.layers_m.clone(),
                 neighbours: b.settings.neighbourhood.count(),
-                legs: b.settings.legs,
+                legs: b.legs,
                 iterations: b.settings.iterations,
                 control_points: scenario.path.control_points,
                 knots: scenario.path.knots,
@@ -217,6 +228,7 @@ impl GraphResultFile {
                 edges: b.lattice.edges,
                 expanded: b.lattice.expanded,
                 points_cells: b.lattice.points.clone(),
+                depths_m: b.lattice.depths_m.clone(),
                 times_s: b.lattice.times_s.clone(),
                 wall_s: b.lattice_s,
             },
@@ -247,7 +259,7 @@ impl GraphResultFile {
 pub fn baseline_plot_paths(b: &Baseline) -> Vec<crate::output::plot::PlotPath> {
     let lattice = PathTrace {
         points: b.lattice.points.clone(),
-        depths_m: None,
+        depths_m: b.lattice.depths_m.clone(),
         times_s: Some(b.lattice.times_s.clone()),
         evaluation: Evaluation {
             cost_s: b.lattice_time_s,

@@ -444,13 +444,7 @@ pub fn run_with(
         cause,
     })?;
     let truth_ctx = Context::new(truth);
-    // Said once for the mission, not at every re-plan.
-    let mut base = options.plan.clone();
-    if forecast.depth.is_some() && base.baseline.take().is_some() {
-        observer.note(
-            "no graph baseline on a 3-D scenario (it is 2-D only for now): no gap is reported",
-        );
-    }
+    let base = options.plan.clone();
     let mut plan_on = |scenario: &Scenario, warm: Vec<Vec<f64>>, note: &str| {
         observer.note(note);
         ev.set_scenario(scenario)?;

@@ -219,11 +219,6 @@ pub enum PlannerError {
     Scheme { file: String, cause: SchemeError },
     #[error("init baseline: needs the graph baseline, which the options skip")]
     InitWithoutBaseline,
-    #[error(
-        "init baseline: the graph baseline is 2-D only for now, and the scenario is 3-D \
-         (domain.depth_m, MODEL.md §19)"
-    )]
-    InitBaselineIn3d,
     /// The graph baseline's settings out of range; the message starts with the setting.
     #[error("{0}")]
     Graph(GraphError),
@@ -300,14 +295,8 @@ pub(crate) fn plan_detailed(
     ev: &mut dyn Evaluator,
     observer: &mut dyn Observer,
 ) -> Result<(PlanResult, PlanDetail), PlannerError> {
-    let three_d = scenario.depth.is_some();
-    if options.search.init == Some(Init::Baseline) {
-        if three_d {
-            return Err(PlannerError::InitBaselineIn3d);
-        }
-        if options.baseline.is_none() {
-            return Err(PlannerError::InitWithoutBaseline);
-        }
+    if options.search.init == Some(Init::Baseline) && options.baseline.is_none() {
+        return Err(PlannerError::InitWithoutBaseline);
     }
     let clearance = options.clearance_cells(scenario);
     crate::model::setting::require(
@@ -317,14 +306,8 @@ pub(crate) fn plan_detailed(
         options.clearance_m.unwrap_or(clearance),
     )
     .map_err(|e| PlannerError::Option(e.into()))?;
-    // The graph baseline is 2-D only for now: a 3-D plan searches from random genes and
-    // reports no gap.
-    let graph = options.baseline.as_ref().filter(|_| !three_d);
-    if three_d && options.baseline.is_some() {
-        observer.note(
-            "no graph baseline on a 3-D scenario (it is 2-D only for now): no gap is reported",
-        );
-    }
+    // In 3-D the baseline is the graph over depth layers.
+    let graph = options.baseline.as_ref();
     if let Some(g) = graph {
         g.validate(scenario).map_err(PlannerError::Graph)?;
     }
@@ -507,8 +490,7 @@ fn choose(
         cause,
     })?;
     let so = &options.search;
-    // Seeded from the baseline only where there is one (none on a 3-D scenario, none where
-    // it found no route).
+    // Seeded from the baseline only where there is one (none where it found no route).
     let init = so.init.unwrap_or(if auto && baseline.is_some() {
         Init::Baseline
     } else {

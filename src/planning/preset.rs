@@ -14,10 +14,12 @@ pub const AUTO_SIZE: (usize, usize) = (50, 60);
 /// baseline, from the work per path (segments x (the current source's terms per lookup +
 /// obstacles + ~8 for the spline point and the solve), about 1e9 such terms a second on two
 /// cores), so it is the same on every machine; ten times that on a hardware GPU. Clamped to
-/// [4,000, 2,000,000].
+/// [4,000, 2,000,000]. A 3-D segment's depth spline, decay and 3-D solve count 14 terms
+/// more (deep-route's paths cost 1.9-2.7x their 2-D twin's, docs/PERFORMANCE.md).
 pub fn auto_budget(scenario: &Scenario, gpu: bool) -> u64 {
+    let depth_terms = if scenario.depth.is_some() { 14 } else { 0 };
     let terms = scenario.path.segments() as f64
-        * (scenario.current.lookup_terms() + scenario.obstacles.len() + 8) as f64;
+        * (scenario.current.lookup_terms() + scenario.obstacles.len() + 8 + depth_terms) as f64;
     let cpu = (2.0e9 / terms).round() as u64;
     let b = if gpu { cpu * 10 } else { cpu };
     b.clamp(4_000, 2_000_000)

@@ -179,7 +179,7 @@ impl PlanResult {
 /// baseline's refined path, or the level set's `T*` (MODEL.md §18).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GapRecord {
-    /// `graph` or `levelset`.
+    /// `graph`, `graph3d` (the graph over depth layers, MODEL.md §19) or `levelset`.
     #[serde(default = "graph_name")]
     pub reference: String,
     /// The reference's time, s: the refined path's, or `T*`.
@@ -210,7 +210,11 @@ impl GapRecord {
     pub fn new(baseline: &Reference, cost_s: f64) -> GapRecord {
         let gap = baseline.gap(cost_s);
         GapRecord {
-            reference: graph_name(),
+            reference: if baseline.layered {
+                "graph3d".into()
+            } else {
+                graph_name()
+            },
             reference_time_s: baseline.refined_time_s,
             error_estimate_s: None,
             refined_time_s: Some(baseline.refined_time_s),

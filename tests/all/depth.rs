@@ -378,7 +378,6 @@ fn eval_takes_xyz_control_points_and_names_too_steep() {
     let scenario = scenario.to_str().unwrap();
     for args in [
         vec!["plan", scenario, "--reference", "levelset"],
-        vec!["plan", bundled().to_str().unwrap(), "--algo", "graph"],
         vec!["plan", bundled().to_str().unwrap(), "--algo", "levelset"],
     ] {
         let o = crate::asdplan(&args);
@@ -402,6 +401,8 @@ fn the_default_plan_finds_the_deep_route_on_its_own() {
         "60000",
         "--backend",
         "cpu",
+        // On its own: from random genes, no reference's seed.
+        "--no-baseline",
         "--quiet",
         "--out",
         out.to_str().unwrap(),
@@ -412,7 +413,7 @@ fn the_default_plan_finds_the_deep_route_on_its_own() {
     let best = v["best_cost_s"].as_f64().unwrap();
     // The straight surface line takes ~298,000 s (and collides); at 300 m ~60,000 s.
     assert!(best < 62_000.0, "{best}");
-    assert!(v.get("gap").is_none(), "no 3-D reference yet");
+    assert!(v.get("gap").is_none(), "no reference asked for");
     let cps = v["control_points_cells"].as_array().unwrap();
     assert!(cps.iter().all(|p| p.as_array().unwrap().len() == 3));
     let csv = std::fs::read_to_string(out.join("path.csv")).unwrap();
@@ -529,7 +530,7 @@ fn cpu_eval_matches_the_independent_python_reading_of_section_19() {
 }
 
 #[test]
-fn compare_on_a_3d_scenario_runs_without_the_2d_baseline_and_says_so() {
+fn compare_on_a_3d_scenario_measures_against_the_graph_over_depth_layers() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("cmp");
     let scenario = bundled();
@@ -547,10 +548,9 @@ fn compare_on_a_3d_scenario_runs_without_the_2d_baseline_and_says_so() {
     ]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{err}");
-    assert!(err.contains("no graph baseline on a 3-D scenario"), "{err}");
     let v: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out.join("compare.json")).unwrap()).unwrap();
-    assert!(v["baseline"].is_null());
+    assert!(!v["baseline"].is_null(), "{v}");
     let row = &v["results"][0];
     assert_eq!(row["control_points_cells"][0].as_array().unwrap().len(), 3);
 }
@@ -644,7 +644,15 @@ fn a_3d_mission_flies_and_replans_at_depth() {
     let scenario = scenario.to_str().unwrap();
     // Flown once in a truth equal to the forecast, the plan takes the time it was planned
     // at: the flight's §19 timing is the evaluator's.
-    let plan = crate::asdplan(&["plan", scenario, "--budget", "6000", "--quiet", "--json"]);
+    let plan = crate::asdplan(&[
+        "plan",
+        scenario,
+        "--budget",
+        "6000",
+        "--no-baseline",
+        "--quiet",
+        "--json",
+    ]);
     assert!(
         plan.status.success(),
         "{}",
@@ -662,16 +670,12 @@ fn a_3d_mission_flies_and_replans_at_depth() {
         "6000",
         "--replan-every",
         "20000",
+        "--no-baseline",
         "--out",
         out.to_str().unwrap(),
     ]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{err}");
-    assert_eq!(
-        err.matches("no graph baseline").count(),
-        1,
-        "said once: {err}"
-    );
     let m: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out.join("mission.json")).unwrap()).unwrap();
     let once = m["once"]["executed_time_s"].as_f64().unwrap();
@@ -731,4 +735,63 @@ fn a_3d_mission_flies_and_replans_at_depth() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("domain.depth_m"), "{err}");
+}
+
+#[test]
+fn a_3d_plan_reports_its_gap_to_the_graph_over_depth_layers() {
+    // The reference of §19's gap: the lattice on the depth layers, refined; it dives under
+    // the surface current as the planner does, and names itself graph3d.
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = bundled();
+    let scenario = scenario.to_str().unwrap();
+    let out = dir.path().join("g");
+    let o = crate::asdplan(&[
+        "plan",
+        scenario,
+        "--algo",
+        "graph",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let g: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("result.json")).unwrap()).unwrap();
+    let layers = g["settings"]["layers_m"].as_array().unwrap();
+    assert_eq!(layers.len(), 11, "{layers:?}");
+    assert_eq!(g["settings"]["spacing_cells"], 2.5);
+    let lattice = &g["lattice"];
+    assert_eq!(
+        lattice["depths_m"].as_array().unwrap().len(),
+        lattice["points_cells"].as_array().unwrap().len()
+    );
+    let refined = g["best_cost_s"].as_f64().unwrap();
+    assert!(refined <= lattice["time_s"].as_f64().unwrap());
+    // Well under the hand-made deep path's 60,709 s of the issue, a third of the surface's.
+    assert!(refined < 52_000.0, "{refined}");
+    let deepest = (g["refined"]["path"].as_array().unwrap().iter())
+        .map(|p| p["z_m"].as_f64().unwrap())
+        .fold(0.0, f64::max);
+    assert!(deepest > 300.0, "{deepest}");
+    assert_eq!(
+        g["spline_family"]["control_points_cells"][0]
+            .as_array()
+            .unwrap()
+            .len(),
+        3
+    );
+
+    let o = crate::asdplan(&["plan", scenario, "--budget", "6000", "--quiet", "--json"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let p: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let gap = &p["gap"];
+    assert_eq!(gap["reference"], "graph3d", "{gap}");
+    assert_eq!(gap["reference_time_s"].as_f64(), Some(refined));
+    let total = gap["total_pct"].as_f64().unwrap();
+    let cost = p["best_cost_s"].as_f64().unwrap();
+    assert!(
+        (total - 100.0 * (cost - refined) / refined).abs() < 1e-9,
+        "{gap}"
+    );
+    // Seeded from the reference's spline, the plan is near it, not far below.
+    assert!(total > -0.5 && total < 1.0, "{gap}");
 }

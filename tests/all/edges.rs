@@ -129,9 +129,9 @@ fn exercise(s: &Scenario) {
         }
     }
     let g = GraphSettings {
-        spacing_cells: s.domain.width / 8.0,
+        spacing_cells: Some(s.domain.width / 8.0),
         neighbourhood: Neighbourhood::N16,
-        legs: 16,
+        legs: Some(16),
         iterations: 20,
         routes: true,
     };

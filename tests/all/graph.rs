@@ -169,23 +169,23 @@ fn bad_settings_are_refused() {
     let s = open_scenario(12);
     for bad in [
         GraphSettings {
-            spacing_cells: 0.0,
+            spacing_cells: Some(0.0),
             ..Default::default()
         },
         GraphSettings {
-            spacing_cells: f64::NAN,
+            spacing_cells: Some(f64::NAN),
             ..Default::default()
         },
         GraphSettings {
-            legs: 1,
+            legs: Some(1),
             ..Default::default()
         },
         GraphSettings {
-            spacing_cells: 0.01,
+            spacing_cells: Some(0.01),
             ..Default::default()
         },
         GraphSettings {
-            spacing_cells: 60.0,
+            spacing_cells: Some(60.0),
             ..Default::default()
         },
         GraphSettings {
@@ -259,7 +259,7 @@ fn a_single_refinement_level_still_reaches_the_obstacles_margin() {
     let b = baseline(
         &s,
         &GraphSettings {
-            legs: 24,
+            legs: Some(24),
             ..Default::default()
         },
     )

@@ -13,6 +13,14 @@ use super::{MIN_GROUND_SPEED, Margins};
 
 /// Stage 1: the polygon `[S, p_1..p_m, D]` in all three coordinates and its spline points.
 pub fn sample_path(ctx: &Context, cps: &[f64], s: &mut Scratch) {
+    sample_path_scaled(ctx, cps, 1.0, false, s)
+}
+
+/// [`sample_path`] with control-point depths in units of `z_unit` metres (the baseline's
+/// refinement scales them to move alike along all three axes), and with `clamp` held to
+/// the domain's depths ([`clamp_depth`]).
+pub fn sample_path_scaled(ctx: &Context, cps: &[f64], z_unit: f64, clamp: bool, s: &mut Scratch) {
+    let floor = ctx.depth.map_or(0.0, |d| d.depth_m);
     let m = ctx.m;
     let (zs, zg) = ctx.depth.map_or((0.0, 0.0), |d| (d.start_m, d.goal_m));
     s.px[0] = ctx.start[0];
@@ -21,13 +29,21 @@ pub fn sample_path(ctx: &Context, cps: &[f64], s: &mut Scratch) {
     for j in 0..m {
         s.px[j + 1] = cps[3 * j];
         s.py[j + 1] = cps[3 * j + 1];
-        s.pz[j + 1] = cps[3 * j + 2];
+        let z = cps[3 * j + 2] * z_unit;
+        s.pz[j + 1] = if clamp { clamp_depth(z, floor) } else { z };
     }
     s.px[m + 1] = ctx.goal[0];
     s.py[m + 1] = ctx.goal[1];
     s.pz[m + 1] = zg;
     ctx.table.sample(&s.px, &s.py, &mut s.xs, &mut s.ys);
     ctx.table.sample_axis(&s.pz, &mut s.zs);
+}
+
+/// `z` held to `[0, depth_m]`, a micrometre short of the bottom: a spline point is a
+/// weighted sum of control points, and of depths all at the bottom it can round a hair
+/// below it, out of the domain.
+pub fn clamp_depth(z: f64, depth_m: f64) -> f64 {
+    z.clamp(0.0, depth_m - 1e-6)
 }
 
 /// MODEL.md §4 with §19's 3-D direction, for one straight piece of `(dx, dy)` cells and
@@ -293,6 +309,8 @@ pub fn walk(
     let (v2, cell) = (ctx.speed_mps * ctx.speed_mps, ctx.domain.cell_size_m);
     let tan2 = ctx.depth.map_or(f64::INFINITY, |d| d.tan_pitch().powi(2));
     let decay = |z: f64| ctx.depth.map_or(1.0, |d| d.decay(z));
+    // A steady field gives the predictor's second look the first one's value: skip it.
+    let steady = ctx.field.is_steady() && ctx.levels.as_deref().is_none_or(|l| l.is_steady());
     let mut t = t0;
     for i in 0..points.len().saturating_sub(1) {
         let (a, b) = (points[i], points[i + 1]);
@@ -313,6 +331,9 @@ pub fn walk(
             return Err((i, Failure::Land));
         };
         let timed = piece_time(dx, dy, dz, first, v2, cell).and_then(|guess| {
+            if steady {
+                return Some(guess);
+            }
             let c = at(clock + t + 0.5 * guess)?;
             piece_time(dx, dy, dz, c, v2, cell)
         });

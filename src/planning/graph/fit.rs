@@ -48,6 +48,42 @@ pub fn subdivide(start: [f64; 2], waypoints: &[f64], goal: [f64; 2]) -> Vec<f64>
     out
 }
 
+/// [`resample`] for a 3-D polyline of `[x, y, z]` points, all three in one unit (the
+/// baseline's refinement takes depths in cells): arc length in 3-D.
+pub fn resample_3d(points: &[[f64; 3]], legs: usize) -> Vec<f64> {
+    let mut cum = vec![0.0];
+    for w in points.windows(2) {
+        let d: f64 = (0..3).map(|c| (w[1][c] - w[0][c]).powi(2)).sum();
+        cum.push(cum[cum.len() - 1] + d.sqrt());
+    }
+    let total = cum.last().copied().unwrap_or(0.0);
+    (1..legs)
+        .flat_map(|j| {
+            let s = total * j as f64 / legs as f64;
+            let i = cum.partition_point(|&c| c <= s).clamp(1, points.len() - 1);
+            let l = cum[i] - cum[i - 1];
+            let f = if l > 0.0 { (s - cum[i - 1]) / l } else { 0.0 };
+            let (a, b) = (points[i - 1], points[i]);
+            [0, 1, 2].map(|c| a[c] + f * (b[c] - a[c]))
+        })
+        .collect()
+}
+
+/// [`subdivide`] for 3-D waypoints `[x, y, z, ...]`.
+pub fn subdivide_3d(start: [f64; 3], waypoints: &[f64], goal: [f64; 3]) -> Vec<f64> {
+    let mut pts = vec![start];
+    pts.extend(waypoints.chunks(3).map(|p| [p[0], p[1], p[2]]));
+    pts.push(goal);
+    let mut out = Vec::new();
+    for (i, w) in pts.windows(2).enumerate() {
+        if i > 0 {
+            out.extend_from_slice(&w[0]);
+        }
+        out.extend([0, 1, 2].map(|c| (w[0][c] + w[1][c]) / 2.0));
+    }
+    out
+}
+
 /// The least-squares fit of a spline family's `m` free control points to a polyline: the
 /// family's sample points `u_i` matched to the polyline's points at arc-length fraction
 /// `u_i` (S and D are fixed).
@@ -144,6 +180,15 @@ mod tests {
         assert_eq!(resample(&pts, 4), vec![2.0, 0.0, 4.0, 0.0, 4.0, 2.0]);
         let w = subdivide([0.0, 0.0], &[4.0, 0.0], [4.0, 4.0]);
         assert_eq!(w, vec![2.0, 0.0, 4.0, 0.0, 4.0, 2.0]);
+    }
+
+    #[test]
+    fn resample_and_subdivide_keep_the_shape_in_3d() {
+        let pts = [[0.0, 0.0, 0.0], [4.0, 0.0, 0.0], [4.0, 0.0, 4.0]];
+        let w = resample_3d(&pts, 4);
+        assert_eq!(w, vec![2.0, 0.0, 0.0, 4.0, 0.0, 0.0, 4.0, 0.0, 2.0]);
+        let w = subdivide_3d([0.0; 3], &[4.0, 0.0, 0.0], [4.0, 0.0, 4.0]);
+        assert_eq!(w, vec![2.0, 0.0, 0.0, 4.0, 0.0, 0.0, 4.0, 0.0, 2.0]);
     }
 
     #[test]

@@ -138,7 +138,7 @@ impl Lattice {
     }
 
     /// The node `k`-th neighbour of `node` leads to, if it is on the lattice.
-    fn neighbour(&self, node: usize, k: usize) -> Option<usize> {
+    pub(super) fn neighbour(&self, node: usize, k: usize) -> Option<usize> {
         let (i, j) = ((node % self.nx) as i64, (node / self.nx) as i64);
         let (di, dj) = self.offsets[k];
         let (a, b) = (i + di as i64, j + dj as i64);
@@ -235,7 +235,7 @@ impl EdgeBuf {
 /// Whether disc `d` could touch an edge of `len` cells from `p` taken from `t0` for `te`
 /// seconds: its centre moves at most `|v| te`, its radius grows by at most `growth te`.
 /// When it cannot, the edge's pieces need no timing for the test.
-fn may_meet(d: &MovingDisc, p: [f64; 2], t0: f64, te: f64, len: f64) -> bool {
+pub(super) fn may_meet(d: &MovingDisc, p: [f64; 2], t0: f64, te: f64, len: f64) -> bool {
     let (c, r) = d.at(t0);
     let reach = r + d.edge_speed() * te + len;
     let (dx, dy) = (p[0] - c[0], p[1] - c[1]);
@@ -243,7 +243,7 @@ fn may_meet(d: &MovingDisc, p: [f64; 2], t0: f64, te: f64, len: f64) -> bool {
 }
 
 /// Pieces an edge of `len` cells is split into.
-fn pieces(len: f64) -> usize {
+pub(super) fn pieces(len: f64) -> usize {
     ((len / EDGE_STEP_CELLS).ceil() as usize).max(2)
 }
 
@@ -282,6 +282,8 @@ fn precompute(
 pub struct LatticePath {
     /// S, lattice nodes, D (cells).
     pub points: Vec<[f64; 2]>,
+    /// Each point's depth, metres, on the 3-D lattice ([`super::layers`]); `None` in 2-D.
+    pub depths_m: Option<Vec<f64>>,
     /// Arrival time at each point, s.
     pub times_s: Vec<f64>,
     /// Nodes taken off the queue.
@@ -292,9 +294,9 @@ pub struct LatticePath {
 
 /// A heap entry ordered by smallest key first.
 #[derive(PartialEq)]
-struct Entry {
-    key: f64,
-    node: usize,
+pub(super) struct Entry {
+    pub(super) key: f64,
+    pub(super) node: usize,
 }
 impl Eq for Entry {}
 impl Ord for Entry {
@@ -443,6 +445,7 @@ pub fn search(lattice: &Lattice, ctx: &Context, speed_bound_mps: f64) -> Option<
     Some(LatticePath {
         times_s: chain.iter().map(|&n| best[n]).collect(),
         points,
+        depths_m: None,
         expanded,
         nodes,
         edges: edge_t.iter().filter(|t| t.is_finite()).count(),

@@ -12,6 +12,7 @@
 
 pub mod fit;
 pub mod lattice;
+pub mod layers;
 pub mod refine;
 
 use std::time::Instant;
@@ -30,15 +31,27 @@ use refine::{MARGIN_CELLS, Objective, Stage};
 /// The largest lattice [`baseline`] builds.
 const MAX_NODES: f64 = 4e6;
 
+/// The most edge times a 3-D lattice keeps (8 bytes each: 200 MB).
+const MAX_EDGES_3D: f64 = 2.5e7;
+
+/// Horizontal lattice steps along the domain's longer side in 3-D, where each node has a
+/// layer's worth of moves per direction.
+const STEPS_3D: f64 = 40.0;
+
+/// The refined polyline's legs in 3-D, where a gradient costs whole paths (the plane's
+/// two-leg differences are 2-D).
+const LEGS_3D: usize = 64;
+
 /// How the baseline is computed; the defaults are the issue's.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GraphSettings {
-    /// Lattice spacing, cells.
-    pub spacing_cells: f64,
+    /// Lattice spacing, cells; `None`: 0.5, and in 3-D the domain's longer side over 50.
+    pub spacing_cells: Option<f64>,
     pub neighbourhood: Neighbourhood,
-    /// Straight legs of the refined polyline. The refinement starts coarse, at this count
-    /// halved while it stays even and at least 16 (256: 16, 32, 64, 128, 256 legs).
-    pub legs: usize,
+    /// Straight legs of the refined polyline; `None`: 256, and 64 in 3-D. The refinement
+    /// starts coarse, at this count halved while it stays even and at least 16 (256: 16,
+    /// 32, 64, 128, 256 legs).
+    pub legs: Option<usize>,
     /// L-BFGS iterations per stage.
     pub iterations: usize,
     /// Also search the lattice with the other two neighbourhoods and refine every route
@@ -51,9 +64,9 @@ pub struct GraphSettings {
 impl Default for GraphSettings {
     fn default() -> Self {
         GraphSettings {
-            spacing_cells: 0.5,
+            spacing_cells: None,
             neighbourhood: Neighbourhood::N16,
-            legs: 256,
+            legs: None,
             iterations: 200,
             routes: true,
         }
@@ -72,14 +85,31 @@ pub enum GraphError {
 }
 
 impl GraphSettings {
+    /// The plane's spacing when none is given.
+    pub const DEFAULT_SPACING_CELLS: f64 = 0.5;
+
+    /// The plane's legs when none are given.
+    pub const DEFAULT_LEGS: usize = 256;
+
+    /// The lattice spacing (cells) on `scenario`.
+    pub fn spacing(&self, scenario: &Scenario) -> f64 {
+        let d = &scenario.domain;
+        self.spacing_cells.unwrap_or(match scenario.depth {
+            None => Self::DEFAULT_SPACING_CELLS,
+            Some(_) => d.width.max(d.height) / STEPS_3D,
+        })
+    }
+
+    /// The refined polyline's legs on `scenario`.
+    pub fn legs(&self, scenario: &Scenario) -> usize {
+        self.legs.unwrap_or(match scenario.depth {
+            None => Self::DEFAULT_LEGS,
+            Some(_) => LEGS_3D,
+        })
+    }
+
     pub fn validate(&self, scenario: &Scenario) -> Result<(), GraphError> {
-        require(
-            scenario.depth.is_none(),
-            "reference",
-            "none (or --no-baseline) on a 3-D scenario: the graph baseline is 2-D only for now",
-            "graph",
-        )?;
-        let h = self.spacing_cells;
+        let h = self.spacing(scenario);
         let d = &scenario.domain;
         require(
             h.is_finite() && h > 0.0 && h <= d.width.min(d.height) / 2.0,
@@ -95,11 +125,28 @@ impl GraphSettings {
             "a spacing that gives at most 4 million lattice nodes",
             h,
         )?;
+        if let Some(depth) = &scenario.depth {
+            let plane = lattice::Lattice::new(d, scenario.start, h, self.neighbourhood);
+            let levels = scenario.current.levels.as_deref();
+            let nl = layers::layer_depths(depth, levels).len();
+            let most = if self.routes {
+                Neighbourhood::N32
+            } else {
+                self.neighbourhood
+            };
+            require(
+                layers::edge_count(plane.nodes(), nl, most.count()) as f64 <= MAX_EDGES_3D,
+                "spacing",
+                "a spacing that gives at most 25 million edges over the depth layers",
+                h,
+            )?;
+        }
+        let legs = self.legs(scenario);
         require(
-            (2..=4096).contains(&self.legs),
+            (2..=4096).contains(&legs),
             "legs",
             "an integer in 2..=4096",
-            self.legs,
+            legs,
         )?;
         require(
             self.iterations >= 1,
@@ -111,8 +158,8 @@ impl GraphSettings {
     }
 
     /// Leg counts of the refinement levels, coarse to fine.
-    fn levels(&self) -> Vec<usize> {
-        let mut v = vec![self.legs];
+    fn levels(&self, scenario: &Scenario) -> Vec<usize> {
+        let mut v = vec![self.legs(scenario)];
         while v[0] % 2 == 0 && v[0] / 2 >= 16 {
             v.insert(0, v[0] / 2);
         }
@@ -138,6 +185,11 @@ impl TimedPath {
 #[derive(Debug, Clone)]
 pub struct Baseline {
     pub settings: GraphSettings,
+    /// The lattice spacing (cells) and the refined polyline's legs used.
+    pub spacing_cells: f64,
+    pub legs: usize,
+    /// A 3-D lattice's depth layers, metres ([`layers`]); `None` in 2-D.
+    pub layers_m: Option<Vec<f64>>,
     pub lattice: lattice::LatticePath,
     /// The lattice path's time (edges timed by MODEL.md §4 at points every
     /// [`lattice::EDGE_STEP_CELLS`] at most).
@@ -179,6 +231,10 @@ pub struct Reference {
     pub refined_time_s: f64,
     /// The spline family's best time, `None` when no feasible fit was found.
     pub spline_family_time_s: Option<f64>,
+    /// Whether it is the 3-D graph over depth layers ([`layers`]): the gap's reference is
+    /// then named `graph3d`.
+    #[serde(default)]
+    pub layered: bool,
 }
 
 impl Reference {
@@ -211,6 +267,7 @@ impl Baseline {
         r.is_finite().then(|| Reference {
             refined_time_s: r,
             spline_family_time_s: self.spline_time_s(),
+            layered: self.layers_m.is_some(),
         })
     }
 
@@ -229,7 +286,15 @@ impl Baseline {
 /// The polyline family of `legs` legs: degree 1, sampled so that every waypoint is a sample
 /// point (`k` samples per leg, at least as many in all as the scenario's own knots).
 fn polyline_family(scenario: &Scenario, legs: usize) -> (Context, usize, usize) {
-    let per_leg = (scenario.path.knots + 1).div_ceil(legs);
+    polyline_family_sampled(legs, (scenario.path.knots + 1).div_ceil(legs), scenario)
+}
+
+/// [`polyline_family`] with `per_leg` samples per leg.
+fn polyline_family_sampled(
+    legs: usize,
+    per_leg: usize,
+    scenario: &Scenario,
+) -> (Context, usize, usize) {
     let knots = per_leg * legs - 1;
     let mut ctx = Context::new(scenario);
     ctx.table = SplineTable::new(legs + 1, 1, sample_parameters(knots));
@@ -273,12 +338,42 @@ fn refine_levels(
     last_of_all: bool,
 ) -> f64 {
     let mut f = f64::INFINITY;
+    let ends = scenario.depth.map(|d| {
+        let unit = refine::depth_unit_m(&scenario.domain, d.depth_m);
+        let (s, g) = (scenario.start, scenario.goal);
+        (
+            [s[0], s[1], d.start_m / unit],
+            [g[0], g[1], d.goal_m / unit],
+        )
+    });
     for (i, &legs) in levels.iter().enumerate() {
-        while waypoints.len() / 2 + 1 < legs {
-            *waypoints = fit::subdivide(scenario.start, waypoints, scenario.goal);
+        match ends {
+            None => {
+                while waypoints.len() / 2 + 1 < legs {
+                    *waypoints = fit::subdivide(scenario.start, waypoints, scenario.goal);
+                }
+            }
+            Some((s, g)) => {
+                while waypoints.len() / 3 + 1 < legs {
+                    *waypoints = fit::subdivide_3d(s, waypoints, g);
+                }
+            }
         }
-        let (ctx, _, per_leg) = polyline_family(scenario, legs);
-        let obj = Objective::polyline(&ctx, per_leg);
+        let (ctx, _, per_leg) = match ends {
+            // A coarse 3-D level, whose gradient costs whole paths, samples each leg 8
+            // times at most: it only chooses a route and starts the next.
+            Some(_) if i + 1 < levels.len() || !last_of_all => polyline_family_sampled(
+                legs,
+                (scenario.path.knots + 1).div_ceil(legs).min(8),
+                scenario,
+            ),
+            _ => polyline_family(scenario, legs),
+        };
+        // In 3-D a gradient is whole-path differences (the local one is the plane's).
+        let obj = match ends {
+            None => Objective::polyline(&ctx, per_leg),
+            Some(_) => Objective::new(&ctx),
+        };
         let last = last_of_all && i + 1 == levels.len();
         // Pulled clear, a polyline goes on through the finer levels.
         f = obj.polish(
@@ -304,11 +399,46 @@ pub struct Route {
 /// Levels of the ladder every route goes through before one is chosen.
 const COARSE_LEVELS: usize = 2;
 
-/// Computes the baseline for a scenario.
+/// Control points' depths in the refinement's units (`to_units`, [`refine::depth_unit_m`])
+/// or in metres, which the evaluator takes, clamped to the domain's as the refinement
+/// timed them. Nothing in 2-D.
+fn scale_depths(cps: &mut [f64], scenario: &Scenario, to_units: bool) {
+    if let Some(d) = scenario.depth {
+        let unit = refine::depth_unit_m(&scenario.domain, d.depth_m);
+        for z in cps.iter_mut().skip(2).step_by(3) {
+            *z = if to_units {
+                *z / unit
+            } else {
+                crate::evaluation::cpu::depth::clamp_depth(*z * unit, d.depth_m)
+            };
+        }
+    }
+}
+
+/// `legs - 1` waypoints evenly along a lattice path (depths in the refinement's units in
+/// 3-D, metres in one of them being `unit`).
+fn route_waypoints(p: &lattice::LatticePath, legs: usize, unit: f64) -> Vec<f64> {
+    match &p.depths_m {
+        None => fit::resample(&p.points, legs),
+        Some(z) => {
+            let pts: Vec<[f64; 3]> = (p.points.iter().zip(z))
+                .map(|(q, &z)| [q[0], q[1], z / unit])
+                .collect();
+            fit::resample_3d(&pts, legs)
+        }
+    }
+}
+
+/// Computes the baseline for a scenario: in 3-D over the depth layers ([`layers`]).
 pub fn baseline(scenario: &Scenario, settings: &GraphSettings) -> Result<Baseline, GraphError> {
     settings.validate(scenario)?;
     let t0 = Instant::now();
     let reference = Context::new(scenario);
+    let spacing = settings.spacing(scenario);
+    let unit = (scenario.depth).map_or(1.0, |d| refine::depth_unit_m(&scenario.domain, d.depth_m));
+    let layers_m = (reference.depth).map(|d| layers::layer_depths(&d, reference.levels.as_deref()));
+    let bound = reference.field.speed_bound_mps()
+        + (reference.levels.as_deref()).map_or(0.0, |l| l.peak_speed_mps());
     // The configured neighbourhood first; with `routes`, the others too, since a coarser
     // or finer set of moves may pass an obstacle on its other side.
     let mut hoods = vec![settings.neighbourhood];
@@ -322,14 +452,16 @@ pub fn baseline(scenario: &Scenario, settings: &GraphSettings) -> Result<Baselin
     let paths: Vec<Option<lattice::LatticePath>> = hoods
         .iter()
         .map(|&nb| {
-            let grid =
-                lattice::Lattice::new(&scenario.domain, scenario.start, settings.spacing_cells, nb);
-            lattice::search(&grid, &reference, reference.field.speed_bound_mps())
+            let grid = lattice::Lattice::new(&scenario.domain, scenario.start, spacing, nb);
+            match &layers_m {
+                None => lattice::search(&grid, &reference, bound),
+                Some(z) => layers::search(&grid, z, &reference, bound),
+            }
         })
         .collect();
     let Some(path) = paths[0].clone() else {
         return Err(GraphError::NoPath {
-            spacing: settings.spacing_cells,
+            spacing,
             neighbours: settings.neighbourhood.count(),
         });
     };
@@ -339,7 +471,7 @@ pub fn baseline(scenario: &Scenario, settings: &GraphSettings) -> Result<Baselin
 
     // Every route through the coarse levels; the best goes on through the fine ones.
     let t1 = Instant::now();
-    let levels = settings.levels();
+    let levels = settings.levels(scenario);
     // The levels every route goes through, and the fine ones only the best one does. With a
     // single level there are no fine ones, so the routes' level is also the last: it gets the
     // final narrow stages that let the path come to the obstacles' margin.
@@ -353,7 +485,7 @@ pub fn baseline(scenario: &Scenario, settings: &GraphSettings) -> Result<Baselin
             coarse_s: None,
         };
         if let Some(p) = p {
-            let mut w = fit::resample(&p.points, levels[0]);
+            let mut w = route_waypoints(p, levels[0], unit);
             let f = refine_levels(scenario, settings, &mut w, head, 0, rest.is_empty());
             route.coarse_s = f.is_finite().then_some(f);
             if best.as_ref().is_none_or(|b| f < b.0) {
@@ -365,6 +497,7 @@ pub fn baseline(scenario: &Scenario, settings: &GraphSettings) -> Result<Baselin
     // `paths[0]` is Some (checked above), so the loop set `best` at least once.
     let (_, chosen, mut waypoints) = best.expect("the first route exists");
     refine_levels(scenario, settings, &mut waypoints, rest, head.len(), true);
+    scale_depths(&mut waypoints, scenario, false);
     let (ctx, knots, _) = polyline_family(scenario, *levels.last().expect("a level"));
     let mut refined = timed(&ctx, waypoints);
     let mut refined_knots = knots;
@@ -375,18 +508,29 @@ pub fn baseline(scenario: &Scenario, settings: &GraphSettings) -> Result<Baselin
         let legs = lp.points.len() - 1;
         let (ctx, knots, _) = polyline_family(scenario, legs.max(2));
         let w = if legs >= 2 {
-            lp.points[1..legs].iter().flatten().copied().collect()
+            match &lp.depths_m {
+                None => lp.points[1..legs].iter().flatten().copied().collect(),
+                Some(z) => (1..legs)
+                    .flat_map(|j| [lp.points[j][0], lp.points[j][1], z[j]])
+                    .collect(),
+            }
         } else {
-            fit::resample(&lp.points, 2)
+            let mut w = route_waypoints(lp, 2, unit);
+            scale_depths(&mut w, scenario, false);
+            w
         };
         refined = timed(&ctx, w);
         refined_knots = knots;
     }
-    let refine_s = t1.elapsed().as_secs_f64();
+    let mut refine_s = t1.elapsed().as_secs_f64();
 
     let t2 = Instant::now();
     let poly = &refined.trace.points;
-    let fit = fit::fit_spline(&reference, poly);
+    let mut fit = match &refined.trace.depths_m {
+        None => fit::fit_spline(&reference, poly),
+        Some(z) => fit::fit_spline_3d(&reference, poly, z),
+    };
+    scale_depths(&mut fit, scenario, true);
     let obj = Objective::new(&reference);
     let fit_stages = [0.1, 0.02, 2.0 * MARGIN_CELLS].map(|band| Stage { band, hard: true });
     // The spline family's landscape near an obstacle has several local optima: a fit that
@@ -402,23 +546,54 @@ pub fn baseline(scenario: &Scenario, settings: &GraphSettings) -> Result<Baselin
         .map(|early| {
             let mut cps = fit.clone();
             obj.polish(&fit_stages, &mut cps, settings.iterations, early);
+            scale_depths(&mut cps, scenario, false);
             timed(&reference, cps)
         })
         .min_by(|a, b| a.cost_s().total_cmp(&b.cost_s()))
         // Over a fixed two-element list: never empty.
         .expect("two polishes");
     let fit_s = t2.elapsed().as_secs_f64();
+    // In 3-D, where the pitch limit's walls can stop the polyline's descent short, the
+    // spline family may come out faster than the refined polyline: the polyline is then
+    // refined again from the spline's path, so that it stays the near-optimum over all
+    // paths (2-D keeps its refined path as it is).
+    if let Some(z) = (spline.trace.depths_m.as_ref()).filter(|_| spline.cost_s() < refined.cost_s())
+    {
+        let t3 = Instant::now();
+        let pts: Vec<[f64; 3]> = (spline.trace.points.iter().zip(z))
+            .map(|(q, &z)| [q[0], q[1], z / unit])
+            .collect();
+        let last = levels.len() - 1;
+        let mut w = fit::resample_3d(&pts, levels[last]);
+        refine_levels(scenario, settings, &mut w, &levels[last..], last, true);
+        scale_depths(&mut w, scenario, false);
+        let (ctx, knots, _) = polyline_family(scenario, levels[last]);
+        let again = timed(&ctx, w);
+        if again.cost_s() < refined.cost_s() {
+            refined = again;
+            refined_knots = knots;
+        }
+        refine_s += t3.elapsed().as_secs_f64();
+    }
 
+    let depth_at = |i: usize| (refined.trace.depths_m.as_deref()).map_or(0.0, |z| z[i]);
     let obstacles_at_margin = match &refined.trace.times_s {
         Some(tau) => reference
             .discs
             .iter()
             .enumerate()
             .filter(|(_, d)| {
-                refined.trace.points.iter().zip(tau).any(|(p, &t)| {
-                    let (c, r) = d.at(t);
-                    (p[0] - c[0]).hypot(p[1] - c[1]) - r < MARGIN_CELLS + 0.01
-                })
+                refined
+                    .trace
+                    .points
+                    .iter()
+                    .zip(tau)
+                    .enumerate()
+                    .any(|(i, (p, &t))| {
+                        let (c, r) = d.at(t);
+                        d.spans(depth_at(i))
+                            && (p[0] - c[0]).hypot(p[1] - c[1]) - r < MARGIN_CELLS + 0.01
+                    })
             })
             .map(|(i, _)| i)
             .collect(),
@@ -426,6 +601,9 @@ pub fn baseline(scenario: &Scenario, settings: &GraphSettings) -> Result<Baselin
     };
     Ok(Baseline {
         settings: *settings,
+        spacing_cells: spacing,
+        legs: settings.legs(scenario),
+        layers_m,
         lattice: path,
         lattice_time_s,
         routes,

@@ -20,7 +20,7 @@ use std::ops::ControlFlow;
 use rayon::prelude::*;
 
 use crate::evaluation::context::{Context, Scratch, ScratchPool};
-use crate::evaluation::cpu::{Pieces, sample_path, time_path, walk};
+use crate::evaluation::cpu::{Pieces, depth, sample_path, time_path, walk};
 use crate::planning::lbfgs::{direction, dot};
 
 /// The clearance (cells) the refined paths keep from every obstacle disc: MODEL.md §12's
@@ -39,6 +39,18 @@ const MEMORY: usize = 8;
 
 /// Step lengths tried per line search, halving from the first.
 const LINE_STEPS: usize = 10;
+
+/// In 3-D, where the pitch limit and the floor are walls a step often crosses.
+const LINE_STEPS_3D: usize = 20;
+
+/// The metres in one unit of a refined path's depth (MODEL.md §19): the domain's depth
+/// over a quarter of its longer side in cells (20 m on deep-route's 500 m and 100 cells),
+/// so that a step, a difference and a penalty band move a path comparably along all three
+/// axes. Tried on deep-route and the z-level fixtures: a unit of a quarter, a half, two
+/// and four times this refined 0.1-0.2 % worse, or left the fitted spline infeasible.
+pub fn depth_unit_m(domain: &crate::model::scenario::Domain, depth_m: f64) -> f64 {
+    4.0 * depth_m / domain.width.max(domain.height)
+}
 
 /// One stage of the objective.
 #[derive(Debug, Clone, Copy)]
@@ -63,6 +75,8 @@ pub struct Objective<'a> {
     dynamic: bool,
     /// The fastest a moving disc's edge moves, cells/s (`|v| + growth`).
     max_rate: f64,
+    /// In 3-D, the metres in one unit of a control point's depth ([`depth_unit_m`]).
+    z_unit: f64,
 }
 
 /// Which obstacles a penalty covers.
@@ -80,6 +94,9 @@ impl<'a> Objective<'a> {
             per_leg: None,
             dynamic: ctx.discs.iter().any(|d| d.is_dynamic()),
             max_rate: ctx.discs.iter().map(|d| d.edge_speed()).fold(0.0, f64::max),
+            z_unit: ctx
+                .depth
+                .map_or(1.0, |d| depth_unit_m(&ctx.domain, d.depth_m)),
         }
     }
 
@@ -87,6 +104,7 @@ impl<'a> Objective<'a> {
     /// waypoint a sample point), with the cheap local gradient.
     pub fn polyline(ctx: &'a Context, per_leg: usize) -> Objective<'a> {
         assert_eq!(ctx.table.degree, 1);
+        assert_eq!(ctx.dims(), 2, "the local gradient is the plane's");
         assert_eq!(ctx.table.samples(), (ctx.m + 1) * per_leg + 1);
         Objective {
             per_leg: Some(per_leg),
@@ -94,11 +112,14 @@ impl<'a> Objective<'a> {
         }
     }
 
-    /// The penalty of one path point at time `t` (`+inf` where a hard stage forbids it).
-    fn point_penalty(&self, stage: Stage, p: [f64; 2], t: f64, which: Discs) -> f64 {
+    /// The penalty of one path point at depth `z` (m; 0 in 2-D) and time `t` (`+inf` where
+    /// a hard stage forbids it). In 3-D an obstacle's depth range counts, the distance to
+    /// it in depth units.
+    fn point_penalty(&self, stage: Stage, p: [f64; 2], z: f64, t: f64, which: Discs) -> f64 {
         let mut pen = 0.0;
         if which == Discs::All {
             let d = &self.ctx.domain;
+            // In 3-D a path's depths stay in the domain: its control points' are clamped.
             let out = (-p[0]).max(p[0] - d.width).max(-p[1]).max(p[1] - d.height);
             if out > 0.0 {
                 if stage.hard {
@@ -112,7 +133,27 @@ impl<'a> Objective<'a> {
                 continue;
             }
             let (c, r) = o.at(t);
-            let gap = (p[0] - c[0]).hypot(p[1] - c[1]) - r;
+            let mut gap = (p[0] - c[0]).hypot(p[1] - c[1]) - r;
+            if let (Some([top, bottom]), Some(dp)) = (o.depth_m, self.ctx.depth) {
+                // The signed distance to the cylinder between its depths; a top at the
+                // surface or a bottom at the floor is no way out.
+                let above = if top > 0.0 {
+                    top - z
+                } else {
+                    f64::NEG_INFINITY
+                };
+                let below = if bottom < dp.depth_m {
+                    z - bottom
+                } else {
+                    f64::NEG_INFINITY
+                };
+                let v = above.max(below) / self.z_unit;
+                gap = if v > 0.0 && gap > 0.0 {
+                    gap.hypot(v)
+                } else {
+                    gap.max(v)
+                };
+            }
             if gap < stage.band {
                 if stage.hard && gap < MARGIN_CELLS {
                     return f64::INFINITY;
@@ -131,13 +172,16 @@ impl<'a> Objective<'a> {
     /// stage's penalty, `+inf` where it is infeasible.
     pub fn value(&self, stage: Stage, x: &[f64], s: &mut Scratch) -> f64 {
         let ctx = self.ctx;
+        if ctx.depth.is_some() {
+            return self.value_3d(stage, x, s);
+        }
         sample_path(ctx, x, s);
         let Some(t) = time_path(ctx, s) else {
             return f64::INFINITY;
         };
         let mut pen = 0.0;
         for i in 0..s.xs.len() {
-            pen += self.point_penalty(stage, [s.xs[i], s.ys[i]], s.tau[i], Discs::All);
+            pen += self.point_penalty(stage, [s.xs[i], s.ys[i]], 0.0, s.tau[i], Discs::All);
             if pen == f64::INFINITY {
                 return pen;
             }
@@ -145,9 +189,57 @@ impl<'a> Objective<'a> {
         t + WEIGHT * pen
     }
 
+    /// [`Objective::value`] of a 3-D path (MODEL.md §19), its depths in depth units and
+    /// clamped to the domain's (the spline's points are convex combinations of its control
+    /// points, so they stay in it: paths run along the surface and the floor, and a
+    /// penalty there would break the differences). The pitch limit is a wall with a band
+    /// before it, as an obstacle's edge; land and a current too strong are walls.
+    fn value_3d(&self, stage: Stage, x: &[f64], s: &mut Scratch) -> f64 {
+        let ctx = self.ctx;
+        depth::sample_path_scaled(ctx, x, self.z_unit, true, s);
+        // Too steep is the pitch band's to say below, penalised in a soft stage.
+        let Some((t, _)) = depth::time_path(ctx, s) else {
+            return f64::INFINITY;
+        };
+        let mut pen = 0.0;
+        for i in 0..s.xs.len() {
+            let p = [s.xs[i], s.ys[i]];
+            pen += self.point_penalty(stage, p, s.zs[i], s.tau[i], Discs::All);
+            if pen == f64::INFINITY {
+                return pen;
+            }
+        }
+        // The pitch's distance from the limit as a fraction of it (1 level, 0 at the limit):
+        // free of units, as a segment's length is not; its band at most a twentieth, since
+        // the paths that gain by diving dive at the limit.
+        let (cell, tan) = (
+            ctx.domain.cell_size_m,
+            ctx.depth.map_or(1.0, |d| d.tan_pitch()),
+        );
+        let band = stage.band.min(0.05);
+        for i in 0..s.xs.len() - 1 {
+            let reach = (s.xs[i + 1] - s.xs[i]).hypot(s.ys[i + 1] - s.ys[i]) * cell * tan;
+            let dz = (s.zs[i + 1] - s.zs[i]).abs();
+            let gap = if reach > 0.0 {
+                1.0 - dz / reach
+            } else if dz > 0.0 {
+                -1.0
+            } else {
+                1.0
+            };
+            if gap < band {
+                if stage.hard && gap < MARGIN_CELLS {
+                    return f64::INFINITY;
+                }
+                pen += (band - gap) * (band - gap);
+            }
+        }
+        t + WEIGHT * pen
+    }
+
     /// The objective of each path in `xs` (paths after one another), in parallel.
     pub fn values(&self, stage: Stage, xs: &[f64], out: &mut [f64]) {
-        let n = 2 * self.ctx.m;
+        let n = self.ctx.dims() * self.ctx.m;
         out.par_iter_mut().zip(xs.par_chunks(n)).for_each(|(o, x)| {
             let mut s = self.scratch.get();
             *o = self.value(stage, x, &mut s);
@@ -182,11 +274,13 @@ impl<'a> Objective<'a> {
         }
         let pts = s.xs.len();
         let pen: Vec<f64> = (0..pts)
-            .map(|i| self.point_penalty(stage, [s.xs[i], s.ys[i]], s.tau[i], Discs::All))
+            .map(|i| self.point_penalty(stage, [s.xs[i], s.ys[i]], 0.0, s.tau[i], Discs::All))
             .collect();
         let pen_moving: Vec<f64> = if self.dynamic {
             (0..pts)
-                .map(|i| self.point_penalty(stage, [s.xs[i], s.ys[i]], s.tau[i], Discs::Moving))
+                .map(|i| {
+                    self.point_penalty(stage, [s.xs[i], s.ys[i]], 0.0, s.tau[i], Discs::Moving)
+                })
                 .collect()
         } else {
             Vec::new()
@@ -265,7 +359,7 @@ impl<'a> Objective<'a> {
             if r + 1 < n {
                 let i = lo + r + 1;
                 let p = [px[r + 1], py[r + 1]];
-                dpen += self.point_penalty(stage, p, t + dt, Discs::All) - b.pen[i];
+                dpen += self.point_penalty(stage, p, 0.0, t + dt, Discs::All) - b.pen[i];
             }
             ControlFlow::Continue(())
         });
@@ -276,8 +370,8 @@ impl<'a> Objective<'a> {
         if self.dynamic && shift != 0.0 {
             let mut later = |i: usize| {
                 let p = [s.xs[i], s.ys[i]];
-                dpen +=
-                    self.point_penalty(stage, p, s.tau[i] + shift, Discs::Moving) - b.pen_moving[i];
+                dpen += self.point_penalty(stage, p, 0.0, s.tau[i] + shift, Discs::Moving)
+                    - b.pen_moving[i];
             };
             if shift.abs() * self.max_rate < 1.0 {
                 let from = b.near_moving.partition_point(|&i| i < hi);
@@ -348,8 +442,13 @@ impl<'a> Objective<'a> {
         let mut buf = Vec::new();
         self.gradient(stage, x, fx, &mut g, &mut buf);
         let mut mem: Vec<(Vec<f64>, Vec<f64>)> = Vec::new();
-        let mut trial = vec![0.0; n * LINE_STEPS];
-        let mut ft = [0.0; LINE_STEPS];
+        let steps = if self.ctx.depth.is_some() {
+            LINE_STEPS_3D
+        } else {
+            LINE_STEPS
+        };
+        let mut trial = vec![0.0; n * steps];
+        let mut ft = vec![0.0; steps];
         let mut stalls = 0;
         for _ in 0..iterations {
             let mut d = direction(&g, &mem);
@@ -368,9 +467,9 @@ impl<'a> Objective<'a> {
             let alpha0 = if mem.is_empty() { 0.1 / dmax } else { 1.0 };
             // Longest steps first, as many at once as there are threads (at least two), the
             // rest only when none of those is accepted.
-            let first = rayon::current_num_threads().clamp(2, LINE_STEPS);
+            let first = rayon::current_num_threads().clamp(2, steps);
             let mut accepted = None;
-            for (from, to) in [(0, first), (first, LINE_STEPS)] {
+            for (from, to) in [(0, first), (first, steps)] {
                 for j in from..to {
                     let a = alpha0 * 0.5f64.powi(j as i32);
                     let row = &mut trial[j * n..(j + 1) * n];

@@ -375,8 +375,15 @@ pub fn read_baseline(dir: &Path) -> Result<Option<Reference>, StudyError> {
     struct Family {
         time_s: Option<f64>,
     }
+    #[derive(Deserialize, Default)]
+    struct Settings {
+        #[serde(default)]
+        layers_m: Option<Vec<f64>>,
+    }
     #[derive(Deserialize)]
     struct File {
+        #[serde(default)]
+        settings: Settings,
         best_cost_s: Option<f64>,
         spline_family: Family,
     }
@@ -395,6 +402,7 @@ pub fn read_baseline(dir: &Path) -> Result<Option<Reference>, StudyError> {
     Ok(Some(Reference {
         refined_time_s,
         spline_family_time_s: f.spline_family.time_s,
+        layered: f.settings.layers_m.is_some(),
     }))
 }
 
