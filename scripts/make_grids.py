@@ -572,6 +572,51 @@ def write_croco(name="croco", fault=None, cartesian=False):
     print("wrote", path, os.path.getsize(path), "bytes")
 
 
+def write_croco_s(name="croco-s", without=None):
+    """A 3-D C-grid on CF s-coordinates (ocean_s_coordinate_g2, hc = 0, so each level's
+    depth is h C(s)), x_rho/y_rho metres, angle 0: the floor h deepens northwards, linear in
+    y, from 60 m to 348 m; u = 0.6 - 0.002 z and v = 0.3 - 0.001 z at every level's own
+    depth z, so the current is linear in depth wherever a node's levels bracket it.
+    `without` leaves that variable out (bad/)."""
+    lon, lat, X, Y = curvi_nodes(24, 19, -3.0, 47.0, 1000.0, 0.0, 0.0, -4.0, -4.0)
+    ny, nx = X.shape
+    h = 60.0 + 8.0 * (Y + 4.0)
+    n = 6
+    s_rho = (np.arange(n) - n + 0.5) / n
+    cs_r = s_rho * (1.2 + 0.2 * s_rho)
+    depth = h[None, :, :] * -cs_r[:, None, None]  # (s, eta, xi), bottom level first
+    path = os.path.join(ROOT, "tests", "data", "grids", name + ".nc")
+    with Dataset(path, "w", format="NETCDF4") as nc:
+        for d, k in (("time", 1), ("s_rho", n), ("eta_rho", ny), ("xi_rho", nx),
+                     ("eta_u", ny), ("xi_u", nx - 1), ("eta_v", ny - 1), ("xi_v", nx)):
+            nc.createDimension(d, k)
+        t = nc.createVariable("time", "f8", ("time",))
+        t.units = "second"
+        t[:] = [0.0]
+        s = nc.createVariable("s_rho", "f8", ("s_rho",))
+        s.standard_name = "ocean_s_coordinate_g2"
+        s.positive = "up"
+        s.formula_terms = "s: s_rho C: Cs_r eta: zeta depth: h depth_c: hc"
+        s[:] = s_rho
+        nc.createVariable("Cs_r", "f8", ("s_rho",))[:] = cs_r
+        nc.createVariable("hc", "f8", ())[...] = 0.0
+        nc.createVariable("Vtransform", "i4", ())[...] = 2
+        for vname, vals in (("x_rho", X * 1000.0), ("y_rho", Y * 1000.0), ("h", h),
+                            ("mask_rho", np.ones((ny, nx))), ("angle", np.zeros((ny, nx)))):
+            if vname != without:
+                nc.createVariable(vname, "f8", ("eta_rho", "xi_rho"))[:] = vals
+                if vname != "mask_rho":
+                    nc[vname].units = "radians" if vname == "angle" else "meter"
+        nc.createVariable("spherical", "i4", ())[...] = 0
+        u = nc.createVariable("u", "f8", ("time", "s_rho", "eta_u", "xi_u"))
+        u.units = "meter second-1"
+        u[0] = 0.6 - 0.002 * depth[:, :, :-1]
+        v = nc.createVariable("v", "f8", ("time", "s_rho", "eta_v", "xi_v"))
+        v.units = "meter second-1"
+        v[0] = 0.3 - 0.001 * 0.5 * (depth[:, :-1, :] + depth[:, 1:, :])
+    print("wrote", path, os.path.getsize(path), "bytes")
+
+
 def write_norkyst_full(path):
     """A NorKyst-sized forecast for measurements, not bundled (7 MB): 301 x 201 nodes of
     800 m on MET Norway's polar stereographic grid, 67 hourly frames, int16 packed
@@ -686,6 +731,8 @@ if __name__ == "__main__":
     write_curvilinear("curvilinear-b", slice(2, 3))
     write_croco()
     write_croco("croco-xy", cartesian=True)
+    write_croco_s()
+    write_croco_s("bad/croco_s_no_h", without="h")
     write_croco("bad/croco_fold", "fold")
     write_croco("bad/croco_shape", "shape")
     write_bad()

@@ -839,18 +839,33 @@ impl RawScenario {
             let mut request = request;
             if depth.is_some() {
                 request.arrival_bound = None;
-                let depths =
-                    crate::model::field::netcdf::depth_levels(&request).map_err(grid_error)?;
-                let mut grids = Vec::with_capacity(depths.len());
-                for k in 0..depths.len() {
+                use crate::model::field::netcdf::{self, Vertical};
+                let vertical = netcdf::depth_levels(&request).map_err(grid_error)?;
+                let count = match &vertical {
+                    Vertical::Z(d) => d.len(),
+                    Vertical::S(s) => s.depths_m.len(),
+                };
+                let mut grids = Vec::with_capacity(count);
+                for k in 0..count {
                     request.depth_index = k;
-                    let g = crate::model::field::netcdf::read(&request).map_err(grid_error)?;
+                    let g = netcdf::read(&request).map_err(grid_error)?;
                     grids.push(std::sync::Arc::new(g));
                 }
-                current.levels = Some(std::sync::Arc::new(crate::model::field::levels::Levels {
-                    depths_m: depths,
-                    grids,
-                }));
+                let levels = match vertical {
+                    Vertical::Z(depths_m) => {
+                        crate::model::field::levels::Levels { depths_m, grids }
+                    }
+                    // An s-level's depth follows the floor: resampled onto fixed depths.
+                    Vertical::S(s) => {
+                        crate::model::field::sigma::onto_depths(&s, &grids).map_err(|message| {
+                            grid_error(netcdf::GridError {
+                                key: "current.grid".into(),
+                                message,
+                            })
+                        })?
+                    }
+                };
+                current.levels = Some(std::sync::Arc::new(levels));
             }
             // A 3-D grid's first level stands for the grid (origin, frames, files): read once.
             let grid = match current.levels.as_ref().and_then(|l| l.grids.first()) {

@@ -795,3 +795,71 @@ fn a_3d_plan_reports_its_gap_to_the_graph_over_depth_layers() {
     // Seeded from the reference's spline, the plan is near it, not far below.
     assert!(total > -0.5 && total < 1.0, "{gap}");
 }
+
+#[test]
+fn an_s_coordinate_grid_is_resampled_onto_depths_and_keeps_its_floor() {
+    // croco-s (scripts/make_grids.py's `write_croco_s`): a C-grid on CF s-coordinates whose
+    // levels follow a floor deepening northwards (h = 60 m + 8 m per km from y = -4 km),
+    // u = 0.6 - 0.002 z and v = 0.3 - 0.001 z at every level's own depth. Resampled node by
+    // node onto the deepest node's level depths, the current stays linear in depth wherever
+    // a node's levels bracket it, so an eastward leg at depth z takes
+    // L / (u + sqrt(V^2 - v^2)).
+    let toml = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/grids/croco-s.toml");
+    let dir = tempfile::tempdir().unwrap();
+    let paths = dir.path().join("p.json");
+    // S, D and the control points on one level line at depth z (S's and D's depths are
+    // the scenario's: a copy per depth).
+    let level = |y: f64, z: f64| {
+        let s = dir.path().join(format!("s{y}-{z}.toml"));
+        let text = std::fs::read_to_string(&toml).unwrap();
+        let text = text
+            .replace("start = [2.0, 26.0]", &format!("start = [2.0, {y}]"))
+            .replace("goal = [38.0, 26.0]", &format!("goal = [38.0, {y}]"))
+            .replace("start_depth_m = 100.0", &format!("start_depth_m = {z}"))
+            .replace("goal_depth_m = 100.0", &format!("goal_depth_m = {z}"))
+            .replace(
+                "file = \"croco-s.nc\"",
+                &format!("file = {:?}", toml.with_file_name("croco-s.nc")),
+            );
+        std::fs::write(&s, text).unwrap();
+        std::fs::write(
+            &paths,
+            format!("{{\"paths\": [[[9.2, {y}, {z}], [16.4, {y}, {z}], [23.6, {y}, {z}], [30.8, {y}, {z}]]]}}"),
+        )
+        .unwrap();
+        let o = crate::asdplan(&["eval", s.to_str().unwrap(), paths.to_str().unwrap()]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        v["results"][0].clone()
+    };
+    // In the north (h 284-316 m about y = 26 km) at 50, 100 and 200 m; in the south (h
+    // 124-156 m about y = 6 km, the deepest levels at 116-145 m) at 90 m.
+    for (y, z) in [(26.0, 50.0), (26.0, 100.0), (26.0, 200.0), (6.0, 90.0)] {
+        let (u, w) = (0.6 - 0.002 * z, 0.3 - 0.001 * z);
+        let want = 36_000.0 / (u + (1.5f64 * 1.5 - w * w).sqrt());
+        let r = level(y, z);
+        let got = r["cost_s"].as_f64().unwrap_or(f64::NAN);
+        assert!(
+            (got - want).abs() < 1e-9 * want,
+            "y {y} z {z}: {got} vs {want}: {r}"
+        );
+    }
+    // At 110 m in the south the floor is met: it rounds up to the fixed depth above the
+    // nodes' own deepest levels (100 m, the deepest node's second level).
+    assert_eq!(level(6.0, 110.0)["reason"], "land");
+    // An s-coordinate without its bathymetry is named, exit 2.
+    let bad = dir.path().join("bad.toml");
+    let nc = toml.with_file_name("bad/croco_s_no_h.nc");
+    let text = std::fs::read_to_string(&toml).unwrap().replace(
+        "file = \"croco-s.nc\"",
+        &format!("file = {:?}", nc.to_str().unwrap()),
+    );
+    std::fs::write(&bad, text).unwrap();
+    let o = crate::asdplan(&["eval", bad.to_str().unwrap(), paths.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("variable `s_rho`") && err.contains("needs the variable `h`"),
+        "{err}"
+    );
+}

@@ -57,9 +57,10 @@ pub fn parity_in_3d_on_depth_gene_populations_and_the_reference_paths() {
 
 /// z-level grids (MODEL.md §19's lookups: bilinear per level, linear in depth, the 8-corner
 /// land rule): steady (zlevel), time-varying (zlevel-tide: walked per path, and the tiled
-/// walk agreeing with it) and curvilinear (curvilinear-zlevel).
+/// walk agreeing with it), curvilinear (curvilinear-zlevel) and a C-grid on s-coordinates
+/// resampled onto depths (croco-s).
 pub fn parity_on_z_level_grids_steady_and_time_varying() {
-    for name in ["zlevel", "zlevel-tide", "curvilinear-zlevel"] {
+    for name in ["zlevel", "zlevel-tide", "curvilinear-zlevel", "croco-s"] {
         let s =
             Scenario::load(&testkit::root().join(format!("tests/data/grids/{name}.toml"))).unwrap();
         for (k, scheme) in [Scheme::Fs, Scheme::Asd { per_annulus: 1 }]

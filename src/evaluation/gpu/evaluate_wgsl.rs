@@ -877,7 +877,7 @@ mod tests {
         // of §19 with a grid (land among them) is met.
         use crate::model::schemes::Scheme;
         let mut reasons = std::collections::BTreeSet::new();
-        for name in ["zlevel", "zlevel-tide", "curvilinear-zlevel"] {
+        for name in ["zlevel", "zlevel-tide", "curvilinear-zlevel", "croco-s"] {
             let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
                 .join(format!("tests/data/grids/{name}.toml"));
             let s = crate::Scenario::load(&path).unwrap();

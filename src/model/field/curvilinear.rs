@@ -79,6 +79,8 @@ pub struct Curvilinear {
     /// in increasing order (so a point on a shared edge belongs to the first).
     pub start: Vec<u32>,
     pub quads: Vec<u32>,
+    /// Where node (0, 0) is in the file, `[i, j]`: a window of the file's nodes.
+    pub offset: [usize; 2],
 }
 
 /// At most this many buckets: a few per quadrilateral of a NorKyst-sized window.
@@ -167,6 +169,7 @@ impl Curvilinear {
             buckets: [bx, by],
             start,
             quads: flat,
+            offset,
         })
     }
 

@@ -14,6 +14,7 @@ pub mod curvilinear;
 pub mod grid;
 pub mod levels;
 pub mod netcdf;
+pub mod sigma;
 
 use std::sync::Arc;
 

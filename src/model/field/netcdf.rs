@@ -716,10 +716,21 @@ fn velocities<'a>(
 
 /// Reads the grid a scenario asks for, checked against MODEL.md §15, and the mission's
 /// start instant (`start_time`, or the first frame's time).
-/// The depth levels of a z-level grid (MODEL.md §19): the 1-D coordinate variable of the
+/// What a 3-D grid's depth dimension holds.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Vertical {
+    /// z-levels: one depth per level, metres, positive down, strictly increasing.
+    Z(Vec<f64>),
+    /// ROMS/CROCO s-coordinates or sigma levels: each level's depth at each node.
+    S(super::sigma::SCoordinate),
+}
+
+/// The depth levels of a 3-D grid (MODEL.md §19): the 1-D coordinate variable of the
 /// velocities' depth dimension, metres, positive down (a `positive = "up"` axis is turned
-/// over), strictly increasing. A grid with no depth dimension cannot feed a 3-D scenario.
-pub fn depth_levels(req: &GridRequest) -> Result<Vec<f64>, GridError> {
+/// over), strictly increasing; or a CF parametric s-coordinate or sigma axis with its
+/// stretching and bathymetry ([`super::sigma`]). A grid with no depth dimension cannot feed
+/// a 3-D scenario.
+pub fn depth_levels(req: &GridRequest) -> Result<Vertical, GridError> {
     let Some(first_path) = req.files.first() else {
         return Err(err(
             "current.grid.file",
@@ -765,15 +776,10 @@ pub fn depth_levels(req: &GridRequest) -> Result<Vec<f64>, GridError> {
         }
     };
     // ROMS/CROCO's s-coordinates (and sigma levels) are fractions of the local depth, not
-    // metres: refused rather than read as centimetre-deep levels.
+    // metres.
     let standard = attr_str(axis, "standard_name").unwrap_or_default();
     if standard.starts_with("ocean_s_coordinate") || standard.starts_with("ocean_sigma") {
-        return Err(err(
-            key,
-            format!(
-                "standard_name `{standard}`: sigma or s-coordinate levels are not read in 3-D yet; expected z-levels in metres"
-            ),
-        ));
+        return s_coordinate(&file, name, &standard).map(Vertical::S);
     }
     let up = attr_str(axis, "positive").is_some_and(|p| p.eq_ignore_ascii_case("up"));
     let depths: Vec<f64> = guarded(name, || file.read_variable_as_f64(name))?
@@ -786,11 +792,107 @@ pub fn depth_levels(req: &GridRequest) -> Result<Vec<f64>, GridError> {
             key,
             format!(
                 "depths {depths:?}: expected finite levels >= 0 m, strictly increasing \
-                 downwards (z-levels; a sigma axis is not read in 3-D)"
+                 downwards (z-levels; a sigma axis needs its standard_name)"
             ),
         ));
     }
-    Ok(depths)
+    Ok(Vertical::Z(depths))
+}
+
+/// A CF parametric vertical axis (Appendix D) named `axis` with standard name `standard`:
+/// its terms from `formula_terms` (`s: .. C: .. depth: .. depth_c: ..`, or `sigma: ..
+/// depth: ..`), else ROMS's names (`Cs_r`, `h`, `hc`); the free surface at its mean.
+fn s_coordinate(
+    file: &NcFile,
+    axis: &str,
+    standard: &str,
+) -> Result<super::sigma::SCoordinate, GridError> {
+    use super::sigma::{SCoordinate, Transform};
+    let key = format!("variable `{axis}`");
+    let terms = file
+        .variable(axis)
+        .ok()
+        .and_then(|v| attr_str(v, "formula_terms"))
+        .unwrap_or_default();
+    let words: Vec<&str> = terms.split_whitespace().collect();
+    let term = |name: &str, fallback: &str| -> String {
+        words
+            .windows(2)
+            .find(|w| w[0].trim_end_matches(':') == name && w[0].ends_with(':'))
+            .map_or(fallback.to_owned(), |w| w[1].to_owned())
+    };
+    let read = |name: &str| -> Result<Vec<f64>, GridError> {
+        file.variable(name).map_err(|_| {
+            err(
+                key.clone(),
+                format!(
+                    "standard_name `{standard}` needs the variable `{name}` (formula_terms                      `{terms}`)"
+                ),
+            )
+        })?;
+        Ok(guarded(name, || file.read_variable_as_f64(name))?
+            .iter()
+            .copied()
+            .collect())
+    };
+    let (t, s, c) = match standard {
+        "ocean_sigma_coordinate" => {
+            let s = read(&term("sigma", axis))?;
+            (Transform::Sigma, s.clone(), s)
+        }
+        "ocean_s_coordinate_g1" | "ocean_s_coordinate_g2" => {
+            let dc = read(&term("depth_c", "hc"))?;
+            let Some(&depth_c) = dc.first().filter(|d| d.is_finite() && **d >= 0.0) else {
+                return Err(err(
+                    key,
+                    format!("depth_c {dc:?}: expected one number >= 0 m"),
+                ));
+            };
+            let t = if standard.ends_with("g1") {
+                Transform::G1 { depth_c }
+            } else {
+                Transform::G2 { depth_c }
+            };
+            (t, read(&term("s", axis))?, read(&term("C", "Cs_r"))?)
+        }
+        other => {
+            return Err(err(
+                key,
+                format!(
+                    "standard_name `{other}`: expected ocean_s_coordinate_g1,                      ocean_s_coordinate_g2 or ocean_sigma_coordinate"
+                ),
+            ));
+        }
+    };
+    let depth = term("depth", "h");
+    let h = read(&depth)?;
+    let dims = file
+        .variable(&depth)
+        .map(|v| v.shape().iter().map(|&d| d as usize).collect::<Vec<_>>())
+        .unwrap_or_default();
+    let [ny, nx] = dims[..] else {
+        return Err(err(
+            format!("variable `{depth}`"),
+            format!(
+                "the bathymetry must be 2-D (eta_rho, xi_rho), it has {} dimensions",
+                dims.len()
+            ),
+        ));
+    };
+    if s.len() != c.len() || s.is_empty() {
+        return Err(err(
+            key,
+            format!(
+                "{} levels of s and {} of C: expected the same, at least one",
+                s.len(),
+                c.len()
+            ),
+        ));
+    }
+    if h.iter().any(|d| !d.is_finite() || *d <= 0.0) {
+        return Err(err(format!("variable `{depth}`"), "expected depths > 0 m"));
+    }
+    Ok(SCoordinate::new(t, &s, &c, &h, nx, ny))
 }
 
 pub fn read(req: &GridRequest) -> Result<Grid, GridError> {
