@@ -429,14 +429,7 @@ pub fn search(lattice: &Lattice, ctx: &Context, speed_bound_mps: f64) -> Option<
     if !best[goal_id].is_finite() {
         return None;
     }
-    let mut chain = vec![goal_id];
-    while let Some(&last) = chain.last() {
-        if parent[last] == usize::MAX {
-            break;
-        }
-        chain.push(parent[last]);
-    }
-    chain.reverse();
+    let chain = chain(&parent, goal_id);
     let mut points: Vec<[f64; 2]> = chain
         .iter()
         .map(|&n| if n == goal_id { goal } else { lattice.point(n) })
@@ -450,6 +443,20 @@ pub fn search(lattice: &Lattice, ctx: &Context, speed_bound_mps: f64) -> Option<
         nodes,
         edges: edge_t.iter().filter(|t| t.is_finite()).count(),
     })
+}
+
+/// The nodes from the search's source to `goal`, following `parent` (`usize::MAX` at the
+/// source).
+pub(super) fn chain(parent: &[usize], goal: usize) -> Vec<usize> {
+    let mut chain = vec![goal];
+    while let Some(&last) = chain.last() {
+        if parent[last] == usize::MAX {
+            break;
+        }
+        chain.push(parent[last]);
+    }
+    chain.reverse();
+    chain
 }
 
 #[cfg(test)]

@@ -17,7 +17,7 @@ use std::ops::ControlFlow;
 
 use rayon::prelude::*;
 
-use super::lattice::{Entry, Lattice, LatticePath, may_meet};
+use super::lattice::{Entry, Lattice, LatticePath, chain, may_meet};
 use crate::evaluation::context::Context;
 use crate::evaluation::cpu::depth::{piece_time, too_steep, walk};
 use crate::model::field::levels::Levels;
@@ -392,14 +392,7 @@ pub fn search(
     if !best[goal_id].is_finite() {
         return None;
     }
-    let mut chain = vec![goal_id];
-    while let Some(&last) = chain.last() {
-        if parent[last] == usize::MAX {
-            break;
-        }
-        chain.push(parent[last]);
-    }
-    chain.reverse();
+    let chain = chain(&parent, goal_id);
     let ends: Vec<End> = (chain.iter())
         .map(|&n| if n == goal_id { goal } else { net.end(n) })
         .collect();
