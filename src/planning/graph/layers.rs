@@ -195,8 +195,8 @@ fn precompute(net: &Layered<'_>, ctx: &Context, fixed: &[&MovingDisc], edge_t: &
     let decay = |z: f64| ctx.depth.map_or(1.0, |d| d.decay(z));
     let levels = ctx.levels.as_deref();
     edge_t.par_chunks_mut(nl * slots).enumerate().for_each_init(
-        || (Vec::new(), Vec::new()),
-        |(mids, cum): &mut (Vec<[f64; 2]>, Vec<f64>), (p, out)| {
+        || (Vec::new(), Vec::new(), Vec::new()),
+        |(mids, analytic, cum): &mut (Vec<[f64; 2]>, Vec<[f64; 2]>, Vec<f64>), (p, out)| {
             let a0 = net.plane.point(p);
             for e in 0..net.plane.offsets.len() {
                 let Some(q) = net.plane.neighbour(p, e) else {
@@ -206,15 +206,14 @@ fn precompute(net: &Layered<'_>, ctx: &Context, fixed: &[&MovingDisc], edge_t: &
                 let n = pieces(net.lens[e]);
                 let (dx, dy) = ((b0[0] - a0[0]) / n as f64, (b0[1] - a0[1]) / n as f64);
                 mids.clear();
+                analytic.clear();
                 cum.resize(n, 0.0);
-                let analytic: Vec<[f64; 2]> = (0..n)
-                    .map(|i| {
-                        let f = (i as f64 + 0.5) / n as f64;
-                        let m = [a0[0] + f * (b0[0] - a0[0]), a0[1] + f * (b0[1] - a0[1])];
-                        mids.push(m);
-                        ctx.field.velocity(0.0, m)
-                    })
-                    .collect();
+                for i in 0..n {
+                    let f = (i as f64 + 0.5) / n as f64;
+                    let m = [a0[0] + f * (b0[0] - a0[0]), a0[1] + f * (b0[1] - a0[1])];
+                    mids.push(m);
+                    analytic.push(ctx.field.velocity(0.0, m));
+                }
                 for la in 0..nl {
                     for lb in 0..nl {
                         let (a, b) = (

@@ -286,14 +286,14 @@ impl Baseline {
 /// The polyline family of `legs` legs: degree 1, sampled so that every waypoint is a sample
 /// point (`k` samples per leg, at least as many in all as the scenario's own knots).
 fn polyline_family(scenario: &Scenario, legs: usize) -> (Context, usize, usize) {
-    polyline_family_sampled(legs, (scenario.path.knots + 1).div_ceil(legs), scenario)
+    polyline_family_sampled(scenario, legs, (scenario.path.knots + 1).div_ceil(legs))
 }
 
 /// [`polyline_family`] with `per_leg` samples per leg.
 fn polyline_family_sampled(
+    scenario: &Scenario,
     legs: usize,
     per_leg: usize,
-    scenario: &Scenario,
 ) -> (Context, usize, usize) {
     let knots = per_leg * legs - 1;
     let mut ctx = Context::new(scenario);
@@ -363,9 +363,9 @@ fn refine_levels(
             // A coarse 3-D level, whose gradient costs whole paths, samples each leg 8
             // times at most: it only chooses a route and starts the next.
             Some(_) if i + 1 < levels.len() || !last_of_all => polyline_family_sampled(
+                scenario,
                 legs,
                 (scenario.path.knots + 1).div_ceil(legs).min(8),
-                scenario,
             ),
             _ => polyline_family(scenario, legs),
         };
@@ -415,18 +415,28 @@ fn scale_depths(cps: &mut [f64], scenario: &Scenario, to_units: bool) {
     }
 }
 
-/// `legs - 1` waypoints evenly along a lattice path (depths in the refinement's units in
-/// 3-D, metres in one of them being `unit`).
-fn route_waypoints(p: &lattice::LatticePath, legs: usize, unit: f64) -> Vec<f64> {
-    match &p.depths_m {
-        None => fit::resample(&p.points, legs),
+/// `legs - 1` waypoints evenly along a polyline of `points` at `depths` (m, in 3-D), the
+/// depths in the refinement's units (metres in one of them being `unit`).
+fn waypoints_along(
+    points: &[[f64; 2]],
+    depths: Option<&[f64]>,
+    legs: usize,
+    unit: f64,
+) -> Vec<f64> {
+    match depths {
+        None => fit::resample(points, legs),
         Some(z) => {
-            let pts: Vec<[f64; 3]> = (p.points.iter().zip(z))
+            let pts: Vec<[f64; 3]> = (points.iter().zip(z))
                 .map(|(q, &z)| [q[0], q[1], z / unit])
                 .collect();
             fit::resample_3d(&pts, legs)
         }
     }
+}
+
+/// [`waypoints_along`] a lattice path.
+fn route_waypoints(p: &lattice::LatticePath, legs: usize, unit: f64) -> Vec<f64> {
+    waypoints_along(&p.points, p.depths_m.as_deref(), legs, unit)
 }
 
 /// Computes the baseline for a scenario: in 3-D over the depth layers ([`layers`]).
@@ -560,11 +570,8 @@ pub fn baseline(scenario: &Scenario, settings: &GraphSettings) -> Result<Baselin
     if let Some(z) = (spline.trace.depths_m.as_ref()).filter(|_| spline.cost_s() < refined.cost_s())
     {
         let t3 = Instant::now();
-        let pts: Vec<[f64; 3]> = (spline.trace.points.iter().zip(z))
-            .map(|(q, &z)| [q[0], q[1], z / unit])
-            .collect();
         let last = levels.len() - 1;
-        let mut w = fit::resample_3d(&pts, levels[last]);
+        let mut w = waypoints_along(&spline.trace.points, Some(z), levels[last], unit);
         refine_levels(scenario, settings, &mut w, &levels[last..], last, true);
         scale_depths(&mut w, scenario, false);
         let (ctx, knots, _) = polyline_family(scenario, levels[last]);
