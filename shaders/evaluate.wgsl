@@ -38,6 +38,15 @@
 //   A 2-D scenario has depth 0 everywhere, a floor at 0 and obstacles spanning every
 //   depth, so the depth tests in `check_point` always pass there.
 //
+// - Segment windows: a generation may run as several dispatches over consecutive ranges of
+//   segments (`window`, a dynamic offset into one uniform buffer), each path's running
+//   (travel time, flags) carried between them in `results`. lavapipe (Mesa's llvmpipe) ends
+//   every loop of an invocation for good once the invocation has run 65,535 loop iterations
+//   in all (LP_MAX_TGSI_LOOP_ITERATIONS, shared by every loop of a shader), which a
+//   per-path walk of 1,153 segments with a few bisections each passes silently, so the host
+//   sizes the windows to stay far below it (`gpu::budget`). The arithmetic does not depend
+//   on the windows: one window or many give the same bits.
+//
 // Its CPU port is `src/evaluation/gpu/evaluate_wgsl.rs`: every function here has a twin of the same name there
 // (`polygon_point`, `spline_point`, `spline_depth`, `current_at`, `segment_time`,
 // `segment_time3`, `time_segment3`, `check_point`, the tile
@@ -128,6 +137,15 @@ struct PathResult {
     flags: u32,
 }
 
+// The segments [begin, end) this dispatch walks; a path's state comes from `results` when
+// begin > 0.
+struct Window {
+    begin: u32,
+    end: u32,
+    _pad0: u32,
+    _pad1: u32,
+}
+
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read> vortices: array<Vortex>;
 @group(0) @binding(2) var<storage, read> obstacles: array<Obstacle>;
@@ -146,6 +164,7 @@ struct PathResult {
 // grid in 3-D: its first level is that grid; at params.levels_base follow the levels'
 // depths (m), then each further level's (u, v) frames and land flags.
 @group(0) @binding(8) var<storage, read> grid: array<f32>;
+@group(0) @binding(9) var<uniform> window: Window;
 
 var<workgroup> scan: array<f32, WG>;
 // Time-varying grid only: each invocation's segment ends and its vortex-part current.
@@ -660,13 +679,19 @@ fn evaluate(
         return;
     }
     if (lid == 0u) {
-        atomicStore(&flags, 0u);
-        carry = 0.0;
+        if (window.begin == 0u) {
+            atomicStore(&flags, 0u);
+            carry = 0.0;
+        } else {
+            let r = results[path];
+            atomicStore(&flags, r.flags);
+            carry = r.travel_time_s;
+        }
     }
     workgroupBarrier();
 
     let nseg = params.n_segments;
-    for (var base = 0u; base < nseg; base += WG) {
+    for (var base = window.begin; base < window.end; base += WG) {
         let seg = base + lid;
         var t = 0.0;
         var b = vec2<f32>(0.0, 0.0);
@@ -758,13 +783,20 @@ fn evaluate_walk(
     }
     var fl = 0u;
     var tau = 0.0;
-    var a = spline_point(path, 0u);
-    var za = spline_depth(path, 0u);
-    fl |= check_point(a, za, 0.0);
-    if (params.debug != 0u) {
-        trace[path * params.n_points] = vec4<f32>(a, 0.0, za);
+    // Point `begin` is the last window's last end point, computed the same way.
+    var a = spline_point(path, window.begin);
+    var za = spline_depth(path, window.begin);
+    if (window.begin == 0u) {
+        fl = check_point(a, za, 0.0);
+        if (params.debug != 0u) {
+            trace[path * params.n_points] = vec4<f32>(a, 0.0, za);
+        }
+    } else {
+        let r = results[path];
+        tau = r.travel_time_s;
+        fl = r.flags;
     }
-    for (var seg = 0u; seg < params.n_segments; seg++) {
+    for (var seg = window.begin; seg < window.end; seg++) {
         let b = spline_point(path, seg + 1u);
         let zb = spline_depth(path, seg + 1u);
         let m = 0.5 * (a + b);

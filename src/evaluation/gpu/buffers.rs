@@ -25,6 +25,9 @@ pub struct ScenarioBuffers {
     pub trace_dummy: wgpu::Buffer,
     /// The gridded current (slot 8), one zero when there is none.
     pub grid: wgpu::Buffer,
+    /// The segment windows (slot 9, a dynamic offset per dispatch): walk windows, then
+    /// tile windows.
+    pub windows: wgpu::Buffer,
 }
 
 impl ScenarioBuffers {
@@ -37,6 +40,7 @@ impl ScenarioBuffers {
             })
         };
         let [params, vortices, obstacles, first, weights, grid] = contents(p);
+        let windows = p.window_bytes();
         ScenarioBuffers {
             params: init("params", params, U::UNIFORM),
             vortices: init("vortices", vortices, U::STORAGE),
@@ -45,6 +49,7 @@ impl ScenarioBuffers {
             weights: init("spline_weights", weights, U::STORAGE),
             trace_dummy: init("trace (unused)", &[0u8; 16], U::STORAGE),
             grid: init("grid", grid, U::STORAGE),
+            windows: init("windows", &windows, U::UNIFORM),
         }
     }
 
@@ -59,17 +64,20 @@ impl ScenarioBuffers {
             &self.weights,
             &self.grid,
         ];
+        let windows = p.window_bytes();
         let data = contents(p);
         if bufs
             .iter()
             .zip(&data)
             .any(|(b, d)| b.size() != d.len() as u64)
+            || self.windows.size() != windows.len() as u64
         {
             return false;
         }
         for (b, d) in bufs.iter().zip(data) {
             queue.write_buffer(b, 0, d);
         }
+        queue.write_buffer(&self.windows, 0, &windows);
         true
     }
 }

@@ -62,7 +62,7 @@ impl GpuEvaluator {
             let range = |buf, stride| slice_binding(buf, first as u64 * stride, n as u64 * stride);
             let whole = wgpu::Buffer::as_entire_binding;
             // In binding order: 0 params, 1 vortices, 2 obstacles, 3-4 spline table, 5 control
-            // points, 6 results, 7 trace, 8 grid.
+            // points, 6 results, 7 trace, 8 grid, 9 the segment window.
             let bind_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("evaluate"),
                 layout: &self.pipeline.bind_layout,
@@ -76,6 +76,7 @@ impl GpuEvaluator {
                     range(&pop.results, 8),
                     whole(trace.unwrap_or(&sc.trace_dummy)),
                     whole(&sc.grid),
+                    slice_binding(&sc.windows, 0, 16),
                 ]
                 .into_iter()
                 .enumerate()
@@ -171,17 +172,27 @@ impl GpuEvaluator {
             } else {
                 &self.pipeline.pipeline
             });
-            for chunk in &self.chunks {
-                let groups = if per_path {
-                    (chunk.paths as u32).div_ceil(layout::WALK_WORKGROUP_SIZE)
-                } else {
-                    chunk.paths as u32
-                };
-                // On a 2-D grid: x holds at most max_workgroups.
-                let x = groups.clamp(1, self.max_workgroups);
-                let y = groups.div_ceil(x);
-                pass.set_bind_group(0, &chunk.bind_group, &[]);
-                pass.dispatch_workgroups(x, y, 1);
+            // Window by window (`budget`: lavapipe's loop limit), each path's state carried
+            // in its result from one window's dispatch to the next.
+            let (first_window, windows) = if per_path {
+                (0, self.windows.walk)
+            } else {
+                (self.windows.walk, self.windows.tile)
+            };
+            for w in first_window..first_window + windows {
+                let offset = (w as u64 * layout::WINDOW_STRIDE) as u32;
+                for chunk in &self.chunks {
+                    let groups = if per_path {
+                        (chunk.paths as u32).div_ceil(layout::WALK_WORKGROUP_SIZE)
+                    } else {
+                        chunk.paths as u32
+                    };
+                    // On a 2-D grid: x holds at most max_workgroups.
+                    let x = groups.clamp(1, self.max_workgroups);
+                    let y = groups.div_ceil(x);
+                    pass.set_bind_group(0, &chunk.bind_group, &[offset]);
+                    pass.dispatch_workgroups(x, y, 1);
+                }
             }
         }
         let bytes = (paths * std::mem::size_of::<PathResult>()) as u64;

@@ -115,6 +115,22 @@ pub struct Obstacle {
 const _: () = assert!(size_of::<Obstacle>() == 32);
 const _: () = assert!(offset_of!(Obstacle, r0) == 16);
 
+/// The segments `[begin, end)` one dispatch walks (`Window` in the shader; see
+/// `gpu::budget`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct Window {
+    pub begin: u32,
+    pub end: u32,
+    pub _pad: [u32; 2],
+}
+
+const _: () = assert!(size_of::<Window>() == 16);
+
+/// Bytes between windows in their buffer: dynamic uniform offsets are multiples of the
+/// device's `min_uniform_buffer_offset_alignment`, at most 256.
+pub const WINDOW_STRIDE: u64 = 256;
+
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct PathResult {

@@ -16,6 +16,7 @@
 //! `crate::evaluation::cpu`, name for name.
 
 pub mod adapter;
+pub mod budget;
 mod buffers;
 mod dispatch;
 pub mod evaluate_wgsl;
@@ -100,12 +101,31 @@ impl From<GpuError> for EvalError {
     }
 }
 
+/// The segment windows of the packed scenario: `walk` of `evaluate_walk` first in the
+/// `windows` buffer, then `tile` of `evaluate`.
+#[derive(Debug, Clone, Copy)]
+struct WindowCounts {
+    walk: usize,
+    tile: usize,
+}
+
+impl WindowCounts {
+    fn of(p: &pack::Packed) -> WindowCounts {
+        WindowCounts {
+            walk: p.walk_windows.len(),
+            tile: p.tile_windows.len(),
+        }
+    }
+}
+
 /// The f32 GPU evaluator.
 pub struct GpuEvaluator {
     device: wgpu::Device,
     queue: wgpu::Queue,
     pipeline: Pipeline,
     params: layout::Params,
+    /// How many segment windows each entry point's generation runs (`budget`).
+    windows: WindowCounts,
     scene: ScenarioBuffers,
     /// Made at the first generation, grown (never shrunk) for a larger one.
     pop: Option<PopulationBuffers>,
@@ -167,6 +187,7 @@ impl GpuEvaluator {
             queue: opened.queue,
             pipeline,
             params: packed.params,
+            windows: WindowCounts::of(&packed),
             scene,
             pop: None,
             chunks: Vec::new(),
@@ -266,6 +287,7 @@ impl Evaluator for GpuEvaluator {
             self.chunks_for = 0;
         }
         self.params = packed.params;
+        self.windows = WindowCounts::of(&packed);
         self.start = scenario.start;
         Ok(())
     }

@@ -27,6 +27,13 @@ pub struct Packed {
     /// grid's first level is that grid, its depths and further levels follow
     /// (`pack_levels`). One zero when there is no grid (bindings may not be empty).
     pub grid: Vec<f32>,
+    /// A curvilinear grid's most quadrilaterals in one bucket (0 on a rectilinear grid):
+    /// what a lookup's loop may cost, for [`super::budget`].
+    pub max_bucket: u32,
+    /// The segment windows of `evaluate_walk` and of `evaluate` ([`super::budget`]), in
+    /// the order the `windows` buffer holds them.
+    pub walk_windows: Vec<[u32; 2]>,
+    pub tile_windows: Vec<[u32; 2]>,
 }
 
 /// The `grid` binding's contents, the counts `Params` gives the shader, and a curvilinear
@@ -177,13 +184,46 @@ pub fn pack(source: &CurrentSource, ctx: &Context) -> Packed {
     if obstacles.is_empty() {
         obstacles.push(layout::Obstacle::zeroed());
     }
+    let max_bucket = source
+        .grid
+        .as_ref()
+        .and_then(|g| g.curvilinear.as_ref())
+        .map_or(0, |c| {
+            c.start
+                .windows(2)
+                .map(|w| w[1].saturating_sub(w[0]))
+                .max()
+                .unwrap_or(0)
+        });
     Packed {
+        walk_windows: super::budget::walk_windows(&params, max_bucket),
+        tile_windows: super::budget::tile_windows(&params, max_bucket),
         params,
         vortices,
         obstacles,
         first: ctx.table.first.clone(),
         weights: ctx.table.weights.iter().map(|&w| w as f32).collect(),
         grid,
+        max_bucket,
+    }
+}
+
+impl Packed {
+    /// The `windows` binding's contents: every walk window, then every tile window, one
+    /// [`layout::Window`] per [`layout::WINDOW_STRIDE`] bytes (a dynamic offset picks one).
+    pub fn window_bytes(&self) -> Vec<u8> {
+        let stride = layout::WINDOW_STRIDE as usize;
+        let all: Vec<&[u32; 2]> = self.walk_windows.iter().chain(&self.tile_windows).collect();
+        let mut out = vec![0u8; all.len() * stride];
+        for (k, w) in all.iter().enumerate() {
+            let win = layout::Window {
+                begin: w[0],
+                end: w[1],
+                _pad: [0; 2],
+            };
+            out[k * stride..k * stride + 16].copy_from_slice(bytemuck::bytes_of(&win));
+        }
+        out
     }
 }
 

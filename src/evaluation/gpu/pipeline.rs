@@ -1,5 +1,5 @@
 //! The compute pipeline: `shaders/evaluate.wgsl` compiled once per device, with the bind
-//! group layout its nine bindings need (see the shader's header for their roles).
+//! group layout its ten bindings need (see the shader's header for their roles).
 
 use super::SHADERS;
 
@@ -43,7 +43,8 @@ impl Pipeline {
             min_binding_size: None,
         };
         // 0 params (uniform); 1 vortices, 2 obstacles, 3-4 spline table, 5 control points
-        // (read-only storage); 6 results, 7 trace (read-write storage); 8 grid (read-only).
+        // (read-only storage); 6 results, 7 trace (read-write storage); 8 grid (read-only); 9
+        // the segment window (uniform, a dynamic offset per dispatch).
         let bind_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("evaluate"),
             entries: &[
@@ -63,6 +64,14 @@ impl Pipeline {
                 entry(6, storage(false)),
                 entry(7, storage(false)),
                 entry(8, storage(true)),
+                entry(
+                    9,
+                    wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: true,
+                        min_binding_size: wgpu::BufferSize::new(16),
+                    },
+                ),
             ],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
