@@ -9,6 +9,7 @@ mod grids;
 mod testkit;
 
 mod depth;
+mod differential;
 mod grid;
 mod levelset;
 mod parity;
@@ -54,6 +55,7 @@ fn main() -> ExitCode {
         depth::the_3d_shader_matches_its_port_and_the_reference_stage_by_stage,
         depth::eval_of_3d_paths_through_the_binary_on_the_gpu_backend,
         depth::a_3d_plan_searched_on_the_gpu_finds_the_deep_route_and_the_cpu_confirms_it,
+        differential::the_shader_its_port_and_the_reference_agree_on_random_scenarios_of_every_layout,
         grid::gpu_agrees_with_cpu_on_every_fixture,
         levelset::the_shader_steps_the_front_as_its_cpu_reference_does,
         levelset::the_gpu_finds_the_cpus_optimal_time,
