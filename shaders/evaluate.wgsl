@@ -217,9 +217,22 @@ fn spline_point(path: u32, i: u32) -> vec2<f32> {
     }
     let w = params.degree + 1u;
     let first = spline_first[i];
+    let k = i * w;
+    // The degree's (at most 6) terms written out: lavapipe pays for every loop it enters.
     var p = vec2<f32>(0.0, 0.0);
-    for (var j = 0u; j < w; j++) {
-        p += spline_weights[i * w + j] * polygon_point(path, first + j);
+    p += spline_weights[k] * polygon_point(path, first);
+    p += spline_weights[k + 1u] * polygon_point(path, first + 1u);
+    if (w > 2u) {
+        p += spline_weights[k + 2u] * polygon_point(path, first + 2u);
+    }
+    if (w > 3u) {
+        p += spline_weights[k + 3u] * polygon_point(path, first + 3u);
+    }
+    if (w > 4u) {
+        p += spline_weights[k + 4u] * polygon_point(path, first + 4u);
+    }
+    if (w > 5u) {
+        p += spline_weights[k + 5u] * polygon_point(path, first + 5u);
     }
     return p;
 }
@@ -237,9 +250,21 @@ fn spline_depth(path: u32, i: u32) -> f32 {
     }
     let w = params.degree + 1u;
     let first = spline_first[i];
+    let k = i * w;
     var z = 0.0;
-    for (var j = 0u; j < w; j++) {
-        z += spline_weights[i * w + j] * polygon_depth(path, first + j);
+    z += spline_weights[k] * polygon_depth(path, first);
+    z += spline_weights[k + 1u] * polygon_depth(path, first + 1u);
+    if (w > 2u) {
+        z += spline_weights[k + 2u] * polygon_depth(path, first + 2u);
+    }
+    if (w > 3u) {
+        z += spline_weights[k + 3u] * polygon_depth(path, first + 3u);
+    }
+    if (w > 4u) {
+        z += spline_weights[k + 4u] * polygon_depth(path, first + 4u);
+    }
+    if (w > 5u) {
+        z += spline_weights[k + 5u] * polygon_depth(path, first + 5u);
     }
     return z;
 }
@@ -487,28 +512,68 @@ fn levels_sample(p: vec2<f32>, z: f32, t: f32) -> vec3<f32> {
     return vec3<f32>((1.0 - br.w) * ga.xy + br.w * gb.xy, 0.0);
 }
 
+// Vortex v's current at p (MODEL.md §2).
+fn vortex_term(v: Vortex, p: vec2<f32>) -> vec2<f32> {
+    let dx = p.x - v.cx;
+    let dy = p.y - v.cy;
+    let r2 = dx * dx + dy * dy;
+    if (r2 < R2_EPS) {
+        return vec2<f32>(0.0, 0.0);
+    }
+    var f = v.a / r2;
+    let x = r2 * v.inv_z2;
+    if (x < EXP_CUTOFF) {
+        f *= 1.0 - exp(-x);
+    }
+    return vec2<f32>(-f * dy, f * dx);
+}
+
+// The part of the current a steady grid adds at p (none without one, or with z-levels).
+fn steady_grid_at(p: vec2<f32>) -> vec2<f32> {
+    if (params.grid_mode == 1u && params.grid_levels == 0u) {
+        return grid_sample(p, 0.0).xy;
+    }
+    return vec2<f32>(0.0, 0.0);
+}
+
 // The vortex sum and background at p; with a steady grid, the grid too (a land point gets
 // no grid term here: `segment_time`'s caller flags it from `grid_sample`).
 fn current_at(p: vec2<f32>) -> vec2<f32> {
     var c = params.background;
     for (var k = 0u; k < params.n_vortices; k++) {
+        c += vortex_term(vortices[k], p);
+    }
+    return c + steady_grid_at(p);
+}
+
+// `current_at` at the four midpoints of a block of the per-path walk in one pass over the
+// vortices (each point's sum in the same order as `current_at`'s, so the same bits): a
+// quarter of the loop entries and iterations.
+struct Four {
+    c0: vec2<f32>,
+    c1: vec2<f32>,
+    c2: vec2<f32>,
+    c3: vec2<f32>,
+}
+
+fn current_at4(p0: vec2<f32>, p1: vec2<f32>, p2: vec2<f32>, p3: vec2<f32>) -> Four {
+    var c0 = params.background;
+    var c1 = params.background;
+    var c2 = params.background;
+    var c3 = params.background;
+    for (var k = 0u; k < params.n_vortices; k++) {
         let v = vortices[k];
-        let dx = p.x - v.cx;
-        let dy = p.y - v.cy;
-        let r2 = dx * dx + dy * dy;
-        if (r2 >= R2_EPS) {
-            var f = v.a / r2;
-            let x = r2 * v.inv_z2;
-            if (x < EXP_CUTOFF) {
-                f *= 1.0 - exp(-x);
-            }
-            c += vec2<f32>(-f * dy, f * dx);
-        }
+        c0 += vortex_term(v, p0);
+        c1 += vortex_term(v, p1);
+        c2 += vortex_term(v, p2);
+        c3 += vortex_term(v, p3);
     }
-    if (params.grid_mode == 1u && params.grid_levels == 0u) {
-        c += grid_sample(p, 0.0).xy;
-    }
-    return c;
+    return Four(
+        c0 + steady_grid_at(p0),
+        c1 + steady_grid_at(p1),
+        c2 + steady_grid_at(p2),
+        c3 + steady_grid_at(p3),
+    );
 }
 
 // Whether the segment a -> b has its midpoint over land (any time). A z-level grid's land
@@ -617,6 +682,9 @@ fn time_segment3(a: vec2<f32>, b: vec2<f32>, za: f32, zb: f32, c: vec2<f32>, t_s
 fn check_point(p: vec2<f32>, z: f32, tau: f32) -> u32 {
     if (any(p < params.domain_lo) || any(p > params.domain_hi) || z < 0.0 || z > params.depth_m) {
         return OUT_OF_DOMAIN;
+    }
+    if (params.n_obstacles == 0u) {
+        return 0u;
     }
     for (var k = 0u; k < params.n_obstacles; k++) {
         let o = obstacles[k];
@@ -767,10 +835,71 @@ fn evaluate(
     }
 }
 
-// Time-varying grid, one invocation per path (WALK_WG paths per workgroup): the whole path
-// in order, each segment's current sampled when the vehicle passes its midpoint (one
+// A per-path walk's state after a segment: its end point and depth, the arrival time there
+// and the failure bits so far.
+struct Walker {
+    a: vec2<f32>,
+    za: f32,
+    tau: f32,
+    fl: u32,
+}
+
+// Segment `seg` of the per-path walk, from `w.a` to `b`, with `c` the `current_at` of its
+// midpoint: timed (on a time-varying grid, in the current when the vehicle passes the
+// midpoint: one predictor step, MODEL.md §15), its end point checked at its arrival.
+fn walk_segment(path: u32, seg: u32, w: Walker, b: vec2<f32>, c: vec2<f32>) -> Walker {
+    let a = w.a;
+    let za = w.za;
+    let zb = spline_depth(path, seg + 1u);
+    let m = 0.5 * (a + b);
+    var fl = w.fl;
+    var t = 0.0;
+    if (params.dims == 3u) {
+        if (over_land(a, b)) {
+            fl |= LAND;
+        }
+        let r = time_segment3(a, b, za, zb, c, w.tau);
+        fl |= r.flags;
+        t = r.t;
+    } else if (params.grid_mode != 2u) {
+        // A steady field: `current_at` holds a steady grid's part too.
+        if (over_land(a, b)) {
+            fl |= LAND;
+        }
+        t = segment_time(a, b, c);
+        if (t < 0.0) {
+            fl |= INFEASIBLE;
+            t = 0.0;
+        }
+    } else {
+        // Land does not depend on time: the first lookup is also `over_land`'s.
+        let g0 = grid_sample(m, w.tau);
+        if (g0.z != 0.0) {
+            fl |= LAND;
+        }
+        let t0 = segment_time(a, b, c + g0.xy);
+        let g = grid_sample(m, w.tau + 0.5 * max(t0, 0.0));
+        t = segment_time(a, b, c + g.xy);
+        if (t0 < 0.0 || t < 0.0 || g0.z != 0.0) {
+            fl |= INFEASIBLE;
+            t = 0.0;
+        }
+    }
+    let tau = w.tau + t;
+    fl |= check_point(b, zb, tau);
+    if (params.debug != 0u) {
+        trace[path * params.n_points + seg + 1u] = vec4<f32>(b, tau, zb);
+    }
+    return Walker(b, zb, tau, fl);
+}
+
+// One invocation per path (WALK_WG paths per workgroup): the whole path in order, each
+// segment's current sampled when the vehicle passes its midpoint on a time-varying grid (one
 // predictor step, MODEL.md §15), each end point checked at its own arrival time. No
-// workgroup memory and no barriers: paths of a workgroup are independent.
+// workgroup memory and no barriers: paths of a workgroup are independent. The evaluator runs
+// it for time-varying grids, and for every field on a software adapter (lavapipe runs a
+// workgroup's invocations as SIMD lanes and switches between them at every barrier, which
+// the tile scan has 18 of per tile; here 8 paths share the lanes and none waits).
 @compute @workgroup_size(WALK_WG)
 fn evaluate_walk(
     @builtin(workgroup_id) wid: vec3<u32>,
@@ -784,8 +913,8 @@ fn evaluate_walk(
     var fl = 0u;
     var tau = 0.0;
     // Point `begin` is the last window's last end point, computed the same way.
-    var a = spline_point(path, window.begin);
-    var za = spline_depth(path, window.begin);
+    let a = spline_point(path, window.begin);
+    let za = spline_depth(path, window.begin);
     if (window.begin == 0u) {
         fl = check_point(a, za, 0.0);
         if (params.debug != 0u) {
@@ -796,37 +925,27 @@ fn evaluate_walk(
         tau = r.travel_time_s;
         fl = r.flags;
     }
-    for (var seg = window.begin; seg < window.end; seg++) {
-        let b = spline_point(path, seg + 1u);
-        let zb = spline_depth(path, seg + 1u);
-        let m = 0.5 * (a + b);
-        let c = current_at(m);
-        var t = 0.0;
-        if (params.dims == 3u) {
-            let r = time_segment3(a, b, za, zb, c, tau);
-            fl |= r.flags;
-            t = r.t;
-        } else {
-            // Land does not depend on time: the first lookup is also `over_land`'s.
-            let g0 = grid_sample(m, tau);
-            if (g0.z != 0.0) {
-                fl |= LAND;
-            }
-            let t0 = segment_time(a, b, c + g0.xy);
-            let g = grid_sample(m, tau + 0.5 * max(t0, 0.0));
-            t = segment_time(a, b, c + g.xy);
-            if (t0 < 0.0 || t < 0.0 || g0.z != 0.0) {
-                fl |= INFEASIBLE;
-                t = 0.0;
-            }
+    var w = Walker(a, za, tau, fl);
+    // Blocks of four segments: their end points, then their currents in one pass over the
+    // vortices, then each timed in order (past the window's end, points are clamped to D
+    // and their segments skipped).
+    let last = params.n_points - 1u;
+    for (var seg = window.begin; seg < window.end; seg += 4u) {
+        let b0 = spline_point(path, seg + 1u);
+        let b1 = spline_point(path, min(seg + 2u, last));
+        let b2 = spline_point(path, min(seg + 3u, last));
+        let b3 = spline_point(path, min(seg + 4u, last));
+        let c = current_at4(0.5 * (w.a + b0), 0.5 * (b0 + b1), 0.5 * (b1 + b2), 0.5 * (b2 + b3));
+        w = walk_segment(path, seg, w, b0, c.c0);
+        if (seg + 1u < window.end) {
+            w = walk_segment(path, seg + 1u, w, b1, c.c1);
         }
-        tau += t;
-        fl |= check_point(b, zb, tau);
-        if (params.debug != 0u) {
-            trace[path * params.n_points + seg + 1u] = vec4<f32>(b, tau, zb);
+        if (seg + 2u < window.end) {
+            w = walk_segment(path, seg + 2u, w, b2, c.c2);
         }
-        a = b;
-        za = zb;
+        if (seg + 3u < window.end) {
+            w = walk_segment(path, seg + 3u, w, b3, c.c3);
+        }
     }
-    results[path] = PathResult(tau, fl);
+    results[path] = PathResult(w.tau, w.fl);
 }

@@ -34,9 +34,10 @@ pub struct BenchArgs {
     pub algo: BenchAlgo,
     #[command(flatten)]
     pub levelset: LevelSetArgs,
-    /// Also measure a time-varying grid on any GPU adapter through the tiled walk (a
-    /// workgroup per path, invocation 0 timing each tile) that the per-path walk replaced,
-    /// as backend `gpu-tile`.
+    /// Also measure the shader's workgroup-per-path kernel (`evaluate`; on a time-varying
+    /// grid invocation 0 walks each tile) on any GPU adapter, as backend `gpu-tile`: the
+    /// kernel a hardware GPU runs for steady fields, where a software adapter and every
+    /// time-varying grid run an invocation per path.
     #[arg(long)]
     pub tile_walk: bool,
 }
@@ -66,11 +67,6 @@ pub fn run(a: BenchArgs) -> Result<()> {
         }
     }
     if a.tile_walk {
-        if scenario.current.is_steady() {
-            bail!(
-                "--tile-walk: the scenario's current is steady; only a time-varying grid is walked"
-            );
-        }
         use asdplan::evaluation::gpu::{AdapterChoice, GpuEvaluator};
         let mut ev = GpuEvaluator::new(&scenario, AdapterChoice::Any)
             .context("--tile-walk needs a GPU adapter")?;

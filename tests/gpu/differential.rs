@@ -242,12 +242,15 @@ fn compare(s: &Scenario, what: &str, seed: u64) -> Tally {
     reference.evaluate(&cps, &mut cpu).unwrap();
     let ctx = Context::new(s);
     let packed = pack::pack(&s.current, &ctx);
+    let mut g = gpu(s);
+    let mut shader = vec![Evaluation::UNEVALUATED; n];
+    g.evaluate(&cps, &mut shader).unwrap();
+    // The port of the kernel the shader ran.
+    let per_path = g.per_path();
     let port: Vec<Evaluation> = cps
         .par_chunks(per)
-        .map(|c| evaluate_wgsl::evaluate_cells(&packed, s.start, c))
+        .map(|c| evaluate_wgsl::evaluate_cells_with(&packed, s.start, c, per_path))
         .collect();
-    let mut shader = vec![Evaluation::UNEVALUATED; n];
-    gpu(s).evaluate(&cps, &mut shader).unwrap();
     let mut excused = 0;
     for i in 0..n {
         let path = &cps[i * per..(i + 1) * per];

@@ -164,9 +164,8 @@ impl GpuEvaluator {
                 label: Some("evaluate"),
                 timestamp_writes: None,
             });
-            // A time-varying grid's walk is sequential per path: an invocation per path
-            // (unless the tiled walk is asked for, to compare); else a workgroup per path.
-            let per_path = self.per_path_walk();
+            // An invocation per path or a workgroup per path (`per_path`).
+            let per_path = self.per_path();
             pass.set_pipeline(if per_path {
                 &self.pipeline.walk
             } else {

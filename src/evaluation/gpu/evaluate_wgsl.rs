@@ -8,8 +8,8 @@
 #![allow(clippy::needless_range_loop)] // Keeps the loops comparable with the shader's.
 
 use crate::evaluation::gpu::layout::{
-    COLLISION, EXP_CUTOFF_F32, INFEASIBLE, LAND, OUT_OF_DOMAIN, PathResult, TOO_STEEP,
-    WORKGROUP_SIZE,
+    COLLISION, EXP_CUTOFF_F32, GRID_UNSTEADY, INFEASIBLE, LAND, OUT_OF_DOMAIN, PathResult,
+    TOO_STEEP, WORKGROUP_SIZE,
 };
 use crate::evaluation::gpu::pack::Packed;
 
@@ -581,8 +581,8 @@ pub fn evaluate(p: &Packed, cps: &[f32]) -> (PathResult, Vec<[f32; 4]>) {
     )
 }
 
-/// `evaluate_walk` for one path: a time-varying grid's path in order, one invocation's
-/// work, with the trace the shader's debug mode writes.
+/// `evaluate_walk` for one path: the path in order, one invocation's work, with the trace
+/// the shader's debug mode writes.
 pub fn evaluate_walk(p: &Packed, cps: &[f32]) -> (PathResult, Vec<[f32; 4]>) {
     let nseg = p.params.n_segments;
     let mut trace = Vec::with_capacity(nseg as usize + 1);
@@ -598,9 +598,24 @@ pub fn evaluate_walk(p: &Packed, cps: &[f32]) -> (PathResult, Vec<[f32; 4]>) {
         let m = mid(a, b);
         let c = current_at(p, m);
         let t = if p.params.dims == 3 {
+            if over_land(p, a, b) {
+                fl |= LAND;
+            }
             let (t, f) = time_segment3(p, a, b, za, zb, c, tau);
             fl |= f;
             t
+        } else if p.params.grid_mode != GRID_UNSTEADY {
+            // A steady field: `current_at` holds a steady grid's part too.
+            if over_land(p, a, b) {
+                fl |= LAND;
+            }
+            let t = segment_time(p, a, b, c);
+            if t < 0.0 {
+                fl |= INFEASIBLE;
+                0.0
+            } else {
+                t
+            }
         } else {
             // Land does not depend on time: the first lookup is also `over_land`'s.
             let (g0, land) = grid_sample(p, m, tau);
@@ -631,10 +646,17 @@ pub fn evaluate_walk(p: &Packed, cps: &[f32]) -> (PathResult, Vec<[f32; 4]>) {
     )
 }
 
-/// The entry point the GPU evaluator dispatches for this scenario: `evaluate_walk` on a
-/// time-varying grid, `evaluate` otherwise.
+/// The entry point a hardware GPU runs for this scenario: `evaluate_walk` on a time-varying
+/// grid, `evaluate` otherwise (a software adapter walks every field per path:
+/// [`evaluate_kernel`] with `GpuEvaluator::per_path`).
 pub fn evaluate_dispatched(p: &Packed, cps: &[f32]) -> (PathResult, Vec<[f32; 4]>) {
-    if p.params.grid_mode == crate::evaluation::gpu::layout::GRID_UNSTEADY {
+    let per_path = p.params.grid_mode == crate::evaluation::gpu::layout::GRID_UNSTEADY;
+    evaluate_kernel(p, cps, per_path)
+}
+
+/// `evaluate_walk` when `per_path`, else `evaluate`.
+pub fn evaluate_kernel(p: &Packed, cps: &[f32], per_path: bool) -> (PathResult, Vec<[f32; 4]>) {
+    if per_path {
         evaluate_walk(p, cps)
     } else {
         evaluate(p, cps)
@@ -654,11 +676,22 @@ pub fn relative(start: [f64; 2], cps: &[f64], dims: usize) -> Vec<f32> {
         .collect()
 }
 
-/// The port's evaluation of `m` control points (cells, absolute), as the GPU evaluator
+/// The port's evaluation of `m` control points (cells, absolute), as a hardware GPU
 /// would return it.
 pub fn evaluate_cells(p: &Packed, start: [f64; 2], cps: &[f64]) -> crate::evaluation::Evaluation {
     let rel = relative(start, cps, p.params.dims as usize);
     crate::evaluation::gpu::pack::to_evaluation(&evaluate_dispatched(p, &rel).0)
+}
+
+/// The port's evaluation through the kernel `per_path` names (`GpuEvaluator::per_path`).
+pub fn evaluate_cells_with(
+    p: &Packed,
+    start: [f64; 2],
+    cps: &[f64],
+    per_path: bool,
+) -> crate::evaluation::Evaluation {
+    let rel = relative(start, cps, p.params.dims as usize);
+    crate::evaluation::gpu::pack::to_evaluation(&evaluate_kernel(p, &rel, per_path).0)
 }
 
 #[cfg(test)]

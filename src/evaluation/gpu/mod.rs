@@ -149,16 +149,24 @@ pub struct GpuEvaluator {
 }
 
 impl GpuEvaluator {
-    /// Walk time-varying grids a workgroup per path, invocation 0 timing each tile, as the
-    /// evaluator did before `evaluate_walk` (for benchmarks; results agree to f32 rounding).
+    /// Runs every generation through `evaluate` (a workgroup per path; a time-varying
+    /// grid walked tile by tile by invocation 0), to measure it against `evaluate_walk`
+    /// (`asdplan bench --tile-walk`; results agree to f32 rounding).
     pub fn set_tile_walk(&mut self, on: bool) {
         self.tile_walk = on;
     }
 
-    /// Whether this generation runs `evaluate_walk`: a time-varying grid, and no tiled walk
-    /// asked for.
-    fn per_path_walk(&self) -> bool {
-        self.params.grid_mode == layout::GRID_UNSTEADY && !self.tile_walk
+    /// Whether a generation runs `evaluate_walk` (an invocation per path) rather than
+    /// `evaluate` (a workgroup per path): always for a time-varying grid, whose segments
+    /// are timed in order, and for every field on a software adapter. lavapipe runs a
+    /// workgroup's 256 invocations as 32 groups of 8 SIMD lanes and switches between them at
+    /// each of the tile scan's 18 barriers a tile; per path, 8 paths fill the lanes and none
+    /// waits (2.3x on the paper's 50-vortex field, docs/PERFORMANCE.md). A hardware GPU keeps
+    /// the workgroup per path for steady fields, which fills it at small populations.
+    pub fn per_path(&self) -> bool {
+        !self.tile_walk
+            && (self.params.grid_mode == layout::GRID_UNSTEADY
+                || !adapter::is_hardware(self.adapter.device_type))
     }
 
     /// Opens an adapter and uploads the scenario.
