@@ -19,7 +19,7 @@ fn every_shader_validates_and_has_its_entry_point() {
             .iter()
             .find(|e| e.name == s.entry_point)
             .unwrap_or_else(|| panic!("{}: no entry point {}", s.name, s.entry_point));
-        assert_eq!(ep.workgroup_size, [s.workgroup_size, 1, 1], "{}", s.name);
+        assert_eq!(ep.workgroup_size, s.workgroup_size, "{}", s.name);
     }
 }
 

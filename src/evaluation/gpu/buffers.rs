@@ -3,10 +3,8 @@
 //! population's are made for the largest population seen and reused every generation (the
 //! hot loop allocates nothing).
 
-use wgpu::BufferUsages as U;
-use wgpu::util::DeviceExt;
-
 use super::GpuError;
+use super::kit::{self, Role};
 use super::layout::PathResult;
 use super::pack::Packed;
 
@@ -32,24 +30,18 @@ pub struct ScenarioBuffers {
 
 impl ScenarioBuffers {
     pub fn new(device: &wgpu::Device, p: &Packed) -> ScenarioBuffers {
-        let init = |label, contents: &[u8], usage| {
-            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some(label),
-                contents,
-                usage: usage | U::COPY_DST,
-            })
-        };
+        let init = |label, contents: &[u8], role| kit::buffer_init(device, label, contents, role);
         let [params, vortices, obstacles, first, weights, grid] = contents(p);
         let windows = p.window_bytes();
         ScenarioBuffers {
-            params: init("params", params, U::UNIFORM),
-            vortices: init("vortices", vortices, U::STORAGE),
-            obstacles: init("obstacles", obstacles, U::STORAGE),
-            first: init("spline_first", first, U::STORAGE),
-            weights: init("spline_weights", weights, U::STORAGE),
-            trace_dummy: init("trace (unused)", &[0u8; 16], U::STORAGE),
-            grid: init("grid", grid, U::STORAGE),
-            windows: init("windows", &windows, U::UNIFORM),
+            params: init("params", params, Role::Uniform),
+            vortices: init("vortices", vortices, Role::Input),
+            obstacles: init("obstacles", obstacles, Role::Input),
+            first: init("spline_first", first, Role::Input),
+            weights: init("spline_weights", weights, Role::Input),
+            trace_dummy: init("trace (unused)", &[0u8; 16], Role::Work),
+            grid: init("grid", grid, Role::Input),
+            windows: init("windows", &windows, Role::Uniform),
         }
     }
 
@@ -128,20 +120,13 @@ impl PopulationBuffers {
             });
         }
         let scope = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
-        let make = |label, size, usage, mapped_at_creation| {
-            device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size,
-                usage,
-                mapped_at_creation,
-            })
-        };
+        let make = |label, size, role, mapped| kit::buffer(device, label, size, role, mapped);
         let bufs = PopulationBuffers {
-            upload: make("upload", cps_bytes, U::MAP_WRITE | U::COPY_SRC, true),
+            upload: make("upload", cps_bytes, Role::Upload, true),
             upload_mapped: true,
-            cps: make("control_points", cps_bytes, U::STORAGE | U::COPY_DST, false),
-            results: make("results", res_bytes, U::STORAGE | U::COPY_SRC, false),
-            download: make("download", res_bytes, U::MAP_READ | U::COPY_DST, false),
+            cps: make("control_points", cps_bytes, Role::Input, false),
+            results: make("results", res_bytes, Role::Work, false),
+            download: make("download", res_bytes, Role::Download, false),
             capacity: cap,
         };
         if let Some(e) = pollster::block_on(scope.pop()) {

@@ -6,6 +6,7 @@
 use std::time::{Duration, Instant};
 
 use super::buffers::PopulationBuffers;
+use super::kit;
 use super::layout::{self, PathResult};
 use super::pack::write_relative;
 use super::{GpuError, GpuEvaluator};
@@ -59,33 +60,27 @@ impl GpuEvaluator {
         let mut first = 0;
         while first < paths {
             let n = (paths - first).min(self.max_paths_per_dispatch);
-            let range = |buf, stride| slice_binding(buf, first as u64 * stride, n as u64 * stride);
+            let part = |buf, stride| kit::range(buf, first as u64 * stride, n as u64 * stride);
             let whole = wgpu::Buffer::as_entire_binding;
             // In binding order: 0 params, 1 vortices, 2 obstacles, 3-4 spline table, 5 control
             // points, 6 results, 7 trace, 8 grid, 9 the segment window.
-            let bind_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("evaluate"),
-                layout: &self.pipeline.bind_layout,
-                entries: &[
+            let bind_group = kit::bind_group(
+                &self.device,
+                "evaluate",
+                &self.pipeline.bind_layout,
+                vec![
                     whole(&sc.params),
                     whole(&sc.vortices),
                     whole(&sc.obstacles),
                     whole(&sc.first),
                     whole(&sc.weights),
-                    range(&pop.cps, path_bytes),
-                    range(&pop.results, 8),
+                    part(&pop.cps, path_bytes),
+                    part(&pop.results, 8),
                     whole(trace.unwrap_or(&sc.trace_dummy)),
                     whole(&sc.grid),
-                    slice_binding(&sc.windows, 0, 16),
-                ]
-                .into_iter()
-                .enumerate()
-                .map(|(binding, resource)| wgpu::BindGroupEntry {
-                    binding: binding as u32,
-                    resource,
-                })
-                .collect::<Vec<_>>(),
-            });
+                    kit::range(&sc.windows, 0, 16),
+                ],
+            );
             chunks.push(DispatchChunk {
                 bind_group,
                 paths: n,
@@ -198,34 +193,24 @@ impl GpuEvaluator {
         encoder.copy_buffer_to_buffer(&pop.results, 0, &pop.download, 0, bytes);
         let submitted = Instant::now();
         self.queue.submit([encoder.finish()]);
-        let (tx, rx) = std::sync::mpsc::channel();
-        pop.download
-            .map_async(wgpu::MapMode::Read, ..bytes, move |r| {
-                let _ = tx.send(r);
-            });
-        let waited = self.wait("reading results back", rx);
-        let device_s = submitted.elapsed().as_secs_f64();
+        let mut device_s = 0.0;
+        let waited = kit::read_back(
+            &self.device,
+            &self.health,
+            &pop.download,
+            bytes,
+            "reading results back",
+            TIMEOUT,
+            |view| {
+                device_s = submitted.elapsed().as_secs_f64();
+                read(bytemuck::cast_slice::<u8, PathResult>(view));
+            },
+        );
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(GpuError::Device(e.to_string()));
         }
         waited?;
-        {
-            let view = pop
-                .download
-                .get_mapped_range(..bytes)
-                .map_err(|e| GpuError::Device(e.to_string()))?;
-            read(bytemuck::cast_slice::<u8, PathResult>(&view));
-        }
-        pop.download.unmap();
         self.device_s = device_s;
         self.health.check()
     }
-}
-
-fn slice_binding(buf: &wgpu::Buffer, offset: u64, size: u64) -> wgpu::BindingResource<'_> {
-    wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-        buffer: buf,
-        offset,
-        size: wgpu::BufferSize::new(size),
-    })
 }

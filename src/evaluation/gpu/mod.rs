@@ -5,7 +5,9 @@
 //! and reused every generation. Each [`Evaluator::evaluate`] writes the control points,
 //! dispatches one workgroup per path (split into several dispatches when the population
 //! exceeds what one storage binding may hold), copies the results to a mappable buffer,
-//! waits with a timeout, and reads them back. wgpu is used only inside this module.
+//! waits with a timeout, and reads them back. wgpu is used only inside this module, the
+//! crate's one GPU layer: [`kit`] and [`adapter`] serve the evaluator and the level set's
+//! stepper ([`levelset`]) alike.
 //!
 //! By concern: [`adapter`] (finding an adapter, opening a device, its health), [`pack`]
 //! (the scenario and each generation in the shader's layout, results back), [`layout`]
@@ -20,7 +22,9 @@ pub mod budget;
 mod buffers;
 mod dispatch;
 pub mod evaluate_wgsl;
+pub mod kit;
 pub mod layout;
+pub mod levelset;
 pub mod pack;
 mod pipeline;
 mod trace;
@@ -46,23 +50,36 @@ pub struct ShaderInfo {
     pub name: &'static str,
     pub source: &'static str,
     pub entry_point: &'static str,
-    pub workgroup_size: u32,
+    pub workgroup_size: [u32; 3],
 }
 
 /// Every shader entry point of the crate, validated by a test with naga (no GPU needed):
-/// a workgroup per path, and (for time-varying grids) an invocation per path.
+/// the evaluator's workgroup per path and invocation per path, the level set's three
+/// stages and its deepening.
 pub const SHADERS: &[ShaderInfo] = &[
     ShaderInfo {
         name: "evaluate.wgsl",
         source: include_str!("../../../shaders/evaluate.wgsl"),
         entry_point: "evaluate",
-        workgroup_size: WORKGROUP_SIZE,
+        workgroup_size: [WORKGROUP_SIZE, 1, 1],
     },
     ShaderInfo {
         name: "evaluate.wgsl",
         source: include_str!("../../../shaders/evaluate.wgsl"),
         entry_point: "evaluate_walk",
-        workgroup_size: layout::WALK_WORKGROUP_SIZE,
+        workgroup_size: [layout::WALK_WORKGROUP_SIZE, 1, 1],
+    },
+    ShaderInfo {
+        name: "levelset.wgsl",
+        source: levelset::SOURCE,
+        entry_point: "stage",
+        workgroup_size: [levelset::WORKGROUP, levelset::WORKGROUP, 1],
+    },
+    ShaderInfo {
+        name: "levelset.wgsl",
+        source: levelset::SOURCE,
+        entry_point: "deepen",
+        workgroup_size: [levelset::WORKGROUP, levelset::WORKGROUP, 1],
     },
 ];
 

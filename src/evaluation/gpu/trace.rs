@@ -1,8 +1,9 @@
 //! One path's points and arrival times as the shader computed them (its `debug` mode): the
 //! stage-by-stage view the parity tests compare with the CPU reference.
 
+use super::GpuEvaluator;
 use super::dispatch::TIMEOUT;
-use super::{GpuError, GpuEvaluator};
+use super::kit::{self, Role};
 use crate::evaluation::{EvalError, check_buffer};
 
 /// One path as the shader computed it, point by point.
@@ -22,18 +23,9 @@ impl GpuEvaluator {
         check_buffer(cps, 1, self.m, self.dims)?;
         self.upload(cps)?;
         let n_points = self.params.n_points as u64;
-        let trace = self.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("trace"),
-            size: n_points * 16,
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-            mapped_at_creation: false,
-        });
-        let download = self.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("trace download"),
-            size: n_points * 16,
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
+        let size = n_points * 16;
+        let trace = kit::buffer(&self.device, "trace", size, Role::Work, false);
+        let download = kit::buffer(&self.device, "trace download", size, Role::Download, false);
         let mut p = self.params;
         p.debug = 1;
         self.queue
@@ -46,19 +38,18 @@ impl GpuEvaluator {
         self.chunks_for = 0;
         ran?;
         let mut encoder = self.device.create_command_encoder(&Default::default());
-        encoder.copy_buffer_to_buffer(&trace, 0, &download, 0, n_points * 16);
+        encoder.copy_buffer_to_buffer(&trace, 0, &download, 0, size);
         self.queue.submit([encoder.finish()]);
-        download.map_async(wgpu::MapMode::Read, .., |_| {});
-        self.device
-            .poll(wgpu::PollType::Wait {
-                submission_index: None,
-                timeout: Some(TIMEOUT),
-            })
-            .map_err(|e| GpuError::Device(e.to_string()))?;
-        let view = download
-            .get_mapped_range(..)
-            .map_err(|e| GpuError::Device(e.to_string()))?;
-        let raw: &[[f32; 4]] = bytemuck::cast_slice(&view);
+        let mut raw: Vec<[f32; 4]> = Vec::new();
+        kit::read_back(
+            &self.device,
+            &self.health,
+            &download,
+            size,
+            "reading the trace back",
+            TIMEOUT,
+            |view| raw = bytemuck::cast_slice(view).to_vec(),
+        )?;
         let points = raw
             .iter()
             .map(|q| [q[0] as f64 + self.start[0], q[1] as f64 + self.start[1]])

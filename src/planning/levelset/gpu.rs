@@ -1,35 +1,17 @@
-//! The level set's stepper on a GPU: `shaders/levelset.wgsl` through wgpu, in f32.
-//!
-//! Everything is made once: the pipelines, the problem's buffers (the current at every node
-//! and frame, the forbidden distance, the obstacles), the three front buffers, the stage
-//! records and the snapshot and download buffers. A chunk of steps is one submission: for
-//! every step one compute pass of four dispatches (the three stages and `deepen`, each
-//! with its own `Stage` record at a dynamic offset), then a copy of the front into that
-//! step's snapshot slot; at the end the slots are copied down and handed to the driver,
-//! which watches the goal exactly as it does for the CPU.
-
-use std::sync::mpsc;
-use std::time::Duration;
+//! The level set's stepper on a GPU (MODEL.md §18), in f32: the problem's tables and each
+//! step's `Stage` records made here, run by `evaluation::gpu::levelset` (the crate's one
+//! GPU layer), the fronts handed to the driver, which watches the goal exactly as it does
+//! for the CPU.
 
 use bytemuck::{Pod, Zeroable};
-use wgpu::util::DeviceExt;
 
 use super::problem::Problem;
 use super::stencil::{BAND_NODES, DEEPEN_SLOPE, Stage};
 use super::{LevelSetError, Stepper};
-use crate::evaluation::gpu::GpuError;
-use crate::evaluation::gpu::adapter::{self, AdapterChoice, Health};
+use crate::evaluation::gpu::levelset::{LevelSetDevice, LevelSetTables};
+use crate::evaluation::gpu::{AdapterChoice, GpuError};
 
-/// The shader, for the naga validation test and the pipelines.
-pub const SOURCE: &str = include_str!("../../../shaders/levelset.wgsl");
-pub const WORKGROUP: u32 = 16;
-
-/// How long one chunk may take before the device is presumed hung.
-const TIMEOUT: Duration = Duration::from_secs(300);
-
-/// The most steps one submission holds, and the most bytes their snapshots may take.
-const MAX_CHUNK: usize = 32;
-const MAX_SNAPSHOT_BYTES: usize = 64 << 20;
+pub use crate::evaluation::gpu::levelset::{SOURCE, WORKGROUP};
 
 /// Which adapters the stepper may use (as the evaluator's `AdapterChoice`).
 pub use crate::evaluation::gpu::AdapterChoice as Adapters;
@@ -106,27 +88,9 @@ fn obstacle_table(p: &Problem) -> Vec<[f32; 4]> {
     t
 }
 
-fn f32s(x: &[f64]) -> Vec<f32> {
-    x.iter().map(|&v| v as f32).collect()
-}
-
 pub struct GpuStepper<'a> {
     problem: &'a Problem,
-    device: wgpu::Device,
-    queue: wgpu::Queue,
-    health: Health,
-    info: wgpu::AdapterInfo,
-    stage: wgpu::ComputePipeline,
-    deepen: wgpu::ComputePipeline,
-    /// One bind group per pass of a step: stage 1, 2, 3, deepen.
-    groups: [wgpu::BindGroup; 4],
-    records: wgpu::Buffer,
-    /// Bytes between two stage records: the adapter's uniform offset alignment.
-    stride: u64,
-    phi: wgpu::Buffer,
-    snapshots: wgpu::Buffer,
-    download: wgpu::Buffer,
-    chunk: usize,
+    device: LevelSetDevice,
     /// The front after each step of the last chunk, in f64 for the driver.
     scratch: Vec<f64>,
     /// The last chunk's fronts as read back (f32), kept between chunks.
@@ -136,174 +100,28 @@ pub struct GpuStepper<'a> {
 impl<'a> GpuStepper<'a> {
     /// A stepper for `p` from the first front `phi0`, on the best adapter `choice` allows.
     pub fn new(p: &'a Problem, phi0: &[f64], choice: AdapterChoice) -> Result<Self, GpuError> {
-        let opened = adapter::open(choice)?;
-        let device = opened.device;
+        let obstacles = obstacle_table(p);
+        let tables = LevelSetTables {
+            nx: p.lattice.nx,
+            ny: p.lattice.ny,
+            phi0,
+            cu: &p.cu,
+            cv: &p.cv,
+            forbidden: &p.forbidden,
+            obstacles: &obstacles,
+            record_size: std::mem::size_of::<StageRecord>() as u64,
+        };
+        let device = LevelSetDevice::new(&tables, choice)?;
         let n = p.lattice.nodes();
-        let bytes = (n * 4) as u64;
-        let limit = opened.limits.max_storage_buffer_binding_size;
-        let table = (p.cu.len() * 4) as u64;
-        if table > limit || bytes > limit {
-            return Err(GpuError::Device(format!(
-                "the level set's current table needs {} bytes in one buffer; the adapter allows {limit}",
-                table.max(bytes)
-            )));
-        }
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("levelset.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(SOURCE.into()),
-        });
-        let entry = |binding, ty| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::COMPUTE,
-            ty,
-            count: None,
-        };
-        let storage = |read_only| wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Storage { read_only },
-            has_dynamic_offset: false,
-            min_binding_size: None,
-        };
-        let record_size = std::mem::size_of::<StageRecord>() as u64;
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("levelset"),
-            entries: &[
-                entry(
-                    0,
-                    wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Uniform,
-                        has_dynamic_offset: true,
-                        min_binding_size: wgpu::BufferSize::new(record_size),
-                    },
-                ),
-                entry(1, storage(true)),
-                entry(2, storage(true)),
-                entry(3, storage(false)),
-                entry(4, storage(true)),
-                entry(5, storage(true)),
-                entry(6, storage(true)),
-                entry(7, storage(true)),
-            ],
-        });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("levelset"),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
-        let make = |entry: &str| {
-            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(entry),
-                layout: Some(&pipeline_layout),
-                module: &module,
-                entry_point: Some(entry),
-                compilation_options: Default::default(),
-                cache: None,
-            })
-        };
-        let (stage, deepen) = (make("stage"), make("deepen"));
-        use wgpu::BufferUsages as U;
-        let init = |label, contents: &[u8], usage| {
-            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some(label),
-                contents,
-                usage,
-            })
-        };
-        let phi0 = f32s(phi0);
-        let front = U::STORAGE | U::COPY_SRC | U::COPY_DST;
-        let phi = init("phi", bytemuck::cast_slice(&phi0), front);
-        let s1 = init("s1", bytemuck::cast_slice(&phi0), front);
-        let s2 = init("s2", bytemuck::cast_slice(&phi0), front);
-        let cu = init("cu", bytemuck::cast_slice(&f32s(&p.cu)), U::STORAGE);
-        let cv = init("cv", bytemuck::cast_slice(&f32s(&p.cv)), U::STORAGE);
-        let forbidden = init(
-            "forbidden",
-            bytemuck::cast_slice(&f32s(&p.forbidden)),
-            U::STORAGE,
-        );
-        let obstacles = init(
-            "obstacles",
-            bytemuck::cast_slice(&obstacle_table(p)),
-            U::STORAGE,
-        );
-        let chunk = (MAX_SNAPSHOT_BYTES / (n * 4)).clamp(1, MAX_CHUNK);
-        let align = opened.limits.min_uniform_buffer_offset_alignment as u64;
-        let stride = record_size.div_ceil(align) * align;
-        let records = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("stages"),
-            size: stride * 4 * chunk as u64,
-            usage: U::UNIFORM | U::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let snapshots = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("snapshots"),
-            size: bytes * chunk as u64,
-            usage: U::COPY_DST | U::COPY_SRC,
-            mapped_at_creation: false,
-        });
-        let download = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("download"),
-            size: bytes * chunk as u64,
-            usage: U::COPY_DST | U::MAP_READ,
-            mapped_at_creation: false,
-        });
-        let group = |n_in: &wgpu::Buffer, s_in: &wgpu::Buffer, out: &wgpu::Buffer| {
-            let whole = wgpu::Buffer::as_entire_binding;
-            device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("levelset"),
-                layout: &layout,
-                entries: &[
-                    wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                        buffer: &records,
-                        offset: 0,
-                        size: wgpu::BufferSize::new(record_size),
-                    }),
-                    whole(n_in),
-                    whole(s_in),
-                    whole(out),
-                    whole(&cu),
-                    whole(&cv),
-                    whole(&forbidden),
-                    whole(&obstacles),
-                ]
-                .into_iter()
-                .enumerate()
-                .map(|(i, resource)| wgpu::BindGroupEntry {
-                    binding: i as u32,
-                    resource,
-                })
-                .collect::<Vec<_>>(),
-            })
-        };
-        // As the CPU's `CpuFront::step`: s1 = L(phi, phi), s2 = L(phi, s1), s1 = L(phi, s2),
-        // then phi = deepen(s1) (its phi_s binding unused).
-        let groups = [
-            group(&phi, &phi, &s1),
-            group(&phi, &s1, &s2),
-            group(&phi, &s2, &s1),
-            group(&s1, &s2, &phi),
-        ];
         Ok(GpuStepper {
             problem: p,
+            fronts: Vec::with_capacity(device.chunk() * n),
             device,
-            queue: opened.queue,
-            health: opened.health,
-            info: opened.info,
-            stage,
-            deepen,
-            groups,
-            records,
-            stride,
-            phi,
-            snapshots,
-            download,
-            chunk,
             scratch: vec![0.0; n],
-            fronts: Vec::with_capacity(chunk * n),
         })
     }
 
-    /// Runs `count <= chunk` steps from `t` in one submission; their fronts are then in the
-    /// mapped download buffer, handed to `read`.
+    /// Runs `count <= chunk` steps from `t` in one submission; their fronts go to `read`.
     fn submit(
         &mut self,
         t: f64,
@@ -311,80 +129,20 @@ impl<'a> GpuStepper<'a> {
         count: usize,
         read: &mut dyn FnMut(&[f32]),
     ) -> Result<(), GpuError> {
-        self.health.check()?;
         let p = self.problem;
-        let l = p.lattice;
-        let mut bytes = vec![0u8; self.stride as usize * 4 * count];
+        let stride = self.device.stride() as usize;
+        let mut bytes = vec![0u8; stride * 4 * count];
         for s in 0..count {
             let stages = Stage::of_step(t + s as f64 * dt, dt);
             let deepen = stages[2];
             for (q, st) in stages.iter().chain(std::iter::once(&deepen)).enumerate() {
-                let at = (4 * s + q) * self.stride as usize;
+                let at = (4 * s + q) * stride;
                 let r = StageRecord::new(p, st);
                 bytes[at..at + std::mem::size_of::<StageRecord>()]
                     .copy_from_slice(bytemuck::bytes_of(&r));
             }
         }
-        self.queue.write_buffer(&self.records, 0, &bytes);
-        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let mut encoder = self
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("levelset"),
-            });
-        let gx = (l.nx as u32).div_ceil(WORKGROUP);
-        let gy = (l.ny as u32).div_ceil(WORKGROUP);
-        let node_bytes = (l.nodes() * 4) as u64;
-        for s in 0..count {
-            {
-                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                    label: Some("step"),
-                    timestamp_writes: None,
-                });
-                for (q, g) in self.groups.iter().enumerate() {
-                    pass.set_pipeline(if q < 3 { &self.stage } else { &self.deepen });
-                    let offset = ((4 * s + q) as u64 * self.stride) as u32;
-                    pass.set_bind_group(0, g, &[offset]);
-                    pass.dispatch_workgroups(gx, gy, 1);
-                }
-            }
-            encoder.copy_buffer_to_buffer(
-                &self.phi,
-                0,
-                &self.snapshots,
-                s as u64 * node_bytes,
-                node_bytes,
-            );
-        }
-        let used = count as u64 * node_bytes;
-        encoder.copy_buffer_to_buffer(&self.snapshots, 0, &self.download, 0, used);
-        self.queue.submit([encoder.finish()]);
-        let (tx, rx) = mpsc::channel();
-        self.download
-            .slice(..used)
-            .map_async(wgpu::MapMode::Read, move |r| {
-                let _ = tx.send(r);
-            });
-        let waited = adapter::wait_for_map(
-            &self.device,
-            &self.health,
-            "reading the front back",
-            TIMEOUT,
-            rx,
-        );
-        if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(GpuError::Device(e.to_string()));
-        }
-        waited?;
-        {
-            let view = self
-                .download
-                .get_mapped_range(..used)
-                .map_err(|e| GpuError::Device(e.to_string()))?;
-            read(bytemuck::cast_slice::<u8, f32>(&view));
-        }
-        self.download.unmap();
-        self.health.check()
+        self.device.submit(&bytes, count, read)
     }
 }
 
@@ -399,7 +157,7 @@ impl Stepper for GpuStepper<'_> {
         let n = self.problem.lattice.nodes();
         let mut done = 0;
         while done < count {
-            let k = (count - done).min(self.chunk);
+            let k = (count - done).min(self.device.chunk());
             let t_chunk = t + done as f64 * dt;
             // The read-back buffer is reused: taken out while `submit` borrows `self`.
             let mut fronts = std::mem::take(&mut self.fronts);
@@ -428,6 +186,6 @@ impl Stepper for GpuStepper<'_> {
     }
 
     fn describe(&self) -> String {
-        format!("gpu (f32, {})", self.info.name)
+        format!("gpu (f32, {})", self.device.adapter_name())
     }
 }

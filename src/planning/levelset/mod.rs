@@ -8,7 +8,7 @@
 //!
 //! By concern: [`problem`] (the lattice, the current at its nodes, the forbidden regions,
 //! the first front), [`stencil`] (one Runge-Kutta stage on the CPU, the reference of
-//! `shaders/levelset.wgsl`), [`gpu`] (that shader through wgpu), `track` (what the driver
+//! `shaders/levelset.wgsl`), [`gpu`] (that shader, run by `evaluation::gpu::levelset`), `track` (what the driver
 //! keeps of the front and the path tracked back). The driver here is one loop for both
 //! backends: they step the front, it watches the goal.
 
