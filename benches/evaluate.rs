@@ -2,7 +2,9 @@
 //! the paper's vortex field and on the double-gyre NetCDF forecast (a time-varying grid,
 //! whose segments are walked in order), and the paper's field in 2-D beside its 3-D twin
 //! (MODEL.md §19: depth genes, decay, the pitch test) in one group, so their ratio is read
-//! from one run. The GPU groups run only when an adapter exists (lavapipe counts).
+//! from one run. The GPU groups run only when an adapter exists (lavapipe counts);
+//! `cpu_over_gpu` times both on one population and flags a software adapter that falls
+//! behind the CPU by more than issue #36's 15x.
 
 #[path = "../tests/common/testkit.rs"]
 mod testkit;
@@ -92,7 +94,7 @@ fn gpu(c: &mut Criterion) {
     match GpuEvaluator::new(&scenario, AdapterChoice::Any) {
         Ok(mut g) => {
             eprintln!("gpu adapter: {}", g.adapter_label());
-            let pops: &[usize] = if g.adapter().device_type == wgpu::DeviceType::Cpu {
+            let pops: &[usize] = if !g.hardware_gpu() {
                 &[200, 2000]
             } else {
                 &[2000, 20000, 200000]
@@ -106,5 +108,56 @@ fn gpu(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, cpu, cpu_depth, gpu);
+/// What issue #36 holds the software adapter to: at most this many times slower than the
+/// CPU evaluator on the same cores (population 2,000, the paper's 50-vortex field).
+const MAX_CPU_OVER_LAVAPIPE: f64 = 15.0;
+
+/// The CPU and the GPU evaluator on the same population, alternated in one group, so that
+/// their ratio is read from one run on a shared machine; on a software adapter a ratio
+/// above [`MAX_CPU_OVER_LAVAPIPE`] is printed as a regression for review (a timing is never
+/// a test's pass or fail).
+fn cpu_over_gpu(c: &mut Criterion) {
+    let scenario = bundled("paper-open");
+    let Ok(mut g) = GpuEvaluator::new(&scenario, AdapterChoice::Any) else {
+        eprintln!("skipping cpu_over_gpu: no GPU adapter");
+        return;
+    };
+    let pop = 2000;
+    let cps = random_population(&scenario, pop, 0x5eed);
+    let mut out = vec![Evaluation::UNEVALUATED; pop];
+    let mut cpu = CpuEvaluator::new(&scenario);
+    let mut group = c.benchmark_group("cpu_over_gpu_paper_open_2000");
+    group.sample_size(10);
+    let mut mean_s = [0.0f64; 2];
+    for (k, (name, ev)) in [("cpu", &mut cpu as &mut dyn Evaluator), ("gpu", &mut g)]
+        .into_iter()
+        .enumerate()
+    {
+        group.bench_function(name, |b| {
+            b.iter_custom(|iters| {
+                let start = std::time::Instant::now();
+                for _ in 0..iters {
+                    ev.evaluate(&cps, &mut out).unwrap();
+                }
+                let t = start.elapsed();
+                mean_s[k] = t.as_secs_f64() / iters as f64;
+                t
+            })
+        });
+    }
+    group.finish();
+    let ratio = mean_s[1] / mean_s[0];
+    eprintln!(
+        "cpu_over_gpu: the GPU ({}) takes {ratio:.1}x the CPU's time",
+        g.adapter_label()
+    );
+    if !g.hardware_gpu() && ratio > MAX_CPU_OVER_LAVAPIPE {
+        eprintln!(
+            "\n*** REGRESSION: the software adapter is {ratio:.1}x slower than the CPU \
+             evaluator, above the {MAX_CPU_OVER_LAVAPIPE}x of issue #36 ***\n"
+        );
+    }
+}
+
+criterion_group!(benches, cpu, cpu_depth, gpu, cpu_over_gpu);
 criterion_main!(benches);

@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
-# The GPU check of issue #4, prepared to run in one device call (see docs/PERFORMANCE.md):
-# GPU parity tests on the real adapter, `asdplan bench` on CPU and GPU up to a population
-# of 1,000,000, then GA and QPSO plans of 1,000,000 paths. Build here first
+# The GPU check, prepared to run in one device call of at most 10 minutes (issues #4 and
+# #36, see docs/PERFORMANCE.md): the GPU tests on the real adapter (the differential test of
+# shader, port and reference on every layout among them), `asdplan bench` on CPU and GPU
+# from 2,000 to 1,000,000 paths with both kernels (`--tile-walk`: a workgroup per path beside
+# an invocation per path), the same on the double gyre, the level set on both backends, then
+# GA and QPSO plans of 1,000,000 paths. Build here first
 # (`scripts/device-check.sh --prepare`), then on the device machine run it with `.gl` and
 # `device-bin` carried:
 #   for f in .gl/*.deb; do dpkg -x $f /; done; ldconfig; scripts/device-check.sh
@@ -41,8 +44,14 @@ ASDPLAN_REQUIRE_GPU=1 ASDPLAN_ROOT="$PWD" ASDPLAN_BIN="$PWD/device-bin/asdplan" 
     tail -n 30 | tee "$out/gpu-tests.txt"
 ./device-bin/asdplan bench --backend cpu,gpu --pop "$pops" --reps 3 \
     2>&1 | tee "$out/bench.txt"
-./device-bin/asdplan bench --backend gpu --pop "$pops" --reps 3 --json \
+./device-bin/asdplan bench --backend gpu --tile-walk --pop "$pops" --reps 3 --json \
     >"$out/bench.json" 2>"$out/bench-json.err"
+# A time-varying forecast: the per-path walk and the tiled walk, every generation windowed.
+./device-bin/asdplan bench --backend cpu,gpu --tile-walk --pop "$pops" --reps 3 \
+    --scenario scenarios/double-gyre.toml 2>&1 | tee "$out/bench-gyre.txt"
+# The level set's T* on both backends (MODEL.md §18).
+./device-bin/asdplan bench --algo levelset --backend cpu,gpu --scenario scenarios/paper-fixed.toml \
+    2>&1 | tee "$out/bench-levelset.txt"
 # The whole planner at a million paths on the GPU: how the optimizer's host loop compares
 # with the device's generations (docs/PERFORMANCE.md, "The planner's own loop").
 plan_pop=${ASDPLAN_PLAN_POP:-1000000}

@@ -54,7 +54,7 @@
 // The f64 reference stages of `src/evaluation/cpu/mod.rs` map onto these: `sample_path` =
 // `spline_point`, `segment_currents` = `current_at`, `segment_times` = `segment_time`,
 // `arrival_times` = the tile scan plus carry, `check_path` = `check_point`. Keep the structs
-// in sync with `src/gpu/layout.rs`.
+// in sync with `src/evaluation/gpu/layout.rs`.
 
 const WG: u32 = 256u;
 // Invocations per workgroup of `evaluate_walk`, one path each.

@@ -582,7 +582,11 @@ pub fn evaluate(p: &Packed, cps: &[f32]) -> (PathResult, Vec<[f32; 4]>) {
 }
 
 /// `evaluate_walk` for one path: the path in order, one invocation's work, with the trace
-/// the shader's debug mode writes.
+/// the shader's debug mode writes. The shader takes the segments in blocks of four and sums
+/// the vortices at their midpoints in one pass (`current_at4`, for lavapipe's sake), each
+/// point's sum in [`current_at`]'s order; the port walks them one at a time, the same
+/// arithmetic. Its segment windows (`gpu::budget`) change nothing either, so the port walks
+/// the path whole.
 pub fn evaluate_walk(p: &Packed, cps: &[f32]) -> (PathResult, Vec<[f32; 4]>) {
     let nseg = p.params.n_segments;
     let mut trace = Vec::with_capacity(nseg as usize + 1);
