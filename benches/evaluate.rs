@@ -128,7 +128,8 @@ fn cpu_over_gpu(c: &mut Criterion) {
     let mut cpu = CpuEvaluator::new(&scenario);
     let mut group = c.benchmark_group("cpu_over_gpu_paper_open_2000");
     group.sample_size(10);
-    let mut mean_s = [0.0f64; 2];
+    // Seconds and generations over every call criterion makes (warm-up included).
+    let mut total = [(0.0f64, 0u64); 2];
     for (k, (name, ev)) in [("cpu", &mut cpu as &mut dyn Evaluator), ("gpu", &mut g)]
         .into_iter()
         .enumerate()
@@ -140,13 +141,15 @@ fn cpu_over_gpu(c: &mut Criterion) {
                     ev.evaluate(&cps, &mut out).unwrap();
                 }
                 let t = start.elapsed();
-                mean_s[k] = t.as_secs_f64() / iters as f64;
+                total[k].0 += t.as_secs_f64();
+                total[k].1 += iters;
                 t
             })
         });
     }
     group.finish();
-    let ratio = mean_s[1] / mean_s[0];
+    let mean = |(s, n): (f64, u64)| s / n.max(1) as f64;
+    let ratio = mean(total[1]) / mean(total[0]);
     eprintln!(
         "cpu_over_gpu: the GPU ({}) takes {ratio:.1}x the CPU's time",
         g.adapter_label()
