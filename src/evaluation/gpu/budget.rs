@@ -48,7 +48,7 @@ fn time_lookup(p: &Params) -> u64 {
 }
 
 /// An upper bound on the loop iterations one segment of one path costs an invocation, in
-/// either entry point's per-segment work (the tiled walk's extra work is [`tile_bound`]'s).
+/// either entry point's per-segment work (the tiled walk's extra work is `tile_bound`'s).
 pub fn segment_bound(p: &Params, max_bucket: u32) -> u64 {
     let spline = u64::from(p.degree) + 3;
     let mut n = 1 + 2 * spline + u64::from(p.n_vortices) + 1 + u64::from(p.n_obstacles) + 1;
