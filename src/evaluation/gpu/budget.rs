@@ -31,11 +31,12 @@ fn bisection(n: u32) -> u64 {
 }
 
 /// Iterations of one grid lookup at one level (`grid_cell` then `grid_values`): the cell
-/// (two bisections, or a curvilinear bucket's quadrilaterals with two roots each) and the
-/// frame (a bisection and the two-frame blend).
+/// (two bisections, or a curvilinear bucket's quadrilaterals, each one iteration and the
+/// inverse map's loop over two roots with its exit test) and the frame (a bisection and the
+/// two-frame blend).
 fn lookup(p: &Params, max_bucket: u32) -> u64 {
     let cell = if p.grid_curvi == 1 {
-        (u64::from(max_bucket) + 1) * 3
+        (u64::from(max_bucket) + 1) * 4
     } else {
         bisection(p.grid_nx) + bisection(p.grid_ny)
     };
