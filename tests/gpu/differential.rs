@@ -21,13 +21,15 @@ use std::path::{Path, PathBuf};
 use asdplan::evaluation::context::Context;
 use asdplan::evaluation::cpu::{CpuEvaluator, margins};
 use asdplan::evaluation::gpu::{evaluate_wgsl, pack};
-use asdplan::model::schemes::{Encoding, Scheme};
+use asdplan::model::field::cftime;
+use asdplan::model::schemes::Scheme;
 use asdplan::{Evaluation, Evaluator, Scenario};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 use crate::gpu;
+use crate::parity::population;
 
 /// Paths per scheme and scenario.
 const PATHS: usize = 256;
@@ -67,28 +69,6 @@ fn bases() -> Vec<PathBuf> {
     }
     out.sort();
     out
-}
-
-/// A UTC time (s since 1970) as ISO 8601.
-fn iso(epoch: f64) -> String {
-    let secs = epoch.floor() as i64;
-    let (days, rem) = (secs.div_euclid(86_400), secs.rem_euclid(86_400));
-    // Howard Hinnant's civil_from_days.
-    let z = days + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z.rem_euclid(146_097);
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let d = doy - (153 * mp + 2) / 5 + 1;
-    let m = if mp < 10 { mp + 3 } else { mp - 9 };
-    let y = yoe + era * 400 + i64::from(m <= 2);
-    format!(
-        "{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}Z",
-        rem / 3600,
-        rem / 60 % 60,
-        rem % 60
-    )
 }
 
 fn point(rng: &mut ChaCha8Rng, s: &Scenario) -> toml::Value {
@@ -176,7 +156,7 @@ fn variant(base: &Path, seed: u64) -> Option<Scenario> {
         let offset = rng.random_range(-3.0 * 3600.0..=0.8 * span);
         let at = g.origin.start_epoch + offset;
         let value: toml::Value = if g.origin.dated {
-            iso(at).into()
+            cftime::format(at).into()
         } else {
             at.into()
         };
@@ -199,16 +179,6 @@ fn variant(base: &Path, seed: u64) -> Option<Scenario> {
             .insert("vortices".into(), vortices(&mut rng, &s));
     }
     Scenario::from_toml(&toml::to_string(&t).unwrap(), base).ok()
-}
-
-fn population(s: &Scenario, scheme: Scheme, n: usize, seed: u64) -> Vec<f64> {
-    let enc = Encoding::new(s, scheme).unwrap();
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut genes = vec![0.0; n * enc.genes()];
-    enc.random_genes(&mut rng, &mut genes);
-    let mut pts = vec![0.0; genes.len()];
-    enc.to_points(&genes, &mut pts);
-    pts
 }
 
 fn agree(a: &Evaluation, b: &Evaluation, rel: f64) -> bool {
@@ -273,7 +243,6 @@ fn compare(s: &Scenario, what: &str, seed: u64) -> Tally {
 }
 
 pub fn the_shader_its_port_and_the_reference_agree_on_random_scenarios_of_every_layout() {
-    check_iso();
     let only: Option<u64> = std::env::var("DIFFERENTIAL_SEED")
         .ok()
         .and_then(|s| s.parse().ok());
@@ -306,11 +275,4 @@ pub fn the_shader_its_port_and_the_reference_agree_on_random_scenarios_of_every_
         "differential: {scenarios} scenarios, {total} paths, {excused} excused as near a limit"
     );
     assert!(only.is_some() || scenarios >= 2 * bases().len());
-}
-
-/// The test's own date writer against known days.
-fn check_iso() {
-    assert_eq!(iso(0.0), "1970-01-01T00:00:00Z");
-    assert_eq!(iso(1_765_605_600.0), "2025-12-13T06:00:00Z");
-    assert_eq!(iso(951_782_400.0), "2000-02-29T00:00:00Z");
 }

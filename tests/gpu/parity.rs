@@ -49,7 +49,7 @@ pub fn assert_parity(s: &Scenario, g: &mut GpuEvaluator, cps: &[f64], what: &str
     excused
 }
 
-fn population(s: &Scenario, scheme: Scheme, n: usize, seed: u64) -> Vec<f64> {
+pub fn population(s: &Scenario, scheme: Scheme, n: usize, seed: u64) -> Vec<f64> {
     let enc = Encoding::new(s, scheme).unwrap();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let mut genes = vec![0.0; n * enc.genes()];
