@@ -477,12 +477,24 @@ def evaluate(scenario, grid, cps):
 
 
 def load_grid(scenario, folder):
-    """A curvilinear grid where the velocity's last dimension has no 1-D coordinate."""
+    """A rectilinear grid where u and v share dimensions with 1-D coordinates that place
+    nodes; else curvilinear (a C-grid where they differ), as MODEL.md §17 reads them."""
     g = scenario["current"]["grid"]
     nc = Dataset(os.path.join(folder, g["file"]))
     un, vn = velocity_names(nc, g)
-    last = nc[un].dimensions[-1]
-    if last in nc.variables and nc[last].ndim == 1:
+
+    def places(dim):
+        # A 1-D variable of the dimension's name places nodes unless it is a grid index
+        # (CROCO's xi_rho, eta_rho, ...: standard_name x_grid_index, no units).
+        if dim not in nc.variables or nc[dim].ndim != 1:
+            return False
+        var = nc[dim]
+        if "grid_index" in getattr(var, "standard_name", ""):
+            return False
+        return bool(getattr(var, "units", "").strip()) or dim.lower() in ("lon", "longitude", "lat", "latitude")
+
+    uh, vh = nc[un].dimensions[-2:], nc[vn].dimensions[-2:]
+    if uh == vh and all(places(d) for d in uh):
         return Grid(scenario, folder)
     grid = CurviGrid(scenario, nc, nc[un], nc[vn])
     grid.to_cells = lambda q: (_ for _ in ()).throw(SystemExit("lon/lat on a curvilinear grid"))

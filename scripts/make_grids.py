@@ -521,10 +521,13 @@ def write_curvilinear_zlevel():
     print("wrote", path, os.path.getsize(path), "bytes")
 
 
-def write_croco(name="croco", fault=None, cartesian=False):
+def write_croco(name="croco", fault=None, cartesian=False, native=False):
     """The C-grid fixture; `fault` "fold" swaps two nodes' positions (cells that fold),
     "shape" gives v one xi point too few (a C-grid whose shapes do not fit), both in bad/;
-    `cartesian`, an idealised ROMS run's: `spherical = 0` and x_rho/y_rho in metres."""
+    `cartesian`, an idealised ROMS run's: `spherical = 0` and x_rho/y_rho in metres;
+    `native`, the same values as CROCO itself writes them: u on (eta_rho, xi_u), v on
+    (eta_v, xi_rho), 1-D grid-index variables xi_rho, eta_rho, xi_u, eta_v (axis X/Y,
+    c_grid_axis_shift, no units) and lon_u/lat_u named by u's `coordinates`."""
     lon, lat, X, Y = curvi_nodes(28, 26, -3.0, 47.0, 1000.0, -20.0, 1.0, -14.0, -6.0)
     if fault == "fold":
         lon[10, 10], lon[10, 11] = lon[10, 11], lon[10, 10]
@@ -539,7 +542,18 @@ def write_croco(name="croco", fault=None, cartesian=False):
         for d, n in (("time", len(secs)), ("s_rho", 3), ("eta_rho", ny), ("xi_rho", nx),
                      ("eta_u", ny), ("xi_u", nx - 1), ("eta_v", ny - 1),
                      ("xi_v", nx - (1 if fault == "shape" else 0))):
-            nc.createDimension(d, n)
+            if not (native and d in ("eta_u", "xi_v")):
+                nc.createDimension(d, n)
+        if native:
+            for d, n, axis, shift in (("xi_rho", nx, "X", None), ("eta_rho", ny, "Y", None),
+                                      ("xi_u", nx - 1, "X", 0.5), ("eta_v", ny - 1, "Y", 0.5)):
+                var = nc.createVariable(d, "f4", (d,))
+                var.long_name = f"{'x' if axis == 'X' else 'y'}-dimension of the grid"
+                var.standard_name = f"{'x' if axis == 'X' else 'y'}_grid_index"
+                var.axis = axis
+                if shift is not None:
+                    var.c_grid_axis_shift = shift
+                var[:] = np.arange(n, dtype=np.float32) + 1.0 + (shift or 0.0)
         t = nc.createVariable("time", "f8", ("time",))
         t.units = "second"
         t[:] = secs
@@ -560,10 +574,23 @@ def write_croco(name="croco", fault=None, cartesian=False):
         Xv, Yv = 0.5 * (X[:-1, :] + X[1:, :]), 0.5 * (Y[:-1, :] + Y[1:, :])
         if fault == "shape":
             Xv, Yv = Xv[:, 1:], Yv[:, 1:]
-        for name, dims, (PX, PY), comp in (("u", ("time", "s_rho", "eta_u", "xi_u"), (Xu, Yu), 0),
-                                           ("v", ("time", "s_rho", "eta_v", "xi_v"), (Xv, Yv), 1)):
+        u_dims = ("time", "s_rho", "eta_rho" if native else "eta_u", "xi_u")
+        v_dims = ("time", "s_rho", "eta_v", "xi_rho" if native else "xi_v")
+        if native:
+            for p, dims, (A, B) in (("u", u_dims[2:], (0.5 * (lon[:, :-1] + lon[:, 1:]),
+                                                         0.5 * (lat[:, :-1] + lat[:, 1:]))),
+                                    ("v", v_dims[2:], (0.5 * (lon[:-1, :] + lon[1:, :]),
+                                                         0.5 * (lat[:-1, :] + lat[1:, :])))):
+                for c, vals in (("lon", A), ("lat", B)):
+                    var = nc.createVariable(f"{c}_{p}", "f8", dims)
+                    var.units = "degree_east" if c == "lon" else "degree_north"
+                    var[:] = vals
+        for name, dims, (PX, PY), comp in (("u", u_dims, (Xu, Yu), 0),
+                                           ("v", v_dims, (Xv, Yv), 1)):
             var = nc.createVariable(name, "f4", dims)
             var.units = "meter second-1"
+            if native:
+                var.coordinates = f"lat_{name} lon_{name}"
             raw = np.empty((len(secs), 3) + PX.shape, dtype=np.float32)
             for k, sec in enumerate(secs):
                 for s in range(3):
@@ -731,6 +758,7 @@ if __name__ == "__main__":
     write_curvilinear("curvilinear-b", slice(2, 3))
     write_croco()
     write_croco("croco-xy", cartesian=True)
+    write_croco("croco-native", native=True)
     write_croco_s()
     write_croco_s("bad/croco_s_no_h", without="h")
     write_croco("bad/croco_fold", "fold")

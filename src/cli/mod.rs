@@ -6,6 +6,7 @@
 mod args;
 mod bench;
 mod compare;
+mod current;
 mod eval;
 mod export;
 mod generate;
@@ -60,6 +61,8 @@ pub enum Command {
     Mission(mission::MissionArgs),
     /// Export a plan's path or a mission's track (GeoJSON, GPX, ROS, MOOS-IvP, CSV).
     Export(export::ExportArgs),
+    /// The scenario's current at given points and times (cells, seconds): m/s east and north.
+    Current(current::CurrentArgs),
     /// Describe a NetCDF current file: variables, axes, extent, times, land, peak speed.
     GridInfo(grid_info::GridInfoArgs),
     /// Print a shell completion script (e.g. `asdplan completions bash > ~/.local/share/bash-completion/completions/asdplan`).
@@ -80,6 +83,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::MontecarloMerge(a) => montecarlo::merge(a),
         Command::Compare(a) => compare::run(a),
         Command::GridInfo(a) => grid_info::run(a),
+        Command::Current(a) => current::run(a),
         Command::Mission(a) => mission::run(a),
         Command::Export(a) => export::run(a),
         Command::Completions { shell } => {

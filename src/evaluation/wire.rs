@@ -1,4 +1,6 @@
-//! The `eval` interface's files (MODEL.md §14): candidate paths in, one result per path out.
+//! The `eval` interface's files (MODEL.md §14): candidate paths in, one result per path out;
+//! and `current`'s: points in, the current at each out (what a user checks a forecast's
+//! reading with, and what the tests compare with independent readers).
 
 use std::path::{Path, PathBuf};
 
@@ -48,6 +50,15 @@ pub enum PathsError {
         point: usize,
         dims: usize,
         got: usize,
+    },
+    #[error(
+        "{}: key `points[{index}]`: expected [x, y, t] (cells, cells, seconds after the \
+         mission's start), finite numbers, got {got:?}", path.display()
+    )]
+    Point {
+        path: PathBuf,
+        index: usize,
+        got: Vec<f64>,
     },
 }
 
@@ -134,6 +145,101 @@ impl EvalOutput {
             results: evaluations.iter().map(EvalResult::from).collect(),
         }
     }
+}
+
+/// `{"points": [[x, y, t], ...]}`: where and when to take the current, cells and seconds
+/// after the mission's start.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PointsFile {
+    pub points: Vec<Vec<f64>>,
+}
+
+/// Reads a points file, each point three finite numbers.
+pub fn read_points(path: &Path) -> Result<Vec<[f64; 3]>, PathsError> {
+    let text = std::fs::read_to_string(path).map_err(|cause| PathsError::Read {
+        path: path.to_owned(),
+        cause,
+    })?;
+    parse_points(&text, path)
+}
+
+/// [`read_points`] on text already read; `path` labels the errors.
+pub fn parse_points(text: &str, path: &Path) -> Result<Vec<[f64; 3]>, PathsError> {
+    let mut de = serde_json::Deserializer::from_str(text);
+    let file: PointsFile = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+        let key = e.path().to_string();
+        PathsError::Parse {
+            path: path.to_owned(),
+            key: if key == "." {
+                "(top level)".into()
+            } else {
+                key
+            },
+            message: format!(
+                "expected {{\"points\": [[x, y, t], ...]}}: {}",
+                e.into_inner()
+            ),
+        }
+    })?;
+    file.points
+        .iter()
+        .enumerate()
+        .map(|(index, p)| match p.as_slice() {
+            &[x, y, t] if p.iter().all(|v| v.is_finite()) => Ok([x, y, t]),
+            _ => Err(PathsError::Point {
+                path: path.to_owned(),
+                index,
+                got: p.clone(),
+            }),
+        })
+        .collect()
+}
+
+/// The current at one point of `current`'s output: m/s east and north (along the domain's
+/// x and y), or why there is none.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Sample {
+    pub u_mps: Option<f64>,
+    pub v_mps: Option<f64>,
+    /// `land` (MODEL.md §15: a corner of the point's cell is land) or `out_of_domain`.
+    pub reason: Option<&'static str>,
+}
+
+/// What `current` prints.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SampleOutput {
+    pub samples: Vec<Sample>,
+}
+
+/// The scenario's whole current (background, vortices and grid, MODEL.md §2 and §15) at
+/// each point, as the CPU evaluator takes it.
+pub fn sample_current(scenario: &crate::Scenario, points: &[[f64; 3]]) -> SampleOutput {
+    let field = scenario.current.field();
+    let d = &scenario.domain;
+    let samples = points
+        .iter()
+        .map(|&[x, y, t]| {
+            let none = |reason| Sample {
+                u_mps: None,
+                v_mps: None,
+                reason: Some(reason),
+            };
+            if !(0.0..=d.width).contains(&x) || !(0.0..=d.height).contains(&y) {
+                return none("out_of_domain");
+            }
+            let [u, v] = field.velocity(t, [x, y]);
+            if u.is_nan() || v.is_nan() {
+                return none("land");
+            }
+            Sample {
+                u_mps: Some(u),
+                v_mps: Some(v),
+                reason: None,
+            }
+        })
+        .collect();
+    SampleOutput { samples }
 }
 
 #[cfg(test)]

@@ -4,6 +4,9 @@
 //!
 //! The skeleton is checked by loading it as any scenario is (MODEL.md §13, §15, §17); on a
 //! curvilinear grid the domain is shrunk about the grid's centre until the grid covers it.
+//! The start and the goal are then moved into open water: the largest connected body of
+//! sea on a lattice over the domain, near its lower-left and upper-right corners, so that
+//! the first plan a user runs can be feasible (a forecast's corners are often land).
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -25,9 +28,15 @@ pub fn skeleton(info: &GridInfo, file: &str, folder: &Path) -> Result<String, Sc
         &[0.0]
     };
     for &inset in insets {
-        let text = draft(info, file, inset);
+        let text = draft(info, file, inset, None);
         match Scenario::from_toml(&text, &check) {
-            Ok(_) => return Ok(text),
+            Ok(s) => {
+                let Some(ends) = open_water(&s) else {
+                    return Ok(text);
+                };
+                let moved = draft(info, file, inset, Some(ends));
+                return Scenario::from_toml(&moved, &check).map(|_| moved);
+            }
             Err(e) => last = Some(e),
         }
     }
@@ -39,7 +48,91 @@ pub fn skeleton(info: &GridInfo, file: &str, folder: &Path) -> Result<String, Sc
     }))
 }
 
-fn draft(info: &GridInfo, file: &str, inset: f64) -> String {
+/// Lattice points along the domain's longer side where [`open_water`] looks for sea: fine
+/// enough that a strip of land one grid node wide, which cuts a sea in two, is seen on
+/// the skeleton's domains (about a cell per node: 400 cells on a side or fewer in every
+/// file tried).
+const WATER_LATTICE: usize = 400;
+
+/// A start and a goal in the largest connected body of open water (lattice points whose
+/// own current and their eight neighbours' are defined), the ones nearest to a tenth and
+/// nine tenths of the way along the domain's diagonal; `None` without land or when no such
+/// body holds two points.
+pub fn open_water(s: &Scenario) -> Option<([f64; 2], [f64; 2])> {
+    let field = s.current.field();
+    if !field.has_land() {
+        return None;
+    }
+    let d = &s.domain;
+    let step = d.width.max(d.height) / WATER_LATTICE as f64;
+    let (nx, ny) = ((d.width / step) as usize, (d.height / step) as usize);
+    if nx < 3 || ny < 3 {
+        return None;
+    }
+    let at = |i: usize, j: usize| [(i as f64 + 0.5) * step, (j as f64 + 0.5) * step];
+    let (xs, ys): (Vec<f64>, Vec<f64>) = (0..nx * ny).map(|k| at(k % nx, k / nx).into()).unzip();
+    let (mut u, mut v) = (vec![0.0; nx * ny], vec![0.0; nx * ny]);
+    field.velocities(0.0, &xs, &ys, &mut u, &mut v);
+    let wet: Vec<bool> = (0..nx * ny)
+        .map(|k| u[k].is_finite() && v[k].is_finite() && !field.is_land([xs[k], ys[k]]))
+        .collect();
+    let open = |i: usize, j: usize| {
+        i > 0
+            && j > 0
+            && i + 1 < nx
+            && j + 1 < ny
+            && (j - 1..=j + 1).all(|b| (i - 1..=i + 1).all(|a| wet[b * nx + a]))
+    };
+    // Connected bodies of open points (4-neighbours), the largest kept.
+    let mut body = vec![usize::MAX; nx * ny];
+    let mut best: Vec<usize> = Vec::new();
+    for k in 0..nx * ny {
+        if body[k] != usize::MAX || !open(k % nx, k / nx) {
+            continue;
+        }
+        let mut members = vec![k];
+        body[k] = k;
+        let mut next = 0;
+        while next < members.len() {
+            let (i, j) = (members[next] % nx, members[next] / nx);
+            next += 1;
+            let around = [
+                (i.wrapping_sub(1), j),
+                (i + 1, j),
+                (i, j.wrapping_sub(1)),
+                (i, j + 1),
+            ];
+            for (a, b) in around {
+                if a < nx && b < ny && body[b * nx + a] == usize::MAX && open(a, b) {
+                    body[b * nx + a] = k;
+                    members.push(b * nx + a);
+                }
+            }
+        }
+        if members.len() > best.len() {
+            best = members;
+        }
+    }
+    if best.len() < 2 {
+        return None;
+    }
+    let nearest = |target: [f64; 2], not: Option<usize>| {
+        best.iter()
+            .copied()
+            .filter(|&k| Some(k) != not)
+            .min_by(|&a, &b| {
+                let da = at(a % nx, a / nx);
+                let db = at(b % nx, b / nx);
+                let dist = |p: [f64; 2]| (p[0] - target[0]).hypot(p[1] - target[1]);
+                dist(da).total_cmp(&dist(db))
+            })
+    };
+    let s_k = nearest([0.1 * d.width, 0.1 * d.height], None)?;
+    let g_k = nearest([0.9 * d.width, 0.9 * d.height], Some(s_k))?;
+    Some((at(s_k % nx, s_k / nx), at(g_k % nx, g_k / nx)))
+}
+
+fn draft(info: &GridInfo, file: &str, inset: f64, ends: Option<([f64; 2], [f64; 2])>) -> String {
     let [x0, x1] = info.x_range;
     let [y0, y1] = info.y_range;
     let (nx, ny) = (info.nodes[0].max(2) as f64, info.nodes[1].max(2) as f64);
@@ -92,14 +185,26 @@ fn draft(info: &GridInfo, file: &str, inset: f64) -> String {
     );
     let _ = writeln!(t, "[vehicle]\nspeed_mps = 1.0\n");
     let _ = writeln!(t, "[mission]");
-    let _ = writeln!(
-        t,
-        "start = [{:.1}, {:.1}]\ngoal = [{:.1}, {:.1}]",
-        (0.1 * w).round(),
-        (0.1 * h).round(),
-        (0.9 * w).round(),
-        (0.9 * h).round()
-    );
+    match ends {
+        Some((s, g)) => {
+            let _ = writeln!(
+                t,
+                "start = [{:.2}, {:.2}]  # in open water (the largest body of sea)\n\
+                 goal = [{:.2}, {:.2}]",
+                s[0], s[1], g[0], g[1]
+            );
+        }
+        None => {
+            let _ = writeln!(
+                t,
+                "start = [{:.1}, {:.1}]\ngoal = [{:.1}, {:.1}]",
+                (0.1 * w).round(),
+                (0.1 * h).round(),
+                (0.9 * w).round(),
+                (0.9 * h).round()
+            );
+        }
+    }
     if let Some([first, _]) = &info.time_range {
         match first.split_once(" s (plain seconds") {
             Some((secs, _)) => {

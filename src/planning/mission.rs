@@ -376,6 +376,12 @@ pub struct MissionResult {
     pub flown: Flight,
     pub plans: Vec<PlanEntry>,
     pub once: Flight,
+    /// Where the flight starts before a time-varying forecast's (or truth's) first frame or
+    /// lasts past its last, so that a frame's current was held (warned on stderr too).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub forecast_coverage: Option<crate::model::field::grid::Coverage>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub truth_coverage: Option<crate::model::field::grid::Coverage>,
     pub wall_s: f64,
     #[serde(skip)]
     pub plan_traces: Vec<(f64, PathTrace)>,
@@ -564,14 +570,27 @@ pub fn run_with(
             (route, route_z) = (rest, rest_z);
         }
     };
+    let flown = Flight::new(track, track_z, outcome);
+    let duration = flown.track.last().map_or(0.0, |p| p[2]);
+    let coverage = |s: &Scenario, what: &str, observer: &mut dyn Observer| {
+        let c = s.current.grid.as_ref()?.coverage(duration)?;
+        for w in c.warnings(what) {
+            observer.warning(&w);
+        }
+        Some(c)
+    };
+    let forecast_coverage = coverage(forecast, "the mission (on the forecast)", observer);
+    let truth_coverage = coverage(truth, "the mission (in the truth)", observer);
     Ok(MissionResult {
         forecast: ScenarioId::of(forecast),
         truth: ScenarioId::of(truth),
         replan_every_s: options.replan_every_s,
         open_water_time_s: forecast.straight_distance_m() / forecast.speed_mps,
-        flown: Flight::new(track, track_z, outcome),
+        flown,
         plans,
         once,
+        forecast_coverage,
+        truth_coverage,
         wall_s: started.elapsed().as_secs_f64(),
         plan_traces,
     })

@@ -375,6 +375,16 @@ pub(crate) fn plan_detailed(
         &trace,
     );
     result.confirmation = Some(confirmation);
+    result.forecast_coverage = scenario
+        .current
+        .grid
+        .as_ref()
+        .and_then(|g| g.coverage(result.travel_time_s.unwrap_or(0.0)));
+    if let Some(c) = &result.forecast_coverage {
+        for w in c.warnings("the plan") {
+            observer.warning(&w);
+        }
+    }
     let (baseline, reference) = baseline.unzip();
     result.gap = reference.map(|r| GapRecord::new(&r, run.best.cost_s));
     let detail = PlanDetail {

@@ -81,6 +81,10 @@ pub struct PlanResult {
     /// Which evaluator searched and how the f64 CPU evaluator confirmed the answer.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub confirmation: Option<Confirmation>,
+    /// Where the plan starts before a time-varying forecast's first frame or arrives after
+    /// its last, so that a frame's current was held (warned on stderr too).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub forecast_coverage: Option<crate::model::field::grid::Coverage>,
     #[serde(skip)]
     pub detail: Option<Box<PlanDetail>>,
 }
@@ -170,6 +174,7 @@ impl PlanResult {
             search: r.search.clone(),
             gap: None,
             confirmation: None,
+            forecast_coverage: None,
             detail: None,
         }
     }

@@ -835,3 +835,152 @@ fn a_curvilinear_forecast_in_two_files_is_the_one_file() {
             .success()
     );
 }
+
+#[test]
+fn a_run_before_the_forecasts_first_frame_or_past_its_last_is_told() {
+    // projected.toml: four frames, 06:00 to 08:00 UTC; the mission starts at 06:10.
+    let s = Scenario::load(&data("projected.toml")).unwrap();
+    let g = s.current.grid.as_ref().unwrap();
+    assert_eq!(g.coverage(3600.0), None, "07:10 is covered");
+    let c = g.coverage(7800.0).unwrap();
+    assert_eq!((c.held_before_s, c.held_after_s), (0.0, 1200.0));
+    assert_eq!(
+        (c.first_frame.as_str(), c.last_frame.as_str()),
+        ("2026-12-13T06:00:00Z", "2026-12-13T08:00:00Z")
+    );
+    let w = c.warnings("the plan");
+    assert!(
+        w.len() == 1 && w[0].contains("0:20:00 (1200 s) past") && w[0].contains("08:00:00Z"),
+        "{w:?}"
+    );
+    // Three hours before the first frame: held until it, both ways when it also ends late.
+    let dir = tempfile::tempdir().unwrap();
+    let early = dir.path().join("s.toml");
+    std::fs::write(
+        &early,
+        projected(|t| t.replace("2026-12-13T06:10:00Z", "2026-12-13T03:00:00Z")),
+    )
+    .unwrap();
+    let e = Scenario::load(&early).unwrap();
+    let c = e.current.grid.as_ref().unwrap().coverage(7200.0).unwrap();
+    assert_eq!((c.held_before_s, c.held_after_s), (10800.0, 0.0));
+    let c = e.current.grid.as_ref().unwrap().coverage(20000.0).unwrap();
+    assert_eq!(
+        (c.held_before_s, c.held_after_s),
+        (10800.0, 20000.0 - 18000.0)
+    );
+    // The plan says it on stderr and in result.json (it takes about 10 h, the frames 2).
+    let out = dir.path().join("plan");
+    let o = asdplan(&[
+        "plan",
+        early.to_str().unwrap(),
+        "--backend",
+        "cpu",
+        "--budget",
+        "3000",
+        "--no-baseline",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("before the forecast's first frame (2026-12-13T06:00:00Z)")
+            && err.contains("past the forecast's last frame (2026-12-13T08:00:00Z)"),
+        "{err}"
+    );
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("result.json")).unwrap()).unwrap();
+    let t = r["travel_time_s"].as_f64().unwrap();
+    let fc = &r["forecast_coverage"];
+    assert_eq!(fc["held_before_s"].as_f64(), Some(10800.0));
+    assert!(
+        (fc["held_after_s"].as_f64().unwrap() - (t - 18000.0)).abs() < 1e-6,
+        "{fc}"
+    );
+}
+
+#[test]
+fn croco_output_as_croco_writes_it_reads_as_the_roms_named_c_grid() {
+    // croco-native.nc: croco.nc's values with CROCO's own naming, u on (eta_rho, xi_u) and v
+    // on (eta_v, xi_rho), beside 1-D grid-index variables xi_rho, eta_rho, xi_u, eta_v
+    // (axis X/Y, no units) that once made the reader take the file for a rectilinear one.
+    let roms = Scenario::load(&data("croco.toml")).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let native = dir.path().join("s.toml");
+    let text = std::fs::read_to_string(data("croco.toml"))
+        .unwrap()
+        .replace(
+            "\"croco.nc\"",
+            &format!("{:?}", data("croco-native.nc").display().to_string()),
+        );
+    std::fs::write(&native, text).unwrap();
+    let croco = Scenario::load(&native).unwrap_or_else(|e| panic!("{e}"));
+    let (a, b) = (
+        roms.current.grid.as_ref().unwrap(),
+        croco.current.grid.as_ref().unwrap(),
+    );
+    assert!(b.curvilinear.is_some() && b.origin.rotated);
+    assert_eq!(
+        (&a.u, &a.v, &a.land, &a.land_nodes, &a.times_s),
+        (&b.u, &b.v, &b.land, &b.land_nodes, &b.times_s)
+    );
+    assert_eq!(a.curvilinear, b.curvilinear);
+}
+
+#[test]
+fn every_cf_spelling_of_degrees_reads_on_a_rectilinear_axis() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = Scenario::load(&data("hycom.toml")).unwrap();
+    for (lon, lat) in [
+        ("degree_east", "degree_north"),
+        ("degree_E", "degrees_N"),
+        ("degreesE", "degreeN"),
+    ] {
+        let file = dir.path().join(format!("{lon}.nc"));
+        std::fs::copy(data("hycom.nc"), &file).unwrap();
+        let script = format!(
+            "from netCDF4 import Dataset\nd = Dataset({:?}, 'a')\nd['lon'].units = {lon:?}\n\
+             d['lat'].units = {lat:?}\nd.close()\n",
+            file.display().to_string()
+        );
+        let o = Command::new("python3")
+            .arg("-c")
+            .arg(&script)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let s = dir.path().join("s.toml");
+        let text = std::fs::read_to_string(data("hycom.toml"))
+            .unwrap()
+            .replace("\"hycom.nc\"", &format!("{:?}", file.display().to_string()));
+        std::fs::write(&s, text).unwrap();
+        let got = Scenario::load(&s).unwrap_or_else(|e| panic!("{lon}/{lat}: {e}"));
+        let (g, b) = (
+            got.current.grid.as_ref().unwrap(),
+            base.current.grid.as_ref().unwrap(),
+        );
+        assert_eq!((&g.xs, &g.ys, &g.u), (&b.xs, &b.ys, &b.u), "{lon}/{lat}");
+    }
+    // Not a longitude: refused, naming the axis and what was expected.
+    let file = dir.path().join("bad.nc");
+    std::fs::copy(data("hycom.nc"), &file).unwrap();
+    let script = format!(
+        "from netCDF4 import Dataset\nd = Dataset({:?}, 'a')\nd['lon'].units = 'furlongs'\nd.close()\n",
+        file.display().to_string()
+    );
+    assert!(
+        Command::new("python3")
+            .arg("-c")
+            .arg(&script)
+            .status()
+            .unwrap()
+            .success()
+    );
+    let o = asdplan(&["grid-info", file.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        o.status.code() == Some(2) && err.contains("`lon`") && err.contains("furlongs"),
+        "{err}"
+    );
+}

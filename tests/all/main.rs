@@ -2,6 +2,8 @@
 //! link instead of sixteen cuts the release test build by most of its time). Run one group
 //! with `cargo test --release --test all -- grid::`. The GPU tests are `tests/gpu`.
 
+#[path = "../common/corpus.rs"]
+mod corpus;
 #[path = "../common/grids.rs"]
 mod grids;
 
@@ -28,6 +30,7 @@ mod mapping;
 mod mission;
 mod model;
 mod planner;
+mod real_files;
 mod registry;
 mod search;
 mod shaders;

@@ -191,14 +191,14 @@ fn agree(a: &Evaluation, b: &Evaluation, rel: f64) -> bool {
 }
 
 /// What one scenario gave: paths compared and paths excused.
-struct Tally {
-    paths: usize,
-    excused: usize,
+pub struct Tally {
+    pub paths: usize,
+    pub excused: usize,
 }
 
 /// All three evaluators on one scenario's populations; panics naming the path that differs
 /// beyond what §12 excuses.
-fn compare(s: &Scenario, what: &str, seed: u64) -> Tally {
+pub fn compare(s: &Scenario, what: &str, seed: u64) -> Tally {
     let dims = s.dims();
     let m = s.path.control_points;
     let per = dims * m;

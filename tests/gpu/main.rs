@@ -3,6 +3,8 @@
 //! on stderr; with `ASDPLAN_REQUIRE_GPU=1` (CI sets it, lavapipe stands in for a GPU) a
 //! missing adapter fails them instead. `cargo test --release --test gpu` runs them alone.
 
+#[path = "../common/corpus.rs"]
+mod corpus;
 #[path = "../common/grids.rs"]
 mod grids;
 #[path = "../common/testkit.rs"]
@@ -13,6 +15,7 @@ mod differential;
 mod grid;
 mod levelset;
 mod parity;
+mod real_files;
 
 use std::io::Write;
 use std::process::ExitCode;
@@ -74,6 +77,7 @@ fn main() -> ExitCode {
         parity::lockstep_runs_share_one_dispatch_and_match_runs_alone,
         parity::eval_through_the_binary_on_the_gpu_backend,
         parity::the_graph_baselines_spline_path_is_feasible_on_the_gpu_too,
+        real_files::the_shader_its_port_and_the_reference_agree_on_every_corpus_file,
     ];
     let trials = trials
         .into_iter()

@@ -15,16 +15,62 @@ use super::netcdf::{
     read_values, time_range, velocity_names,
 };
 
-/// Whether the velocity's horizontal dimensions have no 1-D coordinate variable: the grid
-/// is then curvilinear (or a C-grid), placed by 2-D coordinates.
-fn is_curvilinear(file: &NcFile, u: &NcVariable) -> bool {
-    let dims = u.dimensions();
-    if dims.len() < 2 {
+/// How a file places its velocities (MODEL.md §15, §17), decided from the velocities'
+/// dimensions and the coordinates on them, never from which 1-D variables merely exist:
+///
+/// | u and v on                       | their horizontal dimensions have        | layout      |
+/// |----------------------------------|-----------------------------------------|-------------|
+/// | different horizontal dimensions  | anything                                | C-grid      |
+/// | the same dimensions              | 1-D coordinates (degrees or a length)   | rectilinear |
+/// | the same dimensions              | none, or 1-D grid indices               | curvilinear |
+///
+/// CROCO writes 1-D `xi_rho`, `eta_rho`, `xi_u`, `eta_v` (grid indices, `axis = "X"`, no
+/// units) beside its 2-D `lon_rho`/`lat_rho`: those place nothing, so they decide nothing.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Placement {
+    Rectilinear,
+    Curvilinear,
+    CGrid,
+}
+
+pub(super) fn placement(file: &NcFile, u: &NcVariable, v: &NcVariable) -> Placement {
+    let horizontal = |var: &NcVariable| -> Vec<String> {
+        let dims = var.dimensions();
+        dims.iter()
+            .skip(dims.len().saturating_sub(2))
+            .map(|d| d.name.clone())
+            .collect()
+    };
+    let (uh, vh) = (horizontal(u), horizontal(v));
+    if uh.len() < 2 {
+        return Placement::Rectilinear;
+    }
+    if uh != vh && vh.len() == 2 {
+        return Placement::CGrid;
+    }
+    if uh.iter().all(|d| is_coordinate_axis(file, d)) {
+        Placement::Rectilinear
+    } else {
+        Placement::Curvilinear
+    }
+}
+
+/// Whether dimension `dim` has a 1-D coordinate variable that places nodes: one of that
+/// name that is not a grid index (CF's `*_grid_index` standard names, or no `units` on a
+/// variable not named as a longitude or latitude; a unitless `lon` still places).
+fn is_coordinate_axis(file: &NcFile, dim: &str) -> bool {
+    let Ok(var) = file.variable(dim) else {
+        return false;
+    };
+    if var.dimensions().len() != 1 {
         return false;
     }
-    let last = &dims[dims.len() - 1].name;
-    file.variable(last)
-        .map_or(true, |v| v.dimensions().len() != 1)
+    if attr_str(var, "standard_name").is_some_and(|s| s.contains("grid_index")) {
+        return false;
+    }
+    let named =
+        ["lon", "longitude", "lat", "latitude"].contains(&dim.to_ascii_lowercase().as_str());
+    attr_str(var, "units").is_some_and(|u| !u.trim().is_empty()) || named
 }
 
 /// The 2-D coordinates named by `coordinates`, or found by standard name, of the nodes'
@@ -178,7 +224,7 @@ fn nodes(
     let vvar = file
         .variable(&vn)
         .map_err(|e| err("current.grid.v", e.to_string()))?;
-    if !is_curvilinear(file, uvar) {
+    if placement(file, uvar, vvar) == Placement::Rectilinear {
         return Ok(None);
     }
     let ul = layout_of(uvar)?;

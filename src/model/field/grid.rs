@@ -119,7 +119,82 @@ impl PassedFlag {
     }
 }
 
+/// What of a run from `t = 0` to its arrival a time-varying forecast's frames do not cover:
+/// there the nearest frame is held (MODEL.md §15), which a user must be told, since the
+/// answer then rests on a current the model never forecast for that time.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Coverage {
+    /// The forecast's first and last frames: UTC times, or seconds on an undated axis.
+    pub first_frame: String,
+    pub last_frame: String,
+    /// How long before the first frame the run starts, s (0 when it does not).
+    pub held_before_s: f64,
+    /// How long after the last frame the run arrives, s (0 when it does not).
+    pub held_after_s: f64,
+}
+
+impl Coverage {
+    /// The warnings to print, one per side held.
+    pub fn warnings(&self, what: &str) -> Vec<String> {
+        let mut out = Vec::new();
+        if self.held_before_s > 0.0 {
+            out.push(format!(
+                "{what} starts {} ({:.0} s) before the forecast's first frame ({}): its \
+                 current is held until then (MODEL.md §15)",
+                crate::output::hms(self.held_before_s),
+                self.held_before_s,
+                self.first_frame
+            ));
+        }
+        if self.held_after_s > 0.0 {
+            out.push(format!(
+                "{what} runs {} ({:.0} s) past the forecast's last frame ({}): its current \
+                 is held for that long (MODEL.md §15)",
+                crate::output::hms(self.held_after_s),
+                self.held_after_s,
+                self.last_frame
+            ));
+        }
+        out
+    }
+}
+
 impl Grid {
+    /// What a run of `duration_s` from the mission's start leaves uncovered; `None` on a
+    /// steady grid (one frame, held by definition) or when every instant is covered. Only
+    /// the files' own first and last frames count: frames left unread around a window
+    /// (`frames_read`) still cover.
+    pub fn coverage(&self, duration_s: f64) -> Option<Coverage> {
+        let (first, last) = (*self.times_s.first()?, *self.times_s.last()?);
+        if self.times_s.len() < 2 || !duration_s.is_finite() {
+            return None;
+        }
+        let fr = &self.frames_read;
+        let before = if fr.first == 0 { first.max(0.0) } else { 0.0 };
+        let after = if fr.cut_after {
+            0.0
+        } else {
+            (duration_s - last).max(0.0)
+        };
+        if before == 0.0 && after == 0.0 {
+            return None;
+        }
+        let name = |t: f64| {
+            let at = self.origin.start_epoch + t;
+            if self.origin.dated {
+                super::cftime::format(at)
+            } else {
+                format!("{at} s on the file's time axis")
+            }
+        };
+        Some(Coverage {
+            first_frame: name(first),
+            last_frame: name(last),
+            held_before_s: before,
+            held_after_s: after,
+        })
+    }
+
     pub fn nx(&self) -> usize {
         self.xs.len()
     }
@@ -319,6 +394,25 @@ pub(crate) mod tests {
             curvilinear: None,
             frames_read: FramesRead::all(times.len()),
         }
+    }
+
+    #[test]
+    fn coverage_counts_only_the_files_own_ends_and_never_a_steady_grid() {
+        let steady = analytic(3, 3, 1.0, &[0.0], |_, _, _| [0.1, 0.0]);
+        assert_eq!(steady.coverage(1e6), None);
+        let mut g = analytic(3, 3, 1.0, &[100.0, 200.0], |_, _, _| [0.1, 0.0]);
+        let c = g.coverage(250.0).unwrap();
+        assert_eq!((c.held_before_s, c.held_after_s), (100.0, 50.0));
+        assert_eq!(g.coverage(f64::NAN), None);
+        // A window of the files' frames: the ones left unread before and after still cover.
+        g.frames_read.first = 2;
+        g.frames_read.cut_after = true;
+        assert_eq!(g.coverage(250.0), None);
+        // Undated axes name the frame in the axis's seconds.
+        g.origin.dated = false;
+        g.frames_read = FramesRead::all(2);
+        let c = g.coverage(150.0).unwrap();
+        assert_eq!(c.first_frame, "100 s on the file's time axis");
     }
 
     #[test]

@@ -310,14 +310,17 @@ fn read_axis(file: &NcFile, dim: &str, lon_like: bool) -> Result<Axis, GridError
         "degrees_north"
     };
     let metres = match units.as_str() {
-        u if u == degrees => None,
-        "m" | "metre" | "meter" => Some(1.0),
-        "km" => Some(1000.0),
-        "" if names.contains(&lower.as_str()) => None,
+        u if is_degrees(u, lon_like) => None,
+        "m" | "metre" | "meter" | "metres" | "meters" => Some(1.0),
+        "km" | "kilometre" | "kilometer" => Some(1000.0),
+        "" | "degrees" | "degree" if names.contains(&lower.as_str()) => None,
         other => {
             return Err(err(
                 key,
-                format!("units `{other}` are neither {degrees} nor m, metre, meter or km"),
+                format!(
+                    "units `{other}` are neither {degrees} (or CF's other spellings of it) nor \
+                     m, metre, meter or km"
+                ),
             ));
         }
     };
@@ -341,6 +344,20 @@ fn read_axis(file: &NcFile, dim: &str, lon_like: bool) -> Result<Axis, GridError
         units,
         values,
         metres,
+    })
+}
+
+/// Whether `units` is one of CF's spellings of degrees east (`lon_like`) or north:
+/// `degrees_east`, `degree_east`, `degree_E`, `degrees_E`, `degreeE`, `degreesE`.
+fn is_degrees(units: &str, lon_like: bool) -> bool {
+    let side = if lon_like {
+        ["east", "E"]
+    } else {
+        ["north", "N"]
+    };
+    ["degrees", "degree"].iter().any(|d| {
+        side.iter()
+            .any(|s| units == format!("{d}_{s}") || (s.len() == 1 && units == format!("{d}{s}")))
     })
 }
 
