@@ -984,3 +984,35 @@ fn every_cf_spelling_of_degrees_reads_on_a_rectilinear_axis() {
         "{err}"
     );
 }
+
+#[test]
+fn velocities_without_units_are_an_exit_2_error_naming_the_file_and_variable() {
+    // Some ROMS test files write none; a speed is never guessed.
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("no-units.nc");
+    std::fs::copy(data("hycom.nc"), &file).unwrap();
+    let script = format!(
+        "from netCDF4 import Dataset\nd = Dataset({:?}, 'a')\nd['water_u'].delncattr('units')\nd.close()\n",
+        file.display().to_string()
+    );
+    assert!(
+        Command::new("python3")
+            .arg("-c")
+            .arg(&script)
+            .status()
+            .unwrap()
+            .success()
+    );
+    let text = std::fs::read_to_string(data("hycom.toml"))
+        .unwrap()
+        .replace("\"hycom.nc\"", &format!("{:?}", file.display().to_string()));
+    let o = eval_scenario(dir.path(), &text);
+    assert_bad(
+        &o,
+        &[
+            "current.grid.u",
+            "`water_u` has no `units` attribute",
+            "m s-1",
+        ],
+    );
+}

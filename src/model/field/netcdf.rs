@@ -465,7 +465,18 @@ pub(super) fn unpack(var: &NcVariable, raw: &mut [f64], units_factor: f64) {
 }
 
 pub(super) fn velocity_units(var: &NcVariable, key: &str) -> Result<f64, GridError> {
-    let units = attr_str(var, "units").unwrap_or_default();
+    let Some(units) = attr_str(var, "units") else {
+        return Err(err(
+            key,
+            format!(
+                "variable `{}` has no `units` attribute; expected m/s (m s-1, m/s, m.s-1, \
+                 meter second-1, meters/second) or cm/s (cm s-1, cm/s): a speed without units \
+                 is not guessed (add one, e.g. `ncatted -a units,{},c,c,'m s-1' FILE`)",
+                var.name(),
+                var.name()
+            ),
+        ));
+    };
     match units.as_str() {
         "m s-1" | "m/s" | "m.s-1" | "meter second-1" | "meters/second" => Ok(1.0),
         "cm s-1" | "cm/s" => Ok(0.01),
