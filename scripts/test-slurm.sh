@@ -18,10 +18,25 @@ skip() {
 }
 command -v sbatch >/dev/null || skip "no sbatch on PATH (Debian: apt-get install slurm-wlm munge)"
 [ "$(id -u)" = 0 ] || skip "starting slurmctld and slurmd here needs root"
+# The daemons this test starts are stopped when it ends, however it ends; ones already
+# running before it (a cluster of the user's) are left alone.
+already=" "
+for d in munged slurmctld slurmd; do
+    if pgrep -x "$d" >/dev/null; then already="$already$d "; fi
+done
+stop_started() {
+    for d in slurmd slurmctld munged; do
+        case "$already" in
+        *" $d "*) ;;
+        *) pkill -x "$d" 2>/dev/null || true ;;
+        esac
+    done
+}
+trap stop_started EXIT
 scripts/slurm-local.sh || skip "scripts/slurm-local.sh failed"
 
 work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
+trap 'rm -rf "$work"; stop_started' EXIT
 scenario=scenarios/paper-open.toml
 args=(--runs 4 --schemes fs,asd --pop 30 --iters 20 --no-baseline --backend cpu --seed 7)
 

@@ -13,7 +13,17 @@ scipy, pymoo, DEAP or evosax), plan, and fly missions.
 Every error is an :class:`AsdplanError` carrying the command line's message.
 """
 
-from ._asdplan import (
+import os as _os
+import tempfile as _tempfile
+
+# Mesa's Vulkan drivers print "error: XDG_RUNTIME_DIR is invalid or not set" for every
+# device opened where the variable is unset (a headless machine, a CI job); the command line
+# gives itself a private folder then, and so does the module, so that importing prints
+# nothing.
+if not _os.environ.get("XDG_RUNTIME_DIR"):
+    _os.environ["XDG_RUNTIME_DIR"] = _tempfile.mkdtemp(prefix="asdplan-runtime-")
+
+from ._asdplan import (  # noqa: E402
     AsdplanError,
     EvaluationError,
     MissionResult,

@@ -8,6 +8,14 @@ Infeasible paths (NaN cost) get a penalty above any feasible time. Prints the be
 time beside the planner's own default plan on the same scenario.
 """
 
+import importlib.util
+import sys
+
+# Every package this example needs, checked before anything runs (a plan takes seconds).
+_missing = [m for m in ['numpy', 'scipy'] if importlib.util.find_spec(m) is None]
+if _missing:
+    sys.exit(f"this example needs {', '.join(_missing)}: pip install \"./python[examples]\"")
+
 import argparse
 from pathlib import Path
 

@@ -8,6 +8,14 @@ on the file's own axes: longitude/latitude or projected metres); the plan from
 MODEL.md §15's local projection about `domain.origin_lonlat` where the file is geographic.
 """
 
+import importlib.util
+import sys
+
+# Every package this example needs, checked before anything runs (a plan takes seconds).
+_missing = [m for m in ['matplotlib', 'numpy', 'xarray', 'netCDF4'] if importlib.util.find_spec(m) is None]
+if _missing:
+    sys.exit(f"this example needs {', '.join(_missing)}: pip install \"./python[examples]\"")
+
 import argparse
 import math
 from pathlib import Path

@@ -18,11 +18,12 @@ pub struct RunArgs {
     #[command(flatten)]
     pub planner: PlannerArgs,
     /// Random seed (`montecarlo`: the first; run r uses seed + r).
-    #[arg(long, default_value_t = 0)]
+    #[arg(help_heading = "Search", long, default_value_t = 0)]
     pub seed: u64,
     /// Stop early by the rule of Eq. 39: `--stop` or `--stop=true` on, `--stop=false` off.
     /// Default: off for `plan` and `compare`, on for `montecarlo` (the paper's Section V-D).
     #[arg(
+        help_heading = "Stopping rule (Eq. 39)",
         long,
         num_args = 0..=1,
         require_equals = true,
@@ -31,13 +32,19 @@ pub struct RunArgs {
     )]
     pub stop: Option<bool>,
     /// Which evaluator runs the work.
-    #[arg(long, value_enum, default_value = "auto")]
+    #[arg(
+        help_heading = "Backend and output",
+        long,
+        value_enum,
+        default_value = "auto"
+    )]
     pub backend: BackendArg,
     /// No progress bar.
-    #[arg(long)]
+    #[arg(long, help_heading = "Backend and output")]
     pub quiet: bool,
-    /// Folder for the command's files (`plan`: optional; `compare`, `montecarlo`: required).
-    #[arg(long, value_name = "DIR")]
+    /// Folder for the command's files (`plan`: optional, and without it nothing is written,
+    /// only the summary printed; `compare`, `montecarlo`: required).
+    #[arg(help_heading = "Backend and output", long, value_name = "DIR")]
     pub out: Option<PathBuf>,
 }
 
@@ -45,54 +52,55 @@ pub struct RunArgs {
 #[derive(Args, Debug, Clone)]
 pub struct PlannerArgs {
     /// ASD control points per annulus, `q` (must divide the scenario's control points).
-    #[arg(long, default_value_t = PlanOptions::default().per_annulus)]
+    #[arg(help_heading = "Search", long, default_value_t = PlanOptions::default().per_annulus)]
     pub per_annulus: usize,
     /// Population size `rho` (of each island). Default: the paper's 200 (`plan`'s `auto`
     /// preset: 50).
-    #[arg(long)]
+    #[arg(long, help_heading = "Search")]
     pub pop: Option<usize>,
     /// Iterations `g` after the initial population (per epoch of an island). Default: the
     /// paper's 100 (`plan`'s `auto` preset: 60).
-    #[arg(long)]
+    #[arg(long, help_heading = "Search")]
     pub iters: Option<usize>,
     /// Stopping-rule tolerance.
-    #[arg(long, default_value_t = StopRule::default().tol)]
+    #[arg(help_heading = "Stopping rule (Eq. 39)", long, default_value_t = StopRule::default().tol)]
     pub tol: f64,
     /// Stopping-rule window `w`.
-    #[arg(long, default_value_t = StopRule::default().window)]
+    #[arg(help_heading = "Stopping rule (Eq. 39)", long, default_value_t = StopRule::default().window)]
     pub window: usize,
     /// GA: elite fraction.
-    #[arg(long, default_value_t = GaParams::default().elite_fraction)]
+    #[arg(help_heading = "GA (MODEL.md §8)", long, default_value_t = GaParams::default().elite_fraction)]
     pub elite_fraction: f64,
     /// GA: crossover fraction of the non-elites.
-    #[arg(long, default_value_t = GaParams::default().crossover_fraction)]
+    #[arg(help_heading = "GA (MODEL.md §8)", long, default_value_t = GaParams::default().crossover_fraction)]
     pub crossover_fraction: f64,
     /// GA: heuristic crossover ratio.
-    #[arg(long, default_value_t = GaParams::default().ratio)]
+    #[arg(help_heading = "GA (MODEL.md §8)", long, default_value_t = GaParams::default().ratio)]
     pub ratio: f64,
     /// GA: per-gene mutation probability.
-    #[arg(long, default_value_t = GaParams::default().mutation_rate)]
+    #[arg(help_heading = "GA (MODEL.md §8)", long, default_value_t = GaParams::default().mutation_rate)]
     pub mutation_rate: f64,
     /// GA: roulette weights, `inverse-cost` (1/F, MODEL.md) or `rank` (1/sqrt(rank), as
     /// MATLAB's ga scales by default; beyond MODEL.md).
-    #[arg(long, value_enum, default_value_t = SelectionArg::from(GaParams::default().selection))]
+    #[arg(help_heading = "GA (MODEL.md §8)", long, value_enum, default_value_t = SelectionArg::from(GaParams::default().selection))]
     pub selection: SelectionArg,
     /// QPSO: beta at the first iteration.
-    #[arg(long, default_value_t = QpsoParams::default().beta_start)]
+    #[arg(help_heading = "QPSO (MODEL.md §9)", long, default_value_t = QpsoParams::default().beta_start)]
     pub beta_start: f64,
     /// QPSO: beta at the last iteration.
-    #[arg(long, default_value_t = QpsoParams::default().beta_end)]
+    #[arg(help_heading = "QPSO (MODEL.md §9)", long, default_value_t = QpsoParams::default().beta_end)]
     pub beta_end: f64,
     /// CMA-ES: the first step size, as a fraction of each gene's range (beyond MODEL.md).
-    #[arg(long, default_value_t = CmaesParams::default().sigma0)]
+    #[arg(help_heading = "CMA-ES", long, default_value_t = CmaesParams::default().sigma0)]
     pub sigma0: f64,
 }
 
 /// The graph baseline's settings, shared by `plan`, `compare` and `montecarlo`.
 #[derive(Args, Debug, Clone)]
+#[command(next_help_heading = "Graph baseline")]
 pub struct GraphArgs {
     /// Graph baseline: lattice spacing, cells [default: 0.5; in 3-D the domain's longer side
-    /// over 50].
+    /// over 40].
     #[arg(long)]
     pub spacing: Option<f64>,
     /// Graph baseline: lattice neighbours, 8, 16 or 32.
@@ -211,6 +219,7 @@ pub fn parse_obstacle(s: &str) -> Result<RawObstacle, String> {
 /// `plan`'s budgeted search (beyond MODEL.md; see `asdplan::planning::opt::search`). Every flag left
 /// out takes the `--preset`'s value.
 #[derive(Args, Debug, Clone)]
+#[command(next_help_heading = "Search")]
 pub struct SearchArgs {
     /// `auto`: the planner's choice for a good path in a few seconds (printed); `paper`:
     /// the paper's settings exactly (GA, ASD, 200 x 100, random init, one population).
@@ -264,6 +273,7 @@ pub enum ReferenceArg {
 /// The level set's settings (`plan --algo levelset`, `plan --reference levelset`, `bench
 /// --algo levelset`).
 #[derive(Args, Debug, Clone)]
+#[command(next_help_heading = "Level set (MODEL.md §18)")]
 pub struct LevelSetArgs {
     /// The level set's node spacing, cells (default: the domain's longer side over 200).
     #[arg(long, value_name = "CELLS")]

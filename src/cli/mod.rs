@@ -46,6 +46,12 @@ pub enum Command {
     /// Write a scenario file with randomly placed vortices.
     Generate(generate::GenerateArgs),
     /// Plan a path: GA, QPSO or CMA-ES over the FS, CC, ASD or open scheme, or the graph baseline alone.
+    #[command(after_help = "Examples:\n  \
+        asdplan plan scenarios/paper-fixed.toml --out runs/fixed        the default search, files in runs/fixed\n  \
+        asdplan plan scenarios/paper-fixed.toml --preset paper --out runs/paper   the paper's GA-ASD run\n  \
+        asdplan plan scenarios/double-gyre.toml --reference levelset    the gap to the level set's T*\n  \
+        asdplan plan scenarios/paper-fixed.toml --algo graph            the graph baseline alone\n\n\
+        Without --out nothing is written: the summary is printed (--json: result.json's content).")]
     Plan(plan::PlanArgs),
     /// Measure evaluator throughput on random ASD populations.
     Bench(bench::BenchArgs),

@@ -46,25 +46,30 @@ pub struct PlanArgs {
     pub search: SearchArgs,
     /// Print the result's JSON instead of the summary (`plan`: result.json; `mission`:
     /// mission.json).
-    #[arg(long)]
+    #[arg(long, help_heading = "Backend and output")]
     pub json: bool,
     /// Skip the graph baseline: no gap, and no baseline seeds (the `auto` preset then
     /// starts from random populations). The same flag as `compare`'s and `montecarlo`'s;
     /// `--no-gap` is accepted too.
-    #[arg(long, visible_alias = "no-gap")]
+    #[arg(long, visible_alias = "no-gap", help_heading = "Graph baseline")]
     pub no_baseline: bool,
     /// Room kept around every obstacle's disc while searching, metres (default: 1e-3 cells,
     /// MODEL.md §12's near-boundary band). The answer is judged by the f64 CPU evaluator on
     /// the discs as they are, so it stays clear whichever backend searched; a mission's
     /// re-plans keep this room around the obstacles they observed.
-    #[arg(long, value_name = "METRES")]
+    #[arg(long, value_name = "METRES", help_heading = "Search")]
     pub clearance: Option<f64>,
     #[command(flatten)]
     pub graph: GraphArgs,
     /// What the gap is measured against: the graph baseline's refined path, or the level
     /// set's least time `T*` with its error estimate (MODEL.md §18; a few seconds more).
     /// The graph baseline still seeds the search either way, unless `--no-baseline`.
-    #[arg(long, value_enum, default_value = "graph")]
+    #[arg(
+        long,
+        value_enum,
+        default_value = "graph",
+        help_heading = "Backend and output"
+    )]
     pub reference: ReferenceArg,
     #[command(flatten)]
     pub levelset: LevelSetArgs,
@@ -343,7 +348,8 @@ fn summary(
     // overruled the search's best.
     let confirmed = match &file.confirmation {
         Some(c) if !c.search_best_confirmed => format!(
-            "the CPU (f64) refuted the search's best; the answer is the best of its {} ranked              candidates it confirmed\n",
+            "the CPU (f64) refuted the search's best; the answer is the best of its {} ranked \
+             candidates it confirmed\n",
             c.candidates
         ),
         Some(c) if !c.searched_on.starts_with("cpu") => {
@@ -351,8 +357,16 @@ fn summary(
         }
         _ => String::new(),
     };
-    let files = written.map_or(String::new(), |w| format!("wrote {w}\n"));
+    let files = files_line(written);
     head + &best + &conv + &gap + &confirmed + &files
+}
+
+/// What was written, or that nothing was (without `--out` a plan is only printed).
+fn files_line(written: Option<String>) -> String {
+    match written {
+        Some(w) => format!("wrote {w}\n"),
+        None => "no files written: --out DIR writes result.json, path.csv and the figures\n".into(),
+    }
 }
 
 /// Warns that `what` (the graph baseline, the level set: no search) ignores the search's
@@ -482,9 +496,7 @@ fn graph_summary(
             b.obstacles_at_margin
         )
     };
-    if let Some(w) = written {
-        t += &format!("wrote {w}\n");
-    }
+    t += &files_line(written);
     t
 }
 
@@ -546,9 +558,7 @@ fn levelset_plan(a: &PlanArgs, started: Instant) -> Result<()> {
             "optimal path: {} points tracked back from D\n",
             f.path.len()
         );
-        if let Some(w) = written {
-            t += &format!("wrote {w}\n");
-        }
+        t += &files_line(written);
         t += &format!(
             "command: {:.2} s wall in all (the level set's {:.2} s, both resolutions, and the files included)\n",
             started.elapsed().as_secs_f64(),

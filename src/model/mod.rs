@@ -13,3 +13,4 @@ pub mod schemes;
 pub mod setting;
 pub mod skeleton;
 pub mod spline;
+pub mod water;

@@ -488,6 +488,12 @@ impl Scenario {
     ) -> Result<Scenario, ScenarioError> {
         use sha2::{Digest, Sha256};
         let mut s = RawScenario::from_toml(text, path)?.validate_with(path, frames)?;
+        // S and D at sea: checked on the scenario whole (its current read), after the rest.
+        for (key, p) in [("mission.start", s.start), ("mission.goal", s.goal)] {
+            if let Some((expected, got)) = crate::model::water::refusal(&s, p) {
+                return Err(Validator { path }.invalid(key, expected, got));
+            }
+        }
         let digest = Sha256::digest(text.as_bytes());
         s.source_sha256 = Some(crate::model::field::netcdf::hex(&digest));
         s.source_file = Some(path.to_owned());
@@ -774,6 +780,15 @@ impl RawScenario {
                     ));
                 }
                 Some(match given {
+                    RawStartTime::Date(text) if !names_its_zone(text) => {
+                        return Err(v.invalid(
+                            "mission.start_time",
+                            "a date and time with its zone, ISO 8601 (e.g. \
+                             \"2015-11-16T06:00:00Z\", or an offset such as +01:00): without \
+                             one the instant is ambiguous, and it is never guessed",
+                            format!("{text:?}"),
+                        ));
+                    }
                     RawStartTime::Date(text) => {
                         StartTime::Date(crate::model::field::cftime::parse_date(text).map_err(
                             |m| v.invalid("mission.start_time", "a UTC date and time, ISO 8601", m),
@@ -993,7 +1008,7 @@ impl RawScenario {
             obstacles.push(ob);
         }
 
-        Ok(Scenario {
+        let scenario = Scenario {
             name: self.name.clone(),
             description: self.description.clone(),
             domain,
@@ -1014,8 +1029,45 @@ impl RawScenario {
             start_epoch,
             source_sha256: None,
             source_file: None,
-        })
+        };
+        Ok(scenario)
     }
+}
+
+/// `; the domain spans lon a..b, lat c..d` (its corners' extremes), or nothing where the
+/// frame cannot map a corner.
+fn lonlat_extent(g: &crate::model::geo::Georef, d: &Domain) -> String {
+    let corners = [
+        [0.0, 0.0],
+        [d.width, 0.0],
+        [0.0, d.height],
+        [d.width, d.height],
+    ];
+    let Ok(ll) = corners
+        .iter()
+        .map(|&p| g.to_lonlat(p))
+        .collect::<Result<Vec<[f64; 2]>, String>>()
+    else {
+        return String::new();
+    };
+    let range = |k: usize| {
+        let lo = ll.iter().map(|q| q[k]).fold(f64::INFINITY, f64::min);
+        let hi = ll.iter().map(|q| q[k]).fold(f64::NEG_INFINITY, f64::max);
+        (lo, hi)
+    };
+    let ((x0, x1), (y0, y1)) = (range(0), range(1));
+    format!(" (the domain spans lon {x0:.4}..{x1:.4}, lat {y0:.4}..{y1:.4})")
+}
+
+/// Whether a start time says which zone it is in: `Z` (or `UTC`) at its end, or a UTC
+/// offset after its time of day (`T06:00+02:00`, `06:00 -0330`).
+fn names_its_zone(text: &str) -> bool {
+    let t = text.trim();
+    if t.ends_with(['Z', 'z']) || t.ends_with("UTC") {
+        return true;
+    }
+    t.find(['T', ' '])
+        .is_some_and(|i| t[i..].contains(['+', '-']))
 }
 
 /// toml's own rendering spans several lines with a source excerpt; ours is one line:
@@ -1084,11 +1136,50 @@ impl Validator<'_> {
         d: &Domain,
     ) -> Result<[f64; 2], ScenarioError> {
         let lkey = format!("{key}_lonlat");
+        // Out of the domain, the error says where the domain is in the user's terms too.
+        let placed = |e: ScenarioError| match (e, georef) {
+            (
+                ScenarioError::Invalid {
+                    path,
+                    key,
+                    expected,
+                    got,
+                },
+                Some(g),
+            ) => ScenarioError::Invalid {
+                path,
+                key,
+                expected: format!("{expected}{}", lonlat_extent(g, d)),
+                got,
+            },
+            (e, _) => e,
+        };
         match (cells, lonlat) {
-            (Some(p), None) => self.point_in(key, p, d),
+            (Some(p), None) => self.point_in(key, p, d).map_err(placed),
             (None, Some(q)) => {
                 let p = self.lonlat_to_cells(&lkey, q, georef)?;
-                self.point_in(&lkey, p, d)
+                self.point_in(&lkey, p, d).map_err(|e| match placed(e) {
+                    ScenarioError::Invalid {
+                        path,
+                        key,
+                        expected,
+                        got,
+                    } => ScenarioError::Invalid {
+                        path,
+                        key,
+                        expected,
+                        got: format!(
+                            "{q:?} (lon, lat), which is {got} cells{}",
+                            match georef.map(|g| g.to_cells([q[1], q[0]])) {
+                                Some(Ok(p)) if d.contains(p) => {
+                                    "; swapped, [lat, lon] would be inside: the order is [lon, lat]"
+                                }
+                                _ => "",
+                            }
+                        ),
+                    },
+                    e => e,
+                })
             }
             (Some(_), Some(_)) => Err(self.invalid(
                 key,

@@ -13,7 +13,8 @@ use std::path::Path;
 
 use crate::model::field::netcdf::GridInfo;
 use crate::model::geo::EARTH_RADIUS_M;
-use crate::model::scenario::{Scenario, ScenarioError};
+use crate::model::scenario::{Frames, RawScenario, Scenario, ScenarioError};
+use crate::model::water::at_sea;
 
 /// The skeleton's TOML, `file` written as given (a path relative to where the skeleton will
 /// be saved, `folder`, in which it is checked).
@@ -29,7 +30,10 @@ pub fn skeleton(info: &GridInfo, file: &str, folder: &Path) -> Result<String, Sc
     };
     for &inset in insets {
         let text = draft(info, file, inset, None);
-        match Scenario::from_toml(&text, &check) {
+        // Loaded without the check that S and D are at sea: finding the sea is the point.
+        let loaded = RawScenario::from_toml(&text, &check)
+            .and_then(|r| r.validate_with(&check, Frames::All));
+        match loaded {
             Ok(s) => {
                 let Some(ends) = open_water(&s) else {
                     return Ok(text);
@@ -56,13 +60,11 @@ const WATER_LATTICE: usize = 400;
 
 /// A start and a goal in the largest connected body of open water (lattice points whose
 /// own current and their eight neighbours' are defined), the ones nearest to a tenth and
-/// nine tenths of the way along the domain's diagonal; `None` without land or when no such
-/// body holds two points.
+/// nine tenths of the way along the domain's diagonal; `None` when the current is defined
+/// everywhere (a grid without land that covers the domain) or when no such body holds two
+/// points.
 pub fn open_water(s: &Scenario) -> Option<([f64; 2], [f64; 2])> {
     let field = s.current.field();
-    if !field.has_land() {
-        return None;
-    }
     let d = &s.domain;
     let step = d.width.max(d.height) / WATER_LATTICE as f64;
     let (nx, ny) = ((d.width / step) as usize, (d.height / step) as usize);
@@ -70,12 +72,12 @@ pub fn open_water(s: &Scenario) -> Option<([f64; 2], [f64; 2])> {
         return None;
     }
     let at = |i: usize, j: usize| [(i as f64 + 0.5) * step, (j as f64 + 0.5) * step];
-    let (xs, ys): (Vec<f64>, Vec<f64>) = (0..nx * ny).map(|k| at(k % nx, k / nx).into()).unzip();
-    let (mut u, mut v) = (vec![0.0; nx * ny], vec![0.0; nx * ny]);
-    field.velocities(0.0, &xs, &ys, &mut u, &mut v);
     let wet: Vec<bool> = (0..nx * ny)
-        .map(|k| u[k].is_finite() && v[k].is_finite() && !field.is_land([xs[k], ys[k]]))
+        .map(|k| at_sea(field.as_ref(), at(k % nx, k / nx)))
         .collect();
+    if wet.iter().all(|&w| w) {
+        return None;
+    }
     let open = |i: usize, j: usize| {
         i > 0
             && j > 0

@@ -1016,3 +1016,69 @@ fn velocities_without_units_are_an_exit_2_error_naming_the_file_and_variable() {
         ],
     );
 }
+
+#[test]
+fn a_start_or_goal_on_land_is_an_exit_2_error_with_the_nearest_point_at_sea() {
+    let s = Scenario::load(&data("cmems.toml")).unwrap();
+    let field = s.current.field();
+    let d = &s.domain;
+    let land = (0..400)
+        .map(|k| {
+            [
+                (k % 20) as f64 * d.width / 20.0 + 0.3,
+                (k / 20) as f64 * d.height / 20.0 + 0.3,
+            ]
+        })
+        .find(|&p| !asdplan::model::water::at_sea(field.as_ref(), p))
+        .expect("the cmems fixture has land");
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(data("cmems.toml"))
+        .unwrap()
+        .replace(
+            "\"cmems.nc\"",
+            &format!("{:?}", data("cmems.nc").display().to_string()),
+        );
+    let mut t: toml::Table = text.parse().unwrap();
+    let mission = t["mission"].as_table_mut().unwrap();
+    mission.remove("goal_lonlat");
+    mission.insert(
+        "goal".into(),
+        toml::Value::Array(vec![land[0].into(), land[1].into()]),
+    );
+    let o = eval_scenario(dir.path(), &toml::to_string(&t).unwrap());
+    assert_bad(
+        &o,
+        &[
+            "mission.goal",
+            "a point at sea",
+            "lat ",
+            "the nearest point at sea is",
+        ],
+    );
+    // The nearest point at sea is at sea, and near.
+    let near = asdplan::model::water::nearest_sea(field.as_ref(), d, land).unwrap();
+    assert!(asdplan::model::water::at_sea(field.as_ref(), near));
+    assert!((near[0] - land[0]).hypot(near[1] - land[1]) < d.width.max(d.height) / 2.0);
+}
+
+#[test]
+fn a_start_time_without_its_zone_is_refused_not_guessed() {
+    let dir = tempfile::tempdir().unwrap();
+    for bare in ["2026-12-13 06:10", "2026-12-13T06:10:00", "2026-12-13"] {
+        let o = eval_scenario(
+            dir.path(),
+            &projected(|t| t.replace("2026-12-13T06:10:00Z", bare)),
+        );
+        assert_bad(&o, &["mission.start_time", "with its zone", bare]);
+    }
+    // An offset names the zone: 07:10 at +01:00 is the fixture's 06:10 UTC.
+    let s = dir.path().join("o.toml");
+    std::fs::write(
+        &s,
+        projected(|t| t.replace("2026-12-13T06:10:00Z", "2026-12-13T07:10:00+01:00")),
+    )
+    .unwrap();
+    let a = Scenario::load(&s).unwrap();
+    let b = Scenario::load(&data("projected.toml")).unwrap();
+    assert_eq!(a.start_epoch, b.start_epoch);
+}

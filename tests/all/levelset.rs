@@ -207,9 +207,27 @@ fn a_goal_no_front_reaches_is_unreachable_not_a_panic() {
         ..at(2.0)
     };
     match levelset::solve_at(&s, &settings, 2.0) {
-        Err(LevelSetError::Unreached { limit_s }) => assert_eq!(limit_s, 5000.0),
+        Err(LevelSetError::Unreached {
+            limit_s,
+            stalled_at_s,
+        }) => {
+            assert_eq!((limit_s, stalled_at_s), (5000.0, None))
+        }
         other => panic!("{other:?}"),
     }
+    // A goal inside an obstacle's disc: the reachable set fills the rest of the domain and
+    // stops growing long before the limit, and the message says the goal is cut off.
+    let mut walled = open_scenario(12);
+    walled.obstacles = vec![obstacle([60.0, 80.0], 4.0, 0.0, [0.0, 0.0])];
+    let e = levelset::solve_at(&walled, &at(2.0), 2.0).unwrap_err();
+    match &e {
+        LevelSetError::Unreached {
+            limit_s,
+            stalled_at_s: Some(t),
+        } => assert!(*t < 0.5 * limit_s, "{t} of {limit_s}"),
+        other => panic!("{other:?}"),
+    }
+    assert!(e.to_string().contains("the goal is cut off"), "{e}");
     // Bad settings name the setting.
     let bad = LevelSetSettings {
         resolution_cells: Some(-1.0),

@@ -45,7 +45,7 @@ const LEGS_3D: usize = 64;
 /// How the baseline is computed; the defaults are the issue's.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GraphSettings {
-    /// Lattice spacing, cells; `None`: 0.5, and in 3-D the domain's longer side over 50.
+    /// Lattice spacing, cells; `None`: 0.5, and in 3-D the domain's longer side over 40.
     pub spacing_cells: Option<f64>,
     pub neighbourhood: Neighbourhood,
     /// Straight legs of the refined polyline; `None`: 256, and 64 in 3-D. The refinement
@@ -459,8 +459,11 @@ pub fn baseline(scenario: &Scenario, settings: &GraphSettings) -> Result<Baselin
                 .filter(|&n| n != settings.neighbourhood),
         );
     }
+    // The searches are independent, each single-threaded where edges are timed lazily (a
+    // time-varying field): side by side on the pool, with the same answers in any order.
+    use rayon::prelude::*;
     let paths: Vec<Option<lattice::LatticePath>> = hoods
-        .iter()
+        .par_iter()
         .map(|&nb| {
             let grid = lattice::Lattice::new(&scenario.domain, scenario.start, spacing, nb);
             match &layers_m {

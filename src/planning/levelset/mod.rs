@@ -129,9 +129,24 @@ impl LevelSetSettings {
 pub enum LevelSetError {
     #[error("{0}")]
     Setting(SettingError),
-    /// The goal was not reached before the time limit.
-    #[error("no front reached the goal within {limit_s:.1} s (the time limit; --max-time sets it)")]
-    Unreached { limit_s: f64 },
+    /// The goal was not reached before the time limit. `stalled_at_s`: when the reachable
+    /// set last grew, where that was well before the limit (it then encloses every point the
+    /// vehicle can reach, and the goal is not one: a longer limit would not help).
+    #[error(
+        "no front reached the goal within {limit_s:.1} s (the time limit; --max-time sets it){}",
+        match stalled_at_s {
+            Some(t) => format!(
+                ": the reachable set stopped growing at {t:.1} s, so the goal is cut off from \
+                 the start (by land, obstacles or currents stronger than the vehicle), not too \
+                 far for the limit"
+            ),
+            None => String::new(),
+        }
+    )]
+    Unreached {
+        limit_s: f64,
+        stalled_at_s: Option<f64>,
+    },
     /// Nothing is reachable any more: every reachable point was pushed out of the domain,
     /// onto land or into an obstacle.
     #[error(
@@ -332,7 +347,7 @@ pub fn solve_at(
     let chunk = 32;
     while watch.outcome.is_none() {
         if t > limit {
-            return Err(LevelSetError::Unreached { limit_s: limit });
+            return Err(watch.unreached(limit));
         }
         // The grid records a time past the frames it read (MODEL.md §17).
         if let Some(g) = &scenario.current.grid {
@@ -344,7 +359,7 @@ pub fn solve_at(
     let time = match watch.outcome {
         Some(Outcome::Reached(t)) => t,
         Some(Outcome::Lost(at)) => return Err(LevelSetError::FrontLost { at_s: at }),
-        None => return Err(LevelSetError::Unreached { limit_s: limit }),
+        None => return Err(watch.unreached(limit)),
     };
     let path = track::track_back(&p, &watch.snaps, field.as_ref(), cell, time, t0, dt);
     Ok(Front {
@@ -402,6 +417,8 @@ struct Watch {
     snaps: Snapshots,
     steps: usize,
     outcome: Option<Outcome>,
+    /// When a node was last reached for the first time, s.
+    last_growth_s: f64,
 }
 
 impl Watch {
@@ -426,6 +443,16 @@ impl Watch {
             snaps,
             steps: 0,
             outcome: None,
+            last_growth_s: t0,
+        }
+    }
+
+    /// The time limit passed without the goal: with when the reachable set stopped growing,
+    /// where that was before the last tenth of the limit.
+    fn unreached(&self, limit_s: f64) -> LevelSetError {
+        LevelSetError::Unreached {
+            limit_s,
+            stalled_at_s: (self.last_growth_s < 0.9 * limit_s).then_some(self.last_growth_s),
         }
     }
 
@@ -443,6 +470,7 @@ impl Watch {
                     1.0
                 };
                 self.arrival[k] = t - dt + w * dt;
+                self.last_growth_s = t;
             }
             *before = now;
         }
