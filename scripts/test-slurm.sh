@@ -25,11 +25,19 @@ for d in munged slurmctld slurmd; do
     if pgrep -x "$d" >/dev/null; then already="$already$d "; fi
 done
 stop_started() {
+    local stopped=()
     for d in slurmd slurmctld munged; do
         case "$already" in
         *" $d "*) ;;
-        *) pkill -x "$d" 2>/dev/null || true ;;
+        *) pkill -x "$d" 2>/dev/null && stopped+=("$d") ;;
         esac
+    done
+    # Until they are gone (a few seconds at most), so that nothing outlives the test.
+    for d in "${stopped[@]}"; do
+        for _ in $(seq 20); do
+            pgrep -x "$d" >/dev/null || break
+            sleep 0.5
+        done
     done
 }
 trap stop_started EXIT
