@@ -287,7 +287,18 @@ proptest! {
         let text = gridded_text(m, knots, degree, background, start_on_land);
         let at = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/grids/edge.toml"));
         let s = Scenario::from_toml(&text, at);
-        prop_assert!(s.is_ok(), "{text}: {:?}", s.err());
-        exercise(&s.unwrap());
+        if start_on_land {
+            // A file may not start on land (exit 2, naming the key); a scenario built past
+            // that check (the library's own, a mission's re-plan) must still never panic.
+            let e = s.err().map(|e| e.to_string()).unwrap_or_default();
+            prop_assert!(e.contains("mission.start") && e.contains("a point at sea"), "{text}: {e}");
+            let raw = asdplan::model::scenario::RawScenario::from_toml(&text, at).unwrap();
+            let s = raw.validate_with(at, asdplan::model::scenario::Frames::All);
+            prop_assert!(s.is_ok(), "{text}: {:?}", s.err());
+            exercise(&s.unwrap());
+        } else {
+            prop_assert!(s.is_ok(), "{text}: {:?}", s.err());
+            exercise(&s.unwrap());
+        }
     }
 }

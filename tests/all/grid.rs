@@ -1082,3 +1082,38 @@ fn a_start_time_without_its_zone_is_refused_not_guessed() {
     let b = Scenario::load(&data("projected.toml")).unwrap();
     assert_eq!(a.start_epoch, b.start_epoch);
 }
+
+#[test]
+fn a_c_grids_lon_rho_with_wrong_units_still_reads_by_its_name() {
+    // Seen in the wild: lon_rho whose `units` say metres, lat_rho's east. The 2-D
+    // coordinates are placed by their names and standard names (MODEL.md §17), so the grid
+    // reads exactly as the fixture does.
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("wrong-units.nc");
+    std::fs::copy(data("croco.nc"), &file).unwrap();
+    let script = format!(
+        "from netCDF4 import Dataset\nd = Dataset({:?}, 'a')\nd['lon_rho'].units = 'meter'\n\
+         d['lat_rho'].units = 'degrees_east'\nd.close()\n",
+        file.display().to_string()
+    );
+    assert!(
+        Command::new("python3")
+            .arg("-c")
+            .arg(&script)
+            .status()
+            .unwrap()
+            .success()
+    );
+    let s = dir.path().join("s.toml");
+    let text = std::fs::read_to_string(data("croco.toml"))
+        .unwrap()
+        .replace("\"croco.nc\"", &format!("{:?}", file.display().to_string()));
+    std::fs::write(&s, text).unwrap();
+    let got = Scenario::load(&s).unwrap_or_else(|e| panic!("{e}"));
+    let want = Scenario::load(&data("croco.toml")).unwrap();
+    let (g, w) = (
+        got.current.grid.as_ref().unwrap(),
+        want.current.grid.as_ref().unwrap(),
+    );
+    assert_eq!((&g.u, &g.v, &g.curvilinear), (&w.u, &w.v, &w.curvilinear));
+}
