@@ -82,6 +82,22 @@ pub fn run(a: GridInfoArgs) -> Result<()> {
             let _ = writeln!(t, "time: none (steady)");
         }
     }
+    if let Some([[lo0, lo1], [la0, la1]]) = info.lonlat_extent {
+        let _ = writeln!(
+            t,
+            "lon/lat extent: lon {lo0:.4} .. {lo1:.4}, lat {la0:.4} .. {la1:.4}"
+        );
+    }
+    if !info.sea_lonlat.is_empty() {
+        let points: Vec<String> = (info.sea_lonlat.iter())
+            .map(|[lon, lat]| format!("[{lon:.4}, {lat:.4}]"))
+            .collect();
+        let _ = writeln!(
+            t,
+            "at sea, for mission.start_lonlat / goal_lonlat: {}",
+            points.join(", ")
+        );
+    }
     let _ = writeln!(t, "land: {:.1} % of nodes", 100.0 * info.land_fraction);
     let _ = writeln!(t, "peak speed: {:.3} m/s", info.peak_speed_mps);
     let _ = writeln!(t, "other variables: {}", info.variables.join("; "));

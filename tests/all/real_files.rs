@@ -187,3 +187,70 @@ fn a_default_plan_on_every_corpus_file_is_feasible_and_says_what_the_forecast_he
         }
     }
 }
+
+#[test]
+fn grid_info_gives_the_lon_lat_extent_pyproj_gives_and_points_at_sea() {
+    let Some(dir) = folder("real_files::grid_info_gives_the_lon_lat_extent") else {
+        return;
+    };
+    let file =
+        dir.join("tests/test_data/16Nov2015_NorKyst_z_surface/norkyst800_subset_16Nov2015.nc");
+    let o = asdplan(&["grid-info", file.to_str().unwrap()]);
+    let out = String::from_utf8_lossy(&o.stdout).into_owned();
+    // pyproj's inverse of the grid's boundary, from the file's own CF mapping.
+    let script = format!(
+        "import netCDF4, numpy as np\nfrom pyproj import CRS, Transformer\n\
+         d = netCDF4.Dataset({:?})\nm = d['projection_stere']\n\
+         crs = CRS.from_cf({{k: m.getncattr(k) for k in m.ncattrs()}})\n\
+         t = Transformer.from_crs(crs, 'EPSG:4326', always_xy=True)\nX, Y = d['X'][:], d['Y'][:]\n\
+         xs = np.concatenate([X, X, np.full(len(Y), X[0]), np.full(len(Y), X[-1])])\n\
+         ys = np.concatenate([np.full(len(X), Y[0]), np.full(len(X), Y[-1]), Y, Y])\n\
+         lo, la = t.transform(xs, ys)\n\
+         print(f'lon/lat extent: lon {{lo.min():.4f}} .. {{lo.max():.4f}}, lat {{la.min():.4f}} .. {{la.max():.4f}}')\n",
+        file.display().to_string()
+    );
+    let py = Command::new("python3")
+        .arg("-c")
+        .arg(&script)
+        .output()
+        .unwrap();
+    assert!(
+        py.status.success(),
+        "{}",
+        String::from_utf8_lossy(&py.stderr)
+    );
+    let want = String::from_utf8_lossy(&py.stdout).trim().to_owned();
+    assert!(out.contains(&want), "`{want}` not in\n{out}");
+    // Every point it names at sea is one a scenario may start from.
+    let line = out.lines().find(|l| l.starts_with("at sea")).unwrap();
+    let points: Vec<[f64; 2]> = line
+        .split('[')
+        .skip(1)
+        .map(|p| {
+            let v: Vec<f64> = p
+                .trim_end_matches([']', ',', ' '])
+                .split(", ")
+                .map(|x| x.parse().unwrap())
+                .collect();
+            [v[0], v[1]]
+        })
+        .collect();
+    assert_eq!(points.len(), 3, "{line}");
+    let tmp = tempfile::tempdir().unwrap();
+    let s = scenario(&file, tmp.path());
+    let text = std::fs::read_to_string(&s).unwrap();
+    for p in points {
+        let t = text
+            .lines()
+            .map(|l| {
+                if l.starts_with("start = ") {
+                    format!("start_lonlat = [{}, {}]", p[0], p[1])
+                } else {
+                    l.to_owned()
+                }
+            })
+            .collect::<Vec<_>>()
+            .join("\n");
+        asdplan::Scenario::from_toml(&t, &s).unwrap_or_else(|e| panic!("{p:?}: {e}"));
+    }
+}

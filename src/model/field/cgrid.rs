@@ -12,7 +12,7 @@ use super::grid::{FramesRead, Grid, GridOrigin};
 use super::netcdf::{
     GridError, GridInfo, GridRequest, Layout, append_times, attr_str, err, frame_span, guarded,
     is_geographic_component, layout_of, local_frame, mission_start, open, peak_speed, read_times,
-    read_values, time_range, velocity_names,
+    read_values, sea_nodes, time_range, velocity_names,
 };
 
 /// How a file places its velocities (MODEL.md §15, §17), decided from the velocities'
@@ -619,7 +619,21 @@ pub(super) fn inspect(
         "eastward/northward"
     };
     let times = read_times(file, &n.ul)?;
+    let (lonlat_extent, sea_lonlat) = if n.geographic {
+        let at = |(i, j): (usize, usize)| [n.cx[j * n.nx + i], n.cy[j * n.nx + i]];
+        (
+            Some([range(&n.cx), range(&n.cy)]),
+            sea_nodes(&n.land_nodes, n.nx, n.ny)
+                .into_iter()
+                .map(at)
+                .collect(),
+        )
+    } else {
+        (None, Vec::new())
+    };
     Ok(Some(GridInfo {
+        lonlat_extent,
+        sea_lonlat,
         file: path.display().to_string(),
         format: format!("{:?}", file.format()),
         variables: variables.to_vec(),

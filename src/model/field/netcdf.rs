@@ -416,6 +416,57 @@ pub struct GridInfo {
     /// Of the nodes at the chosen depth.
     pub land_fraction: f64,
     pub peak_speed_mps: f64,
+    /// `[[lon_min, lon_max], [lat_min, lat_max]]` of the grid, where its nodes have lon/lat
+    /// (geographic, or through a grid mapping).
+    pub lonlat_extent: Option<[[f64; 2]; 2]>,
+    /// A few nodes at sea, `[lon, lat]` (none without lon/lat): near the grid's centre and a
+    /// quarter and three quarters along its diagonal, for `start_lonlat` / `goal_lonlat`.
+    pub sea_lonlat: Vec<[f64; 2]>,
+}
+
+/// Up to three nodes at sea of an `nx x ny` lattice (`land` by node, `[j][i]`): the nearest
+/// to its centre and to a quarter and three quarters along its diagonal, distinct. A node
+/// counts when it and its eight neighbours are water, so that every cell it touches has a
+/// current (MODEL.md §15) and a point rounded near it is still at sea.
+pub(super) fn sea_nodes(land: &[bool], nx: usize, ny: usize) -> Vec<(usize, usize)> {
+    let open = |k: usize| {
+        let (i, j) = (k % nx, k / nx);
+        i > 0
+            && j > 0
+            && i + 1 < nx
+            && j + 1 < ny
+            && (j - 1..=j + 1).all(|b| (i - 1..=i + 1).all(|a| !land[b * nx + a]))
+    };
+    let mut out: Vec<(usize, usize)> = Vec::new();
+    for f in [0.5, 0.25, 0.75] {
+        let (ti, tj) = (f * (nx - 1) as f64, f * (ny - 1) as f64);
+        let best = (0..nx * ny)
+            .filter(|&k| open(k) && !out.contains(&(k % nx, k / nx)))
+            .min_by(|&a, &b| {
+                let d = |k: usize| ((k % nx) as f64 - ti).hypot((k / nx) as f64 - tj);
+                d(a).total_cmp(&d(b))
+            });
+        if let Some(k) = best {
+            out.push((k % nx, k / nx));
+        }
+    }
+    out
+}
+
+/// The lon/lat range of points, `[[lon_min, lon_max], [lat_min, lat_max]]`.
+pub(super) fn lonlat_range(points: &[[f64; 2]]) -> Option<[[f64; 2]; 2]> {
+    if points.is_empty() {
+        return None;
+    }
+    let r = |k: usize| {
+        let lo = points.iter().map(|p| p[k]).fold(f64::INFINITY, f64::min);
+        let hi = points
+            .iter()
+            .map(|p| p[k])
+            .fold(f64::NEG_INFINITY, f64::max);
+        [lo, hi]
+    };
+    Some([r(0), r(1)])
 }
 
 /// Raw values of `name` at one depth, every frame, the node window `xw x yw`, as
@@ -1354,7 +1405,33 @@ pub fn inspect(path: &Path, depth_index: usize) -> Result<GridInfo, GridError> {
         (true, None) => "eastward/northward",
         (false, _) => "along the grid's axes (no eastward/northward standard_name)",
     };
+    // Where the nodes are on the globe: directly on a lon/lat grid, through the mapping on
+    // a mapped one (its boundary sampled), not at all on an unmapped projected one.
+    let (mx, my) = (xa.metres.unwrap_or(1.0), ya.metres.unwrap_or(1.0));
+    let to_lonlat = |x: f64, y: f64| -> Option<[f64; 2]> {
+        match (&mapping, geographic) {
+            (_, true) => Some([x, y]),
+            (Some(m), false) => m.inverse([x * mx, y * my]).ok(),
+            (None, false) => None,
+        }
+    };
+    let [x0, x1] = range(&xa);
+    let [y0, y1] = range(&ya);
+    let boundary: Vec<[f64; 2]> = (0..=16)
+        .flat_map(|k| {
+            let f = k as f64 / 16.0;
+            let (x, y) = (x0 + f * (x1 - x0), y0 + f * (y1 - y0));
+            [(x, y0), (x, y1), (x0, y), (x1, y)]
+        })
+        .filter_map(|(x, y)| to_lonlat(x, y))
+        .collect();
+    let sea_lonlat = sea_nodes(&land, nx, ny)
+        .into_iter()
+        .filter_map(|(i, j)| to_lonlat(xa.values[i], ya.values[j]))
+        .collect();
     Ok(GridInfo {
+        lonlat_extent: lonlat_range(&boundary),
+        sea_lonlat,
         file: path.display().to_string(),
         format: format!("{:?}", file.format()),
         variables,
