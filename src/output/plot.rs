@@ -10,6 +10,24 @@ use crate::evaluation::cpu::PathTrace;
 
 use crate::model::scenario::Scenario;
 
+/// A caption that fits `width_px`: 18 px where it fits (about 0.55 em a character in the
+/// sans-serif faces the figures use), smaller down to 10 px for a long scenario name, cut
+/// with an ellipsis beyond that (a centred caption wider than its figure loses both ends).
+fn fitted(text: String, width_px: u32) -> (String, (&'static str, f64)) {
+    let room = 0.94 * width_px as f64;
+    let chars = text.chars().count().max(1) as f64;
+    let size = (room / (0.55 * chars)).clamp(10.0, 18.0).floor();
+    let fits = (room / (0.55 * size)) as usize;
+    let text = if text.chars().count() > fits {
+        let mut t: String = text.chars().take(fits.saturating_sub(1)).collect();
+        t.push('…');
+        t
+    } else {
+        text
+    };
+    (text, ("sans-serif", size))
+}
+
 /// A path to draw, with its legend label.
 #[derive(Debug, Clone)]
 pub struct PlotPath {
@@ -455,8 +473,9 @@ fn draw_plan(
         ),
         _ => caption,
     };
+    let caption = fitted(caption, size.0 - bar_strip);
     let mut chart = ChartBuilder::on(&map)
-        .caption(caption, ("sans-serif", 18))
+        .caption(caption.0, caption.1)
         .margin(MAP_MARGIN)
         .x_label_area_size(MAP_X_LABELS)
         .y_label_area_size(MAP_Y_LABELS)
@@ -575,7 +594,6 @@ fn draw_plan(
     }
 
     // Obstacles: one disc when fixed, several coloured by time when they move or grow.
-    let mut labelled = false;
     for o in &scenario.obstacles {
         let dynamic = o.growth_mps > 0.0 || o.velocity_mps != [0.0, 0.0];
         let snaps = if dynamic && horizon > 0.0 {
@@ -616,16 +634,20 @@ fn draw_plan(
                 )])?;
             }
             chart.draw_series([Polygon::new(circle(c, r, km), colour.mix(0.25).filled())])?;
-            if !labelled {
-                keys.push((
-                    "obstacle (2 sigma disc; one that moves or grows at several times, \
-                     coloured as the arrival: blue at the start to red at the end)"
-                        .into(),
-                    Mark::Disc(OBSTACLE.mix(0.4)),
-                ));
-                labelled = true;
-            }
         }
+    }
+    // The legend says only what was drawn: the moving or growing obstacles' snapshots only
+    // where there are some.
+    let any_dynamic = (scenario.obstacles.iter())
+        .any(|o| (o.growth_mps > 0.0 || o.velocity_mps != [0.0, 0.0]) && horizon > 0.0);
+    if !scenario.obstacles.is_empty() {
+        let text = if any_dynamic {
+            "obstacle (2 sigma disc; one that moves or grows at several times, coloured as the \
+             arrival: blue at the start to red at the end)"
+        } else {
+            "obstacle (2 sigma disc)"
+        };
+        keys.push((text.into(), Mark::Disc(OBSTACLE.mix(0.4))));
     }
 
     if let Some(f) = fronts {
@@ -797,11 +819,12 @@ fn draw_depth_section(
     let bottom = depth.depth_m;
     let root = SVGBackend::with_string(svg, (900, 420)).into_drawing_area();
     root.fill(&WHITE)?;
+    let (caption, font) = fitted(
+        format!("{}: depth along the path (MODEL.md §19)", scenario.name),
+        900,
+    );
     let mut chart = ChartBuilder::on(&root)
-        .caption(
-            format!("{}: depth along the path (MODEL.md §19)", scenario.name),
-            ("sans-serif", 18),
-        )
+        .caption(caption, font)
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(70)
@@ -928,8 +951,9 @@ fn draw_convergence(
     let iters = curves.iter().map(|c| c.1.len()).max().unwrap_or(1).max(2) - 1;
     let root = SVGBackend::with_string(svg, (800, 500)).into_drawing_area();
     root.fill(&WHITE)?;
+    let (title, font) = fitted(title.to_string(), 800);
     let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 18))
+        .caption(title, font)
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(70)
@@ -1021,11 +1045,9 @@ fn draw_fitness(
     let root = SVGBackend::with_string(svg, (900, 520)).into_drawing_area();
     root.fill(&WHITE)?;
     let n = groups.len().max(1);
+    let (caption, font) = fitted(format!("{}: best travel time per run", study.scenario), 900);
     let mut chart = ChartBuilder::on(&root)
-        .caption(
-            format!("{}: best travel time per run", study.scenario),
-            ("sans-serif", 18),
-        )
+        .caption(caption, font)
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(70)
@@ -1547,5 +1569,20 @@ mod tests {
         let height = plan_size(&s.domain).1 + legend_strip(5);
         assert!(svg.contains(&format!("height=\"{height}\"")));
         assert!(y_of("goal D") < height as f64);
+    }
+
+    #[test]
+    fn a_caption_fits_its_figure_smaller_or_cut() {
+        let (t, (_, size)) = fitted("paper-fixed".into(), 900);
+        assert_eq!((t.as_str(), size), ("paper-fixed", 18.0));
+        // Too long at 18 px: smaller, whole.
+        let long = "x".repeat(120);
+        let (t, (_, size)) = fitted(long.clone(), 900);
+        assert!((10.0..18.0).contains(&size) && t == long, "{size}");
+        assert!(0.55 * size * t.chars().count() as f64 <= 0.94 * 900.0);
+        // Too long even at 10 px: cut, and it fits.
+        let (t, (_, size)) = fitted("y".repeat(400), 900);
+        assert!(size == 10.0 && t.ends_with('…'));
+        assert!(0.55 * size * t.chars().count() as f64 <= 0.94 * 900.0);
     }
 }

@@ -478,6 +478,11 @@ fn plan_writes_every_file_and_its_json_parses() {
     assert!(plan_svg.contains("goal D"));
     // The graph baseline's refined path is drawn beside the planner's.
     assert!(plan_svg.contains("graph baseline, refined"));
+    // Its three obstacles are fixed: the legend says only what is drawn.
+    assert!(
+        plan_svg.contains("obstacle (2 sigma disc)") && !plan_svg.contains("moves or grows"),
+        "the legend of fixed obstacles"
+    );
 
     // --json prints the same result (wall times aside) and the run is reproducible.
     let o2 = asdplan!(
