@@ -16,7 +16,7 @@ pub fn at_sea(field: &dyn CurrentField, p: [f64; 2]) -> bool {
 /// Spacing of the rings [`nearest_sea`] searches, cells.
 const RING_STEP: f64 = 0.25;
 
-/// The point at sea nearest to `p` within the domain, to [`RING_STEP`]: the first point
+/// The point at sea nearest to `p` within the domain, to a quarter cell: the first point
 /// found on rings of growing radius about `p`; `None` when the domain holds none.
 pub fn nearest_sea(field: &dyn CurrentField, d: &Domain, p: [f64; 2]) -> Option<[f64; 2]> {
     let reach = d.width.hypot(d.height);
