@@ -1638,3 +1638,53 @@ fn compare_reference_levelset_measures_every_row_against_t_star() {
         "{table}"
     );
 }
+
+#[test]
+fn current_gives_the_lamb_vortex_and_background_of_model_2_at_each_point() {
+    // One vortex (eta 15, zeta 2 cells) at (50, 50) and a background of 0.1 m/s east: at
+    // (53, 54), r^2 = 25, f = eta / (2 pi r^2) (1 - exp(-r^2 / zeta^2)), u = 0.1 - f dy,
+    // v = f dx (MODEL.md §2), by hand.
+    let dir = tempfile::tempdir().unwrap();
+    let s = dir.path().join("s.toml");
+    std::fs::write(
+        &s,
+        "name = \"one-vortex\"\n[domain]\nwidth = 100.0\nheight = 100.0\n\
+         [vehicle]\nspeed_mps = 5.0\n[mission]\nstart = [1.0, 1.0]\ngoal = [99.0, 99.0]\n\
+         [path]\ncontrol_points = 4\nknots = 100\n\
+         [current]\nbackground_mps = [0.1, 0.0]\n\
+         [[current.vortices]]\ncenter = [50.0, 50.0]\nstrength = 15.0\nradius = 2.0\n",
+    )
+    .unwrap();
+    let p = dir.path().join("p.json");
+    std::fs::write(
+        &p,
+        r#"{"points": [[53, 54, 0], [53, 54, 7200], [-1, 5, 0]]}"#,
+    )
+    .unwrap();
+    let o = run(&["current", s.to_str().unwrap(), p.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let f = 15.0 / (2.0 * std::f64::consts::PI * 25.0) * (1.0 - (-25.0f64 / 4.0).exp());
+    for k in 0..2 {
+        let sample = &v["samples"][k];
+        let (u, w) = (
+            sample["u_mps"].as_f64().unwrap(),
+            sample["v_mps"].as_f64().unwrap(),
+        );
+        assert!(
+            (u - (0.1 - 4.0 * f)).abs() < 1e-12 && (w - 3.0 * f).abs() < 1e-12,
+            "{sample}"
+        );
+    }
+    assert_eq!(v["samples"][2]["reason"], "out_of_domain");
+    // A point of two numbers: exit 2 naming the file and the key.
+    std::fs::write(&p, r#"{"points": [[53, 54]]}"#).unwrap();
+    let o = run(&["current", s.to_str().unwrap(), p.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("p.json") && err.contains("points[0]") && !err.contains("panicked"),
+        "{err}"
+    );
+    assert!(o.stdout.is_empty());
+}
