@@ -23,10 +23,12 @@ pub enum PathsError {
         path: PathBuf,
         cause: std::io::Error,
     },
-    #[error("{}: key `{key}`: expected {{\"paths\": [[[x, y], ...], ...]}}: {message}", path.display())]
+    #[error("{}: key `{key}`: expected {expected}: {message}", path.display())]
     Parse {
         path: PathBuf,
         key: String,
+        /// The file's shape, as the user writes it.
+        expected: &'static str,
         message: String,
     },
     #[error(
@@ -62,6 +64,28 @@ pub enum PathsError {
     },
 }
 
+/// `text` as a `T`, an error naming `path`, the key at fault and the file's `expected` shape.
+fn parse_json<T: serde::de::DeserializeOwned>(
+    text: &str,
+    path: &Path,
+    expected: &'static str,
+) -> Result<T, PathsError> {
+    let mut de = serde_json::Deserializer::from_str(text);
+    serde_path_to_error::deserialize(&mut de).map_err(|e| {
+        let key = e.path().to_string();
+        PathsError::Parse {
+            path: path.to_owned(),
+            key: if key == "." {
+                "(top level)".into()
+            } else {
+                key
+            },
+            expected,
+            message: e.into_inner().to_string(),
+        }
+    })
+}
+
 /// Reads a paths file and flattens it into the evaluator's buffer, checking each path has
 /// the scenario's `m` control points of `dims` coordinates (2, or 3 in a 3-D scenario).
 pub fn read_paths(path: &Path, m: usize, dims: usize) -> Result<Vec<f64>, PathsError> {
@@ -74,19 +98,7 @@ pub fn read_paths(path: &Path, m: usize, dims: usize) -> Result<Vec<f64>, PathsE
 
 /// [`read_paths`] on text already read; `path` labels the errors.
 pub fn parse_paths(text: &str, path: &Path, m: usize, dims: usize) -> Result<Vec<f64>, PathsError> {
-    let mut de = serde_json::Deserializer::from_str(text);
-    let file: PathsFile = serde_path_to_error::deserialize(&mut de).map_err(|e| {
-        let key = e.path().to_string();
-        PathsError::Parse {
-            path: path.to_owned(),
-            key: if key == "." {
-                "(top level)".into()
-            } else {
-                key
-            },
-            message: e.into_inner().to_string(),
-        }
-    })?;
+    let file: PathsFile = parse_json(text, path, r#"{"paths": [[[x, y], ...], ...]}"#)?;
     let mut flat = Vec::with_capacity(file.paths.len() * dims * m);
     for (index, p) in file.paths.iter().enumerate() {
         if p.len() != m {
@@ -166,22 +178,7 @@ pub fn read_points(path: &Path) -> Result<Vec<[f64; 3]>, PathsError> {
 
 /// [`read_points`] on text already read; `path` labels the errors.
 pub fn parse_points(text: &str, path: &Path) -> Result<Vec<[f64; 3]>, PathsError> {
-    let mut de = serde_json::Deserializer::from_str(text);
-    let file: PointsFile = serde_path_to_error::deserialize(&mut de).map_err(|e| {
-        let key = e.path().to_string();
-        PathsError::Parse {
-            path: path.to_owned(),
-            key: if key == "." {
-                "(top level)".into()
-            } else {
-                key
-            },
-            message: format!(
-                "expected {{\"points\": [[x, y, t], ...]}}: {}",
-                e.into_inner()
-            ),
-        }
-    })?;
+    let file: PointsFile = parse_json(text, path, r#"{"points": [[x, y, t], ...]}"#)?;
     file.points
         .iter()
         .enumerate()
@@ -276,6 +273,22 @@ mod tests {
                 .contains("paths[0][0]`: expected [x, y] (cells)"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn points_are_three_finite_numbers_and_a_bad_file_names_its_own_shape() {
+        let p = Path::new("q.json");
+        let got = parse_points(r#"{"points": [[1, 2, 3.5]]}"#, p).unwrap();
+        assert_eq!(got, vec![[1.0, 2.0, 3.5]]);
+        let e = parse_points(r#"{"pts": []}"#, p).unwrap_err().to_string();
+        assert!(
+            e.contains(r#"expected {"points": [[x, y, t], ...]}"#) && !e.contains("paths"),
+            "{e}"
+        );
+        let e = parse_points(r#"{"points": [[1, 2]]}"#, p)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("points[0]") && e.contains("[x, y, t]"), "{e}");
     }
 
     #[test]

@@ -9,6 +9,23 @@
 
 use crate::model::mapping::Mapping;
 
+/// The lon/lat range of points `[lon, lat]`: `[[lon_min, lon_max], [lat_min, lat_max]]`,
+/// `None` for none.
+pub fn lonlat_range(points: &[[f64; 2]]) -> Option<[[f64; 2]; 2]> {
+    if points.is_empty() {
+        return None;
+    }
+    let r = |k: usize| {
+        let lo = points.iter().map(|p| p[k]).fold(f64::INFINITY, f64::min);
+        let hi = points
+            .iter()
+            .map(|p| p[k])
+            .fold(f64::NEG_INFINITY, f64::max);
+        [lo, hi]
+    };
+    Some([r(0), r(1)])
+}
+
 /// Earth's mean radius, m (MODEL.md §15).
 pub const EARTH_RADIUS_M: f64 = 6_371_008.8;
 

@@ -1050,12 +1050,9 @@ fn lonlat_extent(g: &crate::model::geo::Georef, d: &Domain) -> String {
     else {
         return String::new();
     };
-    let range = |k: usize| {
-        let lo = ll.iter().map(|q| q[k]).fold(f64::INFINITY, f64::min);
-        let hi = ll.iter().map(|q| q[k]).fold(f64::NEG_INFINITY, f64::max);
-        (lo, hi)
+    let Some([[x0, x1], [y0, y1]]) = crate::model::geo::lonlat_range(&ll) else {
+        return String::new();
     };
-    let ((x0, x1), (y0, y1)) = (range(0), range(1));
     format!(" (the domain spans lon {x0:.4}..{x1:.4}, lat {y0:.4}..{y1:.4})")
 }
 

@@ -11,6 +11,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
+use crate::model::field::grid::surrounded;
 use crate::model::field::netcdf::GridInfo;
 use crate::model::geo::EARTH_RADIUS_M;
 use crate::model::scenario::{Frames, RawScenario, Scenario, ScenarioError};
@@ -78,13 +79,7 @@ pub fn open_water(s: &Scenario) -> Option<([f64; 2], [f64; 2])> {
     if wet.iter().all(|&w| w) {
         return None;
     }
-    let open = |i: usize, j: usize| {
-        i > 0
-            && j > 0
-            && i + 1 < nx
-            && j + 1 < ny
-            && (j - 1..=j + 1).all(|b| (i - 1..=i + 1).all(|a| wet[b * nx + a]))
-    };
+    let open = |i: usize, j: usize| surrounded(&wet, nx, ny, i, j);
     // Connected bodies of open points (4-neighbours), the largest kept.
     let mut body = vec![usize::MAX; nx * ny];
     let mut best: Vec<usize> = Vec::new();

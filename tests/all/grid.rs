@@ -938,18 +938,11 @@ fn every_cf_spelling_of_degrees_reads_on_a_rectilinear_axis() {
         ("degreesE", "degreeN"),
     ] {
         let file = dir.path().join(format!("{lon}.nc"));
-        std::fs::copy(data("hycom.nc"), &file).unwrap();
-        let script = format!(
-            "from netCDF4 import Dataset\nd = Dataset({:?}, 'a')\nd['lon'].units = {lon:?}\n\
-             d['lat'].units = {lat:?}\nd.close()\n",
-            file.display().to_string()
+        edited_fixture(
+            "hycom",
+            &file,
+            &format!("d['lon'].units = {lon:?}\nd['lat'].units = {lat:?}\n"),
         );
-        let o = Command::new("python3")
-            .arg("-c")
-            .arg(&script)
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let s = dir.path().join("s.toml");
         let text = std::fs::read_to_string(data("hycom.toml"))
             .unwrap()
@@ -964,19 +957,7 @@ fn every_cf_spelling_of_degrees_reads_on_a_rectilinear_axis() {
     }
     // Not a longitude: refused, naming the axis and what was expected.
     let file = dir.path().join("bad.nc");
-    std::fs::copy(data("hycom.nc"), &file).unwrap();
-    let script = format!(
-        "from netCDF4 import Dataset\nd = Dataset({:?}, 'a')\nd['lon'].units = 'furlongs'\nd.close()\n",
-        file.display().to_string()
-    );
-    assert!(
-        Command::new("python3")
-            .arg("-c")
-            .arg(&script)
-            .status()
-            .unwrap()
-            .success()
-    );
+    edited_fixture("hycom", &file, "d['lon'].units = 'furlongs'\n");
     let o = asdplan(&["grid-info", file.to_str().unwrap()]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
@@ -990,19 +971,7 @@ fn velocities_without_units_are_an_exit_2_error_naming_the_file_and_variable() {
     // Some ROMS test files write none; a speed is never guessed.
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("no-units.nc");
-    std::fs::copy(data("hycom.nc"), &file).unwrap();
-    let script = format!(
-        "from netCDF4 import Dataset\nd = Dataset({:?}, 'a')\nd['water_u'].delncattr('units')\nd.close()\n",
-        file.display().to_string()
-    );
-    assert!(
-        Command::new("python3")
-            .arg("-c")
-            .arg(&script)
-            .status()
-            .unwrap()
-            .success()
-    );
+    edited_fixture("hycom", &file, "d['water_u'].delncattr('units')\n");
     let text = std::fs::read_to_string(data("hycom.toml"))
         .unwrap()
         .replace("\"hycom.nc\"", &format!("{:?}", file.display().to_string()));
@@ -1090,19 +1059,10 @@ fn a_c_grids_lon_rho_with_wrong_units_still_reads_by_its_name() {
     // reads exactly as the fixture does.
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("wrong-units.nc");
-    std::fs::copy(data("croco.nc"), &file).unwrap();
-    let script = format!(
-        "from netCDF4 import Dataset\nd = Dataset({:?}, 'a')\nd['lon_rho'].units = 'meter'\n\
-         d['lat_rho'].units = 'degrees_east'\nd.close()\n",
-        file.display().to_string()
-    );
-    assert!(
-        Command::new("python3")
-            .arg("-c")
-            .arg(&script)
-            .status()
-            .unwrap()
-            .success()
+    edited_fixture(
+        "croco",
+        &file,
+        "d['lon_rho'].units = 'meter'\nd['lat_rho'].units = 'degrees_east'\n",
     );
     let s = dir.path().join("s.toml");
     let text = std::fs::read_to_string(data("croco.toml"))
@@ -1116,4 +1076,20 @@ fn a_c_grids_lon_rho_with_wrong_units_still_reads_by_its_name() {
         want.current.grid.as_ref().unwrap(),
     );
     assert_eq!((&g.u, &g.v, &g.curvilinear), (&w.u, &w.v, &w.curvilinear));
+}
+
+/// A copy of the fixture `name`.nc at `file`, edited by netCDF4-python: `edit` is statements
+/// on `d`, the open dataset (`\n` between them).
+fn edited_fixture(name: &str, file: &Path, edit: &str) {
+    std::fs::copy(data(&format!("{name}.nc")), file).unwrap();
+    let script = format!(
+        "from netCDF4 import Dataset\nd = Dataset({:?}, 'a')\n{edit}d.close()\n",
+        file.display().to_string()
+    );
+    let o = Command::new("python3")
+        .arg("-c")
+        .arg(&script)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }

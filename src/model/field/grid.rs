@@ -320,6 +320,17 @@ impl Grid {
     }
 }
 
+/// Whether node `(i, j)` of an `nx x ny` lattice and its eight neighbours are all `true` in
+/// `mask` (`[j][i]`); never on the lattice's edge. What "open water" means where a point
+/// near the node must still have a current (MODEL.md §15: every corner of its cell).
+pub fn surrounded(mask: &[bool], nx: usize, ny: usize, i: usize, j: usize) -> bool {
+    i > 0
+        && j > 0
+        && i + 1 < nx
+        && j + 1 < ny
+        && (j - 1..=j + 1).all(|b| (i - 1..=i + 1).all(|a| mask[b * nx + a]))
+}
+
 /// Land per grid cell of an `nx x ny` node lattice: a cell is land when a corner is
 /// (MODEL.md §15).
 pub fn land_cells(land_nodes: &[bool], nx: usize, ny: usize) -> Vec<bool> {

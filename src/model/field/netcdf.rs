@@ -429,14 +429,8 @@ pub struct GridInfo {
 /// counts when it and its eight neighbours are water, so that every cell it touches has a
 /// current (MODEL.md §15) and a point rounded near it is still at sea.
 pub(super) fn sea_nodes(land: &[bool], nx: usize, ny: usize) -> Vec<(usize, usize)> {
-    let open = |k: usize| {
-        let (i, j) = (k % nx, k / nx);
-        i > 0
-            && j > 0
-            && i + 1 < nx
-            && j + 1 < ny
-            && (j - 1..=j + 1).all(|b| (i - 1..=i + 1).all(|a| !land[b * nx + a]))
-    };
+    let water: Vec<bool> = land.iter().map(|l| !l).collect();
+    let open = |k: usize| super::grid::surrounded(&water, nx, ny, k % nx, k / nx);
     let mut out: Vec<(usize, usize)> = Vec::new();
     for f in [0.5, 0.25, 0.75] {
         let (ti, tj) = (f * (nx - 1) as f64, f * (ny - 1) as f64);
@@ -451,22 +445,6 @@ pub(super) fn sea_nodes(land: &[bool], nx: usize, ny: usize) -> Vec<(usize, usiz
         }
     }
     out
-}
-
-/// The lon/lat range of points, `[[lon_min, lon_max], [lat_min, lat_max]]`.
-pub(super) fn lonlat_range(points: &[[f64; 2]]) -> Option<[[f64; 2]; 2]> {
-    if points.is_empty() {
-        return None;
-    }
-    let r = |k: usize| {
-        let lo = points.iter().map(|p| p[k]).fold(f64::INFINITY, f64::min);
-        let hi = points
-            .iter()
-            .map(|p| p[k])
-            .fold(f64::NEG_INFINITY, f64::max);
-        [lo, hi]
-    };
-    Some([r(0), r(1)])
 }
 
 /// Raw values of `name` at one depth, every frame, the node window `xw x yw`, as
@@ -1430,7 +1408,7 @@ pub fn inspect(path: &Path, depth_index: usize) -> Result<GridInfo, GridError> {
         .filter_map(|(i, j)| to_lonlat(xa.values[i], ya.values[j]))
         .collect();
     Ok(GridInfo {
-        lonlat_extent: lonlat_range(&boundary),
+        lonlat_extent: crate::model::geo::lonlat_range(&boundary),
         sea_lonlat,
         file: path.display().to_string(),
         format: format!("{:?}", file.format()),
