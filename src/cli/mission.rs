@@ -87,10 +87,20 @@ pub fn run(a: MissionArgs) -> Result<()> {
         as_trace(&file.once, &flight_label("plan once", &file.once)),
     ];
     // The first plan carries the legend's key for all of them.
+    let key = match (file.plan_traces.first(), file.plan_traces.last()) {
+        (Some((first, _)), Some((last, _))) => format!(
+            "the {} plans, dashed, coloured by when each was made: teal the first ({}) to \
+             magenta the last ({}); a dot where each began",
+            file.plan_traces.len(),
+            hms(*first),
+            hms(*last)
+        ),
+        _ => "plans".into(),
+    };
     let grey: Vec<PlotPath> = (file.plan_traces.iter().enumerate())
         .map(|(i, (t, trace))| PlotPath {
             label: if i == 0 {
-                "plans (grey)".into()
+                key.clone()
             } else {
                 format!("plan at {}", hms(*t))
             },
@@ -101,7 +111,7 @@ pub fn run(a: MissionArgs) -> Result<()> {
     // Titled by the mission; the map is the truth's (where the ship really was).
     let mut shown = truth.clone();
     shown.name = format!("mission {} in the truth {}", forecast.name, truth.name);
-    let svg = plan_svg_with_references(&shown, &tracks, &refs, Some("plans (grey)"));
+    let svg = plan_svg_with_references(&shown, &tracks, &refs, Some(&key));
     let mut artifacts = vec![
         Artifact::new("mission.json", text.clone()),
         Artifact::new("mission.svg", svg),

@@ -287,6 +287,34 @@ pub fn run(a: PlanArgs) -> Result<()> {
     Ok(())
 }
 
+/// When the run converged, in the units of its convergence figure: a run of the paper's
+/// generation (MODEL.md §10); a budgeted search's record (generations, then the polish's
+/// steps) from which its best was within the stopping rule's tolerance of the final one.
+fn convergence(result: &RunResult) -> String {
+    let t = result.convergence_generation;
+    let at = result.convergence_record().map(|r| r.evaluations);
+    match (&result.search, at) {
+        (Some(st), Some(e)) => {
+            let step = if t < st.generations {
+                format!("generation {t} of {}", st.generations)
+            } else {
+                format!(
+                    "polish step {} of {}, after {} generations",
+                    t - st.generations + 1,
+                    result.history.len() - st.generations,
+                    st.generations
+                )
+            };
+            format!(
+                "within {:.0e} of the final best from evaluation {e} ({step})",
+                result.settings.stop_rule.tol
+            )
+        }
+        (None, Some(e)) => format!("convergence generation {t} (evaluation {e})"),
+        (_, None) => format!("convergence generation {t}"),
+    }
+}
+
 /// What `plan` prints without `--json`.
 fn summary(
     scenario: &Scenario,
@@ -296,13 +324,22 @@ fn summary(
     written: Option<String>,
 ) -> String {
     let s = &result.settings;
+    // A budgeted search's population and iterations are each island's epoch's.
+    let size = match &result.search {
+        Some(st) => format!(
+            "{} island{} of population {}, epochs of up to {} iterations",
+            st.islands,
+            if st.islands == 1 { "" } else { "s" },
+            s.population,
+            s.iterations
+        ),
+        None => format!("population {}, {} iterations", s.population, s.iterations),
+    };
     let head = format!(
-        "{} {} on {} (population {}, {} iterations, seed {}, {backend})\n",
+        "{} {} on {} ({size}, seed {}, {backend})\n",
         s.algorithm.name().to_uppercase(),
         s.scheme.name().to_uppercase(),
         scenario.name,
-        s.population,
-        s.iterations,
         s.seed,
     );
     let best = match file.best_cost_s {
@@ -313,10 +350,10 @@ fn summary(
         ),
     };
     let conv = format!(
-        "evaluations: {} in {:.2} s wall; convergence generation {}{}{}\n",
+        "evaluations: {} in {:.2} s wall; {}{}{}\n",
         result.evaluations,
         result.wall_s,
-        result.convergence_generation,
+        convergence(result),
         if result.stopped_early {
             " (stopped early)"
         } else {

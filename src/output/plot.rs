@@ -9,6 +9,7 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use crate::evaluation::cpu::PathTrace;
 
 use crate::model::scenario::Scenario;
+use crate::planning::opt::{Progress, RunResult};
 
 /// A caption that fits `width_px`: 18 px where it fits (about 0.55 em a character in the
 /// sans-serif faces the figures use), smaller down to 10 px for a long scenario name, cut
@@ -46,6 +47,9 @@ const OBSTACLE_SNAPSHOTS: usize = 5;
 const OBSTACLE: RGBColor = RGBColor(190, 100, 0);
 /// Land cells of a gridded current: a sand colour, as charts draw it.
 const LAND: RGBColor = RGBColor(214, 196, 150);
+/// The sea floor of a depth section: slate, far from the obstacles' orange depth ranges
+/// (a sandy floor was nearly their colour).
+const SEA_FLOOR: RGBColor = RGBColor(96, 104, 116);
 /// The graph baseline's colour, in every figure (drawn dashed on maps and curves).
 const BASELINE: RGBColor = RGBColor(70, 70, 70);
 /// The level set's least time `T*` on a study's figures: dotted, below every run.
@@ -61,6 +65,13 @@ fn time_colour(f: f64) -> RGBColor {
 /// The figure size that makes the plot area as wide as the domain is high (discs stay
 /// round): 900 px wide, the height from the domain's aspect plus the caption, margins and
 /// axis labels (about 74 px across and 100 px down).
+/// Teal at 0 to magenta at 1: the order of several references (a mission's plans).
+fn order_colour(f: f64) -> RGBColor {
+    let f = f.clamp(0.0, 1.0);
+    let mix = |a: f64, b: f64| (a + f * (b - a)).round() as u8;
+    RGBColor(mix(0.0, 210.0), mix(150.0, 0.0), mix(140.0, 200.0))
+}
+
 fn plan_size(d: &crate::model::scenario::Domain) -> (u32, u32) {
     let plot_w = (SIZE.0 - 74) as f64;
     (
@@ -291,8 +302,10 @@ pub fn plan_svg_with_reference(
     plan_svg_with_references(scenario, paths, reference.as_slice(), None)
 }
 
-/// [`plan_svg`] with several paths in grey beneath the others (a mission's plans under its
-/// executed tracks), the first of them named `grey_label` in the legend when given.
+/// [`plan_svg`] with reference paths drawn dashed over the others: one in grey (the graph
+/// baseline beside a planner's path), several coloured by their order from blue to red with
+/// a dot where each begins (a mission's plans over its executed tracks), named `grey_label`
+/// in the legend when given.
 pub fn plan_svg_with_references(
     scenario: &Scenario,
     paths: &[PlotPath],
@@ -401,6 +414,41 @@ fn north_arrow(
     Ok(())
 }
 
+/// For each obstacle, where a drawn 3-D path enters its disc while above or below its
+/// depth range, what its label says: the range and the path's depths inside the disc.
+/// All `None` in 2-D, where every disc holds at every depth.
+fn depth_crossings(scenario: &Scenario, paths: &[PlotPath]) -> Vec<Option<String>> {
+    let cell = scenario.domain.cell_size_m;
+    let label = |o: &crate::model::scenario::Obstacle| {
+        let [top, bottom] = o.depth_m.filter(|_| scenario.depth.is_some())?;
+        let disc = o.in_cells(cell);
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for p in paths {
+            let Some(z) = &p.trace.depths_m else {
+                continue;
+            };
+            for (i, x) in p.trace.points.iter().enumerate() {
+                let t = p.trace.times_s.as_ref().map_or(0.0, |t| t[i]);
+                let (c, r) = disc.at(t);
+                if (x[0] - c[0]).hypot(x[1] - c[1]) <= r {
+                    lo = lo.min(z[i]);
+                    hi = hi.max(z[i]);
+                }
+            }
+        }
+        let side = if lo > bottom {
+            "under"
+        } else if hi < top {
+            "over"
+        } else {
+            "through"
+        };
+        lo.is_finite()
+            .then(|| format!("{top:.0}-{bottom:.0} m; the path {side} it at {lo:.0}-{hi:.0} m"))
+    };
+    scenario.obstacles.iter().map(label).collect()
+}
+
 fn draw_plan(
     scenario: &Scenario,
     paths: &[PlotPath],
@@ -426,9 +474,12 @@ fn draw_plan(
     let map_size = plan_size(&shown);
     // One legend row each: the field, the obstacles, the grey references, each path, S, D.
     let has_land = (scenario.current.grid.as_ref()).is_some_and(|g| g.land_nodes.contains(&true));
+    let crossings = depth_crossings(scenario, paths);
+    let passed = crossings.iter().any(Option::is_some);
     let rows = 3
         + usize::from(has_land)
         + usize::from(!scenario.obstacles.is_empty())
+        + usize::from(passed)
         + usize::from(!references.is_empty())
         + usize::from(fronts.is_some())
         + paths.len();
@@ -593,8 +644,9 @@ fn draw_plan(
         )])?;
     }
 
-    // Obstacles: one disc when fixed, several coloured by time when they move or grow.
-    for o in &scenario.obstacles {
+    // Obstacles: one disc when fixed, several coloured by time when they move or grow; in
+    // 3-D, those a path crosses over or under are dashed and say at what depths.
+    for (o, crossing) in scenario.obstacles.iter().zip(&crossings) {
         let dynamic = o.growth_mps > 0.0 || o.velocity_mps != [0.0, 0.0];
         let snaps = if dynamic && horizon > 0.0 {
             OBSTACLE_SNAPSHOTS
@@ -610,7 +662,29 @@ fn draw_plan(
             let (c, r) = o.disc_at(f * horizon, d.cell_size_m);
             // Not red: ASD's paths are red (the paper's colours).
             let colour = if dynamic { time_colour(f) } else { OBSTACLE };
-            chart.draw_series([PathElement::new(circle(c, r, km), colour.stroke_width(1))])?;
+            let outline = circle(c, r, km);
+            match crossing {
+                // A disc the path crosses above or below it: dashed, with its depths.
+                Some(text) if k + 1 == snaps => {
+                    chart.draw_series(DashedLineSeries::new(
+                        outline.clone(),
+                        5,
+                        4,
+                        colour.stroke_width(2),
+                    ))?;
+                    chart.draw_series([Text::new(
+                        text.clone(),
+                        ((c[0] + 1.05 * r) * km, (c[1] - 1.05 * r) * km),
+                        ("sans-serif", 11)
+                            .into_font()
+                            .color(&BLACK)
+                            .pos(Pos::new(HPos::Left, VPos::Top)),
+                    )])?;
+                }
+                _ => {
+                    chart.draw_series([PathElement::new(outline, colour.stroke_width(1))])?;
+                }
+            }
             // Each snapshot of a moving or growing obstacle says when it is drawn.
             // Beside the disc, across its motion, so that neighbouring snapshots' labels
             // do not sit on each other or on the discs.
@@ -648,6 +722,14 @@ fn draw_plan(
             "obstacle (2 sigma disc)"
         };
         keys.push((text.into(), Mark::Disc(OBSTACLE.mix(0.4))));
+        if passed {
+            keys.push((
+                "dashed: an obstacle a path passes over or under (its depth range and the \
+                 path's depths there beside it; depth.png shows the section)"
+                    .into(),
+                Mark::Dashed(OBSTACLE.stroke_width(2)),
+            ));
+        }
     }
 
     if let Some(f) = fronts {
@@ -668,10 +750,26 @@ fn draw_plan(
 
     // The references' legend rows first; they are drawn after the paths, dashed, so that
     // one on the same route stays visible.
+    // One reference is grey; several (a mission's plans) are coloured by their order, teal
+    // the first to magenta the last (not the blue and red of the tracks they are drawn
+    // over), so that plans on the same route stay apart.
     let reference = BASELINE.stroke_width(2);
+    let ordered = references.len() > 1;
+    let reference_style = |k: usize| {
+        if ordered {
+            order_colour(k as f64 / (references.len() - 1) as f64).stroke_width(1)
+        } else {
+            reference
+        }
+    };
     if let Some(r) = references.first() {
         let label = grey_label.unwrap_or(&r.label);
-        keys.push((label.to_string(), Mark::Dashed(reference)));
+        let mark = if ordered {
+            Mark::Dashed(order_colour(0.5).stroke_width(2))
+        } else {
+            Mark::Dashed(reference)
+        };
+        keys.push((label.to_string(), mark));
     }
     for (n, p) in paths.iter().enumerate() {
         let pts = &p.trace.points;
@@ -708,13 +806,18 @@ fn draw_plan(
         }
     }
 
-    for r in references {
+    for (k, r) in references.iter().enumerate() {
+        let style = reference_style(k);
         chart.draw_series(DashedLineSeries::new(
             path_km(&r.trace.points, km).collect::<Vec<_>>(),
             7,
             5,
-            reference,
+            style,
         ))?;
+        // Where each of several began: the vehicle's position when it was made.
+        if let (true, Some(&[x, y])) = (ordered, r.trace.points.first()) {
+            chart.draw_series([Circle::new((x * km, y * km), 3, style.color.filled())])?;
+        }
     }
 
     if let Some(a) = axes.north_deg {
@@ -785,10 +888,6 @@ fn draw_plan(
     Ok(())
 }
 
-/// Best-so-far cost against iteration under `title`, one curve per `(label, B_t)`;
-/// infinite values are left out. `baseline` (the graph baseline's refined time) is drawn
-/// as a dashed horizontal line, the floor the curves are measured against. A run with no
-/// finite value at all says so instead of drawing empty axes.
 /// A 3-D path's depth section (MODEL.md §19): depth (m, down) against the distance along the
 /// path over the ground (km); the floor `Z` and, where the path passes over or under an
 /// obstacle's disc at the time it is there, that obstacle's depth range drawn over the
@@ -839,10 +938,10 @@ fn draw_depth_section(
     chart
         .draw_series(std::iter::once(Rectangle::new(
             [(0.0, bottom), (length, bottom * 1.05)],
-            LAND.filled(),
+            SEA_FLOOR.filled(),
         )))?
         .label(format!("sea floor ({bottom} m)"))
-        .legend(|(x, y)| Rectangle::new([(x, y - 4), (x + 14, y + 4)], LAND.filled()));
+        .legend(|(x, y)| Rectangle::new([(x, y - 4), (x + 14, y + 4)], SEA_FLOOR.filled()));
     // Each obstacle's depth range over the stretches where the path is within its disc.
     let mut labelled = false;
     for o in &scenario.obstacles {
@@ -891,23 +990,59 @@ fn draw_depth_section(
     Ok(())
 }
 
+/// One run's best-so-far curve for [`convergence_svg`].
+#[derive(Debug, Clone)]
+pub struct Curve {
+    pub label: String,
+    /// `[progress, B]`: progress in the figure's [`Progress`] unit.
+    pub points: Vec<[f64; 2]>,
+    /// Where the run converged (its convergence generation), marked with a dot.
+    pub converged: Option<[f64; 2]>,
+}
+
+impl Curve {
+    /// `r`'s curve in its own unit (iterations for a run of `plan`, evaluations for a
+    /// budgeted search) with its convergence marked.
+    pub fn of(label: impl Into<String>, r: &RunResult) -> (Progress, Curve) {
+        let (unit, points) = r.progress_curve();
+        let converged = (r.convergence_record())
+            .filter(|c| c.best_cost_s.is_finite())
+            .map(|c| [unit.of(c), c.best_cost_s]);
+        let curve = Curve {
+            label: label.into(),
+            points,
+            converged,
+        };
+        (unit, curve)
+    }
+}
+
+/// Best-so-far cost against progress under `title`, one [`Curve`] per run; infinite values
+/// are left out. `reference` (what the gap is measured against: the graph baseline's
+/// refined time, or the level set's `T*`, with its name) is drawn as a dashed horizontal
+/// line. A run with no finite value at all says so instead of drawing empty axes.
 pub fn convergence_svg(
     title: &str,
-    curves: &[(String, Vec<f64>)],
-    baseline: Option<f64>,
+    unit: Progress,
+    curves: &[Curve],
+    reference: Option<(&str, f64)>,
 ) -> String {
     let mut svg = String::new();
-    let _ = draw_convergence(title, curves, baseline, &mut svg);
+    let _ = draw_convergence(title, unit, curves, reference, &mut svg);
     svg
 }
 
 fn draw_convergence(
     title: &str,
-    curves: &[(String, Vec<f64>)],
-    baseline: Option<f64>,
+    unit: Progress,
+    curves: &[Curve],
+    reference: Option<(&str, f64)>,
     svg: &mut String,
 ) -> Result<(), Box<dyn std::error::Error>> {
-    let any_finite = curves.iter().any(|c| c.1.iter().any(|x| x.is_finite()));
+    let baseline = reference.map(|r| r.1);
+    let any_finite = curves
+        .iter()
+        .any(|c| c.points.iter().any(|p| p[1].is_finite()));
     if !any_finite {
         let root = SVGBackend::with_string(svg, (800, 500)).into_drawing_area();
         root.fill(&WHITE)?;
@@ -924,7 +1059,7 @@ fn draw_convergence(
     let finite = || {
         curves
             .iter()
-            .flat_map(|c| c.1.iter().copied())
+            .flat_map(|c| c.points.iter().map(|p| p[1]))
             .chain(baseline)
             .filter(|x| x.is_finite())
     };
@@ -932,13 +1067,18 @@ fn draw_convergence(
     // Fitted to where the curves settle: the top is the highest value a tenth of the way
     // into any curve (the first generations' far worse paths leave the plot at its top
     // edge), so that the descent fills the figure rather than its bottom fifth.
-    let settled = |c: &Vec<f64>| {
-        let f: Vec<f64> = c.iter().copied().filter(|x| x.is_finite()).collect();
+    let settled = |c: &Curve| {
+        let f: Vec<f64> = c
+            .points
+            .iter()
+            .map(|p| p[1])
+            .filter(|x| x.is_finite())
+            .collect();
         (!f.is_empty()).then(|| f[(f.len() / 10).min(f.len() - 1)])
     };
     let hi = curves
         .iter()
-        .filter_map(|c| settled(&c.1))
+        .filter_map(settled)
         .chain(baseline.filter(|b| b.is_finite()))
         .fold(f64::NEG_INFINITY, f64::max);
     let (lo, hi) = if lo.is_finite() {
@@ -948,7 +1088,9 @@ fn draw_convergence(
     };
     let pad = 0.05 * (hi - lo);
     let top = hi + pad;
-    let iters = curves.iter().map(|c| c.1.len()).max().unwrap_or(1).max(2) - 1;
+    let right = (curves.iter())
+        .flat_map(|c| c.points.iter().map(|p| p[0]))
+        .fold(1.0, f64::max);
     let root = SVGBackend::with_string(svg, (800, 500)).into_drawing_area();
     root.fill(&WHITE)?;
     let (title, font) = fitted(title.to_string(), 800);
@@ -957,40 +1099,66 @@ fn draw_convergence(
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(70)
-        .build_cartesian_2d(0.0..iters as f64, (lo - pad)..(hi + pad))?;
+        .build_cartesian_2d(0.0..right, (lo - pad)..(hi + pad))?;
     // Enough decimals that neighbouring ticks differ when the curves span a few seconds.
     let decimals = (2.0 - (hi - lo).log10().floor()).clamp(0.0, 4.0) as usize;
     let y_label = move |y: &f64| format!("{y:.decimals$}");
+    let x_desc = match unit {
+        Progress::Iterations => "iteration",
+        Progress::Evaluations => "evaluations (the search's generations, then its polish)",
+    };
     chart
         .configure_mesh()
-        .x_desc("iteration")
+        .x_desc(x_desc)
         .y_desc("travel time (s)")
         .x_label_formatter(&|x| format!("{x:.0}"))
         .y_label_formatter(&y_label)
         .draw()?;
-    for (n, (label, b)) in curves.iter().enumerate() {
-        let colour = scheme_colour(label, n);
-        let finite = b.iter().enumerate().filter(|(_, x)| x.is_finite());
+    for (n, c) in curves.iter().enumerate() {
+        let colour = scheme_colour(&c.label, n);
+        let finite = c.points.iter().filter(|p| p[1].is_finite());
         labelled_line(
             &mut chart,
-            finite.map(|(i, &x)| (i as f64, x.min(top))),
+            finite.map(|p| (p[0], p[1].min(top))),
             colour.stroke_width(2),
-            label,
+            &c.label,
         )?;
+    }
+    let marks: Vec<(RGBColor, [f64; 2])> = (curves.iter().enumerate())
+        .filter_map(|(n, c)| c.converged.map(|p| (scheme_colour(&c.label, n), p)))
+        .collect();
+    if !marks.is_empty() {
+        chart
+            .draw_series(
+                marks
+                    .iter()
+                    .map(|(colour, p)| Circle::new((p[0], p[1].min(top)), 5, colour.filled())),
+            )?
+            .label(match unit {
+                Progress::Iterations => "convergence generation (Eq. 39, MODEL.md §10)",
+                Progress::Evaluations => {
+                    "convergence: the best within the stopping rule's tolerance of its final value"
+                }
+            })
+            .legend(|(x, y)| Circle::new((x + 7, y), 4, BLACK.filled()));
     }
     if let Some(b) = baseline.filter(|b| b.is_finite()) {
         let grey = BASELINE;
-        let dashes = (0..iters.max(1) * 2)
-            .step_by(2)
+        let dash = right / 200.0;
+        let dashes = (0..100)
             .map(|k| {
-                let (a, z) = (k as f64 / 2.0, (k as f64 / 2.0 + 0.5).min(iters as f64));
-                PathElement::new(vec![(a, b), (z, b)], grey.stroke_width(1))
+                let a = 2.0 * k as f64 * dash;
+                PathElement::new(
+                    vec![(a, b), ((a + dash).min(right), b)],
+                    grey.stroke_width(1),
+                )
             })
             .collect::<Vec<_>>();
         chart
             .draw_series(dashes)?
             .label(format!(
-                "graph baseline, refined ({})",
+                "{} ({})",
+                reference.map_or("reference", |r| r.0),
                 crate::output::hms(b)
             ))
             .legend(move |(x, y)| {
@@ -1335,13 +1503,28 @@ mod tests {
             .collect()
     }
 
+    fn by_iteration(label: &str, best: &[f64]) -> Curve {
+        Curve {
+            label: label.into(),
+            points: (best.iter().enumerate())
+                .map(|(i, &b)| [i as f64, b])
+                .collect(),
+            converged: None,
+        }
+    }
+
     #[test]
     fn a_convergence_axis_fits_where_the_curves_settle() {
         // A first generation far worse than the rest: the axis tops out near where the
         // curve is a tenth of the way in, not at 90,000.
         let mut curve = vec![90_000.0];
         curve.extend((0..40).map(|k| 20_500.0 - 10.0 * k as f64));
-        let svg = convergence_svg("s", &[("GA-ASD".into(), curve)], Some(20_000.0));
+        let svg = convergence_svg(
+            "s",
+            Progress::Iterations,
+            &[by_iteration("GA-ASD", &curve)],
+            Some(("graph baseline, refined", 20_000.0)),
+        );
         let top = numbers(&svg).into_iter().fold(0.0, f64::max);
         assert!((20_400.0..21_000.0).contains(&top), "top tick {top}");
         // The baseline's legend swatch is dashed as its line is: two short segments.
@@ -1472,14 +1655,23 @@ mod tests {
     #[test]
     fn convergence_figures_have_a_title_a_baseline_and_say_when_empty() {
         let inf = f64::INFINITY;
-        let svg = convergence_svg("s: GA-FS", &[("GA-FS".into(), vec![inf, inf, inf])], None);
+        let svg = convergence_svg(
+            "s: GA-FS",
+            Progress::Iterations,
+            &[by_iteration("GA-FS", &[inf, inf, inf])],
+            None,
+        );
         assert!(svg.contains("no feasible candidate") && svg.contains("s: GA-FS"));
         let svg = convergence_svg(
             "s: QPSO",
-            &[("QPSO-ASD".into(), vec![120.0, 110.0, 100.5])],
-            Some(100.0),
+            Progress::Evaluations,
+            &[by_iteration("QPSO-ASD", &[120.0, 110.0, 100.5])],
+            Some(("the level set's T*", 100.0)),
         );
-        assert!(svg.contains("graph baseline, refined (0:01:40)") && svg.contains("s: QPSO"));
+        assert!(svg.contains("level set") && svg.contains("T* (0:01:40)"));
+        // The axis and the reference say what they are, not the graph baseline's name.
+        assert!(svg.contains("evaluations") && svg.contains("s: QPSO"));
+        assert!(!svg.contains("graph baseline"));
     }
 
     #[test]
@@ -1584,5 +1776,91 @@ mod tests {
         let (t, (_, size)) = fitted("y".repeat(400), 900);
         assert!(size == 10.0 && t.ends_with('…'));
         assert!(0.55 * size * t.chars().count() as f64 <= 0.94 * 900.0);
+    }
+
+    /// A straight line from S to D at `depth_m`, timed at 1 cell/s.
+    fn line_at(s: &Scenario, depth_m: f64, label: &str) -> PlotPath {
+        let n = 141;
+        let points: Vec<[f64; 2]> = (0..n)
+            .map(|k| {
+                let f = k as f64 / (n - 1) as f64;
+                std::array::from_fn(|a| s.start[a] + f * (s.goal[a] - s.start[a]))
+            })
+            .collect();
+        let length = (s.goal[0] - s.start[0]).hypot(s.goal[1] - s.start[1]);
+        PlotPath {
+            label: label.into(),
+            trace: PathTrace {
+                points,
+                depths_m: Some(vec![depth_m; n]),
+                times_s: Some((0..n).map(|k| k as f64 * length / (n - 1) as f64).collect()),
+                evaluation: crate::Evaluation {
+                    cost_s: length,
+                    travel_time_s: Some(length),
+                    failure: None,
+                },
+            },
+        }
+    }
+
+    #[test]
+    fn a_3d_map_marks_the_discs_a_path_passes_over_or_under_and_the_floor_is_not_their_colour() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let s = Scenario::load(&root.join("scenarios/deep-route.toml")).unwrap();
+        // deep-route's obstacles hold at 0-150 m (on the line at 45, 45) and 380-500 m (at
+        // 62, 62): a line at 200 m passes under the first and over the second.
+        let path = line_at(&s, 200.0, "at 200 m");
+        let labels = depth_crossings(&s, std::slice::from_ref(&path));
+        assert_eq!(
+            labels,
+            vec![
+                Some("0-150 m; the path under it at 200-200 m".to_string()),
+                Some("380-500 m; the path over it at 200-200 m".to_string())
+            ]
+        );
+        let svg = plan_svg(&s, &[path]);
+        assert!(svg.contains("the path under it at 200-200 m"), "not drawn");
+        assert!(svg.contains("dashed: an obstacle a path passes over or under"));
+        // In 2-D every disc holds at every depth: nothing to mark.
+        let mut flat = s.clone();
+        flat.depth = None;
+        assert!(
+            depth_crossings(&flat, &[line_at(&s, 200.0, "x")])
+                .iter()
+                .all(Option::is_none)
+        );
+        // The depth section's floor is slate, not the sand of land that was nearly the
+        // obstacles' depth ranges' colour.
+        let trace = line_at(&s, 200.0, "x").trace;
+        let section = depth_section_svg(&s, &trace, "x");
+        let hex = |c: RGBColor| format!("#{:02X}{:02X}{:02X}", c.0, c.1, c.2);
+        assert!(
+            section.to_uppercase().contains(&hex(SEA_FLOOR)),
+            "no slate floor"
+        );
+        assert!(!section.to_uppercase().contains(&hex(LAND)));
+    }
+
+    #[test]
+    fn several_references_each_get_their_own_colour_and_a_dot_where_they_begin() {
+        let s = crate::testkit::open_scenario(4);
+        let plans: Vec<PlotPath> = (0..3).map(|k| line_at(&s, 0.0, &format!("p{k}"))).collect();
+        let refs: Vec<&PlotPath> = plans.iter().collect();
+        let svg = plan_svg_with_references(&s, &[], &refs, Some("the plans"));
+        let hex = |c: RGBColor| format!("#{:02X}{:02X}{:02X}", c.0, c.1, c.2);
+        let up = svg.to_uppercase();
+        for f in [0.0, 0.5, 1.0] {
+            assert!(
+                up.contains(&hex(order_colour(f))),
+                "plan at {f} not in its colour"
+            );
+        }
+        assert!(
+            !up.contains(&hex(BASELINE)),
+            "a mission's plans are not grey"
+        );
+        // One reference stays the grey baseline.
+        let one = plan_svg_with_references(&s, &[], &refs[..1], None);
+        assert!(one.to_uppercase().contains(&hex(BASELINE)));
     }
 }

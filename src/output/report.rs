@@ -64,7 +64,7 @@ pub fn plan_artifacts(
             trace: b.refined.trace.clone(),
         }),
     };
-    let curves = [(paths[0].label.clone(), result.best_curve())];
+    let (unit, curve) = crate::output::plot::Curve::of(paths[0].label.clone(), result);
     let files: Vec<Artifact> = vec![
         Artifact::json("result.json", file),
         Artifact::new("path.csv", path_csv(file)),
@@ -80,10 +80,11 @@ pub fn plan_artifacts(
                     scenario.name,
                     result.settings.label()
                 ),
-                &curves,
+                unit,
+                &[curve],
                 exact
-                    .map(|x| x.fine.time_s)
-                    .or(baseline.map(|b| b.refined_time_s())),
+                    .map(|x| ("the level set's T*, the least time", x.fine.time_s))
+                    .or(baseline.map(|b| ("graph baseline, refined", b.refined_time_s()))),
             ),
         ),
     ]

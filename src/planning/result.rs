@@ -67,7 +67,12 @@ pub struct PlanResult {
     pub control_points_cells: Vec<Vec<f64>>,
     pub path: Vec<PathPointRecord>,
     pub history: Vec<HistoryRecord>,
+    /// The record of `history` at which the run converged (see
+    /// `RunResult::convergence_generation`: a search's counts its generations, then its
+    /// polish's steps), and the evaluations spent by then.
     pub convergence_generation: usize,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub convergence_evaluations: Option<u64>,
     pub stopped_early: bool,
     pub evaluations: u64,
     pub wall_s: f64,
@@ -168,6 +173,7 @@ impl PlanResult {
                 })
                 .collect(),
             convergence_generation: r.convergence_generation,
+            convergence_evaluations: r.convergence_record().map(|c| c.evaluations),
             stopped_early: r.stopped_early,
             evaluations: r.evaluations,
             wall_s: r.wall_s,

@@ -13,7 +13,7 @@ use crate::model::scenario::ScenarioId;
 use crate::model::schemes::Scheme;
 use crate::output::Artifact;
 use crate::output::hms;
-use crate::output::plot::{PlotPath, convergence_svg, plan_svg, plan_svg_with_reference};
+use crate::output::plot::{Curve, PlotPath, convergence_svg, plan_svg, plan_svg_with_reference};
 use crate::output::report::GraphResultFile;
 use crate::planning::graph::{Baseline, Gap, Reference};
 use crate::planning::levelset::Optimum;
@@ -250,6 +250,7 @@ impl Comparison {
             let name = algorithm.name();
             let mut paths = Vec::new();
             let mut curves = Vec::new();
+            let mut unit = crate::planning::opt::Progress::Iterations;
             for (r, trace) in results {
                 let label = r.settings.label();
                 if dynamic {
@@ -271,7 +272,9 @@ impl Comparison {
                     label: timed,
                     trace: trace.clone(),
                 });
-                curves.push((label, r.best_curve()));
+                let (u, curve) = Curve::of(label, r);
+                unit = u;
+                curves.push(curve);
             }
             // The baseline as on every map: the dashed grey reference.
             let reference = self.baseline.as_ref().map(|b| PlotPath {
@@ -290,8 +293,10 @@ impl Comparison {
                         scenario.name,
                         name.to_uppercase()
                     ),
+                    unit,
                     &curves,
-                    self.baseline.as_ref().map(|b| b.refined_time_s()),
+                    (self.baseline.as_ref())
+                        .map(|b| ("graph baseline, refined", b.refined_time_s())),
                 ),
             ));
         }

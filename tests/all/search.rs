@@ -360,3 +360,27 @@ fn against_an_obstacle_the_cmaes_polish_goes_on_where_lbfgs_stops() {
     assert_eq!(again.best.cost_s, b);
     assert_eq!(again.genes, both.genes);
 }
+
+#[test]
+fn a_search_converges_where_its_best_reached_the_final_value_not_at_its_end() {
+    // Before the fix every search reported its last generation, wherever it had converged
+    // (four NorKyst plans all said 167), because the end polish always improves a little.
+    let s = small();
+    let set = settings("qpso", Scheme::Asd { per_annulus: 1 }, 3000);
+    let r = run(&s, &set);
+    let st = r.search.as_ref().unwrap();
+    let (t, h) = (r.convergence_generation, &r.history);
+    let last = h.last().unwrap().best_cost_s;
+    let tol = set.base.stop_rule.tol * last;
+    assert!(h[t].best_cost_s <= last + tol, "{t}: {}", h[t].best_cost_s);
+    assert!(
+        t == 0 || h[t - 1].best_cost_s > last + tol,
+        "{t} is not the first"
+    );
+    assert_eq!(r.convergence_record().map(|c| c.iteration), Some(t));
+    // The figure's axis is the summary's: evaluations for a search, to its total.
+    let (unit, curve) = r.progress_curve();
+    assert_eq!(unit, asdplan::planning::opt::Progress::Evaluations);
+    assert_eq!(curve.last().unwrap()[0], r.evaluations as f64);
+    assert!(h.len() > st.generations, "the polish recorded its steps");
+}

@@ -205,7 +205,10 @@ pub struct RunResult {
     pub best: Evaluation,
     pub history: Vec<IterationRecord>,
     /// The iteration at which the stopping rule stopped (or would have stopped) the run;
-    /// `g` when it never fired.
+    /// `g` when it never fired. For a budgeted search ([`search`]), whose islands restart
+    /// and whose polish improves after the last generation, the first record of `history`
+    /// (generations, then the polish's steps) whose best is within the rule's tolerance of
+    /// the final best: see [`settled`].
     pub convergence_generation: usize,
     /// Whether the run ended early (stopping rule or observer).
     pub stopped_early: bool,
@@ -228,6 +231,57 @@ impl RunResult {
     pub fn best_curve(&self) -> Vec<f64> {
         self.history.iter().map(|r| r.best_cost_s).collect()
     }
+
+    /// The record of the convergence generation (`history[t].iteration == t`); `None`
+    /// when the run recorded none.
+    pub fn convergence_record(&self) -> Option<&IterationRecord> {
+        self.history.get(self.convergence_generation)
+    }
+
+    /// `B_t` against the run's progress in the unit its summary counts: iterations for a
+    /// run of [`plan`] (the paper's generations), evaluations for a budgeted search, whose
+    /// islands run side by side and whose polish steps cost a varying number each.
+    pub fn progress_curve(&self) -> (Progress, Vec<[f64; 2]>) {
+        let unit = if self.search.is_some() {
+            Progress::Evaluations
+        } else {
+            Progress::Iterations
+        };
+        let points = (self.history.iter())
+            .map(|r| [unit.of(r), r.best_cost_s])
+            .collect();
+        (unit, points)
+    }
+}
+
+/// What a convergence curve's horizontal axis counts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Progress {
+    Iterations,
+    Evaluations,
+}
+
+impl Progress {
+    /// Where `r` lies along this axis.
+    pub fn of(self, r: &IterationRecord) -> f64 {
+        match self {
+            Progress::Iterations => r.iteration as f64,
+            Progress::Evaluations => r.evaluations as f64,
+        }
+    }
+}
+
+/// The first record whose best cost is within `tol` (relative) of the last record's: when
+/// the run had, to that tolerance, found what it ended with. `None` when the last best is
+/// not finite or there is no record.
+pub fn settled(history: &[IterationRecord], tol: f64) -> Option<&IterationRecord> {
+    let last = history.last()?.best_cost_s;
+    if !last.is_finite() {
+        return None;
+    }
+    history
+        .iter()
+        .find(|r| r.best_cost_s <= last + tol * last.abs())
 }
 
 /// One planner run in progress: its solver and everything the driver records about it.
@@ -537,5 +591,30 @@ mod tests {
         let inf = f64::INFINITY;
         let b = [inf, inf, inf, inf, 5.0, 5.0];
         assert_eq!(r2.criterion(&b), None);
+    }
+
+    fn record(iteration: usize, best_cost_s: f64) -> IterationRecord {
+        IterationRecord {
+            iteration,
+            best_cost_s,
+            mean_feasible_cost_s: None,
+            feasible: 1,
+            evaluations: 10 * (iteration as u64 + 1),
+            wall_s: 0.0,
+        }
+    }
+
+    #[test]
+    fn a_run_settles_at_the_first_record_within_the_tolerance_of_its_last() {
+        let h: Vec<IterationRecord> = [f64::INFINITY, 120.0, 100.00005, 100.00001, 100.0]
+            .iter()
+            .enumerate()
+            .map(|(i, &b)| record(i, b))
+            .collect();
+        // 1e-6 of 100 is 1e-4: 100.00005 is within it, 120 is not.
+        assert_eq!(settled(&h, 1e-6).map(|r| r.iteration), Some(2));
+        assert_eq!(settled(&h, 0.0).map(|r| r.iteration), Some(4));
+        assert_eq!(settled(&h[..1], 1e-6).map(|r| r.iteration), None);
+        assert!(settled(&[], 1e-6).is_none());
     }
 }

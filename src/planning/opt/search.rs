@@ -230,7 +230,6 @@ pub fn search(
         polish_iterations: 0,
     };
     let mut evaluations = 0u64;
-    let mut last_improvement = 0;
     let mut points = Vec::new();
     let mut evals = Vec::new();
     let mut stopped = false;
@@ -279,7 +278,6 @@ pub fn search(
             if better(&run.best, &best) {
                 best = run.best;
                 best_genes.copy_from_slice(&run.best_genes);
-                last_improvement = stats.generations;
             }
             offset += rho;
         }
@@ -327,7 +325,6 @@ pub fn search(
                 if better(&found.0, &best) {
                     best = found.0;
                     best_genes.copy_from_slice(&found.1);
-                    last_improvement = stats.generations;
                 }
             }
             if found.0.cost_s.is_finite() {
@@ -417,7 +414,6 @@ pub fn search(
             if better(&p.best, &best) {
                 best = p.best;
                 best_genes = p.genes;
-                last_improvement = stats.generations;
             }
         }
     }
@@ -438,6 +434,9 @@ pub fn search(
         .collect();
     let mut best_points = vec![0.0; n];
     enc.to_points(&best_genes, &mut best_points);
+    // The last generation is no convergence: the polish after it improves the best.
+    let convergence_generation = super::settled(&history, s.base.stop_rule.tol)
+        .map_or(history.len().saturating_sub(1), |r| r.iteration);
     let wall_s = started.elapsed().as_secs_f64();
     Ok(RunResult {
         settings: s.base.clone(),
@@ -445,7 +444,7 @@ pub fn search(
         best_points,
         best,
         history,
-        convergence_generation: last_improvement,
+        convergence_generation,
         stopped_early: stopped,
         evaluations,
         wall_s,
