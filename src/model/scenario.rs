@@ -489,8 +489,9 @@ impl Scenario {
         use sha2::{Digest, Sha256};
         let mut s = RawScenario::from_toml(text, path)?.validate_with(path, frames)?;
         // S and D at sea: checked on the scenario whole (its current read), after the rest.
-        for (key, p) in [("mission.start", s.start), ("mission.goal", s.goal)] {
-            if let Some((expected, got)) = crate::model::water::refusal(&s, p) {
+        let (zs, zg) = s.depth.map_or((0.0, 0.0), |d| (d.start_m, d.goal_m));
+        for (key, p, z) in [("mission.start", s.start, zs), ("mission.goal", s.goal, zg)] {
+            if let Some((expected, got)) = crate::model::water::refusal(&s, p, z) {
                 return Err(Validator { path }.invalid(key, expected, got));
             }
         }

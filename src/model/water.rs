@@ -19,6 +19,11 @@ const RING_STEP: f64 = 0.25;
 /// The point at sea nearest to `p` within the domain, to a quarter cell: the first point
 /// found on rings of growing radius about `p`; `None` when the domain holds none.
 pub fn nearest_sea(field: &dyn CurrentField, d: &Domain, p: [f64; 2]) -> Option<[f64; 2]> {
+    nearest_where(d, p, |q| at_sea(field, q))
+}
+
+/// The nearest point of the domain to `p` where `wet` holds, as [`nearest_sea`] searches.
+fn nearest_where(d: &Domain, p: [f64; 2], wet: impl Fn([f64; 2]) -> bool) -> Option<[f64; 2]> {
     let reach = d.width.hypot(d.height);
     let rings = (reach / RING_STEP).ceil() as usize;
     (1..=rings).find_map(|k| {
@@ -27,7 +32,7 @@ pub fn nearest_sea(field: &dyn CurrentField, d: &Domain, p: [f64; 2]) -> Option<
         (0..n).find_map(|a| {
             let th = 2.0 * std::f64::consts::PI * a as f64 / n as f64;
             let q = [p[0] + r * th.cos(), p[1] + r * th.sin()];
-            (d.contains(q) && at_sea(field, q)).then_some(q)
+            (d.contains(q) && wet(q)).then_some(q)
         })
     })
 }
@@ -41,13 +46,32 @@ pub fn describe(s: &Scenario, p: [f64; 2]) -> String {
     }
 }
 
-/// Why `p` (S or D) cannot be used, `(expected, got)`, when it lies on land or outside the
-/// grid's coverage: with the nearest point at sea. `None` at sea, without a grid, and in
-/// 3-D (where a start may lie below the surface's land mask or above the floor).
-pub fn refusal(s: &Scenario, p: [f64; 2]) -> Option<(String, String)> {
+/// Why `p` (S or D, at depth `z_m` in 3-D) cannot be used, `(expected, got)`, when it lies
+/// on land or outside the grid's coverage, or in 3-D where a level that brackets its depth
+/// is land there (or it lies below the deepest level): with the nearest point at sea (at
+/// the same depth in 3-D). `None` at sea and without a grid.
+pub fn refusal(s: &Scenario, p: [f64; 2], z_m: f64) -> Option<(String, String)> {
     s.current.grid.as_ref()?;
     if s.depth.is_some() {
-        return None;
+        let levels = s.current.levels.as_ref()?;
+        if !levels.is_land(p, z_m) {
+            return None;
+        }
+        let nearest = nearest_where(&s.domain, p, |q| !levels.is_land(q, z_m)).map_or_else(
+            || format!("; no point of the domain is at sea at {z_m} m"),
+            |q| {
+                format!(
+                    "; the nearest point at sea at {z_m} m is {}",
+                    describe(s, q)
+                )
+            },
+        );
+        return Some((
+            "a point at sea at its depth (there the current is undefined: land at a level \
+             about that depth, or below the deepest level, MODEL.md §15 and §19)"
+                .into(),
+            format!("{} at {z_m} m{nearest}", describe(s, p)),
+        ));
     }
     let field = s.current.field();
     if at_sea(field.as_ref(), p) {

@@ -589,9 +589,31 @@ fn a_z_level_grid_is_linear_between_its_levels_and_stops_at_the_floor() {
         assert!(e.feasible(), "z {z}: {e:?}");
         assert!(close(e.cost_s, want, 1e-9), "z {z}: {} vs {want}", e.cost_s);
     }
-    // At 300 m the 400 m level is land from 60 km east: a path there meets the floor.
-    let e = eval(&zlevel(300.0, 70.0), &level_path(&zlevel(300.0, 70.0)));
+    // At 300 m the 400 m level is land from 60 km east: a path that dives there from S
+    // and D at 150 m (water to 75 km) meets the floor.
+    let s = zlevel(150.0, 70.0);
+    let mut dive = level_path(&s);
+    for z in dive.iter_mut().skip(2).step_by(3) {
+        *z = 300.0;
+    }
+    let e = eval(&s, &dive);
     assert_eq!((e.failure, e.travel_time_s), (Some(Failure::Land), None));
+    // S or D itself there is refused when the scenario is read, naming the key, the depth
+    // and the nearest point at sea at that depth (exit 2 at the CLI).
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/grids");
+    let text = std::fs::read_to_string(data.join("zlevel.toml"))
+        .unwrap()
+        .replace("goal_depth_m = 150.0", "goal_depth_m = 300.0")
+        .replace("goal = [50.0, 50.0]", "goal = [70.0, 50.0]");
+    let e = Scenario::from_toml(&text, &data.join("zlevel-test.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("mission.goal")
+            && e.contains("[70.00, 50.00] cells")
+            && e.contains("at 300 m; the nearest point at sea at 300 m is [55.00, "),
+        "{e}"
+    );
     // At 150 m it passes (both bracketing levels are water to 80 km).
     assert!(eval(&zlevel(150.0, 70.0), &level_path(&zlevel(150.0, 70.0))).feasible());
 }
@@ -809,7 +831,8 @@ fn an_s_coordinate_grid_is_resampled_onto_depths_and_keeps_its_floor() {
     let paths = dir.path().join("p.json");
     // S, D and the control points on one level line at depth z (S's and D's depths are
     // the scenario's: a copy per depth).
-    let level = |y: f64, z: f64| {
+    // S and D at `z`, the control points at `zc`.
+    let run = |y: f64, z: f64, zc: f64| {
         let s = dir.path().join(format!("s{y}-{z}.toml"));
         let text = std::fs::read_to_string(&toml).unwrap();
         let text = text
@@ -824,10 +847,13 @@ fn an_s_coordinate_grid_is_resampled_onto_depths_and_keeps_its_floor() {
         std::fs::write(&s, text).unwrap();
         std::fs::write(
             &paths,
-            format!("{{\"paths\": [[[9.2, {y}, {z}], [16.4, {y}, {z}], [23.6, {y}, {z}], [30.8, {y}, {z}]]]}}"),
+            format!("{{\"paths\": [[[9.2, {y}, {zc}], [16.4, {y}, {zc}], [23.6, {y}, {zc}], [30.8, {y}, {zc}]]]}}"),
         )
         .unwrap();
-        let o = crate::asdplan(&["eval", s.to_str().unwrap(), paths.to_str().unwrap()]);
+        crate::asdplan(&["eval", s.to_str().unwrap(), paths.to_str().unwrap()])
+    };
+    let level = |y: f64, z: f64, zc: f64| {
+        let o = run(y, z, zc);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
         v["results"][0].clone()
@@ -837,7 +863,7 @@ fn an_s_coordinate_grid_is_resampled_onto_depths_and_keeps_its_floor() {
     for (y, z) in [(26.0, 50.0), (26.0, 100.0), (26.0, 200.0), (6.0, 90.0)] {
         let (u, w) = (0.6 - 0.002 * z, 0.3 - 0.001 * z);
         let want = 36_000.0 / (u + (1.5f64 * 1.5 - w * w).sqrt());
-        let r = level(y, z);
+        let r = level(y, z, z);
         let got = r["cost_s"].as_f64().unwrap_or(f64::NAN);
         assert!(
             (got - want).abs() < 1e-9 * want,
@@ -845,8 +871,16 @@ fn an_s_coordinate_grid_is_resampled_onto_depths_and_keeps_its_floor() {
         );
     }
     // At 110 m in the south the floor is met: it rounds up to the fixed depth above the
-    // nodes' own deepest levels (100 m, the deepest node's second level).
-    assert_eq!(level(6.0, 110.0)["reason"], "land");
+    // nodes' own deepest levels (100 m, the deepest node's second level). A path diving
+    // there from S and D at 90 m fails by land; S itself there is refused, exit 2.
+    assert_eq!(level(6.0, 90.0, 110.0)["reason"], "land");
+    let o = run(6.0, 110.0, 110.0);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("mission.start") && err.contains("[2.00, 6.00] cells at 110 m"),
+        "{err}"
+    );
     // An s-coordinate without its bathymetry is named, exit 2.
     let bad = dir.path().join("bad.toml");
     let nc = toml.with_file_name("bad/croco_s_no_h.nc");
