@@ -36,10 +36,16 @@ pub enum ScenarioError {
         expected: String,
         got: String,
     },
-    /// A `[current.grid]` that cannot be used; `key` is a scenario key or a NetCDF variable.
-    #[error("{}: {cause}", path.display())]
+    /// A `[current.grid]` that cannot be used; `key` is a scenario key or a NetCDF variable
+    /// of `files`, the grid files it reads (named, since a variable is in one of them).
+    #[error(
+        "{}: reading {}: {cause}",
+        path.display(),
+        files.iter().map(|f| f.display().to_string()).collect::<Vec<_>>().join(", ")
+    )]
     Grid {
         path: PathBuf,
+        files: Vec<PathBuf>,
         cause: crate::model::field::netcdf::GridError,
     },
 }
@@ -847,8 +853,10 @@ impl RawScenario {
                     }
                 }),
             };
+            let files = request.files.clone();
             let grid_error = |cause| ScenarioError::Grid {
                 path: path.to_owned(),
+                files: files.clone(),
                 cause,
             };
             // A 3-D scenario reads every level (MODEL.md §19) and every frame.

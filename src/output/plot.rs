@@ -242,6 +242,16 @@ fn circle(c: [f64; 2], r: f64, km: f64) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// `svg` as drawn; where plotters failed part-way (drawing into a String has no I/O to
+/// fail, so only a degenerate range or an unmeasurable font), the partial figure is kept
+/// rather than failing the run, and said on stderr.
+fn whole(figure: &str, svg: String, drawn: Drawn) -> String {
+    if let Err(e) = drawn {
+        eprintln!("asdplan: warning: the {figure} figure could not be drawn whole: {e}");
+    }
+    svg
+}
+
 type Chart<'a, 'b> = ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 type Drawn = Result<(), Box<dyn std::error::Error>>;
 
@@ -313,10 +323,8 @@ pub fn plan_svg_with_references(
     grey_label: Option<&str>,
 ) -> String {
     let mut svg = String::new();
-    // Drawing into a String cannot fail for I/O reasons; a plotting error leaves a partial
-    // figure rather than failing the run.
-    let _ = draw_plan(scenario, paths, references, grey_label, None, &mut svg);
-    svg
+    let r = draw_plan(scenario, paths, references, grey_label, None, &mut svg);
+    whole("plan", svg, r)
 }
 
 /// The level set's reachable fronts at several times (MODEL.md §18), as segments in cells.
@@ -336,8 +344,8 @@ pub fn plan_svg_with_fronts(
     fronts: &Fronts,
 ) -> String {
     let mut svg = String::new();
-    let _ = draw_plan(scenario, paths, references, None, Some(fronts), &mut svg);
-    svg
+    let r = draw_plan(scenario, paths, references, None, Some(fronts), &mut svg);
+    whole("level-set plan", svg, r)
 }
 
 /// What a plan figure's axes are: east/north in MODEL.md's frame (and §15's about
@@ -895,7 +903,8 @@ fn draw_plan(
 pub fn depth_section_svg(scenario: &Scenario, trace: &PathTrace, label: &str) -> String {
     let mut svg = String::new();
     if let (Some(depth), Some(z)) = (&scenario.depth, &trace.depths_m) {
-        let _ = draw_depth_section(scenario, depth, trace, z, label, &mut svg);
+        let r = draw_depth_section(scenario, depth, trace, z, label, &mut svg);
+        return whole("depth section", svg, r);
     }
     svg
 }
@@ -1028,8 +1037,8 @@ pub fn convergence_svg(
     reference: Option<(&str, f64)>,
 ) -> String {
     let mut svg = String::new();
-    let _ = draw_convergence(title, unit, curves, reference, &mut svg);
-    svg
+    let r = draw_convergence(title, unit, curves, reference, &mut svg);
+    whole("convergence", svg, r)
 }
 
 fn draw_convergence(
@@ -1176,8 +1185,8 @@ fn draw_convergence(
 /// max) and every run as a dot. `groups` are `(label, best costs)`.
 pub fn fitness_svg(study: &Study, groups: &[(String, Vec<f64>)]) -> String {
     let mut svg = String::new();
-    let _ = draw_fitness(study, groups, &mut svg);
-    svg
+    let r = draw_fitness(study, groups, &mut svg);
+    whole("fitness", svg, r)
 }
 
 fn quantile(sorted: &[f64], q: f64) -> f64 {
@@ -1271,8 +1280,8 @@ fn draw_fitness(
 /// early keeps its last value.
 pub fn study_convergence_svg(study: &Study, groups: &[(String, Vec<Vec<f64>>)]) -> String {
     let mut svg = String::new();
-    let _ = draw_study_convergence(study, groups, &mut svg);
-    svg
+    let r = draw_study_convergence(study, groups, &mut svg);
+    whole("study convergence", svg, r)
 }
 
 /// What a study's figures say besides their runs: the scenario, the graph baseline's

@@ -124,11 +124,39 @@ fn apply(text: &str, e: &Edit) -> String {
     lines.join("\n")
 }
 
-/// Evaluates the straight path of a scenario that parsed (the path every run starts from).
-fn evaluate_straight(s: &Scenario) {
+/// Evaluates the straight path of a scenario that parsed (the path every run starts from):
+/// the evaluator takes it, and its verdict is whole (a feasible path has a finite time and
+/// cost, an infeasible one an infinite cost; no NaN anywhere).
+fn evaluate_straight(s: &Scenario) -> Result<(), TestCaseError> {
     let mut ev = CpuEvaluator::new(s);
     let mut out = [Evaluation::UNEVALUATED];
-    let _ = ev.evaluate(&straight_control_points(s), &mut out);
+    let r = ev.evaluate(&straight_control_points(s), &mut out);
+    prop_assert!(
+        r.is_ok(),
+        "a parsed scenario's straight path is refused: {r:?}"
+    );
+    let e = out[0];
+    prop_assert!(!e.cost_s.is_nan(), "{e:?}");
+    prop_assert!(e.travel_time_s.is_none_or(|t| t >= 0.0), "{e:?}");
+    if e.feasible() {
+        prop_assert!(
+            e.cost_s.is_finite() && e.travel_time_s == Some(e.cost_s),
+            "{e:?}"
+        );
+    } else {
+        prop_assert!(e.cost_s.is_infinite(), "{e:?}");
+    }
+    Ok(())
+}
+
+/// A parser's refusal: a message that names the file it read, as every input error must.
+fn refused_by_name(message: &str, file: &Path) -> Result<(), TestCaseError> {
+    let name = file.file_name().unwrap().to_string_lossy();
+    prop_assert!(
+        message.contains(name.as_ref()),
+        "the error does not name {name}: {message}"
+    );
+    Ok(())
 }
 
 proptest! {
@@ -141,8 +169,9 @@ proptest! {
         let text = std::fs::read_to_string(&path).unwrap();
         let mutant = edits.iter().fold(text, |t, e| apply(&t, e));
         // Parsed beside the original, so a relative grid file still resolves.
-        if let Ok(s) = Scenario::from_toml(&mutant, &path) {
-            evaluate_straight(&s);
+        match Scenario::from_toml(&mutant, &path) {
+            Ok(s) => evaluate_straight(&s)?,
+            Err(e) => refused_by_name(&e.to_string(), &path)?,
         }
     }
 
@@ -164,12 +193,21 @@ proptest! {
         let dir = tempdir();
         let nc = dir.join(original.file_name().unwrap());
         std::fs::write(&nc, &bytes).unwrap();
-        let _ = netcdf::inspect(&nc, 0);
-        let toml = std::fs::read_to_string(original.with_extension("toml")).unwrap();
-        if let Ok(s) = Scenario::from_toml(&toml, &dir.join("mutant.toml")) {
-            evaluate_straight(&s);
+        // The library's refusal names what it could not read (the CLI adds the file, and
+        // a scenario's error names it: below).
+        if let Err(e) = netcdf::inspect(&nc, 0) {
+            prop_assert!(!e.key.is_empty() && !e.message.is_empty(), "{e:?}");
         }
+        let toml = std::fs::read_to_string(original.with_extension("toml")).unwrap();
+        let read = Scenario::from_toml(&toml, &dir.join("mutant.toml"));
         std::fs::remove_dir_all(&dir).unwrap();
+        match read {
+            Ok(s) => evaluate_straight(&s)?,
+            // The scenario text is fine: what the mutated file makes of it is refused,
+            // naming the grid file (unreadable) or the scenario's key (S on what became
+            // land), each under the scenario's own name.
+            Err(e) => refused_by_name(&e.to_string(), &dir.join("mutant.toml"))?,
+        }
     }
 }
 
@@ -211,4 +249,48 @@ fn the_mutations_reach_validation() {
         .to_string();
     assert!(err.contains("current.grid.file"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The properties above check both sides only if both occur: a fixed set of mutants of
+/// each kind must hold parsers that accept and parsers that refuse (with no mutant parsing,
+/// `mutated_scenarios_parse_or_fail_cleanly` would test the refusals alone).
+#[test]
+fn the_mutants_both_parse_and_fail() {
+    let path = root().join(SCENARIOS[1]);
+    let text = std::fs::read_to_string(&path).unwrap();
+    let (mut parsed, mut refused) = (0, 0);
+    for k in 0..TOKENS.len() {
+        // Each token in place of each of the first few values, one edit a mutant.
+        for line in 0..6 {
+            let mutant = apply(&text, &Edit::Value(line, k));
+            match Scenario::from_toml(&mutant, &path) {
+                Ok(_) => parsed += 1,
+                Err(_) => refused += 1,
+            }
+        }
+    }
+    assert!(
+        parsed > 0 && refused > 0,
+        "parsed {parsed}, refused {refused}"
+    );
+}
+
+/// A scenario whose grid file is cut short names that file, not only the scenario (it said
+/// "mutant.toml: variable `vo`: cannot be read", leaving the user to guess which file).
+#[test]
+fn a_truncated_grid_file_is_named_in_the_scenarios_error() {
+    let original = root().join(GRIDS[0]);
+    let bytes = std::fs::read(&original).unwrap();
+    let dir = tempdir();
+    let nc = dir.join(original.file_name().unwrap());
+    std::fs::write(&nc, &bytes[..bytes.len() * 8 / 10]).unwrap();
+    let toml = std::fs::read_to_string(original.with_extension("toml")).unwrap();
+    let e = Scenario::from_toml(&toml, &dir.join("cut.toml"))
+        .unwrap_err()
+        .to_string();
+    std::fs::remove_dir_all(&dir).unwrap();
+    assert!(
+        e.contains("cut.toml") && e.contains(&format!("reading {}", nc.display())),
+        "{e}"
+    );
 }

@@ -335,7 +335,7 @@ fn against_an_obstacle_the_cmaes_polish_goes_on_where_lbfgs_stops() {
         &start.best_genes,
         start.best,
         budget,
-        &mut |_, _| {},
+        &mut |_, _| std::ops::ControlFlow::Continue(()),
     )
     .unwrap();
     let mut refined = || {
@@ -346,7 +346,7 @@ fn against_an_obstacle_the_cmaes_polish_goes_on_where_lbfgs_stops() {
             start.best,
             budget,
             11,
-            &mut |_, _| {},
+            &mut |_, _| std::ops::ControlFlow::Continue(()),
         )
         .unwrap()
     };
@@ -383,4 +383,36 @@ fn a_search_converges_where_its_best_reached_the_final_value_not_at_its_end() {
     assert_eq!(unit, asdplan::planning::opt::Progress::Evaluations);
     assert_eq!(curve.last().unwrap()[0], r.evaluations as f64);
     assert!(h.len() > st.generations, "the polish recorded its steps");
+}
+
+/// Stops a run at its `at`-th record.
+struct StopAt(usize);
+
+impl asdplan::planning::opt::Observer for StopAt {
+    fn on_iteration(&mut self, r: &IterationRecord) -> std::ops::ControlFlow<()> {
+        if r.iteration >= self.0 {
+            std::ops::ControlFlow::Break(())
+        } else {
+            std::ops::ControlFlow::Continue(())
+        }
+    }
+}
+
+#[test]
+fn an_observers_stop_during_the_end_polish_stops_it() {
+    // Before, the polish's records ignored the observer's Break and polished on.
+    let s = small();
+    let set = settings("qpso", Scheme::Asd { per_annulus: 1 }, 3000);
+    let whole = run(&s, &set);
+    let generations = whole.search.as_ref().unwrap().generations;
+    assert!(whole.history.len() > generations + 2, "no polish to stop");
+    let mut ev = CpuEvaluator::new(&s);
+    let stopped = search(&s, &set, &mut ev, &mut StopAt(generations + 1)).unwrap();
+    assert!(stopped.stopped_early);
+    assert_eq!(
+        stopped.history.len(),
+        generations + 2,
+        "records past the stop"
+    );
+    assert!(stopped.evaluations < whole.evaluations);
 }

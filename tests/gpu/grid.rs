@@ -3,8 +3,8 @@
 
 use asdplan::evaluation::cpu::{CpuEvaluator, margins};
 
-use crate::gpu;
 use crate::grids::{CURVILINEAR, FIXTURES, evaluate, load};
+use crate::{COST_RTOL, gpu};
 
 /// The gridded fixtures (lon/lat, HYCOM-like, projected, mapped, curvilinear, C-grid;
 /// time-varying, with land): the GPU agrees with the CPU on every path (MODEL.md §12 and
@@ -16,22 +16,30 @@ pub fn gpu_agrees_with_cpu_on_every_fixture() {
         let cpu_ev = CpuEvaluator::new(&s);
         let cpu = evaluate(&mut CpuEvaluator::new(&s), &cps, n);
         let gpu = evaluate(&mut g, &cps, n);
-        let m2 = 2 * s.path.control_points;
+        // Each path's control points: 2 or 3 coordinates each (z-level fixtures are 3-D).
+        let per = s.dims() * s.path.control_points;
+        let mut excused = 0;
         for i in 0..n {
             let (c, q) = (cpu[i], gpu[i]);
             let agree = c.failure == q.failure
                 && match (c.travel_time_s, q.travel_time_s) {
-                    (Some(a), Some(b)) => (a - b).abs() <= 1e-4 * a,
+                    (Some(a), Some(b)) => (a - b).abs() <= COST_RTOL * a,
                     (None, None) => true,
                     _ => false,
                 };
             if !agree {
-                let mg = margins(cpu_ev.context(), &cps[i * m2..(i + 1) * m2]);
+                let mg = margins(cpu_ev.context(), &cps[i * per..(i + 1) * per]);
                 assert!(
                     mg.near_a_limit(),
                     "{name} path {i}: cpu {c:?} gpu {q:?} {mg:?}"
                 );
+                excused += 1;
             }
         }
+        // §12 excuses paths near a limit, not a fixture's worth of them.
+        assert!(
+            excused * 50 <= n,
+            "{name}: {excused} of {n} paths excused, above 2 %"
+        );
     }
 }

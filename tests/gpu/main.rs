@@ -24,6 +24,10 @@ use asdplan::Scenario;
 use asdplan::evaluation::gpu::{AdapterChoice, GpuEvaluator, gpu_required, list_adapters};
 use libtest_mimic::{Arguments, Trial};
 
+/// MODEL.md §12: the GPU's costs (f32) agree with the CPU's (f64) within this relative
+/// tolerance, on every path away from a limit.
+pub const COST_RTOL: f64 = 1e-4;
+
 /// The GPU evaluator for `s` on any adapter, software ones included. The harness has
 /// checked that one exists, so failing to open it is a test failure.
 pub fn gpu(s: &Scenario) -> GpuEvaluator {

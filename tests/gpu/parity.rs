@@ -2,7 +2,7 @@
 //! analytic edge cases, stage by stage, the shader against its f32 port, dispatch splits,
 //! determinism, and runs on the GPU against runs on the CPU.
 
-use crate::{gpu, testkit};
+use crate::{COST_RTOL, gpu, testkit};
 
 use asdplan::evaluation::cpu::{CpuEvaluator, margins};
 use asdplan::evaluation::gpu::{AdapterChoice, GpuEvaluator};
@@ -32,11 +32,11 @@ pub fn assert_parity(s: &Scenario, g: &mut GpuEvaluator, cps: &[f64], what: &str
         let (c, q) = (cpu[i], gpu[i]);
         let agree = c.failure == q.failure
             && match (c.travel_time_s, q.travel_time_s) {
-                (Some(a), Some(b)) => (a - b).abs() <= 1e-4 * a.abs(),
+                (Some(a), Some(b)) => (a - b).abs() <= COST_RTOL * a.abs(),
                 (None, None) => true,
                 _ => false,
             }
-            && (c.cost_s == q.cost_s || (c.cost_s - q.cost_s).abs() <= 1e-4 * c.cost_s);
+            && (c.cost_s == q.cost_s || (c.cost_s - q.cost_s).abs() <= COST_RTOL * c.cost_s);
         if !agree {
             let mg = margins(cpu_ctx.context(), &cps[i * m2..(i + 1) * m2]);
             assert!(
@@ -155,7 +155,7 @@ pub fn parity_on_the_analytic_edge_cases() {
         let q = eval_all(&mut g, &cps, 1)[0];
         assert_eq!(cpu.failure, q.failure, "{label}: cpu {cpu:?} gpu {q:?}");
         match (cpu.travel_time_s, q.travel_time_s) {
-            (Some(a), Some(b)) => assert!((a - b).abs() <= 1e-4 * a, "{label}: {a} vs {b}"),
+            (Some(a), Some(b)) => assert!((a - b).abs() <= COST_RTOL * a, "{label}: {a} vs {b}"),
             (a, b) => assert_eq!(a.is_some(), b.is_some(), "{label}"),
         }
     }
@@ -176,17 +176,21 @@ pub fn stage_by_stage_parity_of_points_and_arrival_times() {
             ..
         } = g.trace(path).unwrap();
         assert_eq!(pts.len(), tr.points.len());
-        // Stage 1: spline points.
+        // Stage 1: spline points, to f32's rounding of coordinates up to 100 cells.
+        const POINT_TOL_CELLS: f64 = 1e-4;
         for (a, b) in pts.iter().zip(&tr.points) {
             assert!(
-                (a[0] - b[0]).abs() < 1e-4 && (a[1] - b[1]).abs() < 1e-4,
+                (a[0] - b[0]).abs() < POINT_TOL_CELLS && (a[1] - b[1]).abs() < POINT_TOL_CELLS,
                 "{a:?} {b:?}"
             );
         }
         // Stage 2: arrival times (the scan over segment times).
         let want = tr.times_s.unwrap();
         for (k, (a, b)) in times.iter().zip(&want).enumerate() {
-            assert!((a - b).abs() <= 1e-4 * b.max(1.0), "point {k}: {a} vs {b}");
+            assert!(
+                (a - b).abs() <= COST_RTOL * b.max(1.0),
+                "point {k}: {a} vs {b}"
+            );
         }
     }
 }
@@ -334,7 +338,7 @@ pub fn a_ga_run_on_the_gpu_is_close_to_the_cpu_run() {
     // The GPU's best path, re-timed by the reference, is what the GPU said it was.
     let again = CpuEvaluator::new(&s).trace(&on_gpu.best_points).evaluation;
     assert!(again.feasible());
-    assert!((again.cost_s - a).abs() <= 1e-4 * a);
+    assert!((again.cost_s - a).abs() <= COST_RTOL * a);
 }
 
 pub fn lockstep_runs_share_one_dispatch_and_match_runs_alone() {
@@ -407,7 +411,7 @@ pub fn eval_through_the_binary_on_the_gpu_backend() {
             a["travel_time_s"].as_f64().unwrap(),
             b["travel_time_s"].as_f64().unwrap(),
         );
-        assert!((x - y).abs() <= 1e-4 * y);
+        assert!((x - y).abs() <= COST_RTOL * y);
     }
 }
 
@@ -430,7 +434,7 @@ pub fn the_graph_baselines_spline_path_is_feasible_on_the_gpu_too() {
     let cpu = eval_all(&mut CpuEvaluator::new(&s), cps, 1)[0];
     let gpu = eval_all(&mut g, cps, 1)[0];
     assert!(cpu.feasible() && gpu.feasible(), "cpu {cpu:?} gpu {gpu:?}");
-    assert!((cpu.cost_s - gpu.cost_s).abs() <= 1e-4 * cpu.cost_s);
+    assert!((cpu.cost_s - gpu.cost_s).abs() <= COST_RTOL * cpu.cost_s);
     assert_eq!(cpu.cost_s, b.spline.cost_s());
 }
 

@@ -10,6 +10,8 @@
 //! an obstacle, L-BFGS stops on the boundary; [`refine`], what the search runs, goes on from
 //! there with a local CMA-ES ([`polish_cmaes`]).
 
+use std::ops::ControlFlow;
+
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -108,14 +110,15 @@ impl Space<'_> {
 }
 
 /// Polishes `genes` (cost `best`) for at most `budget` evaluations; `on_step` sees the
-/// best cost and the evaluations spent after every step. Never returns a worse candidate.
+/// best cost and the evaluations spent after every step, and stops the polish there with
+/// `Break`. Never returns a worse candidate.
 pub fn polish(
     enc: &Encoding,
     evaluator: &mut dyn Evaluator,
     genes: &[f64],
     best: Evaluation,
     budget: u64,
-    on_step: &mut dyn FnMut(f64, u64),
+    on_step: &mut dyn FnMut(f64, u64) -> ControlFlow<()>,
 ) -> Result<Polished, PlanError> {
     let unit = enc.unit_box();
     let n = unit.len();
@@ -179,7 +182,7 @@ pub fn polish(
             // Grow the step again after a step that needed to shrink little.
             step = (step * 0.5f64.powi(j as i32) * 2.0).min(0.1);
             if sp.used + n as u64 > budget {
-                on_step(f, sp.used);
+                let _ = on_step(f, sp.used);
                 break;
             }
             let new_g = sp.gradient(&out.genes, &u, f, evaluator)?;
@@ -197,7 +200,9 @@ pub fn polish(
         } else {
             step *= 0.5f64.powi(TRIALS as i32);
         }
-        on_step(f, sp.used);
+        if on_step(f, sp.used).is_break() {
+            break;
+        }
     }
     out.evaluations = sp.used;
     Ok(out)
@@ -217,7 +222,7 @@ pub fn polish_cmaes(
     sigma: f64,
     lambda: usize,
     seed: u64,
-    on_step: &mut dyn FnMut(f64, u64),
+    on_step: &mut dyn FnMut(f64, u64) -> ControlFlow<()>,
 ) -> Result<Polished, PlanError> {
     let mut out = Polished {
         genes: genes.to_vec(),
@@ -247,7 +252,9 @@ pub fn polish_cmaes(
             }
         }
         es.advance(&costs, out.iterations, 0);
-        on_step(out.best.cost_s, out.evaluations);
+        if on_step(out.best.cost_s, out.evaluations).is_break() {
+            break;
+        }
     }
     Ok(out)
 }
@@ -264,9 +271,18 @@ pub fn refine(
     best: Evaluation,
     budget: u64,
     seed: u64,
-    on_step: &mut dyn FnMut(f64, u64),
+    on_step: &mut dyn FnMut(f64, u64) -> ControlFlow<()>,
 ) -> Result<Polished, PlanError> {
-    let first = polish(enc, evaluator, genes, best, budget / 4, on_step)?;
+    let mut stopped = false;
+    let mut watched = |c: f64, used: u64| {
+        let flow = on_step(c, used);
+        stopped |= flow.is_break();
+        flow
+    };
+    let first = polish(enc, evaluator, genes, best, budget / 4, &mut watched)?;
+    if stopped {
+        return Ok(first);
+    }
     let done = first.evaluations;
     let free = enc.unit_box().len();
     let mut then = |c: f64, used: u64| on_step(c, done + used);

@@ -315,7 +315,7 @@ pub fn search(
                     found.0,
                     cap,
                     seed,
-                    &mut |_, _| {},
+                    &mut |_, _| ControlFlow::Continue(()),
                 )?;
                 evaluations += p.evaluations;
                 stats.epoch_polish_evaluations += p.evaluations;
@@ -403,7 +403,9 @@ pub fn search(
                     wall_s: started.elapsed().as_secs_f64(),
                 };
                 history.push(record);
-                let _ = observer.on_iteration(&record);
+                let flow = observer.on_iteration(&record);
+                stopped |= flow.is_break();
+                flow
             };
             let seed = island_seed(s.base.seed, usize::MAX - i, 0);
             let p = refine(&enc, evaluator, g, *e, share, seed, &mut on_step)?;
@@ -414,6 +416,10 @@ pub fn search(
             if better(&p.best, &best) {
                 best = p.best;
                 best_genes = p.genes;
+            }
+            // The observer said stop: no further candidate is polished.
+            if stopped {
+                break;
             }
         }
     }
