@@ -307,6 +307,37 @@ def write_tide_uniform():
     print("wrote", path, os.path.getsize(path), "bytes")
 
 
+SHEAR_RATE = 2e-5
+
+
+def write_shear():
+    """shear.nc: Zermelo's linear shear u = s (y - 50 km), v = 0 (s = 2e-5 1/s, so -1 m/s
+    at the south edge to +1 at the north), steady, over the paper's 100 x 100 km domain on
+    10-km nodes: bilinear interpolation is exact for it, so the least time is Zermelo's
+    (heading d theta/dt = -s cos^2 theta, shot to D), a closed form the level set must meet
+    in a current that varies in space (MODEL.md §18)."""
+    xs = np.arange(0.0, 101000.0, 10000.0)
+    ys = np.arange(0.0, 101000.0, 10000.0)
+    path = os.path.join(ROOT, "tests", "data", "grids", "shear.nc")
+    with Dataset(path, "w", format="NETCDF3_CLASSIC") as nc:
+        nc.createDimension("time", 1)
+        nc.createDimension("y", len(ys))
+        nc.createDimension("x", len(xs))
+        t = nc.createVariable("time", "f8", ("time",))
+        t.units = "seconds since 2026-12-14 00:00:00"
+        t[:] = [0.0]
+        nc.createVariable("x", "f8", ("x",))[:] = xs
+        nc["x"].units = "m"
+        nc.createVariable("y", "f8", ("y",))[:] = ys
+        nc["y"].units = "m"
+        u = nc.createVariable("u", "f8", ("time", "y", "x"))
+        v = nc.createVariable("v", "f8", ("time", "y", "x"))
+        u.units = v.units = "m/s"
+        u[0] = np.repeat((SHEAR_RATE * (ys - 50000.0))[:, None], len(xs), axis=1)
+        v[0] = np.zeros((len(ys), len(xs)))
+    print("wrote", path, os.path.getsize(path), "bytes")
+
+
 ZLEVEL_DEPTHS = [0.0, 100.0, 200.0, 400.0]
 ZLEVEL_SPEEDS = [1.5, 1.0, 0.5, 0.0]
 ZLEVEL_TURN_DEG = [0.0, 30.0, 60.0, 90.0]
@@ -747,6 +778,7 @@ if __name__ == "__main__":
     write_projected("projected-seconds", time_units="second")
     write_tidal()
     write_tide_uniform()
+    write_shear()
     write_zlevel()
     write_curvilinear_zlevel()
     write_zlevel("zlevel-tide", hours=[3.0 * n for n in range(9)])

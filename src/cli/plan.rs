@@ -548,7 +548,9 @@ fn levelset_plan(a: &PlanArgs, started: Instant) -> Result<()> {
     }
     settings.validate(&scenario).map_err(|e| anyhow!("--{e}"))?;
     let mut spinner = Progress::new(a.run.quiet || a.json);
-    spinner.stage("level set (fronts from S until one reaches D, then at half the resolution)");
+    spinner.stage(
+        "level set (fronts from S until one reaches D, then at twice and four times the spacing)",
+    );
     let exact = levelset::solve(&scenario, &settings);
     spinner.finish();
     let exact = match exact {
@@ -586,8 +588,21 @@ fn levelset_plan(a: &PlanArgs, started: Instant) -> Result<()> {
             hms(f.time_s)
         );
         if let (Some(c), Some(e)) = (exact.coarse_time_s, exact.error_estimate_s) {
+            let coarsest = exact
+                .coarsest_time_s
+                .map_or(String::new(), |cc| format!(", at four times: {cc:.1} s"));
+            let study = match exact
+                .convergence
+                .and_then(|c| c.observed_order.zip(c.extrapolated_s))
+            {
+                Some((p, x)) => format!("observed order {p:.2}, extrapolated {x:.1} s; "),
+                None if exact.coarsest_time_s.is_some() => {
+                    "no order observed (the differences do not shrink monotonically); ".into()
+                }
+                None => String::new(),
+            };
             t += &format!(
-                "at half the resolution: {c:.1} s; error estimate {e:.1} s ({:.3} %)\n",
+                "at twice the spacing: {c:.1} s{coarsest}; {study}error estimate {e:.1} s ({:.3} %)\n",
                 100.0 * e / f.time_s
             );
         }
@@ -597,7 +612,7 @@ fn levelset_plan(a: &PlanArgs, started: Instant) -> Result<()> {
         );
         t += &files_line(written);
         t += &format!(
-            "command: {:.2} s wall in all (the level set's {:.2} s, both resolutions, and the files included)\n",
+            "command: {:.2} s wall in all (the level set's {:.2} s, every resolution, and the files included)\n",
             started.elapsed().as_secs_f64(),
             exact.wall_s
         );

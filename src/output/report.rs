@@ -316,10 +316,20 @@ pub struct LevelSetResultFile {
     /// `T*`, s.
     pub best_cost_s: f64,
     pub feasible: bool,
-    /// `|T*(h) - T*(2h)|`, s; `None` when the half resolution was not solved.
+    /// The convergence study's bound on `|T* - T(h)|`, s (`planning::levelset::Convergence`);
+    /// `None` when the coarser resolutions were not solved.
     pub error_estimate_s: Option<f64>,
-    /// `T*` at half the resolution, s.
+    /// `T*` at twice the spacing, s.
     pub coarse_time_s: Option<f64>,
+    /// `T*` at four times the spacing, s.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub coarsest_time_s: Option<f64>,
+    /// The order of convergence the three resolutions show, where they converge monotonically.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub observed_order: Option<f64>,
+    /// Richardson's extrapolation of `T*` from them, s.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub extrapolated_s: Option<f64>,
     /// The node spacing, cells.
     pub resolution: f64,
     /// The optimal path tracked back from D, S first.
@@ -367,6 +377,9 @@ impl LevelSetResultFile {
             feasible: true,
             error_estimate_s: exact.error_estimate_s,
             coarse_time_s: exact.coarse_time_s,
+            coarsest_time_s: exact.coarsest_time_s,
+            observed_order: exact.convergence.and_then(|c| c.observed_order),
+            extrapolated_s: exact.convergence.and_then(|c| c.extrapolated_s),
             resolution: f.resolution_cells,
             path: f
                 .path

@@ -253,3 +253,163 @@ fn on_a_steady_vortex_field_it_meets_the_graph_baseline_within_their_errors() {
     );
     assert!(rel(refined, exact.fine.time_s) < 2e-3 + est / refined);
 }
+
+/// `T*` with the convergence study's estimate at `resolution` (and twice and four times it).
+fn studied(s: &Scenario, resolution: f64) -> levelset::Exact {
+    let set = LevelSetSettings {
+        resolution_cells: Some(resolution),
+        ..LevelSetSettings::default()
+    };
+    levelset::solve(s, &set).unwrap()
+}
+
+#[test]
+fn the_convergence_studys_estimate_covers_the_error_on_every_closed_form() {
+    // MODEL.md §18 (amended): the estimate must bound the true error, not only the change
+    // between two resolutions. Still water, uniform currents along, against and across,
+    // a tide uniform in space, and the disc gone round (where the scheme is first order).
+    let mut cases: Vec<(String, Scenario, f64)> = Vec::new();
+    for c in [[0.0, 0.0], [-2.0, 0.0], [2.0, 0.0], [0.0, 2.0], [1.5, -1.0]] {
+        let (s, want) = across([20.0, 50.0], [80.0, 50.0], c);
+        cases.push((format!("uniform {c:?}"), s, want));
+    }
+    let (s, want) = round_the_disc();
+    cases.push(("round the disc".into(), s, want));
+    for (name, s, want) in &cases {
+        for r in [1.0, 0.5] {
+            let x = studied(s, r);
+            let (t, e) = (x.fine.time_s, x.error_estimate_s.unwrap());
+            assert!(x.coarsest_time_s.is_some(), "{name}: three resolutions");
+            assert!(
+                (t - want).abs() <= e,
+                "{name} at {r}: T* {t} vs {want}: error {} above the estimate {e} ({:?})",
+                (t - want).abs(),
+                x.convergence
+            );
+        }
+    }
+}
+
+#[test]
+fn the_study_observes_the_order_and_extrapolates_as_richardson_says() {
+    use levelset::{Convergence, SAFETY_MONOTONE, SAFETY_UNCERTAIN};
+    // T(h) = 100 + 8 h^2 at h = 1, 2, 4: 108, 132, 228; order 2, extrapolated 100; the
+    // estimate at order 1 (ESTIMATE_ORDER) is 1.25 * 24.
+    let c = Convergence::of([108.0, 132.0, 228.0]);
+    assert!((c.observed_order.unwrap() - 2.0).abs() < 1e-12);
+    assert!((c.extrapolated_s.unwrap() - 100.0).abs() < 1e-9);
+    assert!((c.error_estimate_s - SAFETY_MONOTONE * 24.0).abs() < 1e-9);
+    // Below order 1 the observed order is the estimate's: 100 + 8 sqrt(h).
+    let r = 2f64.sqrt();
+    let c = Convergence::of([108.0, 100.0 + 8.0 * r, 116.0]);
+    assert!((c.observed_order.unwrap() - 0.5).abs() < 1e-12);
+    assert!((c.error_estimate_s - SAFETY_MONOTONE * 8.0).abs() < 1e-9);
+    // First order from below: 100 - 3 h.
+    let c = Convergence::of([97.0, 94.0, 88.0]);
+    assert!((c.observed_order.unwrap() - 1.0).abs() < 1e-12);
+    assert!((c.extrapolated_s.unwrap() - 100.0).abs() < 1e-9);
+    // Oscillating, or growing finer: no order, three times the larger difference.
+    let c = Convergence::of([100.0, 101.0, 99.0]);
+    assert_eq!((c.observed_order, c.extrapolated_s), (None, None));
+    assert!((c.error_estimate_s - SAFETY_UNCERTAIN * 2.0).abs() < 1e-12);
+    let c = Convergence::of([100.0, 104.0, 106.0]);
+    assert_eq!(c.observed_order, None);
+    assert!((c.error_estimate_s - SAFETY_UNCERTAIN * 4.0).abs() < 1e-12);
+    // Exactly converged: no error.
+    assert_eq!(Convergence::of([5.0, 5.0, 5.0]).error_estimate_s, 0.0);
+}
+
+/// Zermelo's least time in the shear `u = s (y - y0)`, `v = 0` from S to D (metres) at
+/// speed `v`: the heading obeys `d theta/dt = -s cos^2 theta`; the initial heading is
+/// bisected until the extremal, integrated by RK4 at 1 s, crosses `x = D_x` at `D_y`.
+/// Returns the time and the extremal's northmost `y`.
+fn zermelo(s: f64, y0: f64, v: f64, from: [f64; 2], to: [f64; 2]) -> (f64, f64) {
+    let rhs = |q: [f64; 3]| {
+        let [_, y, th] = q;
+        [
+            v * th.cos() + s * (y - y0),
+            v * th.sin(),
+            -s * th.cos().powi(2),
+        ]
+    };
+    // The extremal from heading `th0` to where it crosses x = to[0]: (y there, t, max y).
+    let shoot = |th0: f64| {
+        let (mut q, mut t, mut top) = ([from[0], from[1], th0], 0.0, from[1]);
+        let h = 1.0;
+        // An extremal turned south into the opposing current never gets there: below D.
+        for _ in 0..200_000 {
+            let k1 = rhs(q);
+            let at = |k: [f64; 3], f: f64| std::array::from_fn(|i| q[i] + f * h * k[i]);
+            let k2 = rhs(at(k1, 0.5));
+            let k3 = rhs(at(k2, 0.5));
+            let k4 = rhs(at(k3, 1.0));
+            let next: [f64; 3] = std::array::from_fn(|i| {
+                q[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+            });
+            if next[0] >= to[0] {
+                let w = (to[0] - q[0]) / (next[0] - q[0]);
+                return (q[1] + w * (next[1] - q[1]), t + w * h, top);
+            }
+            (q, t) = (next, t + h);
+            top = top.max(q[1]);
+        }
+        (f64::NEG_INFINITY, f64::INFINITY, top)
+    };
+    let (mut lo, mut hi) = (0.0, 1.4);
+    assert!(shoot(lo).0 < to[1] && shoot(hi).0 > to[1], "no bracket");
+    for _ in 0..60 {
+        let m = 0.5 * (lo + hi);
+        if shoot(m).0 < to[1] { lo = m } else { hi = m }
+    }
+    let (_, t, top) = shoot(0.5 * (lo + hi));
+    (t, top)
+}
+
+#[test]
+fn zermelos_linear_shear_is_met_within_the_estimate() {
+    // shear.nc (scripts/make_grids.py's write_shear): u = 2e-5 (y - 50 km), exact under
+    // bilinear interpolation; V = 2 m/s from (10, 50) km to (90, 50) km. The extremal goes
+    // north into the following current and back. Measured: T* 39,043.65 s against
+    // Zermelo's 39,030.52 (+0.034 %), the estimate 43.8 s, the extrapolation 39,029.0.
+    let s = Scenario::load(&data("shear.toml")).unwrap();
+    let (want, top) = zermelo(
+        2e-5,
+        50_000.0,
+        2.0,
+        [10_000.0, 50_000.0],
+        [90_000.0, 50_000.0],
+    );
+    assert!(
+        top < 100_000.0 && top > 55_000.0,
+        "not the northern extremal: {top}"
+    );
+    // Faster than the straight line in still water (40,000 s): it rides the shear.
+    assert!(want < 40_000.0, "{want}");
+    let x = levelset::solve(&s, &LevelSetSettings::default()).unwrap();
+    let (t, e) = (x.fine.time_s, x.error_estimate_s.unwrap());
+    assert!(rel(t, want).abs() < 5e-4, "T* {t} vs Zermelo {want}");
+    assert!(
+        (t - want).abs() <= e,
+        "error {} above the estimate {e}",
+        (t - want).abs()
+    );
+}
+
+#[test]
+fn on_a_time_varying_field_with_an_island_the_estimate_covers_a_finer_lattices_answer() {
+    // The double gyre (time-varying, an island): at 1 cell (its default) the three coarse
+    // lattices observe order 2.85 and the order-2.85 estimate said 5.0 s where the value at
+    // 0.25 and 0.125 cells (75,596.3 s both) lies 9.8 s away; the estimate at order 1
+    // covers that, and T at 0.5 cells (75,593.8 s) from 2 and from 1 cell.
+    let s = crate::testkit::bundled("double-gyre");
+    let finer = levelset::solve_at(&s, &at(0.5), 0.5).unwrap().time_s;
+    for r in [2.0, 1.0] {
+        let x = studied(&s, r);
+        let (t, e) = (x.fine.time_s, x.error_estimate_s.unwrap());
+        assert!(
+            (t - finer).abs() <= e,
+            "at {r}: T {t} vs {finer} at 0.5 cells, the estimate {e} ({:?})",
+            x.convergence
+        );
+    }
+}

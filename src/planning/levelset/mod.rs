@@ -3,8 +3,9 @@
 //! Dynamics, 2014), and the optimal path tracked back from the goal.
 //!
 //! It bounds every feasible path of the planners from below, up to its own error, which is
-//! estimated from the same problem at half the resolution: so it certifies a gap, where
-//! the graph baseline (the best path on a lattice, refined) only compares with one.
+//! estimated by a convergence study of the same problem at three resolutions (Richardson's
+//! extrapolation at the observed order, [`Convergence`]): so it certifies a gap, where the
+//! graph baseline (the best path on a lattice, refined) only compares with one.
 //!
 //! By concern: [`problem`] (the lattice, the current at its nodes, the forbidden regions,
 //! the first front), [`stencil`] (one Runge-Kutta stage on the CPU, the reference of
@@ -38,12 +39,69 @@ pub const DEFAULT_NODES: f64 = 200.0;
 /// current is taken uniform over the first disc, an error second order in its radius.
 const START_RADIUS_NODES: f64 = 8.0;
 
-/// The error estimate is this many times `|T*(h) - T*(2h)|`. Once would cover a scheme of
-/// order 1 or more (the difference over `2^p - 1`); where the optimal path slides along an
-/// obstacle's edge the order was measured at 0.8 (paper-propagated: `T*` 9.2 s above a
-/// feasible path, the difference 6.5 s), which needs `1 / (2^0.8 - 1) = 1.35`; twice
-/// leaves room, so that a plan's gap below minus the estimate means a defect.
-pub const ESTIMATE_FACTOR: f64 = 2.0;
+/// The safety factor of the error estimate where the three resolutions converge
+/// monotonically: Roache's grid convergence index for a three-grid study (1.25 times the
+/// Richardson error estimate `|T(2h) - T(h)| / (2^p - 1)`, at the observed order `p` but
+/// no higher than [`ESTIMATE_ORDER`]).
+pub const SAFETY_MONOTONE: f64 = 1.25;
+
+/// The factor where they do not (oscillating or diverging: no order can be observed): three
+/// times the larger of the two differences, Roache's factor for an estimate without an
+/// observed order.
+pub const SAFETY_UNCERTAIN: f64 = 3.0;
+
+/// The observed order is held to this range: below it the extrapolation's `1 / (2^p - 1)`
+/// grows without bound on differences that are noise, above it no scheme here converges.
+pub const ORDER_RANGE: [f64; 2] = [0.5, 4.0];
+
+/// The highest order the estimate believes: the scheme's own where fronts meet in kinks or
+/// slide along a forbidden edge (first), whatever three coarse lattices seem to show. On
+/// the double gyre 1, 2 and 4 cells observed 2.85 and its estimate would have said 5.0 s,
+/// while 0.25 and 0.125 cells put the value 9.8 s from `T(1)`; at order 1 it says 31 s.
+pub const ESTIMATE_ORDER: f64 = 1.0;
+
+/// The least error estimate, relative to `T*` (0.005 %): what the method gets wrong by an
+/// amount that does not shrink with the spacing, so that the study cannot see it. In
+/// uniform currents the three resolutions agree to 1e-7 while `T*` is off by up to
+/// 1.7e-5 (across at 2 m/s: 0.22 s in 13,093; still water 2.8e-6), the first front's
+/// trailing kink and the goal's crossing within a step; three times that, rounded up.
+pub const ESTIMATE_FLOOR: f64 = 5e-5;
+
+/// What the convergence study of three resolutions `h, 2h, 4h` says of `T*(h)` (MODEL.md
+/// §18): the observed order, Richardson's extrapolation, and an error estimate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Convergence {
+    /// `p = log2((T(4h) - T(2h)) / (T(2h) - T(h)))`, held to [`ORDER_RANGE`], where the
+    /// differences have one sign and shrink; `None` otherwise.
+    pub observed_order: Option<f64>,
+    /// `T(h) - (T(2h) - T(h)) / (2^p - 1)`, where `p` is observed (Richardson's value at
+    /// the observed order; the estimate does not trust an order above [`ESTIMATE_ORDER`]).
+    pub extrapolated_s: Option<f64>,
+    pub error_estimate_s: f64,
+}
+
+impl Convergence {
+    /// The study of `t = [T(h), T(2h), T(4h)]`.
+    pub fn of(t: [f64; 3]) -> Convergence {
+        let (e21, e32) = (t[1] - t[0], t[2] - t[1]);
+        let monotone = e21 != 0.0 && e32 != 0.0 && e21.signum() == e32.signum();
+        let ratio = e32 / e21;
+        if monotone && ratio > 1.0 {
+            let p = ratio.log2().clamp(ORDER_RANGE[0], ORDER_RANGE[1]);
+            let bound = e21 / (2f64.powf(p.min(ESTIMATE_ORDER)) - 1.0);
+            return Convergence {
+                observed_order: Some(p),
+                extrapolated_s: Some(t[0] - e21 / (2f64.powf(p) - 1.0)),
+                error_estimate_s: SAFETY_MONOTONE * bound.abs(),
+            };
+        }
+        Convergence {
+            observed_order: None,
+            extrapolated_s: None,
+            error_estimate_s: SAFETY_UNCERTAIN * e21.abs().max(e32.abs()),
+        }
+    }
+}
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct LevelSetSettings {
@@ -56,7 +114,8 @@ pub struct LevelSetSettings {
     /// vehicle's speed, or the current's slowest headway where that is longer.
     pub max_time_s: Option<f64>,
     pub backend: Backend,
-    /// Solve again at half the resolution for [`Exact::error_estimate_s`].
+    /// Solve again at twice and four times the spacing for [`Exact::error_estimate_s`]
+    /// (the convergence study of [`Convergence`]).
     pub estimate_error: bool,
 }
 
@@ -192,10 +251,15 @@ pub struct Front {
 #[derive(Debug, Clone)]
 pub struct Exact {
     pub fine: Front,
-    /// `T*` at half the resolution, where it was solved.
+    /// `T*` at twice the spacing, where solved.
     pub coarse_time_s: Option<f64>,
-    /// `ESTIMATE_FACTOR |T*(h) - T*(2h)|`: for a scheme of order p the error at `h` is
-    /// about the difference over `2^p - 1`; see [`ESTIMATE_FACTOR`].
+    /// `T*` at four times the spacing, where solved (a lattice that coarse must still hold
+    /// four spacings across the domain; else the study has two resolutions).
+    pub coarsest_time_s: Option<f64>,
+    /// The convergence study's observed order and extrapolation, with three resolutions.
+    pub convergence: Option<Convergence>,
+    /// The bound on `|T* - T(h)|` the study gives ([`Convergence`]); with two resolutions
+    /// only, [`SAFETY_UNCERTAIN`] times their difference; never below [`ESTIMATE_FLOOR`].
     pub error_estimate_s: Option<f64>,
     pub wall_s: f64,
 }
@@ -283,14 +347,29 @@ pub fn solve(scenario: &Scenario, settings: &LevelSetSettings) -> Result<Exact, 
     let started = Instant::now();
     let r = settings.resolution(scenario);
     let fine = solve_at(scenario, settings, r)?;
-    let coarse = if settings.estimate_error {
-        Some(solve_at(scenario, settings, 2.0 * r)?.time_s)
-    } else {
-        None
+    let (mut coarse, mut coarsest) = (None, None);
+    if settings.estimate_error {
+        coarse = Some(solve_at(scenario, settings, 2.0 * r)?.time_s);
+        let d = &scenario.domain;
+        if 4.0 * r <= d.width.min(d.height) / 4.0 {
+            coarsest = Some(solve_at(scenario, settings, 4.0 * r)?.time_s);
+        }
+    }
+    let convergence = match (coarse, coarsest) {
+        (Some(c), Some(cc)) => Some(Convergence::of([fine.time_s, c, cc])),
+        _ => None,
+    };
+    let floor = ESTIMATE_FLOOR * fine.time_s;
+    let error_estimate_s = match (convergence, coarse) {
+        (Some(c), _) => Some(c.error_estimate_s.max(floor)),
+        (None, Some(c)) => Some((SAFETY_UNCERTAIN * (fine.time_s - c).abs()).max(floor)),
+        _ => None,
     };
     Ok(Exact {
-        error_estimate_s: coarse.map(|c| ESTIMATE_FACTOR * (fine.time_s - c).abs()),
+        error_estimate_s,
         coarse_time_s: coarse,
+        coarsest_time_s: coarsest,
+        convergence,
         fine,
         wall_s: started.elapsed().as_secs_f64(),
     })
