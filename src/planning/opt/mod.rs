@@ -205,7 +205,7 @@ pub struct RunResult {
     pub best: Evaluation,
     pub history: Vec<IterationRecord>,
     /// The iteration at which the stopping rule stopped (or would have stopped) the run;
-    /// `g` when it never fired. For a budgeted search ([`search`]), whose islands restart
+    /// `g` when it never fired. For a budgeted search ([`search()`]), whose islands restart
     /// and whose polish improves after the last generation, the first record of `history`
     /// (generations, then the polish's steps) whose best is within the rule's tolerance of
     /// the final best: see [`settled`].
