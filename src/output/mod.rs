@@ -72,10 +72,20 @@ pub fn write_listed(dir: &Path, artifacts: &[Artifact]) -> Result<String, WriteE
     Ok(describe(dir, artifacts))
 }
 
-/// `DIR/{a, b, c}` for the message that names what a command wrote.
+/// `DIR/{a, b, c}` for the message that names what a command wrote, and which figures were
+/// drawn only in part, and why (`plot::incomplete`).
 pub fn describe(dir: &Path, artifacts: &[Artifact]) -> String {
     let names: Vec<&str> = artifacts.iter().map(|a| a.name.as_str()).collect();
-    format!("{}/{{{}}}", dir.display(), names.join(", "))
+    let partial: Vec<String> = (artifacts.iter())
+        .filter(|a| a.name.ends_with(".svg"))
+        .filter_map(|a| plot::incomplete(&a.bytes).map(|why| format!("{} ({why})", a.name)))
+        .collect();
+    let listed = format!("{}/{{{}}}", dir.display(), names.join(", "));
+    if partial.is_empty() {
+        listed
+    } else {
+        format!("{listed}; drawn only in part: {}", partial.join(", "))
+    }
 }
 
 pub fn create_dir(dir: &Path) -> Result<(), WriteError> {

@@ -242,14 +242,28 @@ fn circle(c: [f64; 2], r: f64, km: f64) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// What a figure drawn in part carries, followed by why and ` -->`: the library prints
+/// nothing, so the note travels with the figure and the message naming the written files
+/// says so ([`crate::output::describe`]).
+const INCOMPLETE: &str = "<!-- asdplan: drawn in part: ";
+
 /// `svg` as drawn; where plotters failed part-way (drawing into a String has no I/O to
 /// fail, so only a degenerate range or an unmeasurable font), the partial figure is kept
-/// rather than failing the run, and said on stderr.
-fn whole(figure: &str, svg: String, drawn: Drawn) -> String {
+/// rather than failing the run, with a note of why ([`incomplete`] reads it).
+fn whole(figure: &str, mut svg: String, drawn: Drawn) -> String {
     if let Err(e) = drawn {
-        eprintln!("asdplan: warning: the {figure} figure could not be drawn whole: {e}");
+        let why = e.to_string().replace("--", "- -");
+        svg.push_str(&format!("\n{INCOMPLETE}the {figure} figure: {why} -->\n"));
     }
     svg
+}
+
+/// Why a figure was drawn in part, where it was ([`whole`]).
+pub fn incomplete(svg: &[u8]) -> Option<String> {
+    let text = std::str::from_utf8(svg).ok()?;
+    let at = text.rfind(INCOMPLETE)? + INCOMPLETE.len();
+    let end = text[at..].find(" -->").map_or(text.len(), |e| at + e);
+    Some(text[at..end].to_string())
 }
 
 type Chart<'a, 'b> = ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
@@ -1871,5 +1885,19 @@ mod tests {
         // One reference stays the grey baseline.
         let one = plan_svg_with_references(&s, &[], &refs[..1], None);
         assert!(one.to_uppercase().contains(&hex(BASELINE)));
+    }
+
+    #[test]
+    fn a_figure_drawn_in_part_says_why() {
+        let drawn: Drawn = Err("the x range is empty".into());
+        let svg = whole("plan", "<svg></svg>".into(), drawn);
+        assert_eq!(
+            incomplete(svg.as_bytes()).as_deref(),
+            Some("the plan figure: the x range is empty")
+        );
+        assert_eq!(
+            incomplete(whole("plan", "<svg/>".into(), Ok(())).as_bytes()),
+            None
+        );
     }
 }
