@@ -388,7 +388,7 @@ fn a_search_converges_where_its_best_reached_the_final_value_not_at_its_end() {
 /// Stops a run at its `at`-th record.
 struct StopAt(usize);
 
-impl asdplan::planning::opt::Observer for StopAt {
+impl asdplan::planning::opt::IterationObserver for StopAt {
     fn on_iteration(&mut self, r: &IterationRecord) -> std::ops::ControlFlow<()> {
         if r.iteration >= self.0 {
             std::ops::ControlFlow::Break(())

@@ -177,8 +177,10 @@ pub struct IterationRecord {
     pub wall_s: f64,
 }
 
-/// Called after every iteration; `Break` stops the run there.
-pub trait Observer {
+/// Called after every iteration; `Break` stops the run there. The optimizers' own, one
+/// record at a time; `planning::Observer` is what a whole plan has to say (stages,
+/// progress, warnings), and `planning::plan` feeds it from this.
+pub trait IterationObserver {
     fn on_iteration(&mut self, _record: &IterationRecord) -> ControlFlow<()> {
         ControlFlow::Continue(())
     }
@@ -186,9 +188,9 @@ pub trait Observer {
 
 /// An observer that watches nothing.
 pub struct NoObserver;
-impl Observer for NoObserver {}
+impl IterationObserver for NoObserver {}
 
-impl<F: FnMut(&IterationRecord) -> ControlFlow<()>> Observer for F {
+impl<F: FnMut(&IterationRecord) -> ControlFlow<()>> IterationObserver for F {
     fn on_iteration(&mut self, record: &IterationRecord) -> ControlFlow<()> {
         self(record)
     }
@@ -439,7 +441,7 @@ pub fn plan(
     scenario: &Scenario,
     settings: &PlanSettings,
     evaluator: &mut dyn Evaluator,
-    observer: &mut dyn Observer,
+    observer: &mut dyn IterationObserver,
 ) -> Result<RunResult, PlanError> {
     check_evaluator(scenario, evaluator)?;
     let mut run = Run::new(scenario, settings)?;

@@ -31,7 +31,8 @@ use serde::{Deserialize, Serialize};
 
 use super::polish::{refine, refine_minimum};
 use super::{
-    IterationRecord, Observer, PlanError, PlanSettings, Run, RunResult, better, check_evaluator,
+    IterationObserver, IterationRecord, PlanError, PlanSettings, Run, RunResult, better,
+    check_evaluator,
 };
 use crate::evaluation::{Evaluation, Evaluator};
 use crate::model::scenario::Scenario;
@@ -194,7 +195,7 @@ pub fn search(
     scenario: &Scenario,
     s: &SearchSettings,
     evaluator: &mut dyn Evaluator,
-    observer: &mut dyn Observer,
+    observer: &mut dyn IterationObserver,
 ) -> Result<RunResult, PlanError> {
     check_evaluator(scenario, evaluator)?;
     s.validate()?;
