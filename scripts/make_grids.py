@@ -311,14 +311,15 @@ SHEAR_RATE = 2e-5
 
 
 def write_shear():
-    """shear.nc: Zermelo's linear shear u = s (y - 50 km), v = 0 (s = 2e-5 1/s, so -1 m/s
+    """closed-forms/shear.nc (beside the reader fixtures: a plain projected grid, for the
+    level set's closed forms): Zermelo's linear shear u = s (y - 50 km), v = 0 (s = 2e-5 1/s, so -1 m/s
     at the south edge to +1 at the north), steady, over the paper's 100 x 100 km domain on
     10-km nodes: bilinear interpolation is exact for it, so the least time is Zermelo's
     (heading d theta/dt = -s cos^2 theta, shot to D), a closed form the level set must meet
     in a current that varies in space (MODEL.md §18)."""
     xs = np.arange(0.0, 101000.0, 10000.0)
     ys = np.arange(0.0, 101000.0, 10000.0)
-    path = os.path.join(ROOT, "tests", "data", "grids", "shear.nc")
+    path = os.path.join(ROOT, "tests", "data", "closed-forms", "shear.nc")
     with Dataset(path, "w", format="NETCDF3_CLASSIC") as nc:
         nc.createDimension("time", 1)
         nc.createDimension("y", len(ys))
@@ -335,6 +336,36 @@ def write_shear():
         u.units = v.units = "m/s"
         u[0] = np.repeat((SHEAR_RATE * (ys - 50000.0))[:, None], len(xs), axis=1)
         v[0] = np.zeros((len(ys), len(xs)))
+    print("wrote", path, os.path.getsize(path), "bytes")
+
+
+def write_vortex_wind():
+    """closed-forms/vortex-wind.nc: Bryson and Ho's vortex wind w = (y h, -x h), h = exp(-x^2 - y^2 +
+    1/4), in units of 1 km and 1 km per 1000 s (so 1 m/s), on 20-m nodes over [-3, 3]^2 km,
+    steady: with V = 1 m/s from (-2, 0) to (0.5, -1.6) km the least time is 3,519.7397 s
+    (3.5197397 in their units; 3.6820085, the value often published, is a second, local
+    extremal), a closed form for the level set in a current that turns (MODEL.md §18)."""
+    n = 301
+    km = np.linspace(-3.0, 3.0, n)
+    path = os.path.join(ROOT, "tests", "data", "closed-forms", "vortex-wind.nc")
+    with Dataset(path, "w", format="NETCDF3_CLASSIC") as nc:
+        nc.createDimension("time", 1)
+        nc.createDimension("y", n)
+        nc.createDimension("x", n)
+        t = nc.createVariable("time", "f8", ("time",))
+        t.units = "seconds since 2026-12-14 00:00:00"
+        t[:] = [0.0]
+        nc.createVariable("x", "f8", ("x",))[:] = km * 1000.0
+        nc["x"].units = "m"
+        nc.createVariable("y", "f8", ("y",))[:] = km * 1000.0
+        nc["y"].units = "m"
+        u = nc.createVariable("u", "f4", ("time", "y", "x"))
+        v = nc.createVariable("v", "f4", ("time", "y", "x"))
+        u.units = v.units = "m/s"
+        x, y = np.meshgrid(km, km)
+        h = np.exp(-x * x - y * y + 0.25)
+        u[0] = y * h
+        v[0] = -x * h
     print("wrote", path, os.path.getsize(path), "bytes")
 
 
@@ -779,6 +810,7 @@ if __name__ == "__main__":
     write_tidal()
     write_tide_uniform()
     write_shear()
+    write_vortex_wind()
     write_zlevel()
     write_curvilinear_zlevel()
     write_zlevel("zlevel-tide", hours=[3.0 * n for n in range(9)])

@@ -319,6 +319,14 @@ fn the_study_observes_the_order_and_extrapolates_as_richardson_says() {
     assert_eq!(Convergence::of([5.0, 5.0, 5.0]).error_estimate_s, 0.0);
 }
 
+/// A fixture of `tests/data/closed-forms` (scripts/make_grids.py): grids whose least time
+/// is known in closed form, kept apart from the reader layouts of `tests/data/grids`.
+fn closed_form(name: &str) -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/closed-forms")
+        .join(name)
+}
+
 /// Zermelo's least time in the shear `u = s (y - y0)`, `v = 0` from S to D (metres) at
 /// speed `v`: the heading obeys `d theta/dt = -s cos^2 theta`; the initial heading is
 /// bisected until the extremal, integrated by RK4 at 1 s, crosses `x = D_x` at `D_y`.
@@ -367,11 +375,11 @@ fn zermelo(s: f64, y0: f64, v: f64, from: [f64; 2], to: [f64; 2]) -> (f64, f64) 
 
 #[test]
 fn zermelos_linear_shear_is_met_within_the_estimate() {
-    // shear.nc (scripts/make_grids.py's write_shear): u = 2e-5 (y - 50 km), exact under
+    // closed-forms/shear.nc (scripts/make_grids.py's write_shear): u = 2e-5 (y - 50 km), exact under
     // bilinear interpolation; V = 2 m/s from (10, 50) km to (90, 50) km. The extremal goes
     // north into the following current and back. Measured: T* 39,043.65 s against
     // Zermelo's 39,030.52 (+0.034 %), the estimate 43.8 s, the extrapolation 39,029.0.
-    let s = Scenario::load(&data("shear.toml")).unwrap();
+    let s = Scenario::load(&closed_form("shear.toml")).unwrap();
     let (want, top) = zermelo(
         2e-5,
         50_000.0,
@@ -412,4 +420,37 @@ fn on_a_time_varying_field_with_an_island_the_estimate_covers_a_finer_lattices_a
             x.convergence
         );
     }
+}
+
+#[test]
+fn bryson_and_hos_vortex_wind_is_met_at_its_global_extremal() {
+    // closed-forms/vortex-wind.nc (scripts/make_grids.py's write_vortex_wind): w = (y h, -x h), h =
+    // exp(-x^2 - y^2 + 1/4) in km and 1000-s units, V = 1 m/s from (-2, 0) to (0.5, -1.6)
+    // km. Bryson and Ho: least time 3.5197397 (3,519.7397 s); 3.6820085, often published,
+    // is a second, local extremal. Measured: T* 3,519.1 s (-0.018 %), the estimate 5.9 s;
+    // the default plan 3,519.9 s (+0.005 %).
+    let want = 3_519.7397;
+    let s = Scenario::load(&closed_form("vortex-wind.toml")).unwrap();
+    let x = levelset::solve(&s, &LevelSetSettings::default()).unwrap();
+    let (t, e) = (x.fine.time_s, x.error_estimate_s.unwrap());
+    assert!(rel(t, want).abs() < 5e-4, "T* {t} vs {want}");
+    assert!(
+        (t - want).abs() <= e,
+        "error {} above the estimate {e}",
+        (t - want).abs()
+    );
+    // The default plan finds the global extremal, not the local one 4.6 % above it.
+    let o = crate::asdplan(&[
+        "plan",
+        closed_form("vortex-wind.toml").to_str().unwrap(),
+        "--quiet",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let best = v["best_cost_s"].as_f64().unwrap();
+    assert!(
+        rel(best, want).abs() < 5e-4,
+        "the default plan {best} vs {want}"
+    );
 }
