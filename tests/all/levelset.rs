@@ -429,7 +429,7 @@ fn bryson_and_hos_vortex_wind_is_met_at_its_global_extremal() {
     // km. Bryson and Ho: least time 3.5197397 (3,519.7397 s); 3.6820085, often published,
     // is a second, local extremal. Measured: T* 3,519.1 s (-0.018 %), the estimate 5.9 s;
     // the default plan 3,519.9 s (+0.005 %).
-    let want = 3_519.7397;
+    let want = 3519.7397;
     let s = Scenario::load(&closed_form("vortex-wind.toml")).unwrap();
     let x = levelset::solve(&s, &LevelSetSettings::default()).unwrap();
     let (t, e) = (x.fine.time_s, x.error_estimate_s.unwrap());
