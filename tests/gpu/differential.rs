@@ -14,7 +14,9 @@
 //! within §12: reasons equal and times within 1e-4, except for paths whose margins
 //! (`cpu::margins`) put them within §12's distance of a limit; those are counted and capped
 //! at 1 % of a scenario's paths. A failure names the base, the seed and the path, so that
-//! `DIFFERENTIAL_SEED=<seed>` reproduces it.
+//! `DIFFERENTIAL_SEED=<seed>` reproduces it; `DIFFERENTIAL_DUMP=DIR` also writes each
+//! variant as `DIR/variant-SEED.toml` and a differing path as `DIR/path-SEED-I.json`, for
+//! `asdplan eval` on either backend.
 
 use std::path::{Path, PathBuf};
 
@@ -178,7 +180,36 @@ fn variant(base: &Path, seed: u64) -> Option<Scenario> {
             .as_table_mut()?
             .insert("vortices".into(), vortices(&mut rng, &s));
     }
-    Scenario::from_toml(&toml::to_string(&t).unwrap(), base).ok()
+    let text = toml::to_string(&t).unwrap();
+    let s = Scenario::from_toml(&text, base).ok()?;
+    dump(base, seed, &t);
+    Some(s)
+}
+
+/// With `DIFFERENTIAL_DUMP=DIR`, the variant as a scenario file `DIR/variant-SEED.toml`
+/// (its grid files by absolute path), for `asdplan eval` to reproduce a failure with.
+fn dump(base: &Path, seed: u64, t: &toml::Table) {
+    let Ok(dir) = std::env::var("DIFFERENTIAL_DUMP") else {
+        return;
+    };
+    let mut t = t.clone();
+    let grid =
+        (t.get_mut("current").and_then(|c| c.get_mut("grid"))).and_then(|g| g.as_table_mut());
+    if let Some(g) = grid {
+        let abs = |v: &toml::Value| {
+            let f = v.as_str().unwrap_or_default();
+            toml::Value::String(base.with_file_name(f).display().to_string())
+        };
+        if let Some(f) = g.get("file").map(abs) {
+            g.insert("file".into(), f);
+        }
+        if let Some(list) = g.get("files").and_then(|f| f.as_array()) {
+            let files = list.iter().map(abs).collect();
+            g.insert("files".into(), toml::Value::Array(files));
+        }
+    }
+    let path = Path::new(&dir).join(format!("variant-{seed}.toml"));
+    std::fs::write(&path, toml::to_string(&t).unwrap()).unwrap();
 }
 
 fn agree(a: &Evaluation, b: &Evaluation, rel: f64) -> bool {
@@ -229,6 +260,12 @@ pub fn compare(s: &Scenario, what: &str, seed: u64) -> Tally {
             continue;
         }
         let mg = margins(reference.context(), path);
+        if let Ok(dir) = std::env::var("DIFFERENTIAL_DUMP") {
+            let points: Vec<Vec<f64>> = path.chunks(dims).map(<[f64]>::to_vec).collect();
+            let file = Path::new(&dir).join(format!("path-{seed}-{i}.json"));
+            let json = serde_json::json!({ "paths": [points] }).to_string();
+            std::fs::write(file, json).unwrap();
+        }
         assert!(
             mg.near_a_limit(),
             "{what} (DIFFERENTIAL_SEED={seed}), path {i} ({scheme:?}) differs away from every \
