@@ -258,7 +258,7 @@ fn whole(figure: &str, mut svg: String, drawn: Drawn) -> String {
     svg
 }
 
-/// Why a figure was drawn in part, where it was ([`whole`]).
+/// Why a figure was drawn in part, where it was (every `*_svg` keeps a note of why).
 pub fn incomplete(svg: &[u8]) -> Option<String> {
     let text = std::str::from_utf8(svg).ok()?;
     let at = text.rfind(INCOMPLETE)? + INCOMPLETE.len();
