@@ -37,11 +37,20 @@ pub enum ScenarioError {
         got: String,
     },
     /// A `[current.grid]` that cannot be used; `key` is a scenario key or a NetCDF variable
-    /// of `files`, the grid files it reads (named, since a variable is in one of them).
+    /// of `files`, the grid files it reads (named where the key is a variable, which is in
+    /// one of them; a scenario key's message names what it is about).
     #[error(
-        "{}: reading {}: {cause}",
+        "{}: {}{cause}",
         path.display(),
-        files.iter().map(|f| f.display().to_string()).collect::<Vec<_>>().join(", ")
+        if cause.key.starts_with("current.") || cause.key.starts_with("domain.")
+            || cause.key.starts_with("mission.") {
+            String::new()
+        } else {
+            format!(
+                "reading {}: ",
+                files.iter().map(|f| f.display().to_string()).collect::<Vec<_>>().join(", ")
+            )
+        }
     )]
     Grid {
         path: PathBuf,
