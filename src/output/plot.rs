@@ -471,98 +471,17 @@ fn depth_crossings(scenario: &Scenario, paths: &[PlotPath]) -> Vec<Option<String
     scenario.obstacles.iter().map(label).collect()
 }
 
-fn draw_plan(
+/// The field layer: the current's speed as a lightened colour map (land in sand), its
+/// arrows, and their legend rows. Returns the largest speed and the arrows' spacing (cells),
+/// which the colour bar and the arrows' scale show.
+fn draw_field(
+    chart: &mut Chart,
     scenario: &Scenario,
-    paths: &[PlotPath],
-    references: &[&PlotPath],
-    grey_label: Option<&str>,
-    fronts: Option<&Fronts>,
-    svg: &mut String,
-) -> Result<(), Box<dyn std::error::Error>> {
+    has_land: bool,
+    keys: &mut Vec<(String, Mark)>,
+) -> Result<(f64, f64), Box<dyn std::error::Error>> {
     let d = scenario.domain;
     let km = d.cell_size_m / 1000.0;
-    let horizon = paths
-        .iter()
-        .filter_map(|p| p.trace.evaluation.travel_time_s)
-        .fold(0.0, f64::max);
-    // The plotted extent: the domain, grown to hold every drawn obstacle snapshot (a moving
-    // obstacle may leave the domain during the mission; it is drawn whole).
-    let ext = extent(scenario, horizon);
-    let shown = crate::model::scenario::Domain {
-        width: ext[1] - ext[0],
-        height: ext[3] - ext[2],
-        cell_size_m: d.cell_size_m,
-    };
-    let map_size = plan_size(&shown);
-    // One legend row each: the field, the obstacles, the grey references, each path, S, D.
-    let has_land = (scenario.current.grid.as_ref()).is_some_and(|g| g.land_nodes.contains(&true));
-    let crossings = depth_crossings(scenario, paths);
-    let passed = crossings.iter().any(Option::is_some);
-    let rows = 3
-        + usize::from(has_land)
-        + usize::from(!scenario.obstacles.is_empty())
-        + usize::from(passed)
-        + usize::from(!references.is_empty())
-        + usize::from(fronts.is_some())
-        + paths.len();
-    // Where each failing path fails, marked and keyed.
-    let failing: Vec<&PlotPath> = paths
-        .iter()
-        .filter(|p| p.trace.evaluation.failure.is_some() && !p.trace.points.is_empty())
-        .collect();
-    let rows = rows + failing.len();
-    // No strip for colour bars where there is none to draw: still water (nothing but
-    // obstacles and land) and more than one path.
-    let c = &scenario.current;
-    let still = c.grid.is_none() && c.vortices.is_empty() && c.background_mps == [0.0, 0.0];
-    let bar_strip = if still && !(paths.len() == 1 && horizon > 0.0) {
-        0
-    } else {
-        BAR_STRIP
-    };
-    let size = (
-        map_size.0 - BAR_STRIP + bar_strip,
-        map_size.1 + legend_strip(rows),
-    );
-    let root = SVGBackend::with_string(svg, size).into_drawing_area();
-    root.fill(&WHITE)?;
-    let (upper, strip) = root.split_vertically(map_size.1);
-    let mut keys: Vec<(String, Mark)> = Vec::with_capacity(rows);
-    let (map, bars) = upper.split_horizontally(size.0 - bar_strip);
-    let caption = if paths.len() == 1 && horizon > 0.0 {
-        format!(
-            "{}: path coloured by arrival time, 0 (blue) to {:.2} h (red)",
-            scenario.name,
-            horizon / 3600.0
-        )
-    } else {
-        scenario.name.clone()
-    };
-    // A time-varying field is drawn as it is at the mission's start: say which time.
-    let caption = match (&scenario.current.grid, scenario.start_epoch) {
-        (Some(g), Some(t)) if !g.is_steady() => format!(
-            "{caption} (current at the start, {})",
-            crate::model::field::cftime::format(t)
-        ),
-        _ => caption,
-    };
-    let caption = fitted(caption, size.0 - bar_strip);
-    let mut chart = ChartBuilder::on(&map)
-        .caption(caption.0, caption.1)
-        .margin(MAP_MARGIN)
-        .x_label_area_size(MAP_X_LABELS)
-        .y_label_area_size(MAP_Y_LABELS)
-        .build_cartesian_2d(ext[0] * km..ext[1] * km, ext[2] * km..ext[3] * km)?;
-    let axes = Axes::of(scenario);
-    chart
-        .configure_mesh()
-        .x_desc(axes.names[0])
-        .y_desc(axes.names[1])
-        .x_label_formatter(&|x| format!("{x:.0}"))
-        .y_label_formatter(&|y| format!("{y:.0}"))
-        .disable_mesh()
-        .draw()?;
-
     // Speed colour map, lightened so paths stay legible.
     let field = scenario.current.field();
     let step = d.width.max(d.height) / SPEED_GRID as f64;
@@ -656,19 +575,25 @@ fn draw_plan(
             ])?;
         }
     }
+    Ok((vmax, astep))
+}
 
-    // The domain's edge, where the figure extends past it.
-    if ext != [0.0, d.width, 0.0, d.height] {
-        let (w, h) = (d.width * km, d.height * km);
-        chart.draw_series([PathElement::new(
-            vec![(0.0, 0.0), (w, 0.0), (w, h), (0.0, h), (0.0, 0.0)],
-            BLACK.stroke_width(1),
-        )])?;
-    }
-
+/// The obstacle layer: one disc when fixed, several coloured by time when they move or grow
+/// (over `horizon`), the 3-D ones a path passes over or under dashed with their depths
+/// (`crossings`, [`depth_crossings`]), and their legend rows.
+fn draw_obstacles(
+    chart: &mut Chart,
+    scenario: &Scenario,
+    horizon: f64,
+    crossings: &[Option<String>],
+    keys: &mut Vec<(String, Mark)>,
+) -> Drawn {
+    let d = scenario.domain;
+    let km = d.cell_size_m / 1000.0;
+    let passed = crossings.iter().any(Option::is_some);
     // Obstacles: one disc when fixed, several coloured by time when they move or grow; in
     // 3-D, those a path crosses over or under are dashed and say at what depths.
-    for (o, crossing) in scenario.obstacles.iter().zip(&crossings) {
+    for (o, crossing) in scenario.obstacles.iter().zip(crossings) {
         let dynamic = o.growth_mps > 0.0 || o.velocity_mps != [0.0, 0.0];
         let snaps = if dynamic && horizon > 0.0 {
             OBSTACLE_SNAPSHOTS
@@ -753,23 +678,21 @@ fn draw_plan(
             ));
         }
     }
+    Ok(())
+}
 
-    if let Some(f) = fronts {
-        for (tau, segments) in &f.lines {
-            let colour = time_colour(tau / f.horizon_s.max(1e-9)).stroke_width(1);
-            chart.draw_series(segments.iter().map(|[a, b]| {
-                PathElement::new(vec![(a[0] * km, a[1] * km), (b[0] * km, b[1] * km)], colour)
-            }))?;
-        }
-        keys.push((
-            format!(
-                "reachable front every {} (level set, MODEL.md §18), coloured by its time",
-                crate::output::hms(f.horizon_s / f.lines.len().max(1) as f64)
-            ),
-            Mark::Line(time_colour(0.5).stroke_width(1)),
-        ));
-    }
-
+/// The path layer: each path (a lone timed one coloured by arrival time over `horizon`, the
+/// others in their schemes' colours), then the references dashed over them, with their
+/// legend rows (the references' first).
+fn draw_paths(
+    chart: &mut Chart,
+    paths: &[PlotPath],
+    references: &[&PlotPath],
+    grey_label: Option<&str>,
+    horizon: f64,
+    km: f64,
+    keys: &mut Vec<(String, Mark)>,
+) -> Drawn {
     // The references' legend rows first; they are drawn after the paths, dashed, so that
     // one on the same route stays visible.
     // One reference is grey; several (a mission's plans) are coloured by their order, teal
@@ -841,18 +764,18 @@ fn draw_plan(
             chart.draw_series([Circle::new((x * km, y * km), 3, style.color.filled())])?;
         }
     }
+    Ok(())
+}
 
-    if let Some(a) = axes.north_deg {
-        north_arrow(&mut chart, ext, km, a)?;
-    }
-    // The arrows' scale, in the map's own pixels: the longest arrow is `vmax`.
-    let arrow_px = {
-        let a = chart.backend_coord(&(0.0, 0.0));
-        let b = chart.backend_coord(&(0.8 * astep * km, 0.0));
-        (b.0 - a.0).max(4)
-    };
-
-    for p in &failing {
+/// Where each failing path fails (a cross), S and D, with their legend rows.
+fn draw_markers(
+    chart: &mut Chart,
+    scenario: &Scenario,
+    failing: &[&PlotPath],
+    km: f64,
+    keys: &mut Vec<(String, Mark)>,
+) -> Drawn {
+    for p in failing {
         let Some(&[x, y]) = p.trace.points.last() else {
             continue;
         };
@@ -872,19 +795,25 @@ fn draw_plan(
     )])?;
     keys.push(("start S".into(), Mark::Disc(BLACK.to_rgba())));
     keys.push(("goal D".into(), Mark::Triangle(green)));
-    // Below the map, so no part of the field is covered; aligned with the plot's left edge
-    // (the chart's margin and the y axis's label area).
-    debug_assert_eq!(keys.len(), rows, "the strip was sized for {rows} rows");
-    draw_keys(&strip, (MAP_MARGIN + MAP_Y_LABELS) as i32, &keys)?;
-    // Colour bars: the current's speed (as the map is tinted), and the arrival time of a
-    // lone path.
-    if !calm {
+    Ok(())
+}
+
+/// The colour bars beside the map: the current's speed up to `vmax` (as the map is tinted)
+/// with the arrows' scale (`arrow_px` for `vmax`), where there is a current; the arrival
+/// time up to `lone` (s), where one path is coloured by it.
+fn draw_bars(
+    bars: &DrawingArea<SVGBackend, plotters::coord::Shift>,
+    vmax: Option<f64>,
+    arrow_px: i32,
+    lone: Option<f64>,
+) -> Drawn {
+    if let Some(vmax) = vmax {
         let tint = |f: f64| {
             let c = ViridisRGB::get_color_normalized(f, 0.0, 1.0);
             let mix = |a: u8| ((a as f64 + 255.0 * 1.5) / 2.5) as u8;
             RGBColor(mix(c.0), mix(c.1), mix(c.2))
         };
-        colour_bar(&bars, 10, "speed, m/s", "0", &format!("{vmax:.2}"), tint)?;
+        colour_bar(bars, 10, "speed, m/s", "0", &format!("{vmax:.2}"), tint)?;
         let (_, h) = bars.dim_in_pixel();
         let y = h as i32 - 30;
         let style = RGBColor(60, 60, 60).stroke_width(1);
@@ -902,10 +831,156 @@ fn draw_plan(
         let font = ("sans-serif", 11).into_font().color(&BLACK);
         bars.draw_text(&format!("{vmax:.2} m/s"), &font, (x0, y + 6))?;
     }
-    if paths.len() == 1 && horizon > 0.0 {
+    if let Some(horizon) = lone {
         let hi = format!("{:.2}", horizon / 3600.0);
-        colour_bar(&bars, 65, "arrival, h", "0", &hi, time_colour)?;
+        colour_bar(bars, 65, "arrival, h", "0", &hi, time_colour)?;
     }
+    Ok(())
+}
+
+fn draw_plan(
+    scenario: &Scenario,
+    paths: &[PlotPath],
+    references: &[&PlotPath],
+    grey_label: Option<&str>,
+    fronts: Option<&Fronts>,
+    svg: &mut String,
+) -> Result<(), Box<dyn std::error::Error>> {
+    let d = scenario.domain;
+    let km = d.cell_size_m / 1000.0;
+    let horizon = paths
+        .iter()
+        .filter_map(|p| p.trace.evaluation.travel_time_s)
+        .fold(0.0, f64::max);
+    // The plotted extent: the domain, grown to hold every drawn obstacle snapshot (a moving
+    // obstacle may leave the domain during the mission; it is drawn whole).
+    let ext = extent(scenario, horizon);
+    let shown = crate::model::scenario::Domain {
+        width: ext[1] - ext[0],
+        height: ext[3] - ext[2],
+        cell_size_m: d.cell_size_m,
+    };
+    let map_size = plan_size(&shown);
+    // One legend row each: the field, the obstacles, the grey references, each path, S, D.
+    let has_land = (scenario.current.grid.as_ref()).is_some_and(|g| g.land_nodes.contains(&true));
+    let crossings = depth_crossings(scenario, paths);
+    let passed = crossings.iter().any(Option::is_some);
+    let rows = 3
+        + usize::from(has_land)
+        + usize::from(!scenario.obstacles.is_empty())
+        + usize::from(passed)
+        + usize::from(!references.is_empty())
+        + usize::from(fronts.is_some())
+        + paths.len();
+    // Where each failing path fails, marked and keyed.
+    let failing: Vec<&PlotPath> = paths
+        .iter()
+        .filter(|p| p.trace.evaluation.failure.is_some() && !p.trace.points.is_empty())
+        .collect();
+    let rows = rows + failing.len();
+    // No strip for colour bars where there is none to draw: still water (nothing but
+    // obstacles and land) and more than one path.
+    let c = &scenario.current;
+    let still = c.grid.is_none() && c.vortices.is_empty() && c.background_mps == [0.0, 0.0];
+    let bar_strip = if still && !(paths.len() == 1 && horizon > 0.0) {
+        0
+    } else {
+        BAR_STRIP
+    };
+    let size = (
+        map_size.0 - BAR_STRIP + bar_strip,
+        map_size.1 + legend_strip(rows),
+    );
+    let root = SVGBackend::with_string(svg, size).into_drawing_area();
+    root.fill(&WHITE)?;
+    let (upper, strip) = root.split_vertically(map_size.1);
+    let mut keys: Vec<(String, Mark)> = Vec::with_capacity(rows);
+    let (map, bars) = upper.split_horizontally(size.0 - bar_strip);
+    let caption = if paths.len() == 1 && horizon > 0.0 {
+        format!(
+            "{}: path coloured by arrival time, 0 (blue) to {:.2} h (red)",
+            scenario.name,
+            horizon / 3600.0
+        )
+    } else {
+        scenario.name.clone()
+    };
+    // A time-varying field is drawn as it is at the mission's start: say which time.
+    let caption = match (&scenario.current.grid, scenario.start_epoch) {
+        (Some(g), Some(t)) if !g.is_steady() => format!(
+            "{caption} (current at the start, {})",
+            crate::model::field::cftime::format(t)
+        ),
+        _ => caption,
+    };
+    let caption = fitted(caption, size.0 - bar_strip);
+    let mut chart = ChartBuilder::on(&map)
+        .caption(caption.0, caption.1)
+        .margin(MAP_MARGIN)
+        .x_label_area_size(MAP_X_LABELS)
+        .y_label_area_size(MAP_Y_LABELS)
+        .build_cartesian_2d(ext[0] * km..ext[1] * km, ext[2] * km..ext[3] * km)?;
+    let axes = Axes::of(scenario);
+    chart
+        .configure_mesh()
+        .x_desc(axes.names[0])
+        .y_desc(axes.names[1])
+        .x_label_formatter(&|x| format!("{x:.0}"))
+        .y_label_formatter(&|y| format!("{y:.0}"))
+        .disable_mesh()
+        .draw()?;
+
+    let (vmax, astep) = draw_field(&mut chart, scenario, has_land, &mut keys)?;
+    let calm = vmax < 1e-6;
+
+    // The domain's edge, where the figure extends past it.
+    if ext != [0.0, d.width, 0.0, d.height] {
+        let (w, h) = (d.width * km, d.height * km);
+        chart.draw_series([PathElement::new(
+            vec![(0.0, 0.0), (w, 0.0), (w, h), (0.0, h), (0.0, 0.0)],
+            BLACK.stroke_width(1),
+        )])?;
+    }
+
+    draw_obstacles(&mut chart, scenario, horizon, &crossings, &mut keys)?;
+
+    if let Some(f) = fronts {
+        for (tau, segments) in &f.lines {
+            let colour = time_colour(tau / f.horizon_s.max(1e-9)).stroke_width(1);
+            chart.draw_series(segments.iter().map(|[a, b]| {
+                PathElement::new(vec![(a[0] * km, a[1] * km), (b[0] * km, b[1] * km)], colour)
+            }))?;
+        }
+        keys.push((
+            format!(
+                "reachable front every {} (level set, MODEL.md §18), coloured by its time",
+                crate::output::hms(f.horizon_s / f.lines.len().max(1) as f64)
+            ),
+            Mark::Line(time_colour(0.5).stroke_width(1)),
+        ));
+    }
+
+    draw_paths(
+        &mut chart, paths, references, grey_label, horizon, km, &mut keys,
+    )?;
+
+    if let Some(a) = axes.north_deg {
+        north_arrow(&mut chart, ext, km, a)?;
+    }
+    // The arrows' scale, in the map's own pixels: the longest arrow is `vmax`.
+    let arrow_px = {
+        let a = chart.backend_coord(&(0.0, 0.0));
+        let b = chart.backend_coord(&(0.8 * astep * km, 0.0));
+        (b.0 - a.0).max(4)
+    };
+
+    draw_markers(&mut chart, scenario, &failing, km, &mut keys)?;
+    // Below the map, so no part of the field is covered; aligned with the plot's left edge
+    // (the chart's margin and the y axis's label area).
+    debug_assert_eq!(keys.len(), rows, "the strip was sized for {rows} rows");
+    draw_keys(&strip, (MAP_MARGIN + MAP_Y_LABELS) as i32, &keys)?;
+    let lone = (paths.len() == 1 && horizon > 0.0).then_some(horizon);
+    draw_bars(&bars, (!calm).then_some(vmax), arrow_px, lone)?;
     root.present()?;
     Ok(())
 }
