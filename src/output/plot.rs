@@ -838,6 +838,72 @@ fn draw_bars(
     Ok(())
 }
 
+/// A plan figure's title: the scenario, with the arrival-time colouring of a lone timed
+/// path, and the time a time-varying field is drawn at (the mission's start).
+fn plan_caption(scenario: &Scenario, paths: usize, horizon: f64) -> String {
+    let caption = if paths == 1 && horizon > 0.0 {
+        format!(
+            "{}: path coloured by arrival time, 0 (blue) to {:.2} h (red)",
+            scenario.name,
+            horizon / 3600.0
+        )
+    } else {
+        scenario.name.clone()
+    };
+    match (&scenario.current.grid, scenario.start_epoch) {
+        (Some(g), Some(t)) if !g.is_steady() => format!(
+            "{caption} (current at the start, {})",
+            crate::model::field::cftime::format(t)
+        ),
+        _ => caption,
+    }
+}
+
+/// A plan figure's extent and sizes.
+struct Canvas {
+    /// The plotted extent `[x0, x1, y0, y1]`, cells: the domain, grown to hold every drawn
+    /// obstacle snapshot (a moving obstacle may leave the domain during the mission; it is
+    /// drawn whole).
+    ext: [f64; 4],
+    /// The map's pixels (with a strip for colour bars).
+    map_size: (u32, u32),
+    /// The colour bars' strip: none where there is none to draw (still water, nothing but
+    /// obstacles and land, and more than one path).
+    bar_strip: u32,
+    /// The whole figure, the legend's `rows` below the map.
+    size: (u32, u32),
+}
+
+impl Canvas {
+    fn of(scenario: &Scenario, paths: usize, horizon: f64, rows: usize) -> Canvas {
+        let d = scenario.domain;
+        let ext = extent(scenario, horizon);
+        let shown = crate::model::scenario::Domain {
+            width: ext[1] - ext[0],
+            height: ext[3] - ext[2],
+            cell_size_m: d.cell_size_m,
+        };
+        let map_size = plan_size(&shown);
+        let c = &scenario.current;
+        let still = c.grid.is_none() && c.vortices.is_empty() && c.background_mps == [0.0, 0.0];
+        let bar_strip = if still && !(paths == 1 && horizon > 0.0) {
+            0
+        } else {
+            BAR_STRIP
+        };
+        let size = (
+            map_size.0 - BAR_STRIP + bar_strip,
+            map_size.1 + legend_strip(rows),
+        );
+        Canvas {
+            ext,
+            map_size,
+            bar_strip,
+            size,
+        }
+    }
+}
+
 fn draw_plan(
     scenario: &Scenario,
     paths: &[PlotPath],
@@ -852,70 +918,42 @@ fn draw_plan(
         .iter()
         .filter_map(|p| p.trace.evaluation.travel_time_s)
         .fold(0.0, f64::max);
-    // The plotted extent: the domain, grown to hold every drawn obstacle snapshot (a moving
-    // obstacle may leave the domain during the mission; it is drawn whole).
-    let ext = extent(scenario, horizon);
-    let shown = crate::model::scenario::Domain {
-        width: ext[1] - ext[0],
-        height: ext[3] - ext[2],
-        cell_size_m: d.cell_size_m,
-    };
-    let map_size = plan_size(&shown);
-    // One legend row each: the field, the obstacles, the grey references, each path, S, D.
+    // One legend row each: the field, land, the obstacles, the references, each path, each
+    // failing path's mark, S, D.
     let has_land = (scenario.current.grid.as_ref()).is_some_and(|g| g.land_nodes.contains(&true));
     let crossings = depth_crossings(scenario, paths);
     let passed = crossings.iter().any(Option::is_some);
-    let rows = 3
-        + usize::from(has_land)
-        + usize::from(!scenario.obstacles.is_empty())
-        + usize::from(passed)
-        + usize::from(!references.is_empty())
-        + usize::from(fronts.is_some())
-        + paths.len();
-    // Where each failing path fails, marked and keyed.
     let failing: Vec<&PlotPath> = paths
         .iter()
         .filter(|p| p.trace.evaluation.failure.is_some() && !p.trace.points.is_empty())
         .collect();
-    let rows = rows + failing.len();
-    // No strip for colour bars where there is none to draw: still water (nothing but
-    // obstacles and land) and more than one path.
-    let c = &scenario.current;
-    let still = c.grid.is_none() && c.vortices.is_empty() && c.background_mps == [0.0, 0.0];
-    let bar_strip = if still && !(paths.len() == 1 && horizon > 0.0) {
-        0
-    } else {
-        BAR_STRIP
-    };
-    let size = (
-        map_size.0 - BAR_STRIP + bar_strip,
-        map_size.1 + legend_strip(rows),
-    );
+    let rows = [
+        has_land,
+        !scenario.obstacles.is_empty(),
+        passed,
+        !references.is_empty(),
+        fronts.is_some(),
+    ]
+    .into_iter()
+    .map(usize::from)
+    .sum::<usize>()
+        + 3
+        + paths.len()
+        + failing.len();
+    let canvas = Canvas::of(scenario, paths.len(), horizon, rows);
+    let (ext, map_size, bar_strip, size) =
+        (canvas.ext, canvas.map_size, canvas.bar_strip, canvas.size);
     let root = SVGBackend::with_string(svg, size).into_drawing_area();
     root.fill(&WHITE)?;
     let (upper, strip) = root.split_vertically(map_size.1);
     let mut keys: Vec<(String, Mark)> = Vec::with_capacity(rows);
     let (map, bars) = upper.split_horizontally(size.0 - bar_strip);
-    let caption = if paths.len() == 1 && horizon > 0.0 {
-        format!(
-            "{}: path coloured by arrival time, 0 (blue) to {:.2} h (red)",
-            scenario.name,
-            horizon / 3600.0
-        )
-    } else {
-        scenario.name.clone()
-    };
-    // A time-varying field is drawn as it is at the mission's start: say which time.
-    let caption = match (&scenario.current.grid, scenario.start_epoch) {
-        (Some(g), Some(t)) if !g.is_steady() => format!(
-            "{caption} (current at the start, {})",
-            crate::model::field::cftime::format(t)
-        ),
-        _ => caption,
-    };
-    let caption = fitted(caption, size.0 - bar_strip);
+    let (caption, font) = fitted(
+        plan_caption(scenario, paths.len(), horizon),
+        map.dim_in_pixel().0,
+    );
     let mut chart = ChartBuilder::on(&map)
-        .caption(caption.0, caption.1)
+        .caption(caption, font)
         .margin(MAP_MARGIN)
         .x_label_area_size(MAP_X_LABELS)
         .y_label_area_size(MAP_Y_LABELS)
