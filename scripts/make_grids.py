@@ -307,6 +307,29 @@ def write_tide_uniform():
     print("wrote", path, os.path.getsize(path), "bytes")
 
 
+def write_steady_xy(name, xs, ys, u, v, dtype):
+    """tests/data/closed-forms/NAME: a steady current `(u, v)` (m/s, `[y, x]`) on projected
+    axes `xs`, `ys` (m), one frame: the closed forms' grids."""
+    path = os.path.join(ROOT, "tests", "data", "closed-forms", name)
+    with Dataset(path, "w", format="NETCDF3_CLASSIC") as nc:
+        nc.createDimension("time", 1)
+        nc.createDimension("y", len(ys))
+        nc.createDimension("x", len(xs))
+        t = nc.createVariable("time", "f8", ("time",))
+        t.units = "seconds since 2026-12-14 00:00:00"
+        t[:] = [0.0]
+        nc.createVariable("x", "f8", ("x",))[:] = xs
+        nc["x"].units = "m"
+        nc.createVariable("y", "f8", ("y",))[:] = ys
+        nc["y"].units = "m"
+        nu = nc.createVariable("u", dtype, ("time", "y", "x"))
+        nv = nc.createVariable("v", dtype, ("time", "y", "x"))
+        nu.units = nv.units = "m/s"
+        nu[0] = u
+        nv[0] = v
+    print("wrote", path, os.path.getsize(path), "bytes")
+
+
 SHEAR_RATE = 2e-5
 
 
@@ -319,24 +342,8 @@ def write_shear():
     in a current that varies in space (MODEL.md §18)."""
     xs = np.arange(0.0, 101000.0, 10000.0)
     ys = np.arange(0.0, 101000.0, 10000.0)
-    path = os.path.join(ROOT, "tests", "data", "closed-forms", "shear.nc")
-    with Dataset(path, "w", format="NETCDF3_CLASSIC") as nc:
-        nc.createDimension("time", 1)
-        nc.createDimension("y", len(ys))
-        nc.createDimension("x", len(xs))
-        t = nc.createVariable("time", "f8", ("time",))
-        t.units = "seconds since 2026-12-14 00:00:00"
-        t[:] = [0.0]
-        nc.createVariable("x", "f8", ("x",))[:] = xs
-        nc["x"].units = "m"
-        nc.createVariable("y", "f8", ("y",))[:] = ys
-        nc["y"].units = "m"
-        u = nc.createVariable("u", "f8", ("time", "y", "x"))
-        v = nc.createVariable("v", "f8", ("time", "y", "x"))
-        u.units = v.units = "m/s"
-        u[0] = np.repeat((SHEAR_RATE * (ys - 50000.0))[:, None], len(xs), axis=1)
-        v[0] = np.zeros((len(ys), len(xs)))
-    print("wrote", path, os.path.getsize(path), "bytes")
+    u = np.repeat((SHEAR_RATE * (ys - 50000.0))[:, None], len(xs), axis=1)
+    write_steady_xy("shear.nc", xs, ys, u, np.zeros((len(ys), len(xs))), "f8")
 
 
 def write_vortex_wind():
@@ -345,28 +352,11 @@ def write_vortex_wind():
     steady: with V = 1 m/s from (-2, 0) to (0.5, -1.6) km the least time is 3,519.7397 s
     (3.5197397 in their units; 3.6820085, the value often published, is a second, local
     extremal), a closed form for the level set in a current that turns (MODEL.md §18)."""
-    n = 301
-    km = np.linspace(-3.0, 3.0, n)
-    path = os.path.join(ROOT, "tests", "data", "closed-forms", "vortex-wind.nc")
-    with Dataset(path, "w", format="NETCDF3_CLASSIC") as nc:
-        nc.createDimension("time", 1)
-        nc.createDimension("y", n)
-        nc.createDimension("x", n)
-        t = nc.createVariable("time", "f8", ("time",))
-        t.units = "seconds since 2026-12-14 00:00:00"
-        t[:] = [0.0]
-        nc.createVariable("x", "f8", ("x",))[:] = km * 1000.0
-        nc["x"].units = "m"
-        nc.createVariable("y", "f8", ("y",))[:] = km * 1000.0
-        nc["y"].units = "m"
-        u = nc.createVariable("u", "f4", ("time", "y", "x"))
-        v = nc.createVariable("v", "f4", ("time", "y", "x"))
-        u.units = v.units = "m/s"
-        x, y = np.meshgrid(km, km)
-        h = np.exp(-x * x - y * y + 0.25)
-        u[0] = y * h
-        v[0] = -x * h
-    print("wrote", path, os.path.getsize(path), "bytes")
+    km = np.linspace(-3.0, 3.0, 301)
+    x, y = np.meshgrid(km, km)
+    h = np.exp(-x * x - y * y + 0.25)
+    write_steady_xy("vortex-wind.nc", km * 1000.0, km * 1000.0, y * h, -x * h, "f4")
+
 
 
 ZLEVEL_DEPTHS = [0.0, 100.0, 200.0, 400.0]
