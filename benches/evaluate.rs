@@ -56,6 +56,39 @@ fn cpu(c: &mut Criterion) {
     );
 }
 
+/// The vortex sum alone (issue #41): the tiles of local expansions against every vortex
+/// summed directly, at 1153 points along a curve across paper-open's 50 vortices (one path's
+/// segment midpoints), in one group so that the ratio is read from one run.
+fn vortex_sum(c: &mut Criterion) {
+    use asdplan::model::field::{CurrentField, VortexField};
+    let scenario = bundled("paper-open");
+    let n = scenario.path.segments();
+    let (a, b) = (scenario.start, scenario.goal);
+    let (xs, ys): (Vec<f64>, Vec<f64>) = (0..n)
+        .map(|i| {
+            let s = (i as f64 + 0.5) / n as f64;
+            let bend = 15.0 * (std::f64::consts::PI * s).sin();
+            (
+                a[0] + s * (b[0] - a[0]) + bend,
+                a[1] + s * (b[1] - a[1]) - bend,
+            )
+        })
+        .unzip();
+    let (mut u, mut v) = (vec![0.0; n], vec![0.0; n]);
+    let mut group = c.benchmark_group("vortex_sum_paper_open_one_path");
+    group.sample_size(20);
+    group.throughput(Throughput::Elements(n as u64));
+    for (name, f) in [
+        ("tiles", VortexField::new(&scenario.current)),
+        ("direct", VortexField::direct(&scenario.current)),
+    ] {
+        group.bench_function(name, |bch| {
+            bch.iter(|| f.velocities(0.0, &xs, &ys, &mut u, &mut v))
+        });
+    }
+    group.finish();
+}
+
 /// paper-open made 3-D: 500 m deep, the current decaying over 100 m, depth genes in [0, 500].
 fn three_d(s: &asdplan::Scenario) -> asdplan::Scenario {
     let mut s = s.clone();
@@ -162,5 +195,5 @@ fn cpu_over_gpu(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, cpu, cpu_depth, gpu, cpu_over_gpu);
+criterion_group!(benches, cpu, vortex_sum, cpu_depth, gpu, cpu_over_gpu);
 criterion_main!(benches);

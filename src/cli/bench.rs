@@ -77,8 +77,20 @@ pub fn run(a: BenchArgs) -> Result<()> {
             results.push(r);
         }
     }
+    // What the CPU's vortex sum skips: a point's terms through the tiles, against every
+    // vortex summed directly.
+    let tiles = asdplan::model::field::VortexField::new(&scenario.current).tile_stats();
     let text = if a.json {
-        let mut t = serde_json::to_string_pretty(&serde_json::json!({ "results": results }))?;
+        let tiles = tiles.map(|s| {
+            serde_json::json!({
+                "tiles": s.tiles,
+                "tile_size_cells": s.size_cells,
+                "mean_series_terms": s.mean_terms,
+                "mean_near_vortices": s.mean_near,
+            })
+        });
+        let doc = serde_json::json!({ "results": results, "cpu_vortex_tiles": tiles });
+        let mut t = serde_json::to_string_pretty(&doc)?;
         t.push('\n');
         t
     } else {
@@ -104,6 +116,16 @@ pub fn run(a: BenchArgs) -> Result<()> {
             rayon::current_num_threads(),
             a.reps
         );
+        if let Some(s) = tiles {
+            t += &format!(
+                "cpu vortex sum: {} tiles of {:.2} cells, a point costs {:.1} series terms + {:.1} near vortices (of {})\n",
+                s.tiles,
+                s.size_cells,
+                s.mean_terms,
+                s.mean_near,
+                scenario.current.vortices.len()
+            );
+        }
         let w = results
             .iter()
             .map(|r| r.adapter.as_deref().unwrap_or("-").len())

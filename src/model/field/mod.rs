@@ -11,14 +11,17 @@
 pub mod cftime;
 mod cgrid;
 pub mod curvilinear;
+pub mod expansion;
 pub mod grid;
 pub mod levels;
 pub mod netcdf;
 pub mod sigma;
+pub mod vortex;
 
 use std::sync::Arc;
 
 pub use grid::Grid;
+pub use vortex::{EXP_CUTOFF, VortexField};
 
 /// One Lamb vortex, as in the scenario file.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -162,124 +165,6 @@ impl CurrentSource {
             .map(|k| 0.6382 * k.strength.abs() / (2.0 * std::f64::consts::PI * k.radius))
             .sum();
         self.background_mps[0].hypot(self.background_mps[1]) + peak * 1.001
-    }
-}
-
-/// Beyond `r^2 = EXP_CUTOFF zeta^2` the factor `1 - exp(-r^2 / zeta^2)` rounds to exactly 1
-/// in f64 (`exp(-37.43) = 2^-54`), so only near vortices need the exponential.
-pub const EXP_CUTOFF: f64 = 38.0;
-
-/// Points are processed in blocks of this many, so that the per-block arrays stay in L1 and
-/// one bounding box per block decides which vortices are near enough to need `exp`.
-const BLOCK: usize = 64;
-
-/// The vortex field laid out for speed: structure of arrays, constants folded.
-///
-/// Every vortex contributes its far-field term `eta / (2 pi r^2)` to every point in a
-/// branch-free loop the compiler vectorises; the `exp` correction is then added only for
-/// the (few) vortex/point pairs within `sqrt(EXP_CUTOFF) zeta` of each other. The result
-/// equals the literal formula to rounding.
-#[derive(Debug, Clone)]
-pub struct VortexField {
-    background: [f64; 2],
-    speed_bound: f64,
-    cx: Vec<f64>,
-    cy: Vec<f64>,
-    /// `eta / (2 pi)`.
-    a: Vec<f64>,
-    /// `1 / zeta^2`.
-    inv_z2: Vec<f64>,
-    /// `EXP_CUTOFF zeta^2`.
-    cut2: Vec<f64>,
-}
-
-impl VortexField {
-    pub fn new(current: &CurrentSource) -> VortexField {
-        let vs = &current.vortices;
-        VortexField {
-            background: current.background_mps,
-            speed_bound: current.speed_bound_mps(),
-            cx: vs.iter().map(|k| k.center[0]).collect(),
-            cy: vs.iter().map(|k| k.center[1]).collect(),
-            a: vs
-                .iter()
-                .map(|k| k.strength / (2.0 * std::f64::consts::PI))
-                .collect(),
-            inv_z2: vs.iter().map(|k| 1.0 / (k.radius * k.radius)).collect(),
-            cut2: vs
-                .iter()
-                .map(|k| EXP_CUTOFF * k.radius * k.radius)
-                .collect(),
-        }
-    }
-
-    fn block(&self, xs: &[f64], ys: &[f64], u: &mut [f64], v: &mut [f64]) {
-        let n = xs.len();
-        let (ys, u, v) = (&ys[..n], &mut u[..n], &mut v[..n]);
-        u.fill(self.background[0]);
-        v.fill(self.background[1]);
-        // Far-field term of every vortex at every point: no branches but a select.
-        for k in 0..self.cx.len() {
-            let (cx, cy, a) = (self.cx[k], self.cy[k], self.a[k]);
-            for i in 0..n {
-                let dx = xs[i] - cx;
-                let dy = ys[i] - cy;
-                let r2 = dx * dx + dy * dy;
-                let f = if r2 < R2_EPS { 0.0 } else { a / r2 };
-                u[i] -= f * dy;
-                v[i] += f * dx;
-            }
-        }
-        // Near-field correction `-(a / r^2) exp(-r^2 / zeta^2)` where it is not negligible.
-        let (mut x0, mut x1, mut y0, mut y1) = (xs[0], xs[0], ys[0], ys[0]);
-        for i in 1..n {
-            x0 = x0.min(xs[i]);
-            x1 = x1.max(xs[i]);
-            y0 = y0.min(ys[i]);
-            y1 = y1.max(ys[i]);
-        }
-        for k in 0..self.cx.len() {
-            let (cx, cy, cut2) = (self.cx[k], self.cy[k], self.cut2[k]);
-            let bx = (x0 - cx).max(cx - x1).max(0.0);
-            let by = (y0 - cy).max(cy - y1).max(0.0);
-            if bx * bx + by * by >= cut2 {
-                continue;
-            }
-            let (a, inv_z2) = (self.a[k], self.inv_z2[k]);
-            for i in 0..n {
-                let dx = xs[i] - cx;
-                let dy = ys[i] - cy;
-                let r2 = dx * dx + dy * dy;
-                if r2 < cut2 && r2 >= R2_EPS {
-                    let g = a / r2 * (-r2 * inv_z2).exp();
-                    u[i] += g * dy;
-                    v[i] -= g * dx;
-                }
-            }
-        }
-    }
-}
-
-impl CurrentField for VortexField {
-    fn is_steady(&self) -> bool {
-        true
-    }
-
-    fn speed_bound_mps(&self) -> f64 {
-        self.speed_bound
-    }
-
-    fn velocities(&self, _t_s: f64, xs: &[f64], ys: &[f64], u: &mut [f64], v: &mut [f64]) {
-        // The evaluators size the four slices together: a mismatch is a bug, never input.
-        assert!(ys.len() == xs.len() && u.len() == xs.len() && v.len() == xs.len());
-        for (((x, y), u), v) in xs
-            .chunks(BLOCK)
-            .zip(ys.chunks(BLOCK))
-            .zip(u.chunks_mut(BLOCK))
-            .zip(v.chunks_mut(BLOCK))
-        {
-            self.block(x, y, u, v);
-        }
     }
 }
 

@@ -1,0 +1,382 @@
+//! Tiles of local expansions: the vortex sum of MODEL.md §2 at the cost of a few terms.
+//!
+//! A Lamb vortex's far field is a point vortex's, `eta / (2 pi r^2)` times `(-dy, dx)`: in
+//! complex form `w = u - i v = -i a / (z - z_k)` with `a = eta / (2 pi)`, an analytic
+//! function away from `z_k`. So over a small square tile the sum of every vortex far from it
+//! is one power series about the tile's centre `z0`,
+//!
+//! ```text
+//! w(z) = sum_n c_n (z - z0)^n,   c_n = i sum_k a_k / (z_k - z0)^(n + 1),
+//! ```
+//!
+//! whose tail after `P` terms is bounded by `sum_k |a_k| / |d_k| rho_k^P / (1 - rho_k)` with
+//! `d_k = z_k - z0` and `rho_k = h / |d_k|` (`h` the tile's half diagonal). Each tile keeps
+//! the fewest terms that put that bound below [`TRUNCATION`] of the field's speed bound,
+//! about one unit in the last place of a typical current, and lists the vortices it cannot
+//! expand: those whose exponential still matters somewhere in the tile (within
+//! `sqrt(EXP_CUTOFF) zeta` of it) and those too close for the series to converge fast
+//! (`|d_k| < 2 h`). A point then costs its tile's `P` (~20) complex multiply-adds plus the
+//! literal formula of its few near vortices, instead of every vortex: on the paper's 50
+//! vortices about 3 near ones a point.
+//!
+//! The points of a path arrive in order, so consecutive points share a tile: a run of them
+//! is evaluated with the tile's coefficients broadcast, in loops the compiler vectorises.
+
+use super::R2_EPS;
+use super::vortex::Soa;
+use wide::{f64x4, u64x4};
+
+/// A tile's series stops where its tail bound is below this fraction of the field's speed
+/// bound (a few 1e-15 m/s on the paper's field: below the rounding of the sum itself).
+pub const TRUNCATION: f64 = 1e-16;
+
+/// The most terms a tile keeps; never reached, as `rho_k <= 1/2` makes `2^-60` of the tail.
+const MAX_TERMS: usize = 60;
+
+/// More tiles than this and the tiles grow: the coefficients should stay in the L2 cache.
+const MAX_TILES: usize = 4096;
+
+/// Points evaluated together in one run (the stack buffers' length).
+pub const RUN: usize = 64;
+
+/// A vortex listed in a tile for the literal formula, its constants copied so that a run
+/// reads them in order.
+#[derive(Debug, Clone, Copy)]
+struct Near {
+    cx: f64,
+    cy: f64,
+    /// `eta / (2 pi)`.
+    a: f64,
+    /// `1 / zeta^2`.
+    inv_z2: f64,
+}
+
+/// The tiles over the vortices' bounding box (a margin of one tile each side); points
+/// outside it take the direct sum.
+#[derive(Debug, Clone)]
+pub struct Tiles {
+    x0: f64,
+    y0: f64,
+    size: f64,
+    inv_size: f64,
+    nx: usize,
+    ny: usize,
+    /// Per tile, its coefficients' range in `re`/`im`.
+    terms: Vec<(u32, u32)>,
+    re: Vec<f64>,
+    im: Vec<f64>,
+    /// Per tile, its near vortices' range in `near`.
+    near_at: Vec<(u32, u32)>,
+    near: Vec<Near>,
+}
+
+/// Counts of what the tiles hold, for `asdplan bench` and the docs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TileStats {
+    pub tiles: usize,
+    pub size_cells: f64,
+    /// Mean series terms over the tiles.
+    pub mean_terms: f64,
+    /// Mean near vortices over the tiles (the literal formula's terms per point).
+    pub mean_near: f64,
+}
+
+impl Tiles {
+    /// The tiles for `v`, sized by the vortices' median radius (two of them a side), or
+    /// `None` without vortices.
+    pub fn new(v: &Soa, speed_bound: f64) -> Option<Tiles> {
+        let n = v.cx.len();
+        if n == 0 {
+            return None;
+        }
+        let fold = |xs: &[f64]| {
+            xs.iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+                    (a.min(x), b.max(x))
+                })
+        };
+        let ((xa, xb), (ya, yb)) = (fold(&v.cx), fold(&v.cy));
+        let mut radii: Vec<f64> = v.inv_z2.iter().map(|q| 1.0 / q.sqrt()).collect();
+        radii.sort_by(f64::total_cmp);
+        let mut size = 2.0 * radii[n / 2];
+        let count = |size: f64| {
+            let nx = ((xb - xa) / size).ceil() as usize + 2;
+            let ny = ((yb - ya) / size).ceil() as usize + 2;
+            (nx, ny)
+        };
+        while count(size).0 * count(size).1 > MAX_TILES {
+            size *= 1.25;
+        }
+        let (nx, ny) = count(size);
+        let mut t = Tiles {
+            x0: xa - size,
+            y0: ya - size,
+            size,
+            inv_size: 1.0 / size,
+            nx,
+            ny,
+            terms: Vec::with_capacity(nx * ny),
+            re: Vec::new(),
+            im: Vec::new(),
+            near_at: Vec::with_capacity(nx * ny),
+            near: Vec::new(),
+        };
+        let tol = TRUNCATION * speed_bound;
+        for iy in 0..ny {
+            for ix in 0..nx {
+                t.push_tile(v, ix, iy, tol);
+            }
+        }
+        Some(t)
+    }
+
+    /// The centre of tile `(ix, iy)`.
+    fn centre(&self, ix: usize, iy: usize) -> (f64, f64) {
+        (
+            self.x0 + (ix as f64 + 0.5) * self.size,
+            self.y0 + (iy as f64 + 0.5) * self.size,
+        )
+    }
+
+    /// Every tile corner and a point on each tile's lower edge: where a point's tile
+    /// changes, for tests.
+    #[cfg(test)]
+    pub(super) fn boundaries(&self) -> Vec<[f64; 2]> {
+        let mut ps = Vec::new();
+        for iy in 0..=self.ny {
+            for ix in 0..=self.nx {
+                let x = self.x0 + ix as f64 * self.size;
+                let y = self.y0 + iy as f64 * self.size;
+                ps.extend([[x, y], [x + 0.37 * self.size, y]]);
+            }
+        }
+        ps
+    }
+
+    /// Splits the vortices into near and expanded for one tile and stores its series.
+    fn push_tile(&mut self, v: &Soa, ix: usize, iy: usize, tol: f64) {
+        let (ox, oy) = self.centre(ix, iy);
+        let half = 0.5 * self.size;
+        let h = half * std::f64::consts::SQRT_2;
+        let start = self.near.len() as u32;
+        // Far vortices as (a, q = 1 / d) with d = z_k - z0.
+        let mut far: Vec<(f64, f64, f64)> = Vec::new();
+        for k in 0..v.cx.len() {
+            let (dx, dy) = (v.cx[k] - ox, v.cy[k] - oy);
+            let bx = (dx.abs() - half).max(0.0);
+            let by = (dy.abs() - half).max(0.0);
+            let d2 = dx * dx + dy * dy;
+            if bx * bx + by * by < v.cut2[k] || d2 < 4.0 * h * h {
+                self.near.push(Near {
+                    cx: v.cx[k],
+                    cy: v.cy[k],
+                    a: v.a[k],
+                    inv_z2: v.inv_z2[k],
+                });
+            } else {
+                far.push((v.a[k], dx / d2, -dy / d2));
+            }
+        }
+        self.near_at.push((start, self.near.len() as u32 - start));
+        let p = terms_needed(&far, h, tol);
+        let at = self.re.len() as u32;
+        let (mut cre, mut cim) = (vec![0.0; p], vec![0.0; p]);
+        for &(a, qr, qi) in &far {
+            // q^(n+1), n = 0..p, times i a.
+            let (mut pr, mut pi) = (qr, qi);
+            for n in 0..p {
+                cre[n] -= a * pi;
+                cim[n] += a * pr;
+                (pr, pi) = (pr * qr - pi * qi, pr * qi + pi * qr);
+            }
+        }
+        self.re.extend_from_slice(&cre);
+        self.im.extend_from_slice(&cim);
+        self.terms.push((at, p as u32));
+    }
+
+    /// The tile holding `(x, y)`, or `None` outside the tiles (or for NaN).
+    #[inline]
+    pub fn index(&self, x: f64, y: f64) -> Option<usize> {
+        let fx = (x - self.x0) * self.inv_size;
+        let fy = (y - self.y0) * self.inv_size;
+        if fx >= 0.0 && fy >= 0.0 && fx < self.nx as f64 && fy < self.ny as f64 {
+            Some(fy as usize * self.nx + fx as usize)
+        } else {
+            None
+        }
+    }
+
+    /// What the tiles hold, on average.
+    pub fn stats(&self) -> TileStats {
+        let n = self.terms.len().max(1) as f64;
+        TileStats {
+            tiles: self.terms.len(),
+            size_cells: self.size,
+            mean_terms: self.terms.iter().map(|t| t.1 as f64).sum::<f64>() / n,
+            mean_near: self.near_at.iter().map(|t| t.1 as f64).sum::<f64>() / n,
+        }
+    }
+
+    /// The field (without background) added to `(u, v)` at up to [`RUN`] points, all in
+    /// tile `t`.
+    ///
+    /// The points go through in fixed lanes of `LANES` (the last lane padded with the
+    /// last point), so that both loops below are straight-line code over small arrays that
+    /// the compiler keeps in vector registers.
+    #[inline(always)]
+    pub fn run(&self, t: usize, xs: &[f64], ys: &[f64], u: &mut [f64], v: &mut [f64]) {
+        let n = xs.len().min(RUN);
+        let (ox, oy) = self.centre(t % self.nx, t / self.nx);
+        let (at, p) = self.terms[t];
+        let (re, im) = (
+            &self.re[at as usize..(at + p) as usize],
+            &self.im[at as usize..(at + p) as usize],
+        );
+        let (s, k) = self.near_at[t];
+        let near = &self.near[s as usize..(s + k) as usize];
+        let mut i = 0;
+        while i < n {
+            let mut x = [xs[n - 1]; LANES];
+            let mut y = [ys[n - 1]; LANES];
+            let m = (n - i).min(LANES);
+            x[..m].copy_from_slice(&xs[i..i + m]);
+            y[..m].copy_from_slice(&ys[i..i + m]);
+            let (wu, wv) = lanes(re, im, near, (ox, oy), f64x4::new(x), f64x4::new(y));
+            let (wu, wv) = (wu.to_array(), wv.to_array());
+            for l in 0..m {
+                u[i + l] += wu[l];
+                v[i + l] += wv[l];
+            }
+            i += m;
+        }
+    }
+}
+
+/// Points evaluated side by side: two AVX registers, four SSE2 ones, so that the chains of
+/// multiply-adds (the series, the exponential) of several registers overlap.
+const LANES: usize = 4;
+
+/// One lane group: the series about `o` plus the near vortices' literal terms, `(u, v)`.
+#[inline(always)]
+fn lanes(
+    re: &[f64],
+    im: &[f64],
+    near: &[Near],
+    o: (f64, f64),
+    x: f64x4,
+    y: f64x4,
+) -> (f64x4, f64x4) {
+    let zr = x - o.0;
+    let zi = y - o.1;
+    // Horner's scheme, highest term first.
+    let (mut wr, mut wi) = (f64x4::ZERO, f64x4::ZERO);
+    for (&cr, &ci) in re.iter().zip(im).rev() {
+        (wr, wi) = (wr * zr - wi * zi + cr, wr * zi + wi * zr + ci);
+    }
+    let (mut u, mut v) = (wr, -wi);
+    let eps = f64x4::splat(R2_EPS);
+    for q in near {
+        let dx = x - q.cx;
+        let dy = y - q.cy;
+        let r2 = dx * dx + dy * dy;
+        let e = exp_neg4(-r2 * q.inv_z2);
+        let f = r2.simd_lt(eps).select(f64x4::ZERO, q.a / r2 * (1.0 - e));
+        u -= f * dy;
+        v += f * dx;
+    }
+    (u, v)
+}
+
+/// The fewest series terms whose tail bound over the tile (half diagonal `h`) is `<= tol`.
+fn terms_needed(far: &[(f64, f64, f64)], h: f64, tol: f64) -> usize {
+    // Per vortex: |a| |q| / (1 - rho) and rho = h |q|; the tail after p terms is the sum of
+    // the first times rho^p.
+    let parts: Vec<(f64, f64)> = far
+        .iter()
+        .map(|&(a, qr, qi)| {
+            let q = qr.hypot(qi);
+            let rho = h * q;
+            (a.abs() * q / (1.0 - rho), rho)
+        })
+        .collect();
+    let mut pow: Vec<f64> = vec![1.0; parts.len()];
+    for p in 0..MAX_TERMS {
+        let tail: f64 = parts.iter().zip(&pow).map(|((c, _), r)| c * r).sum();
+        if tail <= tol {
+            return p;
+        }
+        for (r, (_, rho)) in pow.iter_mut().zip(&parts) {
+            *r *= rho;
+        }
+    }
+    MAX_TERMS
+}
+
+/// `1/k!` for `k = 12..=0`, Horner's order after the leading `1/13!`.
+const EXP_TAYLOR: [f64; 13] = [
+    2.08767569878681e-09,
+    2.505210838544172e-08,
+    2.755731922398589e-07,
+    2.7557319223985893e-06,
+    2.48015873015873e-05,
+    0.0001984126984126984,
+    0.001388888888888889,
+    0.008333333333333333,
+    0.041666666666666664,
+    0.16666666666666666,
+    0.5,
+    1.0,
+    1.0,
+];
+
+/// `exp(x)` for `x <= 0`, within two units in the last place, in SIMD arithmetic (the C
+/// library's `exp` is a call per element). Below -700 it gives `exp(-700)`, which every
+/// use here multiplies into nothing.
+#[inline(always)]
+pub fn exp_neg4(x: f64x4) -> f64x4 {
+    // 1.5 * 2^52: adding it rounds to an integer, which then sits in the low mantissa bits.
+    const SHIFT: f64 = 6_755_399_441_055_744.0;
+    // ln 2 split so that n * LN2_HI is exact for |n| < 2^21.
+    const LN2_HI: f64 = 6.931_471_803_691_238e-1;
+    const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
+    let lo = f64x4::splat(-700.0);
+    let x = x.simd_lt(lo).select(lo, x);
+    let t = x * std::f64::consts::LOG2_E + SHIFT;
+    let n = t - SHIFT;
+    let r = (x - n * LN2_HI) - n * LN2_LO;
+    // Taylor series to r^13 on |r| <= ln2 / 2: truncation below 4e-18.
+    let mut p = f64x4::splat(1.0 / 6_227_020_800.0);
+    for c in EXP_TAYLOR {
+        p = p * r + c;
+    }
+    let bits: u64x4 = bytemuck::cast(t);
+    p * bytemuck::cast::<u64x4, f64x4>((bits + 1023) << 52)
+}
+
+/// [`exp_neg4`] of one value, for tests.
+#[cfg(test)]
+fn exp_neg(x: f64) -> f64 {
+    exp_neg4(f64x4::splat(x)).to_array()[0]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn exp_neg_is_within_two_ulp_of_the_library_exp() {
+        let mut worst = 0.0f64;
+        for i in 0..=700_000 {
+            let x = -(i as f64) * 1e-3 - (i % 7) as f64 * 1.3e-5;
+            let (got, want) = (exp_neg(x), x.exp());
+            worst = worst.max(((got - want) / want).abs());
+        }
+        assert!(
+            worst <= 2.0 * f64::EPSILON,
+            "worst relative error {worst:e}"
+        );
+        assert_eq!(exp_neg(0.0), 1.0);
+        assert!(exp_neg(-1e6) > 0.0 && exp_neg(-1e6) < 1e-300);
+    }
+}
