@@ -18,6 +18,7 @@ pub mod evaluation;
 pub mod model;
 pub mod output;
 pub mod planning;
+pub mod simd;
 pub mod studies;
 
 pub use evaluation::cpu::CpuEvaluator;

@@ -79,16 +79,59 @@ pub fn segment_currents(ctx: &Context, s: &mut Scratch, t_s: f64) {
 }
 
 /// Stage 2b: the ground-velocity solve of MODEL.md §4 for every segment in the currents of
-/// [`segment_currents`], into `t_i`; `None` at the first infeasible segment. Shader:
+/// [`segment_currents`], into `t_i`; `None` when a segment is infeasible. Shader:
 /// `segment_time`.
+///
+/// Every segment is solved, without a branch, so that the loop vectorises (on AVX2 where
+/// the processor has it, [`crate::simd`]); the times are [`piece_time`]'s to the bit.
 pub fn segment_times(ctx: &Context, s: &mut Scratch) -> Option<()> {
+    #[cfg(target_arch = "x86_64")]
+    if crate::simd::has_avx2() {
+        // SAFETY: the processor has AVX2, as just checked.
+        return unsafe { segment_times_avx2(ctx, s) };
+    }
+    segment_times_lanes(ctx, s)
+}
+
+/// [`segment_times`] compiled for AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn segment_times_avx2(ctx: &Context, s: &mut Scratch) -> Option<()> {
+    segment_times_lanes(ctx, s)
+}
+
+#[inline(always)]
+fn segment_times_lanes(ctx: &Context, s: &mut Scratch) -> Option<()> {
     let v2 = ctx.speed_mps * ctx.speed_mps;
     let cell = ctx.domain.cell_size_m;
-    for i in 0..s.dt.len() {
-        let (dx, dy) = (s.xs[i + 1] - s.xs[i], s.ys[i + 1] - s.ys[i]);
-        s.dt[i] = piece_time(dx, dy, [s.cu[i], s.cv[i]], v2, cell)?;
+    let n = s.dt.len();
+    let (xs, ys) = (&s.xs[..n + 1], &s.ys[..n + 1]);
+    let (cu, cv, dt) = (&s.cu[..n], &s.cv[..n], &mut s.dt[..n]);
+    let mut feasible = true;
+    for i in 0..n {
+        let (dx, dy) = (xs[i + 1] - xs[i], ys[i + 1] - ys[i]);
+        let (t, ok) = piece_time_lane(dx, dy, cu[i], cv[i], v2, cell);
+        dt[i] = t;
+        feasible &= ok;
     }
-    Some(())
+    feasible.then_some(())
+}
+
+/// [`piece_time`] without branches: the same operations in the same order, and whether the
+/// piece is feasible (the time is then meaningless where it is not).
+#[inline(always)]
+fn piece_time_lane(dx: f64, dy: f64, cu: f64, cv: f64, v2: f64, cell_m: f64) -> (f64, bool) {
+    let len = (dx * dx + dy * dy).sqrt();
+    let (ux, uy) = (dx / len, dy / len);
+    let c_par = cu * ux + cv * uy;
+    let c_perp = cu * uy - cv * ux;
+    let disc = v2 - c_perp * c_perp;
+    let g = c_par + disc.sqrt();
+    let zero = len <= 0.0;
+    // `>=` and `>` are false for NaN: a NaN current (land) is infeasible.
+    let ok = zero | ((disc >= 0.0) & (g > MIN_GROUND_SPEED));
+    let t = if zero { 0.0 } else { len * cell_m / g };
+    (t, ok)
 }
 
 /// Stage 2c: the arrival times `tau_i = t_1 + ... + t_i` and the travel time. Shader: the
@@ -482,5 +525,60 @@ pub fn margins(ctx: &Context, cps: &[f64]) -> Margins {
         ground_speed: g_min,
         land_cells,
         pitch_ratio: f64::INFINITY,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// The branch-free solve gives [`piece_time`]'s answer to the bit, the edge cases
+    /// included: a zero-length piece, a current across stronger than the vehicle, a current
+    /// against it that stops it, NaN (land).
+    #[test]
+    fn branch_free_piece_time_is_piece_time() {
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        let (v2, cell) = (2.0f64 * 2.0, 3000.0);
+        let mut cases: Vec<[f64; 4]> = (0..100_000)
+            .map(|_| {
+                [
+                    rng.random_range(-0.5..0.5),
+                    rng.random_range(-0.5..0.5),
+                    rng.random_range(-3.0..3.0),
+                    rng.random_range(-3.0..3.0),
+                ]
+            })
+            .collect();
+        cases.extend([
+            [0.0, 0.0, 1.0, 1.0],
+            [0.0, 0.0, f64::NAN, 0.0],
+            [1.0, 0.0, 0.0, 2.5],
+            [1.0, 0.0, -2.0, 0.0],
+            [1.0, 0.0, -2.0 - 1e-12, 0.0],
+            [0.0, 1.0, f64::NAN, f64::NAN],
+            [0.3, -0.4, 0.0, 0.0],
+        ]);
+        let (mut some, mut none) = (0, 0);
+        for [dx, dy, cu, cv] in cases {
+            let want = piece_time(dx, dy, [cu, cv], v2, cell);
+            let (t, ok) = piece_time_lane(dx, dy, cu, cv, v2, cell);
+            let got = ok.then_some(t);
+            assert_eq!(
+                got.map(f64::to_bits),
+                want.map(f64::to_bits),
+                "({dx}, {dy}) in ({cu}, {cv})"
+            );
+            if want.is_some() { some += 1 } else { none += 1 }
+        }
+        assert!(
+            some > 10_000 && none > 10_000,
+            "{some} feasible, {none} not"
+        );
+        assert_eq!(
+            piece_time(0.3, -0.4, [0.0, 0.0], v2, cell),
+            Some(0.5 * cell / 2.0)
+        );
     }
 }

@@ -24,7 +24,6 @@
 
 use super::R2_EPS;
 use super::vortex::Soa;
-use wide::{f64x4, u64x4};
 
 /// A tile's series stops where its tail bound is below this fraction of the field's speed
 /// bound (a few 1e-15 m/s on the paper's field: below the rounding of the sum itself).
@@ -68,6 +67,8 @@ pub struct Tiles {
     /// Per tile, its near vortices' range in `near`.
     near_at: Vec<(u32, u32)>,
     near: Vec<Near>,
+    /// Whether the processor has AVX2 (see [`Tiles::run`]).
+    avx2: bool,
 }
 
 /// Counts of what the tiles hold, for `asdplan bench` and the docs.
@@ -120,6 +121,7 @@ impl Tiles {
             im: Vec::new(),
             near_at: Vec::with_capacity(nx * ny),
             near: Vec::new(),
+            avx2: crate::simd::has_avx2(),
         };
         let tol = TRUNCATION * speed_bound;
         for iy in 0..ny {
@@ -207,6 +209,15 @@ impl Tiles {
         }
     }
 
+    /// Tile `t`'s extent `[x0, x1, y0, y1]`: the points of a run in it (as computed, a point
+    /// on an edge may fall either side of it; the series and the near list hold there too).
+    #[inline]
+    pub fn bounds(&self, t: usize) -> [f64; 4] {
+        let (ix, iy) = ((t % self.nx) as f64, (t / self.nx) as f64);
+        let (x0, y0) = (self.x0 + ix * self.size, self.y0 + iy * self.size);
+        [x0, x0 + self.size, y0, y0 + self.size]
+    }
+
     /// What the tiles hold, on average.
     pub fn stats(&self) -> TileStats {
         let n = self.terms.len().max(1) as f64;
@@ -219,15 +230,50 @@ impl Tiles {
     }
 
     /// The field (without background) added to `(u, v)` at up to [`RUN`] points, all in
-    /// tile `t`.
-    ///
-    /// The points go through in fixed lanes of `LANES` (the last lane padded with the
-    /// last point), so that both loops below are straight-line code over small arrays that
-    /// the compiler keeps in vector registers.
+    /// tile `t`, through the widest vector unit the processor has (chosen once, in
+    /// [`Tiles::new`], by [`crate::simd`]): both builds compute the same operations in the
+    /// same order, so the result is bit for bit the same on every x86-64 processor.
     #[inline(always)]
     pub fn run(&self, t: usize, xs: &[f64], ys: &[f64], u: &mut [f64], v: &mut [f64]) {
+        #[cfg(target_arch = "x86_64")]
+        if self.avx2 {
+            // SAFETY: `avx2` is set only where the processor reports AVX2.
+            unsafe { self.run_avx2(t, xs, ys, u, v) };
+            return;
+        }
+        self.run_lanes::<4>(t, xs, ys, u, v);
+    }
+
+    /// [`Tiles::run`] compiled for AVX2: eight points at once in two 256-bit registers
+    /// (without FMA, which would change the rounding).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn run_avx2(
+        &self,
+        t: usize,
+        xs: &[f64],
+        ys: &[f64],
+        u: &mut [f64],
+        v: &mut [f64],
+    ) {
+        self.run_lanes::<8>(t, xs, ys, u, v);
+    }
+
+    /// The points go through in groups of `L` (the last padded with the last point), so
+    /// that both loops of [`lanes`] are straight-line code over small arrays that the
+    /// compiler keeps in vector registers: `L = 4` is two SSE2 registers a value, `L = 8`
+    /// two AVX ones, enough independent chains of multiply-adds to hide their latency.
+    #[inline(always)]
+    pub(super) fn run_lanes<const L: usize>(
+        &self,
+        t: usize,
+        xs: &[f64],
+        ys: &[f64],
+        u: &mut [f64],
+        v: &mut [f64],
+    ) {
         let n = xs.len().min(RUN);
-        let (ox, oy) = self.centre(t % self.nx, t / self.nx);
+        let o = self.centre(t % self.nx, t / self.nx);
         let (at, p) = self.terms[t];
         let (re, im) = (
             &self.re[at as usize..(at + p) as usize],
@@ -237,13 +283,12 @@ impl Tiles {
         let near = &self.near[s as usize..(s + k) as usize];
         let mut i = 0;
         while i < n {
-            let mut x = [xs[n - 1]; LANES];
-            let mut y = [ys[n - 1]; LANES];
-            let m = (n - i).min(LANES);
+            let mut x = [xs[n - 1]; L];
+            let mut y = [ys[n - 1]; L];
+            let m = (n - i).min(L);
             x[..m].copy_from_slice(&xs[i..i + m]);
             y[..m].copy_from_slice(&ys[i..i + m]);
-            let (wu, wv) = lanes(re, im, near, (ox, oy), f64x4::new(x), f64x4::new(y));
-            let (wu, wv) = (wu.to_array(), wv.to_array());
+            let (wu, wv) = lanes(re, im, near, o, x, y);
             for l in 0..m {
                 u[i + l] += wu[l];
                 v[i + l] += wv[l];
@@ -253,37 +298,41 @@ impl Tiles {
     }
 }
 
-/// Points evaluated side by side: two AVX registers, four SSE2 ones, so that the chains of
-/// multiply-adds (the series, the exponential) of several registers overlap.
-const LANES: usize = 4;
-
-/// One lane group: the series about `o` plus the near vortices' literal terms, `(u, v)`.
+/// One group of `L` points: the series about `o` plus the near vortices' literal terms,
+/// `(u, v)`. Written as loops over lanes for the compiler to vectorise.
 #[inline(always)]
-fn lanes(
+fn lanes<const L: usize>(
     re: &[f64],
     im: &[f64],
     near: &[Near],
     o: (f64, f64),
-    x: f64x4,
-    y: f64x4,
-) -> (f64x4, f64x4) {
-    let zr = x - o.0;
-    let zi = y - o.1;
+    x: [f64; L],
+    y: [f64; L],
+) -> ([f64; L], [f64; L]) {
+    let zr: [f64; L] = std::array::from_fn(|l| x[l] - o.0);
+    let zi: [f64; L] = std::array::from_fn(|l| y[l] - o.1);
     // Horner's scheme, highest term first.
-    let (mut wr, mut wi) = (f64x4::ZERO, f64x4::ZERO);
+    let (mut wr, mut wi) = ([0.0; L], [0.0; L]);
     for (&cr, &ci) in re.iter().zip(im).rev() {
-        (wr, wi) = (wr * zr - wi * zi + cr, wr * zi + wi * zr + ci);
+        for l in 0..L {
+            (wr[l], wi[l]) = (
+                wr[l] * zr[l] - wi[l] * zi[l] + cr,
+                wr[l] * zi[l] + wi[l] * zr[l] + ci,
+            );
+        }
     }
-    let (mut u, mut v) = (wr, -wi);
-    let eps = f64x4::splat(R2_EPS);
+    let (mut u, mut v) = (wr, wi.map(|w| -w));
     for q in near {
-        let dx = x - q.cx;
-        let dy = y - q.cy;
-        let r2 = dx * dx + dy * dy;
-        let e = exp_neg4(-r2 * q.inv_z2);
-        let f = r2.simd_lt(eps).select(f64x4::ZERO, q.a / r2 * (1.0 - e));
-        u -= f * dy;
-        v += f * dx;
+        for l in 0..L {
+            let dx = x[l] - q.cx;
+            let dy = y[l] - q.cy;
+            let r2 = dx * dx + dy * dy;
+            let e = exp_neg(-r2 * q.inv_z2);
+            let f = q.a / r2 * (1.0 - e);
+            let f = if r2 < R2_EPS { 0.0 } else { f };
+            u[l] -= f * dy;
+            v[l] += f * dx;
+        }
     }
     (u, v)
 }
@@ -330,34 +379,28 @@ const EXP_TAYLOR: [f64; 13] = [
     1.0,
 ];
 
-/// `exp(x)` for `x <= 0`, within two units in the last place, in SIMD arithmetic (the C
-/// library's `exp` is a call per element). Below -700 it gives `exp(-700)`, which every
-/// use here multiplies into nothing.
+/// `exp(x)` for `x <= 0`, within two units in the last place, in arithmetic the compiler
+/// vectorises (the C library's `exp` is a call per element). Below -700 it gives
+/// `exp(-700)`, which every use here multiplies into nothing.
 #[inline(always)]
-pub fn exp_neg4(x: f64x4) -> f64x4 {
+fn exp_neg(x: f64) -> f64 {
     // 1.5 * 2^52: adding it rounds to an integer, which then sits in the low mantissa bits.
     const SHIFT: f64 = 6_755_399_441_055_744.0;
     // ln 2 split so that n * LN2_HI is exact for |n| < 2^21.
     const LN2_HI: f64 = 6.931_471_803_691_238e-1;
     const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
-    let lo = f64x4::splat(-700.0);
-    let x = x.simd_lt(lo).select(lo, x);
+    let x = if x < -700.0 { -700.0 } else { x };
     let t = x * std::f64::consts::LOG2_E + SHIFT;
     let n = t - SHIFT;
     let r = (x - n * LN2_HI) - n * LN2_LO;
     // Taylor series to r^13 on |r| <= ln2 / 2: truncation below 4e-18.
-    let mut p = f64x4::splat(1.0 / 6_227_020_800.0);
+    let mut p = 1.0 / 6_227_020_800.0;
     for c in EXP_TAYLOR {
         p = p * r + c;
     }
-    let bits: u64x4 = bytemuck::cast(t);
-    p * bytemuck::cast::<u64x4, f64x4>((bits + 1023) << 52)
-}
-
-/// [`exp_neg4`] of one value, for tests.
-#[cfg(test)]
-fn exp_neg(x: f64) -> f64 {
-    exp_neg4(f64x4::splat(x)).to_array()[0]
+    // 2^n from n's bits in t's low mantissa: its two's complement plus the bias, shifted
+    // into the exponent field (the high bits fall off).
+    p * f64::from_bits(t.to_bits().wrapping_add(1023) << 52)
 }
 
 #[cfg(test)]

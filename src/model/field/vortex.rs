@@ -135,35 +135,34 @@ impl VortexField {
         }
     }
 
-    /// The points in runs that share a tile; points outside the tiles summed directly.
+    /// The points in runs that share a tile (tested against the tile's bounds, cheaper than
+    /// locating each point); points outside the tiles summed directly.
     fn tiled(&self, tiles: &Tiles, xs: &[f64], ys: &[f64], u: &mut [f64], v: &mut [f64]) {
         let n = xs.len();
         let mut i = 0;
-        let mut tile = tiles.index(xs[0], ys[0]);
         while i < n {
             let mut j = i + 1;
-            let mut next = None;
-            while j < n && j - i < RUN {
-                next = tiles.index(xs[j], ys[j]);
-                if next != tile {
-                    break;
-                }
-                j += 1;
-            }
-            let (x, y) = (&xs[i..j], &ys[i..j]);
-            let (uu, vv) = (&mut u[i..j], &mut v[i..j]);
-            match tile {
+            let (x, y) = (&xs[i..], &ys[i..]);
+            match tiles.index(x[0], y[0]) {
                 Some(t) => {
+                    let [x0, x1, y0, y1] = tiles.bounds(t);
+                    let inside = |k: usize| x[k] >= x0 && x[k] < x1 && y[k] >= y0 && y[k] < y1;
+                    while j < n && j - i < RUN && inside(j - i) {
+                        j += 1;
+                    }
+                    let (uu, vv) = (&mut u[i..j], &mut v[i..j]);
                     uu.fill(self.background[0]);
                     vv.fill(self.background[1]);
-                    tiles.run(t, x, y, uu, vv);
+                    tiles.run(t, &x[..j - i], &y[..j - i], uu, vv);
                 }
-                None => self.block(x, y, uu, vv),
+                None => {
+                    while j < n && j - i < BLOCK && tiles.index(xs[j], ys[j]).is_none() {
+                        j += 1;
+                    }
+                    let m = j - i;
+                    self.block(&x[..m], &y[..m], &mut u[i..j], &mut v[i..j]);
+                }
             }
-            if j < n && j - i == RUN {
-                next = tiles.index(xs[j], ys[j]);
-            }
-            tile = next;
             i = j;
         }
     }
@@ -275,6 +274,41 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// The AVX2 build of the kernel and the SSE2 one give the same bits (no FMA, the same
+    /// operations in the same order); on a processor without AVX2 only the latter runs.
+    #[test]
+    fn every_vector_width_gives_the_same_bits() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let c = random_field(&mut rng, 50);
+        let f = VortexField::new(&c);
+        let tiles = f.tiles.as_ref().expect("50 vortices are tiled");
+        let mut checked = 0;
+        for _ in 0..2000 {
+            let (x, y) = (
+                rng.random_range(-60.0..140.0),
+                rng.random_range(-40.0..160.0),
+            );
+            let Some(t) = tiles.index(x, y) else { continue };
+            // A run of 13 points in the tile: one full group and a padded one either way.
+            let xs: Vec<f64> = (0..13).map(|i| x + i as f64 * 1e-3).collect();
+            let ys: Vec<f64> = (0..13).map(|i| y - i as f64 * 1e-3).collect();
+            let mut a = (vec![0.0; 13], vec![0.0; 13]);
+            tiles.run_lanes::<4>(t, &xs, &ys, &mut a.0, &mut a.1);
+            let mut b = (vec![0.0; 13], vec![0.0; 13]);
+            tiles.run_lanes::<8>(t, &xs, &ys, &mut b.0, &mut b.1);
+            assert_eq!(a, b, "at ({x}, {y})");
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("avx2") {
+                let mut c = (vec![0.0; 13], vec![0.0; 13]);
+                // SAFETY: the processor has AVX2, as just checked.
+                unsafe { tiles.run_avx2(t, &xs, &ys, &mut c.0, &mut c.1) };
+                assert_eq!(a, c, "at ({x}, {y})");
+            }
+            checked += 1;
+        }
+        assert!(checked > 1000, "{checked} points in tiles");
     }
 
     #[test]
