@@ -362,7 +362,7 @@ fn terms_needed(far: &[(f64, f64, f64)], h: f64, tol: f64) -> usize {
     MAX_TERMS
 }
 
-/// `1/k!` for `k = 12..=0`, Horner's order after the leading `1/13!`.
+/// `1/k!` for `k = 12..=0` (`EXP_TAYLOR[j] = 1/(12 - j)!`); the leading `1/13!` apart.
 const EXP_TAYLOR: [f64; 13] = [
     2.08767569878681e-09,
     2.505210838544172e-08,
@@ -394,10 +394,23 @@ fn exp_neg(x: f64) -> f64 {
     let n = t - SHIFT;
     let r = (x - n * LN2_HI) - n * LN2_LO;
     // Taylor series to r^13 on |r| <= ln2 / 2: truncation below 4e-18.
-    let mut p = 1.0 / 6_227_020_800.0;
-    for c in EXP_TAYLOR {
-        p = p * r + c;
-    }
+    // Estrin's scheme: pairs, then quads, ..., so that the multiply-adds form a tree of
+    // depth 4 rather than Horner's chain of 13.
+    let c = &EXP_TAYLOR;
+    let (r2, lead) = (r * r, 1.0 / 6_227_020_800.0);
+    let r4 = r2 * r2;
+    let r8 = r4 * r4;
+    let q0 = c[12] + c[11] * r;
+    let q1 = c[10] + c[9] * r;
+    let q2 = c[8] + c[7] * r;
+    let q3 = c[6] + c[5] * r;
+    let q4 = c[4] + c[3] * r;
+    let q5 = c[2] + c[1] * r;
+    let q6 = c[0] + lead * r;
+    let s0 = q0 + q1 * r2;
+    let s1 = q2 + q3 * r2;
+    let s2 = q4 + q5 * r2;
+    let p = (s0 + s1 * r4) + (s2 + q6 * r4) * r8;
     // 2^n from n's bits in t's low mantissa: its two's complement plus the bias, shifted
     // into the exponent field (the high bits fall off).
     p * f64::from_bits(t.to_bits().wrapping_add(1023) << 52)
