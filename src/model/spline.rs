@@ -75,6 +75,11 @@ pub struct SplineTable {
     pub first: Vec<u32>,
     /// `(k + 1)` weights per sample, row-major.
     pub weights: Vec<f64>,
+    /// The same weights column-major (weight `j` of every sample, then `j + 1`), for
+    /// [`SplineTable::sample`]'s loops over the samples of one span.
+    columns: Vec<f64>,
+    /// Runs of consecutive samples with the same `first`: `(first, start, end)`.
+    spans: Vec<(u32, u32, u32)>,
 }
 
 impl SplineTable {
@@ -91,11 +96,25 @@ impl SplineTable {
             first.push((s - k) as u32);
             weights.extend_from_slice(&w[..=k]);
         }
+        let samples = first.len();
+        let columns = (0..=k)
+            .flat_map(|j| (0..samples).map(move |i| (i, j)))
+            .map(|(i, j)| weights[i * (k + 1) + j])
+            .collect();
+        let mut spans: Vec<(u32, u32, u32)> = Vec::new();
+        for (i, &f) in first.iter().enumerate() {
+            match spans.last_mut() {
+                Some(last) if last.0 == f => last.2 = i as u32 + 1,
+                _ => spans.push((f, i as u32, i as u32 + 1)),
+            }
+        }
         SplineTable {
             degree: k,
             polygon_len,
             first,
             weights,
+            columns,
+            spans,
         }
     }
 
@@ -114,21 +133,19 @@ impl SplineTable {
 
     /// Samples the curve of the polygon `(px, py)` into `(xs, ys)`.
     pub fn sample(&self, px: &[f64], py: &[f64], xs: &mut [f64], ys: &mut [f64]) {
-        let w = self.degree + 1;
         // The evaluators size the polygon from this table's scenario: a mismatch is a bug
         // in this crate, never input.
         assert!(px.len() == self.polygon_len && py.len() == self.polygon_len);
-        for (i, (x, y)) in xs.iter_mut().zip(ys.iter_mut()).enumerate() {
-            let f = self.first[i] as usize;
-            let row = &self.weights[i * w..i * w + w];
-            let (mut sx, mut sy) = (0.0, 0.0);
-            for j in 0..w {
-                sx += row[j] * px[f + j];
-                sy += row[j] * py[f + j];
-            }
-            *x = sx;
-            *y = sy;
+        assert!(xs.len() == self.samples() && ys.len() == self.samples());
+        #[cfg(target_arch = "x86_64")]
+        if crate::simd::has_avx2() {
+            // SAFETY: the processor has AVX2, as just checked.
+            unsafe { self.sums_avx2(px, py, xs, ys) };
+        } else {
+            self.sums(px, py, xs, ys);
         }
+        #[cfg(not(target_arch = "x86_64"))]
+        self.sums(px, py, xs, ys);
         // Exact endpoints whatever the rounding of the weights: the path starts at S and
         // ends at D.
         let last = self.polygon_len - 1;
@@ -139,6 +156,49 @@ impl SplineTable {
         if let (Some(x), Some(y)) = (xs.last_mut(), ys.last_mut()) {
             *x = px[last];
             *y = py[last];
+        }
+    }
+
+    /// [`SplineTable::sample`]'s sums compiled for AVX2 (the same operations; [`crate::simd`]).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn sums_avx2(&self, px: &[f64], py: &[f64], xs: &mut [f64], ys: &mut [f64]) {
+        self.sums(px, py, xs, ys);
+    }
+
+    /// The sums `sum_j w_j P[first + j]`, `j` in order from 0, span by span: within a span
+    /// the polygon points are the same, so the loop over its samples vectorises.
+    #[inline(always)]
+    fn sums(&self, px: &[f64], py: &[f64], xs: &mut [f64], ys: &mut [f64]) {
+        match self.degree + 1 {
+            1 => self.span_sums::<1>(px, py, xs, ys),
+            2 => self.span_sums::<2>(px, py, xs, ys),
+            3 => self.span_sums::<3>(px, py, xs, ys),
+            4 => self.span_sums::<4>(px, py, xs, ys),
+            5 => self.span_sums::<5>(px, py, xs, ys),
+            _ => self.span_sums::<6>(px, py, xs, ys),
+        }
+    }
+
+    #[inline(always)]
+    fn span_sums<const W: usize>(&self, px: &[f64], py: &[f64], xs: &mut [f64], ys: &mut [f64]) {
+        let n = self.samples();
+        let col: [&[f64]; W] = std::array::from_fn(|j| &self.columns[j * n..(j + 1) * n]);
+        for &(f, a, b) in &self.spans {
+            let (f, a, b) = (f as usize, a as usize, b as usize);
+            let p: [f64; W] = std::array::from_fn(|j| px[f + j]);
+            let q: [f64; W] = std::array::from_fn(|j| py[f + j]);
+            let (x, y) = (&mut xs[a..b], &mut ys[a..b]);
+            let w: [&[f64]; W] = std::array::from_fn(|j| &col[j][a..b]);
+            for i in 0..b - a {
+                let (mut sx, mut sy) = (0.0, 0.0);
+                for j in 0..W {
+                    sx += w[j][i] * p[j];
+                    sy += w[j][i] * q[j];
+                }
+                x[i] = sx;
+                y[i] = sy;
+            }
         }
     }
 
@@ -192,6 +252,33 @@ mod tests {
                 let sum: f64 = row.iter().sum();
                 assert!((sum - 1.0).abs() < 1e-14, "k {k} sample {i}: {sum}");
                 assert!(row.iter().all(|&w| w >= -1e-15));
+            }
+        }
+    }
+
+    /// The span-by-span sums (vectorised, on AVX2 where there is one) give the row-major
+    /// sums of `sample_axis` to the bit, for every degree.
+    #[test]
+    fn span_sums_are_the_row_sums() {
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+        let mut rnd = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 100.0
+        };
+        for k in 1..=5 {
+            for (len, knots) in [(14, 997), (k + 1, 40), (30, 1152)] {
+                let table = SplineTable::new(len, k, sample_parameters(knots));
+                let px: Vec<f64> = (0..len).map(|_| rnd()).collect();
+                let py: Vec<f64> = (0..len).map(|_| rnd()).collect();
+                let n = table.samples();
+                let (mut xs, mut ys) = (vec![0.0; n], vec![0.0; n]);
+                table.sample(&px, &py, &mut xs, &mut ys);
+                let (mut rx, mut ry) = (vec![0.0; n], vec![0.0; n]);
+                table.sample_axis(&px, &mut rx);
+                table.sample_axis(&py, &mut ry);
+                assert_eq!((xs, ys), (rx, ry), "k {k}, polygon {len}, knots {knots}");
             }
         }
     }

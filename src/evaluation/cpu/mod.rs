@@ -28,7 +28,7 @@ pub mod depth;
 mod gridded_tests;
 
 use crate::evaluation::context::{Context, Scratch, ScratchPool};
-use crate::model::scenario::Scenario;
+use crate::model::scenario::{MovingDisc, Scenario};
 
 /// Ground speeds at or below this (m/s) make no headway (MODEL.md §4).
 pub const MIN_GROUND_SPEED: f64 = 1e-9;
@@ -310,11 +310,13 @@ pub fn check_path(ctx: &Context, s: &Scratch) -> Option<Failure> {
 /// §5); with the points' depths `zs` (3-D, §19), only where the depth is in the obstacle's
 /// range. Obstacle by obstacle, point by point, as the shader's `check_point` is compared.
 pub fn collides(ctx: &Context, s: &Scratch, zs: Option<&[f64]>) -> bool {
+    let Some(zs) = zs else {
+        let (xs, ys, tau) = (&s.xs[..], &s.ys[..s.xs.len()], &s.tau[..s.xs.len()]);
+        return ctx.discs.iter().any(|o| disc_hit(o, xs, ys, tau));
+    };
     ctx.discs.iter().any(|o| {
         (0..s.xs.len()).any(|i| {
-            if let Some(z) = zs
-                && !o.spans(z[i])
-            {
+            if !o.spans(zs[i]) {
                 return false;
             }
             let (c, r) = o.at(s.tau[i]);
@@ -322,6 +324,32 @@ pub fn collides(ctx: &Context, s: &Scratch, zs: Option<&[f64]>) -> bool {
             dx * dx + dy * dy <= r * r
         })
     })
+}
+
+/// Whether some point `(xs[i], ys[i])` is in disc `o` at time `tau[i]`: 8 points at a time
+/// without a branch, so that the test vectorises, stopping at the first group with a hit.
+fn disc_hit(o: &MovingDisc, xs: &[f64], ys: &[f64], tau: &[f64]) -> bool {
+    const G: usize = 8;
+    let inside = |x: f64, y: f64, t: f64| {
+        let (c, r) = o.at(t);
+        let (dx, dy) = (x - c[0], y - c[1]);
+        dx * dx + dy * dy <= r * r
+    };
+    let groups = xs
+        .chunks_exact(G)
+        .zip(ys.chunks_exact(G))
+        .zip(tau.chunks_exact(G));
+    for ((x, y), t) in groups {
+        let mut hit = false;
+        for l in 0..G {
+            hit |= inside(x[l], y[l], t[l]);
+        }
+        if hit {
+            return true;
+        }
+    }
+    let rest = xs.len() - xs.len() % G;
+    (rest..xs.len()).any(|i| inside(xs[i], ys[i], tau[i]))
 }
 
 /// Every stage for one path, leaving its points and times in `s` (a 3-D scenario's are

@@ -67,6 +67,9 @@ pub struct Tiles {
     /// Per tile, its near vortices' range in `near`.
     near_at: Vec<(u32, u32)>,
     near: Vec<Near>,
+    /// Per tile, its centre and its extent `[x0, x1, y0, y1]`, so that a run needs no
+    /// division to find them.
+    place: Vec<((f64, f64), [f64; 4])>,
     /// Whether the processor has AVX2 (see [`Tiles::run`]).
     avx2: bool,
 }
@@ -121,6 +124,7 @@ impl Tiles {
             im: Vec::new(),
             near_at: Vec::with_capacity(nx * ny),
             near: Vec::new(),
+            place: Vec::with_capacity(nx * ny),
             avx2: crate::simd::has_avx2(),
         };
         let tol = TRUNCATION * speed_bound;
@@ -158,6 +162,12 @@ impl Tiles {
     /// Splits the vortices into near and expanded for one tile and stores its series.
     fn push_tile(&mut self, v: &Soa, ix: usize, iy: usize, tol: f64) {
         let (ox, oy) = self.centre(ix, iy);
+        let (x0, y0) = (
+            self.x0 + ix as f64 * self.size,
+            self.y0 + iy as f64 * self.size,
+        );
+        let extent = [x0, x0 + self.size, y0, y0 + self.size];
+        self.place.push(((ox, oy), extent));
         let half = 0.5 * self.size;
         let h = half * std::f64::consts::SQRT_2;
         let start = self.near.len() as u32;
@@ -213,9 +223,7 @@ impl Tiles {
     /// on an edge may fall either side of it; the series and the near list hold there too).
     #[inline]
     pub fn bounds(&self, t: usize) -> [f64; 4] {
-        let (ix, iy) = ((t % self.nx) as f64, (t / self.nx) as f64);
-        let (x0, y0) = (self.x0 + ix * self.size, self.y0 + iy * self.size);
-        [x0, x0 + self.size, y0, y0 + self.size]
+        self.place[t].1
     }
 
     /// What the tiles hold, on average.
@@ -273,7 +281,7 @@ impl Tiles {
         v: &mut [f64],
     ) {
         let n = xs.len().min(RUN);
-        let o = self.centre(t % self.nx, t / self.nx);
+        let o = self.place[t].0;
         let (at, p) = self.terms[t];
         let (re, im) = (
             &self.re[at as usize..(at + p) as usize],
