@@ -89,6 +89,46 @@ fn vortex_sum(c: &mut Criterion) {
     group.finish();
 }
 
+/// Each stage of one path's evaluation on paper-fixed (50 vortices, three moving
+/// obstacles), in one group so that their shares are read from one run: the spline points,
+/// the currents at the midpoints (the vortex sum), the ground-velocity solve, the arrival
+/// times, the obstacle test. The path is the first of a seeded random population that the
+/// solve finds feasible, so that every stage runs to its end.
+fn stages(c: &mut Criterion) {
+    use asdplan::evaluation::context::{Context, Scratch};
+    use asdplan::evaluation::cpu;
+    let scenario = bundled("paper-fixed");
+    let ctx = Context::new(&scenario);
+    let mut s = Scratch::new(&ctx);
+    let m2 = ctx.dims() * ctx.m;
+    let cps = random_population(&scenario, 200, 0x5eed);
+    let path = cps
+        .chunks_exact(m2)
+        .find(|p| {
+            cpu::sample_path(&ctx, p, &mut s);
+            cpu::time_path(&ctx, &mut s).is_some()
+        })
+        .expect("a feasible path among 200 random ones")
+        .to_vec();
+    cpu::sample_path(&ctx, &path, &mut s);
+    cpu::time_path(&ctx, &mut s);
+    let mut group = c.benchmark_group("stages_paper_fixed_one_path");
+    group.sample_size(20);
+    group.bench_function("spline_points", |b| {
+        b.iter(|| cpu::sample_path(&ctx, &path, &mut s))
+    });
+    group.bench_function("currents", |b| {
+        b.iter(|| cpu::segment_currents(&ctx, &mut s, 0.0))
+    });
+    group.bench_function("solve", |b| b.iter(|| cpu::segment_times(&ctx, &mut s)));
+    group.bench_function("arrival_times", |b| b.iter(|| cpu::arrival_times(&mut s)));
+    group.bench_function("obstacles", |b| b.iter(|| cpu::collides(&ctx, &s, None)));
+    group.bench_function("whole_path", |b| {
+        b.iter(|| cpu::evaluate_path(&ctx, &path, &mut s))
+    });
+    group.finish();
+}
+
 /// paper-open made 3-D: 500 m deep, the current decaying over 100 m, depth genes in [0, 500].
 fn three_d(s: &asdplan::Scenario) -> asdplan::Scenario {
     let mut s = s.clone();
@@ -195,5 +235,13 @@ fn cpu_over_gpu(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, cpu, vortex_sum, cpu_depth, gpu, cpu_over_gpu);
+criterion_group!(
+    benches,
+    cpu,
+    stages,
+    vortex_sum,
+    cpu_depth,
+    gpu,
+    cpu_over_gpu
+);
 criterion_main!(benches);
