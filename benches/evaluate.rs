@@ -4,7 +4,8 @@
 //! (MODEL.md §19: depth genes, decay, the pitch test) in one group, so their ratio is read
 //! from one run. The GPU groups run only when an adapter exists (lavapipe counts);
 //! `cpu_over_gpu` times both on one population and flags a software adapter that falls
-//! behind the CPU by more than issue #36's 15x.
+//! behind the CPU by more than issue #36's 15x. `stages` times each stage of one path and
+//! `vortex_sum` the tiles of local expansions against the direct sum (issue #41).
 
 #[path = "../tests/common/testkit.rs"]
 mod testkit;
