@@ -1180,48 +1180,9 @@ fn draw_convergence(
         .iter()
         .any(|c| c.points.iter().any(|p| p[1].is_finite()));
     if !any_finite {
-        let root = SVGBackend::with_string(svg, (800, 500)).into_drawing_area();
-        root.fill(&WHITE)?;
-        let style = ("sans-serif", 18).into_font();
-        root.draw_text(title, &style.color(&BLACK), (20, 20))?;
-        root.draw_text(
-            "no feasible candidate in any iteration: nothing to draw",
-            &("sans-serif", 16).into_font().color(&RGBColor(150, 0, 0)),
-            (120, 240),
-        )?;
-        root.present()?;
-        return Ok(());
+        return draw_nothing_feasible(title, svg);
     }
-    let finite = || {
-        curves
-            .iter()
-            .flat_map(|c| c.points.iter().map(|p| p[1]))
-            .chain(baseline)
-            .filter(|x| x.is_finite())
-    };
-    let lo = finite().fold(f64::INFINITY, f64::min);
-    // Fitted to where the curves settle: the top is the highest value a tenth of the way
-    // into any curve (the first generations' far worse paths leave the plot at its top
-    // edge), so that the descent fills the figure rather than its bottom fifth.
-    let settled = |c: &Curve| {
-        let f: Vec<f64> = c
-            .points
-            .iter()
-            .map(|p| p[1])
-            .filter(|x| x.is_finite())
-            .collect();
-        (!f.is_empty()).then(|| f[(f.len() / 10).min(f.len() - 1)])
-    };
-    let hi = curves
-        .iter()
-        .filter_map(settled)
-        .chain(baseline.filter(|b| b.is_finite()))
-        .fold(f64::NEG_INFINITY, f64::max);
-    let (lo, hi) = if lo.is_finite() {
-        (lo, hi.max(lo + 1e-3 * lo.abs().max(1.0)))
-    } else {
-        (0.0, 1.0)
-    };
+    let (lo, hi) = convergence_range(curves, baseline);
     let pad = 0.05 * (hi - lo);
     let top = hi + pad;
     let right = (curves.iter())
@@ -1260,51 +1221,119 @@ fn draw_convergence(
             &c.label,
         )?;
     }
-    let marks: Vec<(RGBColor, [f64; 2])> = (curves.iter().enumerate())
-        .filter_map(|(n, c)| c.converged.map(|p| (scheme_colour(&c.label, n), p)))
-        .collect();
-    if !marks.is_empty() {
-        chart
-            .draw_series(
-                marks
-                    .iter()
-                    .map(|(colour, p)| Circle::new((p[0], p[1].min(top)), 5, colour.filled())),
-            )?
-            .label(match unit {
-                Progress::Iterations => "convergence generation (Eq. 39, MODEL.md §10)",
-                Progress::Evaluations => {
-                    "convergence: the best within the stopping rule's tolerance of its final value"
-                }
-            })
-            .legend(|(x, y)| Circle::new((x + 7, y), 4, BLACK.filled()));
-    }
+    draw_convergence_marks(&mut chart, unit, curves, top)?;
     if let Some(b) = baseline.filter(|b| b.is_finite()) {
-        let grey = BASELINE;
-        let dash = right / 200.0;
-        let dashes = (0..100)
-            .map(|k| {
-                let a = 2.0 * k as f64 * dash;
-                PathElement::new(
-                    vec![(a, b), ((a + dash).min(right), b)],
-                    grey.stroke_width(1),
-                )
-            })
-            .collect::<Vec<_>>();
-        chart
-            .draw_series(dashes)?
-            .label(format!(
-                "{} ({})",
-                reference.map_or("reference", |r| r.0),
-                crate::output::hms(b)
-            ))
-            .legend(move |(x, y)| {
-                EmptyElement::at((x, y))
-                    + PathElement::new(vec![(0, 0), (5, 0)], grey)
-                    + PathElement::new(vec![(9, 0), (14, 0)], grey)
-            });
+        let label = reference.map_or("reference", |r| r.0);
+        draw_reference_line(&mut chart, b, right, label)?;
     }
     legend(&mut chart, SeriesLabelPosition::UpperRight)?;
     root.present()?;
+    Ok(())
+}
+
+/// The convergence figure when no iteration had a feasible candidate: its title and a
+/// line saying so.
+fn draw_nothing_feasible(title: &str, svg: &mut String) -> Drawn {
+    let root = SVGBackend::with_string(svg, (800, 500)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let style = ("sans-serif", 18).into_font();
+    root.draw_text(title, &style.color(&BLACK), (20, 20))?;
+    root.draw_text(
+        "no feasible candidate in any iteration: nothing to draw",
+        &("sans-serif", 16).into_font().color(&RGBColor(150, 0, 0)),
+        (120, 240),
+    )?;
+    root.present()?;
+    Ok(())
+}
+
+/// The convergence figure's `(lo, hi)` of travel time, fitted to where the curves settle:
+/// the top is the highest value a tenth of the way into any curve (the first generations'
+/// far worse paths leave the plot at its top edge), so that the descent fills the figure
+/// rather than its bottom fifth.
+fn convergence_range(curves: &[Curve], baseline: Option<f64>) -> (f64, f64) {
+    let lo = (curves.iter())
+        .flat_map(|c| c.points.iter().map(|p| p[1]))
+        .chain(baseline)
+        .filter(|x| x.is_finite())
+        .fold(f64::INFINITY, f64::min);
+    let settled = |c: &Curve| {
+        let f: Vec<f64> = c
+            .points
+            .iter()
+            .map(|p| p[1])
+            .filter(|x| x.is_finite())
+            .collect();
+        (!f.is_empty()).then(|| f[(f.len() / 10).min(f.len() - 1)])
+    };
+    let hi = curves
+        .iter()
+        .filter_map(settled)
+        .chain(baseline.filter(|b| b.is_finite()))
+        .fold(f64::NEG_INFINITY, f64::max);
+    if lo.is_finite() {
+        (lo, hi.max(lo + 1e-3 * lo.abs().max(1.0)))
+    } else {
+        (0.0, 1.0)
+    }
+}
+
+/// Each curve's convergence point as a dot of its colour, one legend entry for all.
+fn draw_convergence_marks<'a, 'b: 'a>(
+    chart: &mut Chart<'a, 'b>,
+    unit: Progress,
+    curves: &[Curve],
+    top: f64,
+) -> Drawn {
+    let marks: Vec<(RGBColor, [f64; 2])> = (curves.iter().enumerate())
+        .filter_map(|(n, c)| c.converged.map(|p| (scheme_colour(&c.label, n), p)))
+        .collect();
+    if marks.is_empty() {
+        return Ok(());
+    }
+    chart
+        .draw_series(
+            marks
+                .iter()
+                .map(|(colour, p)| Circle::new((p[0], p[1].min(top)), 5, colour.filled())),
+        )?
+        .label(match unit {
+            Progress::Iterations => "convergence generation (Eq. 39, MODEL.md §10)",
+            Progress::Evaluations => {
+                "convergence: the best within the stopping rule's tolerance of its final value"
+            }
+        })
+        .legend(|(x, y)| Circle::new((x + 7, y), 4, BLACK.filled()));
+    Ok(())
+}
+
+/// The reference time `b` as a grey dashed line across the figure (`right` its width),
+/// labelled with its name and `b` as h:m:s.
+fn draw_reference_line<'a, 'b: 'a>(
+    chart: &mut Chart<'a, 'b>,
+    b: f64,
+    right: f64,
+    label: &str,
+) -> Drawn {
+    let grey = BASELINE;
+    let dash = right / 200.0;
+    let dashes = (0..100)
+        .map(|k| {
+            let a = 2.0 * k as f64 * dash;
+            PathElement::new(
+                vec![(a, b), ((a + dash).min(right), b)],
+                grey.stroke_width(1),
+            )
+        })
+        .collect::<Vec<_>>();
+    chart
+        .draw_series(dashes)?
+        .label(format!("{label} ({})", crate::output::hms(b)))
+        .legend(move |(x, y)| {
+            EmptyElement::at((x, y))
+                + PathElement::new(vec![(0, 0), (5, 0)], grey)
+                + PathElement::new(vec![(9, 0), (14, 0)], grey)
+        });
     Ok(())
 }
 
