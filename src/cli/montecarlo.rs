@@ -15,7 +15,7 @@ use asdplan::planning::graph::Reference;
 use asdplan::planning::levelset::{LevelSetSettings, Optimum};
 use asdplan::studies::montecarlo::{
     self, BASELINE_FILE, LEVELSET_FILE, LevelSetRecord, RUNS_FILE, References, RunLog, SPEC_FILE,
-    Shard, Study, StudySpec, read_baseline, read_levelset,
+    Shard, Study, StudySpec, SummaryRow, read_baseline, read_levelset,
 };
 
 use super::args::{GraphArgs, LevelSetArgs, ReferenceArg, RunArgs, SchemeArg, algorithm_names};
@@ -73,24 +73,8 @@ pub struct MergeArgs {
 pub fn run(a: MonteCarloArgs) -> Result<()> {
     let command_started = std::time::Instant::now();
     let scenario = load(&a.scenario)?;
-    let shard = match &a.shard {
-        Some(s) => Shard::parse(s)?,
-        None => Shard::WHOLE,
-    };
     // Every setting is checked before anything is written.
-    let algorithms = a.run.algorithms(&a.algos, true)?;
-    let base = a
-        .run
-        .settings(a.run.planner.algorithm("ga")?, SchemeArg::Asd, true)?;
-    let study = Study {
-        algorithms,
-        schemes: a.schemes.iter().map(|&s| a.run.planner.scheme(s)).collect(),
-        runs: a.runs,
-        seed0: a.run.seed,
-        base,
-        shard,
-    };
-    check_schemes(&scenario, &a.scenario, &study.schemes)?;
+    let study = study_of(&a, &scenario)?;
     if a.levelset.given() && a.reference != ReferenceArg::Levelset {
         bail!(
             "--resolution and --max-time are the level set's: give them with --reference levelset"
@@ -156,12 +140,8 @@ pub fn run(a: MonteCarloArgs) -> Result<()> {
     let (rows, files) = montecarlo::summary_artifacts(&scenario.name, &all, &references);
     output::write_all(out, &files)?;
     let mut names = vec![Artifact::new(RUNS_FILE, ""), Artifact::new(SPEC_FILE, "")];
-    if baseline.is_some() {
-        names.push(Artifact::new(BASELINE_FILE, ""));
-    }
-    if optimum.is_some() {
-        names.push(Artifact::new(LEVELSET_FILE, ""));
-    }
+    names.extend(baseline.is_some().then(|| Artifact::new(BASELINE_FILE, "")));
+    names.extend(optimum.is_some().then(|| Artifact::new(LEVELSET_FILE, "")));
     names.extend(files);
     let mut text = format!(
         "{} runs on {} ({}), {:.1} s wall in all (the runs' {:.1} s, the references and the \
@@ -173,7 +153,17 @@ pub fn run(a: MonteCarloArgs) -> Result<()> {
         runs_s,
         output::describe(out, &names)
     );
-    if let Some(b) = &baseline {
+    text += &references_text(&references, &rows);
+    text += &montecarlo::summary_text(&rows);
+    emit(None, &text)
+}
+
+/// The lines of the summary that report the references (the graph baseline, the level
+/// set's `T*`), with a warning on standard error for runs that beat `T*` beyond its
+/// error estimate.
+fn references_text(refs: &References, rows: &[SummaryRow]) -> String {
+    let mut text = String::new();
+    if let Some(b) = &refs.graph {
         text += &format!(
             "graph baseline: refined {:.1} s, spline family {} ({BASELINE_FILE})\n",
             b.refined_time_s,
@@ -181,7 +171,7 @@ pub fn run(a: MonteCarloArgs) -> Result<()> {
                 .map_or("infeasible".into(), |f| format!("{f:.1} s"))
         );
     }
-    if let Some(l) = &optimum {
+    if let Some(l) = &refs.levelset {
         text += &format!(
             "level set: T* {:.1} s{} ({LEVELSET_FILE})\n",
             l.t_star_s,
@@ -198,8 +188,29 @@ pub fn run(a: MonteCarloArgs) -> Result<()> {
             );
         }
     }
-    text += &montecarlo::summary_text(&rows);
-    emit(None, &text)
+    text
+}
+
+/// The study the flags ask for, its schemes checked against the scenario.
+fn study_of(a: &MonteCarloArgs, scenario: &asdplan::Scenario) -> Result<Study> {
+    let shard = match &a.shard {
+        Some(s) => Shard::parse(s)?,
+        None => Shard::WHOLE,
+    };
+    let algorithms = a.run.algorithms(&a.algos, true)?;
+    let base = a
+        .run
+        .settings(a.run.planner.algorithm("ga")?, SchemeArg::Asd, true)?;
+    let study = Study {
+        algorithms,
+        schemes: a.schemes.iter().map(|&s| a.run.planner.scheme(s)).collect(),
+        runs: a.runs,
+        seed0: a.run.seed,
+        base,
+        shard,
+    };
+    check_schemes(scenario, &a.scenario, &study.schemes)?;
+    Ok(study)
 }
 
 /// A study's baseline: the one in `out` when resuming, else computed and saved there
