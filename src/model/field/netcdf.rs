@@ -1293,6 +1293,57 @@ pub(super) fn time_range(times: Option<(Vec<Epoch>, bool)>) -> Option<[String; 2
     })
 }
 
+/// A variable as `grid-info` lists it: `name(dims) [units]`.
+fn variable_line(v: &NcVariable) -> String {
+    let dims: Vec<&str> = v.dimensions().iter().map(|d| d.name.as_str()).collect();
+    let units = attr_str(v, "units")
+        .map(|u| format!(" [{u}]"))
+        .unwrap_or_default();
+    format!("{}({}){units}", v.name(), dims.join(", "))
+}
+
+/// Which nodes are land (u or v missing at some frame; `nodes` a frame's count) and the
+/// fastest current anywhere else, m/s.
+fn land_and_peak(u: &[f64], v: &[f64], nodes: usize) -> (Vec<bool>, f64) {
+    let mut land = vec![false; nodes];
+    let mut peak: f64 = 0.0;
+    for (idx, (a, b)) in u.iter().zip(v).enumerate() {
+        if a.is_nan() || b.is_nan() {
+            land[idx % nodes] = true;
+        } else {
+            peak = peak.max(a.hypot(*b));
+        }
+    }
+    (land, peak)
+}
+
+/// `grid-info`'s layout line: what a scenario for the file needs to place it.
+fn layout_line(geographic: bool, mapped: bool) -> &'static str {
+    match (geographic, mapped) {
+        (true, _) => "rectilinear geographic (lon/lat): a scenario needs domain.origin_lonlat",
+        (false, true) => {
+            "projected with a CF grid mapping: lon/lat go through it; domain.origin_lonlat \
+             or domain.origin_xy places cell (0, 0)"
+        }
+        (false, false) => {
+            "projected (metres), no grid mapping: domain.origin_xy places cell (0, 0); lon/lat \
+             use MODEL.md §15's frame about domain.origin_lonlat"
+        }
+    }
+}
+
+/// `grid-info`'s components line: how the velocities are turned onto the grid's axes.
+fn components_line(eastward: bool, geographic: bool, mapped: bool) -> &'static str {
+    match (eastward, mapped) {
+        (true, true) => "eastward/northward: turned onto the grid's X/Y by its angle to north",
+        (true, false) if !geographic => {
+            "eastward/northward on a grid without a mapping: taken as along its X/Y"
+        }
+        (true, false) => "eastward/northward",
+        (false, _) => "along the grid's axes (no eastward/northward standard_name)",
+    }
+}
+
 /// What a user checks before writing a scenario for a file: `asdplan grid-info`.
 pub fn inspect(path: &Path, depth_index: usize) -> Result<GridInfo, GridError> {
     // No scenario is involved: a file that cannot be opened is named, not a scenario key.
@@ -1300,16 +1351,7 @@ pub fn inspect(path: &Path, depth_index: usize) -> Result<GridInfo, GridError> {
     let vars = file
         .variables()
         .map_err(|e| err("current.grid.file", e.to_string()))?;
-    let variables: Vec<String> = vars
-        .iter()
-        .map(|v| {
-            let dims: Vec<&str> = v.dimensions().iter().map(|d| d.name.as_str()).collect();
-            let units = attr_str(v, "units")
-                .map(|u| format!(" [{u}]"))
-                .unwrap_or_default();
-            format!("{}({}){units}", v.name(), dims.join(", "))
-        })
-        .collect();
+    let variables: Vec<String> = vars.iter().map(variable_line).collect();
     if let Some(info) = super::cgrid::inspect(&file, path, depth_index, &variables)? {
         return Ok(info);
     }
@@ -1346,15 +1388,7 @@ pub fn inspect(path: &Path, depth_index: usize) -> Result<GridInfo, GridError> {
         (0, ny - 1),
         "v",
     )?;
-    let mut land = vec![false; nx * ny];
-    let mut peak: f64 = 0.0;
-    for (idx, (a, b)) in uv.data.iter().zip(&vv.data).enumerate() {
-        if a.is_nan() || b.is_nan() {
-            land[idx % (nx * ny)] = true;
-        } else {
-            peak = peak.max(a.hypot(*b));
-        }
-    }
+    let (land, peak) = land_and_peak(&uv.data, &vv.data, nx * ny);
     let times = read_times(&file, &lay)?;
     let geographic = xa.metres.is_none();
     let mapping = match geographic {
@@ -1364,25 +1398,8 @@ pub fn inspect(path: &Path, depth_index: usize) -> Result<GridInfo, GridError> {
             _ => None,
         },
     };
-    let layout = match (geographic, &mapping) {
-        (true, _) => "rectilinear geographic (lon/lat): a scenario needs domain.origin_lonlat",
-        (false, Some(_)) => {
-            "projected with a CF grid mapping: lon/lat go through it; domain.origin_lonlat \
-             or domain.origin_xy places cell (0, 0)"
-        }
-        (false, None) => {
-            "projected (metres), no grid mapping: domain.origin_xy places cell (0, 0); lon/lat \
-             use MODEL.md §15's frame about domain.origin_lonlat"
-        }
-    };
-    let components = match (is_geographic_component(uvar), &mapping) {
-        (true, Some(_)) => "eastward/northward: turned onto the grid's X/Y by its angle to north",
-        (true, None) if !geographic => {
-            "eastward/northward on a grid without a mapping: taken as along its X/Y"
-        }
-        (true, None) => "eastward/northward",
-        (false, _) => "along the grid's axes (no eastward/northward standard_name)",
-    };
+    let layout = layout_line(geographic, mapping.is_some());
+    let components = components_line(is_geographic_component(uvar), geographic, mapping.is_some());
     // Where the nodes are on the globe: directly on a lon/lat grid, through the mapping on
     // a mapped one (its boundary sampled), not at all on an unmapped projected one.
     let (mx, my) = (xa.metres.unwrap_or(1.0), ya.metres.unwrap_or(1.0));
