@@ -8,11 +8,12 @@ use anyhow::{Result, bail};
 use clap::Args;
 
 use asdplan::Evaluation;
+use asdplan::Scenario;
 use asdplan::evaluation::cpu::PathTrace;
 use asdplan::output::hms;
 use asdplan::output::plot::{PlotPath, plan_svg_with_references};
 use asdplan::output::{self, Artifact, json_text};
-use asdplan::planning::mission::{self, Flight, MissionError, MissionOptions};
+use asdplan::planning::mission::{self, Flight, MissionError, MissionOptions, MissionResult};
 
 use super::plan::{PlanArgs, flag_error};
 use super::settings::load;
@@ -49,26 +50,68 @@ pub fn run(a: MissionArgs) -> Result<()> {
     };
     let mut ev = make_evaluator(a.plan.run.backend(), &forecast)?;
     let mut observer = Progress::new(a.plan.run.quiet);
-    let file = match mission::run_with(&forecast, &truth, &options, ev.as_mut(), &mut observer) {
-        Ok(f) => f,
-        Err(e @ MissionError::FirstPlanInfeasible(_)) => {
-            return Err(NoFeasiblePath(e.to_string()).into());
-        }
-        Err(MissionError::Plan(e)) => return Err(flag_error(e)),
-        Err(MissionError::Option {
+    let file = mission::run_with(&forecast, &truth, &options, ev.as_mut(), &mut observer)
+        .map_err(mission_error)?;
+    let text = json_text(&file);
+    let artifacts = mission_figures(&file, &forecast, &truth, &text);
+    let written = a
+        .plan
+        .run
+        .out
+        .as_deref()
+        .map(|dir| output::write_listed(dir, &asdplan::output::plot::with_pngs(artifacts)))
+        .transpose()?;
+    if a.plan.json {
+        return emit(None, &text);
+    }
+    let mut s = mission_text(&file, &forecast, &truth, a.replan_every);
+    if let Some(w) = written {
+        s += &format!("wrote {w}\n");
+    }
+    s += &format!(
+        "command: {:.2} s wall in all\n",
+        started.elapsed().as_secs_f64()
+    );
+    emit(None, &s)?;
+    if !file.flown.succeeded {
+        return Err(NoFeasiblePath(format!(
+            "the mission failed in the truth: {}",
+            file.flown.failure.map_or("?", |r| r.as_str())
+        ))
+        .into());
+    }
+    Ok(())
+}
+
+/// A mission error as the CLI reports it: an infeasible first plan is exit 3, an option
+/// names its flag.
+fn mission_error(e: MissionError) -> anyhow::Error {
+    match e {
+        e @ MissionError::FirstPlanInfeasible(_) => NoFeasiblePath(e.to_string()).into(),
+        MissionError::Plan(e) => flag_error(e),
+        MissionError::Option {
             option,
             expected,
             got,
-        }) => {
+        } => {
             let flag = match option {
                 "replan_every_s" => "--replan-every",
                 other => other,
             };
-            bail!("{flag}: expected {expected}, got {got}");
+            anyhow::anyhow!("{flag}: expected {expected}, got {got}")
         }
-        Err(e) => return Err(e.into()),
-    };
-    let text = json_text(&file);
+        e => e.into(),
+    }
+}
+
+/// `mission.json` (`text`), the map of the tracks and plans (`mission.svg`) and, in 3-D,
+/// the executed track's depth section.
+fn mission_figures(
+    file: &MissionResult,
+    forecast: &Scenario,
+    truth: &Scenario,
+    text: &str,
+) -> Vec<Artifact> {
     let as_trace = |f: &Flight, label: &str| PlotPath {
         label: label.to_string(),
         trace: PathTrace {
@@ -113,7 +156,7 @@ pub fn run(a: MissionArgs) -> Result<()> {
     shown.name = format!("mission {} in the truth {}", forecast.name, truth.name);
     let svg = plan_svg_with_references(&shown, &tracks, &refs, Some(&key));
     let mut artifacts = vec![
-        Artifact::new("mission.json", text.clone()),
+        Artifact::new("mission.json", text.to_owned()),
         Artifact::new("mission.svg", svg),
     ];
     // A 3-D mission's executed track against depth, the truth's floor and obstacles.
@@ -125,16 +168,16 @@ pub fn run(a: MissionArgs) -> Result<()> {
         let section = asdplan::output::plot::depth_section_svg(&truth, &tracks[0].trace, &label);
         artifacts.push(Artifact::new("depth.svg", section));
     }
-    let written = a
-        .plan
-        .run
-        .out
-        .as_deref()
-        .map(|dir| output::write_listed(dir, &asdplan::output::plot::with_pngs(artifacts)))
-        .transpose()?;
-    if a.plan.json {
-        return emit(None, &text);
-    }
+    artifacts
+}
+
+/// The summary's lines: open water, the plan flown once, the re-planned flight.
+fn mission_text(
+    file: &MissionResult,
+    forecast: &Scenario,
+    truth: &Scenario,
+    replan_every: Option<f64>,
+) -> String {
     let mut s = String::new();
     let line = |f: &Flight| match (f.executed_time_s, f.failure) {
         (Some(t), _) => format!("arrived in {t:.1} s ({})", hms(t)),
@@ -149,7 +192,7 @@ pub fn run(a: MissionArgs) -> Result<()> {
         forecast.name, truth.name, file.open_water_time_s
     );
     s += &format!("plan once: {}\n", line(&file.once));
-    match a.replan_every {
+    match replan_every {
         Some(dt) => {
             s += &format!(
                 "re-planned every {dt} s ({} plans, {} adopted): {}\n",
@@ -166,22 +209,7 @@ pub fn run(a: MissionArgs) -> Result<()> {
         }
         None => s += "no re-planning (--replan-every not given)\n",
     }
-    if let Some(w) = written {
-        s += &format!("wrote {w}\n");
-    }
-    s += &format!(
-        "command: {:.2} s wall in all\n",
-        started.elapsed().as_secs_f64()
-    );
-    emit(None, &s)?;
-    if !file.flown.succeeded {
-        return Err(NoFeasiblePath(format!(
-            "the mission failed in the truth: {}",
-            file.flown.failure.map_or("?", |r| r.as_str())
-        ))
-        .into());
-    }
-    Ok(())
+    s
 }
 
 fn flight_label(what: &str, f: &Flight) -> String {
