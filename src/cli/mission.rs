@@ -165,7 +165,7 @@ fn mission_figures(
             "executed track, mission {} in the truth {}",
             forecast.name, truth.name
         );
-        let section = asdplan::output::plot::depth_section_svg(&truth, &tracks[0].trace, &label);
+        let section = asdplan::output::plot::depth_section_svg(truth, &tracks[0].trace, &label);
         artifacts.push(Artifact::new("depth.svg", section));
     }
     artifacts
