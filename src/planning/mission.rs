@@ -19,7 +19,9 @@ use crate::evaluation::{EvalError, Evaluator, Failure};
 use crate::model::field::cftime;
 use crate::model::scenario::{Obstacle, Scenario, ScenarioId};
 use crate::planning::graph::fit::{fit_spline, fit_spline_3d};
-use crate::planning::{Observer, PlanOptions, PlanResult, PlannerError, Silent, plan_detailed};
+use crate::planning::{
+    Observer, PlanDetail, PlanOptions, PlanResult, PlannerError, Silent, plan_detailed,
+};
 
 /// Forecast and truth that do not describe the same mission: the truth's key and why.
 #[derive(Debug, thiserror::Error)]
@@ -450,19 +452,14 @@ pub fn run_with(
         cause,
     })?;
     let truth_ctx = Context::new(truth);
-    let base = options.plan.clone();
-    let mut plan_on = |scenario: &Scenario, warm: Vec<Vec<f64>>, note: &str| {
-        observer.note(note);
-        ev.set_scenario(scenario)?;
-        let opts = PlanOptions {
-            warm_starts: warm,
-            ..base.clone()
-        };
-        Ok::<_, MissionError>(plan_detailed(scenario, &opts, ev, observer)?)
+    let mut planner = Planner {
+        ev,
+        observer,
+        base: options.plan.clone(),
     };
 
     // The first plan, on the forecast; flown once as it is, and the start of the mission.
-    let (first, first_detail) = plan_on(
+    let (first, first_detail) = planner.plan(
         forecast,
         Vec::new(),
         "mission: the first plan, on the forecast",
@@ -473,14 +470,7 @@ pub fn run_with(
             first_best.failure.map_or("unevaluated", |f| f.as_str()),
         ));
     }
-    let once_leg = fly(
-        &truth_ctx,
-        &first_trace.points,
-        first_trace.depths_m.as_deref(),
-        0.0,
-        f64::INFINITY,
-    );
-    let once = Flight::new(once_leg.track, once_leg.depths, once_leg.outcome);
+    let once = fly_once(&truth_ctx, &first_trace);
 
     let start_z = forecast.depth.map(|d| d.start_m);
     let mut plans = vec![entry(0.0, forecast.start, start_z, &first, true, false)];
@@ -523,44 +513,17 @@ pub fn run_with(
             break outcome;
         };
         t = until;
-        let mut rest = vec![at];
-        rest.extend_from_slice(&route[next..]);
-        let mut rest_z = Vec::new();
-        if three_d {
-            rest_z.push(at_depth_m);
-            rest_z.extend_from_slice(&route_z[next..]);
-        }
-        let remaining: f64 = rest
-            .windows(2)
-            .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
-            .sum();
-        if remaining < 1e-3 {
+        let at_z = three_d.then_some(at_depth_m);
+        let (rest, rest_z) = remainder(&route, &route_z, next, at, at_z);
+        if polyline_length(&rest) < 1e-3 {
             (route, route_z) = (rest, rest_z);
             continue;
         }
-        let at_z = three_d.then_some(at_depth_m);
         let seen = observe(forecast, truth, t, at, at_z);
-        let warm = if three_d {
-            fit_spline_3d(&Context::new(&seen), &rest, &rest_z)
-        } else {
-            fit_spline(&Context::new(&seen), &rest)
-        };
-        let epoch = format!(
-            "mission: re-plan {} at {:.0} s of mission time, from ({:.2}, {:.2}) cells",
-            plans.len(),
-            t,
-            at[0],
-            at[1]
-        );
-        let (solved, detail) = plan_on(&seen, vec![warm], &epoch)?;
-        let (best, trace) = (detail.run.best, detail.trace);
-        let adopt = best.feasible();
-        let mut e = entry(t, at, at_z, &solved, adopt, true);
-        if options.also_cold {
-            let (_, cold) = plan_on(&seen, Vec::new(), "mission: its cold twin, from scratch")?;
-            let b = cold.run.best;
-            e.cold_predicted_arrival_s = Some(b.feasible().then_some(t + b.cost_s));
-        }
+        let warm = warm_start(&seen, &rest, at_z.map(|_| &rest_z[..]));
+        let note = replan_note(plans.len(), t, at);
+        let (e, trace) = planner.replan(&seen, warm, &note, (t, at, at_z), options.also_cold)?;
+        let adopt = e.adopted;
         plans.push(e);
         if adopt {
             route = trace.points.clone();
@@ -572,15 +535,13 @@ pub fn run_with(
     };
     let flown = Flight::new(track, track_z, outcome);
     let duration = flown.track.last().map_or(0.0, |p| p[2]);
-    let coverage = |s: &Scenario, what: &str, observer: &mut dyn Observer| {
-        let c = s.current.grid.as_ref()?.coverage(duration)?;
-        for w in c.warnings(what) {
-            observer.warning(&w);
-        }
-        Some(c)
-    };
-    let forecast_coverage = coverage(forecast, "the mission (on the forecast)", observer);
-    let truth_coverage = coverage(truth, "the mission (in the truth)", observer);
+    let forecast_coverage = coverage(
+        forecast,
+        duration,
+        "the mission (on the forecast)",
+        observer,
+    );
+    let truth_coverage = coverage(truth, duration, "the mission (in the truth)", observer);
     Ok(MissionResult {
         forecast: ScenarioId::of(forecast),
         truth: ScenarioId::of(truth),
@@ -594,6 +555,125 @@ pub fn run_with(
         wall_s: started.elapsed().as_secs_f64(),
         plan_traces,
     })
+}
+
+/// The mission's planner: every plan on one evaluator, told to one observer, with the
+/// mission's options but for the warm starts.
+struct Planner<'a> {
+    ev: &'a mut dyn Evaluator,
+    observer: &'a mut dyn Observer,
+    base: PlanOptions,
+}
+
+impl Planner<'_> {
+    /// A plan on `scenario` from the warm starts `warm`, announced by `note`.
+    fn plan(
+        &mut self,
+        scenario: &Scenario,
+        warm: Vec<Vec<f64>>,
+        note: &str,
+    ) -> Result<(PlanResult, PlanDetail), MissionError> {
+        self.observer.note(note);
+        self.ev.set_scenario(scenario)?;
+        let opts = PlanOptions {
+            warm_starts: warm,
+            ..self.base.clone()
+        };
+        Ok(plan_detailed(scenario, &opts, self.ev, self.observer)?)
+    }
+
+    /// A re-plan at `(t, at, at_z)` on the scenario as observed, warm-started from what is
+    /// left of the route (and, with `also_cold`, its twin from scratch): its entry, and its
+    /// path where it is feasible and so adopted.
+    fn replan(
+        &mut self,
+        seen: &Scenario,
+        warm: Vec<f64>,
+        note: &str,
+        (t, at, at_z): (f64, [f64; 2], Option<f64>),
+        also_cold: bool,
+    ) -> Result<(PlanEntry, PathTrace), MissionError> {
+        let (solved, detail) = self.plan(seen, vec![warm], note)?;
+        let adopt = detail.run.best.feasible();
+        let mut e = entry(t, at, at_z, &solved, adopt, true);
+        if also_cold {
+            let (_, cold) = self.plan(seen, Vec::new(), "mission: its cold twin, from scratch")?;
+            let b = cold.run.best;
+            e.cold_predicted_arrival_s = Some(b.feasible().then_some(t + b.cost_s));
+        }
+        Ok((e, detail.trace))
+    }
+}
+
+/// The first plan flown alone in the truth, to its end: the mission's comparison.
+fn fly_once(truth: &Context, plan: &PathTrace) -> Flight {
+    let leg = fly(
+        truth,
+        &plan.points,
+        plan.depths_m.as_deref(),
+        0.0,
+        f64::INFINITY,
+    );
+    Flight::new(leg.track, leg.depths, leg.outcome)
+}
+
+/// What the observer is told of re-plan `n` at mission time `t` from `at`.
+fn replan_note(n: usize, t: f64, at: [f64; 2]) -> String {
+    format!(
+        "mission: re-plan {n} at {t:.0} s of mission time, from ({:.2}, {:.2}) cells",
+        at[0], at[1]
+    )
+}
+
+/// What is left of `route` (and its depths `route_z`, in 3-D where `at_z` is given) from
+/// the pause point `at`, before point `next`.
+fn remainder(
+    route: &[[f64; 2]],
+    route_z: &[f64],
+    next: usize,
+    at: [f64; 2],
+    at_z: Option<f64>,
+) -> (Vec<[f64; 2]>, Vec<f64>) {
+    let mut rest = vec![at];
+    rest.extend_from_slice(&route[next..]);
+    let mut rest_z = Vec::new();
+    if let Some(z) = at_z {
+        rest_z.push(z);
+        rest_z.extend_from_slice(&route_z[next..]);
+    }
+    (rest, rest_z)
+}
+
+/// A polyline's length, cells.
+fn polyline_length(points: &[[f64; 2]]) -> f64 {
+    points
+        .windows(2)
+        .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
+        .sum()
+}
+
+/// A re-plan's warm start: the spline family's fit to what is left of the route (with its
+/// depths in 3-D), on the scenario as observed.
+fn warm_start(seen: &Scenario, rest: &[[f64; 2]], rest_z: Option<&[f64]>) -> Vec<f64> {
+    match rest_z {
+        Some(z) => fit_spline_3d(&Context::new(seen), rest, z),
+        None => fit_spline(&Context::new(seen), rest),
+    }
+}
+
+/// How much of a mission of `duration_s` the scenario's forecast grid covers (`None`
+/// without a grid), its warnings told to `observer`.
+fn coverage(
+    s: &Scenario,
+    duration_s: f64,
+    what: &str,
+    observer: &mut dyn Observer,
+) -> Option<crate::model::field::grid::Coverage> {
+    let c = s.current.grid.as_ref()?.coverage(duration_s)?;
+    for w in c.warnings(what) {
+        observer.warning(&w);
+    }
+    Some(c)
 }
 
 fn entry(
