@@ -209,6 +209,125 @@ struct Nodes {
     rotate: bool,
 }
 
+/// How u and v are placed (the same nodes, or a C-grid's staggered ones), the rho nodes'
+/// `ny x nx` and their two dimensions' names.
+fn stagger_of(
+    un: &str,
+    vn: &str,
+    ul: &Layout,
+    vl: &Layout,
+) -> Result<(Stagger, usize, usize, [String; 2]), GridError> {
+    let n = ul.dims.len();
+    if vl.dims.len() != n {
+        return Err(err(
+            "current.grid.v",
+            format!(
+                "`{un}` has dimensions ({}) but `{vn}` has ({})",
+                ul.dims.join(", "),
+                vl.dims.join(", ")
+            ),
+        ));
+    }
+    let (uy, ux) = (ul.shape[n - 2] as usize, ul.shape[n - 1] as usize);
+    let (vy, vx) = (vl.shape[n - 2] as usize, vl.shape[n - 1] as usize);
+    // C-grid: rho has v's xi and u's eta (MODEL.md §17).
+    if ul.dims == vl.dims {
+        Ok((
+            Stagger::Collocated,
+            uy,
+            ux,
+            [ul.dims[n - 2].clone(), ul.dims[n - 1].clone()],
+        ))
+    } else if ux + 1 == vx && vy + 1 == uy && ul.dims[..n - 2] == vl.dims[..n - 2] {
+        Ok((
+            Stagger::CGrid,
+            uy,
+            vx,
+            [ul.dims[n - 2].clone(), vl.dims[n - 1].clone()],
+        ))
+    } else {
+        Err(err(
+            "current.grid.v",
+            format!(
+                "`{un}` is on ({}) = {uy} x {ux} and `{vn}` on ({}) = {vy} x {vx}: neither the \
+                 same nodes nor a C-grid (u on eta_rho x (xi_rho - 1), v on (eta_rho - 1) x \
+                 xi_rho)",
+                ul.dims[n - 2..].join(", "),
+                vl.dims[n - 2..].join(", ")
+            ),
+        ))
+    }
+}
+
+/// The level read (`depth_index` counts from the surface; s-levels count from the bottom,
+/// MODEL.md §17), checked against the levels the file has.
+fn level_index(ul: &Layout, depth_index: usize, depth_key: &str) -> Result<usize, GridError> {
+    // s-levels count from the bottom; `depth_index` counts from the surface (§17).
+    match ul.depth {
+        Some(d) => {
+            let levels = ul.shape[d] as usize;
+            if depth_index >= levels {
+                return Err(err(
+                    depth_key,
+                    format!(
+                        "{} is out of range: `{}` has {levels} level{} (0..{})",
+                        depth_index,
+                        ul.dims[d],
+                        if levels == 1 { "" } else { "s" },
+                        levels - 1
+                    ),
+                ));
+            }
+            Ok(if ul.dims[d].starts_with("s_") {
+                levels - 1 - depth_index
+            } else {
+                depth_index
+            })
+        }
+        None => Ok(0),
+    }
+}
+
+/// u and v on the rho nodes, every frame: as read where they are collocated; on a C-grid
+/// averaged from the two neighbours on the interior, the outer ring left NaN (land).
+fn to_rho(
+    stagger: &Stagger,
+    u_raw: &[f64],
+    v_raw: &[f64],
+    frames: usize,
+    [ny, nx]: [usize; 2],
+    [uy, ux]: [usize; 2],
+    [vy, vx]: [usize; 2],
+) -> (Vec<f64>, Vec<f64>) {
+    let nodes = nx * ny;
+    let (mut u, mut v) = (
+        vec![f64::NAN; frames * nodes],
+        vec![f64::NAN; frames * nodes],
+    );
+    match stagger {
+        Stagger::Collocated => {
+            u.copy_from_slice(u_raw);
+            v.copy_from_slice(v_raw);
+        }
+        Stagger::CGrid => {
+            // u_rho[j, i] = (u[j, i-1] + u[j, i]) / 2, v_rho[j, i] = (v[j-1, i] + v[j, i]) / 2 on
+            // the interior; the outer ring stays NaN: land.
+            for k in 0..frames {
+                for j in 1..ny - 1 {
+                    for i in 1..nx - 1 {
+                        let a = k * uy * ux + j * ux;
+                        let b = k * vy * vx;
+                        let o = k * nodes + j * nx + i;
+                        u[o] = 0.5 * (u_raw[a + i - 1] + u_raw[a + i]);
+                        v[o] = 0.5 * (v_raw[b + (j - 1) * vx + i] + v_raw[b + j * vx + i]);
+                    }
+                }
+            }
+        }
+    }
+    (u, v)
+}
+
 /// The nodes of a curvilinear file or a C-grid; `None` for a rectilinear file.
 fn nodes(
     file: &NcFile,
@@ -230,75 +349,16 @@ fn nodes(
     let ul = layout_of(uvar)?;
     let vl = layout_of(vvar)?;
     let n = ul.dims.len();
-    if vl.dims.len() != n {
-        return Err(err(
-            "current.grid.v",
-            format!(
-                "`{un}` has dimensions ({}) but `{vn}` has ({})",
-                ul.dims.join(", "),
-                vl.dims.join(", ")
-            ),
-        ));
-    }
+    let (stagger, ny, nx, rho_dims) = stagger_of(&un, &vn, &ul, &vl)?;
     let (uy, ux) = (ul.shape[n - 2] as usize, ul.shape[n - 1] as usize);
     let (vy, vx) = (vl.shape[n - 2] as usize, vl.shape[n - 1] as usize);
-    // C-grid: rho has v's xi and u's eta (MODEL.md §17).
-    let (stagger, ny, nx, rho_dims) = if ul.dims == vl.dims {
-        (
-            Stagger::Collocated,
-            uy,
-            ux,
-            [ul.dims[n - 2].clone(), ul.dims[n - 1].clone()],
-        )
-    } else if ux + 1 == vx && vy + 1 == uy && ul.dims[..n - 2] == vl.dims[..n - 2] {
-        (
-            Stagger::CGrid,
-            uy,
-            vx,
-            [ul.dims[n - 2].clone(), vl.dims[n - 1].clone()],
-        )
-    } else {
-        return Err(err(
-            "current.grid.v",
-            format!(
-                "`{un}` is on ({}) = {uy} x {ux} and `{vn}` on ({}) = {vy} x {vx}: neither the \
-                 same nodes nor a C-grid (u on eta_rho x (xi_rho - 1), v on (eta_rho - 1) x \
-                 xi_rho)",
-                ul.dims[n - 2..].join(", "),
-                vl.dims[n - 2..].join(", ")
-            ),
-        ));
-    };
     if nx < 3 || ny < 3 {
         return Err(err(
             format!("variable `{un}`"),
             format!("{ny} x {nx} nodes; a curvilinear grid needs at least 3 x 3"),
         ));
     }
-    // s-levels count from the bottom; `depth_index` counts from the surface (§17).
-    let depth_index = match ul.depth {
-        Some(d) => {
-            let levels = ul.shape[d] as usize;
-            if depth_index >= levels {
-                return Err(err(
-                    depth_key,
-                    format!(
-                        "{} is out of range: `{}` has {levels} level{} (0..{})",
-                        depth_index,
-                        ul.dims[d],
-                        if levels == 1 { "" } else { "s" },
-                        levels - 1
-                    ),
-                ));
-            }
-            if ul.dims[d].starts_with("s_") {
-                levels - 1 - depth_index
-            } else {
-                depth_index
-            }
-        }
-        None => 0,
-    };
+    let depth_index = level_index(&ul, depth_index, depth_key)?;
     let dims = [rho_dims[0].as_str(), rho_dims[1].as_str()];
     let (xn, yn, geographic) = coordinates(file, uvar, dims, [ny, nx])?;
     let cx = read_2d(file, &xn, ny, nx)?;
@@ -317,31 +377,15 @@ fn nodes(
     let vv = full(&vl, vvar, "current.grid.v", vx, vy)?;
     let frames = uv.frames;
     let nodes = nx * ny;
-    let (mut u, mut v) = (
-        vec![f64::NAN; frames * nodes],
-        vec![f64::NAN; frames * nodes],
+    let (mut u, mut v) = to_rho(
+        &stagger,
+        &uv.data,
+        &vv.data,
+        frames,
+        [ny, nx],
+        [uy, ux],
+        [vy, vx],
     );
-    match stagger {
-        Stagger::Collocated => {
-            u.copy_from_slice(&uv.data);
-            v.copy_from_slice(&vv.data);
-        }
-        Stagger::CGrid => {
-            // u_rho[j, i] = (u[j, i-1] + u[j, i]) / 2, v_rho[j, i] = (v[j-1, i] + v[j, i]) / 2 on
-            // the interior; the outer ring stays NaN: land.
-            for k in 0..frames {
-                for j in 1..ny - 1 {
-                    for i in 1..nx - 1 {
-                        let a = k * uy * ux + j * ux;
-                        let b = k * vy * vx;
-                        let o = k * nodes + j * nx + i;
-                        u[o] = 0.5 * (uv.data[a + i - 1] + uv.data[a + i]);
-                        v[o] = 0.5 * (vv.data[b + (j - 1) * vx + i] + vv.data[b + j * vx + i]);
-                    }
-                }
-            }
-        }
-    }
     let mut land_nodes: Vec<bool> = (0..nodes)
         .map(|n| (0..frames).any(|k| u[k * nodes + n].is_nan() || v[k * nodes + n].is_nan()))
         .collect();
