@@ -433,42 +433,15 @@ fn nodes(
     }))
 }
 
-/// Reads a curvilinear grid or a C-grid when the file holds one; `None` for a rectilinear
-/// file, which `netcdf::read` goes on with.
-pub(super) fn read_if_curvilinear(
+/// The frames of a forecast in several files (MODEL.md §17) appended to `first`'s: the same
+/// nodes, frames later file by file; the times of all of them, from `times` (the first
+/// file's).
+fn append_files(
     req: &GridRequest,
-    file: &NcFile,
     hash: &mut sha2::Sha256,
-) -> Result<Option<Grid>, GridError> {
-    let Some(Nodes {
-        un,
-        vn,
-        ul,
-        nx,
-        ny,
-        xn,
-        yn: _,
-        cx,
-        cy,
-        geographic,
-        cgrid,
-        mut u,
-        mut v,
-        mut land_nodes,
-        mut frames,
-        rotate,
-    }) = nodes(
-        file,
-        req.u.as_deref(),
-        req.v.as_deref(),
-        req.depth_index,
-        "current.grid.depth_index",
-    )?
-    else {
-        return Ok(None);
-    };
-    // A forecast in several files (MODEL.md §17): the same nodes, frames later file by file.
-    let mut times = read_times(file, &ul)?;
+    first: &mut Nodes,
+    mut times: Option<(Vec<f64>, bool)>,
+) -> Result<Option<(Vec<f64>, bool)>, GridError> {
     for (k, path) in req.files.iter().enumerate().skip(1) {
         let key = format!("current.grid.file[{k}]");
         let more = open(path, Some(&mut *hash))?;
@@ -479,7 +452,12 @@ pub(super) fn read_if_curvilinear(
             req.depth_index,
             "current.grid.depth_index",
         )?
-        .filter(|m| m.cx == cx && m.cy == cy && m.ul.dims == ul.dims && m.cgrid == cgrid);
+        .filter(|m| {
+            m.cx == first.cx
+                && m.cy == first.cy
+                && m.ul.dims == first.ul.dims
+                && m.cgrid == first.cgrid
+        });
         let Some(m) = same else {
             return Err(err(
                 key,
@@ -490,17 +468,26 @@ pub(super) fn read_if_curvilinear(
                 ),
             ));
         };
-        frames += append_times(&key, &mut times, read_times(&more, &m.ul)?)?;
-        u.extend(m.u);
-        v.extend(m.v);
-        for (l, more_land) in land_nodes.iter_mut().zip(m.land_nodes) {
+        first.frames += append_times(&key, &mut times, read_times(&more, &m.ul)?)?;
+        first.u.extend(m.u);
+        first.v.extend(m.v);
+        for (l, more_land) in first.land_nodes.iter_mut().zip(m.land_nodes) {
             *l |= more_land;
         }
     }
-    let nodes = nx * ny;
+    Ok(times)
+}
+
+/// Every node in the domain's frame, cells: MODEL.md §15's equirectangular frame for lon/lat
+/// nodes, metres from `origin_xy` for projected ones.
+fn nodes_in_cells(
+    req: &GridRequest,
+    geographic: bool,
+    cx: &[f64],
+    cy: &[f64],
+) -> Result<(Vec<f64>, Vec<f64>), GridError> {
     let cell = req.cell_size_m;
-    // Every node in the domain's frame: §15's equirectangular, or metres from origin_xy.
-    let (x_cells, y_cells): (Vec<f64>, Vec<f64>) = if geographic {
+    if geographic {
         if req.origin_xy.is_some() {
             return Err(err(
                 "domain.origin_xy",
@@ -509,22 +496,33 @@ pub(super) fn read_if_curvilinear(
             ));
         }
         let proj = local_frame(req)?;
-        cx.iter()
-            .zip(&cy)
+        Ok(cx
+            .iter()
+            .zip(cy)
             .map(|(&lon, &lat)| {
                 let c = proj.to_cells([lon, lat]);
                 (c[0], c[1])
             })
-            .unzip()
+            .unzip())
     } else {
         let [x0, y0] = req.origin_xy.unwrap_or([0.0, 0.0]);
-        cx.iter()
-            .zip(&cy)
+        Ok(cx
+            .iter()
+            .zip(cy)
             .map(|(&x, &y)| ((x - x0) / cell, (y - y0) / cell))
-            .unzip()
-    };
-    // The index window of the cells that meet the domain, one node of margin.
-    let [w, h] = req.extent;
+            .unzip())
+    }
+}
+
+/// The index window `(i0, i1, j0, j1)` of the cells that meet the domain `[0, w] x [0, h]`
+/// (cells), one node of margin; an error naming `xn` when none does.
+fn domain_window(
+    x_cells: &[f64],
+    y_cells: &[f64],
+    [nx, ny]: [usize; 2],
+    [w, h]: [f64; 2],
+    xn: &str,
+) -> Result<(usize, usize, usize, usize), GridError> {
     let (mut i0, mut i1, mut j0, mut j1) = (usize::MAX, 0, usize::MAX, 0);
     for j in 0..ny - 1 {
         for i in 0..nx - 1 {
@@ -551,6 +549,49 @@ pub(super) fn read_if_curvilinear(
             format!("no cell of the curvilinear grid meets the domain [0, {w}] x [0, {h}] cells"),
         ));
     }
+    Ok((i0, i1, j0, j1))
+}
+
+/// Reads a curvilinear grid or a C-grid when the file holds one; `None` for a rectilinear
+/// file, which `netcdf::read` goes on with.
+pub(super) fn read_if_curvilinear(
+    req: &GridRequest,
+    file: &NcFile,
+    hash: &mut sha2::Sha256,
+) -> Result<Option<Grid>, GridError> {
+    let Some(mut first) = nodes(
+        file,
+        req.u.as_deref(),
+        req.v.as_deref(),
+        req.depth_index,
+        "current.grid.depth_index",
+    )?
+    else {
+        return Ok(None);
+    };
+    let times = read_times(file, &first.ul)?;
+    let times = append_files(req, hash, &mut first, times)?;
+    let Nodes {
+        un,
+        vn,
+        ul: _,
+        nx,
+        ny,
+        xn,
+        yn: _,
+        cx,
+        cy,
+        geographic,
+        cgrid: _,
+        u,
+        v,
+        land_nodes,
+        frames,
+        rotate,
+    } = first;
+    let nodes = nx * ny;
+    let (x_cells, y_cells) = nodes_in_cells(req, geographic, &cx, &cy)?;
+    let (i0, i1, j0, j1) = domain_window(&x_cells, &y_cells, [nx, ny], req.extent, &xn)?;
 
     // Crop to the window.
     let (wx, wy) = (i1 - i0 + 1, j1 - j0 + 1);
