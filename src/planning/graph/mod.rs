@@ -439,6 +439,111 @@ fn route_waypoints(p: &lattice::LatticePath, legs: usize, unit: f64) -> Vec<f64>
     waypoints_along(&p.points, p.depths_m.as_deref(), legs, unit)
 }
 
+/// A polyline through every node of the lattice path `lp` (at least two legs), timed, and
+/// its family's knots: the refined path when the polish cannot clear the obstacles.
+fn through_every_node(
+    scenario: &Scenario,
+    lp: &lattice::LatticePath,
+    unit: f64,
+) -> (TimedPath, usize) {
+    let legs = lp.points.len() - 1;
+    let (ctx, knots, _) = polyline_family(scenario, legs.max(2));
+    let w = if legs >= 2 {
+        match &lp.depths_m {
+            None => lp.points[1..legs].iter().flatten().copied().collect(),
+            Some(z) => (1..legs)
+                .flat_map(|j| [lp.points[j][0], lp.points[j][1], z[j]])
+                .collect(),
+        }
+    } else {
+        let mut w = route_waypoints(lp, 2, unit);
+        scale_depths(&mut w, scenario, false);
+        w
+    };
+    (timed(&ctx, w), knots)
+}
+
+/// The spline family's best near the refined polyline: its fit, polished.
+fn spline_fit(
+    scenario: &Scenario,
+    settings: &GraphSettings,
+    reference: &Context,
+    refined: &TimedPath,
+) -> TimedPath {
+    let poly = &refined.trace.points;
+    let mut fit = match &refined.trace.depths_m {
+        None => fit::fit_spline(reference, poly),
+        Some(z) => fit::fit_spline_3d(reference, poly, z),
+    };
+    scale_depths(&mut fit, scenario, true);
+    let obj = Objective::new(reference);
+    let fit_stages = [0.1, 0.02, 2.0 * MARGIN_CELLS].map(|band| Stage { band, hard: true });
+    // The spline family's landscape near an obstacle has several local optima: a fit that
+    // cuts into one is polished twice (its soft pass run to convergence, and stopped at the
+    // first clear path) and the better kept.
+    let clear = obj
+        .value(fit_stages[0], &fit, &mut Scratch::new(reference))
+        .is_finite();
+    let variants: &[bool] = if clear { &[true] } else { &[false, true] };
+    variants
+        .iter()
+        .copied()
+        .map(|early| {
+            let mut cps = fit.clone();
+            obj.polish(&fit_stages, &mut cps, settings.iterations, early);
+            scale_depths(&mut cps, scenario, false);
+            timed(reference, cps)
+        })
+        .min_by(|a, b| a.cost_s().total_cmp(&b.cost_s()))
+        // Over a fixed two-element list: never empty.
+        .expect("two polishes")
+}
+
+/// A 3-D path `(points, z)` refined through the last of `levels` into a polyline, timed,
+/// and its family's knots.
+fn refine_from(
+    scenario: &Scenario,
+    settings: &GraphSettings,
+    levels: &[usize],
+    points: &[[f64; 2]],
+    z: &[f64],
+) -> (TimedPath, usize) {
+    let unit = (scenario.depth).map_or(1.0, |d| refine::depth_unit_m(&scenario.domain, d.depth_m));
+    let last = levels.len() - 1;
+    let mut w = waypoints_along(points, Some(z), levels[last], unit);
+    refine_levels(scenario, settings, &mut w, &levels[last..], last, true);
+    scale_depths(&mut w, scenario, false);
+    let (ctx, knots, _) = polyline_family(scenario, levels[last]);
+    (timed(&ctx, w), knots)
+}
+
+/// The obstacles (indices) the refined path passes within its margin of, at its times.
+fn at_margin(reference: &Context, refined: &TimedPath) -> Vec<usize> {
+    let depth_at = |i: usize| (refined.trace.depths_m.as_deref()).map_or(0.0, |z| z[i]);
+    match &refined.trace.times_s {
+        Some(tau) => reference
+            .discs
+            .iter()
+            .enumerate()
+            .filter(|(_, d)| {
+                refined
+                    .trace
+                    .points
+                    .iter()
+                    .zip(tau)
+                    .enumerate()
+                    .any(|(i, (p, &t))| {
+                        let (c, r) = d.at(t);
+                        d.spans(depth_at(i))
+                            && (p[0] - c[0]).hypot(p[1] - c[1]) - r < MARGIN_CELLS + 0.01
+                    })
+            })
+            .map(|(i, _)| i)
+            .collect(),
+        None => Vec::new(),
+    }
+}
+
 /// Computes the baseline for a scenario: in 3-D over the depth layers ([`layers`]).
 pub fn baseline(scenario: &Scenario, settings: &GraphSettings) -> Result<Baseline, GraphError> {
     settings.validate(scenario)?;
@@ -515,56 +620,14 @@ pub fn baseline(scenario: &Scenario, settings: &GraphSettings) -> Result<Baselin
     let mut refined = timed(&ctx, waypoints);
     let mut refined_knots = knots;
     if !refined.cost_s().is_finite() {
-        // The polish could not clear the obstacles: fall back on the lattice path itself, a
-        // polyline through every lattice node.
+        // The polish could not clear the obstacles: fall back on the lattice path itself.
         let lp = paths[chosen].as_ref().expect("the chosen route exists");
-        let legs = lp.points.len() - 1;
-        let (ctx, knots, _) = polyline_family(scenario, legs.max(2));
-        let w = if legs >= 2 {
-            match &lp.depths_m {
-                None => lp.points[1..legs].iter().flatten().copied().collect(),
-                Some(z) => (1..legs)
-                    .flat_map(|j| [lp.points[j][0], lp.points[j][1], z[j]])
-                    .collect(),
-            }
-        } else {
-            let mut w = route_waypoints(lp, 2, unit);
-            scale_depths(&mut w, scenario, false);
-            w
-        };
-        refined = timed(&ctx, w);
-        refined_knots = knots;
+        (refined, refined_knots) = through_every_node(scenario, lp, unit);
     }
     let mut refine_s = t1.elapsed().as_secs_f64();
 
     let t2 = Instant::now();
-    let poly = &refined.trace.points;
-    let mut fit = match &refined.trace.depths_m {
-        None => fit::fit_spline(&reference, poly),
-        Some(z) => fit::fit_spline_3d(&reference, poly, z),
-    };
-    scale_depths(&mut fit, scenario, true);
-    let obj = Objective::new(&reference);
-    let fit_stages = [0.1, 0.02, 2.0 * MARGIN_CELLS].map(|band| Stage { band, hard: true });
-    // The spline family's landscape near an obstacle has several local optima: a fit that
-    // cuts into one is polished twice (its soft pass run to convergence, and stopped at the
-    // first clear path) and the better kept.
-    let clear = obj
-        .value(fit_stages[0], &fit, &mut Scratch::new(&reference))
-        .is_finite();
-    let variants: &[bool] = if clear { &[true] } else { &[false, true] };
-    let spline = variants
-        .iter()
-        .copied()
-        .map(|early| {
-            let mut cps = fit.clone();
-            obj.polish(&fit_stages, &mut cps, settings.iterations, early);
-            scale_depths(&mut cps, scenario, false);
-            timed(&reference, cps)
-        })
-        .min_by(|a, b| a.cost_s().total_cmp(&b.cost_s()))
-        // Over a fixed two-element list: never empty.
-        .expect("two polishes");
+    let spline = spline_fit(scenario, settings, &reference, &refined);
     let fit_s = t2.elapsed().as_secs_f64();
     // In 3-D, where the pitch limit's walls can stop the polyline's descent short, the
     // spline family may come out faster than the refined polyline: the polyline is then
@@ -573,12 +636,7 @@ pub fn baseline(scenario: &Scenario, settings: &GraphSettings) -> Result<Baselin
     if let Some(z) = (spline.trace.depths_m.as_ref()).filter(|_| spline.cost_s() < refined.cost_s())
     {
         let t3 = Instant::now();
-        let last = levels.len() - 1;
-        let mut w = waypoints_along(&spline.trace.points, Some(z), levels[last], unit);
-        refine_levels(scenario, settings, &mut w, &levels[last..], last, true);
-        scale_depths(&mut w, scenario, false);
-        let (ctx, knots, _) = polyline_family(scenario, levels[last]);
-        let again = timed(&ctx, w);
+        let (again, knots) = refine_from(scenario, settings, &levels, &spline.trace.points, z);
         if again.cost_s() < refined.cost_s() {
             refined = again;
             refined_knots = knots;
@@ -586,29 +644,7 @@ pub fn baseline(scenario: &Scenario, settings: &GraphSettings) -> Result<Baselin
         refine_s += t3.elapsed().as_secs_f64();
     }
 
-    let depth_at = |i: usize| (refined.trace.depths_m.as_deref()).map_or(0.0, |z| z[i]);
-    let obstacles_at_margin = match &refined.trace.times_s {
-        Some(tau) => reference
-            .discs
-            .iter()
-            .enumerate()
-            .filter(|(_, d)| {
-                refined
-                    .trace
-                    .points
-                    .iter()
-                    .zip(tau)
-                    .enumerate()
-                    .any(|(i, (p, &t))| {
-                        let (c, r) = d.at(t);
-                        d.spans(depth_at(i))
-                            && (p[0] - c[0]).hypot(p[1] - c[1]) - r < MARGIN_CELLS + 0.01
-                    })
-            })
-            .map(|(i, _)| i)
-            .collect(),
-        None => Vec::new(),
-    };
+    let obstacles_at_margin = at_margin(&reference, &refined);
     Ok(Baseline {
         settings: *settings,
         spacing_cells: spacing,
