@@ -310,6 +310,37 @@ impl PartialOrd for Entry {
     }
 }
 
+/// The length of each of the lattice's moves (cells), and how far the longest reaches (a
+/// hair over it): D is joined from every node within it.
+fn move_lengths(lattice: &Lattice) -> (Vec<f64>, f64) {
+    let h = lattice.spacing;
+    let lens: Vec<f64> = lattice
+        .offsets
+        .iter()
+        .map(|&(a, b)| h * ((a * a + b * b) as f64).sqrt())
+        .collect();
+    let reach = lens.iter().cloned().fold(0.0, f64::max) * (1.0 + 1e-9);
+    (lens, reach)
+}
+
+/// The path the search found, S to D (`goal_id` standing for D, off the lattice): its
+/// points, S and D exactly, and its arrival times.
+fn traced(
+    lattice: &Lattice,
+    parent: &[usize],
+    best: &[f64],
+    goal_id: usize,
+    [start, goal]: [[f64; 2]; 2],
+) -> (Vec<[f64; 2]>, Vec<f64>) {
+    let chain = chain(parent, goal_id);
+    let mut points: Vec<[f64; 2]> = chain
+        .iter()
+        .map(|&n| if n == goal_id { goal } else { lattice.point(n) })
+        .collect();
+    points[0] = start;
+    (points, chain.iter().map(|&n| best[n]).collect())
+}
+
 /// A* from S to D (the context's start and goal). `speed_bound_mps` bounds the current's speed everywhere, so
 /// `distance / (V + bound)` never overestimates the time left (admissible); D is joined by a
 /// straight edge from every node within one move of it, so it need not lie on the lattice.
@@ -319,13 +350,7 @@ pub fn search(lattice: &Lattice, ctx: &Context, speed_bound_mps: f64) -> Option<
     let edges = Edges(ctx);
     let k = lattice.offsets.len();
     let nodes = lattice.nodes();
-    let h = lattice.spacing;
-    let lens: Vec<f64> = lattice
-        .offsets
-        .iter()
-        .map(|&(a, b)| h * ((a * a + b * b) as f64).sqrt())
-        .collect();
-    let reach = lens.iter().cloned().fold(0.0, f64::max) * (1.0 + 1e-9);
+    let (lens, reach) = move_lengths(lattice);
     let (fixed, moving): (Vec<&MovingDisc>, Vec<&MovingDisc>) =
         ctx.discs.iter().partition(|d| !d.is_dynamic());
 
@@ -429,14 +454,9 @@ pub fn search(lattice: &Lattice, ctx: &Context, speed_bound_mps: f64) -> Option<
     if !best[goal_id].is_finite() {
         return None;
     }
-    let chain = chain(&parent, goal_id);
-    let mut points: Vec<[f64; 2]> = chain
-        .iter()
-        .map(|&n| if n == goal_id { goal } else { lattice.point(n) })
-        .collect();
-    points[0] = start;
+    let (points, times_s) = traced(lattice, &parent, &best, goal_id, [start, goal]);
     Some(LatticePath {
-        times_s: chain.iter().map(|&n| best[n]).collect(),
+        times_s,
         points,
         depths_m: None,
         expanded,
