@@ -312,7 +312,7 @@ impl PartialOrd for Entry {
 
 /// The length of each of the lattice's moves (cells), and how far the longest reaches (a
 /// hair over it): D is joined from every node within it.
-fn move_lengths(lattice: &Lattice) -> (Vec<f64>, f64) {
+pub(super) fn move_lengths(lattice: &Lattice) -> (Vec<f64>, f64) {
     let h = lattice.spacing;
     let lens: Vec<f64> = lattice
         .offsets

@@ -17,7 +17,7 @@ use std::ops::ControlFlow;
 
 use rayon::prelude::*;
 
-use super::lattice::{Entry, Lattice, LatticePath, chain, may_meet};
+use super::lattice::{Entry, Lattice, LatticePath, chain, may_meet, move_lengths};
 use crate::evaluation::context::Context;
 use crate::evaluation::cpu::depth::{piece_time, too_steep, walk};
 use crate::model::field::levels::Levels;
@@ -73,6 +73,12 @@ fn pieces(len: f64) -> usize {
 struct End {
     p: [f64; 2],
     z: f64,
+}
+
+impl End {
+    fn at(p: [f64; 2], z: f64) -> End {
+        End { p, z }
+    }
 }
 
 /// Reused buffers for one edge's piece ends.
@@ -273,38 +279,20 @@ pub fn search(
 ) -> Option<LatticePath> {
     let d = ctx.depth?;
     let cell = ctx.domain.cell_size_m;
-    let h = plane.spacing;
+    let (lens, reach) = move_lengths(plane);
     let net = Layered {
         plane,
         depths,
         cell,
         tan2: d.tan_pitch().powi(2),
-        lens: (plane.offsets.iter())
-            .map(|&(a, b)| h * ((a * a + b * b) as f64).sqrt())
-            .collect(),
+        lens,
     };
-    let start = End {
-        p: ctx.start,
-        z: d.start_m,
-    };
-    let goal = End {
-        p: ctx.goal,
-        z: d.goal_m,
-    };
+    let (start, goal) = (End::at(ctx.start, d.start_m), End::at(ctx.goal, d.goal_m));
     let (nodes, slots) = (net.nodes(), net.slots());
-    let reach = net.lens.iter().cloned().fold(0.0, f64::max) * (1.0 + 1e-9);
     let (fixed, moving): (Vec<&MovingDisc>, Vec<&MovingDisc>) =
         ctx.discs.iter().partition(|d| !d.is_dynamic());
-    let lazy = !ctx.field.is_steady() || ctx.levels.as_deref().is_some_and(|l| !l.is_steady());
-    let mut edge_t = vec![if lazy { f64::NAN } else { f64::INFINITY }; nodes * slots];
-    if !lazy {
-        precompute(&net, ctx, &fixed, &mut edge_t);
-    }
-    let distance_m = |a: End, b: End| {
-        let (dx, dy) = ((b.p[0] - a.p[0]) * cell, (b.p[1] - a.p[1]) * cell);
-        (dx * dx + dy * dy + (b.z - a.z).powi(2)).sqrt()
-    };
-    let heuristic = |a: End| distance_m(a, goal) / (ctx.speed_mps + speed_bound_mps);
+    let (lazy, mut edge_t) = edge_times(&net, ctx, &fixed);
+    let heuristic = |a: End| distance_m(a, goal, cell) / (ctx.speed_mps + speed_bound_mps);
     let s = {
         let layer = depths.iter().position(|&z| z == start.z)?;
         plane.nearest(start.p) * depths.len() + layer
@@ -391,20 +379,52 @@ pub fn search(
     if !best[goal_id].is_finite() {
         return None;
     }
-    let chain = chain(&parent, goal_id);
+    let (points, depths_m, times_s) = traced(&net, &parent, &best, goal_id, [start, goal]);
+    Some(LatticePath {
+        times_s,
+        points,
+        depths_m: Some(depths_m),
+        expanded,
+        nodes,
+        edges: edge_t.iter().filter(|t| t.is_finite()).count(),
+    })
+}
+
+/// Every edge's time where the field is steady (static obstacles making it infinite), or
+/// NaN for each to be timed when relaxed (`lazy`, the first value).
+fn edge_times(net: &Layered, ctx: &Context, fixed: &[&MovingDisc]) -> (bool, Vec<f64>) {
+    let lazy = !ctx.field.is_steady() || ctx.levels.as_deref().is_some_and(|l| !l.is_steady());
+    let n = net.nodes() * net.slots();
+    let mut edge_t = vec![if lazy { f64::NAN } else { f64::INFINITY }; n];
+    if !lazy {
+        precompute(net, ctx, fixed, &mut edge_t);
+    }
+    (lazy, edge_t)
+}
+
+/// The straight distance from `a` to `b`, metres (`cell` metres a cell).
+fn distance_m(a: End, b: End, cell: f64) -> f64 {
+    let (dx, dy) = ((b.p[0] - a.p[0]) * cell, (b.p[1] - a.p[1]) * cell);
+    (dx * dx + dy * dy + (b.z - a.z).powi(2)).sqrt()
+}
+
+/// The path the search found, S to D (`goal_id` standing for D): its points (S exactly),
+/// depths and arrival times.
+fn traced(
+    net: &Layered,
+    parent: &[usize],
+    best: &[f64],
+    goal_id: usize,
+    [start, goal]: [End; 2],
+) -> (Vec<[f64; 2]>, Vec<f64>, Vec<f64>) {
+    let chain = chain(parent, goal_id);
     let ends: Vec<End> = (chain.iter())
         .map(|&n| if n == goal_id { goal } else { net.end(n) })
         .collect();
     let mut points: Vec<[f64; 2]> = ends.iter().map(|e| e.p).collect();
     points[0] = start.p;
-    Some(LatticePath {
-        times_s: chain.iter().map(|&n| best[n]).collect(),
-        points,
-        depths_m: Some(ends.iter().map(|e| e.z).collect()),
-        expanded,
-        nodes,
-        edges: edge_t.iter().filter(|t| t.is_finite()).count(),
-    })
+    let times = chain.iter().map(|&n| best[n]).collect();
+    (points, ends.iter().map(|e| e.z).collect(), times)
 }
 
 #[cfg(test)]
