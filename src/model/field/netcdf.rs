@@ -952,6 +952,240 @@ fn s_coordinate(
     Ok(SCoordinate::new(t, &s, &c, &h, nx, ny))
 }
 
+/// One file of a forecast: its velocities, the layout read by, and its frames.
+type Series<'a> = (
+    &'a NcFile,
+    &'a NcVariable,
+    &'a NcVariable,
+    &'a Layout,
+    usize,
+);
+
+/// A window's indices `w` of an axis of `len` nodes in the file's order (`rev`: the file's
+/// axis runs the other way).
+fn file_window(w: (usize, usize), len: usize, rev: bool) -> (usize, usize) {
+    if rev {
+        (len - 1 - w.1, len - 1 - w.0)
+    } else {
+        w
+    }
+}
+
+/// The files of a forecast after the first (MODEL.md §17): each on the first's grid (the
+/// same axes and dimensions), its frames later, appended to `times`.
+fn more_series<'a>(
+    req: &GridRequest,
+    more_files: &'a [NcFile],
+    lay: &'a Layout,
+    [xa, ya]: [&Axis; 2],
+    times: &mut Option<(Vec<f64>, bool)>,
+) -> Result<Vec<Series<'a>>, GridError> {
+    let mut series = Vec::new();
+    for (k, more) in more_files.iter().enumerate() {
+        let key = format!("current.grid.file[{}]", k + 1);
+        let path = &req.files[k + 1];
+        let m = velocities(
+            more,
+            req.u.as_deref(),
+            req.v.as_deref(),
+            req.depth_index,
+            "current.grid.depth_index",
+        )?;
+        let same_axis = |a: &Axis, b: &Axis| a.values == b.values && a.metres == b.metres;
+        if !same_axis(&m.xa, xa) || !same_axis(&m.ya, ya) || m.lay.dims != lay.dims {
+            return Err(err(
+                key,
+                format!(
+                    "`{}` is not on the grid of `{}` (the same axes and dimensions)",
+                    path.display(),
+                    req.files[0].display()
+                ),
+            ));
+        }
+        let count = append_times(&key, times, read_times(more, &m.lay)?)?;
+        // The layout is the first file's (the same dimensions), with this file's frames.
+        series.push((more, m.uvar, m.vvar, lay, count));
+    }
+    Ok(series)
+}
+
+/// Frame `k` of the forecast, counted across its files, in the window `(fxw, fyw)` (the
+/// file's order).
+fn read_frame(
+    series: &[Series],
+    k: usize,
+    depth_index: usize,
+    fxw: (usize, usize),
+    fyw: (usize, usize),
+) -> Result<(Values, Values), GridError> {
+    let (mut f, mut local) = (0, k);
+    while local >= series[f].4 {
+        local -= series[f].4;
+        f += 1;
+    }
+    let (file, uvar, vvar, lay, _) = series[f];
+    let one = local..local + 1;
+    let d = depth_index;
+    let u = read_frames(file, uvar, lay, d, fxw, fyw, one.clone(), "current.grid.u")?;
+    let v = read_frames(file, vvar, lay, d, fxw, fyw, one, "current.grid.v")?;
+    Ok((u, v))
+}
+
+/// A projected grid's map projection (MODEL.md §17), and where cell (0, 0) lies on the
+/// grid's axes (metres): `origin_xy`, or `origin_lonlat` through the projection.
+fn placement(
+    req: &GridRequest,
+    file: &NcFile,
+    uvar: &NcVariable,
+    geographic: bool,
+) -> Result<(Option<Mapping>, [f64; 2]), GridError> {
+    let mapping = match geographic {
+        true => None,
+        false => match grid_mapping(file, uvar)? {
+            Some(Defined::Projected(m)) => Some(m),
+            Some(Defined::Geographic) | None => None,
+        },
+    };
+    let origin_xy = match (&mapping, req.origin_lonlat, req.origin_xy) {
+        (Some(_), Some(_), Some(_)) => {
+            return Err(err(
+                "domain.origin_xy",
+                "only one of domain.origin_xy and domain.origin_lonlat: on a grid with a \
+                 grid_mapping, origin_lonlat places cell (0, 0) at its projection",
+            ));
+        }
+        (Some(m), Some(ll), None) => m.forward(ll).map_err(|e| err("domain.origin_lonlat", e))?,
+        (_, _, xy) => xy.unwrap_or([0.0, 0.0]),
+    };
+    Ok((mapping, origin_xy))
+}
+
+/// The axes in the domain's cells, each increasing, and whether the file's runs the other
+/// way: lon/lat through §15's frame (longitudes shifted into the origin's convention),
+/// metres from `origin_xy`.
+fn axes_in_cells(
+    req: &GridRequest,
+    xa: &Axis,
+    ya: &Axis,
+    origin_xy: [f64; 2],
+) -> Result<(Vec<f64>, bool, Vec<f64>, bool), GridError> {
+    if xa.metres.is_none() {
+        let proj = local_frame(req)?;
+        let [lon0, lat0] = [proj.lon0, proj.lat0];
+        let (kx, ky) = proj.cells_per_degree();
+        // Shift the grid's longitudes into the origin's convention (0..360 or -180..180).
+        let grid_360 = xa.values.iter().all(|&x| x >= 0.0) && xa.values.iter().any(|&x| x > 180.0);
+        let grid_180 = xa.values.iter().any(|&x| x < 0.0);
+        let shift = if grid_360 && lon0 < 0.0 {
+            -360.0
+        } else if grid_180 && lon0 > 180.0 {
+            360.0
+        } else {
+            0.0
+        };
+        let (xs, xr) = to_cells(&xa.values, |lon| (lon + shift - lon0) * kx);
+        let (ys, yr) = to_cells(&ya.values, |lat| (lat - lat0) * ky);
+        Ok((xs, xr, ys, yr))
+    } else {
+        let cell = req.cell_size_m;
+        let (mx, my) = (xa.metres.unwrap_or(1.0), ya.metres.unwrap_or(1.0));
+        let [x0, y0] = origin_xy;
+        let (xs, xr) = to_cells(&xa.values, |x| (x * mx - x0) / cell);
+        let (ys, yr) = to_cells(&ya.values, |y| (y * my - y0) / cell);
+        Ok((xs, xr, ys, yr))
+    }
+}
+
+/// The window of `axis` (cells) that covers the domain's `0..extent`, or an error naming
+/// the axis variable `a`.
+fn covered(
+    axis: &[f64],
+    extent: f64,
+    a: &Axis,
+    geographic: bool,
+) -> Result<(usize, usize), GridError> {
+    window(axis, extent).ok_or_else(|| {
+        err(
+            format!("variable `{}`", a.name),
+            format!(
+                "the grid spans {:.3}..{:.3} cells along this axis, which does not cover \
+                 the domain's 0..{extent}{}",
+                axis[0],
+                axis[axis.len() - 1],
+                if geographic {
+                    ""
+                } else {
+                    " (domain.origin_xy places cell (0, 0) on the grid's axes, metres)"
+                }
+            ),
+        )
+    })
+}
+
+/// The window's values re-ordered into increasing x and y (`rev` where the file runs the
+/// other way), and its land: a node missing u or v at some frame.
+fn in_axis_order(
+    ud: &[f64],
+    vd: &[f64],
+    frames: usize,
+    [nx, ny]: [usize; 2],
+    [xrev, yrev]: [bool; 2],
+) -> (Vec<f64>, Vec<f64>, Vec<bool>) {
+    let mut u = vec![0.0; frames * nx * ny];
+    let mut v = vec![0.0; frames * nx * ny];
+    let mut land_nodes = vec![false; nx * ny];
+    for k in 0..frames {
+        for j in 0..ny {
+            let fj = if yrev { ny - 1 - j } else { j };
+            for i in 0..nx {
+                let fi = if xrev { nx - 1 - i } else { i };
+                let src = (k * ny + fj) * nx + fi;
+                let dst = (k * ny + j) * nx + i;
+                let (a, b) = (ud[src], vd[src]);
+                if a.is_nan() || b.is_nan() {
+                    land_nodes[j * nx + i] = true;
+                } else {
+                    u[dst] = a;
+                    v[dst] = b;
+                }
+            }
+        }
+    }
+    (u, v, land_nodes)
+}
+
+/// Eastward/northward components turned onto a projected grid's X/Y by the local angle from
+/// +Y to true north (MODEL.md §17), at node `at(x, y)` (metres on the grid) of the axes
+/// `(xs, ys)` (cells); an error names the velocity variable `un`.
+fn turn_onto_grid(
+    m: &Mapping,
+    at: impl Fn(f64, f64) -> [f64; 2],
+    (xs, ys): (&[f64], &[f64]),
+    (u, v): (&mut [f64], &mut [f64]),
+    un: &str,
+) -> Result<(), GridError> {
+    let (nx, ny) = (xs.len(), ys.len());
+    let frames = u.len() / (nx * ny).max(1);
+    for (j, y) in ys.iter().enumerate() {
+        for (i, x) in xs.iter().enumerate() {
+            let a = m.north_angle(at(*x, *y)).map_err(|e| {
+                err(
+                    format!("variable `{un}`"),
+                    format!("eastward components cannot be turned onto the grid: {e}"),
+                )
+            })?;
+            let (sa, ca) = a.sin_cos();
+            for k in 0..frames {
+                let n = (k * ny + j) * nx + i;
+                let (e, north) = (u[n], v[n]);
+                u[n] = e * ca + north * sa;
+                v[n] = -e * sa + north * ca;
+            }
+        }
+    }
+    Ok(())
+}
+
 pub fn read(req: &GridRequest) -> Result<Grid, GridError> {
     let Some(first_path) = req.files.first() else {
         return Err(err(
@@ -989,77 +1223,11 @@ pub fn read(req: &GridRequest) -> Result<Grid, GridError> {
              domain.origin_lonlat",
         ));
     }
-    // A projected grid's map projection (MODEL.md §17) and where cell (0, 0) lies on it.
-    let mapping = match geographic {
-        true => None,
-        false => match grid_mapping(&file, uvar)? {
-            Some(Defined::Projected(m)) => Some(m),
-            Some(Defined::Geographic) | None => None,
-        },
-    };
-    let origin_xy = match (&mapping, req.origin_lonlat, req.origin_xy) {
-        (Some(_), Some(_), Some(_)) => {
-            return Err(err(
-                "domain.origin_xy",
-                "only one of domain.origin_xy and domain.origin_lonlat: on a grid with a \
-                 grid_mapping, origin_lonlat places cell (0, 0) at its projection",
-            ));
-        }
-        (Some(m), Some(ll), None) => m.forward(ll).map_err(|e| err("domain.origin_lonlat", e))?,
-        (_, _, xy) => xy.unwrap_or([0.0, 0.0]),
-    };
-    let (xs, xrev, ys, yrev) = if geographic {
-        let proj = local_frame(req)?;
-        let [lon0, lat0] = [proj.lon0, proj.lat0];
-        let (kx, ky) = proj.cells_per_degree();
-        // Shift the grid's longitudes into the origin's convention (0..360 or -180..180).
-        let grid_360 = xa.values.iter().all(|&x| x >= 0.0) && xa.values.iter().any(|&x| x > 180.0);
-        let grid_180 = xa.values.iter().any(|&x| x < 0.0);
-        let shift = if grid_360 && lon0 < 0.0 {
-            -360.0
-        } else if grid_180 && lon0 > 180.0 {
-            360.0
-        } else {
-            0.0
-        };
-        let (xs, xr) = to_cells(&xa.values, |lon| (lon + shift - lon0) * kx);
-        let (ys, yr) = to_cells(&ya.values, |lat| (lat - lat0) * ky);
-        (xs, xr, ys, yr)
-    } else {
-        let (mx, my) = (xa.metres.unwrap_or(1.0), ya.metres.unwrap_or(1.0));
-        let [x0, y0] = origin_xy;
-        let (xs, xr) = to_cells(&xa.values, |x| (x * mx - x0) / cell);
-        let (ys, yr) = to_cells(&ya.values, |y| (y * my - y0) / cell);
-        (xs, xr, ys, yr)
-    };
-    let cover = |axis: &[f64], extent: f64, a: &Axis| {
-        window(axis, extent).ok_or_else(|| {
-            err(
-                format!("variable `{}`", a.name),
-                format!(
-                    "the grid spans {:.3}..{:.3} cells along this axis, which does not cover \
-                     the domain's 0..{extent}{}",
-                    axis[0],
-                    axis[axis.len() - 1],
-                    if geographic {
-                        ""
-                    } else {
-                        " (domain.origin_xy places cell (0, 0) on the grid's axes, metres)"
-                    }
-                ),
-            )
-        })
-    };
-    let xw = cover(&xs, req.extent[0], &xa)?;
-    let yw = cover(&ys, req.extent[1], &ya)?;
+    let (mapping, origin_xy) = placement(req, &file, uvar, geographic)?;
+    let (xs, xrev, ys, yrev) = axes_in_cells(req, &xa, &ya, origin_xy)?;
+    let xw = covered(&xs, req.extent[0], &xa, geographic)?;
+    let yw = covered(&ys, req.extent[1], &ya, geographic)?;
     // Window indices in the file's order.
-    let file_window = |w: (usize, usize), len: usize, rev: bool| {
-        if rev {
-            (len - 1 - w.1, len - 1 - w.0)
-        } else {
-            w
-        }
-    };
     let fxw = file_window(xw, xs.len(), xrev);
     let fyw = file_window(yw, ys.len(), yrev);
     // Units first: a file in the wrong units is named before its times are looked at.
@@ -1080,46 +1248,13 @@ pub fn read(req: &GridRequest) -> Result<Grid, GridError> {
         &lay,
         times.as_ref().map_or(1, |t| t.0.len()),
     )];
-    for (k, more) in more_files.iter().enumerate() {
-        let key = format!("current.grid.file[{}]", k + 1);
-        let path = &req.files[k + 1];
-        let m = velocities(
-            more,
-            req.u.as_deref(),
-            req.v.as_deref(),
-            req.depth_index,
-            "current.grid.depth_index",
-        )?;
-        let same_axis = |a: &Axis, b: &Axis| a.values == b.values && a.metres == b.metres;
-        if !same_axis(&m.xa, &xa) || !same_axis(&m.ya, &ya) || m.lay.dims != lay.dims {
-            return Err(err(
-                key,
-                format!(
-                    "`{}` is not on the grid of `{}` (the same axes and dimensions)",
-                    path.display(),
-                    first_path.display()
-                ),
-            ));
-        }
-        let count = append_times(&key, &mut times, read_times(more, &m.lay)?)?;
-        // The layout is the first file's (the same dimensions), with this file's frames.
-        series.push((more, m.uvar, m.vvar, &lay, count));
-    }
+    series.extend(more_series(req, &more_files, &lay, [&xa, &ya], &mut times)?);
 
     let (start, dated, times_s) = mission_start(req, times)?;
     // The frames the mission needs, one read at a time (MODEL.md §17).
     let (mut uv, mut vv) = (Values::default(), Values::default());
     let span = frame_span(&times_s, req.arrival_bound, |k| {
-        let (mut f, mut local) = (0, k);
-        while local >= series[f].4 {
-            local -= series[f].4;
-            f += 1;
-        }
-        let (file, uvar, vvar, lay, _) = series[f];
-        let one = local..local + 1;
-        let d = req.depth_index;
-        let u = read_frames(file, uvar, lay, d, fxw, fyw, one.clone(), "current.grid.u")?;
-        let v = read_frames(file, vvar, lay, d, fxw, fyw, one, "current.grid.v")?;
+        let (u, v) = read_frame(&series, k, req.depth_index, fxw, fyw)?;
         let peak = peak_speed(&u.data, &v.data);
         uv.data.extend(u.data);
         uv.frames += 1;
@@ -1133,50 +1268,16 @@ pub fn read(req: &GridRequest) -> Result<Grid, GridError> {
     // Re-order the window into increasing x and y, and find land.
     let (nx, ny) = (xw.1 - xw.0 + 1, yw.1 - yw.0 + 1);
     let frames = uv.frames;
-    let mut u = vec![0.0; frames * nx * ny];
-    let mut v = vec![0.0; frames * nx * ny];
-    let mut land_nodes = vec![false; nx * ny];
-    for k in 0..frames {
-        for j in 0..ny {
-            let fj = if yrev { ny - 1 - j } else { j };
-            for i in 0..nx {
-                let fi = if xrev { nx - 1 - i } else { i };
-                let src = (k * ny + fj) * nx + fi;
-                let dst = (k * ny + j) * nx + i;
-                let (a, b) = (uv.data[src], vv.data[src]);
-                if a.is_nan() || b.is_nan() {
-                    land_nodes[j * nx + i] = true;
-                } else {
-                    u[dst] = a;
-                    v[dst] = b;
-                }
-            }
-        }
-    }
+    let (mut u, mut v, land_nodes) =
+        in_axis_order(&uv.data, &vv.data, frames, [nx, ny], [xrev, yrev]);
     super::grid::zero_at_land(&mut u, &mut v, &land_nodes);
     let (xs, ys) = (xs[xw.0..=xw.1].to_vec(), ys[yw.0..=yw.1].to_vec());
     // Eastward/northward components on a projected grid turn onto its X/Y by the local
     // angle from +Y to true north (MODEL.md §17).
     let rotated = mapping.is_some() && is_geographic_component(uvar);
     if let (Some(m), true) = (&mapping, rotated) {
-        for (j, y) in ys.iter().enumerate() {
-            for (i, x) in xs.iter().enumerate() {
-                let xy = [origin_xy[0] + x * cell, origin_xy[1] + y * cell];
-                let a = m.north_angle(xy).map_err(|e| {
-                    err(
-                        format!("variable `{un}`"),
-                        format!("eastward components cannot be turned onto the grid: {e}"),
-                    )
-                })?;
-                let (sa, ca) = a.sin_cos();
-                for k in 0..frames {
-                    let n = (k * ny + j) * nx + i;
-                    let (e, north) = (u[n], v[n]);
-                    u[n] = e * ca + north * sa;
-                    v[n] = -e * sa + north * ca;
-                }
-            }
-        }
+        let at = |x: f64, y: f64| [origin_xy[0] + x * cell, origin_xy[1] + y * cell];
+        turn_onto_grid(m, at, (&xs, &ys), (&mut u, &mut v), &un)?;
     }
     let land = super::grid::land_cells(&land_nodes, nx, ny);
     let sha256 = hex(&hash.finalize());
