@@ -1460,7 +1460,6 @@ fn study_colour(label: &str, n: usize) -> RGBColor {
     }
 }
 
-/// The baseline's dashed line across `x0..x1` at `b`, with its legend entry.
 /// The study's references across the chart: the graph baseline dashed, `T*` dotted.
 fn reference_lines<'a, 'b: 'a>(
     chart: &mut Chart<'a, 'b>,

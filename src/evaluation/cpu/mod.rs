@@ -83,7 +83,7 @@ pub fn segment_currents(ctx: &Context, s: &mut Scratch, t_s: f64) {
 /// `segment_time`.
 ///
 /// Every segment is solved, without a branch, so that the loop vectorises (on AVX2 where
-/// the processor has it, [`crate::simd`]); the times are [`piece_time`]'s to the bit.
+/// the processor has it, [`crate::simd`]).
 pub fn segment_times(ctx: &Context, s: &mut Scratch) -> Option<()> {
     #[cfg(target_arch = "x86_64")]
     if crate::simd::has_avx2() {
@@ -117,8 +117,8 @@ fn segment_times_lanes(ctx: &Context, s: &mut Scratch) -> Option<()> {
     feasible.then_some(())
 }
 
-/// [`piece_time`] without branches: the same operations in the same order, and whether the
-/// piece is feasible (the time is then meaningless where it is not).
+/// [`piece_time`] without branches, so that a loop of it vectorises: the time, and whether
+/// the piece is feasible (the time is meaningless where it is not).
 #[inline(always)]
 fn piece_time_lane(dx: f64, dy: f64, cu: f64, cv: f64, v2: f64, cell_m: f64) -> (f64, bool) {
     let len = (dx * dx + dy * dy).sqrt();
@@ -256,23 +256,8 @@ pub fn walk(
 /// infeasible. A zero-length piece takes no time.
 #[inline]
 pub fn piece_time(dx: f64, dy: f64, c: [f64; 2], v2: f64, cell_m: f64) -> Option<f64> {
-    let len = (dx * dx + dy * dy).sqrt();
-    if len <= 0.0 {
-        return Some(0.0);
-    }
-    let (ux, uy) = (dx / len, dy / len);
-    let c_par = c[0] * ux + c[1] * uy;
-    let c_perp = c[0] * uy - c[1] * ux;
-    let disc = v2 - c_perp * c_perp;
-    // Written so that a NaN current (land, MODEL.md §15) is infeasible too.
-    if disc < 0.0 || disc.is_nan() {
-        return None;
-    }
-    let g = c_par + disc.sqrt();
-    if g <= MIN_GROUND_SPEED || g.is_nan() {
-        return None;
-    }
-    Some(len * cell_m / g)
+    let (t, ok) = piece_time_lane(dx, dy, c[0], c[1], v2, cell_m);
+    ok.then_some(t)
 }
 
 /// Whether some segment's midpoint is over land (MODEL.md §15): the first reason of all, and
@@ -559,54 +544,27 @@ pub fn margins(ctx: &Context, cps: &[f64]) -> Margins {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rand::{RngExt, SeedableRng};
-    use rand_chacha::ChaCha8Rng;
 
-    /// The branch-free solve gives [`piece_time`]'s answer to the bit, the edge cases
-    /// included: a zero-length piece, a current across stronger than the vehicle, a current
-    /// against it that stops it, NaN (land).
+    /// MODEL.md §4's edge cases: a zero-length piece takes no time, a current across as strong
+    /// as the vehicle or one against it that stops it is infeasible, NaN (land) is infeasible;
+    /// and a still-water piece takes length / speed.
     #[test]
-    fn branch_free_piece_time_is_piece_time() {
-        let mut rng = ChaCha8Rng::seed_from_u64(4);
+    fn piece_time_edge_cases() {
         let (v2, cell) = (2.0f64 * 2.0, 3000.0);
-        let mut cases: Vec<[f64; 4]> = (0..100_000)
-            .map(|_| {
-                [
-                    rng.random_range(-0.5..0.5),
-                    rng.random_range(-0.5..0.5),
-                    rng.random_range(-3.0..3.0),
-                    rng.random_range(-3.0..3.0),
-                ]
-            })
-            .collect();
-        cases.extend([
-            [0.0, 0.0, 1.0, 1.0],
-            [0.0, 0.0, f64::NAN, 0.0],
-            [1.0, 0.0, 0.0, 2.5],
-            [1.0, 0.0, -2.0, 0.0],
-            [1.0, 0.0, -2.0 - 1e-12, 0.0],
-            [0.0, 1.0, f64::NAN, f64::NAN],
-            [0.3, -0.4, 0.0, 0.0],
-        ]);
-        let (mut some, mut none) = (0, 0);
-        for [dx, dy, cu, cv] in cases {
-            let want = piece_time(dx, dy, [cu, cv], v2, cell);
-            let (t, ok) = piece_time_lane(dx, dy, cu, cv, v2, cell);
-            let got = ok.then_some(t);
-            assert_eq!(
-                got.map(f64::to_bits),
-                want.map(f64::to_bits),
-                "({dx}, {dy}) in ({cu}, {cv})"
-            );
-            if want.is_some() { some += 1 } else { none += 1 }
-        }
-        assert!(
-            some > 10_000 && none > 10_000,
-            "{some} feasible, {none} not"
-        );
+        assert_eq!(piece_time(0.0, 0.0, [1.0, 1.0], v2, cell), Some(0.0));
+        assert_eq!(piece_time(0.0, 0.0, [f64::NAN, 0.0], v2, cell), Some(0.0));
+        assert_eq!(piece_time(1.0, 0.0, [0.0, 2.5], v2, cell), None);
+        assert_eq!(piece_time(1.0, 0.0, [-2.0, 0.0], v2, cell), None);
+        assert_eq!(piece_time(1.0, 0.0, [-2.0 - 1e-12, 0.0], v2, cell), None);
+        assert_eq!(piece_time(0.0, 1.0, [f64::NAN, f64::NAN], v2, cell), None);
         assert_eq!(
             piece_time(0.3, -0.4, [0.0, 0.0], v2, cell),
             Some(0.5 * cell / 2.0)
+        );
+        // Along the path at 1 m/s: ground speed 3 m/s.
+        assert_eq!(
+            piece_time(3.0, 0.0, [1.0, 0.0], v2, cell),
+            Some(3.0 * cell / 3.0)
         );
     }
 }

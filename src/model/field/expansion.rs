@@ -70,8 +70,6 @@ pub struct Tiles {
     /// Per tile, its centre and its extent `[x0, x1, y0, y1]`, so that a run needs no
     /// division to find them.
     place: Vec<((f64, f64), [f64; 4])>,
-    /// Whether the processor has AVX2 (see [`Tiles::run`]).
-    avx2: bool,
 }
 
 /// Counts of what the tiles hold, for `asdplan bench` and the docs.
@@ -125,7 +123,6 @@ impl Tiles {
             near_at: Vec::with_capacity(nx * ny),
             near: Vec::new(),
             place: Vec::with_capacity(nx * ny),
-            avx2: crate::simd::has_avx2(),
         };
         let tol = TRUNCATION * speed_bound;
         for iy in 0..ny {
@@ -238,14 +235,14 @@ impl Tiles {
     }
 
     /// The field (without background) added to `(u, v)` at up to [`RUN`] points, all in
-    /// tile `t`, through the widest vector unit the processor has (chosen once, in
-    /// [`Tiles::new`], by [`crate::simd`]): both builds compute the same operations in the
+    /// tile `t`, through the widest vector unit the processor has (chosen by
+    /// [`crate::simd`]): both builds compute the same operations in the
     /// same order, so the result is bit for bit the same on every x86-64 processor.
     #[inline(always)]
     pub fn run(&self, t: usize, xs: &[f64], ys: &[f64], u: &mut [f64], v: &mut [f64]) {
         #[cfg(target_arch = "x86_64")]
-        if self.avx2 {
-            // SAFETY: `avx2` is set only where the processor reports AVX2.
+        if crate::simd::has_avx2() {
+            // SAFETY: the processor has AVX2, as just checked.
             unsafe { self.run_avx2(t, xs, ys, u, v) };
             return;
         }

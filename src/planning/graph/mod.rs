@@ -495,7 +495,7 @@ fn spline_fit(
             timed(reference, cps)
         })
         .min_by(|a, b| a.cost_s().total_cmp(&b.cost_s()))
-        // Over a fixed two-element list: never empty.
+        // Over one or two variants, never none.
         .expect("two polishes")
 }
 
