@@ -115,6 +115,92 @@ def write_double_gyre():
     print("wrote", path, os.path.getsize(path), "bytes")
 
 
+def eddy_forecast(x, y, t):
+    """Velocity (m/s) at (x, y) metres and t seconds of a drifting-eddy forecast: a
+    meandering eastward jet (psi = -U L tanh((y - y_c) / L), its axis y_c a wave travelling
+    east) and three Gaussian eddies (psi = G exp(-|r - r_k(t)|^2 / R^2)) drifting across it;
+    u = -dpsi/dy, v = dpsi/dx by central differences of 1 m on the analytic psi."""
+    jet_u, jet_l = 1.3, 9000.0
+    wave_a, wave_k, wave_c = 14000.0, 2.0 * math.pi / 90000.0, 0.35
+    eddies = (  # centre at t = 0 (m), drift (m/s), G (m^2/s), R (m)
+        ((40000.0, 72000.0), (0.30, -0.12), 16000.0, 11000.0),
+        ((95000.0, 30000.0), (-0.20, 0.15), -15000.0, 10000.0),
+        ((125000.0, 62000.0), (-0.25, -0.05), 13000.0, 9000.0),
+    )
+
+    def psi(x, y):
+        yc = 50000.0 + wave_a * np.sin(wave_k * (x - wave_c * t))
+        p = -jet_u * jet_l * np.tanh((y - yc) / jet_l)
+        for (x0, y0), (dx, dy), g, r in eddies:
+            xc, yc0 = x0 + dx * t, y0 + dy * t
+            p = p + g * np.exp(-((x - xc) ** 2 + (y - yc0) ** 2) / r ** 2)
+        return p
+
+    h = 1.0
+    u = -(psi(x, y + h) - psi(x, y - h)) / (2 * h)
+    v = (psi(x + h, y) - psi(x - h, y)) / (2 * h)
+    return u, v
+
+
+def write_eddies():
+    """tests/data/forecasts/eddies.nc: 36 hours of hourly frames of a drifting-eddy forecast
+    (`eddy_forecast`, peaks near 2.2 m/s) with a coast along the south and an island, in
+    the CMEMS layout (int16 packed uo/vo with scale and fill, zlib, time/depth/latitude/
+    longitude, hours since 1950): the time-varying case where the default plan must come
+    within 0.05 % of the level set's evaluator-confirmed path (MODEL.md §18)."""
+    lon0, lat0 = 4.0, 42.0
+    kx, ky = cells_per_degree(lat0, 1000.0)
+    step = 1.0 / 48.0
+    lons = np.round(np.arange(lon0 - step, lon0 + 160.0 / kx + 2 * step, step), 6)
+    lats = np.round(np.arange(lat0 - step, lat0 + 100.0 / ky + 2 * step, step), 6)
+    X, Y = np.meshgrid((lons - lon0) * kx, (lats - lat0) * ky)  # cells of 1 km
+    coast = Y <= 9.0 + 4.0 * np.sin(X / 25.0)
+    island = (X - 100.0) ** 2 + (Y - 72.0) ** 2 <= 6.0 ** 2
+    land = coast | island
+    hours = np.arange(37, dtype=np.float64)
+    base = (np.datetime64("2026-12-20T00:00") - np.datetime64("1950-01-01T00:00")) / np.timedelta64(1, "h")
+    folder = os.path.join(ROOT, "tests", "data", "forecasts")
+    os.makedirs(folder, exist_ok=True)
+    path = os.path.join(folder, "eddies.nc")
+    with Dataset(path, "w", format="NETCDF4") as nc:
+        nc.title = "Drifting eddies across a meandering jet, with a coast and an island (asdplan scripts/make_grids.py)"
+        nc.Conventions = "CF-1.8"
+        nc.createDimension("time", len(hours))
+        nc.createDimension("depth", 1)
+        nc.createDimension("latitude", len(lats))
+        nc.createDimension("longitude", len(lons))
+        t = nc.createVariable("time", "f8", ("time",))
+        t.units = "hours since 1950-01-01 00:00:00"
+        t.calendar = "gregorian"
+        t[:] = base + hours
+        d = nc.createVariable("depth", "f4", ("depth",))
+        d.units = "m"
+        d[:] = [0.494]
+        la = nc.createVariable("latitude", "f8", ("latitude",))
+        la.units = "degrees_north"
+        la[:] = lats
+        lo = nc.createVariable("longitude", "f8", ("longitude",))
+        lo.units = "degrees_east"
+        lo[:] = lons
+        for name, sn, comp in (("uo", "eastward_sea_water_velocity", 0),
+                               ("vo", "northward_sea_water_velocity", 1)):
+            var = nc.createVariable(name, "i2", ("time", "depth", "latitude", "longitude"),
+                                    zlib=True, complevel=6, shuffle=True, fill_value=-32767)
+            var.standard_name = sn
+            var.units = "m s-1"
+            var.scale_factor = 0.001
+            var.add_offset = 0.0
+            var.set_auto_maskandscale(False)
+            raw = np.empty((len(hours), 1, len(lats), len(lons)), dtype=np.int16)
+            for k, hr in enumerate(hours):
+                vel = eddy_forecast(X * 1000.0, Y * 1000.0, hr * 3600.0)[comp]
+                q = np.round(vel / 0.001).astype(np.int16)
+                q[land] = -32767
+                raw[k, 0] = q
+            var[:] = raw
+    print("wrote", path, os.path.getsize(path), "bytes")
+
+
 def smooth(x, y, t):
     """A smooth test field in m/s at (x, y) cells and t seconds (not bilinear, so the
     interpolation is exercised)."""
@@ -344,6 +430,27 @@ def write_shear():
     ys = np.arange(0.0, 101000.0, 10000.0)
     u = np.repeat((SHEAR_RATE * (ys - 50000.0))[:, None], len(xs), axis=1)
     write_steady_xy("shear.nc", xs, ys, u, np.zeros((len(ys), len(xs))), "f8")
+
+
+JET = dict(u=1.3, width=9000.0, amplitude=14000.0, wavelength=90000.0, axis=50000.0)
+
+
+def write_jet():
+    """closed-forms/jet.nc: a steady meandering jet, psi = -U L tanh((y - y_c(x)) / L),
+    y_c = 50 km + A sin(2 pi x / lambda) (U = 1.3 m/s, L = 9 km, A = 14 km, lambda = 90 km):
+    u = U sech^2, v = U sech^2 y_c'(x), sampled exactly on 500-m nodes over 160 x 100 km.
+    Its least time has no closed form; the test shoots the extremal of Zermelo's heading
+    equation on the same formula (RK4) and the level set must meet it, in a current that
+    strains the front (MODEL.md §18)."""
+    xs = np.arange(0.0, 160001.0, 500.0)
+    ys = np.arange(0.0, 100001.0, 500.0)
+    X, Y = np.meshgrid(xs, ys)
+    k = 2.0 * math.pi / JET["wavelength"]
+    yc = JET["axis"] + JET["amplitude"] * np.sin(k * X)
+    s = 1.0 / np.cosh((Y - yc) / JET["width"]) ** 2
+    u = JET["u"] * s
+    v = JET["u"] * s * JET["amplitude"] * k * np.cos(k * X)
+    write_steady_xy("jet.nc", xs, ys, u, v, "f4")
 
 
 def write_vortex_wind():
@@ -801,6 +908,8 @@ if __name__ == "__main__":
     write_tide_uniform()
     write_shear()
     write_vortex_wind()
+    write_jet()
+    write_eddies()
     write_zlevel()
     write_curvilinear_zlevel()
     write_zlevel("zlevel-tide", hours=[3.0 * n for n in range(9)])

@@ -1,9 +1,8 @@
-// One Runge-Kutta stage of the level-set equation of MODEL.md §18, and the pass that keeps
-// the front's inside steep, in f32: the twin of `src/planning/levelset/stencil.rs`, function
-// for function (`weno`, `one_sided`, `hamiltonian`, `stage`, `deepen`). An invocation per
-// lattice node; the host dispatches, for every step, the three stages and `deepen`, each
-// with its own `Stage` record (a dynamic offset into one uniform buffer), so a whole chunk
-// of steps is one submission.
+// One Runge-Kutta stage of the level-set equation of MODEL.md §18, in f32: the twin of
+// `src/planning/levelset/stencil.rs`, function for function (`weno`, `one_sided`,
+// `hamiltonian`, `keep_out`, `stage`). An invocation per lattice node; the host dispatches, for every
+// step, the three stages, each with its own `Stage` record (a dynamic offset into one
+// uniform buffer), so a whole chunk of steps is one submission.
 //
 // Bindings: 0 the stage (uniform, dynamic offset); 1 phi_n, 2 phi_s (read); 3 out (write);
 // 4-5 the current at every node at every frame, cells/s, [frame][node]; 6 the signed
@@ -26,7 +25,8 @@ struct Stage {
     band: f32,
     t_keep: f32,
     n_obstacles: u32,
-    deepen_slope: f32,
+    // Unused: pads the record to 16 words.
+    pad: f32,
     nodes: u32,
 }
 
@@ -118,6 +118,14 @@ fn forbidden_near(k: u32, p: vec2<f32>) -> f32 {
     return s;
 }
 
+// Raised to the forbidden regions' signed distance inside them, left as it is outside.
+fn keep_out(next: f32, forbidden: f32) -> f32 {
+    if (forbidden > 0.0) {
+        return max(next, forbidden);
+    }
+    return next;
+}
+
 @compute @workgroup_size(16, 16)
 fn stage(@builtin(global_invocation_id) id: vec3<u32>) {
     if (id.x >= st.nx || id.y >= st.ny) {
@@ -144,42 +152,5 @@ fn stage(@builtin(global_invocation_id) id: vec3<u32>) {
     let h = hamiltonian(st.speed, c, dx, dy);
     let next = st.a * phi_n[k] + st.b * (phi_s[k] - st.dt * h);
     let p = vec2<f32>((f32(id.x) - GHOST) * st.hx, (f32(id.y) - GHOST) * st.hy);
-    out[k] = max(next, forbidden_near(k, p));
-}
-
-// Lowers a node whose eight neighbours are all inside to max_j (phi_j - slope |x_j - x_i|)
-// where that is lower: reads phi_n, writes out.
-@compute @workgroup_size(16, 16)
-fn deepen(@builtin(global_invocation_id) id: vec3<u32>) {
-    if (id.x >= st.nx || id.y >= st.ny) {
-        return;
-    }
-    let k = id.y * st.nx + id.x;
-    let f = phi_n[k];
-    out[k] = f;
-    if (f >= 0.0 || id.x == 0u || id.y == 0u || id.x == st.nx - 1u || id.y == st.ny - 1u) {
-        return;
-    }
-    let hd = sqrt(st.hx * st.hx + st.hy * st.hy);
-    var best = -3.4e38;
-    var inside = true;
-    for (var dj = -1; dj <= 1; dj = dj + 1) {
-        for (var di = -1; di <= 1; di = di + 1) {
-            if (di == 0 && dj == 0) {
-                continue;
-            }
-            let g = phi_n[u32(i32(id.y) + dj) * st.nx + u32(i32(id.x) + di)];
-            var d = hd;
-            if (dj == 0) {
-                d = st.hx;
-            } else if (di == 0) {
-                d = st.hy;
-            }
-            inside = inside && g < 0.0;
-            best = max(best, g - st.deepen_slope * d);
-        }
-    }
-    if (inside) {
-        out[k] = min(f, best);
-    }
+    out[k] = keep_out(next, forbidden_near(k, p));
 }

@@ -537,6 +537,36 @@ fn graph_summary(
     t
 }
 
+/// What the evaluator says of the level set's path: its time tracked back and refined, and
+/// whether a feasible path proves `T*` late.
+fn confirmed_text(file: &report::LevelSetResultFile) -> String {
+    let t_star = file.best_cost_s;
+    let pct = |x: f64| 100.0 * (x - t_star) / t_star;
+    match (&file.confirmed, &file.unconfirmed) {
+        (Some(c), _) => {
+            let mut t = format!(
+                "the path timed by the evaluator: {:.1} s ({:+.3} %) as tracked back, {:.1} s \
+                 ({:+.3} %) refined as the graph baseline's polyline [{:.2} s]\n",
+                c.tracked_time_s,
+                pct(c.tracked_time_s),
+                c.refined_time_s,
+                c.refined_gap_pct,
+                c.wall_s
+            );
+            if c.refined_time_s < t_star {
+                t += &format!(
+                    "T* is late by at least {:.1} s: the refined path is feasible and faster \
+                     (the error estimate counts it)\n",
+                    t_star - c.refined_time_s
+                );
+            }
+            t
+        }
+        (None, Some(why)) => format!("the path could not be confirmed by the evaluator: {why}\n"),
+        (None, None) => String::new(),
+    }
+}
+
 /// `plan --algo levelset`: `T*` with its error estimate and the optimal path (MODEL.md §18).
 fn levelset_plan(a: &PlanArgs, started: Instant) -> Result<()> {
     warn_ignored(a, "--algo levelset solves for the least time itself");
@@ -610,6 +640,7 @@ fn levelset_plan(a: &PlanArgs, started: Instant) -> Result<()> {
             "optimal path: {} points tracked back from D\n",
             f.path.len()
         );
+        t += &confirmed_text(&file);
         t += &files_line(written);
         t += &format!(
             "command: {:.2} s wall in all (the level set's {:.2} s, every resolution, and the files included)\n",

@@ -334,9 +334,44 @@ pub struct LevelSetResultFile {
     pub resolution: f64,
     /// The optimal path tracked back from D, S first.
     pub path: Vec<PathPointRecord>,
+    /// That path timed by the reference evaluator and refined (`planning::levelset::
+    /// Exact::confirmed`); absent where not asked for.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub confirmed: Option<ConfirmedRecord>,
+    /// Why no path could be confirmed, where one was asked for.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub unconfirmed: Option<String>,
     pub steps: usize,
     pub dt_s: f64,
     pub wall_s: f64,
+}
+
+/// The level set's path as the evaluator every planner is timed by sees it.
+#[derive(Debug, Clone, Serialize)]
+pub struct ConfirmedRecord {
+    /// The path tracked back, as a polyline of the graph baseline's finest legs, timed.
+    pub tracked_time_s: f64,
+    /// That polyline refined as the baseline refines its own: a feasible path, so an upper
+    /// bound on the least time.
+    pub refined_time_s: f64,
+    /// The scenario's spline family fitted to it and polished, `None` when infeasible.
+    pub spline_time_s: Option<f64>,
+    /// `(refined - T*) / T*`, percent.
+    pub refined_gap_pct: f64,
+    pub wall_s: f64,
+}
+
+impl ConfirmedRecord {
+    pub fn new(c: &crate::planning::graph::Confirmed, t_star_s: f64) -> ConfirmedRecord {
+        let s = c.spline.cost_s();
+        ConfirmedRecord {
+            tracked_time_s: c.tracked.cost_s(),
+            refined_time_s: c.refined.cost_s(),
+            spline_time_s: s.is_finite().then_some(s),
+            refined_gap_pct: 100.0 * (c.refined.cost_s() - t_star_s) / t_star_s,
+            wall_s: c.wall_s,
+        }
+    }
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -391,6 +426,8 @@ impl LevelSetResultFile {
                     t_s: Some(p[2]),
                 })
                 .collect(),
+            confirmed: (exact.confirmed.as_ref()).map(|c| ConfirmedRecord::new(c, f.time_s)),
+            unconfirmed: exact.unconfirmed.clone(),
             steps: f.steps,
             dt_s: f.dt_s,
             wall_s: exact.wall_s,

@@ -1450,6 +1450,20 @@ fn plan_algo_levelset_writes_t_star_its_error_and_the_optimal_path() {
     assert_eq!(path[0]["x_m"], 1000.0);
     assert_eq!(path.last().unwrap()["t_s"].as_f64().unwrap(), t);
     assert_eq!(path.last().unwrap()["y_m"], 80_000.0);
+    // The path timed by the evaluator and refined: feasible, near T* in a uniform tide
+    // (where T* is exact to 1e-4), and said in the text.
+    let c = &v["confirmed"];
+    let (tracked, refined) = (
+        c["tracked_time_s"].as_f64().unwrap(),
+        c["refined_time_s"].as_f64().unwrap(),
+    );
+    assert!(
+        refined <= tracked && ((refined - t) / t).abs() < 1e-3,
+        "{c}"
+    );
+    let gap = c["refined_gap_pct"].as_f64().unwrap();
+    assert!((gap - 100.0 * (refined - t) / t).abs() < 1e-9, "{c}");
+    assert!(text.contains("the path timed by the evaluator:"), "{text}");
     for name in ["path.csv", "arrival.csv", "plan.svg"] {
         assert!(out.join(name).is_file(), "{name}");
     }

@@ -132,31 +132,57 @@ fn round_the_disc() -> (Scenario, f64) {
     (s, len * 200.0)
 }
 
-#[test]
-fn an_obstacle_is_gone_round_and_the_error_halves_as_the_resolution_doubles() {
-    let (s, want) = round_the_disc();
-    let errors: Vec<f64> = [2.0, 1.0, 0.5]
-        .iter()
-        .map(|&r| rel(levelset::solve_at(&s, &at(r), r).unwrap().time_s, want))
-        .collect();
-    // First order where the front slides along a forbidden edge (measured: +0.77 %, +0.32 %,
-    // +0.13 %): at least halved at every doubling, always late (never below T*).
-    assert!(errors.iter().all(|&e| e > 0.0), "{errors:?}");
-    assert!(
-        errors[1] < errors[0] / 2.0 && errors[2] < errors[1] / 2.0,
-        "{errors:?}"
+/// The disc of [`round_the_disc`] with D moved 6 cells north, off the line behind the disc
+/// where the fronts that went round either side meet: one way round, the tangent from S,
+/// the arc, the tangent to D.
+fn round_one_side() -> (Scenario, f64) {
+    let (mut s, _) = round_the_disc();
+    s.goal = [90.0, 56.0];
+    let (c, r) = ([50.0, 50.0], 10.0);
+    let (cs, cd) = (
+        [s.start[0] - c[0], s.start[1] - c[1]],
+        [s.goal[0] - c[0], s.goal[1] - c[1]],
     );
-    assert!(errors[2] < 2e-3, "{errors:?}");
-    // The estimate from half the resolution covers the error.
-    let est = levelset::solve(
-        &s,
-        &LevelSetSettings {
-            resolution_cells: Some(1.0),
-            ..Default::default()
-        },
-    )
-    .unwrap();
-    assert!(est.error_estimate_s.unwrap() >= est.fine.time_s - want);
+    let (ls, ld) = (cs[0].hypot(cs[1]), cd[0].hypot(cd[1]));
+    let between = ((cs[0] * cd[0] + cs[1] * cd[1]) / (ls * ld)).acos();
+    let arc = between - (r / ls).acos() - (r / ld).acos();
+    assert!(arc > 0.0, "the straight line misses the disc");
+    let len = (ls * ls - r * r).sqrt() + (ld * ld - r * r).sqrt() + r * arc;
+    (s, len * 200.0)
+}
+
+#[test]
+fn an_obstacle_is_gone_round_late_and_closer_as_the_resolution_doubles() {
+    // Where the front slides along a forbidden edge the scheme is first order and late.
+    // Measured (the clamp inside the disc only, `stencil::keep_out`): round the disc +0.29,
+    // +0.23, +0.11 % at 2, 1, 0.5 cells; one way round +0.17, +0.15, +0.08 %. Raising `phi`
+    // outside the disc too, as before, made them +0.15 and +0.20 % at 0.5 cells.
+    for (name, (s, want), last) in [
+        ("round the disc", round_the_disc(), 1.5e-3),
+        ("one way round", round_one_side(), 1e-3),
+    ] {
+        let errors: Vec<f64> = [2.0, 1.0, 0.5]
+            .iter()
+            .map(|&r| rel(levelset::solve_at(&s, &at(r), r).unwrap().time_s, want))
+            .collect();
+        assert!(errors.iter().all(|&e| e > 0.0), "{name}: {errors:?}");
+        assert!(
+            errors[2] < errors[1] && errors[1] < errors[0] && errors[2] < last,
+            "{name}: {errors:?}"
+        );
+        // The path tracked back and refined is feasible and within 0.03 % of the least time
+        // (the refined polyline's own distance from the tangent-arc-tangent; on the line
+        // behind the disc the track-back takes one of the two fronts that meet there).
+        let x = levelset::solve(&s, &LevelSetSettings::default()).unwrap();
+        let c = x.confirmed.as_ref().expect("a confirmed path");
+        let u = c.refined.cost_s();
+        assert!(
+            u >= want * (1.0 - 1e-9) && rel(u, want) < 3e-4,
+            "{name}: {u} vs {want}"
+        );
+        // T* is proved late by the refined path, and the estimate covers what it proves.
+        assert!(x.error_estimate_s.unwrap() >= x.fine.time_s - u, "{name}");
+    }
 }
 
 #[test]
@@ -452,5 +478,168 @@ fn bryson_and_hos_vortex_wind_is_met_at_its_global_extremal() {
     assert!(
         rel(best, want).abs() < 5e-4,
         "the default plan {best} vs {want}"
+    );
+}
+
+/// The least time across the steady meandering jet of `tests/data/closed-forms/jet.nc`
+/// (scripts/make_grids.py's `write_jet`) from S to D (metres) at 2.5 m/s, on the field as the
+/// file gives it: the formula at its 500-m nodes, rounded to f32, bilinear between them
+/// (written out here, not the reader's). The extremal of Zermelo's heading equation
+/// `theta' = sin^2 v_x + sin cos (u_x - v_y) - cos^2 u_y`, RK4 at 5 s, is bisected on the
+/// side of D it passes until it passes within a metre.
+fn jet_extremal(from: [f64; 2], to: [f64; 2], v: f64) -> f64 {
+    let (u0, l, a, k, axis) = (
+        1.3,
+        9000.0,
+        14_000.0,
+        std::f64::consts::TAU / 90_000.0,
+        50_000.0,
+    );
+    let h = 500.0;
+    let node = |i: usize, j: usize| {
+        let (x, y) = (i as f64 * h, j as f64 * h);
+        let s = 1.0 / ((y - axis - a * (k * x).sin()) / l).cosh().powi(2);
+        [
+            (u0 * s) as f32 as f64,
+            (u0 * s * a * k * (k * x).cos()) as f32 as f64,
+        ]
+    };
+    // Value and gradient of both components at (x, y).
+    let field = |x: f64, y: f64| {
+        let (i, j) = (
+            ((x / h).floor() as usize).min(319),
+            ((y / h).floor() as usize).min(199),
+        );
+        let (fx, fy) = (x / h - i as f64, y / h - j as f64);
+        let (p, q, r, t) = (
+            node(i, j),
+            node(i + 1, j),
+            node(i, j + 1),
+            node(i + 1, j + 1),
+        );
+        std::array::from_fn::<[f64; 3], 2, _>(|c| {
+            let (p, q, r, t) = (p[c], q[c], r[c], t[c]);
+            [
+                (1.0 - fy) * ((1.0 - fx) * p + fx * q) + fy * ((1.0 - fx) * r + fx * t),
+                ((1.0 - fy) * (q - p) + fy * (t - r)) / h,
+                ((1.0 - fx) * (r - p) + fx * (t - q)) / h,
+            ]
+        })
+    };
+    let rhs = |q: [f64; 3]| {
+        let [[u, ux, uy], [w, wx, wy]] = field(q[0], q[1]);
+        let (c, s) = (q[2].cos(), q[2].sin());
+        [
+            v * c + u,
+            v * s + w,
+            s * s * wx + s * c * (ux - wy) - c * c * uy,
+        ]
+    };
+    // The closest pass to D from heading `th0`: (signed distance, left of the track > 0; time).
+    let shoot = |th0: f64| {
+        let (mut q, mut t, dt) = ([from[0], from[1], th0], 0.0, 5.0);
+        let mut best = (f64::INFINITY, 0.0);
+        while t < 70_000.0 {
+            let k1 = rhs(q);
+            let at = |k: [f64; 3], f: f64| std::array::from_fn(|i| q[i] + f * dt * k[i]);
+            let (k2, k3) = (rhs(at(k1, 0.5)), rhs(at(rhs(at(k1, 0.5)), 0.5)));
+            let k4 = rhs(at(k3, 1.0));
+            let next: [f64; 3] = std::array::from_fn(|i| {
+                q[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+            });
+            let (ax, ay, dx, dy) = (q[0] - to[0], q[1] - to[1], next[0] - q[0], next[1] - q[1]);
+            let w = (-(ax * dx + ay * dy) / (dx * dx + dy * dy)).clamp(0.0, 1.0);
+            let m = (ax + w * dx).hypot(ay + w * dy);
+            if m < best.0.abs() {
+                best = ((dx * -ay - dy * -ax).signum() * m, t + w * dt);
+            }
+            if m > best.0.abs() + 30_000.0 {
+                break;
+            }
+            (q, t) = (next, t + dt);
+        }
+        best
+    };
+    // The extremal that enters the jet and rides it east; 0.365 and 0.375 rad pass D on
+    // either side. Along the jet the heading equation amplifies a change of the initial
+    // heading some 1e12 times, and RK4 across the bilinear cells' edges (where the
+    // gradients jump) is not continuous at that scale: the bisection ends on two headings
+    // an ulp apart that pass D some 60 m either side. Where the current vanishes at D the
+    // heading is the track, so a miss across it changes the time only at second order:
+    // both headings' times must agree, and their mean is the least time.
+    let (mut lo, mut hi) = (0.365, 0.375);
+    let side = shoot(lo).0.signum();
+    assert!(side != shoot(hi).0.signum(), "no bracket");
+    while hi - lo > 4.0 * f64::EPSILON * hi {
+        let m = 0.5 * (lo + hi);
+        if shoot(m).0.signum() == side {
+            lo = m
+        } else {
+            hi = m
+        }
+    }
+    let ((a, ta), (b, tb)) = (shoot(lo), shoot(hi));
+    assert!(a.abs() < 200.0 && b.abs() < 200.0, "misses {a} {b} m");
+    assert!((ta - tb).abs() < 0.1, "{ta} vs {tb}");
+    0.5 * (ta + tb)
+}
+
+#[test]
+fn a_steady_meandering_jet_is_met_where_the_current_strains_the_front() {
+    // Measured: the extremal 48,929.72 s; T* 48,929.7 s, the path tracked back and refined
+    // 48,930.0 s. The pass that lowered the front's inside to slope-0.8 cones (removed)
+    // gave 48,856.3 s at 0.8 cells and 48,876.5 at 0.4 (-0.14 %, -0.10 %: order 0.6,
+    // towards a wrong value), below every feasible path.
+    let want = jet_extremal([12_000.0, 28_000.0], [150_000.0, 84_000.0], 2.5);
+    assert!((48_900.0..48_960.0).contains(&want), "{want}");
+    let s = Scenario::load(&closed_form("jet.toml")).unwrap();
+    let x = levelset::solve(&s, &LevelSetSettings::default()).unwrap();
+    let (t, e) = (x.fine.time_s, x.error_estimate_s.unwrap());
+    assert!(rel(t, want).abs() < 5e-5, "T* {t} vs the extremal {want}");
+    assert!(
+        (t - want).abs() <= e,
+        "error {} above the estimate {e}",
+        (t - want).abs()
+    );
+    let u = x.confirmed.as_ref().unwrap().refined.cost_s();
+    assert!(
+        u >= want - 0.5 && rel(u, t) < 2e-4,
+        "the refined path {u} vs T* {t}"
+    );
+}
+
+#[test]
+fn on_a_drifting_eddy_forecast_with_land_the_default_plan_meets_the_level_sets_confirmed_path() {
+    // tests/data/forecasts/eddies.nc (scripts/make_grids.py's write_eddies): 36 hourly
+    // frames, int16 packed, eddies drifting across a meandering jet, a coast and an island,
+    // peaks 2.56 m/s against 2.5. Measured: T* 49,441.6 s (+- 71.1), the path tracked back
+    // and refined 49,430.3 s, the default plan 49,432.0 s (+0.003 % over it).
+    let file =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/forecasts/eddies.toml");
+    let s = Scenario::load(&file).unwrap();
+    let x = levelset::solve(&s, &LevelSetSettings::default()).unwrap();
+    let (t, e) = (x.fine.time_s, x.error_estimate_s.unwrap());
+    let u = x
+        .confirmed
+        .as_ref()
+        .expect("a confirmed path")
+        .refined
+        .cost_s();
+    // The refined path bounds the least time from above; T* is within its estimate of it.
+    assert!(
+        u.is_finite() && (t - u).abs() <= e,
+        "T* {t} +- {e}, the refined path {u}"
+    );
+    let o = crate::asdplan(&["plan", file.to_str().unwrap(), "--quiet", "--json"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let best = v["best_cost_s"].as_f64().unwrap();
+    assert!(
+        rel(best, u) < 5e-4,
+        "the default plan {best} vs the confirmed path {u}"
+    );
+    assert!(
+        best >= t - e,
+        "the plan {best} beats T* {t} by more than its estimate {e}"
     );
 }

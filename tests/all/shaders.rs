@@ -72,7 +72,7 @@ fn the_f32_exp_cutoff_leaves_the_core_factor_exactly_one() {
 }
 
 #[test]
-fn the_level_set_shader_validates_with_its_two_entry_points_and_the_hosts_record() {
+fn the_level_set_shader_validates_with_its_entry_point_and_the_hosts_record() {
     use asdplan::planning::levelset::gpu::{SOURCE, StageRecord, WORKGROUP};
     let module = naga::front::wgsl::parse_str(SOURCE)
         .unwrap_or_else(|e| panic!("levelset.wgsl: {}", e.emit_to_string(SOURCE)));
@@ -82,10 +82,14 @@ fn the_level_set_shader_validates_with_its_two_entry_points_and_the_hosts_record
     )
     .validate(&module)
     .unwrap_or_else(|e| panic!("levelset.wgsl: {}", e.emit_to_string(SOURCE)));
-    for name in ["stage", "deepen"] {
-        let ep = module.entry_points.iter().find(|e| e.name == name).unwrap();
-        assert_eq!(ep.workgroup_size, [WORKGROUP, WORKGROUP, 1], "{name}");
-    }
+    let names: Vec<&str> = module
+        .entry_points
+        .iter()
+        .map(|e| e.name.as_str())
+        .collect();
+    assert_eq!(names, ["stage"]);
+    let ep = &module.entry_points[0];
+    assert_eq!(ep.workgroup_size, [WORKGROUP, WORKGROUP, 1]);
     // The WGSL `Stage` is the host's `StageRecord`, byte for byte.
     let (_, stage) = module
         .types

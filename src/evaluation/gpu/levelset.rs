@@ -1,14 +1,14 @@
 //! The level set's steps on the device (MODEL.md §18): `shaders/levelset.wgsl` over the
 //! lattice tables `planning::levelset` builds, through this folder's one GPU layer (the
 //! adapter, [`super::kit`]'s pipelines, buffers and read-back). It knows nothing of the
-//! problem: the tables come as plain arrays and each step's four `Stage` records as bytes;
+//! problem: the tables come as plain arrays and each step's three `Stage` records as bytes;
 //! `planning::levelset::gpu` makes both and drives the steps.
 //!
 //! Everything is made once: the pipelines, the tables' buffers, the three front buffers,
 //! the stage records and the snapshot and download buffers. A chunk of steps is one
-//! submission: for every step one compute pass of four dispatches (the three stages and
-//! `deepen`, each with its own record at a dynamic offset), then a copy of the front into
-//! that step's snapshot slot; at the end the slots are copied down and read back.
+//! submission: for every step one compute pass of three dispatches (the Runge-Kutta stages,
+//! each with its own record at a dynamic offset), then copies of the new front into `phi`
+//! and into that step's snapshot slot; at the end the slots are copied down and read back.
 
 use std::time::Duration;
 
@@ -52,13 +52,14 @@ pub struct LevelSetDevice {
     health: Health,
     info: wgpu::AdapterInfo,
     stage: wgpu::ComputePipeline,
-    deepen: wgpu::ComputePipeline,
-    /// One bind group per pass of a step: stage 1, 2, 3, deepen.
-    groups: [wgpu::BindGroup; 4],
+    /// One bind group per pass of a step: stage 1, 2, 3.
+    groups: [wgpu::BindGroup; 3],
     records: wgpu::Buffer,
     /// Bytes between two stage records: the adapter's uniform offset alignment.
     stride: u64,
     phi: wgpu::Buffer,
+    /// The third stage's output: the step's new front.
+    s1: wgpu::Buffer,
     snapshots: wgpu::Buffer,
     download: wgpu::Buffer,
     chunk: usize,
@@ -104,7 +105,7 @@ impl LevelSetDevice {
                 input,
             ],
         );
-        let [stage, deepen] = kit::pipelines(&device, &module, &layout, ["stage", "deepen"]);
+        let [stage] = kit::pipelines(&device, &module, &layout, ["stage"]);
         let init = |label, contents: &[u8], role| kit::buffer_init(&device, label, contents, role);
         let phi0 = f32s(t.phi0);
         let phi = init("phi", bytemuck::cast_slice(&phi0), Role::Work);
@@ -124,7 +125,7 @@ impl LevelSetDevice {
         let records = kit::buffer(
             &device,
             "stages",
-            stride * 4 * chunk as u64,
+            stride * 3 * chunk as u64,
             Role::Uniform,
             false,
         );
@@ -161,12 +162,11 @@ impl LevelSetDevice {
             )
         };
         // As the CPU's `CpuFront::step`: s1 = L(phi, phi), s2 = L(phi, s1), s1 = L(phi, s2),
-        // then phi = deepen(s1) (its phi_s binding unused).
+        // then phi = s1 (a copy: one buffer cannot be read and written in one dispatch).
         let groups = [
             group(&phi, &phi, &s1),
             group(&phi, &s1, &s2),
             group(&phi, &s2, &s1),
-            group(&s1, &s2, &phi),
         ];
         Ok(LevelSetDevice {
             device,
@@ -174,8 +174,8 @@ impl LevelSetDevice {
             health: opened.health,
             info: opened.info,
             stage,
-            deepen,
             groups,
+            s1,
             records,
             stride,
             phi,
@@ -202,8 +202,8 @@ impl LevelSetDevice {
         &self.info.name
     }
 
-    /// Runs `count <= chunk` steps in one submission, step `s`'s four stage records at
-    /// `records[(4 s + q) stride..]`; hands the fronts after each step (f32, node by node,
+    /// Runs `count <= chunk` steps in one submission, step `s`'s three stage records at
+    /// `records[(3 s + q) stride..]`; hands the fronts after each step (f32, node by node,
     /// one step after another) to `read`.
     pub fn submit(
         &mut self,
@@ -222,15 +222,16 @@ impl LevelSetDevice {
             for s in 0..count {
                 {
                     let mut pass = encoder.begin_compute_pass(&Default::default());
+                    pass.set_pipeline(&self.stage);
                     for (q, g) in self.groups.iter().enumerate() {
-                        pass.set_pipeline(if q < 3 { &self.stage } else { &self.deepen });
-                        let offset = ((4 * s + q) as u64 * self.stride) as u32;
+                        let offset = ((3 * s + q) as u64 * self.stride) as u32;
                         pass.set_bind_group(0, g, &[offset]);
                         pass.dispatch_workgroups(gx, gy, 1);
                     }
                 }
                 let at = s as u64 * node_bytes;
-                encoder.copy_buffer_to_buffer(&self.phi, 0, &self.snapshots, at, node_bytes);
+                encoder.copy_buffer_to_buffer(&self.s1, 0, &self.phi, 0, node_bytes);
+                encoder.copy_buffer_to_buffer(&self.s1, 0, &self.snapshots, at, node_bytes);
             }
             encoder.copy_buffer_to_buffer(&self.snapshots, 0, &self.download, 0, used);
             self.queue.submit([encoder.finish()]);

@@ -54,8 +54,8 @@ pub struct ShaderInfo {
 }
 
 /// Every shader entry point of the crate, validated by a test with naga (no GPU needed):
-/// the evaluator's workgroup per path and invocation per path, the level set's three
-/// stages and its deepening.
+/// the evaluator's workgroup per path and invocation per path, and the level set's
+/// Runge-Kutta stage.
 pub const SHADERS: &[ShaderInfo] = &[
     ShaderInfo {
         name: "evaluate.wgsl",
@@ -73,12 +73,6 @@ pub const SHADERS: &[ShaderInfo] = &[
         name: "levelset.wgsl",
         source: levelset::SOURCE,
         entry_point: "stage",
-        workgroup_size: [levelset::WORKGROUP, levelset::WORKGROUP, 1],
-    },
-    ShaderInfo {
-        name: "levelset.wgsl",
-        source: levelset::SOURCE,
-        entry_point: "deepen",
         workgroup_size: [levelset::WORKGROUP, levelset::WORKGROUP, 1],
     },
 ];

@@ -499,22 +499,95 @@ fn spline_fit(
         .expect("two polishes")
 }
 
-/// A 3-D path `(points, z)` refined through the last of `levels` into a polyline, timed,
-/// and its family's knots.
+/// A path `(points, z)` (`z` in metres, in 3-D) refined through the last of `levels` into a
+/// polyline, timed, and its family's knots. Its penalty bands are those of level `bands`
+/// of the ladder on (the last level's alone: a path already near the optimum; the first's:
+/// one that may cut into an obstacle by more than the last level's narrow band).
 fn refine_from(
     scenario: &Scenario,
     settings: &GraphSettings,
     levels: &[usize],
     points: &[[f64; 2]],
-    z: &[f64],
+    z: Option<&[f64]>,
+    bands: usize,
 ) -> (TimedPath, usize) {
     let unit = (scenario.depth).map_or(1.0, |d| refine::depth_unit_m(&scenario.domain, d.depth_m));
     let last = levels.len() - 1;
-    let mut w = waypoints_along(points, Some(z), levels[last], unit);
-    refine_levels(scenario, settings, &mut w, &levels[last..], last, true);
+    let mut w = waypoints_along(points, z, levels[last], unit);
+    refine_levels(scenario, settings, &mut w, &levels[last..], bands, true);
     scale_depths(&mut w, scenario, false);
     let (ctx, knots, _) = polyline_family(scenario, levels[last]);
     (timed(&ctx, w), knots)
+}
+
+/// A 2-D path found elsewhere (the level set's, tracked back from D), timed by the reference
+/// evaluator and refined as the baseline's polyline is.
+#[derive(Debug, Clone)]
+pub struct Confirmed {
+    /// The path as given, resampled to a polyline of the baseline's finest legs.
+    pub tracked: TimedPath,
+    /// That polyline refined through the finest level ([`baseline`]'s last step); the
+    /// tracked one where the refinement found nothing feasible.
+    pub refined: TimedPath,
+    pub refined_knots: usize,
+    /// The scenario's spline family fitted to the refined path and polished.
+    pub spline: TimedPath,
+    pub wall_s: f64,
+}
+
+impl Confirmed {
+    /// What gaps are measured against, as a baseline's: `None` when no polyline near the
+    /// path is feasible.
+    pub fn reference(&self) -> Option<Reference> {
+        let r = self.refined.cost_s();
+        let s = self.spline.cost_s();
+        r.is_finite().then_some(Reference {
+            refined_time_s: r,
+            spline_family_time_s: s.is_finite().then_some(s),
+            layered: false,
+        })
+    }
+}
+
+/// `points` (cells, S first and D last) timed and refined: the check that a path another
+/// method calls optimal is as fast as it says, by the evaluator every planner is timed by.
+pub fn confirm_path(
+    scenario: &Scenario,
+    settings: &GraphSettings,
+    points: &[[f64; 2]],
+) -> Result<Confirmed, GraphError> {
+    settings.validate(scenario)?;
+    require(
+        scenario.depth.is_none(),
+        "reference",
+        "a 2-D scenario (a path is confirmed in the plane)",
+        "levelset",
+    )?;
+    require(
+        points.len() >= 2 && points.iter().flatten().all(|c| c.is_finite()),
+        "path",
+        "at least two finite points",
+        points.len(),
+    )?;
+    let started = Instant::now();
+    let levels = settings.levels(scenario);
+    let legs = *levels.last().expect("a level");
+    let (ctx, knots, _) = polyline_family(scenario, legs);
+    let tracked = timed(&ctx, fit::resample(points, legs));
+    // From the widest band: a path tracked along an obstacle's edge may graze it.
+    let (mut refined, mut refined_knots) =
+        refine_from(scenario, settings, &levels, points, None, 0);
+    if !refined.cost_s().is_finite() || tracked.cost_s() < refined.cost_s() {
+        (refined, refined_knots) = (tracked.clone(), knots);
+    }
+    let spline = spline_fit(scenario, settings, &Context::new(scenario), &refined);
+    Ok(Confirmed {
+        tracked,
+        refined,
+        refined_knots,
+        spline,
+        wall_s: started.elapsed().as_secs_f64(),
+    })
 }
 
 /// The obstacles (indices) the refined path passes within its margin of, at its times.
@@ -636,7 +709,14 @@ pub fn baseline(scenario: &Scenario, settings: &GraphSettings) -> Result<Baselin
     if let Some(z) = (spline.trace.depths_m.as_ref()).filter(|_| spline.cost_s() < refined.cost_s())
     {
         let t3 = Instant::now();
-        let (again, knots) = refine_from(scenario, settings, &levels, &spline.trace.points, z);
+        let (again, knots) = refine_from(
+            scenario,
+            settings,
+            &levels,
+            &spline.trace.points,
+            Some(z),
+            levels.len() - 1,
+        );
         if again.cost_s() < refined.cost_s() {
             refined = again;
             refined_knots = knots;

@@ -6,7 +6,7 @@
 use bytemuck::{Pod, Zeroable};
 
 use super::problem::Problem;
-use super::stencil::{BAND_NODES, DEEPEN_SLOPE, Stage};
+use super::stencil::{BAND_NODES, Stage};
 use super::{LevelSetError, Stepper};
 use crate::evaluation::gpu::levelset::{LevelSetDevice, LevelSetTables};
 use crate::evaluation::gpu::{AdapterChoice, GpuError};
@@ -34,7 +34,8 @@ pub struct StageRecord {
     pub band: f32,
     pub t_keep: f32,
     pub n_obstacles: u32,
-    pub deepen_slope: f32,
+    /// Unused: pads the record to 16 words.
+    pub pad: f32,
     pub nodes: u32,
 }
 
@@ -58,7 +59,7 @@ impl StageRecord {
             band: (BAND_NODES * l.h[0].max(l.h[1])) as f32,
             t_keep: s.t_keep as f32,
             n_obstacles: p.obstacles.len() as u32,
-            deepen_slope: DEEPEN_SLOPE as f32,
+            pad: 0.0,
             nodes: l.nodes() as u32,
         }
     }
@@ -131,12 +132,11 @@ impl<'a> GpuStepper<'a> {
     ) -> Result<(), GpuError> {
         let p = self.problem;
         let stride = self.device.stride() as usize;
-        let mut bytes = vec![0u8; stride * 4 * count];
+        let mut bytes = vec![0u8; stride * 3 * count];
         for s in 0..count {
             let stages = Stage::of_step(t + s as f64 * dt, dt);
-            let deepen = stages[2];
-            for (q, st) in stages.iter().chain(std::iter::once(&deepen)).enumerate() {
-                let at = (4 * s + q) * stride;
+            for (q, st) in stages.iter().enumerate() {
+                let at = (3 * s + q) * stride;
                 let r = StageRecord::new(p, st);
                 bytes[at..at + std::mem::size_of::<StageRecord>()]
                     .copy_from_slice(bytemuck::bytes_of(&r));

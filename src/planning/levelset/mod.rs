@@ -23,6 +23,7 @@ use std::time::Instant;
 use crate::evaluation::backend::Backend;
 use crate::model::scenario::Scenario;
 use crate::model::setting::{SettingError, require};
+use crate::planning::graph::{self, Confirmed, GraphSettings};
 use problem::{Lattice, Problem};
 use stencil::CpuFront;
 use track::Snapshots;
@@ -117,6 +118,10 @@ pub struct LevelSetSettings {
     /// Solve again at twice and four times the spacing for [`Exact::error_estimate_s`]
     /// (the convergence study of [`Convergence`]).
     pub estimate_error: bool,
+    /// Time the path tracked back by the reference evaluator and refine it as the graph
+    /// baseline refines its polyline ([`Exact::confirmed`]): a feasible path at a known
+    /// time, which bounds the optimum from above.
+    pub confirm: bool,
 }
 
 impl Default for LevelSetSettings {
@@ -127,6 +132,7 @@ impl Default for LevelSetSettings {
             max_time_s: None,
             backend: Backend::Cpu,
             estimate_error: true,
+            confirm: true,
         }
     }
 }
@@ -258,9 +264,15 @@ pub struct Exact {
     pub coarsest_time_s: Option<f64>,
     /// The convergence study's observed order and extrapolation, with three resolutions.
     pub convergence: Option<Convergence>,
-    /// The bound on `|T* - T(h)|` the study gives ([`Convergence`]); with two resolutions
-    /// only, [`SAFETY_UNCERTAIN`] times their difference; never below [`ESTIMATE_FLOOR`].
+    /// The bound on `|T* - T(h)|`: the study's ([`Convergence`]; with two resolutions
+    /// only, [`SAFETY_UNCERTAIN`] times their difference), never below [`ESTIMATE_FLOOR`],
+    /// plus what `T*` is proved late by (its excess over the confirmed path's time).
     pub error_estimate_s: Option<f64>,
+    /// The path tracked back, timed by the evaluator and refined; `None` where not asked
+    /// for, or where no polyline near it is feasible (the reason beside it).
+    pub confirmed: Option<Confirmed>,
+    /// Why there is no confirmed path, where one was asked for.
+    pub unconfirmed: Option<String>,
     pub wall_s: f64,
 }
 
@@ -359,20 +371,58 @@ pub fn solve(scenario: &Scenario, settings: &LevelSetSettings) -> Result<Exact, 
         (Some(c), Some(cc)) => Some(Convergence::of([fine.time_s, c, cc])),
         _ => None,
     };
+    let (confirmed, unconfirmed) = if settings.confirm {
+        match confirm(scenario, &fine) {
+            Ok(c) => (Some(c), None),
+            Err(why) => (None, Some(why)),
+        }
+    } else {
+        (None, None)
+    };
     let floor = ESTIMATE_FLOOR * fine.time_s;
-    let error_estimate_s = match (convergence, coarse) {
+    let study = match (convergence, coarse) {
         (Some(c), _) => Some(c.error_estimate_s.max(floor)),
         (None, Some(c)) => Some((SAFETY_UNCERTAIN * (fine.time_s - c).abs()).max(floor)),
         _ => None,
     };
+    // `T* - T = (T* - U) + (U - T)` for the confirmed path's time `U`: the first part is
+    // proved, the second is the refined path's own distance from the optimum, of the
+    // scale of the study's estimate.
+    let late = confirmed
+        .as_ref()
+        .map(|c| c.refined.cost_s())
+        .filter(|u| u.is_finite())
+        .map_or(0.0, |u| (fine.time_s - u).max(0.0));
     Ok(Exact {
-        error_estimate_s,
+        error_estimate_s: study.map(|e| e + late),
         coarse_time_s: coarse,
         coarsest_time_s: coarsest,
         convergence,
         fine,
+        confirmed,
+        unconfirmed,
         wall_s: started.elapsed().as_secs_f64(),
     })
+}
+
+/// The path tracked back from `front`, timed and refined by the graph baseline's own steps
+/// ([`graph::confirm_path`]); why not, where it cannot be.
+fn confirm(scenario: &Scenario, front: &Front) -> Result<Confirmed, String> {
+    let points: Vec<[f64; 2]> = front.path.iter().map(|p| [p[0], p[1]]).collect();
+    let c = graph::confirm_path(scenario, &GraphSettings::default(), &points)
+        .map_err(|e| e.to_string())?;
+    if c.refined.cost_s().is_finite() {
+        Ok(c)
+    } else {
+        Err(format!(
+            "no polyline near the path tracked back is feasible ({})",
+            c.refined
+                .trace
+                .evaluation
+                .failure
+                .map_or("unevaluated", |f| f.as_str())
+        ))
+    }
 }
 
 /// `T*` on `scenario` on a lattice of spacing `resolution` cells.

@@ -1,5 +1,5 @@
 //! One Runge-Kutta stage of the level-set equation on the CPU, in f64: the reference that
-//! `shaders/levelset.wgsl` mirrors function for function (`weno`, `hamiltonian`, `stage`).
+//! `shaders/levelset.wgsl` mirrors function for function (`weno`, `hamiltonian`, `keep_out`, `stage`).
 //!
 //! `d phi/dt + V |grad phi| + c . grad phi = 0` (MODEL.md §18). Each one-sided derivative is
 //! WENO5 (Jiang and Peng), fifth order where `phi` is smooth and still non-oscillatory at
@@ -7,7 +7,14 @@
 //! upwind choice for an outward speed and `c . grad phi` the side the current comes from.
 //! Both are monotone in the one-sided derivatives, so their sum is too. Time is the
 //! three-stage strong-stability-preserving Runge-Kutta of Shu and Osher; after every stage
-//! `phi` is raised to the forbidden regions' signed distance, so no front enters them.
+//! `phi` inside the forbidden regions is raised to their signed distance, so no front enters
+//! them ([`keep_out`]).
+//!
+//! Nothing else touches `phi`: an earlier pass that lowered the inside of the front to
+//! slope-0.8 cones from its eight neighbours (to undo the plateaus that the clamp above left)
+//! quantised the front's normal to eight directions wherever a current strains `phi`, and on
+//! a steady meandering jet put `T*` 0.14 % below the extremal shot by RK4, converging at
+//! order 0.6 towards a wrong value (`tests/all/levelset.rs`, the jet).
 
 use rayon::prelude::*;
 
@@ -123,6 +130,24 @@ fn differences(at: impl Fn(usize) -> f64, i: usize, n: usize, h: f64) -> [f64; 6
     std::array::from_fn(|a| (f[a + 1] - f[a]) * inv)
 }
 
+/// A stage's value `next` at a node whose signed distance to the forbidden regions is
+/// `forbidden` (positive inside): raised to it inside, so no front enters, and left as it
+/// is outside.
+///
+/// Why not `max(next, forbidden)` everywhere: outside, where `forbidden` is minus the
+/// distance to a wall, that raises the reached side's `phi` to the wall's shallow distance,
+/// whose gradient points away from the wall rather than along the front; the stencil of a
+/// front sliding along the wall reads it and the front comes late (a disc gone round:
+/// +0.20 % at 0.5 cells, against +0.08 % so). The sign outside never depended on it.
+#[inline(always)]
+pub fn keep_out(next: f64, forbidden: f64) -> f64 {
+    if forbidden > 0.0 {
+        next.max(forbidden)
+    } else {
+        next
+    }
+}
+
 /// One stage over every node, rows in parallel.
 pub fn stage(p: &Problem, phi_n: &[f64], phi_s: &[f64], out: &mut [f64], s: Stage) {
     let l = p.lattice;
@@ -144,59 +169,7 @@ pub fn stage(p: &Problem, phi_n: &[f64], phi_s: &[f64], out: &mut [f64], s: Stag
             ];
             let h = hamiltonian(p.speed, c, dx, dy);
             let next = s.a * phi_n[k] + s.b * (phi_s[k] - s.dt * h);
-            *o = next.max(p.forbidden_near(k, l.position(i, j), &discs));
-        }
-    });
-}
-
-/// The least slope the front's inside keeps, in units of `V` (a distance has 1): see
-/// [`deepen`]. Below `cos(22.5 deg)`, what the eight neighbours show of a distance function
-/// in the worst direction, so a distance is never changed.
-pub const DEEPEN_SLOPE: f64 = 0.8;
-
-/// Keeps the inside of the front steep: a node inside whose eight neighbours are all inside
-/// is lowered to `max_j (phi_j - DEEPEN_SLOPE |x_j - x_i|)` where that is lower.
-///
-/// Why: the level-set equation leaves `phi` flat wherever no front has come from (the
-/// minimum of the first front grows as a plateau just behind it), and around obstacles and
-/// the domain's edge `phi` is the forbidden region's shallow distance. Where such a flat
-/// part meets the front's slope the kink is convex, and every scheme smooths a convex kink
-/// upward: so the front just ahead of it is delayed, by about a node spacing over a run
-/// (measured: +0.6 % on paper-fixed at 0.5 cells). Lowering a node whose neighbours are all
-/// inside changes no sign, so the zero level where the front is stays where it is; only
-/// the values its stencil reads become those of a distance again.
-pub fn deepen(l: super::problem::Lattice, phi: &[f64], out: &mut [f64]) {
-    let (nx, ny) = (l.nx, l.ny);
-    let [hx, hy] = l.h;
-    let hd = hx.hypot(hy);
-    let steps = [
-        (-1, 0, hx),
-        (1, 0, hx),
-        (0, -1, hy),
-        (0, 1, hy),
-        (-1, -1, hd),
-        (1, -1, hd),
-        (-1, 1, hd),
-        (1, 1, hd),
-    ];
-    out.par_chunks_mut(nx).enumerate().for_each(|(j, row)| {
-        for (i, o) in row.iter_mut().enumerate() {
-            let k = j * nx + i;
-            let f = phi[k];
-            *o = f;
-            if f >= 0.0 || i == 0 || j == 0 || i == nx - 1 || j == ny - 1 {
-                continue;
-            }
-            let mut best = f64::NEG_INFINITY;
-            let mut inside = true;
-            for &(di, dj, d) in &steps {
-                let g = phi[(j as isize + dj) as usize * nx + (i as isize + di) as usize];
-                inside &= g < 0.0;
-                best = best.max(g - DEEPEN_SLOPE * d);
-            }
-            if inside {
-                *o = f.min(best);
-            }
+            *o = keep_out(next, p.forbidden_near(k, l.position(i, j), &discs));
         }
     });
 }
@@ -224,7 +197,7 @@ impl CpuFront {
         stage(p, &self.phi, &self.phi, &mut self.s1, a);
         stage(p, &self.phi, &self.s1, &mut self.s2, b);
         stage(p, &self.phi, &self.s2, &mut self.s1, c);
-        deepen(p.lattice, &self.s1, &mut self.phi);
+        std::mem::swap(&mut self.phi, &mut self.s1);
     }
 }
 

@@ -55,18 +55,40 @@ impl Snapshots {
         }
     }
 
-    /// The gradient of snapshot `s` at `p` (central differences, bilinear between nodes).
+    /// The gradient of snapshot `s` at `p` (bilinear between nodes): at each node central
+    /// differences, except on a ridge, where two fronts met (the backward difference rises
+    /// and the forward one falls): there the steeper side, the backward one on a tie. A
+    /// central difference would average the two arriving fronts' normals into one that
+    /// neither path follows: behind an obstacle, on the line where the fronts that went
+    /// round either side meet, it points the path back into the obstacle.
     fn gradient(&self, s: usize, p: [f64; 2]) -> [f64; 2] {
         let l = self.lattice;
         let phi = &self.phis[s];
         let (i, fx, j, fy) = l.locate(p);
         let at = |i: usize, j: usize| phi[j * l.nx + i] as f64;
+        let slope = |before: f64, here: f64, after: f64, h: f64| {
+            let (back, fore) = ((here - before) / h, (after - here) / h);
+            if back > 0.0 && fore < 0.0 {
+                if back >= -fore { back } else { fore }
+            } else {
+                0.5 * (back + fore)
+            }
+        };
         let g = |i: usize, j: usize| {
             let (il, ir) = (i.saturating_sub(1), (i + 1).min(l.nx - 1));
             let (jd, ju) = (j.saturating_sub(1), (j + 1).min(l.ny - 1));
+            let central = |a: f64, b: f64, n: usize, h: f64| (b - a) / (n as f64 * h);
             [
-                (at(ir, j) - at(il, j)) / ((ir - il) as f64 * l.h[0]),
-                (at(i, ju) - at(i, jd)) / ((ju - jd) as f64 * l.h[1]),
+                if il < i && ir > i {
+                    slope(at(il, j), at(i, j), at(ir, j), l.h[0])
+                } else {
+                    central(at(il, j), at(ir, j), ir - il, l.h[0])
+                },
+                if jd < j && ju > j {
+                    slope(at(i, jd), at(i, j), at(i, ju), l.h[1])
+                } else {
+                    central(at(i, jd), at(i, ju), ju - jd, l.h[1])
+                },
             ]
         };
         let (a, b, c, d) = (g(i, j), g(i + 1, j), g(i, j + 1), g(i + 1, j + 1));
