@@ -262,12 +262,29 @@ pub enum InitArg {
 /// What `plan` measures its gap against.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ReferenceArg {
+    /// The level set on a time-varying 2-D scenario (the current's frames change, or an
+    /// obstacle moves or grows), the graph baseline elsewhere.
+    Auto,
     /// The graph baseline's refined path (the near-optimal path on a lattice, refined).
     Graph,
     /// The level set's least time `T*` (MODEL.md §18), with its error estimate.
     Levelset,
     /// No gap.
     None,
+}
+
+impl ReferenceArg {
+    /// `auto` decided on `scenario`: `levelset` where it is time-varying and 2-D, else
+    /// `graph` (as the planner's `ReferenceKind::Auto` decides).
+    pub fn resolved(self, scenario: &asdplan::Scenario) -> ReferenceArg {
+        match self {
+            ReferenceArg::Auto if scenario.depth.is_none() && scenario.is_time_varying() => {
+                ReferenceArg::Levelset
+            }
+            ReferenceArg::Auto => ReferenceArg::Graph,
+            r => r,
+        }
+    }
 }
 
 /// The level set's settings (`plan --algo levelset`, `plan --reference levelset`, `bench

@@ -30,7 +30,8 @@ pub struct CompareArgs {
     pub graph: GraphArgs,
     /// What the gap column measures against: the graph baseline's refined path, or the
     /// level set's least time `T*` (MODEL.md §18; the graph baseline is then one more row
-    /// with its own gap to `T*`); `none`: no gap column.
+    /// with its own gap to `T*`); `auto`: the level set on a time-varying 2-D scenario,
+    /// the graph elsewhere; `none`: no gap column.
     #[arg(long, value_enum, default_value = "graph")]
     pub reference: ReferenceArg,
     #[command(flatten)]
@@ -39,6 +40,7 @@ pub struct CompareArgs {
 
 pub fn run(a: CompareArgs) -> Result<()> {
     let scenario = load(&a.scenario)?;
+    let reference = a.reference.resolved(&scenario);
     // Every setting is checked before anything is written.
     let algorithms = a.run.algorithms(&Algorithm::paper_names(), false)?;
     let base = a
@@ -49,15 +51,15 @@ pub fn run(a: CompareArgs) -> Result<()> {
         .map(|&s| a.run.planner.scheme(s))
         .collect();
     check_schemes(&scenario, &a.scenario, &schemes)?;
-    if a.levelset.given() && a.reference != ReferenceArg::Levelset {
+    if a.levelset.given() && reference != ReferenceArg::Levelset {
         anyhow::bail!(
             "--resolution and --max-time are the level set's: give them with --reference levelset"
         );
     }
-    let wanted = !a.no_baseline && a.reference != ReferenceArg::None;
+    let wanted = !a.no_baseline && reference != ReferenceArg::None;
     let graph = a.graph.for_study(&scenario, wanted)?;
     let levelset_settings = a.levelset.settings(a.run.backend());
-    if a.reference == ReferenceArg::Levelset {
+    if reference == ReferenceArg::Levelset {
         levelset_settings
             .validate(&scenario)
             .map_err(|e| anyhow::anyhow!("--{e}"))?;
@@ -76,7 +78,7 @@ pub fn run(a: CompareArgs) -> Result<()> {
         ev.as_mut(),
         baseline,
     )?;
-    if a.reference == ReferenceArg::Levelset {
+    if reference == ReferenceArg::Levelset {
         let exact = levelset_or_warn(&levelset_settings, &scenario, a.run.quiet)?;
         cmp.levelset = exact.map(|x| x.optimum());
     }

@@ -53,7 +53,8 @@ pub struct MonteCarloArgs {
     pub graph: GraphArgs,
     /// What the gaps are measured against: the graph baseline's refined path
     /// (baseline.json), or the level set's least time `T*` as well (MODEL.md §18, solved
-    /// once: levelset.json, and a gap column to it); `none`: no gap columns.
+    /// once: levelset.json, and a gap column to it); `auto`: the level set as well on a
+    /// time-varying 2-D scenario, the graph alone elsewhere; `none`: no gap columns.
     #[arg(long, value_enum, default_value = "graph")]
     pub reference: ReferenceArg,
     #[command(flatten)]
@@ -73,16 +74,17 @@ pub struct MergeArgs {
 pub fn run(a: MonteCarloArgs) -> Result<()> {
     let command_started = std::time::Instant::now();
     let scenario = load(&a.scenario)?;
+    let reference = a.reference.resolved(&scenario);
     // Every setting is checked before anything is written.
     let study = study_of(&a, &scenario)?;
-    if a.levelset.given() && a.reference != ReferenceArg::Levelset {
+    if a.levelset.given() && reference != ReferenceArg::Levelset {
         bail!(
             "--resolution and --max-time are the level set's: give them with --reference levelset"
         );
     }
-    let wanted = !a.no_baseline && a.reference != ReferenceArg::None;
+    let wanted = !a.no_baseline && reference != ReferenceArg::None;
     let graph = a.graph.for_study(&scenario, wanted)?;
-    let levelset = (a.reference == ReferenceArg::Levelset)
+    let levelset = (reference == ReferenceArg::Levelset)
         .then(|| {
             let s = a.levelset.settings(a.run.backend());
             s.validate(&scenario).map(|()| s)

@@ -15,8 +15,8 @@ use asdplan::planning::graph::Baseline;
 use asdplan::planning::levelset::{self, LevelSetError};
 use asdplan::planning::opt::{Algorithm, RunResult, StopRule};
 use asdplan::planning::{
-    self, BudgetSource, Choice, GapRecord, Init, Observer as _, PlanOptions, PlanResult,
-    PlannerError, SearchOptions,
+    self, BudgetSource, Choice, Init, Observer as _, PlanOptions, PlanResult, PlannerError,
+    ReferenceKind, SearchOptions,
 };
 
 use super::args::{
@@ -24,7 +24,7 @@ use super::args::{
     plan_algorithm_names,
 };
 use super::settings::on_needed_frames;
-use super::{NoFeasiblePath, Progress, emit, levelset_or_warn, make_evaluator};
+use super::{NoFeasiblePath, Progress, emit, make_evaluator};
 
 #[derive(Args, Debug)]
 pub struct PlanArgs {
@@ -61,13 +61,14 @@ pub struct PlanArgs {
     pub clearance: Option<f64>,
     #[command(flatten)]
     pub graph: GraphArgs,
-    /// What the gap is measured against: the graph baseline's refined path, or the level
-    /// set's least time `T*` with its error estimate (MODEL.md §18; a few seconds more).
-    /// The graph baseline still seeds the search either way, unless `--no-baseline`.
+    /// What the gap is measured against and the search starts from: the graph baseline's
+    /// refined path; the level set's least time `T*` with its error estimate (MODEL.md §18),
+    /// its confirmed path seeding beside the baseline's; `auto`, the level set in place of
+    /// the baseline on a time-varying 2-D scenario and the baseline elsewhere; or no gap.
     #[arg(
         long,
         value_enum,
-        default_value = "graph",
+        default_value = "auto",
         help_heading = "Backend and output"
     )]
     pub reference: ReferenceArg,
@@ -121,6 +122,13 @@ impl PlanArgs {
             } else {
                 Some(self.graph.checked(scenario)?)
             },
+            reference: match self.reference {
+                ReferenceArg::Auto => ReferenceKind::Auto,
+                ReferenceArg::Graph => ReferenceKind::Graph,
+                ReferenceArg::Levelset => ReferenceKind::LevelSet,
+                ReferenceArg::None => ReferenceKind::None,
+            },
+            levelset: self.levelset.settings(self.run.backend()),
             backend: self.run.backend(),
             warm_starts: Vec::new(),
         })
@@ -132,6 +140,7 @@ pub(super) fn flag_error(e: PlannerError) -> anyhow::Error {
     match e {
         PlannerError::Option(e) => anyhow!("--{e}"),
         PlannerError::Graph(e) => anyhow!("--{e}"),
+        PlannerError::LevelSet(LevelSetError::Setting(e)) => anyhow!("--{e}"),
         e => e.into(),
     }
 }
@@ -163,9 +172,10 @@ fn described(choice: &Choice, asked: (bool, bool)) -> String {
             BudgetSource::SizedForGpu => "sized for a hardware GPU",
             BudgetSource::SizedForCpu => "sized for two CPU cores",
         },
-        match choice.init {
-            Init::Baseline => "baseline",
-            Init::Random => "random",
+        match (choice.init, choice.route_from) {
+            (Init::Baseline, Some("level set")) => "level set (its confirmed path)",
+            (Init::Baseline, _) => "baseline",
+            (Init::Random, _) => "random",
         },
         match search.migrate_every {
             0 => "no migration".to_string(),
@@ -195,66 +205,43 @@ pub fn run(a: PlanArgs) -> Result<()> {
     if a.algo.as_deref() == Some("levelset") {
         return levelset_plan(&a, started);
     }
-    if a.levelset.given() && a.reference != ReferenceArg::Levelset {
+    if a.levelset.given() && matches!(a.reference, ReferenceArg::Graph | ReferenceArg::None) {
         bail!(
             "--resolution and --max-time are the level set's: give them with --algo levelset or \
-             --reference levelset"
+             --reference levelset (or auto, where the scenario is time-varying)"
         );
     }
     let (scenario, (file, ev)) = on_needed_frames(&a.scenario, |scenario| {
+        if a.levelset.given() && a.reference.resolved(scenario) != ReferenceArg::Levelset {
+            bail!(
+                "--resolution and --max-time are the level set's: give them with --algo \
+                 levelset or --reference levelset (auto takes the graph baseline on this \
+                 scenario, where nothing changes with time)"
+            );
+        }
         let options = a.options(scenario)?;
         // The reference's settings are checked before the plan runs, not after.
         if a.reference == ReferenceArg::Levelset {
-            (a.levelset.settings(a.run.backend()))
-                .validate(scenario)
-                .map_err(|e| anyhow!("--{e}"))?;
+            (options.levelset.validate(scenario)).map_err(|e| anyhow!("--{e}"))?;
         }
         let mut ev = make_evaluator(a.run.backend(), scenario)?;
         let asked = (a.algo.is_some(), a.scheme.is_some());
         let mut observer =
             Progress::new(a.run.quiet || a.json).saying_the_choice(move |c| described(c, asked));
-        let mut file = planning::plan_with(scenario, &options, ev.as_mut(), &mut observer)
+        let file = planning::plan_with(scenario, &options, ev.as_mut(), &mut observer)
             .map_err(flag_error)?;
-        let exact = match a.reference {
-            ReferenceArg::Graph => None,
-            ReferenceArg::None => {
-                file.gap = None;
-                None
-            }
-            ReferenceArg::Levelset => {
-                let settings = a.levelset.settings(a.run.backend());
-                let exact = levelset_or_warn(&settings, scenario, a.run.quiet || a.json)?;
-                file.gap = exact.as_ref().map(|x| {
-                    let gap = GapRecord::levelset(
-                        x.fine.time_s,
-                        x.error_estimate_s,
-                        file.best_cost_s.unwrap_or(f64::INFINITY),
-                    );
-                    if gap.below_the_optimum() {
-                        eprintln!(
-                            "asdplan: warning: the plan is faster than the level set's T* by \
-                             more than its error estimate ({}): a defect of one of them; \
-                             please report it with this scenario",
-                            gap.describe()
-                        );
-                    }
-                    gap
-                });
-                exact
-            }
-        };
-        Ok((file, (ev, exact)))
+        Ok((file, ev))
     })?;
-    let (ev, exact) = ev;
     let Some(detail) = &file.detail else {
         bail!("the planner returned no detail of its run");
     };
+    let exact = detail.levelset.as_ref();
     let written = a
         .run
         .out
         .as_deref()
         .map(|dir| {
-            let files = report::plan_artifacts(&scenario, &file, detail, exact.as_ref());
+            let files = report::plan_artifacts(&scenario, &file, detail, exact);
             output::write_listed(dir, &files)
         })
         .transpose()?;

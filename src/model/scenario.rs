@@ -561,6 +561,13 @@ impl Scenario {
         self.current.grid.as_ref().map(|g| g.origin.sha256.clone())
     }
 
+    /// Whether anything changes with time: the current's frames, or an obstacle that moves
+    /// or grows.
+    pub fn is_time_varying(&self) -> bool {
+        !self.current.is_steady()
+            || (self.obstacles.iter()).any(|o| o.growth_mps != 0.0 || o.velocity_mps != [0.0, 0.0])
+    }
+
     /// Bearing of D from S, degrees from north, clockwise.
     pub fn goal_bearing_deg(&self) -> f64 {
         bearing_deg(self.start, self.goal)

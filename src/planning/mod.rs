@@ -1,6 +1,7 @@
 //! [`plan`]: what `asdplan plan` runs, as one library call. The preset chooses the
-//! optimizer, scheme and budget; the graph baseline gives the search its seeds and the result
-//! its gap; the answer is [`PlanResult`], which is `result.json`.
+//! optimizer, scheme and budget; the reference (the graph baseline, or on a time-varying
+//! scenario the level set, [`ReferenceKind`]) gives the search its seeds and the result its
+//! gap; the answer is [`PlanResult`], which is `result.json`.
 //!
 //! Everything a run has to say while it works (progress, warnings) goes to an [`Observer`]:
 //! the library prints nothing.
@@ -21,7 +22,8 @@ use crate::evaluation::gpu::GpuError;
 use crate::evaluation::{Evaluation, Evaluator};
 use crate::model::scenario::{Scenario, ScenarioId};
 use crate::model::schemes::{Encoding, Scheme, SchemeError};
-use crate::planning::graph::{Baseline, GraphError, GraphSettings, Reference};
+use crate::planning::graph::{Baseline, GraphError, GraphSettings, Reference, TimedPath};
+use crate::planning::levelset::{Exact, LevelSetError, LevelSetSettings};
 use crate::planning::opt::{
     Algorithm, GaParams, IterationRecord, PlanError, PlanSettings, QpsoParams, RunResult,
     SearchSettings, StopRule,
@@ -84,8 +86,27 @@ impl Preset {
 pub enum Init {
     /// Uniform within the scheme's bounds (MODEL.md §7).
     Random,
-    /// With the graph baseline's spline-family fit among it.
+    /// With the reference's spline-family fits among it: the graph baseline's, and the
+    /// level set's confirmed path's where it was solved.
     Baseline,
+}
+
+/// What a plan's gap is measured against, and what its search starts from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ReferenceKind {
+    /// The graph baseline's refined path; its spline fit seeds the search.
+    Graph,
+    /// The level set's least time `T*` with its error estimate (MODEL.md §18); the graph
+    /// baseline's fit and the level set's confirmed path's both seed the search.
+    LevelSet,
+    /// The level set where the scenario is time-varying and 2-D, in place of the graph
+    /// baseline (there the lattice's time-dependent edges make the baseline the weaker
+    /// reference and the slower one); the graph baseline elsewhere, and wherever the level
+    /// set has no confirmed path.
+    #[default]
+    Auto,
+    /// No gap; the graph baseline still seeds the search.
+    None,
 }
 
 /// The budgeted search's settings a caller may fix; each one left `None` takes the preset's.
@@ -129,8 +150,13 @@ pub struct PlanOptions {
     pub stop: bool,
     pub stop_rule: StopRule,
     pub search: SearchOptions,
-    /// The graph baseline's settings; `None` skips it (no gap, no baseline seeds).
+    /// The graph baseline's settings; `None` skips every reference (no gap, no seeds: the
+    /// level set's confirmed path is refined by the baseline's steps).
     pub baseline: Option<GraphSettings>,
+    /// What the gap is measured against and the search seeded from.
+    pub reference: ReferenceKind,
+    /// The level set's settings, where [`PlanOptions::reference`] solves it.
+    pub levelset: LevelSetSettings,
     /// The evaluator [`plan`] makes (not [`plan_with`], which is given one).
     pub backend: Backend,
     /// Paths (the `m` control points, cells) among the search's first guesses: a mission's
@@ -172,6 +198,8 @@ impl Default for PlanOptions {
             stop_rule: StopRule::default(),
             search: SearchOptions::default(),
             baseline: Some(GraphSettings::default()),
+            reference: ReferenceKind::Auto,
+            levelset: LevelSetSettings::default(),
             backend: Backend::Auto,
             warm_starts: Vec::new(),
             clearance_m: None,
@@ -196,8 +224,11 @@ pub struct Choice {
     pub search: Option<SearchSettings>,
     pub init: Init,
     pub budget_source: BudgetSource,
-    /// The bearing bounds the preset took from the baseline's route, where it did.
+    /// The bearing bounds the preset took from the reference's route, where it did.
     pub bearings_deg: Option<[f64; 2]>,
+    /// Whose refined route the bearings and the first seed come from: `graph baseline` or
+    /// `level set`; `None` without a reference.
+    pub route_from: Option<&'static str>,
 }
 
 /// What only the run that made a [`PlanResult`] has; not part of `result.json`.
@@ -208,6 +239,8 @@ pub struct PlanDetail {
     /// The best path traced on the f64 reference (the path `result.json` holds).
     pub trace: PathTrace,
     pub baseline: Option<Baseline>,
+    /// The level set's answer, where the reference solved it.
+    pub levelset: Option<Exact>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -222,6 +255,9 @@ pub enum PlannerError {
     /// The graph baseline's settings out of range; the message starts with the setting.
     #[error("{0}")]
     Graph(GraphError),
+    /// The level set's settings out of range, or its GPU failing, where asked for.
+    #[error("level set: {0}")]
+    LevelSet(LevelSetError),
     #[error("backend {backend}: {cause}")]
     Backend {
         backend: &'static str,
@@ -311,17 +347,43 @@ pub(crate) fn plan_detailed(
     if let Some(g) = graph {
         g.validate(scenario).map_err(PlannerError::Graph)?;
     }
-    let baseline = graph.and_then(|g| baseline(scenario, g, observer));
+    let exact = match graph {
+        Some(_) if solves_levelset(scenario, options.reference) => {
+            levelset_reference(scenario, options, observer)?
+        }
+        _ => None,
+    };
+    let confirmed = (exact.as_ref()).and_then(|x| x.confirmed.as_ref());
+    // Auto takes the level set's confirmed path in place of the baseline where it has one.
+    let graph_too = !(options.reference == ReferenceKind::Auto && confirmed.is_some());
+    let baseline = graph
+        .filter(|_| graph_too)
+        .and_then(|g| baseline(scenario, g, observer));
+    // The references' refined routes and spline fits, the faster first.
+    let mut routes: Vec<(&'static str, &TimedPath, &TimedPath)> = Vec::new();
+    if let Some((b, _)) = &baseline {
+        routes.push(("graph baseline", &b.refined, &b.spline));
+    }
+    if let Some(c) = confirmed {
+        routes.push(("level set", &c.refined, &c.spline));
+    }
+    routes.sort_by(|a, b| a.1.cost_s().total_cmp(&b.1.cost_s()));
     // A software adapter (lavapipe) is slower than the CPU evaluator: only a hardware GPU
     // earns the larger budget.
     let gpu = ev.hardware_gpu();
-    let mut choice = choose(scenario, options, gpu, baseline.as_ref().map(|b| &b.0))?;
+    let route = routes.first().map(|r| (r.0, r.1));
+    // The level set's work counts against the budget where it took the baseline's place.
+    let spent = match (&exact, &baseline) {
+        (Some(x), None) => x.node_stages,
+        _ => 0,
+    };
+    let mut choice = choose(scenario, options, gpu, route, spent)?;
     observer.chose(&choice);
     if let Some(search) = &mut choice.search {
-        if let Some((b, _)) = &baseline
-            && choice.init == Init::Baseline
-        {
-            search.seeds = vec![b.spline.control_points.clone()];
+        if choice.init == Init::Baseline {
+            search.seeds = (routes.iter())
+                .map(|r| r.2.control_points.clone())
+                .collect();
         }
         search.seeds.extend(options.warm_starts.iter().cloned());
     }
@@ -386,14 +448,79 @@ pub(crate) fn plan_detailed(
         }
     }
     let (baseline, reference) = baseline.unzip();
-    result.gap = reference.map(|r| GapRecord::new(&r, run.best.cost_s));
+    result.gap = match (options.reference, &exact) {
+        (ReferenceKind::None, _) => None,
+        (_, Some(x)) => {
+            let gap = GapRecord::levelset(x.fine.time_s, x.error_estimate_s, run.best.cost_s);
+            if gap.below_the_optimum() {
+                observer.warning(&format!(
+                    "the plan is faster than the level set's T* by more than its error \
+                     estimate ({}): a defect of one of them; please report it with this \
+                     scenario",
+                    gap.describe()
+                ));
+            }
+            Some(gap)
+        }
+        (_, None) => reference.map(|r| GapRecord::new(&r, run.best.cost_s)),
+    };
     let detail = PlanDetail {
         choice,
         run,
         trace,
         baseline,
+        levelset: exact,
     };
     Ok((result, detail))
+}
+
+/// Whether `reference` solves the level set on `scenario`: asked for, or `Auto` on a
+/// time-varying 2-D scenario.
+fn solves_levelset(scenario: &Scenario, reference: ReferenceKind) -> bool {
+    match reference {
+        ReferenceKind::LevelSet => true,
+        ReferenceKind::Auto => scenario.depth.is_none() && scenario.is_time_varying(),
+        ReferenceKind::Graph | ReferenceKind::None => false,
+    }
+}
+
+/// The level set on `scenario` as the plan's reference. Asked for, settings out of range or
+/// a failing GPU are errors and an unreachable goal a warning; under `Auto` every failure
+/// is a warning, and the graph baseline takes its place.
+fn levelset_reference(
+    scenario: &Scenario,
+    options: &PlanOptions,
+    observer: &mut dyn Observer,
+) -> Result<Option<Exact>, PlannerError> {
+    let asked = options.reference == ReferenceKind::LevelSet;
+    if let Err(e) = options.levelset.validate(scenario) {
+        if asked {
+            return Err(PlannerError::LevelSet(LevelSetError::Setting(e)));
+        }
+        observer.warning(&format!(
+            "the level set's {e}; the graph baseline is the reference instead"
+        ));
+        return Ok(None);
+    }
+    observer.stage("level set (the least time T*, its error estimate and its path confirmed)");
+    match levelset::solve(scenario, &options.levelset) {
+        Ok(x) => {
+            if let Some(why) = &x.unconfirmed {
+                observer.warning(&format!("the level set's path: {why}"));
+            }
+            Ok(Some(x))
+        }
+        Err(e) if asked && !e.is_unreachable() => Err(PlannerError::LevelSet(e)),
+        Err(e) => {
+            let instead = if asked {
+                "no gap to T* is reported"
+            } else {
+                "the graph baseline is the reference instead"
+            };
+            observer.warning(&format!("level set: {e}; {instead}"));
+            Ok(None)
+        }
+    }
 }
 
 /// The answer is the f64 reference's, whatever evaluator searched: MODEL.md §12 lets the
@@ -454,10 +581,11 @@ fn choose(
     scenario: &Scenario,
     options: &PlanOptions,
     gpu: bool,
-    baseline: Option<&Baseline>,
+    route: Option<(&'static str, &TimedPath)>,
+    spent_node_stages: u64,
 ) -> Result<Choice, PlannerError> {
     let auto = options.preset == Preset::Auto;
-    let have_baseline = baseline.is_some();
+    let have_baseline = route.is_some();
     // The open scheme needs the baseline's route for its bearings; without it the paper's
     // annuli give random starts more structure.
     let scheme = options.scheme.unwrap_or(if auto && have_baseline {
@@ -475,7 +603,8 @@ fn choose(
     }
     let mut bearings_deg = None;
     if auto && options.scheme.is_none() && have_baseline {
-        scenario.path.theta_deg = preset::route_bearings(&scenario, baseline);
+        let points = route.map(|r| r.1.trace.points.as_slice());
+        scenario.path.theta_deg = preset::route_bearings(&scenario, points);
         bearings_deg = Some(scenario.path.theta_deg);
     }
     let algorithm = match (&options.algorithm, options.preset) {
@@ -501,7 +630,7 @@ fn choose(
     })?;
     let so = &options.search;
     // Seeded from the baseline only where there is one (none where it found no route).
-    let init = so.init.unwrap_or(if auto && baseline.is_some() {
+    let init = so.init.unwrap_or(if auto && have_baseline {
         Init::Baseline
     } else {
         Init::Random
@@ -519,11 +648,12 @@ fn choose(
             init,
             budget_source,
             bearings_deg,
+            route_from: route.map(|r| r.0),
         });
     }
     let one_run = (settings.population * (settings.iterations + 1)) as u64;
     let budget = so.budget.unwrap_or(if auto {
-        preset::auto_budget(&scenario, gpu)
+        preset::auto_budget_after(&scenario, gpu, spent_node_stages)
     } else {
         one_run
     });
@@ -558,5 +688,6 @@ fn choose(
         init,
         budget_source,
         bearings_deg,
+        route_from: route.map(|r| r.0),
     })
 }

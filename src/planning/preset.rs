@@ -3,7 +3,6 @@
 //! on every machine (docs/PERFORMANCE.md measured each choice).
 
 use crate::model::scenario::Scenario;
-use crate::planning::graph::Baseline;
 
 /// The `auto` preset's island size `(population, iterations per epoch)`: many small islands
 /// that restart often find the best basin more reliably than a few large ones (measured on
@@ -17,11 +16,29 @@ pub const AUTO_SIZE: (usize, usize) = (50, 60);
 /// [4,000, 2,000,000]. A 3-D segment's depth spline, decay and 3-D solve count 14 terms
 /// more (deep-route's paths cost 1.9-2.7x their 2-D twin's, docs/PERFORMANCE.md).
 pub fn auto_budget(scenario: &Scenario, gpu: bool) -> u64 {
+    auto_budget_after(scenario, gpu, 0)
+}
+
+/// The terms a level-set node costs per Runge-Kutta stage (WENO5 both ways in x and y, the
+/// Hamiltonian, the current's two frames): measured, the three resolutions of
+/// tests/data/forecasts/eddies.toml (48.7 million node-stages) in 1.2 s on two cores.
+pub const LEVELSET_NODE_STAGE_TERMS: f64 = 25.0;
+
+/// [`auto_budget`] less the reference's own work where the level set took the graph
+/// baseline's place (`node_stages` of [`crate::planning::levelset::Exact`]), so that a plan
+/// costs about the same in all whichever reference it had; never below half the budget.
+/// On a hardware GPU the search's share is the larger, and the level set's is not counted.
+pub fn auto_budget_after(scenario: &Scenario, gpu: bool, node_stages: u64) -> u64 {
     let depth_terms = if scenario.depth.is_some() { 14 } else { 0 };
     let terms = scenario.path.segments() as f64
         * (scenario.current.lookup_terms() + scenario.obstacles.len() + 8 + depth_terms) as f64;
-    let cpu = (2.0e9 / terms).round() as u64;
-    let b = if gpu { cpu * 10 } else { cpu };
+    let reference = LEVELSET_NODE_STAGE_TERMS * node_stages as f64;
+    let cpu = ((2.0e9 - reference).max(1.0e9) / terms).round() as u64;
+    let b = if gpu {
+        (2.0e9 / terms).round() as u64 * 10
+    } else {
+        cpu
+    };
     b.clamp(4_000, 2_000_000)
 }
 
@@ -35,17 +52,17 @@ pub fn auto_islands(budget: u64, epoch: u64) -> usize {
     epochs.clamp(1, 8) as usize
 }
 
-/// The `auto` preset's bearing bounds: those of the graph baseline's refined route as seen
-/// from S, widened by 25 deg each way (a full turn at most); without a baseline, the goal's
-/// bearing +/- 90 deg.
-pub fn route_bearings(scenario: &Scenario, baseline: Option<&Baseline>) -> [f64; 2] {
+/// The `auto` preset's bearing bounds: those of the reference's refined route (the graph
+/// baseline's or the level set's, `route`'s points) as seen from S, widened by 25 deg each
+/// way (a full turn at most); without one, the goal's bearing +/- 90 deg.
+pub fn route_bearings(scenario: &Scenario, route: Option<&[[f64; 2]]>) -> [f64; 2] {
     let centre = scenario.goal_bearing_deg();
-    let Some(b) = baseline else {
+    let Some(points) = route else {
         return [centre - 90.0, centre + 90.0];
     };
     let s = scenario.start;
     let (mut lo, mut hi) = (0.0f64, 0.0f64);
-    for p in &b.refined.trace.points {
+    for p in points {
         let (dx, dy) = (p[0] - s[0], p[1] - s[1]);
         if dx.hypot(dy) < 1.0 {
             continue;

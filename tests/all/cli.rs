@@ -1560,15 +1560,25 @@ fn plan_reference_levelset_measures_the_gap_against_t_star() {
     );
     let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert!(j.get("gap").is_none());
-    let o = asdplan!(
-        "plan",
-        scenario("paper-moving"),
-        "--budget",
-        "2000",
-        "--json"
-    );
-    let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    assert_eq!(j["gap"]["reference"], "graph");
+    // auto (the default): the level set where obstacles move, the graph where nothing
+    // changes; graph when asked for, whatever the scenario.
+    for (name, reference, want) in [
+        ("paper-moving", "auto", "levelset"),
+        ("paper-fixed", "auto", "graph"),
+        ("paper-moving", "graph", "graph"),
+    ] {
+        let o = asdplan!(
+            "plan",
+            scenario(name),
+            "--budget",
+            "2000",
+            "--reference",
+            reference,
+            "--json"
+        );
+        let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(j["gap"]["reference"], want, "{name} {reference}");
+    }
 }
 
 #[test]

@@ -273,6 +273,9 @@ pub struct Exact {
     pub confirmed: Option<Confirmed>,
     /// Why there is no confirmed path, where one was asked for.
     pub unconfirmed: Option<String>,
+    /// The work of every resolution solved: lattice nodes times Runge-Kutta stages, what
+    /// the `auto` preset counts against a plan's budget (`planning::preset`).
+    pub node_stages: u64,
     pub wall_s: f64,
 }
 
@@ -360,11 +363,16 @@ pub fn solve(scenario: &Scenario, settings: &LevelSetSettings) -> Result<Exact, 
     let r = settings.resolution(scenario);
     let fine = solve_at(scenario, settings, r)?;
     let (mut coarse, mut coarsest) = (None, None);
+    let mut node_stages = fine.node_stages();
     if settings.estimate_error {
-        coarse = Some(solve_at(scenario, settings, 2.0 * r)?.time_s);
+        let c = solve_at(scenario, settings, 2.0 * r)?;
+        node_stages += c.node_stages();
+        coarse = Some(c.time_s);
         let d = &scenario.domain;
         if 4.0 * r <= d.width.min(d.height) / 4.0 {
-            coarsest = Some(solve_at(scenario, settings, 4.0 * r)?.time_s);
+            let cc = solve_at(scenario, settings, 4.0 * r)?;
+            node_stages += cc.node_stages();
+            coarsest = Some(cc.time_s);
         }
     }
     let convergence = match (coarse, coarsest) {
@@ -401,6 +409,7 @@ pub fn solve(scenario: &Scenario, settings: &LevelSetSettings) -> Result<Exact, 
         fine,
         confirmed,
         unconfirmed,
+        node_stages,
         wall_s: started.elapsed().as_secs_f64(),
     })
 }
@@ -649,6 +658,11 @@ impl Watch {
 }
 
 impl Front {
+    /// Lattice nodes times the Runge-Kutta stages stepped (three a step).
+    pub fn node_stages(&self) -> u64 {
+        (self.lattice.nodes() * self.steps * 3) as u64
+    }
+
     /// The fronts at the times `levels` (s): where the arrival-time field crosses each,
     /// as segments `[a, b]` in cells (marching squares over the lattice's cells; a cell
     /// with a node never reached, in a forbidden region or beyond the last front, has none).

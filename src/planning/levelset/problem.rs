@@ -86,6 +86,12 @@ pub struct Problem {
     /// and after the last the nearest frame holds.
     pub cu: Vec<f64>,
     pub cv: Vec<f64>,
+    /// The frames the time step is sized over ([`Problem::time_step`]): those a plan reads,
+    /// up to MODEL.md §17's bound on the arrival, so that a scenario read to that bound and
+    /// one read whole step alike (and a plan seeded from the level set is the one every
+    /// frame gives). The front reaches D before that bound, as every path of the planners
+    /// does, so it never steps on the frames past them.
+    pub step_frames: usize,
     /// The signed distance (cells) to what is always forbidden, positive inside it: outside
     /// the domain, and land (its edge halfway between a land node and a water node).
     pub forbidden: Vec<f64>,
@@ -150,10 +156,15 @@ impl Problem {
                 forbidden[k] = forbidden[k].max(s);
             }
         }
+        let step_frames = match &scenario.current.grid {
+            Some(g) if !g.is_steady() => frames_to_arrival_bound(scenario, g),
+            _ => frame_times.len(),
+        };
         Problem {
             lattice,
             speed: scenario.speed_mps / cell,
             frame_times,
+            step_frames,
             cu,
             cv,
             forbidden,
@@ -238,10 +249,10 @@ impl Problem {
     pub fn time_step(&self, cfl: f64) -> f64 {
         let [hx, hy] = self.lattice.h;
         let normal = self.speed * (1.0 / (hx * hx) + 1.0 / (hy * hy)).sqrt();
-        let advect = self
-            .cu
+        let n = self.lattice.nodes() * self.step_frames;
+        let advect = self.cu[..n]
             .iter()
-            .zip(&self.cv)
+            .zip(&self.cv[..n])
             .map(|(u, v)| u.abs() / hx + v.abs() / hy)
             .fold(0.0, f64::max);
         cfl / (normal + advect)
@@ -277,6 +288,29 @@ impl Problem {
             [0.0, 0.0]
         }
     }
+}
+
+/// How many of `g`'s frames a plan on `scenario` reads when it reads to the bound on the
+/// arrival (`netcdf::frame_span`'s rule: up to the first frame past `L / (V - c)`, `c` the
+/// fastest node of the frames so far plus the vortices' and background's bound).
+fn frames_to_arrival_bound(scenario: &Scenario, g: &crate::model::field::grid::Grid) -> usize {
+    let length =
+        crate::model::scenario::arrival_bound_m(scenario.path.control_points, &scenario.domain);
+    let speed = scenario.speed_mps - scenario.current.speed_bound_mps();
+    let per = g.u.len() / g.frames().max(1);
+    let mut peak: f64 = 0.0;
+    for (k, &t) in g.times_s.iter().enumerate() {
+        let frame = k * per..(k + 1) * per;
+        let fastest = (g.u[frame.clone()].iter().zip(&g.v[frame]))
+            .filter(|(a, b)| !a.is_nan() && !b.is_nan())
+            .map(|(a, b)| a.hypot(*b))
+            .fold(0.0, f64::max);
+        peak = peak.max(fastest);
+        if peak < speed && t >= length / (speed - peak) {
+            return k + 1;
+        }
+    }
+    g.frames()
 }
 
 /// The Euclidean distance (cells) from every node to the nearest node where `mask == to`
