@@ -448,7 +448,12 @@ pub(crate) fn plan_detailed(
         }
     }
     let (baseline, reference) = baseline.unzip();
-    result.gap = match (options.reference, &exact) {
+    // Auto measures against the level set only where its path was confirmed (else the
+    // baseline ran, and is the reference).
+    let gap_to_levelset = exact.as_ref().filter(|x| {
+        options.reference == ReferenceKind::LevelSet || x.confirmed.is_some() || reference.is_none()
+    });
+    result.gap = match (options.reference, gap_to_levelset) {
         (ReferenceKind::None, _) => None,
         (_, Some(x)) => {
             let gap = GapRecord::levelset(x.fine.time_s, x.error_estimate_s, run.best.cost_s);

@@ -613,8 +613,8 @@ fn on_a_drifting_eddy_forecast_with_land_the_default_plan_meets_the_level_sets_c
     // tests/data/forecasts/eddies.nc (scripts/make_grids.py's write_eddies): 36 hourly
     // frames, int16 packed, eddies drifting across a meandering jet, a coast and an island,
     // peaks 2.56 m/s against 2.5. Measured: T* 49,441.6 s (+- 71.1), the path tracked back
-    // and refined 49,430.3 s, the default plan 49,432.9 s (+0.005 % over it; seeded from
-    // that path, --reference auto), 3.6 s in all.
+    // and refined 49,430.3 s, the default plan 49,432.5 s (+0.005 % over it; seeded from
+    // that path, --reference auto), 5.1 s in all.
     let file =
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/forecasts/eddies.toml");
     let s = Scenario::load(&file).unwrap();

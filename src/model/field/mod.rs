@@ -64,11 +64,13 @@ impl CurrentSource {
 
     /// What one lookup of this current costs, in vortex terms (~1 ns each on one core):
     /// what the `auto` preset sizes its budget by. A grid's bilinear lookup (two bisections,
-    /// eight loads) counts as 16, 60 when it varies in time (the segments are then timed one
-    /// after another, each between two frames): measured (`asdplan bench --backend cpu --pop
-    /// 2000`, 2026-12-24), 1.1-1.3e7 segments/s on two cores on the double gyre and the eddy
-    /// forecast, against 3.6e7 on a steady grid of 321 x 201 (the 24 of before gave those
-    /// plans 2.5 times the search they were sized for: 5.7 s instead of two). A curvilinear
+    /// eight loads) counts as 16, 24 when it varies in time (the segments are then timed one
+    /// after another): measured, 30 ns a segment on the double-gyre scenario. That is light
+    /// for long forecasts: on 2026-12-24 (`asdplan bench --backend cpu --pop 2000`) the
+    /// double gyre and the eddy forecast ran 1.1-1.3e7 segments/s on two cores, about 60
+    /// terms a lookup, and NorKyst-800's 3-frame z-level file 2.0e7 in a search; at 60 that
+    /// file's plan lost 2.3 % with its budget halved, so the 24 stays, and on a time-varying
+    /// 2-D scenario the level set's work comes off the budget instead. A curvilinear
     /// grid's lookup (a bucket's candidate quadrilaterals, each an inverse bilinear solve)
     /// costs three times as much: measured (`asdplan bench --backend cpu --pop 2000`),
     /// 6.0e6 segments/s on the curvilinear and croco fixtures against 1.6-1.9e7 on the
@@ -77,7 +79,7 @@ impl CurrentSource {
         let grid = match &self.grid {
             None => 0,
             Some(g) => {
-                let rectilinear = if g.is_steady() { 16 } else { 60 };
+                let rectilinear = if g.is_steady() { 16 } else { 24 };
                 match g.curvilinear {
                     Some(_) => 3 * rectilinear,
                     None => rectilinear,
