@@ -735,6 +735,82 @@ impl RawScenario {
     /// [`RawScenario::validate`], reading the frames `frames` asks for.
     pub fn validate_with(&self, path: &Path, frames: Frames) -> Result<Scenario, ScenarioError> {
         let v = Validator { path };
+        let (domain, origin_lonlat) = self.domain_section(&v)?;
+        let speed_mps = v.positive("vehicle.speed_mps", self.vehicle.speed_mps)?;
+        let (m, knots, degree) = self.path_section(&v)?;
+        let mut current = self.analytic_current(&v)?;
+        let start_time = self.start_time(&v)?;
+        let origin_xy = self.origin_xy(&v)?;
+        // Before the grid is read: a 3-D scenario refuses one (for now) without opening it.
+        let depth = self.depth(&v)?;
+        let placed = Placement {
+            domain: &domain,
+            origin_lonlat,
+            origin_xy,
+            start_time,
+            bound: (frames == Frames::ToArrivalBound).then(|| {
+                crate::model::field::netcdf::ArrivalBound {
+                    length_m: arrival_bound_m(m, &domain),
+                    speed_mps: speed_mps - current.speed_bound_mps(),
+                }
+            }),
+        };
+        let start_epoch = self.read_grid(&v, &placed, depth.is_some(), &mut current)?;
+        let georef = georef_of(&current, origin_lonlat, domain.cell_size_m);
+        let mission = &self.mission;
+        let start = v.endpoint(
+            "mission.start",
+            mission.start,
+            mission.start_lonlat,
+            georef.as_ref(),
+            &domain,
+        )?;
+        let goal = v.endpoint(
+            "mission.goal",
+            mission.goal,
+            mission.goal_lonlat,
+            georef.as_ref(),
+            &domain,
+        )?;
+        if start == goal {
+            return Err(v.invalid(
+                "mission.goal",
+                "a point distinct from mission.start",
+                format!("{goal:?}"),
+            ));
+        }
+        let theta_deg = self.bearings(&v, start, goal)?;
+        let start_z = depth.map_or(0.0, |d| d.start_m);
+        let obstacles = (self.obstacles.iter().enumerate())
+            .map(|(i, o)| o.validated(&v, i, georef.as_ref(), domain.cell_size_m, start, start_z))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Scenario {
+            name: self.name.clone(),
+            description: self.description.clone(),
+            domain,
+            speed_mps,
+            start,
+            goal,
+            path: PathSpec {
+                control_points: m,
+                knots,
+                degree,
+                theta_deg,
+            },
+            current,
+            obstacles,
+            depth,
+            origin_lonlat,
+            georef,
+            start_epoch,
+            source_sha256: None,
+            source_file: None,
+        })
+    }
+
+    /// `[domain]` without its `origin_xy` (which needs the grid): the domain and its
+    /// `origin_lonlat`.
+    fn domain_section(&self, v: &Validator) -> Result<(Domain, Option<[f64; 2]>), ScenarioError> {
         let width = v.positive("domain.width", self.domain.width)?;
         let height = v.positive("domain.height", self.domain.height)?;
         let cell_size_m = match self.domain.cell_size_m {
@@ -761,7 +837,11 @@ impl RawScenario {
             }
             None => None,
         };
-        let speed_mps = v.positive("vehicle.speed_mps", self.vehicle.speed_mps)?;
+        Ok((domain, origin_lonlat))
+    }
+
+    /// `[path]`'s sizes: control points, knots, degree.
+    fn path_section(&self, v: &Validator) -> Result<(usize, usize, usize), ScenarioError> {
         let m = v.int_range(
             "path.control_points",
             self.path.control_points,
@@ -773,6 +853,11 @@ impl RawScenario {
             Some(d) => v.int_range("path.degree", d, 1, 5)?,
             None => 3,
         };
+        Ok((m, knots, degree))
+    }
+
+    /// `[current]`'s background and vortices (its grid is read by [`RawScenario::read_grid`]).
+    fn analytic_current(&self, v: &Validator) -> Result<CurrentSource, ScenarioError> {
         let mut current = CurrentSource::default();
         if let Some(c) = &self.current {
             if let Some(bg) = c.background_mps {
@@ -793,7 +878,12 @@ impl RawScenario {
                 });
             }
         }
-        let start_time = match &self.mission.start_time {
+        Ok(current)
+    }
+
+    /// `mission.start_time`, which only a grid's frames give a meaning.
+    fn start_time(&self, v: &Validator) -> Result<Option<StartTime>, ScenarioError> {
+        Ok(match &self.mission.start_time {
             Some(given) => {
                 if self.current.as_ref().is_none_or(|c| c.grid.is_none()) {
                     return Err(v.invalid(
@@ -823,8 +913,12 @@ impl RawScenario {
                 })
             }
             None => None,
-        };
-        let origin_xy = match self.domain.origin_xy {
+        })
+    }
+
+    /// `domain.origin_xy`, which only a projected grid gives a meaning.
+    fn origin_xy(&self, v: &Validator) -> Result<Option<[f64; 2]>, ScenarioError> {
+        Ok(match self.domain.origin_xy {
             Some(o) => {
                 if self.current.as_ref().is_none_or(|c| c.grid.is_none()) {
                     return Err(v.invalid(
@@ -839,124 +933,78 @@ impl RawScenario {
                 ])
             }
             None => None,
-        };
-        // Before the grid is read: a 3-D scenario refuses one (for now) without opening it.
-        let depth = self.depth(&v)?;
-        let mut start_epoch = None;
-        if let Some(g) = self.current.as_ref().and_then(|c| c.grid.as_ref()) {
-            let depth_index = match g.depth_index {
-                Some(d) => v.int_range("current.grid.depth_index", d, 0, 1 << 20)?,
-                None => 0,
-            };
-            let folder = path.parent().unwrap_or(Path::new("."));
-            let request = crate::model::field::netcdf::GridRequest {
-                files: match &g.file {
-                    GridFiles::One(f) => vec![folder.join(f)],
-                    GridFiles::Many(fs) => fs.iter().map(|f| folder.join(f)).collect(),
-                },
-                u: g.u.clone(),
-                v: g.v.clone(),
-                depth_index,
-                origin_lonlat,
-                origin_xy,
-                cell_size_m,
-                extent: [width, height],
-                start_time,
-                arrival_bound: (frames == Frames::ToArrivalBound).then(|| {
-                    crate::model::field::netcdf::ArrivalBound {
-                        length_m: arrival_bound_m(m, &domain),
-                        speed_mps: speed_mps - current.speed_bound_mps(),
-                    }
-                }),
-            };
-            let files = request.files.clone();
-            let grid_error = |cause| ScenarioError::Grid {
-                path: path.to_owned(),
-                files: files.clone(),
-                cause,
-            };
-            // A 3-D scenario reads every level (MODEL.md §19) and every frame.
-            let mut request = request;
-            if depth.is_some() {
-                request.arrival_bound = None;
-                use crate::model::field::netcdf::{self, Vertical};
-                let vertical = netcdf::depth_levels(&request).map_err(grid_error)?;
-                let count = match &vertical {
-                    Vertical::Z(d) => d.len(),
-                    Vertical::S(s) => s.depths_m.len(),
-                };
-                let mut grids = Vec::with_capacity(count);
-                for k in 0..count {
-                    request.depth_index = k;
-                    let g = netcdf::read(&request).map_err(grid_error)?;
-                    grids.push(std::sync::Arc::new(g));
-                }
-                let levels = match vertical {
-                    Vertical::Z(depths_m) => {
-                        crate::model::field::levels::Levels { depths_m, grids }
-                    }
-                    // An s-level's depth follows the floor: resampled onto fixed depths.
-                    Vertical::S(s) => {
-                        crate::model::field::sigma::onto_depths(&s, &grids).map_err(|message| {
-                            grid_error(netcdf::GridError {
-                                key: "current.grid".into(),
-                                message,
-                            })
-                        })?
-                    }
-                };
-                current.levels = Some(std::sync::Arc::new(levels));
-            }
-            // A 3-D grid's first level stands for the grid (origin, frames, files): read once.
-            let grid = match current.levels.as_ref().and_then(|l| l.grids.first()) {
-                Some(first) => first.clone(),
-                None => std::sync::Arc::new(
-                    crate::model::field::netcdf::read(&request).map_err(grid_error)?,
-                ),
-            };
-            // On an axis with no date the mission has no absolute start: outputs give times
-            // from it.
-            start_epoch = grid.origin.dated.then_some(grid.origin.start_epoch);
-            current.grid = Some(grid);
-        }
+        })
+    }
 
-        // Where the cells are on the globe: the grid's own projection where it has one
-        // (MODEL.md §17), else §15's frame about the origin.
-        let georef = match current.grid.as_ref().map(|g| &g.origin) {
-            Some(crate::model::field::grid::GridOrigin {
-                mapping: Some(mapping),
-                origin_xy,
-                ..
-            }) => Some(crate::model::geo::Georef::Mapped {
-                mapping: mapping.clone(),
-                origin_xy: *origin_xy,
-                cell_size_m,
-            }),
-            _ => origin_lonlat.map(|o| crate::model::geo::Georef::local(o, cell_size_m)),
+    /// `[current.grid]` read into `current` (every level of a 3-D scenario, each frame it
+    /// needs): the mission's absolute start, where the grid's time axis has a date.
+    fn read_grid(
+        &self,
+        v: &Validator,
+        placed: &Placement,
+        three_d: bool,
+        current: &mut CurrentSource,
+    ) -> Result<Option<f64>, ScenarioError> {
+        let Some(g) = self.current.as_ref().and_then(|c| c.grid.as_ref()) else {
+            return Ok(None);
         };
-        let mission = &self.mission;
-        let start = v.endpoint(
-            "mission.start",
-            mission.start,
-            mission.start_lonlat,
-            georef.as_ref(),
-            &domain,
-        )?;
-        let goal = v.endpoint(
-            "mission.goal",
-            mission.goal,
-            mission.goal_lonlat,
-            georef.as_ref(),
-            &domain,
-        )?;
-        if start == goal {
-            return Err(v.invalid(
-                "mission.goal",
-                "a point distinct from mission.start",
-                format!("{goal:?}"),
+        let path = v.path;
+        let depth_index = match g.depth_index {
+            Some(d) => v.int_range("current.grid.depth_index", d, 0, 1 << 20)?,
+            None => 0,
+        };
+        let folder = path.parent().unwrap_or(Path::new("."));
+        let domain = placed.domain;
+        let mut request = crate::model::field::netcdf::GridRequest {
+            files: match &g.file {
+                GridFiles::One(f) => vec![folder.join(f)],
+                GridFiles::Many(fs) => fs.iter().map(|f| folder.join(f)).collect(),
+            },
+            u: g.u.clone(),
+            v: g.v.clone(),
+            depth_index,
+            origin_lonlat: placed.origin_lonlat,
+            origin_xy: placed.origin_xy,
+            cell_size_m: domain.cell_size_m,
+            extent: [domain.width, domain.height],
+            start_time: placed.start_time,
+            arrival_bound: placed.bound,
+        };
+        let files = request.files.clone();
+        let grid_error = |cause| ScenarioError::Grid {
+            path: path.to_owned(),
+            files: files.clone(),
+            cause,
+        };
+        // A 3-D scenario reads every level (MODEL.md §19) and every frame.
+        if three_d {
+            request.arrival_bound = None;
+            current.levels = Some(std::sync::Arc::new(
+                read_levels(&mut request).map_err(grid_error)?,
             ));
         }
-        let theta_deg = match self.path.theta_deg {
+        // A 3-D grid's first level stands for the grid (origin, frames, files): read once.
+        let grid = match current.levels.as_ref().and_then(|l| l.grids.first()) {
+            Some(first) => first.clone(),
+            None => std::sync::Arc::new(
+                crate::model::field::netcdf::read(&request).map_err(grid_error)?,
+            ),
+        };
+        // On an axis with no date the mission has no absolute start: outputs give times
+        // from it.
+        let start_epoch = grid.origin.dated.then_some(grid.origin.start_epoch);
+        current.grid = Some(grid);
+        Ok(start_epoch)
+    }
+
+    /// `path.theta_deg`, or the goal's bearing +/- 45 deg.
+    fn bearings(
+        &self,
+        v: &Validator,
+        start: [f64; 2],
+        goal: [f64; 2],
+    ) -> Result<[f64; 2], ScenarioError> {
+        Ok(match self.path.theta_deg {
             Some(t) => {
                 v.finite("path.theta_deg[0]", t[0])?;
                 v.finite("path.theta_deg[1]", t[1])?;
@@ -973,89 +1021,7 @@ impl RawScenario {
                 let b = bearing_deg(start, goal);
                 [b - 45.0, b + 45.0]
             }
-        };
-
-        let mut obstacles = Vec::with_capacity(self.obstacles.len());
-        for (i, o) in self.obstacles.iter().enumerate() {
-            let key = |f: &str| format!("obstacles[{i}].{f}");
-            let vel = o.velocity_mps.unwrap_or([0.0, 0.0]);
-            let center = match (o.center, o.center_lonlat) {
-                (Some(c), None) => [
-                    v.finite(&key("center[0]"), c[0])?,
-                    v.finite(&key("center[1]"), c[1])?,
-                ],
-                (None, Some(q)) => v.lonlat_to_cells(&key("center_lonlat"), q, georef.as_ref())?,
-                (c, _) => {
-                    return Err(v.invalid(
-                        &key("center"),
-                        "exactly one of `center` (cells) and `center_lonlat` (degrees)",
-                        if c.is_some() { "both" } else { "neither" }.into(),
-                    ));
-                }
-            };
-            let ob = Obstacle {
-                center,
-                sigma: v.non_negative(&key("sigma"), o.sigma)?,
-                growth_mps: v.non_negative(&key("growth_mps"), o.growth_mps.unwrap_or(0.0))?,
-                velocity_mps: [
-                    v.finite(&key("velocity_mps[0]"), vel[0])?,
-                    v.finite(&key("velocity_mps[1]"), vel[1])?,
-                ],
-                depth_m: match o.depth_m {
-                    Some([top, bottom]) => {
-                        let top = v.non_negative(&key("depth_m[0]"), top)?;
-                        let bottom = v.finite(&key("depth_m[1]"), bottom)?;
-                        if bottom <= top {
-                            return Err(v.invalid(
-                                &key("depth_m"),
-                                "[z_top, z_bottom] metres with z_top < z_bottom",
-                                format!("{:?}", [top, bottom]),
-                            ));
-                        }
-                        Some([top, bottom])
-                    }
-                    None => None,
-                },
-            };
-            let (c, r) = ob.disc_at(0.0, cell_size_m);
-            let d = ((start[0] - c[0]).powi(2) + (start[1] - c[1]).powi(2)).sqrt();
-            let start_z = depth.map_or(0.0, |d| d.start_m);
-            if d <= r && ob.in_cells(cell_size_m).spans(start_z) {
-                return Err(v.invalid(
-                    &key("center"),
-                    format!(
-                        "an obstacle whose disc at t = 0 (radius 2 sigma = {r} cells) leaves \
-                         mission.start free"
-                    ),
-                    format!("{:?}, {d:.3} cells from the start", ob.center),
-                ));
-            }
-            obstacles.push(ob);
-        }
-
-        let scenario = Scenario {
-            name: self.name.clone(),
-            description: self.description.clone(),
-            domain,
-            speed_mps,
-            start,
-            goal,
-            path: PathSpec {
-                control_points: m,
-                knots,
-                degree,
-                theta_deg,
-            },
-            current,
-            obstacles,
-            depth,
-            origin_lonlat,
-            georef,
-            start_epoch,
-            source_sha256: None,
-            source_file: None,
-        };
-        Ok(scenario)
+        })
     }
 }
 
@@ -1104,6 +1070,135 @@ fn describe_toml_error(text: &str, e: &toml::de::Error) -> String {
             format!("{msg} (line {line}, column {col})")
         }
         None => msg,
+    }
+}
+
+/// Where and from when the grid is read: what [`RawScenario::read_grid`] takes of the
+/// sections validated before it.
+struct Placement<'a> {
+    domain: &'a Domain,
+    origin_lonlat: Option<[f64; 2]>,
+    origin_xy: Option<[f64; 2]>,
+    start_time: Option<StartTime>,
+    bound: Option<crate::model::field::netcdf::ArrivalBound>,
+}
+
+/// Every level of a 3-D scenario's grid (MODEL.md §19): z-levels as they are, s-levels
+/// resampled onto fixed depths (an s-level's depth follows the floor).
+fn read_levels(
+    request: &mut crate::model::field::netcdf::GridRequest,
+) -> Result<crate::model::field::levels::Levels, crate::model::field::netcdf::GridError> {
+    use crate::model::field::netcdf::{self, Vertical};
+    let vertical = netcdf::depth_levels(request)?;
+    let count = match &vertical {
+        Vertical::Z(d) => d.len(),
+        Vertical::S(s) => s.depths_m.len(),
+    };
+    let mut grids = Vec::with_capacity(count);
+    for k in 0..count {
+        request.depth_index = k;
+        grids.push(std::sync::Arc::new(netcdf::read(request)?));
+    }
+    Ok(match vertical {
+        Vertical::Z(depths_m) => crate::model::field::levels::Levels { depths_m, grids },
+        Vertical::S(s) => {
+            crate::model::field::sigma::onto_depths(&s, &grids).map_err(|message| {
+                netcdf::GridError {
+                    key: "current.grid".into(),
+                    message,
+                }
+            })?
+        }
+    })
+}
+
+/// Where the cells are on the globe: the grid's own projection where it has one (MODEL.md
+/// §17), else §15's frame about the origin.
+fn georef_of(
+    current: &CurrentSource,
+    origin_lonlat: Option<[f64; 2]>,
+    cell_size_m: f64,
+) -> Option<crate::model::geo::Georef> {
+    match current.grid.as_ref().map(|g| &g.origin) {
+        Some(crate::model::field::grid::GridOrigin {
+            mapping: Some(mapping),
+            origin_xy,
+            ..
+        }) => Some(crate::model::geo::Georef::Mapped {
+            mapping: mapping.clone(),
+            origin_xy: *origin_xy,
+            cell_size_m,
+        }),
+        _ => origin_lonlat.map(|o| crate::model::geo::Georef::local(o, cell_size_m)),
+    }
+}
+
+impl RawObstacle {
+    /// `obstacles[i]` checked, its centre in cells, refused where its disc at t = 0 holds
+    /// the start (at the start's depth `start_z`, in 3-D).
+    fn validated(
+        &self,
+        v: &Validator,
+        i: usize,
+        georef: Option<&crate::model::geo::Georef>,
+        cell_size_m: f64,
+        start: [f64; 2],
+        start_z: f64,
+    ) -> Result<Obstacle, ScenarioError> {
+        let o = self;
+        let key = |f: &str| format!("obstacles[{i}].{f}");
+        let vel = o.velocity_mps.unwrap_or([0.0, 0.0]);
+        let center = match (o.center, o.center_lonlat) {
+            (Some(c), None) => [
+                v.finite(&key("center[0]"), c[0])?,
+                v.finite(&key("center[1]"), c[1])?,
+            ],
+            (None, Some(q)) => v.lonlat_to_cells(&key("center_lonlat"), q, georef)?,
+            (c, _) => {
+                return Err(v.invalid(
+                    &key("center"),
+                    "exactly one of `center` (cells) and `center_lonlat` (degrees)",
+                    if c.is_some() { "both" } else { "neither" }.into(),
+                ));
+            }
+        };
+        let ob = Obstacle {
+            center,
+            sigma: v.non_negative(&key("sigma"), o.sigma)?,
+            growth_mps: v.non_negative(&key("growth_mps"), o.growth_mps.unwrap_or(0.0))?,
+            velocity_mps: [
+                v.finite(&key("velocity_mps[0]"), vel[0])?,
+                v.finite(&key("velocity_mps[1]"), vel[1])?,
+            ],
+            depth_m: match o.depth_m {
+                Some([top, bottom]) => {
+                    let top = v.non_negative(&key("depth_m[0]"), top)?;
+                    let bottom = v.finite(&key("depth_m[1]"), bottom)?;
+                    if bottom <= top {
+                        return Err(v.invalid(
+                            &key("depth_m"),
+                            "[z_top, z_bottom] metres with z_top < z_bottom",
+                            format!("{:?}", [top, bottom]),
+                        ));
+                    }
+                    Some([top, bottom])
+                }
+                None => None,
+            },
+        };
+        let (c, r) = ob.disc_at(0.0, cell_size_m);
+        let d = ((start[0] - c[0]).powi(2) + (start[1] - c[1]).powi(2)).sqrt();
+        if d <= r && ob.in_cells(cell_size_m).spans(start_z) {
+            return Err(v.invalid(
+                &key("center"),
+                format!(
+                    "an obstacle whose disc at t = 0 (radius 2 sigma = {r} cells) leaves \
+                     mission.start free"
+                ),
+                format!("{:?}, {d:.3} cells from the start", ob.center),
+            ));
+        }
+        Ok(ob)
     }
 }
 
