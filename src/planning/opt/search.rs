@@ -199,46 +199,101 @@ pub fn search(
 ) -> Result<RunResult, PlanError> {
     check_evaluator(scenario, evaluator)?;
     s.validate()?;
-    let started = Instant::now();
-    let enc = Encoding::new(scenario, s.base.scheme)?;
-    let n = enc.genes();
-    let seeds: Vec<Vec<f64>> = s.seeds.iter().map(|p| enc.to_genes(p)).collect();
-    let mut islands = (0..s.islands)
-        .map(|k| island(scenario, s, k, 0, &seeds).map(Some))
-        .collect::<Result<Vec<_>, _>>()?;
-    let mut epochs = vec![0usize; s.islands];
-    let polish_reserve = if s.polish {
-        (s.budget as f64 * s.polish_share) as u64
+    let mut state = Search::new(scenario, s)?;
+    while state.generation(evaluator, observer)? {
+        state.end_epochs(evaluator)?;
+        state.migrate();
+    }
+    state.stats.before_polish_s = state.best.cost_s.is_finite().then_some(state.best.cost_s);
+    let ranked = if s.polish && !state.stopped {
+        state.end_polish(evaluator, observer)?
     } else {
-        0
+        Vec::new()
     };
-    let island_budget = s.budget - polish_reserve;
-    let mut best = Evaluation::UNEVALUATED;
-    let mut best_genes = vec![0.0; n];
-    let mut history: Vec<IterationRecord> = Vec::new();
-    let mut stats = SearchStats {
-        budget: s.budget,
-        islands: s.islands,
-        migrate_every: s.migrate_every,
-        restarts: 0,
-        migrations: 0,
-        seeds: seeds.len(),
-        generations: 0,
-        before_polish_s: None,
-        epoch_polish_evaluations: 0,
-        polished_candidates: 0,
-        polish_evaluations: 0,
-        polish_iterations: 0,
-    };
-    let mut evaluations = 0u64;
-    let mut points = Vec::new();
-    let mut evals = Vec::new();
-    let mut stopped = false;
-    // The best of every island's every epoch (the end polish chooses among them), and of
-    // each island over its epochs (where its refining epochs start).
-    let mut pool: Vec<Candidate> = Vec::new();
-    let mut island_best: Vec<Candidate> = vec![(Evaluation::UNEVALUATED, Vec::new()); s.islands];
-    loop {
+    Ok(state.finish(ranked))
+}
+
+/// What the search carries from one generation to the next.
+struct Search<'a> {
+    scenario: &'a Scenario,
+    s: &'a SearchSettings,
+    enc: Encoding,
+    started: Instant,
+    islands: Vec<Option<Run>>,
+    epochs: Vec<usize>,
+    /// The evaluations the islands may spend; the polish has the rest.
+    island_budget: u64,
+    best: Evaluation,
+    best_genes: Vec<f64>,
+    history: Vec<IterationRecord>,
+    stats: SearchStats,
+    evaluations: u64,
+    points: Vec<f64>,
+    evals: Vec<Evaluation>,
+    stopped: bool,
+    /// The best of every island's every epoch (the end polish chooses among them), and of
+    /// each island over its epochs (where its refining epochs start).
+    pool: Vec<Candidate>,
+    island_best: Vec<Candidate>,
+}
+
+impl<'a> Search<'a> {
+    fn new(scenario: &'a Scenario, s: &'a SearchSettings) -> Result<Search<'a>, PlanError> {
+        let started = Instant::now();
+        let enc = Encoding::new(scenario, s.base.scheme)?;
+        let n = enc.genes();
+        let seeds: Vec<Vec<f64>> = s.seeds.iter().map(|p| enc.to_genes(p)).collect();
+        let islands = (0..s.islands)
+            .map(|k| island(scenario, s, k, 0, &seeds).map(Some))
+            .collect::<Result<Vec<_>, _>>()?;
+        let polish_reserve = if s.polish {
+            (s.budget as f64 * s.polish_share) as u64
+        } else {
+            0
+        };
+        Ok(Search {
+            scenario,
+            s,
+            enc,
+            started,
+            islands,
+            epochs: vec![0usize; s.islands],
+            island_budget: s.budget - polish_reserve,
+            best: Evaluation::UNEVALUATED,
+            best_genes: vec![0.0; n],
+            history: Vec::new(),
+            stats: SearchStats {
+                budget: s.budget,
+                islands: s.islands,
+                migrate_every: s.migrate_every,
+                restarts: 0,
+                migrations: 0,
+                seeds: seeds.len(),
+                generations: 0,
+                before_polish_s: None,
+                epoch_polish_evaluations: 0,
+                polished_candidates: 0,
+                polish_evaluations: 0,
+                polish_iterations: 0,
+            },
+            evaluations: 0,
+            points: Vec::new(),
+            evals: Vec::new(),
+            stopped: false,
+            pool: Vec::new(),
+            island_best: vec![(Evaluation::UNEVALUATED, Vec::new()); s.islands],
+        })
+    }
+
+    /// One generation of every active island, evaluated together, recorded and stepped;
+    /// false (nothing run) once the islands are done or their budget would be passed, or
+    /// after the observer said stop.
+    fn generation(
+        &mut self,
+        evaluator: &mut dyn Evaluator,
+        observer: &mut dyn IterationObserver,
+    ) -> Result<bool, PlanError> {
+        let islands = &mut self.islands;
         let active: Vec<usize> = (0..islands.len())
             .filter(|&k| islands[k].is_some())
             .collect();
@@ -250,19 +305,21 @@ pub fn search(
                     .map_or(0, |r| r.settings.population as u64)
             })
             .sum();
-        if active.is_empty() || (evaluations > 0 && evaluations + size > island_budget) {
-            break;
+        if active.is_empty()
+            || (self.evaluations > 0 && self.evaluations + size > self.island_budget)
+        {
+            return Ok(false);
         }
-        points.clear();
+        self.points.clear();
         for &k in &active {
             if let Some(run) = &islands[k] {
-                points.extend_from_slice(&run.points);
+                self.points.extend_from_slice(&run.points);
             }
         }
-        evals.clear();
-        evals.resize(size as usize, Evaluation::UNEVALUATED);
-        evaluator.evaluate(&points, &mut evals)?;
-        evaluations += size;
+        self.evals.clear();
+        self.evals.resize(size as usize, Evaluation::UNEVALUATED);
+        evaluator.evaluate(&self.points, &mut self.evals)?;
+        self.evaluations += size;
         let (mut sum, mut feasible) = (0.0, 0usize);
         let mut offset = 0;
         for &k in &active {
@@ -270,47 +327,53 @@ pub fn search(
                 continue;
             };
             let rho = run.settings.population;
-            let part = &evals[offset..offset + rho];
+            let part = &self.evals[offset..offset + rho];
             for e in part.iter().filter(|e| e.feasible()) {
                 sum += e.cost_s;
                 feasible += 1;
             }
             run.absorb(part, &mut |_| true);
-            if better(&run.best, &best) {
-                best = run.best;
-                best_genes.copy_from_slice(&run.best_genes);
+            if better(&run.best, &self.best) {
+                self.best = run.best;
+                self.best_genes.copy_from_slice(&run.best_genes);
             }
             offset += rho;
         }
         let record = IterationRecord {
-            iteration: stats.generations,
-            best_cost_s: best.cost_s,
+            iteration: self.stats.generations,
+            best_cost_s: self.best.cost_s,
             mean_feasible_cost_s: (feasible > 0).then(|| sum / feasible as f64),
             feasible,
-            evaluations,
-            wall_s: started.elapsed().as_secs_f64(),
+            evaluations: self.evaluations,
+            wall_s: self.started.elapsed().as_secs_f64(),
         };
-        history.push(record);
-        stats.generations += 1;
+        self.history.push(record);
+        self.stats.generations += 1;
         if observer.on_iteration(&record) == ControlFlow::Break(()) {
-            stopped = true;
-            break;
+            self.stopped = true;
+            return Ok(false);
         }
         islands.par_iter_mut().flatten().for_each(|run| run.step());
-        for k in 0..islands.len() {
-            let Some(run) = islands[k].as_ref().filter(|r| r.done) else {
+        Ok(true)
+    }
+
+    /// Every island whose epoch ended: its best polished (within what the islands have
+    /// left) into the pool, so that the pool ranks basins by their floors, not by how far
+    /// down an epoch got; then restarted, or retired without restarts.
+    fn end_epochs(&mut self, evaluator: &mut dyn Evaluator) -> Result<(), PlanError> {
+        let s = self.s;
+        for k in 0..self.islands.len() {
+            let Some(run) = self.islands[k].as_ref().filter(|r| r.done) else {
                 continue;
             };
-            // The epoch's best, polished (within what the islands have left) so that the
-            // pool ranks basins by their floors, not by how far down an epoch got.
             let mut found: Candidate = (run.best, run.best_genes.clone());
             let cap = s
                 .epoch_polish
-                .min(island_budget.saturating_sub(evaluations));
+                .min(self.island_budget.saturating_sub(self.evaluations));
             if s.polish && cap > 0 && found.0.cost_s.is_finite() {
-                let seed = island_seed(s.base.seed, k, epochs[k]) ^ 0x5EED;
+                let seed = island_seed(s.base.seed, k, self.epochs[k]) ^ 0x5EED;
                 let p = refine(
-                    &enc,
+                    &self.enc,
                     evaluator,
                     &found.1,
                     found.0,
@@ -318,86 +381,104 @@ pub fn search(
                     seed,
                     &mut |_, _| ControlFlow::Continue(()),
                 )?;
-                evaluations += p.evaluations;
-                stats.epoch_polish_evaluations += p.evaluations;
+                self.evaluations += p.evaluations;
+                self.stats.epoch_polish_evaluations += p.evaluations;
                 if better(&p.best, &found.0) {
                     found = (p.best, p.genes);
                 }
-                if better(&found.0, &best) {
-                    best = found.0;
-                    best_genes.copy_from_slice(&found.1);
+                if better(&found.0, &self.best) {
+                    self.best = found.0;
+                    self.best_genes.copy_from_slice(&found.1);
                 }
             }
             if found.0.cost_s.is_finite() {
-                if better(&found.0, &island_best[k].0) {
-                    island_best[k] = found.clone();
+                if better(&found.0, &self.island_best[k].0) {
+                    self.island_best[k] = found.clone();
                 }
-                pool.push(found);
+                self.pool.push(found);
             }
-            islands[k] = if s.restarts {
-                epochs[k] += 1;
-                stats.restarts += 1;
-                let from: Vec<Vec<f64>> = restart_seed(epochs[k], &island_best[k])
+            self.islands[k] = if s.restarts {
+                self.epochs[k] += 1;
+                self.stats.restarts += 1;
+                let from: Vec<Vec<f64>> = restart_seed(self.epochs[k], &self.island_best[k])
                     .into_iter()
                     .collect();
-                Some(island(scenario, s, k, epochs[k], &from)?)
+                Some(island(self.scenario, s, k, self.epochs[k], &from)?)
             } else {
                 None
             };
         }
-        if s.migrate_every > 0 && s.islands > 1 && stats.generations.is_multiple_of(s.migrate_every)
+        Ok(())
+    }
+
+    /// Ring migration every `migrate_every` generations: each island's best into the next.
+    fn migrate(&mut self) {
+        let s = self.s;
+        if !(s.migrate_every > 0
+            && s.islands > 1
+            && self.stats.generations.is_multiple_of(s.migrate_every))
         {
-            let migrants: Vec<Option<Vec<f64>>> = islands
-                .iter()
-                .map(|r| r.as_ref().map(|r| r.best_genes.clone()))
-                .collect();
-            for k in 0..islands.len() {
-                let from = (k + islands.len() - 1) % islands.len();
-                if let (Some(run), Some(g)) = (islands[k].as_mut(), &migrants[from]) {
-                    // Into the last individual: GA keeps its elites first, and a QPSO
-                    // particle's position only moves it to somewhere it may find better.
-                    let last = run.settings.population - 1;
-                    run.solver.seed(last, g);
-                    run.enc.to_points(run.solver.genes(), &mut run.points);
-                    stats.migrations += 1;
-                }
+            return;
+        }
+        let islands = &mut self.islands;
+        let migrants: Vec<Option<Vec<f64>>> = islands
+            .iter()
+            .map(|r| r.as_ref().map(|r| r.best_genes.clone()))
+            .collect();
+        for k in 0..islands.len() {
+            let from = (k + islands.len() - 1) % islands.len();
+            if let (Some(run), Some(g)) = (islands[k].as_mut(), &migrants[from]) {
+                // Into the last individual: GA keeps its elites first, and a QPSO
+                // particle's position only moves it to somewhere it may find better.
+                let last = run.settings.population - 1;
+                run.solver.seed(last, g);
+                run.enc.to_points(run.solver.genes(), &mut run.points);
+                self.stats.migrations += 1;
             }
         }
     }
-    stats.before_polish_s = best.cost_s.is_finite().then_some(best.cost_s);
-    // Every candidate the end ranks, for the CPU to confirm the answer from
-    // (`planning::plan`): the polished ones, or the pool's distinct best without a polish.
-    let mut ranked: Vec<Candidate> = Vec::new();
-    if s.polish && !stopped {
-        // The islands still running end their epochs here; the overall best is always a
-        // candidate (it may be a seed's).
-        for run in islands.iter().flatten() {
+
+    /// The end polish: the pool's distinct best (the islands still running end their
+    /// epochs here; the overall best is always a candidate, it may be a seed's), each given
+    /// an equal share of what is left; the polished candidates, for the CPU to confirm the
+    /// answer from (`planning::plan`).
+    fn end_polish(
+        &mut self,
+        evaluator: &mut dyn Evaluator,
+        observer: &mut dyn IterationObserver,
+    ) -> Result<Vec<Candidate>, PlanError> {
+        let s = self.s;
+        for run in self.islands.iter().flatten() {
             if run.best.cost_s.is_finite() {
-                pool.push((run.best, run.best_genes.clone()));
+                self.pool.push((run.best, run.best_genes.clone()));
             }
         }
-        if best.cost_s.is_finite() {
-            pool.push((best, best_genes.clone()));
+        if self.best.cost_s.is_finite() {
+            self.pool.push((self.best, self.best_genes.clone()));
         }
         // Each candidate gets what one refine is worth at least: a small budget is better
         // spent on the best few than spread thin.
-        let left = s.budget.saturating_sub(evaluations);
-        let affordable = (left / refine_minimum(enc.unit_box().len())).max(1) as usize;
+        let left = s.budget.saturating_sub(self.evaluations);
+        let affordable = (left / refine_minimum(self.enc.unit_box().len())).max(1) as usize;
         let chosen = distinct_best(
-            &enc,
-            std::mem::take(&mut pool),
+            &self.enc,
+            std::mem::take(&mut self.pool),
             s.polish_candidates.clamp(1, affordable),
         );
-        stats.polished_candidates = chosen.len();
+        self.stats.polished_candidates = chosen.len();
+        let mut ranked = Vec::new();
         for (i, (e, g)) in chosen.iter().enumerate() {
             // An equal share of what is left each; a polish that converges early leaves the
             // rest of its share to the next.
-            let left = s.budget.saturating_sub(evaluations);
+            let left = s.budget.saturating_sub(self.evaluations);
             let share = left / (chosen.len() - i) as u64;
+            let (evaluations, best_cost, started) =
+                (self.evaluations, self.best.cost_s, self.started);
+            let (history, stopped) = (&mut self.history, &mut self.stopped);
             let mut on_step = |cost: f64, used: u64| {
                 let record = IterationRecord {
                     iteration: history.len(),
-                    best_cost_s: cost.min(best.cost_s),
+                    best_cost_s: cost.min(best_cost),
                     mean_feasible_cost_s: None,
                     feasible: 1,
                     evaluations: evaluations + used,
@@ -405,60 +486,67 @@ pub fn search(
                 };
                 history.push(record);
                 let flow = observer.on_iteration(&record);
-                stopped |= flow.is_break();
+                *stopped |= flow.is_break();
                 flow
             };
             let seed = island_seed(s.base.seed, usize::MAX - i, 0);
-            let p = refine(&enc, evaluator, g, *e, share, seed, &mut on_step)?;
+            let p = refine(&self.enc, evaluator, g, *e, share, seed, &mut on_step)?;
             ranked.push((p.best, p.genes.clone()));
-            evaluations += p.evaluations;
-            stats.polish_evaluations += p.evaluations;
-            stats.polish_iterations += p.iterations;
-            if better(&p.best, &best) {
-                best = p.best;
-                best_genes = p.genes;
+            self.evaluations += p.evaluations;
+            self.stats.polish_evaluations += p.evaluations;
+            self.stats.polish_iterations += p.iterations;
+            if better(&p.best, &self.best) {
+                self.best = p.best;
+                self.best_genes = p.genes;
             }
             // The observer said stop: no further candidate is polished.
-            if stopped {
+            if self.stopped {
                 break;
             }
         }
+        Ok(ranked)
     }
-    if ranked.is_empty() {
-        ranked = distinct_best(&enc, pool, s.polish_candidates.max(1));
-    }
-    ranked.sort_by(|a, b| {
-        if better(&a.0, &b.0) {
-            std::cmp::Ordering::Less
-        } else if better(&b.0, &a.0) {
-            std::cmp::Ordering::Greater
-        } else {
-            std::cmp::Ordering::Equal
+
+    /// The result: the best, and the finalists in rank order (the polished candidates, or
+    /// the pool's distinct best without a polish) after it.
+    fn finish(self, mut ranked: Vec<Candidate>) -> RunResult {
+        let s = self.s;
+        if ranked.is_empty() {
+            ranked = distinct_best(&self.enc, self.pool, s.polish_candidates.max(1));
         }
-    });
-    let finalists = std::iter::once(best_genes.clone())
-        .chain(ranked.into_iter().map(|(_, g)| g))
-        .collect();
-    let mut best_points = vec![0.0; n];
-    enc.to_points(&best_genes, &mut best_points);
-    // The last generation is no convergence: the polish after it improves the best.
-    let convergence_generation = super::settled(&history, s.base.stop_rule.tol)
-        .map_or(history.len().saturating_sub(1), |r| r.iteration);
-    let wall_s = started.elapsed().as_secs_f64();
-    Ok(RunResult {
-        settings: s.base.clone(),
-        best_genes,
-        best_points,
-        best,
-        history,
-        convergence_generation,
-        stopped_early: stopped,
-        evaluations,
-        wall_s,
-        compute_s: wall_s,
-        search: Some(stats),
-        finalists,
-    })
+        ranked.sort_by(|a, b| {
+            if better(&a.0, &b.0) {
+                std::cmp::Ordering::Less
+            } else if better(&b.0, &a.0) {
+                std::cmp::Ordering::Greater
+            } else {
+                std::cmp::Ordering::Equal
+            }
+        });
+        let finalists = std::iter::once(self.best_genes.clone())
+            .chain(ranked.into_iter().map(|(_, g)| g))
+            .collect();
+        let mut best_points = vec![0.0; self.enc.genes()];
+        self.enc.to_points(&self.best_genes, &mut best_points);
+        // The last generation is no convergence: the polish after it improves the best.
+        let convergence_generation = super::settled(&self.history, s.base.stop_rule.tol)
+            .map_or(self.history.len().saturating_sub(1), |r| r.iteration);
+        let wall_s = self.started.elapsed().as_secs_f64();
+        RunResult {
+            settings: s.base.clone(),
+            best_genes: self.best_genes,
+            best_points,
+            best: self.best,
+            history: self.history,
+            convergence_generation,
+            stopped_early: self.stopped,
+            evaluations: self.evaluations,
+            wall_s,
+            compute_s: wall_s,
+            search: Some(self.stats),
+            finalists,
+        }
+    }
 }
 
 #[cfg(test)]
