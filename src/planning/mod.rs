@@ -342,42 +342,13 @@ pub(crate) fn plan_detailed(
         options.clearance_m.unwrap_or(clearance),
     )
     .map_err(|e| PlannerError::Option(e.into()))?;
-    // In 3-D the baseline is the graph over depth layers.
-    let graph = options.baseline.as_ref();
-    if let Some(g) = graph {
-        g.validate(scenario).map_err(PlannerError::Graph)?;
-    }
-    let exact = match graph {
-        Some(_) if solves_levelset(scenario, options.reference) => {
-            levelset_reference(scenario, options, observer)?
-        }
-        _ => None,
-    };
-    let confirmed = (exact.as_ref()).and_then(|x| x.confirmed.as_ref());
-    // Auto takes the level set's confirmed path in place of the baseline where it has one.
-    let graph_too = !(options.reference == ReferenceKind::Auto && confirmed.is_some());
-    let baseline = graph
-        .filter(|_| graph_too)
-        .and_then(|g| baseline(scenario, g, observer));
-    // The references' refined routes and spline fits, the faster first.
-    let mut routes: Vec<(&'static str, &TimedPath, &TimedPath)> = Vec::new();
-    if let Some((b, _)) = &baseline {
-        routes.push(("graph baseline", &b.refined, &b.spline));
-    }
-    if let Some(c) = confirmed {
-        routes.push(("level set", &c.refined, &c.spline));
-    }
-    routes.sort_by(|a, b| a.1.cost_s().total_cmp(&b.1.cost_s()));
+    let refs = References::of(scenario, options, observer)?;
+    let routes = refs.routes();
     // A software adapter (lavapipe) is slower than the CPU evaluator: only a hardware GPU
     // earns the larger budget.
     let gpu = ev.hardware_gpu();
     let route = routes.first().map(|r| (r.0, r.1));
-    // The level set's work counts against the budget where it took the baseline's place.
-    let spent = match (&exact, &baseline) {
-        (Some(x), None) => x.node_stages,
-        _ => 0,
-    };
-    let mut choice = choose(scenario, options, gpu, route, spent)?;
+    let mut choice = choose(scenario, options, gpu, route, refs.spent())?;
     observer.chose(&choice);
     if let Some(search) = &mut choice.search {
         if choice.init == Init::Baseline {
@@ -387,6 +358,47 @@ pub(crate) fn plan_detailed(
         }
         search.seeds.extend(options.warm_starts.iter().cloned());
     }
+    let run = run_choice(scenario, &choice, ev, observer)?;
+    let (run, confirmation) = confirm(scenario, &choice, run, ev.describe(), options)?;
+    let trace = CpuEvaluator::new(scenario).trace(&run.best_points);
+    let mut result = PlanResult::new(
+        &choice.scenario,
+        ScenarioId::of(scenario),
+        ev.describe(),
+        &run,
+        &trace,
+    );
+    result.confirmation = Some(confirmation);
+    result.forecast_coverage = scenario
+        .current
+        .grid
+        .as_ref()
+        .and_then(|g| g.coverage(result.travel_time_s.unwrap_or(0.0)));
+    if let Some(c) = &result.forecast_coverage {
+        for w in c.warnings("the plan") {
+            observer.warning(&w);
+        }
+    }
+    result.gap = refs.gap(options.reference, run.best.cost_s, observer);
+    let detail = PlanDetail {
+        choice,
+        run,
+        trace,
+        baseline: refs.baseline.map(|b| b.0),
+        levelset: refs.exact,
+    };
+    Ok((result, detail))
+}
+
+/// The search (or the paper's run) the preset chose, on the evaluator given the preset's
+/// scenario (its discs wider by the clearance) and given the caller's back after, the
+/// observer told of its progress.
+fn run_choice(
+    scenario: &Scenario,
+    choice: &Choice,
+    ev: &mut dyn Evaluator,
+    observer: &mut dyn Observer,
+) -> Result<RunResult, PlannerError> {
     let searching = choice.search.is_some();
     let steps = match &choice.search {
         Some(s) => s.budget,
@@ -427,56 +439,93 @@ pub(crate) fn plan_detailed(
     }
     let run = run?;
     restored?;
-    let (run, confirmation) = confirm(scenario, &choice, run, ev.describe(), options)?;
-    let trace = CpuEvaluator::new(scenario).trace(&run.best_points);
-    let mut result = PlanResult::new(
-        &choice.scenario,
-        ScenarioId::of(scenario),
-        ev.describe(),
-        &run,
-        &trace,
-    );
-    result.confirmation = Some(confirmation);
-    result.forecast_coverage = scenario
-        .current
-        .grid
-        .as_ref()
-        .and_then(|g| g.coverage(result.travel_time_s.unwrap_or(0.0)));
-    if let Some(c) = &result.forecast_coverage {
-        for w in c.warnings("the plan") {
-            observer.warning(&w);
+    Ok(run)
+}
+
+/// A plan's references: the level set and the graph baseline, where they ran.
+struct References {
+    exact: Option<Exact>,
+    baseline: Option<(Baseline, Reference)>,
+}
+
+impl References {
+    /// What `options.reference` asks of `scenario`; nothing where `options.baseline` is
+    /// `None`. In 3-D the baseline is the graph over depth layers.
+    fn of(
+        scenario: &Scenario,
+        options: &PlanOptions,
+        observer: &mut dyn Observer,
+    ) -> Result<References, PlannerError> {
+        let graph = options.baseline.as_ref();
+        if let Some(g) = graph {
+            g.validate(scenario).map_err(PlannerError::Graph)?;
+        }
+        let exact = match graph {
+            Some(_) if solves_levelset(scenario, options.reference) => {
+                levelset_reference(scenario, options, observer)?
+            }
+            _ => None,
+        };
+        let confirmed = (exact.as_ref()).is_some_and(|x| x.confirmed.is_some());
+        // Auto takes the level set's confirmed path in place of the baseline where it has one.
+        let graph_too = !(options.reference == ReferenceKind::Auto && confirmed);
+        let baseline = graph
+            .filter(|_| graph_too)
+            .and_then(|g| baseline(scenario, g, observer));
+        Ok(References { exact, baseline })
+    }
+
+    /// The references' names, refined routes and spline fits, the faster first.
+    fn routes(&self) -> Vec<(&'static str, &TimedPath, &TimedPath)> {
+        let mut routes: Vec<(&'static str, &TimedPath, &TimedPath)> = Vec::new();
+        if let Some((b, _)) = &self.baseline {
+            routes.push(("graph baseline", &b.refined, &b.spline));
+        }
+        if let Some(c) = (self.exact.as_ref()).and_then(|x| x.confirmed.as_ref()) {
+            routes.push(("level set", &c.refined, &c.spline));
+        }
+        routes.sort_by(|a, b| a.1.cost_s().total_cmp(&b.1.cost_s()));
+        routes
+    }
+
+    /// The level set's work, where it took the baseline's place: what the budget counts.
+    fn spent(&self) -> u64 {
+        match (&self.exact, &self.baseline) {
+            (Some(x), None) => x.node_stages,
+            _ => 0,
         }
     }
-    let (baseline, reference) = baseline.unzip();
-    // Auto measures against the level set only where its path was confirmed (else the
-    // baseline ran, and is the reference).
-    let gap_to_levelset = exact.as_ref().filter(|x| {
-        options.reference == ReferenceKind::LevelSet || x.confirmed.is_some() || reference.is_none()
-    });
-    result.gap = match (options.reference, gap_to_levelset) {
-        (ReferenceKind::None, _) => None,
-        (_, Some(x)) => {
-            let gap = GapRecord::levelset(x.fine.time_s, x.error_estimate_s, run.best.cost_s);
-            if gap.below_the_optimum() {
-                observer.warning(&format!(
-                    "the plan is faster than the level set's T* by more than its error \
-                     estimate ({}): a defect of one of them; please report it with this \
-                     scenario",
-                    gap.describe()
-                ));
+
+    /// The gap of `cost_s`: to `T*` where the level set is the reference (under `Auto`
+    /// only where its path was confirmed: else the baseline ran, and is), a plan below it
+    /// by more than its estimate told to `observer` as a defect; else to the baseline.
+    fn gap(
+        &self,
+        reference: ReferenceKind,
+        cost_s: f64,
+        observer: &mut dyn Observer,
+    ) -> Option<GapRecord> {
+        let graph = self.baseline.as_ref().map(|b| &b.1);
+        let to_levelset = self.exact.as_ref().filter(|x| {
+            reference == ReferenceKind::LevelSet || x.confirmed.is_some() || graph.is_none()
+        });
+        match (reference, to_levelset) {
+            (ReferenceKind::None, _) => None,
+            (_, Some(x)) => {
+                let gap = GapRecord::levelset(x.fine.time_s, x.error_estimate_s, cost_s);
+                if gap.below_the_optimum() {
+                    observer.warning(&format!(
+                        "the plan is faster than the level set's T* by more than its error \
+                         estimate ({}): a defect of one of them; please report it with this \
+                         scenario",
+                        gap.describe()
+                    ));
+                }
+                Some(gap)
             }
-            Some(gap)
+            (_, None) => graph.map(|r| GapRecord::new(r, cost_s)),
         }
-        (_, None) => reference.map(|r| GapRecord::new(&r, run.best.cost_s)),
-    };
-    let detail = PlanDetail {
-        choice,
-        run,
-        trace,
-        baseline,
-        levelset: exact,
-    };
-    Ok((result, detail))
+    }
 }
 
 /// Whether `reference` solves the level set on `scenario`: asked for, or `Auto` on a

@@ -396,6 +396,9 @@ pub struct Route {
     pub coarse_s: Option<f64>,
 }
 
+/// [`refine_from`]'s bands of the last level of the ladder, whichever it is.
+const LAST: usize = usize::MAX;
+
 /// Levels of the ladder every route goes through before one is chosen.
 const COARSE_LEVELS: usize = 2;
 
@@ -501,8 +504,9 @@ fn spline_fit(
 
 /// A path `(points, z)` (`z` in metres, in 3-D) refined through the last of `levels` into a
 /// polyline, timed, and its family's knots. Its penalty bands are those of level `bands`
-/// of the ladder on (the last level's alone: a path already near the optimum; the first's:
-/// one that may cut into an obstacle by more than the last level's narrow band).
+/// of the ladder on ([`LAST`], the last level's alone: a path already near the optimum; 0,
+/// the first's: one that may cut into an obstacle by more than the last level's narrow
+/// band).
 fn refine_from(
     scenario: &Scenario,
     settings: &GraphSettings,
@@ -514,7 +518,14 @@ fn refine_from(
     let unit = (scenario.depth).map_or(1.0, |d| refine::depth_unit_m(&scenario.domain, d.depth_m));
     let last = levels.len() - 1;
     let mut w = waypoints_along(points, z, levels[last], unit);
-    refine_levels(scenario, settings, &mut w, &levels[last..], bands, true);
+    refine_levels(
+        scenario,
+        settings,
+        &mut w,
+        &levels[last..],
+        bands.min(last),
+        true,
+    );
     scale_depths(&mut w, scenario, false);
     let (ctx, knots, _) = polyline_family(scenario, levels[last]);
     (timed(&ctx, w), knots)
@@ -617,6 +628,37 @@ fn at_margin(reference: &Context, refined: &TimedPath) -> Vec<usize> {
     }
 }
 
+/// In 3-D, where the pitch limit's walls can stop the polyline's descent short, the spline
+/// family may come out faster than the refined polyline: the polyline is then refined again
+/// from the spline's path, so that it stays the near-optimum over all paths (2-D keeps its
+/// refined path as it is). Returns the seconds it took.
+fn refine_again(
+    scenario: &Scenario,
+    settings: &GraphSettings,
+    levels: &[usize],
+    spline: &TimedPath,
+    refined: &mut TimedPath,
+    refined_knots: &mut usize,
+) -> f64 {
+    let Some(z) = (spline.trace.depths_m.as_ref()).filter(|_| spline.cost_s() < refined.cost_s())
+    else {
+        return 0.0;
+    };
+    let t3 = Instant::now();
+    let again = refine_from(
+        scenario,
+        settings,
+        levels,
+        &spline.trace.points,
+        Some(z),
+        LAST,
+    );
+    if again.0.cost_s() < refined.cost_s() {
+        (*refined, *refined_knots) = again;
+    }
+    t3.elapsed().as_secs_f64()
+}
+
 /// Computes the baseline for a scenario: in 3-D over the depth layers ([`layers`]).
 pub fn baseline(scenario: &Scenario, settings: &GraphSettings) -> Result<Baseline, GraphError> {
     settings.validate(scenario)?;
@@ -702,27 +744,14 @@ pub fn baseline(scenario: &Scenario, settings: &GraphSettings) -> Result<Baselin
     let t2 = Instant::now();
     let spline = spline_fit(scenario, settings, &reference, &refined);
     let fit_s = t2.elapsed().as_secs_f64();
-    // In 3-D, where the pitch limit's walls can stop the polyline's descent short, the
-    // spline family may come out faster than the refined polyline: the polyline is then
-    // refined again from the spline's path, so that it stays the near-optimum over all
-    // paths (2-D keeps its refined path as it is).
-    if let Some(z) = (spline.trace.depths_m.as_ref()).filter(|_| spline.cost_s() < refined.cost_s())
-    {
-        let t3 = Instant::now();
-        let (again, knots) = refine_from(
-            scenario,
-            settings,
-            &levels,
-            &spline.trace.points,
-            Some(z),
-            levels.len() - 1,
-        );
-        if again.cost_s() < refined.cost_s() {
-            refined = again;
-            refined_knots = knots;
-        }
-        refine_s += t3.elapsed().as_secs_f64();
-    }
+    refine_s += refine_again(
+        scenario,
+        settings,
+        &levels,
+        &spline,
+        &mut refined,
+        &mut refined_knots,
+    );
 
     let obstacles_at_margin = at_margin(&reference, &refined);
     Ok(Baseline {
