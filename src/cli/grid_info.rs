@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use clap::Args;
 
-use asdplan::model::field::netcdf::inspect;
+use asdplan::model::field::reader::inspect;
 
 use super::emit;
 

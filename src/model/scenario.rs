@@ -469,9 +469,10 @@ pub enum Frames {
     /// From the start to the last: whatever paths are timed.
     #[default]
     All,
-    /// From the start through the first frame past [`arrival_bound_m`]'s bound on
-    /// the planner's paths: a long forecast costs no memory beyond the mission. A path the
-    /// bound does not cover (the graph baseline's) is told by [`Scenario::passed_frames_read`].
+    /// From the start through the first frame past the bound on the planner's paths
+    /// ([`crate::model::reach::arrival_bound_m`]): a long forecast costs no memory beyond the
+    /// mission. A path the bound does not cover (the graph baseline's) is told by
+    /// [`Scenario::passed_frames_read`].
     ToArrivalBound,
 }
 
@@ -574,16 +575,11 @@ impl Scenario {
     }
 }
 
-/// A bound on the ground length of any path the planners time with `m` control points
-/// (MODEL.md §17's frames "to a bound on the arrival"), metres. A B-spline is no longer than
-/// its control polygon `S, P_1 .. P_m, D`, and its knots' chords no longer than it; every
-/// scheme keeps `P_j` within `OPEN_REACH l` of S (`schemes.rs`), and `l`, S to D, is at most
-/// the domain's diagonal, so the polygon is at most `R + 2 R (m - 1) + R + l` with
-/// `R = OPEN_REACH l`.
-pub fn arrival_bound_m(m: usize, domain: &Domain) -> f64 {
-    let diagonal = domain.width.hypot(domain.height) * domain.cell_size_m;
-    let reach = crate::model::schemes::OPEN_REACH * diagonal;
-    2.0 * reach * m as f64 + diagonal
+impl Domain {
+    /// The diagonal, metres.
+    pub fn diagonal_m(&self) -> f64 {
+        self.width.hypot(self.height) * self.cell_size_m
+    }
 }
 
 fn bearing_deg(from: [f64; 2], to: [f64; 2]) -> f64 {
@@ -750,7 +746,7 @@ impl RawScenario {
             start_time,
             bound: (frames == Frames::ToArrivalBound).then(|| {
                 crate::model::field::netcdf::ArrivalBound {
-                    length_m: arrival_bound_m(m, &domain),
+                    length_m: crate::model::reach::arrival_bound_m(m, domain.diagonal_m()),
                     speed_mps: speed_mps - current.speed_bound_mps(),
                 }
             }),
@@ -987,7 +983,7 @@ impl RawScenario {
         let grid = match current.levels.as_ref().and_then(|l| l.grids.first()) {
             Some(first) => first.clone(),
             None => std::sync::Arc::new(
-                crate::model::field::netcdf::read(&request).map_err(grid_error)?,
+                crate::model::field::reader::read(&request).map_err(grid_error)?,
             ),
         };
         // On an axis with no date the mission has no absolute start: outputs give times
@@ -1097,7 +1093,9 @@ fn read_levels(
     let mut grids = Vec::with_capacity(count);
     for k in 0..count {
         request.depth_index = k;
-        grids.push(std::sync::Arc::new(netcdf::read(request)?));
+        grids.push(std::sync::Arc::new(crate::model::field::reader::read(
+            request,
+        )?));
     }
     Ok(match vertical {
         Vertical::Z(depths_m) => crate::model::field::levels::Levels { depths_m, grids },

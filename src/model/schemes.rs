@@ -23,8 +23,7 @@ pub enum Scheme {
     Open,
 }
 
-/// How far beyond `l` the [`Scheme::Open`] control points may lie, in units of `l`.
-pub const OPEN_REACH: f64 = 1.5;
+pub use crate::model::reach::OPEN_REACH;
 
 impl Scheme {
     pub fn name(&self) -> &'static str {

@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use proptest::prelude::*;
 
 use asdplan::evaluation::cpu::CpuEvaluator;
-use asdplan::model::field::netcdf;
+use asdplan::model::field::reader;
 use asdplan::{Evaluation, Evaluator, Scenario};
 use testkit::straight_control_points;
 
@@ -195,7 +195,7 @@ proptest! {
         std::fs::write(&nc, &bytes).unwrap();
         // The library's refusal names what it could not read (the CLI adds the file, and
         // a scenario's error names it: below).
-        if let Err(e) = netcdf::inspect(&nc, 0) {
+        if let Err(e) = reader::inspect(&nc, 0) {
             prop_assert!(!e.key.is_empty() && !e.message.is_empty(), "{e:?}");
         }
         let toml = std::fs::read_to_string(original.with_extension("toml")).unwrap();

@@ -553,7 +553,7 @@ fn domain_window(
 }
 
 /// Reads a curvilinear grid or a C-grid when the file holds one; `None` for a rectilinear
-/// file, which `netcdf::read` goes on with.
+/// file, which `netcdf::read_rectilinear` then reads (`reader::read`).
 pub(super) fn read_if_curvilinear(
     req: &GridRequest,
     file: &NcFile,

@@ -15,6 +15,7 @@ pub mod expansion;
 pub mod grid;
 pub mod levels;
 pub mod netcdf;
+pub mod reader;
 pub mod sigma;
 pub mod vortex;
 

@@ -1186,19 +1186,14 @@ fn turn_onto_grid(
     Ok(())
 }
 
-pub fn read(req: &GridRequest) -> Result<Grid, GridError> {
-    let Some(first_path) = req.files.first() else {
-        return Err(err(
-            "current.grid.file",
-            "a file, or a list of at least one",
-        ));
-    };
-    use sha2::{Digest, Sha256};
-    let mut hash = Sha256::new();
-    let file = open(first_path, Some(&mut hash))?;
-    if let Some(g) = super::cgrid::read_if_curvilinear(req, &file, &mut hash)? {
-        return Ok(g);
-    }
+/// A rectilinear file's grid (`reader::read` decided it is one), from its first file
+/// `file`, opened into `hash`, and the rest of the request's files.
+pub(super) fn read_rectilinear(
+    req: &GridRequest,
+    file: &NcFile,
+    mut hash: sha2::Sha256,
+) -> Result<Grid, GridError> {
+    use sha2::Digest;
     let Velocities {
         un,
         vn,
@@ -1208,7 +1203,7 @@ pub fn read(req: &GridRequest) -> Result<Grid, GridError> {
         xa,
         ya,
     } = velocities(
-        &file,
+        file,
         req.u.as_deref(),
         req.v.as_deref(),
         req.depth_index,
@@ -1223,7 +1218,7 @@ pub fn read(req: &GridRequest) -> Result<Grid, GridError> {
              domain.origin_lonlat",
         ));
     }
-    let (mapping, origin_xy) = placement(req, &file, uvar, geographic)?;
+    let (mapping, origin_xy) = placement(req, file, uvar, geographic)?;
     let (xs, xrev, ys, yrev) = axes_in_cells(req, &xa, &ya, origin_xy)?;
     let xw = covered(&xs, req.extent[0], &xa, geographic)?;
     let yw = covered(&ys, req.extent[1], &ya, geographic)?;
@@ -1233,7 +1228,7 @@ pub fn read(req: &GridRequest) -> Result<Grid, GridError> {
     // Units first: a file in the wrong units is named before its times are looked at.
     velocity_units(uvar, "current.grid.u")?;
     velocity_units(vvar, "current.grid.v")?;
-    let mut times = read_times(&file, &lay)?;
+    let mut times = read_times(file, &lay)?;
     // A forecast in several files (MODEL.md §17): the same grid, frames later file by file.
     let mut more_files = Vec::new();
     for path in req.files.iter().skip(1) {
@@ -1242,7 +1237,7 @@ pub fn read(req: &GridRequest) -> Result<Grid, GridError> {
     }
     // Each file's velocities and how many frames it holds.
     let mut series = vec![(
-        &file,
+        file,
         uvar,
         vvar,
         &lay,
@@ -1445,17 +1440,21 @@ fn components_line(eastward: bool, geographic: bool, mapped: bool) -> &'static s
     }
 }
 
-/// What a user checks before writing a scenario for a file: `asdplan grid-info`.
-pub fn inspect(path: &Path, depth_index: usize) -> Result<GridInfo, GridError> {
-    // No scenario is involved: a file that cannot be opened is named, not a scenario key.
-    let file = open(path, None).map_err(|e| err("file", e.message))?;
+/// A file's variables, one line each, as `grid-info` lists them.
+pub(super) fn variable_lines(file: &NcFile) -> Result<Vec<String>, GridError> {
     let vars = file
         .variables()
         .map_err(|e| err("current.grid.file", e.to_string()))?;
-    let variables: Vec<String> = vars.iter().map(variable_line).collect();
-    if let Some(info) = super::cgrid::inspect(&file, path, depth_index, &variables)? {
-        return Ok(info);
-    }
+    Ok(vars.iter().map(variable_line).collect())
+}
+
+/// `grid-info` of a rectilinear file (`reader::inspect` decided it is one).
+pub(super) fn inspect_rectilinear(
+    file: &NcFile,
+    path: &Path,
+    depth_index: usize,
+    variables: Vec<String>,
+) -> Result<GridInfo, GridError> {
     let Velocities {
         un,
         vn,
@@ -1464,37 +1463,21 @@ pub fn inspect(path: &Path, depth_index: usize) -> Result<GridInfo, GridError> {
         lay,
         xa,
         ya,
-    } = velocities(&file, None, None, depth_index, "--depth-index")?;
+    } = velocities(file, None, None, depth_index, "--depth-index")?;
     let range = |a: &Axis| {
         let lo = a.values.iter().copied().fold(f64::INFINITY, f64::min);
         let hi = a.values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         [lo, hi]
     };
     let (nx, ny) = (xa.values.len(), ya.values.len());
-    let uv = read_values(
-        &file,
-        uvar,
-        &lay,
-        depth_index,
-        (0, nx - 1),
-        (0, ny - 1),
-        "u",
-    )?;
-    let vv = read_values(
-        &file,
-        vvar,
-        &lay,
-        depth_index,
-        (0, nx - 1),
-        (0, ny - 1),
-        "v",
-    )?;
+    let uv = read_values(file, uvar, &lay, depth_index, (0, nx - 1), (0, ny - 1), "u")?;
+    let vv = read_values(file, vvar, &lay, depth_index, (0, nx - 1), (0, ny - 1), "v")?;
     let (land, peak) = land_and_peak(&uv.data, &vv.data, nx * ny);
-    let times = read_times(&file, &lay)?;
+    let times = read_times(file, &lay)?;
     let geographic = xa.metres.is_none();
     let mapping = match geographic {
         true => None,
-        false => match grid_mapping(&file, uvar)? {
+        false => match grid_mapping(file, uvar)? {
             Some(Defined::Projected(m)) => Some(m),
             _ => None,
         },

@@ -294,8 +294,10 @@ impl Problem {
 /// arrival (`netcdf::frame_span`'s rule: up to the first frame past `L / (V - c)`, `c` the
 /// fastest node of the frames so far plus the vortices' and background's bound).
 fn frames_to_arrival_bound(scenario: &Scenario, g: &crate::model::field::grid::Grid) -> usize {
-    let length =
-        crate::model::scenario::arrival_bound_m(scenario.path.control_points, &scenario.domain);
+    let length = crate::model::reach::arrival_bound_m(
+        scenario.path.control_points,
+        scenario.domain.diagonal_m(),
+    );
     let speed = scenario.speed_mps - scenario.current.speed_bound_mps();
     let per = g.u.len() / g.frames().max(1);
     let mut peak: f64 = 0.0;
