@@ -18,7 +18,7 @@ use crate::evaluation::cpu::{PathTrace, Pieces, walk};
 use crate::evaluation::{EvalError, Evaluator, Failure};
 use crate::model::field::cftime;
 use crate::model::scenario::{Obstacle, Scenario, ScenarioId};
-use crate::planning::graph::fit::{fit_spline, fit_spline_3d};
+use crate::planning::graph::fit::fit_spline;
 use crate::planning::{
     Observer, PlanDetail, PlanOptions, PlanResult, PlannerError, Silent, plan_detailed,
 };
@@ -655,10 +655,7 @@ fn polyline_length(points: &[[f64; 2]]) -> f64 {
 /// A re-plan's warm start: the spline family's fit to what is left of the route (with its
 /// depths in 3-D), on the scenario as observed.
 fn warm_start(seen: &Scenario, rest: &[[f64; 2]], rest_z: Option<&[f64]>) -> Vec<f64> {
-    match rest_z {
-        Some(z) => fit_spline_3d(&Context::new(seen), rest, z),
-        None => fit_spline(&Context::new(seen), rest),
-    }
+    fit_spline(&Context::new(seen), rest, rest_z)
 }
 
 /// How much of a mission of `duration_s` the scenario's forecast grid covers (`None`

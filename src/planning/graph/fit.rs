@@ -5,9 +5,11 @@ use nalgebra::{DMatrix, DVector};
 
 use crate::evaluation::context::Context;
 
-/// `legs - 1` waypoints evenly spaced by arc length along the polyline `points`, its ends
-/// excluded: the free control points of a degree-1 family with `legs` legs.
-pub fn resample(points: &[[f64; 2]], legs: usize) -> Vec<f64> {
+/// `legs - 1` waypoints evenly spaced by arc length along the polyline `points` (`D` = 2,
+/// or 3 for `[x, y, z]` with the depth in the plane's unit, as the baseline's refinement
+/// takes it), its ends excluded: the free control points of a degree-1 family with `legs`
+/// legs.
+pub fn resample<const D: usize>(points: &[[f64; D]], legs: usize) -> Vec<f64> {
     let cum = arc_lengths(points);
     let total = cum.last().copied().unwrap_or(0.0);
     (1..legs)
@@ -15,90 +17,60 @@ pub fn resample(points: &[[f64; 2]], legs: usize) -> Vec<f64> {
         .collect()
 }
 
-fn arc_lengths(points: &[[f64; 2]]) -> Vec<f64> {
+/// A leg's length: `hypot` in the plane (as the evaluator measures it), the root of the
+/// squares' sum in 3-D.
+fn leg_length<const D: usize>(a: &[f64; D], b: &[f64; D]) -> f64 {
+    if D == 2 {
+        (b[0] - a[0]).hypot(b[1] - a[1])
+    } else {
+        let d: f64 = (0..D).map(|c| (b[c] - a[c]).powi(2)).sum();
+        d.sqrt()
+    }
+}
+
+fn arc_lengths<const D: usize>(points: &[[f64; D]]) -> Vec<f64> {
     let mut cum = vec![0.0];
     for w in points.windows(2) {
-        let l = (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]);
+        let l = leg_length(&w[0], &w[1]);
         cum.push(cum[cum.len() - 1] + l);
     }
     cum
 }
 
-fn at_length(points: &[[f64; 2]], cum: &[f64], s: f64) -> [f64; 2] {
+fn at_length<const D: usize>(points: &[[f64; D]], cum: &[f64], s: f64) -> [f64; D] {
     let i = cum.partition_point(|&c| c <= s).clamp(1, points.len() - 1);
     let l = cum[i] - cum[i - 1];
     let f = if l > 0.0 { (s - cum[i - 1]) / l } else { 0.0 };
     let (a, b) = (points[i - 1], points[i]);
-    [a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1])]
+    std::array::from_fn(|c| a[c] + f * (b[c] - a[c]))
 }
 
-/// The waypoints of a polyline with twice the legs and the same shape (a midpoint inserted
-/// in every leg).
-pub fn subdivide(start: [f64; 2], waypoints: &[f64], goal: [f64; 2]) -> Vec<f64> {
+/// The waypoints (`D` coordinates each) of a polyline with twice the legs and the same
+/// shape (a midpoint inserted in every leg).
+pub fn subdivide<const D: usize>(start: [f64; D], waypoints: &[f64], goal: [f64; D]) -> Vec<f64> {
     let mut pts = vec![start];
-    pts.extend(waypoints.chunks(2).map(|p| [p[0], p[1]]));
+    pts.extend(
+        waypoints
+            .chunks(D)
+            .map(|p| std::array::from_fn::<f64, D, _>(|c| p[c])),
+    );
     pts.push(goal);
     let mut out = Vec::new();
     for (i, w) in pts.windows(2).enumerate() {
         if i > 0 {
             out.extend_from_slice(&w[0]);
         }
-        out.extend_from_slice(&[(w[0][0] + w[1][0]) / 2.0, (w[0][1] + w[1][1]) / 2.0]);
-    }
-    out
-}
-
-/// [`resample`] for a 3-D polyline of `[x, y, z]` points, all three in one unit (the
-/// baseline's refinement takes depths in cells): arc length in 3-D.
-pub fn resample_3d(points: &[[f64; 3]], legs: usize) -> Vec<f64> {
-    let mut cum = vec![0.0];
-    for w in points.windows(2) {
-        let d: f64 = (0..3).map(|c| (w[1][c] - w[0][c]).powi(2)).sum();
-        cum.push(cum[cum.len() - 1] + d.sqrt());
-    }
-    let total = cum.last().copied().unwrap_or(0.0);
-    (1..legs)
-        .flat_map(|j| {
-            let s = total * j as f64 / legs as f64;
-            let i = cum.partition_point(|&c| c <= s).clamp(1, points.len() - 1);
-            let l = cum[i] - cum[i - 1];
-            let f = if l > 0.0 { (s - cum[i - 1]) / l } else { 0.0 };
-            let (a, b) = (points[i - 1], points[i]);
-            [0, 1, 2].map(|c| a[c] + f * (b[c] - a[c]))
-        })
-        .collect()
-}
-
-/// [`subdivide`] for 3-D waypoints `[x, y, z, ...]`.
-pub fn subdivide_3d(start: [f64; 3], waypoints: &[f64], goal: [f64; 3]) -> Vec<f64> {
-    let mut pts = vec![start];
-    pts.extend(waypoints.chunks(3).map(|p| [p[0], p[1], p[2]]));
-    pts.push(goal);
-    let mut out = Vec::new();
-    for (i, w) in pts.windows(2).enumerate() {
-        if i > 0 {
-            out.extend_from_slice(&w[0]);
-        }
-        out.extend([0, 1, 2].map(|c| (w[0][c] + w[1][c]) / 2.0));
+        out.extend((0..D).map(|c| (w[0][c] + w[1][c]) / 2.0));
     }
     out
 }
 
 /// The least-squares fit of a spline family's `m` free control points to a polyline: the
 /// family's sample points `u_i` matched to the polyline's points at arc-length fraction
-/// `u_i` (S and D are fixed).
-pub fn fit_spline(ctx: &Context, polyline: &[[f64; 2]]) -> Vec<f64> {
-    fit(ctx, polyline, None)
-}
-
-/// [`fit_spline`] for a 3-D polyline (`depths`, m, one per point, MODEL.md §19): the depths
-/// at the same horizontal arc-length fractions, fitted with S's and D's depths fixed;
-/// control points `[x, y, z]`.
-pub fn fit_spline_3d(ctx: &Context, polyline: &[[f64; 2]], depths: &[f64]) -> Vec<f64> {
-    fit(ctx, polyline, Some(depths))
-}
-
-fn fit(ctx: &Context, polyline: &[[f64; 2]], depths: Option<&[f64]>) -> Vec<f64> {
+/// `u_i` (S and D are fixed). With `depths` (m, one per point, MODEL.md §19) the depths at
+/// the same horizontal arc-length fractions are fitted too, S's and D's depths fixed, and
+/// the control points are `[x, y, z]`.
+pub fn fit_spline(ctx: &Context, polyline: &[[f64; 2]], depths: Option<&[f64]>) -> Vec<f64> {
     let table = &ctx.table;
     let (m, k) = (ctx.m, table.degree + 1);
     let n = table.samples();
@@ -185,9 +157,9 @@ mod tests {
     #[test]
     fn resample_and_subdivide_keep_the_shape_in_3d() {
         let pts = [[0.0, 0.0, 0.0], [4.0, 0.0, 0.0], [4.0, 0.0, 4.0]];
-        let w = resample_3d(&pts, 4);
+        let w = resample(&pts, 4);
         assert_eq!(w, vec![2.0, 0.0, 0.0, 4.0, 0.0, 0.0, 4.0, 0.0, 2.0]);
-        let w = subdivide_3d([0.0; 3], &[4.0, 0.0, 0.0], [4.0, 0.0, 4.0]);
+        let w = subdivide([0.0; 3], &[4.0, 0.0, 0.0], [4.0, 0.0, 4.0]);
         assert_eq!(w, vec![2.0, 0.0, 0.0, 4.0, 0.0, 0.0, 4.0, 0.0, 2.0]);
     }
 
@@ -196,7 +168,7 @@ mod tests {
         // A straight S -> D line is in every family: the fit must return points on it.
         let s = crate::testkit::open_scenario(12);
         let ctx = Context::new(&s);
-        let fit = fit_spline(&ctx, &[s.start, s.goal]);
+        let fit = fit_spline(&ctx, &[s.start, s.goal], None);
         let (dx, dy) = (s.goal[0] - s.start[0], s.goal[1] - s.start[1]);
         let mut along = Vec::new();
         for p in fit.chunks(2) {
@@ -217,7 +189,7 @@ mod tests {
         let mut s = crate::testkit::open_scenario(12);
         s.path.knots = 2;
         let ctx = Context::new(&s);
-        let fit = fit_spline(&ctx, &[s.start, [30.0, 10.0], s.goal]);
+        let fit = fit_spline(&ctx, &[s.start, [30.0, 10.0], s.goal], None);
         assert_eq!(fit.len(), 24);
         assert!(fit.iter().all(|x| x.is_finite()), "{fit:?}");
     }

@@ -355,7 +355,7 @@ fn refine_levels(
             }
             Some((s, g)) => {
                 while waypoints.len() / 3 + 1 < legs {
-                    *waypoints = fit::subdivide_3d(s, waypoints, g);
+                    *waypoints = fit::subdivide(s, waypoints, g);
                 }
             }
         }
@@ -432,7 +432,7 @@ fn waypoints_along(
             let pts: Vec<[f64; 3]> = (points.iter().zip(z))
                 .map(|(q, &z)| [q[0], q[1], z / unit])
                 .collect();
-            fit::resample_3d(&pts, legs)
+            fit::resample(&pts, legs)
         }
     }
 }
@@ -474,10 +474,7 @@ fn spline_fit(
     refined: &TimedPath,
 ) -> TimedPath {
     let poly = &refined.trace.points;
-    let mut fit = match &refined.trace.depths_m {
-        None => fit::fit_spline(reference, poly),
-        Some(z) => fit::fit_spline_3d(reference, poly, z),
-    };
+    let mut fit = fit::fit_spline(reference, poly, refined.trace.depths_m.as_deref());
     scale_depths(&mut fit, scenario, true);
     let obj = Objective::new(reference);
     let fit_stages = [0.1, 0.02, 2.0 * MARGIN_CELLS].map(|band| Stage { band, hard: true });
