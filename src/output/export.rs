@@ -85,29 +85,24 @@ struct RefinedView {
     path: Vec<PathPointRecord>,
 }
 
-/// Distance from `p` to the segment `a b` in 3-D.
-fn to_segment_3d(p: [f64; 3], a: [f64; 3], b: [f64; 3]) -> f64 {
-    let d = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-    let l2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+/// Distance from `p` to the segment `a b`, in the plane (`D` = 2, the last step `hypot`) or
+/// in 3-D.
+fn to_segment<const D: usize>(p: [f64; D], a: [f64; D], b: [f64; D]) -> f64 {
+    let d: [f64; D] = std::array::from_fn(|k| b[k] - a[k]);
+    let dot = |u: &[f64; D], v: &[f64; D]| (1..D).fold(u[0] * v[0], |s, k| s + u[k] * v[k]);
+    let l2 = dot(&d, &d);
+    let ap: [f64; D] = std::array::from_fn(|k| p[k] - a[k]);
     let f = if l2 > 0.0 {
-        (((p[0] - a[0]) * d[0] + (p[1] - a[1]) * d[1] + (p[2] - a[2]) * d[2]) / l2).clamp(0.0, 1.0)
+        (dot(&ap, &d) / l2).clamp(0.0, 1.0)
     } else {
         0.0
     };
-    let e = [0, 1, 2].map(|k| a[k] + f * d[k] - p[k]);
-    (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt()
-}
-
-/// Distance from `p` to the segment `a b`.
-fn to_segment(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
-    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-    let l2 = dx * dx + dy * dy;
-    let f = if l2 > 0.0 {
-        (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / l2).clamp(0.0, 1.0)
+    let e: [f64; D] = std::array::from_fn(|k| a[k] + f * d[k] - p[k]);
+    if D == 2 {
+        e[0].hypot(e[1])
     } else {
-        0.0
-    };
-    (a[0] + f * dx - p[0]).hypot(a[1] + f * dy - p[1])
+        dot(&e, &e).sqrt()
+    }
 }
 
 impl Waypoints {
@@ -226,7 +221,7 @@ impl Waypoints {
             None => to_segment(self.points_m[i], self.points_m[a], self.points_m[b]),
             Some(z) => {
                 let p = |k: usize| [self.points_m[k][0], self.points_m[k][1], z[k]];
-                to_segment_3d(p(i), p(a), p(b))
+                to_segment(p(i), p(a), p(b))
             }
         };
         let mut stack = vec![(0, n - 1)];
