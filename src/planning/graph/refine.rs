@@ -169,49 +169,46 @@ impl<'a> Objective<'a> {
     }
 
     /// The objective of one path (control points in cells): travel time in seconds plus the
-    /// stage's penalty, `+inf` where it is infeasible.
+    /// stage's penalty, `+inf` where it is infeasible. A 3-D path (MODEL.md §19) has its
+    /// depths in depth units, clamped to the domain's (the spline's points are convex
+    /// combinations of its control points, so they stay in it: paths run along the surface
+    /// and the floor, and a penalty there would break the differences), and its pitch limit
+    /// is a wall with a band before it ([`Objective::add_pitch_penalty`]); land and a
+    /// current too strong are walls.
     pub fn value(&self, stage: Stage, x: &[f64], s: &mut Scratch) -> f64 {
         let ctx = self.ctx;
-        if ctx.depth.is_some() {
-            return self.value_3d(stage, x, s);
-        }
-        sample_path(ctx, x, s);
-        let Some(t) = time_path(ctx, s) else {
+        let three_d = ctx.depth.is_some();
+        let time = if three_d {
+            depth::sample_path_scaled(ctx, x, self.z_unit, true, s);
+            // Too steep is the pitch band's to say below, penalised in a soft stage.
+            depth::time_path(ctx, s).map(|(t, _)| t)
+        } else {
+            sample_path(ctx, x, s);
+            time_path(ctx, s)
+        };
+        let Some(t) = time else {
             return f64::INFINITY;
         };
         let mut pen = 0.0;
         for i in 0..s.xs.len() {
-            pen += self.point_penalty(stage, [s.xs[i], s.ys[i]], 0.0, s.tau[i], Discs::All);
+            let z = if three_d { s.zs[i] } else { 0.0 };
+            pen += self.point_penalty(stage, [s.xs[i], s.ys[i]], z, s.tau[i], Discs::All);
             if pen == f64::INFINITY {
                 return pen;
             }
+        }
+        if three_d && !self.add_pitch_penalty(stage, s, &mut pen) {
+            return f64::INFINITY;
         }
         t + WEIGHT * pen
     }
 
-    /// [`Objective::value`] of a 3-D path (MODEL.md §19), its depths in depth units and
-    /// clamped to the domain's (the spline's points are convex combinations of its control
-    /// points, so they stay in it: paths run along the surface and the floor, and a
-    /// penalty there would break the differences). The pitch limit is a wall with a band
-    /// before it, as an obstacle's edge; land and a current too strong are walls.
-    fn value_3d(&self, stage: Stage, x: &[f64], s: &mut Scratch) -> f64 {
+    /// Adds to `pen`, segment by segment, a 3-D path's pitch penalty: the pitch's distance
+    /// from the limit as a fraction of it (1 level, 0 at the limit), free of units, as a
+    /// segment's length is not; its band at most a twentieth, since the paths that gain by
+    /// diving dive at the limit. False where a hard stage meets the wall.
+    fn add_pitch_penalty(&self, stage: Stage, s: &Scratch, pen: &mut f64) -> bool {
         let ctx = self.ctx;
-        depth::sample_path_scaled(ctx, x, self.z_unit, true, s);
-        // Too steep is the pitch band's to say below, penalised in a soft stage.
-        let Some((t, _)) = depth::time_path(ctx, s) else {
-            return f64::INFINITY;
-        };
-        let mut pen = 0.0;
-        for i in 0..s.xs.len() {
-            let p = [s.xs[i], s.ys[i]];
-            pen += self.point_penalty(stage, p, s.zs[i], s.tau[i], Discs::All);
-            if pen == f64::INFINITY {
-                return pen;
-            }
-        }
-        // The pitch's distance from the limit as a fraction of it (1 level, 0 at the limit):
-        // free of units, as a segment's length is not; its band at most a twentieth, since
-        // the paths that gain by diving dive at the limit.
         let (cell, tan) = (
             ctx.domain.cell_size_m,
             ctx.depth.map_or(1.0, |d| d.tan_pitch()),
@@ -229,12 +226,12 @@ impl<'a> Objective<'a> {
             };
             if gap < band {
                 if stage.hard && gap < MARGIN_CELLS {
-                    return f64::INFINITY;
+                    return false;
                 }
-                pen += (band - gap) * (band - gap);
+                *pen += (band - gap) * (band - gap);
             }
         }
-        t + WEIGHT * pen
+        true
     }
 
     /// The objective of each path in `xs` (paths after one another), in parallel.
