@@ -579,7 +579,8 @@ pub fn confirm_path(
     )?;
     let started = Instant::now();
     let levels = settings.levels(scenario);
-    let legs = *levels.last().expect("a level");
+    // The ladder ends at the settings' legs.
+    let legs = settings.legs(scenario);
     let (ctx, knots, _) = polyline_family(scenario, legs);
     let tracked = timed(&ctx, fit::resample(points, legs));
     // From the widest band: a path tracked along an obstacle's edge may graze it.
