@@ -173,8 +173,8 @@ impl<'a> Objective<'a> {
     /// depths in depth units, clamped to the domain's (the spline's points are convex
     /// combinations of its control points, so they stay in it: paths run along the surface
     /// and the floor, and a penalty there would break the differences), and its pitch limit
-    /// is a wall with a band before it ([`Objective::add_pitch_penalty`]); land and a
-    /// current too strong are walls.
+    /// is a wall with a band before it (`add_pitch_penalty`); land and a current too strong
+    /// are walls.
     pub fn value(&self, stage: Stage, x: &[f64], s: &mut Scratch) -> f64 {
         let ctx = self.ctx;
         let three_d = ctx.depth.is_some();
