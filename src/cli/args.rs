@@ -259,6 +259,34 @@ pub enum InitArg {
     Baseline,
 }
 
+/// What a plan or a study measures its gaps against and starts from: the same flags, with
+/// the same meaning, in `plan` (and `mission`'s plans), `compare` and `montecarlo`.
+#[derive(Args, Debug, Clone)]
+pub struct ReferenceArgs {
+    /// Skip every reference: no graph baseline (no seeds from it: the `auto` preset then
+    /// starts from random populations; a study gets no GRAPH row or baseline columns), no
+    /// level set, no gap. `--no-gap` is accepted too.
+    #[arg(long, visible_alias = "no-gap", help_heading = "Graph baseline")]
+    pub no_baseline: bool,
+    #[command(flatten)]
+    pub graph: GraphArgs,
+    /// What the gaps are measured against: `graph`, the graph baseline's refined path (its
+    /// spline fit seeds a plan's search); `levelset`, the level set's least time `T*` with
+    /// its error estimate (MODEL.md §18), its confirmed path seeding beside the baseline's
+    /// and, in a study, a gap column to it beside the baseline's; `auto`, the level set on
+    /// a time-varying 2-D scenario (a plan's in the baseline's place) and the graph
+    /// baseline elsewhere; `none`, no gap.
+    #[arg(
+        long,
+        value_enum,
+        default_value = "auto",
+        help_heading = "Backend and output"
+    )]
+    pub reference: ReferenceArg,
+    #[command(flatten)]
+    pub levelset: LevelSetArgs,
+}
+
 /// What `plan` measures its gap against.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ReferenceArg {

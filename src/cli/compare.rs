@@ -10,7 +10,7 @@ use asdplan::model::scenario::ScenarioId;
 use asdplan::output;
 use asdplan::planning::opt::Algorithm;
 
-use super::args::{GraphArgs, LevelSetArgs, ReferenceArg, RunArgs, SchemeArg};
+use super::args::{ReferenceArg, ReferenceArgs, RunArgs, SchemeArg};
 use super::settings::{check_schemes, load};
 use super::{baseline_or_warn, emit, levelset_or_warn, make_evaluator};
 
@@ -20,27 +20,21 @@ pub struct CompareArgs {
     pub scenario: PathBuf,
     #[command(flatten)]
     pub run: RunArgs,
-    /// Skip the graph baseline and the gap column.
-    #[arg(long)]
-    pub no_baseline: bool,
     /// Print compare.json instead of the table.
     #[arg(long)]
     pub json: bool,
     #[command(flatten)]
-    pub graph: GraphArgs,
-    /// What the gap column measures against: the graph baseline's refined path, or the
-    /// level set's least time `T*` (MODEL.md §18; the graph baseline is then one more row
-    /// with its own gap to `T*`); `auto`: the level set on a time-varying 2-D scenario,
-    /// the graph elsewhere; `none`: no gap column.
-    #[arg(long, value_enum, default_value = "graph")]
-    pub reference: ReferenceArg,
-    #[command(flatten)]
-    pub levelset: LevelSetArgs,
+    pub refs: ReferenceArgs,
 }
 
 pub fn run(a: CompareArgs) -> Result<()> {
     let scenario = load(&a.scenario)?;
-    let reference = a.reference.resolved(&scenario);
+    // --no-baseline skips every reference, the level set too (as in `plan`).
+    let reference = if a.refs.no_baseline {
+        ReferenceArg::None
+    } else {
+        a.refs.reference.resolved(&scenario)
+    };
     // Every setting is checked before anything is written.
     let algorithms = a.run.algorithms(&Algorithm::paper_names(), false)?;
     let base = a
@@ -51,14 +45,14 @@ pub fn run(a: CompareArgs) -> Result<()> {
         .map(|&s| a.run.planner.scheme(s))
         .collect();
     check_schemes(&scenario, &a.scenario, &schemes)?;
-    if a.levelset.given() && reference != ReferenceArg::Levelset {
+    if a.refs.levelset.given() && reference != ReferenceArg::Levelset {
         anyhow::bail!(
             "--resolution and --max-time are the level set's: give them with --reference levelset"
         );
     }
-    let wanted = !a.no_baseline && reference != ReferenceArg::None;
-    let graph = a.graph.for_study(&scenario, wanted)?;
-    let levelset_settings = a.levelset.settings(a.run.backend());
+    let wanted = reference != ReferenceArg::None;
+    let graph = a.refs.graph.for_study(&scenario, wanted)?;
+    let levelset_settings = a.refs.levelset.settings(a.run.backend());
     if reference == ReferenceArg::Levelset {
         levelset_settings
             .validate(&scenario)

@@ -18,7 +18,7 @@ use asdplan::studies::montecarlo::{
     Shard, Study, StudySpec, SummaryRow, read_baseline, read_levelset,
 };
 
-use super::args::{GraphArgs, LevelSetArgs, ReferenceArg, RunArgs, SchemeArg, algorithm_names};
+use super::args::{ReferenceArg, ReferenceArgs, RunArgs, SchemeArg, algorithm_names};
 use super::settings::{check_schemes, load};
 use super::{baseline_or_warn, emit, levelset_or_warn, make_evaluator, progress};
 
@@ -46,19 +46,8 @@ pub struct MonteCarloArgs {
     /// Continue a study in --out, skipping the runs already in runs.jsonl.
     #[arg(long)]
     pub resume: bool,
-    /// Skip the graph baseline (baseline.json) and its gap columns.
-    #[arg(long)]
-    pub no_baseline: bool,
     #[command(flatten)]
-    pub graph: GraphArgs,
-    /// What the gaps are measured against: the graph baseline's refined path
-    /// (baseline.json), or the level set's least time `T*` as well (MODEL.md §18, solved
-    /// once: levelset.json, and a gap column to it); `auto`: the level set as well on a
-    /// time-varying 2-D scenario, the graph alone elsewhere; `none`: no gap columns.
-    #[arg(long, value_enum, default_value = "graph")]
-    pub reference: ReferenceArg,
-    #[command(flatten)]
-    pub levelset: LevelSetArgs,
+    pub refs: ReferenceArgs,
 }
 
 #[derive(Args, Debug)]
@@ -74,19 +63,24 @@ pub struct MergeArgs {
 pub fn run(a: MonteCarloArgs) -> Result<()> {
     let command_started = std::time::Instant::now();
     let scenario = load(&a.scenario)?;
-    let reference = a.reference.resolved(&scenario);
+    // --no-baseline skips every reference, the level set too (as in `plan`).
+    let reference = if a.refs.no_baseline {
+        ReferenceArg::None
+    } else {
+        a.refs.reference.resolved(&scenario)
+    };
     // Every setting is checked before anything is written.
     let study = study_of(&a, &scenario)?;
-    if a.levelset.given() && reference != ReferenceArg::Levelset {
+    if a.refs.levelset.given() && reference != ReferenceArg::Levelset {
         bail!(
             "--resolution and --max-time are the level set's: give them with --reference levelset"
         );
     }
-    let wanted = !a.no_baseline && reference != ReferenceArg::None;
-    let graph = a.graph.for_study(&scenario, wanted)?;
+    let wanted = reference != ReferenceArg::None;
+    let graph = a.refs.graph.for_study(&scenario, wanted)?;
     let levelset = (reference == ReferenceArg::Levelset)
         .then(|| {
-            let s = a.levelset.settings(a.run.backend());
+            let s = a.refs.levelset.settings(a.run.backend());
             s.validate(&scenario).map(|()| s)
         })
         .transpose()

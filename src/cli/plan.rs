@@ -20,7 +20,7 @@ use asdplan::planning::{
 };
 
 use super::args::{
-    GraphArgs, InitArg, LevelSetArgs, Preset, ReferenceArg, RunArgs, SchemeArg, SearchArgs,
+    InitArg, Preset, ReferenceArg, ReferenceArgs, RunArgs, SchemeArg, SearchArgs,
     plan_algorithm_names,
 };
 use super::settings::on_needed_frames;
@@ -48,11 +48,6 @@ pub struct PlanArgs {
     /// mission.json).
     #[arg(long, help_heading = "Backend and output")]
     pub json: bool,
-    /// Skip the graph baseline: no gap, and no baseline seeds (the `auto` preset then
-    /// starts from random populations). The same flag as `compare`'s and `montecarlo`'s;
-    /// `--no-gap` is accepted too.
-    #[arg(long, visible_alias = "no-gap", help_heading = "Graph baseline")]
-    pub no_baseline: bool,
     /// Room kept around every obstacle's disc while searching, metres (default: 1e-3 cells,
     /// MODEL.md §12's near-boundary band). The answer is judged by the f64 CPU evaluator on
     /// the discs as they are, so it stays clear whichever backend searched; a mission's
@@ -60,20 +55,7 @@ pub struct PlanArgs {
     #[arg(long, value_name = "METRES", help_heading = "Search")]
     pub clearance: Option<f64>,
     #[command(flatten)]
-    pub graph: GraphArgs,
-    /// What the gap is measured against and the search starts from: the graph baseline's
-    /// refined path; the level set's least time `T*` with its error estimate (MODEL.md §18),
-    /// its confirmed path seeding beside the baseline's; `auto`, the level set in place of
-    /// the baseline on a time-varying 2-D scenario and the baseline elsewhere; or no gap.
-    #[arg(
-        long,
-        value_enum,
-        default_value = "auto",
-        help_heading = "Backend and output"
-    )]
-    pub reference: ReferenceArg,
-    #[command(flatten)]
-    pub levelset: LevelSetArgs,
+    pub refs: ReferenceArgs,
 }
 
 impl PlanArgs {
@@ -82,7 +64,7 @@ impl PlanArgs {
     /// choice of optimizer does not hide.
     pub(super) fn options(&self, scenario: &Scenario) -> Result<PlanOptions> {
         let sa = &self.search;
-        if self.no_baseline && sa.init == Some(InitArg::Baseline) {
+        if self.refs.no_baseline && sa.init == Some(InitArg::Baseline) {
             bail!("--init baseline: needs the graph baseline, which --no-baseline skips");
         }
         self.run.algorithms(&Algorithm::builtin_names(), false)?;
@@ -117,18 +99,18 @@ impl PlanArgs {
                 }),
             },
             clearance_m: self.clearance,
-            baseline: if self.no_baseline {
+            baseline: if self.refs.no_baseline {
                 None
             } else {
-                Some(self.graph.checked(scenario)?)
+                Some(self.refs.graph.checked(scenario)?)
             },
-            reference: match self.reference {
+            reference: match self.refs.reference {
                 ReferenceArg::Auto => ReferenceKind::Auto,
                 ReferenceArg::Graph => ReferenceKind::Graph,
                 ReferenceArg::Levelset => ReferenceKind::LevelSet,
                 ReferenceArg::None => ReferenceKind::None,
             },
-            levelset: self.levelset.settings(self.run.backend()),
+            levelset: self.refs.levelset.settings(self.run.backend()),
             backend: self.run.backend(),
             warm_starts: Vec::new(),
         })
@@ -205,14 +187,14 @@ pub fn run(a: PlanArgs) -> Result<()> {
     if a.algo.as_deref() == Some("levelset") {
         return levelset_plan(&a, started);
     }
-    if a.levelset.given() && matches!(a.reference, ReferenceArg::Graph | ReferenceArg::None) {
+    if a.refs.levelset.given() && matches!(a.refs.reference, ReferenceArg::Graph | ReferenceArg::None) {
         bail!(
             "--resolution and --max-time are the level set's: give them with --algo levelset or \
              --reference levelset (or auto, where the scenario is time-varying)"
         );
     }
     let (scenario, (file, ev)) = on_needed_frames(&a.scenario, |scenario| {
-        if a.levelset.given() && a.reference.resolved(scenario) != ReferenceArg::Levelset {
+        if a.refs.levelset.given() && a.refs.reference.resolved(scenario) != ReferenceArg::Levelset {
             bail!(
                 "--resolution and --max-time are the level set's: give them with --algo \
                  levelset or --reference levelset (auto takes the graph baseline on this \
@@ -221,7 +203,7 @@ pub fn run(a: PlanArgs) -> Result<()> {
         }
         let options = a.options(scenario)?;
         // The reference's settings are checked before the plan runs, not after.
-        if a.reference == ReferenceArg::Levelset {
+        if a.refs.reference == ReferenceArg::Levelset {
             (options.levelset.validate(scenario)).map_err(|e| anyhow!("--{e}"))?;
         }
         let mut ev = make_evaluator(a.run.backend(), scenario)?;
@@ -430,7 +412,7 @@ const LEVELSET_2D_ONLY: &str = "--algo levelset: 2-D only for now, and the scena
 fn graph_plan(a: &PlanArgs) -> Result<()> {
     warn_ignored(a, "--algo graph is the deterministic baseline");
     let (scenario, b) = on_needed_frames(&a.scenario, |scenario| {
-        let settings = a.graph.checked(scenario)?;
+        let settings = a.refs.graph.checked(scenario)?;
         let mut spinner = Progress::new(a.run.quiet || a.json);
         spinner.stage("graph baseline (lattice search, refinement, spline fit)");
         let b = asdplan::planning::graph::baseline(scenario, &settings);
@@ -557,7 +539,7 @@ fn confirmed_text(file: &report::LevelSetResultFile) -> String {
 /// `plan --algo levelset`: `T*` with its error estimate and the optimal path (MODEL.md §18).
 fn levelset_plan(a: &PlanArgs, started: Instant) -> Result<()> {
     warn_ignored(a, "--algo levelset solves for the least time itself");
-    let settings = a.levelset.settings(a.run.backend());
+    let settings = a.refs.levelset.settings(a.run.backend());
     // Every frame: a front is not bound by the planners' bound on the arrival.
     let scenario = Scenario::load(&a.scenario)?;
     if scenario.depth.is_some() {
