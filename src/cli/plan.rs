@@ -187,14 +187,17 @@ pub fn run(a: PlanArgs) -> Result<()> {
     if a.algo.as_deref() == Some("levelset") {
         return levelset_plan(&a, started);
     }
-    if a.refs.levelset.given() && matches!(a.refs.reference, ReferenceArg::Graph | ReferenceArg::None) {
+    if a.refs.levelset.given()
+        && matches!(a.refs.reference, ReferenceArg::Graph | ReferenceArg::None)
+    {
         bail!(
             "--resolution and --max-time are the level set's: give them with --algo levelset or \
              --reference levelset (or auto, where the scenario is time-varying)"
         );
     }
     let (scenario, (file, ev)) = on_needed_frames(&a.scenario, |scenario| {
-        if a.refs.levelset.given() && a.refs.reference.resolved(scenario) != ReferenceArg::Levelset {
+        if a.refs.levelset.given() && a.refs.reference.resolved(scenario) != ReferenceArg::Levelset
+        {
             bail!(
                 "--resolution and --max-time are the level set's: give them with --algo \
                  levelset or --reference levelset (auto takes the graph baseline on this \
