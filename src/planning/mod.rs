@@ -359,8 +359,17 @@ pub(crate) fn plan_detailed(
         search.seeds.extend(options.warm_starts.iter().cloned());
     }
     let run = run_choice(scenario, &choice, ev, observer)?;
-    let (run, confirmation) = confirm(scenario, &choice, run, ev.describe(), options)?;
-    let trace = CpuEvaluator::new(scenario).trace(&run.best_points);
+    // One f64 reference for the answer: it confirms the candidates and traces the best.
+    let mut reference = CpuEvaluator::new(scenario);
+    let (run, confirmation) = confirm(
+        scenario,
+        &mut reference,
+        &choice,
+        run,
+        ev.describe(),
+        options,
+    )?;
+    let trace = reference.trace(&run.best_points);
     let mut result = PlanResult::new(
         &choice.scenario,
         ScenarioId::of(scenario),
@@ -579,13 +588,14 @@ fn levelset_reference(
 
 /// The answer is the f64 reference's, whatever evaluator searched: MODEL.md §12 lets the
 /// GPU's f32 decide a path on an obstacle's edge either way, but not the path a user flies.
-/// The run's ranked candidates are re-timed by the CPU evaluator on `scenario` (the discs as
-/// they are, no clearance) and the first it finds feasible, in the search's order, is the
-/// answer with the CPU's evaluation; when it finds none, the search's best with the CPU's
-/// verdict. On the CPU the search's best always stands: its clearance only made the search
-/// stricter, and its time does not depend on the discs.
+/// The run's ranked candidates are re-timed by `reference`, the CPU evaluator of `scenario`
+/// (the discs as they are, no clearance), and the first it finds feasible, in the search's
+/// order, is the answer with the CPU's evaluation; when it finds none, the search's best
+/// with the CPU's verdict. On the CPU the search's best always stands: its clearance only
+/// made the search stricter, and its time does not depend on the discs.
 fn confirm(
     scenario: &Scenario,
+    reference: &mut CpuEvaluator,
     choice: &Choice,
     mut run: RunResult,
     searched_on: String,
@@ -607,7 +617,7 @@ fn confirm(
         points.copy_from_slice(&run.best_points);
     }
     let mut evals = vec![Evaluation::UNEVALUATED; k];
-    CpuEvaluator::new(scenario)
+    reference
         .evaluate(&points, &mut evals)
         .map_err(PlannerError::Confirm)?;
     let chosen = evals.iter().position(|e| e.feasible()).unwrap_or(0);
