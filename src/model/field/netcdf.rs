@@ -66,7 +66,7 @@ pub struct ArrivalBound {
 /// Which frames of a series to keep, reading them one by one with `read` (which returns the
 /// frame's fastest node, m/s): from the last at or before the start (`times_s` are relative
 /// to it; earlier frames are never used) through the first past `bound`, or to the last.
-pub(super) fn frame_span(
+pub(crate) fn frame_span(
     times_s: &[f64],
     bound: Option<ArrivalBound>,
     mut read: impl FnMut(usize) -> Result<f64, GridError>,
@@ -91,7 +91,7 @@ pub(crate) fn hex(bytes: &[u8]) -> String {
 }
 
 /// The fastest node of `u`, `v` (m/s), land (NaN) left out.
-pub(super) fn peak_speed(u: &[f64], v: &[f64]) -> f64 {
+pub(crate) fn peak_speed(u: &[f64], v: &[f64]) -> f64 {
     u.iter()
         .zip(v)
         .filter(|(a, b)| !a.is_nan() && !b.is_nan())

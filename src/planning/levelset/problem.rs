@@ -291,28 +291,24 @@ impl Problem {
 }
 
 /// How many of `g`'s frames a plan on `scenario` reads when it reads to the bound on the
-/// arrival (`netcdf::frame_span`'s rule: up to the first frame past `L / (V - c)`, `c` the
-/// fastest node of the frames so far plus the vortices' and background's bound).
+/// arrival: the reader's own rule (`netcdf::frame_span`: up to the first frame past
+/// `L / (V - c)`, `c` the fastest node of the frames so far plus the vortices' and
+/// background's bound), on the frames held.
 fn frames_to_arrival_bound(scenario: &Scenario, g: &crate::model::field::grid::Grid) -> usize {
-    let length = crate::model::reach::arrival_bound_m(
-        scenario.path.control_points,
-        scenario.domain.diagonal_m(),
-    );
-    let speed = scenario.speed_mps - scenario.current.speed_bound_mps();
+    use crate::model::field::netcdf::{ArrivalBound, frame_span, peak_speed};
+    let bound = ArrivalBound {
+        length_m: crate::model::reach::arrival_bound_m(
+            scenario.path.control_points,
+            scenario.domain.diagonal_m(),
+        ),
+        speed_mps: scenario.speed_mps - scenario.current.speed_bound_mps(),
+    };
     let per = g.u.len() / g.frames().max(1);
-    let mut peak: f64 = 0.0;
-    for (k, &t) in g.times_s.iter().enumerate() {
-        let frame = k * per..(k + 1) * per;
-        let fastest = (g.u[frame.clone()].iter().zip(&g.v[frame]))
-            .filter(|(a, b)| !a.is_nan() && !b.is_nan())
-            .map(|(a, b)| a.hypot(*b))
-            .fold(0.0, f64::max);
-        peak = peak.max(fastest);
-        if peak < speed && t >= length / (speed - peak) {
-            return k + 1;
-        }
-    }
-    g.frames()
+    let frame = |k: usize| k * per..(k + 1) * per;
+    frame_span(&g.times_s, Some(bound), |k| {
+        Ok(peak_speed(&g.u[frame(k)], &g.v[frame(k)]))
+    })
+    .map_or(g.frames(), |span| span.end)
 }
 
 /// The Euclidean distance (cells) from every node to the nearest node where `mask == to`
