@@ -63,30 +63,21 @@ def double_gyre(x, y, t, speed=1.0, eps=0.25, period_s=86400.0):
     return u, v
 
 
-def write_double_gyre():
-    lon0, lat0, cell_m = -70.0, 38.0, 1000.0
-    kx, ky = cells_per_degree(lat0, cell_m)
-    step = 1.0 / 25.0
-    lons = np.round(np.arange(-70.04, -70.0 + 200.0 / kx + 2 * step, step), 6)
-    lats = np.round(np.arange(37.96, 38.0 + 100.0 / ky + 2 * step, step), 6)
-    times_h = np.arange(0, 49, 3, dtype=np.float64)  # hours since the first frame
-    base_h = (np.datetime64("2026-12-13T00:00") - np.datetime64("1950-01-01T00:00")) / np.timedelta64(1, "h")
-    X, Y = np.meshgrid((lons - lon0) * kx, (lats - lat0) * ky)  # cells
-    xn, yn = X / 100.0, Y / 100.0  # 100 cells per nondimensional unit
-    # An island: land where it is within 8 cells of (120, 55).
-    island = (X - 120.0) ** 2 + (Y - 55.0) ** 2 <= 8.0 ** 2
-    path = os.path.join(ROOT, "scenarios", "double-gyre.nc")
+def write_cmems_layout(path, title, lons, lats, hours_since_1950, velocity, land):
+    """A NetCDF-4 file in the CMEMS layout: time/depth/latitude/longitude, one depth, uo/vo
+    int16 packed by 0.001 m/s with a fill value, zlib; `velocity(k, comp)` (m/s, `[lat,
+    lon]`) at frame k, NaN-free, `land` (`[lat, lon]`, bool) filled."""
     with Dataset(path, "w", format="NETCDF4") as nc:
-        nc.title = "Time-periodic double gyre with an island (asdplan scripts/make_grids.py)"
+        nc.title = title
         nc.Conventions = "CF-1.8"
-        nc.createDimension("time", len(times_h))
+        nc.createDimension("time", len(hours_since_1950))
         nc.createDimension("depth", 1)
         nc.createDimension("latitude", len(lats))
         nc.createDimension("longitude", len(lons))
         t = nc.createVariable("time", "f8", ("time",))
         t.units = "hours since 1950-01-01 00:00:00"
         t.calendar = "gregorian"
-        t[:] = base_h + times_h
+        t[:] = hours_since_1950
         d = nc.createVariable("depth", "f4", ("depth",))
         d.units = "m"
         d[:] = [0.494]
@@ -105,13 +96,30 @@ def write_double_gyre():
             var.scale_factor = 0.001
             var.add_offset = 0.0
             var.set_auto_maskandscale(False)
-            raw = np.empty((len(times_h), 1, len(lats), len(lons)), dtype=np.int16)
-            for k, th in enumerate(times_h):
-                vel = double_gyre(xn, yn, th * 3600.0)[comp]
-                q = np.round(vel / 0.001).astype(np.int16)
-                q[island] = -32767
+            raw = np.empty((len(hours_since_1950), 1, len(lats), len(lons)), dtype=np.int16)
+            for k in range(len(hours_since_1950)):
+                q = np.round(velocity(k, comp) / 0.001).astype(np.int16)
+                q[land] = -32767
                 raw[k, 0] = q
             var[:] = raw
+
+
+def write_double_gyre():
+    lon0, lat0, cell_m = -70.0, 38.0, 1000.0
+    kx, ky = cells_per_degree(lat0, cell_m)
+    step = 1.0 / 25.0
+    lons = np.round(np.arange(-70.04, -70.0 + 200.0 / kx + 2 * step, step), 6)
+    lats = np.round(np.arange(37.96, 38.0 + 100.0 / ky + 2 * step, step), 6)
+    times_h = np.arange(0, 49, 3, dtype=np.float64)  # hours since the first frame
+    base_h = (np.datetime64("2026-12-13T00:00") - np.datetime64("1950-01-01T00:00")) / np.timedelta64(1, "h")
+    X, Y = np.meshgrid((lons - lon0) * kx, (lats - lat0) * ky)  # cells
+    xn, yn = X / 100.0, Y / 100.0  # 100 cells per nondimensional unit
+    # An island: land where it is within 8 cells of (120, 55).
+    island = (X - 120.0) ** 2 + (Y - 55.0) ** 2 <= 8.0 ** 2
+    path = os.path.join(ROOT, "scenarios", "double-gyre.nc")
+    write_cmems_layout(path, "Time-periodic double gyre with an island (asdplan scripts/make_grids.py)",
+                       lons, lats, base_h + times_h,
+                       lambda k, comp: double_gyre(xn, yn, times_h[k] * 3600.0)[comp], island)
     print("wrote", path, os.path.getsize(path), "bytes")
 
 
@@ -162,42 +170,9 @@ def write_eddies():
     folder = os.path.join(ROOT, "tests", "data", "forecasts")
     os.makedirs(folder, exist_ok=True)
     path = os.path.join(folder, "eddies.nc")
-    with Dataset(path, "w", format="NETCDF4") as nc:
-        nc.title = "Drifting eddies across a meandering jet, with a coast and an island (asdplan scripts/make_grids.py)"
-        nc.Conventions = "CF-1.8"
-        nc.createDimension("time", len(hours))
-        nc.createDimension("depth", 1)
-        nc.createDimension("latitude", len(lats))
-        nc.createDimension("longitude", len(lons))
-        t = nc.createVariable("time", "f8", ("time",))
-        t.units = "hours since 1950-01-01 00:00:00"
-        t.calendar = "gregorian"
-        t[:] = base + hours
-        d = nc.createVariable("depth", "f4", ("depth",))
-        d.units = "m"
-        d[:] = [0.494]
-        la = nc.createVariable("latitude", "f8", ("latitude",))
-        la.units = "degrees_north"
-        la[:] = lats
-        lo = nc.createVariable("longitude", "f8", ("longitude",))
-        lo.units = "degrees_east"
-        lo[:] = lons
-        for name, sn, comp in (("uo", "eastward_sea_water_velocity", 0),
-                               ("vo", "northward_sea_water_velocity", 1)):
-            var = nc.createVariable(name, "i2", ("time", "depth", "latitude", "longitude"),
-                                    zlib=True, complevel=6, shuffle=True, fill_value=-32767)
-            var.standard_name = sn
-            var.units = "m s-1"
-            var.scale_factor = 0.001
-            var.add_offset = 0.0
-            var.set_auto_maskandscale(False)
-            raw = np.empty((len(hours), 1, len(lats), len(lons)), dtype=np.int16)
-            for k, hr in enumerate(hours):
-                vel = eddy_forecast(X * 1000.0, Y * 1000.0, hr * 3600.0)[comp]
-                q = np.round(vel / 0.001).astype(np.int16)
-                q[land] = -32767
-                raw[k, 0] = q
-            var[:] = raw
+    write_cmems_layout(path, "Drifting eddies across a meandering jet, with a coast and an island (asdplan scripts/make_grids.py)",
+                       lons, lats, base + hours,
+                       lambda k, comp: eddy_forecast(X * 1000.0, Y * 1000.0, hours[k] * 3600.0)[comp], land)
     print("wrote", path, os.path.getsize(path), "bytes")
 
 
