@@ -48,13 +48,29 @@
 //   on the windows: one window or many give the same bits.
 //
 // Its CPU port is `src/evaluation/gpu/evaluate_wgsl.rs`: every function here has a twin of the same name there
-// (`polygon_point`, `spline_point`, `spline_depth`, `current_at`, `segment_time`,
+// (`polygon_point`, `spline_point`, `spline_depth`, `current_at`, `vortex_sum`, `tile_at`,
+// `tile_sum`, `segment_time`,
 // `segment_time3`, `time_segment3`, `check_point`, the tile
 // scan as `scan_tile`, `evaluate`), in f32, loops in the same shape; change both together.
 // The f64 reference stages of `src/evaluation/cpu/mod.rs` map onto these: `sample_path` =
 // `spline_point`, `segment_currents` = `current_at`, `segment_times` = `segment_time`,
 // `arrival_times` = the tile scan plus carry, `check_path` = `check_point`. Keep the structs
 // in sync with `src/evaluation/gpu/layout.rs`.
+
+// Pipeline-overridable constants: each pipeline is specialised to its scenario's kind
+// (`Kind` in src/evaluation/gpu/pipeline.rs, which sets them from the same `Params` the
+// shader reads), so that the branches a kind never takes are compiled out. lavapipe pays for
+// every branch compiled in, taken or not (the paper's 50-vortex field ran 4x slower with
+// the 3-D and time-varying branches present). The values always equal their `params`
+// twins: `dims`, `grid_mode`, `grid_curvi`, `grid_levels > 0`, `tiles_nx > 0`,
+// `n_obstacles > 0`, `debug`.
+override DIMS: u32 = 2u;
+override GRID_MODE: u32 = 0u;
+override CURVI: bool = false;
+override LEVELS: bool = false;
+override TILED: bool = false;
+override OBSTACLES: bool = true;
+override DEBUG: bool = false;
 
 const WG: u32 = 256u;
 // Invocations per workgroup of `evaluate_walk`, one path each.
@@ -110,6 +126,17 @@ struct Params {
     // (metres) begin, the levels after the first following them.
     grid_levels: u32,
     levels_base: u32,
+    // The vortex tiles (src/evaluation/gpu/pack.rs, `pack_tiles`): counts along x and y (0:
+    // the vortices are summed directly), where in `grid` their table begins, 1 / side.
+    tiles_nx: u32,
+    tiles_ny: u32,
+    tiles_base: u32,
+    tile_inv_size: f32,
+    // Tile (0, 0)'s lower-left corner, cells relative to S.
+    tile_origin: vec2<f32>,
+    // 1 / h, h a tile's half diagonal: the series' variable is (z - z0) / h.
+    tile_inv_h: f32,
+    _pad3: f32,
 }
 
 struct Vortex {
@@ -156,7 +183,7 @@ struct Window {
 @group(0) @binding(5) var<storage, read> control_points: array<f32>;
 // One per path of this dispatch; its length is the dispatch's path count.
 @group(0) @binding(6) var<storage, read_write> results: array<PathResult>;
-// Only written when params.debug != 0: (x, y, tau, z) per path point.
+// Only written when DEBUG (params.debug != 0): (x, y, tau, z) per path point.
 @group(0) @binding(7) var<storage, read_write> trace: array<vec4<f32>>;
 // [x nodes | y nodes | frame times | (u, v) per frame, row, node | land per cell (0 or 1)];
 // curvilinear: every node's x, then every node's y, ..., land, then the buckets (u32 bits):
@@ -192,7 +219,7 @@ fn polygon_point(path: u32, j: u32) -> vec2<f32> {
     if (j == params.m + 1u) {
         return params.goal;
     }
-    let k = (path * params.m + j - 1u) * params.dims;
+    let k = (path * params.m + j - 1u) * DIMS;
     return vec2<f32>(control_points[k], control_points[k + 1u]);
 }
 
@@ -239,7 +266,7 @@ fn spline_point(path: u32, i: u32) -> vec2<f32> {
 
 // Stage 1 in depth: the depth of path point K_i (0 in 2-D).
 fn spline_depth(path: u32, i: u32) -> f32 {
-    if (params.dims != 3u) {
+    if (DIMS != 3u) {
         return 0.0;
     }
     if (i == 0u) {
@@ -377,7 +404,7 @@ fn curvi_locate(q: vec2<f32>) -> Quad {
 // it; found = false where none holds it (on a curvilinear grid).
 fn grid_cell(p: vec2<f32>) -> Quad {
     let q = clamp(p, params.domain_lo, params.domain_hi);
-    if (params.grid_curvi == 1u) {
+    if (CURVI) {
         return curvi_locate(q);
     }
     let cx = grid_locate(0u, params.grid_nx, q.x);
@@ -389,7 +416,7 @@ fn grid_cell(p: vec2<f32>) -> Quad {
 fn grid_geo() -> u32 {
     let nx = params.grid_nx;
     let ny = params.grid_ny;
-    return select(nx + ny, 2u * nx * ny, params.grid_curvi == 1u);
+    return select(nx + ny, 2u * nx * ny, CURVI);
 }
 
 // Offset in `grid` of depth level k's (u, v) frames, its land flags right after them: level
@@ -530,25 +557,74 @@ fn vortex_term(v: Vortex, p: vec2<f32>) -> vec2<f32> {
 
 // The part of the current a steady grid adds at p (none without one, or with z-levels).
 fn steady_grid_at(p: vec2<f32>) -> vec2<f32> {
-    if (params.grid_mode == 1u && params.grid_levels == 0u) {
+    if (GRID_MODE == 1u && !LEVELS) {
         return grid_sample(p, 0.0).xy;
     }
     return vec2<f32>(0.0, 0.0);
 }
 
-// The vortex sum and background at p; with a steady grid, the grid too (a land point gets
-// no grid term here: `segment_time`'s caller flags it from `grid_sample`).
-fn current_at(p: vec2<f32>) -> vec2<f32> {
-    var c = params.background;
+// The vortex tile holding p, or NO_TILE outside the tiles (or for a field summed directly).
+const NO_TILE: u32 = 0xffffffffu;
+
+fn tile_at(p: vec2<f32>) -> u32 {
+    if (!TILED) {
+        return NO_TILE;
+    }
+    let f = (p - params.tile_origin) * params.tile_inv_size;
+    if (f.x >= 0.0 && f.y >= 0.0 && f.x < f32(params.tiles_nx) && f.y < f32(params.tiles_ny)) {
+        return u32(f.y) * params.tiles_nx + u32(f.x);
+    }
+    return NO_TILE;
+}
+
+// c0 plus the vortices at p through tile t (src/model/field/expansion.rs): the sum of every
+// vortex far from the tile as one power series in (p - z0) / h, by Horner's scheme, then the
+// literal terms of the few near ones. A tile's header: centre, where its data begin
+// (relative to tiles_base), its term count | its near count << 16; its data: the terms'
+// (re, im), lowest first, then its near vortices' indices.
+fn tile_sum(t: u32, p: vec2<f32>, c0: vec2<f32>) -> vec2<f32> {
+    let h = params.tiles_base + 4u * t;
+    let z = (p - vec2<f32>(grid[h], grid[h + 1u])) * params.tile_inv_h;
+    let at = params.tiles_base + bitcast<u32>(grid[h + 2u]);
+    let counts = bitcast<u32>(grid[h + 3u]);
+    let n_terms = counts & 0xffffu;
+    let n_near = counts >> 16u;
+    var w = vec2<f32>(0.0, 0.0);
+    for (var n = n_terms; n > 0u; n--) {
+        let c = vec2<f32>(grid[at + 2u * n - 2u], grid[at + 2u * n - 1u]);
+        w = vec2<f32>(w.x * z.x - w.y * z.y + c.x, w.x * z.y + w.y * z.x + c.y);
+    }
+    var c = vec2<f32>(c0.x + w.x, c0.y - w.y);
+    let near = at + 2u * n_terms;
+    for (var j = 0u; j < n_near; j++) {
+        c += vortex_term(vortices[bitcast<u32>(grid[near + j])], p);
+    }
+    return c;
+}
+
+// c0 plus the vortices' part of the current at p: through p's tile where there is one, else
+// every vortex's literal term.
+fn vortex_sum(p: vec2<f32>, c0: vec2<f32>) -> vec2<f32> {
+    let t = tile_at(p);
+    if (t != NO_TILE) {
+        return tile_sum(t, p, c0);
+    }
+    var c = c0;
     for (var k = 0u; k < params.n_vortices; k++) {
         c += vortex_term(vortices[k], p);
     }
-    return c + steady_grid_at(p);
+    return c;
 }
 
-// `current_at` at the four midpoints of a block of the per-path walk in one pass over the
-// vortices (each point's sum in the same order as `current_at`'s, so the same bits): a
-// quarter of the loop entries and iterations.
+// The vortex sum and background at p; with a steady grid, the grid too (a land point gets
+// no grid term here: `segment_time`'s caller flags it from `grid_sample`).
+fn current_at(p: vec2<f32>) -> vec2<f32> {
+    return vortex_sum(p, params.background) + steady_grid_at(p);
+}
+
+// `current_at` at the four midpoints of a block of the per-path walk. Untiled, one pass over
+// the vortices (each point's sum in the same order as `current_at`'s, so the same bits): a
+// quarter of the loop entries and iterations; tiled, each point through its own tile.
 struct Four {
     c0: vec2<f32>,
     c1: vec2<f32>,
@@ -557,6 +633,9 @@ struct Four {
 }
 
 fn current_at4(p0: vec2<f32>, p1: vec2<f32>, p2: vec2<f32>, p3: vec2<f32>) -> Four {
+    if (TILED) {
+        return Four(current_at(p0), current_at(p1), current_at(p2), current_at(p3));
+    }
     var c0 = params.background;
     var c1 = params.background;
     var c2 = params.background;
@@ -579,7 +658,7 @@ fn current_at4(p0: vec2<f32>, p1: vec2<f32>, p2: vec2<f32>, p3: vec2<f32>) -> Fo
 // Whether the segment a -> b has its midpoint over land (any time). A z-level grid's land
 // depends on the depth: `time_segment3` flags it.
 fn over_land(a: vec2<f32>, b: vec2<f32>) -> bool {
-    return params.grid_mode != 0u && params.grid_levels == 0u && grid_sample(0.5 * (a + b), 0.0).z != 0.0;
+    return GRID_MODE != 0u && !LEVELS && grid_sample(0.5 * (a + b), 0.0).z != 0.0;
 }
 
 // Stage 2: time of the segment a -> b (MODEL.md §4) in the current c at its midpoint, or -1
@@ -653,7 +732,7 @@ fn time_segment3(a: vec2<f32>, b: vec2<f32>, za: f32, zb: f32, c: vec2<f32>, t_s
     if (params.inv_decay != 0.0) {
         cz *= exp(-zm * params.inv_decay);
     }
-    if (params.grid_levels == 0u) {
+    if (!LEVELS) {
         let t = segment_time3(a, b, za, zb, cz);
         if (t < 0.0) {
             return Timed(0.0, fl | INFEASIBLE);
@@ -667,7 +746,7 @@ fn time_segment3(a: vec2<f32>, b: vec2<f32>, za: f32, zb: f32, c: vec2<f32>, t_s
     }
     let t0 = segment_time3(a, b, za, zb, cz + g0.xy);
     var t = t0;
-    if (params.grid_mode == 2u && t0 >= 0.0) {
+    if (GRID_MODE == 2u && t0 >= 0.0) {
         let g = levels_sample(m, zm, t_start + 0.5 * t0);
         t = segment_time3(a, b, za, zb, cz + g.xy);
     }
@@ -683,7 +762,7 @@ fn check_point(p: vec2<f32>, z: f32, tau: f32) -> u32 {
     if (any(p < params.domain_lo) || any(p > params.domain_hi) || z < 0.0 || z > params.depth_m) {
         return OUT_OF_DOMAIN;
     }
-    if (params.n_obstacles == 0u) {
+    if (!OBSTACLES) {
         return 0u;
     }
     for (var k = 0u; k < params.n_obstacles; k++) {
@@ -709,7 +788,7 @@ fn walk_tile(n: u32) {
     for (var j = 0u; j < n; j++) {
         let a = seg_a[j];
         let b = seg_b[j];
-        if (params.dims == 3u) {
+        if (DIMS == 3u) {
             let r = time_segment3(a, b, seg_z[j].x, seg_z[j].y, seg_c[j], carry + acc);
             flag(r.flags);
             acc += r.t;
@@ -773,12 +852,12 @@ fn evaluate(
                 flag(LAND);
             }
             let c = current_at(0.5 * (a + b));
-            if (params.grid_mode == 2u) {
+            if (GRID_MODE == 2u) {
                 seg_a[lid] = a;
                 seg_b[lid] = b;
                 seg_c[lid] = c;
                 seg_z[lid] = vec2<f32>(za, zb);
-            } else if (params.dims == 3u) {
+            } else if (DIMS == 3u) {
                 let r = time_segment3(a, b, za, zb, c, 0.0);
                 flag(r.flags);
                 t = r.t;
@@ -791,12 +870,12 @@ fn evaluate(
             }
             if (seg == 0u) {
                 flag(check_point(a, za, 0.0));
-                if (params.debug != 0u) {
+                if (DEBUG) {
                     trace[path * params.n_points] = vec4<f32>(a, 0.0, za);
                 }
             }
         }
-        if (params.grid_mode == 2u) {
+        if (GRID_MODE == 2u) {
             workgroupBarrier();
             if (lid == 0u) {
                 walk_tile(min(WG, nseg - base));
@@ -819,7 +898,7 @@ fn evaluate(
         let tau = carry + scan[lid];
         if (seg < nseg) {
             flag(check_point(b, zb, tau));
-            if (params.debug != 0u) {
+            if (DEBUG) {
                 trace[path * params.n_points + seg + 1u] = vec4<f32>(b, tau, zb);
             }
         }
@@ -854,14 +933,14 @@ fn walk_segment(path: u32, seg: u32, w: Walker, b: vec2<f32>, c: vec2<f32>) -> W
     let m = 0.5 * (a + b);
     var fl = w.fl;
     var t = 0.0;
-    if (params.dims == 3u) {
+    if (DIMS == 3u) {
         if (over_land(a, b)) {
             fl |= LAND;
         }
         let r = time_segment3(a, b, za, zb, c, w.tau);
         fl |= r.flags;
         t = r.t;
-    } else if (params.grid_mode != 2u) {
+    } else if (GRID_MODE != 2u) {
         // A steady field: `current_at` holds a steady grid's part too.
         if (over_land(a, b)) {
             fl |= LAND;
@@ -887,7 +966,7 @@ fn walk_segment(path: u32, seg: u32, w: Walker, b: vec2<f32>, c: vec2<f32>) -> W
     }
     let tau = w.tau + t;
     fl |= check_point(b, zb, tau);
-    if (params.debug != 0u) {
+    if (DEBUG) {
         trace[path * params.n_points + seg + 1u] = vec4<f32>(b, tau, zb);
     }
     return Walker(b, zb, tau, fl);
@@ -917,7 +996,7 @@ fn evaluate_walk(
     let za = spline_depth(path, window.begin);
     if (window.begin == 0u) {
         fl = check_point(a, za, 0.0);
-        if (params.debug != 0u) {
+        if (DEBUG) {
             trace[path * params.n_points] = vec4<f32>(a, 0.0, za);
         }
     } else {

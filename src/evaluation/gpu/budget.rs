@@ -25,6 +25,16 @@ pub const LAVAPIPE_LOOP_LIMIT: u64 = 65_535;
 /// What a window may spend of it.
 const WINDOW_BUDGET: u64 = LAVAPIPE_LOOP_LIMIT / 4;
 
+/// What the loops of one lookup may run beyond what `Params` counts.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoopCounts {
+    /// A curvilinear grid's most quadrilaterals in one bucket (0 on a rectilinear grid).
+    pub max_bucket: u32,
+    /// The most terms one point's vortex sum runs: every vortex, or on a tiled field a
+    /// tile's series terms plus its near vortices where that is more.
+    pub vortex_terms: u32,
+}
+
 /// Iterations of a bisection over `n` sorted values (`grid_locate`), exit test included.
 fn bisection(n: u32) -> u64 {
     u64::from(32 - n.leading_zeros()) + 2
@@ -50,11 +60,13 @@ fn time_lookup(p: &Params) -> u64 {
 
 /// An upper bound on the loop iterations one segment of one path costs an invocation, in
 /// either entry point's per-segment work (the tiled walk's extra work is `tile_bound`'s).
-pub fn segment_bound(p: &Params, max_bucket: u32) -> u64 {
+pub fn segment_bound(p: &Params, l: LoopCounts) -> u64 {
     let spline = u64::from(p.degree) + 3;
-    let mut n = 1 + 2 * spline + u64::from(p.n_vortices) + 1 + u64::from(p.n_obstacles) + 1;
+    // The vortex sum: a tile's two loops (or the direct one), exit tests included.
+    let vortices = u64::from(l.vortex_terms) + 2;
+    let mut n = 1 + 2 * spline + vortices + u64::from(p.n_obstacles) + 1;
     if p.grid_mode != layout::GRID_NONE {
-        let one = lookup(p, max_bucket);
+        let one = lookup(p, l.max_bucket);
         // `over_land`, a steady grid in `current_at`, or the walk's two lookups.
         n += 2 * one;
         if p.grid_levels > 0 {
@@ -68,8 +80,8 @@ pub fn segment_bound(p: &Params, max_bucket: u32) -> u64 {
 /// An upper bound on one tile's loop iterations in `evaluate` (a workgroup per path): its
 /// own segment, the scan, and for the tiled walk of a time-varying grid the walk of the
 /// whole tile by invocation 0.
-fn tile_bound(p: &Params, max_bucket: u32) -> u64 {
-    let seg = segment_bound(p, max_bucket);
+fn tile_bound(p: &Params, l: LoopCounts) -> u64 {
+    let seg = segment_bound(p, l);
     let scan = u64::from(WORKGROUP_SIZE.trailing_zeros()) + 2;
     let walk = if p.grid_mode == layout::GRID_UNSTEADY {
         u64::from(WORKGROUP_SIZE) * seg + 2
@@ -96,13 +108,13 @@ fn split(n: u32, step: u64) -> Vec<[u32; 2]> {
 }
 
 /// The windows of `evaluate_walk`: as many segments each as fit the budget.
-pub fn walk_windows(p: &Params, max_bucket: u32) -> Vec<[u32; 2]> {
-    split(p.n_segments, WINDOW_BUDGET / segment_bound(p, max_bucket))
+pub fn walk_windows(p: &Params, l: LoopCounts) -> Vec<[u32; 2]> {
+    split(p.n_segments, WINDOW_BUDGET / segment_bound(p, l))
 }
 
 /// The windows of `evaluate`: whole tiles of [`WORKGROUP_SIZE`] segments, as many as fit.
-pub fn tile_windows(p: &Params, max_bucket: u32) -> Vec<[u32; 2]> {
-    let tiles = (WINDOW_BUDGET / tile_bound(p, max_bucket)).max(1);
+pub fn tile_windows(p: &Params, l: LoopCounts) -> Vec<[u32; 2]> {
+    let tiles = (WINDOW_BUDGET / tile_bound(p, l)).max(1);
     split(p.n_segments, tiles * u64::from(WORKGROUP_SIZE))
 }
 
@@ -130,20 +142,20 @@ mod tests {
     fn the_paper_runs_in_one_window_and_the_double_gyre_walk_in_several() {
         let s = bundled("paper-fixed");
         let p = pack(&s.current, &Context::new(&s));
-        assert_eq!(tile_windows(&p.params, p.max_bucket), vec![[0, 1153]]);
+        assert_eq!(tile_windows(&p.params, p.loops), vec![[0, 1153]]);
         let g = bundled("double-gyre");
         let p = pack(&g.current, &Context::new(&g));
-        let w = walk_windows(&p.params, p.max_bucket);
+        let w = walk_windows(&p.params, p.loops);
         assert!(w.len() >= 3, "{w:?}");
         // Each window stays far below lavapipe's limit by the bound.
-        let per = segment_bound(&p.params, p.max_bucket);
+        let per = segment_bound(&p.params, p.loops);
         assert!(
             w.iter()
                 .all(|r| u64::from(r[1] - r[0]) * per <= LAVAPIPE_LOOP_LIMIT / 4)
         );
         // The tiled walk: one tile of 256 segments per window at most.
         assert!(
-            tile_windows(&p.params, p.max_bucket)
+            tile_windows(&p.params, p.loops)
                 .iter()
                 .all(|r| r[1] - r[0] <= WORKGROUP_SIZE)
         );

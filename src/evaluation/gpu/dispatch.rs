@@ -9,6 +9,7 @@ use super::buffers::PopulationBuffers;
 use super::kit;
 use super::layout::{self, PathResult};
 use super::pack::write_relative;
+use super::pipeline;
 use super::{GpuError, GpuEvaluator};
 
 /// How long one generation may take before the device is presumed hung.
@@ -67,7 +68,7 @@ impl GpuEvaluator {
             let bind_group = kit::bind_group(
                 &self.device,
                 "evaluate",
-                &self.pipeline.bind_layout,
+                &self.pipelines.bind_layout,
                 vec![
                     whole(&sc.params),
                     whole(&sc.vortices),
@@ -143,6 +144,14 @@ impl GpuEvaluator {
         self.health.check()?;
         self.ensure_capacity(paths)?;
         self.prepare_chunks(paths, trace)?;
+        // An invocation per path or a workgroup per path (`per_path`), specialised to the
+        // scenario (and to the trace's debug mode).
+        let per_path = self.per_path();
+        let mut params = self.params;
+        params.debug = u32::from(trace.is_some());
+        let pipeline = self
+            .pipelines
+            .get(&self.device, pipeline::Kind::of(&params, per_path));
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let pop = self.population()?;
         let mut encoder = self
@@ -159,13 +168,7 @@ impl GpuEvaluator {
                 label: Some("evaluate"),
                 timestamp_writes: None,
             });
-            // An invocation per path or a workgroup per path (`per_path`).
-            let per_path = self.per_path();
-            pass.set_pipeline(if per_path {
-                &self.pipeline.walk
-            } else {
-                &self.pipeline.pipeline
-            });
+            pass.set_pipeline(&pipeline);
             // Window by window (`budget`: lavapipe's loop limit), each path's state carried
             // in its result from one window's dispatch to the next.
             let (first_window, windows) = if per_path {

@@ -311,26 +311,85 @@ fn mid(a: Vec2, b: Vec2) -> Vec2 {
 
 /// `current_at`: the vortex sum at a point (relative to S), plus a steady grid.
 pub fn current_at(p: &Packed, q: Vec2) -> Vec2 {
-    let mut c = p.params.background;
-    for k in 0..p.params.n_vortices as usize {
-        let v = p.vortices[k];
-        let dx = q[0] - v.cx;
-        let dy = q[1] - v.cy;
-        let r2 = dx * dx + dy * dy;
-        if r2 >= R2_EPS {
-            let mut f = v.a / r2;
-            let x = r2 * v.inv_z2;
-            if x < EXP_CUTOFF_F32 {
-                f *= 1.0 - (-x).exp();
-            }
-            c[0] += -f * dy;
-            c[1] += f * dx;
-        }
-    }
+    let mut c = vortex_sum(p, q, p.params.background);
     if p.params.grid_mode == 1 && p.params.grid_levels == 0 {
         let (g, _) = grid_sample(p, q, 0.0);
         c[0] += g[0];
         c[1] += g[1];
+    }
+    c
+}
+
+/// `vortex_term`: vortex `k`'s current at `q` (MODEL.md §2).
+fn vortex_term(p: &Packed, k: usize, q: Vec2) -> Vec2 {
+    let v = p.vortices[k];
+    let dx = q[0] - v.cx;
+    let dy = q[1] - v.cy;
+    let r2 = dx * dx + dy * dy;
+    if r2 < R2_EPS {
+        return [0.0, 0.0];
+    }
+    let mut f = v.a / r2;
+    let x = r2 * v.inv_z2;
+    if x < EXP_CUTOFF_F32 {
+        f *= 1.0 - (-x).exp();
+    }
+    [-f * dy, f * dx]
+}
+
+/// `tile_at`: the vortex tile holding `q`, or `None` outside the tiles (or untiled).
+pub fn tile_at(p: &Packed, q: Vec2) -> Option<u32> {
+    let pr = &p.params;
+    if pr.tiles_nx == 0 {
+        return None;
+    }
+    let fx = (q[0] - pr.tile_origin[0]) * pr.tile_inv_size;
+    let fy = (q[1] - pr.tile_origin[1]) * pr.tile_inv_size;
+    (fx >= 0.0 && fy >= 0.0 && fx < pr.tiles_nx as f32 && fy < pr.tiles_ny as f32)
+        .then(|| fy as u32 * pr.tiles_nx + fx as u32)
+}
+
+/// `tile_sum`: `c0` plus the vortices at `q` through tile `t`: its series in `(q - z0) / h` by
+/// Horner's scheme, then its near vortices' literal terms.
+fn tile_sum(p: &Packed, t: u32, q: Vec2, c0: Vec2) -> Vec2 {
+    let g = &p.grid;
+    let h = (p.params.tiles_base + 4 * t) as usize;
+    let z = [
+        (q[0] - g[h]) * p.params.tile_inv_h,
+        (q[1] - g[h + 1]) * p.params.tile_inv_h,
+    ];
+    let at = (p.params.tiles_base + g[h + 2].to_bits()) as usize;
+    let counts = g[h + 3].to_bits();
+    let (n_terms, n_near) = ((counts & 0xffff) as usize, (counts >> 16) as usize);
+    let mut w = [0.0f32, 0.0];
+    for n in (1..=n_terms).rev() {
+        let c = [g[at + 2 * n - 2], g[at + 2 * n - 1]];
+        w = [
+            w[0] * z[0] - w[1] * z[1] + c[0],
+            w[0] * z[1] + w[1] * z[0] + c[1],
+        ];
+    }
+    let mut c = [c0[0] + w[0], c0[1] - w[1]];
+    let near = at + 2 * n_terms;
+    for j in 0..n_near {
+        let d = vortex_term(p, g[near + j].to_bits() as usize, q);
+        c[0] += d[0];
+        c[1] += d[1];
+    }
+    c
+}
+
+/// `vortex_sum`: `c0` plus the vortices' part of the current at `q`, through `q`'s tile
+/// where there is one, else every vortex's literal term.
+pub fn vortex_sum(p: &Packed, q: Vec2, c0: Vec2) -> Vec2 {
+    if let Some(t) = tile_at(p, q) {
+        return tile_sum(p, t, q, c0);
+    }
+    let mut c = c0;
+    for k in 0..p.params.n_vortices as usize {
+        let d = vortex_term(p, k, q);
+        c[0] += d[0];
+        c[1] += d[1];
     }
     c
 }
@@ -754,6 +813,34 @@ mod tests {
         );
         assert!((a - b).abs() <= 1e-4 * b, "{a} vs {b}");
         assert_eq!(evaluate_cells(&p, s.start, &cps), e);
+    }
+
+    #[test]
+    fn the_tiled_vortex_sum_is_the_literal_sum_to_f32_rounding() {
+        // paper-open: 50 vortices, tiled; every point of a fine lattice over the domain and
+        // beyond it (outside the tiles: the direct sum), against MODEL.md §2 in f64.
+        let s = bundled("paper-open");
+        let p = pack(&s.current, &Context::new(&s));
+        assert!(p.params.tiles_nx > 0, "50 vortices are tiled");
+        let bound = s.current.speed_bound_mps();
+        let (mut worst, mut tiled) = (0.0f64, 0);
+        for i in 0..=240 {
+            for j in 0..=240 {
+                let q = [i as f64 * 0.5 - 10.0, j as f64 * 0.5 - 10.0];
+                let want = s.current.velocity_direct(q);
+                let rel = [(q[0] - s.start[0]) as f32, (q[1] - s.start[1]) as f32];
+                tiled += usize::from(tile_at(&p, rel).is_some());
+                let got = current_at(&p, rel);
+                let err = (got[0] as f64 - want[0]).hypot(got[1] as f64 - want[1]);
+                worst = worst.max(err);
+            }
+        }
+        assert!(tiled > 40_000, "{tiled} points in tiles");
+        // A few f32 units in the last place of the field's largest speed.
+        assert!(
+            worst <= 1e-6 * bound,
+            "worst {worst:e} m/s of a bound {bound}"
+        );
     }
 
     #[test]

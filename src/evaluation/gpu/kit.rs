@@ -156,20 +156,40 @@ pub fn pipelines<const N: usize>(
     layout: &wgpu::BindGroupLayout,
     entries: [&str; N],
 ) -> [wgpu::ComputePipeline; N] {
-    let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+    let pipeline_layout = pipeline_layout(device, layout);
+    entries.map(|entry| specialised(device, module, &pipeline_layout, entry, &[]))
+}
+
+/// The pipeline layout of one bind group.
+pub fn pipeline_layout(
+    device: &wgpu::Device,
+    layout: &wgpu::BindGroupLayout,
+) -> wgpu::PipelineLayout {
+    device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
         label: None,
         bind_group_layouts: &[Some(layout)],
         immediate_size: 0,
-    });
-    entries.map(|entry| {
-        device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some(entry),
-            layout: Some(&pipeline_layout),
-            module,
-            entry_point: Some(entry),
-            compilation_options: Default::default(),
-            cache: None,
-        })
+    })
+}
+
+/// The compute pipeline of `entry` with the shader's override `constants` set (by name).
+pub fn specialised(
+    device: &wgpu::Device,
+    module: &wgpu::ShaderModule,
+    layout: &wgpu::PipelineLayout,
+    entry: &str,
+    constants: &[(&str, f64)],
+) -> wgpu::ComputePipeline {
+    device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some(entry),
+        layout: Some(layout),
+        module,
+        entry_point: Some(entry),
+        compilation_options: wgpu::PipelineCompilationOptions {
+            constants,
+            ..Default::default()
+        },
+        cache: None,
     })
 }
 

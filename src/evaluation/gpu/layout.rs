@@ -65,9 +65,22 @@ pub struct Params {
     /// depths (metres), the levels after the first following them.
     pub grid_levels: u32,
     pub levels_base: u32,
+    /// The vortex tiles (`pack::pack_tiles`): their counts along x and y (0 where the
+    /// vortices are summed directly), where in `grid` their table begins, and `1 / side`.
+    pub tiles_nx: u32,
+    pub tiles_ny: u32,
+    pub tiles_base: u32,
+    pub tile_inv_size: f32,
+    /// Tile `(0, 0)`'s lower-left corner, cells relative to S.
+    pub tile_origin: [f32; 2],
+    /// `1 / h`, `h` a tile's half diagonal (cells): the series' variable is `(z - z0) / h`.
+    pub tile_inv_h: f32,
+    pub _pad3: f32,
 }
 
-const _: () = assert!(size_of::<Params>() == 128);
+const _: () = assert!(size_of::<Params>() == 160);
+const _: () = assert!(offset_of!(Params, tiles_nx) == 128);
+const _: () = assert!(offset_of!(Params, tile_origin) == 144);
 const _: () = assert!(offset_of!(Params, dims) == 96);
 const _: () = assert!(offset_of!(Params, start_z) == 112);
 const _: () = assert!(offset_of!(Params, grid_nx) == 80);

@@ -42,7 +42,7 @@ use buffers::{PATH_ALIGN, PopulationBuffers, ScenarioBuffers};
 use dispatch::DispatchChunk;
 use layout::WORKGROUP_SIZE;
 use pack::to_evaluation;
-use pipeline::Pipeline;
+use pipeline::Pipelines;
 pub use trace::GpuTrace;
 
 /// A WGSL stage: its file, entry point and workgroup size.
@@ -133,7 +133,7 @@ impl WindowCounts {
 pub struct GpuEvaluator {
     device: wgpu::Device,
     queue: wgpu::Queue,
-    pipeline: Pipeline,
+    pipelines: Pipelines,
     params: layout::Params,
     /// How many segment windows each entry point's generation runs (`budget`).
     windows: WindowCounts,
@@ -196,7 +196,7 @@ impl GpuEvaluator {
         let device = opened.device;
         let packed = pack::pack(source, ctx);
         let scene = ScenarioBuffers::new(&device, &packed);
-        let pipeline = Pipeline::new(&device);
+        let pipelines = Pipelines::new(&device);
         let limits = opened.limits;
         let bytes_per_path = (ctx.m.max(1) * 4 * ctx.dims()) as u64;
         let by_binding = (limits.max_storage_buffer_binding_size / bytes_per_path) as usize;
@@ -204,7 +204,7 @@ impl GpuEvaluator {
         let ev = GpuEvaluator {
             device,
             queue: opened.queue,
-            pipeline,
+            pipelines,
             params: packed.params,
             windows: WindowCounts::of(&packed),
             scene,

@@ -6,10 +6,18 @@
 use bytemuck::Zeroable;
 use rayon::prelude::*;
 
+use super::budget::LoopCounts;
 use super::layout::{self, PathResult};
 use crate::evaluation::context::Context;
 use crate::evaluation::{Evaluation, Failure};
 use crate::model::field::CurrentSource;
+use crate::model::field::expansion::Tiles;
+use crate::model::field::vortex::{MIN_TILED, Soa};
+
+/// The shader's tiles cut each series where its tail bound is below this fraction of the
+/// field's speed bound: a sixth of an f32 unit in the last place of the largest current,
+/// so that the cut is lost in the sum's own rounding.
+const F32_TRUNCATION: f64 = 1e-8;
 
 /// Everything the shader reads of a scenario, in its layout.
 pub struct Packed {
@@ -25,11 +33,11 @@ pub struct Packed {
     /// on a curvilinear grid its buckets: their counts along x and y, each bucket's first
     /// quadrilateral (`buckets + 1` of them) and the quadrilaterals, all `u32` bits; a z-level
     /// grid's first level is that grid, its depths and further levels follow
-    /// (`pack_levels`). One zero when there is no grid (bindings may not be empty).
+    /// (`pack_levels`); the vortex tiles follow (`pack_tiles`). One zero when there is no
+    /// grid (bindings may not be empty).
     pub grid: Vec<f32>,
-    /// A curvilinear grid's most quadrilaterals in one bucket (0 on a rectilinear grid):
-    /// what a lookup's loop may cost, for [`super::budget`].
-    pub max_bucket: u32,
+    /// What a lookup's and a vortex sum's loops may cost, for [`super::budget`].
+    pub loops: LoopCounts,
     /// The segment windows of `evaluate_walk` and of `evaluate` ([`super::budget`]), in
     /// the order the `windows` buffer holds them.
     pub walk_windows: Vec<[u32; 2]>,
@@ -138,6 +146,13 @@ pub fn pack(source: &CurrentSource, ctx: &Context) -> Packed {
         goal_z: ctx.depth.map_or(0.0, |d| d.goal_m as f32),
         grid_levels: 0,
         levels_base: 0,
+        tiles_nx: 0,
+        tiles_ny: 0,
+        tiles_base: 0,
+        tile_inv_size: 0.0,
+        tile_origin: [0.0; 2],
+        tile_inv_h: 0.0,
+        _pad3: 0.0,
     };
     if let Some(l) = &ctx.levels {
         (params.grid_levels, params.levels_base) = (l.grids.len() as u32, grid.len() as u32);
@@ -195,17 +210,76 @@ pub fn pack(source: &CurrentSource, ctx: &Context) -> Packed {
                 .max()
                 .unwrap_or(0)
         });
+    let tile_terms = pack_tiles(source, s, &mut grid, &mut params);
+    let loops = LoopCounts {
+        max_bucket,
+        vortex_terms: params.n_vortices.max(tile_terms),
+    };
     Packed {
-        walk_windows: super::budget::walk_windows(&params, max_bucket),
-        tile_windows: super::budget::tile_windows(&params, max_bucket),
+        walk_windows: super::budget::walk_windows(&params, loops),
+        tile_windows: super::budget::tile_windows(&params, loops),
         params,
         vortices,
         obstacles,
         first: ctx.table.first.clone(),
         weights: ctx.table.weights.iter().map(|&w| w as f32).collect(),
         grid,
-        max_bucket,
+        loops,
     }
+}
+
+/// The vortex tiles of `field::expansion`, cut for f32 ([`F32_TRUNCATION`], near lists for
+/// the f32 exponential's cutoff), appended to `grid` where `params.tiles_base` says: per
+/// tile four words (its centre relative to S; where its data begin, relative to the base;
+/// its term count | its near count << 16), then each tile's data: the series' `(re, im)`
+/// in powers of `(z - z0) / h`, lowest first, and its near vortices' indices (`u32` bits).
+/// Returns the most terms plus near vortices of a tile (0 without tiles, where
+/// `params.tiles_nx` stays 0 and the shader sums directly).
+fn pack_tiles(
+    source: &CurrentSource,
+    s: [f64; 2],
+    grid: &mut Vec<f32>,
+    params: &mut layout::Params,
+) -> u32 {
+    if source.vortices.len() < MIN_TILED {
+        return 0;
+    }
+    let soa = Soa::new(source, f64::from(layout::EXP_CUTOFF_F32));
+    let tol = F32_TRUNCATION * source.speed_bound_mps();
+    let Some(tiles) = Tiles::with_tolerance(&soa, tol) else {
+        return 0;
+    };
+    let (corner, size, [nx, ny]) = tiles.placement();
+    let h = 0.5 * size * std::f64::consts::SQRT_2;
+    let base = grid.len();
+    grid.resize(base + 4 * nx * ny, 0.0);
+    let bits = |x: usize| f32::from_bits(x as u32);
+    let mut most = 0;
+    for t in 0..nx * ny {
+        let ((cx, cy), re, im, near) = tiles.tile(t);
+        let header = [
+            (cx - s[0]) as f32,
+            (cy - s[1]) as f32,
+            bits(grid.len() - base),
+            bits(re.len() | near.len() << 16),
+        ];
+        grid[base + 4 * t..base + 4 * t + 4].copy_from_slice(&header);
+        // c_n h^n: every coefficient of the order of the far vortices' speed, in f32 range.
+        let mut hn = 1.0;
+        for (r, i) in re.iter().zip(im) {
+            grid.extend([(r * hn) as f32, (i * hn) as f32]);
+            hn *= h;
+        }
+        grid.extend(near.iter().map(|&k| bits(k as usize)));
+        most = most.max(re.len() + near.len());
+    }
+    params.tiles_nx = nx as u32;
+    params.tiles_ny = ny as u32;
+    params.tiles_base = base as u32;
+    params.tile_inv_size = (1.0 / size) as f32;
+    params.tile_origin = [(corner[0] - s[0]) as f32, (corner[1] - s[1]) as f32];
+    params.tile_inv_h = (1.0 / h) as f32;
+    most as u32
 }
 
 impl Packed {

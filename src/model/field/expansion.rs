@@ -64,9 +64,11 @@ pub struct Tiles {
     terms: Vec<(u32, u32)>,
     re: Vec<f64>,
     im: Vec<f64>,
-    /// Per tile, its near vortices' range in `near`.
+    /// Per tile, its near vortices' range in `near` (and in `near_index`).
     near_at: Vec<(u32, u32)>,
     near: Vec<Near>,
+    /// Each near entry's vortex, as its index in the [`Soa`].
+    near_index: Vec<u32>,
     /// Per tile, its centre and its extent `[x0, x1, y0, y1]`, so that a run needs no
     /// division to find them.
     place: Vec<((f64, f64), [f64; 4])>,
@@ -84,9 +86,15 @@ pub struct TileStats {
 }
 
 impl Tiles {
-    /// The tiles for `v`, sized by the vortices' median radius (two of them a side), or
-    /// `None` without vortices.
+    /// The tiles for `v`, sized by the vortices' median radius (two of them a side), each
+    /// series cut at [`TRUNCATION`] of `speed_bound`, or `None` without vortices.
     pub fn new(v: &Soa, speed_bound: f64) -> Option<Tiles> {
+        Tiles::with_tolerance(v, TRUNCATION * speed_bound)
+    }
+
+    /// [`Tiles::new`] with each series cut where its tail bound is below `tol` (m/s): the
+    /// shader's f32 tiles stop near its own rounding.
+    pub fn with_tolerance(v: &Soa, tol: f64) -> Option<Tiles> {
         let n = v.cx.len();
         if n == 0 {
             return None;
@@ -122,9 +130,9 @@ impl Tiles {
             im: Vec::new(),
             near_at: Vec::with_capacity(nx * ny),
             near: Vec::new(),
+            near_index: Vec::new(),
             place: Vec::with_capacity(nx * ny),
         };
-        let tol = TRUNCATION * speed_bound;
         for iy in 0..ny {
             for ix in 0..nx {
                 t.push_tile(v, ix, iy, tol);
@@ -182,6 +190,7 @@ impl Tiles {
                     a: v.a[k],
                     inv_z2: v.inv_z2[k],
                 });
+                self.near_index.push(k as u32);
             } else {
                 far.push((v.a[k], dx / d2, -dy / d2));
             }
@@ -232,6 +241,26 @@ impl Tiles {
             mean_terms: self.terms.iter().map(|t| t.1 as f64).sum::<f64>() / n,
             mean_near: self.near_at.iter().map(|t| t.1 as f64).sum::<f64>() / n,
         }
+    }
+
+    /// The tiles' placement: the lower-left corner of tile `(0, 0)`, the side, and the
+    /// counts along x and y (tile `(ix, iy)` is number `iy nx + ix`).
+    pub fn placement(&self) -> ([f64; 2], f64, [usize; 2]) {
+        ([self.x0, self.y0], self.size, [self.nx, self.ny])
+    }
+
+    /// Tile `t` as the shader reads it: its centre, its series `(re, im)` in powers of
+    /// `z - z0` (lowest first), and its near vortices' indices in the [`Soa`].
+    pub fn tile(&self, t: usize) -> ((f64, f64), &[f64], &[f64], &[u32]) {
+        let (at, p) = self.terms[t];
+        let (s, k) = self.near_at[t];
+        let r = at as usize..(at + p) as usize;
+        (
+            self.place[t].0,
+            &self.re[r.clone()],
+            &self.im[r],
+            &self.near_index[s as usize..(s + k) as usize],
+        )
     }
 
     /// The field (without background) added to `(u, v)` at up to [`RUN`] points, all in

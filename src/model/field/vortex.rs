@@ -15,7 +15,7 @@ pub const EXP_CUTOFF: f64 = 38.0;
 
 /// Below this many vortices the direct sum is as fast as the tiles and the tiles are not
 /// built (measured: `asdplan bench` on fields of 4 to 50 vortices).
-const MIN_TILED: usize = 12;
+pub const MIN_TILED: usize = 12;
 
 /// Points are processed in blocks of this many, so that the per-block arrays stay in L1 and
 /// one bounding box per block decides which vortices are near enough to need `exp`.
@@ -43,10 +43,12 @@ pub struct VortexField {
     tiles: Option<Tiles>,
 }
 
-impl VortexField {
-    pub fn new(current: &CurrentSource) -> VortexField {
+impl Soa {
+    /// `current`'s vortices, each needing its exponential within `exp_cutoff` squared
+    /// radii of it ([`EXP_CUTOFF`] in f64).
+    pub fn new(current: &CurrentSource, exp_cutoff: f64) -> Soa {
         let vs = &current.vortices;
-        let soa = Soa {
+        Soa {
             cx: vs.iter().map(|k| k.center[0]).collect(),
             cy: vs.iter().map(|k| k.center[1]).collect(),
             a: vs
@@ -56,9 +58,16 @@ impl VortexField {
             inv_z2: vs.iter().map(|k| 1.0 / (k.radius * k.radius)).collect(),
             cut2: vs
                 .iter()
-                .map(|k| EXP_CUTOFF * k.radius * k.radius)
+                .map(|k| exp_cutoff * k.radius * k.radius)
                 .collect(),
-        };
+        }
+    }
+}
+
+impl VortexField {
+    pub fn new(current: &CurrentSource) -> VortexField {
+        let vs = &current.vortices;
+        let soa = Soa::new(current, EXP_CUTOFF);
         let speed_bound = current.speed_bound_mps();
         let tiles = if vs.len() >= MIN_TILED {
             Tiles::new(&soa, speed_bound)
