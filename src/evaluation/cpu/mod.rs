@@ -224,6 +224,8 @@ pub fn walk(
     if steady {
         ctx.field.velocities(0.0, mx, my, cu, cv);
     }
+    // Past the forecast's last frame the predictor's second look is the first one's value.
+    let held_after = ctx.field.held_after_s();
     let v2 = ctx.speed_mps * ctx.speed_mps;
     let cell = ctx.domain.cell_size_m;
     let mut t = t0;
@@ -234,11 +236,16 @@ pub fn walk(
             // current met at its start says when the vehicle passes the midpoint, and the
             // current there and then times it. Infeasible when either step is.
             let mid = [mx[i], my[i]];
-            let first = ctx.field.velocity(clock + t, mid);
+            let now = clock + t;
+            let first = ctx.field.velocity(now, mid);
             let Some(guess) = piece_time(dx, dy, first, v2, cell) else {
                 return Err(i);
             };
-            [cu[i], cv[i]] = ctx.field.velocity(clock + t + 0.5 * guess, mid);
+            [cu[i], cv[i]] = if now > held_after {
+                first
+            } else {
+                ctx.field.velocity(now + 0.5 * guess, mid)
+            };
         }
         let Some(dt) = piece_time(dx, dy, [cu[i], cv[i]], v2, cell) else {
             return Err(i);

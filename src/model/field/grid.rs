@@ -231,8 +231,35 @@ impl Grid {
     /// it lies on, the last one on the last node (MODEL.md §15), and the fraction across it.
     #[inline]
     fn locate(axis: &[f64], x: f64) -> (usize, f64) {
-        let i = axis.partition_point(|&a| a <= x).clamp(1, axis.len() - 1) - 1;
+        let i = Grid::cell_index(axis, x);
         (i, (x - axis[i]) / (axis[i + 1] - axis[i]))
+    }
+
+    /// [`Grid::locate`]'s cell: the last node at or below `x`, clamped to `0..=n - 2`. Found
+    /// where a uniform axis would put it and checked against the nodes there (a step or two
+    /// either way on a nearly uniform axis), else by bisection: the same index either way,
+    /// in O(1) on the uniform axes of most model grids (the bisection was 60 % of a
+    /// lookup on NorKyst-800's 400 x 250 nodes).
+    #[inline]
+    fn cell_index(axis: &[f64], x: f64) -> usize {
+        let n = axis.len();
+        let (a0, a1) = (axis[0], axis[n - 1]);
+        let g = (x - a0) / (a1 - a0) * (n - 1) as f64;
+        // Inside `[a0, a1)` (NaN fails the test) the answer is the unique `i <= n - 2` with
+        // `axis[i] <= x < axis[i + 1]`.
+        if g >= 0.0 && g < (n - 1) as f64 && x >= a0 && x < a1 {
+            let mut i = (g as usize).min(n - 2);
+            for _ in 0..4 {
+                if axis[i] > x {
+                    i -= 1;
+                } else if axis[i + 1] <= x {
+                    i += 1;
+                } else {
+                    return i;
+                }
+            }
+        }
+        axis.partition_point(|&a| a <= x).clamp(1, n - 1) - 1
     }
 
     /// The frame pair bracketing `t_s` and the weight of the later one; the nearest frame
@@ -359,6 +386,46 @@ pub fn zero_at_land(u: &mut [f64], v: &mut [f64], land_nodes: &[bool]) {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
+
+    #[test]
+    fn the_cell_index_is_the_bisections_on_every_axis() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let slow =
+            |axis: &[f64], x: f64| axis.partition_point(|&a| a <= x).clamp(1, axis.len() - 1) - 1;
+        for case in 0..300 {
+            let n = 2 + case % 37;
+            // Uniform, nearly uniform (a rounded lon/lat axis), and far from uniform.
+            let axis: Vec<f64> = match case % 3 {
+                0 => (0..n).map(|i| -3.5 + 0.7 * i as f64).collect(),
+                1 => (0..n)
+                    .map(|i| 0.125 * i as f64 + rng.random_range(-1e-9..1e-9))
+                    .collect(),
+                _ => {
+                    let mut a = vec![rng.random_range(-5.0..5.0)];
+                    for _ in 1..n {
+                        a.push(a[a.len() - 1] + rng.random_range(1e-3..3.0f64).powi(3));
+                    }
+                    a
+                }
+            };
+            let (lo, hi) = (axis[0], axis[n - 1]);
+            let mut xs: Vec<f64> = (0..200)
+                .map(|_| rng.random_range(lo - 1.0..hi + 1.0))
+                .collect();
+            xs.extend(axis.iter().copied());
+            xs.extend(axis.iter().map(|a| a.next_up()));
+            xs.extend(axis.iter().map(|a| a.next_down()));
+            xs.extend([f64::NAN, f64::INFINITY, f64::NEG_INFINITY]);
+            for x in xs {
+                assert_eq!(
+                    Grid::cell_index(&axis, x),
+                    slow(&axis, x),
+                    "case {case}, x {x}"
+                );
+            }
+        }
+    }
 
     /// A grid of `nx x ny` nodes spaced `h` cells from (0, 0), frames at `times`, with the
     /// velocity `f(x, y, t)` at each node.

@@ -108,6 +108,18 @@ pub trait CurrentField: Send + Sync {
     /// shader's parallel segments, the lattice's edge times computed once).
     fn is_steady(&self) -> bool;
 
+    /// The time (s) after which [`CurrentField::velocities`] no longer changes: a forecast's
+    /// last frame, which holds after it (MODEL.md §15); `-inf` for a steady field, `+inf`
+    /// where no such time is known. A walk past it may take a point's current once for
+    /// every later time.
+    fn held_after_s(&self) -> f64 {
+        if self.is_steady() {
+            f64::NEG_INFINITY
+        } else {
+            f64::INFINITY
+        }
+    }
+
     /// An upper bound on the current's speed anywhere, at any time (m/s): the graph
     /// baseline's admissible heuristic divides by `V + bound`.
     fn speed_bound_mps(&self) -> f64;
@@ -186,6 +198,14 @@ pub struct GriddedField {
 impl CurrentField for GriddedField {
     fn is_steady(&self) -> bool {
         self.grid.is_steady()
+    }
+
+    fn held_after_s(&self) -> f64 {
+        // The vortices are steady; the grid holds its last frame after it (`Grid::bracket`).
+        match self.grid.times_s.last() {
+            Some(&t) if !self.grid.is_steady() => t,
+            _ => f64::NEG_INFINITY,
+        }
     }
 
     fn speed_bound_mps(&self) -> f64 {
