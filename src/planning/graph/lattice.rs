@@ -20,12 +20,11 @@
 //! land (the current is NaN there, MODEL.md §15), or one of its piece ends
 //! lies in an obstacle's disc at that point's arrival time.
 
-use std::cmp::Ordering;
-use std::collections::BinaryHeap;
 use std::ops::ControlFlow;
 
 use rayon::prelude::*;
 
+use super::astar;
 use crate::evaluation::context::Context;
 use crate::evaluation::cpu::{Pieces, walk};
 use crate::model::scenario::Domain;
@@ -292,24 +291,6 @@ pub struct LatticePath {
     pub edges: usize,
 }
 
-/// A heap entry ordered by smallest key first.
-#[derive(PartialEq)]
-pub(super) struct Entry {
-    pub(super) key: f64,
-    pub(super) node: usize,
-}
-impl Eq for Entry {}
-impl Ord for Entry {
-    fn cmp(&self, o: &Self) -> Ordering {
-        o.key.total_cmp(&self.key).then(o.node.cmp(&self.node))
-    }
-}
-impl PartialOrd for Entry {
-    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
-        Some(self.cmp(o))
-    }
-}
-
 /// The length of each of the lattice's moves (cells), and how far the longest reaches (a
 /// hair over it): D is joined from every node within it.
 pub(super) fn move_lengths(lattice: &Lattice) -> (Vec<f64>, f64) {
@@ -361,108 +342,106 @@ pub fn search(lattice: &Lattice, ctx: &Context, speed_bound_mps: f64) -> Option<
     if !lazy {
         precompute(lattice, &edges, &lens, &fixed, &mut edge_t);
     }
-
-    let cell = ctx.domain.cell_size_m;
-    let heuristic = |p: [f64; 2]| {
-        let d = ((goal[0] - p[0]).powi(2) + (goal[1] - p[1]).powi(2)).sqrt();
-        d * cell / (ctx.speed_mps + speed_bound_mps)
+    let plane = Plane {
+        lattice,
+        edges,
+        lens,
+        reach,
+        goal,
+        cell: ctx.domain.cell_size_m,
+        speed_mps: ctx.speed_mps,
+        speed_bound_mps,
     };
-    let goal_id = nodes;
-    let mut best = vec![f64::INFINITY; nodes + 1];
-    let mut parent = vec![usize::MAX; nodes + 1];
-    let mut done = vec![false; nodes + 1];
-    let mut heap = BinaryHeap::new();
     let s = lattice.nearest(start);
-    best[s] = 0.0;
-    heap.push(Entry {
-        key: heuristic(start),
-        node: s,
-    });
-    let mut buf = EdgeBuf::default();
-    let mut cum = vec![0.0; 64];
-    let mut expanded = 0;
-    while let Some(Entry { node, .. }) = heap.pop() {
-        if done[node] {
-            continue;
-        }
-        done[node] = true;
-        expanded += 1;
-        if node == goal_id {
-            break;
-        }
-        let p = lattice.point(node);
-        let t0 = best[node];
-        let mut relax =
-            |to: usize, q: [f64; 2], te: f64, cum: &[f64], heap: &mut BinaryHeap<Entry>| {
-                if !moving.is_empty() && !Edges::clear(&moving, p, q, t0, cum) {
-                    return;
-                }
-                let t = t0 + te;
-                if t < best[to] {
-                    best[to] = t;
-                    parent[to] = node;
-                    heap.push(Entry {
-                        key: t + heuristic(q),
-                        node: to,
-                    });
-                }
-            };
-        for e in 0..k {
-            // A precomputed infinite time is a blocked edge: skip it before looking further.
-            if !lazy && !edge_t[node * k + e].is_finite() {
-                continue;
-            }
-            let Some(to) = lattice.neighbour(node, e) else {
-                continue;
-            };
-            if done[to] {
-                continue;
-            }
-            let q = lattice.point(to);
-            let n = pieces(lens[e]);
-            if lazy {
-                cum.resize(n, 0.0);
-                edge_t[node * k + e] = f64::INFINITY;
-                if let Some(te) = edges.time_edge(p, q, n, &mut buf, &mut cum, t0)
-                    && Edges::clear(&fixed, p, q, t0, &cum)
-                {
-                    edge_t[node * k + e] = te;
-                    relax(to, q, te, &cum, &mut heap);
-                }
-                continue;
-            }
-            let te = edge_t[node * k + e];
-            if !moving.iter().any(|d| may_meet(d, p, t0, te, lens[e])) {
-                relax(to, q, te, &[], &mut heap);
-            } else {
-                cum.resize(n, 0.0);
-                edges.time_edge(p, q, n, &mut buf, &mut cum, t0);
-                relax(to, q, te, &cum, &mut heap);
-            }
-        }
-        let dg = ((goal[0] - p[0]).powi(2) + (goal[1] - p[1]).powi(2)).sqrt();
-        if dg <= reach {
-            let n = pieces(dg);
-            cum.resize(n, 0.0);
-            if let Some(te) = edges.time_edge(p, goal, n, &mut buf, &mut cum, t0)
-                && Edges::clear(&fixed, p, goal, t0, &cum)
-            {
-                relax(goal_id, goal, te, &cum, &mut heap);
-            }
-        }
-    }
-    if !best[goal_id].is_finite() {
+    let found = astar::search(&plane, s, start, goal, lazy, &mut edge_t, &fixed, &moving);
+    let goal_id = nodes;
+    if !found.best[goal_id].is_finite() {
         return None;
     }
-    let (points, times_s) = traced(lattice, &parent, &best, goal_id, [start, goal]);
+    let (points, times_s) = traced(lattice, &found.parent, &found.best, goal_id, [start, goal]);
     Some(LatticePath {
         times_s,
         points,
         depths_m: None,
-        expanded,
+        expanded: found.expanded,
         nodes,
         edges: edge_t.iter().filter(|t| t.is_finite()).count(),
     })
+}
+
+/// The plane's lattice as the A* loop walks it: node `n` at `lattice.point(n)`, slot `e`
+/// the move `lattice.offsets[e]`.
+struct Plane<'a> {
+    lattice: &'a Lattice,
+    edges: Edges<'a>,
+    lens: Vec<f64>,
+    /// The longest move: D is joined from every node within it.
+    reach: f64,
+    goal: [f64; 2],
+    cell: f64,
+    speed_mps: f64,
+    speed_bound_mps: f64,
+}
+
+impl Plane<'_> {
+    fn to_goal_cells(&self, p: [f64; 2]) -> f64 {
+        ((self.goal[0] - p[0]).powi(2) + (self.goal[1] - p[1]).powi(2)).sqrt()
+    }
+}
+
+impl astar::Network for Plane<'_> {
+    type End = [f64; 2];
+    type Buf = EdgeBuf;
+
+    fn nodes(&self) -> usize {
+        self.lattice.nodes()
+    }
+
+    fn slots(&self) -> usize {
+        self.lattice.offsets.len()
+    }
+
+    fn end(&self, node: usize) -> [f64; 2] {
+        self.lattice.point(node)
+    }
+
+    fn edge(&self, node: usize, slot: usize) -> Option<(usize, f64)> {
+        let to = self.lattice.neighbour(node, slot)?;
+        Some((to, self.lens[slot]))
+    }
+
+    fn pieces(&self, len: f64) -> usize {
+        pieces(len)
+    }
+
+    /// `distance / (V + bound)`, which never overestimates the time left (admissible).
+    fn heuristic(&self, p: [f64; 2]) -> f64 {
+        self.to_goal_cells(p) * self.cell / (self.speed_mps + self.speed_bound_mps)
+    }
+
+    fn time_edge(
+        &self,
+        a: [f64; 2],
+        b: [f64; 2],
+        t0: f64,
+        buf: &mut EdgeBuf,
+        cum: &mut [f64],
+    ) -> Option<f64> {
+        self.edges.time_edge(a, b, cum.len(), buf, cum, t0)
+    }
+
+    fn clear(&self, discs: &[&MovingDisc], a: [f64; 2], b: [f64; 2], t0: f64, cum: &[f64]) -> bool {
+        Edges::clear(discs, a, b, t0, cum)
+    }
+
+    fn may_meet(&self, d: &MovingDisc, a: [f64; 2], t0: f64, te: f64, len: f64) -> bool {
+        may_meet(d, a, t0, te, len)
+    }
+
+    fn to_goal(&self, a: [f64; 2]) -> Option<f64> {
+        let dg = self.to_goal_cells(a);
+        (dg <= self.reach).then_some(dg)
+    }
 }
 
 /// The nodes from the search's source to `goal`, following `parent` (`usize::MAX` at the

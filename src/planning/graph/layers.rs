@@ -12,12 +12,12 @@
 //! [`MAX_LAYERS`]), else [`PLAIN_LAYERS`] evenly spaced from the surface to the domain's
 //! depth, with S's and D's depths added so both are nodes.
 
-use std::collections::BinaryHeap;
 use std::ops::ControlFlow;
 
 use rayon::prelude::*;
 
-use super::lattice::{Entry, Lattice, LatticePath, chain, may_meet, move_lengths};
+use super::astar;
+use super::lattice::{Lattice, LatticePath, chain, may_meet, move_lengths};
 use crate::evaluation::context::Context;
 use crate::evaluation::cpu::depth::{piece_time, too_steep, walk};
 use crate::model::field::levels::Levels;
@@ -288,106 +288,101 @@ pub fn search(
         lens,
     };
     let (start, goal) = (End::at(ctx.start, d.start_m), End::at(ctx.goal, d.goal_m));
-    let (nodes, slots) = (net.nodes(), net.slots());
+    let nodes = net.nodes();
     let (fixed, moving): (Vec<&MovingDisc>, Vec<&MovingDisc>) =
         ctx.discs.iter().partition(|d| !d.is_dynamic());
     let (lazy, mut edge_t) = edge_times(&net, ctx, &fixed);
-    let heuristic = |a: End| distance_m(a, goal, cell) / (ctx.speed_mps + speed_bound_mps);
     let s = {
         let layer = depths.iter().position(|&z| z == start.z)?;
         plane.nearest(start.p) * depths.len() + layer
     };
+    let walked = Walked {
+        net: &net,
+        ctx,
+        goal,
+        reach,
+        speed_sum: ctx.speed_mps + speed_bound_mps,
+    };
+    let found = astar::search(&walked, s, start, goal, lazy, &mut edge_t, &fixed, &moving);
     let goal_id = nodes;
-    let mut best = vec![f64::INFINITY; nodes + 1];
-    let mut parent = vec![usize::MAX; nodes + 1];
-    let mut done = vec![false; nodes + 1];
-    let mut heap = BinaryHeap::new();
-    best[s] = 0.0;
-    heap.push(Entry {
-        key: heuristic(start),
-        node: s,
-    });
-    let mut buf = EdgeBuf::default();
-    let mut cum = Vec::new();
-    let mut expanded = 0;
-    while let Some(Entry { node, .. }) = heap.pop() {
-        if done[node] {
-            continue;
-        }
-        done[node] = true;
-        expanded += 1;
-        if node == goal_id {
-            break;
-        }
-        let a = net.end(node);
-        let t0 = best[node];
-        let mut relax = |to: usize, b: End, te: f64, cum: &[f64], heap: &mut BinaryHeap<Entry>| {
-            if !moving.is_empty() && !clear(&moving, a, b, t0, cum) {
-                return;
-            }
-            let t = t0 + te;
-            if t < best[to] {
-                best[to] = t;
-                parent[to] = node;
-                heap.push(Entry {
-                    key: t + heuristic(b),
-                    node: to,
-                });
-            }
-        };
-        for slot in 0..slots {
-            let at = node * slots + slot;
-            if !lazy && !edge_t[at].is_finite() {
-                continue;
-            }
-            let Some((to, len)) = net.edge(node, slot) else {
-                continue;
-            };
-            if done[to] {
-                continue;
-            }
-            let b = net.end(to);
-            cum.resize(pieces(len), 0.0);
-            if lazy {
-                edge_t[at] = f64::INFINITY;
-                if let Some(te) = time_edge(ctx, a, b, t0, &mut buf, &mut cum)
-                    && clear(&fixed, a, b, t0, &cum)
-                {
-                    edge_t[at] = te;
-                    relax(to, b, te, &cum, &mut heap);
-                }
-                continue;
-            }
-            let te = edge_t[at];
-            if !moving.iter().any(|d| may_meet(d, a.p, t0, te, len)) {
-                relax(to, b, te, &[], &mut heap);
-            } else {
-                time_edge(ctx, a, b, t0, &mut buf, &mut cum);
-                relax(to, b, te, &cum, &mut heap);
-            }
-        }
-        let dg = (goal.p[0] - a.p[0]).hypot(goal.p[1] - a.p[1]);
-        if dg <= reach && net.pitch_ok(a, goal) {
-            cum.resize(pieces(dg), 0.0);
-            if let Some(te) = time_edge(ctx, a, goal, t0, &mut buf, &mut cum)
-                && clear(&fixed, a, goal, t0, &cum)
-            {
-                relax(goal_id, goal, te, &cum, &mut heap);
-            }
-        }
-    }
-    if !best[goal_id].is_finite() {
+    if !found.best[goal_id].is_finite() {
         return None;
     }
-    let (points, depths_m, times_s) = traced(&net, &parent, &best, goal_id, [start, goal]);
+    let (points, depths_m, times_s) =
+        traced(&net, &found.parent, &found.best, goal_id, [start, goal]);
     Some(LatticePath {
         times_s,
         points,
         depths_m: Some(depths_m),
-        expanded,
+        expanded: found.expanded,
         nodes,
         edges: edge_t.iter().filter(|t| t.is_finite()).count(),
     })
+}
+
+/// The layered lattice as the A* loop walks it, with what its edges are timed by.
+struct Walked<'a> {
+    net: &'a Layered<'a>,
+    ctx: &'a Context,
+    goal: End,
+    /// The longest move in the plane: D is joined from every node within it.
+    reach: f64,
+    /// `V + bound`, m/s.
+    speed_sum: f64,
+}
+
+impl astar::Network for Walked<'_> {
+    type End = End;
+    type Buf = EdgeBuf;
+
+    fn nodes(&self) -> usize {
+        self.net.nodes()
+    }
+
+    fn slots(&self) -> usize {
+        self.net.slots()
+    }
+
+    fn end(&self, node: usize) -> End {
+        self.net.end(node)
+    }
+
+    fn edge(&self, node: usize, slot: usize) -> Option<(usize, f64)> {
+        self.net.edge(node, slot)
+    }
+
+    fn pieces(&self, len: f64) -> usize {
+        pieces(len)
+    }
+
+    /// The 3-D distance over `V + bound`: never more than the time left (admissible).
+    fn heuristic(&self, a: End) -> f64 {
+        distance_m(a, self.goal, self.net.cell) / self.speed_sum
+    }
+
+    fn time_edge(
+        &self,
+        a: End,
+        b: End,
+        t0: f64,
+        buf: &mut EdgeBuf,
+        cum: &mut [f64],
+    ) -> Option<f64> {
+        time_edge(self.ctx, a, b, t0, buf, cum)
+    }
+
+    fn clear(&self, discs: &[&MovingDisc], a: End, b: End, t0: f64, cum: &[f64]) -> bool {
+        clear(discs, a, b, t0, cum)
+    }
+
+    fn may_meet(&self, d: &MovingDisc, a: End, t0: f64, te: f64, len: f64) -> bool {
+        may_meet(d, a.p, t0, te, len)
+    }
+
+    fn to_goal(&self, a: End) -> Option<f64> {
+        let dg = (self.goal.p[0] - a.p[0]).hypot(self.goal.p[1] - a.p[1]);
+        (dg <= self.reach && self.net.pitch_ok(a, self.goal)).then_some(dg)
+    }
 }
 
 /// Every edge's time where the field is steady (static obstacles making it infinite), or

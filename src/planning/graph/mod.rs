@@ -10,6 +10,7 @@
 //! the same way: the best path GA or QPSO could possibly find. A result's gap to the refined
 //! time splits into what the spline family costs and what is left to the optimizer.
 
+mod astar;
 pub mod fit;
 pub mod lattice;
 pub mod layers;
