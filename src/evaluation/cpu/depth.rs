@@ -6,10 +6,11 @@
 //! decay depth, plus a z-level grid's, linear between its levels (`Levels`); a segment's direction is 3-D, so only the part of the current along it
 //! helps (`c_par = c . d`) and the rest must be cancelled (`c_perp^2 = |c|^2 - c_par^2`).
 
+use crate::evaluation::Failure;
 use crate::evaluation::context::{Context, Scratch};
-use crate::evaluation::{Evaluation, Failure};
+use crate::model::scenario::MovingDisc;
 
-use super::{MIN_GROUND_SPEED, Margins};
+use super::{Dimension, MIN_GROUND_SPEED};
 
 /// Stage 1: the polygon `[S, p_1..p_m, D]` in all three coordinates and its spline points.
 pub fn sample_path(ctx: &Context, cps: &[f64], s: &mut Scratch) {
@@ -164,130 +165,103 @@ pub fn check_path(ctx: &Context, s: &Scratch) -> Option<Failure> {
     super::collides(ctx, s, Some(&s.zs)).then_some(Failure::Collision)
 }
 
-/// Every stage for one 3-D path, reasons in §19's order: land, current too strong, too
-/// steep (no travel time: the vehicle cannot fly it), out of domain, collision.
-pub fn evaluate_path(ctx: &Context, cps: &[f64], s: &mut Scratch) -> Evaluation {
-    sample_path(ctx, cps, s);
-    let timed = time_path(ctx, s);
-    let land = crosses_land(ctx, s);
-    let failed = |failure| Evaluation {
-        cost_s: f64::INFINITY,
-        travel_time_s: None,
-        failure: Some(failure),
-    };
-    if land {
-        return failed(Failure::Land);
-    }
-    let Some((t, steep)) = timed else {
-        return failed(Failure::CurrentTooStrong);
-    };
-    if steep {
-        return failed(Failure::TooSteep);
-    }
-    let failure = check_path(ctx, s);
-    Evaluation {
-        cost_s: if failure.is_none() { t } else { f64::INFINITY },
-        travel_time_s: Some(t),
-        failure,
-    }
-}
+/// A path with depth (MODEL.md §19): the stages above, for [`super::evaluate_path`] and
+/// [`super::margins`], with §19's own margins: an obstacle's depth range and the floor
+/// (metres, in cells), the pitch limit, and a z-level grid's land.
+pub struct Depth;
 
-/// [`super::margins`] in 3-D: how close a path comes to each place where f32 rounding may
-/// decide its fate, with §19's own: an obstacle's depth range and the floor (metres, in
-/// cells), the pitch limit, and a z-level grid's land.
-pub fn margins(ctx: &Context, cps: &[f64]) -> Margins {
-    let mut s = Scratch::new(ctx);
-    sample_path(ctx, cps, &mut s);
-    let timed = time_path(ctx, &mut s);
-    let (v2, cell) = (ctx.speed_mps * ctx.speed_mps, ctx.domain.cell_size_m);
-    let Some(d) = ctx.depth else {
-        return super::margins(ctx, cps);
-    };
-    let tan = d.tan_pitch();
-    let (mut disc_min, mut g_min, mut pitch) = (f64::INFINITY, f64::INFINITY, f64::INFINITY);
-    let n = s.dt.len();
-    for i in 0..n {
-        let (dx, dy, dz) = (
-            s.xs[i + 1] - s.xs[i],
-            s.ys[i + 1] - s.ys[i],
-            s.zs[i + 1] - s.zs[i],
-        );
-        let h = dx.hypot(dy) * cell;
-        if h > 0.0 {
-            pitch = pitch.min((dz.abs() / (h * tan) - 1.0).abs());
-        }
-        let len = (h * h + dz * dz).sqrt();
-        if len > 0.0 {
-            let c = [s.cu[i], s.cv[i]];
-            let c_par = (c[0] * dx + c[1] * dy) * cell / len;
-            let disc = v2 - (c[0] * c[0] + c[1] * c[1] - c_par * c_par).max(0.0);
-            disc_min = disc_min.min(disc);
-            if disc >= 0.0 {
-                g_min = g_min.min(c_par + disc.sqrt());
+impl Dimension for Depth {
+    fn sample_path(ctx: &Context, cps: &[f64], s: &mut Scratch) {
+        sample_path(ctx, cps, s)
+    }
+
+    fn time_path(ctx: &Context, s: &mut Scratch) -> Option<(f64, bool)> {
+        time_path(ctx, s)
+    }
+
+    fn crosses_land(ctx: &Context, s: &Scratch, _timed: bool) -> bool {
+        crosses_land(ctx, s)
+    }
+
+    fn check_path(ctx: &Context, s: &Scratch) -> Option<Failure> {
+        check_path(ctx, s)
+    }
+
+    fn headway_margins(ctx: &Context, s: &Scratch) -> (f64, f64, f64) {
+        let (v2, cell) = (ctx.speed_mps * ctx.speed_mps, ctx.domain.cell_size_m);
+        let tan = ctx.depth.map_or(f64::INFINITY, |d| d.tan_pitch());
+        let (mut disc_min, mut g_min, mut pitch) = (f64::INFINITY, f64::INFINITY, f64::INFINITY);
+        for i in 0..s.dt.len() {
+            let (dx, dy, dz) = (
+                s.xs[i + 1] - s.xs[i],
+                s.ys[i + 1] - s.ys[i],
+                s.zs[i + 1] - s.zs[i],
+            );
+            let h = dx.hypot(dy) * cell;
+            if h > 0.0 {
+                pitch = pitch.min((dz.abs() / (h * tan) - 1.0).abs());
+            }
+            let len = (h * h + dz * dz).sqrt();
+            if len > 0.0 {
+                let c = [s.cu[i], s.cv[i]];
+                let c_par = (c[0] * dx + c[1] * dy) * cell / len;
+                let disc = v2 - (c[0] * c[0] + c[1] * c[1] - c_par * c_par).max(0.0);
+                disc_min = disc_min.min(disc);
+                if disc >= 0.0 {
+                    g_min = g_min.min(c_par + disc.sqrt());
+                }
+            }
+            // time_path stops at the first segment the current leaves no headway on: the
+            // currents after it were never taken.
+            if piece_time(dx, dy, dz, [s.cu[i], s.cv[i]], v2, cell).is_none() {
+                break;
             }
         }
-        // time_path stops at the first segment the current leaves no headway on: the
-        // currents after it were never taken.
-        if piece_time(dx, dy, dz, [s.cu[i], s.cv[i]], v2, cell).is_none() {
-            break;
-        }
+        (disc_min, g_min, pitch)
     }
-    let dm = &ctx.domain;
-    let last = s.xs.len() - 1;
-    let domain_cells = (0..=last)
-        .map(|i| {
-            let (x, y) = (s.xs[i], s.ys[i]);
-            let xy = x
-                .abs()
-                .min((dm.width - x).abs())
-                .min(y.abs())
-                .min((dm.height - y).abs());
-            // S and D are at their depths exactly in f32 too; a path point between them is
-            // the weights' sum.
+
+    fn domain_margin(ctx: &Context, s: &Scratch, i: usize) -> f64 {
+        let (dm, last) = (&ctx.domain, s.xs.len() - 1);
+        let (x, y) = (s.xs[i], s.ys[i]);
+        let xy = x
+            .abs()
+            .min((dm.width - x).abs())
+            .min(y.abs())
+            .min((dm.height - y).abs());
+        // S and D are at their depths exactly in f32 too; a path point between them is
+        // the weights' sum.
+        let z = s.zs[i];
+        let bottom = ctx.depth.map_or(0.0, |d| d.depth_m);
+        let zm = if i == 0 || i == last {
+            f64::INFINITY
+        } else {
+            z.abs().min((bottom - z).abs()) / dm.cell_size_m
+        };
+        xy.min(zm)
+    }
+
+    fn obstacle_margin(o: &MovingDisc, s: &Scratch, i: usize, cell_m: f64) -> f64 {
+        let (c, r) = o.at(s.tau[i]);
+        let dist = (s.xs[i] - c[0]).hypot(s.ys[i] - c[1]);
+        let mut m = f64::INFINITY;
+        if o.spans(s.zs[i]) {
+            m = m.min((dist - r).abs());
+        }
+        if let Some([top, bottom]) = o.depth_m
+            && dist <= r
+        {
             let z = s.zs[i];
-            let zm = if i == 0 || i == last {
-                f64::INFINITY
-            } else {
-                z.abs().min((d.depth_m - z).abs()) / cell
-            };
-            xy.min(zm)
-        })
-        .fold(f64::INFINITY, f64::min);
-    let mut obstacle_cells = f64::INFINITY;
-    if timed.is_some() {
-        for o in &ctx.discs {
-            for i in 0..s.xs.len() {
-                let (c, r) = o.at(s.tau[i]);
-                let dist = (s.xs[i] - c[0]).hypot(s.ys[i] - c[1]);
-                if o.spans(s.zs[i]) {
-                    obstacle_cells = obstacle_cells.min((dist - r).abs());
-                }
-                if let Some([top, bottom]) = o.depth_m
-                    && dist <= r
-                {
-                    let z = s.zs[i];
-                    obstacle_cells =
-                        obstacle_cells.min((z - top).abs().min((z - bottom).abs()) / cell);
-                }
-            }
+            m = m.min((z - top).abs().min((z - bottom).abs()) / cell_m);
         }
+        m
     }
-    let land_cells = match ctx.levels.as_deref() {
-        None => f64::INFINITY,
-        Some(l) => (0..n)
-            .map(|i| {
-                let mid = [0.5 * (s.xs[i] + s.xs[i + 1]), 0.5 * (s.ys[i] + s.ys[i + 1])];
-                l.land_margin(mid, 0.5 * (s.zs[i] + s.zs[i + 1]), cell)
-            })
-            .fold(f64::INFINITY, f64::min),
-    };
-    Margins {
-        obstacle_cells,
-        domain_cells,
-        headway_disc: disc_min,
-        ground_speed: g_min,
-        land_cells,
-        pitch_ratio: pitch,
+
+    fn land_margin(ctx: &Context, s: &Scratch, i: usize) -> f64 {
+        let Some(l) = ctx.levels.as_deref() else {
+            return f64::INFINITY;
+        };
+        let mid = [0.5 * (s.xs[i] + s.xs[i + 1]), 0.5 * (s.ys[i] + s.ys[i + 1])];
+        l.land_margin(mid, 0.5 * (s.zs[i] + s.zs[i + 1]), ctx.domain.cell_size_m)
     }
 }
 

@@ -344,27 +344,118 @@ fn disc_hit(o: &MovingDisc, xs: &[f64], ys: &[f64], tau: &[f64]) -> bool {
     (rest..xs.len()).any(|i| inside(xs[i], ys[i], tau[i]))
 }
 
-/// Every stage for one path, leaving its points and times in `s` (a 3-D scenario's are
-/// [`depth::evaluate_path`]'s).
-pub fn evaluate_path(ctx: &Context, cps: &[f64], s: &mut Scratch) -> Evaluation {
-    if ctx.depth.is_some() {
-        return depth::evaluate_path(ctx, cps, s);
+/// What a path's dimension changes in the stages: the plane's (MODEL.md §3-6, [`Plane`])
+/// or, with a depth coordinate, §19's ([`depth::Depth`]). [`evaluate_path`] and
+/// [`margins`] are written once over it; a stage that differs by dimension is a method
+/// here, each implementation beside its own stages (see docs/ARCHITECTURE.md, "A stage
+/// generic over the dimension").
+pub trait Dimension {
+    /// Stage 1: the spline points into `s`.
+    fn sample_path(ctx: &Context, cps: &[f64], s: &mut Scratch);
+    /// Stage 2: the travel time and whether some segment is too steep, or `None` at the
+    /// first segment the current leaves no headway on.
+    fn time_path(ctx: &Context, s: &mut Scratch) -> Option<(f64, bool)>;
+    /// Whether some segment's midpoint has no current (land); `timed` is whether
+    /// [`Dimension::time_path`] reached the end.
+    fn crosses_land(ctx: &Context, s: &Scratch, timed: bool) -> bool;
+    /// Stage 3: the first failure among the path points.
+    fn check_path(ctx: &Context, s: &Scratch) -> Option<Failure>;
+    /// The smallest `V^2 - c_perp^2`, ground speed and pitch-limit ratio over the segments
+    /// timed ([`Margins`]).
+    fn headway_margins(ctx: &Context, s: &Scratch) -> (f64, f64, f64);
+    /// Path point `i`'s distance to the domain's edge, cells.
+    fn domain_margin(ctx: &Context, s: &Scratch, i: usize) -> f64;
+    /// Path point `i`'s distance to obstacle `o`'s edge where it counts, cells (infinite
+    /// where it does not).
+    fn obstacle_margin(o: &MovingDisc, s: &Scratch, i: usize, cell_m: f64) -> f64;
+    /// Segment `i`'s midpoint's distance to land, cell widths.
+    fn land_margin(ctx: &Context, s: &Scratch, i: usize) -> f64;
+}
+
+/// The plane: MODEL.md §3-6 as the stages above compute them.
+pub struct Plane;
+
+impl Dimension for Plane {
+    fn sample_path(ctx: &Context, cps: &[f64], s: &mut Scratch) {
+        sample_path(ctx, cps, s)
     }
-    sample_path(ctx, cps, s);
-    let timed = time_path(ctx, s);
-    let land = crosses_land(ctx, s, timed.is_some());
-    let (Some(t), false) = (timed, land) else {
-        return Evaluation {
-            cost_s: f64::INFINITY,
-            travel_time_s: None,
-            failure: Some(if land {
-                Failure::Land
-            } else {
-                Failure::CurrentTooStrong
-            }),
-        };
+
+    fn time_path(ctx: &Context, s: &mut Scratch) -> Option<(f64, bool)> {
+        time_path(ctx, s).map(|t| (t, false))
+    }
+
+    fn crosses_land(ctx: &Context, s: &Scratch, timed: bool) -> bool {
+        crosses_land(ctx, s, timed)
+    }
+
+    fn check_path(ctx: &Context, s: &Scratch) -> Option<Failure> {
+        check_path(ctx, s)
+    }
+
+    fn headway_margins(ctx: &Context, s: &Scratch) -> (f64, f64, f64) {
+        let v2 = ctx.speed_mps * ctx.speed_mps;
+        let (mut disc_min, mut g_min) = (f64::INFINITY, f64::INFINITY);
+        for i in 0..s.mx.len() {
+            if let Some((_, c_par, disc)) = headway(s, i, v2) {
+                disc_min = disc_min.min(disc);
+                if disc >= 0.0 {
+                    g_min = g_min.min(c_par + disc.sqrt());
+                }
+            }
+        }
+        (disc_min, g_min, f64::INFINITY)
+    }
+
+    fn domain_margin(ctx: &Context, s: &Scratch, i: usize) -> f64 {
+        let (d, x, y) = (&ctx.domain, s.xs[i], s.ys[i]);
+        x.abs()
+            .min((d.width - x).abs())
+            .min(y.abs())
+            .min((d.height - y).abs())
+    }
+
+    fn obstacle_margin(o: &MovingDisc, s: &Scratch, i: usize, _cell_m: f64) -> f64 {
+        let (c, r) = o.at(s.tau[i]);
+        let (dx, dy) = (s.xs[i] - c[0], s.ys[i] - c[1]);
+        ((dx * dx + dy * dy).sqrt() - r).abs()
+    }
+
+    fn land_margin(ctx: &Context, s: &Scratch, i: usize) -> f64 {
+        let mid = [0.5 * (s.xs[i] + s.xs[i + 1]), 0.5 * (s.ys[i] + s.ys[i + 1])];
+        ctx.field.land_margin(mid)
+    }
+}
+
+/// Every stage for one path, leaving its points and times in `s`.
+pub fn evaluate_path(ctx: &Context, cps: &[f64], s: &mut Scratch) -> Evaluation {
+    match ctx.depth {
+        None => evaluate_in::<Plane>(ctx, cps, s),
+        Some(_) => evaluate_in::<depth::Depth>(ctx, cps, s),
+    }
+}
+
+/// [`evaluate_path`] in dimension `D`, reasons in §14's and §19's order: land, current too
+/// strong, too steep (these three without a travel time: the vehicle cannot fly the path),
+/// out of domain, collision.
+fn evaluate_in<D: Dimension>(ctx: &Context, cps: &[f64], s: &mut Scratch) -> Evaluation {
+    D::sample_path(ctx, cps, s);
+    let timed = D::time_path(ctx, s);
+    let land = D::crosses_land(ctx, s, timed.is_some());
+    let failed = |failure| Evaluation {
+        cost_s: f64::INFINITY,
+        travel_time_s: None,
+        failure: Some(failure),
     };
-    let failure = check_path(ctx, s);
+    if land {
+        return failed(Failure::Land);
+    }
+    let Some((t, steep)) = timed else {
+        return failed(Failure::CurrentTooStrong);
+    };
+    if steep {
+        return failed(Failure::TooSteep);
+    }
+    let failure = D::check_path(ctx, s);
     Evaluation {
         cost_s: if failure.is_none() { t } else { f64::INFINITY },
         travel_time_s: Some(t),
@@ -494,57 +585,41 @@ impl Margins {
 
 /// The [`Margins`] of one path (cells of the `m` control points).
 pub fn margins(ctx: &Context, cps: &[f64]) -> Margins {
-    if ctx.depth.is_some() {
-        return depth::margins(ctx, cps);
+    match ctx.depth {
+        None => margins_in::<Plane>(ctx, cps),
+        Some(_) => margins_in::<depth::Depth>(ctx, cps),
     }
+}
+
+/// [`margins`] in dimension `D`.
+fn margins_in<D: Dimension>(ctx: &Context, cps: &[f64]) -> Margins {
     let mut s = Scratch::new(ctx);
-    sample_path(ctx, cps, &mut s);
-    let times = time_path(ctx, &mut s);
-    let n = s.mx.len();
-    let v2 = ctx.speed_mps * ctx.speed_mps;
-    let (mut disc_min, mut g_min) = (f64::INFINITY, f64::INFINITY);
-    for i in 0..n {
-        if let Some((_, c_par, disc)) = headway(&s, i, v2) {
-            disc_min = disc_min.min(disc);
-            if disc >= 0.0 {
-                g_min = g_min.min(c_par + disc.sqrt());
-            }
-        }
-    }
-    let d = &ctx.domain;
-    let domain_cells =
-        s.xs.iter()
-            .zip(&s.ys)
-            .map(|(&x, &y)| {
-                x.abs()
-                    .min((d.width - x).abs())
-                    .min(y.abs())
-                    .min((d.height - y).abs())
-            })
-            .fold(f64::INFINITY, f64::min);
+    D::sample_path(ctx, cps, &mut s);
+    let timed = D::time_path(ctx, &mut s).is_some();
+    let (headway_disc, ground_speed, pitch_ratio) = D::headway_margins(ctx, &s);
+    let points = s.xs.len();
+    let domain_cells = (0..points)
+        .map(|i| D::domain_margin(ctx, &s, i))
+        .fold(f64::INFINITY, f64::min);
     let mut obstacle_cells = f64::INFINITY;
-    if times.is_some() {
+    if timed {
+        let cell = ctx.domain.cell_size_m;
         for o in &ctx.discs {
-            for i in 0..s.xs.len() {
-                let (c, r) = o.at(s.tau[i]);
-                let (dx, dy) = (s.xs[i] - c[0], s.ys[i] - c[1]);
-                obstacle_cells = obstacle_cells.min(((dx * dx + dy * dy).sqrt() - r).abs());
+            for i in 0..points {
+                obstacle_cells = obstacle_cells.min(D::obstacle_margin(o, &s, i, cell));
             }
         }
     }
-    let land_cells = (0..n)
-        .map(|i| {
-            let mid = [0.5 * (s.xs[i] + s.xs[i + 1]), 0.5 * (s.ys[i] + s.ys[i + 1])];
-            ctx.field.land_margin(mid)
-        })
+    let land_cells = (0..points - 1)
+        .map(|i| D::land_margin(ctx, &s, i))
         .fold(f64::INFINITY, f64::min);
     Margins {
         obstacle_cells,
         domain_cells,
-        headway_disc: disc_min,
-        ground_speed: g_min,
+        headway_disc,
+        ground_speed,
         land_cells,
-        pitch_ratio: f64::INFINITY,
+        pitch_ratio,
     }
 }
 
