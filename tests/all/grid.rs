@@ -1093,3 +1093,56 @@ fn edited_fixture(name: &str, file: &Path, edit: &str) {
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
+
+/// The lookups that locate a point once for several times (the predictor step's two looks,
+/// `CurrentField::velocity_then`; the level set's frames, `velocities_at_times`) give the
+/// bits of a lookup per time, on every rectilinear and curvilinear fixture, over land and
+/// off the grid too.
+#[test]
+fn a_point_located_once_samples_as_a_lookup_per_time() {
+    let same = |a: [f64; 2], b: [f64; 2]| {
+        a[0].to_bits() == b[0].to_bits() && a[1].to_bits() == b[1].to_bits()
+    };
+    for name in FIXTURES.iter().chain(&CURVILINEAR) {
+        let (s, _, _) = load(name);
+        let field = s.current.field();
+        let span = s
+            .current
+            .grid
+            .as_ref()
+            .map_or(0.0, |g| g.times_s[g.times_s.len() - 1]);
+        let (mut xs, mut ys, mut ts) = (Vec::new(), Vec::new(), Vec::new());
+        for k in 0..400 {
+            let f = k as f64 * 0.618_034 % 1.0;
+            let g = k as f64 * 0.414_214 % 1.0;
+            xs.push(-2.0 + f * (s.domain.width + 4.0));
+            ys.push(-2.0 + g * (s.domain.height + 4.0));
+            ts.push(-3600.0 + (k % 17) as f64 / 16.0 * (span + 7200.0));
+        }
+        for k in 0..xs.len() {
+            let p = [xs[k], ys[k]];
+            let (t, t2) = (ts[k], ts[(k + 5) % ts.len()]);
+            let (first, second) = field.velocity_then(t, p, &mut |_| Some(t2));
+            assert!(same(first, field.velocity(t, p)), "{name} at {p:?}, {t}");
+            assert!(
+                same(second.unwrap(), field.velocity(t2, p)),
+                "{name} at {p:?}, {t2}"
+            );
+            assert!(field.velocity_then(t, p, &mut |_| None).1.is_none());
+        }
+        let times = [ts[0], ts[3], ts[9]];
+        let n = xs.len();
+        let (mut u, mut v) = (vec![0.0; 3 * n], vec![0.0; 3 * n]);
+        field.velocities_at_times(&times, &xs, &ys, &mut u, &mut v);
+        for (k, &t) in times.iter().enumerate() {
+            let (mut uk, mut vk) = (vec![0.0; n], vec![0.0; n]);
+            field.velocities(t, &xs, &ys, &mut uk, &mut vk);
+            for i in 0..n {
+                assert!(
+                    same([u[k * n + i], v[k * n + i]], [uk[i], vk[i]]),
+                    "{name} frame {k} point {i}"
+                );
+            }
+        }
+    }
+}

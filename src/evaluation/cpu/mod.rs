@@ -235,17 +235,17 @@ pub fn walk(
             // One predictor step (MODEL.md §15): the time the piece would take in the
             // current met at its start says when the vehicle passes the midpoint, and the
             // current there and then times it. Infeasible when either step is.
-            let mid = [mx[i], my[i]];
             let now = clock + t;
-            let first = ctx.field.velocity(now, mid);
-            let Some(guess) = piece_time(dx, dy, first, v2, cell) else {
+            let mut headway = false;
+            let (first, second) = ctx.field.velocity_then(now, [mx[i], my[i]], &mut |c| {
+                let guess = piece_time(dx, dy, c, v2, cell)?;
+                headway = true;
+                (now <= held_after).then_some(now + 0.5 * guess)
+            });
+            if !headway {
                 return Err(i);
-            };
-            [cu[i], cv[i]] = if now > held_after {
-                first
-            } else {
-                ctx.field.velocity(now + 0.5 * guess, mid)
-            };
+            }
+            [cu[i], cv[i]] = second.unwrap_or(first);
         }
         let Some(dt) = piece_time(dx, dy, [cu[i], cv[i]], v2, cell) else {
             return Err(i);

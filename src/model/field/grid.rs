@@ -325,7 +325,21 @@ impl Grid {
     /// `None` over land.
     #[inline]
     pub fn sample(&self, t_s: f64, p: [f64; 2]) -> Option<[f64; 2]> {
-        let (i, fx, j, fy) = self.cell(p)?;
+        self.sample_in(t_s, self.cell(p)?)
+    }
+
+    /// Where [`Grid::sample_in`] looks `p` up: its cell and the fractions across it (`None`
+    /// outside a curvilinear grid). The same at every time, so a caller sampling one point
+    /// at many times locates it once.
+    #[inline]
+    pub fn locate_point(&self, p: [f64; 2]) -> Option<(usize, f64, usize, f64)> {
+        self.cell(p)
+    }
+
+    /// [`Grid::sample`] at a point already located (`cell`, from [`Grid::locate_point`]).
+    #[inline]
+    pub fn sample_in(&self, t_s: f64, cell: (usize, f64, usize, f64)) -> Option<[f64; 2]> {
+        let (i, fx, j, fy) = cell;
         let nx = self.nx();
         if self.land[j * (nx - 1) + i] {
             return None;

@@ -141,6 +141,38 @@ pub trait CurrentField: Send + Sync {
         f64::INFINITY
     }
 
+    /// [`CurrentField::velocities`] at the same points at each of `times`, frame `k`'s into
+    /// `u[k n..(k + 1) n]` (`n` points): what the level set takes at every node for every
+    /// frame. A grid locates each point once for all the times.
+    fn velocities_at_times(
+        &self,
+        times: &[f64],
+        xs: &[f64],
+        ys: &[f64],
+        u: &mut [f64],
+        v: &mut [f64],
+    ) {
+        let n = xs.len();
+        for (k, &t) in times.iter().enumerate() {
+            let r = k * n..(k + 1) * n;
+            self.velocities(t, xs, ys, &mut u[r.clone()], &mut v[r]);
+        }
+    }
+
+    /// The current at `p` at `t`, then, where `next` gives a second time for it, at that
+    /// time: MODEL.md §15's predictor step looks twice at one point, and a grid locates
+    /// the point once for both looks.
+    fn velocity_then(
+        &self,
+        t: f64,
+        p: [f64; 2],
+        next: &mut dyn FnMut([f64; 2]) -> Option<f64>,
+    ) -> ([f64; 2], Option<[f64; 2]>) {
+        let first = self.velocity(t, p);
+        let second = next(first).map(|t2| self.velocity(t2, p));
+        (first, second)
+    }
+
     /// The current at one point; a convenience for diagnostics and tests, not the hot loop.
     fn velocity(&self, t_s: f64, p: [f64; 2]) -> [f64; 2] {
         let (mut u, mut v) = ([0.0], [0.0]);
@@ -222,6 +254,54 @@ impl CurrentField for GriddedField {
 
     fn land_margin(&self, p: [f64; 2]) -> f64 {
         self.grid.land_margin(p)
+    }
+
+    fn velocities_at_times(
+        &self,
+        times: &[f64],
+        xs: &[f64],
+        ys: &[f64],
+        u: &mut [f64],
+        v: &mut [f64],
+    ) {
+        let n = xs.len();
+        let cells: Vec<_> = (0..n)
+            .map(|i| self.grid.locate_point([xs[i], ys[i]]))
+            .collect();
+        for (k, &t) in times.iter().enumerate() {
+            let (u, v) = (&mut u[k * n..(k + 1) * n], &mut v[k * n..(k + 1) * n]);
+            self.vortices.velocities(t, xs, ys, u, v);
+            for i in 0..n {
+                match cells[i].and_then(|c| self.grid.sample_in(t, c)) {
+                    Some(c) => {
+                        u[i] += c[0];
+                        v[i] += c[1];
+                    }
+                    None => {
+                        u[i] = f64::NAN;
+                        v[i] = f64::NAN;
+                    }
+                }
+            }
+        }
+    }
+
+    fn velocity_then(
+        &self,
+        t: f64,
+        p: [f64; 2],
+        next: &mut dyn FnMut([f64; 2]) -> Option<f64>,
+    ) -> ([f64; 2], Option<[f64; 2]>) {
+        // The vortices are steady: their part is the same at both times.
+        let w = self.vortices.velocity(t, p);
+        let cell = self.grid.locate_point(p);
+        let at = |t: f64| match cell.and_then(|c| self.grid.sample_in(t, c)) {
+            Some(c) => [w[0] + c[0], w[1] + c[1]],
+            None => [f64::NAN, f64::NAN],
+        };
+        let first = at(t);
+        let second = next(first).map(at);
+        (first, second)
     }
 
     fn velocities(&self, t_s: f64, xs: &[f64], ys: &[f64], u: &mut [f64], v: &mut [f64]) {

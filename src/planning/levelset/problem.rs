@@ -123,15 +123,12 @@ impl Problem {
             vec![0.0; n * frame_times.len()],
             vec![0.0; n * frame_times.len()],
         );
-        for (k, &t) in frame_times.iter().enumerate() {
-            let (u, v) = (&mut cu[k * n..(k + 1) * n], &mut cv[k * n..(k + 1) * n]);
-            field.velocities(t, &xs, &ys, u, v);
-            for (u, v) in u.iter_mut().zip(v.iter_mut()) {
-                // NaN on land: no front enters it, so any value serves; 0 keeps the CFL
-                // bound honest.
-                *u = if u.is_finite() { *u / cell } else { 0.0 };
-                *v = if v.is_finite() { *v / cell } else { 0.0 };
-            }
+        field.velocities_at_times(&frame_times, &xs, &ys, &mut cu, &mut cv);
+        for (u, v) in cu.iter_mut().zip(cv.iter_mut()) {
+            // NaN on land: no front enters it, so any value serves; 0 keeps the CFL bound
+            // honest.
+            *u = if u.is_finite() { *u / cell } else { 0.0 };
+            *v = if v.is_finite() { *v / cell } else { 0.0 };
         }
         let mut forbidden: Vec<f64> = xs
             .iter()
