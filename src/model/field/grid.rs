@@ -276,7 +276,9 @@ impl Grid {
             }
             return (n - 1, n - 1, 0.0);
         }
-        let k = self.times_s.partition_point(|&a| a <= t_s) - 1;
+        // Strictly between the first and the last frame: the bisection's index, found in O(1)
+        // on the evenly spaced frames of most forecasts.
+        let k = Grid::cell_index(&self.times_s, t_s);
         let w = (t_s - self.times_s[k]) / (self.times_s[k + 1] - self.times_s[k]);
         (k, k + 1, w)
     }
