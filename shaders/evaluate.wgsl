@@ -602,6 +602,51 @@ fn tile_sum(t: u32, p: vec2<f32>, c0: vec2<f32>) -> vec2<f32> {
     return c;
 }
 
+// `current_at` at four points of one tile t: `tile_sum`'s loops once for the four, each
+// point's arithmetic as `tile_sum`'s (so the same bits), a quarter of the loop entries.
+fn tile_sum4(t: u32, p0: vec2<f32>, p1: vec2<f32>, p2: vec2<f32>, p3: vec2<f32>) -> Four {
+    let h = params.tiles_base + 4u * t;
+    let o = vec2<f32>(grid[h], grid[h + 1u]);
+    let z0 = (p0 - o) * params.tile_inv_h;
+    let z1 = (p1 - o) * params.tile_inv_h;
+    let z2 = (p2 - o) * params.tile_inv_h;
+    let z3 = (p3 - o) * params.tile_inv_h;
+    let at = params.tiles_base + bitcast<u32>(grid[h + 2u]);
+    let counts = bitcast<u32>(grid[h + 3u]);
+    let n_terms = counts & 0xffffu;
+    let n_near = counts >> 16u;
+    var w0 = vec2<f32>(0.0, 0.0);
+    var w1 = vec2<f32>(0.0, 0.0);
+    var w2 = vec2<f32>(0.0, 0.0);
+    var w3 = vec2<f32>(0.0, 0.0);
+    for (var n = n_terms; n > 0u; n--) {
+        let c = vec2<f32>(grid[at + 2u * n - 2u], grid[at + 2u * n - 1u]);
+        w0 = vec2<f32>(w0.x * z0.x - w0.y * z0.y + c.x, w0.x * z0.y + w0.y * z0.x + c.y);
+        w1 = vec2<f32>(w1.x * z1.x - w1.y * z1.y + c.x, w1.x * z1.y + w1.y * z1.x + c.y);
+        w2 = vec2<f32>(w2.x * z2.x - w2.y * z2.y + c.x, w2.x * z2.y + w2.y * z2.x + c.y);
+        w3 = vec2<f32>(w3.x * z3.x - w3.y * z3.y + c.x, w3.x * z3.y + w3.y * z3.x + c.y);
+    }
+    let b = params.background;
+    var c0 = vec2<f32>(b.x + w0.x, b.y - w0.y);
+    var c1 = vec2<f32>(b.x + w1.x, b.y - w1.y);
+    var c2 = vec2<f32>(b.x + w2.x, b.y - w2.y);
+    var c3 = vec2<f32>(b.x + w3.x, b.y - w3.y);
+    let near = at + 2u * n_terms;
+    for (var j = 0u; j < n_near; j++) {
+        let v = vortices[bitcast<u32>(grid[near + j])];
+        c0 += vortex_term(v, p0);
+        c1 += vortex_term(v, p1);
+        c2 += vortex_term(v, p2);
+        c3 += vortex_term(v, p3);
+    }
+    return Four(
+        c0 + steady_grid_at(p0),
+        c1 + steady_grid_at(p1),
+        c2 + steady_grid_at(p2),
+        c3 + steady_grid_at(p3),
+    );
+}
+
 // c0 plus the vortices' part of the current at p: through p's tile where there is one, else
 // every vortex's literal term.
 fn vortex_sum(p: vec2<f32>, c0: vec2<f32>) -> vec2<f32> {
@@ -634,6 +679,10 @@ struct Four {
 
 fn current_at4(p0: vec2<f32>, p1: vec2<f32>, p2: vec2<f32>, p3: vec2<f32>) -> Four {
     if (TILED) {
+        let t = tile_at(p0);
+        if (t != NO_TILE && tile_at(p1) == t && tile_at(p2) == t && tile_at(p3) == t) {
+            return tile_sum4(t, p0, p1, p2, p3);
+        }
         return Four(current_at(p0), current_at(p1), current_at(p2), current_at(p3));
     }
     var c0 = params.background;
