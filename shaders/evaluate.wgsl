@@ -30,7 +30,7 @@
 // - 3-D paths (MODEL.md §19, params.dims == 3): the control points carry a depth (metres,
 //   positive down) as a third coordinate; each invocation also computes its segment's end
 //   depths (`spline_depth`), scales the analytic current at the midpoint by exp(-z / H),
-//   times the segment along its 3-D direction (`segment_time3`), flags the pitch limit
+//   times the segment along its 3-D direction (`segment_time` with its depths), flags the pitch limit
 //   (`too_steep`), and tests the end point against the floor and each obstacle's depth
 //   range. A z-level grid (params.grid_levels levels) is sampled at the midpoint's depth
 //   (`levels_sample`: the two bracketing levels, linear between them; land where either has
@@ -50,7 +50,7 @@
 // Its CPU port is `src/evaluation/gpu/evaluate_wgsl.rs`: every function here has a twin of the same name there
 // (`polygon_point`, `spline_point`, `spline_depth`, `current_at`, `vortex_sum`, `tile_at`,
 // `tile_sum`, `segment_time`,
-// `segment_time3`, `time_segment3`, `check_point`, the tile
+// `time_segment3`, `check_point`, the tile
 // scan as `scan_tile`, `evaluate`), in f32, loops in the same shape; change both together.
 // The f64 reference stages of `src/evaluation/cpu/mod.rs` map onto these: `sample_path` =
 // `spline_point`, `segment_currents` = `current_at`, `segment_times` = `segment_time`,
@@ -667,9 +667,10 @@ fn current_at(p: vec2<f32>) -> vec2<f32> {
     return vortex_sum(p, params.background) + steady_grid_at(p);
 }
 
-// `current_at` at the four midpoints of a block of the per-path walk. Untiled, one pass over
-// the vortices (each point's sum in the same order as `current_at`'s, so the same bits): a
-// quarter of the loop entries and iterations; tiled, each point through its own tile.
+// `current_at` at the four midpoints of a block of the per-path walk, each point's sum in the
+// same order as `current_at`'s (so the same bits), with a quarter of the loop entries: untiled,
+// one pass over the vortices; tiled, one pass over the tile's series and near list where the
+// four share a tile (`tile_sum4`), else each point through its own.
 struct Four {
     c0: vec2<f32>,
     c1: vec2<f32>,
@@ -710,9 +711,31 @@ fn over_land(a: vec2<f32>, b: vec2<f32>) -> bool {
     return GRID_MODE != 0u && !LEVELS && grid_sample(0.5 * (a + b), 0.0).z != 0.0;
 }
 
-// Stage 2: time of the segment a -> b (MODEL.md §4) in the current c at its midpoint, or -1
-// when it is infeasible.
-fn segment_time(a: vec2<f32>, b: vec2<f32>, c: vec2<f32>) -> f32 {
+// Stage 2: the time of the segment a -> b (cells; in 3-D from depth za to zb, metres) in
+// the horizontal current c at its midpoint (MODEL.md §4; §19's 3-D direction), or -1 when
+// it is infeasible. The plane's formula and the 3-D one round differently (the 2-D path's
+// bits are the f64 reference's `piece_time`'s, the 3-D one's `depth::piece_time`'s), so
+// each dimension keeps its own; DIMS compiles the other out.
+fn segment_time(a: vec2<f32>, b: vec2<f32>, za: f32, zb: f32, c: vec2<f32>) -> f32 {
+    if (DIMS == 3u) {
+        let h = (b - a) * params.cell_size_m;
+        let dz = zb - za;
+        let len = sqrt(dot(h, h) + dz * dz);
+        if (len <= 0.0) {
+            return 0.0;
+        }
+        let c_par = dot(c, h) / len;
+        // |c|^2 - c_par^2 >= 0 exactly; rounding may take a hair off it.
+        let disc = params.speed2 - max(dot(c, c) - c_par * c_par, 0.0);
+        if (disc < 0.0) {
+            return -1.0;
+        }
+        let g = c_par + sqrt(disc);
+        if (g <= MIN_GROUND_SPEED) {
+            return -1.0;
+        }
+        return len / g;
+    }
     let d = b - a;
     let len = length(d);
     if (len <= 0.0) {
@@ -730,28 +753,6 @@ fn segment_time(a: vec2<f32>, b: vec2<f32>, c: vec2<f32>) -> f32 {
         return -1.0;
     }
     return len * params.cell_size_m / g;
-}
-
-// MODEL.md §4 with §19's 3-D direction: the time of the segment a -> b (cells) from depth
-// za to zb (m) in the horizontal current c at its midpoint, or -1 when it is infeasible.
-fn segment_time3(a: vec2<f32>, b: vec2<f32>, za: f32, zb: f32, c: vec2<f32>) -> f32 {
-    let h = (b - a) * params.cell_size_m;
-    let dz = zb - za;
-    let len = sqrt(dot(h, h) + dz * dz);
-    if (len <= 0.0) {
-        return 0.0;
-    }
-    let c_par = dot(c, h) / len;
-    // |c|^2 - c_par^2 >= 0 exactly; rounding may take a hair off it.
-    let disc = params.speed2 - max(dot(c, c) - c_par * c_par, 0.0);
-    if (disc < 0.0) {
-        return -1.0;
-    }
-    let g = c_par + sqrt(disc);
-    if (g <= MIN_GROUND_SPEED) {
-        return -1.0;
-    }
-    return len / g;
 }
 
 // Whether a 3-D segment climbs or dives more steeply than the vehicle can:
@@ -782,7 +783,7 @@ fn time_segment3(a: vec2<f32>, b: vec2<f32>, za: f32, zb: f32, c: vec2<f32>, t_s
         cz *= exp(-zm * params.inv_decay);
     }
     if (!LEVELS) {
-        let t = segment_time3(a, b, za, zb, cz);
+        let t = segment_time(a, b, za, zb, cz);
         if (t < 0.0) {
             return Timed(0.0, fl | INFEASIBLE);
         }
@@ -793,11 +794,11 @@ fn time_segment3(a: vec2<f32>, b: vec2<f32>, za: f32, zb: f32, c: vec2<f32>, t_s
     if (g0.z != 0.0) {
         return Timed(0.0, fl | LAND | INFEASIBLE);
     }
-    let t0 = segment_time3(a, b, za, zb, cz + g0.xy);
+    let t0 = segment_time(a, b, za, zb, cz + g0.xy);
     var t = t0;
     if (GRID_MODE == 2u && t0 >= 0.0) {
         let g = levels_sample(m, zm, t_start + 0.5 * t0);
-        t = segment_time3(a, b, za, zb, cz + g.xy);
+        t = segment_time(a, b, za, zb, cz + g.xy);
     }
     if (t0 < 0.0 || t < 0.0) {
         return Timed(0.0, fl | INFEASIBLE);
@@ -848,9 +849,9 @@ fn walk_tile(n: u32) {
         // vehicle passes the midpoint; the current there and then times the segment.
         let m = 0.5 * (a + b);
         let g0 = grid_sample(m, carry + acc);
-        let t0 = segment_time(a, b, seg_c[j] + g0.xy);
+        let t0 = segment_time(a, b, 0.0, 0.0, seg_c[j] + g0.xy);
         let g = grid_sample(m, carry + acc + 0.5 * max(t0, 0.0));
-        var t = segment_time(a, b, seg_c[j] + g.xy);
+        var t = segment_time(a, b, 0.0, 0.0, seg_c[j] + g.xy);
         if (t0 < 0.0 || t < 0.0 || g0.z != 0.0) {
             flag(INFEASIBLE);
             t = 0.0;
@@ -911,7 +912,7 @@ fn evaluate(
                 flag(r.flags);
                 t = r.t;
             } else {
-                t = segment_time(a, b, c);
+                t = segment_time(a, b, 0.0, 0.0, c);
                 if (t < 0.0) {
                     flag(INFEASIBLE);
                     t = 0.0;
@@ -994,7 +995,7 @@ fn walk_segment(path: u32, seg: u32, w: Walker, b: vec2<f32>, c: vec2<f32>) -> W
         if (over_land(a, b)) {
             fl |= LAND;
         }
-        t = segment_time(a, b, c);
+        t = segment_time(a, b, 0.0, 0.0, c);
         if (t < 0.0) {
             fl |= INFEASIBLE;
             t = 0.0;
@@ -1005,9 +1006,9 @@ fn walk_segment(path: u32, seg: u32, w: Walker, b: vec2<f32>, c: vec2<f32>) -> W
         if (g0.z != 0.0) {
             fl |= LAND;
         }
-        let t0 = segment_time(a, b, c + g0.xy);
+        let t0 = segment_time(a, b, 0.0, 0.0, c + g0.xy);
         let g = grid_sample(m, w.tau + 0.5 * max(t0, 0.0));
-        t = segment_time(a, b, c + g.xy);
+        t = segment_time(a, b, 0.0, 0.0, c + g.xy);
         if (t0 < 0.0 || t < 0.0 || g0.z != 0.0) {
             fl |= INFEASIBLE;
             t = 0.0;

@@ -394,9 +394,29 @@ pub fn vortex_sum(p: &Packed, q: Vec2, c0: Vec2) -> Vec2 {
     c
 }
 
-/// `segment_time`: stage 2, the time of `a -> b` (MODEL.md §4) in the current `c` at its
-/// midpoint, or -1 when infeasible.
-pub fn segment_time(p: &Packed, a: Vec2, b: Vec2, c: Vec2) -> f32 {
+/// `segment_time`: stage 2, the time of `a -> b` (cells; in 3-D from depth `za` to `zb`, m)
+/// in the horizontal current `c` at its midpoint (MODEL.md §4; §19's 3-D direction), or -1
+/// when infeasible; each dimension its own formula, as in the shader.
+pub fn segment_time(p: &Packed, a: Vec2, b: Vec2, za: f32, zb: f32, c: Vec2) -> f32 {
+    if p.params.dims == 3 {
+        let cell = p.params.cell_size_m;
+        let h = [(b[0] - a[0]) * cell, (b[1] - a[1]) * cell];
+        let dz = zb - za;
+        let len = (h[0] * h[0] + h[1] * h[1] + dz * dz).sqrt();
+        if len <= 0.0 {
+            return 0.0;
+        }
+        let c_par = (c[0] * h[0] + c[1] * h[1]) / len;
+        let disc = p.params.speed2 - (c[0] * c[0] + c[1] * c[1] - c_par * c_par).max(0.0);
+        if disc < 0.0 {
+            return -1.0;
+        }
+        let g = c_par + disc.sqrt();
+        if g <= MIN_GROUND_SPEED {
+            return -1.0;
+        }
+        return len / g;
+    }
     let d = [b[0] - a[0], b[1] - a[1]];
     let len = (d[0] * d[0] + d[1] * d[1]).sqrt();
     if len <= 0.0 {
@@ -414,28 +434,6 @@ pub fn segment_time(p: &Packed, a: Vec2, b: Vec2, c: Vec2) -> f32 {
         return -1.0;
     }
     len * p.params.cell_size_m / g
-}
-
-/// `segment_time3`: MODEL.md §4 with §19's 3-D direction, the time of `a -> b` (cells) from
-/// depth `za` to `zb` (m) in the horizontal current `c`, or -1 when infeasible.
-pub fn segment_time3(p: &Packed, a: Vec2, b: Vec2, za: f32, zb: f32, c: Vec2) -> f32 {
-    let cell = p.params.cell_size_m;
-    let h = [(b[0] - a[0]) * cell, (b[1] - a[1]) * cell];
-    let dz = zb - za;
-    let len = (h[0] * h[0] + h[1] * h[1] + dz * dz).sqrt();
-    if len <= 0.0 {
-        return 0.0;
-    }
-    let c_par = (c[0] * h[0] + c[1] * h[1]) / len;
-    let disc = p.params.speed2 - (c[0] * c[0] + c[1] * c[1] - c_par * c_par).max(0.0);
-    if disc < 0.0 {
-        return -1.0;
-    }
-    let g = c_par + disc.sqrt();
-    if g <= MIN_GROUND_SPEED {
-        return -1.0;
-    }
-    len / g
 }
 
 /// `too_steep`: `|dz| > h tan(max_pitch)`, squared.
@@ -470,7 +468,7 @@ pub fn time_segment3(
         cz = [c[0] * f, c[1] * f];
     }
     if p.params.grid_levels == 0 {
-        let t = segment_time3(p, a, b, za, zb, cz);
+        let t = segment_time(p, a, b, za, zb, cz);
         if t < 0.0 {
             return (0.0, fl | INFEASIBLE);
         }
@@ -482,11 +480,11 @@ pub fn time_segment3(
         return (0.0, fl | LAND | INFEASIBLE);
     }
     let plus = |g: Vec2| [cz[0] + g[0], cz[1] + g[1]];
-    let t0 = segment_time3(p, a, b, za, zb, plus(g0));
+    let t0 = segment_time(p, a, b, za, zb, plus(g0));
     let mut t = t0;
     if p.params.grid_mode == 2 && t0 >= 0.0 {
         let (g, _) = levels_sample(p, m, zm, t_start + 0.5 * t0);
-        t = segment_time3(p, a, b, za, zb, plus(g));
+        t = segment_time(p, a, b, za, zb, plus(g));
     }
     if t0 < 0.0 || t < 0.0 {
         return (0.0, fl | INFEASIBLE);
@@ -553,9 +551,9 @@ fn walk_tile(p: &Packed, seg: &[Segment], carry: f32, scan: &mut [f32; WG]) -> u
         }
         let m = mid(a, b);
         let (g0, land) = grid_sample(p, m, carry + acc);
-        let t0 = segment_time(p, a, b, [c[0] + g0[0], c[1] + g0[1]]);
+        let t0 = segment_time(p, a, b, 0.0, 0.0, [c[0] + g0[0], c[1] + g0[1]]);
         let (g, _) = grid_sample(p, m, carry + acc + 0.5 * t0.max(0.0));
-        let mut t = segment_time(p, a, b, [c[0] + g[0], c[1] + g[1]]);
+        let mut t = segment_time(p, a, b, 0.0, 0.0, [c[0] + g[0], c[1] + g[1]]);
         if t0 < 0.0 || t < 0.0 || land {
             flags |= INFEASIBLE;
             t = 0.0;
@@ -600,7 +598,7 @@ pub fn evaluate(p: &Packed, cps: &[f32]) -> (PathResult, Vec<[f32; 4]>) {
                     flags |= fl;
                     scan[lid] = t;
                 } else {
-                    let mut t = segment_time(p, a, b, c);
+                    let mut t = segment_time(p, a, b, 0.0, 0.0, c);
                     if t < 0.0 {
                         flags |= INFEASIBLE;
                         t = 0.0;
@@ -672,7 +670,7 @@ pub fn evaluate_walk(p: &Packed, cps: &[f32]) -> (PathResult, Vec<[f32; 4]>) {
             if over_land(p, a, b) {
                 fl |= LAND;
             }
-            let t = segment_time(p, a, b, c);
+            let t = segment_time(p, a, b, 0.0, 0.0, c);
             if t < 0.0 {
                 fl |= INFEASIBLE;
                 0.0
@@ -685,9 +683,9 @@ pub fn evaluate_walk(p: &Packed, cps: &[f32]) -> (PathResult, Vec<[f32; 4]>) {
             if land {
                 fl |= LAND;
             }
-            let t0 = segment_time(p, a, b, [c[0] + g0[0], c[1] + g0[1]]);
+            let t0 = segment_time(p, a, b, 0.0, 0.0, [c[0] + g0[0], c[1] + g0[1]]);
             let (g, _) = grid_sample(p, m, tau + 0.5 * t0.max(0.0));
-            let mut t = segment_time(p, a, b, [c[0] + g[0], c[1] + g[1]]);
+            let mut t = segment_time(p, a, b, 0.0, 0.0, [c[0] + g[0], c[1] + g[1]]);
             if t0 < 0.0 || t < 0.0 || land {
                 fl |= INFEASIBLE;
                 t = 0.0;
