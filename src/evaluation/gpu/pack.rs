@@ -158,47 +158,7 @@ pub fn pack(source: &CurrentSource, ctx: &Context) -> Packed {
         (params.grid_levels, params.levels_base) = (l.grids.len() as u32, grid.len() as u32);
         pack_levels(l, &mut grid);
     }
-    let mut vortices: Vec<layout::Vortex> = source
-        .vortices
-        .iter()
-        .map(|v| {
-            let c = rel(v.center);
-            let z2 = v.radius * v.radius;
-            layout::Vortex {
-                cx: c[0],
-                cy: c[1],
-                a: (v.strength / (2.0 * std::f64::consts::PI)) as f32,
-                inv_z2: (1.0 / z2) as f32,
-            }
-        })
-        .collect();
-    let mut obstacles: Vec<layout::Obstacle> = ctx
-        .discs
-        .iter()
-        .map(|o| {
-            let c = rel(o.center);
-            let [z_top, z_bottom] = o
-                .depth_m
-                .map_or([-f32::MAX, f32::MAX], |z| z.map(|x| x as f32));
-            layout::Obstacle {
-                cx: c[0],
-                cy: c[1],
-                vx: o.velocity[0] as f32,
-                vy: o.velocity[1] as f32,
-                r0: o.radius0 as f32,
-                growth: o.growth as f32,
-                z_top,
-                z_bottom,
-            }
-        })
-        .collect();
-    // Storage bindings may not be empty; the counts in `params` keep the shader off these.
-    if vortices.is_empty() {
-        vortices.push(layout::Vortex::zeroed());
-    }
-    if obstacles.is_empty() {
-        obstacles.push(layout::Obstacle::zeroed());
-    }
+    let (vortices, obstacles) = (pack_vortices(source, s), pack_obstacles(ctx));
     let max_bucket = source
         .grid
         .as_ref()
@@ -226,6 +186,57 @@ pub fn pack(source: &CurrentSource, ctx: &Context) -> Packed {
         grid,
         loops,
     }
+}
+
+/// The vortices relative to S, constants folded; one zero vortex where there are none
+/// (storage bindings may not be empty; `params.n_vortices` keeps the shader off it).
+fn pack_vortices(source: &CurrentSource, s: [f64; 2]) -> Vec<layout::Vortex> {
+    let mut vortices: Vec<layout::Vortex> = source
+        .vortices
+        .iter()
+        .map(|v| {
+            let z2 = v.radius * v.radius;
+            layout::Vortex {
+                cx: (v.center[0] - s[0]) as f32,
+                cy: (v.center[1] - s[1]) as f32,
+                a: (v.strength / (2.0 * std::f64::consts::PI)) as f32,
+                inv_z2: (1.0 / z2) as f32,
+            }
+        })
+        .collect();
+    if vortices.is_empty() {
+        vortices.push(layout::Vortex::zeroed());
+    }
+    vortices
+}
+
+/// The obstacles relative to S (one without a depth range spanning every depth); one zero
+/// obstacle where there are none, as for the vortices.
+fn pack_obstacles(ctx: &Context) -> Vec<layout::Obstacle> {
+    let s = ctx.start;
+    let mut obstacles: Vec<layout::Obstacle> = ctx
+        .discs
+        .iter()
+        .map(|o| {
+            let [z_top, z_bottom] = o
+                .depth_m
+                .map_or([-f32::MAX, f32::MAX], |z| z.map(|x| x as f32));
+            layout::Obstacle {
+                cx: (o.center[0] - s[0]) as f32,
+                cy: (o.center[1] - s[1]) as f32,
+                vx: o.velocity[0] as f32,
+                vy: o.velocity[1] as f32,
+                r0: o.radius0 as f32,
+                growth: o.growth as f32,
+                z_top,
+                z_bottom,
+            }
+        })
+        .collect();
+    if obstacles.is_empty() {
+        obstacles.push(layout::Obstacle::zeroed());
+    }
+    obstacles
 }
 
 /// The vortex tiles of `field::expansion`, cut for f32 ([`F32_TRUNCATION`], near lists for
