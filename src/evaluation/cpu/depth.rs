@@ -12,34 +12,6 @@ use crate::model::scenario::MovingDisc;
 
 use super::{Dimension, MIN_GROUND_SPEED};
 
-/// Stage 1: the polygon `[S, p_1..p_m, D]` in all three coordinates and its spline points.
-pub fn sample_path(ctx: &Context, cps: &[f64], s: &mut Scratch) {
-    sample_path_scaled(ctx, cps, 1.0, false, s)
-}
-
-/// [`sample_path`] with control-point depths in units of `z_unit` metres (the baseline's
-/// refinement scales them to move alike along all three axes), and with `clamp` held to
-/// the domain's depths ([`clamp_depth`]).
-pub fn sample_path_scaled(ctx: &Context, cps: &[f64], z_unit: f64, clamp: bool, s: &mut Scratch) {
-    let floor = ctx.depth.map_or(0.0, |d| d.depth_m);
-    let m = ctx.m;
-    let (zs, zg) = ctx.depth.map_or((0.0, 0.0), |d| (d.start_m, d.goal_m));
-    s.px[0] = ctx.start[0];
-    s.py[0] = ctx.start[1];
-    s.pz[0] = zs;
-    for j in 0..m {
-        s.px[j + 1] = cps[3 * j];
-        s.py[j + 1] = cps[3 * j + 1];
-        let z = cps[3 * j + 2] * z_unit;
-        s.pz[j + 1] = if clamp { clamp_depth(z, floor) } else { z };
-    }
-    s.px[m + 1] = ctx.goal[0];
-    s.py[m + 1] = ctx.goal[1];
-    s.pz[m + 1] = zg;
-    ctx.table.sample(&s.px, &s.py, &mut s.xs, &mut s.ys);
-    ctx.table.sample_axis(&s.pz, &mut s.zs);
-}
-
 /// `z` held to `[0, depth_m]`, a micrometre short of the bottom: a spline point is a
 /// weighted sum of control points, and of depths all at the bottom it can round a hair
 /// below it, out of the domain.
@@ -150,21 +122,6 @@ pub fn crosses_land(ctx: &Context, s: &Scratch) -> bool {
     })
 }
 
-/// Stage 3: the first failure among the path points, the domain's box before obstacles; an
-/// obstacle with a depth range collides only with points between its depths.
-pub fn check_path(ctx: &Context, s: &Scratch) -> Option<Failure> {
-    let d = &ctx.domain;
-    let bottom = ctx.depth.map_or(0.0, |d| d.depth_m);
-    let inside = (0..s.xs.len()).all(|i| {
-        let (x, y, z) = (s.xs[i], s.ys[i], s.zs[i]);
-        x >= 0.0 && x <= d.width && y >= 0.0 && y <= d.height && z >= 0.0 && z <= bottom
-    });
-    if !inside {
-        return Some(Failure::OutOfDomain);
-    }
-    super::collides(ctx, s, Some(&s.zs)).then_some(Failure::Collision)
-}
-
 /// A path with depth (MODEL.md §19): the stages above, for [`super::evaluate_path`] and
 /// [`super::margins`], with §19's own margins: an obstacle's depth range and the floor
 /// (metres, in cells), the pitch limit, and a z-level grid's land.
@@ -172,7 +129,7 @@ pub struct Depth;
 
 impl Dimension for Depth {
     fn sample_path(ctx: &Context, cps: &[f64], s: &mut Scratch) {
-        sample_path(ctx, cps, s)
+        super::sample_path(ctx, cps, s)
     }
 
     fn time_path(ctx: &Context, s: &mut Scratch) -> Option<(f64, bool)> {
@@ -184,7 +141,7 @@ impl Dimension for Depth {
     }
 
     fn check_path(ctx: &Context, s: &Scratch) -> Option<Failure> {
-        check_path(ctx, s)
+        super::check_path(ctx, s)
     }
 
     fn headway_margins(ctx: &Context, s: &Scratch) -> (f64, f64, f64) {

@@ -37,18 +37,39 @@ pub const MIN_GROUND_SPEED: f64 = 1e-9;
 /// large enough that scheduling costs nothing next to ~60k vortex terms per path.
 const PATHS_PER_TASK: usize = 4;
 
-/// Stage 1: the control polygon `[S, p_1..p_m, D]` and its spline points.
+/// Stage 1: the control polygon `[S, p_1..p_m, D]` and its spline points, in a 3-D
+/// scenario with their depths (MODEL.md §19).
 pub fn sample_path(ctx: &Context, cps: &[f64], s: &mut Scratch) {
-    let m = ctx.m;
+    sample_path_scaled(ctx, cps, 1.0, false, s)
+}
+
+/// [`sample_path`] with a 3-D path's control-point depths in units of `z_unit` metres (the
+/// baseline's refinement scales them to move alike along all three axes), and, with
+/// `clamp`, held to the domain's depths ([`depth::clamp_depth`]); a 2-D path ignores both.
+pub fn sample_path_scaled(ctx: &Context, cps: &[f64], z_unit: f64, clamp: bool, s: &mut Scratch) {
+    let (m, dims) = (ctx.m, ctx.dims());
     s.px[0] = ctx.start[0];
     s.py[0] = ctx.start[1];
     for j in 0..m {
-        s.px[j + 1] = cps[2 * j];
-        s.py[j + 1] = cps[2 * j + 1];
+        s.px[j + 1] = cps[dims * j];
+        s.py[j + 1] = cps[dims * j + 1];
     }
     s.px[m + 1] = ctx.goal[0];
     s.py[m + 1] = ctx.goal[1];
     ctx.table.sample(&s.px, &s.py, &mut s.xs, &mut s.ys);
+    if let Some(d) = ctx.depth {
+        s.pz[0] = d.start_m;
+        for j in 0..m {
+            let z = cps[3 * j + 2] * z_unit;
+            s.pz[j + 1] = if clamp {
+                depth::clamp_depth(z, d.depth_m)
+            } else {
+                z
+            };
+        }
+        s.pz[m + 1] = d.goal_m;
+        ctx.table.sample_axis(&s.pz, &mut s.zs);
+    }
 }
 
 /// Segment `i`'s length (cells), the current along it (`c_par`, m/s) and `V^2 - c_perp^2`
@@ -288,14 +309,21 @@ pub fn crosses_land(ctx: &Context, s: &Scratch, timed: bool) -> bool {
 /// Land, the first reason of all, is [`crosses_land`]'s.
 pub fn check_path(ctx: &Context, s: &Scratch) -> Option<Failure> {
     let d = &ctx.domain;
-    let inside =
-        s.xs.iter()
-            .zip(&s.ys)
-            .all(|(&x, &y)| x >= 0.0 && x <= d.width && y >= 0.0 && y <= d.height);
+    // In 3-D the box has a floor and an obstacle a depth range (MODEL.md §19).
+    let bottom = ctx.depth.map(|d| d.depth_m);
+    let inside = (0..s.xs.len()).all(|i| {
+        let (x, y) = (s.xs[i], s.ys[i]);
+        x >= 0.0
+            && x <= d.width
+            && y >= 0.0
+            && y <= d.height
+            && bottom.is_none_or(|b| s.zs[i] >= 0.0 && s.zs[i] <= b)
+    });
     if !inside {
         return Some(Failure::OutOfDomain);
     }
-    collides(ctx, s, None).then_some(Failure::Collision)
+    let zs = bottom.map(|_| &s.zs[..]);
+    collides(ctx, s, zs).then_some(Failure::Collision)
 }
 
 /// Whether a path point lies in an obstacle's disc at that point's arrival time (MODEL.md

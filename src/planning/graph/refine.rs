@@ -20,7 +20,7 @@ use std::ops::ControlFlow;
 use rayon::prelude::*;
 
 use crate::evaluation::context::{Context, Scratch, ScratchPool};
-use crate::evaluation::cpu::{Pieces, depth, sample_path, time_path, walk};
+use crate::evaluation::cpu::{Pieces, depth, sample_path, sample_path_scaled, time_path, walk};
 use crate::planning::lbfgs::{direction, dot};
 
 /// The clearance (cells) the refined paths keep from every obstacle disc: MODEL.md §12's
@@ -179,7 +179,7 @@ impl<'a> Objective<'a> {
         let ctx = self.ctx;
         let three_d = ctx.depth.is_some();
         let time = if three_d {
-            depth::sample_path_scaled(ctx, x, self.z_unit, true, s);
+            sample_path_scaled(ctx, x, self.z_unit, true, s);
             // Too steep is the pitch band's to say below, penalised in a soft stage.
             depth::time_path(ctx, s).map(|(t, _)| t)
         } else {
