@@ -109,19 +109,6 @@ pub fn time_path(ctx: &Context, s: &mut Scratch) -> Option<(f64, bool)> {
     Some((t, steep))
 }
 
-/// Whether some segment's midpoint has no current: a land corner at a bracketing level, or
-/// below the deepest level (MODEL.md §19). Every segment is tested: land is the first
-/// reason of all, whatever the timing met first.
-pub fn crosses_land(ctx: &Context, s: &Scratch) -> bool {
-    let Some(l) = ctx.levels.as_deref() else {
-        return false;
-    };
-    (0..s.xs.len() - 1).any(|i| {
-        let mid = [0.5 * (s.xs[i] + s.xs[i + 1]), 0.5 * (s.ys[i] + s.ys[i + 1])];
-        l.is_land(mid, 0.5 * (s.zs[i] + s.zs[i + 1]))
-    })
-}
-
 /// A path with depth (MODEL.md §19): the stages above, for [`super::evaluate_path`] and
 /// [`super::margins`], with §19's own margins: an obstacle's depth range and the floor
 /// (metres, in cells), the pitch limit, and a z-level grid's land.
@@ -136,8 +123,8 @@ impl Dimension for Depth {
         time_path(ctx, s)
     }
 
-    fn crosses_land(ctx: &Context, s: &Scratch, _timed: bool) -> bool {
-        crosses_land(ctx, s)
+    fn crosses_land(ctx: &Context, s: &Scratch, timed: bool) -> bool {
+        super::crosses_land(ctx, s, timed)
     }
 
     fn check_path(ctx: &Context, s: &Scratch) -> Option<Failure> {

@@ -291,8 +291,20 @@ pub fn piece_time(dx: f64, dy: f64, c: [f64; 2], v2: f64, cell_m: f64) -> Option
 /// Whether some segment's midpoint is over land (MODEL.md §15): the first reason of all, and
 /// one that does not depend on time, so every segment is tested. `timed` is whether
 /// [`time_path`] reached the end: then (and always for a steady field) every segment's
-/// current is in `s.cu`, NaN over land, and no lookup is repeated.
+/// current is in `s.cu`, NaN over land, and no lookup is repeated. In 3-D the land is the
+/// z-level grid's at each midpoint's depth.
 pub fn crosses_land(ctx: &Context, s: &Scratch, timed: bool) -> bool {
+    if ctx.depth.is_some() {
+        // In 3-D (MODEL.md §19) a z-level grid's land at each midpoint's depth: a land
+        // corner at a bracketing level, or below the deepest level.
+        let Some(l) = ctx.levels.as_deref() else {
+            return false;
+        };
+        return (0..s.xs.len() - 1).any(|i| {
+            let mid = [0.5 * (s.xs[i] + s.xs[i + 1]), 0.5 * (s.ys[i] + s.ys[i + 1])];
+            l.is_land(mid, 0.5 * (s.zs[i] + s.zs[i + 1]))
+        });
+    }
     if !ctx.field.has_land() {
         return false;
     }
