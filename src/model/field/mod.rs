@@ -272,16 +272,8 @@ impl CurrentField for GriddedField {
             let (u, v) = (&mut u[k * n..(k + 1) * n], &mut v[k * n..(k + 1) * n]);
             self.vortices.velocities(t, xs, ys, u, v);
             for i in 0..n {
-                match cells[i].and_then(|c| self.grid.sample_in(t, c)) {
-                    Some(c) => {
-                        u[i] += c[0];
-                        v[i] += c[1];
-                    }
-                    None => {
-                        u[i] = f64::NAN;
-                        v[i] = f64::NAN;
-                    }
-                }
+                let g = cells[i].and_then(|c| self.grid.sample_in(t, c));
+                [u[i], v[i]] = plus_grid([u[i], v[i]], g);
             }
         }
     }
@@ -295,10 +287,7 @@ impl CurrentField for GriddedField {
         // The vortices are steady: their part is the same at both times.
         let w = self.vortices.velocity(t, p);
         let cell = self.grid.locate_point(p);
-        let at = |t: f64| match cell.and_then(|c| self.grid.sample_in(t, c)) {
-            Some(c) => [w[0] + c[0], w[1] + c[1]],
-            None => [f64::NAN, f64::NAN],
-        };
+        let at = |t: f64| plus_grid(w, cell.and_then(|c| self.grid.sample_in(t, c)));
         let first = at(t);
         let second = next(first).map(at);
         (first, second)
@@ -307,17 +296,19 @@ impl CurrentField for GriddedField {
     fn velocities(&self, t_s: f64, xs: &[f64], ys: &[f64], u: &mut [f64], v: &mut [f64]) {
         self.vortices.velocities(t_s, xs, ys, u, v);
         for i in 0..xs.len() {
-            match self.grid.sample(t_s, [xs[i], ys[i]]) {
-                Some(c) => {
-                    u[i] += c[0];
-                    v[i] += c[1];
-                }
-                None => {
-                    u[i] = f64::NAN;
-                    v[i] = f64::NAN;
-                }
-            }
+            let g = self.grid.sample(t_s, [xs[i], ys[i]]);
+            [u[i], v[i]] = plus_grid([u[i], v[i]], g);
         }
+    }
+}
+
+/// The vortices' current `w` plus the grid's `g` at a point, or NaN where the grid has none
+/// (land, MODEL.md §15).
+#[inline]
+fn plus_grid(w: [f64; 2], g: Option<[f64; 2]>) -> [f64; 2] {
+    match g {
+        Some(c) => [w[0] + c[0], w[1] + c[1]],
+        None => [f64::NAN, f64::NAN],
     }
 }
 
