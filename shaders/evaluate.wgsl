@@ -34,7 +34,7 @@
 //   (`too_steep`), and tests the end point against the floor and each obstacle's depth
 //   range. A z-level grid (params.grid_levels levels) is sampled at the midpoint's depth
 //   (`levels_sample`: the two bracketing levels, linear between them; land where either has
-//   a land corner, or below the deepest), in `time_segment3`, which also flags its land.
+//   a land corner, or below the deepest), in `time_segment`, which also flags its land.
 //   A 2-D scenario has depth 0 everywhere, a floor at 0 and obstacles spanning every
 //   depth, so the depth tests in `check_point` always pass there.
 //
@@ -50,7 +50,7 @@
 // Its CPU port is `src/evaluation/gpu/evaluate_wgsl.rs`: every function here has a twin of the same name there
 // (`polygon_point`, `spline_point`, `spline_depth`, `current_at`, `vortex_sum`, `tile_at`,
 // `tile_sum`, `segment_time`,
-// `time_segment3`, `check_point`, the tile
+// `time_segment`, `check_point`, the tile
 // scan as `scan_tile`, `evaluate`), in f32, loops in the same shape; change both together.
 // The f64 reference stages of `src/evaluation/cpu/mod.rs` map onto these: `sample_path` =
 // `spline_point`, `segment_currents` = `current_at`, `segment_times` = `segment_time`,
@@ -706,7 +706,7 @@ fn current_at4(p0: vec2<f32>, p1: vec2<f32>, p2: vec2<f32>, p3: vec2<f32>) -> Fo
 }
 
 // Whether the segment a -> b has its midpoint over land (any time). A z-level grid's land
-// depends on the depth: `time_segment3` flags it.
+// depends on the depth: `time_segment` flags it.
 fn over_land(a: vec2<f32>, b: vec2<f32>) -> bool {
     return GRID_MODE != 0u && !LEVELS && grid_sample(0.5 * (a + b), 0.0).z != 0.0;
 }
@@ -714,7 +714,7 @@ fn over_land(a: vec2<f32>, b: vec2<f32>) -> bool {
 // Stage 2: the time of the segment a -> b (cells; in 3-D from depth za to zb, metres) in
 // the horizontal current c at its midpoint (MODEL.md §4; §19's 3-D direction), or -1 when
 // it is infeasible. The plane's formula and the 3-D one round differently (the 2-D path's
-// bits are the f64 reference's `piece_time`'s, the 3-D one's `depth::piece_time`'s), so
+// bits are the f64 reference's `piece_time`'s without `dz`, the 3-D one's with it), so
 // each dimension keeps its own; DIMS compiles the other out.
 fn segment_time(a: vec2<f32>, b: vec2<f32>, za: f32, zb: f32, c: vec2<f32>) -> f32 {
     if (DIMS == 3u) {
@@ -763,26 +763,42 @@ fn too_steep(a: vec2<f32>, b: vec2<f32>, za: f32, zb: f32) -> bool {
     return dz * dz > dot(h, h) * params.tan2_pitch;
 }
 
-// A 3-D segment's flags and time (0 where infeasible), entered at time t_start: the
-// analytic current c at the midpoint scaled by the decay, plus a z-level grid's at the
-// midpoint's depth (on a time-varying one, when the vehicle passes the midpoint: one
-// predictor step, MODEL.md §15), §19's direction and the pitch limit.
+// A segment's time (0 where infeasible) and failure flags, from `time_segment`.
 struct Timed {
     t: f32,
     flags: u32,
 }
 
-fn time_segment3(a: vec2<f32>, b: vec2<f32>, za: f32, zb: f32, c: vec2<f32>, t_start: f32) -> Timed {
+// A segment's grid part looked up where the segment is timed: a z-level grid's at the
+// midpoint's depth in 3-D, else a time-varying 2-D grid's (`current_at` holds a steady
+// one's). `.z` is 1 over land.
+fn looked_up(m: vec2<f32>, zm: f32, t: f32) -> vec3<f32> {
+    if (DIMS == 3u) {
+        return levels_sample(m, zm, t);
+    }
+    return grid_sample(m, t);
+}
+
+// Stage 2 for one segment a -> b (depths za to zb in 3-D) entered at t_start, in either
+// dimension: its time (0 where infeasible) and flags. c is `current_at` of its midpoint; in
+// 3-D scaled by the decay and the pitch limit flagged (MODEL.md §19). Where a grid's part
+// is looked up per segment (`looked_up`) it is added after one predictor step on a
+// time-varying grid (MODEL.md §15), and its land flagged.
+fn time_segment(a: vec2<f32>, b: vec2<f32>, za: f32, zb: f32, c: vec2<f32>, t_start: f32) -> Timed {
     var fl = 0u;
-    if (too_steep(a, b, za, zb)) {
-        fl = TOO_STEEP;
-    }
-    let zm = 0.5 * (za + zb);
     var cz = c;
-    if (params.inv_decay != 0.0) {
-        cz *= exp(-zm * params.inv_decay);
+    var zm = 0.0;
+    if (DIMS == 3u) {
+        if (too_steep(a, b, za, zb)) {
+            fl = TOO_STEEP;
+        }
+        zm = 0.5 * (za + zb);
+        if (params.inv_decay != 0.0) {
+            cz *= exp(-zm * params.inv_decay);
+        }
     }
-    if (!LEVELS) {
+    let looks = select(GRID_MODE == 2u, LEVELS, DIMS == 3u);
+    if (!looks) {
         let t = segment_time(a, b, za, zb, cz);
         if (t < 0.0) {
             return Timed(0.0, fl | INFEASIBLE);
@@ -790,14 +806,14 @@ fn time_segment3(a: vec2<f32>, b: vec2<f32>, za: f32, zb: f32, c: vec2<f32>, t_s
         return Timed(t, fl);
     }
     let m = 0.5 * (a + b);
-    let g0 = levels_sample(m, zm, t_start);
+    let g0 = looked_up(m, zm, t_start);
     if (g0.z != 0.0) {
         return Timed(0.0, fl | LAND | INFEASIBLE);
     }
     let t0 = segment_time(a, b, za, zb, cz + g0.xy);
     var t = t0;
     if (GRID_MODE == 2u && t0 >= 0.0) {
-        let g = levels_sample(m, zm, t_start + 0.5 * t0);
+        let g = looked_up(m, zm, t_start + 0.5 * t0);
         t = segment_time(a, b, za, zb, cz + g.xy);
     }
     if (t0 < 0.0 || t < 0.0) {
@@ -836,27 +852,9 @@ fn check_point(p: vec2<f32>, z: f32, tau: f32) -> u32 {
 fn walk_tile(n: u32) {
     var acc = 0.0;
     for (var j = 0u; j < n; j++) {
-        let a = seg_a[j];
-        let b = seg_b[j];
-        if (DIMS == 3u) {
-            let r = time_segment3(a, b, seg_z[j].x, seg_z[j].y, seg_c[j], carry + acc);
-            flag(r.flags);
-            acc += r.t;
-            scan[j] = acc;
-            continue;
-        }
-        // One predictor step (MODEL.md §15): the time met at the start says when the
-        // vehicle passes the midpoint; the current there and then times the segment.
-        let m = 0.5 * (a + b);
-        let g0 = grid_sample(m, carry + acc);
-        let t0 = segment_time(a, b, 0.0, 0.0, seg_c[j] + g0.xy);
-        let g = grid_sample(m, carry + acc + 0.5 * max(t0, 0.0));
-        var t = segment_time(a, b, 0.0, 0.0, seg_c[j] + g.xy);
-        if (t0 < 0.0 || t < 0.0 || g0.z != 0.0) {
-            flag(INFEASIBLE);
-            t = 0.0;
-        }
-        acc += t;
+        let r = time_segment(seg_a[j], seg_b[j], seg_z[j].x, seg_z[j].y, seg_c[j], carry + acc);
+        flag(r.flags);
+        acc += r.t;
         scan[j] = acc;
     }
     for (var j = n; j < WG; j++) {
@@ -907,16 +905,10 @@ fn evaluate(
                 seg_b[lid] = b;
                 seg_c[lid] = c;
                 seg_z[lid] = vec2<f32>(za, zb);
-            } else if (DIMS == 3u) {
-                let r = time_segment3(a, b, za, zb, c, 0.0);
+            } else {
+                let r = time_segment(a, b, za, zb, c, 0.0);
                 flag(r.flags);
                 t = r.t;
-            } else {
-                t = segment_time(a, b, 0.0, 0.0, c);
-                if (t < 0.0) {
-                    flag(INFEASIBLE);
-                    t = 0.0;
-                }
             }
             if (seg == 0u) {
                 flag(check_point(a, za, 0.0));
@@ -980,40 +972,15 @@ fn walk_segment(path: u32, seg: u32, w: Walker, b: vec2<f32>, c: vec2<f32>) -> W
     let a = w.a;
     let za = w.za;
     let zb = spline_depth(path, seg + 1u);
-    let m = 0.5 * (a + b);
     var fl = w.fl;
-    var t = 0.0;
-    if (DIMS == 3u) {
-        if (over_land(a, b)) {
-            fl |= LAND;
-        }
-        let r = time_segment3(a, b, za, zb, c, w.tau);
-        fl |= r.flags;
-        t = r.t;
-    } else if (GRID_MODE != 2u) {
-        // A steady field: `current_at` holds a steady grid's part too.
-        if (over_land(a, b)) {
-            fl |= LAND;
-        }
-        t = segment_time(a, b, 0.0, 0.0, c);
-        if (t < 0.0) {
-            fl |= INFEASIBLE;
-            t = 0.0;
-        }
-    } else {
-        // Land does not depend on time: the first lookup is also `over_land`'s.
-        let g0 = grid_sample(m, w.tau);
-        if (g0.z != 0.0) {
-            fl |= LAND;
-        }
-        let t0 = segment_time(a, b, 0.0, 0.0, c + g0.xy);
-        let g = grid_sample(m, w.tau + 0.5 * max(t0, 0.0));
-        t = segment_time(a, b, 0.0, 0.0, c + g.xy);
-        if (t0 < 0.0 || t < 0.0 || g0.z != 0.0) {
-            fl |= INFEASIBLE;
-            t = 0.0;
-        }
+    // A time-varying 2-D grid's land is `time_segment`'s to flag (land does not depend on
+    // time: its first lookup is also `over_land`'s).
+    if ((DIMS == 3u || GRID_MODE != 2u) && over_land(a, b)) {
+        fl |= LAND;
     }
+    let r = time_segment(a, b, za, zb, c, w.tau);
+    fl |= r.flags;
+    let t = r.t;
     let tau = w.tau + t;
     fl |= check_point(b, zb, tau);
     if (DEBUG) {

@@ -12,13 +12,13 @@
 //! | arrival times `tau_i` | §4 | [`arrival_times`] | the tile scan in `evaluate` |
 //! | domain and obstacles at `tau_i` | §5–6 | [`check_path`] | `check_point` |
 //!
-//! [`time_path`] runs the middle three. A steady field (every scenario today) takes every
+//! [`time_path`] runs the middle three (`timing`). A steady 2-D field takes every
 //! midpoint's current in one batch before the times, as the shader takes its segments in
 //! parallel; a time-varying field needs `tau_{i-1}` for segment `i`'s current (MODEL.md
-//! §15), so [`time_path`] then walks the segments in order. Scratch buffers live in the
-//! evaluator, one set per worker thread, so the hot loop allocates nothing.
-
-use std::ops::ControlFlow;
+//! §15), so [`time_path`] then walks the segments in order ([`walk`]), as it does a path
+//! with depth. Every stage is one function for the plane and for depth; what differs, the
+//! margins, is the [`Dimension`]'s. Scratch buffers live in the evaluator, one set per
+//! worker thread, so the hot loop allocates nothing.
 
 use rayon::prelude::*;
 
@@ -26,6 +26,11 @@ use crate::evaluation::{EvalError, Evaluation, Evaluator, Failure, check_buffer,
 pub mod depth;
 #[cfg(test)]
 mod gridded_tests;
+mod timing;
+
+pub use timing::{
+    Pieces, arrival_times, piece_time, segment_currents, segment_times, time_path, walk,
+};
 
 use crate::evaluation::context::{Context, Scratch, ScratchPool};
 use crate::model::scenario::{MovingDisc, Scenario};
@@ -85,207 +90,6 @@ fn headway(s: &Scratch, i: usize, v2: f64) -> Option<(f64, f64, f64)> {
     let c_par = s.cu[i] * ux + s.cv[i] * uy;
     let c_perp = s.cu[i] * uy - s.cv[i] * ux;
     Some((len, c_par, v2 - c_perp * c_perp))
-}
-
-/// Stage 2a: each segment's midpoint and the current there, all at `t_s` seconds (a steady
-/// field ignores the time). Shader: `current_at` of each segment's midpoint.
-pub fn segment_currents(ctx: &Context, s: &mut Scratch, t_s: f64) {
-    let n = s.mx.len();
-    for i in 0..n {
-        s.mx[i] = 0.5 * (s.xs[i] + s.xs[i + 1]);
-        s.my[i] = 0.5 * (s.ys[i] + s.ys[i + 1]);
-    }
-    ctx.field
-        .velocities(t_s, &s.mx, &s.my, &mut s.cu, &mut s.cv);
-}
-
-/// Stage 2b: the ground-velocity solve of MODEL.md §4 for every segment in the currents of
-/// [`segment_currents`], into `t_i`; `None` when a segment is infeasible. Shader:
-/// `segment_time`.
-///
-/// Every segment is solved, without a branch, so that the loop vectorises (on AVX2 where
-/// the processor has it, [`crate::simd`]).
-pub fn segment_times(ctx: &Context, s: &mut Scratch) -> Option<()> {
-    #[cfg(target_arch = "x86_64")]
-    if crate::simd::has_avx2() {
-        // SAFETY: the processor has AVX2, as just checked.
-        return unsafe { segment_times_avx2(ctx, s) };
-    }
-    segment_times_lanes(ctx, s)
-}
-
-/// [`segment_times`] compiled for AVX2.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn segment_times_avx2(ctx: &Context, s: &mut Scratch) -> Option<()> {
-    segment_times_lanes(ctx, s)
-}
-
-#[inline(always)]
-fn segment_times_lanes(ctx: &Context, s: &mut Scratch) -> Option<()> {
-    let v2 = ctx.speed_mps * ctx.speed_mps;
-    let cell = ctx.domain.cell_size_m;
-    let n = s.dt.len();
-    let (xs, ys) = (&s.xs[..n + 1], &s.ys[..n + 1]);
-    let (cu, cv, dt) = (&s.cu[..n], &s.cv[..n], &mut s.dt[..n]);
-    let mut feasible = true;
-    for i in 0..n {
-        let (dx, dy) = (xs[i + 1] - xs[i], ys[i + 1] - ys[i]);
-        let (t, ok) = piece_time_lane(dx, dy, cu[i], cv[i], v2, cell);
-        dt[i] = t;
-        feasible &= ok;
-    }
-    feasible.then_some(())
-}
-
-/// [`piece_time`] without branches, so that a loop of it vectorises: the time, and whether
-/// the piece is feasible (the time is meaningless where it is not).
-#[inline(always)]
-fn piece_time_lane(dx: f64, dy: f64, cu: f64, cv: f64, v2: f64, cell_m: f64) -> (f64, bool) {
-    let len = (dx * dx + dy * dy).sqrt();
-    let (ux, uy) = (dx / len, dy / len);
-    let c_par = cu * ux + cv * uy;
-    let c_perp = cu * uy - cv * ux;
-    let disc = v2 - c_perp * c_perp;
-    let g = c_par + disc.sqrt();
-    let zero = len <= 0.0;
-    // `>=` and `>` are false for NaN: a NaN current (land) is infeasible.
-    let ok = zero | ((disc >= 0.0) & (g > MIN_GROUND_SPEED));
-    let t = if zero { 0.0 } else { len * cell_m / g };
-    (t, ok)
-}
-
-/// Stage 2c: the arrival times `tau_i = t_1 + ... + t_i` and the travel time. Shader: the
-/// scan of each tile of segment times plus the running carry (in f64 here, summed in path
-/// order; the shader's tree order in f32 differs only by rounding).
-pub fn arrival_times(s: &mut Scratch) -> f64 {
-    let mut t = 0.0;
-    s.tau[0] = 0.0;
-    for i in 0..s.dt.len() {
-        t += s.dt[i];
-        s.tau[i + 1] = t;
-    }
-    t
-}
-
-/// Stage 2: the path's timing, [`segment_currents`], [`segment_times`] and
-/// [`arrival_times`]. Returns the travel time, or `None` when a segment is infeasible.
-///
-/// With a time-varying field segment `i`'s current is taken when the vehicle passes its
-/// midpoint (MODEL.md §15's predictor step from `tau_{i-1}`), so the segments are walked in
-/// order, one midpoint at a time.
-pub fn time_path(ctx: &Context, s: &mut Scratch) -> Option<f64> {
-    if ctx.field.is_steady() {
-        segment_currents(ctx, s, 0.0);
-        segment_times(ctx, s)?;
-        return Some(arrival_times(s));
-    }
-    let n = s.dt.len();
-    for i in 0..n {
-        s.mx[i] = 0.5 * (s.xs[i] + s.xs[i + 1]);
-        s.my[i] = 0.5 * (s.ys[i] + s.ys[i + 1]);
-    }
-    s.tau[0] = 0.0;
-    let pieces = Pieces::first(n, &s.mx, &s.my, &mut s.cu, &mut s.cv);
-    let delta = |i: usize| [s.xs[i + 1] - s.xs[i], s.ys[i + 1] - s.ys[i]];
-    walk(ctx, pieces, 0.0, 0.0, delta, |i, t, d| {
-        s.dt[i] = d;
-        s.tau[i + 1] = t + d;
-        ControlFlow::Continue(())
-    })
-    .ok()
-}
-
-/// The midpoints of a polyline's pieces and the currents found there, for [`walk`].
-pub struct Pieces<'a> {
-    pub mx: &'a [f64],
-    pub my: &'a [f64],
-    pub cu: &'a mut [f64],
-    pub cv: &'a mut [f64],
-}
-
-impl<'a> Pieces<'a> {
-    /// The first `n` pieces of these buffers (midpoints `mx, my`, currents `cu, cv`).
-    pub fn first(
-        n: usize,
-        mx: &'a [f64],
-        my: &'a [f64],
-        cu: &'a mut [f64],
-        cv: &'a mut [f64],
-    ) -> Pieces<'a> {
-        Pieces {
-            mx: &mx[..n],
-            my: &my[..n],
-            cu: &mut cu[..n],
-            cv: &mut cv[..n],
-        }
-    }
-}
-
-/// Times the pieces of a polyline one after another (MODEL.md §4 and §15): the one loop
-/// behind every sequential timing (the evaluator's time-varying paths, the lattice's edges,
-/// the refinement's moved legs, a mission's flight), so that the rule for when a piece takes
-/// its current lives here alone. Piece `i` goes `delta(i)` cells with its midpoint at
-/// `(mx[i], my[i])`; its current is written to `(cu[i], cv[i])`, all in one batch when the
-/// field is steady, else the one at the time the vehicle passes the midpoint, found by one
-/// predictor step from `clock + t` for `t` the time reached from `t0`. `each(i, t, dt)` sees every piece with the time it starts and its
-/// duration, and may end the walk there (`Break`). Returns the time reached (at a `Break`,
-/// the time the breaking piece starts), or `Err(i)` for the first piece that cannot be
-/// crossed, which `each` does not see.
-pub fn walk(
-    ctx: &Context,
-    pieces: Pieces<'_>,
-    clock: f64,
-    t0: f64,
-    delta: impl Fn(usize) -> [f64; 2],
-    mut each: impl FnMut(usize, f64, f64) -> ControlFlow<()>,
-) -> Result<f64, usize> {
-    let Pieces { mx, my, cu, cv } = pieces;
-    let steady = ctx.field.is_steady();
-    if steady {
-        ctx.field.velocities(0.0, mx, my, cu, cv);
-    }
-    // Past the forecast's last frame the predictor's second look is the first one's value.
-    let held_after = ctx.field.held_after_s();
-    let v2 = ctx.speed_mps * ctx.speed_mps;
-    let cell = ctx.domain.cell_size_m;
-    let mut t = t0;
-    for i in 0..mx.len() {
-        let [dx, dy] = delta(i);
-        if !steady {
-            // One predictor step (MODEL.md §15): the time the piece would take in the
-            // current met at its start says when the vehicle passes the midpoint, and the
-            // current there and then times it. Infeasible when either step is.
-            let now = clock + t;
-            let mut headway = false;
-            let (first, second) = ctx.field.velocity_then(now, [mx[i], my[i]], &mut |c| {
-                let guess = piece_time(dx, dy, c, v2, cell)?;
-                headway = true;
-                (now <= held_after).then_some(now + 0.5 * guess)
-            });
-            if !headway {
-                return Err(i);
-            }
-            [cu[i], cv[i]] = second.unwrap_or(first);
-        }
-        let Some(dt) = piece_time(dx, dy, [cu[i], cv[i]], v2, cell) else {
-            return Err(i);
-        };
-        if each(i, t, dt).is_break() {
-            return Ok(t);
-        }
-        t += dt;
-    }
-    Ok(t)
-}
-
-/// MODEL.md §4 for one straight piece `(dx, dy)` (cells) in the current `c` (m/s) at its
-/// midpoint, with `v2` the squared water speed: its time in seconds, `None` when it is
-/// infeasible. A zero-length piece takes no time.
-#[inline]
-pub fn piece_time(dx: f64, dy: f64, c: [f64; 2], v2: f64, cell_m: f64) -> Option<f64> {
-    let (t, ok) = piece_time_lane(dx, dy, c[0], c[1], v2, cell_m);
-    ok.then_some(t)
 }
 
 /// Whether some segment's midpoint is over land (MODEL.md §15): the first reason of all, and
@@ -384,22 +188,13 @@ fn disc_hit(o: &MovingDisc, xs: &[f64], ys: &[f64], tau: &[f64]) -> bool {
     (rest..xs.len()).any(|i| inside(xs[i], ys[i], tau[i]))
 }
 
-/// What a path's dimension changes in the stages: the plane's (MODEL.md §3-6, [`Plane`])
-/// or, with a depth coordinate, §19's ([`depth::Depth`]). [`evaluate_path`] and
-/// [`margins`] are written once over it; a stage that differs by dimension is a method
-/// here, each implementation beside its own stages (see docs/ARCHITECTURE.md, "A stage
-/// generic over the dimension").
+/// What a path's dimension changes in its margins: the plane's (MODEL.md §3-6, [`Plane`])
+/// or, with a depth coordinate, §19's ([`depth::Depth`]). [`margins`] is written once over
+/// it; a measure that differs by dimension is a method here, each implementation beside
+/// its own stages (see docs/ARCHITECTURE.md, "A stage generic over the dimension"). The
+/// stages themselves are one function each, which reads the depths where the scenario
+/// has them.
 pub trait Dimension {
-    /// Stage 1: the spline points into `s`.
-    fn sample_path(ctx: &Context, cps: &[f64], s: &mut Scratch);
-    /// Stage 2: the travel time and whether some segment is too steep, or `None` at the
-    /// first segment the current leaves no headway on.
-    fn time_path(ctx: &Context, s: &mut Scratch) -> Option<(f64, bool)>;
-    /// Whether some segment's midpoint has no current (land); `timed` is whether
-    /// [`Dimension::time_path`] reached the end.
-    fn crosses_land(ctx: &Context, s: &Scratch, timed: bool) -> bool;
-    /// Stage 3: the first failure among the path points.
-    fn check_path(ctx: &Context, s: &Scratch) -> Option<Failure>;
     /// The smallest `V^2 - c_perp^2`, ground speed and pitch-limit ratio over the segments
     /// timed ([`Margins`]).
     fn headway_margins(ctx: &Context, s: &Scratch) -> (f64, f64, f64);
@@ -416,22 +211,6 @@ pub trait Dimension {
 pub struct Plane;
 
 impl Dimension for Plane {
-    fn sample_path(ctx: &Context, cps: &[f64], s: &mut Scratch) {
-        sample_path(ctx, cps, s)
-    }
-
-    fn time_path(ctx: &Context, s: &mut Scratch) -> Option<(f64, bool)> {
-        time_path(ctx, s).map(|t| (t, false))
-    }
-
-    fn crosses_land(ctx: &Context, s: &Scratch, timed: bool) -> bool {
-        crosses_land(ctx, s, timed)
-    }
-
-    fn check_path(ctx: &Context, s: &Scratch) -> Option<Failure> {
-        check_path(ctx, s)
-    }
-
     fn headway_margins(ctx: &Context, s: &Scratch) -> (f64, f64, f64) {
         let v2 = ctx.speed_mps * ctx.speed_mps;
         let (mut disc_min, mut g_min) = (f64::INFINITY, f64::INFINITY);
@@ -466,21 +245,13 @@ impl Dimension for Plane {
     }
 }
 
-/// Every stage for one path, leaving its points and times in `s`.
+/// Every stage for one path, leaving its points and times in `s`, in 2-D or 3-D alike;
+/// reasons in §14's and §19's order: land, current too strong, too steep (these three
+/// without a travel time: the vehicle cannot fly the path), out of domain, collision.
 pub fn evaluate_path(ctx: &Context, cps: &[f64], s: &mut Scratch) -> Evaluation {
-    match ctx.depth {
-        None => evaluate_in::<Plane>(ctx, cps, s),
-        Some(_) => evaluate_in::<depth::Depth>(ctx, cps, s),
-    }
-}
-
-/// [`evaluate_path`] in dimension `D`, reasons in §14's and §19's order: land, current too
-/// strong, too steep (these three without a travel time: the vehicle cannot fly the path),
-/// out of domain, collision.
-fn evaluate_in<D: Dimension>(ctx: &Context, cps: &[f64], s: &mut Scratch) -> Evaluation {
-    D::sample_path(ctx, cps, s);
-    let timed = D::time_path(ctx, s);
-    let land = D::crosses_land(ctx, s, timed.is_some());
+    sample_path(ctx, cps, s);
+    let timed = time_path(ctx, s);
+    let land = crosses_land(ctx, s, timed.is_some());
     let failed = |failure| Evaluation {
         cost_s: f64::INFINITY,
         travel_time_s: None,
@@ -495,7 +266,7 @@ fn evaluate_in<D: Dimension>(ctx: &Context, cps: &[f64], s: &mut Scratch) -> Eva
     if steep {
         return failed(Failure::TooSteep);
     }
-    let failure = D::check_path(ctx, s);
+    let failure = check_path(ctx, s);
     Evaluation {
         cost_s: if failure.is_none() { t } else { f64::INFINITY },
         travel_time_s: Some(t),
@@ -634,8 +405,8 @@ pub fn margins(ctx: &Context, cps: &[f64]) -> Margins {
 /// [`margins`] in dimension `D`.
 fn margins_in<D: Dimension>(ctx: &Context, cps: &[f64]) -> Margins {
     let mut s = Scratch::new(ctx);
-    D::sample_path(ctx, cps, &mut s);
-    let timed = D::time_path(ctx, &mut s).is_some();
+    sample_path(ctx, cps, &mut s);
+    let timed = time_path(ctx, &mut s).is_some();
     let (headway_disc, ground_speed, pitch_ratio) = D::headway_margins(ctx, &s);
     let points = s.xs.len();
     let domain_cells = (0..points)
@@ -673,19 +444,31 @@ mod tests {
     #[test]
     fn piece_time_edge_cases() {
         let (v2, cell) = (2.0f64 * 2.0, 3000.0);
-        assert_eq!(piece_time(0.0, 0.0, [1.0, 1.0], v2, cell), Some(0.0));
-        assert_eq!(piece_time(0.0, 0.0, [f64::NAN, 0.0], v2, cell), Some(0.0));
-        assert_eq!(piece_time(1.0, 0.0, [0.0, 2.5], v2, cell), None);
-        assert_eq!(piece_time(1.0, 0.0, [-2.0, 0.0], v2, cell), None);
-        assert_eq!(piece_time(1.0, 0.0, [-2.0 - 1e-12, 0.0], v2, cell), None);
-        assert_eq!(piece_time(0.0, 1.0, [f64::NAN, f64::NAN], v2, cell), None);
         assert_eq!(
-            piece_time(0.3, -0.4, [0.0, 0.0], v2, cell),
+            piece_time([0.0, 0.0], None, [1.0, 1.0], v2, cell),
+            Some(0.0)
+        );
+        assert_eq!(
+            piece_time([0.0, 0.0], None, [f64::NAN, 0.0], v2, cell),
+            Some(0.0)
+        );
+        assert_eq!(piece_time([1.0, 0.0], None, [0.0, 2.5], v2, cell), None);
+        assert_eq!(piece_time([1.0, 0.0], None, [-2.0, 0.0], v2, cell), None);
+        assert_eq!(
+            piece_time([1.0, 0.0], None, [-2.0 - 1e-12, 0.0], v2, cell),
+            None
+        );
+        assert_eq!(
+            piece_time([0.0, 1.0], None, [f64::NAN, f64::NAN], v2, cell),
+            None
+        );
+        assert_eq!(
+            piece_time([0.3, -0.4], None, [0.0, 0.0], v2, cell),
             Some(0.5 * cell / 2.0)
         );
         // Along the path at 1 m/s: ground speed 3 m/s.
         assert_eq!(
-            piece_time(3.0, 0.0, [1.0, 0.0], v2, cell),
+            piece_time([3.0, 0.0], None, [1.0, 0.0], v2, cell),
             Some(3.0 * cell / 3.0)
         );
     }

@@ -300,7 +300,7 @@ pub fn levels_sample(p: &Packed, q: Vec2, z: f32, t: f32) -> (Vec2, bool) {
 }
 
 /// `over_land`: whether the segment's midpoint is over land (a z-level grid's land is
-/// `time_segment3`'s to flag).
+/// `time_segment`'s to flag).
 fn over_land(p: &Packed, a: Vec2, b: Vec2) -> bool {
     p.params.grid_mode != 0 && p.params.grid_levels == 0 && grid_sample(p, mid(a, b), 0.0).1
 }
@@ -444,11 +444,22 @@ fn too_steep(p: &Packed, a: Vec2, b: Vec2, za: f32, zb: f32) -> bool {
     dz * dz > (h[0] * h[0] + h[1] * h[1]) * p.params.tan2_pitch
 }
 
-/// `time_segment3`: a 3-D segment entered at `t_start`, its time (0 where infeasible) and
-/// flags: the analytic current `c` at its midpoint scaled by the decay, plus a z-level
-/// grid's (on a time-varying one, after one predictor step).
+/// `looked_up`: a segment's grid part where the segment is timed, a z-level grid's at the
+/// midpoint's depth in 3-D, else a time-varying 2-D grid's; and whether it is land.
+fn looked_up(p: &Packed, m: Vec2, zm: f32, t: f32) -> (Vec2, bool) {
+    if p.params.dims == 3 {
+        return levels_sample(p, m, zm, t);
+    }
+    grid_sample(p, m, t)
+}
+
+/// `time_segment`: stage 2 for one segment entered at `t_start`, in either dimension: its
+/// time (0 where infeasible) and flags. `c` is the midpoint's `current_at`; in 3-D scaled by
+/// the decay and the pitch limit flagged. Where a grid's part is looked up per segment
+/// ([`looked_up`]) it is added after one predictor step on a time-varying grid, and its
+/// land flagged.
 #[allow(clippy::too_many_arguments)] // The shader's signature.
-pub fn time_segment3(
+pub fn time_segment(
     p: &Packed,
     a: Vec2,
     b: Vec2,
@@ -458,16 +469,24 @@ pub fn time_segment3(
     t_start: f32,
 ) -> (f32, u32) {
     let mut fl = 0;
-    if too_steep(p, a, b, za, zb) {
-        fl = TOO_STEEP;
+    let (mut cz, mut zm) = (c, 0.0);
+    let three_d = p.params.dims == 3;
+    if three_d {
+        if too_steep(p, a, b, za, zb) {
+            fl = TOO_STEEP;
+        }
+        zm = 0.5 * (za + zb);
+        if p.params.inv_decay != 0.0 {
+            let f = (-zm * p.params.inv_decay).exp();
+            cz = [c[0] * f, c[1] * f];
+        }
     }
-    let zm = 0.5 * (za + zb);
-    let mut cz = c;
-    if p.params.inv_decay != 0.0 {
-        let f = (-zm * p.params.inv_decay).exp();
-        cz = [c[0] * f, c[1] * f];
-    }
-    if p.params.grid_levels == 0 {
+    let looks = if three_d {
+        p.params.grid_levels != 0
+    } else {
+        p.params.grid_mode == GRID_UNSTEADY
+    };
+    if !looks {
         let t = segment_time(p, a, b, za, zb, cz);
         if t < 0.0 {
             return (0.0, fl | INFEASIBLE);
@@ -475,15 +494,15 @@ pub fn time_segment3(
         return (t, fl);
     }
     let m = mid(a, b);
-    let (g0, land) = levels_sample(p, m, zm, t_start);
+    let (g0, land) = looked_up(p, m, zm, t_start);
     if land {
         return (0.0, fl | LAND | INFEASIBLE);
     }
     let plus = |g: Vec2| [cz[0] + g[0], cz[1] + g[1]];
     let t0 = segment_time(p, a, b, za, zb, plus(g0));
     let mut t = t0;
-    if p.params.grid_mode == 2 && t0 >= 0.0 {
-        let (g, _) = levels_sample(p, m, zm, t_start + 0.5 * t0);
+    if p.params.grid_mode == GRID_UNSTEADY && t0 >= 0.0 {
+        let (g, _) = looked_up(p, m, zm, t_start + 0.5 * t0);
         t = segment_time(p, a, b, za, zb, plus(g));
     }
     if t0 < 0.0 || t < 0.0 {
@@ -542,22 +561,8 @@ fn walk_tile(p: &Packed, seg: &[Segment], carry: f32, scan: &mut [f32; WG]) -> u
     let mut flags = 0;
     let mut acc = 0.0f32;
     for (j, &(a, b, c, [za, zb])) in seg.iter().enumerate() {
-        if p.params.dims == 3 {
-            let (t, fl) = time_segment3(p, a, b, za, zb, c, carry + acc);
-            flags |= fl;
-            acc += t;
-            scan[j] = acc;
-            continue;
-        }
-        let m = mid(a, b);
-        let (g0, land) = grid_sample(p, m, carry + acc);
-        let t0 = segment_time(p, a, b, 0.0, 0.0, [c[0] + g0[0], c[1] + g0[1]]);
-        let (g, _) = grid_sample(p, m, carry + acc + 0.5 * t0.max(0.0));
-        let mut t = segment_time(p, a, b, 0.0, 0.0, [c[0] + g[0], c[1] + g[1]]);
-        if t0 < 0.0 || t < 0.0 || land {
-            flags |= INFEASIBLE;
-            t = 0.0;
-        }
+        let (t, fl) = time_segment(p, a, b, za, zb, c, carry + acc);
+        flags |= fl;
         acc += t;
         scan[j] = acc;
     }
@@ -591,18 +596,11 @@ pub fn evaluate(p: &Packed, cps: &[f32]) -> (PathResult, Vec<[f32; 4]>) {
                     flags |= LAND;
                 }
                 let c = current_at(p, mid(a, b));
-                if p.params.grid_mode == 2 {
+                if p.params.grid_mode == GRID_UNSTEADY {
                     segs.push((a, b, c, [za, zb]));
-                } else if p.params.dims == 3 {
-                    let (t, fl) = time_segment3(p, a, b, za, zb, c, 0.0);
-                    flags |= fl;
-                    scan[lid] = t;
                 } else {
-                    let mut t = segment_time(p, a, b, 0.0, 0.0, c);
-                    if t < 0.0 {
-                        flags |= INFEASIBLE;
-                        t = 0.0;
-                    }
+                    let (t, fl) = time_segment(p, a, b, za, zb, c, 0.0);
+                    flags |= fl;
                     scan[lid] = t;
                 }
                 if seg == 0 {
@@ -656,42 +654,14 @@ pub fn evaluate_walk(p: &Packed, cps: &[f32]) -> (PathResult, Vec<[f32; 4]>) {
     for seg in 0..nseg {
         let b = spline_point(p, cps, seg + 1);
         let zb = spline_depth(p, cps, seg + 1);
-        let m = mid(a, b);
-        let c = current_at(p, m);
-        let t = if p.params.dims == 3 {
-            if over_land(p, a, b) {
-                fl |= LAND;
-            }
-            let (t, f) = time_segment3(p, a, b, za, zb, c, tau);
-            fl |= f;
-            t
-        } else if p.params.grid_mode != GRID_UNSTEADY {
-            // A steady field: `current_at` holds a steady grid's part too.
-            if over_land(p, a, b) {
-                fl |= LAND;
-            }
-            let t = segment_time(p, a, b, 0.0, 0.0, c);
-            if t < 0.0 {
-                fl |= INFEASIBLE;
-                0.0
-            } else {
-                t
-            }
-        } else {
-            // Land does not depend on time: the first lookup is also `over_land`'s.
-            let (g0, land) = grid_sample(p, m, tau);
-            if land {
-                fl |= LAND;
-            }
-            let t0 = segment_time(p, a, b, 0.0, 0.0, [c[0] + g0[0], c[1] + g0[1]]);
-            let (g, _) = grid_sample(p, m, tau + 0.5 * t0.max(0.0));
-            let mut t = segment_time(p, a, b, 0.0, 0.0, [c[0] + g[0], c[1] + g[1]]);
-            if t0 < 0.0 || t < 0.0 || land {
-                fl |= INFEASIBLE;
-                t = 0.0;
-            }
-            t
-        };
+        let c = current_at(p, mid(a, b));
+        // A time-varying 2-D grid's land is `time_segment`'s to flag (land does not depend
+        // on time: its first lookup is also `over_land`'s).
+        if (p.params.dims == 3 || p.params.grid_mode != GRID_UNSTEADY) && over_land(p, a, b) {
+            fl |= LAND;
+        }
+        let (t, f) = time_segment(p, a, b, za, zb, c, tau);
+        fl |= f;
         tau += t;
         fl |= check_point(p, b, zb, tau);
         trace.push([b[0], b[1], tau, zb]);

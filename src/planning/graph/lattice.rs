@@ -179,7 +179,7 @@ impl Edges<'_> {
             pieces,
             t0,
             0.0,
-            |_| [dx, dy],
+            |_| ([dx, dy], 0.0),
             |i, t, dt| {
                 cum[i] = t + dt;
                 ControlFlow::Continue(())

@@ -2,7 +2,7 @@
 //! [`super::lattice`] on each of a few depth layers, with an edge for every lattice move
 //! from any layer to any layer the pitch limit lets the vehicle reach over the move's
 //! horizontal length, so the lattice dives as steeply as the vehicle can. Each edge is timed
-//! by the evaluator's own 3-D walk ([`crate::evaluation::cpu::depth::walk`]: §19's direction,
+//! by the evaluator's own walk ([`crate::evaluation::cpu::walk`] with depths: §19's direction,
 //! the decay, the z-level grid linear in depth), so land, the sea floor and a current too
 //! strong block it as they block a path; its piece ends are tested against each obstacle at
 //! the depths it spans. The search is [`super::lattice::search`]'s A*, steady edge times
@@ -19,7 +19,8 @@ use rayon::prelude::*;
 use super::astar;
 use super::lattice::{Lattice, LatticePath, chain, may_meet, move_lengths};
 use crate::evaluation::context::Context;
-use crate::evaluation::cpu::depth::{piece_time, too_steep, walk};
+use crate::evaluation::cpu::depth::{current, tan2_pitch, too_steep};
+use crate::evaluation::cpu::{Pieces, piece_time, walk};
 use crate::model::field::levels::Levels;
 use crate::model::scenario::{Depth, MovingDisc};
 
@@ -81,11 +82,16 @@ impl End {
     }
 }
 
-/// Reused buffers for one edge's piece ends.
+/// Reused buffers for one edge's piece ends, midpoints and currents.
 #[derive(Default)]
 struct EdgeBuf {
     points: Vec<[f64; 2]>,
     depths: Vec<f64>,
+    mx: Vec<f64>,
+    my: Vec<f64>,
+    mz: Vec<f64>,
+    cu: Vec<f64>,
+    cv: Vec<f64>,
 }
 
 /// Times the straight edge `a -> b` split into `n` equal pieces from departure time `t0`;
@@ -110,11 +116,46 @@ fn time_edge(
         ]);
         buf.depths.push(a.z + f * (b.z - a.z));
     }
-    walk(ctx, &buf.points, &buf.depths, t0, 0.0, |i, t, dt| {
+    let EdgeBuf {
+        points,
+        depths,
+        mx,
+        my,
+        mz,
+        cu,
+        cv,
+    } = buf;
+    let mid = |i: usize, k: usize| 0.5 * (points[i][k] + points[i + 1][k]);
+    mx.clear();
+    mx.extend((0..n).map(|i| mid(i, 0)));
+    my.clear();
+    my.extend((0..n).map(|i| mid(i, 1)));
+    mz.clear();
+    mz.extend((0..n).map(|i| 0.5 * (depths[i] + depths[i + 1])));
+    cu.resize(n, 0.0);
+    cv.resize(n, 0.0);
+    let pieces = Pieces {
+        mz: Some(&mz[..]),
+        ..Pieces::first(n, mx, my, cu, cv)
+    };
+    let delta = |i: usize| {
+        let (a, b) = (points[i], points[i + 1]);
+        ([b[0] - a[0], b[1] - a[1]], depths[i + 1] - depths[i])
+    };
+    let (cell, tan2) = (ctx.domain.cell_size_m, tan2_pitch(ctx));
+    let mut steep = false;
+    walk(ctx, pieces, t0, 0.0, delta, |i, t, dt| {
+        let ([dx, dy], dz) = delta(i);
+        steep = too_steep(dx, dy, dz, cell, tan2);
         cum[i] = t + dt;
-        ControlFlow::Continue(())
+        if steep {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
     })
     .ok()
+    .filter(|_| !steep)
 }
 
 /// Whether the piece ends of `a -> b` (its start excluded) stay clear of `discs` at the
@@ -198,8 +239,6 @@ impl Layered<'_> {
 fn precompute(net: &Layered<'_>, ctx: &Context, fixed: &[&MovingDisc], edge_t: &mut [f64]) {
     let (nl, slots) = (net.depths.len(), net.slots());
     let (v2, cell) = (ctx.speed_mps * ctx.speed_mps, ctx.domain.cell_size_m);
-    let decay = |z: f64| ctx.depth.map_or(1.0, |d| d.decay(z));
-    let levels = ctx.levels.as_deref();
     edge_t.par_chunks_mut(nl * slots).enumerate().for_each_init(
         || (Vec::new(), Vec::new(), Vec::new()),
         |(mids, analytic, cum): &mut (Vec<[f64; 2]>, Vec<[f64; 2]>, Vec<f64>), (p, out)| {
@@ -239,16 +278,10 @@ fn precompute(net: &Layered<'_>, ctx: &Context, fixed: &[&MovingDisc], edge_t: &
                         let mut t = 0.0;
                         let ok = (0..n).all(|i| {
                             let z = a.z + (i as f64 + 0.5) * dz;
-                            let g = match levels {
-                                None => Some([0.0, 0.0]),
-                                Some(l) => l.sample(0.0, mids[i], z),
-                            };
-                            let Some(g) = g else {
+                            let Some(c) = current(ctx, 0.0, mids[i], z, analytic[i]) else {
                                 return false;
                             };
-                            let k = decay(z);
-                            let c = [analytic[i][0] * k + g[0], analytic[i][1] * k + g[1]];
-                            match piece_time(dx, dy, dz, c, v2, cell) {
+                            match piece_time([dx, dy], Some(dz), c, v2, cell) {
                                 Some(dt) => {
                                     t += dt;
                                     cum[i] = t;

@@ -20,7 +20,7 @@ use std::ops::ControlFlow;
 use rayon::prelude::*;
 
 use crate::evaluation::context::{Context, Scratch, ScratchPool};
-use crate::evaluation::cpu::{Pieces, depth, sample_path, sample_path_scaled, time_path, walk};
+use crate::evaluation::cpu::{Pieces, sample_path, sample_path_scaled, time_path, walk};
 use crate::planning::lbfgs::{direction, dot};
 
 /// The clearance (cells) the refined paths keep from every obstacle disc: MODEL.md §12's
@@ -178,15 +178,13 @@ impl<'a> Objective<'a> {
     pub fn value(&self, stage: Stage, x: &[f64], s: &mut Scratch) -> f64 {
         let ctx = self.ctx;
         let three_d = ctx.depth.is_some();
-        let time = if three_d {
+        if three_d {
             sample_path_scaled(ctx, x, self.z_unit, true, s);
-            // Too steep is the pitch band's to say below, penalised in a soft stage.
-            depth::time_path(ctx, s).map(|(t, _)| t)
         } else {
             sample_path(ctx, x, s);
-            time_path(ctx, s)
-        };
-        let Some(t) = time else {
+        }
+        // Too steep is the pitch band's to say below, penalised in a soft stage.
+        let Some((t, _)) = time_path(ctx, s) else {
             return f64::INFINITY;
         };
         let mut pen = 0.0;
@@ -351,7 +349,7 @@ impl<'a> Objective<'a> {
         let mut dpen = 0.0;
         let pieces = Pieces::first(n, &buf.mx, &buf.my, &mut buf.cu, &mut buf.cv);
         let (px, py) = (&buf.px, &buf.py);
-        let delta = |r: usize| [px[r + 1] - px[r], py[r + 1] - py[r]];
+        let delta = |r: usize| ([px[r + 1] - px[r], py[r + 1] - py[r]], 0.0);
         let walked = walk(ctx, pieces, 0.0, s.tau[lo], delta, |r, t, dt| {
             if r + 1 < n {
                 let i = lo + r + 1;
