@@ -47,14 +47,16 @@
 //   sizes the windows to stay far below it (`gpu::budget`). The arithmetic does not depend
 //   on the windows: one window or many give the same bits.
 //
-// Its CPU port is `src/evaluation/gpu/evaluate_wgsl.rs`: every function here has a twin of the same name there
-// (`polygon_point`, `spline_point`, `spline_depth`, `current_at`, `vortex_sum`, `tile_at`,
-// `tile_sum`, `segment_time`,
-// `time_segment`, `check_point`, the tile
-// scan as `scan_tile`, `evaluate`), in f32, loops in the same shape; change both together.
-// The f64 reference stages of `src/evaluation/cpu/mod.rs` map onto these: `sample_path` =
-// `spline_point`, `segment_currents` = `current_at`, `segment_times` = `segment_time`,
-// `arrival_times` = the tile scan plus carry, `check_path` = `check_point`. Keep the structs
+// Its CPU port is `src/evaluation/gpu/evaluate_wgsl.rs`: every function here has a twin of
+// the same name there (`polygon_point`, `spline_point`, `spline_depth`, `current_at`,
+// `vortex_sum`, `tile_at`, `tile_header`, `horner`, `tile_sum`, `segment_time`,
+// `looked_up`, `time_segment`, `check_point`, the tile scan as `scan_tile`, `evaluate`,
+// `evaluate_walk`), in f32, loops in the same shape; change both together (`current_at4`
+// and `tile_sum4` are `current_at` four times, the same arithmetic). The f64 reference
+// stages of `src/evaluation/cpu/` map onto these: `sample_path` = `spline_point`,
+// `segment_currents` = `current_at`, `segment_times` and `piece_time` = `segment_time`,
+// `walk` = `time_segment` in order, `arrival_times` = the tile scan plus carry,
+// `check_path` = `check_point`. Keep the structs
 // in sync with `src/evaluation/gpu/layout.rs`.
 
 // Pipeline-overridable constants: each pipeline is specialised to its scenario's kind
@@ -577,26 +579,46 @@ fn tile_at(p: vec2<f32>) -> u32 {
     return NO_TILE;
 }
 
+// Tile t's header, four words at tiles_base + 4 t: its centre z0, where its data begin
+// (relative to tiles_base), its term count | its near count << 16. Its data: the terms'
+// (re, im), lowest first, then its near vortices' indices.
+struct TileHeader {
+    centre: vec2<f32>,
+    at: u32,
+    n_terms: u32,
+    n_near: u32,
+}
+
+fn tile_header(t: u32) -> TileHeader {
+    let h = params.tiles_base + 4u * t;
+    let counts = bitcast<u32>(grid[h + 3u]);
+    return TileHeader(
+        vec2<f32>(grid[h], grid[h + 1u]),
+        params.tiles_base + bitcast<u32>(grid[h + 2u]),
+        counts & 0xffffu,
+        counts >> 16u,
+    );
+}
+
+// One step of Horner's scheme in complex numbers: w z + c.
+fn horner(w: vec2<f32>, z: vec2<f32>, c: vec2<f32>) -> vec2<f32> {
+    return vec2<f32>(w.x * z.x - w.y * z.y + c.x, w.x * z.y + w.y * z.x + c.y);
+}
+
 // c0 plus the vortices at p through tile t (src/model/field/expansion.rs): the sum of every
 // vortex far from the tile as one power series in (p - z0) / h, by Horner's scheme, then the
-// literal terms of the few near ones. A tile's header: centre, where its data begin
-// (relative to tiles_base), its term count | its near count << 16; its data: the terms'
-// (re, im), lowest first, then its near vortices' indices.
+// literal terms of the few near ones.
 fn tile_sum(t: u32, p: vec2<f32>, c0: vec2<f32>) -> vec2<f32> {
-    let h = params.tiles_base + 4u * t;
-    let z = (p - vec2<f32>(grid[h], grid[h + 1u])) * params.tile_inv_h;
-    let at = params.tiles_base + bitcast<u32>(grid[h + 2u]);
-    let counts = bitcast<u32>(grid[h + 3u]);
-    let n_terms = counts & 0xffffu;
-    let n_near = counts >> 16u;
+    let hd = tile_header(t);
+    let z = (p - hd.centre) * params.tile_inv_h;
+    let at = hd.at;
     var w = vec2<f32>(0.0, 0.0);
-    for (var n = n_terms; n > 0u; n--) {
-        let c = vec2<f32>(grid[at + 2u * n - 2u], grid[at + 2u * n - 1u]);
-        w = vec2<f32>(w.x * z.x - w.y * z.y + c.x, w.x * z.y + w.y * z.x + c.y);
+    for (var n = hd.n_terms; n > 0u; n--) {
+        w = horner(w, z, vec2<f32>(grid[at + 2u * n - 2u], grid[at + 2u * n - 1u]));
     }
     var c = vec2<f32>(c0.x + w.x, c0.y - w.y);
-    let near = at + 2u * n_terms;
-    for (var j = 0u; j < n_near; j++) {
+    let near = at + 2u * hd.n_terms;
+    for (var j = 0u; j < hd.n_near; j++) {
         c += vortex_term(vortices[bitcast<u32>(grid[near + j])], p);
     }
     return c;
@@ -605,34 +627,30 @@ fn tile_sum(t: u32, p: vec2<f32>, c0: vec2<f32>) -> vec2<f32> {
 // `current_at` at four points of one tile t: `tile_sum`'s loops once for the four, each
 // point's arithmetic as `tile_sum`'s (so the same bits), a quarter of the loop entries.
 fn tile_sum4(t: u32, p0: vec2<f32>, p1: vec2<f32>, p2: vec2<f32>, p3: vec2<f32>) -> Four {
-    let h = params.tiles_base + 4u * t;
-    let o = vec2<f32>(grid[h], grid[h + 1u]);
-    let z0 = (p0 - o) * params.tile_inv_h;
-    let z1 = (p1 - o) * params.tile_inv_h;
-    let z2 = (p2 - o) * params.tile_inv_h;
-    let z3 = (p3 - o) * params.tile_inv_h;
-    let at = params.tiles_base + bitcast<u32>(grid[h + 2u]);
-    let counts = bitcast<u32>(grid[h + 3u]);
-    let n_terms = counts & 0xffffu;
-    let n_near = counts >> 16u;
+    let hd = tile_header(t);
+    let z0 = (p0 - hd.centre) * params.tile_inv_h;
+    let z1 = (p1 - hd.centre) * params.tile_inv_h;
+    let z2 = (p2 - hd.centre) * params.tile_inv_h;
+    let z3 = (p3 - hd.centre) * params.tile_inv_h;
+    let at = hd.at;
     var w0 = vec2<f32>(0.0, 0.0);
     var w1 = vec2<f32>(0.0, 0.0);
     var w2 = vec2<f32>(0.0, 0.0);
     var w3 = vec2<f32>(0.0, 0.0);
-    for (var n = n_terms; n > 0u; n--) {
+    for (var n = hd.n_terms; n > 0u; n--) {
         let c = vec2<f32>(grid[at + 2u * n - 2u], grid[at + 2u * n - 1u]);
-        w0 = vec2<f32>(w0.x * z0.x - w0.y * z0.y + c.x, w0.x * z0.y + w0.y * z0.x + c.y);
-        w1 = vec2<f32>(w1.x * z1.x - w1.y * z1.y + c.x, w1.x * z1.y + w1.y * z1.x + c.y);
-        w2 = vec2<f32>(w2.x * z2.x - w2.y * z2.y + c.x, w2.x * z2.y + w2.y * z2.x + c.y);
-        w3 = vec2<f32>(w3.x * z3.x - w3.y * z3.y + c.x, w3.x * z3.y + w3.y * z3.x + c.y);
+        w0 = horner(w0, z0, c);
+        w1 = horner(w1, z1, c);
+        w2 = horner(w2, z2, c);
+        w3 = horner(w3, z3, c);
     }
     let b = params.background;
     var c0 = vec2<f32>(b.x + w0.x, b.y - w0.y);
     var c1 = vec2<f32>(b.x + w1.x, b.y - w1.y);
     var c2 = vec2<f32>(b.x + w2.x, b.y - w2.y);
     var c3 = vec2<f32>(b.x + w3.x, b.y - w3.y);
-    let near = at + 2u * n_terms;
-    for (var j = 0u; j < n_near; j++) {
+    let near = at + 2u * hd.n_terms;
+    for (var j = 0u; j < hd.n_near; j++) {
         let v = vortices[bitcast<u32>(grid[near + j])];
         c0 += vortex_term(v, p0);
         c1 += vortex_term(v, p1);

@@ -349,25 +349,39 @@ pub fn tile_at(p: &Packed, q: Vec2) -> Option<u32> {
         .then(|| fy as u32 * pr.tiles_nx + fx as u32)
 }
 
+/// `tile_header`: tile `t`'s centre, where its data begin, its term and near counts.
+fn tile_header(p: &Packed, t: u32) -> (Vec2, usize, usize, usize) {
+    let g = &p.grid;
+    let h = (p.params.tiles_base + 4 * t) as usize;
+    let counts = g[h + 3].to_bits();
+    (
+        [g[h], g[h + 1]],
+        (p.params.tiles_base + g[h + 2].to_bits()) as usize,
+        (counts & 0xffff) as usize,
+        (counts >> 16) as usize,
+    )
+}
+
+/// `horner`: one step of Horner's scheme in complex numbers, `w z + c`.
+fn horner(w: Vec2, z: Vec2, c: Vec2) -> Vec2 {
+    [
+        w[0] * z[0] - w[1] * z[1] + c[0],
+        w[0] * z[1] + w[1] * z[0] + c[1],
+    ]
+}
+
 /// `tile_sum`: `c0` plus the vortices at `q` through tile `t`: its series in `(q - z0) / h` by
 /// Horner's scheme, then its near vortices' literal terms.
 fn tile_sum(p: &Packed, t: u32, q: Vec2, c0: Vec2) -> Vec2 {
     let g = &p.grid;
-    let h = (p.params.tiles_base + 4 * t) as usize;
+    let (centre, at, n_terms, n_near) = tile_header(p, t);
     let z = [
-        (q[0] - g[h]) * p.params.tile_inv_h,
-        (q[1] - g[h + 1]) * p.params.tile_inv_h,
+        (q[0] - centre[0]) * p.params.tile_inv_h,
+        (q[1] - centre[1]) * p.params.tile_inv_h,
     ];
-    let at = (p.params.tiles_base + g[h + 2].to_bits()) as usize;
-    let counts = g[h + 3].to_bits();
-    let (n_terms, n_near) = ((counts & 0xffff) as usize, (counts >> 16) as usize);
     let mut w = [0.0f32, 0.0];
     for n in (1..=n_terms).rev() {
-        let c = [g[at + 2 * n - 2], g[at + 2 * n - 1]];
-        w = [
-            w[0] * z[0] - w[1] * z[1] + c[0],
-            w[0] * z[1] + w[1] * z[0] + c[1],
-        ];
+        w = horner(w, z, [g[at + 2 * n - 2], g[at + 2 * n - 1]]);
     }
     let mut c = [c0[0] + w[0], c0[1] - w[1]];
     let near = at + 2 * n_terms;
