@@ -5,6 +5,7 @@
 
 use std::sync::{Arc, Mutex};
 
+use crate::model::endurance::Endurance;
 use crate::model::field::CurrentField;
 use crate::model::scenario::{Depth, Domain, MovingDisc, Scenario};
 use crate::model::spline::SplineTable;
@@ -25,6 +26,8 @@ pub struct Context {
     pub depth: Option<Depth>,
     /// A 3-D scenario's z-level grid; `field` then holds the analytic part alone.
     pub levels: Option<Arc<crate::model::field::levels::Levels>>,
+    /// The power model, battery and deadline (MODEL.md §21).
+    pub endurance: Endurance,
 }
 
 impl Context {
@@ -57,6 +60,7 @@ impl Context {
             discs: s.obstacles.iter().map(|o| o.in_cells(c)).collect(),
             depth: s.depth,
             levels: s.current.levels.clone(),
+            endurance: s.endurance,
         }
     }
 

@@ -13,8 +13,8 @@ pub mod wire;
 
 use serde::{Deserialize, Serialize};
 
-/// Why a path has no finite cost (MODEL.md §6). Where several apply, the first in this
-/// order is reported (MODEL.md §14).
+/// Why a path has no finite cost (MODEL.md §6, §19, §21). Where several apply, the first in
+/// this order is reported (MODEL.md §14).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Failure {
@@ -28,6 +28,10 @@ pub enum Failure {
     OutOfDomain,
     /// A path point lies in an obstacle's disc at that point's arrival time.
     Collision,
+    /// The path arrives after `mission.deadline_s` (MODEL.md §21).
+    Late,
+    /// The path spends more than `vehicle.battery_wh` (MODEL.md §21).
+    Battery,
 }
 
 impl Failure {
@@ -38,6 +42,8 @@ impl Failure {
             Failure::TooSteep => "too_steep",
             Failure::OutOfDomain => "out_of_domain",
             Failure::Collision => "collision",
+            Failure::Late => "late",
+            Failure::Battery => "battery",
         }
     }
 }
@@ -62,6 +68,33 @@ impl Evaluation {
 
     pub fn feasible(&self) -> bool {
         self.failure.is_none()
+    }
+}
+
+/// MODEL.md §21's limits on a path that is otherwise feasible, in this order: an arrival
+/// after the deadline (`late`), more energy than the battery holds (`battery`). Both
+/// backends apply it to what their stages give, so the limits are tested once, in f64.
+pub fn within_limits(
+    e: Evaluation,
+    limits: &crate::model::endurance::Endurance,
+    speed_mps: f64,
+) -> Evaluation {
+    let (None, Some(t)) = (e.failure, e.travel_time_s) else {
+        return e;
+    };
+    let failure = if limits.deadline_s.is_some_and(|d| t > d) {
+        Failure::Late
+    } else if let (Some(b), Some(wh)) = (limits.battery_wh, limits.energy_wh(t, speed_mps))
+        && wh > b
+    {
+        Failure::Battery
+    } else {
+        return e;
+    };
+    Evaluation {
+        cost_s: f64::INFINITY,
+        travel_time_s: Some(t),
+        failure: Some(failure),
     }
 }
 

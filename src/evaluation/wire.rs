@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use super::Evaluation;
+use crate::model::endurance::Endurance;
 
 /// `{"paths": [[[x1, y1], ..., [xm, ym]], ...]}`: the free control points of each path, cells
 /// (`[x, y, z]`, z in metres, in a 3-D scenario: MODEL.md §19).
@@ -132,15 +133,23 @@ pub struct EvalResult {
     pub feasible: bool,
     pub reason: Option<&'static str>,
     pub travel_time_s: Option<f64>,
+    /// The energy spent over the travel time (MODEL.md §21), where the scenario has a power
+    /// model and the path a travel time; absent without `[vehicle.power]`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub energy_wh: Option<f64>,
 }
 
-impl From<&Evaluation> for EvalResult {
-    fn from(e: &Evaluation) -> EvalResult {
+impl EvalResult {
+    /// `e`'s entry for a vehicle of `endurance` at `speed_mps`.
+    pub fn new(e: &Evaluation, endurance: &Endurance, speed_mps: f64) -> EvalResult {
         EvalResult {
             cost_s: e.cost_s.is_finite().then_some(e.cost_s),
             feasible: e.feasible(),
             reason: e.failure.map(|f| f.as_str()),
             travel_time_s: e.travel_time_s,
+            energy_wh: e
+                .travel_time_s
+                .and_then(|t| endurance.energy_wh(t, speed_mps)),
         }
     }
 }
@@ -152,9 +161,13 @@ pub struct EvalOutput {
 }
 
 impl EvalOutput {
-    pub fn new(evaluations: &[Evaluation]) -> EvalOutput {
+    /// The entries of `evaluations`, paths of `scenario`.
+    pub fn new(evaluations: &[Evaluation], scenario: &crate::Scenario) -> EvalOutput {
+        let (end, v) = (&scenario.endurance, scenario.speed_mps);
         EvalOutput {
-            results: evaluations.iter().map(EvalResult::from).collect(),
+            results: (evaluations.iter())
+                .map(|e| EvalResult::new(e, end, v))
+                .collect(),
         }
     }
 }
@@ -298,10 +311,18 @@ mod tests {
             travel_time_s: Some(12.5),
             failure: Some(Failure::Collision),
         };
-        let r = EvalResult::from(&e);
+        let r = EvalResult::new(&e, &Endurance::default(), 5.0);
         assert_eq!(
             serde_json::to_string(&r).unwrap(),
             r#"{"cost_s":null,"feasible":false,"reason":"collision","travel_time_s":12.5}"#
         );
+        // With a power model the energy over the travel time rides along: 12.5 s at
+        // 20 + 100 W is 1500 J.
+        let power = Endurance {
+            power: Some(crate::model::endurance::Power::new(20.0, 100.0, 5.0)),
+            ..Default::default()
+        };
+        let r = EvalResult::new(&e, &power, 5.0);
+        assert!((r.energy_wh.unwrap() - 1500.0 / 3600.0).abs() < 1e-15);
     }
 }

@@ -5,6 +5,7 @@
 //! [`mapping`]); a scenario skeleton for a forecast file ([`skeleton`]); and the one helper
 //! that checks a setting ([`setting`]). Nothing here evaluates, plans or writes.
 
+pub mod endurance;
 pub mod field;
 pub mod geo;
 pub mod mapping;

@@ -5,6 +5,7 @@
 //! checks every value and resolves defaults. Everything downstream takes a [`Scenario`] and
 //! never re-checks it.
 
+use crate::model::endurance::{Endurance, Power};
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
@@ -101,6 +102,20 @@ pub struct RawVehicle {
     /// The steepest a 3-D path may climb or dive, degrees (default 30; MODEL.md §19).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_pitch_deg: Option<f64>,
+    /// `[vehicle.power]`: the power model energy is measured by (MODEL.md §21).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub power: Option<RawPower>,
+    /// The energy a path may spend, Wh (needs `[vehicle.power]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub battery_wh: Option<f64>,
+}
+
+/// `[vehicle.power]`: `P(V) = hotel_w + k V^3` with `propulsion_w` at `vehicle.speed_mps`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawPower {
+    pub hotel_w: f64,
+    pub propulsion_w: f64,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -124,6 +139,9 @@ pub struct RawMission {
     pub start_depth_m: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub goal_depth_m: Option<f64>,
+    /// The latest arrival, seconds after the start (MODEL.md §21).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub deadline_s: Option<f64>,
 }
 
 /// `mission.start_time`: a date (`"2026-12-13T06:00:00Z"`), or a number, seconds on a grid
@@ -382,6 +400,8 @@ pub struct Scenario {
     pub obstacles: Vec<Obstacle>,
     /// The third dimension, for a 3-D scenario (`domain.depth_m`, MODEL.md §19).
     pub depth: Option<Depth>,
+    /// The power model, battery and deadline (MODEL.md §21); none of them by default.
+    pub endurance: Endurance,
     /// `[lon, lat]` of cell (0, 0), where the scenario gives it (MODEL.md §15).
     pub origin_lonlat: Option<[f64; 2]>,
     /// How its cells become lon/lat: §15's frame about the origin, or the grid's mapping
@@ -717,6 +737,39 @@ impl RawScenario {
         }))
     }
 
+    /// `[vehicle.power]`, `vehicle.battery_wh` and `mission.deadline_s` (MODEL.md §21).
+    fn endurance(&self, v: &Validator, speed_mps: f64) -> Result<Endurance, ScenarioError> {
+        let power = match &self.vehicle.power {
+            Some(p) => {
+                let hotel_w = v.non_negative("vehicle.power.hotel_w", p.hotel_w)?;
+                let propulsion_w = v.positive("vehicle.power.propulsion_w", p.propulsion_w)?;
+                Some(Power::new(hotel_w, propulsion_w, speed_mps))
+            }
+            None => None,
+        };
+        let battery_wh = match self.vehicle.battery_wh {
+            Some(_) if power.is_none() => {
+                return Err(v.invalid(
+                    "vehicle.battery_wh",
+                    "[vehicle.power] beside it: a battery is spent by the power model \
+                     (MODEL.md §21)",
+                    "no [vehicle.power]".into(),
+                ));
+            }
+            Some(b) => Some(v.positive("vehicle.battery_wh", b)?),
+            None => None,
+        };
+        let deadline_s = match self.mission.deadline_s {
+            Some(d) => Some(v.positive("mission.deadline_s", d)?),
+            None => None,
+        };
+        Ok(Endurance {
+            power,
+            battery_wh,
+            deadline_s,
+        })
+    }
+
     /// TOML text of this scenario, in the §13 layout.
     pub fn to_toml(&self) -> String {
         // Strings, numbers, arrays and tables with string keys: TOML can hold all of them.
@@ -776,6 +829,7 @@ impl RawScenario {
             ));
         }
         let theta_deg = self.bearings(&v, start, goal)?;
+        let endurance = self.endurance(&v, speed_mps)?;
         let start_z = depth.map_or(0.0, |d| d.start_m);
         let obstacles = (self.obstacles.iter().enumerate())
             .map(|(i, o)| o.validated(&v, i, georef.as_ref(), domain.cell_size_m, start, start_z))
@@ -796,6 +850,7 @@ impl RawScenario {
             current,
             obstacles,
             depth,
+            endurance,
             origin_lonlat,
             georef,
             start_epoch,

@@ -251,7 +251,8 @@ pub fn fly(
 /// The scenario a re-plan at epoch `t_k` (s of mission time) sees, with the vehicle at `at`
 /// (cells), MODEL.md §16: start there; every obstacle as observed then (centre and
 /// velocity as the truth has them at `t_k`, `sigma` as in the truth, growth as in the
-/// forecast); the forecast's current from `t_k` on. The new plan's `t = 0` is `t_k`. (The
+/// forecast); the forecast's current from `t_k` on; the deadline `t_k` nearer and the
+/// battery less `t_k` of power (MODEL.md §21). The new plan's `t = 0` is `t_k`. (The
 /// plan keeps its clearance around the observed discs: `PlanOptions::clearance_m`.)
 pub fn observe(
     forecast: &Scenario,
@@ -262,6 +263,8 @@ pub fn observe(
 ) -> Scenario {
     let mut s = forecast.clone();
     s.start = at;
+    // What is left of the deadline and the battery after t_k of flight (MODEL.md §21).
+    s.endurance = forecast.endurance.after(t_k, forecast.speed_mps);
     if let (Some(d), Some(z)) = (&mut s.depth, at_depth_m) {
         d.start_m = z;
     }

@@ -62,6 +62,10 @@ pub struct PlanResult {
     pub feasible: bool,
     pub reason: Option<Failure>,
     pub travel_time_s: Option<f64>,
+    /// The energy spent over the travel time (MODEL.md §21), where the scenario has
+    /// `[vehicle.power]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub energy_wh: Option<f64>,
     pub best_genes: Vec<f64>,
     /// `[x, y]` cells, or `[x, y, z]` with z in metres in a 3-D scenario.
     pub control_points_cells: Vec<Vec<f64>>,
@@ -153,6 +157,8 @@ impl PlanResult {
             feasible: r.best.feasible(),
             reason: r.best.failure,
             travel_time_s: r.best.travel_time_s,
+            energy_wh: (r.best.travel_time_s)
+                .and_then(|t| scenario.endurance.energy_wh(t, scenario.speed_mps)),
             best_genes: r.best_genes.clone(),
             control_points_cells: r
                 .best_points

@@ -88,6 +88,8 @@ pub fn generate(s: &GenerateSettings) -> RawScenario {
         vehicle: RawVehicle {
             speed_mps: s.speed_mps,
             max_pitch_deg: None,
+            power: None,
+            battery_wh: None,
         },
         mission: RawMission {
             start: Some(s.start),
@@ -97,6 +99,7 @@ pub fn generate(s: &GenerateSettings) -> RawScenario {
             start_time: None,
             start_depth_m: None,
             goal_depth_m: None,
+            deadline_s: None,
         },
         path: RawPath {
             control_points: s.control_points,

@@ -20,6 +20,7 @@ mod testkit;
 mod cli;
 mod depth;
 mod edges;
+mod energy;
 mod export;
 mod fuzz;
 mod graph;

@@ -28,6 +28,7 @@ pub fn open_scenario(m: usize) -> Scenario {
         current: CurrentSource::default(),
         obstacles: Vec::new(),
         depth: None,
+        endurance: Default::default(),
         origin_lonlat: None,
         georef: None,
         start_epoch: None,

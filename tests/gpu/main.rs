@@ -80,6 +80,7 @@ fn main() -> ExitCode {
         parity::a_ga_run_on_the_gpu_is_close_to_the_cpu_run,
         parity::lockstep_runs_share_one_dispatch_and_match_runs_alone,
         parity::eval_through_the_binary_on_the_gpu_backend,
+        parity::the_mission_limits_give_the_same_verdicts_on_the_gpu,
         parity::the_graph_baselines_spline_path_is_feasible_on_the_gpu_too,
         real_files::the_shader_its_port_and_the_reference_agree_on_every_corpus_file,
     ];

@@ -521,3 +521,43 @@ pub fn a_plan_searched_on_the_gpu_is_confirmed_by_the_cpu() {
     }
     assert!(CpuEvaluator::new(&wider).trace(&cps).evaluation.feasible());
 }
+
+/// MODEL.md §21's limits on the GPU backend: the same verdicts as the CPU's on the open
+/// field's straight path (no current: 70.2 km at 5 m/s, 14,048 s), with a deadline just
+/// before and just after the arrival and a battery just below and above its energy; the
+/// energy within f32's rounding of the CPU's.
+pub fn the_mission_limits_give_the_same_verdicts_on_the_gpu() {
+    use asdplan::model::endurance::{Endurance, Power};
+    let mut s = open_scenario(4);
+    let cps = straight_control_points(&s);
+    let t = {
+        let mut out = [Evaluation::UNEVALUATED];
+        CpuEvaluator::new(&s).evaluate(&cps, &mut out).unwrap();
+        out[0].travel_time_s.unwrap()
+    };
+    let power = Some(Power::new(20.0, 100.0, s.speed_mps));
+    let wh = t * 120.0 / 3600.0;
+    let cases = [
+        (Some(t * 0.999), None, Some("late")),
+        (Some(t * 1.001), None, None),
+        (None, Some(wh * 0.999), Some("battery")),
+        (None, Some(wh * 1.001), None),
+    ];
+    for (deadline_s, battery_wh, want) in cases {
+        s.endurance = Endurance {
+            power,
+            battery_wh,
+            deadline_s,
+        };
+        let (mut c, mut g) = ([Evaluation::UNEVALUATED], [Evaluation::UNEVALUATED]);
+        CpuEvaluator::new(&s).evaluate(&cps, &mut c).unwrap();
+        gpu(&s).evaluate(&cps, &mut g).unwrap();
+        for (who, e) in [("cpu", c[0]), ("gpu", g[0])] {
+            assert_eq!(
+                e.failure.map(|f| f.as_str()),
+                want,
+                "{who} {deadline_s:?} {battery_wh:?}"
+            );
+        }
+    }
+}

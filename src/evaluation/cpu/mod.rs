@@ -22,7 +22,9 @@
 
 use rayon::prelude::*;
 
-use crate::evaluation::{EvalError, Evaluation, Evaluator, Failure, check_buffer, check_rebind};
+use crate::evaluation::{
+    EvalError, Evaluation, Evaluator, Failure, check_buffer, check_rebind, within_limits,
+};
 pub mod depth;
 #[cfg(test)]
 mod gridded_tests;
@@ -267,11 +269,12 @@ pub fn evaluate_path(ctx: &Context, cps: &[f64], s: &mut Scratch) -> Evaluation 
         return failed(Failure::TooSteep);
     }
     let failure = check_path(ctx, s);
-    Evaluation {
+    let e = Evaluation {
         cost_s: if failure.is_none() { t } else { f64::INFINITY },
         travel_time_s: Some(t),
         failure,
-    }
+    };
+    within_limits(e, &ctx.endurance, ctx.speed_mps)
 }
 
 /// One path in full: its points (cells), arrival times and evaluation.

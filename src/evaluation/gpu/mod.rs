@@ -34,7 +34,9 @@ use std::time::Duration;
 use rayon::prelude::*;
 
 use crate::evaluation::context::Context;
+use crate::evaluation::within_limits;
 use crate::evaluation::{EvalError, Evaluation, Evaluator, check_buffer, check_rebind};
+use crate::model::endurance::Endurance;
 use crate::model::field::CurrentSource;
 use crate::model::scenario::Scenario;
 pub use adapter::{AdapterChoice, AdapterSummary, list_adapters};
@@ -147,6 +149,10 @@ pub struct GpuEvaluator {
     max_buffer_size: u64,
     max_workgroups: u32,
     start: [f64; 2],
+    /// MODEL.md §21's limits and the speed they are measured at, applied on the host to
+    /// what the shader gives ([`crate::evaluation::within_limits`]).
+    endurance: Endurance,
+    speed_mps: f64,
     m: usize,
     /// Coordinates per control point: 2, or 3 in a 3-D scenario.
     dims: usize,
@@ -215,6 +221,8 @@ impl GpuEvaluator {
             max_buffer_size: limits.max_buffer_size,
             max_workgroups: limits.max_compute_workgroups_per_dimension,
             start: ctx.start,
+            endurance: ctx.endurance,
+            speed_mps: ctx.speed_mps,
             m: ctx.m,
             dims: ctx.dims(),
             adapter: opened.info,
@@ -308,6 +316,8 @@ impl Evaluator for GpuEvaluator {
         self.params = packed.params;
         self.windows = WindowCounts::of(&packed);
         self.start = scenario.start;
+        self.endurance = ctx.endurance;
+        self.speed_mps = ctx.speed_mps;
         Ok(())
     }
 
@@ -321,11 +331,12 @@ impl Evaluator for GpuEvaluator {
             return Ok(());
         }
         self.upload(cps)?;
+        let (limits, v) = (self.endurance, self.speed_mps);
         self.run(out.len(), None, |results| {
             out.par_iter_mut()
                 .zip(results.par_iter())
                 .with_min_len(4096)
-                .for_each(|(e, r)| *e = to_evaluation(r));
+                .for_each(|(e, r)| *e = within_limits(to_evaluation(r), &limits, v));
         })?;
         Ok(())
     }

@@ -1,0 +1,192 @@
+//! Energy and the mission's limits (MODEL.md §21) against closed forms: in still water a
+//! straight path at speed `V` over `d` metres takes `d / V` seconds and spends
+//! `(d / V) (P_h + k V^3)` joules; a deadline before that arrival makes it `late`, a battery
+//! below that energy makes it `battery`; a scenario without the keys reports no energy.
+
+use std::path::Path;
+
+use crate::asdplan;
+
+/// 80 km of still water (cells of 1 km, S = (10, 50), D = (90, 50)) at 1.5 m/s, with the
+/// `extra` keys: `[vehicle]` lines first, then `[mission]` lines.
+fn scenario(dir: &Path, vehicle: &str, mission: &str) -> std::path::PathBuf {
+    let text = format!(
+        "name = \"energy\"\n\
+         [domain]\nwidth = 100.0\nheight = 100.0\ncell_size_m = 1000.0\n\
+         [vehicle]\nspeed_mps = 1.5\n{vehicle}\n\
+         [mission]\nstart = [10.0, 50.0]\ngoal = [90.0, 50.0]\n{mission}\n\
+         [path]\ncontrol_points = 4\nknots = 100\n"
+    );
+    let p = dir.join("energy.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+const POWER: &str = "[vehicle.power]\nhotel_w = 20.0\npropulsion_w = 100.0\n";
+
+/// The straight path's control points, evenly on the line S -> D.
+fn straight(dir: &Path) -> std::path::PathBuf {
+    let cps: Vec<[f64; 2]> = (1..=4).map(|j| [10.0 + 16.0 * j as f64, 50.0]).collect();
+    let p = dir.join("paths.json");
+    std::fs::write(&p, serde_json::json!({ "paths": [cps] }).to_string()).unwrap();
+    p
+}
+
+fn eval(scenario: &Path, paths: &Path, backend: &str) -> serde_json::Value {
+    let o = asdplan(&[
+        "eval",
+        scenario.to_str().unwrap(),
+        paths.to_str().unwrap(),
+        "--backend",
+        backend,
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    v["results"][0].clone()
+}
+
+#[test]
+fn still_water_energy_is_time_times_power() {
+    let dir = tempfile::tempdir().unwrap();
+    // Battery (vehicle.battery_wh) goes in [vehicle], before its [vehicle.power] table.
+    let s = scenario(dir.path(), POWER, "");
+    let r = eval(&s, &straight(dir.path()), "cpu");
+    let t = 80_000.0 / 1.5;
+    assert!(
+        (r["travel_time_s"].as_f64().unwrap() - t).abs() < 1e-6,
+        "{r}"
+    );
+    // 53,333 s at 20 + 100 W: 1,777.8 Wh.
+    let wh = r["energy_wh"].as_f64().unwrap();
+    assert!((wh - t * 120.0 / 3600.0).abs() < 1e-6, "{wh}");
+    assert!((wh - 1777.78).abs() < 0.01, "{wh}");
+    // Without [vehicle.power] there is no energy key at all (every file as before).
+    let plain = dir.path().join("plain");
+    std::fs::create_dir(&plain).unwrap();
+    let s = scenario(&plain, "", "");
+    let r = eval(&s, &straight(dir.path()), "cpu");
+    assert!(r.get("energy_wh").is_none(), "{r}");
+    assert_eq!(r["feasible"], true);
+}
+
+#[test]
+fn a_deadline_before_the_arrival_is_late_and_a_small_battery_is_battery() {
+    let dir = tempfile::tempdir().unwrap();
+    let paths = straight(dir.path());
+    // The arrival is 53,333 s: a deadline of 50,000 s is missed, 60,000 s is met.
+    let late = scenario(dir.path(), "", "deadline_s = 50000.0");
+    let r = eval(&late, &paths, "cpu");
+    assert_eq!(r["reason"], "late", "{r}");
+    assert_eq!(r["cost_s"], serde_json::Value::Null);
+    assert!((r["travel_time_s"].as_f64().unwrap() - 80_000.0 / 1.5).abs() < 1e-6);
+    let ok = scenario(dir.path(), "", "deadline_s = 60000.0");
+    assert_eq!(eval(&ok, &paths, "cpu")["feasible"], true);
+    // 1,777.8 Wh spent: a battery of 1,700 Wh is short, one of 1,800 Wh is enough.
+    let short = scenario(dir.path(), &format!("battery_wh = 1700.0\n{POWER}"), "");
+    let r = eval(&short, &paths, "cpu");
+    assert_eq!(r["reason"], "battery", "{r}");
+    assert!((r["energy_wh"].as_f64().unwrap() - 1777.78).abs() < 0.01);
+    let enough = scenario(dir.path(), &format!("battery_wh = 1800.0\n{POWER}"), "");
+    assert_eq!(eval(&enough, &paths, "cpu")["feasible"], true);
+    // Late comes first where both apply.
+    let both = scenario(
+        dir.path(),
+        &format!("battery_wh = 1700.0\n{POWER}"),
+        "deadline_s = 50000.0",
+    );
+    assert_eq!(eval(&both, &paths, "cpu")["reason"], "late");
+}
+
+#[test]
+fn a_deadline_no_path_can_meet_exits_3_naming_late() {
+    let dir = tempfile::tempdir().unwrap();
+    // The straight line takes 53,333 s; nothing arrives by 40,000 s.
+    let s = scenario(dir.path(), POWER, "deadline_s = 40000.0");
+    let o = asdplan(&[
+        "plan",
+        s.to_str().unwrap(),
+        "--budget",
+        "2000",
+        "--no-baseline",
+        "--backend",
+        "cpu",
+        "--json",
+        "--quiet",
+        "--out",
+        dir.path().join("out").to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(3), "{err}");
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["feasible"], false);
+    assert_eq!(v["reason"], "late", "{v}");
+    // A deadline it can meet: the plan's energy is its time at 120 W.
+    let s = scenario(dir.path(), POWER, "deadline_s = 60000.0");
+    let o = asdplan(&[
+        "plan",
+        s.to_str().unwrap(),
+        "--budget",
+        "2000",
+        "--no-baseline",
+        "--backend",
+        "cpu",
+        "--json",
+        "--quiet",
+        "--out",
+        dir.path().join("out2").to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let (t, wh) = (
+        v["travel_time_s"].as_f64().unwrap(),
+        v["energy_wh"].as_f64().unwrap(),
+    );
+    assert!(
+        t <= 60_000.0 && (wh - t * 120.0 / 3600.0).abs() < 1e-6,
+        "{t} {wh}"
+    );
+}
+
+#[test]
+fn bad_energy_keys_exit_2_naming_the_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases = [
+        ("battery_wh = 100.0", "", "vehicle.battery_wh"),
+        (
+            "[vehicle.power]\nhotel_w = -1.0\npropulsion_w = 100.0",
+            "",
+            "vehicle.power.hotel_w",
+        ),
+        (
+            "[vehicle.power]\nhotel_w = 20.0\npropulsion_w = 0.0",
+            "",
+            "vehicle.power.propulsion_w",
+        ),
+        (
+            "[vehicle.power]\nhotel_w = nan\npropulsion_w = 100.0",
+            "",
+            "vehicle.power.hotel_w",
+        ),
+        ("[vehicle.power]\nhotel_w = 20.0", "", "propulsion_w"),
+        (
+            &format!("battery_wh = -5.0\n{POWER}"),
+            "",
+            "vehicle.battery_wh",
+        ),
+        ("", "deadline_s = 0.0", "mission.deadline_s"),
+        ("", "deadline_s = inf", "mission.deadline_s"),
+    ];
+    for (vehicle, mission, key) in cases {
+        let s = scenario(dir.path(), vehicle, mission);
+        let o = asdplan(&[
+            "eval",
+            s.to_str().unwrap(),
+            straight(dir.path()).to_str().unwrap(),
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{vehicle} {mission}: {err}");
+        assert!(err.contains(key), "{key}: {err}");
+        assert!(!err.contains("panicked"), "{err}");
+    }
+}
