@@ -34,6 +34,6 @@ pub fn run(a: EvalArgs) -> Result<()> {
     let mut ev = make_evaluator(a.backend.lib(), &scenario)?;
     let mut out = vec![Evaluation::UNEVALUATED; cps.len() / (dims * m)];
     ev.evaluate(&cps, &mut out)?;
-    let text = asdplan::output::json_text(&EvalOutput::new(&out, &scenario));
+    let text = asdplan::output::json_text(&EvalOutput::new(&out));
     emit(a.out.as_deref(), &text)
 }

@@ -122,6 +122,7 @@ fn mission_figures(
                 cost_s: f.executed_time_s.unwrap_or(f64::INFINITY),
                 travel_time_s: f.track.last().map(|p| p[2]),
                 failure: f.failure,
+                energy_wh: None,
             },
         },
     };

@@ -57,6 +57,9 @@ pub struct Evaluation {
     /// leaves the domain), `None` when a segment is infeasible.
     pub travel_time_s: Option<f64>,
     pub failure: Option<Failure>,
+    /// The energy spent over the travel time, Wh (MODEL.md §21), where the scenario has a
+    /// power model and the path a travel time.
+    pub energy_wh: Option<f64>,
 }
 
 impl Evaluation {
@@ -64,6 +67,7 @@ impl Evaluation {
         cost_s: f64::INFINITY,
         travel_time_s: None,
         failure: None,
+        energy_wh: None,
     };
 
     pub fn feasible(&self) -> bool {
@@ -71,20 +75,17 @@ impl Evaluation {
     }
 }
 
-/// MODEL.md §21's limits on a path that is otherwise feasible, in this order: an arrival
-/// after the deadline (`late`), more energy than the battery holds (`battery`). Both
-/// backends apply it to what their stages give, so the limits are tested once, in f64.
-pub fn within_limits(
-    e: Evaluation,
-    limits: &crate::model::endurance::Endurance,
-    speed_mps: f64,
-) -> Evaluation {
+/// MODEL.md §21's limits on a path that is otherwise feasible (its `energy_wh` already
+/// set), in this order: an arrival after the deadline (`late`), more energy than the
+/// battery holds (`battery`). Both backends apply it to what their stages give, so the
+/// limits are tested once, in f64.
+pub fn within_limits(e: Evaluation, limits: &crate::model::endurance::Endurance) -> Evaluation {
     let (None, Some(t)) = (e.failure, e.travel_time_s) else {
         return e;
     };
     let failure = if limits.deadline_s.is_some_and(|d| t > d) {
         Failure::Late
-    } else if let (Some(b), Some(wh)) = (limits.battery_wh, limits.energy_wh(t, speed_mps))
+    } else if let (Some(b), Some(wh)) = (limits.battery_wh, e.energy_wh)
         && wh > b
     {
         Failure::Battery
@@ -93,8 +94,8 @@ pub fn within_limits(
     };
     Evaluation {
         cost_s: f64::INFINITY,
-        travel_time_s: Some(t),
         failure: Some(failure),
+        ..e
     }
 }
 

@@ -7,7 +7,6 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use super::Evaluation;
-use crate::model::endurance::Endurance;
 
 /// `{"paths": [[[x1, y1], ..., [xm, ym]], ...]}`: the free control points of each path, cells
 /// (`[x, y, z]`, z in metres, in a 3-D scenario: MODEL.md §19).
@@ -139,17 +138,14 @@ pub struct EvalResult {
     pub energy_wh: Option<f64>,
 }
 
-impl EvalResult {
-    /// `e`'s entry for a vehicle of `endurance` at `speed_mps`.
-    pub fn new(e: &Evaluation, endurance: &Endurance, speed_mps: f64) -> EvalResult {
+impl From<&Evaluation> for EvalResult {
+    fn from(e: &Evaluation) -> EvalResult {
         EvalResult {
             cost_s: e.cost_s.is_finite().then_some(e.cost_s),
             feasible: e.feasible(),
             reason: e.failure.map(|f| f.as_str()),
             travel_time_s: e.travel_time_s,
-            energy_wh: e
-                .travel_time_s
-                .and_then(|t| endurance.energy_wh(t, speed_mps)),
+            energy_wh: e.energy_wh,
         }
     }
 }
@@ -161,13 +157,9 @@ pub struct EvalOutput {
 }
 
 impl EvalOutput {
-    /// The entries of `evaluations`, paths of `scenario`.
-    pub fn new(evaluations: &[Evaluation], scenario: &crate::Scenario) -> EvalOutput {
-        let (end, v) = (&scenario.endurance, scenario.speed_mps);
+    pub fn new(evaluations: &[Evaluation]) -> EvalOutput {
         EvalOutput {
-            results: (evaluations.iter())
-                .map(|e| EvalResult::new(e, end, v))
-                .collect(),
+            results: evaluations.iter().map(EvalResult::from).collect(),
         }
     }
 }
@@ -310,19 +302,22 @@ mod tests {
             cost_s: f64::INFINITY,
             travel_time_s: Some(12.5),
             failure: Some(Failure::Collision),
+            energy_wh: None,
         };
-        let r = EvalResult::new(&e, &Endurance::default(), 5.0);
+        let r = EvalResult::from(&e);
         assert_eq!(
             serde_json::to_string(&r).unwrap(),
             r#"{"cost_s":null,"feasible":false,"reason":"collision","travel_time_s":12.5}"#
         );
-        // With a power model the energy over the travel time rides along: 12.5 s at
-        // 20 + 100 W is 1500 J.
-        let power = Endurance {
-            power: Some(crate::model::endurance::Power::new(20.0, 100.0, 5.0)),
-            ..Default::default()
-        };
-        let r = EvalResult::new(&e, &power, 5.0);
-        assert!((r.energy_wh.unwrap() - 1500.0 / 3600.0).abs() < 1e-15);
+        // With a power model the energy rides along.
+        let r = EvalResult::from(&Evaluation {
+            energy_wh: Some(0.5),
+            ..e
+        });
+        assert!(
+            serde_json::to_string(&r)
+                .unwrap()
+                .ends_with(r#""energy_wh":0.5}"#)
+        );
     }
 }

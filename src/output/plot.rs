@@ -1962,6 +1962,7 @@ mod tests {
                     cost_s: length,
                     travel_time_s: Some(length),
                     failure: None,
+                    energy_wh: None,
                 },
             },
         }

@@ -266,6 +266,7 @@ pub fn baseline_plot_paths(b: &Baseline) -> Vec<crate::output::plot::PlotPath> {
             cost_s: b.lattice_time_s,
             travel_time_s: Some(b.lattice_time_s),
             failure: None,
+            energy_wh: None,
         },
     };
     let label = |name: &str, t: f64| {
@@ -449,6 +450,7 @@ pub fn levelset_plot_path(
                 cost_s: front.time_s,
                 travel_time_s: Some(front.time_s),
                 failure: None,
+                energy_wh: None,
             },
         },
     }

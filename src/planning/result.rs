@@ -157,8 +157,7 @@ impl PlanResult {
             feasible: r.best.feasible(),
             reason: r.best.failure,
             travel_time_s: r.best.travel_time_s,
-            energy_wh: (r.best.travel_time_s)
-                .and_then(|t| scenario.endurance.energy_wh(t, scenario.speed_mps)),
+            energy_wh: r.best.energy_wh,
             best_genes: r.best_genes.clone(),
             control_points_cells: r
                 .best_points

@@ -255,9 +255,8 @@ pub fn evaluate_path(ctx: &Context, cps: &[f64], s: &mut Scratch) -> Evaluation 
     let timed = time_path(ctx, s);
     let land = crosses_land(ctx, s, timed.is_some());
     let failed = |failure| Evaluation {
-        cost_s: f64::INFINITY,
-        travel_time_s: None,
         failure: Some(failure),
+        ..Evaluation::UNEVALUATED
     };
     if land {
         return failed(Failure::Land);
@@ -273,8 +272,9 @@ pub fn evaluate_path(ctx: &Context, cps: &[f64], s: &mut Scratch) -> Evaluation 
         cost_s: if failure.is_none() { t } else { f64::INFINITY },
         travel_time_s: Some(t),
         failure,
+        energy_wh: ctx.endurance.energy_wh(t, ctx.speed_mps),
     };
-    within_limits(e, &ctx.endurance, ctx.speed_mps)
+    within_limits(e, &ctx.endurance)
 }
 
 /// One path in full: its points (cells), arrival times and evaluation.

@@ -336,7 +336,11 @@ impl Evaluator for GpuEvaluator {
             out.par_iter_mut()
                 .zip(results.par_iter())
                 .with_min_len(4096)
-                .for_each(|(e, r)| *e = within_limits(to_evaluation(r), &limits, v));
+                .for_each(|(e, r)| {
+                    let raw = to_evaluation(r);
+                    let energy_wh = raw.travel_time_s.and_then(|t| limits.energy_wh(t, v));
+                    *e = within_limits(Evaluation { energy_wh, ..raw }, &limits);
+                });
         })?;
         Ok(())
     }

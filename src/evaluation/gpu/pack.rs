@@ -367,5 +367,6 @@ pub fn to_evaluation(r: &PathResult) -> Evaluation {
         ))
         .then_some(t),
         failure,
+        energy_wh: None,
     }
 }
