@@ -47,9 +47,13 @@ impl Endurance {
         self.power.map(|p| t_s * p.watts(v) / J_PER_WH)
     }
 
-    /// Whether any limit is set, so that an evaluator may skip the test.
-    pub fn limits(&self) -> bool {
-        self.battery_wh.is_some() || self.deadline_s.is_some()
+    /// How long the battery lasts at the constant speed `v` (m/s), seconds: `+inf` without a
+    /// battery.
+    pub fn empty_after_s(&self, v: f64) -> f64 {
+        match (self.battery_wh, self.power) {
+            (Some(b), Some(p)) => b * J_PER_WH / p.watts(v),
+            _ => f64::INFINITY,
+        }
     }
 
     /// What is left of these limits `t_s` seconds into the mission at speed `v` (a re-plan's,

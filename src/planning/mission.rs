@@ -158,6 +158,14 @@ pub fn fly(
     until: f64,
 ) -> Leg {
     let z = |i: usize| depths.map_or(0.0, |d| d[i]);
+    // The battery runs out `battery / P(V)` into the mission (MODEL.md §21): the flight
+    // stops there, failed, unless it pauses or arrives first.
+    let empty_s = truth.endurance.empty_after_s(truth.speed_mps);
+    let (until, runs_out) = if empty_s < until {
+        (empty_s, true)
+    } else {
+        (until, false)
+    };
     let mut track = vec![[points[0][0], points[0][1], t0]];
     let mut track_z = vec![z(0)];
     let mut outcome = Outcome::Arrived;
@@ -170,10 +178,16 @@ pub fn fly(
             let at_depth_m = z(i) + f * (z(i + 1) - z(i));
             track.push([at[0], at[1], until]);
             track_z.push(at_depth_m);
-            outcome = Outcome::Paused {
-                at,
-                at_depth_m,
-                next: i + 1,
+            outcome = if runs_out {
+                Outcome::Failed {
+                    reason: Failure::Battery,
+                }
+            } else {
+                Outcome::Paused {
+                    at,
+                    at_depth_m,
+                    next: i + 1,
+                }
             };
             return ControlFlow::Break(());
         }
@@ -237,6 +251,13 @@ pub fn fly(
     };
     if let Some(reason) = failed {
         outcome = Outcome::Failed { reason };
+    }
+    // Arrived, but after the deadline (MODEL.md §21).
+    let arrival = track.last().map_or(t0, |p| p[2]);
+    if outcome == Outcome::Arrived && truth.endurance.deadline_s.is_some_and(|d| arrival > d) {
+        outcome = Outcome::Failed {
+            reason: Failure::Late,
+        };
     }
     if depths.is_none() {
         track_z.clear();
@@ -358,11 +379,15 @@ pub struct Flight {
     /// In 3-D, each track point's depth, m.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub track_depths_m: Option<Vec<f64>>,
+    /// The energy the flight spent, Wh, where the truth has `[vehicle.power]` (MODEL.md
+    /// §21).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub energy_wh: Option<f64>,
 }
 
 impl Flight {
-    /// A flight's record; `depths` (one per track point) empty in 2-D.
-    fn new(track: Vec<[f64; 3]>, depths: Vec<f64>, outcome: Outcome) -> Flight {
+    /// A flight's record in `truth`; `depths` (one per track point) empty in 2-D.
+    fn new(truth: &Context, track: Vec<[f64; 3]>, depths: Vec<f64>, outcome: Outcome) -> Flight {
         let failure = match outcome {
             Outcome::Failed { reason } => Some(reason),
             _ => None,
@@ -372,6 +397,8 @@ impl Flight {
             succeeded,
             failure,
             executed_time_s: succeeded.then(|| track.last().map_or(0.0, |p| p[2])),
+            energy_wh: (truth.endurance)
+                .energy_wh(track.last().map_or(0.0, |p| p[2]), truth.speed_mps),
             track,
             track_depths_m: (!depths.is_empty()).then_some(depths),
         }
@@ -546,7 +573,7 @@ pub fn run_with(
             (route, route_z) = (rest, rest_z);
         }
     };
-    let flown = Flight::new(track, track_z, outcome);
+    let flown = Flight::new(&truth_ctx, track, track_z, outcome);
     let duration = flown.track.last().map_or(0.0, |p| p[2]);
     let forecast_coverage = coverage(
         forecast,
@@ -627,7 +654,7 @@ fn fly_once(truth: &Context, plan: &PathTrace) -> Flight {
         0.0,
         f64::INFINITY,
     );
-    Flight::new(leg.track, leg.depths, leg.outcome)
+    Flight::new(truth, leg.track, leg.depths, leg.outcome)
 }
 
 /// What the observer is told of re-plan `n` at mission time `t` from `at`.

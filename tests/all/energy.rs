@@ -190,3 +190,59 @@ fn bad_energy_keys_exit_2_naming_the_key() {
         assert!(!err.contains("panicked"), "{err}");
     }
 }
+
+/// A mission whose truth has a current against the route that the forecast lacks: the plan
+/// (53,333 s, 1,777.8 Wh in still water) meets a 1,800 Wh battery and a 60,000 s deadline,
+/// but in the truth's 0.2 m/s against it the flight takes 80 km / 1.3 m/s = 61,538 s. With
+/// the battery the vehicle stops when it is spent, 1,800 Wh / 120 W = 54,000 s in; with the
+/// deadline alone it arrives, late.
+#[test]
+fn a_mission_stops_where_the_battery_is_spent_and_arrives_late_after_the_deadline() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |vehicle: &str, mission: &str, name: &str| {
+        let d = dir.path().join(name);
+        std::fs::create_dir(&d).unwrap();
+        let forecast = scenario(&d, vehicle, mission);
+        let truth = d.join("truth.toml");
+        let text = std::fs::read_to_string(&forecast).unwrap()
+            + "[current]\nbackground_mps = [-0.2, 0.0]\n";
+        std::fs::write(&truth, text).unwrap();
+        let o = asdplan(&[
+            "mission",
+            forecast.to_str().unwrap(),
+            "--truth",
+            truth.to_str().unwrap(),
+            "--budget",
+            "2000",
+            "--no-baseline",
+            "--backend",
+            "cpu",
+            "--json",
+            "--out",
+            d.join("m").to_str().unwrap(),
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr).to_string();
+        let v: serde_json::Value =
+            serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("{e}: {err}"));
+        v
+    };
+    let v = run(&format!("battery_wh = 1800.0\n{POWER}"), "", "battery");
+    assert_eq!(v["succeeded"], false, "{v}");
+    assert_eq!(v["failure"], "battery");
+    let last = v["track"].as_array().unwrap().last().unwrap().clone();
+    assert!(
+        (last[2].as_f64().unwrap() - 54_000.0).abs() < 1e-6,
+        "{last}"
+    );
+    assert!(
+        (v["energy_wh"].as_f64().unwrap() - 1800.0).abs() < 1e-6,
+        "{v}"
+    );
+    let v = run(POWER, "deadline_s = 60000.0", "late");
+    assert_eq!(v["failure"], "late", "{v}");
+    let last = v["track"].as_array().unwrap().last().unwrap().clone();
+    assert!(
+        (last[2].as_f64().unwrap() - 80_000.0 / 1.3).abs() < 1.0,
+        "{last}"
+    );
+}
