@@ -6,7 +6,7 @@ use anyhow::Result;
 use clap::Args;
 
 use asdplan::Evaluation;
-use asdplan::evaluation::wire::{EvalOutput, read_paths};
+use asdplan::evaluation::wire::{EvalOutput, read_scenario_paths};
 
 use super::args::BackendArg;
 use super::{emit, make_evaluator, settings::load};
@@ -30,7 +30,7 @@ pub fn run(a: EvalArgs) -> Result<()> {
     let scenario = load(&a.scenario)?;
     let m = scenario.path.control_points;
     let dims = scenario.dims();
-    let cps = read_paths(&a.paths, m, dims)?;
+    let cps = read_scenario_paths(&a.paths, &scenario)?;
     let mut ev = make_evaluator(a.backend.lib(), &scenario)?;
     let mut out = vec![Evaluation::UNEVALUATED; cps.len() / (dims * m)];
     ev.evaluate(&cps, &mut out)?;

@@ -118,6 +118,7 @@ fn mission_figures(
             points: f.track.iter().map(|p| [p[0], p[1]]).collect(),
             depths_m: f.track_depths_m.clone(),
             times_s: Some(f.track.iter().map(|p| p[2]).collect()),
+            speeds_mps: None,
             evaluation: Evaluation {
                 cost_s: f.executed_time_s.unwrap_or(f64::INFINITY),
                 travel_time_s: f.track.last().map(|p| p[2]),

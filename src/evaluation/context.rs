@@ -28,6 +28,9 @@ pub struct Context {
     pub levels: Option<Arc<crate::model::field::levels::Levels>>,
     /// The power model, battery and deadline (MODEL.md §21).
     pub endurance: Endurance,
+    /// Where speed is a gene (`vehicle.speed_range_mps`, MODEL.md §21): the speed spline's
+    /// table at each segment's midpoint parameter. Control points then end in `v` (m/s).
+    pub speeds: Option<SplineTable>,
 }
 
 impl Context {
@@ -61,12 +64,20 @@ impl Context {
             depth: s.depth,
             levels: s.current.levels.clone(),
             endurance: s.endurance,
+            speeds: s.endurance.speed_range_mps.map(|_| {
+                SplineTable::new(
+                    s.path.control_points + 2,
+                    s.path.effective_degree(),
+                    crate::model::spline::midpoint_parameters(s.path.knots),
+                )
+            }),
         }
     }
 
-    /// Coordinates per control point: 2, or 3 in a 3-D scenario.
+    /// Coordinates per control point: `[x, y]`, with `z` in a 3-D scenario, with `v` last
+    /// where speed is a gene ([`crate::model::scenario::Scenario::dims`]).
     pub fn dims(&self) -> usize {
-        if self.depth.is_some() { 3 } else { 2 }
+        2 + usize::from(self.depth.is_some()) + usize::from(self.speeds.is_some())
     }
 }
 
@@ -75,6 +86,10 @@ pub struct Scratch {
     pub(crate) px: Vec<f64>,
     pub(crate) py: Vec<f64>,
     pub(crate) pz: Vec<f64>,
+    /// The speed genes' polygon `[v_1, v_1, .., v_m, v_m]` and each segment's speed, m/s,
+    /// where speed is a gene (empty otherwise).
+    pub(crate) pv: Vec<f64>,
+    pub vs: Vec<f64>,
     /// Path points `K_0..K_{N+1}` (and their depths, metres, in 3-D; empty in 2-D).
     pub xs: Vec<f64>,
     pub ys: Vec<f64>,
@@ -102,10 +117,19 @@ impl Scratch {
                 Vec::new()
             }
         };
+        let v = |n| {
+            if ctx.speeds.is_some() {
+                z(n)
+            } else {
+                Vec::new()
+            }
+        };
         Scratch {
             px: z(ctx.m + 2),
             py: z(ctx.m + 2),
             pz: d(ctx.m + 2),
+            pv: v(ctx.m + 2),
+            vs: v(p - 1),
             xs: z(p),
             ys: z(p),
             zs: d(p),

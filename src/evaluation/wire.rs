@@ -14,6 +14,10 @@ use super::Evaluation;
 #[serde(deny_unknown_fields)]
 pub struct PathsFile {
     pub paths: Vec<Vec<Vec<f64>>>,
+    /// Where speed is a gene (MODEL.md §21): each path's `m` speeds, m/s, one per control
+    /// point.
+    #[serde(default)]
+    pub speeds_mps: Option<Vec<Vec<f64>>>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -52,6 +56,12 @@ pub enum PathsError {
         point: usize,
         dims: usize,
         got: usize,
+    },
+    #[error("{}: key `{key}`: expected {expected}", path.display())]
+    Speeds {
+        path: PathBuf,
+        key: String,
+        expected: String,
     },
     #[error(
         "{}: key `points[{index}]`: expected [x, y, t] (cells, cells, seconds after the \
@@ -96,9 +106,78 @@ pub fn read_paths(path: &Path, m: usize, dims: usize) -> Result<Vec<f64>, PathsE
     parse_paths(&text, path, m, dims)
 }
 
+/// Reads the paths of `scenario` from a paths file: its control points and, where speed is
+/// a gene (MODEL.md §21), `speeds_mps` beside them, each within `vehicle.speed_range_mps`,
+/// into the evaluator's buffer (`[x, y, (z,) v]` per point).
+pub fn read_scenario_paths(
+    path: &Path,
+    scenario: &crate::Scenario,
+) -> Result<Vec<f64>, PathsError> {
+    let text = std::fs::read_to_string(path).map_err(|cause| PathsError::Read {
+        path: path.to_owned(),
+        cause,
+    })?;
+    let (m, dims) = (scenario.path.control_points, scenario.dims());
+    let Some([lo, hi]) = scenario.endurance.speed_range_mps else {
+        return parse_paths(&text, path, m, dims);
+    };
+    let file: PathsFile = parse_json(&text, path, r#"{"paths": [...], "speeds_mps": [...]}"#)?;
+    let points = flatten(&file, path, m, dims - 1)?;
+    let speeds = file.speeds_mps.as_deref().unwrap_or_default();
+    let bad = |key: String, expected: String| PathsError::Speeds {
+        path: path.to_owned(),
+        key,
+        expected,
+    };
+    if file.speeds_mps.is_none() || speeds.len() != file.paths.len() {
+        return Err(bad(
+            "speeds_mps".into(),
+            format!(
+                "one list of {m} speeds (m/s) per path, {} lists: the scenario's \
+                 vehicle.speed_range_mps makes speed a gene",
+                file.paths.len()
+            ),
+        ));
+    }
+    let mut flat = Vec::with_capacity(points.len() / (dims - 1) * dims);
+    for (i, (p, v)) in points.chunks(m * (dims - 1)).zip(speeds).enumerate() {
+        if v.len() != m {
+            return Err(bad(
+                format!("speeds_mps[{i}]"),
+                format!("{m} speeds, got {}", v.len()),
+            ));
+        }
+        for (j, (c, &v)) in p.chunks(dims - 1).zip(v).enumerate() {
+            if !(lo..=hi).contains(&v) {
+                return Err(bad(
+                    format!("speeds_mps[{i}][{j}]"),
+                    format!("a speed in vehicle.speed_range_mps = [{lo}, {hi}] m/s, got {v}"),
+                ));
+            }
+            flat.extend(c);
+            flat.push(v);
+        }
+    }
+    Ok(flat)
+}
+
 /// [`read_paths`] on text already read; `path` labels the errors.
 pub fn parse_paths(text: &str, path: &Path, m: usize, dims: usize) -> Result<Vec<f64>, PathsError> {
     let file: PathsFile = parse_json(text, path, r#"{"paths": [[[x, y], ...], ...]}"#)?;
+    if file.speeds_mps.is_some() {
+        // Only a scenario with speed genes reads them ([`read_scenario_paths`]).
+        return Err(PathsError::Speeds {
+            path: path.to_owned(),
+            key: "speeds_mps".into(),
+            expected: "no speeds: the scenario has no vehicle.speed_range_mps (MODEL.md §21)"
+                .into(),
+        });
+    }
+    flatten(&file, path, m, dims)
+}
+
+/// The control points of `file`'s paths, `m` of `dims` coordinates each, in one buffer.
+fn flatten(file: &PathsFile, path: &Path, m: usize, dims: usize) -> Result<Vec<f64>, PathsError> {
     let mut flat = Vec::with_capacity(file.paths.len() * dims * m);
     for (index, p) in file.paths.iter().enumerate() {
         if p.len() != m {

@@ -35,6 +35,9 @@ pub struct Endurance {
     pub battery_wh: Option<f64>,
     /// `mission.deadline_s`: an arrival after it is infeasible (`late`).
     pub deadline_s: Option<f64>,
+    /// `vehicle.speed_range_mps = [V_min, V_max]`: speed is a decision, a gene per control
+    /// point in this range (the control points are then `[x, y, (z,) v]`).
+    pub speed_range_mps: Option<[f64; 2]>,
 }
 
 /// Joules in a watt-hour.
@@ -65,6 +68,7 @@ impl Endurance {
                 .battery_wh
                 .map(|b| b - self.energy_wh(t_s, v).unwrap_or(0.0)),
             deadline_s: self.deadline_s.map(|d| d - t_s),
+            speed_range_mps: self.speed_range_mps,
         }
     }
 }
@@ -99,6 +103,7 @@ mod tests {
             power: Some(Power::new(20.0, 100.0, 1.5)),
             battery_wh: Some(1000.0),
             deadline_s: Some(60_000.0),
+            speed_range_mps: None,
         };
         let left = e.after(3600.0, 1.5);
         assert_eq!(left.deadline_s, Some(56_400.0));

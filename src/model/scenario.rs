@@ -108,6 +108,9 @@ pub struct RawVehicle {
     /// The energy a path may spend, Wh (needs `[vehicle.power]`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub battery_wh: Option<f64>,
+    /// `[V_min, V_max]`, m/s: speed as a decision, a gene per control point (MODEL.md §21).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub speed_range_mps: Option<[f64; 2]>,
 }
 
 /// `[vehicle.power]`: `P(V) = hotel_w + k V^3` with `propulsion_w` at `vehicle.speed_mps`.
@@ -537,9 +540,26 @@ impl Scenario {
         Ok(s)
     }
 
-    /// Coordinates per control point: 2, or 3 for a 3-D scenario (`[x, y, z]`, z in metres).
+    /// Coordinates per control point: `[x, y]`, with `z` (metres) in a 3-D scenario, with
+    /// `v` (m/s) last where speed is a gene (`vehicle.speed_range_mps`, MODEL.md §21).
     pub fn dims(&self) -> usize {
-        if self.depth.is_some() { 3 } else { 2 }
+        2 + usize::from(self.depth.is_some())
+            + usize::from(self.endurance.speed_range_mps.is_some())
+    }
+
+    /// This scenario at its top speed: where speed is a gene (MODEL.md §21), flown at
+    /// `V_max` with no speed genes, battery or deadline (the time-optimal references'
+    /// problem); else itself.
+    pub fn at_top_speed(&self) -> Scenario {
+        let mut s = self.clone();
+        if let Some([_, top]) = self.endurance.speed_range_mps {
+            s.speed_mps = top;
+            s.endurance = Endurance {
+                power: self.endurance.power,
+                ..Endurance::default()
+            };
+        }
+        s
     }
 
     /// Straight-line distance S to D, metres (`l` of MODEL.md §1; horizontal in 3-D, as
@@ -763,10 +783,26 @@ impl RawScenario {
             Some(d) => Some(v.positive("mission.deadline_s", d)?),
             None => None,
         };
+        let speed_range_mps = match self.vehicle.speed_range_mps {
+            Some([lo, hi]) => {
+                let lo = v.positive("vehicle.speed_range_mps[0]", lo)?;
+                let hi = v.positive("vehicle.speed_range_mps[1]", hi)?;
+                if lo > hi {
+                    return Err(v.invalid(
+                        "vehicle.speed_range_mps",
+                        "[V_min, V_max] m/s with 0 < V_min <= V_max",
+                        format!("{:?}", [lo, hi]),
+                    ));
+                }
+                Some([lo, hi])
+            }
+            None => None,
+        };
         Ok(Endurance {
             power,
             battery_wh,
             deadline_s,
+            speed_range_mps,
         })
     }
 
@@ -792,6 +828,12 @@ impl RawScenario {
         let origin_xy = self.origin_xy(&v)?;
         // Before the grid is read: a 3-D scenario refuses one (for now) without opening it.
         let depth = self.depth(&v)?;
+        let endurance = self.endurance(&v, speed_mps)?;
+        // The slowest the vehicle may fly bounds how late it arrives, so how many frames
+        // a plan may read.
+        let slowest_mps = endurance
+            .speed_range_mps
+            .map_or(speed_mps, |r| r[0].min(speed_mps));
         let placed = Placement {
             domain: &domain,
             origin_lonlat,
@@ -800,7 +842,7 @@ impl RawScenario {
             bound: (frames == Frames::ToArrivalBound).then(|| {
                 crate::model::field::netcdf::ArrivalBound {
                     length_m: crate::model::reach::arrival_bound_m(m, domain.diagonal_m()),
-                    speed_mps: speed_mps - current.speed_bound_mps(),
+                    speed_mps: slowest_mps - current.speed_bound_mps(),
                 }
             }),
         };
@@ -829,7 +871,6 @@ impl RawScenario {
             ));
         }
         let theta_deg = self.bearings(&v, start, goal)?;
-        let endurance = self.endurance(&v, speed_mps)?;
         let start_z = depth.map_or(0.0, |d| d.start_m);
         let obstacles = (self.obstacles.iter().enumerate())
             .map(|(i, o)| o.validated(&v, i, georef.as_ref(), domain.cell_size_m, start, start_z))

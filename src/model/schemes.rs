@@ -52,7 +52,8 @@ pub enum SchemeError {
 pub struct Encoding {
     pub scheme: Scheme,
     pub m: usize,
-    /// Genes per control point, as many as its coordinates: 2, or 3 with depth.
+    /// Genes per control point, as many as its coordinates: 2, one more with depth, one
+    /// more (last) where speed is a gene.
     pub dims: usize,
     start: [f64; 2],
     cell_size_m: f64,
@@ -93,6 +94,10 @@ impl Encoding {
             if let Some(d) = &scenario.depth {
                 lo.push(d.bounds_m[0]);
                 hi.push(d.bounds_m[1]);
+            }
+            if let Some([v_lo, v_hi]) = scenario.endurance.speed_range_mps {
+                lo.push(v_lo);
+                hi.push(v_hi);
             }
         }
         Ok(Encoding {
@@ -147,7 +152,8 @@ impl Encoding {
         assert_eq!(genes.len(), points.len());
         // A sin and a cos per control point: at a million paths, 12 million of each, so
         // shared over the threads (each point on its own: the result is the same).
-        // The depth gene, where there is one, is the point's depth as it is.
+        // The depth gene and the speed gene, where there are, are the point's depth and
+        // speed as they are.
         let d = self.dims;
         genes
             .par_chunks_exact(d)
@@ -157,9 +163,7 @@ impl Encoding {
                 let s = g[0] / self.cell_size_m;
                 p[0] = self.start[0] + s * g[1].sin();
                 p[1] = self.start[1] + s * g[1].cos();
-                if d == 3 {
-                    p[2] = g[2];
-                }
+                p[2..].copy_from_slice(&g[2..]);
             });
     }
 }
@@ -220,8 +224,8 @@ impl Encoding {
             theta += ((mid - theta) / tau).round() * tau;
             genes.push(s.clamp(self.lo[d * j], self.hi[d * j]));
             genes.push(theta.clamp(lo, hi));
-            if d == 3 {
-                genes.push(p[2].clamp(self.lo[d * j + 2], self.hi[d * j + 2]));
+            for (k, &x) in p.iter().enumerate().skip(2) {
+                genes.push(x.clamp(self.lo[d * j + k], self.hi[d * j + k]));
             }
         }
         genes

@@ -63,6 +63,13 @@ pub fn sample_parameters(knots: usize) -> impl Iterator<Item = f64> {
     })
 }
 
+/// The midpoint parameters of the segments between [`sample_parameters`]:
+/// `(u_i + u_{i+1}) / 2` for the `N + 1` segments (MODEL.md §21's speed per segment).
+pub fn midpoint_parameters(knots: usize) -> impl Iterator<Item = f64> {
+    let u: Vec<f64> = sample_parameters(knots).collect();
+    (0..knots + 1).map(move |i| 0.5 * (u[i] + u[i + 1]))
+}
+
 /// Basis weights of every sample point: point `i` is
 /// `sum_{j=0..=k} weights[i][j] * P[first[i] + j]` over the control polygon `P`.
 #[derive(Debug, Clone)]
@@ -199,6 +206,19 @@ impl SplineTable {
                 x[i] = sx;
                 y[i] = sy;
             }
+        }
+    }
+
+    /// The spline of the polygon `p` at this table's parameters, into `out`, with no endpoint
+    /// made exact (a table at parameters other than the path's ends: the segments'
+    /// midpoints, [`midpoint_parameters`]).
+    pub fn values(&self, p: &[f64], out: &mut [f64]) {
+        let w = self.degree + 1;
+        assert!(p.len() == self.polygon_len);
+        for (i, o) in out.iter_mut().enumerate() {
+            let f = self.first[i] as usize;
+            let row = &self.weights[i * w..i * w + w];
+            *o = (0..w).map(|j| row[j] * p[f + j]).sum();
         }
     }
 

@@ -1958,6 +1958,7 @@ mod tests {
                 points,
                 depths_m: Some(vec![depth_m; n]),
                 times_s: Some((0..n).map(|k| k as f64 * length / (n - 1) as f64).collect()),
+                speeds_mps: None,
                 evaluation: crate::Evaluation {
                     cost_s: length,
                     travel_time_s: Some(length),

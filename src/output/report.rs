@@ -262,6 +262,7 @@ pub fn baseline_plot_paths(b: &Baseline) -> Vec<crate::output::plot::PlotPath> {
         points: b.lattice.points.clone(),
         depths_m: b.lattice.depths_m.clone(),
         times_s: Some(b.lattice.times_s.clone()),
+        speeds_mps: None,
         evaluation: Evaluation {
             cost_s: b.lattice_time_s,
             travel_time_s: Some(b.lattice_time_s),
@@ -425,6 +426,7 @@ impl LevelSetResultFile {
                     x_m: p[0] * cell,
                     y_m: p[1] * cell,
                     t_s: Some(p[2]),
+                    speed_mps: None,
                 })
                 .collect(),
             confirmed: (exact.confirmed.as_ref()).map(|c| ConfirmedRecord::new(c, f.time_s)),
@@ -446,6 +448,7 @@ pub fn levelset_plot_path(
             points: front.path.iter().map(|p| [p[0], p[1]]).collect(),
             depths_m: None,
             times_s: Some(front.path.iter().map(|p| p[2]).collect()),
+            speeds_mps: None,
             evaluation: Evaluation {
                 cost_s: front.time_s,
                 travel_time_s: Some(front.time_s),

@@ -440,6 +440,9 @@ pub enum MissionError {
     },
     #[error("{file}: {cause}")]
     Pair { file: String, cause: PairError },
+    /// What a mission cannot fly yet.
+    #[error("{0}")]
+    Unsupported(&'static str),
     /// Nothing was flown.
     #[error("the first plan, on the forecast, fails by {0}; nothing was flown or written")]
     FirstPlanInfeasible(&'static str),
@@ -487,6 +490,12 @@ pub fn run_with(
 ) -> Result<MissionResult, MissionError> {
     let started = Instant::now();
     check_options(options)?;
+    if forecast.endurance.speed_range_mps.is_some() || truth.endurance.speed_range_mps.is_some() {
+        return Err(MissionError::Unsupported(
+            "vehicle.speed_range_mps: a mission flies at vehicle.speed_mps for now; speed \
+             genes are planned by `plan` alone (MODEL.md §21)",
+        ));
+    }
     check_pair(forecast, truth).map_err(|cause| MissionError::Pair {
         file: ScenarioId::of(truth).file,
         cause,

@@ -312,6 +312,19 @@ pub fn baseline(
     }
 }
 
+/// `points` (control points of a reference at the scenario's fixed speed) with the speed
+/// gene `V_max` appended to each, where speed is a gene; else as they are.
+fn with_speeds(scenario: &Scenario, points: &[f64]) -> Vec<f64> {
+    let Some([_, top]) = scenario.endurance.speed_range_mps else {
+        return points.to_vec();
+    };
+    let d = scenario.dims() - 1;
+    points
+        .chunks(d)
+        .flat_map(|p| p.iter().copied().chain([top]))
+        .collect()
+}
+
 /// [`plan`] on the evaluator `ev` (made for `scenario`), telling `observer` how it goes.
 pub fn plan_with(
     scenario: &Scenario,
@@ -342,7 +355,10 @@ pub(crate) fn plan_detailed(
         options.clearance_m.unwrap_or(clearance),
     )
     .map_err(|e| PlannerError::Option(e.into()))?;
-    let refs = References::of(scenario, options, observer)?;
+    // Where speed is a gene the references fly at V_max, the fastest (MODEL.md §21), with
+    // no battery or deadline: the time-optimal reference, whose routes seed the search at
+    // that speed.
+    let refs = References::of(&scenario.at_top_speed(), options, observer)?;
     let routes = refs.routes();
     // A software adapter (lavapipe) is slower than the CPU evaluator: only a hardware GPU
     // earns the larger budget.
@@ -353,7 +369,7 @@ pub(crate) fn plan_detailed(
     if let Some(search) = &mut choice.search {
         if choice.init == Init::Baseline {
             search.seeds = (routes.iter())
-                .map(|r| r.2.control_points.clone())
+                .map(|r| with_speeds(scenario, &r.2.control_points))
                 .collect();
         }
         search.seeds.extend(options.warm_starts.iter().cloned());
@@ -388,7 +404,16 @@ pub(crate) fn plan_detailed(
             observer.warning(&w);
         }
     }
-    result.gap = refs.gap(options.reference, run.best.cost_s, observer);
+    let e = &scenario.endurance;
+    if e.speed_range_mps.is_some() && (e.battery_wh.is_some() || e.deadline_s.is_some()) {
+        // The references fly at V_max with no battery or deadline: another problem.
+        observer.warning(
+            "no gap is reported: the references fly at vehicle.speed_range_mps's top speed \
+             without the battery or deadline this plan meets",
+        );
+    } else {
+        result.gap = refs.gap(options.reference, run.best.cost_s, observer);
+    }
     let detail = PlanDetail {
         choice,
         run,

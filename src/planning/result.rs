@@ -40,6 +40,10 @@ pub struct PathPointRecord {
     /// Depth, metres down, in a 3-D scenario (MODEL.md §19).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub z_m: Option<f64>,
+    /// Where speed is a gene (MODEL.md §21), the through-water speed from this point on
+    /// (the segment it starts; the last point, the last segment's), m/s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub speed_mps: Option<f64>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -294,6 +298,8 @@ pub(crate) fn point_records(trace: &PathTrace, cell: f64) -> Vec<PathPointRecord
             y_m: p[1] * cell,
             t_s: trace.times_s.as_ref().map(|t| t[i]),
             z_m: trace.depths_m.as_ref().map(|z| z[i]),
+            speed_mps: (trace.speeds_mps.as_ref())
+                .and_then(|v| v.get(i.min(v.len().saturating_sub(1))).copied()),
         })
         .collect()
 }

@@ -90,6 +90,7 @@ pub fn generate(s: &GenerateSettings) -> RawScenario {
             max_pitch_deg: None,
             power: None,
             battery_wh: None,
+            speed_range_mps: None,
         },
         mission: RawMission {
             start: Some(s.start),

@@ -175,6 +175,21 @@ fn bad_energy_keys_exit_2_naming_the_key() {
             "vehicle.battery_wh",
         ),
         ("", "deadline_s = 0.0", "mission.deadline_s"),
+        (
+            "speed_range_mps = [2.0, 1.0]",
+            "",
+            "vehicle.speed_range_mps",
+        ),
+        (
+            "speed_range_mps = [0.0, 1.0]",
+            "",
+            "vehicle.speed_range_mps[0]",
+        ),
+        (
+            "speed_range_mps = [0.5, nan]",
+            "",
+            "vehicle.speed_range_mps[1]",
+        ),
         ("", "deadline_s = inf", "mission.deadline_s"),
     ];
     for (vehicle, mission, key) in cases {
@@ -189,6 +204,42 @@ fn bad_energy_keys_exit_2_naming_the_key() {
         assert!(err.contains(key), "{key}: {err}");
         assert!(!err.contains("panicked"), "{err}");
     }
+    // A paths file's speeds: missing where speed is a gene, outside the range, or given
+    // where it is not.
+    let genes = dir.path().join("genes");
+    std::fs::create_dir(&genes).unwrap();
+    let s = scenario(&genes, "speed_range_mps = [0.5, 2.0]", "");
+    let line: Vec<[f64; 2]> = (1..=4).map(|j| [10.0 + 16.0 * j as f64, 50.0]).collect();
+    let cases = [
+        (serde_json::json!({ "paths": [line] }), "speeds_mps"),
+        (
+            serde_json::json!({ "paths": [line], "speeds_mps": [[1.0, 1.0, 3.0, 1.0]] }),
+            "speeds_mps[0][2]",
+        ),
+        (
+            serde_json::json!({ "paths": [line], "speeds_mps": [[1.0, 1.0]] }),
+            "speeds_mps[0]",
+        ),
+    ];
+    for (json, key) in cases {
+        let p = genes.join("p.json");
+        std::fs::write(&p, json.to_string()).unwrap();
+        let o = asdplan(&["eval", s.to_str().unwrap(), p.to_str().unwrap()]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{key}: {err}");
+        assert!(err.contains(key), "{key}: {err}");
+    }
+    let plain = scenario(dir.path(), "", "");
+    let p = genes.join("p.json");
+    let json = serde_json::json!({ "paths": [line], "speeds_mps": [[1.0, 1.0, 1.0, 1.0]] });
+    std::fs::write(&p, json.to_string()).unwrap();
+    let o = asdplan(&["eval", plain.to_str().unwrap(), p.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("speeds_mps") && err.contains("no vehicle.speed_range_mps"),
+        "{err}"
+    );
 }
 
 /// A mission whose truth has a current against the route that the forecast lacks: the plan
@@ -245,4 +296,157 @@ fn a_mission_stops_where_the_battery_is_spent_and_arrives_late_after_the_deadlin
         (last[2].as_f64().unwrap() - 80_000.0 / 1.3).abs() < 1.0,
         "{last}"
     );
+}
+
+/// Speed genes (MODEL.md §21) in `eval`: `speeds_mps` beside `paths`; in still water at one
+/// speed `V` everywhere the time is `d / V` and the energy `d (P_h / V + k V^2)`: 957.5 Wh
+/// at the best speed 0.696 m/s. Random paths with random speeds in a uniform current against
+/// the route agree with scripts/speed_reference.py (scipy's B-splines, numpy's cross
+/// product) at 1e-9.
+#[test]
+fn speed_genes_are_timed_per_segment_as_an_independent_reading_says() {
+    use rand::{RngExt, SeedableRng};
+    let dir = tempfile::tempdir().unwrap();
+    let s = scenario(
+        dir.path(),
+        &format!("speed_range_mps = [0.5, 2.0]\n{POWER}"),
+        "",
+    );
+    let line: Vec<[f64; 2]> = (1..=4).map(|j| [10.0 + 16.0 * j as f64, 50.0]).collect();
+    let k = 100.0 / 1.5f64.powi(3);
+    let best = (20.0 / (2.0 * k)).cbrt();
+    let p = dir.path().join("p.json");
+    let speeds = [vec![best; 4], vec![2.0; 4]];
+    let json = serde_json::json!({ "paths": [line, line], "speeds_mps": speeds });
+    std::fs::write(&p, json.to_string()).unwrap();
+    let o = asdplan(&[
+        "eval",
+        s.to_str().unwrap(),
+        p.to_str().unwrap(),
+        "--backend",
+        "cpu",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let r = &v["results"];
+    let t = r[0]["travel_time_s"].as_f64().unwrap();
+    assert!((t - 80_000.0 / best).abs() < 1e-6 * t, "{t}");
+    let wh = r[0]["energy_wh"].as_f64().unwrap();
+    assert!((wh - 957.5).abs() < 0.05, "{wh}");
+    assert!((r[1]["travel_time_s"].as_f64().unwrap() - 40_000.0).abs() < 1e-6);
+    // Random paths and speeds in 0.3 m/s against the route, against the Python reading.
+    let current = dir.path().join("current");
+    std::fs::create_dir(&current).unwrap();
+    let s = scenario(
+        &current,
+        &format!("speed_range_mps = [0.5, 2.0]\n{POWER}"),
+        "",
+    );
+    let text = std::fs::read_to_string(&s).unwrap() + "[current]\nbackground_mps = [-0.3, 0.1]\n";
+    std::fs::write(&s, text).unwrap();
+    let mut rng = rand::rngs::StdRng::seed_from_u64(21);
+    let (mut paths, mut speeds) = (Vec::new(), Vec::new());
+    for _ in 0..20 {
+        let p: Vec<[f64; 2]> = (1..=4)
+            .map(|j| [10.0 + 16.0 * j as f64, 50.0 + rng.random_range(-15.0..15.0)])
+            .collect();
+        paths.push(p);
+        speeds.push(
+            (0..4)
+                .map(|_| rng.random_range(0.5..2.0))
+                .collect::<Vec<f64>>(),
+        );
+    }
+    let p = current.join("p.json");
+    let json = serde_json::json!({ "paths": paths, "speeds_mps": speeds });
+    std::fs::write(&p, json.to_string()).unwrap();
+    let o = asdplan(&[
+        "eval",
+        s.to_str().unwrap(),
+        p.to_str().unwrap(),
+        "--backend",
+        "cpu",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let got: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/speed_reference.py");
+    let o = std::process::Command::new("python3")
+        .args([script, s.to_str().unwrap(), p.to_str().unwrap()])
+        .output()
+        .expect("python3 runs (.ci/run installs numpy and scipy)");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let want: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    for i in 0..20 {
+        for key in ["travel_time_s", "energy_wh"] {
+            let (g, w) = (
+                got["results"][i][key].as_f64().unwrap(),
+                want["results"][i][key].as_f64().unwrap(),
+            );
+            assert!((g - w).abs() <= 1e-9 * w, "path {i} {key}: {g} against {w}");
+        }
+    }
+}
+
+/// Speed genes and a battery: the fastest plan spends the battery exactly. In still water
+/// the fastest constant speed within `B` solves `d (P_h / V + k V^2) = B`: 1,500 Wh over
+/// 80 km gives `V = 1.3307` m/s, 60,117 s (the top speed, 2 m/s, would spend 2,856 Wh).
+#[test]
+fn a_battery_makes_the_time_optimal_plan_slow_down_to_what_it_holds() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = scenario(
+        dir.path(),
+        &format!("speed_range_mps = [0.5, 2.0]\nbattery_wh = 1500.0\n{POWER}"),
+        "",
+    );
+    let o = asdplan(&[
+        "plan",
+        s.to_str().unwrap(),
+        "--backend",
+        "cpu",
+        "--json",
+        "--quiet",
+        "--out",
+        dir.path().join("out").to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    // The closed form: bisect d (P_h / V + k V^2) = B on [V*, V_max], where it increases.
+    let k = 100.0 / 1.5f64.powi(3);
+    let spend = |v: f64| 80_000.0 * (20.0 / v + k * v * v) / 3600.0;
+    let (mut lo, mut hi) = ((20.0 / (2.0 * k)).cbrt(), 2.0);
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if spend(mid) > 1500.0 {
+            hi = mid
+        } else {
+            lo = mid
+        }
+    }
+    let want = 80_000.0 / lo;
+    let t = v["travel_time_s"].as_f64().unwrap();
+    assert!(
+        t >= want * (1.0 - 1e-9) && t <= want * 1.005,
+        "{t} against {want}"
+    );
+    assert!(v["energy_wh"].as_f64().unwrap() <= 1500.0, "{v}");
+    let speed = v["path"][10]["speed_mps"].as_f64().unwrap();
+    assert!((speed - lo).abs() < 0.01, "{speed} against {lo}");
+    // The graph baseline, the level set and missions fly at one speed: refused, exit 2.
+    for args in [
+        vec!["plan", s.to_str().unwrap(), "--algo", "graph"],
+        vec![
+            "mission",
+            s.to_str().unwrap(),
+            "--truth",
+            s.to_str().unwrap(),
+        ],
+    ] {
+        let o = asdplan(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains("speed_range_mps") && !err.contains("panicked"),
+            "{err}"
+        );
+    }
 }

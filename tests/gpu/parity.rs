@@ -548,6 +548,7 @@ pub fn the_mission_limits_give_the_same_verdicts_on_the_gpu() {
             power,
             battery_wh,
             deadline_s,
+            speed_range_mps: None,
         };
         let (mut c, mut g) = ([Evaluation::UNEVALUATED], [Evaluation::UNEVALUATED]);
         CpuEvaluator::new(&s).evaluate(&cps, &mut c).unwrap();

@@ -53,10 +53,14 @@ pub struct Depth;
 
 impl Dimension for Depth {
     fn headway_margins(ctx: &Context, s: &Scratch) -> (f64, f64, f64) {
-        let (v2, cell) = (ctx.speed_mps * ctx.speed_mps, ctx.domain.cell_size_m);
+        let cell = ctx.domain.cell_size_m;
         let tan = ctx.depth.map_or(f64::INFINITY, |d| d.tan_pitch());
         let (mut disc_min, mut g_min, mut pitch) = (f64::INFINITY, f64::INFINITY, f64::INFINITY);
         for i in 0..s.dt.len() {
+            let v2 = match ctx.speeds {
+                Some(_) => s.vs[i] * s.vs[i],
+                None => ctx.speed_mps * ctx.speed_mps,
+            };
             let (dx, dy, dz) = (
                 s.xs[i + 1] - s.xs[i],
                 s.ys[i + 1] - s.ys[i],

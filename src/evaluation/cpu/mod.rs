@@ -67,7 +67,7 @@ pub fn sample_path_scaled(ctx: &Context, cps: &[f64], z_unit: f64, clamp: bool, 
     if let Some(d) = ctx.depth {
         s.pz[0] = d.start_m;
         for j in 0..m {
-            let z = cps[3 * j + 2] * z_unit;
+            let z = cps[dims * j + 2] * z_unit;
             s.pz[j + 1] = if clamp {
                 depth::clamp_depth(z, d.depth_m)
             } else {
@@ -76,6 +76,15 @@ pub fn sample_path_scaled(ctx: &Context, cps: &[f64], z_unit: f64, clamp: bool, 
         }
         s.pz[m + 1] = d.goal_m;
         ctx.table.sample_axis(&s.pz, &mut s.zs);
+    }
+    if let Some(table) = &ctx.speeds {
+        // MODEL.md §21: the spline of `[v_1, v_1, .., v_m, v_m]` at each segment's midpoint.
+        for j in 0..m {
+            s.pv[j + 1] = cps[dims * j + dims - 1];
+        }
+        s.pv[0] = s.pv[1];
+        s.pv[m + 1] = s.pv[m];
+        table.values(&s.pv, &mut s.vs);
     }
 }
 
@@ -214,10 +223,13 @@ pub struct Plane;
 
 impl Dimension for Plane {
     fn headway_margins(ctx: &Context, s: &Scratch) -> (f64, f64, f64) {
-        let v2 = ctx.speed_mps * ctx.speed_mps;
+        let v2 = |i: usize| match ctx.speeds {
+            Some(_) => s.vs[i] * s.vs[i],
+            None => ctx.speed_mps * ctx.speed_mps,
+        };
         let (mut disc_min, mut g_min) = (f64::INFINITY, f64::INFINITY);
         for i in 0..s.mx.len() {
-            if let Some((_, c_par, disc)) = headway(s, i, v2) {
+            if let Some((_, c_par, disc)) = headway(s, i, v2(i)) {
                 disc_min = disc_min.min(disc);
                 if disc >= 0.0 {
                     g_min = g_min.min(c_par + disc.sqrt());
@@ -272,9 +284,23 @@ pub fn evaluate_path(ctx: &Context, cps: &[f64], s: &mut Scratch) -> Evaluation 
         cost_s: if failure.is_none() { t } else { f64::INFINITY },
         travel_time_s: Some(t),
         failure,
-        energy_wh: ctx.endurance.energy_wh(t, ctx.speed_mps),
+        energy_wh: energy_wh(ctx, s, t),
     };
     within_limits(e, &ctx.endurance)
+}
+
+/// The energy of the path timed in `s` (travel time `t`), Wh (MODEL.md §21): `t P(V)` at
+/// the scenario's speed, or `sum_i t_i P(V_i)` where speed is a gene; `None` without a
+/// power model.
+fn energy_wh(ctx: &Context, s: &Scratch, t: f64) -> Option<f64> {
+    let p = ctx.endurance.power?;
+    if ctx.speeds.is_none() {
+        return ctx.endurance.energy_wh(t, ctx.speed_mps);
+    }
+    let joules: f64 = (s.dt.iter().zip(&s.vs))
+        .map(|(dt, &v)| dt * p.watts(v))
+        .sum();
+    Some(joules / crate::model::endurance::J_PER_WH)
 }
 
 /// One path in full: its points (cells), arrival times and evaluation.
@@ -285,6 +311,8 @@ pub struct PathTrace {
     pub depths_m: Option<Vec<f64>>,
     /// Arrival times; `None` where a segment is infeasible.
     pub times_s: Option<Vec<f64>>,
+    /// Where speed is a gene (MODEL.md §21), each segment's through-water speed, m/s.
+    pub speeds_mps: Option<Vec<f64>>,
     pub evaluation: Evaluation,
 }
 
@@ -297,6 +325,7 @@ pub fn trace(ctx: &Context, cps: &[f64]) -> PathTrace {
         points: s.xs.iter().zip(&s.ys).map(|(&x, &y)| [x, y]).collect(),
         depths_m: ctx.depth.is_some().then(|| s.zs.clone()),
         times_s: evaluation.travel_time_s.map(|_| s.tau.clone()),
+        speeds_mps: ctx.speeds.is_some().then(|| s.vs.clone()),
         evaluation,
     }
 }

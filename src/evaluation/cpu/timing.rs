@@ -56,6 +56,17 @@ fn segment_times_lanes(ctx: &Context, s: &mut Scratch) -> Option<()> {
     let (xs, ys) = (&s.xs[..n + 1], &s.ys[..n + 1]);
     let (cu, cv, dt) = (&s.cu[..n], &s.cv[..n], &mut s.dt[..n]);
     let mut feasible = true;
+    if ctx.speeds.is_some() {
+        // MODEL.md §21: each segment at its own speed.
+        let vs = &s.vs[..n];
+        for i in 0..n {
+            let (dx, dy) = (xs[i + 1] - xs[i], ys[i + 1] - ys[i]);
+            let (t, ok) = plane_time_lane(dx, dy, cu[i], cv[i], vs[i] * vs[i], cell);
+            dt[i] = t;
+            feasible &= ok;
+        }
+        return feasible.then_some(());
+    }
     for i in 0..n {
         let (dx, dy) = (xs[i + 1] - xs[i], ys[i + 1] - ys[i]);
         let (t, ok) = plane_time_lane(dx, dy, cu[i], cv[i], v2, cell);
@@ -155,6 +166,7 @@ pub fn time_path(ctx: &Context, s: &mut Scratch) -> Option<(f64, bool)> {
     s.tau[0] = 0.0;
     let pieces = Pieces {
         mz: three_d.then(|| &s.mz[..n]),
+        vs: ctx.speeds.as_ref().map(|_| &s.vs[..n]),
         ..Pieces::first(n, &s.mx, &s.my, &mut s.cu, &mut s.cv)
     };
     let (xs, ys, zs) = (&s.xs, &s.ys, &s.zs);
@@ -179,11 +191,13 @@ pub fn time_path(ctx: &Context, s: &mut Scratch) -> Option<(f64, bool)> {
 }
 
 /// The midpoints of a polyline's pieces (cells) and, on a path with depth, their depths
-/// (m), with the buffers the currents found there are written to, for [`walk`].
+/// (m), with the buffers the currents found there are written to, for [`walk`]; where
+/// speed is a gene, each piece's through-water speed (m/s; else the scenario's).
 pub struct Pieces<'a> {
     pub mx: &'a [f64],
     pub my: &'a [f64],
     pub mz: Option<&'a [f64]>,
+    pub vs: Option<&'a [f64]>,
     pub cu: &'a mut [f64],
     pub cv: &'a mut [f64],
 }
@@ -202,6 +216,7 @@ impl<'a> Pieces<'a> {
             mx: &mx[..n],
             my: &my[..n],
             mz: None,
+            vs: None,
             cu: &mut cu[..n],
             cv: &mut cv[..n],
         }
@@ -231,7 +246,14 @@ pub fn walk(
     delta: impl Fn(usize) -> ([f64; 2], f64),
     mut each: impl FnMut(usize, f64, f64) -> ControlFlow<()>,
 ) -> Result<f64, (usize, Failure)> {
-    let Pieces { mx, my, mz, cu, cv } = pieces;
+    let Pieces {
+        mx,
+        my,
+        mz,
+        vs,
+        cu,
+        cv,
+    } = pieces;
     let levels = mz.and(ctx.levels.as_deref());
     let steady = ctx.field.is_steady() && levels.is_none_or(|l| l.is_steady());
     if steady {
@@ -243,7 +265,7 @@ pub fn walk(
         Some(l) if !l.is_steady() => f64::INFINITY,
         _ => ctx.field.held_after_s(),
     };
-    let v2 = ctx.speed_mps * ctx.speed_mps;
+    let v2_fixed = ctx.speed_mps * ctx.speed_mps;
     let cell = ctx.domain.cell_size_m;
     // The current at piece `i` from the field's part `a` at `t`; `None` where a z-level grid
     // has none.
@@ -255,6 +277,7 @@ pub fn walk(
     for i in 0..mx.len() {
         let (d, dz) = delta(i);
         let dz = mz.map(|_| dz);
+        let v2 = vs.map_or(v2_fixed, |v| v[i] * v[i]);
         let c = if steady {
             at(i, 0.0, [cu[i], cv[i]])
         } else {

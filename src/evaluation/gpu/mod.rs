@@ -91,6 +91,9 @@ pub enum GpuError {
     NoCompute(String),
     #[error("GPU error: {0}")]
     Device(String),
+    /// What the shader does not compute yet; the CPU evaluator does.
+    #[error("the GPU evaluator cannot yet evaluate {0}: use --backend cpu (auto does)")]
+    Unsupported(&'static str),
     #[error("the GPU device was lost: {0}")]
     Lost(String),
     #[error("the GPU did not finish within {0:?}")]
@@ -198,6 +201,11 @@ impl GpuEvaluator {
         ctx: &Context,
         choice: AdapterChoice,
     ) -> Result<GpuEvaluator, GpuError> {
+        if ctx.speeds.is_some() {
+            return Err(GpuError::Unsupported(
+                "speed genes (vehicle.speed_range_mps, MODEL.md §21)",
+            ));
+        }
         let opened = adapter::open(choice)?;
         let device = opened.device;
         let packed = pack::pack(source, ctx);

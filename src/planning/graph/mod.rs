@@ -85,6 +85,18 @@ pub enum GraphError {
     NoPath { spacing: f64, neighbours: usize },
 }
 
+/// The graph flies at one speed: a scenario whose speed is a gene (MODEL.md §21) is refused
+/// (a plan's references fly it at `V_max`, [`Scenario::at_top_speed`]).
+fn fixed_speed(scenario: &Scenario) -> Result<(), GraphError> {
+    Ok(require(
+        scenario.endurance.speed_range_mps.is_none(),
+        "algo",
+        "ga, qpso or cmaes where speed is a gene (vehicle.speed_range_mps): the graph \
+         baseline flies at one speed (a plan's references fly at V_max)",
+        "graph",
+    )?)
+}
+
 impl GraphSettings {
     /// The plane's spacing when none is given.
     pub const DEFAULT_SPACING_CELLS: f64 = 0.5;
@@ -566,6 +578,7 @@ pub fn confirm_path(
     points: &[[f64; 2]],
 ) -> Result<Confirmed, GraphError> {
     settings.validate(scenario)?;
+    fixed_speed(scenario)?;
     require(
         scenario.depth.is_none(),
         "reference",
@@ -661,6 +674,7 @@ fn refine_again(
 /// Computes the baseline for a scenario: in 3-D over the depth layers ([`layers`]).
 pub fn baseline(scenario: &Scenario, settings: &GraphSettings) -> Result<Baseline, GraphError> {
     settings.validate(scenario)?;
+    fixed_speed(scenario)?;
     let t0 = Instant::now();
     let reference = Context::new(scenario);
     let spacing = settings.spacing(scenario);

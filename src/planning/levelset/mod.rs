@@ -359,6 +359,14 @@ pub fn solve(scenario: &Scenario, settings: &LevelSetSettings) -> Result<Exact, 
     settings
         .validate(scenario)
         .map_err(LevelSetError::Setting)?;
+    require(
+        scenario.endurance.speed_range_mps.is_none(),
+        "algo",
+        "ga, qpso or cmaes where speed is a gene (vehicle.speed_range_mps): the level set \
+         flies at one speed (a plan's references fly at V_max)",
+        "levelset",
+    )
+    .map_err(LevelSetError::Setting)?;
     let started = Instant::now();
     let r = settings.resolution(scenario);
     let fine = solve_at(scenario, settings, r)?;
