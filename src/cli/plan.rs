@@ -1,5 +1,6 @@
 //! `asdplan plan`: one planner run (`asdplan::planning::plan`), or the graph baseline alone.
 
+use asdplan::planning::objective::Objective;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -54,8 +55,20 @@ pub struct PlanArgs {
     /// re-plans keep this room around the obstacles they observed.
     #[arg(long, value_name = "METRES", help_heading = "Search")]
     pub clearance: Option<f64>,
+    /// What the search minimises (MODEL.md §21): the travel time, or the energy (needs
+    /// `[vehicle.power]`; within `mission.deadline_s` and `vehicle.battery_wh` where given).
+    /// With energy `best_cost_s` is in Wh and no gap is reported.
+    #[arg(long, value_enum, default_value = "time", help_heading = "Search")]
+    pub objective: ObjectiveArg,
     #[command(flatten)]
     pub refs: ReferenceArgs,
+}
+
+/// `--objective`.
+#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ObjectiveArg {
+    Time,
+    Energy,
 }
 
 impl PlanArgs {
@@ -99,6 +112,10 @@ impl PlanArgs {
                 }),
             },
             clearance_m: self.clearance,
+            objective: match self.objective {
+                ObjectiveArg::Time => Objective::Time,
+                ObjectiveArg::Energy => Objective::Energy,
+            },
             baseline: if self.refs.no_baseline {
                 None
             } else {

@@ -496,6 +496,11 @@ pub fn run_with(
              genes are planned by `plan` alone (MODEL.md §21)",
         ));
     }
+    if options.plan.objective != crate::planning::objective::Objective::Time {
+        return Err(MissionError::Unsupported(
+            "--objective energy: a mission re-plans for the time for now (MODEL.md §21)",
+        ));
+    }
     check_pair(forecast, truth).map_err(|cause| MissionError::Pair {
         file: ScenarioId::of(truth).file,
         cause,

@@ -10,10 +10,12 @@ pub mod graph;
 pub mod lbfgs;
 pub mod levelset;
 pub mod mission;
+pub mod objective;
 pub mod opt;
 pub mod preset;
 pub mod result;
 
+use objective::{Costed, Objective};
 use std::ops::ControlFlow;
 
 use crate::evaluation::backend::{Backend, make_evaluator};
@@ -167,6 +169,8 @@ pub struct PlanOptions {
     /// mission's re-plans stay clear of what they observed; the answer itself is judged on
     /// the discs as they are. `None`: [`DEFAULT_CLEARANCE_CELLS`].
     pub clearance_m: Option<f64>,
+    /// What the search minimises (MODEL.md §21): the travel time, or the energy.
+    pub objective: objective::Objective,
 }
 
 /// The default clearance, cells: MODEL.md §12's near-boundary band (a path within 1e-3 cells
@@ -203,6 +207,7 @@ impl Default for PlanOptions {
             backend: Backend::Auto,
             warm_starts: Vec::new(),
             clearance_m: None,
+            objective: objective::Objective::Time,
         }
     }
 }
@@ -313,16 +318,36 @@ pub fn baseline(
 }
 
 /// `points` (control points of a reference at the scenario's fixed speed) with the speed
-/// gene `V_max` appended to each, where speed is a gene; else as they are.
-fn with_speeds(scenario: &Scenario, points: &[f64]) -> Vec<f64> {
-    let Some([_, top]) = scenario.endurance.speed_range_mps else {
+/// gene `v` appended to each, where speed is a gene; else as they are.
+fn with_speeds(scenario: &Scenario, points: &[f64], v: f64) -> Vec<f64> {
+    if scenario.endurance.speed_range_mps.is_none() {
         return points.to_vec();
-    };
+    }
     let d = scenario.dims() - 1;
     points
         .chunks(d)
-        .flat_map(|p| p.iter().copied().chain([top]))
+        .flat_map(|p| p.iter().copied().chain([v]))
         .collect()
+}
+
+/// The speed a reference's route seeds the search at: `V_max` for the time; for the energy
+/// still water's best, `V* = (P_h / 2k)^(1/3)`, or the straight line's speed to the deadline
+/// where that is faster (MODEL.md §21), held to the range.
+fn seed_speed(scenario: &Scenario, objective: Objective) -> f64 {
+    let e = &scenario.endurance;
+    let Some([lo, hi]) = e.speed_range_mps else {
+        return scenario.speed_mps;
+    };
+    match (objective, e.power) {
+        (Objective::Energy, Some(p)) if p.k > 0.0 => {
+            let best = (p.hotel_w / (2.0 * p.k)).cbrt();
+            let on_time = e
+                .deadline_s
+                .map_or(0.0, |d| scenario.straight_distance_m() / d);
+            best.max(on_time).clamp(lo, hi)
+        }
+        _ => hi,
+    }
 }
 
 /// [`plan`] on the evaluator `ev` (made for `scenario`), telling `observer` how it goes.
@@ -355,6 +380,10 @@ pub(crate) fn plan_detailed(
         options.clearance_m.unwrap_or(clearance),
     )
     .map_err(|e| PlannerError::Option(e.into()))?;
+    let objective = options.objective;
+    objective
+        .check(scenario)
+        .map_err(|e| PlannerError::Option(e.into()))?;
     // Where speed is a gene the references fly at V_max, the fastest (MODEL.md §21), with
     // no battery or deadline: the time-optimal reference, whose routes seed the search at
     // that speed.
@@ -368,18 +397,19 @@ pub(crate) fn plan_detailed(
     observer.chose(&choice);
     if let Some(search) = &mut choice.search {
         if choice.init == Init::Baseline {
+            let v = seed_speed(scenario, objective);
             search.seeds = (routes.iter())
-                .map(|r| with_speeds(scenario, &r.2.control_points))
+                .map(|r| with_speeds(scenario, &r.2.control_points, v))
                 .collect();
         }
         search.seeds.extend(options.warm_starts.iter().cloned());
     }
-    let run = run_choice(scenario, &choice, ev, observer)?;
+    let run = run_choice(scenario, &choice, &mut Costed::new(ev, objective), observer)?;
     // One f64 reference for the answer: it confirms the candidates and traces the best.
     let mut reference = CpuEvaluator::new(scenario);
     let (run, confirmation) = confirm(
         scenario,
-        &mut reference,
+        &mut Costed::new(&mut reference, objective),
         &choice,
         run,
         ev.describe(),
@@ -394,6 +424,7 @@ pub(crate) fn plan_detailed(
         &trace,
     );
     result.confirmation = Some(confirmation);
+    result.settings.objective = (objective != Objective::Time).then(|| objective.name().into());
     result.forecast_coverage = scenario
         .current
         .grid
@@ -405,7 +436,9 @@ pub(crate) fn plan_detailed(
         }
     }
     let e = &scenario.endurance;
-    if e.speed_range_mps.is_some() && (e.battery_wh.is_some() || e.deadline_s.is_some()) {
+    if objective != Objective::Time {
+        observer.warning("no gap is reported: the references minimise the time, not the energy");
+    } else if e.speed_range_mps.is_some() && (e.battery_wh.is_some() || e.deadline_s.is_some()) {
         // The references fly at V_max with no battery or deadline: another problem.
         observer.warning(
             "no gap is reported: the references fly at vehicle.speed_range_mps's top speed \
@@ -620,7 +653,7 @@ fn levelset_reference(
 /// made the search stricter, and its time does not depend on the discs.
 fn confirm(
     scenario: &Scenario,
-    reference: &mut CpuEvaluator,
+    reference: &mut dyn Evaluator,
     choice: &Choice,
     mut run: RunResult,
     searched_on: String,

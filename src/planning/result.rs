@@ -30,6 +30,10 @@ pub struct SettingsRecord {
     pub control_points: usize,
     pub knots: usize,
     pub degree: usize,
+    /// What was minimised where it is not the time (`energy`, MODEL.md §21): `best_cost_s`
+    /// and the history's costs are then its values (Wh), the time in `travel_time_s`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub objective: Option<String>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -156,6 +160,7 @@ impl PlanResult {
                 control_points: scenario.path.control_points,
                 knots: scenario.path.knots,
                 degree: scenario.path.degree,
+                objective: None,
             },
             best_cost_s: finite(r.best.cost_s),
             feasible: r.best.feasible(),

@@ -450,3 +450,93 @@ fn a_battery_makes_the_time_optimal_plan_slow_down_to_what_it_holds() {
         );
     }
 }
+
+/// `plan --objective energy` against MODEL.md §21's closed forms over 80 km (20 W hotel,
+/// 100 W of propulsion at 1.5 m/s, speeds in [0.5, 2] m/s): in still water the best speed
+/// `V* = (P_h / 2k)^(1/3)` = 0.696 m/s and 957.5 Wh; with a 60,000 s deadline the speed that
+/// just meets it, 1.333 m/s, and 1,503.9 Wh; with 0.3 m/s along the route the root of
+/// `2k V^3 + 3k c V^2 - P_h = 0` and 651.0 Wh. The plan is within 0.5 % of each and never
+/// below it.
+#[test]
+fn the_energy_objective_meets_the_closed_forms() {
+    let k = 100.0 / 1.5f64.powi(3);
+    let d = 80_000.0;
+    let energy = |v: f64, c: f64| d / (v + c) * (20.0 + k * v.powi(3)) / 3600.0;
+    let root = |c: f64| {
+        let (mut lo, mut hi) = (0.0f64, 2.0f64);
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if 2.0 * k * mid.powi(3) + 3.0 * k * c * mid * mid - 20.0 > 0.0 {
+                hi = mid
+            } else {
+                lo = mid
+            }
+        }
+        lo
+    };
+    let cases = [
+        ("", "", energy((20.0 / (2.0 * k)).cbrt(), 0.0), 957.5),
+        (
+            "",
+            "deadline_s = 60000.0",
+            energy(d / 60_000.0, 0.0),
+            1503.9,
+        ),
+        (
+            "[current]\nbackground_mps = [0.3, 0.0]\n",
+            "",
+            energy(root(0.3), 0.3),
+            651.0,
+        ),
+    ];
+    for (i, (current, mission, want, published)) in cases.into_iter().enumerate() {
+        assert!(
+            (want - published).abs() < 0.05,
+            "{want} against {published}"
+        );
+        let dir = tempfile::tempdir().unwrap();
+        let s = scenario(
+            dir.path(),
+            &format!("speed_range_mps = [0.5, 2.0]\n{POWER}"),
+            mission,
+        );
+        let text = std::fs::read_to_string(&s).unwrap() + current;
+        std::fs::write(&s, text).unwrap();
+        let o = asdplan(&[
+            "plan",
+            s.to_str().unwrap(),
+            "--objective",
+            "energy",
+            "--backend",
+            "cpu",
+            "--json",
+            "--quiet",
+            "--out",
+            dir.path().join("out").to_str().unwrap(),
+        ]);
+        assert!(
+            o.status.success(),
+            "{i}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        let wh = v["energy_wh"].as_f64().unwrap();
+        assert!(
+            wh >= want * (1.0 - 1e-9) && wh <= want * 1.005,
+            "{i}: {wh} against {want}"
+        );
+        assert_eq!(v["best_cost_s"].as_f64(), Some(wh));
+        assert_eq!(v["settings"]["objective"], "energy");
+        assert!(v.get("gap").is_none());
+    }
+    // Energy needs a power model.
+    let dir = tempfile::tempdir().unwrap();
+    let s = scenario(dir.path(), "", "");
+    let o = asdplan(&["plan", s.to_str().unwrap(), "--objective", "energy"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("objective") && err.contains("[vehicle.power]"),
+        "{err}"
+    );
+}
