@@ -330,6 +330,18 @@ fn with_speeds(scenario: &Scenario, points: &[f64], v: f64) -> Vec<f64> {
         .collect()
 }
 
+/// `scenario` with its speed genes held at `V_max` where nothing can be gained below it:
+/// for the time without a battery a path is fastest at full speed on every segment (the
+/// ground speed grows with `V`), so the search keeps the fixed-speed problem's dimensions.
+fn pinned(scenario: &Scenario, objective: Objective) -> Scenario {
+    let mut s = scenario.clone();
+    let e = &mut s.endurance;
+    if let (Objective::Time, None, Some([_, top])) = (objective, e.battery_wh, e.speed_range_mps) {
+        e.speed_range_mps = Some([top, top]);
+    }
+    s
+}
+
 /// The speed a reference's route seeds the search at: `V_max` for the time; for the energy
 /// still water's best, `V* = (P_h / 2k)^(1/3)`, or the straight line's speed to the deadline
 /// where that is faster (MODEL.md §21), held to the range.
@@ -393,7 +405,7 @@ pub(crate) fn plan_detailed(
     // earns the larger budget.
     let gpu = ev.hardware_gpu();
     let route = routes.first().map(|r| (r.0, r.1));
-    let mut choice = choose(scenario, options, gpu, route, refs.spent())?;
+    let mut choice = choose(&pinned(scenario, objective), options, gpu, route, refs.spent())?;
     observer.chose(&choice);
     if let Some(search) = &mut choice.search {
         if choice.init == Init::Baseline {
