@@ -69,6 +69,9 @@ pub struct PlanArgs {
 pub enum ObjectiveArg {
     Time,
     Energy,
+    /// The time–energy front: the fastest and the least-energy plans and the least energy
+    /// within deadlines between them (`front.json`, `front.svg`).
+    Pareto,
 }
 
 impl PlanArgs {
@@ -113,7 +116,8 @@ impl PlanArgs {
             },
             clearance_m: self.clearance,
             objective: match self.objective {
-                ObjectiveArg::Time => Objective::Time,
+                // The front sets each plan's objective itself.
+                ObjectiveArg::Time | ObjectiveArg::Pareto => Objective::Time,
                 ObjectiveArg::Energy => Objective::Energy,
             },
             baseline: if self.refs.no_baseline {
@@ -204,6 +208,9 @@ pub fn run(a: PlanArgs) -> Result<()> {
     if a.algo.as_deref() == Some("levelset") {
         return levelset_plan(&a, started);
     }
+    if a.objective == ObjectiveArg::Pareto {
+        return front_plan(&a, started);
+    }
     if a.refs.levelset.given()
         && matches!(a.refs.reference, ReferenceArg::Graph | ReferenceArg::None)
     {
@@ -272,6 +279,68 @@ pub fn run(a: PlanArgs) -> Result<()> {
             file.reason.map_or("unevaluated", |f| f.as_str())
         ))
         .into());
+    }
+    Ok(())
+}
+
+/// `plan --objective pareto`: the time–energy front (`planning::front`), written as
+/// `front.json` and its figure; exit 3 where even the fastest plan is infeasible.
+fn front_plan(a: &PlanArgs, started: Instant) -> Result<()> {
+    if a.algo.as_deref() == Some("graph") {
+        bail!("--objective pareto: the front is searched by an optimizer (ga, qpso or cmaes)");
+    }
+    let (scenario, front) = on_needed_frames(&a.scenario, |scenario| {
+        Objective::Energy
+            .check(scenario)
+            .map_err(|e| anyhow!("--{e}"))?;
+        let options = a.options(scenario)?;
+        let mut ev = make_evaluator(a.run.backend(), scenario)?;
+        let mut observer = Progress::new(a.run.quiet || a.json);
+        planning::front::pareto(scenario, &options, ev.as_mut(), &mut observer).map_err(flag_error)
+    })?;
+    let text = json_text(&front);
+    let written = a
+        .run
+        .out
+        .as_deref()
+        .map(|dir| {
+            let title = format!("{}: the time-energy front", scenario.name);
+            let svg = asdplan::output::plot::front_svg(&title, &planning::front::curve(&front));
+            let files = asdplan::output::plot::with_pngs(vec![
+                asdplan::output::Artifact::new("front.json", text.clone()),
+                asdplan::output::Artifact::new("front.svg", svg),
+            ]);
+            output::write_listed(dir, &files)
+        })
+        .transpose()?;
+    let out = if a.json {
+        text
+    } else {
+        let mut t = String::from("time-energy front (MODEL.md §21):\n");
+        for p in &front.points {
+            t += &format!(
+                "  {:>12.1} s  {:>10.2} Wh  ({}{})\n",
+                p.travel_time_s,
+                p.energy_wh,
+                p.objective,
+                p.deadline_s
+                    .map_or(String::new(), |d| format!(" within {d:.0} s")),
+            );
+        }
+        if let Some(w) = written {
+            t += &format!("wrote {w}\n");
+        }
+        t += &format!(
+            "command: {:.2} s wall in all ({} plans, {} evaluations)\n",
+            started.elapsed().as_secs_f64(),
+            front.plans,
+            front.evaluations
+        );
+        t
+    };
+    emit(None, &out)?;
+    if front.points.is_empty() {
+        return Err(NoFeasiblePath("not even the fastest plan is feasible".into()).into());
     }
     Ok(())
 }

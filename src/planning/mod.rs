@@ -6,6 +6,7 @@
 //! Everything a run has to say while it works (progress, warnings) goes to an [`Observer`]:
 //! the library prints nothing.
 
+pub mod front;
 pub mod graph;
 pub mod lbfgs;
 pub mod levelset;
@@ -405,7 +406,13 @@ pub(crate) fn plan_detailed(
     // earns the larger budget.
     let gpu = ev.hardware_gpu();
     let route = routes.first().map(|r| (r.0, r.1));
-    let mut choice = choose(&pinned(scenario, objective), options, gpu, route, refs.spent())?;
+    let mut choice = choose(
+        &pinned(scenario, objective),
+        options,
+        gpu,
+        route,
+        refs.spent(),
+    )?;
     observer.chose(&choice);
     if let Some(search) = &mut choice.search {
         if choice.init == Init::Baseline {
@@ -449,7 +456,7 @@ pub(crate) fn plan_detailed(
     }
     let e = &scenario.endurance;
     if objective != Objective::Time {
-        observer.warning("no gap is reported: the references minimise the time, not the energy");
+        // No gap: the references minimise the time, not the energy (`--objective` says so).
     } else if e.speed_range_mps.is_some() && (e.battery_wh.is_some() || e.deadline_s.is_some()) {
         // The references fly at V_max with no battery or deadline: another problem.
         observer.warning(

@@ -540,3 +540,79 @@ fn the_energy_objective_meets_the_closed_forms() {
         "{err}"
     );
 }
+
+/// `plan --objective pareto`: a front whose ends are the time and energy plans (the fastest
+/// at V_max, 40,000 s; the least energy, 957.5 Wh), each point beating the next in time and
+/// losing in energy; `front.json` and its figure written.
+#[test]
+fn the_pareto_front_runs_from_the_time_plan_to_the_energy_plan() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = scenario(
+        dir.path(),
+        &format!("speed_range_mps = [0.5, 2.0]\n{POWER}"),
+        "",
+    );
+    let out = dir.path().join("front");
+    let o = asdplan(&[
+        "plan",
+        s.to_str().unwrap(),
+        "--objective",
+        "pareto",
+        "--backend",
+        "cpu",
+        "--json",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let pts = v["points"].as_array().unwrap();
+    assert!(pts.len() >= 5, "{v}");
+    let (t, e) = (
+        |p: &serde_json::Value| p["travel_time_s"].as_f64().unwrap(),
+        |p: &serde_json::Value| p["energy_wh"].as_f64().unwrap(),
+    );
+    assert!((t(&pts[0]) - 40_000.0).abs() < 1e-3, "{}", pts[0]);
+    let k = 100.0 / 1.5f64.powi(3);
+    let v_best = (20.0 / (2.0 * k)).cbrt();
+    let least = 80_000.0 * (20.0 / v_best + k * v_best * v_best) / 3600.0;
+    let last = pts.last().unwrap();
+    assert!(
+        e(last) >= least * (1.0 - 1e-9) && e(last) <= least * 1.005,
+        "{last}"
+    );
+    for w in pts.windows(2) {
+        assert!(
+            t(&w[0]) < t(&w[1]) && e(&w[0]) > e(&w[1]),
+            "{} then {}",
+            w[0],
+            w[1]
+        );
+    }
+    // The same answers as the single objectives' plans.
+    for (objective, i) in [("time", 0), ("energy", pts.len() - 1)] {
+        let o = asdplan(&[
+            "plan",
+            s.to_str().unwrap(),
+            "--objective",
+            objective,
+            "--backend",
+            "cpu",
+            "--json",
+            "--quiet",
+        ]);
+        let single: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(
+            single["travel_time_s"], pts[i]["travel_time_s"],
+            "{objective}"
+        );
+    }
+    let written = std::fs::read_to_string(out.join("front.json")).unwrap();
+    let again: serde_json::Value = serde_json::from_str(&written).unwrap();
+    assert_eq!(again["points"], v["points"]);
+    let svg = std::fs::read_to_string(out.join("front.svg")).unwrap();
+    assert!(
+        svg.contains("least energy") && asdplan::output::plot::incomplete(svg.as_bytes()).is_none()
+    );
+}
