@@ -1655,6 +1655,57 @@ pub fn with_pngs(artifacts: Vec<crate::output::Artifact>) -> Vec<crate::output::
     out
 }
 
+/// The time–energy front (`plan --objective pareto`, MODEL.md §21): each plan's travel time
+/// (hours) against its energy (Wh), joined by time, its two ends named.
+pub fn front_svg(title: &str, points: &[(f64, f64)]) -> String {
+    let mut svg = String::new();
+    let r = draw_front(title, points, &mut svg);
+    whole("front", svg, r)
+}
+
+fn draw_front(title: &str, points: &[(f64, f64)], svg: &mut String) -> Drawn {
+    if points.is_empty() {
+        return draw_nothing_feasible(title, svg);
+    }
+    let hours: Vec<(f64, f64)> = points.iter().map(|&(t, e)| (t / 3600.0, e)).collect();
+    let span = |f: fn(&(f64, f64)) -> f64| {
+        let (lo, hi) = (hours.iter().map(f))
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+                (a.min(x), b.max(x))
+            });
+        let pad = 0.08 * (hi - lo).max(1e-9 * hi.abs().max(1.0));
+        (lo - pad)..(hi + pad)
+    };
+    let root = SVGBackend::with_string(svg, (800, 500)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let (title, font) = fitted(title.to_string(), 800);
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, font)
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(span(|p| p.0), span(|p| p.1))?;
+    chart
+        .configure_mesh()
+        .x_desc("travel time (h)")
+        .y_desc("energy (Wh)")
+        .draw()?;
+    chart.draw_series(LineSeries::new(hours.iter().copied(), BLUE.stroke_width(2)))?;
+    chart.draw_series(hours.iter().map(|&p| Circle::new(p, 4, BLUE.filled())))?;
+    let style = ("sans-serif", 14).into_font().color(&BLACK);
+    let left = style.pos(Pos::new(HPos::Left, VPos::Bottom));
+    let right = style.pos(Pos::new(HPos::Right, VPos::Bottom));
+    let ends = [
+        (hours[0], "  fastest", left),
+        (hours[hours.len() - 1], "least energy  ", right),
+    ];
+    for ((x, y), label, style) in ends {
+        chart.draw_series(std::iter::once(Text::new(label, (x, y), style)))?;
+    }
+    root.present()?;
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -2043,55 +2094,4 @@ mod tests {
             None
         );
     }
-}
-
-/// The time–energy front (`plan --objective pareto`, MODEL.md §21): each plan's travel time
-/// (hours) against its energy (Wh), joined by time, its two ends named.
-pub fn front_svg(title: &str, points: &[(f64, f64)]) -> String {
-    let mut svg = String::new();
-    let r = draw_front(title, points, &mut svg);
-    whole("front", svg, r)
-}
-
-fn draw_front(title: &str, points: &[(f64, f64)], svg: &mut String) -> Drawn {
-    if points.is_empty() {
-        return draw_nothing_feasible(title, svg);
-    }
-    let hours: Vec<(f64, f64)> = points.iter().map(|&(t, e)| (t / 3600.0, e)).collect();
-    let span = |f: fn(&(f64, f64)) -> f64| {
-        let (lo, hi) = (hours.iter().map(f))
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
-                (a.min(x), b.max(x))
-            });
-        let pad = 0.08 * (hi - lo).max(1e-9 * hi.abs().max(1.0));
-        (lo - pad)..(hi + pad)
-    };
-    let root = SVGBackend::with_string(svg, (800, 500)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let (title, font) = fitted(title.to_string(), 800);
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, font)
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(70)
-        .build_cartesian_2d(span(|p| p.0), span(|p| p.1))?;
-    chart
-        .configure_mesh()
-        .x_desc("travel time (h)")
-        .y_desc("energy (Wh)")
-        .draw()?;
-    chart.draw_series(LineSeries::new(hours.iter().copied(), BLUE.stroke_width(2)))?;
-    chart.draw_series(hours.iter().map(|&p| Circle::new(p, 4, BLUE.filled())))?;
-    let style = ("sans-serif", 14).into_font().color(&BLACK);
-    let left = style.pos(Pos::new(HPos::Left, VPos::Bottom));
-    let right = style.pos(Pos::new(HPos::Right, VPos::Bottom));
-    let ends = [
-        (hours[0], "  fastest", left),
-        (hours[hours.len() - 1], "least energy  ", right),
-    ];
-    for ((x, y), label, style) in ends {
-        chart.draw_series(std::iter::once(Text::new(label, (x, y), style)))?;
-    }
-    root.present()?;
-    Ok(())
 }
