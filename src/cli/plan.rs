@@ -511,7 +511,7 @@ fn graph_plan(a: &PlanArgs) -> Result<()> {
             Err(e @ asdplan::planning::graph::GraphError::NoPath { .. }) => {
                 Err(NoFeasiblePath(e.to_string()).into())
             }
-            Err(e) => Err(e.into()),
+            Err(e) => Err(anyhow!("--{e}")),
         }
     })?;
     let scenario = &scenario;
@@ -646,6 +646,7 @@ fn levelset_plan(a: &PlanArgs, started: Instant) -> Result<()> {
         Err(e @ (LevelSetError::Unreached { .. } | LevelSetError::FrontLost { .. })) => {
             return Err(NoFeasiblePath(e.to_string()).into());
         }
+        Err(LevelSetError::Setting(e)) => return Err(anyhow!("--{e}")),
         Err(e) => return Err(e.into()),
     };
     let file =

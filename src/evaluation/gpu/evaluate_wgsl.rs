@@ -470,7 +470,7 @@ fn looked_up(p: &Packed, m: Vec2, zm: f32, t: f32) -> (Vec2, bool) {
 /// `time_segment`: stage 2 for one segment entered at `t_start`, in either dimension: its
 /// time (0 where infeasible) and flags. `c` is the midpoint's `current_at`; in 3-D scaled by
 /// the decay and the pitch limit flagged. Where a grid's part is looked up per segment
-/// ([`looked_up`]) it is added after one predictor step on a time-varying grid, and its
+/// (`looked_up`) it is added after one predictor step on a time-varying grid, and its
 /// land flagged.
 #[allow(clippy::too_many_arguments)] // The shader's signature.
 pub fn time_segment(
