@@ -477,6 +477,26 @@ pub fn run(
     run_with(forecast, truth, options, ev.as_mut(), &mut Silent)
 }
 
+/// What a mission cannot fly yet (MODEL.md §21): speed genes, and re-plans for the energy.
+fn flies_at_one_speed(
+    forecast: &Scenario,
+    truth: &Scenario,
+    options: &MissionOptions,
+) -> Result<(), MissionError> {
+    if forecast.endurance.speed_range_mps.is_some() || truth.endurance.speed_range_mps.is_some() {
+        return Err(MissionError::Unsupported(
+            "vehicle.speed_range_mps: a mission flies at vehicle.speed_mps for now; speed \
+             genes are planned by `plan` alone (MODEL.md §21)",
+        ));
+    }
+    if options.plan.objective != crate::planning::objective::Objective::Time {
+        return Err(MissionError::Unsupported(
+            "--objective energy: a mission re-plans for the time for now (MODEL.md §21)",
+        ));
+    }
+    Ok(())
+}
+
 /// [`run`] on `ev` (made for `forecast`; every re-plan reuses it), telling `observer` how it
 /// goes: plans on the forecast, flies in the truth, re-plans every `replan_every_s` from the
 /// vehicle's truth position with the obstacles observed then, and flies the first plan alone
@@ -490,17 +510,7 @@ pub fn run_with(
 ) -> Result<MissionResult, MissionError> {
     let started = Instant::now();
     check_options(options)?;
-    if forecast.endurance.speed_range_mps.is_some() || truth.endurance.speed_range_mps.is_some() {
-        return Err(MissionError::Unsupported(
-            "vehicle.speed_range_mps: a mission flies at vehicle.speed_mps for now; speed \
-             genes are planned by `plan` alone (MODEL.md §21)",
-        ));
-    }
-    if options.plan.objective != crate::planning::objective::Objective::Time {
-        return Err(MissionError::Unsupported(
-            "--objective energy: a mission re-plans for the time for now (MODEL.md §21)",
-        ));
-    }
+    flies_at_one_speed(forecast, truth, options)?;
     check_pair(forecast, truth).map_err(|cause| MissionError::Pair {
         file: ScenarioId::of(truth).file,
         cause,
