@@ -17,19 +17,22 @@ pub fn path_csv(file: &PlanResult) -> String {
     points_csv(&file.path)
 }
 
-/// `x_m,y_m,t_s` per point, and `z_m` after them for a 3-D path (MODEL.md §19).
+/// `x_m,y_m,t_s` per point, `z_m` after them for a 3-D path (MODEL.md §19), and `speed_mps`
+/// last where speed is a gene (MODEL.md §21).
 fn points_csv(points: &[PathPointRecord]) -> String {
     let three_d = points.first().is_some_and(|p| p.z_m.is_some());
-    let mut s = String::from(if three_d {
-        "x_m,y_m,t_s,z_m\n"
-    } else {
-        "x_m,y_m,t_s\n"
-    });
+    let speeds = points.first().is_some_and(|p| p.speed_mps.is_some());
+    let mut s = String::from("x_m,y_m,t_s");
+    s += if three_d { ",z_m" } else { "" };
+    s += if speeds { ",speed_mps\n" } else { "\n" };
     for p in points {
         let t = p.t_s.map_or(String::new(), |t| t.to_string());
         s += &format!("{},{},{t}", p.x_m, p.y_m);
         if let Some(z) = p.z_m {
             s += &format!(",{z}");
+        }
+        if let Some(v) = p.speed_mps {
+            s += &format!(",{v}");
         }
         s.push('\n');
     }

@@ -431,6 +431,15 @@ fn a_battery_makes_the_time_optimal_plan_slow_down_to_what_it_holds() {
     assert!(v["energy_wh"].as_f64().unwrap() <= 1500.0, "{v}");
     let speed = v["path"][10]["speed_mps"].as_f64().unwrap();
     assert!((speed - lo).abs() < 0.01, "{speed} against {lo}");
+    // path.csv carries each point's speed last.
+    let csv = std::fs::read_to_string(dir.path().join("out/path.csv")).unwrap();
+    let mut rows = csv.lines();
+    assert_eq!(rows.next(), Some("x_m,y_m,t_s,speed_mps"));
+    let row: Vec<f64> = (rows.nth(10).unwrap().split(','))
+        .map(|x| x.parse().unwrap())
+        .collect();
+    assert_eq!(row.len(), 4);
+    assert!((row[3] - speed).abs() < 1e-12, "{row:?}");
     // The graph baseline, the level set and missions fly at one speed: refused, exit 2.
     for args in [
         vec!["plan", s.to_str().unwrap(), "--algo", "graph"],
