@@ -1163,8 +1163,20 @@ pub fn convergence_svg(
     curves: &[Curve],
     reference: Option<(&str, f64)>,
 ) -> String {
+    convergence_svg_of(title, unit, curves, reference, "travel time (s)")
+}
+
+/// [`convergence_svg`] of costs other than the travel time, `y_desc` naming them (the
+/// energy of `plan --objective energy`, MODEL.md §21).
+pub fn convergence_svg_of(
+    title: &str,
+    unit: Progress,
+    curves: &[Curve],
+    reference: Option<(&str, f64)>,
+    y_desc: &str,
+) -> String {
     let mut svg = String::new();
-    let r = draw_convergence(title, unit, curves, reference, &mut svg);
+    let r = draw_convergence(title, unit, curves, reference, y_desc, &mut svg);
     whole("convergence", svg, r)
 }
 
@@ -1173,6 +1185,7 @@ fn draw_convergence(
     unit: Progress,
     curves: &[Curve],
     reference: Option<(&str, f64)>,
+    y_desc: &str,
     svg: &mut String,
 ) -> Result<(), Box<dyn std::error::Error>> {
     let baseline = reference.map(|r| r.1);
@@ -1207,7 +1220,7 @@ fn draw_convergence(
     chart
         .configure_mesh()
         .x_desc(x_desc)
-        .y_desc("travel time (s)")
+        .y_desc(y_desc)
         .x_label_formatter(&|x| format!("{x:.0}"))
         .y_label_formatter(&y_label)
         .draw()?;

@@ -39,6 +39,38 @@ fn points_csv(points: &[PathPointRecord]) -> String {
     s
 }
 
+/// A plan's convergence figure: the best-so-far travel time against its reference, or the
+/// best-so-far energy (Wh, no reference) for `--objective energy`.
+fn convergence(
+    scenario: &Scenario,
+    file: &PlanResult,
+    result: &crate::planning::opt::RunResult,
+    unit: crate::planning::opt::Progress,
+    curve: crate::output::plot::Curve,
+    exact: Option<&crate::planning::levelset::Exact>,
+    baseline: Option<&Baseline>,
+) -> String {
+    let label = result.settings.label();
+    if file.settings.objective.is_some() {
+        let title = format!("{}: {label}, best-so-far energy", scenario.name);
+        return crate::output::plot::convergence_svg_of(
+            &title,
+            unit,
+            &[curve],
+            None,
+            "energy (Wh)",
+        );
+    }
+    crate::output::plot::convergence_svg(
+        &format!("{}: {label}, best-so-far travel time", scenario.name),
+        unit,
+        &[curve],
+        exact
+            .map(|x| ("the level set's T*, the least time", x.fine.time_s))
+            .or(baseline.map(|b| ("graph baseline, refined", b.refined_time_s()))),
+    )
+}
+
 /// The files of a `plan` run: `result.json`, `path.csv`, `plan.svg` (with the graph
 /// baseline's refined path in grey when there is one), `convergence.svg`, and for a 3-D
 /// scenario `depth.svg` (the depth section).
@@ -54,7 +86,11 @@ pub fn plan_artifacts(
         label: format!(
             "{} ({})",
             result.settings.label(),
-            file.best_cost_s.map_or("infeasible".into(), hms)
+            match (file.best_cost_s.and(file.travel_time_s), file.energy_wh) {
+                (Some(t), Some(wh)) => format!("{}, {wh:.1} Wh", hms(t)),
+                (Some(t), None) => hms(t),
+                (None, _) => "infeasible".into(),
+            }
         ),
         trace: trace.clone(),
     }];
@@ -77,18 +113,7 @@ pub fn plan_artifacts(
         ),
         Artifact::new(
             "convergence.svg",
-            crate::output::plot::convergence_svg(
-                &format!(
-                    "{}: {}, best-so-far travel time",
-                    scenario.name,
-                    result.settings.label()
-                ),
-                unit,
-                &[curve],
-                exact
-                    .map(|x| ("the level set's T*, the least time", x.fine.time_s))
-                    .or(baseline.map(|b| ("graph baseline, refined", b.refined_time_s()))),
-            ),
+            convergence(scenario, file, result, unit, curve, exact, baseline),
         ),
     ]
     .into_iter()
