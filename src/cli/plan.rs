@@ -400,9 +400,25 @@ fn summary(
         scenario.name,
         s.seed,
     );
-    let best = match file.best_cost_s {
-        Some(c) => format!("best travel time: {c:.1} s ({}), feasible\n", hms(c)),
-        None => format!(
+    // An energy objective's cost is in Wh (MODEL.md §21); a power model adds the energy.
+    let energy = file
+        .energy_wh
+        .map_or(String::new(), |wh| format!(", {wh:.1} Wh"));
+    let best = match (file.best_cost_s, file.travel_time_s) {
+        (Some(_), Some(t)) if file.settings.objective.is_some() => {
+            format!(
+                "least energy: {energy_wh} (travel time {t:.1} s, {}), feasible\n",
+                hms(t),
+                energy_wh = file
+                    .energy_wh
+                    .map_or("?".into(), |wh| format!("{wh:.1} Wh"))
+            )
+        }
+        (Some(c), _) => format!(
+            "best travel time: {c:.1} s ({}){energy}, feasible\n",
+            hms(c)
+        ),
+        (None, _) => format!(
             "no feasible path found (best candidate: {})\n",
             file.reason.map_or("unevaluated", |f| f.as_str())
         ),
