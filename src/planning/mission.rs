@@ -14,8 +14,7 @@ use std::time::Instant;
 use serde::{Deserialize, Serialize};
 
 use crate::evaluation::context::Context;
-use crate::evaluation::cpu::depth::{tan2_pitch, too_steep};
-use crate::evaluation::cpu::{PathTrace, Pieces, walk};
+use crate::evaluation::cpu::{PathTrace, PolylineBuf, walk_polyline};
 use crate::evaluation::{EvalError, Evaluator, Failure};
 use crate::model::field::cftime;
 use crate::model::scenario::{Obstacle, Scenario, ScenarioId};
@@ -170,7 +169,7 @@ pub fn fly(
     let mut track_z = vec![z(0)];
     let mut outcome = Outcome::Arrived;
     let bottom = truth.depth.map_or(0.0, |d| d.depth_m);
-    let mut each = |i: usize, t: f64, dt: f64| {
+    let each = |i: usize, t: f64, dt: f64| {
         let (a, b) = (points[i], points[i + 1]);
         if t + dt > until && dt > 0.0 {
             let f = (until - t) / dt;
@@ -213,37 +212,15 @@ pub fn fly(
             None => ControlFlow::Continue(()),
         }
     };
-    let mid = |w: &[[f64; 2]], k: usize| 0.5 * (w[0][k] + w[1][k]);
-    let mx: Vec<f64> = points.windows(2).map(|w| mid(w, 0)).collect();
-    let my: Vec<f64> = points.windows(2).map(|w| mid(w, 1)).collect();
-    let mz: Option<Vec<f64>> = depths.map(|d| d.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect());
-    let (mut cu, mut cv) = (vec![0.0; mx.len()], vec![0.0; mx.len()]);
-    let pieces = Pieces {
-        mz: mz.as_deref(),
-        ..Pieces::first(mx.len(), &mx, &my, &mut cu, &mut cv)
-    };
-    let delta = |i: usize| {
-        let (a, b) = (points[i], points[i + 1]);
-        ([b[0] - a[0], b[1] - a[1]], z(i + 1) - z(i))
-    };
-    let (cell, tan2) = (truth.domain.cell_size_m, tan2_pitch(truth));
-    let mut steep = false;
-    let walked = walk(truth, pieces, 0.0, t0, delta, |i, t, dt| {
-        let ([dx, dy], dz) = delta(i);
-        steep = depths.is_some() && too_steep(dx, dy, dz, cell, tan2);
-        if steep {
-            return ControlFlow::Break(());
-        }
-        each(i, t, dt)
-    });
-    let failed = match walked {
-        Ok(_) => steep.then_some(Failure::TooSteep),
+    let mut buf = PolylineBuf::default();
+    let failed = match walk_polyline(truth, points, depths, &mut buf, 0.0, t0, each) {
+        Ok(_) => None,
         // A land midpoint's current in 2-D is NaN, which no piece can cross; land is named
         // first.
         Err((i, Failure::CurrentTooStrong))
             if depths.is_none()
                 && truth.field.has_land()
-                && truth.field.is_land([mx[i], my[i]]) =>
+                && truth.field.is_land(buf.midpoint(i)) =>
         {
             Some(Failure::Land)
         }

@@ -31,7 +31,8 @@ mod gridded_tests;
 mod timing;
 
 pub use timing::{
-    Pieces, arrival_times, piece_time, segment_currents, segment_times, time_path, walk,
+    Pieces, PolylineBuf, arrival_times, piece_time, segment_currents, segment_times, time_path,
+    walk, walk_polyline,
 };
 
 use crate::evaluation::context::{Context, Scratch, ScratchPool};

@@ -55,25 +55,30 @@ fn segment_times_lanes(ctx: &Context, s: &mut Scratch) -> Option<()> {
     let n = s.dt.len();
     let (xs, ys) = (&s.xs[..n + 1], &s.ys[..n + 1]);
     let (cu, cv, dt) = (&s.cu[..n], &s.cv[..n], &mut s.dt[..n]);
-    let mut feasible = true;
-    if ctx.speeds.is_some() {
-        // MODEL.md §21: each segment at its own speed.
-        let vs = &s.vs[..n];
-        for i in 0..n {
+    // The loop, monomorphised for each: MODEL.md §21's speed per segment, or one speed.
+    #[inline(always)]
+    fn lanes(
+        (xs, ys, cu, cv): (&[f64], &[f64], &[f64], &[f64]),
+        dt: &mut [f64],
+        cell: f64,
+        v2: impl Fn(usize) -> f64,
+    ) -> Option<()> {
+        let mut feasible = true;
+        for i in 0..dt.len() {
             let (dx, dy) = (xs[i + 1] - xs[i], ys[i + 1] - ys[i]);
-            let (t, ok) = plane_time_lane(dx, dy, cu[i], cv[i], vs[i] * vs[i], cell);
+            let (t, ok) = plane_time_lane(dx, dy, cu[i], cv[i], v2(i), cell);
             dt[i] = t;
             feasible &= ok;
         }
-        return feasible.then_some(());
+        feasible.then_some(())
     }
-    for i in 0..n {
-        let (dx, dy) = (xs[i + 1] - xs[i], ys[i + 1] - ys[i]);
-        let (t, ok) = plane_time_lane(dx, dy, cu[i], cv[i], v2, cell);
-        dt[i] = t;
-        feasible &= ok;
+    match ctx.speeds {
+        Some(_) => {
+            let vs = &s.vs[..n];
+            lanes((xs, ys, cu, cv), dt, cell, |i| vs[i] * vs[i])
+        }
+        None => lanes((xs, ys, cu, cv), dt, cell, |_| v2),
     }
-    feasible.then_some(())
 }
 
 /// The plane's [`piece_time`] without branches, so that a loop of it vectorises: the time,
@@ -321,4 +326,73 @@ pub fn walk(
         t += dt;
     }
     Ok(t)
+}
+
+/// The buffers [`walk_polyline`] finds a polyline's midpoints and currents in, kept by a
+/// caller that walks many (the layers' edges), so that no walk allocates.
+#[derive(Debug, Default)]
+pub struct PolylineBuf {
+    mx: Vec<f64>,
+    my: Vec<f64>,
+    mz: Vec<f64>,
+    cu: Vec<f64>,
+    cv: Vec<f64>,
+}
+
+impl PolylineBuf {
+    /// Piece `i`'s midpoint (cells) in the last walk.
+    pub fn midpoint(&self, i: usize) -> [f64; 2] {
+        [self.mx[i], self.my[i]]
+    }
+}
+
+/// [`walk`] along the polyline `points` (cells), at `depths` (m, one per point) on a path
+/// with depth, at the scenario's speed: the midpoints found here, into `buf`, and §19's pitch
+/// limit tested on each piece after it is timed and before `each` sees it (`TooSteep`). What
+/// a mission flies and the layers' edges are.
+pub fn walk_polyline(
+    ctx: &Context,
+    points: &[[f64; 2]],
+    depths: Option<&[f64]>,
+    buf: &mut PolylineBuf,
+    clock: f64,
+    t0: f64,
+    mut each: impl FnMut(usize, f64, f64) -> ControlFlow<()>,
+) -> Result<f64, (usize, Failure)> {
+    let n = points.len().saturating_sub(1);
+    let PolylineBuf { mx, my, mz, cu, cv } = buf;
+    let mid = |i: usize, k: usize| 0.5 * (points[i][k] + points[i + 1][k]);
+    mx.clear();
+    mx.extend((0..n).map(|i| mid(i, 0)));
+    my.clear();
+    my.extend((0..n).map(|i| mid(i, 1)));
+    mz.clear();
+    if let Some(d) = depths {
+        mz.extend((0..n).map(|i| 0.5 * (d[i] + d[i + 1])));
+    }
+    cu.resize(n, 0.0);
+    cv.resize(n, 0.0);
+    let pieces = Pieces {
+        mz: depths.map(|_| &mz[..]),
+        ..Pieces::first(n, mx, my, cu, cv)
+    };
+    let z = |i: usize| depths.map_or(0.0, |d| d[i]);
+    let delta = |i: usize| {
+        let (a, b) = (points[i], points[i + 1]);
+        ([b[0] - a[0], b[1] - a[1]], z(i + 1) - z(i))
+    };
+    let (cell, tan2) = (ctx.domain.cell_size_m, depth::tan2_pitch(ctx));
+    let mut steep = None;
+    let walked = walk(ctx, pieces, clock, t0, delta, |i, t, dt| {
+        let ([dx, dy], dz) = delta(i);
+        if depths.is_some() && depth::too_steep(dx, dy, dz, cell, tan2) {
+            steep = Some(i);
+            return ControlFlow::Break(());
+        }
+        each(i, t, dt)
+    })?;
+    match steep {
+        Some(i) => Err((i, Failure::TooSteep)),
+        None => Ok(walked),
+    }
 }

@@ -2,7 +2,7 @@
 //! [`super::lattice`] on each of a few depth layers, with an edge for every lattice move
 //! from any layer to any layer the pitch limit lets the vehicle reach over the move's
 //! horizontal length, so the lattice dives as steeply as the vehicle can. Each edge is timed
-//! by the evaluator's own walk ([`crate::evaluation::cpu::walk`] with depths: §19's direction,
+//! by the evaluator's own walk ([`crate::evaluation::cpu::walk_polyline`] with depths: §19's direction,
 //! the decay, the z-level grid linear in depth), so land, the sea floor and a current too
 //! strong block it as they block a path; its piece ends are tested against each obstacle at
 //! the depths it spans. The search is [`super::lattice::search`]'s A*, steady edge times
@@ -19,8 +19,8 @@ use rayon::prelude::*;
 use super::astar;
 use super::lattice::{Lattice, LatticePath, chain, may_meet, move_lengths};
 use crate::evaluation::context::Context;
-use crate::evaluation::cpu::depth::{current, tan2_pitch, too_steep};
-use crate::evaluation::cpu::{Pieces, piece_time, walk};
+use crate::evaluation::cpu::depth::{current, too_steep};
+use crate::evaluation::cpu::{PolylineBuf, piece_time, walk_polyline};
 use crate::model::field::levels::Levels;
 use crate::model::scenario::{Depth, MovingDisc};
 
@@ -82,16 +82,12 @@ impl End {
     }
 }
 
-/// Reused buffers for one edge's piece ends, midpoints and currents.
+/// Reused buffers for one edge's piece ends, and for its walk.
 #[derive(Default)]
 struct EdgeBuf {
     points: Vec<[f64; 2]>,
     depths: Vec<f64>,
-    mx: Vec<f64>,
-    my: Vec<f64>,
-    mz: Vec<f64>,
-    cu: Vec<f64>,
-    cv: Vec<f64>,
+    walk: PolylineBuf,
 }
 
 /// Times the straight edge `a -> b` split into `n` equal pieces from departure time `t0`;
@@ -116,46 +112,19 @@ fn time_edge(
         ]);
         buf.depths.push(a.z + f * (b.z - a.z));
     }
-    let EdgeBuf {
-        points,
-        depths,
-        mx,
-        my,
-        mz,
-        cu,
-        cv,
-    } = buf;
-    let mid = |i: usize, k: usize| 0.5 * (points[i][k] + points[i + 1][k]);
-    mx.clear();
-    mx.extend((0..n).map(|i| mid(i, 0)));
-    my.clear();
-    my.extend((0..n).map(|i| mid(i, 1)));
-    mz.clear();
-    mz.extend((0..n).map(|i| 0.5 * (depths[i] + depths[i + 1])));
-    cu.resize(n, 0.0);
-    cv.resize(n, 0.0);
-    let pieces = Pieces {
-        mz: Some(&mz[..]),
-        ..Pieces::first(n, mx, my, cu, cv)
-    };
-    let delta = |i: usize| {
-        let (a, b) = (points[i], points[i + 1]);
-        ([b[0] - a[0], b[1] - a[1]], depths[i + 1] - depths[i])
-    };
-    let (cell, tan2) = (ctx.domain.cell_size_m, tan2_pitch(ctx));
-    let mut steep = false;
-    walk(ctx, pieces, t0, 0.0, delta, |i, t, dt| {
-        let ([dx, dy], dz) = delta(i);
-        steep = too_steep(dx, dy, dz, cell, tan2);
-        cum[i] = t + dt;
-        if steep {
-            ControlFlow::Break(())
-        } else {
+    walk_polyline(
+        ctx,
+        &buf.points,
+        Some(&buf.depths),
+        &mut buf.walk,
+        t0,
+        0.0,
+        |i, t, dt| {
+            cum[i] = t + dt;
             ControlFlow::Continue(())
-        }
-    })
+        },
+    )
     .ok()
-    .filter(|_| !steep)
 }
 
 /// Whether the piece ends of `a -> b` (its start excluded) stay clear of `discs` at the
