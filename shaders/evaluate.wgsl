@@ -38,6 +38,12 @@
 //   A 2-D scenario has depth 0 everywhere, a floor at 0 and obstacles spanning every
 //   depth, so the depth tests in `check_point` always pass there.
 //
+// - Speed genes (MODEL.md §21, SPEEDS): a control point's speed follows its position; each
+//   segment's through-water speed is the speed spline at its midpoint parameter
+//   (`segment_speed`, from the rows after the path points' in the spline table), §4 runs at
+//   it, and the walk sums t_i V_i^3 into the result's `work` for the host's energy. Only
+//   `evaluate_walk` runs them (the tile scan would need a second reduction).
+//
 // - Segment windows: a generation may run as several dispatches over consecutive ranges of
 //   segments (`window`, a dynamic offset into one uniform buffer), each path's running
 //   (travel time, flags) carried between them in `results`. lavapipe (Mesa's llvmpipe) ends
@@ -49,9 +55,9 @@
 //
 // Its CPU port is `src/evaluation/gpu/evaluate_wgsl.rs`: every function here has a twin of
 // the same name there (`polygon_point`, `spline_point`, `spline_depth`, `current_at`,
-// `vortex_sum`, `tile_at`, `tile_header`, `horner`, `tile_sum`, `segment_time`,
-// `looked_up`, `time_segment`, `check_point`, the tile scan as `scan_tile`, `evaluate`,
-// `evaluate_walk`), in f32, loops in the same shape; change both together (`current_at4`
+// `vortex_sum`, `tile_at`, `tile_header`, `horner`, `tile_sum`, `segment_time`, `decay`,
+// `polygon_speed`, `segment_speed`, `looked_up`, `time_segment`, `check_point`, the tile
+// scan as `scan_tile`, `evaluate`, `evaluate_walk`), in f32, loops in the same shape; change both together (`current_at4`
 // and `tile_sum4` are `current_at` four times, the same arithmetic). The f64 reference
 // stages of `src/evaluation/cpu/` map onto these: `sample_path` = `spline_point`,
 // `segment_currents` = `current_at`, `segment_times` and `piece_time` = `segment_time`,
@@ -65,7 +71,7 @@
 // every branch compiled in, taken or not (the paper's 50-vortex field ran 4x slower with
 // the 3-D and time-varying branches present). The values always equal their `params`
 // twins: `dims`, `grid_mode`, `grid_curvi`, `grid_levels > 0`, `tiles_nx > 0`,
-// `n_obstacles > 0`, `debug`.
+// `n_obstacles > 0`, `debug`, `speeds`.
 override DIMS: u32 = 2u;
 override GRID_MODE: u32 = 0u;
 override CURVI: bool = false;
@@ -73,6 +79,8 @@ override LEVELS: bool = false;
 override TILED: bool = false;
 override OBSTACLES: bool = true;
 override DEBUG: bool = false;
+// Speed is a gene (params.speeds, MODEL.md §21); only `evaluate_walk` runs such paths.
+override SPEEDS: bool = false;
 
 const WG: u32 = 256u;
 // Invocations per workgroup of `evaluate_walk`, one path each.
@@ -103,7 +111,10 @@ struct Params {
     cell_size_m: f32,
     // A curvilinear grid's bucket side, cells.
     grid_bucket: f32,
-    _pad2: f32,
+    // 1 where speed is a gene (MODEL.md §21): a control point's speed (m/s) follows its
+    // position, and the speed spline's rows (one per segment) follow the path points' in
+    // spline_first and spline_weights.
+    speeds: u32,
     goal: vec2<f32>,
     domain_lo: vec2<f32>,
     domain_hi: vec2<f32>,
@@ -164,6 +175,9 @@ struct Obstacle {
 struct PathResult {
     travel_time_s: f32,
     flags: u32,
+    // Where speed is a gene, sum_i t_i V_i^3 (m^3/s^2), which the host turns into energy
+    // (MODEL.md §21); 0 otherwise.
+    work: f32,
 }
 
 // The segments [begin, end) this dispatch walks; a path's state comes from `results` when
@@ -180,8 +194,8 @@ struct Window {
 @group(0) @binding(2) var<storage, read> obstacles: array<Obstacle>;
 @group(0) @binding(3) var<storage, read> spline_first: array<u32>;
 @group(0) @binding(4) var<storage, read> spline_weights: array<f32>;
-// The m free control points of each path of this dispatch, relative to S, cells, `dims`
-// coordinates each (a 3-D point's depth in metres, as it is).
+// The m free control points of each path of this dispatch, relative to S, cells, `stride()`
+// coordinates each (a 3-D point's depth in metres and a speed gene in m/s, as they are).
 @group(0) @binding(5) var<storage, read> control_points: array<f32>;
 // One per path of this dispatch; its length is the dispatch's path count.
 @group(0) @binding(6) var<storage, read_write> results: array<PathResult>;
@@ -213,6 +227,11 @@ fn flag(bits: u32) {
     }
 }
 
+// Coordinates per control point: x, y, the depth in 3-D, the speed where it is a gene.
+fn stride() -> u32 {
+    return DIMS + select(0u, 1u, SPEEDS);
+}
+
 // Point j of the control polygon [S, p_1..p_m, D], relative to S.
 fn polygon_point(path: u32, j: u32) -> vec2<f32> {
     if (j == 0u) {
@@ -221,7 +240,7 @@ fn polygon_point(path: u32, j: u32) -> vec2<f32> {
     if (j == params.m + 1u) {
         return params.goal;
     }
-    let k = (path * params.m + j - 1u) * DIMS;
+    let k = (path * params.m + j - 1u) * stride();
     return vec2<f32>(control_points[k], control_points[k + 1u]);
 }
 
@@ -233,7 +252,45 @@ fn polygon_depth(path: u32, j: u32) -> f32 {
     if (j == params.m + 1u) {
         return params.goal_z;
     }
-    return control_points[(path * params.m + j - 1u) * 3u + 2u];
+    return control_points[(path * params.m + j - 1u) * stride() + 2u];
+}
+
+// Point j of the speed polygon [v_1, v_1, ..., v_m, v_m] (MODEL.md §21), m/s. Branches, as
+// in polygon_depth, rather than clamp(j, 1, m): with the clamp, lavapipe (Mesa 22.3) spent
+// 7 ms and leaked 1 MB in every dispatch.
+fn polygon_speed(path: u32, j: u32) -> f32 {
+    if (j == 0u) {
+        return control_points[path * params.m * stride() + DIMS];
+    }
+    if (j == params.m + 1u) {
+        return control_points[((path + 1u) * params.m - 1u) * stride() + DIMS];
+    }
+    return control_points[(path * params.m + j - 1u) * stride() + DIMS];
+}
+
+// Segment seg's through-water speed: the speed spline at its midpoint parameter, from the
+// rows after the path points' (MODEL.md §21; the f64 reference's `SplineTable::values`).
+fn segment_speed(path: u32, seg: u32) -> f32 {
+    let w = params.degree + 1u;
+    let row = params.n_points + seg;
+    let first = spline_first[row];
+    let k = row * w;
+    var v = 0.0;
+    v += spline_weights[k] * polygon_speed(path, first);
+    v += spline_weights[k + 1u] * polygon_speed(path, first + 1u);
+    if (w > 2u) {
+        v += spline_weights[k + 2u] * polygon_speed(path, first + 2u);
+    }
+    if (w > 3u) {
+        v += spline_weights[k + 3u] * polygon_speed(path, first + 3u);
+    }
+    if (w > 4u) {
+        v += spline_weights[k + 4u] * polygon_speed(path, first + 4u);
+    }
+    if (w > 5u) {
+        v += spline_weights[k + 5u] * polygon_speed(path, first + 5u);
+    }
+    return v;
 }
 
 // Stage 1: path point K_i from the precomputed basis weights.
@@ -730,11 +787,11 @@ fn over_land(a: vec2<f32>, b: vec2<f32>) -> bool {
 }
 
 // Stage 2: the time of the segment a -> b (cells; in 3-D from depth za to zb, metres) in
-// the horizontal current c at its midpoint (MODEL.md §4; §19's 3-D direction), or -1 when
-// it is infeasible. The plane's formula and the 3-D one round differently (the 2-D path's
+// the horizontal current c at its midpoint at through-water speed sqrt(speed2) (MODEL.md §4;
+// §19's 3-D direction; §21's segment speed), or -1 when it is infeasible. The plane's formula and the 3-D one round differently (the 2-D path's
 // bits are the f64 reference's `piece_time`'s without `dz`, the 3-D one's with it), so
 // each dimension keeps its own; DIMS compiles the other out.
-fn segment_time(a: vec2<f32>, b: vec2<f32>, za: f32, zb: f32, c: vec2<f32>) -> f32 {
+fn segment_time(a: vec2<f32>, b: vec2<f32>, za: f32, zb: f32, c: vec2<f32>, speed2: f32) -> f32 {
     if (DIMS == 3u) {
         let h = (b - a) * params.cell_size_m;
         let dz = zb - za;
@@ -744,7 +801,7 @@ fn segment_time(a: vec2<f32>, b: vec2<f32>, za: f32, zb: f32, c: vec2<f32>) -> f
         }
         let c_par = dot(c, h) / len;
         // |c|^2 - c_par^2 >= 0 exactly; rounding may take a hair off it.
-        let disc = params.speed2 - max(dot(c, c) - c_par * c_par, 0.0);
+        let disc = speed2 - max(dot(c, c) - c_par * c_par, 0.0);
         if (disc < 0.0) {
             return -1.0;
         }
@@ -762,7 +819,7 @@ fn segment_time(a: vec2<f32>, b: vec2<f32>, za: f32, zb: f32, c: vec2<f32>) -> f
     let u = d / len;
     let c_par = dot(c, u);
     let c_perp = c.x * u.y - c.y * u.x;
-    let disc = params.speed2 - c_perp * c_perp;
+    let disc = speed2 - c_perp * c_perp;
     if (disc < 0.0) {
         return -1.0;
     }
@@ -771,6 +828,30 @@ fn segment_time(a: vec2<f32>, b: vec2<f32>, za: f32, zb: f32, c: vec2<f32>) -> f
         return -1.0;
     }
     return len * params.cell_size_m / g;
+}
+
+// exp(x) for x <= 0 within about 2 ulp, for the current's decay exp(-z / H) (MODEL.md §19).
+// WGSL lets `exp` be off by 3 + 2|x| ulp (lavapipe is), and a segment that crawls against
+// the current a few mm/s over ground turns the current's relative error into V / g times
+// that in its time: 1.6e-4 of a path's time, beyond §12's 1e-4, on the deep route with speed
+// genes. Cody and Waite's reduction x = n ln 2 + r (ln 2 in two parts, the first exact in
+// n times it), |r| <= ln 2 / 2, then exp(r) by its Taylor polynomial to r^7 (truncation
+// below 6e-9).
+fn decay(x: f32) -> f32 {
+    if (x < -87.0) {
+        return 0.0;
+    }
+    let n = round(x * 1.4426950409);
+    let r = (x - n * 0.693145752) - n * 1.4286068e-6;
+    var q = 1.0 / 5040.0;
+    q = q * r + 1.0 / 720.0;
+    q = q * r + 1.0 / 120.0;
+    q = q * r + 1.0 / 24.0;
+    q = q * r + 1.0 / 6.0;
+    q = q * r + 0.5;
+    q = q * r + 1.0;
+    q = q * r + 1.0;
+    return ldexp(q, i32(n));
 }
 
 // Whether a 3-D segment climbs or dives more steeply than the vehicle can:
@@ -797,12 +878,12 @@ fn looked_up(m: vec2<f32>, zm: f32, t: f32) -> vec3<f32> {
     return grid_sample(m, t);
 }
 
-// Stage 2 for one segment a -> b (depths za to zb in 3-D) entered at t_start, in either
-// dimension: its time (0 where infeasible) and flags. c is `current_at` of its midpoint; in
+// Stage 2 for one segment a -> b (depths za to zb in 3-D) entered at t_start at speed
+// sqrt(speed2), in either dimension: its time (0 where infeasible) and flags. c is `current_at` of its midpoint; in
 // 3-D scaled by the decay and the pitch limit flagged (MODEL.md §19). Where a grid's part
 // is looked up per segment (`looked_up`) it is added after one predictor step on a
 // time-varying grid (MODEL.md §15), and its land flagged.
-fn time_segment(a: vec2<f32>, b: vec2<f32>, za: f32, zb: f32, c: vec2<f32>, t_start: f32) -> Timed {
+fn time_segment(a: vec2<f32>, b: vec2<f32>, za: f32, zb: f32, c: vec2<f32>, t_start: f32, speed2: f32) -> Timed {
     var fl = 0u;
     var cz = c;
     var zm = 0.0;
@@ -812,12 +893,12 @@ fn time_segment(a: vec2<f32>, b: vec2<f32>, za: f32, zb: f32, c: vec2<f32>, t_st
         }
         zm = 0.5 * (za + zb);
         if (params.inv_decay != 0.0) {
-            cz *= exp(-zm * params.inv_decay);
+            cz *= decay(-zm * params.inv_decay);
         }
     }
     let looks = select(GRID_MODE == 2u, LEVELS, DIMS == 3u);
     if (!looks) {
-        let t = segment_time(a, b, za, zb, cz);
+        let t = segment_time(a, b, za, zb, cz, speed2);
         if (t < 0.0) {
             return Timed(0.0, fl | INFEASIBLE);
         }
@@ -828,11 +909,11 @@ fn time_segment(a: vec2<f32>, b: vec2<f32>, za: f32, zb: f32, c: vec2<f32>, t_st
     if (g0.z != 0.0) {
         return Timed(0.0, fl | LAND | INFEASIBLE);
     }
-    let t0 = segment_time(a, b, za, zb, cz + g0.xy);
+    let t0 = segment_time(a, b, za, zb, cz + g0.xy, speed2);
     var t = t0;
     if (GRID_MODE == 2u && t0 >= 0.0) {
         let g = looked_up(m, zm, t_start + 0.5 * t0);
-        t = segment_time(a, b, za, zb, cz + g.xy);
+        t = segment_time(a, b, za, zb, cz + g.xy, speed2);
     }
     if (t0 < 0.0 || t < 0.0) {
         return Timed(0.0, fl | INFEASIBLE);
@@ -870,7 +951,7 @@ fn check_point(p: vec2<f32>, z: f32, tau: f32) -> u32 {
 fn walk_tile(n: u32) {
     var acc = 0.0;
     for (var j = 0u; j < n; j++) {
-        let r = time_segment(seg_a[j], seg_b[j], seg_z[j].x, seg_z[j].y, seg_c[j], carry + acc);
+        let r = time_segment(seg_a[j], seg_b[j], seg_z[j].x, seg_z[j].y, seg_c[j], carry + acc, params.speed2);
         flag(r.flags);
         acc += r.t;
         scan[j] = acc;
@@ -924,7 +1005,7 @@ fn evaluate(
                 seg_c[lid] = c;
                 seg_z[lid] = vec2<f32>(za, zb);
             } else {
-                let r = time_segment(a, b, za, zb, c, 0.0);
+                let r = time_segment(a, b, za, zb, c, 0.0, params.speed2);
                 flag(r.flags);
                 t = r.t;
             }
@@ -970,22 +1051,24 @@ fn evaluate(
     }
 
     if (lid == 0u) {
-        results[path] = PathResult(carry, atomicLoad(&flags));
+        results[path] = PathResult(carry, atomicLoad(&flags), 0.0);
     }
 }
 
-// A per-path walk's state after a segment: its end point and depth, the arrival time there
-// and the failure bits so far.
+// A per-path walk's state after a segment: its end point and depth, the arrival time there,
+// the failure bits and, where speed is a gene, sum t_i V_i^3 so far.
 struct Walker {
     a: vec2<f32>,
     za: f32,
     tau: f32,
     fl: u32,
+    work: f32,
 }
 
 // Segment `seg` of the per-path walk, from `w.a` to `b`, with `c` the `current_at` of its
 // midpoint: timed (on a time-varying grid, in the current when the vehicle passes the
-// midpoint: one predictor step, MODEL.md §15), its end point checked at its arrival.
+// midpoint: one predictor step, MODEL.md §15), at its own speed where speed is a gene, its
+// end point checked at its arrival.
 fn walk_segment(path: u32, seg: u32, w: Walker, b: vec2<f32>, c: vec2<f32>) -> Walker {
     let a = w.a;
     let za = w.za;
@@ -996,15 +1079,22 @@ fn walk_segment(path: u32, seg: u32, w: Walker, b: vec2<f32>, c: vec2<f32>) -> W
     if ((DIMS == 3u || GRID_MODE != 2u) && over_land(a, b)) {
         fl |= LAND;
     }
-    let r = time_segment(a, b, za, zb, c, w.tau);
+    var v = 0.0;
+    var speed2 = params.speed2;
+    if (SPEEDS) {
+        v = segment_speed(path, seg);
+        speed2 = v * v;
+    }
+    let r = time_segment(a, b, za, zb, c, w.tau, speed2);
     fl |= r.flags;
     let t = r.t;
+    let work = w.work + t * v * v * v;
     let tau = w.tau + t;
     fl |= check_point(b, zb, tau);
     if (DEBUG) {
         trace[path * params.n_points + seg + 1u] = vec4<f32>(b, tau, zb);
     }
-    return Walker(b, zb, tau, fl);
+    return Walker(b, zb, tau, fl, work);
 }
 
 // One invocation per path (WALK_WG paths per workgroup): the whole path in order, each
@@ -1026,6 +1116,7 @@ fn evaluate_walk(
     }
     var fl = 0u;
     var tau = 0.0;
+    var work = 0.0;
     // Point `begin` is the last window's last end point, computed the same way.
     let a = spline_point(path, window.begin);
     let za = spline_depth(path, window.begin);
@@ -1038,8 +1129,9 @@ fn evaluate_walk(
         let r = results[path];
         tau = r.travel_time_s;
         fl = r.flags;
+        work = r.work;
     }
-    var w = Walker(a, za, tau, fl);
+    var w = Walker(a, za, tau, fl, work);
     // Blocks of four segments: their end points, then their currents in one pass over the
     // vortices, then each timed in order (past the window's end, points are clamped to D
     // and their segments skipped).
@@ -1061,5 +1153,5 @@ fn evaluate_walk(
             w = walk_segment(path, seg + 3u, w, b3, c.c3);
         }
     }
-    results[path] = PathResult(w.tau, w.fl);
+    results[path] = PathResult(w.tau, w.fl, w.work);
 }

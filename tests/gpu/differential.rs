@@ -7,7 +7,8 @@
 //! domain, the start time anywhere from 3 hours before the grid's first frame to late in its
 //! span (which frames a walk spans decided the GPU's answers once), the vehicle's speed
 //! scaled (so that currents too strong to cross come and go), 0-3 obstacles fixed, growing
-//! or moving (in 3-D some between depths), and on a vortex field the vortices themselves.
+//! or moving (in 3-D some between depths), and on a vortex field the vortices themselves;
+//! each base's second variant has speed genes (MODEL.md §21) and a power model.
 //! Then `PATHS` paths of each of FS, CC, ASD and open are costed by all three.
 //!
 //! The shader must agree with its port (the same f32 arithmetic) and with the reference
@@ -165,9 +166,20 @@ fn variant(base: &Path, seed: u64) -> Option<Scenario> {
         mission.insert("start_time".into(), value);
     }
     let speed = s.speed_mps * rng.random_range(0.6..1.6);
-    t.get_mut("vehicle")?
-        .as_table_mut()?
-        .insert("speed_mps".into(), speed.into());
+    let vehicle = t.get_mut("vehicle")?.as_table_mut()?;
+    vehicle.insert("speed_mps".into(), speed.into());
+    if (seed / 10) % 2 == 1 {
+        // The second variant of each base takes speed genes (MODEL.md §21), in a range about
+        // the speed drawn above. Not much slower: from half the speed, a random population
+        // has paths with a segment that crawls at a few mm/s over ground for half the path's
+        // time, where f32 cannot give 1e-4 (the time's condition number is V / g), though
+        // §12's margins (1e-3 m/s) do not excuse them; the speeds drawn above already
+        // reach such crawls as often as a fixed speed does.
+        let range = toml::Value::Array(vec![(0.7 * speed).into(), (1.2 * speed).into()]);
+        vehicle.insert("speed_range_mps".into(), range);
+        let power: toml::Table = toml::from_str("hotel_w = 20.0\npropulsion_w = 100.0").ok()?;
+        vehicle.insert("power".into(), toml::Value::Table(power));
+    }
     let obstacles: Vec<toml::Value> = (0..rng.random_range(0..=3))
         .filter_map(|_| obstacle(&mut rng, &s, &start).map(toml::Value::Table))
         .collect();
@@ -212,13 +224,16 @@ fn dump(base: &Path, seed: u64, t: &toml::Table) {
     std::fs::write(&path, toml::to_string(&t).unwrap()).unwrap();
 }
 
+/// The same reason, and the times and energies (MODEL.md §21) within `rel`.
 fn agree(a: &Evaluation, b: &Evaluation, rel: f64) -> bool {
+    let close = |x: Option<f64>, y: Option<f64>| match (x, y) {
+        (Some(x), Some(y)) => (x - y).abs() <= rel * x.abs().max(1.0),
+        (None, None) => true,
+        _ => false,
+    };
     a.failure == b.failure
-        && match (a.travel_time_s, b.travel_time_s) {
-            (Some(x), Some(y)) => (x - y).abs() <= rel * x.abs().max(1.0),
-            (None, None) => true,
-            _ => false,
-        }
+        && close(a.travel_time_s, b.travel_time_s)
+        && close(a.energy_wh, b.energy_wh)
 }
 
 /// What one scenario gave: paths compared and paths excused.
@@ -250,7 +265,7 @@ pub fn compare(s: &Scenario, what: &str, seed: u64) -> Tally {
     let per_path = g.per_path();
     let port: Vec<Evaluation> = cps
         .par_chunks(per)
-        .map(|c| evaluate_wgsl::evaluate_cells_with(&packed, s.start, c, per_path))
+        .map(|c| evaluate_wgsl::evaluate_cells_with(&packed, &ctx, c, per_path))
         .collect();
     let mut excused = 0;
     for i in 0..n {

@@ -16,6 +16,7 @@ mod grid;
 mod levelset;
 mod parity;
 mod real_files;
+mod speeds;
 
 use std::io::Write;
 use std::process::ExitCode;
@@ -67,6 +68,8 @@ fn main() -> ExitCode {
         levelset::the_shader_steps_the_front_as_its_cpu_reference_does,
         levelset::the_gpu_finds_the_cpus_optimal_time,
         parity::a_time_varying_grid_is_walked_per_path_as_the_port_walks_it,
+        speeds::speed_genes_give_the_cpus_times_and_energies,
+        speeds::the_speed_spline_and_a_constant_speed_match_the_fixed_speed_scenario,
         parity::parity_on_random_populations_of_every_scheme_and_bundled_scenario,
         parity::parity_on_the_analytic_edge_cases,
         parity::stage_by_stage_parity_of_points_and_arrival_times,

@@ -19,8 +19,8 @@ fn eval_all(ev: &mut dyn Evaluator, cps: &[f64], n: usize) -> Vec<Evaluation> {
     out
 }
 
-/// Compares GPU with CPU path by path (2-D or 3-D); returns how many paths were excused as
-/// near a limit (MODEL.md §12, with §19's margins in 3-D).
+/// Compares GPU with CPU path by path (2-D or 3-D; reasons, times and energies); returns how
+/// many paths were excused as near a limit (MODEL.md §12, with §19's margins in 3-D).
 pub fn assert_parity(s: &Scenario, g: &mut GpuEvaluator, cps: &[f64], what: &str) -> usize {
     let m2 = s.dims() * s.path.control_points;
     let n = cps.len() / m2;
@@ -36,7 +36,12 @@ pub fn assert_parity(s: &Scenario, g: &mut GpuEvaluator, cps: &[f64], what: &str
                 (None, None) => true,
                 _ => false,
             }
-            && (c.cost_s == q.cost_s || (c.cost_s - q.cost_s).abs() <= COST_RTOL * c.cost_s);
+            && (c.cost_s == q.cost_s || (c.cost_s - q.cost_s).abs() <= COST_RTOL * c.cost_s)
+            && match (c.energy_wh, q.energy_wh) {
+                (Some(a), Some(b)) => (a - b).abs() <= COST_RTOL * a.abs(),
+                (None, None) => true,
+                _ => false,
+            };
         if !agree {
             let mg = margins(cpu_ctx.context(), &cps[i * m2..(i + 1) * m2]);
             assert!(

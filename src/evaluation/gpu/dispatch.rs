@@ -76,7 +76,7 @@ impl GpuEvaluator {
                     whole(&sc.first),
                     whole(&sc.weights),
                     part(&pop.cps, path_bytes),
-                    part(&pop.results, 8),
+                    part(&pop.results, std::mem::size_of::<PathResult>() as u64),
                     whole(trace.unwrap_or(&sc.trace_dummy)),
                     whole(&sc.grid),
                     kit::range(&sc.windows, 0, 16),

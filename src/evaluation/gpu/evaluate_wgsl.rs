@@ -20,8 +20,14 @@ const MIN_GROUND_SPEED: f32 = 1e-9;
 
 type Vec2 = [f32; 2];
 
+/// `stride`: coordinates per control point, the depth in 3-D and the speed where it is a gene
+/// after `x, y`.
+fn stride(p: &Packed) -> u32 {
+    p.params.dims + p.params.speeds
+}
+
 /// `polygon_point`: point `j` of `[S, p_1..p_m, D]`, relative to S; `cps` holds one path's
-/// control points, `dims` coordinates each, as the shader's buffer does.
+/// control points, [`stride`] coordinates each, as the shader's buffer does.
 fn polygon_point(p: &Packed, cps: &[f32], j: u32) -> Vec2 {
     if j == 0 {
         return [0.0, 0.0];
@@ -29,7 +35,7 @@ fn polygon_point(p: &Packed, cps: &[f32], j: u32) -> Vec2 {
     if j == p.params.m + 1 {
         return p.params.goal;
     }
-    let k = ((j - 1) * p.params.dims) as usize;
+    let k = ((j - 1) * stride(p)) as usize;
     [cps[k], cps[k + 1]]
 }
 
@@ -41,7 +47,26 @@ fn polygon_depth(p: &Packed, cps: &[f32], j: u32) -> f32 {
     if j == p.params.m + 1 {
         return p.params.goal_z;
     }
-    cps[((j - 1) * 3 + 2) as usize]
+    cps[((j - 1) * stride(p) + 2) as usize]
+}
+
+/// `polygon_speed`: point `j` of the speed polygon `[v_1, v_1, .., v_m, v_m]`, m/s.
+fn polygon_speed(p: &Packed, cps: &[f32], j: u32) -> f32 {
+    let q = j.clamp(1, p.params.m);
+    cps[((q - 1) * stride(p) + p.params.dims) as usize]
+}
+
+/// `segment_speed`: segment `seg`'s through-water speed, the speed spline's row after the
+/// path points' (MODEL.md §21).
+pub fn segment_speed(p: &Packed, cps: &[f32], seg: u32) -> f32 {
+    let w = p.params.degree + 1;
+    let row = p.params.n_points + seg;
+    let first = p.first[row as usize];
+    let mut v = 0.0f32;
+    for j in 0..w {
+        v += p.weights[(row * w + j) as usize] * polygon_speed(p, cps, first + j);
+    }
+    v
 }
 
 /// `spline_depth`: stage 1 in depth, the depth of path point `K_i` (0 in 2-D).
@@ -409,9 +434,11 @@ pub fn vortex_sum(p: &Packed, q: Vec2, c0: Vec2) -> Vec2 {
 }
 
 /// `segment_time`: stage 2, the time of `a -> b` (cells; in 3-D from depth `za` to `zb`, m)
-/// in the horizontal current `c` at its midpoint (MODEL.md §4; §19's 3-D direction), or -1
-/// when infeasible; each dimension its own formula, as in the shader.
-pub fn segment_time(p: &Packed, a: Vec2, b: Vec2, za: f32, zb: f32, c: Vec2) -> f32 {
+/// in the horizontal current `c` at its midpoint at speed `sqrt(speed2)` (MODEL.md §4; §19's
+/// 3-D direction; §21's segment speed), or -1 when infeasible; each dimension its own
+/// formula, as in the shader.
+#[allow(clippy::too_many_arguments)] // The shader's signature.
+pub fn segment_time(p: &Packed, a: Vec2, b: Vec2, za: f32, zb: f32, c: Vec2, speed2: f32) -> f32 {
     if p.params.dims == 3 {
         let cell = p.params.cell_size_m;
         let h = [(b[0] - a[0]) * cell, (b[1] - a[1]) * cell];
@@ -421,7 +448,7 @@ pub fn segment_time(p: &Packed, a: Vec2, b: Vec2, za: f32, zb: f32, c: Vec2) -> 
             return 0.0;
         }
         let c_par = (c[0] * h[0] + c[1] * h[1]) / len;
-        let disc = p.params.speed2 - (c[0] * c[0] + c[1] * c[1] - c_par * c_par).max(0.0);
+        let disc = speed2 - (c[0] * c[0] + c[1] * c[1] - c_par * c_par).max(0.0);
         if disc < 0.0 {
             return -1.0;
         }
@@ -439,7 +466,7 @@ pub fn segment_time(p: &Packed, a: Vec2, b: Vec2, za: f32, zb: f32, c: Vec2) -> 
     let u = [d[0] / len, d[1] / len];
     let c_par = c[0] * u[0] + c[1] * u[1];
     let c_perp = c[0] * u[1] - c[1] * u[0];
-    let disc = p.params.speed2 - c_perp * c_perp;
+    let disc = speed2 - c_perp * c_perp;
     if disc < 0.0 {
         return -1.0;
     }
@@ -448,6 +475,30 @@ pub fn segment_time(p: &Packed, a: Vec2, b: Vec2, za: f32, zb: f32, c: Vec2) -> 
         return -1.0;
     }
     len * p.params.cell_size_m / g
+}
+
+/// `decay`: `exp(x)` for `x <= 0` within about 2 ulp, by Cody and Waite's reduction and a
+/// degree-7 Taylor polynomial, as the shader computes it (WGSL's `exp` may be off by
+/// `3 + 2|x|` ulp).
+pub fn decay(x: f32) -> f32 {
+    if x < -87.0 {
+        return 0.0;
+    }
+    let n = (x * std::f32::consts::LOG2_E).round_ties_even();
+    let r = (x - n * 0.693_145_75) - n * 1.428_606_8e-6;
+    let mut q = 1.0f32 / 5040.0;
+    for c in [
+        1.0 / 720.0,
+        1.0 / 120.0,
+        1.0 / 24.0,
+        1.0 / 6.0,
+        0.5,
+        1.0,
+        1.0,
+    ] {
+        q = q * r + c;
+    }
+    q * 2f32.powi(n as i32)
 }
 
 /// `too_steep`: `|dz| > h tan(max_pitch)`, squared.
@@ -481,6 +532,7 @@ pub fn time_segment(
     zb: f32,
     c: Vec2,
     t_start: f32,
+    speed2: f32,
 ) -> (f32, u32) {
     let mut fl = 0;
     let (mut cz, mut zm) = (c, 0.0);
@@ -491,7 +543,7 @@ pub fn time_segment(
         }
         zm = 0.5 * (za + zb);
         if p.params.inv_decay != 0.0 {
-            let f = (-zm * p.params.inv_decay).exp();
+            let f = decay(-zm * p.params.inv_decay);
             cz = [c[0] * f, c[1] * f];
         }
     }
@@ -501,7 +553,7 @@ pub fn time_segment(
         p.params.grid_mode == GRID_UNSTEADY
     };
     if !looks {
-        let t = segment_time(p, a, b, za, zb, cz);
+        let t = segment_time(p, a, b, za, zb, cz, speed2);
         if t < 0.0 {
             return (0.0, fl | INFEASIBLE);
         }
@@ -513,11 +565,11 @@ pub fn time_segment(
         return (0.0, fl | LAND | INFEASIBLE);
     }
     let plus = |g: Vec2| [cz[0] + g[0], cz[1] + g[1]];
-    let t0 = segment_time(p, a, b, za, zb, plus(g0));
+    let t0 = segment_time(p, a, b, za, zb, plus(g0), speed2);
     let mut t = t0;
     if p.params.grid_mode == GRID_UNSTEADY && t0 >= 0.0 {
         let (g, _) = looked_up(p, m, zm, t_start + 0.5 * t0);
-        t = segment_time(p, a, b, za, zb, plus(g));
+        t = segment_time(p, a, b, za, zb, plus(g), speed2);
     }
     if t0 < 0.0 || t < 0.0 {
         return (0.0, fl | INFEASIBLE);
@@ -575,7 +627,7 @@ fn walk_tile(p: &Packed, seg: &[Segment], carry: f32, scan: &mut [f32; WG]) -> u
     let mut flags = 0;
     let mut acc = 0.0f32;
     for (j, &(a, b, c, [za, zb])) in seg.iter().enumerate() {
-        let (t, fl) = time_segment(p, a, b, za, zb, c, carry + acc);
+        let (t, fl) = time_segment(p, a, b, za, zb, c, carry + acc, p.params.speed2);
         flags |= fl;
         acc += t;
         scan[j] = acc;
@@ -613,7 +665,7 @@ pub fn evaluate(p: &Packed, cps: &[f32]) -> (PathResult, Vec<[f32; 4]>) {
                 if p.params.grid_mode == GRID_UNSTEADY {
                     segs.push((a, b, c, [za, zb]));
                 } else {
-                    let (t, fl) = time_segment(p, a, b, za, zb, c, 0.0);
+                    let (t, fl) = time_segment(p, a, b, za, zb, c, 0.0, p.params.speed2);
                     flags |= fl;
                     scan[lid] = t;
                 }
@@ -645,6 +697,7 @@ pub fn evaluate(p: &Packed, cps: &[f32]) -> (PathResult, Vec<[f32; 4]>) {
         PathResult {
             travel_time_s: carry,
             flags,
+            work: 0.0,
         },
         trace,
     )
@@ -661,6 +714,7 @@ pub fn evaluate_walk(p: &Packed, cps: &[f32]) -> (PathResult, Vec<[f32; 4]>) {
     let mut trace = Vec::with_capacity(nseg as usize + 1);
     let mut fl = 0u32;
     let mut tau = 0.0f32;
+    let mut work = 0.0f32;
     let mut a = spline_point(p, cps, 0);
     let mut za = spline_depth(p, cps, 0);
     fl |= check_point(p, a, za, 0.0);
@@ -674,9 +728,16 @@ pub fn evaluate_walk(p: &Packed, cps: &[f32]) -> (PathResult, Vec<[f32; 4]>) {
         if (p.params.dims == 3 || p.params.grid_mode != GRID_UNSTEADY) && over_land(p, a, b) {
             fl |= LAND;
         }
-        let (t, f) = time_segment(p, a, b, za, zb, c, tau);
+        let (v, speed2) = if p.params.speeds != 0 {
+            let v = segment_speed(p, cps, seg);
+            (v, v * v)
+        } else {
+            (0.0, p.params.speed2)
+        };
+        let (t, f) = time_segment(p, a, b, za, zb, c, tau, speed2);
         fl |= f;
         tau += t;
+        work += t * v * v * v;
         fl |= check_point(p, b, zb, tau);
         trace.push([b[0], b[1], tau, zb]);
         a = b;
@@ -686,6 +747,7 @@ pub fn evaluate_walk(p: &Packed, cps: &[f32]) -> (PathResult, Vec<[f32; 4]>) {
         PathResult {
             travel_time_s: tau,
             flags: fl,
+            work,
         },
         trace,
     )
@@ -708,15 +770,13 @@ pub fn evaluate_kernel(p: &Packed, cps: &[f32], per_path: bool) -> (PathResult, 
     }
 }
 
-/// Control points (cells, absolute, `dims` coordinates each) relative to S in f32, as the
-/// shader reads them (a depth as it is).
-pub fn relative(start: [f64; 2], cps: &[f64], dims: usize) -> Vec<f32> {
-    cps.chunks_exact(dims)
+/// Control points (cells, absolute, `stride` coordinates each) relative to S in f32, as the
+/// shader reads them (a depth and a speed as they are).
+pub fn relative(start: [f64; 2], cps: &[f64], stride: usize) -> Vec<f32> {
+    cps.chunks_exact(stride)
         .flat_map(|c| {
-            let z = if dims == 3 { c[2] as f32 } else { 0.0 };
-            [(c[0] - start[0]) as f32, (c[1] - start[1]) as f32, z]
-                .into_iter()
-                .take(dims)
+            let xy = [(c[0] - start[0]) as f32, (c[1] - start[1]) as f32];
+            xy.into_iter().chain(c[2..].iter().map(|&x| x as f32))
         })
         .collect()
 }
@@ -724,19 +784,22 @@ pub fn relative(start: [f64; 2], cps: &[f64], dims: usize) -> Vec<f32> {
 /// The port's evaluation of `m` control points (cells, absolute), as a hardware GPU
 /// would return it.
 pub fn evaluate_cells(p: &Packed, start: [f64; 2], cps: &[f64]) -> crate::evaluation::Evaluation {
-    let rel = relative(start, cps, p.params.dims as usize);
+    let rel = relative(start, cps, stride(p) as usize);
     crate::evaluation::gpu::pack::to_evaluation(&evaluate_dispatched(p, &rel).0)
 }
 
-/// The port's evaluation through the kernel `per_path` names (`GpuEvaluator::per_path`).
+/// The port's evaluation through the kernel `per_path` names (`GpuEvaluator::per_path`), as
+/// the evaluator of `ctx` (the context `p` was packed from) finishes it: the energy and the
+/// limits of MODEL.md §21 included.
 pub fn evaluate_cells_with(
     p: &Packed,
-    start: [f64; 2],
+    ctx: &crate::evaluation::context::Context,
     cps: &[f64],
     per_path: bool,
 ) -> crate::evaluation::Evaluation {
-    let rel = relative(start, cps, p.params.dims as usize);
-    crate::evaluation::gpu::pack::to_evaluation(&evaluate_kernel(p, &rel, per_path).0)
+    let rel = relative(ctx.start, cps, stride(p) as usize);
+    let r = evaluate_kernel(p, &rel, per_path).0;
+    crate::evaluation::gpu::pack::finish(&r, &ctx.endurance, ctx.speed_mps)
 }
 
 #[cfg(test)]
@@ -746,6 +809,21 @@ mod tests {
     use crate::evaluation::cpu::trace;
     use crate::evaluation::gpu::pack::pack;
     use crate::testkit::{bundled, straight_control_points};
+
+    #[test]
+    fn decay_is_exp_within_two_ulp() {
+        let mut worst = 0.0f64;
+        for k in 0..=20_000 {
+            let x = (-87.0 * k as f64 / 20_000.0) as f32;
+            // Against f64's exp of the same argument, in units of the result's last place.
+            let want = f64::from(x).exp();
+            let got = f64::from(decay(x));
+            worst = worst.max((got - want).abs() / (f64::from(f32::EPSILON) * want));
+        }
+        assert!(worst <= 2.0, "worst {worst} ulp");
+        assert_eq!(decay(0.0), 1.0);
+        assert_eq!(decay(-100.0), 0.0);
+    }
 
     #[test]
     fn the_tile_scan_is_a_prefix_sum() {

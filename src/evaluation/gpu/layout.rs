@@ -41,7 +41,10 @@ pub struct Params {
     pub cell_size_m: f32,
     /// A curvilinear grid's bucket side, cells.
     pub grid_bucket: f32,
-    pub _pad2: f32,
+    /// 1 where speed is a gene (MODEL.md §21): each control point carries its speed (m/s)
+    /// after its position, and `spline_first`/`spline_weights` hold the speed spline's rows
+    /// (one per segment, at its midpoint parameter) after the path points'.
+    pub speeds: u32,
     pub goal: [f32; 2],
     pub domain_lo: [f32; 2],
     pub domain_hi: [f32; 2],
@@ -50,7 +53,8 @@ pub struct Params {
     pub grid_ny: u32,
     pub grid_frames: u32,
     pub grid_mode: u32,
-    /// Coordinates per control point: 2, or 3 in a 3-D scenario (MODEL.md §19).
+    /// The path's dimensions: 2, or 3 in a 3-D scenario (MODEL.md §19). A control point has
+    /// `dims + speeds` coordinates.
     pub dims: u32,
     /// `1 / H`, per metre, of the analytic current's decay `exp(-z / H)`; 0 for none.
     pub inv_decay: f32,
@@ -85,6 +89,7 @@ const _: () = assert!(offset_of!(Params, dims) == 96);
 const _: () = assert!(offset_of!(Params, start_z) == 112);
 const _: () = assert!(offset_of!(Params, grid_nx) == 80);
 const _: () = assert!(offset_of!(Params, speed2) == 32);
+const _: () = assert!(offset_of!(Params, speeds) == 44);
 const _: () = assert!(offset_of!(Params, goal) == 48);
 const _: () = assert!(offset_of!(Params, domain_lo) == 56);
 const _: () = assert!(offset_of!(Params, domain_hi) == 64);
@@ -149,6 +154,9 @@ pub const WINDOW_STRIDE: u64 = 256;
 pub struct PathResult {
     pub travel_time_s: f32,
     pub flags: u32,
+    /// Where speed is a gene, `sum_i t_i V_i^3` (m^3/s^2): the path's energy is then
+    /// `P_h T + k` times it (MODEL.md §21). 0 otherwise.
+    pub work: f32,
 }
 
-const _: () = assert!(size_of::<PathResult>() == 8);
+const _: () = assert!(size_of::<PathResult>() == 12);

@@ -34,7 +34,6 @@ use std::time::Duration;
 use rayon::prelude::*;
 
 use crate::evaluation::context::Context;
-use crate::evaluation::within_limits;
 use crate::evaluation::{EvalError, Evaluation, Evaluator, check_buffer, check_rebind};
 use crate::model::endurance::Endurance;
 use crate::model::field::CurrentSource;
@@ -43,7 +42,6 @@ pub use adapter::{AdapterChoice, AdapterSummary, list_adapters};
 use buffers::{PATH_ALIGN, PopulationBuffers, ScenarioBuffers};
 use dispatch::DispatchChunk;
 use layout::WORKGROUP_SIZE;
-use pack::to_evaluation;
 use pipeline::Pipelines;
 pub use trace::GpuTrace;
 
@@ -91,9 +89,6 @@ pub enum GpuError {
     NoCompute(String),
     #[error("GPU error: {0}")]
     Device(String),
-    /// What the shader does not compute yet; the CPU evaluator does.
-    #[error("the GPU evaluator cannot yet evaluate {0}: use --backend cpu (auto does)")]
-    Unsupported(&'static str),
     #[error("the GPU device was lost: {0}")]
     Lost(String),
     #[error("the GPU did not finish within {0:?}")]
@@ -178,15 +173,17 @@ impl GpuEvaluator {
 
     /// Whether a generation runs `evaluate_walk` (an invocation per path) rather than
     /// `evaluate` (a workgroup per path): always for a time-varying grid, whose segments
-    /// are timed in order, and for every field on a software adapter. lavapipe runs a
+    /// are timed in order, where speed is a gene (only the walk sums the energy's
+    /// `t_i V_i^3`), and for every field on a software adapter. lavapipe runs a
     /// workgroup's 256 invocations as 32 groups of 8 SIMD lanes and switches between them at
     /// each of the tile scan's 18 barriers a tile; per path, 8 paths fill the lanes and none
     /// waits (2.3x on the paper's 50-vortex field, docs/PERFORMANCE.md). A hardware GPU keeps
     /// the workgroup per path for steady fields, which fills it at small populations.
     pub fn per_path(&self) -> bool {
-        !self.tile_walk
-            && (self.params.grid_mode == layout::GRID_UNSTEADY
-                || !adapter::is_hardware(self.adapter.device_type))
+        self.params.speeds != 0
+            || !self.tile_walk
+                && (self.params.grid_mode == layout::GRID_UNSTEADY
+                    || !adapter::is_hardware(self.adapter.device_type))
     }
 
     /// Opens an adapter and uploads the scenario.
@@ -201,11 +198,6 @@ impl GpuEvaluator {
         ctx: &Context,
         choice: AdapterChoice,
     ) -> Result<GpuEvaluator, GpuError> {
-        if ctx.speeds.is_some() {
-            return Err(GpuError::Unsupported(
-                "speed genes (vehicle.speed_range_mps, MODEL.md §21)",
-            ));
-        }
         let opened = adapter::open(choice)?;
         let device = opened.device;
         let packed = pack::pack(source, ctx);
@@ -345,9 +337,7 @@ impl Evaluator for GpuEvaluator {
                 .zip(results.par_iter())
                 .with_min_len(4096)
                 .for_each(|(e, r)| {
-                    let raw = to_evaluation(r);
-                    let energy_wh = raw.travel_time_s.and_then(|t| limits.energy_wh(t, v));
-                    *e = within_limits(Evaluation { energy_wh, ..raw }, &limits);
+                    *e = pack::finish(r, &limits, v);
                 });
         })?;
         Ok(())

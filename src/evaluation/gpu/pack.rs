@@ -9,7 +9,8 @@ use rayon::prelude::*;
 use super::budget::LoopCounts;
 use super::layout::{self, PathResult};
 use crate::evaluation::context::Context;
-use crate::evaluation::{Evaluation, Failure};
+use crate::evaluation::{Evaluation, Failure, within_limits};
+use crate::model::endurance::Endurance;
 use crate::model::field::CurrentSource;
 use crate::model::field::expansion::Tiles;
 use crate::model::field::vortex::{MIN_TILED, Soa};
@@ -126,7 +127,7 @@ pub fn pack(source: &CurrentSource, ctx: &Context) -> Packed {
         speed2: (ctx.speed_mps * ctx.speed_mps) as f32,
         cell_size_m: ctx.domain.cell_size_m as f32,
         grid_bucket,
-        _pad2: 0.0,
+        speeds: u32::from(ctx.speeds.is_some()),
         goal: rel(ctx.goal),
         domain_lo: rel([0.0, 0.0]),
         domain_hi: rel([ctx.domain.width, ctx.domain.height]),
@@ -135,7 +136,7 @@ pub fn pack(source: &CurrentSource, ctx: &Context) -> Packed {
         grid_ny,
         grid_frames,
         grid_mode,
-        dims: ctx.dims() as u32,
+        dims: 2 + u32::from(ctx.depth.is_some()),
         inv_decay: ctx
             .depth
             .and_then(|d| d.decay_m)
@@ -181,11 +182,28 @@ pub fn pack(source: &CurrentSource, ctx: &Context) -> Packed {
         params,
         vortices,
         obstacles,
-        first: ctx.table.first.clone(),
-        weights: ctx.table.weights.iter().map(|&w| w as f32).collect(),
+        first: ctx
+            .table
+            .first
+            .iter()
+            .chain(speed_rows(ctx).0)
+            .copied()
+            .collect(),
+        weights: (ctx.table.weights.iter().chain(speed_rows(ctx).1))
+            .map(|&w| w as f32)
+            .collect(),
         grid,
         loops,
     }
+}
+
+/// The speed spline's rows (MODEL.md §21: one per segment, at its midpoint parameter), which
+/// follow the path points' in the shader's `spline_first` and `spline_weights`; none where
+/// speed is not a gene. Both tables have the path's degree, so their rows are as wide.
+fn speed_rows(ctx: &Context) -> (&[u32], &[f64]) {
+    ctx.speeds
+        .as_ref()
+        .map_or((&[], &[]), |t| (&t.first[..], &t.weights[..]))
 }
 
 /// The vortices relative to S, constants folded; one zero vortex where there are none
@@ -336,11 +354,33 @@ fn write_leaf(mut dst: wgpu::WriteOnly<'_, [u8]>, cps: &[f64], start: [f64; 2], 
     for (q, p) in leaf.chunks_exact_mut(dims).zip(cps.chunks_exact(dims)) {
         q[0] = (p[0] - start[0]) as f32;
         q[1] = (p[1] - start[1]) as f32;
-        if dims == 3 {
-            q[2] = p[2] as f32;
+        // A depth (metres) and a speed (m/s) as they are.
+        for k in 2..dims {
+            q[k] = p[k] as f32;
         }
     }
     dst.copy_from_slice(bytemuck::cast_slice(&leaf[..cps.len()]));
+}
+
+/// The shader's result as the evaluator gives it: [`to_evaluation`], with the energy and
+/// the limits of MODEL.md §21 applied on the host ([`within_limits`]) for a vehicle at
+/// `speed_mps` (where speed is not a gene).
+pub fn finish(r: &PathResult, limits: &Endurance, speed_mps: f64) -> Evaluation {
+    let raw = to_evaluation(r);
+    let energy_wh = raw
+        .travel_time_s
+        .and_then(|t| energy_wh(limits, t, r, speed_mps));
+    within_limits(Evaluation { energy_wh, ..raw }, limits)
+}
+
+/// A path's energy, Wh, from the shader's travel time `t` and `r.work` (`sum_i t_i V_i^3`)
+/// where speed is a gene, else `t P(v)`; `None` without a power model.
+fn energy_wh(limits: &Endurance, t: f64, r: &PathResult, v: f64) -> Option<f64> {
+    let p = limits.power?;
+    if limits.speed_range_mps.is_none() {
+        return limits.energy_wh(t, v);
+    }
+    Some((p.hotel_w * t + p.k * f64::from(r.work)) / crate::model::endurance::J_PER_WH)
 }
 
 /// The shader's flags in MODEL.md §14 order.

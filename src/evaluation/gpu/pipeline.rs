@@ -54,6 +54,7 @@ pub struct Kind {
     tiled: bool,
     obstacles: bool,
     debug: bool,
+    speeds: bool,
 }
 
 impl Kind {
@@ -68,11 +69,12 @@ impl Kind {
             tiled: p.tiles_nx > 0,
             obstacles: p.n_obstacles > 0,
             debug: p.debug != 0,
+            speeds: p.speeds != 0,
         }
     }
 
     /// The override constants, by their names in the shader.
-    fn constants(&self) -> [(&'static str, f64); 7] {
+    fn constants(&self) -> [(&'static str, f64); 8] {
         let flag = |b: bool| if b { 1.0 } else { 0.0 };
         [
             ("DIMS", f64::from(self.dims)),
@@ -82,6 +84,7 @@ impl Kind {
             ("TILED", flag(self.tiled)),
             ("OBSTACLES", flag(self.obstacles)),
             ("DEBUG", flag(self.debug)),
+            ("SPEEDS", flag(self.speeds)),
         ]
     }
 }
