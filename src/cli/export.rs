@@ -20,7 +20,8 @@ pub enum FormatArg {
     Ros,
     /// MOOS-IvP BHV_Waypoint block, `points = x,y:x,y:...` in local metres.
     Moos,
-    /// lon,lat,x_m,y_m,eta_s,heading_deg (lon, lat empty without `domain.origin_lonlat`).
+    /// lon,lat,x_m,y_m,eta_s,heading_deg (lon, lat empty without `domain.origin_lonlat`),
+    /// then depth_m in 3-D and speed_mps where speed is a gene.
     Csv,
 }
 

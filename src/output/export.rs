@@ -10,7 +10,10 @@
 //! a stated distance of the full path. A 3-D path (MODEL.md §19) keeps its depths: altitude
 //! `-z` as GeoJSON's third coordinate, GPX's `ele` and ROS's pose z, and a `depth_m` column
 //! in CSV; MOOS's waypoint behaviour holds x and y only, so a 3-D path goes there leg by
-//! leg, each leg's waypoint beside a constant-depth behaviour.
+//! leg, each leg's waypoint beside a constant-depth behaviour. A path whose speed is a gene
+//! (MODEL.md §21) keeps its through-water speeds: GeoJSON's `speeds_mps`, a GPX extension,
+//! a `speed_mps` column in CSV, a comment beside each ROS pose (`nav_msgs/Path` has no
+//! field for it), and MOOS legs, each at its own speed.
 
 use std::fmt::Write as _;
 
@@ -19,6 +22,9 @@ use crate::model::geo::Georef;
 use crate::model::scenario::ScenarioId;
 use crate::planning::mission::MissionResult;
 use crate::planning::{PathPointRecord, PlanResult};
+
+/// The namespace of GPX's speed extension (a through-water speed has no GPX element).
+pub const GPX_NAMESPACE: &str = "urn:asdplan:gpx:1";
 
 /// The export formats.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -65,6 +71,10 @@ pub struct Waypoints {
     pub speed_mps: Option<f64>,
     /// Each point's depth, metres down, for a 3-D path; thinned with the points.
     pub depths_m: Option<Vec<f64>>,
+    /// Where speed is a gene, the through-water speed from each point to the next (the last
+    /// point repeats the last leg's), m/s; thinned to each kept leg's through-water distance
+    /// over its time.
+    pub speeds_mps: Option<Vec<f64>>,
 }
 
 /// What an export reads of the graph baseline's `result.json` (`plan --algo graph`): the
@@ -155,6 +165,12 @@ impl Waypoints {
                 ExportError::Input("`path[].z_m`: some points of a 3-D path lack a depth".into())
             })?);
         }
+        if path.iter().any(|p| p.speed_mps.is_some()) {
+            let speeds: Option<Vec<f64>> = path.iter().map(|p| p.speed_mps).collect();
+            w.speeds_mps = Some(speeds.ok_or_else(|| {
+                ExportError::Input("`path[].speed_mps`: some points lack a speed".into())
+            })?);
+        }
         Ok(w)
     }
 
@@ -200,6 +216,7 @@ impl Waypoints {
             start_epoch,
             speed_mps: Some(id.speed_mps),
             depths_m: None,
+            speeds_mps: None,
         })
     }
 
@@ -257,6 +274,9 @@ impl Waypoints {
             for i in w[0] + 1..w[1] {
                 worst = worst.max(dist(i, w[0], w[1]));
             }
+        }
+        if let Some(v) = &mut self.speeds_mps {
+            *v = leg_speeds(v, &self.times_s, &kept);
         }
         self.points_m = kept.iter().map(|&i| self.points_m[i]).collect();
         self.times_s = kept.iter().map(|&i| self.times_s[i]).collect();
@@ -323,8 +343,9 @@ impl Waypoints {
         }
     }
 
-    /// RFC 7946: the path as a LineString in `[lon, lat]` with `arrival_times_s` of the
-    /// same length, and S and D as Points.
+    /// RFC 7946: the path as a LineString in `[lon, lat]` with `arrival_times_s` (and, where
+    /// speed is a gene, the through-water `speeds_mps` from each point on) of the same
+    /// length, and S and D as Points.
     pub fn geojson(&self) -> Result<String, ExportError> {
         let ll = self.lonlat("geojson")?;
         // RFC 7946's third coordinate is the altitude: -z for a 3-D path.
@@ -338,6 +359,9 @@ impl Waypoints {
             "name": self.name,
             "arrival_times_s": self.times_s,
         });
+        if let Some(v) = &self.speeds_mps {
+            props["speeds_mps"] = serde_json::json!(v);
+        }
         if let Some(t) = self.start_epoch {
             props["start_time"] = serde_json::json!(cftime::format(t));
         }
@@ -360,14 +384,20 @@ impl Waypoints {
         Ok(crate::output::json_text(&fc))
     }
 
-    /// GPX 1.1: one track, with times where the mission's start is known.
+    /// GPX 1.1: one track, with times where the mission's start is known. Where speed is a
+    /// gene, each point's through-water speed from it on is an extension in asdplan's own
+    /// namespace (GPX has no such element, and Garmin's `speed` is over the ground).
     pub fn gpx(&self) -> Result<String, ExportError> {
         let ll = self.lonlat("gpx")?;
         let mut s = String::new();
         s.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
         s.push_str(
-            "<gpx version=\"1.1\" creator=\"asdplan\" xmlns=\"http://www.topografix.com/GPX/1/1\">\n",
+            "<gpx version=\"1.1\" creator=\"asdplan\" xmlns=\"http://www.topografix.com/GPX/1/1\"",
         );
+        if self.speeds_mps.is_some() {
+            let _ = write!(s, " xmlns:asdplan=\"{GPX_NAMESPACE}\"");
+        }
+        s.push_str(">\n");
         let name = xml_escape(&self.name);
         let _ = writeln!(s, "  <trk>\n    <name>{name}</name>\n    <trkseg>");
         for (i, (q, t)) in ll.iter().zip(&self.times_s).enumerate() {
@@ -378,6 +408,14 @@ impl Waypoints {
             }
             if let Some(e) = self.start_epoch {
                 let _ = write!(s, "<time>{}</time>", iso_millis(e + t));
+            }
+            // Extensions come last in a trkpt.
+            if let Some(v) = &self.speeds_mps {
+                let _ = write!(
+                    s,
+                    "<extensions><asdplan:water_speed_mps>{:.4}</asdplan:water_speed_mps></extensions>",
+                    v[i]
+                );
             }
             s.push_str("</trkpt>\n");
         }
@@ -410,6 +448,10 @@ impl Waypoints {
                 .depths_m
                 .as_ref()
                 .map_or("0.0".to_string(), |z| format!("{:.3}", -z[i]));
+            // `nav_msgs/Path` has no speed: a comment, which YAML readers skip.
+            if let Some(v) = &self.speeds_mps {
+                let _ = writeln!(s, "  # through-water speed from here: {:.4} m/s", v[i]);
+            }
             let _ = writeln!(
                 s,
                 "  - header: {{stamp: {}, frame_id: map}}\n    pose:\n      position: {{x: {:.3}, y: {:.3}, z: {z}}}\n      orientation: {{x: 0.0, y: 0.0, z: {:.9}, w: {:.9}}}",
@@ -423,58 +465,66 @@ impl Waypoints {
         s
     }
 
-    /// A MOOS-IvP behaviour file, local metres: one `BHV_Waypoint` through the points, or,
-    /// for a 3-D path, one leg per waypoint (`BHV_Waypoint` holds x and y only): leg `k`'s
-    /// waypoint behaviour and a `BHV_ConstantDepth` at its waypoint's depth, both run while
-    /// `ASDPLAN_LEG = k`, the waypoint's `endflag` starting the next leg. The legs follow
-    /// the vehicle's position, not the plan's clock, so a slower crossing keeps the depths
-    /// where the plan put them.
+    /// A MOOS-IvP behaviour file, local metres: one `BHV_Waypoint` through the points at the
+    /// scenario's speed, or, for a 3-D path or one whose speed is a gene, one leg per
+    /// waypoint (`BHV_Waypoint` holds x and y and one speed): leg `k`'s waypoint behaviour
+    /// at its leg's speed, with a `BHV_ConstantDepth` at its waypoint's depth in 3-D, run
+    /// while `ASDPLAN_LEG = k`, the waypoint's `endflag` starting the next leg. The legs
+    /// follow the vehicle's position, not the plan's clock, so a slower crossing keeps the
+    /// depths and speeds where the plan put them.
     pub fn moos(&self) -> String {
         let name = self.name.replace(char::is_whitespace, "_");
-        let waypoint = |s: &mut String, name: &str, extra: &str, pts: &[[f64; 2]]| {
-            let pts: Vec<String> = pts
-                .iter()
-                .map(|q| format!("{:.2},{:.2}", q[0], q[1]))
-                .collect();
-            s.push_str("Behavior = BHV_Waypoint\n{\n");
-            let _ = writeln!(s, "  name      = {name}");
-            s.push_str("  pwt       = 100\n");
-            s.push_str(extra);
-            if let Some(v) = self.speed_mps {
-                let _ = writeln!(s, "  speed     = {v}");
-            }
-            s.push_str("  lead      = 8\n  capture_radius = 5\n  slip_radius    = 15\n");
-            let _ = writeln!(s, "  points    = {}", pts.join(":"));
-            s.push_str("}\n");
-        };
+        let waypoint =
+            |s: &mut String, name: &str, extra: &str, speed: Option<f64>, pts: &[[f64; 2]]| {
+                let pts: Vec<String> = pts
+                    .iter()
+                    .map(|q| format!("{:.2},{:.2}", q[0], q[1]))
+                    .collect();
+                s.push_str("Behavior = BHV_Waypoint\n{\n");
+                let _ = writeln!(s, "  name      = {name}");
+                s.push_str("  pwt       = 100\n");
+                s.push_str(extra);
+                if let Some(v) = speed {
+                    let _ = writeln!(s, "  speed     = {v}");
+                }
+                s.push_str("  lead      = 8\n  capture_radius = 5\n  slip_radius    = 15\n");
+                let _ = writeln!(s, "  points    = {}", pts.join(":"));
+                s.push_str("}\n");
+            };
         let mut s = String::new();
-        let Some(depths) = &self.depths_m else {
-            waypoint(&mut s, &name, "", &self.points_m);
+        if self.depths_m.is_none() && self.speeds_mps.is_none() {
+            waypoint(&mut s, &name, "", self.speed_mps, &self.points_m);
             return s;
-        };
+        }
         let legs = self.points_m.len().saturating_sub(1);
-        let _ = writeln!(
-            s,
-            "// {name}: a 3-D path in {legs} legs, each a waypoint and the depth there\ninitialize ASDPLAN_LEG = 1\n"
-        );
-        for (k, z) in depths.iter().enumerate().skip(1) {
+        let what = match (&self.depths_m, &self.speeds_mps) {
+            (Some(_), Some(_)) => "a 3-D path at varying speed in {legs} legs, each a waypoint at its speed and the depth there",
+            (Some(_), None) => "a 3-D path in {legs} legs, each a waypoint and the depth there",
+            _ => "a path at varying speed in {legs} legs, each a waypoint at its speed",
+        }
+        .replace("{legs}", &legs.to_string());
+        let _ = writeln!(s, "// {name}: {what}\ninitialize ASDPLAN_LEG = 1\n");
+        for k in 1..=legs {
             let flags = format!(
                 "  condition = ASDPLAN_LEG = {k}\n  endflag   = ASDPLAN_LEG = {}\n",
                 k + 1
             );
-            waypoint(
-                &mut s,
-                &format!("{name}_leg{k}"),
-                &flags,
-                &self.points_m[k..=k],
-            );
-            s.push('\n');
-            s.push_str("Behavior = BHV_ConstantDepth\n{\n");
-            let _ = writeln!(s, "  name      = {name}_depth{k}");
-            s.push_str("  pwt       = 100\n");
-            let _ = writeln!(s, "  condition = ASDPLAN_LEG = {k}");
-            let _ = writeln!(s, "  depth     = {z:.2}");
-            s.push_str("}\n");
+            // Leg k runs from point k - 1 to point k, at the speed from point k - 1 on.
+            let speed = match &self.speeds_mps {
+                Some(v) => Some((v[k - 1] * 1e4).round() / 1e4),
+                None => self.speed_mps,
+            };
+            let leg = format!("{name}_leg{k}");
+            waypoint(&mut s, &leg, &flags, speed, &self.points_m[k..=k]);
+            if let Some(z) = self.depths_m.as_ref().map(|d| d[k]) {
+                s.push('\n');
+                s.push_str("Behavior = BHV_ConstantDepth\n{\n");
+                let _ = writeln!(s, "  name      = {name}_depth{k}");
+                s.push_str("  pwt       = 100\n");
+                let _ = writeln!(s, "  condition = ASDPLAN_LEG = {k}");
+                let _ = writeln!(s, "  depth     = {z:.2}");
+                s.push_str("}\n");
+            }
             if k < legs {
                 s.push('\n');
             }
@@ -482,7 +532,8 @@ impl Waypoints {
         s
     }
 
-    /// `lon,lat,x_m,y_m,eta_s,heading_deg`, and `depth_m` for a 3-D path.
+    /// `lon,lat,x_m,y_m,eta_s,heading_deg`, `depth_m` for a 3-D path and `speed_mps` (through
+    /// the water, from each point on) where speed is a gene.
     pub fn csv(&self) -> Result<String, ExportError> {
         // The local metres need no origin; without one the lon/lat columns stay empty.
         let ll = match self.georef {
@@ -490,11 +541,13 @@ impl Waypoints {
             None => None,
         };
         let mut s = String::from("lon,lat,x_m,y_m,eta_s,heading_deg");
-        s.push_str(if self.depths_m.is_some() {
-            ",depth_m\n"
-        } else {
-            "\n"
-        });
+        if self.depths_m.is_some() {
+            s.push_str(",depth_m");
+        }
+        if self.speeds_mps.is_some() {
+            s.push_str(",speed_mps");
+        }
+        s.push('\n');
         for (i, ((m, t), h)) in self
             .points_m
             .iter()
@@ -509,10 +562,38 @@ impl Waypoints {
             if let Some(z) = &self.depths_m {
                 let _ = write!(s, ",{:.3}", z[i]);
             }
+            if let Some(v) = &self.speeds_mps {
+                let _ = write!(s, ",{:.4}", v[i]);
+            }
             s.push('\n');
         }
         Ok(s)
     }
+}
+
+/// The through-water speed of each leg between the points `kept` (indices into the full
+/// path, the first and last among them): `sum t_i V_i / sum t_i` over its segments, so that
+/// a leg flown at it covers the same water in the same time; the last point repeats the last
+/// leg's. `speeds[i]` and `times[i + 1] - times[i]` are segment `i`'s.
+fn leg_speeds(speeds: &[f64], times: &[f64], kept: &[usize]) -> Vec<f64> {
+    let mut out: Vec<f64> = kept
+        .windows(2)
+        .map(|w| {
+            let (mut water, mut time) = (0.0, 0.0);
+            for i in w[0]..w[1] {
+                let dt = times[i + 1] - times[i];
+                water += dt * speeds[i];
+                time += dt;
+            }
+            if time > 0.0 {
+                water / time
+            } else {
+                speeds[w[0]]
+            }
+        })
+        .collect();
+    out.push(out.last().copied().unwrap_or(speeds[0]));
+    out
 }
 
 fn xml_escape(s: &str) -> String {
@@ -552,6 +633,7 @@ mod tests {
             start_epoch: Some(cftime::parse_date("2026-12-13T06:00:00Z").unwrap()),
             speed_mps: Some(5.0),
             depths_m: None,
+            speeds_mps: None,
         }
     }
 

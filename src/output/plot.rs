@@ -62,9 +62,14 @@ fn time_colour(f: f64) -> RGBColor {
     RGBColor(lerp(30.0, 215.0), lerp(90.0, 40.0), lerp(210.0, 50.0))
 }
 
-/// The figure size that makes the plot area as wide as the domain is high (discs stay
-/// round): 900 px wide, the height from the domain's aspect plus the caption, margins and
-/// axis labels (about 74 px across and 100 px down).
+/// Green (slow) to purple (fast): a path's through-water speed where speed is a gene
+/// (MODEL.md §21); apart from the blue-to-red of time, which moving obstacles keep.
+fn speed_colour(f: f64) -> RGBColor {
+    let f = f.clamp(0.0, 1.0);
+    let lerp = |a: f64, b: f64| (a + (b - a) * f).round() as u8;
+    RGBColor(lerp(20.0, 125.0), lerp(155.0, 20.0), lerp(60.0, 175.0))
+}
+
 /// Teal at 0 to magenta at 1: the order of several references (a mission's plans).
 fn order_colour(f: f64) -> RGBColor {
     let f = f.clamp(0.0, 1.0);
@@ -72,6 +77,53 @@ fn order_colour(f: f64) -> RGBColor {
     RGBColor(mix(0.0, 210.0), mix(150.0, 0.0), mix(140.0, 200.0))
 }
 
+/// What a lone path with a travel time is coloured by: its arrival time over the horizon
+/// (s), or, where speed is a gene and varies along it, its through-water speed over
+/// `vehicle.speed_range_mps` (so that two plans' colours mean the same).
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Lone {
+    Time(f64),
+    Speed([f64; 2]),
+}
+
+impl Lone {
+    /// `None` for several paths, or one without a travel time (`horizon` 0).
+    fn of(scenario: &Scenario, paths: &[PlotPath], horizon: f64) -> Option<Lone> {
+        if paths.len() != 1 || horizon <= 0.0 {
+            return None;
+        }
+        let range = scenario.endurance.speed_range_mps;
+        let speeds = paths[0].trace.speeds_mps.as_deref().unwrap_or_default();
+        let (lo, hi) = speeds
+            .iter()
+            .fold((f64::INFINITY, 0.0f64), |(a, b), &v| (a.min(v), b.max(v)));
+        match range {
+            Some([v_min, v_max]) if hi - lo > 1e-6 * hi && v_max > v_min => {
+                Some(Lone::Speed([v_min, v_max]))
+            }
+            _ => Some(Lone::Time(horizon)),
+        }
+    }
+
+    /// The colour of a segment entered at `time_s` at `speed_mps`.
+    fn colour(self, time_s: f64, speed_mps: f64) -> RGBColor {
+        match self {
+            Lone::Time(h) => time_colour(time_s / h),
+            Lone::Speed([lo, hi]) => speed_colour((speed_mps - lo) / (hi - lo)),
+        }
+    }
+
+    fn key(self) -> RGBColor {
+        match self {
+            Lone::Time(_) => time_colour(0.5),
+            Lone::Speed(_) => speed_colour(0.5),
+        }
+    }
+}
+
+/// The figure size that makes the plot area as wide as the domain is high (discs stay
+/// round): 900 px wide, the height from the domain's aspect plus the caption, margins and
+/// axis labels (about 74 px across and 100 px down).
 fn plan_size(d: &crate::model::scenario::Domain) -> (u32, u32) {
     let plot_w = (SIZE.0 - 74) as f64;
     (
@@ -681,15 +733,15 @@ fn draw_obstacles(
     Ok(())
 }
 
-/// The path layer: each path (a lone timed one coloured by arrival time over `horizon`, the
-/// others in their schemes' colours), then the references dashed over them, with their
-/// legend rows (the references' first).
+/// The path layer: each path (a lone timed one coloured as `lone` says, the others in
+/// their schemes' colours), then the references dashed over them, with their legend rows
+/// (the references' first).
 fn draw_paths(
     chart: &mut Chart,
     paths: &[PlotPath],
     references: &[&PlotPath],
     grey_label: Option<&str>,
-    horizon: f64,
+    lone: Option<Lone>,
     km: f64,
     keys: &mut Vec<(String, Mark)>,
 ) -> Drawn {
@@ -718,19 +770,17 @@ fn draw_paths(
     }
     for (n, p) in paths.iter().enumerate() {
         let pts = &p.trace.points;
-        if paths.len() == 1 && horizon > 0.0 {
+        if let Some(lone) = lone {
             let stride = stride(pts.len());
-            // Unreachable as None: `horizon > 0` with one path means its travel time is
-            // defined, and a trace keeps its times exactly when the travel time is.
+            // Unreachable as None: `lone` is a path with a travel time, and a trace keeps its
+            // times exactly when the travel time is defined.
             let times = p.trace.times_s.as_ref().expect("a timed path");
-            keys.push((
-                p.label.clone(),
-                Mark::Line(time_colour(0.5).stroke_width(3)),
-            ));
+            let speeds = p.trace.speeds_mps.as_deref().unwrap_or_default();
+            keys.push((p.label.clone(), Mark::Line(lone.key().stroke_width(3))));
             let mut i = 0;
             while i + 1 < pts.len() {
                 let j = (i + stride).min(pts.len() - 1);
-                let colour = time_colour(times[i] / horizon);
+                let colour = lone.colour(times[i], speeds.get(i).copied().unwrap_or(0.0));
                 let seg = PathElement::new(
                     vec![
                         (pts[i][0] * km, pts[i][1] * km),
@@ -800,12 +850,12 @@ fn draw_markers(
 
 /// The colour bars beside the map: the current's speed up to `vmax` (as the map is tinted)
 /// with the arrows' scale (`arrow_px` for `vmax`), where there is a current; the arrival
-/// time up to `lone` (s), where one path is coloured by it.
+/// time or the vehicle's speed, where one path is coloured by it (`lone`).
 fn draw_bars(
     bars: &DrawingArea<SVGBackend, plotters::coord::Shift>,
     vmax: Option<f64>,
     arrow_px: i32,
-    lone: Option<f64>,
+    lone: Option<Lone>,
 ) -> Drawn {
     if let Some(vmax) = vmax {
         let tint = |f: f64| {
@@ -831,24 +881,35 @@ fn draw_bars(
         let font = ("sans-serif", 11).into_font().color(&BLACK);
         bars.draw_text(&format!("{vmax:.2} m/s"), &font, (x0, y + 6))?;
     }
-    if let Some(horizon) = lone {
-        let hi = format!("{:.2}", horizon / 3600.0);
-        colour_bar(bars, 65, "arrival, h", "0", &hi, time_colour)?;
+    match lone {
+        Some(Lone::Time(horizon)) => {
+            let hi = format!("{:.2}", horizon / 3600.0);
+            colour_bar(bars, 65, "arrival, h", "0", &hi, time_colour)?;
+        }
+        Some(Lone::Speed([lo, hi])) => {
+            let (lo, hi) = (format!("{lo:.2}"), format!("{hi:.2}"));
+            colour_bar(bars, 65, "vehicle, m/s", &lo, &hi, speed_colour)?;
+        }
+        None => {}
     }
     Ok(())
 }
 
-/// A plan figure's title: the scenario, with the arrival-time colouring of a lone timed
-/// path, and the time a time-varying field is drawn at (the mission's start).
-fn plan_caption(scenario: &Scenario, paths: usize, horizon: f64) -> String {
-    let caption = if paths == 1 && horizon > 0.0 {
-        format!(
+/// A plan figure's title: the scenario, with the colouring of a lone timed path, and the
+/// time a time-varying field is drawn at (the mission's start).
+fn plan_caption(scenario: &Scenario, lone: Option<Lone>) -> String {
+    let caption = match lone {
+        Some(Lone::Time(horizon)) => format!(
             "{}: path coloured by arrival time, 0 (blue) to {:.2} h (red)",
             scenario.name,
             horizon / 3600.0
-        )
-    } else {
-        scenario.name.clone()
+        ),
+        Some(Lone::Speed([lo, hi])) => format!(
+            "{}: path coloured by speed through the water, {lo:.2} (green) to {hi:.2} m/s \
+             (purple)",
+            scenario.name
+        ),
+        None => scenario.name.clone(),
     };
     match (&scenario.current.grid, scenario.start_epoch) {
         (Some(g), Some(t)) if !g.is_steady() => format!(
@@ -941,6 +1002,7 @@ fn draw_plan(
         + paths.len()
         + failing.len();
     let canvas = Canvas::of(scenario, paths.len(), horizon, rows);
+    let lone = Lone::of(scenario, paths, horizon);
     let (ext, map_size, bar_strip, size) =
         (canvas.ext, canvas.map_size, canvas.bar_strip, canvas.size);
     let root = SVGBackend::with_string(svg, size).into_drawing_area();
@@ -948,10 +1010,7 @@ fn draw_plan(
     let (upper, strip) = root.split_vertically(map_size.1);
     let mut keys: Vec<(String, Mark)> = Vec::with_capacity(rows);
     let (map, bars) = upper.split_horizontally(size.0 - bar_strip);
-    let (caption, font) = fitted(
-        plan_caption(scenario, paths.len(), horizon),
-        map.dim_in_pixel().0,
-    );
+    let (caption, font) = fitted(plan_caption(scenario, lone), map.dim_in_pixel().0);
     let mut chart = ChartBuilder::on(&map)
         .caption(caption, font)
         .margin(MAP_MARGIN)
@@ -999,7 +1058,7 @@ fn draw_plan(
     }
 
     draw_paths(
-        &mut chart, paths, references, grey_label, horizon, km, &mut keys,
+        &mut chart, paths, references, grey_label, lone, km, &mut keys,
     )?;
 
     if let Some(a) = axes.north_deg {
@@ -1017,7 +1076,6 @@ fn draw_plan(
     // (the chart's margin and the y axis's label area).
     debug_assert_eq!(keys.len(), rows, "the strip was sized for {rows} rows");
     draw_keys(&strip, (MAP_MARGIN + MAP_Y_LABELS) as i32, &keys)?;
-    let lone = (paths.len() == 1 && horizon > 0.0).then_some(horizon);
     draw_bars(&bars, (!calm).then_some(vmax), arrow_px, lone)?;
     root.present()?;
     Ok(())
@@ -1739,6 +1797,55 @@ mod tests {
                 .collect(),
             converged: None,
         }
+    }
+
+    #[test]
+    fn a_lone_path_is_coloured_by_speed_where_speed_is_a_gene_and_varies() {
+        use crate::evaluation::cpu::CpuEvaluator;
+        use crate::model::endurance::{Endurance, Power};
+        let mut s = crate::testkit::open_scenario(4);
+        s.endurance = Endurance {
+            power: Some(Power::new(20.0, 100.0, s.speed_mps)),
+            speed_range_mps: Some([2.0, 6.0]),
+            ..s.endurance
+        };
+        let figure = |speeds: [f64; 4]| {
+            let straight = crate::testkit::straight_control_points(&s);
+            let cps: Vec<f64> = (straight.chunks(2).zip(speeds))
+                .flat_map(|(p, v)| [p[0], p[1], v])
+                .collect();
+            let trace = CpuEvaluator::new(&s).trace(&cps);
+            assert!(trace.evaluation.feasible());
+            let path = PlotPath {
+                label: "QPSO-OPEN".into(),
+                trace,
+            };
+            assert!(incomplete(plan_svg(&s, std::slice::from_ref(&path)).as_bytes()).is_none());
+            plan_svg(&s, &[path])
+        };
+        let varied = figure([2.0, 3.0, 5.0, 6.0]);
+        assert!(varied.contains("coloured by speed through the water, 2.00 (green) to 6.00 m/s"));
+        assert!(varied.contains("vehicle, m/s") && !varied.contains("arrival, h"));
+        // The path's strokes run from the slowest segment's green to the fastest's purple, as
+        // the bar says (the speed spline's midpoint values stay inside the genes' range).
+        let strokes: Vec<RGBColor> = (varied.split("<polyline").skip(1))
+            .filter(|e| e.contains("stroke-width=\"3\""))
+            .filter_map(|e| e.split("stroke=\"#").nth(1))
+            .map(|h| {
+                let byte = |k: usize| u8::from_str_radix(&h[k..k + 2], 16).unwrap();
+                RGBColor(byte(0), byte(2), byte(4))
+            })
+            .collect();
+        let near = |a: RGBColor, b: RGBColor| {
+            (a.0 as i32 - b.0 as i32).abs() + (a.1 as i32 - b.1 as i32).abs() < 30
+        };
+        // The first stroke is the path's start; the legend's swatch follows the path's.
+        assert!(near(strokes[0], speed_colour(0.0)), "{:?}", strokes[0]);
+        assert!(strokes.iter().any(|&c| near(c, speed_colour(1.0))));
+        // One speed throughout: coloured by arrival time, as a fixed-speed path is.
+        let constant = figure([4.0; 4]);
+        assert!(constant.contains("coloured by arrival time") && constant.contains("arrival, h"));
+        assert!(!constant.contains("vehicle, m/s"));
     }
 
     #[test]

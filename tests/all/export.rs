@@ -256,3 +256,139 @@ fn the_graph_baselines_refined_path_exports_too() {
         "{ros}"
     );
 }
+
+/// A plan whose speed is a gene (MODEL.md §21) keeps its through-water speeds in every
+/// format: GeoJSON's `speeds_mps`, GPX's extension (read by roxmltree in its namespace),
+/// CSV's `speed_mps`, a comment per ROS pose and a MOOS leg per waypoint at its speed. A
+/// thinned leg's speed is its through-water distance over its time: summed over the legs,
+/// the thinned file covers the water the full path does.
+#[test]
+fn a_path_with_speed_genes_exports_its_speeds() {
+    let dir = tempfile::tempdir().unwrap();
+    let sc = dir.path().join("speeds.toml");
+    std::fs::write(
+        &sc,
+        "name = \"speeds\"\n[domain]\nwidth = 100.0\nheight = 100.0\norigin_lonlat = [-70.0, 38.0]\n\
+         [vehicle]\nspeed_mps = 1.5\nspeed_range_mps = [0.5, 2.0]\n\
+         [vehicle.power]\nhotel_w = 20.0\npropulsion_w = 100.0\n\
+         [mission]\nstart = [10.0, 20.0]\ngoal = [80.0, 70.0]\n\
+         [path]\ncontrol_points = 4\nknots = 200\n[current]\nbackground_mps = [0.3, -0.1]\n",
+    )
+    .unwrap();
+    let out = dir.path().join("out");
+    let o = asdplan(&[
+        "plan",
+        sc.to_str().unwrap(),
+        "--objective",
+        "energy",
+        "--backend",
+        "cpu",
+        "--no-baseline",
+        "--budget",
+        "2000",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let result: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("result.json")).unwrap()).unwrap();
+    let planned = result["path"].as_array().unwrap();
+    assert!(
+        planned
+            .iter()
+            .all(|p| (0.5..=2.0).contains(&p["speed_mps"].as_f64().unwrap()))
+    );
+    // The least-energy speed hardly varies in a uniform current; speeds that do (0.5 to
+    // 1.85 m/s from point to point) make a thinned leg's speed rule show.
+    let mut varied = result.clone();
+    for (i, p) in varied["path"]
+        .as_array_mut()
+        .unwrap()
+        .iter_mut()
+        .enumerate()
+    {
+        p["speed_mps"] = serde_json::json!(0.5 + 0.15 * ((7 * i) % 10) as f64);
+    }
+    let r = out.join("varied.json");
+    std::fs::write(&r, varied.to_string()).unwrap();
+    let full: Vec<f64> = (varied["path"].as_array().unwrap().iter())
+        .map(|p| p["speed_mps"].as_f64().unwrap())
+        .collect();
+
+    let csv_rows = |text: &str| -> Vec<Vec<f64>> {
+        (text.lines().skip(1))
+            .map(|l| l.split(',').skip(2).map(|x| x.parse().unwrap()).collect())
+            .collect()
+    };
+    let (_, csv) = export(&r, "csv", &["--tolerance-m", "0"]);
+    assert!(csv.starts_with("lon,lat,x_m,y_m,eta_s,heading_deg,speed_mps\n"));
+    let rows = csv_rows(&csv);
+    for (row, v) in rows.iter().zip(&full) {
+        assert!((row[4] - v).abs() < 1e-4, "{row:?} against {v}");
+    }
+    // The water covered: sum over legs of the leg's time and speed.
+    let water =
+        |rows: &[Vec<f64>]| -> f64 { rows.windows(2).map(|w| (w[1][2] - w[0][2]) * w[0][4]).sum() };
+    let (_, thin) = export(&r, "csv", &["--tolerance-m", "50"]);
+    let thin = csv_rows(&thin);
+    assert!(
+        thin.len() < rows.len() / 4,
+        "{} of {}",
+        thin.len(),
+        rows.len()
+    );
+    let (a, b) = (water(&rows), water(&thin));
+    assert!((a - b).abs() <= 1e-5 * a, "full {a} m, thinned {b} m");
+
+    let (_, geojson) = export(&r, "geojson", &["--tolerance-m", "50"]);
+    let v: serde_json::Value = serde_json::from_str(&geojson).unwrap();
+    let props = &v["features"][0]["properties"];
+    let speeds = props["speeds_mps"].as_array().unwrap();
+    assert_eq!(
+        speeds.len(),
+        props["arrival_times_s"].as_array().unwrap().len()
+    );
+    assert_eq!(speeds.len(), thin.len());
+
+    let (_, gpx) = export(&r, "gpx", &["--tolerance-m", "50"]);
+    let doc = roxmltree::Document::parse(&gpx).unwrap();
+    let ns = "urn:asdplan:gpx:1";
+    let gpx_speeds: Vec<f64> = doc
+        .descendants()
+        .filter(|n| {
+            n.tag_name().name() == "water_speed_mps" && n.tag_name().namespace() == Some(ns)
+        })
+        .map(|n| n.text().unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(gpx_speeds.len(), thin.len());
+    for (g, row) in gpx_speeds.iter().zip(&thin) {
+        assert!((g - row[4]).abs() < 1e-4);
+    }
+
+    let (_, moos) = export(&r, "moos", &["--tolerance-m", "50"]);
+    let legs: Vec<f64> = (moos.split("Behavior = BHV_Waypoint").skip(1))
+        .map(|b| {
+            let line = b
+                .lines()
+                .find(|l| l.trim_start().starts_with("speed"))
+                .unwrap();
+            line.split('=').nth(1).unwrap().trim().parse().unwrap()
+        })
+        .collect();
+    assert_eq!(legs.len(), thin.len() - 1);
+    for (leg, row) in legs.iter().zip(&thin) {
+        assert!((leg - row[4]).abs() < 1e-4, "{leg} against {}", row[4]);
+    }
+    let (_, ros) = export(&r, "ros", &["--tolerance-m", "50"]);
+    assert_eq!(
+        ros.matches("# through-water speed from here").count(),
+        thin.len()
+    );
+    assert_eq!(ros.matches("pose:").count(), thin.len());
+}
