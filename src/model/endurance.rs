@@ -62,11 +62,15 @@ impl Endurance {
     /// What is left of these limits `t_s` seconds into the mission at speed `v` (a re-plan's,
     /// MODEL.md §16): the deadline that much nearer, the battery less what was spent.
     pub fn after(&self, t_s: f64, v: f64) -> Endurance {
+        self.after_spending(t_s, self.energy_wh(t_s, v).unwrap_or(0.0))
+    }
+
+    /// What is left `t_s` seconds into the mission having spent `spent_wh` (at several
+    /// speeds, what the flight summed): the deadline that much nearer, the battery less it.
+    pub fn after_spending(&self, t_s: f64, spent_wh: f64) -> Endurance {
         Endurance {
             power: self.power,
-            battery_wh: self
-                .battery_wh
-                .map(|b| b - self.energy_wh(t_s, v).unwrap_or(0.0)),
+            battery_wh: self.battery_wh.map(|b| b - spent_wh),
             deadline_s: self.deadline_s.map(|d| d - t_s),
             speed_range_mps: self.speed_range_mps,
         }
@@ -109,5 +113,9 @@ mod tests {
         assert_eq!(left.deadline_s, Some(56_400.0));
         assert!((left.battery_wh.unwrap() - 880.0).abs() < 1e-9);
         assert_eq!(Endurance::default().after(10.0, 1.0), Endurance::default());
+        // At several speeds a re-plan is told what the flight spent.
+        let left = e.after_spending(3600.0, 250.0);
+        assert_eq!(left.battery_wh, Some(750.0));
+        assert_eq!(left.deadline_s, Some(56_400.0));
     }
 }

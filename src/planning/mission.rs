@@ -89,6 +89,18 @@ pub fn check_pair(forecast: &Scenario, truth: &Scenario) -> Result<(), PairError
         f.speed_mps.to_string(),
         t.speed_mps.to_string(),
     )?;
+    // The plan's speeds are flown in the truth, and spent by the truth's power model.
+    same(
+        "vehicle.speed_range_mps",
+        format!("{:?}", f.endurance.speed_range_mps),
+        format!("{:?}", t.endurance.speed_range_mps),
+    )?;
+    let power = |s: &Scenario| {
+        s.endurance.power.map_or("none".to_string(), |p| {
+            format!("hotel_w {}, k {}", p.hotel_w, p.k)
+        })
+    };
+    same("vehicle.power", power(f), power(t))?;
     // A 3-D pair has the same depths (MODEL.md §19); a 2-D one has none.
     let depth = |s: &Scenario| {
         s.depth.map_or("none (2-D)".to_string(), |d| {
@@ -139,6 +151,9 @@ pub struct Leg {
     /// Each track point's depth, m, in 3-D (empty in 2-D).
     pub depths: Vec<f64>,
     pub outcome: Outcome,
+    /// The energy spent from the mission's start to the leg's end, Wh, where the truth has
+    /// `[vehicle.power]` (MODEL.md §21).
+    pub spent_wh: Option<f64>,
 }
 
 /// Flies the polyline `points` in the truth (`truth`'s current, domain and obstacle
@@ -156,26 +171,64 @@ pub fn fly(
     t0: f64,
     until: f64,
 ) -> Leg {
+    fly_with(truth, points, depths, None, t0, until, 0.0)
+}
+
+/// [`fly`] with each piece at its own through-water speed (`speeds`, m/s, one per piece,
+/// where speed is a gene, MODEL.md §21) and `spent_wh` spent before `t0`: the battery then
+/// runs out where the energy spent reaches it, within the piece where it does.
+pub fn fly_with(
+    truth: &Context,
+    points: &[[f64; 2]],
+    depths: Option<&[f64]>,
+    speeds: Option<&[f64]>,
+    t0: f64,
+    until: f64,
+    spent_wh: f64,
+) -> Leg {
     let z = |i: usize| depths.map_or(0.0, |d| d[i]);
-    // The battery runs out `battery / P(V)` into the mission (MODEL.md §21): the flight
-    // stops there, failed, unless it pauses or arrives first.
-    let empty_s = truth.endurance.empty_after_s(truth.speed_mps);
+    // At one speed the battery runs out `battery / P(V)` into the mission (MODEL.md §21):
+    // the flight stops there, failed, unless it pauses or arrives first.
+    let empty_s = match speeds {
+        None => truth.endurance.empty_after_s(truth.speed_mps),
+        Some(_) => f64::INFINITY,
+    };
     let (until, runs_out) = if empty_s < until {
         (empty_s, true)
     } else {
         (until, false)
     };
+    // At several speeds, the energy spent so far and each piece's.
+    let mut spent = spent_wh;
+    let piece_wh = |i: usize, dt: f64| match (speeds, truth.endurance.power) {
+        (Some(v), Some(p)) => dt * p.watts(v[i]) / crate::model::endurance::J_PER_WH,
+        _ => 0.0,
+    };
+    // A plan the evaluator found within its battery (to the last Wh, where the battery
+    // binds) must not run out in a truth that is its forecast for the rounding of a sum
+    // taken piece by piece: it runs out only past a relative 1e-9 of slack, and then where
+    // the battery itself is spent.
+    let battery = truth.endurance.battery_wh.unwrap_or(f64::INFINITY);
+    let slack = battery * (1.0 + 1e-9);
     let mut track = vec![[points[0][0], points[0][1], t0]];
     let mut track_z = vec![z(0)];
     let mut outcome = Outcome::Arrived;
-    let bottom = truth.depth.map_or(0.0, |d| d.depth_m);
     let each = |i: usize, t: f64, dt: f64| {
         let (a, b) = (points[i], points[i + 1]);
-        if t + dt > until && dt > 0.0 {
-            let f = (until - t) / dt;
+        let e = piece_wh(i, dt);
+        // Where the piece is cut: at `until`, or earlier where the battery runs out.
+        let mut cut = (t + dt > until && dt > 0.0).then(|| ((until - t) / dt, until, runs_out));
+        if spent + e > slack && e > 0.0 {
+            let f = ((battery - spent) / e).max(0.0);
+            if cut.is_none_or(|(g, _, _)| f < g) {
+                cut = Some((f, t + f * dt, true));
+            }
+        }
+        if let Some((f, t_cut, runs_out)) = cut {
+            spent += f * e;
             let at = [a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1])];
             let at_depth_m = z(i) + f * (z(i + 1) - z(i));
-            track.push([at[0], at[1], until]);
+            track.push([at[0], at[1], t_cut]);
             track_z.push(at_depth_m);
             outcome = if runs_out {
                 Outcome::Failed {
@@ -190,21 +243,11 @@ pub fn fly(
             };
             return ControlFlow::Break(());
         }
+        spent += e;
         let (t, zb) = (t + dt, z(i + 1));
         track.push([b[0], b[1], t]);
         track_z.push(zb);
-        let hit = truth.discs.iter().any(|d| {
-            let (cen, r) = d.at(t);
-            d.spans(zb) && (b[0] - cen[0]).powi(2) + (b[1] - cen[1]).powi(2) <= r * r
-        });
-        let failed = if !truth.domain.contains(b) || !(0.0..=bottom).contains(&zb) {
-            Some(Failure::OutOfDomain)
-        } else if hit {
-            Some(Failure::Collision)
-        } else {
-            None
-        };
-        match failed {
+        match point_failure(truth, b, zb, t) {
             Some(reason) => {
                 outcome = Outcome::Failed { reason };
                 ControlFlow::Break(())
@@ -213,20 +256,15 @@ pub fn fly(
         }
     };
     let mut buf = PolylineBuf::default();
-    let failed = match walk_polyline(truth, points, depths, &mut buf, 0.0, t0, each) {
-        Ok(_) => None,
+    let walked = walk_polyline(truth, points, depths, speeds, &mut buf, 0.0, t0, each);
+    if let Err((i, reason)) = walked {
         // A land midpoint's current in 2-D is NaN, which no piece can cross; land is named
         // first.
-        Err((i, Failure::CurrentTooStrong))
-            if depths.is_none()
-                && truth.field.has_land()
-                && truth.field.is_land(buf.midpoint(i)) =>
-        {
-            Some(Failure::Land)
-        }
-        Err((_, reason)) => Some(reason),
-    };
-    if let Some(reason) = failed {
+        let land = reason == Failure::CurrentTooStrong
+            && depths.is_none()
+            && truth.field.has_land()
+            && truth.field.is_land(buf.midpoint(i));
+        let reason = if land { Failure::Land } else { reason };
         outcome = Outcome::Failed { reason };
     }
     // Arrived, but after the deadline (MODEL.md §21).
@@ -239,10 +277,32 @@ pub fn fly(
     if depths.is_none() {
         track_z.clear();
     }
+    let spent_wh = match speeds {
+        Some(_) => truth.endurance.power.map(|_| spent),
+        None => (truth.endurance).energy_wh(track.last().map_or(t0, |p| p[2]), truth.speed_mps),
+    };
     Leg {
         track,
         depths: track_z,
         outcome,
+        spent_wh,
+    }
+}
+
+/// Why a flight ends at point `b` (depth `zb`) reached at `t`: outside the domain or the
+/// water column, or in one of the truth's discs there then.
+fn point_failure(truth: &Context, b: [f64; 2], zb: f64, t: f64) -> Option<Failure> {
+    let bottom = truth.depth.map_or(0.0, |d| d.depth_m);
+    let hit = truth.discs.iter().any(|d| {
+        let (cen, r) = d.at(t);
+        d.spans(zb) && (b[0] - cen[0]).powi(2) + (b[1] - cen[1]).powi(2) <= r * r
+    });
+    if !truth.domain.contains(b) || !(0.0..=bottom).contains(&zb) {
+        Some(Failure::OutOfDomain)
+    } else if hit {
+        Some(Failure::Collision)
+    } else {
+        None
     }
 }
 
@@ -250,19 +310,23 @@ pub fn fly(
 /// (cells), MODEL.md §16: start there; every obstacle as observed then (centre and
 /// velocity as the truth has them at `t_k`, `sigma` as in the truth, growth as in the
 /// forecast); the forecast's current from `t_k` on; the deadline `t_k` nearer and the
-/// battery less `t_k` of power (MODEL.md §21). The new plan's `t = 0` is `t_k`. (The
-/// plan keeps its clearance around the observed discs: `PlanOptions::clearance_m`.)
+/// battery less `spent_wh` (MODEL.md §21; `t_k` of power at one speed when `None`). The new
+/// plan's `t = 0` is `t_k`. (The plan keeps its clearance around the observed discs:
+/// `PlanOptions::clearance_m`.)
 pub fn observe(
     forecast: &Scenario,
     truth: &Scenario,
-    t_k: f64,
+    (t_k, spent_wh): (f64, Option<f64>),
     at: [f64; 2],
     at_depth_m: Option<f64>,
 ) -> Scenario {
     let mut s = forecast.clone();
     s.start = at;
     // What is left of the deadline and the battery after t_k of flight (MODEL.md §21).
-    s.endurance = forecast.endurance.after(t_k, forecast.speed_mps);
+    s.endurance = match spent_wh {
+        Some(wh) => forecast.endurance.after_spending(t_k, wh),
+        None => forecast.endurance.after(t_k, forecast.speed_mps),
+    };
     if let (Some(d), Some(z)) = (&mut s.depth, at_depth_m) {
         d.start_m = z;
     }
@@ -363,8 +427,14 @@ pub struct Flight {
 }
 
 impl Flight {
-    /// A flight's record in `truth`; `depths` (one per track point) empty in 2-D.
-    fn new(truth: &Context, track: Vec<[f64; 3]>, depths: Vec<f64>, outcome: Outcome) -> Flight {
+    /// A flight's record: its track, `depths` (one per track point; empty in 2-D), how it
+    /// ended and what it spent.
+    fn new(
+        track: Vec<[f64; 3]>,
+        depths: Vec<f64>,
+        outcome: Outcome,
+        spent_wh: Option<f64>,
+    ) -> Flight {
         let failure = match outcome {
             Outcome::Failed { reason } => Some(reason),
             _ => None,
@@ -374,8 +444,7 @@ impl Flight {
             succeeded,
             failure,
             executed_time_s: succeeded.then(|| track.last().map_or(0.0, |p| p[2])),
-            energy_wh: (truth.endurance)
-                .energy_wh(track.last().map_or(0.0, |p| p[2]), truth.speed_mps),
+            energy_wh: spent_wh,
             track,
             track_depths_m: (!depths.is_empty()).then_some(depths),
         }
@@ -417,9 +486,6 @@ pub enum MissionError {
     },
     #[error("{file}: {cause}")]
     Pair { file: String, cause: PairError },
-    /// What a mission cannot fly yet.
-    #[error("{0}")]
-    Unsupported(&'static str),
     /// Nothing was flown.
     #[error("the first plan, on the forecast, fails by {0}; nothing was flown or written")]
     FirstPlanInfeasible(&'static str),
@@ -454,26 +520,6 @@ pub fn run(
     run_with(forecast, truth, options, ev.as_mut(), &mut Silent)
 }
 
-/// What a mission cannot fly yet (MODEL.md §21): speed genes, and re-plans for the energy.
-fn flies_at_one_speed(
-    forecast: &Scenario,
-    truth: &Scenario,
-    options: &MissionOptions,
-) -> Result<(), MissionError> {
-    if forecast.endurance.speed_range_mps.is_some() || truth.endurance.speed_range_mps.is_some() {
-        return Err(MissionError::Unsupported(
-            "vehicle.speed_range_mps: a mission flies at vehicle.speed_mps for now; speed \
-             genes are planned by `plan` alone (MODEL.md §21)",
-        ));
-    }
-    if options.plan.objective != crate::planning::objective::Objective::Time {
-        return Err(MissionError::Unsupported(
-            "--objective energy: a mission re-plans for the time for now (MODEL.md §21)",
-        ));
-    }
-    Ok(())
-}
-
 /// [`run`] on `ev` (made for `forecast`; every re-plan reuses it), telling `observer` how it
 /// goes: plans on the forecast, flies in the truth, re-plans every `replan_every_s` from the
 /// vehicle's truth position with the obstacles observed then, and flies the first plan alone
@@ -487,7 +533,6 @@ pub fn run_with(
 ) -> Result<MissionResult, MissionError> {
     let started = Instant::now();
     check_options(options)?;
-    flies_at_one_speed(forecast, truth, options)?;
     check_pair(forecast, truth).map_err(|cause| MissionError::Pair {
         file: ScenarioId::of(truth).file,
         cause,
@@ -500,24 +545,15 @@ pub fn run_with(
     };
 
     // The first plan, on the forecast; flown once as it is, and the start of the mission.
-    let (first, first_detail) = planner.plan(
-        forecast,
-        Vec::new(),
-        "mission: the first plan, on the forecast",
-    )?;
-    let (first_best, first_trace) = (first_detail.run.best, first_detail.trace);
-    if !first_best.feasible() {
-        return Err(MissionError::FirstPlanInfeasible(
-            first_best.failure.map_or("unevaluated", |f| f.as_str()),
-        ));
-    }
+    let (first, first_best, first_trace) = planner.first(forecast)?;
     let once = fly_once(&truth_ctx, &first_trace);
+    // The time to arrive, whatever the objective minimised (an energy plan's cost is Wh).
+    let first_time = first_best.travel_time_s.unwrap_or(first_best.cost_s);
 
     let start_z = forecast.depth.map(|d| d.start_m);
     let mut plans = vec![entry(0.0, forecast.start, start_z, &first, true, false)];
-    let mut route = first_trace.points.clone();
-    // The route's depths in 3-D (empty in 2-D), one per point.
-    let mut route_z = first_trace.depths_m.clone().unwrap_or_default();
+    let mut route = Route::of(&first_trace);
+    let mut spent_wh = None;
     let three_d = forecast.depth.is_some();
     let mut plan_traces = vec![(0.0, first_trace)];
     let mut track: Vec<[f64; 3]> = Vec::new();
@@ -525,7 +561,7 @@ pub fn run_with(
     let mut t = 0.0;
     // A bound on the epochs, so that a tiny `replan_every_s` cannot run for ever: the
     // mission may last at most 20 times the plan-once time, or 1000 epochs.
-    let horizon = 20.0 * first_best.cost_s.max(1.0);
+    let horizon = 20.0 * first_time.max(1.0);
     let outcome = loop {
         let until = match options.replan_every_s {
             Some(dt) if t + dt < horizon && plans.len() < 1000 => t + dt,
@@ -535,13 +571,17 @@ pub fn run_with(
             track: leg,
             depths,
             outcome,
-        } = fly(
+            spent_wh: spent,
+        } = fly_with(
             &truth_ctx,
-            &route,
-            three_d.then_some(&route_z[..]),
+            &route.points,
+            three_d.then_some(&route.depths[..]),
+            route.speeds.as_deref(),
             t,
             until,
+            spent_wh.unwrap_or(0.0),
         );
+        spent_wh = spent;
         let skip = usize::from(!track.is_empty());
         track.extend(leg.into_iter().skip(skip));
         track_z.extend(depths.into_iter().skip(skip));
@@ -555,26 +595,27 @@ pub fn run_with(
         };
         t = until;
         let at_z = three_d.then_some(at_depth_m);
-        let (rest, rest_z) = remainder(&route, &route_z, next, at, at_z);
-        if polyline_length(&rest) < 1e-3 {
-            (route, route_z) = (rest, rest_z);
+        let rest = route.rest(next, at, at_z);
+        if polyline_length(&rest.points) < 1e-3 {
+            route = rest;
             continue;
         }
-        let seen = observe(forecast, truth, t, at, at_z);
-        let warm = warm_start(&seen, &rest, at_z.map(|_| &rest_z[..]));
+        // At several speeds the battery left is what the flight spent; at one, `t` of power.
+        let spent = route.speeds.as_ref().and(spent_wh);
+        let seen = observe(forecast, truth, (t, spent), at, at_z);
+        let warm = warm_start(&seen, &rest, at_z.is_some());
         let note = replan_note(plans.len(), t, at);
         let (e, trace) = planner.replan(&seen, warm, &note, (t, at, at_z), options.also_cold)?;
         let adopt = e.adopted;
         plans.push(e);
         if adopt {
-            route = trace.points.clone();
-            route_z = trace.depths_m.clone().unwrap_or_default();
+            route = Route::of(&trace);
             plan_traces.push((t, trace));
         } else {
-            (route, route_z) = (rest, rest_z);
+            route = rest;
         }
     };
-    let flown = Flight::new(&truth_ctx, track, track_z, outcome);
+    let flown = Flight::new(track, track_z, outcome, spent_wh);
     let duration = flown.track.last().map_or(0.0, |p| p[2]);
     let forecast_coverage = coverage(
         forecast,
@@ -607,6 +648,23 @@ struct Planner<'a> {
 }
 
 impl Planner<'_> {
+    /// The first plan, on the forecast: its result, its best evaluation and its path; an
+    /// error where it is infeasible, and nothing is flown.
+    fn first(
+        &mut self,
+        forecast: &Scenario,
+    ) -> Result<(PlanResult, crate::Evaluation, PathTrace), MissionError> {
+        let note = "mission: the first plan, on the forecast";
+        let (first, detail) = self.plan(forecast, Vec::new(), note)?;
+        let (best, trace) = (detail.run.best, detail.trace);
+        if !best.feasible() {
+            return Err(MissionError::FirstPlanInfeasible(
+                best.failure.map_or("unevaluated", |f| f.as_str()),
+            ));
+        }
+        Ok((first, best, trace))
+    }
+
     /// A plan on `scenario` from the warm starts `warm`, announced by `note`.
     fn plan(
         &mut self,
@@ -640,7 +698,8 @@ impl Planner<'_> {
         if also_cold {
             let (_, cold) = self.plan(seen, Vec::new(), "mission: its cold twin, from scratch")?;
             let b = cold.run.best;
-            e.cold_predicted_arrival_s = Some(b.feasible().then_some(t + b.cost_s));
+            let time = b.travel_time_s.unwrap_or(b.cost_s);
+            e.cold_predicted_arrival_s = Some(b.feasible().then_some(t + time));
         }
         Ok((e, detail.trace))
     }
@@ -648,14 +707,16 @@ impl Planner<'_> {
 
 /// The first plan flown alone in the truth, to its end: the mission's comparison.
 fn fly_once(truth: &Context, plan: &PathTrace) -> Flight {
-    let leg = fly(
+    let leg = fly_with(
         truth,
         &plan.points,
         plan.depths_m.as_deref(),
+        plan.speeds_mps.as_deref(),
         0.0,
         f64::INFINITY,
+        0.0,
     );
-    Flight::new(truth, leg.track, leg.depths, leg.outcome)
+    Flight::new(leg.track, leg.depths, leg.outcome, leg.spent_wh)
 }
 
 /// What the observer is told of re-plan `n` at mission time `t` from `at`.
@@ -666,23 +727,40 @@ fn replan_note(n: usize, t: f64, at: [f64; 2]) -> String {
     )
 }
 
-/// What is left of `route` (and its depths `route_z`, in 3-D where `at_z` is given) from
-/// the pause point `at`, before point `next`.
-fn remainder(
-    route: &[[f64; 2]],
-    route_z: &[f64],
-    next: usize,
-    at: [f64; 2],
-    at_z: Option<f64>,
-) -> (Vec<[f64; 2]>, Vec<f64>) {
-    let mut rest = vec![at];
-    rest.extend_from_slice(&route[next..]);
-    let mut rest_z = Vec::new();
-    if let Some(z) = at_z {
-        rest_z.push(z);
-        rest_z.extend_from_slice(&route_z[next..]);
+/// What the vehicle follows: the polyline (cells), its depths (m, one per point; empty in
+/// 2-D) and, where speed is a gene (MODEL.md §21), its pieces' through-water speeds.
+struct Route {
+    points: Vec<[f64; 2]>,
+    depths: Vec<f64>,
+    speeds: Option<Vec<f64>>,
+}
+
+impl Route {
+    fn of(plan: &PathTrace) -> Route {
+        Route {
+            points: plan.points.clone(),
+            depths: plan.depths_m.clone().unwrap_or_default(),
+            speeds: plan.speeds_mps.clone(),
+        }
     }
-    (rest, rest_z)
+
+    /// What is left from the pause point `at` (at depth `at_z` in 3-D), before point
+    /// `next`: the piece the vehicle is on keeps its speed.
+    fn rest(&self, next: usize, at: [f64; 2], at_z: Option<f64>) -> Route {
+        let mut points = vec![at];
+        points.extend_from_slice(&self.points[next..]);
+        let mut depths = Vec::new();
+        if let Some(z) = at_z {
+            depths.push(z);
+            depths.extend_from_slice(&self.depths[next..]);
+        }
+        let speeds = (self.speeds.as_ref()).map(|v| v[next - 1..].to_vec());
+        Route {
+            points,
+            depths,
+            speeds,
+        }
+    }
 }
 
 /// A polyline's length, cells.
@@ -694,9 +772,36 @@ fn polyline_length(points: &[[f64; 2]]) -> f64 {
 }
 
 /// A re-plan's warm start: the spline family's fit to what is left of the route (with its
-/// depths in 3-D), on the scenario as observed.
-fn warm_start(seen: &Scenario, rest: &[[f64; 2]], rest_z: Option<&[f64]>) -> Vec<f64> {
-    fit_spline(&Context::new(seen), rest, rest_z)
+/// depths in 3-D), on the scenario as observed; where speed is a gene, each control point
+/// takes the speed of the piece at its share of the route's length, within the range.
+fn warm_start(seen: &Scenario, rest: &Route, three_d: bool) -> Vec<f64> {
+    let ctx = Context::new(seen);
+    let fit = fit_spline(&ctx, &rest.points, three_d.then_some(&rest.depths[..]));
+    let (Some(v), Some([lo, hi])) = (&rest.speeds, seen.endurance.speed_range_mps) else {
+        return fit;
+    };
+    let rest = &rest.points;
+    let per = fit.len() / ctx.m.max(1);
+    let lengths: Vec<f64> = (rest.windows(2))
+        .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
+        .collect();
+    let total: f64 = lengths.iter().sum();
+    let speed_at = |share: f64| {
+        let mut along = 0.0;
+        for (l, &s) in lengths.iter().zip(v) {
+            along += l;
+            if along >= share * total {
+                return s;
+            }
+        }
+        v.last().copied().unwrap_or(hi)
+    };
+    (fit.chunks(per).enumerate())
+        .flat_map(|(j, c)| {
+            let share = (j + 1) as f64 / (ctx.m + 1) as f64;
+            c.iter().copied().chain([speed_at(share).clamp(lo, hi)])
+        })
+        .collect()
 }
 
 /// How much of a mission of `duration_s` the scenario's forecast grid covers (`None`
@@ -722,7 +827,11 @@ fn entry(
     adopted: bool,
     warm: bool,
 ) -> PlanEntry {
-    let t = r.best_cost_s;
+    // The predicted time, whatever the plan minimised (an energy plan's cost is Wh).
+    let t = match r.settings.objective.as_deref() {
+        Some("energy") => r.travel_time_s.filter(|_| r.feasible),
+        _ => r.best_cost_s,
+    };
     PlanEntry {
         epoch_s: epoch,
         start,
@@ -802,7 +911,7 @@ mod tests {
         let t_hit = leg.track.last().unwrap()[2];
         assert!((t_hit - t_mid).abs() < 0.05 * t_mid, "{t_hit} vs {t_mid}");
         // Observed at t_mid / 2: the obstacle is half way, moving, sigma from the truth.
-        let o = observe(&s, &s, t_mid / 2.0, [10.0, 10.0], None);
+        let o = observe(&s, &s, (t_mid / 2.0, None), [10.0, 10.0], None);
         assert!((o.obstacles[0].center[0] - 40.5).abs() < 1e-9);
         assert_eq!(o.obstacles[0].velocity_mps, s.obstacles[0].velocity_mps);
         assert_eq!(o.start, [10.0, 10.0]);
@@ -894,8 +1003,24 @@ mod tests {
         let deep_leg = fly(&ctx, &pts, Some(&under), 0.0, f64::INFINITY);
         assert_eq!(deep_leg.outcome, Outcome::Arrived);
         // Observed mid-way, a re-plan starts where the vehicle is, at its depth.
-        let o = observe(&s, &s, 1000.0, [20.0, 10.0], Some(250.0));
+        let o = observe(&s, &s, (1000.0, None), [20.0, 10.0], Some(250.0));
         assert_eq!((o.start, o.depth.unwrap().start_m), ([20.0, 10.0], 250.0));
         assert_eq!(o.obstacles[0].depth_m, Some([0.0, 200.0]));
+    }
+
+    #[test]
+    fn a_replan_sees_the_battery_less_what_the_flight_spent() {
+        use crate::model::endurance::Power;
+        let mut s = open_scenario(4);
+        s.endurance.power = Some(Power::new(20.0, 100.0, s.speed_mps));
+        s.endurance.battery_wh = Some(1000.0);
+        s.endurance.deadline_s = Some(50_000.0);
+        // At one speed: t of power (120 W for 3,000 s, 100 Wh).
+        let one = observe(&s, &s, (3000.0, None), [20.0, 10.0], None);
+        assert!((one.endurance.battery_wh.unwrap() - 900.0).abs() < 1e-9);
+        // At several: what the flight summed.
+        let several = observe(&s, &s, (3000.0, Some(42.0)), [20.0, 10.0], None);
+        assert_eq!(several.endurance.battery_wh, Some(958.0));
+        assert_eq!(several.endurance.deadline_s, Some(47_000.0));
     }
 }

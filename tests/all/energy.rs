@@ -440,15 +440,10 @@ fn a_battery_makes_the_time_optimal_plan_slow_down_to_what_it_holds() {
         .collect();
     assert_eq!(row.len(), 4);
     assert!((row[3] - speed).abs() < 1e-12, "{row:?}");
-    // The graph baseline, the level set and missions fly at one speed: refused, exit 2.
+    // The graph baseline and the level set fly at one speed: refused, exit 2.
     for args in [
         vec!["plan", s.to_str().unwrap(), "--algo", "graph"],
-        vec![
-            "mission",
-            s.to_str().unwrap(),
-            "--truth",
-            s.to_str().unwrap(),
-        ],
+        vec!["plan", s.to_str().unwrap(), "--algo", "levelset"],
     ] {
         let o = asdplan(&args);
         let err = String::from_utf8_lossy(&o.stderr);
@@ -624,4 +619,90 @@ fn the_pareto_front_runs_from_the_time_plan_to_the_energy_plan() {
     assert!(
         svg.contains("least energy") && asdplan::output::plot::incomplete(svg.as_bytes()).is_none()
     );
+}
+
+/// A mission with speed genes (MODEL.md §21) flies each piece at its planned speed. In a
+/// truth that is its forecast, an energy plan (still water's best speed, 0.696 m/s, where
+/// `P = 1.5 P_h = 30 W`) arrives when it said and spends still water's 957.5 Wh, re-plans
+/// and all. In a truth with 0.2 m/s against the route and a 1,000 Wh battery, it runs out
+/// where the energy spent reaches the battery: 1,000 Wh at 30 W, 120,000 s into the
+/// mission. A front is not a plan to fly: `--objective pareto` is exit 2.
+#[test]
+fn a_mission_with_speed_genes_flies_each_piece_at_its_speed() {
+    let dir = tempfile::tempdir().unwrap();
+    let genes = format!("speed_range_mps = [0.5, 2.0]\n{POWER}");
+    let forecast = scenario(dir.path(), &genes, "");
+    let mission = |truth: &Path, extra: &[&str]| {
+        let mut args = vec![
+            "mission",
+            forecast.to_str().unwrap(),
+            "--truth",
+            truth.to_str().unwrap(),
+            "--objective",
+            "energy",
+            "--budget",
+            "3000",
+            "--backend",
+            "cpu",
+            "--json",
+            "--quiet",
+        ];
+        args.extend_from_slice(extra);
+        asdplan(&args)
+    };
+    let out = dir.path().join("same");
+    let o = mission(
+        &forecast,
+        &["--replan-every", "30000", "--out", out.to_str().unwrap()],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["succeeded"], true, "{v}");
+    let predicted = v["plans"][0]["predicted_arrival_s"].as_f64().unwrap();
+    let flown = v["executed_time_s"].as_f64().unwrap();
+    assert!(
+        (flown - predicted).abs() <= 1e-6 * predicted,
+        "{flown} against {predicted}"
+    );
+    assert!(v["plans"].as_array().unwrap().len() >= 3, "re-planned: {v}");
+    let wh = v["energy_wh"].as_f64().unwrap();
+    let k = 100.0 / 1.5f64.powi(3);
+    let best = (20.0 / (2.0 * k)).cbrt();
+    let closed = 80_000.0 * (20.0 / best + k * best * best) / 3600.0;
+    assert!(
+        wh >= closed * (1.0 - 1e-9) && wh <= closed * 1.005,
+        "{wh} Wh against {closed}"
+    );
+
+    let truth = dir.path().join("truth.toml");
+    let text = std::fs::read_to_string(&forecast)
+        .unwrap()
+        .replace("[vehicle]\n", "[vehicle]\nbattery_wh = 1000.0\n")
+        + "[current]\nbackground_mps = [-0.2, 0.0]\n";
+    std::fs::write(&truth, text).unwrap();
+    let o = mission(
+        &truth,
+        &["--out", dir.path().join("short").to_str().unwrap()],
+    );
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["failure"], "battery", "{v}");
+    assert!(
+        (v["energy_wh"].as_f64().unwrap() - 1000.0).abs() < 1e-6,
+        "{v}"
+    );
+    let last = v["track"].as_array().unwrap().last().unwrap().clone();
+    let t = last[2].as_f64().unwrap();
+    assert!((t - 120_000.0).abs() < 0.01 * 120_000.0, "{t}");
+
+    let o = asdplan(&[
+        "mission",
+        forecast.to_str().unwrap(),
+        "--truth",
+        forecast.to_str().unwrap(),
+        "--objective",
+        "pareto",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("--objective pareto"), "{err}");
 }

@@ -347,13 +347,16 @@ impl PolylineBuf {
 }
 
 /// [`walk`] along the polyline `points` (cells), at `depths` (m, one per point) on a path
-/// with depth, at the scenario's speed: the midpoints found here, into `buf`, and §19's pitch
-/// limit tested on each piece after it is timed and before `each` sees it (`TooSteep`). What
-/// a mission flies and the layers' edges are.
+/// with depth, at the scenario's speed or at `speeds` (m/s, one per piece, MODEL.md §21):
+/// the midpoints found here, into `buf`, and §19's pitch limit tested on each piece after it
+/// is timed and before `each` sees it (`TooSteep`). What a mission flies and the layers'
+/// edges are.
+#[allow(clippy::too_many_arguments)] // A polyline's parts, and the walk's own.
 pub fn walk_polyline(
     ctx: &Context,
     points: &[[f64; 2]],
     depths: Option<&[f64]>,
+    speeds: Option<&[f64]>,
     buf: &mut PolylineBuf,
     clock: f64,
     t0: f64,
@@ -374,6 +377,7 @@ pub fn walk_polyline(
     cv.resize(n, 0.0);
     let pieces = Pieces {
         mz: depths.map(|_| &mz[..]),
+        vs: speeds,
         ..Pieces::first(n, mx, my, cu, cv)
     };
     let z = |i: usize| depths.map_or(0.0, |d| d[i]);

@@ -116,6 +116,7 @@ fn time_edge(
         ctx,
         &buf.points,
         Some(&buf.depths),
+        None,
         &mut buf.walk,
         t0,
         0.0,
