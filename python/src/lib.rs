@@ -165,14 +165,27 @@ fn values<'a>(a: &'a PyReadonlyArrayDyn<'_, f64>) -> (std::borrow::Cow<'a, [f64]
     }
 }
 
+/// The scenario, unless it is an ensemble (MODEL.md §20), which the package does not cost
+/// yet (`asdplan eval` does): its evaluator would see only the members' mean.
+fn one_current(s: asdplan::Scenario) -> PyResult<Scenario> {
+    if let Some(m) = &s.current.members {
+        return Err(ScenarioError::new_err(format!(
+            "current.grid.members: an ensemble of {} members is costed by `asdplan eval` only \
+             for now (MODEL.md §20)",
+            m.len()
+        )));
+    }
+    Ok(Scenario::new(s))
+}
+
 #[pymethods]
 impl Scenario {
     /// Reads and validates a scenario file; a grid file it names is read relative to it.
     #[staticmethod]
     fn from_file(py: Python<'_>, path: std::path::PathBuf) -> PyResult<Scenario> {
         py.detach(|| asdplan::Scenario::load(&path))
-            .map(Scenario::new)
             .map_err(|e| ScenarioError::new_err(e.to_string()))
+            .and_then(one_current)
     }
 
     /// Validates a scenario given as TOML text; `path` names it in errors and is where a
@@ -181,8 +194,8 @@ impl Scenario {
     #[pyo3(signature = (text, path = "scenario.toml"))]
     fn from_toml(text: &str, path: &str) -> PyResult<Scenario> {
         asdplan::Scenario::from_toml(text, std::path::Path::new(path))
-            .map(Scenario::new)
             .map_err(|e| ScenarioError::new_err(e.to_string()))
+            .and_then(one_current)
     }
 
     #[getter]

@@ -7,7 +7,7 @@ use clap::Args;
 
 use asdplan::evaluation::wire::{read_points, sample_current};
 
-use super::{emit, settings::load};
+use super::{emit, settings::load_any as load};
 
 #[derive(Args, Debug)]
 pub struct CurrentArgs {

@@ -646,7 +646,7 @@ fn levelset_plan(a: &PlanArgs, started: Instant) -> Result<()> {
     warn_ignored(a, "--algo levelset solves for the least time itself");
     let settings = a.refs.levelset.settings(a.run.backend());
     // Every frame: a front is not bound by the planners' bound on the arrival.
-    let scenario = Scenario::load(&a.scenario)?;
+    let scenario = super::settings::load(&a.scenario)?;
     if scenario.depth.is_some() {
         bail!("{LEVELSET_2D_ONLY}");
     }

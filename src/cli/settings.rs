@@ -187,7 +187,25 @@ impl GraphArgs {
 /// A scenario file, read and validated; a goal an obstacle covers is a warning (valid, but
 /// most likely no path will be feasible).
 pub fn load(path: &Path) -> Result<Scenario> {
+    one_current(load_with(path, Frames::All)?, path)
+}
+
+/// [`load`], an ensemble (MODEL.md §20) included: what `eval` and `current` read.
+pub fn load_any(path: &Path) -> Result<Scenario> {
     load_with(path, Frames::All)
+}
+
+/// `s`, unless it is an ensemble, which only `eval` costs for now.
+fn one_current(s: Scenario, path: &Path) -> Result<Scenario> {
+    if let Some(m) = &s.current.members {
+        anyhow::bail!(
+            "{}: current.grid.members: an ensemble of {} members is costed by `eval` only for \
+             now; plans, missions and studies on ensembles are not built yet (MODEL.md §20)",
+            path.display(),
+            m.len()
+        );
+    }
+    Ok(s)
 }
 
 /// Runs `work` on the scenario with its grid read to the planner's arrival bound (MODEL.md
@@ -197,7 +215,7 @@ pub fn on_needed_frames<T>(
     path: &Path,
     mut work: impl FnMut(&Scenario) -> Result<T>,
 ) -> Result<(Scenario, T)> {
-    let s = load_with(path, Frames::ToArrivalBound)?;
+    let s = one_current(load_with(path, Frames::ToArrivalBound)?, path)?;
     let out = work(&s);
     if !s.passed_frames_read() {
         return Ok((s, out?));

@@ -8,6 +8,7 @@
 pub mod backend;
 pub mod context;
 pub mod cpu;
+pub mod ensemble;
 pub mod gpu;
 pub mod wire;
 

@@ -215,6 +215,13 @@ pub struct EvalResult {
     /// model and the path a travel time; absent without `[vehicle.power]`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub energy_wh: Option<f64>,
+    /// An ensemble's (MODEL.md §20): the index of the first member the path fails in (null
+    /// where it is feasible in all), and each member's arrival time (null where undefined).
+    /// Absent without members.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub member: Option<Option<usize>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub members_s: Option<Vec<Option<f64>>>,
 }
 
 impl From<&Evaluation> for EvalResult {
@@ -225,6 +232,20 @@ impl From<&Evaluation> for EvalResult {
             reason: e.failure.map(|f| f.as_str()),
             travel_time_s: e.travel_time_s,
             energy_wh: e.energy_wh,
+            member: None,
+            members_s: None,
+        }
+    }
+}
+
+impl EvalResult {
+    /// An ensemble's entry: `e` over the members, and each member's evaluation in order.
+    pub fn of_members<'a>(e: &Evaluation, members: impl Iterator<Item = &'a Evaluation>) -> Self {
+        let members: Vec<&Evaluation> = members.collect();
+        EvalResult {
+            member: Some(members.iter().position(|m| !m.feasible())),
+            members_s: Some(members.iter().map(|m| m.travel_time_s).collect()),
+            ..EvalResult::from(e)
         }
     }
 }

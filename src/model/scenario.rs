@@ -188,8 +188,13 @@ pub struct RawCurrent {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawGrid {
-    /// Relative to the scenario file's folder.
-    pub file: GridFiles,
+    /// Relative to the scenario file's folder; or `members`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub file: Option<GridFiles>,
+    /// An ensemble (MODEL.md §20): each member's file (or files, as `file`), on the same
+    /// grid and time axis.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub members: Option<Vec<GridFiles>>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub u: Option<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -1047,11 +1052,30 @@ impl RawScenario {
         };
         let folder = path.parent().unwrap_or(Path::new("."));
         let domain = placed.domain;
+        let paths = |f: &GridFiles| match f {
+            GridFiles::One(f) => vec![folder.join(f)],
+            GridFiles::Many(fs) => fs.iter().map(|f| folder.join(f)).collect(),
+        };
+        let members: Vec<Vec<PathBuf>> = match (&g.file, &g.members) {
+            (Some(f), None) => vec![paths(f)],
+            (None, Some(m)) if !m.is_empty() => m.iter().map(paths).collect(),
+            _ => {
+                return Err(v.invalid(
+                    "current.grid",
+                    "exactly one of `file` and a non-empty `members` (MODEL.md §20)",
+                    "both or neither".into(),
+                ));
+            }
+        };
+        if three_d && g.members.is_some() {
+            return Err(v.invalid(
+                "current.grid.members",
+                "a 2-D scenario: an ensemble of z-level grids is not read yet",
+                "domain.depth_m".into(),
+            ));
+        }
         let mut request = crate::model::field::netcdf::GridRequest {
-            files: match &g.file {
-                GridFiles::One(f) => vec![folder.join(f)],
-                GridFiles::Many(fs) => fs.iter().map(|f| folder.join(f)).collect(),
-            },
+            files: members[0].clone(),
             u: g.u.clone(),
             v: g.v.clone(),
             depth_index,
@@ -1085,7 +1109,14 @@ impl RawScenario {
         // On an axis with no date the mission has no absolute start: outputs give times
         // from it.
         let start_epoch = grid.origin.dated.then_some(grid.origin.start_epoch);
-        current.grid = Some(grid);
+        if g.members.is_some() {
+            let read = read_members(v, &mut request, grid, &members[1..])?;
+            let mean = crate::model::field::ensemble::mean(&read);
+            current.members = Some(std::sync::Arc::new(read));
+            current.grid = Some(std::sync::Arc::new(mean));
+        } else {
+            current.grid = Some(grid);
+        }
         Ok(start_epoch)
     }
 
@@ -1177,6 +1208,36 @@ struct Placement<'a> {
 
 /// Every level of a 3-D scenario's grid (MODEL.md §19): z-levels as they are, s-levels
 /// resampled onto fixed depths (an s-level's depth follows the floor).
+/// An ensemble's members after the first (`first`, read already), each checked to share
+/// its grid and time axis: an error naming `current.grid.members[k]` otherwise.
+fn read_members(
+    v: &Validator,
+    request: &mut crate::model::field::netcdf::GridRequest,
+    first: std::sync::Arc<crate::model::field::grid::Grid>,
+    rest: &[Vec<PathBuf>],
+) -> Result<Vec<std::sync::Arc<crate::model::field::grid::Grid>>, ScenarioError> {
+    let mut read = vec![first];
+    for (k, files) in rest.iter().enumerate() {
+        request.files = files.clone();
+        let member =
+            crate::model::field::reader::read(request).map_err(|cause| ScenarioError::Grid {
+                path: v.path.to_owned(),
+                files: files.clone(),
+                cause,
+            })?;
+        let named: Vec<String> = files.iter().map(|f| f.display().to_string()).collect();
+        crate::model::field::ensemble::check_member(&read[0], &member).map_err(|expected| {
+            v.invalid(
+                &format!("current.grid.members[{}]", k + 1),
+                expected,
+                named.join(", "),
+            )
+        })?;
+        read.push(std::sync::Arc::new(member));
+    }
+    Ok(read)
+}
+
 fn read_levels(
     request: &mut crate::model::field::netcdf::GridRequest,
 ) -> Result<crate::model::field::levels::Levels, crate::model::field::netcdf::GridError> {

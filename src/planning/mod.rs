@@ -258,6 +258,12 @@ pub enum PlannerError {
     Scheme { file: String, cause: SchemeError },
     #[error("init baseline: needs the graph baseline, which the options skip")]
     InitWithoutBaseline,
+    /// Plans on ensembles (MODEL.md §20) are not built yet; `eval` costs them.
+    #[error(
+        "current.grid.members: plans on an ensemble are not built yet (MODEL.md §20); \
+         `eval` costs paths in every member"
+    )]
+    Ensemble,
     /// The graph baseline's settings out of range; the message starts with the setting.
     #[error("{0}")]
     Graph(GraphError),
@@ -384,6 +390,9 @@ pub(crate) fn plan_detailed(
 ) -> Result<(PlanResult, PlanDetail), PlannerError> {
     if options.search.init == Some(Init::Baseline) && options.baseline.is_none() {
         return Err(PlannerError::InitWithoutBaseline);
+    }
+    if scenario.current.members.is_some() {
+        return Err(PlannerError::Ensemble);
     }
     let clearance = options.clearance_cells(scenario);
     crate::model::setting::require(

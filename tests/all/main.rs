@@ -21,6 +21,7 @@ mod cli;
 mod depth;
 mod edges;
 mod energy;
+mod ensemble;
 mod export;
 mod fuzz;
 mod graph;

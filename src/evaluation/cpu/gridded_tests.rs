@@ -38,6 +38,7 @@ fn a_grid_sampled_from_a_lamb_field_times_like_the_vortices() {
     use crate::model::field::{CurrentSource, Vortex};
     let vortices = CurrentSource {
         levels: None,
+        members: None,
         background_mps: [0.0, 0.0],
         vortices: vec![
             Vortex {

@@ -11,6 +11,7 @@
 pub mod cftime;
 mod cgrid;
 pub mod curvilinear;
+pub mod ensemble;
 pub mod expansion;
 pub mod grid;
 pub mod levels;
@@ -46,6 +47,9 @@ pub struct CurrentSource {
     /// A 3-D scenario's grid, every depth level (MODEL.md §19); `grid` is then its first
     /// level, for what a grid says besides its values (origin, frames, files).
     pub levels: Option<Arc<levels::Levels>>,
+    /// An ensemble's members (MODEL.md §20), each a grid on `grid`'s nodes and frames;
+    /// `grid` is then their mean, for what sees one current (seeds, figures).
+    pub members: Option<Arc<Vec<Arc<Grid>>>>,
 }
 
 impl CurrentSource {
@@ -320,6 +324,7 @@ mod tests {
     fn one(cx: f64, cy: f64, eta: f64, zeta: f64) -> CurrentSource {
         CurrentSource {
             levels: None,
+            members: None,
             background_mps: [0.0, 0.0],
             vortices: vec![Vortex {
                 center: [cx, cy],

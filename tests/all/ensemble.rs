@@ -1,0 +1,218 @@
+//! Ensembles (MODEL.md §20) in `eval`: every path in every member of the five-member jet
+//! forecast of `tests/data/ensemble` (scripts/make_ensemble.py). Each member's arrival time
+//! is what `eval` gives on that member's file alone, bit for bit; the cost is the objective
+//! of those times by §20's definitions, computed here; a path failing in any member fails
+//! with the first such member's reason and index; members that do not share the grid or the
+//! time axis, and an objective without an ensemble, are exit 2 naming them.
+
+use std::path::{Path, PathBuf};
+
+use crate::asdplan;
+
+fn data() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/ensemble")
+}
+
+/// `jet.toml` with its `[current.grid]` replaced by `grid` (TOML lines), in `dir`, its
+/// files by absolute path.
+fn scenario(dir: &Path, name: &str, grid: &str) -> PathBuf {
+    let text = std::fs::read_to_string(data().join("jet.toml")).unwrap();
+    let head = text.split("[current.grid]").next().unwrap();
+    let p = dir.join(name);
+    let abs = grid.replace("jet-", &format!("{}/jet-", data().display()));
+    std::fs::write(&p, format!("{head}[current.grid]\n{abs}\n")).unwrap();
+    p
+}
+
+fn eval(scenario: &Path, paths: &Path, extra: &[&str]) -> Vec<serde_json::Value> {
+    let mut args = vec![
+        "eval",
+        scenario.to_str().unwrap(),
+        paths.to_str().unwrap(),
+        "--backend",
+        "cpu",
+    ];
+    args.extend_from_slice(extra);
+    let o = asdplan(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    v["results"].as_array().unwrap().clone()
+}
+
+/// Paths from S = (5, 5) to D = (55, 35) bent by `k` (four control points each), some
+/// through member 3's core, whose jet is stronger than the vehicle.
+fn paths(dir: &Path) -> PathBuf {
+    let paths: Vec<Vec<[f64; 2]>> = (0..24)
+        .map(|k| {
+            let bend = (k as f64 - 12.0) * 1.5;
+            (1..=4)
+                .map(|j| {
+                    let f = j as f64 / 5.0;
+                    [5.0 + 50.0 * f + bend * 0.3, 5.0 + 30.0 * f - bend]
+                })
+                .collect()
+        })
+        .collect();
+    let p = dir.join("paths.json");
+    std::fs::write(&p, serde_json::json!({ "paths": paths }).to_string()).unwrap();
+    p
+}
+
+#[test]
+fn eval_costs_every_path_in_every_member_as_each_member_alone_does() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = paths(dir.path());
+    let members: Vec<String> = (0..5).map(|k| format!("\"jet-{k}.nc\"")).collect();
+    let ens = scenario(
+        dir.path(),
+        "ens.toml",
+        &format!("members = [{}]", members.join(", ")),
+    );
+    let results = eval(&ens, &p, &[]);
+    let alone: Vec<Vec<serde_json::Value>> = (0..5)
+        .map(|k| {
+            let s = scenario(
+                dir.path(),
+                &format!("m{k}.toml"),
+                &format!("file = \"jet-{k}.nc\""),
+            );
+            eval(&s, &p, &[])
+        })
+        .collect();
+    let (mut failing, mut feasible) = (0, 0);
+    for (i, r) in results.iter().enumerate() {
+        let times: Vec<Option<f64>> = (r["members_s"].as_array().unwrap().iter())
+            .map(|t| t.as_f64())
+            .collect();
+        for (k, t) in times.iter().enumerate() {
+            // Bit for bit: the same evaluator on the same member.
+            assert_eq!(
+                *t,
+                alone[k][i]["travel_time_s"].as_f64(),
+                "path {i} member {k}"
+            );
+        }
+        let first_failing = (0..5).find(|&k| alone[k][i]["feasible"] == false);
+        match first_failing {
+            Some(k) => {
+                failing += 1;
+                assert_eq!(r["feasible"], false);
+                assert_eq!(r["member"], k, "path {i}");
+                assert_eq!(r["reason"], alone[k][i]["reason"], "path {i}");
+                assert!(r["cost_s"].is_null());
+            }
+            None => {
+                feasible += 1;
+                assert!(r["member"].is_null());
+                let mut t: Vec<f64> = times.iter().map(|t| t.unwrap()).collect();
+                let mean = t.iter().sum::<f64>() / 5.0;
+                assert!((r["cost_s"].as_f64().unwrap() - mean).abs() <= 1e-9 * mean);
+                // §20 by hand on five members: p50 the 3rd smallest, cvar80 the largest,
+                // cvar50 the mean of the 3 largest, worst the largest.
+                t.sort_by(f64::total_cmp);
+                // Each objective's own run, on the first two feasible paths.
+                if feasible > 2 {
+                    continue;
+                }
+                for (objective, want) in [
+                    ("p50", t[2]),
+                    ("p10", t[0]),
+                    ("worst", t[4]),
+                    ("cvar80", t[4]),
+                    ("cvar50", (t[2] + t[3] + t[4]) / 3.0),
+                ] {
+                    let got = &eval(&ens, &p, &["--objective", objective])[i];
+                    let c = got["cost_s"].as_f64().unwrap();
+                    assert!(
+                        (c - want).abs() <= 1e-9 * want,
+                        "{objective}: {c} vs {want}"
+                    );
+                }
+            }
+        }
+    }
+    assert!(
+        failing >= 2 && feasible >= 2,
+        "{failing} failing, {feasible} feasible"
+    );
+
+    // One member is the plain forecast, bit for bit.
+    let one = scenario(dir.path(), "one.toml", "members = [\"jet-2.nc\"]");
+    let plain = scenario(dir.path(), "plain.toml", "file = \"jet-2.nc\"");
+    let (a, b) = (eval(&one, &p, &[]), eval(&plain, &p, &[]));
+    for (x, y) in a.iter().zip(&b) {
+        assert_eq!(x["cost_s"], y["cost_s"]);
+        assert_eq!(x["reason"], y["reason"]);
+    }
+}
+
+#[test]
+fn members_off_the_grid_or_the_time_axis_and_misplaced_objectives_are_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = paths(dir.path());
+    for (name, grid, key) in [
+        (
+            "grid.toml",
+            "members = [\"jet-0.nc\", \"jet-1.nc\", \"jet-other-grid.nc\"]",
+            "current.grid.members[2]",
+        ),
+        (
+            "times.toml",
+            "members = [\"jet-0.nc\", \"jet-other-times.nc\"]",
+            "current.grid.members[1]",
+        ),
+        (
+            "both.toml",
+            "file = \"jet-0.nc\"\nmembers = [\"jet-1.nc\"]",
+            "current.grid",
+        ),
+    ] {
+        let s = scenario(dir.path(), name, grid);
+        let o = asdplan(&["eval", s.to_str().unwrap(), p.to_str().unwrap()]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{name}: {err}");
+        assert!(
+            err.contains(key) && !err.contains("panicked"),
+            "{name}: {err}"
+        );
+    }
+    let s = scenario(
+        dir.path(),
+        "times2.toml",
+        "members = [\"jet-0.nc\", \"jet-other-times.nc\"]",
+    );
+    let o = asdplan(&["eval", s.to_str().unwrap(), p.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("time axis") && err.contains("jet-other-times.nc"),
+        "{err}"
+    );
+    // An objective without an ensemble, and one that is not §20's.
+    let plain = scenario(dir.path(), "plain.toml", "file = \"jet-0.nc\"");
+    let ens = scenario(
+        dir.path(),
+        "ens.toml",
+        "members = [\"jet-0.nc\", \"jet-1.nc\"]",
+    );
+    for (s, objective, says) in [
+        (&plain, "p90", "not an ensemble"),
+        (&ens, "p100", "pQ or cvarQ"),
+        (&ens, "median", "pQ or cvarQ"),
+    ] {
+        let o = asdplan(&[
+            "eval",
+            s.to_str().unwrap(),
+            p.to_str().unwrap(),
+            "--objective",
+            objective,
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.contains(says), "{err}");
+    }
+    // What cannot take an ensemble yet says so.
+    let o = asdplan(&["plan", ens.to_str().unwrap(), "--budget", "500"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("current.grid.members"), "{err}");
+}
