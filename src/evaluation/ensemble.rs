@@ -113,10 +113,6 @@ impl EnsembleEvaluator {
         self.last.iter().map(move |e| &e[i])
     }
 
-    pub fn objective(&self) -> EnsembleObjective {
-        self.objective
-    }
-
     /// Path `i`'s evaluation over the members: the first failing member's reason, or the
     /// objective of the arrival times.
     fn combine(&mut self, i: usize) -> Evaluation {

@@ -18,7 +18,7 @@ use crate::evaluation::cpu::{PathTrace, PolylineBuf, walk_polyline};
 use crate::evaluation::{EvalError, Evaluator, Failure};
 use crate::model::field::cftime;
 use crate::model::scenario::{Obstacle, Scenario, ScenarioId};
-use crate::planning::graph::fit::fit_spline;
+use crate::planning::graph::fit::{arc_lengths, fit_spline};
 use crate::planning::{
     Observer, PlanDetail, PlanOptions, PlanResult, PlannerError, Silent, plan_detailed,
 };
@@ -780,21 +780,13 @@ fn warm_start(seen: &Scenario, rest: &Route, three_d: bool) -> Vec<f64> {
     let (Some(v), Some([lo, hi])) = (&rest.speeds, seen.endurance.speed_range_mps) else {
         return fit;
     };
-    let rest = &rest.points;
     let per = fit.len() / ctx.m.max(1);
-    let lengths: Vec<f64> = (rest.windows(2))
-        .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
-        .collect();
-    let total: f64 = lengths.iter().sum();
+    let cum = arc_lengths(&rest.points);
+    let total = cum.last().copied().unwrap_or(0.0);
+    // The first piece whose end reaches `share` of the length (the last past it).
     let speed_at = |share: f64| {
-        let mut along = 0.0;
-        for (l, &s) in lengths.iter().zip(v) {
-            along += l;
-            if along >= share * total {
-                return s;
-            }
-        }
-        v.last().copied().unwrap_or(hi)
+        let i = cum[1..].partition_point(|&c| c < share * total);
+        v.get(i).or(v.last()).copied().unwrap_or(hi)
     };
     (fit.chunks(per).enumerate())
         .flat_map(|(j, c)| {

@@ -21,9 +21,14 @@ fn lonlat(origin: [f64; 2], x_m: f64, y_m: f64) -> [f64; 2] {
 }
 
 fn plan(dir: &Path, scenario: &str) -> PathBuf {
-    let out = dir.join(scenario);
     let sc = root().join("scenarios").join(format!("{scenario}.toml"));
-    let o = asdplan(&[
+    plan_file(&sc, &dir.join(scenario), &[])
+}
+
+/// A quick plan of the scenario file `sc` (2,000 evaluations on the CPU, no baseline) into
+/// `out`, with `extra` flags.
+fn plan_file(sc: &Path, out: &Path, extra: &[&str]) -> PathBuf {
+    let mut args = vec![
         "plan",
         sc.to_str().unwrap(),
         "--backend",
@@ -34,14 +39,16 @@ fn plan(dir: &Path, scenario: &str) -> PathBuf {
         "--quiet",
         "--out",
         out.to_str().unwrap(),
-    ]);
+    ];
+    args.extend_from_slice(extra);
+    let o = asdplan(&args);
     assert_eq!(
         o.status.code(),
         Some(0),
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
-    out
+    out.to_owned()
 }
 
 fn export(result: &Path, format: &str, extra: &[&str]) -> (Output, String) {
@@ -275,27 +282,7 @@ fn a_path_with_speed_genes_exports_its_speeds() {
          [path]\ncontrol_points = 4\nknots = 200\n[current]\nbackground_mps = [0.3, -0.1]\n",
     )
     .unwrap();
-    let out = dir.path().join("out");
-    let o = asdplan(&[
-        "plan",
-        sc.to_str().unwrap(),
-        "--objective",
-        "energy",
-        "--backend",
-        "cpu",
-        "--no-baseline",
-        "--budget",
-        "2000",
-        "--quiet",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    let out = plan_file(&sc, &dir.path().join("out"), &["--objective", "energy"]);
     let result: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("result.json")).unwrap()).unwrap();
     let planned = result["path"].as_array().unwrap();

@@ -28,7 +28,8 @@ fn leg_length<const D: usize>(a: &[f64; D], b: &[f64; D]) -> f64 {
     }
 }
 
-fn arc_lengths<const D: usize>(points: &[[f64; D]]) -> Vec<f64> {
+/// The cumulative lengths along `points` (cells), from 0 at the first: one per point.
+pub(crate) fn arc_lengths<const D: usize>(points: &[[f64; D]]) -> Vec<f64> {
     let mut cum = vec![0.0];
     for w in points.windows(2) {
         let l = leg_length(&w[0], &w[1]);
