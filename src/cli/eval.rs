@@ -10,6 +10,7 @@ use asdplan::evaluation::wire::{EvalOutput, EvalResult, read_scenario_paths};
 use asdplan::{Evaluation, Scenario};
 
 use super::args::BackendArg;
+use super::plan::{ObjectiveArg, parse_objective};
 use super::{emit, make_evaluator, settings::load_any};
 
 #[derive(Args, Debug)]
@@ -25,15 +26,24 @@ pub struct EvalArgs {
     /// Write the results here (atomically) instead of stdout.
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// An ensemble's objective over the members' arrival times (MODEL.md §20): `mean`,
-    /// `worst`, `pQ` (the ceil(Q M / 100)-th smallest) or `cvarQ` (the mean of the
-    /// ceil((100 - Q) M / 100) largest), Q in 1..99; default `mean`. Only for an ensemble.
-    #[arg(long, value_name = "OBJECTIVE")]
-    pub objective: Option<String>,
+    /// As `plan --objective`; `eval` costs by the time (`time`, the default), or on an
+    /// ensemble (MODEL.md §20) by `mean` (the default there), `worst`, `pQ` (the
+    /// ceil(Q M / 100)-th smallest) or `cvarQ` (the mean of the ceil((100 - Q) M / 100)
+    /// largest), Q in 1..99.
+    #[arg(long, value_parser = parse_objective, value_name = "OBJECTIVE")]
+    pub objective: Option<ObjectiveArg>,
 }
 
 pub fn run(a: EvalArgs) -> Result<()> {
     let scenario = load_any(&a.scenario)?;
+    ObjectiveArg::check(a.objective, &scenario)?;
+    if let Some(o @ (ObjectiveArg::Energy | ObjectiveArg::Pareto)) = a.objective {
+        anyhow::bail!(
+            "--objective {}: eval costs paths by their time (MODEL.md §14), with their energy \
+             where the scenario has [vehicle.power]; the objective is plan's",
+            o.name()
+        );
+    }
     let m = scenario.path.control_points;
     let dims = scenario.dims();
     let cps = read_scenario_paths(&a.paths, &scenario)?;
@@ -41,12 +51,6 @@ pub fn run(a: EvalArgs) -> Result<()> {
     let output = match member_scenarios(&scenario) {
         Some(members) => ensemble(&a, &members, &cps, &mut out)?,
         None => {
-            if let Some(o) = &a.objective {
-                anyhow::bail!(
-                    "--objective {o}: the scenario is not an ensemble (current.grid.members, \
-                     MODEL.md §20)"
-                );
-            }
             let mut ev = make_evaluator(a.backend.lib(), &scenario)?;
             ev.evaluate(&cps, &mut out)?;
             EvalOutput::new(&out)
@@ -63,11 +67,9 @@ fn ensemble(
     cps: &[f64],
     out: &mut [Evaluation],
 ) -> Result<EvalOutput> {
-    let name = a.objective.as_deref().unwrap_or("mean");
-    let Some(objective) = EnsembleObjective::parse(name) else {
-        anyhow::bail!(
-            "--objective {name}: expected mean, worst, pQ or cvarQ with Q an integer in 1..99"
-        );
+    let objective = match a.objective {
+        Some(ObjectiveArg::Ensemble(o)) => o,
+        _ => EnsembleObjective::Mean,
     };
     let each = members
         .iter()

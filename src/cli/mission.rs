@@ -41,7 +41,7 @@ pub fn run(a: MissionArgs) -> Result<()> {
     if a.plan.algo.as_deref() == Some("graph") {
         bail!("--algo graph: a mission plans with an optimizer (ga, qpso or cmaes)");
     }
-    if a.plan.objective == super::plan::ObjectiveArg::Pareto {
+    if a.plan.objective == Some(super::plan::ObjectiveArg::Pareto) {
         bail!("--objective pareto: a mission flies one plan and re-plans it; use time or energy");
     }
     let forecast = load(&a.plan.scenario)?;

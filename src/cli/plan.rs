@@ -1,5 +1,6 @@
 //! `asdplan plan`: one planner run (`asdplan::planning::plan`), or the graph baseline alone.
 
+use asdplan::evaluation::ensemble::EnsembleObjective;
 use asdplan::planning::objective::Objective;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -24,7 +25,7 @@ use super::args::{
     InitArg, Preset, ReferenceArg, ReferenceArgs, RunArgs, SchemeArg, SearchArgs,
     plan_algorithm_names,
 };
-use super::settings::on_needed_frames;
+use super::settings::{on_needed_frames, one_current_for};
 use super::{NoFeasiblePath, Progress, emit, make_evaluator};
 
 #[derive(Args, Debug)]
@@ -55,23 +56,79 @@ pub struct PlanArgs {
     /// re-plans keep this room around the obstacles they observed.
     #[arg(long, value_name = "METRES", help_heading = "Search")]
     pub clearance: Option<f64>,
-    /// What the search minimises (MODEL.md §21): the travel time, or the energy (needs
-    /// `[vehicle.power]`; within `mission.deadline_s` and `vehicle.battery_wh` where given).
-    /// With energy `best_cost_s` is in Wh and no gap is reported.
-    #[arg(long, value_enum, default_value = "time", help_heading = "Search")]
-    pub objective: ObjectiveArg,
+    /// What the search minimises: `time` (the default), `energy` (MODEL.md §21; needs
+    /// `[vehicle.power]`, within `mission.deadline_s` and `vehicle.battery_wh` where given;
+    /// `best_cost_s` is then in Wh and no gap is reported), `pareto` (the time–energy
+    /// front); on an ensemble (MODEL.md §20) a statistic of the members' arrival times:
+    /// `mean` (the default there), `worst`, `pQ` (the ceil(Q M / 100)-th smallest) or
+    /// `cvarQ` (the mean of the ceil((100 - Q) M / 100) largest), Q in 1..99.
+    #[arg(long, value_parser = parse_objective, value_name = "OBJECTIVE", help_heading = "Search")]
+    pub objective: Option<ObjectiveArg>,
     #[command(flatten)]
     pub refs: ReferenceArgs,
 }
 
-/// `--objective`.
-#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
+/// `--objective`, in every command that takes it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ObjectiveArg {
     Time,
     Energy,
     /// The time–energy front: the fastest and the least-energy plans and the least energy
     /// within deadlines between them (`front.json`, `front.svg`).
     Pareto,
+    /// A statistic of an ensemble's arrival times (MODEL.md §20).
+    Ensemble(EnsembleObjective),
+}
+
+impl ObjectiveArg {
+    /// The objective's name as given.
+    pub fn name(self) -> String {
+        match self {
+            ObjectiveArg::Time => "time".into(),
+            ObjectiveArg::Energy => "energy".into(),
+            ObjectiveArg::Pareto => "pareto".into(),
+            ObjectiveArg::Ensemble(o) => o.name(),
+        }
+    }
+
+    /// Checks it against `scenario`: an ensemble's statistic only on an ensemble, and on an
+    /// ensemble nothing else.
+    pub fn check(objective: Option<ObjectiveArg>, scenario: &Scenario) -> Result<()> {
+        let ensemble = scenario.current.members.is_some();
+        match objective {
+            Some(ObjectiveArg::Ensemble(o)) if !ensemble => bail!(
+                "--objective {}: the scenario is not an ensemble (current.grid.members, \
+                 MODEL.md §20)",
+                o.name()
+            ),
+            Some(o @ (ObjectiveArg::Time | ObjectiveArg::Energy | ObjectiveArg::Pareto))
+                if ensemble =>
+            {
+                bail!(
+                    "--objective {}: on an ensemble (MODEL.md §20) the objective is mean, worst, \
+                     pQ or cvarQ of the members' arrival times",
+                    o.name()
+                )
+            }
+            _ => Ok(()),
+        }
+    }
+}
+
+/// `--objective`'s values: `time`, `energy`, `pareto`, `mean`, `worst`, `pQ`, `cvarQ`.
+pub fn parse_objective(s: &str) -> Result<ObjectiveArg, String> {
+    match s {
+        "time" => Ok(ObjectiveArg::Time),
+        "energy" => Ok(ObjectiveArg::Energy),
+        "pareto" => Ok(ObjectiveArg::Pareto),
+        _ => EnsembleObjective::parse(s)
+            .map(ObjectiveArg::Ensemble)
+            .ok_or_else(|| {
+                "expected time, energy or pareto, or on an ensemble mean, worst, pQ or cvarQ \
+             (Q an integer in 1..99)"
+                    .into()
+            }),
+    }
 }
 
 impl PlanArgs {
@@ -79,6 +136,7 @@ impl PlanArgs {
     /// optimizer's flags are checked, whichever runs, so a bad value is an error that the
     /// choice of optimizer does not hide.
     pub(super) fn options(&self, scenario: &Scenario) -> Result<PlanOptions> {
+        ObjectiveArg::check(self.objective, scenario)?;
         let sa = &self.search;
         if self.refs.no_baseline && sa.init == Some(InitArg::Baseline) {
             bail!("--init baseline: needs the graph baseline, which --no-baseline skips");
@@ -116,9 +174,13 @@ impl PlanArgs {
             },
             clearance_m: self.clearance,
             objective: match self.objective {
+                Some(ObjectiveArg::Energy) => Objective::Energy,
                 // The front sets each plan's objective itself.
-                ObjectiveArg::Time | ObjectiveArg::Pareto => Objective::Time,
-                ObjectiveArg::Energy => Objective::Energy,
+                _ => Objective::Time,
+            },
+            ensemble: match self.objective {
+                Some(ObjectiveArg::Ensemble(o)) => Some(o),
+                _ => None,
             },
             baseline: if self.refs.no_baseline {
                 None
@@ -208,7 +270,7 @@ pub fn run(a: PlanArgs) -> Result<()> {
     if a.algo.as_deref() == Some("levelset") {
         return levelset_plan(&a, started);
     }
-    if a.objective == ObjectiveArg::Pareto {
+    if a.objective == Some(ObjectiveArg::Pareto) {
         return front_plan(&a, started);
     }
     if a.refs.levelset.given()
@@ -290,10 +352,10 @@ fn front_plan(a: &PlanArgs, started: Instant) -> Result<()> {
         bail!("--objective pareto: the front is searched by an optimizer (ga, qpso or cmaes)");
     }
     let (scenario, front) = on_needed_frames(&a.scenario, |scenario| {
+        let options = a.options(scenario)?;
         Objective::Energy
             .check(scenario)
             .map_err(|e| anyhow!("--{e}"))?;
-        let options = a.options(scenario)?;
         let mut ev = make_evaluator(a.run.backend(), scenario)?;
         let mut observer = Progress::new(a.run.quiet || a.json);
         planning::front::pareto(scenario, &options, ev.as_mut(), &mut observer).map_err(flag_error)
@@ -405,6 +467,11 @@ fn summary(
         .energy_wh
         .map_or(String::new(), |wh| format!(", {wh:.1} Wh"));
     let best = match (file.best_cost_s, file.travel_time_s) {
+        (Some(c), _) if file.ensemble.is_some() => format!(
+            "best {} of the members' arrival times: {c:.1} s ({}), feasible in every member\n",
+            file.ensemble.as_ref().map_or("", |e| e.objective.as_str()),
+            hms(c)
+        ),
         (Some(_), Some(t)) if file.settings.objective.is_some() => {
             format!(
                 "least energy: {energy_wh} (travel time {t:.1} s, {}), feasible\n",
@@ -469,7 +536,36 @@ fn summary(
         _ => String::new(),
     };
     let files = files_line(written);
-    head + &best + &conv + &gap + &confirmed + &files
+    let spread = file.ensemble.as_ref().map_or(String::new(), ensemble_lines);
+    head + &best + &spread + &conv + &gap + &confirmed + &files
+}
+
+/// An ensemble plan's arrival in its members (MODEL.md §20), and what its reference's route
+/// on the mean current gives in them.
+fn ensemble_lines(e: &asdplan::evaluation::ensemble::EnsembleRecord) -> String {
+    let s = |t: Option<f64>| t.map_or("-".into(), |t| format!("{t:.1}"));
+    let mut t = format!(
+        "in its {} members: mean {} s, p10 {}, p50 {}, p90 {}, worst {} s",
+        e.members,
+        s(e.mean_s),
+        s(e.p10_s),
+        s(e.p50_s),
+        s(e.p90_s),
+        s(e.worst_s)
+    );
+    if let Some(share) = e.by_deadline {
+        t += &format!("; {:.0} % of them by the deadline", 100.0 * share);
+    }
+    t += "\n";
+    if let (Some(r), Some(c)) = (e.mean_current_route_s, e.objective_s()) {
+        t += &format!(
+            "the reference's route on the mean current: {r:.1} s in the members' {} (the plan \
+             {:+.2} %)\n",
+            e.objective,
+            100.0 * (c - r) / r
+        );
+    }
+    t
 }
 
 /// What was written, or that nothing was (without `--out` a plan is only printed).
@@ -517,6 +613,7 @@ const LEVELSET_2D_ONLY: &str = "--algo levelset: 2-D only for now, and the scena
 fn graph_plan(a: &PlanArgs) -> Result<()> {
     warn_ignored(a, "--algo graph is the deterministic baseline");
     let (scenario, b) = on_needed_frames(&a.scenario, |scenario| {
+        one_current_for(scenario, &a.scenario, "--algo graph")?;
         let settings = a.refs.graph.checked(scenario)?;
         let mut spinner = Progress::new(a.run.quiet || a.json);
         spinner.stage("graph baseline (lattice search, refinement, spline fit)");

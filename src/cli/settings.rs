@@ -195,27 +195,34 @@ pub fn load_any(path: &Path) -> Result<Scenario> {
     load_with(path, Frames::All)
 }
 
-/// `s`, unless it is an ensemble, which only `eval` costs for now.
+/// `s`, unless it is an ensemble, which `plan` and `eval` take but the others not yet.
 fn one_current(s: Scenario, path: &Path) -> Result<Scenario> {
+    one_current_for(&s, path, "this command")?;
+    Ok(s)
+}
+
+/// An error where `s` is an ensemble (MODEL.md §20), which `what` does not take.
+pub fn one_current_for(s: &Scenario, path: &Path, what: &str) -> Result<()> {
     if let Some(m) = &s.current.members {
         anyhow::bail!(
-            "{}: current.grid.members: an ensemble of {} members is costed by `eval` only for \
-             now; plans, missions and studies on ensembles are not built yet (MODEL.md §20)",
+            "{}: current.grid.members: {what} takes one current, not an ensemble of {} \
+             members; `plan` (with --objective mean, worst, pQ or cvarQ) and `eval` take \
+             ensembles (MODEL.md §20)",
             path.display(),
             m.len()
         );
     }
-    Ok(s)
+    Ok(())
 }
 
-/// Runs `work` on the scenario with its grid read to the planner's arrival bound (MODEL.md
+/// Runs `work` on the scenario (an ensemble included) with its grid read to the planner's arrival bound (MODEL.md
 /// §17), and once more on every frame when a path it timed ran past the frames read (the
 /// graph baseline's paths are not bound): the result is the one every frame gives.
 pub fn on_needed_frames<T>(
     path: &Path,
     mut work: impl FnMut(&Scenario) -> Result<T>,
 ) -> Result<(Scenario, T)> {
-    let s = one_current(load_with(path, Frames::ToArrivalBound)?, path)?;
+    let s = load_with(path, Frames::ToArrivalBound)?;
     let out = work(&s);
     if !s.passed_frames_read() {
         return Ok((s, out?));

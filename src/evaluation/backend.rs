@@ -28,11 +28,17 @@ impl Backend {
     }
 }
 
-/// An evaluator for `backend`, with a label for reports.
+/// An evaluator for `backend`, with a label for reports; for an ensemble (MODEL.md §20),
+/// one per member costing by the mean arrival
+/// ([`Evaluator::set_ensemble_objective`] sets another objective).
 pub fn make_evaluator(
     backend: Backend,
     scenario: &Scenario,
 ) -> Result<Box<dyn Evaluator>, GpuError> {
+    use crate::evaluation::ensemble::{EnsembleObjective, ensemble_evaluator};
+    if let Some(e) = ensemble_evaluator(backend, scenario, EnsembleObjective::Mean)? {
+        return Ok(Box::new(e));
+    }
     Ok(match backend {
         Backend::Cpu => Box::new(CpuEvaluator::new(scenario)),
         Backend::Gpu => Box::new(GpuEvaluator::new(scenario, AdapterChoice::Any)?),

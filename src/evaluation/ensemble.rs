@@ -7,6 +7,12 @@
 //! inside it on the CPU, one dispatch each on the GPU): `P x M` path evaluations, the
 //! population's paths in parallel.
 
+use serde::{Deserialize, Serialize};
+
+use crate::evaluation::backend::{Backend, make_evaluator};
+use crate::evaluation::context::Context;
+use crate::evaluation::cpu::{PathTrace, trace};
+use crate::evaluation::gpu::GpuError;
 use crate::evaluation::{EvalError, Evaluation, Evaluator};
 use crate::model::scenario::Scenario;
 
@@ -70,7 +76,9 @@ impl EnsembleObjective {
 }
 
 /// The scenarios of an ensemble's members: `scenario` with each member's grid as its
-/// current (and no members), in order; `None` for a scenario without members.
+/// current (and no members), in order; `None` for a scenario without members. A member
+/// costs a path by §3-§6 and §15-§19 unchanged (MODEL.md §20): `mission.deadline_s` is not
+/// a member's limit but what [`EnsembleRecord::by_deadline`] counts the members against.
 pub fn member_scenarios(scenario: &Scenario) -> Option<Vec<Scenario>> {
     let members = scenario.current.members.as_ref()?;
     Some(
@@ -80,10 +88,117 @@ pub fn member_scenarios(scenario: &Scenario) -> Option<Vec<Scenario>> {
                 let mut s = scenario.clone();
                 s.current.grid = Some(g.clone());
                 s.current.members = None;
+                s.endurance.deadline_s = None;
                 s
             })
             .collect(),
     )
+}
+
+/// `scenario` without its members: its current is their mean (MODEL.md §20), what the
+/// references of an ensemble plan and its figure see.
+pub fn mean_scenario(scenario: &Scenario) -> Scenario {
+    let mut s = scenario.clone();
+    s.current.members = None;
+    s
+}
+
+/// An ensemble's evaluator of `backend` (one of that backend's evaluators per member),
+/// costing by `objective`; `None` for a scenario without members.
+pub fn ensemble_evaluator(
+    backend: Backend,
+    scenario: &Scenario,
+    objective: EnsembleObjective,
+) -> Result<Option<EnsembleEvaluator>, GpuError> {
+    let Some(each) = member_scenarios(scenario) else {
+        return Ok(None);
+    };
+    let members = (each.iter())
+        .map(|s| make_evaluator(backend, s))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(Some(EnsembleEvaluator::new(members, objective)))
+}
+
+/// `result.json`'s `ensemble` (MODEL.md §20): a path's arrival in every member and their
+/// statistics. The statistics are `None` unless the path has a time in every member.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EnsembleRecord {
+    pub members: usize,
+    /// What the plan minimised: `mean`, `worst`, `pQ` or `cvarQ`.
+    pub objective: String,
+    /// Each member's arrival time, s, from the start (`None` where a segment is infeasible).
+    pub arrival_s: Vec<Option<f64>>,
+    /// The index of the first member the path fails in, `None` where it is feasible in all.
+    pub member: Option<usize>,
+    pub mean_s: Option<f64>,
+    /// The §20 quantiles: the `ceil(Q M / 100)`-th smallest arrival.
+    pub p10_s: Option<f64>,
+    pub p50_s: Option<f64>,
+    pub p90_s: Option<f64>,
+    pub worst_s: Option<f64>,
+    /// The share of members arriving by `mission.deadline_s`, where it is given.
+    pub by_deadline: Option<f64>,
+    /// The objective of the plan's reference route (the graph baseline's or the level
+    /// set's, on the members' mean current: what seeded the search), timed in the members:
+    /// what planning on the mean alone would have given. `None` without a feasible one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mean_current_route_s: Option<f64>,
+}
+
+impl EnsembleRecord {
+    /// The objective's value over the members, where the path has a time in every one.
+    pub fn objective_s(&self) -> Option<f64> {
+        let mut times: Vec<f64> = self.arrival_s.iter().copied().collect::<Option<_>>()?;
+        EnsembleObjective::parse(&self.objective).map(|o| o.of(&mut times))
+    }
+
+    /// The record of one path's evaluations `each` (in the members' order).
+    pub fn of(
+        objective: EnsembleObjective,
+        each: &[Evaluation],
+        deadline_s: Option<f64>,
+    ) -> EnsembleRecord {
+        let arrival_s: Vec<Option<f64>> = each.iter().map(|e| e.travel_time_s).collect();
+        let all: Option<Vec<f64>> = arrival_s.iter().copied().collect();
+        let stat = |o: EnsembleObjective| all.clone().map(|mut t| o.of(&mut t));
+        let m = each.len().max(1) as f64;
+        EnsembleRecord {
+            members: each.len(),
+            objective: objective.name(),
+            member: each.iter().position(|e| !e.feasible()),
+            mean_s: stat(EnsembleObjective::Mean),
+            p10_s: stat(EnsembleObjective::Quantile(10)),
+            p50_s: stat(EnsembleObjective::Quantile(50)),
+            p90_s: stat(EnsembleObjective::Quantile(90)),
+            worst_s: stat(EnsembleObjective::Worst),
+            by_deadline: deadline_s.map(|d| {
+                let by = arrival_s.iter().filter(|t| t.is_some_and(|t| t <= d));
+                by.count() as f64 / m
+            }),
+            arrival_s,
+            mean_current_route_s: None,
+        }
+    }
+}
+
+/// Path `points` traced in every member of `scenario` on the f64 CPU reference: the trace
+/// whose times are the members' mean arrival at each point (where every member has one),
+/// and each member's evaluation. `None` for a scenario without members.
+pub fn trace_members(scenario: &Scenario, points: &[f64]) -> Option<(PathTrace, Vec<Evaluation>)> {
+    let traces: Vec<PathTrace> = member_scenarios(scenario)?
+        .iter()
+        .map(|s| trace(&Context::new(s), points))
+        .collect();
+    let each = traces.iter().map(|t| t.evaluation).collect();
+    let mut mean = traces[0].clone();
+    let times: Option<Vec<&Vec<f64>>> = traces.iter().map(|t| t.times_s.as_ref()).collect();
+    mean.times_s = times.map(|ts| {
+        let n = ts.len() as f64;
+        (0..ts[0].len())
+            .map(|i| ts.iter().map(|t| t[i]).sum::<f64>() / n)
+            .collect()
+    });
+    Some((mean, each))
 }
 
 /// The ensemble evaluator: the members' evaluators and what the last population gave in
@@ -106,6 +221,10 @@ impl EnsembleEvaluator {
             last: vec![Vec::new(); m],
             times: Vec::with_capacity(m),
         }
+    }
+
+    pub fn objective(&self) -> EnsembleObjective {
+        self.objective
     }
 
     /// Each member's evaluation of path `i` of the last population.
@@ -164,6 +283,20 @@ impl Evaluator for EnsembleEvaluator {
 
     fn control_points(&self) -> usize {
         self.members.first().map_or(0, |e| e.control_points())
+    }
+
+    fn members(&self) -> usize {
+        self.members.len()
+    }
+
+    fn set_ensemble_objective(&mut self, objective: EnsembleObjective) -> bool {
+        self.objective = objective;
+        true
+    }
+
+    fn last_device_s(&self) -> Option<f64> {
+        let each: Option<Vec<f64>> = self.members.iter().map(|e| e.last_device_s()).collect();
+        each.map(|t| t.iter().sum())
     }
 
     fn set_scenario(&mut self, scenario: &Scenario) -> Result<(), EvalError> {

@@ -161,6 +161,18 @@ pub trait Evaluator: Send {
         None
     }
 
+    /// How many members of an ensemble (MODEL.md §20) every path is evaluated in: 1 for an
+    /// evaluator of one current.
+    fn members(&self) -> usize {
+        1
+    }
+
+    /// Makes an ensemble's evaluator cost paths by `objective`; `false` (and nothing done)
+    /// for an evaluator of one current.
+    fn set_ensemble_objective(&mut self, _objective: ensemble::EnsembleObjective) -> bool {
+        false
+    }
+
     /// Takes `scenario` (same control points `m`) in place of the one it was made for,
     /// keeping what is costly to make (threads, the GPU device, its pipeline and population
     /// buffers): a mission re-plans many times on scenarios that differ only in start,

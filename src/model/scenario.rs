@@ -596,10 +596,9 @@ impl Scenario {
     /// unread ([`Frames::ToArrivalBound`]): its time may differ from one on every frame, and
     /// the work should be done again on [`Frames::All`].
     pub fn passed_frames_read(&self) -> bool {
-        self.current
-            .grid
-            .as_ref()
-            .is_some_and(|g| g.passed_frames_read())
+        let c = &self.current;
+        let members = c.members.as_ref().map_or(&[][..], |m| m.as_slice());
+        (c.grid.iter().chain(members)).any(|g| g.passed_frames_read())
     }
 
     /// SHA-256 of the NetCDF file of a gridded current, where there is one.

@@ -21,6 +21,9 @@ use std::ops::ControlFlow;
 
 use crate::evaluation::backend::{Backend, make_evaluator};
 use crate::evaluation::cpu::{CpuEvaluator, PathTrace};
+use crate::evaluation::ensemble::{
+    EnsembleObjective, EnsembleRecord, ensemble_evaluator, mean_scenario, trace_members,
+};
 use crate::evaluation::gpu::GpuError;
 use crate::evaluation::{Evaluation, Evaluator};
 use crate::model::scenario::{Scenario, ScenarioId};
@@ -172,6 +175,9 @@ pub struct PlanOptions {
     pub clearance_m: Option<f64>,
     /// What the search minimises (MODEL.md §21): the travel time, or the energy.
     pub objective: objective::Objective,
+    /// On an ensemble (MODEL.md §20), the statistic of the members' arrival times the
+    /// search minimises; `None`: the mean. Only for an ensemble.
+    pub ensemble: Option<EnsembleObjective>,
 }
 
 /// The default clearance, cells: MODEL.md §12's near-boundary band (a path within 1e-3 cells
@@ -209,6 +215,7 @@ impl Default for PlanOptions {
             warm_starts: Vec::new(),
             clearance_m: None,
             objective: objective::Objective::Time,
+            ensemble: None,
         }
     }
 }
@@ -258,12 +265,9 @@ pub enum PlannerError {
     Scheme { file: String, cause: SchemeError },
     #[error("init baseline: needs the graph baseline, which the options skip")]
     InitWithoutBaseline,
-    /// Plans on ensembles (MODEL.md §20) are not built yet; `eval` costs them.
-    #[error(
-        "current.grid.members: plans on an ensemble are not built yet (MODEL.md §20); \
-         `eval` costs paths in every member"
-    )]
-    Ensemble,
+    /// An ensemble plan's evaluator does not cost the scenario's members (MODEL.md §20).
+    #[error("current.grid.members: {0}")]
+    Ensemble(String),
     /// The graph baseline's settings out of range; the message starts with the setting.
     #[error("{0}")]
     Graph(GraphError),
@@ -391,9 +395,7 @@ pub(crate) fn plan_detailed(
     if options.search.init == Some(Init::Baseline) && options.baseline.is_none() {
         return Err(PlannerError::InitWithoutBaseline);
     }
-    if scenario.current.members.is_some() {
-        return Err(PlannerError::Ensemble);
-    }
+    let ensemble = ensemble_objective(scenario, options, ev)?;
     let clearance = options.clearance_cells(scenario);
     crate::model::setting::require(
         clearance.is_finite() && clearance >= 0.0,
@@ -409,7 +411,8 @@ pub(crate) fn plan_detailed(
     // Where speed is a gene the references fly at V_max, the fastest (MODEL.md §21), with
     // no battery or deadline: the time-optimal reference, whose routes seed the search at
     // that speed.
-    let refs = References::of(&scenario.at_top_speed(), options, observer)?;
+    // On an ensemble they are the members' mean current's (MODEL.md §20).
+    let refs = References::of(&mean_scenario(scenario).at_top_speed(), options, observer)?;
     let routes = refs.routes();
     // A software adapter (lavapipe) is slower than the CPU evaluator: only a hardware GPU
     // earns the larger budget.
@@ -433,17 +436,8 @@ pub(crate) fn plan_detailed(
         search.seeds.extend(options.warm_starts.iter().cloned());
     }
     let run = run_choice(scenario, &choice, &mut Costed::new(ev, objective), observer)?;
-    // One f64 reference for the answer: it confirms the candidates and traces the best.
-    let mut reference = CpuEvaluator::new(scenario);
-    let (run, confirmation) = confirm(
-        scenario,
-        &mut Costed::new(&mut reference, objective),
-        &choice,
-        run,
-        ev.describe(),
-        options,
-    )?;
-    let trace = reference.trace(&run.best_points);
+    let (run, confirmation, trace, members) =
+        answer(scenario, &choice, run, ev.describe(), options, ensemble)?;
     let mut result = PlanResult::new(
         &choice.scenario,
         ScenarioId::of(scenario),
@@ -452,6 +446,14 @@ pub(crate) fn plan_detailed(
         &trace,
     );
     result.confirmation = Some(confirmation);
+    if let (Some(o), Some(each)) = (ensemble, &members) {
+        let mut record = EnsembleRecord::of(o, each, scenario.endurance.deadline_s);
+        record.mean_current_route_s = routes.first().and_then(|r| {
+            let v = seed_speed(scenario, objective);
+            route_in_members(scenario, o, &with_speeds(scenario, &r.2.control_points, v))
+        });
+        result.ensemble = Some(record);
+    }
     result.settings.objective = (objective != Objective::Time).then(|| objective.name().into());
     result.forecast_coverage = scenario
         .current
@@ -464,7 +466,10 @@ pub(crate) fn plan_detailed(
         }
     }
     let e = &scenario.endurance;
-    if objective != Objective::Time {
+    if ensemble.is_some() {
+        // No gap: the references are the mean current's; the ensemble record has the
+        // objective of their route in the members.
+    } else if objective != Objective::Time {
         // No gap: the references minimise the time, not the energy (`--objective` says so).
     } else if e.speed_range_mps.is_some() && (e.battery_wh.is_some() || e.deadline_s.is_some()) {
         // The references fly at V_max with no battery or deadline: another problem.
@@ -483,6 +488,85 @@ pub(crate) fn plan_detailed(
         levelset: refs.exact,
     };
     Ok((result, detail))
+}
+
+/// The ensemble objective a plan on `scenario` minimises, set on `ev`: `None` for one
+/// current. Errors: an ensemble objective without an ensemble, the energy on one, or an
+/// evaluator that does not cost the scenario's members.
+fn ensemble_objective(
+    scenario: &Scenario,
+    options: &PlanOptions,
+    ev: &mut dyn Evaluator,
+) -> Result<Option<EnsembleObjective>, PlannerError> {
+    let option = |ok: bool, expected: &'static str, got: String| {
+        crate::model::setting::require(ok, "objective", expected, got)
+            .map_err(|e| PlannerError::Option(e.into()))
+    };
+    let Some(members) = scenario.current.members.as_ref().map(|m| m.len()) else {
+        let asked = options.ensemble.map(|o| o.name()).unwrap_or_default();
+        option(
+            options.ensemble.is_none(),
+            "time or energy: mean, worst, pQ and cvarQ need an ensemble (current.grid.members, \
+             MODEL.md §20)",
+            asked,
+        )?;
+        return Ok(None);
+    };
+    option(
+        options.objective == Objective::Time,
+        "mean, worst, pQ or cvarQ of the members' arrival times on an ensemble (MODEL.md §20)",
+        options.objective.name().into(),
+    )?;
+    let o = options.ensemble.unwrap_or(EnsembleObjective::Mean);
+    if ev.members() != members || !ev.set_ensemble_objective(o) {
+        return Err(PlannerError::Ensemble(format!(
+            "the evaluator costs {} member(s); the scenario's ensemble has {members}",
+            ev.members()
+        )));
+    }
+    Ok(Some(o))
+}
+
+/// The answer on the f64 CPU reference (see [`confirm`]), its path traced, and on an
+/// ensemble each member's evaluation of it: the trace's times are then the members' mean
+/// arrival at each point.
+fn answer(
+    scenario: &Scenario,
+    choice: &Choice,
+    run: RunResult,
+    searched_on: String,
+    options: &PlanOptions,
+    ensemble: Option<EnsembleObjective>,
+) -> Result<(RunResult, Confirmation, PathTrace, Option<Vec<Evaluation>>), PlannerError> {
+    let objective = options.objective;
+    let Some(o) = ensemble else {
+        let mut reference = CpuEvaluator::new(scenario);
+        let mut costed = Costed::new(&mut reference, objective);
+        let (run, c) = confirm(scenario, &mut costed, choice, run, searched_on, options)?;
+        let trace = reference.trace(&run.best_points);
+        return Ok((run, c, trace, None));
+    };
+    let missing = || PlannerError::Ensemble("the scenario has no members".into());
+    let mut reference = ensemble_evaluator(Backend::Cpu, scenario, o)
+        .map_err(|cause| PlannerError::Backend {
+            backend: "cpu",
+            cause,
+        })?
+        .ok_or_else(missing)?;
+    let mut costed = Costed::new(&mut reference, objective);
+    let (run, c) = confirm(scenario, &mut costed, choice, run, searched_on, options)?;
+    let (trace, each) = trace_members(scenario, &run.best_points).ok_or_else(missing)?;
+    Ok((run, c, trace, Some(each)))
+}
+
+/// The objective `o` of control points `points` timed in each member of `scenario`, where
+/// it is feasible in all.
+fn route_in_members(scenario: &Scenario, o: EnsembleObjective, points: &[f64]) -> Option<f64> {
+    let (_, each) = trace_members(scenario, points)?;
+    let mut times: Vec<f64> = (each.iter())
+        .map(|e| e.feasible().then_some(e.travel_time_s).flatten())
+        .collect::<Option<_>>()?;
+    Some(o.of(&mut times))
 }
 
 /// The search (or the paper's run) the preset chose, on the evaluator given the preset's

@@ -83,6 +83,17 @@ impl Evaluator for Costed<'_> {
         self.inner.last_device_s()
     }
 
+    fn members(&self) -> usize {
+        self.inner.members()
+    }
+
+    fn set_ensemble_objective(
+        &mut self,
+        objective: crate::evaluation::ensemble::EnsembleObjective,
+    ) -> bool {
+        self.inner.set_ensemble_objective(objective)
+    }
+
     fn set_scenario(&mut self, scenario: &Scenario) -> Result<(), EvalError> {
         self.inner.set_scenario(scenario)
     }

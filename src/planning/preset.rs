@@ -14,7 +14,8 @@ pub const AUTO_SIZE: (usize, usize) = (50, 60);
 /// obstacles + ~8 for the spline point and the solve), about 1e9 such terms a second on two
 /// cores), so it is the same on every machine; ten times that on a hardware GPU. Clamped to
 /// [4,000, 2,000,000]. A 3-D segment's depth spline, decay and 3-D solve count 14 terms
-/// more (deep-route's paths cost 1.9-2.7x their 2-D twin's, docs/PERFORMANCE.md).
+/// more (deep-route's paths cost 1.9-2.7x their 2-D twin's, docs/PERFORMANCE.md). An
+/// ensemble's path is evaluated in each of its M members (MODEL.md §20): M times the terms.
 pub fn auto_budget(scenario: &Scenario, gpu: bool) -> u64 {
     auto_budget_after(scenario, gpu, 0)
 }
@@ -30,7 +31,8 @@ pub const LEVELSET_NODE_STAGE_TERMS: f64 = 25.0;
 /// On a hardware GPU the search's share is the larger, and the level set's is not counted.
 pub fn auto_budget_after(scenario: &Scenario, gpu: bool, node_stages: u64) -> u64 {
     let depth_terms = if scenario.depth.is_some() { 14 } else { 0 };
-    let terms = scenario.path.segments() as f64
+    let members = scenario.current.members.as_ref().map_or(1, |m| m.len());
+    let terms = (scenario.path.segments() * members) as f64
         * (scenario.current.lookup_terms() + scenario.obstacles.len() + 8 + depth_terms) as f64;
     let reference = LEVELSET_NODE_STAGE_TERMS * node_stages as f64;
     let cpu = ((2.0e9 - reference).max(1.0e9) / terms).round() as u64;

@@ -102,6 +102,11 @@ pub struct PlanResult {
     /// its last, so that a frame's current was held (warned on stderr too).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub forecast_coverage: Option<crate::model::field::grid::Coverage>,
+    /// On an ensemble (MODEL.md §20): the path's arrival in every member and their
+    /// statistics. `travel_time_s` and `best_cost_s` are then the objective's, and the
+    /// path's point times the members' mean arrival at each point.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ensemble: Option<crate::evaluation::ensemble::EnsembleRecord>,
     #[serde(skip)]
     pub detail: Option<Box<PlanDetail>>,
 }
@@ -195,6 +200,7 @@ impl PlanResult {
             gap: None,
             confirmation: None,
             forecast_coverage: None,
+            ensemble: None,
             detail: None,
         }
     }

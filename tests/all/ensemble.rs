@@ -210,9 +210,156 @@ fn members_off_the_grid_or_the_time_axis_and_misplaced_objectives_are_exit_2() {
         assert_eq!(o.status.code(), Some(2), "{err}");
         assert!(err.contains(says), "{err}");
     }
-    // What cannot take an ensemble yet says so.
-    let o = asdplan(&["plan", ens.to_str().unwrap(), "--budget", "500"]);
+    // On an ensemble, the objective is a statistic of the members' times.
+    for objective in ["time", "energy"] {
+        let o = asdplan(&["plan", ens.to_str().unwrap(), "--objective", objective]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.contains("mean, worst, pQ or cvarQ"), "{err}");
+    }
+    let o = asdplan(&["plan", plain.to_str().unwrap(), "--objective", "worst"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("not an ensemble"), "{err}");
+    // What cannot take an ensemble says so.
+    let o = asdplan(&["plan", ens.to_str().unwrap(), "--algo", "graph"]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("current.grid.members"), "{err}");
+}
+
+/// `plan` on `scenario` with `extra` flags: its result.json.
+fn plan(dir: &Path, scenario: &Path, name: &str, extra: &[&str]) -> serde_json::Value {
+    let out = dir.join(name);
+    let mut args = vec![
+        "plan",
+        scenario.to_str().unwrap(),
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    let o = asdplan(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_slice(&std::fs::read(out.join("result.json")).unwrap()).unwrap()
+}
+
+/// MODEL.md §20's Done-when: on the five-member jet, `--objective mean` beats every
+/// member's own optimal plan in the mean over the members, and `--objective worst` beats
+/// all of them in the worst member; every plan re-timed member by member by `eval` on that
+/// member's file alone. The ensemble block's arrival times are those re-timings at 1e-9,
+/// and its statistics §20's of them.
+#[test]
+fn ensemble_plans_beat_every_members_own_plan_in_their_objective() {
+    let dir = tempfile::tempdir().unwrap();
+    let ens = scenario(dir.path(), "jet.toml", &members(5));
+    let alone: Vec<PathBuf> = (0..5)
+        .map(|k| {
+            let grid = format!("file = \"jet-{k}.nc\"");
+            scenario(dir.path(), &format!("jet-{k}.toml"), &grid)
+        })
+        .collect();
+    let mut plans: Vec<(String, serde_json::Value)> = (alone.iter().enumerate())
+        .map(|(k, s)| {
+            (
+                format!("own-{k}"),
+                plan(dir.path(), s, &format!("own-{k}"), &[]),
+            )
+        })
+        .collect();
+    for objective in ["mean", "worst"] {
+        let r = plan(dir.path(), &ens, objective, &["--objective", objective]);
+        plans.push((objective.into(), r));
+    }
+    // Each plan's time in each member, by eval on the member alone.
+    let paths: Vec<&serde_json::Value> =
+        plans.iter().map(|p| &p.1["control_points_cells"]).collect();
+    let file = dir.path().join("plans.json");
+    std::fs::write(&file, serde_json::json!({ "paths": paths }).to_string()).unwrap();
+    let times: Vec<Vec<f64>> = (alone.iter())
+        .map(|s| {
+            (eval(s, &file, &[]).iter())
+                .map(|r| r["cost_s"].as_f64().unwrap_or(f64::INFINITY))
+                .collect()
+        })
+        .collect();
+    let of = |i: usize| -> (f64, f64) {
+        let t: Vec<f64> = times.iter().map(|m| m[i]).collect();
+        (
+            t.iter().sum::<f64>() / 5.0,
+            t.iter().copied().fold(0.0, f64::max),
+        )
+    };
+    let (mean_plan, worst_plan) = (of(5), of(6));
+    for k in 0..5 {
+        let (mean, worst) = of(k);
+        assert!(
+            mean_plan.0 < mean,
+            "own plan of member {k}: mean {mean} <= {mean_plan:?}"
+        );
+        assert!(
+            worst_plan.1 < worst,
+            "own plan of member {k}: worst {worst} <= {worst_plan:?}"
+        );
+    }
+    for (i, (name, r)) in plans.iter().enumerate().skip(5) {
+        let e = &r["ensemble"];
+        assert_eq!(e["members"], 5, "{name}");
+        assert_eq!(e["objective"], name.as_str());
+        let arrival: Vec<f64> = (e["arrival_s"].as_array().unwrap().iter())
+            .map(|t| t.as_f64().unwrap())
+            .collect();
+        for (k, t) in arrival.iter().enumerate() {
+            let want = times[k][i];
+            assert!(
+                (t - want).abs() <= 1e-9 * want,
+                "{name} member {k}: {t} vs {want}"
+            );
+        }
+        let mut sorted = arrival.clone();
+        sorted.sort_by(f64::total_cmp);
+        let mean = arrival.iter().sum::<f64>() / 5.0;
+        // §20: p10 = the ceil(0.5) = 1st smallest, p50 the 3rd, p90 the ceil(4.5) = 5th.
+        for (key, want) in [
+            ("mean_s", mean),
+            ("p10_s", sorted[0]),
+            ("p50_s", sorted[2]),
+            ("p90_s", sorted[4]),
+            ("worst_s", sorted[4]),
+        ] {
+            assert_eq!(e[key].as_f64(), Some(want), "{name} {key}");
+        }
+        let cost = if name == "mean" { mean } else { sorted[4] };
+        assert_eq!(r["best_cost_s"].as_f64(), Some(cost), "{name}");
+        assert_eq!(r["travel_time_s"].as_f64(), Some(cost), "{name}");
+        assert!(e["by_deadline"].is_null(), "{name}: no deadline, no share");
+    }
+}
+
+/// `members = [...]` of the first `n` members.
+fn members(n: usize) -> String {
+    let files: Vec<String> = (0..n).map(|k| format!("\"jet-{k}.nc\"")).collect();
+    format!("members = [{}]", files.join(", "))
+}
+
+/// With `mission.deadline_s`, a member arriving late does not make the plan infeasible
+/// (MODEL.md §20 counts the members against the deadline): `by_deadline` is the share of
+/// the arrival times within it.
+#[test]
+fn an_ensemble_plan_reports_the_share_of_members_by_the_deadline() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(scenario(dir.path(), "a.toml", &members(5))).unwrap();
+    let with = text.replace("[path]", "deadline_s = 25000.0\n\n[path]");
+    let s = dir.path().join("deadline.toml");
+    std::fs::write(&s, with).unwrap();
+    let r = plan(dir.path(), &s, "p50", &["--objective", "p50", "--budget", "6000"]);
+    assert_eq!(r["feasible"], true);
+    let e = &r["ensemble"];
+    let arrival: Vec<f64> = (e["arrival_s"].as_array().unwrap().iter())
+        .map(|t| t.as_f64().unwrap())
+        .collect();
+    let by = arrival.iter().filter(|&&t| t <= 25000.0).count();
+    assert!(by > 0 && by < 5, "the deadline splits the members: {arrival:?}");
+    assert_eq!(e["by_deadline"].as_f64(), Some(by as f64 / 5.0));
+    assert_eq!(e["objective"], "p50");
 }
