@@ -436,8 +436,12 @@ pub(crate) fn plan_detailed(
         search.seeds.extend(options.warm_starts.iter().cloned());
     }
     let run = run_choice(scenario, &choice, &mut Costed::new(ev, objective), observer)?;
-    let (run, confirmation, trace, members) =
-        answer(scenario, &choice, run, ev.describe(), options, ensemble)?;
+    let Answer {
+        run,
+        confirmation,
+        trace,
+        members,
+    } = answer(scenario, &choice, run, ev.describe(), options, ensemble)?;
     let mut result = PlanResult::new(
         &choice.scenario,
         ScenarioId::of(scenario),
@@ -530,6 +534,14 @@ fn ensemble_objective(
 /// The answer on the f64 CPU reference (see [`confirm`]), its path traced, and on an
 /// ensemble each member's evaluation of it: the trace's times are then the members' mean
 /// arrival at each point.
+struct Answer {
+    run: RunResult,
+    confirmation: Confirmation,
+    trace: PathTrace,
+    members: Option<Vec<Evaluation>>,
+}
+
+/// The run's [`Answer`].
 fn answer(
     scenario: &Scenario,
     choice: &Choice,
@@ -537,14 +549,19 @@ fn answer(
     searched_on: String,
     options: &PlanOptions,
     ensemble: Option<EnsembleObjective>,
-) -> Result<(RunResult, Confirmation, PathTrace, Option<Vec<Evaluation>>), PlannerError> {
+) -> Result<Answer, PlannerError> {
     let objective = options.objective;
     let Some(o) = ensemble else {
         let mut reference = CpuEvaluator::new(scenario);
         let mut costed = Costed::new(&mut reference, objective);
         let (run, c) = confirm(scenario, &mut costed, choice, run, searched_on, options)?;
         let trace = reference.trace(&run.best_points);
-        return Ok((run, c, trace, None));
+        return Ok(Answer {
+            run,
+            confirmation: c,
+            trace,
+            members: None,
+        });
     };
     let missing = || PlannerError::Ensemble("the scenario has no members".into());
     let mut reference = ensemble_evaluator(Backend::Cpu, scenario, o)
@@ -556,7 +573,12 @@ fn answer(
     let mut costed = Costed::new(&mut reference, objective);
     let (run, c) = confirm(scenario, &mut costed, choice, run, searched_on, options)?;
     let (trace, each) = trace_members(scenario, &run.best_points).ok_or_else(missing)?;
-    Ok((run, c, trace, Some(each)))
+    Ok(Answer {
+        run,
+        confirmation: c,
+        trace,
+        members: Some(each),
+    })
 }
 
 /// The objective `o` of control points `points` timed in each member of `scenario`, where
