@@ -74,6 +74,13 @@ pub fn run(a: GridInfoArgs) -> Result<()> {
             a.depth_index
         );
     }
+    if let Some((name, count)) = &info.members {
+        let _ = writeln!(
+            t,
+            "ensemble: {count} members along `{name}` (MODEL.md §20; land and speed are the \
+             first member's): a scenario naming this file as current.grid.file plans on all"
+        );
+    }
     match &info.time_range {
         Some([a0, a1]) => {
             let _ = writeln!(t, "time: {} frames, {a0} .. {a1}", info.frames);

@@ -1084,6 +1084,7 @@ impl RawScenario {
             extent: [domain.width, domain.height],
             start_time: placed.start_time,
             arrival_bound: placed.bound,
+            member: None,
         };
         let files = request.files.clone();
         let grid_error = |cause| ScenarioError::Grid {
@@ -1091,6 +1092,28 @@ impl RawScenario {
             files: files.clone(),
             cause,
         };
+        let in_file = crate::model::field::reader::member_axis(&request).map_err(grid_error)?;
+        if let Some((name, _)) = &in_file {
+            let refused = match (three_d, g.members.is_some()) {
+                (true, _) => Some((
+                    "current.grid.file",
+                    "a 2-D scenario: an ensemble of z-level grids is not read yet",
+                )),
+                (false, true) => Some((
+                    "current.grid.members",
+                    "files without a member dimension of their own (one file with it is \
+                     `current.grid.file`)",
+                )),
+                _ => None,
+            };
+            if let Some((key, expected)) = refused {
+                return Err(v.invalid(
+                    key,
+                    expected,
+                    format!("a member dimension `{name}` in {}", files[0].display()),
+                ));
+            }
+        }
         // A 3-D scenario reads every level (MODEL.md §19) and every frame.
         if three_d {
             request.arrival_bound = None;
@@ -1108,8 +1131,25 @@ impl RawScenario {
         // On an axis with no date the mission has no absolute start: outputs give times
         // from it.
         let start_epoch = grid.origin.dated.then_some(grid.origin.start_epoch);
-        if g.members.is_some() {
-            let read = read_members(v, &mut request, grid, &members[1..])?;
+        // Members from a list of files, or from the first file's member dimension.
+        let rest: Vec<Member> = match in_file {
+            Some((_, count)) => (1..count)
+                .map(|k| Member {
+                    key: "current.grid.file".into(),
+                    files: members[0].clone(),
+                    index: Some(k),
+                })
+                .collect(),
+            None => (members.iter().enumerate().skip(1))
+                .map(|(k, files)| Member {
+                    key: format!("current.grid.members[{k}]"),
+                    files: files.clone(),
+                    index: None,
+                })
+                .collect(),
+        };
+        if g.members.is_some() || in_file.is_some() {
+            let read = read_members(v, &mut request, grid, &rest)?;
             let mean = crate::model::field::ensemble::mean(&read);
             current.members = Some(std::sync::Arc::new(read));
             current.grid = Some(std::sync::Arc::new(mean));
@@ -1207,31 +1247,38 @@ struct Placement<'a> {
 
 /// Every level of a 3-D scenario's grid (MODEL.md §19): z-levels as they are, s-levels
 /// resampled onto fixed depths (an s-level's depth follows the floor).
+/// An ensemble's member after the first: its files and, in a file with a member dimension,
+/// its index there; `key` names it in errors.
+struct Member {
+    key: String,
+    files: Vec<PathBuf>,
+    index: Option<usize>,
+}
+
 /// An ensemble's members after the first (`first`, read already), each checked to share
-/// its grid and time axis: an error naming `current.grid.members[k]` otherwise.
+/// its grid and time axis: an error naming the member's key otherwise.
 fn read_members(
     v: &Validator,
     request: &mut crate::model::field::netcdf::GridRequest,
     first: std::sync::Arc<crate::model::field::grid::Grid>,
-    rest: &[Vec<PathBuf>],
+    rest: &[Member],
 ) -> Result<Vec<std::sync::Arc<crate::model::field::grid::Grid>>, ScenarioError> {
     let mut read = vec![first];
-    for (k, files) in rest.iter().enumerate() {
+    for Member { key, files, index } in rest {
         request.files = files.clone();
+        request.member = *index;
         let member =
             crate::model::field::reader::read(request).map_err(|cause| ScenarioError::Grid {
                 path: v.path.to_owned(),
                 files: files.clone(),
                 cause,
             })?;
-        let named: Vec<String> = files.iter().map(|f| f.display().to_string()).collect();
-        crate::model::field::ensemble::check_member(&read[0], &member).map_err(|expected| {
-            v.invalid(
-                &format!("current.grid.members[{}]", k + 1),
-                expected,
-                named.join(", "),
-            )
-        })?;
+        let mut named: Vec<String> = files.iter().map(|f| f.display().to_string()).collect();
+        if let Some(k) = index {
+            named = vec![format!("member {k} of {}", named.join(", "))];
+        }
+        crate::model::field::ensemble::check_member(&read[0], &member)
+            .map_err(|expected| v.invalid(key, expected, named.join(", ")))?;
         read.push(std::sync::Arc::new(member));
     }
     Ok(read)

@@ -352,14 +352,125 @@ fn an_ensemble_plan_reports_the_share_of_members_by_the_deadline() {
     let with = text.replace("[path]", "deadline_s = 25000.0\n\n[path]");
     let s = dir.path().join("deadline.toml");
     std::fs::write(&s, with).unwrap();
-    let r = plan(dir.path(), &s, "p50", &["--objective", "p50", "--budget", "6000"]);
+    let r = plan(
+        dir.path(),
+        &s,
+        "p50",
+        &["--objective", "p50", "--budget", "6000"],
+    );
     assert_eq!(r["feasible"], true);
     let e = &r["ensemble"];
     let arrival: Vec<f64> = (e["arrival_s"].as_array().unwrap().iter())
         .map(|t| t.as_f64().unwrap())
         .collect();
     let by = arrival.iter().filter(|&&t| t <= 25000.0).count();
-    assert!(by > 0 && by < 5, "the deadline splits the members: {arrival:?}");
+    assert!(
+        by > 0 && by < 5,
+        "the deadline splits the members: {arrival:?}"
+    );
     assert_eq!(e["by_deadline"].as_f64(), Some(by as f64 / 5.0));
     assert_eq!(e["objective"], "p50");
+}
+
+/// The fixture `name` of tests/data/grids with its `current.grid.file` line replaced by
+/// `grid` (files of tests/data/ensemble/layouts, by absolute path), in `dir`.
+fn layout_scenario(dir: &Path, name: &str, tag: &str, grid: &str) -> PathBuf {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(root.join(format!("tests/data/grids/{name}.toml"))).unwrap();
+    let line = format!("file = \"{name}.nc\"");
+    assert!(text.contains(&line), "{name}.toml names its file");
+    let layouts = root.join("tests/data/ensemble/layouts");
+    let abs = grid.replace("@", &format!("{}/", layouts.display()));
+    let p = dir.join(format!("{name}-{tag}.toml"));
+    std::fs::write(&p, text.replace(&line, &abs)).unwrap();
+    p
+}
+
+/// MODEL.md §20's reading, in every layout: one file whose velocities have a member
+/// dimension (a `realization` coordinate at position 0 on a geographic grid; `member`
+/// at 1 on a projected one; `number` last on a curvilinear one; `ensemble_member` at 2 on a
+/// C-grid, after the s-levels) gives what the members as separate files give, byte for
+/// byte, under every objective; each member is that member's file alone, and the first
+/// member (the fixture's own values) is the fixture itself. The files are written by
+/// scripts/make_member_files.py with netCDF4 from the fixtures.
+#[test]
+fn a_member_dimension_in_any_position_and_a_members_list_give_identical_results() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    for name in ["cmems", "lcc-east", "curvilinear", "croco"] {
+        let paths = root.join(format!("tests/data/grids/{name}.paths.json"));
+        let one = layout_scenario(dir.path(), name, "dim", "file = \"@NAME-members.nc\"");
+        let one = rename(&one, name);
+        let list = format!("members = [\"@{name}-0.nc\", \"@{name}-1.nc\", \"@{name}-2.nc\"]");
+        let list = layout_scenario(dir.path(), name, "list", &list);
+        let info = asdplan(&[
+            "grid-info",
+            &format!(
+                "{}/{name}-members.nc",
+                root.join("tests/data/ensemble/layouts").display()
+            ),
+            "--json",
+        ]);
+        let info: serde_json::Value = serde_json::from_slice(&info.stdout).unwrap();
+        assert_eq!(
+            info["members"][1], 3,
+            "{name}: grid-info counts the members"
+        );
+        for objective in ["mean", "worst", "p50", "cvar60"] {
+            let a = eval(&one, &paths, &["--objective", objective]);
+            let b = eval(&list, &paths, &["--objective", objective]);
+            assert_eq!(
+                a, b,
+                "{name} {objective}: the member dimension against the list"
+            );
+            assert!(
+                a.iter().any(|r| r["feasible"] == true),
+                "{name}: a feasible path"
+            );
+        }
+        let all = eval(&one, &paths, &[]);
+        for k in 0..3 {
+            let alone = layout_scenario(
+                dir.path(),
+                name,
+                &format!("m{k}"),
+                &format!("file = \"@{name}-{k}.nc\""),
+            );
+            let each = eval(&alone, &paths, &[]);
+            for (r, e) in all.iter().zip(&each) {
+                assert_eq!(r["members_s"][k], e["travel_time_s"], "{name} member {k}");
+            }
+            if k == 0 {
+                let fixture = root.join(format!("tests/data/grids/{name}.toml"));
+                assert_eq!(
+                    each,
+                    eval(&fixture, &paths, &[]),
+                    "{name}: member 0 is the fixture"
+                );
+            }
+        }
+    }
+}
+
+/// A members list whose file has a member dimension of its own is exit 2 naming both.
+#[test]
+fn a_members_list_of_files_with_member_dimensions_is_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let list = "members = [\"@cmems-members.nc\", \"@cmems-0.nc\"]";
+    let s = layout_scenario(dir.path(), "cmems", "nested", list);
+    let paths = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/grids/cmems.paths.json");
+    let o = asdplan(&["eval", s.to_str().unwrap(), paths.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("current.grid.members") && err.contains("member dimension `ens`"),
+        "{err}"
+    );
+}
+
+/// `p` with `NAME` in its text replaced by `name`.
+fn rename(p: &Path, name: &str) -> PathBuf {
+    let text = std::fs::read_to_string(p).unwrap().replace("NAME", name);
+    std::fs::write(p, text).unwrap();
+    p.to_path_buf()
 }

@@ -335,6 +335,7 @@ fn nodes(
     v_name: Option<&str>,
     depth_index: usize,
     depth_key: &str,
+    member: Option<usize>,
 ) -> Result<Option<Nodes>, GridError> {
     let (un, vn) = velocity_names(file, u_name, v_name)?;
     let uvar = file
@@ -346,8 +347,14 @@ fn nodes(
     if placement(file, uvar, vvar) == Placement::Rectilinear {
         return Ok(None);
     }
-    let ul = layout_of(uvar)?;
-    let vl = layout_of(vvar)?;
+    let ul = layout_of(file, uvar, member)?;
+    let vl = layout_of(file, vvar, member)?;
+    if ul.member.as_ref().map(|m| m.count) != vl.member.as_ref().map(|m| m.count) {
+        return Err(err(
+            format!("variable `{vn}`"),
+            format!("has other members than `{un}` (MODEL.md §20)"),
+        ));
+    }
     let n = ul.dims.len();
     let (stagger, ny, nx, rho_dims) = stagger_of(&un, &vn, &ul, &vl)?;
     let (uy, ux) = (ul.shape[n - 2] as usize, ul.shape[n - 1] as usize);
@@ -451,6 +458,7 @@ fn append_files(
             req.v.as_deref(),
             req.depth_index,
             "current.grid.depth_index",
+            req.member,
         )?
         .filter(|m| {
             m.cx == first.cx
@@ -565,6 +573,7 @@ pub(super) fn read_if_curvilinear(
         req.v.as_deref(),
         req.depth_index,
         "current.grid.depth_index",
+        req.member,
     )?
     else {
         return Ok(None);
@@ -673,7 +682,7 @@ pub(super) fn inspect(
     depth_index: usize,
     variables: &[String],
 ) -> Result<Option<GridInfo>, GridError> {
-    let Some(n) = nodes(file, None, None, depth_index, "--depth-index")? else {
+    let Some(n) = nodes(file, None, None, depth_index, "--depth-index", None)? else {
         return Ok(None);
     };
     let range = |a: &[f64]| {
@@ -747,6 +756,7 @@ pub(super) fn inspect(
         y_range: range(&n.cy),
         nodes: [n.nx, n.ny],
         depth_levels: n.ul.depth.map(|d| n.ul.shape[d] as usize),
+        members: n.ul.member.as_ref().map(|m| (m.name.clone(), m.count)),
         frames: n.frames,
         time_range: time_range(times),
         land_fraction: n.land_nodes.iter().filter(|&&l| l).count() as f64

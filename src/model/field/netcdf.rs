@@ -49,6 +49,9 @@ pub struct GridRequest {
     pub start_time: Option<StartTime>,
     /// Frames after the first one past this bound are not read; `None` reads to the last.
     pub arrival_bound: Option<ArrivalBound>,
+    /// The member read from a file with a member dimension (MODEL.md §20); `None`: the
+    /// first.
+    pub member: Option<usize>,
 }
 
 /// A bound on every arrival a plan can time (MODEL.md §17: read the frames from the start
@@ -411,6 +414,10 @@ pub struct GridInfo {
     pub y_range: [f64; 2],
     pub nodes: [usize; 2],
     pub depth_levels: Option<usize>,
+    /// An ensemble's member dimension (MODEL.md §20) and its count; the rest describes
+    /// the first member.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub members: Option<(String, usize)>,
     pub frames: usize,
     pub time_range: Option<[String; 2]>,
     /// Of the nodes at the chosen depth.
@@ -520,15 +527,52 @@ pub(super) fn velocity_units(var: &NcVariable, key: &str) -> Result<f64, GridErr
     }
 }
 
-/// The velocity variables' layout: dimension names and which index is time and depth.
+/// The velocity variables' layout: dimension names and which index is time and depth,
+/// an ensemble's member dimension (MODEL.md §20) set aside.
 pub(super) struct Layout {
+    /// The dimensions but the member's, in the file's order.
     pub(super) dims: Vec<String>,
     pub(super) shape: Vec<u64>,
     pub(super) time: Option<usize>,
     pub(super) depth: Option<usize>,
+    /// The member dimension, where the file holds an ensemble, and the member read.
+    pub(super) member: Option<MemberAxis>,
 }
 
-fn layout(u: &NcVariable, v: &NcVariable) -> Result<Layout, GridError> {
+/// A velocity variable's member dimension (MODEL.md §20): a dimension whose coordinate
+/// variable's `standard_name` is `realization`, or one named as in [`MEMBER_NAMES`], at
+/// any position among its dimensions.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub(super) struct MemberAxis {
+    pub(super) name: String,
+    /// Its index among the variable's dimensions.
+    pub(super) position: usize,
+    pub(super) count: usize,
+    /// The member read.
+    pub(super) pick: usize,
+}
+
+/// Dimension names that are an ensemble's members (MODEL.md §20).
+pub const MEMBER_NAMES: [&str; 4] = ["realization", "ensemble_member", "member", "number"];
+
+/// The index of `dims`' member dimension in `file`, if any.
+fn member_position(file: &NcFile, dims: &[String]) -> Option<usize> {
+    let realization = |d: &String| {
+        file.variable(d)
+            .ok()
+            .and_then(|c| attr_str(c, "standard_name"))
+            .is_some_and(|sn| sn == "realization")
+    };
+    (dims.iter().position(realization))
+        .or_else(|| dims.iter().position(|d| MEMBER_NAMES.contains(&d.as_str())))
+}
+
+fn layout(
+    file: &NcFile,
+    u: &NcVariable,
+    v: &NcVariable,
+    member: Option<usize>,
+) -> Result<Layout, GridError> {
     let dims: Vec<String> = u.dimensions().iter().map(|d| d.name.clone()).collect();
     let vdims: Vec<String> = v.dimensions().iter().map(|d| d.name.clone()).collect();
     if dims != vdims {
@@ -543,12 +587,48 @@ fn layout(u: &NcVariable, v: &NcVariable) -> Result<Layout, GridError> {
             ),
         ));
     }
-    layout_of(u)
+    layout_of(file, u, member)
 }
 
-/// One velocity variable's layout: which index is time and which depth.
-pub(super) fn layout_of(u: &NcVariable) -> Result<Layout, GridError> {
-    let dims: Vec<String> = u.dimensions().iter().map(|d| d.name.clone()).collect();
+/// One velocity variable's layout: which index is time and which depth, and its member
+/// dimension with the member `member` picked (the first where `None`).
+pub(super) fn layout_of(
+    file: &NcFile,
+    u: &NcVariable,
+    member: Option<usize>,
+) -> Result<Layout, GridError> {
+    let mut dims: Vec<String> = u.dimensions().iter().map(|d| d.name.clone()).collect();
+    let mut shape = u.shape();
+    let member = match member_position(file, &dims) {
+        Some(position) => {
+            let count = shape[position] as usize;
+            let pick = member.unwrap_or(0);
+            if pick >= count {
+                return Err(err(
+                    format!("variable `{}`", u.name()),
+                    format!(
+                        "member {pick} asked for; its `{}` has {count}",
+                        dims[position]
+                    ),
+                ));
+            }
+            let name = dims.remove(position);
+            shape.remove(position);
+            Some(MemberAxis {
+                name,
+                position,
+                count,
+                pick,
+            })
+        }
+        None if member.is_some_and(|k| k > 0) => {
+            return Err(err(
+                format!("variable `{}`", u.name()),
+                "has no member dimension (MODEL.md §20)",
+            ));
+        }
+        None => None,
+    };
     let (time, depth) = match dims.len() {
         2 => (None, None),
         3 => (Some(0), None),
@@ -556,15 +636,23 @@ pub(super) fn layout_of(u: &NcVariable) -> Result<Layout, GridError> {
         n => {
             return Err(err(
                 format!("variable `{}`", u.name()),
-                format!("has {n} dimensions; expected (y, x), (time, y, x) or (time, depth, y, x)"),
+                format!(
+                    "has {n} dimensions{}; expected (y, x), (time, y, x) or (time, depth, y, x)",
+                    if member.is_some() {
+                        " besides its members'"
+                    } else {
+                        ""
+                    }
+                ),
             ));
         }
     };
     Ok(Layout {
         dims,
-        shape: u.shape(),
+        shape,
         time,
         depth,
+        member,
     })
 }
 
@@ -625,6 +713,9 @@ pub(super) fn read_frames(
     }
     sel.push(slice(yw.0, yw.1));
     sel.push(slice(xw.0, xw.1));
+    if let Some(m) = &lay.member {
+        sel.insert(m.position, slice(m.pick, m.pick));
+    }
     let info = NcSliceInfo { selections: sel };
     let arr = guarded(var.name(), || {
         file.read_variable_slice_as_f64(var.name(), &info)
@@ -728,6 +819,7 @@ fn velocities<'a>(
     v: Option<&str>,
     depth_index: usize,
     depth_key: &str,
+    member: Option<usize>,
 ) -> Result<Velocities<'a>, GridError> {
     let (un, vn) = velocity_names(file, u, v)?;
     let uvar = file
@@ -736,7 +828,7 @@ fn velocities<'a>(
     let vvar = file
         .variable(&vn)
         .map_err(|e| err("current.grid.v", e.to_string()))?;
-    let lay = layout(uvar, vvar)?;
+    let lay = layout(file, uvar, vvar, member)?;
     if let Some(d) = lay.depth
         && depth_index as u64 >= lay.shape[d]
     {
@@ -800,7 +892,7 @@ pub fn depth_levels(req: &GridRequest) -> Result<Vertical, GridError> {
     // u's own layout: on a C-grid u and v sit on different horizontal dimensions, the same
     // depth dimension.
     var(&vn, "current.grid.v")?;
-    let lay = layout_of(var(&un, "current.grid.u")?)?;
+    let lay = layout_of(&file, var(&un, "current.grid.u")?, None)?;
     let Some(d) = lay.depth else {
         return Err(err(
             "current.grid",
@@ -990,6 +1082,7 @@ fn more_series<'a>(
             req.v.as_deref(),
             req.depth_index,
             "current.grid.depth_index",
+            req.member,
         )?;
         let same_axis = |a: &Axis, b: &Axis| a.values == b.values && a.metres == b.metres;
         if !same_axis(&m.xa, xa) || !same_axis(&m.ya, ya) || m.lay.dims != lay.dims {
@@ -1208,6 +1301,7 @@ pub(super) fn read_rectilinear(
         req.v.as_deref(),
         req.depth_index,
         "current.grid.depth_index",
+        req.member,
     )?;
     let geographic = xa.metres.is_none();
     let cell = req.cell_size_m;
@@ -1463,7 +1557,7 @@ pub(super) fn inspect_rectilinear(
         lay,
         xa,
         ya,
-    } = velocities(file, None, None, depth_index, "--depth-index")?;
+    } = velocities(file, None, None, depth_index, "--depth-index", None)?;
     let range = |a: &Axis| {
         let lo = a.values.iter().copied().fold(f64::INFINITY, f64::min);
         let hi = a.values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
@@ -1534,6 +1628,7 @@ pub(super) fn inspect_rectilinear(
         y_axis: ya.name,
         nodes: [nx, ny],
         depth_levels: lay.depth.map(|d| lay.shape[d] as usize),
+        members: lay.member.as_ref().map(|m| (m.name.clone(), m.count)),
         frames: uv.frames,
         time_range: time_range(times),
         land_fraction: land.iter().filter(|&&l| l).count() as f64 / land.len() as f64,

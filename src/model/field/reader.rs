@@ -26,6 +26,19 @@ pub fn read(req: &GridRequest) -> Result<Grid, GridError> {
     netcdf::read_rectilinear(req, &file, hash)
 }
 
+/// The member dimension of `req`'s first file (MODEL.md §20), its name and count, where
+/// its velocity variables have one.
+pub fn member_axis(req: &GridRequest) -> Result<Option<(String, usize)>, GridError> {
+    let Some(first_path) = req.files.first() else {
+        return Ok(None);
+    };
+    let file = open(first_path, None)?;
+    let (un, _) = netcdf::velocity_names(&file, req.u.as_deref(), req.v.as_deref())?;
+    let u = (file.variable(&un)).map_err(|e| err("current.grid.u", e.to_string()))?;
+    let lay = netcdf::layout_of(&file, u, None)?;
+    Ok(lay.member.map(|m| (m.name, m.count)))
+}
+
 /// What a user checks before writing a scenario for a file: `asdplan grid-info`.
 pub fn inspect(path: &Path, depth_index: usize) -> Result<GridInfo, GridError> {
     // No scenario is involved: a file that cannot be opened is named, not a scenario key.
