@@ -7,6 +7,7 @@
 pub mod export;
 pub mod plot;
 pub mod report;
+pub mod spread;
 
 use std::io::Write;
 use std::path::{Path, PathBuf};

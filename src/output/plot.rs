@@ -14,7 +14,7 @@ use crate::planning::opt::{Progress, RunResult};
 /// A caption that fits `width_px`: 18 px where it fits (about 0.55 em a character in the
 /// sans-serif faces the figures use), smaller down to 10 px for a long scenario name, cut
 /// with an ellipsis beyond that (a centred caption wider than its figure loses both ends).
-fn fitted(text: String, width_px: u32) -> (String, (&'static str, f64)) {
+pub(crate) fn fitted(text: String, width_px: u32) -> (String, (&'static str, f64)) {
     let room = 0.94 * width_px as f64;
     let chars = text.chars().count().max(1) as f64;
     let size = (room / (0.55 * chars)).clamp(10.0, 18.0).floor();
@@ -302,7 +302,7 @@ const INCOMPLETE: &str = "<!-- asdplan: drawn in part: ";
 /// `svg` as drawn; where plotters failed part-way (drawing into a String has no I/O to
 /// fail, so only a degenerate range or an unmeasurable font), the partial figure is kept
 /// rather than failing the run, with a note of why ([`incomplete`] reads it).
-fn whole(figure: &str, mut svg: String, drawn: Drawn) -> String {
+pub(crate) fn whole(figure: &str, mut svg: String, drawn: Drawn) -> String {
     if let Err(e) = drawn {
         let why = e.to_string().replace("--", "- -");
         svg.push_str(&format!("\n{INCOMPLETE}the {figure} figure: {why} -->\n"));
@@ -319,7 +319,7 @@ pub fn incomplete(svg: &[u8]) -> Option<String> {
 }
 
 type Chart<'a, 'b> = ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
-type Drawn = Result<(), Box<dyn std::error::Error>>;
+pub(crate) type Drawn = Result<(), Box<dyn std::error::Error>>;
 
 /// A polyline with its legend entry (a short stroke of the same style).
 fn labelled_line(
@@ -911,9 +911,22 @@ fn plan_caption(scenario: &Scenario, lone: Option<Lone>) -> String {
         ),
         None => scenario.name.clone(),
     };
+    // An ensemble's figure is over its members' mean current (MODEL.md §20), the path's
+    // times their mean arrival.
+    let caption = match &scenario.current.members {
+        Some(m) => format!(
+            "{caption}, the mean of {} members (arrivals.svg has each)",
+            m.len()
+        ),
+        None => caption,
+    };
+    let current = match &scenario.current.members {
+        Some(_) => "the members' mean current",
+        None => "current",
+    };
     match (&scenario.current.grid, scenario.start_epoch) {
         (Some(g), Some(t)) if !g.is_steady() => format!(
-            "{caption} (current at the start, {})",
+            "{caption} ({current} at the start, {})",
             crate::model::field::cftime::format(t)
         ),
         _ => caption,

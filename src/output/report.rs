@@ -118,6 +118,11 @@ pub fn plan_artifacts(
     ]
     .into_iter()
     .chain(geojson_of(file))
+    .chain(file.ensemble.as_ref().map(|e| {
+        let svg =
+            crate::output::spread::arrivals_svg(&scenario.name, e, scenario.endurance.deadline_s);
+        Artifact::new("arrivals.svg", svg)
+    }))
     .chain(scenario.depth.is_some().then(|| {
         Artifact::new(
             "depth.svg",
