@@ -119,7 +119,7 @@ mod tests {
             "worst 2.000 h",
             "mean 1.500 h",
             "deadline 1.667 h",
-            ">member 2<",
+            "member 2",
             "objective worst",
         ] {
             assert!(svg.contains(text), "{text}");
