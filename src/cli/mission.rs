@@ -25,8 +25,19 @@ pub struct MissionArgs {
     pub plan: PlanArgs,
     /// The truth the mission is flown in (TOML): the forecast's domain, vehicle, mission
     /// and obstacles, with its own current and obstacle motion (MODEL.md §16).
-    #[arg(long)]
-    pub truth: PathBuf,
+    #[arg(
+        long,
+        required_unless_present = "truth_member",
+        conflicts_with = "truth_member"
+    )]
+    pub truth: Option<PathBuf>,
+    /// On an ensemble forecast (MODEL.md §20): fly in its member K (counted from 0), the
+    /// plan made on the whole ensemble, or with --hold-out on the other members.
+    #[arg(long, value_name = "K")]
+    pub truth_member: Option<usize>,
+    /// With --truth-member: plan on the ensemble without that member.
+    #[arg(long, requires = "truth_member")]
+    pub hold_out: bool,
     /// Re-plan every this many seconds of mission time; without it the plan is flown once.
     #[arg(long, value_name = "SECONDS")]
     pub replan_every: Option<f64>,
@@ -44,8 +55,7 @@ pub fn run(a: MissionArgs) -> Result<()> {
     if a.plan.objective == Some(super::plan::ObjectiveArg::Pareto) {
         bail!("--objective pareto: a mission flies one plan and re-plans it; use time or energy");
     }
-    let forecast = load(&a.plan.scenario)?;
-    let truth = load(&a.truth)?;
+    let (forecast, truth) = pair(&a)?;
     let options = MissionOptions {
         plan: a.plan.options(&forecast)?,
         replan_every_s: a.replan_every,
@@ -84,6 +94,45 @@ pub fn run(a: MissionArgs) -> Result<()> {
         .into());
     }
     Ok(())
+}
+
+/// The forecast and the truth: the files given, or an ensemble forecast and its member
+/// `--truth-member` (the forecast then without it where `--hold-out`).
+fn pair(a: &MissionArgs) -> Result<(Scenario, Scenario)> {
+    let path = &a.plan.scenario;
+    let (Some(k), None) = (a.truth_member, &a.truth) else {
+        let truth = a.truth.as_ref().map(|t| load(t)).transpose()?;
+        let forecast = load(path)?;
+        return truth.map(|t| (forecast, t)).ok_or_else(|| {
+            anyhow::anyhow!("--truth or --truth-member: the mission needs a truth")
+        });
+    };
+    let ensemble = super::settings::load_any(path)?;
+    let count = ensemble.current.members.as_ref().map_or(0, |m| m.len());
+    if count == 0 {
+        bail!(
+            "--truth-member {k}: {} is not an ensemble (current.grid.members or a member \
+             dimension, MODEL.md §20)",
+            path.display()
+        );
+    }
+    let Some(mut truth) = asdplan::evaluation::ensemble::member(&ensemble, k) else {
+        bail!(
+            "--truth-member {k}: the ensemble has members 0..{}",
+            count - 1
+        );
+    };
+    truth.name = format!("{} (member {k})", ensemble.name);
+    let forecast = if a.hold_out {
+        let Some(mut rest) = asdplan::evaluation::ensemble::without_member(&ensemble, k) else {
+            bail!("--hold-out: the ensemble has one member; the plan needs another");
+        };
+        rest.name = format!("{} (without member {k})", ensemble.name);
+        rest
+    } else {
+        ensemble
+    };
+    Ok((forecast, truth))
 }
 
 /// A mission error as the CLI reports it: an infeasible first plan is exit 3, an option

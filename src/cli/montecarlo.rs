@@ -19,7 +19,7 @@ use asdplan::studies::montecarlo::{
 };
 
 use super::args::{ReferenceArg, ReferenceArgs, RunArgs, SchemeArg, algorithm_names};
-use super::settings::{check_schemes, load};
+use super::settings::{check_schemes, load_any};
 use super::{baseline_or_warn, emit, levelset_or_warn, make_evaluator, progress};
 
 #[derive(Args, Debug)]
@@ -46,6 +46,11 @@ pub struct MonteCarloArgs {
     /// Continue a study in --out, skipping the runs already in runs.jsonl.
     #[arg(long)]
     pub resume: bool,
+    /// On an ensemble (MODEL.md §20): the runs minimise the members' mean arrival, and each
+    /// run's best path is flown in every member in turn (`members_s` in runs.jsonl,
+    /// members.csv, and the summary's lines per member).
+    #[arg(long)]
+    pub over_members: bool,
     #[command(flatten)]
     pub refs: ReferenceArgs,
 }
@@ -62,9 +67,25 @@ pub struct MergeArgs {
 
 pub fn run(a: MonteCarloArgs) -> Result<()> {
     let command_started = std::time::Instant::now();
-    let scenario = load(&a.scenario)?;
+    let scenario = load_any(&a.scenario)?;
+    match (&scenario.current.members, a.over_members) {
+        (Some(m), false) => bail!(
+            "{}: an ensemble of {} members: a study on it flies every run in each member; \
+             pass --over-members (MODEL.md §20)",
+            a.scenario.display(),
+            m.len()
+        ),
+        (None, true) => bail!(
+            "--over-members: {} is not an ensemble (current.grid.members or a member \
+             dimension, MODEL.md §20)",
+            a.scenario.display()
+        ),
+        _ => {}
+    }
     // --no-baseline skips every reference, the level set too (as in `plan`).
-    let reference = if a.refs.no_baseline {
+    // On an ensemble the references would be the mean current's times, not the members'
+    // objective: no gap is measured.
+    let reference = if a.refs.no_baseline || scenario.current.members.is_some() {
         ReferenceArg::None
     } else {
         a.refs.reference.resolved(&scenario)
@@ -151,6 +172,7 @@ pub fn run(a: MonteCarloArgs) -> Result<()> {
     );
     text += &references_text(&references, &rows);
     text += &montecarlo::summary_text(&rows);
+    text += &montecarlo::members_text(&montecarlo::member_rows(&all));
     emit(None, &text)
 }
 

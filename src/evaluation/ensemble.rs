@@ -95,6 +95,35 @@ pub fn member_scenarios(scenario: &Scenario) -> Option<Vec<Scenario>> {
     )
 }
 
+/// Member `k` of `scenario` as a scenario of its own (its deadline kept): what
+/// `mission --truth-member k` flies in. `None` without a member `k`.
+pub fn member(scenario: &Scenario, k: usize) -> Option<Scenario> {
+    let g = scenario.current.members.as_ref()?.get(k)?.clone();
+    let mut s = scenario.clone();
+    s.current.grid = Some(g);
+    s.current.members = None;
+    Some(s)
+}
+
+/// `scenario`'s ensemble without member `k`, its current the mean of the rest: what
+/// `--hold-out` plans on. `None` without a member `k` or with no other.
+pub fn without_member(scenario: &Scenario, k: usize) -> Option<Scenario> {
+    let all = scenario.current.members.as_ref()?;
+    if k >= all.len() || all.len() < 2 {
+        return None;
+    }
+    let rest: Vec<_> = (all.iter().enumerate())
+        .filter(|&(j, _)| j != k)
+        .map(|(_, g)| g.clone())
+        .collect();
+    let mut s = scenario.clone();
+    s.current.grid = Some(std::sync::Arc::new(crate::model::field::ensemble::mean(
+        &rest,
+    )));
+    s.current.members = Some(std::sync::Arc::new(rest));
+    Some(s)
+}
+
 /// `scenario` without its members: its current is their mean (MODEL.md §20), what the
 /// references of an ensemble plan and its figure see.
 pub fn mean_scenario(scenario: &Scenario) -> Scenario {

@@ -358,6 +358,10 @@ pub fn observe(
         && !g.is_steady()
     {
         s.current.grid = Some(shifted(g));
+        // An ensemble's members (MODEL.md §20) share the grid's time axis.
+        if let Some(m) = &forecast.current.members {
+            s.current.members = Some(Arc::new(m.iter().map(shifted).collect()));
+        }
     }
     // A 3-D grid's levels (its first level is `grid`) from t_k on too.
     if let Some(l) = &forecast.current.levels

@@ -474,3 +474,123 @@ fn rename(p: &Path, name: &str) -> PathBuf {
     std::fs::write(p, text).unwrap();
     p.to_path_buf()
 }
+
+/// `mission --truth-member 3 --hold-out` plans on the four other members and flies in
+/// member 3: the plan's prediction is the mean of its times in members 0, 1, 2 and 4, and
+/// the flight arrives when `eval` on member 3's file alone says; `--truth-member` on a
+/// plain forecast, or out of range, is exit 2.
+#[test]
+fn a_mission_flies_in_a_held_out_member() {
+    let dir = tempfile::tempdir().unwrap();
+    let ens = scenario(dir.path(), "jet.toml", &members(5));
+    let out = dir.path().join("m");
+    let o = asdplan(&[
+        "mission",
+        ens.to_str().unwrap(),
+        "--truth-member",
+        "3",
+        "--hold-out",
+        "--budget",
+        "6000",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let m: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("mission.json")).unwrap()).unwrap();
+    assert!(
+        m["truth"]["grid_file"]
+            .as_str()
+            .unwrap()
+            .ends_with("jet-3.nc")
+    );
+    let plan = &m["plans"][0];
+    let file = dir.path().join("plan.json");
+    let paths = serde_json::json!({ "paths": [plan["control_points"]] });
+    std::fs::write(&file, paths.to_string()).unwrap();
+    let time = |k: usize| {
+        let s = scenario(
+            dir.path(),
+            &format!("jet-{k}.toml"),
+            &format!("file = \"jet-{k}.nc\""),
+        );
+        eval(&s, &file, &[])[0]["travel_time_s"].as_f64().unwrap()
+    };
+    let predicted = [0, 1, 2, 4].iter().map(|&k| time(k)).sum::<f64>() / 4.0;
+    let got = plan["predicted_time_s"].as_f64().unwrap();
+    assert!(
+        (got - predicted).abs() <= 1e-9 * predicted,
+        "{got} vs {predicted}"
+    );
+    let flown = m["once"]["executed_time_s"].as_f64().unwrap();
+    let alone = time(3);
+    assert!((flown - alone).abs() <= 1e-6 * alone, "{flown} vs {alone}");
+    let plain = scenario(dir.path(), "plain.toml", "file = \"jet-0.nc\"");
+    for (s, k, says) in [
+        (&plain, "0", "not an ensemble"),
+        (&ens, "5", "members 0..4"),
+    ] {
+        let o = asdplan(&["mission", s.to_str().unwrap(), "--truth-member", k]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.contains(says), "{err}");
+    }
+}
+
+/// `montecarlo --over-members` flies every run's best path in each member: a run's
+/// arrivals there average to its best cost (the runs minimise the mean), and members.csv
+/// counts every run in every member; an ensemble without the flag is exit 2.
+#[test]
+fn a_study_over_members_flies_every_run_in_each_member() {
+    let dir = tempfile::tempdir().unwrap();
+    let ens = scenario(dir.path(), "jet.toml", &members(3));
+    let out = dir.path().join("mc");
+    let args = |over: bool| {
+        let mut v = vec![
+            "montecarlo".to_string(),
+            ens.display().to_string(),
+            "--runs".into(),
+            "2".into(),
+            "--algos".into(),
+            "qpso".into(),
+            "--schemes".into(),
+            "asd".into(),
+            "--pop".into(),
+            "20".into(),
+            "--iters".into(),
+            "20".into(),
+            "--quiet".into(),
+            "--out".into(),
+            out.display().to_string(),
+        ];
+        if over {
+            v.push("--over-members".into());
+        }
+        v
+    };
+    let refs = |v: &[String]| asdplan(&v.iter().map(|s| s.as_str()).collect::<Vec<_>>());
+    let o = refs(&args(false));
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let o = refs(&args(true));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let runs = std::fs::read_to_string(out.join("runs.jsonl")).unwrap();
+    for line in runs.lines() {
+        let r: serde_json::Value = serde_json::from_str(line).unwrap();
+        let m: Vec<f64> = (r["members_s"].as_array().unwrap().iter())
+            .map(|t| t.as_f64().unwrap())
+            .collect();
+        assert_eq!(m.len(), 3);
+        let best = r["best_cost_s"].as_f64().unwrap();
+        let mean = m.iter().sum::<f64>() / 3.0;
+        assert!((best - mean).abs() <= 1e-9 * best, "{best} vs {mean}");
+    }
+    let csv = std::fs::read_to_string(out.join("members.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 4, "{csv}");
+    assert!(csv.lines().skip(1).all(|l| l.contains(",2,2,")), "{csv}");
+}

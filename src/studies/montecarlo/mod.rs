@@ -7,10 +7,12 @@
 //! merging the shards' `runs.jsonl` gives the same summary as the whole study, because the
 //! summary is a function of the set of lines only.
 
+mod members;
 mod merge;
 mod spec;
 mod summary;
 
+pub use members::{MemberRow, member_rows, members_csv, members_text};
 pub use merge::{LEVELSET_AGREEMENT, Merged, merge};
 pub use spec::{SPEC_FILE, SPEC_VERSION, StudySpec};
 pub use summary::{
@@ -60,6 +62,10 @@ pub struct RunRecord {
     pub evaluations: u64,
     /// `B_t` per iteration (`None` while infinite), for the convergence figure.
     pub best_curve: Vec<Option<f64>>,
+    /// On an ensemble (MODEL.md §20, `montecarlo --over-members`): the run's best path
+    /// flown in each member in turn, its arrival there (`None` where it fails in it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub members_s: Option<Vec<Option<f64>>>,
 }
 
 impl RunRecord {
@@ -77,7 +83,22 @@ impl RunRecord {
                 .iter()
                 .map(|&b| b.is_finite().then_some(b))
                 .collect(),
+            members_s: None,
         }
+    }
+
+    /// [`RunRecord::from_result`], on an ensemble with the best path flown in each member
+    /// (the f64 CPU reference).
+    pub fn of_run(scenario: &Scenario, r: &RunResult) -> RunRecord {
+        let mut rec = RunRecord::from_result(r);
+        rec.members_s = crate::evaluation::ensemble::trace_members(scenario, &r.best_points).map(
+            |(_, each)| {
+                (each.iter())
+                    .map(|e| e.feasible().then_some(e.travel_time_s).flatten())
+                    .collect()
+            },
+        );
+        rec
     }
 
     pub fn key(&self) -> (String, String, u64) {
@@ -321,7 +342,7 @@ pub fn run_study(
                 &mut |_, _| ControlFlow::Continue(()),
                 &mut |_, r| {
                     if first_error.is_none()
-                        && let Err(e) = on_done(RunRecord::from_result(&r))
+                        && let Err(e) = on_done(RunRecord::of_run(scenario, &r))
                     {
                         first_error = Some(e);
                     }
@@ -357,6 +378,7 @@ mod tests {
             wall_s: t,
             evaluations: 100,
             best_curve: vec![best],
+            members_s: None,
         }
     }
 

@@ -533,6 +533,10 @@ pub fn summary_artifacts(
         "convergence.svg",
         crate::output::plot::study_convergence_svg(&study, &curves),
     ));
+    let members = super::member_rows(records);
+    if !members.is_empty() {
+        files.push(Artifact::new("members.csv", super::members_csv(&members)));
+    }
     (rows, crate::output::plot::with_pngs(files))
 }
 
