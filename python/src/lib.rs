@@ -13,6 +13,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use asdplan::evaluation::backend::{Backend, make_evaluator};
+use asdplan::evaluation::ensemble::EnsembleObjective;
 use asdplan::model::schemes::{Encoding, Scheme};
 use asdplan::planning::mission::{self as missions, MissionOptions};
 use asdplan::planning::{PlanOptions, SearchOptions, Silent, plan_with};
@@ -102,16 +103,30 @@ impl Scenario {
     }
 
     /// Evaluates `cps` (cells, `dims` per point, `m` points per path) with the GIL released.
-    fn run(&self, py: Python<'_>, cps: &[f64], backend_name: &str) -> PyResult<Py<PyDict>> {
+    fn run(
+        &self,
+        py: Python<'_>,
+        cps: &[f64],
+        backend_name: &str,
+        objective: Option<&str>,
+    ) -> PyResult<Py<PyDict>> {
         let b = backend(backend_name)?;
+        let objective = ensemble_objective(&self.inner, objective)?;
         let per_path = self.inner.path.control_points * self.inner.dims();
         let n = cps.len().checked_div(per_path).unwrap_or(0);
-        let out = py
+        let members = self.inner.current.members.as_ref().map_or(0, |m| m.len());
+        let (out, each) = py
             .detach(|| {
                 self.with_evaluator(b, |ev| {
+                    if let Some(o) = objective {
+                        ev.set_ensemble_objective(o);
+                    }
                     let mut out = vec![Evaluation::UNEVALUATED; n];
                     ev.evaluate(cps, &mut out).map_err(|e| e.to_string())?;
-                    Ok(out)
+                    let each: Vec<Vec<Option<Evaluation>>> = (0..n)
+                        .map(|i| (0..members).map(|k| ev.member_evaluation(i, k)).collect())
+                        .collect();
+                    Ok((out, each))
                 })
             })
             .map_err(EvaluationError::new_err)?;
@@ -128,6 +143,19 @@ impl Scenario {
         d.set_item("feasible", feasible.into_pyarray(py))?;
         d.set_item("travel_time_s", time.into_pyarray(py))?;
         d.set_item("reason", reason)?;
+        if members > 0 {
+            // Each member's arrival (NaN where undefined), and the first failing member.
+            let times: Vec<f64> = (each.iter().flatten())
+                .map(|e| e.and_then(|e| e.travel_time_s).unwrap_or(nan))
+                .collect();
+            let times = Array2::from_shape_vec((n, members), times)
+                .map_err(|e| AsdplanError::new_err(e.to_string()))?;
+            d.set_item("members_s", times.into_pyarray(py))?;
+            let member: Vec<Option<usize>> = (each.iter())
+                .map(|m| m.iter().position(|e| e.is_some_and(|e| !e.feasible())))
+                .collect();
+            d.set_item("member", member)?;
+        }
         Ok(d.unbind())
     }
 }
@@ -165,17 +193,30 @@ fn values<'a>(a: &'a PyReadonlyArrayDyn<'_, f64>) -> (std::borrow::Cow<'a, [f64]
     }
 }
 
-/// The scenario, unless it is an ensemble (MODEL.md §20), which the package does not cost
-/// yet (`asdplan eval` does): its evaluator would see only the members' mean.
+/// The scenario, an ensemble (MODEL.md §20) included.
 fn one_current(s: asdplan::Scenario) -> PyResult<Scenario> {
-    if let Some(m) = &s.current.members {
-        return Err(ScenarioError::new_err(format!(
-            "current.grid.members: an ensemble of {} members is costed by `asdplan eval` only \
-             for now (MODEL.md §20)",
-            m.len()
-        )));
-    }
     Ok(Scenario::new(s))
+}
+
+/// An ensemble's objective named `name` for `scenario` (default `mean` on an ensemble); an
+/// error for one given without an ensemble or not of §20's.
+fn ensemble_objective(
+    scenario: &asdplan::Scenario,
+    name: Option<&str>,
+) -> PyResult<Option<EnsembleObjective>> {
+    let ensemble = scenario.current.members.is_some();
+    match name {
+        None => Ok(ensemble.then_some(EnsembleObjective::Mean)),
+        Some(n) if !ensemble => Err(EvaluationError::new_err(format!(
+            "objective {n:?}: the scenario is not an ensemble (current.grid.members, MODEL.md §20)"
+        ))),
+        Some(n) => EnsembleObjective::parse(n).map(Some).ok_or_else(|| {
+            EvaluationError::new_err(format!(
+                "objective: expected \"mean\", \"worst\", \"pQ\" or \"cvarQ\" with Q an integer \
+                 in 1..99, got {n:?}"
+            ))
+        }),
+    }
 }
 
 #[pymethods]
@@ -281,14 +322,19 @@ impl Scenario {
     }
 
     /// Evaluates paths: `control_points` of shape `(P, m, dims)` in cells (S and D implied),
-    /// read in place when C-contiguous float64 (anything else numpy converts is copied). Returns `cost_s` (NaN where infeasible),
-    /// `feasible`, `travel_time_s` (NaN where undefined) and `reason` (str or None per path).
-    #[pyo3(signature = (control_points, backend = "auto"))]
+    /// read in place when C-contiguous float64 (anything else numpy converts is copied).
+    /// Returns `cost_s` (NaN where infeasible), `feasible`, `travel_time_s` (NaN where
+    /// undefined) and `reason` (str or None per path). On an ensemble (MODEL.md §20) the
+    /// cost is `objective`'s (`mean`, the default, `worst`, `pQ` or `cvarQ`) over the
+    /// members, with `members_s` of shape `(P, M)` (each member's arrival, NaN where
+    /// undefined) and `member` (the first member a path fails in, None where feasible).
+    #[pyo3(signature = (control_points, backend = "auto", objective = None))]
     fn evaluate<'py>(
         &self,
         py: Python<'py>,
         control_points: &Bound<'py, PyAny>,
         backend: &str,
+        objective: Option<&str>,
     ) -> PyResult<Py<PyDict>> {
         let (m, dims) = (self.inner.path.control_points, self.inner.dims());
         let array = float_array(py, control_points, "control_points")?;
@@ -301,12 +347,13 @@ impl Scenario {
                 if dims == 3 { "; z in metres" } else { "" }
             )));
         }
-        self.run(py, &cps, backend)
+        self.run(py, &cps, backend, objective)
     }
 
     /// Evaluates genes of `scheme` (MODEL.md §7: `[s_1, theta_1, ...]`, with a depth gene
-    /// per point in 3-D), shape `(P, genes)`, through the scheme's map to control points.
-    #[pyo3(signature = (genes, scheme = "asd", per_annulus = 1, backend = "auto"))]
+    /// per point in 3-D), shape `(P, genes)`, through the scheme's map to control points;
+    /// returns what [`Scenario::evaluate`] does.
+    #[pyo3(signature = (genes, scheme = "asd", per_annulus = 1, backend = "auto", objective = None))]
     fn evaluate_genes<'py>(
         &self,
         py: Python<'py>,
@@ -314,6 +361,7 @@ impl Scenario {
         scheme: &str,
         per_annulus: usize,
         backend: &str,
+        objective: Option<&str>,
     ) -> PyResult<Py<PyDict>> {
         let enc = Encoding::new(&self.inner, self::scheme(scheme, per_annulus)?)
             .map_err(|e| EvaluationError::new_err(e.to_string()))?;
@@ -333,7 +381,7 @@ impl Scenario {
         }
         let mut pts = vec![0.0; shape[0] * self.inner.path.control_points * self.inner.dims()];
         enc.to_points(&g, &mut pts);
-        self.run(py, &pts, backend)
+        self.run(py, &pts, backend, objective)
     }
 
     /// The genes' bounds of `scheme` (MODEL.md §7), shape `(genes, 2)`: `lo, hi` per gene,
@@ -510,11 +558,12 @@ fn options(
 
 /// Plans a path on `scenario` (the CLI's `plan` with the same defaults: `plan(s, seed=1)`
 /// is `asdplan plan FILE --seed 1`), on the scenario's evaluator of `backend`, the GIL
-/// released while it runs.
+/// released while it runs. On an ensemble (MODEL.md §20) `objective` (`mean`, the default,
+/// `worst`, `pQ` or `cvarQ`) is what it minimises over the members, as `plan --objective`.
 #[pyfunction]
 #[pyo3(signature = (scenario, seed = 0, backend = "auto", *, budget = None, algo = None,
     scheme = None, per_annulus = 1, population = None, iterations = None, baseline = true,
-    clearance_m = None))]
+    clearance_m = None, objective = None))]
 #[allow(clippy::too_many_arguments)]
 fn plan(
     py: Python<'_>,
@@ -529,9 +578,12 @@ fn plan(
     iterations: Option<usize>,
     baseline: bool,
     clearance_m: Option<f64>,
+    objective: Option<&str>,
 ) -> PyResult<PlanResult> {
     let b = self::backend(backend)?;
-    let opts = options(
+    let ensemble = ensemble_objective(&scenario.inner, objective)
+        .map_err(|e| PlanError::new_err(e.to_string()))?;
+    let mut opts = options(
         seed,
         backend,
         budget,
@@ -543,6 +595,7 @@ fn plan(
         baseline,
         clearance_m,
     )?;
+    opts.ensemble = ensemble;
     let inner = py
         .detach(|| {
             scenario.with_evaluator(b, |ev| {

@@ -267,3 +267,35 @@ def test_the_xarray_example_draws_the_plan_over_the_field(tmp_path):
     out = run_example("plot_plan_over_field.py", "--budget", "3000", "--out", tmp_path / "p.png",
                       cwd=tmp_path)
     assert (tmp_path / "p.png").stat().st_size > 10_000, out
+
+
+ENSEMBLE = ROOT / "tests" / "data" / "ensemble"
+
+
+def test_an_ensemble_gives_every_members_arrival(tmp_path):
+    """MODEL.md §20 in the package: `members_s` column k is member k's file alone, the
+    cost the objective of the row, `member` the first member a path fails in."""
+    s = asdplan.Scenario.from_file(ENSEMBLE / "jet.toml")
+    rng = np.random.default_rng(7)
+    cps = np.stack([np.linspace([10, 8], [50, 32], 4)] * 64) + rng.normal(0, 4, (64, 4, 2))
+    # Some head north across the jet, which member 3's is too strong for.
+    cps[:8] = np.array([[6, 12], [6, 20], [7, 28], [30, 34]]) + rng.normal(0, 0.5, (8, 4, 2))
+    r = s.evaluate(cps, backend="cpu", objective="worst")
+    assert r["members_s"].shape == (64, 5)
+    text = (ENSEMBLE / "jet.toml").read_text()
+    head = text.split("[current.grid]")[0]
+    for k in range(5):
+        one = asdplan.Scenario.from_toml(
+            head + f'[current.grid]\nfile = "jet-{k}.nc"\n', str(ENSEMBLE / "jet.toml")
+        )
+        alone = one.evaluate(cps, backend="cpu")
+        np.testing.assert_array_equal(r["members_s"][:, k], alone["travel_time_s"])
+    feasible = r["feasible"]
+    assert feasible.any() and not feasible.all()
+    np.testing.assert_array_equal(r["cost_s"][feasible], r["members_s"][feasible].max(axis=1))
+    assert all((m is None) == f for m, f in zip(r["member"], feasible))
+    with pytest.raises(asdplan.EvaluationError, match="not an ensemble"):
+        asdplan.Scenario.from_file(FIXED).evaluate(np.full((1, 12, 2), 10.0), objective="mean")
+    plan = asdplan.plan(s, budget=4000, objective="p50").to_dict()
+    assert plan["ensemble"]["objective"] == "p50"
+    assert len(plan["ensemble"]["arrival_s"]) == 5

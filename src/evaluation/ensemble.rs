@@ -318,6 +318,10 @@ impl Evaluator for EnsembleEvaluator {
         self.members.len()
     }
 
+    fn member_evaluation(&self, path: usize, member: usize) -> Option<Evaluation> {
+        self.last.get(member)?.get(path).copied()
+    }
+
     fn set_ensemble_objective(&mut self, objective: EnsembleObjective) -> bool {
         self.objective = objective;
         true

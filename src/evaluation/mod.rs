@@ -167,6 +167,12 @@ pub trait Evaluator: Send {
         1
     }
 
+    /// An ensemble's evaluation of path `path` of the last population in member `member`;
+    /// `None` for an evaluator of one current.
+    fn member_evaluation(&self, _path: usize, _member: usize) -> Option<Evaluation> {
+        None
+    }
+
     /// Makes an ensemble's evaluator cost paths by `objective`; `false` (and nothing done)
     /// for an evaluator of one current.
     fn set_ensemble_objective(&mut self, _objective: ensemble::EnsembleObjective) -> bool {

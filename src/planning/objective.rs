@@ -87,6 +87,10 @@ impl Evaluator for Costed<'_> {
         self.inner.members()
     }
 
+    fn member_evaluation(&self, path: usize, member: usize) -> Option<Evaluation> {
+        self.inner.member_evaluation(path, member)
+    }
+
     fn set_ensemble_objective(
         &mut self,
         objective: crate::evaluation::ensemble::EnsembleObjective,
