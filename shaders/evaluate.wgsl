@@ -149,7 +149,14 @@ struct Params {
     tile_origin: vec2<f32>,
     // 1 / h, h a tile's half diagonal: the series' variable is (z - z0) / h.
     tile_inv_h: f32,
-    _pad3: f32,
+    // An ensemble's members in `grid` (MODEL.md §20), 1 for a plain grid: an invocation
+    // evaluates path id / members in member id % members.
+    members: u32,
+    // Where in `grid` member 1's (u, v) frames begin, each further member's a level block on.
+    members_base: u32,
+    _pad4: u32,
+    _pad5: u32,
+    _pad6: u32,
 }
 
 struct Vortex {
@@ -197,7 +204,8 @@ struct Window {
 // The m free control points of each path of this dispatch, relative to S, cells, `stride()`
 // coordinates each (a 3-D point's depth in metres and a speed gene in m/s, as they are).
 @group(0) @binding(5) var<storage, read> control_points: array<f32>;
-// One per path of this dispatch; its length is the dispatch's path count.
+// One per path and member of this dispatch, a path's members side by side; its length is
+// the dispatch's path count times params.members.
 @group(0) @binding(6) var<storage, read_write> results: array<PathResult>;
 // Only written when DEBUG (params.debug != 0): (x, y, tau, z) per path point.
 @group(0) @binding(7) var<storage, read_write> trace: array<vec4<f32>>;
@@ -217,6 +225,9 @@ var<workgroup> seg_c: array<vec2<f32>, WG>;
 // And, in 3-D, its end depths.
 var<workgroup> seg_z: array<vec2<f32>, WG>;
 var<workgroup> flags: atomic<u32>;
+// The ensemble member this invocation evaluates (MODEL.md §20), 0 for a plain grid: it picks
+// whose (u, v) frames and land `level_uv` gives.
+var<private> member: u32;
 var<workgroup> carry: f32;
 
 // Sets failure bits of this path. Most points set none, and skipping the atomic then keeps
@@ -480,14 +491,19 @@ fn grid_geo() -> u32 {
 
 // Offset in `grid` of depth level k's (u, v) frames, its land flags right after them: level
 // 0 where a 2-D grid has them, the others after the depths at `levels_base`.
+// An ensemble's member m > 0 (2-D only, so k = 0) has its frames and land at
+// `members_base`, one such block per member after the first.
 fn level_uv(k: u32) -> u32 {
     let nx = params.grid_nx;
     let ny = params.grid_ny;
     let nt = params.grid_frames;
+    let block = 2u * nt * nx * ny + (nx - 1u) * (ny - 1u);
+    if (member != 0u) {
+        return params.members_base + (member - 1u) * block;
+    }
     if (k == 0u) {
         return grid_geo() + nt;
     }
-    let block = 2u * nt * nx * ny + (nx - 1u) * (ny - 1u);
     return params.levels_base + params.grid_levels + (k - 1u) * block;
 }
 
@@ -967,17 +983,20 @@ fn evaluate(
     @builtin(num_workgroups) nwg: vec3<u32>,
     @builtin(local_invocation_index) lid: u32,
 ) {
-    let path = wid.x + wid.y * nwg.x;
-    // Uniform over the workgroup, so the barriers below stay in uniform control flow.
-    if (path >= arrayLength(&results)) {
+    // A workgroup per (path, member): uniform over the workgroup, so the barriers below
+    // stay in uniform control flow.
+    let id = wid.x + wid.y * nwg.x;
+    if (id >= arrayLength(&results)) {
         return;
     }
+    let path = id / params.members;
+    member = id % params.members;
     if (lid == 0u) {
         if (window.begin == 0u) {
             atomicStore(&flags, 0u);
             carry = 0.0;
         } else {
-            let r = results[path];
+            let r = results[id];
             atomicStore(&flags, r.flags);
             carry = r.travel_time_s;
         }
@@ -1051,7 +1070,7 @@ fn evaluate(
     }
 
     if (lid == 0u) {
-        results[path] = PathResult(carry, atomicLoad(&flags), 0.0);
+        results[id] = PathResult(carry, atomicLoad(&flags), 0.0);
     }
 }
 
@@ -1110,10 +1129,13 @@ fn evaluate_walk(
     @builtin(num_workgroups) nwg: vec3<u32>,
     @builtin(local_invocation_index) lid: u32,
 ) {
-    let path = (wid.x + wid.y * nwg.x) * WALK_WG + lid;
-    if (path >= arrayLength(&results)) {
+    // An invocation per (path, member), a path's members side by side.
+    let id = (wid.x + wid.y * nwg.x) * WALK_WG + lid;
+    if (id >= arrayLength(&results)) {
         return;
     }
+    let path = id / params.members;
+    member = id % params.members;
     var fl = 0u;
     var tau = 0.0;
     var work = 0.0;
@@ -1126,7 +1148,7 @@ fn evaluate_walk(
             trace[path * params.n_points] = vec4<f32>(a, 0.0, za);
         }
     } else {
-        let r = results[path];
+        let r = results[id];
         tau = r.travel_time_s;
         fl = r.flags;
         work = r.work;
@@ -1153,5 +1175,5 @@ fn evaluate_walk(
             w = walk_segment(path, seg + 3u, w, b3, c.c3);
         }
     }
-    results[path] = PathResult(w.tau, w.fl, w.work);
+    results[id] = PathResult(w.tau, w.fl, w.work);
 }

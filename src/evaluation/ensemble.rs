@@ -3,16 +3,17 @@
 //! combined into the objective's cost. A path is feasible only if it is in every member;
 //! otherwise its reason is the first failing member's.
 //!
-//! The members run one after the other, each evaluator over the whole population (rayon
-//! inside it on the CPU, one dispatch each on the GPU): `P x M` path evaluations, the
-//! population's paths in parallel.
+//! On the GPU every member runs in one dispatch, an invocation per path and member, the
+//! members' frames side by side in one binding (`gpu::pack::pack_ensemble`). On the CPU
+//! the members run one after the other, each evaluator over the whole population in
+//! parallel: `P x M` path evaluations either way.
 
 use serde::{Deserialize, Serialize};
 
 use crate::evaluation::backend::{Backend, make_evaluator};
 use crate::evaluation::context::Context;
 use crate::evaluation::cpu::{PathTrace, trace};
-use crate::evaluation::gpu::GpuError;
+use crate::evaluation::gpu::{AdapterChoice, GpuError, GpuEvaluator};
 use crate::evaluation::{EvalError, Evaluation, Evaluator};
 use crate::model::scenario::Scenario;
 
@@ -132,8 +133,10 @@ pub fn mean_scenario(scenario: &Scenario) -> Scenario {
     s
 }
 
-/// An ensemble's evaluator of `backend` (one of that backend's evaluators per member),
-/// costing by `objective`; `None` for a scenario without members.
+/// An ensemble's evaluator of `backend`, costing by `objective`; `None` for a scenario
+/// without members. On a GPU every member runs in one dispatch (paths x members) where one
+/// binding holds their frames; elsewhere, and on the CPU, each member has its evaluator.
+/// `--backend auto` keeps the CPU for a GPU that fails mid-run, as [`Backend::Auto`] does.
 pub fn ensemble_evaluator(
     backend: Backend,
     scenario: &Scenario,
@@ -142,10 +145,34 @@ pub fn ensemble_evaluator(
     let Some(each) = member_scenarios(scenario) else {
         return Ok(None);
     };
+    let choice = match backend {
+        Backend::Cpu => None,
+        Backend::Gpu => Some(AdapterChoice::Any),
+        Backend::Auto => Some(AdapterChoice::Hardware),
+    };
+    let mut warnings = Vec::new();
+    if let Some(choice) = choice {
+        match GpuEvaluator::for_members(&each, choice) {
+            Ok(Some(gpu)) => {
+                let fallback =
+                    (backend == Backend::Auto).then(|| each.iter().map(Context::new).collect());
+                return Ok(Some(EnsembleEvaluator::joint(gpu, objective, fallback)));
+            }
+            Ok(None) => {}
+            Err(e @ GpuError::GridTooLarge { .. }) => {
+                warnings.push(format!("{e}: each member has its own dispatch"));
+            }
+            // No hardware GPU: `auto` is the CPU's.
+            Err(_) if backend == Backend::Auto => {}
+            Err(e) => return Err(e),
+        }
+    }
     let members = (each.iter())
         .map(|s| make_evaluator(backend, s))
         .collect::<Result<Vec<_>, _>>()?;
-    Ok(Some(EnsembleEvaluator::new(members, objective)))
+    let mut e = EnsembleEvaluator::new(members, objective);
+    e.warnings = warnings;
+    Ok(Some(e))
 }
 
 /// `result.json`'s `ensemble` (MODEL.md §20): a path's arrival in every member and their
@@ -230,30 +257,73 @@ pub fn trace_members(scenario: &Scenario, points: &[f64]) -> Option<(PathTrace, 
     Some((mean, each))
 }
 
-/// The ensemble evaluator: the members' evaluators and what the last population gave in
+/// How an [`EnsembleEvaluator`] reaches its members.
+enum Members {
+    /// One evaluator per member, each over the whole population in turn.
+    Each(Vec<Box<dyn Evaluator>>),
+    /// Every member in one GPU dispatch ([`GpuEvaluator::for_members`]); `fallback`, under
+    /// `--backend auto`, the members' contexts a CPU takes over from if the GPU fails.
+    Joint {
+        gpu: Box<GpuEvaluator>,
+        fallback: Option<Vec<Context>>,
+        /// Path by path, each path's members side by side, as the GPU gives them.
+        flat: Vec<Evaluation>,
+    },
+}
+
+/// The ensemble evaluator: the members' evaluation and what the last population gave in
 /// each ([`EnsembleEvaluator::members`]).
 pub struct EnsembleEvaluator {
-    members: Vec<Box<dyn Evaluator>>,
+    members: Members,
+    count: usize,
     objective: EnsembleObjective,
     /// `[member][path]`, grown to the largest population seen, never shrunk.
     last: Vec<Vec<Evaluation>>,
     times: Vec<f64>,
+    warnings: Vec<String>,
 }
 
 impl EnsembleEvaluator {
     /// One evaluator per member, `members` in the members' order.
     pub fn new(members: Vec<Box<dyn Evaluator>>, objective: EnsembleObjective) -> Self {
         let m = members.len();
+        EnsembleEvaluator::with(Members::Each(members), m, objective)
+    }
+
+    /// Every member in each dispatch of `gpu` (made by [`GpuEvaluator::for_members`]), with
+    /// the members' contexts for a CPU to take over from where `fallback` is given.
+    pub fn joint(
+        gpu: GpuEvaluator,
+        objective: EnsembleObjective,
+        fallback: Option<Vec<Context>>,
+    ) -> Self {
+        let m = gpu.members();
+        let members = Members::Joint {
+            gpu: Box::new(gpu),
+            fallback,
+            flat: Vec::new(),
+        };
+        EnsembleEvaluator::with(members, m, objective)
+    }
+
+    fn with(members: Members, count: usize, objective: EnsembleObjective) -> Self {
         EnsembleEvaluator {
             members,
+            count,
             objective,
-            last: vec![Vec::new(); m],
-            times: Vec::with_capacity(m),
+            last: vec![Vec::new(); count],
+            times: Vec::with_capacity(count),
+            warnings: Vec::new(),
         }
     }
 
     pub fn objective(&self) -> EnsembleObjective {
         self.objective
+    }
+
+    /// Whether every member runs in one dispatch (paths x members on the GPU).
+    pub fn one_dispatch(&self) -> bool {
+        matches!(self.members, Members::Joint { .. })
     }
 
     /// Each member's evaluation of path `i` of the last population.
@@ -283,39 +353,99 @@ impl EnsembleEvaluator {
             energy_wh: None,
         }
     }
+
+    /// The first evaluator: the one whose backend and adapter describe the ensemble's.
+    fn first(&self) -> Option<&dyn Evaluator> {
+        match &self.members {
+            Members::Each(each) => each.first().map(|e| &**e),
+            Members::Joint { gpu, .. } => Some(&**gpu as &dyn Evaluator),
+        }
+    }
+
+    /// The CPU evaluators of a joint GPU that failed with `e`, where it has a fallback
+    /// (the failure said once in the warnings); `Err(e)` where it has none.
+    fn fall_back(&mut self, e: EvalError) -> Result<(), EvalError> {
+        let Members::Joint {
+            fallback: Some(ctx),
+            ..
+        } = &mut self.members
+        else {
+            return Err(e);
+        };
+        let cpus = std::mem::take(ctx).into_iter().map(|c| {
+            Box::new(crate::evaluation::cpu::CpuEvaluator::from_context(c)) as Box<dyn Evaluator>
+        });
+        self.members = Members::Each(cpus.collect());
+        self.warnings
+            .push(format!("{e}; continuing on the CPU evaluator"));
+        Ok(())
+    }
+
+    /// Every member's evaluation of the `n` paths of `cps` into `last`.
+    fn evaluate_members(&mut self, cps: &[f64], n: usize) -> Result<(), EvalError> {
+        let m = self.count;
+        match &mut self.members {
+            Members::Each(each) => {
+                for (e, last) in each.iter_mut().zip(&mut self.last) {
+                    last.resize(n, Evaluation::UNEVALUATED);
+                    e.evaluate(cps, &mut last[..n])?;
+                }
+            }
+            Members::Joint { gpu, flat, .. } => {
+                flat.resize(n * m, Evaluation::UNEVALUATED);
+                match gpu.evaluate_members(cps, &mut flat[..n * m]) {
+                    Ok(()) => {}
+                    Err(e @ EvalError::BufferLength { .. }) => return Err(e),
+                    Err(e) => {
+                        self.fall_back(e)?;
+                        return self.evaluate_members(cps, n);
+                    }
+                }
+                for (k, last) in self.last.iter_mut().enumerate() {
+                    last.resize(n, Evaluation::UNEVALUATED);
+                    for (i, e) in last[..n].iter_mut().enumerate() {
+                        *e = flat[i * m + k];
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
 }
 
 impl Evaluator for EnsembleEvaluator {
     fn describe(&self) -> String {
-        let first = self
-            .members
-            .first()
-            .map_or_else(String::new, |e| e.describe());
+        let first = self.first().map_or_else(String::new, |e| e.describe());
+        let how = if self.one_dispatch() {
+            " in one dispatch"
+        } else {
+            ""
+        };
         format!(
-            "{first}, {} members ({})",
-            self.members.len(),
+            "{first}, {} members{how} ({})",
+            self.count,
             self.objective.name()
         )
     }
 
     fn backend(&self) -> &'static str {
-        self.members.first().map_or("cpu", |e| e.backend())
+        self.first().map_or("cpu", |e| e.backend())
     }
 
     fn adapter(&self) -> Option<String> {
-        self.members.first().and_then(|e| e.adapter())
+        self.first().and_then(|e| e.adapter())
     }
 
     fn hardware_gpu(&self) -> bool {
-        self.members.first().is_some_and(|e| e.hardware_gpu())
+        self.first().is_some_and(|e| e.hardware_gpu())
     }
 
     fn control_points(&self) -> usize {
-        self.members.first().map_or(0, |e| e.control_points())
+        self.first().map_or(0, |e| e.control_points())
     }
 
     fn members(&self) -> usize {
-        self.members.len()
+        self.count
     }
 
     fn member_evaluation(&self, path: usize, member: usize) -> Option<Evaluation> {
@@ -328,39 +458,52 @@ impl Evaluator for EnsembleEvaluator {
     }
 
     fn last_device_s(&self) -> Option<f64> {
-        let each: Option<Vec<f64>> = self.members.iter().map(|e| e.last_device_s()).collect();
-        each.map(|t| t.iter().sum())
+        match &self.members {
+            Members::Each(each) => {
+                let t: Option<Vec<f64>> = each.iter().map(|e| e.last_device_s()).collect();
+                t.map(|t| t.iter().sum())
+            }
+            Members::Joint { gpu, .. } => gpu.last_device_s(),
+        }
     }
 
     fn set_scenario(&mut self, scenario: &Scenario) -> Result<(), EvalError> {
-        let Some(each) = member_scenarios(scenario).filter(|s| s.len() == self.members.len())
-        else {
+        let Some(each) = member_scenarios(scenario).filter(|s| s.len() == self.count) else {
             return Err(EvalError::Backend {
                 backend: "ensemble",
                 message: format!(
                     "the new scenario is not an ensemble of {} members",
-                    self.members.len()
+                    self.count
                 ),
             });
         };
-        for (e, s) in self.members.iter_mut().zip(&each) {
-            e.set_scenario(s)?;
+        if let Members::Joint { gpu, fallback, .. } = &mut self.members {
+            if let Some(ctx) = fallback {
+                *ctx = each.iter().map(Context::new).collect();
+            }
+            match gpu.set_members(&each) {
+                Ok(()) => return Ok(()),
+                Err(e) => self.fall_back(e)?,
+            }
+        }
+        if let Members::Each(members) = &mut self.members {
+            for (e, s) in members.iter_mut().zip(&each) {
+                e.set_scenario(s)?;
+            }
         }
         Ok(())
     }
 
     fn take_warnings(&mut self) -> Vec<String> {
-        self.members
-            .iter_mut()
-            .flat_map(|e| e.take_warnings())
-            .collect()
+        let mut out = std::mem::take(&mut self.warnings);
+        if let Members::Each(each) = &mut self.members {
+            out.extend(each.iter_mut().flat_map(|e| e.take_warnings()));
+        }
+        out
     }
 
     fn evaluate(&mut self, cps: &[f64], out: &mut [Evaluation]) -> Result<(), EvalError> {
-        for (e, last) in self.members.iter_mut().zip(&mut self.last) {
-            last.resize(out.len(), Evaluation::UNEVALUATED);
-            e.evaluate(cps, &mut last[..out.len()])?;
-        }
+        self.evaluate_members(cps, out.len())?;
         for (i, o) in out.iter_mut().enumerate() {
             *o = self.combine(i);
         }

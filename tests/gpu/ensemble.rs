@@ -56,3 +56,98 @@ pub fn an_ensemble_costs_on_the_gpu_as_on_the_cpu() {
         );
     }
 }
+
+/// `members` evaluations of every path of `cps` by `e`, member by member.
+fn each_member(e: &EnsembleEvaluator, n: usize, members: usize) -> Vec<Vec<Evaluation>> {
+    (0..members)
+        .map(|k| (0..n).map(|i| e.member_evaluation(i, k).unwrap()).collect())
+        .collect()
+}
+
+/// The members' evaluations of a population by per-member GPU evaluators (one dispatch
+/// each).
+fn per_member_gpus(members: &[Scenario], cps: &[f64], tile_walk: bool) -> Vec<Vec<Evaluation>> {
+    let n = cps.len() / (2 * members[0].path.control_points);
+    (members.iter())
+        .map(|m| {
+            let mut g = gpu(m);
+            g.set_tile_walk(tile_walk);
+            let mut out = vec![Evaluation::UNEVALUATED; n];
+            g.evaluate(cps, &mut out).unwrap();
+            out
+        })
+        .collect()
+}
+
+pub fn every_member_in_one_dispatch_is_each_member_alone_bit_for_bit() {
+    use asdplan::evaluation::backend::Backend;
+    use asdplan::evaluation::ensemble::ensemble_evaluator;
+    use asdplan::evaluation::gpu::{AdapterChoice, GpuEvaluator};
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let s = Scenario::load(&root.join("tests/data/ensemble/jet.toml")).unwrap();
+    let members = member_scenarios(&s).unwrap();
+    let cps = population(&s, Scheme::Asd { per_annulus: 1 }, 200, 9);
+    let n = cps.len() / (2 * s.path.control_points);
+    // Both kernels: an invocation per path and member, and (the tiled walk) a workgroup.
+    for tile_walk in [false, true] {
+        let want = per_member_gpus(&members, &cps, tile_walk);
+        // 200 paths in dispatches of 64: four dispatches of 64 x 5 invocations.
+        for cap in [None, Some(64)] {
+            let mut joint = GpuEvaluator::for_members(&members, AdapterChoice::Any)
+                .unwrap()
+                .expect("a 2-D ensemble packs for one dispatch");
+            joint.set_tile_walk(tile_walk);
+            if let Some(c) = cap {
+                joint = joint.with_max_paths_per_dispatch(c);
+                assert_eq!(joint.dispatches_for(n), 4);
+            }
+            let mut e = EnsembleEvaluator::joint(joint, EnsembleObjective::Worst, None);
+            assert!(e.one_dispatch() && e.describe().contains("5 members in one dispatch"));
+            let mut out = vec![Evaluation::UNEVALUATED; n];
+            e.evaluate(&cps, &mut out).unwrap();
+            let got = each_member(&e, n, 5);
+            for k in 0..5 {
+                for i in 0..n {
+                    let (a, b) = (got[k][i], want[k][i]);
+                    assert_eq!(
+                        a.failure, b.failure,
+                        "member {k} path {i} {tile_walk} {cap:?}"
+                    );
+                    assert_eq!(
+                        a.cost_s.to_bits(),
+                        b.cost_s.to_bits(),
+                        "member {k} path {i} (tile walk {tile_walk}, cap {cap:?}): {a:?} vs {b:?}"
+                    );
+                }
+            }
+        }
+    }
+    // The backend's choice for `--backend gpu` is the one dispatch; re-bound to the
+    // ensemble an hour on (a mission's re-plan), it costs as a fresh evaluator does.
+    let mut e = ensemble_evaluator(Backend::Gpu, &s, EnsembleObjective::Mean)
+        .unwrap()
+        .unwrap();
+    assert!(e.one_dispatch());
+    let mut before = vec![Evaluation::UNEVALUATED; n];
+    e.evaluate(&cps, &mut before).unwrap();
+    let later = asdplan::planning::mission::observe(&s, &s, (3600.0, None), s.start, None);
+    e.set_scenario(&later).unwrap();
+    let mut fresh = ensemble_evaluator(Backend::Gpu, &later, EnsembleObjective::Mean)
+        .unwrap()
+        .unwrap();
+    let (mut a, mut b) = (
+        vec![Evaluation::UNEVALUATED; n],
+        vec![Evaluation::UNEVALUATED; n],
+    );
+    e.evaluate(&cps, &mut a).unwrap();
+    fresh.evaluate(&cps, &mut b).unwrap();
+    let moved = (0..n).filter(|&i| a[i].cost_s != before[i].cost_s).count();
+    // (Of those feasible: the rest cost infinity either way.)
+    assert!(
+        moved > n / 10,
+        "an hour on, {moved} of {n} paths cost otherwise"
+    );
+    for i in 0..n {
+        assert_eq!(a[i].cost_s.to_bits(), b[i].cost_s.to_bits(), "path {i}");
+    }
+}

@@ -101,21 +101,25 @@ pub struct PopulationBuffers {
 
 impl PopulationBuffers {
     /// Buffers for `paths` paths of `path_bytes` control-point bytes each (rounded up to
-    /// [`PATH_ALIGN`] paths), or an error when they exceed `max_buffer_size` or the device's
-    /// memory.
+    /// [`PATH_ALIGN`] paths), with a result per path and member of `members`, or an error
+    /// when they exceed `max_buffer_size` or the device's memory.
     pub fn new(
         device: &wgpu::Device,
         paths: usize,
         path_bytes: usize,
+        members: usize,
         max_buffer_size: u64,
     ) -> Result<PopulationBuffers, GpuError> {
         let cap = paths.div_ceil(PATH_ALIGN) * PATH_ALIGN;
         let cps_bytes = (cap * path_bytes) as u64;
-        let res_bytes = (cap * std::mem::size_of::<PathResult>()) as u64;
-        if cps_bytes > max_buffer_size {
+        let res_bytes = (cap * members * std::mem::size_of::<PathResult>()) as u64;
+        if let Some(&bytes) = [cps_bytes, res_bytes]
+            .iter()
+            .find(|&&b| b > max_buffer_size)
+        {
             return Err(GpuError::TooLarge {
                 paths,
-                bytes: cps_bytes,
+                bytes,
                 limit: max_buffer_size,
             });
         }

@@ -31,6 +31,7 @@ impl GpuEvaluator {
             &self.device,
             paths,
             self.path_bytes(),
+            self.members,
             self.max_buffer_size,
         )?);
         self.chunks.clear();
@@ -57,6 +58,7 @@ impl GpuEvaluator {
         let pop = self.population()?;
         let sc = &self.scene;
         let path_bytes = self.path_bytes() as u64;
+        let result_bytes = (self.members * std::mem::size_of::<PathResult>()) as u64;
         let mut chunks = Vec::new();
         let mut first = 0;
         while first < paths {
@@ -76,7 +78,7 @@ impl GpuEvaluator {
                     whole(&sc.first),
                     whole(&sc.weights),
                     part(&pop.cps, path_bytes),
-                    part(&pop.results, std::mem::size_of::<PathResult>() as u64),
+                    part(&pop.results, result_bytes),
                     whole(trace.unwrap_or(&sc.trace_dummy)),
                     whole(&sc.grid),
                     kit::range(&sc.windows, 0, 16),
@@ -134,7 +136,8 @@ impl GpuEvaluator {
     }
 
     /// Runs the shader over the `paths` paths [`GpuEvaluator::upload`] wrote, and hands
-    /// their results, still in the mapped download buffer, to `read`.
+    /// their results (each path's members side by side), still in the mapped download
+    /// buffer, to `read`.
     pub(super) fn run(
         &mut self,
         paths: usize,
@@ -179,10 +182,12 @@ impl GpuEvaluator {
             for w in first_window..first_window + windows {
                 let offset = (w as u64 * layout::WINDOW_STRIDE) as u32;
                 for chunk in &self.chunks {
+                    // One invocation (or workgroup) per path and member.
+                    let items = (chunk.paths * self.members) as u32;
                     let groups = if per_path {
-                        (chunk.paths as u32).div_ceil(layout::WALK_WORKGROUP_SIZE)
+                        items.div_ceil(layout::WALK_WORKGROUP_SIZE)
                     } else {
-                        chunk.paths as u32
+                        items
                     };
                     // On a 2-D grid: x holds at most max_workgroups.
                     let x = groups.clamp(1, self.max_workgroups);
@@ -192,7 +197,7 @@ impl GpuEvaluator {
                 }
             }
         }
-        let bytes = (paths * std::mem::size_of::<PathResult>()) as u64;
+        let bytes = (paths * self.members * std::mem::size_of::<PathResult>()) as u64;
         encoder.copy_buffer_to_buffer(&pop.results, 0, &pop.download, 0, bytes);
         let submitted = Instant::now();
         self.queue.submit([encoder.finish()]);

@@ -222,13 +222,17 @@ fn grid_geo(p: &Packed) -> u32 {
     }
 }
 
-/// `level_uv`: where depth level `k`'s `(u, v)` frames begin (its land right after them).
+/// `level_uv`: where depth level `k`'s `(u, v)` frames begin (its land right after them);
+/// an ensemble's member `p.member > 0` (the shader's per-invocation `member`) has its own.
 fn level_uv(p: &Packed, k: u32) -> u32 {
     let (nx, ny, nt) = (p.params.grid_nx, p.params.grid_ny, p.params.grid_frames);
+    let block = 2 * nt * nx * ny + (nx - 1) * (ny - 1);
+    if p.member != 0 {
+        return p.params.members_base + (p.member - 1) * block;
+    }
     if k == 0 {
         return grid_geo(p) + nt;
     }
-    let block = 2 * nt * nx * ny + (nx - 1) * (ny - 1);
     p.params.levels_base + p.params.grid_levels + (k - 1) * block
 }
 
@@ -949,6 +953,44 @@ mod tests {
             );
             assert!((a - b).abs() <= 1e-5 * b, "{name}: {a} vs {b}");
         }
+    }
+
+    #[test]
+    fn a_member_of_the_joint_packing_is_that_member_packed_alone() {
+        // MODEL.md §20: member k's frames at `members_base`, picked by the invocation's
+        // member, give the very bits of member k's own packing, in both kernels.
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/ensemble/jet.toml");
+        let s = crate::Scenario::load(&path).unwrap();
+        let each = crate::evaluation::ensemble::member_scenarios(&s).unwrap();
+        let sources: Vec<_> = each.iter().map(|m| &m.current).collect();
+        let joint = super::super::pack::pack_ensemble(&sources, &Context::new(&each[0])).unwrap();
+        assert_eq!(joint.params.members, 5);
+        let mut cps = straight_control_points(&s);
+        for (j, c) in cps.chunks_mut(2).enumerate() {
+            c[1] += 2.0 * (j as f64 * 0.7).sin();
+        }
+        let rel = relative(s.start, &cps, 2);
+        let mut times = Vec::new();
+        for (k, m) in each.iter().enumerate() {
+            let alone = pack(&m.current, &Context::new(m));
+            let mine = Packed {
+                member: k as u32,
+                ..joint.clone()
+            };
+            for kernel in [evaluate, evaluate_walk] {
+                let (a, b) = (kernel(&mine, &rel).0, kernel(&alone, &rel).0);
+                assert_eq!(a.flags, b.flags, "member {k}");
+                assert_eq!(
+                    a.travel_time_s.to_bits(),
+                    b.travel_time_s.to_bits(),
+                    "member {k}"
+                );
+            }
+            times.push(evaluate_walk(&mine, &rel).0.travel_time_s);
+        }
+        // The members differ, so the test can tell them apart.
+        assert!(times.windows(2).all(|w| w[0] != w[1]), "{times:?}");
     }
 
     /// The port's 3-D stages against the f64 reference (MODEL.md §19): `paths` (cells,

@@ -79,10 +79,18 @@ pub struct Params {
     pub tile_origin: [f32; 2],
     /// `1 / h`, `h` a tile's half diagonal (cells): the series' variable is `(z - z0) / h`.
     pub tile_inv_h: f32,
-    pub _pad3: f32,
+    /// The ensemble's members in the `grid` binding (MODEL.md §20), 1 for a plain grid: an
+    /// invocation evaluates path `id / members` in member `id % members`.
+    pub members: u32,
+    /// Where in `grid` member 1's `(u, v)` frames begin (member 0's are where a plain grid
+    /// has them); each further member's frames and land follow, one level block apart.
+    pub members_base: u32,
+    pub _pad4: [u32; 3],
 }
 
-const _: () = assert!(size_of::<Params>() == 160);
+const _: () = assert!(size_of::<Params>() == 176);
+const _: () = assert!(offset_of!(Params, members) == 156);
+const _: () = assert!(offset_of!(Params, members_base) == 160);
 const _: () = assert!(offset_of!(Params, tiles_nx) == 128);
 const _: () = assert!(offset_of!(Params, tile_origin) == 144);
 const _: () = assert!(offset_of!(Params, dims) == 96);

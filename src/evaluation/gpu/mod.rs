@@ -93,6 +93,12 @@ pub enum GpuError {
     Lost(String),
     #[error("the GPU did not finish within {0:?}")]
     Timeout(Duration),
+    #[error("the current's {what} need {bytes} bytes in one binding; the adapter allows {limit}")]
+    GridTooLarge {
+        what: &'static str,
+        bytes: u64,
+        limit: u64,
+    },
     #[error(
         "a population of {paths} paths needs {bytes} bytes in one buffer; the adapter allows {limit}"
     )]
@@ -154,6 +160,9 @@ pub struct GpuEvaluator {
     m: usize,
     /// Coordinates per control point: 2, or 3 in a 3-D scenario.
     dims: usize,
+    /// An ensemble's members evaluated in each dispatch (MODEL.md §20), 1 for a plain
+    /// scenario: results come back `members` per path.
+    members: usize,
     adapter: wgpu::AdapterInfo,
     /// Submit-to-done seconds of the last `run`.
     device_s: f64,
@@ -198,13 +207,51 @@ impl GpuEvaluator {
         ctx: &Context,
         choice: AdapterChoice,
     ) -> Result<GpuEvaluator, GpuError> {
-        let opened = adapter::open(choice)?;
+        GpuEvaluator::from_packed(adapter::open(choice)?, pack::pack(source, ctx), ctx)
+    }
+
+    /// One evaluator for every member of an ensemble (MODEL.md §20, `members` as
+    /// [`crate::evaluation::ensemble::member_scenarios`] gives them): the members' frames in
+    /// one binding ([`pack::pack_ensemble`]), each generation one dispatch over paths x
+    /// members ([`GpuEvaluator::evaluate_members`]). `GridTooLarge` where the frames exceed
+    /// what one binding may hold; `None` for a 3-D ensemble or one without grids.
+    pub fn for_members(
+        members: &[Scenario],
+        choice: AdapterChoice,
+    ) -> Result<Option<GpuEvaluator>, GpuError> {
+        let Some(packed) = ensemble_packing(members) else {
+            return Ok(None);
+        };
+        let ctx = Context::new(&members[0]);
+        GpuEvaluator::from_packed(adapter::open(choice)?, packed, &ctx).map(Some)
+    }
+
+    /// The evaluator of a packed scenario on an opened device.
+    fn from_packed(
+        opened: adapter::Opened,
+        packed: pack::Packed,
+        ctx: &Context,
+    ) -> Result<GpuEvaluator, GpuError> {
         let device = opened.device;
-        let packed = pack::pack(source, ctx);
+        let limits = opened.limits;
+        let grid_bytes = (packed.grid.len() * 4) as u64;
+        if grid_bytes > limits.max_storage_buffer_binding_size {
+            return Err(GpuError::GridTooLarge {
+                what: if packed.params.members > 1 {
+                    "members' frames"
+                } else {
+                    "grid frames"
+                },
+                bytes: grid_bytes,
+                limit: limits.max_storage_buffer_binding_size,
+            });
+        }
         let scene = ScenarioBuffers::new(&device, &packed);
         let pipelines = Pipelines::new(&device);
-        let limits = opened.limits;
-        let bytes_per_path = (ctx.m.max(1) * 4 * ctx.dims()) as u64;
+        let members = packed.params.members.max(1) as usize;
+        // A dispatch's control points and its results each fit one binding.
+        let bytes_per_path = ((ctx.m.max(1) * 4 * ctx.dims()) as u64)
+            .max((members * std::mem::size_of::<layout::PathResult>()) as u64);
         let by_binding = (limits.max_storage_buffer_binding_size / bytes_per_path) as usize;
         let max_paths_per_dispatch = (by_binding / PATH_ALIGN).max(1) * PATH_ALIGN;
         let ev = GpuEvaluator {
@@ -225,6 +272,7 @@ impl GpuEvaluator {
             speed_mps: ctx.speed_mps,
             m: ctx.m,
             dims: ctx.dims(),
+            members,
             adapter: opened.info,
             device_s: 0.0,
             health: opened.health,
@@ -295,8 +343,94 @@ impl Evaluator for GpuEvaluator {
     }
 
     fn set_scenario(&mut self, scenario: &Scenario) -> Result<(), EvalError> {
-        check_rebind(self.m, scenario)?;
+        if self.members > 1 {
+            return Err(self.not_one_member());
+        }
         let ctx = Context::new(scenario);
+        self.rebind(scenario, &ctx, pack::pack(&scenario.current, &ctx))
+    }
+
+    fn last_device_s(&self) -> Option<f64> {
+        Some(self.device_s)
+    }
+
+    fn evaluate(&mut self, cps: &[f64], out: &mut [Evaluation]) -> Result<(), EvalError> {
+        if self.members > 1 {
+            return Err(self.not_one_member());
+        }
+        self.evaluate_members(cps, out)
+    }
+}
+
+impl GpuEvaluator {
+    /// The members each dispatch evaluates (1 for a plain scenario).
+    pub fn members(&self) -> usize {
+        self.members
+    }
+
+    /// Every path of `cps` in every member, one dispatch over paths x members: `out` holds
+    /// `members` evaluations per path, path by path (a plain scenario's one each).
+    pub fn evaluate_members(
+        &mut self,
+        cps: &[f64],
+        out: &mut [Evaluation],
+    ) -> Result<(), EvalError> {
+        let k = self.members;
+        if !out.len().is_multiple_of(k) {
+            return Err(EvalError::Backend {
+                backend: "gpu",
+                message: format!("{} evaluations for {k} members per path", out.len()),
+            });
+        }
+        check_buffer(cps, out.len() / k, self.m, self.dims)?;
+        if out.is_empty() {
+            return Ok(());
+        }
+        self.upload(cps)?;
+        let (limits, v) = (self.endurance, self.speed_mps);
+        self.run(out.len() / k, None, |results| {
+            out.par_iter_mut()
+                .zip(results.par_iter())
+                .with_min_len(4096)
+                .for_each(|(e, r)| {
+                    *e = pack::finish(r, &limits, v);
+                });
+        })?;
+        Ok(())
+    }
+
+    /// Rebinds an ensemble's evaluator to the same ensemble's members moved on (a
+    /// mission's re-plan): as [`Evaluator::set_scenario`] for one.
+    pub fn set_members(&mut self, members: &[Scenario]) -> Result<(), EvalError> {
+        let packed =
+            (ensemble_packing(members)).filter(|p| p.params.members as usize == self.members);
+        let Some(packed) = packed else {
+            return Err(GpuError::Device(format!(
+                "cannot rebind an evaluator of {} members to {} members",
+                self.members,
+                members.len()
+            ))
+            .into());
+        };
+        self.rebind(&members[0], &Context::new(&members[0]), packed)
+    }
+
+    fn not_one_member(&self) -> EvalError {
+        GpuError::Device(format!(
+            "an evaluator of {} members gives every member's evaluation (evaluate_members)",
+            self.members
+        ))
+        .into()
+    }
+
+    /// The scenario buffers overwritten with `packed` (made anew where its sizes differ).
+    fn rebind(
+        &mut self,
+        scenario: &Scenario,
+        ctx: &Context,
+        packed: pack::Packed,
+    ) -> Result<(), EvalError> {
+        check_rebind(self.m, scenario)?;
         if ctx.dims() != self.dims {
             return Err(GpuError::Device(format!(
                 "cannot rebind a {}-D evaluator to a {}-D scenario",
@@ -306,7 +440,6 @@ impl Evaluator for GpuEvaluator {
             .into());
         }
         self.health.check()?;
-        let packed = pack::pack(&scenario.current, &ctx);
         if !self.scene.overwrite(&self.queue, &packed) {
             self.scene = ScenarioBuffers::new(&self.device, &packed);
             // The bind groups name the old buffers.
@@ -320,28 +453,14 @@ impl Evaluator for GpuEvaluator {
         self.speed_mps = ctx.speed_mps;
         Ok(())
     }
+}
 
-    fn last_device_s(&self) -> Option<f64> {
-        Some(self.device_s)
-    }
-
-    fn evaluate(&mut self, cps: &[f64], out: &mut [Evaluation]) -> Result<(), EvalError> {
-        check_buffer(cps, out.len(), self.m, self.dims)?;
-        if out.is_empty() {
-            return Ok(());
-        }
-        self.upload(cps)?;
-        let (limits, v) = (self.endurance, self.speed_mps);
-        self.run(out.len(), None, |results| {
-            out.par_iter_mut()
-                .zip(results.par_iter())
-                .with_min_len(4096)
-                .for_each(|(e, r)| {
-                    *e = pack::finish(r, &limits, v);
-                });
-        })?;
-        Ok(())
-    }
+/// The members' packing for one dispatch; `None` for fewer than one member, a 3-D
+/// ensemble, or members without grids.
+fn ensemble_packing(members: &[Scenario]) -> Option<pack::Packed> {
+    let first = members.first().filter(|s| s.depth.is_none())?;
+    let sources: Vec<&CurrentSource> = members.iter().map(|s| &s.current).collect();
+    pack::pack_ensemble(&sources, &Context::new(first))
 }
 
 /// Whether GPU tests must fail rather than skip when no adapter exists.

@@ -13,6 +13,7 @@ use crate::evaluation::{Evaluation, Failure, within_limits};
 use crate::model::endurance::Endurance;
 use crate::model::field::CurrentSource;
 use crate::model::field::expansion::Tiles;
+use crate::model::field::grid::Grid;
 use crate::model::field::vortex::{MIN_TILED, Soa};
 
 /// The shader's tiles cut each series where its tail bound is below this fraction of the
@@ -21,6 +22,7 @@ use crate::model::field::vortex::{MIN_TILED, Soa};
 const F32_TRUNCATION: f64 = 1e-8;
 
 /// Everything the shader reads of a scenario, in its layout.
+#[derive(Clone)]
 pub struct Packed {
     pub params: layout::Params,
     pub vortices: Vec<layout::Vortex>,
@@ -43,6 +45,9 @@ pub struct Packed {
     /// the order the `windows` buffer holds them.
     pub walk_windows: Vec<[u32; 2]>,
     pub tile_windows: Vec<[u32; 2]>,
+    /// The member the shader's CPU port ([`super::evaluate_wgsl`]) evaluates, as the
+    /// shader's per-invocation `member`: 0 after packing. The device never reads it.
+    pub member: u32,
 }
 
 /// The `grid` binding's contents, the counts `Params` gives the shader, and a curvilinear
@@ -64,11 +69,7 @@ fn pack_grid(source: &CurrentSource, s: [f64; 2]) -> (Vec<f32>, [u32; 4], f32) {
         }
     }
     out.extend(g.times_s.iter().map(|&t| t as f32));
-    for (u, v) in g.u.iter().zip(&g.v) {
-        out.push(*u as f32);
-        out.push(*v as f32);
-    }
-    out.extend(g.land.iter().map(|&l| if l { 1.0f32 } else { 0.0 }));
+    push_frames(g, &mut out);
     let mut bucket = 0.0;
     if let Some(c) = &g.curvilinear {
         out.push(bits(c.buckets[0] as u32));
@@ -95,12 +96,18 @@ fn pack_grid(source: &CurrentSource, s: [f64; 2]) -> (Vec<f32>, [u32; 4], f32) {
 fn pack_levels(l: &crate::model::field::levels::Levels, out: &mut Vec<f32>) {
     out.extend(l.depths_m.iter().map(|&d| d as f32));
     for g in &l.grids[1..] {
-        for (u, v) in g.u.iter().zip(&g.v) {
-            out.push(*u as f32);
-            out.push(*v as f32);
-        }
-        out.extend(g.land.iter().map(|&x| if x { 1.0f32 } else { 0.0 }));
+        push_frames(g, out);
     }
+}
+
+/// A grid's `(u, v)` per frame, row and node, then its land flags (0 or 1) per cell: one
+/// level's or one member's block (the shader's `level_uv`).
+fn push_frames(g: &Grid, out: &mut Vec<f32>) {
+    for (u, v) in g.u.iter().zip(&g.v) {
+        out.push(*u as f32);
+        out.push(*v as f32);
+    }
+    out.extend(g.land.iter().map(|&x| if x { 1.0f32 } else { 0.0 }));
 }
 
 /// Packs the current `source` and the context `ctx` (the same one a CPU fallback evaluates).
@@ -153,7 +160,9 @@ pub fn pack(source: &CurrentSource, ctx: &Context) -> Packed {
         tile_inv_size: 0.0,
         tile_origin: [0.0; 2],
         tile_inv_h: 0.0,
-        _pad3: 0.0,
+        members: 1,
+        members_base: 0,
+        _pad4: [0; 3],
     };
     if let Some(l) = &ctx.levels {
         (params.grid_levels, params.levels_base) = (l.grids.len() as u32, grid.len() as u32);
@@ -194,7 +203,23 @@ pub fn pack(source: &CurrentSource, ctx: &Context) -> Packed {
             .collect(),
         grid,
         loops,
+        member: 0,
     }
+}
+
+/// Packs an ensemble's members (MODEL.md §20) for one dispatch: `members[0]`'s packing as
+/// [`pack`] makes it, then each further member's `(u, v)` frames and land, as a z-level
+/// grid's further levels are laid out, at `params.members_base`. The members share the
+/// grid and the time axis (checked where they are read); a 3-D ensemble is not packed here.
+pub fn pack_ensemble(members: &[&CurrentSource], ctx: &Context) -> Option<Packed> {
+    let (first, rest) = members.split_first()?;
+    let mut p = pack(first, ctx);
+    p.params.members = members.len() as u32;
+    p.params.members_base = p.grid.len() as u32;
+    for s in rest {
+        push_frames(s.grid.as_ref()?, &mut p.grid);
+    }
+    Some(p)
 }
 
 /// The speed spline's rows (MODEL.md §21: one per segment, at its midpoint parameter), which

@@ -20,6 +20,10 @@ pub struct GpuTrace {
 impl GpuEvaluator {
     /// Path points, arrival times and depths of one path.
     pub fn trace(&mut self, cps: &[f64]) -> Result<GpuTrace, EvalError> {
+        if self.members > 1 {
+            // Every member would write the path's one trace.
+            return Err(self.not_one_member());
+        }
         check_buffer(cps, 1, self.m, self.dims)?;
         self.upload(cps)?;
         let n_points = self.params.n_points as u64;
