@@ -5,7 +5,8 @@
 //! from one run. The GPU groups run only when an adapter exists (lavapipe counts);
 //! `cpu_over_gpu` times both on one population and flags a software adapter that falls
 //! behind the CPU by more than issue #36's 15x. `stages` times each stage of one path and
-//! `vortex_sum` the tiles of local expansions against the direct sum (issue #41).
+//! `vortex_sum` the tiles of local expansions against the direct sum (issue #41);
+//! `ensemble` five members of a forecast against one (issue #42).
 
 #[path = "../tests/common/testkit.rs"]
 mod testkit;
@@ -196,34 +197,15 @@ fn cpu_over_gpu(c: &mut Criterion) {
         eprintln!("skipping cpu_over_gpu: no GPU adapter");
         return;
     };
-    let pop = 2000;
-    let cps = random_population(&scenario, pop, 0x5eed);
-    let mut out = vec![Evaluation::UNEVALUATED; pop];
+    let cps = random_population(&scenario, 2000, 0x5eed);
     let mut cpu = CpuEvaluator::new(&scenario);
-    let mut group = c.benchmark_group("cpu_over_gpu_paper_open_2000");
-    group.sample_size(10);
-    // Seconds and generations over every call criterion makes (warm-up included).
-    let mut total = [(0.0f64, 0u64); 2];
-    for (k, (name, ev)) in [("cpu", &mut cpu as &mut dyn Evaluator), ("gpu", &mut g)]
-        .into_iter()
-        .enumerate()
-    {
-        group.bench_function(name, |b| {
-            b.iter_custom(|iters| {
-                let start = std::time::Instant::now();
-                for _ in 0..iters {
-                    ev.evaluate(&cps, &mut out).unwrap();
-                }
-                let t = start.elapsed();
-                total[k].0 += t.as_secs_f64();
-                total[k].1 += iters;
-                t
-            })
-        });
-    }
-    group.finish();
-    let mean = |(s, n): (f64, u64)| s / n.max(1) as f64;
-    let ratio = mean(total[1]) / mean(total[0]);
+    let t = alternated(
+        c,
+        "cpu_over_gpu_paper_open_2000",
+        &cps,
+        [("cpu", &mut cpu as &mut dyn Evaluator), ("gpu", &mut g)],
+    );
+    let ratio = t[1] / t[0];
     eprintln!(
         "cpu_over_gpu: the GPU ({}) takes {ratio:.1}x the CPU's time",
         g.adapter_label()
@@ -236,9 +218,81 @@ fn cpu_over_gpu(c: &mut Criterion) {
     }
 }
 
+/// Each evaluator of `evs` on the population `cps`, alternated in one group named `name`;
+/// returns each one's mean seconds per generation over every call criterion made (warm-up
+/// included), so that their ratios are read from one run on a shared machine.
+fn alternated<const N: usize>(
+    c: &mut Criterion,
+    name: &str,
+    cps: &[f64],
+    evs: [(&str, &mut dyn Evaluator); N],
+) -> [f64; N] {
+    let pop = cps.len() / (2 * evs[0].1.control_points());
+    let mut out = vec![Evaluation::UNEVALUATED; pop];
+    let mut group = c.benchmark_group(name);
+    group.sample_size(10);
+    let mut total = [(0.0f64, 0u64); N];
+    for (k, (name, ev)) in evs.into_iter().enumerate() {
+        group.bench_function(name, |b| {
+            b.iter_custom(|iters| {
+                let start = std::time::Instant::now();
+                for _ in 0..iters {
+                    ev.evaluate(cps, &mut out).unwrap();
+                }
+                let t = start.elapsed();
+                total[k].0 += t.as_secs_f64();
+                total[k].1 += iters;
+                t
+            })
+        });
+    }
+    group.finish();
+    total.map(|(s, n)| s / n.max(1) as f64)
+}
+
+/// What issue #42 holds an ensemble to: five members cost at most about five times one.
+const MAX_FIVE_MEMBERS_OVER_ONE: f64 = 5.5;
+
+/// The five-member jet ensemble (MODEL.md §20) against its member 0 alone, population
+/// 2,000, on the CPU and (every member in one dispatch) the GPU: the ratio per path is
+/// printed, and flagged for review above [`MAX_FIVE_MEMBERS_OVER_ONE`].
+fn ensemble(c: &mut Criterion) {
+    use asdplan::evaluation::backend::{Backend, make_evaluator};
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/ensemble/jet.toml");
+    let all = asdplan::Scenario::load(&path).expect("the jet ensemble loads");
+    let one = asdplan::evaluation::ensemble::member(&all, 0).expect("member 0");
+    let cps = random_population(&all, 2000, 0x5eed);
+    for backend in [Backend::Cpu, Backend::Gpu] {
+        let (Ok(mut five), Ok(mut alone)) = (
+            make_evaluator(backend, &all),
+            make_evaluator(backend, &one),
+        ) else {
+            eprintln!("skipping the {} ensemble benchmark: no adapter", backend.name());
+            continue;
+        };
+        let name = format!("{}_ensemble_jet_2000", backend.name());
+        let t = alternated(
+            c,
+            &name,
+            &cps,
+            [("five_members", five.as_mut()), ("member_0", alone.as_mut())],
+        );
+        let ratio = t[0] / t[1];
+        eprintln!("{name}: {} costs {ratio:.2}x one member per path", five.describe());
+        if ratio > MAX_FIVE_MEMBERS_OVER_ONE {
+            eprintln!(
+                "\n*** REGRESSION: five members cost {ratio:.2}x one, above issue #42's \
+                 {MAX_FIVE_MEMBERS_OVER_ONE}x ***\n"
+            );
+        }
+    }
+}
+
 criterion_group!(
     benches,
     cpu,
+    ensemble,
     stages,
     vortex_sum,
     cpu_depth,

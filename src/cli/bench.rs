@@ -8,7 +8,7 @@ use clap::Args;
 use asdplan::studies::bench;
 
 use super::args::{BackendArg, LevelSetArgs};
-use super::{emit, make_evaluator, settings::load};
+use super::{emit, make_evaluator, settings::load_any as load};
 
 #[derive(Args, Debug)]
 pub struct BenchArgs {
@@ -51,6 +51,7 @@ pub enum BenchAlgo {
 pub fn run(a: BenchArgs) -> Result<()> {
     let scenario = load(&a.scenario)?;
     if a.algo == BenchAlgo::Levelset {
+        super::settings::one_current_for(&scenario, &a.scenario, "bench --algo levelset")?;
         return levelset(&a, &scenario);
     }
     if a.levelset.given() {
@@ -67,12 +68,9 @@ pub fn run(a: BenchArgs) -> Result<()> {
         }
     }
     if a.tile_walk {
-        use asdplan::evaluation::gpu::{AdapterChoice, GpuEvaluator};
-        let mut ev = GpuEvaluator::new(&scenario, AdapterChoice::Any)
-            .context("--tile-walk needs a GPU adapter")?;
-        ev.set_tile_walk(true);
+        let mut ev = tile_walk(&scenario)?;
         for &p in &a.pop {
-            let mut r = bench::measure(&scenario, &mut ev, p, a.reps)?;
+            let mut r = bench::measure(&scenario, ev.as_mut(), p, a.reps)?;
             r.backend = "gpu-tile".into();
             results.push(r);
         }
@@ -108,8 +106,10 @@ pub fn run(a: BenchArgs) -> Result<()> {
                 g.frames()
             ),
         };
+        let members = (scenario.current.members.as_ref())
+            .map_or(String::new(), |m| format!(" in each of {} members", m.len()));
         let mut t = format!(
-            "scenario {} ({} segments x ({} vortices{grid}) per path), cpu threads {}, median of {} reps\n",
+            "scenario {} ({} segments x ({} vortices{grid}) per path{members}), cpu threads {}, median of {} reps\n",
             scenario.name,
             scenario.path.segments(),
             scenario.current.vortices.len(),
@@ -132,26 +132,60 @@ pub fn run(a: BenchArgs) -> Result<()> {
             .max()
             .unwrap_or(1)
             .max(7);
-        t += &format!(
-            "{:<8} {:<w$} {:>11} {:>13} {:>15} {:>16} {:>8}\n",
-            "backend", "adapter", "population", "paths/s", "ms/generation", "segments/s", "host ms"
-        );
-        for r in &results {
-            t += &format!(
-                "{:<8} {:<w$} {:>11} {:>13.0} {:>15.2} {:>16.3e} {:>8}\n",
-                r.backend,
-                r.adapter.as_deref().unwrap_or("-"),
-                r.population,
-                r.paths_per_s,
-                r.ms_per_generation,
-                r.segments_per_s,
-                r.host_ms_per_generation
-                    .map_or("-".into(), |h| format!("{h:.2}"))
-            );
-        }
+        t += &table(&results, w);
         t
     };
     emit(None, &text)
+}
+
+/// The throughput table; an ensemble's adds each member's paths per second.
+fn table(results: &[bench::BenchResult], w: usize) -> String {
+    let ensemble = results.iter().any(|r| r.members > 1);
+    let mut t = format!(
+        "{:<8} {:<w$} {:>11} {:>13} {:>15} {:>16} {:>8}",
+        "backend", "adapter", "population", "paths/s", "ms/generation", "segments/s", "host ms"
+    );
+    if ensemble {
+        t += &format!(" {:>16}", "member-paths/s");
+    }
+    t.push('\n');
+    for r in results {
+        t += &format!(
+            "{:<8} {:<w$} {:>11} {:>13.0} {:>15.2} {:>16.3e} {:>8}",
+            r.backend,
+            r.adapter.as_deref().unwrap_or("-"),
+            r.population,
+            r.paths_per_s,
+            r.ms_per_generation,
+            r.segments_per_s,
+            r.host_ms_per_generation
+                .map_or("-".into(), |h| format!("{h:.2}"))
+        );
+        if ensemble {
+            t += &format!(" {:>16.0}", r.member_paths_per_s);
+        }
+        t.push('\n');
+    }
+    t
+}
+
+/// The GPU evaluator of `--tile-walk` (the workgroup-per-path kernel on any adapter); an
+/// ensemble's every member in one dispatch.
+fn tile_walk(scenario: &asdplan::Scenario) -> Result<Box<dyn asdplan::Evaluator>> {
+    use asdplan::evaluation::ensemble::{EnsembleEvaluator, EnsembleObjective, member_scenarios};
+    use asdplan::evaluation::gpu::{AdapterChoice, GpuEvaluator};
+    let need = "--tile-walk needs a GPU adapter";
+    let Some(each) = member_scenarios(scenario) else {
+        let mut ev = GpuEvaluator::new(scenario, AdapterChoice::Any).context(need)?;
+        ev.set_tile_walk(true);
+        return Ok(Box::new(ev));
+    };
+    let mut ev = GpuEvaluator::for_members(&each, AdapterChoice::Any)
+        .context(need)?
+        .context("--tile-walk: the ensemble's members do not fit one dispatch")?;
+    ev.set_tile_walk(true);
+    let e = EnsembleEvaluator::joint(ev, EnsembleObjective::Mean, None);
+    Ok(Box::new(e))
 }
 
 /// `bench --algo levelset`: `T*` on each backend, timed whole (the lattice, both

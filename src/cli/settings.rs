@@ -195,7 +195,7 @@ pub fn load_any(path: &Path) -> Result<Scenario> {
     load_with(path, Frames::All)
 }
 
-/// `s`, unless it is an ensemble, which `plan` and `eval` take but the others not yet.
+/// `s`, unless it is an ensemble, which the commands of [`one_current_for`]'s message take.
 fn one_current(s: Scenario, path: &Path) -> Result<Scenario> {
     one_current_for(&s, path, "this command")?;
     Ok(s)
@@ -206,8 +206,9 @@ pub fn one_current_for(s: &Scenario, path: &Path, what: &str) -> Result<()> {
     if let Some(m) = &s.current.members {
         anyhow::bail!(
             "{}: current.grid.members: {what} takes one current, not an ensemble of {} \
-             members; `plan` (with --objective mean, worst, pQ or cvarQ) and `eval` take \
-             ensembles (MODEL.md §20)",
+             members; `plan` and `eval` (with --objective mean, worst, pQ or cvarQ), `mission` \
+             (with --truth-member), `montecarlo` (with --over-members), `bench` and \
+             `grid-info` take ensembles (MODEL.md §20)",
             path.display(),
             m.len()
         );

@@ -29,7 +29,11 @@ pub struct BenchResult {
     pub backend: String,
     pub adapter: Option<String>,
     pub population: usize,
+    /// The members every path is evaluated in (MODEL.md §20), 1 for one current.
+    pub members: usize,
     pub paths_per_s: f64,
+    /// Paths times members per second: what one member of an ensemble costs per path.
+    pub member_paths_per_s: f64,
     pub segments_per_s: f64,
     pub ms_per_generation: f64,
     /// Of `ms_per_generation`, the host's part (control points in, results out); `None`
@@ -62,7 +66,9 @@ pub fn measure(
         backend: evaluator.backend().to_owned(),
         adapter: evaluator.adapter(),
         population,
+        members: evaluator.members(),
         paths_per_s,
+        member_paths_per_s: paths_per_s * evaluator.members() as f64,
         segments_per_s: paths_per_s * scenario.path.segments() as f64,
         ms_per_generation: median * 1e3,
         host_ms_per_generation: host.map(|h| h * 1e3),
