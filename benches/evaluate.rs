@@ -258,17 +258,19 @@ const MAX_FIVE_MEMBERS_OVER_ONE: f64 = 5.5;
 /// printed, and flagged for review above [`MAX_FIVE_MEMBERS_OVER_ONE`].
 fn ensemble(c: &mut Criterion) {
     use asdplan::evaluation::backend::{Backend, make_evaluator};
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/data/ensemble/jet.toml");
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/ensemble/jet.toml");
     let all = asdplan::Scenario::load(&path).expect("the jet ensemble loads");
     let one = asdplan::evaluation::ensemble::member(&all, 0).expect("member 0");
     let cps = random_population(&all, 2000, 0x5eed);
     for backend in [Backend::Cpu, Backend::Gpu] {
-        let (Ok(mut five), Ok(mut alone)) = (
-            make_evaluator(backend, &all),
-            make_evaluator(backend, &one),
-        ) else {
-            eprintln!("skipping the {} ensemble benchmark: no adapter", backend.name());
+        let (Ok(mut five), Ok(mut alone)) =
+            (make_evaluator(backend, &all), make_evaluator(backend, &one))
+        else {
+            eprintln!(
+                "skipping the {} ensemble benchmark: no adapter",
+                backend.name()
+            );
             continue;
         };
         let name = format!("{}_ensemble_jet_2000", backend.name());
@@ -276,10 +278,16 @@ fn ensemble(c: &mut Criterion) {
             c,
             &name,
             &cps,
-            [("five_members", five.as_mut()), ("member_0", alone.as_mut())],
+            [
+                ("five_members", five.as_mut()),
+                ("member_0", alone.as_mut()),
+            ],
         );
         let ratio = t[0] / t[1];
-        eprintln!("{name}: {} costs {ratio:.2}x one member per path", five.describe());
+        eprintln!(
+            "{name}: {} costs {ratio:.2}x one member per path",
+            five.describe()
+        );
         if ratio > MAX_FIVE_MEMBERS_OVER_ONE {
             eprintln!(
                 "\n*** REGRESSION: five members cost {ratio:.2}x one, above issue #42's \

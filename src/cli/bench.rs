@@ -106,8 +106,9 @@ pub fn run(a: BenchArgs) -> Result<()> {
                 g.frames()
             ),
         };
-        let members = (scenario.current.members.as_ref())
-            .map_or(String::new(), |m| format!(" in each of {} members", m.len()));
+        let members = (scenario.current.members.as_ref()).map_or(String::new(), |m| {
+            format!(" in each of {} members", m.len())
+        });
         let mut t = format!(
             "scenario {} ({} segments x ({} vortices{grid}) per path{members}), cpu threads {}, median of {} reps\n",
             scenario.name,
