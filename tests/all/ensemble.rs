@@ -594,3 +594,37 @@ fn a_study_over_members_flies_every_run_in_each_member() {
     assert_eq!(csv.lines().count(), 4, "{csv}");
     assert!(csv.lines().skip(1).all(|l| l.contains(",2,2,")), "{csv}");
 }
+
+#[test]
+fn bench_times_every_member_and_refuses_the_level_set_on_an_ensemble() {
+    let jet = data().join("jet.toml");
+    let jet = jet.to_str().unwrap();
+    let o = asdplan(&[
+        "bench",
+        "--backend",
+        "cpu",
+        "--pop",
+        "64",
+        "--reps",
+        "1",
+        "--json",
+        "--scenario",
+        jet,
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let row = &v["results"][0];
+    assert_eq!(row["members"], 5);
+    let (pps, mps) = (
+        row["paths_per_s"].as_f64().unwrap(),
+        row["member_paths_per_s"].as_f64().unwrap(),
+    );
+    assert!(pps > 0.0 && (mps / pps - 5.0).abs() < 1e-9, "{pps} {mps}");
+    let o = asdplan(&["bench", "--algo", "levelset", "--scenario", jet]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("current.grid.members") && err.contains("bench --algo levelset"),
+        "{err}"
+    );
+}
