@@ -5,13 +5,14 @@
 //!
 //! On the GPU every member runs in one dispatch, an invocation per path and member, the
 //! members' frames side by side in one binding (`gpu::pack::pack_ensemble`). On the CPU
-//! the members run one after the other, each evaluator over the whole population in
-//! parallel: `P x M` path evaluations either way.
+//! rayon runs over the paths, each path timed in every member (`cpu::members`): `P x M`
+//! path evaluations either way, each the bits of that member's own evaluator.
 
 use serde::{Deserialize, Serialize};
 
 use crate::evaluation::backend::{Backend, make_evaluator};
 use crate::evaluation::context::Context;
+use crate::evaluation::cpu::members::CpuMembers;
 use crate::evaluation::cpu::{PathTrace, trace};
 use crate::evaluation::gpu::{AdapterChoice, GpuError, GpuEvaluator};
 use crate::evaluation::{EvalError, Evaluation, Evaluator};
@@ -167,10 +168,16 @@ pub fn ensemble_evaluator(
             Err(e) => return Err(e),
         }
     }
-    let members = (each.iter())
-        .map(|s| make_evaluator(backend, s))
-        .collect::<Result<Vec<_>, _>>()?;
-    let mut e = EnsembleEvaluator::new(members, objective);
+    // A GPU still serves each member alone where their frames together are too large.
+    let mut e = if backend == Backend::Gpu || !warnings.is_empty() {
+        let members = (each.iter())
+            .map(|s| make_evaluator(backend, s))
+            .collect::<Result<Vec<_>, _>>()?;
+        EnsembleEvaluator::new(members, objective)
+    } else {
+        let cpu = CpuMembers::new(each.iter().map(Context::new).collect());
+        EnsembleEvaluator::with(Members::Cpu(cpu), each.len(), objective)
+    };
     e.warnings = warnings;
     Ok(Some(e))
 }
@@ -259,15 +266,16 @@ pub fn trace_members(scenario: &Scenario, points: &[f64]) -> Option<(PathTrace, 
 
 /// How an [`EnsembleEvaluator`] reaches its members.
 enum Members {
-    /// One evaluator per member, each over the whole population in turn.
+    /// One evaluator per member, each over the whole population in turn: a GPU whose
+    /// binding cannot hold every member's frames, or a caller's own evaluators.
     Each(Vec<Box<dyn Evaluator>>),
+    /// The CPU: rayon over paths, each path in every member ([`CpuMembers`]).
+    Cpu(CpuMembers),
     /// Every member in one GPU dispatch ([`GpuEvaluator::for_members`]); `fallback`, under
     /// `--backend auto`, the members' contexts a CPU takes over from if the GPU fails.
     Joint {
         gpu: Box<GpuEvaluator>,
         fallback: Option<Vec<Context>>,
-        /// Path by path, each path's members side by side, as the GPU gives them.
-        flat: Vec<Evaluation>,
     },
 }
 
@@ -279,6 +287,8 @@ pub struct EnsembleEvaluator {
     objective: EnsembleObjective,
     /// `[member][path]`, grown to the largest population seen, never shrunk.
     last: Vec<Vec<Evaluation>>,
+    /// Path by path, each path's members side by side, as the CPU and the GPU give them.
+    flat: Vec<Evaluation>,
     times: Vec<f64>,
     warnings: Vec<String>,
 }
@@ -301,7 +311,6 @@ impl EnsembleEvaluator {
         let members = Members::Joint {
             gpu: Box::new(gpu),
             fallback,
-            flat: Vec::new(),
         };
         EnsembleEvaluator::with(members, m, objective)
     }
@@ -312,6 +321,7 @@ impl EnsembleEvaluator {
             count,
             objective,
             last: vec![Vec::new(); count],
+            flat: Vec::new(),
             times: Vec::with_capacity(count),
             warnings: Vec::new(),
         }
@@ -354,10 +364,12 @@ impl EnsembleEvaluator {
         }
     }
 
-    /// The first evaluator: the one whose backend and adapter describe the ensemble's.
+    /// The first evaluator: the one whose backend and adapter describe the ensemble's
+    /// (none on the CPU, whose members share one pool).
     fn first(&self) -> Option<&dyn Evaluator> {
         match &self.members {
             Members::Each(each) => each.first().map(|e| &**e),
+            Members::Cpu(_) => None,
             Members::Joint { gpu, .. } => Some(&**gpu as &dyn Evaluator),
         }
     }
@@ -372,10 +384,7 @@ impl EnsembleEvaluator {
         else {
             return Err(e);
         };
-        let cpus = std::mem::take(ctx).into_iter().map(|c| {
-            Box::new(crate::evaluation::cpu::CpuEvaluator::from_context(c)) as Box<dyn Evaluator>
-        });
-        self.members = Members::Each(cpus.collect());
+        self.members = Members::Cpu(CpuMembers::new(std::mem::take(ctx)));
         self.warnings
             .push(format!("{e}; continuing on the CPU evaluator"));
         Ok(())
@@ -391,31 +400,44 @@ impl EnsembleEvaluator {
                     e.evaluate(cps, &mut last[..n])?;
                 }
             }
-            Members::Joint { gpu, flat, .. } => {
-                flat.resize(n * m, Evaluation::UNEVALUATED);
-                match gpu.evaluate_members(cps, &mut flat[..n * m]) {
-                    Ok(()) => {}
+            Members::Cpu(cpu) => {
+                self.flat.resize(n * m, Evaluation::UNEVALUATED);
+                cpu.evaluate_members(cps, &mut self.flat[..n * m])?;
+                self.scatter(n);
+            }
+            Members::Joint { gpu, .. } => {
+                self.flat.resize(n * m, Evaluation::UNEVALUATED);
+                match gpu.evaluate_members(cps, &mut self.flat[..n * m]) {
+                    Ok(()) => self.scatter(n),
                     Err(e @ EvalError::BufferLength { .. }) => return Err(e),
                     Err(e) => {
                         self.fall_back(e)?;
                         return self.evaluate_members(cps, n);
                     }
                 }
-                for (k, last) in self.last.iter_mut().enumerate() {
-                    last.resize(n, Evaluation::UNEVALUATED);
-                    for (i, e) in last[..n].iter_mut().enumerate() {
-                        *e = flat[i * m + k];
-                    }
-                }
             }
         }
         Ok(())
+    }
+
+    /// `flat`'s `n` paths, each path's members side by side, into `last`.
+    fn scatter(&mut self, n: usize) {
+        let m = self.count;
+        for (k, last) in self.last.iter_mut().enumerate() {
+            last.resize(n, Evaluation::UNEVALUATED);
+            for (i, e) in last[..n].iter_mut().enumerate() {
+                *e = self.flat[i * m + k];
+            }
+        }
     }
 }
 
 impl Evaluator for EnsembleEvaluator {
     fn describe(&self) -> String {
-        let first = self.first().map_or_else(String::new, |e| e.describe());
+        let first = self.first().map_or_else(
+            || format!("cpu ({} threads)", rayon::current_num_threads()),
+            |e| e.describe(),
+        );
         let how = if self.one_dispatch() {
             " in one dispatch"
         } else {
@@ -441,7 +463,10 @@ impl Evaluator for EnsembleEvaluator {
     }
 
     fn control_points(&self) -> usize {
-        self.first().map_or(0, |e| e.control_points())
+        match &self.members {
+            Members::Cpu(cpu) => cpu.control_points(),
+            _ => self.first().map_or(0, |e| e.control_points()),
+        }
     }
 
     fn members(&self) -> usize {
@@ -463,6 +488,7 @@ impl Evaluator for EnsembleEvaluator {
                 let t: Option<Vec<f64>> = each.iter().map(|e| e.last_device_s()).collect();
                 t.map(|t| t.iter().sum())
             }
+            Members::Cpu(_) => None,
             Members::Joint { gpu, .. } => gpu.last_device_s(),
         }
     }
@@ -486,10 +512,14 @@ impl Evaluator for EnsembleEvaluator {
                 Err(e) => self.fall_back(e)?,
             }
         }
-        if let Members::Each(members) = &mut self.members {
-            for (e, s) in members.iter_mut().zip(&each) {
-                e.set_scenario(s)?;
+        match &mut self.members {
+            Members::Each(members) => {
+                for (e, s) in members.iter_mut().zip(&each) {
+                    e.set_scenario(s)?;
+                }
             }
+            Members::Cpu(cpu) => cpu.set_members(&each)?,
+            Members::Joint { .. } => {}
         }
         Ok(())
     }

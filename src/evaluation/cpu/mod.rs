@@ -28,6 +28,7 @@ use crate::evaluation::{
 pub mod depth;
 #[cfg(test)]
 mod gridded_tests;
+pub mod members;
 mod timing;
 
 pub use timing::{
