@@ -151,3 +151,51 @@ pub fn every_member_in_one_dispatch_is_each_member_alone_bit_for_bit() {
         assert_eq!(a[i].cost_s.to_bits(), b[i].cost_s.to_bits(), "path {i}");
     }
 }
+
+/// The one dispatch in every reader layout (MODEL.md §20's member dimension inside one
+/// file: geographic, projected, curvilinear, a C-grid), each member's results those of
+/// its own GPU evaluator bit for bit: the curvilinear lookup's buckets are member 0's
+/// geometry, each member's land its own.
+pub fn every_layouts_members_in_one_dispatch_are_each_member_alone() {
+    use asdplan::evaluation::gpu::{AdapterChoice, GpuEvaluator};
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = tempfile::tempdir().unwrap();
+    for name in ["cmems", "lcc-east", "curvilinear", "croco"] {
+        let text =
+            std::fs::read_to_string(root.join(format!("tests/data/grids/{name}.toml"))).unwrap();
+        let file = root.join(format!("tests/data/ensemble/layouts/{name}-members.nc"));
+        let text = text.replace(
+            &format!("file = \"{name}.nc\""),
+            &format!("file = \"{}\"", file.display()),
+        );
+        let path = dir.path().join(format!("{name}.toml"));
+        std::fs::write(&path, text).unwrap();
+        let s = Scenario::load(&path).unwrap();
+        let members = member_scenarios(&s).expect("a member dimension");
+        assert_eq!(members.len(), 3, "{name}");
+        let cps = population(&s, Scheme::Asd { per_annulus: 1 }, 128, 3);
+        let n = cps.len() / (2 * s.path.control_points);
+        let want = per_member_gpus(&members, &cps, false);
+        let joint = GpuEvaluator::for_members(&members, AdapterChoice::Any)
+            .unwrap()
+            .unwrap();
+        let mut e = EnsembleEvaluator::joint(joint, EnsembleObjective::Mean, None);
+        let mut out = vec![Evaluation::UNEVALUATED; n];
+        e.evaluate(&cps, &mut out).unwrap();
+        let got = each_member(&e, n, 3);
+        let mut feasible = 0;
+        for k in 0..3 {
+            for i in 0..n {
+                let (a, b) = (got[k][i], want[k][i]);
+                assert_eq!(a.failure, b.failure, "{name} member {k} path {i}");
+                assert_eq!(
+                    a.cost_s.to_bits(),
+                    b.cost_s.to_bits(),
+                    "{name} member {k} path {i}: {a:?} vs {b:?}"
+                );
+                feasible += usize::from(a.feasible());
+            }
+        }
+        assert!(feasible > 0, "{name}: no feasible path");
+    }
+}
