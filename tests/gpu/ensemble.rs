@@ -199,3 +199,54 @@ pub fn every_layouts_members_in_one_dispatch_are_each_member_alone() {
         assert!(feasible > 0, "{name}: no feasible path");
     }
 }
+
+/// A steady ensemble (each jet member cut to its first frame): the kernel a hardware GPU
+/// runs for steady fields (`evaluate`, a workgroup per path and member, the grid summed
+/// into `current_at`) and the per-path walk, in one dispatch, give each member's own GPU
+/// evaluator's results bit for bit.
+pub fn a_steady_ensemble_in_one_dispatch_is_each_member_alone() {
+    use asdplan::evaluation::gpu::{AdapterChoice, GpuEvaluator};
+    use std::sync::Arc;
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut s = Scenario::load(&root.join("tests/data/ensemble/jet.toml")).unwrap();
+    let steady: Vec<_> = (s.current.members.as_ref().unwrap().iter())
+        .map(|g| {
+            let mut g = (**g).clone();
+            let nodes = g.nx() * g.ny();
+            g.times_s.truncate(1);
+            g.u.truncate(nodes);
+            g.v.truncate(nodes);
+            Arc::new(g)
+        })
+        .collect();
+    s.current.grid = Some(Arc::new(asdplan::model::field::ensemble::mean(&steady)));
+    s.current.members = Some(Arc::new(steady));
+    let members = member_scenarios(&s).unwrap();
+    assert!(members.iter().all(|m| m.current.is_steady()));
+    let cps = population(&s, Scheme::Asd { per_annulus: 1 }, 128, 4);
+    let n = cps.len() / (2 * s.path.control_points);
+    for tile_walk in [true, false] {
+        let want = per_member_gpus(&members, &cps, tile_walk);
+        let mut joint = GpuEvaluator::for_members(&members, AdapterChoice::Any)
+            .unwrap()
+            .unwrap();
+        joint.set_tile_walk(tile_walk);
+        assert_eq!(joint.per_path(), !tile_walk);
+        let mut e = EnsembleEvaluator::joint(joint, EnsembleObjective::Mean, None);
+        let mut out = vec![Evaluation::UNEVALUATED; n];
+        e.evaluate(&cps, &mut out).unwrap();
+        let got = each_member(&e, n, 5);
+        for k in 0..5 {
+            for i in 0..n {
+                let (a, b) = (got[k][i], want[k][i]);
+                assert_eq!(a.failure, b.failure, "member {k} path {i} {tile_walk}");
+                assert_eq!(
+                    a.cost_s.to_bits(),
+                    b.cost_s.to_bits(),
+                    "member {k} path {i}"
+                );
+            }
+        }
+        assert!(out.iter().any(|e| e.feasible()), "a path feasible in all");
+    }
+}

@@ -68,6 +68,7 @@ fn main() -> ExitCode {
         ensemble::an_ensemble_costs_on_the_gpu_as_on_the_cpu,
         ensemble::every_member_in_one_dispatch_is_each_member_alone_bit_for_bit,
         ensemble::every_layouts_members_in_one_dispatch_are_each_member_alone,
+        ensemble::a_steady_ensemble_in_one_dispatch_is_each_member_alone,
         grid::gpu_agrees_with_cpu_on_every_fixture,
         levelset::the_shader_steps_the_front_as_its_cpu_reference_does,
         levelset::the_gpu_finds_the_cpus_optimal_time,
