@@ -1,6 +1,6 @@
 """Writes tests/data/ensemble/layouts: three-member ensembles (MODEL.md §20) of four fixtures of
 tests/data/grids, one per reader layout (geographic CMEMS, projected LCC with a grid
-mapping, curvilinear NEMO, CROCO's C-grid), each twice: as one file whose velocity
+mapping, curvilinear NEMO, CROCO's C-grid) and a 3-D z-level one, each twice: as one file whose velocity
 variables have a member dimension at a different position in each layout, and as one file
 per member. Member k is the fixture with its velocities' stored values times FACTORS[k]
 (rounded to the stored type; land's fill values kept), so both forms hold the same numbers
@@ -19,6 +19,8 @@ CASES = [
     ("lcc-east", ("u_eastward", "v_northward"), "member", 1, False),
     ("curvilinear", ("uo", "vo"), "number", 3, False),
     ("croco", ("u", "v"), "ensemble_member", 2, False),
+    # A 3-D z-level forecast (MODEL.md §19): the member dimension between time and depth.
+    ("zlevel-tide", ("u", "v"), "realization", 1, False),
 ]
 
 

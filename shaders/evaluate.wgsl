@@ -491,15 +491,16 @@ fn grid_geo() -> u32 {
 
 // Offset in `grid` of depth level k's (u, v) frames, its land flags right after them: level
 // 0 where a 2-D grid has them, the others after the depths at `levels_base`.
-// An ensemble's member m > 0 (2-D only, so k = 0) has its frames and land at
-// `members_base`, one such block per member after the first.
+// An ensemble's member m > 0 has its frames and land at `members_base`, a block per
+// member after the first (in 3-D, a block per level of each member).
 fn level_uv(k: u32) -> u32 {
     let nx = params.grid_nx;
     let ny = params.grid_ny;
     let nt = params.grid_frames;
     let block = 2u * nt * nx * ny + (nx - 1u) * (ny - 1u);
     if (member != 0u) {
-        return params.members_base + (member - 1u) * block;
+        let levels = max(params.grid_levels, 1u);
+        return params.members_base + ((member - 1u) * levels + k) * block;
     }
     if (k == 0u) {
         return grid_geo() + nt;

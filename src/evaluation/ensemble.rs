@@ -82,48 +82,61 @@ impl EnsembleObjective {
 /// costs a path by §3-§6 and §15-§19 unchanged (MODEL.md §20): `mission.deadline_s` is not
 /// a member's limit but what [`EnsembleRecord::by_deadline`] counts the members against.
 pub fn member_scenarios(scenario: &Scenario) -> Option<Vec<Scenario>> {
-    let members = scenario.current.members.as_ref()?;
-    Some(
-        members
-            .iter()
-            .map(|g| {
-                let mut s = scenario.clone();
-                s.current.grid = Some(g.clone());
-                s.current.members = None;
-                s.endurance.deadline_s = None;
-                s
-            })
-            .collect(),
-    )
+    let m = scenario.current.members.as_ref()?.len();
+    let each = (0..m).map(|k| {
+        let mut s = alone(scenario, k)?;
+        s.endurance.deadline_s = None;
+        Some(s)
+    });
+    each.collect()
 }
 
 /// Member `k` of `scenario` as a scenario of its own (its deadline kept): what
 /// `mission --truth-member k` flies in. `None` without a member `k`.
 pub fn member(scenario: &Scenario, k: usize) -> Option<Scenario> {
-    let g = scenario.current.members.as_ref()?.get(k)?.clone();
+    alone(scenario, k)
+}
+
+/// `scenario` with member `k`'s current (a 3-D one's every level) and no members.
+fn alone(scenario: &Scenario, k: usize) -> Option<Scenario> {
+    let c = &scenario.current;
     let mut s = scenario.clone();
-    s.current.grid = Some(g);
+    s.current.grid = Some(c.members.as_ref()?.get(k)?.clone());
+    if let Some(l) = &c.member_levels {
+        s.current.levels = Some(l.get(k)?.clone());
+    }
     s.current.members = None;
+    s.current.member_levels = None;
     Some(s)
 }
 
 /// `scenario`'s ensemble without member `k`, its current the mean of the rest: what
 /// `--hold-out` plans on. `None` without a member `k` or with no other.
 pub fn without_member(scenario: &Scenario, k: usize) -> Option<Scenario> {
+    use crate::model::field::ensemble::{mean, mean_levels};
+    use std::sync::Arc;
     let all = scenario.current.members.as_ref()?;
     if k >= all.len() || all.len() < 2 {
         return None;
     }
-    let rest: Vec<_> = (all.iter().enumerate())
-        .filter(|&(j, _)| j != k)
-        .map(|(_, g)| g.clone())
-        .collect();
+    let rest = others(all, k);
     let mut s = scenario.clone();
-    s.current.grid = Some(std::sync::Arc::new(crate::model::field::ensemble::mean(
-        &rest,
-    )));
-    s.current.members = Some(std::sync::Arc::new(rest));
+    s.current.grid = Some(Arc::new(mean(&rest)));
+    if let Some(l) = &scenario.current.member_levels {
+        let rest = others(l, k);
+        let m = mean_levels(&rest);
+        s.current.grid = Some(m.grids[0].clone());
+        s.current.levels = Some(Arc::new(m));
+        s.current.member_levels = Some(Arc::new(rest));
+    }
+    s.current.members = Some(Arc::new(rest));
     Some(s)
+}
+
+/// Every member of `all` but the `k`-th.
+fn others<T>(all: &[std::sync::Arc<T>], k: usize) -> Vec<std::sync::Arc<T>> {
+    let keep = all.iter().enumerate().filter(|&(j, _)| j != k);
+    keep.map(|(_, x)| x.clone()).collect()
 }
 
 /// `scenario` without its members: its current is their mean (MODEL.md §20), what the
@@ -131,6 +144,7 @@ pub fn without_member(scenario: &Scenario, k: usize) -> Option<Scenario> {
 pub fn mean_scenario(scenario: &Scenario) -> Scenario {
     let mut s = scenario.clone();
     s.current.members = None;
+    s.current.member_levels = None;
     s
 }
 

@@ -1066,13 +1066,6 @@ impl RawScenario {
                 ));
             }
         };
-        if three_d && g.members.is_some() {
-            return Err(v.invalid(
-                "current.grid.members",
-                "a 2-D scenario: an ensemble of z-level grids is not read yet",
-                "domain.depth_m".into(),
-            ));
-        }
         let mut request = crate::model::field::netcdf::GridRequest {
             files: members[0].clone(),
             u: g.u.clone(),
@@ -1093,26 +1086,15 @@ impl RawScenario {
             cause,
         };
         let in_file = crate::model::field::reader::member_axis(&request).map_err(grid_error)?;
-        if let Some((name, _)) = &in_file {
-            let refused = match (three_d, g.members.is_some()) {
-                (true, _) => Some((
-                    "current.grid.file",
-                    "a 2-D scenario: an ensemble of z-level grids is not read yet",
-                )),
-                (false, true) => Some((
-                    "current.grid.members",
-                    "files without a member dimension of their own (one file with it is \
-                     `current.grid.file`)",
-                )),
-                _ => None,
-            };
-            if let Some((key, expected)) = refused {
-                return Err(v.invalid(
-                    key,
-                    expected,
-                    format!("a member dimension `{name}` in {}", files[0].display()),
-                ));
-            }
+        if let Some((name, _)) = &in_file
+            && g.members.is_some()
+        {
+            return Err(v.invalid(
+                "current.grid.members",
+                "files without a member dimension of their own (one file with it is \
+                 `current.grid.file`)",
+                format!("a member dimension `{name}` in {}", files[0].display()),
+            ));
         }
         // A 3-D scenario reads every level (MODEL.md §19) and every frame.
         if three_d {
@@ -1148,8 +1130,21 @@ impl RawScenario {
                 })
                 .collect(),
         };
-        if g.members.is_some() || in_file.is_some() {
-            let read = read_members(v, &mut request, grid, &rest)?;
+        let ensemble = g.members.is_some() || in_file.is_some();
+        if ensemble && let Some(first) = current.levels.clone() {
+            let check = crate::model::field::ensemble::check_member_levels;
+            let each = read_members(v, &mut request, first, &rest, read_levels, check)?;
+            let mean = crate::model::field::ensemble::mean_levels(&each);
+            current.members = Some(std::sync::Arc::new(
+                each.iter().map(|l| l.grids[0].clone()).collect(),
+            ));
+            current.grid = Some(mean.grids[0].clone());
+            current.levels = Some(std::sync::Arc::new(mean));
+            current.member_levels = Some(std::sync::Arc::new(each));
+        } else if ensemble {
+            let check = crate::model::field::ensemble::check_member;
+            let read = |r: &mut _| crate::model::field::reader::read(r);
+            let read = read_members(v, &mut request, grid, &rest, read, check)?;
             let mean = crate::model::field::ensemble::mean(&read);
             current.members = Some(std::sync::Arc::new(read));
             current.grid = Some(std::sync::Arc::new(mean));
@@ -1245,8 +1240,6 @@ struct Placement<'a> {
     bound: Option<crate::model::field::netcdf::ArrivalBound>,
 }
 
-/// Every level of a 3-D scenario's grid (MODEL.md §19): z-levels as they are, s-levels
-/// resampled onto fixed depths (an s-level's depth follows the floor).
 /// An ensemble's member after the first: its files and, in a file with a member dimension,
 /// its index there; `key` names it in errors.
 struct Member {
@@ -1255,35 +1248,40 @@ struct Member {
     index: Option<usize>,
 }
 
-/// An ensemble's members after the first (`first`, read already), each checked to share
-/// its grid and time axis: an error naming the member's key otherwise.
-fn read_members(
+/// An ensemble's members after the first (`first`, read already) by `read` (a grid, or a
+/// 3-D member's every level), each checked to share its grid and time axis by `check`: an
+/// error naming the member's key otherwise.
+fn read_members<T>(
     v: &Validator,
     request: &mut crate::model::field::netcdf::GridRequest,
-    first: std::sync::Arc<crate::model::field::grid::Grid>,
+    first: std::sync::Arc<T>,
     rest: &[Member],
-) -> Result<Vec<std::sync::Arc<crate::model::field::grid::Grid>>, ScenarioError> {
-    let mut read = vec![first];
+    read: impl Fn(
+        &mut crate::model::field::netcdf::GridRequest,
+    ) -> Result<T, crate::model::field::netcdf::GridError>,
+    check: impl Fn(&T, &T) -> Result<(), String>,
+) -> Result<Vec<std::sync::Arc<T>>, ScenarioError> {
+    let mut out = vec![first];
     for Member { key, files, index } in rest {
         request.files = files.clone();
         request.member = *index;
-        let member =
-            crate::model::field::reader::read(request).map_err(|cause| ScenarioError::Grid {
-                path: v.path.to_owned(),
-                files: files.clone(),
-                cause,
-            })?;
+        let member = read(request).map_err(|cause| ScenarioError::Grid {
+            path: v.path.to_owned(),
+            files: files.clone(),
+            cause,
+        })?;
         let mut named: Vec<String> = files.iter().map(|f| f.display().to_string()).collect();
         if let Some(k) = index {
             named = vec![format!("member {k} of {}", named.join(", "))];
         }
-        crate::model::field::ensemble::check_member(&read[0], &member)
-            .map_err(|expected| v.invalid(key, expected, named.join(", ")))?;
-        read.push(std::sync::Arc::new(member));
+        check(&out[0], &member).map_err(|expected| v.invalid(key, expected, named.join(", ")))?;
+        out.push(std::sync::Arc::new(member));
     }
-    Ok(read)
+    Ok(out)
 }
 
+/// Every level of a 3-D scenario's grid (MODEL.md §19): z-levels as they are, s-levels
+/// resampled onto fixed depths (an s-level's depth follows the floor).
 fn read_levels(
     request: &mut crate::model::field::netcdf::GridRequest,
 ) -> Result<crate::model::field::levels::Levels, crate::model::field::netcdf::GridError> {

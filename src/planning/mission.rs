@@ -371,6 +371,17 @@ pub fn observe(
         l.grids = l.grids.iter().map(shifted).collect();
         s.current.grid = l.grids.first().cloned();
         s.current.levels = Some(Arc::new(l));
+        // A 3-D ensemble's members, every level of each.
+        if let Some(m) = &forecast.current.member_levels {
+            let each = m.iter().map(|l| {
+                let mut l = (**l).clone();
+                l.grids = l.grids.iter().map(shifted).collect();
+                Arc::new(l)
+            });
+            let each: Vec<_> = each.collect();
+            s.current.members = Some(Arc::new(each.iter().map(|l| l.grids[0].clone()).collect()));
+            s.current.member_levels = Some(Arc::new(each));
+        }
     }
     s.start_epoch = forecast.start_epoch.map(|e| e + t_k);
     s

@@ -628,3 +628,86 @@ fn bench_times_every_member_and_refuses_the_level_set_on_an_ensemble() {
         "{err}"
     );
 }
+
+/// A 3-D ensemble (MODEL.md §19, §20): a z-level forecast whose velocity has a member
+/// dimension between time and depth gives what its members as files give, byte for byte;
+/// each member's arrival is its file's alone, every level its own; member 0 is the
+/// fixture; and a plan on it minimises the members' mean, confirmed member by member.
+#[test]
+fn a_3d_ensemble_of_z_level_forecasts_is_each_member_alone() {
+    let dir = tempfile::tempdir().unwrap();
+    let name = "zlevel-tide";
+    // Paths from S = (10, 50) at 20 m to D = (70, 55) at 150 m, bent and at varied depths.
+    let paths: Vec<Vec<[f64; 3]>> = (0..16)
+        .map(|k| {
+            let bend = (k as f64 - 8.0) * 2.0;
+            (1..=4)
+                .map(|j| {
+                    let f = j as f64 / 5.0;
+                    let z = 20.0 + 130.0 * f + 40.0 * ((k + j) as f64).sin();
+                    [10.0 + 60.0 * f, 50.0 + 5.0 * f + bend, z]
+                })
+                .collect()
+        })
+        .collect();
+    let paths_file = dir.path().join("paths3.json");
+    std::fs::write(
+        &paths_file,
+        serde_json::json!({ "paths": paths }).to_string(),
+    )
+    .unwrap();
+    let one = layout_scenario(
+        dir.path(),
+        name,
+        "dim",
+        "file = \"@zlevel-tide-members.nc\"",
+    );
+    let list = "members = [\"@zlevel-tide-0.nc\", \"@zlevel-tide-1.nc\", \"@zlevel-tide-2.nc\"]";
+    let list = layout_scenario(dir.path(), name, "list", list);
+    let all = eval(&one, &paths_file, &["--objective", "worst"]);
+    assert_eq!(all, eval(&list, &paths_file, &["--objective", "worst"]));
+    assert!(all.iter().filter(|r| r["feasible"] == true).count() >= 4);
+    for k in 0..3 {
+        let alone = layout_scenario(
+            dir.path(),
+            name,
+            &format!("m{k}"),
+            &format!("file = \"@zlevel-tide-{k}.nc\""),
+        );
+        let each = eval(&alone, &paths_file, &[]);
+        for (r, e) in all.iter().zip(&each) {
+            assert_eq!(r["members_s"][k], e["travel_time_s"], "member {k}");
+        }
+        if k == 0 {
+            let fixture = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+                .join(format!("tests/data/grids/{name}.toml"));
+            assert_eq!(each, eval(&fixture, &paths_file, &[]), "member 0");
+        }
+    }
+    // The members differ, so the test tells them apart.
+    let spread = all.iter().find(|r| r["feasible"] == true).unwrap();
+    let times: Vec<f64> = (0..3)
+        .map(|k| spread["members_s"][k].as_f64().unwrap())
+        .collect();
+    assert!(times[0] != times[1] && times[1] != times[2], "{times:?}");
+    // A member on another time axis (the steady z-level fixture) is exit 2 naming it.
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let bad = format!(
+        "members = [\"@zlevel-tide-0.nc\", \"{}\"]",
+        root.join("tests/data/grids/zlevel.nc").display()
+    );
+    let bad = layout_scenario(dir.path(), name, "bad", &bad);
+    let o = asdplan(&["eval", bad.to_str().unwrap(), paths_file.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("current.grid.members[1]") && err.contains("time axis"),
+        "{err}"
+    );
+    let r = plan(dir.path(), &one, "z", &["--budget", "6000"]);
+    let e = &r["ensemble"];
+    assert_eq!(e["members"], 3);
+    assert_eq!(e["member"], serde_json::Value::Null);
+    let mean = e["mean_s"].as_f64().unwrap();
+    assert!((mean - r["best_cost_s"].as_f64().unwrap()).abs() <= 1e-6 * mean);
+}

@@ -67,7 +67,7 @@ fn each_member(e: &EnsembleEvaluator, n: usize, members: usize) -> Vec<Vec<Evalu
 /// The members' evaluations of a population by per-member GPU evaluators (one dispatch
 /// each).
 fn per_member_gpus(members: &[Scenario], cps: &[f64], tile_walk: bool) -> Vec<Vec<Evaluation>> {
-    let n = cps.len() / (2 * members[0].path.control_points);
+    let n = cps.len() / (members[0].dims() * members[0].path.control_points);
     (members.iter())
         .map(|m| {
             let mut g = gpu(m);
@@ -153,14 +153,15 @@ pub fn every_member_in_one_dispatch_is_each_member_alone_bit_for_bit() {
 }
 
 /// The one dispatch in every reader layout (MODEL.md §20's member dimension inside one
-/// file: geographic, projected, curvilinear, a C-grid), each member's results those of
-/// its own GPU evaluator bit for bit: the curvilinear lookup's buckets are member 0's
-/// geometry, each member's land its own.
+/// file: geographic, projected, curvilinear, a C-grid, and a 3-D z-level forecast), each
+/// member's results those of its own GPU evaluator bit for bit: the curvilinear lookup's
+/// buckets are member 0's geometry, each member's land its own, a 3-D member's every
+/// level its own.
 pub fn every_layouts_members_in_one_dispatch_are_each_member_alone() {
     use asdplan::evaluation::gpu::{AdapterChoice, GpuEvaluator};
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let dir = tempfile::tempdir().unwrap();
-    for name in ["cmems", "lcc-east", "curvilinear", "croco"] {
+    for name in ["cmems", "lcc-east", "curvilinear", "croco", "zlevel-tide"] {
         let text =
             std::fs::read_to_string(root.join(format!("tests/data/grids/{name}.toml"))).unwrap();
         let file = root.join(format!("tests/data/ensemble/layouts/{name}-members.nc"));
@@ -174,7 +175,7 @@ pub fn every_layouts_members_in_one_dispatch_are_each_member_alone() {
         let members = member_scenarios(&s).expect("a member dimension");
         assert_eq!(members.len(), 3, "{name}");
         let cps = population(&s, Scheme::Asd { per_annulus: 1 }, 128, 3);
-        let n = cps.len() / (2 * s.path.control_points);
+        let n = cps.len() / (s.dims() * s.path.control_points);
         let want = per_member_gpus(&members, &cps, false);
         let joint = GpuEvaluator::for_members(&members, AdapterChoice::Any)
             .unwrap()

@@ -39,6 +39,7 @@ fn a_grid_sampled_from_a_lamb_field_times_like_the_vortices() {
     let vortices = CurrentSource {
         levels: None,
         members: None,
+        member_levels: None,
         background_mps: [0.0, 0.0],
         vortices: vec![
             Vortex {

@@ -228,7 +228,8 @@ fn level_uv(p: &Packed, k: u32) -> u32 {
     let (nx, ny, nt) = (p.params.grid_nx, p.params.grid_ny, p.params.grid_frames);
     let block = 2 * nt * nx * ny + (nx - 1) * (ny - 1);
     if p.member != 0 {
-        return p.params.members_base + (p.member - 1) * block;
+        let levels = p.params.grid_levels.max(1);
+        return p.params.members_base + ((p.member - 1) * levels + k) * block;
     }
     if k == 0 {
         return grid_geo(p) + nt;

@@ -83,7 +83,8 @@ pub struct Params {
     /// invocation evaluates path `id / members` in member `id % members`.
     pub members: u32,
     /// Where in `grid` member 1's `(u, v)` frames begin (member 0's are where a plain grid
-    /// has them); each further member's frames and land follow, one level block apart.
+    /// has them); each further member's frames and land follow, one level block apart (in
+    /// 3-D, one block per level of each member).
     pub members_base: u32,
     pub _pad4: [u32; 3],
 }

@@ -214,7 +214,7 @@ impl GpuEvaluator {
     /// [`crate::evaluation::ensemble::member_scenarios`] gives them): the members' frames in
     /// one binding ([`pack::pack_ensemble`]), each generation one dispatch over paths x
     /// members ([`GpuEvaluator::evaluate_members`]). `GridTooLarge` where the frames exceed
-    /// what one binding may hold; `None` for a 3-D ensemble or one without grids.
+    /// what one binding may hold; `None` for an ensemble without grids.
     pub fn for_members(
         members: &[Scenario],
         choice: AdapterChoice,
@@ -455,10 +455,10 @@ impl GpuEvaluator {
     }
 }
 
-/// The members' packing for one dispatch; `None` for fewer than one member, a 3-D
-/// ensemble, or members without grids.
+/// The members' packing for one dispatch; `None` for fewer than one member or members
+/// without grids.
 fn ensemble_packing(members: &[Scenario]) -> Option<pack::Packed> {
-    let first = members.first().filter(|s| s.depth.is_none())?;
+    let first = members.first()?;
     let sources: Vec<&CurrentSource> = members.iter().map(|s| &s.current).collect();
     pack::pack_ensemble(&sources, &Context::new(first))
 }

@@ -208,16 +208,21 @@ pub fn pack(source: &CurrentSource, ctx: &Context) -> Packed {
 }
 
 /// Packs an ensemble's members (MODEL.md §20) for one dispatch: `members[0]`'s packing as
-/// [`pack`] makes it, then each further member's `(u, v)` frames and land, as a z-level
-/// grid's further levels are laid out, at `params.members_base`. The members share the
-/// grid and the time axis (checked where they are read); a 3-D ensemble is not packed here.
+/// [`pack`] makes it (`ctx` is its context), then each further member's `(u, v)` frames and
+/// land, as a z-level grid's further levels are laid out, at `params.members_base`: in 3-D
+/// each member's every level in turn. The members share the grid, the time axis and the
+/// depths (checked where they are read).
 pub fn pack_ensemble(members: &[&CurrentSource], ctx: &Context) -> Option<Packed> {
     let (first, rest) = members.split_first()?;
     let mut p = pack(first, ctx);
     p.params.members = members.len() as u32;
     p.params.members_base = p.grid.len() as u32;
     for s in rest {
-        push_frames(s.grid.as_ref()?, &mut p.grid);
+        match (&ctx.levels, &s.levels) {
+            (Some(_), Some(l)) => l.grids.iter().for_each(|g| push_frames(g, &mut p.grid)),
+            (None, _) => push_frames(s.grid.as_ref()?, &mut p.grid),
+            (Some(_), None) => return None,
+        }
     }
     Some(p)
 }

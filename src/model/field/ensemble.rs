@@ -6,6 +6,7 @@
 use std::sync::Arc;
 
 use super::grid::Grid;
+use super::levels::Levels;
 
 /// Whether `member` shares `first`'s grid and time axis; what was expected where it does
 /// not (for an error naming the member).
@@ -27,6 +28,32 @@ pub fn check_member(first: &Grid, member: &Grid) -> Result<(), String> {
         return Err("the first member's land (the same land nodes)".into());
     }
     Ok(())
+}
+
+/// A 3-D ensemble's members' mean (MODEL.md §19, §20): level by level, [`mean`].
+pub fn mean_levels(members: &[Arc<Levels>]) -> Levels {
+    let grids = (0..members[0].grids.len())
+        .map(|k| {
+            let level: Vec<Arc<Grid>> = members.iter().map(|l| l.grids[k].clone()).collect();
+            Arc::new(mean(&level))
+        })
+        .collect();
+    Levels {
+        depths_m: members[0].depths_m.clone(),
+        grids,
+    }
+}
+
+/// Whether a 3-D `member` shares `first`'s depths and, level by level, its grid, time
+/// axis and land ([`check_member`]).
+pub fn check_member_levels(first: &Levels, member: &Levels) -> Result<(), String> {
+    if member.depths_m != first.depths_m {
+        return Err(format!(
+            "the first member's depth levels ({} at the same depths)",
+            first.depths_m.len()
+        ));
+    }
+    (first.grids.iter().zip(&member.grids)).try_for_each(|(a, b)| check_member(a, b))
 }
 
 /// The members' mean current, node by node and frame by frame, on the first member's grid

@@ -50,6 +50,9 @@ pub struct CurrentSource {
     /// An ensemble's members (MODEL.md §20), each a grid on `grid`'s nodes and frames;
     /// `grid` is then their mean, for what sees one current (seeds, figures).
     pub members: Option<Arc<Vec<Arc<Grid>>>>,
+    /// A 3-D ensemble's members, every depth level of each (MODEL.md §19, §20): `members`
+    /// then holds each one's first level and `levels` their mean.
+    pub member_levels: Option<Arc<Vec<Arc<levels::Levels>>>>,
 }
 
 impl CurrentSource {
@@ -325,6 +328,7 @@ mod tests {
         CurrentSource {
             levels: None,
             members: None,
+            member_levels: None,
             background_mps: [0.0, 0.0],
             vortices: vec![Vortex {
                 center: [cx, cy],
