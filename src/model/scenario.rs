@@ -1130,24 +1130,8 @@ impl RawScenario {
                 })
                 .collect(),
         };
-        let ensemble = g.members.is_some() || in_file.is_some();
-        if ensemble && let Some(first) = current.levels.clone() {
-            let check = crate::model::field::ensemble::check_member_levels;
-            let each = read_members(v, &mut request, first, &rest, read_levels, check)?;
-            let mean = crate::model::field::ensemble::mean_levels(&each);
-            current.members = Some(std::sync::Arc::new(
-                each.iter().map(|l| l.grids[0].clone()).collect(),
-            ));
-            current.grid = Some(mean.grids[0].clone());
-            current.levels = Some(std::sync::Arc::new(mean));
-            current.member_levels = Some(std::sync::Arc::new(each));
-        } else if ensemble {
-            let check = crate::model::field::ensemble::check_member;
-            let read = |r: &mut _| crate::model::field::reader::read(r);
-            let read = read_members(v, &mut request, grid, &rest, read, check)?;
-            let mean = crate::model::field::ensemble::mean(&read);
-            current.members = Some(std::sync::Arc::new(read));
-            current.grid = Some(std::sync::Arc::new(mean));
+        if g.members.is_some() || in_file.is_some() {
+            read_ensemble(v, &mut request, grid, &rest, current)?;
         } else {
             current.grid = Some(grid);
         }
@@ -1246,6 +1230,34 @@ struct Member {
     key: String,
     files: Vec<PathBuf>,
     index: Option<usize>,
+}
+
+/// An ensemble's members into `current` (MODEL.md §20): the first's `grid` (and, in 3-D,
+/// its `current.levels`) read already, the others `rest`; `current` then holds their mean
+/// as its grid (and levels) for what sees one current.
+fn read_ensemble(
+    v: &Validator,
+    request: &mut crate::model::field::netcdf::GridRequest,
+    grid: std::sync::Arc<crate::model::field::grid::Grid>,
+    rest: &[Member],
+    current: &mut CurrentSource,
+) -> Result<(), ScenarioError> {
+    use crate::model::field::ensemble::{check_member, check_member_levels, mean, mean_levels};
+    use std::sync::Arc;
+    let Some(first) = current.levels.clone() else {
+        let read = |r: &mut _| crate::model::field::reader::read(r);
+        let each = read_members(v, request, grid, rest, read, check_member)?;
+        current.grid = Some(Arc::new(mean(&each)));
+        current.members = Some(Arc::new(each));
+        return Ok(());
+    };
+    let each = read_members(v, request, first, rest, read_levels, check_member_levels)?;
+    let m = mean_levels(&each);
+    current.members = Some(Arc::new(each.iter().map(|l| l.grids[0].clone()).collect()));
+    current.grid = Some(m.grids[0].clone());
+    current.levels = Some(Arc::new(m));
+    current.member_levels = Some(Arc::new(each));
+    Ok(())
 }
 
 /// An ensemble's members after the first (`first`, read already) by `read` (a grid, or a
