@@ -64,6 +64,24 @@ fn each_member(e: &EnsembleEvaluator, n: usize, members: usize) -> Vec<Vec<Evalu
         .collect()
 }
 
+/// Asserts that `got` and `want` (`[member][path]`) agree bit for bit, reasons and costs;
+/// returns how many of `got`'s evaluations are feasible.
+fn assert_same_bits(got: &[Vec<Evaluation>], want: &[Vec<Evaluation>], what: &str) -> usize {
+    let mut feasible = 0;
+    for (k, (g, w)) in got.iter().zip(want).enumerate() {
+        for (i, (a, b)) in g.iter().zip(w).enumerate() {
+            assert_eq!(a.failure, b.failure, "{what}: member {k} path {i}");
+            assert_eq!(
+                a.cost_s.to_bits(),
+                b.cost_s.to_bits(),
+                "{what}: member {k} path {i}: {a:?} vs {b:?}"
+            );
+            feasible += usize::from(a.feasible());
+        }
+    }
+    feasible
+}
+
 /// The members' evaluations of a population by per-member GPU evaluators (one dispatch
 /// each).
 fn per_member_gpus(members: &[Scenario], cps: &[f64], tile_walk: bool) -> Vec<Vec<Evaluation>> {
@@ -106,20 +124,7 @@ pub fn every_member_in_one_dispatch_is_each_member_alone_bit_for_bit() {
             let mut out = vec![Evaluation::UNEVALUATED; n];
             e.evaluate(&cps, &mut out).unwrap();
             let got = each_member(&e, n, 5);
-            for k in 0..5 {
-                for i in 0..n {
-                    let (a, b) = (got[k][i], want[k][i]);
-                    assert_eq!(
-                        a.failure, b.failure,
-                        "member {k} path {i} {tile_walk} {cap:?}"
-                    );
-                    assert_eq!(
-                        a.cost_s.to_bits(),
-                        b.cost_s.to_bits(),
-                        "member {k} path {i} (tile walk {tile_walk}, cap {cap:?}): {a:?} vs {b:?}"
-                    );
-                }
-            }
+            assert_same_bits(&got, &want, &format!("tile walk {tile_walk}, cap {cap:?}"));
         }
     }
     // The backend's choice for `--backend gpu` is the one dispatch; re-bound to the
@@ -184,19 +189,7 @@ pub fn every_layouts_members_in_one_dispatch_are_each_member_alone() {
         let mut out = vec![Evaluation::UNEVALUATED; n];
         e.evaluate(&cps, &mut out).unwrap();
         let got = each_member(&e, n, 3);
-        let mut feasible = 0;
-        for k in 0..3 {
-            for i in 0..n {
-                let (a, b) = (got[k][i], want[k][i]);
-                assert_eq!(a.failure, b.failure, "{name} member {k} path {i}");
-                assert_eq!(
-                    a.cost_s.to_bits(),
-                    b.cost_s.to_bits(),
-                    "{name} member {k} path {i}: {a:?} vs {b:?}"
-                );
-                feasible += usize::from(a.feasible());
-            }
-        }
+        let feasible = assert_same_bits(&got, &want, name);
         assert!(feasible > 0, "{name}: no feasible path");
     }
 }
@@ -237,17 +230,7 @@ pub fn a_steady_ensemble_in_one_dispatch_is_each_member_alone() {
         let mut out = vec![Evaluation::UNEVALUATED; n];
         e.evaluate(&cps, &mut out).unwrap();
         let got = each_member(&e, n, 5);
-        for k in 0..5 {
-            for i in 0..n {
-                let (a, b) = (got[k][i], want[k][i]);
-                assert_eq!(a.failure, b.failure, "member {k} path {i} {tile_walk}");
-                assert_eq!(
-                    a.cost_s.to_bits(),
-                    b.cost_s.to_bits(),
-                    "member {k} path {i}"
-                );
-            }
-        }
+        assert_same_bits(&got, &want, &format!("steady, tile walk {tile_walk}"));
         assert!(out.iter().any(|e| e.feasible()), "a path feasible in all");
     }
 }
