@@ -8,6 +8,8 @@ import numpy.typing as npt
 
 Backend = Literal["auto", "cpu", "gpu"]
 SchemeName = Literal["fs", "cc", "asd", "open"]
+Objective = str
+"""An ensemble's statistic (MODEL.md §20): "mean", "worst", "pQ" or "cvarQ", Q in 1..99."""
 
 class AsdplanError(Exception):
     """Every error asdplan raises; the message is the command line's."""
@@ -21,7 +23,13 @@ class EvaluationError(AsdplanError):
 class PlanError(AsdplanError):
     """A plan or mission that cannot run as asked."""
 
-class Evaluated(TypedDict):
+class _EnsembleKeys(TypedDict, total=False):
+    members_s: npt.NDArray[np.float64]
+    """An ensemble's (P, M): each member's arrival, NaN where undefined."""
+    member: list[Optional[int]]
+    """An ensemble's first member a path fails in, None where it is feasible in all."""
+
+class Evaluated(_EnsembleKeys):
     cost_s: npt.NDArray[np.float64]
     """Travel time where feasible, NaN elsewhere."""
     feasible: npt.NDArray[np.bool_]
@@ -71,10 +79,14 @@ class Scenario:
     @property
     def straight_distance_m(self) -> float: ...
     def evaluate(
-        self, control_points: npt.NDArray[np.float64], backend: Backend = "auto"
+        self,
+        control_points: npt.NDArray[np.float64],
+        backend: Backend = "auto",
+        objective: Optional[Objective] = None,
     ) -> Evaluated:
         """Paths of shape (P, m, dims) in cells (z in metres), read in place when
-        C-contiguous float64; the GIL is released while they are evaluated."""
+        C-contiguous float64; the GIL is released while they are evaluated. On an ensemble
+        the cost is `objective`'s over the members (default "mean")."""
     def gene_bounds(
         self, scheme: SchemeName = "asd", per_annulus: int = 1
     ) -> npt.NDArray[np.float64]:
@@ -85,6 +97,7 @@ class Scenario:
         scheme: SchemeName = "asd",
         per_annulus: int = 1,
         backend: Backend = "auto",
+        objective: Optional[Objective] = None,
     ) -> Evaluated:
         """Genes of shape (P, 2m) (3m in 3-D) through the scheme's map (MODEL.md §7)."""
 
@@ -125,6 +138,7 @@ def plan(
     iterations: Optional[int] = None,
     baseline: bool = True,
     clearance_m: Optional[float] = None,
+    objective: Optional[Objective] = None,
 ) -> PlanResult:
     """The CLI's `plan` with the same defaults: plan(s, seed=1) is `asdplan plan FILE --seed 1`."""
 
