@@ -193,11 +193,6 @@ fn values<'a>(a: &'a PyReadonlyArrayDyn<'_, f64>) -> (std::borrow::Cow<'a, [f64]
     }
 }
 
-/// The scenario, an ensemble (MODEL.md §20) included.
-fn one_current(s: asdplan::Scenario) -> PyResult<Scenario> {
-    Ok(Scenario::new(s))
-}
-
 /// An ensemble's objective named `name` for `scenario` (default `mean` on an ensemble); an
 /// error for one given without an ensemble or not of §20's.
 fn ensemble_objective(
@@ -225,8 +220,8 @@ impl Scenario {
     #[staticmethod]
     fn from_file(py: Python<'_>, path: std::path::PathBuf) -> PyResult<Scenario> {
         py.detach(|| asdplan::Scenario::load(&path))
+            .map(Scenario::new)
             .map_err(|e| ScenarioError::new_err(e.to_string()))
-            .and_then(one_current)
     }
 
     /// Validates a scenario given as TOML text; `path` names it in errors and is where a
@@ -235,8 +230,8 @@ impl Scenario {
     #[pyo3(signature = (text, path = "scenario.toml"))]
     fn from_toml(text: &str, path: &str) -> PyResult<Scenario> {
         asdplan::Scenario::from_toml(text, std::path::Path::new(path))
+            .map(Scenario::new)
             .map_err(|e| ScenarioError::new_err(e.to_string()))
-            .and_then(one_current)
     }
 
     #[getter]

@@ -5,9 +5,9 @@ use std::path::PathBuf;
 use anyhow::Result;
 use clap::Args;
 
-use asdplan::evaluation::ensemble::{EnsembleEvaluator, EnsembleObjective, member_scenarios};
+use asdplan::Evaluation;
+use asdplan::evaluation::ensemble::{EnsembleObjective, ensemble_evaluator};
 use asdplan::evaluation::wire::{EvalOutput, EvalResult, read_scenario_paths};
-use asdplan::{Evaluation, Scenario};
 
 use super::args::BackendArg;
 use super::plan::{ObjectiveArg, parse_objective};
@@ -48,8 +48,19 @@ pub fn run(a: EvalArgs) -> Result<()> {
     let dims = scenario.dims();
     let cps = read_scenario_paths(&a.paths, &scenario)?;
     let mut out = vec![Evaluation::UNEVALUATED; cps.len() / (dims * m)];
-    let output = match member_scenarios(&scenario) {
-        Some(members) => ensemble(&a, &members, &cps, &mut out)?,
+    let objective = match a.objective {
+        Some(ObjectiveArg::Ensemble(o)) => o,
+        _ => EnsembleObjective::Mean,
+    };
+    // An ensemble's evaluator as plans use it: every member in one GPU dispatch.
+    let output = match ensemble_evaluator(a.backend.lib(), &scenario, objective)? {
+        Some(mut ev) => {
+            asdplan::Evaluator::evaluate(&mut ev, &cps, &mut out)?;
+            let results = (out.iter().enumerate())
+                .map(|(i, e)| EvalResult::of_members(e, ev.members(i)))
+                .collect();
+            EvalOutput { results }
+        }
         None => {
             let mut ev = make_evaluator(a.backend.lib(), &scenario)?;
             ev.evaluate(&cps, &mut out)?;
@@ -57,28 +68,4 @@ pub fn run(a: EvalArgs) -> Result<()> {
         }
     };
     emit(a.out.as_deref(), &asdplan::output::json_text(&output))
-}
-
-/// Every path in every member, combined by `--objective`: each result with `member` and
-/// `members_s` (MODEL.md §20).
-fn ensemble(
-    a: &EvalArgs,
-    members: &[Scenario],
-    cps: &[f64],
-    out: &mut [Evaluation],
-) -> Result<EvalOutput> {
-    let objective = match a.objective {
-        Some(ObjectiveArg::Ensemble(o)) => o,
-        _ => EnsembleObjective::Mean,
-    };
-    let each = members
-        .iter()
-        .map(|s| make_evaluator(a.backend.lib(), s))
-        .collect::<Result<Vec<_>>>()?;
-    let mut ev = EnsembleEvaluator::new(each, objective);
-    asdplan::Evaluator::evaluate(&mut ev, cps, out)?;
-    let results = (out.iter().enumerate())
-        .map(|(i, e)| EvalResult::of_members(e, ev.members(i)))
-        .collect();
-    Ok(EvalOutput { results })
 }

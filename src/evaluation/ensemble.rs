@@ -299,10 +299,11 @@ pub struct EnsembleEvaluator {
     members: Members,
     count: usize,
     objective: EnsembleObjective,
-    /// `[member][path]`, grown to the largest population seen, never shrunk.
-    last: Vec<Vec<Evaluation>>,
-    /// Path by path, each path's members side by side, as the CPU and the GPU give them.
+    /// The last population's evaluations path by path, each path's members side by side
+    /// (as the CPU and the GPU give them); its allocation kept for the next population.
     flat: Vec<Evaluation>,
+    /// One member's evaluations of the population, where each member has its evaluator.
+    column: Vec<Evaluation>,
     times: Vec<f64>,
     warnings: Vec<String>,
 }
@@ -334,8 +335,8 @@ impl EnsembleEvaluator {
             members,
             count,
             objective,
-            last: vec![Vec::new(); count],
             flat: Vec::new(),
+            column: Vec::new(),
             times: Vec::with_capacity(count),
             warnings: Vec::new(),
         }
@@ -352,13 +353,14 @@ impl EnsembleEvaluator {
 
     /// Each member's evaluation of path `i` of the last population.
     pub fn members(&self, i: usize) -> impl Iterator<Item = &Evaluation> {
-        self.last.iter().map(move |e| &e[i])
+        self.flat[i * self.count..(i + 1) * self.count].iter()
     }
 
     /// Path `i`'s evaluation over the members: the first failing member's reason, or the
     /// objective of the arrival times.
     fn combine(&mut self, i: usize) -> Evaluation {
-        if let Some(failed) = self.last.iter().map(|e| e[i]).find(|e| !e.feasible()) {
+        let each = &self.flat[i * self.count..(i + 1) * self.count];
+        if let Some(&failed) = each.iter().find(|e| !e.feasible()) {
             return Evaluation {
                 cost_s: f64::INFINITY,
                 travel_time_s: None,
@@ -367,8 +369,8 @@ impl EnsembleEvaluator {
             };
         }
         self.times.clear();
-        let times = self.last.iter().filter_map(|e| e[i].travel_time_s);
-        self.times.extend(times);
+        self.times
+            .extend(each.iter().filter_map(|e| e.travel_time_s));
         let t = self.objective.of(&mut self.times);
         Evaluation {
             cost_s: t,
@@ -404,45 +406,31 @@ impl EnsembleEvaluator {
         Ok(())
     }
 
-    /// Every member's evaluation of the `n` paths of `cps` into `last`.
+    /// Every member's evaluation of the `n` paths of `cps` into `flat`.
     fn evaluate_members(&mut self, cps: &[f64], n: usize) -> Result<(), EvalError> {
         let m = self.count;
+        self.flat.resize(n * m, Evaluation::UNEVALUATED);
         match &mut self.members {
             Members::Each(each) => {
-                for (e, last) in each.iter_mut().zip(&mut self.last) {
-                    last.resize(n, Evaluation::UNEVALUATED);
-                    e.evaluate(cps, &mut last[..n])?;
-                }
-            }
-            Members::Cpu(cpu) => {
-                self.flat.resize(n * m, Evaluation::UNEVALUATED);
-                cpu.evaluate_members(cps, &mut self.flat[..n * m])?;
-                self.scatter(n);
-            }
-            Members::Joint { gpu, .. } => {
-                self.flat.resize(n * m, Evaluation::UNEVALUATED);
-                match gpu.evaluate_members(cps, &mut self.flat[..n * m]) {
-                    Ok(()) => self.scatter(n),
-                    Err(e @ EvalError::BufferLength { .. }) => return Err(e),
-                    Err(e) => {
-                        self.fall_back(e)?;
-                        return self.evaluate_members(cps, n);
+                self.column.resize(n, Evaluation::UNEVALUATED);
+                for (k, e) in each.iter_mut().enumerate() {
+                    e.evaluate(cps, &mut self.column)?;
+                    for (i, x) in self.column.iter().enumerate() {
+                        self.flat[i * m + k] = *x;
                     }
                 }
             }
+            Members::Cpu(cpu) => cpu.evaluate_members(cps, &mut self.flat)?,
+            Members::Joint { gpu, .. } => match gpu.evaluate_members(cps, &mut self.flat) {
+                Ok(()) => {}
+                Err(e @ EvalError::BufferLength { .. }) => return Err(e),
+                Err(e) => {
+                    self.fall_back(e)?;
+                    return self.evaluate_members(cps, n);
+                }
+            },
         }
         Ok(())
-    }
-
-    /// `flat`'s `n` paths, each path's members side by side, into `last`.
-    fn scatter(&mut self, n: usize) {
-        let m = self.count;
-        for (k, last) in self.last.iter_mut().enumerate() {
-            last.resize(n, Evaluation::UNEVALUATED);
-            for (i, e) in last[..n].iter_mut().enumerate() {
-                *e = self.flat[i * m + k];
-            }
-        }
     }
 }
 
@@ -488,7 +476,9 @@ impl Evaluator for EnsembleEvaluator {
     }
 
     fn member_evaluation(&self, path: usize, member: usize) -> Option<Evaluation> {
-        self.last.get(member)?.get(path).copied()
+        (member < self.count)
+            .then(|| self.flat.get(path * self.count + member).copied())
+            .flatten()
     }
 
     fn set_ensemble_objective(&mut self, objective: EnsembleObjective) -> bool {

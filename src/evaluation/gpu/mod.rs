@@ -219,10 +219,13 @@ impl GpuEvaluator {
         members: &[Scenario],
         choice: AdapterChoice,
     ) -> Result<Option<GpuEvaluator>, GpuError> {
-        let Some(packed) = ensemble_packing(members) else {
+        let Some(first) = members.first() else {
             return Ok(None);
         };
-        let ctx = Context::new(&members[0]);
+        let ctx = Context::new(first);
+        let Some(packed) = ensemble_packing(members, &ctx) else {
+            return Ok(None);
+        };
         GpuEvaluator::from_packed(adapter::open(choice)?, packed, &ctx).map(Some)
     }
 
@@ -402,9 +405,10 @@ impl GpuEvaluator {
     /// Rebinds an ensemble's evaluator to the same ensemble's members moved on (a
     /// mission's re-plan): as [`Evaluator::set_scenario`] for one.
     pub fn set_members(&mut self, members: &[Scenario]) -> Result<(), EvalError> {
-        let packed =
-            (ensemble_packing(members)).filter(|p| p.params.members as usize == self.members);
-        let Some(packed) = packed else {
+        let ctx = members.first().map(Context::new);
+        let packed = (ctx.as_ref().and_then(|c| ensemble_packing(members, c)))
+            .filter(|p| p.params.members as usize == self.members);
+        let (Some(ctx), Some(packed)) = (ctx, packed) else {
             return Err(GpuError::Device(format!(
                 "cannot rebind an evaluator of {} members to {} members",
                 self.members,
@@ -412,7 +416,7 @@ impl GpuEvaluator {
             ))
             .into());
         };
-        self.rebind(&members[0], &Context::new(&members[0]), packed)
+        self.rebind(&members[0], &ctx, packed)
     }
 
     fn not_one_member(&self) -> EvalError {
@@ -455,12 +459,11 @@ impl GpuEvaluator {
     }
 }
 
-/// The members' packing for one dispatch; `None` for fewer than one member or members
-/// without grids.
-fn ensemble_packing(members: &[Scenario]) -> Option<pack::Packed> {
-    let first = members.first()?;
+/// The members' packing for one dispatch, `ctx` the first member's context; `None` for
+/// members without grids.
+fn ensemble_packing(members: &[Scenario], ctx: &Context) -> Option<pack::Packed> {
     let sources: Vec<&CurrentSource> = members.iter().map(|s| &s.current).collect();
-    pack::pack_ensemble(&sources, &Context::new(first))
+    pack::pack_ensemble(&sources, ctx)
 }
 
 /// Whether GPU tests must fail rather than skip when no adapter exists.
