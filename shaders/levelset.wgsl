@@ -1,6 +1,7 @@
 // One Runge-Kutta stage of the level-set equation of MODEL.md §18, in f32: the twin of
 // `src/planning/levelset/stencil.rs`, function for function (`weno`, `one_sided`,
-// `hamiltonian`, `keep_out`, `stage`). An invocation per lattice node; the host dispatches, for every
+// `hamiltonian`, `keep_out`, `stage`), and of `walls.rs` (`near_a_wall`, `read` as `read_node`,
+// `ghost_value`, `involute`). An invocation per lattice node; the host dispatches, for every
 // step, the three stages, each with its own `Stage` record (a dynamic offset into one
 // uniform buffer), so a whole chunk of steps is one submission.
 //
@@ -102,6 +103,100 @@ fn at(i: i32, j: i32) -> f32 {
     return phi_s[jc * st.nx + ic];
 }
 
+// The walls of `walls.rs`: the obstacles that neither move nor grow, whose nodes within
+// `wall_depth` of the edge are read as ghosts from the water outside.
+const NEAR_NODES: f32 = 1.5;
+const DEPTH_NODES: f32 = 3.5;
+
+fn is_wall(o: u32) -> bool {
+    let m = obstacles[2u * o];
+    let g = obstacles[2u * o + 1u];
+    return m.z == 0.0 && m.w == 0.0 && g.y == 0.0;
+}
+
+fn wall_depth(r: f32) -> f32 {
+    return min(DEPTH_NODES * max(st.hx, st.hy), 0.5 * r);
+}
+
+// Whether the stencil about `p` may read a ghost.
+fn near_a_wall(p: vec2<f32>) -> bool {
+    let reach = 3.0 * max(st.hx, st.hy);
+    for (var o = 0u; o < st.n_obstacles; o = o + 1u) {
+        if (is_wall(o)) {
+            let d = p - obstacles[2u * o].xy;
+            if (dot(d, d) < sq(obstacles[2u * o + 1u].x + reach)) {
+                return true;
+            }
+        }
+    }
+    return false;
+}
+
+// phi_s bilinear at p (cells), clamped to the lattice: `Lattice::interpolate`.
+fn interpolate(p: vec2<f32>) -> f32 {
+    let sx = clamp(p.x / st.hx + GHOST, 0.0, f32(st.nx - 1u));
+    let sy = clamp(p.y / st.hy + GHOST, 0.0, f32(st.ny - 1u));
+    let ix = min(u32(floor(sx)), st.nx - 2u);
+    let iy = min(u32(floor(sy)), st.ny - 2u);
+    let fx = sx - f32(ix);
+    let fy = sy - f32(iy);
+    let k = iy * st.nx + ix;
+    return (1.0 - fy) * ((1.0 - fx) * phi_s[k] + fx * phi_s[k + 1u])
+        + fy * ((1.0 - fx) * phi_s[k + st.nx] + fx * phi_s[k + st.nx + 1u]);
+}
+
+// The involute's profile and slope n off a circle of radius r: `walls::involute`.
+fn involute(r: f32, n: f32) -> vec2<f32> {
+    let l = sqrt(n * (2.0 * r + n));
+    return vec2<f32>(l - r * atan2(l, r), l / (r + n));
+}
+
+// `walls::ghost_value`.
+fn ghost_value(c: vec2<f32>, r: f32, q: vec2<f32>, rho: f32, delta: f32) -> f32 {
+    let h = max(st.hx, st.hy);
+    let nu = (q - c) / rho;
+    let a = NEAR_NODES * h;
+    let b = (NEAR_NODES + 1.0) * h;
+    let fa = interpolate(c + (r + a) * nu);
+    let fb = interpolate(c + (r + b) * nu);
+    let e = r - rho;
+    let linear = fa + (a + e) * (fa - fb) / h;
+    let ga = involute(r, a).x;
+    let kappa = (fb - fa) / (involute(r, b).x - ga);
+    let d = max(delta, 0.0);
+    let gd = involute(r, d);
+    let profile = fa + kappa * (gd.x - ga - gd.y * (d + e));
+    return max(linear, profile);
+}
+
+// `walls::read` (a WGSL keyword): what the stencil about `reader` reads at node (i, j).
+fn read_node(i: i32, j: i32, reader: vec2<f32>) -> f32 {
+    let ic = u32(clamp(i, 0, i32(st.nx) - 1));
+    let jc = u32(clamp(j, 0, i32(st.ny) - 1));
+    let k = jc * st.nx + ic;
+    if (forbidden[k] > 0.0) {
+        return phi_s[k];
+    }
+    let q = vec2<f32>((f32(ic) - GHOST) * st.hx, (f32(jc) - GHOST) * st.hy);
+    for (var o = 0u; o < st.n_obstacles; o = o + 1u) {
+        if (!is_wall(o)) {
+            continue;
+        }
+        let c = obstacles[2u * o].xy;
+        let r = obstacles[2u * o + 1u].x;
+        let rho = length(q - c);
+        let e = r - rho;
+        if (e <= 0.0) {
+            continue;
+        }
+        if (e > wall_depth(r) || rho == 0.0) {
+            return phi_s[k];
+        }
+        return ghost_value(c, r, q, rho, length(reader - c) - r);
+    }
+    return phi_s[k];
+}
+
 fn forbidden_near(k: u32, p: vec2<f32>) -> f32 {
     var s = forbidden[k];
     for (var o = 0u; o < st.n_obstacles; o = o + 1u) {
@@ -139,9 +234,17 @@ fn stage(@builtin(global_invocation_id) id: vec3<u32>) {
     var ddy: array<f32, 6>;
     let ix = 1.0 / st.hx;
     let iy = 1.0 / st.hy;
-    for (var a = 0; a < 6; a = a + 1) {
-        ddx[a] = (at(i + a - 2, j) - at(i + a - 3, j)) * ix;
-        ddy[a] = (at(i, j + a - 2) - at(i, j + a - 3)) * iy;
+    let p = vec2<f32>((f32(id.x) - GHOST) * st.hx, (f32(id.y) - GHOST) * st.hy);
+    if (near_a_wall(p)) {
+        for (var a = 0; a < 6; a = a + 1) {
+            ddx[a] = (read_node(i + a - 2, j, p) - read_node(i + a - 3, j, p)) * ix;
+            ddy[a] = (read_node(i, j + a - 2, p) - read_node(i, j + a - 3, p)) * iy;
+        }
+    } else {
+        for (var a = 0; a < 6; a = a + 1) {
+            ddx[a] = (at(i + a - 2, j) - at(i + a - 3, j)) * ix;
+            ddy[a] = (at(i, j + a - 2) - at(i, j + a - 3)) * iy;
+        }
     }
     let dx = one_sided(ddx, near);
     let dy = one_sided(ddy, near);
@@ -151,6 +254,5 @@ fn stage(@builtin(global_invocation_id) id: vec3<u32>) {
     );
     let h = hamiltonian(st.speed, c, dx, dy);
     let next = st.a * phi_n[k] + st.b * (phi_s[k] - st.dt * h);
-    let p = vec2<f32>((f32(id.x) - GHOST) * st.hx, (f32(id.y) - GHOST) * st.hy);
     out[k] = keep_out(next, forbidden_near(k, p));
 }

@@ -152,28 +152,32 @@ fn round_one_side() -> (Scenario, f64) {
 }
 
 #[test]
-fn an_obstacle_is_gone_round_late_and_closer_as_the_resolution_doubles() {
-    // Where the front slides along a forbidden edge the scheme is first order and late.
-    // Measured (the clamp inside the disc only, `stencil::keep_out`): round the disc +0.29,
-    // +0.23, +0.11 % at 2, 1, 0.5 cells; one way round +0.17, +0.15, +0.08 %. Raising `phi`
-    // outside the disc too, as before, made them +0.15 and +0.20 % at 0.5 cells.
+fn an_obstacle_is_gone_round_within_its_estimate_and_half_a_permille() {
+    // The ghosts of `walls.rs` read beside a disc's edge. Measured: round the disc -0.091,
+    // +0.016, +0.031 % at 2, 1, 0.5 cells; one way round -0.10, +0.020, +0.043 % (with
+    // the disc's held values read, as before: +0.29, +0.23, +0.11 and +0.17, +0.15,
+    // +0.08 %). The coarsest lattice (5 nodes across the radius) is early, so `T*` there
+    // is no lower bound; at 1 and 0.5 cells it is within 0.05 % either way.
     for (name, (s, want), last) in [
-        ("round the disc", round_the_disc(), 1.5e-3),
-        ("one way round", round_one_side(), 1e-3),
+        ("round the disc", round_the_disc(), 4e-4),
+        ("one way round", round_one_side(), 5e-4),
     ] {
-        let errors: Vec<f64> = [2.0, 1.0, 0.5]
+        let errors: Vec<f64> = [1.0, 0.5]
             .iter()
             .map(|&r| rel(levelset::solve_at(&s, &at(r), r).unwrap().time_s, want))
             .collect();
-        assert!(errors.iter().all(|&e| e > 0.0), "{name}: {errors:?}");
+        assert!(errors.iter().all(|e| e.abs() < last), "{name}: {errors:?}");
+        // The default study's estimate covers the true error.
+        let x = levelset::solve(&s, &LevelSetSettings::default()).unwrap();
+        let est = x.error_estimate_s.unwrap();
         assert!(
-            errors[2] < errors[1] && errors[1] < errors[0] && errors[2] < last,
-            "{name}: {errors:?}"
+            (x.fine.time_s - want).abs() <= est,
+            "{name}: {} vs {want} +- {est}",
+            x.fine.time_s
         );
         // The path tracked back and refined is feasible and within 0.03 % of the least time
         // (the refined polyline's own distance from the tangent-arc-tangent; on the line
         // behind the disc the track-back takes one of the two fronts that meet there).
-        let x = levelset::solve(&s, &LevelSetSettings::default()).unwrap();
         let c = x.confirmed.as_ref().expect("a confirmed path");
         let u = c.refined.cost_s();
         assert!(
@@ -183,6 +187,50 @@ fn an_obstacle_is_gone_round_late_and_closer_as_the_resolution_doubles() {
         // T* is proved late by the refined path, and the estimate covers what it proves.
         assert!(x.error_estimate_s.unwrap() >= x.fine.time_s - u, "{name}");
     }
+}
+
+/// A small disc (radius 4 cells, 8 nodes at 0.5 cells) gone round over 53 degrees of its
+/// edge to a goal one cell off it, in still water: the paper-fixed geometry without its
+/// vortices. The front behind the disc is the edge's involute, whose curvature is singular
+/// at the edge; the ghosts model it (`walls::involute`).
+#[test]
+fn a_small_disc_wrapped_to_a_goal_beside_it_is_within_its_estimate() {
+    let mut s = open_scenario(12);
+    s.start = [64.0, 30.0];
+    s.goal = [60.0, 80.0];
+    s.obstacles = vec![obstacle([60.0, 75.0], 2.0, 0.0, [0.0, 0.0])];
+    let r = 4.0f64;
+    let (cs, cd) = ([4.0f64, -45.0f64], [0.0f64, 5.0f64]);
+    let (ls, ld) = (cs[0].hypot(cs[1]), cd[0].hypot(cd[1]));
+    let between = ((cs[0] * cd[0] + cs[1] * cd[1]) / (ls * ld)).acos();
+    let arc = between - (r / ls).acos() - (r / ld).acos();
+    assert!(arc > 0.9, "{arc}");
+    let want = ((ls * ls - r * r).sqrt() + (ld * ld - r * r).sqrt() + r * arc) * 200.0;
+    // Measured: +0.098 % at 0.5 cells (+0.71 % with the disc's held values read).
+    let x = levelset::solve(&s, &LevelSetSettings::default()).unwrap();
+    let e = rel(x.fine.time_s, want);
+    assert!(e > 0.0 && e < 1.5e-3, "{e}");
+    assert!((x.fine.time_s - want).abs() <= x.error_estimate_s.unwrap());
+}
+
+/// #37's case: the paper's 50-vortex field, D a cell off the last obstacle, whose edge the
+/// optimal path slides along against a vortex flowing off it. `T*` within 0.05 % of the
+/// path tracked back, refined and timed by the evaluator (a feasible path: an upper bound),
+/// and the estimate covering the gap.
+#[test]
+fn on_paper_fixed_t_star_is_within_half_a_permille_of_a_confirmed_path() {
+    let s = crate::testkit::bundled("paper-fixed");
+    let x = levelset::solve(&s, &LevelSetSettings::default()).unwrap();
+    let u = x
+        .confirmed
+        .as_ref()
+        .expect("a confirmed path")
+        .refined
+        .cost_s();
+    let gap = rel(x.fine.time_s, u);
+    // Measured: T* 20,145.6 s, the refined path 20,143.7 s (+0.010 %); +0.50 % before.
+    assert!(gap.abs() < 5e-4, "T* {} vs {u}", x.fine.time_s);
+    assert!((x.fine.time_s - u).abs() <= x.error_estimate_s.unwrap());
 }
 
 #[test]

@@ -10,9 +10,18 @@ use asdplan::planning::levelset::{self, LevelSetSettings, Stepper};
 use crate::testkit::bundled;
 
 pub fn the_shader_steps_the_front_as_its_cpu_reference_does() {
-    let s = bundled("paper-fixed");
+    // From the paper's corner, and from beside the last obstacle, whose edge the front
+    // slides along within the 40 steps (the ghosts of `walls.rs` read on both sides).
+    let mut beside = bundled("paper-fixed");
+    beside.start = [66.0, 70.0];
+    for s in [bundled("paper-fixed"), beside] {
+        steps_alike(&s);
+    }
+}
+
+fn steps_alike(s: &asdplan::Scenario) {
     let field = s.current.field();
-    let p = Problem::new(&s, field.as_ref(), 1.0);
+    let p = Problem::new(s, field.as_ref(), 1.0);
     let t0 = 8.0 * p.lattice.h[0] / p.speed;
     let phi0 = p.initial_front(field.as_ref(), s.domain.cell_size_m, t0);
     let dt = p.time_step(0.5);
@@ -37,7 +46,11 @@ pub fn the_shader_steps_the_front_as_its_cpu_reference_does() {
             .map(|(a, b)| (a - b).abs())
             .fold(0.0, f64::max);
         // f32 carries phi (cells, up to ~150) to ~1e-5; 40 steps of rounding stay within 1e-3.
-        assert!(worst < 1e-3, "step {step}: |cpu - gpu| up to {worst}");
+        assert!(
+            worst < 1e-3,
+            "{:?}: step {step}: |cpu - gpu| up to {worst}",
+            s.start
+        );
     }
 }
 

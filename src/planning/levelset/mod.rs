@@ -9,7 +9,8 @@
 //!
 //! By concern: [`problem`] (the lattice, the current at its nodes, the forbidden regions,
 //! the first front), [`stencil`] (one Runge-Kutta stage on the CPU, the reference of
-//! `shaders/levelset.wgsl`), [`gpu`] (that shader, run by `evaluation::gpu::levelset`), `track` (what the driver
+//! `shaders/levelset.wgsl`), [`walls`] (what the stencil reads beside an obstacle's edge),
+//! [`gpu`] (that shader, run by `evaluation::gpu::levelset`), `track` (what the driver
 //! keeps of the front and the path tracked back). The driver here is one loop for both
 //! backends: they step the front, it watches the goal.
 
@@ -17,6 +18,7 @@ pub mod gpu;
 pub mod problem;
 pub mod stencil;
 mod track;
+pub mod walls;
 
 use std::time::Instant;
 
@@ -565,6 +567,8 @@ struct Watch {
     outcome: Option<Outcome>,
     /// When a node was last reached for the first time, s.
     last_growth_s: f64,
+    /// The front with its ghosts ([`walls::with_ghosts`]), where there are obstacles.
+    filled: Vec<f64>,
 }
 
 impl Watch {
@@ -590,6 +594,7 @@ impl Watch {
             steps: 0,
             outcome: None,
             last_growth_s: t0,
+            filled: Vec::new(),
         }
     }
 
@@ -620,6 +625,14 @@ impl Watch {
             }
             *before = now;
         }
+        // Beside an obstacle the goal and the path tracked back read the ghosts the
+        // stencil reads (`walls`), not the disc's held values.
+        let phi = if p.obstacles.iter().all(|o| o.is_dynamic()) {
+            phi
+        } else {
+            walls::with_ghosts(p, phi, &mut self.filled);
+            &self.filled
+        };
         let g = p.lattice.interpolate(phi, p.goal);
         let reached = g <= 0.0;
         self.snaps.offer(t, phi, reached);

@@ -8,7 +8,9 @@
 //! Both are monotone in the one-sided derivatives, so their sum is too. Time is the
 //! three-stage strong-stability-preserving Runge-Kutta of Shu and Osher; after every stage
 //! `phi` inside the forbidden regions is raised to their signed distance, so no front enters
-//! them ([`keep_out`]).
+//! them ([`keep_out`]). Beside the edge of an obstacle that neither moves nor grows the
+//! stencil reads ghosts carried over from the water outside instead of those held values
+//! ([`super::walls`]).
 //!
 //! Nothing else touches `phi`: an earlier pass that lowered the inside of the front to
 //! slope-0.8 cones from its eight neighbours (to undo the plateaus that the clamp above left)
@@ -19,6 +21,7 @@
 use rayon::prelude::*;
 
 use super::problem::Problem;
+use super::walls;
 
 /// One stage: `out = max(a phi_n + b (phi_s - dt H(phi_s, t_rate)), forbidden(t_keep))`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -156,13 +159,25 @@ pub fn stage(p: &Problem, phi_n: &[f64], phi_s: &[f64], out: &mut [f64], s: Stag
     let (fa, fb, w) = p.bracket(s.t_rate);
     let band = BAND_NODES * l.h[0].max(l.h[1]);
     let discs = p.discs_at(s.t_keep, band);
+    let walls = p.walls();
     out.par_chunks_mut(nx).enumerate().for_each(|(j, row)| {
         let line = &phi_s[j * nx..(j + 1) * nx];
         for (i, o) in row.iter_mut().enumerate() {
             let k = j * nx + i;
             let near = phi_s[k].abs() < band;
-            let dx = one_sided(differences(|a| line[a], i, nx, l.h[0]), near);
-            let dy = one_sided(differences(|b| phi_s[b * nx + i], j, ny, l.h[1]), near);
+            let here = l.position(i, j);
+            let (dx, dy) = if walls::near_a_wall(here, &walls) {
+                let read = |a: usize, b: usize| walls::read(p, phi_s, a, b, &walls, here);
+                (
+                    one_sided(differences(|a| read(a, j), i, nx, l.h[0]), near),
+                    one_sided(differences(|b| read(i, b), j, ny, l.h[1]), near),
+                )
+            } else {
+                (
+                    one_sided(differences(|a| line[a], i, nx, l.h[0]), near),
+                    one_sided(differences(|b| phi_s[b * nx + i], j, ny, l.h[1]), near),
+                )
+            };
             let c = [
                 (1.0 - w) * p.cu[fa * n + k] + w * p.cu[fb * n + k],
                 (1.0 - w) * p.cv[fa * n + k] + w * p.cv[fb * n + k],
