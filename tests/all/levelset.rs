@@ -206,7 +206,7 @@ fn a_small_disc_wrapped_to_a_goal_beside_it_is_within_its_estimate() {
     let arc = between - (r / ls).acos() - (r / ld).acos();
     assert!(arc > 0.9, "{arc}");
     let want = ((ls * ls - r * r).sqrt() + (ld * ld - r * r).sqrt() + r * arc) * 200.0;
-    // Measured: +0.098 % at 0.5 cells (+0.71 % with the disc's held values read).
+    // Measured: +0.098 % at 0.5 cells (+0.88 % with the disc's held values read).
     let x = levelset::solve(&s, &LevelSetSettings::default()).unwrap();
     let e = rel(x.fine.time_s, want);
     assert!(e > 0.0 && e < 1.5e-3, "{e}");

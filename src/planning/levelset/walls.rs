@@ -11,7 +11,7 @@
 //! the front is the involute of its edge, `phi ~ n^(3/2)` in the distance `n` off it, whose
 //! slope `sqrt(2 n / r)` no difference across the edge resolves: read as held, the front
 //! sliding round the edge lags. On `paper-fixed` (a vortex flowing off the last obstacle
-//! towards D) `T*` was 0.50 % late at 0.5 cells, and 0.71 % in still water round a disc of
+//! towards D) `T*` was 0.50 % late at 0.5 cells, and 0.88 % in still water round a disc of
 //! 4 cells to a goal a cell off it; with the ghosts +0.010 % and +0.098 %.
 //!
 //! The ghost at depth `e` on the normal `nu` through it comes from `phi` at `A` and
