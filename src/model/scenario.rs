@@ -246,6 +246,9 @@ pub struct Domain {
     pub cell_size_m: f64,
 }
 
+/// The longest domain diagonal a scenario may have, metres.
+pub const MAX_DIAGONAL_M: f64 = 1e8;
+
 impl Domain {
     /// The closed rectangle: a point on the edge is inside (MODEL.md §6).
     pub fn contains(&self, p: [f64; 2]) -> bool {
@@ -918,6 +921,14 @@ impl RawScenario {
             height,
             cell_size_m,
         };
+        // Larger than the Earth is a typo; and no time along it overflows to infinity.
+        if !(domain.diagonal_m() <= MAX_DIAGONAL_M) {
+            return Err(v.invalid(
+                "domain.cell_size_m",
+                "a domain at most 100,000 km across (its width and height times cell_size_m)",
+                format!("{width} x {height} cells of {cell_size_m} m"),
+            ));
+        }
         let origin_lonlat = match self.domain.origin_lonlat {
             Some(o) => {
                 let lon = v.finite("domain.origin_lonlat[0]", o[0])?;

@@ -162,6 +162,11 @@ fn bad_scenario_values_name_their_key() {
             &["domain.cell_size_m"],
         ),
         (
+            "[domain]\n",
+            "[domain]\ncell_size_m = 1e308\n",
+            &["domain.cell_size_m", "100,000 km"],
+        ),
+        (
             "speed_mps = 5.0",
             "speed_mps = -5.0",
             &["vehicle.speed_mps"],
