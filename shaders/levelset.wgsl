@@ -1,7 +1,7 @@
 // One Runge-Kutta stage of the level-set equation of MODEL.md §18, in f32: the twin of
 // `src/planning/levelset/stencil.rs`, function for function (`weno`, `one_sided`,
-// `hamiltonian`, `keep_out`, `stage`), and of `walls.rs` (`near_a_wall`, `read` as `read_node`,
-// `ghost_value`, `involute`). An invocation per lattice node; the host dispatches, for every
+// `hamiltonian`, `keep_out`, `stage`), and of `walls.rs` (`view` as `view_of`, `read` as
+// `read_node`, `ghost`, `kappa` as `kappa_on`, `at_a_and_b`, `involute`). An invocation per lattice node; the host dispatches, for every
 // step, the three stages, each with its own `Stage` record (a dynamic offset into one
 // uniform buffer), so a whole chunk of steps is one submission.
 //
@@ -103,8 +103,9 @@ fn at(i: i32, j: i32) -> f32 {
     return phi_s[jc * st.nx + ic];
 }
 
-// The walls of `walls.rs`: the obstacles that neither move nor grow, whose nodes within
-// `wall_depth` of the edge are read as ghosts from the water outside.
+// The walls of `walls.rs`: the obstacles that neither move nor grow. Beside one the stencil
+// differentiates phi less the edge's involute profile, its nodes within `wall_depth` of the
+// edge read as ghosts, and adds the profile's gradient back.
 const NEAR_NODES: f32 = 1.5;
 const DEPTH_NODES: f32 = 3.5;
 
@@ -116,20 +117,6 @@ fn is_wall(o: u32) -> bool {
 
 fn wall_depth(r: f32) -> f32 {
     return min(DEPTH_NODES * max(st.hx, st.hy), 0.5 * r);
-}
-
-// Whether the stencil about `p` may read a ghost.
-fn near_a_wall(p: vec2<f32>) -> bool {
-    let reach = 3.0 * max(st.hx, st.hy);
-    for (var o = 0u; o < st.n_obstacles; o = o + 1u) {
-        if (is_wall(o)) {
-            let d = p - obstacles[2u * o].xy;
-            if (dot(d, d) < sq(obstacles[2u * o + 1u].x + reach)) {
-                return true;
-            }
-        }
-    }
-    return false;
 }
 
 // phi_s bilinear at p (cells), clamped to the lattice: `Lattice::interpolate`.
@@ -151,50 +138,92 @@ fn involute(r: f32, n: f32) -> vec2<f32> {
     return vec2<f32>(l - r * atan2(l, r), l / (r + n));
 }
 
-// `walls::ghost_value`.
-fn ghost_value(c: vec2<f32>, r: f32, q: vec2<f32>, rho: f32, delta: f32) -> f32 {
+// phi_s at A and B on the normal nu of the wall (c, r): `walls::at_a_and_b`.
+fn at_a_and_b(c: vec2<f32>, r: f32, nu: vec2<f32>) -> vec2<f32> {
     let h = max(st.hx, st.hy);
-    let nu = (q - c) / rho;
-    let a = NEAR_NODES * h;
-    let b = (NEAR_NODES + 1.0) * h;
-    let fa = interpolate(c + (r + a) * nu);
-    let fb = interpolate(c + (r + b) * nu);
-    let e = r - rho;
-    let linear = fa + (a + e) * (fa - fb) / h;
-    let ga = involute(r, a).x;
-    let kappa = (fb - fa) / (involute(r, b).x - ga);
-    let d = max(delta, 0.0);
-    let gd = involute(r, d);
-    let profile = fa + kappa * (gd.x - ga - gd.y * (d + e));
-    return max(linear, profile);
+    return vec2<f32>(
+        interpolate(c + (r + NEAR_NODES * h) * nu),
+        interpolate(c + (r + (NEAR_NODES + 1.0) * h) * nu),
+    );
 }
 
-// `walls::read` (a WGSL keyword): what the stencil about `reader` reads at node (i, j).
-fn read_node(i: i32, j: i32, reader: vec2<f32>) -> f32 {
-    let ic = u32(clamp(i, 0, i32(st.nx) - 1));
-    let jc = u32(clamp(j, 0, i32(st.ny) - 1));
-    let k = jc * st.nx + ic;
-    if (forbidden[k] > 0.0) {
-        return phi_s[k];
-    }
-    let q = vec2<f32>((f32(ic) - GHOST) * st.hx, (f32(jc) - GHOST) * st.hy);
+// `walls::kappa`.
+fn kappa_on(c: vec2<f32>, r: f32, nu: vec2<f32>) -> f32 {
+    let h = max(st.hx, st.hy);
+    let f = at_a_and_b(c, r, nu);
+    let g = involute(r, (NEAR_NODES + 1.0) * h).x - involute(r, NEAR_NODES * h).x;
+    return max((f.y - f.x) / g, 0.0);
+}
+
+// `walls::ghost`.
+fn ghost(c: vec2<f32>, r: f32, nu: vec2<f32>, e: f32, kappa: f32) -> f32 {
+    let h = max(st.hx, st.hy);
+    let a = NEAR_NODES * h;
+    let f = at_a_and_b(c, r, nu);
+    let linear = f.x + (a + e) * (f.x - f.y) / h;
+    return max(linear, f.x - kappa * involute(r, a).x);
+}
+
+// `walls::View`: the nearest wall (c, r), the involute's weight, its part's gradient.
+struct View {
+    c: vec2<f32>,
+    r: f32,
+    kappa: f32,
+    part: vec2<f32>,
+    found: bool,
+}
+
+// `walls::view`.
+fn view_of(reader: vec2<f32>) -> View {
+    var v = View(vec2<f32>(0.0), 0.0, 0.0, vec2<f32>(0.0), false);
+    let reach = 3.0 * max(st.hx, st.hy);
+    var best = 0.0;
     for (var o = 0u; o < st.n_obstacles; o = o + 1u) {
         if (!is_wall(o)) {
             continue;
         }
         let c = obstacles[2u * o].xy;
         let r = obstacles[2u * o + 1u].x;
-        let rho = length(q - c);
-        let e = r - rho;
-        if (e <= 0.0) {
+        let d = reader - c;
+        let r2 = dot(d, d);
+        if (r2 >= sq(r + reach)) {
             continue;
         }
-        if (e > wall_depth(r) || rho == 0.0) {
-            return phi_s[k];
+        let n = sqrt(r2) - r;
+        if (n < 0.0) {
+            v.found = false;
+            return v;
         }
-        return ghost_value(c, r, q, rho, length(reader - c) - r);
+        if (!v.found || n < best) {
+            best = n;
+            v.c = c;
+            v.r = r;
+            v.found = true;
+        }
     }
-    return phi_s[k];
+    if (v.found) {
+        let nu = (reader - v.c) / (best + v.r);
+        v.kappa = kappa_on(v.c, v.r, nu);
+        v.part = v.kappa * involute(v.r, best).y * nu;
+    }
+    return v;
+}
+
+// `walls::read` (a WGSL keyword): what a reader with view v reads at node (i, j).
+fn read_node(i: i32, j: i32, v: View) -> f32 {
+    let ic = u32(clamp(i, 0, i32(st.nx) - 1));
+    let jc = u32(clamp(j, 0, i32(st.ny) - 1));
+    let k = jc * st.nx + ic;
+    let q = vec2<f32>((f32(ic) - GHOST) * st.hx, (f32(jc) - GHOST) * st.hy);
+    let rho = length(q - v.c);
+    let n = rho - v.r;
+    if (n >= 0.0) {
+        return phi_s[k] - v.kappa * involute(v.r, n).x;
+    }
+    if (forbidden[k] > 0.0 || -n > wall_depth(v.r) || rho == 0.0) {
+        return phi_s[k];
+    }
+    return ghost(v.c, v.r, (q - v.c) / rho, -n, v.kappa);
 }
 
 fn forbidden_near(k: u32, p: vec2<f32>) -> f32 {
@@ -235,19 +264,24 @@ fn stage(@builtin(global_invocation_id) id: vec3<u32>) {
     let ix = 1.0 / st.hx;
     let iy = 1.0 / st.hy;
     let p = vec2<f32>((f32(id.x) - GHOST) * st.hx, (f32(id.y) - GHOST) * st.hy);
-    if (near_a_wall(p)) {
+    let v = view_of(p);
+    var dx: vec2<f32>;
+    var dy: vec2<f32>;
+    if (v.found) {
         for (var a = 0; a < 6; a = a + 1) {
-            ddx[a] = (read_node(i + a - 2, j, p) - read_node(i + a - 3, j, p)) * ix;
-            ddy[a] = (read_node(i, j + a - 2, p) - read_node(i, j + a - 3, p)) * iy;
+            ddx[a] = (read_node(i + a - 2, j, v) - read_node(i + a - 3, j, v)) * ix;
+            ddy[a] = (read_node(i, j + a - 2, v) - read_node(i, j + a - 3, v)) * iy;
         }
+        dx = one_sided(ddx, near) + vec2<f32>(v.part.x);
+        dy = one_sided(ddy, near) + vec2<f32>(v.part.y);
     } else {
         for (var a = 0; a < 6; a = a + 1) {
             ddx[a] = (at(i + a - 2, j) - at(i + a - 3, j)) * ix;
             ddy[a] = (at(i, j + a - 2) - at(i, j + a - 3)) * iy;
         }
+        dx = one_sided(ddx, near);
+        dy = one_sided(ddy, near);
     }
-    let dx = one_sided(ddx, near);
-    let dy = one_sided(ddy, near);
     let c = vec2<f32>(
         (1.0 - st.w) * cu[st.fa * st.nodes + k] + st.w * cu[st.fb * st.nodes + k],
         (1.0 - st.w) * cv[st.fa * st.nodes + k] + st.w * cv[st.fb * st.nodes + k],

@@ -921,8 +921,9 @@ impl RawScenario {
             height,
             cell_size_m,
         };
-        // Larger than the Earth is a typo; and no time along it overflows to infinity.
-        if !(domain.diagonal_m() <= MAX_DIAGONAL_M) {
+        // Larger than the Earth is a typo, and no time along it may overflow to infinity
+        // (the width, height and cell size are finite, so the diagonal is not NaN).
+        if domain.diagonal_m() > MAX_DIAGONAL_M {
             return Err(v.invalid(
                 "domain.cell_size_m",
                 "a domain at most 100,000 km across (its width and height times cell_size_m)",

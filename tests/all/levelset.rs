@@ -153,11 +153,12 @@ fn round_one_side() -> (Scenario, f64) {
 
 #[test]
 fn an_obstacle_is_gone_round_within_its_estimate_and_half_a_permille() {
-    // The ghosts of `walls.rs` read beside a disc's edge. Measured: round the disc -0.091,
-    // +0.016, +0.031 % at 2, 1, 0.5 cells; one way round -0.10, +0.020, +0.043 % (with
-    // the disc's held values read, as before: +0.29, +0.23, +0.11 and +0.17, +0.15,
-    // +0.08 %). The coarsest lattice (5 nodes across the radius) is early, so `T*` there
-    // is no lower bound; at 1 and 0.5 cells it is within 0.05 % either way.
+    // Beside a disc's edge the stencil differentiates `phi` less the edge's involute
+    // profile (`walls.rs`). Measured: round the disc -0.160, -0.027, +0.011 % at 2, 1,
+    // 0.5 cells; one way round -0.126, -0.005, +0.024 % (+0.021 % at 0.25); with the
+    // disc's held values read, as before: +0.29, +0.23, +0.11 and +0.17, +0.15, +0.08 %.
+    // The coarsest lattice (5 nodes across the radius) is early, so `T*` there is no
+    // lower bound; at 1 and 0.5 cells it is within 0.04 % either way.
     for (name, (s, want), last) in [
         ("round the disc", round_the_disc(), 4e-4),
         ("one way round", round_one_side(), 5e-4),
@@ -192,7 +193,7 @@ fn an_obstacle_is_gone_round_within_its_estimate_and_half_a_permille() {
 /// A small disc (radius 4 cells, 8 nodes at 0.5 cells) gone round over 53 degrees of its
 /// edge to a goal one cell off it, in still water: the paper-fixed geometry without its
 /// vortices. The front behind the disc is the edge's involute, whose curvature is singular
-/// at the edge; the ghosts model it (`walls::involute`).
+/// at the edge; the stencil takes its profile out (`walls::involute`).
 #[test]
 fn a_small_disc_wrapped_to_a_goal_beside_it_is_within_its_estimate() {
     let mut s = open_scenario(12);
@@ -206,7 +207,8 @@ fn a_small_disc_wrapped_to_a_goal_beside_it_is_within_its_estimate() {
     let arc = between - (r / ls).acos() - (r / ld).acos();
     assert!(arc > 0.9, "{arc}");
     let want = ((ls * ls - r * r).sqrt() + (ld * ld - r * r).sqrt() + r * arc) * 200.0;
-    // Measured: +0.098 % at 0.5 cells (+0.88 % with the disc's held values read).
+    // Measured: +0.237, +0.121, +0.073 % at 2, 1, 0.5 cells and +0.049 % at 0.25 (+0.88 %
+    // at 0.5 with the disc's held values read).
     let x = levelset::solve(&s, &LevelSetSettings::default()).unwrap();
     let e = rel(x.fine.time_s, want);
     assert!(e > 0.0 && e < 1.5e-3, "{e}");
@@ -228,7 +230,8 @@ fn on_paper_fixed_t_star_is_within_half_a_permille_of_a_confirmed_path() {
         .refined
         .cost_s();
     let gap = rel(x.fine.time_s, u);
-    // Measured: T* 20,145.6 s, the refined path 20,143.7 s (+0.010 %); +0.50 % before.
+    // Measured: T* 20,150.7 s, the refined path 20,143.7 s (+0.035 %; 20,148.3 s at 0.25
+    // cells, +0.023 %); +0.50 % before.
     assert!(gap.abs() < 5e-4, "T* {} vs {u}", x.fine.time_s);
     assert!((x.fine.time_s - u).abs() <= x.error_estimate_s.unwrap());
 }

@@ -165,18 +165,22 @@ pub fn stage(p: &Problem, phi_n: &[f64], phi_s: &[f64], out: &mut [f64], s: Stag
         for (i, o) in row.iter_mut().enumerate() {
             let k = j * nx + i;
             let near = phi_s[k].abs() < band;
-            let here = l.position(i, j);
-            let (dx, dy) = if walls::near_a_wall(here, &walls) {
-                let read = |a: usize, b: usize| walls::read(p, phi_s, a, b, &walls, here);
-                (
-                    one_sided(differences(|a| read(a, j), i, nx, l.h[0]), near),
-                    one_sided(differences(|b| read(i, b), j, ny, l.h[1]), near),
-                )
-            } else {
-                (
+            let (dx, dy) = match walls::view(&l, phi_s, &walls, l.position(i, j)) {
+                // Beside a wall: WENO on `phi` less the involute's part, the part's
+                // gradient added back.
+                Some(v) => {
+                    let read = |a: usize, b: usize| walls::read(p, phi_s, a, b, &v);
+                    let (mx, px) = one_sided(differences(|a| read(a, j), i, nx, l.h[0]), near);
+                    let (my, py) = one_sided(differences(|b| read(i, b), j, ny, l.h[1]), near);
+                    (
+                        (mx + v.part[0], px + v.part[0]),
+                        (my + v.part[1], py + v.part[1]),
+                    )
+                }
+                None => (
                     one_sided(differences(|a| line[a], i, nx, l.h[0]), near),
                     one_sided(differences(|b| phi_s[b * nx + i], j, ny, l.h[1]), near),
-                )
+                ),
             };
             let c = [
                 (1.0 - w) * p.cu[fa * n + k] + w * p.cu[fb * n + k],

@@ -1,27 +1,27 @@
-//! What the stencil reads at a node just inside the disc of an obstacle that neither moves
-//! nor grows: a ghost carried over from the water outside, in place of the node's own value
-//! (which [`keep_out`] holds at the positive distance into the disc). The CPU reference of
-//! `near_a_wall`, `read_node`, `ghost_value` and `involute` in `shaders/levelset.wgsl`.
+//! What the stencil reads beside the edge of an obstacle that neither moves nor grows. The
+//! CPU reference of `view_of`, `read_node`, `ghost`, `kappa_on` and `involute` in
+//! `shaders/levelset.wgsl`.
 //!
-//! Why: held at its distance, the edge is a boundary whose nodes are never reached, and the
-//! scheme carries that out into the water wherever a current flows off the edge (the
-//! advection term's upwind difference reads the disc's side), as it would an inflow
-//! boundary's value. But the vehicle may hold station on the edge against such a current,
-//! so the water beside the edge is reached as the water farther out is. And behind a disc
-//! the front is the involute of its edge, `phi ~ n^(3/2)` in the distance `n` off it, whose
-//! slope `sqrt(2 n / r)` no difference across the edge resolves: read as held, the front
-//! sliding round the edge lags. On `paper-fixed` (a vortex flowing off the last obstacle
-//! towards D) `T*` was 0.50 % late at 0.5 cells, and 0.88 % in still water round a disc of
-//! 4 cells to a goal a cell off it; with the ghosts +0.010 % and +0.098 %.
+//! Behind a disc the front is the involute of its edge: `phi = alpha + kappa g(n)` in the
+//! distance `n` off the edge, `g` the involute's profile ([`involute`], `~ n^(3/2)`), whose
+//! slope `sqrt(2 n / r)` no polynomial through nodes across the edge resolves. So a node
+//! within three spacings of a wall ([`view`]) differentiates `phi - kappa g(n)`, which is
+//! smooth there, by WENO, and adds the part's gradient `kappa g'(n) nu` back (subtracting
+//! the singularity); `kappa` is the profile fitted to `phi` at `A` and `B`, 1.5 and 2.5
+//! spacings off the edge on the reader's normal (no corner of their bilinear cells is
+//! inside), and 0 where `phi` does not rise away from the edge (a front arriving head on).
+//! The disc's nodes within [`depth`] of the edge are read as ghosts ([`ghost`]): the larger
+//! of the straight line through `phi(A)` and `phi(B)` (which goes on rising where a front
+//! arrives head on, so the disc never looks reached first and no front is reflected) and
+//! the level of `phi(A)` less its part (the smooth part continued flat across the edge).
 //!
-//! The ghost at depth `e` on the normal `nu` through it comes from `phi` at `A` and
-//! `B = A + h nu` outside, `A` [`NEAR_NODES`] spacings off the edge (so that no corner of
-//! their bilinear cells is inside). It is the larger of two continuations: the straight line
-//! through them, which goes on rising where `phi` rises towards the edge (a front arriving
-//! head on: the disc never looks reached first, and no front is reflected off it), and the
-//! involute's profile fitted to them ([`involute`]), continued along its tangent from the
-//! reading node's own distance off the edge, so that the reader's difference across the edge
-//! is the profile's slope where it stands (a front sliding along the edge).
+//! Why not the disc's held values ([`keep_out`], the positive distance into it): read by
+//! the stencil they make the edge a boundary that is never reached, which a current flowing
+//! off the edge carries out into the water as an inflow boundary's value, though the
+//! vehicle may hold station on the edge against it; and they read the involute as flat
+//! across the edge, so the front sliding round it lags. On `paper-fixed` (a vortex flowing
+//! off the last obstacle towards D) `T*` was 0.50 % late at 0.5 cells, and 0.88 % in still
+//! water round a disc of 4 cells to a goal a cell off it; now +0.035 % and +0.073 %.
 //!
 //! A disc that moves or grows keeps its held values: a node that leaves a disc's trailing
 //! side must be reached anew, and ghosts read there let the front through a moving disc
@@ -74,15 +74,6 @@ impl Problem {
     }
 }
 
-/// Whether the stencil about `p` (cells) may read a ghost of `walls`.
-#[inline]
-pub fn near_a_wall(p: [f64; 2], walls: &[Wall]) -> bool {
-    walls.iter().any(|w| {
-        let (dx, dy) = (p[0] - w.centre[0], p[1] - w.centre[1]);
-        dx * dx + dy * dy < w.reach2
-    })
-}
-
 /// The involute's profile off a circle of radius `r`, `n` out from it: how far behind the
 /// edge's point abreast a front that left the edge tangentially lies (`L - r atan(L / r)`,
 /// `L` the tangent's length), and its slope `L / (r + n)`.
@@ -92,67 +83,116 @@ pub fn involute(r: f64, n: f64) -> (f64, f64) {
     (l - r * l.atan2(r), l / (r + n))
 }
 
-/// The ghost at `q` (cells), inside `w` at `rho > 0` from its centre, as read from a node
-/// `delta` outside the edge: the larger of the straight line through `phi(A)` and `phi(B)`
-/// and the involute's profile fitted to them, continued along its tangent from `delta`.
+/// `A`'s and `B`'s distances off the edge on lattice `l`.
 #[inline]
-pub fn ghost_value(l: &Lattice, phi: &[f64], w: &Wall, q: [f64; 2], rho: f64, delta: f64) -> f64 {
+fn samples(l: &Lattice) -> (f64, f64) {
     let h = l.h[0].max(l.h[1]);
-    let nu = [(q[0] - w.centre[0]) / rho, (q[1] - w.centre[1]) / rho];
-    let r = w.radius;
-    let along = |s: f64| {
-        l.interpolate(
-            phi,
-            [w.centre[0] + (r + s) * nu[0], w.centre[1] + (r + s) * nu[1]],
-        )
-    };
-    let (a, b) = (NEAR_NODES * h, (NEAR_NODES + 1.0) * h);
-    let (fa, fb) = (along(a), along(b));
-    let e = r - rho;
-    let linear = fa + (a + e) * (fa - fb) / h;
-    let ((ga, _), (gb, _)) = (involute(r, a), involute(r, b));
-    let kappa = (fb - fa) / (gb - ga);
-    let d = delta.max(0.0);
-    let (gd, slope) = involute(r, d);
-    let profile = fa + kappa * (gd - ga - slope * (d + e));
-    linear.max(profile)
+    (NEAR_NODES * h, (NEAR_NODES + 1.0) * h)
 }
 
-/// What the stencil about `reader` (cells) reads at node `(i, j)`: a ghost where the node
-/// is within a wall's [`depth`] of its edge (and outside what is always forbidden), its own
-/// value elsewhere.
+/// `phi` (bilinear) at `A` and `B` on the normal `nu` of `w`.
 #[inline]
-pub fn read(p: &Problem, phi: &[f64], i: usize, j: usize, walls: &[Wall], reader: [f64; 2]) -> f64 {
-    let l = &p.lattice;
-    let k = j * l.nx + i;
-    if p.forbidden[k] > 0.0 {
-        return phi[k];
-    }
-    let q = l.position(i, j);
+fn at_a_and_b(l: &Lattice, phi: &[f64], w: &Wall, nu: [f64; 2]) -> (f64, f64) {
+    let (a, b) = samples(l);
+    let at = |s: f64| {
+        let r = w.radius + s;
+        l.interpolate(phi, [w.centre[0] + r * nu[0], w.centre[1] + r * nu[1]])
+    };
+    (at(a), at(b))
+}
+
+/// The involute's weight on the normal `nu` of `w`: the profile fitted to `phi` at `A` and
+/// `B`, none (0) where `phi` does not rise away from the edge (a front arriving head on,
+/// or none yet).
+#[inline]
+pub fn kappa(l: &Lattice, phi: &[f64], w: &Wall, nu: [f64; 2]) -> f64 {
+    let (a, b) = samples(l);
+    let (fa, fb) = at_a_and_b(l, phi, w, nu);
+    ((fb - fa) / (involute(w.radius, b).0 - involute(w.radius, a).0)).max(0.0)
+}
+
+/// The ghost `e` deep on the normal `nu` of `w`, the involute's part of weight `kappa` taken
+/// out: the larger of the straight line through `phi(A)` and `phi(B)` and the level of
+/// `phi(A)` less its part.
+#[inline]
+pub fn ghost(l: &Lattice, phi: &[f64], w: &Wall, nu: [f64; 2], e: f64, kappa: f64) -> f64 {
+    let (a, b) = samples(l);
+    let (fa, fb) = at_a_and_b(l, phi, w, nu);
+    let linear = fa + (a + e) * (fa - fb) / (b - a);
+    linear.max(fa - kappa * involute(w.radius, a).0)
+}
+
+/// A reader's view of its nearest wall: the involute's weight on its normal, and the
+/// gradient of that part where it stands.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct View {
+    pub wall: Wall,
+    pub kappa: f64,
+    pub part: [f64; 2],
+}
+
+/// The view of the node at `reader` (cells, outside every wall) of the nearest wall within
+/// reach; `None` where there is none.
+pub fn view(l: &Lattice, phi: &[f64], walls: &[Wall], reader: [f64; 2]) -> Option<View> {
+    let mut nearest: Option<(f64, &Wall)> = None;
     for w in walls {
-        let rho = (q[0] - w.centre[0]).hypot(q[1] - w.centre[1]);
-        let e = w.radius - rho;
-        if e <= 0.0 {
+        let (dx, dy) = (reader[0] - w.centre[0], reader[1] - w.centre[1]);
+        let r2 = dx * dx + dy * dy;
+        if r2 >= w.reach2 {
             continue;
         }
-        if e > w.depth || rho == 0.0 {
-            return phi[k];
+        let n = r2.sqrt() - w.radius;
+        if n < 0.0 {
+            return None;
         }
-        let delta = (reader[0] - w.centre[0]).hypot(reader[1] - w.centre[1]) - w.radius;
-        return ghost_value(l, phi, w, q, rho, delta);
+        if nearest.is_none_or(|(m, _)| n < m) {
+            nearest = Some((n, w));
+        }
     }
-    phi[k]
+    let (n, w) = nearest?;
+    let rho = n + w.radius;
+    let nu = [
+        (reader[0] - w.centre[0]) / rho,
+        (reader[1] - w.centre[1]) / rho,
+    ];
+    let kappa = kappa(l, phi, w, nu);
+    let slope = involute(w.radius, n).1;
+    Some(View {
+        wall: *w,
+        kappa,
+        part: [kappa * slope * nu[0], kappa * slope * nu[1]],
+    })
 }
 
-/// `phi` with every ghost node set to its ghost as read from the node itself (`delta` 0:
-/// the profile level with the edge): what the goal's crossing and the path tracked back
-/// see, so that a goal beside an edge is reached when the water there is.
+/// What a reader with view `v` reads at node `(i, j)`: outside the wall `phi` less the
+/// involute's part, inside it within [`depth`] the [`ghost`] (the part is 0 inside), deeper
+/// (or where always forbidden) the held value.
+#[inline]
+pub fn read(p: &Problem, phi: &[f64], i: usize, j: usize, v: &View) -> f64 {
+    let l = &p.lattice;
+    let k = j * l.nx + i;
+    let q = l.position(i, j);
+    let w = &v.wall;
+    let rho = (q[0] - w.centre[0]).hypot(q[1] - w.centre[1]);
+    let n = rho - w.radius;
+    if n >= 0.0 {
+        return phi[k] - v.kappa * involute(w.radius, n).0;
+    }
+    if p.forbidden[k] > 0.0 || -n > w.depth || rho == 0.0 {
+        return phi[k];
+    }
+    let nu = [(q[0] - w.centre[0]) / rho, (q[1] - w.centre[1]) / rho];
+    ghost(l, phi, w, nu, -n, v.kappa)
+}
+
+/// `phi` with every node within a wall's [`depth`] set to its [`ghost`] on its own normal
+/// (the involute's weight there, the part 0 at the edge): what the goal's crossing and the
+/// path tracked back see, so that a goal beside an edge is reached when the water there is.
 pub fn with_ghosts(p: &Problem, phi: &[f64], out: &mut Vec<f64>) {
     out.clear();
     out.extend_from_slice(phi);
-    let walls = p.walls();
     let l = &p.lattice;
-    for w in &walls {
+    for w in &p.walls() {
         let r = w.radius;
         let (lo, hi) = (
             l.locate([w.centre[0] - r, w.centre[1] - r]),
@@ -160,10 +200,12 @@ pub fn with_ghosts(p: &Problem, phi: &[f64], out: &mut Vec<f64>) {
         );
         for j in lo.2..=(hi.2 + 1).min(l.ny - 1) {
             for i in lo.0..=(hi.0 + 1).min(l.nx - 1) {
+                let k = j * l.nx + i;
                 let q = l.position(i, j);
                 let rho = (q[0] - w.centre[0]).hypot(q[1] - w.centre[1]);
-                if rho < r && r - rho <= w.depth {
-                    out[j * l.nx + i] = read(p, phi, i, j, &walls, q);
+                if rho > 0.0 && rho < r && r - rho <= w.depth && p.forbidden[k] <= 0.0 {
+                    let nu = [(q[0] - w.centre[0]) / rho, (q[1] - w.centre[1]) / rho];
+                    out[k] = ghost(l, phi, w, nu, r - rho, kappa(l, phi, w, nu));
                 }
             }
         }
