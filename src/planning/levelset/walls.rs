@@ -211,3 +211,81 @@ pub fn with_ghosts(p: &Problem, phi: &[f64], out: &mut Vec<f64>) {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::scenario::MovingDisc;
+
+    #[test]
+    fn the_involute_profile_is_the_tangents_length_less_the_arc() {
+        // 5 from the centre of a circle of radius 4: the tangent is 3 long, and it touches
+        // acos(4/5) round from the point abreast; the slope is sin of that angle, 3/5.
+        let (g, s) = involute(4.0, 1.0);
+        assert!((g - (3.0 - 4.0 * (0.8f64).acos())).abs() < 1e-12, "{g}");
+        assert!((s - 0.6).abs() < 1e-12);
+        assert_eq!(involute(4.0, 0.0), (0.0, 0.0));
+    }
+
+    /// On the field behind a disc in still water, `phi = r theta + g(n)` (its edge's
+    /// involute), a reader beside the edge finds the weight 1 and reads `r theta`, smooth,
+    /// outside the disc and in its ghosts.
+    #[test]
+    fn a_reader_beside_the_edge_reads_the_field_less_its_involute() {
+        let lattice = Lattice::new(20.0, 20.0, 0.25);
+        let (c, r) = ([10.0, 10.0], 4.0);
+        let n = lattice.nodes();
+        let mut phi = vec![0.0; n];
+        for j in 0..lattice.ny {
+            for i in 0..lattice.nx {
+                let p = lattice.position(i, j);
+                let (dx, dy) = (p[0] - c[0], p[1] - c[1]);
+                let rho = dx.hypot(dy);
+                let theta = dy.atan2(dx);
+                phi[j * lattice.nx + i] = r * theta + involute(r, (rho - r).max(0.0)).0;
+            }
+        }
+        let p = Problem {
+            lattice,
+            speed: 1.0,
+            frame_times: vec![0.0],
+            cu: vec![0.0; n],
+            cv: vec![0.0; n],
+            step_frames: 1,
+            forbidden: vec![-1.0; n],
+            obstacles: vec![MovingDisc {
+                center: c,
+                velocity: [0.0, 0.0],
+                radius0: r,
+                growth: 0.0,
+                depth_m: None,
+            }],
+            start: [0.0, 0.0],
+            goal: [1.0, 1.0],
+        };
+        let walls = p.walls();
+        // The node at (10, 14.25): a quarter of a cell north of the edge, theta = pi / 2.
+        let (i, j) = (3 + 40, 3 + 57);
+        let here = lattice.position(i, j);
+        let v = view(&lattice, &phi, &walls, here).expect("beside the edge");
+        // 1 but for the bilinear interpolation of the convex profile at A and B (0.990).
+        assert!((v.kappa - 1.0).abs() < 2e-2, "{}", v.kappa);
+        let level = |i: usize, j: usize| {
+            let q = lattice.position(i, j);
+            r * (q[1] - c[1]).atan2(q[0] - c[0])
+        };
+        // Outside (the reader and the node east of it) and inside (a ghost two nodes down).
+        for (a, b, tol) in [(i, j, 2e-3), (i + 1, j, 2e-3), (i, j - 2, 1e-2)] {
+            let got = read(&p, &phi, a, b, &v);
+            assert!(
+                (got - level(a, b)).abs() < tol,
+                "({a}, {b}): {got} vs {}",
+                level(a, b)
+            );
+        }
+        // The part's gradient: g'(0.25) north.
+        assert!((v.part[1] - v.kappa * involute(r, 0.25).1).abs() < 1e-9 && v.part[0].abs() < 1e-9);
+        // Far from the disc there is no view.
+        assert!(view(&lattice, &phi, &walls, [1.0, 1.0]).is_none());
+    }
+}
