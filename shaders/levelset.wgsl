@@ -108,6 +108,7 @@ fn at(i: i32, j: i32) -> f32 {
 // edge read as ghosts, and adds the profile's gradient back.
 const NEAR_NODES: f32 = 1.5;
 const DEPTH_NODES: f32 = 3.5;
+const RESOLVED_NODES: f32 = 4.0;
 
 fn is_wall(o: u32) -> bool {
     let m = obstacles[2u * o];
@@ -150,6 +151,9 @@ fn at_a_and_b(c: vec2<f32>, r: f32, nu: vec2<f32>) -> vec2<f32> {
 // `walls::kappa`.
 fn kappa_on(c: vec2<f32>, r: f32, nu: vec2<f32>) -> f32 {
     let h = max(st.hx, st.hy);
+    if (r < RESOLVED_NODES * h) {
+        return 0.0;
+    }
     let f = at_a_and_b(c, r, nu);
     let g = involute(r, (NEAR_NODES + 1.0) * h).x - involute(r, NEAR_NODES * h).x;
     return max((f.y - f.x) / g, 0.0);

@@ -207,8 +207,9 @@ fn a_small_disc_wrapped_to_a_goal_beside_it_is_within_its_estimate() {
     let arc = between - (r / ls).acos() - (r / ld).acos();
     assert!(arc > 0.9, "{arc}");
     let want = ((ls * ls - r * r).sqrt() + (ld * ld - r * r).sqrt() + r * arc) * 200.0;
-    // Measured: +0.237, +0.121, +0.073 % at 2, 1, 0.5 cells and +0.049 % at 0.25 (+0.88 %
-    // at 0.5 with the disc's held values read).
+    // Measured: +3.01, +0.121, +0.073 % at 2, 1, 0.5 cells and +0.049 % at 0.25 (+0.88 %
+    // at 0.5 with the disc's held values read; at 2 cells the radius spans two spacings
+    // and the involute is not taken out, `walls::RESOLVED_NODES`).
     let x = levelset::solve(&s, &LevelSetSettings::default()).unwrap();
     let e = rel(x.fine.time_s, want);
     assert!(e > 0.0 && e < 1.5e-3, "{e}");

@@ -39,6 +39,13 @@ pub const NEAR_NODES: f64 = 1.5;
 /// Ghosts reach this many spacings into a disc (WENO5's stencil reads three).
 pub const DEPTH_NODES: f64 = 3.5;
 
+/// The involute is taken out only where the disc's radius spans this many spacings: on a
+/// coarser lattice `B` lies more than 0.6 radii off the edge, where the front is no longer
+/// the edge's involute, and the fitted weight made `T*` early (paper-fixed at 2 cells, two
+/// spacings across the radius: -0.46 %, so that the study could observe no order and its
+/// estimate was 320 s; without the part there +1.5 % late, and the estimate 12 s).
+pub const RESOLVED_NODES: f64 = 4.0;
+
 /// A disc that neither moves nor grows, as the reads need it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Wall {
@@ -102,11 +109,14 @@ fn at_a_and_b(l: &Lattice, phi: &[f64], w: &Wall, nu: [f64; 2]) -> (f64, f64) {
 }
 
 /// The involute's weight on the normal `nu` of `w`: the profile fitted to `phi` at `A` and
-/// `B`, none (0) where `phi` does not rise away from the edge (a front arriving head on,
-/// or none yet).
+/// `B`; none (0) where `phi` does not rise away from the edge (a front arriving head on,
+/// or none yet) or the disc spans fewer than [`RESOLVED_NODES`] spacings.
 #[inline]
 pub fn kappa(l: &Lattice, phi: &[f64], w: &Wall, nu: [f64; 2]) -> f64 {
     let (a, b) = samples(l);
+    if w.radius < RESOLVED_NODES * l.h[0].max(l.h[1]) {
+        return 0.0;
+    }
     let (fa, fb) = at_a_and_b(l, phi, w, nu);
     ((fb - fa) / (involute(w.radius, b).0 - involute(w.radius, a).0)).max(0.0)
 }
